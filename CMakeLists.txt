@@ -1,0 +1,115 @@
+cmake_minimum_required(VERSION 3.25)
+project(gpcomp VERSION 0.1.0 LANGUAGES C CXX)
+
+# gpcomp: Gaussian-process residual dynamics for robot control.
+#   gpcomp::runtime  - model loading and prediction (Eigen + nlohmann-json only)
+#   gpcomp::gpcomp   - training: kernels' derivatives, marginal likelihood, optimisers
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GPCOMP_BUILD_TESTS "Build the test suite" ON)
+option(GPCOMP_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(GPCOMP_BUILD_TOOLS "Build the command-line tools" ON)
+option(GPCOMP_NATIVE_ARCH "Compile for this machine's CPU (-march=native)" ON)
+option(GPCOMP_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(Ceres 2.1 REQUIRED)
+find_package(NLopt 2.7 REQUIRED)
+find_package(Threads REQUIRED)
+set(BLA_VENDOR OpenBLAS)
+find_package(BLAS REQUIRED)
+find_package(LAPACK REQUIRED)
+find_library(GPCOMP_LAPACKE_LIBRARY NAMES lapacke REQUIRED)
+find_path(GPCOMP_LAPACKE_INCLUDE_DIR NAMES lapacke.h REQUIRED)
+
+set(GPCOMP_WARNINGS -Wall -Wextra -Wpedantic)
+set(GPCOMP_ARCH_FLAGS "")
+if(GPCOMP_NATIVE_ARCH)
+  set(GPCOMP_ARCH_FLAGS -march=native)
+endif()
+if(GPCOMP_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---------------------------------------------------------------- runtime library
+add_library(gpcomp_runtime
+  src/runtime/error.cpp
+  src/runtime/kernel.cpp
+  src/runtime/kernel_spec.cpp
+  src/runtime/model.cpp
+  src/runtime/predictor.cpp
+)
+add_library(gpcomp::runtime ALIAS gpcomp_runtime)
+set_target_properties(gpcomp_runtime PROPERTIES EXPORT_NAME runtime OUTPUT_NAME gpcomp_runtime)
+target_include_directories(gpcomp_runtime PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(gpcomp_runtime PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_compile_options(gpcomp_runtime PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_ARCH_FLAGS})
+target_compile_features(gpcomp_runtime PUBLIC cxx_std_20)
+
+# ---------------------------------------------------------------- training library
+add_library(gpcomp
+  src/csv.cpp
+  src/dataset.cpp
+  src/linalg.cpp
+  src/kernel_gradient.cpp
+  src/standardization.cpp
+  src/exact_gp.cpp
+)
+add_library(gpcomp::gpcomp ALIAS gpcomp)
+set_target_properties(gpcomp PROPERTIES EXPORT_NAME gpcomp)
+target_include_directories(gpcomp PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(gpcomp PRIVATE ${GPCOMP_LAPACKE_INCLUDE_DIR})
+target_link_libraries(gpcomp
+  PUBLIC gpcomp_runtime Ceres::ceres NLopt::nlopt Threads::Threads
+  PRIVATE ${GPCOMP_LAPACKE_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
+target_compile_options(gpcomp PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_ARCH_FLAGS})
+
+# ---------------------------------------------------------------- tools, tests, benchmarks
+if(GPCOMP_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
+if(GPCOMP_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GPCOMP_BUILD_BENCHMARKS)
+  add_subdirectory(tools/bench)
+endif()
+
+# ---------------------------------------------------------------- install + package config
+# Two export sets, so that a controller can find_package(gpcomp COMPONENTS runtime) on a machine
+# without Ceres or NLopt.
+install(TARGETS gpcomp_runtime EXPORT gpcompRuntimeTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS gpcomp EXPORT gpcompTrainingTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/gpcomp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT gpcompRuntimeTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
+install(EXPORT gpcompTrainingTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
+configure_package_config_file(cmake/gpcompConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/gpcompConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/gpcompConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gpcompConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/gpcompConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)

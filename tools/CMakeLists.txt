@@ -1,0 +1,1 @@
+# Command-line tools. Each tool lives in tools/<name>/.

@@ -1,0 +1,10 @@
+find_package(benchmark REQUIRED)
+# One Google Benchmark program per bench_*.cpp file.
+file(GLOB GPCOMP_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(source ${GPCOMP_BENCH_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE gpcomp benchmark::benchmark)
+  target_include_directories(${name} PRIVATE ${GPCOMP_LAPACKE_INCLUDE_DIR})
+  target_compile_options(${name} PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_ARCH_FLAGS})
+endforeach()
