@@ -37,8 +37,15 @@ find_path(GPCOMP_LAPACKE_INCLUDE_DIR NAMES lapacke.h REQUIRED)
 set(GPCOMP_WARNINGS -Wall -Wextra -Wpedantic)
 set(GPCOMP_ARCH_FLAGS "")
 if(GPCOMP_NATIVE_ARCH)
-  set(GPCOMP_ARCH_FLAGS -march=native)
+  # AVX-512 stays off: GCC 12 reports false -Wmaybe-uninitialized / -Warray-bounds inside its
+  # AVX-512 intrinsics when Eigen's vector code is inlined (GCC bug 105593). AVX2 + FMA remain.
+  set(GPCOMP_ARCH_FLAGS -march=native -mno-avx512f)
 endif()
+# Every translation unit that shares Eigen objects must agree on their alignment, or memory
+# allocated with one setting is freed with another. Pin it in the runtime's public interface so
+# that tests and consumers (whatever their -march) match the libraries.
+set(GPCOMP_EIGEN_ABI EIGEN_MAX_ALIGN_BYTES=32)
+add_compile_options(${GPCOMP_ARCH_FLAGS})
 if(GPCOMP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -58,15 +65,16 @@ target_include_directories(gpcomp_runtime PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(gpcomp_runtime PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
-target_compile_options(gpcomp_runtime PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_ARCH_FLAGS})
+target_compile_options(gpcomp_runtime PRIVATE ${GPCOMP_WARNINGS})
+target_compile_definitions(gpcomp_runtime PUBLIC ${GPCOMP_EIGEN_ABI})
 target_compile_features(gpcomp_runtime PUBLIC cxx_std_20)
 
 # ---------------------------------------------------------------- training library
 add_library(gpcomp
   src/csv.cpp
   src/dataset.cpp
-  src/linalg.cpp
-  src/kernel_gradient.cpp
+  src/cholesky.cpp
+  src/kernel_matrix.cpp
   src/standardization.cpp
   src/exact_gp.cpp
 )
@@ -79,7 +87,23 @@ target_include_directories(gpcomp PRIVATE ${GPCOMP_LAPACKE_INCLUDE_DIR})
 target_link_libraries(gpcomp
   PUBLIC gpcomp_runtime Ceres::ceres NLopt::nlopt Threads::Threads
   PRIVATE ${GPCOMP_LAPACKE_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
-target_compile_options(gpcomp PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_ARCH_FLAGS})
+target_compile_options(gpcomp PRIVATE ${GPCOMP_WARNINGS})
+
+# ---------------------------------------------------------------- simulation library
+# Plants, nominal models and trajectories used by gp-sim and the closed-loop tests. Eigen only;
+# it knows nothing of the GP code.
+add_library(gpcomp_sim
+  src/sim/dataset_generation.cpp
+  src/sim/pendulum.cpp
+  src/sim/planar2.cpp
+  src/sim/trajectory.cpp
+)
+add_library(gpcomp::sim ALIAS gpcomp_sim)
+target_include_directories(gpcomp_sim PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(gpcomp_sim PUBLIC Eigen3::Eigen)
+target_compile_definitions(gpcomp_sim PUBLIC ${GPCOMP_EIGEN_ABI})
+target_compile_options(gpcomp_sim PRIVATE ${GPCOMP_WARNINGS})
 
 # ---------------------------------------------------------------- tools, tests, benchmarks
 if(GPCOMP_BUILD_TOOLS)

@@ -1,1 +1,194 @@
-// placeholder
+#include "gpcomp/runtime/predictor.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "gpcomp/runtime/kernel_profiles.hpp"
+
+namespace gpcomp {
+
+const char* predict_status_message(PredictStatus status) noexcept {
+  switch (status) {
+    case PredictStatus::ok: return "ok";
+    case PredictStatus::wrong_input_dimension: return "input has the wrong dimension";
+    case PredictStatus::wrong_output_dimension: return "output buffer has the wrong size";
+    case PredictStatus::non_finite_input: return "input contains NaN or Inf";
+    case PredictStatus::no_variance: return "model was exported without variances";
+  }
+  return "unknown status";
+}
+
+Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
+    : model_(std::move(model)), variance_kind_(kind) {
+  validate_model(*model_);
+  const Eigen::Index n = model_->training_rows();
+  const Eigen::Index d = model_->input_dim();
+  std::size_t max_nodes = 1;
+  for (const OutputModel& o : model_->outputs) {
+    PreparedOutput prepared;
+    const Eigen::VectorXd& theta = o.log_parameters;
+    for (const KernelTerm& t : o.kernel.terms()) {
+      PreparedTerm p;
+      p.family = t.family;
+      p.signal_variance = std::exp(theta[t.first_parameter]);
+      if (t.family == KernelFamily::rational_quadratic || t.family == KernelFamily::linear) {
+        p.extra = std::exp(theta[t.extra_parameter()]);
+      }
+      p.inverse_length_scales = Eigen::VectorXd::Ones(d);
+      if (t.stationary()) {
+        for (Eigen::Index k = 0; k < d; ++k) {
+          p.inverse_length_scales[k] = std::exp(-theta[t.first_length_scale() + (t.ard ? k : 0)]);
+        }
+        p.scaled_inputs = model_->training_inputs * p.inverse_length_scales.asDiagonal();
+      } else {
+        p.scaled_inputs = model_->training_inputs;
+      }
+      prepared.terms.push_back(std::move(p));
+    }
+    prepared.used_nodes.assign(o.kernel.nodes().size(), false);
+    std::vector<int> stack{o.kernel.root()};
+    while (!stack.empty()) {
+      const int node = stack.back();
+      stack.pop_back();
+      prepared.used_nodes[node] = true;
+      for (int c : o.kernel.nodes()[node].children) stack.push_back(c);
+    }
+    max_nodes = std::max(max_nodes, o.kernel.nodes().size());
+    prepared_.push_back(std::move(prepared));
+  }
+  z_.resize(d);
+  scaled_z_.resize(d);
+  row_input_.resize(d);
+  r2_.resize(n);
+  node_buffers_.resize(n, static_cast<Eigen::Index>(max_nodes));
+  solve_.resize(n);
+  row_mean_.resize(model_->output_dim());
+  row_variance_.resize(model_->output_dim());
+}
+
+void Predictor::cross_covariance(std::size_t output) noexcept {
+  const OutputModel& o = model_->outputs[output];
+  const PreparedOutput& prepared = prepared_[output];
+  const auto& nodes = o.kernel.nodes();
+  const Eigen::Index d = model_->input_dim();
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    if (!prepared.used_nodes[i]) continue;
+    auto out = node_buffers_.col(static_cast<Eigen::Index>(i));
+    const KernelNode& node = nodes[i];
+    if (node.kind == KernelNode::Kind::term) {
+      const PreparedTerm& t = prepared.terms[node.term];
+      if (t.family == KernelFamily::linear) {
+        out.noalias() = t.scaled_inputs * z_;
+        out.array() = t.signal_variance * (out.array() + t.extra);
+        continue;
+      }
+      // Vectorised over the training rows: each input column of Z is contiguous.
+      scaled_z_ = z_.cwiseProduct(t.inverse_length_scales);
+      r2_.array() = (t.scaled_inputs.col(0).array() - scaled_z_[0]).square();
+      for (Eigen::Index k = 1; k < d; ++k) {
+        r2_.array() += (t.scaled_inputs.col(k).array() - scaled_z_[k]).square();
+      }
+      const profiles::ConstArray r(r2_.data(), r2_.size());
+      switch (t.family) {
+        case KernelFamily::squared_exponential:
+          out.array() = t.signal_variance * profiles::SquaredExponential::f(r);
+          break;
+        case KernelFamily::matern32: out.array() = t.signal_variance * profiles::Matern32::f(r); break;
+        case KernelFamily::matern52: out.array() = t.signal_variance * profiles::Matern52::f(r); break;
+        case KernelFamily::rational_quadratic:
+          out.array() = t.signal_variance * profiles::RationalQuadratic::f(r, t.extra);
+          break;
+        case KernelFamily::linear: break;
+      }
+      continue;
+    }
+    out = node_buffers_.col(node.children[0]);
+    for (std::size_t c = 1; c < node.children.size(); ++c) {
+      if (node.kind == KernelNode::Kind::sum) {
+        out += node_buffers_.col(node.children[c]);
+      } else {
+        out.array() *= node_buffers_.col(node.children[c]).array();
+      }
+    }
+  }
+}
+
+double Predictor::prior_variance(std::size_t output) const noexcept {
+  const OutputModel& o = model_->outputs[output];
+  return o.kernel.evaluate(o.log_parameters.data(), z_.data(), z_.data());
+}
+
+PredictStatus Predictor::check(const double* x) const noexcept {
+  for (Eigen::Index k = 0; k < model_->input_dim(); ++k) {
+    if (!std::isfinite(x[k])) return PredictStatus::non_finite_input;
+  }
+  return PredictStatus::ok;
+}
+
+void Predictor::predict_unchecked(const double* x, double* mean, double* variance) noexcept {
+  const Standardization& s = model_->input_standardization;
+  z_ = (Eigen::Map<const Eigen::VectorXd>(x, model_->input_dim()) - s.mean).cwiseQuotient(s.scale);
+  for (std::size_t o = 0; o < prepared_.size(); ++o) {
+    const OutputModel& out = model_->outputs[o];
+    cross_covariance(o);
+    const auto k = node_buffers_.col(out.kernel.root());
+    mean[o] = out.target_mean + out.target_scale * k.dot(out.alpha);
+    if (variance != nullptr) {
+      solve_ = k;
+      out.cholesky.triangularView<Eigen::Lower>().solveInPlace(solve_);
+      double v = std::max(0.0, prior_variance(o) - solve_.squaredNorm());
+      if (variance_kind_ == VarianceKind::observation) v += out.noise_variance();
+      variance[o] = out.target_scale * out.target_scale * v;
+    }
+  }
+}
+
+PredictStatus Predictor::predict(const double* x, double* mean, double* variance) noexcept {
+  if (x == nullptr || mean == nullptr) return PredictStatus::wrong_input_dimension;
+  if (variance != nullptr && !model_->has_variance()) return PredictStatus::no_variance;
+  const PredictStatus status = check(x);
+  if (status != PredictStatus::ok) return status;
+  // Compute into scratch first so that the caller's buffers are written only on success.
+  predict_unchecked(x, row_mean_.data(), variance ? row_variance_.data() : nullptr);
+  std::copy(row_mean_.data(), row_mean_.data() + row_mean_.size(), mean);
+  if (variance) std::copy(row_variance_.data(), row_variance_.data() + row_variance_.size(), variance);
+  return PredictStatus::ok;
+}
+
+PredictStatus Predictor::predict(std::span<const double> x, std::span<double> mean,
+                                 std::span<double> variance) noexcept {
+  if (x.size() != input_dim()) return PredictStatus::wrong_input_dimension;
+  if (mean.size() != output_dim()) return PredictStatus::wrong_output_dimension;
+  if (!variance.empty() && variance.size() != output_dim()) return PredictStatus::wrong_output_dimension;
+  return predict(x.data(), mean.data(), variance.empty() ? nullptr : variance.data());
+}
+
+PredictStatus Predictor::predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs,
+                                       Eigen::Ref<Eigen::MatrixXd> means) noexcept {
+  Eigen::Ref<Eigen::MatrixXd> none(means.leftCols(0));
+  return predict_batch(inputs, means, none);
+}
+
+PredictStatus Predictor::predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs,
+                                       Eigen::Ref<Eigen::MatrixXd> means,
+                                       Eigen::Ref<Eigen::MatrixXd> variances) noexcept {
+  const Eigen::Index d = model_->input_dim();
+  const Eigen::Index m = model_->output_dim();
+  const bool want_variance = variances.size() != 0;
+  if (inputs.cols() != d) return PredictStatus::wrong_input_dimension;
+  if (means.rows() != inputs.rows() || means.cols() != m) return PredictStatus::wrong_output_dimension;
+  if (want_variance && (variances.rows() != inputs.rows() || variances.cols() != m)) {
+    return PredictStatus::wrong_output_dimension;
+  }
+  if (want_variance && !model_->has_variance()) return PredictStatus::no_variance;
+  if (!inputs.allFinite()) return PredictStatus::non_finite_input;
+  for (Eigen::Index i = 0; i < inputs.rows(); ++i) {
+    row_input_ = inputs.row(i).transpose();  // contiguous whatever the caller's storage order
+    predict_unchecked(row_input_.data(), row_mean_.data(), want_variance ? row_variance_.data() : nullptr);
+    means.row(i) = row_mean_.transpose();
+    if (want_variance) variances.row(i) = row_variance_.transpose();
+  }
+  return PredictStatus::ok;
+}
+
+}  // namespace gpcomp

@@ -1,0 +1,39 @@
+// Cholesky factorisation with a jitter that grows only when it must (LAPACK from OpenBLAS).
+//
+// factorize_with_jitter computes the lower factor L of  A + (shift + jitter) I = L L^T  from the
+// lower triangle of A. The jitter starts at zero; only if LAPACK reports that the matrix is not
+// positive definite does it become first_relative * mean(diag A) and grow tenfold per attempt, up
+// to max_relative * mean(diag A). The jitter used is returned so callers can report it.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace gpcomp {
+
+struct JitterPolicy {
+  double first_relative = 1e-10;
+  double max_relative = 1e-4;
+};
+
+struct CholeskyReport {
+  bool ok = false;
+  double jitter = 0.0;  // added to the diagonal on top of `shift`
+  int attempts = 0;
+};
+
+// a_lower: symmetric matrix, lower triangle read. factor: output, lower triangle holds L
+// (strict upper left as it was). Never throws; report.ok says whether it succeeded.
+CholeskyReport factorize_with_jitter(const Eigen::MatrixXd& a_lower, double shift,
+                                     Eigen::MatrixXd& factor, const JitterPolicy& policy = {});
+
+// In place: from the lower Cholesky factor L, the lower triangle of (L L^T)^-1 (LAPACK dpotri).
+bool invert_from_cholesky(Eigen::MatrixXd& factor);
+
+// In place: b <- (L L^T)^-1 b (LAPACK dpotrs), for one or more right-hand sides.
+void solve_with_cholesky(const Eigen::MatrixXd& factor, Eigen::Ref<Eigen::MatrixXd> b);
+
+// Lower Cholesky factor of the lower triangle of a, in place (LAPACK dpotrf). Returns false if a
+// is not positive definite. The bare factorisation, used by the benchmarks as the yardstick.
+bool cholesky_in_place(Eigen::MatrixXd& a);
+
+}  // namespace gpcomp

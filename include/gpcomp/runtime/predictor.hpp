@@ -1,0 +1,90 @@
+// Real-time prediction from a frozen Model.
+//
+// A Predictor shares an immutable Model and owns every scratch buffer prediction needs, allocated
+// in its constructor. predict() then computes, for all outputs at once,
+//   mean_o = target_mean_o + target_scale_o * k_o(z, Z)^T alpha_o                    O(N d)
+//   var_o  = target_scale_o^2 * max(0, k_o(z, z) - |L_o^-1 k_o(z, Z)|^2) [+ noise]   O(N^2)
+// with no heap allocation, no locks and no exceptions; its time depends only on the model size.
+// Bad input (wrong dimension, non-finite values) returns a status and leaves the outputs
+// untouched. One Predictor per thread; any number of Predictors may share one Model.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gpcomp/runtime/model.hpp"
+
+namespace gpcomp {
+
+enum class PredictStatus : int {
+  ok = 0,
+  wrong_input_dimension = 1,
+  wrong_output_dimension = 2,
+  non_finite_input = 3,
+  no_variance = 4,  // variance asked of a model exported without Cholesky factors
+};
+
+const char* predict_status_message(PredictStatus status) noexcept;
+
+// Which variance predict() returns: of the latent function f, or of a new noisy observation
+// y = f + noise (the one to score against measured data).
+enum class VarianceKind { latent, observation };
+
+class Predictor {
+ public:
+  explicit Predictor(std::shared_ptr<const Model> model, VarianceKind kind = VarianceKind::latent);
+
+  const Model& model() const { return *model_; }
+  std::size_t input_dim() const { return static_cast<std::size_t>(model_->input_dim()); }
+  std::size_t output_dim() const { return static_cast<std::size_t>(model_->output_dim()); }
+
+  // x: input_dim() values; mean: output_dim() values; variance: output_dim() values or nullptr.
+  PredictStatus predict(const double* x, double* mean, double* variance = nullptr) noexcept;
+  // Checked form: sizes must match the model exactly (variance may be empty).
+  PredictStatus predict(std::span<const double> x, std::span<double> mean,
+                        std::span<double> variance = {}) noexcept;
+  // Rows of inputs (M x d) -> rows of means (M x m) and, when given, variances (M x m). Every row
+  // is checked before any output is written.
+  PredictStatus predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs,
+                              Eigen::Ref<Eigen::MatrixXd> means) noexcept;
+  PredictStatus predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs,
+                              Eigen::Ref<Eigen::MatrixXd> means,
+                              Eigen::Ref<Eigen::MatrixXd> variances) noexcept;
+
+ private:
+  struct PreparedTerm {
+    KernelFamily family = KernelFamily::squared_exponential;
+    double signal_variance = 1.0;
+    double extra = 0.0;                     // rq alpha or linear offset
+    Eigen::VectorXd inverse_length_scales;  // d entries
+    Eigen::MatrixXd scaled_inputs;          // Z with column k times inverse_length_scales[k]
+  };
+  struct PreparedOutput {
+    std::vector<PreparedTerm> terms;
+    std::vector<bool> used_nodes;
+  };
+
+  void cross_covariance(std::size_t output) noexcept;  // z_ -> node buffers, root = k(z, Z)
+  double prior_variance(std::size_t output) const noexcept;
+  PredictStatus check(const double* x) const noexcept;
+  void predict_unchecked(const double* x, double* mean, double* variance) noexcept;
+
+  std::shared_ptr<const Model> model_;
+  VarianceKind variance_kind_;
+  std::vector<PreparedOutput> prepared_;
+  // Scratch, sized in the constructor.
+  Eigen::VectorXd z_;
+  Eigen::VectorXd scaled_z_;
+  Eigen::VectorXd r2_;
+  Eigen::MatrixXd node_buffers_;  // N x (largest node count)
+  Eigen::VectorXd solve_;
+  Eigen::VectorXd row_input_;
+  Eigen::VectorXd row_mean_;
+  Eigen::VectorXd row_variance_;
+};
+
+}  // namespace gpcomp

@@ -1,0 +1,59 @@
+// A small deterministic parallel loop for the trainer's O(N^2) passes.
+//
+// Work is cut into a fixed number of chunks that does not depend on the thread count, and each
+// chunk writes its own partial result, so sums reduced in chunk order are bit-identical whatever
+// the number of threads.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <thread>
+#include <vector>
+
+namespace gpcomp::detail {
+
+inline int resolve_threads(int requested) {
+  if (requested > 0) return requested;
+  const unsigned hw = std::thread::hardware_concurrency();
+  return hw == 0 ? 1 : static_cast<int>(hw);
+}
+
+// Calls body(chunk) for chunk = 0 .. chunks-1 on up to `threads` threads.
+template <class Body>
+void parallel_chunks(int chunks, int threads, Body&& body) {
+  threads = std::min(resolve_threads(threads), chunks);
+  if (threads <= 1) {
+    for (int c = 0; c < chunks; ++c) body(c);
+    return;
+  }
+  std::atomic<int> next{0};
+  auto worker = [&] {
+    for (int c = next.fetch_add(1); c < chunks; c = next.fetch_add(1)) body(c);
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(threads - 1);
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+}
+
+// Splits the columns 0..n-1 of a lower-triangular pass (column j costs n - j) into `chunks`
+// ranges of about equal work. Returns chunks + 1 boundaries.
+inline std::vector<long> triangular_column_ranges(long n, int chunks) {
+  std::vector<long> bounds(chunks + 1, n);
+  bounds[0] = 0;
+  const double total = 0.5 * static_cast<double>(n) * static_cast<double>(n + 1);
+  long j = 0;
+  double done = 0.0;
+  for (int c = 1; c < chunks; ++c) {
+    const double target = total * c / chunks;
+    while (j < n && done + static_cast<double>(n - j) <= target) {
+      done += static_cast<double>(n - j);
+      ++j;
+    }
+    bounds[c] = j;
+  }
+  return bounds;
+}
+
+}  // namespace gpcomp::detail

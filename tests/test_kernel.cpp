@@ -1,0 +1,193 @@
+// Kernels: spec parsing, values against the pairwise reference, positive semi-definiteness, and
+// analytic derivatives of kernel matrices against central finite differences.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <random>
+
+#include "gpcomp/kernel_matrix.hpp"
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/kernel.hpp"
+
+namespace gpcomp {
+namespace {
+
+const char* const kSpecs[] = {"se",     "se_ard",   "matern32", "matern32_ard", "matern52",
+                              "matern52_ard", "rq", "rq_ard", "linear", "se_ard + linear",
+                              "se_ard * linear", "matern52_ard * (rq + linear) + se",
+                              "(se + matern32) * (linear + rq_ard)"};
+
+Eigen::MatrixXd random_inputs(int n, int d, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd z(n, d);
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < d; ++k) z(i, k) = normal(rng);
+  return z;
+}
+
+Eigen::VectorXd random_log_parameters(const Kernel& kernel, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-0.8, 0.8);
+  Eigen::VectorXd theta(kernel.parameter_count());
+  for (int p = 0; p < theta.size(); ++p) theta[p] = u(rng);
+  return theta;
+}
+
+Eigen::MatrixXd full_kernel_matrix(const Kernel& kernel, const Eigen::VectorXd& theta,
+                                   const Eigen::MatrixXd& z) {
+  KernelMatrixWorkspace ws;
+  compute_kernel_matrix(kernel, theta, z, ws);
+  Eigen::MatrixXd k = kernel_matrix(kernel, ws);
+  return k.selfadjointView<Eigen::Lower>();
+}
+
+TEST(KernelSpec, ParsesNamesAndCounts) {
+  const Kernel k = Kernel::parse("  se_ard+linear ", 3);
+  EXPECT_EQ(k.spec(), "se_ard + linear");
+  EXPECT_EQ(k.parameter_count(), 1 + 3 + 2);
+  const std::vector<std::string> expected{"se_ard.signal_variance", "se_ard.length_scale[0]",
+                                          "se_ard.length_scale[1]", "se_ard.length_scale[2]",
+                                          "linear.signal_variance", "linear.offset"};
+  EXPECT_EQ(k.parameter_names(), expected);
+  const Kernel single = Kernel::parse("rq", 4);
+  EXPECT_EQ(single.parameter_names(),
+            (std::vector<std::string>{"signal_variance", "length_scale", "alpha"}));
+  EXPECT_EQ(gp_parameter_names(single).back(), "noise_variance");
+  EXPECT_EQ(gp_default_bounds(single).size(), 4u);
+}
+
+TEST(KernelSpec, CanonicalFormKeepsPrecedence) {
+  EXPECT_EQ(Kernel::parse("(se+rq)*linear", 2).spec(), "(se + rq) * linear");
+  EXPECT_EQ(Kernel::parse("se+(rq*linear)", 2).spec(), "se + rq * linear");
+  EXPECT_EQ(Kernel::parse("((se))", 2).spec(), "se");
+  // Round trip: the canonical spec parses to itself.
+  for (const char* spec : kSpecs) {
+    const Kernel k = Kernel::parse(spec, 3);
+    EXPECT_EQ(Kernel::parse(k.spec(), 3).spec(), k.spec());
+  }
+}
+
+TEST(KernelSpec, DuplicateTermsGetNumberedPrefixes) {
+  const Kernel k = Kernel::parse("se + se", 1);
+  EXPECT_EQ(k.parameter_names()[0], "se#1.signal_variance");
+  EXPECT_EQ(k.parameter_names()[2], "se#2.signal_variance");
+}
+
+void expect_spec_error(const std::string& spec, const std::string& fragment) {
+  try {
+    Kernel::parse(spec, 2);
+    FAIL() << "no error for '" << spec << "'";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::bad_kernel_spec);
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos)
+        << "message '" << e.what() << "' lacks '" << fragment << "'";
+  }
+}
+
+TEST(KernelSpec, BadSpecsNameTheOffendingToken) {
+  expect_spec_error("se_ard + foo", "unknown kernel 'foo' at position 10");
+  expect_spec_error("se_ard +", "'end of spec'");
+  expect_spec_error("se_ard linear", "unexpected 'linear'");
+  expect_spec_error("(se + rq", "unbalanced '('");
+  expect_spec_error("se)", "unexpected ')'");
+  expect_spec_error("", "empty kernel spec");
+  expect_spec_error("se - rq", "unexpected '-'");
+}
+
+TEST(Kernel, MatrixMatchesPairwiseReference) {
+  const Eigen::MatrixXd z = random_inputs(9, 3, 1);
+  for (const char* spec : kSpecs) {
+    const Kernel kernel = Kernel::parse(spec, 3);
+    const Eigen::VectorXd theta = random_log_parameters(kernel, 2);
+    const Eigen::MatrixXd k = full_kernel_matrix(kernel, theta, z);
+    for (int i = 0; i < z.rows(); ++i) {
+      for (int j = 0; j < z.rows(); ++j) {
+        const Eigen::VectorXd a = z.row(i).transpose(), b = z.row(j).transpose();
+        EXPECT_NEAR(k(i, j), kernel.evaluate(theta.data(), a.data(), b.data()), 1e-12 * (1 + std::abs(k(i, j))))
+            << spec << " at " << i << "," << j;
+      }
+    }
+  }
+}
+
+TEST(Kernel, StationaryFormulasAtKnownDistances) {
+  // One input, unit length scale and signal variance: k depends on r = |x - x'| alone.
+  const double x = 0.0, y = 1.3, r = 1.3;
+  const Eigen::VectorXd theta0 = Eigen::VectorXd::Zero(2);
+  EXPECT_NEAR(Kernel::parse("se", 1).evaluate(theta0.data(), &x, &y), std::exp(-0.5 * r * r), 1e-15);
+  const double a3 = std::sqrt(3.0) * r, a5 = std::sqrt(5.0) * r;
+  EXPECT_NEAR(Kernel::parse("matern32", 1).evaluate(theta0.data(), &x, &y), (1 + a3) * std::exp(-a3), 1e-15);
+  EXPECT_NEAR(Kernel::parse("matern52", 1).evaluate(theta0.data(), &x, &y),
+              (1 + a5 + a5 * a5 / 3) * std::exp(-a5), 1e-15);
+  const Eigen::Vector3d rq_theta(0.0, 0.0, std::log(2.0));
+  EXPECT_NEAR(Kernel::parse("rq", 1).evaluate(rq_theta.data(), &x, &y), std::pow(1 + r * r / 4.0, -2.0), 1e-15);
+  const Eigen::Vector2d lin_theta(std::log(2.0), std::log(0.5));
+  EXPECT_NEAR(Kernel::parse("linear", 1).evaluate(lin_theta.data(), &x, &y), 2.0 * (x * y + 0.5), 1e-15);
+}
+
+TEST(Kernel, MatricesArePositiveSemiDefinite) {
+  const Eigen::MatrixXd z = random_inputs(30, 3, 3);
+  for (const char* spec : kSpecs) {
+    const Kernel kernel = Kernel::parse(spec, 3);
+    const Eigen::MatrixXd k = full_kernel_matrix(kernel, random_log_parameters(kernel, 4), z);
+    const Eigen::VectorXd eig = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(k).eigenvalues();
+    EXPECT_GE(eig.minCoeff(), -1e-10 * eig.maxCoeff()) << spec;
+  }
+}
+
+// sum_ij W_ij K_ij(theta) with K taken from the full (symmetric) matrix.
+double contraction(const Kernel& kernel, const Eigen::VectorXd& theta, const Eigen::MatrixXd& z,
+                   const Eigen::MatrixXd& w) {
+  return (full_kernel_matrix(kernel, theta, z).array() * w.array()).sum();
+}
+
+TEST(Kernel, DerivativesMatchCentralFiniteDifferences) {
+  const Eigen::MatrixXd z = random_inputs(11, 3, 5);
+  Eigen::MatrixXd w = random_inputs(11, 11, 6);
+  w = (w + w.transpose()).eval();
+  for (const char* spec : kSpecs) {
+    const Kernel kernel = Kernel::parse(spec, 3);
+    for (unsigned trial = 0; trial < 3; ++trial) {
+      const Eigen::VectorXd theta = random_log_parameters(kernel, 10 + trial);
+      KernelMatrixWorkspace ws;
+      compute_kernel_matrix(kernel, theta, z, ws);
+      const Eigen::MatrixXd w_lower = w.triangularView<Eigen::Lower>();
+      const Eigen::VectorXd g = kernel_gradient_contraction(kernel, theta, z, w_lower, ws);
+      for (int p = 0; p < theta.size(); ++p) {
+        const double h = 1e-5;
+        Eigen::VectorXd plus = theta, minus = theta;
+        plus[p] += h;
+        minus[p] -= h;
+        const double fd = (contraction(kernel, plus, z, w) - contraction(kernel, minus, z, w)) / (2 * h);
+        const double scale = std::max(1.0, std::abs(g[p]));
+        EXPECT_LT(std::abs(g[p] - fd) / scale, 1e-6)
+            << spec << " parameter " << kernel.parameter_names()[p] << ": analytic " << g[p] << " fd " << fd;
+      }
+    }
+  }
+}
+
+TEST(Kernel, ContractionIsIdenticalForAnyThreadCount) {
+  const Eigen::MatrixXd z = random_inputs(200, 4, 7);
+  Eigen::MatrixXd w = random_inputs(200, 200, 8);
+  w = (w + w.transpose()).eval();
+  const Eigen::MatrixXd w_lower = w.triangularView<Eigen::Lower>();
+  const Kernel kernel = Kernel::parse("matern52_ard * linear + rq", 4);
+  const Eigen::VectorXd theta = random_log_parameters(kernel, 9);
+  Eigen::VectorXd first;
+  for (int threads : {1, 2, 3, 8}) {
+    KernelMatrixWorkspace ws;
+    ws.threads = threads;
+    compute_kernel_matrix(kernel, theta, z, ws);
+    const Eigen::VectorXd g = kernel_gradient_contraction(kernel, theta, z, w_lower, ws);
+    if (first.size() == 0) {
+      first = g;
+    } else {
+      for (int p = 0; p < g.size(); ++p) EXPECT_EQ(g[p], first[p]) << "threads " << threads;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace gpcomp

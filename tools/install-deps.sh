@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs the Debian packages gpcomp needs that are not installed yet. Safe to re-run: when
+# everything is present it does nothing and needs no network. Uses sudo when not root.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config
+  libeigen3-dev libceres-dev libnlopt-cxx-dev nlohmann-json3-dev libcli11-dev
+  libopenblas-dev liblapacke-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  python3 python3-numpy python3-sklearn
+)
+# Extra groups: "report" adds a headless browser used to check the HTML reports.
+for group in "$@"; do
+  case "$group" in
+    report) packages+=(chromium) ;;
+    *) echo "install-deps.sh: unknown group '$group' (known: report)" >&2; exit 2 ;;
+  esac
+done
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps.sh: all ${#packages[@]} packages present"
+  exit 0
+fi
+echo "install-deps.sh: installing ${missing[*]}"
+sudo_cmd=()
+if [ "$(id -u)" -ne 0 ]; then sudo_cmd=(sudo); fi
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
