@@ -1,0 +1,314 @@
+// Tests of read_csv_header / read_csv_columns: the accepted format, exact values, and every
+// error case with its code and the parts of the message a user needs (line, column, text).
+#include "gpcomp/csv.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "gpcomp/runtime/error.hpp"
+
+namespace gpcomp {
+namespace {
+
+namespace fs = std::filesystem;
+
+::testing::AssertionResult contains(const std::string& text, const std::string& part) {
+  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "\"" << text << "\" does not contain \"" << part << "\"";
+}
+
+// Runs `action`, expects a gpcomp::Error with `code`, and returns its message ("" otherwise).
+std::string error_message(const std::function<void()>& action, ErrorCode code) {
+  try {
+    action();
+  } catch (const Error& error) {
+    EXPECT_EQ(error.code(), code) << error_code_name(error.code()) << ": " << error.what();
+    return error.what();
+  }
+  ADD_FAILURE() << "no gpcomp::Error thrown, expected " << error_code_name(code);
+  return "";
+}
+
+// Each test gets its own directory, so that tests can run in parallel.
+class CsvTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    directory_ = fs::temp_directory_path() /
+                 ("gpcomp_test_csv_" + std::string(info->name()) + "_" +
+                  std::to_string(std::random_device{}()));
+    fs::create_directories(directory_);
+  }
+  void TearDown() override { fs::remove_all(directory_); }
+
+  // Writes the bytes as they are (binary: \r\n stays \r\n) and returns the path.
+  std::string write(const std::string& contents, const std::string& name = "data.csv") {
+    const fs::path path = directory_ / name;
+    std::ofstream(path, std::ios::binary) << contents;
+    return path.string();
+  }
+
+  fs::path directory_;
+};
+
+TEST_F(CsvTest, ReadsCommentsBlankLinesCrlfQuotedHeaderAndIgnoresTextColumn) {
+  const std::string path = write(
+      "# robot log, recorded 2024\r\n"                     // 1
+      "\r\n"                                               // 2
+      "   # indented comment\r\n"                          // 3
+      "\"t\", \"q\" ,dq,label,tau\r\n"                     // 4: header
+      "0.0, 1.5 ,-2,ok,3\r\n"                              // 5
+      "\r\n"                                               // 6
+      "# a comment among the rows\r\n"                     // 7
+      "1e-3,-0,+2.5,free text; nan abc,4\r\n"              // 8
+      "   \t\r\n"                                          // 9
+      "2,3,4,x,-1.25");                                    // 10: no final line end
+
+  EXPECT_EQ(read_csv_header(path), (std::vector<std::string>{"t", "q", "dq", "label", "tau"}));
+
+  // Requested in another order than the file's, to check that columns follow the request.
+  const CsvColumns csv = read_csv_columns(path, {"tau", "q", "t", "dq"});
+  EXPECT_EQ(csv.path, path);
+  EXPECT_EQ(csv.names, (std::vector<std::string>{"tau", "q", "t", "dq"}));
+  ASSERT_EQ(csv.values.rows(), 3);
+  ASSERT_EQ(csv.values.cols(), 4);
+  const double expected[3][4] = {{3, 1.5, 0.0, -2}, {4, -0.0, 1e-3, 2.5}, {-1.25, 3, 2, 4}};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 4; ++j) EXPECT_EQ(csv.values(i, j), expected[i][j]) << i << "," << j;
+  }
+  EXPECT_TRUE(std::signbit(csv.values(1, 1)));  // "-0" keeps its sign
+  EXPECT_EQ(csv.line_numbers, (std::vector<std::size_t>{5, 8, 10}));
+}
+
+TEST_F(CsvTest, ParsesNumberForms) {
+  const std::string path = write(
+      "v\n"
+      "1e-3\n-0\n+2.5\n .5 \n1E3\n5.\n-7\n1.7976931348623157e308\n4.9e-324\n1e-400\n-1e-400\n"
+      "0.1000000000000000055511151231257827\n");
+  const CsvColumns csv = read_csv_columns(path, {"v"});
+  const std::vector<double> expected = {1e-3, -0.0, 2.5, 0.5, 1000.0, 5.0, -7.0,
+                                        std::numeric_limits<double>::max(),
+                                        std::numeric_limits<double>::denorm_min(), 0.0, -0.0, 0.1};
+  ASSERT_EQ(csv.values.rows(), static_cast<Eigen::Index>(expected.size()));
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(csv.values(static_cast<Eigen::Index>(i), 0), expected[i]) << "row " << i;
+    EXPECT_EQ(std::signbit(csv.values(static_cast<Eigen::Index>(i), 0)), std::signbit(expected[i]))
+        << "row " << i;
+  }
+}
+
+TEST_F(CsvTest, RoundTripsSeventeenDigitsBitExactly) {
+  std::mt19937_64 generator(42);
+  std::uniform_real_distribution<double> uniform(-1e6, 1e6);
+  std::vector<double> numbers(1000);
+  std::string contents = "a\n";
+  for (double& x : numbers) {
+    x = uniform(generator) * std::pow(10.0, static_cast<int>(generator() % 40) - 20);
+    char text[40];
+    std::snprintf(text, sizeof text, "%.17g\n", x);
+    contents += text;
+  }
+  const CsvColumns csv = read_csv_columns(write(contents), {"a"});
+  ASSERT_EQ(csv.values.rows(), 1000);
+  for (int i = 0; i < 1000; ++i) ASSERT_EQ(csv.values(i, 0), numbers[static_cast<std::size_t>(i)]);
+}
+
+TEST_F(CsvTest, SkipsUtf8ByteOrderMark) {
+  const std::string path = write("\xEF\xBB\xBFx,y\n1,2\n");
+  EXPECT_EQ(read_csv_header(path), (std::vector<std::string>{"x", "y"}));
+  EXPECT_EQ(read_csv_columns(path, {"x"}).values(0, 0), 1.0);
+}
+
+TEST_F(CsvTest, HeaderAfterLongPreambleIsFound) {
+  // More than the 64 KiB block read_csv_header starts with.
+  std::string contents;
+  for (int i = 0; i < 5000; ++i) contents += "# preamble line " + std::to_string(i) + "\n";
+  contents += "alpha,beta\n1,2\n";
+  EXPECT_EQ(read_csv_header(write(contents)), (std::vector<std::string>{"alpha", "beta"}));
+}
+
+TEST_F(CsvTest, NoRequestedColumnsStillChecksRows) {
+  const std::string path = write("a,b\n1,2\n3,4\n");
+  EXPECT_EQ(read_csv_columns(path, {}).values.rows(), 2);
+  EXPECT_EQ(read_csv_columns(path, {}).values.cols(), 0);
+  error_message([&] { read_csv_columns(write("a,b\n1,2\n3\n", "ragged.csv"), {}); },
+                ErrorCode::ragged_row);
+}
+
+TEST_F(CsvTest, MissingFile) {
+  const std::string path = (directory_ / "does_not_exist.csv").string();
+  const std::string message = error_message([&] { read_csv_columns(path, {"a"}); },
+                                            ErrorCode::file_not_found);
+  EXPECT_TRUE(message.starts_with(path + ":0: ")) << message;
+  error_message([&] { read_csv_header(path); }, ErrorCode::file_not_found);
+}
+
+TEST_F(CsvTest, DirectoryIsNotAFile) {
+  const std::string message = error_message([&] { read_csv_columns(directory_.string(), {"a"}); },
+                                            ErrorCode::file_not_found);
+  EXPECT_TRUE(contains(message, "directory"));
+}
+
+TEST_F(CsvTest, EmptyFile) {
+  const std::string path = write("");
+  EXPECT_TRUE(contains(error_message([&] { read_csv_columns(path, {"a"}); }, ErrorCode::empty_file),
+                       path + ":0: "));
+  error_message([&] { read_csv_header(path); }, ErrorCode::empty_file);
+}
+
+TEST_F(CsvTest, OnlyCommentsAndBlankLines) {
+  const std::string path = write("# one\n\n  # three\n \n");
+  const std::string message = error_message([&] { read_csv_columns(path, {"a"}); },
+                                            ErrorCode::empty_file);
+  EXPECT_TRUE(contains(message, path + ":4: "));
+  EXPECT_TRUE(contains(message, "no header"));
+}
+
+TEST_F(CsvTest, HeaderWithoutRows) {
+  const std::string path = write("# comment\nx,y\n# trailing comment\n\n");
+  const std::string message = error_message([&] { read_csv_columns(path, {"x"}); },
+                                            ErrorCode::too_few_rows);
+  EXPECT_TRUE(contains(message, "needs at least 1 row, found 0"));
+  EXPECT_TRUE(contains(message, "header on line 2"));
+  // min_rows = 0 allows it.
+  const CsvColumns csv = read_csv_columns(path, {"x", "y"}, 0);
+  EXPECT_EQ(csv.values.rows(), 0);
+  EXPECT_EQ(csv.values.cols(), 2);
+  EXPECT_TRUE(csv.line_numbers.empty());
+}
+
+TEST_F(CsvTest, MinRows) {
+  const std::string path = write("x\n1\n2\n3\n");
+  EXPECT_EQ(read_csv_columns(path, {"x"}, 3).values.rows(), 3);
+  const std::string message = error_message([&] { read_csv_columns(path, {"x"}, 4); },
+                                            ErrorCode::too_few_rows);
+  EXPECT_TRUE(contains(message, "needs at least 4 rows, found 3"));
+  EXPECT_TRUE(message.starts_with(path + ":4: ")) << message;
+}
+
+TEST_F(CsvTest, DuplicateColumnName) {
+  const std::string path = write("t,q,dq,q\n1,2,3,4\n");
+  const std::string message = error_message([&] { read_csv_columns(path, {"t"}); },
+                                            ErrorCode::bad_header);
+  EXPECT_TRUE(message.starts_with(path + ":1: ")) << message;
+  EXPECT_TRUE(contains(message, "'q' (fields 2, 4)"));
+  error_message([&] { read_csv_header(path); }, ErrorCode::bad_header);
+}
+
+TEST_F(CsvTest, QuotedDuplicateIsStillADuplicate) {
+  error_message([&] { read_csv_columns(write("a,\"a\"\n1,2\n"), {"a"}); }, ErrorCode::bad_header);
+}
+
+TEST_F(CsvTest, EmptyColumnName) {
+  const std::string path = write("# c\na, ,b\n1,2,3\n");
+  const std::string message = error_message([&] { read_csv_columns(path, {"a"}); },
+                                            ErrorCode::bad_header);
+  EXPECT_TRUE(message.starts_with(path + ":2: ")) << message;
+  EXPECT_TRUE(contains(message, "field 2 has an empty name"));
+  error_message([&] { read_csv_columns(write("a,\"\"\n1,2\n", "quoted.csv"), {"a"}); },
+                ErrorCode::bad_header);
+  error_message([&] { read_csv_columns(write("a,b,\n1,2,3\n", "trailing.csv"), {"a"}); },
+                ErrorCode::bad_header);
+}
+
+TEST_F(CsvTest, UnbalancedQuoteInHeader) {
+  const std::string message = error_message([&] { read_csv_columns(write("\"a,b\n1,2\n"), {"b"}); },
+                                            ErrorCode::bad_header);
+  EXPECT_TRUE(contains(message, "unbalanced quote"));
+}
+
+TEST_F(CsvTest, MissingColumnListsExistingColumns) {
+  const std::string path = write("t,q,dq\n1,2,3\n");
+  const std::string message = error_message([&] { read_csv_columns(path, {"q", "tau", "ddq"}); },
+                                            ErrorCode::missing_column);
+  EXPECT_TRUE(message.starts_with(path + ":1: ")) << message;
+  EXPECT_TRUE(contains(message, "'tau', 'ddq'"));
+  EXPECT_TRUE(contains(message, "t, q, dq"));
+}
+
+TEST_F(CsvTest, ColumnRequestedTwice) {
+  error_message([&] { read_csv_columns(write("a,b\n1,2\n"), {"a", "b", "a"}); }, ErrorCode::usage);
+}
+
+TEST_F(CsvTest, RaggedRowTooFewFields) {
+  const std::string path = write("a,b,c\n1,2,3\n\n4,5\n");
+  const std::string message = error_message([&] { read_csv_columns(path, {"a"}); },
+                                            ErrorCode::ragged_row);
+  EXPECT_TRUE(message.starts_with(path + ":4: ")) << message;
+  EXPECT_TRUE(contains(message, "expected 3 fields"));
+  EXPECT_TRUE(contains(message, "found 2"));
+}
+
+TEST_F(CsvTest, RaggedRowTooManyFields) {
+  const std::string path = write("a,b,c\n1,2,3\n4,5,6,7,8\n");
+  const std::string message = error_message([&] { read_csv_columns(path, {"b"}); },
+                                            ErrorCode::ragged_row);
+  EXPECT_TRUE(message.starts_with(path + ":3: ")) << message;
+  EXPECT_TRUE(contains(message, "expected 3 fields"));
+  EXPECT_TRUE(contains(message, "found 5"));
+}
+
+TEST_F(CsvTest, RaggedRowReportedBeforeTheCellItShifts) {
+  // The row lacks a field, so "abc" lands in the numeric column b: the cause is the raggedness.
+  error_message([&] { read_csv_columns(write("a,b,c\n1,abc\n"), {"b"}); }, ErrorCode::ragged_row);
+}
+
+TEST_F(CsvTest, NotANumberNamesLineColumnAndText) {
+  const std::string path = write("t,q,dq\n1,2,3\n# c\n4,5,abc\n");
+  const std::string message = error_message([&] { read_csv_columns(path, {"t", "dq"}); },
+                                            ErrorCode::not_a_number);
+  EXPECT_EQ(message, path + ":4: column 'dq' (field 3): expected a number, found \"abc\"");
+}
+
+TEST_F(CsvTest, NotANumberCases) {
+  for (const std::string cell : {"", "  ", "1.5x", "1.5 x", "1,5;", "+-2", "++2", "+", "-", "0x10",
+                                 "1e", "1e+", "\"2\"", "one", "1..2", "--1"}) {
+    const std::string path = write("a,b\n1,2\n" + cell + ",3\n");
+    const std::string message = error_message([&] { read_csv_columns(path, {"a", "b"}); },
+                                              cell == "1,5;" ? ErrorCode::ragged_row
+                                                             : ErrorCode::not_a_number);
+    if (cell == "1,5;") continue;
+    EXPECT_TRUE(message.starts_with(path + ":3: column 'a' (field 1)")) << message;
+    std::string trimmed = cell;
+    while (!trimmed.empty() && trimmed.back() == ' ') trimmed.pop_back();
+    EXPECT_TRUE(contains(message, "found \"" + trimmed + "\"")) << "cell " << cell;
+  }
+}
+
+TEST_F(CsvTest, NonFiniteNamesLineColumnAndText) {
+  for (const std::string cell : {"nan", "NaN", "-nan", "inf", "-inf", "+inf", "Infinity", "1e400",
+                                 "-1e999999999999999999999"}) {
+    const std::string path = write("x,y\n1,2\n3, " + cell + " \n");
+    const std::string message = error_message([&] { read_csv_columns(path, {"x", "y"}); },
+                                              ErrorCode::non_finite);
+    EXPECT_TRUE(message.starts_with(path + ":3: column 'y' (field 2)")) << message;
+    EXPECT_TRUE(contains(message, "\"" + cell + "\""));
+  }
+}
+
+TEST_F(CsvTest, UnrequestedColumnsMayHoldAnything) {
+  const CsvColumns csv = read_csv_columns(write("a,note,b\n1,,2\n3,nan,4\n5,\"x\",6\n"), {"b", "a"});
+  ASSERT_EQ(csv.values.rows(), 3);
+  EXPECT_EQ(csv.values(2, 0), 6.0);
+  EXPECT_EQ(csv.values(2, 1), 5.0);
+}
+
+TEST_F(CsvTest, LongCellTextIsShortenedInMessages) {
+  const std::string cell(500, 'z');
+  const std::string message = error_message([&] { read_csv_columns(write("a\n" + cell + "\n"), {"a"}); },
+                                            ErrorCode::not_a_number);
+  EXPECT_LT(message.size(), 200u);
+  EXPECT_TRUE(contains(message, "...\""));
+}
+
+}  // namespace
+}  // namespace gpcomp
