@@ -1,1 +1,3 @@
 # Command-line tools. Each tool lives in tools/<name>/.
+find_package(CLI11 REQUIRED)
+add_subdirectory(gp-sim)

@@ -1,0 +1,99 @@
+// Residual-dynamics data sets from a computed-torque controller tracking an excitation.
+//
+// At each sample k (t_k = k dt, state q_k, dq_k):
+//
+//   v_k     = ddq_des_k + kd (dq_des_k - dq_k) + kp (q_des_k - q_k)      commanded acceleration
+//   tau_k   = nominal.inverse_dynamics(q_k, dq_k, v_k)                    computed torque
+//   ddq_k   = plant.forward_dynamics(q_k, dq_k, tau_k)                    realised acceleration
+//   dq_k+1  = dq_k + ddq_k dt,   q_k+1 = q_k + dq_k+1 dt                  semi-implicit Euler
+//
+// (the pendulum takes that one step per sample, as in the textbook; planar2 holds tau_k over dt
+// and takes semi-implicit Euler substeps of at most 0.5 ms, see integrate_planar2, because its
+// smooth Coulomb friction is too stiff for one 5 ms step)
+//
+// and the row recorded for sample k depends on the labelling recipe:
+//
+//   consistent  inputs (q_k, dq_k, ddq_k),         label tau_k - nominal.inverse_dynamics(q_k, dq_k, ddq_k)
+//   notes       inputs (q_k+1, dq_k+1, ddq_des_k), label tau_k - nominal.inverse_dynamics(q_k+1, dq_k+1, ddq_k)
+//
+// The consistent label is exactly the torque the nominal model misses at its inputs; the notes
+// recipe (a textbook example's) mixes the states of two times and records the desired instead of
+// the realised acceleration. Optional Gaussian noise (GaussianNoise seeded by `seed`) is added to
+// the labels only.
+//
+//   pendulum  q_des = 0.5 sin(2 t); dq_des, ddq_des by np.gradient (twice); kp = 50, kd = 10;
+//             starts at q_0 = dq_0 = 0; columns t,q,dq,ddq,residual (notes: ddq_des instead of ddq)
+//   planar2   q_des = planar2_excitation(), derivatives analytic; kp = 100, kd = 20 per joint;
+//             starts on the reference, q_0 = q_des(0), dq_0 = dq_des(0);
+//             columns t,q1,q2,dq1,dq2,ddq1,ddq2,residual1,residual2 (notes: ddq_des1,ddq_des2)
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gpcomp/sim/trajectory.hpp"
+
+namespace gpcomp::sim {
+
+enum class SimulatedPlant { pendulum, planar2 };
+enum class LabelRecipe { consistent, notes };
+
+// Names as written on the gp-sim command line ("pendulum", "notes", ...).
+const char* plant_name(SimulatedPlant plant) noexcept;
+const char* recipe_name(LabelRecipe recipe) noexcept;
+
+// Proportional and derivative gains of the computed-torque law (the same for every joint).
+struct PdGains {
+  double kp = 0.0;
+  double kd = 0.0;
+};
+inline constexpr PdGains pendulum_gains{.kp = 50.0, .kd = 10.0};
+inline constexpr PdGains planar2_gains{.kp = 100.0, .kd = 20.0};
+
+// q_des(t) = 0.5 sin(2 t).
+MultiSine pendulum_excitation();
+// The planar2 training excitation, four sines per joint around q = (0.3, 0.6) rad:
+//   q1 = 0.3 + 0.40 sin(0.7 t) + 0.25 sin(1.9 t + 1.1) + 0.15 sin(3.7 t + 2.3) + 0.10 sin(5.3 t + 0.4)
+//   q2 = 0.6 + 0.35 sin(1.1 t + 0.5) + 0.30 sin(2.3 t + 1.7) + 0.15 sin(4.1 t + 0.9) + 0.10 sin(6.1 t + 2.9)
+MultiSineTrajectory planar2_excitation();
+
+struct GenerationOptions {
+  SimulatedPlant plant = SimulatedPlant::pendulum;
+  LabelRecipe recipe = LabelRecipe::consistent;
+  double duration = 5.0;  // [s]; samples t_k = k dt for k < sample_count(duration, dt)
+  double dt = 0.01;       // [s]
+  double noise = 0.0;     // standard deviation of the noise added to the labels [N m]
+  std::uint64_t seed = 1;
+};
+
+// gp-sim's defaults: pendulum 5 s at dt = 0.01; planar2 10 s at dt = 0.005; no noise; seed 1.
+GenerationOptions default_generation_options(SimulatedPlant plant);
+
+// A table of named columns, one row per sample.
+struct DataTable {
+  std::vector<std::string> column_names;
+  Eigen::MatrixXd values;  // rows x column_names.size()
+};
+
+// Simulates and labels (see the header comment). Throws gpcomp::Error (usage) for a non-positive or
+// non-finite duration or dt, too few or too many samples, or a negative or non-finite noise.
+DataTable generate_dataset(const GenerationOptions& options);
+
+// The gp-sim command that reproduces `options`, every option spelled out and no output
+// destination: "gp-sim generate pendulum --recipe consistent --duration 5 --dt 0.01 --noise 0 --seed 1".
+std::string generation_command(const GenerationOptions& options);
+
+// CSV text: "# <comment>" (omitted when the comment is empty), the header, then one line per row.
+// Numbers are written in the shortest form that reads back to the same double (std::to_chars),
+// so a file is reproduced bit for bit.
+std::string format_csv(const DataTable& table, std::string_view comment);
+
+// format_csv(generate_dataset(options), generation_command(options)): the exact text of a file
+// that gp-sim generate writes.
+std::string generate_csv(const GenerationOptions& options);
+
+}  // namespace gpcomp::sim

@@ -1,0 +1,115 @@
+#include "gpcomp/sim/trajectory.hpp"
+
+#include <cassert>
+#include <charconv>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "gpcomp/runtime/error.hpp"
+
+namespace gpcomp::sim {
+namespace {
+
+std::string shortest(double value) {
+  char buffer[32];
+  return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, value).ptr);
+}
+
+}  // namespace
+
+// Plain loops rather than Eigen reductions: the summation order is then fixed, which keeps the
+// generated data sets identical between builds.
+double MultiSine::position(double t) const {
+  assert(amplitudes.size() == frequencies.size() && amplitudes.size() == phases.size());
+  double q = offset;
+  for (Eigen::Index i = 0; i < amplitudes.size(); ++i) {
+    q += amplitudes[i] * std::sin(frequencies[i] * t + phases[i]);
+  }
+  return q;
+}
+
+double MultiSine::velocity(double t) const {
+  assert(amplitudes.size() == frequencies.size() && amplitudes.size() == phases.size());
+  double dq = 0.0;
+  for (Eigen::Index i = 0; i < amplitudes.size(); ++i) {
+    dq += amplitudes[i] * frequencies[i] * std::cos(frequencies[i] * t + phases[i]);
+  }
+  return dq;
+}
+
+double MultiSine::acceleration(double t) const {
+  assert(amplitudes.size() == frequencies.size() && amplitudes.size() == phases.size());
+  double ddq = 0.0;
+  for (Eigen::Index i = 0; i < amplitudes.size(); ++i) {
+    ddq -= amplitudes[i] * frequencies[i] * frequencies[i] * std::sin(frequencies[i] * t + phases[i]);
+  }
+  return ddq;
+}
+
+Eigen::VectorXd MultiSineTrajectory::position(double t) const {
+  Eigen::VectorXd q(static_cast<Eigen::Index>(joints.size()));
+  for (std::size_t j = 0; j < joints.size(); ++j) q[static_cast<Eigen::Index>(j)] = joints[j].position(t);
+  return q;
+}
+
+Eigen::VectorXd MultiSineTrajectory::velocity(double t) const {
+  Eigen::VectorXd dq(static_cast<Eigen::Index>(joints.size()));
+  for (std::size_t j = 0; j < joints.size(); ++j) dq[static_cast<Eigen::Index>(j)] = joints[j].velocity(t);
+  return dq;
+}
+
+Eigen::VectorXd MultiSineTrajectory::acceleration(double t) const {
+  Eigen::VectorXd ddq(static_cast<Eigen::Index>(joints.size()));
+  for (std::size_t j = 0; j < joints.size(); ++j) ddq[static_cast<Eigen::Index>(j)] = joints[j].acceleration(t);
+  return ddq;
+}
+
+std::size_t sample_count(double duration, double dt) {
+  if (!std::isfinite(duration) || duration <= 0.0) {
+    throw Error(ErrorCode::usage, "duration must be a positive number of seconds, got " + shortest(duration));
+  }
+  if (!std::isfinite(dt) || dt <= 0.0) {
+    throw Error(ErrorCode::usage, "dt must be a positive number of seconds, got " + shortest(dt));
+  }
+  const double ratio = duration / dt;
+  if (!(ratio < static_cast<double>(max_sample_count) + 0.5)) {
+    throw Error(ErrorCode::usage, "duration / dt gives more than " + std::to_string(max_sample_count) + " samples");
+  }
+  const long long n = std::llround(ratio);
+  if (n < 2) {
+    throw Error(ErrorCode::usage, "duration / dt must give at least 2 samples, got " + std::to_string(n));
+  }
+  return static_cast<std::size_t>(n);
+}
+
+Eigen::VectorXd gradient(const Eigen::VectorXd& values, double spacing) {
+  const Eigen::Index n = values.size();
+  assert(n >= 2 && "np.gradient needs at least two values");
+  Eigen::VectorXd slope(n);
+  slope[0] = (values[1] - values[0]) / spacing;
+  for (Eigen::Index k = 1; k + 1 < n; ++k) {
+    slope[k] = (values[k + 1] - values[k - 1]) / (2.0 * spacing);
+  }
+  slope[n - 1] = (values[n - 1] - values[n - 2]) / spacing;
+  return slope;
+}
+
+double GaussianNoise::operator()() {
+  if (spare_) {
+    const double z = *spare_;
+    spare_.reset();
+    return z;
+  }
+  // The top 53 bits, shifted by half a unit, give a uniform number strictly inside (0, 1), so the
+  // logarithm is always finite.
+  const auto uniform = [this] { return (static_cast<double>(engine_() >> 11) + 0.5) * 0x1p-53; };
+  const double u1 = uniform();
+  const double u2 = uniform();
+  const double radius = std::sqrt(-2.0 * std::log(u1));
+  const double angle = 2.0 * std::numbers::pi * u2;
+  spare_ = radius * std::sin(angle);
+  return radius * std::cos(angle);
+}
+
+}  // namespace gpcomp::sim
