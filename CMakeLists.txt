@@ -53,11 +53,15 @@ endif()
 
 # ---------------------------------------------------------------- runtime library
 add_library(gpcomp_runtime
+  src/runtime/atomic_file.cpp
   src/runtime/error.cpp
   src/runtime/kernel.cpp
   src/runtime/kernel_spec.cpp
   src/runtime/model.cpp
+  src/runtime/model_io.cpp
   src/runtime/predictor.cpp
+  src/runtime/sha256.cpp
+  src/runtime/version.cpp
 )
 add_library(gpcomp::runtime ALIAS gpcomp_runtime)
 set_target_properties(gpcomp_runtime PROPERTIES EXPORT_NAME runtime OUTPUT_NAME gpcomp_runtime)
@@ -67,6 +71,7 @@ target_include_directories(gpcomp_runtime PUBLIC
 target_link_libraries(gpcomp_runtime PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(gpcomp_runtime PRIVATE ${GPCOMP_WARNINGS})
 target_compile_definitions(gpcomp_runtime PUBLIC ${GPCOMP_EIGEN_ABI})
+set_source_files_properties(src/runtime/version.cpp PROPERTIES COMPILE_DEFINITIONS GPCOMP_VERSION="${PROJECT_VERSION}")
 target_compile_features(gpcomp_runtime PUBLIC cxx_std_20)
 
 # ---------------------------------------------------------------- training library
@@ -77,6 +82,9 @@ add_library(gpcomp
   src/kernel_matrix.cpp
   src/standardization.cpp
   src/exact_gp.cpp
+  src/fit.cpp
+  src/optimizer.cpp
+  src/prior.cpp
 )
 add_library(gpcomp::gpcomp ALIAS gpcomp)
 set_target_properties(gpcomp PROPERTIES EXPORT_NAME gpcomp)
@@ -137,3 +145,4 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/gpcompConfigVersion
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gpcompConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/gpcompConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
+install(DIRECTORY datasets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/gpcomp/datasets FILES_MATCHING PATTERN "*.csv" PATTERN "*.md")

@@ -52,3 +52,16 @@ void solve_with_cholesky(const Eigen::MatrixXd& factor, Eigen::Ref<Eigen::Matrix
 }
 
 }  // namespace gpcomp
+
+extern "C" {
+// OpenBLAS's own controls (declared in its cblas.h, which would clash with other BLAS headers).
+void openblas_set_num_threads(int num_threads);
+int openblas_get_num_threads(void);
+}
+
+namespace gpcomp {
+
+int linear_algebra_threads() { return openblas_get_num_threads(); }
+void set_linear_algebra_threads(int threads) { openblas_set_num_threads(threads < 1 ? 1 : threads); }
+
+}  // namespace gpcomp

@@ -37,3 +37,9 @@ void solve_with_cholesky(const Eigen::MatrixXd& factor, Eigen::Ref<Eigen::Matrix
 bool cholesky_in_place(Eigen::MatrixXd& a);
 
 }  // namespace gpcomp
+
+namespace gpcomp {
+// Threads OpenBLAS may use inside one LAPACK call (process-wide setting of the BLAS library).
+int linear_algebra_threads();
+void set_linear_algebra_threads(int threads);
+}  // namespace gpcomp

@@ -7,20 +7,15 @@
 // standard output. The file's first line, "# gp-sim generate ...", is the command that reproduces it
 // with every option spelled out. Each subcommand has an add_*_command function that declares its
 // options and a run_* function that carries it out, so that more subcommands slot in beside it.
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
-#include <filesystem>
 #include <iostream>
 #include <string>
 #include <string_view>
 
 #include <CLI/CLI.hpp>
 
+#include "gpcomp/runtime/atomic_file.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/sim/dataset_generation.hpp"
 
@@ -29,38 +24,6 @@ namespace {
 using gpcomp::Error;
 using gpcomp::ErrorCode;
 namespace sim = gpcomp::sim;
-
-// Writes `contents` to a temporary file beside `path`, then renames it over `path`: readers see
-// either the old file or the complete new one, and a failure leaves no partial file behind.
-void write_file_atomically(const std::filesystem::path& path, std::string_view contents) {
-  const std::filesystem::path directory = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
-  const std::filesystem::path temporary =
-      directory / ("." + path.filename().string() + ".tmp-" + std::to_string(::getpid()));
-  const auto fail = [&](const std::string& what) {
-    const std::string reason = std::strerror(errno);
-    ::unlink(temporary.c_str());
-    throw Error(ErrorCode::io, what + " '" + path.string() + "': " + reason);
-  };
-
-  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-  if (fd < 0) throw Error(ErrorCode::io, "cannot create a file beside '" + path.string() + "': " + std::strerror(errno));
-  for (std::size_t written = 0; written < contents.size();) {
-    const ssize_t n = ::write(fd, contents.data() + written, contents.size() - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      ::close(fd);
-      fail("cannot write");
-    }
-    written += static_cast<std::size_t>(n);
-  }
-  // fsync before rename, so that a crash cannot leave the new name pointing at an empty file.
-  if (::fsync(fd) != 0) {
-    ::close(fd);
-    fail("cannot write");
-  }
-  if (::close(fd) != 0) fail("cannot write");
-  if (::rename(temporary.c_str(), path.c_str()) != 0) fail("cannot replace");
-}
 
 // ---------------------------------------------------------------- generate
 
@@ -135,7 +98,7 @@ int run_generate(const GenerateArguments& args) {
     std::cout << csv << std::flush;
     if (!std::cout) throw Error(ErrorCode::io, "cannot write to standard output");
   } else {
-    write_file_atomically(args.out, csv);
+    gpcomp::write_file_atomically(args.out, csv);
   }
   return 0;
 }

@@ -1,0 +1,109 @@
+// Fitting GP hyperparameters by maximising the log marginal likelihood, one GP per output.
+//
+// For each output: standardise inputs (shared) and the output, then maximise
+//   J(theta) = LML(theta) + sum_p log prior_p(theta_p)         theta = log-hyperparameters
+// inside box bounds, from several starts: a data-driven first start (or the user's initial
+// values) and `restarts` log-uniform draws inside the bounds. The best J wins; its posterior
+// (alpha, Cholesky factor) goes into the Model. The draws depend only on (seed, output index),
+// and each start runs the same single-threaded arithmetic, so the result is identical whatever
+// the thread count.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gpcomp/cholesky.hpp"
+#include "gpcomp/dataset.hpp"
+#include "gpcomp/optimizer.hpp"
+#include "gpcomp/prior.hpp"
+#include "gpcomp/runtime/kernel.hpp"
+#include "gpcomp/runtime/model.hpp"
+
+namespace gpcomp {
+
+// What a fit reports while it runs (from worker threads, one call at a time).
+struct FitProgress {
+  enum class Event { evaluation, start_finished };
+  Event event = Event::evaluation;
+  int output = 0;            // index into the dataset's outputs
+  std::string output_name;
+  int start = 0;             // 0 = the first start, 1..restarts the random ones
+  int starts = 1;
+  int evaluations = 0;       // of this start, so far
+  double log_marginal_likelihood = 0.0;  // current (evaluation) or final (start_finished)
+  double best_objective = 0.0;           // best J over this output's finished starts so far
+  double elapsed_seconds = 0.0;          // since the fit began
+};
+
+struct FitOptions {
+  std::string kernel = "se_ard";
+  OptimizerSettings optimizer;
+  int restarts = 0;
+  std::uint64_t seed = 0;
+  int threads = 1;  // starts run concurrently on this many threads
+  // By GP parameter name (gp_parameter_names), natural units; unnamed ones keep the defaults.
+  std::map<std::string, ParameterBounds> bounds;
+  std::map<std::string, Prior> priors;
+  std::map<std::string, double> initial_values;  // replace the data-driven first start's values
+  bool keep_variance = true;                     // store Cholesky factors in the model
+  JitterPolicy jitter;
+  std::function<void(const FitProgress&)> progress;
+};
+
+struct StartReport {
+  int start = 0;
+  bool ok = false;
+  double objective = 0.0;               // J at the start's optimum
+  double log_marginal_likelihood = 0.0;
+  int iterations = 0;
+  int evaluations = 0;
+  std::string stop_reason;
+  bool hit_iteration_limit = false;
+};
+
+struct OutputFitReport {
+  std::string output;
+  std::vector<std::string> parameter_names;  // gp_parameter_names of the kernel
+  Eigen::VectorXd log_parameters;            // best, standardised units
+  double log_marginal_likelihood = 0.0;      // of the standardised data at the best start
+  double log_prior = 0.0;                    // sum of log priors there (0 without priors)
+  int best_start = 0;
+  int iterations = 0;   // of the best start
+  int evaluations = 0;  // of all starts
+  std::string stop_reason;
+  bool hit_iteration_limit = false;
+  std::vector<std::string> bound_hits;  // "name (lower)" / "name (upper)"
+  double jitter = 0.0;
+  double seconds = 0.0;
+  std::vector<StartReport> starts;
+};
+
+struct FitResult {
+  Model model;
+  std::vector<OutputFitReport> outputs;
+  double seconds = 0.0;
+};
+
+// Throws gpcomp::Error: bad_kernel_spec, bad_parameter (unknown names, bad bounds or initial
+// values), usage (optimizer), too_few_rows, numerical (no start could be evaluated).
+FitResult fit_gp(const Dataset& data, const FitOptions& options);
+
+// The pieces, exposed for tests. Bounds in log space, from the kernel's defaults and overrides.
+void resolve_log_bounds(const Kernel& kernel, const std::map<std::string, ParameterBounds>& overrides,
+                        Eigen::VectorXd& lower, Eigen::VectorXd& upper);
+// Length scales from the spread of each standardised input, signal variance from the output
+// variance, noise a hundredth of it; clamped into the bounds.
+Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& standardized_inputs,
+                                  const Eigen::VectorXd& standardized_targets, const Eigen::VectorXd& lower,
+                                  const Eigen::VectorXd& upper);
+// `count` points drawn log-uniformly inside the bounds from (seed, output).
+std::vector<Eigen::VectorXd> random_starts(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, int count,
+                                           std::uint64_t seed, int output);
+
+}  // namespace gpcomp

@@ -1,0 +1,41 @@
+// The frozen model file: a Model (model.hpp) as JSON, or as CBOR when the path ends in ".cbor".
+//
+// Schema, version 1 (one JSON object; CBOR holds the same object):
+//   format "gpcomp-model", version 1
+//   inputs [names]; input_standardization {mean: [d], scale: [d]}
+//   training_inputs {rows: N, cols: d, data: [N*d, row-major, standardised]}
+//   outputs [{name, kernel (spec), parameter_names [p+1], log_parameters [p+1] (noise last),
+//             hyperparameters {name: natural value} (for reading only; log_parameters rule),
+//             target_mean, target_scale, alpha [N], jitter, log_marginal_likelihood,
+//             cholesky: null | {n: N, packed_lower: [N(N+1)/2, row by row: L00, L10 L11, ...]}}]
+//   provenance {...}    free-form: dataset hash and rows, tool, optimiser, time
+//   checksum {algorithm: "sha256", value: hex}
+// The checksum is the SHA-256 of the CBOR encoding of the whole object without its "checksum"
+// member (nlohmann-json orders keys, so the encoding is canonical). Doubles are written so that
+// they read back bit for bit: a loaded model predicts exactly what the saved one did.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "gpcomp/runtime/model.hpp"
+
+namespace gpcomp {
+
+inline constexpr const char* model_format_name = "gpcomp-model";
+inline constexpr int model_format_version = 1;
+
+nlohmann::json model_to_json(const Model& model);
+// Validates format, version, checksum, shapes and finiteness; throws gpcomp::Error(bad_model)
+// with `source` (a path, say) at the front of the message.
+Model model_from_json(const nlohmann::json& document, const std::string& source = "model");
+
+// Writes atomically: a temporary file beside `path` is written, flushed and renamed over it, so
+// a failure never leaves a partial file and never clobbers an existing one. Throws Error(io).
+void save_model(const Model& model, const std::string& path);
+// Reads a model file (JSON, or CBOR for ".cbor"); throws gpcomp::Error (file_not_found, bad_model).
+std::shared_ptr<const Model> load_model(const std::string& path);
+
+}  // namespace gpcomp

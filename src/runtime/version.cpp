@@ -1,0 +1,5 @@
+#include "gpcomp/runtime/version.hpp"
+
+namespace gpcomp {
+const char* version() noexcept { return GPCOMP_VERSION; }
+}  // namespace gpcomp

@@ -1,0 +1,205 @@
+// The frozen model file: exact round trips (JSON and CBOR), and rejection of damaged files.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "gpcomp/dataset.hpp"
+#include "gpcomp/fit.hpp"
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/predictor.hpp"
+#include "gpcomp/runtime/sha256.hpp"
+
+namespace {
+
+using gpcomp::Error;
+using gpcomp::ErrorCode;
+namespace fs = std::filesystem;
+
+gpcomp::Model fitted_model(bool keep_variance = true) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::MatrixXd x(30, 3), y(30, 2);
+  for (int i = 0; i < 30; ++i) {
+    for (int k = 0; k < 3; ++k) x(i, k) = u(rng) * (k + 1);
+    y(i, 0) = std::sin(x(i, 0)) + 0.1 * x(i, 2) + 0.01 * u(rng);
+    y(i, 1) = x(i, 1) * x(i, 0) + 0.01 * u(rng);
+  }
+  gpcomp::FitOptions options;
+  options.kernel = "matern52_ard + linear";
+  options.keep_variance = keep_variance;
+  return gpcomp::fit_gp(gpcomp::make_dataset(x, y, {"q", "dq", "ddq"}, {"r1", "r2"}), options).model;
+}
+
+class ModelFile : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    directory_ = fs::temp_directory_path() / ("gpcomp_model_io_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+                                              ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(directory_);
+    fs::create_directories(directory_);
+  }
+  void TearDown() override { fs::remove_all(directory_); }
+  std::string path(const std::string& name) const { return (directory_ / name).string(); }
+
+  static std::string read(const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  }
+  static void write(const std::string& p, const std::string& bytes) {
+    std::ofstream out(p, std::ios::binary | std::ios::trunc);
+    out << bytes;
+  }
+  static std::string load_error(const std::string& p, ErrorCode expected) {
+    try {
+      gpcomp::load_model(p);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), expected) << e.what();
+      return e.what();
+    }
+    ADD_FAILURE() << p << " loaded";
+    return {};
+  }
+
+  fs::path directory_;
+};
+
+void expect_identical_predictions(const gpcomp::Model& a, const gpcomp::Model& b) {
+  gpcomp::Predictor pa(std::make_shared<const gpcomp::Model>(a)), pb(std::make_shared<const gpcomp::Model>(b));
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  for (int t = 0; t < 50; ++t) {
+    const double x[3] = {u(rng), u(rng), u(rng)};
+    double ma[2], mb[2], va[2], vb[2];
+    ASSERT_EQ(pa.predict(x, ma, va), gpcomp::PredictStatus::ok);
+    ASSERT_EQ(pb.predict(x, mb, vb), gpcomp::PredictStatus::ok);
+    for (int o = 0; o < 2; ++o) {
+      EXPECT_EQ(ma[o], mb[o]);  // bit for bit
+      EXPECT_EQ(va[o], vb[o]);
+    }
+  }
+}
+
+TEST_F(ModelFile, JsonAndCborRoundTripsPredictExactlyTheSame) {
+  const gpcomp::Model model = fitted_model();
+  for (const char* name : {"model.json", "model.cbor"}) {
+    gpcomp::save_model(model, path(name));
+    const auto loaded = gpcomp::load_model(path(name));
+    EXPECT_EQ(loaded->input_names, model.input_names);
+    ASSERT_EQ(loaded->outputs.size(), 2u);
+    EXPECT_EQ(loaded->outputs[1].name, "r2");
+    EXPECT_EQ(loaded->outputs[0].kernel.spec(), "matern52_ard + linear");
+    EXPECT_TRUE((loaded->training_inputs.array() == model.training_inputs.array()).all());
+    EXPECT_TRUE((loaded->outputs[0].cholesky.array() == model.outputs[0].cholesky.array()).all());
+    expect_identical_predictions(model, *loaded);
+  }
+  // CBOR is the compact one: 8 bytes a double against about 20 characters.
+  EXPECT_LT(fs::file_size(path("model.cbor")) * 2, fs::file_size(path("model.json")));
+  const std::string text = read(path("model.json"));
+  EXPECT_NE(text.find("\"format\": \"gpcomp-model\""), std::string::npos);
+  EXPECT_NE(text.find("\"version\": 1"), std::string::npos);
+}
+
+TEST_F(ModelFile, WithoutVarianceTheFactorIsOmitted) {
+  const gpcomp::Model model = fitted_model(false);
+  gpcomp::save_model(model, path("mean_only.json"));
+  const auto loaded = gpcomp::load_model(path("mean_only.json"));
+  EXPECT_FALSE(loaded->has_variance());
+  gpcomp::Predictor predictor(loaded);
+  const double x[3] = {0.1, 0.2, 0.3};
+  double mean[2], variance[2];
+  EXPECT_EQ(predictor.predict(x, mean, nullptr), gpcomp::PredictStatus::ok);
+  EXPECT_EQ(predictor.predict(x, mean, variance), gpcomp::PredictStatus::no_variance);
+  EXPECT_LT(fs::file_size(path("mean_only.json")), 20000u);
+}
+
+TEST_F(ModelFile, DamagedFilesAreRejected) {
+  gpcomp::save_model(fitted_model(), path("good.json"));
+  gpcomp::save_model(fitted_model(), path("good.cbor"));
+  const std::string json_text = read(path("good.json"));
+  const std::string cbor = read(path("good.cbor"));
+
+  write(path("truncated.json"), json_text.substr(0, json_text.size() / 2));
+  EXPECT_NE(load_error(path("truncated.json"), ErrorCode::bad_model).find("not a valid JSON"), std::string::npos);
+  write(path("truncated.cbor"), cbor.substr(0, cbor.size() - 100));
+  load_error(path("truncated.cbor"), ErrorCode::bad_model);
+
+  std::string wrong_version = json_text;
+  wrong_version.replace(wrong_version.find("\"version\": 1"), 12, "\"version\": 2");
+  write(path("v2.json"), wrong_version);
+  EXPECT_NE(load_error(path("v2.json"), ErrorCode::bad_model).find("unsupported model version 2"), std::string::npos);
+
+  // One changed digit of alpha, and one flipped bit in the CBOR payload.
+  std::string edited = json_text;
+  const std::size_t at = edited.find_first_of("123456789", edited.find("\"alpha\""));
+  edited[at] = edited[at] == '1' ? '2' : '1';
+  write(path("edited.json"), edited);
+  EXPECT_NE(load_error(path("edited.json"), ErrorCode::bad_model).find("checksum mismatch"), std::string::npos);
+  std::string flipped = cbor;
+  flipped[flipped.size() / 2] = static_cast<char>(flipped[flipped.size() / 2] ^ 0x04);
+  write(path("flipped.cbor"), flipped);
+  load_error(path("flipped.cbor"), ErrorCode::bad_model);
+
+  write(path("other.json"), "{\"format\": \"something-else\", \"version\": 1}");
+  EXPECT_NE(load_error(path("other.json"), ErrorCode::bad_model).find("not a gpcomp model"), std::string::npos);
+  write(path("empty.json"), "");
+  load_error(path("empty.json"), ErrorCode::bad_model);
+  load_error(path("missing.json"), ErrorCode::file_not_found);
+}
+
+TEST_F(ModelFile, ShapeErrorsAreCaughtEvenWithAValidChecksum) {
+  // Rewrite a model with a wrong-length alpha and a fresh checksum: validation still refuses it.
+  nlohmann::json document = gpcomp::model_to_json(fitted_model());
+  document["outputs"][0]["alpha"].erase(0);
+  document.erase("checksum");
+  const std::vector<std::uint8_t> bytes = nlohmann::json::to_cbor(document);
+  document["checksum"] = {{"algorithm", "sha256"}, {"value", gpcomp::sha256_hex(bytes)}};
+  try {
+    gpcomp::model_from_json(document, "crafted");
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "crafted: outputs[0].alpha has 29 entries, expected 30");
+  }
+}
+
+TEST_F(ModelFile, AFailedSaveLeavesNoFileAndKeepsTheOldOne) {
+  const gpcomp::Model model = fitted_model();
+  EXPECT_THROW(gpcomp::save_model(model, path("no/such/dir/model.json")), Error);
+  EXPECT_FALSE(fs::exists(path("no")));
+
+  gpcomp::save_model(model, path("keep.json"));
+  const std::string before = read(path("keep.json"));
+  gpcomp::Model broken = model;
+  broken.outputs[0].alpha[3] = std::nan("");
+  EXPECT_THROW(gpcomp::save_model(broken, path("keep.json")), Error);
+  EXPECT_EQ(read(path("keep.json")), before);
+  for (const auto& entry : fs::directory_iterator(directory_)) {
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+  }
+}
+
+TEST(Sha256, KnownAnswers) {
+  // FIPS 180-4 examples.
+  EXPECT_EQ(gpcomp::sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(gpcomp::sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(gpcomp::sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  // Fed in uneven pieces, a million 'a's.
+  gpcomp::Sha256 hasher;
+  const std::string piece(977, 'a');
+  std::size_t fed = 0;
+  while (fed + piece.size() <= 1000000) {
+    hasher.update(piece);
+    fed += piece.size();
+  }
+  hasher.update(std::string(1000000 - fed, 'a'));
+  EXPECT_EQ(hasher.hex_digest(), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+}  // namespace

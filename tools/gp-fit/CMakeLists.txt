@@ -1,0 +1,7 @@
+add_executable(gp-fit main.cpp)
+target_link_libraries(gp-fit PRIVATE gpcomp CLI11::CLI11)
+target_compile_options(gp-fit PRIVATE ${GPCOMP_WARNINGS})
+target_compile_definitions(gp-fit PRIVATE
+  GPCOMP_SOURCE_DATASET_DIR="${PROJECT_SOURCE_DIR}/datasets"
+  GPCOMP_INSTALLED_DATASET_DIR="${CMAKE_INSTALL_FULL_DATADIR}/gpcomp/datasets")
+install(TARGETS gp-fit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
