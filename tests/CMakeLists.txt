@@ -16,3 +16,31 @@ foreach(source ${GPCOMP_TEST_SOURCES})
     GPCOMP_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# find_package(gpcomp) from an installed tree: install this build into a prefix inside the build
+# directory, configure and build tests/consumer against it, then run its two programs. Skipped
+# under the sanitizers, whose runtime the consumer would not link.
+if(NOT GPCOMP_SANITIZE)
+  set(consumer_prefix ${PROJECT_BINARY_DIR}/consumer/prefix)
+  set(consumer_build ${PROJECT_BINARY_DIR}/consumer/build)
+  add_test(NAME consumer.install
+    COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${consumer_prefix})
+  add_test(NAME consumer.configure
+    COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/consumer -B ${consumer_build}
+            -DCMAKE_PREFIX_PATH=${consumer_prefix} -DCMAKE_BUILD_TYPE=Release)
+  add_test(NAME consumer.build COMMAND ${CMAKE_COMMAND} --build ${consumer_build})
+  add_test(NAME consumer.fit COMMAND ${consumer_build}/training_consumer ${consumer_build}/model.json)
+  add_test(NAME consumer.predict COMMAND ${consumer_build}/runtime_consumer ${consumer_build}/model.json)
+  set_tests_properties(consumer.install PROPERTIES FIXTURES_SETUP consumer_installed)
+  set_tests_properties(consumer.configure PROPERTIES FIXTURES_REQUIRED consumer_installed FIXTURES_SETUP consumer_configured)
+  set_tests_properties(consumer.build PROPERTIES FIXTURES_REQUIRED consumer_configured FIXTURES_SETUP consumer_built)
+  set_tests_properties(consumer.fit PROPERTIES FIXTURES_REQUIRED consumer_built FIXTURES_SETUP consumer_model)
+  set_tests_properties(consumer.predict PROPERTIES FIXTURES_REQUIRED consumer_model)
+endif()
+
+# Command-line behaviour of the tools.
+if(GPCOMP_BUILD_TOOLS)
+  add_test(NAME cli.gp_fit
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_fit_cli.sh $<TARGET_FILE:gp-fit> ${PROJECT_SOURCE_DIR}/datasets
+            ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_fit)
+endif()

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# Command-line behaviour of gp-fit: exit codes, messages, outputs, no clobbering on failure.
+# Usage: gp_fit_cli.sh GP_FIT DATASET_DIR WORK_DIR
+set -u
+gp_fit=$1
+datasets=$2
+work=$3
+rm -rf "$work" && mkdir -p "$work"
+failures=0
+
+# expect CODE PATTERN -- command...: exit status CODE and PATTERN (grep -E) in stdout+stderr.
+expect() {
+  local code=$1 pattern=$2
+  shift 3
+  local output status
+  output=$("$@" 2>&1)
+  status=$?
+  if [ "$status" -ne "$code" ]; then
+    echo "FAIL: '$*' exited $status, expected $code"; echo "$output" | head -5; failures=$((failures + 1))
+  elif ! grep -Eq -- "$pattern" <<<"$output"; then
+    echo "FAIL: '$*' output lacks /$pattern/"; echo "$output" | head -5; failures=$((failures + 1))
+  else
+    echo "ok: $* -> $code"
+  fi
+}
+
+data="$datasets/pendulum.csv"
+expect 0 'restarts INT:NONNEGATIVE=3' -- "$gp_fit" --help
+expect 0 'nlopt:lbfgs' -- "$gp_fit" --help
+expect 6 "no column 'nope'" -- "$gp_fit" --data "$data" --inputs q,nope --out "$work/a.json"
+expect 11 "unknown kernel 'bogus' at position 10" -- "$gp_fit" --data "$data" --kernel "se_ard + bogus" --out "$work/a.json"
+expect 12 'noise_variance: need 0 < lo < hi' -- "$gp_fit" --data "$data" --bounds noise_variance=1:0.1 --out "$work/a.json"
+expect 12 "unknown hyperparameter 'foo' in --bounds" -- "$gp_fit" --data "$data" --bounds foo=1:2 --out "$work/a.json"
+expect 12 "bad prior 'gamma:1'" -- "$gp_fit" --data "$data" --prior noise_variance=gamma:1 --out "$work/a.json"
+expect 2 "unknown optimizer 'nlopt:magic'" -- "$gp_fit" --data "$data" --optimizer nlopt:magic --out "$work/a.json"
+expect 2 'restarts' -- "$gp_fit" --restarts -1
+expect 3 'cannot open' -- "$gp_fit" --data "$work/missing.csv" --out "$work/a.json"
+[ -e "$work/a.json" ] && { echo "FAIL: a failed run left $work/a.json"; failures=$((failures + 1)); }
+
+# A good fit, as JSON on stdout, then as CBOR; the summary names every field the issue asks for.
+expect 0 '"log_marginal_likelihood"' -- "$gp_fit" --data "$data" --restarts 1 --json --quiet --out "$work/m.json"
+for field in hyperparameters iterations evaluations optimizer stop_reason bound_hits jitter fit_seconds; do
+  grep -q "\"$field\"" < <("$gp_fit" --data "$data" --restarts 0 --json --quiet --out "$work/m2.json") ||
+    { echo "FAIL: --json lacks $field"; failures=$((failures + 1)); }
+done
+expect 0 'output residual: LML' -- "$gp_fit" --data "$data" --restarts 0 --quiet --out "$work/m.cbor"
+head -c 200 "$work/m.json" | grep -q '"format": "gpcomp-model"' || { echo "FAIL: model file header"; failures=$((failures + 1)); }
+expect 0 'length_scale\[0\]' -- "$gp_fit" --data "$data" --optimizer none --init signal_variance=1,noise_variance=0.01 --quiet --out "$work/none.json"
+
+# A failed run must not clobber an existing model.
+cp "$work/m.json" "$work/before.json"
+expect 11 'unknown kernel' -- "$gp_fit" --data "$data" --kernel nope --out "$work/m.json"
+cmp -s "$work/m.json" "$work/before.json" || { echo "FAIL: failed run changed the model"; failures=$((failures + 1)); }
+ls "$work" | grep -q tmp && { echo "FAIL: temporary file left behind"; failures=$((failures + 1)); }
+
+echo "$failures failure(s)"
+[ "$failures" -eq 0 ]

@@ -1,0 +1,15 @@
+# A controller-side project that uses an installed gpcomp, as a user's would. Built by the
+# consumer tests (tests/CMakeLists.txt) against `cmake --install` of this build.
+cmake_minimum_required(VERSION 3.25)
+project(gpcomp_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+
+# The runtime alone: what a controller links (no Ceres, no NLopt).
+find_package(gpcomp 0.1 REQUIRED COMPONENTS runtime)
+add_executable(runtime_consumer runtime_consumer.cpp)
+target_link_libraries(runtime_consumer PRIVATE gpcomp::runtime)
+
+# The training side too.
+find_package(gpcomp 0.1 REQUIRED)
+add_executable(training_consumer training_consumer.cpp)
+target_link_libraries(training_consumer PRIVATE gpcomp::gpcomp)
