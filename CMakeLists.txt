@@ -54,6 +54,7 @@ endif()
 # ---------------------------------------------------------------- runtime library
 add_library(gpcomp_runtime
   src/runtime/atomic_file.cpp
+  src/runtime/c_api.cpp
   src/runtime/error.cpp
   src/runtime/kernel.cpp
   src/runtime/kernel_spec.cpp
@@ -73,6 +74,15 @@ target_compile_options(gpcomp_runtime PRIVATE ${GPCOMP_WARNINGS})
 target_compile_definitions(gpcomp_runtime PUBLIC ${GPCOMP_EIGEN_ABI})
 set_source_files_properties(src/runtime/version.cpp PROPERTIES COMPILE_DEFINITIONS GPCOMP_VERSION="${PROJECT_VERSION}")
 target_compile_features(gpcomp_runtime PUBLIC cxx_std_20)
+# The same objects as a shared library, libgpcomp_runtime.so, for the C API's foreign callers
+# (Python ctypes, MATLAB loadlibrary, Simulink S-functions).
+add_library(gpcomp_runtime_shared SHARED $<TARGET_OBJECTS:gpcomp_runtime>)
+add_library(gpcomp::runtime_shared ALIAS gpcomp_runtime_shared)
+set_target_properties(gpcomp_runtime_shared PROPERTIES EXPORT_NAME runtime_shared OUTPUT_NAME gpcomp_runtime
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+target_include_directories(gpcomp_runtime_shared PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 
 # ---------------------------------------------------------------- training library
 add_library(gpcomp
@@ -101,6 +111,7 @@ target_compile_options(gpcomp PRIVATE ${GPCOMP_WARNINGS})
 # Plants, nominal models and trajectories used by gp-sim and the closed-loop tests. Eigen only;
 # it knows nothing of the GP code.
 add_library(gpcomp_sim
+  src/sim/closed_loop.cpp
   src/sim/dataset_generation.cpp
   src/sim/pendulum.cpp
   src/sim/planar2.cpp
@@ -128,7 +139,7 @@ endif()
 # ---------------------------------------------------------------- install + package config
 # Two export sets, so that a controller can find_package(gpcomp COMPONENTS runtime) on a machine
 # without Ceres or NLopt.
-install(TARGETS gpcomp_runtime EXPORT gpcompRuntimeTargets
+install(TARGETS gpcomp_runtime gpcomp_runtime_shared EXPORT gpcompRuntimeTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS gpcomp EXPORT gpcompTrainingTargets

@@ -93,11 +93,15 @@ Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& z
   if (!(variance > 0.0)) variance = 1.0;
   const auto terms = static_cast<double>(kernel.terms().size());
   Eigen::VectorXd theta(kernel.parameter_count() + 1);
+  // Repeated stationary terms ("se_ard + se_ard") start at different scales, each a fifth of the
+  // one before: identical starts would have identical gradients and never separate.
+  double scale = 1.0;
   for (const KernelTerm& term : kernel.terms()) {
     theta[term.first_parameter] = std::log(variance / terms);
     for (int k = 0; k < term.length_scale_count; ++k) {
-      theta[term.first_length_scale() + k] = std::log(term.ard ? spread[k] : spread.mean());
+      theta[term.first_length_scale() + k] = std::log(scale * (term.ard ? spread[k] : spread.mean()));
     }
+    if (term.stationary()) scale *= 0.2;
     if (term.family == KernelFamily::rational_quadratic || term.family == KernelFamily::linear) {
       theta[term.extra_parameter()] = 0.0;  // alpha = 1, offset = 1
     }
@@ -173,7 +177,9 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
         starts[0][static_cast<Eigen::Index>(i)] = std::log(it->second);
       }
     }
-    for (Eigen::VectorXd& x : random_starts(lower, upper, options.restarts, options.seed, static_cast<int>(o))) {
+    // "none" evaluates the initial values only.
+    const int restarts = options.optimizer.name == "none" ? 0 : options.restarts;
+    for (Eigen::VectorXd& x : random_starts(lower, upper, restarts, options.seed, static_cast<int>(o))) {
       starts.push_back(std::move(x));
     }
     const int start_count = static_cast<int>(starts.size());

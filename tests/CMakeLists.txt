@@ -44,3 +44,21 @@ if(GPCOMP_BUILD_TOOLS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_fit_cli.sh $<TARGET_FILE:gp-fit> ${PROJECT_SOURCE_DIR}/datasets
             ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_fit)
 endif()
+
+# The C API from C: test_c_api.c is compiled as C99 against the runtime only, on the committed
+# fixture model (regenerate: bench_predict --write-fixture=tests/data/c_api_model.json). The
+# ctypes example runs on the same model through the shared library (not under the sanitizers:
+# an instrumented library cannot be loaded into an uninstrumented Python).
+add_executable(test_c_api test_c_api.c)
+target_link_libraries(test_c_api PRIVATE gpcomp_runtime)
+target_compile_options(test_c_api PRIVATE ${GPCOMP_WARNINGS})
+set_target_properties(test_c_api PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+add_dependencies(test_c_api gpcomp_runtime_shared)
+add_test(NAME c_api COMMAND test_c_api ${CMAKE_CURRENT_SOURCE_DIR}/data/c_api_model.json
+  ${CMAKE_CURRENT_BINARY_DIR}/c_api_corrupt_model.json)
+find_program(GPCOMP_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(GPCOMP_PYTHON3 NAMES python3)
+if(GPCOMP_PYTHON3 AND NOT GPCOMP_SANITIZE)
+  add_test(NAME ctypes_example COMMAND ${GPCOMP_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/examples/ctypes_predict.py
+    --library $<TARGET_FILE:gpcomp_runtime_shared> ${CMAKE_CURRENT_SOURCE_DIR}/data/c_api_model.json)
+endif()

@@ -63,6 +63,8 @@ GenerationOptions parse_generation_comment(const std::string& line) {
       options.noise = parse_double(value);
     } else if (option == "--seed") {
       options.seed = std::stoull(value);
+    } else if (option == "--record-every") {
+      options.record_every = std::stoi(value);
     } else {
       ADD_FAILURE() << "unexpected option " << option;
     }
@@ -96,7 +98,7 @@ TEST(BundledDatasets, UseTheDocumentedOptions) {
   EXPECT_EQ(first_line("pendulum_notes.csv"),
             "# gp-sim generate pendulum --recipe notes --duration 5 --dt 0.01 --noise 0 --seed 1");
   EXPECT_EQ(first_line("planar2.csv"),
-            "# gp-sim generate planar2 --recipe consistent --duration 10 --dt 0.005 --noise 0.01 --seed 1");
+            "# gp-sim generate planar2 --recipe consistent --duration 40 --dt 0.005 --noise 0.01 --seed 1 --record-every 4");
 }
 
 // ---------------------------------------------------------------- trajectories and differentiation
@@ -476,7 +478,8 @@ TEST(DatasetGeneration, CsvNumbersReadBackExactly) {
   std::istringstream lines(csv);
   std::string line;
   std::getline(lines, line);
-  EXPECT_EQ(line, "# gp-sim generate planar2 --recipe consistent --duration 0.05 --dt 0.005 --noise 0.01 --seed 1");
+  EXPECT_EQ(line,
+            "# gp-sim generate planar2 --recipe consistent --duration 0.05 --dt 0.005 --noise 0.01 --seed 1 --record-every 4");
   std::getline(lines, line);
   EXPECT_EQ(line, "t,q1,q2,dq1,dq2,ddq1,ddq2,residual1,residual2");
   for (Eigen::Index k = 0; std::getline(lines, line); ++k) {
@@ -488,6 +491,24 @@ TEST(DatasetGeneration, CsvNumbersReadBackExactly) {
     }
   }
   EXPECT_EQ(format_csv(table, "").substr(0, 2), "t,");
+}
+
+}  // namespace
+
+namespace {
+
+TEST(DatasetGeneration, RecordEveryKeepsEveryNthControlStep) {
+  GenerationOptions options = default_generation_options(SimulatedPlant::planar2);
+  options.duration = 0.5;  // 100 control steps
+  options.record_every = 1;
+  const DataTable all = generate_dataset(options);
+  options.record_every = 4;
+  const DataTable some = generate_dataset(options);
+  ASSERT_EQ(all.values.rows(), 100);
+  ASSERT_EQ(some.values.rows(), 25);
+  for (Eigen::Index r = 0; r < some.values.rows(); ++r) EXPECT_EQ(some.values.row(r), all.values.row(4 * r));
+  options.plant = SimulatedPlant::pendulum;
+  EXPECT_THROW(generate_dataset(options), gpcomp::Error);
 }
 
 }  // namespace

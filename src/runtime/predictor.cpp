@@ -7,6 +7,51 @@
 
 namespace gpcomp {
 
+// Layout of the precomputed training inputs (PreparedTerm::scaled_inputs).
+//
+// Linear terms keep Z itself (N x d), for one matrix-vector product per prediction.
+//
+// Stationary terms store Z, column k scaled by 1 / l_k, in row panels: the N rows are cut into
+// ceil(N / kPanelRows) panels of kPanelRows rows (the last one padded with zero rows), and panel b
+// is column b of scaled_inputs, holding its d input columns one after the other:
+//   scaled_inputs(k * kPanelRows + j, b) = Z(b * kPanelRows + j, k) / l_k.
+// The squared distances of one panel then accumulate over k in registers (kPanelRows / 4 AVX
+// vectors), reading memory strictly sequentially, and are stored once. The sum over k runs in the
+// same order as the plain loop, so the values are the same bit for bit.
+namespace {
+
+constexpr Eigen::Index kPanelRows = 16;
+using PanelArray = Eigen::Array<double, kPanelRows, 1>;
+
+Eigen::Index padded_rows(Eigen::Index n) { return (n + kPanelRows - 1) / kPanelRows * kPanelRows; }
+
+Eigen::MatrixXd pack_panels(const Eigen::MatrixXd& z, const Eigen::VectorXd& inverse_length_scales) {
+  const Eigen::Index n = z.rows(), d = z.cols();
+  const Eigen::Index panels = padded_rows(n) / kPanelRows;
+  Eigen::MatrixXd packed = Eigen::MatrixXd::Zero(kPanelRows * d, panels);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index k = 0; k < d; ++k) {
+      packed(k * kPanelRows + i % kPanelRows, i / kPanelRows) = z(i, k) * inverse_length_scales[k];
+    }
+  }
+  return packed;
+}
+
+// r2[i] = sum_k (panels row i, input k  -  scaled_z[k])^2 for all padded rows i.
+void squared_distances(const Eigen::MatrixXd& panels, const double* scaled_z, Eigen::Index d,
+                       double* r2) noexcept {
+  for (Eigen::Index b = 0; b < panels.cols(); ++b) {
+    const double* p = panels.col(b).data();
+    PanelArray acc = (Eigen::Map<const PanelArray, Eigen::Aligned32>(p) - scaled_z[0]).square();
+    for (Eigen::Index k = 1; k < d; ++k) {
+      acc += (Eigen::Map<const PanelArray, Eigen::Aligned32>(p + k * kPanelRows) - scaled_z[k]).square();
+    }
+    Eigen::Map<PanelArray, Eigen::Aligned32>(r2 + b * kPanelRows) = acc;
+  }
+}
+
+}  // namespace
+
 const char* predict_status_message(PredictStatus status) noexcept {
   switch (status) {
     case PredictStatus::ok: return "ok";
@@ -39,7 +84,7 @@ Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
         for (Eigen::Index k = 0; k < d; ++k) {
           p.inverse_length_scales[k] = std::exp(-theta[t.first_length_scale() + (t.ard ? k : 0)]);
         }
-        p.scaled_inputs = model_->training_inputs * p.inverse_length_scales.asDiagonal();
+        p.scaled_inputs = pack_panels(model_->training_inputs, p.inverse_length_scales);
       } else {
         p.scaled_inputs = model_->training_inputs;
       }
@@ -59,7 +104,7 @@ Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
   z_.resize(d);
   scaled_z_.resize(d);
   row_input_.resize(d);
-  r2_.resize(n);
+  r2_.resize(padded_rows(n));
   node_buffers_.resize(n, static_cast<Eigen::Index>(max_nodes));
   solve_.resize(n);
   row_mean_.resize(model_->output_dim());
@@ -82,13 +127,9 @@ void Predictor::cross_covariance(std::size_t output) noexcept {
         out.array() = t.signal_variance * (out.array() + t.extra);
         continue;
       }
-      // Vectorised over the training rows: each input column of Z is contiguous.
       scaled_z_ = z_.cwiseProduct(t.inverse_length_scales);
-      r2_.array() = (t.scaled_inputs.col(0).array() - scaled_z_[0]).square();
-      for (Eigen::Index k = 1; k < d; ++k) {
-        r2_.array() += (t.scaled_inputs.col(k).array() - scaled_z_[k]).square();
-      }
-      const profiles::ConstArray r(r2_.data(), r2_.size());
+      squared_distances(t.scaled_inputs, scaled_z_.data(), d, r2_.data());
+      const profiles::ConstArray r(r2_.data(), out.size());  // the padding rows are dropped
       switch (t.family) {
         case KernelFamily::squared_exponential:
           out.array() = t.signal_variance * profiles::SquaredExponential::f(r);

@@ -82,14 +82,17 @@ DataTable generate_planar2(const GenerationOptions& options) {
   } else {
     table.column_names = {"t", "q1", "q2", "dq1", "dq2", "ddq1", "ddq2", "residual1", "residual2"};
   }
-  table.values.resize(static_cast<Eigen::Index>(n), 9);
+  const std::size_t every = static_cast<std::size_t>(options.record_every);
+  table.values.resize(static_cast<Eigen::Index>((n + every - 1) / every), 9);
   GaussianNoise noise(options.seed);
 
   // Starting on the reference avoids an initial transient that the excitation does not need.
   Eigen::Vector2d q = excitation.position(0.0);
   Eigen::Vector2d dq = excitation.velocity(0.0);
-  for (Eigen::Index k = 0; k < static_cast<Eigen::Index>(n); ++k) {
+  for (std::size_t k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * dt;
+    const bool record = k % every == 0;
+    const auto row = static_cast<Eigen::Index>(k / every);
     const Eigen::Vector2d q_des = excitation.position(t);
     const Eigen::Vector2d dq_des = excitation.velocity(t);
     const Eigen::Vector2d ddq_des = excitation.acceleration(t);
@@ -99,15 +102,15 @@ DataTable generate_planar2(const GenerationOptions& options) {
     if (notes) {
       integrate_planar2(plant, tau, dt, q, dq);
       const Eigen::Vector2d residual = tau - nominal.inverse_dynamics(q, dq, ddq);
-      table.values.row(k) << t, q.transpose(), dq.transpose(), ddq_des.transpose(), residual.transpose();
+      if (record) table.values.row(row) << t, q.transpose(), dq.transpose(), ddq_des.transpose(), residual.transpose();
     } else {
       const Eigen::Vector2d residual = tau - nominal.inverse_dynamics(q, dq, ddq);
-      table.values.row(k) << t, q.transpose(), dq.transpose(), ddq.transpose(), residual.transpose();
+      if (record) table.values.row(row) << t, q.transpose(), dq.transpose(), ddq.transpose(), residual.transpose();
       integrate_planar2(plant, tau, dt, q, dq);
     }
-    if (options.noise > 0.0) {
-      table.values(k, 7) += options.noise * noise();
-      table.values(k, 8) += options.noise * noise();
+    if (record && options.noise > 0.0) {
+      table.values(row, 7) += options.noise * noise();
+      table.values(row, 8) += options.noise * noise();
     }
   }
   return table;
@@ -160,14 +163,19 @@ GenerationOptions default_generation_options(SimulatedPlant plant) {
   GenerationOptions options;
   options.plant = plant;
   if (plant == SimulatedPlant::planar2) {
-    options.duration = 10.0;
+    options.duration = 40.0;
     options.dt = 0.005;
+    options.record_every = 4;
   }
   return options;
 }
 
 DataTable generate_dataset(const GenerationOptions& options) {
   check_noise(options.noise);
+  if (options.record_every < 1) throw Error(ErrorCode::usage, "record_every must be at least 1");
+  if (options.plant == SimulatedPlant::pendulum && options.record_every != 1) {
+    throw Error(ErrorCode::usage, "--record-every applies to planar2 only");
+  }
   switch (options.plant) {
     case SimulatedPlant::pendulum: return generate_pendulum(options);
     case SimulatedPlant::planar2: return generate_planar2(options);
@@ -188,6 +196,10 @@ std::string generation_command(const GenerationOptions& options) {
   append_number(command, options.noise);
   command += " --seed ";
   command += std::to_string(options.seed);
+  if (options.record_every != 1) {
+    command += " --record-every ";
+    command += std::to_string(options.record_every);
+  }
   return command;
 }
 

@@ -24,6 +24,8 @@
 //   pendulum  q_des = 0.5 sin(2 t); dq_des, ddq_des by np.gradient (twice); kp = 50, kd = 10;
 //             starts at q_0 = dq_0 = 0; columns t,q,dq,ddq,residual (notes: ddq_des instead of ddq)
 //   planar2   q_des = planar2_excitation(), derivatives analytic; kp = 100, kd = 20 per joint;
+//             one row every `record_every` control steps (4 by default: 40 s of excitation in 2000
+//             rows covers far more of the 6-D input space than 10 s at every step would);
 //             starts on the reference, q_0 = q_des(0), dq_0 = dq_des(0);
 //             columns t,q1,q2,dq1,dq2,ddq1,ddq2,residual1,residual2 (notes: ddq_des1,ddq_des2)
 #pragma once
@@ -67,10 +69,12 @@ struct GenerationOptions {
   double duration = 5.0;  // [s]; samples t_k = k dt for k < sample_count(duration, dt)
   double dt = 0.01;       // [s]
   double noise = 0.0;     // standard deviation of the noise added to the labels [N m]
+  int record_every = 1;   // keep one sample in this many (the controller still runs every dt)
   std::uint64_t seed = 1;
 };
 
-// gp-sim's defaults: pendulum 5 s at dt = 0.01; planar2 10 s at dt = 0.005; no noise; seed 1.
+// gp-sim's defaults: pendulum 5 s at dt = 0.01, every sample; planar2 40 s at dt = 0.005, every
+// 4th sample (2000 rows; see datasets/README.md for why); no noise; seed 1.
 GenerationOptions default_generation_options(SimulatedPlant plant);
 
 // A table of named columns, one row per sample.
@@ -84,7 +88,8 @@ struct DataTable {
 DataTable generate_dataset(const GenerationOptions& options);
 
 // The gp-sim command that reproduces `options`, every option spelled out and no output
-// destination: "gp-sim generate pendulum --recipe consistent --duration 5 --dt 0.01 --noise 0 --seed 1".
+// destination: "gp-sim generate pendulum --recipe consistent --duration 5 --dt 0.01 --noise 0 --seed 1"
+// (and " --record-every N" when N > 1).
 std::string generation_command(const GenerationOptions& options);
 
 // CSV text: "# <comment>" (omitted when the comment is empty), the header, then one line per row.

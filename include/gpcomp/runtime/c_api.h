@@ -1,0 +1,80 @@
+/* gpcomp runtime C API: load a frozen GP model file and predict from plain C (C99), Simulink
+ * S-functions, MATLAB (loadlibrary/calllib) or Python (ctypes).
+ *
+ * A gpcomp_model handle is opaque. It owns the loaded model and one gpcomp::Predictor, i.e. all
+ * scratch memory prediction needs; gpcomp_predict then allocates nothing, takes no lock, never
+ * throws and runs in a time bounded by the model size. A handle must not be used by two threads
+ * at once: load one handle per thread (or guard it). No C++ exception ever crosses this boundary.
+ *
+ * Prediction, for every output o at once (all quantities of the model file, model_io.hpp):
+ *   z      = (x - input_mean) / input_scale
+ *   mean_o = target_mean_o + target_scale_o * k_o(z, Z)^T alpha_o
+ *   var_o  = target_scale_o^2 * max(0, k_o(z, z) - |L_o^-1 k_o(z, Z)|^2)     (latent f, no noise)
+ *
+ * Link with -lgpcomp_runtime (the shared library libgpcomp_runtime.so, or the static archive
+ * plus the C++ standard library).
+ */
+#ifndef GPCOMP_RUNTIME_C_API_H
+#define GPCOMP_RUNTIME_C_API_H
+
+#ifdef __cplusplus
+#define GPCOMP_C_NOEXCEPT noexcept
+extern "C" {
+#else
+#define GPCOMP_C_NOEXCEPT
+#endif
+
+/* Opaque model handle. */
+typedef struct gpcomp_model gpcomp_model;
+
+/* Status codes of gpcomp_predict; 0..4 are the values of gpcomp::PredictStatus. */
+enum {
+  GPCOMP_OK = 0,
+  GPCOMP_WRONG_INPUT_DIMENSION = 1, /* x (or mean) is NULL */
+  GPCOMP_WRONG_OUTPUT_DIMENSION = 2,
+  GPCOMP_NON_FINITE_INPUT = 3,      /* x holds NaN or Inf */
+  GPCOMP_NO_VARIANCE = 4,           /* variance asked of a model saved without Cholesky factors */
+  GPCOMP_INVALID_HANDLE = -1        /* model handle is NULL (C API only) */
+};
+
+/* Loads a model file (JSON, or CBOR when the path ends in ".cbor"), validating format, version,
+ * checksum, shapes and finiteness. Returns a new handle, to be released with gpcomp_model_free,
+ * or NULL on any failure (missing file, corrupt model, out of memory); gpcomp_last_error() then
+ * tells why. path must be a NUL-terminated file name. */
+gpcomp_model* gpcomp_model_load(const char* path) GPCOMP_C_NOEXCEPT;
+
+/* Releases a handle and everything it owns; NULL is ignored. Names obtained from the handle become
+ * invalid. */
+void gpcomp_model_free(gpcomp_model* model) GPCOMP_C_NOEXCEPT;
+
+/* Text of the last gpcomp_model_load failure in the calling thread (thread-local), or "" if none.
+ * The pointer stays valid until the next gpcomp_model_load in this thread. Never NULL.
+ * gpcomp_predict does not set it: it returns a status, see gpcomp_status_message. */
+const char* gpcomp_last_error(void) GPCOMP_C_NOEXCEPT;
+
+/* Short static English text for a gpcomp_predict status ("ok", "input contains NaN or Inf", ...). */
+const char* gpcomp_status_message(int status) GPCOMP_C_NOEXCEPT;
+
+/* Number of inputs d (length of x) and of outputs m (length of mean and variance); -1 for NULL. */
+int gpcomp_input_dim(const gpcomp_model* model) GPCOMP_C_NOEXCEPT;
+int gpcomp_output_dim(const gpcomp_model* model) GPCOMP_C_NOEXCEPT;
+
+/* Name of input i (0 <= i < d) or output i (0 <= i < m) as stored in the model file, owned by the
+ * handle (valid until gpcomp_model_free). NULL for a NULL handle or an index out of range. */
+const char* gpcomp_input_name(const gpcomp_model* model, int i) GPCOMP_C_NOEXCEPT;
+const char* gpcomp_output_name(const gpcomp_model* model, int i) GPCOMP_C_NOEXCEPT;
+
+/* 1 if the model carries its Cholesky factors (variances available), 0 if not or NULL. */
+int gpcomp_has_variance(const gpcomp_model* model) GPCOMP_C_NOEXCEPT;
+
+/* Predicts at one input. x: d doubles in the units of the training data (raw, not standardised);
+ * mean: room for m doubles; variance: room for m doubles, or NULL for the mean only (O(N d)
+ * instead of O(N^2)). Returns GPCOMP_OK and writes mean (and variance); on any other status the
+ * output buffers are left untouched. No allocation, no lock, no exception. */
+int gpcomp_predict(gpcomp_model* model, const double* x, double* mean, double* variance) GPCOMP_C_NOEXCEPT;
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* GPCOMP_RUNTIME_C_API_H */

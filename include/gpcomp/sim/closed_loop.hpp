@@ -1,0 +1,91 @@
+// Closed-loop tracking with a computed-torque controller, with and without a learned residual.
+//
+// At each control step k (t_k = k dt, state q_k, dq_k, reference q_d, dq_d, ddq_d):
+//
+//   v     = ddq_d + kd (dq_d - dq) + kp (q_d - q)                 commanded acceleration
+//   tau   = nominal.inverse_dynamics(q, dq, v)                     nominal:    the model alone
+//         + w(x) d_hat(x)                                          gp:         plus the residual
+//   tau   = plant.inverse_dynamics(q, dq, v)                       true_model: the floor
+//
+// held over dt (pendulum: one semi-implicit Euler step; planar2: integrate_planar2's substeps).
+// The residual model is asked at x = (q, dq, a) with a = v (query_commanded, matching the
+// `consistent` labels) or a = ddq_d (query_desired, as the design notes do with their labels).
+// The weight w is 1 for CompensationPolicy::full; for ::confidence it is
+//
+//   w = clamp(1 - var(x) / prior_var(x), 0, 1)
+//
+// per joint, with var the GP's latent predictive variance and prior_var = k(x, x) its prior
+// variance (both in user units): the share of the prior uncertainty the data have explained. Near
+// the training data w -> 1; far from them var -> prior_var and the compensation fades out, back
+// to the nominal controller, instead of extrapolating a mean that has reverted to the GP's
+// constant.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gpcomp/sim/dataset_generation.hpp"
+#include "gpcomp/sim/trajectory.hpp"
+
+namespace gpcomp::sim {
+
+// A residual model as the controller sees it. x has 3 n entries (q, dq, a) for n joints; fills
+// mean, latent variance and prior variance (n each, user units). Returns false when it cannot
+// predict; the controller then adds nothing. Called once per control step.
+using ResidualModel = std::function<bool(const Eigen::VectorXd& x, Eigen::VectorXd& mean,
+                                         Eigen::VectorXd& variance, Eigen::VectorXd& prior_variance)>;
+
+enum class Controller { nominal, gp, true_model };
+enum class CompensationPolicy { full, confidence };
+enum class ResidualQuery { commanded, desired };
+
+const char* controller_name(Controller c) noexcept;
+const char* policy_name(CompensationPolicy p) noexcept;
+
+struct TrackingOptions {
+  SimulatedPlant plant = SimulatedPlant::pendulum;
+  MultiSineTrajectory reference;
+  double duration = 3.0;          // [s]
+  double dt = 0.002;              // [s], the control period
+  PdGains gains{80.0, 20.0};
+  double steady_after = 1.0;      // [s]: steady-state RMS over t >= steady_after
+  CompensationPolicy policy = CompensationPolicy::full;
+  ResidualQuery query = ResidualQuery::commanded;
+};
+
+// The design notes' pendulum test: q_d = 0.3 sin t for 3 s at dt = 0.002, kp = 80, kd = 20,
+// from rest. `amplitude` scales the reference (0.3 by default) to leave the training region.
+TrackingOptions pendulum_tracking(double amplitude = 0.3);
+// planar2 along a multi-sine unlike its training excitation (other frequencies and phases, the same
+// workspace): 10 s at dt = 0.002 (500 Hz), kp = 100, kd = 20, starting on the reference.
+// `amplitude_scale` scales the sines around the offsets.
+TrackingOptions planar2_tracking(double amplitude_scale = 1.0);
+MultiSineTrajectory planar2_test_trajectory(double amplitude_scale = 1.0);
+
+struct JointErrors {
+  double rms = 0.0;         // of q_d - q over the whole run [rad]
+  double max = 0.0;         // largest |q_d - q|
+  double final = 0.0;       // |q_d - q| at the last step
+  double steady_rms = 0.0;  // RMS over t >= steady_after
+};
+
+struct TrackingRun {
+  Controller controller = Controller::nominal;
+  std::vector<JointErrors> joints;
+  // One row per step: t, then per joint q_d, q, tau, d_hat (applied), w.
+  std::vector<std::string> trace_columns;
+  Eigen::MatrixXd trace;
+  std::vector<double> model_seconds;  // time spent in the residual model per step (gp only)
+  int model_failures = 0;             // steps where the model declined to predict
+};
+
+// Throws gpcomp::Error(usage) if controller == gp and model is empty.
+TrackingRun simulate_tracking(const TrackingOptions& options, Controller controller, const ResidualModel& model = {});
+
+// (rms_nominal - rms_gp) / (rms_nominal - rms_true) of the steady-state RMS, per joint.
+double steady_gap_closed(const JointErrors& nominal, const JointErrors& gp, const JointErrors& true_model);
+
+}  // namespace gpcomp::sim

@@ -1,0 +1,203 @@
+#include "gpcomp/sim/closed_loop.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/sim/pendulum.hpp"
+#include "gpcomp/sim/planar2.hpp"
+
+namespace gpcomp::sim {
+namespace {
+
+MultiSine sine(double offset, std::initializer_list<double> a, std::initializer_list<double> w,
+               std::initializer_list<double> phi) {
+  MultiSine s;
+  s.offset = offset;
+  s.amplitudes = Eigen::Map<const Eigen::VectorXd>(a.begin(), static_cast<Eigen::Index>(a.size()));
+  s.frequencies = Eigen::Map<const Eigen::VectorXd>(w.begin(), static_cast<Eigen::Index>(w.size()));
+  s.phases = Eigen::Map<const Eigen::VectorXd>(phi.begin(), static_cast<Eigen::Index>(phi.size()));
+  return s;
+}
+
+// The plant-specific parts of the loop: inverse dynamics of the nominal and true models, and one
+// control period of the true plant under a held torque.
+struct Plant {
+  int joints;
+  std::function<Eigen::VectorXd(const Eigen::VectorXd&, const Eigen::VectorXd&, const Eigen::VectorXd&)> nominal_id;
+  std::function<Eigen::VectorXd(const Eigen::VectorXd&, const Eigen::VectorXd&, const Eigen::VectorXd&)> true_id;
+  std::function<void(const Eigen::VectorXd&, double, Eigen::VectorXd&, Eigen::VectorXd&)> step;
+};
+
+Plant make_plant(SimulatedPlant which) {
+  if (which == SimulatedPlant::pendulum) {
+    const PendulumModel plant = true_pendulum(), nominal = nominal_pendulum();
+    const auto id = [](const PendulumModel& m) {
+      return [m](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& a) {
+        return Eigen::VectorXd::Constant(1, m.inverse_dynamics(q[0], dq[0], a[0]));
+      };
+    };
+    return {1, id(nominal), id(plant),
+            [plant](const Eigen::VectorXd& tau, double dt, Eigen::VectorXd& q, Eigen::VectorXd& dq) {
+              dq[0] += plant.forward_dynamics(q[0], dq[0], tau[0]) * dt;  // semi-implicit Euler
+              q[0] += dq[0] * dt;
+            }};
+  }
+  const Planar2Model plant = true_planar2(), nominal = nominal_planar2();
+  const auto id = [](const Planar2Model& m) {
+    return [m](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& a) {
+      // Element by element: GCC 12 warns falsely (-Warray-bounds) on Vector2d -> VectorXd copies.
+      const Eigen::Vector2d tau = m.inverse_dynamics(Eigen::Vector2d(q[0], q[1]), Eigen::Vector2d(dq[0], dq[1]),
+                                                     Eigen::Vector2d(a[0], a[1]));
+      Eigen::VectorXd out(2);
+      out[0] = tau[0];
+      out[1] = tau[1];
+      return out;
+    };
+  };
+  return {2, id(nominal), id(plant),
+          [plant](const Eigen::VectorXd& tau, double dt, Eigen::VectorXd& q, Eigen::VectorXd& dq) {
+            Eigen::Vector2d q2(q[0], q[1]), dq2(dq[0], dq[1]);
+            integrate_planar2(plant, Eigen::Vector2d(tau[0], tau[1]), dt, q2, dq2);
+            for (int j = 0; j < 2; ++j) {
+              q[j] = q2[j];
+              dq[j] = dq2[j];
+            }
+          }};
+}
+
+}  // namespace
+
+const char* controller_name(Controller c) noexcept {
+  switch (c) {
+    case Controller::nominal: return "nominal";
+    case Controller::gp: return "nominal+gp";
+    case Controller::true_model: return "true_model";
+  }
+  return "?";
+}
+
+const char* policy_name(CompensationPolicy p) noexcept { return p == CompensationPolicy::full ? "full" : "confidence"; }
+
+TrackingOptions pendulum_tracking(double amplitude) {
+  TrackingOptions o;
+  o.plant = SimulatedPlant::pendulum;
+  o.reference.joints = {sine(0.0, {amplitude}, {1.0}, {0.0})};
+  o.duration = 3.0;
+  o.dt = 0.002;
+  o.gains = {80.0, 20.0};
+  return o;
+}
+
+MultiSineTrajectory planar2_test_trajectory(double s) {
+  // Frequencies and phases unlike the training excitation's (planar2_excitation), the same offsets
+  // and a smaller total amplitude (0.7 rad per joint), so the test stays inside the trained region.
+  MultiSineTrajectory t;
+  t.joints = {sine(0.3, {0.30 * s, 0.25 * s, 0.15 * s}, {0.9, 2.6, 4.4}, {0.7, 2.0, 0.3}),
+              sine(0.6, {0.30 * s, 0.25 * s, 0.15 * s}, {1.3, 2.9, 5.0}, {1.9, 0.2, 2.4})};
+  return t;
+}
+
+TrackingOptions planar2_tracking(double amplitude_scale) {
+  TrackingOptions o;
+  o.plant = SimulatedPlant::planar2;
+  o.reference = planar2_test_trajectory(amplitude_scale);
+  o.duration = 10.0;
+  o.dt = 0.002;
+  o.gains = planar2_gains;
+  return o;
+}
+
+TrackingRun simulate_tracking(const TrackingOptions& options, Controller controller, const ResidualModel& model) {
+  if (controller == Controller::gp && !model) throw Error(ErrorCode::usage, "the gp controller needs a residual model");
+  const Plant plant = make_plant(options.plant);
+  const int n = plant.joints;
+  if (static_cast<int>(options.reference.joints.size()) != n) {
+    throw Error(ErrorCode::usage, "reference has " + std::to_string(options.reference.joints.size()) +
+                                      " joints, the plant " + std::to_string(n));
+  }
+  const std::size_t steps = sample_count(options.duration, options.dt);
+  TrackingRun run;
+  run.controller = controller;
+  run.trace_columns = {"t"};
+  for (int j = 0; j < n; ++j) {
+    const std::string s = n == 1 ? "" : std::to_string(j + 1);
+    for (const char* c : {"q_des", "q", "tau", "d_hat", "weight"}) run.trace_columns.push_back(c + s);
+  }
+  run.trace.resize(static_cast<Eigen::Index>(steps), static_cast<Eigen::Index>(run.trace_columns.size()));
+
+  // The pendulum starts at rest (the design notes' test); planar2 on its reference.
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(n), dq = Eigen::VectorXd::Zero(n);
+  if (options.plant == SimulatedPlant::planar2) {
+    q = options.reference.position(0.0);
+    dq = options.reference.velocity(0.0);
+  }
+  Eigen::VectorXd x(3 * n), mean(n), variance(n), prior(n), d_hat(n), weight(n);
+  std::vector<double> squared_error(static_cast<std::size_t>(n), 0.0), steady_squared(static_cast<std::size_t>(n), 0.0);
+  std::size_t steady_count = 0;
+  run.joints.assign(static_cast<std::size_t>(n), JointErrors{});
+  for (std::size_t k = 0; k < steps; ++k) {
+    const double t = static_cast<double>(k) * options.dt;
+    const Eigen::VectorXd q_d = options.reference.position(t);
+    const Eigen::VectorXd dq_d = options.reference.velocity(t);
+    const Eigen::VectorXd ddq_d = options.reference.acceleration(t);
+    // Errors are of the state the controller sees at t.
+    const Eigen::VectorXd error = q_d - q;
+    const bool steady = t >= options.steady_after;
+    for (int j = 0; j < n; ++j) {
+      auto& e = run.joints[static_cast<std::size_t>(j)];
+      const double abs_error = std::abs(error[j]);
+      squared_error[static_cast<std::size_t>(j)] += abs_error * abs_error;
+      if (steady) steady_squared[static_cast<std::size_t>(j)] += abs_error * abs_error;
+      e.max = std::max(e.max, abs_error);
+      e.final = abs_error;
+    }
+    if (steady) ++steady_count;
+
+    const Eigen::VectorXd v = ddq_d + options.gains.kd * (dq_d - dq) + options.gains.kp * (q_d - q);
+    Eigen::VectorXd tau;
+    d_hat.setZero();
+    weight.setZero();
+    if (controller == Controller::true_model) {
+      tau = plant.true_id(q, dq, v);
+    } else {
+      tau = plant.nominal_id(q, dq, v);
+      if (controller == Controller::gp) {
+        x << q, dq, (options.query == ResidualQuery::commanded ? v : ddq_d);
+        const auto begin = std::chrono::steady_clock::now();
+        const bool ok = model(x, mean, variance, prior);
+        run.model_seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
+        if (ok) {
+          for (int j = 0; j < n; ++j) {
+            weight[j] = options.policy == CompensationPolicy::full
+                            ? 1.0
+                            : std::clamp(1.0 - variance[j] / std::max(prior[j], 1e-300), 0.0, 1.0);
+          }
+          d_hat = weight.cwiseProduct(mean);
+          tau += d_hat;
+        } else {
+          ++run.model_failures;
+        }
+      }
+    }
+    Eigen::RowVectorXd row(run.trace.cols());
+    row[0] = t;
+    for (int j = 0; j < n; ++j) row.segment<5>(1 + 5 * j) << q_d[j], q[j], tau[j], d_hat[j], weight[j];
+    run.trace.row(static_cast<Eigen::Index>(k)) = row;
+    plant.step(tau, options.dt, q, dq);
+  }
+  for (int j = 0; j < n; ++j) {
+    auto& e = run.joints[static_cast<std::size_t>(j)];
+    e.rms = std::sqrt(squared_error[static_cast<std::size_t>(j)] / static_cast<double>(steps));
+    e.steady_rms = steady_count > 0 ? std::sqrt(steady_squared[static_cast<std::size_t>(j)] / static_cast<double>(steady_count)) : 0.0;
+  }
+  return run;
+}
+
+double steady_gap_closed(const JointErrors& nominal, const JointErrors& gp, const JointErrors& true_model) {
+  const double gap = nominal.steady_rms - true_model.steady_rms;
+  return gap != 0.0 ? (nominal.steady_rms - gp.steady_rms) / gap : 0.0;
+}
+
+}  // namespace gpcomp::sim

@@ -1,0 +1,435 @@
+// Predictor::predict allocates nothing: many predictions (mean, mean + variance; pointer, span and
+// batch forms; the error paths too) are made with every heap entry point counted, and the count
+// must stay zero. The C API's gpcomp_predict is counted the same way. noexcept is checked at
+// compile time.
+//
+// How allocations are counted:
+//  * every form of the global operator new / new[] (plain, nothrow, aligned, aligned nothrow) is
+//    replaced below and counts a call; the matching operator delete forms release the memory.
+//    This catches the standard library (std::vector, std::string, std::function, ...).
+//  * Eigen does not use operator new for its dynamic storage: it calls std::malloc (through its
+//    aligned_malloc). So, on glibc and without AddressSanitizer, malloc, calloc, realloc,
+//    memalign, posix_memalign, aligned_alloc, valloc and pvalloc are also interposed here: the
+//    definitions in this executable take precedence over libc's, count a call and forward to
+//    glibc's own allocator (__libc_malloc, ...). Under AddressSanitizer (which intercepts malloc
+//    itself) only the operator new count is active; the MallocIsCounted test then skips.
+// A sanity test makes sure that both counters do see a deliberate allocation.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <memory>
+#include <new>
+#include <random>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gpcomp/exact_gp.hpp"
+#include "gpcomp/runtime/c_api.h"
+#include "gpcomp/runtime/kernel.hpp"
+#include "gpcomp/runtime/model.hpp"
+#include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/predictor.hpp"
+#include "gpcomp/standardization.hpp"
+
+#if defined(__SANITIZE_ADDRESS__)
+#define GPCOMP_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define GPCOMP_TEST_ASAN 1
+#endif
+#endif
+#if defined(__GLIBC__) && !defined(GPCOMP_TEST_ASAN)
+#define GPCOMP_TEST_COUNT_MALLOC 1
+#endif
+
+// ------------------------------------------------------------------ counting allocator
+
+namespace {
+
+// Counted only while `counting` is set, so gtest's own bookkeeping outside the measured window
+// does not matter. Plain atomics: no allocation, usable before main().
+std::atomic<bool> counting{false};
+std::atomic<long> new_calls{0};
+std::atomic<long> malloc_calls{0};
+
+void count_new() noexcept {
+  if (counting.load(std::memory_order_relaxed)) new_calls.fetch_add(1, std::memory_order_relaxed);
+}
+
+void* allocate(std::size_t size) noexcept { return std::malloc(size == 0 ? 1 : size); }
+
+void* allocate_aligned(std::size_t size, std::align_val_t alignment) noexcept {
+  const auto a = static_cast<std::size_t>(alignment);
+  const std::size_t rounded = (size + a - 1) / a * a;  // aligned_alloc wants a multiple of a
+  return std::aligned_alloc(a, rounded == 0 ? a : rounded);
+}
+
+}  // namespace
+
+void* operator new(std::size_t size) {
+  count_new();
+  if (void* p = allocate(size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) {
+  count_new();
+  if (void* p = allocate(size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  count_new();
+  return allocate(size);
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+  count_new();
+  return allocate(size);
+}
+void* operator new(std::size_t size, std::align_val_t alignment) {
+  count_new();
+  if (void* p = allocate_aligned(size, alignment)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size, std::align_val_t alignment) {
+  count_new();
+  if (void* p = allocate_aligned(size, alignment)) return p;
+  throw std::bad_alloc();
+}
+void* operator new(std::size_t size, std::align_val_t alignment, const std::nothrow_t&) noexcept {
+  count_new();
+  return allocate_aligned(size, alignment);
+}
+void* operator new[](std::size_t size, std::align_val_t alignment, const std::nothrow_t&) noexcept {
+  count_new();
+  return allocate_aligned(size, alignment);
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+
+#if GPCOMP_TEST_COUNT_MALLOC
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void* __libc_valloc(std::size_t);
+void* __libc_pvalloc(std::size_t);
+void __libc_free(void*);
+}
+
+namespace {
+void count_malloc() noexcept {
+  if (counting.load(std::memory_order_relaxed)) malloc_calls.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+extern "C" {
+void* malloc(std::size_t size) noexcept {
+  count_malloc();
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t count, std::size_t size) noexcept {
+  count_malloc();
+  return __libc_calloc(count, size);
+}
+void* realloc(void* p, std::size_t size) noexcept {
+  count_malloc();
+  return __libc_realloc(p, size);
+}
+void* memalign(std::size_t alignment, std::size_t size) noexcept {
+  count_malloc();
+  return __libc_memalign(alignment, size);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t size) noexcept {
+  count_malloc();
+  return __libc_memalign(alignment, size);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t size) noexcept {
+  count_malloc();
+  if (alignment < sizeof(void*) || (alignment & (alignment - 1)) != 0) return EINVAL;
+  void* p = __libc_memalign(alignment, size);
+  if (p == nullptr) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void* valloc(std::size_t size) noexcept {
+  count_malloc();
+  return __libc_valloc(size);
+}
+void* pvalloc(std::size_t size) noexcept {
+  count_malloc();
+  return __libc_pvalloc(size);
+}
+void free(void* p) noexcept { __libc_free(p); }
+}  // extern "C"
+#endif
+
+namespace gpcomp {
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+// ------------------------------------------------------------------ compile-time noexcept
+
+static_assert(noexcept(std::declval<Predictor&>().predict(std::declval<const double*>(), std::declval<double*>())));
+static_assert(noexcept(std::declval<Predictor&>().predict(std::declval<const double*>(), std::declval<double*>(),
+                                                          std::declval<double*>())));
+static_assert(noexcept(std::declval<Predictor&>().predict(std::declval<std::span<const double>>(),
+                                                          std::declval<std::span<double>>())));
+static_assert(noexcept(std::declval<Predictor&>().predict(std::declval<std::span<const double>>(),
+                                                          std::declval<std::span<double>>(),
+                                                          std::declval<std::span<double>>())));
+// The batch forms take Eigen::Ref by value, whose (potentially throwing) copy would make a
+// noexcept(call) expression false; binding them to noexcept member pointers checks the functions.
+using BatchMeans = PredictStatus (Predictor::*)(const Eigen::Ref<const MatrixXd>&, Eigen::Ref<MatrixXd>) noexcept;
+using BatchMeansVariances = PredictStatus (Predictor::*)(const Eigen::Ref<const MatrixXd>&, Eigen::Ref<MatrixXd>,
+                                                         Eigen::Ref<MatrixXd>) noexcept;
+[[maybe_unused]] constexpr BatchMeans batch_means_is_noexcept = &Predictor::predict_batch;
+[[maybe_unused]] constexpr BatchMeansVariances batch_variances_is_noexcept = &Predictor::predict_batch;
+static_assert(noexcept(predict_status_message(PredictStatus::ok)));
+static_assert(noexcept(gpcomp_predict(nullptr, nullptr, nullptr, nullptr)));
+static_assert(noexcept(gpcomp_model_load(nullptr)));
+static_assert(noexcept(gpcomp_model_free(nullptr)));
+static_assert(noexcept(gpcomp_input_dim(nullptr)));
+static_assert(noexcept(gpcomp_input_name(nullptr, 0)));
+
+// ------------------------------------------------------------------ measurement
+
+struct Counts {
+  long news = 0;
+  long mallocs = 0;
+};
+
+// Runs f with the counters armed and returns what it allocated.
+template <class F>
+Counts count_allocations(F&& f) {
+  new_calls = 0;
+  malloc_calls = 0;
+  counting = true;
+  std::forward<F>(f)();
+  counting = false;
+  return {new_calls.load(), malloc_calls.load()};
+}
+
+// Keeps the compiler from removing an allocation whose result is unused.
+void escape(void* p) { asm volatile("" : : "g"(p) : "memory"); }
+
+MatrixXd random_normal(Index rows, Index cols, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal;
+  MatrixXd m(rows, cols);
+  for (Index i = 0; i < rows; ++i)
+    for (Index k = 0; k < cols; ++k) m(i, k) = normal(rng);
+  return m;
+}
+
+// One output per kernel spec, at fixed hyperparameters, posterior through ExactGp.
+std::shared_ptr<const Model> make_model(Index n, Index d, const std::vector<std::string>& specs, bool with_variance) {
+  auto model = std::make_shared<Model>();
+  const MatrixXd raw = 2.0 * random_normal(n, d, 7).array() + 1.0;
+  for (Index k = 0; k < d; ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));
+  model->input_standardization = fit_standardization(raw);
+  model->training_inputs = standardize(raw, model->input_standardization);
+  for (std::size_t o = 0; o < specs.size(); ++o) {
+    const Kernel kernel = Kernel::parse(specs[o], static_cast<int>(d));
+    VectorXd y = model->training_inputs.array().sin().rowwise().sum();
+    y += 0.05 * random_normal(n, 1, 11 + static_cast<unsigned>(o)).col(0);
+    const Standardization t = fit_standardization(y);
+    const VectorXd ys = standardize(y, t).col(0);
+    VectorXd theta = VectorXd::Constant(kernel.parameter_count() + 1, 0.2);
+    theta[theta.size() - 1] = std::log(0.01);
+    ExactGp gp(kernel, model->training_inputs, ys);
+    const ExactPosterior post = gp.posterior(theta);
+    OutputModel out;
+    out.name = std::string("y").append(std::to_string(o));
+    out.kernel = kernel;
+    out.log_parameters = theta;
+    out.target_mean = t.mean[0];
+    out.target_scale = t.scale[0];
+    out.alpha = post.alpha;
+    if (with_variance) out.cholesky = post.cholesky;
+    out.jitter = post.jitter;
+    model->outputs.push_back(std::move(out));
+  }
+  return model;
+}
+
+// Every buffer the calls need, made before the counters are armed.
+struct Buffers {
+  Buffers(const Predictor& predictor, MatrixXd points)
+      : x(predictor.input_dim()),
+        bad_x(predictor.input_dim()),
+        mean(predictor.output_dim()),
+        variance(predictor.output_dim()),
+        too_long(predictor.output_dim() + 1),
+        test_points(std::move(points)),
+        bad_batch(test_points),
+        batch_means(test_points.rows(), static_cast<Index>(predictor.output_dim())),
+        batch_variances(test_points.rows(), static_cast<Index>(predictor.output_dim())) {
+    bad_batch(0, 0) = std::numeric_limits<double>::quiet_NaN();
+  }
+  std::vector<double> x, bad_x, mean, variance, too_long;
+  MatrixXd test_points, bad_batch, batch_means, batch_variances;
+};
+
+// Calls every predict form, successful and failing, `rounds` times; returns how many calls
+// returned ok (so that the work cannot be optimised away and the paths are known to be taken).
+long exercise(Predictor& predictor, Buffers& b, int rounds) {
+  const std::size_t d = predictor.input_dim();
+  const std::span<const double> xs(b.x);
+  const std::span<double> mean(b.mean), variance(b.variance), too_long(b.too_long);
+  long ok = 0;
+  const auto tally = [&ok](PredictStatus s) { ok += s == PredictStatus::ok ? 1 : 0; };
+  for (int r = 0; r < rounds; ++r) {
+    for (Index i = 0; i < b.test_points.rows(); ++i) {
+      for (std::size_t k = 0; k < d; ++k) b.x[k] = b.test_points(i, static_cast<Index>(k));
+      tally(predictor.predict(b.x.data(), b.mean.data()));
+      tally(predictor.predict(b.x.data(), b.mean.data(), b.variance.data()));
+      tally(predictor.predict(xs, mean));
+      tally(predictor.predict(xs, mean, variance));
+      // Error paths.
+      b.bad_x = b.x;
+      b.bad_x[d - 1] = std::numeric_limits<double>::infinity();
+      tally(predictor.predict(b.bad_x.data(), b.mean.data(), b.variance.data()));
+      b.bad_x[0] = std::numeric_limits<double>::quiet_NaN();
+      tally(predictor.predict(std::span<const double>(b.bad_x), mean));
+      tally(predictor.predict(xs.first(d - 1), mean));
+      tally(predictor.predict(xs, too_long));
+      tally(predictor.predict(xs, mean, too_long));
+      tally(predictor.predict(nullptr, b.mean.data()));
+      tally(predictor.predict(b.x.data(), nullptr));
+    }
+    tally(predictor.predict_batch(b.test_points, b.batch_means));
+    tally(predictor.predict_batch(b.test_points, b.batch_means, b.batch_variances));
+    tally(predictor.predict_batch(b.bad_batch, b.batch_means));
+    tally(predictor.predict_batch(b.test_points.leftCols(static_cast<Index>(d) - 1), b.batch_means));
+  }
+  return ok;
+}
+
+void expect_no_allocation(const std::shared_ptr<const Model>& model, VarianceKind kind, int rounds) {
+  Predictor predictor(model, kind);
+  Buffers buffers(predictor, 1.5 * random_normal(8, model->input_dim(), 99));
+  exercise(predictor, buffers, 1);  // warm-up outside the window (first touch, lazy init)
+  long ok = 0;
+  const Counts c = count_allocations([&] { ok = exercise(predictor, buffers, rounds); });
+  EXPECT_EQ(c.news, 0) << "operator new calls during " << rounds << " rounds of predictions";
+  EXPECT_EQ(c.mallocs, 0) << "malloc-family calls during " << rounds << " rounds of predictions";
+  // Per round and test point: 4 successful calls with variances, 2 without; plus 2 or 1 batches.
+  const bool v = model->has_variance();
+  EXPECT_EQ(ok, rounds * (buffers.test_points.rows() * (v ? 4 : 2) + (v ? 2 : 1)));
+}
+
+// ------------------------------------------------------------------ tests
+
+TEST(PredictorAllocation, OperatorNewIsCounted) {
+  const Counts c = count_allocations([] {
+    void* p = ::operator new(24);
+    escape(p);
+    ::operator delete(p);
+    auto* q = new (std::align_val_t{64}) double[3];
+    escape(q);
+    ::operator delete[](q, std::align_val_t{64});
+  });
+  EXPECT_EQ(c.news, 2);
+}
+
+TEST(PredictorAllocation, MallocIsCounted) {
+#if !GPCOMP_TEST_COUNT_MALLOC
+  GTEST_SKIP() << "malloc is not interposed here (AddressSanitizer, or not glibc)";
+#else
+  const Counts c = count_allocations([] {
+    void* p = std::malloc(24);
+    escape(p);
+    std::free(p);
+    VectorXd v(100);  // Eigen's dynamic storage goes through malloc, not operator new
+    escape(v.data());
+  });
+  EXPECT_EQ(c.mallocs, 2);
+  EXPECT_EQ(c.news, 0);
+  // Allocations inside the runtime library (Eigen buffers of a Predictor) are seen too.
+  const auto model = make_model(20, 2, {"se_ard"}, true);
+  const Counts built = count_allocations([&] { Predictor predictor(model); });
+  EXPECT_GT(built.mallocs, 0);
+#endif
+}
+
+TEST(PredictorAllocation, SquaredExponentialArd) {
+  const auto model = make_model(200, 5, {"se_ard"}, true);
+  expect_no_allocation(model, VarianceKind::latent, 50);
+  expect_no_allocation(model, VarianceKind::observation, 10);
+}
+
+TEST(PredictorAllocation, CompositeKernelsSeveralOutputs) {
+  const auto model = make_model(120, 3, {"matern52_ard + linear", "(rq * matern32) + se", "se_ard * linear"}, true);
+  expect_no_allocation(model, VarianceKind::latent, 30);
+}
+
+TEST(PredictorAllocation, MeanOnlyModelAndNoVarianceStatus) {
+  const auto model = make_model(150, 4, {"se_ard", "matern32_ard"}, false);
+  expect_no_allocation(model, VarianceKind::latent, 30);
+  Predictor predictor(model);
+  const std::vector<double> x(4, 0.1);
+  std::vector<double> mean(2), variance(2);
+  const Counts c = count_allocations([&] {
+    for (int i = 0; i < 100; ++i) {
+      EXPECT_EQ(predictor.predict(x.data(), mean.data(), variance.data()), PredictStatus::no_variance);
+    }
+  });
+  EXPECT_EQ(c.news + c.mallocs, 0);
+}
+
+TEST(PredictorAllocation, BenchmarkSizedModel) {
+  const auto model = make_model(1000, 21, {"se_ard"}, true);
+  expect_no_allocation(model, VarianceKind::latent, 3);
+}
+
+TEST(PredictorAllocation, CApiPredict) {
+  const auto model = make_model(80, 3, {"se_ard", "matern52_ard"}, true);
+  const std::string path = testing::TempDir().append("gpcomp_allocation_c_api_model.json");
+  save_model(*model, path);
+  gpcomp_model* handle = gpcomp_model_load(path.c_str());
+  ASSERT_NE(handle, nullptr) << gpcomp_last_error();
+  const double x[3] = {0.2, -0.4, 1.1};
+  const double bad[3] = {0.2, std::numeric_limits<double>::quiet_NaN(), 1.1};
+  double mean[2] = {0, 0}, variance[2] = {0, 0};
+  ASSERT_EQ(gpcomp_predict(handle, x, mean, variance), GPCOMP_OK);
+  int ok = 0;
+  const Counts c = count_allocations([&] {
+    for (int i = 0; i < 500; ++i) {
+      ok += gpcomp_predict(handle, x, mean, variance) == GPCOMP_OK;
+      ok += gpcomp_predict(handle, x, mean, nullptr) == GPCOMP_OK;
+      ok += gpcomp_predict(handle, bad, mean, variance) == GPCOMP_OK;
+      ok += gpcomp_predict(nullptr, x, mean, variance) == GPCOMP_OK;
+      escape(const_cast<char*>(gpcomp_status_message(GPCOMP_NON_FINITE_INPUT)));
+    }
+  });
+  EXPECT_EQ(ok, 1000);
+  EXPECT_EQ(c.news, 0);
+  EXPECT_EQ(c.mallocs, 0);
+  gpcomp_model_free(handle);
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace gpcomp

@@ -1,0 +1,239 @@
+// Single-point prediction time of gpcomp::Predictor, SE-ARD kernel, one output:
+//   BM_PredictMean/N/d          mean only                 (target: N = 1000, d = 21 <= 5 us)
+//   BM_PredictMeanVariance/N/d  mean + latent variance    (target: N = 1000 <= 150 us)
+// for N = 250, 500, 1000, 2000 training rows and d = 3, 6, 21 inputs. The models are built at
+// fixed hyperparameters (no optimisation: prediction cost does not depend on their values) from
+// deterministic random data, through ExactGp::posterior, exactly as fit_gp stores them.
+//
+// Two extra modes, handled before Google Benchmark sees the command line:
+//   bench_predict --export-model=PATH --rows=N --dims=D
+//       writes the model that BM_*/N/D uses to PATH (a gpcomp model file) and prints one JSON
+//       object to stdout: a raw test input "x" and gpcomp's "mean", "latent_variance" and
+//       "observation_variance" there. tools/bench/compare_sklearn_predict.py rebuilds the same GP
+//       in scikit-learn from the file and checks it against these numbers.
+//   bench_predict --write-fixture=PATH
+//       writes the small fitted model of tests/data/c_api_model.json (used by the C API test and
+//       the ctypes example): 40 rows of a synthetic 3-input, 2-output function, fitted with
+//       fit_gp (nlopt:lbfgs, LML). The inputs and outputs are described in tests/test_c_api.c.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "gpcomp/dataset.hpp"
+#include "gpcomp/exact_gp.hpp"
+#include "gpcomp/fit.hpp"
+#include "gpcomp/runtime/kernel.hpp"
+#include "gpcomp/runtime/model.hpp"
+#include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/predictor.hpp"
+#include "gpcomp/standardization.hpp"
+
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+constexpr int kTestPoints = 16;  // the timed loop cycles through these inputs
+
+MatrixXd random_normal(Index rows, Index cols, std::mt19937_64& rng) {
+  std::normal_distribution<double> normal;
+  MatrixXd m(rows, cols);
+  for (Index i = 0; i < rows; ++i)
+    for (Index k = 0; k < cols; ++k) m(i, k) = normal(rng);
+  return m;
+}
+
+struct BenchProblem {
+  std::shared_ptr<const gpcomp::Model> model;
+  MatrixXd test_inputs;  // kTestPoints x d, raw units
+};
+
+// Raw inputs x = centre + spread * z with z ~ N(0, I); y = sum_k sin(z_k) / sqrt(d) + noise.
+// Hyperparameters (standardised units): signal variance 1, every length scale sqrt(d) (so that
+// points at typical distances are correlated whatever d), noise variance 0.01.
+BenchProblem make_problem(Index n, Index d) {
+  std::mt19937_64 rng(1000003ULL * static_cast<unsigned long long>(n) + static_cast<unsigned long long>(d));
+  const MatrixXd z = random_normal(n, d, rng);
+  VectorXd centre(d), spread(d);
+  for (Index k = 0; k < d; ++k) {
+    centre[k] = 0.5 * static_cast<double>(k) - 1.0;
+    spread[k] = 1.0 + 0.25 * static_cast<double>(k % 4);
+  }
+  MatrixXd raw(n, d);
+  for (Index i = 0; i < n; ++i) raw.row(i) = (centre + spread.cwiseProduct(z.row(i).transpose())).transpose();
+  VectorXd y = z.array().sin().rowwise().sum() / std::sqrt(static_cast<double>(d));
+  y += 0.1 * random_normal(n, 1, rng).col(0);
+
+  auto model = std::make_shared<gpcomp::Model>();
+  for (Index k = 0; k < d; ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));
+  model->input_standardization = gpcomp::fit_standardization(raw);
+  model->training_inputs = gpcomp::standardize(raw, model->input_standardization);
+  const gpcomp::Standardization ts = gpcomp::fit_standardization(y);
+  const VectorXd ys = gpcomp::standardize(y, ts).col(0);
+
+  const gpcomp::Kernel kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(d));
+  VectorXd theta(kernel.parameter_count() + 1);
+  theta[0] = 0.0;
+  theta.segment(1, d).setConstant(0.5 * std::log(static_cast<double>(d)));
+  theta[d + 1] = std::log(0.01);
+  gpcomp::ExactGp gp(kernel, model->training_inputs, ys);
+  const gpcomp::ExactPosterior post = gp.posterior(theta);
+
+  gpcomp::OutputModel out;
+  out.name = "y";
+  out.kernel = kernel;
+  out.log_parameters = theta;
+  out.target_mean = ts.mean[0];
+  out.target_scale = ts.scale[0];
+  out.alpha = post.alpha;
+  out.cholesky = post.cholesky;
+  out.jitter = post.jitter;
+  out.log_marginal_likelihood = post.log_marginal_likelihood;
+  model->outputs.push_back(std::move(out));
+  model->provenance = {{"tool", "bench_predict"}, {"rows", n}, {"dims", d}};
+
+  BenchProblem p;
+  p.model = std::move(model);
+  p.test_inputs.resize(kTestPoints, d);
+  const MatrixXd zt = random_normal(kTestPoints, d, rng);
+  for (Index i = 0; i < kTestPoints; ++i) {
+    p.test_inputs.row(i) = (centre + spread.cwiseProduct(zt.row(i).transpose())).transpose();
+  }
+  return p;
+}
+
+const BenchProblem& problem(Index n, Index d) {
+  static std::map<std::pair<Index, Index>, BenchProblem> cache;  // built once per (N, d)
+  auto it = cache.find({n, d});
+  if (it == cache.end()) it = cache.emplace(std::make_pair(n, d), make_problem(n, d)).first;
+  return it->second;
+}
+
+void run_predict(benchmark::State& state, bool with_variance) {
+  const BenchProblem& p = problem(state.range(0), state.range(1));
+  gpcomp::Predictor predictor(p.model);
+  // Row-major copies, so that each test input is contiguous.
+  std::vector<double> inputs(p.test_inputs.size());
+  for (Index i = 0; i < p.test_inputs.rows(); ++i)
+    for (Index k = 0; k < p.test_inputs.cols(); ++k) inputs[static_cast<std::size_t>(i * p.test_inputs.cols() + k)] = p.test_inputs(i, k);
+  double mean = 0.0, variance = 0.0;
+  int point = 0;
+  for (auto _ : state) {
+    const double* x = inputs.data() + point * p.test_inputs.cols();
+    const gpcomp::PredictStatus s = predictor.predict(x, &mean, with_variance ? &variance : nullptr);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(mean);
+    benchmark::DoNotOptimize(variance);
+    benchmark::ClobberMemory();
+    point = (point + 1) % kTestPoints;
+  }
+  state.counters["N"] = static_cast<double>(state.range(0));
+  state.counters["d"] = static_cast<double>(state.range(1));
+}
+
+void BM_PredictMean(benchmark::State& state) { run_predict(state, false); }
+void BM_PredictMeanVariance(benchmark::State& state) { run_predict(state, true); }
+
+BENCHMARK(BM_PredictMean)->ArgsProduct({{250, 500, 1000, 2000}, {3, 6, 21}})->ArgNames({"N", "d"})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PredictMeanVariance)->ArgsProduct({{250, 500, 1000, 2000}, {3, 6, 21}})->ArgNames({"N", "d"})->Unit(benchmark::kMicrosecond);
+
+// ------------------------------------------------------------------ extra modes
+
+const char* flag_value(int argc, char** argv, const char* name) {
+  const std::size_t len = std::strlen(name);
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], name, len) == 0 && argv[i][len] == '=') return argv[i] + len + 1;
+  }
+  return nullptr;
+}
+
+int export_model(const std::string& path, Index n, Index d) {
+  const BenchProblem& p = problem(n, d);
+  gpcomp::save_model(*p.model, path);
+  const VectorXd x = p.test_inputs.row(0).transpose();
+  double mean = 0.0, latent = 0.0, observation = 0.0;
+  gpcomp::Predictor latent_predictor(p.model, gpcomp::VarianceKind::latent);
+  gpcomp::Predictor observation_predictor(p.model, gpcomp::VarianceKind::observation);
+  if (latent_predictor.predict(x.data(), &mean, &latent) != gpcomp::PredictStatus::ok ||
+      observation_predictor.predict(x.data(), &mean, &observation) != gpcomp::PredictStatus::ok) {
+    std::fprintf(stderr, "bench_predict: prediction failed\n");
+    return 1;
+  }
+  const nlohmann::json out = {{"model", path},
+                              {"rows", n},
+                              {"dims", d},
+                              {"x", std::vector<double>(x.data(), x.data() + x.size())},
+                              {"mean", {mean}},
+                              {"latent_variance", {latent}},
+                              {"observation_variance", {observation}}};
+  std::printf("%s\n", out.dump().c_str());
+  return 0;
+}
+
+// The C API fixture: q in [-1.5, 1.5], dq in [-2, 2], u in [-3, 3] on a fixed pseudo-random design;
+//   tau_a = sin(q) + 0.3 dq       tau_b = 0.5 q dq - 0.2 u
+// plus 0.01 Gaussian noise; SE-ARD per output, hyperparameters by maximum LML.
+int write_fixture(const std::string& path) {
+  constexpr Index n = 40;
+  std::mt19937_64 rng(20240611ULL);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  MatrixXd x(n, 3), y(n, 2);
+  for (Index i = 0; i < n; ++i) {
+    x(i, 0) = 1.5 * unit(rng);
+    x(i, 1) = 2.0 * unit(rng);
+    x(i, 2) = 3.0 * unit(rng);
+    y(i, 0) = std::sin(x(i, 0)) + 0.3 * x(i, 1) + noise(rng);
+    y(i, 1) = 0.5 * x(i, 0) * x(i, 1) - 0.2 * x(i, 2) + noise(rng);
+  }
+  const gpcomp::Dataset data = gpcomp::make_dataset(x, y, {"q", "dq", "u"}, {"tau_a", "tau_b"});
+  gpcomp::FitOptions options;
+  options.kernel = "se_ard";
+  options.optimizer.name = "nlopt:lbfgs";
+  gpcomp::FitResult fit = gpcomp::fit_gp(data, options);
+  fit.model.provenance = {{"tool", "bench_predict --write-fixture"},
+                          {"data", "synthetic: tau_a = sin(q) + 0.3 dq, tau_b = 0.5 q dq - 0.2 u, noise 0.01"},
+                          {"rows", n}};
+  gpcomp::save_model(fit.model, path);
+  std::printf("wrote %s\n", path.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    if (const char* path = flag_value(argc, argv, "--write-fixture")) return write_fixture(path);
+    if (const char* path = flag_value(argc, argv, "--export-model")) {
+      const char* rows = flag_value(argc, argv, "--rows");
+      const char* dims = flag_value(argc, argv, "--dims");
+      if (rows == nullptr || dims == nullptr) {
+        std::fprintf(stderr, "bench_predict: --export-model needs --rows=N and --dims=D\n");
+        return 2;
+      }
+      return export_model(path, std::atol(rows), std::atol(dims));
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_predict: %s\n", e.what());
+    return 1;
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
