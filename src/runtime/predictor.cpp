@@ -42,11 +42,11 @@ void squared_distances(const Eigen::MatrixXd& panels, const double* scaled_z, Ei
                        double* r2) noexcept {
   for (Eigen::Index b = 0; b < panels.cols(); ++b) {
     const double* p = panels.col(b).data();
-    PanelArray acc = (Eigen::Map<const PanelArray, Eigen::Aligned32>(p) - scaled_z[0]).square();
+    PanelArray acc = (Eigen::Map<const PanelArray>(p) - scaled_z[0]).square();
     for (Eigen::Index k = 1; k < d; ++k) {
-      acc += (Eigen::Map<const PanelArray, Eigen::Aligned32>(p + k * kPanelRows) - scaled_z[k]).square();
+      acc += (Eigen::Map<const PanelArray>(p + k * kPanelRows) - scaled_z[k]).square();
     }
-    Eigen::Map<PanelArray, Eigen::Aligned32>(r2 + b * kPanelRows) = acc;
+    Eigen::Map<PanelArray>(r2 + b * kPanelRows) = acc;
   }
 }
 

@@ -140,7 +140,7 @@ def main():
                 mean_gp, var_gp = exported["mean"][0], exported["observation_variance"][0]
                 mean_err = abs(mean_sk - mean_gp) / (abs(mean_gp) + m["target_scale"])
                 var_err = abs(var_sk - var_gp) / var_gp
-                check = m["alpha_error"] < 1e-6 and mean_err < 1e-8 and var_err < 1e-5
+                check = bool(m["alpha_error"] < 1e-6 and mean_err < 1e-8 and var_err < 1e-5)
                 ok = ok and check
                 x_train, alpha = gpr.X_train_, gpr.alpha_
                 t_predict = median_call_seconds(lambda: gpr.predict(z), ARGS.repetitions, ARGS.min_time)

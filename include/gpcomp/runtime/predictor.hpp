@@ -61,7 +61,8 @@ class Predictor {
     double signal_variance = 1.0;
     double extra = 0.0;                     // rq alpha or linear offset
     Eigen::VectorXd inverse_length_scales;  // d entries
-    Eigen::MatrixXd scaled_inputs;          // Z with column k times inverse_length_scales[k]
+    // Stationary terms: Z / l in panels of 16 rows (layout in predictor.cpp); linear: Z itself.
+    Eigen::MatrixXd scaled_inputs;
   };
   struct PreparedOutput {
     std::vector<PreparedTerm> terms;
