@@ -30,11 +30,10 @@ CholeskyReport factorize_with_jitter(const Eigen::MatrixXd& a_lower, double shif
       report.jitter = jitter;
       return report;
     }
+    // On failure, report the largest jitter that was actually tried.
+    report.jitter = jitter;
     jitter = jitter == 0.0 ? policy.first_relative * unit : jitter * 10.0;
-    if (jitter > policy.max_relative * unit * (1.0 + 1e-12)) {
-      report.jitter = jitter / 10.0;
-      return report;
-    }
+    if (jitter > policy.max_relative * unit * (1.0 + 1e-12)) return report;
   }
 }
 
