@@ -71,7 +71,7 @@ Prior parse_prior(std::string_view text) {
     const std::string_view f = fields[static_cast<std::size_t>(k) + 1];
     const auto result = std::from_chars(f.data(), f.data() + f.size(), values[k]);
     if (result.ec != std::errc() || result.ptr != f.data() + f.size() || !std::isfinite(values[k])) {
-      return fail("'" + std::string(f) + "' is not a number");
+      return fail(std::string("'").append(f).append("' is not a number"));
     }
   }
   Prior prior;
@@ -82,7 +82,7 @@ Prior parse_prior(std::string_view text) {
     prior.kind = Prior::Kind::gamma;
     if (values[0] <= 0.0 || values[1] <= 0.0) return fail("SHAPE and RATE must be positive");
   } else {
-    return fail("unknown prior '" + std::string(fields[0]) + "'");
+    return fail(std::string("unknown prior '").append(fields[0]).append("'"));
   }
   prior.a = values[0];
   prior.b = values[1];
