@@ -95,6 +95,7 @@ add_library(gpcomp
   src/fit.cpp
   src/optimizer.cpp
   src/prior.cpp
+  src/metrics.cpp
 )
 add_library(gpcomp::gpcomp ALIAS gpcomp)
 set_target_properties(gpcomp PROPERTIES EXPORT_NAME gpcomp)
@@ -122,6 +123,9 @@ target_include_directories(gpcomp_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(gpcomp_sim PUBLIC Eigen3::Eigen)
 target_compile_definitions(gpcomp_sim PUBLIC ${GPCOMP_EIGEN_ABI})
+# The bundled datasets must come out bit for bit the same in every build type (the sanitizer build
+# runs at -O1): no fused multiply-adds chosen by the optimiser, whose choice depends on -O level.
+target_compile_options(gpcomp_sim PRIVATE -ffp-contract=off)
 target_compile_options(gpcomp_sim PRIVATE ${GPCOMP_WARNINGS})
 
 # ---------------------------------------------------------------- tools, tests, benchmarks
