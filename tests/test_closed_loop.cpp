@@ -22,7 +22,8 @@ namespace fs = std::filesystem;
 // Fits the bundled dataset, saves the model and loads it back through the runtime library, as
 // gp-fit and gp-sim track do.
 std::shared_ptr<const gpcomp::Model> fit_and_reload(const std::string& csv, const std::vector<std::string>& inputs,
-                                                    const std::vector<std::string>& outputs, int keep_every = 1) {
+                                                    const std::vector<std::string>& outputs, int keep_every = 1,
+                                                    const std::string& kernel = "se_ard") {
   gpcomp::Dataset data = gpcomp::load_dataset(std::string(GPCOMP_SOURCE_DIR) + "/datasets/" + csv, inputs, outputs);
   if (keep_every > 1) {
     const Eigen::Index rows = (data.rows() + keep_every - 1) / keep_every;
@@ -34,6 +35,7 @@ std::shared_ptr<const gpcomp::Model> fit_and_reload(const std::string& csv, cons
     data = gpcomp::make_dataset(x, y, data.input_names, data.output_names);
   }
   gpcomp::FitOptions options;
+  options.kernel = kernel;
   options.restarts = 1;
   options.threads = 2;
   const gpcomp::FitResult fit = gpcomp::fit_gp(data, options);
@@ -93,15 +95,16 @@ TEST(ClosedLoop, NotesPendulumModelMakesTrackingWorse) {
   EXPECT_LT(o.gap_closed(0), 0.0);
 }
 
-TEST(ClosedLoop, Planar2ModelFromEveryFourthRowClosesMostOfTheGap) {
+TEST(ClosedLoop, Planar2ModelClosesMostOfTheGapOnAnUnseenTrajectory) {
   // 500 of planar2.csv's 2000 rows (one every 80 ms of the 40 s excitation, noise 0.01 N m on the
-  // labels), along the test trajectory, which differs from the training excitation. The fit on
-  // all 2000 rows generalises worse off the training path (README, "Closed loop").
-  const auto model = fit_and_reload("planar2.csv", {"q1", "q2", "dq1", "dq2", "ddq1", "ddq2"}, {"residual1", "residual2"}, 4);
+  // labels), Matern 5/2 ARD, along the test trajectory, which differs from the training
+  // excitation. (SE-ARD on the same rows closes 88.8 % / 79.6 %: README, "Closed loop".)
+  const auto model = fit_and_reload("planar2.csv", {"q1", "q2", "dq1", "dq2", "ddq1", "ddq2"}, {"residual1", "residual2"}, 4,
+                                    "matern52_ard");
   const Outcome o = track(sim::planar2_tracking(), residual_model(model));
-  // Measured: 88.8 % (joint 1) and 79.6 % (joint 2); the target is 80 % on each.
-  EXPECT_GE(o.gap_closed(0), 0.85);
-  EXPECT_GE(o.gap_closed(1), 0.75);
+  // Measured: 96.1 % (joint 1) and 92.0 % (joint 2); the target is 80 % on each.
+  EXPECT_GE(o.gap_closed(0), 0.90);
+  EXPECT_GE(o.gap_closed(1), 0.85);
   RecordProperty("gap_closed_joint1", std::to_string(o.gap_closed(0)));
   RecordProperty("gap_closed_joint2", std::to_string(o.gap_closed(1)));
 }
