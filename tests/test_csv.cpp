@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -21,22 +23,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "\"" << text << "\" does not contain \"" << part << "\"";
-}
+using gpcomp::test_support::contains;
+using gpcomp::test_support::error_message;
 
-// Runs `action`, expects a gpcomp::Error with `code`, and returns its message ("" otherwise).
-std::string error_message(const std::function<void()>& action, ErrorCode code) {
-  try {
-    action();
-  } catch (const Error& error) {
-    EXPECT_EQ(error.code(), code) << error_code_name(error.code()) << ": " << error.what();
-    return error.what();
-  }
-  ADD_FAILURE() << "no gpcomp::Error thrown, expected " << error_code_name(code);
-  return "";
-}
 
 // Each test gets its own directory, so that tests can run in parallel.
 class CsvTest : public ::testing::Test {

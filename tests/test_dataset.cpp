@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -24,21 +26,9 @@ namespace {
 namespace fs = std::filesystem;
 using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "\"" << text << "\" does not contain \"" << part << "\"";
-}
+using gpcomp::test_support::contains;
+using gpcomp::test_support::error_message;
 
-std::string error_message(const std::function<void()>& action, ErrorCode code) {
-  try {
-    action();
-  } catch (const Error& error) {
-    EXPECT_EQ(error.code(), code) << error_code_name(error.code()) << ": " << error.what();
-    return error.what();
-  }
-  ADD_FAILURE() << "no gpcomp::Error thrown, expected " << error_code_name(code);
-  return "";
-}
 
 void expect_bit_identical(const Eigen::MatrixXd& actual, const Eigen::MatrixXd& expected) {
   ASSERT_EQ(actual.rows(), expected.rows());

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <Eigen/Cholesky>
 #include <cctype>
 #include <cmath>
@@ -39,14 +41,7 @@ const char* const kGradientSpecs[] = {"se",           "se_ard", "matern32_ard", 
                                       "rq",           "rq_ard", "linear",       "se_ard + linear",
                                       "se_ard * linear", "matern52_ard + se", "(se_ard + linear) * rq"};
 
-MatrixXd random_normal(Index rows, Index cols, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal;
-  MatrixXd m(rows, cols);
-  for (Index i = 0; i < rows; ++i)
-    for (Index k = 0; k < cols; ++k) m(i, k) = normal(rng);
-  return m;
-}
+using test_support::random_normal;
 
 // Kernel log parameters in [-0.7, 0.7], then a log noise variance in [log 0.02, log 0.3]: a range
 // where every kernel family is well conditioned and no jitter is needed.
@@ -97,17 +92,7 @@ std::shared_ptr<const Model> make_model(const Kernel& kernel, const VectorXd& th
   for (Index k = 0; k < z.cols(); ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));  // not "x" + ...: GCC 12 -Wrestrict false positive
   model->input_standardization = input_std;
   model->training_inputs = z;
-  OutputModel out;
-  out.name = "y";
-  out.kernel = kernel;
-  out.log_parameters = theta;
-  out.target_mean = target_mean;
-  out.target_scale = target_scale;
-  out.alpha = post.alpha;
-  out.cholesky = post.cholesky;
-  out.jitter = post.jitter;
-  out.log_marginal_likelihood = post.log_marginal_likelihood;
-  model->outputs.push_back(std::move(out));
+  model->outputs.push_back(test_support::output_model("y", kernel, theta, target_mean, target_scale, post));
   return model;
 }
 

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <functional>
@@ -34,14 +36,7 @@ constexpr double kSentinel = -777.25;
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 const double kInf = std::numeric_limits<double>::infinity();
 
-MatrixXd random_normal(Index rows, Index cols, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal;
-  MatrixXd m(rows, cols);
-  for (Index i = 0; i < rows; ++i)
-    for (Index k = 0; k < cols; ++k) m(i, k) = normal(rng);
-  return m;
-}
+using test_support::random_normal;
 
 VectorXd random_gp_parameters(const Kernel& kernel, unsigned seed, double log_noise) {
   std::mt19937 rng(seed);
@@ -73,17 +68,8 @@ std::shared_ptr<Model> build_model(const MatrixXd& raw_inputs, const MatrixXd& r
     const VectorXd theta = random_gp_parameters(kernel, seed + static_cast<unsigned>(o), specs[o].log_noise);
     ExactGp gp(kernel, model->training_inputs, y);
     const ExactPosterior post = gp.posterior(theta);
-    OutputModel out;
-    out.name = std::string("y").append(std::to_string(o));
-    out.kernel = kernel;
-    out.log_parameters = theta;
-    out.target_mean = t.mean[0];
-    out.target_scale = t.scale[0];
-    out.alpha = post.alpha;
-    out.cholesky = post.cholesky;
-    out.jitter = post.jitter;
-    out.log_marginal_likelihood = post.log_marginal_likelihood;
-    model->outputs.push_back(std::move(out));
+    model->outputs.push_back(
+        test_support::output_model(std::string("y").append(std::to_string(o)), kernel, theta, t.mean[0], t.scale[0], post));
   }
   return model;
 }

@@ -16,6 +16,8 @@
 // A sanity test makes sure that both counters do see a deliberate allocation.
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <atomic>
 #include <cmath>
 #include <cstddef>
@@ -234,14 +236,7 @@ Counts count_allocations(F&& f) {
 // Keeps the compiler from removing an allocation whose result is unused.
 void escape(void* p) { asm volatile("" : : "g"(p) : "memory"); }
 
-MatrixXd random_normal(Index rows, Index cols, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal;
-  MatrixXd m(rows, cols);
-  for (Index i = 0; i < rows; ++i)
-    for (Index k = 0; k < cols; ++k) m(i, k) = normal(rng);
-  return m;
-}
+using test_support::random_normal;
 
 // One output per kernel spec, at fixed hyperparameters, posterior through ExactGp.
 std::shared_ptr<const Model> make_model(Index n, Index d, const std::vector<std::string>& specs, bool with_variance) {
@@ -260,16 +255,8 @@ std::shared_ptr<const Model> make_model(Index n, Index d, const std::vector<std:
     theta[theta.size() - 1] = std::log(0.01);
     ExactGp gp(kernel, model->training_inputs, ys);
     const ExactPosterior post = gp.posterior(theta);
-    OutputModel out;
-    out.name = std::string("y").append(std::to_string(o));
-    out.kernel = kernel;
-    out.log_parameters = theta;
-    out.target_mean = t.mean[0];
-    out.target_scale = t.scale[0];
-    out.alpha = post.alpha;
-    if (with_variance) out.cholesky = post.cholesky;
-    out.jitter = post.jitter;
-    model->outputs.push_back(std::move(out));
+    model->outputs.push_back(test_support::output_model(std::string("y").append(std::to_string(o)), kernel, theta,
+                                                        t.mean[0], t.scale[0], post, with_variance));
   }
   return model;
 }

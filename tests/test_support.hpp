@@ -1,0 +1,61 @@
+// Helpers shared by the test files.
+#pragma once
+
+#include <functional>
+#include <random>
+#include <string>
+
+#include <Eigen/Core>
+#include <gtest/gtest.h>
+
+#include "gpcomp/exact_gp.hpp"
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/model.hpp"
+
+namespace gpcomp::test_support {
+
+inline ::testing::AssertionResult contains(const std::string& text, const std::string& part) {
+  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "\"" << text << "\" does not contain \"" << part << "\"";
+}
+
+// Runs `action`, expects a gpcomp::Error with `code`, and returns its message ("" otherwise).
+inline std::string error_message(const std::function<void()>& action, ErrorCode code) {
+  try {
+    action();
+  } catch (const Error& error) {
+    EXPECT_EQ(error.code(), code) << error_code_name(error.code()) << ": " << error.what();
+    return error.what();
+  }
+  ADD_FAILURE() << "no gpcomp::Error thrown, expected " << error_code_name(code);
+  return "";
+}
+
+// rows x cols standard normal numbers from std::mt19937(seed).
+inline Eigen::MatrixXd random_normal(Eigen::Index rows, Eigen::Index cols, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd m(rows, cols);
+  for (Eigen::Index i = 0; i < rows; ++i)
+    for (Eigen::Index k = 0; k < cols; ++k) m(i, k) = normal(rng);
+  return m;
+}
+
+// The OutputModel of a posterior computed at theta on targets y = target_mean + target_scale * f.
+inline OutputModel output_model(std::string name, const Kernel& kernel, const Eigen::VectorXd& theta,
+                                double target_mean, double target_scale, const ExactPosterior& post,
+                                bool with_variance = true) {
+  OutputModel out;
+  out.name = std::move(name);
+  out.kernel = kernel;
+  out.log_parameters = theta;
+  out.target_mean = target_mean;
+  out.target_scale = target_scale;
+  out.alpha = post.alpha;
+  if (with_variance) out.cholesky = post.cholesky;
+  out.jitter = post.jitter;
+  out.log_marginal_likelihood = post.log_marginal_likelihood;
+  return out;
+}
+
+}  // namespace gpcomp::test_support
