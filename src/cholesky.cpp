@@ -5,6 +5,13 @@
 
 #include <cmath>
 
+extern "C" {
+// BLAS symmetric rank-k update, as OpenBLAS exports it (its f77blas.h has the same prototype,
+// without Fortran's hidden string lengths, which OpenBLAS does not read).
+void dsyrk_(const char* uplo, const char* trans, const lapack_int* n, const lapack_int* k, const double* alpha,
+            const double* a, const lapack_int* lda, const double* beta, double* c, const lapack_int* ldc);
+}
+
 namespace gpcomp {
 
 bool cholesky_in_place(Eigen::MatrixXd& a) {
@@ -48,6 +55,21 @@ void solve_with_cholesky(const Eigen::MatrixXd& factor, Eigen::Ref<Eigen::Matrix
   if (n == 0) return;
   LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'L', n, static_cast<lapack_int>(b.cols()), factor.data(), n,
                  b.data(), static_cast<lapack_int>(b.outerStride()));
+}
+
+void symmetric_rank_k_lower(const Eigen::MatrixXd& a, double scale, Eigen::MatrixXd& c) {
+  const lapack_int n = static_cast<lapack_int>(a.rows());
+  const lapack_int k = static_cast<lapack_int>(a.cols());
+  if (c.rows() != a.rows() || c.cols() != a.rows()) c.resize(a.rows(), a.rows());
+  if (n == 0) return;
+  if (k == 0) {
+    c.triangularView<Eigen::Lower>().setZero();
+    return;
+  }
+  const char uplo = 'L', trans = 'N';
+  const double beta = 0.0;
+  const lapack_int lda = static_cast<lapack_int>(a.outerStride()), ldc = static_cast<lapack_int>(c.outerStride());
+  dsyrk_(&uplo, &trans, &n, &k, &scale, a.data(), &lda, &beta, c.data(), &ldc);
 }
 
 }  // namespace gpcomp

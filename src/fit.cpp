@@ -58,6 +58,16 @@ std::string utc_now() {
 
 }  // namespace
 
+const char* objective_name(FitOptions::Objective objective) {
+  return objective == FitOptions::Objective::loo ? "loo" : "lml";
+}
+
+FitOptions::Objective objective_from_name(const std::string& name) {
+  if (name == "lml") return FitOptions::Objective::lml;
+  if (name == "loo") return FitOptions::Objective::loo;
+  throw Error(ErrorCode::usage, std::string("unknown objective '").append(name).append("' (expected lml or loo)"));
+}
+
 void resolve_log_bounds(const Kernel& kernel, const std::map<std::string, ParameterBounds>& overrides,
                         Eigen::VectorXd& lower, Eigen::VectorXd& upper) {
   const std::vector<std::string> names = gp_parameter_names(kernel);
@@ -185,6 +195,8 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
     const int start_count = static_cast<int>(starts.size());
     std::vector<OptimizationResult> optima(starts.size());
     std::vector<double> lml_at_optimum(starts.size(), 0.0);
+    std::vector<double> loo_at_optimum(starts.size(), 0.0);
+    const bool loo_objective = options.objective == FitOptions::Objective::loo;
     double best_so_far = -std::numeric_limits<double>::infinity();
     std::atomic<int> next_start{0};
 
@@ -195,9 +207,9 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
       ExactGp gp(kernel, z, y, gp_options);
       for (int s = next_start++; s < start_count; s = next_start++) {
         int evaluations = 0;
-        double last_lml = 0.0;
         const ObjectiveFunction objective = [&](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
-          const LmlEvaluation e = gp.log_marginal_likelihood(x, gradient != nullptr);
+          const LmlEvaluation e = loo_objective ? gp.loo_log_probability(x, gradient != nullptr)
+                                                : gp.log_marginal_likelihood(x, gradient != nullptr);
           if (!e.ok) return false;
           double log_prior = 0.0;
           for (Eigen::Index i = 0; i < p; ++i) log_prior += priors[static_cast<std::size_t>(i)].log_density(x[i]);
@@ -208,27 +220,39 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
               (*gradient)[i] -= priors[static_cast<std::size_t>(i)].log_density_derivative(x[i]);
             }
           }
-          last_lml = e.value;
           if (options.progress && (++evaluations % 5 == 0)) {
             const std::lock_guard lock(progress_mutex);
-            options.progress({FitProgress::Event::evaluation, static_cast<int>(o), output_name, s, start_count,
+            FitProgress event{FitProgress::Event::evaluation, static_cast<int>(o), output_name, s, start_count,
                               evaluations, e.value, best_so_far,
-                              std::chrono::duration<double>(Clock::now() - fit_begin).count()});
+                              std::chrono::duration<double>(Clock::now() - fit_begin).count()};
+            if (loo_objective) {
+              event.log_marginal_likelihood = std::numeric_limits<double>::quiet_NaN();
+              event.loo_log_probability = e.value;
+            }
+            options.progress(event);
           }
           return true;
         };
         optima[static_cast<std::size_t>(s)] =
             minimize(objective, starts[static_cast<std::size_t>(s)], lower, upper, options.optimizer);
         const OptimizationResult& opt = optima[static_cast<std::size_t>(s)];
-        if (opt.ok) lml_at_optimum[static_cast<std::size_t>(s)] = gp.log_marginal_likelihood(opt.x, false).value;
+        // Both measures at every start's optimum: one extra evaluation of each, against the
+        // optimiser's tens to hundreds.
+        if (opt.ok) {
+          lml_at_optimum[static_cast<std::size_t>(s)] = gp.log_marginal_likelihood(opt.x, false).value;
+          const LmlEvaluation loo = gp.loo_log_probability(opt.x, false);
+          // NaN (null in JSON) if only the LML could be evaluated there.
+          loo_at_optimum[static_cast<std::size_t>(s)] = loo.ok ? loo.value : std::numeric_limits<double>::quiet_NaN();
+        }
         if (options.progress) {
           const std::lock_guard lock(progress_mutex);
           if (opt.ok) best_so_far = std::max(best_so_far, -opt.value);
-          options.progress({FitProgress::Event::start_finished, static_cast<int>(o), output_name, s, start_count,
+          FitProgress event{FitProgress::Event::start_finished, static_cast<int>(o), output_name, s, start_count,
                             opt.evaluations, lml_at_optimum[static_cast<std::size_t>(s)], best_so_far,
-                            std::chrono::duration<double>(Clock::now() - fit_begin).count()});
+                            std::chrono::duration<double>(Clock::now() - fit_begin).count()};
+          event.loo_log_probability = loo_at_optimum[static_cast<std::size_t>(s)];
+          options.progress(event);
         }
-        (void)last_lml;
       }
     };
     const int thread_count = std::min(options.threads, start_count);
@@ -249,6 +273,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
       sr.ok = opt.ok;
       sr.objective = opt.ok ? -opt.value : 0.0;
       sr.log_marginal_likelihood = lml_at_optimum[static_cast<std::size_t>(s)];
+      sr.loo_log_probability = loo_at_optimum[static_cast<std::size_t>(s)];
       sr.iterations = opt.iterations;
       sr.evaluations = opt.evaluations;
       sr.stop_reason = opt.stop_reason;
@@ -258,15 +283,17 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
       if (opt.ok && (best < 0 || opt.value < optima[static_cast<std::size_t>(best)].value)) best = s;
     }
     if (best < 0) {
-      throw Error(ErrorCode::numerical, "output '" + output_name +
-                                            "': the marginal likelihood could not be evaluated at any start "
+      throw Error(ErrorCode::numerical, "output '" + output_name + "': the " +
+                                            (loo_objective ? "leave-one-out log probability" : "marginal likelihood") +
+                                            " could not be evaluated at any start "
                                             "(the kernel matrix is not positive definite even with jitter)");
     }
     const OptimizationResult& winner = optima[static_cast<std::size_t>(best)];
     report.best_start = best;
     report.log_parameters = winner.x;
     report.log_marginal_likelihood = lml_at_optimum[static_cast<std::size_t>(best)];
-    report.log_prior = -winner.value - report.log_marginal_likelihood;
+    report.loo_log_probability = loo_at_optimum[static_cast<std::size_t>(best)];
+    report.log_prior = -winner.value - (loo_objective ? report.loo_log_probability : report.log_marginal_likelihood);
     report.iterations = winner.iterations;
     report.stop_reason = winner.stop_reason;
     report.hit_iteration_limit = winner.hit_iteration_limit;
@@ -301,11 +328,13 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
   for (const OutputFitReport& r : result.outputs) {
     outputs.push_back({{"name", r.output},
                        {"log_marginal_likelihood", r.log_marginal_likelihood},
+                       {"loo_log_probability", r.loo_log_probability},
                        {"best_start", r.best_start}});
   }
   model.provenance = {{"tool", std::string("gpcomp ") + version()},
                       {"fitted_at", utc_now()},
                       {"kernel", kernel.spec()},
+                      {"objective", objective_name(options.objective)},
                       {"optimizer", options.optimizer.name},
                       {"restarts", options.restarts},
                       {"seed", options.seed},

@@ -32,6 +32,10 @@ bool invert_from_cholesky(Eigen::MatrixXd& factor);
 // In place: b <- (L L^T)^-1 b (LAPACK dpotrs), for one or more right-hand sides.
 void solve_with_cholesky(const Eigen::MatrixXd& factor, Eigen::Ref<Eigen::MatrixXd> b);
 
+// Lower triangle of c <- scale * a a^T (BLAS dsyrk, about n^2 k flops for a of n x k); c is
+// resized to n x n if needed and its strict upper triangle is left as it was.
+void symmetric_rank_k_lower(const Eigen::MatrixXd& a, double scale, Eigen::MatrixXd& c);
+
 // Lower Cholesky factor of the lower triangle of a, in place (LAPACK dpotrf). Returns false if a
 // is not positive definite. The bare factorisation, used by the benchmarks as the yardstick.
 bool cholesky_in_place(Eigen::MatrixXd& a);

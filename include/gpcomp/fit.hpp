@@ -1,9 +1,11 @@
-// Fitting GP hyperparameters by maximising the log marginal likelihood, one GP per output.
+// Fitting GP hyperparameters by maximising the log marginal likelihood (or, on request, the
+// leave-one-out log predictive probability), one GP per output.
 //
 // For each output: standardise inputs (shared) and the output, then maximise
 //   J(theta) = LML(theta) + sum_p log prior_p(theta_p)         theta = log-hyperparameters
-// inside box bounds, from several starts: a data-driven first start (or the user's initial
-// values) and `restarts` log-uniform draws inside the bounds. The best J wins; its posterior
+// (with Objective::loo, L_LOO(theta) in place of LML(theta); see exact_gp.hpp) inside box
+// bounds, from several starts: a data-driven first start (or the user's initial values) and
+// `restarts` log-uniform draws inside the bounds. The best J wins; its posterior
 // (alpha, Cholesky factor) goes into the Model. The draws depend only on (seed, output index),
 // and each start runs the same single-threaded arithmetic, so the result is identical whatever
 // the thread count.
@@ -39,10 +41,17 @@ struct FitProgress {
   double log_marginal_likelihood = 0.0;  // current (evaluation) or final (start_finished)
   double best_objective = 0.0;           // best J over this output's finished starts so far
   double elapsed_seconds = 0.0;          // since the fit began
+  // L_LOO, current or final, when the objective is loo. Evaluation events of a loo fit do not
+  // compute the LML: there log_marginal_likelihood is NaN.
+  double loo_log_probability = 0.0;
 };
 
 struct FitOptions {
+  // lml: maximise the log marginal likelihood; loo: the leave-one-out log predictive
+  // probability (R&W sec. 5.4.2), more robust to a misspecified kernel, about twice as costly.
+  enum class Objective { lml, loo };
   std::string kernel = "se_ard";
+  Objective objective = Objective::lml;
   OptimizerSettings optimizer;
   int restarts = 0;
   std::uint64_t seed = 0;
@@ -61,6 +70,7 @@ struct StartReport {
   bool ok = false;
   double objective = 0.0;               // J at the start's optimum
   double log_marginal_likelihood = 0.0;
+  double loo_log_probability = 0.0;     // L_LOO at the start's optimum
   int iterations = 0;
   int evaluations = 0;
   std::string stop_reason;
@@ -72,6 +82,7 @@ struct OutputFitReport {
   std::vector<std::string> parameter_names;  // gp_parameter_names of the kernel
   Eigen::VectorXd log_parameters;            // best, standardised units
   double log_marginal_likelihood = 0.0;      // of the standardised data at the best start
+  double loo_log_probability = 0.0;          // L_LOO there (standardised data), whatever the objective
   double log_prior = 0.0;                    // sum of log priors there (0 without priors)
   int best_start = 0;
   int iterations = 0;   // of the best start
@@ -89,6 +100,10 @@ struct FitResult {
   std::vector<OutputFitReport> outputs;
   double seconds = 0.0;
 };
+
+// "lml" / "loo", and back; objective_from_name throws gpcomp::Error(usage) on other names.
+const char* objective_name(FitOptions::Objective objective);
+FitOptions::Objective objective_from_name(const std::string& name);
 
 // Throws gpcomp::Error: bad_kernel_spec, bad_parameter (unknown names, bad bounds or initial
 // values), usage (optimizer), too_few_rows, numerical (no start could be evaluated).

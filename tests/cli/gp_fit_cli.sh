@@ -44,6 +44,7 @@ for field in hyperparameters iterations evaluations optimizer stop_reason bound_
     { echo "FAIL: --json lacks $field"; failures=$((failures + 1)); }
 done
 expect 0 'output residual: LML' -- "$gp_fit" --data "$data" --restarts 0 --quiet --out "$work/m.cbor"
+expect 0 '"objective": "loo"' -- "$gp_fit" --data "$data" --objective loo --restarts 0 --json --quiet --out "$work/loo.json"
 head -c 200 "$work/m.json" | grep -q '"format": "gpcomp-model"' || { echo "FAIL: model file header"; failures=$((failures + 1)); }
 expect 0 'length_scale\[0\]' -- "$gp_fit" --data "$data" --optimizer none --init signal_variance=1,noise_variance=0.01 --quiet --out "$work/none.json"
 

@@ -1,7 +1,9 @@
-// gp-fit: fits one GP per output by maximising the log marginal likelihood and writes a frozen
-// model file. With no arguments it fits the bundled pendulum dataset.
+// gp-fit: fits one GP per output by maximising the log marginal likelihood (or the leave-one-out
+// log predictive probability, --objective loo) and writes a frozen model file. With no arguments
+// it fits the bundled pendulum dataset.
 //
-//   gp-fit [--data FILE] [--inputs a,b,c] [--outputs r1,r2] [--kernel SPEC] [--optimizer NAME]
+//   gp-fit [--data FILE] [--inputs a,b,c] [--outputs r1,r2] [--kernel SPEC] [--objective lml|loo]
+//          [--optimizer NAME]
 //          [--restarts R] [--seed S] [--threads T] [--max-iters N] [--bounds name=lo:hi,...]
 //          [--prior name=lognormal:mu:sigma|gamma:k:rate,...] [--init FILE|name=value,...]
 //          [--out MODEL] [--no-variance] [--json] [--quiet]
@@ -120,6 +122,7 @@ struct Arguments {
   std::string inputs = "q,dq,ddq";
   std::string outputs = "residual";
   std::string kernel = "se_ard";
+  std::string objective = "lml";
   std::string optimizer = "nlopt:lbfgs";
   int restarts = 3;
   std::uint64_t seed = 0;
@@ -140,12 +143,13 @@ json report_json(const gpcomp::OutputFitReport& r, const std::string& optimizer)
   json starts = json::array();
   for (const gpcomp::StartReport& s : r.starts) {
     starts.push_back({{"start", s.start}, {"ok", s.ok}, {"log_marginal_likelihood", s.log_marginal_likelihood},
-                      {"objective", s.objective}, {"iterations", s.iterations}, {"evaluations", s.evaluations},
+                      {"loo_log_probability", s.loo_log_probability}, {"objective", s.objective}, {"iterations", s.iterations}, {"evaluations", s.evaluations},
                       {"stop_reason", s.stop_reason}});
   }
   return {{"name", r.output},
           {"hyperparameters", std::move(hyper)},
           {"log_marginal_likelihood", r.log_marginal_likelihood},
+          {"loo_log_probability", r.loo_log_probability},
           {"log_prior", r.log_prior},
           {"iterations", r.iterations},
           {"evaluations", r.evaluations},
@@ -166,6 +170,7 @@ int run(const Arguments& args) {
 
   gpcomp::FitOptions options;
   options.kernel = args.kernel;
+  options.objective = gpcomp::objective_from_name(args.objective);
   options.optimizer.name = args.optimizer;
   options.optimizer.max_iterations = args.max_iters;
   options.restarts = args.restarts;
@@ -178,9 +183,11 @@ int run(const Arguments& args) {
 
   const bool show_progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
   if (show_progress) {
-    options.progress = [](const gpcomp::FitProgress& p) {
-      std::fprintf(stderr, "\r\033[K%s: start %d/%d, %d evaluations, LML %.6g, best %.6g, %.1f s", p.output_name.c_str(),
-                   p.start + 1, p.starts, p.evaluations, p.log_marginal_likelihood, p.best_objective, p.elapsed_seconds);
+    const bool loo = options.objective == gpcomp::FitOptions::Objective::loo;
+    options.progress = [loo](const gpcomp::FitProgress& p) {
+      std::fprintf(stderr, "\r\033[K%s: start %d/%d, %d evaluations, %s %.6g, best %.6g, %.1f s", p.output_name.c_str(),
+                   p.start + 1, p.starts, p.evaluations, loo ? "LOO" : "LML",
+                   loo ? p.loo_log_probability : p.log_marginal_likelihood, p.best_objective, p.elapsed_seconds);
       if (p.event == gpcomp::FitProgress::Event::start_finished && p.start + 1 == p.starts) std::fputc('\n', stderr);
       std::fflush(stderr);
     };
@@ -215,17 +222,20 @@ int run(const Arguments& args) {
     for (const gpcomp::OutputFitReport& r : fit.outputs) outputs.push_back(report_json(r, options.optimizer.name));
     const json summary = {{"tool", "gp-fit"}, {"version", gpcomp::version()}, {"data", data_path},
                           {"rows", data.rows()}, {"inputs", data.input_names}, {"kernel", model.outputs[0].kernel.spec()},
+                          {"objective", gpcomp::objective_name(options.objective)},
                           {"optimizer", options.optimizer.name}, {"restarts", options.restarts}, {"seed", options.seed},
                           {"threads", options.threads}, {"model", args.out}, {"seconds", fit.seconds},
                           {"outputs", std::move(outputs)}, {"warnings", warnings}};
     std::cout << summary.dump(2) << '\n';
   } else {
     std::cout << "gp-fit: " << data.rows() << " rows of " << data_path << ", kernel " << model.outputs[0].kernel.spec()
-              << ", " << options.optimizer.name << ", " << options.restarts << " restarts, " << std::fixed
+              << ", objective " << gpcomp::objective_name(options.objective) << ", " << options.optimizer.name << ", "
+              << options.restarts << " restarts, " << std::fixed
               << std::setprecision(3) << fit.seconds << " s -> " << args.out << "\n";
     for (const gpcomp::OutputFitReport& r : fit.outputs) {
       std::cout << "\noutput " << r.output << ": LML " << std::setprecision(6) << r.log_marginal_likelihood
-                << " (best of " << r.starts.size() << " starts: #" << r.best_start << "), " << r.iterations
+                << ", LOO " << r.loo_log_probability << " (best of " << r.starts.size() << " starts: #" << r.best_start
+                << "), " << r.iterations
                 << " iterations, " << r.evaluations << " evaluations, " << std::setprecision(3) << r.seconds << " s\n"
                 << "  stop: " << r.stop_reason << "\n";
       std::cout << "  " << std::left << std::setw(28) << "hyperparameter" << "value (standardised units)\n";
@@ -243,13 +253,18 @@ int run(const Arguments& args) {
 
 int main(int argc, char** argv) {
   Arguments args;
-  CLI::App app{"gp-fit: fit Gaussian-process residual models by maximising the log marginal likelihood.\n"
+  CLI::App app{"gp-fit: fit Gaussian-process residual models by maximising the log marginal likelihood\n"
+               "(or the leave-one-out log predictive probability, --objective loo).\n"
                "With no arguments, fits the bundled pendulum dataset (inputs q,dq,ddq, output residual)."};
   app.add_option("--data", args.data, "CSV file with a header row (default: the bundled datasets/pendulum.csv)");
   app.add_option("--inputs", args.inputs, "Input columns, comma-separated")->capture_default_str();
   app.add_option("--outputs", args.outputs, "Output columns, comma-separated; one GP each")->capture_default_str();
   app.add_option("--kernel", args.kernel, "Kernel spec, e.g. se_ard, 'matern52_ard + linear', 'se_ard * linear'")
       ->capture_default_str();
+  app.add_option("--objective", args.objective,
+                 "What to maximise: lml (log marginal likelihood) or loo (leave-one-out log predictive "
+                 "probability, R&W 5.4.2; about twice the cost per evaluation). Reports give both")
+      ->capture_default_str()->check(CLI::IsMember({"lml", "loo"}));
   app.add_option("--optimizer", args.optimizer,
                  "nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton, nlopt:bobyqa, ceres:lbfgs, ceres:bfgs, none")
       ->capture_default_str();
