@@ -95,6 +95,7 @@ add_library(gpcomp
   src/fit.cpp
   src/optimizer.cpp
   src/prior.cpp
+  src/metrics.cpp
 )
 add_library(gpcomp::gpcomp ALIAS gpcomp)
 set_target_properties(gpcomp PROPERTIES EXPORT_NAME gpcomp)

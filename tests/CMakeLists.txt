@@ -43,6 +43,15 @@ if(GPCOMP_BUILD_TOOLS)
   add_test(NAME cli.gp_fit
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_fit_cli.sh $<TARGET_FILE:gp-fit> ${PROJECT_SOURCE_DIR}/datasets
             ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_fit)
+  add_test(NAME cli.gp_eval
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_eval_cli.sh $<TARGET_FILE:gp-eval> $<TARGET_FILE:gp-fit>
+            ${PROJECT_SOURCE_DIR}/datasets ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval)
+  set_tests_properties(cli.gp_eval PROPERTIES FIXTURES_SETUP gp_eval_report)
+  # The report in headless Chromium; skipped (exit 77) where Chromium is not installed.
+  add_test(NAME cli.gp_eval_chromium
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_eval_chromium.sh ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval/rep
+            ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval_chromium)
+  set_tests_properties(cli.gp_eval_chromium PROPERTIES FIXTURES_REQUIRED gp_eval_report SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 
 # The C API from C: test_c_api.c is compiled as C99 against the runtime only, on the committed

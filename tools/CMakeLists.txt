@@ -2,3 +2,4 @@
 find_package(CLI11 REQUIRED)
 add_subdirectory(gp-sim)
 add_subdirectory(gp-fit)
+add_subdirectory(gp-eval)

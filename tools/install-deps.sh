@@ -8,8 +8,10 @@ packages=(
   libeigen3-dev libceres-dev libnlopt-cxx-dev nlohmann-json3-dev libcli11-dev
   libopenblas-dev liblapacke-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  gnuplot-nox
   python3 python3-numpy python3-sklearn
 )
+# gnuplot-nox draws the plots of gp-eval's HTML report (SVG, no X11).
 # Extra groups: "report" adds a headless browser used to check the HTML reports.
 for group in "$@"; do
   case "$group" in

@@ -1,0 +1,135 @@
+#!/usr/bin/env bash
+# Command-line behaviour of gp-eval: exit codes, messages, the JSON summary, the report folder.
+# Usage: gp_eval_cli.sh GP_EVAL GP_FIT DATASET_DIR WORK_DIR
+# Leaves WORK_DIR/rep/report.html for the headless-browser test (gp_eval_chromium.sh).
+set -u
+gp_eval=$(realpath "$1")
+gp_fit=$(realpath "$2")
+datasets=$(realpath "$3")
+work=$4
+rm -rf "$work" && mkdir -p "$work"
+failures=0
+
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+
+# expect CODE PATTERN -- command...: exit status CODE and PATTERN (grep -E) in stdout+stderr.
+expect() {
+  local code=$1 pattern=$2
+  shift 3
+  local output status
+  output=$("$@" 2>&1)
+  status=$?
+  if [ "$status" -ne "$code" ]; then
+    fail "'$*' exited $status, expected $code"; echo "$output" | head -5
+  elif ! grep -Eq -- "$pattern" <<<"$output"; then
+    fail "'$*' output lacks /$pattern/"; echo "$output" | head -5
+  else
+    echo "ok: $* -> $code"
+  fi
+}
+
+# json_check FILE PYTHON-EXPRESSION...: each expression, with `d` the parsed file, must be true.
+json_check() {
+  local file=$1
+  shift
+  python3 - "$file" "$@" <<'EOF' || failures=$((failures + 1))
+import json, math, sys
+d = json.load(open(sys.argv[1]))
+bad = [e for e in sys.argv[2:] if not eval(e)]
+for e in bad:
+    print("FAIL: %s: %s" % (sys.argv[1], e))
+sys.exit(1 if bad else 0)
+EOF
+}
+
+data="$datasets/pendulum.csv"
+"$gp_fit" --data "$data" --restarts 0 --quiet --out "$work/pend.json" >/dev/null 2>>"$work/gp-fit.log" || fail "gp-fit (model)"
+"$gp_fit" --data "$data" --restarts 0 --quiet --no-variance --out "$work/mean_only.json" >/dev/null 2>>"$work/gp-fit.log" ||
+  fail "gp-fit (mean-only model)"
+
+expect 0 'report-dir' -- "$gp_eval" --help
+expect 2 'model is required' -- "$gp_eval" --data "$data"
+expect 3 'cannot open model file' -- "$gp_eval" --model "$work/missing.json" --data "$data" --no-report
+expect 3 'cannot open file' -- "$gp_eval" --model "$work/pend.json" --data "$work/missing.csv" --no-report
+echo '{"format": "something else"}' > "$work/bad.json"
+expect 14 'bad.json' -- "$gp_eval" --model "$work/bad.json" --data "$data" --no-report
+# The model's columns are matched by name: pendulum_notes.csv has ddq_des, not ddq.
+expect 6 "no column 'ddq'.*the columns are: t, q, dq, ddq_des, residual" -- \
+  "$gp_eval" --model "$work/pend.json" --data "$datasets/pendulum_notes.csv" --report-dir "$work/none"
+[ -e "$work/none" ] && fail "a failed run created its report folder"
+expect 3 "gnuplot .* not found" -- "$gp_eval" --model "$work/pend.json" --data "$data" --gnuplot /nonexistent/gnuplot \
+  --report-dir "$work/none"
+[ -e "$work/none" ] && fail "a run without gnuplot created its report folder"
+expect 0 'coverage 2 sigma' -- "$gp_eval" --model "$work/pend.json" --data "$data" --gnuplot /nonexistent/gnuplot \
+  --no-html --report-dir "$work/nohtml"
+[ -f "$work/nohtml/report.json" ] && [ -f "$work/nohtml/predictions.csv" ] && [ ! -e "$work/nohtml/report.html" ] ||
+  fail "--no-html: expected report.json and predictions.csv only"
+
+# A full evaluation on the training file, as JSON.
+"$gp_eval" --model "$work/pend.json" --data "$data" --report-dir "$work/rep" --json > "$work/eval.json" ||
+  fail "gp-eval --json exited $?"
+json_check "$work/eval.json" \
+  'd["tool"] == "gp-eval" and d["rows"] == 500 and d["has_variance"]' \
+  'd["inputs"] == ["q", "dq", "ddq"] and d["outputs"] == ["residual"]' \
+  'len(d["metrics"]) == 1 and d["metrics"][0]["name"] == "residual"' \
+  'all(isinstance(d["metrics"][0][k], float) for k in ["rmse", "mae", "max_abs_error", "smse", "r_squared", "explained_vs_zero", "nlpd", "msll", "coverage_1sigma", "coverage_2sigma", "mean_std"])' \
+  'len(d["metrics"][0]["calibration"]) == 11 and d["metrics"][0]["calibration"][-1]["nominal"] == 0.99' \
+  'd["metrics"][0]["smse"] < 0.05 and d["metrics"][0]["r_squared"] > 0.95 and d["metrics"][0]["msll"] < 0' \
+  'abs(d["metrics"][0]["coverage_2sigma_nominal"] - 0.9545) < 1e-4' \
+  'd["report"]["dir"].endswith("rep") and len(d["report"]["files"]) == 3'
+for f in report.json predictions.csv report.html; do [ -s "$work/rep/$f" ] || fail "report file $f missing"; done
+cmp -s "$work/eval.json" "$work/rep/report.json" || fail "report.json differs from the --json output"
+[ "$(ls -A "$work/rep" | wc -l)" -eq 3 ] || fail "extra files in the report folder: $(ls -A "$work/rep")"
+head -1 "$work/rep/predictions.csv" | grep -qx 'row,line,q,dq,ddq,residual,residual_mean,residual_std' ||
+  fail "predictions.csv header: $(head -1 "$work/rep/predictions.csv")"
+[ "$(wc -l < "$work/rep/predictions.csv")" -eq 501 ] || fail "predictions.csv: expected 501 lines"
+sed -n 2p "$work/rep/predictions.csv" | grep -q '^0,3,' || fail "predictions.csv: first row is not row 0, file line 3"
+
+html="$work/rep/report.html"
+[ "$(grep -o '<svg' "$html" | wc -l)" -eq 4 ] || fail "report.html: expected 4 inline <svg> plots"
+grep -q 'data-expected-plots="4"' "$html" || fail "report.html: data-expected-plots"
+for title in 'residual: prediction and 2-sigma band vs measured' 'residual: parity, predicted vs measured' \
+  'residual: error histogram' 'residual: calibration, empirical vs nominal coverage'; do
+  grep -qF "$title" "$html" || fail "report.html lacks the plot title '$title'"
+done
+grep -Eiq '(src|href)="?(https?:)?//|<link |<img ' "$html" && fail "report.html refers to external resources"
+python3 - "$html" <<'EOF' || fail "report.html has duplicate element ids"
+import collections, re, sys
+ids = re.findall(r"""\bid=['"]([^'"]+)['"]""", open(sys.argv[1]).read())
+dup = [i for i, n in collections.Counter(ids).items() if n > 1]
+print("duplicate ids:", dup[:5]) if dup else None
+sys.exit(1 if dup else 0)
+EOF
+
+# The table; a test file in another column order, with extra and text columns, like a robot log.
+expect 0 'coverage 2 sigma \(95.45 %\)' -- "$gp_eval" --model "$work/pend.json" --data "$data" --no-report
+awk -F, 'BEGIN { OFS = "," } /^#/ { next } NR == 2 { print "residual,note,ddq,t,q,dq,extra"; next }
+         { print $5, "log", $4, $1, $2, $3, 7 }' "$data" > "$work/log.csv"
+"$gp_eval" --model "$work/pend.json" --data "$work/log.csv" --no-report --json > "$work/log.json" ||
+  fail "gp-eval on a reordered log exited $?"
+json_check "$work/log.json" 'd["rows"] == 500' 'd["report"] is None'
+python3 -c 'import json, sys; a, b = (json.load(open(f))["metrics"] for f in sys.argv[1:]); sys.exit(a != b)' \
+  "$work/eval.json" "$work/log.json" || fail "reordered columns changed the metrics"
+
+# A model without variances: point metrics only, three plots, and a note saying so.
+"$gp_eval" --model "$work/mean_only.json" --data "$data" --report-dir "$work/mean_only" --json > "$work/mean_only.out" ||
+  fail "gp-eval on a mean-only model exited $?"
+json_check "$work/mean_only.out" 'not d["has_variance"] and d["variance"] is None' \
+  'd["metrics"][0]["nlpd"] is None and d["metrics"][0]["msll"] is None and d["metrics"][0]["calibration"] == []' \
+  'isinstance(d["metrics"][0]["rmse"], float) and any("no variances" in n for n in d["notes"])'
+[ "$(grep -o '<svg' "$work/mean_only/report.html" | wc -l)" -eq 3 ] || fail "mean-only report: expected 3 plots"
+head -1 "$work/mean_only/predictions.csv" | grep -qx 'row,line,q,dq,ddq,residual,residual_mean' ||
+  fail "mean-only predictions.csv header"
+
+# The default report folder is reports/<model stem>, relative to the working directory.
+(cd "$work" && "$gp_eval" --model pend.json --data "$data" > default.out) || fail "gp-eval with the default report folder"
+[ -s "$work/reports/pend/report.html" ] || fail "no reports/pend/report.html"
+grep -q 'report: reports/pend/report.html' "$work/default.out" || fail "table does not name the report"
+
+# A failed run leaves an existing report untouched.
+cp "$work/rep/report.json" "$work/before.json"
+expect 6 "no column" -- "$gp_eval" --model "$work/pend.json" --data "$datasets/pendulum_notes.csv" --report-dir "$work/rep"
+cmp -s "$work/rep/report.json" "$work/before.json" || fail "a failed run changed report.json"
+
+echo "$failures failure(s)"
+[ "$failures" -eq 0 ]

@@ -1,0 +1,765 @@
+// gp-eval: scores a frozen GP residual model on a test CSV file and writes a report.
+//
+//   gp-eval --model MODEL --data TEST.csv [--report-dir DIR] [--json] [--no-report] [--no-html]
+//           [--gnuplot PROGRAM]
+//
+// The model is loaded through the runtime library and every row is predicted with a Predictor
+// asked for the variance of a noisy observation (what a measured residual scatters with). The
+// metrics are those of include/gpcomp/metrics.hpp, per output, with the training mean and
+// variance stored in the model (target_mean, target_scale^2) as the trivial model of MSLL.
+//
+// The report folder (default reports/<model file stem>) receives report.json (what --json prints),
+// predictions.csv and report.html: one self-contained page that needs no other file, network or
+// script to show (a few lines of script only record, for the browser test, how many plots were
+// laid out), with SVG plots drawn by gnuplot and inlined. gp-eval writes gnuplot scripts and data files into a temporary
+// folder and runs gnuplot on them; it never draws itself. Every file is written atomically, and all
+// plots are rendered before the first report file is written, so a failed run leaves an existing
+// report as it was.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <span>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "gpcomp/csv.hpp"
+#include "gpcomp/metrics.hpp"
+#include "gpcomp/runtime/atomic_file.hpp"
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/predictor.hpp"
+#include "gpcomp/runtime/sha256.hpp"
+#include "gpcomp/runtime/version.hpp"
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+using gpcomp::Error;
+using gpcomp::ErrorCode;
+using nlohmann::json;
+
+struct Arguments {
+  std::string model;
+  std::string data;
+  std::string report_dir;  // empty: reports/<model stem>
+  std::string gnuplot = "gnuplot";
+  bool json_output = false;
+  bool no_report = false;
+  bool no_html = false;
+};
+
+// ---------------------------------------------------------------- evaluation
+
+struct Evaluation {
+  std::shared_ptr<const gpcomp::Model> model;
+  std::vector<std::size_t> lines;  // file line of each test row
+  Eigen::MatrixXd inputs;          // M x d, raw units
+  Eigen::MatrixXd targets;         // M x m
+  Eigen::MatrixXd means;           // M x m
+  Eigen::MatrixXd stds;            // M x m, or empty without variances
+  std::vector<gpcomp::OutputMetrics> metrics;
+  std::vector<std::string> notes;
+};
+
+std::string join(const std::vector<std::string>& items, const char* separator) {
+  std::string text;
+  for (const std::string& item : items) {
+    if (!text.empty()) text.append(separator);
+    text.append(item);
+  }
+  return text;
+}
+
+Evaluation evaluate(const std::string& model_path, const std::string& data_path) {
+  Evaluation ev;
+  ev.model = gpcomp::load_model(model_path);
+  const gpcomp::Model& model = *ev.model;
+  std::vector<std::string> output_names;
+  for (const gpcomp::OutputModel& o : model.outputs) output_names.push_back(o.name);
+  std::vector<std::string> wanted = model.input_names;
+  wanted.insert(wanted.end(), output_names.begin(), output_names.end());
+
+  gpcomp::CsvColumns columns;
+  try {
+    columns = gpcomp::read_csv_columns(data_path, wanted, 1);
+  } catch (const Error& e) {
+    if (e.code() != ErrorCode::missing_column) throw;
+    std::string message(e.what());
+    message.append(" (the model needs inputs ").append(join(model.input_names, ", "));
+    message.append(" and outputs ").append(join(output_names, ", ")).append(")");
+    throw Error(e.code(), message);
+  }
+  const Eigen::Index d = model.input_dim(), m = model.output_dim();
+  const Eigen::Index rows = columns.values.rows();
+  ev.lines = columns.line_numbers;
+  ev.inputs = columns.values.leftCols(d);
+  ev.targets = columns.values.rightCols(m);
+  ev.means.resize(rows, m);
+
+  gpcomp::Predictor predictor(ev.model, gpcomp::VarianceKind::observation);
+  gpcomp::PredictStatus status;
+  if (model.has_variance()) {
+    Eigen::MatrixXd variances(rows, m);
+    status = predictor.predict_batch(ev.inputs, ev.means, variances);
+    ev.stds = variances.cwiseSqrt();
+  } else {
+    status = predictor.predict_batch(ev.inputs, ev.means);
+    ev.notes.push_back(
+        "the model has no variances (fitted with --no-variance): NLPD, MSLL, coverage and calibration are omitted");
+  }
+  if (status != gpcomp::PredictStatus::ok) {
+    throw Error(ErrorCode::numerical, std::string("prediction failed: ").append(gpcomp::predict_status_message(status)));
+  }
+
+  for (Eigen::Index o = 0; o < m; ++o) {
+    const gpcomp::OutputModel& out = model.outputs[static_cast<std::size_t>(o)];
+    const Eigen::VectorXd y = ev.targets.col(o), mu = ev.means.col(o);
+    Eigen::VectorXd s;
+    if (ev.stds.size() > 0) s = ev.stds.col(o);
+    std::optional<gpcomp::TrainingMoments> training;
+    if (out.target_scale > 0.0 && std::isfinite(out.target_scale)) {
+      training = gpcomp::TrainingMoments{out.target_mean, out.target_scale * out.target_scale};
+    } else if (s.size() > 0) {
+      ev.notes.push_back(out.name + ": the model stores no training variance, so MSLL is omitted");
+    }
+    ev.metrics.push_back(gpcomp::compute_output_metrics(
+        std::span<const double>(y.data(), static_cast<std::size_t>(y.size())),
+        std::span<const double>(mu.data(), static_cast<std::size_t>(mu.size())),
+        std::span<const double>(s.data(), static_cast<std::size_t>(s.size())), training, out.name));
+  }
+  return ev;
+}
+
+json summary_json(const Evaluation& ev, const std::string& model_path, const std::string& data_path,
+                  const json& report) {
+  const gpcomp::Model& model = *ev.model;
+  json outputs = json::array();
+  for (std::size_t o = 0; o < ev.metrics.size(); ++o) {
+    json entry = gpcomp::metrics_to_json(ev.metrics[o]);
+    const gpcomp::OutputModel& out = model.outputs[o];
+    entry["kernel"] = out.kernel.spec();
+    entry["training_mean"] = out.target_mean;
+    entry["training_variance"] = out.target_scale * out.target_scale;
+    outputs.push_back(std::move(entry));
+  }
+  std::vector<std::string> output_names;
+  for (const gpcomp::OutputModel& o : model.outputs) output_names.push_back(o.name);
+  return {{"tool", "gp-eval"},
+          {"version", gpcomp::version()},
+          {"model", model_path},
+          {"model_sha256", gpcomp::sha256_file_hex(model_path)},
+          {"training_rows", model.training_rows()},
+          {"data", data_path},
+          {"data_sha256", gpcomp::sha256_file_hex(data_path)},
+          {"rows", ev.targets.rows()},
+          {"inputs", model.input_names},
+          {"outputs", output_names},
+          {"has_variance", model.has_variance()},
+          {"variance", model.has_variance() ? json("observation (latent + noise)") : json(nullptr)},
+          {"metrics", std::move(outputs)},
+          {"notes", ev.notes},
+          {"report", report}};
+}
+
+// ---------------------------------------------------------------- text output
+
+std::string number_text(double value, int precision = 6) {
+  if (!std::isfinite(value)) return "n/a";
+  std::ostringstream out;
+  out << std::setprecision(precision) << value;
+  return out.str();
+}
+
+std::string percent_text(double share) {
+  if (!std::isfinite(share)) return "n/a";
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(2) << 100.0 * share << " %";
+  return out.str();
+}
+
+// One row per metric, one column per output: (label, value per output).
+std::vector<std::pair<std::string, std::vector<std::string>>> metric_rows(const Evaluation& ev, bool calibration) {
+  std::vector<std::pair<std::string, std::vector<std::string>>> rows;
+  const auto add = [&](const std::string& label, auto value_of) {
+    std::vector<std::string> values;
+    for (const gpcomp::OutputMetrics& m : ev.metrics) values.push_back(value_of(m));
+    rows.emplace_back(label, std::move(values));
+  };
+  using M = gpcomp::OutputMetrics;
+  add("RMSE", [](const M& m) { return number_text(m.rmse); });
+  add("MAE", [](const M& m) { return number_text(m.mae); });
+  add("max |error|", [](const M& m) { return number_text(m.max_abs_error); });
+  add("SMSE", [](const M& m) { return number_text(m.smse); });
+  add("R^2", [](const M& m) { return number_text(m.r_squared); });
+  add("explained vs zero", [](const M& m) { return percent_text(m.explained_vs_zero); });
+  add("NLPD", [](const M& m) { return number_text(m.nlpd); });
+  add("MSLL", [](const M& m) { return number_text(m.msll); });
+  add("mean predictive std", [](const M& m) { return number_text(m.mean_std); });
+  add("coverage 1 sigma (68.27 %)", [](const M& m) { return percent_text(m.coverage_1sigma); });
+  add("coverage 2 sigma (95.45 %)", [](const M& m) { return percent_text(m.coverage_2sigma); });
+  for (std::size_t k = 0; calibration && k < gpcomp::calibration_levels.size(); ++k) {
+    std::ostringstream label;
+    label << "calibration " << std::setw(2) << std::lround(100.0 * gpcomp::calibration_levels[k]) << " %";
+    add(label.str(), [k](const M& m) { return m.has_std ? percent_text(m.calibration[k].empirical) : std::string("n/a"); });
+  }
+  add("test rows", [](const M& m) { return std::to_string(m.count); });
+  add("test target std", [](const M& m) { return number_text(std::sqrt(m.target_variance)); });
+  return rows;
+}
+
+void print_table(const Evaluation& ev, const std::string& model_path, const std::string& data_path,
+                 const std::string& report_html) {
+  const gpcomp::Model& model = *ev.model;
+  std::cout << "gp-eval: model " << model_path << " (" << model.outputs[0].kernel.spec() << ", "
+            << model.training_rows() << " training rows) on " << data_path << ": " << ev.targets.rows() << " rows\n";
+  if (model.has_variance()) std::cout << "predictive std: of a new observation (latent + noise variance)\n";
+  for (const std::string& note : ev.notes) std::cout << "note: " << note << '\n';
+  const auto rows = metric_rows(ev, true);
+  std::size_t label_width = 0;
+  for (const auto& [label, values] : rows) label_width = std::max(label_width, label.size());
+  std::vector<std::size_t> widths;
+  for (const gpcomp::OutputMetrics& m : ev.metrics) widths.push_back(std::max<std::size_t>(14, m.name.size() + 2));
+  std::cout << '\n' << std::left << std::setw(static_cast<int>(label_width)) << "metric" << std::right;
+  for (std::size_t o = 0; o < ev.metrics.size(); ++o) {
+    std::cout << std::setw(static_cast<int>(widths[o])) << ev.metrics[o].name;
+  }
+  std::cout << '\n';
+  for (const auto& [label, values] : rows) {
+    std::cout << std::left << std::setw(static_cast<int>(label_width)) << label << std::right;
+    for (std::size_t o = 0; o < values.size(); ++o) std::cout << std::setw(static_cast<int>(widths[o])) << values[o];
+    std::cout << '\n';
+  }
+  if (!report_html.empty()) std::cout << "\nreport: " << report_html << '\n';
+}
+
+// ---------------------------------------------------------------- files
+
+std::string shortest(double value) {
+  char buffer[32];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  return std::string(buffer, result.ptr);
+}
+
+std::string predictions_csv(const Evaluation& ev) {
+  const gpcomp::Model& model = *ev.model;
+  std::string text = "row,line";
+  for (const std::string& name : model.input_names) text.append(",").append(name);
+  for (const gpcomp::OutputModel& o : model.outputs) {
+    text.append(",").append(o.name).append(",").append(o.name).append("_mean");
+    if (ev.stds.size() > 0) text.append(",").append(o.name).append("_std");
+  }
+  text.append("\n");
+  for (Eigen::Index i = 0; i < ev.targets.rows(); ++i) {
+    text.append(std::to_string(i)).append(",").append(std::to_string(ev.lines[static_cast<std::size_t>(i)]));
+    for (Eigen::Index k = 0; k < ev.inputs.cols(); ++k) text.append(",").append(shortest(ev.inputs(i, k)));
+    for (Eigen::Index o = 0; o < ev.targets.cols(); ++o) {
+      text.append(",").append(shortest(ev.targets(i, o))).append(",").append(shortest(ev.means(i, o)));
+      if (ev.stds.size() > 0) text.append(",").append(shortest(ev.stds(i, o)));
+    }
+    text.append("\n");
+  }
+  return text;
+}
+
+std::string read_text_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::io, "cannot read '" + path.string() + "'");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void write_plain_file(const fs::path& path, const std::string& contents) {
+  std::ofstream out(path, std::ios::binary);
+  out << contents;
+  out.close();
+  if (!out) throw Error(ErrorCode::io, "cannot write '" + path.string() + "'");
+}
+
+// A fresh private folder under the system's temporary directory, removed with its contents.
+class TemporaryDirectory {
+ public:
+  TemporaryDirectory() {
+    std::error_code ec;
+    fs::path base = fs::temp_directory_path(ec);
+    if (ec) base = "/tmp";
+    std::string pattern = (base / "gp-eval-XXXXXX").string();
+    if (::mkdtemp(pattern.data()) == nullptr) {
+      throw Error(ErrorCode::io, "cannot create a temporary folder in '" + base.string() + "': " + std::strerror(errno));
+    }
+    path_ = pattern;
+  }
+  ~TemporaryDirectory() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TemporaryDirectory(const TemporaryDirectory&) = delete;
+  TemporaryDirectory& operator=(const TemporaryDirectory&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+// ---------------------------------------------------------------- gnuplot
+
+// The program to run: `name` itself when it holds a '/', else the first executable in PATH.
+std::string find_program(const std::string& name) {
+  if (name.find('/') != std::string::npos) return ::access(name.c_str(), X_OK) == 0 ? name : std::string();
+  const char* path = std::getenv("PATH");
+  std::stringstream dirs(path != nullptr ? path : "/usr/local/bin:/usr/bin:/bin");
+  for (std::string dir; std::getline(dirs, dir, ':');) {
+    const fs::path candidate = fs::path(dir.empty() ? "." : dir) / name;
+    std::error_code ec;
+    if (fs::is_regular_file(candidate, ec) && ::access(candidate.c_str(), X_OK) == 0) return candidate.string();
+  }
+  return {};
+}
+
+// Runs `program script` in `directory`, stdout and stderr into directory/gnuplot.log.
+void run_gnuplot(const std::string& program, const fs::path& directory, const std::string& script) {
+  const fs::path log = directory / "gnuplot.log";
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  const std::string script_path = (directory / script).string();
+  std::vector<char*> argv = {const_cast<char*>(program.c_str()), const_cast<char*>(script_path.c_str()), nullptr};
+  pid_t pid = 0;
+  const int spawned = ::posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) throw Error(ErrorCode::io, "cannot run '" + program + "': " + std::strerror(spawned));
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) throw Error(ErrorCode::io, "waiting for gnuplot failed: " + std::string(std::strerror(errno)));
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::string output;
+    try {
+      output = read_text_file(log);
+    } catch (const Error&) {
+    }
+    if (output.size() > 2000) output = std::string("...").append(output.substr(output.size() - 2000));
+    std::ostringstream message;
+    message << "gnuplot (" << program << ") failed";
+    if (WIFEXITED(status)) message << " with exit status " << WEXITSTATUS(status);
+    message << " while drawing the report plots:\n" << output;
+    throw Error(ErrorCode::io, message.str());
+  }
+}
+
+// A gnuplot single-quoted string: no escapes inside, a quote is doubled.
+std::string gp_quote(std::string_view text) {
+  std::string quoted = "'";
+  for (char c : text) {
+    if (c == '\'') quoted.append("''");
+    else if (c == '\n' || c == '\r') quoted.push_back(' ');
+    else quoted.push_back(c);
+  }
+  quoted.push_back('\'');
+  return quoted;
+}
+
+struct Plot {
+  std::string file;     // SVG file written by gnuplot
+  std::string title;    // also the figure's accessible name
+  std::string caption;  // how to read it
+  bool wide = false;
+};
+
+struct OutputPlots {
+  std::vector<Plot> plots;
+};
+
+// Writes the data files and one script that draws every plot, runs gnuplot, and returns the plots
+// per output (their SVG files are in `directory`).
+std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnuplot, const fs::path& directory) {
+  const bool with_std = ev.stds.size() > 0;
+  std::ostringstream script;
+  script << "set encoding utf8\n"
+         << "cd " << gp_quote(directory.string()) << "\n";
+  const auto terminal = [&](int width, int height) {
+    script << "reset\n"
+           << "set terminal svg size " << width << "," << height
+           << " noenhanced font 'sans,12' linewidth 1.2 background rgb '#ffffff'\n"
+           << "set grid back lc rgb '#dddddd' lw 0.8\n"
+           << "set border lc rgb '#555555'\n"
+           << "set key opaque box lc rgb '#bbbbbb'\n";
+  };
+  std::vector<OutputPlots> all;
+  for (std::size_t o = 0; o < ev.metrics.size(); ++o) {
+    const gpcomp::OutputMetrics& m = ev.metrics[o];
+    const std::string name = m.name;
+    const std::string stem = std::string("o").append(std::to_string(o));
+    const Eigen::Index col = static_cast<Eigen::Index>(o);
+    const Eigen::Index rows = ev.targets.rows();
+
+    // Data: index, measured, mean, std.
+    std::string data;
+    double lo = std::min(ev.targets.col(col).minCoeff(), ev.means.col(col).minCoeff());
+    double hi = std::max(ev.targets.col(col).maxCoeff(), ev.means.col(col).maxCoeff());
+    const Eigen::VectorXd error = ev.targets.col(col) - ev.means.col(col);
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      data.append(std::to_string(i)).append(" ").append(shortest(ev.targets(i, col))).append(" ");
+      data.append(shortest(ev.means(i, col))).append(" ").append(with_std ? shortest(ev.stds(i, col)) : "0").append("\n");
+    }
+    write_plain_file(directory / (stem + ".dat"), data);
+    OutputPlots plots;
+
+    // (a) prediction with 2-sigma band against the measurement, over the sample index.
+    Plot series{stem + "_series.svg",
+                name + (with_std ? ": prediction and 2-sigma band vs measured" : ": prediction vs measured"),
+                with_std ? "GP mean (red) with the band mean \u00b1 2 std of a new observation (blue) and the measured "
+                           "residual (black), per test row in file order."
+                         : "GP mean (red) and measured residual (black), per test row in file order; the model has "
+                           "no variances, so there is no band.",
+                true};
+    terminal(1100, 380);
+    script << "set output " << gp_quote(series.file) << "\n"
+           << "set title " << gp_quote(series.title) << "\n"
+           << "set xlabel 'test sample index'\nset ylabel " << gp_quote(name) << "\n"
+           << "set key outside right top vertical\nset xrange [0:" << std::max<Eigen::Index>(rows - 1, 1) << "]\n"
+           << "plot ";
+    if (with_std) {
+      script << gp_quote(stem + ".dat")
+             << " using 1:($3-2*$4):($3+2*$4) with filledcurves fc rgb '#9ecae1' fs solid 0.6 noborder"
+                " title 'mean +- 2 std', ";
+    }
+    script << gp_quote(stem + ".dat") << " using 1:2 with lines lc rgb '#222222' lw 0.8 title 'measured', "
+           << "'' using 1:3 with lines lc rgb '#d62728' lw 1.2 title 'GP mean'\n";
+    plots.plots.push_back(series);
+
+    // (b) parity: predicted against measured, on equal axes.
+    if (!(hi > lo)) {
+      lo -= 1.0;
+      hi += 1.0;
+    }
+    const double pad = 0.04 * (hi - lo);
+    Plot parity{stem + "_parity.svg", name + ": parity, predicted vs measured",
+                "Each test row at (measured, predicted); on the dashed line y = x the prediction is exact.", false};
+    terminal(380, 380);
+    script << "set output " << gp_quote(parity.file) << "\n"
+           << "set title " << gp_quote(parity.title) << "\n"
+           << "set size square\nset xlabel 'measured'\nset ylabel 'predicted'\nset key top left\n"
+           << "set xrange [" << shortest(lo - pad) << ":" << shortest(hi + pad) << "]\n"
+           << "set yrange [" << shortest(lo - pad) << ":" << shortest(hi + pad) << "]\n"
+           << "plot x with lines lc rgb '#888888' dt 2 title 'y = x', " << gp_quote(stem + ".dat")
+           << " using 2:3 with points pt 7 ps 0.3 lc rgb '#1f77b4' title 'test rows'\n";
+    plots.plots.push_back(parity);
+
+    // (c) error histogram with the normal of the same RMS for comparison.
+    const double e_lo = error.minCoeff(), e_hi = error.maxCoeff();
+    const double bins = std::clamp(std::round(std::sqrt(static_cast<double>(rows))), 5.0, 60.0);
+    const double width = e_hi > e_lo ? (e_hi - e_lo) / bins : 1.0;
+    Plot histogram{stem + "_histogram.svg", name + ": error histogram (measured - predicted)",
+                   "Counts of the error in bins; the red curve is a normal with the same RMS (the RMSE).", false};
+    terminal(380, 380);
+    script << "set output " << gp_quote(histogram.file) << "\n"
+           << "set title " << gp_quote(histogram.title) << "\n"
+           << "set xlabel 'error'\nset ylabel 'count'\nset key top right\nset samples 300\n"
+           << "set style fill solid 0.6 border lc rgb '#1f4e79'\n"
+           << "w = " << shortest(width) << "\nn = " << rows << "\nr = " << shortest(m.rmse) << "\n"
+           << "set boxwidth w\n"
+           << "set xrange [" << shortest(e_lo - width) << ":" << shortest(e_hi + width) << "]\n"
+           << "plot " << gp_quote(stem + ".dat")
+           << " using (w*floor(($2-$3)/w)+w/2):(1.0) smooth frequency with boxes lc rgb '#1f77b4' title 'test rows'";
+    if (m.rmse > 0.0) {
+      script << ", n*w*exp(-0.5*(x/r)**2)/(r*sqrt(2*pi)) with lines lc rgb '#d62728' lw 1.5 title 'normal, sd = RMSE'";
+    }
+    script << "\n";
+    plots.plots.push_back(histogram);
+
+    // (d) calibration curve.
+    if (m.has_std) {
+      std::string cal;
+      for (const gpcomp::CalibrationPoint& c : m.calibration) {
+        cal.append(shortest(c.nominal)).append(" ").append(shortest(c.empirical)).append("\n");
+      }
+      write_plain_file(directory / (stem + "_calibration.dat"), cal);
+      Plot calibration{stem + "_calibration.svg", name + ": calibration, empirical vs nominal coverage",
+                       "Share of test rows inside the central predictive interval of each nominal level; below the "
+                       "diagonal the intervals are too narrow (overconfident), above it too wide.",
+                       false};
+      terminal(380, 380);
+      script << "set output " << gp_quote(calibration.file) << "\n"
+             << "set title " << gp_quote(calibration.title) << "\n"
+             << "set size square\nset xlabel 'nominal level'\nset ylabel 'empirical coverage'\nset key top left\n"
+             << "set xrange [0:1]\nset yrange [0:1]\n"
+             << "plot x with lines lc rgb '#888888' dt 2 title 'calibrated', " << gp_quote(stem + "_calibration.dat")
+             << " using 1:2 with linespoints pt 7 ps 0.7 lc rgb '#d62728' title 'model'\n";
+      plots.plots.push_back(calibration);
+    }
+    all.push_back(std::move(plots));
+  }
+  script << "unset output\n";
+  write_plain_file(directory / "plots.gp", script.str());
+  run_gnuplot(gnuplot, directory, "plots.gp");
+  return all;
+}
+
+// ---------------------------------------------------------------- HTML
+
+std::string html_escape(std::string_view text) {
+  std::string escaped;
+  for (char c : text) {
+    switch (c) {
+      case '&': escaped.append("&amp;"); break;
+      case '<': escaped.append("&lt;"); break;
+      case '>': escaped.append("&gt;"); break;
+      case '"': escaped.append("&quot;"); break;
+      case '\'': escaped.append("&#39;"); break;
+      default: escaped.push_back(c);
+    }
+  }
+  return escaped;
+}
+
+void replace_all(std::string& text, std::string_view from, std::string_view to) {
+  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
+    text.replace(at, from.size(), to);
+  }
+}
+
+// gnuplot's SVG file as an element to inline: without the XML prolog, with its element ids
+// prefixed (every gnuplot SVG defines the same ids, which must be unique in one page) and the
+// plot title as its <title>.
+std::string inline_svg(const fs::path& file, const std::string& prefix, const std::string& title) {
+  std::string svg = read_text_file(file);
+  const std::size_t start = svg.find("<svg");
+  if (start == std::string::npos) throw Error(ErrorCode::io, "gnuplot wrote no SVG to '" + file.string() + "'");
+  svg.erase(0, start);
+  // The plot groups: an opaque key makes gnuplot draw them twice with the same id, and their ids
+  // and "gnuplot_plot_N" tooltips serve only gnuplot's own mouse script, which is not embedded.
+  replace_all(svg, "<g id=\"gnuplot_plot_", "<g class=\"gnuplot_plot_");
+  for (std::size_t at = svg.find("<title>gnuplot_plot_"); at != std::string::npos; at = svg.find("<title>gnuplot_plot_", at)) {
+    const std::size_t end = svg.find("</title>", at);
+    if (end == std::string::npos) break;
+    svg.erase(at, end + std::strlen("</title>") - at);
+  }
+  for (const char* quote : {"'", "\""}) {
+    replace_all(svg, std::string("id=").append(quote), std::string("id=").append(quote).append(prefix));
+    replace_all(svg, std::string("href=").append(quote).append("#"),
+                std::string("href=").append(quote).append("#").append(prefix));
+  }
+  replace_all(svg, "url(#", std::string("url(#").append(prefix));
+  replace_all(svg, "<title>Gnuplot</title>", std::string("<title>").append(html_escape(title)).append("</title>"));
+  replace_all(svg, "<svg ", std::string("<svg role=\"img\" class=\"plot\" "));
+  return svg;
+}
+
+std::string make_html(const Evaluation& ev, const json& summary, const std::vector<OutputPlots>& plots,
+                      const fs::path& plot_dir) {
+  const gpcomp::Model& model = *ev.model;
+  const std::string model_path = summary.at("model").get<std::string>();
+  const std::string data_path = summary.at("data").get<std::string>();
+  std::size_t plot_count = 0;
+  for (const OutputPlots& p : plots) plot_count += p.plots.size();
+
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+    << "<meta name=\"generator\" content=\"gp-eval " << html_escape(gpcomp::version()) << "\">\n"
+    << "<title>gp-eval: " << html_escape(fs::path(model_path).filename().string()) << " on "
+    << html_escape(fs::path(data_path).filename().string()) << "</title>\n"
+    << "<style>\n"
+       "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:24px auto;max-width:1140px;"
+       "color:#222;padding:0 12px}\n"
+       "h1{font-size:1.5em;margin-bottom:4px}h2{font-size:1.2em;margin-top:28px;border-bottom:1px solid #ddd}\n"
+       "table{border-collapse:collapse;margin:8px 0;font-size:0.92em}\n"
+       "td,th{border:1px solid #ddd;padding:3px 9px}th{background:#f4f4f4;text-align:left}\n"
+       "td.num{text-align:right;font-variant-numeric:tabular-nums}\n"
+       "code{font-size:0.95em}.note{color:#8a5a00}\n"
+       ".summary{display:flex;flex-wrap:wrap;column-gap:32px}.summary h2{margin-top:12px}\n"
+       ".plots{display:flex;flex-wrap:wrap;gap:12px}\n"
+       "figure{margin:0;flex:1 1 360px;max-width:380px}figure.wide{flex-basis:100%;max-width:100%}\n"
+       "figure svg{width:100%;height:auto;display:block}\n"
+       "figcaption{font-size:0.85em;color:#555;margin-top:2px}\n"
+       "</style>\n</head>\n"
+    << "<body data-expected-plots=\"" << plot_count << "\">\n"
+    << "<h1>GP residual model evaluation</h1>\n";
+  for (const std::string& note : ev.notes) h << "<p class=\"note\">Note: " << html_escape(note) << "</p>\n";
+  h << "<div class=\"summary\">\n<div>\n<h2>Model and test data</h2>\n"
+    << "<table class=\"info\">\n"
+    << "<tr><th>model</th><td><code>" << html_escape(model_path) << "</code> (" << model.training_rows()
+    << " training rows, sha256 <code>" << html_escape(summary.at("model_sha256").get<std::string>().substr(0, 12))
+    << "</code>)</td></tr>\n"
+    << "<tr><th>test data</th><td><code>" << html_escape(data_path) << "</code> (" << ev.targets.rows()
+    << " rows, sha256 <code>" << html_escape(summary.at("data_sha256").get<std::string>().substr(0, 12))
+    << "</code>)</td></tr>\n"
+    << "<tr><th>inputs</th><td>" << html_escape(join(model.input_names, ", ")) << "</td></tr>\n";
+  for (const gpcomp::OutputModel& o : model.outputs) {
+    h << "<tr><th>output " << html_escape(o.name) << "</th><td>kernel <code>" << html_escape(o.kernel.spec())
+      << "</code>, training mean " << html_escape(number_text(o.target_mean)) << ", std "
+      << html_escape(number_text(o.target_scale)) << "</td></tr>\n";
+  }
+  h << "<tr><th>predictive std</th><td>"
+    << (model.has_variance() ? "of a new observation (latent + noise variance)" : "none (mean-only model)")
+    << "</td></tr>\n"
+    << "<tr><th>tool</th><td>gp-eval " << html_escape(gpcomp::version()) << "</td></tr>\n</table>\n</div>\n";
+
+  h << "<div>\n<h2>Metrics</h2>\n<table class=\"metrics\">\n<tr><th>metric</th>";
+  for (const gpcomp::OutputMetrics& m : ev.metrics) h << "<th>" << html_escape(m.name) << "</th>";
+  h << "</tr>\n";
+  for (const auto& [label, values] : metric_rows(ev, false)) {
+    h << "<tr><th>" << html_escape(label) << "</th>";
+    for (const std::string& v : values) h << "<td class=\"num\">" << html_escape(v) << "</td>";
+    h << "</tr>\n";
+  }
+  h << "</table>\n</div>\n</div>\n";
+  if (model.has_variance()) {
+    h << "<h2>Calibration</h2>\n<table class=\"calibration\">\n<tr><th>coverage at nominal level</th>";
+    for (double p : gpcomp::calibration_levels) h << "<th>" << std::lround(100.0 * p) << " %</th>";
+    h << "</tr>\n";
+    for (const gpcomp::OutputMetrics& m : ev.metrics) {
+      h << "<tr><th>" << html_escape(m.name) << "</th>";
+      for (const gpcomp::CalibrationPoint& c : m.calibration) {
+        h << "<td class=\"num\">" << html_escape(percent_text(c.empirical)) << "</td>";
+      }
+      h << "</tr>\n";
+    }
+    h << "</table>\n";
+  }
+  h
+    << "<p style=\"font-size:0.85em;color:#555\">SMSE: MSE over the variance of the test targets (0 perfect, 1 "
+       "predicting their mean). Explained vs zero: 1 - sum e<sup>2</sup> / sum y<sup>2</sup>, the share of the "
+       "residual removed compared with no compensation. NLPD: mean negative log predictive density (nats). MSLL: NLPD "
+       "minus that of a normal with the training mean and variance (negative is better). Coverage and calibration: "
+       "share of rows inside central predictive intervals, against the nominal level.</p>\n";
+
+  for (std::size_t o = 0; o < plots.size(); ++o) {
+    const std::string& name = ev.metrics[o].name;
+    h << "<section class=\"output\" id=\"output-" << o << "\">\n<h2>Output " << html_escape(name) << "</h2>\n"
+      << "<div class=\"plots\">\n";
+    for (std::size_t k = 0; k < plots[o].plots.size(); ++k) {
+      const Plot& p = plots[o].plots[k];
+      const std::string prefix = std::string("p").append(std::to_string(o)).append("-").append(std::to_string(k)).append("-");
+      h << "<figure" << (p.wide ? " class=\"wide\"" : "") << ">\n"
+        << inline_svg(plot_dir / p.file, prefix, p.title) << "\n<figcaption>" << html_escape(p.caption)
+        << "</figcaption>\n</figure>\n";
+    }
+    if (!ev.metrics[o].has_std) h << "<p class=\"note\">No calibration curve: the model has no variances.</p>\n";
+    h << "</div>\n</section>\n";
+  }
+  // Records how many plots the browser laid out, for the headless-browser test; the page needs no script.
+  h << "<script>\n"
+       "(function () {\n"
+       "  var n = 0;\n"
+       "  document.querySelectorAll('figure svg').forEach(function (s) {\n"
+       "    var r = s.getBoundingClientRect();\n"
+       "    if (r.width > 0 && r.height > 0) n++;\n"
+       "  });\n"
+       "  document.body.setAttribute('data-rendered-plots', String(n));\n"
+       "})();\n"
+       "</script>\n</body>\n</html>\n";
+  return h.str();
+}
+
+// ---------------------------------------------------------------- main
+
+int run(const Arguments& args) {
+  const bool write_report = !args.no_report;
+  const bool write_html = write_report && !args.no_html;
+  std::string gnuplot;
+  if (write_html) {
+    gnuplot = find_program(args.gnuplot);
+    if (gnuplot.empty()) {
+      throw Error(ErrorCode::file_not_found,
+                  "gnuplot ('" + args.gnuplot + "') not found: the HTML report draws its plots with it. Install it "
+                  "(Debian: apt-get install gnuplot-nox, or bash tools/install-deps.sh), name it with --gnuplot, or "
+                  "pass --no-html (report.json and predictions.csv only) or --no-report");
+    }
+  }
+
+  const Evaluation ev = evaluate(args.model, args.data);
+
+  json report = nullptr;
+  fs::path dir;
+  if (write_report) {
+    dir = args.report_dir.empty() ? fs::path("reports") / fs::path(args.model).stem() : fs::path(args.report_dir);
+    std::vector<std::string> files = {(dir / "report.json").string(), (dir / "predictions.csv").string()};
+    if (write_html) files.push_back((dir / "report.html").string());
+    report = {{"dir", dir.string()}, {"files", files}};
+  }
+  const json summary = summary_json(ev, args.model, args.data, report);
+
+  if (write_report) {
+    std::string html;
+    if (write_html) {
+      // Everything that can fail slowly happens before the first report file is written.
+      const TemporaryDirectory temporary;
+      const std::vector<OutputPlots> plots = draw_plots(ev, gnuplot, temporary.path());
+      html = make_html(ev, summary, plots, temporary.path());
+    }
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw Error(ErrorCode::io, "cannot create the report folder '" + dir.string() + "': " + ec.message());
+    gpcomp::write_file_atomically((dir / "predictions.csv").string(), predictions_csv(ev));
+    gpcomp::write_file_atomically((dir / "report.json").string(), summary.dump(2) + "\n");
+    if (write_html) gpcomp::write_file_atomically((dir / "report.html").string(), html);
+  }
+
+  if (args.json_output) {
+    std::cout << summary.dump(2) << '\n';
+  } else {
+    print_table(ev, args.model, args.data, write_html ? (dir / "report.html").string() : std::string());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Arguments args;
+  CLI::App app{"gp-eval: score a GP residual model on a test CSV file (accuracy, calibration) and write a report.\n"
+               "Columns are matched by name against the model's inputs and outputs; other columns are ignored.\n"
+               "Predictive standard deviations are those of a new observation (latent + noise variance)."};
+  app.add_option("--model", args.model, "Model file written by gp-fit (.json or .cbor)")->required();
+  app.add_option("--data", args.data, "Test CSV file with the model's input and output columns")->required();
+  app.add_option("--report-dir", args.report_dir,
+                 "Folder for report.json, predictions.csv and report.html (default: reports/<model file stem>)");
+  app.add_flag("--json", args.json_output, "Print one JSON object (the contents of report.json) instead of the table");
+  app.add_flag("--no-report", args.no_report, "Write no report folder, only print the metrics");
+  app.add_flag("--no-html", args.no_html, "Write report.json and predictions.csv but no report.html (no gnuplot needed)");
+  app.add_option("--gnuplot", args.gnuplot, "gnuplot program that draws the report's plots")->capture_default_str();
+  app.set_version_flag("--version", gpcomp::version());
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("gp-eval: error: ") + e.what() + "\nRun with --help for more information.\n";
+  });
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : static_cast<int>(ErrorCode::usage);
+  }
+  try {
+    return run(args);
+  } catch (const Error& e) {
+    std::cerr << "gp-eval: error: " << e.what() << '\n';
+    return e.exit_code();
+  } catch (const std::exception& e) {
+    std::cerr << "gp-eval: error: " << e.what() << '\n';
+    return 1;
+  }
+}
