@@ -4,7 +4,7 @@
 # build (build-asan/, -O1 so it stays quick, Eigen's assertions on).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash tools/install-deps.sh
+bash tools/install-deps.sh report   # report: Chromium, for the HTML report test
 jobs=$(nproc)
 
 echo "== Release build and tests"
