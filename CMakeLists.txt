@@ -96,6 +96,7 @@ add_library(gpcomp
   src/optimizer.cpp
   src/prior.cpp
   src/metrics.cpp
+  src/cross_validation.cpp
 )
 add_library(gpcomp::gpcomp ALIAS gpcomp)
 set_target_properties(gpcomp PROPERTIES EXPORT_NAME gpcomp)

@@ -4,6 +4,7 @@
 #include <lapacke.h>
 
 #include <cmath>
+#include <mutex>
 
 extern "C" {
 // BLAS symmetric rank-k update, as OpenBLAS exports it (its f77blas.h has the same prototype,
@@ -84,5 +85,24 @@ namespace gpcomp {
 
 int linear_algebra_threads() { return openblas_get_num_threads(); }
 void set_linear_algebra_threads(int threads) { openblas_set_num_threads(threads < 1 ? 1 : threads); }
+
+namespace {
+std::mutex single_threaded_mutex;
+int single_threaded_holders = 0;
+int threads_before_single = 1;
+}  // namespace
+
+SingleThreadedLinearAlgebra::SingleThreadedLinearAlgebra() {
+  const std::lock_guard lock(single_threaded_mutex);
+  if (single_threaded_holders++ == 0) {
+    threads_before_single = linear_algebra_threads();
+    set_linear_algebra_threads(1);
+  }
+}
+
+SingleThreadedLinearAlgebra::~SingleThreadedLinearAlgebra() {
+  const std::lock_guard lock(single_threaded_mutex);
+  if (--single_threaded_holders == 0) set_linear_algebra_threads(threads_before_single);
+}
 
 }  // namespace gpcomp

@@ -162,13 +162,8 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
   const Eigen::MatrixXd& z = model.training_inputs;
 
   // Starts run concurrently; inside each, the arithmetic is single-threaded and so identical
-  // whatever the thread count. BLAS is set back to what it was when the fit ends.
-  const int blas_threads_before = linear_algebra_threads();
-  set_linear_algebra_threads(1);
-  struct RestoreBlas {
-    int threads;
-    ~RestoreBlas() { set_linear_algebra_threads(threads); }
-  } restore_blas{blas_threads_before};
+  // whatever the thread count; BLAS is set back when the last concurrent fit ends.
+  const SingleThreadedLinearAlgebra single_threaded_blas;
   std::mutex progress_mutex;
 
   for (Eigen::Index o = 0; o < data.output_dim(); ++o) {

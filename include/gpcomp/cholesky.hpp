@@ -46,4 +46,15 @@ namespace gpcomp {
 // Threads OpenBLAS may use inside one LAPACK call (process-wide setting of the BLAS library).
 int linear_algebra_threads();
 void set_linear_algebra_threads(int threads);
+
+// While at least one of these lives, BLAS runs single-threaded; the last one to go restores the
+// thread count the first one found. Nests and overlaps safely across threads, so concurrent fits
+// (gp-cv runs several) cannot switch BLAS back under one another.
+class SingleThreadedLinearAlgebra {
+ public:
+  SingleThreadedLinearAlgebra();
+  ~SingleThreadedLinearAlgebra();
+  SingleThreadedLinearAlgebra(const SingleThreadedLinearAlgebra&) = delete;
+  SingleThreadedLinearAlgebra& operator=(const SingleThreadedLinearAlgebra&) = delete;
+};
 }  // namespace gpcomp

@@ -1,0 +1,215 @@
+// Cross-validation (include/gpcomp/cross_validation.hpp): folds, thread-count independence, a
+// clear kernel ranking, and closed-form leave-one-out against brute-force refits.
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <random>
+#include <set>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "gpcomp/cross_validation.hpp"
+#include "gpcomp/exact_gp.hpp"
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/predictor.hpp"
+
+namespace {
+
+using gpcomp::FoldScheme;
+
+gpcomp::ErrorCode error_code_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const gpcomp::Error& e) {
+    return e.code();
+  }
+  ADD_FAILURE() << "no gpcomp::Error thrown";
+  return gpcomp::ErrorCode::io;
+}
+
+// y = f(x) + noise on n rows of 2 inputs.
+gpcomp::Dataset synthetic(int n, std::uint64_t seed, const std::function<double(double, double)>& f, double noise) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  std::normal_distribution<double> e(0.0, noise);
+  Eigen::MatrixXd x(n, 2);
+  Eigen::MatrixXd y(n, 1);
+  for (int i = 0; i < n; ++i) {
+    x(i, 0) = u(rng);
+    x(i, 1) = u(rng);
+    y(i, 0) = f(x(i, 0), x(i, 1)) + e(rng);
+  }
+  return gpcomp::make_dataset(x, y);
+}
+
+gpcomp::FitOptions quick_options() {
+  gpcomp::FitOptions o;
+  o.restarts = 0;
+  o.optimizer.max_iterations = 200;
+  return o;
+}
+
+TEST(Folds, BlockedAreContiguousAndPartitionTheRows) {
+  const auto folds = gpcomp::make_folds(23, 5, FoldScheme::blocked);
+  ASSERT_EQ(folds.size(), 5u);
+  Eigen::Index next = 0;
+  for (const auto& f : folds) {
+    ASSERT_FALSE(f.test.empty());
+    for (Eigen::Index i : f.test) EXPECT_EQ(i, next++);  // contiguous, in order
+    EXPECT_EQ(f.train.size() + f.test.size(), 23u);
+    std::vector<Eigen::Index> all = f.train;
+    all.insert(all.end(), f.test.begin(), f.test.end());
+    std::sort(all.begin(), all.end());
+    for (Eigen::Index i = 0; i < 23; ++i) EXPECT_EQ(all[static_cast<std::size_t>(i)], i);
+    EXPECT_GE(f.test.size(), 4u);
+    EXPECT_LE(f.test.size(), 5u);
+  }
+  EXPECT_EQ(next, 23);
+}
+
+TEST(Folds, RandomArePermutationDeterministicBySeed) {
+  const auto a = gpcomp::make_folds(40, 4, FoldScheme::random, 7);
+  const auto b = gpcomp::make_folds(40, 4, FoldScheme::random, 7);
+  const auto c = gpcomp::make_folds(40, 4, FoldScheme::random, 8);
+  std::multiset<Eigen::Index> seen;
+  bool contiguous = true, differs = false;
+  for (std::size_t f = 0; f < a.size(); ++f) {
+    EXPECT_EQ(a[f].test, b[f].test);
+    EXPECT_EQ(a[f].train, b[f].train);
+    if (a[f].test != c[f].test) differs = true;
+    EXPECT_EQ(a[f].test.size(), 10u);
+    EXPECT_TRUE(std::is_sorted(a[f].test.begin(), a[f].test.end()));
+    if (a[f].test.back() - a[f].test.front() != 9) contiguous = false;
+    seen.insert(a[f].test.begin(), a[f].test.end());
+  }
+  EXPECT_TRUE(differs);
+  EXPECT_FALSE(contiguous);
+  ASSERT_EQ(seen.size(), 40u);
+  Eigen::Index i = 0;
+  for (Eigen::Index s : seen) EXPECT_EQ(s, i++);  // each row exactly once
+}
+
+TEST(Folds, BadCountsAreUsageErrors) {
+  EXPECT_EQ(error_code_of([] { gpcomp::make_folds(10, 1); }), gpcomp::ErrorCode::usage);
+  EXPECT_EQ(error_code_of([] { gpcomp::make_folds(10, 11); }), gpcomp::ErrorCode::usage);
+  EXPECT_NO_THROW(gpcomp::make_folds(10, 10));
+  EXPECT_EQ(error_code_of([] { gpcomp::fold_scheme_from_name("shuffled"); }), gpcomp::ErrorCode::usage);
+}
+
+TEST(KernelList, SplitsAndTrims) {
+  EXPECT_EQ(gpcomp::split_kernel_list("se_ard; matern52_ard ;se_ard + linear"),
+            (std::vector<std::string>{"se_ard", "matern52_ard", "se_ard + linear"}));
+  EXPECT_EQ(error_code_of([] { gpcomp::split_kernel_list("se;;linear"); }), gpcomp::ErrorCode::usage);
+}
+
+TEST(CrossValidate, UnknownKernelIsBadKernelSpec) {
+  const auto data = synthetic(20, 1, [](double a, double b) { return a + b; }, 0.1);
+  EXPECT_EQ(error_code_of([&] {
+              gpcomp::cross_validate(data, {"se_ard", "nope"}, quick_options(), gpcomp::make_folds(20, 2));
+            }),
+            gpcomp::ErrorCode::bad_kernel_spec);
+}
+
+TEST(CrossValidate, IdenticalForOneAndTwoThreads) {
+  const auto data = synthetic(60, 2, [](double a, double b) { return std::sin(a) + 0.5 * b; }, 0.05);
+  gpcomp::FitOptions base = quick_options();
+  base.restarts = 1;
+  const auto folds = gpcomp::make_folds(60, 3);
+  gpcomp::CrossValidationOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  one.with_loo = two.with_loo = true;
+  const auto a = gpcomp::cross_validate(data, {"se_ard", "matern52_ard + linear"}, base, folds, one);
+  const auto b = gpcomp::cross_validate(data, {"se_ard", "matern52_ard + linear"}, base, folds, two);
+  ASSERT_EQ(a.kernels.size(), b.kernels.size());
+  EXPECT_EQ(a.best, b.best);
+  for (std::size_t k = 0; k < a.kernels.size(); ++k) {
+    const auto& x = a.kernels[k];
+    const auto& y = b.kernels[k];
+    EXPECT_EQ(x.kernel, y.kernel);
+    EXPECT_EQ(x.msll.mean, y.msll.mean);
+    EXPECT_EQ(x.msll.sd, y.msll.sd);
+    EXPECT_EQ(x.smse.mean, y.smse.mean);
+    EXPECT_EQ(x.log_marginal_likelihood, y.log_marginal_likelihood);
+    EXPECT_EQ(x.loo_msll, y.loo_msll);
+    for (std::size_t f = 0; f < x.folds.size(); ++f) {
+      EXPECT_EQ(x.folds[f][0].rmse, y.folds[f][0].rmse);
+      EXPECT_EQ(x.folds[f][0].nlpd, y.folds[f][0].nlpd);
+    }
+  }
+}
+
+TEST(CrossValidate, LinearTruthPrefersLinearKernel) {
+  // y = 2 x0 - x1 + small noise. With the rows sorted by x0 and two blocked folds, each fold
+  // predicts the other half of the x0 range: SE reverts to the mean away from its data, the
+  // linear kernel extrapolates exactly (SMSE about 60x lower here).
+  const auto data = synthetic(80, 3, [](double a, double b) { return 2.0 * a - b; }, 0.05);
+  // Sort rows by x0 so blocked folds hold out whole ranges of the input: extrapolation.
+  std::vector<Eigen::Index> order(80);
+  for (Eigen::Index i = 0; i < 80; ++i) order[static_cast<std::size_t>(i)] = i;
+  std::sort(order.begin(), order.end(), [&](Eigen::Index p, Eigen::Index q) { return data.inputs(p, 0) < data.inputs(q, 0); });
+  const auto sorted = gpcomp::subset_rows(data, order);
+  const auto cv = gpcomp::cross_validate(sorted, {"se", "linear"}, quick_options(), gpcomp::make_folds(80, 2));
+  const auto& se = cv.kernels[0];
+  const auto& linear = cv.kernels[1];
+  EXPECT_EQ(cv.best, 1);
+  EXPECT_LT(linear.smse.mean, 0.1 * se.smse.mean);
+  EXPECT_LT(linear.msll.mean, se.msll.mean);
+  EXPECT_LT(linear.smse.mean, 0.01);
+  ASSERT_EQ(linear.outputs.size(), 1u);
+  EXPECT_EQ(linear.outputs[0].name, "y1");
+  EXPECT_TRUE(std::isfinite(linear.outputs[0].rmse.mean));
+  EXPECT_TRUE(std::isfinite(linear.outputs[0].nlpd.mean));
+}
+
+TEST(CrossValidate, LooMatchesBruteForceAtFixedHyperparameters) {
+  const auto data = synthetic(25, 4, [](double a, double b) { return std::cos(a) * b; }, 0.1);
+  gpcomp::FitOptions base = quick_options();
+  base.optimizer.name = "none";
+  gpcomp::CrossValidationOptions options;
+  options.with_kfold = false;
+  options.with_loo = true;
+  const auto cv = gpcomp::cross_validate(data, {"matern52_ard"}, base, {}, options);
+  const gpcomp::KernelCvResult& r = cv.kernels[0];
+  const gpcomp::Model& full = r.model;
+  const gpcomp::OutputModel& om = full.outputs[0];
+  ASSERT_EQ(r.loo_means.size(), 1u);
+  const Eigen::Index n = data.rows();
+  // K = N folds, each refitted (factorised) on the other N - 1 rows at the all-data
+  // hyperparameters and standardisation, predicted through the Predictor.
+  for (const gpcomp::Fold& fold : gpcomp::make_folds(n, static_cast<int>(n))) {
+    ASSERT_EQ(fold.test.size(), 1u);
+    const Eigen::Index i = fold.test[0];
+    gpcomp::Model model = full;
+    model.training_inputs.resize(n - 1, data.input_dim());
+    Eigen::VectorXd z(n - 1);
+    for (std::size_t p = 0; p < fold.train.size(); ++p) {
+      const Eigen::Index row = fold.train[p];
+      model.training_inputs.row(static_cast<Eigen::Index>(p)) = full.training_inputs.row(row);
+      z[static_cast<Eigen::Index>(p)] = (data.outputs(row, 0) - om.target_mean) / om.target_scale;
+    }
+    gpcomp::ExactGpOptions gp_options;
+    gp_options.threads = 1;
+    gpcomp::ExactGp gp(om.kernel, model.training_inputs, z, gp_options);
+    const gpcomp::ExactPosterior post = gp.posterior(om.log_parameters);
+    ASSERT_EQ(post.jitter, 0.0);
+    model.outputs[0].alpha = post.alpha;
+    model.outputs[0].cholesky = post.cholesky;
+    model.outputs[0].jitter = post.jitter;
+    gpcomp::Predictor predictor(std::make_shared<const gpcomp::Model>(model), gpcomp::VarianceKind::observation);
+    const Eigen::VectorXd x = data.inputs.row(i).transpose();
+    double mean = 0.0, var = 0.0;
+    ASSERT_EQ(predictor.predict(x.data(), &mean, &var), gpcomp::PredictStatus::ok);
+    EXPECT_NEAR(r.loo_means[0][i], mean, 1e-8 * std::max(1.0, std::abs(mean))) << "row " << i;
+    EXPECT_NEAR(r.loo_variances[0][i], var, 1e-8 * std::max(1.0, var)) << "row " << i;
+  }
+  // The metrics are those of the LOO predictions.
+  ASSERT_EQ(r.loo.size(), 1u);
+  EXPECT_EQ(r.loo[0].count, static_cast<std::size_t>(n));
+  EXPECT_TRUE(std::isfinite(r.loo_msll));
+  EXPECT_DOUBLE_EQ(r.loo_smse, r.loo[0].smse);
+}
+
+}  // namespace

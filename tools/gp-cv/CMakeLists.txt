@@ -1,0 +1,7 @@
+add_executable(gp-cv main.cpp)
+target_link_libraries(gp-cv PRIVATE gpcomp CLI11::CLI11)
+target_compile_options(gp-cv PRIVATE ${GPCOMP_WARNINGS})
+target_compile_definitions(gp-cv PRIVATE
+  GPCOMP_SOURCE_DATASET_DIR="${PROJECT_SOURCE_DIR}/datasets"
+  GPCOMP_INSTALLED_DATASET_DIR="${CMAKE_INSTALL_FULL_DATADIR}/gpcomp/datasets")
+install(TARGETS gp-cv RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
