@@ -51,6 +51,8 @@
 #include "gpcomp/runtime/sha256.hpp"
 #include "gpcomp/runtime/version.hpp"
 
+#include "common/cli_main.hpp"
+
 extern char** environ;
 
 namespace {
@@ -743,23 +745,5 @@ int main(int argc, char** argv) {
   app.add_flag("--no-report", args.no_report, "Write no report folder, only print the metrics");
   app.add_flag("--no-html", args.no_html, "Write report.json and predictions.csv but no report.html (no gnuplot needed)");
   app.add_option("--gnuplot", args.gnuplot, "gnuplot program that draws the report's plots")->capture_default_str();
-  app.set_version_flag("--version", gpcomp::version());
-  app.failure_message([](const CLI::App*, const CLI::Error& e) {
-    return std::string("gp-eval: error: ") + e.what() + "\nRun with --help for more information.\n";
-  });
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : static_cast<int>(ErrorCode::usage);
-  }
-  try {
-    return run(args);
-  } catch (const Error& e) {
-    std::cerr << "gp-eval: error: " << e.what() << '\n';
-    return e.exit_code();
-  } catch (const std::exception& e) {
-    std::cerr << "gp-eval: error: " << e.what() << '\n';
-    return 1;
-  }
+  return gpcomp::tools::run_command_line(app, "gp-eval", argc, argv, [&] { return run(args); });
 }

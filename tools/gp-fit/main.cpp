@@ -29,6 +29,8 @@
 #include "gpcomp/runtime/sha256.hpp"
 #include "gpcomp/runtime/version.hpp"
 
+#include "common/cli_main.hpp"
+
 namespace {
 
 using gpcomp::Error;
@@ -282,23 +284,5 @@ int main(int argc, char** argv) {
   app.add_flag("--no-variance", args.no_variance, "Omit the Cholesky factors (the model then predicts means only)");
   app.add_flag("--json", args.json_output, "Print one JSON object instead of the summary table");
   app.add_flag("--quiet", args.quiet, "No progress on stderr");
-  app.set_version_flag("--version", gpcomp::version());
-  app.failure_message([](const CLI::App*, const CLI::Error& e) {
-    return std::string("gp-fit: error: ") + e.what() + "\nRun with --help for more information.\n";
-  });
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : static_cast<int>(ErrorCode::usage);
-  }
-  try {
-    return run(args);
-  } catch (const Error& e) {
-    std::cerr << "gp-fit: error: " << e.what() << '\n';
-    return e.exit_code();
-  } catch (const std::exception& e) {
-    std::cerr << "gp-fit: error: " << e.what() << '\n';
-    return 1;
-  }
+  return gpcomp::tools::run_command_line(app, "gp-fit", argc, argv, [&] { return run(args); });
 }

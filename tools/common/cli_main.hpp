@@ -1,0 +1,40 @@
+// The part every gpcomp command-line tool shares: parse with CLI11, then run, turning errors into
+// "<tool>: error: ..." on stderr and the exit codes of gpcomp::ErrorCode (2 for a bad command line).
+#pragma once
+
+#include <exception>
+#include <functional>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/version.hpp"
+
+namespace gpcomp::tools {
+
+inline int run_command_line(CLI::App& app, const std::string& tool, int argc, char** argv,
+                            const std::function<int()>& run) {
+  app.set_version_flag("--version", gpcomp::version());
+  app.failure_message([tool](const CLI::App*, const CLI::Error& e) {
+    return std::string(tool).append(": error: ").append(e.what()).append("\nRun with --help for more information.\n");
+  });
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints help, version or the error
+    return code == 0 ? 0 : static_cast<int>(ErrorCode::usage);
+  }
+  try {
+    return run();
+  } catch (const Error& e) {
+    std::cerr << tool << ": error: " << e.what() << '\n';
+    return e.exit_code();
+  } catch (const std::exception& e) {
+    std::cerr << tool << ": error: " << e.what() << '\n';
+    return 1;
+  }
+}
+
+}  // namespace gpcomp::tools
