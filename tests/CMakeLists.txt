@@ -46,6 +46,9 @@ if(GPCOMP_BUILD_TOOLS)
   add_test(NAME cli.gp_cv
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_cv_cli.sh $<TARGET_FILE:gp-cv> ${PROJECT_SOURCE_DIR}/datasets
             ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_cv)
+  add_test(NAME cli.gp_sim
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_sim_cli.sh $<TARGET_FILE:gp-sim> $<TARGET_FILE:gp-fit>
+            ${PROJECT_SOURCE_DIR}/datasets ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_sim)
   add_test(NAME cli.gp_eval
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_eval_cli.sh $<TARGET_FILE:gp-eval> $<TARGET_FILE:gp-fit>
             ${PROJECT_SOURCE_DIR}/datasets ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval)

@@ -31,6 +31,8 @@
 #include "gpcomp/sim/closed_loop.hpp"
 #include "gpcomp/sim/dataset_generation.hpp"
 
+#include "common/cli_main.hpp"
+
 namespace {
 
 using gpcomp::Error;
@@ -311,28 +313,14 @@ int run_track(const TrackArguments& args) {
 int main(int argc, char** argv) {
   CLI::App app{"gp-sim: simulated robot data for gpcomp"};
   app.require_subcommand(1);
-  app.failure_message([](const CLI::App*, const CLI::Error& e) {
-    return std::string("gp-sim: error: ") + e.what() + "\nRun with --help for more information.\n";
-  });
   GenerateArguments generate_arguments;
   const CLI::App* generate = add_generate_command(app, generate_arguments);
   TrackArguments track_arguments;
   const CLI::App* track = add_track_command(app, track_arguments);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    // --help exits 0; every other command-line error has the usage code of the other tools.
-    const int code = app.exit(e);
-    return code == 0 ? 0 : static_cast<int>(ErrorCode::usage);
-  }
-
-  try {
+  return gpcomp::tools::run_command_line(app, "gp-sim", argc, argv, [&] {
     if (generate->parsed()) return run_generate(generate_arguments);
     if (track->parsed()) return run_track(track_arguments);
-  } catch (const Error& e) {
-    std::cerr << "gp-sim: error: " << e.what() << '\n';
-    return e.exit_code();
-  }
-  return 0;
+    return 0;
+  });
 }
