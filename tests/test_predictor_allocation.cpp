@@ -113,6 +113,10 @@ void* operator new[](std::size_t size, std::align_val_t alignment, const std::no
   count_new();
   return allocate_aligned(size, alignment);
 }
+// These replacements pair the replaced operator new (which calls malloc) with free, which is
+// correct; GCC 12 at -O1 cannot see that pairing and warns (-Wmismatched-new-delete).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
@@ -125,6 +129,7 @@ void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::fre
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 #if GPCOMP_TEST_COUNT_MALLOC
 extern "C" {
