@@ -29,6 +29,7 @@
 #include "gpcomp/runtime/sha256.hpp"
 #include "gpcomp/runtime/version.hpp"
 
+#include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
 
 namespace {
@@ -37,12 +38,7 @@ using gpcomp::Error;
 using gpcomp::ErrorCode;
 using nlohmann::json;
 
-std::string default_dataset() {
-  for (const char* candidate : {GPCOMP_SOURCE_DATASET_DIR "/pendulum.csv", GPCOMP_INSTALLED_DATASET_DIR "/pendulum.csv"}) {
-    if (std::filesystem::exists(candidate)) return candidate;
-  }
-  return "datasets/pendulum.csv";
-}
+using gpcomp::tools::default_dataset;
 
 struct Arguments {
   std::string data;

@@ -29,6 +29,7 @@
 #include "gpcomp/runtime/sha256.hpp"
 #include "gpcomp/runtime/version.hpp"
 
+#include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
 
 namespace {
@@ -37,13 +38,7 @@ using gpcomp::Error;
 using gpcomp::ErrorCode;
 using nlohmann::json;
 
-// The bundled dataset: in the source tree, else where `make install` put it.
-std::string default_dataset() {
-  for (const char* candidate : {GPCOMP_SOURCE_DATASET_DIR "/pendulum.csv", GPCOMP_INSTALLED_DATASET_DIR "/pendulum.csv"}) {
-    if (std::filesystem::exists(candidate)) return candidate;
-  }
-  return "datasets/pendulum.csv";
-}
+using gpcomp::tools::default_dataset;
 
 // "name=value,name=value" -> pairs; names are GP parameter names, which contain no ',' or '='.
 std::vector<std::pair<std::string, std::string>> split_assignments(const std::string& text, const char* option) {
