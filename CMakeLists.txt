@@ -92,6 +92,9 @@ add_library(gpcomp
   src/kernel_matrix.cpp
   src/standardization.cpp
   src/exact_gp.cpp
+  src/cross_kernel.cpp
+  src/sparse_gp.cpp
+  src/inducing.cpp
   src/fit.cpp
   src/optimizer.cpp
   src/prior.cpp

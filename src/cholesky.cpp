@@ -11,6 +11,12 @@ extern "C" {
 // without Fortran's hidden string lengths, which OpenBLAS does not read).
 void dsyrk_(const char* uplo, const char* trans, const lapack_int* n, const lapack_int* k, const double* alpha,
             const double* a, const lapack_int* lda, const double* beta, double* c, const lapack_int* ldc);
+void dtrsm_(const char* side, const char* uplo, const char* transa, const char* diag, const lapack_int* m,
+            const lapack_int* n, const double* alpha, const double* a, const lapack_int* lda, double* b,
+            const lapack_int* ldb);
+void dgemm_(const char* transa, const char* transb, const lapack_int* m, const lapack_int* n, const lapack_int* k,
+            const double* alpha, const double* a, const lapack_int* lda, const double* b, const lapack_int* ldb,
+            const double* beta, double* c, const lapack_int* ldc);
 }
 
 namespace gpcomp {
@@ -59,18 +65,47 @@ void solve_with_cholesky(const Eigen::MatrixXd& factor, Eigen::Ref<Eigen::Matrix
 }
 
 void symmetric_rank_k_lower(const Eigen::MatrixXd& a, double scale, Eigen::MatrixXd& c) {
+  symmetric_rank_k_update_lower(a, scale, 0.0, c);
+}
+
+void symmetric_rank_k_update_lower(const Eigen::Ref<const Eigen::MatrixXd>& a, double scale, double beta,
+                                   Eigen::MatrixXd& c) {
   const lapack_int n = static_cast<lapack_int>(a.rows());
   const lapack_int k = static_cast<lapack_int>(a.cols());
   if (c.rows() != a.rows() || c.cols() != a.rows()) c.resize(a.rows(), a.rows());
   if (n == 0) return;
   if (k == 0) {
-    c.triangularView<Eigen::Lower>().setZero();
+    if (beta == 0.0) c.triangularView<Eigen::Lower>().setZero();
+    if (beta != 0.0 && beta != 1.0) c.triangularView<Eigen::Lower>() *= beta;
     return;
   }
   const char uplo = 'L', trans = 'N';
-  const double beta = 0.0;
   const lapack_int lda = static_cast<lapack_int>(a.outerStride()), ldc = static_cast<lapack_int>(c.outerStride());
   dsyrk_(&uplo, &trans, &n, &k, &scale, a.data(), &lda, &beta, c.data(), &ldc);
+}
+
+void triangular_solve_lower(const Eigen::MatrixXd& lower, bool transpose, Eigen::Ref<Eigen::MatrixXd> b) {
+  const lapack_int m = static_cast<lapack_int>(b.rows()), n = static_cast<lapack_int>(b.cols());
+  if (m == 0 || n == 0) return;
+  const char side = 'L', uplo = 'L', trans = transpose ? 'T' : 'N', diag = 'N';
+  const double one = 1.0;
+  const lapack_int lda = static_cast<lapack_int>(lower.outerStride()), ldb = static_cast<lapack_int>(b.outerStride());
+  dtrsm_(&side, &uplo, &trans, &diag, &m, &n, &one, lower.data(), &lda, b.data(), &ldb);
+}
+
+void matrix_product(const Eigen::Ref<const Eigen::MatrixXd>& a, const Eigen::Ref<const Eigen::MatrixXd>& b,
+                    double scale, double beta, Eigen::Ref<Eigen::MatrixXd> c) {
+  const lapack_int m = static_cast<lapack_int>(a.rows()), n = static_cast<lapack_int>(b.cols()),
+                   k = static_cast<lapack_int>(a.cols());
+  if (m == 0 || n == 0) return;
+  if (k == 0) {
+    c *= beta;
+    return;
+  }
+  const char no = 'N';
+  const lapack_int lda = static_cast<lapack_int>(a.outerStride()), ldb = static_cast<lapack_int>(b.outerStride()),
+                   ldc = static_cast<lapack_int>(c.outerStride());
+  dgemm_(&no, &no, &m, &n, &k, &scale, a.data(), &lda, b.data(), &ldb, &beta, c.data(), &ldc);
 }
 
 }  // namespace gpcomp

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "gpcomp/runtime/kernel_profiles.hpp"
+#include "kernel_tree.hpp"
 #include "parallel.hpp"
 
 namespace gpcomp {
@@ -104,57 +105,18 @@ void compute_term(const KernelTerm& t, const Eigen::Ref<const Eigen::VectorXd>& 
   });
 }
 
-// Nodes reachable from the root (flattening can leave unused nodes behind).
-std::vector<bool> reachable_nodes(const Kernel& kernel) {
-  std::vector<bool> used(kernel.nodes().size(), false);
-  std::vector<int> stack{kernel.root()};
-  while (!stack.empty()) {
-    const int n = stack.back();
-    stack.pop_back();
-    used[n] = true;
-    for (int c : kernel.nodes()[n].children) stack.push_back(c);
-  }
-  return used;
-}
-
-int term_node(const Kernel& kernel, int term) {
-  for (std::size_t i = 0; i < kernel.nodes().size(); ++i) {
-    const KernelNode& node = kernel.nodes()[i];
-    if (node.kind == KernelNode::Kind::term && node.term == term) return static_cast<int>(i);
-  }
-  return -1;
-}
-
-// Path from the root down to `target` (root first), or empty if not reachable.
-bool path_to(const Kernel& kernel, int from, int target, std::vector<int>& path) {
-  path.push_back(from);
-  if (from == target) return true;
-  for (int c : kernel.nodes()[from].children) {
-    if (path_to(kernel, c, target, path)) return true;
-  }
-  path.pop_back();
-  return false;
-}
-
 // Writes W o dK/dK_term into out, the weights of a term below product nodes: the product rule
 // multiplies by the values of the term's siblings in each product on its path. Returns false when
 // the term has no product ancestor (then the weights are W itself).
 bool term_weights(const Kernel& kernel, int term, const MatrixXd& w, KernelMatrixWorkspace& ws) {
-  std::vector<int> path;
-  path_to(kernel, kernel.root(), term_node(kernel, term), path);
   bool any_product = false;
-  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
-    const KernelNode& node = kernel.nodes()[path[i]];
-    if (node.kind != KernelNode::Kind::product) continue;
-    for (int c : node.children) {
-      if (c == path[i + 1]) continue;
-      if (!any_product) {
-        ensure_square(ws.weights, w.rows());
-        ws.weights.array() = w.array() * ws.node_values[c].array();
-        any_product = true;
-      } else {
-        ws.weights.array() *= ws.node_values[c].array();
-      }
+  for (int c : detail::product_siblings(kernel, term)) {
+    if (!any_product) {
+      ensure_square(ws.weights, w.rows());
+      ws.weights.array() = w.array() * ws.node_values[c].array();
+      any_product = true;
+    } else {
+      ws.weights.array() *= ws.node_values[c].array();
     }
   }
   return any_product;
@@ -224,7 +186,7 @@ void compute_kernel_matrix(const Kernel& kernel, const Eigen::Ref<const Eigen::V
   const auto& nodes = kernel.nodes();
   ws.node_values.resize(nodes.size());
   ws.term_r2.resize(kernel.terms().size());
-  const std::vector<bool> used = reachable_nodes(kernel);
+  const std::vector<bool> used = detail::reachable_nodes(kernel);
   // Children have lower indices than their parents (the parser creates them first).
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     if (!used[i]) continue;
@@ -261,7 +223,7 @@ Eigen::VectorXd kernel_gradient_contraction(const Kernel& kernel,
     const int term = static_cast<int>(t);
     const bool weighted = term_weights(kernel, term, weights_lower, ws);
     const MatrixXd& q = weighted ? ws.weights : weights_lower;
-    term_gradient(kernel.terms()[t], theta, inputs, q, ws.node_values[term_node(kernel, term)], ws,
+    term_gradient(kernel.terms()[t], theta, inputs, q, ws.node_values[detail::term_node(kernel, term)], ws,
                   term, g);
   }
   return g;

@@ -37,6 +37,27 @@ void parallel_chunks(int chunks, int threads, Body&& body) {
   for (auto& t : pool) t.join();
 }
 
+// As parallel_chunks, with the index of the thread running the chunk (0 .. threads-1), for
+// per-thread scratch memory. Returns the number of threads used.
+template <class Body>
+int parallel_chunks_with_thread(int chunks, int threads, Body&& body) {
+  threads = std::max(1, std::min(resolve_threads(threads), chunks));
+  if (threads == 1) {
+    for (int c = 0; c < chunks; ++c) body(c, 0);
+    return 1;
+  }
+  std::atomic<int> next{0};
+  auto worker = [&](int thread) {
+    for (int c = next.fetch_add(1); c < chunks; c = next.fetch_add(1)) body(c, thread);
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(threads - 1);
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker, t);
+  worker(0);
+  for (auto& t : pool) t.join();
+  return threads;
+}
+
 // Splits the columns 0..n-1 of a lower-triangular pass (column j costs n - j) into `chunks`
 // ranges of about equal work. Returns chunks + 1 boundaries.
 inline std::vector<long> triangular_column_ranges(long n, int chunks) {

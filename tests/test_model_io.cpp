@@ -5,7 +5,9 @@
 #include <fstream>
 #include <iterator>
 #include <random>
+#include <span>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -22,7 +24,8 @@ using gpcomp::Error;
 using gpcomp::ErrorCode;
 namespace fs = std::filesystem;
 
-gpcomp::Model fitted_model(bool keep_variance = true) {
+gpcomp::Model fitted_model(bool keep_variance = true,
+                           gpcomp::FitOptions::Method method = gpcomp::FitOptions::Method::exact) {
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Eigen::MatrixXd x(30, 3), y(30, 2);
@@ -34,6 +37,8 @@ gpcomp::Model fitted_model(bool keep_variance = true) {
   gpcomp::FitOptions options;
   options.kernel = "matern52_ard + linear";
   options.keep_variance = keep_variance;
+  options.method = method;
+  options.inducing = 12;
   return gpcomp::fit_gp(gpcomp::make_dataset(x, y, {"q", "dq", "ddq"}, {"r1", "r2"}), options).model;
 }
 
@@ -103,7 +108,57 @@ TEST_F(ModelFile, JsonAndCborRoundTripsPredictExactlyTheSame) {
   EXPECT_LT(fs::file_size(path("model.cbor")) * 2, fs::file_size(path("model.json")));
   const std::string text = read(path("model.json"));
   EXPECT_NE(text.find("\"format\": \"gpcomp-model\""), std::string::npos);
-  EXPECT_NE(text.find("\"version\": 1"), std::string::npos);
+  EXPECT_NE(text.find("\"version\": 2"), std::string::npos);
+  EXPECT_NE(text.find("\"method\": \"exact\""), std::string::npos);
+}
+
+// A version 1 file (before sparse models: no "method") still loads, as an exact model.
+TEST_F(ModelFile, VersionOneFilesStillLoad) {
+  const gpcomp::Model model = fitted_model();
+  nlohmann::json document = gpcomp::model_to_json(model);
+  document.erase("checksum");
+  document.erase("method");
+  document["version"] = 1;
+  const std::vector<std::uint8_t> cbor = nlohmann::json::to_cbor(document);
+  document["checksum"] = {{"algorithm", "sha256"},
+                          {"value", gpcomp::sha256_hex(std::span<const std::uint8_t>(cbor.data(), cbor.size()))}};
+  write(path("v1.json"), document.dump(1));
+  const auto loaded = gpcomp::load_model(path("v1.json"));
+  EXPECT_EQ(loaded->method, "exact");
+  expect_identical_predictions(model, *loaded);
+}
+
+// Sparse models carry their method, inducing inputs and both factors, and no training inputs.
+TEST_F(ModelFile, SparseModelsRoundTrip) {
+  for (const auto method : {gpcomp::FitOptions::Method::vfe, gpcomp::FitOptions::Method::fitc,
+                            gpcomp::FitOptions::Method::sod}) {
+    const gpcomp::Model model = fitted_model(true, method);
+    const std::string name = gpcomp::method_name(method);
+    SCOPED_TRACE(name);
+    for (const std::string& file : {name + ".json", name + ".cbor"}) {
+      gpcomp::save_model(model, path(file));
+      const auto loaded = gpcomp::load_model(path(file));
+      EXPECT_EQ(loaded->method, name);
+      ASSERT_TRUE(loaded->has_variance());
+      if (method == gpcomp::FitOptions::Method::sod) {
+        EXPECT_EQ(loaded->training_rows(), 12);
+      } else {
+        EXPECT_EQ(loaded->training_rows(), 0);
+        EXPECT_EQ(loaded->outputs[1].inducing_inputs.rows(), 12);
+        EXPECT_TRUE((loaded->outputs[1].posterior_cholesky.array() == model.outputs[1].posterior_cholesky.array()).all());
+      }
+      expect_identical_predictions(model, *loaded);
+    }
+  }
+  // The shape checks know the method: a vfe model whose output lost its inducing inputs.
+  gpcomp::Model broken = fitted_model(true, gpcomp::FitOptions::Method::vfe);
+  broken.outputs[0].inducing_inputs.resize(0, 3);
+  try {
+    gpcomp::validate_model(broken);
+    ADD_FAILURE() << "validate_model accepted a vfe output without inducing inputs";
+  } catch (const gpcomp::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("needs inducing inputs"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(ModelFile, WithoutVarianceTheFactorIsOmitted) {
@@ -131,9 +186,9 @@ TEST_F(ModelFile, DamagedFilesAreRejected) {
   load_error(path("truncated.cbor"), ErrorCode::bad_model);
 
   std::string wrong_version = json_text;
-  wrong_version.replace(wrong_version.find("\"version\": 1"), 12, "\"version\": 2");
-  write(path("v2.json"), wrong_version);
-  EXPECT_NE(load_error(path("v2.json"), ErrorCode::bad_model).find("unsupported model version 2"), std::string::npos);
+  wrong_version.replace(wrong_version.find("\"version\": 2"), 12, "\"version\": 3");
+  write(path("v3.json"), wrong_version);
+  EXPECT_NE(load_error(path("v3.json"), ErrorCode::bad_model).find("unsupported model version 3"), std::string::npos);
 
   // One changed digit of alpha, and one flipped bit in the CBOR payload.
   std::string edited = json_text;

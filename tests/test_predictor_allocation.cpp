@@ -34,7 +34,9 @@
 
 #include <Eigen/Core>
 
+#include "gpcomp/dataset.hpp"
 #include "gpcomp/exact_gp.hpp"
+#include "gpcomp/fit.hpp"
 #include "gpcomp/runtime/c_api.h"
 #include "gpcomp/runtime/kernel.hpp"
 #include "gpcomp/runtime/model.hpp"
@@ -266,6 +268,22 @@ std::shared_ptr<const Model> make_model(Index n, Index d, const std::vector<std:
   return model;
 }
 
+// A sparse model (fitc / vfe, M = 40) from fit_gp at its data-driven start.
+std::shared_ptr<const Model> make_sparse_model(Index n, Index d, const std::string& spec, const std::string& method) {
+  const MatrixXd x = random_normal(n, d, 17);
+  MatrixXd y(n, 2);
+  y.col(0) = x.array().sin().rowwise().sum();
+  y.col(1) = x.col(0).cwiseProduct(x.col(d - 1));
+  std::vector<std::string> names;
+  for (Index k = 0; k < d; ++k) names.push_back(std::string("x").append(std::to_string(k)));
+  FitOptions options;
+  options.kernel = spec;
+  options.method = method_from_name(method);
+  options.inducing = 40;
+  options.optimizer.name = "none";
+  return std::make_shared<Model>(fit_gp(make_dataset(x, y, names, {"y0", "y1"}), options).model);
+}
+
 // Every buffer the calls need, made before the counters are armed.
 struct Buffers {
   Buffers(const Predictor& predictor, MatrixXd points)
@@ -375,6 +393,13 @@ TEST(PredictorAllocation, SquaredExponentialArd) {
 TEST(PredictorAllocation, CompositeKernelsSeveralOutputs) {
   const auto model = make_model(120, 3, {"matern52_ard + linear", "(rq * matern32) + se", "se_ard * linear"}, true);
   expect_no_allocation(model, VarianceKind::latent, 30);
+}
+
+TEST(PredictorAllocation, SparseModels) {
+  const auto vfe = make_sparse_model(300, 4, "matern52_ard + linear", "vfe");
+  ASSERT_TRUE(vfe->sparse());
+  expect_no_allocation(vfe, VarianceKind::latent, 20);
+  expect_no_allocation(make_sparse_model(200, 3, "se_ard", "fitc"), VarianceKind::observation, 20);
 }
 
 TEST(PredictorAllocation, MeanOnlyModelAndNoVarianceStatus) {

@@ -41,6 +41,19 @@ inline Eigen::MatrixXd random_normal(Eigen::Index rows, Eigen::Index cols, unsig
   return m;
 }
 
+// d f / d x_p by central differences with one Richardson step, (4 D(h/2) - D(h)) / 3: error
+// O(h^4), so h ~ 1e-3 gives about 1e-10 relative on smooth objectives.
+inline double richardson_derivative(const std::function<double(const Eigen::VectorXd&)>& f,
+                                    const Eigen::VectorXd& x, Eigen::Index p, double h) {
+  const auto central = [&](double step) {
+    Eigen::VectorXd plus = x, minus = x;
+    plus[p] += step;
+    minus[p] -= step;
+    return (f(plus) - f(minus)) / (2.0 * step);
+  };
+  return (4.0 * central(0.5 * h) - central(h)) / 3.0;
+}
+
 // The OutputModel of a posterior computed at theta on targets y = target_mean + target_scale * f.
 inline OutputModel output_model(std::string name, const Kernel& kernel, const Eigen::VectorXd& theta,
                                 double target_mean, double target_scale, const ExactPosterior& post,

@@ -36,6 +36,18 @@ void solve_with_cholesky(const Eigen::MatrixXd& factor, Eigen::Ref<Eigen::Matrix
 // resized to n x n if needed and its strict upper triangle is left as it was.
 void symmetric_rank_k_lower(const Eigen::MatrixXd& a, double scale, Eigen::MatrixXd& c);
 
+// Lower triangle of c <- scale * a a^T + beta * c (BLAS dsyrk); c must be rows(a) x rows(a)
+// when beta != 0, and is resized otherwise.
+void symmetric_rank_k_update_lower(const Eigen::Ref<const Eigen::MatrixXd>& a, double scale, double beta,
+                                   Eigen::MatrixXd& c);
+
+// In place: b <- L^-1 b, or L^-T b when transpose (BLAS dtrsm), L lower triangular.
+void triangular_solve_lower(const Eigen::MatrixXd& lower, bool transpose, Eigen::Ref<Eigen::MatrixXd> b);
+
+// c <- scale * a b + beta * c (BLAS dgemm); c must already have the right shape.
+void matrix_product(const Eigen::Ref<const Eigen::MatrixXd>& a, const Eigen::Ref<const Eigen::MatrixXd>& b,
+                    double scale, double beta, Eigen::Ref<Eigen::MatrixXd> c);
+
 // Lower Cholesky factor of the lower triangle of a, in place (LAPACK dpotrf). Returns false if a
 // is not positive definite. The bare factorisation, used by the benchmarks as the yardstick.
 bool cholesky_in_place(Eigen::MatrixXd& a);

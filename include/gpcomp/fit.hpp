@@ -9,6 +9,12 @@
 // (alpha, Cholesky factor) goes into the Model. The draws depend only on (seed, output index),
 // and each start runs the same single-threaded arithmetic, so the result is identical whatever
 // the thread count.
+//
+// Methods (FitOptions::method): exact (above); sod, the exact GP on a subset of M rows; fitc and
+// vfe, sparse GPs with M inducing inputs (sparse_gp.hpp) whose objective J replaces the LML,
+// optionally optimised over the inducing inputs too; automatic picks exact up to
+// automatic_exact_rows rows and vfe beyond, and says why (FitResult::method_reason). An exact
+// fit whose matrices would not fit in the machine's memory fails before it starts.
 #pragma once
 
 #include <chrono>
@@ -47,6 +53,16 @@ struct FitProgress {
 };
 
 struct FitOptions {
+  enum class Method { automatic, exact, sod, fitc, vfe };
+  enum class InducingInit { kmeans, random };  // k-means++ and Lloyd steps, or random rows
+  enum class Subset { random, greedy };        // sod rows (inducing.hpp)
+  Method method = Method::automatic;
+  Eigen::Index inducing = 0;  // M for sod, fitc and vfe; 0: automatic (see fit.cpp)
+  InducingInit inducing_init = InducingInit::kmeans;
+  Subset subset = Subset::random;
+  bool optimize_inducing = false;  // fitc / vfe: also move the inducing inputs
+  Eigen::Index block_rows = 256;   // fitc / vfe: rows per block of the sufficient statistics
+  Eigen::Index automatic_exact_rows = 5000;
   // lml: maximise the log marginal likelihood; loo: the leave-one-out log predictive
   // probability (R&W sec. 5.4.2), more robust to a misspecified kernel, about twice as costly.
   enum class Objective { lml, loo };
@@ -96,10 +112,23 @@ struct OutputFitReport {
 };
 
 struct FitResult {
+  std::string method;         // exact | sod | fitc | vfe: what was run
+  std::string method_reason;  // why, when the method was chosen automatically (else empty)
+  Eigen::Index inducing = 0;  // M (sod: subset rows), 0 for exact
   Model model;
   std::vector<OutputFitReport> outputs;
   double seconds = 0.0;
 };
+
+// Names of the enums, and back; the *_from_name functions throw gpcomp::Error(usage) listing
+// the valid names.
+const char* method_name(FitOptions::Method method);
+FitOptions::Method method_from_name(const std::string& name);
+FitOptions::InducingInit inducing_init_from_name(const std::string& name);
+FitOptions::Subset subset_from_name(const std::string& name);
+
+// Bytes an exact fit of n rows needs for its n x n matrices, per concurrent start.
+double exact_fit_bytes(Eigen::Index n, const Kernel& kernel);
 
 // "lml" / "loo", and back; objective_from_name throws gpcomp::Error(usage) on other names.
 const char* objective_name(FitOptions::Objective objective);

@@ -13,20 +13,40 @@ double OutputModel::noise_variance() const {
 bool Model::has_variance() const {
   for (const OutputModel& o : outputs) {
     if (o.cholesky.size() == 0) return false;
+    if (o.sparse() && o.posterior_cholesky.size() == 0) return false;
   }
   return !outputs.empty();
+}
+
+Eigen::Index Model::basis_rows(std::size_t output) const {
+  const OutputModel& o = outputs[output];
+  return o.sparse() ? o.inducing_inputs.rows() : training_inputs.rows();
+}
+
+bool is_model_method(const std::string& method) {
+  return method == "exact" || method == "sod" || method == "fitc" || method == "vfe";
 }
 
 namespace {
 
 [[noreturn]] void bad(const std::string& what) { throw Error(ErrorCode::bad_model, what); }
 
+void check_factor(const Eigen::MatrixXd& factor, Eigen::Index n, const std::string& what) {
+  if (factor.rows() != n || factor.cols() != n) bad(what + " has the wrong shape");
+  const Eigen::MatrixXd lower = factor.triangularView<Eigen::Lower>();
+  if (!lower.allFinite()) bad(what + " is not finite");
+  if ((factor.diagonal().array() <= 0.0).any()) bad(what + " has a non-positive diagonal");
+}
+
 }  // namespace
 
 void validate_model(const Model& m) {
-  const Eigen::Index n = m.training_rows();
+  if (!is_model_method(m.method)) bad("unknown method '" + m.method + "' (expected exact, sod, fitc or vfe)");
+  const bool sparse = m.sparse();
   const Eigen::Index d = m.input_dim();
-  if (n < 1 || d < 1) bad("model has no training inputs");
+  if (d < 1) bad("model has no inputs");
+  if (!sparse && m.training_rows() < 1) bad("model has no training inputs");
+  if (sparse && m.training_rows() != 0) bad("a sparse model stores inducing inputs, not training inputs");
   if (static_cast<Eigen::Index>(m.input_names.size()) != d) {
     bad("model has " + std::to_string(m.input_names.size()) + " input names for " +
         std::to_string(d) + " inputs");
@@ -48,17 +68,26 @@ void validate_model(const Model& m) {
           " hyperparameters, found " + std::to_string(o.log_parameters.size()));
     }
     if (!o.log_parameters.allFinite()) bad(where + "hyperparameters are not finite");
+    if (o.sparse() != sparse) {
+      bad(where + (sparse ? "a " + m.method + " model needs inducing inputs for every output"
+                          : std::string("inducing inputs belong to fitc and vfe models only")));
+    }
+    if (sparse) {
+      if (o.inducing_inputs.cols() != d) bad(where + "inducing inputs have the wrong number of columns");
+      if (!o.inducing_inputs.allFinite()) bad(where + "inducing inputs are not finite");
+    }
+    const Eigen::Index n = sparse ? o.inducing_inputs.rows() : m.training_rows();
     if (o.alpha.size() != n) bad(where + "alpha has the wrong length");
     if (!o.alpha.allFinite()) bad(where + "alpha is not finite");
     if (!std::isfinite(o.target_mean) || !std::isfinite(o.target_scale) || o.target_scale <= 0.0) {
       bad(where + "target standardisation is not finite and positive");
     }
-    if (o.cholesky.size() != 0) {
-      if (o.cholesky.rows() != n || o.cholesky.cols() != n) bad(where + "Cholesky factor has the wrong shape");
-      const Eigen::MatrixXd lower = o.cholesky.triangularView<Eigen::Lower>();
-      if (!lower.allFinite()) bad(where + "Cholesky factor is not finite");
-      if ((o.cholesky.diagonal().array() <= 0.0).any()) bad(where + "Cholesky factor has a non-positive diagonal");
+    if (o.cholesky.size() != 0) check_factor(o.cholesky, n, where + "Cholesky factor");
+    if (!sparse && o.posterior_cholesky.size() != 0) bad(where + "posterior_cholesky belongs to sparse models only");
+    if (sparse && (o.cholesky.size() == 0) != (o.posterior_cholesky.size() == 0)) {
+      bad(where + "a sparse model needs both Cholesky factors or neither");
     }
+    if (o.posterior_cholesky.size() != 0) check_factor(o.posterior_cholesky, n, where + "posterior Cholesky factor");
     if (!std::isfinite(o.jitter) || o.jitter < 0.0) bad(where + "jitter is not finite and non-negative");
   }
 }

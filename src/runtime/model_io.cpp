@@ -76,23 +76,77 @@ class Reader {
   std::string source_;
 };
 
+json matrix_to_json(const Eigen::MatrixXd& m) {
+  std::vector<double> data;
+  data.reserve(static_cast<std::size_t>(m.size()));
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    for (Eigen::Index k = 0; k < m.cols(); ++k) data.push_back(m(i, k));
+  }
+  return {{"rows", m.rows()}, {"cols", m.cols()}, {"data", std::move(data)}};
+}
+
+json factor_to_json(const Eigen::MatrixXd& factor) {
+  if (factor.size() == 0) return nullptr;
+  const Eigen::Index n = factor.rows();
+  std::vector<double> packed;
+  packed.reserve(static_cast<std::size_t>(n * (n + 1) / 2));
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j <= i; ++j) packed.push_back(factor(i, j));
+  }
+  return {{"n", n}, {"packed_lower", std::move(packed)}};
+}
+
+Eigen::MatrixXd matrix_from_json(const Reader& r, const json& value, const std::string& what, std::size_t cols) {
+  const std::size_t rows = r.count(r.member(value, "rows", what), what + ".rows");
+  const std::size_t c = r.count(r.member(value, "cols", what), what + ".cols");
+  if (c != cols) r.fail(what + ".cols is " + std::to_string(c) + " but there are " + std::to_string(cols) + " inputs");
+  const Eigen::VectorXd flat = r.numbers(r.member(value, "data", what), what + ".data", rows * cols);
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+  for (std::size_t i = 0; i < rows; ++i) {
+    for (std::size_t k = 0; k < cols; ++k) {
+      m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = flat[static_cast<Eigen::Index>(i * cols + k)];
+    }
+  }
+  return m;
+}
+
+Eigen::MatrixXd factor_from_json(const Reader& r, const json& value, const std::string& what, std::size_t n) {
+  if (value.is_null()) return {};
+  const std::size_t cn = r.count(r.member(value, "n", what), what + ".n");
+  if (cn != n) r.fail(what + ".n is " + std::to_string(cn) + ", expected " + std::to_string(n));
+  const Eigen::VectorXd packed = r.numbers(r.member(value, "packed_lower", what), what + ".packed_lower", n * (n + 1) / 2);
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+  Eigen::Index at = 0;
+  for (Eigen::Index i = 0; i < static_cast<Eigen::Index>(n); ++i) {
+    for (Eigen::Index j = 0; j <= i; ++j) m(i, j) = packed[at++];
+  }
+  return m;
+}
+
+// JSON has no NaN or infinity (nlohmann writes null): store null in every encoding, so that the
+// checksum of a JSON file's payload equals that of its CBOR twin.
+json without_non_finite(const json& value) {
+  if (value.is_number_float()) return std::isfinite(value.get<double>()) ? value : json(nullptr);
+  if (value.is_array() || value.is_object()) {
+    json copy = value;
+    for (auto& item : copy) item = without_non_finite(item);
+    return copy;
+  }
+  return value;
+}
+
 }  // namespace
 
 json model_to_json(const Model& model) {
   validate_model(model);
-  const Eigen::Index n = model.training_rows(), d = model.input_dim();
   json document;
   document["format"] = model_format_name;
   document["version"] = model_format_version;
+  document["method"] = model.method;
   document["inputs"] = model.input_names;
   document["input_standardization"] = {{"mean", vector_to_json(model.input_standardization.mean)},
                                        {"scale", vector_to_json(model.input_standardization.scale)}};
-  std::vector<double> inputs;
-  inputs.reserve(static_cast<std::size_t>(n * d));
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index k = 0; k < d; ++k) inputs.push_back(model.training_inputs(i, k));
-  }
-  document["training_inputs"] = {{"rows", n}, {"cols", d}, {"data", std::move(inputs)}};
+  document["training_inputs"] = matrix_to_json(model.training_inputs);
   json outputs = json::array();
   for (const OutputModel& o : model.outputs) {
     json out;
@@ -109,20 +163,15 @@ json model_to_json(const Model& model) {
     out["alpha"] = vector_to_json(o.alpha);
     out["jitter"] = o.jitter;
     out["log_marginal_likelihood"] = o.log_marginal_likelihood;
-    if (o.cholesky.size() == 0) {
-      out["cholesky"] = nullptr;
-    } else {
-      std::vector<double> packed;
-      packed.reserve(static_cast<std::size_t>(n * (n + 1) / 2));
-      for (Eigen::Index i = 0; i < n; ++i) {
-        for (Eigen::Index j = 0; j <= i; ++j) packed.push_back(o.cholesky(i, j));
-      }
-      out["cholesky"] = {{"n", n}, {"packed_lower", std::move(packed)}};
+    out["cholesky"] = factor_to_json(o.cholesky);
+    if (o.sparse()) {
+      out["inducing_inputs"] = matrix_to_json(o.inducing_inputs);
+      out["posterior_cholesky"] = factor_to_json(o.posterior_cholesky);
     }
     outputs.push_back(std::move(out));
   }
   document["outputs"] = std::move(outputs);
-  document["provenance"] = model.provenance;
+  document["provenance"] = without_non_finite(model.provenance);
   document["checksum"] = {{"algorithm", "sha256"}, {"value", payload_checksum(document)}};
   return document;
 }
@@ -135,8 +184,8 @@ Model model_from_json(const json& document, const std::string& source) {
     r.fail(std::string("not a gpcomp model (\"format\" is not \"") + model_format_name + "\")");
   }
   const json& version = r.member(document, "version", "the model");
-  if (!version.is_number_integer() || version.get<long long>() != model_format_version) {
-    r.fail("unsupported model version " + version.dump() + " (this build reads version " +
+  if (!version.is_number_integer() || version.get<long long>() < 1 || version.get<long long>() > model_format_version) {
+    r.fail("unsupported model version " + version.dump() + " (this build reads versions 1 to " +
            std::to_string(model_format_version) + ")");
   }
   const json& checksum = r.member(document, "checksum", "the model");
@@ -149,20 +198,17 @@ Model model_from_json(const json& document, const std::string& source) {
   if (actual != expected) r.fail("checksum mismatch: the file is corrupt or was edited (stored " + expected + ", computed " + actual + ")");
 
   Model model;
+  if (version.get<long long>() >= 2) {
+    model.method = r.string(r.member(document, "method", "the model"), "method");
+    if (!is_model_method(model.method)) r.fail("unknown method '" + model.method + "' (expected exact, sod, fitc or vfe)");
+  }
   model.input_names = r.strings(r.member(document, "inputs", "the model"), "inputs");
   const std::size_t d = model.input_names.size();
   const json& standardization = r.member(document, "input_standardization", "the model");
   model.input_standardization.mean = r.numbers(r.member(standardization, "mean", "input_standardization"), "input_standardization.mean", d);
   model.input_standardization.scale = r.numbers(r.member(standardization, "scale", "input_standardization"), "input_standardization.scale", d);
-  const json& training = r.member(document, "training_inputs", "the model");
-  const std::size_t n = r.count(r.member(training, "rows", "training_inputs"), "training_inputs.rows");
-  const std::size_t cols = r.count(r.member(training, "cols", "training_inputs"), "training_inputs.cols");
-  if (cols != d) r.fail("training_inputs.cols is " + std::to_string(cols) + " but there are " + std::to_string(d) + " inputs");
-  const Eigen::VectorXd flat = r.numbers(r.member(training, "data", "training_inputs"), "training_inputs.data", n * d);
-  model.training_inputs.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(d));
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t k = 0; k < d; ++k) model.training_inputs(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = flat[static_cast<Eigen::Index>(i * d + k)];
-  }
+  model.training_inputs = matrix_from_json(r, r.member(document, "training_inputs", "the model"), "training_inputs", d);
+  const auto n_training = static_cast<std::size_t>(model.training_inputs.rows());
   const json& outputs = r.member(document, "outputs", "the model");
   if (!outputs.is_array() || outputs.empty()) r.fail("outputs is not a non-empty array");
   for (std::size_t o = 0; o < outputs.size(); ++o) {
@@ -180,20 +226,16 @@ Model model_from_json(const json& document, const std::string& source) {
     m.log_parameters = r.numbers(r.member(out, "log_parameters", where), where + ".log_parameters", p);
     m.target_mean = r.number(r.member(out, "target_mean", where), where + ".target_mean");
     m.target_scale = r.number(r.member(out, "target_scale", where), where + ".target_scale");
+    std::size_t n = n_training;
+    if (model.sparse()) {
+      m.inducing_inputs = matrix_from_json(r, r.member(out, "inducing_inputs", where), where + ".inducing_inputs", d);
+      n = static_cast<std::size_t>(m.inducing_inputs.rows());
+      m.posterior_cholesky = factor_from_json(r, r.member(out, "posterior_cholesky", where), where + ".posterior_cholesky", n);
+    }
     m.alpha = r.numbers(r.member(out, "alpha", where), where + ".alpha", n);
     m.jitter = r.number(r.member(out, "jitter", where), where + ".jitter");
     m.log_marginal_likelihood = r.number(r.member(out, "log_marginal_likelihood", where), where + ".log_marginal_likelihood");
-    const json& cholesky = r.member(out, "cholesky", where);
-    if (!cholesky.is_null()) {
-      const std::size_t cn = r.count(r.member(cholesky, "n", where + ".cholesky"), where + ".cholesky.n");
-      if (cn != n) r.fail(where + ".cholesky.n is " + std::to_string(cn) + ", expected " + std::to_string(n));
-      const Eigen::VectorXd packed = r.numbers(r.member(cholesky, "packed_lower", where + ".cholesky"), where + ".cholesky.packed_lower", n * (n + 1) / 2);
-      m.cholesky = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-      Eigen::Index at = 0;
-      for (Eigen::Index i = 0; i < static_cast<Eigen::Index>(n); ++i) {
-        for (Eigen::Index j = 0; j <= i; ++j) m.cholesky(i, j) = packed[at++];
-      }
-    }
+    m.cholesky = factor_from_json(r, r.member(out, "cholesky", where), where + ".cholesky", n);
     model.outputs.push_back(std::move(m));
   }
   const auto provenance = document.find("provenance");

@@ -63,14 +63,54 @@ const char* predict_status_message(PredictStatus status) noexcept {
   return "unknown status";
 }
 
+namespace {
+
+// Packed lower columns of C = I - B^-1 (B = Lb Lb^T), so that |v|^2 - |Lb^-1 v|^2 = v^T C v costs
+// one pass over M (M + 1) / 2 numbers instead of a second triangular solve. B's eigenvalues are
+// >= 1, so C (eigenvalues in [0, 1)) is formed accurately however ill-conditioned K(U, U) is; the
+// one solve with Lu, v = Lu^-1 k, is the backward-stable part that must stay a solve.
+Eigen::VectorXd sparse_variance_weights(const OutputModel& o) {
+  const Eigen::Index m = o.posterior_cholesky.rows();
+  Eigen::MatrixXd lb_inverse = Eigen::MatrixXd::Identity(m, m);
+  o.posterior_cholesky.triangularView<Eigen::Lower>().solveInPlace(lb_inverse);
+  const Eigen::MatrixXd s = Eigen::MatrixXd::Identity(m, m) - lb_inverse.transpose() * lb_inverse;
+  Eigen::VectorXd packed(m * (m + 1) / 2);
+  Eigen::Index at = 0;
+  for (Eigen::Index j = 0; j < m; ++j) {
+    packed.segment(at, m - j) = s.col(j).tail(m - j);
+    at += m - j;
+  }
+  return packed;
+}
+
+// k^T S k from the packed lower columns of a symmetric S.
+double packed_quadratic_form(const Eigen::VectorXd& packed, const double* k, Eigen::Index m) noexcept {
+  double total = 0.0;
+  const double* column = packed.data();
+  for (Eigen::Index j = 0; j < m; ++j) {
+    const Eigen::Index below = m - j - 1;
+    const double off = Eigen::Map<const Eigen::VectorXd>(column + 1, below).dot(Eigen::Map<const Eigen::VectorXd>(k + j + 1, below));
+    total += k[j] * (column[0] * k[j] + 2.0 * off);
+    column += below + 1;
+  }
+  return total;
+}
+
+}  // namespace
+
 Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
     : model_(std::move(model)), variance_kind_(kind) {
   validate_model(*model_);
-  const Eigen::Index n = model_->training_rows();
   const Eigen::Index d = model_->input_dim();
+  Eigen::Index n = 1;
   std::size_t max_nodes = 1;
-  for (const OutputModel& o : model_->outputs) {
+  for (std::size_t index = 0; index < model_->outputs.size(); ++index) {
+    const OutputModel& o = model_->outputs[index];
+    const Eigen::MatrixXd& basis = o.sparse() ? o.inducing_inputs : model_->training_inputs;
+    n = std::max(n, basis.rows());
     PreparedOutput prepared;
+    prepared.rows = basis.rows();
+    if (o.sparse() && o.cholesky.size() != 0) prepared.variance_weights = sparse_variance_weights(o);
     const Eigen::VectorXd& theta = o.log_parameters;
     for (const KernelTerm& t : o.kernel.terms()) {
       PreparedTerm p;
@@ -84,9 +124,9 @@ Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
         for (Eigen::Index k = 0; k < d; ++k) {
           p.inverse_length_scales[k] = std::exp(-theta[t.first_length_scale() + (t.ard ? k : 0)]);
         }
-        p.scaled_inputs = pack_panels(model_->training_inputs, p.inverse_length_scales);
+        p.scaled_inputs = pack_panels(basis, p.inverse_length_scales);
       } else {
-        p.scaled_inputs = model_->training_inputs;
+        p.scaled_inputs = basis;
       }
       prepared.terms.push_back(std::move(p));
     }
@@ -118,7 +158,7 @@ void Predictor::cross_covariance(std::size_t output) noexcept {
   const Eigen::Index d = model_->input_dim();
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     if (!prepared.used_nodes[i]) continue;
-    auto out = node_buffers_.col(static_cast<Eigen::Index>(i));
+    auto out = node_buffers_.col(static_cast<Eigen::Index>(i)).head(prepared.rows);
     const KernelNode& node = nodes[i];
     if (node.kind == KernelNode::Kind::term) {
       const PreparedTerm& t = prepared.terms[node.term];
@@ -143,12 +183,12 @@ void Predictor::cross_covariance(std::size_t output) noexcept {
       }
       continue;
     }
-    out = node_buffers_.col(node.children[0]);
+    out = node_buffers_.col(node.children[0]).head(prepared.rows);
     for (std::size_t c = 1; c < node.children.size(); ++c) {
       if (node.kind == KernelNode::Kind::sum) {
-        out += node_buffers_.col(node.children[c]);
+        out += node_buffers_.col(node.children[c]).head(prepared.rows);
       } else {
-        out.array() *= node_buffers_.col(node.children[c]).array();
+        out.array() *= node_buffers_.col(node.children[c]).head(prepared.rows).array();
       }
     }
   }
@@ -172,12 +212,16 @@ void Predictor::predict_unchecked(const double* x, double* mean, double* varianc
   for (std::size_t o = 0; o < prepared_.size(); ++o) {
     const OutputModel& out = model_->outputs[o];
     cross_covariance(o);
-    const auto k = node_buffers_.col(out.kernel.root());
+    const Eigen::Index rows = prepared_[o].rows;
+    const auto k = node_buffers_.col(out.kernel.root()).head(rows);
     mean[o] = out.target_mean + out.target_scale * k.dot(out.alpha);
     if (variance != nullptr) {
-      solve_ = k;
-      out.cholesky.triangularView<Eigen::Lower>().solveInPlace(solve_);
-      double v = std::max(0.0, prior_variance(o) - solve_.squaredNorm());
+      auto solve = solve_.head(rows);
+      solve = k;
+      out.cholesky.triangularView<Eigen::Lower>().solveInPlace(solve);
+      const double explained = out.sparse() ? packed_quadratic_form(prepared_[o].variance_weights, solve.data(), rows)
+                                            : solve.squaredNorm();
+      double v = std::max(0.0, prior_variance(o) - explained);
       if (variance_kind_ == VarianceKind::observation) v += out.noise_variance();
       variance[o] = out.target_scale * out.target_scale * v;
     }

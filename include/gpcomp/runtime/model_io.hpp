@@ -1,13 +1,16 @@
 // The frozen model file: a Model (model.hpp) as JSON, or as CBOR when the path ends in ".cbor".
 //
-// Schema, version 1 (one JSON object; CBOR holds the same object):
-//   format "gpcomp-model", version 1
+// Schema, version 2 (one JSON object; CBOR holds the same object):
+//   format "gpcomp-model", version 2, method "exact" | "sod" | "fitc" | "vfe"
 //   inputs [names]; input_standardization {mean: [d], scale: [d]}
-//   training_inputs {rows: N, cols: d, data: [N*d, row-major, standardised]}
+//   training_inputs {rows: N, cols: d, data: [N*d, row-major, standardised]}   (N = 0 if sparse)
 //   outputs [{name, kernel (spec), parameter_names [p+1], log_parameters [p+1] (noise last),
 //             hyperparameters {name: natural value} (for reading only; log_parameters rule),
-//             target_mean, target_scale, alpha [N], jitter, log_marginal_likelihood,
-//             cholesky: null | {n: N, packed_lower: [N(N+1)/2, row by row: L00, L10 L11, ...]}}]
+//             target_mean, target_scale, alpha [N or M], jitter, log_marginal_likelihood,
+//             cholesky: null | {n, packed_lower: [n(n+1)/2, row by row: L00, L10 L11, ...]},
+//             sparse models only: inducing_inputs {rows: M, cols: d, data: [M*d]},
+//                                 posterior_cholesky: null | {n: M, packed_lower}}]
+//   (log_marginal_likelihood of a sparse output is its objective: the VFE bound or FITC LML.)
 //   provenance {...}    free-form: dataset hash and rows, tool, optimiser, time
 //   checksum {algorithm: "sha256", value: hex}
 // The checksum is the SHA-256 of the CBOR encoding of the whole object without its "checksum"
@@ -25,7 +28,7 @@
 namespace gpcomp {
 
 inline constexpr const char* model_format_name = "gpcomp-model";
-inline constexpr int model_format_version = 1;
+inline constexpr int model_format_version = 2;  // version 1 files (exact models, no "method") still load
 
 nlohmann::json model_to_json(const Model& model);
 // Validates format, version, checksum, shapes and finiteness; throws gpcomp::Error(bad_model)

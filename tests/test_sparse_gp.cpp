@@ -1,0 +1,303 @@
+// Sparse GPs (FITC, VFE): exactness when U = X, gradients against finite differences, the VFE
+// bound's ordering, stability with near-duplicate inducing inputs, determinism.
+#include <cmath>
+#include <algorithm>
+#include <limits>
+#include <random>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "gpcomp/dataset.hpp"
+#include "gpcomp/exact_gp.hpp"
+#include "gpcomp/fit.hpp"
+#include "gpcomp/inducing.hpp"
+#include "gpcomp/runtime/predictor.hpp"
+#include "gpcomp/sparse_gp.hpp"
+#include "test_support.hpp"
+
+namespace gpcomp {
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using test_support::random_normal;
+using test_support::richardson_derivative;
+
+VectorXd smooth_targets(const MatrixXd& z, unsigned seed) {
+  const VectorXd noise = random_normal(z.rows(), 1, seed).col(0);
+  VectorXd y(z.rows());
+  for (Index i = 0; i < z.rows(); ++i) y[i] = std::sin(2.0 * z(i, 0)) + 0.3 * z.row(i).sum() + 0.1 * noise[i];
+  return y;
+}
+
+VectorXd random_theta(const Kernel& kernel, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  VectorXd theta(kernel.parameter_count() + 1);
+  for (Index p = 0; p + 1 < theta.size(); ++p) theta[p] = u(rng);
+  theta[theta.size() - 1] = std::log(0.05);
+  return theta;
+}
+
+SparseGpOptions options_for(SparseMethod method, Index block = 256, int threads = 1) {
+  SparseGpOptions o;
+  o.method = method;
+  o.block_rows = block;
+  o.threads = threads;
+  return o;
+}
+
+class SparseAtTrainingInputs : public ::testing::TestWithParam<SparseMethod> {};
+
+// U = X: Qff = Kff, so both objectives are the exact LML and the posteriors the exact one.
+TEST_P(SparseAtTrainingInputs, EqualsTheExactGp) {
+  const Kernel kernel = Kernel::parse("se_ard", 2);
+  const MatrixXd z = 2.0 * random_normal(30, 2, 11);
+  const VectorXd y = smooth_targets(z, 12);
+  VectorXd theta(4);
+  theta << 0.0, std::log(1.5), std::log(2.0), std::log(0.1);
+  ExactGp exact(kernel, z, y);
+  const LmlEvaluation e = exact.log_marginal_likelihood(theta, true);
+  ASSERT_TRUE(e.ok);
+  SparseGp sparse(kernel, z, y, z, options_for(GetParam(), 7));
+  const SparseEvaluation s = sparse.objective(theta, true);
+  ASSERT_TRUE(s.ok) << s.failure;
+  EXPECT_EQ(s.jitter, 0.0);
+  EXPECT_NEAR(s.value, e.value, 1e-8 * std::abs(e.value));
+  for (Index p = 0; p < theta.size(); ++p) EXPECT_NEAR(s.gradient[p], e.gradient[p], 1e-6 * (1.0 + std::abs(e.gradient[p])));
+
+  const ExactPosterior ep = exact.posterior(theta);
+  const SparsePosterior sp = sparse.posterior(theta);
+  const MatrixXd x = random_normal(9, 2, 13);
+  VectorXd mean, variance;
+  sparse_predict(kernel, theta, z, sp, x, mean, variance);
+  for (Index i = 0; i < x.rows(); ++i) {
+    const VectorXd xi = x.row(i).transpose();  // contiguous, as Kernel::evaluate reads
+    VectorXd k(z.rows());
+    for (Index j = 0; j < z.rows(); ++j) {
+      const VectorXd zj = z.row(j).transpose();
+      k[j] = kernel.evaluate(theta.data(), xi.data(), zj.data());
+    }
+    const double exact_mean = k.dot(ep.alpha);
+    VectorXd v = k;
+    ep.cholesky.triangularView<Eigen::Lower>().solveInPlace(v);
+    const double exact_var = kernel.evaluate(theta.data(), xi.data(), xi.data()) - v.squaredNorm();
+    EXPECT_NEAR(mean[i], exact_mean, 1e-7 * (1.0 + std::abs(exact_mean))) << "row " << i;
+    EXPECT_NEAR(variance[i], exact_var, 1e-7) << "row " << i;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, SparseAtTrainingInputs, ::testing::Values(SparseMethod::vfe, SparseMethod::fitc),
+                         [](const auto& info) { return std::string(sparse_method_name(info.param)); });
+
+struct GradientCase {
+  const char* kernel;
+  SparseMethod method;
+};
+
+class SparseGradient : public ::testing::TestWithParam<GradientCase> {};
+
+// Every hyperparameter and every inducing coordinate against Richardson-extrapolated central
+// differences; blocks of 7 rows so several blocks and groups contribute.
+TEST_P(SparseGradient, MatchesFiniteDifferences) {
+  const int d = 3;
+  const Kernel kernel = Kernel::parse(GetParam().kernel, d);
+  const MatrixXd z = random_normal(40, d, 21);
+  const VectorXd y = smooth_targets(z, 22);
+  const MatrixXd u = 1.2 * random_normal(6, d, 23);
+  SparseGp gp(kernel, z, y, u, options_for(GetParam().method, 7, 2));
+  const VectorXd theta = random_theta(kernel, 24);
+  const SparseEvaluation e = gp.objective(theta, true, true);
+  ASSERT_TRUE(e.ok) << e.failure;
+  ASSERT_EQ(e.gradient.size(), theta.size());
+  ASSERT_EQ(e.inducing_gradient.rows(), u.rows());
+  const auto value = [&](const VectorXd& t) {
+    const SparseEvaluation v = gp.objective(t, false);
+    EXPECT_TRUE(v.ok) << v.failure;
+    return v.value;
+  };
+  for (Index p = 0; p < theta.size(); ++p) {
+    const double fd = richardson_derivative(value, theta, p, 1e-3);
+    EXPECT_NEAR(e.gradient[p], fd, 1e-6 * (1.0 + std::abs(fd))) << "parameter " << p;
+  }
+  const VectorXd flat = Eigen::Map<const VectorXd>(u.data(), u.size());
+  const auto value_in_u = [&](const VectorXd& f) {
+    SparseGp moved(kernel, z, y, Eigen::Map<const MatrixXd>(f.data(), u.rows(), u.cols()),
+                   options_for(GetParam().method, 7, 2));
+    const SparseEvaluation v = moved.objective(theta, false);
+    EXPECT_TRUE(v.ok) << v.failure;
+    return v.value;
+  };
+  for (Index i = 0; i < flat.size(); ++i) {
+    const double fd = richardson_derivative(value_in_u, flat, i, 1e-3);
+    EXPECT_NEAR(e.inducing_gradient(i % u.rows(), i / u.rows()), fd, 1e-6 * (1.0 + std::abs(fd))) << "coordinate " << i;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Kernels, SparseGradient,
+    ::testing::Values(GradientCase{"se_ard", SparseMethod::vfe}, GradientCase{"se_ard", SparseMethod::fitc},
+                      GradientCase{"matern52_ard", SparseMethod::vfe}, GradientCase{"matern32", SparseMethod::fitc},
+                      GradientCase{"rq_ard", SparseMethod::vfe}, GradientCase{"se_ard + linear", SparseMethod::fitc},
+                      GradientCase{"se * matern52_ard", SparseMethod::vfe},
+                      GradientCase{"linear * se + matern32_ard", SparseMethod::fitc}),
+    [](const auto& info) {
+      std::string name;
+      for (const char* c = info.param.kernel; *c; ++c) {
+        if (std::isalnum(static_cast<unsigned char>(*c)) || *c == '_') name += *c;
+        else if (*c == '+') name += "_plus_";
+        else if (*c == '*') name += "_times_";
+      }
+      return name + "_" + sparse_method_name(info.param.method);
+    });
+
+// Titsias's bound: never above the exact LML, and with nested inducing sets it only rises.
+TEST(SparseVfe, BoundIsBelowTheLmlAndRisesWithNestedInducingSets) {
+  const Kernel kernel = Kernel::parse("matern52_ard", 2);
+  const MatrixXd z = 1.5 * random_normal(80, 2, 31);
+  const VectorXd y = smooth_targets(z, 32);
+  VectorXd theta(4);
+  theta << 0.0, std::log(0.8), std::log(1.2), std::log(0.02);
+  ExactGp exact(kernel, z, y);
+  const double lml = exact.log_marginal_likelihood(theta, false).value;
+  const std::vector<Index> order = random_subset(z.rows(), z.rows(), 33);  // all rows, in order
+  std::mt19937 rng(34);
+  std::vector<Index> shuffled = order;
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  double previous = -std::numeric_limits<double>::infinity();
+  for (Index m : {2, 5, 10, 20, 40, 80}) {
+    const MatrixXd u = select_rows(z, std::vector<Index>(shuffled.begin(), shuffled.begin() + m));
+    SparseGp gp(kernel, z, y, u, options_for(SparseMethod::vfe));
+    const SparseEvaluation e = gp.objective(theta, false);
+    ASSERT_TRUE(e.ok) << e.failure;
+    EXPECT_LE(e.value, lml + 1e-8 * std::abs(lml)) << "M = " << m;
+    EXPECT_GE(e.value, previous - 1e-8 * std::abs(lml)) << "M = " << m;
+    previous = e.value;
+  }
+  EXPECT_NEAR(previous, lml, 1e-7 * std::abs(lml));  // M = N: the bound is tight
+}
+
+// Two inducing inputs 1e-10 apart make K(U, U) singular to working precision: the jitter grows,
+// is reported, and value and gradients stay finite.
+TEST(SparseStability, NearDuplicateInducingInputsStayFinite) {
+  const Kernel kernel = Kernel::parse("se_ard", 2);
+  const MatrixXd z = random_normal(50, 2, 41);
+  const VectorXd y = smooth_targets(z, 42);
+  MatrixXd u = random_normal(8, 2, 43);
+  u.row(1) = u.row(0);
+  u(1, 0) += 1e-10;
+  for (SparseMethod method : {SparseMethod::vfe, SparseMethod::fitc}) {
+    SparseGp gp(kernel, z, y, u, options_for(method));
+    const SparseEvaluation e = gp.objective(VectorXd::Constant(4, 0.0), true, true);
+    ASSERT_TRUE(e.ok) << e.failure;
+    EXPECT_GT(e.jitter, 0.0);
+    EXPECT_TRUE(std::isfinite(e.value));
+    EXPECT_TRUE(e.gradient.allFinite());
+    EXPECT_TRUE(e.inducing_gradient.allFinite());
+    const SparsePosterior post = gp.posterior(VectorXd::Constant(4, 0.0));
+    EXPECT_TRUE(post.alpha.allFinite());
+  }
+}
+
+// Row groups are fixed, so the thread count cannot change a single bit; the block size only
+// changes the order of summation.
+TEST(SparseDeterminism, ThreadsDoNotChangeTheResultAndBlocksBarely) {
+  const Kernel kernel = Kernel::parse("se_ard + linear", 3);
+  const MatrixXd z = random_normal(300, 3, 51);
+  const VectorXd y = smooth_targets(z, 52);
+  const MatrixXd u = kmeans_inducing(z, 20, 53);
+  const VectorXd theta = random_theta(kernel, 54);
+  SparseGp one(kernel, z, y, u, options_for(SparseMethod::fitc, 16, 1));
+  SparseGp three(kernel, z, y, u, options_for(SparseMethod::fitc, 16, 3));
+  SparseGp big(kernel, z, y, u, options_for(SparseMethod::fitc, 1000, 1));
+  const SparseEvaluation a = one.objective(theta, true, true);
+  const SparseEvaluation b = three.objective(theta, true, true);
+  const SparseEvaluation c = big.objective(theta, true, true);
+  ASSERT_TRUE(a.ok && b.ok && c.ok);
+  EXPECT_EQ(a.value, b.value);
+  EXPECT_EQ(a.gradient, b.gradient);
+  EXPECT_EQ(a.inducing_gradient, b.inducing_gradient);
+  EXPECT_NEAR(a.value, c.value, 1e-11 * std::abs(a.value));
+  EXPECT_TRUE(a.gradient.isApprox(c.gradient, 1e-10));
+}
+
+// fit_gp's sparse models predict, through the runtime Predictor (packed k^T S k variance), what
+// the two-triangular-solve reference gives, for both methods and an optimised U.
+TEST(SparseFit, RuntimePredictorMatchesTheReference) {
+  const MatrixXd x = 1.5 * random_normal(400, 3, 71);
+  MatrixXd y(400, 1);
+  y.col(0) = (3.0 + 2.0 * smooth_targets(x, 72).array()).matrix();
+  for (const char* method : {"vfe", "fitc"}) {
+    MatrixXd fixed_u;
+    for (bool optimize : {false, true}) {
+      SCOPED_TRACE(std::string(method) + (optimize ? " optimised U" : " fixed U"));
+      FitOptions options;
+      options.kernel = "matern52_ard";
+      options.method = method_from_name(method);
+      options.inducing = 15;
+      options.optimize_inducing = optimize;
+      options.optimizer.max_iterations = 60;
+      const FitResult fit = fit_gp(make_dataset(x, y, {"a", "b", "c"}, {"r"}), options);
+      EXPECT_EQ(fit.method, method);
+      const auto model = std::make_shared<const Model>(fit.model);
+      const OutputModel& o = model->outputs[0];
+      ASSERT_EQ(o.inducing_inputs.rows(), 15);
+      Predictor predictor(model);
+      const MatrixXd test = 1.5 * random_normal(20, 3, 73);
+      const MatrixXd z = (test.rowwise() - model->input_standardization.mean.transpose()).array().rowwise() /
+                         model->input_standardization.scale.transpose().array();
+      SparsePosterior post;
+      post.alpha = o.alpha;
+      post.inducing_cholesky = o.cholesky;
+      post.posterior_cholesky = o.posterior_cholesky;
+      VectorXd mean, variance;
+      sparse_predict(o.kernel, o.log_parameters, o.inducing_inputs, post, z, mean, variance);
+      for (Index i = 0; i < test.rows(); ++i) {
+        const VectorXd xi = test.row(i).transpose();
+        double m = 0.0, v = 0.0;
+        ASSERT_EQ(predictor.predict(xi.data(), &m, &v), PredictStatus::ok);
+        // k . alpha: alpha grows with the conditioning of K(U, U) (about 1e-9 here once U moves), so
+        // the last-bit differences of the two kernel evaluations show at 1e-9, not 1e-15.
+        EXPECT_NEAR(m, o.target_mean + o.target_scale * mean[i], 1e-8 * (1.0 + std::abs(m)));
+        EXPECT_NEAR(v, o.target_scale * o.target_scale * variance[i], 1e-9 * o.target_scale * o.target_scale);
+      }
+      if (!optimize) fixed_u = o.inducing_inputs;
+      if (optimize) {
+        EXPECT_GT((o.inducing_inputs - fixed_u).norm(), 1e-3);  // the inducing inputs moved
+      }
+    }
+  }
+}
+
+TEST(Inducing, SubsetsAndKmeansAreSeededAndValid) {
+  const MatrixXd z = random_normal(200, 2, 61);
+  const std::vector<Index> r = random_subset(200, 30, 7);
+  EXPECT_EQ(r, random_subset(200, 30, 7));
+  EXPECT_NE(r, random_subset(200, 30, 8));
+  EXPECT_EQ(std::set<Index>(r.begin(), r.end()).size(), 30u);
+  const std::vector<Index> g = greedy_subset(z, 30, 7);
+  EXPECT_EQ(std::set<Index>(g.begin(), g.end()).size(), 30u);
+  // Farthest-point traversal covers the extremes: the rows of largest |z| are in it.
+  Index far = 0;
+  z.rowwise().squaredNorm().maxCoeff(&far);
+  EXPECT_NE(std::find(g.begin(), g.end(), far), g.end());
+  // k-means centres: from one blob per corner, one centre lands in each blob.
+  MatrixXd blobs(400, 2);
+  const MatrixXd noise = 0.05 * random_normal(400, 2, 62);
+  for (Index i = 0; i < 400; ++i) {
+    blobs(i, 0) = (i % 4 < 2 ? -3.0 : 3.0) + noise(i, 0);
+    blobs(i, 1) = (i % 2 == 0 ? -3.0 : 3.0) + noise(i, 1);
+  }
+  const MatrixXd centres = kmeans_inducing(blobs, 4, 63);
+  EXPECT_EQ(centres, kmeans_inducing(blobs, 4, 63));
+  for (Index c = 0; c < 4; ++c) EXPECT_NEAR(centres.row(c).cwiseAbs().minCoeff(), 3.0, 0.05) << centres;
+  std::set<std::pair<int, int>> corners;
+  for (Index c = 0; c < 4; ++c) corners.insert({centres(c, 0) > 0, centres(c, 1) > 0});
+  EXPECT_EQ(corners.size(), 4u);
+  test_support::error_message([&] { random_subset(10, 11, 0); }, ErrorCode::bad_parameter);
+}
+
+}  // namespace
+}  // namespace gpcomp
