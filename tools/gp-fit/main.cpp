@@ -3,7 +3,8 @@
 // it fits the bundled pendulum dataset.
 //
 //   gp-fit [--data FILE] [--inputs a,b,c] [--outputs r1,r2] [--kernel SPEC] [--objective lml|loo]
-//          [--optimizer NAME]
+//          [--method auto|exact|sod|fitc|vfe] [--inducing M] [--inducing-init kmeans|random]
+//          [--subset random|greedy] [--optimize-inducing] [--block-rows B] [--optimizer NAME]
 //          [--restarts R] [--seed S] [--threads T] [--max-iters N] [--bounds name=lo:hi,...]
 //          [--prior name=lognormal:mu:sigma|gamma:k:rate,...] [--init FILE|name=value,...]
 //          [--out MODEL] [--no-variance] [--json] [--quiet]
@@ -120,6 +121,12 @@ struct Arguments {
   std::string outputs = "residual";
   std::string kernel = "se_ard";
   std::string objective = "lml";
+  std::string method = "auto";
+  long inducing = 0;
+  std::string inducing_init = "kmeans";
+  std::string subset = "random";
+  bool optimize_inducing = false;
+  long block_rows = 256;
   std::string optimizer = "nlopt:lbfgs";
   int restarts = 3;
   std::uint64_t seed = 0;
@@ -177,6 +184,12 @@ int run(const Arguments& args) {
   if (!args.prior.empty()) options.priors = parse_priors(args.prior);
   if (!args.init.empty()) options.initial_values = parse_init(args.init);
   options.keep_variance = !args.no_variance;
+  options.method = gpcomp::method_from_name(args.method);
+  options.inducing = args.inducing;
+  options.inducing_init = gpcomp::inducing_init_from_name(args.inducing_init);
+  options.subset = gpcomp::subset_from_name(args.subset);
+  options.optimize_inducing = args.optimize_inducing;
+  options.block_rows = args.block_rows;
 
   const bool show_progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
   if (show_progress) {
@@ -191,6 +204,7 @@ int run(const Arguments& args) {
   }
 
   const gpcomp::FitResult fit = gpcomp::fit_gp(data, options);
+  if (!fit.method_reason.empty() && !args.json_output) std::cerr << "gp-fit: method " << fit.method_reason << '\n';
   gpcomp::Model model = fit.model;
   model.provenance["dataset"] = {{"source", data_path},
                                  {"sha256", gpcomp::sha256_file_hex(data_path)},
@@ -220,18 +234,25 @@ int run(const Arguments& args) {
     const json summary = {{"tool", "gp-fit"}, {"version", gpcomp::version()}, {"data", data_path},
                           {"rows", data.rows()}, {"inputs", data.input_names}, {"kernel", model.outputs[0].kernel.spec()},
                           {"objective", gpcomp::objective_name(options.objective)},
+                          {"method", fit.method}, {"method_reason", fit.method_reason}, {"inducing", fit.inducing},
                           {"optimizer", options.optimizer.name}, {"restarts", options.restarts}, {"seed", options.seed},
                           {"threads", options.threads}, {"model", args.out}, {"seconds", fit.seconds},
                           {"outputs", std::move(outputs)}, {"warnings", warnings}};
     std::cout << summary.dump(2) << '\n';
   } else {
+    const bool sparse = fit.method == "fitc" || fit.method == "vfe";
     std::cout << "gp-fit: " << data.rows() << " rows of " << data_path << ", kernel " << model.outputs[0].kernel.spec()
-              << ", objective " << gpcomp::objective_name(options.objective) << ", " << options.optimizer.name << ", "
+              << ", method " << fit.method;
+    if (fit.inducing > 0) std::cout << (sparse ? " (M = " : " (subset of ") << fit.inducing << (sparse ? ")" : " rows)");
+    std::cout << ", objective " << (sparse ? fit.method : gpcomp::objective_name(options.objective)) << ", "
+              << options.optimizer.name << ", "
               << options.restarts << " restarts, " << std::fixed
               << std::setprecision(3) << fit.seconds << " s -> " << args.out << "\n";
     for (const gpcomp::OutputFitReport& r : fit.outputs) {
-      std::cout << "\noutput " << r.output << ": LML " << std::setprecision(6) << r.log_marginal_likelihood
-                << ", LOO " << r.loo_log_probability << " (best of " << r.starts.size() << " starts: #" << r.best_start
+      std::cout << "\noutput " << r.output << ": " << (sparse ? (fit.method == "vfe" ? "VFE bound " : "FITC LML ") : "LML ")
+                << std::setprecision(6) << r.log_marginal_likelihood;
+      if (!sparse) std::cout << ", LOO " << r.loo_log_probability;
+      std::cout << " (best of " << r.starts.size() << " starts: #" << r.best_start
                 << "), " << r.iterations
                 << " iterations, " << r.evaluations << " evaluations, " << std::setprecision(3) << r.seconds << " s\n"
                 << "  stop: " << r.stop_reason << "\n";
@@ -262,6 +283,17 @@ int main(int argc, char** argv) {
                  "What to maximise: lml (log marginal likelihood) or loo (leave-one-out log predictive "
                  "probability, R&W 5.4.2; about twice the cost per evaluation). Reports give both")
       ->capture_default_str()->check(CLI::IsMember({"lml", "loo"}));
+  app.add_option("--method", args.method,
+                 "exact GP, sod (exact GP on --inducing rows), fitc or vfe (sparse, --inducing inducing inputs); "
+                 "auto: exact up to 5000 rows, vfe beyond")
+      ->capture_default_str();
+  app.add_option("--inducing", args.inducing, "M: inducing inputs (fitc, vfe; default 512) or subset rows (sod; default 2000)");
+  app.add_option("--inducing-init", args.inducing_init, "Inducing inputs from kmeans (k-means++ and Lloyd steps) or random rows")
+      ->capture_default_str();
+  app.add_option("--subset", args.subset, "sod rows: random, or greedy (farthest-point: covers the input region evenly)")
+      ->capture_default_str();
+  app.add_flag("--optimize-inducing", args.optimize_inducing, "fitc / vfe: optimise the inducing inputs with the hyperparameters");
+  app.add_option("--block-rows", args.block_rows, "fitc / vfe: rows per block of the sufficient statistics")->capture_default_str();
   app.add_option("--optimizer", args.optimizer,
                  "nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton, nlopt:bobyqa, ceres:lbfgs, ceres:bfgs, none")
       ->capture_default_str();
