@@ -11,24 +11,15 @@
 // The report folder (default reports/<model file stem>) receives report.json (what --json prints),
 // predictions.csv and report.html: one self-contained page that needs no other file, network or
 // script to show (a few lines of script only record, for the browser test, how many plots were
-// laid out), with SVG plots drawn by gnuplot and inlined. gp-eval writes gnuplot scripts and data files into a temporary
-// folder and runs gnuplot on them; it never draws itself. Every file is written atomically, and all
-// plots are rendered before the first report file is written, so a failed run leaves an existing
-// report as it was.
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
+// laid out), with SVG plots drawn by gnuplot and inlined. gp-eval writes gnuplot scripts and data
+// files into a temporary folder and runs gnuplot on them; it never draws itself. All plots are
+// rendered before the first report file is written, and the folder is written whole or not at all
+// (a new one) or file by file atomically (an existing one), so a failed run leaves an existing report
+// as it was. The report machinery is shared with gp-cv: tools/common/html_report.hpp.
 #include <algorithm>
-#include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -37,6 +28,7 @@
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -44,7 +36,6 @@
 
 #include "gpcomp/csv.hpp"
 #include "gpcomp/metrics.hpp"
-#include "gpcomp/runtime/atomic_file.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/predictor.hpp"
@@ -52,8 +43,7 @@
 #include "gpcomp/runtime/version.hpp"
 
 #include "common/cli_main.hpp"
-
-extern char** environ;
+#include "common/html_report.hpp"
 
 namespace {
 
@@ -61,6 +51,18 @@ namespace fs = std::filesystem;
 using gpcomp::Error;
 using gpcomp::ErrorCode;
 using nlohmann::json;
+// The report machinery shared with gp-cv: gnuplot, SVG inlining, HTML escaping, the report folder.
+using gpcomp::tools::report::gp_quote;
+using gpcomp::tools::report::html_escape;
+using gpcomp::tools::report::inline_svg;
+using gpcomp::tools::report::plot_count_script;
+using gpcomp::tools::report::require_gnuplot;
+using gpcomp::tools::report::run_gnuplot;
+using gpcomp::tools::report::shortest;
+using gpcomp::tools::report::svg_terminal;
+using gpcomp::tools::report::TemporaryDirectory;
+using gpcomp::tools::report::write_plain_file;
+using gpcomp::tools::report::write_report_folder;
 
 struct Arguments {
   std::string model;
@@ -258,12 +260,6 @@ void print_table(const Evaluation& ev, const std::string& model_path, const std:
 
 // ---------------------------------------------------------------- files
 
-std::string shortest(double value) {
-  char buffer[32];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-  return std::string(buffer, result.ptr);
-}
-
 std::string predictions_csv(const Evaluation& ev) {
   const gpcomp::Model& model = *ev.model;
   std::string text = "row,line";
@@ -285,105 +281,7 @@ std::string predictions_csv(const Evaluation& ev) {
   return text;
 }
 
-std::string read_text_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(ErrorCode::io, "cannot read '" + path.string() + "'");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-void write_plain_file(const fs::path& path, const std::string& contents) {
-  std::ofstream out(path, std::ios::binary);
-  out << contents;
-  out.close();
-  if (!out) throw Error(ErrorCode::io, "cannot write '" + path.string() + "'");
-}
-
-// A fresh private folder under the system's temporary directory, removed with its contents.
-class TemporaryDirectory {
- public:
-  TemporaryDirectory() {
-    std::error_code ec;
-    fs::path base = fs::temp_directory_path(ec);
-    if (ec) base = "/tmp";
-    std::string pattern = (base / "gp-eval-XXXXXX").string();
-    if (::mkdtemp(pattern.data()) == nullptr) {
-      throw Error(ErrorCode::io, "cannot create a temporary folder in '" + base.string() + "': " + std::strerror(errno));
-    }
-    path_ = pattern;
-  }
-  ~TemporaryDirectory() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TemporaryDirectory(const TemporaryDirectory&) = delete;
-  TemporaryDirectory& operator=(const TemporaryDirectory&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-// ---------------------------------------------------------------- gnuplot
-
-// The program to run: `name` itself when it holds a '/', else the first executable in PATH.
-std::string find_program(const std::string& name) {
-  if (name.find('/') != std::string::npos) return ::access(name.c_str(), X_OK) == 0 ? name : std::string();
-  const char* path = std::getenv("PATH");
-  std::stringstream dirs(path != nullptr ? path : "/usr/local/bin:/usr/bin:/bin");
-  for (std::string dir; std::getline(dirs, dir, ':');) {
-    const fs::path candidate = fs::path(dir.empty() ? "." : dir) / name;
-    std::error_code ec;
-    if (fs::is_regular_file(candidate, ec) && ::access(candidate.c_str(), X_OK) == 0) return candidate.string();
-  }
-  return {};
-}
-
-// Runs `program script` in `directory`, stdout and stderr into directory/gnuplot.log.
-void run_gnuplot(const std::string& program, const fs::path& directory, const std::string& script) {
-  const fs::path log = directory / "gnuplot.log";
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  const std::string script_path = (directory / script).string();
-  std::vector<char*> argv = {const_cast<char*>(program.c_str()), const_cast<char*>(script_path.c_str()), nullptr};
-  pid_t pid = 0;
-  const int spawned = ::posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (spawned != 0) throw Error(ErrorCode::io, "cannot run '" + program + "': " + std::strerror(spawned));
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw Error(ErrorCode::io, "waiting for gnuplot failed: " + std::string(std::strerror(errno)));
-  }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    std::string output;
-    try {
-      output = read_text_file(log);
-    } catch (const Error&) {
-    }
-    if (output.size() > 2000) output = std::string("...").append(output.substr(output.size() - 2000));
-    std::ostringstream message;
-    message << "gnuplot (" << program << ") failed";
-    if (WIFEXITED(status)) message << " with exit status " << WEXITSTATUS(status);
-    message << " while drawing the report plots:\n" << output;
-    throw Error(ErrorCode::io, message.str());
-  }
-}
-
-// A gnuplot single-quoted string: no escapes inside, a quote is doubled.
-std::string gp_quote(std::string_view text) {
-  std::string quoted = "'";
-  for (char c : text) {
-    if (c == '\'') quoted.append("''");
-    else if (c == '\n' || c == '\r') quoted.push_back(' ');
-    else quoted.push_back(c);
-  }
-  quoted.push_back('\'');
-  return quoted;
-}
+// ---------------------------------------------------------------- plots
 
 struct Plot {
   std::string file;     // SVG file written by gnuplot
@@ -403,14 +301,7 @@ std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnu
   std::ostringstream script;
   script << "set encoding utf8\n"
          << "cd " << gp_quote(directory.string()) << "\n";
-  const auto terminal = [&](int width, int height) {
-    script << "reset\n"
-           << "set terminal svg size " << width << "," << height
-           << " noenhanced font 'sans,12' linewidth 1.2 background rgb '#ffffff'\n"
-           << "set grid back lc rgb '#dddddd' lw 0.8\n"
-           << "set border lc rgb '#555555'\n"
-           << "set key opaque box lc rgb '#bbbbbb'\n";
-  };
+  const auto terminal = [&](int width, int height) { script << svg_terminal(width, height); };
   std::vector<OutputPlots> all;
   for (std::size_t o = 0; o < ev.metrics.size(); ++o) {
     const gpcomp::OutputMetrics& m = ev.metrics[o];
@@ -524,54 +415,6 @@ std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnu
 
 // ---------------------------------------------------------------- HTML
 
-std::string html_escape(std::string_view text) {
-  std::string escaped;
-  for (char c : text) {
-    switch (c) {
-      case '&': escaped.append("&amp;"); break;
-      case '<': escaped.append("&lt;"); break;
-      case '>': escaped.append("&gt;"); break;
-      case '"': escaped.append("&quot;"); break;
-      case '\'': escaped.append("&#39;"); break;
-      default: escaped.push_back(c);
-    }
-  }
-  return escaped;
-}
-
-void replace_all(std::string& text, std::string_view from, std::string_view to) {
-  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
-    text.replace(at, from.size(), to);
-  }
-}
-
-// gnuplot's SVG file as an element to inline: without the XML prolog, with its element ids
-// prefixed (every gnuplot SVG defines the same ids, which must be unique in one page) and the
-// plot title as its <title>.
-std::string inline_svg(const fs::path& file, const std::string& prefix, const std::string& title) {
-  std::string svg = read_text_file(file);
-  const std::size_t start = svg.find("<svg");
-  if (start == std::string::npos) throw Error(ErrorCode::io, "gnuplot wrote no SVG to '" + file.string() + "'");
-  svg.erase(0, start);
-  // The plot groups: an opaque key makes gnuplot draw them twice with the same id, and their ids
-  // and "gnuplot_plot_N" tooltips serve only gnuplot's own mouse script, which is not embedded.
-  replace_all(svg, "<g id=\"gnuplot_plot_", "<g class=\"gnuplot_plot_");
-  for (std::size_t at = svg.find("<title>gnuplot_plot_"); at != std::string::npos; at = svg.find("<title>gnuplot_plot_", at)) {
-    const std::size_t end = svg.find("</title>", at);
-    if (end == std::string::npos) break;
-    svg.erase(at, end + std::strlen("</title>") - at);
-  }
-  for (const char* quote : {"'", "\""}) {
-    replace_all(svg, std::string("id=").append(quote), std::string("id=").append(quote).append(prefix));
-    replace_all(svg, std::string("href=").append(quote).append("#"),
-                std::string("href=").append(quote).append("#").append(prefix));
-  }
-  replace_all(svg, "url(#", std::string("url(#").append(prefix));
-  replace_all(svg, "<title>Gnuplot</title>", std::string("<title>").append(html_escape(title)).append("</title>"));
-  replace_all(svg, "<svg ", std::string("<svg role=\"img\" class=\"plot\" "));
-  return svg;
-}
-
 std::string make_html(const Evaluation& ev, const json& summary, const std::vector<OutputPlots>& plots,
                       const fs::path& plot_dir) {
   const gpcomp::Model& model = *ev.model;
@@ -665,16 +508,7 @@ std::string make_html(const Evaluation& ev, const json& summary, const std::vect
     h << "</div>\n</section>\n";
   }
   // Records how many plots the browser laid out, for the headless-browser test; the page needs no script.
-  h << "<script>\n"
-       "(function () {\n"
-       "  var n = 0;\n"
-       "  document.querySelectorAll('figure svg').forEach(function (s) {\n"
-       "    var r = s.getBoundingClientRect();\n"
-       "    if (r.width > 0 && r.height > 0) n++;\n"
-       "  });\n"
-       "  document.body.setAttribute('data-rendered-plots', String(n));\n"
-       "})();\n"
-       "</script>\n</body>\n</html>\n";
+  h << plot_count_script() << "</body>\n</html>\n";
   return h.str();
 }
 
@@ -685,13 +519,7 @@ int run(const Arguments& args) {
   const bool write_html = write_report && !args.no_html;
   std::string gnuplot;
   if (write_html) {
-    gnuplot = find_program(args.gnuplot);
-    if (gnuplot.empty()) {
-      throw Error(ErrorCode::file_not_found,
-                  "gnuplot ('" + args.gnuplot + "') not found: the HTML report draws its plots with it. Install it "
-                  "(Debian: apt-get install gnuplot-nox, or bash tools/install-deps.sh), name it with --gnuplot, or "
-                  "pass --no-html (report.json and predictions.csv only) or --no-report");
-    }
+    gnuplot = require_gnuplot(args.gnuplot, "pass --no-html (report.json and predictions.csv only) or --no-report");
   }
 
   const Evaluation ev = evaluate(args.model, args.data);
@@ -710,16 +538,14 @@ int run(const Arguments& args) {
     std::string html;
     if (write_html) {
       // Everything that can fail slowly happens before the first report file is written.
-      const TemporaryDirectory temporary;
+      const TemporaryDirectory temporary("gp-eval");
       const std::vector<OutputPlots> plots = draw_plots(ev, gnuplot, temporary.path());
       html = make_html(ev, summary, plots, temporary.path());
     }
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec) throw Error(ErrorCode::io, "cannot create the report folder '" + dir.string() + "': " + ec.message());
-    gpcomp::write_file_atomically((dir / "predictions.csv").string(), predictions_csv(ev));
-    gpcomp::write_file_atomically((dir / "report.json").string(), summary.dump(2) + "\n");
-    if (write_html) gpcomp::write_file_atomically((dir / "report.html").string(), html);
+    std::vector<std::pair<std::string, std::string>> files = {{"predictions.csv", predictions_csv(ev)},
+                                                              {"report.json", summary.dump(2) + "\n"}};
+    if (write_html) files.emplace_back("report.html", std::move(html));
+    write_report_folder(dir, files);
   }
 
   if (args.json_output) {
@@ -744,6 +570,6 @@ int main(int argc, char** argv) {
   app.add_flag("--json", args.json_output, "Print one JSON object (the contents of report.json) instead of the table");
   app.add_flag("--no-report", args.no_report, "Write no report folder, only print the metrics");
   app.add_flag("--no-html", args.no_html, "Write report.json and predictions.csv but no report.html (no gnuplot needed)");
-  app.add_option("--gnuplot", args.gnuplot, "gnuplot program that draws the report's plots")->capture_default_str();
+  gpcomp::tools::report::add_gnuplot_option(app, args.gnuplot);
   return gpcomp::tools::run_command_line(app, "gp-eval", argc, argv, [&] { return run(args); });
 }
