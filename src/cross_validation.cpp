@@ -237,6 +237,22 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
       fit_options.kernel = kernels[k];
       fit_options.threads = 1;
       fit_options.progress = nullptr;
+      if (options.progress) {
+        // The fit's evaluations, forwarded under the same lock as the finished-fit events, so the
+        // callback never runs twice at once.
+        fit_options.progress = [&, k, f](const FitProgress& p) {
+          std::lock_guard<std::mutex> lock(progress_mutex);
+          CvProgress event;
+          event.event = CvProgress::Event::fit_progress;
+          event.kernel = r.kernel;
+          event.kernel_index = static_cast<int>(k);
+          event.fold = f < fold_count ? f : -1;
+          event.finished = finished;
+          event.total = tasks;
+          event.fit = p;
+          options.progress(event);
+        };
+      }
       if (f < fold_count) {
         r.folds[static_cast<std::size_t>(f)] = score_fold(data, folds[static_cast<std::size_t>(f)], fit_options);
       } else {
@@ -252,7 +268,14 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
     if (options.progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
       ++finished;
-      options.progress({r.kernel, f < fold_count ? f : -1, finished, tasks});
+      CvProgress event;
+      event.event = CvProgress::Event::fit_finished;
+      event.kernel = r.kernel;
+      event.kernel_index = static_cast<int>(k);
+      event.fold = f < fold_count ? f : -1;
+      event.finished = finished;
+      event.total = tasks;
+      options.progress(event);
     }
   });
   for (const std::exception_ptr& e : errors) {

@@ -1,11 +1,16 @@
 // Cross-validation (include/gpcomp/cross_validation.hpp): folds, thread-count independence, a
-// clear kernel ranking, and closed-form leave-one-out against brute-force refits.
+// clear kernel ranking, progress from the worker threads, and closed-form leave-one-out against brute-force refits.
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <memory>
 #include <random>
+#include <map>
 #include <set>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -162,6 +167,52 @@ TEST(CrossValidate, LinearTruthPrefersLinearKernel) {
   EXPECT_EQ(linear.outputs[0].name, "y1");
   EXPECT_TRUE(std::isfinite(linear.outputs[0].rmse.mean));
   EXPECT_TRUE(std::isfinite(linear.outputs[0].nlpd.mean));
+}
+
+TEST(CrossValidate, ProgressReportsEvaluationsOfEveryFitOneCallAtATime) {
+  const auto data = synthetic(40, 5, [](double a, double b) { return std::sin(a) + b; }, 0.05);
+  gpcomp::FitOptions base = quick_options();
+  base.restarts = 1;
+  gpcomp::CrossValidationOptions options;
+  options.threads = 2;
+  std::atomic<int> inside{0};
+  bool overlapped = false;
+  int finished_events = 0, last_finished = 0, total = 0;
+  std::map<std::pair<int, int>, int> evaluation_events;  // (kernel index, fold) -> count
+  std::set<std::pair<int, int>> finished_fits;
+  bool finished_in_order = true, progress_after_finish = false;
+  options.progress = [&](const gpcomp::CvProgress& p) {
+    if (inside.fetch_add(1) != 0) overlapped = true;
+    // Linger a little, so that a second thread calling at the same time would be caught.
+    std::this_thread::sleep_for(std::chrono::microseconds(50));
+    const std::pair<int, int> fit{p.kernel_index, p.fold};
+    total = p.total;
+    if (p.event == gpcomp::CvProgress::Event::fit_progress) {
+      ++evaluation_events[fit];
+      if (finished_fits.count(fit) != 0) progress_after_finish = true;
+      if (p.fit.starts != 2 || p.fit.output_name != "y1") ADD_FAILURE() << "fit progress of another fit";
+    } else {
+      ++finished_events;
+      if (p.finished != last_finished + 1) finished_in_order = false;
+      last_finished = p.finished;
+      finished_fits.insert(fit);
+    }
+    inside.fetch_sub(1);
+  };
+  const auto cv = gpcomp::cross_validate(data, {"se_ard", "matern52_ard"}, base, gpcomp::make_folds(40, 3), options);
+  EXPECT_FALSE(overlapped) << "the progress callback ran on two threads at once";
+  EXPECT_EQ(total, 8);  // 2 kernels x (3 folds + all data)
+  EXPECT_EQ(finished_events, 8);
+  EXPECT_TRUE(finished_in_order);
+  EXPECT_FALSE(progress_after_finish);
+  EXPECT_EQ(finished_fits.size(), 8u);
+  // Every fit, fold or all-data, reported its evaluations (at least the end of each start).
+  for (int k = 0; k < 2; ++k) {
+    for (int f = -1; f < 3; ++f) {
+      EXPECT_GE(evaluation_events[std::make_pair(k, f)], 2) << "kernel " << k << ", fold " << f;
+    }
+  }
+  ASSERT_EQ(cv.kernels.size(), 2u);
 }
 
 TEST(CrossValidate, LooMatchesBruteForceAtFixedHyperparameters) {

@@ -83,18 +83,26 @@ struct KernelCvResult {
   double loo_msll = 0.0, loo_smse = 0.0;  // averaged over outputs
 };
 
+// What cross_validate reports while it runs. fit_progress: a fit's own FitProgress (every few
+// optimiser evaluations and at the end of every start, as fit_gp reports it), for the fit of
+// (kernel, fold); fit_finished: that fit is done, `finished` of `total` fits are.
 struct CvProgress {
-  std::string kernel;
-  int fold = -1;  // -1: the all-data fit
-  int finished = 0;
-  int total = 0;
+  enum class Event { fit_progress, fit_finished };
+  Event event = Event::fit_finished;
+  std::string kernel;    // canonical spec
+  int kernel_index = 0;  // into the kernels given
+  int fold = -1;         // -1: the all-data fit
+  int finished = 0;      // fits done so far
+  int total = 0;         // fits in all: kernels x (folds + 1)
+  FitProgress fit;       // fit_progress only
 };
 
 struct CrossValidationOptions {
   int threads = 1;        // pool over (kernel, fold) tasks; 0 = all hardware threads
   bool with_kfold = true;
   bool with_loo = false;
-  std::function<void(const CvProgress&)> progress;  // called one at a time, from worker threads
+  // Called one call at a time (under a lock), from the worker threads; keep it short.
+  std::function<void(const CvProgress&)> progress;
 };
 
 struct CrossValidationResult {
