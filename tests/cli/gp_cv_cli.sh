@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# Command-line behaviour of gp-cv: the ranking table, --json, --export-best, exit codes.
+# Command-line behaviour of gp-cv: the ranking table, --json, --export-best, exit codes, the
+# report folder (--report-dir, --no-html) and the progress on a terminal.
 # Usage: gp_cv_cli.sh GP_CV DATASET_DIR WORK_DIR
+# Leaves WORK_DIR/rep/report.html for the headless-browser test (report_chromium.sh).
 set -u
-gp_cv=$1
-datasets=$2
+gp_cv=$(realpath "$1")
+datasets=$(realpath "$2")
 work=$3
 rm -rf "$work" && mkdir -p "$work"
 failures=0
@@ -24,6 +26,20 @@ expect() {
   fi
 }
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+
+# json_check FILE PYTHON-EXPRESSION...: each expression, with `d` the parsed file, must be true.
+json_check() {
+  local file=$1
+  shift
+  python3 - "$file" "$@" <<'EOF' || failures=$((failures + 1))
+import json, math, sys
+d = json.load(open(sys.argv[1]))
+bad = [e for e in sys.argv[2:] if not eval(e)]
+for e in bad:
+    print("FAIL: %s: %s" % (sys.argv[1], e))
+sys.exit(1 if bad else 0)
+EOF
+}
 
 data="$datasets/pendulum.csv"
 expect 0 'time series' -- "$gp_cv" --help
@@ -61,6 +77,100 @@ ls "$work" | grep -q tmp && fail "temporary file left behind"
 cp "$work/best.json" "$work/before.json"
 expect 11 'unknown kernel' -- "$gp_cv" --data "$data" --kernels nope --folds 3 --export-best "$work/best.json"
 cmp -s "$work/best.json" "$work/before.json" || fail "failed run changed the exported model"
+
+# The report folder. A small slice of planar2 (two outputs, 200 rows) keeps it fast.
+awk 'NR <= 2 || (NR - 3) % 10 == 0' "$datasets/planar2.csv" > "$work/planar2_200.csv"
+slice_data=(--data "$work/planar2_200.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2 --folds 3
+            --restarts 0 --quiet)
+slice=("${slice_data[@]}" --kernels "se_ard;linear;se_ard + linear")
+expect 0 'report-dir' -- "$gp_cv" --help
+expect 2 'no-html requires --report-dir' -- "$gp_cv" --data "$data" --no-html
+expect 3 "gnuplot .* not found.*--no-html" -- "$gp_cv" "${slice[@]}" --gnuplot /nonexistent/gnuplot --report-dir "$work/none"
+[ -e "$work/none" ] && fail "a run without gnuplot created its report folder"
+expect 11 "unknown kernel" -- "$gp_cv" --data "$data" --kernels "se_ard;bogus" --report-dir "$work/none"
+[ -e "$work/none" ] && fail "a run with a bad kernel created its report folder"
+expect 15 "gnuplot .*failed" -- "$gp_cv" "${slice[@]}" --gnuplot /bin/false --report-dir "$work/none/deeper"
+[ -e "$work/none" ] && fail "a run whose gnuplot failed created its report folder"
+ls -A "$work" | grep -q 'tmp' && fail "a temporary folder was left behind: $(ls -A "$work")"
+
+"$gp_cv" "${slice[@]}" --report-dir "$work/rep" --json > "$work/rep.out" || fail "--report-dir run exited $?"
+[ "$(ls -A "$work/rep" 2>/dev/null | tr '\n' ' ')" = "report.html report.json " ] ||
+  fail "report folder: expected report.html and report.json, found '$(ls -A "$work/rep" 2>&1)'"
+cmp -s "$work/rep.out" "$work/rep/report.json" || fail "report.json differs from the --json output"
+json_check "$work/rep/report.json" \
+  'd["tool"] == "gp-cv" and d["rows"] == 200 and d["outputs"] == ["residual1", "residual2"]' \
+  'sorted(k["kernel"] for k in d["kernels"]) == ["linear", "se_ard", "se_ard + linear"]' \
+  '[k["rank"] for k in d["kernels"]] == [1, 2, 3] and sum(k["best"] for k in d["kernels"]) == 1' \
+  'd["kernels"][0]["best"] and d["best"] == d["kernels"][0]["kernel"]' \
+  'all(len(k["folds"]) == 3 and all(len(f) == 2 for f in k["folds"]) for k in d["kernels"])' \
+  'all([o["name"] for o in k["outputs"]] == ["residual1", "residual2"] for k in d["kernels"])' \
+  'all(math.isfinite(k["msll"]["mean"]) and math.isfinite(k["smse"]["sd"]) for k in d["kernels"])' \
+  'd["report"]["dir"].endswith("rep") and [f.split("/")[-1] for f in d["report"]["files"]] == ["report.json", "report.html"]' \
+  'len(d["data_sha256"]) == 64 and d["fold_sizes"] == [66, 67, 67]'
+html="$work/rep/report.html"
+# Per output: CV MSLL and CV SMSE per kernel (mean +- sd), MSLL and SMSE per fold.
+[ "$(grep -o '<svg' "$html" | wc -l)" -eq 8 ] ||
+  fail "report.html: expected 8 inline <svg> plots, found $(grep -o '<svg' "$html" | wc -l)"
+grep -q 'data-expected-plots="8"' "$html" || fail "report.html: data-expected-plots"
+for title in 'residual1: CV MSLL per kernel (mean ± sd over 3 folds)' 'residual1: CV SMSE per kernel (mean ± sd over 3 folds)' \
+  'residual1: MSLL per fold' 'residual1: SMSE per fold' 'residual2: CV MSLL per kernel' 'residual2: SMSE per fold'; do
+  [ "$(grep -cF "<title>$title" "$html")" -eq 1 ] || fail "report.html: no plot titled '$title'"
+done
+for kernel in '<code>se_ard</code>' '<code>linear</code>' '<code>se_ard + linear</code>'; do
+  grep -qF "$kernel" "$html" || fail "report.html: the ranking table lacks $kernel"
+done
+# The kernels side by side: every kernel in the key of each per-fold plot and on the axis of each bar chart.
+python3 - "$html" <<'EOF' || fail "report.html: a plot does not show every kernel"
+import re, sys
+svgs = re.findall(r"<svg.*?</svg>", open(sys.argv[1]).read(), re.S)
+def shows(s, k):
+    return re.search(r">(\* )?%s<" % re.escape(k), s) is not None
+folds = [s for s in svgs if re.search(r"<title>[^<]* per fold</title>", s)]
+bars = [s for s in svgs if re.search(r"<title>[^<]* per kernel \(", s)]
+kernels = ["se_ard", "linear", "se_ard + linear"]
+ok = len(folds) == 4 and len(bars) == 4 and all(shows(s, k) for s in folds + bars for k in kernels)
+print("plots: %d per fold, %d per kernel" % (len(folds), len(bars)))
+sys.exit(0 if ok else 1)
+EOF
+grep -Eiq '(src|href)="?(https?:)?//|<link |<img ' "$html" && fail "report.html refers to external resources"
+python3 - "$html" <<'EOF' || fail "report.html has duplicate element ids"
+import collections, re, sys
+ids = re.findall(r"""\bid=['"]([^'"]+)['"]""", open(sys.argv[1]).read())
+dup = [i for i, n in collections.Counter(ids).items() if n > 1]
+print("duplicate ids:", dup[:5]) if dup else None
+sys.exit(1 if dup else 0)
+EOF
+out=$("$gp_cv" "${slice_data[@]}" --kernels "se_ard;linear" --report-dir "$work/rep_table")
+grep -qF "report: $work/rep_table/report.html" <<<"$out" || fail "the table does not name the report"
+
+# --no-html: report.json only, no gnuplot needed.
+expect 0 'best:' -- "$gp_cv" "${slice_data[@]}" --kernels linear --no-html --gnuplot /nonexistent/gnuplot \
+  --report-dir "$work/nohtml"
+[ "$(ls -A "$work/nohtml" 2>/dev/null)" = "report.json" ] || fail "--no-html: expected report.json only"
+
+# A failed run leaves an existing report as it was.
+cp "$work/rep/report.json" "$work/rep_before.json"
+cp "$html" "$work/rep_before.html"
+expect 15 "gnuplot .*failed" -- "$gp_cv" "${slice[@]}" --gnuplot /bin/false --report-dir "$work/rep"
+cmp -s "$work/rep/report.json" "$work/rep_before.json" && cmp -s "$html" "$work/rep_before.html" ||
+  fail "a failed run changed the existing report"
+
+# Progress: on a terminal, refreshed per optimiser evaluation; none with --quiet or into a file.
+head -152 "$data" > "$work/pendulum_150.csv"
+quick=(--data "$work/pendulum_150.csv" --kernels "se_ard;linear" --folds 3 --restarts 0 --threads 2)
+if script -qefc true /dev/null >/dev/null 2>&1; then
+  script -qefc "$(printf '%q ' "$gp_cv" "${quick[@]}")" /dev/null > "$work/tty.out" 2>&1 || fail "run on a terminal exited $?"
+  grep -q '8/8 fits done' "$work/tty.out" || fail "no progress on a terminal: $(head -c 300 "$work/tty.out")"
+  grep -Eq 'fold [1-3]: residual start 1/1, [0-9]+ evals, LML' "$work/tty.out" ||
+    fail "the terminal progress shows no evaluations: $(head -c 300 "$work/tty.out")"
+  script -qefc "$(printf '%q ' "$gp_cv" "${quick[@]}" --quiet)" /dev/null > "$work/tty_quiet.out" 2>&1 ||
+    fail "--quiet run on a terminal exited $?"
+  grep -q 'fits done' "$work/tty_quiet.out" && fail "--quiet printed progress on a terminal"
+else
+  echo "note: no 'script' to fake a terminal; terminal progress not tested"
+fi
+"$gp_cv" "${quick[@]}" > /dev/null 2> "$work/notty.err" || fail "run with stderr to a file exited $?"
+[ -s "$work/notty.err" ] && fail "progress written to a file: $(head -c 300 "$work/notty.err")"
 
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

@@ -5,17 +5,34 @@
 //
 //   gp-cv --data FILE --inputs a,b --outputs r1,r2 --kernels "se_ard;matern52_ard;se_ard + linear"
 //         [--folds K] [--scheme blocked|random] [--seed S] [--restarts R] [--threads T]
-//         [--optimizer NAME] [--max-iters N] [--loo] [--export-best MODEL] [--json] [--quiet]
+//         [--optimizer NAME] [--max-iters N] [--loo] [--export-best MODEL] [--report-dir DIR [--no-html]]
+//         [--gnuplot PROGRAM] [--json] [--quiet]
+//
+// --report-dir DIR writes report.json (what --json prints) and report.html: one self-contained
+// page with the ranking table and, per output, the kernels side by side in gnuplot plots inlined
+// as SVG (CV MSLL and CV SMSE, mean +- sd per kernel; MSLL and SMSE of every held-out fold per
+// kernel). The report machinery (gnuplot, inlining, the folder written whole or not at all) is
+// gp-eval's, in tools/common/html_report.hpp; all plots are drawn before the folder is written.
+//
+// On a terminal, stderr shows the progress of the running fits (evaluations, LML), refreshed as the
+// optimisers evaluate; nothing with --quiet or when stderr is not a terminal (a log).
+#include <sys/ioctl.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -31,6 +48,7 @@
 
 #include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
+#include "common/html_report.hpp"
 
 namespace {
 
@@ -39,6 +57,8 @@ using gpcomp::ErrorCode;
 using nlohmann::json;
 
 using gpcomp::tools::default_dataset;
+namespace fs = std::filesystem;
+namespace report = gpcomp::tools::report;
 
 struct Arguments {
   std::string data;
@@ -54,6 +74,9 @@ struct Arguments {
   int max_iters = 1000;
   bool loo = false;
   std::string export_best;
+  std::string report_dir;  // empty: no report
+  bool no_html = false;
+  std::string gnuplot = "gnuplot";
   bool json_output = false;
   bool quiet = false;
 };
@@ -66,50 +89,71 @@ std::string pm(const gpcomp::Spread& s) {
   return out.str();
 }
 
-int run(const Arguments& args) {
-  const std::string data_path = args.data.empty() ? default_dataset() : args.data;
-  const std::vector<std::string> kernels = gpcomp::split_kernel_list(args.kernels);
-  const gpcomp::FoldScheme scheme = gpcomp::fold_scheme_from_name(args.scheme);
-  const gpcomp::Dataset data =
-      gpcomp::load_dataset(data_path, gpcomp::split_names(args.inputs), gpcomp::split_names(args.outputs));
-  const std::vector<gpcomp::Fold> folds = gpcomp::make_folds(data.rows(), args.folds, scheme, args.seed);
+std::string fold_label(int fold) { return fold < 0 ? std::string("all data") : "fold " + std::to_string(fold + 1); }
 
-  gpcomp::FitOptions base;
-  base.optimizer.name = args.optimizer;
-  base.optimizer.max_iterations = args.max_iters;
-  base.restarts = args.restarts;
-  base.seed = args.seed;
+// ---------------------------------------------------------------- progress
 
-  gpcomp::CrossValidationOptions options;
-  options.threads = args.threads > 0 ? args.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  options.with_loo = args.loo;
-  const bool show_progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
-  if (show_progress) {
-    options.progress = [](const gpcomp::CvProgress& p) {
-      std::fprintf(stderr, "\r\033[K%d/%d fits done (last: %s, %s)", p.finished, p.total, p.kernel.c_str(),
-                   p.fold < 0 ? "all data" : ("fold " + std::to_string(p.fold + 1)).c_str());
-      if (p.finished == p.total) std::fputc('\n', stderr);
-      std::fflush(stderr);
-    };
+// The progress line on a terminal: fits done, and per running fit its output, start, evaluations
+// and current LML. cross_validate calls it one call at a time, from its worker threads.
+class ProgressLine {
+ public:
+  void operator()(const gpcomp::CvProgress& p) {
+    const auto now = Clock::now();
+    const std::pair<int, int> key{p.kernel_index, p.fold};
+    finished_ = p.finished;
+    total_ = p.total;
+    if (p.event == gpcomp::CvProgress::Event::fit_finished) {
+      running_.erase(key);
+    } else {
+      Running& r = running_[key];
+      r.kernel = p.kernel;
+      r.fold = p.fold;
+      r.fit = p.fit;
+      // Every few evaluations from each thread: redraw at most ten times a second.
+      if (now - last_draw_ < std::chrono::milliseconds(100)) return;
+    }
+    last_draw_ = now;
+    draw(now);
   }
 
-  const gpcomp::CrossValidationResult cv = gpcomp::cross_validate(data, kernels, base, folds, options);
-  const gpcomp::KernelCvResult& best = cv.kernels[static_cast<std::size_t>(cv.best)];
+ private:
+  using Clock = std::chrono::steady_clock;
+  struct Running {
+    std::string kernel;
+    int fold = -1;
+    gpcomp::FitProgress fit;
+  };
 
-  if (!args.export_best.empty()) {
-    gpcomp::Model model = best.model;
-    model.provenance["dataset"] = {{"source", data_path},
-                                   {"sha256", gpcomp::sha256_file_hex(data_path)},
-                                   {"rows", data.rows()},
-                                   {"inputs", data.input_names},
-                                   {"outputs", data.output_names}};
-    model.provenance["tool"] = std::string("gp-cv ").append(gpcomp::version());
-    model.provenance["cross_validation"] = {{"folds", args.folds}, {"scheme", args.scheme},
-                                            {"cv_msll", best.msll.mean}, {"cv_smse", best.smse.mean}};
-    gpcomp::save_model(model, args.export_best);
+  void draw(Clock::time_point now) {
+    std::ostringstream line;
+    line << finished_ << "/" << total_ << " fits done, " << std::fixed << std::setprecision(1)
+         << std::chrono::duration<double>(now - begin_).count() << " s";
+    line.unsetf(std::ios::floatfield);
+    for (const auto& [key, r] : running_) {
+      line << " | " << r.kernel << " " << fold_label(r.fold) << ": " << r.fit.output_name << " start "
+           << r.fit.start + 1 << "/" << r.fit.starts << ", " << r.fit.evaluations << " evals, LML "
+           << std::setprecision(6) << r.fit.log_marginal_likelihood;
+    }
+    std::string text = line.str();
+    struct winsize size {};
+    const std::size_t columns =
+        ::ioctl(STDERR_FILENO, TIOCGWINSZ, &size) == 0 && size.ws_col > 10 ? size.ws_col : std::size_t{100};
+    if (text.size() > columns - 1) text.resize(columns - 1);  // one line, or "\r" cannot redraw it
+    std::fprintf(stderr, "\r\033[K%s", text.c_str());
+    if (finished_ == total_) std::fputc('\n', stderr);
+    std::fflush(stderr);
   }
 
-  // Ranking: by mean CV MSLL, lowest first (NaN last).
+  Clock::time_point begin_ = Clock::now();
+  Clock::time_point last_draw_{};
+  int finished_ = 0, total_ = 0;
+  std::map<std::pair<int, int>, Running> running_;
+};
+
+// ---------------------------------------------------------------- summary
+
+// Ranking: by mean CV MSLL, lowest first (NaN last).
+std::vector<std::size_t> ranking(const gpcomp::CrossValidationResult& cv) {
   std::vector<std::size_t> order(cv.kernels.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
@@ -117,50 +161,58 @@ int run(const Arguments& args) {
     if (std::isnan(x) != std::isnan(y)) return std::isnan(y);
     return x < y;
   });
+  return order;
+}
 
-  if (args.json_output) {
-    json list = json::array();
-    for (std::size_t rank = 0; rank < order.size(); ++rank) {
-      const gpcomp::KernelCvResult& r = cv.kernels[order[rank]];
-      json outputs = json::array();
-      for (const gpcomp::OutputCvSummary& o : r.outputs) {
-        outputs.push_back({{"name", o.name}, {"msll", spread_json(o.msll)}, {"smse", spread_json(o.smse)},
-                           {"rmse", spread_json(o.rmse)}, {"nlpd", spread_json(o.nlpd)}});
-      }
-      json per_fold = json::array();
-      for (const auto& fold : r.folds) {
-        json metrics = json::array();
-        for (const gpcomp::OutputMetrics& m : fold) metrics.push_back(gpcomp::metrics_to_json(m));
-        per_fold.push_back(std::move(metrics));
-      }
-      json entry = {{"kernel", r.kernel},
-                    {"rank", rank + 1},
-                    {"best", order[rank] == static_cast<std::size_t>(cv.best)},
-                    {"msll", spread_json(r.msll)},
-                    {"smse", spread_json(r.smse)},
-                    {"log_marginal_likelihood", r.log_marginal_likelihood},
-                    {"outputs", std::move(outputs)},
-                    {"folds", std::move(per_fold)}};
-      if (args.loo) {
-        json loo = json::array();
-        for (const gpcomp::OutputMetrics& m : r.loo) loo.push_back(gpcomp::metrics_to_json(m));
-        entry["loo"] = {{"msll", r.loo_msll}, {"smse", r.loo_smse}, {"outputs", std::move(loo)}};
-      }
-      list.push_back(std::move(entry));
+json summary_json(const Arguments& args, const std::string& data_path, const gpcomp::Dataset& data,
+                  const gpcomp::CrossValidationResult& cv, const std::vector<std::size_t>& order, int threads,
+                  const json& report_files) {
+  json list = json::array();
+  for (std::size_t rank = 0; rank < order.size(); ++rank) {
+    const gpcomp::KernelCvResult& r = cv.kernels[order[rank]];
+    json outputs = json::array();
+    for (const gpcomp::OutputCvSummary& o : r.outputs) {
+      outputs.push_back({{"name", o.name}, {"msll", spread_json(o.msll)}, {"smse", spread_json(o.smse)},
+                         {"rmse", spread_json(o.rmse)}, {"nlpd", spread_json(o.nlpd)}});
     }
-    json fold_sizes = json::array();
-    for (const gpcomp::Fold& f : cv.folds) fold_sizes.push_back(f.test.size());
-    const json summary = {{"tool", "gp-cv"}, {"version", gpcomp::version()}, {"data", data_path},
-                          {"rows", data.rows()}, {"inputs", data.input_names}, {"outputs", data.output_names},
-                          {"folds", args.folds}, {"fold_sizes", std::move(fold_sizes)}, {"scheme", args.scheme},
-                          {"seed", args.seed}, {"restarts", args.restarts}, {"optimizer", args.optimizer},
-                          {"threads", options.threads}, {"best", best.kernel},
-                          {"exported", args.export_best.empty() ? json(nullptr) : json(args.export_best)},
-                          {"kernels", std::move(list)}};
-    std::cout << summary.dump(2) << '\n';
-    return 0;
+    json per_fold = json::array();
+    for (const auto& fold : r.folds) {
+      json metrics = json::array();
+      for (const gpcomp::OutputMetrics& m : fold) metrics.push_back(gpcomp::metrics_to_json(m));
+      per_fold.push_back(std::move(metrics));
+    }
+    json entry = {{"kernel", r.kernel},
+                  {"rank", rank + 1},
+                  {"best", order[rank] == static_cast<std::size_t>(cv.best)},
+                  {"msll", spread_json(r.msll)},
+                  {"smse", spread_json(r.smse)},
+                  {"log_marginal_likelihood", r.log_marginal_likelihood},
+                  {"outputs", std::move(outputs)},
+                  {"folds", std::move(per_fold)}};
+    if (args.loo) {
+      json loo = json::array();
+      for (const gpcomp::OutputMetrics& m : r.loo) loo.push_back(gpcomp::metrics_to_json(m));
+      entry["loo"] = {{"msll", r.loo_msll}, {"smse", r.loo_smse}, {"outputs", std::move(loo)}};
+    }
+    list.push_back(std::move(entry));
   }
+  json fold_sizes = json::array();
+  for (const gpcomp::Fold& f : cv.folds) fold_sizes.push_back(f.test.size());
+  return {{"tool", "gp-cv"}, {"version", gpcomp::version()}, {"data", data_path},
+          {"data_sha256", gpcomp::sha256_file_hex(data_path)},
+          {"rows", data.rows()}, {"inputs", data.input_names}, {"outputs", data.output_names},
+          {"folds", args.folds}, {"fold_sizes", std::move(fold_sizes)}, {"scheme", args.scheme},
+          {"seed", args.seed}, {"restarts", args.restarts}, {"optimizer", args.optimizer},
+          {"max_iters", args.max_iters}, {"threads", threads},
+          {"best", cv.kernels[static_cast<std::size_t>(cv.best)].kernel},
+          {"exported", args.export_best.empty() ? json(nullptr) : json(args.export_best)},
+          {"kernels", std::move(list)}, {"report", report_files}};
+}
 
+void print_table(const Arguments& args, const std::string& data_path, const gpcomp::Dataset& data,
+                 const gpcomp::CrossValidationResult& cv, const std::vector<std::size_t>& order,
+                 const std::string& report_html) {
+  const gpcomp::KernelCvResult& best = cv.kernels[static_cast<std::size_t>(cv.best)];
   std::cout << "gp-cv: " << data.rows() << " rows of " << data_path << ", " << args.folds << " " << args.scheme
             << " folds, " << args.restarts << " restarts, " << args.optimizer << "\n"
             << "ranked by CV MSLL (mean ± sd over folds, averaged over outputs; lower is better)\n\n";
@@ -197,6 +249,357 @@ int run(const Arguments& args) {
   std::cout << "\nbest: " << best.kernel;
   if (!args.export_best.empty()) std::cout << " (fitted on all data -> " << args.export_best << ")";
   std::cout << '\n';
+  if (!report_html.empty()) std::cout << "report: " << report_html << '\n';
+}
+
+// ---------------------------------------------------------------- plots
+
+struct Plot {
+  std::string file;     // SVG file written by gnuplot
+  std::string title;    // also the figure's accessible name
+  std::string caption;  // how to read it
+};
+
+struct OutputPlots {
+  std::string name;
+  std::vector<Plot> plots;
+  std::vector<std::string> notes;  // plots left out, and why
+};
+
+// One colour per kernel, in ranking order, the same in every plot.
+constexpr unsigned kernel_colours[] = {0x1f77b4, 0xd62728, 0x2ca02c, 0xff7f0e, 0x9467bd,
+                                       0x8c564b, 0xe377c2, 0x7f7f7f, 0xbcbd22, 0x17becf};
+
+std::string colour_hex(std::size_t rank) {
+  char text[8];
+  std::snprintf(text, sizeof text, "#%06x", kernel_colours[rank % std::size(kernel_colours)]);
+  return text;
+}
+
+// A number for a gnuplot data file; '?' (set datafile missing) for NaN and infinities.
+std::string datum(double value) { return std::isfinite(value) ? report::shortest(value) : std::string("?"); }
+
+// Writes the data files and one script that draws every plot, runs gnuplot, and returns the plots
+// per output (their SVG files are in `directory`).
+std::vector<OutputPlots> draw_plots(const gpcomp::CrossValidationResult& cv, const std::vector<std::size_t>& order,
+                                    const std::vector<std::string>& output_names, const std::string& gnuplot,
+                                    const fs::path& directory) {
+  const std::size_t kernels = order.size();
+  const std::size_t folds = cv.folds.size();
+  std::ostringstream script;
+  script << "set encoding utf8\n"
+         << "cd " << report::gp_quote(directory.string()) << "\n";
+
+  // Kernel names on the x axis, best marked as in the table; slanted when they would not fit.
+  std::ostringstream xtics;
+  std::size_t label_chars = 0;
+  xtics << "set xtics (";
+  for (std::size_t rank = 0; rank < kernels; ++rank) {
+    const std::size_t k = order[rank];
+    std::string label = cv.kernels[k].kernel;
+    if (k == static_cast<std::size_t>(cv.best)) label = std::string("* ").append(label);
+    label_chars += label.size() + 2;
+    xtics << (rank > 0 ? ", " : "") << report::gp_quote(label) << " " << rank;
+  }
+  xtics << ")" << (label_chars > 48 ? " rotate by 25 right" : "") << "\nset xtics nomirror\n";
+
+  std::vector<OutputPlots> all;
+  for (std::size_t o = 0; o < output_names.size(); ++o) {
+    OutputPlots plots;
+    plots.name = output_names[o];
+    const std::string& name = output_names[o];
+    const std::string stem = std::string("o").append(std::to_string(o));
+
+    // Per kernel (ranking order): position, MSLL mean, sd, SMSE mean, sd, colour.
+    std::string summary;
+    for (std::size_t rank = 0; rank < kernels; ++rank) {
+      const gpcomp::OutputCvSummary& s = cv.kernels[order[rank]].outputs[o];
+      summary.append(std::to_string(rank)).append(" ").append(datum(s.msll.mean)).append(" ").append(datum(s.msll.sd));
+      summary.append(" ").append(datum(s.smse.mean)).append(" ").append(datum(s.smse.sd)).append(" ");
+      summary.append(std::to_string(kernel_colours[rank % std::size(kernel_colours)])).append("\n");
+    }
+    report::write_plain_file(directory / (stem + "_summary.dat"), summary);
+    // Per fold: fold number, then per kernel (ranking order) its MSLL and SMSE on that fold.
+    std::string per_fold;
+    for (std::size_t f = 0; f < folds; ++f) {
+      per_fold.append(std::to_string(f + 1));
+      for (std::size_t rank = 0; rank < kernels; ++rank) {
+        const gpcomp::OutputMetrics& m = cv.kernels[order[rank]].folds[f][o];
+        per_fold.append(" ").append(datum(m.msll)).append(" ").append(datum(m.smse));
+      }
+      per_fold.append("\n");
+    }
+    report::write_plain_file(directory / (stem + "_folds.dat"), per_fold);
+
+    // (a), (b) mean +- sd over folds per kernel, as bars with error bars.
+    const auto bars = [&](const char* metric, const char* what, int column, const std::string& caption) {
+      double lo = 0.0, hi = 0.0;
+      bool any = false;
+      for (std::size_t rank = 0; rank < kernels; ++rank) {
+        const gpcomp::OutputCvSummary& s = cv.kernels[order[rank]].outputs[o];
+        const gpcomp::Spread& v = column == 2 ? s.msll : s.smse;
+        if (!std::isfinite(v.mean)) continue;
+        const double sd = std::isfinite(v.sd) ? v.sd : 0.0;
+        lo = std::min(lo, v.mean - sd);
+        hi = std::max(hi, v.mean + sd);
+        any = true;
+      }
+      const std::string title = std::string(name).append(": CV ").append(metric).append(" per kernel (mean ± sd over ")
+                                    .append(std::to_string(folds)).append(" folds)");
+      if (!any) {
+        plots.notes.push_back(std::string("No plot '").append(title).append("': no kernel has a finite value."));
+        return;
+      }
+      if (!(hi > lo)) hi = lo + 1.0;
+      const double pad = 0.08 * (hi - lo);
+      Plot plot{std::string(stem).append("_").append(metric).append(".svg"), title, caption};
+      script << report::svg_terminal(540, 360) << "set output " << report::gp_quote(plot.file) << "\n"
+             << "set title " << report::gp_quote(plot.title) << "\n"
+             << "set datafile missing '?'\nset key off\nset xzeroaxis lt -1 lc rgb '#555555'\n"
+             << "set ylabel " << report::gp_quote(std::string("CV ").append(metric).append(" ").append(what)) << "\n"
+             << "set xrange [-0.6:" << kernels - 1 << ".6]\n" << xtics.str()
+             << "set yrange [" << report::shortest(lo < 0.0 ? lo - pad : 0.0) << ":"
+             << report::shortest(hi > 0.0 ? hi + pad : 0.0) << "]\n"
+             << "set style fill solid 0.75 border lc rgb '#333333'\n"
+             << "plot " << report::gp_quote(stem + "_summary.dat") << " using 1:" << column
+             << ":(0.6):6 with boxes lc rgb variable notitle, '' using 1:" << column << ":" << column + 1
+             << " with yerrorbars lc rgb '#222222' pt 7 ps 0.5 lw 1.2 notitle\n";
+      plots.plots.push_back(plot);
+    };
+    bars("MSLL", "(lower is better)", 2,
+         "Mean standardised log loss of the held-out folds per kernel: the bar is the mean over the folds, the "
+         "whisker one sample standard deviation. Below zero the kernel beats a normal with the training fold's "
+         "mean and variance; lower is better.");
+    bars("SMSE", "(lower is better)", 4,
+         "Standardised mean squared error of the held-out folds per kernel (0 perfect, 1 predicting the "
+         "training mean): bar the mean over the folds, whisker one sample standard deviation.");
+
+    // (c), (d) every fold's value, one line per kernel.
+    const auto lines = [&](const char* metric, int offset, const std::string& caption) {
+      bool any = false;
+      for (std::size_t rank = 0; rank < kernels; ++rank) {
+        for (std::size_t f = 0; f < folds; ++f) {
+          const gpcomp::OutputMetrics& m = cv.kernels[order[rank]].folds[f][o];
+          any = any || std::isfinite(offset == 0 ? m.msll : m.smse);
+        }
+      }
+      const std::string title = std::string(name).append(": ").append(metric).append(" per fold");
+      if (!any) {
+        plots.notes.push_back(std::string("No plot '").append(title).append("': no finite values."));
+        return;
+      }
+      Plot plot{std::string(stem).append("_").append(metric).append("_folds.svg"), title, caption};
+      script << report::svg_terminal(540, 360) << "set output " << report::gp_quote(plot.file) << "\n"
+             << "set title " << report::gp_quote(plot.title) << "\n"
+             << "set datafile missing '?'\nset key below horizontal\n"
+             << "set ylabel " << report::gp_quote(std::string(metric).append(" of the held-out fold"))
+             << "\nset xrange [0.7:" << folds << ".3]\nset xtics 1 format 'fold %g'\n"
+             << (offset == 0 ? "" : "set yrange [0:*]\n") << "plot ";
+      for (std::size_t rank = 0; rank < kernels; ++rank) {
+        script << (rank > 0 ? ", " : "") << (rank == 0 ? report::gp_quote(stem + "_folds.dat") : std::string("''"))
+               << " using 1:" << 2 + 2 * rank + static_cast<std::size_t>(offset) << " with linespoints pt "
+               << 5 + 2 * (rank % 4) << " ps 0.8 lw 1.5 lc rgb '" << colour_hex(rank) << "' title "
+               << report::gp_quote(cv.kernels[order[rank]].kernel);
+      }
+      script << "\n";
+      plots.plots.push_back(plot);
+    };
+    lines("MSLL", 0,
+          "MSLL of every held-out fold, one line per kernel (colours as in the bars). Blocked folds are "
+          "contiguous stretches of the log, so a fold that is hard for every kernel is a part of the motion "
+          "unlike the rest.");
+    lines("SMSE", 1, "SMSE of every held-out fold, one line per kernel.");
+    all.push_back(std::move(plots));
+  }
+  script << "unset output\n";
+  report::write_plain_file(directory / "plots.gp", script.str());
+  report::run_gnuplot(gnuplot, directory, "plots.gp");
+  return all;
+}
+
+// ---------------------------------------------------------------- HTML
+
+std::string make_html(const Arguments& args, const json& summary, const gpcomp::CrossValidationResult& cv,
+                      const std::vector<std::size_t>& order, const std::vector<OutputPlots>& plots,
+                      const fs::path& plot_dir) {
+  using report::html_escape;
+  const std::string data_path = summary.at("data").get<std::string>();
+  std::size_t plot_count = 0;
+  for (const OutputPlots& p : plots) plot_count += p.plots.size();
+  const auto join = [](const json& names) {
+    std::string text;
+    for (const json& n : names) text.append(text.empty() ? "" : ", ").append(n.get<std::string>());
+    return text;
+  };
+  std::string fold_sizes;
+  for (const json& n : summary.at("fold_sizes")) fold_sizes.append(fold_sizes.empty() ? "" : ", ").append(n.dump());
+
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+    << "<meta name=\"generator\" content=\"gp-cv " << html_escape(gpcomp::version()) << "\">\n"
+    << "<title>gp-cv: kernels on " << html_escape(fs::path(data_path).filename().string()) << "</title>\n"
+    << "<style>\n"
+       "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:24px auto;max-width:1140px;"
+       "color:#222;padding:0 12px}\n"
+       "h1{font-size:1.5em;margin-bottom:4px}h2{font-size:1.2em;margin-top:28px;border-bottom:1px solid #ddd}\n"
+       "table{border-collapse:collapse;margin:8px 0;font-size:0.92em}\n"
+       "td,th{border:1px solid #ddd;padding:3px 9px}th{background:#f4f4f4;text-align:left}\n"
+       "td.num{text-align:right;font-variant-numeric:tabular-nums}\n"
+       "tr.best td{font-weight:600;background:#f3f8ee}\n"
+       "code{font-size:0.95em}.note{color:#8a5a00}.swatch{display:inline-block;width:0.8em;height:0.8em;"
+       "margin-right:6px;border:1px solid #555;vertical-align:-1px}\n"
+       ".plots{display:flex;flex-wrap:wrap;gap:12px}\n"
+       "figure{margin:0;flex:1 1 520px;max-width:560px}\n"
+       "figure svg{width:100%;height:auto;display:block}\n"
+       "figcaption{font-size:0.85em;color:#555;margin-top:2px}\n"
+       "</style>\n</head>\n"
+    << "<body data-expected-plots=\"" << plot_count << "\">\n"
+    << "<h1>GP kernels compared by cross-validation</h1>\n";
+
+  h << "<h2>Data and folds</h2>\n<table class=\"info\">\n"
+    << "<tr><th>data</th><td><code>" << html_escape(data_path) << "</code> (" << summary.at("rows").dump()
+    << " rows, sha256 <code>" << html_escape(summary.at("data_sha256").get<std::string>().substr(0, 12))
+    << "</code>)</td></tr>\n"
+    << "<tr><th>inputs</th><td>" << html_escape(join(summary.at("inputs"))) << "</td></tr>\n"
+    << "<tr><th>outputs</th><td>" << html_escape(join(summary.at("outputs"))) << " (one GP each)</td></tr>\n"
+    << "<tr><th>folds</th><td>" << args.folds << " " << html_escape(args.scheme)
+    << (args.scheme == "random" ? std::string(" (seed ").append(std::to_string(args.seed)).append(")") : std::string())
+    << ", held-out rows per fold: " << html_escape(fold_sizes) << "</td></tr>\n"
+    << "<tr><th>fits</th><td>hyperparameters refitted on every training fold: " << html_escape(args.optimizer) << ", "
+    << args.restarts << " restarts, at most " << args.max_iters << " iterations per start</td></tr>\n"
+    << "<tr><th>tool</th><td>gp-cv " << html_escape(gpcomp::version()) << "</td></tr>\n</table>\n";
+
+  h << "<h2>Ranking</h2>\n<table class=\"ranking\">\n<tr><th>rank</th><th>kernel</th><th>CV MSLL (mean ± sd)</th>"
+    << "<th>CV SMSE (mean ± sd)</th><th>LML (all data)</th>";
+  if (args.loo) h << "<th>LOO MSLL</th><th>LOO SMSE</th>";
+  h << "</tr>\n";
+  for (std::size_t rank = 0; rank < order.size(); ++rank) {
+    const gpcomp::KernelCvResult& r = cv.kernels[order[rank]];
+    const bool best = order[rank] == static_cast<std::size_t>(cv.best);
+    std::ostringstream lml;
+    lml << std::fixed << std::setprecision(2) << r.log_marginal_likelihood;
+    h << "<tr" << (best ? " class=\"best\"" : "") << "><td class=\"num\">" << rank + 1 << (best ? " *" : "")
+      << "</td><td><span class=\"swatch\" style=\"background:" << colour_hex(rank) << "\"></span><code>"
+      << html_escape(r.kernel) << "</code></td><td class=\"num\">" << html_escape(pm(r.msll))
+      << "</td><td class=\"num\">" << html_escape(pm(r.smse)) << "</td><td class=\"num\">" << lml.str() << "</td>";
+    if (args.loo) {
+      h << "<td class=\"num\">" << html_escape(report::shortest(r.loo_msll)) << "</td><td class=\"num\">"
+        << html_escape(report::shortest(r.loo_smse)) << "</td>";
+    }
+    h << "</tr>\n";
+  }
+  h << "</table>\n";
+  if (cv.kernels.front().outputs.size() > 1) {
+    h << "<h2>Per output</h2>\n<table class=\"per-output\">\n<tr><th>kernel</th><th>output</th><th>CV MSLL</th>"
+      << "<th>CV SMSE</th><th>CV RMSE</th><th>CV NLPD</th></tr>\n";
+    for (std::size_t i : order) {
+      for (const gpcomp::OutputCvSummary& o : cv.kernels[i].outputs) {
+        h << "<tr><td><code>" << html_escape(cv.kernels[i].kernel) << "</code></td><td>" << html_escape(o.name)
+          << "</td><td class=\"num\">" << html_escape(pm(o.msll)) << "</td><td class=\"num\">" << html_escape(pm(o.smse))
+          << "</td><td class=\"num\">" << html_escape(pm(o.rmse)) << "</td><td class=\"num\">" << html_escape(pm(o.nlpd))
+          << "</td></tr>\n";
+      }
+    }
+    h << "</table>\n";
+  }
+  h << "<p style=\"font-size:0.85em;color:#555\">Kernels are ranked by the mean over folds of the held-out MSLL "
+       "(averaged over outputs), lowest first; the best is marked *. MSLL: mean negative log predictive density "
+       "minus that of a normal with the training fold's mean and variance (negative is better). SMSE: MSE over the "
+       "variance of the held-out targets. sd: sample standard deviation over the folds. LML (all data): log "
+       "marginal likelihood of the fit on all rows, summed over outputs.</p>\n";
+
+  for (std::size_t o = 0; o < plots.size(); ++o) {
+    h << "<section class=\"output\" id=\"output-" << o << "\">\n<h2>Output " << html_escape(plots[o].name)
+      << "</h2>\n<div class=\"plots\">\n";
+    for (std::size_t k = 0; k < plots[o].plots.size(); ++k) {
+      const Plot& p = plots[o].plots[k];
+      const std::string prefix = std::string("p").append(std::to_string(o)).append("-").append(std::to_string(k)).append("-");
+      h << "<figure>\n" << report::inline_svg(plot_dir / p.file, prefix, p.title) << "\n<figcaption>"
+        << html_escape(p.caption) << "</figcaption>\n</figure>\n";
+    }
+    h << "</div>\n";
+    for (const std::string& note : plots[o].notes) h << "<p class=\"note\">" << html_escape(note) << "</p>\n";
+    h << "</section>\n";
+  }
+  h << report::plot_count_script() << "</body>\n</html>\n";
+  return h.str();
+}
+
+// ---------------------------------------------------------------- main
+
+int run(const Arguments& args) {
+  const bool write_report = !args.report_dir.empty();
+  const bool write_html = write_report && !args.no_html;
+  std::string gnuplot;
+  if (write_html) gnuplot = report::require_gnuplot(args.gnuplot, "pass --no-html (report.json only)");
+
+  const std::string data_path = args.data.empty() ? default_dataset() : args.data;
+  const std::vector<std::string> kernels = gpcomp::split_kernel_list(args.kernels);
+  const gpcomp::FoldScheme scheme = gpcomp::fold_scheme_from_name(args.scheme);
+  const gpcomp::Dataset data =
+      gpcomp::load_dataset(data_path, gpcomp::split_names(args.inputs), gpcomp::split_names(args.outputs));
+  const std::vector<gpcomp::Fold> folds = gpcomp::make_folds(data.rows(), args.folds, scheme, args.seed);
+
+  gpcomp::FitOptions base;
+  base.optimizer.name = args.optimizer;
+  base.optimizer.max_iterations = args.max_iters;
+  base.restarts = args.restarts;
+  base.seed = args.seed;
+
+  gpcomp::CrossValidationOptions options;
+  options.threads = args.threads > 0 ? args.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  options.with_loo = args.loo;
+  // Like gp-fit: progress only for a person watching, never into a log.
+  if (!args.quiet && ::isatty(STDERR_FILENO) == 1) {
+    auto line = std::make_shared<ProgressLine>();
+    options.progress = [line](const gpcomp::CvProgress& p) { (*line)(p); };
+  }
+
+  const gpcomp::CrossValidationResult cv = gpcomp::cross_validate(data, kernels, base, folds, options);
+  const gpcomp::KernelCvResult& best = cv.kernels[static_cast<std::size_t>(cv.best)];
+  const std::vector<std::size_t> order = ranking(cv);
+
+  const fs::path dir(args.report_dir);
+  json report_files = nullptr;
+  if (write_report) {
+    std::vector<std::string> files = {(dir / "report.json").string()};
+    if (write_html) files.push_back((dir / "report.html").string());
+    report_files = {{"dir", dir.string()}, {"files", files}};
+  }
+  const json summary = summary_json(args, data_path, data, cv, order, options.threads, report_files);
+
+  // Everything that can fail slowly (gnuplot) happens before the first file is written.
+  std::string html;
+  if (write_html) {
+    const report::TemporaryDirectory temporary("gp-cv");
+    const std::vector<OutputPlots> plots = draw_plots(cv, order, data.output_names, gnuplot, temporary.path());
+    html = make_html(args, summary, cv, order, plots, temporary.path());
+  }
+
+  if (!args.export_best.empty()) {
+    gpcomp::Model model = best.model;
+    model.provenance["dataset"] = {{"source", data_path},
+                                   {"sha256", gpcomp::sha256_file_hex(data_path)},
+                                   {"rows", data.rows()},
+                                   {"inputs", data.input_names},
+                                   {"outputs", data.output_names}};
+    model.provenance["tool"] = std::string("gp-cv ").append(gpcomp::version());
+    model.provenance["cross_validation"] = {{"folds", args.folds}, {"scheme", args.scheme},
+                                            {"cv_msll", best.msll.mean}, {"cv_smse", best.smse.mean}};
+    gpcomp::save_model(model, args.export_best);
+  }
+
+  if (write_report) {
+    std::vector<std::pair<std::string, std::string>> files = {{"report.json", summary.dump(2) + "\n"}};
+    if (write_html) files.emplace_back("report.html", html);
+    report::write_report_folder(dir, files);
+  }
+
+  if (args.json_output) {
+    std::cout << summary.dump(2) << '\n';
+  } else {
+    print_table(args, data_path, data, cv, order, write_html ? (dir / "report.html").string() : std::string());
+  }
   return 0;
 }
 
@@ -233,7 +636,14 @@ int main(int argc, char** argv) {
   app.add_flag("--loo", args.loo,
                "Also report closed-form leave-one-out metrics at the all-data hyperparameters (R&W 5.4.2)");
   app.add_option("--export-best", args.export_best, "Write the best kernel's all-data model to this file");
+  CLI::Option* report_dir = app.add_option(
+      "--report-dir", args.report_dir,
+      "Write report.json (what --json prints) and report.html (ranking table, the kernels side by side in plots) "
+      "into this folder");
+  app.add_flag("--no-html", args.no_html, "With --report-dir: write report.json but no report.html (no gnuplot needed)")
+      ->needs(report_dir);
+  report::add_gnuplot_option(app, args.gnuplot);
   app.add_flag("--json", args.json_output, "Print one JSON object instead of the table");
-  app.add_flag("--quiet", args.quiet, "No progress on stderr");
+  app.add_flag("--quiet", args.quiet, "No progress on stderr (there is none either when stderr is not a terminal)");
   return gpcomp::tools::run_command_line(app, "gp-cv", argc, argv, [&] { return run(args); });
 }
