@@ -46,6 +46,7 @@ if(GPCOMP_BUILD_TOOLS)
   add_test(NAME cli.gp_cv
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_cv_cli.sh $<TARGET_FILE:gp-cv> ${PROJECT_SOURCE_DIR}/datasets
             ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_cv)
+  set_tests_properties(cli.gp_cv PROPERTIES FIXTURES_SETUP gp_cv_report)
   add_test(NAME cli.gp_sim
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_sim_cli.sh $<TARGET_FILE:gp-sim> $<TARGET_FILE:gp-fit>
             ${PROJECT_SOURCE_DIR}/datasets ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_sim)
@@ -53,11 +54,20 @@ if(GPCOMP_BUILD_TOOLS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_eval_cli.sh $<TARGET_FILE:gp-eval> $<TARGET_FILE:gp-fit>
             ${PROJECT_SOURCE_DIR}/datasets ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval)
   set_tests_properties(cli.gp_eval PROPERTIES FIXTURES_SETUP gp_eval_report)
-  # The report in headless Chromium; skipped (exit 77) where Chromium is not installed.
+  # The reports in headless Chromium; skipped (exit 77) where Chromium is not installed.
   add_test(NAME cli.gp_eval_chromium
-    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_eval_chromium.sh ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval/rep
-            ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval_chromium)
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_chromium.sh ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval/rep
+            ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval_chromium
+            "prediction and 2-sigma band vs measured" "parity, predicted vs measured" "error histogram"
+            "calibration, empirical vs nominal coverage")
   set_tests_properties(cli.gp_eval_chromium PROPERTIES FIXTURES_REQUIRED gp_eval_report SKIP_RETURN_CODE 77 TIMEOUT 300)
+  add_test(NAME cli.gp_cv_chromium
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_chromium.sh ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_cv/rep
+            ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_cv_chromium
+            "residual1: CV MSLL per kernel" "residual1: CV SMSE per kernel" "residual1: MSLL per fold"
+            "residual1: SMSE per fold" "residual2: CV MSLL per kernel" "residual2: SMSE per fold"
+            "se_ard + linear" "Ranking")
+  set_tests_properties(cli.gp_cv_chromium PROPERTIES FIXTURES_REQUIRED gp_cv_report SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 
 # The C API from C: test_c_api.c is compiled as C99 against the runtime only, on the committed

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Command-line behaviour of gp-eval: exit codes, messages, the JSON summary, the report folder.
 # Usage: gp_eval_cli.sh GP_EVAL GP_FIT DATASET_DIR WORK_DIR
-# Leaves WORK_DIR/rep/report.html for the headless-browser test (gp_eval_chromium.sh).
+# Leaves WORK_DIR/rep/report.html for the headless-browser test (report_chromium.sh).
 set -u
 gp_eval=$(realpath "$1")
 gp_fit=$(realpath "$2")
