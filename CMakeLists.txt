@@ -4,6 +4,8 @@ project(gpcomp VERSION 0.1.0 LANGUAGES C CXX)
 # gpcomp: Gaussian-process residual dynamics for robot control.
 #   gpcomp::runtime  - model loading and prediction (Eigen + nlohmann-json only)
 #   gpcomp::gpcomp   - training: kernels' derivatives, marginal likelihood, optimisers
+#   gpcomp::dynamics - nominal inverse dynamics from a URDF (KDL + urdfdom), log differentiation,
+#                      residual data sets from robot logs (gp-residual, gp-sim --urdf)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -33,6 +35,12 @@ find_package(BLAS REQUIRED)
 find_package(LAPACK REQUIRED)
 find_library(GPCOMP_LAPACKE_LIBRARY NAMES lapacke REQUIRED)
 find_path(GPCOMP_LAPACKE_INCLUDE_DIR NAMES lapacke.h REQUIRED)
+# Rigid-body dynamics (Debian: liborocos-kdl-dev, liburdfdom-dev). KDL's CMake config defines no
+# imported target, only the library name: link it by path, as LAPACKE above.
+find_package(orocos_kdl 1.4 CONFIG REQUIRED)
+find_library(GPCOMP_KDL_LIBRARY NAMES orocos-kdl REQUIRED)
+find_path(GPCOMP_KDL_INCLUDE_DIR NAMES kdl/chainidsolver_recursive_newton_euler.hpp REQUIRED)
+find_package(urdfdom CONFIG REQUIRED)
 
 set(GPCOMP_WARNINGS -Wall -Wextra -Wpedantic)
 set(GPCOMP_ARCH_FLAGS "")
@@ -129,6 +137,31 @@ target_compile_definitions(gpcomp_sim PUBLIC ${GPCOMP_EIGEN_ABI})
 target_compile_options(gpcomp_sim PRIVATE -ffp-contract=off)
 target_compile_options(gpcomp_sim PRIVATE ${GPCOMP_WARNINGS})
 
+# ---------------------------------------------------------------- nominal dynamics library
+# URDF chains through KDL's recursive Newton-Euler solver, differentiation filters for logs, and
+# the log -> residual data set step. KDL and urdfdom stay private: the public headers use Eigen
+# only. Never linked into gpcomp_runtime.
+add_library(gpcomp_dynamics
+  src/dynamics/differentiation.cpp
+  src/dynamics/kdl_chain.cpp
+  src/dynamics/residual_log.cpp
+  src/dynamics/urdf_chain.cpp
+)
+# kdl_chain.cpp shares KDL's Eigen containers with liborocos-kdl.so, which Debian builds with
+# Eigen's default 16-byte alignment; nothing Eigen leaves that file (src/dynamics/kdl_chain.hpp).
+set_source_files_properties(src/dynamics/kdl_chain.cpp PROPERTIES
+  COMPILE_OPTIONS "-UEIGEN_MAX_ALIGN_BYTES;-DEIGEN_MAX_ALIGN_BYTES=16")
+add_library(gpcomp::dynamics ALIAS gpcomp_dynamics)
+set_target_properties(gpcomp_dynamics PROPERTIES EXPORT_NAME dynamics)
+target_include_directories(gpcomp_dynamics PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(gpcomp_dynamics SYSTEM PRIVATE ${GPCOMP_KDL_INCLUDE_DIR})
+target_link_libraries(gpcomp_dynamics
+  PUBLIC gpcomp_runtime
+  PRIVATE ${GPCOMP_KDL_LIBRARY} urdfdom::urdfdom_model)
+target_compile_options(gpcomp_dynamics PRIVATE ${GPCOMP_WARNINGS})
+
 # ---------------------------------------------------------------- tools, tests, benchmarks
 if(GPCOMP_BUILD_TOOLS)
   add_subdirectory(tools)
@@ -150,9 +183,13 @@ install(TARGETS gpcomp_runtime gpcomp_runtime_shared EXPORT gpcompRuntimeTargets
 install(TARGETS gpcomp EXPORT gpcompTrainingTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS gpcomp_dynamics EXPORT gpcompDynamicsTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/gpcomp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT gpcompRuntimeTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
 install(EXPORT gpcompTrainingTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
+install(EXPORT gpcompDynamicsTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
 configure_package_config_file(cmake/gpcompConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/gpcompConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)

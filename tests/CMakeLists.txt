@@ -7,7 +7,7 @@ file(GLOB GPCOMP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test
 foreach(source ${GPCOMP_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE gpcomp gpcomp_sim GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE gpcomp gpcomp_sim gpcomp_dynamics GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${GPCOMP_WARNINGS})
   target_compile_definitions(${name} PRIVATE

@@ -7,10 +7,15 @@ packages=(
   build-essential cmake pkg-config
   libeigen3-dev libceres-dev libnlopt-cxx-dev nlohmann-json3-dev libcli11-dev
   libopenblas-dev liblapacke-dev
+  liborocos-kdl-dev liburdfdom-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
   python3 python3-numpy python3-sklearn
 )
+# liborocos-kdl-dev (KDL's recursive Newton-Euler inverse dynamics) and liburdfdom-dev (URDF parser):
+# the nominal model of gp-residual and gp-sim --urdf (library gpcomp_dynamics). Not
+# libkdl-parser-dev: Debian builds it against ROS (rosconsole, roscpp, log4cxx); the URDF -> KDL
+# mapping it would provide is src/dynamics/urdf_chain.cpp.
 # gnuplot-nox draws the plots of gp-eval's HTML report (SVG, no X11).
 # Extra groups: "report" adds a headless browser used to check the HTML reports.
 for group in "$@"; do

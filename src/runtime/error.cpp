@@ -18,6 +18,7 @@ const char* error_code_name(ErrorCode code) noexcept {
     case ErrorCode::numerical: return "numerical";
     case ErrorCode::bad_model: return "bad_model";
     case ErrorCode::io: return "io";
+    case ErrorCode::bad_time: return "bad_time";
   }
   return "unknown";
 }

@@ -26,6 +26,7 @@ enum class ErrorCode : int {
   numerical = 13,       // factorisation failed even with the largest jitter
   bad_model = 14,       // model file corrupt, wrong version or inconsistent
   io = 15,              // could not write an output file
+  bad_time = 16,        // a log's time stamps repeat, go backwards or leave a gap
 };
 
 class Error : public std::runtime_error {

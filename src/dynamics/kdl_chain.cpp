@@ -1,0 +1,222 @@
+#include "kdl_chain.hpp"
+
+#include <algorithm>
+
+#include <console_bridge/console.h>
+#include <kdl/chain.hpp>
+#include <kdl/chaindynparam.hpp>
+#include <kdl/chainidsolver_recursive_newton_euler.hpp>
+#include <kdl/frames.hpp>
+#include <kdl/jntarray.hpp>
+#include <kdl/jntspaceinertiamatrix.hpp>
+#include <kdl/segment.hpp>
+#include <urdf_parser/urdf_parser.h>
+
+#include "gpcomp/runtime/error.hpp"
+
+#if !defined(EIGEN_MAX_ALIGN_BYTES) || EIGEN_MAX_ALIGN_BYTES != 16
+#error "kdl_chain.cpp must be compiled with EIGEN_MAX_ALIGN_BYTES=16, as liborocos-kdl is (see kdl_chain.hpp)"
+#endif
+
+namespace gpcomp::dynamics::detail {
+namespace {
+
+// Collects urdfdom's console_bridge messages during a parse, so that they end up in the error
+// instead of on stderr.
+class CollectingHandler final : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) {
+      if (!messages.empty()) messages += "; ";
+      messages += text;
+    }
+  }
+  std::string messages;
+};
+
+KDL::Vector to_kdl(const urdf::Vector3& v) { return KDL::Vector(v.x, v.y, v.z); }
+
+KDL::Frame to_kdl(const urdf::Pose& p) {
+  return KDL::Frame(KDL::Rotation::Quaternion(p.rotation.x, p.rotation.y, p.rotation.z, p.rotation.w), to_kdl(p.position));
+}
+
+[[noreturn]] void bad(const std::string& source, const std::string& what) {
+  throw Error(ErrorCode::bad_model, std::string(source).append(": ").append(what));
+}
+
+KDL::Joint to_kdl_joint(const urdf::Joint& joint, const std::string& source) {
+  if (joint.mimic) bad(source, "joint '" + joint.name + "' has <mimic>, which a serial chain model does not support");
+  const KDL::Frame origin = to_kdl(joint.parent_to_joint_origin_transform);
+  switch (joint.type) {
+    case urdf::Joint::FIXED: return KDL::Joint(joint.name, KDL::Joint::None);
+    case urdf::Joint::REVOLUTE:
+    case urdf::Joint::CONTINUOUS:
+      return KDL::Joint(joint.name, origin.p, origin.M * to_kdl(joint.axis), KDL::Joint::RotAxis);
+    case urdf::Joint::PRISMATIC:
+      return KDL::Joint(joint.name, origin.p, origin.M * to_kdl(joint.axis), KDL::Joint::TransAxis);
+    default: break;
+  }
+  bad(source, "joint '" + joint.name + "' is floating, planar or of unknown type; only revolute, continuous, " +
+                  "prismatic and fixed joints are supported");
+}
+
+// kdl_parser's conversion: the URDF gives the rotational inertia about the centre of mass in the
+// inertial frame; KDL wants it about the centre of mass in the link frame.
+KDL::RigidBodyInertia to_kdl_inertia(const urdf::Link& link) {
+  if (!link.inertial) return KDL::RigidBodyInertia::Zero();
+  const urdf::Inertial& i = *link.inertial;
+  const KDL::Frame origin = to_kdl(i.origin);
+  const KDL::RotationalInertia about_com_inertial_axes(i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz);
+  // A massless body rotated: the rotation of the inertia tensor alone.
+  const KDL::RotationalInertia about_com_link_axes =
+      (origin.M * KDL::RigidBodyInertia(0.0, KDL::Vector::Zero(), about_com_inertial_axes)).getRotationalInertia();
+  return KDL::RigidBodyInertia(i.mass, origin.p, about_com_link_axes);
+}
+
+}  // namespace
+
+struct KdlChain::Impl {
+  std::string source;
+  std::string base;
+  std::string tip;
+  KDL::Vector gravity;
+  KDL::Chain chain;
+  std::vector<std::string> joint_names;
+  std::unique_ptr<KDL::ChainIdSolver_RNE> solver;
+  std::unique_ptr<KDL::ChainDynParam> parameters;
+  // Scratch of the solver calls (mutable: the calls are logically const).
+  mutable KDL::JntArray q, dq, ddq, tau;
+  mutable KDL::JntSpaceInertiaMatrix m;
+  mutable KDL::Wrenches external;
+};
+
+KdlChain::KdlChain(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+KdlChain::~KdlChain() = default;
+
+std::unique_ptr<KdlChain> KdlChain::from_urdf(const std::string& xml, const std::string& base_name,
+                                              const std::string& tip_name, const double gravity[3],
+                                              const std::string& source) {
+  urdf::ModelInterfaceSharedPtr model;
+  {
+    CollectingHandler handler;
+    console_bridge::useOutputHandler(&handler);
+    model = urdf::parseURDF(xml);
+    console_bridge::restorePreviousOutputHandler();
+    if (!model) bad(source, "not a valid URDF" + (handler.messages.empty() ? std::string() : " (" + handler.messages + ")"));
+  }
+  const urdf::LinkConstSharedPtr root = model->getRoot();
+  if (!root) bad(source, "the URDF has no root link");
+
+  const auto find_link = [&](const std::string& name, const char* role) {
+    urdf::LinkConstSharedPtr link = model->getLink(name);
+    if (!link) {
+      std::vector<std::string> names;
+      for (const auto& [n, l] : model->links_) names.push_back(n);
+      std::sort(names.begin(), names.end());
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      bad(source, std::string("no ").append(role).append(" link '").append(name).append("'; the links are: ").append(list));
+    }
+    return link;
+  };
+  const urdf::LinkConstSharedPtr base = base_name.empty() ? root : find_link(base_name, "base");
+  urdf::LinkConstSharedPtr tip;
+  if (tip_name.empty()) {
+    std::vector<std::string> leaves;
+    for (const auto& [name, link] : model->links_) {
+      if (link->child_links.empty()) leaves.push_back(name);
+    }
+    std::sort(leaves.begin(), leaves.end());
+    if (leaves.size() != 1) {
+      std::string list;
+      for (const auto& n : leaves) list += (list.empty() ? "" : ", ") + n;
+      bad(source, "the URDF is a tree with several leaf links (" + list + "): choose one with --tip");
+    }
+    tip = model->getLink(leaves.front());
+  } else {
+    tip = find_link(tip_name, "tip");
+  }
+
+  // Walk up from the tip to the base.
+  std::vector<urdf::LinkConstSharedPtr> links;  // tip first, base excluded
+  for (urdf::LinkConstSharedPtr link = tip; link != base; link = link->getParent()) {
+    if (!link->getParent()) bad(source, "link '" + base->name + "' is not above link '" + tip->name + "' in the tree");
+    links.push_back(link);
+  }
+  std::reverse(links.begin(), links.end());
+
+  auto impl = std::make_unique<Impl>();
+  impl->source = source;
+  impl->base = base->name;
+  impl->tip = tip->name;
+  impl->gravity = KDL::Vector(gravity[0], gravity[1], gravity[2]);
+  for (const auto& link : links) {
+    const urdf::Joint& joint = *link->parent_joint;
+    const KDL::Joint kdl_joint = to_kdl_joint(joint, source);
+    impl->chain.addSegment(KDL::Segment(link->name, kdl_joint, to_kdl(joint.parent_to_joint_origin_transform),
+                                        to_kdl_inertia(*link)));
+    if (kdl_joint.getType() != KDL::Joint::None) impl->joint_names.push_back(joint.name);
+  }
+  const unsigned n = impl->chain.getNrOfJoints();
+  if (n == 0) bad(source, "the chain from '" + impl->base + "' to '" + impl->tip + "' has no moving joint");
+  impl->solver = std::make_unique<KDL::ChainIdSolver_RNE>(impl->chain, impl->gravity);
+  impl->parameters = std::make_unique<KDL::ChainDynParam>(impl->chain, impl->gravity);
+  impl->m.resize(n);
+  impl->q.resize(n);
+  impl->dq.resize(n);
+  impl->ddq.resize(n);
+  impl->tau.resize(n);
+  impl->external.assign(impl->chain.getNrOfSegments(), KDL::Wrench::Zero());
+  return std::unique_ptr<KdlChain>(new KdlChain(std::move(impl)));
+}
+
+unsigned KdlChain::dof() const { return impl_->chain.getNrOfJoints(); }
+const std::vector<std::string>& KdlChain::joint_names() const { return impl_->joint_names; }
+const std::string& KdlChain::base() const { return impl_->base; }
+const std::string& KdlChain::tip() const { return impl_->tip; }
+
+int KdlChain::inverse_dynamics(const double* q, const double* dq, const double* ddq, double* tau) const {
+  const unsigned n = dof();
+  for (unsigned i = 0; i < n; ++i) {
+    impl_->q(i) = q[i];
+    impl_->dq(i) = dq[i];
+    impl_->ddq(i) = ddq[i];
+  }
+  const int status = impl_->solver->CartToJnt(impl_->q, impl_->dq, impl_->ddq, impl_->external, impl_->tau);
+  for (unsigned i = 0; i < n; ++i) tau[i] = impl_->tau(i);
+  return status;
+}
+
+std::string KdlChain::error_text(int status) const { return impl_->solver->strError(status); }
+
+int KdlChain::mass_matrix(const double* q, double* m) const {
+  const unsigned n = dof();
+  for (unsigned i = 0; i < n; ++i) impl_->q(i) = q[i];
+  const int status = impl_->parameters->JntToMass(impl_->q, impl_->m);
+  for (unsigned j = 0; j < n; ++j) {
+    for (unsigned i = 0; i < n; ++i) m[j * n + i] = impl_->m(i, j);
+  }
+  return status;
+}
+
+double KdlChain::potential_energy(const double* q) const {
+  KDL::Frame frame = KDL::Frame::Identity();
+  double energy = 0.0;
+  unsigned j = 0;
+  for (unsigned s = 0; s < impl_->chain.getNrOfSegments(); ++s) {
+    const KDL::Segment& segment = impl_->chain.getSegment(s);
+    const bool moves = segment.getJoint().getType() != KDL::Joint::None;
+    frame = frame * segment.pose(moves ? q[j++] : 0.0);
+    const KDL::RigidBodyInertia& inertia = segment.getInertia();
+    energy -= inertia.getMass() * KDL::dot(impl_->gravity, frame * inertia.getCOG());
+  }
+  return energy;
+}
+
+double KdlChain::total_mass() const {
+  double mass = 0.0;
+  for (unsigned s = 0; s < impl_->chain.getNrOfSegments(); ++s) mass += impl_->chain.getSegment(s).getInertia().getMass();
+  return mass;
+}
+
+}  // namespace gpcomp::dynamics::detail

@@ -1,0 +1,273 @@
+#include "gpcomp/dynamics/residual_log.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <set>
+
+#include "gpcomp/runtime/error.hpp"
+
+namespace gpcomp::dynamics {
+namespace {
+
+std::string number(double value) {
+  char buffer[32];
+  return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, value).ptr);
+}
+
+const char* feature_name(Feature f) {
+  switch (f) {
+    case Feature::q: return "q";
+    case Feature::dq: return "dq";
+    case Feature::ddq: return "ddq";
+  }
+  return "?";
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+double median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+struct Run {
+  Eigen::Index begin = 0;
+  Eigen::Index end = 0;  // one past the last row
+};
+
+}  // namespace
+
+std::vector<Feature> parse_features(const std::string& text) {
+  std::vector<Feature> features;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string name = text.substr(start, comma - start);
+    Feature f;
+    if (name == "q") {
+      f = Feature::q;
+    } else if (name == "dq") {
+      f = Feature::dq;
+    } else if (name == "ddq") {
+      f = Feature::ddq;
+    } else {
+      throw Error(ErrorCode::usage, "unknown feature '" + name + "' in '" + text + "' (expected q, dq, ddq)");
+    }
+    if (std::find(features.begin(), features.end(), f) != features.end()) {
+      throw Error(ErrorCode::usage, "feature '" + name + "' is listed twice in '" + text + "'");
+    }
+    features.push_back(f);
+    if (comma == text.size()) break;
+    start = comma + 1;
+  }
+  return features;
+}
+
+std::vector<std::string> required_columns(const ResidualLogOptions& o) {
+  std::vector<std::string> names;
+  if (!o.time.empty()) names.push_back(o.time);
+  if (!o.run.empty()) names.push_back(o.run);
+  for (const auto* group : {&o.q, &o.dq, &o.ddq, &o.tau}) names.insert(names.end(), group->begin(), group->end());
+  return names;
+}
+
+void check_options(const ResidualLogOptions& o, const NominalModel& model) {
+  const int n = model.dof();
+  const std::string joints = joined(model.joint_names());
+  const auto check_count = [&](const std::vector<std::string>& columns, const char* option, bool optional) {
+    if (optional && columns.empty()) return;
+    if (static_cast<int>(columns.size()) != n) {
+      throw Error(ErrorCode::usage, std::string(option) + " names " + std::to_string(columns.size()) + " column" +
+                                        (columns.size() == 1 ? "" : "s") + " (" + joined(columns) + "), but the chain has " +
+                                        std::to_string(n) + " joint" + (n == 1 ? "" : "s") + " (" + joints + ")");
+    }
+  };
+  check_count(o.q, "--q", false);
+  check_count(o.dq, "--dq", true);
+  check_count(o.ddq, "--ddq", true);
+  check_count(o.tau, "--tau", false);
+  if (o.time.empty() == !(o.dt > 0.0)) throw Error(ErrorCode::usage, "give either a time column or a positive dt");
+  if (!std::isfinite(o.dt)) throw Error(ErrorCode::usage, "dt must be finite");
+  if (!(o.max_gap > 1.0)) throw Error(ErrorCode::usage, "the gap factor must be above 1");
+  if (o.features.empty()) throw Error(ErrorCode::usage, "no features chosen");
+  if (o.lowpass_hz < 0.0 || !std::isfinite(o.lowpass_hz)) throw Error(ErrorCode::usage, "the low-pass cutoff must be positive");
+}
+
+ResidualTable build_residuals(const LogColumns& log, const ResidualLogOptions& o, const NominalModel& model) {
+  check_options(o, model);
+  const int n = model.dof();
+  const std::vector<std::string> expected = required_columns(o);
+  if (log.names != expected) {
+    throw Error(ErrorCode::usage, "build_residuals: the log's columns must be " + joined(expected));
+  }
+  const Eigen::Index rows = log.values.rows();
+  if (static_cast<std::size_t>(rows) != log.line_numbers.size()) throw Error(ErrorCode::usage, "build_residuals: line numbers missing");
+  if (rows == 0) throw Error(ErrorCode::too_few_rows, log.path + ": the log has no rows");
+
+  const auto line = [&](Eigen::Index row) { return log.path + ":" + std::to_string(log.line_numbers[static_cast<std::size_t>(row)]); };
+  Eigen::Index column = 0;
+  const Eigen::Index time_column = o.time.empty() ? -1 : column++;
+  const Eigen::Index run_column = o.run.empty() ? -1 : column++;
+  const Eigen::Index q_column = column;
+  column += n;
+  const Eigen::Index dq_column = o.dq.empty() ? -1 : column;
+  column += o.dq.empty() ? 0 : n;
+  const Eigen::Index ddq_column = o.ddq.empty() ? -1 : column;
+  column += o.ddq.empty() ? 0 : n;
+  const Eigen::Index tau_column = column;
+
+  // ---- runs
+  std::vector<Run> runs;
+  Run current{0, 0};
+  std::set<double> finished_ids;
+  for (Eigen::Index r = 1; r <= rows; ++r) {
+    bool split = r == rows;
+    if (!split && run_column >= 0) {
+      const double id = log.values(r, run_column), previous = log.values(r - 1, run_column);
+      if (id != previous) {
+        finished_ids.insert(previous);
+        if (finished_ids.count(id) > 0) {
+          throw Error(ErrorCode::bad_time, line(r) + ": run " + number(id) + " in column '" + o.run +
+                                               "' comes back after other runs; each run must be one block of rows");
+        }
+        split = true;
+      }
+    } else if (!split && time_column >= 0) {
+      const double t = log.values(r, time_column);
+      split = t < log.values(r - 1, time_column) && t <= log.values(current.begin, time_column);
+    }
+    if (split) {
+      current.end = r;
+      runs.push_back(current);
+      current = Run{r, r};
+    }
+  }
+
+  // ---- time, checked per run
+  Eigen::VectorXd time(rows);
+  std::vector<double> run_step(runs.size(), o.dt);
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const Run& run = runs[k];
+    if (time_column < 0) {
+      for (Eigen::Index r = run.begin; r < run.end; ++r) time[r] = static_cast<double>(r - run.begin) * o.dt;
+      continue;
+    }
+    std::vector<double> steps;
+    for (Eigen::Index r = run.begin; r < run.end; ++r) {
+      time[r] = log.values(r, time_column);
+      if (r == run.begin) continue;
+      const double step = time[r] - time[r - 1];
+      if (step == 0.0) {
+        throw Error(ErrorCode::bad_time, line(r) + ": time " + number(time[r]) + " repeats the time of line " +
+                                             std::to_string(log.line_numbers[static_cast<std::size_t>(r - 1)]) +
+                                             " (time must be strictly increasing)");
+      }
+      if (step < 0.0) {
+        throw Error(ErrorCode::bad_time, line(r) + ": time goes backwards, " + number(time[r]) + " after " +
+                                             number(time[r - 1]) + " on line " +
+                                             std::to_string(log.line_numbers[static_cast<std::size_t>(r - 1)]) +
+                                             " (time must be strictly increasing; a new run starts only where it drops "
+                                             "to or below the run's first time " + number(time[run.begin]) + ")");
+      }
+      steps.push_back(step);
+    }
+    if (steps.empty()) continue;
+    const double typical = median(steps);
+    run_step[k] = typical;
+    for (Eigen::Index r = run.begin + 1; r < run.end; ++r) {
+      const double step = time[r] - time[r - 1];
+      if (step > o.max_gap * typical) {
+        throw Error(ErrorCode::bad_time, line(r) + ": gap in the log: " + number(step) + " s since line " +
+                                             std::to_string(log.line_numbers[static_cast<std::size_t>(r - 1)]) + ", more than " +
+                                             number(o.max_gap) + " x the run's median step " + number(typical) + " s");
+      }
+    }
+  }
+
+  // ---- signals and derivatives, run by run
+  ResidualTable table;
+  table.runs = static_cast<int>(runs.size());
+  table.derived_dq = o.dq.empty();
+  table.derived_ddq = o.ddq.empty();
+  const bool differentiate_any = table.derived_dq || table.derived_ddq;
+  Eigen::MatrixXd q(rows, n), dq(rows, n), ddq(rows, n), tau(rows, n);
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const Run& run = runs[k];
+    const Eigen::Index length = run.end - run.begin;
+    const auto rows_text = [&] {
+      return log.path + ":" + std::to_string(log.line_numbers[static_cast<std::size_t>(run.begin)]) + "-" +
+             std::to_string(log.line_numbers[static_cast<std::size_t>(run.end - 1)]);
+    };
+    const int needed = std::max(differentiate_any ? o.differentiation.min_samples() : 1, o.lowpass_hz > 0.0 ? 2 : 1);
+    if (length < needed) {
+      throw Error(ErrorCode::too_few_rows, rows_text() + ": run " + std::to_string(k) + " has " + std::to_string(length) +
+                                               " row" + (length == 1 ? "" : "s") + ", " +
+                                               (differentiate_any ? "differentiation " + o.differentiation.to_string()
+                                                                  : std::string("the low-pass")) +
+                                               " needs at least " + std::to_string(needed));
+    }
+    const auto block = [&](Eigen::Index first) -> Eigen::MatrixXd {
+      Eigen::MatrixXd b = log.values.block(run.begin, first, length, n);
+      if (o.lowpass_hz > 0.0) {
+        const double rate = 1.0 / run_step[k];
+        if (!(o.lowpass_hz < 0.5 * rate)) {
+          throw Error(ErrorCode::usage, rows_text() + ": low-pass cutoff " + number(o.lowpass_hz) +
+                                            " Hz is not below half the sample rate, " + number(0.5 * rate) + " Hz");
+        }
+        b = lowpass_zero_phase(b, rate, o.lowpass_hz);
+      }
+      return b;
+    };
+    const Eigen::VectorXd t = time.segment(run.begin, length);
+    q.middleRows(run.begin, length) = block(q_column);
+    tau.middleRows(run.begin, length) = block(tau_column);
+    const Eigen::MatrixXd q_run = q.middleRows(run.begin, length);
+    if (dq_column >= 0) {
+      dq.middleRows(run.begin, length) = block(dq_column);
+    } else {
+      dq.middleRows(run.begin, length) = differentiate(t, q_run, 1, o.differentiation);
+    }
+    if (ddq_column >= 0) {
+      ddq.middleRows(run.begin, length) = block(ddq_column);
+    } else if (dq_column >= 0) {
+      const Eigen::MatrixXd dq_run = dq.middleRows(run.begin, length);
+      ddq.middleRows(run.begin, length) = differentiate(t, dq_run, 1, o.differentiation);
+    } else {
+      ddq.middleRows(run.begin, length) = differentiate(t, q_run, 2, o.differentiation);
+    }
+  }
+
+  // ---- residuals and the table
+  const std::vector<std::string>& names = model.joint_names();
+  table.column_names.push_back("t");
+  for (Feature f : o.features) {
+    for (const auto& joint : names) table.column_names.push_back(std::string(feature_name(f)).append("_").append(joint));
+  }
+  for (const auto& joint : names) table.column_names.push_back(std::string("residual_").append(joint));
+  if (runs.size() > 1) table.column_names.push_back("trajectory");
+  table.values.resize(rows, static_cast<Eigen::Index>(table.column_names.size()));
+  Eigen::VectorXd nominal(n);
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    for (Eigen::Index r = runs[k].begin; r < runs[k].end; ++r) {
+      model.inverse_dynamics(q.row(r).transpose(), dq.row(r).transpose(), ddq.row(r).transpose(), nominal);
+      Eigen::Index c = 0;
+      table.values(r, c++) = time[r];
+      for (Feature f : o.features) {
+        const Eigen::MatrixXd& source = f == Feature::q ? q : (f == Feature::dq ? dq : ddq);
+        table.values.block(r, c, 1, n) = source.row(r);
+        c += n;
+      }
+      table.values.block(r, c, 1, n) = tau.row(r) - nominal.transpose();
+      c += n;
+      if (runs.size() > 1) table.values(r, c) = static_cast<double>(k);
+    }
+  }
+  return table;
+}
+
+}  // namespace gpcomp::dynamics
