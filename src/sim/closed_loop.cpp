@@ -111,7 +111,8 @@ TrackingOptions planar2_tracking(double amplitude_scale) {
 
 TrackingRun simulate_tracking(const TrackingOptions& options, Controller controller, const ResidualModel& model) {
   if (controller == Controller::gp && !model) throw Error(ErrorCode::usage, "the gp controller needs a residual model");
-  const Plant plant = make_plant(options.plant);
+  Plant plant = make_plant(options.plant);
+  if (options.nominal) plant.nominal_id = options.nominal;
   const int n = plant.joints;
   if (static_cast<int>(options.reference.joints.size()) != n) {
     throw Error(ErrorCode::usage, "reference has " + std::to_string(options.reference.joints.size()) +

@@ -28,6 +28,24 @@ void check_noise(double noise) {
   }
 }
 
+// The nominal inverse dynamics: the override when there is one, else the analytic model.
+double pendulum_nominal_id(const GenerationOptions& options, const PendulumModel& nominal, double q, double dq, double a) {
+  if (!options.nominal) return nominal.inverse_dynamics(q, dq, a);
+  return options.nominal(Eigen::VectorXd::Constant(1, q), Eigen::VectorXd::Constant(1, dq), Eigen::VectorXd::Constant(1, a))[0];
+}
+
+Eigen::Vector2d planar2_nominal_id(const GenerationOptions& options, const Planar2Model& nominal, const Eigen::Vector2d& q,
+                                   const Eigen::Vector2d& dq, const Eigen::Vector2d& a) {
+  if (!options.nominal) return nominal.inverse_dynamics(q, dq, a);
+  // Element by element: GCC 12 warns falsely (-Warray-bounds) on Vector2d -> VectorXd copies.
+  Eigen::VectorXd q_(2), dq_(2), a_(2);
+  q_ << q[0], q[1];
+  dq_ << dq[0], dq[1];
+  a_ << a[0], a[1];
+  const Eigen::VectorXd tau = options.nominal(q_, dq_, a_);
+  return Eigen::Vector2d(tau[0], tau[1]);
+}
+
 DataTable generate_pendulum(const GenerationOptions& options) {
   const std::size_t n = sample_count(options.duration, options.dt);
   const double dt = options.dt;
@@ -42,23 +60,36 @@ DataTable generate_pendulum(const GenerationOptions& options) {
   const Eigen::VectorXd ddq_des = gradient(dq_des, dt);
 
   const bool notes = options.recipe == LabelRecipe::notes;
+  const bool raw = options.raw_log;
   DataTable table;
-  table.column_names = {"t", "q", "dq", notes ? "ddq_des" : "ddq", "residual"};
-  table.values.resize(static_cast<Eigen::Index>(n), 5);
+  if (raw) {
+    table.column_names = {"t", "q", "tau"};
+  } else {
+    table.column_names = {"t", "q", "dq", notes ? "ddq_des" : "ddq", "residual"};
+  }
+  table.values.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(table.column_names.size()));
   GaussianNoise noise(options.seed);
 
   double q = 0.0;
   double dq = 0.0;
   for (Eigen::Index k = 0; k < static_cast<Eigen::Index>(n); ++k) {
     const double v = ddq_des[k] + gains.kd * (dq_des[k] - dq) + gains.kp * (q_des[k] - q);
-    const double tau = nominal.inverse_dynamics(q, dq, v);
+    const double tau = pendulum_nominal_id(options, nominal, q, dq, v);
     const double ddq = plant.forward_dynamics(q, dq, tau);
+    if (raw) {
+      table.values.row(k) << static_cast<double>(k) * dt, q, tau;
+      if (options.noise > 0.0) table.values(k, 2) += options.noise * noise();
+      if (options.position_noise > 0.0) table.values(k, 1) += options.position_noise * noise();
+      dq += ddq * dt;
+      q += dq * dt;
+      continue;
+    }
     if (notes) {
       dq += ddq * dt;
       q += dq * dt;
-      table.values.row(k) << static_cast<double>(k) * dt, q, dq, ddq_des[k], tau - nominal.inverse_dynamics(q, dq, ddq);
+      table.values.row(k) << static_cast<double>(k) * dt, q, dq, ddq_des[k], tau - pendulum_nominal_id(options, nominal, q, dq, ddq);
     } else {
-      table.values.row(k) << static_cast<double>(k) * dt, q, dq, ddq, tau - nominal.inverse_dynamics(q, dq, ddq);
+      table.values.row(k) << static_cast<double>(k) * dt, q, dq, ddq, tau - pendulum_nominal_id(options, nominal, q, dq, ddq);
       dq += ddq * dt;
       q += dq * dt;
     }
@@ -76,14 +107,17 @@ DataTable generate_planar2(const GenerationOptions& options) {
   const MultiSineTrajectory excitation = planar2_excitation();
 
   const bool notes = options.recipe == LabelRecipe::notes;
+  const bool raw = options.raw_log;
   DataTable table;
-  if (notes) {
+  if (raw) {
+    table.column_names = {"t", "q1", "q2", "tau1", "tau2"};
+  } else if (notes) {
     table.column_names = {"t", "q1", "q2", "dq1", "dq2", "ddq_des1", "ddq_des2", "residual1", "residual2"};
   } else {
     table.column_names = {"t", "q1", "q2", "dq1", "dq2", "ddq1", "ddq2", "residual1", "residual2"};
   }
   const std::size_t every = static_cast<std::size_t>(options.record_every);
-  table.values.resize(static_cast<Eigen::Index>((n + every - 1) / every), 9);
+  table.values.resize(static_cast<Eigen::Index>((n + every - 1) / every), static_cast<Eigen::Index>(table.column_names.size()));
   GaussianNoise noise(options.seed);
 
   // Starting on the reference avoids an initial transient that the excitation does not need.
@@ -97,14 +131,29 @@ DataTable generate_planar2(const GenerationOptions& options) {
     const Eigen::Vector2d dq_des = excitation.velocity(t);
     const Eigen::Vector2d ddq_des = excitation.acceleration(t);
     const Eigen::Vector2d v = ddq_des + gains.kd * (dq_des - dq) + gains.kp * (q_des - q);
-    const Eigen::Vector2d tau = nominal.inverse_dynamics(q, dq, v);
+    const Eigen::Vector2d tau = planar2_nominal_id(options, nominal, q, dq, v);
     const Eigen::Vector2d ddq = plant.forward_dynamics(q, dq, tau);
+    if (raw) {
+      if (record) {
+        table.values.row(row) << t, q.transpose(), tau.transpose();
+        if (options.noise > 0.0) {
+          table.values(row, 3) += options.noise * noise();
+          table.values(row, 4) += options.noise * noise();
+        }
+        if (options.position_noise > 0.0) {
+          table.values(row, 1) += options.position_noise * noise();
+          table.values(row, 2) += options.position_noise * noise();
+        }
+      }
+      integrate_planar2(plant, tau, dt, q, dq);
+      continue;
+    }
     if (notes) {
       integrate_planar2(plant, tau, dt, q, dq);
-      const Eigen::Vector2d residual = tau - nominal.inverse_dynamics(q, dq, ddq);
+      const Eigen::Vector2d residual = tau - planar2_nominal_id(options, nominal, q, dq, ddq);
       if (record) table.values.row(row) << t, q.transpose(), dq.transpose(), ddq_des.transpose(), residual.transpose();
     } else {
-      const Eigen::Vector2d residual = tau - nominal.inverse_dynamics(q, dq, ddq);
+      const Eigen::Vector2d residual = tau - planar2_nominal_id(options, nominal, q, dq, ddq);
       if (record) table.values.row(row) << t, q.transpose(), dq.transpose(), ddq.transpose(), residual.transpose();
       integrate_planar2(plant, tau, dt, q, dq);
     }
@@ -172,6 +221,11 @@ GenerationOptions default_generation_options(SimulatedPlant plant) {
 
 DataTable generate_dataset(const GenerationOptions& options) {
   check_noise(options.noise);
+  check_noise(options.position_noise);
+  if (options.position_noise > 0.0 && !options.raw_log) throw Error(ErrorCode::usage, "--position-noise applies to raw logs only");
+  if (options.raw_log && options.recipe != LabelRecipe::consistent) {
+    throw Error(ErrorCode::usage, "a raw log has no labels: --raw-log takes no --recipe notes");
+  }
   if (options.record_every < 1) throw Error(ErrorCode::usage, "record_every must be at least 1");
   if (options.plant == SimulatedPlant::pendulum && options.record_every != 1) {
     throw Error(ErrorCode::usage, "--record-every applies to planar2 only");
@@ -199,6 +253,10 @@ std::string generation_command(const GenerationOptions& options) {
   if (options.record_every != 1) {
     command += " --record-every ";
     command += std::to_string(options.record_every);
+  }
+  if (options.raw_log) {
+    command += " --raw-log --position-noise ";
+    append_number(command, options.position_noise);
   }
   return command;
 }

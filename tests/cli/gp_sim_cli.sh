@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Command-line behaviour of gp-sim: generate reproduces a bundled file, track reports the three
 # controllers, bad input gets its exit code.
-# Usage: gp_sim_cli.sh GP_SIM GP_FIT DATASET_DIR WORK_DIR
+# Usage: gp_sim_cli.sh GP_SIM GP_FIT DATASET_DIR WORK_DIR [TEST_DATA_DIR]
 set -u
 gp_sim=$1
 gp_fit=$2
 datasets=$3
 work=$4
+test_data=${5:-}
 rm -rf "$work" && mkdir -p "$work"
 failures=0
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
@@ -30,6 +31,28 @@ head -1 "$work/trace.csv" | grep -q '^t,nominal.q_des,nominal.q,nominal.tau,.*,n
 [ $? -eq 3 ] || fail "a missing model should exit 3"
 "$gp_sim" generate robot > /dev/null 2>&1
 [ $? -eq 2 ] || fail "an unknown plant should exit 2"
+
+# Raw logs and a URDF nominal model (the URDF of nominal_planar2 gives the analytic model's
+# torques to 1e-9, so the data set barely moves).
+"$gp_sim" generate planar2 --duration 2 --raw-log --noise 0.01 --position-noise 1e-5 --out "$work/raw.csv" || fail "generate --raw-log"
+sed -n 1p "$work/raw.csv" | grep -q -- '--raw-log --position-noise 1e-05$' || fail "raw log comment: $(sed -n 1p "$work/raw.csv")"
+sed -n 2p "$work/raw.csv" | grep -qx 't,q1,q2,tau1,tau2' || fail "raw log header"
+"$gp_sim" generate planar2 --recipe notes --raw-log > /dev/null 2>&1
+[ $? -eq 2 ] || fail "--raw-log with --recipe notes should exit 2"
+"$gp_sim" generate planar2 --position-noise 0.1 > /dev/null 2>&1
+[ $? -eq 2 ] || fail "--position-noise without --raw-log should exit 2"
+if [ -n "$test_data" ]; then
+  "$gp_sim" generate planar2 --duration 2 --out "$work/analytic.csv" || fail "generate planar2"
+  "$gp_sim" generate planar2 --duration 2 --urdf "$test_data/planar2_nominal.urdf" --out "$work/urdf.csv" || fail "generate --urdf"
+  sed -n 1p "$work/urdf.csv" | grep -q -- "--urdf $test_data/planar2_nominal.urdf\$" || fail "--urdf in the comment"
+  worst=$(paste -d, <(tail -n +3 "$work/analytic.csv") <(tail -n +3 "$work/urdf.csv") |
+    awk -F, '{ for (i = 1; i <= 9; ++i) { d = $i - $(i + 9); if (d < 0) d = -d; if (d > m) m = d } } END { print m + 0 }')
+  awk -v w="$worst" 'BEGIN { exit !(w < 1e-8) }' || fail "--urdf data set differs from the analytic one by $worst"
+  json=$("$gp_sim" track planar2 --duration 2 --urdf "$test_data/planar2_nominal.urdf" --json) || fail "track --urdf"
+  grep -q '"nominal_model": ".*planar2_nominal.urdf"' <<<"$json" || fail "track --json lacks nominal_model"
+  "$gp_sim" track pendulum --urdf "$test_data/planar2_nominal.urdf" > /dev/null 2>&1
+  [ $? -eq 14 ] || fail "a 2-joint URDF for the pendulum should exit 14"
+fi
 
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

@@ -1,9 +1,13 @@
 // gp-sim: simulated robot data for gpcomp.
 //
 //   gp-sim generate pendulum|planar2 [--recipe consistent|notes] [--duration S] [--dt S]
-//                   [--noise SD] [--seed N] [--out FILE]
-//   gp-sim track pendulum|planar2 [--model FILE] [--query auto|commanded|desired]
+//                   [--noise SD] [--seed N] [--record-every N] [--raw-log [--position-noise SD]]
+//                   [--urdf NOMINAL.urdf] [--out FILE]
+//   gp-sim track pendulum|planar2 [--model FILE] [--urdf NOMINAL.urdf] [--query auto|commanded|desired]
 //                [--policy full|confidence] [--amplitude A] [--duration S] [--dt S] [--json] [--trace FILE]
+//
+// --urdf replaces the controller's analytic nominal model with a URDF chain (gpcomp_dynamics: KDL,
+// root link to the only leaf, gravity (0, 0, -9.81)); the simulated plant stays analytic.
 //
 // writes a residual-dynamics CSV (see gpcomp/sim/dataset_generation.hpp) to FILE, atomically, or to
 // standard output. The file's first line, "# gp-sim generate ...", is the command that reproduces it
@@ -24,6 +28,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/runtime/atomic_file.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
@@ -38,6 +43,18 @@ namespace {
 using gpcomp::Error;
 using gpcomp::ErrorCode;
 namespace sim = gpcomp::sim;
+
+// The URDF chain as the simulator's nominal inverse dynamics; checks the joint count.
+sim::InverseDynamics urdf_nominal(const std::string& path, int joints, const std::string& plant) {
+  std::shared_ptr<const gpcomp::dynamics::UrdfChainModel> model = gpcomp::dynamics::UrdfChainModel::from_file(path);
+  if (model->dof() != joints) {
+    throw Error(ErrorCode::bad_model, path + ": the " + plant + " needs a chain of " + std::to_string(joints) +
+                                          " joints, this one has " + std::to_string(model->dof()));
+  }
+  return [model](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& ddq) {
+    return model->inverse_dynamics(q, dq, ddq);
+  };
+}
 
 // ---------------------------------------------------------------- generate
 
@@ -78,6 +95,9 @@ struct GenerateArguments {
   CLI::Option* dt_option = nullptr;
   int record_every = 1;
   CLI::Option* record_every_option = nullptr;
+  bool raw_log = false;
+  double position_noise = 0.0;
+  std::string urdf;
 };
 
 CLI::App* add_generate_command(CLI::App& app, GenerateArguments& args) {
@@ -98,6 +118,11 @@ CLI::App* add_generate_command(CLI::App& app, GenerateArguments& args) {
   args.record_every_option =
       command->add_option("--record-every", args.record_every, "planar2: keep one control step in N as a row (4)")
           ->check(CLI::PositiveNumber);
+  command->add_flag("--raw-log", args.raw_log,
+                    "Write a raw robot log instead: t, q*, tau* only (--noise is then torque-sensor noise)");
+  command->add_option("--position-noise", args.position_noise, "With --raw-log: encoder noise on q* [rad] (0)")
+      ->check(number_at_least_zero(true));
+  command->add_option("--urdf", args.urdf, "Nominal model of the controller from this URDF (default: the analytic one)");
   command->add_option("--out", args.out, "Output CSV file (default: standard output)");
   return command;
 }
@@ -112,8 +137,15 @@ int run_generate(const GenerateArguments& args) {
   if (args.record_every_option->count() > 0) options.record_every = args.record_every;
   options.noise = args.noise;
   options.seed = args.seed;
+  options.raw_log = args.raw_log;
+  options.position_noise = args.position_noise;
+  std::string command = sim::generation_command(options);
+  if (!args.urdf.empty()) {
+    options.nominal = urdf_nominal(args.urdf, plant == sim::SimulatedPlant::planar2 ? 2 : 1, args.plant);
+    command.append(" --urdf ").append(args.urdf);
+  }
 
-  const std::string csv = sim::generate_csv(options);
+  const std::string csv = sim::format_csv(sim::generate_dataset(options), command);
   if (args.out.empty()) {
     std::cout << csv << std::flush;
     if (!std::cout) throw Error(ErrorCode::io, "cannot write to standard output");
@@ -135,6 +167,7 @@ struct TrackArguments {
   double dt = 0.0;
   bool json = false;
   std::string trace;
+  std::string urdf;
   CLI::Option* amplitude_option = nullptr;
   CLI::Option* duration_option = nullptr;
   CLI::Option* dt_option = nullptr;
@@ -147,6 +180,7 @@ CLI::App* add_track_command(CLI::App& app, TrackArguments& args) {
       ->required()
       ->check(CLI::IsMember({"pendulum", "planar2"}));
   command->add_option("--model", args.model, "gpcomp model file of the residual (without it: nominal and true only)");
+  command->add_option("--urdf", args.urdf, "Nominal model of the controller from this URDF (default: the analytic one)");
   command->add_option("--query", args.query,
                       "Acceleration the GP is asked at: commanded (v, for consistent labels), desired (ddq_d, for "
                       "notes labels), or auto (desired if the model's input is named ddq_des*) (auto)")
@@ -201,6 +235,7 @@ int run_track(const TrackArguments& args) {
   if (args.dt_option->count() > 0) options.dt = args.dt;
   options.policy = args.policy == "confidence" ? sim::CompensationPolicy::confidence : sim::CompensationPolicy::full;
   const int joints = pendulum ? 1 : 2;
+  if (!args.urdf.empty()) options.nominal = urdf_nominal(args.urdf, joints, args.plant);
 
   std::vector<sim::TrackingRun> runs;
   runs.push_back(sim::simulate_tracking(options, sim::Controller::nominal));
@@ -258,6 +293,7 @@ int run_track(const TrackArguments& args) {
   report["kd"] = options.gains.kd;
   report["steady_after"] = options.steady_after;
   report["model"] = args.model;
+  report["nominal_model"] = args.urdf.empty() ? std::string("analytic") : args.urdf;
   report["query"] = query;
   report["policy"] = sim::policy_name(options.policy);
   nlohmann::json controllers = nlohmann::json::object();
@@ -285,7 +321,8 @@ int run_track(const TrackArguments& args) {
     return 0;
   }
   std::cout << "gp-sim track " << args.plant << ": " << options.duration << " s at dt = " << options.dt << ", kp = "
-            << options.gains.kp << ", kd = " << options.gains.kd << ", reference amplitude " << amplitude;
+            << options.gains.kp << ", kd = " << options.gains.kd << ", reference amplitude " << amplitude
+            << ", nominal model " << (args.urdf.empty() ? std::string("analytic") : args.urdf);
   if (gp != nullptr) std::cout << ", model " << args.model << " (query " << query << ", policy " << report["policy"].get<std::string>() << ")";
   std::cout << "\n\n" << std::left << std::setw(13) << "controller" << std::setw(7) << "joint" << std::right
             << std::setw(12) << "rms [rad]" << std::setw(12) << "max" << std::setw(12) << "final" << std::setw(14)

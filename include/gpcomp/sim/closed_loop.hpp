@@ -54,6 +54,8 @@ struct TrackingOptions {
   double steady_after = 1.0;      // [s]: steady-state RMS over t >= steady_after
   CompensationPolicy policy = CompensationPolicy::full;
   ResidualQuery query = ResidualQuery::commanded;
+  // The controller's nominal model; empty: the analytic one (the true model stays analytic).
+  InverseDynamics nominal;
 };
 
 // The design notes' pendulum test: q_d = 0.3 sin t for 3 s at dt = 0.002, kp = 80, kd = 20,

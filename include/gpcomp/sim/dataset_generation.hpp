@@ -31,6 +31,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -42,6 +43,12 @@
 namespace gpcomp::sim {
 
 enum class SimulatedPlant { pendulum, planar2 };
+
+// A nominal inverse dynamics tau = f(q, dq, ddq) (n entries each) that replaces the plant's
+// analytic nominal model, e.g. a URDF chain from gpcomp_dynamics (gp-sim --urdf). Empty: the
+// analytic nominal_pendulum() / nominal_planar2().
+using InverseDynamics =
+    std::function<Eigen::VectorXd(const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& ddq)>;
 enum class LabelRecipe { consistent, notes };
 
 // Names as written on the gp-sim command line ("pendulum", "notes", ...).
@@ -71,6 +78,15 @@ struct GenerationOptions {
   double noise = 0.0;     // standard deviation of the noise added to the labels [N m]
   int record_every = 1;   // keep one sample in this many (the controller still runs every dt)
   std::uint64_t seed = 1;
+  // Raw robot log instead of a residual data set: columns t, q*, tau* (the torque applied, plus
+  // `noise` as torque-sensor noise), nothing else; `position_noise` adds encoder noise to q*.
+  // The recipe must be consistent. Each row draws the torque noise joint by joint, then the
+  // position noise, from the one generator.
+  bool raw_log = false;
+  double position_noise = 0.0;  // [rad], raw_log only
+  // The controller's nominal model (empty: the analytic one). generation_command() cannot spell
+  // it out: the caller adds its --urdf option.
+  InverseDynamics nominal;
 };
 
 // gp-sim's defaults: pendulum 5 s at dt = 0.01, every sample; planar2 40 s at dt = 0.005, every
@@ -89,7 +105,7 @@ DataTable generate_dataset(const GenerationOptions& options);
 
 // The gp-sim command that reproduces `options`, every option spelled out and no output
 // destination: "gp-sim generate pendulum --recipe consistent --duration 5 --dt 0.01 --noise 0 --seed 1"
-// (and " --record-every N" when N > 1).
+// (and " --record-every N" when N > 1, " --raw-log --position-noise SD" for a raw log).
 std::string generation_command(const GenerationOptions& options);
 
 // CSV text: "# <comment>" (omitted when the comment is empty), the header, then one line per row.
