@@ -48,7 +48,10 @@ if(GPCOMP_BUILD_TOOLS)
             ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_cv)
   add_test(NAME cli.gp_sim
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_sim_cli.sh $<TARGET_FILE:gp-sim> $<TARGET_FILE:gp-fit>
-            ${PROJECT_SOURCE_DIR}/datasets ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_sim)
+            ${PROJECT_SOURCE_DIR}/datasets ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_sim ${CMAKE_CURRENT_SOURCE_DIR}/data)
+  add_test(NAME cli.gp_residual
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_residual_cli.sh $<TARGET_FILE:gp-residual> $<TARGET_FILE:gp-sim>
+            ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_residual)
   add_test(NAME cli.gp_eval
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_eval_cli.sh $<TARGET_FILE:gp-eval> $<TARGET_FILE:gp-fit>
             ${PROJECT_SOURCE_DIR}/datasets ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval)

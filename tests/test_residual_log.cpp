@@ -118,6 +118,20 @@ TEST(ResidualLog, ATimeRestartStartsANewRunAndAddsTheTrajectoryColumn) {
   EXPECT_NEAR(table.values(200, 4), true_residual(0.6), 0.05);
 }
 
+TEST(ResidualLog, TrimLeavesOutTheEndsOfEveryRun) {
+  const auto model = UrdfChainModel::from_file(pendulum_urdf);
+  ResidualLogOptions o = options_q_tau();
+  o.trim = 10;
+  const ResidualTable table = build_residuals(select(pendulum_log(100, 3), required_columns(o)), o, *model);
+  ASSERT_EQ(table.values.rows(), 3 * 80);
+  EXPECT_DOUBLE_EQ(table.values(0, 0), 0.010);
+  EXPECT_DOUBLE_EQ(table.values(79, 0), 0.089);
+  EXPECT_DOUBLE_EQ(table.values(80, 0), 0.010);
+  EXPECT_EQ(table.values(80, table.values.cols() - 1), 1.0);
+  o.trim = 50;
+  EXPECT_THROW(build_residuals(select(pendulum_log(100, 3), required_columns(o)), o, *model), gpcomp::Error);
+}
+
 TEST(ResidualLog, ARunColumnSplitsWithAFixedStep) {
   const auto model = UrdfChainModel::from_file(pendulum_urdf);
   LogColumns log = pendulum_log(50, 2, /*with_time=*/false);

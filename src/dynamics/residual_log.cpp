@@ -95,6 +95,7 @@ void check_options(const ResidualLogOptions& o, const NominalModel& model) {
   if (!std::isfinite(o.dt)) throw Error(ErrorCode::usage, "dt must be finite");
   if (!(o.max_gap > 1.0)) throw Error(ErrorCode::usage, "the gap factor must be above 1");
   if (o.features.empty()) throw Error(ErrorCode::usage, "no features chosen");
+  if (o.trim < 0) throw Error(ErrorCode::usage, "--trim must not be negative");
   if (o.lowpass_hz < 0.0 || !std::isfinite(o.lowpass_hz)) throw Error(ErrorCode::usage, "the low-pass cutoff must be positive");
 }
 
@@ -204,6 +205,11 @@ ResidualTable build_residuals(const LogColumns& log, const ResidualLogOptions& o
              std::to_string(log.line_numbers[static_cast<std::size_t>(run.end - 1)]);
     };
     const int needed = std::max(differentiate_any ? o.differentiation.min_samples() : 1, o.lowpass_hz > 0.0 ? 2 : 1);
+    if (length <= 2 * static_cast<Eigen::Index>(o.trim)) {
+      throw Error(ErrorCode::too_few_rows, rows_text() + ": run " + std::to_string(k) + " has " + std::to_string(length) +
+                                               " rows, nothing is left after trimming " + std::to_string(o.trim) +
+                                               " at each end");
+    }
     if (length < needed) {
       throw Error(ErrorCode::too_few_rows, rows_text() + ": run " + std::to_string(k) + " has " + std::to_string(length) +
                                                " row" + (length == 1 ? "" : "s") + ", " +
@@ -250,21 +256,24 @@ ResidualTable build_residuals(const LogColumns& log, const ResidualLogOptions& o
   }
   for (const auto& joint : names) table.column_names.push_back(std::string("residual_").append(joint));
   if (runs.size() > 1) table.column_names.push_back("trajectory");
-  table.values.resize(rows, static_cast<Eigen::Index>(table.column_names.size()));
+  const Eigen::Index trim = o.trim;
+  table.values.resize(rows - 2 * trim * static_cast<Eigen::Index>(runs.size()),
+                      static_cast<Eigen::Index>(table.column_names.size()));
   Eigen::VectorXd nominal(n);
+  Eigen::Index out = 0;
   for (std::size_t k = 0; k < runs.size(); ++k) {
-    for (Eigen::Index r = runs[k].begin; r < runs[k].end; ++r) {
+    for (Eigen::Index r = runs[k].begin + trim; r < runs[k].end - trim; ++r, ++out) {
       model.inverse_dynamics(q.row(r).transpose(), dq.row(r).transpose(), ddq.row(r).transpose(), nominal);
       Eigen::Index c = 0;
-      table.values(r, c++) = time[r];
+      table.values(out, c++) = time[r];
       for (Feature f : o.features) {
         const Eigen::MatrixXd& source = f == Feature::q ? q : (f == Feature::dq ? dq : ddq);
-        table.values.block(r, c, 1, n) = source.row(r);
+        table.values.block(out, c, 1, n) = source.row(r);
         c += n;
       }
-      table.values.block(r, c, 1, n) = tau.row(r) - nominal.transpose();
+      table.values.block(out, c, 1, n) = tau.row(r) - nominal.transpose();
       c += n;
-      if (runs.size() > 1) table.values(r, c) = static_cast<double>(k);
+      if (runs.size() > 1) table.values(out, c) = static_cast<double>(k);
     }
   }
   return table;

@@ -8,7 +8,9 @@
 //   2. optional zero-phase low-pass of every logged signal (q, dq, ddq, tau) with the same filter;
 //   3. missing dq = d/dt q; missing ddq = d/dt dq when dq was logged, else d2/dt2 q (one filter
 //      pass on the positions, not two);
-//   4. the residual at every sample.
+//   4. the residual at every sample;
+//   5. optionally `trim` rows left out at both ends of every run: there the stencils are one-sided
+//      and the low-pass's odd reflection flattens the curvature, so ddq is least accurate.
 //
 // Runs: with a run column, each block of equal values is one run (a value may not come back after
 // another); with a time column and no run column, a new run starts where the time drops back to or
@@ -46,6 +48,7 @@ struct ResidualLogOptions {
   DifferentiationMethod differentiation;
   double lowpass_hz = 0.0;  // 0: no low-pass
   double max_gap = 2.0;     // a step above max_gap x the run's median step is a gap
+  int trim = 0;             // rows left out of the output at each end of every run
   std::vector<Feature> features = {Feature::q, Feature::dq, Feature::ddq};
 };
 
