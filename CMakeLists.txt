@@ -198,4 +198,4 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/gpcompConfigVersion
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gpcompConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/gpcompConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
-install(DIRECTORY datasets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/gpcomp/datasets FILES_MATCHING PATTERN "*.csv" PATTERN "*.md")
+install(DIRECTORY datasets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/gpcomp/datasets FILES_MATCHING PATTERN "*.csv" PATTERN "*.md" PATTERN "*.urdf")

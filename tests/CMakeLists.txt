@@ -18,7 +18,7 @@ foreach(source ${GPCOMP_TEST_SOURCES})
 endforeach()
 
 # find_package(gpcomp) from an installed tree: install this build into a prefix inside the build
-# directory, configure and build tests/consumer against it, then run its two programs. Skipped
+# directory, configure and build tests/consumer against it, then run its programs. Skipped
 # under the sanitizers, whose runtime the consumer would not link.
 if(NOT GPCOMP_SANITIZE)
   set(consumer_prefix ${PROJECT_BINARY_DIR}/consumer/prefix)
@@ -31,11 +31,13 @@ if(NOT GPCOMP_SANITIZE)
   add_test(NAME consumer.build COMMAND ${CMAKE_COMMAND} --build ${consumer_build})
   add_test(NAME consumer.fit COMMAND ${consumer_build}/training_consumer ${consumer_build}/model.json)
   add_test(NAME consumer.predict COMMAND ${consumer_build}/runtime_consumer ${consumer_build}/model.json)
+  add_test(NAME consumer.dynamics COMMAND ${consumer_build}/dynamics_consumer ${CMAKE_CURRENT_SOURCE_DIR}/data/pendulum_nominal.urdf)
   set_tests_properties(consumer.install PROPERTIES FIXTURES_SETUP consumer_installed)
   set_tests_properties(consumer.configure PROPERTIES FIXTURES_REQUIRED consumer_installed FIXTURES_SETUP consumer_configured)
   set_tests_properties(consumer.build PROPERTIES FIXTURES_REQUIRED consumer_configured FIXTURES_SETUP consumer_built)
   set_tests_properties(consumer.fit PROPERTIES FIXTURES_REQUIRED consumer_built FIXTURES_SETUP consumer_model)
   set_tests_properties(consumer.predict PROPERTIES FIXTURES_REQUIRED consumer_model)
+  set_tests_properties(consumer.dynamics PROPERTIES FIXTURES_REQUIRED consumer_built)
 endif()
 
 # Command-line behaviour of the tools.

@@ -13,3 +13,8 @@ target_link_libraries(runtime_consumer PRIVATE gpcomp::runtime)
 find_package(gpcomp 0.1 REQUIRED)
 add_executable(training_consumer training_consumer.cpp)
 target_link_libraries(training_consumer PRIVATE gpcomp::gpcomp)
+
+# The URDF nominal model (needs orocos KDL and urdfdom where the consumer builds).
+find_package(gpcomp 0.1 REQUIRED COMPONENTS dynamics)
+add_executable(dynamics_consumer dynamics_consumer.cpp)
+target_link_libraries(dynamics_consumer PRIVATE gpcomp::dynamics)
