@@ -31,7 +31,7 @@ head -2 "$work/log.csv" | tail -1 | grep -qx 't,q,tau' || fail "raw log header"
 "$gp_sim" generate pendulum --out "$work/truth.csv" || fail "gp-sim generate"
 "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau --time t --out "$work/res.csv" 2> "$work/err.txt" ||
   fail "good run exited $?: $(cat "$work/err.txt")"
-grep -q "500 rows, 1 run, 1 joints (world -> bob); dq and ddq by central" "$work/err.txt" || fail "summary: $(cat "$work/err.txt")"
+grep -q "500 rows, 1 run, 1 joint (world -> bob); dq and ddq by central" "$work/err.txt" || fail "summary: $(cat "$work/err.txt")"
 head -1 "$work/res.csv" | grep -q '^# gp-residual --log ' || fail "first line is not the command"
 sed -n 2p "$work/res.csv" | grep -qx 't,q_hinge,dq_hinge,ddq_hinge,residual_hinge' || fail "header: $(sed -n 2p "$work/res.csv")"
 [ "$(wc -l < "$work/res.csv")" -eq 502 ] || fail "expected 500 rows"

@@ -125,7 +125,7 @@ int run(const Arguments& a, const std::string& command) {
   }
   if (!a.quiet) {
     std::cerr << "gp-residual: " << table.values.rows() << " rows" << (a.trim > 0 ? " (trimmed)" : "") << ", " << table.runs << " run" << (table.runs == 1 ? "" : "s")
-              << ", " << model->dof() << " joints (" << model->base_link() << " -> " << model->tip_link() << ")";
+              << ", " << model->dof() << (model->dof() == 1 ? " joint (" : " joints (") << model->base_link() << " -> " << model->tip_link() << ")";
     if (table.derived_dq || table.derived_ddq) {
       std::cerr << "; " << (table.derived_dq ? (table.derived_ddq ? "dq and ddq" : "dq") : "ddq") << " by "
                 << options.differentiation.to_string();
