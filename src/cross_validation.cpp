@@ -135,6 +135,10 @@ std::vector<OutputMetrics> score_fold(const Dataset& data, const Fold& fold, con
 
 void add_loo(const Dataset& data, const FitOptions& options, KernelCvResult& result) {
   const Model& model = result.model;
+  if (model.method != "exact") {
+    throw Error(ErrorCode::usage, "closed-form leave-one-out needs an exact GP, and the all-data fit used method " +
+                                      model.method + " (choose --method exact)");
+  }
   double msll = 0.0, smse = 0.0;
   for (Eigen::Index o = 0; o < data.output_dim(); ++o) {
     const OutputModel& om = model.outputs[static_cast<std::size_t>(o)];

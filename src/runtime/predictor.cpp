@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+
 #include "gpcomp/runtime/kernel_profiles.hpp"
 
 namespace gpcomp {
@@ -65,33 +68,51 @@ const char* predict_status_message(PredictStatus status) noexcept {
 
 namespace {
 
-// Packed lower columns of C = I - B^-1 (B = Lb Lb^T), so that |v|^2 - |Lb^-1 v|^2 = v^T C v costs
-// one pass over M (M + 1) / 2 numbers instead of a second triangular solve. B's eigenvalues are
-// >= 1, so C (eigenvalues in [0, 1)) is formed accurately however ill-conditioned K(U, U) is; the
-// one solve with Lu, v = Lu^-1 k, is the backward-stable part that must stay a solve.
-Eigen::VectorXd sparse_variance_weights(const OutputModel& o) {
-  const Eigen::Index m = o.posterior_cholesky.rows();
-  Eigen::MatrixXd lb_inverse = Eigen::MatrixXd::Identity(m, m);
-  o.posterior_cholesky.triangularView<Eigen::Lower>().solveInPlace(lb_inverse);
-  const Eigen::MatrixXd s = Eigen::MatrixXd::Identity(m, m) - lb_inverse.transpose() * lb_inverse;
-  Eigen::VectorXd packed(m * (m + 1) / 2);
+// Sparse variance, k(z, z) - |v|^2 + |Lb^-1 v|^2 with v = Lu^-1 k, in one pass over M^2/2 numbers:
+// it equals k(z, z) - |T k|^2 for the upper triangular T with T^T T = Lu^-T (I - B^-1) Lu^-1.
+// T comes from backward-stable steps only (no difference of two inverses, which would square
+// the conditioning of K(U, U)): B = Lb Lb^T = V diag(l) V^T (well conditioned, l >= 1), so
+// Q = V diag(sqrt(1 - 1/l)) has Q Q^T = I - B^-1; W^T = Lu^-T Q by a triangular solve; T is the
+// R factor of a Householder QR of W. T is stored in panels of kVariancePanel rows: panel p holds
+// rows p P .. p P + P - 1 from column p P on, column-major, zeros below the diagonal, so that
+// T k is one small matrix-vector product per panel that reads each number once.
+constexpr Eigen::Index kVariancePanel = 8;
+using VariancePanel = Eigen::Matrix<double, kVariancePanel, Eigen::Dynamic>;
+
+Eigen::VectorXd sparse_variance_panels(const OutputModel& o) {
+  const Eigen::Index m = o.cholesky.rows();
+  const Eigen::MatrixXd lb = o.posterior_cholesky.triangularView<Eigen::Lower>();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(lb * lb.transpose());
+  const Eigen::VectorXd scale = (1.0 - eigen.eigenvalues().array().inverse()).cwiseMax(0.0).sqrt();
+  Eigen::MatrixXd wt = eigen.eigenvectors() * scale.asDiagonal();
+  o.cholesky.triangularView<Eigen::Lower>().transpose().solveInPlace(wt);
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(wt.transpose());
+  const Eigen::MatrixXd t = qr.matrixQR().triangularView<Eigen::Upper>();
+  Eigen::Index size = 0;
+  for (Eigen::Index r0 = 0; r0 < m; r0 += kVariancePanel) size += kVariancePanel * (m - r0);
+  Eigen::VectorXd panels = Eigen::VectorXd::Zero(size);
   Eigen::Index at = 0;
-  for (Eigen::Index j = 0; j < m; ++j) {
-    packed.segment(at, m - j) = s.col(j).tail(m - j);
-    at += m - j;
+  for (Eigen::Index r0 = 0; r0 < m; r0 += kVariancePanel) {
+    const Eigen::Index len = m - r0;
+    Eigen::Map<VariancePanel> panel(panels.data() + at, kVariancePanel, len);
+    for (Eigen::Index i = 0; i < kVariancePanel && r0 + i < m; ++i) {
+      panel.row(i).segment(i, len - i) = t.row(r0 + i).segment(r0 + i, len - i);
+    }
+    at += kVariancePanel * len;
   }
-  return packed;
+  return panels;
 }
 
-// k^T S k from the packed lower columns of a symmetric S.
-double packed_quadratic_form(const Eigen::VectorXd& packed, const double* k, Eigen::Index m) noexcept {
+// |T k|^2 from the panels.
+double panel_norm_squared(const Eigen::VectorXd& panels, const double* k, Eigen::Index m) noexcept {
   double total = 0.0;
-  const double* column = packed.data();
-  for (Eigen::Index j = 0; j < m; ++j) {
-    const Eigen::Index below = m - j - 1;
-    const double off = Eigen::Map<const Eigen::VectorXd>(column + 1, below).dot(Eigen::Map<const Eigen::VectorXd>(k + j + 1, below));
-    total += k[j] * (column[0] * k[j] + 2.0 * off);
-    column += below + 1;
+  const double* at = panels.data();
+  for (Eigen::Index r0 = 0; r0 < m; r0 += kVariancePanel) {
+    const Eigen::Index len = m - r0;
+    const Eigen::Map<const VariancePanel> panel(at, kVariancePanel, len);
+    const Eigen::Matrix<double, kVariancePanel, 1> part = panel * Eigen::Map<const Eigen::VectorXd>(k + r0, len);
+    total += part.squaredNorm();
+    at += kVariancePanel * len;
   }
   return total;
 }
@@ -110,7 +131,7 @@ Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
     n = std::max(n, basis.rows());
     PreparedOutput prepared;
     prepared.rows = basis.rows();
-    if (o.sparse() && o.cholesky.size() != 0) prepared.variance_weights = sparse_variance_weights(o);
+    if (o.sparse() && o.cholesky.size() != 0) prepared.variance_weights = sparse_variance_panels(o);
     const Eigen::VectorXd& theta = o.log_parameters;
     for (const KernelTerm& t : o.kernel.terms()) {
       PreparedTerm p;
@@ -216,11 +237,15 @@ void Predictor::predict_unchecked(const double* x, double* mean, double* varianc
     const auto k = node_buffers_.col(out.kernel.root()).head(rows);
     mean[o] = out.target_mean + out.target_scale * k.dot(out.alpha);
     if (variance != nullptr) {
-      auto solve = solve_.head(rows);
-      solve = k;
-      out.cholesky.triangularView<Eigen::Lower>().solveInPlace(solve);
-      const double explained = out.sparse() ? packed_quadratic_form(prepared_[o].variance_weights, solve.data(), rows)
-                                            : solve.squaredNorm();
+      double explained = 0.0;
+      if (out.sparse()) {
+        explained = panel_norm_squared(prepared_[o].variance_weights, k.data(), rows);
+      } else {
+        auto solve = solve_.head(rows);
+        solve = k;
+        out.cholesky.triangularView<Eigen::Lower>().solveInPlace(solve);
+        explained = solve.squaredNorm();
+      }
       double v = std::max(0.0, prior_variance(o) - explained);
       if (variance_kind_ == VarianceKind::observation) v += out.noise_variance();
       variance[o] = out.target_scale * out.target_scale * v;

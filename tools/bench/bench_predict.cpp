@@ -1,6 +1,9 @@
 // Single-point prediction time of gpcomp::Predictor, SE-ARD kernel, one output:
 //   BM_PredictMean/N/d          mean only                 (target: N = 1000, d = 21 <= 5 us)
 //   BM_PredictMeanVariance/N/d  mean + latent variance    (target: N = 1000 <= 150 us)
+//   BM_SparsePredictMean/M/d, BM_SparsePredictMeanVariance/M/d: the same for a VFE model with M
+//       inducing inputs (target: M = 512, d = 21, with variance <= 20 us), fitted by fit_gp on 4 M
+//       rows of the same data at its data-driven start (optimizer "none")
 // for N = 250, 500, 1000, 2000 training rows and d = 3, 6, 21 inputs. The models are built at
 // fixed hyperparameters (no optimisation: prediction cost does not depend on their values) from
 // deterministic random data, through ExactGp::posterior, exactly as fit_gp stores them.
@@ -26,6 +29,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -116,15 +120,38 @@ BenchProblem make_problem(Index n, Index d) {
   return p;
 }
 
-const BenchProblem& problem(Index n, Index d) {
-  static std::map<std::pair<Index, Index>, BenchProblem> cache;  // built once per (N, d)
-  auto it = cache.find({n, d});
-  if (it == cache.end()) it = cache.emplace(std::make_pair(n, d), make_problem(n, d)).first;
+// The exact problem's data (4 m rows), refitted as a VFE model with m inducing inputs.
+BenchProblem make_sparse_problem(Index m, Index d) {
+  BenchProblem exact = make_problem(4 * m, d);
+  const gpcomp::Model& full = *exact.model;
+  const MatrixXd raw = (full.training_inputs.array().rowwise() * full.input_standardization.scale.transpose().array())
+                           .rowwise() + full.input_standardization.mean.transpose().array();
+  std::mt19937_64 rng(7);
+  MatrixXd y(raw.rows(), 1);
+  y.col(0) = full.training_inputs.array().sin().rowwise().sum() / std::sqrt(static_cast<double>(d));
+  y.col(0) += 0.1 * random_normal(raw.rows(), 1, rng).col(0);
+  gpcomp::FitOptions options;
+  options.method = gpcomp::FitOptions::Method::vfe;
+  options.inducing = m;
+  options.optimizer.name = "none";
+  BenchProblem p;
+  p.model = std::make_shared<gpcomp::Model>(
+      gpcomp::fit_gp(gpcomp::make_dataset(raw, y, full.input_names, {"y"}), options).model);
+  p.test_inputs = exact.test_inputs;
+  return p;
+}
+
+const BenchProblem& problem(Index n, Index d, bool sparse = false) {
+  static std::map<std::tuple<Index, Index, bool>, BenchProblem> cache;  // built once per (N, d)
+  auto it = cache.find({n, d, sparse});
+  if (it == cache.end()) {
+    it = cache.emplace(std::make_tuple(n, d, sparse), sparse ? make_sparse_problem(n, d) : make_problem(n, d)).first;
+  }
   return it->second;
 }
 
-void run_predict(benchmark::State& state, bool with_variance) {
-  const BenchProblem& p = problem(state.range(0), state.range(1));
+void run_predict(benchmark::State& state, bool with_variance, bool sparse = false) {
+  const BenchProblem& p = problem(state.range(0), state.range(1), sparse);
   gpcomp::Predictor predictor(p.model);
   // Row-major copies, so that each test input is contiguous.
   std::vector<double> inputs(p.test_inputs.size());
@@ -148,6 +175,11 @@ void run_predict(benchmark::State& state, bool with_variance) {
 void BM_PredictMean(benchmark::State& state) { run_predict(state, false); }
 void BM_PredictMeanVariance(benchmark::State& state) { run_predict(state, true); }
 
+void BM_SparsePredictMean(benchmark::State& state) { run_predict(state, false, true); }
+void BM_SparsePredictMeanVariance(benchmark::State& state) { run_predict(state, true, true); }
+
+BENCHMARK(BM_SparsePredictMean)->ArgsProduct({{128, 256, 512, 1024}, {21}})->ArgNames({"M", "d"})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SparsePredictMeanVariance)->ArgsProduct({{128, 256, 512, 1024}, {21}})->ArgNames({"M", "d"})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PredictMean)->ArgsProduct({{250, 500, 1000, 2000}, {3, 6, 21}})->ArgNames({"N", "d"})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PredictMeanVariance)->ArgsProduct({{250, 500, 1000, 2000}, {3, 6, 21}})->ArgNames({"N", "d"})->Unit(benchmark::kMicrosecond);
 

@@ -5,7 +5,7 @@
 //
 //   gp-cv --data FILE --inputs a,b --outputs r1,r2 --kernels "se_ard;matern52_ard;se_ard + linear"
 //         [--folds K] [--scheme blocked|random] [--seed S] [--restarts R] [--threads T]
-//         [--optimizer NAME] [--max-iters N] [--loo] [--export-best MODEL] [--report-dir DIR [--no-html]]
+//         [--optimizer NAME] [--max-iters N] [--method auto|exact|sod|fitc|vfe] [--inducing M] [--loo] [--export-best MODEL] [--report-dir DIR [--no-html]]
 //         [--gnuplot PROGRAM] [--json] [--quiet]
 //
 // --report-dir DIR writes report.json (what --json prints) and report.html: one self-contained
@@ -73,6 +73,8 @@ struct Arguments {
   std::string optimizer = "nlopt:lbfgs";
   int max_iters = 1000;
   bool loo = false;
+  std::string method = "auto";
+  long inducing = 0;
   std::string export_best;
   std::string report_dir;  // empty: no report
   bool no_html = false;
@@ -545,6 +547,12 @@ int run(const Arguments& args) {
   base.optimizer.max_iterations = args.max_iters;
   base.restarts = args.restarts;
   base.seed = args.seed;
+  base.method = gpcomp::method_from_name(args.method);
+  base.inducing = args.inducing;
+  if (args.loo && base.method != gpcomp::FitOptions::Method::exact && base.method != gpcomp::FitOptions::Method::automatic) {
+    throw Error(ErrorCode::usage, "--loo needs an exact GP (closed-form LOO from one Cholesky factor); drop it with --method " +
+                                      args.method);
+  }
 
   gpcomp::CrossValidationOptions options;
   options.threads = args.threads > 0 ? args.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -633,6 +641,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-iters", args.max_iters, "Iteration limit per start (NLopt: evaluations)")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--method", args.method,
+                 "auto (exact up to 5000 rows, vfe beyond), exact, sod, fitc or vfe, as in gp-fit; every fold is "
+                 "fitted with it")
+      ->capture_default_str();
+  app.add_option("--inducing", args.inducing, "M for sod, fitc and vfe (default as in gp-fit)");
   app.add_flag("--loo", args.loo,
                "Also report closed-form leave-one-out metrics at the all-data hyperparameters (R&W 5.4.2)");
   app.add_option("--export-best", args.export_best, "Write the best kernel's all-data model to this file");

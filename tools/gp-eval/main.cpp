@@ -156,6 +156,13 @@ Evaluation evaluate(const std::string& model_path, const std::string& data_path)
   return ev;
 }
 
+// "exact GP, 500 training rows" / "vfe, 512 inducing inputs": what the model's predictions cost.
+std::string model_size_text(const gpcomp::Model& model) {
+  if (model.sparse()) return model.method + ", " + std::to_string(model.basis_rows(0)) + " inducing inputs";
+  return (model.method == "sod" ? std::string("exact GP on a subset, ") : std::string("exact GP, ")) +
+         std::to_string(model.training_rows()) + " training rows";
+}
+
 json summary_json(const Evaluation& ev, const std::string& model_path, const std::string& data_path,
                   const json& report) {
   const gpcomp::Model& model = *ev.model;
@@ -174,7 +181,9 @@ json summary_json(const Evaluation& ev, const std::string& model_path, const std
           {"version", gpcomp::version()},
           {"model", model_path},
           {"model_sha256", gpcomp::sha256_file_hex(model_path)},
+          {"method", model.method},
           {"training_rows", model.training_rows()},
+          {"inducing_inputs", model.sparse() ? json(model.basis_rows(0)) : json(nullptr)},
           {"data", data_path},
           {"data_sha256", gpcomp::sha256_file_hex(data_path)},
           {"rows", ev.targets.rows()},
@@ -237,7 +246,7 @@ void print_table(const Evaluation& ev, const std::string& model_path, const std:
                  const std::string& report_html) {
   const gpcomp::Model& model = *ev.model;
   std::cout << "gp-eval: model " << model_path << " (" << model.outputs[0].kernel.spec() << ", "
-            << model.training_rows() << " training rows) on " << data_path << ": " << ev.targets.rows() << " rows\n";
+            << model_size_text(model) << ") on " << data_path << ": " << ev.targets.rows() << " rows\n";
   if (model.has_variance()) std::cout << "predictive std: of a new observation (latent + noise variance)\n";
   for (const std::string& note : ev.notes) std::cout << "note: " << note << '\n';
   const auto rows = metric_rows(ev, true);
@@ -447,8 +456,8 @@ std::string make_html(const Evaluation& ev, const json& summary, const std::vect
   for (const std::string& note : ev.notes) h << "<p class=\"note\">Note: " << html_escape(note) << "</p>\n";
   h << "<div class=\"summary\">\n<div>\n<h2>Model and test data</h2>\n"
     << "<table class=\"info\">\n"
-    << "<tr><th>model</th><td><code>" << html_escape(model_path) << "</code> (" << model.training_rows()
-    << " training rows, sha256 <code>" << html_escape(summary.at("model_sha256").get<std::string>().substr(0, 12))
+    << "<tr><th>model</th><td><code>" << html_escape(model_path) << "</code> (" << html_escape(model_size_text(model))
+    << ", sha256 <code>" << html_escape(summary.at("model_sha256").get<std::string>().substr(0, 12))
     << "</code>)</td></tr>\n"
     << "<tr><th>test data</th><td><code>" << html_escape(data_path) << "</code> (" << ev.targets.rows()
     << " rows, sha256 <code>" << html_escape(summary.at("data_sha256").get<std::string>().substr(0, 12))

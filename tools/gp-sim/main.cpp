@@ -3,6 +3,7 @@
 //   gp-sim generate pendulum|planar2 [--recipe consistent|notes] [--duration S] [--dt S]
 //                   [--noise SD] [--seed N] [--record-every N] [--raw-log [--position-noise SD]]
 //                   [--urdf NOMINAL.urdf] [--out FILE]
+//   gp-sim chain [--links 7] [--rows 44484] [--rate 100] [--noise 0.01] [--seed 1] [--out FILE]
 //   gp-sim track pendulum|planar2 [--model FILE] [--urdf NOMINAL.urdf] [--query auto|commanded|desired]
 //                [--policy full|confidence] [--amplitude A] [--duration S] [--dt S] [--json] [--trace FILE]
 //
@@ -36,6 +37,7 @@
 #include "gpcomp/sim/closed_loop.hpp"
 #include "gpcomp/sim/dataset_generation.hpp"
 
+#include "chain_dataset.hpp"
 #include "common/cli_main.hpp"
 
 namespace {
@@ -345,6 +347,39 @@ int run_track(const TrackArguments& args) {
   return 0;
 }
 
+// ---------------------------------------------------------------- chain
+
+struct ChainArguments {
+  gpcomp::tools::ChainDatasetOptions options;
+  std::string out;
+};
+
+CLI::App* add_chain_command(CLI::App& app, ChainArguments& args) {
+  CLI::App* command = app.add_subcommand(
+      "chain", "Write a large synthetic residual data set of an n-link planar chain (URDF + KDL; see chain_dataset.hpp)");
+  command->add_option("--links", args.options.links, "Number of links")->capture_default_str()->check(CLI::Range(1, 20));
+  command->add_option("--rows", args.options.rows, "Rows (samples of the trajectory)")->capture_default_str()->check(CLI::PositiveNumber);
+  command->add_option("--rate", args.options.rate, "Sampling rate [Hz]")->capture_default_str()->check(number_at_least_zero(false));
+  command->add_option("--noise", args.options.noise, "Residual noise standard deviation [N m]")->capture_default_str()->check(number_at_least_zero(true));
+  command->add_option("--seed", args.options.seed, "Seed of the trajectory and the noise")->capture_default_str()->check(non_negative_integer());
+  command->add_option("--out", args.out, "Output CSV file (default: standard output)");
+  return command;
+}
+
+int run_chain(const ChainArguments& args) {
+  const auto& o = args.options;
+  std::ostringstream command;
+  command << "gp-sim chain --links " << o.links << " --rows " << o.rows << " --rate " << o.rate << " --noise " << o.noise
+          << " --seed " << o.seed;
+  const std::string csv = gpcomp::tools::chain_dataset_csv(o, command.str());
+  if (args.out.empty()) {
+    std::cout << csv;
+  } else {
+    gpcomp::write_file_atomically(args.out, csv);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -354,10 +389,13 @@ int main(int argc, char** argv) {
   const CLI::App* generate = add_generate_command(app, generate_arguments);
   TrackArguments track_arguments;
   const CLI::App* track = add_track_command(app, track_arguments);
+  ChainArguments chain_arguments;
+  const CLI::App* chain = add_chain_command(app, chain_arguments);
 
   return gpcomp::tools::run_command_line(app, "gp-sim", argc, argv, [&] {
     if (generate->parsed()) return run_generate(generate_arguments);
     if (track->parsed()) return run_track(track_arguments);
+    if (chain->parsed()) return run_chain(chain_arguments);
     return 0;
   });
 }

@@ -5,7 +5,8 @@
 //   mean_o = target_mean_o + target_scale_o * k_o(z, Z)^T alpha_o                    O(N d)
 //   var_o  = target_scale_o^2 * max(0, k_o(z, z) - |L_o^-1 k_o(z, Z)|^2) [+ noise]   O(N^2)
 // and for sparse outputs (inducing inputs U, M rows) the same with Z = U and the variance
-//   k(z, z) - v^T C v,  v = Lu^-1 k(z, U),  C = I - (Lb Lb^T)^-1 packed by the constructor   O(M^2)
+//   k(z, z) - |T k(z, U)|^2,  T^T T = Lu^-T (I - (Lb Lb^T)^-1) Lu^-1, T upper triangular, built
+//   by the constructor from stable factorisations (predictor.cpp)                            O(M^2)
 // with no heap allocation, no locks and no exceptions; its time depends only on the model size.
 // Bad input (wrong dimension, non-finite values) returns a status and leaves the outputs
 // untouched. One Predictor per thread; any number of Predictors may share one Model.
@@ -70,7 +71,7 @@ class Predictor {
     std::vector<PreparedTerm> terms;
     std::vector<bool> used_nodes;
     Eigen::Index rows = 0;             // N (exact) or M (sparse): the length of k(z, .)
-    Eigen::VectorXd variance_weights;  // sparse: packed lower columns of I - (Lb Lb^T)^-1
+    Eigen::VectorXd variance_weights;  // sparse: T in row panels (predictor.cpp)
   };
 
   void cross_covariance(std::size_t output) noexcept;  // z_ -> node buffers, root = k(z, Z)

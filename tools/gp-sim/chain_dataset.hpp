@@ -1,0 +1,32 @@
+// A synthetic n-link residual dataset of the size of real logs (issue 6's SARCOS-sized benchmark:
+// 7 links, 21 inputs, 44,484 rows).
+//
+// A planar chain of revolute joints (axes z, gravity -9.81 m/s^2 along y: a vertical plane) as
+// two URDFs evaluated by KDL (gpcomp_dynamics): the nominal one, and the "true" one with link
+// masses off by 15 sin(i) %, centres of mass moved along the link, and a 0.8 kg payload on the
+// tip. The true torque adds joint friction, b_i dq_i + c_i tanh(dq_i / 0.02). Each joint follows
+// q_i(t) = sum_k a_ik sin(2 pi f_ik t + phi_ik) (three sines, f in 0.05 .. 0.5 Hz, seeded), sampled
+// at `rate` Hz, so rows are a time series like a robot log; dq and ddq are the exact derivatives.
+//   residual_i = tau_true_i + friction_i - tau_nominal_i + N(0, noise^2)
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace gpcomp::tools {
+
+struct ChainDatasetOptions {
+  int links = 7;
+  long rows = 44484;
+  double rate = 100.0;    // [Hz]
+  double noise = 0.01;    // [N m]
+  std::uint64_t seed = 1;
+};
+
+// The URDF text of the chain: nominal (true_model = false) or true.
+std::string chain_urdf(int links, bool true_model);
+
+// The CSV text: columns q1.., dq1.., ddq1.., residual1.. (after a "# " comment line `command`).
+std::string chain_dataset_csv(const ChainDatasetOptions& options, const std::string& command);
+
+}  // namespace gpcomp::tools
