@@ -9,23 +9,8 @@ datasets=$(realpath "$2")
 work=$3
 rm -rf "$work" && mkdir -p "$work"
 failures=0
+source "$(dirname "$0")/lib.sh"  # fail, expect
 
-# expect CODE PATTERN -- command...: exit status CODE and PATTERN (grep -E) in stdout+stderr.
-expect() {
-  local code=$1 pattern=$2
-  shift 3
-  local output status
-  output=$("$@" 2>&1)
-  status=$?
-  if [ "$status" -ne "$code" ]; then
-    echo "FAIL: '$*' exited $status, expected $code"; echo "$output" | head -5; failures=$((failures + 1))
-  elif ! grep -Eq -- "$pattern" <<<"$output"; then
-    echo "FAIL: '$*' output lacks /$pattern/"; echo "$output" | head -5; failures=$((failures + 1))
-  else
-    echo "ok: $* -> $code"
-  fi
-}
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
 # json_check FILE PYTHON-EXPRESSION...: each expression, with `d` the parsed file, must be true.
 json_check() {
@@ -171,6 +156,10 @@ else
 fi
 "$gp_cv" "${quick[@]}" > /dev/null 2> "$work/notty.err" || fail "run with stderr to a file exited $?"
 [ -s "$work/notty.err" ] && fail "progress written to a file: $(head -c 300 "$work/notty.err")"
+
+# Sparse methods through every fold; closed-form LOO is refused for them.
+expect 0 'ranked by CV MSLL' -- "$gp_cv" "${slice_data[@]}" --kernels "se_ard" --method vfe --inducing 20
+expect 2 'loo needs an exact GP' -- "$gp_cv" "${slice_data[@]}" --kernels "se_ard" --method vfe --loo
 
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

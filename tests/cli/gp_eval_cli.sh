@@ -9,24 +9,9 @@ datasets=$(realpath "$3")
 work=$4
 rm -rf "$work" && mkdir -p "$work"
 failures=0
+source "$(dirname "$0")/lib.sh"  # fail, expect
 
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
-# expect CODE PATTERN -- command...: exit status CODE and PATTERN (grep -E) in stdout+stderr.
-expect() {
-  local code=$1 pattern=$2
-  shift 3
-  local output status
-  output=$("$@" 2>&1)
-  status=$?
-  if [ "$status" -ne "$code" ]; then
-    fail "'$*' exited $status, expected $code"; echo "$output" | head -5
-  elif ! grep -Eq -- "$pattern" <<<"$output"; then
-    fail "'$*' output lacks /$pattern/"; echo "$output" | head -5
-  else
-    echo "ok: $* -> $code"
-  fi
-}
 
 # json_check FILE PYTHON-EXPRESSION...: each expression, with `d` the parsed file, must be true.
 json_check() {
@@ -130,6 +115,12 @@ grep -q 'report: reports/pend/report.html' "$work/default.out" || fail "table do
 cp "$work/rep/report.json" "$work/before.json"
 expect 6 "no column" -- "$gp_eval" --model "$work/pend.json" --data "$datasets/pendulum_notes.csv" --report-dir "$work/rep"
 cmp -s "$work/rep/report.json" "$work/before.json" || fail "a failed run changed report.json"
+
+# A sparse model: gp-eval names its method and size.
+"$gp_fit" --data "$data" --method vfe --inducing 30 --restarts 0 --quiet --out "$work/vfe.json" >/dev/null 2>>"$work/gp-fit.log" ||
+  fail "gp-fit --method vfe"
+expect 0 'vfe, 30 inducing inputs' -- "$gp_eval" --model "$work/vfe.json" --data "$data" --no-report
+expect 0 '"inducing_inputs": 30' -- "$gp_eval" --model "$work/vfe.json" --data "$data" --no-report --json
 
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

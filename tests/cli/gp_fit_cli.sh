@@ -7,22 +7,8 @@ datasets=$2
 work=$3
 rm -rf "$work" && mkdir -p "$work"
 failures=0
+source "$(dirname "$0")/lib.sh"  # fail, expect
 
-# expect CODE PATTERN -- command...: exit status CODE and PATTERN (grep -E) in stdout+stderr.
-expect() {
-  local code=$1 pattern=$2
-  shift 3
-  local output status
-  output=$("$@" 2>&1)
-  status=$?
-  if [ "$status" -ne "$code" ]; then
-    echo "FAIL: '$*' exited $status, expected $code"; echo "$output" | head -5; failures=$((failures + 1))
-  elif ! grep -Eq -- "$pattern" <<<"$output"; then
-    echo "FAIL: '$*' output lacks /$pattern/"; echo "$output" | head -5; failures=$((failures + 1))
-  else
-    echo "ok: $* -> $code"
-  fi
-}
 
 data="$datasets/pendulum.csv"
 expect 0 'restarts INT:NONNEGATIVE=3' -- "$gp_fit" --help
@@ -53,6 +39,23 @@ cp "$work/m.json" "$work/before.json"
 expect 11 'unknown kernel' -- "$gp_fit" --data "$data" --kernel nope --out "$work/m.json"
 cmp -s "$work/m.json" "$work/before.json" || { echo "FAIL: failed run changed the model"; failures=$((failures + 1)); }
 ls "$work" | grep -q tmp && { echo "FAIL: temporary file left behind"; failures=$((failures + 1)); }
+
+# Methods: the automatic choice is named, sparse fits report their objective, the model file
+# carries the method, bad combinations exit 2.
+expect 0 'method exact: 500 rows \(exact up to 5000\)' -- "$gp_fit" --data "$data" --restarts 0 --quiet --out "$work/auto.json"
+expect 0 'method vfe \(M = 20\)' -- "$gp_fit" --data "$data" --method vfe --inducing 20 --restarts 0 --quiet --out "$work/vfe.json"
+expect 0 'output residual: VFE bound' -- "$gp_fit" --data "$data" --method vfe --inducing 20 --restarts 0 --quiet --out "$work/vfe.json"
+grep -q '"method": "vfe"' "$work/vfe.json" || fail "the vfe model file lacks its method"
+expect 0 'method fitc \(M = 15\)' -- "$gp_fit" --data "$data" --method fitc --inducing 15 --optimize-inducing \
+  --inducing-init random --max-iters 40 --restarts 0 --quiet --out "$work/fitc.cbor"
+expect 0 'method sod \(subset of 100 rows\)' -- "$gp_fit" --data "$data" --method sod --inducing 100 --subset greedy \
+  --restarts 0 --quiet --out "$work/sod.json"
+expect 0 '"method": "vfe"' -- "$gp_fit" --data "$data" --method vfe --inducing 20 --restarts 0 --json --quiet --out "$work/vfe2.json"
+expect 2 "unknown method 'magic'" -- "$gp_fit" --data "$data" --method magic --out "$work/a.json"
+expect 2 'inducing 100000 is more than the 500 rows' -- "$gp_fit" --data "$data" --method vfe --inducing 100000 --out "$work/a.json"
+expect 2 'objective loo needs an exact GP' -- "$gp_fit" --data "$data" --method vfe --objective loo --out "$work/a.json"
+expect 2 "unknown inducing initialisation 'grid'" -- "$gp_fit" --data "$data" --method vfe --inducing-init grid --out "$work/a.json"
+[ -e "$work/a.json" ] && fail "a failed run left $work/a.json"
 
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

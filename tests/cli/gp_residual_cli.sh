@@ -10,7 +10,7 @@ data=$3
 work=$4
 rm -rf "$work" && mkdir -p "$work"
 failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+source "$(dirname "$0")/lib.sh"  # fail, expect
 urdf=$data/pendulum_nominal.urdf
 
 # Expects exit code $1 and stderr matching $2 from the rest of the line; nothing at $work/out.csv.

@@ -10,7 +10,7 @@ work=$4
 test_data=${5:-}
 rm -rf "$work" && mkdir -p "$work"
 failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+source "$(dirname "$0")/lib.sh"  # fail, expect
 
 "$gp_sim" generate pendulum --out "$work/pendulum.csv" || fail "generate pendulum"
 cmp -s "$work/pendulum.csv" "$datasets/pendulum.csv" || fail "generate pendulum differs from the bundled file"
@@ -53,6 +53,23 @@ if [ -n "$test_data" ]; then
   "$gp_sim" track pendulum --urdf "$test_data/planar2_nominal.urdf" > /dev/null 2>&1
   [ $? -eq 14 ] || fail "a 2-joint URDF for the pendulum should exit 14"
 fi
+
+# chain: the SARCOS-sized generator, small here; reproducible, and the seed matters.
+"$gp_sim" chain --rows 300 --out "$work/chain.csv" || fail "chain"
+sed -n 2p "$work/chain.csv" | grep -q '^q1,q2,q3,q4,q5,q6,q7,dq1,.*,ddq7,residual1,.*,residual7$' || fail "chain header"
+[ "$(wc -l < "$work/chain.csv")" -eq 302 ] || fail "chain should have a comment, a header and 300 rows"
+"$gp_sim" chain --rows 300 | cmp -s - "$work/chain.csv" || fail "chain is not reproducible"
+"$gp_sim" chain --rows 300 --seed 2 | cmp -s - "$work/chain.csv" && fail "chain ignores --seed"
+expect 2 'links' -- "$gp_sim" chain --links 0
+# An exact fit far beyond the machine's memory (200,000 rows: about 1.3 TB) fails at once.
+"$gp_sim" chain --links 1 --rows 200000 --out "$work/big.csv" || fail "chain --links 1"
+expect 2 'needs about .* GiB.*use a sparse method \(--method vfe' -- "$gp_fit" --data "$work/big.csv" --inputs q1,dq1,ddq1 \
+  --outputs residual1 --method exact --out "$work/big.json"
+[ -e "$work/big.json" ] && fail "the refused exact fit wrote a model"
+# track takes a sparse model like an exact one.
+"$gp_fit" --data "$datasets/pendulum.csv" --method vfe --inducing 40 --restarts 0 --quiet --out "$work/vfe.json" >/dev/null 2>&1 ||
+  fail "gp-fit --method vfe"
+expect 0 '"nominal\+gp"' -- "$gp_sim" track pendulum --model "$work/vfe.json" --json
 
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]
