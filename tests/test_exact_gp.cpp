@@ -127,17 +127,11 @@ TEST_P(LmlGradient, MatchesCentralFiniteDifferences) {
       EXPECT_EQ(e.gradient.size(), 0);
       return e.value;
     };
-    const auto central = [&](Index p, double h) {
-      VectorXd plus = theta, minus = theta;
-      plus[p] += h;
-      minus[p] -= h;
-      return (lml(plus) - lml(minus)) / (2.0 * h);
-    };
     const double norm = eval.gradient.norm();
     ASSERT_GT(norm, 0.0);
     for (Index p = 0; p < theta.size(); ++p) {
       const double h = 2e-3;
-      const double fd = (4.0 * central(p, 0.5 * h) - central(p, h)) / 3.0;
+      const double fd = test_support::richardson_derivative(lml, theta, p, h);
       const double g = eval.gradient[p];
       // Relative error for substantial components, an absolute floor of 1e-2 |grad| for tiny ones.
       const double err = std::abs(g - fd) / std::max(std::abs(g), 1e-2 * norm);

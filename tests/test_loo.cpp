@@ -16,6 +16,7 @@
 
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/kernel.hpp"
+#include "test_support.hpp"
 
 namespace gpcomp {
 namespace {
@@ -27,14 +28,7 @@ using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eig
 
 const double kLog2Pi = std::log(2.0 * std::numbers::pi);
 
-MatrixXd random_normal(Index rows, Index cols, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal;
-  MatrixXd m(rows, cols);
-  for (Index i = 0; i < rows; ++i)
-    for (Index k = 0; k < cols; ++k) m(i, k) = normal(rng);
-  return m;
-}
+using test_support::random_normal;
 
 // Kernel log parameters in [-0.7, 0.7], log noise variance in [log 0.02, log 0.3].
 VectorXd random_gp_parameters(const Kernel& kernel, unsigned seed) {
@@ -204,17 +198,11 @@ TEST_P(LooGradient, MatchesCentralFiniteDifferences) {
       EXPECT_EQ(e.jitter, 0.0);
       return e.value;
     };
-    const auto central = [&](Index p, double h) {
-      VectorXd plus = theta, minus = theta;
-      plus[p] += h;
-      minus[p] -= h;
-      return (loo(plus) - loo(minus)) / (2.0 * h);
-    };
     const double norm = eval.gradient.norm();
     ASSERT_GT(norm, 0.0);
     for (Index p = 0; p < theta.size(); ++p) {
       const double h = 2e-3;
-      const double fd = (4.0 * central(p, 0.5 * h) - central(p, h)) / 3.0;
+      const double fd = test_support::richardson_derivative(loo, theta, p, h);
       const double g = eval.gradient[p];
       const double err = std::abs(g - fd) / std::max(std::abs(g), 1e-2 * norm);
       EXPECT_LT(err, 1e-6) << GetParam() << " trial " << trial << " " << names[p] << ": analytic " << g << " fd "
