@@ -55,6 +55,28 @@ std::vector<Fold> make_folds(Eigen::Index rows, int k, FoldScheme scheme, std::u
   return folds;
 }
 
+std::vector<Fold> make_run_folds(const Eigen::VectorXd& labels, int k) {
+  std::vector<Eigen::Index> run_start;  // first row of each run
+  for (Eigen::Index i = 0; i < labels.size(); ++i) {
+    if (i == 0 || labels[i] != labels[i - 1]) run_start.push_back(i);
+  }
+  const auto runs = static_cast<Eigen::Index>(run_start.size());
+  if (k < 2 || static_cast<Eigen::Index>(k) > runs) {
+    throw Error(ErrorCode::usage, "folds must be between 2 and the number of runs (" + std::to_string(runs) +
+                                      "), got " + std::to_string(k));
+  }
+  run_start.push_back(labels.size());
+  std::vector<Fold> folds(static_cast<std::size_t>(k));
+  for (int f = 0; f < k; ++f) {
+    const Eigen::Index first_run = runs * f / k, end_run = runs * (f + 1) / k;
+    for (Eigen::Index i = 0; i < labels.size(); ++i) {
+      const bool test = i >= run_start[static_cast<std::size_t>(first_run)] && i < run_start[static_cast<std::size_t>(end_run)];
+      (test ? folds[static_cast<std::size_t>(f)].test : folds[static_cast<std::size_t>(f)].train).push_back(i);
+    }
+  }
+  return folds;
+}
+
 std::vector<std::string> split_kernel_list(std::string_view text) {
   std::vector<std::string> kernels;
   std::size_t start = 0;

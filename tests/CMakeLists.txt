@@ -4,9 +4,19 @@ include(GoogleTest)
 # One executable per test file, so a test binary builds and runs on its own
 # (cmake --build build --target test_csv && ./build/tests/test_csv).
 file(GLOB GPCOMP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# They share one precompiled header of the heavy third-party headers (Eigen, GoogleTest, JSON):
+# parsing them took about 5 s per test file, twice per test command.
+set(GPCOMP_TEST_PCH_OWNER "")
 foreach(source ${GPCOMP_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
+  if(GPCOMP_TEST_PCH_OWNER STREQUAL "")
+    target_precompile_headers(${name} PRIVATE <Eigen/Dense> <gtest/gtest.h> <nlohmann/json.hpp> <functional>
+                              <memory> <random> <string> <vector>)
+    set(GPCOMP_TEST_PCH_OWNER ${name})
+  else()
+    target_precompile_headers(${name} REUSE_FROM ${GPCOMP_TEST_PCH_OWNER})
+  endif()
   target_link_libraries(${name} PRIVATE gpcomp gpcomp_sim gpcomp_dynamics GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${GPCOMP_WARNINGS})

@@ -56,6 +56,21 @@ gpcomp::FitOptions quick_options() {
   return o;
 }
 
+// Runs are maximal stretches of one label: fold f takes runs [f R / K, (f+1) R / K) whole.
+TEST(Folds, RunFoldsKeepEveryRunWhole) {
+  Eigen::VectorXd labels(10);
+  labels << 0, 0, 0, 1, 1, 2, 2, 2, 2, 0;  // four runs: a label may come back later
+  using gpcomp::Fold;
+  const std::vector<Fold> folds = gpcomp::make_run_folds(labels, 2);
+  ASSERT_EQ(folds.size(), 2u);
+  EXPECT_EQ(folds[0].test, (std::vector<Eigen::Index>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(folds[1].test, (std::vector<Eigen::Index>{5, 6, 7, 8, 9}));
+  EXPECT_EQ(folds[0].train, folds[1].test);
+  const std::vector<Fold> four = gpcomp::make_run_folds(labels, 4);
+  EXPECT_EQ(four[3].test, (std::vector<Eigen::Index>{9}));
+  EXPECT_EQ(error_code_of([&] { gpcomp::make_run_folds(labels, 5); }), gpcomp::ErrorCode::usage);
+}
+
 TEST(Folds, BlockedAreContiguousAndPartitionTheRows) {
   const auto folds = gpcomp::make_folds(23, 5, FoldScheme::blocked);
   ASSERT_EQ(folds.size(), 5u);

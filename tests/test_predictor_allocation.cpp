@@ -448,5 +448,30 @@ TEST(PredictorAllocation, CApiPredict) {
   std::remove(path.c_str());
 }
 
+// A sparse model file through the C API: the same numbers as the C++ Predictor, no allocation.
+TEST(PredictorAllocation, CApiSparseModel) {
+  const auto model = make_sparse_model(200, 3, "se_ard", "vfe");
+  const std::string path = testing::TempDir().append("gpcomp_allocation_c_api_vfe.cbor");
+  save_model(*model, path);
+  gpcomp_model* handle = gpcomp_model_load(path.c_str());
+  ASSERT_NE(handle, nullptr) << gpcomp_last_error();
+  Predictor predictor(model);
+  const double x[3] = {0.3, -0.2, 0.7};
+  double mean[2] = {0, 0}, variance[2] = {0, 0}, expected_mean[2], expected_variance[2];
+  ASSERT_EQ(predictor.predict(x, expected_mean, expected_variance), PredictStatus::ok);
+  int ok = 0;
+  const Counts c = count_allocations([&] {
+    for (int i = 0; i < 200; ++i) ok += gpcomp_predict(handle, x, mean, variance) == GPCOMP_OK;
+  });
+  EXPECT_EQ(ok, 200);
+  EXPECT_EQ(c.news + c.mallocs, 0);
+  for (int o = 0; o < 2; ++o) {
+    EXPECT_EQ(mean[o], expected_mean[o]);
+    EXPECT_EQ(variance[o], expected_variance[o]);
+  }
+  gpcomp_model_free(handle);
+  std::remove(path.c_str());
+}
+
 }  // namespace
 }  // namespace gpcomp

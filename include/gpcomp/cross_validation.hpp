@@ -4,7 +4,10 @@
 // Folds. `blocked` folds are contiguous ranges of rows (fold f holds rows [f N / K, (f+1) N / K)):
 // robot logs are time series, neighbouring rows are nearly duplicates, and random folds put
 // those neighbours on both sides of the split, so they overstate accuracy. `blocked` is the
-// default; `random` deals a seeded permutation of the rows into K near-equal folds.
+// default; `random` deals a seeded permutation of the rows into K near-equal folds. With run
+// labels (make_run_folds, gp-cv --groups COLUMN, e.g. gp-residual's `trajectory`), folds hold
+// whole runs instead: with R runs (maximal stretches of equal consecutive labels), fold f holds
+// runs [f R / K, (f+1) R / K), so no run is split between training and test.
 //
 // For every kernel and fold, fit_gp runs on the training rows (FitOptions as given, threads = 1),
 // and the held-out rows are predicted through gpcomp::Predictor with VarianceKind::observation
@@ -48,6 +51,10 @@ struct Fold {
 // The seed matters for `random` only.
 std::vector<Fold> make_folds(Eigen::Index rows, int k, FoldScheme scheme = FoldScheme::blocked,
                              std::uint64_t seed = 0);
+
+// Folds of whole runs from one label per row (see above). Throws gpcomp::Error(usage) unless
+// 2 <= k <= number of runs.
+std::vector<Fold> make_run_folds(const Eigen::VectorXd& run_labels, int k);
 
 // "se_ard; matern52_ard ;se_ard + linear" -> {"se_ard", "matern52_ard", "se_ard + linear"};
 // an empty item throws gpcomp::Error(usage).

@@ -161,5 +161,14 @@ fi
 expect 0 'ranked by CV MSLL' -- "$gp_cv" "${slice_data[@]}" --kernels "se_ard" --method vfe --inducing 20
 expect 2 'loo needs an exact GP' -- "$gp_cv" "${slice_data[@]}" --kernels "se_ard" --method vfe --loo
 
+# --groups: folds of whole runs (a run label every 50 rows gives 4 runs).
+awk -F, 'NR == 1 { print; next } NR == 2 { print $0 ",trajectory"; next } { print $0 "," int((NR - 3) / 50) }' \
+  "$work/planar2_200.csv" > "$work/runs.csv"
+runs=(--data "$work/runs.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1 --restarts 0 --quiet --kernels se_ard)
+expect 0 '"folds": 4' -- "$gp_cv" "${runs[@]}" --groups trajectory --folds 4 --json
+expect 2 'number of runs \(4\)' -- "$gp_cv" "${runs[@]}" --groups trajectory --folds 5
+expect 6 "no column 'run'" -- "$gp_cv" "${runs[@]}" --groups run --folds 2
+expect 2 'no --scheme random' -- "$gp_cv" "${runs[@]}" --groups trajectory --folds 2 --scheme random
+
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

@@ -5,7 +5,8 @@
 //
 //   gp-cv --data FILE --inputs a,b --outputs r1,r2 --kernels "se_ard;matern52_ard;se_ard + linear"
 //         [--folds K] [--scheme blocked|random] [--seed S] [--restarts R] [--threads T]
-//         [--optimizer NAME] [--max-iters N] [--method auto|exact|sod|fitc|vfe] [--inducing M] [--loo] [--export-best MODEL] [--report-dir DIR [--no-html]]
+//         [--optimizer NAME] [--max-iters N] [--method auto|exact|sod|fitc|vfe] [--inducing M]
+//         [--groups COLUMN] [--loo] [--export-best MODEL] [--report-dir DIR [--no-html]]
 //         [--gnuplot PROGRAM] [--json] [--quiet]
 //
 // --report-dir DIR writes report.json (what --json prints) and report.html: one self-contained
@@ -75,6 +76,7 @@ struct Arguments {
   bool loo = false;
   std::string method = "auto";
   long inducing = 0;
+  std::string groups;  // run-label column: folds of whole runs
   std::string export_best;
   std::string report_dir;  // empty: no report
   bool no_html = false;
@@ -204,6 +206,7 @@ json summary_json(const Arguments& args, const std::string& data_path, const gpc
           {"data_sha256", gpcomp::sha256_file_hex(data_path)},
           {"rows", data.rows()}, {"inputs", data.input_names}, {"outputs", data.output_names},
           {"folds", args.folds}, {"fold_sizes", std::move(fold_sizes)}, {"scheme", args.scheme},
+          {"groups", args.groups.empty() ? json(nullptr) : json(args.groups)}, {"method", args.method},
           {"seed", args.seed}, {"restarts", args.restarts}, {"optimizer", args.optimizer},
           {"max_iters", args.max_iters}, {"threads", threads},
           {"best", cv.kernels[static_cast<std::size_t>(cv.best)].kernel},
@@ -540,7 +543,14 @@ int run(const Arguments& args) {
   const gpcomp::FoldScheme scheme = gpcomp::fold_scheme_from_name(args.scheme);
   const gpcomp::Dataset data =
       gpcomp::load_dataset(data_path, gpcomp::split_names(args.inputs), gpcomp::split_names(args.outputs));
-  const std::vector<gpcomp::Fold> folds = gpcomp::make_folds(data.rows(), args.folds, scheme, args.seed);
+  std::vector<gpcomp::Fold> folds;
+  if (args.groups.empty()) {
+    folds = gpcomp::make_folds(data.rows(), args.folds, scheme, args.seed);
+  } else {
+    if (scheme != gpcomp::FoldScheme::blocked) throw Error(ErrorCode::usage, "--groups makes folds of whole runs; it takes no --scheme random");
+    const gpcomp::Dataset runs = gpcomp::load_dataset(data_path, {args.groups}, gpcomp::split_names(args.outputs));
+    folds = gpcomp::make_run_folds(runs.inputs.col(0), args.folds);
+  }
 
   gpcomp::FitOptions base;
   base.optimizer.name = args.optimizer;
@@ -646,6 +656,9 @@ int main(int argc, char** argv) {
                  "fitted with it")
       ->capture_default_str();
   app.add_option("--inducing", args.inducing, "M for sod, fitc and vfe (default as in gp-fit)");
+  app.add_option("--groups", args.groups,
+                 "Column of run labels (e.g. gp-residual's trajectory): folds of whole runs, no run split "
+                 "between training and test");
   app.add_flag("--loo", args.loo,
                "Also report closed-form leave-one-out metrics at the all-data hyperparameters (R&W 5.4.2)");
   app.add_option("--export-best", args.export_best, "Write the best kernel's all-data model to this file");
