@@ -3,9 +3,11 @@
 #include <cmath>
 #include <algorithm>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <set>
 
+#include <Eigen/Cholesky>
 #include <gtest/gtest.h>
 
 #include "gpcomp/dataset.hpp"
@@ -91,6 +93,45 @@ TEST_P(SparseAtTrainingInputs, EqualsTheExactGp) {
 
 INSTANTIATE_TEST_SUITE_P(Methods, SparseAtTrainingInputs, ::testing::Values(SparseMethod::vfe, SparseMethod::fitc),
                          [](const auto& info) { return std::string(sparse_method_name(info.param)); });
+
+// At U != X, against the textbook formulas computed densely (N x N, Eigen's LLT): FITC's
+// log N(y | 0, Qff + diag(Kff - Qff) + s2 I) and VFE's log N(y | 0, Qff + s2 I) - tr(Kff - Qff) / (2 s2),
+// with Qff = Kfu Kuu^-1 Kuf.
+TEST(SparseObjective, MatchesTheDenseFormulas) {
+  const int d = 2;
+  const Kernel kernel = Kernel::parse("matern52_ard + linear", d);
+  const MatrixXd z = random_normal(60, d, 81);
+  const VectorXd y = smooth_targets(z, 82);
+  const MatrixXd u = 1.3 * random_normal(9, d, 83);
+  const VectorXd theta = random_theta(kernel, 84);
+  const double s2 = std::exp(theta[theta.size() - 1]);
+  const auto k = [&](const MatrixXd& a, const MatrixXd& b) {
+    MatrixXd out(a.rows(), b.rows());
+    for (Index i = 0; i < a.rows(); ++i) {
+      const VectorXd ai = a.row(i).transpose();
+      for (Index j = 0; j < b.rows(); ++j) {
+        const VectorXd bj = b.row(j).transpose();
+        out(i, j) = kernel.evaluate(theta.data(), ai.data(), bj.data());
+      }
+    }
+    return out;
+  };
+  const MatrixXd kuf = k(u, z), kff = k(z, z);
+  const MatrixXd qff = kuf.transpose() * k(u, u).llt().solve(kuf);
+  const auto log_normal = [&](const MatrixXd& sigma) {
+    const Eigen::LLT<MatrixXd> llt(sigma);
+    const double log_det = 2.0 * MatrixXd(llt.matrixL()).diagonal().array().log().sum();
+    return -0.5 * y.dot(llt.solve(y)) - 0.5 * log_det - 0.5 * static_cast<double>(y.size()) * std::log(2.0 * std::numbers::pi);
+  };
+  const MatrixXd identity = MatrixXd::Identity(z.rows(), z.rows());
+  const double vfe = log_normal(qff + s2 * identity) - (kff - qff).trace() / (2.0 * s2);
+  const MatrixXd fitc_diagonal = (kff - qff).diagonal().asDiagonal();
+  const double fitc = log_normal(qff + MatrixXd(fitc_diagonal) + s2 * identity);
+  SparseGp vfe_gp(kernel, z, y, u, options_for(SparseMethod::vfe, 16));
+  SparseGp fitc_gp(kernel, z, y, u, options_for(SparseMethod::fitc, 16));
+  EXPECT_NEAR(vfe_gp.objective(theta, false).value, vfe, 1e-9 * std::abs(vfe));
+  EXPECT_NEAR(fitc_gp.objective(theta, false).value, fitc, 1e-9 * std::abs(fitc));
+}
 
 struct GradientCase {
   const char* kernel;
