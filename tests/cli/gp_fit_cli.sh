@@ -54,6 +54,9 @@ expect 0 '"method": "vfe"' -- "$gp_fit" --data "$data" --method vfe --inducing 2
 expect 2 "unknown method 'magic'" -- "$gp_fit" --data "$data" --method magic --out "$work/a.json"
 expect 2 'inducing 100000 is more than the 500 rows' -- "$gp_fit" --data "$data" --method vfe --inducing 100000 --out "$work/a.json"
 expect 2 'objective loo needs an exact GP' -- "$gp_fit" --data "$data" --method vfe --objective loo --out "$work/a.json"
+expect 2 'inducing must be at least 1' -- "$gp_fit" --data "$data" --method vfe --inducing -3 --out "$work/a.json"
+expect 2 'block-rows must be at least 1' -- "$gp_fit" --data "$data" --method vfe --block-rows 0 --out "$work/a.json"
+expect 2 "unknown subset selection 'best'" -- "$gp_fit" --data "$data" --method sod --subset best --out "$work/a.json"
 expect 2 "unknown inducing initialisation 'grid'" -- "$gp_fit" --data "$data" --method vfe --inducing-init grid --out "$work/a.json"
 [ -e "$work/a.json" ] && fail "a failed run left $work/a.json"
 
