@@ -102,6 +102,21 @@ std::vector<std::string> bound_hits(const ParameterSetup& setup, const Eigen::Ve
   return hits;
 }
 
+StartReport start_report(int start, const OptimizationResult& opt, double log_marginal_likelihood,
+                         double loo_log_probability) {
+  StartReport sr;
+  sr.start = start;
+  sr.ok = opt.ok;
+  sr.objective = opt.ok ? -opt.value : 0.0;
+  sr.log_marginal_likelihood = log_marginal_likelihood;
+  sr.loo_log_probability = loo_log_probability;
+  sr.iterations = opt.iterations;
+  sr.evaluations = opt.evaluations;
+  sr.stop_reason = opt.stop_reason;
+  sr.hit_iteration_limit = opt.hit_iteration_limit;
+  return sr;
+}
+
 nlohmann::json base_provenance(const FitResult& result, const Kernel& kernel, const Dataset& data,
                                const FitOptions& options) {
   nlohmann::json outputs = nlohmann::json::array();
@@ -341,18 +356,9 @@ FitResult fit_exact(const Dataset& data, const FitOptions& options, const Parame
     int best = -1;
     for (int s = 0; s < start_count; ++s) {
       const OptimizationResult& opt = optima[static_cast<std::size_t>(s)];
-      StartReport sr;
-      sr.start = s;
-      sr.ok = opt.ok;
-      sr.objective = opt.ok ? -opt.value : 0.0;
-      sr.log_marginal_likelihood = lml_at_optimum[static_cast<std::size_t>(s)];
-      sr.loo_log_probability = loo_at_optimum[static_cast<std::size_t>(s)];
-      sr.iterations = opt.iterations;
-      sr.evaluations = opt.evaluations;
-      sr.stop_reason = opt.stop_reason;
-      sr.hit_iteration_limit = opt.hit_iteration_limit;
       report.evaluations += opt.evaluations;
-      report.starts.push_back(sr);
+      report.starts.push_back(start_report(s, opt, lml_at_optimum[static_cast<std::size_t>(s)],
+                                           loo_at_optimum[static_cast<std::size_t>(s)]));
       if (opt.ok && (best < 0 || opt.value < optima[static_cast<std::size_t>(best)].value)) best = s;
     }
     if (best < 0) {
@@ -486,16 +492,10 @@ FitResult fit_sparse(const Dataset& data, const FitOptions& options, const Param
       optima.push_back(minimize(objective, x0, lower, upper, options.optimizer));
       const OptimizationResult& opt = optima.back();
       if (opt.ok) best_so_far = std::max(best_so_far, -opt.value);
-      StartReport sr;
-      sr.start = s;
-      sr.ok = opt.ok;
-      sr.objective = opt.ok ? -opt.value : 0.0;
-      sr.log_marginal_likelihood = opt.ok ? -opt.value - log_prior_of(setup.priors, opt.x.head(p)) : 0.0;
-      sr.loo_log_probability = std::numeric_limits<double>::quiet_NaN();
-      sr.iterations = opt.iterations;
-      sr.evaluations = opt.evaluations;
-      sr.stop_reason = opt.stop_reason;
-      sr.hit_iteration_limit = opt.hit_iteration_limit;
+      // The sparse objective (VFE bound, FITC LML) stands in for the LML; no LOO for sparse GPs.
+      const StartReport sr =
+          start_report(s, opt, opt.ok ? -opt.value - log_prior_of(setup.priors, opt.x.head(p)) : 0.0,
+                       std::numeric_limits<double>::quiet_NaN());
       report.evaluations += opt.evaluations;
       report.starts.push_back(sr);
       if (opt.ok && (best < 0 || opt.value < optima[static_cast<std::size_t>(best)].value)) best = s;

@@ -9,22 +9,7 @@ datasets=$(realpath "$2")
 work=$3
 rm -rf "$work" && mkdir -p "$work"
 failures=0
-source "$(dirname "$0")/lib.sh"  # fail, expect
-
-
-# json_check FILE PYTHON-EXPRESSION...: each expression, with `d` the parsed file, must be true.
-json_check() {
-  local file=$1
-  shift
-  python3 - "$file" "$@" <<'EOF' || failures=$((failures + 1))
-import json, math, sys
-d = json.load(open(sys.argv[1]))
-bad = [e for e in sys.argv[2:] if not eval(e)]
-for e in bad:
-    print("FAIL: %s: %s" % (sys.argv[1], e))
-sys.exit(1 if bad else 0)
-EOF
-}
+source "$(dirname "$0")/lib.sh"  # fail, expect, json_check
 
 data="$datasets/pendulum.csv"
 expect 0 'time series' -- "$gp_cv" --help

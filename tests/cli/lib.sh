@@ -1,6 +1,7 @@
 # Shared by the CLI test scripts (sourced after they set failures=0).
 #   fail MESSAGE                   count a failure
 #   expect CODE PATTERN -- CMD...  CMD exits with CODE and prints PATTERN (grep -E) on stdout+stderr
+#   json_check FILE EXPR...        each Python expression, with `d` the parsed JSON file, is true
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
 expect() {
@@ -16,4 +17,17 @@ expect() {
   else
     echo "ok: $* -> $code"
   fi
+}
+
+json_check() {
+  local file=$1
+  shift
+  python3 - "$file" "$@" <<'EOF' || failures=$((failures + 1))
+import json, math, sys
+d = json.load(open(sys.argv[1]))
+bad = [e for e in sys.argv[2:] if not eval(e)]
+for e in bad:
+    print("FAIL: %s: %s" % (sys.argv[1], e))
+sys.exit(1 if bad else 0)
+EOF
 }
