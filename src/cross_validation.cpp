@@ -258,6 +258,17 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
     const std::size_t k = static_cast<std::size_t>(t / per_kernel);
     const int f = t % per_kernel;
     KernelCvResult& r = result.kernels[k];
+    // Called with progress_mutex held.
+    const auto progress_event = [&](CvProgress::Event kind) {
+      CvProgress event;
+      event.event = kind;
+      event.kernel = r.kernel;
+      event.kernel_index = static_cast<int>(k);
+      event.fold = f < fold_count ? f : -1;
+      event.finished = finished;
+      event.total = tasks;
+      return event;
+    };
     try {
       FitOptions fit_options = base;
       fit_options.kernel = kernels[k];
@@ -266,15 +277,9 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
       if (options.progress) {
         // The fit's evaluations, forwarded under the same lock as the finished-fit events, so the
         // callback never runs twice at once.
-        fit_options.progress = [&, k, f](const FitProgress& p) {
+        fit_options.progress = [&, progress_event](const FitProgress& p) {
           std::lock_guard<std::mutex> lock(progress_mutex);
-          CvProgress event;
-          event.event = CvProgress::Event::fit_progress;
-          event.kernel = r.kernel;
-          event.kernel_index = static_cast<int>(k);
-          event.fold = f < fold_count ? f : -1;
-          event.finished = finished;
-          event.total = tasks;
+          CvProgress event = progress_event(CvProgress::Event::fit_progress);
           event.fit = p;
           options.progress(event);
         };
@@ -294,14 +299,7 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
     if (options.progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
       ++finished;
-      CvProgress event;
-      event.event = CvProgress::Event::fit_finished;
-      event.kernel = r.kernel;
-      event.kernel_index = static_cast<int>(k);
-      event.fold = f < fold_count ? f : -1;
-      event.finished = finished;
-      event.total = tasks;
-      options.progress(event);
+      options.progress(progress_event(CvProgress::Event::fit_finished));
     }
   });
   for (const std::exception_ptr& e : errors) {

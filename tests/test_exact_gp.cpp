@@ -142,15 +142,7 @@ TEST_P(LmlGradient, MatchesCentralFiniteDifferences) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllKernels, LmlGradient, ::testing::ValuesIn(kGradientSpecs),
-                         [](const ::testing::TestParamInfo<const char*>& info) {
-                           std::string name;
-                           for (const char* c = info.param; *c; ++c) {
-                             if (std::isalnum(static_cast<unsigned char>(*c)) || *c == '_') name += *c;
-                             else if (*c == '+') name += "_plus_";
-                             else if (*c == '*') name += "_times_";
-                           }
-                           return name;
-                         });
+                         [](const ::testing::TestParamInfo<const char*>& info) { return test_support::test_name(info.param); });
 
 // ---------------------------------------------------------------- value vs independent Eigen LLT
 

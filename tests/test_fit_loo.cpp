@@ -12,6 +12,7 @@
 #include "gpcomp/exact_gp.hpp"
 #include "gpcomp/fit.hpp"
 #include "gpcomp/prior.hpp"
+#include "test_support.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/standardization.hpp"
 
@@ -133,14 +134,7 @@ TEST_P(LooFit, FromTheLmlOptimumNeverEndsLowerInLeaveOneOutProbability) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Kernels, LooFit, ::testing::Values("se_ard", "matern52_ard + linear"),
-                         [](const auto& info) {
-                           std::string name;
-                           for (const char* c = info.param; *c; ++c) {
-                             if (std::isalnum(static_cast<unsigned char>(*c))) name += *c;
-                             else if (*c == '+') name += "_plus_";
-                           }
-                           return name;
-                         });
+                         [](const auto& info) { return gpcomp::test_support::test_name(info.param); });
 
 TEST(LooFit, SameModelWhateverTheThreadCountAndWithCeres) {
   const gpcomp::Dataset data = synthetic(50, 23);

@@ -49,15 +49,7 @@ VectorXd smooth_targets(const MatrixXd& z, unsigned seed) {
   return y;
 }
 
-std::string test_name(const char* spec) {
-  std::string name;
-  for (const char* c = spec; *c; ++c) {
-    if (std::isalnum(static_cast<unsigned char>(*c)) || *c == '_') name += *c;
-    else if (*c == '+') name += "_plus_";
-    else if (*c == '*') name += "_times_";
-  }
-  return name;
-}
+using test_support::test_name;
 
 // The predictive distribution of a noisy observation at row i of z from a GP trained on all
 // other rows, at the same hyperparameters: a genuine refit on N - 1 rows, then

@@ -185,13 +185,7 @@ INSTANTIATE_TEST_SUITE_P(
                       GradientCase{"se * matern52_ard", SparseMethod::vfe},
                       GradientCase{"linear * se + matern32_ard", SparseMethod::fitc}),
     [](const auto& info) {
-      std::string name;
-      for (const char* c = info.param.kernel; *c; ++c) {
-        if (std::isalnum(static_cast<unsigned char>(*c)) || *c == '_') name += *c;
-        else if (*c == '+') name += "_plus_";
-        else if (*c == '*') name += "_times_";
-      }
-      return name + "_" + sparse_method_name(info.param.method);
+      return test_support::test_name(info.param.kernel) + "_" + sparse_method_name(info.param.method);
     });
 
 // Titsias's bound: never above the exact LML, and with nested inducing sets it only rises.

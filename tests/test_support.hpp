@@ -1,6 +1,7 @@
 // Helpers shared by the test files.
 #pragma once
 
+#include <cctype>
 #include <functional>
 #include <random>
 #include <string>
@@ -29,6 +30,17 @@ inline std::string error_message(const std::function<void()>& action, ErrorCode 
   }
   ADD_FAILURE() << "no gpcomp::Error thrown, expected " << error_code_name(code);
   return "";
+}
+
+// A kernel spec as a test name: "se_ard + linear" -> "se_ard_plus_linear", '*' -> "_times_".
+inline std::string test_name(const char* spec) {
+  std::string name;
+  for (const char* c = spec; *c; ++c) {
+    if (std::isalnum(static_cast<unsigned char>(*c)) || *c == '_') name += *c;
+    else if (*c == '+') name += "_plus_";
+    else if (*c == '*') name += "_times_";
+  }
+  return name;
 }
 
 // rows x cols standard normal numbers from std::mt19937(seed).

@@ -102,14 +102,7 @@ ok = len(folds) == 4 and len(bars) == 4 and all(shows(s, k) for s in folds + bar
 print("plots: %d per fold, %d per kernel" % (len(folds), len(bars)))
 sys.exit(0 if ok else 1)
 EOF
-grep -Eiq '(src|href)="?(https?:)?//|<link |<img ' "$html" && fail "report.html refers to external resources"
-python3 - "$html" <<'EOF' || fail "report.html has duplicate element ids"
-import collections, re, sys
-ids = re.findall(r"""\bid=['"]([^'"]+)['"]""", open(sys.argv[1]).read())
-dup = [i for i, n in collections.Counter(ids).items() if n > 1]
-print("duplicate ids:", dup[:5]) if dup else None
-sys.exit(1 if dup else 0)
-EOF
+check_self_contained_html "$html"
 out=$("$gp_cv" "${slice_data[@]}" --kernels "se_ard;linear" --report-dir "$work/rep_table")
 grep -qF "report: $work/rep_table/report.html" <<<"$out" || fail "the table does not name the report"
 

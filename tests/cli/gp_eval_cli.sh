@@ -61,14 +61,7 @@ for title in 'residual: prediction and 2-sigma band vs measured' 'residual: pari
   'residual: error histogram' 'residual: calibration, empirical vs nominal coverage'; do
   grep -qF "$title" "$html" || fail "report.html lacks the plot title '$title'"
 done
-grep -Eiq '(src|href)="?(https?:)?//|<link |<img ' "$html" && fail "report.html refers to external resources"
-python3 - "$html" <<'EOF' || fail "report.html has duplicate element ids"
-import collections, re, sys
-ids = re.findall(r"""\bid=['"]([^'"]+)['"]""", open(sys.argv[1]).read())
-dup = [i for i, n in collections.Counter(ids).items() if n > 1]
-print("duplicate ids:", dup[:5]) if dup else None
-sys.exit(1 if dup else 0)
-EOF
+check_self_contained_html "$html"
 
 # The table; a test file in another column order, with extra and text columns, like a robot log.
 expect 0 'coverage 2 sigma \(95.45 %\)' -- "$gp_eval" --model "$work/pend.json" --data "$data" --no-report

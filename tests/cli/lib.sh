@@ -2,6 +2,7 @@
 #   fail MESSAGE                   count a failure
 #   expect CODE PATTERN -- CMD...  CMD exits with CODE and prints PATTERN (grep -E) on stdout+stderr
 #   json_check FILE EXPR...        each Python expression, with `d` the parsed JSON file, is true
+#   check_self_contained_html F    F loads nothing from outside and has no duplicate element ids
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
 expect() {
@@ -29,5 +30,17 @@ bad = [e for e in sys.argv[2:] if not eval(e)]
 for e in bad:
     print("FAIL: %s: %s" % (sys.argv[1], e))
 sys.exit(1 if bad else 0)
+EOF
+}
+
+check_self_contained_html() {
+  local html=$1
+  grep -Eiq '(src|href)="?(https?:)?//|<link |<img ' "$html" && fail "$html refers to external resources"
+  python3 - "$html" <<'EOF' || fail "$html has duplicate element ids"
+import collections, re, sys
+ids = re.findall(r"""\bid=['"]([^'"]+)['"]""", open(sys.argv[1]).read())
+dup = [i for i, n in collections.Counter(ids).items() if n > 1]
+print("duplicate ids:", dup[:5]) if dup else None
+sys.exit(1 if dup else 0)
 EOF
 }
