@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "gpcomp/runtime/kernel_profiles.hpp"
-#include "kernel_tree.hpp"
+#include "runtime/detail/kernel_families.hpp"
+#include "runtime/detail/kernel_tree.hpp"
 
 namespace gpcomp {
 namespace {
@@ -12,209 +12,157 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-double extra_value(const KernelTerm& t, const Eigen::Ref<const VectorXd>& theta) {
-  return (t.family == KernelFamily::linear || t.family == KernelFamily::rational_quadratic)
-             ? std::exp(theta[t.extra_parameter()])
-             : 0.0;
-}
-
-double length_scale(const KernelTerm& t, const Eigen::Ref<const VectorXd>& theta, Index k) {
-  return std::exp(theta[t.first_length_scale() + (t.ard ? k : 0)]);
-}
-
-void scale_columns(const KernelTerm& t, const Eigen::Ref<const VectorXd>& theta, const Eigen::Ref<const MatrixXd>& x,
-                   MatrixXd& out) {
-  out.resize(x.rows(), x.cols());
-  for (Index k = 0; k < x.cols(); ++k) out.col(k) = x.col(k) / length_scale(t, theta, k);
-}
-
-// s2 f(r2) for a stationary term, elementwise.
-void apply_profile(const KernelTerm& t, double s2, double extra, const MatrixXd& r2, MatrixXd& value) {
-  namespace p = profiles;
-  value.resize(r2.rows(), r2.cols());
-  const auto r = r2.array();
-  switch (t.family) {
-    case KernelFamily::squared_exponential: value.array() = s2 * p::SquaredExponential::f(r); break;
-    case KernelFamily::matern32: value.array() = s2 * p::Matern32::f(r); break;
-    case KernelFamily::matern52: value.array() = s2 * p::Matern52::f(r); break;
-    case KernelFamily::rational_quadratic: value.array() = s2 * p::RationalQuadratic::f(r, extra); break;
-    case KernelFamily::linear: break;
-  }
-}
-
-// out = W o s2 df/dr2, elementwise.
-void profile_derivative(const KernelTerm& t, double s2, double extra, const MatrixXd& r2, const MatrixXd& w,
-                        MatrixXd& out) {
-  namespace p = profiles;
-  out.resize(r2.rows(), r2.cols());
-  const auto r = r2.array();
-  switch (t.family) {
-    case KernelFamily::squared_exponential: out.array() = w.array() * (s2 * p::SquaredExponential::df_dr2(r)); break;
-    case KernelFamily::matern32: out.array() = w.array() * (s2 * p::Matern32::df_dr2(r)); break;
-    case KernelFamily::matern52: out.array() = w.array() * (s2 * p::Matern52::df_dr2(r)); break;
-    case KernelFamily::rational_quadratic:
-      out.array() = w.array() * (s2 * p::RationalQuadratic::df_dr2(r, extra));
-      break;
-    case KernelFamily::linear: break;
-  }
-}
-
-// Combines the children of sum and product nodes; children come before their parents.
-void combine_nodes(const Kernel& kernel, const std::vector<bool>& used, std::vector<MatrixXd>& values) {
-  const auto& nodes = kernel.nodes();
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    const KernelNode& node = nodes[i];
-    if (!used[i] || node.kind == KernelNode::Kind::term) continue;
-    values[i] = values[node.children[0]];
-    for (std::size_t c = 1; c < node.children.size(); ++c) {
-      if (node.kind == KernelNode::Kind::sum) {
-        values[i] += values[node.children[c]];
-      } else {
-        values[i].array() *= values[node.children[c]].array();
-      }
-    }
-  }
-}
-
-// W o (product of the term's siblings along its path): dK/dK_term by the product rule.
-const MatrixXd& term_weights(const Kernel& kernel, int term, const MatrixXd& w, const std::vector<MatrixXd>& values,
-                             MatrixXd& scratch) {
-  const std::vector<int> siblings = detail::product_siblings(kernel, term);
-  if (siblings.empty()) return w;
-  scratch = w;
-  for (int c : siblings) scratch.array() *= values[c].array();
-  return scratch;
+// r2 = |a/l|^2 + |b/l|^2 - 2 (a/l).(b/l) from one matrix product: the O(rows(A) rows(B) d) part
+// runs at BLAS speed. Rounding can make coincident points slightly negative: clamped at zero.
+void expanded_squared_distances(const MatrixXd& as, const MatrixXd& bs, MatrixXd& r2) {
+  r2.noalias() = -2.0 * as * bs.transpose();
+  r2.colwise() += as.rowwise().squaredNorm();
+  r2.rowwise() += bs.rowwise().squaredNorm().transpose();
+  r2 = r2.cwiseMax(0.0);
 }
 
 }  // namespace
 
-const MatrixXd& compute_cross_kernel(const Kernel& kernel, const Eigen::Ref<const VectorXd>& theta,
+const MatrixXd& compute_cross_kernel(const Kernel& kernel, const Eigen::Ref<const VectorXd>& log_parameters,
                                      const Eigen::Ref<const MatrixXd>& a, const Eigen::Ref<const MatrixXd>& b,
                                      CrossKernelWorkspace& ws) {
-  const auto& nodes = kernel.nodes();
-  ws.node_values.resize(nodes.size());
-  ws.term_r2.resize(kernel.terms().size());
-  ws.scaled_a.resize(kernel.terms().size());
-  ws.scaled_b.resize(kernel.terms().size());
-  const std::vector<bool> used = detail::reachable_nodes(kernel);
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    if (!used[i] || nodes[i].kind != KernelNode::Kind::term) continue;
-    const int ti = nodes[i].term;
-    const KernelTerm& t = kernel.terms()[ti];
-    const double s2 = std::exp(theta[t.first_parameter]);
-    const double extra = extra_value(t, theta);
-    MatrixXd& value = ws.node_values[i];
-    if (t.family == KernelFamily::linear) {
-      value.noalias() = a * b.transpose();
-      value.array() = s2 * (value.array() + extra);
-      continue;
-    }
-    MatrixXd& as = ws.scaled_a[ti];
-    MatrixXd& bs = ws.scaled_b[ti];
-    scale_columns(t, theta, a, as);
-    scale_columns(t, theta, b, bs);
-    MatrixXd& r2 = ws.term_r2[ti];
-    r2.noalias() = -2.0 * as * bs.transpose();
-    r2.colwise() += as.rowwise().squaredNorm();
-    r2.rowwise() += bs.rowwise().squaredNorm().transpose();
-    r2 = r2.cwiseMax(0.0);  // rounding can make coincident points slightly negative
-    apply_profile(t, s2, extra, r2, value);
-  }
-  combine_nodes(kernel, used, ws.node_values);
-  return ws.node_values[kernel.root()];
+  const double* theta = log_parameters.data();
+  const std::size_t terms = kernel.terms().size();
+  ws.node_values.resize(kernel.nodes().size());
+  ws.term_inputs.resize(terms);
+  ws.scaled_a.resize(terms);
+  ws.scaled_b.resize(terms);
+  const auto node = [&](int i) -> MatrixXd& { return ws.node_values[static_cast<std::size_t>(i)]; };
+  const auto term = [&](int ti, MatrixXd& value) {
+    const KernelTerm& t = kernel.terms()[static_cast<std::size_t>(ti)];
+    const detail::TermScalars s = detail::decode_scalars(t, theta);
+    MatrixXd& u = ws.term_inputs[static_cast<std::size_t>(ti)];
+    detail::visit_family(t.family, [&](auto f) {
+      if constexpr (detail::is_stationary<decltype(f)>) {
+        MatrixXd& as = ws.scaled_a[static_cast<std::size_t>(ti)];
+        MatrixXd& bs = ws.scaled_b[static_cast<std::size_t>(ti)];
+        detail::scale_by_length_scales(t, theta, a, as);
+        detail::scale_by_length_scales(t, theta, b, bs);
+        expanded_squared_distances(as, bs, u);
+      } else {
+        u.noalias() = a * b.transpose();
+      }
+      value.resize(u.rows(), u.cols());
+      value.array() = s.signal_variance * f.f(u.array(), s.own);
+    });
+  };
+  detail::evaluate_tree(kernel, detail::reachable_nodes(kernel), node, term);
+  return ws.node_values[static_cast<std::size_t>(kernel.root())];
 }
 
-void cross_kernel_gradient(const Kernel& kernel, const Eigen::Ref<const VectorXd>& theta,
+void cross_kernel_gradient(const Kernel& kernel, const Eigen::Ref<const VectorXd>& log_parameters,
                            const Eigen::Ref<const MatrixXd>& a, const Eigen::Ref<const MatrixXd>& b,
                            const MatrixXd& w, CrossKernelWorkspace& ws, Eigen::Ref<VectorXd> gradient,
                            MatrixXd* input_gradient) {
+  const double* theta = log_parameters.data();
   const Index d = a.cols();
   for (std::size_t ti = 0; ti < kernel.terms().size(); ++ti) {
     const KernelTerm& t = kernel.terms()[ti];
-    const int node = detail::term_node(kernel, static_cast<int>(ti));
-    const MatrixXd& q = term_weights(kernel, static_cast<int>(ti), w, ws.node_values, ws.weights);
-    const MatrixXd& value = ws.node_values[node];
-    const double s2 = std::exp(theta[t.first_parameter]);
-    const double extra = extra_value(t, theta);
+    const int term = static_cast<int>(ti);
+    const MatrixXd& q = detail::product_rule_weights(kernel, term, w, ws.node_values, ws.weights);
+    const MatrixXd& value = ws.node_values[static_cast<std::size_t>(detail::term_node(kernel, term))];
+    const detail::TermScalars s = detail::decode_scalars(t, theta);
+    const auto u = ws.term_inputs[ti].array();
     gradient[t.first_parameter] += (q.array() * value.array()).sum();  // d(s2 f)/dlog s2 = value
-    if (t.family == KernelFamily::linear) {
-      gradient[t.extra_parameter()] += s2 * extra * q.sum();
-      if (input_gradient != nullptr) input_gradient->noalias() += s2 * q * b;
-      continue;
-    }
-    const MatrixXd& as = ws.scaled_a[ti];
-    const MatrixXd& bs = ws.scaled_b[ti];
-    const MatrixXd& r2 = ws.term_r2[ti];
-    if (t.family == KernelFamily::rational_quadratic) {
-      gradient[t.extra_parameter()] +=
-          (q.array() * (s2 * profiles::RationalQuadratic::df_dlog_alpha(r2.array(), extra))).sum();
-    }
-    profile_derivative(t, s2, extra, r2, q, ws.derivative);  // D = W o s2 df/dr2
-    const MatrixXd& dm = ws.derivative;
-    ws.product.noalias() = dm * bs;  // D (B / l)
-    const VectorXd row_sums = dm.rowwise().sum();
-    const VectorXd col_sums = dm.colwise().sum().transpose();
-    // dr2/dlog l_k = -2 (as_ik - bs_jk)^2, summed against D through sums and one product.
-    for (Index k = 0; k < d; ++k) {
-      const double s = row_sums.dot(as.col(k).cwiseAbs2()) + col_sums.dot(bs.col(k).cwiseAbs2()) -
-                       2.0 * as.col(k).dot(ws.product.col(k));
-      gradient[t.first_length_scale() + (t.ard ? k : 0)] += -2.0 * s;
-    }
-    if (input_gradient != nullptr) {
-      // dr2/da_ik = 2 (as_ik - bs_jk) / l_k.
-      for (Index k = 0; k < d; ++k) {
-        input_gradient->col(k) +=
-            (2.0 / length_scale(t, theta, k)) * (row_sums.cwiseProduct(as.col(k)) - ws.product.col(k));
+    detail::visit_family(t.family, [&](auto f) {
+      using F = decltype(f);
+      if constexpr (detail::has_own_parameter<F>) {
+        gradient[t.own_parameter()] += detail::weighted_sum(q.array(), F::s2_df_dlog_c(u, value.array(), s.signal_variance, s.own));
       }
-    }
+      const auto du = F::s2_df_du(u, value.array(), s.signal_variance, s.own);  // s2 df/du
+      if constexpr (!detail::is_stationary<F>) {
+        // du/da_i = b_j.
+        if (input_gradient != nullptr) {
+          if constexpr (std::is_arithmetic_v<std::decay_t<decltype(du)>>) {
+            input_gradient->noalias() += du * q * b;
+          } else {
+            ws.derivative = q.array() * du;
+            input_gradient->noalias() += ws.derivative * b;
+          }
+        }
+      } else {
+        ws.derivative = q.array() * du;  // D = W o s2 df/dr2
+        const MatrixXd& dm = ws.derivative;
+        const MatrixXd& as = ws.scaled_a[ti];
+        const MatrixXd& bs = ws.scaled_b[ti];
+        ws.product.noalias() = dm * bs;  // D (B / l)
+        const VectorXd row_sums = dm.rowwise().sum();
+        const VectorXd col_sums = dm.colwise().sum().transpose();
+        // dr2/dlog l_k = -2 (as_ik - bs_jk)^2, summed against D through sums and one product.
+        for (Index k = 0; k < d; ++k) {
+          const double sum = row_sums.dot(as.col(k).cwiseAbs2()) + col_sums.dot(bs.col(k).cwiseAbs2()) -
+                             2.0 * as.col(k).dot(ws.product.col(k));
+          gradient[t.first_length_scale() + (t.ard ? k : 0)] += -2.0 * sum;
+        }
+        if (input_gradient != nullptr) {
+          // dr2/da_ik = 2 (as_ik - bs_jk) / l_k.
+          for (Index k = 0; k < d; ++k) {
+            input_gradient->col(k) += (2.0 / detail::length_scale(t, theta, k)) *
+                                      (row_sums.cwiseProduct(as.col(k)) - ws.product.col(k));
+          }
+        }
+      }
+    });
   }
 }
 
 namespace {
 
-// Node values of the diagonal k(x_i, x_i), as N x 1 matrices.
-void diagonal_nodes(const Kernel& kernel, const Eigen::Ref<const VectorXd>& theta, const Eigen::Ref<const MatrixXd>& x,
-                    std::vector<MatrixXd>& values, const std::vector<bool>& used) {
-  const auto& nodes = kernel.nodes();
-  values.assign(nodes.size(), MatrixXd());
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    if (!used[i] || nodes[i].kind != KernelNode::Kind::term) continue;
-    const KernelTerm& t = kernel.terms()[nodes[i].term];
-    const double s2 = std::exp(theta[t.first_parameter]);
-    if (t.family == KernelFamily::linear) {
-      values[i] = s2 * (x.rowwise().squaredNorm().array() + extra_value(t, theta)).matrix();
-    } else {
-      values[i] = MatrixXd::Constant(x.rows(), 1, s2);  // every profile has f(0) = 1
-    }
-  }
-  combine_nodes(kernel, used, values);
+// Node values of the diagonal k(x_i, x_i), as N x 1 matrices; inputs u per term.
+void diagonal_nodes(const Kernel& kernel, const double* theta, const Eigen::Ref<const MatrixXd>& x,
+                    std::vector<MatrixXd>& values, std::vector<MatrixXd>& inputs) {
+  values.assign(kernel.nodes().size(), MatrixXd());
+  inputs.assign(kernel.terms().size(), MatrixXd());
+  const auto node = [&](int i) -> MatrixXd& { return values[static_cast<std::size_t>(i)]; };
+  const auto term = [&](int ti, MatrixXd& value) {
+    const KernelTerm& t = kernel.terms()[static_cast<std::size_t>(ti)];
+    const detail::TermScalars s = detail::decode_scalars(t, theta);
+    detail::visit_family(t.family, [&](auto f) {
+      MatrixXd& u = inputs[static_cast<std::size_t>(ti)];
+      u = detail::diagonal_input<decltype(f)>(x).matrix();
+      value = (s.signal_variance * f.f(u.array(), s.own)).matrix();
+    });
+  };
+  detail::evaluate_tree(kernel, detail::reachable_nodes(kernel), node, term);
 }
 
 }  // namespace
 
-void kernel_diagonal(const Kernel& kernel, const Eigen::Ref<const VectorXd>& theta, const Eigen::Ref<const MatrixXd>& x,
-                     VectorXd& diagonal) {
-  std::vector<MatrixXd> values;
-  diagonal_nodes(kernel, theta, x, values, detail::reachable_nodes(kernel));
-  diagonal = values[kernel.root()].col(0);
+void kernel_diagonal(const Kernel& kernel, const Eigen::Ref<const VectorXd>& log_parameters,
+                     const Eigen::Ref<const MatrixXd>& x, VectorXd& diagonal) {
+  std::vector<MatrixXd> values, inputs;
+  diagonal_nodes(kernel, log_parameters.data(), x, values, inputs);
+  diagonal = values[static_cast<std::size_t>(kernel.root())].col(0);
 }
 
-void kernel_diagonal_gradient(const Kernel& kernel, const Eigen::Ref<const VectorXd>& theta,
+void kernel_diagonal_gradient(const Kernel& kernel, const Eigen::Ref<const VectorXd>& log_parameters,
                               const Eigen::Ref<const MatrixXd>& x, const VectorXd& weights,
                               Eigen::Ref<VectorXd> gradient) {
-  std::vector<MatrixXd> values;
-  diagonal_nodes(kernel, theta, x, values, detail::reachable_nodes(kernel));
+  const double* theta = log_parameters.data();
+  std::vector<MatrixXd> values, inputs;
+  diagonal_nodes(kernel, theta, x, values, inputs);
   const MatrixXd w = weights;
   MatrixXd scratch;
   for (std::size_t ti = 0; ti < kernel.terms().size(); ++ti) {
     const KernelTerm& t = kernel.terms()[ti];
-    const MatrixXd& q = term_weights(kernel, static_cast<int>(ti), w, values, scratch);
-    const MatrixXd& value = values[detail::term_node(kernel, static_cast<int>(ti))];
+    const int term = static_cast<int>(ti);
+    const MatrixXd& q = detail::product_rule_weights(kernel, term, w, values, scratch);
+    const MatrixXd& value = values[static_cast<std::size_t>(detail::term_node(kernel, term))];
     gradient[t.first_parameter] += (q.array() * value.array()).sum();
-    // At r2 = 0 the length scales and the rq alpha have no effect; the linear offset does.
-    if (t.family == KernelFamily::linear) {
-      gradient[t.extra_parameter()] += std::exp(theta[t.first_parameter]) * extra_value(t, theta) * q.sum();
-    }
+    // At x = x' the length scales have no effect (r2 = 0 whatever they are); own parameters may.
+    detail::visit_family(t.family, [&](auto f) {
+      using F = decltype(f);
+      if constexpr (detail::has_own_parameter<F>) {
+        const detail::TermScalars s = detail::decode_scalars(t, theta);
+        gradient[t.own_parameter()] +=
+            detail::weighted_sum(q.array(), F::s2_df_dlog_c(inputs[ti].array(), value.array(), s.signal_variance, s.own));
+      }
+    });
   }
 }
 

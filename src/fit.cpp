@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "gpcomp/exact_gp.hpp"
+#include "gpcomp/kernel_matrix.hpp"
 #include "gpcomp/inducing.hpp"
 #include "gpcomp/sparse_gp.hpp"
 #include "gpcomp/runtime/error.hpp"
@@ -232,9 +233,7 @@ Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& z
       theta[term.first_length_scale() + k] = std::log(scale * (term.ard ? spread[k] : spread.mean()));
     }
     if (term.stationary()) scale *= 0.2;
-    if (term.family == KernelFamily::rational_quadratic || term.family == KernelFamily::linear) {
-      theta[term.extra_parameter()] = 0.0;  // alpha = 1, offset = 1
-    }
+    if (term.has_own_parameter()) theta[term.own_parameter()] = 0.0;  // alpha = 1, offset = 1
   }
   theta[kernel.parameter_count()] = std::log(0.01 * variance);
   return theta.cwiseMax(lower).cwiseMin(upper);
@@ -591,11 +590,8 @@ FitOptions::Subset subset_from_name(const std::string& name) {
 }
 
 double exact_fit_bytes(Eigen::Index n, const Kernel& kernel) {
-  // Ky and its factor, the node values, stored distances of non-SE terms, one weight matrix.
-  int matrices = 3 + static_cast<int>(kernel.nodes().size());
-  for (const KernelTerm& t : kernel.terms()) {
-    if (t.stationary() && t.family != KernelFamily::squared_exponential) ++matrices;
-  }
+  // Ky and its factor, one weight matrix, and the kernel matrix workspace.
+  const int matrices = 3 + kernel_matrix_count(kernel);
   return 8.0 * static_cast<double>(n) * static_cast<double>(n) * matrices;
 }
 

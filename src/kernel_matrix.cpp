@@ -2,9 +2,10 @@
 
 #include <cmath>
 
-#include "gpcomp/runtime/kernel_profiles.hpp"
-#include "kernel_tree.hpp"
 #include "parallel.hpp"
+#include "runtime/detail/kernel_families.hpp"
+#include "runtime/detail/kernel_tree.hpp"
+#include "runtime/detail/panel_distances.hpp"
 
 namespace gpcomp {
 
@@ -29,184 +30,128 @@ void ensure_square(MatrixXd& m, Index n) {
   if (m.rows() != n || m.cols() != n) m = MatrixXd::Zero(n, n);
 }
 
-bool needs_stored_r2(const KernelTerm& t) {
-  return t.stationary() && t.family != KernelFamily::squared_exponential;
+// Symmetric sum of a lower-triangle column segment: each off-diagonal pair counts twice, the
+// diagonal (first entry) once.
+template <class Column>
+double symmetric_column_sum(const Column& column) {
+  return 2.0 * column.sum() - column(0);
 }
 
-// zs = Z / l, column k divided by that input's length scale.
-void scale_inputs(const KernelTerm& t, const Eigen::Ref<const Eigen::VectorXd>& theta,
-                  const Eigen::Ref<const MatrixXd>& z, MatrixXd& zs) {
-  zs.resize(z.rows(), z.cols());
-  for (Index k = 0; k < z.cols(); ++k) {
-    const double l = std::exp(theta[t.first_length_scale() + (t.ard ? k : 0)]);
-    zs.col(k) = z.col(k) / l;
-  }
-}
-
-// Applies the term's radial profile, s2 f(r2), to one column segment.
-void apply_profile(const KernelTerm& t, const Eigen::Ref<const Eigen::VectorXd>& theta,
-                   const double* r2, double* out, Index n) {
-  namespace p = profiles;
-  const double s2 = std::exp(theta[t.first_parameter]);
-  const p::ConstArray r(r2, n);
-  p::Array v(out, n);
-  switch (t.family) {
-    case KernelFamily::squared_exponential: v = s2 * p::SquaredExponential::f(r); break;
-    case KernelFamily::matern32: v = s2 * p::Matern32::f(r); break;
-    case KernelFamily::matern52: v = s2 * p::Matern52::f(r); break;
-    case KernelFamily::rational_quadratic:
-      v = s2 * p::RationalQuadratic::f(r, std::exp(theta[t.extra_parameter()]));
-      break;
-    case KernelFamily::linear: break;
-  }
-}
-
-// Squared distances between rows of zs, lower triangle, one column at a time. Direct
-// differences rather than |a|^2 + |b|^2 - 2 a.b: exact zeros for duplicate rows, no cancellation.
-void squared_distances(const MatrixXd& zs, MatrixXd& r2, int threads) {
-  const Index n = zs.rows();
-  for_lower_columns(n, threads, [&](Index begin, Index end, int) {
-    for (Index j = begin; j < end; ++j) {
-      auto col = r2.col(j).segment(j, n - j).array();
-      col.setZero();
-      for (Index k = 0; k < zs.cols(); ++k) {
-        col += (zs.col(k).segment(j, n - j).array() - zs(j, k)).square();
-      }
-    }
-  });
-}
-
-void compute_term(const KernelTerm& t, const Eigen::Ref<const Eigen::VectorXd>& theta,
-                  const Eigen::Ref<const MatrixXd>& z, KernelMatrixWorkspace& ws, int term_index,
-                  MatrixXd& value) {
-  const Index n = z.rows();
-  if (t.family == KernelFamily::linear) {
-    const double s2 = std::exp(theta[t.first_parameter]);
-    const double offset = std::exp(theta[t.extra_parameter()]);
-    value.triangularView<Eigen::Lower>().setZero();
-    value.selfadjointView<Eigen::Lower>().rankUpdate(z);  // lower = Z Z^T
-    for (Index j = 0; j < n; ++j) {
-      auto col = value.col(j).segment(j, n - j).array();
-      col = s2 * (col + offset);
-    }
-    return;
-  }
-  scale_inputs(t, theta, z, ws.scaled_inputs);
-  MatrixXd* r2 = &value;  // SE needs no stored distances: compute them in place
-  if (needs_stored_r2(t)) {
-    ensure_square(ws.term_r2[term_index], n);
-    r2 = &ws.term_r2[term_index];
-  }
-  squared_distances(ws.scaled_inputs, *r2, ws.threads);
-  for_lower_columns(n, ws.threads, [&](Index begin, Index end, int) {
-    for (Index j = begin; j < end; ++j) {
-      apply_profile(t, theta, r2->col(j).data() + j, value.col(j).data() + j, n - j);
-    }
-  });
-}
-
-// Writes W o dK/dK_term into out, the weights of a term below product nodes: the product rule
-// multiplies by the values of the term's siblings in each product on its path. Returns false when
-// the term has no product ancestor (then the weights are W itself).
-bool term_weights(const Kernel& kernel, int term, const MatrixXd& w, KernelMatrixWorkspace& ws) {
-  bool any_product = false;
-  for (int c : detail::product_siblings(kernel, term)) {
-    if (!any_product) {
-      ensure_square(ws.weights, w.rows());
-      ws.weights.array() = w.array() * ws.node_values[c].array();
-      any_product = true;
+// Before the column pass: scaled inputs packed in panels for distance terms, the Gram matrix
+// Z Z^T (lower triangle) in the term's node for inner-product terms.
+void prepare_term(const KernelTerm& t, const double* theta, const Eigen::Ref<const MatrixXd>& z,
+                  KernelMatrixWorkspace& ws, int term_index, MatrixXd& value) {
+  detail::visit_family(t.family, [&](auto f) {
+    if constexpr (detail::is_stationary<decltype(f)>) {
+      detail::scale_by_length_scales(t, theta, z, ws.scaled_inputs);
+      ws.term_panels[static_cast<std::size_t>(term_index)] = detail::pack_panels(ws.scaled_inputs);
     } else {
-      ws.weights.array() *= ws.node_values[c].array();
+      value.triangularView<Eigen::Lower>().setZero();
+      value.selfadjointView<Eigen::Lower>().rankUpdate(z);
     }
-  }
-  return any_product;
+    if constexpr (f.derivative_needs_input) ensure_square(ws.term_inputs[static_cast<std::size_t>(term_index)], z.rows());
+  });
 }
 
-// Adds G_p for one term's parameters into g.
-void term_gradient(const KernelTerm& t, const Eigen::Ref<const Eigen::VectorXd>& theta,
-                   const Eigen::Ref<const MatrixXd>& z, const MatrixXd& q, const MatrixXd& value,
-                   KernelMatrixWorkspace& ws, int term_index, Eigen::VectorXd& g) {
+// Column j (rows j..n-1) of one term: s2 f(u) into out, u kept when the derivative needs it.
+// r2 is scratch of padded length.
+template <class Out>
+void term_column(const KernelTerm& t, const double* theta, KernelMatrixWorkspace& ws, int term_index, Index j,
+                 Index d, Eigen::ArrayXd& r2, Eigen::ArrayXd& point, Out&& out) {
+  const Index len = out.size();
+  const detail::TermScalars s = detail::decode_scalars(t, theta);
+  MatrixXd& stored = ws.term_inputs[static_cast<std::size_t>(term_index)];
+  detail::visit_family(t.family, [&](auto f) {
+    if constexpr (detail::is_stationary<decltype(f)>) {
+      const MatrixXd& panels = ws.term_panels[static_cast<std::size_t>(term_index)];
+      const Index first = j / detail::kPanelRows;
+      for (Index k = 0; k < d; ++k) point[k] = panels(k * detail::kPanelRows + j % detail::kPanelRows, first);
+      detail::panel_squared_distances(panels, first, point.data(), d, r2.data());
+      const auto u = r2.segment(j - first * detail::kPanelRows, len);
+      if constexpr (f.derivative_needs_input) stored.col(j).segment(j, len) = u.matrix();
+      out.array() = s.signal_variance * f.f(u, s.own);
+    } else {
+      if constexpr (f.derivative_needs_input) stored.col(j).segment(j, len) = out;
+      out.array() = s.signal_variance * f.f(out.array(), s.own);
+    }
+  });
+}
+
+// Adds G_p for one term's parameters into g; q = W o dK/dK_term (lower triangle).
+void term_gradient(const KernelTerm& t, const double* theta, const Eigen::Ref<const MatrixXd>& z, const MatrixXd& q,
+                   const MatrixXd& value, KernelMatrixWorkspace& ws, int term_index, Eigen::VectorXd& g) {
   const Index n = z.rows();
   const int count = t.parameter_count();
-  const double s2 = std::exp(theta[t.first_parameter]);
-  const double extra = (t.family == KernelFamily::linear || t.family == KernelFamily::rational_quadratic)
-                           ? std::exp(theta[t.extra_parameter()])
-                           : 0.0;
-  if (t.stationary()) scale_inputs(t, theta, z, ws.scaled_inputs);
+  const detail::TermScalars s = detail::decode_scalars(t, theta);
+  if (t.stationary()) detail::scale_by_length_scales(t, theta, z, ws.scaled_inputs);
   const MatrixXd& zs = ws.scaled_inputs;
-  const MatrixXd* r2 = needs_stored_r2(t) ? &ws.term_r2[term_index] : nullptr;
-
   std::vector<Eigen::VectorXd> partial(kColumnChunks, Eigen::VectorXd::Zero(count));
-  for_lower_columns(n, ws.threads, [&](Index begin, Index end, int chunk) {
-    Eigen::VectorXd& acc = partial[chunk];
-    ArrayXd p(n);    // Q o s2 df/dr2 on the column segment
-    ArrayXd tmp(n);
-    for (Index j = begin; j < end; ++j) {
-      const Index len = n - j;
-      const auto qj = q.col(j).segment(j, len).array();
-      const auto vj = value.col(j).segment(j, len).array();
-      // Symmetric sums: each off-diagonal pair counts twice, the diagonal (first entry) once.
-      const auto sym = [&](const auto& column) { return 2.0 * column.sum() - column(0); };
-      acc[0] += sym((qj * vj).eval());  // d/dlog s2 of s2 f is the value itself
-      if (t.family == KernelFamily::linear) {
-        acc[1] += s2 * extra * sym(qj.eval());
-        continue;
-      }
-      auto pj = p.head(len);
-      if (t.family == KernelFamily::squared_exponential) {
-        pj = -0.5 * qj * vj;
-      } else {
-        const profiles::ConstArray r(r2->col(j).data() + j, len);
-        switch (t.family) {
-          case KernelFamily::matern32: pj = qj * (s2 * profiles::Matern32::df_dr2(r)); break;
-          case KernelFamily::matern52: pj = qj * (s2 * profiles::Matern52::df_dr2(r)); break;
-          case KernelFamily::rational_quadratic:
-            pj = qj * (s2 * profiles::RationalQuadratic::df_dr2(r, extra));
-            tmp.head(len) = qj * (s2 * profiles::RationalQuadratic::df_dlog_alpha(r, extra));
-            acc[count - 1] += sym(tmp.head(len));
-            break;
-          default: break;
+  detail::visit_family(t.family, [&](auto f) {
+    using F = decltype(f);
+    // The stored inputs u when the derivatives read them; else the values stand in (unread).
+    const MatrixXd& u = F::derivative_needs_input ? ws.term_inputs[static_cast<std::size_t>(term_index)] : value;
+    for_lower_columns(n, ws.threads, [&](Index begin, Index end, int chunk) {
+      Eigen::VectorXd& acc = partial[static_cast<std::size_t>(chunk)];
+      ArrayXd p(n);  // q o s2 df/du on the column segment
+      for (Index j = begin; j < end; ++j) {
+        const Index len = n - j;
+        const auto qj = q.col(j).segment(j, len).array();
+        const auto vj = value.col(j).segment(j, len).array();
+        const auto uj = u.col(j).segment(j, len).array();
+        acc[0] += symmetric_column_sum((qj * vj).eval());  // d(s2 f)/dlog s2 is the value itself
+        if constexpr (detail::has_own_parameter<F>) {
+          const auto d = F::s2_df_dlog_c(uj, vj, s.signal_variance, s.own);
+          if constexpr (std::is_arithmetic_v<std::decay_t<decltype(d)>>) {
+            acc[count - 1] += d * symmetric_column_sum(qj.eval());  // summed in aligned storage
+          } else {
+            acc[count - 1] += symmetric_column_sum((qj * d).eval());
+          }
+        }
+        if constexpr (detail::is_stationary<F>) {
+          auto pj = p.head(len);
+          pj = qj * F::s2_df_du(uj, vj, s.signal_variance, s.own);
+          // dr2/dlog l_k = -2 (zs_ik - zs_jk)^2; the diagonal difference is zero.
+          for (Index k = 0; k < zs.cols(); ++k) {
+            const double sum = (pj * (zs.col(k).segment(j, len).array() - zs(j, k)).square()).sum();
+            acc[1 + (t.ard ? k : 0)] += -4.0 * sum;
+          }
         }
       }
-      // dr2/dlog l_k = -2 (zs_ik - zs_jk)^2; the diagonal difference is zero.
-      for (Index k = 0; k < zs.cols(); ++k) {
-        const double s = (pj * (zs.col(k).segment(j, len).array() - zs(j, k)).square()).sum();
-        acc[1 + (t.ard ? k : 0)] += -4.0 * s;
-      }
-    }
+    });
   });
   for (const auto& part : partial) g.segment(t.first_parameter, count) += part;
 }
 
 }  // namespace
 
-void compute_kernel_matrix(const Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& theta,
+void compute_kernel_matrix(const Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                            const Eigen::Ref<const MatrixXd>& inputs, KernelMatrixWorkspace& ws) {
-  const Index n = inputs.rows();
+  const Index n = inputs.rows(), d = inputs.cols();
+  const double* theta = log_parameters.data();
   const auto& nodes = kernel.nodes();
   ws.node_values.resize(nodes.size());
-  ws.term_r2.resize(kernel.terms().size());
+  ws.term_inputs.resize(kernel.terms().size());
+  ws.term_panels.resize(kernel.terms().size());
   const std::vector<bool> used = detail::reachable_nodes(kernel);
-  // Children have lower indices than their parents (the parser creates them first).
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     if (!used[i]) continue;
-    MatrixXd& value = ws.node_values[i];
-    ensure_square(value, n);
-    const KernelNode& node = nodes[i];
-    if (node.kind == KernelNode::Kind::term) {
-      compute_term(kernel.terms()[node.term], theta, inputs, ws, node.term, value);
-      continue;
-    }
-    value.triangularView<Eigen::Lower>() = ws.node_values[node.children[0]];
-    for (std::size_t c = 1; c < node.children.size(); ++c) {
-      const MatrixXd& child = ws.node_values[node.children[c]];
-      if (node.kind == KernelNode::Kind::sum) {
-        value.array() += child.array();
-      } else {
-        value.array() *= child.array();
-      }
+    ensure_square(ws.node_values[i], n);
+    if (nodes[i].kind == KernelNode::Kind::term) {
+      prepare_term(kernel.terms()[static_cast<std::size_t>(nodes[i].term)], theta, inputs, ws, nodes[i].term,
+                   ws.node_values[i]);
     }
   }
+  // One column at a time through the whole tree: the column's numbers stay in cache.
+  for_lower_columns(n, ws.threads, [&](Index begin, Index end, int) {
+    ArrayXd r2(detail::padded_rows(n)), point(d);
+    for (Index j = begin; j < end; ++j) {
+      const auto node = [&](int i) { return ws.node_values[static_cast<std::size_t>(i)].col(j).segment(j, n - j); };
+      const auto term = [&](int t, auto&& out) {
+        term_column(kernel.terms()[static_cast<std::size_t>(t)], theta, ws, t, j, d, r2, point, out);
+      };
+      detail::evaluate_tree(kernel, used, node, term);
+    }
+  });
 }
 
 const MatrixXd& kernel_matrix(const Kernel& kernel, const KernelMatrixWorkspace& ws) {
@@ -214,19 +159,26 @@ const MatrixXd& kernel_matrix(const Kernel& kernel, const KernelMatrixWorkspace&
 }
 
 Eigen::VectorXd kernel_gradient_contraction(const Kernel& kernel,
-                                            const Eigen::Ref<const Eigen::VectorXd>& theta,
+                                            const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                                             const Eigen::Ref<const MatrixXd>& inputs,
                                             const MatrixXd& weights_lower,
                                             KernelMatrixWorkspace& ws) {
   Eigen::VectorXd g = Eigen::VectorXd::Zero(kernel.parameter_count());
   for (std::size_t t = 0; t < kernel.terms().size(); ++t) {
     const int term = static_cast<int>(t);
-    const bool weighted = term_weights(kernel, term, weights_lower, ws);
-    const MatrixXd& q = weighted ? ws.weights : weights_lower;
-    term_gradient(kernel.terms()[t], theta, inputs, q, ws.node_values[detail::term_node(kernel, term)], ws,
-                  term, g);
+    const MatrixXd& q = detail::product_rule_weights(kernel, term, weights_lower, ws.node_values, ws.weights);
+    term_gradient(kernel.terms()[t], log_parameters.data(), inputs, q,
+                  ws.node_values[static_cast<std::size_t>(detail::term_node(kernel, term))], ws, term, g);
   }
   return g;
+}
+
+int kernel_matrix_count(const Kernel& kernel) {
+  int count = static_cast<int>(kernel.nodes().size());
+  for (const KernelTerm& t : kernel.terms()) {
+    detail::visit_family(t.family, [&](auto f) { count += f.derivative_needs_input ? 1 : 0; });
+  }
+  return count;
 }
 
 double symmetric_sum(const MatrixXd& lower) {

@@ -1,5 +1,5 @@
-// Kernels: spec parsing, values against the pairwise reference, positive semi-definiteness, and
-// analytic derivatives of kernel matrices against central finite differences.
+// Kernels: spec parsing, the pair reference against closed forms, positive semi-definiteness and
+// thread independence. Every driver against the reference: test_kernel_conformance.cpp.
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -8,14 +8,12 @@
 #include "gpcomp/kernel_matrix.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/kernel.hpp"
+#include "test_support.hpp"
 
 namespace gpcomp {
 namespace {
 
-const char* const kSpecs[] = {"se",     "se_ard",   "matern32", "matern32_ard", "matern52",
-                              "matern52_ard", "rq", "rq_ard", "linear", "se_ard + linear",
-                              "se_ard * linear", "matern52_ard * (rq + linear) + se",
-                              "(se + matern32) * (linear + rq_ard)"};
+using test_support::kKernelSpecs;
 
 Eigen::MatrixXd random_inputs(int n, int d, unsigned seed) {
   std::mt19937 rng(seed);
@@ -62,7 +60,7 @@ TEST(KernelSpec, CanonicalFormKeepsPrecedence) {
   EXPECT_EQ(Kernel::parse("se+(rq*linear)", 2).spec(), "se + rq * linear");
   EXPECT_EQ(Kernel::parse("((se))", 2).spec(), "se");
   // Round trip: the canonical spec parses to itself.
-  for (const char* spec : kSpecs) {
+  for (const char* spec : kKernelSpecs) {
     const Kernel k = Kernel::parse(spec, 3);
     EXPECT_EQ(Kernel::parse(k.spec(), 3).spec(), k.spec());
   }
@@ -95,27 +93,12 @@ TEST(KernelSpec, BadSpecsNameTheOffendingToken) {
   expect_spec_error("se - rq", "unexpected '-'");
 }
 
-TEST(Kernel, MatrixMatchesPairwiseReference) {
-  const Eigen::MatrixXd z = random_inputs(9, 3, 1);
-  for (const char* spec : kSpecs) {
-    const Kernel kernel = Kernel::parse(spec, 3);
-    const Eigen::VectorXd theta = random_log_parameters(kernel, 2);
-    const Eigen::MatrixXd k = full_kernel_matrix(kernel, theta, z);
-    for (int i = 0; i < z.rows(); ++i) {
-      for (int j = 0; j < z.rows(); ++j) {
-        const Eigen::VectorXd a = z.row(i).transpose(), b = z.row(j).transpose();
-        EXPECT_NEAR(k(i, j), kernel.evaluate(theta.data(), a.data(), b.data()), 1e-12 * (1 + std::abs(k(i, j))))
-            << spec << " at " << i << "," << j;
-      }
-    }
-  }
-}
-
 TEST(Kernel, StationaryFormulasAtKnownDistances) {
   // One input, unit length scale and signal variance: k depends on r = |x - x'| alone.
   const double x = 0.0, y = 1.3, r = 1.3;
   const Eigen::VectorXd theta0 = Eigen::VectorXd::Zero(2);
   EXPECT_NEAR(Kernel::parse("se", 1).evaluate(theta0.data(), &x, &y), std::exp(-0.5 * r * r), 1e-15);
+  EXPECT_NEAR(Kernel::parse("matern12", 1).evaluate(theta0.data(), &x, &y), std::exp(-r), 1e-15);
   const double a3 = std::sqrt(3.0) * r, a5 = std::sqrt(5.0) * r;
   EXPECT_NEAR(Kernel::parse("matern32", 1).evaluate(theta0.data(), &x, &y), (1 + a3) * std::exp(-a3), 1e-15);
   EXPECT_NEAR(Kernel::parse("matern52", 1).evaluate(theta0.data(), &x, &y),
@@ -128,43 +111,11 @@ TEST(Kernel, StationaryFormulasAtKnownDistances) {
 
 TEST(Kernel, MatricesArePositiveSemiDefinite) {
   const Eigen::MatrixXd z = random_inputs(30, 3, 3);
-  for (const char* spec : kSpecs) {
+  for (const char* spec : kKernelSpecs) {
     const Kernel kernel = Kernel::parse(spec, 3);
     const Eigen::MatrixXd k = full_kernel_matrix(kernel, random_log_parameters(kernel, 4), z);
     const Eigen::VectorXd eig = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(k).eigenvalues();
     EXPECT_GE(eig.minCoeff(), -1e-10 * eig.maxCoeff()) << spec;
-  }
-}
-
-// sum_ij W_ij K_ij(theta) with K taken from the full (symmetric) matrix.
-double contraction(const Kernel& kernel, const Eigen::VectorXd& theta, const Eigen::MatrixXd& z,
-                   const Eigen::MatrixXd& w) {
-  return (full_kernel_matrix(kernel, theta, z).array() * w.array()).sum();
-}
-
-TEST(Kernel, DerivativesMatchCentralFiniteDifferences) {
-  const Eigen::MatrixXd z = random_inputs(11, 3, 5);
-  Eigen::MatrixXd w = random_inputs(11, 11, 6);
-  w = (w + w.transpose()).eval();
-  for (const char* spec : kSpecs) {
-    const Kernel kernel = Kernel::parse(spec, 3);
-    for (unsigned trial = 0; trial < 3; ++trial) {
-      const Eigen::VectorXd theta = random_log_parameters(kernel, 10 + trial);
-      KernelMatrixWorkspace ws;
-      compute_kernel_matrix(kernel, theta, z, ws);
-      const Eigen::MatrixXd w_lower = w.triangularView<Eigen::Lower>();
-      const Eigen::VectorXd g = kernel_gradient_contraction(kernel, theta, z, w_lower, ws);
-      for (int p = 0; p < theta.size(); ++p) {
-        const double h = 1e-5;
-        Eigen::VectorXd plus = theta, minus = theta;
-        plus[p] += h;
-        minus[p] -= h;
-        const double fd = (contraction(kernel, plus, z, w) - contraction(kernel, minus, z, w)) / (2 * h);
-        const double scale = std::max(1.0, std::abs(g[p]));
-        EXPECT_LT(std::abs(g[p] - fd) / scale, 1e-6)
-            << spec << " parameter " << kernel.parameter_names()[p] << ": analytic " << g[p] << " fd " << fd;
-      }
-    }
   }
 }
 

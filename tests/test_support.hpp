@@ -32,6 +32,13 @@ inline std::string error_message(const std::function<void()>& action, ErrorCode 
   return "";
 }
 
+// Every kernel family, isotropic and ARD, with sums, products and nesting: the specs that the
+// kernel conformance test runs through every driver. A new family adds its specs here.
+inline const char* const kKernelSpecs[] = {
+    "se", "se_ard", "matern12", "matern12_ard", "matern32", "matern32_ard", "matern52", "matern52_ard", "rq",
+    "rq_ard", "linear", "se_ard + linear", "se_ard * linear", "matern12_ard * rq + linear",
+    "matern52_ard * (rq + linear) + se", "(se + matern32) * (linear + rq_ard)", "se + se_ard * (matern12 + se)"};
+
 // A kernel spec as a test name: "se_ard + linear" -> "se_ard_plus_linear", '*' -> "_times_".
 inline std::string test_name(const char* spec) {
   std::string name;

@@ -7,8 +7,8 @@
 //     G_p = sum_ij W_ij dK_ij / dtheta_p        (theta: the kernel's log-hyperparameters)
 //     H_ik = sum_j W_ij dK_ij / dA_ik           (only when asked: the gradient in A's rows)
 // in O(rows(A) rows(B) d) through matrix products; no derivative tensor is formed. The diagonal
-// k(x_i, x_i) of a set of rows and its contraction have their own O(N) functions. The kernel
-// definitions are the same as everywhere else (kernel_profiles.hpp).
+// k(x_i, x_i) of a set of rows and its contraction have their own O(N) functions. The families'
+// formulas are the runtime's (src/runtime/detail/kernel_families.hpp).
 #pragma once
 
 #include <vector>
@@ -22,7 +22,7 @@ namespace gpcomp {
 // Buffers reused across calls; one per thread.
 struct CrossKernelWorkspace {
   std::vector<Eigen::MatrixXd> node_values;  // root = K(A, B)
-  std::vector<Eigen::MatrixXd> term_r2;      // squared scaled distances of stationary terms
+  std::vector<Eigen::MatrixXd> term_inputs;  // u per term: squared scaled distances or A B^T
   std::vector<Eigen::MatrixXd> scaled_a;     // A / l per stationary term
   std::vector<Eigen::MatrixXd> scaled_b;     // B / l per stationary term
   Eigen::MatrixXd weights;                   // W o dK/dK_term

@@ -23,7 +23,8 @@ namespace gpcomp {
 // thread. They grow on first use and keep their size afterwards.
 struct KernelMatrixWorkspace {
   std::vector<Eigen::MatrixXd> node_values;  // value of every expression node; root = K
-  std::vector<Eigen::MatrixXd> term_r2;      // scaled squared distances of terms that need them
+  std::vector<Eigen::MatrixXd> term_inputs;  // u (r2 or Z Z^T) of terms whose derivatives need it
+  std::vector<Eigen::MatrixXd> term_panels;  // Z / length scales in row panels, per distance term
   Eigen::MatrixXd weights;                   // W o (dK/dK_term) for one term
   Eigen::MatrixXd scaled_inputs;             // Z / length scales of one term
   int threads = 0;                           // 0: all hardware threads
@@ -44,6 +45,10 @@ Eigen::VectorXd kernel_gradient_contraction(const Kernel& kernel,
                                             const Eigen::Ref<const Eigen::MatrixXd>& inputs,
                                             const Eigen::MatrixXd& weights_lower,
                                             KernelMatrixWorkspace& workspace);
+
+// How many N x N matrices a KernelMatrixWorkspace holds for this kernel (node values and stored
+// inputs), for memory estimates.
+int kernel_matrix_count(const Kernel& kernel);
 
 // Sum over all i, j of a symmetric matrix given by its lower triangle.
 double symmetric_sum(const Eigen::MatrixXd& lower);

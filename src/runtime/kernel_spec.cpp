@@ -3,35 +3,39 @@
 #include <cctype>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/kernel.hpp"
+
+#include "detail/kernel_families.hpp"
 
 namespace gpcomp {
 
 namespace {
 
 struct NamedFamily {
-  const char* name;
+  std::string name;
   KernelFamily family;
   bool ard;
 };
 
-constexpr std::array<NamedFamily, 9> kFamilies{{
-    {"se", KernelFamily::squared_exponential, false},
-    {"se_ard", KernelFamily::squared_exponential, true},
-    {"matern32", KernelFamily::matern32, false},
-    {"matern32_ard", KernelFamily::matern32, true},
-    {"matern52", KernelFamily::matern52, false},
-    {"matern52_ard", KernelFamily::matern52, true},
-    {"rq", KernelFamily::rational_quadratic, false},
-    {"rq_ard", KernelFamily::rational_quadratic, true},
-    {"linear", KernelFamily::linear, false},
-}};
+// Every name a spec may use: each family, and "<name>_ard" for the stationary ones.
+const std::vector<NamedFamily>& named_families() {
+  static const std::vector<NamedFamily> table = [] {
+    std::vector<NamedFamily> out;
+    detail::for_each_family([&](auto f) {
+      out.push_back({f.name, f.id, false});
+      if constexpr (detail::is_stationary<decltype(f)>) out.push_back({std::string(f.name) + "_ard", f.id, true});
+    });
+    return out;
+  }();
+  return table;
+}
 
 std::string known_names() {
   std::string out;
-  for (const auto& f : kFamilies) {
+  for (const auto& f : named_families()) {
     if (!out.empty()) out += ", ";
     out += f.name;
   }
@@ -153,7 +157,7 @@ class KernelParser {
       fail_at_token("unexpected", "expected a kernel name or '('");
     }
     const std::string_view name = current_token();
-    for (const auto& f : kFamilies) {
+    for (const auto& f : named_families()) {
       if (name == f.name) {
         pos_ += name.size();
         KernelTerm term;
@@ -199,8 +203,9 @@ class KernelParser {
       } else if (t.stationary()) {
         add("length_scale");
       }
-      if (t.family == KernelFamily::rational_quadratic) add("alpha");
-      if (t.family == KernelFamily::linear) add("offset");
+      detail::visit_family(t.family, [&](auto f) {
+        if constexpr (detail::has_own_parameter<decltype(f)>) add(f.own_parameter);
+      });
       index += t.parameter_count();
     }
     kernel_.parameter_count_ = index;
@@ -231,8 +236,8 @@ Kernel Kernel::parse(std::string_view spec, int input_dim) {
 }
 
 const char* kernel_family_name(KernelFamily family, bool ard) {
-  for (const auto& f : kFamilies) {
-    if (f.family == family && f.ard == ard) return f.name;
+  for (const auto& f : named_families()) {
+    if (f.family == family && f.ard == ard) return f.name.c_str();
   }
   return "unknown";
 }

@@ -6,54 +6,11 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
-#include "gpcomp/runtime/kernel_profiles.hpp"
+#include "detail/kernel_families.hpp"
+#include "detail/kernel_tree.hpp"
+#include "detail/panel_distances.hpp"
 
 namespace gpcomp {
-
-// Layout of the precomputed training inputs (PreparedTerm::scaled_inputs).
-//
-// Linear terms keep Z itself (N x d), for one matrix-vector product per prediction.
-//
-// Stationary terms store Z, column k scaled by 1 / l_k, in row panels: the N rows are cut into
-// ceil(N / kPanelRows) panels of kPanelRows rows (the last one padded with zero rows), and panel b
-// is column b of scaled_inputs, holding its d input columns one after the other:
-//   scaled_inputs(k * kPanelRows + j, b) = Z(b * kPanelRows + j, k) / l_k.
-// The squared distances of one panel then accumulate over k in registers (kPanelRows / 4 AVX
-// vectors), reading memory strictly sequentially, and are stored once. The sum over k runs in the
-// same order as the plain loop, so the values are the same bit for bit.
-namespace {
-
-constexpr Eigen::Index kPanelRows = 16;
-using PanelArray = Eigen::Array<double, kPanelRows, 1>;
-
-Eigen::Index padded_rows(Eigen::Index n) { return (n + kPanelRows - 1) / kPanelRows * kPanelRows; }
-
-Eigen::MatrixXd pack_panels(const Eigen::MatrixXd& z, const Eigen::VectorXd& inverse_length_scales) {
-  const Eigen::Index n = z.rows(), d = z.cols();
-  const Eigen::Index panels = padded_rows(n) / kPanelRows;
-  Eigen::MatrixXd packed = Eigen::MatrixXd::Zero(kPanelRows * d, panels);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index k = 0; k < d; ++k) {
-      packed(k * kPanelRows + i % kPanelRows, i / kPanelRows) = z(i, k) * inverse_length_scales[k];
-    }
-  }
-  return packed;
-}
-
-// r2[i] = sum_k (panels row i, input k  -  scaled_z[k])^2 for all padded rows i.
-void squared_distances(const Eigen::MatrixXd& panels, const double* scaled_z, Eigen::Index d,
-                       double* r2) noexcept {
-  for (Eigen::Index b = 0; b < panels.cols(); ++b) {
-    const double* p = panels.col(b).data();
-    PanelArray acc = (Eigen::Map<const PanelArray>(p) - scaled_z[0]).square();
-    for (Eigen::Index k = 1; k < d; ++k) {
-      acc += (Eigen::Map<const PanelArray>(p + k * kPanelRows) - scaled_z[k]).square();
-    }
-    Eigen::Map<PanelArray>(r2 + b * kPanelRows) = acc;
-  }
-}
-
-}  // namespace
 
 const char* predict_status_message(PredictStatus status) noexcept {
   switch (status) {
@@ -132,92 +89,75 @@ Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
     PreparedOutput prepared;
     prepared.rows = basis.rows();
     if (o.sparse() && o.cholesky.size() != 0) prepared.variance_weights = sparse_variance_panels(o);
-    const Eigen::VectorXd& theta = o.log_parameters;
+    const double* theta = o.log_parameters.data();
     for (const KernelTerm& t : o.kernel.terms()) {
       PreparedTerm p;
       p.family = t.family;
-      p.signal_variance = std::exp(theta[t.first_parameter]);
-      if (t.family == KernelFamily::rational_quadratic || t.family == KernelFamily::linear) {
-        p.extra = std::exp(theta[t.extra_parameter()]);
-      }
-      p.inverse_length_scales = Eigen::VectorXd::Ones(d);
+      const detail::TermScalars scalars = detail::decode_scalars(t, theta);
+      p.signal_variance = scalars.signal_variance;
+      p.own = scalars.own;
       if (t.stationary()) {
-        for (Eigen::Index k = 0; k < d; ++k) {
-          p.inverse_length_scales[k] = std::exp(-theta[t.first_length_scale() + (t.ard ? k : 0)]);
-        }
-        p.scaled_inputs = pack_panels(basis, p.inverse_length_scales);
+        p.length_scales.resize(d);
+        for (Eigen::Index k = 0; k < d; ++k) p.length_scales[k] = detail::length_scale(t, theta, k);
+        Eigen::MatrixXd scaled;
+        detail::scale_by_length_scales(t, theta, basis, scaled);
+        p.inputs = detail::pack_panels(scaled);
       } else {
-        p.scaled_inputs = basis;
+        p.inputs = basis;
       }
       prepared.terms.push_back(std::move(p));
     }
-    prepared.used_nodes.assign(o.kernel.nodes().size(), false);
-    std::vector<int> stack{o.kernel.root()};
-    while (!stack.empty()) {
-      const int node = stack.back();
-      stack.pop_back();
-      prepared.used_nodes[node] = true;
-      for (int c : o.kernel.nodes()[node].children) stack.push_back(c);
-    }
+    prepared.used_nodes = detail::reachable_nodes(o.kernel);
     max_nodes = std::max(max_nodes, o.kernel.nodes().size());
     prepared_.push_back(std::move(prepared));
   }
   z_.resize(d);
   scaled_z_.resize(d);
   row_input_.resize(d);
-  r2_.resize(padded_rows(n));
+  r2_.resize(detail::padded_rows(n));
   node_buffers_.resize(n, static_cast<Eigen::Index>(max_nodes));
+  node_scalars_.resize(static_cast<Eigen::Index>(max_nodes));
   solve_.resize(n);
   row_mean_.resize(model_->output_dim());
   row_variance_.resize(model_->output_dim());
 }
 
 void Predictor::cross_covariance(std::size_t output) noexcept {
-  const OutputModel& o = model_->outputs[output];
   const PreparedOutput& prepared = prepared_[output];
-  const auto& nodes = o.kernel.nodes();
   const Eigen::Index d = model_->input_dim();
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    if (!prepared.used_nodes[i]) continue;
-    auto out = node_buffers_.col(static_cast<Eigen::Index>(i)).head(prepared.rows);
-    const KernelNode& node = nodes[i];
-    if (node.kind == KernelNode::Kind::term) {
-      const PreparedTerm& t = prepared.terms[node.term];
-      if (t.family == KernelFamily::linear) {
-        out.noalias() = t.scaled_inputs * z_;
-        out.array() = t.signal_variance * (out.array() + t.extra);
-        continue;
-      }
-      scaled_z_ = z_.cwiseProduct(t.inverse_length_scales);
-      squared_distances(t.scaled_inputs, scaled_z_.data(), d, r2_.data());
-      const profiles::ConstArray r(r2_.data(), out.size());  // the padding rows are dropped
-      switch (t.family) {
-        case KernelFamily::squared_exponential:
-          out.array() = t.signal_variance * profiles::SquaredExponential::f(r);
-          break;
-        case KernelFamily::matern32: out.array() = t.signal_variance * profiles::Matern32::f(r); break;
-        case KernelFamily::matern52: out.array() = t.signal_variance * profiles::Matern52::f(r); break;
-        case KernelFamily::rational_quadratic:
-          out.array() = t.signal_variance * profiles::RationalQuadratic::f(r, t.extra);
-          break;
-        case KernelFamily::linear: break;
-      }
-      continue;
-    }
-    out = node_buffers_.col(node.children[0]).head(prepared.rows);
-    for (std::size_t c = 1; c < node.children.size(); ++c) {
-      if (node.kind == KernelNode::Kind::sum) {
-        out += node_buffers_.col(node.children[c]).head(prepared.rows);
+  const auto node = [&](int i) { return node_buffers_.col(i).head(prepared.rows); };
+  const auto term = [&](int index, auto&& out) {
+    const PreparedTerm& t = prepared.terms[static_cast<std::size_t>(index)];
+    detail::visit_family(t.family, [&](auto f) {
+      if constexpr (detail::is_stationary<decltype(f)>) {
+        scaled_z_ = z_.cwiseQuotient(t.length_scales);
+        detail::panel_squared_distances(t.inputs, 0, scaled_z_.data(), d, r2_.data());
+        const Eigen::Map<const Eigen::ArrayXd> r2(r2_.data(), out.size());  // the padding rows are dropped
+        out.array() = t.signal_variance * f.f(r2, t.own);
       } else {
-        out.array() *= node_buffers_.col(node.children[c]).head(prepared.rows).array();
+        out.noalias() = t.inputs * z_;
+        out.array() = t.signal_variance * f.f(out.array(), t.own);
       }
-    }
-  }
+    });
+  };
+  detail::evaluate_tree(model_->outputs[output].kernel, prepared.used_nodes, node, term);
 }
 
-double Predictor::prior_variance(std::size_t output) const noexcept {
-  const OutputModel& o = model_->outputs[output];
-  return o.kernel.evaluate(o.log_parameters.data(), z_.data(), z_.data());
+double Predictor::prior_variance(std::size_t output) noexcept {
+  const PreparedOutput& prepared = prepared_[output];
+  const auto term = [&](int index, double& out) {
+    const PreparedTerm& t = prepared.terms[static_cast<std::size_t>(index)];
+    detail::visit_family(t.family, [&](auto f) {
+      double u = 0.0;  // the input at x = x': 0 for distances, z . z (in input order) for inner products
+      if constexpr (!detail::is_stationary<decltype(f)>) {
+        for (Eigen::Index k = 0; k < z_.size(); ++k) u += z_[k] * z_[k];
+      }
+      out = t.signal_variance * f.f(u, t.own);
+    });
+  };
+  const Kernel& kernel = model_->outputs[output].kernel;
+  detail::evaluate_tree(kernel, prepared.used_nodes, [&](int i) -> double& { return node_scalars_[i]; }, term);
+  return node_scalars_[kernel.root()];
 }
 
 PredictStatus Predictor::check(const double* x) const noexcept {

@@ -3,6 +3,7 @@
 // A Kernel is an immutable expression tree of base terms joined by '+' and '*'. Every base term
 // carries its own signal variance s2 (the kernel is scaled by it):
 //   se          k = s2 exp(-r2/2)                          r2 = sum_k (x_k - x'_k)^2 / l_k^2
+//   matern12    k = s2 exp(-r)                             r = sqrt(r2) (the exponential kernel)
 //   matern32    k = s2 (1 + a) exp(-a)                     a = sqrt(3 r2)
 //   matern52    k = s2 (1 + a + a^2/3) exp(-a)             a = sqrt(5 r2)
 //   rq          k = s2 (1 + r2 / (2 alpha))^(-alpha)
@@ -13,16 +14,18 @@
 //   sum     := product { '+' product }
 //   product := factor { '*' factor }
 //   factor  := name | '(' sum ')'
-//   name    := se | se_ard | matern32 | matern32_ard | matern52 | matern52_ard | rq | rq_ard | linear
+//   name    := se | se_ard | matern12 | matern12_ard | matern32 | matern32_ard | matern52 |
+//              matern52_ard | rq | rq_ard | linear
 //
 // Hyperparameters are handled as natural logarithms, in a fixed order: term by term in spec order,
-// each term's signal_variance first, then length_scale (or length_scale[0..d-1]), then alpha
-// (rq) or offset (linear). With more than one term, names are prefixed by the term's name
-// ("se_ard.signal_variance"; a name used twice becomes "se_ard#1.", "se_ard#2."). The noise
-// variance belongs to the GP, not the kernel (see gp_parameter_names).
+// each term's signal_variance first, then length_scale (or length_scale[0..d-1]), then its own
+// parameter: alpha (rq) or offset (linear). With more than one term, names are prefixed by the
+// term's name ("se_ard.signal_variance"; a name used twice becomes "se_ard#1.", "se_ard#2."). The
+// noise variance belongs to the GP, not the kernel (see gp_parameter_names).
 //
-// The radial profiles and their derivatives live in kernel_profiles.hpp and serve both the
-// runtime predictor (values) and the trainer (values and derivatives).
+// Each family's formulas (value and derivatives) are written once, in
+// src/runtime/detail/kernel_families.hpp, and serve every driver: the runtime predictor (one
+// row), the trainer's square and rectangular kernel matrices, and the diagonal.
 #pragma once
 
 #include <string>
@@ -31,7 +34,7 @@
 
 namespace gpcomp {
 
-enum class KernelFamily { squared_exponential, matern32, matern52, rational_quadratic, linear };
+enum class KernelFamily { squared_exponential, matern12, matern32, matern52, rational_quadratic, linear };
 
 // One base kernel of the expression.
 struct KernelTerm {
@@ -39,10 +42,11 @@ struct KernelTerm {
   bool ard = false;          // one length scale per input dimension
   int first_parameter = 0;   // index of this term's log signal_variance in the parameter vector
   int length_scale_count = 0;  // d for ARD terms, 1 for isotropic, 0 for linear
-  bool stationary() const { return family != KernelFamily::linear; }
-  // Index of the first log length scale, and of alpha (rq) / offset (linear).
+  bool stationary() const;         // a function of x - x' (has length scales)
+  bool has_own_parameter() const;  // rq alpha, linear offset
+  // Index of the first log length scale, and of the own parameter.
   int first_length_scale() const { return first_parameter + 1; }
-  int extra_parameter() const { return first_parameter + 1 + length_scale_count; }
+  int own_parameter() const { return first_parameter + 1 + length_scale_count; }
   int parameter_count() const;
 };
 
@@ -79,8 +83,8 @@ class Kernel {
   const std::vector<KernelNode>& nodes() const { return nodes_; }
   int root() const { return root_; }
 
-  // k(x, x') for one pair; x and x' have input_dim() entries. Reference implementation for tests
-  // and for k(x*, x*); the fast paths are in Predictor and the trainer.
+  // k(x, x') for one pair; x and x' have input_dim() entries. The plain reference the fast
+  // drivers are tested against. Allocates a buffer of one double per node.
   double evaluate(const double* log_parameters, const double* x, const double* x_prime) const;
 
  private:

@@ -62,10 +62,10 @@ class Predictor {
   struct PreparedTerm {
     KernelFamily family = KernelFamily::squared_exponential;
     double signal_variance = 1.0;
-    double extra = 0.0;                     // rq alpha or linear offset
-    Eigen::VectorXd inverse_length_scales;  // d entries
-    // Stationary terms: Z / l in panels of 16 rows (layout in predictor.cpp); linear: Z itself.
-    Eigen::MatrixXd scaled_inputs;
+    double own = 0.0;               // rq alpha or linear offset
+    Eigen::VectorXd length_scales;  // d entries (stationary terms)
+    // Stationary terms: Z / l in panels of 16 rows (detail/panel_distances.hpp); linear: Z itself.
+    Eigen::MatrixXd inputs;
   };
   struct PreparedOutput {
     std::vector<PreparedTerm> terms;
@@ -75,7 +75,7 @@ class Predictor {
   };
 
   void cross_covariance(std::size_t output) noexcept;  // z_ -> node buffers, root = k(z, Z)
-  double prior_variance(std::size_t output) const noexcept;
+  double prior_variance(std::size_t output) noexcept;  // k(z, z)
   PredictStatus check(const double* x) const noexcept;
   void predict_unchecked(const double* x, double* mean, double* variance) noexcept;
 
@@ -87,6 +87,7 @@ class Predictor {
   Eigen::VectorXd scaled_z_;
   Eigen::VectorXd r2_;
   Eigen::MatrixXd node_buffers_;  // N x (largest node count)
+  Eigen::VectorXd node_scalars_;  // k(z, z) per node
   Eigen::VectorXd solve_;
   Eigen::VectorXd row_input_;
   Eigen::VectorXd row_mean_;
