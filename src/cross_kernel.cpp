@@ -13,12 +13,21 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 // r2 = |a/l|^2 + |b/l|^2 - 2 (a/l).(b/l) from one matrix product: the O(rows(A) rows(B) d) part
-// runs at BLAS speed. Rounding can make coincident points slightly negative: clamped at zero.
-void expanded_squared_distances(const MatrixXd& as, const MatrixXd& bs, MatrixXd& r2) {
+// runs at BLAS speed. The expansion loses the digits of r2 that |a|^2 + |b|^2 carry beyond it,
+// which matters for near pairs (sqrt(r2) has an infinite slope at 0: Matern 1/2 would see
+// sqrt(eps) of noise at coincident points), so pairs with r2 below 1e-4 (|a|^2 + |b|^2) are
+// recomputed from direct differences: exact zeros, relative error below 1e-11 elsewhere.
+void squared_distances(const MatrixXd& as, const MatrixXd& bs, MatrixXd& r2) {
+  const VectorXd a_norms = as.rowwise().squaredNorm();
+  const VectorXd b_norms = bs.rowwise().squaredNorm();
   r2.noalias() = -2.0 * as * bs.transpose();
-  r2.colwise() += as.rowwise().squaredNorm();
-  r2.rowwise() += bs.rowwise().squaredNorm().transpose();
-  r2 = r2.cwiseMax(0.0);
+  r2.colwise() += a_norms;
+  r2.rowwise() += b_norms.transpose();
+  for (Index j = 0; j < r2.cols(); ++j) {
+    for (Index i = 0; i < r2.rows(); ++i) {
+      if (r2(i, j) < 1e-4 * (a_norms[i] + b_norms[j])) r2(i, j) = (as.row(i) - bs.row(j)).squaredNorm();
+    }
+  }
 }
 
 }  // namespace
@@ -43,7 +52,7 @@ const MatrixXd& compute_cross_kernel(const Kernel& kernel, const Eigen::Ref<cons
         MatrixXd& bs = ws.scaled_b[static_cast<std::size_t>(ti)];
         detail::scale_by_length_scales(t, theta, a, as);
         detail::scale_by_length_scales(t, theta, b, bs);
-        expanded_squared_distances(as, bs, u);
+        squared_distances(as, bs, u);
       } else {
         u.noalias() = a * b.transpose();
       }

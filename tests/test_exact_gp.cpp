@@ -37,7 +37,7 @@ using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eig
 
 const double kLog2Pi = std::log(2.0 * std::numbers::pi);
 
-const char* const kGradientSpecs[] = {"se",           "se_ard", "matern32_ard", "matern52_ard",
+const char* const kGradientSpecs[] = {"se",           "se_ard", "matern12_ard", "matern32_ard", "matern52_ard",
                                       "rq",           "rq_ard", "linear",       "se_ard + linear",
                                       "se_ard * linear", "matern52_ard + se", "(se_ard + linear) * rq"};
 

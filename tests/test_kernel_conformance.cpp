@@ -101,10 +101,20 @@ TEST_P(KernelConformance, RectangularDriverMatchesTheReference) {
   const MatrixXd expected = reference_matrix(kernel, theta, u, z);
   ASSERT_EQ(k.rows(), u.rows());
   ASSERT_EQ(k.cols(), z.rows());
-  // The expanded distances |a|^2 + |b|^2 - 2 a.b cost a few ulps of |a|^2.
   for (Index i = 0; i < k.rows(); ++i) {
     for (Index j = 0; j < k.cols(); ++j) expect_close(k(i, j), expected(i, j), 1e-12, "K(U, Z)");
   }
+}
+
+// Inducing inputs are often training rows (random initialisation, K(U, U)): coincident pairs must
+// give the reference's value exactly, whatever the cancellation in |a|^2 + |b|^2 - 2 a.b.
+TEST_P(KernelConformance, RectangularDriverIsExactAtCoincidentRows) {
+  MatrixXd a = 3.0 * random_normal(4, kDim, 8);
+  a.row(1) = 7.0 * z.row(5);
+  CrossKernelWorkspace ws;
+  const MatrixXd& k = compute_cross_kernel(kernel, theta, a, a, ws);
+  const MatrixXd expected = reference_matrix(kernel, theta, a, a);
+  for (Index i = 0; i < a.rows(); ++i) EXPECT_EQ(k(i, i), expected(i, i)) << "k(a_" << i << ", a_" << i << ")";
 }
 
 TEST_P(KernelConformance, RectangularGradientsMatchFiniteDifferences) {

@@ -183,7 +183,8 @@ INSTANTIATE_TEST_SUITE_P(
                       GradientCase{"matern52_ard", SparseMethod::vfe}, GradientCase{"matern32", SparseMethod::fitc},
                       GradientCase{"rq_ard", SparseMethod::vfe}, GradientCase{"se_ard + linear", SparseMethod::fitc},
                       GradientCase{"se * matern52_ard", SparseMethod::vfe},
-                      GradientCase{"linear * se + matern32_ard", SparseMethod::fitc}),
+                      GradientCase{"linear * se + matern32_ard", SparseMethod::fitc},
+                      GradientCase{"matern12_ard", SparseMethod::vfe}),
     [](const auto& info) {
       return test_support::test_name(info.param.kernel) + "_" + sparse_method_name(info.param.method);
     });

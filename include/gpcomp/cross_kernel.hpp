@@ -2,7 +2,8 @@
 //
 // compute_cross_kernel fills every expression node's value (rows(A) x rows(B)), root = K(A, B),
 // with squared distances r2 = |a/l|^2 + |b/l|^2 - 2 (a/l).(b/l) from one matrix product per
-// term (clamped at zero). cross_kernel_gradient then returns, for a weight matrix W of the same
+// term, near pairs recomputed from direct differences (cross_kernel.cpp says why).
+// cross_kernel_gradient then returns, for a weight matrix W of the same
 // shape, the contractions
 //     G_p = sum_ij W_ij dK_ij / dtheta_p        (theta: the kernel's log-hyperparameters)
 //     H_ik = sum_j W_ij dK_ij / dA_ik           (only when asked: the gradient in A's rows)

@@ -102,6 +102,8 @@ def standardise(X, mean, std):
 def leaf_stationary(kind, signal_variance, length_scale, rq_alpha=None):
     if kind == "se_ard":
         base = RBF(length_scale=list(length_scale))
+    elif kind == "matern12_ard":
+        base = Matern(length_scale=list(length_scale), nu=0.5)
     elif kind == "matern32_ard":
         base = Matern(length_scale=list(length_scale), nu=1.5)
     elif kind == "matern52_ard":
@@ -166,6 +168,8 @@ def build_cases():
     se = lambda: leaf_stationary("se_ard", SIGNAL_VARIANCE, LENGTH_SCALES)
     return [
         with_noise("se_ard", [se()], "+"),
+        with_noise("matern12_ard",
+                   [leaf_stationary("matern12_ard", SIGNAL_VARIANCE, LENGTH_SCALES)], "+"),
         with_noise("matern32_ard",
                    [leaf_stationary("matern32_ard", SIGNAL_VARIANCE, LENGTH_SCALES)], "+"),
         with_noise("matern52_ard",
@@ -322,7 +326,7 @@ def main():
             "predictive_std": "sklearn predict(return_std=True): includes the WhiteKernel "
                               "noise variance (std of a noisy observation, not of latent f)",
             "gpr_alpha": 0.0,
-            "kernels": "se: exp(-r^2/2); matern32: (1+sqrt3 r)exp(-sqrt3 r); matern52: "
+            "kernels": "se: exp(-r^2/2); matern12: exp(-r); matern32: (1+sqrt3 r)exp(-sqrt3 r); matern52: "
                        "(1+sqrt5 r+5r^2/3)exp(-sqrt5 r); rq: (1+r^2/(2 alpha))^-alpha; "
                        "r = scaled distance |(x-x')/l|",
             "gradient_check": "analytic sklearn gradient vs central finite difference "
