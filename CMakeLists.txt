@@ -104,6 +104,8 @@ add_library(gpcomp
   src/sparse_gp.cpp
   src/inducing.cpp
   src/fit.cpp
+  src/fit_objective.cpp
+  src/evaluation.cpp
   src/optimizer.cpp
   src/prior.cpp
   src/metrics.cpp

@@ -9,10 +9,10 @@
 #include <random>
 
 #include "gpcomp/cholesky.hpp"
+#include "gpcomp/evaluation.hpp"
 #include "gpcomp/exact_gp.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/kernel.hpp"
-#include "gpcomp/runtime/predictor.hpp"
 #include "parallel.hpp"
 
 namespace gpcomp {
@@ -130,37 +130,20 @@ TrainingMoments moments_of(const Eigen::Ref<const Eigen::VectorXd>& y) {
   return m;
 }
 
-// Fits on the training rows and scores the test rows, one OutputMetrics per output.
+// Fits on the training rows and scores the test rows, one OutputMetrics per output, with the
+// training fold's moments as MSLL's trivial model.
 std::vector<OutputMetrics> score_fold(const Dataset& data, const Fold& fold, const FitOptions& options) {
   const Dataset train = subset_rows(data, fold.train);
   const Dataset test = subset_rows(data, fold.test);
   FitResult fit = fit_gp(train, options);
-  Predictor predictor(std::make_shared<const Model>(std::move(fit.model)), VarianceKind::observation);
-  Eigen::MatrixXd means(test.rows(), data.output_dim()), variances(test.rows(), data.output_dim());
-  const PredictStatus status = predictor.predict_batch(test.inputs, means, variances);
-  if (status != PredictStatus::ok) {
-    throw Error(ErrorCode::numerical, std::string("prediction of a held-out fold failed: ").append(predict_status_message(status)));
-  }
-  std::vector<OutputMetrics> metrics;
-  for (Eigen::Index o = 0; o < data.output_dim(); ++o) {
-    const Eigen::VectorXd y = test.outputs.col(o);
-    const Eigen::VectorXd m = means.col(o);
-    const Eigen::VectorXd s = variances.col(o).array().sqrt();
-    metrics.push_back(compute_output_metrics(std::span<const double>(y.data(), static_cast<std::size_t>(y.size())),
-                                             std::span<const double>(m.data(), static_cast<std::size_t>(m.size())),
-                                             std::span<const double>(s.data(), static_cast<std::size_t>(s.size())),
-                                             moments_of(train.outputs.col(o)),
-                                             data.output_names[static_cast<std::size_t>(o)]));
-  }
-  return metrics;
+  std::vector<TrainingMoments> moments;
+  for (Eigen::Index o = 0; o < data.output_dim(); ++o) moments.push_back(moments_of(train.outputs.col(o)));
+  return evaluate(std::make_shared<const Model>(std::move(fit.model)), test, moments).metrics;
 }
 
 void add_loo(const Dataset& data, const FitOptions& options, KernelCvResult& result) {
   const Model& model = result.model;
-  if (model.method != "exact") {
-    throw Error(ErrorCode::usage, "closed-form leave-one-out needs an exact GP, and the all-data fit used method " +
-                                      model.method + " (choose --method exact)");
-  }
+  require_exact_gp(model.method, "CrossValidationOptions::with_loo");
   double msll = 0.0, smse = 0.0;
   for (Eigen::Index o = 0; o < data.output_dim(); ++o) {
     const OutputModel& om = model.outputs[static_cast<std::size_t>(o)];
@@ -227,6 +210,11 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
   if (kernels.empty()) throw Error(ErrorCode::usage, "no kernels to cross-validate");
   if (options.with_kfold && folds.empty()) throw Error(ErrorCode::usage, "no folds to cross-validate");
   if (!options.with_kfold && !options.with_loo) throw Error(ErrorCode::usage, "neither K-fold nor leave-one-out asked for");
+  if (options.threads < 0) {
+    throw Error(ErrorCode::usage, "CrossValidationOptions::threads must be at least 0 (0: all hardware threads)");
+  }
+  // Before any fit; an automatic method is checked on the all-data fit (add_loo).
+  if (options.with_loo && base.method) require_exact_gp(*base.method, "CrossValidationOptions::with_loo");
   for (const Fold& fold : folds) {
     for (Eigen::Index i : fold.test) {
       if (i < 0 || i >= data.rows()) throw Error(ErrorCode::usage, "fold row index out of range");
@@ -312,15 +300,18 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
   }
   for (auto& r : result.kernels) summarise(r, data.output_names);
 
-  double best_score = std::numeric_limits<double>::infinity();
-  result.best = 0;
-  for (std::size_t k = 0; k < result.kernels.size(); ++k) {
-    const double score = options.with_kfold ? result.kernels[k].msll.mean : result.kernels[k].loo_msll;
-    if (std::isfinite(score) && score < best_score) {
-      best_score = score;
-      result.best = static_cast<int>(k);
-    }
-  }
+  // Ranking: finite scores ascending (ties keep the given order), then the others as given.
+  const auto score = [&](int k) {
+    const KernelCvResult& r = result.kernels[static_cast<std::size_t>(k)];
+    return options.with_kfold ? r.msll.mean : r.loo_msll;
+  };
+  for (int k = 0; k < static_cast<int>(result.kernels.size()); ++k) result.ranking.push_back(k);
+  std::stable_sort(result.ranking.begin(), result.ranking.end(), [&](int a, int b) {
+    const double x = score(a), y = score(b);
+    if (std::isfinite(x) != std::isfinite(y)) return std::isfinite(x);
+    return std::isfinite(x) && x < y;
+  });
+  result.best = result.ranking.front();
   return result;
 }
 

@@ -10,13 +10,11 @@
 #include <thread>
 #include <vector>
 
+#include "gpcomp/threads.hpp"
+
 namespace gpcomp::detail {
 
-inline int resolve_threads(int requested) {
-  if (requested > 0) return requested;
-  const unsigned hw = std::thread::hardware_concurrency();
-  return hw == 0 ? 1 : static_cast<int>(hw);
-}
+using gpcomp::resolve_threads;
 
 // Calls body(chunk) for chunk = 0 .. chunks-1 on up to `threads` threads.
 template <class Body>

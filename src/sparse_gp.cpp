@@ -71,8 +71,6 @@ Layout layout(Index n, Index block) {
 
 }  // namespace
 
-const char* sparse_method_name(SparseMethod method) { return method == SparseMethod::fitc ? "fitc" : "vfe"; }
-
 SparseGp::SparseGp(Kernel kernel, MatrixXd inputs, VectorXd targets, MatrixXd inducing, SparseGpOptions options)
     : kernel_(std::move(kernel)), inputs_(std::move(inputs)), targets_(std::move(targets)), options_(options) {
   if (inputs_.rows() != targets_.size()) {
@@ -84,6 +82,9 @@ SparseGp::SparseGp(Kernel kernel, MatrixXd inputs, VectorXd targets, MatrixXd in
                                               " inputs, data have " + std::to_string(inputs_.cols()));
   }
   if (inputs_.rows() < 1) throw Error(ErrorCode::too_few_rows, "sparse GP needs at least one training row");
+  if (!is_sparse(options_.method)) {
+    throw Error(ErrorCode::usage, std::string("SparseGpOptions::method must be fitc or vfe, got ") + method_name(options_.method));
+  }
   set_inducing(inducing);
 }
 
@@ -109,7 +110,7 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& theta, bo
     return result;
   }
   with_gradient = with_gradient || with_inducing_gradient;
-  const bool vfe = options_.method == SparseMethod::vfe;
+  const bool vfe = options_.method == ModelMethod::vfe;
   const Index m = inducing_.rows(), d = inputs_.cols();
   const Index pk = kernel_.parameter_count();
   const auto kernel_theta = theta.head(pk);

@@ -9,6 +9,7 @@
 #include <random>
 #include <map>
 #include <set>
+#include <span>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -16,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "gpcomp/cross_validation.hpp"
+#include "gpcomp/evaluation.hpp"
 #include "gpcomp/exact_gp.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/predictor.hpp"
@@ -158,6 +160,75 @@ TEST(CrossValidate, IdenticalForOneAndTwoThreads) {
       EXPECT_EQ(x.folds[f][0].rmse, y.folds[f][0].rmse);
       EXPECT_EQ(x.folds[f][0].nlpd, y.folds[f][0].nlpd);
     }
+  }
+}
+
+// evaluate() is what gp-eval used to compute itself: Predictor (observation variance) and
+// compute_output_metrics against the model's training moments.
+TEST(Evaluate, MatchesPredictorAndMetricsComputedByHand) {
+  const auto data = synthetic(60, 8, [](double a, double b) { return std::sin(a) + 0.5 * b; }, 0.05);
+  const auto model = std::make_shared<const gpcomp::Model>(gpcomp::fit_gp(data, quick_options()).model);
+  const auto test = synthetic(25, 9, [](double a, double b) { return std::sin(a) + 0.5 * b; }, 0.05);
+  const gpcomp::ModelEvaluation ev = gpcomp::evaluate(model, test);
+
+  gpcomp::Predictor predictor(model, gpcomp::VarianceKind::observation);
+  Eigen::MatrixXd means(25, 1), variances(25, 1);
+  ASSERT_EQ(predictor.predict_batch(test.inputs, means, variances), gpcomp::PredictStatus::ok);
+  const Eigen::VectorXd y = test.outputs.col(0), m = means.col(0), s = variances.col(0).cwiseSqrt();
+  const auto& o = model->outputs[0];
+  const gpcomp::OutputMetrics expected = gpcomp::compute_output_metrics(
+      std::span<const double>(y.data(), 25), std::span<const double>(m.data(), 25), std::span<const double>(s.data(), 25),
+      gpcomp::TrainingMoments{o.target_mean, o.target_scale * o.target_scale}, o.name);
+  ASSERT_EQ(ev.metrics.size(), 1u);
+  EXPECT_EQ(ev.metrics[0].rmse, expected.rmse);
+  EXPECT_EQ(ev.metrics[0].msll, expected.msll);
+  EXPECT_EQ(ev.metrics[0].nlpd, expected.nlpd);
+  EXPECT_EQ(ev.metrics[0].coverage_2sigma, expected.coverage_2sigma);
+  EXPECT_TRUE((ev.means.col(0).array() == m.array()).all());
+  EXPECT_TRUE((ev.stds.col(0).array() == s.array()).all());
+  EXPECT_TRUE(ev.notes.empty());
+
+  // Given moments replace the model's; the wrong columns are refused by name.
+  const gpcomp::ModelEvaluation other = gpcomp::evaluate(model, test, {gpcomp::TrainingMoments{0.0, 4.0}});
+  EXPECT_NE(other.metrics[0].msll, ev.metrics[0].msll);
+  EXPECT_EQ(other.metrics[0].rmse, ev.metrics[0].rmse);
+  gpcomp::Dataset renamed = test;
+  renamed.output_names = {"other"};
+  EXPECT_EQ(error_code_of([&] { gpcomp::evaluate(model, renamed); }), gpcomp::ErrorCode::usage);
+
+  // Without variances: means only, and a note.
+  gpcomp::FitOptions no_variance = quick_options();
+  no_variance.keep_variance = false;
+  const auto means_only = std::make_shared<const gpcomp::Model>(gpcomp::fit_gp(data, no_variance).model);
+  const gpcomp::ModelEvaluation mean_ev = gpcomp::evaluate(means_only, test);
+  EXPECT_EQ(mean_ev.stds.size(), 0);
+  EXPECT_EQ(mean_ev.notes.size(), 1u);
+  EXPECT_TRUE(std::isnan(mean_ev.metrics[0].nlpd));
+}
+
+// cross_validate ranks: by CV MSLL, best first, and `best` is the head of the ranking.
+TEST(CrossValidate, ReturnsItsRanking) {
+  const auto data = synthetic(60, 4, [](double a, double b) { return 2.0 * a - b; }, 0.05);
+  const auto cv = gpcomp::cross_validate(data, {"se", "linear", "matern32"}, quick_options(), gpcomp::make_folds(60, 3));
+  ASSERT_EQ(cv.ranking.size(), 3u);
+  EXPECT_EQ(cv.best, cv.ranking.front());
+  EXPECT_EQ(std::set<int>(cv.ranking.begin(), cv.ranking.end()), (std::set<int>{0, 1, 2}));
+  for (std::size_t r = 1; r < cv.ranking.size(); ++r) {
+    EXPECT_LE(cv.kernels[static_cast<std::size_t>(cv.ranking[r - 1])].msll.mean,
+              cv.kernels[static_cast<std::size_t>(cv.ranking[r])].msll.mean);
+  }
+  // LOO needs an exact GP; asked with a sparse method it is refused before any fit, by field.
+  gpcomp::FitOptions vfe = quick_options();
+  vfe.method = gpcomp::ModelMethod::vfe;
+  vfe.inducing = 10;
+  gpcomp::CrossValidationOptions loo;
+  loo.with_loo = true;
+  try {
+    gpcomp::cross_validate(data, {"se"}, vfe, gpcomp::make_folds(60, 3), loo);
+    ADD_FAILURE() << "no error";
+  } catch (const gpcomp::Error& e) {
+    EXPECT_EQ(e.code(), gpcomp::ErrorCode::usage);
+    EXPECT_NE(std::string(e.what()).find("CrossValidationOptions::with_loo needs an exact GP"), std::string::npos) << e.what();
   }
 }
 

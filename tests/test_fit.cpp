@@ -4,6 +4,7 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -15,6 +16,7 @@
 #include "gpcomp/prior.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/standardization.hpp"
+#include "gpcomp/threads.hpp"
 
 namespace {
 
@@ -277,6 +279,72 @@ TEST(Fit, BadRequestsNameWhatIsWrong) {
   o = {};
   o.kernel = "se_ard + +";
   EXPECT_NE(message(o, ErrorCode::bad_kernel_spec).find("'+'"), std::string::npos);
+}
+
+// The library speaks of its own fields, never of a tool's flags (the tools translate).
+TEST(Fit, BadOptionFieldsAreNamedByField) {
+  const gpcomp::Dataset data = synthetic(20, 4);
+  const auto message = [&](FitOptions options) {
+    try {
+      gpcomp::fit_gp(data, options);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::usage) << e.what();
+      EXPECT_EQ(std::string(e.what()).find("--"), std::string::npos) << e.what();
+      return std::string(e.what());
+    }
+    ADD_FAILURE() << "no error";
+    return std::string();
+  };
+  FitOptions o;
+  o.restarts = -1;
+  EXPECT_NE(message(o).find("FitOptions::restarts must be at least 0"), std::string::npos);
+  o = {};
+  o.threads = -2;
+  EXPECT_NE(message(o).find("FitOptions::threads"), std::string::npos);
+  o = {};
+  o.optimizer.max_iterations = 0;
+  EXPECT_NE(message(o).find("FitOptions::optimizer.max_iterations"), std::string::npos);
+  o = {};
+  o.inducing = -3;
+  EXPECT_NE(message(o).find("FitOptions::inducing must be at least 1"), std::string::npos);
+  o = {};
+  o.block_rows = 0;
+  EXPECT_NE(message(o).find("FitOptions::block_rows must be at least 1"), std::string::npos);
+  o = {};
+  o.method = gpcomp::ModelMethod::vfe;
+  o.inducing = 21;
+  EXPECT_NE(message(o).find("FitOptions::inducing 21 is more than the 20 rows"), std::string::npos);
+  for (const gpcomp::ModelMethod m : {gpcomp::ModelMethod::sod, gpcomp::ModelMethod::fitc, gpcomp::ModelMethod::vfe}) {
+    o = {};
+    o.method = m;
+    o.inducing = 5;
+    o.objective = FitOptions::Objective::loo;
+    EXPECT_NE(message(o).find("FitOptions::objective loo needs an exact GP"), std::string::npos) << gpcomp::method_name(m);
+  }
+  // Unknown names in the maps name the map.
+  o = {};
+  o.priors["alpha"] = gpcomp::parse_prior("gamma:1:1");
+  try {
+    gpcomp::fit_gp(data, o);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("in FitOptions::priors"), std::string::npos) << e.what();
+  }
+}
+
+// threads = 0 means all hardware threads, as everywhere, and changes nothing in the result.
+TEST(Fit, ZeroThreadsMeansAllAndGivesTheSameModel) {
+  const gpcomp::Dataset data = synthetic(40, 6);
+  FitOptions o;
+  o.restarts = 2;
+  o.threads = 1;
+  const FitResult one = gpcomp::fit_gp(data, o);
+  o.threads = 0;
+  const FitResult all = gpcomp::fit_gp(data, o);
+  EXPECT_TRUE((one.model.outputs[0].log_parameters.array() == all.model.outputs[0].log_parameters.array()).all());
+  EXPECT_TRUE((one.model.outputs[0].alpha.array() == all.model.outputs[0].alpha.array()).all());
+  EXPECT_EQ(gpcomp::resolve_threads(0), static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  EXPECT_EQ(gpcomp::resolve_threads(3), 3);
 }
 
 TEST(Fit, NeverEmitsANanModelOnDegenerateData) {

@@ -107,8 +107,8 @@ TEST_P(LooFit, ReportsBothMeasuresWhateverTheObjective) {
     EXPECT_NEAR(loo_fit.model.outputs[static_cast<std::size_t>(o)].log_marginal_likelihood, at_loo.lml,
                 1e-9 * std::abs(at_loo.lml));
   }
-  EXPECT_EQ(loo_fit.model.provenance.at("objective"), "loo");
-  EXPECT_EQ(lml_fit.model.provenance.at("objective"), "lml");
+  EXPECT_EQ(loo_fit.model.provenance.objective, "loo");
+  EXPECT_EQ(lml_fit.model.provenance.objective, "lml");
 }
 
 // Started at the LML optimum, a LOO fit can only go uphill in L_LOO (the optimiser returns the

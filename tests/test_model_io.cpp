@@ -25,7 +25,7 @@ using gpcomp::ErrorCode;
 namespace fs = std::filesystem;
 
 gpcomp::Model fitted_model(bool keep_variance = true,
-                           gpcomp::FitOptions::Method method = gpcomp::FitOptions::Method::exact) {
+                           gpcomp::ModelMethod method = gpcomp::ModelMethod::exact) {
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Eigen::MatrixXd x(30, 3), y(30, 2);
@@ -124,23 +124,23 @@ TEST_F(ModelFile, VersionOneFilesStillLoad) {
                           {"value", gpcomp::sha256_hex(std::span<const std::uint8_t>(cbor.data(), cbor.size()))}};
   write(path("v1.json"), document.dump(1));
   const auto loaded = gpcomp::load_model(path("v1.json"));
-  EXPECT_EQ(loaded->method, "exact");
+  EXPECT_EQ(loaded->method, gpcomp::ModelMethod::exact);
   expect_identical_predictions(model, *loaded);
 }
 
 // Sparse models carry their method, inducing inputs and both factors, and no training inputs.
 TEST_F(ModelFile, SparseModelsRoundTrip) {
-  for (const auto method : {gpcomp::FitOptions::Method::vfe, gpcomp::FitOptions::Method::fitc,
-                            gpcomp::FitOptions::Method::sod}) {
+  for (const auto method : {gpcomp::ModelMethod::vfe, gpcomp::ModelMethod::fitc,
+                            gpcomp::ModelMethod::sod}) {
     const gpcomp::Model model = fitted_model(true, method);
     const std::string name = gpcomp::method_name(method);
     SCOPED_TRACE(name);
     for (const std::string& file : {name + ".json", name + ".cbor"}) {
       gpcomp::save_model(model, path(file));
       const auto loaded = gpcomp::load_model(path(file));
-      EXPECT_EQ(loaded->method, name);
+      EXPECT_EQ(loaded->method, method);
       ASSERT_TRUE(loaded->has_variance());
-      if (method == gpcomp::FitOptions::Method::sod) {
+      if (method == gpcomp::ModelMethod::sod) {
         EXPECT_EQ(loaded->training_rows(), 12);
       } else {
         EXPECT_EQ(loaded->training_rows(), 0);
@@ -151,7 +151,7 @@ TEST_F(ModelFile, SparseModelsRoundTrip) {
     }
   }
   // The shape checks know the method: a vfe model whose output lost its inducing inputs.
-  gpcomp::Model broken = fitted_model(true, gpcomp::FitOptions::Method::vfe);
+  gpcomp::Model broken = fitted_model(true, gpcomp::ModelMethod::vfe);
   broken.outputs[0].inducing_inputs.resize(0, 3);
   try {
     gpcomp::validate_model(broken);
@@ -237,6 +237,61 @@ TEST_F(ModelFile, AFailedSaveLeavesNoFileAndKeepsTheOldOne) {
   for (const auto& entry : fs::directory_iterator(directory_)) {
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
   }
+}
+
+// Provenance is a plain struct that fit_gp fills once and the model file carries whole.
+TEST_F(ModelFile, ProvenanceRoundTrips) {
+  gpcomp::Model model = fitted_model(true, gpcomp::ModelMethod::vfe);
+  gpcomp::Provenance& p = model.provenance;
+  EXPECT_EQ(p.kernel, "matern52_ard + linear");
+  EXPECT_EQ(p.objective, "lml");
+  EXPECT_EQ(p.dataset.rows, 30);
+  EXPECT_EQ(p.dataset.inputs, (std::vector<std::string>{"q", "dq", "ddq"}));
+  EXPECT_EQ(p.inducing.count, 12);
+  EXPECT_EQ(p.inducing.initialisation, "kmeans++");
+  EXPECT_EQ(p.subset.rows, 0);
+  ASSERT_EQ(p.outputs.size(), 2u);
+  EXPECT_TRUE(std::isnan(p.outputs[0].loo_log_probability));  // no LOO for sparse GPs
+  EXPECT_FALSE(p.fitted_at.empty());
+  // What a tool adds.
+  p.tool = "gp-cv test";
+  p.command_line = "gp-cv --export-best x.json";
+  p.dataset.sha256 = "abc";
+  p.cross_validation = {5, "blocked", -1.5, 0.25};
+  for (const std::string file : {"p.json", "p.cbor"}) {
+    gpcomp::save_model(model, path(file));
+    const gpcomp::Provenance q = gpcomp::load_model(path(file))->provenance;
+    EXPECT_EQ(q.tool, p.tool);
+    EXPECT_EQ(q.command_line, p.command_line);
+    EXPECT_EQ(q.fitted_at, p.fitted_at);
+    EXPECT_EQ(q.kernel, p.kernel);
+    EXPECT_EQ(q.optimizer, p.optimizer);
+    EXPECT_EQ(q.restarts, p.restarts);
+    EXPECT_EQ(q.seed, p.seed);
+    EXPECT_EQ(q.dataset.sha256, "abc");
+    EXPECT_EQ(q.dataset.rows, 30);
+    EXPECT_EQ(q.dataset.outputs, p.dataset.outputs);
+    EXPECT_EQ(q.inducing.count, 12);
+    EXPECT_EQ(q.inducing.optimized, false);
+    EXPECT_EQ(q.cross_validation.folds, 5);
+    EXPECT_EQ(q.cross_validation.scheme, "blocked");
+    EXPECT_EQ(q.cross_validation.cv_msll, -1.5);
+    ASSERT_EQ(q.outputs.size(), 2u);
+    EXPECT_EQ(q.outputs[1].name, "r2");
+    EXPECT_EQ(q.outputs[1].log_marginal_likelihood, p.outputs[1].log_marginal_likelihood);
+    EXPECT_EQ(q.outputs[1].best_start, p.outputs[1].best_start);
+    EXPECT_TRUE(std::isnan(q.outputs[1].loo_log_probability));  // null in the file
+  }
+}
+
+// A version 1 file with free-form provenance (tests/data) loads: method exact (the enum), the
+// provenance members it knows, the others skipped.
+TEST(ModelFileV1, FreeFormProvenanceLoads) {
+  const auto model = gpcomp::load_model(std::string(GPCOMP_TEST_DATA_DIR) + "/c_api_model.json");
+  EXPECT_EQ(model->method, gpcomp::ModelMethod::exact);
+  EXPECT_FALSE(model->sparse());
+  EXPECT_EQ(model->provenance.tool, "bench_predict --write-fixture");
+  EXPECT_EQ(model->provenance.dataset.rows, 0);  // its "rows" is not under "dataset"
 }
 
 TEST(Sha256, KnownAnswers) {

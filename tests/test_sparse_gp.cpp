@@ -43,7 +43,7 @@ VectorXd random_theta(const Kernel& kernel, unsigned seed) {
   return theta;
 }
 
-SparseGpOptions options_for(SparseMethod method, Index block = 256, int threads = 1) {
+SparseGpOptions options_for(ModelMethod method, Index block = 256, int threads = 1) {
   SparseGpOptions o;
   o.method = method;
   o.block_rows = block;
@@ -51,7 +51,7 @@ SparseGpOptions options_for(SparseMethod method, Index block = 256, int threads 
   return o;
 }
 
-class SparseAtTrainingInputs : public ::testing::TestWithParam<SparseMethod> {};
+class SparseAtTrainingInputs : public ::testing::TestWithParam<ModelMethod> {};
 
 // U = X: Qff = Kff, so both objectives are the exact LML and the posteriors the exact one.
 TEST_P(SparseAtTrainingInputs, EqualsTheExactGp) {
@@ -91,8 +91,8 @@ TEST_P(SparseAtTrainingInputs, EqualsTheExactGp) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Methods, SparseAtTrainingInputs, ::testing::Values(SparseMethod::vfe, SparseMethod::fitc),
-                         [](const auto& info) { return std::string(sparse_method_name(info.param)); });
+INSTANTIATE_TEST_SUITE_P(Methods, SparseAtTrainingInputs, ::testing::Values(ModelMethod::vfe, ModelMethod::fitc),
+                         [](const auto& info) { return std::string(method_name(info.param)); });
 
 // At U != X, against the textbook formulas computed densely (N x N, Eigen's LLT): FITC's
 // log N(y | 0, Qff + diag(Kff - Qff) + s2 I) and VFE's log N(y | 0, Qff + s2 I) - tr(Kff - Qff) / (2 s2),
@@ -127,15 +127,15 @@ TEST(SparseObjective, MatchesTheDenseFormulas) {
   const double vfe = log_normal(qff + s2 * identity) - (kff - qff).trace() / (2.0 * s2);
   const MatrixXd fitc_diagonal = (kff - qff).diagonal().asDiagonal();
   const double fitc = log_normal(qff + MatrixXd(fitc_diagonal) + s2 * identity);
-  SparseGp vfe_gp(kernel, z, y, u, options_for(SparseMethod::vfe, 16));
-  SparseGp fitc_gp(kernel, z, y, u, options_for(SparseMethod::fitc, 16));
+  SparseGp vfe_gp(kernel, z, y, u, options_for(ModelMethod::vfe, 16));
+  SparseGp fitc_gp(kernel, z, y, u, options_for(ModelMethod::fitc, 16));
   EXPECT_NEAR(vfe_gp.objective(theta, false).value, vfe, 1e-9 * std::abs(vfe));
   EXPECT_NEAR(fitc_gp.objective(theta, false).value, fitc, 1e-9 * std::abs(fitc));
 }
 
 struct GradientCase {
   const char* kernel;
-  SparseMethod method;
+  ModelMethod method;
 };
 
 class SparseGradient : public ::testing::TestWithParam<GradientCase> {};
@@ -179,13 +179,13 @@ TEST_P(SparseGradient, MatchesFiniteDifferences) {
 
 INSTANTIATE_TEST_SUITE_P(
     Kernels, SparseGradient,
-    ::testing::Values(GradientCase{"se_ard", SparseMethod::vfe}, GradientCase{"se_ard", SparseMethod::fitc},
-                      GradientCase{"matern52_ard", SparseMethod::vfe}, GradientCase{"matern32", SparseMethod::fitc},
-                      GradientCase{"rq_ard", SparseMethod::vfe}, GradientCase{"se_ard + linear", SparseMethod::fitc},
-                      GradientCase{"se * matern52_ard", SparseMethod::vfe},
-                      GradientCase{"linear * se + matern32_ard", SparseMethod::fitc}),
+    ::testing::Values(GradientCase{"se_ard", ModelMethod::vfe}, GradientCase{"se_ard", ModelMethod::fitc},
+                      GradientCase{"matern52_ard", ModelMethod::vfe}, GradientCase{"matern32", ModelMethod::fitc},
+                      GradientCase{"rq_ard", ModelMethod::vfe}, GradientCase{"se_ard + linear", ModelMethod::fitc},
+                      GradientCase{"se * matern52_ard", ModelMethod::vfe},
+                      GradientCase{"linear * se + matern32_ard", ModelMethod::fitc}),
     [](const auto& info) {
-      return test_support::test_name(info.param.kernel) + "_" + sparse_method_name(info.param.method);
+      return test_support::test_name(info.param.kernel) + "_" + method_name(info.param.method);
     });
 
 // Titsias's bound: never above the exact LML, and with nested inducing sets it only rises.
@@ -204,7 +204,7 @@ TEST(SparseVfe, BoundIsBelowTheLmlAndRisesWithNestedInducingSets) {
   double previous = -std::numeric_limits<double>::infinity();
   for (Index m : {2, 5, 10, 20, 40, 80}) {
     const MatrixXd u = select_rows(z, std::vector<Index>(shuffled.begin(), shuffled.begin() + m));
-    SparseGp gp(kernel, z, y, u, options_for(SparseMethod::vfe));
+    SparseGp gp(kernel, z, y, u, options_for(ModelMethod::vfe));
     const SparseEvaluation e = gp.objective(theta, false);
     ASSERT_TRUE(e.ok) << e.failure;
     EXPECT_LE(e.value, lml + 1e-8 * std::abs(lml)) << "M = " << m;
@@ -223,7 +223,7 @@ TEST(SparseStability, NearDuplicateInducingInputsStayFinite) {
   MatrixXd u = random_normal(8, 2, 43);
   u.row(1) = u.row(0);
   u(1, 0) += 1e-10;
-  for (SparseMethod method : {SparseMethod::vfe, SparseMethod::fitc}) {
+  for (ModelMethod method : {ModelMethod::vfe, ModelMethod::fitc}) {
     SparseGp gp(kernel, z, y, u, options_for(method));
     const SparseEvaluation e = gp.objective(VectorXd::Constant(4, 0.0), true, true);
     ASSERT_TRUE(e.ok) << e.failure;
@@ -244,9 +244,9 @@ TEST(SparseDeterminism, ThreadsDoNotChangeTheResultAndBlocksBarely) {
   const VectorXd y = smooth_targets(z, 52);
   const MatrixXd u = kmeans_inducing(z, 20, 53);
   const VectorXd theta = random_theta(kernel, 54);
-  SparseGp one(kernel, z, y, u, options_for(SparseMethod::fitc, 16, 1));
-  SparseGp three(kernel, z, y, u, options_for(SparseMethod::fitc, 16, 3));
-  SparseGp big(kernel, z, y, u, options_for(SparseMethod::fitc, 1000, 1));
+  SparseGp one(kernel, z, y, u, options_for(ModelMethod::fitc, 16, 1));
+  SparseGp three(kernel, z, y, u, options_for(ModelMethod::fitc, 16, 3));
+  SparseGp big(kernel, z, y, u, options_for(ModelMethod::fitc, 1000, 1));
   const SparseEvaluation a = one.objective(theta, true, true);
   const SparseEvaluation b = three.objective(theta, true, true);
   const SparseEvaluation c = big.objective(theta, true, true);
@@ -275,7 +275,7 @@ TEST(SparseFit, RuntimePredictorMatchesTheReference) {
       options.optimize_inducing = optimize;
       options.optimizer.max_iterations = 60;
       const FitResult fit = fit_gp(make_dataset(x, y, {"a", "b", "c"}, {"r"}), options);
-      EXPECT_EQ(fit.method, method);
+      EXPECT_STREQ(method_name(fit.method), method);
       const auto model = std::make_shared<const Model>(fit.model);
       const OutputModel& o = model->outputs[0];
       ASSERT_EQ(o.inducing_inputs.rows(), 15);

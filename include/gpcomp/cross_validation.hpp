@@ -10,10 +10,9 @@
 // runs [f R / K, (f+1) R / K), so no run is split between training and test.
 //
 // For every kernel and fold, fit_gp runs on the training rows (FitOptions as given, threads = 1),
-// and the held-out rows are predicted through gpcomp::Predictor with VarianceKind::observation
-// (a noisy measurement's variance, which is what measured targets scatter with). Metrics come
-// from metrics.hpp, with the training fold's mean and population variance as MSLL's trivial
-// model. The (kernel, fold) fits and the all-data fits run as independent tasks on a pool of
+// and the held-out rows are scored by evaluate (evaluation.hpp: gpcomp::Predictor with
+// VarianceKind::observation, metrics.hpp), with the training fold's mean and population variance
+// as MSLL's trivial model. The (kernel, fold) fits and the all-data fits run as independent tasks on a pool of
 // `threads` threads; each writes its own slot, so the result does not depend on the thread count.
 //
 // Leave-one-out (with_loo): ExactGp::leave_one_out at each output's all-data hyperparameters,
@@ -105,7 +104,7 @@ struct CvProgress {
 };
 
 struct CrossValidationOptions {
-  int threads = 1;        // pool over (kernel, fold) tasks; 0 = all hardware threads
+  int threads = 1;        // pool over (kernel, fold) tasks; 0 = all hardware threads (threads.hpp)
   bool with_kfold = true;
   bool with_loo = false;
   // Called one call at a time (under a lock), from the worker threads; keep it short.
@@ -115,10 +114,14 @@ struct CrossValidationOptions {
 struct CrossValidationResult {
   std::vector<KernelCvResult> kernels;  // in the order given
   std::vector<Fold> folds;
-  int best = 0;  // index into kernels: lowest mean K-fold MSLL (LOO MSLL without K-fold)
+  // Indices into kernels, best first: by mean K-fold MSLL (LOO MSLL without K-fold), lowest
+  // first, ties in the given order, kernels without a finite score last.
+  std::vector<int> ranking;
+  int best = 0;  // ranking.front()
 };
 
-// Throws gpcomp::Error: bad_kernel_spec (before any fit), usage (no kernels, no folds), and
+// Throws gpcomp::Error: bad_kernel_spec (before any fit), usage (no kernels, no folds, a bad
+// option field, with_loo and a method other than exact: require_exact_gp), and
 // whatever fit_gp or the metrics throw (the first failing task in (kernel, fold) order).
 CrossValidationResult cross_validate(const Dataset& data, const std::vector<std::string>& kernels,
                                      const FitOptions& base, const std::vector<Fold>& folds,

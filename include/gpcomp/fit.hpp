@@ -12,15 +12,26 @@
 //
 // Methods (FitOptions::method): exact (above); sod, the exact GP on a subset of M rows; fitc and
 // vfe, sparse GPs with M inducing inputs (sparse_gp.hpp) whose objective J replaces the LML,
-// optionally optimised over the inducing inputs too; automatic picks exact up to
+// optionally optimised over the inducing inputs too; none (automatic) picks exact up to
 // automatic_exact_rows rows and vfe beyond, and says why (FitResult::method_reason). An exact
 // fit whose matrices would not fit in the machine's memory fails before it starts.
+//
+// Every objective (exact LML, exact LOO, FITC, VFE) runs through one multi-start driver
+// (src/fit_objective.hpp). Exact starts run concurrently on `threads` threads, each with
+// single-threaded arithmetic; sparse starts run one after the other, each evaluation on
+// `threads` threads over a fixed number of row groups. Either way the result does not depend on
+// the thread count.
+//
+// Options are checked before any work; errors name the field ("FitOptions::restarts must be at
+// least 0"), which the command-line tools translate into their flags. fit_gp is thread-safe
+// (concurrent calls share nothing); `progress` is called from worker threads, one call at a time.
 #pragma once
 
 #include <chrono>
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,10 +64,9 @@ struct FitProgress {
 };
 
 struct FitOptions {
-  enum class Method { automatic, exact, sod, fitc, vfe };
   enum class InducingInit { kmeans, random };  // k-means++ and Lloyd steps, or random rows
   enum class Subset { random, greedy };        // sod rows (inducing.hpp)
-  Method method = Method::automatic;
+  std::optional<ModelMethod> method;  // none: automatic (see above)
   Eigen::Index inducing = 0;  // M for sod, fitc and vfe; 0: automatic (see fit.cpp)
   InducingInit inducing_init = InducingInit::kmeans;
   Subset subset = Subset::random;
@@ -71,7 +81,8 @@ struct FitOptions {
   OptimizerSettings optimizer;
   int restarts = 0;
   std::uint64_t seed = 0;
-  int threads = 1;  // starts run concurrently on this many threads
+  // Threads, as everywhere in gpcomp: this many, 0 = all hardware threads (resolve_threads).
+  int threads = 1;
   // By GP parameter name (gp_parameter_names), natural units; unnamed ones keep the defaults.
   std::map<std::string, ParameterBounds> bounds;
   std::map<std::string, Prior> priors;
@@ -112,7 +123,7 @@ struct OutputFitReport {
 };
 
 struct FitResult {
-  std::string method;         // exact | sod | fitc | vfe: what was run
+  ModelMethod method = ModelMethod::exact;  // what was run
   std::string method_reason;  // why, when the method was chosen automatically (else empty)
   Eigen::Index inducing = 0;  // M (sod: subset rows), 0 for exact
   Model model;
@@ -121,9 +132,9 @@ struct FitResult {
 };
 
 // Names of the enums, and back; the *_from_name functions throw gpcomp::Error(usage) listing
-// the valid names.
-const char* method_name(FitOptions::Method method);
-FitOptions::Method method_from_name(const std::string& name);
+// the valid names. A method choice is "auto" (nullopt) or a model method's name (model.hpp).
+const char* method_choice_name(std::optional<ModelMethod> method);
+std::optional<ModelMethod> method_from_name(const std::string& name);
 FitOptions::InducingInit inducing_init_from_name(const std::string& name);
 FitOptions::Subset subset_from_name(const std::string& name);
 
@@ -134,8 +145,13 @@ double exact_fit_bytes(Eigen::Index n, const Kernel& kernel);
 const char* objective_name(FitOptions::Objective objective);
 FitOptions::Objective objective_from_name(const std::string& name);
 
+// Closed-form leave-one-out (objective loo, cross-validation's LOO) needs an exact GP: throws
+// gpcomp::Error(usage) "<what> needs an exact GP ..." for any other method. The one such check.
+void require_exact_gp(ModelMethod method, const std::string& what);
+
 // Throws gpcomp::Error: bad_kernel_spec, bad_parameter (unknown names, bad bounds or initial
-// values), usage (optimizer), too_few_rows, numerical (no start could be evaluated).
+// values), usage (a field out of range, named: "FitOptions::restarts ..."), too_few_rows,
+// numerical (no start could be evaluated).
 FitResult fit_gp(const Dataset& data, const FitOptions& options);
 
 // The pieces, exposed for tests. Bounds in log space, from the kernel's defaults and overrides.

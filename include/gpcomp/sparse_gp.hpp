@@ -27,16 +27,15 @@
 
 #include "gpcomp/cholesky.hpp"
 #include "gpcomp/runtime/kernel.hpp"
+#include "gpcomp/runtime/model.hpp"
 
 namespace gpcomp {
 
-enum class SparseMethod { fitc, vfe };
-const char* sparse_method_name(SparseMethod method);
 
 struct SparseGpOptions {
-  SparseMethod method = SparseMethod::vfe;
+  ModelMethod method = ModelMethod::vfe;  // fitc or vfe (others: gpcomp::Error(usage))
   JitterPolicy jitter;          // for Kuu only; B = I + ... needs none
-  int threads = 1;              // row groups evaluated concurrently
+  int threads = 1;              // row groups evaluated concurrently (0: all hardware threads)
   Eigen::Index block_rows = 256;
 };
 
@@ -69,7 +68,7 @@ class SparseGp {
   Eigen::Index rows() const { return inputs_.rows(); }
   const Eigen::MatrixXd& inducing() const { return inducing_; }
   void set_inducing(const Eigen::MatrixXd& inducing);
-  SparseMethod method() const { return options_.method; }
+  ModelMethod method() const { return options_.method; }
 
   // Never throws for numerical trouble: ok = false with the failure text.
   SparseEvaluation objective(const Eigen::Ref<const Eigen::VectorXd>& log_parameters, bool with_gradient,

@@ -23,8 +23,21 @@ Eigen::Index Model::basis_rows(std::size_t output) const {
   return o.sparse() ? o.inducing_inputs.rows() : training_inputs.rows();
 }
 
-bool is_model_method(const std::string& method) {
-  return method == "exact" || method == "sod" || method == "fitc" || method == "vfe";
+const char* method_name(ModelMethod method) {
+  switch (method) {
+    case ModelMethod::exact: return "exact";
+    case ModelMethod::sod: return "sod";
+    case ModelMethod::fitc: return "fitc";
+    case ModelMethod::vfe: return "vfe";
+  }
+  return "exact";
+}
+
+std::optional<ModelMethod> model_method_from_name(std::string_view name) {
+  for (ModelMethod m : {ModelMethod::exact, ModelMethod::sod, ModelMethod::fitc, ModelMethod::vfe}) {
+    if (name == method_name(m)) return m;
+  }
+  return std::nullopt;
 }
 
 namespace {
@@ -41,7 +54,6 @@ void check_factor(const Eigen::MatrixXd& factor, Eigen::Index n, const std::stri
 }  // namespace
 
 void validate_model(const Model& m) {
-  if (!is_model_method(m.method)) bad("unknown method '" + m.method + "' (expected exact, sod, fitc or vfe)");
   const bool sparse = m.sparse();
   const Eigen::Index d = m.input_dim();
   if (d < 1) bad("model has no inputs");
@@ -69,7 +81,7 @@ void validate_model(const Model& m) {
     }
     if (!o.log_parameters.allFinite()) bad(where + "hyperparameters are not finite");
     if (o.sparse() != sparse) {
-      bad(where + (sparse ? "a " + m.method + " model needs inducing inputs for every output"
+      bad(where + (sparse ? "a " + std::string(method_name(m.method)) + " model needs inducing inputs for every output"
                           : std::string("inducing inputs belong to fitc and vfe models only")));
     }
     if (sparse) {

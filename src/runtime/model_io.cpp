@@ -1,8 +1,12 @@
 #include "gpcomp/runtime/model_io.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
+#include <optional>
+#include <type_traits>
 #include <vector>
 
 #include "gpcomp/runtime/atomic_file.hpp"
@@ -135,6 +139,103 @@ json without_non_finite(const json& value) {
   return value;
 }
 
+json provenance_to_json(const Provenance& p, ModelMethod method) {
+  json outputs = json::array();
+  for (const OutputProvenance& o : p.outputs) {
+    outputs.push_back({{"name", o.name},
+                       {"log_marginal_likelihood", o.log_marginal_likelihood},
+                       {"loo_log_probability", o.loo_log_probability},
+                       {"best_start", o.best_start}});
+  }
+  json dataset = {{"source", p.dataset.source}, {"rows", p.dataset.rows}};
+  if (!p.dataset.sha256.empty()) dataset["sha256"] = p.dataset.sha256;
+  if (!p.dataset.inputs.empty()) dataset["inputs"] = p.dataset.inputs;
+  if (!p.dataset.outputs.empty()) dataset["outputs"] = p.dataset.outputs;
+  json out = {{"tool", p.tool},         {"fitted_at", p.fitted_at}, {"kernel", p.kernel},
+              {"objective", p.objective}, {"optimizer", p.optimizer}, {"restarts", p.restarts},
+              {"seed", p.seed},           {"dataset", std::move(dataset)}, {"method", method_name(method)},
+              {"outputs", std::move(outputs)}};
+  if (!p.command_line.empty()) out["command_line"] = p.command_line;
+  if (p.inducing.count > 0) {
+    out["inducing"] = {{"count", p.inducing.count}, {"initialisation", p.inducing.initialisation},
+                       {"optimized", p.inducing.optimized}};
+  }
+  if (p.subset.rows > 0) out["subset"] = {{"rows", p.subset.rows}, {"selection", p.subset.selection}};
+  if (p.cross_validation.folds > 0) {
+    out["cross_validation"] = {{"folds", p.cross_validation.folds}, {"scheme", p.cross_validation.scheme},
+                               {"cv_msll", p.cross_validation.cv_msll}, {"cv_smse", p.cross_validation.cv_smse}};
+  }
+  return out;
+}
+
+// Provenance is informational and was free-form before it had a schema: read what is there and
+// has the expected type, skip the rest (the checksum already vouches for the file).
+template <class T>
+void read_if(const json& object, const char* key, T& value) {
+  if (!object.is_object()) return;
+  const auto it = object.find(key);
+  if (it == object.end()) return;
+  if constexpr (std::is_same_v<T, std::string>) {
+    if (it->is_string()) value = it->get<std::string>();
+  } else if constexpr (std::is_same_v<T, bool>) {
+    if (it->is_boolean()) value = it->get<bool>();
+  } else if constexpr (std::is_floating_point_v<T>) {
+    if (it->is_number()) value = it->get<T>();
+    if (it->is_null()) value = std::numeric_limits<T>::quiet_NaN();  // NaN is written as null
+  } else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
+    if (it->is_array() && std::all_of(it->begin(), it->end(), [](const json& v) { return v.is_string(); })) {
+      value = it->get<std::vector<std::string>>();
+    }
+  } else {
+    if (it->is_number_integer() && (std::is_signed_v<T> || it->get<long long>() >= 0)) value = it->get<T>();
+  }
+}
+
+Provenance provenance_from_json(const json& j) {
+  Provenance p;
+  read_if(j, "tool", p.tool);
+  read_if(j, "command_line", p.command_line);
+  read_if(j, "fitted_at", p.fitted_at);
+  read_if(j, "kernel", p.kernel);
+  read_if(j, "objective", p.objective);
+  read_if(j, "optimizer", p.optimizer);
+  read_if(j, "restarts", p.restarts);
+  read_if(j, "seed", p.seed);
+  if (const auto d = j.find("dataset"); d != j.end()) {
+    read_if(*d, "source", p.dataset.source);
+    read_if(*d, "sha256", p.dataset.sha256);
+    read_if(*d, "rows", p.dataset.rows);
+    read_if(*d, "inputs", p.dataset.inputs);
+    read_if(*d, "outputs", p.dataset.outputs);
+  }
+  if (const auto i = j.find("inducing"); i != j.end()) {
+    read_if(*i, "count", p.inducing.count);
+    read_if(*i, "initialisation", p.inducing.initialisation);
+    read_if(*i, "optimized", p.inducing.optimized);
+  }
+  if (const auto s = j.find("subset"); s != j.end()) {
+    read_if(*s, "rows", p.subset.rows);
+    read_if(*s, "selection", p.subset.selection);
+  }
+  if (const auto c = j.find("cross_validation"); c != j.end()) {
+    read_if(*c, "folds", p.cross_validation.folds);
+    read_if(*c, "scheme", p.cross_validation.scheme);
+    read_if(*c, "cv_msll", p.cross_validation.cv_msll);
+    read_if(*c, "cv_smse", p.cross_validation.cv_smse);
+  }
+  if (const auto o = j.find("outputs"); o != j.end() && o->is_array()) {
+    for (const json& item : *o) {
+      OutputProvenance op;
+      read_if(item, "name", op.name);
+      read_if(item, "log_marginal_likelihood", op.log_marginal_likelihood);
+      read_if(item, "loo_log_probability", op.loo_log_probability);
+      read_if(item, "best_start", op.best_start);
+      p.outputs.push_back(std::move(op));
+    }
+  }
+  return p;
+}
+
 }  // namespace
 
 json model_to_json(const Model& model) {
@@ -142,7 +243,7 @@ json model_to_json(const Model& model) {
   json document;
   document["format"] = model_format_name;
   document["version"] = model_format_version;
-  document["method"] = model.method;
+  document["method"] = method_name(model.method);
   document["inputs"] = model.input_names;
   document["input_standardization"] = {{"mean", vector_to_json(model.input_standardization.mean)},
                                        {"scale", vector_to_json(model.input_standardization.scale)}};
@@ -171,7 +272,7 @@ json model_to_json(const Model& model) {
     outputs.push_back(std::move(out));
   }
   document["outputs"] = std::move(outputs);
-  document["provenance"] = without_non_finite(model.provenance);
+  document["provenance"] = without_non_finite(provenance_to_json(model.provenance, model.method));
   document["checksum"] = {{"algorithm", "sha256"}, {"value", payload_checksum(document)}};
   return document;
 }
@@ -199,8 +300,10 @@ Model model_from_json(const json& document, const std::string& source) {
 
   Model model;
   if (version.get<long long>() >= 2) {
-    model.method = r.string(r.member(document, "method", "the model"), "method");
-    if (!is_model_method(model.method)) r.fail("unknown method '" + model.method + "' (expected exact, sod, fitc or vfe)");
+    const std::string method = r.string(r.member(document, "method", "the model"), "method");
+    const std::optional<ModelMethod> known = model_method_from_name(method);
+    if (!known) r.fail("unknown method '" + method + "' (expected exact, sod, fitc or vfe)");
+    model.method = *known;
   }
   model.input_names = r.strings(r.member(document, "inputs", "the model"), "inputs");
   const std::size_t d = model.input_names.size();
@@ -239,7 +342,7 @@ Model model_from_json(const json& document, const std::string& source) {
     model.outputs.push_back(std::move(m));
   }
   const auto provenance = document.find("provenance");
-  if (provenance != document.end()) model.provenance = *provenance;
+  if (provenance != document.end() && provenance->is_object()) model.provenance = provenance_from_json(*provenance);
   try {
     validate_model(model);
   } catch (const Error& e) {

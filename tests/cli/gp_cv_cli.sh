@@ -139,6 +139,19 @@ fi
 expect 0 'ranked by CV MSLL' -- "$gp_cv" "${slice_data[@]}" --kernels "se_ard" --method vfe --inducing 20
 expect 2 'loo needs an exact GP' -- "$gp_cv" "${slice_data[@]}" --kernels "se_ard" --method vfe --loo
 
+# gp-fit's fit flags (tools/common/fit_flags.hpp), errors in terms of the flags.
+"$gp_cv" "${slice_data[@]}" --kernels se_ard --objective loo --bounds noise_variance=1e-6:1 \
+  --prior signal_variance=lognormal:0:2 --init noise_variance=0.01 --json > "$work/flags.json" || fail "fit flags run exited $?"
+json_check "$work/flags.json" 'd["objective"] == "loo"' 'len(d["kernels"]) == 1'
+expect 0 'bounds TEXT' -- "$gp_cv" --help
+expect 0 'subset TEXT' -- "$gp_cv" --help
+expect 12 "unknown hyperparameter 'foo' in --bounds" -- "$gp_cv" --data "$data" --kernels se_ard --folds 3 --restarts 0 --bounds foo=1:2
+expect 12 'noise_variance: need 0 < lo < hi' -- "$gp_cv" --data "$data" --kernels se_ard --folds 3 --bounds noise_variance=1:0.1
+expect 12 "bad prior 'gamma:1'" -- "$gp_cv" --data "$data" --kernels se_ard --folds 3 --prior noise_variance=gamma:1
+expect 12 "unknown hyperparameter 'nope' in --init" -- "$gp_cv" --data "$data" --kernels se_ard --folds 3 --init nope=1
+expect 2 'block-rows must be at least 1' -- "$gp_cv" "${slice_data[@]}" --kernels se_ard --method vfe --block-rows 0
+expect 2 'objective loo needs an exact GP' -- "$gp_cv" "${slice_data[@]}" --kernels se_ard --method vfe --objective loo
+
 # --groups: folds of whole runs (a run label every 50 rows gives 4 runs).
 awk -F, 'NR == 1 { print; next } NR == 2 { print $0 ",trajectory"; next } { print $0 "," int((NR - 3) / 50) }' \
   "$work/planar2_200.csv" > "$work/runs.csv"

@@ -131,7 +131,7 @@ BenchProblem make_sparse_problem(Index m, Index d) {
   y.col(0) = full.training_inputs.array().sin().rowwise().sum() / std::sqrt(static_cast<double>(d));
   y.col(0) += 0.1 * random_normal(raw.rows(), 1, rng).col(0);
   gpcomp::FitOptions options;
-  options.method = gpcomp::FitOptions::Method::vfe;
+  options.method = gpcomp::ModelMethod::vfe;
   options.inducing = m;
   options.optimizer.name = "none";
   BenchProblem p;

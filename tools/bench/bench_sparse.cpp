@@ -59,7 +59,7 @@ Problem& problem(Index n, Index m, int method) {
   for (int k = 0; k < kDim; ++k) p.theta[1 + k] = std::log(std::sqrt(static_cast<double>(kDim)) * spread(rng));
   p.theta[p.theta.size() - 1] = std::log(0.1);
   gpcomp::SparseGpOptions options;
-  options.method = method == 0 ? gpcomp::SparseMethod::vfe : gpcomp::SparseMethod::fitc;
+  options.method = method == 0 ? gpcomp::ModelMethod::vfe : gpcomp::ModelMethod::fitc;
   options.threads = bench_threads();
   const MatrixXd u = x.topRows(m);
   p.gp = std::make_unique<gpcomp::SparseGp>(kernel, std::move(x), std::move(y), u, options);

@@ -14,6 +14,13 @@
 
 namespace gpcomp::tools {
 
+// The command line as typed, arguments joined by spaces (for the model's provenance).
+inline std::string command_line(int argc, char** argv) {
+  std::string text;
+  for (int i = 0; i < argc; ++i) text.append(i > 0 ? " " : "").append(argv[i]);
+  return text;
+}
+
 inline int run_command_line(CLI::App& app, const std::string& tool, int argc, char** argv,
                             const std::function<int()>& run) {
   app.set_version_flag("--version", gpcomp::version());

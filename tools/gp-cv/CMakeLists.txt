@@ -1,4 +1,4 @@
-add_executable(gp-cv main.cpp)
+add_executable(gp-cv main.cpp ../common/fit_flags.cpp)
 target_include_directories(gp-cv PRIVATE ${PROJECT_SOURCE_DIR}/tools)
 target_link_libraries(gp-cv PRIVATE gpcomp gpcomp_tool_report CLI11::CLI11)
 target_compile_options(gp-cv PRIVATE ${GPCOMP_WARNINGS})

@@ -46,9 +46,11 @@
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/sha256.hpp"
 #include "gpcomp/runtime/version.hpp"
+#include "gpcomp/threads.hpp"
 
 #include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
+#include "common/fit_flags.hpp"
 #include "common/html_report.hpp"
 
 namespace {
@@ -68,15 +70,15 @@ struct Arguments {
   std::string kernels = "se_ard;matern52_ard;se_ard + linear";
   int folds = 5;
   std::string scheme = "blocked";
-  std::uint64_t seed = 0;
-  int restarts = 1;
+  gpcomp::tools::FitFlags fit = [] {
+    gpcomp::tools::FitFlags f;
+    f.restarts = 1;  // per fold: K + 1 fits per kernel
+    return f;
+  }();
   int threads = 0;
-  std::string optimizer = "nlopt:lbfgs";
-  int max_iters = 1000;
   bool loo = false;
-  std::string method = "auto";
-  long inducing = 0;
-  std::string groups;  // run-label column: folds of whole runs
+  std::string groups;
+  std::string command_line;  // run-label column: folds of whole runs
   std::string export_best;
   std::string report_dir;  // empty: no report
   bool no_html = false;
@@ -156,18 +158,6 @@ class ProgressLine {
 
 // ---------------------------------------------------------------- summary
 
-// Ranking: by mean CV MSLL, lowest first (NaN last).
-std::vector<std::size_t> ranking(const gpcomp::CrossValidationResult& cv) {
-  std::vector<std::size_t> order(cv.kernels.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    const double x = cv.kernels[a].msll.mean, y = cv.kernels[b].msll.mean;
-    if (std::isnan(x) != std::isnan(y)) return std::isnan(y);
-    return x < y;
-  });
-  return order;
-}
-
 json summary_json(const Arguments& args, const std::string& data_path, const gpcomp::Dataset& data,
                   const gpcomp::CrossValidationResult& cv, const std::vector<std::size_t>& order, int threads,
                   const json& report_files) {
@@ -206,9 +196,9 @@ json summary_json(const Arguments& args, const std::string& data_path, const gpc
           {"data_sha256", gpcomp::sha256_file_hex(data_path)},
           {"rows", data.rows()}, {"inputs", data.input_names}, {"outputs", data.output_names},
           {"folds", args.folds}, {"fold_sizes", std::move(fold_sizes)}, {"scheme", args.scheme},
-          {"groups", args.groups.empty() ? json(nullptr) : json(args.groups)}, {"method", args.method},
-          {"seed", args.seed}, {"restarts", args.restarts}, {"optimizer", args.optimizer},
-          {"max_iters", args.max_iters}, {"threads", threads},
+          {"groups", args.groups.empty() ? json(nullptr) : json(args.groups)}, {"method", args.fit.method}, {"objective", args.fit.objective},
+          {"seed", args.fit.seed}, {"restarts", args.fit.restarts}, {"optimizer", args.fit.optimizer},
+          {"max_iters", args.fit.max_iters}, {"threads", threads},
           {"best", cv.kernels[static_cast<std::size_t>(cv.best)].kernel},
           {"exported", args.export_best.empty() ? json(nullptr) : json(args.export_best)},
           {"kernels", std::move(list)}, {"report", report_files}};
@@ -219,7 +209,7 @@ void print_table(const Arguments& args, const std::string& data_path, const gpco
                  const std::string& report_html) {
   const gpcomp::KernelCvResult& best = cv.kernels[static_cast<std::size_t>(cv.best)];
   std::cout << "gp-cv: " << data.rows() << " rows of " << data_path << ", " << args.folds << " " << args.scheme
-            << " folds, " << args.restarts << " restarts, " << args.optimizer << "\n"
+            << " folds, " << args.fit.restarts << " restarts, " << args.fit.optimizer << "\n"
             << "ranked by CV MSLL (mean ± sd over folds, averaged over outputs; lower is better)\n\n";
   std::size_t width = 6;
   for (const auto& r : cv.kernels) width = std::max(width, r.kernel.size());
@@ -468,10 +458,10 @@ std::string make_html(const Arguments& args, const json& summary, const gpcomp::
     << "<tr><th>inputs</th><td>" << html_escape(join(summary.at("inputs"))) << "</td></tr>\n"
     << "<tr><th>outputs</th><td>" << html_escape(join(summary.at("outputs"))) << " (one GP each)</td></tr>\n"
     << "<tr><th>folds</th><td>" << args.folds << " " << html_escape(args.scheme)
-    << (args.scheme == "random" ? std::string(" (seed ").append(std::to_string(args.seed)).append(")") : std::string())
+    << (args.scheme == "random" ? std::string(" (seed ").append(std::to_string(args.fit.seed)).append(")") : std::string())
     << ", held-out rows per fold: " << html_escape(fold_sizes) << "</td></tr>\n"
-    << "<tr><th>fits</th><td>hyperparameters refitted on every training fold: " << html_escape(args.optimizer) << ", "
-    << args.restarts << " restarts, at most " << args.max_iters << " iterations per start</td></tr>\n"
+    << "<tr><th>fits</th><td>hyperparameters refitted on every training fold: " << html_escape(args.fit.optimizer) << ", "
+    << args.fit.restarts << " restarts, at most " << args.fit.max_iters << " iterations per start</td></tr>\n"
     << "<tr><th>tool</th><td>gp-cv " << html_escape(gpcomp::version()) << "</td></tr>\n</table>\n";
 
   h << "<h2>Ranking</h2>\n<table class=\"ranking\">\n<tr><th>rank</th><th>kernel</th><th>CV MSLL (mean ± sd)</th>"
@@ -545,27 +535,17 @@ int run(const Arguments& args) {
       gpcomp::load_dataset(data_path, gpcomp::split_names(args.inputs), gpcomp::split_names(args.outputs));
   std::vector<gpcomp::Fold> folds;
   if (args.groups.empty()) {
-    folds = gpcomp::make_folds(data.rows(), args.folds, scheme, args.seed);
+    folds = gpcomp::make_folds(data.rows(), args.folds, scheme, args.fit.seed);
   } else {
     if (scheme != gpcomp::FoldScheme::blocked) throw Error(ErrorCode::usage, "--groups makes folds of whole runs; it takes no --scheme random");
     const gpcomp::Dataset runs = gpcomp::load_dataset(data_path, {args.groups}, gpcomp::split_names(args.outputs));
     folds = gpcomp::make_run_folds(runs.inputs.col(0), args.folds);
   }
 
-  gpcomp::FitOptions base;
-  base.optimizer.name = args.optimizer;
-  base.optimizer.max_iterations = args.max_iters;
-  base.restarts = args.restarts;
-  base.seed = args.seed;
-  base.method = gpcomp::method_from_name(args.method);
-  base.inducing = args.inducing;
-  if (args.loo && base.method != gpcomp::FitOptions::Method::exact && base.method != gpcomp::FitOptions::Method::automatic) {
-    throw Error(ErrorCode::usage, "--loo needs an exact GP (closed-form LOO from one Cholesky factor); drop it with --method " +
-                                      args.method);
-  }
+  const gpcomp::FitOptions base = gpcomp::tools::to_fit_options(args.fit);
 
   gpcomp::CrossValidationOptions options;
-  options.threads = args.threads > 0 ? args.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  options.threads = args.threads;
   options.with_loo = args.loo;
   // Like gp-fit: progress only for a person watching, never into a log.
   if (!args.quiet && ::isatty(STDERR_FILENO) == 1) {
@@ -575,7 +555,7 @@ int run(const Arguments& args) {
 
   const gpcomp::CrossValidationResult cv = gpcomp::cross_validate(data, kernels, base, folds, options);
   const gpcomp::KernelCvResult& best = cv.kernels[static_cast<std::size_t>(cv.best)];
-  const std::vector<std::size_t> order = ranking(cv);
+  const std::vector<std::size_t> order(cv.ranking.begin(), cv.ranking.end());
 
   const fs::path dir(args.report_dir);
   json report_files = nullptr;
@@ -584,7 +564,7 @@ int run(const Arguments& args) {
     if (write_html) files.push_back((dir / "report.html").string());
     report_files = {{"dir", dir.string()}, {"files", files}};
   }
-  const json summary = summary_json(args, data_path, data, cv, order, options.threads, report_files);
+  const json summary = summary_json(args, data_path, data, cv, order, gpcomp::resolve_threads(options.threads), report_files);
 
   // Everything that can fail slowly (gnuplot) happens before the first file is written.
   std::string html;
@@ -596,14 +576,11 @@ int run(const Arguments& args) {
 
   if (!args.export_best.empty()) {
     gpcomp::Model model = best.model;
-    model.provenance["dataset"] = {{"source", data_path},
-                                   {"sha256", gpcomp::sha256_file_hex(data_path)},
-                                   {"rows", data.rows()},
-                                   {"inputs", data.input_names},
-                                   {"outputs", data.output_names}};
-    model.provenance["tool"] = std::string("gp-cv ").append(gpcomp::version());
-    model.provenance["cross_validation"] = {{"folds", args.folds}, {"scheme", args.scheme},
-                                            {"cv_msll", best.msll.mean}, {"cv_smse", best.smse.mean}};
+    // What only the tool knows; fit_gp wrote the rest.
+    model.provenance.tool = std::string("gp-cv ").append(gpcomp::version());
+    model.provenance.command_line = args.command_line;
+    model.provenance.dataset.sha256 = gpcomp::sha256_file_hex(data_path);
+    model.provenance.cross_validation = {args.folds, args.scheme, best.msll.mean, best.smse.mean};
     gpcomp::save_model(model, args.export_best);
   }
 
@@ -641,21 +618,9 @@ int main(int argc, char** argv) {
                  "blocked (contiguous rows; the default, because time-series neighbours leak across random "
                  "folds) or random (a seeded permutation)")
       ->capture_default_str()->check(CLI::IsMember({"blocked", "random"}));
-  app.add_option("--seed", args.seed, "Seed of the random folds and of the restart draws")->capture_default_str();
-  app.add_option("--restarts", args.restarts, "Random restarts after the data-driven start, per fit")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  gpcomp::tools::add_fit_flags(app, args.fit);  // every fold is fitted with them, as gp-fit would
   app.add_option("--threads", args.threads, "Threads over the (kernel, fold) fits (0: all cores)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
-  app.add_option("--optimizer", args.optimizer,
-                 "nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton, nlopt:bobyqa, ceres:lbfgs, ceres:bfgs, none")
-      ->capture_default_str();
-  app.add_option("--max-iters", args.max_iters, "Iteration limit per start (NLopt: evaluations)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--method", args.method,
-                 "auto (exact up to 5000 rows, vfe beyond), exact, sod, fitc or vfe, as in gp-fit; every fold is "
-                 "fitted with it")
-      ->capture_default_str();
-  app.add_option("--inducing", args.inducing, "M for sod, fitc and vfe (default as in gp-fit)");
   app.add_option("--groups", args.groups,
                  "Column of run labels (e.g. gp-residual's trajectory): folds of whole runs, no run split "
                  "between training and test");
@@ -671,5 +636,7 @@ int main(int argc, char** argv) {
   report::add_gnuplot_option(app, args.gnuplot);
   app.add_flag("--json", args.json_output, "Print one JSON object instead of the table");
   app.add_flag("--quiet", args.quiet, "No progress on stderr (there is none either when stderr is not a terminal)");
-  return gpcomp::tools::run_command_line(app, "gp-cv", argc, argv, [&] { return run(args); });
+  args.command_line = gpcomp::tools::command_line(argc, argv);
+  return gpcomp::tools::run_command_line(app, "gp-cv", argc, argv,
+                                         [&] { return gpcomp::tools::with_flag_names([&] { return run(args); }); });
 }

@@ -3,9 +3,10 @@
 //   gp-eval --model MODEL --data TEST.csv [--report-dir DIR] [--json] [--no-report] [--no-html]
 //           [--gnuplot PROGRAM]
 //
-// The model is loaded through the runtime library and every row is predicted with a Predictor
-// asked for the variance of a noisy observation (what a measured residual scatters with). The
-// metrics are those of include/gpcomp/metrics.hpp, per output, with the training mean and
+// The model is loaded through the runtime library and scored by gpcomp::evaluate
+// (include/gpcomp/evaluation.hpp, shared with cross-validation): every row predicted with a
+// Predictor asked for the variance of a noisy observation (what a measured residual scatters
+// with), the metrics of include/gpcomp/metrics.hpp per output, with the training mean and
 // variance stored in the model (target_mean, target_scale^2) as the trivial model of MSLL.
 //
 // The report folder (default reports/<model file stem>) receives report.json (what --json prints),
@@ -23,7 +24,6 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
-#include <optional>
 #include <span>
 #include <sstream>
 #include <string>
@@ -35,10 +35,11 @@
 #include <nlohmann/json.hpp>
 
 #include "gpcomp/csv.hpp"
+#include "gpcomp/dataset.hpp"
+#include "gpcomp/evaluation.hpp"
 #include "gpcomp/metrics.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
-#include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/runtime/sha256.hpp"
 #include "gpcomp/runtime/version.hpp"
 
@@ -96,6 +97,7 @@ std::string join(const std::vector<std::string>& items, const char* separator) {
   return text;
 }
 
+// Reads the model's columns from the test file (by name), then gpcomp::evaluate.
 Evaluation evaluate(const std::string& model_path, const std::string& data_path) {
   Evaluation ev;
   ev.model = gpcomp::load_model(model_path);
@@ -116,50 +118,22 @@ Evaluation evaluate(const std::string& model_path, const std::string& data_path)
     throw Error(e.code(), message);
   }
   const Eigen::Index d = model.input_dim(), m = model.output_dim();
-  const Eigen::Index rows = columns.values.rows();
   ev.lines = columns.line_numbers;
   ev.inputs = columns.values.leftCols(d);
   ev.targets = columns.values.rightCols(m);
-  ev.means.resize(rows, m);
-
-  gpcomp::Predictor predictor(ev.model, gpcomp::VarianceKind::observation);
-  gpcomp::PredictStatus status;
-  if (model.has_variance()) {
-    Eigen::MatrixXd variances(rows, m);
-    status = predictor.predict_batch(ev.inputs, ev.means, variances);
-    ev.stds = variances.cwiseSqrt();
-  } else {
-    status = predictor.predict_batch(ev.inputs, ev.means);
-    ev.notes.push_back(
-        "the model has no variances (fitted with --no-variance): NLPD, MSLL, coverage and calibration are omitted");
-  }
-  if (status != gpcomp::PredictStatus::ok) {
-    throw Error(ErrorCode::numerical, std::string("prediction failed: ").append(gpcomp::predict_status_message(status)));
-  }
-
-  for (Eigen::Index o = 0; o < m; ++o) {
-    const gpcomp::OutputModel& out = model.outputs[static_cast<std::size_t>(o)];
-    const Eigen::VectorXd y = ev.targets.col(o), mu = ev.means.col(o);
-    Eigen::VectorXd s;
-    if (ev.stds.size() > 0) s = ev.stds.col(o);
-    std::optional<gpcomp::TrainingMoments> training;
-    if (out.target_scale > 0.0 && std::isfinite(out.target_scale)) {
-      training = gpcomp::TrainingMoments{out.target_mean, out.target_scale * out.target_scale};
-    } else if (s.size() > 0) {
-      ev.notes.push_back(out.name + ": the model stores no training variance, so MSLL is omitted");
-    }
-    ev.metrics.push_back(gpcomp::compute_output_metrics(
-        std::span<const double>(y.data(), static_cast<std::size_t>(y.size())),
-        std::span<const double>(mu.data(), static_cast<std::size_t>(mu.size())),
-        std::span<const double>(s.data(), static_cast<std::size_t>(s.size())), training, out.name));
-  }
+  gpcomp::ModelEvaluation scored =
+      gpcomp::evaluate(ev.model, gpcomp::make_dataset(ev.inputs, ev.targets, model.input_names, output_names));
+  ev.means = std::move(scored.means);
+  ev.stds = std::move(scored.stds);
+  ev.metrics = std::move(scored.metrics);
+  ev.notes = std::move(scored.notes);
   return ev;
 }
 
 // "exact GP, 500 training rows" / "vfe, 512 inducing inputs": what the model's predictions cost.
 std::string model_size_text(const gpcomp::Model& model) {
-  if (model.sparse()) return model.method + ", " + std::to_string(model.basis_rows(0)) + " inducing inputs";
-  return (model.method == "sod" ? std::string("exact GP on a subset, ") : std::string("exact GP, ")) +
+  if (model.sparse()) return std::string(gpcomp::method_name(model.method)) + ", " + std::to_string(model.basis_rows(0)) + " inducing inputs";
+  return (model.method == gpcomp::ModelMethod::sod ? std::string("exact GP on a subset, ") : std::string("exact GP, ")) +
          std::to_string(model.training_rows()) + " training rows";
 }
 
@@ -181,7 +155,7 @@ json summary_json(const Evaluation& ev, const std::string& model_path, const std
           {"version", gpcomp::version()},
           {"model", model_path},
           {"model_sha256", gpcomp::sha256_file_hex(model_path)},
-          {"method", model.method},
+          {"method", gpcomp::method_name(model.method)},
           {"training_rows", model.training_rows()},
           {"inducing_inputs", model.sparse() ? json(model.basis_rows(0)) : json(nullptr)},
           {"data", data_path},

@@ -15,17 +15,71 @@
 // whatever the number of training rows.
 // A Model is plain data; once built or loaded it is not modified, so threads may share one
 // (through std::shared_ptr<const Model>). Predictor (predictor.hpp) holds the scratch memory.
+// Provenance is plain data too: fit_gp fills it, the tools add what only they know (the file's
+// hash, their name, the command line), and model_io.cpp reads and writes it.
 #pragma once
 
+#include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "gpcomp/runtime/kernel.hpp"
 
 namespace gpcomp {
+
+// How a model was fitted. sod is an exact GP on a subset of the rows; fitc and vfe are sparse.
+enum class ModelMethod { exact, sod, fitc, vfe };
+
+// "exact", "sod", "fitc", "vfe"; from_name gives nullopt for any other name.
+const char* method_name(ModelMethod method);
+std::optional<ModelMethod> model_method_from_name(std::string_view name);
+// fitc and vfe: inducing inputs per output, no training inputs. The one definition of "sparse".
+constexpr bool is_sparse(ModelMethod method) { return method == ModelMethod::fitc || method == ModelMethod::vfe; }
+
+// Where a model came from. Empty strings and zero counts are "not recorded" (older files, or
+// models built in code); NaN measures are "not defined" (no LOO for sparse GPs).
+struct OutputProvenance {
+  std::string name;
+  double log_marginal_likelihood = 0.0;  // standardised data, at the best start (sparse: its objective)
+  double loo_log_probability = 0.0;
+  int best_start = 0;
+};
+
+struct Provenance {
+  std::string tool;          // "gpcomp 0.1.0" from fit_gp; a tool puts its own name there
+  std::string command_line;  // the tool's, when a tool wrote the model
+  std::string fitted_at;     // UTC, ISO 8601
+  std::string kernel;        // canonical spec
+  std::string objective;     // lml | loo
+  std::string optimizer;
+  int restarts = 0;
+  std::uint64_t seed = 0;
+  struct Data {
+    std::string source;  // CSV path, or "" when built in memory
+    std::string sha256;  // of the file, when a tool read one
+    Eigen::Index rows = 0;  // all rows (sod: before the subset was drawn)
+    std::vector<std::string> inputs, outputs;
+  } dataset;
+  struct Inducing {  // fitc / vfe
+    Eigen::Index count = 0;  // 0: none
+    std::string initialisation;  // kmeans++ | random
+    bool optimized = false;
+  } inducing;
+  struct Subset {  // sod
+    Eigen::Index rows = 0;  // 0: none
+    std::string selection;  // random | greedy
+  } subset;
+  struct CrossValidation {  // gp-cv --export-best
+    int folds = 0;  // 0: none
+    std::string scheme;
+    double cv_msll = 0.0, cv_smse = 0.0;
+  } cross_validation;
+  std::vector<OutputProvenance> outputs;
+};
 
 // z = (x - mean) / scale, per input.
 struct Standardization {
@@ -47,28 +101,27 @@ struct OutputModel {
   double log_marginal_likelihood = 0.0;
 
   double noise_variance() const;   // standardised units
+  // Has inducing inputs: what the predictor branches on per output; validate_model checks that
+  // it agrees with is_sparse(Model::method).
   bool sparse() const { return inducing_inputs.rows() > 0; }
 };
 
 struct Model {
-  std::string method = "exact";  // exact | sod | fitc | vfe
+  ModelMethod method = ModelMethod::exact;
   std::vector<std::string> input_names;
   Standardization input_standardization;
   Eigen::MatrixXd training_inputs;  // standardised, N x d, row i = training row i (0 x d when sparse)
   std::vector<OutputModel> outputs;
-  nlohmann::json provenance = nlohmann::json::object();  // where the model came from
+  Provenance provenance;
 
   Eigen::Index input_dim() const { return training_inputs.cols(); }
   Eigen::Index output_dim() const { return static_cast<Eigen::Index>(outputs.size()); }
   Eigen::Index training_rows() const { return training_inputs.rows(); }
   bool has_variance() const;  // every output carries its Cholesky factor(s)
-  bool sparse() const { return method == "fitc" || method == "vfe"; }
+  bool sparse() const { return is_sparse(method); }
   // Rows k(z, .) runs over for one output: N for exact models, M for sparse ones.
   Eigen::Index basis_rows(std::size_t output) const;
 };
-
-// The method names a model file may carry.
-bool is_model_method(const std::string& method);
 
 // Checks shapes, finiteness and the kernels against the input dimension; throws
 // gpcomp::Error(bad_model) naming the first problem.

@@ -11,7 +11,12 @@
 //             sparse models only: inducing_inputs {rows: M, cols: d, data: [M*d]},
 //                                 posterior_cholesky: null | {n: M, packed_lower}}]
 //   (log_marginal_likelihood of a sparse output is its objective: the VFE bound or FITC LML.)
-//   provenance {...}    free-form: dataset hash and rows, tool, optimiser, time
+//   provenance {tool, command_line?, fitted_at, kernel, objective, optimizer, restarts, seed, method,
+//               dataset {source, rows, sha256?, inputs?, outputs?}, outputs [{name,
+//               log_marginal_likelihood, loo_log_probability, best_start}], inducing? {count,
+//               initialisation, optimized}, subset? {rows, selection}, cross_validation? {folds,
+//               scheme, cv_msll, cv_smse}}: Provenance (model.hpp). Reading takes the members it
+//               knows and skips others (older files wrote it free-form).
 //   checksum {algorithm: "sha256", value: hex}
 // The checksum is the SHA-256 of the CBOR encoding of the whole object without its "checksum"
 // member (nlohmann-json orders keys, so the encoding is canonical). Doubles are written so that

@@ -1,0 +1,178 @@
+#include "common/fit_flags.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "gpcomp/prior.hpp"
+#include "gpcomp/runtime/error.hpp"
+
+namespace gpcomp::tools {
+namespace {
+
+using nlohmann::json;
+
+// "name=value,name=value" -> pairs; names are GP parameter names, which contain no ',' or '='.
+std::vector<std::pair<std::string, std::string>> split_assignments(const std::string& text, const char* flag) {
+  std::vector<std::pair<std::string, std::string>> pairs;
+  std::stringstream items(text);
+  for (std::string item; std::getline(items, item, ',');) {
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) {
+      throw Error(ErrorCode::usage, std::string(flag) + ": expected name=value, got '" + item + "'");
+    }
+    pairs.emplace_back(item.substr(0, eq), item.substr(eq + 1));
+  }
+  return pairs;
+}
+
+double parse_number(const std::string& text, const std::string& what) {
+  double value = 0.0;
+  std::size_t used = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(value)) throw Error(ErrorCode::bad_parameter, what + ": '" + text + "' is not a number");
+  return value;
+}
+
+std::map<std::string, ParameterBounds> parse_bounds(const std::string& text) {
+  std::map<std::string, ParameterBounds> bounds;
+  for (const auto& [name, range] : split_assignments(text, "--bounds")) {
+    const std::size_t colon = range.find(':');
+    if (colon == std::string::npos) throw Error(ErrorCode::bad_parameter, "--bounds " + name + ": expected lo:hi, got '" + range + "'");
+    const double lo = parse_number(range.substr(0, colon), "--bounds " + name);
+    const double hi = parse_number(range.substr(colon + 1), "--bounds " + name);
+    if (!(lo > 0.0 && hi > lo)) throw Error(ErrorCode::bad_parameter, "--bounds " + name + ": need 0 < lo < hi, got " + range);
+    bounds[name] = {lo, hi};
+  }
+  return bounds;
+}
+
+std::map<std::string, Prior> parse_priors(const std::string& text) {
+  std::map<std::string, Prior> priors;
+  for (const auto& [name, spec] : split_assignments(text, "--prior")) {
+    try {
+      priors[name] = parse_prior(spec);
+    } catch (const Error& e) {
+      throw Error(e.code(), "--prior " + name + ": " + e.what());
+    }
+  }
+  return priors;
+}
+
+// name=value,... or a JSON file holding {"name": value, ...} (natural units).
+std::map<std::string, double> parse_init(const std::string& text) {
+  std::map<std::string, double> values;
+  if (text.find('=') != std::string::npos) {
+    for (const auto& [name, value] : split_assignments(text, "--init")) values[name] = parse_number(value, "--init " + name);
+    return values;
+  }
+  std::ifstream in(text);
+  if (!in) throw Error(ErrorCode::file_not_found, "--init " + text + ": cannot open file");
+  json document;
+  try {
+    document = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw Error(ErrorCode::bad_parameter, "--init " + text + ": not valid JSON (" + e.what() + ")");
+  }
+  if (!document.is_object()) throw Error(ErrorCode::bad_parameter, "--init " + text + ": expected an object {\"name\": value}");
+  for (const auto& [name, value] : document.items()) {
+    if (!value.is_number()) throw Error(ErrorCode::bad_parameter, "--init " + text + ": '" + name + "' is not a number");
+    values[name] = value.get<double>();
+  }
+  return values;
+}
+
+}  // namespace
+
+void add_fit_flags(CLI::App& app, FitFlags& f) {
+  app.add_option("--objective", f.objective,
+                 "What to maximise: lml (log marginal likelihood) or loo (leave-one-out log predictive "
+                 "probability, R&W 5.4.2; about twice the cost per evaluation). Reports give both")
+      ->capture_default_str()->check(CLI::IsMember({"lml", "loo"}));
+  app.add_option("--method", f.method,
+                 "exact GP, sod (exact GP on --inducing rows), fitc or vfe (sparse, --inducing inducing inputs); "
+                 "auto: exact up to 5000 rows, vfe beyond")
+      ->capture_default_str();
+  app.add_option("--inducing", f.inducing, "M: inducing inputs (fitc, vfe; default 512) or subset rows (sod; default 2000)");
+  app.add_option("--inducing-init", f.inducing_init, "Inducing inputs from kmeans (k-means++ and Lloyd steps) or random rows")
+      ->capture_default_str();
+  app.add_option("--subset", f.subset, "sod rows: random, or greedy (farthest-point: covers the input region evenly)")
+      ->capture_default_str();
+  app.add_flag("--optimize-inducing", f.optimize_inducing, "fitc / vfe: optimise the inducing inputs with the hyperparameters");
+  app.add_option("--block-rows", f.block_rows, "fitc / vfe: rows per block of the sufficient statistics")->capture_default_str();
+  app.add_option("--optimizer", f.optimizer,
+                 "nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton, nlopt:bobyqa, ceres:lbfgs, ceres:bfgs, none")
+      ->capture_default_str();
+  app.add_option("--restarts", f.restarts, "Random restarts after the data-driven start, per fit")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("--seed", f.seed, "Seed of the restart draws and of the inducing inputs or subset (gp-cv: also of random folds)")
+      ->capture_default_str();
+  app.add_option("--max-iters", f.max_iters, "Iteration limit per start (NLopt: evaluations)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--bounds", f.bounds, "Bounds in natural units: name=lo:hi,... (e.g. noise_variance=1e-6:1)");
+  app.add_option("--prior", f.prior, "Priors (MAP): name=lognormal:MU:SIGMA or name=gamma:SHAPE:RATE,...");
+  app.add_option("--init", f.init, "Initial values: name=value,... or a JSON file {\"name\": value}");
+}
+
+FitOptions to_fit_options(const FitFlags& f) {
+  FitOptions o;
+  o.objective = objective_from_name(f.objective);
+  o.method = method_from_name(f.method);
+  o.inducing = f.inducing;
+  o.inducing_init = inducing_init_from_name(f.inducing_init);
+  o.subset = subset_from_name(f.subset);
+  o.optimize_inducing = f.optimize_inducing;
+  o.block_rows = f.block_rows;
+  o.optimizer.name = f.optimizer;
+  o.optimizer.max_iterations = f.max_iters;
+  o.restarts = f.restarts;
+  o.seed = f.seed;
+  if (!f.bounds.empty()) o.bounds = parse_bounds(f.bounds);
+  if (!f.prior.empty()) o.priors = parse_priors(f.prior);
+  if (!f.init.empty()) o.initial_values = parse_init(f.init);
+  return o;
+}
+
+std::string with_flag_names(std::string message) {
+  // Longer names first, so that a field never matches inside another.
+  static const std::pair<const char*, const char*> fields[] = {
+      {"FitOptions::optimizer.max_iterations", "--max-iters"},
+      {"FitOptions::optimizer.name", "--optimizer"},
+      {"FitOptions::initial_values", "--init"},
+      {"FitOptions::block_rows", "--block-rows"},
+      {"FitOptions::objective", "--objective"},
+      {"FitOptions::restarts", "--restarts"},
+      {"FitOptions::inducing", "--inducing"},
+      {"FitOptions::threads", "--threads"},
+      {"FitOptions::method", "--method"},
+      {"FitOptions::bounds", "--bounds"},
+      {"FitOptions::priors", "--prior"},
+      {"FitOptions::kernel", "--kernel"},
+      {"CrossValidationOptions::with_loo", "--loo"},
+      {"CrossValidationOptions::threads", "--threads"},
+  };
+  for (const auto& [field, flag] : fields) {
+    const std::string name(field);
+    for (std::size_t at = message.find(name); at != std::string::npos; at = message.find(name, at)) {
+      message.replace(at, name.size(), flag);
+    }
+  }
+  return message;
+}
+
+int with_flag_names(const std::function<int()>& work) {
+  try {
+    return work();
+  } catch (const Error& e) {
+    throw Error(e.code(), with_flag_names(e.what()));
+  }
+}
+
+}  // namespace gpcomp::tools

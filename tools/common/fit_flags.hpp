@@ -1,0 +1,47 @@
+// The fit options as command-line flags, shared by gp-fit and gp-cv so that both accept the
+// same ones: add_fit_flags binds them (defaults: whatever `flags` holds when it is called),
+// to_fit_options parses them into gpcomp::FitOptions (errors name the flag), and
+// with_flag_names runs a tool's work, rewriting the library's field names in its errors
+// ("FitOptions::restarts must be ...") into the flags a user typed ("--restarts must be ...").
+// The kernel, thread count and output flags stay with each tool: their meanings differ.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "gpcomp/fit.hpp"
+
+namespace gpcomp::tools {
+
+struct FitFlags {
+  std::string objective = "lml";
+  std::string method = "auto";
+  long inducing = 0;
+  std::string inducing_init = "kmeans";
+  std::string subset = "random";
+  bool optimize_inducing = false;
+  long block_rows = 256;
+  std::string optimizer = "nlopt:lbfgs";
+  int restarts = 3;
+  std::uint64_t seed = 0;
+  int max_iters = 1000;
+  std::string bounds, prior, init;  // name=lo:hi,... / name=spec,... / name=value,... or a JSON file
+};
+
+void add_fit_flags(CLI::App& app, FitFlags& flags);
+
+// Everything but kernel, threads, keep_variance and progress, which the tool sets.
+FitOptions to_fit_options(const FitFlags& flags);
+
+// "FitOptions::restarts" -> "--restarts", and the other fields the flags stand for.
+std::string with_flag_names(std::string message);
+
+// Runs `work`; a gpcomp::Error leaving it is rethrown with its text through with_flag_names.
+int with_flag_names(const std::function<int()>& work);
+
+}  // namespace gpcomp::tools
