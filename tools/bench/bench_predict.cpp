@@ -108,7 +108,8 @@ BenchProblem make_problem(Index n, Index d) {
   out.jitter = post.jitter;
   out.log_marginal_likelihood = post.log_marginal_likelihood;
   model->outputs.push_back(std::move(out));
-  model->provenance = {{"tool", "bench_predict"}, {"rows", n}, {"dims", d}};
+  model->provenance.tool = "bench_predict";
+  model->provenance.dataset.rows = n;
 
   BenchProblem p;
   p.model = std::move(model);
@@ -237,9 +238,8 @@ int write_fixture(const std::string& path) {
   options.kernel = "se_ard";
   options.optimizer.name = "nlopt:lbfgs";
   gpcomp::FitResult fit = gpcomp::fit_gp(data, options);
-  fit.model.provenance = {{"tool", "bench_predict --write-fixture"},
-                          {"data", "synthetic: tau_a = sin(q) + 0.3 dq, tau_b = 0.5 q dq - 0.2 u, noise 0.01"},
-                          {"rows", n}};
+  fit.model.provenance.tool = "bench_predict --write-fixture";
+  fit.model.provenance.dataset.source = "synthetic: tau_a = sin(q) + 0.3 dq, tau_b = 0.5 q dq - 0.2 u, noise 0.01";
   gpcomp::save_model(fit.model, path);
   std::printf("wrote %s\n", path.c_str());
   return 0;
