@@ -13,14 +13,14 @@ double OutputModel::noise_variance() const {
 bool Model::has_variance() const {
   for (const OutputModel& o : outputs) {
     if (o.cholesky.size() == 0) return false;
-    if (o.sparse() && o.posterior_cholesky.size() == 0) return false;
+    if (sparse() && o.posterior_cholesky.size() == 0) return false;
   }
   return !outputs.empty();
 }
 
 Eigen::Index Model::basis_rows(std::size_t output) const {
   const OutputModel& o = outputs[output];
-  return o.sparse() ? o.inducing_inputs.rows() : training_inputs.rows();
+  return sparse() ? o.inducing_inputs.rows() : training_inputs.rows();
 }
 
 const char* method_name(ModelMethod method) {
@@ -80,7 +80,7 @@ void validate_model(const Model& m) {
           " hyperparameters, found " + std::to_string(o.log_parameters.size()));
     }
     if (!o.log_parameters.allFinite()) bad(where + "hyperparameters are not finite");
-    if (o.sparse() != sparse) {
+    if ((o.inducing_inputs.rows() > 0) != sparse) {
       bad(where + (sparse ? "a " + std::string(method_name(m.method)) + " model needs inducing inputs for every output"
                           : std::string("inducing inputs belong to fitc and vfe models only")));
     }

@@ -265,7 +265,7 @@ json model_to_json(const Model& model) {
     out["jitter"] = o.jitter;
     out["log_marginal_likelihood"] = o.log_marginal_likelihood;
     out["cholesky"] = factor_to_json(o.cholesky);
-    if (o.sparse()) {
+    if (model.sparse()) {
       out["inducing_inputs"] = matrix_to_json(o.inducing_inputs);
       out["posterior_cholesky"] = factor_to_json(o.posterior_cholesky);
     }

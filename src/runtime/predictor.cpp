@@ -84,11 +84,11 @@ Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
   std::size_t max_nodes = 1;
   for (std::size_t index = 0; index < model_->outputs.size(); ++index) {
     const OutputModel& o = model_->outputs[index];
-    const Eigen::MatrixXd& basis = o.sparse() ? o.inducing_inputs : model_->training_inputs;
+    const Eigen::MatrixXd& basis = model_->sparse() ? o.inducing_inputs : model_->training_inputs;
     n = std::max(n, basis.rows());
     PreparedOutput prepared;
     prepared.rows = basis.rows();
-    if (o.sparse() && o.cholesky.size() != 0) prepared.variance_weights = sparse_variance_panels(o);
+    if (model_->sparse() && o.cholesky.size() != 0) prepared.variance_weights = sparse_variance_panels(o);
     const double* theta = o.log_parameters.data();
     for (const KernelTerm& t : o.kernel.terms()) {
       PreparedTerm p;
@@ -97,11 +97,9 @@ Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
       p.signal_variance = scalars.signal_variance;
       p.own = scalars.own;
       if (t.stationary()) {
-        p.length_scales.resize(d);
-        for (Eigen::Index k = 0; k < d; ++k) p.length_scales[k] = detail::length_scale(t, theta, k);
-        Eigen::MatrixXd scaled;
-        detail::scale_by_length_scales(t, theta, basis, scaled);
-        p.inputs = detail::pack_panels(scaled);
+        p.inverse_length_scales.resize(d);
+        for (Eigen::Index k = 0; k < d; ++k) p.inverse_length_scales[k] = detail::inverse_length_scale(t, theta, k);
+        p.inputs = detail::pack_panels(basis * p.inverse_length_scales.asDiagonal());
       } else {
         p.inputs = basis;
       }
@@ -130,7 +128,7 @@ void Predictor::cross_covariance(std::size_t output) noexcept {
     const PreparedTerm& t = prepared.terms[static_cast<std::size_t>(index)];
     detail::visit_family(t.family, [&](auto f) {
       if constexpr (detail::is_stationary<decltype(f)>) {
-        scaled_z_ = z_.cwiseQuotient(t.length_scales);
+        scaled_z_ = z_.cwiseProduct(t.inverse_length_scales);
         detail::panel_squared_distances(t.inputs, 0, scaled_z_.data(), d, r2_.data());
         const Eigen::Map<const Eigen::ArrayXd> r2(r2_.data(), out.size());  // the padding rows are dropped
         out.array() = t.signal_variance * f.f(r2, t.own);
@@ -178,7 +176,7 @@ void Predictor::predict_unchecked(const double* x, double* mean, double* varianc
     mean[o] = out.target_mean + out.target_scale * k.dot(out.alpha);
     if (variance != nullptr) {
       double explained = 0.0;
-      if (out.sparse()) {
+      if (model_->sparse()) {
         explained = panel_norm_squared(prepared_[o].variance_weights, k.data(), rows);
       } else {
         auto solve = solve_.head(rows);

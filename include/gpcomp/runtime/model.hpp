@@ -101,9 +101,6 @@ struct OutputModel {
   double log_marginal_likelihood = 0.0;
 
   double noise_variance() const;   // standardised units
-  // Has inducing inputs: what the predictor branches on per output; validate_model checks that
-  // it agrees with is_sparse(Model::method).
-  bool sparse() const { return inducing_inputs.rows() > 0; }
 };
 
 struct Model {

@@ -63,7 +63,7 @@ class Predictor {
     KernelFamily family = KernelFamily::squared_exponential;
     double signal_variance = 1.0;
     double own = 0.0;               // rq alpha or linear offset
-    Eigen::VectorXd length_scales;  // d entries (stationary terms)
+    Eigen::VectorXd inverse_length_scales;  // 1 / l_k, d entries (stationary terms)
     // Stationary terms: Z / l in panels of 16 rows (detail/panel_distances.hpp); linear: Z itself.
     Eigen::MatrixXd inputs;
   };

@@ -199,7 +199,13 @@ inline double length_scale(const KernelTerm& t, const double* log_parameters, Ei
   return std::exp(log_parameters[t.first_length_scale() + (t.ard ? k : 0)]);
 }
 
-// out = x with column k divided by l_k: the scaled inputs of every squared-distance driver.
+// 1 / l_k. The predictor scales by it (a product in the control loop); the trainer divides by
+// l_k. Both are kept so that fits and predictions stay bit for bit what they were.
+inline double inverse_length_scale(const KernelTerm& t, const double* log_parameters, Eigen::Index k) {
+  return std::exp(-log_parameters[t.first_length_scale() + (t.ard ? k : 0)]);
+}
+
+// out = x with column k divided by l_k: the scaled inputs of the trainer's drivers.
 template <class In>
 void scale_by_length_scales(const KernelTerm& t, const double* log_parameters, const In& x, Eigen::MatrixXd& out) {
   out.resize(x.rows(), x.cols());
