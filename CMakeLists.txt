@@ -94,22 +94,22 @@ target_include_directories(gpcomp_runtime_shared PUBLIC
 
 # ---------------------------------------------------------------- training library
 add_library(gpcomp
-  src/csv.cpp
-  src/dataset.cpp
-  src/cholesky.cpp
-  src/kernel_matrix.cpp
-  src/standardization.cpp
-  src/exact_gp.cpp
-  src/cross_kernel.cpp
-  src/sparse_gp.cpp
-  src/inducing.cpp
-  src/fit.cpp
-  src/fit_objective.cpp
-  src/evaluation.cpp
-  src/optimizer.cpp
-  src/prior.cpp
-  src/metrics.cpp
-  src/cross_validation.cpp
+  src/train/csv.cpp
+  src/train/dataset.cpp
+  src/train/cholesky.cpp
+  src/train/kernel_matrix.cpp
+  src/train/standardization.cpp
+  src/train/exact_gp.cpp
+  src/train/cross_kernel.cpp
+  src/train/sparse_gp.cpp
+  src/train/inducing.cpp
+  src/train/fit.cpp
+  src/train/fit_objective.cpp
+  src/train/evaluation.cpp
+  src/train/optimizer.cpp
+  src/train/prior.cpp
+  src/train/metrics.cpp
+  src/train/cross_validation.cpp
 )
 add_library(gpcomp::gpcomp ALIAS gpcomp)
 set_target_properties(gpcomp PROPERTIES EXPORT_NAME gpcomp)

@@ -8,8 +8,8 @@
 
 #include <gtest/gtest.h>
 
-#include "gpcomp/dataset.hpp"
-#include "gpcomp/fit.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/fit.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/sim/closed_loop.hpp"
@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 std::shared_ptr<const gpcomp::Model> fit_and_reload(const std::string& csv, const std::vector<std::string>& inputs,
                                                     const std::vector<std::string>& outputs, int keep_every = 1,
                                                     const std::string& kernel = "se_ard") {
-  gpcomp::Dataset data = gpcomp::load_dataset(std::string(GPCOMP_SOURCE_DIR) + "/datasets/" + csv, inputs, outputs);
+  gpcomp::train::Dataset data = gpcomp::train::load_dataset(std::string(GPCOMP_SOURCE_DIR) + "/datasets/" + csv, inputs, outputs);
   if (keep_every > 1) {
     const Eigen::Index rows = (data.rows() + keep_every - 1) / keep_every;
     Eigen::MatrixXd x(rows, data.input_dim()), y(rows, data.output_dim());
@@ -32,13 +32,13 @@ std::shared_ptr<const gpcomp::Model> fit_and_reload(const std::string& csv, cons
       x.row(r) = data.inputs.row(r * keep_every);
       y.row(r) = data.outputs.row(r * keep_every);
     }
-    data = gpcomp::make_dataset(x, y, data.input_names, data.output_names);
+    data = gpcomp::train::make_dataset(x, y, data.input_names, data.output_names);
   }
-  gpcomp::FitOptions options;
+  gpcomp::train::FitOptions options;
   options.kernel = kernel;
   options.restarts = 1;
   options.threads = 2;
-  const gpcomp::FitResult fit = gpcomp::fit_gp(data, options);
+  const gpcomp::train::FitResult fit = gpcomp::train::fit_gp(data, options);
   const fs::path path = fs::temp_directory_path() / ("gpcomp_closed_loop_" + csv + ".json");
   gpcomp::save_model(fit.model, path.string());
   auto model = gpcomp::load_model(path.string());

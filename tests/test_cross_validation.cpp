@@ -16,15 +16,15 @@
 
 #include <gtest/gtest.h>
 
-#include "gpcomp/cross_validation.hpp"
-#include "gpcomp/evaluation.hpp"
-#include "gpcomp/exact_gp.hpp"
+#include "gpcomp/train/cross_validation.hpp"
+#include "gpcomp/train/evaluation.hpp"
+#include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 
 namespace {
 
-using gpcomp::FoldScheme;
+using gpcomp::train::FoldScheme;
 
 gpcomp::ErrorCode error_code_of(const std::function<void()>& f) {
   try {
@@ -37,7 +37,7 @@ gpcomp::ErrorCode error_code_of(const std::function<void()>& f) {
 }
 
 // y = f(x) + noise on n rows of 2 inputs.
-gpcomp::Dataset synthetic(int n, std::uint64_t seed, const std::function<double(double, double)>& f, double noise) {
+gpcomp::train::Dataset synthetic(int n, std::uint64_t seed, const std::function<double(double, double)>& f, double noise) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
   std::normal_distribution<double> e(0.0, noise);
@@ -48,11 +48,11 @@ gpcomp::Dataset synthetic(int n, std::uint64_t seed, const std::function<double(
     x(i, 1) = u(rng);
     y(i, 0) = f(x(i, 0), x(i, 1)) + e(rng);
   }
-  return gpcomp::make_dataset(x, y);
+  return gpcomp::train::make_dataset(x, y);
 }
 
-gpcomp::FitOptions quick_options() {
-  gpcomp::FitOptions o;
+gpcomp::train::FitOptions quick_options() {
+  gpcomp::train::FitOptions o;
   o.restarts = 0;
   o.optimizer.max_iterations = 200;
   return o;
@@ -62,19 +62,19 @@ gpcomp::FitOptions quick_options() {
 TEST(Folds, RunFoldsKeepEveryRunWhole) {
   Eigen::VectorXd labels(10);
   labels << 0, 0, 0, 1, 1, 2, 2, 2, 2, 0;  // four runs: a label may come back later
-  using gpcomp::Fold;
-  const std::vector<Fold> folds = gpcomp::make_run_folds(labels, 2);
+  using gpcomp::train::Fold;
+  const std::vector<Fold> folds = gpcomp::train::make_run_folds(labels, 2);
   ASSERT_EQ(folds.size(), 2u);
   EXPECT_EQ(folds[0].test, (std::vector<Eigen::Index>{0, 1, 2, 3, 4}));
   EXPECT_EQ(folds[1].test, (std::vector<Eigen::Index>{5, 6, 7, 8, 9}));
   EXPECT_EQ(folds[0].train, folds[1].test);
-  const std::vector<Fold> four = gpcomp::make_run_folds(labels, 4);
+  const std::vector<Fold> four = gpcomp::train::make_run_folds(labels, 4);
   EXPECT_EQ(four[3].test, (std::vector<Eigen::Index>{9}));
-  EXPECT_EQ(error_code_of([&] { gpcomp::make_run_folds(labels, 5); }), gpcomp::ErrorCode::usage);
+  EXPECT_EQ(error_code_of([&] { gpcomp::train::make_run_folds(labels, 5); }), gpcomp::ErrorCode::usage);
 }
 
 TEST(Folds, BlockedAreContiguousAndPartitionTheRows) {
-  const auto folds = gpcomp::make_folds(23, 5, FoldScheme::blocked);
+  const auto folds = gpcomp::train::make_folds(23, 5, FoldScheme::blocked);
   ASSERT_EQ(folds.size(), 5u);
   Eigen::Index next = 0;
   for (const auto& f : folds) {
@@ -92,9 +92,9 @@ TEST(Folds, BlockedAreContiguousAndPartitionTheRows) {
 }
 
 TEST(Folds, RandomArePermutationDeterministicBySeed) {
-  const auto a = gpcomp::make_folds(40, 4, FoldScheme::random, 7);
-  const auto b = gpcomp::make_folds(40, 4, FoldScheme::random, 7);
-  const auto c = gpcomp::make_folds(40, 4, FoldScheme::random, 8);
+  const auto a = gpcomp::train::make_folds(40, 4, FoldScheme::random, 7);
+  const auto b = gpcomp::train::make_folds(40, 4, FoldScheme::random, 7);
+  const auto c = gpcomp::train::make_folds(40, 4, FoldScheme::random, 8);
   std::multiset<Eigen::Index> seen;
   bool contiguous = true, differs = false;
   for (std::size_t f = 0; f < a.size(); ++f) {
@@ -114,37 +114,37 @@ TEST(Folds, RandomArePermutationDeterministicBySeed) {
 }
 
 TEST(Folds, BadCountsAreUsageErrors) {
-  EXPECT_EQ(error_code_of([] { gpcomp::make_folds(10, 1); }), gpcomp::ErrorCode::usage);
-  EXPECT_EQ(error_code_of([] { gpcomp::make_folds(10, 11); }), gpcomp::ErrorCode::usage);
-  EXPECT_NO_THROW(gpcomp::make_folds(10, 10));
-  EXPECT_EQ(error_code_of([] { gpcomp::fold_scheme_from_name("shuffled"); }), gpcomp::ErrorCode::usage);
+  EXPECT_EQ(error_code_of([] { gpcomp::train::make_folds(10, 1); }), gpcomp::ErrorCode::usage);
+  EXPECT_EQ(error_code_of([] { gpcomp::train::make_folds(10, 11); }), gpcomp::ErrorCode::usage);
+  EXPECT_NO_THROW(gpcomp::train::make_folds(10, 10));
+  EXPECT_EQ(error_code_of([] { gpcomp::train::fold_scheme_from_name("shuffled"); }), gpcomp::ErrorCode::usage);
 }
 
 TEST(KernelList, SplitsAndTrims) {
-  EXPECT_EQ(gpcomp::split_kernel_list("se_ard; matern52_ard ;se_ard + linear"),
+  EXPECT_EQ(gpcomp::train::split_kernel_list("se_ard; matern52_ard ;se_ard + linear"),
             (std::vector<std::string>{"se_ard", "matern52_ard", "se_ard + linear"}));
-  EXPECT_EQ(error_code_of([] { gpcomp::split_kernel_list("se;;linear"); }), gpcomp::ErrorCode::usage);
+  EXPECT_EQ(error_code_of([] { gpcomp::train::split_kernel_list("se;;linear"); }), gpcomp::ErrorCode::usage);
 }
 
 TEST(CrossValidate, UnknownKernelIsBadKernelSpec) {
   const auto data = synthetic(20, 1, [](double a, double b) { return a + b; }, 0.1);
   EXPECT_EQ(error_code_of([&] {
-              gpcomp::cross_validate(data, {"se_ard", "nope"}, quick_options(), gpcomp::make_folds(20, 2));
+              gpcomp::train::cross_validate(data, {"se_ard", "nope"}, quick_options(), gpcomp::train::make_folds(20, 2));
             }),
             gpcomp::ErrorCode::bad_kernel_spec);
 }
 
 TEST(CrossValidate, IdenticalForOneAndTwoThreads) {
   const auto data = synthetic(60, 2, [](double a, double b) { return std::sin(a) + 0.5 * b; }, 0.05);
-  gpcomp::FitOptions base = quick_options();
+  gpcomp::train::FitOptions base = quick_options();
   base.restarts = 1;
-  const auto folds = gpcomp::make_folds(60, 3);
-  gpcomp::CrossValidationOptions one, two;
+  const auto folds = gpcomp::train::make_folds(60, 3);
+  gpcomp::train::CrossValidationOptions one, two;
   one.threads = 1;
   two.threads = 2;
   one.with_loo = two.with_loo = true;
-  const auto a = gpcomp::cross_validate(data, {"se_ard", "matern52_ard + linear"}, base, folds, one);
-  const auto b = gpcomp::cross_validate(data, {"se_ard", "matern52_ard + linear"}, base, folds, two);
+  const auto a = gpcomp::train::cross_validate(data, {"se_ard", "matern52_ard + linear"}, base, folds, one);
+  const auto b = gpcomp::train::cross_validate(data, {"se_ard", "matern52_ard + linear"}, base, folds, two);
   ASSERT_EQ(a.kernels.size(), b.kernels.size());
   EXPECT_EQ(a.best, b.best);
   for (std::size_t k = 0; k < a.kernels.size(); ++k) {
@@ -167,18 +167,18 @@ TEST(CrossValidate, IdenticalForOneAndTwoThreads) {
 // compute_output_metrics against the model's training moments.
 TEST(Evaluate, MatchesPredictorAndMetricsComputedByHand) {
   const auto data = synthetic(60, 8, [](double a, double b) { return std::sin(a) + 0.5 * b; }, 0.05);
-  const auto model = std::make_shared<const gpcomp::Model>(gpcomp::fit_gp(data, quick_options()).model);
+  const auto model = std::make_shared<const gpcomp::Model>(gpcomp::train::fit_gp(data, quick_options()).model);
   const auto test = synthetic(25, 9, [](double a, double b) { return std::sin(a) + 0.5 * b; }, 0.05);
-  const gpcomp::ModelEvaluation ev = gpcomp::evaluate(model, test);
+  const gpcomp::train::ModelEvaluation ev = gpcomp::train::evaluate(model, test);
 
   gpcomp::Predictor predictor(model, gpcomp::VarianceKind::observation);
   Eigen::MatrixXd means(25, 1), variances(25, 1);
   ASSERT_EQ(predictor.predict_batch(test.inputs, means, variances), gpcomp::PredictStatus::ok);
   const Eigen::VectorXd y = test.outputs.col(0), m = means.col(0), s = variances.col(0).cwiseSqrt();
   const auto& o = model->outputs[0];
-  const gpcomp::OutputMetrics expected = gpcomp::compute_output_metrics(
+  const gpcomp::train::OutputMetrics expected = gpcomp::train::compute_output_metrics(
       std::span<const double>(y.data(), 25), std::span<const double>(m.data(), 25), std::span<const double>(s.data(), 25),
-      gpcomp::TrainingMoments{o.target_mean, o.target_scale * o.target_scale}, o.name);
+      gpcomp::train::TrainingMoments{o.target_mean, o.target_scale * o.target_scale}, o.name);
   ASSERT_EQ(ev.metrics.size(), 1u);
   EXPECT_EQ(ev.metrics[0].rmse, expected.rmse);
   EXPECT_EQ(ev.metrics[0].msll, expected.msll);
@@ -189,18 +189,18 @@ TEST(Evaluate, MatchesPredictorAndMetricsComputedByHand) {
   EXPECT_TRUE(ev.notes.empty());
 
   // Given moments replace the model's; the wrong columns are refused by name.
-  const gpcomp::ModelEvaluation other = gpcomp::evaluate(model, test, {gpcomp::TrainingMoments{0.0, 4.0}});
+  const gpcomp::train::ModelEvaluation other = gpcomp::train::evaluate(model, test, {gpcomp::train::TrainingMoments{0.0, 4.0}});
   EXPECT_NE(other.metrics[0].msll, ev.metrics[0].msll);
   EXPECT_EQ(other.metrics[0].rmse, ev.metrics[0].rmse);
-  gpcomp::Dataset renamed = test;
+  gpcomp::train::Dataset renamed = test;
   renamed.output_names = {"other"};
-  EXPECT_EQ(error_code_of([&] { gpcomp::evaluate(model, renamed); }), gpcomp::ErrorCode::usage);
+  EXPECT_EQ(error_code_of([&] { gpcomp::train::evaluate(model, renamed); }), gpcomp::ErrorCode::usage);
 
   // Without variances: means only, and a note.
-  gpcomp::FitOptions no_variance = quick_options();
+  gpcomp::train::FitOptions no_variance = quick_options();
   no_variance.keep_variance = false;
-  const auto means_only = std::make_shared<const gpcomp::Model>(gpcomp::fit_gp(data, no_variance).model);
-  const gpcomp::ModelEvaluation mean_ev = gpcomp::evaluate(means_only, test);
+  const auto means_only = std::make_shared<const gpcomp::Model>(gpcomp::train::fit_gp(data, no_variance).model);
+  const gpcomp::train::ModelEvaluation mean_ev = gpcomp::train::evaluate(means_only, test);
   EXPECT_EQ(mean_ev.stds.size(), 0);
   EXPECT_EQ(mean_ev.notes.size(), 1u);
   EXPECT_TRUE(std::isnan(mean_ev.metrics[0].nlpd));
@@ -209,7 +209,7 @@ TEST(Evaluate, MatchesPredictorAndMetricsComputedByHand) {
 // cross_validate ranks: by CV MSLL, best first, and `best` is the head of the ranking.
 TEST(CrossValidate, ReturnsItsRanking) {
   const auto data = synthetic(60, 4, [](double a, double b) { return 2.0 * a - b; }, 0.05);
-  const auto cv = gpcomp::cross_validate(data, {"se", "linear", "matern32"}, quick_options(), gpcomp::make_folds(60, 3));
+  const auto cv = gpcomp::train::cross_validate(data, {"se", "linear", "matern32"}, quick_options(), gpcomp::train::make_folds(60, 3));
   ASSERT_EQ(cv.ranking.size(), 3u);
   EXPECT_EQ(cv.best, cv.ranking.front());
   EXPECT_EQ(std::set<int>(cv.ranking.begin(), cv.ranking.end()), (std::set<int>{0, 1, 2}));
@@ -218,13 +218,13 @@ TEST(CrossValidate, ReturnsItsRanking) {
               cv.kernels[static_cast<std::size_t>(cv.ranking[r])].msll.mean);
   }
   // LOO needs an exact GP; asked with a sparse method it is refused before any fit, by field.
-  gpcomp::FitOptions vfe = quick_options();
+  gpcomp::train::FitOptions vfe = quick_options();
   vfe.method = gpcomp::ModelMethod::vfe;
   vfe.inducing = 10;
-  gpcomp::CrossValidationOptions loo;
+  gpcomp::train::CrossValidationOptions loo;
   loo.with_loo = true;
   try {
-    gpcomp::cross_validate(data, {"se"}, vfe, gpcomp::make_folds(60, 3), loo);
+    gpcomp::train::cross_validate(data, {"se"}, vfe, gpcomp::train::make_folds(60, 3), loo);
     ADD_FAILURE() << "no error";
   } catch (const gpcomp::Error& e) {
     EXPECT_EQ(e.code(), gpcomp::ErrorCode::usage);
@@ -241,8 +241,8 @@ TEST(CrossValidate, LinearTruthPrefersLinearKernel) {
   std::vector<Eigen::Index> order(80);
   for (Eigen::Index i = 0; i < 80; ++i) order[static_cast<std::size_t>(i)] = i;
   std::sort(order.begin(), order.end(), [&](Eigen::Index p, Eigen::Index q) { return data.inputs(p, 0) < data.inputs(q, 0); });
-  const auto sorted = gpcomp::subset_rows(data, order);
-  const auto cv = gpcomp::cross_validate(sorted, {"se", "linear"}, quick_options(), gpcomp::make_folds(80, 2));
+  const auto sorted = gpcomp::train::subset_rows(data, order);
+  const auto cv = gpcomp::train::cross_validate(sorted, {"se", "linear"}, quick_options(), gpcomp::train::make_folds(80, 2));
   const auto& se = cv.kernels[0];
   const auto& linear = cv.kernels[1];
   EXPECT_EQ(cv.best, 1);
@@ -257,9 +257,9 @@ TEST(CrossValidate, LinearTruthPrefersLinearKernel) {
 
 TEST(CrossValidate, ProgressReportsEvaluationsOfEveryFitOneCallAtATime) {
   const auto data = synthetic(40, 5, [](double a, double b) { return std::sin(a) + b; }, 0.05);
-  gpcomp::FitOptions base = quick_options();
+  gpcomp::train::FitOptions base = quick_options();
   base.restarts = 1;
-  gpcomp::CrossValidationOptions options;
+  gpcomp::train::CrossValidationOptions options;
   options.threads = 2;
   std::atomic<int> inside{0};
   bool overlapped = false;
@@ -267,13 +267,13 @@ TEST(CrossValidate, ProgressReportsEvaluationsOfEveryFitOneCallAtATime) {
   std::map<std::pair<int, int>, int> evaluation_events;  // (kernel index, fold) -> count
   std::set<std::pair<int, int>> finished_fits;
   bool finished_in_order = true, progress_after_finish = false;
-  options.progress = [&](const gpcomp::CvProgress& p) {
+  options.progress = [&](const gpcomp::train::CvProgress& p) {
     if (inside.fetch_add(1) != 0) overlapped = true;
     // Linger a little, so that a second thread calling at the same time would be caught.
     std::this_thread::sleep_for(std::chrono::microseconds(50));
     const std::pair<int, int> fit{p.kernel_index, p.fold};
     total = p.total;
-    if (p.event == gpcomp::CvProgress::Event::fit_progress) {
+    if (p.event == gpcomp::train::CvProgress::Event::fit_progress) {
       ++evaluation_events[fit];
       if (finished_fits.count(fit) != 0) progress_after_finish = true;
       if (p.fit.starts != 2 || p.fit.output_name != "y1") ADD_FAILURE() << "fit progress of another fit";
@@ -285,7 +285,7 @@ TEST(CrossValidate, ProgressReportsEvaluationsOfEveryFitOneCallAtATime) {
     }
     inside.fetch_sub(1);
   };
-  const auto cv = gpcomp::cross_validate(data, {"se_ard", "matern52_ard"}, base, gpcomp::make_folds(40, 3), options);
+  const auto cv = gpcomp::train::cross_validate(data, {"se_ard", "matern52_ard"}, base, gpcomp::train::make_folds(40, 3), options);
   EXPECT_FALSE(overlapped) << "the progress callback ran on two threads at once";
   EXPECT_EQ(total, 8);  // 2 kernels x (3 folds + all data)
   EXPECT_EQ(finished_events, 8);
@@ -303,20 +303,20 @@ TEST(CrossValidate, ProgressReportsEvaluationsOfEveryFitOneCallAtATime) {
 
 TEST(CrossValidate, LooMatchesBruteForceAtFixedHyperparameters) {
   const auto data = synthetic(25, 4, [](double a, double b) { return std::cos(a) * b; }, 0.1);
-  gpcomp::FitOptions base = quick_options();
+  gpcomp::train::FitOptions base = quick_options();
   base.optimizer.name = "none";
-  gpcomp::CrossValidationOptions options;
+  gpcomp::train::CrossValidationOptions options;
   options.with_kfold = false;
   options.with_loo = true;
-  const auto cv = gpcomp::cross_validate(data, {"matern52_ard"}, base, {}, options);
-  const gpcomp::KernelCvResult& r = cv.kernels[0];
+  const auto cv = gpcomp::train::cross_validate(data, {"matern52_ard"}, base, {}, options);
+  const gpcomp::train::KernelCvResult& r = cv.kernels[0];
   const gpcomp::Model& full = r.model;
   const gpcomp::OutputModel& om = full.outputs[0];
   ASSERT_EQ(r.loo_means.size(), 1u);
   const Eigen::Index n = data.rows();
   // K = N folds, each refitted (factorised) on the other N - 1 rows at the all-data
   // hyperparameters and standardisation, predicted through the Predictor.
-  for (const gpcomp::Fold& fold : gpcomp::make_folds(n, static_cast<int>(n))) {
+  for (const gpcomp::train::Fold& fold : gpcomp::train::make_folds(n, static_cast<int>(n))) {
     ASSERT_EQ(fold.test.size(), 1u);
     const Eigen::Index i = fold.test[0];
     gpcomp::Model model = full;
@@ -327,10 +327,10 @@ TEST(CrossValidate, LooMatchesBruteForceAtFixedHyperparameters) {
       model.training_inputs.row(static_cast<Eigen::Index>(p)) = full.training_inputs.row(row);
       z[static_cast<Eigen::Index>(p)] = (data.outputs(row, 0) - om.target_mean) / om.target_scale;
     }
-    gpcomp::ExactGpOptions gp_options;
+    gpcomp::train::ExactGpOptions gp_options;
     gp_options.threads = 1;
-    gpcomp::ExactGp gp(om.kernel, model.training_inputs, z, gp_options);
-    const gpcomp::ExactPosterior post = gp.posterior(om.log_parameters);
+    gpcomp::train::ExactGp gp(om.kernel, model.training_inputs, z, gp_options);
+    const gpcomp::train::ExactPosterior post = gp.posterior(om.log_parameters);
     ASSERT_EQ(post.jitter, 0.0);
     model.outputs[0].alpha = post.alpha;
     model.outputs[0].cholesky = post.cholesky;

@@ -1,6 +1,6 @@
 // Tests of read_csv_header / read_csv_columns: the accepted format, exact values, and every
 // error case with its code and the parts of the message a user needs (line, column, text).
-#include "gpcomp/csv.hpp"
+#include "gpcomp/train/csv.hpp"
 
 #include <gtest/gtest.h>
 
@@ -18,7 +18,7 @@
 
 #include "gpcomp/runtime/error.hpp"
 
-namespace gpcomp {
+namespace gpcomp::train {
 namespace {
 
 namespace fs = std::filesystem;
@@ -300,4 +300,4 @@ TEST_F(CsvTest, LongCellTextIsShortenedInMessages) {
 }
 
 }  // namespace
-}  // namespace gpcomp
+}  // namespace gpcomp::train

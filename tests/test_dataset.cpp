@@ -1,6 +1,6 @@
 // Tests of Dataset construction: from an Eigen matrix (either storage order), row by row, and
 // from a CSV file, all giving bit-identical data, plus the validation of shapes, values and names.
-#include "gpcomp/dataset.hpp"
+#include "gpcomp/train/dataset.hpp"
 
 #include <gtest/gtest.h>
 
@@ -20,7 +20,7 @@
 
 #include "gpcomp/runtime/error.hpp"
 
-namespace gpcomp {
+namespace gpcomp::train {
 namespace {
 
 namespace fs = std::filesystem;
@@ -223,4 +223,4 @@ TEST(SplitNames, TrimsAndRejectsEmptyItems) {
 }
 
 }  // namespace
-}  // namespace gpcomp
+}  // namespace gpcomp::train

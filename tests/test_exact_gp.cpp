@@ -2,7 +2,7 @@
 // differences and an independent Eigen computation, scikit-learn golden values, closed-form small
 // cases (two training points, kernel ridge regression), degenerate data, and bit-identical
 // results whatever the number of threads.
-#include "gpcomp/exact_gp.hpp"
+#include "gpcomp/train/exact_gp.hpp"
 
 #include <gtest/gtest.h>
 
@@ -25,9 +25,9 @@
 #include "gpcomp/runtime/kernel.hpp"
 #include "gpcomp/runtime/model.hpp"
 #include "gpcomp/runtime/predictor.hpp"
-#include "gpcomp/standardization.hpp"
+#include "gpcomp/train/standardization.hpp"
 
-namespace gpcomp {
+namespace gpcomp::train {
 namespace {
 
 using Eigen::Index;
@@ -659,4 +659,4 @@ TEST(ExactGp, LmlAndGradientBitIdenticalForAnyThreadCount) {
 }
 
 }  // namespace
-}  // namespace gpcomp
+}  // namespace gpcomp::train

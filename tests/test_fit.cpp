@@ -10,27 +10,27 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "gpcomp/dataset.hpp"
-#include "gpcomp/exact_gp.hpp"
-#include "gpcomp/fit.hpp"
-#include "gpcomp/prior.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/fit.hpp"
+#include "gpcomp/train/prior.hpp"
 #include "gpcomp/runtime/error.hpp"
-#include "gpcomp/standardization.hpp"
-#include "gpcomp/threads.hpp"
+#include "gpcomp/train/standardization.hpp"
+#include "gpcomp/train/threads.hpp"
 
 namespace {
 
 using gpcomp::Error;
 using gpcomp::ErrorCode;
-using gpcomp::FitOptions;
-using gpcomp::FitResult;
+using gpcomp::train::FitOptions;
+using gpcomp::train::FitResult;
 
 nlohmann::json golden() {
   std::ifstream in(GPCOMP_TEST_DATA_DIR "/sklearn_golden.json");
   return nlohmann::json::parse(in);
 }
 
-gpcomp::Dataset golden_dataset(const nlohmann::json& g) {
+gpcomp::train::Dataset golden_dataset(const nlohmann::json& g) {
   const auto& rows = g["dataset"]["inputs"];
   const auto& y = g["dataset"]["output"];
   Eigen::MatrixXd x(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows[0].size()));
@@ -39,7 +39,7 @@ gpcomp::Dataset golden_dataset(const nlohmann::json& g) {
     for (Eigen::Index k = 0; k < x.cols(); ++k) x(i, k) = rows[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)];
     out(i, 0) = y[static_cast<std::size_t>(i)];
   }
-  return gpcomp::make_dataset(x, out);
+  return gpcomp::train::make_dataset(x, out);
 }
 
 FitOptions golden_options(const nlohmann::json& g, const std::string& optimizer) {
@@ -55,7 +55,7 @@ FitOptions golden_options(const nlohmann::json& g, const std::string& optimizer)
 }
 
 // A smooth 2-input function with noise, two outputs.
-gpcomp::Dataset synthetic(int n, unsigned seed) {
+gpcomp::train::Dataset synthetic(int n, unsigned seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> noise(0.0, 0.05);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
@@ -66,7 +66,7 @@ gpcomp::Dataset synthetic(int n, unsigned seed) {
     y(i, 0) = std::sin(1.5 * x(i, 0)) + 0.3 * x(i, 1) + noise(rng);
     y(i, 1) = 5.0 * std::cos(x(i, 1)) * x(i, 0) + 10.0 + 3.0 * noise(rng);
   }
-  return gpcomp::make_dataset(x, y, {"a", "b"}, {"first", "second"});
+  return gpcomp::train::make_dataset(x, y, {"a", "b"}, {"first", "second"});
 }
 
 class GoldenOptimum : public ::testing::TestWithParam<std::string> {};
@@ -74,7 +74,7 @@ class GoldenOptimum : public ::testing::TestWithParam<std::string> {};
 TEST_P(GoldenOptimum, ReachesScikitLearnsLogMarginalLikelihood) {
   const nlohmann::json g = golden();
   const double sklearn_lml = g["optimum"]["log_marginal_likelihood"];
-  const FitResult fit = gpcomp::fit_gp(golden_dataset(g), golden_options(g, GetParam()));
+  const FitResult fit = gpcomp::train::fit_gp(golden_dataset(g), golden_options(g, GetParam()));
   ASSERT_EQ(fit.outputs.size(), 1u);
   EXPECT_GE(fit.outputs[0].log_marginal_likelihood, sklearn_lml - 1e-6 * std::abs(sklearn_lml))
       << GetParam() << " stopped: " << fit.outputs[0].stop_reason;
@@ -100,19 +100,19 @@ INSTANTIATE_TEST_SUITE_P(Backends, GoldenOptimum,
 TEST(Fit, DerivativeFreeBobyqaGetsClose) {
   const nlohmann::json g = golden();
   const double sklearn_lml = g["optimum"]["log_marginal_likelihood"];
-  const FitResult fit = gpcomp::fit_gp(golden_dataset(g), golden_options(g, "nlopt:bobyqa"));
+  const FitResult fit = gpcomp::train::fit_gp(golden_dataset(g), golden_options(g, "nlopt:bobyqa"));
   EXPECT_GE(fit.outputs[0].log_marginal_likelihood, sklearn_lml - 1e-3 * std::abs(sklearn_lml));
 }
 
 TEST(Fit, NloptAndCeresAgree) {
-  const gpcomp::Dataset data = synthetic(80, 3);
+  const gpcomp::train::Dataset data = synthetic(80, 3);
   FitOptions options;
   options.kernel = "se_ard";
   options.restarts = 2;
   options.optimizer.name = "nlopt:lbfgs";
-  const FitResult a = gpcomp::fit_gp(data, options);
+  const FitResult a = gpcomp::train::fit_gp(data, options);
   options.optimizer.name = "ceres:lbfgs";
-  const FitResult b = gpcomp::fit_gp(data, options);
+  const FitResult b = gpcomp::train::fit_gp(data, options);
   for (std::size_t o = 0; o < 2; ++o) {
     EXPECT_NEAR(a.outputs[o].log_marginal_likelihood, b.outputs[o].log_marginal_likelihood,
                 1e-6 * std::abs(a.outputs[o].log_marginal_likelihood));
@@ -121,16 +121,16 @@ TEST(Fit, NloptAndCeresAgree) {
 }
 
 TEST(Fit, RestartsGiveTheSameModelWhateverTheThreadCount) {
-  const gpcomp::Dataset data = synthetic(60, 5);
+  const gpcomp::train::Dataset data = synthetic(60, 5);
   FitOptions options;
   options.kernel = "matern52_ard + linear";
   options.restarts = 4;
   options.seed = 11;
   options.threads = 1;
-  const FitResult one = gpcomp::fit_gp(data, options);
+  const FitResult one = gpcomp::train::fit_gp(data, options);
   for (int threads : {2, 3, 5}) {
     options.threads = threads;
-    const FitResult many = gpcomp::fit_gp(data, options);
+    const FitResult many = gpcomp::train::fit_gp(data, options);
     for (std::size_t o = 0; o < 2; ++o) {
       EXPECT_EQ(one.outputs[o].best_start, many.outputs[o].best_start);
       EXPECT_TRUE((one.outputs[o].log_parameters.array() == many.outputs[o].log_parameters.array()).all()) << threads;
@@ -143,24 +143,24 @@ TEST(Fit, RestartsGiveTheSameModelWhateverTheThreadCount) {
 }
 
 TEST(Fit, EachOutputHasItsOwnHyperparametersInOrder) {
-  const gpcomp::Dataset data = synthetic(60, 9);
+  const gpcomp::train::Dataset data = synthetic(60, 9);
   FitOptions options;
-  const FitResult both = gpcomp::fit_gp(data, options);
+  const FitResult both = gpcomp::train::fit_gp(data, options);
   ASSERT_EQ(both.model.outputs.size(), 2u);
   EXPECT_EQ(both.model.outputs[0].name, "first");
   EXPECT_EQ(both.model.outputs[1].name, "second");
   EXPECT_GT((both.outputs[0].log_parameters - both.outputs[1].log_parameters).cwiseAbs().maxCoeff(), 0.1);
   // Without restarts the first output's fit does not depend on the second output being there.
-  const FitResult first_only = gpcomp::fit_gp(gpcomp::make_dataset(data.inputs, data.outputs.col(0)), options);
+  const FitResult first_only = gpcomp::train::fit_gp(gpcomp::train::make_dataset(data.inputs, data.outputs.col(0)), options);
   EXPECT_TRUE((first_only.outputs[0].log_parameters.array() == both.outputs[0].log_parameters.array()).all());
   EXPECT_NEAR(both.model.outputs[1].target_mean, data.outputs.col(1).mean(), 1e-12);
 }
 
 TEST(Fit, RandomStartsAreInsideTheBoundsAndReproducible) {
   const Eigen::VectorXd lower = Eigen::VectorXd::Constant(4, -3.0), upper = Eigen::VectorXd::Constant(4, 2.0);
-  const auto a = gpcomp::random_starts(lower, upper, 50, 42, 0);
-  const auto b = gpcomp::random_starts(lower, upper, 50, 42, 0);
-  const auto c = gpcomp::random_starts(lower, upper, 50, 42, 1);
+  const auto a = gpcomp::train::random_starts(lower, upper, 50, 42, 0);
+  const auto b = gpcomp::train::random_starts(lower, upper, 50, 42, 0);
+  const auto c = gpcomp::train::random_starts(lower, upper, 50, 42, 1);
   ASSERT_EQ(a.size(), 50u);
   double mean = 0.0;
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -179,7 +179,7 @@ TEST(Fit, NoneEvaluatesAtTheInitialValues) {
   const auto names = g["optimum"]["parameter_names"].get<std::vector<std::string>>();
   const auto theta = g["optimum"]["log_parameters"].get<std::vector<double>>();
   for (std::size_t i = 0; i < names.size(); ++i) options.initial_values[names[i]] = std::exp(theta[i]);
-  const FitResult fit = gpcomp::fit_gp(golden_dataset(g), options);
+  const FitResult fit = gpcomp::train::fit_gp(golden_dataset(g), options);
   EXPECT_NEAR(fit.outputs[0].log_marginal_likelihood, g["optimum"]["log_marginal_likelihood"].get<double>(), 1e-8);
   EXPECT_EQ(fit.outputs[0].evaluations, 1);
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -193,8 +193,8 @@ TEST(Fit, DataDrivenStartUsesTheSpreadAndVariance) {
   z << -1, 0, 0, 2, 1, 4;
   const Eigen::VectorXd y = Eigen::Vector3d(-1.0, 0.0, 1.0);
   Eigen::VectorXd lower, upper;
-  gpcomp::resolve_log_bounds(kernel, {}, lower, upper);
-  const Eigen::VectorXd start = gpcomp::data_driven_start(kernel, z, y, lower, upper);
+  gpcomp::train::resolve_log_bounds(kernel, {}, lower, upper);
+  const Eigen::VectorXd start = gpcomp::train::data_driven_start(kernel, z, y, lower, upper);
   const double variance = 2.0 / 3.0;
   EXPECT_NEAR(start[0], std::log(variance / 2.0), 1e-12);  // two terms share the variance
   EXPECT_NEAR(start[1], std::log(1.0), 1e-12);              // half of the range 2
@@ -203,10 +203,10 @@ TEST(Fit, DataDrivenStartUsesTheSpreadAndVariance) {
 }
 
 TEST(Fit, ReportsBoundHitsAndIterationLimits) {
-  const gpcomp::Dataset data = synthetic(40, 1);
+  const gpcomp::train::Dataset data = synthetic(40, 1);
   FitOptions options;
   options.bounds["noise_variance"] = {1e-8, 1e-6};  // far below the real noise
-  const FitResult pinned = gpcomp::fit_gp(gpcomp::make_dataset(data.inputs, data.outputs.col(0)), options);
+  const FitResult pinned = gpcomp::train::fit_gp(gpcomp::train::make_dataset(data.inputs, data.outputs.col(0)), options);
   ASSERT_FALSE(pinned.outputs[0].bound_hits.empty());
   EXPECT_EQ(pinned.outputs[0].bound_hits.back(), "noise_variance (upper)");
 
@@ -214,29 +214,29 @@ TEST(Fit, ReportsBoundHitsAndIterationLimits) {
   short_run.optimizer.max_iterations = 3;
   for (const char* name : {"nlopt:lbfgs", "ceres:lbfgs"}) {
     short_run.optimizer.name = name;
-    const FitResult fit = gpcomp::fit_gp(gpcomp::make_dataset(data.inputs, data.outputs.col(0)), short_run);
+    const FitResult fit = gpcomp::train::fit_gp(gpcomp::train::make_dataset(data.inputs, data.outputs.col(0)), short_run);
     EXPECT_TRUE(fit.outputs[0].hit_iteration_limit) << name << ": " << fit.outputs[0].stop_reason;
   }
 }
 
 TEST(Fit, ATightLogNormalPriorPinsItsParameter) {
-  const gpcomp::Dataset data = synthetic(40, 2);
+  const gpcomp::train::Dataset data = synthetic(40, 2);
   FitOptions options;
-  options.priors["length_scale[0]"] = gpcomp::parse_prior("lognormal:1.5:0.001");
-  const FitResult fit = gpcomp::fit_gp(gpcomp::make_dataset(data.inputs, data.outputs.col(0)), options);
+  options.priors["length_scale[0]"] = gpcomp::train::parse_prior("lognormal:1.5:0.001");
+  const FitResult fit = gpcomp::train::fit_gp(gpcomp::train::make_dataset(data.inputs, data.outputs.col(0)), options);
   EXPECT_NEAR(fit.outputs[0].log_parameters[1], 1.5, 0.01);
   EXPECT_NE(fit.outputs[0].log_prior, 0.0);
-  const FitResult free_fit = gpcomp::fit_gp(gpcomp::make_dataset(data.inputs, data.outputs.col(0)), FitOptions{});
+  const FitResult free_fit = gpcomp::train::fit_gp(gpcomp::train::make_dataset(data.inputs, data.outputs.col(0)), FitOptions{});
   EXPECT_GT(free_fit.outputs[0].log_marginal_likelihood, fit.outputs[0].log_marginal_likelihood);
 }
 
 TEST(Prior, DensitiesAndDerivatives) {
-  const gpcomp::Prior ln = gpcomp::parse_prior("lognormal:0.5:2");
-  const gpcomp::Prior gamma = gpcomp::parse_prior("gamma:2:3");
+  const gpcomp::train::Prior ln = gpcomp::train::parse_prior("lognormal:0.5:2");
+  const gpcomp::train::Prior gamma = gpcomp::train::parse_prior("gamma:2:3");
   // Closed forms: Normal(0.5, 2) at u = 1; for Gamma(2, 3) on x = e^u, p(u) = 9 x^2 e^{-3x}.
   EXPECT_NEAR(ln.log_density(1.0), -0.5 * 0.0625 - std::log(2.0) - 0.5 * std::log(2.0 * M_PI), 1e-14);
   EXPECT_NEAR(gamma.log_density(0.0), std::log(9.0) - 3.0, 1e-14);
-  for (const gpcomp::Prior& p : {ln, gamma}) {
+  for (const gpcomp::train::Prior& p : {ln, gamma}) {
     for (double u : {-1.0, 0.3, 2.0}) {
       const double h = 1e-6;
       const double fd = (p.log_density(u + h) - p.log_density(u - h)) / (2 * h);
@@ -245,15 +245,15 @@ TEST(Prior, DensitiesAndDerivatives) {
   }
   EXPECT_EQ(ln.describe(), "lognormal:0.5:2");
   for (const char* bad : {"lognormal:1", "normal:0:1", "gamma:-1:2", "lognormal:0:x", "lognormal:0:0"}) {
-    EXPECT_THROW(gpcomp::parse_prior(bad), Error) << bad;
+    EXPECT_THROW(gpcomp::train::parse_prior(bad), Error) << bad;
   }
 }
 
 TEST(Fit, BadRequestsNameWhatIsWrong) {
-  const gpcomp::Dataset data = synthetic(20, 4);
+  const gpcomp::train::Dataset data = synthetic(20, 4);
   const auto message = [&](FitOptions options, ErrorCode code) {
     try {
-      gpcomp::fit_gp(data, options);
+      gpcomp::train::fit_gp(data, options);
     } catch (const Error& e) {
       EXPECT_EQ(e.code(), code) << e.what();
       return std::string(e.what());
@@ -268,7 +268,7 @@ TEST(Fit, BadRequestsNameWhatIsWrong) {
   o.bounds["noise_variance"] = {2.0, 1.0};
   EXPECT_NE(message(o, ErrorCode::bad_parameter).find("noise_variance"), std::string::npos);
   o = {};
-  o.priors["alpha"] = gpcomp::parse_prior("gamma:1:1");
+  o.priors["alpha"] = gpcomp::train::parse_prior("gamma:1:1");
   EXPECT_NE(message(o, ErrorCode::bad_parameter).find("'alpha'"), std::string::npos);
   o = {};
   o.initial_values["signal_variance"] = -1.0;
@@ -283,10 +283,10 @@ TEST(Fit, BadRequestsNameWhatIsWrong) {
 
 // The library speaks of its own fields, never of a tool's flags (the tools translate).
 TEST(Fit, BadOptionFieldsAreNamedByField) {
-  const gpcomp::Dataset data = synthetic(20, 4);
+  const gpcomp::train::Dataset data = synthetic(20, 4);
   const auto message = [&](FitOptions options) {
     try {
-      gpcomp::fit_gp(data, options);
+      gpcomp::train::fit_gp(data, options);
     } catch (const Error& e) {
       EXPECT_EQ(e.code(), ErrorCode::usage) << e.what();
       EXPECT_EQ(std::string(e.what()).find("--"), std::string::npos) << e.what();
@@ -323,9 +323,9 @@ TEST(Fit, BadOptionFieldsAreNamedByField) {
   }
   // Unknown names in the maps name the map.
   o = {};
-  o.priors["alpha"] = gpcomp::parse_prior("gamma:1:1");
+  o.priors["alpha"] = gpcomp::train::parse_prior("gamma:1:1");
   try {
-    gpcomp::fit_gp(data, o);
+    gpcomp::train::fit_gp(data, o);
     ADD_FAILURE() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("in FitOptions::priors"), std::string::npos) << e.what();
@@ -334,17 +334,17 @@ TEST(Fit, BadOptionFieldsAreNamedByField) {
 
 // threads = 0 means all hardware threads, as everywhere, and changes nothing in the result.
 TEST(Fit, ZeroThreadsMeansAllAndGivesTheSameModel) {
-  const gpcomp::Dataset data = synthetic(40, 6);
+  const gpcomp::train::Dataset data = synthetic(40, 6);
   FitOptions o;
   o.restarts = 2;
   o.threads = 1;
-  const FitResult one = gpcomp::fit_gp(data, o);
+  const FitResult one = gpcomp::train::fit_gp(data, o);
   o.threads = 0;
-  const FitResult all = gpcomp::fit_gp(data, o);
+  const FitResult all = gpcomp::train::fit_gp(data, o);
   EXPECT_TRUE((one.model.outputs[0].log_parameters.array() == all.model.outputs[0].log_parameters.array()).all());
   EXPECT_TRUE((one.model.outputs[0].alpha.array() == all.model.outputs[0].alpha.array()).all());
-  EXPECT_EQ(gpcomp::resolve_threads(0), static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
-  EXPECT_EQ(gpcomp::resolve_threads(3), 3);
+  EXPECT_EQ(gpcomp::train::resolve_threads(0), static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  EXPECT_EQ(gpcomp::train::resolve_threads(3), 3);
 }
 
 TEST(Fit, NeverEmitsANanModelOnDegenerateData) {
@@ -352,7 +352,7 @@ TEST(Fit, NeverEmitsANanModelOnDegenerateData) {
   Eigen::MatrixXd x(6, 1);
   x << 1, 1, 1, 2, 2, 2;
   const Eigen::MatrixXd y = Eigen::MatrixXd::Constant(6, 1, 3.0);
-  const FitResult fit = gpcomp::fit_gp(gpcomp::make_dataset(x, y), FitOptions{});
+  const FitResult fit = gpcomp::train::fit_gp(gpcomp::train::make_dataset(x, y), FitOptions{});
   EXPECT_TRUE(fit.model.outputs[0].alpha.allFinite());
   EXPECT_TRUE(std::isfinite(fit.outputs[0].log_marginal_likelihood));
 }

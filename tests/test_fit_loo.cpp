@@ -8,22 +8,22 @@
 
 #include <gtest/gtest.h>
 
-#include "gpcomp/dataset.hpp"
-#include "gpcomp/exact_gp.hpp"
-#include "gpcomp/fit.hpp"
-#include "gpcomp/prior.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/fit.hpp"
+#include "gpcomp/train/prior.hpp"
 #include "test_support.hpp"
 #include "gpcomp/runtime/error.hpp"
-#include "gpcomp/standardization.hpp"
+#include "gpcomp/train/standardization.hpp"
 
 namespace {
 
-using gpcomp::FitOptions;
-using gpcomp::FitResult;
+using gpcomp::train::FitOptions;
+using gpcomp::train::FitResult;
 
 // A smooth 2-input function with noise; the second output has heavier, uneven noise, where the
 // two objectives are more likely to disagree.
-gpcomp::Dataset synthetic(int n, unsigned seed) {
+gpcomp::train::Dataset synthetic(int n, unsigned seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> noise(0.0, 0.05);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
@@ -34,7 +34,7 @@ gpcomp::Dataset synthetic(int n, unsigned seed) {
     y(i, 0) = std::sin(1.5 * x(i, 0)) + 0.3 * x(i, 1) + noise(rng);
     y(i, 1) = std::abs(x(i, 0)) + (1.0 + std::abs(x(i, 1))) * 3.0 * noise(rng);
   }
-  return gpcomp::make_dataset(x, y, {"a", "b"}, {"first", "second"});
+  return gpcomp::train::make_dataset(x, y, {"a", "b"}, {"first", "second"});
 }
 
 // L_LOO and the LML of one output at the fitted hyperparameters, recomputed from scratch.
@@ -43,11 +43,11 @@ struct Measures {
   double lml = 0.0;
 };
 
-Measures measure(const gpcomp::Dataset& data, const FitResult& fit, Eigen::Index output, const std::string& kernel) {
-  const gpcomp::Standardization xs = gpcomp::fit_standardization(data.inputs);
-  const gpcomp::Standardization ys = gpcomp::fit_standardization(data.outputs.col(output));
-  gpcomp::ExactGp gp(gpcomp::Kernel::parse(kernel, static_cast<int>(data.input_dim())),
-                     gpcomp::standardize(data.inputs, xs), gpcomp::standardize(data.outputs.col(output), ys).col(0));
+Measures measure(const gpcomp::train::Dataset& data, const FitResult& fit, Eigen::Index output, const std::string& kernel) {
+  const gpcomp::Standardization xs = gpcomp::train::fit_standardization(data.inputs);
+  const gpcomp::Standardization ys = gpcomp::train::fit_standardization(data.outputs.col(output));
+  gpcomp::train::ExactGp gp(gpcomp::Kernel::parse(kernel, static_cast<int>(data.input_dim())),
+                     gpcomp::train::standardize(data.inputs, xs), gpcomp::train::standardize(data.outputs.col(output), ys).col(0));
   const Eigen::VectorXd& theta = fit.outputs[static_cast<std::size_t>(output)].log_parameters;
   Measures m;
   m.loo = gp.leave_one_out(theta).log_predictive_probability;
@@ -72,9 +72,9 @@ class LooFit : public ::testing::TestWithParam<const char*> {};
 // "matern52_ard + linear" needs some 40 restarts); with 8 restarts se_ard finds the better one.
 // FromTheLmlOptimum... below checks the version of the claim that holds for any surface.
 TEST(LooFit, BeatsTheLmlFitOnLeaveOneOutProbability) {
-  const gpcomp::Dataset data = synthetic(60, 17);
-  const FitResult lml_fit = gpcomp::fit_gp(data, options_for(FitOptions::Objective::lml, "se_ard", 8));
-  const FitResult loo_fit = gpcomp::fit_gp(data, options_for(FitOptions::Objective::loo, "se_ard", 8));
+  const gpcomp::train::Dataset data = synthetic(60, 17);
+  const FitResult lml_fit = gpcomp::train::fit_gp(data, options_for(FitOptions::Objective::lml, "se_ard", 8));
+  const FitResult loo_fit = gpcomp::train::fit_gp(data, options_for(FitOptions::Objective::loo, "se_ard", 8));
   for (Eigen::Index o = 0; o < 2; ++o) {
     SCOPED_TRACE("output " + std::to_string(o));
     const Measures at_lml = measure(data, lml_fit, o, "se_ard");
@@ -85,9 +85,9 @@ TEST(LooFit, BeatsTheLmlFitOnLeaveOneOutProbability) {
 }
 
 TEST_P(LooFit, ReportsBothMeasuresWhateverTheObjective) {
-  const gpcomp::Dataset data = synthetic(60, 17);
-  const FitResult lml_fit = gpcomp::fit_gp(data, options_for(FitOptions::Objective::lml, GetParam()));
-  const FitResult loo_fit = gpcomp::fit_gp(data, options_for(FitOptions::Objective::loo, GetParam()));
+  const gpcomp::train::Dataset data = synthetic(60, 17);
+  const FitResult lml_fit = gpcomp::train::fit_gp(data, options_for(FitOptions::Objective::lml, GetParam()));
+  const FitResult loo_fit = gpcomp::train::fit_gp(data, options_for(FitOptions::Objective::loo, GetParam()));
   for (Eigen::Index o = 0; o < 2; ++o) {
     SCOPED_TRACE("output " + std::to_string(o));
     const auto& lml_report = lml_fit.outputs[static_cast<std::size_t>(o)];
@@ -114,8 +114,8 @@ TEST_P(LooFit, ReportsBothMeasuresWhateverTheObjective) {
 // Started at the LML optimum, a LOO fit can only go uphill in L_LOO (the optimiser returns the
 // best point it visited), whatever the shape of the surface.
 TEST_P(LooFit, FromTheLmlOptimumNeverEndsLowerInLeaveOneOutProbability) {
-  const gpcomp::Dataset data = synthetic(60, 17);
-  const FitResult lml_fit = gpcomp::fit_gp(data, options_for(FitOptions::Objective::lml, GetParam()));
+  const gpcomp::train::Dataset data = synthetic(60, 17);
+  const FitResult lml_fit = gpcomp::train::fit_gp(data, options_for(FitOptions::Objective::lml, GetParam()));
   for (Eigen::Index o = 0; o < 2; ++o) {
     SCOPED_TRACE("output " + std::to_string(o));
     const auto& lml_report = lml_fit.outputs[static_cast<std::size_t>(o)];
@@ -123,8 +123,8 @@ TEST_P(LooFit, FromTheLmlOptimumNeverEndsLowerInLeaveOneOutProbability) {
     for (std::size_t i = 0; i < lml_report.parameter_names.size(); ++i) {
       options.initial_values[lml_report.parameter_names[i]] = std::exp(lml_report.log_parameters[static_cast<Eigen::Index>(i)]);
     }
-    const gpcomp::Dataset one = gpcomp::make_dataset(data.inputs, data.outputs.col(o));
-    const FitResult loo_fit = gpcomp::fit_gp(one, options);
+    const gpcomp::train::Dataset one = gpcomp::train::make_dataset(data.inputs, data.outputs.col(o));
+    const FitResult loo_fit = gpcomp::train::fit_gp(one, options);
     // exp then log round-trips the start to within an ulp or two.
     EXPECT_GE(loo_fit.outputs[0].loo_log_probability,
               lml_report.loo_log_probability - 1e-12 * std::abs(lml_report.loo_log_probability));
@@ -137,14 +137,14 @@ INSTANTIATE_TEST_SUITE_P(Kernels, LooFit, ::testing::Values("se_ard", "matern52_
                          [](const auto& info) { return gpcomp::test_support::test_name(info.param); });
 
 TEST(LooFit, SameModelWhateverTheThreadCountAndWithCeres) {
-  const gpcomp::Dataset data = synthetic(50, 23);
+  const gpcomp::train::Dataset data = synthetic(50, 23);
   FitOptions options = options_for(FitOptions::Objective::loo, "se_ard");
   options.threads = 1;
-  const FitResult one = gpcomp::fit_gp(data, options);
+  const FitResult one = gpcomp::train::fit_gp(data, options);
   options.threads = 3;
-  const FitResult many = gpcomp::fit_gp(data, options);
+  const FitResult many = gpcomp::train::fit_gp(data, options);
   options.optimizer.name = "ceres:lbfgs";
-  const FitResult ceres = gpcomp::fit_gp(data, options);
+  const FitResult ceres = gpcomp::train::fit_gp(data, options);
   for (std::size_t o = 0; o < 2; ++o) {
     EXPECT_EQ(one.outputs[o].best_start, many.outputs[o].best_start);
     EXPECT_TRUE((one.outputs[o].log_parameters.array() == many.outputs[o].log_parameters.array()).all());
@@ -155,10 +155,10 @@ TEST(LooFit, SameModelWhateverTheThreadCountAndWithCeres) {
 }
 
 TEST(LooFit, PriorsAddToTheLeaveOneOutObjective) {
-  const gpcomp::Dataset data = synthetic(40, 29);
+  const gpcomp::train::Dataset data = synthetic(40, 29);
   FitOptions options = options_for(FitOptions::Objective::loo, "se_ard");
-  options.priors["length_scale[0]"] = gpcomp::parse_prior("lognormal:1.5:0.001");
-  const FitResult fit = gpcomp::fit_gp(data, options);
+  options.priors["length_scale[0]"] = gpcomp::train::parse_prior("lognormal:1.5:0.001");
+  const FitResult fit = gpcomp::train::fit_gp(data, options);
   const auto& r = fit.outputs[0];
   EXPECT_NEAR(r.log_parameters[1], 1.5, 0.01);
   EXPECT_NE(r.log_prior, 0.0);
@@ -167,12 +167,12 @@ TEST(LooFit, PriorsAddToTheLeaveOneOutObjective) {
 }
 
 TEST(LooFit, ProgressCarriesTheLeaveOneOutValue) {
-  const gpcomp::Dataset data = synthetic(30, 31);
+  const gpcomp::train::Dataset data = synthetic(30, 31);
   FitOptions options = options_for(FitOptions::Objective::loo, "se_ard");
   options.restarts = 1;
   int evaluations = 0, finished = 0;
-  options.progress = [&](const gpcomp::FitProgress& p) {
-    if (p.event == gpcomp::FitProgress::Event::evaluation) {
+  options.progress = [&](const gpcomp::train::FitProgress& p) {
+    if (p.event == gpcomp::train::FitProgress::Event::evaluation) {
       ++evaluations;
       EXPECT_TRUE(std::isnan(p.log_marginal_likelihood));
       EXPECT_TRUE(std::isfinite(p.loo_log_probability));
@@ -182,18 +182,18 @@ TEST(LooFit, ProgressCarriesTheLeaveOneOutValue) {
       EXPECT_TRUE(std::isfinite(p.loo_log_probability));
     }
   };
-  const FitResult fit = gpcomp::fit_gp(data, options);
+  const FitResult fit = gpcomp::train::fit_gp(data, options);
   EXPECT_GT(evaluations, 0);
   EXPECT_EQ(finished, 4);  // 2 outputs x 2 starts
 }
 
 TEST(LooFit, ObjectiveNames) {
-  EXPECT_EQ(gpcomp::objective_from_name("lml"), FitOptions::Objective::lml);
-  EXPECT_EQ(gpcomp::objective_from_name("loo"), FitOptions::Objective::loo);
-  EXPECT_STREQ(gpcomp::objective_name(FitOptions::Objective::loo), "loo");
-  EXPECT_STREQ(gpcomp::objective_name(FitOptions::Objective::lml), "lml");
+  EXPECT_EQ(gpcomp::train::objective_from_name("lml"), FitOptions::Objective::lml);
+  EXPECT_EQ(gpcomp::train::objective_from_name("loo"), FitOptions::Objective::loo);
+  EXPECT_STREQ(gpcomp::train::objective_name(FitOptions::Objective::loo), "loo");
+  EXPECT_STREQ(gpcomp::train::objective_name(FitOptions::Objective::lml), "lml");
   try {
-    gpcomp::objective_from_name("cv");
+    gpcomp::train::objective_from_name("cv");
     ADD_FAILURE() << "no error";
   } catch (const gpcomp::Error& e) {
     EXPECT_EQ(e.code(), gpcomp::ErrorCode::usage);

@@ -5,31 +5,20 @@
 #include <Eigen/Eigenvalues>
 #include <random>
 
-#include "gpcomp/kernel_matrix.hpp"
+#include "gpcomp/train/kernel_matrix.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 #include "test_support.hpp"
 
-namespace gpcomp {
+namespace gpcomp::train {
 namespace {
 
 using test_support::kKernelSpecs;
 
-Eigen::MatrixXd random_inputs(int n, int d, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal;
-  Eigen::MatrixXd z(n, d);
-  for (int i = 0; i < n; ++i)
-    for (int k = 0; k < d; ++k) z(i, k) = normal(rng);
-  return z;
-}
+using test_support::random_normal;
 
 Eigen::VectorXd random_log_parameters(const Kernel& kernel, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-0.8, 0.8);
-  Eigen::VectorXd theta(kernel.parameter_count());
-  for (int p = 0; p < theta.size(); ++p) theta[p] = u(rng);
-  return theta;
+  return test_support::uniform_log_parameters(kernel, 0.8, seed);
 }
 
 Eigen::MatrixXd full_kernel_matrix(const Kernel& kernel, const Eigen::VectorXd& theta,
@@ -110,7 +99,7 @@ TEST(Kernel, StationaryFormulasAtKnownDistances) {
 }
 
 TEST(Kernel, MatricesArePositiveSemiDefinite) {
-  const Eigen::MatrixXd z = random_inputs(30, 3, 3);
+  const Eigen::MatrixXd z = random_normal(30, 3, 3);
   for (const char* spec : kKernelSpecs) {
     const Kernel kernel = Kernel::parse(spec, 3);
     const Eigen::MatrixXd k = full_kernel_matrix(kernel, random_log_parameters(kernel, 4), z);
@@ -120,8 +109,8 @@ TEST(Kernel, MatricesArePositiveSemiDefinite) {
 }
 
 TEST(Kernel, ContractionIsIdenticalForAnyThreadCount) {
-  const Eigen::MatrixXd z = random_inputs(200, 4, 7);
-  Eigen::MatrixXd w = random_inputs(200, 200, 8);
+  const Eigen::MatrixXd z = random_normal(200, 4, 7);
+  Eigen::MatrixXd w = random_normal(200, 200, 8);
   w = (w + w.transpose()).eval();
   const Eigen::MatrixXd w_lower = w.triangularView<Eigen::Lower>();
   const Kernel kernel = Kernel::parse("matern52_ard * linear + rq", 4);
@@ -141,4 +130,4 @@ TEST(Kernel, ContractionIsIdenticalForAnyThreadCount) {
 }
 
 }  // namespace
-}  // namespace gpcomp
+}  // namespace gpcomp::train

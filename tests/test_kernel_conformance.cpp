@@ -10,13 +10,13 @@
 
 #include <memory>
 
-#include "gpcomp/cross_kernel.hpp"
-#include "gpcomp/kernel_matrix.hpp"
+#include "gpcomp/train/cross_kernel.hpp"
+#include "gpcomp/train/kernel_matrix.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 #include "test_support.hpp"
 
-namespace gpcomp {
+namespace gpcomp::train {
 namespace {
 
 using Eigen::Index;
@@ -26,14 +26,6 @@ using test_support::random_normal;
 using test_support::richardson_derivative;
 
 constexpr int kDim = 3;
-
-VectorXd random_theta(const Kernel& kernel, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-0.8, 0.8);
-  VectorXd theta(kernel.parameter_count());
-  for (Index p = 0; p < theta.size(); ++p) theta[p] = u(rng);
-  return theta;
-}
 
 // K(A, B) pair by pair from the reference.
 MatrixXd reference_matrix(const Kernel& kernel, const VectorXd& theta, const MatrixXd& a, const MatrixXd& b) {
@@ -66,7 +58,7 @@ void expect_gradient(const VectorXd& g, const std::function<double(const VectorX
 class KernelConformance : public ::testing::TestWithParam<const char*> {
  protected:
   const Kernel kernel = Kernel::parse(GetParam(), kDim);
-  const VectorXd theta = random_theta(kernel, 11);
+  const VectorXd theta = test_support::uniform_log_parameters(kernel, 0.8, 11);
   const MatrixXd z = random_normal(21, kDim, 1);  // 21 rows: two panels, the second one padded
   const MatrixXd u = random_normal(6, kDim, 2);
 };
@@ -188,4 +180,4 @@ INSTANTIATE_TEST_SUITE_P(EverySpec, KernelConformance, ::testing::ValuesIn(test_
                          });
 
 }  // namespace
-}  // namespace gpcomp
+}  // namespace gpcomp::train

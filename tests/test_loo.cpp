@@ -1,7 +1,7 @@
 // Closed-form leave-one-out of the exact GP (Rasmussen & Williams sec. 5.4.2): means and
 // variances against brute-force refits on N - 1 rows, L_LOO against the sum of the refits' log
 // densities, its analytic gradient against finite differences, and bit-identical results.
-#include "gpcomp/exact_gp.hpp"
+#include "gpcomp/train/exact_gp.hpp"
 
 #include <gtest/gtest.h>
 
@@ -18,7 +18,7 @@
 #include "gpcomp/runtime/kernel.hpp"
 #include "test_support.hpp"
 
-namespace gpcomp {
+namespace gpcomp::train {
 namespace {
 
 using Eigen::Index;
@@ -302,4 +302,4 @@ TEST(Loo, FailuresAreReportedNotThrownByTheObjective) {
 }
 
 }  // namespace
-}  // namespace gpcomp
+}  // namespace gpcomp::train

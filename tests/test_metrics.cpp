@@ -9,15 +9,15 @@
 
 #include <gtest/gtest.h>
 
-#include "gpcomp/metrics.hpp"
+#include "gpcomp/train/metrics.hpp"
 #include "gpcomp/runtime/error.hpp"
 
 namespace {
 
-using gpcomp::compute_output_metrics;
+using gpcomp::train::compute_output_metrics;
 using gpcomp::ErrorCode;
-using gpcomp::OutputMetrics;
-using gpcomp::TrainingMoments;
+using gpcomp::train::OutputMetrics;
+using gpcomp::train::TrainingMoments;
 
 ErrorCode error_code_of(const std::function<void()>& f) {
   try {
@@ -58,7 +58,7 @@ TEST(Metrics, WithoutStandardDeviationsTheProbabilisticMetricsAreNaN) {
   EXPECT_TRUE(std::isnan(m.coverage_2sigma));
   EXPECT_TRUE(std::isnan(m.mean_std));
   EXPECT_TRUE(m.calibration.empty());
-  const nlohmann::json j = gpcomp::metrics_to_json(m);
+  const nlohmann::json j = gpcomp::train::metrics_to_json(m);
   EXPECT_TRUE(j.at("nlpd").is_null());
   EXPECT_TRUE(j.at("msll").is_null());
   EXPECT_FALSE(j.at("has_std").get<bool>());
@@ -91,7 +91,7 @@ TEST(Metrics, CoverageAndCalibrationByHand) {
   const OutputMetrics m = compute_output_metrics(kY, kMean, kStd);
   EXPECT_DOUBLE_EQ(m.coverage_1sigma, 0.5);   // 0 and 0.5
   EXPECT_DOUBLE_EQ(m.coverage_2sigma, 0.75);  // and 1.667
-  ASSERT_EQ(m.calibration.size(), gpcomp::calibration_levels.size());
+  ASSERT_EQ(m.calibration.size(), gpcomp::train::calibration_levels.size());
   // level: z = Phi^-1((1 + p) / 2) -> points inside
   const std::vector<std::pair<double, double>> expected = {
       {0.1, 0.25},  // z 0.126: 0
@@ -103,7 +103,7 @@ TEST(Metrics, CoverageAndCalibrationByHand) {
   };
   for (const auto& [level, share] : expected) {
     bool found = false;
-    for (const gpcomp::CalibrationPoint& c : m.calibration) {
+    for (const gpcomp::train::CalibrationPoint& c : m.calibration) {
       if (c.nominal == level) {
         EXPECT_DOUBLE_EQ(c.empirical, share) << "level " << level;
         found = true;
@@ -111,8 +111,8 @@ TEST(Metrics, CoverageAndCalibrationByHand) {
     }
     EXPECT_TRUE(found) << "level " << level;
   }
-  const nlohmann::json j = gpcomp::metrics_to_json(m);
-  EXPECT_EQ(j.at("calibration").size(), gpcomp::calibration_levels.size());
+  const nlohmann::json j = gpcomp::train::metrics_to_json(m);
+  EXPECT_EQ(j.at("calibration").size(), gpcomp::train::calibration_levels.size());
   EXPECT_NEAR(j.at("coverage_1sigma_nominal").get<double>(), 0.6826894921370859, 1e-15);
   EXPECT_NEAR(j.at("coverage_2sigma_nominal").get<double>(), 0.9544997361036416, 1e-15);
 }
@@ -151,7 +151,7 @@ TEST(Metrics, UndefinedRatiosAreNaN) {
   EXPECT_DOUBLE_EQ(m.explained_vs_zero, 1.0 - 2.0 / 12.0);
   const OutputMetrics zero = compute_output_metrics(std::vector<double>(3, 0.0), std::vector<double>(3, 0.0));
   EXPECT_TRUE(std::isnan(zero.explained_vs_zero));
-  EXPECT_TRUE(gpcomp::metrics_to_json(zero).at("explained_vs_zero").is_null());
+  EXPECT_TRUE(gpcomp::train::metrics_to_json(zero).at("explained_vs_zero").is_null());
 }
 
 TEST(Metrics, BadInputThrows) {
@@ -187,35 +187,35 @@ TEST(NormalQuantile, KnownValues) {
       {0.975, 1.9599639845400536}, {0.995, 2.5758293035489},
   };
   for (const auto& [p, x] : table) {
-    EXPECT_NEAR(gpcomp::normal_quantile(p), x, 2e-15 * std::max(1.0, x)) << "p " << p;
-    EXPECT_NEAR(gpcomp::normal_quantile(1.0 - p), -x, 4e-15) << "p " << 1.0 - p;
+    EXPECT_NEAR(gpcomp::train::normal_quantile(p), x, 2e-15 * std::max(1.0, x)) << "p " << p;
+    EXPECT_NEAR(gpcomp::train::normal_quantile(1.0 - p), -x, 4e-15) << "p " << 1.0 - p;
   }
-  EXPECT_EQ(gpcomp::normal_quantile(0.5), 0.0);
-  EXPECT_EQ(gpcomp::normal_quantile(0.0), -std::numeric_limits<double>::infinity());
-  EXPECT_EQ(gpcomp::normal_quantile(1.0), std::numeric_limits<double>::infinity());
-  EXPECT_TRUE(std::isnan(gpcomp::normal_quantile(-0.1)));
-  EXPECT_TRUE(std::isnan(gpcomp::normal_quantile(1.5)));
-  EXPECT_TRUE(std::isnan(gpcomp::normal_quantile(std::numeric_limits<double>::quiet_NaN())));
+  EXPECT_EQ(gpcomp::train::normal_quantile(0.5), 0.0);
+  EXPECT_EQ(gpcomp::train::normal_quantile(0.0), -std::numeric_limits<double>::infinity());
+  EXPECT_EQ(gpcomp::train::normal_quantile(1.0), std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(std::isnan(gpcomp::train::normal_quantile(-0.1)));
+  EXPECT_TRUE(std::isnan(gpcomp::train::normal_quantile(1.5)));
+  EXPECT_TRUE(std::isnan(gpcomp::train::normal_quantile(std::numeric_limits<double>::quiet_NaN())));
 }
 
 TEST(NormalQuantile, InvertsTheCdfIntoTheTails) {
   for (double p : {1e-300, 1e-100, 1e-30, 1e-12, 1e-6, 1e-3, 0.01, 0.02, 0.02425, 0.03, 0.1, 0.25, 0.4, 0.49}) {
-    const double x = gpcomp::normal_quantile(p);
-    EXPECT_NEAR(gpcomp::normal_cdf(x) / p, 1.0, 1e-13) << "p " << p;
+    const double x = gpcomp::train::normal_quantile(p);
+    EXPECT_NEAR(gpcomp::train::normal_cdf(x) / p, 1.0, 1e-13) << "p " << p;
   }
   for (int i = 1; i < 1000; ++i) {
     const double p = i / 1000.0;
-    EXPECT_NEAR(gpcomp::normal_cdf(gpcomp::normal_quantile(p)), p, 4e-16) << "p " << p;
+    EXPECT_NEAR(gpcomp::train::normal_cdf(gpcomp::train::normal_quantile(p)), p, 4e-16) << "p " << p;
     // Symmetry, up to the rounding of 1 - p.
-    EXPECT_NEAR(gpcomp::normal_quantile(1.0 - p), -gpcomp::normal_quantile(p), 1e-14) << "p " << p;
+    EXPECT_NEAR(gpcomp::train::normal_quantile(1.0 - p), -gpcomp::train::normal_quantile(p), 1e-14) << "p " << p;
   }
 }
 
 TEST(NormalQuantile, IntervalCoverage) {
-  EXPECT_NEAR(gpcomp::normal_interval_coverage(1.0), 0.6826894921370859, 1e-15);
-  EXPECT_NEAR(gpcomp::normal_interval_coverage(2.0), 0.9544997361036416, 1e-15);
-  for (double p : gpcomp::calibration_levels) {
-    EXPECT_NEAR(gpcomp::normal_interval_coverage(gpcomp::normal_quantile(0.5 * (1.0 + p))), p, 1e-15);
+  EXPECT_NEAR(gpcomp::train::normal_interval_coverage(1.0), 0.6826894921370859, 1e-15);
+  EXPECT_NEAR(gpcomp::train::normal_interval_coverage(2.0), 0.9544997361036416, 1e-15);
+  for (double p : gpcomp::train::calibration_levels) {
+    EXPECT_NEAR(gpcomp::train::normal_interval_coverage(gpcomp::train::normal_quantile(0.5 * (1.0 + p))), p, 1e-15);
   }
 }
 
@@ -236,7 +236,7 @@ TEST(Metrics, CalibrationOfDataDrawnFromThePredictionIsNominal) {
   const OutputMetrics m = compute_output_metrics(y, mean, s, TrainingMoments{0.0, 4.0});
   EXPECT_NEAR(m.coverage_1sigma, 0.6826894921370859, 0.005);
   EXPECT_NEAR(m.coverage_2sigma, 0.9544997361036416, 0.005);
-  for (const gpcomp::CalibrationPoint& c : m.calibration) EXPECT_NEAR(c.empirical, c.nominal, 0.005) << c.nominal;
+  for (const gpcomp::train::CalibrationPoint& c : m.calibration) EXPECT_NEAR(c.empirical, c.nominal, 0.005) << c.nominal;
   // E[NLPD] = E[log s] + (1 + log 2 pi) / 2 for the true predictive distribution.
   double mean_log_s = 0.0;
   for (double v : s) mean_log_s += std::log(v) / static_cast<double>(n);
@@ -249,7 +249,7 @@ TEST(Metrics, CalibrationOfDataDrawnFromThePredictionIsNominal) {
     EXPECT_LT(o.calibration[k].empirical, o.calibration[k].nominal - 0.02) << o.calibration[k].nominal;
   }
   EXPECT_GT(o.nlpd, m.nlpd);
-  EXPECT_NEAR(o.coverage_1sigma, gpcomp::normal_interval_coverage(0.5), 0.005);
+  EXPECT_NEAR(o.coverage_1sigma, gpcomp::train::normal_interval_coverage(0.5), 0.005);
 }
 
 }  // namespace

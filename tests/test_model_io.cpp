@@ -11,8 +11,8 @@
 
 #include <gtest/gtest.h>
 
-#include "gpcomp/dataset.hpp"
-#include "gpcomp/fit.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/fit.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/predictor.hpp"
@@ -34,12 +34,12 @@ gpcomp::Model fitted_model(bool keep_variance = true,
     y(i, 0) = std::sin(x(i, 0)) + 0.1 * x(i, 2) + 0.01 * u(rng);
     y(i, 1) = x(i, 1) * x(i, 0) + 0.01 * u(rng);
   }
-  gpcomp::FitOptions options;
+  gpcomp::train::FitOptions options;
   options.kernel = "matern52_ard + linear";
   options.keep_variance = keep_variance;
   options.method = method;
   options.inducing = 12;
-  return gpcomp::fit_gp(gpcomp::make_dataset(x, y, {"q", "dq", "ddq"}, {"r1", "r2"}), options).model;
+  return gpcomp::train::fit_gp(gpcomp::train::make_dataset(x, y, {"q", "dq", "ddq"}, {"r1", "r2"}), options).model;
 }
 
 class ModelFile : public ::testing::Test {

@@ -18,13 +18,13 @@
 #include <string>
 #include <vector>
 
-#include "gpcomp/exact_gp.hpp"
+#include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 #include "gpcomp/runtime/model.hpp"
-#include "gpcomp/standardization.hpp"
+#include "gpcomp/train/standardization.hpp"
 
-namespace gpcomp {
+namespace gpcomp::train {
 namespace {
 
 using Eigen::Index;
@@ -527,4 +527,4 @@ TEST(Predictor, RevertsToThePriorFarFromTheData) {
 }
 
 }  // namespace
-}  // namespace gpcomp
+}  // namespace gpcomp::train

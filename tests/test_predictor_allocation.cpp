@@ -34,15 +34,15 @@
 
 #include <Eigen/Core>
 
-#include "gpcomp/dataset.hpp"
-#include "gpcomp/exact_gp.hpp"
-#include "gpcomp/fit.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/fit.hpp"
 #include "gpcomp/runtime/c_api.h"
 #include "gpcomp/runtime/kernel.hpp"
 #include "gpcomp/runtime/model.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/predictor.hpp"
-#include "gpcomp/standardization.hpp"
+#include "gpcomp/train/standardization.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
 #define GPCOMP_TEST_ASAN 1
@@ -191,7 +191,7 @@ void free(void* p) noexcept { __libc_free(p); }
 }  // extern "C"
 #endif
 
-namespace gpcomp {
+namespace gpcomp::train {
 namespace {
 
 using Eigen::Index;
@@ -474,4 +474,4 @@ TEST(PredictorAllocation, CApiSparseModel) {
 }
 
 }  // namespace
-}  // namespace gpcomp
+}  // namespace gpcomp::train

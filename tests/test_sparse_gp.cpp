@@ -10,15 +10,15 @@
 #include <Eigen/Cholesky>
 #include <gtest/gtest.h>
 
-#include "gpcomp/dataset.hpp"
-#include "gpcomp/exact_gp.hpp"
-#include "gpcomp/fit.hpp"
-#include "gpcomp/inducing.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/fit.hpp"
+#include "gpcomp/train/inducing.hpp"
 #include "gpcomp/runtime/predictor.hpp"
-#include "gpcomp/sparse_gp.hpp"
+#include "gpcomp/train/sparse_gp.hpp"
 #include "test_support.hpp"
 
-namespace gpcomp {
+namespace gpcomp::train {
 namespace {
 
 using Eigen::Index;
@@ -34,12 +34,10 @@ VectorXd smooth_targets(const MatrixXd& z, unsigned seed) {
   return y;
 }
 
+// The kernel's log-parameters in [-0.5, 0.5], then log noise 0.05.
 VectorXd random_theta(const Kernel& kernel, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-0.5, 0.5);
   VectorXd theta(kernel.parameter_count() + 1);
-  for (Index p = 0; p + 1 < theta.size(); ++p) theta[p] = u(rng);
-  theta[theta.size() - 1] = std::log(0.05);
+  theta << test_support::uniform_log_parameters(kernel, 0.5, seed), std::log(0.05);
   return theta;
 }
 
@@ -336,4 +334,4 @@ TEST(Inducing, SubsetsAndKmeansAreSeededAndValid) {
 }
 
 }  // namespace
-}  // namespace gpcomp
+}  // namespace gpcomp::train

@@ -9,7 +9,7 @@
 #include <Eigen/Core>
 #include <gtest/gtest.h>
 
-#include "gpcomp/exact_gp.hpp"
+#include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model.hpp"
 
@@ -60,6 +60,15 @@ inline Eigen::MatrixXd random_normal(Eigen::Index rows, Eigen::Index cols, unsig
   return m;
 }
 
+// The kernel's log-parameters drawn uniformly from [-half_width, half_width], std::mt19937(seed).
+inline Eigen::VectorXd uniform_log_parameters(const Kernel& kernel, double half_width, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-half_width, half_width);
+  Eigen::VectorXd theta(kernel.parameter_count());
+  for (Eigen::Index p = 0; p < theta.size(); ++p) theta[p] = u(rng);
+  return theta;
+}
+
 // d f / d x_p by central differences with one Richardson step, (4 D(h/2) - D(h)) / 3: error
 // O(h^4), so h ~ 1e-3 gives about 1e-10 relative on smooth objectives.
 inline double richardson_derivative(const std::function<double(const Eigen::VectorXd&)>& f,
@@ -75,7 +84,7 @@ inline double richardson_derivative(const std::function<double(const Eigen::Vect
 
 // The OutputModel of a posterior computed at theta on targets y = target_mean + target_scale * f.
 inline OutputModel output_model(std::string name, const Kernel& kernel, const Eigen::VectorXd& theta,
-                                double target_mean, double target_scale, const ExactPosterior& post,
+                                double target_mean, double target_scale, const train::ExactPosterior& post,
                                 bool with_variance = true) {
   OutputModel out;
   out.name = std::move(name);

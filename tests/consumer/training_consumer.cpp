@@ -2,7 +2,7 @@
 #include <cmath>
 #include <iostream>
 
-#include <gpcomp/fit.hpp>
+#include <gpcomp/train/fit.hpp>
 #include <gpcomp/runtime/model_io.hpp>
 
 int main(int argc, char** argv) {
@@ -12,8 +12,8 @@ int main(int argc, char** argv) {
     x(i, 0) = 0.3 * i;
     y(i, 0) = std::sin(x(i, 0));
   }
-  gpcomp::FitOptions options;
-  const gpcomp::FitResult fit = gpcomp::fit_gp(gpcomp::make_dataset(x, y, {"x"}, {"y"}), options);
+  gpcomp::train::FitOptions options;
+  const gpcomp::train::FitResult fit = gpcomp::train::fit_gp(gpcomp::train::make_dataset(x, y, {"x"}, {"y"}), options);
   gpcomp::save_model(fit.model, argv[1]);
   std::cout << "fitted, LML " << fit.outputs[0].log_marginal_likelihood << '\n';
   return 0;

@@ -24,9 +24,9 @@
 #include <random>
 #include <utility>
 
-#include "gpcomp/cholesky.hpp"
-#include "gpcomp/exact_gp.hpp"
-#include "gpcomp/kernel_matrix.hpp"
+#include "gpcomp/train/cholesky.hpp"
+#include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/kernel_matrix.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 
 namespace {
@@ -78,17 +78,17 @@ void BM_Cholesky(benchmark::State& state) {
   const Index n = state.range(0);
   const int d = static_cast<int>(state.range(1));
   const Problem& p = problem(n, d);
-  gpcomp::KernelMatrixWorkspace ws;
+  gpcomp::train::KernelMatrixWorkspace ws;
   const Index kp = p.kernel.parameter_count();
-  gpcomp::compute_kernel_matrix(p.kernel, p.theta.head(kp), p.inputs, ws);
-  MatrixXd ky = gpcomp::kernel_matrix(p.kernel, ws);
+  gpcomp::train::compute_kernel_matrix(p.kernel, p.theta.head(kp), p.inputs, ws);
+  MatrixXd ky = gpcomp::train::kernel_matrix(p.kernel, ws);
   ky.diagonal().array() += std::exp(p.theta[kp]);
   MatrixXd work(n, n);
   for (auto _ : state) {
     state.PauseTiming();
     work.triangularView<Eigen::Lower>() = ky.triangularView<Eigen::Lower>();
     state.ResumeTiming();
-    if (!gpcomp::cholesky_in_place(work)) state.SkipWithError("Ky is not positive definite");
+    if (!gpcomp::train::cholesky_in_place(work)) state.SkipWithError("Ky is not positive definite");
     benchmark::DoNotOptimize(work.data());
     benchmark::ClobberMemory();
   }
@@ -103,15 +103,15 @@ void run_lml(benchmark::State& state, bool with_gradient) {
   const Index n = state.range(0);
   const int d = static_cast<int>(state.range(1));
   const Problem& p = problem(n, d);
-  gpcomp::ExactGpOptions options;
+  gpcomp::train::ExactGpOptions options;
   options.threads = bench_threads();
-  gpcomp::ExactGp gp(p.kernel, p.inputs, p.targets, options);
+  gpcomp::train::ExactGp gp(p.kernel, p.inputs, p.targets, options);
   if (!gp.log_marginal_likelihood(p.theta, with_gradient).ok) {  // warm-up: sizes the workspaces
     state.SkipWithError("LML evaluation failed");
     return;
   }
   for (auto _ : state) {
-    gpcomp::LmlEvaluation e = gp.log_marginal_likelihood(p.theta, with_gradient);
+    gpcomp::train::LmlEvaluation e = gp.log_marginal_likelihood(p.theta, with_gradient);
     if (!e.ok || e.jitter != 0.0) state.SkipWithError("LML evaluation failed or needed jitter");
     benchmark::DoNotOptimize(e.value);
     benchmark::DoNotOptimize(e.gradient.data());

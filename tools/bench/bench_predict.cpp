@@ -36,14 +36,14 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "gpcomp/dataset.hpp"
-#include "gpcomp/exact_gp.hpp"
-#include "gpcomp/fit.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/fit.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 #include "gpcomp/runtime/model.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/predictor.hpp"
-#include "gpcomp/standardization.hpp"
+#include "gpcomp/train/standardization.hpp"
 
 namespace {
 
@@ -84,18 +84,18 @@ BenchProblem make_problem(Index n, Index d) {
 
   auto model = std::make_shared<gpcomp::Model>();
   for (Index k = 0; k < d; ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));
-  model->input_standardization = gpcomp::fit_standardization(raw);
-  model->training_inputs = gpcomp::standardize(raw, model->input_standardization);
-  const gpcomp::Standardization ts = gpcomp::fit_standardization(y);
-  const VectorXd ys = gpcomp::standardize(y, ts).col(0);
+  model->input_standardization = gpcomp::train::fit_standardization(raw);
+  model->training_inputs = gpcomp::train::standardize(raw, model->input_standardization);
+  const gpcomp::Standardization ts = gpcomp::train::fit_standardization(y);
+  const VectorXd ys = gpcomp::train::standardize(y, ts).col(0);
 
   const gpcomp::Kernel kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(d));
   VectorXd theta(kernel.parameter_count() + 1);
   theta[0] = 0.0;
   theta.segment(1, d).setConstant(0.5 * std::log(static_cast<double>(d)));
   theta[d + 1] = std::log(0.01);
-  gpcomp::ExactGp gp(kernel, model->training_inputs, ys);
-  const gpcomp::ExactPosterior post = gp.posterior(theta);
+  gpcomp::train::ExactGp gp(kernel, model->training_inputs, ys);
+  const gpcomp::train::ExactPosterior post = gp.posterior(theta);
 
   gpcomp::OutputModel out;
   out.name = "y";
@@ -131,13 +131,13 @@ BenchProblem make_sparse_problem(Index m, Index d) {
   MatrixXd y(raw.rows(), 1);
   y.col(0) = full.training_inputs.array().sin().rowwise().sum() / std::sqrt(static_cast<double>(d));
   y.col(0) += 0.1 * random_normal(raw.rows(), 1, rng).col(0);
-  gpcomp::FitOptions options;
+  gpcomp::train::FitOptions options;
   options.method = gpcomp::ModelMethod::vfe;
   options.inducing = m;
   options.optimizer.name = "none";
   BenchProblem p;
   p.model = std::make_shared<gpcomp::Model>(
-      gpcomp::fit_gp(gpcomp::make_dataset(raw, y, full.input_names, {"y"}), options).model);
+      gpcomp::train::fit_gp(gpcomp::train::make_dataset(raw, y, full.input_names, {"y"}), options).model);
   p.test_inputs = exact.test_inputs;
   return p;
 }
@@ -233,11 +233,11 @@ int write_fixture(const std::string& path) {
     y(i, 0) = std::sin(x(i, 0)) + 0.3 * x(i, 1) + noise(rng);
     y(i, 1) = 0.5 * x(i, 0) * x(i, 1) - 0.2 * x(i, 2) + noise(rng);
   }
-  const gpcomp::Dataset data = gpcomp::make_dataset(x, y, {"q", "dq", "u"}, {"tau_a", "tau_b"});
-  gpcomp::FitOptions options;
+  const gpcomp::train::Dataset data = gpcomp::train::make_dataset(x, y, {"q", "dq", "u"}, {"tau_a", "tau_b"});
+  gpcomp::train::FitOptions options;
   options.kernel = "se_ard";
   options.optimizer.name = "nlopt:lbfgs";
-  gpcomp::FitResult fit = gpcomp::fit_gp(data, options);
+  gpcomp::train::FitResult fit = gpcomp::train::fit_gp(data, options);
   fit.model.provenance.tool = "bench_predict --write-fixture";
   fit.model.provenance.dataset.source = "synthetic: tau_a = sin(q) + 0.3 dq, tau_b = 0.5 q dq - 0.2 u, noise 0.01";
   gpcomp::save_model(fit.model, path);

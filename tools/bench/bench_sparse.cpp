@@ -20,8 +20,8 @@
 #include <random>
 #include <tuple>
 
-#include "gpcomp/cholesky.hpp"
-#include "gpcomp/sparse_gp.hpp"
+#include "gpcomp/train/cholesky.hpp"
+#include "gpcomp/train/sparse_gp.hpp"
 
 namespace {
 
@@ -37,7 +37,7 @@ int bench_threads() {
 }
 
 struct Problem {
-  std::unique_ptr<gpcomp::SparseGp> gp;
+  std::unique_ptr<gpcomp::train::SparseGp> gp;
   VectorXd theta;
 };
 
@@ -58,19 +58,19 @@ Problem& problem(Index n, Index m, int method) {
   p.theta[0] = 0.0;
   for (int k = 0; k < kDim; ++k) p.theta[1 + k] = std::log(std::sqrt(static_cast<double>(kDim)) * spread(rng));
   p.theta[p.theta.size() - 1] = std::log(0.1);
-  gpcomp::SparseGpOptions options;
+  gpcomp::train::SparseGpOptions options;
   options.method = method == 0 ? gpcomp::ModelMethod::vfe : gpcomp::ModelMethod::fitc;
   options.threads = bench_threads();
   const MatrixXd u = x.topRows(m);
-  p.gp = std::make_unique<gpcomp::SparseGp>(kernel, std::move(x), std::move(y), u, options);
+  p.gp = std::make_unique<gpcomp::train::SparseGp>(kernel, std::move(x), std::move(y), u, options);
   return p;
 }
 
 void run(benchmark::State& state, bool gradient, bool inducing) {
-  const gpcomp::SingleThreadedLinearAlgebra single;  // threads over row groups, as in fit_gp
+  const gpcomp::train::SingleThreadedLinearAlgebra single;  // threads over row groups, as in fit_gp
   Problem& p = problem(state.range(0), state.range(1), static_cast<int>(state.range(2)));
   for (auto _ : state) {
-    const gpcomp::SparseEvaluation e = p.gp->objective(p.theta, gradient, inducing);
+    const gpcomp::train::SparseEvaluation e = p.gp->objective(p.theta, gradient, inducing);
     if (!e.ok) state.SkipWithError(e.failure.c_str());
     benchmark::DoNotOptimize(e.value);
   }

@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "gpcomp/prior.hpp"
+#include "gpcomp/train/prior.hpp"
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::tools {
@@ -54,11 +54,11 @@ std::map<std::string, ParameterBounds> parse_bounds(const std::string& text) {
   return bounds;
 }
 
-std::map<std::string, Prior> parse_priors(const std::string& text) {
-  std::map<std::string, Prior> priors;
+std::map<std::string, train::Prior> parse_priors(const std::string& text) {
+  std::map<std::string, train::Prior> priors;
   for (const auto& [name, spec] : split_assignments(text, "--prior")) {
     try {
-      priors[name] = parse_prior(spec);
+      priors[name] = train::parse_prior(spec);
     } catch (const Error& e) {
       throw Error(e.code(), "--prior " + name + ": " + e.what());
     }
@@ -121,13 +121,13 @@ void add_fit_flags(CLI::App& app, FitFlags& f) {
   app.add_option("--init", f.init, "Initial values: name=value,... or a JSON file {\"name\": value}");
 }
 
-FitOptions to_fit_options(const FitFlags& f) {
-  FitOptions o;
-  o.objective = objective_from_name(f.objective);
-  o.method = method_from_name(f.method);
+train::FitOptions to_fit_options(const FitFlags& f) {
+  train::FitOptions o;
+  o.objective = train::objective_from_name(f.objective);
+  o.method = train::method_from_name(f.method);
   o.inducing = f.inducing;
-  o.inducing_init = inducing_init_from_name(f.inducing_init);
-  o.subset = subset_from_name(f.subset);
+  o.inducing_init = train::inducing_init_from_name(f.inducing_init);
+  o.subset = train::subset_from_name(f.subset);
   o.optimize_inducing = f.optimize_inducing;
   o.block_rows = f.block_rows;
   o.optimizer.name = f.optimizer;

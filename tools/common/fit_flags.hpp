@@ -1,6 +1,6 @@
 // The fit options as command-line flags, shared by gp-fit and gp-cv so that both accept the
 // same ones: add_fit_flags binds them (defaults: whatever `flags` holds when it is called),
-// to_fit_options parses them into gpcomp::FitOptions (errors name the flag), and
+// to_fit_options parses them into gpcomp::train::FitOptions (errors name the flag), and
 // with_flag_names runs a tool's work, rewriting the library's field names in its errors
 // ("FitOptions::restarts must be ...") into the flags a user typed ("--restarts must be ...").
 // The kernel, thread count and output flags stay with each tool: their meanings differ.
@@ -14,7 +14,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "gpcomp/fit.hpp"
+#include "gpcomp/train/fit.hpp"
 
 namespace gpcomp::tools {
 
@@ -36,7 +36,7 @@ struct FitFlags {
 void add_fit_flags(CLI::App& app, FitFlags& flags);
 
 // Everything but kernel, threads, keep_variance and progress, which the tool sets.
-FitOptions to_fit_options(const FitFlags& flags);
+train::FitOptions to_fit_options(const FitFlags& flags);
 
 // "FitOptions::restarts" -> "--restarts", and the other fields the flags stand for.
 std::string with_flag_names(std::string message);

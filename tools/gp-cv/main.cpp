@@ -38,15 +38,15 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "gpcomp/cross_validation.hpp"
-#include "gpcomp/dataset.hpp"
-#include "gpcomp/fit.hpp"
-#include "gpcomp/metrics.hpp"
+#include "gpcomp/train/cross_validation.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/fit.hpp"
+#include "gpcomp/train/metrics.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/sha256.hpp"
 #include "gpcomp/runtime/version.hpp"
-#include "gpcomp/threads.hpp"
+#include "gpcomp/train/threads.hpp"
 
 #include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
@@ -87,9 +87,9 @@ struct Arguments {
   bool quiet = false;
 };
 
-json spread_json(const gpcomp::Spread& s) { return {{"mean", s.mean}, {"sd", s.sd}}; }
+json spread_json(const gpcomp::train::Spread& s) { return {{"mean", s.mean}, {"sd", s.sd}}; }
 
-std::string pm(const gpcomp::Spread& s) {
+std::string pm(const gpcomp::train::Spread& s) {
   std::ostringstream out;
   out << std::setprecision(4) << s.mean << " ± " << s.sd;
   return out.str();
@@ -103,12 +103,12 @@ std::string fold_label(int fold) { return fold < 0 ? std::string("all data") : "
 // and current LML. cross_validate calls it one call at a time, from its worker threads.
 class ProgressLine {
  public:
-  void operator()(const gpcomp::CvProgress& p) {
+  void operator()(const gpcomp::train::CvProgress& p) {
     const auto now = Clock::now();
     const std::pair<int, int> key{p.kernel_index, p.fold};
     finished_ = p.finished;
     total_ = p.total;
-    if (p.event == gpcomp::CvProgress::Event::fit_finished) {
+    if (p.event == gpcomp::train::CvProgress::Event::fit_finished) {
       running_.erase(key);
     } else {
       Running& r = running_[key];
@@ -127,7 +127,7 @@ class ProgressLine {
   struct Running {
     std::string kernel;
     int fold = -1;
-    gpcomp::FitProgress fit;
+    gpcomp::train::FitProgress fit;
   };
 
   void draw(Clock::time_point now) {
@@ -158,21 +158,21 @@ class ProgressLine {
 
 // ---------------------------------------------------------------- summary
 
-json summary_json(const Arguments& args, const std::string& data_path, const gpcomp::Dataset& data,
-                  const gpcomp::CrossValidationResult& cv, const std::vector<std::size_t>& order, int threads,
+json summary_json(const Arguments& args, const std::string& data_path, const gpcomp::train::Dataset& data,
+                  const gpcomp::train::CrossValidationResult& cv, const std::vector<std::size_t>& order, int threads,
                   const json& report_files) {
   json list = json::array();
   for (std::size_t rank = 0; rank < order.size(); ++rank) {
-    const gpcomp::KernelCvResult& r = cv.kernels[order[rank]];
+    const gpcomp::train::KernelCvResult& r = cv.kernels[order[rank]];
     json outputs = json::array();
-    for (const gpcomp::OutputCvSummary& o : r.outputs) {
+    for (const gpcomp::train::OutputCvSummary& o : r.outputs) {
       outputs.push_back({{"name", o.name}, {"msll", spread_json(o.msll)}, {"smse", spread_json(o.smse)},
                          {"rmse", spread_json(o.rmse)}, {"nlpd", spread_json(o.nlpd)}});
     }
     json per_fold = json::array();
     for (const auto& fold : r.folds) {
       json metrics = json::array();
-      for (const gpcomp::OutputMetrics& m : fold) metrics.push_back(gpcomp::metrics_to_json(m));
+      for (const gpcomp::train::OutputMetrics& m : fold) metrics.push_back(gpcomp::train::metrics_to_json(m));
       per_fold.push_back(std::move(metrics));
     }
     json entry = {{"kernel", r.kernel},
@@ -185,13 +185,13 @@ json summary_json(const Arguments& args, const std::string& data_path, const gpc
                   {"folds", std::move(per_fold)}};
     if (args.loo) {
       json loo = json::array();
-      for (const gpcomp::OutputMetrics& m : r.loo) loo.push_back(gpcomp::metrics_to_json(m));
+      for (const gpcomp::train::OutputMetrics& m : r.loo) loo.push_back(gpcomp::train::metrics_to_json(m));
       entry["loo"] = {{"msll", r.loo_msll}, {"smse", r.loo_smse}, {"outputs", std::move(loo)}};
     }
     list.push_back(std::move(entry));
   }
   json fold_sizes = json::array();
-  for (const gpcomp::Fold& f : cv.folds) fold_sizes.push_back(f.test.size());
+  for (const gpcomp::train::Fold& f : cv.folds) fold_sizes.push_back(f.test.size());
   return {{"tool", "gp-cv"}, {"version", gpcomp::version()}, {"data", data_path},
           {"data_sha256", gpcomp::sha256_file_hex(data_path)},
           {"rows", data.rows()}, {"inputs", data.input_names}, {"outputs", data.output_names},
@@ -204,10 +204,10 @@ json summary_json(const Arguments& args, const std::string& data_path, const gpc
           {"kernels", std::move(list)}, {"report", report_files}};
 }
 
-void print_table(const Arguments& args, const std::string& data_path, const gpcomp::Dataset& data,
-                 const gpcomp::CrossValidationResult& cv, const std::vector<std::size_t>& order,
+void print_table(const Arguments& args, const std::string& data_path, const gpcomp::train::Dataset& data,
+                 const gpcomp::train::CrossValidationResult& cv, const std::vector<std::size_t>& order,
                  const std::string& report_html) {
-  const gpcomp::KernelCvResult& best = cv.kernels[static_cast<std::size_t>(cv.best)];
+  const gpcomp::train::KernelCvResult& best = cv.kernels[static_cast<std::size_t>(cv.best)];
   std::cout << "gp-cv: " << data.rows() << " rows of " << data_path << ", " << args.folds << " " << args.scheme
             << " folds, " << args.fit.restarts << " restarts, " << args.fit.optimizer << "\n"
             << "ranked by CV MSLL (mean ± sd over folds, averaged over outputs; lower is better)\n\n";
@@ -218,7 +218,7 @@ void print_table(const Arguments& args, const std::string& data_path, const gpco
   if (args.loo) std::cout << std::setw(12) << "LOO MSLL" << "LOO SMSE";
   std::cout << '\n';
   for (std::size_t i : order) {
-    const gpcomp::KernelCvResult& r = cv.kernels[i];
+    const gpcomp::train::KernelCvResult& r = cv.kernels[i];
     std::ostringstream lml;
     lml << std::fixed << std::setprecision(2) << r.log_marginal_likelihood;
     // "±" is two bytes and one column: pad by one more.
@@ -235,7 +235,7 @@ void print_table(const Arguments& args, const std::string& data_path, const gpco
   if (data.output_dim() > 1) {
     std::cout << "\nper output (CV mean ± sd):\n";
     for (std::size_t i : order) {
-      for (const gpcomp::OutputCvSummary& o : cv.kernels[i].outputs) {
+      for (const gpcomp::train::OutputCvSummary& o : cv.kernels[i].outputs) {
         std::cout << "  " << cv.kernels[i].kernel << " / " << o.name << ": MSLL " << pm(o.msll) << ", SMSE "
                   << pm(o.smse) << ", RMSE " << pm(o.rmse) << ", NLPD " << pm(o.nlpd) << '\n';
       }
@@ -276,7 +276,7 @@ std::string datum(double value) { return std::isfinite(value) ? report::shortest
 
 // Writes the data files and one script that draws every plot, runs gnuplot, and returns the plots
 // per output (their SVG files are in `directory`).
-std::vector<OutputPlots> draw_plots(const gpcomp::CrossValidationResult& cv, const std::vector<std::size_t>& order,
+std::vector<OutputPlots> draw_plots(const gpcomp::train::CrossValidationResult& cv, const std::vector<std::size_t>& order,
                                     const std::vector<std::string>& output_names, const std::string& gnuplot,
                                     const fs::path& directory) {
   const std::size_t kernels = order.size();
@@ -308,7 +308,7 @@ std::vector<OutputPlots> draw_plots(const gpcomp::CrossValidationResult& cv, con
     // Per kernel (ranking order): position, MSLL mean, sd, SMSE mean, sd, colour.
     std::string summary;
     for (std::size_t rank = 0; rank < kernels; ++rank) {
-      const gpcomp::OutputCvSummary& s = cv.kernels[order[rank]].outputs[o];
+      const gpcomp::train::OutputCvSummary& s = cv.kernels[order[rank]].outputs[o];
       summary.append(std::to_string(rank)).append(" ").append(datum(s.msll.mean)).append(" ").append(datum(s.msll.sd));
       summary.append(" ").append(datum(s.smse.mean)).append(" ").append(datum(s.smse.sd)).append(" ");
       summary.append(std::to_string(kernel_colours[rank % std::size(kernel_colours)])).append("\n");
@@ -319,7 +319,7 @@ std::vector<OutputPlots> draw_plots(const gpcomp::CrossValidationResult& cv, con
     for (std::size_t f = 0; f < folds; ++f) {
       per_fold.append(std::to_string(f + 1));
       for (std::size_t rank = 0; rank < kernels; ++rank) {
-        const gpcomp::OutputMetrics& m = cv.kernels[order[rank]].folds[f][o];
+        const gpcomp::train::OutputMetrics& m = cv.kernels[order[rank]].folds[f][o];
         per_fold.append(" ").append(datum(m.msll)).append(" ").append(datum(m.smse));
       }
       per_fold.append("\n");
@@ -331,8 +331,8 @@ std::vector<OutputPlots> draw_plots(const gpcomp::CrossValidationResult& cv, con
       double lo = 0.0, hi = 0.0;
       bool any = false;
       for (std::size_t rank = 0; rank < kernels; ++rank) {
-        const gpcomp::OutputCvSummary& s = cv.kernels[order[rank]].outputs[o];
-        const gpcomp::Spread& v = column == 2 ? s.msll : s.smse;
+        const gpcomp::train::OutputCvSummary& s = cv.kernels[order[rank]].outputs[o];
+        const gpcomp::train::Spread& v = column == 2 ? s.msll : s.smse;
         if (!std::isfinite(v.mean)) continue;
         const double sd = std::isfinite(v.sd) ? v.sd : 0.0;
         lo = std::min(lo, v.mean - sd);
@@ -374,7 +374,7 @@ std::vector<OutputPlots> draw_plots(const gpcomp::CrossValidationResult& cv, con
       bool any = false;
       for (std::size_t rank = 0; rank < kernels; ++rank) {
         for (std::size_t f = 0; f < folds; ++f) {
-          const gpcomp::OutputMetrics& m = cv.kernels[order[rank]].folds[f][o];
+          const gpcomp::train::OutputMetrics& m = cv.kernels[order[rank]].folds[f][o];
           any = any || std::isfinite(offset == 0 ? m.msll : m.smse);
         }
       }
@@ -414,7 +414,7 @@ std::vector<OutputPlots> draw_plots(const gpcomp::CrossValidationResult& cv, con
 
 // ---------------------------------------------------------------- HTML
 
-std::string make_html(const Arguments& args, const json& summary, const gpcomp::CrossValidationResult& cv,
+std::string make_html(const Arguments& args, const json& summary, const gpcomp::train::CrossValidationResult& cv,
                       const std::vector<std::size_t>& order, const std::vector<OutputPlots>& plots,
                       const fs::path& plot_dir) {
   using report::html_escape;
@@ -469,7 +469,7 @@ std::string make_html(const Arguments& args, const json& summary, const gpcomp::
   if (args.loo) h << "<th>LOO MSLL</th><th>LOO SMSE</th>";
   h << "</tr>\n";
   for (std::size_t rank = 0; rank < order.size(); ++rank) {
-    const gpcomp::KernelCvResult& r = cv.kernels[order[rank]];
+    const gpcomp::train::KernelCvResult& r = cv.kernels[order[rank]];
     const bool best = order[rank] == static_cast<std::size_t>(cv.best);
     std::ostringstream lml;
     lml << std::fixed << std::setprecision(2) << r.log_marginal_likelihood;
@@ -488,7 +488,7 @@ std::string make_html(const Arguments& args, const json& summary, const gpcomp::
     h << "<h2>Per output</h2>\n<table class=\"per-output\">\n<tr><th>kernel</th><th>output</th><th>CV MSLL</th>"
       << "<th>CV SMSE</th><th>CV RMSE</th><th>CV NLPD</th></tr>\n";
     for (std::size_t i : order) {
-      for (const gpcomp::OutputCvSummary& o : cv.kernels[i].outputs) {
+      for (const gpcomp::train::OutputCvSummary& o : cv.kernels[i].outputs) {
         h << "<tr><td><code>" << html_escape(cv.kernels[i].kernel) << "</code></td><td>" << html_escape(o.name)
           << "</td><td class=\"num\">" << html_escape(pm(o.msll)) << "</td><td class=\"num\">" << html_escape(pm(o.smse))
           << "</td><td class=\"num\">" << html_escape(pm(o.rmse)) << "</td><td class=\"num\">" << html_escape(pm(o.nlpd))
@@ -529,32 +529,32 @@ int run(const Arguments& args) {
   if (write_html) gnuplot = report::require_gnuplot(args.gnuplot, "pass --no-html (report.json only)");
 
   const std::string data_path = args.data.empty() ? default_dataset() : args.data;
-  const std::vector<std::string> kernels = gpcomp::split_kernel_list(args.kernels);
-  const gpcomp::FoldScheme scheme = gpcomp::fold_scheme_from_name(args.scheme);
-  const gpcomp::Dataset data =
-      gpcomp::load_dataset(data_path, gpcomp::split_names(args.inputs), gpcomp::split_names(args.outputs));
-  std::vector<gpcomp::Fold> folds;
+  const std::vector<std::string> kernels = gpcomp::train::split_kernel_list(args.kernels);
+  const gpcomp::train::FoldScheme scheme = gpcomp::train::fold_scheme_from_name(args.scheme);
+  const gpcomp::train::Dataset data =
+      gpcomp::train::load_dataset(data_path, gpcomp::train::split_names(args.inputs), gpcomp::train::split_names(args.outputs));
+  std::vector<gpcomp::train::Fold> folds;
   if (args.groups.empty()) {
-    folds = gpcomp::make_folds(data.rows(), args.folds, scheme, args.fit.seed);
+    folds = gpcomp::train::make_folds(data.rows(), args.folds, scheme, args.fit.seed);
   } else {
-    if (scheme != gpcomp::FoldScheme::blocked) throw Error(ErrorCode::usage, "--groups makes folds of whole runs; it takes no --scheme random");
-    const gpcomp::Dataset runs = gpcomp::load_dataset(data_path, {args.groups}, gpcomp::split_names(args.outputs));
-    folds = gpcomp::make_run_folds(runs.inputs.col(0), args.folds);
+    if (scheme != gpcomp::train::FoldScheme::blocked) throw Error(ErrorCode::usage, "--groups makes folds of whole runs; it takes no --scheme random");
+    const gpcomp::train::Dataset runs = gpcomp::train::load_dataset(data_path, {args.groups}, gpcomp::train::split_names(args.outputs));
+    folds = gpcomp::train::make_run_folds(runs.inputs.col(0), args.folds);
   }
 
-  const gpcomp::FitOptions base = gpcomp::tools::to_fit_options(args.fit);
+  const gpcomp::train::FitOptions base = gpcomp::tools::to_fit_options(args.fit);
 
-  gpcomp::CrossValidationOptions options;
+  gpcomp::train::CrossValidationOptions options;
   options.threads = args.threads;
   options.with_loo = args.loo;
   // Like gp-fit: progress only for a person watching, never into a log.
   if (!args.quiet && ::isatty(STDERR_FILENO) == 1) {
     auto line = std::make_shared<ProgressLine>();
-    options.progress = [line](const gpcomp::CvProgress& p) { (*line)(p); };
+    options.progress = [line](const gpcomp::train::CvProgress& p) { (*line)(p); };
   }
 
-  const gpcomp::CrossValidationResult cv = gpcomp::cross_validate(data, kernels, base, folds, options);
-  const gpcomp::KernelCvResult& best = cv.kernels[static_cast<std::size_t>(cv.best)];
+  const gpcomp::train::CrossValidationResult cv = gpcomp::train::cross_validate(data, kernels, base, folds, options);
+  const gpcomp::train::KernelCvResult& best = cv.kernels[static_cast<std::size_t>(cv.best)];
   const std::vector<std::size_t> order(cv.ranking.begin(), cv.ranking.end());
 
   const fs::path dir(args.report_dir);
@@ -564,7 +564,7 @@ int run(const Arguments& args) {
     if (write_html) files.push_back((dir / "report.html").string());
     report_files = {{"dir", dir.string()}, {"files", files}};
   }
-  const json summary = summary_json(args, data_path, data, cv, order, gpcomp::resolve_threads(options.threads), report_files);
+  const json summary = summary_json(args, data_path, data, cv, order, gpcomp::train::resolve_threads(options.threads), report_files);
 
   // Everything that can fail slowly (gnuplot) happens before the first file is written.
   std::string html;

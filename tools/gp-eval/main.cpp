@@ -3,7 +3,7 @@
 //   gp-eval --model MODEL --data TEST.csv [--report-dir DIR] [--json] [--no-report] [--no-html]
 //           [--gnuplot PROGRAM]
 //
-// The model is loaded through the runtime library and scored by gpcomp::evaluate
+// The model is loaded through the runtime library and scored by gpcomp::train::evaluate
 // (include/gpcomp/evaluation.hpp, shared with cross-validation): every row predicted with a
 // Predictor asked for the variance of a noisy observation (what a measured residual scatters
 // with), the metrics of include/gpcomp/metrics.hpp per output, with the training mean and
@@ -34,10 +34,10 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "gpcomp/csv.hpp"
-#include "gpcomp/dataset.hpp"
-#include "gpcomp/evaluation.hpp"
-#include "gpcomp/metrics.hpp"
+#include "gpcomp/train/csv.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/evaluation.hpp"
+#include "gpcomp/train/metrics.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/sha256.hpp"
@@ -84,7 +84,7 @@ struct Evaluation {
   Eigen::MatrixXd targets;         // M x m
   Eigen::MatrixXd means;           // M x m
   Eigen::MatrixXd stds;            // M x m, or empty without variances
-  std::vector<gpcomp::OutputMetrics> metrics;
+  std::vector<gpcomp::train::OutputMetrics> metrics;
   std::vector<std::string> notes;
 };
 
@@ -97,7 +97,7 @@ std::string join(const std::vector<std::string>& items, const char* separator) {
   return text;
 }
 
-// Reads the model's columns from the test file (by name), then gpcomp::evaluate.
+// Reads the model's columns from the test file (by name), then gpcomp::train::evaluate.
 Evaluation evaluate(const std::string& model_path, const std::string& data_path) {
   Evaluation ev;
   ev.model = gpcomp::load_model(model_path);
@@ -107,9 +107,9 @@ Evaluation evaluate(const std::string& model_path, const std::string& data_path)
   std::vector<std::string> wanted = model.input_names;
   wanted.insert(wanted.end(), output_names.begin(), output_names.end());
 
-  gpcomp::CsvColumns columns;
+  gpcomp::train::CsvColumns columns;
   try {
-    columns = gpcomp::read_csv_columns(data_path, wanted, 1);
+    columns = gpcomp::train::read_csv_columns(data_path, wanted, 1);
   } catch (const Error& e) {
     if (e.code() != ErrorCode::missing_column) throw;
     std::string message(e.what());
@@ -121,8 +121,8 @@ Evaluation evaluate(const std::string& model_path, const std::string& data_path)
   ev.lines = columns.line_numbers;
   ev.inputs = columns.values.leftCols(d);
   ev.targets = columns.values.rightCols(m);
-  gpcomp::ModelEvaluation scored =
-      gpcomp::evaluate(ev.model, gpcomp::make_dataset(ev.inputs, ev.targets, model.input_names, output_names));
+  gpcomp::train::ModelEvaluation scored =
+      gpcomp::train::evaluate(ev.model, gpcomp::train::make_dataset(ev.inputs, ev.targets, model.input_names, output_names));
   ev.means = std::move(scored.means);
   ev.stds = std::move(scored.stds);
   ev.metrics = std::move(scored.metrics);
@@ -142,7 +142,7 @@ json summary_json(const Evaluation& ev, const std::string& model_path, const std
   const gpcomp::Model& model = *ev.model;
   json outputs = json::array();
   for (std::size_t o = 0; o < ev.metrics.size(); ++o) {
-    json entry = gpcomp::metrics_to_json(ev.metrics[o]);
+    json entry = gpcomp::train::metrics_to_json(ev.metrics[o]);
     const gpcomp::OutputModel& out = model.outputs[o];
     entry["kernel"] = out.kernel.spec();
     entry["training_mean"] = out.target_mean;
@@ -191,10 +191,10 @@ std::vector<std::pair<std::string, std::vector<std::string>>> metric_rows(const 
   std::vector<std::pair<std::string, std::vector<std::string>>> rows;
   const auto add = [&](const std::string& label, auto value_of) {
     std::vector<std::string> values;
-    for (const gpcomp::OutputMetrics& m : ev.metrics) values.push_back(value_of(m));
+    for (const gpcomp::train::OutputMetrics& m : ev.metrics) values.push_back(value_of(m));
     rows.emplace_back(label, std::move(values));
   };
-  using M = gpcomp::OutputMetrics;
+  using M = gpcomp::train::OutputMetrics;
   add("RMSE", [](const M& m) { return number_text(m.rmse); });
   add("MAE", [](const M& m) { return number_text(m.mae); });
   add("max |error|", [](const M& m) { return number_text(m.max_abs_error); });
@@ -206,9 +206,9 @@ std::vector<std::pair<std::string, std::vector<std::string>>> metric_rows(const 
   add("mean predictive std", [](const M& m) { return number_text(m.mean_std); });
   add("coverage 1 sigma (68.27 %)", [](const M& m) { return percent_text(m.coverage_1sigma); });
   add("coverage 2 sigma (95.45 %)", [](const M& m) { return percent_text(m.coverage_2sigma); });
-  for (std::size_t k = 0; calibration && k < gpcomp::calibration_levels.size(); ++k) {
+  for (std::size_t k = 0; calibration && k < gpcomp::train::calibration_levels.size(); ++k) {
     std::ostringstream label;
-    label << "calibration " << std::setw(2) << std::lround(100.0 * gpcomp::calibration_levels[k]) << " %";
+    label << "calibration " << std::setw(2) << std::lround(100.0 * gpcomp::train::calibration_levels[k]) << " %";
     add(label.str(), [k](const M& m) { return m.has_std ? percent_text(m.calibration[k].empirical) : std::string("n/a"); });
   }
   add("test rows", [](const M& m) { return std::to_string(m.count); });
@@ -227,7 +227,7 @@ void print_table(const Evaluation& ev, const std::string& model_path, const std:
   std::size_t label_width = 0;
   for (const auto& [label, values] : rows) label_width = std::max(label_width, label.size());
   std::vector<std::size_t> widths;
-  for (const gpcomp::OutputMetrics& m : ev.metrics) widths.push_back(std::max<std::size_t>(14, m.name.size() + 2));
+  for (const gpcomp::train::OutputMetrics& m : ev.metrics) widths.push_back(std::max<std::size_t>(14, m.name.size() + 2));
   std::cout << '\n' << std::left << std::setw(static_cast<int>(label_width)) << "metric" << std::right;
   for (std::size_t o = 0; o < ev.metrics.size(); ++o) {
     std::cout << std::setw(static_cast<int>(widths[o])) << ev.metrics[o].name;
@@ -287,7 +287,7 @@ std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnu
   const auto terminal = [&](int width, int height) { script << svg_terminal(width, height); };
   std::vector<OutputPlots> all;
   for (std::size_t o = 0; o < ev.metrics.size(); ++o) {
-    const gpcomp::OutputMetrics& m = ev.metrics[o];
+    const gpcomp::train::OutputMetrics& m = ev.metrics[o];
     const std::string name = m.name;
     const std::string stem = std::string("o").append(std::to_string(o));
     const Eigen::Index col = static_cast<Eigen::Index>(o);
@@ -371,7 +371,7 @@ std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnu
     // (d) calibration curve.
     if (m.has_std) {
       std::string cal;
-      for (const gpcomp::CalibrationPoint& c : m.calibration) {
+      for (const gpcomp::train::CalibrationPoint& c : m.calibration) {
         cal.append(shortest(c.nominal)).append(" ").append(shortest(c.empirical)).append("\n");
       }
       write_plain_file(directory / (stem + "_calibration.dat"), cal);
@@ -448,7 +448,7 @@ std::string make_html(const Evaluation& ev, const json& summary, const std::vect
     << "<tr><th>tool</th><td>gp-eval " << html_escape(gpcomp::version()) << "</td></tr>\n</table>\n</div>\n";
 
   h << "<div>\n<h2>Metrics</h2>\n<table class=\"metrics\">\n<tr><th>metric</th>";
-  for (const gpcomp::OutputMetrics& m : ev.metrics) h << "<th>" << html_escape(m.name) << "</th>";
+  for (const gpcomp::train::OutputMetrics& m : ev.metrics) h << "<th>" << html_escape(m.name) << "</th>";
   h << "</tr>\n";
   for (const auto& [label, values] : metric_rows(ev, false)) {
     h << "<tr><th>" << html_escape(label) << "</th>";
@@ -458,11 +458,11 @@ std::string make_html(const Evaluation& ev, const json& summary, const std::vect
   h << "</table>\n</div>\n</div>\n";
   if (model.has_variance()) {
     h << "<h2>Calibration</h2>\n<table class=\"calibration\">\n<tr><th>coverage at nominal level</th>";
-    for (double p : gpcomp::calibration_levels) h << "<th>" << std::lround(100.0 * p) << " %</th>";
+    for (double p : gpcomp::train::calibration_levels) h << "<th>" << std::lround(100.0 * p) << " %</th>";
     h << "</tr>\n";
-    for (const gpcomp::OutputMetrics& m : ev.metrics) {
+    for (const gpcomp::train::OutputMetrics& m : ev.metrics) {
       h << "<tr><th>" << html_escape(m.name) << "</th>";
-      for (const gpcomp::CalibrationPoint& c : m.calibration) {
+      for (const gpcomp::train::CalibrationPoint& c : m.calibration) {
         h << "<td class=\"num\">" << html_escape(percent_text(c.empirical)) << "</td>";
       }
       h << "</tr>\n";

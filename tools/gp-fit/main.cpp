@@ -23,13 +23,13 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "gpcomp/dataset.hpp"
-#include "gpcomp/fit.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/fit.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/sha256.hpp"
 #include "gpcomp/runtime/version.hpp"
-#include "gpcomp/threads.hpp"
+#include "gpcomp/train/threads.hpp"
 
 #include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
@@ -57,13 +57,13 @@ struct Arguments {
   bool quiet = false;
 };
 
-json report_json(const gpcomp::OutputFitReport& r, const std::string& optimizer) {
+json report_json(const gpcomp::train::OutputFitReport& r, const std::string& optimizer) {
   json hyper = json::object();
   for (std::size_t i = 0; i < r.parameter_names.size(); ++i) {
     hyper[r.parameter_names[i]] = std::exp(r.log_parameters[static_cast<Eigen::Index>(i)]);
   }
   json starts = json::array();
-  for (const gpcomp::StartReport& s : r.starts) {
+  for (const gpcomp::train::StartReport& s : r.starts) {
     starts.push_back({{"start", s.start}, {"ok", s.ok}, {"log_marginal_likelihood", s.log_marginal_likelihood},
                       {"loo_log_probability", s.loo_log_probability}, {"objective", s.objective}, {"iterations", s.iterations}, {"evaluations", s.evaluations},
                       {"stop_reason", s.stop_reason}});
@@ -87,27 +87,27 @@ json report_json(const gpcomp::OutputFitReport& r, const std::string& optimizer)
 
 int run(const Arguments& args) {
   const std::string data_path = args.data.empty() ? default_dataset() : args.data;
-  const gpcomp::Dataset data =
-      gpcomp::load_dataset(data_path, gpcomp::split_names(args.inputs), gpcomp::split_names(args.outputs));
+  const gpcomp::train::Dataset data =
+      gpcomp::train::load_dataset(data_path, gpcomp::train::split_names(args.inputs), gpcomp::train::split_names(args.outputs));
 
-  gpcomp::FitOptions options = gpcomp::tools::to_fit_options(args.fit);
+  gpcomp::train::FitOptions options = gpcomp::tools::to_fit_options(args.fit);
   options.kernel = args.kernel;
   options.threads = args.threads;
   options.keep_variance = !args.no_variance;
 
   const bool show_progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
   if (show_progress) {
-    const bool loo = options.objective == gpcomp::FitOptions::Objective::loo;
-    options.progress = [loo](const gpcomp::FitProgress& p) {
+    const bool loo = options.objective == gpcomp::train::FitOptions::Objective::loo;
+    options.progress = [loo](const gpcomp::train::FitProgress& p) {
       std::fprintf(stderr, "\r\033[K%s: start %d/%d, %d evaluations, %s %.6g, best %.6g, %.1f s", p.output_name.c_str(),
                    p.start + 1, p.starts, p.evaluations, loo ? "LOO" : "LML",
                    loo ? p.loo_log_probability : p.log_marginal_likelihood, p.best_objective, p.elapsed_seconds);
-      if (p.event == gpcomp::FitProgress::Event::start_finished && p.start + 1 == p.starts) std::fputc('\n', stderr);
+      if (p.event == gpcomp::train::FitProgress::Event::start_finished && p.start + 1 == p.starts) std::fputc('\n', stderr);
       std::fflush(stderr);
     };
   }
 
-  const gpcomp::FitResult fit = gpcomp::fit_gp(data, options);
+  const gpcomp::train::FitResult fit = gpcomp::train::fit_gp(data, options);
   if (!fit.method_reason.empty() && !args.json_output) std::cerr << "gp-fit: method " << fit.method_reason << '\n';
   gpcomp::Model model = fit.model;
   // What only the tool knows; fit_gp wrote the rest.
@@ -117,7 +117,7 @@ int run(const Arguments& args) {
   gpcomp::save_model(model, args.out);
 
   std::vector<std::string> warnings;
-  for (const gpcomp::OutputFitReport& r : fit.outputs) {
+  for (const gpcomp::train::OutputFitReport& r : fit.outputs) {
     for (const std::string& hit : r.bound_hits) {
       warnings.push_back(r.output + ": " + hit + " bound reached; widen it with --bounds if that is not intended");
     }
@@ -132,13 +132,13 @@ int run(const Arguments& args) {
 
   if (args.json_output) {
     json outputs = json::array();
-    for (const gpcomp::OutputFitReport& r : fit.outputs) outputs.push_back(report_json(r, options.optimizer.name));
+    for (const gpcomp::train::OutputFitReport& r : fit.outputs) outputs.push_back(report_json(r, options.optimizer.name));
     const json summary = {{"tool", "gp-fit"}, {"version", gpcomp::version()}, {"data", data_path},
                           {"rows", data.rows()}, {"inputs", data.input_names}, {"kernel", model.outputs[0].kernel.spec()},
-                          {"objective", gpcomp::objective_name(options.objective)},
+                          {"objective", gpcomp::train::objective_name(options.objective)},
                           {"method", gpcomp::method_name(fit.method)}, {"method_reason", fit.method_reason}, {"inducing", fit.inducing},
                           {"optimizer", options.optimizer.name}, {"restarts", options.restarts}, {"seed", options.seed},
-                          {"threads", gpcomp::resolve_threads(options.threads)}, {"model", args.out}, {"seconds", fit.seconds},
+                          {"threads", gpcomp::train::resolve_threads(options.threads)}, {"model", args.out}, {"seconds", fit.seconds},
                           {"outputs", std::move(outputs)}, {"warnings", warnings}};
     std::cout << summary.dump(2) << '\n';
   } else {
@@ -147,11 +147,11 @@ int run(const Arguments& args) {
     std::cout << "gp-fit: " << data.rows() << " rows of " << data_path << ", kernel " << model.outputs[0].kernel.spec()
               << ", method " << method;
     if (fit.inducing > 0) std::cout << (sparse ? " (M = " : " (subset of ") << fit.inducing << (sparse ? ")" : " rows)");
-    std::cout << ", objective " << (sparse ? method : std::string(gpcomp::objective_name(options.objective))) << ", "
+    std::cout << ", objective " << (sparse ? method : std::string(gpcomp::train::objective_name(options.objective))) << ", "
               << options.optimizer.name << ", "
               << options.restarts << " restarts, " << std::fixed
               << std::setprecision(3) << fit.seconds << " s -> " << args.out << "\n";
-    for (const gpcomp::OutputFitReport& r : fit.outputs) {
+    for (const gpcomp::train::OutputFitReport& r : fit.outputs) {
       std::cout << "\noutput " << r.output << ": " << (sparse ? (fit.method == gpcomp::ModelMethod::vfe ? "VFE bound " : "FITC LML ") : "LML ")
                 << std::setprecision(6) << r.log_marginal_likelihood;
       if (!sparse) std::cout << ", LOO " << r.loo_log_probability;

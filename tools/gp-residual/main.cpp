@@ -15,7 +15,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "gpcomp/csv.hpp"
+#include "gpcomp/train/csv.hpp"
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/dynamics/residual_log.hpp"
 #include "gpcomp/runtime/atomic_file.hpp"
@@ -107,7 +107,7 @@ int run(const Arguments& a, const std::string& command) {
   dyn::check_options(options, *model);
   dyn::LogColumns log;
   {
-    gpcomp::CsvColumns csv = gpcomp::read_csv_columns(a.log, dyn::required_columns(options));
+    gpcomp::train::CsvColumns csv = gpcomp::train::read_csv_columns(a.log, dyn::required_columns(options));
     log.path = std::move(csv.path);
     log.names = std::move(csv.names);
     log.values = std::move(csv.values);

@@ -29,7 +29,7 @@
 
 namespace gpcomp::dynamics {
 
-// The log's columns as read (e.g. by gpcomp::read_csv_columns): values(i, j) is column names[j]
+// The log's columns as read (e.g. by gpcomp::train::read_csv_columns): values(i, j) is column names[j]
 // of data row i, which is line line_numbers[i] of the file `path`.
 struct LogColumns {
   std::string path;

@@ -26,17 +26,21 @@ namespace gpcomp::detail {
 
 enum class KernelInput { squared_distance, inner_product };
 
-struct NoOwnParameter {
+// What a family declares besides its formulas. derivative_needs_input: s2 df/du reads u (else
+// it follows from k alone, and the trainer need not keep u). A family with an own parameter
+// redeclares own_parameter (its name) and own_bounds (natural units).
+template <KernelFamily Id, KernelInput Input, bool DerivativeNeedsInput>
+struct FamilyTraits {
+  static constexpr KernelFamily id = Id;
+  static constexpr KernelInput input = Input;
+  static constexpr bool derivative_needs_input = DerivativeNeedsInput;
   static constexpr const char* own_parameter = nullptr;
   static constexpr ParameterBounds own_bounds{};
 };
 
 // f = exp(-r2/2);  s2 df/dr2 = -k/2
-struct SquaredExponential : NoOwnParameter {
-  static constexpr KernelFamily id = KernelFamily::squared_exponential;
+struct SquaredExponential : FamilyTraits<KernelFamily::squared_exponential, KernelInput::squared_distance, false> {
   static constexpr const char* name = "se";
-  static constexpr KernelInput input = KernelInput::squared_distance;
-  static constexpr bool derivative_needs_input = false;  // s2 df/dr2 follows from k alone
   template <class U> static auto f(const U& r2, double) {
     using std::exp;
     return exp(-0.5 * r2);
@@ -48,11 +52,8 @@ struct SquaredExponential : NoOwnParameter {
 // The derivative is singular where r = 0 and multiplies (x_k - x'_k)^2 <= r^2 in every use, so
 // r is floored at 1e-6: the product stays finite (zero at coincident points, where the kernel
 // has its kink and 0 is a subgradient) and its error stays below r.
-struct Matern12 : NoOwnParameter {
-  static constexpr KernelFamily id = KernelFamily::matern12;
+struct Matern12 : FamilyTraits<KernelFamily::matern12, KernelInput::squared_distance, true> {
   static constexpr const char* name = "matern12";
-  static constexpr KernelInput input = KernelInput::squared_distance;
-  static constexpr bool derivative_needs_input = true;
   template <class U> static auto f(const U& r2, double) {
     using std::exp, std::sqrt;
     return exp(-sqrt(r2));
@@ -68,11 +69,8 @@ struct Matern12 : NoOwnParameter {
 };
 
 // a = sqrt(3 r2);  f = (1 + a) exp(-a);  s2 df/dr2 = -(3/2) s2 exp(-a)  (smooth at r2 = 0)
-struct Matern32 : NoOwnParameter {
-  static constexpr KernelFamily id = KernelFamily::matern32;
+struct Matern32 : FamilyTraits<KernelFamily::matern32, KernelInput::squared_distance, true> {
   static constexpr const char* name = "matern32";
-  static constexpr KernelInput input = KernelInput::squared_distance;
-  static constexpr bool derivative_needs_input = true;
   template <class U> static auto f(const U& r2, double) {
     using std::exp, std::sqrt;
     const auto a = sqrt(3.0 * r2);
@@ -85,11 +83,8 @@ struct Matern32 : NoOwnParameter {
 };
 
 // a = sqrt(5 r2);  f = (1 + a + a^2/3) exp(-a);  s2 df/dr2 = -(5/6) s2 (1 + a) exp(-a)
-struct Matern52 : NoOwnParameter {
-  static constexpr KernelFamily id = KernelFamily::matern52;
+struct Matern52 : FamilyTraits<KernelFamily::matern52, KernelInput::squared_distance, true> {
   static constexpr const char* name = "matern52";
-  static constexpr KernelInput input = KernelInput::squared_distance;
-  static constexpr bool derivative_needs_input = true;
   template <class U> static auto f(const U& r2, double) {
     using std::exp, std::sqrt;
     const auto a = sqrt(5.0 * r2);
@@ -104,11 +99,8 @@ struct Matern52 : NoOwnParameter {
 
 // c = alpha, v = r2 / (2 alpha);  f = (1 + v)^(-alpha);  s2 df/dr2 = -(1/2) s2 (1 + v)^(-alpha-1);
 // s2 df/dlog alpha = s2 alpha f (v / (1 + v) - log(1 + v))
-struct RationalQuadratic {
-  static constexpr KernelFamily id = KernelFamily::rational_quadratic;
+struct RationalQuadratic : FamilyTraits<KernelFamily::rational_quadratic, KernelInput::squared_distance, true> {
   static constexpr const char* name = "rq";
-  static constexpr KernelInput input = KernelInput::squared_distance;
-  static constexpr bool derivative_needs_input = true;
   static constexpr const char* own_parameter = "alpha";
   static constexpr ParameterBounds own_bounds{1e-3, 1e3};
   template <class U> static auto f(const U& r2, double alpha) {
@@ -127,11 +119,8 @@ struct RationalQuadratic {
 };
 
 // c = offset;  f = x . x' + offset;  s2 df/du = s2;  s2 df/dlog offset = s2 offset
-struct Linear {
-  static constexpr KernelFamily id = KernelFamily::linear;
+struct Linear : FamilyTraits<KernelFamily::linear, KernelInput::inner_product, false> {
   static constexpr const char* name = "linear";
-  static constexpr KernelInput input = KernelInput::inner_product;
-  static constexpr bool derivative_needs_input = false;
   static constexpr const char* own_parameter = "offset";
   static constexpr ParameterBounds own_bounds{1e-5, 1e5};
   template <class U> static auto f(const U& u, double offset) { return u + offset; }

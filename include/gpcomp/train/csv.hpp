@@ -1,0 +1,40 @@
+// Reading numeric columns from a CSV file (robot logs, training data).
+//
+// The format is plain comma-separated text: the first line that is neither blank nor a comment
+// (`#` after optional spaces) is the header; blank and comment lines are skipped anywhere; \r\n
+// line ends and a UTF-8 byte-order mark are accepted; spaces and tabs around fields are trimmed;
+// header names may be wrapped in "...". There is no escaping: a field cannot hold a comma.
+//
+// Only the requested columns are parsed (as locale-independent decimal numbers, an optional
+// leading '+' allowed); the others may hold any text, but every row must have as many fields as
+// the header. Every failure throws gpcomp::Error with a message "path:line: ...", where line is
+// the 1-based file line at fault, or 0 when the error concerns the file as a whole (it cannot be
+// opened).
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace gpcomp::train {
+
+// Requested columns of a CSV file. The caller owns everything; nothing refers back to the file.
+struct CsvColumns {
+  std::string path;                       // the file that was read
+  std::vector<std::string> names;         // requested column names, in request order
+  Eigen::MatrixXd values;                 // rows x names.size(); column j holds names[j]
+  std::vector<std::size_t> line_numbers;  // 1-based file line of each row of values
+};
+
+// Names of all columns of the file's header, in file order (quotes removed).
+std::vector<std::string> read_csv_header(const std::string& path);
+
+// Parses the named columns of every data row. Requesting the same name twice is a usage error.
+// Throws too_few_rows when the file has fewer than min_rows data rows (min_rows = 0 allows a
+// header-only file, giving a 0 x names.size() matrix).
+CsvColumns read_csv_columns(const std::string& path, const std::vector<std::string>& names,
+                            std::size_t min_rows = 1);
+
+}  // namespace gpcomp::train

@@ -1,0 +1,112 @@
+// The exact GP of one output: log marginal likelihood, its gradient, and the posterior.
+//
+// On standardised inputs Z (N x d) and targets y, with hyperparameters theta (natural logs: the
+// kernel's, then the noise variance s_n^2):
+//   Ky    = K(Z, Z) + (s_n^2 + jitter) I = L L^T,   alpha = Ky^-1 y
+//   LML   = -1/2 y^T alpha - sum_i log L_ii - N/2 log(2 pi)
+//   dLML/dtheta_p = -1/2 sum_ij W_ij dKy_ij/dtheta_p,   W = Ky^-1 - alpha alpha^T
+// W is formed once (LAPACK dpotri) and all gradients are contracted against it in one pass per
+// kernel term (kernel_matrix.hpp); for the noise, dKy/dlog s_n^2 = s_n^2 I gives -1/2 s_n^2 tr W.
+// The jitter starts at zero and grows only if the factorisation fails (cholesky.hpp).
+//
+// Leave-one-out (Rasmussen & Williams sec. 5.4.2), from the same factorisation: with
+// A = Ky^-1 and c_i = A_ii, the predictive distribution of the noisy observation y_i given all
+// other rows, at the same hyperparameters, is N(mu_i, var_i) with
+//   mu_i = y_i - alpha_i / c_i,   var_i = 1 / c_i,
+// and the LOO log predictive probability is
+//   L_LOO = sum_i log N(y_i; mu_i, var_i) = sum_i 1/2 log c_i - alpha_i^2 / (2 c_i) - 1/2 log(2 pi).
+// Its gradient (R&W eq. 5.13) is written as one contraction, dL_LOO/dtheta_p = sum_ij W'_ij
+// dKy_ij/dtheta_p with W' = -A diag(a) A + 1/2 (alpha g^T + g alpha^T), a_i = (1 + alpha_i^2 /
+// c_i) / (2 c_i), g = A (alpha / c) (derivation in exact_gp.cpp). Cost: Cholesky, dpotri and one
+// symmetric rank-N product (dsyrk), about 2 N^3 flops in all, plus the O(p N^2) contraction
+// shared with the LML: never p N^3, and about 1.7x an LML gradient (N = 500, one thread: 8.4 vs
+// 4.9 ms). Without the gradient it is ~3x the LML value, which needs no dpotri. Values and
+// variances are in the standardised units the GP is built on.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "gpcomp/train/cholesky.hpp"
+#include "gpcomp/train/kernel_matrix.hpp"
+#include "gpcomp/runtime/kernel.hpp"
+
+namespace gpcomp::train {
+
+struct ExactGpOptions {
+  JitterPolicy jitter;
+  int threads = 0;  // for the O(N^2) kernel passes; 0 = all hardware threads
+};
+
+struct LmlEvaluation {
+  bool ok = false;           // false: factorisation failed or the value is not finite
+  double value = 0.0;        // log marginal likelihood
+  Eigen::VectorXd gradient;  // d LML / d theta, when asked for
+  double jitter = 0.0;       // diagonal jitter that was needed
+  std::string failure;       // why ok is false
+};
+
+// Closed-form leave-one-out predictions at fixed hyperparameters, standardised units.
+struct LooResult {
+  Eigen::VectorXd means;              // mu_i: prediction of y_i from the other N - 1 rows
+  Eigen::VectorXd variances;          // var_i: of the noisy observation y_i (noise included)
+  double log_predictive_probability = 0.0;  // L_LOO = sum_i log N(y_i; mu_i, var_i)
+  double jitter = 0.0;                // diagonal jitter that was needed (part of every var_i)
+};
+
+struct ExactPosterior {
+  Eigen::VectorXd alpha;     // Ky^-1 y
+  Eigen::MatrixXd cholesky;  // lower L, strict upper triangle zero
+  double jitter = 0.0;
+  double log_marginal_likelihood = 0.0;
+};
+
+// Owns the training data of one output and the N x N workspaces reused across evaluations. Not
+// thread-safe: use one ExactGp per thread.
+class ExactGp {
+ public:
+  ExactGp(Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets, ExactGpOptions options = {});
+
+  const Kernel& kernel() const { return kernel_; }
+  Eigen::Index parameter_count() const { return kernel_.parameter_count() + 1; }
+  Eigen::Index rows() const { return inputs_.rows(); }
+  const Eigen::MatrixXd& inputs() const { return inputs_; }
+  const Eigen::VectorXd& targets() const { return targets_; }
+
+  LmlEvaluation log_marginal_likelihood(const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
+                                        bool with_gradient);
+
+  // alpha and L at theta. Throws gpcomp::Error(numerical) if Ky cannot be factorised even with
+  // the largest jitter, or if the result is not finite.
+  ExactPosterior posterior(const Eigen::Ref<const Eigen::VectorXd>& log_parameters);
+
+  // Leave-one-out means, variances and L_LOO at theta, from one factorisation. Throws
+  // gpcomp::Error(numerical) like posterior().
+  LooResult leave_one_out(const Eigen::Ref<const Eigen::VectorXd>& log_parameters);
+
+  // L_LOO and, when asked for, its gradient in theta (noise included), in the LML's struct:
+  // value = L_LOO. Never throws for numerical trouble: ok = false with the failure text.
+  LmlEvaluation loo_log_probability(const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
+                                    bool with_gradient);
+
+ private:
+  // Builds Ky and factorises it into factor_; returns false (with failure text) on failure.
+  bool factorize(const Eigen::Ref<const Eigen::VectorXd>& log_parameters, CholeskyReport& report,
+                 std::string& failure);
+  // factorize, then factor_ <- lower triangle of A = Ky^-1 and inverse_diagonal_ <- diag(A).
+  bool invert(const Eigen::Ref<const Eigen::VectorXd>& log_parameters, CholeskyReport& report,
+              std::string& failure);
+
+  Kernel kernel_;
+  Eigen::MatrixXd inputs_;
+  Eigen::VectorXd targets_;
+  ExactGpOptions options_;
+  KernelMatrixWorkspace workspace_;
+  Eigen::MatrixXd factor_;
+  Eigen::VectorXd alpha_;
+  Eigen::VectorXd inverse_diagonal_;  // c = diag(Ky^-1), leave-one-out only
+  Eigen::MatrixXd loo_scaled_;        // A diag(sqrt a), leave-one-out gradient only
+};
+
+}  // namespace gpcomp::train

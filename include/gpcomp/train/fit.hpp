@@ -1,0 +1,169 @@
+// Fitting GP hyperparameters by maximising the log marginal likelihood (or, on request, the
+// leave-one-out log predictive probability), one GP per output.
+//
+// For each output: standardise inputs (shared) and the output, then maximise
+//   J(theta) = LML(theta) + sum_p log prior_p(theta_p)         theta = log-hyperparameters
+// (with Objective::loo, L_LOO(theta) in place of LML(theta); see exact_gp.hpp) inside box
+// bounds, from several starts: a data-driven first start (or the user's initial values) and
+// `restarts` log-uniform draws inside the bounds. The best J wins; its posterior
+// (alpha, Cholesky factor) goes into the Model. The draws depend only on (seed, output index),
+// and each start runs the same single-threaded arithmetic, so the result is identical whatever
+// the thread count.
+//
+// Methods (FitOptions::method): exact (above); sod, the exact GP on a subset of M rows; fitc and
+// vfe, sparse GPs with M inducing inputs (sparse_gp.hpp) whose objective J replaces the LML,
+// optionally optimised over the inducing inputs too; none (automatic) picks exact up to
+// automatic_exact_rows rows and vfe beyond, and says why (FitResult::method_reason). An exact
+// fit whose matrices would not fit in the machine's memory fails before it starts.
+//
+// Every objective (exact LML, exact LOO, FITC, VFE) runs through one multi-start driver
+// (src/fit_objective.hpp). Exact starts run concurrently on `threads` threads, each with
+// single-threaded arithmetic; sparse starts run one after the other, each evaluation on
+// `threads` threads over a fixed number of row groups. Either way the result does not depend on
+// the thread count.
+//
+// Options are checked before any work; errors name the field ("FitOptions::restarts must be at
+// least 0"), which the command-line tools translate into their flags. fit_gp is thread-safe
+// (concurrent calls share nothing); `progress` is called from worker threads, one call at a time.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gpcomp/train/cholesky.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/optimizer.hpp"
+#include "gpcomp/train/prior.hpp"
+#include "gpcomp/runtime/kernel.hpp"
+#include "gpcomp/runtime/model.hpp"
+
+namespace gpcomp::train {
+
+// What a fit reports while it runs (from worker threads, one call at a time).
+struct FitProgress {
+  enum class Event { evaluation, start_finished };
+  Event event = Event::evaluation;
+  int output = 0;            // index into the dataset's outputs
+  std::string output_name;
+  int start = 0;             // 0 = the first start, 1..restarts the random ones
+  int starts = 1;
+  int evaluations = 0;       // of this start, so far
+  double log_marginal_likelihood = 0.0;  // current (evaluation) or final (start_finished)
+  double best_objective = 0.0;           // best J over this output's finished starts so far
+  double elapsed_seconds = 0.0;          // since the fit began
+  // L_LOO, current or final, when the objective is loo. Evaluation events of a loo fit do not
+  // compute the LML: there log_marginal_likelihood is NaN.
+  double loo_log_probability = 0.0;
+};
+
+struct FitOptions {
+  enum class InducingInit { kmeans, random };  // k-means++ and Lloyd steps, or random rows
+  enum class Subset { random, greedy };        // sod rows (inducing.hpp)
+  std::optional<ModelMethod> method;  // none: automatic (see above)
+  Eigen::Index inducing = 0;  // M for sod, fitc and vfe; 0: automatic (see fit.cpp)
+  InducingInit inducing_init = InducingInit::kmeans;
+  Subset subset = Subset::random;
+  bool optimize_inducing = false;  // fitc / vfe: also move the inducing inputs
+  Eigen::Index block_rows = 256;   // fitc / vfe: rows per block of the sufficient statistics
+  Eigen::Index automatic_exact_rows = 5000;
+  // lml: maximise the log marginal likelihood; loo: the leave-one-out log predictive
+  // probability (R&W sec. 5.4.2), more robust to a misspecified kernel, about twice as costly.
+  enum class Objective { lml, loo };
+  std::string kernel = "se_ard";
+  Objective objective = Objective::lml;
+  OptimizerSettings optimizer;
+  int restarts = 0;
+  std::uint64_t seed = 0;
+  // Threads, as everywhere in gpcomp: this many, 0 = all hardware threads (resolve_threads).
+  int threads = 1;
+  // By GP parameter name (gp_parameter_names), natural units; unnamed ones keep the defaults.
+  std::map<std::string, ParameterBounds> bounds;
+  std::map<std::string, Prior> priors;
+  std::map<std::string, double> initial_values;  // replace the data-driven first start's values
+  bool keep_variance = true;                     // store Cholesky factors in the model
+  JitterPolicy jitter;
+  std::function<void(const FitProgress&)> progress;
+};
+
+struct StartReport {
+  int start = 0;
+  bool ok = false;
+  double objective = 0.0;               // J at the start's optimum
+  double log_marginal_likelihood = 0.0;
+  double loo_log_probability = 0.0;     // L_LOO at the start's optimum
+  int iterations = 0;
+  int evaluations = 0;
+  std::string stop_reason;
+  bool hit_iteration_limit = false;
+};
+
+struct OutputFitReport {
+  std::string output;
+  std::vector<std::string> parameter_names;  // gp_parameter_names of the kernel
+  Eigen::VectorXd log_parameters;            // best, standardised units
+  double log_marginal_likelihood = 0.0;      // of the standardised data at the best start
+  double loo_log_probability = 0.0;          // L_LOO there (standardised data), whatever the objective
+  double log_prior = 0.0;                    // sum of log priors there (0 without priors)
+  int best_start = 0;
+  int iterations = 0;   // of the best start
+  int evaluations = 0;  // of all starts
+  std::string stop_reason;
+  bool hit_iteration_limit = false;
+  std::vector<std::string> bound_hits;  // "name (lower)" / "name (upper)"
+  double jitter = 0.0;
+  double seconds = 0.0;
+  std::vector<StartReport> starts;
+};
+
+struct FitResult {
+  ModelMethod method = ModelMethod::exact;  // what was run
+  std::string method_reason;  // why, when the method was chosen automatically (else empty)
+  Eigen::Index inducing = 0;  // M (sod: subset rows), 0 for exact
+  Model model;
+  std::vector<OutputFitReport> outputs;
+  double seconds = 0.0;
+};
+
+// Names of the enums, and back; the *_from_name functions throw gpcomp::Error(usage) listing
+// the valid names. A method choice is "auto" (nullopt) or a model method's name (model.hpp).
+const char* method_choice_name(std::optional<ModelMethod> method);
+std::optional<ModelMethod> method_from_name(const std::string& name);
+FitOptions::InducingInit inducing_init_from_name(const std::string& name);
+FitOptions::Subset subset_from_name(const std::string& name);
+
+// Bytes an exact fit of n rows needs for its n x n matrices, per concurrent start.
+double exact_fit_bytes(Eigen::Index n, const Kernel& kernel);
+
+// "lml" / "loo", and back; objective_from_name throws gpcomp::Error(usage) on other names.
+const char* objective_name(FitOptions::Objective objective);
+FitOptions::Objective objective_from_name(const std::string& name);
+
+// Closed-form leave-one-out (objective loo, cross-validation's LOO) needs an exact GP: throws
+// gpcomp::Error(usage) "<what> needs an exact GP ..." for any other method. The one such check.
+void require_exact_gp(ModelMethod method, const std::string& what);
+
+// Throws gpcomp::Error: bad_kernel_spec, bad_parameter (unknown names, bad bounds or initial
+// values), usage (a field out of range, named: "FitOptions::restarts ..."), too_few_rows,
+// numerical (no start could be evaluated).
+FitResult fit_gp(const Dataset& data, const FitOptions& options);
+
+// The pieces, exposed for tests. Bounds in log space, from the kernel's defaults and overrides.
+void resolve_log_bounds(const Kernel& kernel, const std::map<std::string, ParameterBounds>& overrides,
+                        Eigen::VectorXd& lower, Eigen::VectorXd& upper);
+// Length scales from the spread of each standardised input, signal variance from the output
+// variance, noise a hundredth of it; clamped into the bounds.
+Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& standardized_inputs,
+                                  const Eigen::VectorXd& standardized_targets, const Eigen::VectorXd& lower,
+                                  const Eigen::VectorXd& upper);
+// `count` points drawn log-uniformly inside the bounds from (seed, output).
+std::vector<Eigen::VectorXd> random_starts(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, int count,
+                                           std::uint64_t seed, int output);
+
+}  // namespace gpcomp::train

@@ -1,0 +1,49 @@
+// Bounded minimisation of a smooth objective, behind interchangeable backends.
+//
+//   minimise f(x) subject to lower <= x <= upper          (x: log-hyperparameters)
+//
+// Backends, by name:
+//   nlopt:lbfgs (default), nlopt:slsqp, nlopt:mma, nlopt:tnewton   gradient-based, box bounds
+//   nlopt:bobyqa                                                   derivative-free, for comparison
+//   ceres:lbfgs, ceres:bfgs   Ceres GradientProblemSolver (unconstrained); the bounds are honoured
+//                             through x = lower + (upper - lower) / (1 + exp(-u)), optimising u
+//   none                      evaluates f at x0 and stops (cross-checks, fixed hyperparameters)
+// The objective may decline a point (return false, e.g. when Ky cannot be factorised); the
+// backends then see +inf (NLopt) or a failed evaluation (Ceres) and back off.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace gpcomp::train {
+
+// Returns false if f cannot be evaluated at x. gradient is nullptr when not needed.
+using ObjectiveFunction = std::function<bool(const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient)>;
+
+struct OptimizerSettings {
+  std::string name = "nlopt:lbfgs";
+  int max_iterations = 1000;               // NLopt: evaluations (NLopt counts no iterations)
+  double relative_function_tolerance = 1e-10;
+};
+
+struct OptimizationResult {
+  Eigen::VectorXd x;                 // best point visited
+  double value = 0.0;                // f(x)
+  int iterations = 0;                // Ceres: its iterations; NLopt: evaluations that improved f
+  int evaluations = 0;
+  bool ok = false;                   // f was evaluable at x
+  bool hit_iteration_limit = false;
+  std::string stop_reason;
+};
+
+const std::vector<std::string>& optimizer_names();
+// Throws gpcomp::Error(usage) listing the valid names.
+void check_optimizer_name(const std::string& name);
+
+OptimizationResult minimize(const ObjectiveFunction& f, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
+                            const Eigen::VectorXd& upper, const OptimizerSettings& settings);
+
+}  // namespace gpcomp::train

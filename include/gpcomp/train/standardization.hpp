@@ -1,0 +1,23 @@
+// Fitting z-score standardisations (the struct itself is in runtime/model.hpp).
+//
+// mean = column mean, scale = population standard deviation (ddof = 0, as scikit-learn's
+// StandardScaler and normalize_y). A constant column gets scale 1, so it standardises to zeros
+// instead of dividing by zero.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gpcomp/runtime/model.hpp"
+
+namespace gpcomp::train {
+
+// constant_columns, if given, receives the indices of columns with zero spread.
+Standardization fit_standardization(const Eigen::Ref<const Eigen::MatrixXd>& data,
+                                    std::vector<Eigen::Index>* constant_columns = nullptr);
+
+// (data - mean) / scale, row by row.
+Eigen::MatrixXd standardize(const Eigen::Ref<const Eigen::MatrixXd>& data, const Standardization& s);
+
+}  // namespace gpcomp::train

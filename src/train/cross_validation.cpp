@@ -1,0 +1,318 @@
+#include "gpcomp/train/cross_validation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <random>
+
+#include "gpcomp/train/cholesky.hpp"
+#include "gpcomp/train/evaluation.hpp"
+#include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/kernel.hpp"
+#include "detail/parallel.hpp"
+
+namespace gpcomp::train {
+
+const char* fold_scheme_name(FoldScheme scheme) { return scheme == FoldScheme::blocked ? "blocked" : "random"; }
+
+FoldScheme fold_scheme_from_name(const std::string& name) {
+  if (name == "blocked") return FoldScheme::blocked;
+  if (name == "random") return FoldScheme::random;
+  throw Error(ErrorCode::usage, std::string("unknown fold scheme '").append(name).append("' (blocked or random)"));
+}
+
+std::vector<Fold> make_folds(Eigen::Index rows, int k, FoldScheme scheme, std::uint64_t seed) {
+  if (k < 2 || static_cast<Eigen::Index>(k) > rows) {
+    throw Error(ErrorCode::usage, "folds must be between 2 and the number of rows (" + std::to_string(rows) +
+                                      "), got " + std::to_string(k));
+  }
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(rows));
+  for (Eigen::Index i = 0; i < rows; ++i) order[static_cast<std::size_t>(i)] = i;
+  if (scheme == FoldScheme::random) {
+    // Fisher-Yates with our own index draw, so the permutation is the same on every platform.
+    std::mt19937_64 rng(seed);
+    for (std::size_t i = order.size(); i > 1; --i) {
+      const std::size_t j = static_cast<std::size_t>(rng() % i);
+      std::swap(order[i - 1], order[j]);
+    }
+  }
+  std::vector<Fold> folds(static_cast<std::size_t>(k));
+  std::vector<int> fold_of(static_cast<std::size_t>(rows));
+  for (int f = 0; f < k; ++f) {
+    const Eigen::Index begin = rows * f / k, end = rows * (f + 1) / k;
+    for (Eigen::Index p = begin; p < end; ++p) fold_of[static_cast<std::size_t>(order[static_cast<std::size_t>(p)])] = f;
+  }
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    const int f = fold_of[static_cast<std::size_t>(i)];
+    for (int g = 0; g < k; ++g) {
+      (g == f ? folds[static_cast<std::size_t>(g)].test : folds[static_cast<std::size_t>(g)].train).push_back(i);
+    }
+  }
+  return folds;
+}
+
+std::vector<Fold> make_run_folds(const Eigen::VectorXd& labels, int k) {
+  std::vector<Eigen::Index> run_start;  // first row of each run
+  for (Eigen::Index i = 0; i < labels.size(); ++i) {
+    if (i == 0 || labels[i] != labels[i - 1]) run_start.push_back(i);
+  }
+  const auto runs = static_cast<Eigen::Index>(run_start.size());
+  if (k < 2 || static_cast<Eigen::Index>(k) > runs) {
+    throw Error(ErrorCode::usage, "folds must be between 2 and the number of runs (" + std::to_string(runs) +
+                                      "), got " + std::to_string(k));
+  }
+  run_start.push_back(labels.size());
+  std::vector<Fold> folds(static_cast<std::size_t>(k));
+  for (int f = 0; f < k; ++f) {
+    const Eigen::Index first_run = runs * f / k, end_run = runs * (f + 1) / k;
+    for (Eigen::Index i = 0; i < labels.size(); ++i) {
+      const bool test = i >= run_start[static_cast<std::size_t>(first_run)] && i < run_start[static_cast<std::size_t>(end_run)];
+      (test ? folds[static_cast<std::size_t>(f)].test : folds[static_cast<std::size_t>(f)].train).push_back(i);
+    }
+  }
+  return folds;
+}
+
+std::vector<std::string> split_kernel_list(std::string_view text) {
+  std::vector<std::string> kernels;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t end = text.find(';', start);
+    std::string_view item = text.substr(start, end == std::string_view::npos ? std::string_view::npos : end - start);
+    while (!item.empty() && (item.front() == ' ' || item.front() == '\t')) item.remove_prefix(1);
+    while (!item.empty() && (item.back() == ' ' || item.back() == '\t')) item.remove_suffix(1);
+    if (item.empty()) throw Error(ErrorCode::usage, "empty kernel in the list '" + std::string(text) + "'");
+    kernels.emplace_back(item);
+    if (end == std::string_view::npos) break;
+    start = end + 1;
+  }
+  return kernels;
+}
+
+Dataset subset_rows(const Dataset& data, const std::vector<Eigen::Index>& rows) {
+  Dataset out;
+  out.input_names = data.input_names;
+  out.output_names = data.output_names;
+  out.source = data.source;
+  out.inputs.resize(static_cast<Eigen::Index>(rows.size()), data.input_dim());
+  out.outputs.resize(static_cast<Eigen::Index>(rows.size()), data.output_dim());
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    out.inputs.row(static_cast<Eigen::Index>(r)) = data.inputs.row(rows[r]);
+    out.outputs.row(static_cast<Eigen::Index>(r)) = data.outputs.row(rows[r]);
+  }
+  return out;
+}
+
+Spread spread_of(const std::vector<double>& values) {
+  Spread s;
+  if (values.empty()) return s;
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  s.mean = sum / static_cast<double>(values.size());
+  if (values.size() > 1) {
+    double ss = 0.0;
+    for (double v : values) ss += (v - s.mean) * (v - s.mean);
+    s.sd = std::sqrt(ss / static_cast<double>(values.size() - 1));
+  }
+  return s;
+}
+
+namespace {
+
+TrainingMoments moments_of(const Eigen::Ref<const Eigen::VectorXd>& y) {
+  TrainingMoments m;
+  m.mean = y.mean();
+  m.variance = (y.array() - m.mean).square().mean();
+  return m;
+}
+
+// Fits on the training rows and scores the test rows, one OutputMetrics per output, with the
+// training fold's moments as MSLL's trivial model.
+std::vector<OutputMetrics> score_fold(const Dataset& data, const Fold& fold, const FitOptions& options) {
+  const Dataset train = subset_rows(data, fold.train);
+  const Dataset test = subset_rows(data, fold.test);
+  FitResult fit = fit_gp(train, options);
+  std::vector<TrainingMoments> moments;
+  for (Eigen::Index o = 0; o < data.output_dim(); ++o) moments.push_back(moments_of(train.outputs.col(o)));
+  return evaluate(std::make_shared<const Model>(std::move(fit.model)), test, moments).metrics;
+}
+
+void add_loo(const Dataset& data, const FitOptions& options, KernelCvResult& result) {
+  const Model& model = result.model;
+  require_exact_gp(model.method, "CrossValidationOptions::with_loo");
+  double msll = 0.0, smse = 0.0;
+  for (Eigen::Index o = 0; o < data.output_dim(); ++o) {
+    const OutputModel& om = model.outputs[static_cast<std::size_t>(o)];
+    const Eigen::VectorXd y = data.outputs.col(o);
+    const Eigen::VectorXd z = (y.array() - om.target_mean) / om.target_scale;
+    ExactGpOptions gp_options;
+    gp_options.jitter = options.jitter;
+    gp_options.threads = 1;
+    ExactGp gp(om.kernel, model.training_inputs, z, gp_options);
+    const LooResult loo = gp.leave_one_out(om.log_parameters);
+    const Eigen::VectorXd mean = (loo.means.array() * om.target_scale + om.target_mean).matrix();
+    const Eigen::VectorXd var = (loo.variances.array() * om.target_scale * om.target_scale).matrix();
+    const Eigen::VectorXd sd = var.array().sqrt();
+    result.loo.push_back(compute_output_metrics(std::span<const double>(y.data(), static_cast<std::size_t>(y.size())),
+                                                std::span<const double>(mean.data(), static_cast<std::size_t>(mean.size())),
+                                                std::span<const double>(sd.data(), static_cast<std::size_t>(sd.size())),
+                                                moments_of(y), om.name));
+    msll += result.loo.back().msll;
+    smse += result.loo.back().smse;
+    result.loo_means.push_back(mean);
+    result.loo_variances.push_back(var);
+  }
+  result.loo_msll = msll / static_cast<double>(data.output_dim());
+  result.loo_smse = smse / static_cast<double>(data.output_dim());
+}
+
+void summarise(KernelCvResult& r, const std::vector<std::string>& output_names) {
+  const std::size_t outputs = output_names.size();
+  std::vector<double> fold_msll, fold_smse;
+  for (const auto& fold : r.folds) {
+    double msll = 0.0, smse = 0.0;
+    for (const OutputMetrics& m : fold) {
+      msll += m.msll;
+      smse += m.smse;
+    }
+    fold_msll.push_back(msll / static_cast<double>(outputs));
+    fold_smse.push_back(smse / static_cast<double>(outputs));
+  }
+  r.msll = spread_of(fold_msll);
+  r.smse = spread_of(fold_smse);
+  for (std::size_t o = 0; o < outputs; ++o) {
+    OutputCvSummary s;
+    s.name = output_names[o];
+    std::vector<double> msll, smse, rmse, nlpd;
+    for (const auto& fold : r.folds) {
+      msll.push_back(fold[o].msll);
+      smse.push_back(fold[o].smse);
+      rmse.push_back(fold[o].rmse);
+      nlpd.push_back(fold[o].nlpd);
+    }
+    s.msll = spread_of(msll);
+    s.smse = spread_of(smse);
+    s.rmse = spread_of(rmse);
+    s.nlpd = spread_of(nlpd);
+    r.outputs.push_back(std::move(s));
+  }
+}
+
+}  // namespace
+
+CrossValidationResult cross_validate(const Dataset& data, const std::vector<std::string>& kernels,
+                                     const FitOptions& base, const std::vector<Fold>& folds,
+                                     const CrossValidationOptions& options) {
+  if (kernels.empty()) throw Error(ErrorCode::usage, "no kernels to cross-validate");
+  if (options.with_kfold && folds.empty()) throw Error(ErrorCode::usage, "no folds to cross-validate");
+  if (!options.with_kfold && !options.with_loo) throw Error(ErrorCode::usage, "neither K-fold nor leave-one-out asked for");
+  if (options.threads < 0) {
+    throw Error(ErrorCode::usage, "CrossValidationOptions::threads must be at least 0 (0: all hardware threads)");
+  }
+  // Before any fit; an automatic method is checked on the all-data fit (add_loo).
+  if (options.with_loo && base.method) require_exact_gp(*base.method, "CrossValidationOptions::with_loo");
+  for (const Fold& fold : folds) {
+    for (Eigen::Index i : fold.test) {
+      if (i < 0 || i >= data.rows()) throw Error(ErrorCode::usage, "fold row index out of range");
+    }
+    for (Eigen::Index i : fold.train) {
+      if (i < 0 || i >= data.rows()) throw Error(ErrorCode::usage, "fold row index out of range");
+    }
+  }
+  CrossValidationResult result;
+  result.folds = folds;
+  result.kernels.resize(kernels.size());
+  for (std::size_t k = 0; k < kernels.size(); ++k) {
+    result.kernels[k].kernel = Kernel::parse(kernels[k], static_cast<int>(data.input_dim())).spec();
+  }
+  const int fold_count = options.with_kfold ? static_cast<int>(folds.size()) : 0;
+  for (auto& r : result.kernels) r.folds.resize(static_cast<std::size_t>(fold_count));
+
+  // BLAS single-threaded for the whole run, the LOO pass included, so the results do not depend
+  // on the thread count.
+  const SingleThreadedLinearAlgebra single_threaded_blas;
+
+  // Task t: kernel t / (fold_count + 1), fold t % (fold_count + 1); the last of each kernel is the all-data fit.
+  const int per_kernel = fold_count + 1;
+  const int tasks = per_kernel * static_cast<int>(kernels.size());
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(tasks));
+  std::mutex progress_mutex;
+  int finished = 0;
+  detail::parallel_chunks(tasks, options.threads, [&](int t) {
+    const std::size_t k = static_cast<std::size_t>(t / per_kernel);
+    const int f = t % per_kernel;
+    KernelCvResult& r = result.kernels[k];
+    // Called with progress_mutex held.
+    const auto progress_event = [&](CvProgress::Event kind) {
+      CvProgress event;
+      event.event = kind;
+      event.kernel = r.kernel;
+      event.kernel_index = static_cast<int>(k);
+      event.fold = f < fold_count ? f : -1;
+      event.finished = finished;
+      event.total = tasks;
+      return event;
+    };
+    try {
+      FitOptions fit_options = base;
+      fit_options.kernel = kernels[k];
+      fit_options.threads = 1;
+      fit_options.progress = nullptr;
+      if (options.progress) {
+        // The fit's evaluations, forwarded under the same lock as the finished-fit events, so the
+        // callback never runs twice at once.
+        fit_options.progress = [&, progress_event](const FitProgress& p) {
+          std::lock_guard<std::mutex> lock(progress_mutex);
+          CvProgress event = progress_event(CvProgress::Event::fit_progress);
+          event.fit = p;
+          options.progress(event);
+        };
+      }
+      if (f < fold_count) {
+        r.folds[static_cast<std::size_t>(f)] = score_fold(data, folds[static_cast<std::size_t>(f)], fit_options);
+      } else {
+        FitResult fit = fit_gp(data, fit_options);
+        double lml = 0.0;
+        for (const OutputFitReport& o : fit.outputs) lml += o.log_marginal_likelihood;
+        r.log_marginal_likelihood = lml;
+        r.model = std::move(fit.model);
+      }
+    } catch (...) {
+      errors[static_cast<std::size_t>(t)] = std::current_exception();
+    }
+    if (options.progress) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      ++finished;
+      options.progress(progress_event(CvProgress::Event::fit_finished));
+    }
+  });
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  // Leave-one-out, after the pool (one N x N factorisation per kernel and output).
+  if (options.with_loo) {
+    FitOptions loo_options = base;
+    for (auto& r : result.kernels) add_loo(data, loo_options, r);
+  }
+  for (auto& r : result.kernels) summarise(r, data.output_names);
+
+  // Ranking: finite scores ascending (ties keep the given order), then the others as given.
+  const auto score = [&](int k) {
+    const KernelCvResult& r = result.kernels[static_cast<std::size_t>(k)];
+    return options.with_kfold ? r.msll.mean : r.loo_msll;
+  };
+  for (int k = 0; k < static_cast<int>(result.kernels.size()); ++k) result.ranking.push_back(k);
+  std::stable_sort(result.ranking.begin(), result.ranking.end(), [&](int a, int b) {
+    const double x = score(a), y = score(b);
+    if (std::isfinite(x) != std::isfinite(y)) return std::isfinite(x);
+    return std::isfinite(x) && x < y;
+  });
+  result.best = result.ranking.front();
+  return result;
+}
+
+}  // namespace gpcomp::train

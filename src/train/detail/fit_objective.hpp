@@ -1,0 +1,90 @@
+// What fit_gp maximises for one output, behind one interface: the exact LML, the exact LOO log
+// predictive probability, and the FITC and VFE objectives (fit_objective.cpp).
+//
+// The variables x are the GP's log-parameters theta (kernel, then log noise: `names`, p of them),
+// then any extra ones (the inducing inputs, when they are optimised), boxed by `lower`/`upper`.
+// evaluate() gives F(x) without priors; fit.cpp adds the priors on theta, negates for the
+// minimiser, runs the starts (one multi-start driver) and builds the report. freeze() turns the
+// winner into the OutputModel the runtime predicts with.
+//
+// Threads: an objective is used by one thread at a time. When concurrent_starts() is true, the
+// driver gives every thread its own clone() and each evaluation is single-threaded (results do
+// not depend on the thread count); otherwise starts run one after the other and each evaluation
+// uses the threads it was built with (sparse objectives, over fixed row groups).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gpcomp/train/fit.hpp"
+#include "gpcomp/runtime/model.hpp"
+
+namespace gpcomp::train::detail {
+
+// What every method shares: the kernel, its parameter names, log bounds and priors.
+struct FitParameters {
+  Kernel kernel;
+  std::vector<std::string> names;
+  Eigen::VectorXd lower, upper;
+  std::vector<Prior> priors;
+};
+
+// The LML and LOO log probability the report gives at a point (NaN where not defined).
+struct FitMeasures {
+  double log_marginal_likelihood = 0.0;
+  double loo_log_probability = 0.0;
+};
+
+class FitObjective {
+ public:
+  virtual ~FitObjective() = default;
+
+  std::vector<std::string> names;  // the p GP parameters (gp_parameter_names)
+  Eigen::VectorXd lower, upper;    // over all variables, log space for theta
+
+  Eigen::Index parameter_count() const { return static_cast<Eigen::Index>(names.size()); }
+
+  // A copy for another thread.
+  virtual std::unique_ptr<FitObjective> clone() const = 0;
+  virtual bool concurrent_starts() const = 0;
+  // x0 from a start theta0 (appends the initial inducing inputs when those are variables).
+  virtual Eigen::VectorXd initial_point(const Eigen::VectorXd& theta0) const { return theta0; }
+  // F(x) and, with gradient != nullptr, dF/dx (resized to x's size). False if F cannot be
+  // evaluated there (factorisation failed); never throws for numerical trouble.
+  virtual bool evaluate(const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) = 0;
+  // Report every this many evaluations (the exact ones are fast and concurrent).
+  virtual int progress_every() const { return 1; }
+  // Puts an evaluation's F into a progress event.
+  virtual void describe(double value, FitProgress& event) const { event.log_marginal_likelihood = value; }
+  // The measures at a start's optimum; `log_prior` is the priors' sum at its theta (0 if !opt.ok).
+  virtual FitMeasures at_optimum(const OptimizationResult& opt, double log_prior) = 0;
+  // The frozen output at x (name and target standardisation are the caller's). `reported`
+  // holds the winner's at_optimum() measures; an objective may replace them with the
+  // posterior's own value. Throws gpcomp::Error(numerical) if x cannot be factorised.
+  virtual OutputModel freeze(const Eigen::VectorXd& x, bool keep_variance, FitMeasures& reported) = 0;
+  // Why no start could be evaluated, for the error message.
+  virtual std::string failure_text() const = 0;
+};
+
+// Exact GP (objective lml or loo) of one output on the standardised inputs z and targets y.
+std::unique_ptr<FitObjective> make_exact_objective(const FitParameters& parameters, const Eigen::MatrixXd& z,
+                                                   const Eigen::VectorXd& y, FitOptions::Objective objective,
+                                                   const JitterPolicy& jitter);
+
+// FITC or VFE of one output; with optimize_inducing the inducing inputs are variables too, each
+// boxed within half the data's range beyond it.
+struct SparseObjectiveSetup {
+  ModelMethod method = ModelMethod::vfe;
+  Eigen::MatrixXd inducing;  // initial U, standardised, M x d
+  bool optimize_inducing = false;
+  int threads = 1;
+  Eigen::Index block_rows = 256;
+  JitterPolicy jitter;
+};
+std::unique_ptr<FitObjective> make_sparse_objective(const FitParameters& parameters, const Eigen::MatrixXd& z,
+                                                    const Eigen::VectorXd& y, const SparseObjectiveSetup& setup);
+
+}  // namespace gpcomp::train::detail

@@ -1,0 +1,490 @@
+#include "gpcomp/train/fit.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <iomanip>
+#include <sstream>
+#include <limits>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#include <unistd.h>
+
+#include "detail/fit_objective.hpp"
+#include "gpcomp/train/kernel_matrix.hpp"
+#include "gpcomp/train/inducing.hpp"
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/version.hpp"
+#include "gpcomp/train/standardization.hpp"
+#include "gpcomp/train/threads.hpp"
+
+namespace gpcomp::train {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using detail::FitMeasures;
+using detail::FitObjective;
+using ParameterSetup = detail::FitParameters;
+
+std::string join_names(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out.append(out.empty() ? "" : ", ").append(n);
+  return out;
+}
+
+void check_known_names(const std::vector<std::string>& names, const std::vector<std::string>& known,
+                       const char* what) {
+  for (const std::string& name : names) {
+    if (std::find(known.begin(), known.end(), name) == known.end()) {
+      throw Error(ErrorCode::bad_parameter, std::string("unknown hyperparameter '") + name + "' in " + what +
+                                                " (this kernel has: " + join_names(known) + ")");
+    }
+  }
+}
+
+template <class Map>
+std::vector<std::string> keys_of(const Map& map) {
+  std::vector<std::string> keys;
+  for (const auto& [key, value] : map) keys.push_back(key);
+  return keys;
+}
+
+// Uniform in [0, 1) from the top 53 bits: the same on every platform, unlike
+// std::uniform_real_distribution.
+double unit_uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm parts{};
+  gmtime_r(&now, &parts);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &parts);
+  return text;
+}
+
+
+void check_common_options(const Dataset& data, const FitOptions& options) {
+  if (data.rows() < 1) throw Error(ErrorCode::too_few_rows, "cannot fit a GP to a dataset without rows");
+  if (options.restarts < 0) throw Error(ErrorCode::usage, "FitOptions::restarts must be at least 0");
+  if (options.threads < 0) throw Error(ErrorCode::usage, "FitOptions::threads must be at least 0 (0: all hardware threads)");
+  if (options.optimizer.max_iterations < 1) {
+    throw Error(ErrorCode::usage, "FitOptions::optimizer.max_iterations must be at least 1");
+  }
+  if (options.inducing < 0) throw Error(ErrorCode::usage, "FitOptions::inducing must be at least 1 (or 0 for the default)");
+  if (options.block_rows < 1) throw Error(ErrorCode::usage, "FitOptions::block_rows must be at least 1");
+  check_optimizer_name(options.optimizer.name);
+}
+
+double log_prior_of(const std::vector<Prior>& priors, const Eigen::Ref<const Eigen::VectorXd>& x) {
+  double total = 0.0;
+  for (std::size_t i = 0; i < priors.size(); ++i) total += priors[i].log_density(x[static_cast<Eigen::Index>(i)]);
+  return total;
+}
+
+void subtract_prior_gradient(const std::vector<Prior>& priors, const Eigen::Ref<const Eigen::VectorXd>& x,
+                             Eigen::VectorXd& gradient) {
+  for (std::size_t i = 0; i < priors.size(); ++i) {
+    gradient[static_cast<Eigen::Index>(i)] -= priors[i].log_density_derivative(x[static_cast<Eigen::Index>(i)]);
+  }
+}
+
+std::vector<std::string> bound_hits(const ParameterSetup& setup, const Eigen::VectorXd& x) {
+  std::vector<std::string> hits;
+  for (Eigen::Index i = 0; i < setup.lower.size(); ++i) {
+    const std::string& name = setup.names[static_cast<std::size_t>(i)];
+    // Within 1e-4 in log units (0.01 %) of a bound counts as on it.
+    if (x[i] - setup.lower[i] < 1e-4) hits.push_back(name + " (lower)");
+    if (setup.upper[i] - x[i] < 1e-4) hits.push_back(name + " (upper)");
+  }
+  return hits;
+}
+
+double physical_memory_bytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
+}
+
+ParameterSetup make_parameter_setup(const Dataset& data, const FitOptions& options) {
+  ParameterSetup setup;
+  setup.kernel = Kernel::parse(options.kernel, static_cast<int>(data.input_dim()));
+  setup.names = gp_parameter_names(setup.kernel);
+  check_known_names(keys_of(options.priors), setup.names, "FitOptions::priors");
+  check_known_names(keys_of(options.initial_values), setup.names, "FitOptions::initial_values");
+  resolve_log_bounds(setup.kernel, options.bounds, setup.lower, setup.upper);
+  setup.priors.resize(setup.names.size());
+  for (std::size_t i = 0; i < setup.names.size(); ++i) {
+    if (const auto it = options.priors.find(setup.names[i]); it != options.priors.end()) setup.priors[i] = it->second;
+  }
+  return setup;
+}
+
+// The data-driven start (with the user's initial values) and the random restarts.
+std::vector<Eigen::VectorXd> make_starts(const ParameterSetup& setup, const Eigen::MatrixXd& z, const Eigen::VectorXd& y,
+                                         const FitOptions& options, int output) {
+  std::vector<Eigen::VectorXd> starts;
+  starts.push_back(data_driven_start(setup.kernel, z, y, setup.lower, setup.upper));
+  for (std::size_t i = 0; i < setup.names.size(); ++i) {
+    if (const auto it = options.initial_values.find(setup.names[i]); it != options.initial_values.end()) {
+      if (!(std::isfinite(it->second) && it->second > 0.0)) {
+        throw Error(ErrorCode::bad_parameter, "FitOptions::initial_values: '" + setup.names[i] + "' must be positive and finite");
+      }
+      starts[0][static_cast<Eigen::Index>(i)] = std::log(it->second);
+    }
+  }
+  // "none" evaluates the initial values only.
+  const int restarts = options.optimizer.name == "none" ? 0 : options.restarts;
+  for (Eigen::VectorXd& x : random_starts(setup.lower, setup.upper, restarts, options.seed, output)) {
+    starts.push_back(std::move(x));
+  }
+  return starts;
+}
+}  // namespace
+
+const char* objective_name(FitOptions::Objective objective) {
+  return objective == FitOptions::Objective::loo ? "loo" : "lml";
+}
+
+FitOptions::Objective objective_from_name(const std::string& name) {
+  if (name == "lml") return FitOptions::Objective::lml;
+  if (name == "loo") return FitOptions::Objective::loo;
+  throw Error(ErrorCode::usage, std::string("unknown objective '").append(name).append("' (expected lml or loo)"));
+}
+
+void resolve_log_bounds(const Kernel& kernel, const std::map<std::string, ParameterBounds>& overrides,
+                        Eigen::VectorXd& lower, Eigen::VectorXd& upper) {
+  const std::vector<std::string> names = gp_parameter_names(kernel);
+  check_known_names(keys_of(overrides), names, "FitOptions::bounds");
+  const std::vector<ParameterBounds> defaults = gp_default_bounds(kernel);
+  const auto p = static_cast<Eigen::Index>(names.size());
+  lower.resize(p);
+  upper.resize(p);
+  for (Eigen::Index i = 0; i < p; ++i) {
+    ParameterBounds b = defaults[static_cast<std::size_t>(i)];
+    if (const auto it = overrides.find(names[static_cast<std::size_t>(i)]); it != overrides.end()) b = it->second;
+    if (!(std::isfinite(b.lower) && std::isfinite(b.upper) && b.lower > 0.0 && b.upper > b.lower)) {
+      throw Error(ErrorCode::bad_parameter, "bounds of '" + names[static_cast<std::size_t>(i)] +
+                                                "' must satisfy 0 < lower < upper < inf, got " +
+                                                std::to_string(b.lower) + ":" + std::to_string(b.upper));
+    }
+    lower[i] = std::log(b.lower);
+    upper[i] = std::log(b.upper);
+  }
+}
+
+Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& z, const Eigen::VectorXd& y,
+                                  const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
+  const Eigen::Index d = z.cols();
+  // Half the range of each input: a length scale over which the function can turn once.
+  Eigen::VectorXd spread(d);
+  for (Eigen::Index k = 0; k < d; ++k) {
+    const double range = z.rows() > 0 ? z.col(k).maxCoeff() - z.col(k).minCoeff() : 0.0;
+    spread[k] = range > 0.0 ? 0.5 * range : 1.0;
+  }
+  const double mean = y.size() > 0 ? y.mean() : 0.0;
+  double variance = y.size() > 0 ? (y.array() - mean).square().mean() : 1.0;
+  if (!(variance > 0.0)) variance = 1.0;
+  const auto terms = static_cast<double>(kernel.terms().size());
+  Eigen::VectorXd theta(kernel.parameter_count() + 1);
+  // Repeated stationary terms ("se_ard + se_ard") start at different scales, each a fifth of the
+  // one before: identical starts would have identical gradients and never separate.
+  double scale = 1.0;
+  for (const KernelTerm& term : kernel.terms()) {
+    theta[term.first_parameter] = std::log(variance / terms);
+    for (int k = 0; k < term.length_scale_count; ++k) {
+      theta[term.first_length_scale() + k] = std::log(scale * (term.ard ? spread[k] : spread.mean()));
+    }
+    if (term.stationary()) scale *= 0.2;
+    if (term.has_own_parameter()) theta[term.own_parameter()] = 0.0;  // alpha = 1, offset = 1
+  }
+  theta[kernel.parameter_count()] = std::log(0.01 * variance);
+  return theta.cwiseMax(lower).cwiseMin(upper);
+}
+
+std::vector<Eigen::VectorXd> random_starts(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, int count,
+                                           std::uint64_t seed, int output) {
+  // One stream per output, so adding an output does not change the others' starts.
+  std::seed_seq sequence{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
+                         static_cast<std::uint32_t>(output)};
+  std::mt19937_64 rng(sequence);
+  std::vector<Eigen::VectorXd> starts;
+  for (int r = 0; r < count; ++r) {
+    Eigen::VectorXd x(lower.size());
+    for (Eigen::Index i = 0; i < x.size(); ++i) x[i] = lower[i] + (upper[i] - lower[i]) * unit_uniform(rng);
+    starts.push_back(std::move(x));
+  }
+  return starts;
+}
+
+namespace {
+
+// Everything one output's fit produced.
+struct OutputFit {
+  OutputModel model;
+  OutputFitReport report;
+};
+
+// The multi-start driver: minimises -(F(x) + log prior(theta)) from every start, picks the best
+// (ties go to the earlier start, so the choice does not depend on timing), reports and freezes.
+OutputFit fit_output(FitObjective& objective, const std::vector<Eigen::VectorXd>& starts, const ParameterSetup& setup,
+                     const FitOptions& options, int output, const std::string& output_name, Clock::time_point fit_begin) {
+  const auto output_begin = Clock::now();
+  const Eigen::Index p = objective.parameter_count();
+  const int start_count = static_cast<int>(starts.size());
+  std::vector<OptimizationResult> optima(starts.size());
+  std::vector<FitMeasures> measures(starts.size());
+  std::mutex progress_mutex;
+  double best_so_far = -std::numeric_limits<double>::infinity();
+  const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - fit_begin).count(); };
+
+  const auto run_start = [&](FitObjective& f, int s) {
+    int evaluations = 0;
+    const ObjectiveFunction minimised = [&](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
+      double F = 0.0;
+      if (!f.evaluate(x, F, gradient)) return false;
+      value = -(F + log_prior_of(setup.priors, x.head(p)));
+      if (gradient != nullptr) {
+        *gradient = -*gradient;
+        Eigen::VectorXd head = gradient->head(p);
+        subtract_prior_gradient(setup.priors, x.head(p), head);
+        gradient->head(p) = head;
+      }
+      if (options.progress && (++evaluations % f.progress_every() == 0)) {
+        const std::lock_guard lock(progress_mutex);
+        FitProgress event{FitProgress::Event::evaluation, output, output_name, s, start_count, evaluations, 0.0,
+                          best_so_far, elapsed()};
+        f.describe(F, event);
+        options.progress(event);
+      }
+      return true;
+    };
+    const std::size_t k = static_cast<std::size_t>(s);
+    optima[k] = minimize(minimised, f.initial_point(starts[k]), f.lower, f.upper, options.optimizer);
+    const OptimizationResult& opt = optima[k];
+    measures[k] = f.at_optimum(opt, opt.ok ? log_prior_of(setup.priors, opt.x.head(p)) : 0.0);
+    const std::lock_guard lock(progress_mutex);
+    if (opt.ok) best_so_far = std::max(best_so_far, -opt.value);
+    if (options.progress) {
+      FitProgress event{FitProgress::Event::start_finished, output, output_name, s, start_count, opt.evaluations,
+                        measures[k].log_marginal_likelihood, best_so_far, elapsed()};
+      event.loo_log_probability = measures[k].loo_log_probability;
+      options.progress(event);
+    }
+  };
+
+  if (objective.concurrent_starts()) {
+    std::atomic<int> next_start{0};
+    const auto worker = [&] {
+      const std::unique_ptr<FitObjective> local = objective.clone();
+      for (int s = next_start++; s < start_count; s = next_start++) run_start(*local, s);
+    };
+    const int thread_count = std::min(resolve_threads(options.threads), start_count);
+    std::vector<std::thread> pool;
+    for (int t = 1; t < thread_count; ++t) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
+  } else {
+    for (int s = 0; s < start_count; ++s) run_start(objective, s);
+  }
+
+  OutputFit fit;
+  OutputFitReport& report = fit.report;
+  report.output = output_name;
+  report.parameter_names = objective.names;
+  int best = -1;
+  for (int s = 0; s < start_count; ++s) {
+    const OptimizationResult& opt = optima[static_cast<std::size_t>(s)];
+    const FitMeasures& m = measures[static_cast<std::size_t>(s)];
+    StartReport sr;
+    sr.start = s;
+    sr.ok = opt.ok;
+    sr.objective = opt.ok ? -opt.value : 0.0;
+    sr.log_marginal_likelihood = m.log_marginal_likelihood;
+    sr.loo_log_probability = m.loo_log_probability;
+    sr.iterations = opt.iterations;
+    sr.evaluations = opt.evaluations;
+    sr.stop_reason = opt.stop_reason;
+    sr.hit_iteration_limit = opt.hit_iteration_limit;
+    report.starts.push_back(std::move(sr));
+    report.evaluations += opt.evaluations;
+    if (opt.ok && (best < 0 || opt.value < optima[static_cast<std::size_t>(best)].value)) best = s;
+  }
+  if (best < 0) throw Error(ErrorCode::numerical, "output '" + output_name + "': " + objective.failure_text());
+  const OptimizationResult& winner = optima[static_cast<std::size_t>(best)];
+  FitMeasures reported = measures[static_cast<std::size_t>(best)];
+  fit.model = objective.freeze(winner.x, options.keep_variance, reported);
+  fit.model.name = output_name;
+  const Eigen::VectorXd theta = winner.x.head(p);
+  report.best_start = best;
+  report.log_parameters = theta;
+  report.log_marginal_likelihood = reported.log_marginal_likelihood;
+  report.loo_log_probability = reported.loo_log_probability;
+  report.log_prior = log_prior_of(setup.priors, theta);
+  report.iterations = winner.iterations;
+  report.stop_reason = winner.stop_reason;
+  report.hit_iteration_limit = winner.hit_iteration_limit;
+  report.bound_hits = bound_hits(setup, theta);
+  report.jitter = fit.model.jitter;
+  report.seconds = std::chrono::duration<double>(Clock::now() - output_begin).count();
+  return fit;
+}
+
+}  // namespace
+
+const char* method_choice_name(std::optional<ModelMethod> method) { return method ? method_name(*method) : "auto"; }
+
+std::optional<ModelMethod> method_from_name(const std::string& name) {
+  if (name == "auto") return std::nullopt;
+  if (const std::optional<ModelMethod> m = model_method_from_name(name)) return m;
+  throw Error(ErrorCode::usage, std::string("unknown method '").append(name).append("' (expected auto, exact, sod, fitc or vfe)"));
+}
+
+void require_exact_gp(ModelMethod method, const std::string& what) {
+  if (method == ModelMethod::exact) return;
+  throw Error(ErrorCode::usage, what + " needs an exact GP (closed-form leave-one-out from one Cholesky factor); method " +
+                                    method_name(method) + (is_sparse(method) ? " maximises its own objective" : " fits a subset"));
+}
+
+FitOptions::InducingInit inducing_init_from_name(const std::string& name) {
+  if (name == "kmeans") return FitOptions::InducingInit::kmeans;
+  if (name == "random") return FitOptions::InducingInit::random;
+  throw Error(ErrorCode::usage, std::string("unknown inducing initialisation '").append(name).append("' (expected kmeans or random)"));
+}
+
+FitOptions::Subset subset_from_name(const std::string& name) {
+  if (name == "random") return FitOptions::Subset::random;
+  if (name == "greedy") return FitOptions::Subset::greedy;
+  throw Error(ErrorCode::usage, std::string("unknown subset selection '").append(name).append("' (expected random or greedy)"));
+}
+
+double exact_fit_bytes(Eigen::Index n, const Kernel& kernel) {
+  // Ky and its factor, one weight matrix, and the kernel matrix workspace.
+  const int matrices = 3 + kernel_matrix_count(kernel);
+  return 8.0 * static_cast<double>(n) * static_cast<double>(n) * matrices;
+}
+
+FitResult fit_gp(const Dataset& data, const FitOptions& options) {
+  const auto fit_begin = Clock::now();
+  check_common_options(data, options);
+  const ParameterSetup setup = make_parameter_setup(data, options);
+  const Eigen::Index n = data.rows();
+  constexpr Eigen::Index kDefaultInducing = 512, kDefaultSubset = 2000;
+  std::string reason;
+  ModelMethod method = ModelMethod::exact;
+  if (options.method) {
+    method = *options.method;
+  } else if (n <= options.automatic_exact_rows) {
+    reason = "exact: " + std::to_string(n) + " rows (exact up to " + std::to_string(options.automatic_exact_rows) + ")";
+  } else {
+    method = ModelMethod::vfe;
+    std::ostringstream text;
+    text << "vfe: " << n << " rows is above " << options.automatic_exact_rows << ", where an exact GP costs O(N^3) time"
+         << " and " << std::setprecision(3) << exact_fit_bytes(n, setup.kernel) / 1073741824.0
+         << " GiB; VFE with M inducing inputs costs O(N M^2) and keeps the exact GP's noise model";
+    reason = text.str();
+  }
+  if (options.objective == FitOptions::Objective::loo) require_exact_gp(method, "FitOptions::objective loo");
+  Eigen::Index m = options.inducing;
+  if (m == 0) m = std::min(n, method == ModelMethod::sod ? kDefaultSubset : kDefaultInducing);
+  if (method != ModelMethod::exact && m > n) {
+    throw Error(ErrorCode::usage, "FitOptions::inducing " + std::to_string(m) + " is more than the " + std::to_string(n) + " rows");
+  }
+  if (method == ModelMethod::exact) {
+    const double concurrent = std::min(resolve_threads(options.threads), options.restarts + 1);
+    const double needed = exact_fit_bytes(n, setup.kernel) * concurrent;
+    const double available = physical_memory_bytes();
+    if (available > 0.0 && needed > 0.8 * available) {
+      std::ostringstream text;
+      text << "an exact GP on " << n << " rows needs about " << std::setprecision(3) << needed / 1073741824.0
+           << " GiB for its " << n << " x " << n << " matrices, and this machine has " << available / 1073741824.0
+           << " GiB: use a sparse method (FitOptions::method vfe, FitOptions::inducing 512) or fewer rows "
+              "(FitOptions::method sod)";
+      throw Error(ErrorCode::usage, text.str());
+    }
+  }
+
+  // sod: the exact GP on the subset, standardised by the subset.
+  Dataset subset;
+  if (method == ModelMethod::sod) {
+    const Eigen::MatrixXd z = standardize(data.inputs, fit_standardization(data.inputs));
+    const std::vector<Eigen::Index> rows = options.subset == FitOptions::Subset::greedy ? greedy_subset(z, m, options.seed)
+                                                                                         : random_subset(n, m, options.seed);
+    subset.input_names = data.input_names;
+    subset.output_names = data.output_names;
+    subset.inputs = select_rows(data.inputs, rows);
+    subset.outputs = select_rows(data.outputs, rows);
+    subset.source = data.source;
+  }
+  const Dataset& fitted = method == ModelMethod::sod ? subset : data;
+
+  FitResult result;
+  result.method = method;
+  result.method_reason = reason;
+  result.inducing = method == ModelMethod::exact ? 0 : m;
+  Model& model = result.model;
+  model.method = method;
+  model.input_names = fitted.input_names;
+  model.input_standardization = fit_standardization(fitted.inputs);
+  const Eigen::MatrixXd z = standardize(fitted.inputs, model.input_standardization);
+  detail::SparseObjectiveSetup sparse;
+  if (is_sparse(method)) {
+    sparse.method = method;
+    sparse.inducing = options.inducing_init == FitOptions::InducingInit::kmeans
+                          ? kmeans_inducing(z, m, options.seed)
+                          : select_rows(z, random_subset(z.rows(), m, options.seed));
+    sparse.optimize_inducing = options.optimize_inducing;
+    sparse.threads = options.threads;
+    sparse.block_rows = options.block_rows;
+    sparse.jitter = options.jitter;
+    model.training_inputs.resize(0, z.cols());
+  } else {
+    model.training_inputs = z;
+  }
+  // Exact starts run concurrently with single-threaded arithmetic each; sparse evaluations thread
+  // over row groups. Either way BLAS stays single-threaded, and is set back when the last fit ends.
+  const SingleThreadedLinearAlgebra single_threaded_blas;
+
+  for (Eigen::Index o = 0; o < fitted.output_dim(); ++o) {
+    const std::string& output_name = fitted.output_names[static_cast<std::size_t>(o)];
+    const Standardization ys = fit_standardization(fitted.outputs.col(o));
+    const Eigen::VectorXd y = standardize(fitted.outputs.col(o), ys).col(0);
+    const std::unique_ptr<FitObjective> objective =
+        is_sparse(method) ? detail::make_sparse_objective(setup, z, y, sparse)
+                          : detail::make_exact_objective(setup, z, y, options.objective, options.jitter);
+    const std::vector<Eigen::VectorXd> starts = make_starts(setup, z, y, options, static_cast<int>(o));
+    OutputFit fit = fit_output(*objective, starts, setup, options, static_cast<int>(o), output_name, fit_begin);
+    fit.model.target_mean = ys.mean[0];
+    fit.model.target_scale = ys.scale[0];
+    model.outputs.push_back(std::move(fit.model));
+    result.outputs.push_back(std::move(fit.report));
+  }
+
+  Provenance& prov = model.provenance;
+  prov.tool = std::string("gpcomp ") + version();
+  prov.fitted_at = utc_now();
+  prov.kernel = setup.kernel.spec();
+  prov.objective = objective_name(options.objective);
+  prov.optimizer = options.optimizer.name;
+  prov.restarts = options.restarts;
+  prov.seed = options.seed;
+  prov.dataset.source = data.source;
+  prov.dataset.rows = n;
+  prov.dataset.inputs = data.input_names;
+  prov.dataset.outputs = data.output_names;
+  if (is_sparse(method)) {
+    prov.inducing = {m, options.inducing_init == FitOptions::InducingInit::kmeans ? "kmeans++" : "random",
+                     options.optimize_inducing};
+  }
+  if (method == ModelMethod::sod) prov.subset = {m, options.subset == FitOptions::Subset::greedy ? "greedy" : "random"};
+  for (const OutputFitReport& r : result.outputs) {
+    prov.outputs.push_back({r.output, r.log_marginal_likelihood, r.loo_log_probability, r.best_start});
+  }
+  validate_model(model);
+  result.seconds = std::chrono::duration<double>(Clock::now() - fit_begin).count();
+  return result;
+}
+
+}  // namespace gpcomp::train

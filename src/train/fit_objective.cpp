@@ -1,0 +1,205 @@
+#include "detail/fit_objective.hpp"
+
+#include <algorithm>
+#include <limits>
+
+#include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/sparse_gp.hpp"
+
+namespace gpcomp::train::detail {
+namespace {
+
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+
+class ExactObjective final : public FitObjective {
+ public:
+  ExactObjective(const FitParameters& parameters, const Eigen::MatrixXd& z, const Eigen::VectorXd& y,
+                 FitOptions::Objective objective, const JitterPolicy& jitter)
+      : loo_(objective == FitOptions::Objective::loo), jitter_(jitter), gp_(parameters.kernel, z, y, options(jitter)) {
+    names = parameters.names;
+    lower = parameters.lower;
+    upper = parameters.upper;
+  }
+
+  std::unique_ptr<FitObjective> clone() const override { return std::unique_ptr<FitObjective>(new ExactObjective(*this)); }
+  bool concurrent_starts() const override { return true; }
+
+  bool evaluate(const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) override {
+    LmlEvaluation e = loo_ ? gp_.loo_log_probability(x, gradient != nullptr)
+                           : gp_.log_marginal_likelihood(x, gradient != nullptr);
+    if (!e.ok) return false;
+    value = e.value;
+    if (gradient != nullptr) *gradient = std::move(e.gradient);
+    return true;
+  }
+
+  int progress_every() const override { return 5; }
+  void describe(double value, FitProgress& event) const override {
+    if (!loo_) {
+      event.log_marginal_likelihood = value;
+      return;
+    }
+    event.log_marginal_likelihood = nan;
+    event.loo_log_probability = value;
+  }
+
+  // Both measures at every start's optimum: one extra evaluation of each, against the
+  // optimiser's tens to hundreds.
+  FitMeasures at_optimum(const OptimizationResult& opt, double) override {
+    if (!opt.ok) return {};
+    FitMeasures m;
+    m.log_marginal_likelihood = gp_.log_marginal_likelihood(opt.x, false).value;
+    const LmlEvaluation loo = gp_.loo_log_probability(opt.x, false);
+    m.loo_log_probability = loo.ok ? loo.value : nan;  // NaN (null in JSON) if only the LML could be evaluated
+    return m;
+  }
+
+  OutputModel freeze(const Eigen::VectorXd& x, bool keep_variance, FitMeasures&) override {
+    ExactPosterior posterior = gp_.posterior(x);
+    OutputModel out;
+    out.kernel = gp_.kernel();
+    out.log_parameters = x;
+    out.alpha = std::move(posterior.alpha);
+    if (keep_variance) out.cholesky = std::move(posterior.cholesky);
+    out.jitter = posterior.jitter;
+    out.log_marginal_likelihood = posterior.log_marginal_likelihood;
+    return out;
+  }
+
+  std::string failure_text() const override {
+    return std::string("the ") + (loo_ ? "leave-one-out log probability" : "marginal likelihood") +
+           " could not be evaluated at any start (the kernel matrix is not positive definite even with jitter)";
+  }
+
+ private:
+  static ExactGpOptions options(const JitterPolicy& jitter) {
+    ExactGpOptions o;
+    o.jitter = jitter;
+    o.threads = 1;  // starts run concurrently instead
+    return o;
+  }
+  // A clone starts with fresh workspaces: ExactGp's are scratch, never part of a result.
+  ExactObjective(const ExactObjective& other)
+      : FitObjective(other), loo_(other.loo_), jitter_(other.jitter_),
+        gp_(other.gp_.kernel(), other.gp_.inputs(), other.gp_.targets(), options(other.jitter_)) {}
+
+  bool loo_;
+  JitterPolicy jitter_;
+  ExactGp gp_;
+};
+
+class SparseObjective final : public FitObjective {
+ public:
+  SparseObjective(const FitParameters& parameters, const Eigen::MatrixXd& z, const Eigen::VectorXd& y,
+                  const SparseObjectiveSetup& setup)
+      : method_(setup.method), initial_inducing_(setup.inducing), optimize_inducing_(setup.optimize_inducing),
+        gp_(parameters.kernel, z, y, setup.inducing, options(setup)) {
+    names = parameters.names;
+    const Eigen::Index p = parameter_count(), m = initial_inducing_.rows();
+    const Eigen::Index extra = optimize_inducing_ ? initial_inducing_.size() : 0;
+    lower.resize(p + extra);
+    upper.resize(p + extra);
+    lower.head(p) = parameters.lower;
+    upper.head(p) = parameters.upper;
+    // Inducing inputs may move up to half the data's range beyond it, per input.
+    for (Eigen::Index k = 0; k < (optimize_inducing_ ? z.cols() : 0); ++k) {
+      const double lo = z.col(k).minCoeff(), hi = z.col(k).maxCoeff();
+      const double margin = 0.5 * std::max(hi - lo, 1e-3);
+      lower.segment(p + k * m, m).setConstant(lo - margin);
+      upper.segment(p + k * m, m).setConstant(hi + margin);
+    }
+  }
+
+  // Never called: sparse starts run one after the other on this objective.
+  std::unique_ptr<FitObjective> clone() const override { return std::make_unique<SparseObjective>(*this); }
+  bool concurrent_starts() const override { return false; }
+
+  Eigen::VectorXd initial_point(const Eigen::VectorXd& theta0) const override {
+    Eigen::VectorXd x0(lower.size());
+    x0.head(parameter_count()) = theta0;
+    if (optimize_inducing_) {
+      x0.tail(initial_inducing_.size()) = Eigen::Map<const Eigen::VectorXd>(initial_inducing_.data(), initial_inducing_.size());
+    }
+    return x0;
+  }
+
+  bool evaluate(const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) override {
+    const Eigen::Index p = parameter_count();
+    const Eigen::VectorXd theta = x.head(p);
+    if (optimize_inducing_) gp_.set_inducing(inducing_of(x));
+    const SparseEvaluation e = gp_.objective(theta, gradient != nullptr, optimize_inducing_ && gradient != nullptr);
+    if (!e.ok) return false;
+    value = e.value;
+    if (gradient != nullptr) {
+      gradient->resize(x.size());
+      gradient->head(p) = e.gradient;
+      if (optimize_inducing_) {
+        gradient->tail(x.size() - p) = Eigen::Map<const Eigen::VectorXd>(e.inducing_gradient.data(), x.size() - p);
+      }
+    }
+    return true;
+  }
+
+  // The sparse objective (VFE bound, FITC LML) stands in for the LML; no LOO for sparse GPs.
+  FitMeasures at_optimum(const OptimizationResult& opt, double log_prior) override {
+    return {opt.ok ? -opt.value - log_prior : 0.0, nan};
+  }
+
+  OutputModel freeze(const Eigen::VectorXd& x, bool keep_variance, FitMeasures& reported) override {
+    const Eigen::VectorXd theta = x.head(parameter_count());
+    gp_.set_inducing(inducing_of(x));
+    SparsePosterior posterior = gp_.posterior(theta);
+    OutputModel out;
+    out.kernel = gp_.kernel();
+    out.log_parameters = theta;
+    out.inducing_inputs = gp_.inducing();
+    out.alpha = std::move(posterior.alpha);
+    if (keep_variance) {
+      out.cholesky = std::move(posterior.inducing_cholesky);
+      out.posterior_cholesky = std::move(posterior.posterior_cholesky);
+    }
+    out.jitter = posterior.jitter;
+    out.log_marginal_likelihood = posterior.objective;
+    reported = {posterior.objective, nan};
+    return out;
+  }
+
+  std::string failure_text() const override {
+    return std::string("the ") + method_name(method_) +
+           " objective could not be evaluated at any start (K(U, U) is not positive definite even with jitter)";
+  }
+
+ private:
+  static SparseGpOptions options(const SparseObjectiveSetup& setup) {
+    SparseGpOptions o;
+    o.method = setup.method;
+    o.jitter = setup.jitter;
+    o.threads = setup.threads;
+    o.block_rows = setup.block_rows;
+    return o;
+  }
+  Eigen::MatrixXd inducing_of(const Eigen::VectorXd& x) const {
+    if (!optimize_inducing_) return initial_inducing_;
+    return Eigen::Map<const Eigen::MatrixXd>(x.data() + parameter_count(), initial_inducing_.rows(), initial_inducing_.cols());
+  }
+
+  ModelMethod method_;
+  Eigen::MatrixXd initial_inducing_;
+  bool optimize_inducing_;
+  SparseGp gp_;
+};
+
+}  // namespace
+
+std::unique_ptr<FitObjective> make_exact_objective(const FitParameters& parameters, const Eigen::MatrixXd& z,
+                                                   const Eigen::VectorXd& y, FitOptions::Objective objective,
+                                                   const JitterPolicy& jitter) {
+  return std::make_unique<ExactObjective>(parameters, z, y, objective, jitter);
+}
+
+std::unique_ptr<FitObjective> make_sparse_objective(const FitParameters& parameters, const Eigen::MatrixXd& z,
+                                                    const Eigen::VectorXd& y, const SparseObjectiveSetup& setup) {
+  return std::make_unique<SparseObjective>(parameters, z, y, setup);
+}
+
+}  // namespace gpcomp::train::detail

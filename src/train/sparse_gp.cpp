@@ -1,0 +1,326 @@
+// FITC and VFE objectives and gradients.
+//
+// Derivation of the gradient. With Sigma = Qff + G, beta = Sigma^-1 y and R = beta beta^T -
+// Sigma^-1, the data-fit part F1 = log N(y | 0, Sigma) changes by dF1 = 1/2 tr(R dSigma). With
+// P = Kuu^-1 Kuf, dQff = dKuf^T P + P^T dKuf - P^T dKuu P, so F1's weights on the kernel
+// matrices are
+//   dF1/dKuf = P R,   dF1/dKuu = -1/2 P R P^T,   dF1/dg_i = 1/2 R_ii,
+// and the Woodbury identity turns every piece into M x M or M x block quantities:
+//   P beta = Lu^-T c',  c' = Lb^-T c,          beta = (y - A^T c') / g,
+//   P Sigma^-1 = Lu^-T B^-1 A G^-1,            P Sigma^-1 P^T = Lu^-T (I - B^-1) Lu^-1,
+//   (Sigma^-1)_ii = 1/g_i - (A^T B^-1 A)_ii / g_i^2.
+// qff_i = Kuf_i^T Kuu^-1 Kuf_i adds, for a weight h_i = dF/dqff_i, 2 P diag(h) to dF/dKuf and
+// -P diag(h) P^T to dF/dKuu. For VFE h_i = 1/(2 s2) and dF/dkff_i = -1/(2 s2) (the trace term);
+// for FITC, g_i = s2 + kff_i - qff_i gives h_i = -dF/dg_i and dF/dkff_i = dF/dg_i. Altogether
+//   dF/dKuf = Lu^-T [ c' beta^T - B^-1 A G^-1 + 2 A diag(h) ]                 (per block)
+//   dF/dKuu = Lu^-T [ -1/2 c' c'^T + 1/2 (I - B^-1) - A diag(h) A^T ] Lu^-1     (once)
+// and dF/dlog s2 = s2 (sum_i dF/dg_i [+ VFE: sum (kff - qff) / (2 s2^2)]). The contractions with
+// the kernel derivatives are in cross_kernel.cpp; U enters K(U, U) twice, hence a factor 2 there.
+#include "gpcomp/train/sparse_gp.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "gpcomp/train/cross_kernel.hpp"
+#include "gpcomp/runtime/error.hpp"
+#include "detail/parallel.hpp"
+
+namespace gpcomp::train {
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+// Fixed number of row groups, each with its own partial sums reduced in order: results do not
+// depend on the thread count.
+constexpr int kRowGroups = 8;
+
+struct BlockScratch {
+  CrossKernelWorkspace kernel;
+  MatrixXd a;        // Lu^-1 Kuf_b, later reused
+  MatrixXd product;  // B^-1 A_b
+  MatrixXd inner;    // the bracket of dF/dKuf, then dF/dKuf itself
+  VectorXd kff, qff, g;
+};
+
+struct GroupSums {
+  MatrixXd aga;   // lower triangle of sum A_b G_b^-1 A_b^T (pass 1); sum A_b H_b A_b^T (pass 2, FITC)
+  VectorXd agy;   // sum A_b G_b^-1 y_b
+  double log_g = 0.0, y2_g = 0.0, kff = 0.0, qff = 0.0;
+  VectorXd gradient;          // pass 2
+  MatrixXd inducing_gradient; // pass 2
+  double noise = 0.0;         // sum_i dF/dg_i (pass 2)
+};
+
+struct Layout {
+  Index rows, block, blocks;
+  int groups;
+  Index first_block(int g) const { return blocks * g / groups; }
+};
+
+Layout layout(Index n, Index block) {
+  Layout l;
+  l.rows = n;
+  l.block = std::max<Index>(1, block);
+  l.blocks = (n + l.block - 1) / l.block;
+  l.groups = static_cast<int>(std::min<Index>(kRowGroups, std::max<Index>(1, l.blocks)));
+  return l;
+}
+
+}  // namespace
+
+SparseGp::SparseGp(Kernel kernel, MatrixXd inputs, VectorXd targets, MatrixXd inducing, SparseGpOptions options)
+    : kernel_(std::move(kernel)), inputs_(std::move(inputs)), targets_(std::move(targets)), options_(options) {
+  if (inputs_.rows() != targets_.size()) {
+    throw Error(ErrorCode::bad_parameter, "sparse GP: " + std::to_string(inputs_.rows()) + " input rows but " +
+                                              std::to_string(targets_.size()) + " targets");
+  }
+  if (inputs_.cols() != kernel_.input_dim()) {
+    throw Error(ErrorCode::bad_parameter, "sparse GP: kernel expects " + std::to_string(kernel_.input_dim()) +
+                                              " inputs, data have " + std::to_string(inputs_.cols()));
+  }
+  if (inputs_.rows() < 1) throw Error(ErrorCode::too_few_rows, "sparse GP needs at least one training row");
+  if (!is_sparse(options_.method)) {
+    throw Error(ErrorCode::usage, std::string("SparseGpOptions::method must be fitc or vfe, got ") + method_name(options_.method));
+  }
+  set_inducing(inducing);
+}
+
+void SparseGp::set_inducing(const MatrixXd& inducing) {
+  if (inducing.rows() < 1 || inducing.cols() != inputs_.cols()) {
+    throw Error(ErrorCode::bad_parameter, "sparse GP: inducing inputs must be M x " + std::to_string(inputs_.cols()) +
+                                              " with M >= 1, got " + std::to_string(inducing.rows()) + " x " +
+                                              std::to_string(inducing.cols()));
+  }
+  if (!inducing.allFinite()) throw Error(ErrorCode::bad_parameter, "sparse GP: inducing inputs are not finite");
+  inducing_ = inducing;
+}
+
+SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& theta, bool with_gradient,
+                                     bool with_inducing_gradient) {
+  SparseEvaluation result;
+  if (theta.size() != parameter_count()) {
+    throw Error(ErrorCode::bad_parameter, "sparse GP: expected " + std::to_string(parameter_count()) +
+                                              " hyperparameters, got " + std::to_string(theta.size()));
+  }
+  if (!theta.allFinite() || !inducing_.allFinite()) {
+    result.failure = "hyperparameters or inducing inputs are not finite";
+    return result;
+  }
+  with_gradient = with_gradient || with_inducing_gradient;
+  const bool vfe = options_.method == ModelMethod::vfe;
+  const Index m = inducing_.rows(), d = inputs_.cols();
+  const Index pk = kernel_.parameter_count();
+  const auto kernel_theta = theta.head(pk);
+  const double s2 = std::exp(theta[theta.size() - 1]);
+
+  // Kuu + jitter I = Lu Lu^T.
+  CrossKernelWorkspace uu;
+  const MatrixXd kuu = compute_cross_kernel(kernel_, kernel_theta, inducing_, inducing_, uu);
+  if (!kuu.allFinite()) {
+    result.failure = "K(U, U) is not finite";
+    return result;
+  }
+  MatrixXd lu;
+  const CholeskyReport report = factorize_with_jitter(kuu, 0.0, lu, options_.jitter);
+  if (!report.ok) {
+    std::ostringstream msg;
+    msg << "Cholesky factorisation of K(U, U) failed even with jitter " << report.jitter
+        << ": inducing inputs too close together for these length scales";
+    result.failure = msg.str();
+    return result;
+  }
+  lu.triangularView<Eigen::StrictlyUpper>().setZero();
+  result.jitter = report.jitter;
+
+  const Layout lay = layout(rows(), options_.block_rows);
+  const int threads = std::max(1, std::min(detail::resolve_threads(options_.threads), lay.groups));
+  std::vector<BlockScratch> scratch(static_cast<std::size_t>(threads));
+  std::vector<GroupSums> groups(static_cast<std::size_t>(lay.groups));
+
+  // Kuf_b (kept in the scratch's kernel workspace), A_b, kff, qff and g for one block.
+  const auto prepare_block = [&](Index b, BlockScratch& s) -> Index {
+    const Index r0 = b * lay.block, nb = std::min(lay.block, lay.rows - r0);
+    const auto xb = inputs_.middleRows(r0, nb);
+    s.a = compute_cross_kernel(kernel_, kernel_theta, inducing_, xb, s.kernel);
+    triangular_solve_lower(lu, false, s.a);
+    s.qff = s.a.colwise().squaredNorm().transpose();
+    kernel_diagonal(kernel_, kernel_theta, xb, s.kff);
+    if (vfe) {
+      s.g.setConstant(nb, s2);
+    } else {
+      s.g = (s.kff - s.qff).cwiseMax(0.0).array() + s2;
+    }
+    return r0;
+  };
+
+  // Pass 1: the sufficient statistics.
+  detail::parallel_chunks_with_thread(lay.groups, threads, [&](int gi, int ti) {
+    GroupSums& sums = groups[static_cast<std::size_t>(gi)];
+    BlockScratch& s = scratch[static_cast<std::size_t>(ti)];
+    sums.aga = MatrixXd::Zero(m, m);
+    sums.agy = VectorXd::Zero(m);
+    for (Index b = lay.first_block(gi); b < lay.first_block(gi + 1); ++b) {
+      const Index r0 = prepare_block(b, s);
+      const auto yb = targets_.segment(r0, s.g.size());
+      const VectorXd inverse_g = s.g.cwiseInverse();
+      sums.agy.noalias() += s.a * yb.cwiseProduct(inverse_g);
+      sums.log_g += s.g.array().log().sum();
+      sums.y2_g += yb.cwiseAbs2().dot(inverse_g);
+      sums.kff += s.kff.sum();
+      sums.qff += s.qff.sum();
+      s.a *= inverse_g.cwiseSqrt().asDiagonal();
+      symmetric_rank_k_update_lower(s.a, 1.0, 1.0, sums.aga);
+    }
+  });
+  GroupSums total = std::move(groups[0]);
+  for (std::size_t g = 1; g < groups.size(); ++g) {
+    total.aga.triangularView<Eigen::Lower>() += groups[g].aga;
+    total.agy += groups[g].agy;
+    total.log_g += groups[g].log_g;
+    total.y2_g += groups[g].y2_g;
+    total.kff += groups[g].kff;
+    total.qff += groups[g].qff;
+  }
+
+  MatrixXd lb = total.aga;
+  lb.diagonal().array() += 1.0;
+  if (!lb.allFinite() || !cholesky_in_place(lb)) {
+    result.failure = "I + A G^-1 A^T is not positive definite (not finite)";
+    return result;
+  }
+  lb.triangularView<Eigen::StrictlyUpper>().setZero();
+  VectorXd c = total.agy;
+  triangular_solve_lower(lb, false, c);
+  const double n = static_cast<double>(rows());
+  result.value = -0.5 * (total.y2_g - c.squaredNorm()) - 0.5 * total.log_g - lb.diagonal().array().log().sum() -
+                 0.5 * n * std::log(2.0 * std::numbers::pi);
+  if (vfe) result.value -= (total.kff - total.qff) / (2.0 * s2);
+  if (!std::isfinite(result.value)) {
+    result.failure = "sparse objective is not finite";
+    return result;
+  }
+  last_lu_ = lu;
+  last_lb_ = lb;
+  last_c_ = c;
+  if (!with_gradient) {
+    result.ok = true;
+    return result;
+  }
+
+  VectorXd c_prime = c;
+  triangular_solve_lower(lb, true, c_prime);
+  MatrixXd b_inverse = lb;
+  if (!invert_from_cholesky(b_inverse)) {
+    result.failure = "inverse of I + A G^-1 A^T failed";
+    return result;
+  }
+  b_inverse = b_inverse.selfadjointView<Eigen::Lower>();
+
+  // Pass 2: the weights on Kuf, contracted block by block.
+  detail::parallel_chunks_with_thread(lay.groups, threads, [&](int gi, int ti) {
+    GroupSums& sums = groups[static_cast<std::size_t>(gi)];
+    BlockScratch& s = scratch[static_cast<std::size_t>(ti)];
+    sums.gradient = VectorXd::Zero(pk);
+    if (with_inducing_gradient) sums.inducing_gradient = MatrixXd::Zero(m, d);
+    if (!vfe) sums.aga = MatrixXd::Zero(m, m);
+    sums.noise = 0.0;
+    for (Index b = lay.first_block(gi); b < lay.first_block(gi + 1); ++b) {
+      const Index r0 = prepare_block(b, s);
+      const Index nb = s.g.size();
+      const auto xb = inputs_.middleRows(r0, nb);
+      const VectorXd inverse_g = s.g.cwiseInverse();
+      const VectorXd beta = (targets_.segment(r0, nb) - s.a.transpose() * c_prime).cwiseProduct(inverse_g);
+      s.product.resize(m, nb);
+      matrix_product(b_inverse, s.a, 1.0, 0.0, s.product);
+      const VectorXd quad = s.a.cwiseProduct(s.product).colwise().sum().transpose();
+      const VectorXd dg = 0.5 * (beta.cwiseAbs2() - inverse_g + quad.cwiseProduct(inverse_g.cwiseAbs2()));
+      sums.noise += dg.sum();
+      VectorXd h, wk;
+      if (vfe) {
+        h.setConstant(nb, 0.5 / s2);
+        wk.setConstant(nb, -0.5 / s2);
+      } else {
+        h = -dg;
+        wk = dg;
+      }
+      s.inner = s.a * (2.0 * h).asDiagonal();
+      if (!vfe) sums.aga.noalias() += s.inner * s.a.transpose() * 0.5;  // A diag(h) A^T
+      s.inner -= s.product * inverse_g.asDiagonal();
+      s.inner.noalias() += c_prime * beta.transpose();
+      triangular_solve_lower(lu, true, s.inner);
+      cross_kernel_gradient(kernel_, kernel_theta, inducing_, xb, s.inner, s.kernel, sums.gradient,
+                            with_inducing_gradient ? &sums.inducing_gradient : nullptr);
+      kernel_diagonal_gradient(kernel_, kernel_theta, xb, wk, sums.gradient);
+    }
+  });
+  VectorXd gradient = VectorXd::Zero(parameter_count());
+  MatrixXd inducing_gradient = MatrixXd::Zero(with_inducing_gradient ? m : 0, d);
+  MatrixXd aha = MatrixXd::Zero(m, m);
+  double noise = 0.0;
+  for (const GroupSums& g : groups) {
+    gradient.head(pk) += g.gradient;
+    if (with_inducing_gradient) inducing_gradient += g.inducing_gradient;
+    if (!vfe) aha += g.aga;
+    noise += g.noise;
+  }
+  if (vfe) {
+    aha = 0.5 * total.aga;  // A diag(1/(2 s2)) A^T = (A A^T / s2) / 2
+    aha = aha.selfadjointView<Eigen::Lower>();
+    noise += (total.kff - total.qff) / (2.0 * s2 * s2);
+  }
+  MatrixXd wuu = 0.5 * (MatrixXd::Identity(m, m) - b_inverse) - 0.5 * c_prime * c_prime.transpose() - aha;
+  triangular_solve_lower(lu, true, wuu);  // Lu^-T W
+  wuu.transposeInPlace();                 // W Lu^-1 (the bracket is symmetric)
+  triangular_solve_lower(lu, true, wuu);  // Lu^-T W Lu^-1
+  wuu = 0.5 * (wuu + wuu.transpose()).eval();
+  MatrixXd uu_inducing = MatrixXd::Zero(with_inducing_gradient ? m : 0, d);
+  cross_kernel_gradient(kernel_, kernel_theta, inducing_, inducing_, wuu, uu, gradient.head(pk),
+                        with_inducing_gradient ? &uu_inducing : nullptr);
+  if (with_inducing_gradient) inducing_gradient += 2.0 * uu_inducing;
+  gradient[parameter_count() - 1] = s2 * noise;
+  if (!gradient.allFinite() || !inducing_gradient.allFinite()) {
+    result.failure = "sparse objective gradient is not finite";
+    return result;
+  }
+  result.gradient = std::move(gradient);
+  result.inducing_gradient = std::move(inducing_gradient);
+  result.ok = true;
+  return result;
+}
+
+SparsePosterior SparseGp::posterior(const Eigen::Ref<const VectorXd>& theta) {
+  const SparseEvaluation check = objective(theta, false);
+  if (!check.ok) throw Error(ErrorCode::numerical, "sparse GP posterior: " + check.failure);
+  SparsePosterior post;
+  post.alpha = last_c_;
+  triangular_solve_lower(last_lb_, true, post.alpha);
+  triangular_solve_lower(last_lu_, true, post.alpha);
+  post.posterior_cholesky = last_lb_;
+  post.inducing_cholesky = last_lu_;
+  post.jitter = check.jitter;
+  post.objective = check.value;
+  if (!post.alpha.allFinite() || !post.posterior_cholesky.allFinite()) {
+    throw Error(ErrorCode::numerical, "sparse GP posterior is not finite");
+  }
+  return post;
+}
+
+void sparse_predict(const Kernel& kernel, const Eigen::Ref<const VectorXd>& theta, const MatrixXd& inducing,
+                    const SparsePosterior& post, const MatrixXd& x, VectorXd& mean, VectorXd& variance) {
+  const auto kernel_theta = theta.head(kernel.parameter_count());
+  CrossKernelWorkspace ws;
+  const MatrixXd kux = compute_cross_kernel(kernel, kernel_theta, inducing, x, ws);
+  mean = kux.transpose() * post.alpha;
+  MatrixXd v1 = kux;
+  triangular_solve_lower(post.inducing_cholesky, false, v1);
+  MatrixXd v2 = v1;
+  triangular_solve_lower(post.posterior_cholesky, false, v2);
+  VectorXd prior;
+  kernel_diagonal(kernel, kernel_theta, x, prior);
+  variance = (prior - v1.colwise().squaredNorm().transpose() + v2.colwise().squaredNorm().transpose()).cwiseMax(0.0);
+}
+
+}  // namespace gpcomp::train
