@@ -1,4 +1,4 @@
-// Cross-validation (include/gpcomp/cross_validation.hpp): folds, thread-count independence, a
+// Cross-validation (include/gpcomp/train/cross_validation.hpp): folds, thread-count independence, a
 // clear kernel ranking, progress from the worker threads, and closed-form leave-one-out against brute-force refits.
 #include <algorithm>
 #include <atomic>

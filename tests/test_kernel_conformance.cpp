@@ -4,7 +4,8 @@
 //   square      compute_kernel_matrix (lower triangle), kernel_gradient_contraction
 //   rectangular compute_cross_kernel, cross_kernel_gradient (hyperparameters and rows of A)
 //   diagonal    kernel_diagonal, kernel_diagonal_gradient
-//   one row     Predictor: mean k(z, Z)^T alpha and variance k(z, z) - |L^-1 k(z, Z)|^2
+//   one row     Predictor: mean k(z, Z)^T alpha and variance k(z, z) - |L^-1 k(z, Z)|^2, and a
+//               sparse model's mean k(z, U)^T alpha
 // A new kernel family joins by adding its specs to kKernelSpecs.
 #include <gtest/gtest.h>
 
@@ -171,6 +172,33 @@ TEST_P(KernelConformance, RowDriverMatchesTheReference) {
     expect_close(mean, k.dot(out.alpha), 1e-12, "mean");
     const double prior = kernel.evaluate(theta.data(), x.data(), x.data());
     expect_close(variance, std::max(0.0, prior - k.squaredNorm() / (c * c)), 1e-12, "variance");
+  }
+}
+
+TEST_P(KernelConformance, RowDriverOfASparseModelMatchesTheReference) {
+  // A sparse model's row is k(x, U) over its inducing inputs: mean k(x, U)^T alpha.
+  auto model = std::make_shared<Model>();
+  model->method = ModelMethod::vfe;
+  for (int k = 0; k < kDim; ++k) model->input_names.push_back("x" + std::to_string(k));
+  model->input_standardization.mean = VectorXd::Zero(kDim);
+  model->input_standardization.scale = VectorXd::Ones(kDim);
+  model->training_inputs.resize(0, kDim);
+  OutputModel out;
+  out.name = "y";
+  out.kernel = kernel;
+  out.log_parameters.resize(theta.size() + 1);
+  out.log_parameters << theta, std::log(0.1);
+  out.inducing_inputs = u;
+  out.alpha = random_normal(u.rows(), 1, 9).col(0);
+  model->outputs.push_back(out);
+  Predictor predictor(model);
+  const MatrixXd queries = random_normal(5, kDim, 10);
+  for (Index q = 0; q < queries.rows(); ++q) {
+    const VectorXd x = queries.row(q).transpose();
+    const VectorXd k = reference_matrix(kernel, theta, queries.row(q), u).row(0).transpose();
+    double mean = 0.0;
+    ASSERT_EQ(predictor.predict(x.data(), &mean), PredictStatus::ok);
+    expect_close(mean, k.dot(out.alpha), 1e-12, "sparse mean");
   }
 }
 

@@ -1,4 +1,4 @@
-// Metrics of probabilistic predictions (include/gpcomp/metrics.hpp): hand-computed cases for each
+// Metrics of probabilistic predictions (include/gpcomp/train/metrics.hpp): hand-computed cases for each
 // metric, the normal quantile, and the calibration of data drawn from the predictive distribution.
 #include <cmath>
 #include <functional>

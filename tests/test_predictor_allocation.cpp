@@ -395,6 +395,13 @@ TEST(PredictorAllocation, CompositeKernelsSeveralOutputs) {
   expect_no_allocation(model, VarianceKind::latent, 30);
 }
 
+TEST(PredictorAllocation, EveryKernelSpec) {
+  for (const char* spec : test_support::kKernelSpecs) {
+    SCOPED_TRACE(spec);
+    expect_no_allocation(make_model(40, 3, {spec}, true), VarianceKind::observation, 5);
+  }
+}
+
 TEST(PredictorAllocation, SparseModels) {
   const auto vfe = make_sparse_model(300, 4, "matern52_ard + linear", "vfe");
   ASSERT_TRUE(vfe->sparse());

@@ -37,7 +37,9 @@ inline std::string error_message(const std::function<void()>& action, ErrorCode 
 inline const char* const kKernelSpecs[] = {
     "se", "se_ard", "matern12", "matern12_ard", "matern32", "matern32_ard", "matern52", "matern52_ard", "rq",
     "rq_ard", "linear", "se_ard + linear", "se_ard * linear", "matern12_ard * rq + linear",
-    "matern52_ard * (rq + linear) + se", "(se + matern32) * (linear + rq_ard)", "se + se_ard * (matern12 + se)"};
+    "matern52_ard * (rq + linear) + se", "(se + matern32) * (linear + rq_ard)", "se + se_ard * (matern12 + se)",
+    // Flattened on parsing (one sum of three, one product of three): nodes the root does not reach.
+    "(se + linear) + rq", "(se_ard * rq) * linear"};
 
 // A kernel spec as a test name: "se_ard + linear" -> "se_ard_plus_linear", '*' -> "_times_".
 inline std::string test_name(const char* spec) {

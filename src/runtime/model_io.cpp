@@ -7,6 +7,7 @@
 #include <limits>
 #include <optional>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "gpcomp/runtime/atomic_file.hpp"
@@ -187,7 +188,14 @@ void read_if(const json& object, const char* key, T& value) {
       value = it->get<std::vector<std::string>>();
     }
   } else {
-    if (it->is_number_integer() && (std::is_signed_v<T> || it->get<long long>() >= 0)) value = it->get<T>();
+    // Integers that do not fit T are skipped like any other malformed member.
+    if (it->is_number_unsigned()) {
+      const auto v = it->get<unsigned long long>();
+      if (std::in_range<T>(v)) value = static_cast<T>(v);
+    } else if (it->is_number_integer()) {
+      const auto v = it->get<long long>();
+      if (std::in_range<T>(v)) value = static_cast<T>(v);
+    }
   }
 }
 

@@ -23,6 +23,7 @@ void squared_distances(const MatrixXd& as, const MatrixXd& bs, MatrixXd& r2) {
   const VectorXd b_norms = bs.rowwise().squaredNorm();
   const Eigen::ArrayXd a_near = kNear * a_norms.array();
   r2.noalias() = -2.0 * as * bs.transpose();
+  if (r2.size() == 0) return;
   r2.colwise() += a_norms;
   for (Index j = 0; j < r2.cols(); ++j) {
     auto column = r2.col(j).array();

@@ -4,9 +4,9 @@
 //           [--gnuplot PROGRAM]
 //
 // The model is loaded through the runtime library and scored by gpcomp::train::evaluate
-// (include/gpcomp/evaluation.hpp, shared with cross-validation): every row predicted with a
+// (include/gpcomp/train/evaluation.hpp, shared with cross-validation): every row predicted with a
 // Predictor asked for the variance of a noisy observation (what a measured residual scatters
-// with), the metrics of include/gpcomp/metrics.hpp per output, with the training mean and
+// with), the metrics of include/gpcomp/train/metrics.hpp per output, with the training mean and
 // variance stored in the model (target_mean, target_scale^2) as the trivial model of MSLL.
 //
 // The report folder (default reports/<model file stem>) receives report.json (what --json prints),

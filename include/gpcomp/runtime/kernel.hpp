@@ -84,7 +84,7 @@ class Kernel {
   int root() const { return root_; }
 
   // k(x, x') for one pair; x and x' have input_dim() entries. The plain reference the fast
-  // drivers are tested against. Allocates a buffer of one double per node.
+  // drivers are tested against. Allocates (a value and a flag per node).
   double evaluate(const double* log_parameters, const double* x, const double* x_prime) const;
 
  private:

@@ -17,7 +17,7 @@
 // fit whose matrices would not fit in the machine's memory fails before it starts.
 //
 // Every objective (exact LML, exact LOO, FITC, VFE) runs through one multi-start driver
-// (src/fit_objective.hpp). Exact starts run concurrently on `threads` threads, each with
+// (src/train/detail/fit_objective.hpp). Exact starts run concurrently on `threads` threads, each with
 // single-threaded arithmetic; sparse starts run one after the other, each evaluation on
 // `threads` threads over a fixed number of row groups. Either way the result does not depend on
 // the thread count.

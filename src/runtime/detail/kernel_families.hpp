@@ -10,7 +10,9 @@
 // drivers: kernel_matrix.cpp, cross_kernel.cpp, predictor.cpp), so one text serves all of them.
 //
 // Adding a family: a struct here, its name in Families, an enumerator in KernelFamily
-// (kernel.hpp, with its formula in the header comment) and a line in the conformance test.
+// (kernel.hpp, with its formula and names in the header comment), a row in the README's kernel
+// table and its specs in the conformance test's list. The parser makes terms from Families
+// only, so visit_family always finds a term's family.
 #pragma once
 
 #include <algorithm>
@@ -49,9 +51,10 @@ struct SquaredExponential : FamilyTraits<KernelFamily::squared_exponential, Kern
 };
 
 // r = sqrt(r2);  f = exp(-r) (the exponential kernel);  s2 df/dr2 = -k / (2 r).
-// The derivative is singular where r = 0 and multiplies (x_k - x'_k)^2 <= r^2 in every use, so
-// r is floored at 1e-6: the product stays finite (zero at coincident points, where the kernel
-// has its kink and 0 is a subgradient) and its error stays below r.
+// The derivative is singular where r = 0 and multiplies (x_k - x'_k)^2 <= r^2 in every use: it
+// is 0 at coincident points (the kink, where 0 is a subgradient; no huge number then meets the
+// expanded sums of cross_kernel.cpp), and r is floored at 1e-6 elsewhere, which keeps the
+// product finite with an error below r.
 struct Matern12 : FamilyTraits<KernelFamily::matern12, KernelInput::squared_distance, true> {
   static constexpr const char* name = "matern12";
   template <class U> static auto f(const U& r2, double) {
@@ -61,9 +64,9 @@ struct Matern12 : FamilyTraits<KernelFamily::matern12, KernelInput::squared_dist
   template <class U, class K> static auto s2_df_du(const U& r2, const K& k, double, double) {
     using std::sqrt;
     if constexpr (std::is_arithmetic_v<U>) {
-      return -0.5 * k / std::max(sqrt(r2), 1e-6);
+      return r2 > 0.0 ? -0.5 * k / std::max(sqrt(r2), 1e-6) : 0.0;
     } else {
-      return -0.5 * k / sqrt(r2).max(1e-6);
+      return (r2 > 0.0).select(-0.5 * k / sqrt(r2).max(1e-6), 0.0);
     }
   }
 };
