@@ -145,23 +145,36 @@ TEST_P(KernelConformance, DiagonalDriverMatchesTheReference) {
       "d/dtheta sum w_i k(x_i, x_i)");
 }
 
-TEST_P(KernelConformance, RowDriverMatchesTheReference) {
-  // A model whose training inputs are z: with target scale 1 and mean 0 the predictor's mean is
-  // k(x, Z)^T alpha, and with L = c I its latent variance is k(x, x) - |k(x, Z)|^2 / c^2.
+// A one-output model over `basis` (training inputs, or inducing inputs when sparse) with identity
+// standardisations, so that the predictor's mean is k(x, basis)^T alpha.
+std::shared_ptr<Model> row_model(const Kernel& kernel, const VectorXd& theta, ModelMethod method,
+                                 const MatrixXd& basis, unsigned seed) {
   auto model = std::make_shared<Model>();
+  model->method = method;
   for (int k = 0; k < kDim; ++k) model->input_names.push_back("x" + std::to_string(k));
   model->input_standardization.mean = VectorXd::Zero(kDim);
   model->input_standardization.scale = VectorXd::Ones(kDim);
-  model->training_inputs = z;
   OutputModel out;
   out.name = "y";
   out.kernel = kernel;
   out.log_parameters.resize(theta.size() + 1);
   out.log_parameters << theta, std::log(0.1);
-  out.alpha = random_normal(z.rows(), 1, 6).col(0);
-  const double c = 4.0;
-  out.cholesky = c * MatrixXd::Identity(z.rows(), z.rows());
+  out.alpha = random_normal(basis.rows(), 1, seed).col(0);
+  if (is_sparse(method)) {
+    model->training_inputs.resize(0, kDim);
+    out.inducing_inputs = basis;
+  } else {
+    model->training_inputs = basis;
+  }
   model->outputs.push_back(out);
+  return model;
+}
+
+TEST_P(KernelConformance, RowDriverMatchesTheReference) {
+  // With L = c I the latent variance is k(x, x) - |k(x, Z)|^2 / c^2.
+  const double c = 4.0;
+  const auto model = row_model(kernel, theta, ModelMethod::exact, z, 6);
+  model->outputs[0].cholesky = c * MatrixXd::Identity(z.rows(), z.rows());
   Predictor predictor(model);
   const MatrixXd queries = random_normal(7, kDim, 7);
   for (Index q = 0; q < queries.rows(); ++q) {
@@ -169,28 +182,14 @@ TEST_P(KernelConformance, RowDriverMatchesTheReference) {
     const VectorXd k = reference_matrix(kernel, theta, queries.row(q), z).row(0).transpose();
     double mean = 0.0, variance = 0.0;
     ASSERT_EQ(predictor.predict(x.data(), &mean, &variance), PredictStatus::ok);
-    expect_close(mean, k.dot(out.alpha), 1e-12, "mean");
+    expect_close(mean, k.dot(model->outputs[0].alpha), 1e-12, "mean");
     const double prior = kernel.evaluate(theta.data(), x.data(), x.data());
     expect_close(variance, std::max(0.0, prior - k.squaredNorm() / (c * c)), 1e-12, "variance");
   }
 }
 
 TEST_P(KernelConformance, RowDriverOfASparseModelMatchesTheReference) {
-  // A sparse model's row is k(x, U) over its inducing inputs: mean k(x, U)^T alpha.
-  auto model = std::make_shared<Model>();
-  model->method = ModelMethod::vfe;
-  for (int k = 0; k < kDim; ++k) model->input_names.push_back("x" + std::to_string(k));
-  model->input_standardization.mean = VectorXd::Zero(kDim);
-  model->input_standardization.scale = VectorXd::Ones(kDim);
-  model->training_inputs.resize(0, kDim);
-  OutputModel out;
-  out.name = "y";
-  out.kernel = kernel;
-  out.log_parameters.resize(theta.size() + 1);
-  out.log_parameters << theta, std::log(0.1);
-  out.inducing_inputs = u;
-  out.alpha = random_normal(u.rows(), 1, 9).col(0);
-  model->outputs.push_back(out);
+  const auto model = row_model(kernel, theta, ModelMethod::vfe, u, 9);
   Predictor predictor(model);
   const MatrixXd queries = random_normal(5, kDim, 10);
   for (Index q = 0; q < queries.rows(); ++q) {
@@ -198,7 +197,7 @@ TEST_P(KernelConformance, RowDriverOfASparseModelMatchesTheReference) {
     const VectorXd k = reference_matrix(kernel, theta, queries.row(q), u).row(0).transpose();
     double mean = 0.0;
     ASSERT_EQ(predictor.predict(x.data(), &mean), PredictStatus::ok);
-    expect_close(mean, k.dot(out.alpha), 1e-12, "sparse mean");
+    expect_close(mean, k.dot(model->outputs[0].alpha), 1e-12, "sparse mean");
   }
 }
 
