@@ -62,6 +62,7 @@ endif()
 # ---------------------------------------------------------------- runtime library
 add_library(gpcomp_runtime
   src/runtime/atomic_file.cpp
+  src/runtime/base64.cpp
   src/runtime/c_api.cpp
   src/runtime/error.cpp
   src/runtime/kernel.cpp

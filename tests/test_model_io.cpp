@@ -1,5 +1,6 @@
 // The frozen model file: exact round trips (JSON and CBOR), and rejection of damaged files.
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/fit.hpp"
+#include "gpcomp/runtime/base64.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/predictor.hpp"
@@ -104,18 +106,115 @@ TEST_F(ModelFile, JsonAndCborRoundTripsPredictExactlyTheSame) {
     EXPECT_TRUE((loaded->outputs[0].cholesky.array() == model.outputs[0].cholesky.array()).all());
     expect_identical_predictions(model, *loaded);
   }
-  // CBOR is the compact one: 8 bytes a double against about 20 characters.
-  EXPECT_LT(fs::file_size(path("model.cbor")) * 2, fs::file_size(path("model.json")));
   const std::string text = read(path("model.json"));
   EXPECT_NE(text.find("\"format\": \"gpcomp-model\""), std::string::npos);
-  EXPECT_NE(text.find("\"version\": 2"), std::string::npos);
+  EXPECT_NE(text.find("\"version\": 3"), std::string::npos);
+  EXPECT_NE(text.find("\"f64le_base64\": \"", text.find("\"alpha\"")), std::string::npos);
   EXPECT_NE(text.find("\"method\": \"exact\""), std::string::npos);
+}
+
+// Recomputes the checksum of a document edited in memory (as a writer of the format would).
+void with_fresh_checksum(nlohmann::json& document) {
+  document.erase("checksum");
+  const std::vector<std::uint8_t> cbor = nlohmann::json::to_cbor(document);
+  document["checksum"] = {{"algorithm", "sha256"},
+                          {"value", gpcomp::sha256_hex(std::span<const std::uint8_t>(cbor.data(), cbor.size()))}};
+}
+
+// Every blob of little-endian doubles as an array of numbers: the form of versions 1 and 2.
+void blobs_to_numbers(nlohmann::json& value) {
+  if (value.is_binary()) {
+    const std::vector<std::uint8_t>& bytes = value.get_binary();
+    std::vector<double> numbers(bytes.size() / 8);
+    std::memcpy(numbers.data(), bytes.data(), bytes.size());  // the test machines are little-endian
+    value = numbers;
+  } else if (value.is_array() || value.is_object()) {
+    for (auto& item : value) blobs_to_numbers(item);
+  }
+}
+
+// Version 2 files (arrays as numbers) still load and predict what the model did.
+TEST_F(ModelFile, VersionTwoFilesStillLoad) {
+  const gpcomp::Model model = fitted_model(true, gpcomp::ModelMethod::vfe);
+  nlohmann::json document = gpcomp::model_to_json(model);
+  blobs_to_numbers(document);
+  document["version"] = 2;
+  with_fresh_checksum(document);
+  write(path("v2.json"), document.dump(1));
+  const auto loaded = gpcomp::load_model(path("v2.json"));
+  EXPECT_EQ(loaded->method, gpcomp::ModelMethod::vfe);
+  expect_identical_predictions(model, *loaded);
+}
+
+// The large arrays are binary: CBOR within 1.1x the raw doubles, JSON within base64's 4/3, and
+// the JSON file and its CBOR twin carry the same checksum.
+TEST_F(ModelFile, LargeArraysAreStoredAsBinary) {
+  const Eigen::Index n = 400, d = 3;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> normal;
+  gpcomp::Model model;
+  for (Eigen::Index k = 0; k < d; ++k) model.input_names.push_back("x" + std::to_string(k));
+  model.input_standardization.mean = Eigen::VectorXd::Zero(d);
+  model.input_standardization.scale = Eigen::VectorXd::Ones(d);
+  model.training_inputs = Eigen::MatrixXd::NullaryExpr(n, d, [&] { return normal(rng); });
+  for (const char* name : {"r1", "r2"}) {
+    gpcomp::OutputModel out;
+    out.name = name;
+    out.kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(d));
+    out.log_parameters = Eigen::VectorXd::Zero(d + 2);
+    out.alpha = Eigen::VectorXd::NullaryExpr(n, [&] { return normal(rng); });
+    out.cholesky = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return normal(rng); }).triangularView<Eigen::Lower>();
+    out.cholesky.diagonal() = out.cholesky.diagonal().cwiseAbs().array() + 1.0;
+    model.outputs.push_back(out);
+  }
+  const double raw = 8.0 * static_cast<double>(n * d + 2 * (n + n * (n + 1) / 2));
+  gpcomp::save_model(model, path("big.cbor"));
+  gpcomp::save_model(model, path("big.json"));
+  EXPECT_LE(static_cast<double>(fs::file_size(path("big.cbor"))), 1.1 * raw);
+  EXPECT_LE(static_cast<double>(fs::file_size(path("big.json"))), 4.0 / 3.0 * raw + 8192.0);
+  const auto from_json = gpcomp::load_model(path("big.json"));
+  const auto from_cbor = gpcomp::load_model(path("big.cbor"));
+  EXPECT_TRUE((from_json->outputs[1].cholesky.array() == model.outputs[1].cholesky.array()).all());
+  EXPECT_TRUE((from_cbor->outputs[1].cholesky.array() == model.outputs[1].cholesky.array()).all());
+  EXPECT_TRUE((from_cbor->training_inputs.array() == model.training_inputs.array()).all());
+  const auto checksum = [](const nlohmann::json& document) { return document.at("checksum").at("value"); };
+  EXPECT_EQ(checksum(nlohmann::json::parse(read(path("big.json")))), checksum(nlohmann::json::from_cbor(read(path("big.cbor")))));
+}
+
+TEST_F(ModelFile, BadBase64NamesTheMember) {
+  gpcomp::save_model(fitted_model(), path("good.json"));
+  std::string text = read(path("good.json"));
+  const std::size_t at = text.find("\"f64le_base64\": \"", text.find("\"alpha\"")) + 20;
+  text[at] = '*';
+  write(path("bad.json"), text);
+  EXPECT_NE(load_error(path("bad.json"), ErrorCode::bad_model).find("outputs[0].alpha.f64le_base64 is not valid base64"),
+            std::string::npos);
+}
+
+TEST(Base64, MatchesTheRfcVectorsAndRejectsNonCanonicalText) {
+  const auto bytes = [](std::string_view s) { return std::vector<std::uint8_t>(s.begin(), s.end()); };
+  const std::vector<std::pair<std::string, std::string>> vectors{
+      {"", ""}, {"f", "Zg=="}, {"fo", "Zm8="}, {"foo", "Zm9v"}, {"foob", "Zm9vYg=="}, {"fooba", "Zm9vYmE="},
+      {"foobar", "Zm9vYmFy"}};
+  for (const auto& [plain, encoded] : vectors) {
+    EXPECT_EQ(gpcomp::base64_encode(bytes(plain)), encoded);
+    const auto decoded = gpcomp::base64_decode(encoded);
+    ASSERT_TRUE(decoded.has_value()) << encoded;
+    EXPECT_EQ(*decoded, bytes(plain));
+  }
+  std::vector<std::uint8_t> all(256);
+  for (int i = 0; i < 256; ++i) all[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i);
+  EXPECT_EQ(gpcomp::base64_decode(gpcomp::base64_encode(all)), all);
+  for (const char* bad : {"Zg=", "Zh==", "Zm9=v", "Z===", "Zm 9", "Zm9v=", "====", "Zm9*"}) {
+    EXPECT_FALSE(gpcomp::base64_decode(bad).has_value()) << bad;
+  }
 }
 
 // A version 1 file (before sparse models: no "method") still loads, as an exact model.
 TEST_F(ModelFile, VersionOneFilesStillLoad) {
   const gpcomp::Model model = fitted_model();
   nlohmann::json document = gpcomp::model_to_json(model);
+  blobs_to_numbers(document);
   document.erase("checksum");
   document.erase("method");
   document["version"] = 1;
@@ -186,14 +285,14 @@ TEST_F(ModelFile, DamagedFilesAreRejected) {
   load_error(path("truncated.cbor"), ErrorCode::bad_model);
 
   std::string wrong_version = json_text;
-  wrong_version.replace(wrong_version.find("\"version\": 2"), 12, "\"version\": 3");
-  write(path("v3.json"), wrong_version);
-  EXPECT_NE(load_error(path("v3.json"), ErrorCode::bad_model).find("unsupported model version 3"), std::string::npos);
+  wrong_version.replace(wrong_version.find("\"version\": 3"), 12, "\"version\": 4");
+  write(path("v4.json"), wrong_version);
+  EXPECT_NE(load_error(path("v4.json"), ErrorCode::bad_model).find("unsupported model version 4"), std::string::npos);
 
-  // One changed digit of alpha, and one flipped bit in the CBOR payload.
+  // One changed character of alpha's bytes, and one flipped bit in the CBOR payload.
   std::string edited = json_text;
-  const std::size_t at = edited.find_first_of("123456789", edited.find("\"alpha\""));
-  edited[at] = edited[at] == '1' ? '2' : '1';
+  const std::size_t at = edited.find("\"f64le_base64\": \"", edited.find("\"alpha\"")) + 20;
+  edited[at] = edited[at] == 'A' ? 'B' : 'A';
   write(path("edited.json"), edited);
   EXPECT_NE(load_error(path("edited.json"), ErrorCode::bad_model).find("checksum mismatch"), std::string::npos);
   std::string flipped = cbor;
@@ -210,16 +309,21 @@ TEST_F(ModelFile, DamagedFilesAreRejected) {
 
 TEST_F(ModelFile, ShapeErrorsAreCaughtEvenWithAValidChecksum) {
   // Rewrite a model with a wrong-length alpha and a fresh checksum: validation still refuses it.
-  nlohmann::json document = gpcomp::model_to_json(fitted_model());
-  document["outputs"][0]["alpha"].erase(0);
-  document.erase("checksum");
-  const std::vector<std::uint8_t> bytes = nlohmann::json::to_cbor(document);
-  document["checksum"] = {{"algorithm", "sha256"}, {"value", gpcomp::sha256_hex(bytes)}};
-  try {
-    gpcomp::model_from_json(document, "crafted");
-    ADD_FAILURE() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "crafted: outputs[0].alpha has 29 entries, expected 30");
+  // Both forms of an array: a blob of 29 doubles, and (as version 2 wrote) 29 numbers.
+  const std::vector<std::pair<nlohmann::json, std::string>> short_alphas{
+      {nlohmann::json::binary(std::vector<std::uint8_t>(8 * 29)),
+       "crafted: outputs[0].alpha holds 232 bytes, expected 30 doubles (240 bytes)"},
+      {nlohmann::json(std::vector<double>(29, 0.5)), "crafted: outputs[0].alpha has 29 entries, expected 30"}};
+  for (const auto& [alpha, message] : short_alphas) {
+    nlohmann::json document = gpcomp::model_to_json(fitted_model());
+    document["outputs"][0]["alpha"] = alpha;
+    with_fresh_checksum(document);
+    try {
+      gpcomp::model_from_json(document, "crafted");
+      ADD_FAILURE() << "accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), message);
+    }
   }
 }
 

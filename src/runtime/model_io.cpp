@@ -1,8 +1,13 @@
 #include "gpcomp/runtime/model_io.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstring>
 #include <cmath>
 #include <fstream>
+#include <ostream>
+#include <sstream>
+#include <streambuf>
 #include <iterator>
 #include <limits>
 #include <optional>
@@ -11,6 +16,7 @@
 #include <vector>
 
 #include "gpcomp/runtime/atomic_file.hpp"
+#include "gpcomp/runtime/base64.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/sha256.hpp"
 
@@ -23,12 +29,99 @@ bool ends_with_cbor(const std::string& path) {
   return path.size() >= 5 && path.compare(path.size() - 5, 5, ".cbor") == 0;
 }
 
+// A stream buffer that hashes what is written to it. nlohmann-json's vector output appends a
+// byte at a time, which costs more than the hash for the megabytes of a model's factors; its
+// stream output hands over byte strings whole.
+class HashingBuffer : public std::streambuf {
+ public:
+  std::string hex_digest() { return hasher_.hex_digest(); }
+
+ protected:
+  int_type overflow(int_type c) override {
+    if (c != traits_type::eof()) {
+      const char byte = traits_type::to_char_type(c);
+      hasher_.update(std::string_view(&byte, 1));
+    }
+    return traits_type::not_eof(c);
+  }
+  std::streamsize xsputn(const char* s, std::streamsize n) override {
+    hasher_.update(std::string_view(s, static_cast<std::size_t>(n)));
+    return n;
+  }
+
+ private:
+  Sha256 hasher_;
+};
+
+// SHA-256 of the CBOR encoding, streamed: the encoding is never held in memory.
 std::string payload_checksum(const json& document_without_checksum) {
-  const std::vector<std::uint8_t> bytes = json::to_cbor(document_without_checksum);
-  return sha256_hex(std::span<const std::uint8_t>(bytes.data(), bytes.size()));
+  HashingBuffer buffer;
+  std::ostream stream(&buffer);
+  json::to_cbor(document_without_checksum, stream);
+  return buffer.hex_digest();
 }
 
 json vector_to_json(const Eigen::VectorXd& v) { return json(std::vector<double>(v.data(), v.data() + v.size())); }
+
+// The large arrays (version 3: training and inducing inputs, alpha, the Cholesky factors) are
+// little-endian IEEE doubles: a CBOR byte string, in JSON text an object {"f64le_base64": "..."}.
+// The checksum is taken over the byte strings, so a JSON file and its CBOR twin share it.
+constexpr const char* kBlobKey = "f64le_base64";
+
+std::uint64_t little_endian(std::uint64_t bits) {
+  if constexpr (std::endian::native == std::endian::big) {
+    std::uint64_t swapped = 0;
+    for (int b = 0; b < 8; ++b) swapped |= ((bits >> (8 * b)) & 0xffu) << (8 * (7 - b));
+    return swapped;
+  }
+  return bits;
+}
+
+json doubles_blob(const std::vector<double>& values) {
+  std::vector<std::uint8_t> bytes(values.size() * 8);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const std::uint64_t bits = little_endian(std::bit_cast<std::uint64_t>(values[i]));
+    std::memcpy(bytes.data() + 8 * i, &bits, 8);
+  }
+  return json::binary(std::move(bytes));
+}
+
+json vector_blob(const Eigen::VectorXd& v) { return doubles_blob(std::vector<double>(v.data(), v.data() + v.size())); }
+
+// JSON text has no byte strings: blobs become base64 objects on writing, and back on reading
+// (before the checksum is verified). Returns false, with the member's path, on bad base64.
+json blobs_to_text(const json& value) {
+  if (value.is_binary()) return {{kBlobKey, base64_encode(value.get_binary())}};
+  if (!value.is_array() && !value.is_object()) return value;
+  json copy = value;
+  for (auto& item : copy) item = blobs_to_text(item);
+  return copy;
+}
+
+bool blobs_from_text(json& value, std::string& path) {
+  if (value.is_object() && value.size() == 1 && value.contains(kBlobKey) && value[kBlobKey].is_string()) {
+    std::optional<std::vector<std::uint8_t>> bytes = base64_decode(value[kBlobKey].get_ref<const std::string&>());
+    if (!bytes) return false;
+    value = json::binary(std::move(*bytes));
+    return true;
+  }
+  if (value.is_object()) {
+    for (auto it = value.begin(); it != value.end(); ++it) {
+      const std::size_t at = path.size();
+      path.append(path.empty() ? "" : ".").append(it.key());
+      if (!blobs_from_text(it.value(), path)) return false;
+      path.resize(at);
+    }
+  } else if (value.is_array()) {
+    for (std::size_t i = 0; i < value.size(); ++i) {
+      const std::size_t at = path.size();
+      path.append("[").append(std::to_string(i)).append("]");
+      if (!blobs_from_text(value[i], path)) return false;
+      path.resize(at);
+    }
+  }
+  return true;
+}
 
 // Reading: every accessor names the member it wanted, so a bad file says what is wrong where.
 class Reader {
@@ -53,7 +146,9 @@ class Reader {
     if (!value.is_string()) fail(what + " is not a string");
     return value.get<std::string>();
   }
+  // An array of numbers (versions 1 and 2, and small arrays), or a blob of little-endian doubles.
   Eigen::VectorXd numbers(const json& value, const std::string& what, std::size_t expected) const {
+    if (value.is_binary()) return blob(value.get_binary(), what, expected);
     if (!value.is_array()) fail(what + " is not an array");
     if (value.size() != expected) {
       fail(what + " has " + std::to_string(value.size()) + " entries, expected " + std::to_string(expected));
@@ -61,6 +156,21 @@ class Reader {
     Eigen::VectorXd v(static_cast<Eigen::Index>(expected));
     for (std::size_t i = 0; i < expected; ++i) {
       v[static_cast<Eigen::Index>(i)] = number(value[i], what + "[" + std::to_string(i) + "]");
+    }
+    return v;
+  }
+  Eigen::VectorXd blob(const std::vector<std::uint8_t>& bytes, const std::string& what, std::size_t expected) const {
+    if (bytes.size() != 8 * expected) {
+      fail(what + " holds " + std::to_string(bytes.size()) + " bytes, expected " + std::to_string(expected) +
+           " doubles (" + std::to_string(8 * expected) + " bytes)");
+    }
+    Eigen::VectorXd v(static_cast<Eigen::Index>(expected));
+    for (std::size_t i = 0; i < expected; ++i) {
+      std::uint64_t bits = 0;
+      std::memcpy(&bits, bytes.data() + 8 * i, 8);
+      const double x = std::bit_cast<double>(little_endian(bits));
+      if (!std::isfinite(x)) fail(what + "[" + std::to_string(i) + "] is not finite");
+      v[static_cast<Eigen::Index>(i)] = x;
     }
     return v;
   }
@@ -87,7 +197,7 @@ json matrix_to_json(const Eigen::MatrixXd& m) {
   for (Eigen::Index i = 0; i < m.rows(); ++i) {
     for (Eigen::Index k = 0; k < m.cols(); ++k) data.push_back(m(i, k));
   }
-  return {{"rows", m.rows()}, {"cols", m.cols()}, {"data", std::move(data)}};
+  return {{"rows", m.rows()}, {"cols", m.cols()}, {"data", doubles_blob(data)}};
 }
 
 json factor_to_json(const Eigen::MatrixXd& factor) {
@@ -98,7 +208,7 @@ json factor_to_json(const Eigen::MatrixXd& factor) {
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index j = 0; j <= i; ++j) packed.push_back(factor(i, j));
   }
-  return {{"n", n}, {"packed_lower", std::move(packed)}};
+  return {{"n", n}, {"packed_lower", doubles_blob(packed)}};
 }
 
 Eigen::MatrixXd matrix_from_json(const Reader& r, const json& value, const std::string& what, std::size_t cols) {
@@ -269,7 +379,7 @@ json model_to_json(const Model& model) {
     out["hyperparameters"] = std::move(natural);
     out["target_mean"] = o.target_mean;
     out["target_scale"] = o.target_scale;
-    out["alpha"] = vector_to_json(o.alpha);
+    out["alpha"] = vector_blob(o.alpha);
     out["jitter"] = o.jitter;
     out["log_marginal_likelihood"] = o.log_marginal_likelihood;
     out["cholesky"] = factor_to_json(o.cholesky);
@@ -303,24 +413,26 @@ Model model_from_json(const json& document, const std::string& source) {
   const std::string expected = r.string(r.member(checksum, "value", "checksum"), "checksum.value");
   json payload = document;
   payload.erase("checksum");
+  std::string blob_member;
+  if (!blobs_from_text(payload, blob_member)) r.fail(blob_member + "." + kBlobKey + " is not valid base64");
   const std::string actual = payload_checksum(payload);
   if (actual != expected) r.fail("checksum mismatch: the file is corrupt or was edited (stored " + expected + ", computed " + actual + ")");
 
   Model model;
   if (version.get<long long>() >= 2) {
-    const std::string method = r.string(r.member(document, "method", "the model"), "method");
+    const std::string method = r.string(r.member(payload, "method", "the model"), "method");
     const std::optional<ModelMethod> known = model_method_from_name(method);
     if (!known) r.fail("unknown method '" + method + "' (expected exact, sod, fitc or vfe)");
     model.method = *known;
   }
-  model.input_names = r.strings(r.member(document, "inputs", "the model"), "inputs");
+  model.input_names = r.strings(r.member(payload, "inputs", "the model"), "inputs");
   const std::size_t d = model.input_names.size();
-  const json& standardization = r.member(document, "input_standardization", "the model");
+  const json& standardization = r.member(payload, "input_standardization", "the model");
   model.input_standardization.mean = r.numbers(r.member(standardization, "mean", "input_standardization"), "input_standardization.mean", d);
   model.input_standardization.scale = r.numbers(r.member(standardization, "scale", "input_standardization"), "input_standardization.scale", d);
-  model.training_inputs = matrix_from_json(r, r.member(document, "training_inputs", "the model"), "training_inputs", d);
+  model.training_inputs = matrix_from_json(r, r.member(payload, "training_inputs", "the model"), "training_inputs", d);
   const auto n_training = static_cast<std::size_t>(model.training_inputs.rows());
-  const json& outputs = r.member(document, "outputs", "the model");
+  const json& outputs = r.member(payload, "outputs", "the model");
   if (!outputs.is_array() || outputs.empty()) r.fail("outputs is not a non-empty array");
   for (std::size_t o = 0; o < outputs.size(); ++o) {
     const json& out = outputs[o];
@@ -349,8 +461,8 @@ Model model_from_json(const json& document, const std::string& source) {
     m.cholesky = factor_from_json(r, r.member(out, "cholesky", where), where + ".cholesky", n);
     model.outputs.push_back(std::move(m));
   }
-  const auto provenance = document.find("provenance");
-  if (provenance != document.end() && provenance->is_object()) model.provenance = provenance_from_json(*provenance);
+  const auto provenance = payload.find("provenance");
+  if (provenance != payload.end() && provenance->is_object()) model.provenance = provenance_from_json(*provenance);
   try {
     validate_model(model);
   } catch (const Error& e) {
@@ -361,20 +473,29 @@ Model model_from_json(const json& document, const std::string& source) {
 
 void save_model(const Model& model, const std::string& path) {
   const json document = model_to_json(model);
-  std::vector<std::uint8_t> bytes;
+  std::string bytes;
   if (ends_with_cbor(path)) {
-    bytes = json::to_cbor(document);
+    std::ostringstream stream;  // byte strings are written whole (see HashingBuffer)
+    json::to_cbor(document, stream);
+    bytes = std::move(stream).str();
   } else {
-    const std::string text = document.dump(1) + "\n";
-    bytes.assign(text.begin(), text.end());
+    bytes = blobs_to_text(document).dump(1);
+    bytes += '\n';
   }
-  write_file_atomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  write_file_atomically(path, bytes);
 }
 
 std::shared_ptr<const Model> load_model(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::file_not_found, path + ": cannot open model file");
-  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // One read of the whole file (an istreambuf_iterator copy costs a call a byte).
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  std::vector<std::uint8_t> bytes(size > 0 ? static_cast<std::size_t>(size) : 0);
+  if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()))) {
+    throw Error(ErrorCode::io, path + ": cannot read model file");
+  }
   if (bytes.empty()) throw Error(ErrorCode::bad_model, path + ": empty model file");
   json document;
   try {
@@ -383,6 +504,7 @@ std::shared_ptr<const Model> load_model(const std::string& path) {
     throw Error(ErrorCode::bad_model, path + ": not a valid " + (ends_with_cbor(path) ? "CBOR" : "JSON") +
                                           " model file (" + e.what() + ")");
   }
+
   return std::make_shared<const Model>(model_from_json(document, path));
 }
 

@@ -23,6 +23,7 @@ mean and mean + variance. Prints one table; targets: gpcomp mean >= 20x faster t
 predict and >= 4x faster than K @ alpha. BLAS runs single-threaded (as gpcomp does) unless
 --blas-threads says otherwise. Exit status 1 if a cross-check fails (timings never fail it).
 """
+import base64
 import argparse
 import json
 import os
@@ -65,10 +66,17 @@ def median_call_seconds(fn, repetitions, min_time):
     return float(np.median(runs)) / number
 
 
+def doubles(value):
+    """A model file's array: {"f64le_base64": ...} (version 3) or a list of numbers (1 and 2)."""
+    if isinstance(value, dict):
+        return np.frombuffer(base64.b64decode(value["f64le_base64"]), dtype="<f8").astype(float)
+    return np.asarray(value, dtype=float)
+
+
 def sklearn_model(model):
     """(gpr, z-transform, target mean/scale) rebuilt from a gpcomp model file (one SE-ARD output)."""
     ti = model["training_inputs"]
-    z_train = np.asarray(ti["data"], dtype=float).reshape(ti["rows"], ti["cols"])
+    z_train = doubles(ti["data"]).reshape(ti["rows"], ti["cols"])
     out = model["outputs"][0]
     if out["kernel"] != "se_ard":
         raise SystemExit(f"expected an se_ard model, found '{out['kernel']}'")
@@ -76,7 +84,7 @@ def sklearn_model(model):
     d = z_train.shape[1]
     s2, length_scales, noise = np.exp(theta[0]), np.exp(theta[1:1 + d]), np.exp(theta[1 + d])
     jitter = float(out["jitter"])
-    alpha = np.asarray(out["alpha"], dtype=float)
+    alpha = doubles(out["alpha"])
     # y = Ky alpha with Ky = s2 exp(-r2 / 2) + (noise + jitter) I: the standardised targets.
     scaled = z_train / length_scales
     sq = np.sum(scaled ** 2, axis=1)

@@ -1,14 +1,14 @@
 // The frozen model file: a Model (model.hpp) as JSON, or as CBOR when the path ends in ".cbor".
 //
-// Schema, version 2 (one JSON object; CBOR holds the same object):
-//   format "gpcomp-model", version 2, method "exact" | "sod" | "fitc" | "vfe"
+// Schema, version 3 (one JSON object; CBOR holds the same object):
+//   format "gpcomp-model", version 3, method "exact" | "sod" | "fitc" | "vfe"
 //   inputs [names]; input_standardization {mean: [d], scale: [d]}
-//   training_inputs {rows: N, cols: d, data: [N*d, row-major, standardised]}   (N = 0 if sparse)
+//   training_inputs {rows: N, cols: d, data: <f64>[N*d, row-major, standardised]}   (N = 0 if sparse)
 //   outputs [{name, kernel (spec), parameter_names [p+1], log_parameters [p+1] (noise last),
 //             hyperparameters {name: natural value} (for reading only; log_parameters rule),
-//             target_mean, target_scale, alpha [N or M], jitter, log_marginal_likelihood,
-//             cholesky: null | {n, packed_lower: [n(n+1)/2, row by row: L00, L10 L11, ...]},
-//             sparse models only: inducing_inputs {rows: M, cols: d, data: [M*d]},
+//             target_mean, target_scale, alpha <f64>[N or M], jitter, log_marginal_likelihood,
+//             cholesky: null | {n, packed_lower: <f64>[n(n+1)/2, row by row: L00, L10 L11, ...]},
+//             sparse models only: inducing_inputs {rows: M, cols: d, data: <f64>[M*d]},
 //                                 posterior_cholesky: null | {n: M, packed_lower}}]
 //   (log_marginal_likelihood of a sparse output is its objective: the VFE bound or FITC LML.)
 //   provenance {tool, command_line?, fitted_at, kernel, objective, optimizer, restarts, seed, method,
@@ -18,6 +18,10 @@
 //               scheme, cv_msll, cv_smse}}: Provenance (model.hpp). Reading takes the members it
 //               knows and skips others (older files wrote it free-form).
 //   checksum {algorithm: "sha256", value: hex}
+// Arrays marked <f64> are little-endian IEEE doubles: a CBOR byte string, and in JSON text an
+// object {"f64le_base64": "<RFC 4648 base64>"} (8 bytes a double, 10.7 characters in base64,
+// against about 20 as decimal text). Versions 1 and 2 wrote them as arrays of numbers; both
+// forms are read.
 // The checksum is the SHA-256 of the CBOR encoding of the whole object without its "checksum"
 // member (nlohmann-json orders keys, so the encoding is canonical). Doubles are written so that
 // they read back bit for bit: a loaded model predicts exactly what the saved one did.
@@ -33,7 +37,9 @@
 namespace gpcomp {
 
 inline constexpr const char* model_format_name = "gpcomp-model";
-inline constexpr int model_format_version = 2;  // version 1 files (exact models, no "method") still load
+// Version 3 stores the large arrays as binary; versions 1 (exact models, no "method") and 2
+// (arrays of numbers) still load.
+inline constexpr int model_format_version = 3;
 
 nlohmann::json model_to_json(const Model& model);
 // Validates format, version, checksum, shapes and finiteness; throws gpcomp::Error(bad_model)
