@@ -126,7 +126,7 @@ void blobs_to_numbers(nlohmann::json& value) {
   if (value.is_binary()) {
     const std::vector<std::uint8_t>& bytes = value.get_binary();
     std::vector<double> numbers(bytes.size() / 8);
-    std::memcpy(numbers.data(), bytes.data(), bytes.size());  // the test machines are little-endian
+    if (!bytes.empty()) std::memcpy(numbers.data(), bytes.data(), bytes.size());  // little-endian test machines
     value = numbers;
   } else if (value.is_array() || value.is_object()) {
     for (auto& item : value) blobs_to_numbers(item);

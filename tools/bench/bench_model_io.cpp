@@ -19,7 +19,7 @@ gpcomp::Model make_model() {
   std::normal_distribution<double> normal;
   const auto random = [&] { return normal(rng); };
   gpcomp::Model model;
-  for (Eigen::Index k = 0; k < kInputs; ++k) model.input_names.push_back("x" + std::to_string(k));
+  for (Eigen::Index k = 0; k < kInputs; ++k) model.input_names.push_back(std::string("x").append(std::to_string(k)));
   model.input_standardization.mean = Eigen::VectorXd::Zero(kInputs);
   model.input_standardization.scale = Eigen::VectorXd::Ones(kInputs);
   model.training_inputs = Eigen::MatrixXd::NullaryExpr(kRows, kInputs, random);
