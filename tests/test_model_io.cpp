@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <random>
 #include <span>
 #include <string>
@@ -310,10 +311,15 @@ TEST_F(ModelFile, DamagedFilesAreRejected) {
 TEST_F(ModelFile, ShapeErrorsAreCaughtEvenWithAValidChecksum) {
   // Rewrite a model with a wrong-length alpha and a fresh checksum: validation still refuses it.
   // Both forms of an array: a blob of 29 doubles, and (as version 2 wrote) 29 numbers.
-  const std::vector<std::pair<nlohmann::json, std::string>> short_alphas{
+  std::vector<std::pair<nlohmann::json, std::string>> short_alphas{
       {nlohmann::json::binary(std::vector<std::uint8_t>(8 * 29)),
        "crafted: outputs[0].alpha holds 232 bytes, expected 30 doubles (240 bytes)"},
       {nlohmann::json(std::vector<double>(29, 0.5)), "crafted: outputs[0].alpha has 29 entries, expected 30"}};
+  std::vector<double> with_nan(30, 0.5);
+  with_nan[3] = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::uint8_t> nan_bytes(8 * with_nan.size());
+  std::memcpy(nan_bytes.data(), with_nan.data(), nan_bytes.size());  // little-endian test machines
+  short_alphas.push_back({nlohmann::json::binary(nan_bytes), "crafted: outputs[0].alpha[3] is not finite"});
   for (const auto& [alpha, message] : short_alphas) {
     nlohmann::json document = gpcomp::model_to_json(fitted_model());
     document["outputs"][0]["alpha"] = alpha;

@@ -54,12 +54,11 @@ void prepare_term(const KernelTerm& t, const double* theta, const Eigen::Ref<con
 }
 
 // Column j (rows j..n-1) of one term: s2 f(u) into out, u kept when the derivative needs it.
-// r2 is scratch of padded length.
+// s: the term's decoded scalars (once per term, not per column); r2: scratch of padded length.
 template <class Out>
-void term_column(const KernelTerm& t, const double* theta, KernelMatrixWorkspace& ws, int term_index, Index j,
-                 Index d, Eigen::ArrayXd& r2, Eigen::ArrayXd& point, Out&& out) {
+void term_column(const KernelTerm& t, const gpcomp::detail::TermScalars& s, KernelMatrixWorkspace& ws,
+                 int term_index, Index j, Index d, Eigen::ArrayXd& r2, Eigen::ArrayXd& point, Out&& out) {
   const Index len = out.size();
-  const gpcomp::detail::TermScalars s = gpcomp::detail::decode_scalars(t, theta);
   MatrixXd& stored = ws.term_inputs[static_cast<std::size_t>(term_index)];
   gpcomp::detail::visit_family(t.family, [&](auto f) {
     if constexpr (gpcomp::detail::is_stationary<decltype(f)>) {
@@ -133,6 +132,8 @@ void compute_kernel_matrix(const Kernel& kernel, const Eigen::Ref<const Eigen::V
   ws.term_inputs.resize(kernel.terms().size());
   ws.term_panels.resize(kernel.terms().size());
   const std::vector<bool> used = gpcomp::detail::reachable_nodes(kernel);
+  std::vector<gpcomp::detail::TermScalars> scalars;
+  for (const KernelTerm& t : kernel.terms()) scalars.push_back(gpcomp::detail::decode_scalars(t, theta));
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     if (!used[i]) continue;
     ensure_square(ws.node_values[i], n);
@@ -147,7 +148,8 @@ void compute_kernel_matrix(const Kernel& kernel, const Eigen::Ref<const Eigen::V
     for (Index j = begin; j < end; ++j) {
       const auto node = [&](int i) { return ws.node_values[static_cast<std::size_t>(i)].col(j).segment(j, n - j); };
       const auto term = [&](int t, auto&& out) {
-        term_column(kernel.terms()[static_cast<std::size_t>(t)], theta, ws, t, j, d, r2, point, out);
+        const auto index = static_cast<std::size_t>(t);
+        term_column(kernel.terms()[index], scalars[index], ws, t, j, d, r2, point, out);
       };
       gpcomp::detail::evaluate_tree(kernel, used, node, term);
     }
