@@ -61,6 +61,13 @@ sed -n 2p "$work/chain.csv" | grep -q '^q1,q2,q3,q4,q5,q6,q7,dq1,.*,ddq7,residua
 "$gp_sim" chain --rows 300 | cmp -s - "$work/chain.csv" || fail "chain is not reproducible"
 "$gp_sim" chain --rows 300 --seed 2 | cmp -s - "$work/chain.csv" && fail "chain ignores --seed"
 expect 2 'links' -- "$gp_sim" chain --links 0
+# chain --urdf: the UR5e's 6 joints; the "true" arm differs, so the residuals are not zero.
+"$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --rows 200 --noise 0 --out "$work/ur5e.csv" || fail "chain --urdf"
+sed -n 2p "$work/ur5e.csv" | grep -q '^q1,.*,q6,dq1,.*,ddq6,residual1,.*,residual6$' || fail "chain --urdf header"
+awk -F, 'NR > 2 && ($20 > 0.1 || $20 < -0.1) { big = 1 } END { exit !big }' "$work/ur5e.csv" ||
+  fail "chain --urdf: the shoulder-lift residual (joint 2) should exceed 0.1 N m somewhere (8 % mass, 2 deg tilt)"
+expect 2 'excludes' -- "$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --links 3
+expect 3 'cannot open' -- "$gp_sim" chain --urdf "$work/none.urdf"
 # An exact fit far beyond the machine's memory (200,000 rows: about 1.3 TB) fails at once.
 "$gp_sim" chain --links 1 --rows 200000 --out "$work/big.csv" || fail "chain --links 1"
 expect 2 'needs about .* GiB.*use a sparse method \(--method vfe' -- "$gp_fit" --data "$work/big.csv" --inputs q1,dq1,ddq1 \

@@ -1,6 +1,7 @@
 #include "chain_dataset.hpp"
 
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <random>
 #include <sstream>
@@ -58,12 +59,23 @@ std::string chain_dataset_csv(const ChainDatasetOptions& o, const std::string& c
   if (o.links < 1 || o.links > 20) throw Error(ErrorCode::usage, "--links must be between 1 and 20");
   if (o.rows < 1) throw Error(ErrorCode::usage, "--rows must be at least 1");
   if (!(o.rate > 0.0) || !std::isfinite(o.rate)) throw Error(ErrorCode::usage, "--rate must be a positive number");
+  // The true torque is true_scale * truth(q, dq, ddq) + friction (see the header).
+  std::unique_ptr<dynamics::UrdfChainModel> nominal, truth;
+  double true_scale = 1.0;
   dynamics::UrdfChainOptions chain;
-  chain.gravity = Eigen::Vector3d(0.0, -9.81, 0.0);
-  const auto nominal = dynamics::UrdfChainModel::from_string(chain_urdf(o.links, false), chain, "chain nominal");
-  chain.tip = "payload";
-  const auto truth = dynamics::UrdfChainModel::from_string(chain_urdf(o.links, true), chain, "chain true");
-  const int n = o.links;
+  if (o.urdf.empty()) {
+    chain.gravity = Eigen::Vector3d(0.0, -9.81, 0.0);
+    nominal = dynamics::UrdfChainModel::from_string(chain_urdf(o.links, false), chain, "chain nominal");
+    chain.tip = "payload";
+    truth = dynamics::UrdfChainModel::from_string(chain_urdf(o.links, true), chain, "chain true");
+  } else {
+    nominal = dynamics::UrdfChainModel::from_file(o.urdf, chain);
+    const double tilt = 2.0 * std::numbers::pi / 180.0;
+    chain.gravity = Eigen::Vector3d(0.0, 9.81 * std::sin(tilt), -9.81 * std::cos(tilt));
+    truth = dynamics::UrdfChainModel::from_file(o.urdf, chain);
+    true_scale = 1.08;
+  }
+  const int n = nominal->dof();
   std::mt19937_64 rng(o.seed);
   constexpr int kSines = 3;
   Eigen::MatrixXd amplitude(n, kSines), omega(n, kSines), phase(n, kSines);
@@ -106,7 +118,7 @@ std::string chain_dataset_csv(const ChainDatasetOptions& o, const std::string& c
     }
     for (int i = 0; i < n; ++i) {
       const double friction = (0.3 / (i + 1)) * dq[i] + 0.2 * std::tanh(dq[i] / 0.02);
-      out << ',' << tau_true[i] + friction - tau_nominal[i] + o.noise * normal(rng);
+      out << ',' << true_scale * tau_true[i] + friction - tau_nominal[i] + o.noise * normal(rng);
     }
     out << '\n';
   }

@@ -8,6 +8,11 @@
 // q_i(t) = sum_k a_ik sin(2 pi f_ik t + phi_ik) (three sines, f in 0.05 .. 0.5 Hz, seeded), sampled
 // at `rate` Hz, so rows are a time series like a robot log; dq and ddq are the exact derivatives.
 //   residual_i = tau_true_i + friction_i - tau_nominal_i + N(0, noise^2)
+//
+// With `urdf` set, the robot is that URDF's chain (root to only leaf, e.g. datasets/urdf/ur5e.urdf)
+// instead: the nominal model is the URDF with gravity (0, 0, -9.81); the "true" one is the same
+// arm 8 % heavier (every mass and inertia, so tau scales by 1.08: the torques are linear in them)
+// mounted 2 degrees off level (gravity turned about the base x axis), with the same friction.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +26,7 @@ struct ChainDatasetOptions {
   double rate = 100.0;    // [Hz]
   double noise = 0.01;    // [N m]
   std::uint64_t seed = 1;
+  std::string urdf;       // empty: the planar chain of `links` links; else this robot (links unused)
 };
 
 // The URDF text of the chain: nominal (true_model = false) or true.

@@ -3,7 +3,7 @@
 //   gp-sim generate pendulum|planar2 [--recipe consistent|notes] [--duration S] [--dt S]
 //                   [--noise SD] [--seed N] [--record-every N] [--raw-log [--position-noise SD]]
 //                   [--urdf NOMINAL.urdf] [--out FILE]
-//   gp-sim chain [--links 7] [--rows 44484] [--rate 100] [--noise 0.01] [--seed 1] [--out FILE]
+//   gp-sim chain [--links 7 | --urdf ROBOT.urdf] [--rows 44484] [--rate 100] [--noise 0.01] [--seed 1] [--out FILE]
 //   gp-sim track pendulum|planar2 [--model FILE] [--urdf NOMINAL.urdf] [--query auto|commanded|desired]
 //                [--policy full|confidence] [--amplitude A] [--duration S] [--dt S] [--json] [--trace FILE]
 //
@@ -362,6 +362,9 @@ CLI::App* add_chain_command(CLI::App& app, ChainArguments& args) {
   command->add_option("--rate", args.options.rate, "Sampling rate [Hz]")->capture_default_str()->check(number_at_least_zero(false));
   command->add_option("--noise", args.options.noise, "Residual noise standard deviation [N m]")->capture_default_str()->check(number_at_least_zero(true));
   command->add_option("--seed", args.options.seed, "Seed of the trajectory and the noise")->capture_default_str()->check(non_negative_integer());
+  command->add_option("--urdf", args.options.urdf,
+                      "This robot instead of the planar chain: its URDF (root to the only leaf), 8 % heavier and tilted 2 deg in truth")
+      ->excludes(command->get_option("--links"));
   command->add_option("--out", args.out, "Output CSV file (default: standard output)");
   return command;
 }
@@ -369,7 +372,7 @@ CLI::App* add_chain_command(CLI::App& app, ChainArguments& args) {
 int run_chain(const ChainArguments& args) {
   const auto& o = args.options;
   std::ostringstream command;
-  command << "gp-sim chain --links " << o.links << " --rows " << o.rows << " --rate " << o.rate << " --noise " << o.noise
+  command << "gp-sim chain " << (o.urdf.empty() ? "--links " + std::to_string(o.links) : "--urdf " + o.urdf) << " --rows " << o.rows << " --rate " << o.rate << " --noise " << o.noise
           << " --seed " << o.seed;
   const std::string csv = gpcomp::tools::chain_dataset_csv(o, command.str());
   if (args.out.empty()) {
