@@ -1,6 +1,7 @@
 #include "gpcomp/train/optimizer.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -17,7 +18,7 @@ namespace {
 // Remembers the best evaluable point, whatever the backend reports at the end.
 struct Tracker {
   const ObjectiveFunction& f;
-  Eigen::VectorXd best_x;
+  Eigen::VectorXd best_x, best_gradient;  // best_gradient: empty until a gradient was evaluated there
   double best_value = std::numeric_limits<double>::infinity();
   int evaluations = 0;
   int improvements = 0;
@@ -28,6 +29,11 @@ struct Tracker {
     if (ok && value < best_value) {
       best_value = value;
       best_x = x;
+      if (gradient != nullptr) {
+        best_gradient = *gradient;
+      } else {
+        best_gradient.resize(0);
+      }
       ++improvements;
     }
     return ok;
@@ -42,27 +48,41 @@ nlopt::algorithm nlopt_algorithm(const std::string& name) {
   return nlopt::LN_BOBYQA;
 }
 
-const char* nlopt_result_text(nlopt::result r) {
-  switch (r) {
-    case nlopt::SUCCESS: return "success";
-    case nlopt::STOPVAL_REACHED: return "stop value reached";
-    case nlopt::FTOL_REACHED: return "converged (relative function tolerance)";
-    case nlopt::XTOL_REACHED: return "converged (parameter tolerance)";
-    case nlopt::MAXEVAL_REACHED: return "evaluation limit reached";
-    case nlopt::MAXTIME_REACHED: return "time limit reached";
-    default: return "stopped";
+// The largest entry of the projected gradient: components that push x out through a bound it
+// sits on do not count, since no feasible step can follow them.
+double projected_gradient_max(const Eigen::VectorXd& x, const Eigen::VectorXd& g, const Eigen::VectorXd& lower,
+                              const Eigen::VectorXd& upper) {
+  double largest = 0.0;
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    const double tolerance = 1e-9 * std::max(1.0, upper[i] - lower[i]);
+    if (g[i] > 0.0 && x[i] <= lower[i] + tolerance) continue;
+    if (g[i] < 0.0 && x[i] >= upper[i] - tolerance) continue;
+    largest = std::max(largest, std::abs(g[i]));
   }
+  return largest;
 }
 
-OptimizationResult minimize_nlopt(Tracker& tracker, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
-                                  const Eigen::VectorXd& upper, const OptimizerSettings& settings) {
+std::string scientific(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1e", v);
+  return text;
+}
+
+// One run of an NLopt algorithm from x0 with a fresh state; how it ended.
+enum class NloptEnd { converged_ftol, converged_xtol, converged_other, no_descent, roundoff, evaluation_limit, time_limit };
+
+NloptEnd run_nlopt_once(Tracker& tracker, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
+                        const Eigen::VectorXd& upper, const OptimizerSettings& settings, int max_evaluations,
+                        double relative_function_tolerance) {
   const auto n = static_cast<unsigned>(x0.size());
   nlopt::opt opt(nlopt_algorithm(settings.name), n);
   opt.set_lower_bounds(std::vector<double>(lower.data(), lower.data() + lower.size()));
   opt.set_upper_bounds(std::vector<double>(upper.data(), upper.data() + upper.size()));
-  opt.set_maxeval(settings.max_iterations);
-  opt.set_ftol_rel(settings.relative_function_tolerance);
+  opt.set_maxeval(max_evaluations);
+  opt.set_ftol_rel(relative_function_tolerance);
   opt.set_xtol_rel(1e-10);
+  // Vector storage stays NLopt's default, min(maxeval, 1310720 / n) pairs: nearly full-memory
+  // BFGS here. Ten pairs (L-BFGS-B's usual) reached lower LMLs on the optimiser benchmark.
   if (settings.name == "nlopt:bobyqa") opt.set_initial_step(std::vector<double>(n, 0.5));
   struct Context {
     Tracker* tracker;
@@ -83,17 +103,90 @@ OptimizationResult minimize_nlopt(Tracker& tracker, const Eigen::VectorXd& x0, c
       &context);
   std::vector<double> x(x0.data(), x0.data() + x0.size());
   for (unsigned i = 0; i < n; ++i) x[i] = std::clamp(x[i], lower[i], upper[i]);
-  OptimizationResult result;
   double value = 0.0;
   try {
-    const nlopt::result r = opt.optimize(x, value);
-    result.stop_reason = nlopt_result_text(r);
-    result.hit_iteration_limit = (r == nlopt::MAXEVAL_REACHED);
+    switch (opt.optimize(x, value)) {
+      case nlopt::FTOL_REACHED: return NloptEnd::converged_ftol;
+      case nlopt::XTOL_REACHED: return NloptEnd::converged_xtol;
+      case nlopt::MAXEVAL_REACHED: return NloptEnd::evaluation_limit;
+      case nlopt::MAXTIME_REACHED: return NloptEnd::time_limit;
+      default: return NloptEnd::converged_other;
+    }
   } catch (const nlopt::roundoff_limited&) {
-    result.stop_reason = "converged (round-off limited)";
-  } catch (const std::exception& e) {
-    // NLopt gives up (e.g. a line search that found no descent); the best point so far stands.
-    result.stop_reason = std::string("stopped: ") + e.what();
+    return NloptEnd::roundoff;
+  } catch (const std::runtime_error&) {
+    // NLOPT_FAILURE: in L-BFGS, the line search found no decrease along the quasi-Newton
+    // direction nor along steepest descent.
+    return NloptEnd::no_descent;
+  }
+}
+
+const char* nlopt_end_text(NloptEnd end) {
+  switch (end) {
+    case NloptEnd::converged_ftol: return "relative change of the objective below tolerance";
+    case NloptEnd::converged_xtol: return "relative step below tolerance";
+    case NloptEnd::converged_other: return "NLopt reports success";
+    case NloptEnd::no_descent: return "the line search found no decrease";
+    case NloptEnd::roundoff: return "round-off limited";
+    case NloptEnd::evaluation_limit: return "evaluation limit reached";
+    case NloptEnd::time_limit: return "time limit reached";
+  }
+  return "stopped";
+}
+
+// NLopt stops on a small relative change of f, or when its line search fails; neither proves a
+// stationary point. So each stop is checked against the projected gradient at the best point: a
+// start that is not stationary resumes from there with a fresh quasi-Newton memory and a function
+// tolerance 100 times tighter (the loose one is what stopped it; at most kMaxResumes times,
+// within the evaluation budget). A resume that gains nothing means the
+// objective is flat to round-off there, or not smooth: reported as such, not as convergence.
+constexpr int kMaxResumes = 5;
+
+OptimizationResult minimize_nlopt(Tracker& tracker, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
+                                  const Eigen::VectorXd& upper, const OptimizerSettings& settings) {
+  OptimizationResult result;
+  Eigen::VectorXd from = x0;
+  double ftol = settings.relative_function_tolerance;
+  for (int round = 0;; ++round) {
+    const double before = tracker.best_value;
+    const NloptEnd end = run_nlopt_once(tracker, from, lower, upper, settings, settings.max_iterations - tracker.evaluations, ftol);
+    std::string reason = nlopt_end_text(end);
+    if (round > 0) reason.append(", after ").append(std::to_string(round)).append(round == 1 ? " resume" : " resumes");
+    if (end == NloptEnd::evaluation_limit || end == NloptEnd::time_limit) {
+      result.hit_iteration_limit = end == NloptEnd::evaluation_limit;
+      result.stop_reason = "stopped: " + reason;
+      break;
+    }
+    if (settings.name == "nlopt:bobyqa" || tracker.best_gradient.size() == 0) {  // no gradient to check
+      result.stop_reason = (end == NloptEnd::no_descent ? "stopped: " : "converged: ") + reason;
+      break;
+    }
+    const double g = projected_gradient_max(tracker.best_x, tracker.best_gradient, lower, upper);
+    const double tolerance = settings.gradient_tolerance * std::max(1.0, std::abs(tracker.best_value));
+    reason.append("; projected gradient max ").append(scientific(g));
+    if (g <= tolerance) {
+      result.stop_reason = "converged: " + reason;
+      break;
+    }
+    reason.append(", above the tolerance ").append(scientific(tolerance));
+    const bool progressed = !std::isfinite(before) || tracker.best_value < before - 1e-12 * std::max(1.0, std::abs(before));
+    if (!progressed) {
+      result.stop_reason = "stopped: " + reason +
+                           "; resuming from the best point gained nothing: the objective is flat to round-off "
+                           "there (a parameter near a bound, the noise at its floor?) or not smooth";
+      break;
+    }
+    if (tracker.evaluations >= settings.max_iterations) {
+      result.hit_iteration_limit = true;
+      result.stop_reason = "stopped: " + reason + "; evaluation limit reached";
+      break;
+    }
+    if (round == kMaxResumes) {
+      result.stop_reason = "stopped: " + reason;
+      break;
+    }
+    from = tracker.best_x;
+    ftol = std::max(1e-2 * ftol, 1e-15);
   }
   result.iterations = tracker.improvements;
   return result;
@@ -177,7 +270,7 @@ void check_optimizer_name(const std::string& name) {
 OptimizationResult minimize(const ObjectiveFunction& f, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
                             const Eigen::VectorXd& upper, const OptimizerSettings& settings) {
   check_optimizer_name(settings.name);
-  Tracker tracker{f, x0, std::numeric_limits<double>::infinity(), 0, 0};
+  Tracker tracker{f, x0, Eigen::VectorXd(), std::numeric_limits<double>::infinity(), 0, 0};
   OptimizationResult result;
   if (settings.name == "none") {
     double value = 0.0;

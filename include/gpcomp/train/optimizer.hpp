@@ -10,6 +10,13 @@
 //   none                      evaluates f at x0 and stops (cross-checks, fixed hyperparameters)
 // The objective may decline a point (return false, e.g. when Ky cannot be factorised); the
 // backends then see +inf (NLopt) or a failed evaluation (Ceres) and back off.
+//
+// The gradient-based NLopt backends check every stop: "converged" only if the projected gradient
+// (bound-blocked components dropped) is at most gradient_tolerance * max(1, |f|) at the best
+// point; otherwise the start resumes from that point with a fresh state (at most 5 times, within
+// max_iterations). stop_reason says which test ended the run and gives that gradient, so a
+// line search that failed at round-off level near the optimum reads "converged", and one that
+// failed far from it "stopped".
 #pragma once
 
 #include <functional>
@@ -27,6 +34,7 @@ struct OptimizerSettings {
   std::string name = "nlopt:lbfgs";
   int max_iterations = 1000;               // NLopt: evaluations (NLopt counts no iterations)
   double relative_function_tolerance = 1e-10;
+  double gradient_tolerance = 1e-5;        // NLopt gradient backends, relative to max(1, |f|)
 };
 
 struct OptimizationResult {

@@ -1,0 +1,165 @@
+// Tests of the bounded minimiser (gpcomp/train/optimizer.hpp) on functions whose minimum is known:
+// every gradient backend reaches it, a stop is called converged only where the projected
+// gradient is small, a start that stops early resumes, and a stop that no resume can improve is
+// told apart from convergence.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "gpcomp/train/optimizer.hpp"
+
+namespace {
+
+using gpcomp::train::minimize;
+using gpcomp::train::ObjectiveFunction;
+using gpcomp::train::OptimizationResult;
+using gpcomp::train::OptimizerSettings;
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+// Dynamic-size: GCC 12 warns falsely (-Warray-bounds) when AVX code copies an Eigen::Vector2d.
+Eigen::VectorXd vector2(double a, double b) {
+  Eigen::VectorXd v(2);
+  v << a, b;
+  return v;
+}
+
+// The Rosenbrock valley in n dimensions: minimum 0 at (1, ..., 1), badly scaled.
+bool rosenbrock(const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
+  value = 0.0;
+  if (gradient != nullptr) gradient->setZero(x.size());
+  for (Eigen::Index i = 0; i + 1 < x.size(); ++i) {
+    const double a = x[i + 1] - x[i] * x[i], b = 1.0 - x[i];
+    value += 100.0 * a * a + b * b;
+    if (gradient != nullptr) {
+      (*gradient)[i] += -400.0 * a * x[i] - 2.0 * b;
+      (*gradient)[i + 1] += 200.0 * a;
+    }
+  }
+  return true;
+}
+
+// Rosenbrock + 1: NLopt's relative function tolerance cannot act at a minimum of 0.
+OptimizationResult minimise_rosenbrock(const std::string& name, double relative_function_tolerance) {
+  const ObjectiveFunction lifted = [](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
+    rosenbrock(x, value, gradient);
+    value += 1.0;
+    return true;
+  };
+  OptimizerSettings settings;
+  settings.name = name;
+  settings.relative_function_tolerance = relative_function_tolerance;
+  settings.max_iterations = 5000;
+  const Eigen::VectorXd x0 = Eigen::VectorXd::Constant(6, -1.2);
+  return minimize(lifted, x0, Eigen::VectorXd::Constant(6, -5.0), Eigen::VectorXd::Constant(6, 5.0), settings);
+}
+
+// f = 1 + (x - c)' A (x - c) / 2 with A = Q diag(1 .. 100) Q', minimum 1 at c (not 0: NLopt's
+// relative function tolerance cannot act at 0).
+bool coupled_quadratic(const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
+  static const Eigen::MatrixXd a = [] {
+    Eigen::MatrixXd q(4, 4);
+    q << 1, 1, 1, 1, 1, -1, 1, -1, 1, 1, -1, -1, 1, -1, -1, 1;
+    q *= 0.5;  // orthogonal
+    return Eigen::MatrixXd(q * Eigen::Vector4d(1.0, 10.0, 40.0, 100.0).asDiagonal() * q.transpose());
+  }();
+  const Eigen::VectorXd d = x - Eigen::Vector4d(0.5, -1.0, 2.0, 0.25);
+  value = 1.0 + 0.5 * d.dot(a * d);
+  if (gradient != nullptr) *gradient = a * d;
+  return true;
+}
+
+class GradientBackend : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(GradientBackend, ReachesTheMinimumOfACoupledQuadratic) {
+  OptimizerSettings settings;
+  settings.name = GetParam();
+  const OptimizationResult r = minimize(coupled_quadratic, Eigen::Vector4d(3.0, 3.0, -3.0, 3.0),
+                                        Eigen::VectorXd::Constant(4, -5.0), Eigen::VectorXd::Constant(4, 5.0), settings);
+  ASSERT_TRUE(r.ok);
+  EXPECT_LT(r.value - 1.0, 1e-9) << r.stop_reason;
+  EXPECT_LT((r.x - Eigen::Vector4d(0.5, -1.0, 2.0, 0.25)).lpNorm<Eigen::Infinity>(), 1e-4) << r.stop_reason;
+  EXPECT_TRUE(r.stop_reason.rfind("converged", 0) == 0) << r.stop_reason;
+}
+
+INSTANTIATE_TEST_SUITE_P(Optimizer, GradientBackend,
+                         ::testing::Values("nlopt:lbfgs", "nlopt:slsqp", "nlopt:mma", "nlopt:tnewton", "ceres:lbfgs", "ceres:bfgs"));
+
+TEST(Optimizer, LbfgsReachesTheRosenbrockMinimumAndGivesTheProjectedGradient) {
+  const OptimizationResult r = minimise_rosenbrock("nlopt:lbfgs", 1e-10);
+  EXPECT_LT(r.value - 1.0, 1e-8) << r.stop_reason;
+  EXPECT_TRUE(r.stop_reason.rfind("converged", 0) == 0) << r.stop_reason;
+  EXPECT_TRUE(contains(r.stop_reason, "projected gradient max")) << r.stop_reason;
+}
+
+TEST(Optimizer, AStartThatStopsFarFromTheMinimumResumes) {
+  // Rosenbrock + 1000 with a relative function tolerance of 1e-5: L-BFGS stops after two steps
+  // that gain less than 1e-2, in the valley far from (1, ..., 1). The projected gradient there is
+  // large, so the start resumes from its best point, with a tighter tolerance, until the
+  // gradient is small.
+  const ObjectiveFunction lifted = [](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
+    rosenbrock(x, value, gradient);
+    value += 1000.0;
+    return true;
+  };
+  OptimizerSettings settings;
+  settings.relative_function_tolerance = 1e-5;
+  settings.gradient_tolerance = 1e-6;
+  settings.max_iterations = 5000;
+  const Eigen::VectorXd x0 = Eigen::VectorXd::Constant(6, -1.2);
+  const OptimizationResult r =
+      minimize(lifted, x0, Eigen::VectorXd::Constant(6, -5.0), Eigen::VectorXd::Constant(6, 5.0), settings);
+  EXPECT_TRUE(contains(r.stop_reason, "resume")) << r.stop_reason;
+  EXPECT_TRUE(r.stop_reason.rfind("converged", 0) == 0) << r.stop_reason;
+  Eigen::VectorXd g(6);
+  double value = 0.0;
+  rosenbrock(r.x, value, &g);
+  EXPECT_LE(g.lpNorm<Eigen::Infinity>(), 1e-6 * 1000.0) << r.stop_reason;
+  EXPECT_LT((r.x - Eigen::VectorXd::Ones(6)).lpNorm<Eigen::Infinity>(), 1e-3) << r.stop_reason;
+}
+
+TEST(Optimizer, AMinimumOnABoundIsStationary) {
+  // f = (x0 + 2)^2 + (x1 - 0.5)^2 on [0, 1]^2: the minimum (0, 0.5) has df/dx0 = 4 > 0 pushing
+  // out through the lower bound, which the projected gradient does not count.
+  const ObjectiveFunction f = [](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
+    value = (x[0] + 2.0) * (x[0] + 2.0) + (x[1] - 0.5) * (x[1] - 0.5);
+    if (gradient != nullptr) *gradient = vector2(2.0 * (x[0] + 2.0), 2.0 * (x[1] - 0.5));
+    return true;
+  };
+  OptimizerSettings settings;
+  const OptimizationResult r = minimize(f, vector2(0.7, 0.9), vector2(0.0, 0.0), vector2(1.0, 1.0), settings);
+  EXPECT_NEAR(r.x[0], 0.0, 1e-12);
+  EXPECT_NEAR(r.x[1], 0.5, 1e-6);
+  EXPECT_TRUE(r.stop_reason.rfind("converged", 0) == 0) << r.stop_reason;
+}
+
+TEST(Optimizer, AKinkThatNoResumeCanPassIsNotCalledConverged) {
+  // f = |x0 - 0.3| + (x1 - 0.2)^2: at the minimum the gradient jumps between -1 and +1, so the
+  // best point's gradient never becomes small and a resume from it cannot do better.
+  const ObjectiveFunction f = [](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
+    value = std::abs(x[0] - 0.3) + (x[1] - 0.2) * (x[1] - 0.2);
+    if (gradient != nullptr) *gradient = vector2(x[0] >= 0.3 ? 1.0 : -1.0, 2.0 * (x[1] - 0.2));
+    return true;
+  };
+  OptimizerSettings settings;
+  const OptimizationResult r =
+      minimize(f, vector2(-0.9, 0.9), vector2(-1.0, -1.0), vector2(1.0, 1.0), settings);
+  EXPECT_NEAR(r.x[0], 0.3, 1e-3);
+  EXPECT_TRUE(r.stop_reason.rfind("stopped", 0) == 0) << r.stop_reason;
+  EXPECT_TRUE(contains(r.stop_reason, "above the tolerance")) << r.stop_reason;
+}
+
+TEST(Optimizer, TheEvaluationLimitHoldsAcrossResumes) {
+  OptimizerSettings settings;
+  settings.name = "nlopt:lbfgs";
+  settings.relative_function_tolerance = 1e-2;
+  settings.max_iterations = 30;
+  const Eigen::VectorXd x0 = Eigen::VectorXd::Constant(6, -1.2);
+  const OptimizationResult r =
+      minimize(rosenbrock, x0, Eigen::VectorXd::Constant(6, -5.0), Eigen::VectorXd::Constant(6, 5.0), settings);
+  EXPECT_LE(r.evaluations, 30);
+  EXPECT_TRUE(r.hit_iteration_limit || r.stop_reason.rfind("converged", 0) == 0) << r.stop_reason;
+}
+
+}  // namespace
