@@ -219,6 +219,51 @@ TEST(Fit, ReportsBoundHitsAndIterationLimits) {
   }
 }
 
+TEST(Fit, ArdSwitchingInputsOffIsReportedAsInformationNotAsSuspiciousBounds) {
+  // y = sin(1.5 a) + noise: b and c do not matter, so their length scales go to the upper bound.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  Eigen::MatrixXd x(200, 3), y(200, 1);
+  for (Eigen::Index i = 0; i < x.rows(); ++i) {
+    for (Eigen::Index k = 0; k < 3; ++k) x(i, k) = u(rng);
+    y(i, 0) = std::sin(1.5 * x(i, 0)) + noise(rng);
+  }
+  FitOptions options;
+  options.restarts = 3;
+  const FitResult fit = gpcomp::train::fit_gp(gpcomp::train::make_dataset(x, y, {"a", "b", "c"}, {"y"}), options);
+  const auto& r = fit.outputs[0];
+  // b's length scale reaches the bound (c's stays long but finite here); each such hit is b's or
+  // c's and makes its input "without effect", none is suspicious.
+  ASSERT_FALSE(r.bound_hits.empty());
+  EXPECT_EQ(r.bound_hits.size(), r.inputs_without_effect.size());
+  EXPECT_EQ(r.bound_hits[0], "length_scale[1] (upper)");
+  EXPECT_EQ(r.inputs_without_effect[0], "b");
+  for (const std::string& input : r.inputs_without_effect) EXPECT_NE(input, "a");
+  EXPECT_TRUE(r.inputs_nearly_linear.empty());
+  EXPECT_TRUE(r.suspicious_bound_hits.empty());
+  EXPECT_TRUE(r.stop_reason.rfind("converged", 0) == 0) << r.stop_reason;
+
+  // With a linear term beside the ARD one, the linear term still reads b and c: not "no effect".
+  options.kernel = "se_ard + linear";
+  const FitResult mixed = gpcomp::train::fit_gp(gpcomp::train::make_dataset(x, y, {"a", "b", "c"}, {"y"}), options);
+  EXPECT_TRUE(mixed.outputs[0].inputs_without_effect.empty());
+}
+
+TEST(Fit, ALongLengthScaleWithALargeSignalVarianceIsANearlyLinearInput) {
+  // The noise-free pendulum residual is linear in dq and ddq; SE-ARD imitates that with length
+  // scales on the upper bound and a large signal variance. The noise floor is a real warning.
+  const gpcomp::train::Dataset data =
+      gpcomp::train::load_dataset(GPCOMP_SOURCE_DIR "/datasets/pendulum_clean.csv", {"q", "dq", "ddq"}, {"residual"});
+  FitOptions options;
+  options.restarts = 0;
+  const FitResult fit = gpcomp::train::fit_gp(data, options);
+  const auto& r = fit.outputs[0];
+  EXPECT_EQ(r.inputs_nearly_linear, (std::vector<std::string>{"dq", "ddq"}));
+  EXPECT_TRUE(r.inputs_without_effect.empty());
+  EXPECT_EQ(r.suspicious_bound_hits, (std::vector<std::string>{"noise_variance (lower)"}));
+}
+
 TEST(Fit, ATightLogNormalPriorPinsItsParameter) {
   const gpcomp::train::Dataset data = synthetic(40, 2);
   FitOptions options;

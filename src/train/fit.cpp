@@ -92,15 +92,53 @@ void subtract_prior_gradient(const std::vector<Prior>& priors, const Eigen::Ref<
   }
 }
 
-std::vector<std::string> bound_hits(const ParameterSetup& setup, const Eigen::VectorXd& x) {
-  std::vector<std::string> hits;
+// Within 1e-4 in log units (0.01 %) of a bound counts as on it.
+bool at_lower(const ParameterSetup& setup, const Eigen::VectorXd& x, Eigen::Index i) { return x[i] - setup.lower[i] < 1e-4; }
+bool at_upper(const ParameterSetup& setup, const Eigen::VectorXd& x, Eigen::Index i) { return setup.upper[i] - x[i] < 1e-4; }
+
+// What an ARD length scale on its upper bound means for its input (see OutputFitReport): the
+// term changes by about sqrt(s2) * span / l across the input's span in the data, in output
+// standard deviations; below 0.1 counts as no effect.
+constexpr double kNoEffect = 0.1;
+
+void report_bounds(const ParameterSetup& setup, const Eigen::VectorXd& x, const Eigen::MatrixXd& z,
+                   const std::vector<std::string>& input_names, OutputFitReport& report) {
+  const Kernel& kernel = setup.kernel;
+  std::vector<int> input_of(static_cast<std::size_t>(x.size()), -1);  // ARD length scale -> input
+  for (const KernelTerm& t : kernel.terms()) {
+    if (!t.ard) continue;
+    for (int k = 0; k < t.length_scale_count; ++k) input_of[static_cast<std::size_t>(t.first_length_scale() + k)] = k;
+  }
+  bool only_ard = !kernel.terms().empty();
+  for (const KernelTerm& t : kernel.terms()) only_ard = only_ard && t.ard;
+  std::vector<bool> off(static_cast<std::size_t>(kernel.input_dim()), only_ard), capped(off.size(), false);
+  for (int k = 0; k < kernel.input_dim(); ++k) {
+    const double span = z.rows() > 0 ? z.col(k).maxCoeff() - z.col(k).minCoeff() : 0.0;
+    for (const KernelTerm& t : kernel.terms()) {
+      if (!t.ard) continue;
+      const Eigen::Index l = t.first_length_scale() + k;
+      const bool on_upper = at_upper(setup, x, l);
+      const bool small = std::exp(0.5 * x[t.first_parameter] - x[l]) * span < kNoEffect;
+      off[static_cast<std::size_t>(k)] = off[static_cast<std::size_t>(k)] && on_upper && small;
+      if (on_upper && !small) capped[static_cast<std::size_t>(k)] = true;
+    }
+  }
   for (Eigen::Index i = 0; i < setup.lower.size(); ++i) {
     const std::string& name = setup.names[static_cast<std::size_t>(i)];
-    // Within 1e-4 in log units (0.01 %) of a bound counts as on it.
-    if (x[i] - setup.lower[i] < 1e-4) hits.push_back(name + " (lower)");
-    if (setup.upper[i] - x[i] < 1e-4) hits.push_back(name + " (upper)");
+    const int k = input_of[static_cast<std::size_t>(i)];
+    if (at_lower(setup, x, i)) {
+      report.bound_hits.push_back(name + " (lower)");
+      report.suspicious_bound_hits.push_back(name + " (lower)");
+    }
+    if (at_upper(setup, x, i)) {
+      report.bound_hits.push_back(name + " (upper)");
+      if (k < 0) report.suspicious_bound_hits.push_back(name + " (upper)");
+    }
   }
-  return hits;
+  for (int k = 0; k < kernel.input_dim(); ++k) {
+    if (off[static_cast<std::size_t>(k)]) report.inputs_without_effect.push_back(input_names[static_cast<std::size_t>(k)]);
+    if (capped[static_cast<std::size_t>(k)]) report.inputs_nearly_linear.push_back(input_names[static_cast<std::size_t>(k)]);
+  }
 }
 
 double physical_memory_bytes() {
@@ -326,7 +364,6 @@ OutputFit fit_output(FitObjective& objective, const std::vector<Eigen::VectorXd>
   report.iterations = winner.iterations;
   report.stop_reason = winner.stop_reason;
   report.hit_iteration_limit = winner.hit_iteration_limit;
-  report.bound_hits = bound_hits(setup, theta);
   report.jitter = fit.model.jitter;
   report.seconds = std::chrono::duration<double>(Clock::now() - output_begin).count();
   return fit;
@@ -456,6 +493,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
                           : detail::make_exact_objective(setup, z, y, options.objective, options.jitter);
     const std::vector<Eigen::VectorXd> starts = make_starts(setup, z, y, options, static_cast<int>(o));
     OutputFit fit = fit_output(*objective, starts, setup, options, static_cast<int>(o), output_name, fit_begin);
+    report_bounds(setup, fit.report.log_parameters, z, fitted.input_names, fit.report);
     fit.model.target_mean = ys.mean[0];
     fit.model.target_scale = ys.scale[0];
     model.outputs.push_back(std::move(fit.model));

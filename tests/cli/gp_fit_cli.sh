@@ -34,6 +34,21 @@ expect 0 '"objective": "loo"' -- "$gp_fit" --data "$data" --objective loo --rest
 head -c 200 "$work/m.json" | grep -q '"format": "gpcomp-model"' || { echo "FAIL: model file header"; failures=$((failures + 1)); }
 expect 0 'length_scale\[0\]' -- "$gp_fit" --data "$data" --optimizer none --init signal_variance=1,noise_variance=0.01 --quiet --out "$work/none.json"
 
+# The first run a user makes (no arguments: the noisy bundled pendulum) converges inside its
+# bounds: no warning, a stop reason that says so. The noise-free set warns about the noise floor
+# only, and reports the inputs its length-scale bounds cap as nearly linear, not as warnings.
+out=$(cd "$work" && "$gp_fit" --out "$work/default.json" 2>&1) || fail "gp-fit with no arguments exited $?"
+grep -q 'warning' <<<"$out" && fail "the default fit warns: $(grep warning <<<"$out" | head -3)"
+grep -q '  stop: converged: ' <<<"$out" || fail "the default fit does not say it converged: $(grep stop: <<<"$out")"
+out=$("$gp_fit" --data "$datasets/pendulum_clean.csv" --restarts 0 --out "$work/clean.json" 2>&1) || fail "clean fit"
+[ "$(grep -c 'warning' <<<"$out")" -eq 1 ] || fail "the noise-free fit should warn once (noise floor): $(grep warning <<<"$out")"
+grep -q 'noise_variance (lower) bound reached' <<<"$out" || fail "no noise-floor warning on noise-free data"
+grep -q 'inputs acting nearly linearly on residual .*: dq, ddq' <<<"$out" || fail "dq, ddq not reported as nearly linear"
+json=$("$gp_fit" --data "$datasets/pendulum_clean.csv" --restarts 0 --json --quiet --out "$work/clean.json" 2>/dev/null)
+for field in inputs_without_effect inputs_nearly_linear suspicious_bound_hits; do
+  grep -q "\"$field\"" <<<"$json" || fail "--json lacks $field"
+done
+
 # A failed run must not clobber an existing model.
 cp "$work/m.json" "$work/before.json"
 expect 11 'unknown kernel' -- "$gp_fit" --data "$data" --kernel nope --out "$work/m.json"

@@ -79,6 +79,9 @@ json report_json(const gpcomp::train::OutputFitReport& r, const std::string& opt
           {"stop_reason", r.stop_reason},
           {"hit_iteration_limit", r.hit_iteration_limit},
           {"bound_hits", r.bound_hits},
+          {"suspicious_bound_hits", r.suspicious_bound_hits},
+          {"inputs_without_effect", r.inputs_without_effect},
+          {"inputs_nearly_linear", r.inputs_nearly_linear},
           {"jitter", r.jitter},
           {"fit_seconds", r.seconds},
           {"best_start", r.best_start},
@@ -118,8 +121,10 @@ int run(const Arguments& args) {
 
   std::vector<std::string> warnings;
   for (const gpcomp::train::OutputFitReport& r : fit.outputs) {
-    for (const std::string& hit : r.bound_hits) {
-      warnings.push_back(r.output + ": " + hit + " bound reached; widen it with --bounds if that is not intended");
+    for (const std::string& hit : r.suspicious_bound_hits) {
+      std::string w = r.output + ": " + hit + " bound reached";
+      if (hit.find("noise_variance (lower)") != std::string::npos) w.append(" (the fit finds no noise: exact labels, or overfitting)");
+      warnings.push_back(w.append("; widen it with --bounds if that is not intended"));
     }
     if (r.hit_iteration_limit) warnings.push_back(r.output + ": the optimiser stopped on its iteration limit (--max-iters)");
     if (r.jitter > 0.0) {
@@ -159,6 +164,18 @@ int run(const Arguments& args) {
                 << "), " << r.iterations
                 << " iterations, " << r.evaluations << " evaluations, " << std::setprecision(3) << r.seconds << " s\n"
                 << "  stop: " << r.stop_reason << "\n";
+      const auto list = [](const std::vector<std::string>& names) {
+        std::string text;
+        for (const std::string& n : names) text.append(text.empty() ? "" : ", ").append(n);
+        return text;
+      };
+      if (!r.inputs_without_effect.empty()) {
+        std::cout << "  inputs with no effect on " << r.output << " (ARD switched them off): " << list(r.inputs_without_effect) << '\n';
+      }
+      if (!r.inputs_nearly_linear.empty()) {
+        std::cout << "  inputs acting nearly linearly on " << r.output << " (length scale on its upper bound, large signal variance): "
+                  << list(r.inputs_nearly_linear) << "; a '+ linear' kernel term models that directly\n";
+      }
       std::cout << "  " << std::left << std::setw(28) << "hyperparameter" << "value (standardised units)\n";
       for (std::size_t i = 0; i < r.parameter_names.size(); ++i) {
         std::cout << "  " << std::setw(28) << r.parameter_names[i] << std::scientific << std::setprecision(6)

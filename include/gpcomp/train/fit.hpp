@@ -116,7 +116,20 @@ struct OutputFitReport {
   int evaluations = 0;  // of all starts
   std::string stop_reason;
   bool hit_iteration_limit = false;
-  std::vector<std::string> bound_hits;  // "name (lower)" / "name (upper)"
+  std::vector<std::string> bound_hits;  // "name (lower)" / "name (upper)", every hit
+  // ARD length scales on their upper bound, by what they mean for their input k. Across the
+  // input's span in the (standardised) data a term changes by about sqrt(signal_variance) *
+  // span_k / l_k output standard deviations (first order, for the stationary families):
+  //  - inputs_without_effect: below 0.1 in every term, and no isotropic or linear term reads the
+  //    inputs: ARD switched the input off (information, not a fault);
+  //  - inputs_nearly_linear: 0.1 or more in some term: a long length scale with a large signal
+  //    variance imitates a linear trend, and the bound caps it ("+ linear" models it directly).
+  std::vector<std::string> inputs_without_effect;
+  std::vector<std::string> inputs_nearly_linear;
+  // The hits that point at a problem: every hit but ARD length scales on their upper bound (which
+  // the two lists above explain). For example a noise variance at its floor, a signal variance at
+  // its ceiling, a length scale at its floor.
+  std::vector<std::string> suspicious_bound_hits;
   double jitter = 0.0;
   double seconds = 0.0;
   std::vector<StartReport> starts;
