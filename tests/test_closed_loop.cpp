@@ -75,7 +75,8 @@ TEST(ClosedLoop, PendulumUncompensatedMatchesTheDesignNotes) {
 }
 
 TEST(ClosedLoop, ConsistentPendulumModelClosesTheSteadyStateGap) {
-  const auto model = fit_and_reload("pendulum.csv", {"q", "dq", "ddq"}, {"residual"});
+  // The noise-free labels, like the notes recipe's below: the two recipes differ only in labelling.
+  const auto model = fit_and_reload("pendulum_clean.csv", {"q", "dq", "ddq"}, {"residual"});
   sim::TrackingOptions options = sim::pendulum_tracking();
   options.query = sim::ResidualQuery::commanded;
   const Outcome o = track(options, residual_model(model));

@@ -86,7 +86,7 @@ TEST_P(BundledDataset, IsReproducedByteForByteByTheCommandInItsFirstLine) {
                                        << generation_command(options) << "'; regenerate it with that command";
 }
 
-INSTANTIATE_TEST_SUITE_P(Sim, BundledDataset, testing::Values("pendulum.csv", "pendulum_notes.csv", "planar2.csv"));
+INSTANTIATE_TEST_SUITE_P(Sim, BundledDataset, testing::Values("pendulum.csv", "pendulum_clean.csv", "pendulum_notes.csv", "planar2.csv"));
 
 TEST(BundledDatasets, UseTheDocumentedOptions) {
   const auto first_line = [](const char* name) {
@@ -94,6 +94,8 @@ TEST(BundledDatasets, UseTheDocumentedOptions) {
     return contents.substr(0, contents.find('\n'));
   };
   EXPECT_EQ(first_line("pendulum.csv"),
+            "# gp-sim generate pendulum --recipe consistent --duration 5 --dt 0.01 --noise 0.02 --seed 1");
+  EXPECT_EQ(first_line("pendulum_clean.csv"),
             "# gp-sim generate pendulum --recipe consistent --duration 5 --dt 0.01 --noise 0 --seed 1");
   EXPECT_EQ(first_line("pendulum_notes.csv"),
             "# gp-sim generate pendulum --recipe notes --duration 5 --dt 0.01 --noise 0 --seed 1");

@@ -13,7 +13,9 @@ failures=0
 source "$(dirname "$0")/lib.sh"  # fail, expect
 
 "$gp_sim" generate pendulum --out "$work/pendulum.csv" || fail "generate pendulum"
-cmp -s "$work/pendulum.csv" "$datasets/pendulum.csv" || fail "generate pendulum differs from the bundled file"
+cmp -s "$work/pendulum.csv" "$datasets/pendulum_clean.csv" || fail "generate pendulum differs from the bundled pendulum_clean.csv"
+"$gp_sim" generate pendulum --noise 0.02 --out "$work/pendulum_noisy.csv" || fail "generate pendulum --noise 0.02"
+cmp -s "$work/pendulum_noisy.csv" "$datasets/pendulum.csv" || fail "generate pendulum --noise 0.02 differs from the bundled pendulum.csv"
 
 out=$("$gp_sim" track pendulum 2>&1) || fail "track without a model exited $?"
 for word in nominal true_model "rms t>=1 s"; do grep -q -- "$word" <<<"$out" || fail "track table lacks '$word'"; done
