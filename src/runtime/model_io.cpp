@@ -10,6 +10,7 @@
 #include <streambuf>
 #include <iterator>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <type_traits>
 #include <utility>
@@ -146,32 +147,35 @@ class Reader {
     if (!value.is_string()) fail(what + " is not a string");
     return value.get<std::string>();
   }
-  // An array of numbers (versions 1 and 2, and small arrays), or a blob of little-endian doubles.
-  Eigen::VectorXd numbers(const json& value, const std::string& what, std::size_t expected) const {
-    if (value.is_binary()) return blob(value.get_binary(), what, expected);
+  // An array of numbers (versions 1 and 2, and small arrays), or a blob of little-endian doubles:
+  // calls store(i, x) for each of the `expected` finite values, in order, so that large arrays go
+  // straight to where they belong.
+  template <typename Store>
+  void for_each_number(const json& value, const std::string& what, std::size_t expected, Store&& store) const {
+    if (value.is_binary()) {
+      const std::vector<std::uint8_t>& bytes = value.get_binary();
+      if (bytes.size() != 8 * expected) {
+        fail(what + " holds " + std::to_string(bytes.size()) + " bytes, expected " + std::to_string(expected) +
+             " doubles (" + std::to_string(8 * expected) + " bytes)");
+      }
+      for (std::size_t i = 0; i < expected; ++i) {
+        std::uint64_t bits = 0;
+        std::memcpy(&bits, bytes.data() + 8 * i, 8);
+        const double x = std::bit_cast<double>(little_endian(bits));
+        if (!std::isfinite(x)) fail(what + "[" + std::to_string(i) + "] is not finite");
+        store(i, x);
+      }
+      return;
+    }
     if (!value.is_array()) fail(what + " is not an array");
     if (value.size() != expected) {
       fail(what + " has " + std::to_string(value.size()) + " entries, expected " + std::to_string(expected));
     }
-    Eigen::VectorXd v(static_cast<Eigen::Index>(expected));
-    for (std::size_t i = 0; i < expected; ++i) {
-      v[static_cast<Eigen::Index>(i)] = number(value[i], what + "[" + std::to_string(i) + "]");
-    }
-    return v;
+    for (std::size_t i = 0; i < expected; ++i) store(i, number(value[i], what + "[" + std::to_string(i) + "]"));
   }
-  Eigen::VectorXd blob(const std::vector<std::uint8_t>& bytes, const std::string& what, std::size_t expected) const {
-    if (bytes.size() != 8 * expected) {
-      fail(what + " holds " + std::to_string(bytes.size()) + " bytes, expected " + std::to_string(expected) +
-           " doubles (" + std::to_string(8 * expected) + " bytes)");
-    }
+  Eigen::VectorXd numbers(const json& value, const std::string& what, std::size_t expected) const {
     Eigen::VectorXd v(static_cast<Eigen::Index>(expected));
-    for (std::size_t i = 0; i < expected; ++i) {
-      std::uint64_t bits = 0;
-      std::memcpy(&bits, bytes.data() + 8 * i, 8);
-      const double x = std::bit_cast<double>(little_endian(bits));
-      if (!std::isfinite(x)) fail(what + "[" + std::to_string(i) + "] is not finite");
-      v[static_cast<Eigen::Index>(i)] = x;
-    }
+    for_each_number(value, what, expected, [&](std::size_t i, double x) { v[static_cast<Eigen::Index>(i)] = x; });
     return v;
   }
   std::vector<std::string> strings(const json& value, const std::string& what) const {
@@ -215,13 +219,11 @@ Eigen::MatrixXd matrix_from_json(const Reader& r, const json& value, const std::
   const std::size_t rows = r.count(r.member(value, "rows", what), what + ".rows");
   const std::size_t c = r.count(r.member(value, "cols", what), what + ".cols");
   if (c != cols) r.fail(what + ".cols is " + std::to_string(c) + " but there are " + std::to_string(cols) + " inputs");
-  const Eigen::VectorXd flat = r.numbers(r.member(value, "data", what), what + ".data", rows * cols);
   Eigen::MatrixXd m(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
-  for (std::size_t i = 0; i < rows; ++i) {
-    for (std::size_t k = 0; k < cols; ++k) {
-      m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = flat[static_cast<Eigen::Index>(i * cols + k)];
-    }
-  }
+  if (cols == 0) return m;
+  r.for_each_number(r.member(value, "data", what), what + ".data", rows * cols, [&](std::size_t i, double x) {
+    m(static_cast<Eigen::Index>(i / cols), static_cast<Eigen::Index>(i % cols)) = x;  // row-major in the file
+  });
   return m;
 }
 
@@ -229,12 +231,16 @@ Eigen::MatrixXd factor_from_json(const Reader& r, const json& value, const std::
   if (value.is_null()) return {};
   const std::size_t cn = r.count(r.member(value, "n", what), what + ".n");
   if (cn != n) r.fail(what + ".n is " + std::to_string(cn) + ", expected " + std::to_string(n));
-  const Eigen::VectorXd packed = r.numbers(r.member(value, "packed_lower", what), what + ".packed_lower", n * (n + 1) / 2);
-  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-  Eigen::Index at = 0;
-  for (Eigen::Index i = 0; i < static_cast<Eigen::Index>(n); ++i) {
-    for (Eigen::Index j = 0; j <= i; ++j) m(i, j) = packed[at++];
-  }
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+  m.triangularView<Eigen::StrictlyUpper>().setZero();
+  Eigen::Index i = 0, j = 0;  // packed row by row: (0,0), (1,0), (1,1), (2,0), ...
+  r.for_each_number(r.member(value, "packed_lower", what), what + ".packed_lower", n * (n + 1) / 2, [&](std::size_t, double x) {
+    m(i, j) = x;
+    if (++j > i) {
+      ++i;
+      j = 0;
+    }
+  });
   return m;
 }
 
@@ -395,7 +401,10 @@ json model_to_json(const Model& model) {
   return document;
 }
 
-Model model_from_json(const json& document, const std::string& source) {
+namespace {
+
+// model_from_json's work, on a document it may consume (load_model's: no copy of the arrays).
+Model model_from_document(json document, const std::string& source) {
   const Reader r(source);
   if (!document.is_object()) r.fail("not a gpcomp model (top level is not an object)");
   const auto format = document.find("format");
@@ -407,11 +416,12 @@ Model model_from_json(const json& document, const std::string& source) {
     r.fail("unsupported model version " + version.dump() + " (this build reads versions 1 to " +
            std::to_string(model_format_version) + ")");
   }
+  const long long format_version = version.get<long long>();
   const json& checksum = r.member(document, "checksum", "the model");
   const std::string algorithm = r.string(r.member(checksum, "algorithm", "checksum"), "checksum.algorithm");
   if (algorithm != "sha256") r.fail("unknown checksum algorithm '" + algorithm + "'");
   const std::string expected = r.string(r.member(checksum, "value", "checksum"), "checksum.value");
-  json payload = document;
+  json payload = std::move(document);  // the checksum covers the document without its own entry
   payload.erase("checksum");
   std::string blob_member;
   if (!blobs_from_text(payload, blob_member)) r.fail(blob_member + "." + kBlobKey + " is not valid base64");
@@ -419,7 +429,7 @@ Model model_from_json(const json& document, const std::string& source) {
   if (actual != expected) r.fail("checksum mismatch: the file is corrupt or was edited (stored " + expected + ", computed " + actual + ")");
 
   Model model;
-  if (version.get<long long>() >= 2) {
+  if (format_version >= 2) {
     const std::string method = r.string(r.member(payload, "method", "the model"), "method");
     const std::optional<ModelMethod> known = model_method_from_name(method);
     if (!known) r.fail("unknown method '" + method + "' (expected exact, sod, fitc or vfe)");
@@ -471,6 +481,10 @@ Model model_from_json(const json& document, const std::string& source) {
   return model;
 }
 
+}  // namespace
+
+Model model_from_json(const json& document, const std::string& source) { return model_from_document(document, source); }
+
 void save_model(const Model& model, const std::string& path) {
   const json document = model_to_json(model);
   std::string bytes;
@@ -488,24 +502,27 @@ void save_model(const Model& model, const std::string& path) {
 std::shared_ptr<const Model> load_model(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::file_not_found, path + ": cannot open model file");
-  // One read of the whole file (an istreambuf_iterator copy costs a call a byte).
+  // One read of the whole file (an istreambuf_iterator copy costs a call a byte), into a buffer
+  // that is not zeroed first, and freed as soon as it is parsed.
   in.seekg(0, std::ios::end);
   const std::streamoff size = in.tellg();
   in.seekg(0, std::ios::beg);
-  std::vector<std::uint8_t> bytes(size > 0 ? static_cast<std::size_t>(size) : 0);
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()))) {
+  if (size <= 0) throw Error(ErrorCode::bad_model, path + ": empty model file");
+  auto bytes = std::make_unique_for_overwrite<std::uint8_t[]>(static_cast<std::size_t>(size));
+  if (!in.read(reinterpret_cast<char*>(bytes.get()), static_cast<std::streamsize>(size))) {
     throw Error(ErrorCode::io, path + ": cannot read model file");
   }
-  if (bytes.empty()) throw Error(ErrorCode::bad_model, path + ": empty model file");
+  const std::uint8_t* begin = bytes.get();
+  const std::uint8_t* end = begin + size;
   json document;
   try {
-    document = ends_with_cbor(path) ? json::from_cbor(bytes) : json::parse(bytes.begin(), bytes.end());
+    document = ends_with_cbor(path) ? json::from_cbor(begin, end) : json::parse(begin, end);
   } catch (const json::exception& e) {
     throw Error(ErrorCode::bad_model, path + ": not a valid " + (ends_with_cbor(path) ? "CBOR" : "JSON") +
                                           " model file (" + e.what() + ")");
   }
-
-  return std::make_shared<const Model>(model_from_json(document, path));
+  bytes.reset();
+  return std::make_shared<const Model>(model_from_document(std::move(document), path));
 }
 
 }  // namespace gpcomp
