@@ -404,14 +404,23 @@ TEST(ModelFileV1, FreeFormProvenanceLoads) {
   EXPECT_EQ(model->provenance.dataset.rows, 0);  // its "rows" is not under "dataset"
 }
 
-TEST(Sha256, KnownAnswers) {
-  // FIPS 180-4 examples.
-  EXPECT_EQ(gpcomp::sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
-  EXPECT_EQ(gpcomp::sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
-  EXPECT_EQ(gpcomp::sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+std::string sha256_of(std::string_view text, gpcomp::Sha256::Implementation implementation) {
+  gpcomp::Sha256 hasher(implementation);
+  hasher.update(text);
+  return hasher.hex_digest();
+}
+
+class Sha256Known : public ::testing::TestWithParam<gpcomp::Sha256::Implementation> {};
+
+TEST_P(Sha256Known, KnownAnswers) {
+  // FIPS 180-4 examples, through the SHA extensions where the CPU has them and the plain rounds.
+  const auto implementation = GetParam();
+  EXPECT_EQ(sha256_of("", implementation), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_of("abc", implementation), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_of("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq", implementation),
             "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
   // Fed in uneven pieces, a million 'a's.
-  gpcomp::Sha256 hasher;
+  gpcomp::Sha256 hasher(implementation);
   const std::string piece(977, 'a');
   std::size_t fed = 0;
   while (fed + piece.size() <= 1000000) {
@@ -420,6 +429,20 @@ TEST(Sha256, KnownAnswers) {
   }
   hasher.update(std::string(1000000 - fed, 'a'));
   EXPECT_EQ(hasher.hex_digest(), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+INSTANTIATE_TEST_SUITE_P(Sha256, Sha256Known,
+                         ::testing::Values(gpcomp::Sha256::Implementation::fastest, gpcomp::Sha256::Implementation::portable));
+
+TEST(Sha256, FastestAndPortableAgreeOnRandomBytesOfEveryLengthMod64) {
+  std::mt19937_64 rng(11);
+  std::string bytes(70000, '\0');
+  for (char& c : bytes) c = static_cast<char>(rng() & 0xff);
+  for (std::size_t length : {0, 1, 55, 56, 63, 64, 65, 119, 127, 128, 129, 4096, 65537, 70000}) {
+    const std::string_view part(bytes.data(), length);
+    EXPECT_EQ(sha256_of(part, gpcomp::Sha256::Implementation::fastest), sha256_of(part, gpcomp::Sha256::Implementation::portable))
+        << length << " bytes";
+  }
 }
 
 }  // namespace

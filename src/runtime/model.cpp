@@ -46,8 +46,9 @@ namespace {
 
 void check_factor(const Eigen::MatrixXd& factor, Eigen::Index n, const std::string& what) {
   if (factor.rows() != n || factor.cols() != n) bad(what + " has the wrong shape");
-  const Eigen::MatrixXd lower = factor.triangularView<Eigen::Lower>();
-  if (!lower.allFinite()) bad(what + " is not finite");
+  for (Eigen::Index j = 0; j < n; ++j) {  // the lower triangle, column by column, without a copy
+    if (!factor.col(j).tail(n - j).allFinite()) bad(what + " is not finite");
+  }
   if ((factor.diagonal().array() <= 0.0).any()) bad(what + " has a non-positive diagonal");
 }
 

@@ -4,6 +4,12 @@
 #include <fstream>
 #include <vector>
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define GPCOMP_SHA_NI 1
+#include <cpuid.h>
+#include <immintrin.h>
+#endif
+
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp {
@@ -22,13 +28,73 @@ constexpr std::uint32_t round_constants[64] = {
 
 constexpr std::uint32_t rotate_right(std::uint32_t x, int n) { return (x >> n) | (x << (32 - n)); }
 
+#ifdef GPCOMP_SHA_NI
+bool cpu_has_sha_extensions() {
+  unsigned a = 0, b = 0, c = 0, d = 0;
+  if (__get_cpuid_count(7, 0, &a, &b, &c, &d) == 0) return false;
+  return (b & (1u << 29)) != 0;  // CPUID.(EAX=7, ECX=0):EBX bit 29: SHA
+}
+
+// The 64 rounds on the SHA extensions, four at a time. The instructions keep the state as the
+// word pairs ABEF and CDGH; each sha256rnds2 does two rounds and swaps the pair's roles.
+__attribute__((target("sha,sse4.1,ssse3"))) void compress_sha_ni(std::uint32_t state[8], const std::uint8_t* data,
+                                                                  std::size_t blocks) {
+  const __m128i byte_swap = _mm_set_epi64x(0x0c0d0e0f08090a0bLL, 0x0405060700010203LL);  // big-endian words
+  __m128i dcba = _mm_loadu_si128(reinterpret_cast<const __m128i*>(state));
+  __m128i hgfe = _mm_loadu_si128(reinterpret_cast<const __m128i*>(state + 4));
+  const __m128i cdab = _mm_shuffle_epi32(dcba, 0xB1);
+  const __m128i efgh = _mm_shuffle_epi32(hgfe, 0x1B);
+  __m128i abef = _mm_alignr_epi8(cdab, efgh, 8);
+  __m128i cdgh = _mm_blend_epi16(efgh, cdab, 0xF0);
+  for (std::size_t block = 0; block < blocks; ++block, data += 64) {
+    const __m128i abef_before = abef, cdgh_before = cdgh;
+    __m128i w[16];
+    for (int i = 0; i < 16; ++i) {
+      if (i < 4) {
+        w[i] = _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(data + 16 * i)), byte_swap);
+      } else {
+        // w[t] = s1(w[t-2]) + w[t-7] + s0(w[t-15]) + w[t-16], for t = 4i .. 4i+3.
+        const __m128i w_minus_7 = _mm_alignr_epi8(w[i - 1], w[i - 2], 4);
+        w[i] = _mm_sha256msg2_epu32(_mm_add_epi32(_mm_sha256msg1_epu32(w[i - 4], w[i - 3]), w_minus_7), w[i - 1]);
+      }
+      __m128i message = _mm_add_epi32(w[i], _mm_loadu_si128(reinterpret_cast<const __m128i*>(round_constants + 4 * i)));
+      cdgh = _mm_sha256rnds2_epu32(cdgh, abef, message);
+      message = _mm_shuffle_epi32(message, 0x0E);
+      abef = _mm_sha256rnds2_epu32(abef, cdgh, message);
+    }
+    abef = _mm_add_epi32(abef, abef_before);
+    cdgh = _mm_add_epi32(cdgh, cdgh_before);
+  }
+  const __m128i feba = _mm_shuffle_epi32(abef, 0x1B);
+  const __m128i dchg = _mm_shuffle_epi32(cdgh, 0xB1);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(state), _mm_blend_epi16(feba, dchg, 0xF0));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(state + 4), _mm_alignr_epi8(dchg, feba, 8));
+}
+#endif
+
 }  // namespace
 
-Sha256::Sha256()
+Sha256::Sha256(Implementation implementation)
     : state_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, 0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19},
-      buffer_{} {}
+      buffer_{} {
+#ifdef GPCOMP_SHA_NI
+  hardware_ = implementation == Implementation::fastest && cpu_has_sha_extensions();
+#else
+  (void)implementation;
+#endif
+}
 
-void Sha256::compress(const std::uint8_t* block) {
+void Sha256::compress(const std::uint8_t* blocks, std::size_t count) {
+#ifdef GPCOMP_SHA_NI
+  if (hardware_) {
+    compress_sha_ni(state_, blocks, count);
+    return;
+  }
+#endif
+  for (std::size_t b = 0; b < count; ++b) compress_portable(blocks + 64 * b);
+}
+
+void Sha256::compress_portable(const std::uint8_t* block) {
   std::uint32_t w[64];
   for (int t = 0; t < 16; ++t) {
     w[t] = (std::uint32_t{block[4 * t]} << 24) | (std::uint32_t{block[4 * t + 1]} << 16) |
@@ -73,10 +139,12 @@ void Sha256::update(std::span<const std::uint8_t> bytes) {
   if (buffered_ > 0) {
     while (i < bytes.size() && buffered_ < 64) buffer_[buffered_++] = bytes[i++];
     if (buffered_ < 64) return;
-    compress(buffer_);
+    compress(buffer_, 1);
     buffered_ = 0;
   }
-  for (; i + 64 <= bytes.size(); i += 64) compress(bytes.data() + i);
+  const std::size_t whole = (bytes.size() - i) / 64;
+  compress(bytes.data() + i, whole);
+  i += 64 * whole;
   while (i < bytes.size()) buffer_[buffered_++] = bytes[i++];
 }
 

@@ -11,17 +11,22 @@
 
 namespace gpcomp {
 
-// Incremental hasher: update() any number of times, then hex_digest() once.
+// Incremental hasher: update() any number of times, then hex_digest() once. On x86-64 CPUs with
+// the SHA extensions (SHA-NI) the compression runs on them, about ten times faster (a model
+// file's checksum covers megabytes); `portable` forces the plain C++ rounds (tests compare both).
 class Sha256 {
  public:
-  Sha256();
+  enum class Implementation { fastest, portable };
+  explicit Sha256(Implementation implementation = Implementation::fastest);
   void update(std::span<const std::uint8_t> bytes);
   void update(std::string_view text);
   std::string hex_digest();  // 64 lowercase hex digits; finalises the hasher
 
  private:
-  void compress(const std::uint8_t* block);
+  void compress(const std::uint8_t* blocks, std::size_t count);
+  void compress_portable(const std::uint8_t* block);
   std::uint32_t state_[8];
+  bool hardware_ = false;
   std::uint8_t buffer_[64];
   std::size_t buffered_ = 0;
   std::uint64_t total_bytes_ = 0;
