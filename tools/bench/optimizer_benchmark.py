@@ -22,7 +22,9 @@ Baxter accelerations are (dq_next - dq) / 0.01 s (the log has none; see its READ
 Usage:
   tools/bench/optimizer_benchmark.py [--build build] [--work /tmp/gpcomp-optbench]
       [--datasets a,b] [--optimizers a,b] [--restarts 0,3] [--threads 2] [--results FILE]
-      [--summary-only]
+      [--summary-only] [--matrix]
+--matrix prints one row per dataset with "gap to the best LML / evaluations" per optimiser and
+restart count (the README's table); the default prints one row per run with its stop reason.
 Runs already in --results (JSON lines) are not repeated, so an interrupted run resumes.
 """
 import argparse
@@ -136,6 +138,35 @@ def summary(results, order):
     return "\n".join(lines)
 
 
+def matrix(results, order):
+    """One row per dataset: the best LML, then per (optimiser, restarts) "gap % / evaluations"."""
+    runs = [r for r in results if "lml" in r]
+    columns = sorted({(r["restarts"], r["optimizer"]) for r in runs},
+                     key=lambda c: (c[0], OPTIMIZERS.index(c[1]) if c[1] in OPTIMIZERS else 99))
+    head = "| dataset | rows x inputs | best LML | " + " | ".join(f"{o} r{k}" for k, o in columns) + " |"
+    lines = [head, "|" + "---|" * (3 + len(columns))]
+    for name in order:
+        mine = {(r["restarts"], r["optimizer"]): r for r in runs if r["dataset"] == name}
+        if not mine:
+            continue
+        best = max(r["lml"] for r in mine.values())
+        cells = []
+        for c in columns:
+            r = mine.get(c)
+            if r is None:
+                cells.append("")
+                continue
+            gap = 100.0 * (best - r["lml"]) / max(abs(best), 1e-300)
+            cells.append(f"{gap:.3f} % / {r['evaluations']}")
+        lines.append(f"| {name} | {SHAPES.get(name, '')} | {best:.2f} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+SHAPES = {"pendulum": "500 x 3", "pendulum_clean": "500 x 3", "planar2": "2000 x 6", "planar2_urdf": "500 x 6",
+          "chain3": "1000 x 9", "ur5e": "1500 x 18", "chain7": "2000 x 21", "chain7_vfe": "5000 x 21 (VFE)",
+          "baxter": "2000 x 21", "baxter_vfe": "5000 x 21 (VFE)"}
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--build", default=os.path.join(ROOT, "build"))
@@ -146,6 +177,7 @@ def main():
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--results", default="")
     parser.add_argument("--summary-only", action="store_true")
+    parser.add_argument("--matrix", action="store_true", help="print the gap / evaluations matrix instead of the run table")
     args = parser.parse_args()
     os.makedirs(args.work, exist_ok=True)
     results_path = args.results or os.path.join(args.work, "results.jsonl")
@@ -175,7 +207,8 @@ def main():
                     print(f"{name} {optimizer} restarts={restarts}: "
                           f"{r.get('lml', r.get('error'))} ({r.get('evaluations', '-')} evaluations, "
                           f"{r.get('seconds', 0):.1f} s) {r.get('stop_reason', '')}", file=sys.stderr, flush=True)
-    print(summary([r for r in results if r["dataset"] in names], names))
+    chosen = [r for r in results if r["dataset"] in names]
+    print(matrix(chosen, names) if args.matrix else summary(chosen, names))
 
 
 if __name__ == "__main__":
