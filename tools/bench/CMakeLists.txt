@@ -8,3 +8,8 @@ foreach(source ${GPCOMP_BENCH_SOURCES})
   target_include_directories(${name} PRIVATE ${GPCOMP_LAPACKE_INCLUDE_DIR})
   target_compile_options(${name} PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_ARCH_FLAGS})
 endforeach()
+
+# A plain program (not a Google Benchmark): gradient against finite differences at a fit's optimum.
+add_executable(gradient_at_optimum gradient_at_optimum.cpp)
+target_link_libraries(gradient_at_optimum PRIVATE gpcomp)
+target_compile_options(gradient_at_optimum PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_ARCH_FLAGS})

@@ -7,7 +7,7 @@ z-scored as gp-fit does. Both LMLs are of the standardised targets, so they comp
 gp-fit is timed as a whole process (loading the CSV and writing the model included).
 
 Usage: tools/bench/compare_sklearn_fit.py [--gp-fit build/tools/gp-fit/gp-fit] [--restarts 3]
-       [--threads 2] [--cases pendulum,planar2] [--json FILE]
+       [--threads 2] [--cases pendulum,pendulum_clean,planar2] [--json FILE]
 Needs Debian's python3-sklearn (scikit-learn 1.2); the test suite does not use this script.
 """
 import argparse
@@ -26,6 +26,7 @@ from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CASES = {
     "pendulum": ("datasets/pendulum.csv", ["q", "dq", "ddq"], "residual"),
+    "pendulum_clean": ("datasets/pendulum_clean.csv", ["q", "dq", "ddq"], "residual"),
     "planar2": ("datasets/planar2.csv", ["q1", "q2", "dq1", "dq2", "ddq1", "ddq2"], "residual1"),
 }
 # gp-fit's default bounds (natural units, standardised data).
