@@ -299,5 +299,20 @@ TEST_F(CsvTest, LongCellTextIsShortenedInMessages) {
   EXPECT_TRUE(contains(message, "...\""));
 }
 
+// The in-memory entry points are the same parse: same values, line numbers and messages, with
+// the source name where the path would be.
+TEST_F(CsvTest, TextInMemoryParsesAsTheFileDoes) {
+  const std::string text = "\xEF\xBB\xBF# log\r\nt,q\r\n0,1.5\r\n\r\n1,-2\r\n";
+  const CsvColumns from_file = read_csv_columns(write(text), {"q", "t"});
+  const CsvColumns in_memory = parse_csv_columns(text, "log.csv", {"q", "t"});
+  EXPECT_EQ(in_memory.path, "log.csv");
+  EXPECT_TRUE((in_memory.values.array() == from_file.values.array()).all());
+  EXPECT_EQ(in_memory.line_numbers, from_file.line_numbers);
+  EXPECT_EQ(parse_csv_header(text, "log.csv"), read_csv_header(write(text)));
+  EXPECT_EQ(error_message([] { parse_csv_columns("a,b\n1\n", "log.csv", {"a"}); }, ErrorCode::ragged_row),
+            "log.csv:2: expected 2 fields as in the header (line 1), found 1");
+  error_message([] { parse_csv_columns("", "log.csv", {"a"}); }, ErrorCode::empty_file);
+}
+
 }  // namespace
 }  // namespace gpcomp::train

@@ -86,16 +86,17 @@ struct FileBytes {
   std::unique_ptr<char[]> data;
   std::size_t size = 0;
 
-  std::string_view text() const {
-    std::string_view all(data.get(), size);
-    if (all.starts_with("\xEF\xBB\xBF")) all.remove_prefix(3);  // UTF-8 byte-order mark
-    return all;
-  }
+  std::string_view text() const { return std::string_view(data.get(), size); }
 };
+
+std::string_view without_byte_order_mark(std::string_view text) {
+  if (text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);  // UTF-8 byte-order mark
+  return text;
+}
 
 // Whether the bytes read so far hold the whole header line (more bytes may follow).
 bool holds_complete_header(std::string_view text) {
-  LineReader lines(text);
+  LineReader lines(without_byte_order_mark(text));
   std::string_view line;
   while (lines.next(line)) {
     if (!lines.terminated()) return false;  // the line may go on in the next block
@@ -262,24 +263,38 @@ std::size_t count_fields(std::string_view line) {
            std::to_string(header.line_number) + "), found " + std::to_string(found));
 }
 
-}  // namespace
-
-std::vector<std::string> read_csv_header(const std::string& path) {
-  const FileBytes bytes = read_file(path, /*header_only=*/true);
-  LineReader lines(bytes.text());
-  return read_header(lines, path).names;
-}
-
-CsvColumns read_csv_columns(const std::string& path, const std::vector<std::string>& names,
-                            std::size_t min_rows) {
+void check_requested_names(const std::vector<std::string>& names, const std::string& path) {
   for (std::size_t j = 0; j < names.size(); ++j) {
     if (std::find(names.begin(), names.begin() + j, names[j]) != names.begin() + j) {
       fail(ErrorCode::usage, path, 0, "column '" + names[j] + "' is requested twice");
     }
   }
+}
+
+}  // namespace
+
+std::vector<std::string> parse_csv_header(std::string_view text, const std::string& source) {
+  LineReader lines(without_byte_order_mark(text));
+  return read_header(lines, source).names;
+}
+
+std::vector<std::string> read_csv_header(const std::string& path) {
+  const FileBytes bytes = read_file(path, /*header_only=*/true);
+  return parse_csv_header(bytes.text(), path);
+}
+
+CsvColumns read_csv_columns(const std::string& path, const std::vector<std::string>& names,
+                            std::size_t min_rows) {
+  check_requested_names(names, path);  // before the file is read: a usage error costs nothing
   const FileBytes bytes = read_file(path, /*header_only=*/false);
-  LineReader lines(bytes.text());
-  const Header header = read_header(lines, path);
+  return parse_csv_columns(bytes.text(), path, names, min_rows);
+}
+
+CsvColumns parse_csv_columns(std::string_view text, const std::string& source,
+                             const std::vector<std::string>& names, std::size_t min_rows) {
+  check_requested_names(names, source);
+  LineReader lines(without_byte_order_mark(text));
+  const Header header = read_header(lines, source);
 
   // slot_of_field[f]: column of `values` that field f fills, or -1 for a field not requested.
   std::vector<int> slot_of_field(header.names.size(), -1);
@@ -295,7 +310,7 @@ CsvColumns read_csv_columns(const std::string& path, const std::vector<std::stri
   if (!missing.empty()) {
     std::string existing;
     for (const auto& name : header.names) existing += (existing.empty() ? "" : ", ") + name;
-    fail(ErrorCode::missing_column, path, header.line_number,
+    fail(ErrorCode::missing_column, source, header.line_number,
          "no column " + missing + " in the header; the columns are: " + existing);
   }
 
@@ -318,8 +333,8 @@ CsvColumns read_csv_columns(const std::string& path, const std::vector<std::stri
     for (std::size_t field = 0;; ++field) {
       const char* comma = static_cast<const char*>(std::memchr(cursor, ',', line_end - cursor));
       const char* field_end = comma ? comma : line_end;
-      if (field + 1 == field_count && comma) fail_ragged(path, lines.line_number(), count_fields(line), header);
-      if (!comma && field + 1 != field_count) fail_ragged(path, lines.line_number(), field + 1, header);
+      if (field + 1 == field_count && comma) fail_ragged(source, lines.line_number(), count_fields(line), header);
+      if (!comma && field + 1 != field_count) fail_ragged(source, lines.line_number(), field + 1, header);
       const int slot = slot_of_field[field];
       if (slot >= 0) {
         double& value = storage[static_cast<std::size_t>(slot) * max_rows + row];
@@ -328,14 +343,14 @@ CsvColumns read_csv_columns(const std::string& path, const std::vector<std::stri
         if (status != CellStatus::ok) {
           // A missing or extra field shifts the columns: report that rather than its symptom.
           const std::size_t found_fields = count_fields(line);
-          if (found_fields != field_count) fail_ragged(path, lines.line_number(), found_fields, header);
+          if (found_fields != field_count) fail_ragged(source, lines.line_number(), found_fields, header);
           const std::string where = "column '" + header.names[field] + "' (field " +
                                     std::to_string(field + 1) + "): ";
           if (status == CellStatus::non_finite) {
-            fail(ErrorCode::non_finite, path, lines.line_number(),
+            fail(ErrorCode::non_finite, source, lines.line_number(),
                  where + "value is not finite (or out of the range of a double): " + quoted(trim(cell)));
           }
-          fail(ErrorCode::not_a_number, path, lines.line_number(),
+          fail(ErrorCode::not_a_number, source, lines.line_number(),
                where + "expected a number, found " + quoted(trim(cell)));
         }
       }
@@ -349,11 +364,11 @@ CsvColumns read_csv_columns(const std::string& path, const std::vector<std::stri
   if (row < min_rows) {
     std::string what = "needs at least " + plural(min_rows, "row") + ", found " + std::to_string(row);
     if (row == 0) what += " (no data rows after the header on line " + std::to_string(header.line_number) + ")";
-    fail(ErrorCode::too_few_rows, path, lines.line_number(), what);
+    fail(ErrorCode::too_few_rows, source, lines.line_number(), what);
   }
 
   CsvColumns columns;
-  columns.path = path;
+  columns.path = source;
   columns.names = names;
   if (row == max_rows) {
     columns.values = std::move(values);

@@ -14,6 +14,7 @@
 
 #include <cstddef>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -36,5 +37,12 @@ std::vector<std::string> read_csv_header(const std::string& path);
 // header-only file, giving a 0 x names.size() matrix).
 CsvColumns read_csv_columns(const std::string& path, const std::vector<std::string>& names,
                             std::size_t min_rows = 1);
+
+// The same parse of text already in memory (the file functions read the file, then call these):
+// `source` stands where the path would in messages and in CsvColumns::path. For callers that
+// hold the bytes already, and for the fuzz targets (fuzz/).
+std::vector<std::string> parse_csv_header(std::string_view text, const std::string& source);
+CsvColumns parse_csv_columns(std::string_view text, const std::string& source,
+                             const std::vector<std::string>& names, std::size_t min_rows = 1);
 
 }  // namespace gpcomp::train
