@@ -124,6 +124,26 @@ bool blobs_from_text(json& value, std::string& path) {
   return true;
 }
 
+// nlohmann-json's own DOM builder, with a limit on nesting. Its CBOR reader recurses once per
+// level, and so do copying and encoding a json value: a file of a million '[' (or CBOR 0x81)
+// bytes would overflow the stack. Returning false from start_* ends the parse without an error.
+constexpr std::size_t kMaxNesting = 64;
+
+class BoundedDomParser : public nlohmann::detail::json_sax_dom_parser<json> {
+ public:
+  using Base = nlohmann::detail::json_sax_dom_parser<json>;
+  explicit BoundedDomParser(json& result) : Base(result, /*allow_exceptions=*/true) {}
+
+  bool start_object(std::size_t elements) { return enter() && Base::start_object(elements); }
+  bool start_array(std::size_t elements) { return enter() && Base::start_array(elements); }
+  bool end_object() { --depth_; return Base::end_object(); }
+  bool end_array() { --depth_; return Base::end_array(); }
+
+ private:
+  bool enter() { return ++depth_ <= kMaxNesting; }
+  std::size_t depth_ = 0;
+};
+
 // Reading: every accessor names the member it wanted, so a bad file says what is wrong where.
 class Reader {
  public:
@@ -150,14 +170,12 @@ class Reader {
   // An array of numbers (versions 1 and 2, and small arrays), or a blob of little-endian doubles:
   // calls store(i, x) for each of the `expected` finite values, in order, so that large arrays go
   // straight to where they belong.
+  // Callers that allocate for the values call check_count first: the counts come from the file.
   template <typename Store>
   void for_each_number(const json& value, const std::string& what, std::size_t expected, Store&& store) const {
+    check_count(value, what, expected);
     if (value.is_binary()) {
       const std::vector<std::uint8_t>& bytes = value.get_binary();
-      if (bytes.size() != 8 * expected) {
-        fail(what + " holds " + std::to_string(bytes.size()) + " bytes, expected " + std::to_string(expected) +
-             " doubles (" + std::to_string(8 * expected) + " bytes)");
-      }
       for (std::size_t i = 0; i < expected; ++i) {
         std::uint64_t bits = 0;
         std::memcpy(&bits, bytes.data() + 8 * i, 8);
@@ -167,11 +185,24 @@ class Reader {
       }
       return;
     }
+    for (std::size_t i = 0; i < expected; ++i) store(i, number(value[i], what + "[" + std::to_string(i) + "]"));
+  }
+  // That `value` is a blob or an array of `expected` numbers (their values are not looked at).
+  void check_count(const json& value, const std::string& what, std::size_t expected) const {
+    if (value.is_binary()) {
+      // Compared by division: 8 * expected wraps around for a crafted count.
+      const std::size_t bytes = value.get_binary().size();
+      if (bytes % 8 != 0 || bytes / 8 != expected) {
+        const bool addressable = expected <= std::numeric_limits<std::size_t>::max() / 8;
+        fail(what + " holds " + std::to_string(bytes) + " bytes, expected " + std::to_string(expected) +
+             " doubles (" + (addressable ? std::to_string(8 * expected) : std::string("over 2^64")) + " bytes)");
+      }
+      return;
+    }
     if (!value.is_array()) fail(what + " is not an array");
     if (value.size() != expected) {
       fail(what + " has " + std::to_string(value.size()) + " entries, expected " + std::to_string(expected));
     }
-    for (std::size_t i = 0; i < expected; ++i) store(i, number(value[i], what + "[" + std::to_string(i) + "]"));
   }
   Eigen::VectorXd numbers(const json& value, const std::string& what, std::size_t expected) const {
     Eigen::VectorXd v(static_cast<Eigen::Index>(expected));
@@ -184,11 +215,20 @@ class Reader {
     for (std::size_t i = 0; i < value.size(); ++i) out.push_back(string(value[i], what + "[" + std::to_string(i) + "]"));
     return out;
   }
+  // A row or column count: also an Eigen::Index, so at most its largest value.
   std::size_t count(const json& value, const std::string& what) const {
     if (!value.is_number_unsigned() && !(value.is_number_integer() && value.get<long long>() >= 0)) {
       fail(what + " is not a non-negative integer");
     }
-    return value.get<std::size_t>();
+    const auto n = value.get<std::uint64_t>();
+    if (n > static_cast<std::uint64_t>(std::numeric_limits<Eigen::Index>::max())) fail(what + " is too large");
+    return static_cast<std::size_t>(n);
+  }
+  // a * b, refused (naming `what`) where it would overflow an Eigen::Index.
+  std::size_t product(std::size_t a, std::size_t b, const std::string& what) const {
+    constexpr auto largest = static_cast<std::size_t>(std::numeric_limits<Eigen::Index>::max());
+    if (a != 0 && b > largest / a) fail(what + " is too large (" + std::to_string(a) + " x " + std::to_string(b) + ")");
+    return a * b;
   }
 
  private:
@@ -219,9 +259,12 @@ Eigen::MatrixXd matrix_from_json(const Reader& r, const json& value, const std::
   const std::size_t rows = r.count(r.member(value, "rows", what), what + ".rows");
   const std::size_t c = r.count(r.member(value, "cols", what), what + ".cols");
   if (c != cols) r.fail(what + ".cols is " + std::to_string(c) + " but there are " + std::to_string(cols) + " inputs");
+  const std::size_t count = r.product(rows, cols, what + ".rows x cols");
+  const json& data = r.member(value, "data", what);
+  r.check_count(data, what + ".data", count);  // before allocating what the file claims
   Eigen::MatrixXd m(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
   if (cols == 0) return m;
-  r.for_each_number(r.member(value, "data", what), what + ".data", rows * cols, [&](std::size_t i, double x) {
+  r.for_each_number(data, what + ".data", count, [&](std::size_t i, double x) {
     m(static_cast<Eigen::Index>(i / cols), static_cast<Eigen::Index>(i % cols)) = x;  // row-major in the file
   });
   return m;
@@ -231,16 +274,22 @@ Eigen::MatrixXd factor_from_json(const Reader& r, const json& value, const std::
   if (value.is_null()) return {};
   const std::size_t cn = r.count(r.member(value, "n", what), what + ".n");
   if (cn != n) r.fail(what + ".n is " + std::to_string(cn) + ", expected " + std::to_string(n));
+  const std::size_t packed_count = r.product(n, n + 1, what + ".n") / 2;
+  const json& packed = r.member(value, "packed_lower", what);
+  r.check_count(packed, what + ".packed_lower", packed_count);  // before allocating n x n
   Eigen::MatrixXd m(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
   m.triangularView<Eigen::StrictlyUpper>().setZero();
   Eigen::Index i = 0, j = 0;  // packed row by row: (0,0), (1,0), (1,1), (2,0), ...
-  r.for_each_number(r.member(value, "packed_lower", what), what + ".packed_lower", n * (n + 1) / 2, [&](std::size_t, double x) {
+  r.for_each_number(packed, what + ".packed_lower", packed_count, [&](std::size_t, double x) {
     m(i, j) = x;
     if (++j > i) {
       ++i;
       j = 0;
     }
   });
+  for (Eigen::Index k = 0; k < m.rows(); ++k) {
+    if (!(m(k, k) > 0.0)) r.fail(what + ".packed_lower: diagonal entry " + std::to_string(k) + " is not positive");
+  }
   return m;
 }
 
@@ -404,7 +453,7 @@ json model_to_json(const Model& model) {
 namespace {
 
 // model_from_json's work, on a document it may consume (load_model's: no copy of the arrays).
-Model model_from_document(json document, const std::string& source) {
+Model model_from_document(json document, const std::string& source, const ModelLoadOptions& options) {
   const Reader r(source);
   if (!document.is_object()) r.fail("not a gpcomp model (top level is not an object)");
   const auto format = document.find("format");
@@ -417,16 +466,22 @@ Model model_from_document(json document, const std::string& source) {
            std::to_string(model_format_version) + ")");
   }
   const long long format_version = version.get<long long>();
-  const json& checksum = r.member(document, "checksum", "the model");
-  const std::string algorithm = r.string(r.member(checksum, "algorithm", "checksum"), "checksum.algorithm");
-  if (algorithm != "sha256") r.fail("unknown checksum algorithm '" + algorithm + "'");
-  const std::string expected = r.string(r.member(checksum, "value", "checksum"), "checksum.value");
+  // Without verification (fuzzing, tests) the checksum may be absent; when present it is read.
+  std::string expected;
+  if (options.verify_checksum || document.contains("checksum")) {
+    const json& checksum = r.member(document, "checksum", "the model");
+    const std::string algorithm = r.string(r.member(checksum, "algorithm", "checksum"), "checksum.algorithm");
+    if (algorithm != "sha256") r.fail("unknown checksum algorithm '" + algorithm + "'");
+    expected = r.string(r.member(checksum, "value", "checksum"), "checksum.value");
+  }
   json payload = std::move(document);  // the checksum covers the document without its own entry
   payload.erase("checksum");
   std::string blob_member;
   if (!blobs_from_text(payload, blob_member)) r.fail(blob_member + "." + kBlobKey + " is not valid base64");
-  const std::string actual = payload_checksum(payload);
-  if (actual != expected) r.fail("checksum mismatch: the file is corrupt or was edited (stored " + expected + ", computed " + actual + ")");
+  if (options.verify_checksum) {
+    const std::string actual = payload_checksum(payload);
+    if (actual != expected) r.fail("checksum mismatch: the file is corrupt or was edited (stored " + expected + ", computed " + actual + ")");
+  }
 
   Model model;
   if (format_version >= 2) {
@@ -437,11 +492,24 @@ Model model_from_document(json document, const std::string& source) {
   }
   model.input_names = r.strings(r.member(payload, "inputs", "the model"), "inputs");
   const std::size_t d = model.input_names.size();
+  if (d == 0) r.fail("inputs is empty (a model needs at least one input)");
+  // The shapes and values validate_model requires are checked here first, by member name, so
+  // that a file which is consistent in itself but wrong says where; validate_model stays the net.
   const json& standardization = r.member(payload, "input_standardization", "the model");
   model.input_standardization.mean = r.numbers(r.member(standardization, "mean", "input_standardization"), "input_standardization.mean", d);
   model.input_standardization.scale = r.numbers(r.member(standardization, "scale", "input_standardization"), "input_standardization.scale", d);
+  for (std::size_t k = 0; k < d; ++k) {
+    if (!(model.input_standardization.scale[static_cast<Eigen::Index>(k)] > 0.0)) {
+      r.fail("input_standardization.scale[" + std::to_string(k) + "] is not positive");
+    }
+  }
   model.training_inputs = matrix_from_json(r, r.member(payload, "training_inputs", "the model"), "training_inputs", d);
   const auto n_training = static_cast<std::size_t>(model.training_inputs.rows());
+  if (!model.sparse() && n_training == 0) r.fail("training_inputs.rows is 0 (an exact model needs its training inputs)");
+  if (model.sparse() && n_training != 0) {
+    r.fail("training_inputs.rows is " + std::to_string(n_training) + ", but a " + method_name(model.method) +
+           " model stores inducing inputs instead (rows must be 0)");
+  }
   const json& outputs = r.member(payload, "outputs", "the model");
   if (!outputs.is_array() || outputs.empty()) r.fail("outputs is not a non-empty array");
   for (std::size_t o = 0; o < outputs.size(); ++o) {
@@ -459,16 +527,24 @@ Model model_from_document(json document, const std::string& source) {
     m.log_parameters = r.numbers(r.member(out, "log_parameters", where), where + ".log_parameters", p);
     m.target_mean = r.number(r.member(out, "target_mean", where), where + ".target_mean");
     m.target_scale = r.number(r.member(out, "target_scale", where), where + ".target_scale");
+    if (!(m.target_scale > 0.0)) r.fail(where + ".target_scale is not positive");
     std::size_t n = n_training;
     if (model.sparse()) {
       m.inducing_inputs = matrix_from_json(r, r.member(out, "inducing_inputs", where), where + ".inducing_inputs", d);
       n = static_cast<std::size_t>(m.inducing_inputs.rows());
+      if (n == 0) {
+        r.fail(where + ".inducing_inputs.rows is 0 (a " + method_name(model.method) + " model needs inducing inputs)");
+      }
       m.posterior_cholesky = factor_from_json(r, r.member(out, "posterior_cholesky", where), where + ".posterior_cholesky", n);
     }
     m.alpha = r.numbers(r.member(out, "alpha", where), where + ".alpha", n);
     m.jitter = r.number(r.member(out, "jitter", where), where + ".jitter");
+    if (m.jitter < 0.0) r.fail(where + ".jitter is negative");
     m.log_marginal_likelihood = r.number(r.member(out, "log_marginal_likelihood", where), where + ".log_marginal_likelihood");
     m.cholesky = factor_from_json(r, r.member(out, "cholesky", where), where + ".cholesky", n);
+    if (model.sparse() && (m.cholesky.size() == 0) != (m.posterior_cholesky.size() == 0)) {
+      r.fail(where + ": cholesky and posterior_cholesky must both be null or both be present");
+    }
     model.outputs.push_back(std::move(m));
   }
   const auto provenance = payload.find("provenance");
@@ -481,9 +557,35 @@ Model model_from_document(json document, const std::string& source) {
   return model;
 }
 
+// A model file's bytes as a document, nesting bounded (BoundedDomParser).
+json parse_document(std::span<const std::uint8_t> bytes, ModelEncoding encoding, const std::string& source) {
+  const bool cbor = encoding == ModelEncoding::cbor;
+  if (bytes.empty()) throw Error(ErrorCode::bad_model, source + ": empty model file");
+  json document;
+  try {
+    BoundedDomParser parser(document);
+    const bool parsed = cbor ? json::sax_parse(bytes.begin(), bytes.end(), &parser, json::input_format_t::cbor)
+                             : json::sax_parse(bytes.begin(), bytes.end(), &parser);
+    if (!parsed) {
+      throw Error(ErrorCode::bad_model, source + ": nested deeper than " + std::to_string(kMaxNesting) +
+                                            " levels (a model file nests about 5): not a model file");
+    }
+  } catch (const json::exception& e) {
+    throw Error(ErrorCode::bad_model, source + ": not a valid " + (cbor ? "CBOR" : "JSON") + " model file (" + e.what() + ")");
+  }
+  return document;
+}
+
 }  // namespace
 
-Model model_from_json(const json& document, const std::string& source) { return model_from_document(document, source); }
+Model model_from_json(const json& document, const std::string& source, const ModelLoadOptions& options) {
+  return model_from_document(document, source, options);
+}
+
+Model model_from_bytes(std::span<const std::uint8_t> bytes, ModelEncoding encoding, const std::string& source,
+                       const ModelLoadOptions& options) {
+  return model_from_document(parse_document(bytes, encoding, source), source, options);
+}
 
 void save_model(const Model& model, const std::string& path) {
   const json document = model_to_json(model);
@@ -499,7 +601,7 @@ void save_model(const Model& model, const std::string& path) {
   write_file_atomically(path, bytes);
 }
 
-std::shared_ptr<const Model> load_model(const std::string& path) {
+std::shared_ptr<const Model> load_model(const std::string& path, const ModelLoadOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::file_not_found, path + ": cannot open model file");
   // One read of the whole file (an istreambuf_iterator copy costs a call a byte), into a buffer
@@ -512,17 +614,10 @@ std::shared_ptr<const Model> load_model(const std::string& path) {
   if (!in.read(reinterpret_cast<char*>(bytes.get()), static_cast<std::streamsize>(size))) {
     throw Error(ErrorCode::io, path + ": cannot read model file");
   }
-  const std::uint8_t* begin = bytes.get();
-  const std::uint8_t* end = begin + size;
-  json document;
-  try {
-    document = ends_with_cbor(path) ? json::from_cbor(begin, end) : json::parse(begin, end);
-  } catch (const json::exception& e) {
-    throw Error(ErrorCode::bad_model, path + ": not a valid " + (ends_with_cbor(path) ? "CBOR" : "JSON") +
-                                          " model file (" + e.what() + ")");
-  }
+  json document = parse_document(std::span<const std::uint8_t>(bytes.get(), static_cast<std::size_t>(size)),
+                                 ends_with_cbor(path) ? ModelEncoding::cbor : ModelEncoding::json, path);
   bytes.reset();
-  return std::make_shared<const Model>(model_from_document(std::move(document), path));
+  return std::make_shared<const Model>(model_from_document(std::move(document), path, options));
 }
 
 }  // namespace gpcomp

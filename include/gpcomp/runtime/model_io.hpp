@@ -27,7 +27,9 @@
 // they read back bit for bit: a loaded model predicts exactly what the saved one did.
 #pragma once
 
+#include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -41,15 +43,31 @@ inline constexpr const char* model_format_name = "gpcomp-model";
 // (arrays of numbers) still load.
 inline constexpr int model_format_version = 3;
 
+// How a model file is read. The defaults are what every real loader wants.
+struct ModelLoadOptions {
+  // For fuzzing and tests only: false skips the comparison of checksum.value with the payload
+  // (and lets the checksum member be absent), so that edited files reach the checks behind it.
+  // Everything else is still checked: such a file is refused only where it is inconsistent.
+  bool verify_checksum = true;
+};
+
+// The encodings of a model file: JSON text, or CBOR.
+enum class ModelEncoding { json, cbor };
+
 nlohmann::json model_to_json(const Model& model);
 // Validates format, version, checksum, shapes and finiteness; throws gpcomp::Error(bad_model)
-// with `source` (a path, say) at the front of the message.
-Model model_from_json(const nlohmann::json& document, const std::string& source = "model");
+// with `source` (a path, say) at the front of the message, naming the member at fault.
+Model model_from_json(const nlohmann::json& document, const std::string& source = "model",
+                      const ModelLoadOptions& options = {});
+// A model file's bytes, parsed and checked as load_model does once it has read the file.
+// Throws gpcomp::Error(bad_model).
+Model model_from_bytes(std::span<const std::uint8_t> bytes, ModelEncoding encoding,
+                       const std::string& source = "model", const ModelLoadOptions& options = {});
 
 // Writes atomically: a temporary file beside `path` is written, flushed and renamed over it, so
 // a failure never leaves a partial file and never clobbers an existing one. Throws Error(io).
 void save_model(const Model& model, const std::string& path);
 // Reads a model file (JSON, or CBOR for ".cbor"); throws gpcomp::Error (file_not_found, bad_model).
-std::shared_ptr<const Model> load_model(const std::string& path);
+std::shared_ptr<const Model> load_model(const std::string& path, const ModelLoadOptions& options = {});
 
 }  // namespace gpcomp
