@@ -64,9 +64,14 @@ class KernelParser {
   }
 
  private:
+  // Each '(' costs three stack frames here and more in canonical(): a spec of a million '('
+  // would overflow the stack. No kernel worth writing nests this deep.
+  static constexpr int kMaxNesting = 64;
+
   std::string_view text_;
   int input_dim_;
   std::size_t pos_ = 0;
+  int nesting_ = 0;  // '(' open at the current position
   Kernel kernel_;
 
   [[noreturn]] void fail(const std::string& what, const std::string& expected) const {
@@ -142,7 +147,12 @@ class KernelParser {
     skip_space();
     if (accept('(')) {
       const std::size_t open = pos_ - 1;
+      if (++nesting_ > kMaxNesting) {
+        pos_ = open;
+        fail("parentheses nested too deep", "at most " + std::to_string(kMaxNesting) + " levels");
+      }
       const int inner = parse_sum();
+      --nesting_;
       if (!accept(')')) {
         skip_space();
         if (pos_ == text_.size()) {
