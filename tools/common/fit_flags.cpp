@@ -1,95 +1,9 @@
 #include "common/fit_flags.hpp"
 
-#include <cmath>
-#include <fstream>
-#include <map>
-#include <sstream>
-
-#include <nlohmann/json.hpp>
-
-#include "gpcomp/train/prior.hpp"
+#include "common/fit_values.hpp"
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::tools {
-namespace {
-
-using nlohmann::json;
-
-// "name=value,name=value" -> pairs; names are GP parameter names, which contain no ',' or '='.
-std::vector<std::pair<std::string, std::string>> split_assignments(const std::string& text, const char* flag) {
-  std::vector<std::pair<std::string, std::string>> pairs;
-  std::stringstream items(text);
-  for (std::string item; std::getline(items, item, ',');) {
-    const std::size_t eq = item.find('=');
-    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) {
-      throw Error(ErrorCode::usage, std::string(flag) + ": expected name=value, got '" + item + "'");
-    }
-    pairs.emplace_back(item.substr(0, eq), item.substr(eq + 1));
-  }
-  return pairs;
-}
-
-double parse_number(const std::string& text, const std::string& what) {
-  double value = 0.0;
-  std::size_t used = 0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(value)) throw Error(ErrorCode::bad_parameter, what + ": '" + text + "' is not a number");
-  return value;
-}
-
-std::map<std::string, ParameterBounds> parse_bounds(const std::string& text) {
-  std::map<std::string, ParameterBounds> bounds;
-  for (const auto& [name, range] : split_assignments(text, "--bounds")) {
-    const std::size_t colon = range.find(':');
-    if (colon == std::string::npos) throw Error(ErrorCode::bad_parameter, "--bounds " + name + ": expected lo:hi, got '" + range + "'");
-    const double lo = parse_number(range.substr(0, colon), "--bounds " + name);
-    const double hi = parse_number(range.substr(colon + 1), "--bounds " + name);
-    if (!(lo > 0.0 && hi > lo)) throw Error(ErrorCode::bad_parameter, "--bounds " + name + ": need 0 < lo < hi, got " + range);
-    bounds[name] = {lo, hi};
-  }
-  return bounds;
-}
-
-std::map<std::string, train::Prior> parse_priors(const std::string& text) {
-  std::map<std::string, train::Prior> priors;
-  for (const auto& [name, spec] : split_assignments(text, "--prior")) {
-    try {
-      priors[name] = train::parse_prior(spec);
-    } catch (const Error& e) {
-      throw Error(e.code(), "--prior " + name + ": " + e.what());
-    }
-  }
-  return priors;
-}
-
-// name=value,... or a JSON file holding {"name": value, ...} (natural units).
-std::map<std::string, double> parse_init(const std::string& text) {
-  std::map<std::string, double> values;
-  if (text.find('=') != std::string::npos) {
-    for (const auto& [name, value] : split_assignments(text, "--init")) values[name] = parse_number(value, "--init " + name);
-    return values;
-  }
-  std::ifstream in(text);
-  if (!in) throw Error(ErrorCode::file_not_found, "--init " + text + ": cannot open file");
-  json document;
-  try {
-    document = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw Error(ErrorCode::bad_parameter, "--init " + text + ": not valid JSON (" + e.what() + ")");
-  }
-  if (!document.is_object()) throw Error(ErrorCode::bad_parameter, "--init " + text + ": expected an object {\"name\": value}");
-  for (const auto& [name, value] : document.items()) {
-    if (!value.is_number()) throw Error(ErrorCode::bad_parameter, "--init " + text + ": '" + name + "' is not a number");
-    values[name] = value.get<double>();
-  }
-  return values;
-}
-
-}  // namespace
 
 void add_fit_flags(CLI::App& app, FitFlags& f) {
   app.add_option("--objective", f.objective,
