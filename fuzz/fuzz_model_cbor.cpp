@@ -1,0 +1,6 @@
+// Model files as CBOR (version 1 to 3): see fuzz_model.hpp.
+#include "fuzz_model.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  return gpcomp::fuzz::fuzz_model_file(data, size, gpcomp::ModelEncoding::cbor);
+}

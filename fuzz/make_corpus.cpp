@@ -1,0 +1,112 @@
+// Writes the model seeds of fuzz_model_json and fuzz_model_cbor: small models (2 inputs, 3 rows
+// or inducing inputs) of each method, with and without variance, in versions 3 (JSON and CBOR),
+// 2 and 1 (arrays of numbers, as they wrote). Usage: make_corpus <corpus folder>.
+// The models are made up, not fitted: a seed needs to be valid, not meaningful.
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/sha256.hpp"
+
+namespace {
+
+using nlohmann::json;
+
+gpcomp::Model small_model(gpcomp::ModelMethod method, const std::string& spec, bool variance) {
+  gpcomp::Model m;
+  m.method = method;
+  m.input_names = {"q", "dq"};
+  m.input_standardization.mean = Eigen::Vector2d(0.5, -1.0);
+  m.input_standardization.scale = Eigen::Vector2d(2.0, 0.25);
+  Eigen::MatrixXd z(3, 2);
+  z << -1.0, 0.5, 0.0, 1.0, 1.5, -0.5;
+  if (!gpcomp::is_sparse(method)) m.training_inputs = z;
+  else m.training_inputs.resize(0, 2);
+  gpcomp::OutputModel o;
+  o.name = "tau";
+  o.kernel = gpcomp::Kernel::parse(spec, 2);
+  o.log_parameters = Eigen::VectorXd::LinSpaced(o.kernel.parameter_count() + 1, -0.5, 0.5);
+  o.target_mean = 0.25;
+  o.target_scale = 3.0;
+  o.alpha = Eigen::Vector3d(0.5, -1.0, 2.0);
+  o.jitter = 1e-8;
+  o.log_marginal_likelihood = -4.5;
+  Eigen::MatrixXd factor = Eigen::MatrixXd::Identity(3, 3);
+  factor(1, 0) = 0.25;
+  factor(2, 1) = -0.5;
+  if (variance) o.cholesky = factor;
+  if (gpcomp::is_sparse(method)) {
+    o.inducing_inputs = z;
+    if (variance) o.posterior_cholesky = 1.5 * factor;
+  }
+  m.outputs.push_back(o);
+  m.provenance.tool = "make_corpus";
+  m.provenance.kernel = o.kernel.spec();
+  m.provenance.dataset.rows = 3;
+  m.provenance.outputs.push_back({"tau", -4.5, -5.0, 0});
+  return m;
+}
+
+void blobs_to_numbers(json& value) {
+  if (value.is_binary()) {
+    const std::vector<std::uint8_t>& bytes = value.get_binary();
+    std::vector<double> numbers(bytes.size() / 8);
+    if (!bytes.empty()) std::memcpy(numbers.data(), bytes.data(), bytes.size());  // little-endian machines
+    value = numbers;
+  } else if (value.is_array() || value.is_object()) {
+    for (auto& item : value) blobs_to_numbers(item);
+  }
+}
+
+void write_old_version(const gpcomp::Model& model, int version, const std::string& path) {
+  json document = gpcomp::model_to_json(model);
+  document.erase("checksum");
+  blobs_to_numbers(document);
+  document["version"] = version;
+  if (version == 1) document.erase("method");
+  const std::vector<std::uint8_t> cbor = json::to_cbor(document);
+  document["checksum"] = {{"algorithm", "sha256"}, {"value", gpcomp::sha256_hex(std::span<const std::uint8_t>(cbor))}};
+  std::ofstream out(path, std::ios::binary);
+  if (path.ends_with(".cbor")) {
+    const std::vector<std::uint8_t> bytes = json::to_cbor(document);
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  } else {
+    out << document.dump(1) << '\n';
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: make_corpus <corpus folder>\n");
+    return 2;
+  }
+  const std::filesystem::path json_dir = std::filesystem::path(argv[1]) / "fuzz_model_json";
+  const std::filesystem::path cbor_dir = std::filesystem::path(argv[1]) / "fuzz_model_cbor";
+  std::filesystem::create_directories(json_dir);
+  std::filesystem::create_directories(cbor_dir);
+  using gpcomp::ModelMethod;
+  const gpcomp::Model exact = small_model(ModelMethod::exact, "se_ard + linear", true);
+  const gpcomp::Model mean_only = small_model(ModelMethod::exact, "matern52 * rq", false);
+  const gpcomp::Model sod = small_model(ModelMethod::sod, "matern12_ard", true);
+  const gpcomp::Model fitc = small_model(ModelMethod::fitc, "se + matern32_ard", true);
+  const gpcomp::Model vfe = small_model(ModelMethod::vfe, "(se + linear) * matern32", false);
+  gpcomp::save_model(exact, (json_dir / "exact_v3.json").string());
+  gpcomp::save_model(mean_only, (json_dir / "mean_only_v3.json").string());
+  gpcomp::save_model(fitc, (json_dir / "fitc_v3.json").string());
+  write_old_version(vfe, 2, (json_dir / "vfe_v2.json").string());
+  write_old_version(exact, 1, (json_dir / "exact_v1.json").string());
+  gpcomp::save_model(exact, (cbor_dir / "exact_v3.cbor").string());
+  gpcomp::save_model(sod, (cbor_dir / "sod_v3.cbor").string());
+  gpcomp::save_model(fitc, (cbor_dir / "fitc_v3.cbor").string());
+  gpcomp::save_model(vfe, (cbor_dir / "vfe_v3.cbor").string());
+  write_old_version(sod, 2, (cbor_dir / "sod_v2.cbor").string());
+  return 0;
+}
