@@ -4,28 +4,36 @@ include(GoogleTest)
 # One executable per test file, so a test binary builds and runs on its own
 # (cmake --build build --target test_csv && ./build/tests/test_csv).
 file(GLOB GPCOMP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-# They share one precompiled header of the heavy third-party headers (Eigen, GoogleTest, JSON):
-# parsing them took about 5 s per test file, twice per test command.
-set(GPCOMP_TEST_PCH_OWNER "")
-foreach(source ${GPCOMP_TEST_SOURCES})
-  get_filename_component(name ${source} NAME_WE)
-  add_executable(${name} ${source})
-  if(GPCOMP_TEST_PCH_OWNER STREQUAL "")
-    target_precompile_headers(${name} PRIVATE <Eigen/Dense> <gtest/gtest.h> <nlohmann/json.hpp> <functional>
-                              <memory> <random> <string> <vector>)
-    set(GPCOMP_TEST_PCH_OWNER ${name})
-  else()
-    target_precompile_headers(${name} REUSE_FROM ${GPCOMP_TEST_PCH_OWNER})
-  endif()
-  target_link_libraries(${name} PRIVATE gpcomp gpcomp_sim gpcomp_dynamics GTest::gtest GTest::gtest_main)
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_options(${name} PRIVATE ${GPCOMP_WARNINGS})
-  target_compile_definitions(${name} PRIVATE
+function(gpcomp_test_settings target)
+  target_link_libraries(${target} PRIVATE gpcomp gpcomp_sim gpcomp_dynamics GTest::gtest GTest::gtest_main)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(${target} PRIVATE ${GPCOMP_WARNINGS})
+  target_compile_definitions(${target} PRIVATE
     GPCOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     GPCOMP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     GPCOMP_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+# They share one precompiled header of the heavy third-party headers (Eigen, GoogleTest, JSON):
+# parsing them took about 5 s per test file, twice per test command. Its owner is an empty
+# program (gtest_main's, no tests) with the tests' settings, so that building one test program
+# builds no other (the ThreadSanitizer stage of tools/run-tests.sh builds a few).
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/test_pch.cpp CONTENT "// The owner of the tests' precompiled header.\n")
+add_executable(gpcomp_test_pch ${CMAKE_CURRENT_BINARY_DIR}/test_pch.cpp)  # an executable: -fPIE, as the tests
+gpcomp_test_settings(gpcomp_test_pch)
+target_precompile_headers(gpcomp_test_pch PRIVATE <Eigen/Dense> <gtest/gtest.h> <nlohmann/json.hpp> <functional>
+                          <memory> <random> <string> <vector>)
+foreach(source ${GPCOMP_TEST_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_precompile_headers(${name} REUSE_FROM gpcomp_test_pch)
+  gpcomp_test_settings(${name})
+  # Labelled with the program's name: ctest -L '^test_fit$' runs one program's tests.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
 endforeach()
+
+# The fuzz regressions call the tools' --bounds / --prior / --init parsers (header-only,
+# tools/common/fit_values.hpp).
+target_include_directories(test_fuzz_regressions PRIVATE ${PROJECT_SOURCE_DIR}/tools)
 
 # find_package(gpcomp) from an installed tree: install this build into a prefix inside the build
 # directory, configure and build tests/consumer against it, then run its programs. Skipped
