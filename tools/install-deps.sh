@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config
+  build-essential cmake pkg-config clang libfuzzer-14-dev
   libeigen3-dev libceres-dev libnlopt-cxx-dev nlohmann-json3-dev libcli11-dev
   libopenblas-dev liblapacke-dev
   liborocos-kdl-dev liburdfdom-dev
@@ -17,6 +17,8 @@ packages=(
 # libkdl-parser-dev: Debian builds it against ROS (rosconsole, roscpp, log4cxx); the URDF -> KDL
 # mapping it would provide is src/dynamics/urdf_chain.cpp.
 # gnuplot-nox draws the plots of gp-eval's HTML report (SVG, no X11).
+# clang and libfuzzer-14-dev build the fuzz targets (fuzz/, libFuzzer needs clang); GCC builds
+# everything else, the ThreadSanitizer build included.
 # Extra groups: "report" adds a headless browser used to check the HTML reports.
 for group in "$@"; do
   case "$group" in

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The test command (README, .ci/run): installs what is missing, then builds and runs the whole
 # suite twice: a Release build (build/) and an AddressSanitizer + UndefinedBehaviorSanitizer
-# build (build-asan/, -O1 so it stays quick, Eigen's assertions on).
+# build (build-asan/, -O1 so it stays quick, Eigen's assertions on); then runs the libFuzzer
+# targets for 30 s each (build-fuzz/, clang) and the threaded tests under ThreadSanitizer
+# (build-tsan/, only the test programs that run threads).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/install-deps.sh report   # report: Chromium, for the HTML report test
@@ -19,4 +21,25 @@ cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -
 cmake --build build-asan -j"$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-asan -j"$jobs" --output-on-failure
-echo "== all tests passed (Release and sanitizers)"
+
+echo "== libFuzzer targets"
+# The parsers of untrusted text (fuzz/), with ASan + UBSan, each for 30 s on a copy of its seeds;
+# any finding fails the test command (fuzz/run.sh says where its input is).
+CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
+  -DCMAKE_C_FLAGS_DEBUG="-O1 -g1" -DGPCOMP_BUILD_FUZZERS=ON -DGPCOMP_BUILD_TESTS=OFF -DGPCOMP_BUILD_TOOLS=OFF \
+  -DGPCOMP_BUILD_BENCHMARKS=OFF
+cmake --build build-fuzz -j"$jobs" --target fuzzers
+bash fuzz/run.sh build-fuzz 30
+
+echo "== ThreadSanitizer"
+# The threaded paths: parallel starts in fit_gp (test_fit), the kernel gradient contraction
+# (test_kernel), the exact GP's LML + gradient (test_exact_gp), cross-validation folds
+# (test_cross_validation), sparse row groups (test_sparse_gp); only these programs are built.
+# OpenBLAS's own threads are not instrumented and would only add noise: one thread.
+tsan_tests=(test_fit test_kernel test_exact_gp test_cross_validation test_sparse_gp)
+cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" -DCMAKE_C_FLAGS_DEBUG="-O1 -g1" \
+  -DGPCOMP_TSAN=ON -DGPCOMP_BUILD_TOOLS=OFF -DGPCOMP_BUILD_BENCHMARKS=OFF
+cmake --build build-tsan -j"$jobs" --target "${tsan_tests[@]}"
+OPENBLAS_NUM_THREADS=1 TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+  ctest --test-dir build-tsan -j"$jobs" --output-on-failure --timeout 300 -L "^($(IFS='|'; echo "${tsan_tests[*]}"))\$"
+echo "== all tests passed (Release, sanitizers, fuzzing, ThreadSanitizer)"
