@@ -130,6 +130,16 @@ TEST(FuzzRegression, DeeplyNestedKernelSpecIsRefused) {
   EXPECT_TRUE(contains(crafted_error(document), "crafted: outputs[0].kernel: kernel spec"));
 }
 
+// Many ARD terms over many inputs: the parser named every hyperparameter (d per term) before
+// anything was checked, so a short spec could ask for gigabytes. Now at most 100000 in all.
+TEST(FuzzRegression, KernelSpecsWithTooManyHyperparametersAreRefused) {
+  std::string many = "se_ard";
+  for (int t = 1; t < 200; ++t) many += " + se_ard";
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::Kernel::parse(many, 1000); }, ErrorCode::bad_kernel_spec),
+                       "too many hyperparameters"));
+  EXPECT_EQ(gpcomp::Kernel::parse(many, 10).parameter_count(), 200 * 11);  // small enough: parsed
+}
+
 // fuzz_fit_flags: a number beyond the range of a double in an --init JSON file made
 // nlohmann-json throw out_of_range, which the parser did not catch (only parse_error).
 TEST(FuzzRegression, InitJsonNumberOutOfRangeIsABadParameter) {

@@ -67,11 +67,15 @@ class KernelParser {
   // Each '(' costs three stack frames here and more in canonical(): a spec of a million '('
   // would overflow the stack. No kernel worth writing nests this deep.
   static constexpr int kMaxNesting = 64;
+  // Each term names its hyperparameters (d of them per ARD term): a short spec of many ARD terms
+  // over many inputs (a crafted model file) would otherwise allocate gigabytes of names.
+  static constexpr long long kMaxParameters = 100000;
 
   std::string_view text_;
   int input_dim_;
   std::size_t pos_ = 0;
   int nesting_ = 0;  // '(' open at the current position
+  long long parameters_ = 0;  // hyperparameters of the terms so far
   Kernel kernel_;
 
   [[noreturn]] void fail(const std::string& what, const std::string& expected) const {
@@ -174,6 +178,10 @@ class KernelParser {
         term.family = f.family;
         term.ard = f.ard;
         term.length_scale_count = term.stationary() ? (f.ard ? input_dim_ : 1) : 0;
+        parameters_ += term.parameter_count();
+        if (parameters_ > kMaxParameters) {
+          fail("too many hyperparameters", "at most " + std::to_string(kMaxParameters) + " for all terms together");
+        }
         kernel_.terms_.push_back(term);
         KernelNode node;
         node.kind = KernelNode::Kind::term;
