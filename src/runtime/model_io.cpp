@@ -78,7 +78,7 @@ std::uint64_t little_endian(std::uint64_t bits) {
   return bits;
 }
 
-json doubles_blob(const std::vector<double>& values) {
+json doubles_blob(std::span<const double> values) {
   std::vector<std::uint8_t> bytes(values.size() * 8);
   for (std::size_t i = 0; i < values.size(); ++i) {
     const std::uint64_t bits = little_endian(std::bit_cast<std::uint64_t>(values[i]));
@@ -87,7 +87,6 @@ json doubles_blob(const std::vector<double>& values) {
   return json::binary(std::move(bytes));
 }
 
-json vector_blob(const Eigen::VectorXd& v) { return doubles_blob(std::vector<double>(v.data(), v.data() + v.size())); }
 
 // JSON text has no byte strings: blobs become base64 objects on writing, and back on reading
 // (before the checksum is verified). Returns false, with the member's path, on bad base64.
@@ -170,10 +169,9 @@ class Reader {
   // An array of numbers (versions 1 and 2, and small arrays), or a blob of little-endian doubles:
   // calls store(i, x) for each of the `expected` finite values, in order, so that large arrays go
   // straight to where they belong.
-  // Callers that allocate for the values call check_count first: the counts come from the file.
+  // Callers call check_count first (before allocating for the values: the counts come from the file).
   template <typename Store>
   void for_each_number(const json& value, const std::string& what, std::size_t expected, Store&& store) const {
-    check_count(value, what, expected);
     if (value.is_binary()) {
       const std::vector<std::uint8_t>& bytes = value.get_binary();
       for (std::size_t i = 0; i < expected; ++i) {
@@ -205,6 +203,7 @@ class Reader {
     }
   }
   Eigen::VectorXd numbers(const json& value, const std::string& what, std::size_t expected) const {
+    check_count(value, what, expected);
     Eigen::VectorXd v(static_cast<Eigen::Index>(expected));
     for_each_number(value, what, expected, [&](std::size_t i, double x) { v[static_cast<Eigen::Index>(i)] = x; });
     return v;
@@ -434,7 +433,7 @@ json model_to_json(const Model& model) {
     out["hyperparameters"] = std::move(natural);
     out["target_mean"] = o.target_mean;
     out["target_scale"] = o.target_scale;
-    out["alpha"] = vector_blob(o.alpha);
+    out["alpha"] = doubles_blob(std::span<const double>(o.alpha.data(), static_cast<std::size_t>(o.alpha.size())));
     out["jitter"] = o.jitter;
     out["log_marginal_likelihood"] = o.log_marginal_likelihood;
     out["cholesky"] = factor_to_json(o.cholesky);

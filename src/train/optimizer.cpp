@@ -157,7 +157,7 @@ OptimizationResult minimize_nlopt(Tracker& tracker, const Eigen::VectorXd& x0, c
       result.stop_reason = "stopped: " + reason;
       break;
     }
-    if (settings.name == "nlopt:bobyqa" || tracker.best_gradient.size() == 0) {  // no gradient to check
+    if (tracker.best_gradient.size() == 0) {  // a derivative-free backend (bobyqa): no gradient to check
       result.stop_reason = (end == NloptEnd::no_descent ? "stopped: " : "converged: ") + reason;
       break;
     }
