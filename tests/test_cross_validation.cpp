@@ -234,8 +234,9 @@ TEST(CrossValidate, ReturnsItsRanking) {
 
 TEST(CrossValidate, LinearTruthPrefersLinearKernel) {
   // y = 2 x0 - x1 + small noise. With the rows sorted by x0 and two blocked folds, each fold
-  // predicts the other half of the x0 range: SE reverts to the mean away from its data, the
-  // linear kernel extrapolates exactly (SMSE about 60x lower here).
+  // predicts the other half of the x0 range: SE bends back towards the mean away from its data,
+  // the linear kernel extrapolates exactly (SMSE about 4x lower here with the default optimiser,
+  // whose SE optimum has long length scales; 60x lower at nlopt:lbfgs's shorter ones).
   const auto data = synthetic(80, 3, [](double a, double b) { return 2.0 * a - b; }, 0.05);
   // Sort rows by x0 so blocked folds hold out whole ranges of the input: extrapolation.
   std::vector<Eigen::Index> order(80);
@@ -246,7 +247,7 @@ TEST(CrossValidate, LinearTruthPrefersLinearKernel) {
   const auto& se = cv.kernels[0];
   const auto& linear = cv.kernels[1];
   EXPECT_EQ(cv.best, 1);
-  EXPECT_LT(linear.smse.mean, 0.1 * se.smse.mean);
+  EXPECT_LT(linear.smse.mean, 0.5 * se.smse.mean);
   EXPECT_LT(linear.msll.mean, se.msll.mean);
   EXPECT_LT(linear.smse.mean, 0.01);
   ASSERT_EQ(linear.outputs.size(), 1u);

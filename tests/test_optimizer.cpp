@@ -93,7 +93,9 @@ TEST(Optimizer, LbfgsReachesTheRosenbrockMinimumAndGivesTheProjectedGradient) {
   EXPECT_TRUE(contains(r.stop_reason, "projected gradient max")) << r.stop_reason;
 }
 
-TEST(Optimizer, AStartThatStopsFarFromTheMinimumResumes) {
+class EveryStopIsChecked : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(EveryStopIsChecked, AStartThatStopsFarFromTheMinimumResumes) {
   // Rosenbrock + 1000 with a relative function tolerance of 1e-5: L-BFGS stops after two steps
   // that gain less than 1e-2, in the valley far from (1, ..., 1). The projected gradient there is
   // large, so the start resumes from its best point, with a tighter tolerance, until the
@@ -104,6 +106,7 @@ TEST(Optimizer, AStartThatStopsFarFromTheMinimumResumes) {
     return true;
   };
   OptimizerSettings settings;
+  settings.name = GetParam();
   settings.relative_function_tolerance = 1e-5;
   settings.gradient_tolerance = 1e-6;
   settings.max_iterations = 5000;
@@ -119,22 +122,24 @@ TEST(Optimizer, AStartThatStopsFarFromTheMinimumResumes) {
   EXPECT_LT((r.x - Eigen::VectorXd::Ones(6)).lpNorm<Eigen::Infinity>(), 1e-3) << r.stop_reason;
 }
 
-TEST(Optimizer, AMinimumOnABoundIsStationary) {
+TEST_P(EveryStopIsChecked, AMinimumOnABoundIsStationary) {
   // f = (x0 + 2)^2 + (x1 - 0.5)^2 on [0, 1]^2: the minimum (0, 0.5) has df/dx0 = 4 > 0 pushing
-  // out through the lower bound, which the projected gradient does not count.
+  // out through the lower bound, which the projected gradient step counts by x0's distance to
+  // it (NLopt lands on the bound; the Ceres sigmoid approaches it).
   const ObjectiveFunction f = [](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
     value = (x[0] + 2.0) * (x[0] + 2.0) + (x[1] - 0.5) * (x[1] - 0.5);
     if (gradient != nullptr) *gradient = vector2(2.0 * (x[0] + 2.0), 2.0 * (x[1] - 0.5));
     return true;
   };
   OptimizerSettings settings;
+  settings.name = GetParam();
   const OptimizationResult r = minimize(f, vector2(0.7, 0.9), vector2(0.0, 0.0), vector2(1.0, 1.0), settings);
-  EXPECT_NEAR(r.x[0], 0.0, 1e-12);
+  EXPECT_NEAR(r.x[0], 0.0, 1e-8);
   EXPECT_NEAR(r.x[1], 0.5, 1e-6);
   EXPECT_TRUE(r.stop_reason.rfind("converged", 0) == 0) << r.stop_reason;
 }
 
-TEST(Optimizer, AKinkThatNoResumeCanPassIsNotCalledConverged) {
+TEST_P(EveryStopIsChecked, AKinkThatNoResumeCanPassIsNotCalledConverged) {
   // f = |x0 - 0.3| + (x1 - 0.2)^2: at the minimum the gradient jumps between -1 and +1, so the
   // best point's gradient never becomes small and a resume from it cannot do better.
   const ObjectiveFunction f = [](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
@@ -143,6 +148,7 @@ TEST(Optimizer, AKinkThatNoResumeCanPassIsNotCalledConverged) {
     return true;
   };
   OptimizerSettings settings;
+  settings.name = GetParam();
   const OptimizationResult r =
       minimize(f, vector2(-0.9, 0.9), vector2(-1.0, -1.0), vector2(1.0, 1.0), settings);
   EXPECT_NEAR(r.x[0], 0.3, 1e-3);
@@ -150,16 +156,19 @@ TEST(Optimizer, AKinkThatNoResumeCanPassIsNotCalledConverged) {
   EXPECT_TRUE(contains(r.stop_reason, "above the tolerance")) << r.stop_reason;
 }
 
-TEST(Optimizer, TheEvaluationLimitHoldsAcrossResumes) {
+TEST_P(EveryStopIsChecked, TheBudgetHoldsAcrossResumes) {
+  // max_iterations bounds a start, resumes included: NLopt's evaluations, Ceres's iterations.
   OptimizerSettings settings;
-  settings.name = "nlopt:lbfgs";
+  settings.name = GetParam();
   settings.relative_function_tolerance = 1e-2;
   settings.max_iterations = 30;
   const Eigen::VectorXd x0 = Eigen::VectorXd::Constant(6, -1.2);
   const OptimizationResult r =
       minimize(rosenbrock, x0, Eigen::VectorXd::Constant(6, -5.0), Eigen::VectorXd::Constant(6, 5.0), settings);
-  EXPECT_LE(r.evaluations, 30);
+  EXPECT_LE(settings.name.rfind("nlopt:", 0) == 0 ? r.evaluations : r.iterations, 30);
   EXPECT_TRUE(r.hit_iteration_limit || r.stop_reason.rfind("converged", 0) == 0) << r.stop_reason;
 }
+
+INSTANTIATE_TEST_SUITE_P(GradientBackends, EveryStopIsChecked, ::testing::Values("nlopt:lbfgs", "ceres:bfgs", "ceres:lbfgs"));
 
 }  // namespace

@@ -96,10 +96,14 @@ void subtract_prior_gradient(const std::vector<Prior>& priors, const Eigen::Ref<
 bool at_lower(const ParameterSetup& setup, const Eigen::VectorXd& x, Eigen::Index i) { return x[i] - setup.lower[i] < 1e-4; }
 bool at_upper(const ParameterSetup& setup, const Eigen::VectorXd& x, Eigen::Index i) { return setup.upper[i] - x[i] < 1e-4; }
 
-// What an ARD length scale on its upper bound means for its input (see OutputFitReport): the
-// term changes by about sqrt(s2) * span / l across the input's span in the data, in output
+// What an ARD length scale on or near its upper bound means for its input (see OutputFitReport):
+// the term changes by about sqrt(s2) * span / l across the input's span in the data, in output
 // standard deviations; below 0.1 counts as no effect.
 constexpr double kNoEffect = 0.1;
+// "Near": within a factor 2. The Ceres backends' sigmoid approaches a bound only
+// asymptotically, and flattens the objective on the way, so a length scale the bound caps may
+// stop short of it.
+constexpr double kNearUpperLog = 0.6931471805599453;  // log 2
 
 void report_bounds(const ParameterSetup& setup, const Eigen::VectorXd& x, const Eigen::MatrixXd& z,
                    const std::vector<std::string>& input_names, OutputFitReport& report) {
@@ -117,7 +121,7 @@ void report_bounds(const ParameterSetup& setup, const Eigen::VectorXd& x, const 
     for (const KernelTerm& t : kernel.terms()) {
       if (!t.ard) continue;
       const Eigen::Index l = t.first_length_scale() + k;
-      const bool on_upper = at_upper(setup, x, l);
+      const bool on_upper = setup.upper[l] - x[l] < kNearUpperLog;
       const bool small = std::exp(0.5 * x[t.first_parameter] - x[l]) * span < kNoEffect;
       off[static_cast<std::size_t>(k)] = off[static_cast<std::size_t>(k)] && on_upper && small;
       if (on_upper && !small) capped[static_cast<std::size_t>(k)] = true;

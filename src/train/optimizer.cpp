@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <memory>
 
@@ -48,16 +49,15 @@ nlopt::algorithm nlopt_algorithm(const std::string& name) {
   return nlopt::LN_BOBYQA;
 }
 
-// The largest entry of the projected gradient: components that push x out through a bound it
-// sits on do not count, since no feasible step can follow them.
+// The largest entry of the projected gradient step, |x - clamp(x - g, lower, upper)|: a
+// component that pushes x out through a bound counts by no more than its distance to that bound.
+// So a parameter on its bound (NLopt) or pressed against it (the sigmoid of the Ceres backends
+// approaches a bound only asymptotically) is not mistaken for a steep descent direction.
 double projected_gradient_max(const Eigen::VectorXd& x, const Eigen::VectorXd& g, const Eigen::VectorXd& lower,
                               const Eigen::VectorXd& upper) {
   double largest = 0.0;
   for (Eigen::Index i = 0; i < x.size(); ++i) {
-    const double tolerance = 1e-9 * std::max(1.0, upper[i] - lower[i]);
-    if (g[i] > 0.0 && x[i] <= lower[i] + tolerance) continue;
-    if (g[i] < 0.0 && x[i] >= upper[i] - tolerance) continue;
-    largest = std::max(largest, std::abs(g[i]));
+    largest = std::max(largest, std::abs(x[i] - std::clamp(x[i] - g[i], lower[i], upper[i])));
   }
   return largest;
 }
@@ -68,14 +68,22 @@ std::string scientific(double v) {
   return text;
 }
 
-// One run of an NLopt algorithm from x0 with a fresh state; how it ended.
-enum class NloptEnd { converged_ftol, converged_xtol, converged_other, no_descent, roundoff, evaluation_limit, time_limit };
+// How one run of a backend from a fresh state ended.
+struct RunEnd {
+  std::string text;         // what ended it, in words
+  bool limit = false;       // the budget (NLopt: evaluations, Ceres: iterations) ran out
+  bool no_descent = false;  // the line search found no decrease
+  int used = 0;             // budget units spent
+};
 
-NloptEnd run_nlopt_once(Tracker& tracker, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
-                        const Eigen::VectorXd& upper, const OptimizerSettings& settings, int max_evaluations,
-                        double relative_function_tolerance) {
+// One run of `from` with a fresh state, a relative function tolerance and a budget.
+using RunOnce = std::function<RunEnd(const Eigen::VectorXd& from, double relative_function_tolerance, int budget)>;
+
+RunEnd run_nlopt_once(Tracker& tracker, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
+                      const Eigen::VectorXd& upper, const std::string& name, double relative_function_tolerance,
+                      int max_evaluations) {
   const auto n = static_cast<unsigned>(x0.size());
-  nlopt::opt opt(nlopt_algorithm(settings.name), n);
+  nlopt::opt opt(nlopt_algorithm(name), n);
   opt.set_lower_bounds(std::vector<double>(lower.data(), lower.data() + lower.size()));
   opt.set_upper_bounds(std::vector<double>(upper.data(), upper.data() + upper.size()));
   opt.set_maxeval(max_evaluations);
@@ -83,7 +91,7 @@ NloptEnd run_nlopt_once(Tracker& tracker, const Eigen::VectorXd& x0, const Eigen
   opt.set_xtol_rel(1e-10);
   // Vector storage stays NLopt's default, min(maxeval, 1310720 / n) pairs: nearly full-memory
   // BFGS here. Ten pairs (L-BFGS-B's usual) reached lower LMLs on the optimiser benchmark.
-  if (settings.name == "nlopt:bobyqa") opt.set_initial_step(std::vector<double>(n, 0.5));
+  if (name == "nlopt:bobyqa") opt.set_initial_step(std::vector<double>(n, 0.5));
   struct Context {
     Tracker* tracker;
     Eigen::VectorXd x, gradient;
@@ -104,92 +112,24 @@ NloptEnd run_nlopt_once(Tracker& tracker, const Eigen::VectorXd& x0, const Eigen
   std::vector<double> x(x0.data(), x0.data() + x0.size());
   for (unsigned i = 0; i < n; ++i) x[i] = std::clamp(x[i], lower[i], upper[i]);
   double value = 0.0;
+  const int evaluations_before = tracker.evaluations;
+  RunEnd end;
   try {
     switch (opt.optimize(x, value)) {
-      case nlopt::FTOL_REACHED: return NloptEnd::converged_ftol;
-      case nlopt::XTOL_REACHED: return NloptEnd::converged_xtol;
-      case nlopt::MAXEVAL_REACHED: return NloptEnd::evaluation_limit;
-      case nlopt::MAXTIME_REACHED: return NloptEnd::time_limit;
-      default: return NloptEnd::converged_other;
+      case nlopt::FTOL_REACHED: end.text = "relative change of the objective below tolerance"; break;
+      case nlopt::XTOL_REACHED: end.text = "relative step below tolerance"; break;
+      case nlopt::MAXEVAL_REACHED: end = {"evaluation limit reached", true}; break;
+      default: end.text = "NLopt reports success"; break;
     }
   } catch (const nlopt::roundoff_limited&) {
-    return NloptEnd::roundoff;
+    end.text = "round-off limited";
   } catch (const std::runtime_error&) {
     // NLOPT_FAILURE: in L-BFGS, the line search found no decrease along the quasi-Newton
     // direction nor along steepest descent.
-    return NloptEnd::no_descent;
+    end = {"the line search found no decrease", false, true};
   }
-}
-
-const char* nlopt_end_text(NloptEnd end) {
-  switch (end) {
-    case NloptEnd::converged_ftol: return "relative change of the objective below tolerance";
-    case NloptEnd::converged_xtol: return "relative step below tolerance";
-    case NloptEnd::converged_other: return "NLopt reports success";
-    case NloptEnd::no_descent: return "the line search found no decrease";
-    case NloptEnd::roundoff: return "round-off limited";
-    case NloptEnd::evaluation_limit: return "evaluation limit reached";
-    case NloptEnd::time_limit: return "time limit reached";
-  }
-  return "stopped";
-}
-
-// NLopt stops on a small relative change of f, or when its line search fails; neither proves a
-// stationary point. So each stop is checked against the projected gradient at the best point: a
-// start that is not stationary resumes from there with a fresh quasi-Newton memory and a function
-// tolerance 100 times tighter (the loose one is what stopped it; at most kMaxResumes times,
-// within the evaluation budget). A resume that gains nothing means the
-// objective is flat to round-off there, or not smooth: reported as such, not as convergence.
-constexpr int kMaxResumes = 5;
-
-OptimizationResult minimize_nlopt(Tracker& tracker, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
-                                  const Eigen::VectorXd& upper, const OptimizerSettings& settings) {
-  OptimizationResult result;
-  Eigen::VectorXd from = x0;
-  double ftol = settings.relative_function_tolerance;
-  for (int round = 0;; ++round) {
-    const double before = tracker.best_value;
-    const NloptEnd end = run_nlopt_once(tracker, from, lower, upper, settings, settings.max_iterations - tracker.evaluations, ftol);
-    std::string reason = nlopt_end_text(end);
-    if (round > 0) reason.append(", after ").append(std::to_string(round)).append(round == 1 ? " resume" : " resumes");
-    if (end == NloptEnd::evaluation_limit || end == NloptEnd::time_limit) {
-      result.hit_iteration_limit = end == NloptEnd::evaluation_limit;
-      result.stop_reason = "stopped: " + reason;
-      break;
-    }
-    if (tracker.best_gradient.size() == 0) {  // a derivative-free backend (bobyqa): no gradient to check
-      result.stop_reason = (end == NloptEnd::no_descent ? "stopped: " : "converged: ") + reason;
-      break;
-    }
-    const double g = projected_gradient_max(tracker.best_x, tracker.best_gradient, lower, upper);
-    const double tolerance = settings.gradient_tolerance * std::max(1.0, std::abs(tracker.best_value));
-    reason.append("; projected gradient max ").append(scientific(g));
-    if (g <= tolerance) {
-      result.stop_reason = "converged: " + reason;
-      break;
-    }
-    reason.append(", above the tolerance ").append(scientific(tolerance));
-    const bool progressed = !std::isfinite(before) || tracker.best_value < before - 1e-12 * std::max(1.0, std::abs(before));
-    if (!progressed) {
-      result.stop_reason = "stopped: " + reason +
-                           "; resuming from the best point gained nothing: the objective is flat to round-off "
-                           "there (a parameter near a bound, the noise at its floor?) or not smooth";
-      break;
-    }
-    if (tracker.evaluations >= settings.max_iterations) {
-      result.hit_iteration_limit = true;
-      result.stop_reason = "stopped: " + reason + "; evaluation limit reached";
-      break;
-    }
-    if (round == kMaxResumes) {
-      result.stop_reason = "stopped: " + reason;
-      break;
-    }
-    from = tracker.best_x;
-    ftol = std::max(1e-2 * ftol, 1e-15);
-  }
-  result.iterations = tracker.improvements;
-  return result;
+  end.used = tracker.evaluations - evaluations_before;
+  return end;
 }
 
 // f(lower + (upper - lower) sigmoid(u)), which Ceres minimises without constraints.
@@ -229,25 +169,90 @@ class BoundedFunction final : public ceres::FirstOrderFunction {
   mutable Eigen::VectorXd x_, gradient_;
 };
 
-OptimizationResult minimize_ceres(Tracker& tracker, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
-                                  const Eigen::VectorXd& upper, const OptimizerSettings& settings) {
+RunEnd run_ceres_once(Tracker& tracker, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
+                      const Eigen::VectorXd& upper, const std::string& name, double relative_function_tolerance,
+                      int max_iterations) {
   auto* function = new BoundedFunction(tracker, lower, upper);  // owned by the problem
   Eigen::VectorXd u = function->to_unconstrained(x0);
   const ceres::GradientProblem problem(function);
   ceres::GradientProblemSolver::Options options;
-  options.line_search_direction_type = settings.name == "ceres:bfgs" ? ceres::BFGS : ceres::LBFGS;
-  options.max_num_iterations = settings.max_iterations;
-  options.function_tolerance = settings.relative_function_tolerance;
+  options.line_search_direction_type = name == "ceres:bfgs" ? ceres::BFGS : ceres::LBFGS;
+  options.max_num_iterations = max_iterations;
+  options.function_tolerance = relative_function_tolerance;
   options.gradient_tolerance = 1e-10;
   options.parameter_tolerance = 1e-12;
   options.logging_type = ceres::SILENT;
   options.minimizer_progress_to_stdout = false;
   ceres::GradientProblemSolver::Summary summary;
   ceres::Solve(options, problem, u.data(), &summary);
+  RunEnd end;
+  end.text = summary.message;
+  while (!end.text.empty() && (end.text.back() == '.' || end.text.back() == ' ')) end.text.pop_back();
+  end.limit = summary.termination_type == ceres::NO_CONVERGENCE;
+  end.no_descent = summary.termination_type == ceres::FAILURE;
+  end.used = std::max(1, static_cast<int>(summary.iterations.size()) - 1);  // entry 0 is the start
+  return end;
+}
+
+// No backend proves a stationary point when it stops (NLopt on a small relative change of f or
+// a failed line search; Ceres likewise, and its sigmoid flattens f near the bounds). So each stop
+// is checked against the projected gradient at the best point: a start that is not stationary
+// resumes from there with a fresh quasi-Newton memory and a function tolerance 100 times tighter
+// (the loose one is what stopped it; at most kMaxResumes times, within the budget). A resume
+// that gains nothing means the objective is flat to round-off there, or not smooth: reported as
+// such, not as convergence.
+constexpr int kMaxResumes = 5;
+
+OptimizationResult minimize_checked(Tracker& tracker, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
+                                    const Eigen::VectorXd& upper, const OptimizerSettings& settings,
+                                    const RunOnce& run_once) {
   OptimizationResult result;
-  result.iterations = static_cast<int>(summary.iterations.size()) - 1;  // entry 0 is the start
-  result.hit_iteration_limit = summary.termination_type == ceres::NO_CONVERGENCE;
-  result.stop_reason = (summary.termination_type == ceres::CONVERGENCE ? "converged: " : "stopped: ") + summary.message;
+  Eigen::VectorXd from = x0;
+  double ftol = settings.relative_function_tolerance;
+  int used = 0;
+  for (int round = 0;; ++round) {
+    const double before = tracker.best_value;
+    const RunEnd end = run_once(from, ftol, settings.max_iterations - used);
+    used += end.used;
+    result.iterations += end.used;
+    std::string reason = end.text;
+    if (round > 0) reason.append(", after ").append(std::to_string(round)).append(round == 1 ? " resume" : " resumes");
+    if (end.limit) {
+      result.hit_iteration_limit = true;
+      result.stop_reason = "stopped: " + reason;
+      break;
+    }
+    if (tracker.best_gradient.size() == 0) {  // a derivative-free backend (bobyqa): no gradient to check
+      result.stop_reason = (end.no_descent ? "stopped: " : "converged: ") + reason;
+      break;
+    }
+    const double g = projected_gradient_max(tracker.best_x, tracker.best_gradient, lower, upper);
+    const double tolerance = settings.gradient_tolerance * std::max(1.0, std::abs(tracker.best_value));
+    reason.append("; projected gradient max ").append(scientific(g));
+    if (g <= tolerance) {
+      result.stop_reason = "converged: " + reason;
+      break;
+    }
+    reason.append(", above the tolerance ").append(scientific(tolerance));
+    const bool progressed = !std::isfinite(before) || tracker.best_value < before - 1e-12 * std::max(1.0, std::abs(before));
+    if (!progressed) {
+      result.stop_reason = "stopped: " + reason +
+                           "; resuming from the best point gained nothing: the objective is flat to round-off "
+                           "there (a parameter near a bound, the noise at its floor?) or not smooth";
+      break;
+    }
+    if (used >= settings.max_iterations) {
+      result.hit_iteration_limit = true;
+      result.stop_reason = "stopped: " + reason + "; max_iterations reached";
+      break;
+    }
+    if (round == kMaxResumes) {
+      result.stop_reason = "stopped: " + reason;
+      break;
+    }
+    from = tracker.best_x;
+    ftol = std::max(1e-2 * ftol, 1e-15);
+  }
   return result;
 }
 
@@ -276,10 +281,15 @@ OptimizationResult minimize(const ObjectiveFunction& f, const Eigen::VectorXd& x
     double value = 0.0;
     tracker.evaluate(x0, value, nullptr);
     result.stop_reason = "evaluated at the initial values";
-  } else if (settings.name.rfind("ceres:", 0) == 0) {
-    result = minimize_ceres(tracker, x0, lower, upper, settings);
   } else {
-    result = minimize_nlopt(tracker, x0, lower, upper, settings);
+    const bool ceres = settings.name.rfind("ceres:", 0) == 0;
+    const auto run = ceres ? run_ceres_once : run_nlopt_once;
+    result = minimize_checked(tracker, x0, lower, upper, settings,
+                              [&](const Eigen::VectorXd& from, double ftol, int budget) {
+                                return run(tracker, from, lower, upper, settings.name, ftol, budget);
+                              });
+    // NLopt counts no iterations: there they are the evaluations that improved f.
+    if (!ceres) result.iterations = tracker.improvements;
   }
   result.evaluations = tracker.evaluations;
   result.ok = std::isfinite(tracker.best_value);

@@ -22,7 +22,7 @@ void add_fit_flags(CLI::App& app, FitFlags& f) {
   app.add_flag("--optimize-inducing", f.optimize_inducing, "fitc / vfe: optimise the inducing inputs with the hyperparameters");
   app.add_option("--block-rows", f.block_rows, "fitc / vfe: rows per block of the sufficient statistics")->capture_default_str();
   app.add_option("--optimizer", f.optimizer,
-                 "nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton, nlopt:bobyqa, ceres:lbfgs, ceres:bfgs, none")
+                 "ceres:bfgs, ceres:lbfgs, nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton, nlopt:bobyqa, none")
       ->capture_default_str();
   app.add_option("--restarts", f.restarts, "Random restarts after the data-driven start, per fit")
       ->capture_default_str()->check(CLI::NonNegativeNumber);

@@ -26,7 +26,7 @@ struct FitFlags {
   std::string subset = "random";
   bool optimize_inducing = false;
   long block_rows = 256;
-  std::string optimizer = "nlopt:lbfgs";
+  std::string optimizer = "ceres:bfgs";
   int restarts = 3;
   std::uint64_t seed = 0;
   int max_iters = 1000;

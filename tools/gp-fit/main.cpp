@@ -173,7 +173,7 @@ int run(const Arguments& args) {
         std::cout << "  inputs with no effect on " << r.output << " (ARD switched them off): " << list(r.inputs_without_effect) << '\n';
       }
       if (!r.inputs_nearly_linear.empty()) {
-        std::cout << "  inputs acting nearly linearly on " << r.output << " (length scale on its upper bound, large signal variance): "
+        std::cout << "  inputs acting nearly linearly on " << r.output << " (length scale on or near its upper bound, large signal variance): "
                   << list(r.inputs_nearly_linear) << "; a '+ linear' kernel term models that directly\n";
       }
       std::cout << "  " << std::left << std::setw(28) << "hyperparameter" << "value (standardised units)\n";

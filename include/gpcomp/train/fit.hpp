@@ -117,7 +117,8 @@ struct OutputFitReport {
   std::string stop_reason;
   bool hit_iteration_limit = false;
   std::vector<std::string> bound_hits;  // "name (lower)" / "name (upper)", every hit
-  // ARD length scales on their upper bound, by what they mean for their input k. Across the
+  // ARD length scales on or near (within a factor 2) their upper bound, by what they mean for
+  // their input k. Across the
   // input's span in the (standardised) data a term changes by about sqrt(signal_variance) *
   // span_k / l_k output standard deviations (first order, for the stationary families):
   //  - inputs_without_effect: below 0.1 in every term, and no isotropic or linear term reads the

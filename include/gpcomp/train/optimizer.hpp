@@ -3,20 +3,20 @@
 //   minimise f(x) subject to lower <= x <= upper          (x: log-hyperparameters)
 //
 // Backends, by name:
-//   nlopt:lbfgs (default), nlopt:slsqp, nlopt:mma, nlopt:tnewton   gradient-based, box bounds
-//   nlopt:bobyqa                                                   derivative-free, for comparison
-//   ceres:lbfgs, ceres:bfgs   Ceres GradientProblemSolver (unconstrained); the bounds are honoured
-//                             through x = lower + (upper - lower) / (1 + exp(-u)), optimising u
+//   ceres:bfgs (default), ceres:lbfgs   Ceres GradientProblemSolver (unconstrained); the bounds
+//                             are honoured through x = lower + (upper - lower) / (1 + exp(-u))
+//   nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton   gradient-based, box bounds
+//   nlopt:bobyqa              derivative-free, for comparison
 //   none                      evaluates f at x0 and stops (cross-checks, fixed hyperparameters)
 // The objective may decline a point (return false, e.g. when Ky cannot be factorised); the
 // backends then see +inf (NLopt) or a failed evaluation (Ceres) and back off.
 //
-// The gradient-based NLopt backends check every stop: "converged" only if the projected gradient
-// (bound-blocked components dropped) is at most gradient_tolerance * max(1, |f|) at the best
-// point; otherwise the start resumes from that point with a fresh state (at most 5 times, within
-// max_iterations). stop_reason says which test ended the run and gives that gradient, so a
-// line search that failed at round-off level near the optimum reads "converged", and one that
-// failed far from it "stopped".
+// Every gradient-based backend's stop is checked: "converged" only if the projected gradient
+// step (|x - clamp(x - g)|, so a component pressing against a bound counts by its distance to it)
+// is at most gradient_tolerance * max(1, |f|) at the best point; otherwise the start resumes from
+// that point with a fresh state (at most 5 times, within max_iterations). stop_reason says which
+// test ended the run and gives that gradient, so a line search that failed at round-off level
+// near the optimum reads "converged", and one that failed far from it "stopped".
 #pragma once
 
 #include <functional>
@@ -31,10 +31,12 @@ namespace gpcomp::train {
 using ObjectiveFunction = std::function<bool(const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient)>;
 
 struct OptimizerSettings {
-  std::string name = "nlopt:lbfgs";
-  int max_iterations = 1000;               // NLopt: evaluations (NLopt counts no iterations)
+  // ceres:bfgs: with 3 restarts it came within 0.1 % of the best LML on all ten datasets of
+  // tools/bench/optimizer_benchmark.py, the only setting that did (README, "Optimisers").
+  std::string name = "ceres:bfgs";
+  int max_iterations = 1000;               // per start, resumes included; NLopt: evaluations
   double relative_function_tolerance = 1e-10;
-  double gradient_tolerance = 1e-5;        // NLopt gradient backends, relative to max(1, |f|)
+  double gradient_tolerance = 1e-5;        // gradient backends, relative to max(1, |f|)
 };
 
 struct OptimizationResult {
