@@ -84,6 +84,7 @@ add_library(gpcomp_runtime
   src/runtime/base64.cpp
   src/runtime/c_api.cpp
   src/runtime/error.cpp
+  src/runtime/explicit_basis.cpp
   src/runtime/kernel.cpp
   src/runtime/kernel_spec.cpp
   src/runtime/model.cpp
@@ -119,6 +120,7 @@ add_library(gpcomp
   src/train/cholesky.cpp
   src/train/kernel_matrix.cpp
   src/train/standardization.cpp
+  src/train/basis.cpp
   src/train/exact_gp.cpp
   src/train/cross_kernel.cpp
   src/train/sparse_gp.cpp

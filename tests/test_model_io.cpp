@@ -286,9 +286,10 @@ TEST_F(ModelFile, DamagedFilesAreRejected) {
   load_error(path("truncated.cbor"), ErrorCode::bad_model);
 
   std::string wrong_version = json_text;
-  wrong_version.replace(wrong_version.find("\"version\": 3"), 12, "\"version\": 4");
-  write(path("v4.json"), wrong_version);
-  EXPECT_NE(load_error(path("v4.json"), ErrorCode::bad_model).find("unsupported model version 4"), std::string::npos);
+  wrong_version.replace(wrong_version.find("\"version\": 3"), 12, "\"version\": 5");
+  write(path("v5.json"), wrong_version);
+  EXPECT_NE(load_error(path("v5.json"), ErrorCode::bad_model).find("unsupported model version 5 (this build reads versions 1 to 4)"),
+            std::string::npos);
 
   // One changed character of alpha's bytes, and one flipped bit in the CBOR payload.
   std::string edited = json_text;

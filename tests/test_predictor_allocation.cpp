@@ -34,6 +34,7 @@
 
 #include <Eigen/Core>
 
+#include "gpcomp/train/basis.hpp"
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/train/fit.hpp"
@@ -421,6 +422,36 @@ TEST(PredictorAllocation, MeanOnlyModelAndNoVarianceStatus) {
     }
   });
   EXPECT_EQ(c.news + c.mallocs, 0);
+}
+
+// Explicit basis functions (exact and sod models): h(z), beta's mean and its covariance term.
+std::shared_ptr<const Model> make_basis_model(Index n, Index d, const std::string& basis, bool with_variance,
+                                              const std::string& method = "exact") {
+  const MatrixXd x = random_normal(n, d, 23);
+  MatrixXd y(n, 2);
+  y.col(0) = 2.0 * x.col(0) + x.array().sin().rowwise().sum().matrix();
+  y.col(1) = x.col(0).cwiseProduct(x.col(d - 1));
+  std::vector<std::string> names;
+  for (Index k = 0; k < d; ++k) names.push_back(std::string("x").append(std::to_string(k)));
+  FitOptions options;
+  options.method = method_from_name(method);
+  if (method == "sod") options.inducing = n / 2;
+  options.basis = parse_basis_family(basis);
+  options.optimizer.name = "none";
+  options.keep_variance = with_variance;
+  return std::make_shared<Model>(fit_gp(make_dataset(x, y, names, {"y0", "y1"}), options).model);
+}
+
+TEST(PredictorAllocation, ExplicitBasisModels) {
+  for (const char* basis : {"constant", "linear"}) {
+    SCOPED_TRACE(basis);
+    const auto model = make_basis_model(150, 4, basis, true);
+    ASSERT_EQ(model->basis, parse_basis_family(basis));
+    expect_no_allocation(model, VarianceKind::latent, 20);
+    expect_no_allocation(model, VarianceKind::observation, 5);
+    expect_no_allocation(make_basis_model(120, 3, basis, false), VarianceKind::latent, 10);
+    expect_no_allocation(make_basis_model(200, 3, basis, true, "sod"), VarianceKind::latent, 10);
+  }
 }
 
 TEST(PredictorAllocation, BenchmarkSizedModel) {

@@ -73,6 +73,12 @@ void validate_model(const Model& m) {
   }
   if (!m.training_inputs.allFinite()) bad("training inputs are not finite");
   if (m.outputs.empty()) bad("model has no outputs");
+  const Eigen::Index p = basis_size(m.basis, d);
+  if (sparse && p != 0) bad("explicit basis functions belong to exact and sod models only");
+  if (static_cast<Eigen::Index>(m.basis_names.size()) != p) {
+    bad("model has " + std::to_string(m.basis_names.size()) + " basis column names for the " +
+        std::to_string(p) + " columns of basis '" + basis_family_name(m.basis) + "'");
+  }
   for (const OutputModel& o : m.outputs) {
     const std::string where = "output '" + o.name + "': ";
     if (o.kernel.input_dim() != d) bad(where + "kernel input dimension differs from the model's");
@@ -102,6 +108,14 @@ void validate_model(const Model& m) {
     }
     if (o.posterior_cholesky.size() != 0) check_factor(o.posterior_cholesky, n, where + "posterior Cholesky factor");
     if (!std::isfinite(o.jitter) || o.jitter < 0.0) bad(where + "jitter is not finite and non-negative");
+    if (o.basis_mean.size() != p) bad(where + "basis_mean has " + std::to_string(o.basis_mean.size()) + " entries, the basis " + std::to_string(p));
+    if (!o.basis_mean.allFinite()) bad(where + "basis_mean is not finite");
+    if (p > 0 && (o.basis_covariance.rows() != p || o.basis_covariance.cols() != p)) bad(where + "basis_covariance is not p x p");
+    if (p == 0 && o.basis_covariance.size() != 0) bad(where + "basis_covariance without a basis");
+    const bool with_solve = o.cholesky.size() != 0 && p > 0;
+    if (with_solve != (o.basis_solve.size() != 0)) bad(where + "basis_solve goes with the Cholesky factor of a model with a basis");
+    if (with_solve && (o.basis_solve.rows() != n || o.basis_solve.cols() != p)) bad(where + "basis_solve is not N x p");
+    if (!o.basis_covariance.allFinite() || !o.basis_solve.allFinite()) bad(where + "basis posterior is not finite");
   }
 }
 

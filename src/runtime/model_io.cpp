@@ -254,10 +254,12 @@ json factor_to_json(const Eigen::MatrixXd& factor) {
   return {{"n", n}, {"packed_lower", doubles_blob(packed)}};
 }
 
-Eigen::MatrixXd matrix_from_json(const Reader& r, const json& value, const std::string& what, std::size_t cols) {
+// cols: what the columns must number; `of` says what they are, for the message.
+Eigen::MatrixXd matrix_from_json(const Reader& r, const json& value, const std::string& what, std::size_t cols,
+                                 const char* of = "inputs") {
   const std::size_t rows = r.count(r.member(value, "rows", what), what + ".rows");
   const std::size_t c = r.count(r.member(value, "cols", what), what + ".cols");
-  if (c != cols) r.fail(what + ".cols is " + std::to_string(c) + " but there are " + std::to_string(cols) + " inputs");
+  if (c != cols) r.fail(what + ".cols is " + std::to_string(c) + " but there are " + std::to_string(cols) + " " + of);
   const std::size_t count = r.product(rows, cols, what + ".rows x cols");
   const json& data = r.member(value, "data", what);
   r.check_count(data, what + ".data", count);  // before allocating what the file claims
@@ -414,8 +416,13 @@ json model_to_json(const Model& model) {
   validate_model(model);
   json document;
   document["format"] = model_format_name;
-  document["version"] = model_format_version;
+  const bool with_basis = model.basis != BasisFamily::none;
+  document["version"] = with_basis ? model_format_version : model_format_version_without_basis;
   document["method"] = method_name(model.method);
+  if (with_basis) {
+    document["basis"] = basis_family_name(model.basis);
+    document["basis_columns"] = model.basis_names;
+  }
   document["inputs"] = model.input_names;
   document["input_standardization"] = {{"mean", vector_to_json(model.input_standardization.mean)},
                                        {"scale", vector_to_json(model.input_standardization.scale)}};
@@ -440,6 +447,11 @@ json model_to_json(const Model& model) {
     if (model.sparse()) {
       out["inducing_inputs"] = matrix_to_json(o.inducing_inputs);
       out["posterior_cholesky"] = factor_to_json(o.posterior_cholesky);
+    }
+    if (with_basis) {
+      out["basis"] = {{"mean", vector_to_json(o.basis_mean)},
+                      {"covariance", matrix_to_json(o.basis_covariance)},
+                      {"solve", o.basis_solve.size() != 0 ? matrix_to_json(o.basis_solve) : json(nullptr)}};
     }
     outputs.push_back(std::move(out));
   }
@@ -502,6 +514,18 @@ Model model_from_document(json document, const std::string& source, const ModelL
       r.fail("input_standardization.scale[" + std::to_string(k) + "] is not positive");
     }
   }
+  if (format_version >= 4 && payload.contains("basis")) {
+    const std::string basis = r.string(r.member(payload, "basis", "the model"), "basis");
+    const std::optional<BasisFamily> family = basis_family_from_name(basis);
+    if (!family) r.fail("unknown basis '" + basis + "' (expected none, constant or linear)");
+    model.basis = *family;
+    model.basis_names = r.strings(r.member(payload, "basis_columns", "the model"), "basis_columns");
+  }
+  const auto p_basis = static_cast<std::size_t>(basis_size(model.basis, static_cast<Eigen::Index>(d)));
+  if (model.basis_names.size() != p_basis) {
+    r.fail("basis_columns has " + std::to_string(model.basis_names.size()) + " names, basis '" +
+           basis_family_name(model.basis) + "' has " + std::to_string(p_basis) + " columns");
+  }
   model.training_inputs = matrix_from_json(r, r.member(payload, "training_inputs", "the model"), "training_inputs", d);
   const auto n_training = static_cast<std::size_t>(model.training_inputs.rows());
   if (!model.sparse() && n_training == 0) r.fail("training_inputs.rows is 0 (an exact model needs its training inputs)");
@@ -543,6 +567,20 @@ Model model_from_document(json document, const std::string& source, const ModelL
     m.cholesky = factor_from_json(r, r.member(out, "cholesky", where), where + ".cholesky", n);
     if (model.sparse() && (m.cholesky.size() == 0) != (m.posterior_cholesky.size() == 0)) {
       r.fail(where + ": cholesky and posterior_cholesky must both be null or both be present");
+    }
+    m.basis_mean.resize(0);
+    if (p_basis > 0) {
+      const json& basis = r.member(out, "basis", where);
+      m.basis_mean = r.numbers(r.member(basis, "mean", where + ".basis"), where + ".basis.mean", p_basis);
+      m.basis_covariance = matrix_from_json(r, r.member(basis, "covariance", where + ".basis"), where + ".basis.covariance",
+                                            p_basis, "basis columns");
+      if (static_cast<std::size_t>(m.basis_covariance.rows()) != p_basis) r.fail(where + ".basis.covariance.rows is not the basis size");
+      const json& solve = r.member(basis, "solve", where + ".basis");
+      if (solve.is_null() != (m.cholesky.size() == 0)) r.fail(where + ".basis.solve must be present exactly when cholesky is");
+      if (!solve.is_null()) {
+        m.basis_solve = matrix_from_json(r, solve, where + ".basis.solve", p_basis, "basis columns");
+        if (static_cast<std::size_t>(m.basis_solve.rows()) != n) r.fail(where + ".basis.solve.rows is not the training rows");
+      }
     }
     model.outputs.push_back(std::move(m));
   }

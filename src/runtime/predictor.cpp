@@ -116,6 +116,10 @@ Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
   node_buffers_.resize(n, static_cast<Eigen::Index>(max_nodes));
   node_scalars_.resize(static_cast<Eigen::Index>(max_nodes));
   solve_.resize(n);
+  const Eigen::Index p = basis_size(model_->basis, d);
+  basis_h_.resize(p);
+  basis_r_.resize(p);
+  basis_product_.resize(p);
   row_mean_.resize(model_->output_dim());
   row_variance_.resize(model_->output_dim());
 }
@@ -168,12 +172,14 @@ PredictStatus Predictor::check(const double* x) const noexcept {
 void Predictor::predict_unchecked(const double* x, double* mean, double* variance) noexcept {
   const Standardization& s = model_->input_standardization;
   z_ = (Eigen::Map<const Eigen::VectorXd>(x, model_->input_dim()) - s.mean).cwiseQuotient(s.scale);
+  const bool with_basis = basis_h_.size() > 0;
+  if (with_basis) evaluate_basis(model_->basis, z_.data(), z_.size(), basis_h_.data());
   for (std::size_t o = 0; o < prepared_.size(); ++o) {
     const OutputModel& out = model_->outputs[o];
     cross_covariance(o);
     const Eigen::Index rows = prepared_[o].rows;
     const auto k = node_buffers_.col(out.kernel.root()).head(rows);
-    mean[o] = out.target_mean + out.target_scale * k.dot(out.alpha);
+    mean[o] = out.target_mean + out.target_scale * (k.dot(out.alpha) + (with_basis ? basis_h_.dot(out.basis_mean) : 0.0));
     if (variance != nullptr) {
       double explained = 0.0;
       if (model_->sparse()) {
@@ -185,6 +191,12 @@ void Predictor::predict_unchecked(const double* x, double* mean, double* varianc
         explained = solve.squaredNorm();
       }
       double v = std::max(0.0, prior_variance(o) - explained);
+      if (with_basis) {  // beta's uncertainty: r^T cov r, r = h - (Ky^-1 H)^T k
+        basis_r_.noalias() = out.basis_solve.transpose() * k;
+        basis_r_ = basis_h_ - basis_r_;
+        basis_product_.noalias() = out.basis_covariance * basis_r_;
+        v += std::max(0.0, basis_r_.dot(basis_product_));
+      }
       if (variance_kind_ == VarianceKind::observation) v += out.noise_variance();
       variance[o] = out.target_scale * out.target_scale * v;
     }

@@ -215,6 +215,9 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
   }
   // Before any fit; an automatic method is checked on the all-data fit (add_loo).
   if (options.with_loo && base.method) require_exact_gp(*base.method, "CrossValidationOptions::with_loo");
+  if (options.with_loo && base.basis != BasisFamily::none) {
+    throw Error(ErrorCode::usage, "CrossValidationOptions::with_loo with explicit basis functions is not supported yet");
+  }
   for (const Fold& fold : folds) {
     for (Eigen::Index i : fold.test) {
       if (i < 0 || i >= data.rows()) throw Error(ErrorCode::usage, "fold row index out of range");

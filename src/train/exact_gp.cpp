@@ -4,12 +4,16 @@
 #include <numbers>
 #include <sstream>
 
+#include <Eigen/Cholesky>
+
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::train {
 
-ExactGp::ExactGp(Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets, ExactGpOptions options)
-    : kernel_(std::move(kernel)), inputs_(std::move(inputs)), targets_(std::move(targets)), options_(options) {
+ExactGp::ExactGp(Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets, ExactGpOptions options,
+                 Eigen::MatrixXd basis)
+    : kernel_(std::move(kernel)), inputs_(std::move(inputs)), targets_(std::move(targets)), options_(options),
+      basis_(std::move(basis)) {
   if (inputs_.rows() != targets_.size()) {
     throw Error(ErrorCode::bad_parameter, "exact GP: " + std::to_string(inputs_.rows()) +
                                               " input rows but " + std::to_string(targets_.size()) + " targets");
@@ -19,7 +23,55 @@ ExactGp::ExactGp(Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets,
                                               " inputs, data have " + std::to_string(inputs_.cols()));
   }
   if (inputs_.rows() < 1) throw Error(ErrorCode::too_few_rows, "exact GP needs at least one training row");
+  if (basis_.size() == 0) basis_.resize(inputs_.rows(), 0);
+  if (basis_.rows() != inputs_.rows()) {
+    throw Error(ErrorCode::bad_parameter, "exact GP: " + std::to_string(basis_.rows()) + " basis rows but " +
+                                              std::to_string(inputs_.rows()) + " input rows");
+  }
+  if (!basis_.allFinite()) throw Error(ErrorCode::bad_parameter, "exact GP: the basis columns are not finite");
+  if (options_.basis_prior.kind == BasisPrior::Kind::normal && !(options_.basis_prior.sd > 0.0 && std::isfinite(options_.basis_prior.sd))) {
+    throw Error(ErrorCode::usage, "BasisPrior::sd must be positive and finite");
+  }
+  if (options_.basis_prior.kind == BasisPrior::Kind::vague && basis_.cols() > inputs_.rows()) {
+    throw Error(ErrorCode::too_few_rows, "exact GP: a vague basis prior needs at least as many rows as basis columns (" +
+                                             std::to_string(basis_.cols()) + ")");
+  }
   workspace_.threads = options_.threads;
+}
+
+double ExactGp::plain_log_marginal_likelihood() const {
+  return -0.5 * targets_.dot(alpha_) - factor_.diagonal().array().log().sum() -
+         0.5 * static_cast<double>(rows()) * std::log(2.0 * std::numbers::pi);
+}
+
+bool ExactGp::integrate_basis(double& lml_change, std::string& failure) {
+  const Eigen::Index p = basis_.cols();
+  basis_solve_ = basis_;
+  solve_with_cholesky(factor_, basis_solve_);
+  Eigen::MatrixXd a = basis_.transpose() * basis_solve_;
+  const bool vague = options_.basis_prior.kind == BasisPrior::Kind::vague;
+  const double sd = options_.basis_prior.sd;
+  if (!vague) a.diagonal().array() += 1.0 / (sd * sd);
+  const Eigen::LLT<Eigen::MatrixXd> llt(a);
+  // Conditioning of A: its Cholesky diagonal's spread squared bounds it from below.
+  if (llt.info() != Eigen::Success ||
+      !(llt.matrixLLT().diagonal().minCoeff() > 1e-6 * llt.matrixLLT().diagonal().maxCoeff())) {
+    failure = vague ? "the basis columns are (nearly) linearly dependent on these rows: H^T Ky^-1 H is singular"
+                    : "H^T Ky^-1 H + B^-1 could not be factorised";
+    return false;
+  }
+  basis_factor_ = llt.matrixL();
+  const Eigen::VectorXd c = basis_.transpose() * alpha_;
+  beta_ = llt.solve(c);
+  alpha_.noalias() -= basis_solve_ * beta_;
+  const double log_2pi = std::log(2.0 * std::numbers::pi);
+  lml_change = 0.5 * c.dot(beta_) - basis_factor_.diagonal().array().log().sum() +
+               (vague ? 0.5 * static_cast<double>(p) * log_2pi : -static_cast<double>(p) * std::log(sd));
+  if (!std::isfinite(lml_change) || !beta_.allFinite()) {
+    failure = "the basis terms of the log marginal likelihood are not finite";
+    return false;
+  }
+  return true;
 }
 
 bool ExactGp::factorize(const Eigen::Ref<const Eigen::VectorXd>& theta, CholeskyReport& report,
@@ -62,18 +114,27 @@ LmlEvaluation ExactGp::log_marginal_likelihood(const Eigen::Ref<const Eigen::Vec
   CholeskyReport report;
   if (!factorize(theta, report, result.failure)) return result;
   result.jitter = report.jitter;
-  const double n = static_cast<double>(rows());
-  const double log_det_half = factor_.diagonal().array().log().sum();
-  result.value = -0.5 * targets_.dot(alpha_) - log_det_half - 0.5 * n * std::log(2.0 * std::numbers::pi);
+  result.value = plain_log_marginal_likelihood();
+  if (basis_.cols() > 0) {
+    double change = 0.0;
+    if (!integrate_basis(change, result.failure)) return result;
+    result.value += change;
+  }
   if (!std::isfinite(result.value)) {
     result.failure = "log marginal likelihood is not finite";
     return result;
   }
   if (with_gradient) {
-    // factor_ becomes W = Ky^-1 - alpha alpha^T (lower triangle).
+    // factor_ becomes W = P - alpha alpha^T (lower triangle), P = Ky^-1 without a basis.
     if (!invert_from_cholesky(factor_)) {
       result.failure = "inverse of Ky failed";
       return result;
+    }
+    if (basis_.cols() > 0) {
+      // Ky^-1 H A^-1 H^T Ky^-1 = G G^T with G = Ky^-1 H R^-T.
+      const Eigen::MatrixXd g =
+          basis_factor_.triangularView<Eigen::Lower>().solve(basis_solve_.transpose()).transpose();
+      symmetric_rank_k_update_lower(g, -1.0, 1.0, factor_);
     }
     const Eigen::Index rows_n = rows();
     for (Eigen::Index j = 0; j < rows_n; ++j) {
@@ -99,10 +160,19 @@ ExactPosterior ExactGp::posterior(const Eigen::Ref<const Eigen::VectorXd>& theta
   if (!factorize(theta, report, failure)) throw Error(ErrorCode::numerical, "exact GP: " + failure);
   ExactPosterior post;
   post.jitter = report.jitter;
+  post.log_marginal_likelihood = plain_log_marginal_likelihood();
+  if (basis_.cols() > 0) {
+    double change = 0.0;
+    if (!integrate_basis(change, failure)) throw Error(ErrorCode::numerical, "exact GP: " + failure);
+    post.log_marginal_likelihood += change;
+    post.basis.mean = beta_;
+    const Eigen::MatrixXd r_inverse =
+        basis_factor_.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(basis_.cols(), basis_.cols()));
+    post.basis.covariance = r_inverse.transpose() * r_inverse;
+    post.basis_solve = basis_solve_;
+  }
   post.alpha = alpha_;
   post.cholesky = factor_.triangularView<Eigen::Lower>();
-  post.log_marginal_likelihood = -0.5 * targets_.dot(alpha_) - factor_.diagonal().array().log().sum() -
-                                 0.5 * static_cast<double>(rows()) * std::log(2.0 * std::numbers::pi);
   if (!post.alpha.allFinite() || !std::isfinite(post.log_marginal_likelihood)) {
     throw Error(ErrorCode::numerical, "exact GP: posterior is not finite");
   }
@@ -139,6 +209,7 @@ ExactPosterior ExactGp::posterior(const Eigen::Ref<const Eigen::VectorXd>& theta
 
 bool ExactGp::invert(const Eigen::Ref<const Eigen::VectorXd>& theta, CholeskyReport& report,
                      std::string& failure) {
+  if (basis_.cols() > 0) throw Error(ErrorCode::usage, "exact GP: leave-one-out with explicit basis functions is not supported yet");
   if (!factorize(theta, report, failure)) return false;
   if (!invert_from_cholesky(factor_)) {
     failure = "inverse of Ky failed";

@@ -428,6 +428,19 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
     reason = text.str();
   }
   if (options.objective == FitOptions::Objective::loo) require_exact_gp(method, "FitOptions::objective loo");
+  if (options.basis != BasisFamily::none) {
+    if (is_sparse(method)) {
+      throw Error(ErrorCode::usage, std::string("FitOptions::basis ") + basis_family_name(options.basis) +
+                                        " needs an exact GP (method exact or sod); explicit basis functions in " +
+                                        method_name(method) + " are not supported yet");
+    }
+    if (options.objective == FitOptions::Objective::loo) {
+      throw Error(ErrorCode::usage, "FitOptions::basis with objective loo is not supported yet (use objective lml)");
+    }
+    if (options.basis_prior.kind == BasisPrior::Kind::normal && !(options.basis_prior.sd > 0.0 && std::isfinite(options.basis_prior.sd))) {
+      throw Error(ErrorCode::usage, "FitOptions::basis_prior.sd must be positive and finite");
+    }
+  }
   Eigen::Index m = options.inducing;
   if (m == 0) m = std::min(n, method == ModelMethod::sod ? kDefaultSubset : kDefaultInducing);
   if (method != ModelMethod::exact && m > n) {
@@ -470,6 +483,9 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
   model.input_names = fitted.input_names;
   model.input_standardization = fit_standardization(fitted.inputs);
   const Eigen::MatrixXd z = standardize(fitted.inputs, model.input_standardization);
+  model.basis = options.basis;
+  model.basis_names = basis_column_names(options.basis, fitted.input_names);
+  const Eigen::MatrixXd h = basis_matrix(options.basis, z);
   detail::SparseObjectiveSetup sparse;
   if (is_sparse(method)) {
     sparse.method = method;
@@ -494,12 +510,16 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
     const Eigen::VectorXd y = standardize(fitted.outputs.col(o), ys).col(0);
     const std::unique_ptr<FitObjective> objective =
         is_sparse(method) ? detail::make_sparse_objective(setup, z, y, sparse)
-                          : detail::make_exact_objective(setup, z, y, options.objective, options.jitter);
+                          : detail::make_exact_objective(setup, z, y, options.objective, options.jitter, h,
+                                                         options.basis_prior);
     const std::vector<Eigen::VectorXd> starts = make_starts(setup, z, y, options, static_cast<int>(o));
     OutputFit fit = fit_output(*objective, starts, setup, options, static_cast<int>(o), output_name, fit_begin);
     report_bounds(setup, fit.report.log_parameters, z, fitted.input_names, fit.report);
     fit.model.target_mean = ys.mean[0];
     fit.model.target_scale = ys.scale[0];
+    fit.report.basis_names = model.basis_names;
+    fit.report.basis_mean = fit.model.basis_mean;
+    fit.report.basis_sd = fit.model.basis_covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
     model.outputs.push_back(std::move(fit.model));
     result.outputs.push_back(std::move(fit.report));
   }

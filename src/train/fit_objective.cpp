@@ -14,8 +14,10 @@ constexpr double nan = std::numeric_limits<double>::quiet_NaN();
 class ExactObjective final : public FitObjective {
  public:
   ExactObjective(const FitParameters& parameters, const Eigen::MatrixXd& z, const Eigen::VectorXd& y,
-                 FitOptions::Objective objective, const JitterPolicy& jitter)
-      : loo_(objective == FitOptions::Objective::loo), jitter_(jitter), gp_(parameters.kernel, z, y, options(jitter)) {
+                 FitOptions::Objective objective, const JitterPolicy& jitter, const Eigen::MatrixXd& h,
+                 const BasisPrior& basis_prior)
+      : loo_(objective == FitOptions::Objective::loo), jitter_(jitter), basis_prior_(basis_prior), h_(h),
+        gp_(parameters.kernel, z, y, options(jitter, basis_prior), h) {
     names = parameters.names;
     lower = parameters.lower;
     upper = parameters.upper;
@@ -49,8 +51,11 @@ class ExactObjective final : public FitObjective {
     if (!opt.ok) return {};
     FitMeasures m;
     m.log_marginal_likelihood = gp_.log_marginal_likelihood(opt.x, false).value;
-    const LmlEvaluation loo = gp_.loo_log_probability(opt.x, false);
-    m.loo_log_probability = loo.ok ? loo.value : nan;  // NaN (null in JSON) if only the LML could be evaluated
+    m.loo_log_probability = nan;  // NaN (null in JSON) if only the LML can be evaluated
+    if (gp_.basis_columns() == 0) {  // no closed-form LOO with a basis yet
+      const LmlEvaluation loo = gp_.loo_log_probability(opt.x, false);
+      if (loo.ok) m.loo_log_probability = loo.value;
+    }
     return m;
   }
 
@@ -63,6 +68,9 @@ class ExactObjective final : public FitObjective {
     if (keep_variance) out.cholesky = std::move(posterior.cholesky);
     out.jitter = posterior.jitter;
     out.log_marginal_likelihood = posterior.log_marginal_likelihood;
+    out.basis_mean = std::move(posterior.basis.mean);
+    out.basis_covariance = std::move(posterior.basis.covariance);
+    if (keep_variance) out.basis_solve = std::move(posterior.basis_solve);
     return out;
   }
 
@@ -72,19 +80,22 @@ class ExactObjective final : public FitObjective {
   }
 
  private:
-  static ExactGpOptions options(const JitterPolicy& jitter) {
+  static ExactGpOptions options(const JitterPolicy& jitter, const BasisPrior& basis_prior) {
     ExactGpOptions o;
     o.jitter = jitter;
+    o.basis_prior = basis_prior;
     o.threads = 1;  // starts run concurrently instead
     return o;
   }
   // A clone starts with fresh workspaces: ExactGp's are scratch, never part of a result.
   ExactObjective(const ExactObjective& other)
-      : FitObjective(other), loo_(other.loo_), jitter_(other.jitter_),
-        gp_(other.gp_.kernel(), other.gp_.inputs(), other.gp_.targets(), options(other.jitter_)) {}
+      : FitObjective(other), loo_(other.loo_), jitter_(other.jitter_), basis_prior_(other.basis_prior_), h_(other.h_),
+        gp_(other.gp_.kernel(), other.gp_.inputs(), other.gp_.targets(), options(other.jitter_, other.basis_prior_), other.h_) {}
 
   bool loo_;
   JitterPolicy jitter_;
+  BasisPrior basis_prior_;
+  Eigen::MatrixXd h_;
   ExactGp gp_;
 };
 
@@ -193,8 +204,9 @@ class SparseObjective final : public FitObjective {
 
 std::unique_ptr<FitObjective> make_exact_objective(const FitParameters& parameters, const Eigen::MatrixXd& z,
                                                    const Eigen::VectorXd& y, FitOptions::Objective objective,
-                                                   const JitterPolicy& jitter) {
-  return std::make_unique<ExactObjective>(parameters, z, y, objective, jitter);
+                                                   const JitterPolicy& jitter, const Eigen::MatrixXd& h,
+                                                   const BasisPrior& basis_prior) {
+  return std::make_unique<ExactObjective>(parameters, z, y, objective, jitter, h, basis_prior);
 }
 
 std::unique_ptr<FitObjective> make_sparse_objective(const FitParameters& parameters, const Eigen::MatrixXd& z,

@@ -32,6 +32,13 @@ void add_fit_flags(CLI::App& app, FitFlags& f) {
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--bounds", f.bounds, "Bounds in natural units: name=lo:hi,... (e.g. noise_variance=1e-6:1)");
   app.add_option("--prior", f.prior, "Priors (MAP): name=lognormal:MU:SIGMA or name=gamma:SHAPE:RATE,...");
+  app.add_option("--basis", f.basis,
+                 "Explicit basis functions h(z)^T beta beside the GP, beta integrated out (exact and sod): none, "
+                 "constant, linear ([1, z])")
+      ->capture_default_str();
+  app.add_option("--basis-prior", f.basis_prior,
+                 "Prior of beta, standardised units: normal:SD (beta ~ N(0, SD^2 I)) or vague (the flat limit)")
+      ->capture_default_str();
   app.add_option("--init", f.init, "Initial values: name=value,... or a JSON file {\"name\": value}");
 }
 
@@ -51,6 +58,8 @@ train::FitOptions to_fit_options(const FitFlags& f) {
   if (!f.bounds.empty()) o.bounds = parse_bounds(f.bounds);
   if (!f.prior.empty()) o.priors = parse_priors(f.prior);
   if (!f.init.empty()) o.initial_values = parse_init(f.init);
+  o.basis = train::parse_basis_family(f.basis);
+  o.basis_prior = train::parse_basis_prior(f.basis_prior);
   return o;
 }
 
@@ -61,11 +70,13 @@ std::string with_flag_names(std::string message) {
       {"FitOptions::optimizer.name", "--optimizer"},
       {"FitOptions::initial_values", "--init"},
       {"FitOptions::block_rows", "--block-rows"},
+      {"FitOptions::basis_prior.sd", "--basis-prior"},
       {"FitOptions::objective", "--objective"},
       {"FitOptions::restarts", "--restarts"},
       {"FitOptions::inducing", "--inducing"},
       {"FitOptions::threads", "--threads"},
       {"FitOptions::method", "--method"},
+      {"FitOptions::basis", "--basis"},
       {"FitOptions::bounds", "--bounds"},
       {"FitOptions::priors", "--prior"},
       {"FitOptions::kernel", "--kernel"},

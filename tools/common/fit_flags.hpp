@@ -31,6 +31,8 @@ struct FitFlags {
   std::uint64_t seed = 0;
   int max_iters = 1000;
   std::string bounds, prior, init;  // name=lo:hi,... / name=spec,... / name=value,... or a JSON file
+  std::string basis = "none";
+  std::string basis_prior = "normal:10";
 };
 
 void add_fit_flags(CLI::App& app, FitFlags& flags);

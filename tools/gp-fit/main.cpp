@@ -68,8 +68,14 @@ json report_json(const gpcomp::train::OutputFitReport& r, const std::string& opt
                       {"loo_log_probability", s.loo_log_probability}, {"objective", s.objective}, {"iterations", s.iterations}, {"evaluations", s.evaluations},
                       {"stop_reason", s.stop_reason}});
   }
+  json basis = json::array();  // beta's posterior per column, standardised units
+  for (std::size_t i = 0; i < r.basis_names.size(); ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    basis.push_back({{"column", r.basis_names[i]}, {"mean", r.basis_mean[k]}, {"sd", r.basis_sd[k]}});
+  }
   return {{"name", r.output},
           {"hyperparameters", std::move(hyper)},
+          {"basis", std::move(basis)},
           {"log_marginal_likelihood", r.log_marginal_likelihood},
           {"loo_log_probability", r.loo_log_probability},
           {"log_prior", r.log_prior},
@@ -159,7 +165,7 @@ int run(const Arguments& args) {
     for (const gpcomp::train::OutputFitReport& r : fit.outputs) {
       std::cout << "\noutput " << r.output << ": " << (sparse ? (fit.method == gpcomp::ModelMethod::vfe ? "VFE bound " : "FITC LML ") : "LML ")
                 << std::setprecision(6) << r.log_marginal_likelihood;
-      if (!sparse) std::cout << ", LOO " << r.loo_log_probability;
+      if (!sparse && std::isfinite(r.loo_log_probability)) std::cout << ", LOO " << r.loo_log_probability;
       std::cout << " (best of " << r.starts.size() << " starts: #" << r.best_start
                 << "), " << r.iterations
                 << " iterations, " << r.evaluations << " evaluations, " << std::setprecision(3) << r.seconds << " s\n"
@@ -180,6 +186,14 @@ int run(const Arguments& args) {
       for (std::size_t i = 0; i < r.parameter_names.size(); ++i) {
         std::cout << "  " << std::setw(28) << r.parameter_names[i] << std::scientific << std::setprecision(6)
                   << std::exp(r.log_parameters[static_cast<Eigen::Index>(i)]) << std::fixed << '\n';
+      }
+      if (!r.basis_names.empty()) {
+        std::cout << "  " << std::setw(28) << "basis column" << "beta mean +- sd (standardised units)\n";
+        for (std::size_t i = 0; i < r.basis_names.size(); ++i) {
+          const auto k = static_cast<Eigen::Index>(i);
+          std::cout << "  " << std::setw(28) << r.basis_names[i] << std::scientific << std::setprecision(4)
+                    << r.basis_mean[k] << " +- " << r.basis_sd[k] << std::fixed << '\n';
+        }
       }
       std::cout << std::right;
     }

@@ -13,6 +13,11 @@
 // with Lu Lu^T = K(U, U) + jitter I (`cholesky`) and Lb Lb^T = I + Lu^-1 Kuf G^-1 Kfu Lu^-T
 // (`posterior_cholesky`, well conditioned: eigenvalues >= 1): mean O(M d), variance O(M^2),
 // whatever the number of training rows.
+// With explicit basis functions h (explicit_basis.hpp; exact and sod models), beta integrated
+// out (R&W eq. 2.41 - 2.42), each output adds
+//   mean  += target_scale * h(z)^T basis_mean
+//   var   += target_scale^2 * r^T basis_covariance r,   r = h(z) - basis_solve^T k(z, Z)
+// where alpha = Ky^-1 (y - H basis_mean) and basis_solve = Ky^-1 H (N x p).
 // A Model is plain data; once built or loaded it is not modified, so threads may share one
 // (through std::shared_ptr<const Model>). Predictor (predictor.hpp) holds the scratch memory.
 // Provenance is plain data too: fit_gp fills it, the tools add what only they know (the file's
@@ -27,6 +32,7 @@
 
 #include <Eigen/Core>
 
+#include "gpcomp/runtime/explicit_basis.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 
 namespace gpcomp {
@@ -99,6 +105,10 @@ struct OutputModel {
   Eigen::MatrixXd posterior_cholesky;  // sparse only: Lb (M x M), present with `cholesky`
   double jitter = 0.0;             // added to the diagonal on top of the noise variance
   double log_marginal_likelihood = 0.0;
+  // Explicit basis (Model::basis other than none): beta's posterior, standardised units.
+  Eigen::VectorXd basis_mean;        // p
+  Eigen::MatrixXd basis_covariance;  // p x p
+  Eigen::MatrixXd basis_solve;       // Ky^-1 H, N x p, present with `cholesky`
 
   double noise_variance() const;   // standardised units
 };
@@ -108,6 +118,8 @@ struct Model {
   std::vector<std::string> input_names;
   Standardization input_standardization;
   Eigen::MatrixXd training_inputs;  // standardised, N x d, row i = training row i (0 x d when sparse)
+  BasisFamily basis = BasisFamily::none;  // explicit basis of every output (exact and sod only)
+  std::vector<std::string> basis_names;   // p column names (explicit_basis.hpp order)
   std::vector<OutputModel> outputs;
   Provenance provenance;
 

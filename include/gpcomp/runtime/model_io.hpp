@@ -40,8 +40,12 @@ namespace gpcomp {
 
 inline constexpr const char* model_format_name = "gpcomp-model";
 // Version 3 stores the large arrays as binary; versions 1 (exact models, no "method") and 2
-// (arrays of numbers) still load.
-inline constexpr int model_format_version = 3;
+// (arrays of numbers) still load. Version 4 adds explicit basis functions ("basis" and each
+// output's "basis" posterior). A model without a basis is still written as version 3, so that
+// older builds read it; one with a basis is written as version 4, which they refuse instead of
+// predicting without the basis.
+inline constexpr int model_format_version = 4;
+inline constexpr int model_format_version_without_basis = 3;
 
 // How a model file is read. The defaults are what every real loader wants.
 struct ModelLoadOptions {

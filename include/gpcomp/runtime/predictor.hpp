@@ -7,6 +7,7 @@
 // and for sparse outputs (inducing inputs U, M rows) the same with Z = U and the variance
 //   k(z, z) - |T k(z, U)|^2,  T^T T = Lu^-T (I - (Lb Lb^T)^-1) Lu^-1, T upper triangular, built
 //   by the constructor from stable factorisations (predictor.cpp)                            O(M^2)
+// and with explicit basis functions the terms of model.hpp added                           O(N p + p^2)
 // with no heap allocation, no locks and no exceptions; its time depends only on the model size.
 // Bad input (wrong dimension, non-finite values) returns a status and leaves the outputs
 // untouched. One Predictor per thread; any number of Predictors may share one Model.
@@ -89,6 +90,7 @@ class Predictor {
   Eigen::MatrixXd node_buffers_;  // N x (largest node count)
   Eigen::VectorXd node_scalars_;  // k(z, z) per node
   Eigen::VectorXd solve_;
+  Eigen::VectorXd basis_h_, basis_r_, basis_product_;  // explicit basis: h(z), r, cov r (p each)
   Eigen::VectorXd row_input_;
   Eigen::VectorXd row_mean_;
   Eigen::VectorXd row_variance_;

@@ -9,6 +9,14 @@
 // kernel term (kernel_matrix.hpp); for the noise, dKy/dlog s_n^2 = s_n^2 I gives -1/2 s_n^2 tr W.
 // The jitter starts at zero and grows only if the factorisation fails (cholesky.hpp).
 //
+// With explicit basis columns H (N x p, basis.hpp), beta ~ N(0, B) integrated out (R&W sec. 2.7):
+//   A     = B^-1 + H^T Ky^-1 H = R R^T,   c = H^T alpha,   beta_mean = A^-1 c
+//   LML   = [the above] + 1/2 c^T beta_mean - sum_i log R_ii - 1/2 log |B|          (eq. 2.43)
+//   vague prior (B^-1 -> 0, eq. 2.45): B^-1 and log |B| drop out, and + p/2 log(2 pi)
+//   W     = P - alpha_P alpha_P^T,   P = Ky^-1 - Ky^-1 H A^-1 H^T Ky^-1,   alpha_P = P y
+// i.e. the gradient keeps its form with the precision of y's total covariance Ky + H B H^T (or
+// its vague limit). Extra cost: p triangular solves and a rank-p update, O(p N^2).
+//
 // Leave-one-out (Rasmussen & Williams sec. 5.4.2), from the same factorisation: with
 // A = Ky^-1 and c_i = A_ii, the predictive distribution of the noisy observation y_i given all
 // other rows, at the same hyperparameters, is N(mu_i, var_i) with
@@ -28,6 +36,7 @@
 
 #include <Eigen/Core>
 
+#include "gpcomp/train/basis.hpp"
 #include "gpcomp/train/cholesky.hpp"
 #include "gpcomp/train/kernel_matrix.hpp"
 #include "gpcomp/runtime/kernel.hpp"
@@ -36,6 +45,7 @@ namespace gpcomp::train {
 
 struct ExactGpOptions {
   JitterPolicy jitter;
+  BasisPrior basis_prior;  // used when the GP has basis columns
   int threads = 0;  // for the O(N^2) kernel passes; 0 = all hardware threads
 };
 
@@ -55,24 +65,32 @@ struct LooResult {
   double jitter = 0.0;                // diagonal jitter that was needed (part of every var_i)
 };
 
+// Prediction at z* with k* = K(Z, z*) and h* = h(z*) (R&W eq. 2.41 - 2.42):
+//   mean = k*^T alpha + h*^T basis.mean
+//   var  = k** - k*^T Ky^-1 k* + r^T basis.covariance r,   r = h* - basis_solve^T k*
 struct ExactPosterior {
-  Eigen::VectorXd alpha;     // Ky^-1 y
+  Eigen::VectorXd alpha;     // Ky^-1 (y - H beta_mean); Ky^-1 y without a basis
   Eigen::MatrixXd cholesky;  // lower L, strict upper triangle zero
   double jitter = 0.0;
   double log_marginal_likelihood = 0.0;
+  BasisPosterior basis;         // empty without a basis
+  Eigen::MatrixXd basis_solve;  // Ky^-1 H (N x p)
 };
 
 // Owns the training data of one output and the N x N workspaces reused across evaluations. Not
 // thread-safe: use one ExactGp per thread.
 class ExactGp {
  public:
-  ExactGp(Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets, ExactGpOptions options = {});
+  // basis: H (N x p), one row h(z_i)^T per input row; none when empty (p = 0).
+  ExactGp(Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets, ExactGpOptions options = {},
+          Eigen::MatrixXd basis = {});
 
   const Kernel& kernel() const { return kernel_; }
   Eigen::Index parameter_count() const { return kernel_.parameter_count() + 1; }
   Eigen::Index rows() const { return inputs_.rows(); }
   const Eigen::MatrixXd& inputs() const { return inputs_; }
   const Eigen::VectorXd& targets() const { return targets_; }
+  Eigen::Index basis_columns() const { return basis_.cols(); }
 
   LmlEvaluation log_marginal_likelihood(const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                                         bool with_gradient);
@@ -82,7 +100,8 @@ class ExactGp {
   ExactPosterior posterior(const Eigen::Ref<const Eigen::VectorXd>& log_parameters);
 
   // Leave-one-out means, variances and L_LOO at theta, from one factorisation. Throws
-  // gpcomp::Error(numerical) like posterior().
+  // gpcomp::Error(numerical) like posterior(), and gpcomp::Error(usage) with basis columns (not
+  // supported yet).
   LooResult leave_one_out(const Eigen::Ref<const Eigen::VectorXd>& log_parameters);
 
   // L_LOO and, when asked for, its gradient in theta (noise included), in the LML's struct:
@@ -91,6 +110,11 @@ class ExactGp {
                                     bool with_gradient);
 
  private:
+  // -1/2 y^T alpha - sum log L_ii - N/2 log(2 pi) after factorize.
+  double plain_log_marginal_likelihood() const;
+  // With basis columns, after factorize: basis_solve_ <- Ky^-1 H, basis_factor_ <- R, beta_ <- A^-1 c,
+  // alpha_ <- Ky^-1 (y - H beta_), and the LML terms the basis adds. False if A is singular.
+  bool integrate_basis(double& lml_change, std::string& failure);
   // Builds Ky and factorises it into factor_; returns false (with failure text) on failure.
   bool factorize(const Eigen::Ref<const Eigen::VectorXd>& log_parameters, CholeskyReport& report,
                  std::string& failure);
@@ -102,6 +126,10 @@ class ExactGp {
   Eigen::MatrixXd inputs_;
   Eigen::VectorXd targets_;
   ExactGpOptions options_;
+  Eigen::MatrixXd basis_;        // H
+  Eigen::MatrixXd basis_solve_;  // Ky^-1 H
+  Eigen::MatrixXd basis_factor_; // R, lower Cholesky factor of A
+  Eigen::VectorXd beta_;
   KernelMatrixWorkspace workspace_;
   Eigen::MatrixXd factor_;
   Eigen::VectorXd alpha_;

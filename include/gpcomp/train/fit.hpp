@@ -37,6 +37,7 @@
 
 #include <Eigen/Core>
 
+#include "gpcomp/train/basis.hpp"
 #include "gpcomp/train/cholesky.hpp"
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/optimizer.hpp"
@@ -77,6 +78,10 @@ struct FitOptions {
   // probability (R&W sec. 5.4.2), more robust to a misspecified kernel, about twice as costly.
   enum class Objective { lml, loo };
   std::string kernel = "se_ard";
+  // Explicit basis functions (basis.hpp; R&W sec. 2.7), beta integrated out: exact and sod, LML
+  // objective only.
+  BasisFamily basis = BasisFamily::none;
+  BasisPrior basis_prior;
   Objective objective = Objective::lml;
   OptimizerSettings optimizer;
   int restarts = 0;
@@ -107,6 +112,10 @@ struct StartReport {
 struct OutputFitReport {
   std::string output;
   std::vector<std::string> parameter_names;  // gp_parameter_names of the kernel
+  // Explicit basis: column names and beta's posterior mean and standard deviation, standardised
+  // units (targets standardised, inputs z-scored); empty without a basis.
+  std::vector<std::string> basis_names;
+  Eigen::VectorXd basis_mean, basis_sd;
   Eigen::VectorXd log_parameters;            // best, standardised units
   double log_marginal_likelihood = 0.0;      // of the standardised data at the best start
   double loo_log_probability = 0.0;          // L_LOO there (standardised data), whatever the objective

@@ -69,10 +69,12 @@ class FitObjective {
   virtual std::string failure_text() const = 0;
 };
 
-// Exact GP (objective lml or loo) of one output on the standardised inputs z and targets y.
+// Exact GP (objective lml or loo) of one output on the standardised inputs z and targets y,
+// with the explicit basis columns h (N x p, none when p = 0) under basis_prior.
 std::unique_ptr<FitObjective> make_exact_objective(const FitParameters& parameters, const Eigen::MatrixXd& z,
                                                    const Eigen::VectorXd& y, FitOptions::Objective objective,
-                                                   const JitterPolicy& jitter);
+                                                   const JitterPolicy& jitter, const Eigen::MatrixXd& h,
+                                                   const BasisPrior& basis_prior);
 
 // FITC or VFE of one output; with optimize_inducing the inducing inputs are variables too, each
 // boxed within half the data's range beyond it.
