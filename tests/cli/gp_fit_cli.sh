@@ -12,7 +12,7 @@ source "$(dirname "$0")/lib.sh"  # fail, expect
 
 data="$datasets/pendulum.csv"
 expect 0 'restarts INT:NONNEGATIVE=3' -- "$gp_fit" --help
-expect 0 'nlopt:lbfgs' -- "$gp_fit" --help
+expect 0 'optimizer TEXT=ceres:bfgs' -- "$gp_fit" --help
 expect 6 "no column 'nope'" -- "$gp_fit" --data "$data" --inputs q,nope --out "$work/a.json"
 expect 11 "unknown kernel 'bogus' at position 10" -- "$gp_fit" --data "$data" --kernel "se_ard + bogus" --out "$work/a.json"
 expect 12 'noise_variance: need 0 < lo < hi' -- "$gp_fit" --data "$data" --bounds noise_variance=1:0.1 --out "$work/a.json"
@@ -73,6 +73,15 @@ expect 2 'inducing must be at least 1' -- "$gp_fit" --data "$data" --method vfe 
 expect 2 'block-rows must be at least 1' -- "$gp_fit" --data "$data" --method vfe --block-rows 0 --out "$work/a.json"
 expect 2 "unknown subset selection 'best'" -- "$gp_fit" --data "$data" --method sod --subset best --out "$work/a.json"
 expect 2 "unknown inducing initialisation 'grid'" -- "$gp_fit" --data "$data" --method vfe --inducing-init grid --out "$work/a.json"
+# Explicit basis functions: beta's posterior by column in --json and the summary; bad names,
+# priors and combinations refused with the flag named.
+expect 0 '"column": "dq"' -- "$gp_fit" --data "$data" --basis linear --restarts 0 --json --quiet --out "$work/basis.json"
+grep -q '"version": 4' "$work/basis.json" || fail "a model with a basis is not written as version 4"
+expect 0 'basis column .*beta mean' -- "$gp_fit" --data "$data" --basis constant --basis-prior vague --restarts 0 --quiet --out "$work/basis2.json"
+expect 2 "unknown basis 'quadratic' \(choose one of: none, constant, linear\)" -- "$gp_fit" --data "$data" --basis quadratic --out "$work/a.json"
+expect 2 "basis prior 'normal:-1': expected 'vague' or 'normal:SD'" -- "$gp_fit" --data "$data" --basis linear --basis-prior normal:-1 --out "$work/a.json"
+expect 2 '--basis linear needs an exact GP' -- "$gp_fit" --data "$data" --basis linear --method vfe --inducing 20 --out "$work/a.json"
+expect 2 '--basis with objective loo is not supported yet' -- "$gp_fit" --data "$data" --basis linear --objective loo --out "$work/a.json"
 [ -e "$work/a.json" ] && fail "a failed run left $work/a.json"
 
 echo "$failures failure(s)"
