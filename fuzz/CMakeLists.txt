@@ -23,7 +23,7 @@ target_include_directories(fuzz_fit_flags PRIVATE ${PROJECT_SOURCE_DIR}/tools)
 target_link_libraries(fuzz_fit_flags PRIVATE gpcomp_fuzz_train_parsers)
 add_custom_target(fuzzers DEPENDS ${GPCOMP_FUZZERS})
 
-# Writes the model seeds (exact, sod, fitc, vfe; versions 1 to 3; JSON and CBOR) into a folder:
+# Writes the model seeds (exact, sod, fitc, vfe; versions 1 to 4; JSON and CBOR) into a folder:
 # make_corpus fuzz/corpus. Not a fuzz target; run by hand when the model file format changes.
 add_executable(make_corpus make_corpus.cpp)
 target_link_libraries(make_corpus PRIVATE gpcomp_runtime)

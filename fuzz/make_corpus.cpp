@@ -1,6 +1,7 @@
 // Writes the model seeds of fuzz_model_json and fuzz_model_cbor: small models (2 inputs, 3 rows
 // or inducing inputs) of each method, with and without variance, in versions 3 (JSON and CBOR),
-// 2 and 1 (arrays of numbers, as they wrote). Usage: make_corpus <corpus folder>.
+// 2 and 1 (arrays of numbers, as they wrote), and exact / sod models with explicit basis
+// functions (version 4). Usage: make_corpus <corpus folder>.
 // The models are made up, not fitted: a seed needs to be valid, not meaningful.
 #include <cstdio>
 #include <cstring>
@@ -46,10 +47,24 @@ gpcomp::Model small_model(gpcomp::ModelMethod method, const std::string& spec, b
     if (variance) o.posterior_cholesky = 1.5 * factor;
   }
   m.outputs.push_back(o);
+  m.basis_names.clear();
   m.provenance.tool = "make_corpus";
   m.provenance.kernel = o.kernel.spec();
   m.provenance.dataset.rows = 3;
   m.provenance.outputs.push_back({"tau", -4.5, -5.0, 0});
+  return m;
+}
+
+// The same model with explicit basis functions h(z) (p columns) and a made-up beta posterior.
+gpcomp::Model with_basis(gpcomp::Model m, gpcomp::BasisFamily family) {
+  m.basis = family;
+  const Eigen::Index p = gpcomp::basis_size(family, 2);
+  m.basis_names = family == gpcomp::BasisFamily::linear ? std::vector<std::string>{"1", "q", "dq"} : std::vector<std::string>{"1"};
+  for (gpcomp::OutputModel& o : m.outputs) {
+    o.basis_mean = Eigen::VectorXd::LinSpaced(p, -0.5, 0.75);
+    o.basis_covariance = 0.1 * Eigen::MatrixXd::Identity(p, p);
+    if (o.cholesky.size() != 0) o.basis_solve = Eigen::MatrixXd::Constant(3, p, 0.125);
+  }
   return m;
 }
 
@@ -108,5 +123,8 @@ int main(int argc, char** argv) {
   gpcomp::save_model(fitc, (cbor_dir / "fitc_v3.cbor").string());
   gpcomp::save_model(vfe, (cbor_dir / "vfe_v3.cbor").string());
   write_old_version(sod, 2, (cbor_dir / "sod_v2.cbor").string());
+  gpcomp::save_model(with_basis(exact, gpcomp::BasisFamily::linear), (json_dir / "exact_linear_basis_v4.json").string());
+  gpcomp::save_model(with_basis(mean_only, gpcomp::BasisFamily::constant), (json_dir / "mean_only_constant_basis_v4.json").string());
+  gpcomp::save_model(with_basis(sod, gpcomp::BasisFamily::linear), (cbor_dir / "sod_linear_basis_v4.cbor").string());
   return 0;
 }
