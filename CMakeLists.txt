@@ -122,6 +122,7 @@ add_library(gpcomp
   src/train/standardization.cpp
   src/train/basis.cpp
   src/train/exact_gp.cpp
+  src/train/training_region.cpp
   src/train/cross_kernel.cpp
   src/train/sparse_gp.cpp
   src/train/inducing.cpp

@@ -1,11 +1,14 @@
 #include "gpcomp/train/evaluation.hpp"
 
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <span>
 
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/predictor.hpp"
+#include "gpcomp/train/standardization.hpp"
+#include "gpcomp/train/training_region.hpp"
 
 namespace gpcomp::train {
 namespace {
@@ -18,6 +21,23 @@ std::string joined(const std::vector<std::string>& names) {
 
 std::span<const double> span_of(const Eigen::VectorXd& v) {
   return std::span<const double>(v.data(), static_cast<std::size_t>(v.size()));
+}
+
+Eigen::VectorXd rows_of(const Eigen::VectorXd& v, const std::vector<Eigen::Index>& rows) {
+  Eigen::VectorXd out(static_cast<Eigen::Index>(rows.size()));
+  for (std::size_t i = 0; i < rows.size(); ++i) out[static_cast<Eigen::Index>(i)] = v[rows[i]];
+  return out;
+}
+
+// NaN metrics with count 0, for an empty part of the split.
+OutputMetrics empty_metrics(const std::string& name) {
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  OutputMetrics m;
+  m.name = name;
+  m.target_mean = m.target_variance = m.mse = m.rmse = m.mae = m.max_abs_error = nan;
+  m.smse = m.r_squared = m.explained_vs_zero = m.mean_std = m.nlpd = m.msll = nan;
+  m.coverage_1sigma = m.coverage_2sigma = nan;
+  return m;
 }
 
 }  // namespace
@@ -67,6 +87,30 @@ ModelEvaluation evaluate(const std::shared_ptr<const Model>& model_ptr, const Da
       ev.notes.push_back(out.name + ": the model stores no training variance, so MSLL is omitted");
     }
     ev.metrics.push_back(compute_output_metrics(span_of(y), span_of(mu), span_of(s), moments, out.name));
+  }
+  if (model.training_region.recorded()) {
+    RegionSplit split;
+    split.max_distance = model.training_region.max_distance;
+    split.distances = training_region_distances(model.training_region, standardize(data.inputs, model.input_standardization));
+    std::vector<Eigen::Index> inside, outside;
+    for (Eigen::Index i = 0; i < rows; ++i) (split.distances[i] > split.max_distance ? outside : inside).push_back(i);
+    split.rows_outside = static_cast<Eigen::Index>(outside.size());
+    for (Eigen::Index o = 0; o < m; ++o) {
+      const OutputModel& out = model.outputs[static_cast<std::size_t>(o)];
+      const std::optional<TrainingMoments> moments =
+          training.empty() ? std::optional<TrainingMoments>(TrainingMoments{out.target_mean, out.target_scale * out.target_scale})
+                           : std::optional<TrainingMoments>(training[static_cast<std::size_t>(o)]);
+      const auto score = [&](const std::vector<Eigen::Index>& part) {
+        if (part.empty()) return empty_metrics(out.name);
+        const Eigen::VectorXd y = rows_of(data.outputs.col(o), part), mu = rows_of(ev.means.col(o), part);
+        Eigen::VectorXd s;
+        if (ev.stds.size() > 0) s = rows_of(ev.stds.col(o), part);
+        return compute_output_metrics(span_of(y), span_of(mu), span_of(s), moments, out.name);
+      };
+      split.inside.push_back(score(inside));
+      split.outside.push_back(score(outside));
+    }
+    ev.region = std::move(split);
   }
   return ev;
 }

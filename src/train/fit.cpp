@@ -21,6 +21,7 @@
 #include "gpcomp/runtime/version.hpp"
 #include "gpcomp/train/standardization.hpp"
 #include "gpcomp/train/threads.hpp"
+#include "gpcomp/train/training_region.hpp"
 
 namespace gpcomp::train {
 namespace {
@@ -485,6 +486,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
   const Eigen::MatrixXd z = standardize(fitted.inputs, model.input_standardization);
   model.basis = options.basis;
   model.basis_names = basis_column_names(options.basis, fitted.input_names);
+  model.training_region = make_training_region(z);
   const Eigen::MatrixXd h = basis_matrix(options.basis, z);
   detail::SparseObjectiveSetup sparse;
   if (is_sparse(method)) {

@@ -29,6 +29,7 @@ expect 6 "no column 'ddq'.*the columns are: t, q, dq, ddq_des, residual" -- \
 expect 3 "gnuplot .* not found" -- "$gp_eval" --model "$work/pend.json" --data "$data" --gnuplot /nonexistent/gnuplot \
   --report-dir "$work/none"
 [ -e "$work/none" ] && fail "a run without gnuplot created its report folder"
+expect 0 'training region: 0 of 500 test rows outside it' -- "$gp_eval" --model "$work/pend.json" --data "$data" --no-report
 expect 0 'coverage 2 sigma' -- "$gp_eval" --model "$work/pend.json" --data "$data" --gnuplot /nonexistent/gnuplot \
   --no-html --report-dir "$work/nohtml"
 [ -f "$work/nohtml/report.json" ] && [ -f "$work/nohtml/predictions.csv" ] && [ ! -e "$work/nohtml/report.html" ] ||
@@ -45,7 +46,9 @@ json_check "$work/eval.json" \
   'len(d["metrics"][0]["calibration"]) == 11 and d["metrics"][0]["calibration"][-1]["nominal"] == 0.99' \
   'd["metrics"][0]["smse"] < 0.05 and d["metrics"][0]["r_squared"] > 0.95 and d["metrics"][0]["msll"] < 0' \
   'abs(d["metrics"][0]["coverage_2sigma_nominal"] - 0.9545) < 1e-4' \
-  'd["report"]["dir"].endswith("rep") and len(d["report"]["files"]) == 3'
+  'd["report"]["dir"].endswith("rep") and len(d["report"]["files"]) == 3' \
+  'd["training_region"]["rows_outside"] == 0 and d["training_region"]["max_distance"] > 0' \
+  'd["metrics"][0]["inside_training_region"]["count"] == 500 and d["metrics"][0]["outside_training_region"]["count"] == 0'
 for f in report.json predictions.csv report.html; do [ -s "$work/rep/$f" ] || fail "report file $f missing"; done
 cmp -s "$work/eval.json" "$work/rep/report.json" || fail "report.json differs from the --json output"
 [ "$(ls -A "$work/rep" | wc -l)" -eq 3 ] || fail "extra files in the report folder: $(ls -A "$work/rep")"

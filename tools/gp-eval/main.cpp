@@ -19,6 +19,7 @@
 // as it was. The report machinery is shared with gp-cv: tools/common/html_report.hpp.
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
@@ -86,6 +87,7 @@ struct Evaluation {
   Eigen::MatrixXd stds;            // M x m, or empty without variances
   std::vector<gpcomp::train::OutputMetrics> metrics;
   std::vector<std::string> notes;
+  std::optional<gpcomp::train::RegionSplit> region;  // inside / outside the training region
 };
 
 std::string join(const std::vector<std::string>& items, const char* separator) {
@@ -127,6 +129,8 @@ Evaluation evaluate(const std::string& model_path, const std::string& data_path)
   ev.stds = std::move(scored.stds);
   ev.metrics = std::move(scored.metrics);
   ev.notes = std::move(scored.notes);
+  ev.region = std::move(scored.region);
+  if (!ev.region) ev.notes.push_back("the model records no training region (fitted before it was stored): no inside / outside split");
   return ev;
 }
 
@@ -144,6 +148,10 @@ json summary_json(const Evaluation& ev, const std::string& model_path, const std
   for (std::size_t o = 0; o < ev.metrics.size(); ++o) {
     json entry = gpcomp::train::metrics_to_json(ev.metrics[o]);
     const gpcomp::OutputModel& out = model.outputs[o];
+    if (ev.region) {
+      entry["inside_training_region"] = gpcomp::train::metrics_to_json(ev.region->inside[o]);
+      entry["outside_training_region"] = gpcomp::train::metrics_to_json(ev.region->outside[o]);
+    }
     entry["kernel"] = out.kernel.spec();
     entry["training_mean"] = out.target_mean;
     entry["training_variance"] = out.target_scale * out.target_scale;
@@ -151,6 +159,16 @@ json summary_json(const Evaluation& ev, const std::string& model_path, const std
   }
   std::vector<std::string> output_names;
   for (const gpcomp::OutputModel& o : model.outputs) output_names.push_back(o.name);
+  json region = nullptr;
+  if (ev.region) {
+    region["definition"] =
+        "Mahalanobis distance of the standardised inputs from the training mean under the training correlation; "
+        "outside: beyond the largest training row's";
+    region["max_distance"] = ev.region->max_distance;
+    region["rows_outside"] = ev.region->rows_outside;
+    region["share_outside"] =
+        static_cast<double>(ev.region->rows_outside) / static_cast<double>(std::max<Eigen::Index>(1, ev.targets.rows()));
+  }
   return {{"tool", "gp-eval"},
           {"version", gpcomp::version()},
           {"model", model_path},
@@ -165,6 +183,7 @@ json summary_json(const Evaluation& ev, const std::string& model_path, const std
           {"outputs", output_names},
           {"has_variance", model.has_variance()},
           {"variance", model.has_variance() ? json("observation (latent + noise)") : json(nullptr)},
+          {"training_region", region},
           {"metrics", std::move(outputs)},
           {"notes", ev.notes},
           {"report", report}};
@@ -213,6 +232,22 @@ std::vector<std::pair<std::string, std::vector<std::string>>> metric_rows(const 
   }
   add("test rows", [](const M& m) { return std::to_string(m.count); });
   add("test target std", [](const M& m) { return number_text(std::sqrt(m.target_variance)); });
+  if (ev.region) {  // the same metrics on the rows inside and outside the training region
+    const auto add_split = [&](const std::string& label, auto value_of) {
+      for (int part = 0; part < 2; ++part) {
+        std::vector<std::string> values;
+        for (std::size_t o = 0; o < ev.metrics.size(); ++o) {
+          const M& m = part == 0 ? ev.region->inside[o] : ev.region->outside[o];
+          values.push_back(m.count == 0 ? std::string("n/a") : value_of(m));
+        }
+        rows.emplace_back(label + (part == 0 ? " inside" : " outside"), std::move(values));
+      }
+    };
+    add_split("rows", [](const M& m) { return std::to_string(m.count); });
+    add_split("RMSE", [](const M& m) { return number_text(m.rmse); });
+    add_split("coverage 1 sigma", [](const M& m) { return percent_text(m.coverage_1sigma); });
+    add_split("coverage 2 sigma", [](const M& m) { return percent_text(m.coverage_2sigma); });
+  }
   return rows;
 }
 
@@ -223,6 +258,11 @@ void print_table(const Evaluation& ev, const std::string& model_path, const std:
             << model_size_text(model) << ") on " << data_path << ": " << ev.targets.rows() << " rows\n";
   if (model.has_variance()) std::cout << "predictive std: of a new observation (latent + noise variance)\n";
   for (const std::string& note : ev.notes) std::cout << "note: " << note << '\n';
+  if (ev.region) {
+    std::cout << "training region: " << ev.region->rows_outside << " of " << ev.targets.rows()
+              << " test rows outside it (Mahalanobis distance of the standardised inputs beyond the training maximum, "
+              << number_text(ev.region->max_distance, 4) << ")\n";
+  }
   const auto rows = metric_rows(ev, true);
   std::size_t label_width = 0;
   for (const auto& [label, values] : rows) label_width = std::max(label_width, label.size());

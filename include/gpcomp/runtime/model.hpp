@@ -113,6 +113,17 @@ struct OutputModel {
   double noise_variance() const;   // standardised units
 };
 
+// Where the inputs were trained (for reports; prediction does not use it): the Mahalanobis
+// distance of the standardised inputs z from the training mean (0) under the training
+// correlation R = L L^T, d(z) = |L^-1 z|; a point is outside when d(z) > max_distance, the largest
+// d over the training rows. A convex region: a point between two training trajectories can be
+// inside it and still far from every training row. Empty `cholesky`: not recorded (older files).
+struct TrainingRegion {
+  Eigen::MatrixXd cholesky;  // lower L, d x d
+  double max_distance = 0.0;
+  bool recorded() const { return cholesky.size() != 0; }
+};
+
 struct Model {
   ModelMethod method = ModelMethod::exact;
   std::vector<std::string> input_names;
@@ -120,6 +131,7 @@ struct Model {
   Eigen::MatrixXd training_inputs;  // standardised, N x d, row i = training row i (0 x d when sparse)
   BasisFamily basis = BasisFamily::none;  // explicit basis of every output (exact and sod only)
   std::vector<std::string> basis_names;   // p column names (explicit_basis.hpp order)
+  TrainingRegion training_region;
   std::vector<OutputModel> outputs;
   Provenance provenance;
 

@@ -8,10 +8,15 @@
 // (target_mean, target_scale^2). A model without variances gets means only, the metrics that
 // need a standard deviation are NaN, and a note says so.
 //
+// When the model records its training region (model.hpp), the rows are also split into inside
+// and outside it and each part is scored alone (`region`), so that a model whose intervals are
+// too narrow away from its data shows it.
+//
 // Thread-safe: evaluate builds its own Predictor; the model is shared read-only.
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,11 +28,20 @@
 
 namespace gpcomp::train {
 
+struct RegionSplit {
+  Eigen::VectorXd distances;  // d(z) per row (training_region.hpp)
+  double max_distance = 0.0;  // the region's edge
+  Eigen::Index rows_outside = 0;
+  // Per output, the metrics of the rows inside and outside; count 0 (and NaN) for an empty part.
+  std::vector<OutputMetrics> inside, outside;
+};
+
 struct ModelEvaluation {
   Eigen::MatrixXd means;  // rows x outputs, user units
   Eigen::MatrixXd stds;   // rows x outputs, of a new observation; empty without variances
   std::vector<OutputMetrics> metrics;  // per output, in the model's order
   std::vector<std::string> notes;      // what was left out, and why
+  std::optional<RegionSplit> region;   // when the model records its training region
 };
 
 // data's input and output names must be the model's, in its order (gpcomp::Error(usage)
