@@ -70,6 +70,17 @@ awk -F, 'NR > 2 && ($20 > 0.1 || $20 < -0.1) { big = 1 } END { exit !big }' "$wo
   fail "chain --urdf: the shoulder-lift residual (joint 2) should exceed 0.1 N m somewhere (8 % mass, 2 deg tilt)"
 expect 2 'excludes' -- "$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --links 3
 expect 3 'cannot open' -- "$gp_sim" chain --urdf "$work/none.urdf"
+# --urdf-out: the nominal URDF beside the data: a valid 3-joint chain that says its gravity, or
+# the --urdf file itself; a place it cannot be written fails the run before the CSV is written.
+"$gp_sim" chain --links 3 --rows 50 --urdf-out "$work/chain3.urdf" --out "$work/chain3.csv" || fail "chain --urdf-out"
+grep -q 'pass --gravity 0,-9.81,0' "$work/chain3.urdf" || fail "chain --urdf-out: no gravity comment"
+"$gp_sim" chain --urdf "$work/chain3.urdf" --rows 20 --out "$work/chain3_again.csv" || fail "the written URDF does not load"
+sed -n 2p "$work/chain3_again.csv" | grep -q '^q1,q2,q3,dq1,dq2,dq3,ddq1,ddq2,ddq3,residual1,residual2,residual3$' ||
+  fail "the written URDF is not a 3-joint chain"
+"$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --rows 20 --urdf-out "$work/ur5e_copy.urdf" --out "$work/ur5e20.csv" &&
+  cmp -s "$datasets/urdf/ur5e.urdf" "$work/ur5e_copy.urdf" || fail "chain --urdf --urdf-out is not a copy of the URDF"
+expect 15 'cannot create a file beside' -- "$gp_sim" chain --links 2 --rows 10 --urdf-out "$work/no/such/dir/c.urdf" --out "$work/c2.csv"
+[ -e "$work/c2.csv" ] && fail "a failed --urdf-out left the CSV"
 # An exact fit far beyond the machine's memory (200,000 rows: about 1.3 TB) fails at once.
 "$gp_sim" chain --links 1 --rows 200000 --out "$work/big.csv" || fail "chain --links 1"
 expect 2 'needs about .* GiB.*use a sparse method \(--method vfe' -- "$gp_fit" --data "$work/big.csv" --inputs q1,dq1,ddq1 \

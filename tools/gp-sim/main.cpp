@@ -4,6 +4,7 @@
 //                   [--noise SD] [--seed N] [--record-every N] [--raw-log [--position-noise SD]]
 //                   [--urdf NOMINAL.urdf] [--out FILE]
 //   gp-sim chain [--links 7 | --urdf ROBOT.urdf] [--rows 44484] [--rate 100] [--noise 0.01] [--seed 1] [--out FILE]
+//                [--urdf-out NOMINAL.urdf]
 //   gp-sim track pendulum|planar2 [--model FILE] [--urdf NOMINAL.urdf] [--query auto|commanded|desired]
 //                [--policy full|confidence] [--amplitude A] [--duration S] [--dt S] [--json] [--trace FILE]
 //
@@ -16,7 +17,9 @@
 // options and a run_* function that carries it out, so that more subcommands slot in beside it.
 #include <cmath>
 #include <cstdint>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <string>
 #include <string_view>
 #include <algorithm>
@@ -352,6 +355,7 @@ int run_track(const TrackArguments& args) {
 struct ChainArguments {
   gpcomp::tools::ChainDatasetOptions options;
   std::string out;
+  std::string urdf_out;
 };
 
 CLI::App* add_chain_command(CLI::App& app, ChainArguments& args) {
@@ -366,7 +370,26 @@ CLI::App* add_chain_command(CLI::App& app, ChainArguments& args) {
                       "This robot instead of the planar chain: its URDF (root to the only leaf), 8 % heavier and tilted 2 deg in truth")
       ->excludes(command->get_option("--links"));
   command->add_option("--out", args.out, "Output CSV file (default: standard output)");
+  command->add_option("--urdf-out", args.urdf_out,
+                      "Also write the nominal model's URDF here (the planar chain's: gravity is (0, -9.81, 0), "
+                      "which a URDF cannot say; with --urdf, a copy of that file)");
   return command;
+}
+
+// The nominal URDF text of the chain dataset: the planar chain's, with a comment on gravity, or
+// the --urdf file's own text.
+std::string nominal_chain_urdf(const gpcomp::tools::ChainDatasetOptions& o) {
+  if (o.urdf.empty()) {
+    std::string text = gpcomp::tools::chain_urdf(o.links, false);
+    const std::string comment = "<!-- gp-sim chain --links " + std::to_string(o.links) +
+                                ": the nominal model. Gravity is (0, -9.81, 0) m/s^2 (a vertical plane), "
+                                "not URDF's usual (0, 0, -9.81): pass --gravity 0,-9.81,0 to the tools. -->\n";
+    text.insert(text.find('\n') + 1, comment);
+    return text;
+  }
+  std::ifstream in(o.urdf, std::ios::binary);
+  if (!in) throw Error(ErrorCode::file_not_found, o.urdf + ": cannot open URDF file");
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 int run_chain(const ChainArguments& args) {
@@ -375,6 +398,9 @@ int run_chain(const ChainArguments& args) {
   command << "gp-sim chain " << (o.urdf.empty() ? "--links " + std::to_string(o.links) : "--urdf " + o.urdf) << " --rows " << o.rows << " --rate " << o.rate << " --noise " << o.noise
           << " --seed " << o.seed;
   const std::string csv = gpcomp::tools::chain_dataset_csv(o, command.str());
+  // Both texts are made before either file is written; each file is written atomically.
+  const std::string urdf = args.urdf_out.empty() ? std::string() : nominal_chain_urdf(o);
+  if (!args.urdf_out.empty()) gpcomp::write_file_atomically(args.urdf_out, urdf);
   if (args.out.empty()) {
     std::cout << csv;
   } else {
