@@ -1,12 +1,15 @@
-// The training region a model records (model.hpp, training_region.hpp): the Mahalanobis distance
-// against a dense computation, its edge, the split of an evaluation into rows inside and outside
-// it, and its round trip through the model file.
+// The training region a model records (model.hpp, training_region.hpp): nearest-input distances
+// against a brute-force loop (exact and sparse models), its edge, the split of an evaluation into
+// rows inside and outside it, and its round trip through the model file.
 #include "gpcomp/train/training_region.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -33,21 +36,41 @@ MatrixXd correlated_inputs(Index n, unsigned seed) {
   return x;
 }
 
-TEST(TrainingRegion, DistancesAreMahalanobisUnderTheTrainingCorrelation) {
-  const MatrixXd z = standardize(correlated_inputs(200, 3), fit_standardization(correlated_inputs(200, 3)));
-  const TrainingRegion region = make_training_region(z);
-  const MatrixXd r = z.transpose() * z / 200.0 + 1e-9 * MatrixXd::Identity(3, 3);
-  const MatrixXd r_inverse = r.inverse();
-  MatrixXd points = test_support::random_normal(6, 3, 8);
-  points.row(0) << 1.0, -1.0, 0.0;  // against the correlation: far in Mahalanobis terms
-  const VectorXd d = training_region_distances(region, points);
-  for (Index i = 0; i < points.rows(); ++i) {
-    const VectorXd p = points.row(i).transpose();
-    EXPECT_NEAR(d[i], std::sqrt(p.dot(r_inverse * p)), 1e-10) << "row " << i;
+// min_j |z - s_j| by a plain loop, skipping row `skip` of s.
+double nearest(const VectorXd& z, const MatrixXd& s, Index skip = -1) {
+  double best = std::numeric_limits<double>::infinity();
+  for (Index j = 0; j < s.rows(); ++j) {
+    if (j != skip) best = std::min(best, (s.row(j).transpose() - z).norm());
   }
-  EXPECT_GT(d[0], 2.5 * points.row(0).norm());  // the tilted ellipse is thin across its axis
-  const VectorXd training = training_region_distances(region, z);
-  EXPECT_DOUBLE_EQ(region.max_distance, training.maxCoeff());
+  return best;
+}
+
+TEST(TrainingRegion, DistancesAreToTheNearestStoredInput) {
+  const MatrixXd x = correlated_inputs(300, 3);
+  const MatrixXd y = x.col(0);
+  const Dataset data = make_dataset(x, y, {"a", "b", "c"}, {"y"});
+  const MatrixXd points = 2.0 * test_support::random_normal(7, 3, 8);
+  for (const char* method : {"exact", "vfe"}) {
+    SCOPED_TRACE(method);
+    FitOptions options;
+    options.optimizer.name = "none";
+    options.method = method_from_name(method);
+    options.inducing = 40;
+    const Model model = fit_gp(data, options).model;
+    ASSERT_TRUE(model.training_region.recorded);
+    const bool exact = std::string(method) == "exact";
+    const MatrixXd stored = exact ? model.training_inputs : model.outputs[0].inducing_inputs;
+    const MatrixXd z = standardize(x, model.input_standardization);
+    // The edge: the 95th percentile (nearest rank: the 285th of 300) of the training rows'
+    // distances (to their nearest other row when exact).
+    std::vector<double> own(static_cast<std::size_t>(z.rows()));
+    for (Index i = 0; i < z.rows(); ++i) own[static_cast<std::size_t>(i)] = nearest(z.row(i).transpose(), stored, exact ? i : -1);
+    std::sort(own.begin(), own.end());
+    ASSERT_EQ(training_region_rank(300), 284);
+    EXPECT_NEAR(model.training_region.max_distance, own[284], 1e-9 * own[284]);
+    const VectorXd d = training_region_distances(model, points);
+    for (Index i = 0; i < points.rows(); ++i) EXPECT_NEAR(d[i], nearest(points.row(i).transpose(), stored), 1e-9) << i;
+  }
 }
 
 TEST(TrainingRegion, AnEvaluationSplitsItsRowsAtTheRegionsEdge) {
@@ -57,7 +80,7 @@ TEST(TrainingRegion, AnEvaluationSplitsItsRowsAtTheRegionsEdge) {
   FitOptions options;
   options.restarts = 0;
   const FitResult fit = fit_gp(make_dataset(x, y, {"a", "b", "c"}, {"y"}), options);
-  ASSERT_TRUE(fit.model.training_region.recorded());
+  ASSERT_TRUE(fit.model.training_region.recorded);
   const auto model = std::make_shared<const Model>(fit.model);
 
   // The training rows are all inside; rows far along the correlation's thin axis all outside.
@@ -94,7 +117,7 @@ TEST(TrainingRegion, RoundTripsThroughTheModelFileAndBadOnesAreRefused) {
   const std::string path = std::string(GPCOMP_BINARY_DIR) + "/tests/region_model.cbor";
   save_model(model, path);
   const std::shared_ptr<const Model> loaded = load_model(path);
-  EXPECT_EQ(loaded->training_region.cholesky, model.training_region.cholesky);
+  EXPECT_TRUE(loaded->training_region.recorded);
   EXPECT_EQ(loaded->training_region.max_distance, model.training_region.max_distance);
 
   ModelLoadOptions unchecked;
@@ -114,13 +137,10 @@ TEST(TrainingRegion, RoundTripsThroughTheModelFileAndBadOnesAreRefused) {
   document = model_to_json(model);
   document["training_region"]["max_distance"] = -1.0;
   refused(document, "training_region.max_distance is negative");
-  document = model_to_json(model);
-  document["training_region"]["cholesky"]["n"] = 2;
-  refused(document, "training_region.cholesky.n is 2, expected 3");
   // Files without one (before it was stored) still load, with no region.
   document = model_to_json(model);
   document.erase("training_region");
-  EXPECT_FALSE(model_from_json(document, "old.json", unchecked).training_region.recorded());
+  EXPECT_FALSE(model_from_json(document, "old.json", unchecked).training_region.recorded);
 }
 
 }  // namespace

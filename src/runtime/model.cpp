@@ -73,8 +73,7 @@ void validate_model(const Model& m) {
   }
   if (!m.training_inputs.allFinite()) bad("training inputs are not finite");
   if (m.outputs.empty()) bad("model has no outputs");
-  if (m.training_region.recorded()) {
-    check_factor(m.training_region.cholesky, d, "training region Cholesky factor");
+  if (m.training_region.recorded) {
     if (!std::isfinite(m.training_region.max_distance) || m.training_region.max_distance < 0.0) {
       bad("training region max_distance is not finite and non-negative");
     }

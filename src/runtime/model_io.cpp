@@ -427,10 +427,8 @@ json model_to_json(const Model& model) {
   document["input_standardization"] = {{"mean", vector_to_json(model.input_standardization.mean)},
                                        {"scale", vector_to_json(model.input_standardization.scale)}};
   document["training_inputs"] = matrix_to_json(model.training_inputs);
-  if (model.training_region.recorded()) {  // informational: older readers may ignore it
-    document["training_region"] = {{"definition", "mahalanobis"},
-                                   {"cholesky", factor_to_json(model.training_region.cholesky)},
-                                   {"max_distance", model.training_region.max_distance}};
+  if (model.training_region.recorded) {  // informational: older readers may ignore it
+    document["training_region"] = {{"definition", "nearest_input"}, {"max_distance", model.training_region.max_distance}};
   }
   json outputs = json::array();
   for (const OutputModel& o : model.outputs) {
@@ -540,9 +538,8 @@ Model model_from_document(json document, const std::string& source, const ModelL
   }
   if (const auto region = payload.find("training_region"); region != payload.end()) {
     const std::string definition = r.string(r.member(*region, "definition", "training_region"), "training_region.definition");
-    if (definition != "mahalanobis") r.fail("training_region.definition '" + definition + "' is unknown (expected mahalanobis)");
-    model.training_region.cholesky = factor_from_json(r, r.member(*region, "cholesky", "training_region"), "training_region.cholesky", d);
-    if (!model.training_region.recorded()) r.fail("training_region.cholesky is null");
+    if (definition != "nearest_input") r.fail("training_region.definition '" + definition + "' is unknown (expected nearest_input)");
+    model.training_region.recorded = true;
     model.training_region.max_distance =
         r.number(r.member(*region, "max_distance", "training_region"), "training_region.max_distance");
     if (!(model.training_region.max_distance >= 0.0)) r.fail("training_region.max_distance is negative");

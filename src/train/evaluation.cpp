@@ -88,10 +88,10 @@ ModelEvaluation evaluate(const std::shared_ptr<const Model>& model_ptr, const Da
     }
     ev.metrics.push_back(compute_output_metrics(span_of(y), span_of(mu), span_of(s), moments, out.name));
   }
-  if (model.training_region.recorded()) {
+  if (model.training_region.recorded) {
     RegionSplit split;
     split.max_distance = model.training_region.max_distance;
-    split.distances = training_region_distances(model.training_region, standardize(data.inputs, model.input_standardization));
+    split.distances = training_region_distances(model, standardize(data.inputs, model.input_standardization));
     std::vector<Eigen::Index> inside, outside;
     for (Eigen::Index i = 0; i < rows; ++i) (split.distances[i] > split.max_distance ? outside : inside).push_back(i);
     split.rows_outside = static_cast<Eigen::Index>(outside.size());

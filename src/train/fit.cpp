@@ -486,7 +486,6 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
   const Eigen::MatrixXd z = standardize(fitted.inputs, model.input_standardization);
   model.basis = options.basis;
   model.basis_names = basis_column_names(options.basis, fitted.input_names);
-  model.training_region = make_training_region(z);
   const Eigen::MatrixXd h = basis_matrix(options.basis, z);
   detail::SparseObjectiveSetup sparse;
   if (is_sparse(method)) {
@@ -546,6 +545,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
   for (const OutputFitReport& r : result.outputs) {
     prov.outputs.push_back({r.output, r.log_marginal_likelihood, r.loo_log_probability, r.best_start});
   }
+  model.training_region = make_training_region(model, z);
   validate_model(model);
   result.seconds = std::chrono::duration<double>(Clock::now() - fit_begin).count();
   return result;

@@ -1,27 +1,72 @@
 #include "gpcomp/train/training_region.hpp"
 
-#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::train {
+namespace {
 
-TrainingRegion make_training_region(const Eigen::Ref<const Eigen::MatrixXd>& z) {
-  if (z.rows() < 1) throw Error(ErrorCode::too_few_rows, "training region: no rows");
-  Eigen::MatrixXd r = (z.transpose() * z) / static_cast<double>(z.rows());
-  r.diagonal().array() += 1e-9;
-  const Eigen::LLT<Eigen::MatrixXd> llt(r);
-  if (llt.info() != Eigen::Success) throw Error(ErrorCode::numerical, "training region: the input correlation is not positive definite");
+// S: the training rows, or every output's inducing inputs stacked.
+Eigen::MatrixXd stored_inputs(const Model& model) {
+  if (!model.sparse()) return model.training_inputs;
+  Eigen::Index rows = 0;
+  for (const OutputModel& o : model.outputs) rows += o.inducing_inputs.rows();
+  Eigen::MatrixXd s(rows, model.input_dim());
+  Eigen::Index at = 0;
+  for (const OutputModel& o : model.outputs) {
+    s.middleRows(at, o.inducing_inputs.rows()) = o.inducing_inputs;
+    at += o.inducing_inputs.rows();
+  }
+  return s;
+}
+
+// Nearest distance from each row of z to the rows of s; with skip_same, row i of z skips row i
+// of s (z is s).
+Eigen::VectorXd nearest_distances(const Eigen::Ref<const Eigen::MatrixXd>& z, const Eigen::MatrixXd& s, bool skip_same) {
+  const Eigen::VectorXd s_norms = s.rowwise().squaredNorm();
+  Eigen::VectorXd out(z.rows());
+  constexpr Eigen::Index kBlock = 256;  // rows of z per product, to bound the scratch matrix
+  for (Eigen::Index r0 = 0; r0 < z.rows(); r0 += kBlock) {
+    const Eigen::Index len = std::min(kBlock, z.rows() - r0);
+    // |z - s|^2 = |z|^2 - 2 z.s + |s|^2, one matrix product per block.
+    const Eigen::MatrixXd cross = z.middleRows(r0, len) * s.transpose();
+    for (Eigen::Index i = 0; i < len; ++i) {
+      const double z_norm = z.row(r0 + i).squaredNorm();
+      double best = std::numeric_limits<double>::infinity();
+      for (Eigen::Index j = 0; j < s.rows(); ++j) {
+        if (skip_same && j == r0 + i) continue;
+        best = std::min(best, z_norm - 2.0 * cross(i, j) + s_norms[j]);
+      }
+      out[r0 + i] = std::sqrt(std::max(0.0, best));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+Eigen::Index training_region_rank(Eigen::Index rows) {
+  const auto rank = static_cast<Eigen::Index>(std::ceil(kTrainingRegionQuantile * static_cast<double>(rows)));
+  return std::clamp<Eigen::Index>(rank - 1, 0, rows - 1);
+}
+
+TrainingRegion make_training_region(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows) {
+  const Eigen::MatrixXd s = stored_inputs(model);
   TrainingRegion region;
-  region.cholesky = llt.matrixL();
-  region.max_distance = training_region_distances(region, z).maxCoeff();
+  region.recorded = true;
+  if (fitted_rows.rows() < 2 && !model.sparse()) return region;  // one row: the region is that point
+  Eigen::VectorXd d = nearest_distances(fitted_rows, s, !model.sparse());
+  std::sort(d.begin(), d.end());
+  region.max_distance = d[training_region_rank(d.size())];
+  if (!std::isfinite(region.max_distance)) throw Error(ErrorCode::numerical, "training region: distances are not finite");
   return region;
 }
 
-Eigen::VectorXd training_region_distances(const TrainingRegion& region, const Eigen::Ref<const Eigen::MatrixXd>& z) {
-  Eigen::MatrixXd scaled = z.transpose();  // d x rows
-  region.cholesky.triangularView<Eigen::Lower>().solveInPlace(scaled);
-  return scaled.colwise().norm().transpose();
+Eigen::VectorXd training_region_distances(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& z) {
+  return nearest_distances(z, stored_inputs(model), false);
 }
 
 }  // namespace gpcomp::train

@@ -162,8 +162,8 @@ json summary_json(const Evaluation& ev, const std::string& model_path, const std
   json region = nullptr;
   if (ev.region) {
     region["definition"] =
-        "Mahalanobis distance of the standardised inputs from the training mean under the training correlation; "
-        "outside: beyond the largest training row's";
+        "Euclidean distance of the standardised inputs to the nearest input the model stores (training rows, or "
+        "inducing inputs); outside: beyond the 95th percentile of the training rows' such distances at fit time";
     region["max_distance"] = ev.region->max_distance;
     region["rows_outside"] = ev.region->rows_outside;
     region["share_outside"] =
@@ -260,7 +260,7 @@ void print_table(const Evaluation& ev, const std::string& model_path, const std:
   for (const std::string& note : ev.notes) std::cout << "note: " << note << '\n';
   if (ev.region) {
     std::cout << "training region: " << ev.region->rows_outside << " of " << ev.targets.rows()
-              << " test rows outside it (Mahalanobis distance of the standardised inputs beyond the training maximum, "
+              << " test rows outside it (standardised distance to the nearest stored input beyond the training rows' 95th percentile, "
               << number_text(ev.region->max_distance, 4) << ")\n";
   }
   const auto rows = metric_rows(ev, true);

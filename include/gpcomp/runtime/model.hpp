@@ -113,15 +113,15 @@ struct OutputModel {
   double noise_variance() const;   // standardised units
 };
 
-// Where the inputs were trained (for reports; prediction does not use it): the Mahalanobis
-// distance of the standardised inputs z from the training mean (0) under the training
-// correlation R = L L^T, d(z) = |L^-1 z|; a point is outside when d(z) > max_distance, the largest
-// d over the training rows. A convex region: a point between two training trajectories can be
-// inside it and still far from every training row. Empty `cholesky`: not recorded (older files).
+// Where the inputs were trained (for reports; prediction does not use it): the Euclidean
+// distance of the standardised inputs z to the nearest input the model stores (its training
+// rows; for fitc and vfe, every output's inducing inputs). A point is outside when that distance
+// exceeds max_distance, the 95th percentile of the training rows' such distances at fit time
+// (for exact and sod, to their nearest other row; train/training_region.hpp). recorded = false:
+// not stored (older files).
 struct TrainingRegion {
-  Eigen::MatrixXd cholesky;  // lower L, d x d
+  bool recorded = false;
   double max_distance = 0.0;
-  bool recorded() const { return cholesky.size() != 0; }
 };
 
 struct Model {

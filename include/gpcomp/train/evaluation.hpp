@@ -29,7 +29,7 @@
 namespace gpcomp::train {
 
 struct RegionSplit {
-  Eigen::VectorXd distances;  // d(z) per row (training_region.hpp)
+  Eigen::VectorXd distances;  // d(z) per row: to the nearest stored input (training_region.hpp)
   double max_distance = 0.0;  // the region's edge
   Eigen::Index rows_outside = 0;
   // Per output, the metrics of the rows inside and outside; count 0 (and NaN) for an empty part.

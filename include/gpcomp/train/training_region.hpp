@@ -1,9 +1,14 @@
-// The training region of a model's inputs (gpcomp::TrainingRegion in model.hpp): built by fit_gp
-// from the standardised training inputs Z (N x d, columns of mean 0 and unit variance),
-//   R = Z^T Z / N + 1e-9 I = L L^T   (the correlation; the ridge keeps a constant input from
-//                                     making R singular),
-//   d(z) = |L^-1 z|,  max_distance = max_i d(z_i),
-// and used by the evaluation to tell test rows inside it (d <= max_distance) from those outside.
+// The training region of a model's inputs (gpcomp::TrainingRegion in model.hpp). With S the
+// inputs the model stores (standardised: the training rows, or for fitc / vfe every output's
+// inducing inputs) and Z the standardised rows it was fitted on,
+//   d(z)         = min over s in S of |z - s|          (Euclidean, standardised units)
+//   max_distance = the 95th percentile (nearest rank) of d(z_i) over the fitted rows z_i, with
+//                  z_i itself left out of S for exact and sod models (whose S is Z), so that a
+//                  training row is not at distance 0 from itself.
+// A test row is outside when d > max_distance. A percentile, not the maximum: in 21 inputs one
+// isolated row (a spike in a differentiated acceleration) lies far from all others and would
+// put every test row inside. The distance follows the data's shape (a trajectory's tube, not
+// its bounding ellipsoid); it is in z-scored units, so an input the GP ignores still counts.
 #pragma once
 
 #include <Eigen/Core>
@@ -12,9 +17,14 @@
 
 namespace gpcomp::train {
 
-TrainingRegion make_training_region(const Eigen::Ref<const Eigen::MatrixXd>& z);
+inline constexpr double kTrainingRegionQuantile = 0.95;
+// The 0-based index of that percentile among `rows` sorted distances.
+Eigen::Index training_region_rank(Eigen::Index rows);
 
-// d(z_i) for every row of z (standardised like the model's inputs).
-Eigen::VectorXd training_region_distances(const TrainingRegion& region, const Eigen::Ref<const Eigen::MatrixXd>& z);
+// From a model whose stored inputs are set, and the rows it was fitted on.
+TrainingRegion make_training_region(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows);
+
+// d(z_i) for every row of z (standardised like the model's inputs). Cost: rows x |S| x d.
+Eigen::VectorXd training_region_distances(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& z);
 
 }  // namespace gpcomp::train
