@@ -16,6 +16,10 @@
 // automatic_exact_rows rows and vfe beyond, and says why (FitResult::method_reason). An exact
 // fit whose matrices would not fit in the machine's memory fails before it starts.
 //
+// With FitOptions::basis (exact and sod, objective lml), the LML is that of the semi-parametric
+// model with beta integrated out (basis.hpp, exact_gp.hpp), and the Model carries beta's posterior.
+// Every Model records its training region (training_region.hpp), for the evaluation's split.
+//
 // Every objective (exact LML, exact LOO, FITC, VFE) runs through one multi-start driver
 // (src/train/detail/fit_objective.hpp). Exact starts run concurrently on `threads` threads, each with
 // single-threaded arithmetic; sparse starts run one after the other, each evaluation on
