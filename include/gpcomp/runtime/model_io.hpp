@@ -1,15 +1,19 @@
 // The frozen model file: a Model (model.hpp) as JSON, or as CBOR when the path ends in ".cbor".
 //
-// Schema, version 3 (one JSON object; CBOR holds the same object):
-//   format "gpcomp-model", version 3, method "exact" | "sod" | "fitc" | "vfe"
+// Schema, versions 3 and 4 (one JSON object; CBOR holds the same object):
+//   format "gpcomp-model", version 3 (4 with a basis), method "exact" | "sod" | "fitc" | "vfe"
 //   inputs [names]; input_standardization {mean: [d], scale: [d]}
 //   training_inputs {rows: N, cols: d, data: <f64>[N*d, row-major, standardised]}   (N = 0 if sparse)
+//   version 4 only: basis "constant" | "linear", basis_columns [p names]
+//   training_region? {definition: "nearest_input", max_distance}   (TrainingRegion, model.hpp)
 //   outputs [{name, kernel (spec), parameter_names [p+1], log_parameters [p+1] (noise last),
 //             hyperparameters {name: natural value} (for reading only; log_parameters rule),
 //             target_mean, target_scale, alpha <f64>[N or M], jitter, log_marginal_likelihood,
 //             cholesky: null | {n, packed_lower: <f64>[n(n+1)/2, row by row: L00, L10 L11, ...]},
 //             sparse models only: inducing_inputs {rows: M, cols: d, data: <f64>[M*d]},
-//                                 posterior_cholesky: null | {n: M, packed_lower}}]
+//                                 posterior_cholesky: null | {n: M, packed_lower}},
+//             version 4 only: basis {mean [p], covariance {rows: p, cols: p, data},
+//                                    solve: null | {rows: N, cols: p, data}}]
 //   (log_marginal_likelihood of a sparse output is its objective: the VFE bound or FITC LML.)
 //   provenance {tool, command_line?, fitted_at, kernel, objective, optimizer, restarts, seed, method,
 //               dataset {source, rows, sha256?, inputs?, outputs?}, outputs [{name,
