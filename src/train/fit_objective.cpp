@@ -16,8 +16,7 @@ class ExactObjective final : public FitObjective {
   ExactObjective(const FitParameters& parameters, const Eigen::MatrixXd& z, const Eigen::VectorXd& y,
                  FitOptions::Objective objective, const JitterPolicy& jitter, const Eigen::MatrixXd& h,
                  const BasisPrior& basis_prior)
-      : loo_(objective == FitOptions::Objective::loo), jitter_(jitter), basis_prior_(basis_prior), h_(h),
-        gp_(parameters.kernel, z, y, options(jitter, basis_prior), h) {
+      : loo_(objective == FitOptions::Objective::loo), gp_(parameters.kernel, z, y, options(jitter, basis_prior), h) {
     names = parameters.names;
     lower = parameters.lower;
     upper = parameters.upper;
@@ -89,13 +88,10 @@ class ExactObjective final : public FitObjective {
   }
   // A clone starts with fresh workspaces: ExactGp's are scratch, never part of a result.
   ExactObjective(const ExactObjective& other)
-      : FitObjective(other), loo_(other.loo_), jitter_(other.jitter_), basis_prior_(other.basis_prior_), h_(other.h_),
-        gp_(other.gp_.kernel(), other.gp_.inputs(), other.gp_.targets(), options(other.jitter_, other.basis_prior_), other.h_) {}
+      : FitObjective(other), loo_(other.loo_),
+        gp_(other.gp_.kernel(), other.gp_.inputs(), other.gp_.targets(), other.gp_.options(), other.gp_.basis()) {}
 
   bool loo_;
-  JitterPolicy jitter_;
-  BasisPrior basis_prior_;
-  Eigen::MatrixXd h_;
   ExactGp gp_;
 };
 

@@ -91,6 +91,8 @@ class ExactGp {
   const Eigen::MatrixXd& inputs() const { return inputs_; }
   const Eigen::VectorXd& targets() const { return targets_; }
   Eigen::Index basis_columns() const { return basis_.cols(); }
+  const Eigen::MatrixXd& basis() const { return basis_; }
+  const ExactGpOptions& options() const { return options_; }
 
   LmlEvaluation log_marginal_likelihood(const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                                         bool with_gradient);
