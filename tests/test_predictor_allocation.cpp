@@ -43,6 +43,7 @@
 #include "gpcomp/runtime/kernel.hpp"
 #include "gpcomp/runtime/model.hpp"
 #include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/train/standardization.hpp"
 
@@ -218,6 +219,10 @@ using BatchMeansVariances = PredictStatus (Predictor::*)(const Eigen::Ref<const 
 [[maybe_unused]] constexpr BatchMeans batch_means_is_noexcept = &Predictor::predict_batch;
 [[maybe_unused]] constexpr BatchMeansVariances batch_variances_is_noexcept = &Predictor::predict_batch;
 static_assert(noexcept(predict_status_message(PredictStatus::ok)));
+static_assert(noexcept(std::declval<OnlineGp&>().add(std::declval<const double*>(), std::declval<const double*>())));
+static_assert(noexcept(std::declval<OnlineGp&>().predict(std::declval<const double*>(), std::declval<double*>(),
+                                                         std::declval<double*>())));
+static_assert(noexcept(std::declval<OnlineGp&>().refactor()));
 static_assert(noexcept(gpcomp_predict(nullptr, nullptr, nullptr, nullptr)));
 static_assert(noexcept(gpcomp_model_load(nullptr)));
 static_assert(noexcept(gpcomp_model_free(nullptr)));
@@ -542,6 +547,52 @@ TEST(PredictorAllocation, CApiSparseModel) {
   }
   gpcomp_model_free(handle);
   std::remove(path.c_str());
+}
+
+
+// OnlineGp: adds (appends, and removals once the window is full), predictions, refused input and
+// refactor() allocate nothing, with and without explicit basis functions (rbd included).
+void expect_online_no_allocation(const std::shared_ptr<const Model>& model, Index capacity, AddTrigger::Kind trigger) {
+  OnlineOptions options;
+  options.capacity = capacity;
+  options.forgetting = 0.999;
+  options.trigger.kind = trigger;
+  OnlineGp online(model, options);
+  const Index d = model->input_dim(), m = model->output_dim();
+  const MatrixXd xs = random_normal(400, d, 41), ys = random_normal(400, m, 43);
+  VectorXd x(d), y(m), mean(m), variance(m);
+  VectorXd bad = VectorXd::Zero(d);
+  bad[0] = std::numeric_limits<double>::quiet_NaN();
+  int results = 0;
+  const Counts c = count_allocations([&] {
+    for (Index i = 0; i < xs.rows(); ++i) {
+      x = xs.row(i).transpose();
+      y = ys.row(i).transpose();
+      results += static_cast<int>(online.add(x.data(), y.data()));
+      results += static_cast<int>(online.predict(x.data(), mean.data(), variance.data()));
+      results += static_cast<int>(online.predict(x.data(), mean.data(), nullptr));
+    }
+    results += static_cast<int>(online.add(bad.data(), y.data()));
+    results += static_cast<int>(online.predict(bad.data(), mean.data(), variance.data()));
+    results += online.refactor() ? 1 : 0;
+  });
+  escape(&results);
+  EXPECT_EQ(c.news, 0);
+  EXPECT_EQ(c.mallocs, 0);
+  EXPECT_EQ(online.rejected(), 0u);
+  EXPECT_EQ(online.size(), std::min<Index>(capacity, model->training_rows() + static_cast<Index>(online.added())));
+  if (trigger == AddTrigger::Kind::always) {
+    EXPECT_EQ(online.added(), 400u);
+  }
+}
+
+TEST(OnlineGpAllocation, AddPredictRefactor) {
+  const auto plain = make_model(60, 3, {"se_ard", "matern52_ard + linear"}, true);
+  expect_online_no_allocation(plain, 40, AddTrigger::Kind::always);   // full from the start
+  expect_online_no_allocation(plain, 200, AddTrigger::Kind::always);  // fills, then slides
+  expect_online_no_allocation(plain, 100, AddTrigger::Kind::error_or_variance);
+  expect_online_no_allocation(make_basis_model(80, 4, "linear", true), 50, AddTrigger::Kind::always);
+  expect_online_no_allocation(make_rbd_model(120, "outputs", true), 100, AddTrigger::Kind::always);
 }
 
 }  // namespace

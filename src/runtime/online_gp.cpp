@@ -1,0 +1,481 @@
+#include "gpcomp/runtime/online_gp.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include "gpcomp/runtime/error.hpp"
+#include "detail/kernel_families.hpp"
+#include "detail/kernel_tree.hpp"
+
+namespace gpcomp {
+
+struct OnlineGp::Output {
+  struct Term {
+    KernelFamily family = KernelFamily::squared_exponential;
+    double signal_variance = 1.0;
+    double own = 0.0;
+    Eigen::VectorXd inverse_length_scales;  // stationary terms
+  };
+  const OutputModel* model = nullptr;
+  std::vector<Term> terms;
+  std::vector<bool> used_nodes;
+  double diagonal = 0.0;  // noise + jitter, on Ky's diagonal
+  Eigen::Index p = 0;
+  // The window's factorisation, capacity + 1 rows so that a point can enter before one leaves.
+  Eigen::MatrixXd factor, spare;  // L (lower; spare: refactor's workspace)
+  Eigen::VectorXd u, targets;     // L^-1 y, y
+  Eigen::MatrixXd vt, ht;         // V^T = (L^-1 H)^T and H^T, p x (C + 1)
+  Eigen::MatrixXd gram;           // V^T V
+  Eigen::VectorXd projection;     // V^T u
+  Eigen::MatrixXd prior_precision;    // P0
+  Eigen::VectorXd prior_information;  // b0
+  Eigen::MatrixXd basis_factor, basis_scratch;  // R, R R^T = w P0 + V^T V
+  Eigen::VectorXd beta, residual;               // beta, u - V beta
+  // Scratch.
+  Eigen::MatrixXd nodes;  // (C + 1) x node count
+  Eigen::VectorXd node_scalars, r2, v, carried, h, basis_r, carried_basis, column;
+  double prior_variance = 0.0;  // k(z, z) of the prepared point
+  double pivot = 0.0;           // k(z, z) + diagonal - |v|^2
+};
+
+namespace {
+
+OnlineGp::Output::Term prepare_term(const KernelTerm& t, const double* theta, Eigen::Index d) {
+  OnlineGp::Output::Term term;
+  term.family = t.family;
+  const detail::TermScalars scalars = detail::decode_scalars(t, theta);
+  term.signal_variance = scalars.signal_variance;
+  term.own = scalars.own;
+  if (t.stationary()) {
+    term.inverse_length_scales.resize(d);
+    for (Eigen::Index k = 0; k < d; ++k) term.inverse_length_scales[k] = detail::inverse_length_scale(t, theta, k);
+  }
+  return term;
+}
+
+// k(z, W) over the first n window rows into out.nodes' root column, and k(z, z).
+void kernel_row(OnlineGp::Output& out, const Eigen::MatrixXd& window, Eigen::Index n, const double* z) noexcept {
+  const Eigen::Index d = window.cols();
+  const Kernel& kernel = out.model->kernel;
+  const auto node = [&](int i) { return out.nodes.col(i).head(n); };
+  const auto term = [&](int index, auto&& column) {
+    const OnlineGp::Output::Term& t = out.terms[static_cast<std::size_t>(index)];
+    detail::visit_family(t.family, [&](auto f) {
+      if constexpr (detail::is_stationary<decltype(f)>) {
+        auto r2 = out.r2.head(n).array();
+        r2.setZero();
+        for (Eigen::Index k = 0; k < d; ++k) {
+          r2 += ((window.col(k).head(n).array() - z[k]) * t.inverse_length_scales[k]).square();
+        }
+        column.array() = t.signal_variance * f.f(r2, t.own);
+      } else {
+        column.noalias() = window.topRows(n) * Eigen::Map<const Eigen::VectorXd>(z, d);
+        column.array() = t.signal_variance * f.f(column.array(), t.own);
+      }
+    });
+  };
+  detail::evaluate_tree(kernel, out.used_nodes, node, term);
+  const auto scalar_term = [&](int index, double& value) {
+    const OnlineGp::Output::Term& t = out.terms[static_cast<std::size_t>(index)];
+    detail::visit_family(t.family, [&](auto f) {
+      double u = 0.0;
+      if constexpr (!detail::is_stationary<decltype(f)>) {
+        for (Eigen::Index k = 0; k < d; ++k) u += z[k] * z[k];
+      }
+      value = t.signal_variance * f.f(u, t.own);
+    });
+  };
+  detail::evaluate_tree(kernel, out.used_nodes, [&](int i) -> double& { return out.node_scalars[i]; }, scalar_term);
+  out.prior_variance = out.node_scalars[kernel.root()];
+}
+
+auto root_column(OnlineGp::Output& out, Eigen::Index n) { return out.nodes.col(out.model->kernel.root()).head(n); }
+
+// Factor of Ky over the first n window rows into `into` (top-left n x n); false if not positive
+// definite. No allocation (the factorisation runs in place).
+bool factor_window(OnlineGp::Output& out, const Eigen::MatrixXd& window, Eigen::Index n, Eigen::VectorXd& z,
+                   Eigen::MatrixXd& into) noexcept {
+  for (Eigen::Index i = 0; i < n; ++i) {
+    z = window.row(i).transpose();
+    kernel_row(out, window, n, z.data());
+    into.col(i).head(n) = root_column(out, n);
+    into(i, i) += out.diagonal;
+  }
+  Eigen::Ref<Eigen::MatrixXd> block(into.topLeftCorner(n, n));
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(block);
+  return llt.info() == Eigen::Success && block.diagonal().allFinite();
+}
+
+// u, V, V^T V, V^T u from L and the stored y and H.
+void whiten(OnlineGp::Output& out, Eigen::Index n) noexcept {
+  auto u = out.u.head(n);
+  u = out.targets.head(n);
+  out.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>().solveInPlace(u);
+  if (out.p == 0) return;
+  auto vt = out.vt.leftCols(n);  // V^T L^T = H^T
+  vt = out.ht.leftCols(n);
+  out.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(vt);
+  out.gram.noalias() = out.vt.leftCols(n) * out.vt.leftCols(n).transpose();
+  out.projection.noalias() = out.vt.leftCols(n) * out.u.head(n);
+}
+
+}  // namespace
+
+OnlineGp::~OnlineGp() = default;
+OnlineGp::OnlineGp(OnlineGp&&) noexcept = default;
+OnlineGp& OnlineGp::operator=(OnlineGp&&) noexcept = default;
+
+OnlineGp::OnlineGp(std::shared_ptr<const Model> model, const OnlineOptions& options)
+    : model_(std::move(model)), options_(options) {
+  if (!model_) throw Error(ErrorCode::usage, "online GP: no model");
+  if (model_->sparse()) {
+    throw Error(ErrorCode::usage, std::string("online GP: the window GP needs an exact or sod model, not ")
+                                      .append(method_name(model_->method)));
+  }
+  validate_model(*model_);
+  if (!model_->has_variance()) throw Error(ErrorCode::usage, "online GP: the model was saved without Cholesky factors");
+  if (options_.capacity < 1) throw Error(ErrorCode::usage, "online GP: the capacity must be at least 1");
+  if (!(options_.forgetting > 0.0 && options_.forgetting <= 1.0)) {
+    throw Error(ErrorCode::usage, "online GP: the forgetting factor must be in (0, 1]");
+  }
+  if (!(options_.trigger.kappa >= 0.0) || !(options_.trigger.variance_ratio >= 0.0)) {
+    throw Error(ErrorCode::usage, "online GP: the trigger's kappa and variance ratio must be >= 0");
+  }
+  const Eigen::Index d = model_->input_dim(), capacity = options_.capacity, rows = capacity + 1;
+  const Eigen::Index training = model_->training_rows(), first = std::max<Eigen::Index>(0, training - capacity);
+  size_ = training - first;
+  inputs_ = Eigen::MatrixXd::Zero(rows, d);
+  inputs_.topRows(size_) = model_->training_inputs.bottomRows(size_);
+  basis_evaluator_.emplace(model_->basis, &model_->rigid_body, d);
+  z_.resize(d);
+  row_mean_.resize(model_->output_dim());
+  row_variance_.resize(model_->output_dim());
+  const Standardization& s = model_->input_standardization;
+  const Eigen::MatrixXd raw_training =
+      (model_->training_inputs * s.scale.asDiagonal()).rowwise() + s.mean.transpose();
+
+  outputs_.resize(model_->outputs.size());
+  for (std::size_t index = 0; index < outputs_.size(); ++index) {
+    Output& out = outputs_[index];
+    const OutputModel& o = model_->outputs[index];
+    out.model = &o;
+    for (const KernelTerm& t : o.kernel.terms()) out.terms.push_back(prepare_term(t, o.log_parameters.data(), d));
+    out.used_nodes = detail::reachable_nodes(o.kernel);
+    out.diagonal = o.noise_variance() + o.jitter;
+    out.p = model_->basis_size(index);
+    const Eigen::Index p = out.p;
+    out.factor = Eigen::MatrixXd::Zero(rows, rows);
+    out.spare = Eigen::MatrixXd::Zero(rows, rows);
+    out.u = Eigen::VectorXd::Zero(rows);
+    out.targets = Eigen::VectorXd::Zero(rows);
+    out.vt = Eigen::MatrixXd::Zero(p, rows);
+    out.ht = Eigen::MatrixXd::Zero(p, rows);
+    out.gram = Eigen::MatrixXd::Zero(p, p);
+    out.projection = Eigen::VectorXd::Zero(p);
+    out.basis_factor = Eigen::MatrixXd::Zero(p, p);
+    out.basis_scratch = Eigen::MatrixXd::Zero(p, p);
+    out.beta = Eigen::VectorXd::Zero(p);
+    out.residual = Eigen::VectorXd::Zero(rows);
+    out.nodes = Eigen::MatrixXd::Zero(rows, static_cast<Eigen::Index>(o.kernel.nodes().size()));
+    out.node_scalars = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(o.kernel.nodes().size()));
+    out.r2 = Eigen::VectorXd::Zero(rows);
+    out.v = Eigen::VectorXd::Zero(rows);
+    out.carried = Eigen::VectorXd::Zero(rows);
+    out.h = Eigen::VectorXd::Zero(p);
+    out.basis_r = Eigen::VectorXd::Zero(p);
+    out.carried_basis = Eigen::VectorXd::Zero(p);
+    out.column = Eigen::VectorXd::Zero(p);
+
+    // The training targets, standardised: y = Ky alpha + H beta = L (L^T alpha) + H beta.
+    const auto l = o.cholesky.triangularView<Eigen::Lower>();
+    Eigen::VectorXd y = l * (l.transpose() * o.alpha);
+    Eigen::MatrixXd h_training(training, p);
+    if (p > 0) {
+      for (Eigen::Index i = 0; i < training; ++i) {
+        const Eigen::VectorXd x = raw_training.row(i).transpose();
+        const Eigen::VectorXd z = model_->training_inputs.row(i).transpose();
+        basis_evaluator_->set_input(x.data(), z.data());
+        basis_evaluator_->output_basis(o.basis_joint, o.basis_columns, o.target_scale, out.h.data());
+        h_training.row(i) = out.h.transpose();
+      }
+      y += h_training * o.basis_mean;
+      // The prior in information form: the posterior's precision less what the training rows
+      // contributed, P0 = cov^-1 - H^T Ky^-1 H, and b0 = P0 beta - H^T alpha (model.hpp's alpha
+      // is Ky^-1 (y - H beta)). Rounding can leave a vague prior slightly indefinite: the
+      // eigenvalues under 1e-9 of the largest posterior precision are taken as zero.
+      const Eigen::MatrixXd posterior_precision = o.basis_covariance.llt().solve(Eigen::MatrixXd::Identity(p, p));
+      Eigen::MatrixXd p0 = posterior_precision - h_training.transpose() * o.basis_solve;
+      p0 = 0.5 * (p0 + p0.transpose()).eval();
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(p0);
+      const double floor = 1e-9 * posterior_precision.diagonal().maxCoeff();
+      Eigen::VectorXd values = eigen.eigenvalues();
+      Eigen::MatrixXd range = eigen.eigenvectors();
+      for (Eigen::Index k = 0; k < p; ++k) {
+        if (values[k] <= floor) {
+          values[k] = 0.0;
+          range.col(k).setZero();
+        }
+      }
+      out.prior_precision = eigen.eigenvectors() * values.asDiagonal() * eigen.eigenvectors().transpose();
+      const Eigen::VectorXd b0 = out.prior_precision * o.basis_mean - h_training.transpose() * o.alpha;
+      out.prior_information = range * (range.transpose() * b0);
+      out.ht.leftCols(size_) = h_training.bottomRows(size_).transpose();
+    } else {
+      out.prior_precision.resize(0, 0);
+      out.prior_information.resize(0);
+    }
+    out.targets.head(size_) = y.tail(size_);
+    if (!factor_window(out, inputs_, size_, z_, out.factor)) {
+      throw Error(ErrorCode::numerical, "online GP: the window's covariance is not positive definite for output '" +
+                                            o.name + "'");
+    }
+    whiten(out, size_);
+    if (p > 0 && !update_basis(static_cast<Eigen::Index>(index))) {
+      throw Error(ErrorCode::numerical, "online GP: beta's posterior precision is not positive definite for output '" +
+                                            o.name + "'");
+    }
+  }
+}
+
+bool OnlineGp::update_basis(Eigen::Index index) noexcept {
+  Output& out = outputs_[static_cast<std::size_t>(index)];
+  const Eigen::Index n = size_;
+  if (out.p == 0) return true;
+  out.basis_scratch = out.gram;
+  out.basis_scratch.noalias() += prior_weight_ * out.prior_precision;
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(out.basis_scratch);
+  // A that lost definiteness (forgetting with a window that does not excite every column) keeps
+  // the last beta and R; the residual u - V beta still follows the window.
+  const bool ok = llt.info() == Eigen::Success && out.basis_scratch.diagonal().allFinite();
+  if (ok) {
+    out.basis_factor.swap(out.basis_scratch);
+    out.beta = out.projection;
+    out.beta.noalias() += prior_weight_ * out.prior_information;
+    out.basis_factor.triangularView<Eigen::Lower>().solveInPlace(out.beta);
+    out.basis_factor.triangularView<Eigen::Lower>().transpose().solveInPlace(out.beta);
+  }
+  out.residual.head(n).noalias() = out.vt.leftCols(n).transpose() * out.beta;
+  out.residual.head(n) = out.u.head(n) - out.residual.head(n);
+  return ok;
+}
+
+void OnlineGp::prepare_point() noexcept {
+  const Eigen::Index n = size_;
+  for (Output& out : outputs_) {
+    kernel_row(out, inputs_, n, z_.data());
+    auto v = out.v.head(n);
+    v = root_column(out, n);
+    out.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>().solveInPlace(v);
+    out.pivot = out.prior_variance + out.diagonal - v.squaredNorm();
+    if (out.p > 0) {
+      const OutputModel& o = *out.model;
+      basis_evaluator_->output_basis(o.basis_joint, o.basis_columns, o.target_scale, out.h.data());
+    }
+  }
+}
+
+void OnlineGp::output_prediction(Eigen::Index index, double& mean, double& latent_variance) noexcept {
+  Output& out = outputs_[static_cast<std::size_t>(index)];
+  const Eigen::Index n = size_;
+  const auto v = out.v.head(n);
+  if (out.p == 0) {
+    mean = v.dot(out.u.head(n));
+    latent_variance = std::max(0.0, out.prior_variance - v.squaredNorm());
+    return;
+  }
+  mean = v.dot(out.residual.head(n)) + out.h.dot(out.beta);
+  latent_variance = std::max(0.0, out.prior_variance - v.squaredNorm());
+  // beta's share: |R^-1 (h - V^T v)|^2.
+  auto& r = out.basis_r;
+  r.noalias() = out.vt.leftCols(n) * v;
+  r = out.h - r;
+  out.basis_factor.triangularView<Eigen::Lower>().solveInPlace(r);
+  latent_variance += r.squaredNorm();
+}
+
+PredictStatus OnlineGp::predict(const double* x, double* mean, double* variance) noexcept {
+  if (x == nullptr || mean == nullptr) return PredictStatus::wrong_input_dimension;
+  const Eigen::Index d = model_->input_dim();
+  for (Eigen::Index k = 0; k < d; ++k) {
+    if (!std::isfinite(x[k])) return PredictStatus::non_finite_input;
+  }
+  const Standardization& s = model_->input_standardization;
+  z_ = (Eigen::Map<const Eigen::VectorXd>(x, d) - s.mean).cwiseQuotient(s.scale);
+  if (model_->basis != BasisFamily::none) basis_evaluator_->set_input(x, z_.data());
+  prepare_point();
+  for (Eigen::Index o = 0; o < output_dim(); ++o) {
+    const OutputModel& om = model_->outputs[static_cast<std::size_t>(o)];
+    double m = 0.0, latent = 0.0;
+    output_prediction(o, m, latent);
+    row_mean_[o] = om.target_mean + om.target_scale * m;
+    const double noise = options_.variance == VarianceKind::observation ? om.noise_variance() : 0.0;
+    row_variance_[o] = om.target_scale * om.target_scale * (latent + noise);
+  }
+  std::copy(row_mean_.data(), row_mean_.data() + row_mean_.size(), mean);
+  if (variance != nullptr) std::copy(row_variance_.data(), row_variance_.data() + row_variance_.size(), variance);
+  return PredictStatus::ok;
+}
+
+AddResult OnlineGp::add(const double* x, const double* y) noexcept {
+  if (x == nullptr || y == nullptr) return AddResult::bad_input;
+  const Eigen::Index d = model_->input_dim(), m = output_dim();
+  for (Eigen::Index k = 0; k < d; ++k) {
+    if (!std::isfinite(x[k])) return AddResult::bad_input;
+  }
+  for (Eigen::Index o = 0; o < m; ++o) {
+    if (!std::isfinite(y[o])) return AddResult::bad_input;
+  }
+  const Standardization& s = model_->input_standardization;
+  z_ = (Eigen::Map<const Eigen::VectorXd>(x, d) - s.mean).cwiseQuotient(s.scale);
+  if (model_->basis != BasisFamily::none) basis_evaluator_->set_input(x, z_.data());
+  prepare_point();
+
+  const AddTrigger& trigger = options_.trigger;
+  if (trigger.kind != AddTrigger::Kind::always) {
+    bool fire = false;
+    for (Eigen::Index o = 0; o < m && !fire; ++o) {
+      const OutputModel& om = model_->outputs[static_cast<std::size_t>(o)];
+      double mean = 0.0, latent = 0.0;
+      output_prediction(o, mean, latent);
+      const double error = std::abs((y[o] - om.target_mean) / om.target_scale - mean);
+      const bool error_fires = error > trigger.kappa * std::sqrt(latent + om.noise_variance());
+      const bool variance_fires = latent > trigger.variance_ratio * outputs_[static_cast<std::size_t>(o)].prior_variance;
+      switch (trigger.kind) {
+        case AddTrigger::Kind::error: fire = error_fires; break;
+        case AddTrigger::Kind::variance: fire = variance_fires; break;
+        case AddTrigger::Kind::error_or_variance: fire = error_fires || variance_fires; break;
+        case AddTrigger::Kind::always: fire = true; break;
+      }
+    }
+    if (!fire) {
+      ++skipped_;
+      return AddResult::skipped;
+    }
+  }
+  for (const Output& out : outputs_) {
+    if (!(out.pivot >= 0.5 * out.diagonal) || !std::isfinite(out.pivot)) {
+      ++rejected_;
+      return AddResult::rejected;
+    }
+  }
+
+  // Append the point as row n of every factor.
+  const Eigen::Index n = size_;
+  for (Eigen::Index index = 0; index < m; ++index) {
+    Output& out = outputs_[static_cast<std::size_t>(index)];
+    const OutputModel& om = *out.model;
+    const double pivot = std::sqrt(out.pivot);
+    const auto v = out.v.head(n);
+    out.factor.row(n).head(n) = v.transpose();
+    out.factor(n, n) = pivot;
+    const double target = (y[index] - om.target_mean) / om.target_scale;
+    out.targets[n] = target;
+    out.u[n] = (target - v.dot(out.u.head(n))) / pivot;
+    if (out.p > 0) {
+      out.ht.col(n) = out.h;
+      out.column.noalias() = out.vt.leftCols(n) * v;
+      out.vt.col(n) = (out.h - out.column) / pivot;
+      out.gram.noalias() += out.vt.col(n) * out.vt.col(n).transpose();
+      out.projection += out.u[n] * out.vt.col(n);
+    }
+  }
+  inputs_.row(n) = z_.transpose();
+  size_ = n + 1;
+  if (size_ > options_.capacity) remove_oldest();
+  prior_weight_ *= options_.forgetting;
+  for (Eigen::Index index = 0; index < m; ++index) {
+    if (!update_basis(index)) ++basis_failures_;
+  }
+  ++added_;
+  return AddResult::added;
+}
+
+void OnlineGp::remove_oldest() noexcept {
+  const Eigen::Index n = size_;
+  for (Output& out : outputs_) {
+    // L = [l11 0; l21 L22]: without point 0, L22 L22^T + l21 l21^T is the new Ky. Rotation k acts
+    // on column k of L22 and the carried column w (= l21 at first), zeroing w's entry k; the
+    // rotated columns are written one column left and one row up, so the factor shifts in the same
+    // pass. The same rotations act on the rows of [u V] and the carried row (u_0, V_0), which
+    // leaves the rows of L22'^-1 [y H] and, at the end, the part that left.
+    double* l = out.factor.data();
+    const Eigen::Index ld = out.factor.rows();
+    auto w = out.carried.head(n - 1);
+    w = out.factor.col(0).segment(1, n - 1);
+    double carried_u = out.u[0];
+    if (out.p > 0) out.carried_basis = out.vt.col(0);
+    for (Eigen::Index k = 1; k < n; ++k) {
+      const double a = l[k * ld + k], b = w[k - 1];
+      const double r = std::sqrt(a * a + b * b);
+      const double c = a / r, s = b / r;
+      l[(k - 1) * ld + (k - 1)] = r;
+      const Eigen::Index below = n - 1 - k;
+      if (below > 0) {
+        Eigen::Map<Eigen::VectorXd> source(l + k * ld + k + 1, below);
+        Eigen::Map<Eigen::VectorXd> target(l + (k - 1) * ld + k, below);
+        auto carried = w.segment(k, below);
+        target = c * source + s * carried;
+        carried = c * carried - s * source;
+      }
+      const double uk = out.u[k];
+      out.u[k - 1] = c * uk + s * carried_u;
+      carried_u = c * carried_u - s * uk;
+      if (out.p > 0) {
+        out.column = out.vt.col(k);
+        out.vt.col(k - 1) = c * out.column + s * out.carried_basis;
+        out.carried_basis = c * out.carried_basis - s * out.column;
+      }
+    }
+    std::copy(out.targets.data() + 1, out.targets.data() + n, out.targets.data());
+    if (out.p > 0) {
+      std::copy(out.ht.data() + out.p, out.ht.data() + out.p * n, out.ht.data());
+      out.gram.noalias() -= out.carried_basis * out.carried_basis.transpose();
+      out.projection -= carried_u * out.carried_basis;
+    }
+  }
+  for (Eigen::Index k = 0; k < inputs_.cols(); ++k) {
+    double* column = inputs_.col(k).data();
+    std::copy(column + 1, column + n, column);
+  }
+  size_ = n - 1;
+}
+
+bool OnlineGp::refactor() noexcept {
+  const Eigen::Index n = size_;
+  for (Output& out : outputs_) {
+    if (!factor_window(out, inputs_, n, z_, out.spare)) return false;
+  }
+  for (Output& out : outputs_) {
+    out.factor.swap(out.spare);
+    whiten(out, n);
+  }
+  for (Eigen::Index index = 0; index < output_dim(); ++index) {
+    if (!update_basis(index)) ++basis_failures_;
+  }
+  return true;
+}
+
+Eigen::Ref<const Eigen::MatrixXd> OnlineGp::window_inputs() const noexcept { return inputs_.topRows(size_); }
+
+Eigen::Ref<const Eigen::VectorXd> OnlineGp::window_targets(Eigen::Index output) const noexcept {
+  return outputs_[static_cast<std::size_t>(output)].targets.head(size_);
+}
+
+Eigen::Ref<const Eigen::VectorXd> OnlineGp::basis_mean(Eigen::Index output) const noexcept {
+  return outputs_[static_cast<std::size_t>(output)].beta;
+}
+
+const Eigen::MatrixXd& OnlineGp::basis_prior_precision(Eigen::Index output) const noexcept {
+  return outputs_[static_cast<std::size_t>(output)].prior_precision;
+}
+
+const Eigen::VectorXd& OnlineGp::basis_prior_information(Eigen::Index output) const noexcept {
+  return outputs_[static_cast<std::size_t>(output)].prior_information;
+}
+
+}  // namespace gpcomp

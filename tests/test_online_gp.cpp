@@ -1,0 +1,323 @@
+// OnlineGp against batch recomputation: after thousands of adds and removals, the online model
+// must predict what a frozen GP fitted (at the same hyperparameters) on the same window predicts.
+#include <gtest/gtest.h>
+
+#include "test_support.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <random>
+#include <string>
+
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/online_gp.hpp"
+#include "gpcomp/runtime/predictor.hpp"
+#include "gpcomp/train/basis.hpp"
+#include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/standardization.hpp"
+
+namespace gpcomp::train {
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using test_support::random_normal;
+
+double truth(const Eigen::Ref<const VectorXd>& x, Index output) {
+  return std::sin(x[0]) + 0.5 * std::cos(2.0 * x[1]) + 0.3 * x.sum() + 0.2 * static_cast<double>(output) * x[0];
+}
+
+struct Scenario {
+  Index d = 3;
+  std::vector<std::string> specs = {"se_ard", "matern52_ard + linear"};
+  BasisFamily basis = BasisFamily::none;
+  double prior_sd = 2.0;  // normal prior on beta
+};
+
+// The model of one window: standardised inputs z (n x d) and targets (n x outputs), posterior at
+// the fixed hyperparameters theta_o, beta's normal prior with the given sd.
+std::shared_ptr<Model> batch_model(const Scenario& s, const Standardization& input_standardization,
+                                   const std::vector<Standardization>& target_standardization, const MatrixXd& z,
+                                   const MatrixXd& targets, double prior_sd) {
+  auto model = std::make_shared<Model>();
+  for (Index k = 0; k < s.d; ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));
+  model->input_standardization = input_standardization;
+  model->training_inputs = z;
+  model->basis = s.basis;
+  model->basis_names = basis_column_names(s.basis, model->input_names);
+  const MatrixXd h = basis_matrix(s.basis, z);
+  for (std::size_t o = 0; o < s.specs.size(); ++o) {
+    const Kernel kernel = Kernel::parse(s.specs[o], static_cast<int>(s.d));
+    VectorXd theta = VectorXd::Constant(kernel.parameter_count() + 1, -0.3 + 0.2 * static_cast<double>(o));
+    theta[theta.size() - 1] = std::log(0.01);
+    ExactGpOptions options;
+    options.basis_prior.kind = BasisPrior::Kind::normal;
+    options.basis_prior.sd = prior_sd;
+    ExactGp gp(kernel, z, targets.col(static_cast<Index>(o)), options, h);
+    const ExactPosterior post = gp.posterior(theta);
+    OutputModel out = test_support::output_model(std::string("y").append(std::to_string(o)), kernel, theta,
+                                                 target_standardization[o].mean[0], target_standardization[o].scale[0],
+                                                 post);
+    if (s.basis != BasisFamily::none) {
+      out.basis_mean = post.basis.mean;
+      out.basis_covariance = post.basis.covariance;
+      out.basis_solve = post.basis_solve;
+    }
+    model->outputs.push_back(std::move(out));
+  }
+  return model;
+}
+
+struct Problem {
+  Scenario setup;
+  Standardization inputs;
+  std::vector<Standardization> targets;
+  std::shared_ptr<Model> model;
+};
+
+Problem make_problem(const Scenario& s, Index rows) {
+  Problem p;
+  p.setup = s;
+  const MatrixXd raw = 1.5 * random_normal(rows, s.d, 3).array() + 0.5;
+  p.inputs = fit_standardization(raw);
+  MatrixXd y(rows, static_cast<Index>(s.specs.size())), ys(rows, y.cols());
+  for (Index o = 0; o < y.cols(); ++o) {
+    for (Index i = 0; i < rows; ++i) y(i, o) = truth(raw.row(i).transpose(), o);
+    y.col(o) += 0.05 * random_normal(rows, 1, 5 + static_cast<unsigned>(o)).col(0);
+    p.targets.push_back(fit_standardization(y.col(o)));
+    ys.col(o) = standardize(y.col(o), p.targets.back()).col(0);
+  }
+  p.model = batch_model(s, p.inputs, p.targets, standardize(raw, p.inputs), ys, s.prior_sd);
+  return p;
+}
+
+// Largest relative difference of means and variances over test points: online vs. a frozen GP on
+// the online model's window (prior sd scaled by the forgetting weight: w P0 = (sd^2 / w)^-1 I).
+double worst_difference(const Problem& p, OnlineGp& online, const MatrixXd& test) {
+  const Index m = online.output_dim();
+  MatrixXd targets(online.size(), m);
+  for (Index o = 0; o < m; ++o) targets.col(o) = online.window_targets(o);
+  auto reference = batch_model(p.setup, p.inputs, p.targets, online.window_inputs(), targets,
+                               p.setup.prior_sd / std::sqrt(online.prior_weight()));
+  Predictor frozen(reference);
+  double worst = 0.0;
+  VectorXd mean_online(m), var_online(m), mean_batch(m), var_batch(m);
+  for (Index i = 0; i < test.rows(); ++i) {
+    const VectorXd x = test.row(i).transpose();
+    EXPECT_EQ(online.predict(x.data(), mean_online.data(), var_online.data()), PredictStatus::ok);
+    EXPECT_EQ(frozen.predict(x.data(), mean_batch.data(), var_batch.data()), PredictStatus::ok);
+    for (Index o = 0; o < m; ++o) {
+      worst = std::max(worst, std::abs(mean_online[o] - mean_batch[o]) / std::max(1.0, std::abs(mean_batch[o])));
+      worst = std::max(worst, std::abs(var_online[o] - var_batch[o]) / std::max(1e-3, var_batch[o]));
+    }
+  }
+  return worst;
+}
+
+OnlineOptions online_options(Index capacity, double forgetting = 1.0, AddTrigger trigger = {}) {
+  OnlineOptions o;
+  o.capacity = capacity;
+  o.forgetting = forgetting;
+  o.trigger = trigger;
+  return o;
+}
+
+AddTrigger trigger_of(AddTrigger::Kind kind, double kappa, double variance_ratio) {
+  AddTrigger t;
+  t.kind = kind;
+  t.kappa = kappa;
+  t.variance_ratio = variance_ratio;
+  return t;
+}
+
+MatrixXd test_points(Index d, unsigned seed) { return 1.5 * random_normal(20, d, seed).array() + 0.5; }
+
+// A stream of observations: inputs drifting through the space, noisy targets.
+struct Stream {
+  std::mt19937 rng{17};
+  std::normal_distribution<double> normal;
+  VectorXd x, y;
+  Stream(Index d, Index m) : x(d), y(m) {}
+  void next(Index step) {
+    for (Index k = 0; k < x.size(); ++k) x[k] = 0.5 + 1.5 * std::sin(0.003 * static_cast<double>(step) * (k + 1)) + 0.5 * normal(rng);
+    for (Index o = 0; o < y.size(); ++o) y[o] = truth(x, o) + 0.05 * normal(rng);
+  }
+};
+
+TEST(OnlineGp, StartsAsTheFrozenModel) {
+  for (BasisFamily basis : {BasisFamily::none, BasisFamily::linear}) {
+    Scenario s;
+    s.basis = basis;
+    const Problem p = make_problem(s, 60);
+    OnlineGp online(p.model, online_options(100));
+    EXPECT_EQ(online.size(), 60);
+    Predictor frozen(p.model);
+    const MatrixXd test = test_points(s.d, 9);
+    VectorXd m1(2), v1(2), m2(2), v2(2);
+    for (Index i = 0; i < test.rows(); ++i) {
+      const VectorXd x = test.row(i).transpose();
+      ASSERT_EQ(online.predict(x.data(), m1.data(), v1.data()), PredictStatus::ok);
+      ASSERT_EQ(frozen.predict(x.data(), m2.data(), v2.data()), PredictStatus::ok);
+      for (Index o = 0; o < 2; ++o) {
+        EXPECT_NEAR(m1[o], m2[o], 1e-9 * std::max(1.0, std::abs(m2[o])));
+        EXPECT_NEAR(v1[o], v2[o], 1e-9 * std::max(1e-3, v2[o]));
+      }
+    }
+  }
+}
+
+TEST(OnlineGp, RecoversTheFitsPriorOnBeta) {
+  Scenario s;
+  s.basis = BasisFamily::linear;
+  s.prior_sd = 2.0;
+  const Problem p = make_problem(s, 80);
+  OnlineGp online(p.model, online_options(100));
+  for (Index o = 0; o < 2; ++o) {
+    const MatrixXd expected = MatrixXd::Identity(s.d + 1, s.d + 1) / (s.prior_sd * s.prior_sd);
+    EXPECT_LT((online.basis_prior_precision(o) - expected).norm(), 1e-8);
+    EXPECT_LT(online.basis_prior_information(o).norm(), 1e-8);  // prior mean 0
+  }
+}
+
+TEST(OnlineGp, KeepsTheLastTrainingRowsWhenTheModelHasMore) {
+  Scenario s;
+  const Problem p = make_problem(s, 80);
+  OnlineGp online(p.model, online_options(30));
+  EXPECT_EQ(online.size(), 30);
+  EXPECT_EQ(online.window_inputs(), p.model->training_inputs.bottomRows(30));
+  EXPECT_LT(worst_difference(p, online, test_points(s.d, 4)), 1e-9);
+}
+
+// The equivalence test: 10,000 adds through a window of 50 (9,950 removals).
+void run_equivalence(BasisFamily basis, double forgetting, const char* label) {
+  Scenario s;
+  s.basis = basis;
+  const Problem p = make_problem(s, 40);
+  OnlineGp online(p.model, online_options(50, forgetting));
+  Stream stream(s.d, 2);
+  const MatrixXd test = test_points(s.d, 21);
+  double worst = 0.0;
+  for (Index step = 0; step < 10000; ++step) {
+    stream.next(step);
+    ASSERT_EQ(online.add(stream.x.data(), stream.y.data()), AddResult::added) << "step " << step;
+    if ((step + 1) % 2500 == 0) worst = std::max(worst, worst_difference(p, online, test));
+  }
+  EXPECT_EQ(online.size(), 50);
+  EXPECT_EQ(online.added(), 10000u);
+  EXPECT_EQ(online.rejected(), 0u);
+  EXPECT_EQ(online.basis_failures(), 0u);
+  EXPECT_LT(worst, 1e-8);
+  std::cout << "[ drift ] " << label << ": worst relative difference to the batch GP after 10,000 adds: " << worst
+            << "\n";
+  ::testing::Test::RecordProperty("worst_relative_difference", std::to_string(worst));
+}
+
+TEST(OnlineGp, TenThousandAddsMatchTheBatchGp) { run_equivalence(BasisFamily::none, 1.0, "no basis"); }
+TEST(OnlineGp, TenThousandAddsMatchTheBatchGpWithABasis) { run_equivalence(BasisFamily::linear, 1.0, "linear basis"); }
+TEST(OnlineGp, ForgettingScalesThePriorOnBeta) {
+  run_equivalence(BasisFamily::linear, 0.9995, "linear basis, forgetting 0.9995");
+}
+
+TEST(OnlineGp, RefactorGivesTheSamePredictions) {
+  Scenario s;
+  s.basis = BasisFamily::linear;
+  const Problem p = make_problem(s, 40);
+  OnlineGp online(p.model, online_options(50));
+  Stream stream(s.d, 2);
+  for (Index step = 0; step < 3000; ++step) {
+    stream.next(step);
+    online.add(stream.x.data(), stream.y.data());
+  }
+  const MatrixXd test = test_points(s.d, 8);
+  MatrixXd before(test.rows(), 4);
+  VectorXd m(2), v(2);
+  for (Index i = 0; i < test.rows(); ++i) {
+    online.predict(test.row(i).transpose().eval().data(), m.data(), v.data());
+    before.row(i) << m.transpose(), v.transpose();
+  }
+  ASSERT_TRUE(online.refactor());
+  for (Index i = 0; i < test.rows(); ++i) {
+    online.predict(test.row(i).transpose().eval().data(), m.data(), v.data());
+    for (Index o = 0; o < 2; ++o) {
+      EXPECT_NEAR(m[o], before(i, o), 1e-9 * std::max(1.0, std::abs(m[o])));
+      EXPECT_NEAR(v[o], before(i, 2 + o), 1e-9 * std::max(1e-3, v[o]));
+    }
+  }
+}
+
+TEST(OnlineGp, ErrorTriggerAddsOnlyWhereTheModelIsWrong) {
+  Scenario s;
+  const Problem p = make_problem(s, 60);
+  OnlineGp online(p.model, online_options(100, 1.0, trigger_of(AddTrigger::Kind::error, 3.0, 0.5)));
+  // While nothing is added the online model is the frozen one, so the test knows which points fire.
+  Predictor frozen(p.model, VarianceKind::observation);
+  VectorXd x(3), mean(2), variance(2), y(2);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal;
+  for (int step = 0; step < 50; ++step) {
+    for (Index k = 0; k < 3; ++k) x[k] = 0.5 + 1.5 * normal(rng);
+    frozen.predict(x.data(), mean.data(), variance.data());
+    const bool last = step == 49;  // off by 5 sigma on one output; the others by 2.9 sigma
+    for (Index o = 0; o < 2; ++o) y[o] = mean[o] + (last && o == 1 ? 5.0 : 2.9) * std::sqrt(variance[o]);
+    EXPECT_EQ(online.add(x.data(), y.data()), last ? AddResult::added : AddResult::skipped) << "step " << step;
+  }
+  EXPECT_EQ(online.added(), 1u);
+  EXPECT_EQ(online.skipped(), 49u);
+  EXPECT_EQ(online.size(), 61);
+}
+
+TEST(OnlineGp, VarianceTriggerAddsFarFromTheData) {
+  Scenario s;
+  const Problem p = make_problem(s, 60);
+  OnlineGp online(p.model, online_options(100, 1.0, trigger_of(AddTrigger::Kind::variance, 2.0, 0.5)));
+  VectorXd y = VectorXd::Zero(2);
+  const VectorXd inside = p.model->input_standardization.mean;  // the data's centre
+  const VectorXd far = inside.array() + 50.0;
+  EXPECT_EQ(online.add(inside.data(), y.data()), AddResult::skipped);
+  EXPECT_EQ(online.add(far.data(), y.data()), AddResult::added);
+  EXPECT_EQ(online.add(far.data(), y.data()), AddResult::skipped);  // now known there
+  EXPECT_EQ(online.added(), 1u);
+  EXPECT_EQ(online.skipped(), 2u);
+}
+
+TEST(OnlineGp, BadInputLeavesTheWindowUnchanged) {
+  Scenario s;
+  const Problem p = make_problem(s, 20);
+  OnlineGp online(p.model, online_options(30));
+  VectorXd x = VectorXd::Constant(3, 0.1), y = VectorXd::Zero(2);
+  x[1] = std::nan("");
+  EXPECT_EQ(online.add(x.data(), y.data()), AddResult::bad_input);
+  x[1] = 0.0;
+  y[0] = INFINITY;
+  EXPECT_EQ(online.add(x.data(), y.data()), AddResult::bad_input);
+  EXPECT_EQ(online.add(nullptr, y.data()), AddResult::bad_input);
+  EXPECT_EQ(online.size(), 20);
+  VectorXd m(2);
+  x[1] = std::nan("");
+  EXPECT_EQ(online.predict(x.data(), m.data()), PredictStatus::non_finite_input);
+}
+
+TEST(OnlineGp, RefusesWhatItCannotUpdate) {
+  Scenario s;
+  const Problem p = make_problem(s, 20);
+  const auto message = [&](const OnlineOptions& o) {
+    return test_support::error_message([&] { OnlineGp online(p.model, o); }, ErrorCode::usage);
+  };
+  EXPECT_TRUE(test_support::contains(message(online_options(0)), "capacity"));
+  EXPECT_TRUE(test_support::contains(message(online_options(10, 0.0)), "forgetting"));
+  EXPECT_TRUE(test_support::contains(message(online_options(10, 1.5)), "forgetting"));
+  auto sparse = std::make_shared<Model>(*p.model);
+  sparse->method = ModelMethod::vfe;
+  EXPECT_TRUE(test_support::contains(
+      test_support::error_message([&] { OnlineGp online(sparse, {}); }, ErrorCode::usage), "exact"));
+  auto no_variance = std::make_shared<Model>(*p.model);
+  for (OutputModel& o : no_variance->outputs) o.cholesky.resize(0, 0);
+  EXPECT_TRUE(test_support::contains(
+      test_support::error_message([&] { OnlineGp online(no_variance, {}); }, ErrorCode::usage), "Cholesky"));
+}
+
+}  // namespace
+}  // namespace gpcomp::train
