@@ -11,8 +11,10 @@
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/fit.hpp"
 #include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/sim/closed_loop.hpp"
+#include "gpcomp/sim/pendulum.hpp"
 
 namespace {
 
@@ -108,6 +110,91 @@ TEST(ClosedLoop, Planar2ModelClosesMostOfTheGapOnAnUnseenTrajectory) {
   EXPECT_GE(o.gap_closed(1), 0.85);
   RecordProperty("gap_closed_joint1", std::to_string(o.gap_closed(0)));
   RecordProperty("gap_closed_joint2", std::to_string(o.gap_closed(1)));
+}
+
+}  // namespace
+
+namespace {
+
+// After the change the plant is the pendulum with the payload on its bob; the labels the loop
+// hands the learner are its closed-form residual at the realised acceleration.
+TEST(ClosedLoop, PayloadChangeLabelsAreTheTrueResidual) {
+  sim::TrackingOptions options = sim::pendulum_tracking();
+  options.duration = 5.0;
+  options.payload_change.time = 1.0;
+  options.payload_change.mass = 0.5;
+  const auto model = [](const Eigen::VectorXd&, Eigen::VectorXd& mean, Eigen::VectorXd& variance, Eigen::VectorXd& prior) {
+    mean.setZero();
+    variance.setZero();
+    prior.setOnes();
+    return true;
+  };
+  sim::PendulumModel changed = sim::true_pendulum();
+  changed.mass += 0.5;
+  std::size_t calls = 0;
+  double worst = 0.0;
+  const sim::ResidualLearner learner = [&](const Eigen::VectorXd& x, const Eigen::VectorXd& residual) {
+    const double t = static_cast<double>(calls) * options.dt;
+    const sim::PendulumModel& plant = t >= 1.0 ? changed : sim::true_pendulum();
+    const double expected = sim::pendulum_unmodelled_torque(plant, sim::nominal_pendulum(), x[0], x[1], x[2]);
+    worst = std::max(worst, std::abs(residual[0] - expected));
+    ++calls;
+  };
+  const sim::TrackingRun run = sim::simulate_tracking(options, sim::Controller::gp, model, learner);
+  EXPECT_EQ(calls, static_cast<std::size_t>(run.trace.rows()));
+  EXPECT_LT(worst, 1e-9);
+  // The nominal loop tracks worse with the payload than the true model, which knows it.
+  const sim::TrackingRun nominal = sim::simulate_tracking(options, sim::Controller::nominal);
+  const sim::TrackingRun floor = sim::simulate_tracking(options, sim::Controller::true_model);
+  EXPECT_GT(nominal.joints[0].settled_rms, 10.0 * floor.joints[0].settled_rms);
+  EXPECT_GT(nominal.joints[0].after_change_rms, 0.0);
+}
+
+struct OnlineLoop {
+  std::shared_ptr<gpcomp::OnlineGp> online;
+  sim::ResidualModel model;
+  sim::ResidualLearner learner;
+};
+
+OnlineLoop online_loop(std::shared_ptr<const gpcomp::Model> model, Eigen::Index capacity) {
+  gpcomp::OnlineOptions options;
+  options.capacity = capacity;
+  OnlineLoop loop;
+  loop.online = std::make_shared<gpcomp::OnlineGp>(std::move(model), options);
+  auto online = loop.online;
+  loop.model = [online](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& variance, Eigen::VectorXd& prior) {
+    prior.setOnes();
+    return online->predict(x.data(), mean.data(), variance.data()) == gpcomp::PredictStatus::ok;
+  };
+  loop.learner = [online](const Eigen::VectorXd& x, const Eigen::VectorXd& y) { online->add(x.data(), y.data()); };
+  return loop;
+}
+
+// The target scenario: planar2, 20 s on the test reference, 1 kg more at t = 5 s, from
+// the README's model (500 rows, Matern 5/2 ARD); the online GP (window 500, every step) closes
+// at least 90 % of the settled gap over [7, 20] s on both joints, the frozen one does not.
+TEST(ClosedLoop, Planar2OnlineGpFollowsAPayloadChange) {
+  const auto model = fit_and_reload("planar2.csv", {"q1", "q2", "dq1", "dq2", "ddq1", "ddq2"}, {"residual1", "residual2"}, 4,
+                                    "matern52_ard");
+  sim::TrackingOptions options = sim::planar2_tracking();
+  options.duration = 20.0;
+  options.payload_change.time = 5.0;
+  options.payload_change.mass = 1.0;
+  const OnlineLoop loop = online_loop(model, 500);
+  const sim::TrackingRun nominal = sim::simulate_tracking(options, sim::Controller::nominal);
+  const sim::TrackingRun frozen = sim::simulate_tracking(options, sim::Controller::gp, residual_model(model));
+  const sim::TrackingRun online = sim::simulate_tracking(options, sim::Controller::gp, loop.model, loop.learner);
+  const sim::TrackingRun floor = sim::simulate_tracking(options, sim::Controller::true_model);
+  EXPECT_EQ(loop.online->added(), 10000u);
+  EXPECT_EQ(loop.online->rejected(), 0u);
+  for (std::size_t j = 0; j < 2; ++j) {
+    const double closed = sim::gap_closed_after_change(nominal.joints[j], online.joints[j], floor.joints[j]);
+    const double closed_frozen = sim::gap_closed_after_change(nominal.joints[j], frozen.joints[j], floor.joints[j]);
+    // Measured: 91.9 % / 97.3 % online, -47 % / 3.5 % frozen.
+    EXPECT_GE(closed, 0.90) << "joint " << j + 1;
+    EXPECT_LT(closed_frozen, 0.5) << "joint " << j + 1;
+    RecordProperty("online_gap_closed_joint" + std::to_string(j + 1), std::to_string(closed));
+  }
 }
 
 }  // namespace

@@ -94,6 +94,17 @@ void kernel_row(OnlineGp::Output& out, const Eigen::MatrixXd& window, Eigen::Ind
   out.prior_variance = out.node_scalars[kernel.root()];
 }
 
+// One Givens rotation of a factor column and the carried column, the shifted result written to
+// `target` (a different column): one pass that reads and writes each number once.
+void rotate_column(const double* __restrict source, double* __restrict target, double* __restrict carried,
+                   Eigen::Index count, double c, double s) noexcept {
+  for (Eigen::Index i = 0; i < count; ++i) {
+    const double a = source[i], b = carried[i];
+    target[i] = c * a + s * b;
+    carried[i] = c * b - s * a;
+  }
+}
+
 auto root_column(OnlineGp::Output& out, Eigen::Index n) { return out.nodes.col(out.model->kernel.root()).head(n); }
 
 // Factor of Ky over the first n window rows into `into` (top-left n x n); false if not positive
@@ -415,13 +426,7 @@ void OnlineGp::remove_oldest() noexcept {
       const double c = a / r, s = b / r;
       l[(k - 1) * ld + (k - 1)] = r;
       const Eigen::Index below = n - 1 - k;
-      if (below > 0) {
-        Eigen::Map<Eigen::VectorXd> source(l + k * ld + k + 1, below);
-        Eigen::Map<Eigen::VectorXd> target(l + (k - 1) * ld + k, below);
-        auto carried = w.segment(k, below);
-        target = c * source + s * carried;
-        carried = c * carried - s * source;
-      }
+      rotate_column(l + k * ld + k + 1, l + (k - 1) * ld + k, w.data() + k, below, c, s);
       const double uk = out.u[k];
       out.u[k - 1] = c * uk + s * carried_u;
       carried_u = c * carried_u - s * uk;

@@ -28,11 +28,17 @@ struct Plant {
   std::function<Eigen::VectorXd(const Eigen::VectorXd&, const Eigen::VectorXd&, const Eigen::VectorXd&)> nominal_id;
   std::function<Eigen::VectorXd(const Eigen::VectorXd&, const Eigen::VectorXd&, const Eigen::VectorXd&)> true_id;
   std::function<void(const Eigen::VectorXd&, double, Eigen::VectorXd&, Eigen::VectorXd&)> step;
+  // The realised acceleration under a torque (the true plant's forward dynamics).
+  std::function<Eigen::VectorXd(const Eigen::VectorXd&, const Eigen::VectorXd&, const Eigen::VectorXd&)> acceleration;
 };
 
-Plant make_plant(SimulatedPlant which) {
+// The true plant with `payload` kg more at the tool (the pendulum's bob is a point mass at l, so
+// the payload adds to it).
+Plant make_plant(SimulatedPlant which, double payload = 0.0) {
   if (which == SimulatedPlant::pendulum) {
-    const PendulumModel plant = true_pendulum(), nominal = nominal_pendulum();
+    PendulumModel plant = true_pendulum();
+    const PendulumModel nominal = nominal_pendulum();
+    plant.mass += payload;
     const auto id = [](const PendulumModel& m) {
       return [m](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& a) {
         return Eigen::VectorXd::Constant(1, m.inverse_dynamics(q[0], dq[0], a[0]));
@@ -42,9 +48,14 @@ Plant make_plant(SimulatedPlant which) {
             [plant](const Eigen::VectorXd& tau, double dt, Eigen::VectorXd& q, Eigen::VectorXd& dq) {
               dq[0] += plant.forward_dynamics(q[0], dq[0], tau[0]) * dt;  // semi-implicit Euler
               q[0] += dq[0] * dt;
+            },
+            [plant](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& tau) {
+              return Eigen::VectorXd::Constant(1, plant.forward_dynamics(q[0], dq[0], tau[0]));
             }};
   }
-  const Planar2Model plant = true_planar2(), nominal = nominal_planar2();
+  Planar2Model plant = true_planar2();
+  const Planar2Model nominal = nominal_planar2();
+  plant.payload_mass += payload;
   const auto id = [](const Planar2Model& m) {
     return [m](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& a) {
       // Element by element: GCC 12 warns falsely (-Warray-bounds) on Vector2d -> VectorXd copies.
@@ -64,6 +75,14 @@ Plant make_plant(SimulatedPlant which) {
               q[j] = q2[j];
               dq[j] = dq2[j];
             }
+          },
+          [plant](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& tau) {
+            const Eigen::Vector2d a = plant.forward_dynamics(Eigen::Vector2d(q[0], q[1]), Eigen::Vector2d(dq[0], dq[1]),
+                                                             Eigen::Vector2d(tau[0], tau[1]));
+            Eigen::VectorXd out(2);
+            out[0] = a[0];
+            out[1] = a[1];
+            return out;
           }};
 }
 
@@ -109,10 +128,16 @@ TrackingOptions planar2_tracking(double amplitude_scale) {
   return o;
 }
 
-TrackingRun simulate_tracking(const TrackingOptions& options, Controller controller, const ResidualModel& model) {
+TrackingRun simulate_tracking(const TrackingOptions& options, Controller controller, const ResidualModel& model,
+                              const ResidualLearner& learner) {
   if (controller == Controller::gp && !model) throw Error(ErrorCode::usage, "the gp controller needs a residual model");
   Plant plant = make_plant(options.plant);
   if (options.nominal) plant.nominal_id = options.nominal;
+  const bool changes = options.payload_change.time >= 0.0;
+  if (changes && !(options.payload_change.mass >= 0.0 && std::isfinite(options.payload_change.mass))) {
+    throw Error(ErrorCode::usage, "the payload change needs a mass >= 0 kg");
+  }
+  const Plant changed = make_plant(options.plant, changes ? options.payload_change.mass : 0.0);
   const int n = plant.joints;
   if (static_cast<int>(options.reference.joints.size()) != n) {
     throw Error(ErrorCode::usage, "reference has " + std::to_string(options.reference.joints.size()) +
@@ -136,7 +161,9 @@ TrackingRun simulate_tracking(const TrackingOptions& options, Controller control
   }
   Eigen::VectorXd x(3 * n), mean(n), variance(n), prior(n), d_hat(n), weight(n);
   std::vector<double> squared_error(static_cast<std::size_t>(n), 0.0), steady_squared(static_cast<std::size_t>(n), 0.0);
-  std::size_t steady_count = 0;
+  std::vector<double> after_squared(static_cast<std::size_t>(n), 0.0), settled_squared(static_cast<std::size_t>(n), 0.0);
+  std::size_t steady_count = 0, after_count = 0, settled_count = 0;
+  Eigen::VectorXd label_x(3 * n), label(n);
   run.joints.assign(static_cast<std::size_t>(n), JointErrors{});
   for (std::size_t k = 0; k < steps; ++k) {
     const double t = static_cast<double>(k) * options.dt;
@@ -146,22 +173,29 @@ TrackingRun simulate_tracking(const TrackingOptions& options, Controller control
     // Errors are of the state the controller sees at t.
     const Eigen::VectorXd error = q_d - q;
     const bool steady = t >= options.steady_after;
+    const bool after_change = changes && t >= options.payload_change.time;
+    const bool settled = after_change && t >= options.payload_change.time + options.settle_time;
+    const Plant& truth = after_change ? changed : plant;
     for (int j = 0; j < n; ++j) {
       auto& e = run.joints[static_cast<std::size_t>(j)];
       const double abs_error = std::abs(error[j]);
       squared_error[static_cast<std::size_t>(j)] += abs_error * abs_error;
       if (steady) steady_squared[static_cast<std::size_t>(j)] += abs_error * abs_error;
+      if (settled) settled_squared[static_cast<std::size_t>(j)] += abs_error * abs_error;
+      else if (after_change) after_squared[static_cast<std::size_t>(j)] += abs_error * abs_error;
       e.max = std::max(e.max, abs_error);
       e.final = abs_error;
     }
     if (steady) ++steady_count;
+    if (settled) ++settled_count;
+    else if (after_change) ++after_count;
 
     const Eigen::VectorXd v = ddq_d + options.gains.kd * (dq_d - dq) + options.gains.kp * (q_d - q);
     Eigen::VectorXd tau;
     d_hat.setZero();
     weight.setZero();
     if (controller == Controller::true_model) {
-      tau = plant.true_id(q, dq, v);
+      tau = truth.true_id(q, dq, v);
     } else {
       tau = plant.nominal_id(q, dq, v);
       if (controller == Controller::gp) {
@@ -186,12 +220,23 @@ TrackingRun simulate_tracking(const TrackingOptions& options, Controller control
     row[0] = t;
     for (int j = 0; j < n; ++j) row.segment<5>(1 + 5 * j) << q_d[j], q[j], tau[j], d_hat[j], weight[j];
     run.trace.row(static_cast<Eigen::Index>(k)) = row;
-    plant.step(tau, options.dt, q, dq);
+    if (controller == Controller::gp && learner) {
+      // The step's consistent label, at the acceleration the plant realises under tau.
+      const Eigen::VectorXd ddq = truth.acceleration(q, dq, tau);
+      label_x << q, dq, ddq;
+      label = tau - plant.nominal_id(q, dq, ddq);
+      const auto begin = std::chrono::steady_clock::now();
+      learner(label_x, label);
+      run.model_seconds.back() += std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    }
+    truth.step(tau, options.dt, q, dq);
   }
   for (int j = 0; j < n; ++j) {
     auto& e = run.joints[static_cast<std::size_t>(j)];
     e.rms = std::sqrt(squared_error[static_cast<std::size_t>(j)] / static_cast<double>(steps));
     e.steady_rms = steady_count > 0 ? std::sqrt(steady_squared[static_cast<std::size_t>(j)] / static_cast<double>(steady_count)) : 0.0;
+    e.after_change_rms = after_count > 0 ? std::sqrt(after_squared[static_cast<std::size_t>(j)] / static_cast<double>(after_count)) : 0.0;
+    e.settled_rms = settled_count > 0 ? std::sqrt(settled_squared[static_cast<std::size_t>(j)] / static_cast<double>(settled_count)) : 0.0;
   }
   return run;
 }
@@ -199,6 +244,11 @@ TrackingRun simulate_tracking(const TrackingOptions& options, Controller control
 double steady_gap_closed(const JointErrors& nominal, const JointErrors& gp, const JointErrors& true_model) {
   const double gap = nominal.steady_rms - true_model.steady_rms;
   return gap != 0.0 ? (nominal.steady_rms - gp.steady_rms) / gap : 0.0;
+}
+
+double gap_closed_after_change(const JointErrors& nominal, const JointErrors& gp, const JointErrors& true_model) {
+  const double gap = nominal.settled_rms - true_model.settled_rms;
+  return gap != 0.0 ? (nominal.settled_rms - gp.settled_rms) / gap : 0.0;
 }
 
 }  // namespace gpcomp::sim

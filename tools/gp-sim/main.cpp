@@ -36,6 +36,7 @@
 #include "gpcomp/runtime/atomic_file.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/sim/closed_loop.hpp"
 #include "gpcomp/sim/dataset_generation.hpp"
@@ -173,6 +174,10 @@ struct TrackArguments {
   bool json = false;
   std::string trace;
   std::string urdf;
+  std::string payload_change;  // T:KG
+  std::string online = "off";  // window:C | off
+  double forgetting = 1.0;
+  std::string trigger = "always";
   CLI::Option* amplitude_option = nullptr;
   CLI::Option* duration_option = nullptr;
   CLI::Option* dt_option = nullptr;
@@ -200,7 +205,85 @@ CLI::App* add_track_command(CLI::App& app, TrackArguments& args) {
   args.dt_option = command->add_option("--dt", args.dt, "Control period [s] (0.002)")->check(number_at_least_zero(false));
   command->add_flag("--json", args.json, "Print one JSON object instead of the table");
   command->add_option("--trace", args.trace, "Write a CSV trace of every run (one block of columns per controller)");
+  command->add_option("--payload-change", args.payload_change,
+                      "T:KG: from time T [s] on, the true plant carries KG kg more at the tool");
+  command->add_option("--online", args.online,
+                      "window:C adds an online GP controller (the model's window of C points, updated every step), "
+                      "off: none (off)");
+  command->add_option("--online-forgetting", args.forgetting,
+                      "Forgetting factor per add on the prior of the basis coefficients, in (0, 1] (1)")
+      ->check(CLI::Range(0.0, 1.0));
+  command->add_option("--online-trigger", args.trigger,
+                      "When the online GP adds a point: always, error:KAPPA (|y - mu| > KAPPA sigma), variance:RATIO "
+                      "(var > RATIO prior var) (always)");
   return command;
+}
+
+// "T:KG" -> the payload change; "" -> none.
+sim::TrackingOptions::PayloadChange parse_payload_change(const std::string& text) {
+  sim::TrackingOptions::PayloadChange change;
+  if (text.empty()) return change;
+  const std::size_t colon = text.find(':');
+  const auto number = [&](const std::string& part, const char* what) {
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(part, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != part.size() || !std::isfinite(value) || value < 0.0) {
+      throw Error(ErrorCode::usage, "--payload-change " + text + ": " + what + " must be a number >= 0 (expected T:KG, e.g. 5:1.0)");
+    }
+    return value;
+  };
+  if (colon == std::string::npos) throw Error(ErrorCode::usage, "--payload-change " + text + ": expected T:KG, e.g. 5:1.0");
+  change.time = number(text.substr(0, colon), "T");
+  change.mass = number(text.substr(colon + 1), "KG");
+  return change;
+}
+
+// "always", "error:KAPPA", "variance:RATIO".
+gpcomp::AddTrigger parse_trigger(const std::string& text) {
+  gpcomp::AddTrigger trigger;
+  if (text == "always") return trigger;
+  const std::size_t colon = text.find(':');
+  const std::string kind = text.substr(0, colon);
+  double value = -1.0;
+  if (colon != std::string::npos) {
+    std::size_t used = 0;
+    try {
+      value = std::stod(text.substr(colon + 1), &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != text.size() - colon - 1) value = -1.0;
+  }
+  if ((kind != "error" && kind != "variance") || !(value >= 0.0) || !std::isfinite(value)) {
+    throw Error(ErrorCode::usage, "--online-trigger " + text + ": expected always, error:KAPPA or variance:RATIO (numbers >= 0)");
+  }
+  trigger.kind = kind == "error" ? gpcomp::AddTrigger::Kind::error : gpcomp::AddTrigger::Kind::variance;
+  if (kind == "error") trigger.kappa = value; else trigger.variance_ratio = value;
+  return trigger;
+}
+
+// "window:C" -> C; "off" -> 0.
+Eigen::Index parse_online(const std::string& text) {
+  if (text == "off") return 0;
+  if (text.rfind("window:", 0) == 0) {
+    std::size_t used = 0;
+    long long value = 0;
+    try {
+      value = std::stoll(text.substr(7), &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == text.size() - 7 && value >= 1) return static_cast<Eigen::Index>(value);
+  }
+  if (text == "sparse") {
+    throw Error(ErrorCode::usage, "--online sparse: the online sparse GP is not implemented yet (use window:C)");
+  }
+  throw Error(ErrorCode::usage, "--online " + text + ": expected window:C (C >= 1) or off");
 }
 
 double percentile(std::vector<double> values, double p) {
@@ -232,6 +315,35 @@ sim::ResidualModel residual_model(std::shared_ptr<const gpcomp::Model> model, bo
   };
 }
 
+// The online GP as the closed loop's residual model and learner (one object, shared).
+struct OnlineController {
+  std::shared_ptr<gpcomp::OnlineGp> online;
+  sim::ResidualModel model;
+  sim::ResidualLearner learner;
+};
+
+OnlineController online_controller(std::shared_ptr<const gpcomp::Model> model, const gpcomp::OnlineOptions& options,
+                                   bool want_prior) {
+  OnlineController c;
+  c.online = std::make_shared<gpcomp::OnlineGp>(model, options);
+  auto online = c.online;
+  c.model = [online, model, want_prior](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
+                                        Eigen::VectorXd& prior) {
+    if (online->predict(x.data(), mean.data(), var.data()) != gpcomp::PredictStatus::ok) return false;
+    prior.setOnes();
+    if (want_prior) {
+      const Eigen::VectorXd z = (x - model->input_standardization.mean).cwiseQuotient(model->input_standardization.scale);
+      for (Eigen::Index o = 0; o < mean.size(); ++o) {
+        const gpcomp::OutputModel& out = model->outputs[static_cast<std::size_t>(o)];
+        prior[o] = out.target_scale * out.target_scale * out.kernel.evaluate(out.log_parameters.data(), z.data(), z.data());
+      }
+    }
+    return true;
+  };
+  c.learner = [online](const Eigen::VectorXd& x, const Eigen::VectorXd& residual) { online->add(x.data(), residual.data()); };
+  return c;
+}
+
 int run_track(const TrackArguments& args) {
   const bool pendulum = args.plant == "pendulum";
   const double amplitude = args.amplitude_option->count() > 0 ? args.amplitude : (pendulum ? 0.3 : 1.0);
@@ -241,9 +353,20 @@ int run_track(const TrackArguments& args) {
   options.policy = args.policy == "confidence" ? sim::CompensationPolicy::confidence : sim::CompensationPolicy::full;
   const int joints = pendulum ? 1 : 2;
   if (!args.urdf.empty()) options.nominal = urdf_nominal(args.urdf, joints, args.plant);
+  options.payload_change = parse_payload_change(args.payload_change);
+  const bool changes = options.payload_change.time >= 0.0;
+  gpcomp::OnlineOptions online_options;
+  online_options.capacity = parse_online(args.online);
+  online_options.forgetting = args.forgetting;
+  online_options.trigger = parse_trigger(args.trigger);
+  if (!(args.forgetting > 0.0)) throw Error(ErrorCode::usage, "--online-forgetting must be in (0, 1]");
+  if (online_options.capacity > 0 && args.model.empty()) throw Error(ErrorCode::usage, "--online needs --model (the model it starts from)");
 
   std::vector<sim::TrackingRun> runs;
+  std::vector<std::string> names;
   runs.push_back(sim::simulate_tracking(options, sim::Controller::nominal));
+  names.push_back(sim::controller_name(sim::Controller::nominal));
+  std::shared_ptr<gpcomp::OnlineGp> online;
   std::string query = "none";
   if (!args.model.empty()) {
     const std::shared_ptr<const gpcomp::Model> model = gpcomp::load_model(args.model);
@@ -260,14 +383,23 @@ int run_track(const TrackArguments& args) {
     const bool desired = args.query == "desired" || (args.query == "auto" && acceleration_name.rfind("ddq_des", 0) == 0);
     options.query = desired ? sim::ResidualQuery::desired : sim::ResidualQuery::commanded;
     query = desired ? "desired" : "commanded";
-    runs.push_back(sim::simulate_tracking(options, sim::Controller::gp,
-                                          residual_model(model, options.policy == sim::CompensationPolicy::confidence)));
+    const bool want_prior = options.policy == sim::CompensationPolicy::confidence;
+    runs.push_back(sim::simulate_tracking(options, sim::Controller::gp, residual_model(model, want_prior)));
+    names.push_back(sim::controller_name(sim::Controller::gp));
+    if (online_options.capacity > 0) {
+      const OnlineController c = online_controller(model, online_options, want_prior);
+      online = c.online;
+      runs.push_back(sim::simulate_tracking(options, sim::Controller::gp, c.model, c.learner));
+      names.push_back("nominal+online_gp");
+    }
   }
   runs.push_back(sim::simulate_tracking(options, sim::Controller::true_model));
+  names.push_back(sim::controller_name(sim::Controller::true_model));
 
   const sim::TrackingRun& nominal = runs.front();
   const sim::TrackingRun& floor = runs.back();
-  const sim::TrackingRun* gp = runs.size() == 3 ? &runs[1] : nullptr;
+  const sim::TrackingRun* gp = runs.size() >= 3 ? &runs[1] : nullptr;
+  const sim::TrackingRun* online_run = online ? &runs[2] : nullptr;
 
   if (!args.trace.empty()) {
     std::ostringstream csv;
@@ -275,7 +407,7 @@ int run_track(const TrackArguments& args) {
     for (std::size_t r = 0; r < runs.size(); ++r) {
       for (std::size_t c = 0; c < runs[r].trace_columns.size(); ++c) {
         if (r > 0 && c == 0) continue;  // one time column
-        csv << (r == 0 && c == 0 ? "" : ",") << (c == 0 ? "" : std::string(sim::controller_name(runs[r].controller)) + ".")
+        csv << (r == 0 && c == 0 ? "" : ",") << (c == 0 ? "" : names[r] + ".")
             << runs[r].trace_columns[c];
       }
     }
@@ -301,13 +433,38 @@ int run_track(const TrackArguments& args) {
   report["nominal_model"] = args.urdf.empty() ? std::string("analytic") : args.urdf;
   report["query"] = query;
   report["policy"] = sim::policy_name(options.policy);
+  if (changes) {
+    report["payload_change"] = {{"time", options.payload_change.time}, {"mass", options.payload_change.mass},
+                                {"settle_time", options.settle_time}};
+  }
   nlohmann::json controllers = nlohmann::json::object();
-  for (const sim::TrackingRun& run : runs) {
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const sim::TrackingRun& run = runs[r];
     nlohmann::json per_joint = nlohmann::json::array();
-    for (const sim::JointErrors& e : run.joints) {
-      per_joint.push_back({{"rms", e.rms}, {"max", e.max}, {"final", e.final}, {"steady_rms", e.steady_rms}});
+    nlohmann::json closed = nlohmann::json::array();
+    for (std::size_t j = 0; j < run.joints.size(); ++j) {
+      const sim::JointErrors& e = run.joints[j];
+      nlohmann::json joint = {{"rms", e.rms}, {"max", e.max}, {"final", e.final}, {"steady_rms", e.steady_rms}};
+      if (changes) {
+        joint["after_change_rms"] = e.after_change_rms;
+        joint["settled_rms"] = e.settled_rms;
+        closed.push_back(sim::gap_closed_after_change(nominal.joints[j], e, floor.joints[j]));
+      }
+      per_joint.push_back(joint);
     }
-    controllers[sim::controller_name(run.controller)] = {{"joints", per_joint}};
+    controllers[names[r]] = {{"joints", per_joint}};
+    if (changes) controllers[names[r]]["gap_closed_after_change"] = closed;
+    if (&run == gp || &run == online_run) {
+      controllers[names[r]]["step_seconds"] = {{"median", percentile(run.model_seconds, 0.5)},
+                                               {"p99", percentile(run.model_seconds, 0.99)},
+                                               {"max", percentile(run.model_seconds, 1.0)}};
+    }
+  }
+  if (online) {
+    controllers["nominal+online_gp"]["online"] = {
+        {"capacity", online_options.capacity}, {"forgetting", online_options.forgetting}, {"trigger", args.trigger},
+        {"added", online->added()}, {"skipped", online->skipped()}, {"rejected", online->rejected()},
+        {"window", online->size()}};
   }
   report["controllers"] = controllers;
   if (gp != nullptr) {
@@ -329,16 +486,34 @@ int run_track(const TrackArguments& args) {
             << options.gains.kp << ", kd = " << options.gains.kd << ", reference amplitude " << amplitude
             << ", nominal model " << (args.urdf.empty() ? std::string("analytic") : args.urdf);
   if (gp != nullptr) std::cout << ", model " << args.model << " (query " << query << ", policy " << report["policy"].get<std::string>() << ")";
-  std::cout << "\n\n" << std::left << std::setw(13) << "controller" << std::setw(7) << "joint" << std::right
+  if (changes) std::cout << ", payload +" << options.payload_change.mass << " kg at t = " << options.payload_change.time << " s";
+  std::cout << "\n\n" << std::left << std::setw(19) << "controller" << std::setw(7) << "joint" << std::right
             << std::setw(12) << "rms [rad]" << std::setw(12) << "max" << std::setw(12) << "final" << std::setw(14)
-            << "rms t>=1 s" << '\n';
-  for (const sim::TrackingRun& run : runs) {
+            << "rms t>=1 s";
+  if (changes) std::cout << std::setw(16) << "rms [T, T+2)" << std::setw(14) << "rms >= T+2" << std::setw(10) << "closed";
+  std::cout << '\n';
+  for (std::size_t r = 0; r < runs.size(); ++r) {
     for (int j = 0; j < joints; ++j) {
-      const sim::JointErrors& e = run.joints[static_cast<std::size_t>(j)];
-      std::cout << std::left << std::setw(13) << sim::controller_name(run.controller) << std::setw(7) << (j + 1)
-                << std::right << std::scientific << std::setprecision(3) << std::setw(12) << e.rms << std::setw(12)
-                << e.max << std::setw(12) << e.final << std::setw(14) << e.steady_rms << std::defaultfloat << '\n';
+      const sim::JointErrors& e = runs[r].joints[static_cast<std::size_t>(j)];
+      std::cout << std::left << std::setw(19) << names[r] << std::setw(7) << (j + 1) << std::right << std::scientific
+                << std::setprecision(3) << std::setw(12) << e.rms << std::setw(12) << e.max << std::setw(12) << e.final
+                << std::setw(14) << e.steady_rms;
+      if (changes) {
+        std::cout << std::setw(16) << e.after_change_rms << std::setw(14) << e.settled_rms << std::fixed
+                  << std::setprecision(1) << std::setw(8)
+                  << 100.0 * sim::gap_closed_after_change(nominal.joints[static_cast<std::size_t>(j)], e,
+                                                          floor.joints[static_cast<std::size_t>(j)])
+                  << " %";
+      }
+      std::cout << std::defaultfloat << '\n';
     }
+  }
+  if (online) {
+    std::cout << std::setprecision(6) << "\nonline GP: window " << online_options.capacity << ", trigger " << args.trigger << ", forgetting "
+              << online_options.forgetting << ": " << online->added() << " points added, " << online->skipped()
+              << " skipped, " << online->rejected() << " rejected; predict + add per step: median " << std::setprecision(3)
+              << 1e6 * percentile(online_run->model_seconds, 0.5) << " us, p99 "
+              << 1e6 * percentile(online_run->model_seconds, 0.99) << " us\n";
   }
   if (gp != nullptr) {
     std::cout << "\nsteady-state gap closed:";

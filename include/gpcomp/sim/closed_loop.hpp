@@ -19,6 +19,12 @@
 // the training data w -> 1; far from them var -> prior_var and the compensation fades out, back
 // to the nominal controller, instead of extrapolating a mean that has reverted to the GP's
 // constant.
+//
+// A changing plant (TrackingOptions::payload_change): from time T on, the true plant carries an
+// extra point mass at the tool (the pendulum's bob, planar2's tip), which the nominal model and a
+// frozen GP do not know. An online model learns it: after every step the loop hands the learner
+// the consistent label of that step, x = (q, dq, ddq) with ddq the plant's realised acceleration
+// under the applied torque, and residual = tau - nominal.inverse_dynamics(q, dq, ddq).
 #pragma once
 
 #include <functional>
@@ -38,6 +44,9 @@ namespace gpcomp::sim {
 using ResidualModel = std::function<bool(const Eigen::VectorXd& x, Eigen::VectorXd& mean,
                                          Eigen::VectorXd& variance, Eigen::VectorXd& prior_variance)>;
 
+// Called once per control step, after the plant step, with the step's consistent label (above).
+using ResidualLearner = std::function<void(const Eigen::VectorXd& x, const Eigen::VectorXd& residual)>;
+
 enum class Controller { nominal, gp, true_model };
 enum class CompensationPolicy { full, confidence };
 enum class ResidualQuery { commanded, desired };
@@ -56,6 +65,12 @@ struct TrackingOptions {
   ResidualQuery query = ResidualQuery::commanded;
   // The controller's nominal model; empty: the analytic one (the true model stays analytic).
   InverseDynamics nominal;
+  // From `time` on, `mass` kg more at the tool; time < 0: no change.
+  struct PayloadChange {
+    double time = -1.0;  // [s]
+    double mass = 0.0;   // [kg]
+  } payload_change;
+  double settle_time = 2.0;  // [s]: JointErrors::after_change_rms covers [T, T + settle_time)
 };
 
 // The design notes' pendulum test: q_d = 0.3 sin t for 3 s at dt = 0.002, kp = 80, kd = 20,
@@ -72,6 +87,9 @@ struct JointErrors {
   double max = 0.0;         // largest |q_d - q|
   double final = 0.0;       // |q_d - q| at the last step
   double steady_rms = 0.0;  // RMS over t >= steady_after
+  // With a payload change at T (0 without): RMS over [T, T + settle_time) and over [T + settle_time, end].
+  double after_change_rms = 0.0;
+  double settled_rms = 0.0;
 };
 
 struct TrackingRun {
@@ -80,14 +98,18 @@ struct TrackingRun {
   // One row per step: t, then per joint q_d, q, tau, d_hat (applied), w.
   std::vector<std::string> trace_columns;
   Eigen::MatrixXd trace;
-  std::vector<double> model_seconds;  // time spent in the residual model per step (gp only)
+  std::vector<double> model_seconds;  // time spent in the residual model per step (gp only), learner included
   int model_failures = 0;             // steps where the model declined to predict
 };
 
-// Throws gpcomp::Error(usage) if controller == gp and model is empty.
-TrackingRun simulate_tracking(const TrackingOptions& options, Controller controller, const ResidualModel& model = {});
+// Throws gpcomp::Error(usage) if controller == gp and model is empty. learner (gp only): an online
+// model's update, called after every step.
+TrackingRun simulate_tracking(const TrackingOptions& options, Controller controller, const ResidualModel& model = {},
+                              const ResidualLearner& learner = {});
 
 // (rms_nominal - rms_gp) / (rms_nominal - rms_true) of the steady-state RMS, per joint.
 double steady_gap_closed(const JointErrors& nominal, const JointErrors& gp, const JointErrors& true_model);
+// The same share of the settled RMS after a payload change, over [T + settle_time, end].
+double gap_closed_after_change(const JointErrors& nominal, const JointErrors& gp, const JointErrors& true_model);
 
 }  // namespace gpcomp::sim

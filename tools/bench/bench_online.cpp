@@ -1,0 +1,152 @@
+// Time of the online GP's steps (gpcomp::OnlineGp), SE-ARD kernel:
+//   BM_OnlineAdd/C/d/outputs      add() on a full window: the trigger test's solve, the append,
+//                                 and the removal of the oldest point (target: C = 500, d = 6,
+//                                 median <= 50 us); counters median_us and p99_us from per-call
+//                                 clocks (steady_clock around each add)
+//   BM_OnlinePredict/C/d/outputs  predict() with the latent variance on the same window
+//   BM_FrozenPredict/C/d/outputs  gpcomp::Predictor on the frozen model the online one starts
+//                                 from (the same C rows): predict's target is "as fast as frozen"
+// The model: C rows of raw inputs x ~ N(0, I), y = sum_k sin(x_k) / sqrt(d) + noise, fixed
+// hyperparameters (signal variance 1, length scales sqrt(d), noise 0.01), posterior through
+// ExactGp as fit_gp stores it. The stream of added points comes from the same distribution.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "gpcomp/runtime/model.hpp"
+#include "gpcomp/runtime/online_gp.hpp"
+#include "gpcomp/runtime/predictor.hpp"
+#include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/standardization.hpp"
+
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+MatrixXd random_normal(Index rows, Index cols, std::mt19937_64& rng) {
+  std::normal_distribution<double> normal;
+  MatrixXd m(rows, cols);
+  for (Index i = 0; i < rows; ++i)
+    for (Index k = 0; k < cols; ++k) m(i, k) = normal(rng);
+  return m;
+}
+
+VectorXd target(const MatrixXd& x, std::mt19937_64& rng) {
+  std::normal_distribution<double> normal;
+  VectorXd y = x.array().sin().rowwise().sum() / std::sqrt(static_cast<double>(x.cols()));
+  for (Index i = 0; i < y.size(); ++i) y[i] += 0.1 * normal(rng);
+  return y;
+}
+
+std::shared_ptr<const gpcomp::Model> make_model(Index rows, Index d, Index outputs) {
+  std::mt19937_64 rng(7 + static_cast<unsigned long long>(rows) * 31 + static_cast<unsigned long long>(d));
+  auto model = std::make_shared<gpcomp::Model>();
+  const MatrixXd raw = random_normal(rows, d, rng);
+  for (Index k = 0; k < d; ++k) model->input_names.push_back("x" + std::to_string(k));
+  model->input_standardization = gpcomp::train::fit_standardization(raw);
+  model->training_inputs = gpcomp::train::standardize(raw, model->input_standardization);
+  const gpcomp::Kernel kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(d));
+  VectorXd theta = VectorXd::Constant(kernel.parameter_count() + 1, 0.5 * std::log(static_cast<double>(d)));
+  theta[0] = 0.0;
+  theta[theta.size() - 1] = std::log(0.01);
+  for (Index o = 0; o < outputs; ++o) {
+    const VectorXd y = target(raw, rng);
+    const gpcomp::Standardization t = gpcomp::train::fit_standardization(y);
+    gpcomp::train::ExactGp gp(kernel, model->training_inputs, gpcomp::train::standardize(y, t).col(0));
+    const gpcomp::train::ExactPosterior post = gp.posterior(theta);
+    gpcomp::OutputModel out;
+    out.name = "y" + std::to_string(o);
+    out.kernel = kernel;
+    out.log_parameters = theta;
+    out.target_mean = t.mean[0];
+    out.target_scale = t.scale[0];
+    out.alpha = post.alpha;
+    out.cholesky = post.cholesky;
+    out.jitter = post.jitter;
+    model->outputs.push_back(std::move(out));
+  }
+  return model;
+}
+
+struct Stream {
+  MatrixXd x, y;  // 4096 points to cycle through
+  explicit Stream(Index d, Index outputs) {
+    std::mt19937_64 rng(99);
+    x = random_normal(4096, d, rng);
+    y.resize(4096, outputs);
+    for (Index o = 0; o < outputs; ++o) y.col(o) = target(x, rng);
+    x.transposeInPlace();  // one point per column
+    y.transposeInPlace();
+  }
+};
+
+void BM_OnlineAdd(benchmark::State& state) {
+  const Index c = state.range(0), d = state.range(1), outputs = state.range(2);
+  gpcomp::OnlineOptions options;
+  options.capacity = c;
+  gpcomp::OnlineGp online(make_model(c, d, outputs), options);
+  const Stream stream(d, outputs);
+  std::vector<double> seconds;
+  seconds.reserve(1 << 16);
+  Index i = 0;
+  for (auto _ : state) {
+    const auto begin = std::chrono::steady_clock::now();
+    const gpcomp::AddResult r = online.add(stream.x.col(i).data(), stream.y.col(i).data());
+    const auto end = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(r);
+    if (seconds.size() < seconds.capacity()) seconds.push_back(std::chrono::duration<double>(end - begin).count());
+    i = (i + 1) % stream.x.cols();
+  }
+  if (online.rejected() != 0) state.SkipWithError("an add was rejected");
+  std::sort(seconds.begin(), seconds.end());
+  if (!seconds.empty()) {
+    state.counters["median_us"] = 1e6 * seconds[seconds.size() / 2];
+    state.counters["p99_us"] = 1e6 * seconds[std::min(seconds.size() - 1, seconds.size() * 99 / 100)];
+    state.counters["max_us"] = 1e6 * seconds.back();
+  }
+}
+
+void BM_OnlinePredict(benchmark::State& state) {
+  const Index c = state.range(0), d = state.range(1), outputs = state.range(2);
+  gpcomp::OnlineOptions options;
+  options.capacity = c;
+  gpcomp::OnlineGp online(make_model(c, d, outputs), options);
+  const Stream stream(d, outputs);
+  VectorXd mean(outputs), variance(outputs);
+  Index i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(online.predict(stream.x.col(i).data(), mean.data(), variance.data()));
+    benchmark::ClobberMemory();
+    i = (i + 1) % 16;
+  }
+}
+
+void BM_FrozenPredict(benchmark::State& state) {
+  const Index c = state.range(0), d = state.range(1), outputs = state.range(2);
+  gpcomp::Predictor predictor(make_model(c, d, outputs));
+  const Stream stream(d, outputs);
+  VectorXd mean(outputs), variance(outputs);
+  Index i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(predictor.predict(stream.x.col(i).data(), mean.data(), variance.data()));
+    benchmark::ClobberMemory();
+    i = (i + 1) % 16;
+  }
+}
+
+}  // namespace
+
+BENCHMARK(BM_OnlineAdd)->ArgsProduct({{100, 250, 500, 1000}, {6}, {1, 2}})->ArgNames({"C", "d", "outputs"})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OnlinePredict)->ArgsProduct({{500}, {6}, {1, 2}})->ArgNames({"C", "d", "outputs"})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FrozenPredict)->ArgsProduct({{500}, {6}, {1, 2}})->ArgNames({"C", "d", "outputs"})->Unit(benchmark::kMicrosecond);
+BENCHMARK_MAIN();
