@@ -91,5 +91,23 @@ expect 2 'needs about .* GiB.*use a sparse method \(--method vfe' -- "$gp_fit" -
   fail "gp-fit --method vfe"
 expect 0 '"nominal\+gp"' -- "$gp_sim" track pendulum --model "$work/vfe.json" --json
 
+# A payload change and the online GP: every controller reports the gap closed after the change;
+# the online one its counts; bad specs exit 2 and say what was expected.
+json=$("$gp_sim" track pendulum --model "$work/model.json" --duration 4 --payload-change 1:0.5 --online window:200 --json) ||
+  fail "track --online exited $?"
+for field in '"nominal+online_gp"' gap_closed_after_change settled_rms after_change_rms '"added": 2000' '"payload_change"' p99; do
+  grep -q -- "$field" <<<"$json" || fail "track --online --json lacks $field"
+done
+expect 0 'online GP: window 200, trigger error:2.* points added' -- "$gp_sim" track pendulum --model "$work/model.json" \
+  --duration 2 --payload-change 1:0.5 --online window:200 --online-trigger error:2
+expect 2 'expected T:KG' -- "$gp_sim" track pendulum --payload-change 5
+expect 2 'KG must be a number >= 0' -- "$gp_sim" track pendulum --payload-change 5:-1
+expect 2 'expected window:C' -- "$gp_sim" track pendulum --model "$work/model.json" --online window:0
+expect 2 'not implemented' -- "$gp_sim" track pendulum --model "$work/model.json" --online sparse
+expect 2 'expected always, error:KAPPA or variance:RATIO' -- "$gp_sim" track pendulum --model "$work/model.json" \
+  --online window:10 --online-trigger error:x
+expect 2 '--online needs --model' -- "$gp_sim" track pendulum --online window:10
+expect 2 'exact or sod model' -- "$gp_sim" track pendulum --model "$work/vfe.json" --online window:10
+
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]
