@@ -130,6 +130,7 @@ add_library(gpcomp
   src/train/inducing.cpp
   src/train/fit.cpp
   src/train/fit_objective.cpp
+  src/train/online_retraining.cpp
   src/train/evaluation.cpp
   src/train/optimizer.cpp
   src/train/prior.cpp

@@ -5,6 +5,8 @@
 #include "test_support.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <thread>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -16,6 +18,7 @@
 #include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/train/basis.hpp"
 #include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/online_retraining.hpp"
 #include "gpcomp/train/standardization.hpp"
 
 namespace gpcomp::train {
@@ -317,6 +320,78 @@ TEST(OnlineGp, RefusesWhatItCannotUpdate) {
   for (OutputModel& o : no_variance->outputs) o.cholesky.resize(0, 0);
   EXPECT_TRUE(test_support::contains(
       test_support::error_message([&] { OnlineGp online(no_variance, {}); }, ErrorCode::usage), "Cholesky"));
+}
+
+
+// Retrainer (the swap itself is counted for allocations in test_predictor_allocation.cpp; here
+// under ThreadSanitizer too): a loop that feeds a plant whose output jumps, at 1 kHz.
+struct LoopResult {
+  int accepted = 0;
+  double final_error = 0.0;  // |mean - truth| at the last step
+};
+
+LoopResult run_loop(Retrainer& retrainer, int steps, double jump_time, double jump, int request_at = -1) {
+  LoopResult result;
+  VectorXd x(3), y(2), mean(2);
+  auto tick = std::chrono::steady_clock::now();
+  for (int k = 0; k < steps; ++k) {
+    tick += std::chrono::milliseconds(1);
+    if (retrainer.accept()) ++result.accepted;
+    if (k == request_at) retrainer.request();
+    const double t = 1e-3 * k;
+    x << 0.5 + std::sin(0.9 * t), 0.5 + std::cos(0.4 * t), 0.5 + std::sin(1.3 * t);
+    for (Index o = 0; o < 2; ++o) y[o] = truth(x, o) + (t >= jump_time ? jump : 0.0);
+    retrainer.online().predict(x.data(), mean.data());
+    result.final_error = std::abs(mean[0] - y[0]);
+    retrainer.online().add(x.data(), y.data());
+    retrainer.offer(x.data(), y.data());
+    std::this_thread::sleep_until(tick);
+  }
+  return result;
+}
+
+RetrainingOptions retraining(double period, double drift_threshold) {
+  RetrainingOptions options;
+  options.period = period;
+  options.max_rows = 300;
+  options.online.capacity = 300;
+  options.online.trigger.kind = AddTrigger::Kind::error;  // the loop's own model adds sparingly
+  options.online.trigger.kappa = 3.0;
+  options.fit.kernel = "se_ard";
+  options.drift_threshold = drift_threshold;
+  options.drift_window = 100;
+  return options;
+}
+
+TEST(Retraining, PeriodicRefitsAreSwappedIn) {
+  Scenario s;
+  const Problem p = make_problem(s, 60);
+  Retrainer retrainer(p.model, retraining(0.5, 0.0));
+  const LoopResult r = run_loop(retrainer, 3000, 1.0, 0.8);
+  EXPECT_GE(retrainer.published(), 2u) << retrainer.last_failure();
+  EXPECT_GE(r.accepted, 2);
+  EXPECT_EQ(retrainer.dropped(), 0u);
+  EXPECT_EQ(retrainer.failed_refits(), 0u) << retrainer.last_failure();
+  EXPECT_LT(r.final_error, 0.1);  // the jump of 0.8 is learned
+}
+
+TEST(Retraining, DriftTriggersARefit) {
+  Scenario s;
+  const Problem p = make_problem(s, 60);
+  Retrainer retrainer(p.model, retraining(1000.0, 9.0));  // only drift refits
+  run_loop(retrainer, 2000, 0.8, 1.0);
+  EXPECT_GE(retrainer.drift_refits(), 1u);
+  EXPECT_GE(retrainer.published(), 1u) << retrainer.last_failure();
+}
+
+TEST(Retraining, RequestTriggersARefit) {
+  Scenario s;
+  const Problem p = make_problem(s, 60);
+  Retrainer retrainer(p.model, retraining(1000.0, 0.0));
+  const LoopResult r = run_loop(retrainer, 800, 1e9, 0.0, 100);
+  EXPECT_EQ(retrainer.published(), 1u) << retrainer.last_failure();
+  EXPECT_EQ(retrainer.drift_refits(), 0u);
+  EXPECT_EQ(r.accepted, 1);
 }
 
 }  // namespace

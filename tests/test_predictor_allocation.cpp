@@ -18,7 +18,11 @@
 
 #include "test_support.hpp"
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <iostream>
+#include <thread>
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
@@ -44,6 +48,7 @@
 #include "gpcomp/runtime/model.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
+#include "gpcomp/train/online_retraining.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/train/standardization.hpp"
 
@@ -64,12 +69,19 @@ namespace {
 
 // Counted only while `counting` is set, so gtest's own bookkeeping outside the measured window
 // does not matter. Plain atomics: no allocation, usable before main().
+// Only the thread that armed the counters counts (the retraining test's background thread
+// allocates freely while the loop thread is measured). A constant-initialised thread_local of the
+// executable lives in the static TLS block: reading it allocates nothing.
 std::atomic<bool> counting{false};
 std::atomic<long> new_calls{0};
 std::atomic<long> malloc_calls{0};
+std::atomic<long> free_calls{0};  // of non-null pointers, with malloc counting
+thread_local bool counted_thread = false;
+
+bool counts_here() noexcept { return counting.load(std::memory_order_relaxed) && counted_thread; }
 
 void count_new() noexcept {
-  if (counting.load(std::memory_order_relaxed)) new_calls.fetch_add(1, std::memory_order_relaxed);
+  if (counts_here()) new_calls.fetch_add(1, std::memory_order_relaxed);
 }
 
 void* allocate(std::size_t size) noexcept { return std::malloc(size == 0 ? 1 : size); }
@@ -149,7 +161,7 @@ void __libc_free(void*);
 
 namespace {
 void count_malloc() noexcept {
-  if (counting.load(std::memory_order_relaxed)) malloc_calls.fetch_add(1, std::memory_order_relaxed);
+  if (counts_here()) malloc_calls.fetch_add(1, std::memory_order_relaxed);
 }
 }  // namespace
 
@@ -190,7 +202,10 @@ void* pvalloc(std::size_t size) noexcept {
   count_malloc();
   return __libc_pvalloc(size);
 }
-void free(void* p) noexcept { __libc_free(p); }
+void free(void* p) noexcept {
+  if (p != nullptr && counts_here()) free_calls.fetch_add(1, std::memory_order_relaxed);
+  __libc_free(p);
+}
 }  // extern "C"
 #endif
 
@@ -234,6 +249,7 @@ static_assert(noexcept(gpcomp_input_name(nullptr, 0)));
 struct Counts {
   long news = 0;
   long mallocs = 0;
+  long frees = 0;  // counted with malloc (glibc, no AddressSanitizer) only
 };
 
 // Runs f with the counters armed and returns what it allocated.
@@ -241,10 +257,13 @@ template <class F>
 Counts count_allocations(F&& f) {
   new_calls = 0;
   malloc_calls = 0;
+  free_calls = 0;
+  counted_thread = true;
   counting = true;
   std::forward<F>(f)();
   counting = false;
-  return {new_calls.load(), malloc_calls.load()};
+  counted_thread = false;
+  return {new_calls.load(), malloc_calls.load(), free_calls.load()};
 }
 
 // Keeps the compiler from removing an allocation whose result is unused.
@@ -593,6 +612,74 @@ TEST(OnlineGpAllocation, AddPredictRefactor) {
   expect_online_no_allocation(plain, 100, AddTrigger::Kind::error_or_variance);
   expect_online_no_allocation(make_basis_model(80, 4, "linear", true), 50, AddTrigger::Kind::always);
   expect_online_no_allocation(make_rbd_model(120, "outputs", true), 100, AddTrigger::Kind::always);
+}
+
+
+// The swap test: a 1 kHz loop for 10 s (sleeping until each millisecond tick) that
+// accepts published models, predicts, adds and offers every step, while a background thread
+// refits every 2 s. The loop thread must allocate nothing; its worst and 99th percentile step
+// times (excluding the sleep) are reported.
+TEST(OnlineGpAllocation, ThousandHertzLoopWithRetrainingInTheBackground) {
+  const auto model = make_model(150, 3, {"se_ard"}, true);
+  RetrainingOptions options;
+  options.period = 2.0;
+  options.max_rows = 200;
+  options.online.capacity = 200;
+  options.fit.kernel = "se_ard";
+  options.fit.restarts = 0;
+  Retrainer retrainer(model, options);
+  constexpr int steps = 10000;
+  std::vector<double> step_seconds(steps, 0.0);  // preallocated: written by the loop
+  VectorXd x(3), y(1), mean(1), variance(1);
+  std::mt19937_64 rng(3);  // no allocation in use
+  std::normal_distribution<double> normal;
+  int accepted = 0, offered = 0;
+  using clock = std::chrono::steady_clock;
+  const Counts c = count_allocations([&] {
+    auto tick = clock::now();
+    for (int k = 0; k < steps; ++k) {
+      tick += std::chrono::milliseconds(1);
+      const auto begin = clock::now();
+      accepted += retrainer.accept() ? 1 : 0;
+      OnlineGp& online = retrainer.online();
+      const double t = 1e-3 * k;
+      x << std::sin(0.7 * t), std::cos(0.3 * t), 0.5 * std::sin(1.1 * t);
+      // The plant changes at t = 5 s: the retrained models must follow it.
+      y[0] = std::sin(x[0]) + x[1] * x[2] + (t >= 5.0 ? 0.5 : 0.0) + 0.01 * normal(rng);
+      online.predict(x.data(), mean.data(), variance.data());
+      online.add(x.data(), y.data());
+      offered += retrainer.offer(x.data(), y.data()) ? 1 : 0;
+      step_seconds[static_cast<std::size_t>(k)] = std::chrono::duration<double>(clock::now() - begin).count();
+      std::this_thread::sleep_until(tick);
+    }
+  });
+  EXPECT_EQ(c.news, 0);
+  EXPECT_EQ(c.mallocs, 0);
+  EXPECT_EQ(c.frees, 0);  // the swapped-out models are freed by the background thread
+  EXPECT_EQ(offered, steps);
+  EXPECT_EQ(retrainer.dropped(), 0u);
+  EXPECT_GE(retrainer.published(), 3u) << retrainer.last_failure();
+  EXPECT_GE(accepted, 3);
+  EXPECT_EQ(static_cast<std::uint64_t>(accepted), retrainer.accepted());
+  std::sort(step_seconds.begin(), step_seconds.end());
+  const double p99 = step_seconds[steps * 99 / 100], worst = step_seconds.back();
+  std::cout << "[ loop ] 1 kHz for 10 s, " << accepted << " models swapped in: step time p99 " << 1e6 * p99
+            << " us, worst " << 1e6 * worst << " us\n";
+  ::testing::Test::RecordProperty("step_p99_us", std::to_string(1e6 * p99));
+  ::testing::Test::RecordProperty("step_worst_us", std::to_string(1e6 * worst));
+}
+
+TEST(OnlineGpAllocation, RetrainerRefusesBadOptions) {
+  const auto model = make_model(50, 3, {"se_ard"}, true);
+  RetrainingOptions options;
+  options.online.capacity = 100;
+  options.max_rows = 200;
+  EXPECT_TRUE(test_support::contains(
+      test_support::error_message([&] { Retrainer r(model, options); }, ErrorCode::usage), "capacity"));
+  options.max_rows = 100;
+  options.period = 0.0;
+  EXPECT_TRUE(test_support::contains(
+      test_support::error_message([&] { Retrainer r(model, options); }, ErrorCode::usage), "period"));
 }
 
 }  // namespace

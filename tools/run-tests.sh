@@ -34,9 +34,10 @@ bash fuzz/run.sh build-fuzz 30
 echo "== ThreadSanitizer"
 # The threaded paths: parallel starts in fit_gp (test_fit), the kernel gradient contraction
 # (test_kernel), the exact GP's LML + gradient (test_exact_gp), cross-validation folds
-# (test_cross_validation), sparse row groups (test_sparse_gp); only these programs are built.
+# (test_cross_validation), sparse row groups (test_sparse_gp), the retrainer's queue and model swap
+# (test_online_gp); only these programs are built.
 # OpenBLAS's own threads are not instrumented and would only add noise: one thread.
-tsan_tests=(test_fit test_kernel test_exact_gp test_cross_validation test_sparse_gp)
+tsan_tests=(test_fit test_kernel test_exact_gp test_cross_validation test_sparse_gp test_online_gp)
 cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" -DCMAKE_C_FLAGS_DEBUG="-O1 -g1" \
   -DGPCOMP_TSAN=ON -DGPCOMP_BUILD_TOOLS=OFF -DGPCOMP_BUILD_BENCHMARKS=OFF
 cmake --build build-tsan -j"$jobs" --target "${tsan_tests[@]}"
