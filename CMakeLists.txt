@@ -89,6 +89,7 @@ add_library(gpcomp_runtime
   src/runtime/kernel_spec.cpp
   src/runtime/model.cpp
   src/runtime/model_io.cpp
+  src/runtime/online_exchange.cpp
   src/runtime/online_gp.cpp
   src/runtime/predictor.cpp
   src/runtime/rigid_body_regressor.cpp

@@ -85,6 +85,81 @@ static void check_model(gpcomp_model* model) {
   CHECK(strcmp(gpcomp_status_message(12345), "unknown status") == 0);
 }
 
+/* The online GP from C: it starts as the loaded model, learns a shifted function (its mean moves
+ * towards the new targets where they were added), refuses bad calls, and swaps in a published
+ * model on accept. */
+static void check_online(gpcomp_model* model) {
+  gpcomp_online_options options;
+  gpcomp_online* online;
+  const double x[3] = {0.3, -0.5, 1.0};
+  double point[3], y[2], mean[2], variance[2], frozen_mean[2], frozen_variance[2];
+  int i, k;
+
+  gpcomp_online_default_options(&options);
+  CHECK(options.capacity == 500 && options.forgetting == 1.0 && options.trigger == GPCOMP_TRIGGER_ALWAYS);
+  options.capacity = 60;
+  online = gpcomp_online_create(model, &options);
+  CHECK(online != NULL);
+  if (online == NULL) {
+    fprintf(stderr, "gpcomp_online_create: %s\n", gpcomp_last_error());
+    return;
+  }
+  CHECK(gpcomp_online_size(online) == 40); /* the fixture's 40 training rows */
+  CHECK(gpcomp_online_predict(online, x, mean, variance) == GPCOMP_OK);
+  CHECK(gpcomp_predict(model, x, frozen_mean, frozen_variance) == GPCOMP_OK);
+  for (k = 0; k < 2; ++k) {
+    CHECK(fabs(mean[k] - frozen_mean[k]) < 1e-9 * (1.0 + fabs(frozen_mean[k])));
+    CHECK(fabs(variance[k] - frozen_variance[k]) < 1e-9 * (1e-3 + frozen_variance[k]));
+  }
+  /* 100 observations of tau + 1 near x: the window slides (60 points), the mean follows. */
+  for (i = 0; i < 100; ++i) {
+    point[0] = x[0] + 0.01 * (i % 7);
+    point[1] = x[1] - 0.01 * (i % 5);
+    point[2] = x[2];
+    y[0] = tau_a(point) + 1.0;
+    y[1] = tau_b(point) + 1.0;
+    CHECK(gpcomp_online_add(online, point, y) == GPCOMP_ADDED);
+  }
+  CHECK(gpcomp_online_size(online) == 60);
+  CHECK(gpcomp_online_count(online, GPCOMP_ADDED) == 100);
+  CHECK(gpcomp_online_count(online, GPCOMP_SKIPPED) == 0);
+  CHECK(gpcomp_online_predict(online, x, mean, variance) == GPCOMP_OK);
+  CHECK(fabs(mean[0] - (tau_a(x) + 1.0)) < 0.05);
+  CHECK(fabs(mean[1] - (tau_b(x) + 1.0)) < 0.05);
+  point[1] = NAN;
+  CHECK(gpcomp_online_add(online, point, y) == GPCOMP_BAD_INPUT);
+  CHECK(gpcomp_online_predict(online, point, mean, variance) == GPCOMP_NON_FINITE_INPUT);
+  CHECK(gpcomp_online_add(NULL, x, y) == GPCOMP_INVALID_HANDLE);
+  CHECK(gpcomp_online_size(NULL) == -1);
+
+  /* A published model waits for accept; a second publish is refused until then. */
+  CHECK(gpcomp_online_accept(online) == 0);
+  CHECK(gpcomp_online_publish(online, model) == 1);
+  CHECK(gpcomp_online_publish(online, model) == 0);
+  CHECK(gpcomp_online_accept(online) == 1);
+  CHECK(gpcomp_online_accept(online) == 0);
+  CHECK(gpcomp_online_size(online) == 40); /* the published model's window */
+  CHECK(gpcomp_online_count(online, GPCOMP_ADDED) == 0);
+  CHECK(gpcomp_online_predict(online, x, mean, variance) == GPCOMP_OK);
+  CHECK(fabs(mean[0] - frozen_mean[0]) < 1e-9 * (1.0 + fabs(frozen_mean[0])));
+  CHECK(gpcomp_online_retrain_requested(online) == 0);
+  gpcomp_online_request_retrain(online);
+  CHECK(gpcomp_online_retrain_requested(online) == 1);
+  CHECK(gpcomp_online_retrain_requested(online) == 0);
+  CHECK(gpcomp_online_publish(online, NULL) == -1);
+  gpcomp_online_free(online);
+  gpcomp_online_free(NULL);
+
+  options.capacity = 0;
+  CHECK(gpcomp_online_create(model, &options) == NULL);
+  printf("online, capacity 0: %s\n", gpcomp_last_error());
+  CHECK(strstr(gpcomp_last_error(), "capacity") != NULL);
+  options.capacity = 10;
+  options.trigger = 7;
+  CHECK(gpcomp_online_create(model, &options) == NULL);
+  CHECK(gpcomp_online_create(NULL, &options) == NULL);
+}
+
 int main(int argc, char** argv) {
   const char* scratch = argc > 2 ? argv[2] : "c_api_corrupt_model.json";
   const char* missing = "/nonexistent-directory/no-such-model.json";
@@ -102,6 +177,7 @@ int main(int argc, char** argv) {
   }
   CHECK(strcmp(gpcomp_last_error(), "") == 0);
   check_model(model);
+  check_online(model);
   gpcomp_model_free(model);
   gpcomp_model_free(NULL); /* ignored */
 

@@ -682,5 +682,51 @@ TEST(OnlineGpAllocation, RetrainerRefusesBadOptions) {
       test_support::error_message([&] { Retrainer r(model, options); }, ErrorCode::usage), "period"));
 }
 
+
+// The online C API: add, predict, size, counts and accept (of a model published outside the
+// counted window) allocate nothing and free nothing.
+TEST(OnlineGpAllocation, CApi) {
+  const auto model = make_model(80, 3, {"se_ard", "matern52_ard"}, true);
+  const std::string path = testing::TempDir().append("gpcomp_allocation_online_model.json");
+  save_model(*model, path);
+  gpcomp_model* handle = gpcomp_model_load(path.c_str());
+  ASSERT_NE(handle, nullptr) << gpcomp_last_error();
+  gpcomp_online_options options;
+  gpcomp_online_default_options(&options);
+  options.capacity = 100;
+  options.trigger = GPCOMP_TRIGGER_ERROR_OR_VARIANCE;
+  gpcomp_online* online = gpcomp_online_create(handle, &options);
+  ASSERT_NE(online, nullptr) << gpcomp_last_error();
+  const MatrixXd xs = random_normal(300, 3, 51), ys = random_normal(300, 2, 53);
+  double mean[2], variance[2];
+  long long total = 0;
+  std::vector<VectorXd> points, targets;  // built before counting
+  for (Index i = 0; i < xs.rows(); ++i) {
+    points.push_back(xs.row(i).transpose());
+    targets.push_back(ys.row(i).transpose());
+  }
+  const Counts first = count_allocations([&] {
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      total += gpcomp_online_accept(online);
+      total += gpcomp_online_add(online, points[i].data(), targets[i].data());
+      total += gpcomp_online_predict(online, points[i].data(), mean, variance);
+      total += gpcomp_online_size(online) + gpcomp_online_count(online, GPCOMP_ADDED);
+    }
+  });
+  ASSERT_EQ(gpcomp_online_publish(online, handle), 1) << gpcomp_last_error();
+  int accepted = 0;
+  const Counts second = count_allocations([&] {
+    accepted = gpcomp_online_accept(online);
+    for (std::size_t i = 0; i < points.size(); ++i) total += gpcomp_online_add(online, points[i].data(), targets[i].data());
+  });
+  escape(&total);
+  EXPECT_EQ(accepted, 1);
+  EXPECT_EQ(first.news + first.mallocs + first.frees, 0);
+  EXPECT_EQ(second.news + second.mallocs + second.frees, 0);
+  gpcomp_online_free(online);
+  gpcomp_model_free(handle);
+  std::remove(path.c_str());
+}
+
 }  // namespace
 }  // namespace gpcomp::train

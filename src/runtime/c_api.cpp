@@ -2,6 +2,7 @@
 // everything and reports through the thread-local last-error text; the others cannot throw.
 #include "gpcomp/runtime/c_api.h"
 
+#include <atomic>
 #include <exception>
 #include <memory>
 #include <new>
@@ -9,6 +10,8 @@
 #include <vector>
 
 #include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/online_exchange.hpp"
+#include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 
 static_assert(GPCOMP_OK == static_cast<int>(gpcomp::PredictStatus::ok));
@@ -21,6 +24,20 @@ struct gpcomp_model {
   explicit gpcomp_model(std::shared_ptr<const gpcomp::Model> m) : model(m), predictor(std::move(m)) {}
   std::shared_ptr<const gpcomp::Model> model;
   gpcomp::Predictor predictor;
+};
+
+static_assert(GPCOMP_ADDED == static_cast<int>(gpcomp::AddResult::added));
+static_assert(GPCOMP_SKIPPED == static_cast<int>(gpcomp::AddResult::skipped));
+static_assert(GPCOMP_REJECTED == static_cast<int>(gpcomp::AddResult::rejected));
+static_assert(GPCOMP_BAD_INPUT == static_cast<int>(gpcomp::AddResult::bad_input));
+
+struct gpcomp_online {
+  gpcomp_online(gpcomp::OnlineOptions o, std::shared_ptr<const gpcomp::Model> m)
+      : options(o), first_model(m), exchange(std::make_unique<gpcomp::OnlineGp>(std::move(m), o)) {}
+  gpcomp::OnlineOptions options;
+  std::shared_ptr<const gpcomp::Model> first_model;  // what a retrained model must match
+  gpcomp::OnlineExchange exchange;
+  std::atomic<bool> retrain_requested{false};
 };
 
 namespace {
@@ -95,6 +112,111 @@ int gpcomp_has_variance(const gpcomp_model* model) noexcept { return model && mo
 int gpcomp_predict(gpcomp_model* model, const double* x, double* mean, double* variance) noexcept {
   if (model == nullptr) return GPCOMP_INVALID_HANDLE;
   return static_cast<int>(model->predictor.predict(x, mean, variance));
+}
+
+void gpcomp_online_default_options(gpcomp_online_options* options) noexcept {
+  if (options == nullptr) return;
+  const gpcomp::OnlineOptions defaults;
+  options->capacity = static_cast<int>(defaults.capacity);
+  options->forgetting = defaults.forgetting;
+  options->trigger = static_cast<int>(defaults.trigger.kind);
+  options->kappa = defaults.trigger.kappa;
+  options->variance_ratio = defaults.trigger.variance_ratio;
+  options->observation = defaults.variance == gpcomp::VarianceKind::observation ? 1 : 0;
+}
+
+gpcomp_online* gpcomp_online_create(const gpcomp_model* model, const gpcomp_online_options* options) noexcept {
+  if (model == nullptr || options == nullptr) {
+    set_last_error("gpcomp_online_create: model or options is NULL");
+    return nullptr;
+  }
+  if (options->trigger < GPCOMP_TRIGGER_ALWAYS || options->trigger > GPCOMP_TRIGGER_ERROR_OR_VARIANCE) {
+    set_last_error("gpcomp_online_create: trigger must be one of GPCOMP_TRIGGER_*");
+    return nullptr;
+  }
+  try {
+    gpcomp::OnlineOptions o;
+    o.capacity = options->capacity;
+    o.forgetting = options->forgetting;
+    o.trigger.kind = static_cast<gpcomp::AddTrigger::Kind>(options->trigger);
+    o.trigger.kappa = options->kappa;
+    o.trigger.variance_ratio = options->variance_ratio;
+    o.variance = options->observation ? gpcomp::VarianceKind::observation : gpcomp::VarianceKind::latent;
+    auto* handle = new gpcomp_online(o, model->model);
+    set_last_error("");
+    return handle;
+  } catch (const std::bad_alloc&) {
+    set_last_error("gpcomp_online_create: out of memory");
+  } catch (const std::exception& e) {
+    set_last_error(e.what());
+  } catch (...) {
+    set_last_error("gpcomp_online_create: unknown error");
+  }
+  return nullptr;
+}
+
+void gpcomp_online_free(gpcomp_online* online) noexcept { delete online; }
+
+int gpcomp_online_add(gpcomp_online* online, const double* x, const double* y) noexcept {
+  if (online == nullptr) return GPCOMP_INVALID_HANDLE;
+  return static_cast<int>(online->exchange.online().add(x, y));
+}
+
+int gpcomp_online_predict(gpcomp_online* online, const double* x, double* mean, double* variance) noexcept {
+  if (online == nullptr) return GPCOMP_INVALID_HANDLE;
+  return static_cast<int>(online->exchange.online().predict(x, mean, variance));
+}
+
+long long gpcomp_online_size(const gpcomp_online* online) noexcept {
+  return online ? static_cast<long long>(online->exchange.online().size()) : -1;
+}
+
+long long gpcomp_online_count(const gpcomp_online* online, int result) noexcept {
+  if (online == nullptr) return -1;
+  const gpcomp::OnlineGp& o = online->exchange.online();
+  switch (result) {
+    case GPCOMP_ADDED: return static_cast<long long>(o.added());
+    case GPCOMP_SKIPPED: return static_cast<long long>(o.skipped());
+    case GPCOMP_REJECTED: return static_cast<long long>(o.rejected());
+    default: return -1;
+  }
+}
+
+int gpcomp_online_publish(gpcomp_online* online, const gpcomp_model* retrained) noexcept {
+  if (online == nullptr || retrained == nullptr) {
+    set_last_error("gpcomp_online_publish: handle or model is NULL");
+    return -1;
+  }
+  try {
+    if (online->exchange.waiting()) return 0;
+    const gpcomp::Model& current = *online->first_model;  // not the loop's model: that one is the loop's
+    if (retrained->model->input_names != current.input_names || retrained->model->output_dim() != current.output_dim()) {
+      set_last_error("gpcomp_online_publish: the retrained model's inputs or outputs differ from the online model's");
+      return -1;
+    }
+    auto fresh = std::make_unique<gpcomp::OnlineGp>(retrained->model, online->options);
+    return online->exchange.publish(fresh) ? 1 : 0;
+  } catch (const std::bad_alloc&) {
+    set_last_error("gpcomp_online_publish: out of memory");
+  } catch (const std::exception& e) {
+    set_last_error(e.what());
+  } catch (...) {
+    set_last_error("gpcomp_online_publish: unknown error");
+  }
+  return -1;
+}
+
+int gpcomp_online_accept(gpcomp_online* online) noexcept {
+  if (online == nullptr) return GPCOMP_INVALID_HANDLE;
+  return online->exchange.accept() ? 1 : 0;
+}
+
+void gpcomp_online_request_retrain(gpcomp_online* online) noexcept {
+  if (online != nullptr) online->retrain_requested.store(true, std::memory_order_relaxed);
+}
+
+int gpcomp_online_retrain_requested(gpcomp_online* online) noexcept {
+  return online != nullptr && online->retrain_requested.exchange(false, std::memory_order_relaxed) ? 1 : 0;
 }
 
 }  // extern "C"

@@ -11,50 +11,46 @@
 
 namespace gpcomp::train {
 
-Retrainer::Retrainer(std::shared_ptr<const Model> initial, RetrainingOptions options)
-    : options_(std::move(options)), latest_(std::move(initial)) {
-  if (!latest_) throw Error(ErrorCode::usage, "retraining: no initial model");
-  if (!(options_.period > 0.0) || !std::isfinite(options_.period)) {
+namespace {
+
+const RetrainingOptions& checked(const RetrainingOptions& options) {
+  if (!(options.period > 0.0) || !std::isfinite(options.period)) {
     throw Error(ErrorCode::usage, "retraining: the period must be a positive number of seconds");
   }
-  if (options_.queue_capacity < 1 || options_.max_rows < 1 || options_.min_rows < 1 || options_.drift_window < 1) {
+  if (options.queue_capacity < 1 || options.max_rows < 1 || options.min_rows < 1 || options.drift_window < 1) {
     throw Error(ErrorCode::usage, "retraining: queue capacity, max rows, min rows and drift window must be at least 1");
   }
-  if (options_.max_rows > options_.online.capacity) {
-    throw Error(ErrorCode::usage, "retraining: max rows (" + std::to_string(options_.max_rows) +
+  if (options.max_rows > options.online.capacity) {
+    throw Error(ErrorCode::usage, "retraining: max rows (" + std::to_string(options.max_rows) +
                                       ") exceeds the online window's capacity (" +
-                                      std::to_string(options_.online.capacity) + ")");
+                                      std::to_string(options.online.capacity) + ")");
   }
+  return options;
+}
+
+std::unique_ptr<OnlineGp> first_model(const std::shared_ptr<const Model>& initial, const OnlineOptions& options) {
+  if (!initial) throw Error(ErrorCode::usage, "retraining: no initial model");
+  return std::make_unique<OnlineGp>(initial, options);
+}
+
+}  // namespace
+
+Retrainer::Retrainer(std::shared_ptr<const Model> initial, RetrainingOptions options)
+    : options_(checked(options)), latest_(std::move(initial)), exchange_(first_model(latest_, options_.online)) {
   input_dim_ = latest_->input_dim();
   output_dim_ = latest_->output_dim();
-  auto first = std::make_unique<OnlineGp>(latest_, options_.online);
   stride_ = input_dim_ + output_dim_;
   records_.assign(static_cast<std::size_t>(options_.queue_capacity * stride_), 0.0);
   held_x_.resize(options_.max_rows, input_dim_);
   held_y_.resize(options_.max_rows, output_dim_);
   drift_z2_.assign(static_cast<std::size_t>(options_.drift_window), 0.0);
   drift_predictor_ = std::make_unique<Predictor>(latest_, VarianceKind::observation);
-  current_ = first.release();
   thread_ = std::thread([this] { run(); });
 }
 
 Retrainer::~Retrainer() {
   stop_.store(true, std::memory_order_relaxed);
   if (thread_.joinable()) thread_.join();
-  delete current_;
-  delete ready_.exchange(nullptr);
-  delete retired_.exchange(nullptr);
-}
-
-bool Retrainer::accept() noexcept {
-  OnlineGp* fresh = ready_.exchange(nullptr, std::memory_order_acq_rel);
-  if (fresh == nullptr) return false;
-  // The background thread publishes only after it has taken the last retired model back, so
-  // this slot is empty.
-  retired_.store(current_, std::memory_order_release);
-  current_ = fresh;
-  accepted_.fetch_add(1, std::memory_order_relaxed);
-  return true;
 }
 
 bool Retrainer::offer(const double* x, const double* y) noexcept {
@@ -124,7 +120,7 @@ bool Retrainer::refit() {
     auto model = std::make_shared<const Model>(std::move(fit.model));
     auto fresh = std::make_unique<OnlineGp>(model, options_.online);
     drain(fresh.get());  // what arrived during the fit
-    ready_.store(fresh.release(), std::memory_order_release);
+    if (!exchange_.publish(fresh)) throw Error(ErrorCode::usage, "retraining: a published model still waits");
     latest_ = std::move(model);
     drift_predictor_ = std::make_unique<Predictor>(latest_, VarianceKind::observation);
     drift_count_ = 0;
@@ -145,8 +141,8 @@ void Retrainer::run() {
   while (!stop_.load(std::memory_order_relaxed)) {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
     drain(nullptr);
-    delete retired_.exchange(nullptr, std::memory_order_acq_rel);
-    if (ready_.load(std::memory_order_acquire) != nullptr) continue;  // the loop has not taken the last one
+    exchange_.collect();
+    if (exchange_.waiting()) continue;  // the loop has not taken the last one
     double drift = 0.0;
     if (drift_count_ == drift_z2_.size()) {
       for (double z2 : drift_z2_) drift += z2;

@@ -73,6 +73,67 @@ int gpcomp_has_variance(const gpcomp_model* model) GPCOMP_C_NOEXCEPT;
  * output buffers are left untouched. No allocation, no lock, no exception. */
 int gpcomp_predict(gpcomp_model* model, const double* x, double* mean, double* variance) GPCOMP_C_NOEXCEPT;
 
+/* ---------------------------------------------------------------- online learning
+ *
+ * An online GP (gpcomp/runtime/online_gp.hpp): starts from a loaded exact or sod model, keeps a
+ * window of the latest `capacity` observations and updates its posterior with every add, at the
+ * model's hyperparameters. add and predict allocate nothing, take no lock and never throw.
+ * A retrained model (from gp-fit on newer logs, in another thread or process) is handed over with
+ * gpcomp_online_publish on a background thread and taken by the loop with gpcomp_online_accept
+ * at the start of a step: an atomic pointer exchange (online_exchange.hpp). add, predict and
+ * accept: the loop thread only; publish: one background thread at a time. */
+typedef struct gpcomp_online gpcomp_online;
+
+enum {
+  GPCOMP_TRIGGER_ALWAYS = 0,
+  GPCOMP_TRIGGER_ERROR = 1,             /* |y - mean| > kappa * sqrt(observation variance) */
+  GPCOMP_TRIGGER_VARIANCE = 2,          /* latent variance > variance_ratio * prior variance */
+  GPCOMP_TRIGGER_ERROR_OR_VARIANCE = 3
+};
+
+/* Results of gpcomp_online_add (the values of gpcomp::AddResult). */
+enum { GPCOMP_ADDED = 0, GPCOMP_SKIPPED = 1, GPCOMP_REJECTED = 2, GPCOMP_BAD_INPUT = 3 };
+
+typedef struct gpcomp_online_options {
+  int capacity;          /* C >= 1 */
+  double forgetting;     /* in (0, 1]: per add, the prior information on the basis coefficients is scaled by it */
+  int trigger;           /* GPCOMP_TRIGGER_* */
+  double kappa;          /* error trigger */
+  double variance_ratio; /* variance trigger */
+  int observation;       /* 1: gpcomp_online_predict returns the variance of a new observation, 0: latent */
+} gpcomp_online_options;
+
+/* capacity 500, forgetting 1, trigger always, kappa 2, variance_ratio 0.5, latent variance. */
+void gpcomp_online_default_options(gpcomp_online_options* options) GPCOMP_C_NOEXCEPT;
+
+/* A new online GP from a loaded model (which the caller may free afterwards), or NULL with
+ * gpcomp_last_error() telling why (sparse model, no variances, bad options). Allocates. */
+gpcomp_online* gpcomp_online_create(const gpcomp_model* model, const gpcomp_online_options* options) GPCOMP_C_NOEXCEPT;
+void gpcomp_online_free(gpcomp_online* online) GPCOMP_C_NOEXCEPT;
+
+/* One observation: x (d raw inputs), y (m raw outputs). Returns GPCOMP_ADDED, GPCOMP_SKIPPED (the
+ * trigger did not fire), GPCOMP_REJECTED (rounding broke the factor's definiteness: the window is
+ * unchanged), GPCOMP_BAD_INPUT, or GPCOMP_INVALID_HANDLE. */
+int gpcomp_online_add(gpcomp_online* online, const double* x, const double* y) GPCOMP_C_NOEXCEPT;
+/* As gpcomp_predict, from the current window. */
+int gpcomp_online_predict(gpcomp_online* online, const double* x, double* mean, double* variance) GPCOMP_C_NOEXCEPT;
+/* Loop thread: points in the window now; counts of GPCOMP_ADDED, GPCOMP_SKIPPED or GPCOMP_REJECTED
+ * results of the current model (they restart with each accepted model); -1 for NULL or another
+ * result. */
+long long gpcomp_online_size(const gpcomp_online* online) GPCOMP_C_NOEXCEPT;
+long long gpcomp_online_count(const gpcomp_online* online, int result) GPCOMP_C_NOEXCEPT;
+
+/* Background thread: builds an online GP from `retrained` (same inputs and outputs, the options
+ * of gpcomp_online_create) and publishes it. Returns 1 when published, 0 while the previous one
+ * still waits to be accepted (call again later), -1 on failure (gpcomp_last_error()). Allocates. */
+int gpcomp_online_publish(gpcomp_online* online, const gpcomp_model* retrained) GPCOMP_C_NOEXCEPT;
+/* Loop thread, at the start of a step: 1 if a published model was swapped in, else 0 (-1 for NULL). */
+int gpcomp_online_accept(gpcomp_online* online) GPCOMP_C_NOEXCEPT;
+/* Either thread: the loop asks for a retrained model (e.g. when its own drift test fires); the
+ * background side reads and clears the request with gpcomp_online_retrain_requested (1 or 0). */
+void gpcomp_online_request_retrain(gpcomp_online* online) GPCOMP_C_NOEXCEPT;
+int gpcomp_online_retrain_requested(gpcomp_online* online) GPCOMP_C_NOEXCEPT;
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,6 +1,6 @@
 // Slow-rate retraining behind a real-time loop: a background thread refits the hyperparameters on
 // the points the loop hands it and publishes a new OnlineGp, which the loop swaps in with one
-// atomic pointer exchange.
+// atomic pointer exchange (OnlineExchange, online_exchange.hpp).
 //
 // The loop thread (real-time: no allocation, no free, no lock, no wait in any of its calls):
 //   accept()        at the start of a step: if a new model was published, it becomes online()
@@ -33,6 +33,7 @@
 #include <Eigen/Core>
 
 #include "gpcomp/runtime/model.hpp"
+#include "gpcomp/runtime/online_exchange.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/train/fit.hpp"
 
@@ -59,14 +60,14 @@ class Retrainer {
   Retrainer& operator=(const Retrainer&) = delete;
 
   // Loop thread.
-  bool accept() noexcept;
-  OnlineGp& online() noexcept { return *current_; }
+  bool accept() noexcept { return exchange_.accept(); }
+  OnlineGp& online() noexcept { return exchange_.online(); }
   bool offer(const double* x, const double* y) noexcept;
 
   // Any thread.
   void request() noexcept { requested_.store(true, std::memory_order_relaxed); }
   std::uint64_t published() const noexcept { return published_.load(std::memory_order_relaxed); }
-  std::uint64_t accepted() const noexcept { return accepted_.load(std::memory_order_relaxed); }
+  std::uint64_t accepted() const noexcept { return exchange_.accepted(); }
   std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
   std::uint64_t failed_refits() const noexcept { return failed_.load(std::memory_order_relaxed); }
   std::uint64_t drift_refits() const noexcept { return drift_refits_.load(std::memory_order_relaxed); }
@@ -82,9 +83,7 @@ class Retrainer {
   RetrainingOptions options_;
   std::shared_ptr<const Model> latest_;  // background thread: the last published model
   Eigen::Index input_dim_ = 0, output_dim_ = 0;
-  OnlineGp* current_ = nullptr;  // loop thread
-  std::atomic<OnlineGp*> ready_{nullptr};
-  std::atomic<OnlineGp*> retired_{nullptr};
+  OnlineExchange exchange_;
   // The queue: record r at records_[r % capacity * stride], written by the loop.
   std::vector<double> records_;
   Eigen::Index stride_ = 0;
@@ -97,7 +96,7 @@ class Retrainer {
   std::size_t drift_next_ = 0, drift_count_ = 0;
   std::unique_ptr<Predictor> drift_predictor_;
   std::atomic<bool> stop_{false}, requested_{false};
-  std::atomic<std::uint64_t> published_{0}, accepted_{0}, dropped_{0}, failed_{0}, drift_refits_{0};
+  std::atomic<std::uint64_t> published_{0}, dropped_{0}, failed_{0}, drift_refits_{0};
   std::string last_failure_;
   std::thread thread_;
 };

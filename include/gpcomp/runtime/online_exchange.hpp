@@ -1,0 +1,50 @@
+// The lock-free hand-over of a new OnlineGp from a background thread to the real-time loop.
+//
+// The loop owns the model it uses (online()). A background thread builds a replacement (from a
+// refit, or a model file another process wrote) and publishes it; the loop takes it at the start
+// of a step with accept(), one atomic exchange, and hands the old one back through a second
+// atomic slot. The background thread frees it on its next publish() or collect(). publish()
+// refuses while a published model still waits, so each slot holds at most one model and
+// accept() never overwrites one: the loop never allocates, frees, locks or waits.
+//
+// accept(), online(): the loop thread only. publish(), collect(): one background thread at a
+// time. waiting(), accepted(): any thread. Destroy it when neither thread uses it any more.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+
+#include "gpcomp/runtime/online_gp.hpp"
+
+namespace gpcomp {
+
+class OnlineExchange {
+ public:
+  explicit OnlineExchange(std::unique_ptr<OnlineGp> first);
+  ~OnlineExchange();
+  OnlineExchange(const OnlineExchange&) = delete;
+  OnlineExchange& operator=(const OnlineExchange&) = delete;
+
+  // Loop thread: swaps in a published model if there is one; true when it did.
+  bool accept() noexcept;
+  OnlineGp& online() noexcept { return *current_; }
+  const OnlineGp& online() const noexcept { return *current_; }
+
+  // Background thread: frees a model the loop gave back, then publishes `fresh` (taking it, and
+  // returning true) unless a published model still waits (then `fresh` stays with the caller).
+  bool publish(std::unique_ptr<OnlineGp>& fresh);
+  // Background thread: frees a model the loop gave back, if any.
+  void collect() noexcept;
+
+  bool waiting() const noexcept { return ready_.load(std::memory_order_acquire) != nullptr; }
+  std::uint64_t accepted() const noexcept { return accepted_.load(std::memory_order_relaxed); }
+
+ private:
+  OnlineGp* current_ = nullptr;
+  std::atomic<OnlineGp*> ready_{nullptr};
+  std::atomic<OnlineGp*> retired_{nullptr};
+  std::atomic<std::uint64_t> accepted_{0};
+};
+
+}  // namespace gpcomp
