@@ -19,6 +19,7 @@
 #include "gpcomp/train/basis.hpp"
 #include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/train/online_retraining.hpp"
+#include "gpcomp/train/sparse_gp.hpp"
 #include "gpcomp/train/standardization.hpp"
 
 namespace gpcomp::train {
@@ -312,10 +313,6 @@ TEST(OnlineGp, RefusesWhatItCannotUpdate) {
   EXPECT_TRUE(test_support::contains(message(online_options(0)), "capacity"));
   EXPECT_TRUE(test_support::contains(message(online_options(10, 0.0)), "forgetting"));
   EXPECT_TRUE(test_support::contains(message(online_options(10, 1.5)), "forgetting"));
-  auto sparse = std::make_shared<Model>(*p.model);
-  sparse->method = ModelMethod::vfe;
-  EXPECT_TRUE(test_support::contains(
-      test_support::error_message([&] { OnlineGp online(sparse, {}); }, ErrorCode::usage), "exact"));
   auto no_variance = std::make_shared<Model>(*p.model);
   for (OutputModel& o : no_variance->outputs) o.cholesky.resize(0, 0);
   EXPECT_TRUE(test_support::contains(
@@ -392,6 +389,195 @@ TEST(Retraining, RequestTriggersARefit) {
   EXPECT_EQ(retrainer.published(), 1u) << retrainer.last_failure();
   EXPECT_EQ(retrainer.drift_refits(), 0u);
   EXPECT_EQ(r.accepted, 1);
+}
+
+
+// ---------------------------------------------------------------- sparse models
+
+struct SparseProblem {
+  Standardization inputs;
+  std::vector<Standardization> targets;
+  MatrixXd u;  // inducing inputs, standardised
+  std::vector<Kernel> kernels;
+  std::vector<VectorXd> thetas;
+  ModelMethod method = ModelMethod::vfe;
+};
+
+// A sparse model of standardised rows z and targets (columns), at the problem's fixed U and theta.
+std::shared_ptr<Model> sparse_model(const SparseProblem& p, const MatrixXd& z, const MatrixXd& targets) {
+  auto model = std::make_shared<Model>();
+  model->method = p.method;
+  for (Index k = 0; k < z.cols(); ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));
+  model->input_standardization = p.inputs;
+  model->training_inputs = MatrixXd(0, z.cols());
+  for (std::size_t o = 0; o < p.kernels.size(); ++o) {
+    SparseGpOptions options;
+    options.method = p.method;
+    SparseGp gp(p.kernels[o], z, targets.col(static_cast<Index>(o)), p.u, options);
+    const SparsePosterior post = gp.posterior(p.thetas[o]);
+    OutputModel out;
+    out.name = std::string("y").append(std::to_string(o));
+    out.kernel = p.kernels[o];
+    out.log_parameters = p.thetas[o];
+    out.target_mean = p.targets[o].mean[0];
+    out.target_scale = p.targets[o].scale[0];
+    out.alpha = post.alpha;
+    out.cholesky = post.inducing_cholesky;
+    out.posterior_cholesky = post.posterior_cholesky;
+    out.inducing_inputs = p.u;
+    out.jitter = post.jitter;
+    model->outputs.push_back(std::move(out));
+  }
+  return model;
+}
+
+SparseProblem sparse_problem(ModelMethod method, const MatrixXd& raw, const MatrixXd& y) {
+  SparseProblem p;
+  p.method = method;
+  p.inputs = fit_standardization(raw);
+  for (Index o = 0; o < y.cols(); ++o) p.targets.push_back(fit_standardization(y.col(o)));
+  p.u = standardize(raw, p.inputs).topRows(20);
+  for (const char* spec : {"se_ard", "matern52_ard"}) {
+    p.kernels.push_back(Kernel::parse(spec, static_cast<int>(raw.cols())));
+    VectorXd theta = VectorXd::Constant(p.kernels.back().parameter_count() + 1, 0.1);
+    theta[theta.size() - 1] = std::log(0.02);
+    p.thetas.push_back(theta);
+  }
+  return p;
+}
+
+MatrixXd standardized_targets(const SparseProblem& p, const MatrixXd& y) {
+  MatrixXd out(y.rows(), y.cols());
+  for (Index o = 0; o < y.cols(); ++o) out.col(o) = standardize(y.col(o), p.targets[static_cast<std::size_t>(o)]).col(0);
+  return out;
+}
+
+double worst_sparse_difference(OnlineGp& online, Predictor& reference, const MatrixXd& test) {
+  double worst = 0.0;
+  VectorXd m1(2), v1(2), m2(2), v2(2);
+  for (Index i = 0; i < test.rows(); ++i) {
+    const VectorXd x = test.row(i).transpose();
+    EXPECT_EQ(online.predict(x.data(), m1.data(), v1.data()), PredictStatus::ok);
+    EXPECT_EQ(reference.predict(x.data(), m2.data(), v2.data()), PredictStatus::ok);
+    for (Index o = 0; o < 2; ++o) {
+      worst = std::max(worst, std::abs(m1[o] - m2[o]) / std::max(1.0, std::abs(m2[o])));
+      worst = std::max(worst, std::abs(v1[o] - v2[o]) / std::max(1e-3, v2[o]));
+    }
+  }
+  return worst;
+}
+
+// The equivalence for sparse models: 10,000 adds (lambda = 1) give the posterior of a
+// sparse GP fitted on the training rows and the added ones, at the same U and hyperparameters.
+TEST(OnlineSparseGp, TenThousandAddsMatchTheBatchSparseGp) {
+  for (ModelMethod method : {ModelMethod::vfe, ModelMethod::fitc}) {
+    SCOPED_TRACE(method_name(method));
+    const MatrixXd raw = 1.5 * random_normal(40, 3, 3).array() + 0.5;
+    MatrixXd y(40, 2);
+    for (Index i = 0; i < 40; ++i)
+      for (Index o = 0; o < 2; ++o) y(i, o) = truth(raw.row(i).transpose(), o);
+    const SparseProblem p = sparse_problem(method, raw, y);
+    const auto model = sparse_model(p, standardize(raw, p.inputs), standardized_targets(p, y));
+    OnlineGp online(model, online_options(1));
+    const MatrixXd test = test_points(3, 31);
+    {
+      Predictor frozen(model);
+      EXPECT_LT(worst_sparse_difference(online, frozen, test), 1e-9);  // starts as the frozen model
+    }
+    Stream stream(3, 2);
+    MatrixXd all_raw(40 + 10000, 3), all_y(40 + 10000, 2);
+    all_raw.topRows(40) = raw;
+    all_y.topRows(40) = y;
+    for (Index step = 0; step < 10000; ++step) {
+      stream.next(step);
+      ASSERT_EQ(online.add(stream.x.data(), stream.y.data()), AddResult::added);
+      all_raw.row(40 + step) = stream.x.transpose();
+      all_y.row(40 + step) = stream.y.transpose();
+    }
+    const auto batch = sparse_model(p, standardize(all_raw, p.inputs), standardized_targets(p, all_y));
+    Predictor reference(batch);
+    const double worst = worst_sparse_difference(online, reference, test);
+    EXPECT_LT(worst, 1e-8);
+    std::cout << "[ drift ] " << method_name(method) << ": worst relative difference to the batch sparse GP after 10,000 adds: "
+              << worst << "\n";
+    EXPECT_EQ(online.size(), 0);
+  }
+}
+
+// Forgetting: B = lambda^t B_0 + sum_i lambda^(t - i) x_i x_i^T and the same weights on c's
+// information, recomputed densely from the kernel's reference evaluation.
+TEST(OnlineSparseGp, ForgettingWeighsEveryTerm) {
+  const MatrixXd raw = 1.5 * random_normal(40, 3, 4).array() + 0.5;
+  MatrixXd y(40, 2);
+  for (Index i = 0; i < 40; ++i)
+    for (Index o = 0; o < 2; ++o) y(i, o) = truth(raw.row(i).transpose(), o);
+  const SparseProblem p = sparse_problem(ModelMethod::fitc, raw, y);
+  const auto model = sparse_model(p, standardize(raw, p.inputs), standardized_targets(p, y));
+  const double lambda = 0.999;
+  OnlineGp online(model, online_options(1, lambda));
+  std::vector<MatrixXd> b;
+  std::vector<VectorXd> w;
+  for (Index o = 0; o < 2; ++o) {
+    const OutputModel& out = model->outputs[static_cast<std::size_t>(o)];
+    const MatrixXd lb = out.posterior_cholesky.triangularView<Eigen::Lower>();
+    b.push_back(lb * lb.transpose());
+    w.push_back(lb * (lb.transpose() * (out.cholesky.triangularView<Eigen::Lower>().transpose() * out.alpha)));
+  }
+  Stream stream(3, 2);
+  for (Index step = 0; step < 3000; ++step) {
+    stream.next(step);
+    ASSERT_EQ(online.add(stream.x.data(), stream.y.data()), AddResult::added);
+    const VectorXd z = standardize(stream.x.transpose(), p.inputs).row(0).transpose();
+    for (Index o = 0; o < 2; ++o) {
+      const OutputModel& out = model->outputs[static_cast<std::size_t>(o)];
+      VectorXd k(p.u.rows());
+      for (Index j = 0; j < p.u.rows(); ++j) k[j] = out.kernel.evaluate(out.log_parameters.data(), p.u.row(j).transpose().eval().data(), z.data());
+      const VectorXd v = out.cholesky.triangularView<Eigen::Lower>().solve(k);
+      const double g = out.noise_variance() + out.kernel.evaluate(out.log_parameters.data(), z.data(), z.data()) - v.squaredNorm();
+      const double target = (stream.y[o] - out.target_mean) / out.target_scale;
+      b[static_cast<std::size_t>(o)] = lambda * b[static_cast<std::size_t>(o)] + v * v.transpose() / g;
+      w[static_cast<std::size_t>(o)] = lambda * w[static_cast<std::size_t>(o)] + v * target / g;
+    }
+  }
+  EXPECT_NEAR(online.prior_weight(), std::pow(lambda, 3000), 1e-12);
+  const MatrixXd test = test_points(3, 33);
+  double worst = 0.0;
+  VectorXd mean(2), variance(2);
+  for (Index i = 0; i < test.rows(); ++i) {
+    const VectorXd x = test.row(i).transpose();
+    online.predict(x.data(), mean.data(), variance.data());
+    const VectorXd z = standardize(x.transpose(), p.inputs).row(0).transpose();
+    for (Index o = 0; o < 2; ++o) {
+      const OutputModel& out = model->outputs[static_cast<std::size_t>(o)];
+      VectorXd k(p.u.rows());
+      for (Index j = 0; j < p.u.rows(); ++j) k[j] = out.kernel.evaluate(out.log_parameters.data(), p.u.row(j).transpose().eval().data(), z.data());
+      const VectorXd v = out.cholesky.triangularView<Eigen::Lower>().solve(k);
+      const Eigen::LLT<MatrixXd> llt(b[static_cast<std::size_t>(o)]);
+      const double m = v.dot(llt.solve(w[static_cast<std::size_t>(o)]));
+      const double var = out.kernel.evaluate(out.log_parameters.data(), z.data(), z.data()) - v.squaredNorm() + v.dot(llt.solve(v));
+      const double expected_mean = out.target_mean + out.target_scale * m;
+      const double expected_var = out.target_scale * out.target_scale * var;
+      worst = std::max(worst, std::abs(mean[o] - expected_mean) / std::max(1.0, std::abs(expected_mean)));
+      worst = std::max(worst, std::abs(variance[o] - expected_var) / std::max(1e-3, expected_var));
+    }
+  }
+  EXPECT_LT(worst, 1e-8);
+}
+
+TEST(OnlineSparseGp, RefusesABasis) {
+  const MatrixXd raw = random_normal(40, 3, 5);
+  const MatrixXd y = random_normal(40, 2, 6);
+  const SparseProblem p = sparse_problem(ModelMethod::vfe, raw, y);
+  auto model = sparse_model(p, standardize(raw, p.inputs), standardized_targets(p, y));
+  model->basis = BasisFamily::constant;
+  for (OutputModel& o : model->outputs) {
+    o.basis_mean = VectorXd::Zero(1);
+    o.basis_covariance = MatrixXd::Identity(1, 1);
+    o.basis_solve = MatrixXd::Zero(o.inducing_inputs.rows(), 1);
+  }
+  model->basis_names = {"1"};
+  EXPECT_TRUE(test_support::contains(
+      test_support::error_message([&] { OnlineGp online(model, online_options(10)); }, ErrorCode::usage), "basis"));
 }
 
 }  // namespace

@@ -599,7 +599,9 @@ void expect_online_no_allocation(const std::shared_ptr<const Model>& model, Inde
   EXPECT_EQ(c.news, 0);
   EXPECT_EQ(c.mallocs, 0);
   EXPECT_EQ(online.rejected(), 0u);
-  EXPECT_EQ(online.size(), std::min<Index>(capacity, model->training_rows() + static_cast<Index>(online.added())));
+  if (!model->sparse()) {
+    EXPECT_EQ(online.size(), std::min<Index>(capacity, model->training_rows() + static_cast<Index>(online.added())));
+  }
   if (trigger == AddTrigger::Kind::always) {
     EXPECT_EQ(online.added(), 400u);
   }
@@ -612,6 +614,13 @@ TEST(OnlineGpAllocation, AddPredictRefactor) {
   expect_online_no_allocation(plain, 100, AddTrigger::Kind::error_or_variance);
   expect_online_no_allocation(make_basis_model(80, 4, "linear", true), 50, AddTrigger::Kind::always);
   expect_online_no_allocation(make_rbd_model(120, "outputs", true), 100, AddTrigger::Kind::always);
+  // Sparse models: the rank-1 update of the statistics, with forgetting (0.999).
+  for (const char* method : {"vfe", "fitc"}) {
+    SCOPED_TRACE(method);
+    const auto sparse = make_sparse_model(300, 4, "matern52_ard + linear", method);
+    expect_online_no_allocation(sparse, 1, AddTrigger::Kind::always);
+    expect_online_no_allocation(sparse, 1, AddTrigger::Kind::error_or_variance);
+  }
 }
 
 

@@ -40,7 +40,12 @@ struct OnlineGp::Output {
   Eigen::MatrixXd nodes;  // (C + 1) x node count
   Eigen::VectorXd node_scalars, r2, v, carried, h, basis_r, carried_basis, column;
   double prior_variance = 0.0;  // k(z, z) of the prepared point
-  double pivot = 0.0;           // k(z, z) + diagonal - |v|^2
+  double pivot = 0.0;           // exact: k(z, z) + diagonal - |v|^2
+  // Sparse models: factor is Lb, u is c = Lb^-1 A G^-1 y, v is Lu^-1 k(U, z) and s = Lb^-1 v.
+  Eigen::MatrixXd inducing;     // U (M x d, standardised)
+  Eigen::VectorXd s;
+  bool fitc = false;
+  double noise = 0.0;
 };
 
 namespace {
@@ -94,10 +99,10 @@ void kernel_row(OnlineGp::Output& out, const Eigen::MatrixXd& window, Eigen::Ind
   out.prior_variance = out.node_scalars[kernel.root()];
 }
 
-// One Givens rotation of a factor column and the carried column, the shifted result written to
-// `target` (a different column): one pass that reads and writes each number once.
-void rotate_column(const double* __restrict source, double* __restrict target, double* __restrict carried,
-                   Eigen::Index count, double c, double s) noexcept {
+// One Givens rotation of a factor column and the carried column, the result written to `target`
+// (another column, shifted, or the source itself): one pass that reads and writes each number once.
+void rotate_column(const double* source, double* target, double* __restrict carried, Eigen::Index count, double c,
+                   double s) noexcept {
   for (Eigen::Index i = 0; i < count; ++i) {
     const double a = source[i], b = carried[i];
     target[i] = c * a + s * b;
@@ -144,10 +149,6 @@ OnlineGp& OnlineGp::operator=(OnlineGp&&) noexcept = default;
 OnlineGp::OnlineGp(std::shared_ptr<const Model> model, const OnlineOptions& options)
     : model_(std::move(model)), options_(options) {
   if (!model_) throw Error(ErrorCode::usage, "online GP: no model");
-  if (model_->sparse()) {
-    throw Error(ErrorCode::usage, std::string("online GP: the window GP needs an exact or sod model, not ")
-                                      .append(method_name(model_->method)));
-  }
   validate_model(*model_);
   if (!model_->has_variance()) throw Error(ErrorCode::usage, "online GP: the model was saved without Cholesky factors");
   if (options_.capacity < 1) throw Error(ErrorCode::usage, "online GP: the capacity must be at least 1");
@@ -156,6 +157,10 @@ OnlineGp::OnlineGp(std::shared_ptr<const Model> model, const OnlineOptions& opti
   }
   if (!(options_.trigger.kappa >= 0.0) || !(options_.trigger.variance_ratio >= 0.0)) {
     throw Error(ErrorCode::usage, "online GP: the trigger's kappa and variance ratio must be >= 0");
+  }
+  if (model_->sparse()) {
+    init_sparse();
+    return;
   }
   const Eigen::Index d = model_->input_dim(), capacity = options_.capacity, rows = capacity + 1;
   const Eigen::Index training = model_->training_rows(), first = std::max<Eigen::Index>(0, training - capacity);
@@ -253,6 +258,39 @@ OnlineGp::OnlineGp(std::shared_ptr<const Model> model, const OnlineOptions& opti
   }
 }
 
+void OnlineGp::init_sparse() {
+  const Eigen::Index d = model_->input_dim();
+  if (model_->basis != BasisFamily::none) {
+    throw Error(ErrorCode::usage, "online GP: a sparse model with explicit basis functions cannot be updated online "
+                                  "(fit it without a basis, or use an exact or sod model)");
+  }
+  z_.resize(d);
+  row_mean_.resize(model_->output_dim());
+  row_variance_.resize(model_->output_dim());
+  outputs_.resize(model_->outputs.size());
+  for (std::size_t index = 0; index < outputs_.size(); ++index) {
+    Output& out = outputs_[index];
+    const OutputModel& o = model_->outputs[index];
+    const Eigen::Index m = o.inducing_inputs.rows();
+    out.model = &o;
+    for (const KernelTerm& t : o.kernel.terms()) out.terms.push_back(prepare_term(t, o.log_parameters.data(), d));
+    out.used_nodes = detail::reachable_nodes(o.kernel);
+    out.fitc = model_->method == ModelMethod::fitc;
+    out.noise = o.noise_variance();
+    out.inducing = o.inducing_inputs;
+    out.factor = o.posterior_cholesky.triangularView<Eigen::Lower>();
+    // c = Lb^T Lu^T alpha (model.hpp: alpha = Lu^-T Lb^-T c).
+    out.u = o.posterior_cholesky.triangularView<Eigen::Lower>().transpose() *
+            (o.cholesky.triangularView<Eigen::Lower>().transpose() * o.alpha);
+    out.nodes = Eigen::MatrixXd::Zero(m, static_cast<Eigen::Index>(o.kernel.nodes().size()));
+    out.node_scalars = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(o.kernel.nodes().size()));
+    out.r2 = Eigen::VectorXd::Zero(m);
+    out.v = Eigen::VectorXd::Zero(m);
+    out.s = Eigen::VectorXd::Zero(m);
+    out.carried = Eigen::VectorXd::Zero(m);
+  }
+}
+
 bool OnlineGp::update_basis(Eigen::Index index) noexcept {
   Output& out = outputs_[static_cast<std::size_t>(index)];
   const Eigen::Index n = size_;
@@ -275,7 +313,20 @@ bool OnlineGp::update_basis(Eigen::Index index) noexcept {
   return ok;
 }
 
-void OnlineGp::prepare_point() noexcept {
+void OnlineGp::prepare_point(bool for_prediction) noexcept {
+  if (model_->sparse()) {
+    for (Output& out : outputs_) {
+      const Eigen::Index m = out.inducing.rows();
+      kernel_row(out, out.inducing, m, z_.data());
+      out.v = root_column(out, m);
+      out.model->cholesky.triangularView<Eigen::Lower>().solveInPlace(out.v);
+      if (for_prediction) {  // an add that takes every point needs v only
+        out.s = out.v;
+        out.factor.triangularView<Eigen::Lower>().solveInPlace(out.s);
+      }
+    }
+    return;
+  }
   const Eigen::Index n = size_;
   for (Output& out : outputs_) {
     kernel_row(out, inputs_, n, z_.data());
@@ -292,6 +343,11 @@ void OnlineGp::prepare_point() noexcept {
 
 void OnlineGp::output_prediction(Eigen::Index index, double& mean, double& latent_variance) noexcept {
   Output& out = outputs_[static_cast<std::size_t>(index)];
+  if (model_->sparse()) {
+    mean = out.s.dot(out.u);
+    latent_variance = std::max(0.0, out.prior_variance - out.v.squaredNorm() + out.s.squaredNorm());
+    return;
+  }
   const Eigen::Index n = size_;
   const auto v = out.v.head(n);
   if (out.p == 0) {
@@ -318,7 +374,7 @@ PredictStatus OnlineGp::predict(const double* x, double* mean, double* variance)
   const Standardization& s = model_->input_standardization;
   z_ = (Eigen::Map<const Eigen::VectorXd>(x, d) - s.mean).cwiseQuotient(s.scale);
   if (model_->basis != BasisFamily::none) basis_evaluator_->set_input(x, z_.data());
-  prepare_point();
+  prepare_point(true);
   for (Eigen::Index o = 0; o < output_dim(); ++o) {
     const OutputModel& om = model_->outputs[static_cast<std::size_t>(o)];
     double m = 0.0, latent = 0.0;
@@ -344,9 +400,9 @@ AddResult OnlineGp::add(const double* x, const double* y) noexcept {
   const Standardization& s = model_->input_standardization;
   z_ = (Eigen::Map<const Eigen::VectorXd>(x, d) - s.mean).cwiseQuotient(s.scale);
   if (model_->basis != BasisFamily::none) basis_evaluator_->set_input(x, z_.data());
-  prepare_point();
-
   const AddTrigger& trigger = options_.trigger;
+  prepare_point(trigger.kind != AddTrigger::Kind::always);
+
   if (trigger.kind != AddTrigger::Kind::always) {
     bool fire = false;
     for (Eigen::Index o = 0; o < m && !fire; ++o) {
@@ -367,6 +423,10 @@ AddResult OnlineGp::add(const double* x, const double* y) noexcept {
       ++skipped_;
       return AddResult::skipped;
     }
+  }
+  if (model_->sparse()) {
+    add_sparse(y);
+    return AddResult::added;
   }
   for (const Output& out : outputs_) {
     if (!(out.pivot >= 0.5 * out.diagonal) || !std::isfinite(out.pivot)) {
@@ -406,6 +466,41 @@ AddResult OnlineGp::add(const double* x, const double* y) noexcept {
   return AddResult::added;
 }
 
+void OnlineGp::add_sparse(const double* y) noexcept {
+  // B <- lambda B + x x^T and Lb^-1 w with w <- lambda w + x a, x = v / sqrt(g), a = y / sqrt(g):
+  // scale Lb and c by sqrt(lambda), then the rank-1 update of Lb by Givens rotations, which carry c
+  // with the scalar a (the rotations that zero x also give Lb'^-1 (w + a x) from [c; a]).
+  const double root_lambda = std::sqrt(options_.forgetting);
+  for (Eigen::Index index = 0; index < output_dim(); ++index) {
+    Output& out = outputs_[static_cast<std::size_t>(index)];
+    const OutputModel& om = *out.model;
+    const double g = out.noise + (out.fitc ? std::max(0.0, out.prior_variance - out.v.squaredNorm()) : 0.0);
+    const double root_g = std::sqrt(g);
+    const Eigen::Index m = out.inducing.rows();
+    auto x = out.carried.head(m);
+    x = out.v / root_g;
+    double a = (y[index] - om.target_mean) / om.target_scale / root_g;
+    if (root_lambda != 1.0) {
+      out.factor.triangularView<Eigen::Lower>() *= root_lambda;
+      out.u *= root_lambda;
+    }
+    double* l = out.factor.data();
+    const Eigen::Index ld = out.factor.rows();
+    for (Eigen::Index k = 0; k < m; ++k) {
+      const double diagonal = l[k * ld + k], b = x[k];
+      const double r = std::sqrt(diagonal * diagonal + b * b);
+      const double c = diagonal / r, sn = b / r;
+      l[k * ld + k] = r;
+      rotate_column(l + k * ld + k + 1, l + k * ld + k + 1, x.data() + k + 1, m - 1 - k, c, sn);
+      const double ck = out.u[k];
+      out.u[k] = c * ck + sn * a;
+      a = c * a - sn * ck;
+    }
+  }
+  prior_weight_ *= options_.forgetting;
+  ++added_;
+}
+
 void OnlineGp::remove_oldest() noexcept {
   const Eigen::Index n = size_;
   for (Output& out : outputs_) {
@@ -420,20 +515,37 @@ void OnlineGp::remove_oldest() noexcept {
     w = out.factor.col(0).segment(1, n - 1);
     double carried_u = out.u[0];
     if (out.p > 0) out.carried_basis = out.vt.col(0);
-    for (Eigen::Index k = 1; k < n; ++k) {
-      const double a = l[k * ld + k], b = w[k - 1];
-      const double r = std::sqrt(a * a + b * b);
-      const double c = a / r, s = b / r;
-      l[(k - 1) * ld + (k - 1)] = r;
-      const Eigen::Index below = n - 1 - k;
-      rotate_column(l + k * ld + k + 1, l + (k - 1) * ld + k, w.data() + k, below, c, s);
-      const double uk = out.u[k];
-      out.u[k - 1] = c * uk + s * carried_u;
-      carried_u = c * carried_u - s * uk;
-      if (out.p > 0) {
-        out.column = out.vt.col(k);
-        out.vt.col(k - 1) = c * out.column + s * out.carried_basis;
-        out.carried_basis = c * out.carried_basis - s * out.column;
+    // Blocked: the rotations of kBlock columns are found on the block's own rows, then applied
+    // to the rows below in tiles of kTile, so that w's tile stays in L1 while the columns stream
+    // through once (the same arithmetic, in the same order per element, as one column at a time).
+    constexpr Eigen::Index kBlock = 8, kTile = 256;
+    double cosines[kBlock], sines[kBlock];
+    for (Eigen::Index k0 = 1; k0 < n; k0 += kBlock) {
+      const Eigen::Index kb = std::min(kBlock, n - k0), block_end = k0 + kb;  // rows and columns [k0, block_end)
+      for (Eigen::Index j = 0; j < kb; ++j) {
+        const Eigen::Index k = k0 + j;
+        const double a = l[k * ld + k], b = w[k - 1];
+        const double r = std::sqrt(a * a + b * b);
+        const double c = a / r, sn = b / r;
+        cosines[j] = c;
+        sines[j] = sn;
+        l[(k - 1) * ld + (k - 1)] = r;
+        rotate_column(l + k * ld + k + 1, l + (k - 1) * ld + k, w.data() + k, block_end - 1 - k, c, sn);
+        const double uk = out.u[k];
+        out.u[k - 1] = c * uk + sn * carried_u;
+        carried_u = c * carried_u - sn * uk;
+        if (out.p > 0) {
+          out.column = out.vt.col(k);
+          out.vt.col(k - 1) = c * out.column + sn * out.carried_basis;
+          out.carried_basis = c * out.carried_basis - sn * out.column;
+        }
+      }
+      for (Eigen::Index i0 = block_end; i0 < n; i0 += kTile) {
+        const Eigen::Index len = std::min(kTile, n - i0);
+        for (Eigen::Index j = 0; j < kb; ++j) {
+          const Eigen::Index k = k0 + j;
+          rotate_column(l + k * ld + i0, l + (k - 1) * ld + i0 - 1, w.data() + i0 - 1, len, cosines[j], sines[j]);
+        }
       }
     }
     std::copy(out.targets.data() + 1, out.targets.data() + n, out.targets.data());
@@ -451,6 +563,7 @@ void OnlineGp::remove_oldest() noexcept {
 }
 
 bool OnlineGp::refactor() noexcept {
+  if (model_->sparse()) return true;  // no window: the statistics are the state
   const Eigen::Index n = size_;
   for (Output& out : outputs_) {
     if (!factor_window(out, inputs_, n, z_, out.spare)) return false;

@@ -35,6 +35,14 @@ std::unique_ptr<OnlineGp> first_model(const std::shared_ptr<const Model>& initia
 
 }  // namespace
 
+std::shared_ptr<const Model> refit_model(const Model& like, const Eigen::Ref<const Eigen::MatrixXd>& x,
+                                         const Eigen::Ref<const Eigen::MatrixXd>& y, const FitOptions& options) {
+  std::vector<std::string> outputs;
+  for (const OutputModel& o : like.outputs) outputs.push_back(o.name);
+  FitResult fit = fit_gp(make_dataset(x, y, like.input_names, outputs), options);
+  return std::make_shared<const Model>(std::move(fit.model));
+}
+
 Retrainer::Retrainer(std::shared_ptr<const Model> initial, RetrainingOptions options)
     : options_(checked(options)), latest_(std::move(initial)), exchange_(first_model(latest_, options_.online)) {
   input_dim_ = latest_->input_dim();
@@ -114,10 +122,7 @@ bool Retrainer::refit() {
       x.row(i) = held_x_.row((start + i) % options_.max_rows);
       y.row(i) = held_y_.row((start + i) % options_.max_rows);
     }
-    std::vector<std::string> outputs;
-    for (const OutputModel& o : latest_->outputs) outputs.push_back(o.name);
-    FitResult fit = fit_gp(make_dataset(x, y, latest_->input_names, outputs), options_.fit);
-    auto model = std::make_shared<const Model>(std::move(fit.model));
+    std::shared_ptr<const Model> model = refit_model(*latest_, x, y, options_.fit);
     auto fresh = std::make_unique<OnlineGp>(model, options_.online);
     drain(fresh.get());  // what arrived during the fit
     if (!exchange_.publish(fresh)) throw Error(ErrorCode::usage, "retraining: a published model still waits");

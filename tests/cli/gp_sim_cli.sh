@@ -103,11 +103,19 @@ expect 0 'online GP: window 200, trigger error:2.* points added' -- "$gp_sim" tr
 expect 2 'expected T:KG' -- "$gp_sim" track pendulum --payload-change 5
 expect 2 'KG must be a number >= 0' -- "$gp_sim" track pendulum --payload-change 5:-1
 expect 2 'expected window:C' -- "$gp_sim" track pendulum --model "$work/model.json" --online window:0
-expect 2 'not implemented' -- "$gp_sim" track pendulum --model "$work/model.json" --online sparse
+expect 2 '--online sparse needs a vfe or fitc model' -- "$gp_sim" track pendulum --model "$work/model.json" --online sparse
 expect 2 'expected always, error:KAPPA or variance:RATIO' -- "$gp_sim" track pendulum --model "$work/model.json" \
   --online window:10 --online-trigger error:x
 expect 2 '--online needs --model' -- "$gp_sim" track pendulum --online window:10
-expect 2 'exact or sod model' -- "$gp_sim" track pendulum --model "$work/vfe.json" --online window:10
+expect 2 'window:C needs an exact or sod model; for a vfe model use --online sparse' -- "$gp_sim" track pendulum \
+  --model "$work/vfe.json" --online window:10
+expect 0 'online GP: sparse, trigger always' -- "$gp_sim" track pendulum --model "$work/vfe.json" --online sparse --duration 2
+expect 2 '--retrain-every needs --online' -- "$gp_sim" track pendulum --model "$work/model.json" --retrain-every 1
+json=$("$gp_sim" track pendulum --model "$work/model.json" --duration 3 --payload-change 1:0.5 --online window:200 \
+  --retrain-every 1 --json) || fail "track --retrain-every exited $?"
+for field in '"nominal+online_gp+retrain"' '"refits": 3' refit_seconds; do
+  grep -q -- "$field" <<<"$json" || fail "track --retrain-every --json lacks $field"
+done
 
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

@@ -6,6 +6,9 @@
 //   BM_OnlinePredict/C/d/outputs  predict() with the latent variance on the same window
 //   BM_FrozenPredict/C/d/outputs  gpcomp::Predictor on the frozen model the online one starts
 //                                 from (the same C rows): predict's target is "as fast as frozen"
+//   BM_OnlineSparseAdd/M/d/outputs, BM_OnlineSparsePredict/M/d/outputs, BM_FrozenSparsePredict:
+//                                 the same for a VFE model with M inducing inputs (the first M of
+//                                 4 M rows), add every point (target: M = 256, median <= 20 us)
 // The model: C rows of raw inputs x ~ N(0, I), y = sum_k sin(x_k) / sqrt(d) + noise, fixed
 // hyperparameters (signal variance 1, length scales sqrt(d), noise 0.01), posterior through
 // ExactGp as fit_gp stores it. The stream of added points comes from the same distribution.
@@ -25,6 +28,7 @@
 #include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/sparse_gp.hpp"
 #include "gpcomp/train/standardization.hpp"
 
 namespace {
@@ -78,6 +82,40 @@ std::shared_ptr<const gpcomp::Model> make_model(Index rows, Index d, Index outpu
   return model;
 }
 
+std::shared_ptr<const gpcomp::Model> make_sparse_model(Index m, Index d, Index outputs) {
+  std::mt19937_64 rng(11 + static_cast<unsigned long long>(m) * 31 + static_cast<unsigned long long>(d));
+  auto model = std::make_shared<gpcomp::Model>();
+  model->method = gpcomp::ModelMethod::vfe;
+  const MatrixXd raw = random_normal(4 * m, d, rng);
+  for (Index k = 0; k < d; ++k) model->input_names.push_back("x" + std::to_string(k));
+  model->input_standardization = gpcomp::train::fit_standardization(raw);
+  const MatrixXd z = gpcomp::train::standardize(raw, model->input_standardization);
+  model->training_inputs = MatrixXd(0, d);
+  const gpcomp::Kernel kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(d));
+  VectorXd theta = VectorXd::Constant(kernel.parameter_count() + 1, 0.5 * std::log(static_cast<double>(d)));
+  theta[0] = 0.0;
+  theta[theta.size() - 1] = std::log(0.01);
+  for (Index o = 0; o < outputs; ++o) {
+    const VectorXd y = target(raw, rng);
+    const gpcomp::Standardization t = gpcomp::train::fit_standardization(y);
+    gpcomp::train::SparseGp gp(kernel, z, gpcomp::train::standardize(y, t).col(0), z.topRows(m));
+    const gpcomp::train::SparsePosterior post = gp.posterior(theta);
+    gpcomp::OutputModel out;
+    out.name = "y" + std::to_string(o);
+    out.kernel = kernel;
+    out.log_parameters = theta;
+    out.target_mean = t.mean[0];
+    out.target_scale = t.scale[0];
+    out.alpha = post.alpha;
+    out.cholesky = post.inducing_cholesky;
+    out.posterior_cholesky = post.posterior_cholesky;
+    out.inducing_inputs = z.topRows(m);
+    out.jitter = post.jitter;
+    model->outputs.push_back(std::move(out));
+  }
+  return model;
+}
+
 struct Stream {
   MatrixXd x, y;  // 4096 points to cycle through
   explicit Stream(Index d, Index outputs) {
@@ -90,11 +128,7 @@ struct Stream {
   }
 };
 
-void BM_OnlineAdd(benchmark::State& state) {
-  const Index c = state.range(0), d = state.range(1), outputs = state.range(2);
-  gpcomp::OnlineOptions options;
-  options.capacity = c;
-  gpcomp::OnlineGp online(make_model(c, d, outputs), options);
+void time_adds(benchmark::State& state, gpcomp::OnlineGp& online, Index d, Index outputs) {
   const Stream stream(d, outputs);
   std::vector<double> seconds;
   seconds.reserve(1 << 16);
@@ -116,24 +150,21 @@ void BM_OnlineAdd(benchmark::State& state) {
   }
 }
 
-void BM_OnlinePredict(benchmark::State& state) {
+void BM_OnlineAdd(benchmark::State& state) {
   const Index c = state.range(0), d = state.range(1), outputs = state.range(2);
   gpcomp::OnlineOptions options;
   options.capacity = c;
   gpcomp::OnlineGp online(make_model(c, d, outputs), options);
-  const Stream stream(d, outputs);
-  VectorXd mean(outputs), variance(outputs);
-  Index i = 0;
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(online.predict(stream.x.col(i).data(), mean.data(), variance.data()));
-    benchmark::ClobberMemory();
-    i = (i + 1) % 16;
-  }
+  time_adds(state, online, d, outputs);
 }
 
-void BM_FrozenPredict(benchmark::State& state) {
-  const Index c = state.range(0), d = state.range(1), outputs = state.range(2);
-  gpcomp::Predictor predictor(make_model(c, d, outputs));
+void BM_OnlineSparseAdd(benchmark::State& state) {
+  const Index m = state.range(0), d = state.range(1), outputs = state.range(2);
+  gpcomp::OnlineGp online(make_sparse_model(m, d, outputs), gpcomp::OnlineOptions{});
+  time_adds(state, online, d, outputs);
+}
+
+void predict_loop(benchmark::State& state, auto& predictor, Index d, Index outputs) {
   const Stream stream(d, outputs);
   VectorXd mean(outputs), variance(outputs);
   Index i = 0;
@@ -144,9 +175,38 @@ void BM_FrozenPredict(benchmark::State& state) {
   }
 }
 
+void BM_OnlineSparsePredict(benchmark::State& state) {
+  const Index m = state.range(0), d = state.range(1), outputs = state.range(2);
+  gpcomp::OnlineGp online(make_sparse_model(m, d, outputs), gpcomp::OnlineOptions{});
+  predict_loop(state, online, d, outputs);
+}
+
+void BM_FrozenSparsePredict(benchmark::State& state) {
+  const Index m = state.range(0), d = state.range(1), outputs = state.range(2);
+  gpcomp::Predictor predictor(make_sparse_model(m, d, outputs));
+  predict_loop(state, predictor, d, outputs);
+}
+
+void BM_OnlinePredict(benchmark::State& state) {
+  const Index c = state.range(0), d = state.range(1), outputs = state.range(2);
+  gpcomp::OnlineOptions options;
+  options.capacity = c;
+  gpcomp::OnlineGp online(make_model(c, d, outputs), options);
+  predict_loop(state, online, d, outputs);
+}
+
+void BM_FrozenPredict(benchmark::State& state) {
+  const Index c = state.range(0), d = state.range(1), outputs = state.range(2);
+  gpcomp::Predictor predictor(make_model(c, d, outputs));
+  predict_loop(state, predictor, d, outputs);
+}
+
 }  // namespace
 
 BENCHMARK(BM_OnlineAdd)->ArgsProduct({{100, 250, 500, 1000}, {6}, {1, 2}})->ArgNames({"C", "d", "outputs"})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OnlinePredict)->ArgsProduct({{500}, {6}, {1, 2}})->ArgNames({"C", "d", "outputs"})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_FrozenPredict)->ArgsProduct({{500}, {6}, {1, 2}})->ArgNames({"C", "d", "outputs"})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OnlineSparseAdd)->ArgsProduct({{128, 256, 512}, {6}, {1, 2}})->ArgNames({"M", "d", "outputs"})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OnlineSparsePredict)->ArgsProduct({{256}, {6}, {1, 2}})->ArgNames({"M", "d", "outputs"})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FrozenSparsePredict)->ArgsProduct({{256}, {6}, {1, 2}})->ArgNames({"M", "d", "outputs"})->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();

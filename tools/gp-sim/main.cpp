@@ -15,6 +15,7 @@
 // standard output. The file's first line, "# gp-sim generate ...", is the command that reproduces it
 // with every option spelled out. Each subcommand has an add_*_command function that declares its
 // options and a run_* function that carries it out, so that more subcommands slot in beside it.
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -36,7 +37,9 @@
 #include "gpcomp/runtime/atomic_file.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/online_exchange.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
+#include "gpcomp/train/online_retraining.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/sim/closed_loop.hpp"
 #include "gpcomp/sim/dataset_generation.hpp"
@@ -175,7 +178,8 @@ struct TrackArguments {
   std::string trace;
   std::string urdf;
   std::string payload_change;  // T:KG
-  std::string online = "off";  // window:C | off
+  std::string online = "off";  // window:C | sparse | off
+  double retrain_every = 0.0;  // [s] of simulated time; 0: no retraining controller
   double forgetting = 1.0;
   std::string trigger = "always";
   CLI::Option* amplitude_option = nullptr;
@@ -208,8 +212,12 @@ CLI::App* add_track_command(CLI::App& app, TrackArguments& args) {
   command->add_option("--payload-change", args.payload_change,
                       "T:KG: from time T [s] on, the true plant carries KG kg more at the tool");
   command->add_option("--online", args.online,
-                      "window:C adds an online GP controller (the model's window of C points, updated every step), "
-                      "off: none (off)");
+                      "window:C adds an online GP controller (an exact or sod model's window of C points, updated every "
+                      "step), sparse: the same for a vfe or fitc model (its statistics, fixed inducing inputs), off: none (off)");
+  command->add_option("--retrain-every", args.retrain_every,
+                      "With --online: also run the online GP with its hyperparameters refitted every S seconds of "
+                      "simulated time on the points it has seen (the newest C), swapped in at the next step")
+      ->check(number_at_least_zero(false));
   command->add_option("--online-forgetting", args.forgetting,
                       "Forgetting factor per add on the prior of the basis coefficients, in (0, 1] (1)")
       ->check(CLI::Range(0.0, 1.0));
@@ -267,9 +275,10 @@ gpcomp::AddTrigger parse_trigger(const std::string& text) {
   return trigger;
 }
 
-// "window:C" -> C; "off" -> 0.
+// "window:C" -> C; "sparse" -> -1; "off" -> 0.
 Eigen::Index parse_online(const std::string& text) {
   if (text == "off") return 0;
+  if (text == "sparse") return -1;
   if (text.rfind("window:", 0) == 0) {
     std::size_t used = 0;
     long long value = 0;
@@ -280,10 +289,7 @@ Eigen::Index parse_online(const std::string& text) {
     }
     if (used == text.size() - 7 && value >= 1) return static_cast<Eigen::Index>(value);
   }
-  if (text == "sparse") {
-    throw Error(ErrorCode::usage, "--online sparse: the online sparse GP is not implemented yet (use window:C)");
-  }
-  throw Error(ErrorCode::usage, "--online " + text + ": expected window:C (C >= 1) or off");
+  throw Error(ErrorCode::usage, "--online " + text + ": expected window:C (C >= 1), sparse or off");
 }
 
 double percentile(std::vector<double> values, double p) {
@@ -344,6 +350,81 @@ OnlineController online_controller(std::shared_ptr<const gpcomp::Model> model, c
   return c;
 }
 
+// The online GP with retraining in simulated time: every `every` seconds the hyperparameters are
+// refitted (fit_gp, one start from the data) on the newest points it has seen, and the new model
+// goes through an OnlineExchange, as a background thread would hand it over; the loop accepts it
+// at its next step. The refit runs between two steps (a simulation can pause; a robot's loop
+// would not, see Retrainer), and its time is reported apart from the step times.
+constexpr std::size_t kRetrainEvery = 4;  // the refit keeps every 4th step's point (as planar2.csv's rows)
+
+struct RetrainingController {
+  std::shared_ptr<gpcomp::OnlineExchange> exchange;
+  sim::ResidualModel model;
+  sim::ResidualLearner learner;
+  std::shared_ptr<int> refits = std::make_shared<int>(0);
+  std::shared_ptr<double> refit_seconds = std::make_shared<double>(0.0);
+  std::shared_ptr<std::string> failure = std::make_shared<std::string>();
+};
+
+RetrainingController retraining_controller(std::shared_ptr<const gpcomp::Model> model,
+                                           const gpcomp::OnlineOptions& options, double every, double dt,
+                                           Eigen::Index rows) {
+  RetrainingController c;
+  c.exchange = std::make_shared<gpcomp::OnlineExchange>(std::make_unique<gpcomp::OnlineGp>(model, options));
+  gpcomp::train::FitOptions fit;
+  fit.method = model->method;
+  if (model->sparse()) fit.inducing = model->outputs.front().inducing_inputs.rows();
+  fit.kernel = model->outputs.front().kernel.spec();
+  fit.restarts = 0;
+  struct Held {
+    Eigen::MatrixXd x, y;
+    Eigen::Index count = 0, next = 0;
+    std::size_t steps = 0;
+    double next_refit = 0.0;
+  };
+  auto held = std::make_shared<Held>();
+  held->x.resize(rows, model->input_dim());
+  held->y.resize(rows, model->output_dim());
+  held->next_refit = every;
+  auto exchange = c.exchange;
+  c.model = [exchange](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var, Eigen::VectorXd& prior) {
+    exchange->accept();
+    prior.setOnes();
+    return exchange->online().predict(x.data(), mean.data(), var.data()) == gpcomp::PredictStatus::ok;
+  };
+  auto refits = c.refits;
+  auto refit_seconds = c.refit_seconds;
+  auto failure = c.failure;
+  c.learner = [=](const Eigen::VectorXd& x, const Eigen::VectorXd& residual) {
+    exchange->online().add(x.data(), residual.data());
+    if (held->steps % kRetrainEvery == 0) {
+      held->x.row(held->next) = x.transpose();
+      held->y.row(held->next) = residual.transpose();
+      held->next = (held->next + 1) % rows;
+      held->count = std::min(held->count + 1, rows);
+    }
+    ++held->steps;
+    if (static_cast<double>(held->steps) * dt + 1e-12 < held->next_refit) return;
+    held->next_refit += every;
+    const auto begin = std::chrono::steady_clock::now();
+    Eigen::MatrixXd x_rows(held->count, held->x.cols()), y_rows(held->count, held->y.cols());
+    const Eigen::Index start = (held->next - held->count + rows) % rows;
+    for (Eigen::Index i = 0; i < held->count; ++i) {
+      x_rows.row(i) = held->x.row((start + i) % rows);
+      y_rows.row(i) = held->y.row((start + i) % rows);
+    }
+    try {
+      const auto refitted = gpcomp::train::refit_model(exchange->online().model(), x_rows, y_rows, fit);
+      auto fresh = std::make_unique<gpcomp::OnlineGp>(refitted, exchange->online().options());
+      if (exchange->publish(fresh)) ++*refits;
+    } catch (const std::exception& e) {
+      *failure = e.what();
+    }
+    *refit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  };
+  return c;
+}
+
 int run_track(const TrackArguments& args) {
   const bool pendulum = args.plant == "pendulum";
   const double amplitude = args.amplitude_option->count() > 0 ? args.amplitude : (pendulum ? 0.3 : 1.0);
@@ -356,17 +437,20 @@ int run_track(const TrackArguments& args) {
   options.payload_change = parse_payload_change(args.payload_change);
   const bool changes = options.payload_change.time >= 0.0;
   gpcomp::OnlineOptions online_options;
-  online_options.capacity = parse_online(args.online);
+  const Eigen::Index online_spec = parse_online(args.online);
+  online_options.capacity = online_spec > 0 ? online_spec : 1;
   online_options.forgetting = args.forgetting;
   online_options.trigger = parse_trigger(args.trigger);
   if (!(args.forgetting > 0.0)) throw Error(ErrorCode::usage, "--online-forgetting must be in (0, 1]");
-  if (online_options.capacity > 0 && args.model.empty()) throw Error(ErrorCode::usage, "--online needs --model (the model it starts from)");
+  if (online_spec != 0 && args.model.empty()) throw Error(ErrorCode::usage, "--online needs --model (the model it starts from)");
+  if (args.retrain_every > 0.0 && online_spec == 0) throw Error(ErrorCode::usage, "--retrain-every needs --online");
 
   std::vector<sim::TrackingRun> runs;
   std::vector<std::string> names;
   runs.push_back(sim::simulate_tracking(options, sim::Controller::nominal));
   names.push_back(sim::controller_name(sim::Controller::nominal));
   std::shared_ptr<gpcomp::OnlineGp> online;
+  std::unique_ptr<RetrainingController> retraining;
   std::string query = "none";
   if (!args.model.empty()) {
     const std::shared_ptr<const gpcomp::Model> model = gpcomp::load_model(args.model);
@@ -386,11 +470,30 @@ int run_track(const TrackArguments& args) {
     const bool want_prior = options.policy == sim::CompensationPolicy::confidence;
     runs.push_back(sim::simulate_tracking(options, sim::Controller::gp, residual_model(model, want_prior)));
     names.push_back(sim::controller_name(sim::Controller::gp));
-    if (online_options.capacity > 0) {
+    if (online_spec != 0) {
+      if (online_spec > 0 && model->sparse()) {
+        throw Error(ErrorCode::usage, args.model + ": --online window:C needs an exact or sod model; for a " +
+                                          gpcomp::method_name(model->method) + " model use --online sparse");
+      }
+      if (online_spec < 0 && !model->sparse()) {
+        throw Error(ErrorCode::usage, args.model + ": --online sparse needs a vfe or fitc model; for a " +
+                                          gpcomp::method_name(model->method) + " model use --online window:C");
+      }
       const OnlineController c = online_controller(model, online_options, want_prior);
       online = c.online;
       runs.push_back(sim::simulate_tracking(options, sim::Controller::gp, c.model, c.learner));
       names.push_back("nominal+online_gp");
+      if (args.retrain_every > 0.0) {
+        if (model->basis != gpcomp::BasisFamily::none) {
+          throw Error(ErrorCode::usage, args.model + ": --retrain-every refits without a basis; this model has the " +
+                                            gpcomp::basis_family_name(model->basis) + " basis");
+        }
+        const Eigen::Index rows = online_spec > 0 ? online_spec : 2000;
+        retraining = std::make_unique<RetrainingController>(
+            retraining_controller(model, online_options, args.retrain_every, options.dt, rows));
+        runs.push_back(sim::simulate_tracking(options, sim::Controller::gp, retraining->model, retraining->learner));
+        names.push_back("nominal+online_gp+retrain");
+      }
     }
   }
   runs.push_back(sim::simulate_tracking(options, sim::Controller::true_model));
@@ -400,6 +503,7 @@ int run_track(const TrackArguments& args) {
   const sim::TrackingRun& floor = runs.back();
   const sim::TrackingRun* gp = runs.size() >= 3 ? &runs[1] : nullptr;
   const sim::TrackingRun* online_run = online ? &runs[2] : nullptr;
+  const sim::TrackingRun* retrain_run = retraining ? &runs[3] : nullptr;
 
   if (!args.trace.empty()) {
     std::ostringstream csv;
@@ -454,7 +558,7 @@ int run_track(const TrackArguments& args) {
     }
     controllers[names[r]] = {{"joints", per_joint}};
     if (changes) controllers[names[r]]["gap_closed_after_change"] = closed;
-    if (&run == gp || &run == online_run) {
+    if (&run == gp || &run == online_run || &run == retrain_run) {
       controllers[names[r]]["step_seconds"] = {{"median", percentile(run.model_seconds, 0.5)},
                                                {"p99", percentile(run.model_seconds, 0.99)},
                                                {"max", percentile(run.model_seconds, 1.0)}};
@@ -462,9 +566,14 @@ int run_track(const TrackArguments& args) {
   }
   if (online) {
     controllers["nominal+online_gp"]["online"] = {
-        {"capacity", online_options.capacity}, {"forgetting", online_options.forgetting}, {"trigger", args.trigger},
+        {"mode", online_spec > 0 ? "window" : "sparse"}, {"capacity", online_spec > 0 ? online_options.capacity : 0}, {"forgetting", online_options.forgetting}, {"trigger", args.trigger},
         {"added", online->added()}, {"skipped", online->skipped()}, {"rejected", online->rejected()},
         {"window", online->size()}};
+  }
+  if (retraining) {
+    controllers["nominal+online_gp+retrain"]["retraining"] = {
+        {"every", args.retrain_every}, {"refits", *retraining->refits}, {"refit_seconds", *retraining->refit_seconds},
+        {"failure", *retraining->failure}};
   }
   report["controllers"] = controllers;
   if (gp != nullptr) {
@@ -509,11 +618,16 @@ int run_track(const TrackArguments& args) {
     }
   }
   if (online) {
-    std::cout << std::setprecision(6) << "\nonline GP: window " << online_options.capacity << ", trigger " << args.trigger << ", forgetting "
+    std::cout << std::setprecision(6) << "\nonline GP: " << (online_spec > 0 ? "window " + std::to_string(online_options.capacity) : std::string("sparse")) << ", trigger " << args.trigger << ", forgetting "
               << online_options.forgetting << ": " << online->added() << " points added, " << online->skipped()
               << " skipped, " << online->rejected() << " rejected; predict + add per step: median " << std::setprecision(3)
               << 1e6 * percentile(online_run->model_seconds, 0.5) << " us, p99 "
               << 1e6 * percentile(online_run->model_seconds, 0.99) << " us\n";
+  }
+  if (retraining) {
+    std::cout << "retraining every " << args.retrain_every << " s: " << *retraining->refits << " refits, "
+              << *retraining->refit_seconds << " s in all"
+              << (retraining->failure->empty() ? std::string() : "; last failure: " + *retraining->failure) << '\n';
   }
   if (gp != nullptr) {
     std::cout << "\nsteady-state gap closed:";

@@ -1,7 +1,8 @@
-// An exact GP that learns while the robot runs: a sliding window of observations, updated in the
-// control loop with no heap allocation, no locks, no exceptions and bounded time.
+// A GP that learns while the robot runs (an exact GP over a sliding window, or a sparse GP's
+// statistics), updated in the control loop with no heap allocation, no locks, no exceptions and
+// bounded time.
 //
-// It starts from a frozen exact or sod Model, whose hyperparameters it keeps, and holds the
+// It starts from a frozen Model, whose hyperparameters it keeps. Exact and sod models: it holds the
 // latest n <= C observations, the window W (at first the model's training rows: the last C of
 // them when there are more). Per output, in the model's standardised units, with
 // Ky = K(W, W) + (noise + jitter) I:
@@ -26,6 +27,17 @@
 // under half of that, the point is refused (AddResult::rejected, counted in rejected()), which
 // costs the trigger test's solve and nothing else. refactor() then rebuilds L, u and V from the
 // stored window in O(C^3) (allocation-free too, but not meant for the loop).
+//
+// Sparse models (fitc, vfe; no explicit basis) keep no window: with fixed inducing inputs U and
+// Lu Lu^T = K(U, U) + jitter I, the state is the whitened posterior (sparse_gp.hpp)
+//   B = I + sum_i x_i x_i^T = Lb Lb^T,   c = Lb^-1 sum_i x_i a_i,   x_i = Lu^-1 k(U, z_i) / sqrt(g_i),
+//   a_i = y_i / sqrt(g_i),  g_i = noise (vfe) or noise + k(z_i, z_i) - |Lu^-1 k(U, z_i)|^2 (fitc)
+//   mean = target_mean + target_scale s^T c,   var = target_scale^2 (k(z, z) - |v|^2 + |s|^2),
+//   v = Lu^-1 k(U, z), s = Lb^-1 v
+// and add is the rank-1 update B <- lambda B + x x^T (Givens rotations carrying c), O(M^2), which
+// never loses definiteness. With lambda < 1 every term fades, the prior I and the training data
+// with it (exponentially weighted recursive least squares on the features v): B = lambda^t B_0 +
+// sum_i lambda^(t - i) x_i x_i^T. size() is 0 and refactor() has nothing to rebuild.
 //
 // Not thread-safe: one thread calls add and predict (the control loop). The Model is shared
 // read-only; an OnlineGp copies what it updates.
@@ -70,8 +82,9 @@ enum class AddResult : int {
 
 class OnlineGp {
  public:
-  // Throws gpcomp::Error(usage) for a sparse model, a model without Cholesky factors, or
-  // capacity < 1 or forgetting outside (0, 1]. Allocates everything add and predict will use.
+  // Throws gpcomp::Error(usage) for a sparse model with a basis, a model without Cholesky
+  // factors, or capacity < 1 or forgetting outside (0, 1]. Allocates everything add and predict
+  // will use.
   OnlineGp(std::shared_ptr<const Model> model, const OnlineOptions& options);
 
   const Model& model() const noexcept { return *model_; }
@@ -114,10 +127,13 @@ class OnlineGp {
 
  private:
   // Fills each output's v (L^-1 k), prior variance and pivot at standardised z_ (and h when the
-  // model has a basis); the caller sets z_ and the basis input.
-  void prepare_point() noexcept;
+  // model has a basis; s = Lb^-1 v for a sparse model when for_prediction); the caller sets z_
+  // and the basis input.
+  void prepare_point(bool for_prediction) noexcept;
   void output_prediction(Eigen::Index o, double& mean, double& latent_variance) noexcept;
   void remove_oldest() noexcept;
+  void init_sparse();
+  void add_sparse(const double* y) noexcept;
   bool update_basis(Eigen::Index o) noexcept;
 
   std::shared_ptr<const Model> model_;

@@ -50,6 +50,12 @@ struct RetrainingOptions {
   OnlineOptions online;                // of every published model
 };
 
+// The refit itself, for the Retrainer and for callers that retrain in their own time (gp-sim
+// retrains in simulated time): fit_gp on rows x (raw inputs) and y (raw outputs), named as in
+// `like` (the model being replaced). Throws what fit_gp throws.
+std::shared_ptr<const Model> refit_model(const Model& like, const Eigen::Ref<const Eigen::MatrixXd>& x,
+                                         const Eigen::Ref<const Eigen::MatrixXd>& y, const FitOptions& options);
+
 class Retrainer {
  public:
   // Builds the first OnlineGp from `initial` and starts the background thread. Throws
