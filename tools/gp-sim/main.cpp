@@ -567,7 +567,7 @@ int run_track(const TrackArguments& args) {
   if (online) {
     controllers["nominal+online_gp"]["online"] = {
         {"mode", online_spec > 0 ? "window" : "sparse"}, {"capacity", online_spec > 0 ? online_options.capacity : 0}, {"forgetting", online_options.forgetting}, {"trigger", args.trigger},
-        {"added", online->added()}, {"skipped", online->skipped()}, {"rejected", online->rejected()},
+        {"added", online->added()}, {"skipped", online->skipped()}, {"rejected", online->rejected()}, {"basis_failures", online->basis_failures()},
         {"window", online->size()}};
   }
   if (retraining) {
