@@ -123,6 +123,8 @@ static void check_online(gpcomp_model* model) {
   CHECK(gpcomp_online_size(online) == 60);
   CHECK(gpcomp_online_count(online, GPCOMP_ADDED) == 100);
   CHECK(gpcomp_online_count(online, GPCOMP_SKIPPED) == 0);
+  CHECK(gpcomp_online_count(online, GPCOMP_BASIS_FAILURES) == 0);
+  CHECK(gpcomp_online_count(online, 9) == -1);
   CHECK(gpcomp_online_predict(online, x, mean, variance) == GPCOMP_OK);
   CHECK(fabs(mean[0] - (tau_a(x) + 1.0)) < 0.05);
   CHECK(fabs(mean[1] - (tau_b(x) + 1.0)) < 0.05);

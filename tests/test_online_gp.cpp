@@ -564,6 +564,28 @@ TEST(OnlineSparseGp, ForgettingWeighsEveryTerm) {
   EXPECT_LT(worst, 1e-8);
 }
 
+// Strong forgetting with data at one point: the directions it does not excite would shrink to
+// singular; the floor keeps B positive definite and every prediction finite.
+TEST(OnlineSparseGp, ForgettingStopsBeforeBLosesDefiniteness) {
+  const MatrixXd raw = 1.5 * random_normal(40, 3, 7).array() + 0.5;
+  MatrixXd y(40, 2);
+  for (Index i = 0; i < 40; ++i)
+    for (Index o = 0; o < 2; ++o) y(i, o) = truth(raw.row(i).transpose(), o);
+  const SparseProblem p = sparse_problem(ModelMethod::vfe, raw, y);
+  OnlineGp online(sparse_model(p, standardize(raw, p.inputs), standardized_targets(p, y)), online_options(1, 0.9));
+  const VectorXd x = raw.row(0).transpose(), target = y.row(0).transpose();
+  for (int step = 0; step < 2000; ++step) ASSERT_EQ(online.add(x.data(), target.data()), AddResult::added);
+  EXPECT_GT(online.basis_failures(), 0u);
+  VectorXd mean(2), variance(2);
+  const MatrixXd test = test_points(3, 35);
+  for (Index i = 0; i < test.rows(); ++i) {
+    ASSERT_EQ(online.predict(test.row(i).transpose().eval().data(), mean.data(), variance.data()), PredictStatus::ok);
+    EXPECT_TRUE(mean.allFinite() && variance.allFinite());
+  }
+  online.predict(x.data(), mean.data(), variance.data());
+  EXPECT_NEAR(mean[0], target[0], 0.05);  // where the data are, the fit follows them
+}
+
 TEST(OnlineSparseGp, RefusesABasis) {
   const MatrixXd raw = random_normal(40, 3, 5);
   const MatrixXd y = random_normal(40, 2, 6);

@@ -178,6 +178,7 @@ long long gpcomp_online_count(const gpcomp_online* online, int result) noexcept 
     case GPCOMP_ADDED: return static_cast<long long>(o.added());
     case GPCOMP_SKIPPED: return static_cast<long long>(o.skipped());
     case GPCOMP_REJECTED: return static_cast<long long>(o.rejected());
+    case GPCOMP_BASIS_FAILURES: return static_cast<long long>(o.basis_failures());
     default: return -1;
   }
 }

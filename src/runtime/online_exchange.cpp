@@ -18,11 +18,13 @@ OnlineExchange::~OnlineExchange() {
 }
 
 bool OnlineExchange::accept() noexcept {
-  OnlineGp* fresh = ready_.exchange(nullptr, std::memory_order_acq_rel);
+  OnlineGp* fresh = ready_.load(std::memory_order_acquire);
   if (fresh == nullptr) return false;
-  // publish() emptied this slot before it published `fresh`, and nothing else fills it.
+  // Retire first, clear the ready slot last: the background thread publishes again only once it
+  // sees the ready slot empty, and by then the retired model is visible to its collect().
   retired_.store(current_, std::memory_order_release);
   current_ = fresh;
+  ready_.store(nullptr, std::memory_order_release);
   accepted_.fetch_add(1, std::memory_order_relaxed);
   return true;
 }
@@ -31,8 +33,9 @@ void OnlineExchange::collect() noexcept { delete retired_.exchange(nullptr, std:
 
 bool OnlineExchange::publish(std::unique_ptr<OnlineGp>& fresh) {
   if (!fresh) return false;
-  // Check first: while no model waits the loop cannot retire one (and only this thread
-  // publishes), so the retired slot, once collected, stays empty until the loop takes `fresh`.
+  // Check first: with no model waiting the loop has finished its last accept (it clears the
+  // ready slot after retiring), and cannot retire another until it takes `fresh`, so the retired
+  // slot, once collected, stays empty until then.
   if (waiting()) return false;
   collect();
   ready_.store(fresh.release(), std::memory_order_release);

@@ -63,6 +63,13 @@ OnlineGp::Output::Term prepare_term(const KernelTerm& t, const double* theta, Ei
   return term;
 }
 
+// The output's model and its kernel's decoded terms (both modes).
+void prepare_kernel(OnlineGp::Output& out, const OutputModel& o, Eigen::Index d) {
+  out.model = &o;
+  for (const KernelTerm& t : o.kernel.terms()) out.terms.push_back(prepare_term(t, o.log_parameters.data(), d));
+  out.used_nodes = detail::reachable_nodes(o.kernel);
+}
+
 // k(z, W) over the first n window rows into out.nodes' root column, and k(z, z).
 void kernel_row(OnlineGp::Output& out, const Eigen::MatrixXd& window, Eigen::Index n, const double* z) noexcept {
   const Eigen::Index d = window.cols();
@@ -179,9 +186,7 @@ OnlineGp::OnlineGp(std::shared_ptr<const Model> model, const OnlineOptions& opti
   for (std::size_t index = 0; index < outputs_.size(); ++index) {
     Output& out = outputs_[index];
     const OutputModel& o = model_->outputs[index];
-    out.model = &o;
-    for (const KernelTerm& t : o.kernel.terms()) out.terms.push_back(prepare_term(t, o.log_parameters.data(), d));
-    out.used_nodes = detail::reachable_nodes(o.kernel);
+    prepare_kernel(out, o, d);
     out.diagonal = o.noise_variance() + o.jitter;
     out.p = model_->basis_size(index);
     const Eigen::Index p = out.p;
@@ -251,7 +256,7 @@ OnlineGp::OnlineGp(std::shared_ptr<const Model> model, const OnlineOptions& opti
                                             o.name + "'");
     }
     whiten(out, size_);
-    if (p > 0 && !update_basis(static_cast<Eigen::Index>(index))) {
+    if (p > 0 && !update_basis(static_cast<Eigen::Index>(index), false)) {
       throw Error(ErrorCode::numerical, "online GP: beta's posterior precision is not positive definite for output '" +
                                             o.name + "'");
     }
@@ -272,9 +277,7 @@ void OnlineGp::init_sparse() {
     Output& out = outputs_[index];
     const OutputModel& o = model_->outputs[index];
     const Eigen::Index m = o.inducing_inputs.rows();
-    out.model = &o;
-    for (const KernelTerm& t : o.kernel.terms()) out.terms.push_back(prepare_term(t, o.log_parameters.data(), d));
-    out.used_nodes = detail::reachable_nodes(o.kernel);
+    prepare_kernel(out, o, d);
     out.fitc = model_->method == ModelMethod::fitc;
     out.noise = o.noise_variance();
     out.inducing = o.inducing_inputs;
@@ -291,16 +294,21 @@ void OnlineGp::init_sparse() {
   }
 }
 
-bool OnlineGp::update_basis(Eigen::Index index) noexcept {
+bool OnlineGp::update_basis(Eigen::Index index, bool refresh) noexcept {
   Output& out = outputs_[static_cast<std::size_t>(index)];
   const Eigen::Index n = size_;
   if (out.p == 0) return true;
+  if (refresh) {  // drop what the rank-1 additions and subtractions have accumulated
+    out.gram.noalias() = out.vt.leftCols(n) * out.vt.leftCols(n).transpose();
+    out.projection.noalias() = out.vt.leftCols(n) * out.u.head(n);
+  }
   out.basis_scratch = out.gram;
   out.basis_scratch.noalias() += prior_weight_ * out.prior_precision;
   Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(out.basis_scratch);
   // A that lost definiteness (forgetting with a window that does not excite every column) keeps
   // the last beta and R; the residual u - V beta still follows the window.
-  const bool ok = llt.info() == Eigen::Success && out.basis_scratch.diagonal().allFinite();
+  const auto pivots = out.basis_scratch.diagonal();
+  const bool ok = llt.info() == Eigen::Success && pivots.allFinite() && pivots.minCoeff() > 1e-8 * pivots.maxCoeff();
   if (ok) {
     out.basis_factor.swap(out.basis_scratch);
     out.beta = out.projection;
@@ -435,7 +443,8 @@ AddResult OnlineGp::add(const double* x, const double* y) noexcept {
     }
   }
 
-  // Append the point as row n of every factor.
+  // Append the point as row n of every factor (beyond the window until size_ moves, so a
+  // refusal below leaves the window as it was), then the statistics.
   const Eigen::Index n = size_;
   for (Eigen::Index index = 0; index < m; ++index) {
     Output& out = outputs_[static_cast<std::size_t>(index)];
@@ -447,20 +456,31 @@ AddResult OnlineGp::add(const double* x, const double* y) noexcept {
     const double target = (y[index] - om.target_mean) / om.target_scale;
     out.targets[n] = target;
     out.u[n] = (target - v.dot(out.u.head(n))) / pivot;
+    bool finite = std::isfinite(out.u[n]);
     if (out.p > 0) {
       out.ht.col(n) = out.h;
       out.column.noalias() = out.vt.leftCols(n) * v;
       out.vt.col(n) = (out.h - out.column) / pivot;
-      out.gram.noalias() += out.vt.col(n) * out.vt.col(n).transpose();
-      out.projection += out.u[n] * out.vt.col(n);
+      finite = finite && out.vt.col(n).allFinite();
     }
+    if (!finite) {
+      ++rejected_;
+      return AddResult::rejected;
+    }
+  }
+  for (Output& out : outputs_) {
+    if (out.p == 0) continue;
+    out.gram.noalias() += out.vt.col(n) * out.vt.col(n).transpose();
+    out.projection += out.u[n] * out.vt.col(n);
   }
   inputs_.row(n) = z_.transpose();
   size_ = n + 1;
   if (size_ > options_.capacity) remove_oldest();
   prior_weight_ *= options_.forgetting;
+  const bool refresh = ++adds_since_refresh_ >= static_cast<std::uint64_t>(options_.capacity);
+  if (refresh) adds_since_refresh_ = 0;
   for (Eigen::Index index = 0; index < m; ++index) {
-    if (!update_basis(index)) ++basis_failures_;
+    if (!update_basis(index, refresh)) ++basis_failures_;
   }
   ++added_;
   return AddResult::added;
@@ -481,8 +501,12 @@ void OnlineGp::add_sparse(const double* y) noexcept {
     x = out.v / root_g;
     double a = (y[index] - om.target_mean) / om.target_scale / root_g;
     if (root_lambda != 1.0) {
-      out.factor.triangularView<Eigen::Lower>() *= root_lambda;
-      out.u *= root_lambda;
+      if (out.factor.diagonal().minCoeff() * root_lambda >= 1e-8) {
+        out.factor.triangularView<Eigen::Lower>() *= root_lambda;
+        out.u *= root_lambda;
+      } else {
+        ++basis_failures_;  // a direction the data do not excite would shrink towards singular
+      }
     }
     double* l = out.factor.data();
     const Eigen::Index ld = out.factor.rows();
@@ -573,7 +597,7 @@ bool OnlineGp::refactor() noexcept {
     whiten(out, n);
   }
   for (Eigen::Index index = 0; index < output_dim(); ++index) {
-    if (!update_basis(index)) ++basis_failures_;
+    if (!update_basis(index, false)) ++basis_failures_;
   }
   return true;
 }

@@ -137,6 +137,9 @@ TrackingRun simulate_tracking(const TrackingOptions& options, Controller control
   if (changes && !(options.payload_change.mass >= 0.0 && std::isfinite(options.payload_change.mass))) {
     throw Error(ErrorCode::usage, "the payload change needs a mass >= 0 kg");
   }
+  if (!(options.settle_time >= 0.0) || !std::isfinite(options.settle_time)) {
+    throw Error(ErrorCode::usage, "the settle time after a payload change must be >= 0 s");
+  }
   const Plant changed = make_plant(options.plant, changes ? options.payload_change.mass : 0.0);
   const int n = plant.joints;
   if (static_cast<int>(options.reference.joints.size()) != n) {

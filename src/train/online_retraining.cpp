@@ -83,7 +83,18 @@ bool Retrainer::offer(const double* x, const double* y) noexcept {
   return true;
 }
 
-std::string Retrainer::last_failure() const { return last_failure_; }
+std::string Retrainer::last_failure() const {
+  const std::lock_guard<std::mutex> lock(failure_mutex_);
+  return last_failure_;
+}
+
+void Retrainer::fail(const std::string& why) {
+  {
+    const std::lock_guard<std::mutex> lock(failure_mutex_);
+    last_failure_ = why;
+  }
+  failed_.fetch_add(1, std::memory_order_relaxed);
+}
 
 void Retrainer::drain(OnlineGp* also_add_to) {
   const std::uint64_t tail = tail_.load(std::memory_order_acquire);
@@ -110,9 +121,10 @@ void Retrainer::drain(OnlineGp* also_add_to) {
 }
 
 bool Retrainer::refit() {
+  drift_count_ = 0;  // the drift test starts over after every attempt, failed or not
+  drift_next_ = 0;
   if (held_ < options_.min_rows) {
-    last_failure_ = "retraining: " + std::to_string(held_) + " points held, fewer than " + std::to_string(options_.min_rows);
-    failed_.fetch_add(1, std::memory_order_relaxed);
+    fail("retraining: " + std::to_string(held_) + " points held, fewer than " + std::to_string(options_.min_rows));
     return false;
   }
   try {
@@ -128,13 +140,12 @@ bool Retrainer::refit() {
     if (!exchange_.publish(fresh)) throw Error(ErrorCode::usage, "retraining: a published model still waits");
     latest_ = std::move(model);
     drift_predictor_ = std::make_unique<Predictor>(latest_, VarianceKind::observation);
-    drift_count_ = 0;
+    drift_count_ = 0;  // the samples drained during the fit were scored by the old model
     drift_next_ = 0;
     published_.fetch_add(1, std::memory_order_relaxed);
     return true;
   } catch (const std::exception& e) {
-    last_failure_ = e.what();
-    failed_.fetch_add(1, std::memory_order_relaxed);
+    fail(e.what());
     return false;
   }
 }

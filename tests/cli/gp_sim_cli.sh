@@ -106,6 +106,9 @@ expect 2 'expected window:C' -- "$gp_sim" track pendulum --model "$work/model.js
 expect 2 '--online sparse needs a vfe or fitc model' -- "$gp_sim" track pendulum --model "$work/model.json" --online sparse
 expect 2 'expected always, error:KAPPA or variance:RATIO' -- "$gp_sim" track pendulum --model "$work/model.json" \
   --online window:10 --online-trigger error:x
+"$gp_fit" --data "$datasets/pendulum_notes.csv" --inputs q,dq,ddq_des --restarts 0 --quiet --out "$work/notes.json" \
+  > /dev/null 2>&1 || fail "gp-fit notes"
+expect 2 'queried at the desired acceleration' -- "$gp_sim" track pendulum --model "$work/notes.json" --online window:10
 expect 2 '--online needs --model' -- "$gp_sim" track pendulum --online window:10
 expect 2 'window:C needs an exact or sod model; for a vfe model use --online sparse' -- "$gp_sim" track pendulum \
   --model "$work/vfe.json" --online window:10

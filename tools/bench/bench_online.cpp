@@ -56,7 +56,7 @@ std::shared_ptr<const gpcomp::Model> make_model(Index rows, Index d, Index outpu
   std::mt19937_64 rng(7 + static_cast<unsigned long long>(rows) * 31 + static_cast<unsigned long long>(d));
   auto model = std::make_shared<gpcomp::Model>();
   const MatrixXd raw = random_normal(rows, d, rng);
-  for (Index k = 0; k < d; ++k) model->input_names.push_back("x" + std::to_string(k));
+  for (Index k = 0; k < d; ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));
   model->input_standardization = gpcomp::train::fit_standardization(raw);
   model->training_inputs = gpcomp::train::standardize(raw, model->input_standardization);
   const gpcomp::Kernel kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(d));
@@ -69,7 +69,7 @@ std::shared_ptr<const gpcomp::Model> make_model(Index rows, Index d, Index outpu
     gpcomp::train::ExactGp gp(kernel, model->training_inputs, gpcomp::train::standardize(y, t).col(0));
     const gpcomp::train::ExactPosterior post = gp.posterior(theta);
     gpcomp::OutputModel out;
-    out.name = "y" + std::to_string(o);
+    out.name = std::string("y").append(std::to_string(o));
     out.kernel = kernel;
     out.log_parameters = theta;
     out.target_mean = t.mean[0];
@@ -87,7 +87,7 @@ std::shared_ptr<const gpcomp::Model> make_sparse_model(Index m, Index d, Index o
   auto model = std::make_shared<gpcomp::Model>();
   model->method = gpcomp::ModelMethod::vfe;
   const MatrixXd raw = random_normal(4 * m, d, rng);
-  for (Index k = 0; k < d; ++k) model->input_names.push_back("x" + std::to_string(k));
+  for (Index k = 0; k < d; ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));
   model->input_standardization = gpcomp::train::fit_standardization(raw);
   const MatrixXd z = gpcomp::train::standardize(raw, model->input_standardization);
   model->training_inputs = MatrixXd(0, d);
@@ -101,7 +101,7 @@ std::shared_ptr<const gpcomp::Model> make_sparse_model(Index m, Index d, Index o
     gpcomp::train::SparseGp gp(kernel, z, gpcomp::train::standardize(y, t).col(0), z.topRows(m));
     const gpcomp::train::SparsePosterior post = gp.posterior(theta);
     gpcomp::OutputModel out;
-    out.name = "y" + std::to_string(o);
+    out.name = std::string("y").append(std::to_string(o));
     out.kernel = kernel;
     out.log_parameters = theta;
     out.target_mean = t.mean[0];

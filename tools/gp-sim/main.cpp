@@ -298,6 +298,17 @@ double percentile(std::vector<double> values, double p) {
   return values[static_cast<std::size_t>(p * static_cast<double>(values.size() - 1) + 0.5)];
 }
 
+// k(z, z) in user units per output, for the confidence weight (want = false: ones, unused).
+void prior_variances(const gpcomp::Model& model, bool want, const Eigen::VectorXd& x, Eigen::VectorXd& prior) {
+  prior.setOnes();
+  if (!want) return;
+  const Eigen::VectorXd z = (x - model.input_standardization.mean).cwiseQuotient(model.input_standardization.scale);
+  for (Eigen::Index o = 0; o < prior.size(); ++o) {
+    const gpcomp::OutputModel& out = model.outputs[static_cast<std::size_t>(o)];
+    prior[o] = out.target_scale * out.target_scale * out.kernel.evaluate(out.log_parameters.data(), z.data(), z.data());
+  }
+}
+
 // The runtime predictor as the closed loop's residual model.
 sim::ResidualModel residual_model(std::shared_ptr<const gpcomp::Model> model, bool want_prior) {
   auto predictor = std::make_shared<gpcomp::Predictor>(model, gpcomp::VarianceKind::latent);
@@ -308,15 +319,7 @@ sim::ResidualModel residual_model(std::shared_ptr<const gpcomp::Model> model, bo
       return false;
     }
     if (!variance) var.setZero();
-    prior.setOnes();
-    if (want_prior) {
-      // k(z, z) in user units, for the confidence weight.
-      const Eigen::VectorXd z = (x - model->input_standardization.mean).cwiseQuotient(model->input_standardization.scale);
-      for (Eigen::Index o = 0; o < mean.size(); ++o) {
-        const gpcomp::OutputModel& out = model->outputs[static_cast<std::size_t>(o)];
-        prior[o] = out.target_scale * out.target_scale * out.kernel.evaluate(out.log_parameters.data(), z.data(), z.data());
-      }
-    }
+    prior_variances(*model, want_prior, x, prior);
     return true;
   };
 }
@@ -336,14 +339,7 @@ OnlineController online_controller(std::shared_ptr<const gpcomp::Model> model, c
   c.model = [online, model, want_prior](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
                                         Eigen::VectorXd& prior) {
     if (online->predict(x.data(), mean.data(), var.data()) != gpcomp::PredictStatus::ok) return false;
-    prior.setOnes();
-    if (want_prior) {
-      const Eigen::VectorXd z = (x - model->input_standardization.mean).cwiseQuotient(model->input_standardization.scale);
-      for (Eigen::Index o = 0; o < mean.size(); ++o) {
-        const gpcomp::OutputModel& out = model->outputs[static_cast<std::size_t>(o)];
-        prior[o] = out.target_scale * out.target_scale * out.kernel.evaluate(out.log_parameters.data(), z.data(), z.data());
-      }
-    }
+    prior_variances(*model, want_prior, x, prior);
     return true;
   };
   c.learner = [online](const Eigen::VectorXd& x, const Eigen::VectorXd& residual) { online->add(x.data(), residual.data()); };
@@ -368,7 +364,13 @@ struct RetrainingController {
 
 RetrainingController retraining_controller(std::shared_ptr<const gpcomp::Model> model,
                                            const gpcomp::OnlineOptions& options, double every, double dt,
-                                           Eigen::Index rows) {
+                                           Eigen::Index rows, bool want_prior) {
+  for (const gpcomp::OutputModel& o : model->outputs) {
+    if (o.kernel.spec() != model->outputs.front().kernel.spec()) {
+      throw Error(ErrorCode::usage, "--retrain-every refits every output with one kernel; this model's outputs have '" +
+                                        model->outputs.front().kernel.spec() + "' and '" + o.kernel.spec() + "'");
+    }
+  }
   RetrainingController c;
   c.exchange = std::make_shared<gpcomp::OnlineExchange>(std::make_unique<gpcomp::OnlineGp>(model, options));
   gpcomp::train::FitOptions fit;
@@ -387,10 +389,12 @@ RetrainingController retraining_controller(std::shared_ptr<const gpcomp::Model> 
   held->y.resize(rows, model->output_dim());
   held->next_refit = every;
   auto exchange = c.exchange;
-  c.model = [exchange](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var, Eigen::VectorXd& prior) {
+  c.model = [exchange, want_prior](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
+                                   Eigen::VectorXd& prior) {
     exchange->accept();
-    prior.setOnes();
-    return exchange->online().predict(x.data(), mean.data(), var.data()) == gpcomp::PredictStatus::ok;
+    if (exchange->online().predict(x.data(), mean.data(), var.data()) != gpcomp::PredictStatus::ok) return false;
+    prior_variances(exchange->online().model(), want_prior, x, prior);
+    return true;
   };
   auto refits = c.refits;
   auto refit_seconds = c.refit_seconds;
@@ -471,6 +475,10 @@ int run_track(const TrackArguments& args) {
     runs.push_back(sim::simulate_tracking(options, sim::Controller::gp, residual_model(model, want_prior)));
     names.push_back(sim::controller_name(sim::Controller::gp));
     if (online_spec != 0) {
+      if (desired) {
+        throw Error(ErrorCode::usage, args.model + ": --online learns consistent labels (the realised acceleration), "
+                                                   "but this model is queried at the desired acceleration");
+      }
       if (online_spec > 0 && model->sparse()) {
         throw Error(ErrorCode::usage, args.model + ": --online window:C needs an exact or sod model; for a " +
                                           gpcomp::method_name(model->method) + " model use --online sparse");
@@ -490,7 +498,7 @@ int run_track(const TrackArguments& args) {
         }
         const Eigen::Index rows = online_spec > 0 ? online_spec : 2000;
         retraining = std::make_unique<RetrainingController>(
-            retraining_controller(model, online_options, args.retrain_every, options.dt, rows));
+            retraining_controller(model, online_options, args.retrain_every, options.dt, rows, want_prior));
         runs.push_back(sim::simulate_tracking(options, sim::Controller::gp, retraining->model, retraining->learner));
         names.push_back("nominal+online_gp+retrain");
       }

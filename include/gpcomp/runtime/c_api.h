@@ -75,9 +75,10 @@ int gpcomp_predict(gpcomp_model* model, const double* x, double* mean, double* v
 
 /* ---------------------------------------------------------------- online learning
  *
- * An online GP (gpcomp/runtime/online_gp.hpp): starts from a loaded exact or sod model, keeps a
- * window of the latest `capacity` observations and updates its posterior with every add, at the
- * model's hyperparameters. add and predict allocate nothing, take no lock and never throw.
+ * An online GP (gpcomp/runtime/online_gp.hpp) starts from a loaded model and updates its
+ * posterior with every add, at the model's hyperparameters: an exact or sod model keeps a window
+ * of the latest `capacity` observations; a vfe or fitc model (without explicit basis functions)
+ * updates its sparse statistics and ignores `capacity`. add and predict allocate nothing, take no lock and never throw.
  * A retrained model (from gp-fit on newer logs, in another thread or process) is handed over with
  * gpcomp_online_publish on a background thread and taken by the loop with gpcomp_online_accept
  * at the start of a step: an atomic pointer exchange (online_exchange.hpp). add, predict and
@@ -91,8 +92,9 @@ enum {
   GPCOMP_TRIGGER_ERROR_OR_VARIANCE = 3
 };
 
-/* Results of gpcomp_online_add (the values of gpcomp::AddResult). */
-enum { GPCOMP_ADDED = 0, GPCOMP_SKIPPED = 1, GPCOMP_REJECTED = 2, GPCOMP_BAD_INPUT = 3 };
+/* Results of gpcomp_online_add (the values of gpcomp::AddResult); GPCOMP_BASIS_FAILURES selects
+ * a count of gpcomp_online_count only. */
+enum { GPCOMP_ADDED = 0, GPCOMP_SKIPPED = 1, GPCOMP_REJECTED = 2, GPCOMP_BAD_INPUT = 3, GPCOMP_BASIS_FAILURES = 4 };
 
 typedef struct gpcomp_online_options {
   int capacity;          /* C >= 1 */
@@ -107,7 +109,8 @@ typedef struct gpcomp_online_options {
 void gpcomp_online_default_options(gpcomp_online_options* options) GPCOMP_C_NOEXCEPT;
 
 /* A new online GP from a loaded model (which the caller may free afterwards), or NULL with
- * gpcomp_last_error() telling why (sparse model, no variances, bad options). Allocates. */
+ * gpcomp_last_error() telling why (no variances, a sparse model with a basis, bad options).
+ * Allocates. */
 gpcomp_online* gpcomp_online_create(const gpcomp_model* model, const gpcomp_online_options* options) GPCOMP_C_NOEXCEPT;
 void gpcomp_online_free(gpcomp_online* online) GPCOMP_C_NOEXCEPT;
 
@@ -117,9 +120,10 @@ void gpcomp_online_free(gpcomp_online* online) GPCOMP_C_NOEXCEPT;
 int gpcomp_online_add(gpcomp_online* online, const double* x, const double* y) GPCOMP_C_NOEXCEPT;
 /* As gpcomp_predict, from the current window. */
 int gpcomp_online_predict(gpcomp_online* online, const double* x, double* mean, double* variance) GPCOMP_C_NOEXCEPT;
-/* Loop thread: points in the window now; counts of GPCOMP_ADDED, GPCOMP_SKIPPED or GPCOMP_REJECTED
- * results of the current model (they restart with each accepted model); -1 for NULL or another
- * result. */
+/* Loop thread: points in the window now (0 for a sparse model); counts of GPCOMP_ADDED,
+ * GPCOMP_SKIPPED or GPCOMP_REJECTED results, or of GPCOMP_BASIS_FAILURES (updates that kept the
+ * last basis coefficients, or skipped a sparse model's forgetting), of the current model (they
+ * restart with each accepted model); -1 for NULL or another selector. */
 long long gpcomp_online_size(const gpcomp_online* online) GPCOMP_C_NOEXCEPT;
 long long gpcomp_online_count(const gpcomp_online* online, int result) GPCOMP_C_NOEXCEPT;
 

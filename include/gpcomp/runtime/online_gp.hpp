@@ -22,11 +22,15 @@
 // solve, the solve the test needed anyway, and a new row of L), then, with the window full,
 // remove the oldest point: deleting the first row and column of L leaves a rank-1 update of the
 // rest, done by Givens rotations that carry u and V along (V^T V and V^T u lose the rotated-out
-// row). A removal keeps Ky positive definite by construction. An append cannot lose definiteness
+// row; every C adds they are recomputed from V and u, O(C p^2), so rounding cannot accumulate).
+// A removal keeps Ky positive definite by construction. An append cannot lose definiteness
 // in exact arithmetic (the new pivot is at least noise + jitter); when rounding brings the pivot
-// under half of that, the point is refused (AddResult::rejected, counted in rejected()), which
-// costs the trigger test's solve and nothing else. refactor() then rebuilds L, u and V from the
-// stored window in O(C^3) (allocation-free too, but not meant for the loop).
+// under half of that, or the new row overflows, the point is refused (AddResult::rejected,
+// counted in rejected()), which costs the trigger test's solve and nothing else. refactor()
+// rebuilds L, u and V from the stored window in O(C^3); it is not for the loop (Eigen's blocked
+// factorisation may allocate).
+// beta's update keeps the last beta (counted in basis_failures()) when A is not positive definite
+// or its factor's pivots spread over more than 1e8 (condition number over about 1e16).
 //
 // Sparse models (fitc, vfe; no explicit basis) keep no window: with fixed inducing inputs U and
 // Lu Lu^T = K(U, U) + jitter I, the state is the whitened posterior (sparse_gp.hpp)
@@ -37,7 +41,10 @@
 // and add is the rank-1 update B <- lambda B + x x^T (Givens rotations carrying c), O(M^2), which
 // never loses definiteness. With lambda < 1 every term fades, the prior I and the training data
 // with it (exponentially weighted recursive least squares on the features v): B = lambda^t B_0 +
-// sum_i lambda^(t - i) x_i x_i^T. size() is 0 and refactor() has nothing to rebuild.
+// sum_i lambda^(t - i) x_i x_i^T. Directions the data do not excite shrink; once a pivot of Lb
+// would fall under 1e-8 the add does not scale (lambda = 1 for it; counted in basis_failures()),
+// so B stays positive definite and the variances finite. size() is 0 and refactor() has nothing
+// to rebuild.
 //
 // Not thread-safe: one thread calls add and predict (the control loop). The Model is shared
 // read-only; an OnlineGp copies what it updates.
@@ -68,7 +75,9 @@ struct AddTrigger {
 
 struct OnlineOptions {
   Eigen::Index capacity = 500;  // C, the most points the window holds
-  double forgetting = 1.0;      // lambda in (0, 1]: per add, the prior information on beta is scaled by it
+  // lambda in (0, 1], per add: exact models scale the prior information on beta by it; sparse
+  // models every statistic (see above).
+  double forgetting = 1.0;
   AddTrigger trigger;
   VarianceKind variance = VarianceKind::latent;  // what predict() returns
 };
@@ -98,15 +107,16 @@ class OnlineGp {
   PredictStatus predict(const double* x, double* mean, double* variance = nullptr) noexcept;
   // One observation y (output_dim() raw values) at x.
   AddResult add(const double* x, const double* y) noexcept;
-  // Rebuilds every output's L, u, V and beta from the stored window: O(C^3). Returns false (and
-  // changes nothing) when a factor fails; no allocation.
+  // Rebuilds every output's L, u, V and beta from the stored window: O(C^3), not for the loop (it
+  // may allocate). Returns false (and changes nothing) when a factor fails.
   bool refactor() noexcept;
 
   // Counts since construction.
   std::uint64_t added() const noexcept { return added_; }
   std::uint64_t skipped() const noexcept { return skipped_; }
   std::uint64_t rejected() const noexcept { return rejected_; }
-  // Updates where beta's precision A was not positive definite (beta and R kept their last values).
+  // Updates where beta's precision A was not usable (beta and R kept their last values) or, for a
+  // sparse model, where forgetting was skipped to keep B positive definite.
   std::uint64_t basis_failures() const noexcept { return basis_failures_; }
   double prior_weight() const noexcept { return prior_weight_; }  // w = lambda^adds
 
@@ -134,7 +144,7 @@ class OnlineGp {
   void remove_oldest() noexcept;
   void init_sparse();
   void add_sparse(const double* y) noexcept;
-  bool update_basis(Eigen::Index o) noexcept;
+  bool update_basis(Eigen::Index o, bool refresh) noexcept;
 
   std::shared_ptr<const Model> model_;
   OnlineOptions options_;
@@ -145,6 +155,7 @@ class OnlineGp {
   Eigen::VectorXd z_, row_mean_, row_variance_;
   double prior_weight_ = 1.0;
   std::uint64_t added_ = 0, skipped_ = 0, rejected_ = 0, basis_failures_ = 0;
+  std::uint64_t adds_since_refresh_ = 0;  // exact with a basis: V^T V and V^T u recomputed every C adds
 };
 
 }  // namespace gpcomp

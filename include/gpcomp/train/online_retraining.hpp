@@ -17,7 +17,9 @@
 // them, builds the new OnlineGp (window = those rows, then the points that arrived during the
 // fit), and publishes it. It publishes only when the loop has taken the previous one, so at most
 // one model waits and at most one waits to be freed. A refit that fails (too few rows, a
-// numerical failure) is counted and the loop keeps its model.
+// numerical failure) is counted and the loop keeps its model; after any refit the drift test
+// starts over. Points the loop offers after the new model was built and before it accepts it
+// reach the background thread's store (and later refits) but not that model's window.
 //
 // accept, online, offer: loop thread only. The counters and request(): any thread. The
 // destructor stops and joins the background thread (call it outside the loop).
@@ -26,6 +28,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -77,14 +80,14 @@ class Retrainer {
   std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
   std::uint64_t failed_refits() const noexcept { return failed_.load(std::memory_order_relaxed); }
   std::uint64_t drift_refits() const noexcept { return drift_refits_.load(std::memory_order_relaxed); }
-  // The last refit's failure message (background thread's copy; read it after the destructor or
-  // when failed_refits() is stable).
+  // The last refit's failure message ("" if none). Not for the loop thread (it locks).
   std::string last_failure() const;
 
  private:
   void run();
   void drain(OnlineGp* also_add_to);
   bool refit();
+  void fail(const std::string& why);
 
   RetrainingOptions options_;
   std::shared_ptr<const Model> latest_;  // background thread: the last published model
@@ -103,6 +106,7 @@ class Retrainer {
   std::unique_ptr<Predictor> drift_predictor_;
   std::atomic<bool> stop_{false}, requested_{false};
   std::atomic<std::uint64_t> published_{0}, dropped_{0}, failed_{0}, drift_refits_{0};
+  mutable std::mutex failure_mutex_;
   std::string last_failure_;
   std::thread thread_;
 };
