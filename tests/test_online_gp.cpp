@@ -298,6 +298,8 @@ TEST(OnlineGp, BadInputLeavesTheWindowUnchanged) {
   y[0] = INFINITY;
   EXPECT_EQ(online.add(x.data(), y.data()), AddResult::bad_input);
   EXPECT_EQ(online.add(nullptr, y.data()), AddResult::bad_input);
+  y[0] = 1e300;  // finite, but beyond 1e100 standardised: its products could overflow
+  EXPECT_EQ(online.add(x.data(), y.data()), AddResult::bad_input);
   EXPECT_EQ(online.size(), 20);
   VectorXd m(2);
   x[1] = std::nan("");
@@ -600,6 +602,21 @@ TEST(OnlineSparseGp, RefusesABasis) {
   model->basis_names = {"1"};
   EXPECT_TRUE(test_support::contains(
       test_support::error_message([&] { OnlineGp online(model, online_options(10)); }, ErrorCode::usage), "basis"));
+}
+
+TEST(OnlineSparseGp, RefusesAHugeTarget) {
+  const MatrixXd raw = random_normal(40, 3, 5);
+  const MatrixXd y = random_normal(40, 2, 6);
+  const SparseProblem p = sparse_problem(ModelMethod::fitc, raw, y);
+  OnlineGp online(sparse_model(p, standardize(raw, p.inputs), standardized_targets(p, y)), online_options(1));
+  const VectorXd x = raw.row(0).transpose();
+  VectorXd target = y.row(0).transpose(), before(2), after(2);
+  online.predict(x.data(), before.data());
+  target[1] = 1e300;
+  EXPECT_EQ(online.add(x.data(), target.data()), AddResult::bad_input);
+  online.predict(x.data(), after.data());
+  EXPECT_EQ(before, after);
+  EXPECT_EQ(online.added(), 0u);
 }
 
 }  // namespace

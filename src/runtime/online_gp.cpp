@@ -50,6 +50,8 @@ struct OnlineGp::Output {
 
 namespace {
 
+constexpr double kLargestTarget = 1e100;  // standardised units
+
 OnlineGp::Output::Term prepare_term(const KernelTerm& t, const double* theta, Eigen::Index d) {
   OnlineGp::Output::Term term;
   term.family = t.family;
@@ -403,7 +405,11 @@ AddResult OnlineGp::add(const double* x, const double* y) noexcept {
     if (!std::isfinite(x[k])) return AddResult::bad_input;
   }
   for (Eigen::Index o = 0; o < m; ++o) {
-    if (!std::isfinite(y[o])) return AddResult::bad_input;
+    // Finite, and not so large in standardised units that sums of its products could overflow.
+    const OutputModel& om = model_->outputs[static_cast<std::size_t>(o)];
+    if (!std::isfinite(y[o]) || !(std::abs((y[o] - om.target_mean) / om.target_scale) <= kLargestTarget)) {
+      return AddResult::bad_input;
+    }
   }
   const Standardization& s = model_->input_standardization;
   z_ = (Eigen::Map<const Eigen::VectorXd>(x, d) - s.mean).cwiseQuotient(s.scale);

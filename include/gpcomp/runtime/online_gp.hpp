@@ -86,7 +86,8 @@ enum class AddResult : int {
   added = 0,     // the point is in the window (and the oldest left, if it was full)
   skipped = 1,   // the trigger did not fire
   rejected = 2,  // the new pivot lost definiteness to rounding: the window is unchanged
-  bad_input = 3, // wrong pointer or non-finite values: the window is unchanged
+  bad_input = 3, // wrong pointer, non-finite values, or a target beyond 1e100 in the model's
+                 // standardised units: the window is unchanged
 };
 
 class OnlineGp {
