@@ -648,7 +648,8 @@ TEST(OnlineGpAllocation, ThousandHertzLoopWithRetrainingInTheBackground) {
   using clock = std::chrono::steady_clock;
   const Counts c = count_allocations([&] {
     auto tick = clock::now();
-    for (int k = 0; k < steps; ++k) {
+    // 10 s at least; a slow (sanitizer) build keeps going until three models were swapped in.
+    for (int k = 0; k < steps || (accepted < 3 && k < 12 * steps); ++k) {
       tick += std::chrono::milliseconds(1);
       const auto begin = clock::now();
       accepted += retrainer.accept() ? 1 : 0;
@@ -660,14 +661,14 @@ TEST(OnlineGpAllocation, ThousandHertzLoopWithRetrainingInTheBackground) {
       online.predict(x.data(), mean.data(), variance.data());
       online.add(x.data(), y.data());
       offered += retrainer.offer(x.data(), y.data()) ? 1 : 0;
-      step_seconds[static_cast<std::size_t>(k)] = std::chrono::duration<double>(clock::now() - begin).count();
+      if (k < steps) step_seconds[static_cast<std::size_t>(k)] = std::chrono::duration<double>(clock::now() - begin).count();
       std::this_thread::sleep_until(tick);
     }
   });
   EXPECT_EQ(c.news, 0);
   EXPECT_EQ(c.mallocs, 0);
   EXPECT_EQ(c.frees, 0);  // the swapped-out models are freed by the background thread
-  EXPECT_EQ(offered, steps);
+  EXPECT_GE(offered, steps);
   EXPECT_EQ(retrainer.dropped(), 0u);
   EXPECT_GE(retrainer.published(), 3u) << retrainer.last_failure();
   EXPECT_GE(accepted, 3);
