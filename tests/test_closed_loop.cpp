@@ -10,6 +10,7 @@
 
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/fit.hpp"
+#include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/runtime/predictor.hpp"
@@ -148,6 +149,18 @@ TEST(ClosedLoop, PayloadChangeLabelsAreTheTrueResidual) {
   const sim::TrackingRun floor = sim::simulate_tracking(options, sim::Controller::true_model);
   EXPECT_GT(nominal.joints[0].settled_rms, 10.0 * floor.joints[0].settled_rms);
   EXPECT_GT(nominal.joints[0].after_change_rms, 0.0);
+}
+
+TEST(ClosedLoop, RefusesABadPayloadChange) {
+  sim::TrackingOptions options = sim::pendulum_tracking();
+  options.payload_change.time = 1.0;
+  options.payload_change.mass = -0.5;
+  EXPECT_THROW(sim::simulate_tracking(options, sim::Controller::nominal), gpcomp::Error);
+  options.payload_change.mass = std::nan("");
+  EXPECT_THROW(sim::simulate_tracking(options, sim::Controller::nominal), gpcomp::Error);
+  options.payload_change.mass = 0.5;
+  options.settle_time = -1.0;
+  EXPECT_THROW(sim::simulate_tracking(options, sim::Controller::nominal), gpcomp::Error);
 }
 
 struct OnlineLoop {

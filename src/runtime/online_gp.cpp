@@ -58,18 +58,22 @@ OnlineGp::Output::Term prepare_term(const KernelTerm& t, const double* theta, Ei
   const detail::TermScalars scalars = detail::decode_scalars(t, theta);
   term.signal_variance = scalars.signal_variance;
   term.own = scalars.own;
-  if (t.stationary()) {
-    term.inverse_length_scales.resize(d);
-    for (Eigen::Index k = 0; k < d; ++k) term.inverse_length_scales[k] = detail::inverse_length_scale(t, theta, k);
-  }
+  if (t.stationary()) term.inverse_length_scales = detail::inverse_length_scales(t, theta, d);
   return term;
 }
 
-// The output's model and its kernel's decoded terms (both modes).
-void prepare_kernel(OnlineGp::Output& out, const OutputModel& o, Eigen::Index d) {
+// The output's model, its kernel's decoded terms and the scratch of k(z, .) over `rows` points
+// (both modes: the window's capacity + 1, or M inducing inputs).
+void prepare_kernel(OnlineGp::Output& out, const OutputModel& o, Eigen::Index d, Eigen::Index rows) {
   out.model = &o;
   for (const KernelTerm& t : o.kernel.terms()) out.terms.push_back(prepare_term(t, o.log_parameters.data(), d));
   out.used_nodes = detail::reachable_nodes(o.kernel);
+  const auto nodes = static_cast<Eigen::Index>(o.kernel.nodes().size());
+  out.nodes = Eigen::MatrixXd::Zero(rows, nodes);
+  out.node_scalars = Eigen::VectorXd::Zero(nodes);
+  out.r2 = Eigen::VectorXd::Zero(rows);
+  out.v = Eigen::VectorXd::Zero(rows);
+  out.carried = Eigen::VectorXd::Zero(rows);
 }
 
 // k(z, W) over the first n window rows into out.nodes' root column, and k(z, z).
@@ -188,7 +192,7 @@ OnlineGp::OnlineGp(std::shared_ptr<const Model> model, const OnlineOptions& opti
   for (std::size_t index = 0; index < outputs_.size(); ++index) {
     Output& out = outputs_[index];
     const OutputModel& o = model_->outputs[index];
-    prepare_kernel(out, o, d);
+    prepare_kernel(out, o, d, rows);
     out.diagonal = o.noise_variance() + o.jitter;
     out.p = model_->basis_size(index);
     const Eigen::Index p = out.p;
@@ -204,11 +208,6 @@ OnlineGp::OnlineGp(std::shared_ptr<const Model> model, const OnlineOptions& opti
     out.basis_scratch = Eigen::MatrixXd::Zero(p, p);
     out.beta = Eigen::VectorXd::Zero(p);
     out.residual = Eigen::VectorXd::Zero(rows);
-    out.nodes = Eigen::MatrixXd::Zero(rows, static_cast<Eigen::Index>(o.kernel.nodes().size()));
-    out.node_scalars = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(o.kernel.nodes().size()));
-    out.r2 = Eigen::VectorXd::Zero(rows);
-    out.v = Eigen::VectorXd::Zero(rows);
-    out.carried = Eigen::VectorXd::Zero(rows);
     out.h = Eigen::VectorXd::Zero(p);
     out.basis_r = Eigen::VectorXd::Zero(p);
     out.carried_basis = Eigen::VectorXd::Zero(p);
@@ -279,7 +278,7 @@ void OnlineGp::init_sparse() {
     Output& out = outputs_[index];
     const OutputModel& o = model_->outputs[index];
     const Eigen::Index m = o.inducing_inputs.rows();
-    prepare_kernel(out, o, d);
+    prepare_kernel(out, o, d, m);
     out.fitc = model_->method == ModelMethod::fitc;
     out.noise = o.noise_variance();
     out.inducing = o.inducing_inputs;
@@ -287,12 +286,7 @@ void OnlineGp::init_sparse() {
     // c = Lb^T Lu^T alpha (model.hpp: alpha = Lu^-T Lb^-T c).
     out.u = o.posterior_cholesky.triangularView<Eigen::Lower>().transpose() *
             (o.cholesky.triangularView<Eigen::Lower>().transpose() * o.alpha);
-    out.nodes = Eigen::MatrixXd::Zero(m, static_cast<Eigen::Index>(o.kernel.nodes().size()));
-    out.node_scalars = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(o.kernel.nodes().size()));
-    out.r2 = Eigen::VectorXd::Zero(m);
-    out.v = Eigen::VectorXd::Zero(m);
     out.s = Eigen::VectorXd::Zero(m);
-    out.carried = Eigen::VectorXd::Zero(m);
   }
 }
 

@@ -97,8 +97,7 @@ Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
       p.signal_variance = scalars.signal_variance;
       p.own = scalars.own;
       if (t.stationary()) {
-        p.inverse_length_scales.resize(d);
-        for (Eigen::Index k = 0; k < d; ++k) p.inverse_length_scales[k] = detail::inverse_length_scale(t, theta, k);
+        p.inverse_length_scales = detail::inverse_length_scales(t, theta, d);
         p.inputs = detail::pack_panels(basis * p.inverse_length_scales.asDiagonal());
       } else {
         p.inputs = basis;

@@ -109,6 +109,10 @@ expect 2 'expected always, error:KAPPA or variance:RATIO' -- "$gp_sim" track pen
 "$gp_fit" --data "$datasets/pendulum_notes.csv" --inputs q,dq,ddq_des --restarts 0 --quiet --out "$work/notes.json" \
   > /dev/null 2>&1 || fail "gp-fit notes"
 expect 2 'queried at the desired acceleration' -- "$gp_sim" track pendulum --model "$work/notes.json" --online window:10
+"$gp_fit" --data "$datasets/pendulum.csv" --basis linear --restarts 0 --quiet --out "$work/linear.json" \
+  > /dev/null 2>&1 || fail "gp-fit --basis linear"
+expect 2 'refits without a basis' -- "$gp_sim" track pendulum --model "$work/linear.json" --online window:10 \
+  --retrain-every 1 --duration 0.5
 expect 2 '--online needs --model' -- "$gp_sim" track pendulum --online window:10
 expect 2 'window:C needs an exact or sod model; for a vfe model use --online sparse' -- "$gp_sim" track pendulum \
   --model "$work/vfe.json" --online window:10

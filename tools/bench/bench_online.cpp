@@ -52,13 +52,20 @@ VectorXd target(const MatrixXd& x, std::mt19937_64& rng) {
   return y;
 }
 
-std::shared_ptr<const gpcomp::Model> make_model(Index rows, Index d, Index outputs) {
-  std::mt19937_64 rng(7 + static_cast<unsigned long long>(rows) * 31 + static_cast<unsigned long long>(d));
+// One builder for both benchmark models: `rows` raw inputs, d of them, standardised; SE-ARD at
+// fixed hyperparameters; each output's posterior from `posterior(kernel, theta, z, y_standardised)`
+// written into an OutputModel by `store`.
+template <class Fit>
+std::shared_ptr<const gpcomp::Model> build_model(Index rows, Index d, Index outputs, unsigned long long seed,
+                                                 gpcomp::ModelMethod method, Fit&& fit) {
+  std::mt19937_64 rng(seed + static_cast<unsigned long long>(rows) * 31 + static_cast<unsigned long long>(d));
   auto model = std::make_shared<gpcomp::Model>();
+  model->method = method;
   const MatrixXd raw = random_normal(rows, d, rng);
   for (Index k = 0; k < d; ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));
   model->input_standardization = gpcomp::train::fit_standardization(raw);
-  model->training_inputs = gpcomp::train::standardize(raw, model->input_standardization);
+  const MatrixXd z = gpcomp::train::standardize(raw, model->input_standardization);
+  model->training_inputs = gpcomp::is_sparse(method) ? MatrixXd(0, d) : z;
   const gpcomp::Kernel kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(d));
   VectorXd theta = VectorXd::Constant(kernel.parameter_count() + 1, 0.5 * std::log(static_cast<double>(d)));
   theta[0] = 0.0;
@@ -66,54 +73,43 @@ std::shared_ptr<const gpcomp::Model> make_model(Index rows, Index d, Index outpu
   for (Index o = 0; o < outputs; ++o) {
     const VectorXd y = target(raw, rng);
     const gpcomp::Standardization t = gpcomp::train::fit_standardization(y);
-    gpcomp::train::ExactGp gp(kernel, model->training_inputs, gpcomp::train::standardize(y, t).col(0));
-    const gpcomp::train::ExactPosterior post = gp.posterior(theta);
     gpcomp::OutputModel out;
     out.name = std::string("y").append(std::to_string(o));
     out.kernel = kernel;
     out.log_parameters = theta;
     out.target_mean = t.mean[0];
     out.target_scale = t.scale[0];
-    out.alpha = post.alpha;
-    out.cholesky = post.cholesky;
-    out.jitter = post.jitter;
+    fit(kernel, theta, z, gpcomp::train::standardize(y, t).col(0).eval(), out);
     model->outputs.push_back(std::move(out));
   }
   return model;
 }
 
+std::shared_ptr<const gpcomp::Model> make_model(Index rows, Index d, Index outputs) {
+  return build_model(rows, d, outputs, 7, gpcomp::ModelMethod::exact,
+                     [](const gpcomp::Kernel& kernel, const VectorXd& theta, const MatrixXd& z, const VectorXd& y,
+                        gpcomp::OutputModel& out) {
+                       gpcomp::train::ExactGp gp(kernel, z, y);
+                       const gpcomp::train::ExactPosterior post = gp.posterior(theta);
+                       out.alpha = post.alpha;
+                       out.cholesky = post.cholesky;
+                       out.jitter = post.jitter;
+                     });
+}
+
+// VFE with the first M of 4 M rows as inducing inputs.
 std::shared_ptr<const gpcomp::Model> make_sparse_model(Index m, Index d, Index outputs) {
-  std::mt19937_64 rng(11 + static_cast<unsigned long long>(m) * 31 + static_cast<unsigned long long>(d));
-  auto model = std::make_shared<gpcomp::Model>();
-  model->method = gpcomp::ModelMethod::vfe;
-  const MatrixXd raw = random_normal(4 * m, d, rng);
-  for (Index k = 0; k < d; ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));
-  model->input_standardization = gpcomp::train::fit_standardization(raw);
-  const MatrixXd z = gpcomp::train::standardize(raw, model->input_standardization);
-  model->training_inputs = MatrixXd(0, d);
-  const gpcomp::Kernel kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(d));
-  VectorXd theta = VectorXd::Constant(kernel.parameter_count() + 1, 0.5 * std::log(static_cast<double>(d)));
-  theta[0] = 0.0;
-  theta[theta.size() - 1] = std::log(0.01);
-  for (Index o = 0; o < outputs; ++o) {
-    const VectorXd y = target(raw, rng);
-    const gpcomp::Standardization t = gpcomp::train::fit_standardization(y);
-    gpcomp::train::SparseGp gp(kernel, z, gpcomp::train::standardize(y, t).col(0), z.topRows(m));
-    const gpcomp::train::SparsePosterior post = gp.posterior(theta);
-    gpcomp::OutputModel out;
-    out.name = std::string("y").append(std::to_string(o));
-    out.kernel = kernel;
-    out.log_parameters = theta;
-    out.target_mean = t.mean[0];
-    out.target_scale = t.scale[0];
-    out.alpha = post.alpha;
-    out.cholesky = post.inducing_cholesky;
-    out.posterior_cholesky = post.posterior_cholesky;
-    out.inducing_inputs = z.topRows(m);
-    out.jitter = post.jitter;
-    model->outputs.push_back(std::move(out));
-  }
-  return model;
+  return build_model(4 * m, d, outputs, 11, gpcomp::ModelMethod::vfe,
+                     [m](const gpcomp::Kernel& kernel, const VectorXd& theta, const MatrixXd& z, const VectorXd& y,
+                         gpcomp::OutputModel& out) {
+                       gpcomp::train::SparseGp gp(kernel, z, y, z.topRows(m));
+                       const gpcomp::train::SparsePosterior post = gp.posterior(theta);
+                       out.alpha = post.alpha;
+                       out.cholesky = post.inducing_cholesky;
+                       out.posterior_cholesky = post.posterior_cholesky;
+                       out.inducing_inputs = z.topRows(m);
+                       out.jitter = post.jitter;
+                     });
 }
 
 struct Stream {

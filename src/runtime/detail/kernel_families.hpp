@@ -197,6 +197,13 @@ inline double inverse_length_scale(const KernelTerm& t, const double* log_parame
   return std::exp(-log_parameters[t.first_length_scale() + (t.ard ? k : 0)]);
 }
 
+// 1 / l_k for every input k (d entries): what the one-row drivers (Predictor, OnlineGp) scale by.
+inline Eigen::VectorXd inverse_length_scales(const KernelTerm& t, const double* log_parameters, Eigen::Index d) {
+  Eigen::VectorXd out(d);
+  for (Eigen::Index k = 0; k < d; ++k) out[k] = inverse_length_scale(t, log_parameters, k);
+  return out;
+}
+
 // out = x with column k divided by l_k: the scaled inputs of the trainer's drivers.
 template <class In>
 void scale_by_length_scales(const KernelTerm& t, const double* log_parameters, const In& x, Eigen::MatrixXd& out) {
