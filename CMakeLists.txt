@@ -23,6 +23,7 @@ option(GPCOMP_NATIVE_ARCH "Compile for this machine's CPU (-march=native)" ON)
 option(GPCOMP_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(GPCOMP_TSAN "Build with ThreadSanitizer (the test command runs the threaded tests so)" OFF)
 option(GPCOMP_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; with ASan + UBSan)" OFF)
+option(GPCOMP_PYTHON "Build the Python package (python/; pybind11): skipped when pybind11 is not found" ON)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -45,6 +46,11 @@ find_path(GPCOMP_KDL_INCLUDE_DIR NAMES kdl/chainidsolver_recursive_newton_euler.
 find_package(urdfdom CONFIG REQUIRED)
 
 set(GPCOMP_WARNINGS -Wall -Wextra -Wpedantic)
+# Extra compile flags of the test programs and the tools, not of the libraries. The test command's
+# sanitizer builds pass -O0: those files are mostly GoogleTest and CLI code, which compile twice
+# as fast unoptimised, while the libraries they exercise keep -O1.
+set(GPCOMP_PROGRAM_FLAGS "" CACHE STRING "Extra compile flags of the test programs and tools (e.g. -O0)")
+separate_arguments(GPCOMP_PROGRAM_FLAGS_LIST UNIX_COMMAND "${GPCOMP_PROGRAM_FLAGS}")
 set(GPCOMP_ARCH_FLAGS "")
 if(GPCOMP_NATIVE_ARCH)
   # AVX-512 stays off: GCC 12 reports false -Wmaybe-uninitialized / -Warray-bounds inside its
@@ -132,6 +138,7 @@ add_library(gpcomp
   src/train/inducing.cpp
   src/train/fit.cpp
   src/train/fit_objective.cpp
+  src/train/fit_report.cpp
   src/train/online_retraining.cpp
   src/train/evaluation.cpp
   src/train/optimizer.cpp
@@ -200,6 +207,11 @@ target_link_libraries(gpcomp_dynamics
 target_compile_options(gpcomp_dynamics PRIVATE ${GPCOMP_WARNINGS})
 
 # ---------------------------------------------------------------- tools, tests, benchmarks
+if(GPCOMP_BUILD_TOOLS OR GPCOMP_PYTHON)
+  # The command-line parser of the tools, and of the fit options' one definition
+  # (tools/common/fit_flags.cpp), which the Python package compiles too.
+  find_package(CLI11 REQUIRED)
+endif()
 if(GPCOMP_BUILD_TOOLS)
   add_subdirectory(tools)
 endif()
@@ -212,6 +224,9 @@ if(GPCOMP_BUILD_BENCHMARKS)
 endif()
 if(GPCOMP_BUILD_FUZZERS)
   add_subdirectory(fuzz)
+endif()
+if(GPCOMP_PYTHON)
+  add_subdirectory(python)
 endif()
 
 # ---------------------------------------------------------------- install + package config

@@ -7,7 +7,7 @@ file(GLOB GPCOMP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test
 function(gpcomp_test_settings target)
   target_link_libraries(${target} PRIVATE gpcomp gpcomp_sim gpcomp_dynamics GTest::gtest GTest::gtest_main)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_options(${target} PRIVATE ${GPCOMP_WARNINGS})
+  target_compile_options(${target} PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_PROGRAM_FLAGS_LIST})
   target_compile_definitions(${target} PRIVATE
     GPCOMP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     GPCOMP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

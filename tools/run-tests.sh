@@ -16,8 +16,10 @@ ctest --test-dir build -j"$jobs" --output-on-failure
 
 echo "== ASan + UBSan build and tests"
 # -g1: line tables and function names, what sanitizer reports need; full -g doubled compile times.
+# The libraries build at -O1; the test programs and tools at -O0 (GPCOMP_PROGRAM_FLAGS): they are
+# GoogleTest and CLI code, which compiles in half the time unoptimised.
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" -DCMAKE_C_FLAGS_DEBUG="-O1 -g1" \
-  -DGPCOMP_SANITIZE=ON -DGPCOMP_BUILD_BENCHMARKS=OFF
+  -DGPCOMP_PROGRAM_FLAGS=-O0 -DGPCOMP_SANITIZE=ON -DGPCOMP_BUILD_BENCHMARKS=OFF -DGPCOMP_PYTHON=OFF
 cmake --build build-asan -j"$jobs"
 # The planar2 closed-loop scenarios (20 s of simulated tracking each, one to two minutes under the
 # sanitizers) run in Release only: their code (the loop, the online GP, the certificate, the gain
@@ -32,7 +34,7 @@ echo "== libFuzzer targets"
 # any finding fails the test command (fuzz/run.sh says where its input is).
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
   -DCMAKE_C_FLAGS_DEBUG="-O1 -g1" -DGPCOMP_BUILD_FUZZERS=ON -DGPCOMP_BUILD_TESTS=OFF -DGPCOMP_BUILD_TOOLS=OFF \
-  -DGPCOMP_BUILD_BENCHMARKS=OFF
+  -DGPCOMP_BUILD_BENCHMARKS=OFF -DGPCOMP_PYTHON=OFF
 cmake --build build-fuzz -j"$jobs" --target fuzzers
 bash fuzz/run.sh build-fuzz 20
 
@@ -44,7 +46,7 @@ echo "== ThreadSanitizer"
 # OpenBLAS's own threads are not instrumented and would only add noise: one thread.
 tsan_tests=(test_fit test_kernel test_exact_gp test_cross_validation test_sparse_gp test_online_gp)
 cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" -DCMAKE_C_FLAGS_DEBUG="-O1 -g1" \
-  -DGPCOMP_TSAN=ON -DGPCOMP_BUILD_TOOLS=OFF -DGPCOMP_BUILD_BENCHMARKS=OFF
+  -DGPCOMP_PROGRAM_FLAGS=-O0 -DGPCOMP_TSAN=ON -DGPCOMP_BUILD_TOOLS=OFF -DGPCOMP_BUILD_BENCHMARKS=OFF -DGPCOMP_PYTHON=OFF
 cmake --build build-tsan -j"$jobs" --target "${tsan_tests[@]}"
 OPENBLAS_NUM_THREADS=1 TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
   ctest --test-dir build-tsan -j"$jobs" --output-on-failure --timeout 300 -L "^($(IFS='|'; echo "${tsan_tests[*]}"))\$"

@@ -7,4 +7,4 @@
 add_library(gpcomp_tool_report STATIC html_report.cpp)
 target_include_directories(gpcomp_tool_report PUBLIC ${PROJECT_SOURCE_DIR}/tools)
 target_link_libraries(gpcomp_tool_report PUBLIC gpcomp_runtime CLI11::CLI11)
-target_compile_options(gpcomp_tool_report PRIVATE ${GPCOMP_WARNINGS})
+target_compile_options(gpcomp_tool_report PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_PROGRAM_FLAGS_LIST})
