@@ -757,18 +757,18 @@ Model model_from_bytes(std::span<const std::uint8_t> bytes, ModelEncoding encodi
   return model_from_document(parse_document(bytes, encoding, source), source, options);
 }
 
-void save_model(const Model& model, const std::string& path) {
+std::string model_to_bytes(const Model& model, ModelEncoding encoding) {
   const json document = model_to_json(model);
-  std::string bytes;
-  if (ends_with_cbor(path)) {
+  if (encoding == ModelEncoding::cbor) {
     std::ostringstream stream;  // byte strings are written whole (see HashingBuffer)
     json::to_cbor(document, stream);
-    bytes = std::move(stream).str();
-  } else {
-    bytes = blobs_to_text(document).dump(1);
-    bytes += '\n';
+    return std::move(stream).str();
   }
-  write_file_atomically(path, bytes);
+  return blobs_to_text(document).dump(1) + '\n';
+}
+
+void save_model(const Model& model, const std::string& path) {
+  write_file_atomically(path, model_to_bytes(model, ends_with_cbor(path) ? ModelEncoding::cbor : ModelEncoding::json));
 }
 
 std::shared_ptr<const Model> load_model(const std::string& path, const ModelLoadOptions& options) {

@@ -318,4 +318,44 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
   return result;
 }
 
+nlohmann::json cross_validation_to_json(const CrossValidationResult& cv) {
+  using nlohmann::json;
+  const auto spread = [](const Spread& s) { return json{{"mean", s.mean}, {"sd", s.sd}}; };
+  json list = json::array();
+  for (std::size_t rank = 0; rank < cv.ranking.size(); ++rank) {
+    const int index = cv.ranking[rank];
+    const KernelCvResult& r = cv.kernels[static_cast<std::size_t>(index)];
+    json outputs = json::array();
+    for (const OutputCvSummary& o : r.outputs) {
+      outputs.push_back({{"name", o.name}, {"msll", spread(o.msll)}, {"smse", spread(o.smse)},
+                         {"rmse", spread(o.rmse)}, {"nlpd", spread(o.nlpd)}});
+    }
+    json per_fold = json::array();
+    for (const auto& fold : r.folds) {
+      json metrics = json::array();
+      for (const OutputMetrics& m : fold) metrics.push_back(metrics_to_json(m));
+      per_fold.push_back(std::move(metrics));
+    }
+    json entry = {{"kernel", r.kernel},
+                  {"rank", rank + 1},
+                  {"best", index == cv.best},
+                  {"msll", spread(r.msll)},
+                  {"smse", spread(r.smse)},
+                  {"log_marginal_likelihood", r.log_marginal_likelihood},
+                  {"outputs", std::move(outputs)},
+                  {"folds", std::move(per_fold)}};
+    if (!r.loo.empty()) {
+      json loo = json::array();
+      for (const OutputMetrics& m : r.loo) loo.push_back(metrics_to_json(m));
+      entry["loo"] = {{"msll", r.loo_msll}, {"smse", r.loo_smse}, {"outputs", std::move(loo)}};
+    }
+    list.push_back(std::move(entry));
+  }
+  json fold_sizes = json::array();
+  for (const Fold& f : cv.folds) fold_sizes.push_back(f.test.size());
+  return {{"best", cv.kernels.empty() ? json(nullptr) : json(cv.kernels[static_cast<std::size_t>(cv.best)].kernel)},
+          {"fold_sizes", std::move(fold_sizes)},
+          {"kernels", std::move(list)}};
+}
+
 }  // namespace gpcomp::train

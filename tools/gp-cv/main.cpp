@@ -87,8 +87,6 @@ struct Arguments {
   bool quiet = false;
 };
 
-json spread_json(const gpcomp::train::Spread& s) { return {{"mean", s.mean}, {"sd", s.sd}}; }
-
 std::string pm(const gpcomp::train::Spread& s) {
   std::ostringstream out;
   out << std::setprecision(4) << s.mean << " ± " << s.sd;
@@ -159,49 +157,18 @@ class ProgressLine {
 // ---------------------------------------------------------------- summary
 
 json summary_json(const Arguments& args, const std::string& data_path, const gpcomp::train::Dataset& data,
-                  const gpcomp::train::CrossValidationResult& cv, const std::vector<std::size_t>& order, int threads,
-                  const json& report_files) {
-  json list = json::array();
-  for (std::size_t rank = 0; rank < order.size(); ++rank) {
-    const gpcomp::train::KernelCvResult& r = cv.kernels[order[rank]];
-    json outputs = json::array();
-    for (const gpcomp::train::OutputCvSummary& o : r.outputs) {
-      outputs.push_back({{"name", o.name}, {"msll", spread_json(o.msll)}, {"smse", spread_json(o.smse)},
-                         {"rmse", spread_json(o.rmse)}, {"nlpd", spread_json(o.nlpd)}});
-    }
-    json per_fold = json::array();
-    for (const auto& fold : r.folds) {
-      json metrics = json::array();
-      for (const gpcomp::train::OutputMetrics& m : fold) metrics.push_back(gpcomp::train::metrics_to_json(m));
-      per_fold.push_back(std::move(metrics));
-    }
-    json entry = {{"kernel", r.kernel},
-                  {"rank", rank + 1},
-                  {"best", order[rank] == static_cast<std::size_t>(cv.best)},
-                  {"msll", spread_json(r.msll)},
-                  {"smse", spread_json(r.smse)},
-                  {"log_marginal_likelihood", r.log_marginal_likelihood},
-                  {"outputs", std::move(outputs)},
-                  {"folds", std::move(per_fold)}};
-    if (args.loo) {
-      json loo = json::array();
-      for (const gpcomp::train::OutputMetrics& m : r.loo) loo.push_back(gpcomp::train::metrics_to_json(m));
-      entry["loo"] = {{"msll", r.loo_msll}, {"smse", r.loo_smse}, {"outputs", std::move(loo)}};
-    }
-    list.push_back(std::move(entry));
-  }
-  json fold_sizes = json::array();
-  for (const gpcomp::train::Fold& f : cv.folds) fold_sizes.push_back(f.test.size());
+                  const gpcomp::train::CrossValidationResult& cv, int threads, const json& report_files) {
+  json ranked = gpcomp::train::cross_validation_to_json(cv);
   return {{"tool", "gp-cv"}, {"version", gpcomp::version()}, {"data", data_path},
           {"data_sha256", gpcomp::sha256_file_hex(data_path)},
           {"rows", data.rows()}, {"inputs", data.input_names}, {"outputs", data.output_names},
-          {"folds", args.folds}, {"fold_sizes", std::move(fold_sizes)}, {"scheme", args.scheme},
+          {"folds", args.folds}, {"fold_sizes", std::move(ranked["fold_sizes"])}, {"scheme", args.scheme},
           {"groups", args.groups.empty() ? json(nullptr) : json(args.groups)}, {"method", args.fit.method}, {"objective", args.fit.objective},
           {"seed", args.fit.seed}, {"restarts", args.fit.restarts}, {"optimizer", args.fit.optimizer},
           {"max_iters", args.fit.max_iters}, {"threads", threads},
-          {"best", cv.kernels[static_cast<std::size_t>(cv.best)].kernel},
+          {"best", ranked["best"]},
           {"exported", args.export_best.empty() ? json(nullptr) : json(args.export_best)},
-          {"kernels", std::move(list)}, {"report", report_files}};
+          {"kernels", std::move(ranked["kernels"])}, {"report", report_files}};
 }
 
 void print_table(const Arguments& args, const std::string& data_path, const gpcomp::train::Dataset& data,
@@ -564,7 +531,7 @@ int run(const Arguments& args) {
     if (write_html) files.push_back((dir / "report.html").string());
     report_files = {{"dir", dir.string()}, {"files", files}};
   }
-  const json summary = summary_json(args, data_path, data, cv, order, gpcomp::train::resolve_threads(options.threads), report_files);
+  const json summary = summary_json(args, data_path, data, cv, gpcomp::train::resolve_threads(options.threads), report_files);
 
   // Everything that can fail slowly (gnuplot) happens before the first file is written.
   std::string html;

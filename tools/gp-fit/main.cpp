@@ -25,6 +25,7 @@
 
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/fit.hpp"
+#include "gpcomp/train/fit_report.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/sha256.hpp"
@@ -57,44 +58,6 @@ struct Arguments {
   bool quiet = false;
 };
 
-json report_json(const gpcomp::train::OutputFitReport& r, const std::string& optimizer) {
-  json hyper = json::object();
-  for (std::size_t i = 0; i < r.parameter_names.size(); ++i) {
-    hyper[r.parameter_names[i]] = std::exp(r.log_parameters[static_cast<Eigen::Index>(i)]);
-  }
-  json starts = json::array();
-  for (const gpcomp::train::StartReport& s : r.starts) {
-    starts.push_back({{"start", s.start}, {"ok", s.ok}, {"log_marginal_likelihood", s.log_marginal_likelihood},
-                      {"loo_log_probability", s.loo_log_probability}, {"objective", s.objective}, {"iterations", s.iterations}, {"evaluations", s.evaluations},
-                      {"stop_reason", s.stop_reason}});
-  }
-  json basis = json::array();  // beta's posterior per column, in basis_units
-  for (std::size_t i = 0; i < r.basis_names.size(); ++i) {
-    const auto k = static_cast<Eigen::Index>(i);
-    basis.push_back({{"column", r.basis_names[i]}, {"mean", r.basis_mean[k]}, {"sd", r.basis_sd[k]}});
-  }
-  return {{"name", r.output},
-          {"hyperparameters", std::move(hyper)},
-          {"basis", std::move(basis)},
-          {"basis_units", r.basis_units},
-          {"log_marginal_likelihood", r.log_marginal_likelihood},
-          {"loo_log_probability", r.loo_log_probability},
-          {"log_prior", r.log_prior},
-          {"iterations", r.iterations},
-          {"evaluations", r.evaluations},
-          {"optimizer", optimizer},
-          {"stop_reason", r.stop_reason},
-          {"hit_iteration_limit", r.hit_iteration_limit},
-          {"bound_hits", r.bound_hits},
-          {"suspicious_bound_hits", r.suspicious_bound_hits},
-          {"inputs_without_effect", r.inputs_without_effect},
-          {"inputs_nearly_linear", r.inputs_nearly_linear},
-          {"jitter", r.jitter},
-          {"fit_seconds", r.seconds},
-          {"best_start", r.best_start},
-          {"starts", std::move(starts)}};
-}
-
 int run(const Arguments& args) {
   const std::string data_path = args.data.empty() ? default_dataset() : args.data;
   const gpcomp::train::Dataset data =
@@ -126,32 +89,18 @@ int run(const Arguments& args) {
   model.provenance.dataset.sha256 = gpcomp::sha256_file_hex(data_path);
   gpcomp::save_model(model, args.out);
 
-  std::vector<std::string> warnings;
-  for (const gpcomp::train::OutputFitReport& r : fit.outputs) {
-    for (const std::string& hit : r.suspicious_bound_hits) {
-      std::string w = r.output + ": " + hit + " bound reached";
-      if (hit.find("noise_variance (lower)") != std::string::npos) w.append(" (the fit finds no noise: exact labels, or overfitting)");
-      warnings.push_back(w.append("; widen it with --bounds if that is not intended"));
-    }
-    if (r.hit_iteration_limit) warnings.push_back(r.output + ": the optimiser stopped on its iteration limit (--max-iters)");
-    if (r.jitter > 0.0) {
-      std::ostringstream w;
-      w << r.output << ": Cholesky needed a diagonal jitter of " << r.jitter;
-      warnings.push_back(w.str());
-    }
-  }
+  std::vector<std::string> warnings = gpcomp::train::fit_warnings(fit);
+  for (std::string& w : warnings) w = gpcomp::tools::with_flag_names(w);
   for (const std::string& w : warnings) std::cerr << "gp-fit: warning: " << w << '\n';
 
   if (args.json_output) {
-    json outputs = json::array();
-    for (const gpcomp::train::OutputFitReport& r : fit.outputs) outputs.push_back(report_json(r, options.optimizer.name));
-    const json summary = {{"tool", "gp-fit"}, {"version", gpcomp::version()}, {"data", data_path},
-                          {"rows", data.rows()}, {"inputs", data.input_names}, {"kernel", model.outputs[0].kernel.spec()},
-                          {"objective", gpcomp::train::objective_name(options.objective)},
-                          {"method", gpcomp::method_name(fit.method)}, {"method_reason", fit.method_reason}, {"inducing", fit.inducing},
-                          {"optimizer", options.optimizer.name}, {"restarts", options.restarts}, {"seed", options.seed},
-                          {"threads", gpcomp::train::resolve_threads(options.threads)}, {"model", args.out}, {"seconds", fit.seconds},
-                          {"outputs", std::move(outputs)}, {"warnings", warnings}};
+    json summary = gpcomp::train::fit_report_to_json(fit, options);
+    summary["tool"] = "gp-fit";
+    summary["version"] = gpcomp::version();
+    summary["data"] = data_path;
+    summary["threads"] = gpcomp::train::resolve_threads(options.threads);
+    summary["model"] = args.out;
+    summary["warnings"] = warnings;
     std::cout << summary.dump(2) << '\n';
   } else {
     const bool sparse = gpcomp::is_sparse(fit.method);

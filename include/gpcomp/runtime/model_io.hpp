@@ -79,6 +79,10 @@ Model model_from_json(const nlohmann::json& document, const std::string& source 
 Model model_from_bytes(std::span<const std::uint8_t> bytes, ModelEncoding encoding,
                        const std::string& source = "model", const ModelLoadOptions& options = {});
 
+// A model file's bytes, as save_model writes them (JSON text, or CBOR); model_from_bytes reads
+// them back.
+std::string model_to_bytes(const Model& model, ModelEncoding encoding);
+
 // Writes atomically: a temporary file beside `path` is written, flushed and renamed over it, so
 // a failure never leaves a partial file and never clobbers an existing one. Throws Error(io).
 void save_model(const Model& model, const std::string& path);

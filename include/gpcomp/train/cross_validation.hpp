@@ -127,4 +127,10 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
                                      const FitOptions& base, const std::vector<Fold>& folds,
                                      const CrossValidationOptions& options = {});
 
+// The ranking as gp-cv --json prints it (and gpcomp.cross_validate in Python returns it):
+// {"best": spec, "fold_sizes": [...], "kernels": [best first: {"kernel", "rank", "best", "msll",
+// "smse" ({"mean", "sd"} over folds), "log_marginal_likelihood", "outputs", "folds" (per fold, per
+// output, metrics_to_json), "loo"? {"msll", "smse", "outputs"}}]}.
+nlohmann::json cross_validation_to_json(const CrossValidationResult& result);
+
 }  // namespace gpcomp::train
