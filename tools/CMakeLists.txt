@@ -1,5 +1,4 @@
 # Command-line tools. Each tool lives in tools/<name>/.
-find_package(CLI11 REQUIRED)
 add_subdirectory(common)
 add_subdirectory(gp-sim)
 add_subdirectory(gp-fit)

@@ -11,11 +11,14 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
   python3 python3-numpy python3-sklearn
+  python3-dev python3-venv pybind11-dev python3-pybind11 python3-pytest python3-pandas
 )
 # liborocos-kdl-dev (KDL's recursive Newton-Euler inverse dynamics) and liburdfdom-dev (URDF parser):
 # the nominal model of gp-residual and gp-sim --urdf (library gpcomp_dynamics). Not
 # libkdl-parser-dev: Debian builds it against ROS (rosconsole, roscpp, log4cxx); the URDF -> KDL
 # mapping it would provide is src/dynamics/urdf_chain.cpp.
+# python3-dev, pybind11-dev and python3-pybind11 build the Python package (python/); python3-pytest,
+# python3-pandas (DataFrame column names) and python3-venv (the install check) test it.
 # gnuplot-nox draws the plots of gp-eval's HTML report (SVG, no X11).
 # clang and libfuzzer-14-dev build the fuzz targets (fuzz/, libFuzzer needs clang); GCC builds
 # everything else, the ThreadSanitizer build included.

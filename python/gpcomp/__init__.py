@@ -1,0 +1,326 @@
+"""gpcomp: Gaussian-process residual dynamics for robot control, from Python.
+
+The same C++ engine as the command-line tools (gp-fit, gp-eval, gp-cv, gp-residual) and the
+runtime predictor a controller links; a model fitted here is the model file gp-fit would write
+for the same data and options, and a controller loads it unchanged.
+
+    import gpcomp
+    model = gpcomp.fit(X, y, kernel="se_ard", restarts=3)   # one GP per column of y
+    mean, std = model.predict(X_test, return_std=True)
+    model.save("model.json")                                # or .cbor
+    model = gpcomp.load_model("model.json")
+
+See also gpcomp.metrics (gp-eval), gpcomp.cross_validate (gp-cv), gpcomp.residuals
+(gp-residual), gpcomp.sklearn.GPCompRegressor (a scikit-learn estimator) and gpcomp.errors.
+"""
+
+from . import errors
+from . import _core
+from .errors import Error
+
+__version__ = _core.__version__
+
+__all__ = ["Model", "Predictor", "load_model", "model_from_bytes", "fit", "cross_validate", "metrics", "residuals", "fit_defaults",
+           "errors", "Error", "__version__"]
+
+_KINDS = ("latent", "observation")
+
+
+def _names(values, default=None):
+    """Column names of a pandas DataFrame or Series (None otherwise)."""
+    columns = getattr(values, "columns", None)
+    if columns is not None:
+        return [str(c) for c in columns]
+    name = getattr(values, "name", None)
+    if name is not None and hasattr(values, "to_numpy"):
+        return [str(name)]
+    return default
+
+
+def _array(values):
+    import numpy as np
+
+    return np.asarray(values.to_numpy() if hasattr(values, "to_numpy") else values, dtype=np.float64)
+
+
+class Predictor:
+    """Batch prediction from a frozen model: gpcomp::Predictor in C++, one per thread.
+
+    predict(X) runs every row of X (n x d, float64; read in place when C-contiguous) through
+    the runtime predictor with the GIL released, on ``threads`` threads (0: every core), and
+    returns the mean (n x m) and, with return_std=True, the standard deviation (n x m) of the
+    latent function (kind="latent") or of a new noisy observation (kind="observation").
+    Thread-safe: concurrent calls on one Predictor take turns.
+    """
+
+    def __init__(self, model, kind="latent", threads=0):
+        if kind not in _KINDS:
+            raise errors.UsageError(f"kind must be 'latent' or 'observation', got {kind!r}")
+        self._predictor = _core.Predictor(model._model, kind, threads)
+
+    @property
+    def kind(self):
+        return self._predictor.kind
+
+    @property
+    def threads(self):
+        return self._predictor.threads
+
+    def predict(self, X, return_std=False):
+        """Mean (n x m), or (mean, std) with return_std=True."""
+        return self._predictor.predict(_array(X), bool(return_std))
+
+
+class Model:
+    """A frozen gpcomp model: one GP per output, as in a model file.
+
+    Made by gpcomp.fit (then ``report`` is the fit report, the dict ``gp-fit --json`` prints)
+    or gpcomp.load_model (``report`` is None). Pickles as its model-file bytes.
+    """
+
+    def __init__(self, core_model):
+        self._model = core_model
+        self._predictors = {}
+
+    @property
+    def report(self):
+        """The fit report (dict), or None for a loaded model."""
+        return self._model.report
+
+    @property
+    def input_names(self):
+        return list(self._model.input_names)
+
+    @property
+    def output_names(self):
+        return list(self._model.output_names)
+
+    @property
+    def method(self):
+        """exact, sod, fitc or vfe."""
+        return self._model.method
+
+    @property
+    def kernels(self):
+        """The kernel spec of each output."""
+        return list(self._model.kernels)
+
+    @property
+    def has_variance(self):
+        """False when saved without the Cholesky factors (means only)."""
+        return self._model.has_variance
+
+    def predict(self, X, return_std=False, kind="latent"):
+        """Mean (n x m), or (mean, std) with return_std=True; see Predictor."""
+        predictor = self._predictors.get(kind)
+        if predictor is None:
+            predictor = self._predictors[kind] = Predictor(self, kind)
+        return predictor.predict(X, return_std)
+
+    def save(self, path):
+        """Writes the model file atomically: JSON, or CBOR when the path ends in .cbor."""
+        self._model.save(str(path))
+
+    def to_dict(self):
+        """The model file's JSON object."""
+        return self._model.to_dict()
+
+    def to_bytes(self, encoding="cbor"):
+        """The model file's bytes (what save writes): "cbor" or "json"."""
+        return self._model.to_bytes(encoding)
+
+    def __reduce__(self):
+        return (_from_core, (self._model,))
+
+    def __repr__(self):
+        return (f"gpcomp.Model(method={self.method!r}, inputs={len(self.input_names)}, "
+                f"outputs={self.output_names!r}, kernels={self.kernels!r})")
+
+
+def _from_core(core_model):
+    return Model(core_model)
+
+
+def load_model(path):
+    """Reads a model file (JSON, or CBOR for .cbor), checking its checksum, shapes and values."""
+    return Model(_core._load_model(str(path)))
+
+
+def model_from_bytes(data, encoding="cbor"):
+    """A model from a model file's bytes (Model.to_bytes), checked as load_model checks a file."""
+    return Model(_core._model_from_bytes(bytes(data), encoding))
+
+
+def fit_defaults():
+    """gp-fit's defaults, by keyword (the defaults of gpcomp.fit)."""
+    return _core.fit_defaults()
+
+
+def _assignments(value, render):
+    """A dict {name: value} -> gp-fit's "name=value,..." text (str passes through)."""
+    if value is None:
+        return ""
+    if isinstance(value, str):
+        return value
+    return ",".join(f"{name}={render(v)}" for name, v in value.items())
+
+
+def _bounds_text(bounds):
+    return _assignments(bounds, lambda pair: f"{float(pair[0])!r}:{float(pair[1])!r}")
+
+
+def _init_text(init):
+    return _assignments(init, lambda v: repr(float(v)))
+
+
+def _fit_options(objective, method, inducing, inducing_init, subset, optimize_inducing, block_rows, optimizer,
+                 restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, urdf, base, tip, gravity,
+                 coulomb_velocity, basis_inputs, basis_share):
+    return {
+        "objective": objective, "method": method, "inducing": int(inducing), "inducing_init": inducing_init,
+        "subset": subset, "optimize_inducing": bool(optimize_inducing), "block_rows": int(block_rows),
+        "optimizer": optimizer, "restarts": int(restarts), "seed": int(seed), "max_iters": int(max_iters),
+        "bounds": _bounds_text(bounds), "priors": _assignments(priors, str), "init": _init_text(init),
+        "basis": basis, "basis_prior": basis_prior, "urdf": str(urdf), "base": base, "tip": tip,
+        "gravity": [float(g) for g in gravity], "coulomb_velocity": float(coulomb_velocity),
+        "basis_inputs": basis_inputs, "basis_share": basis_share,
+    }
+
+
+def fit(X, y, *, kernel="se_ard", objective="lml", method="auto", inducing=0, inducing_init="kmeans",
+        subset="random", optimize_inducing=False, block_rows=256, optimizer="ceres:bfgs", restarts=3, seed=0,
+        max_iters=1000, bounds=None, priors=None, init=None, basis="none", basis_prior="normal:10", urdf="",
+        base="", tip="", gravity=(0.0, 0.0, -9.81), coulomb_velocity=0.01, basis_inputs="", basis_share="outputs",
+        threads=0, keep_variance=True, input_names=None, output_names=None):
+    """Fits one GP per output by maximising the log marginal likelihood: gp-fit on arrays.
+
+    X: n x d inputs; y: n targets, or n x m for m outputs (one GP each). numpy arrays or pandas
+    DataFrames/Series, whose column names become the model's input and output names (else
+    input_names / output_names, else x1..xd and y1..ym). Returns a gpcomp.Model whose
+    ``report`` is what ``gp-fit --json`` prints. The options are gp-fit's flags, with the same
+    defaults (gpcomp.fit_defaults()):
+
+      kernel            Kernel spec, e.g. se_ard, 'matern52_ard + linear', 'se_ard * linear'
+      objective         What to maximise: lml (log marginal likelihood) or loo (leave-one-out log
+                        predictive probability, R&W 5.4.2; about twice the cost per evaluation)
+      method            exact GP, sod (exact GP on `inducing` rows), fitc or vfe (sparse,
+                        `inducing` inducing inputs); auto: exact up to 5000 rows, vfe beyond
+      inducing          M: inducing inputs (fitc, vfe; default 512) or subset rows (sod; 2000)
+      inducing_init     Inducing inputs from kmeans (k-means++ and Lloyd steps) or random rows
+      subset            sod rows: random, or greedy (farthest-point)
+      optimize_inducing fitc / vfe: optimise the inducing inputs with the hyperparameters
+      block_rows        fitc / vfe: rows per block of the sufficient statistics
+      optimizer         ceres:bfgs, ceres:lbfgs, nlopt:lbfgs, nlopt:slsqp, nlopt:mma,
+                        nlopt:tnewton, nlopt:bobyqa, none
+      restarts          Random restarts after the data-driven start, per output
+      seed              Seed of the restart draws and of the inducing inputs or subset
+      max_iters         Iteration limit per start (NLopt: evaluations)
+      bounds            Bounds in natural units: {name: (lo, hi)} or "name=lo:hi,..."
+                        (e.g. {"noise_variance": (1e-6, 1.0)})
+      priors            Priors (MAP): {name: "lognormal:MU:SIGMA" or "gamma:SHAPE:RATE"}
+      init              Initial values: {name: value}, "name=value,..." or a JSON file's path
+      basis             Explicit basis h^T beta beside the GP, beta integrated out: none,
+                        constant, linear ([1, z]), rbd (the joint-torque regressor of `urdf`)
+      basis_prior       Prior of beta, standardised units: normal:SD or vague
+      urdf, base, tip   basis rbd: the nominal URDF and the chain's base and tip links
+      gravity           basis rbd: gravity in the base frame [m/s^2]
+      coulomb_velocity  basis rbd: v_c of the Coulomb friction columns tanh(dq / v_c)
+      basis_inputs      basis rbd: the inputs of each joint, "q=a,b;dq=c,d;ddq=e,f"
+      basis_share       basis rbd: outputs (one set of inertial parameters for all) or none
+      threads           Threads for concurrent restarts (0: all cores); the result does not
+                        depend on it
+      keep_variance     False omits the Cholesky factors (the model then predicts means only)
+
+    Raises a gpcomp.errors class per failure kind (UsageError, BadKernelSpecError,
+    NonFiniteError, TooFewRowsError, NumericalError, ...), with the engine's message.
+    """
+    options = _fit_options(objective, method, inducing, inducing_init, subset, optimize_inducing, block_rows,
+                           optimizer, restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, urdf,
+                           base, tip, gravity, coulomb_velocity, basis_inputs, basis_share)
+    given = {k: v for k, v in options.items() if v != _DEFAULTS.get(k)}
+    call = "gpcomp.fit(" + ", ".join([f"kernel={kernel!r}"] + [f"{k}={v!r}" for k, v in given.items()]) + ")"
+    inputs = input_names if input_names is not None else _names(X, [])
+    outputs = output_names if output_names is not None else _names(y, [])
+    core = _core._fit(_array(X), _array(y), list(inputs), list(outputs), kernel, int(threads), bool(keep_variance),
+                      options, call)
+    return Model(core)
+
+
+_DEFAULTS = _core.fit_defaults()
+
+
+def cross_validate(X, y, *, kernels=("se_ard", "matern52_ard", "se_ard + linear"), folds=5, scheme="blocked",
+                   groups=None, loo=False, threads=0, objective="lml", method="auto", inducing=0,
+                   inducing_init="kmeans", subset="random", optimize_inducing=False, block_rows=256,
+                   optimizer="ceres:bfgs", restarts=1, seed=0, max_iters=1000, bounds=None, priors=None, init=None,
+                   basis="none", basis_prior="normal:10", input_names=None, output_names=None):
+    """Ranks kernels by K-fold cross-validation (and closed-form LOO): gp-cv on arrays.
+
+    kernels: a list of specs, or gp-cv's "a;b;c". folds: K. scheme: blocked (contiguous rows:
+    robot logs are time series) or random (seeded). groups: one run label per row (folds of
+    whole runs, like gp-cv --groups). loo: also the closed-form leave-one-out at the all-data
+    hyperparameters (exact GPs). The fit options are gpcomp.fit's, with gp-cv's default of one
+    restart per fit. Returns gp-cv's ranking as a dict: "best", "fold_sizes", "kernels" (best
+    first: kernel, rank, msll, smse (mean, sd over folds), log_marginal_likelihood, outputs,
+    per-fold metrics, loo), and "best_model": the best kernel's all-data gpcomp.Model.
+    """
+    options = _fit_options(objective, method, inducing, inducing_init, subset, optimize_inducing, block_rows,
+                           optimizer, restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, "", "",
+                           "", (0.0, 0.0, -9.81), 0.01, "", "outputs")
+    kernel_list = kernels.split(";") if isinstance(kernels, str) else list(kernels)
+    inputs = input_names if input_names is not None else _names(X, [])
+    outputs = output_names if output_names is not None else _names(y, [])
+    result = _core._cross_validate(_array(X), _array(y), list(inputs), list(outputs),
+                                   [k.strip() for k in kernel_list], int(folds), scheme,
+                                   None if groups is None else _array(groups), bool(loo), int(threads), options)
+    result["best_model"] = Model(result["best_model"])
+    return result
+
+
+def metrics(y, mean, std=None, *, training_mean=None, training_variance=None, names=None):
+    """gp-eval's metrics of predictions: one dict per output (column of y).
+
+    y, mean, std: n, or n x m (std: of a noisy observation, > 0; None: the std metrics are
+    None). training_mean / training_variance: per output, MSLL's trivial model N(mean, var)
+    from the training data. Keys: count, rmse, mae, max_abs_error, smse, r_squared,
+    explained_vs_zero, nlpd, msll, coverage_1sigma, coverage_2sigma, calibration, ...
+    """
+    import numpy as np
+
+    def optional(values):
+        return None if values is None else np.atleast_1d(_array(values))
+
+    return _core._metrics(_array(y), _array(mean), optional(std), optional(training_mean),
+                          optional(training_variance), list(names) if names is not None else _names(y, []))
+
+
+def residuals(log, *, urdf, q, tau, dq=None, ddq=None, time=None, dt=0.0, run=None, differentiate="central",
+              lowpass=0.0, max_gap=2.0, trim=0, features="q,dq,ddq", base="", tip="", gravity=(0.0, 0.0, -9.81)):
+    """gp-residual on arrays: a robot log -> residual = tau - tau_nom(q, dq, ddq) per joint.
+
+    log: a pandas DataFrame, a dict {column: 1-D array}, or a tuple (names, 2-D array).
+    urdf: the nominal model's URDF (base and tip links: default root and only leaf). q, tau
+    (and optionally dq, ddq): column names per joint, base to tip; missing derivatives are
+    differentiated ("central" or "savgol:W:P", after an optional zero-phase low-pass of
+    `lowpass` Hz). time: a time column, or dt the sample period; run: a column numbering the
+    runs. trim rows are left out at both ends of every run. Returns a dict {column: array} of
+    gp-residual's columns (t, q_*, dq_*, ddq_*, residual_*, trajectory when several runs), in
+    order. Errors that name a row say "log:<row>" (0-based).
+    """
+    import numpy as np
+
+    if isinstance(log, tuple):
+        names, values = list(log[0]), _array(log[1])
+    elif hasattr(log, "columns"):
+        names, values = [str(c) for c in log.columns], _array(log)
+    else:
+        names = list(log.keys())
+        values = np.column_stack([_array(log[n]) for n in names]) if names else np.zeros((0, 0))
+    options = _core._ResidualLogOptions()
+    options.q, options.tau = list(q), list(tau)
+    options.dq, options.ddq = list(dq or []), list(ddq or [])
+    options.time, options.dt, options.run = time or "", float(dt), run or ""
+    options.lowpass_hz, options.max_gap, options.trim = float(lowpass), float(max_gap), int(trim)
+    columns, table = _core._residuals(values, names, str(urdf), options, differentiate, features, base, tip,
+                                      [float(g) for g in gravity])
+    return {name: table[:, j].copy() for j, name in enumerate(columns)}

@@ -1,0 +1,184 @@
+// gpcomp.fit and gpcomp.cross_validate: gp-fit's and gp-cv's work on arrays. The options arrive
+// as a dict keyed like gp-fit's flags (max_iters for --max-iters) and fill the same FitFlags the
+// tools fill, so that defaults, parsing and checks have one definition (tools/common/fit_flags).
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <pybind11/stl.h>
+
+#include "bindings.hpp"
+#include "common/fit_flags.hpp"
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/version.hpp"
+#include "gpcomp/train/cross_validation.hpp"
+#include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/fit.hpp"
+#include "gpcomp/train/fit_report.hpp"
+#include "gpcomp/train/threads.hpp"
+
+namespace gpcomp::python {
+namespace {
+
+using tools::FitFlags;
+
+// One entry per gp-fit flag: its keyword, how to read it into FitFlags, and how to show the default.
+struct FlagField {
+  const char* keyword;
+  std::function<void(FitFlags&, const py::handle&)> set;
+  std::function<py::object(const FitFlags&)> get;
+};
+
+template <typename T>
+FlagField field(const char* keyword, T FitFlags::*member) {
+  return {keyword, [member](FitFlags& f, const py::handle& value) { f.*member = value.cast<T>(); },
+          [member](const FitFlags& f) { return py::cast(f.*member); }};
+}
+
+const std::vector<FlagField>& flag_fields() {
+  static const std::vector<FlagField> fields = {
+      field("objective", &FitFlags::objective),     field("method", &FitFlags::method),
+      field("inducing", &FitFlags::inducing),       field("inducing_init", &FitFlags::inducing_init),
+      field("subset", &FitFlags::subset),           field("optimize_inducing", &FitFlags::optimize_inducing),
+      field("block_rows", &FitFlags::block_rows),   field("optimizer", &FitFlags::optimizer),
+      field("restarts", &FitFlags::restarts),       field("seed", &FitFlags::seed),
+      field("max_iters", &FitFlags::max_iters),     field("bounds", &FitFlags::bounds),
+      field("priors", &FitFlags::prior),            field("init", &FitFlags::init),
+      field("basis", &FitFlags::basis),             field("basis_prior", &FitFlags::basis_prior),
+      field("urdf", &FitFlags::urdf),               field("base", &FitFlags::base),
+      field("tip", &FitFlags::tip),                 field("gravity", &FitFlags::gravity),
+      field("coulomb_velocity", &FitFlags::coulomb_velocity), field("basis_inputs", &FitFlags::basis_inputs),
+      field("basis_share", &FitFlags::basis_share),
+  };
+  return fields;
+}
+
+FitFlags flags_from(const py::dict& options, FitFlags flags) {
+  for (const auto& [key, value] : options) {
+    const std::string name = key.cast<std::string>();
+    const FlagField* found = nullptr;
+    for (const FlagField& f : flag_fields()) found = name == f.keyword ? &f : found;
+    if (found == nullptr) throw Error(ErrorCode::usage, "unknown fit option '" + name + "'");
+    try {
+      found->set(flags, value);
+    } catch (const py::cast_error&) {
+      throw Error(ErrorCode::usage, name + ": " + py::str(py::repr(value)).cast<std::string>() +
+                                        " has the wrong type (default: " + py::str(py::repr(found->get(FitFlags{}))).cast<std::string>() + ")");
+    }
+  }
+  // fit_gp checks the counts; gp-fit's CLI11 checks the gravity's length.
+  if (flags.gravity.size() != 3) throw Error(ErrorCode::usage, "gravity must have 3 entries");
+  return flags;
+}
+
+// Runs `work`, naming options as the Python keywords do in any error leaving it.
+template <typename Work>
+auto with_keywords(Work&& work) {
+  try {
+    return work();
+  } catch (const Error& e) {
+    throw Error(e.code(), with_keyword_names(tools::with_flag_names(e.what())));
+  }
+}
+
+train::Dataset dataset_from(const DoubleArray& x, const DoubleArray& y, std::vector<std::string> input_names,
+                            std::vector<std::string> output_names) {
+  const Eigen::Map<const RowMatrix> inputs = as_matrix(x, "X");
+  const Eigen::Map<const RowMatrix> outputs = as_columns(y, "y");
+  if (inputs.rows() != outputs.rows()) {
+    throw Error(ErrorCode::usage, "X has " + std::to_string(inputs.rows()) + " rows and y " + std::to_string(outputs.rows()));
+  }
+  return train::make_dataset(inputs, outputs, std::move(input_names), std::move(output_names));
+}
+
+py::dict defaults(const FitFlags& flags) {
+  py::dict d;
+  for (const FlagField& f : flag_fields()) d[f.keyword] = f.get(flags);
+  return d;
+}
+
+PyModel fit(const DoubleArray& x, const DoubleArray& y, std::vector<std::string> input_names,
+            std::vector<std::string> output_names, const std::string& kernel, int threads, bool keep_variance,
+            const py::dict& options, const std::string& call) {
+  return with_keywords([&] {
+    const FitFlags flags = flags_from(options, FitFlags{});
+    train::FitOptions fit_options = tools::to_fit_options(flags);
+    fit_options.kernel = kernel;
+    fit_options.threads = threads;
+    fit_options.keep_variance = keep_variance;
+    const train::Dataset data = dataset_from(x, y, std::move(input_names), std::move(output_names));
+    train::FitResult result;
+    {
+      py::gil_scoped_release release;
+      result = train::fit_gp(data, fit_options);
+    }
+    Model model = std::move(result.model);
+    model.provenance.tool = std::string("gpcomp-python ") + version();
+    model.provenance.command_line = call;
+    nlohmann::json report = train::fit_report_to_json(result, fit_options);
+    report["tool"] = "gpcomp-python";
+    report["version"] = version();
+    report["threads"] = train::resolve_threads(threads);
+    for (auto& w : report["warnings"]) w = with_keyword_names(tools::with_flag_names(w.get<std::string>()));
+    PyModel out;
+    out.model = std::make_shared<const Model>(std::move(model));
+    out.report = to_python(report);
+    return out;
+  });
+}
+
+py::dict cross_validate(const DoubleArray& x, const DoubleArray& y, std::vector<std::string> input_names,
+                        std::vector<std::string> output_names, const std::vector<std::string>& kernels, int folds,
+                        const std::string& scheme, const std::optional<DoubleArray>& groups, bool loo, int threads,
+                        const py::dict& options) {
+  return with_keywords([&] {
+    FitFlags base_flags;
+    base_flags.restarts = 1;  // gp-cv's default: K + 1 fits per kernel
+    const train::FitOptions base = tools::to_fit_options(flags_from(options, base_flags));
+    const train::Dataset data = dataset_from(x, y, std::move(input_names), std::move(output_names));
+    const train::FoldScheme fold_scheme = train::fold_scheme_from_name(scheme);
+    std::vector<train::Fold> fold_list;
+    if (groups) {
+      if (fold_scheme != train::FoldScheme::blocked) throw Error(ErrorCode::usage, "groups makes folds of whole runs; it takes no scheme='random'");
+      const Eigen::Map<const RowMatrix> labels = as_columns(*groups, "groups");
+      if (labels.cols() != 1 || labels.rows() != data.rows()) throw Error(ErrorCode::usage, "groups must hold one label per row of X");
+      fold_list = train::make_run_folds(labels.col(0), folds);
+    } else {
+      fold_list = train::make_folds(data.rows(), folds, fold_scheme, base.seed);
+    }
+    train::CrossValidationOptions cv_options;
+    cv_options.threads = threads;
+    cv_options.with_loo = loo;
+    train::CrossValidationResult cv;
+    {
+      py::gil_scoped_release release;
+      cv = train::cross_validate(data, kernels, base, fold_list, cv_options);
+    }
+    nlohmann::json ranked = train::cross_validation_to_json(cv);
+    ranked["rows"] = data.rows();
+    ranked["inputs"] = data.input_names;
+    ranked["outputs"] = data.output_names;
+    ranked["folds"] = folds;
+    ranked["scheme"] = scheme;
+    ranked["threads"] = train::resolve_threads(threads);
+    py::dict result = to_python(ranked);
+    PyModel best;
+    best.model = std::make_shared<const Model>(cv.kernels[static_cast<std::size_t>(cv.best)].model);
+    result["best_model"] = py::cast(std::move(best));
+    return result;
+  });
+}
+
+}  // namespace
+
+void bind_fit(py::module_& m) {
+  m.def("fit_defaults", [] { return defaults(FitFlags{}); }, "gp-fit's defaults, by keyword");
+  m.def("_fit", &fit, py::arg("X"), py::arg("y"), py::arg("input_names"), py::arg("output_names"), py::arg("kernel"),
+        py::arg("threads"), py::arg("keep_variance"), py::arg("options"), py::arg("call"));
+  m.def("_cross_validate", &cross_validate, py::arg("X"), py::arg("y"), py::arg("input_names"), py::arg("output_names"),
+        py::arg("kernels"), py::arg("folds"), py::arg("scheme"), py::arg("groups"), py::arg("loo"), py::arg("threads"),
+        py::arg("options"));
+}
+
+}  // namespace gpcomp::python

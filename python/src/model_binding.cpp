@@ -1,0 +1,185 @@
+// gpcomp.Model (a frozen model: load, save, pickle) and gpcomp.Predictor (batch prediction).
+//
+// Predictor.predict runs the rows through gpcomp::Predictor, one per worker thread (a Predictor
+// is single-threaded by contract), with the GIL released; each row is read in place from the
+// caller's C-contiguous float64 array and written in place into the result. A mutex makes one
+// Python Predictor safe to share between Python threads (calls then take turns).
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <pybind11/stl.h>
+
+#include "bindings.hpp"
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/predictor.hpp"
+
+namespace gpcomp::python {
+namespace {
+
+py::bytes model_bytes(const Model& model, ModelEncoding encoding) { return py::bytes(model_to_bytes(model, encoding)); }
+
+class BatchPredictor {
+ public:
+  BatchPredictor(std::shared_ptr<const Model> model, VarianceKind kind, int threads) : model_(std::move(model)), kind_(kind) {
+    if (threads < 0) throw Error(ErrorCode::usage, "threads must be at least 0 (0: all cores)");
+    const int count = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    for (int i = 0; i < count; ++i) predictors_.emplace_back(model_, kind_);
+  }
+
+  const Model& model() const { return *model_; }
+  VarianceKind kind() const { return kind_; }
+  int threads() const { return static_cast<int>(predictors_.size()); }
+
+  py::object predict(const DoubleArray& inputs, bool return_std) {
+    const Eigen::Map<const RowMatrix> x = as_matrix(inputs, "X");
+    const auto d = static_cast<Eigen::Index>(model_->input_dim());
+    const auto m = static_cast<Eigen::Index>(model_->output_dim());
+    if (x.cols() != d) {
+      throw Error(ErrorCode::usage, "X has " + std::to_string(x.cols()) + " columns; the model takes " + std::to_string(d) +
+                                        " inputs (" + join(model_->input_names) + ")");
+    }
+    if (return_std && !model_->has_variance()) {
+      throw Error(ErrorCode::usage, "return_std: the model was saved without its Cholesky factors (keep_variance=False, "
+                                    "gp-fit --no-variance), so it predicts means only");
+    }
+    const Eigen::Index rows = x.rows();
+    py::array_t<double> mean({rows, m});
+    py::array_t<double> variance = return_std ? py::array_t<double>({rows, m}) : py::array_t<double>();
+    double* mean_out = mean.mutable_data();
+    double* var_out = return_std ? variance.mutable_data() : nullptr;
+    Eigen::Index bad_row = -1;
+    PredictStatus bad_status = PredictStatus::ok;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mutex_);
+      // Below a few hundred rows a thread costs more than it saves.
+      const Eigen::Index workers = std::min<Eigen::Index>(static_cast<Eigen::Index>(predictors_.size()), std::max<Eigen::Index>(1, rows / 256));
+      std::vector<Eigen::Index> first_bad(static_cast<std::size_t>(workers), -1);
+      std::vector<PredictStatus> statuses(static_cast<std::size_t>(workers), PredictStatus::ok);
+      const auto work = [&](Eigen::Index w) {
+        Predictor& p = predictors_[static_cast<std::size_t>(w)];
+        for (Eigen::Index i = w * rows / workers; i < (w + 1) * rows / workers; ++i) {
+          const PredictStatus s = p.predict(x.data() + i * d, mean_out + i * m, var_out ? var_out + i * m : nullptr);
+          if (s != PredictStatus::ok) {
+            first_bad[static_cast<std::size_t>(w)] = i;
+            statuses[static_cast<std::size_t>(w)] = s;
+            return;
+          }
+        }
+      };
+      std::vector<std::thread> pool;
+      for (Eigen::Index w = 1; w < workers; ++w) pool.emplace_back(work, w);
+      work(0);
+      for (std::thread& t : pool) t.join();
+      for (std::size_t w = 0; w < first_bad.size(); ++w) {
+        if (first_bad[w] >= 0) {
+          bad_row = first_bad[w];
+          bad_status = statuses[w];
+          break;
+        }
+      }
+    }
+    if (bad_row >= 0) {
+      const ErrorCode code = bad_status == PredictStatus::non_finite_input ? ErrorCode::non_finite : ErrorCode::usage;
+      throw Error(code, "X row " + std::to_string(bad_row) + ": " + predict_status_message(bad_status));
+    }
+    if (!return_std) return mean;
+    double* v = variance.mutable_data();
+    for (Eigen::Index i = 0; i < rows * m; ++i) v[i] = std::sqrt(v[i]);
+    return py::make_tuple(std::move(mean), std::move(variance));
+  }
+
+ private:
+  static std::string join(const std::vector<std::string>& names) {
+    std::string text;
+    for (const std::string& n : names) text.append(text.empty() ? "" : ", ").append(n);
+    return text;
+  }
+
+  std::shared_ptr<const Model> model_;
+  VarianceKind kind_;
+  std::vector<Predictor> predictors_;
+  std::mutex mutex_;
+};
+
+VarianceKind kind_from_name(const std::string& name) {
+  const std::optional<VarianceKind> kind = variance_kind_from_name(name);
+  if (!kind) throw Error(ErrorCode::usage, "kind must be 'latent' (the GP's f) or 'observation' (f + noise), got '" + name + "'");
+  return *kind;
+}
+
+}  // namespace
+
+void bind_models(py::module_& m) {
+  py::class_<PyModel>(m, "Model")
+      .def_property_readonly("report", [](const PyModel& self) { return self.report; })
+      .def_property_readonly("input_names", [](const PyModel& self) { return self.model->input_names; })
+      .def_property_readonly("output_names",
+                             [](const PyModel& self) {
+                               std::vector<std::string> names;
+                               for (const OutputModel& o : self.model->outputs) names.push_back(o.name);
+                               return names;
+                             })
+      .def_property_readonly("method", [](const PyModel& self) { return std::string(method_name(self.model->method)); })
+      .def_property_readonly("kernels",
+                             [](const PyModel& self) {
+                               std::vector<std::string> specs;
+                               for (const OutputModel& o : self.model->outputs) specs.push_back(o.kernel.spec());
+                               return specs;
+                             })
+      .def_property_readonly("has_variance", [](const PyModel& self) { return self.model->has_variance(); })
+      .def_property_readonly("training_rows", [](const PyModel& self) { return self.model->provenance.dataset.rows; })
+      .def("to_dict", [](const PyModel& self) {
+        return py::module_::import("json").attr("loads")(model_bytes(*self.model, ModelEncoding::json));
+      })
+      .def("save", [](const PyModel& self, const std::string& path) { save_model(*self.model, path); }, py::arg("path"))
+      .def("to_bytes", [](const PyModel& self, const std::string& encoding) {
+        if (encoding != "json" && encoding != "cbor") throw Error(ErrorCode::usage, "encoding must be 'json' or 'cbor', got '" + encoding + "'");
+        return model_bytes(*self.model, encoding == "cbor" ? ModelEncoding::cbor : ModelEncoding::json);
+      }, py::arg("encoding") = "cbor")
+      .def(py::pickle(
+          [](const PyModel& self) { return py::make_tuple(model_bytes(*self.model, ModelEncoding::cbor), self.report); },
+          [](const py::tuple& state) {
+            if (state.size() != 2) throw Error(ErrorCode::bad_model, "pickled gpcomp.Model: expected (bytes, report)");
+            const std::string bytes = state[0].cast<std::string>();
+            const auto* data = reinterpret_cast<const std::uint8_t*>(bytes.data());
+            PyModel model;
+            model.model = std::make_shared<const Model>(model_from_bytes({data, bytes.size()}, ModelEncoding::cbor, "pickled gpcomp.Model"));
+            model.report = state[1];
+            return model;
+          }));
+
+  m.def("_load_model", [](const std::string& path) {
+    PyModel model;
+    model.model = load_model(path);
+    return model;
+  }, py::arg("path"));
+  m.def("_model_from_bytes", [](const py::bytes& data, const std::string& encoding) {
+    if (encoding != "json" && encoding != "cbor") throw Error(ErrorCode::usage, "encoding must be 'json' or 'cbor', got '" + encoding + "'");
+    const std::string bytes = data;
+    PyModel model;
+    model.model = std::make_shared<const Model>(model_from_bytes({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()},
+                                                                 encoding == "cbor" ? ModelEncoding::cbor : ModelEncoding::json, "bytes"));
+    return model;
+  }, py::arg("data"), py::arg("encoding") = "cbor");
+
+  py::class_<BatchPredictor>(m, "Predictor")
+      .def(py::init([](const PyModel& model, const std::string& kind, int threads) {
+             return std::make_unique<BatchPredictor>(model.model, kind_from_name(kind), threads);
+           }),
+           py::arg("model"), py::arg("kind") = "latent", py::arg("threads") = 0)
+      .def_property_readonly("kind", [](const BatchPredictor& self) { return std::string(variance_kind_name(self.kind())); })
+      .def_property_readonly("threads", &BatchPredictor::threads)
+      .def_property_readonly("input_dim", [](const BatchPredictor& self) { return self.model().input_dim(); })
+      .def_property_readonly("output_dim", [](const BatchPredictor& self) { return self.model().output_dim(); })
+      .def("predict", &BatchPredictor::predict, py::arg("X"), py::arg("return_std") = false);
+}
+
+}  // namespace gpcomp::python

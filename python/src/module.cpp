@@ -1,0 +1,65 @@
+// gpcomp._core: the C++ engine for the Python package (python/gpcomp). gpcomp::Error becomes the
+// exception class of its code, from gpcomp.errors (one class per gpcomp::ErrorCode).
+#include <exception>
+#include <regex>
+
+#include "bindings.hpp"
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/version.hpp"
+
+namespace gpcomp::python {
+
+Eigen::Map<const RowMatrix> as_matrix(const DoubleArray& array, const char* what) {
+  if (array.ndim() != 2) {
+    throw Error(ErrorCode::usage, std::string(what) + " must be a 2-D array (rows x columns), got " +
+                                      std::to_string(array.ndim()) + " dimension(s)");
+  }
+  return {array.data(), static_cast<Eigen::Index>(array.shape(0)), static_cast<Eigen::Index>(array.shape(1))};
+}
+
+Eigen::Map<const RowMatrix> as_columns(const DoubleArray& array, const char* what) {
+  if (array.ndim() == 1) return {array.data(), static_cast<Eigen::Index>(array.shape(0)), 1};
+  return as_matrix(array, what);
+}
+
+py::object to_python(const nlohmann::json& value) {
+  // The json module reads what nlohmann writes; through text is simple and this is no hot path.
+  return py::module_::import("json").attr("loads")(value.dump());
+}
+
+std::string with_keyword_names(const std::string& message) {
+  static const std::regex flag("--([a-z][a-z-]*)");
+  std::string out;
+  auto begin = std::sregex_iterator(message.begin(), message.end(), flag);
+  std::size_t last = 0;
+  for (auto it = begin; it != std::sregex_iterator(); ++it) {
+    out.append(message, last, static_cast<std::size_t>(it->position()) - last);
+    std::string name = (*it)[1].str();
+    for (char& c : name) c = c == '-' ? '_' : c;
+    out.append(name == "prior" ? "priors" : name);
+    last = static_cast<std::size_t>(it->position() + it->length());
+  }
+  return out.append(message, last, std::string::npos);
+}
+
+}  // namespace gpcomp::python
+
+PYBIND11_MODULE(_core, m) {
+  namespace py = pybind11;
+  m.doc() = "gpcomp's C++ engine; use the gpcomp package, which wraps it.";
+  m.attr("__version__") = gpcomp::version();
+  // The classes live in Python (gpcomp/errors.py): they subclass ValueError, OSError, ... as fits.
+  py::module_::import("gpcomp.errors");
+  py::register_exception_translator([](std::exception_ptr pointer) {
+    try {
+      if (pointer) std::rethrow_exception(pointer);
+    } catch (const gpcomp::Error& e) {
+      py::object cls = py::module_::import("gpcomp.errors").attr("class_for_code")(static_cast<int>(e.code()));
+      PyErr_SetString(cls.ptr(), e.what());
+    }
+  });
+  gpcomp::python::bind_models(m);
+  gpcomp::python::bind_fit(m);
+  gpcomp::python::bind_metrics(m);
+  gpcomp::python::bind_residuals(m);
+}

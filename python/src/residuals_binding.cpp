@@ -1,0 +1,78 @@
+// gpcomp.residuals: gp-residual's log -> residual step (dynamics/residual_log.hpp) on an array
+// whose columns are named. Errors that name a row give "log:<row>" with the 0-based row index.
+#include <string>
+#include <vector>
+
+#include <pybind11/stl.h>
+
+#include "bindings.hpp"
+#include "gpcomp/dynamics/nominal_model.hpp"
+#include "gpcomp/dynamics/residual_log.hpp"
+#include "gpcomp/runtime/error.hpp"
+
+namespace gpcomp::python {
+
+void bind_residuals(py::module_& m) {
+  m.def(
+      "_residuals",
+      [](const DoubleArray& values, const std::vector<std::string>& names, const std::string& urdf,
+         const dynamics::ResidualLogOptions& options_in, const std::string& differentiate, const std::string& features,
+         const std::string& base, const std::string& tip, const std::vector<double>& gravity) {
+        const Eigen::Map<const RowMatrix> table = as_matrix(values, "log");
+        if (static_cast<Eigen::Index>(names.size()) != table.cols()) {
+          throw Error(ErrorCode::usage, "the log has " + std::to_string(table.cols()) + " columns and " +
+                                            std::to_string(names.size()) + " names");
+        }
+        if (gravity.size() != 3) throw Error(ErrorCode::usage, "gravity must have 3 entries");
+        if (options_in.time.empty() && !(options_in.dt > 0.0)) throw Error(ErrorCode::usage, "give the time column (time=...) or the sample period (dt=...)");
+        dynamics::UrdfChainOptions chain;
+        chain.base = base;
+        chain.tip = tip;
+        chain.gravity = Eigen::Vector3d(gravity[0], gravity[1], gravity[2]);
+        const auto model = dynamics::UrdfChainModel::from_file(urdf, chain);
+        dynamics::ResidualLogOptions options = options_in;
+        options.differentiation = dynamics::DifferentiationMethod::parse(differentiate);
+        options.features = dynamics::parse_features(features);
+        dynamics::check_options(options, *model);
+
+        // The columns build_residuals expects, in its order.
+        dynamics::LogColumns log;
+        log.path = "log";
+        log.names = dynamics::required_columns(options);
+        log.values.resize(table.rows(), static_cast<Eigen::Index>(log.names.size()));
+        for (std::size_t j = 0; j < log.names.size(); ++j) {
+          Eigen::Index found = -1;
+          for (std::size_t k = 0; k < names.size(); ++k) found = names[k] == log.names[j] ? static_cast<Eigen::Index>(k) : found;
+          if (found < 0) throw Error(ErrorCode::missing_column, "log: no column '" + log.names[j] + "'");
+          log.values.col(static_cast<Eigen::Index>(j)) = table.col(found);
+        }
+        if (!log.values.allFinite()) throw Error(ErrorCode::non_finite, "log: NaN or Inf in a column the residuals need");
+        log.line_numbers.resize(static_cast<std::size_t>(table.rows()));
+        for (std::size_t i = 0; i < log.line_numbers.size(); ++i) log.line_numbers[i] = i;
+        dynamics::ResidualTable result;
+        {
+          py::gil_scoped_release release;
+          result = dynamics::build_residuals(log, options, *model);
+        }
+        py::array_t<double> out({result.values.rows(), result.values.cols()});
+        Eigen::Map<RowMatrix>(out.mutable_data(), result.values.rows(), result.values.cols()) = result.values;
+        return py::make_tuple(result.column_names, std::move(out));
+      },
+      py::arg("values"), py::arg("names"), py::arg("urdf"), py::arg("options"), py::arg("differentiate"), py::arg("features"),
+      py::arg("base"), py::arg("tip"), py::arg("gravity"));
+
+  py::class_<dynamics::ResidualLogOptions>(m, "_ResidualLogOptions")
+      .def(py::init<>())
+      .def_readwrite("q", &dynamics::ResidualLogOptions::q)
+      .def_readwrite("dq", &dynamics::ResidualLogOptions::dq)
+      .def_readwrite("ddq", &dynamics::ResidualLogOptions::ddq)
+      .def_readwrite("tau", &dynamics::ResidualLogOptions::tau)
+      .def_readwrite("time", &dynamics::ResidualLogOptions::time)
+      .def_readwrite("dt", &dynamics::ResidualLogOptions::dt)
+      .def_readwrite("run", &dynamics::ResidualLogOptions::run)
+      .def_readwrite("lowpass_hz", &dynamics::ResidualLogOptions::lowpass_hz)
+      .def_readwrite("max_gap", &dynamics::ResidualLogOptions::max_gap)
+      .def_readwrite("trim", &dynamics::ResidualLogOptions::trim);
+}
+
+}  // namespace gpcomp::python

@@ -1,0 +1,159 @@
+"""gpcomp.fit: the same model file as gp-fit, its report, options and errors."""
+import inspect
+import json
+import pickle
+
+import numpy as np
+import pytest
+
+import gpcomp
+from conftest import run_tool
+
+
+def without_provenance(document):
+    return {k: v for k, v in document.items() if k not in ("provenance", "checksum")}
+
+
+@pytest.mark.parametrize("options,flags", [
+    ({"restarts": 1}, ["--restarts", "1"]),
+    ({"kernel": "matern52_ard + linear", "restarts": 0, "optimizer": "nlopt:lbfgs"},
+     ["--kernel", "matern52_ard + linear", "--restarts", "0", "--optimizer", "nlopt:lbfgs"]),
+    ({"restarts": 0, "bounds": {"noise_variance": (1e-4, 1.0)}, "basis": "linear"},
+     ["--restarts", "0", "--bounds", "noise_variance=0.0001:1.0", "--basis", "linear"]),
+])
+def test_same_model_file_as_gp_fit(pendulum, tmp_path, options, flags):
+    X, y, path = pendulum
+    out = tmp_path / "gp_fit.json"
+    report = json.loads(run_tool("gp-fit", "--data", path, "--out", out, "--json", "--quiet", *flags))
+    from_tool = json.loads(out.read_text())
+    model = gpcomp.fit(X, y, input_names=["q", "dq", "ddq"], output_names=["residual"], **options)
+    # Bit for bit: json compares the doubles exactly (they are base64 of the IEEE bytes).
+    assert without_provenance(model.to_dict()) == without_provenance(from_tool)
+    assert model.report["outputs"][0]["log_marginal_likelihood"] == report["outputs"][0]["log_marginal_likelihood"]
+    assert model.report["outputs"][0]["hyperparameters"] == report["outputs"][0]["hyperparameters"]
+    # The report has gp-fit's members but the tool's own (data path, model path).
+    assert set(report) - set(model.report) == {"data", "model"}
+    assert model.report["tool"] == "gpcomp-python"
+    # Predictions through the C++ runtime, from the tool's file and from Python's model.
+    reloaded = gpcomp.load_model(out)
+    mean_a, std_a = model.predict(X[:50], return_std=True)
+    mean_b, std_b = reloaded.predict(X[:50], return_std=True)
+    assert np.array_equal(mean_a, mean_b) and np.array_equal(std_a, std_b)
+
+
+def test_defaults_are_gp_fits():
+    signature = inspect.signature(gpcomp.fit)
+    defaults = gpcomp.fit_defaults()
+    for name, value in defaults.items():
+        shown = signature.parameters[name].default
+        if name == "gravity":
+            shown = list(shown)
+        if name in ("bounds", "priors", "init"):
+            shown = "" if shown is None else shown
+        assert shown == value, name
+    cv = inspect.signature(gpcomp.cross_validate).parameters
+    for name in ("objective", "method", "optimizer", "seed", "max_iters", "basis", "basis_prior"):
+        assert cv[name].default == signature.parameters[name].default, name
+
+
+def test_help_reads_like_gp_fit():
+    text = gpcomp.fit.__doc__
+    for flag in ("restarts", "optimizer", "bounds", "priors", "inducing", "basis", "keep_variance"):
+        assert f"\n      {flag}" in text, flag
+
+
+def test_report_warnings_use_keyword_names(pendulum):
+    X, y, _ = pendulum
+    model = gpcomp.fit(X, y, restarts=0, max_iters=2)
+    assert any("max_iters" in w for w in model.report["warnings"]), model.report["warnings"]
+    assert not any("--" in w or "FitOptions" in w for w in model.report["warnings"])
+
+
+def test_names_from_dataframes(pendulum):
+    pd = pytest.importorskip("pandas")
+    X, y, _ = pendulum
+    frame = pd.DataFrame(X[:100], columns=["q", "dq", "ddq"])
+    model = gpcomp.fit(frame, pd.Series(y[:100], name="tau_res"), restarts=0)
+    assert model.input_names == ["q", "dq", "ddq"] and model.output_names == ["tau_res"]
+    unnamed = gpcomp.fit(X[:100], np.column_stack([y[:100], -y[:100]]), restarts=0)
+    assert unnamed.input_names == ["x1", "x2", "x3"] and unnamed.output_names == ["y1", "y2"]
+
+
+def test_save_load_pickle_round_trips(pendulum, tmp_path):
+    X, y, _ = pendulum
+    model = gpcomp.fit(X[:200], y[:200], restarts=0)
+    expected = model.predict(X, return_std=True)
+    for name in ("m.json", "m.cbor"):
+        model.save(tmp_path / name)
+        again = gpcomp.load_model(tmp_path / name)
+        assert again.report is None
+        assert all(np.array_equal(a, b) for a, b in zip(expected, again.predict(X, return_std=True)))
+        encoding = "cbor" if name.endswith(".cbor") else "json"
+        assert model.to_bytes(encoding) == (tmp_path / name).read_bytes()
+        from_bytes = gpcomp.model_from_bytes(model.to_bytes(encoding), encoding)
+        assert np.array_equal(expected[1], from_bytes.predict(X, return_std=True)[1])
+    with pytest.raises(gpcomp.errors.BadModelError, match="checksum"):
+        data = bytearray(model.to_bytes("json"))
+        at = data.index(b'"target_mean": ') + len(b'"target_mean": ')
+        data[at] = ord("9") if data[at] != ord("9") else ord("8")
+        gpcomp.model_from_bytes(bytes(data), "json")
+    clone = pickle.loads(pickle.dumps(model))
+    assert clone.report == model.report
+    assert all(np.array_equal(a, b) for a, b in zip(expected, clone.predict(X, return_std=True)))
+
+
+def test_means_only_model(pendulum):
+    X, y, _ = pendulum
+    model = gpcomp.fit(X[:100], y[:100], restarts=0, keep_variance=False)
+    assert not model.has_variance
+    model.predict(X[:5])
+    with pytest.raises(gpcomp.errors.UsageError, match="return_std"):
+        model.predict(X[:5], return_std=True)
+
+
+def test_sparse_methods(planar2):
+    X, Y, _, _ = planar2
+    model = gpcomp.fit(X, Y, method="vfe", inducing=32, restarts=0, max_iters=30)
+    assert model.method == "vfe" and model.report["inducing"] == 32
+    mean = model.predict(X[:10])
+    assert mean.shape == (10, 2) and np.isfinite(mean).all()
+
+
+@pytest.mark.parametrize("call,error,message", [
+    (lambda X, y: gpcomp.fit(X, y, kernel="se_ardd"), gpcomp.errors.BadKernelSpecError, "se_ardd"),
+    (lambda X, y: gpcomp.fit(X, y, restarts=-1), gpcomp.errors.UsageError, "restarts must be at least 0"),
+    (lambda X, y: gpcomp.fit(X, y, max_iters=0), gpcomp.errors.UsageError, "max_iters must be at least 1"),
+    (lambda X, y: gpcomp.fit(X, y, method="exactly"), gpcomp.errors.UsageError, "exactly"),
+    (lambda X, y: gpcomp.fit(X, y, bounds={"noise_variance": (1.0, 0.5)}), gpcomp.errors.BadParameterError,
+     "bounds noise_variance: need 0 < lo < hi"),
+    (lambda X, y: gpcomp.fit(X, y, priors={"noise_variance": "lognormal:0"}), gpcomp.errors.BadParameterError,
+     "priors noise_variance"),
+    (lambda X, y: gpcomp.fit(X, y, bounds={"not_a_parameter": (1.0, 2.0)}), gpcomp.errors.BadParameterError,
+     "not_a_parameter"),
+    (lambda X, y: gpcomp.fit(X, y, basis="rbd"), gpcomp.errors.UsageError, "basis rbd needs urdf"),
+    (lambda X, y: gpcomp.fit(X, y[:-1]), gpcomp.errors.UsageError, "X has 500 rows and y 499"),
+    (lambda X, y: gpcomp.fit(X[:, 0], y), gpcomp.errors.UsageError, "X must be a 2-D array"),
+    (lambda X, y: gpcomp.fit(np.where(X == X[7, 1], np.nan, X), y), gpcomp.errors.NonFiniteError, ""),
+    (lambda X, y: gpcomp.fit(X, y, input_names=["a", "a", "b"]), gpcomp.errors.BadHeaderError, "a"),
+])
+def test_errors_are_typed(pendulum, call, error, message):
+    X, y, _ = pendulum
+    with pytest.raises(error, match=message) as caught:
+        call(X, y)
+    assert isinstance(caught.value, gpcomp.Error)
+    assert caught.value.code == error.code
+
+
+def test_error_classes_cover_every_code():
+    codes = {cls.code for cls in gpcomp.Error.__subclasses__()}
+    assert codes == set(range(2, 17))
+    assert issubclass(gpcomp.errors.NonFiniteError, ValueError)
+    assert issubclass(gpcomp.errors.MissingFileError, FileNotFoundError)
+
+
+def test_missing_and_corrupt_model_files(tmp_path):
+    with pytest.raises(gpcomp.errors.MissingFileError):
+        gpcomp.load_model(tmp_path / "absent.json")
+    (tmp_path / "bad.json").write_text('{"format": "gpcomp-model"}')
+    with pytest.raises(gpcomp.errors.BadModelError, match="bad.json"):
+        gpcomp.load_model(tmp_path / "bad.json")
