@@ -56,7 +56,7 @@ if(GPCOMP_BUILD_TESTS)
       COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test}
       WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/tests)
     set_tests_properties(python.${name} PROPERTIES LABELS python
-      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;GPCOMP_BINARY_DIR=${PROJECT_BINARY_DIR};GPCOMP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+      ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python;GPCOMP_BINARY_DIR=${PROJECT_BINARY_DIR};GPCOMP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   endforeach()
   # The documented install: pip into a fresh virtual environment, then import from outside the
   # build tree.
@@ -68,5 +68,5 @@ if(GPCOMP_BUILD_TESTS)
   add_test(NAME python.example
     COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/examples/python_fit_predict.py
             --runtime $<TARGET_FILE:gpcomp_runtime_shared> --out ${PROJECT_BINARY_DIR}/python-example)
-  set_tests_properties(python.example PROPERTIES LABELS python ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
+  set_tests_properties(python.example PROPERTIES LABELS python ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=${PROJECT_BINARY_DIR}/python")
 endif()
