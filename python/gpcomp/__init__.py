@@ -23,9 +23,6 @@ __version__ = _core.__version__
 __all__ = ["Model", "Predictor", "load_model", "model_from_bytes", "fit", "cross_validate", "metrics", "residuals", "fit_defaults",
            "errors", "Error", "__version__"]
 
-_KINDS = ("latent", "observation")
-
-
 def _names(values, default=None):
     """Column names of a pandas DataFrame or Series (None otherwise)."""
     columns = getattr(values, "columns", None)
@@ -35,6 +32,12 @@ def _names(values, default=None):
     if name is not None and hasattr(values, "to_numpy"):
         return [str(name)]
     return default
+
+
+def _name_list(names, what):
+    if isinstance(names, str) or not all(isinstance(n, str) for n in names):
+        raise errors.UsageError(f"{what} must be a list of strings, got {names!r}")
+    return list(names)
 
 
 def _array(values):
@@ -54,9 +57,9 @@ class Predictor:
     """
 
     def __init__(self, model, kind="latent", threads=0):
-        if kind not in _KINDS:
-            raise errors.UsageError(f"kind must be 'latent' or 'observation', got {kind!r}")
-        self._predictor = _core.Predictor(model._model, kind, threads)
+        if not isinstance(model, Model):
+            raise errors.UsageError(f"model must be a gpcomp.Model (gpcomp.fit, gpcomp.load_model), got {type(model).__name__}")
+        self._predictor = _core.Predictor(model._model, str(kind), int(threads))
 
     @property
     def kind(self):
@@ -110,11 +113,12 @@ class Model:
         """False when saved without the Cholesky factors (means only)."""
         return self._model.has_variance
 
-    def predict(self, X, return_std=False, kind="latent"):
-        """Mean (n x m), or (mean, std) with return_std=True; see Predictor."""
-        predictor = self._predictors.get(kind)
+    def predict(self, X, return_std=False, kind="latent", threads=0):
+        """Mean (n x m), or (mean, std) with return_std=True; see Predictor (kept per kind and threads)."""
+        key = (kind, threads)
+        predictor = self._predictors.get(key)
         if predictor is None:
-            predictor = self._predictors[kind] = Predictor(self, kind)
+            predictor = self._predictors[key] = Predictor(self, kind, threads)
         return predictor.predict(X, return_std)
 
     def save(self, path):
@@ -156,21 +160,28 @@ def fit_defaults():
     return _core.fit_defaults()
 
 
-def _assignments(value, render):
+def _assignments(value, render, what):
     """A dict {name: value} -> gp-fit's "name=value,..." text (str passes through)."""
     if value is None:
         return ""
     if isinstance(value, str):
         return value
+    if not hasattr(value, "items"):
+        raise errors.UsageError(f"{what} must be a dict {{name: ...}} or gp-fit's text form, got {value!r}")
     return ",".join(f"{name}={render(v)}" for name, v in value.items())
 
 
 def _bounds_text(bounds):
-    return _assignments(bounds, lambda pair: f"{float(pair[0])!r}:{float(pair[1])!r}")
+    def pair(bound):
+        if len(bound) != 2:
+            raise errors.UsageError(f"bounds: expected (lo, hi), got {bound!r}")
+        return f"{float(bound[0])!r}:{float(bound[1])!r}"
+
+    return _assignments(bounds, pair, "bounds")
 
 
 def _init_text(init):
-    return _assignments(init, lambda v: repr(float(v)))
+    return _assignments(init, lambda v: repr(float(v)), "init")
 
 
 def _fit_options(objective, method, inducing, inducing_init, subset, optimize_inducing, block_rows, optimizer,
@@ -180,7 +191,7 @@ def _fit_options(objective, method, inducing, inducing_init, subset, optimize_in
         "objective": objective, "method": method, "inducing": int(inducing), "inducing_init": inducing_init,
         "subset": subset, "optimize_inducing": bool(optimize_inducing), "block_rows": int(block_rows),
         "optimizer": optimizer, "restarts": int(restarts), "seed": int(seed), "max_iters": int(max_iters),
-        "bounds": _bounds_text(bounds), "priors": _assignments(priors, str), "init": _init_text(init),
+        "bounds": _bounds_text(bounds), "priors": _assignments(priors, str, "priors"), "init": _init_text(init),
         "basis": basis, "basis_prior": basis_prior, "urdf": str(urdf), "base": base, "tip": tip,
         "gravity": [float(g) for g in gravity], "coulomb_velocity": float(coulomb_velocity),
         "basis_inputs": basis_inputs, "basis_share": basis_share,
@@ -192,7 +203,8 @@ def fit(X, y, *, kernel="se_ard", objective="lml", method="auto", inducing=0, in
         max_iters=1000, bounds=None, priors=None, init=None, basis="none", basis_prior="normal:10", urdf="",
         base="", tip="", gravity=(0.0, 0.0, -9.81), coulomb_velocity=0.01, basis_inputs="", basis_share="outputs",
         threads=0, keep_variance=True, input_names=None, output_names=None):
-    """Fits one GP per output by maximising the log marginal likelihood: gp-fit on arrays.
+    """Fits one GP per output by maximising the log marginal likelihood (or the LOO objective,
+    or the sparse methods' objective): gp-fit on arrays.
 
     X: n x d inputs; y: n targets, or n x m for m outputs (one GP each). numpy arrays or pandas
     DataFrames/Series, whose column names become the model's input and output names (else
@@ -238,10 +250,13 @@ def fit(X, y, *, kernel="se_ard", objective="lml", method="auto", inducing=0, in
                            optimizer, restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, urdf,
                            base, tip, gravity, coulomb_velocity, basis_inputs, basis_share)
     given = {k: v for k, v in options.items() if v != _DEFAULTS.get(k)}
-    call = "gpcomp.fit(" + ", ".join([f"kernel={kernel!r}"] + [f"{k}={v!r}" for k, v in given.items()]) + ")"
-    inputs = input_names if input_names is not None else _names(X, [])
-    outputs = output_names if output_names is not None else _names(y, [])
-    core = _core._fit(_array(X), _array(y), list(inputs), list(outputs), kernel, int(threads), bool(keep_variance),
+    shown = [f"kernel={kernel!r}"] + [f"{k}={v!r}" for k, v in given.items()]
+    if not keep_variance:
+        shown.append("keep_variance=False")
+    call = "gpcomp.fit(" + ", ".join(shown) + ")"
+    inputs = _name_list(input_names, "input_names") if input_names is not None else _names(X, [])
+    outputs = _name_list(output_names, "output_names") if output_names is not None else _names(y, [])
+    core = _core._fit(_array(X), _array(y), inputs, outputs, str(kernel), int(threads), bool(keep_variance),
                       options, call)
     return Model(core)
 
@@ -253,26 +268,33 @@ def cross_validate(X, y, *, kernels=("se_ard", "matern52_ard", "se_ard + linear"
                    groups=None, loo=False, threads=0, objective="lml", method="auto", inducing=0,
                    inducing_init="kmeans", subset="random", optimize_inducing=False, block_rows=256,
                    optimizer="ceres:bfgs", restarts=1, seed=0, max_iters=1000, bounds=None, priors=None, init=None,
-                   basis="none", basis_prior="normal:10", input_names=None, output_names=None):
+                   basis="none", basis_prior="normal:10", urdf="", base="", tip="", gravity=(0.0, 0.0, -9.81),
+                   coulomb_velocity=0.01, basis_inputs="", basis_share="outputs", input_names=None,
+                   output_names=None):
     """Ranks kernels by K-fold cross-validation (and closed-form LOO): gp-cv on arrays.
 
     kernels: a list of specs, or gp-cv's "a;b;c". folds: K. scheme: blocked (contiguous rows:
     robot logs are time series) or random (seeded). groups: one run label per row (folds of
-    whole runs, like gp-cv --groups). loo: also the closed-form leave-one-out at the all-data
+    whole runs, like gp-cv --groups; any labels numpy can compare: numbers or strings). loo: also the closed-form leave-one-out at the all-data
     hyperparameters (exact GPs). The fit options are gpcomp.fit's, with gp-cv's default of one
     restart per fit. Returns gp-cv's ranking as a dict: "best", "fold_sizes", "kernels" (best
     first: kernel, rank, msll, smse (mean, sd over folds), log_marginal_likelihood, outputs,
     per-fold metrics, loo), and "best_model": the best kernel's all-data gpcomp.Model.
     """
+    import numpy as np
+
     options = _fit_options(objective, method, inducing, inducing_init, subset, optimize_inducing, block_rows,
-                           optimizer, restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, "", "",
-                           "", (0.0, 0.0, -9.81), 0.01, "", "outputs")
-    kernel_list = kernels.split(";") if isinstance(kernels, str) else list(kernels)
-    inputs = input_names if input_names is not None else _names(X, [])
-    outputs = output_names if output_names is not None else _names(y, [])
-    result = _core._cross_validate(_array(X), _array(y), list(inputs), list(outputs),
-                                   [k.strip() for k in kernel_list], int(folds), scheme,
-                                   None if groups is None else _array(groups), bool(loo), int(threads), options)
+                           optimizer, restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, urdf, base,
+                           tip, gravity, coulomb_velocity, basis_inputs, basis_share)
+    kernel_list = kernels.split(";") if isinstance(kernels, str) else _name_list(kernels, "kernels")
+    inputs = _name_list(input_names, "input_names") if input_names is not None else _names(X, [])
+    outputs = _name_list(output_names, "output_names") if output_names is not None else _names(y, [])
+    labels = None
+    if groups is not None:
+        # Runs are stretches of equal labels: any labels map to numbers that are equal where they are.
+        labels = np.unique(np.asarray(groups), return_inverse=True)[1].astype(np.float64)
+    result = _core._cross_validate(_array(X), _array(y), inputs, outputs, [k.strip() for k in kernel_list],
+                                   int(folds), str(scheme), labels, bool(loo), int(threads), options)
     result["best_model"] = Model(result["best_model"])
     return result
 

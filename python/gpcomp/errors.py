@@ -79,7 +79,7 @@ class BadTimeError(Error, ValueError):
     code, kind = 16, "bad_time"
 
 
-_BY_CODE = {cls.code: cls for cls in Error.__subclasses__()}
+_BY_CODE = {cls.code: cls for cls in Error.__subclasses__()}  # tests check it against gpcomp::ErrorCode
 
 
 def class_for_code(code):

@@ -54,6 +54,16 @@ const std::vector<FlagField>& flag_fields() {
   return fields;
 }
 
+// The keywords whose flags may appear in messages: the fit options and the tools' own.
+const std::vector<std::string>& keywords() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> k = {"kernel", "threads", "folds", "scheme", "groups", "loo"};
+    for (const FlagField& f : flag_fields()) k.emplace_back(f.keyword);
+    return k;
+  }();
+  return names;
+}
+
 FitFlags flags_from(const py::dict& options, FitFlags flags) {
   for (const auto& [key, value] : options) {
     const std::string name = key.cast<std::string>();
@@ -64,7 +74,8 @@ FitFlags flags_from(const py::dict& options, FitFlags flags) {
       found->set(flags, value);
     } catch (const py::cast_error&) {
       throw Error(ErrorCode::usage, name + ": " + py::str(py::repr(value)).cast<std::string>() +
-                                        " has the wrong type (default: " + py::str(py::repr(found->get(FitFlags{}))).cast<std::string>() + ")");
+                                        " is not of the default's type, or out of its range (default: " +
+                                        py::str(py::repr(found->get(FitFlags{}))).cast<std::string>() + ")");
     }
   }
   // fit_gp checks the counts; gp-fit's CLI11 checks the gravity's length.
@@ -78,7 +89,7 @@ auto with_keywords(Work&& work) {
   try {
     return work();
   } catch (const Error& e) {
-    throw Error(e.code(), with_keyword_names(tools::with_flag_names(e.what())));
+    throw Error(e.code(), with_keyword_names(tools::with_flag_names(e.what()), keywords()));
   }
 }
 
@@ -86,7 +97,7 @@ train::Dataset dataset_from(const DoubleArray& x, const DoubleArray& y, std::vec
                             std::vector<std::string> output_names) {
   const Eigen::Map<const RowMatrix> inputs = as_matrix(x, "X");
   const Eigen::Map<const RowMatrix> outputs = as_columns(y, "y");
-  if (inputs.rows() != outputs.rows()) {
+  if (inputs.rows() != outputs.rows()) {  // make_dataset would say "inputs" and "outputs"
     throw Error(ErrorCode::usage, "X has " + std::to_string(inputs.rows()) + " rows and y " + std::to_string(outputs.rows()));
   }
   return train::make_dataset(inputs, outputs, std::move(input_names), std::move(output_names));
@@ -120,7 +131,7 @@ PyModel fit(const DoubleArray& x, const DoubleArray& y, std::vector<std::string>
     report["tool"] = "gpcomp-python";
     report["version"] = version();
     report["threads"] = train::resolve_threads(threads);
-    for (auto& w : report["warnings"]) w = with_keyword_names(tools::with_flag_names(w.get<std::string>()));
+    for (auto& w : report["warnings"]) w = with_keyword_names(tools::with_flag_names(w.get<std::string>()), keywords());
     PyModel out;
     out.model = std::make_shared<const Model>(std::move(model));
     out.report = to_python(report);

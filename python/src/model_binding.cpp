@@ -13,12 +13,15 @@
 #include <thread>
 #include <vector>
 
+#include <system_error>
+
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/predictor.hpp"
+#include "gpcomp/train/threads.hpp"
 
 namespace gpcomp::python {
 namespace {
@@ -28,8 +31,13 @@ py::bytes model_bytes(const Model& model, ModelEncoding encoding) { return py::b
 class BatchPredictor {
  public:
   BatchPredictor(std::shared_ptr<const Model> model, VarianceKind kind, int threads) : model_(std::move(model)), kind_(kind) {
-    if (threads < 0) throw Error(ErrorCode::usage, "threads must be at least 0 (0: all cores)");
-    const int count = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    // A Predictor per thread holds its own scratch (and scaled copies of the training inputs), so
+    // the count is capped: more threads than cores only add memory.
+    const int cores = train::resolve_threads(0);
+    if (threads < 0 || threads > 4 * cores) {
+      throw Error(ErrorCode::usage, "threads must be 0 (all cores) to " + std::to_string(4 * cores) + ", got " + std::to_string(threads));
+    }
+    const int count = train::resolve_threads(threads);
     for (int i = 0; i < count; ++i) predictors_.emplace_back(model_, kind_);
   }
 
@@ -74,9 +82,18 @@ class BatchPredictor {
           }
         }
       };
+      // Rows of a worker whose thread cannot start run here, after the caller's own share, so a
+      // failed start neither aborts the interpreter nor skips rows.
       std::vector<std::thread> pool;
-      for (Eigen::Index w = 1; w < workers; ++w) pool.emplace_back(work, w);
-      work(0);
+      std::vector<Eigen::Index> here{0};
+      for (Eigen::Index w = 1; w < workers; ++w) {
+        try {
+          pool.emplace_back(work, w);
+        } catch (const std::system_error&) {
+          here.push_back(w);
+        }
+      }
+      for (Eigen::Index w : here) work(w);
       for (std::thread& t : pool) t.join();
       for (std::size_t w = 0; w < first_bad.size(); ++w) {
         if (first_bad[w] >= 0) {
@@ -91,8 +108,10 @@ class BatchPredictor {
       throw Error(code, "X row " + std::to_string(bad_row) + ": " + predict_status_message(bad_status));
     }
     if (!return_std) return mean;
-    double* v = variance.mutable_data();
-    for (Eigen::Index i = 0; i < rows * m; ++i) v[i] = std::sqrt(v[i]);
+    {
+      py::gil_scoped_release release;
+      for (Eigen::Index i = 0; i < rows * m; ++i) var_out[i] = std::sqrt(var_out[i]);
+    }
     return py::make_tuple(std::move(mean), std::move(variance));
   }
 
@@ -135,7 +154,6 @@ void bind_models(py::module_& m) {
                                return specs;
                              })
       .def_property_readonly("has_variance", [](const PyModel& self) { return self.model->has_variance(); })
-      .def_property_readonly("training_rows", [](const PyModel& self) { return self.model->provenance.dataset.rows; })
       .def("to_dict", [](const PyModel& self) {
         return py::module_::import("json").attr("loads")(model_bytes(*self.model, ModelEncoding::json));
       })

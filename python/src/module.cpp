@@ -1,7 +1,9 @@
 // gpcomp._core: the C++ engine for the Python package (python/gpcomp). gpcomp::Error becomes the
 // exception class of its code, from gpcomp.errors (one class per gpcomp::ErrorCode).
+#include <algorithm>
+#include <cctype>
 #include <exception>
-#include <regex>
+#include <utility>
 
 #include "bindings.hpp"
 #include "gpcomp/runtime/error.hpp"
@@ -27,19 +29,29 @@ py::object to_python(const nlohmann::json& value) {
   return py::module_::import("json").attr("loads")(value.dump());
 }
 
-std::string with_keyword_names(const std::string& message) {
-  static const std::regex flag("--([a-z][a-z-]*)");
-  std::string out;
-  auto begin = std::sregex_iterator(message.begin(), message.end(), flag);
-  std::size_t last = 0;
-  for (auto it = begin; it != std::sregex_iterator(); ++it) {
-    out.append(message, last, static_cast<std::size_t>(it->position()) - last);
-    std::string name = (*it)[1].str();
-    for (char& c : name) c = c == '-' ? '_' : c;
-    out.append(name == "prior" ? "priors" : name);
-    last = static_cast<std::size_t>(it->position() + it->length());
+std::string with_keyword_names(std::string message, const std::vector<std::string>& keywords) {
+  // Longest flags first, so that "--basis" never matches inside "--basis-prior".
+  std::vector<std::pair<std::string, std::string>> flags;
+  for (const std::string& keyword : keywords) {
+    std::string flag = "--" + (keyword == "priors" ? std::string("prior") : keyword);
+    for (char& c : flag) c = c == '_' ? '-' : c;
+    flags.emplace_back(std::move(flag), keyword);
   }
-  return out.append(message, last, std::string::npos);
+  std::sort(flags.begin(), flags.end(), [](const auto& a, const auto& b) { return a.first.size() > b.first.size(); });
+  const auto is_name = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '-' || c == '_'; };
+  for (const auto& [flag, keyword] : flags) {
+    for (std::size_t at = message.find(flag); at != std::string::npos; at = message.find(flag, at)) {
+      const std::size_t end = at + flag.size();
+      const bool whole = (at == 0 || !is_name(message[at - 1])) && (end == message.size() || !is_name(message[end]));
+      if (whole) {
+        message.replace(at, flag.size(), keyword);
+        at += keyword.size();
+      } else {
+        at = end;
+      }
+    }
+  }
+  return message;
 }
 
 }  // namespace gpcomp::python
@@ -58,6 +70,13 @@ PYBIND11_MODULE(_core, m) {
       PyErr_SetString(cls.ptr(), e.what());
     }
   });
+  // Every error code with its name, so that gpcomp.errors can be checked against the enum.
+  py::dict codes;
+  for (int code = 0; code < 256; ++code) {
+    const char* name = gpcomp::error_code_name(static_cast<gpcomp::ErrorCode>(code));
+    if (std::string(name) != "unknown") codes[py::int_(code)] = name;
+  }
+  m.attr("error_codes") = codes;
   gpcomp::python::bind_models(m);
   gpcomp::python::bind_fit(m);
   gpcomp::python::bind_metrics(m);

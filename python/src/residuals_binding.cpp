@@ -1,5 +1,7 @@
 // gpcomp.residuals: gp-residual's log -> residual step (dynamics/residual_log.hpp) on an array
-// whose columns are named. Errors that name a row give "log:<row>" with the 0-based row index.
+// whose columns are named. Errors that name a row give "log:<row>" with the 0-based row index,
+// and gp-residual's flags in the library's messages are written as the keywords.
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -11,55 +13,78 @@
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::python {
+namespace {
+
+py::tuple residuals(const DoubleArray& values, const std::vector<std::string>& names, const std::string& urdf,
+                    dynamics::ResidualLogOptions options, const std::string& differentiate, const std::string& features,
+                    const std::string& base, const std::string& tip, const std::vector<double>& gravity) {
+  const Eigen::Map<const RowMatrix> table = as_matrix(values, "log");
+  if (static_cast<Eigen::Index>(names.size()) != table.cols()) {
+    throw Error(ErrorCode::usage, "the log has " + std::to_string(table.cols()) + " columns and " +
+                                      std::to_string(names.size()) + " names");
+  }
+  for (std::size_t j = 0; j < names.size(); ++j) {
+    for (std::size_t k = 0; k < j; ++k) {
+      if (names[j] == names[k]) throw Error(ErrorCode::bad_header, "log: column name '" + names[j] + "' is used twice");
+    }
+  }
+  if (gravity.size() != 3) throw Error(ErrorCode::usage, "gravity must have 3 entries");
+  dynamics::UrdfChainOptions chain;
+  chain.base = base;
+  chain.tip = tip;
+  chain.gravity = Eigen::Vector3d(gravity[0], gravity[1], gravity[2]);
+  const auto model = dynamics::UrdfChainModel::from_file(urdf, chain);
+  options.differentiation = dynamics::DifferentiationMethod::parse(differentiate);
+  options.features = dynamics::parse_features(features);
+  dynamics::check_options(options, *model);
+
+  // The columns build_residuals expects, in its order.
+  dynamics::LogColumns log;
+  log.path = "log";
+  log.names = dynamics::required_columns(options);
+  log.values.resize(table.rows(), static_cast<Eigen::Index>(log.names.size()));
+  for (std::size_t j = 0; j < log.names.size(); ++j) {
+    Eigen::Index found = -1;
+    for (std::size_t k = 0; k < names.size(); ++k) found = names[k] == log.names[j] ? static_cast<Eigen::Index>(k) : found;
+    if (found < 0) throw Error(ErrorCode::missing_column, "log: no column '" + log.names[j] + "'");
+    log.values.col(static_cast<Eigen::Index>(j)) = table.col(found);
+    for (Eigen::Index i = 0; i < table.rows(); ++i) {
+      if (!std::isfinite(table(i, found))) {
+        throw Error(ErrorCode::non_finite, "log:" + std::to_string(i) + ": column '" + log.names[j] + "' is not finite");
+      }
+    }
+  }
+  log.line_numbers.resize(static_cast<std::size_t>(table.rows()));
+  for (std::size_t i = 0; i < log.line_numbers.size(); ++i) log.line_numbers[i] = i;
+  dynamics::ResidualTable result;
+  {
+    py::gil_scoped_release release;
+    result = dynamics::build_residuals(log, options, *model);
+  }
+  py::array_t<double> out({result.values.rows(), result.values.cols()});
+  Eigen::Map<RowMatrix>(out.mutable_data(), result.values.rows(), result.values.cols()) = result.values;
+  return py::make_tuple(result.column_names, std::move(out));
+}
+
+}  // namespace
 
 void bind_residuals(py::module_& m) {
   m.def(
       "_residuals",
       [](const DoubleArray& values, const std::vector<std::string>& names, const std::string& urdf,
-         const dynamics::ResidualLogOptions& options_in, const std::string& differentiate, const std::string& features,
+         const dynamics::ResidualLogOptions& options, const std::string& differentiate, const std::string& features,
          const std::string& base, const std::string& tip, const std::vector<double>& gravity) {
-        const Eigen::Map<const RowMatrix> table = as_matrix(values, "log");
-        if (static_cast<Eigen::Index>(names.size()) != table.cols()) {
-          throw Error(ErrorCode::usage, "the log has " + std::to_string(table.cols()) + " columns and " +
-                                            std::to_string(names.size()) + " names");
+        static const std::vector<std::string> keywords = {"q", "dq", "ddq", "tau", "time", "dt", "run", "differentiate",
+                                                          "lowpass", "max_gap", "trim", "features", "urdf", "base",
+                                                          "tip", "gravity"};
+        try {
+          return residuals(values, names, urdf, options, differentiate, features, base, tip, gravity);
+        } catch (const Error& e) {
+          throw Error(e.code(), with_keyword_names(e.what(), keywords));
         }
-        if (gravity.size() != 3) throw Error(ErrorCode::usage, "gravity must have 3 entries");
-        if (options_in.time.empty() && !(options_in.dt > 0.0)) throw Error(ErrorCode::usage, "give the time column (time=...) or the sample period (dt=...)");
-        dynamics::UrdfChainOptions chain;
-        chain.base = base;
-        chain.tip = tip;
-        chain.gravity = Eigen::Vector3d(gravity[0], gravity[1], gravity[2]);
-        const auto model = dynamics::UrdfChainModel::from_file(urdf, chain);
-        dynamics::ResidualLogOptions options = options_in;
-        options.differentiation = dynamics::DifferentiationMethod::parse(differentiate);
-        options.features = dynamics::parse_features(features);
-        dynamics::check_options(options, *model);
-
-        // The columns build_residuals expects, in its order.
-        dynamics::LogColumns log;
-        log.path = "log";
-        log.names = dynamics::required_columns(options);
-        log.values.resize(table.rows(), static_cast<Eigen::Index>(log.names.size()));
-        for (std::size_t j = 0; j < log.names.size(); ++j) {
-          Eigen::Index found = -1;
-          for (std::size_t k = 0; k < names.size(); ++k) found = names[k] == log.names[j] ? static_cast<Eigen::Index>(k) : found;
-          if (found < 0) throw Error(ErrorCode::missing_column, "log: no column '" + log.names[j] + "'");
-          log.values.col(static_cast<Eigen::Index>(j)) = table.col(found);
-        }
-        if (!log.values.allFinite()) throw Error(ErrorCode::non_finite, "log: NaN or Inf in a column the residuals need");
-        log.line_numbers.resize(static_cast<std::size_t>(table.rows()));
-        for (std::size_t i = 0; i < log.line_numbers.size(); ++i) log.line_numbers[i] = i;
-        dynamics::ResidualTable result;
-        {
-          py::gil_scoped_release release;
-          result = dynamics::build_residuals(log, options, *model);
-        }
-        py::array_t<double> out({result.values.rows(), result.values.cols()});
-        Eigen::Map<RowMatrix>(out.mutable_data(), result.values.rows(), result.values.cols()) = result.values;
-        return py::make_tuple(result.column_names, std::move(out));
       },
-      py::arg("values"), py::arg("names"), py::arg("urdf"), py::arg("options"), py::arg("differentiate"), py::arg("features"),
-      py::arg("base"), py::arg("tip"), py::arg("gravity"));
+      py::arg("values"), py::arg("names"), py::arg("urdf"), py::arg("options"), py::arg("differentiate"),
+      py::arg("features"), py::arg("base"), py::arg("tip"), py::arg("gravity"));
 
   py::class_<dynamics::ResidualLogOptions>(m, "_ResidualLogOptions")
       .def(py::init<>())

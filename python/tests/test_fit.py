@@ -133,7 +133,11 @@ def test_sparse_methods(planar2):
     (lambda X, y: gpcomp.fit(X, y, basis="rbd"), gpcomp.errors.UsageError, "basis rbd needs urdf"),
     (lambda X, y: gpcomp.fit(X, y[:-1]), gpcomp.errors.UsageError, "X has 500 rows and y 499"),
     (lambda X, y: gpcomp.fit(X[:, 0], y), gpcomp.errors.UsageError, "X must be a 2-D array"),
-    (lambda X, y: gpcomp.fit(np.where(X == X[7, 1], np.nan, X), y), gpcomp.errors.NonFiniteError, ""),
+    (lambda X, y: gpcomp.fit(np.where(X == X[7, 1], np.nan, X), y), gpcomp.errors.NonFiniteError, "NaN|non-finite|not finite"),
+    (lambda X, y: gpcomp.fit(X, y, kernel="se--ard"), gpcomp.errors.BadKernelSpecError, "'se--ard'"),
+    (lambda X, y: gpcomp.fit(X, y, bounds=[1.0, 2.0]), gpcomp.errors.UsageError, "bounds must be a dict"),
+    (lambda X, y: gpcomp.fit(X, y, input_names="abc"), gpcomp.errors.UsageError, "input_names must be a list"),
+    (lambda X, y: gpcomp.fit(X, y, basis_share="all"), gpcomp.errors.UsageError, "basis_share must be outputs or none"),
     (lambda X, y: gpcomp.fit(X, y, input_names=["a", "a", "b"]), gpcomp.errors.BadHeaderError, "a"),
 ])
 def test_errors_are_typed(pendulum, call, error, message):
@@ -145,8 +149,11 @@ def test_errors_are_typed(pendulum, call, error, message):
 
 
 def test_error_classes_cover_every_code():
-    codes = {cls.code for cls in gpcomp.Error.__subclasses__()}
-    assert codes == set(range(2, 17))
+    # gpcomp._core.error_codes comes from gpcomp::error_code_name over the enum's range.
+    classes = {cls.code: cls for cls in gpcomp.Error.__subclasses__()}
+    assert set(classes) == set(gpcomp._core.error_codes)
+    for code, name in gpcomp._core.error_codes.items():
+        assert classes[code].kind == name
     assert issubclass(gpcomp.errors.NonFiniteError, ValueError)
     assert issubclass(gpcomp.errors.MissingFileError, FileNotFoundError)
 

@@ -47,6 +47,8 @@ def test_cross_validate_is_gp_cvs_ranking(pendulum):
     groups = np.repeat(np.arange(5), 100)
     by_run = gpcomp.cross_validate(X, y, kernels=["se_ard"], folds=5, groups=groups, restarts=0)
     assert by_run["fold_sizes"] == [100] * 5
+    named = gpcomp.cross_validate(X, y, kernels=["se_ard"], folds=5, groups=np.repeat(list("edcba"), 100), restarts=0)
+    assert named["kernels"] == by_run["kernels"]
     with pytest.raises(gpcomp.errors.UsageError, match="one label per row"):
         gpcomp.cross_validate(X, y, kernels=["se_ard"], groups=groups[:-1])
     with pytest.raises(gpcomp.errors.BadKernelSpecError):
@@ -68,6 +70,16 @@ def test_residuals_are_gp_residuals(tmp_path):
         gpcomp.residuals((names, values), urdf=urdf, q=["q"], tau=["torque"], time="t")
     with pytest.raises(gpcomp.errors.UsageError, match="time"):
         gpcomp.residuals((names, values), urdf=urdf, q=["q"], tau=["tau"])
+    with pytest.raises(gpcomp.errors.UsageError, match="^q names 2 columns") as caught:
+        gpcomp.residuals((names, values), urdf=urdf, q=["q", "q"], tau=["tau"], time="t")
+    assert "--" not in str(caught.value)
+    with pytest.raises(gpcomp.errors.BadHeaderError, match="'q' is used twice"):
+        gpcomp.residuals((names + ["q"], np.column_stack([values, values[:, 1]])), urdf=urdf, q=["q"], tau=["tau"],
+                         time="t")
+    holed = values.copy()
+    holed[42, names.index("tau")] = np.nan
+    with pytest.raises(gpcomp.errors.NonFiniteError, match="log:42: column 'tau'"):
+        gpcomp.residuals((names, holed), urdf=urdf, q=["q"], tau=["tau"], time="t")
     backwards = values.copy()
     backwards[10, names.index("t")] = backwards[8, names.index("t")]
     with pytest.raises(gpcomp.errors.BadTimeError, match="log:10"):

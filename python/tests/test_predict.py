@@ -80,6 +80,25 @@ def test_layouts_dtypes_threads_agree(model_and_document):
     assert model.predict(X[:0]).shape == (0, 2)
 
 
+def test_a_c_contiguous_array_is_read_in_place(model_and_document):
+    # numpy reports its allocations to tracemalloc: a copy of X would show in the peak.
+    import tracemalloc
+
+    model, _ = model_and_document
+    X = np.random.default_rng(5).normal(size=(200_000, 3))  # 4.8 MB
+    predictor = gpcomp.Predictor(model, threads=1)
+    predictor.predict(X[:10])
+    peaks = {}
+    for name, layout in (("c", X), ("fortran", np.asfortranarray(X))):
+        tracemalloc.start()
+        predictor.predict(layout)
+        peaks[name] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    means = X.shape[0] * 2 * 8  # the result, 3.2 MB
+    assert peaks["c"] < means + X.nbytes // 10, peaks
+    assert peaks["fortran"] >= means + X.nbytes, peaks  # converted once: the copy shows
+
+
 def test_shared_between_python_threads(model_and_document):
     model, _ = model_and_document
     predictor = gpcomp.Predictor(model, threads=2)
@@ -114,3 +133,7 @@ def test_bad_input_raises(model_and_document):
         model.predict(X, kind="noisy")
     with pytest.raises(ValueError, match="threads"):
         gpcomp.Predictor(model, threads=-1)
+    with pytest.raises(ValueError, match="threads"):
+        gpcomp.Predictor(model, threads=100_000)
+    with pytest.raises(gpcomp.errors.UsageError, match="gpcomp.Model"):
+        gpcomp.Predictor(object())

@@ -14,9 +14,26 @@ from gpcomp.sklearn import GPCompRegressor  # noqa: E402
 
 
 def test_check_estimator():
-    # Every check runs; none is skipped (check_estimator raises on the first failure). A
-    # restart-free fit keeps the ~50 checks' small fits quick; restarts change nothing they test.
-    check_estimator(GPCompRegressor(restarts=0))
+    # Every check runs and passes: check_estimator raises on the first failure, and a skipped
+    # check (scikit-learn only warns) is made an error here. A restart-free fit keeps the 41
+    # checks' small fits quick; restarts change nothing they test.
+    import warnings
+
+    from sklearn.exceptions import SkipTestWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SkipTestWarning)
+        check_estimator(GPCompRegressor(restarts=0))
+
+
+def test_defaults_are_gpcomp_fits():
+    import inspect
+
+    defaults = gpcomp.fit_defaults()
+    for name, parameter in inspect.signature(GPCompRegressor).parameters.items():
+        if name in defaults:
+            assert parameter.default == (defaults[name] if name not in ("bounds", "priors") else None), name
+    assert GPCompRegressor().kernel == inspect.signature(gpcomp.fit).parameters["kernel"].default
 
 
 def test_predict_matches_gpcomp_fit(pendulum):
@@ -60,4 +77,6 @@ def test_bad_parameters_raise(pendulum):
     with pytest.raises(gpcomp.errors.BadKernelSpecError):
         GPCompRegressor(kernel="rbf").fit(X, y)
     with pytest.raises(ValueError, match="kind"):
-        GPCompRegressor(kind="noisy").fit(X, y)
+        GPCompRegressor(kind="noisy", restarts=0).fit(X, y)
+    with pytest.raises(ValueError, match="threads"):
+        GPCompRegressor(threads=-2, restarts=0).fit(X, y)
