@@ -20,7 +20,7 @@ from .errors import Error
 
 __version__ = _core.__version__
 
-__all__ = ["Model", "Predictor", "load_model", "model_from_bytes", "fit", "cross_validate", "metrics", "residuals", "fit_defaults",
+__all__ = ["Model", "Predictor", "load_model", "model_from_bytes", "cv_defaults", "fit", "cross_validate", "metrics", "residuals", "fit_defaults",
            "errors", "Error", "__version__"]
 
 def _names(values, default=None):
@@ -158,6 +158,11 @@ def model_from_bytes(data, encoding="cbor"):
 def fit_defaults():
     """gp-fit's defaults, by keyword (the defaults of gpcomp.fit)."""
     return _core.fit_defaults()
+
+
+def cv_defaults():
+    """gp-cv's defaults, by keyword (the defaults of gpcomp.cross_validate)."""
+    return _core.cv_defaults()
 
 
 def _assignments(value, render, what):

@@ -144,9 +144,7 @@ py::dict cross_validate(const DoubleArray& x, const DoubleArray& y, std::vector<
                         const std::string& scheme, const std::optional<DoubleArray>& groups, bool loo, int threads,
                         const py::dict& options) {
   return with_keywords([&] {
-    FitFlags base_flags;
-    base_flags.restarts = 1;  // gp-cv's default: K + 1 fits per kernel
-    const train::FitOptions base = tools::to_fit_options(flags_from(options, base_flags));
+    const train::FitOptions base = tools::to_fit_options(flags_from(options, tools::CvFlags{}.fit));
     const train::Dataset data = dataset_from(x, y, std::move(input_names), std::move(output_names));
     const train::FoldScheme fold_scheme = train::fold_scheme_from_name(scheme);
     std::vector<train::Fold> fold_list;
@@ -185,6 +183,14 @@ py::dict cross_validate(const DoubleArray& x, const DoubleArray& y, std::vector<
 
 void bind_fit(py::module_& m) {
   m.def("fit_defaults", [] { return defaults(FitFlags{}); }, "gp-fit's defaults, by keyword");
+  m.def("cv_defaults", [] {
+    const tools::CvFlags cv;
+    py::dict d = defaults(cv.fit);
+    d["kernels"] = train::split_kernel_list(cv.kernels);
+    d["folds"] = cv.folds;
+    d["scheme"] = cv.scheme;
+    return d;
+  }, "gp-cv's defaults, by keyword");
   m.def("_fit", &fit, py::arg("X"), py::arg("y"), py::arg("input_names"), py::arg("output_names"), py::arg("kernel"),
         py::arg("threads"), py::arg("keep_variance"), py::arg("options"), py::arg("call"));
   m.def("_cross_validate", &cross_validate, py::arg("X"), py::arg("y"), py::arg("input_names"), py::arg("output_names"),

@@ -52,8 +52,13 @@ def test_defaults_are_gp_fits():
             shown = "" if shown is None else shown
         assert shown == value, name
     cv = inspect.signature(gpcomp.cross_validate).parameters
-    for name in ("objective", "method", "optimizer", "seed", "max_iters", "basis", "basis_prior"):
-        assert cv[name].default == signature.parameters[name].default, name
+    for name, value in gpcomp.cv_defaults().items():
+        shown = cv[name].default
+        if name in ("gravity", "kernels"):
+            shown = list(shown)
+        if name in ("bounds", "priors", "init"):
+            shown = "" if shown is None else shown
+        assert shown == value, name
 
 
 def test_help_reads_like_gp_fit():

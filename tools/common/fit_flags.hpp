@@ -41,6 +41,19 @@ struct FitFlags {
   std::string basis_share = "outputs";
 };
 
+// gp-cv's defaults: its own flags, and one restart per fit (K + 1 fits per kernel). The Python
+// package's cross_validate reads them too.
+struct CvFlags {
+  std::string kernels = "se_ard;matern52_ard;se_ard + linear";
+  int folds = 5;
+  std::string scheme = "blocked";
+  FitFlags fit = [] {
+    FitFlags f;
+    f.restarts = 1;
+    return f;
+  }();
+};
+
 void add_fit_flags(CLI::App& app, FitFlags& flags);
 
 // Everything but kernel, threads, keep_variance and progress, which the tool sets. With --basis

@@ -63,18 +63,10 @@ using gpcomp::tools::default_dataset;
 namespace fs = std::filesystem;
 namespace report = gpcomp::tools::report;
 
-struct Arguments {
+struct Arguments : gpcomp::tools::CvFlags {  // kernels, folds, scheme, fit
   std::string data;
   std::string inputs = "q,dq,ddq";
   std::string outputs = "residual";
-  std::string kernels = "se_ard;matern52_ard;se_ard + linear";
-  int folds = 5;
-  std::string scheme = "blocked";
-  gpcomp::tools::FitFlags fit = [] {
-    gpcomp::tools::FitFlags f;
-    f.restarts = 1;  // per fold: K + 1 fits per kernel
-    return f;
-  }();
   int threads = 0;
   bool loo = false;
   std::string groups;
