@@ -22,11 +22,13 @@ packages=(
 # gnuplot-nox draws the plots of gp-eval's HTML report (SVG, no X11).
 # clang and libfuzzer-14-dev build the fuzz targets (fuzz/, libFuzzer needs clang); GCC builds
 # everything else, the ThreadSanitizer build included.
-# Extra groups: "report" adds a headless browser used to check the HTML reports.
+# Extra groups: "report" adds a headless browser used to check the HTML reports; "mpi" adds Open MPI
+# and ScaLAPACK (tools/bench/scalapack_potrf.sh; the MPI fits of issue 17).
 for group in "$@"; do
   case "$group" in
     report) packages+=(chromium) ;;
-    *) echo "install-deps.sh: unknown group '$group' (known: report)" >&2; exit 2 ;;
+    mpi) packages+=(libopenmpi-dev openmpi-bin libscalapack-openmpi-dev) ;;
+    *) echo "install-deps.sh: unknown group '$group' (known: report, mpi)" >&2; exit 2 ;;
   esac
 done
 
