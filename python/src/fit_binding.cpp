@@ -78,8 +78,7 @@ FitFlags flags_from(const py::dict& options, FitFlags flags) {
                                         py::str(py::repr(found->get(FitFlags{}))).cast<std::string>() + ")");
     }
   }
-  // fit_gp checks the counts; gp-fit's CLI11 checks the gravity's length.
-  if (flags.gravity.size() != 3) throw Error(ErrorCode::usage, "gravity must have 3 entries");
+  // fit_gp checks the counts, to_fit_options the rest.
   return flags;
 }
 

@@ -97,6 +97,10 @@ def test_save_load_pickle_round_trips(pendulum, tmp_path):
         assert model.to_bytes(encoding) == (tmp_path / name).read_bytes()
         from_bytes = gpcomp.model_from_bytes(model.to_bytes(encoding), encoding)
         assert np.array_equal(expected[1], from_bytes.predict(X, return_std=True)[1])
+    with pytest.raises(gpcomp.errors.UsageError, match="encoding must be 'json' or 'cbor'"):
+        model.to_bytes("xml")
+    with pytest.raises(gpcomp.errors.UsageError, match="encoding must be 'json' or 'cbor'"):
+        gpcomp.model_from_bytes(model.to_bytes(), "xml")
     with pytest.raises(gpcomp.errors.BadModelError, match="checksum"):
         data = bytearray(model.to_bytes("json"))
         at = data.index(b'"target_mean": ') + len(b'"target_mean": ')
@@ -142,6 +146,9 @@ def test_sparse_methods(planar2):
     (lambda X, y: gpcomp.fit(X, y, kernel="se--ard"), gpcomp.errors.BadKernelSpecError, "'se--ard'"),
     (lambda X, y: gpcomp.fit(X, y, bounds=[1.0, 2.0]), gpcomp.errors.UsageError, "bounds must be a dict"),
     (lambda X, y: gpcomp.fit(X, y, input_names="abc"), gpcomp.errors.UsageError, "input_names must be a list"),
+    (lambda X, y: gpcomp.fit(X, y, gravity=(0.0, -9.81)), gpcomp.errors.UsageError, "gravity needs 3 values, got 2"),
+    (lambda X, y: gpcomp.fit(X, y, priors=["lognormal:0:1"]), gpcomp.errors.UsageError, "priors must be a dict"),
+    (lambda X, y: gpcomp.fit(X, y, bounds={"noise_variance": (1.0,)}), gpcomp.errors.UsageError, "expected \\(lo, hi\\)"),
     (lambda X, y: gpcomp.fit(X, y, basis_share="all"), gpcomp.errors.UsageError, "basis_share must be outputs or none"),
     (lambda X, y: gpcomp.fit(X, y, input_names=["a", "a", "b"]), gpcomp.errors.BadHeaderError, "a"),
 ])

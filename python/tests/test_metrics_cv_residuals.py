@@ -32,6 +32,14 @@ def test_metrics_formulas():
         gpcomp.metrics(y, mean[:-1])
     with pytest.raises(gpcomp.errors.BadParameterError):
         gpcomp.metrics(y, mean, np.zeros(200))
+    with pytest.raises(gpcomp.errors.UsageError, match="std must have y's shape"):
+        gpcomp.metrics(y, mean, std[:-1])
+    with pytest.raises(gpcomp.errors.UsageError, match="go together"):
+        gpcomp.metrics(y, mean, std, training_mean=[0.0])
+    with pytest.raises(gpcomp.errors.UsageError, match="one value per output"):
+        gpcomp.metrics(y, mean, std, training_mean=[0.0, 1.0], training_variance=[1.0, 1.0])
+    with pytest.raises(gpcomp.errors.UsageError, match="one name per output"):
+        gpcomp.metrics(y, mean, names=["a", "b"])
 
 
 def test_cross_validate_is_gp_cvs_ranking(pendulum):

@@ -27,6 +27,8 @@ std::vector<std::string> fit_warnings(const FitResult& fit) {
   return warnings;
 }
 
+namespace {
+
 json output_fit_report_to_json(const OutputFitReport& r, const std::string& optimizer) {
   json hyper = json::object();
   for (std::size_t i = 0; i < r.parameter_names.size(); ++i) {
@@ -64,6 +66,8 @@ json output_fit_report_to_json(const OutputFitReport& r, const std::string& opti
           {"best_start", r.best_start},
           {"starts", std::move(starts)}};
 }
+
+}  // namespace
 
 json fit_report_to_json(const FitResult& fit, const FitOptions& options) {
   json outputs = json::array();

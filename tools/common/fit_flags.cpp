@@ -82,10 +82,11 @@ train::FitOptions to_fit_options(const FitFlags& f) {
   o.basis = train::parse_basis_family(f.basis);
   o.basis_prior = train::parse_basis_prior(f.basis_prior);
   const bool rbd = o.basis == BasisFamily::rbd;
-  // CLI11 checks it on the command line; the Python package fills FitFlags without CLI11.
+  // CLI11 checks these on the command line; the Python package fills FitFlags without CLI11.
   if (f.basis_share != "none" && f.basis_share != "outputs") {
     throw Error(ErrorCode::usage, "--basis-share must be outputs or none, got '" + f.basis_share + "'");
   }
+  if (f.gravity.size() != 3) throw Error(ErrorCode::usage, "--gravity needs 3 values, got " + std::to_string(f.gravity.size()));
   if (rbd && f.urdf.empty()) throw Error(ErrorCode::usage, "--basis rbd needs --urdf (the nominal model's URDF)");
   if (!rbd && (!f.urdf.empty() || !f.basis_inputs.empty())) {
     throw Error(ErrorCode::usage, std::string(f.urdf.empty() ? "--basis-inputs" : "--urdf") + " belongs to --basis rbd");

@@ -21,8 +21,6 @@ namespace gpcomp::train {
 // One line per suspicious bound hit, iteration limit or Cholesky jitter, "<output>: ...".
 std::vector<std::string> fit_warnings(const FitResult& fit);
 
-nlohmann::json output_fit_report_to_json(const OutputFitReport& report, const std::string& optimizer);
-
 nlohmann::json fit_report_to_json(const FitResult& fit, const FitOptions& options);
 
 }  // namespace gpcomp::train
