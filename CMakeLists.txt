@@ -23,6 +23,7 @@ option(GPCOMP_NATIVE_ARCH "Compile for this machine's CPU (-march=native)" ON)
 option(GPCOMP_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(GPCOMP_TSAN "Build with ThreadSanitizer (the test command runs the threaded tests so)" OFF)
 option(GPCOMP_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; with ASan + UBSan)" OFF)
+option(GPCOMP_MPI "Build gp-fit to split sparse fits over MPI processes (mpirun; Open MPI)" OFF)
 option(GPCOMP_PYTHON "Build the Python package (python/; pybind11): skipped when pybind11 is not found" ON)
 
 include(GNUInstallDirs)
@@ -129,6 +130,7 @@ add_library(gpcomp
   src/train/dataset.cpp
   src/train/cholesky.cpp
   src/train/kernel_matrix.cpp
+  src/train/row_split.cpp
   src/train/standardization.cpp
   src/train/basis.cpp
   src/train/exact_gp.cpp

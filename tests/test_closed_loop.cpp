@@ -337,7 +337,7 @@ TEST(TrackingCertificate, HoldsOnPlanar2InAndOutOfTheTrainingRegion) {
 TEST(GainSchedule, RaisesTheGainsWhereTheModelIsUnsureWithinItsLimits) {
   const auto model = fit_and_reload("planar2.csv", {"q1", "q2", "dq1", "dq2", "ddq1", "ddq2"}, {"residual1", "residual2"}, 4,
                                     "matern52_ard");
-  sim::TrackingOptions options = sim::planar2_tracking(1.5);
+  sim::TrackingOptions options = sim::planar2_tracking(2.0);  // twice the training amplitude: the rise does not hang on a flat LML's last digits
   const sim::TrackingRun fixed = sim::simulate_tracking(options, sim::Controller::gp, residual_model(model));
   options.schedule.enabled = true;
   options.schedule.floor = options.gains;

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <limits>
 #include <mutex>
+#include <numeric>
 #include <random>
 #include <thread>
 
@@ -72,8 +73,8 @@ std::string utc_now() {
 }
 
 
-void check_common_options(const Dataset& data, const FitOptions& options) {
-  if (data.rows() < 1) throw Error(ErrorCode::too_few_rows, "cannot fit a GP to a dataset without rows");
+void check_common_options(Eigen::Index rows, const FitOptions& options) {
+  if (rows < 1) throw Error(ErrorCode::too_few_rows, "cannot fit a GP to a dataset without rows");
   if (options.restarts < 0) throw Error(ErrorCode::usage, "FitOptions::restarts must be at least 0");
   if (options.threads < 0) throw Error(ErrorCode::usage, "FitOptions::threads must be at least 0 (0: all hardware threads)");
   if (options.optimizer.max_iterations < 1) {
@@ -110,8 +111,8 @@ constexpr double kNoEffect = 0.1;
 // stop short of it.
 constexpr double kNearUpperLog = 0.6931471805599453;  // log 2
 
-void report_bounds(const ParameterSetup& setup, const Eigen::VectorXd& x, const Eigen::MatrixXd& z,
-                   const std::vector<std::string>& input_names, OutputFitReport& report) {
+void report_bounds(const ParameterSetup& setup, const Eigen::VectorXd& x, const Eigen::VectorXd& z_low,
+                   const Eigen::VectorXd& z_high, const std::vector<std::string>& input_names, OutputFitReport& report) {
   const Kernel& kernel = setup.kernel;
   std::vector<int> input_of(static_cast<std::size_t>(x.size()), -1);  // ARD length scale -> input
   for (const KernelTerm& t : kernel.terms()) {
@@ -122,7 +123,7 @@ void report_bounds(const ParameterSetup& setup, const Eigen::VectorXd& x, const 
   for (const KernelTerm& t : kernel.terms()) only_ard = only_ard && t.ard;
   std::vector<bool> off(static_cast<std::size_t>(kernel.input_dim()), only_ard), capped(off.size(), false);
   for (int k = 0; k < kernel.input_dim(); ++k) {
-    const double span = z.rows() > 0 ? z.col(k).maxCoeff() - z.col(k).minCoeff() : 0.0;
+    const double span = z_high[k] >= z_low[k] ? z_high[k] - z_low[k] : 0.0;
     for (const KernelTerm& t : kernel.terms()) {
       if (!t.ard) continue;
       const Eigen::Index l = t.first_length_scale() + k;
@@ -170,10 +171,11 @@ ParameterSetup make_parameter_setup(const Dataset& data, const FitOptions& optio
 }
 
 // The data-driven start (with the user's initial values) and the random restarts.
-std::vector<Eigen::VectorXd> make_starts(const ParameterSetup& setup, const Eigen::MatrixXd& z, const Eigen::VectorXd& y,
-                                         const FitOptions& options, int output) {
+std::vector<Eigen::VectorXd> make_starts(const ParameterSetup& setup, const Eigen::VectorXd& z_low,
+                                         const Eigen::VectorXd& z_high, double y_variance, const FitOptions& options,
+                                         int output) {
   std::vector<Eigen::VectorXd> starts;
-  starts.push_back(data_driven_start(setup.kernel, z, y, setup.lower, setup.upper));
+  starts.push_back(data_driven_start(setup.kernel, z_low, z_high, y_variance, setup.lower, setup.upper));
   for (std::size_t i = 0; i < setup.names.size(); ++i) {
     if (const auto it = options.initial_values.find(setup.names[i]); it != options.initial_values.end()) {
       if (!(std::isfinite(it->second) && it->second > 0.0)) {
@@ -224,15 +226,21 @@ void resolve_log_bounds(const Kernel& kernel, const std::map<std::string, Parame
 
 Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& z, const Eigen::VectorXd& y,
                                   const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
-  const Eigen::Index d = z.cols();
+  Eigen::VectorXd low, high;
+  column_range(z, single_process(), low, high);
+  const double variance = y.size() > 0 ? column_moments(y, 256).variance[0] : 1.0;
+  return data_driven_start(kernel, low, high, variance, lower, upper);
+}
+
+Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::VectorXd& low, const Eigen::VectorXd& high,
+                                  double variance, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
+  const Eigen::Index d = low.size();
   // Half the range of each input: a length scale over which the function can turn once.
   Eigen::VectorXd spread(d);
   for (Eigen::Index k = 0; k < d; ++k) {
-    const double range = z.rows() > 0 ? z.col(k).maxCoeff() - z.col(k).minCoeff() : 0.0;
+    const double range = high[k] >= low[k] ? high[k] - low[k] : 0.0;
     spread[k] = range > 0.0 ? 0.5 * range : 1.0;
   }
-  const double mean = y.size() > 0 ? y.mean() : 0.0;
-  double variance = y.size() > 0 ? (y.array() - mean).square().mean() : 1.0;
   if (!(variance > 0.0)) variance = 1.0;
   const auto terms = static_cast<double>(kernel.terms().size());
   Eigen::VectorXd theta(kernel.parameter_count() + 1);
@@ -436,7 +444,10 @@ std::vector<OutputFit> fit_shared_basis(const ParameterSetup& setup, const Eigen
   std::vector<BasisEvidence> evidence;
   for (std::size_t o = 0; o < outputs; ++o) {
     const std::unique_ptr<FitObjective> objective = objective_for(o, options.basis_prior);
-    const std::vector<Eigen::VectorXd> starts = make_starts(setup, z, y[o], options, static_cast<int>(o));
+    Eigen::VectorXd low, high;
+    column_range(z, single_process(), low, high);
+    const double variance = column_moments(y[o], options.block_rows).variance[0];
+    const std::vector<Eigen::VectorXd> starts = make_starts(setup, low, high, variance, options, static_cast<int>(o));
     fits.push_back(fit_output(*objective, starts, setup, options, static_cast<int>(o), names[o], fit_begin));
     theta.push_back(fits.back().report.log_parameters);
     evidence.push_back(objective->basis_evidence(theta.back()));
@@ -513,17 +524,57 @@ FitOptions::Subset subset_from_name(const std::string& name) {
   throw Error(ErrorCode::usage, std::string("unknown subset selection '").append(name).append("' (expected random or greedy)"));
 }
 
+namespace {
+
+// The rows at the increasing global indices `rows`, from every process, in order; this process
+// holds rows [first_row, first_row + z.rows()).
+Eigen::MatrixXd gather_selected_rows(const Eigen::MatrixXd& z, Eigen::Index first_row,
+                                     const std::vector<Eigen::Index>& rows, const RowSplit& split) {
+  std::vector<Eigen::Index> mine;
+  for (const Eigen::Index r : rows) {
+    if (r >= first_row && r < first_row + z.rows()) mine.push_back(r - first_row);
+  }
+  return split.gather_rows(select_rows(z, mine));
+}
+
+// M inducing inputs: random rows, or k-means++ on every row (at most kmeans_sample_rows of them,
+// else that many drawn at random), run by process 0 and broadcast.
+Eigen::MatrixXd initial_inducing(const Eigen::MatrixXd& z, Eigen::Index n, Eigen::Index m, const FitOptions& options,
+                                 const RowSplit& split) {
+  const Eigen::Index first_row = owned_groups(row_groups(n, options.block_rows), split.process(), split.processes()).first_row;
+  if (options.inducing_init == FitOptions::InducingInit::random) {
+    return gather_selected_rows(z, first_row, random_subset(n, m, options.seed), split);
+  }
+  std::vector<Eigen::Index> sample;
+  if (n <= kmeans_sample_rows) {
+    sample.resize(static_cast<std::size_t>(n));
+    std::iota(sample.begin(), sample.end(), Eigen::Index{0});
+  } else {
+    sample = random_subset(n, kmeans_sample_rows, options.seed ^ 0x9e3779b97f4a7c15ULL);  // a stream of its own
+  }
+  const Eigen::MatrixXd rows = gather_selected_rows(z, first_row, sample, split);
+  Eigen::MatrixXd inducing(m, z.cols());
+  if (split.process() == 0) inducing = kmeans_inducing(rows, m, options.seed);
+  split.broadcast(inducing);
+  return inducing;
+}
+
+}  // namespace
+
 double exact_fit_bytes(Eigen::Index n, const Kernel& kernel) {
   // Ky and its factor, one weight matrix, and the kernel matrix workspace.
   const int matrices = 3 + kernel_matrix_count(kernel);
   return 8.0 * static_cast<double>(n) * static_cast<double>(n) * matrices;
 }
 
-FitResult fit_gp(const Dataset& data, const FitOptions& options) {
+FitResult fit_gp(const Dataset& data, const FitOptions& options) { return fit_gp(data, options, single_process()); }
+
+FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit& split) {
   const auto fit_begin = Clock::now();
-  check_common_options(data, options);
+  const bool distributed = split.processes() > 1;
+  const Eigen::Index n = split.total(data.rows());
+  check_common_options(n, options);
   const ParameterSetup setup = make_parameter_setup(data, options);
-  const Eigen::Index n = data.rows();
   constexpr Eigen::Index kDefaultInducing = 512, kDefaultSubset = 2000;
   std::string reason;
   ModelMethod method = ModelMethod::exact;
@@ -540,6 +591,16 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
     reason = text.str();
   }
   if (options.objective == FitOptions::Objective::loo) require_exact_gp(method, "FitOptions::objective loo");
+  if (distributed) {
+    const std::string processes = " (" + std::to_string(split.processes()) + " processes)";
+    if (!is_sparse(method)) {
+      throw Error(ErrorCode::usage, std::string("a fit split over processes") + processes + " is sparse: FitOptions::method fitc or vfe, not " +
+                                        method_name(method));
+    }
+    if (options.basis == BasisFamily::rbd) {
+      throw Error(ErrorCode::usage, "FitOptions::basis rbd is fitted in one process only, not split" + processes);
+    }
+  }
   if (setup.kernel.is_zero()) {
     if (options.basis == BasisFamily::none) {
       throw Error(ErrorCode::usage, "FitOptions::kernel none needs explicit basis functions (FitOptions::basis): "
@@ -601,8 +662,10 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
   Model& model = result.model;
   model.method = method;
   model.input_names = fitted.input_names;
-  model.input_standardization = fit_standardization(fitted.inputs);
+  model.input_standardization = fit_standardization(column_moments(fitted.inputs, options.block_rows, split));
   const Eigen::MatrixXd z = standardize(fitted.inputs, model.input_standardization);
+  Eigen::VectorXd z_low, z_high;
+  column_range(z, split, z_low, z_high);
   model.basis = options.basis;
   model.basis_names = basis_column_names(options.basis, fitted.input_names);
   RigidBodyBasisPlan rigid_body;
@@ -615,9 +678,10 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
   detail::SparseObjectiveSetup sparse;
   if (is_sparse(method)) {
     sparse.method = method;
-    sparse.inducing = options.inducing_init == FitOptions::InducingInit::kmeans
-                          ? kmeans_inducing(z, m, options.seed)
-                          : select_rows(z, random_subset(z.rows(), m, options.seed));
+    sparse.inducing = initial_inducing(z, n, m, options, split);
+    sparse.split = &split;
+    sparse.input_low = z_low;
+    sparse.input_high = z_high;
     sparse.optimize_inducing = options.optimize_inducing;
     sparse.threads = options.threads;
     sparse.block_rows = options.block_rows;
@@ -647,7 +711,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
   std::vector<std::vector<Eigen::Index>> columns(output_count);
   for (std::size_t o = 0; o < output_count; ++o) {
     const auto col = static_cast<Eigen::Index>(o);
-    target_standardization.push_back(fit_standardization(fitted.outputs.col(col)));
+    target_standardization.push_back(fit_standardization(column_moments(fitted.outputs.col(col), options.block_rows, split)));
     if (rbd) {
       // The regressor has no constant column: the physics explains the residual's mean too, so
       // the targets are only scaled (by their RMS), not centred, and the GP keeps a zero mean.
@@ -687,13 +751,14 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
   } else {
     for (std::size_t o = 0; o < output_count; ++o) {
       const std::unique_ptr<FitObjective> objective = objective_for(o, options.basis_prior);
-      const std::vector<Eigen::VectorXd> starts = make_starts(setup, z, targets[o], options, static_cast<int>(o));
+      const double variance = column_moments(targets[o], options.block_rows, split).variance[0];
+      const std::vector<Eigen::VectorXd> starts = make_starts(setup, z_low, z_high, variance, options, static_cast<int>(o));
       fits.push_back(fit_output(*objective, starts, setup, options, static_cast<int>(o), fitted.output_names[o], fit_begin));
     }
   }
   for (std::size_t o = 0; o < output_count; ++o) {
     OutputFit& fit = fits[o];
-    report_bounds(setup, fit.report.log_parameters, z, fitted.input_names, fit.report);
+    report_bounds(setup, fit.report.log_parameters, z_low, z_high, fitted.input_names, fit.report);
     fit.model.target_mean = target_standardization[o].mean[0];
     fit.model.target_scale = target_standardization[o].scale[0];
     if (shared) {  // keep the columns this output's row depends on: h is zero on the others
@@ -752,7 +817,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options) {
   for (const OutputFitReport& r : result.outputs) {
     prov.outputs.push_back({r.output, r.log_marginal_likelihood, r.loo_log_probability, r.best_start});
   }
-  model.training_region = make_training_region(model, z);
+  model.training_region = make_training_region(model, z, split);
   validate_model(model);
   result.seconds = std::chrono::duration<double>(Clock::now() - fit_begin).count();
   return result;

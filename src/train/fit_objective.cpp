@@ -112,7 +112,7 @@ class SparseObjective final : public FitObjective {
     upper.head(p) = parameters.upper;
     // Inducing inputs may move up to half the data's range beyond it, per input.
     for (Eigen::Index k = 0; k < (optimize_inducing_ ? z.cols() : 0); ++k) {
-      const double lo = z.col(k).minCoeff(), hi = z.col(k).maxCoeff();
+      const double lo = setup.input_low[k], hi = setup.input_high[k];
       const double margin = 0.5 * std::max(hi - lo, 1e-3);
       lower.segment(p + k * m, m).setConstant(lo - margin);
       upper.segment(p + k * m, m).setConstant(hi + margin);
@@ -193,6 +193,7 @@ class SparseObjective final : public FitObjective {
     o.threads = setup.threads;
     o.block_rows = setup.block_rows;
     o.basis_prior = setup.basis_prior;
+    o.split = setup.split;
     return o;
   }
   Eigen::MatrixXd inducing_of(const Eigen::VectorXd& x) const {

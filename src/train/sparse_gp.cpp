@@ -33,10 +33,6 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-// Fixed number of row groups, each with its own partial sums reduced in order: results do not
-// depend on the thread count.
-constexpr int kRowGroups = 8;
-
 struct BlockScratch {
   CrossKernelWorkspace kernel;
   MatrixXd a;        // Lu^-1 Kuf_b, later reused
@@ -45,31 +41,83 @@ struct BlockScratch {
   VectorXd kff, qff, g;
 };
 
+// One group's partial sums. Pass 1: the lower triangle of sum A_b G_b^-1 A_b^T, sum A_b G_b^-1 y_b,
+// with a basis sum A_b G_b^-1 H_b, sum H_b^T G_b^-1 H_b and sum H_b^T G_b^-1 y_b, then
+// sum log g, sum y^2 / g, sum kff, sum qff. Pass 2: the kernel gradient, the inducing gradient,
+// for FITC the lower triangle of sum A_b diag(h_b) A_b^T, and sum_i dF/dg_i. Each lives in one
+// column of a matrix (a column per group held), the layout RowSplit::sum_groups adds.
 struct GroupSums {
-  MatrixXd aga;   // lower triangle of sum A_b G_b^-1 A_b^T (pass 1); sum A_b H_b A_b^T (pass 2, FITC)
-  VectorXd agy;   // sum A_b G_b^-1 y_b
-  MatrixXd agh;   // with a basis: sum A_b G_b^-1 H_b (M x p)
-  MatrixXd hgh;   // sum H_b^T G_b^-1 H_b
-  VectorXd hgy;   // sum H_b^T G_b^-1 y_b
-  double log_g = 0.0, y2_g = 0.0, kff = 0.0, qff = 0.0;
-  VectorXd gradient;          // pass 2
-  MatrixXd inducing_gradient; // pass 2
-  double noise = 0.0;         // sum_i dF/dg_i (pass 2)
+  MatrixXd aga, agh, hgh, inducing_gradient;
+  VectorXd agy, hgy, gradient;
+  double log_g = 0.0, y2_g = 0.0, kff = 0.0, qff = 0.0, noise = 0.0;
 };
 
-struct Layout {
-  Index rows, block, blocks;
-  int groups;
-  Index first_block(int g) const { return blocks * g / groups; }
+Index lower_size(Index m) { return m * (m + 1) / 2; }
+
+// Packs (or with unpack, restores) the lower triangle of an m x m matrix, column by column.
+void pack_lower(const MatrixXd& a, double* out) {
+  for (Index j = 0; j < a.cols(); ++j) {
+    const Index len = a.rows() - j;
+    std::copy_n(a.col(j).tail(len).data(), len, out);
+    out += len;
+  }
+}
+void unpack_lower(const double* in, MatrixXd& a) {
+  for (Index j = 0; j < a.cols(); ++j) {
+    const Index len = a.rows() - j;
+    std::copy_n(in, len, a.col(j).tail(len).data());
+    in += len;
+  }
+}
+
+// Writes (pack) or reads (unpack) the pieces of one pass in a fixed order.
+class Packer {
+ public:
+  explicit Packer(double* at) : at_(at) {}
+  void put(const MatrixXd& a) { at_ = std::copy_n(a.data(), a.size(), at_); }
+  void put(const VectorXd& v) { at_ = std::copy_n(v.data(), v.size(), at_); }
+  void put(double x) { *at_++ = x; }
+  void put_lower(const MatrixXd& a) {
+    pack_lower(a, at_);
+    at_ += lower_size(a.rows());
+  }
+  void get(MatrixXd& a) { a = Eigen::Map<const MatrixXd>(take(a.size()), a.rows(), a.cols()); }
+  void get(VectorXd& v) { v = Eigen::Map<const VectorXd>(take(v.size()), v.size()); }
+  void get(double& x) { x = *take(1); }
+  void get_lower(MatrixXd& a) { unpack_lower(take(lower_size(a.rows())), a); }
+
+ private:
+  const double* take(Index n) {
+    const double* from = at_;
+    at_ += n;
+    return from;
+  }
+  double* at_;
 };
 
-Layout layout(Index n, Index block) {
-  Layout l;
-  l.rows = n;
-  l.block = std::max<Index>(1, block);
-  l.blocks = (n + l.block - 1) / l.block;
-  l.groups = static_cast<int>(std::min<Index>(kRowGroups, std::max<Index>(1, l.blocks)));
-  return l;
+Index pass1_size(Index m, Index p) { return lower_size(m) + m + m * p + p * p + p + 4; }
+void pass1(Packer& k, GroupSums& s, bool write) {
+  if (write) {
+    k.put_lower(s.aga), k.put(s.agy), k.put(s.agh), k.put(s.hgh), k.put(s.hgy);
+    k.put(s.log_g), k.put(s.y2_g), k.put(s.kff), k.put(s.qff);
+  } else {
+    k.get_lower(s.aga), k.get(s.agy), k.get(s.agh), k.get(s.hgh), k.get(s.hgy);
+    k.get(s.log_g), k.get(s.y2_g), k.get(s.kff), k.get(s.qff);
+  }
+}
+Index pass2_size(Index pk, Index m, Index d, bool inducing, bool fitc) {
+  return pk + (inducing ? m * d : 0) + (fitc ? lower_size(m) : 0) + 1;
+}
+void pass2(Packer& k, GroupSums& s, bool fitc, bool write) {
+  if (write) {
+    k.put(s.gradient), k.put(s.inducing_gradient);
+    if (fitc) k.put_lower(s.aga);
+    k.put(s.noise);
+  } else {
+    k.get(s.gradient), k.get(s.inducing_gradient);
+    if (fitc) k.get_lower(s.aga);
+    k.get(s.noise);
+  }
 }
 
 }  // namespace
@@ -86,7 +134,6 @@ SparseGp::SparseGp(Kernel kernel, MatrixXd inputs, VectorXd targets, MatrixXd in
     throw Error(ErrorCode::bad_parameter, "sparse GP: kernel expects " + std::to_string(kernel_.input_dim()) +
                                               " inputs, data have " + std::to_string(inputs_.cols()));
   }
-  if (inputs_.rows() < 1) throw Error(ErrorCode::too_few_rows, "sparse GP needs at least one training row");
   if (!is_sparse(options_.method)) {
     throw Error(ErrorCode::usage, std::string("SparseGpOptions::method must be fitc or vfe, got ") + method_name(options_.method));
   }
@@ -96,7 +143,16 @@ SparseGp::SparseGp(Kernel kernel, MatrixXd inputs, VectorXd targets, MatrixXd in
                                               std::to_string(inputs_.rows()) + " input rows");
   }
   if (!basis_.allFinite()) throw Error(ErrorCode::bad_parameter, "sparse GP: the basis columns are not finite");
-  check_basis_prior(options_.basis_prior, basis_.cols(), inputs_.rows(), "sparse GP");
+  const RowSplit& split = options_.split ? *options_.split : single_process();
+  total_rows_ = split.total(inputs_.rows());
+  const GroupRange own = owned_groups(row_groups(total_rows_, std::max<Index>(1, options_.block_rows)), split.process(),
+                                      split.processes());
+  if (own.rows() != inputs_.rows()) {
+    throw Error(ErrorCode::bad_parameter, "sparse GP: this process holds " + std::to_string(inputs_.rows()) +
+                                              " rows, its row groups have " + std::to_string(own.rows()));
+  }
+  if (total_rows_ < 1) throw Error(ErrorCode::too_few_rows, "sparse GP needs at least one training row");
+  check_basis_prior(options_.basis_prior, basis_.cols(), total_rows_, "sparse GP");
   set_inducing(inducing);
 }
 
@@ -110,13 +166,20 @@ void SparseGp::set_inducing(const MatrixXd& inducing) {
   inducing_ = inducing;
 }
 
-SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& theta, bool with_gradient,
+SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& requested, bool with_gradient,
                                      bool with_inducing_gradient) {
   evidence_ready_ = false;
   SparseEvaluation result;
-  if (theta.size() != parameter_count()) {
+  if (requested.size() != parameter_count()) {
     throw Error(ErrorCode::bad_parameter, "sparse GP: expected " + std::to_string(parameter_count()) +
-                                              " hyperparameters, got " + std::to_string(theta.size()));
+                                              " hyperparameters, got " + std::to_string(requested.size()));
+  }
+  // Every process evaluates at process 0's point, so they take the same steps together.
+  const RowSplit& split = options_.split ? *options_.split : single_process();
+  VectorXd theta = requested;
+  if (split.processes() > 1) {
+    split.broadcast(theta);
+    split.broadcast(inducing_);
   }
   if (!theta.allFinite() || !inducing_.allFinite()) {
     result.failure = "hyperparameters or inducing inputs are not finite";
@@ -148,14 +211,16 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& theta, bo
   lu.triangularView<Eigen::StrictlyUpper>().setZero();
   result.jitter = report.jitter;
 
-  const Layout lay = layout(rows(), options_.block_rows);
-  const int threads = std::max(1, std::min(detail::resolve_threads(options_.threads), lay.groups));
+  const RowGroups lay = row_groups(total_rows_, std::max<Index>(1, options_.block_rows));
+  const GroupRange own = owned_groups(lay, split.process(), split.processes());
+  const int threads = std::max(1, std::min(detail::resolve_threads(options_.threads), std::max(1, own.count())));
   std::vector<BlockScratch> scratch(static_cast<std::size_t>(threads));
-  std::vector<GroupSums> groups(static_cast<std::size_t>(lay.groups));
+  std::vector<GroupSums> groups(static_cast<std::size_t>(threads));  // one group's sums per thread at a time
 
-  // Kuf_b (kept in the scratch's kernel workspace), A_b, kff, qff and g for one block.
+  // Kuf_b (kept in the scratch's kernel workspace), A_b, kff, qff and g for one block; returns
+  // the block's first row in this process's arrays.
   const auto prepare_block = [&](Index b, BlockScratch& s) -> Index {
-    const Index r0 = b * lay.block, nb = std::min(lay.block, lay.rows - r0);
+    const Index r0 = b * lay.block_rows - own.first_row, nb = std::min(lay.block_rows, lay.rows - b * lay.block_rows);
     const auto xb = inputs_.middleRows(r0, nb);
     s.a = compute_cross_kernel(kernel_, kernel_theta, inducing_, xb, s.kernel);
     triangular_solve_lower(lu, false, s.a);
@@ -170,14 +235,17 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& theta, bo
   };
 
   // Pass 1: the sufficient statistics.
-  detail::parallel_chunks_with_thread(lay.groups, threads, [&](int gi, int ti) {
-    GroupSums& sums = groups[static_cast<std::size_t>(gi)];
+  MatrixXd partials(pass1_size(m, p), own.count());
+  detail::parallel_chunks_with_thread(own.count(), threads, [&](int local, int ti) {
+    const int gi = own.first + local;
+    GroupSums& sums = groups[static_cast<std::size_t>(ti)];
     BlockScratch& s = scratch[static_cast<std::size_t>(ti)];
     sums.aga = MatrixXd::Zero(m, m);
     sums.agy = VectorXd::Zero(m);
     sums.agh = MatrixXd::Zero(m, p);
     sums.hgh = MatrixXd::Zero(p, p);
     sums.hgy = VectorXd::Zero(p);
+    sums.log_g = sums.y2_g = sums.kff = sums.qff = 0.0;
     for (Index b = lay.first_block(gi); b < lay.first_block(gi + 1); ++b) {
       const Index r0 = prepare_block(b, s);
       const auto yb = targets_.segment(r0, s.g.size());
@@ -197,18 +265,20 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& theta, bo
       s.a *= inverse_g.cwiseSqrt().asDiagonal();
       symmetric_rank_k_update_lower(s.a, 1.0, 1.0, sums.aga);
     }
+    Packer out(partials.col(local).data());
+    pass1(out, sums, true);
   });
-  GroupSums total = std::move(groups[0]);
-  for (std::size_t g = 1; g < groups.size(); ++g) {
-    total.aga.triangularView<Eigen::Lower>() += groups[g].aga;
-    total.agy += groups[g].agy;
-    total.agh += groups[g].agh;
-    total.hgh += groups[g].hgh;
-    total.hgy += groups[g].hgy;
-    total.log_g += groups[g].log_g;
-    total.y2_g += groups[g].y2_g;
-    total.kff += groups[g].kff;
-    total.qff += groups[g].qff;
+  GroupSums total;
+  {
+    VectorXd summed = split.sum_groups(partials, own.first);
+    partials.resize(0, 0);
+    total.aga = MatrixXd::Zero(m, m);
+    total.agy.resize(m);
+    total.agh.resize(m, p);
+    total.hgh.resize(p, p);
+    total.hgy.resize(p);
+    Packer in(summed.data());
+    pass1(in, total, false);
   }
 
   MatrixXd lb = total.aga;
@@ -271,11 +341,14 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& theta, bo
   b_inverse = b_inverse.selfadjointView<Eigen::Lower>();
 
   // Pass 2: the weights on Kuf, contracted block by block.
-  detail::parallel_chunks_with_thread(lay.groups, threads, [&](int gi, int ti) {
-    GroupSums& sums = groups[static_cast<std::size_t>(gi)];
+  const Index inducing_rows = with_inducing_gradient ? m : 0;
+  partials.resize(pass2_size(pk, m, d, with_inducing_gradient, !vfe), own.count());
+  detail::parallel_chunks_with_thread(own.count(), threads, [&](int local, int ti) {
+    const int gi = own.first + local;
+    GroupSums& sums = groups[static_cast<std::size_t>(ti)];
     BlockScratch& s = scratch[static_cast<std::size_t>(ti)];
     sums.gradient = VectorXd::Zero(pk);
-    if (with_inducing_gradient) sums.inducing_gradient = MatrixXd::Zero(m, d);
+    sums.inducing_gradient = MatrixXd::Zero(inducing_rows, d);
     if (!vfe) sums.aga = MatrixXd::Zero(m, m);
     sums.noise = 0.0;
     for (Index b = lay.first_block(gi); b < lay.first_block(gi + 1); ++b) {
@@ -314,16 +387,25 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& theta, bo
                             with_inducing_gradient ? &sums.inducing_gradient : nullptr);
       kernel_diagonal_gradient(kernel_, kernel_theta, xb, wk, sums.gradient);
     }
+    Packer out(partials.col(local).data());
+    pass2(out, sums, !vfe, true);
   });
   VectorXd gradient = VectorXd::Zero(parameter_count());
-  MatrixXd inducing_gradient = MatrixXd::Zero(with_inducing_gradient ? m : 0, d);
+  MatrixXd inducing_gradient = MatrixXd::Zero(inducing_rows, d);
   MatrixXd aha = MatrixXd::Zero(m, m);
   double noise = 0.0;
-  for (const GroupSums& g : groups) {
-    gradient.head(pk) += g.gradient;
-    if (with_inducing_gradient) inducing_gradient += g.inducing_gradient;
-    if (!vfe) aha += g.aga;
-    noise += g.noise;
+  {
+    VectorXd summed = split.sum_groups(partials, own.first);
+    GroupSums sums;
+    sums.gradient.resize(pk);
+    sums.inducing_gradient.resize(inducing_rows, d);
+    if (!vfe) sums.aga = MatrixXd::Zero(m, m);
+    Packer in(summed.data());
+    pass2(in, sums, !vfe, false);
+    gradient.head(pk) = sums.gradient;
+    inducing_gradient = sums.inducing_gradient;
+    if (!vfe) aha = sums.aga.selfadjointView<Eigen::Lower>();
+    noise = sums.noise;
   }
   if (vfe) {
     aha = 0.5 * total.aga;  // A diag(1/(2 s2)) A^T = (A A^T / s2) / 2

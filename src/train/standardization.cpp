@@ -4,15 +4,21 @@
 
 namespace gpcomp::train {
 
+namespace {
+constexpr Eigen::Index kBlockRows = 256;  // FitOptions::block_rows' default
+}  // namespace
+
 Standardization fit_standardization(const Eigen::Ref<const Eigen::MatrixXd>& data,
                                     std::vector<Eigen::Index>* constant_columns) {
+  return fit_standardization(column_moments(data, kBlockRows), constant_columns);
+}
+
+Standardization fit_standardization(const ColumnMoments& moments, std::vector<Eigen::Index>* constant_columns) {
   Standardization s;
-  const Eigen::Index n = data.rows();
-  s.mean = data.colwise().mean().transpose();
-  s.scale.resize(data.cols());
-  for (Eigen::Index k = 0; k < data.cols(); ++k) {
-    const double var = (data.col(k).array() - s.mean[k]).square().sum() / static_cast<double>(n);
-    const double sd = std::sqrt(var);
+  s.mean = moments.mean;
+  s.scale.resize(s.mean.size());
+  for (Eigen::Index k = 0; k < s.mean.size(); ++k) {
+    const double sd = std::sqrt(moments.variance[k]);
     // A spread at rounding level of the mean is no spread: treat the column as constant.
     const bool constant = !(sd > 1e-12 * std::max(1.0, std::abs(s.mean[k])));
     s.scale[k] = constant ? 1.0 : sd;

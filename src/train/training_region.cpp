@@ -54,11 +54,18 @@ Eigen::Index training_region_rank(Eigen::Index rows) {
 }
 
 TrainingRegion make_training_region(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows) {
+  return make_training_region(model, fitted_rows, single_process());
+}
+
+TrainingRegion make_training_region(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows,
+                                    const RowSplit& split) {
   const Eigen::MatrixXd s = stored_inputs(model);
   TrainingRegion region;
   region.recorded = true;
-  if (fitted_rows.rows() < 2 && !model.sparse()) return region;  // one row: the region is that point
-  Eigen::VectorXd d = nearest_distances(fitted_rows, s, !model.sparse());
+  if (split.total(fitted_rows.rows()) < 2 && !model.sparse()) return region;  // one row: the region is that point
+  // The quantile is an order statistic of all N distances: every process's are gathered (8 bytes a row).
+  Eigen::MatrixXd gathered = split.gather_rows(nearest_distances(fitted_rows, s, !model.sparse()));
+  Eigen::Map<Eigen::VectorXd> d(gathered.data(), gathered.size());
   std::sort(d.begin(), d.end());
   region.max_distance = d[training_region_rank(d.size())];
   if (!std::isfinite(region.max_distance)) throw Error(ErrorCode::numerical, "training region: distances are not finite");

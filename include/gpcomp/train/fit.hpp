@@ -47,6 +47,7 @@
 #include "gpcomp/train/rigid_body_basis.hpp"
 #include "gpcomp/train/cholesky.hpp"
 #include "gpcomp/train/dataset.hpp"
+#include "gpcomp/train/row_split.hpp"
 #include "gpcomp/train/optimizer.hpp"
 #include "gpcomp/train/prior.hpp"
 #include "gpcomp/runtime/kernel.hpp"
@@ -192,14 +193,28 @@ void require_exact_gp(ModelMethod method, const std::string& what);
 // numerical (no start could be evaluated).
 FitResult fit_gp(const Dataset& data, const FitOptions& options);
 
+// The same fit with the rows split over processes (row_split.hpp): `data` holds this process's
+// rows, aligned to the row groups of (N, options.block_rows), and every process calls fit_gp
+// together. The result, identical on every process, is bit for bit the one-process fit of all
+// rows. With more than one process: method fitc or vfe, objective lml, basis none or linear
+// (usage errors otherwise); inducing inputs start from k-means++ on at most 65536 rows
+// (kmeans_sample_rows), gathered to every process.
+FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit& split);
+
 // The pieces, exposed for tests. Bounds in log space, from the kernel's defaults and overrides.
 void resolve_log_bounds(const Kernel& kernel, const std::map<std::string, ParameterBounds>& overrides,
                         Eigen::VectorXd& lower, Eigen::VectorXd& upper);
-// Length scales from the spread of each standardised input, signal variance from the output
-// variance, noise a hundredth of it; clamped into the bounds.
+// Length scales from the spread of each standardised input (half its range), signal variance
+// from the output variance, noise a hundredth of it; clamped into the bounds.
 Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& standardized_inputs,
                                   const Eigen::VectorXd& standardized_targets, const Eigen::VectorXd& lower,
                                   const Eigen::VectorXd& upper);
+// The same from the inputs' ranges and the targets' variance.
+Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::VectorXd& input_low, const Eigen::VectorXd& input_high,
+                                  double target_variance, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper);
+// k-means++ initialises the inducing inputs on every row up to this many rows, and beyond on this
+// many rows drawn at random (seeded by FitOptions::seed).
+inline constexpr Eigen::Index kmeans_sample_rows = 65536;
 // `count` points drawn log-uniformly inside the bounds from (seed, output).
 std::vector<Eigen::VectorXd> random_starts(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, int count,
                                            std::uint64_t seed, int output);

@@ -9,8 +9,11 @@
 //   VFE subtracts the trace term 1/(2 s_n^2) sum (kff_i - qff_i); its F is a lower bound on the
 //   exact LML, equal to it when U = X. FITC's F is the LML of a different (FITC) model.
 // Everything is a sum over blocks of data rows (A_b G_b^-1 A_b^T, A_b G_b^-1 y_b and scalars),
-// computed in parallel over a fixed number of row groups, so the result does not depend on the
-// thread count, and no N x N matrix is formed: O(N M^2) time, O(M^2 + threads M block) memory.
+// computed in parallel over the row groups of row_split.hpp and added in group order, so the
+// result does not depend on the thread count or on how many processes hold the rows, and no
+// N x N matrix is formed: O(N M^2) time, O(M^2 (groups held + 1) + threads M block) memory.
+// Split over K processes (SparseGpOptions::split), each process holds its groups' rows and every
+// evaluation is collective; theta and U are process 0's (broadcast).
 //
 // The gradient (derived in sparse_gp.cpp) is contracted in a second pass over the blocks against
 // dK(U, X)/dtheta, dk(x, x)/dtheta and, once, dK(U, U)/dtheta; with inducing gradients also
@@ -36,6 +39,7 @@
 
 #include "gpcomp/train/basis.hpp"
 #include "gpcomp/train/cholesky.hpp"
+#include "gpcomp/train/row_split.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 #include "gpcomp/runtime/model.hpp"
 
@@ -48,6 +52,7 @@ struct SparseGpOptions {
   BasisPrior basis_prior;       // used when the GP has basis columns
   int threads = 1;              // row groups evaluated concurrently (0: all hardware threads)
   Eigen::Index block_rows = 256;
+  const RowSplit* split = nullptr;  // not owned; nullptr: this process holds every row
 };
 
 struct SparseEvaluation {
@@ -73,13 +78,14 @@ struct SparsePosterior {
 // threads): one SparseGp per concurrent fit.
 class SparseGp {
  public:
-  // basis: H (N x p), one row per input row; none when empty.
+  // basis: H (N x p), one row per input row; none when empty. Split over processes, the inputs,
+  // targets and basis are this process's rows (owned_groups), and construction is collective.
   SparseGp(Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets, Eigen::MatrixXd inducing,
            SparseGpOptions options = {}, Eigen::MatrixXd basis = {});
 
   const Kernel& kernel() const { return kernel_; }
   Eigen::Index parameter_count() const { return kernel_.parameter_count() + 1; }
-  Eigen::Index rows() const { return inputs_.rows(); }
+  Eigen::Index rows() const { return total_rows_; }  // N, over every process
   const Eigen::MatrixXd& inducing() const { return inducing_; }
   void set_inducing(const Eigen::MatrixXd& inducing);
   ModelMethod method() const { return options_.method; }
@@ -107,6 +113,7 @@ class SparseGp {
   Eigen::MatrixXd inducing_;
   SparseGpOptions options_;
   Eigen::MatrixXd basis_;  // H
+  Eigen::Index total_rows_ = 0;
   // Of the last successful objective() call, for posterior() and basis_evidence(): Lu, Lb, c,
   // and with a basis Ch = Lb^-1 A G^-1 H, beta's integral and the evidence before the prior.
   Eigen::MatrixXd last_lu_, last_lb_;

@@ -90,6 +90,8 @@ struct SparseObjectiveSetup {
   JitterPolicy jitter;
   Eigen::MatrixXd basis;   // explicit basis columns H (N x p), none when p = 0
   BasisPrior basis_prior;
+  const RowSplit* split = nullptr;      // not owned; nullptr: one process
+  Eigen::VectorXd input_low, input_high;  // of z over every process (the inducing inputs' box)
 };
 std::unique_ptr<FitObjective> make_sparse_objective(const FitParameters& parameters, const Eigen::MatrixXd& z,
                                                     const Eigen::VectorXd& y, const SparseObjectiveSetup& setup);
