@@ -6,6 +6,7 @@
 
 #include "test_support.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -76,6 +77,69 @@ TEST_F(CsvTest, ReadsCommentsBlankLinesCrlfQuotedHeaderAndIgnoresTextColumn) {
   }
   EXPECT_TRUE(std::signbit(csv.values(1, 1)));  // "-0" keeps its sign
   EXPECT_EQ(csv.line_numbers, (std::vector<std::size_t>{5, 8, 10}));
+}
+
+// Reading a file in parts (gp-fit under mpirun): for any part count the parts tile the data
+// lines, and parsing each, numbered from the '\n's before it, gives the whole-file read's rows and
+// line numbers; a bad cell names the same line and text as a whole-file read.
+TEST_F(CsvTest, PartsTileTheFileAndKeepLineNumbers) {
+  std::string text = "\xEF\xBB\xBF# preamble\n\nt,q,label\n";
+  for (int i = 0; i < 40; ++i) {
+    text += std::to_string(i) + "," + std::to_string(0.5 * i) + ",row " + std::to_string(i) + (i % 7 == 3 ? "\r\n" : "\n");
+    if (i % 11 == 5) text += "# a comment\n\n";
+  }
+  text += "40,20.5,last";  // no final line end
+  const std::string path = write(text);
+  const CsvColumns whole = read_csv_columns(path, {"q", "t"});
+  const CsvLayout layout = read_csv_layout(path);
+  EXPECT_EQ(layout.header_line, 3u);
+  EXPECT_EQ(layout.fields, (std::vector<std::string>{"t", "q", "label"}));
+  EXPECT_EQ(layout.file_size, text.size());
+  EXPECT_EQ(text.substr(layout.data_begin, 2), "0,");
+  for (int parts : {1, 2, 3, 7, 50}) {
+    std::size_t expected_begin = layout.data_begin, lines_before = 0;
+    Eigen::MatrixXd values(0, 2);
+    std::vector<std::size_t> line_numbers;
+    for (int part = 0; part < parts; ++part) {
+      const auto [begin, end] = csv_part(path, layout, part, parts);
+      ASSERT_EQ(begin, expected_begin) << parts << " parts, part " << part;
+      ASSERT_LE(begin, end);
+      ASSERT_TRUE(begin == layout.data_begin || text[begin - 1] == '\n') << "part " << part << " starts mid-line";
+      const std::string bytes = read_file_range(path, begin, end);
+      ASSERT_EQ(bytes, text.substr(begin, end - begin));
+      const CsvColumns piece = parse_csv_lines(bytes, path, layout, {"q", "t"}, layout.header_line + 1 + lines_before);
+      values.conservativeResize(values.rows() + piece.values.rows(), 2);
+      values.bottomRows(piece.values.rows()) = piece.values;
+      line_numbers.insert(line_numbers.end(), piece.line_numbers.begin(), piece.line_numbers.end());
+      lines_before += static_cast<std::size_t>(std::count(bytes.begin(), bytes.end(), '\n'));
+      expected_begin = end;
+    }
+    EXPECT_EQ(expected_begin, text.size()) << parts << " parts";
+    EXPECT_EQ(values, whole.values) << parts << " parts";
+    EXPECT_EQ(line_numbers, whole.line_numbers) << parts << " parts";
+  }
+
+  std::string bad = text;
+  bad.replace(bad.find("37,18.5"), 7, "37,x8.5");
+  const std::string bad_path = write(bad, "bad.csv");
+  const std::string expected = error_message([&] { read_csv_columns(bad_path, {"q", "t"}); }, ErrorCode::not_a_number);
+  ASSERT_TRUE(contains(expected, "expected a number, found \"x8.5")) << expected;
+  const CsvLayout bad_layout = read_csv_layout(bad_path);
+  std::string found;
+  std::size_t lines_before = 0;
+  for (int part = 0; part < 3; ++part) {
+    const auto [begin, end] = csv_part(bad_path, bad_layout, part, 3);
+    const std::string bytes = read_file_range(bad_path, begin, end);
+    try {
+      parse_csv_lines(bytes, bad_path, bad_layout, {"q", "t"}, bad_layout.header_line + 1 + lines_before);
+    } catch (const Error& e) {
+      found = e.what();
+      EXPECT_EQ(part, 2);  // the bad row is near the end
+    }
+    lines_before += static_cast<std::size_t>(std::count(bytes.begin(), bytes.end(), '\n'));
+  }
+  EXPECT_EQ(found, expected);
+  EXPECT_THROW(csv_part(path, layout, 3, 3), Error);
 }
 
 TEST_F(CsvTest, ParsesNumberForms) {

@@ -54,7 +54,9 @@ bool is_skipped(std::string_view line) {
 // Splits text into lines without their "\n" or "\r\n" terminator, counting 1-based line numbers.
 class LineReader {
  public:
-  explicit LineReader(std::string_view text) : next_(text.data()), end_(text.data() + text.size()) {}
+  // first_line: the 1-based file line number of text's first line.
+  explicit LineReader(std::string_view text, std::size_t first_line = 1)
+      : next_(text.data()), end_(text.data() + text.size()), line_number_(first_line - 1) {}
 
   bool next(std::string_view& line) {
     if (next_ == end_) return false;
@@ -76,7 +78,7 @@ class LineReader {
  private:
   const char* next_;
   const char* end_;
-  std::size_t line_number_ = 0;
+  std::size_t line_number_;
   bool terminated_ = false;
 };
 
@@ -271,31 +273,9 @@ void check_requested_names(const std::vector<std::string>& names, const std::str
   }
 }
 
-}  // namespace
-
-std::vector<std::string> parse_csv_header(std::string_view text, const std::string& source) {
-  LineReader lines(without_byte_order_mark(text));
-  return read_header(lines, source).names;
-}
-
-std::vector<std::string> read_csv_header(const std::string& path) {
-  const FileBytes bytes = read_file(path, /*header_only=*/true);
-  return parse_csv_header(bytes.text(), path);
-}
-
-CsvColumns read_csv_columns(const std::string& path, const std::vector<std::string>& names,
-                            std::size_t min_rows) {
-  check_requested_names(names, path);  // before the file is read: a usage error costs nothing
-  const FileBytes bytes = read_file(path, /*header_only=*/false);
-  return parse_csv_columns(bytes.text(), path, names, min_rows);
-}
-
-CsvColumns parse_csv_columns(std::string_view text, const std::string& source,
-                             const std::vector<std::string>& names, std::size_t min_rows) {
-  check_requested_names(names, source);
-  LineReader lines(without_byte_order_mark(text));
-  const Header header = read_header(lines, source);
-
+// The data lines after the header (lines just past it), as CsvColumns.
+CsvColumns parse_rows(LineReader& lines, const Header& header, const std::string& source,
+                      const std::vector<std::string>& names, std::size_t min_rows) {
   // slot_of_field[f]: column of `values` that field f fills, or -1 for a field not requested.
   std::vector<int> slot_of_field(header.names.size(), -1);
   std::string missing;
@@ -378,6 +358,98 @@ CsvColumns parse_csv_columns(std::string_view text, const std::string& source,
   line_numbers.resize(row);
   columns.line_numbers = std::move(line_numbers);
   return columns;
+}
+
+}  // namespace
+
+std::vector<std::string> parse_csv_header(std::string_view text, const std::string& source) {
+  LineReader lines(without_byte_order_mark(text));
+  return read_header(lines, source).names;
+}
+
+std::vector<std::string> read_csv_header(const std::string& path) {
+  const FileBytes bytes = read_file(path, /*header_only=*/true);
+  return parse_csv_header(bytes.text(), path);
+}
+
+CsvColumns read_csv_columns(const std::string& path, const std::vector<std::string>& names,
+                            std::size_t min_rows) {
+  check_requested_names(names, path);  // before the file is read: a usage error costs nothing
+  const FileBytes bytes = read_file(path, /*header_only=*/false);
+  return parse_csv_columns(bytes.text(), path, names, min_rows);
+}
+
+CsvColumns parse_csv_columns(std::string_view text, const std::string& source,
+                             const std::vector<std::string>& names, std::size_t min_rows) {
+  check_requested_names(names, source);
+  LineReader lines(without_byte_order_mark(text));
+  const Header header = read_header(lines, source);
+  return parse_rows(lines, header, source, names, min_rows);
+}
+
+CsvLayout read_csv_layout(const std::string& path) {
+  const FileBytes bytes = read_file(path, /*header_only=*/true);
+  const std::string_view text = without_byte_order_mark(bytes.text());
+  LineReader lines(text);
+  Header header = read_header(lines, path);
+  CsvLayout layout;
+  layout.fields = std::move(header.names);
+  layout.header_line = header.line_number;
+  layout.data_begin = static_cast<std::size_t>(lines.rest() - bytes.data.get());
+  std::error_code size_error;
+  const std::uintmax_t size = std::filesystem::file_size(path, size_error);
+  if (size_error) fail(ErrorCode::file_not_found, path, 0, "cannot tell the file's size: " + size_error.message());
+  layout.file_size = static_cast<std::size_t>(size);
+  return layout;
+}
+
+std::pair<std::size_t, std::size_t> csv_part(const std::string& path, const CsvLayout& layout, int part, int parts) {
+  if (parts < 1 || part < 0 || part >= parts) {
+    throw Error(ErrorCode::usage, "csv_part: part " + std::to_string(part) + " of " + std::to_string(parts));
+  }
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!file) fail(ErrorCode::file_not_found, path, 0, "cannot open file: " + std::generic_category().message(errno));
+  const std::size_t begin = layout.data_begin, size = std::max(layout.file_size, layout.data_begin);
+  // Cut k of parts, moved forward to the start of the next line (just past a '\n').
+  const auto cut = [&](int k) -> std::size_t {
+    if (k == 0) return begin;
+    if (k == parts) return size;
+    // (size - begin) / parts * k + remainder share: no overflow for any file size.
+    const std::size_t span = size - begin, whole = span / static_cast<std::size_t>(parts), rest = span % static_cast<std::size_t>(parts);
+    std::size_t at = begin + whole * static_cast<std::size_t>(k) + rest * static_cast<std::size_t>(k) / static_cast<std::size_t>(parts);
+    if (at <= begin) return begin;
+    if (std::fseek(file.get(), static_cast<long>(at - 1), SEEK_SET) != 0) {
+      fail(ErrorCode::file_not_found, path, 0, "cannot seek in file: " + std::generic_category().message(errno));
+    }
+    --at;
+    char block[4096];
+    for (;;) {
+      const std::size_t got = std::fread(block, 1, sizeof block, file.get());
+      if (got == 0) return size;
+      if (const void* nl = std::memchr(block, '\n', got)) return at + static_cast<std::size_t>(static_cast<const char*>(nl) - block) + 1;
+      at += got;
+    }
+  };
+  return {cut(part), cut(part + 1)};
+}
+
+std::string read_file_range(const std::string& path, std::size_t begin, std::size_t end) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!file) fail(ErrorCode::file_not_found, path, 0, "cannot open file: " + std::generic_category().message(errno));
+  std::string bytes(end > begin ? end - begin : 0, '\0');
+  if (!bytes.empty() && (std::fseek(file.get(), static_cast<long>(begin), SEEK_SET) != 0 ||
+                         std::fread(bytes.data(), 1, bytes.size(), file.get()) != bytes.size())) {
+    fail(ErrorCode::file_not_found, path, 0, "cannot read bytes " + std::to_string(begin) + " to " + std::to_string(end) +
+                                                 " of the file: " + std::generic_category().message(errno));
+  }
+  return bytes;
+}
+
+CsvColumns parse_csv_lines(std::string_view text, const std::string& source, const CsvLayout& layout,
+                           const std::vector<std::string>& names, std::size_t first_line) {
+  check_requested_names(names, source);
+  LineReader lines(text, first_line);
+  return parse_rows(lines, Header{layout.fields, layout.header_line}, source, names, 0);
 }
 
 }  // namespace gpcomp::train

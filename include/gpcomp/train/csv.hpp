@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -44,5 +45,28 @@ CsvColumns read_csv_columns(const std::string& path, const std::vector<std::stri
 std::vector<std::string> parse_csv_header(std::string_view text, const std::string& source);
 CsvColumns parse_csv_columns(std::string_view text, const std::string& source,
                              const std::vector<std::string>& names, std::size_t min_rows = 1);
+
+// Splitting one file between readers (gp-fit under mpirun): each reads the header's layout, its
+// own byte range of whole data lines, and parses those lines numbered from the line they start
+// on (counted from the '\n's before them), so messages name the file's line as a whole-file read
+// does.
+struct CsvLayout {
+  std::vector<std::string> fields;  // the header's names, in file order
+  std::size_t header_line = 0;      // 1-based
+  std::size_t data_begin = 0;       // byte offset of the line after the header
+  std::size_t file_size = 0;
+};
+// Reads the file only up to the end of its header line.
+CsvLayout read_csv_layout(const std::string& path);
+// Bytes [begin, end) of part `part` of `parts`: [data_begin, file_size) cut into equal byte runs,
+// each cut moved forward past the next '\n', so every part holds whole lines and the parts
+// tile the data. Reads only the bytes from each cut to the next line end.
+std::pair<std::size_t, std::size_t> csv_part(const std::string& path, const CsvLayout& layout, int part, int parts);
+// The file's bytes [begin, end).
+std::string read_file_range(const std::string& path, std::size_t begin, std::size_t end);
+// Data lines (no header) laid out as `layout` says; text's first line is file line first_line.
+// Zero rows is allowed.
+CsvColumns parse_csv_lines(std::string_view text, const std::string& source, const CsvLayout& layout,
+                           const std::vector<std::string>& names, std::size_t first_line);
 
 }  // namespace gpcomp::train
