@@ -81,6 +81,13 @@ if(GPCOMP_BUILD_TOOLS)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_eval_cli.sh $<TARGET_FILE:gp-eval> $<TARGET_FILE:gp-fit>
             ${PROJECT_SOURCE_DIR}/datasets ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval)
   set_tests_properties(cli.gp_eval PROPERTIES FIXTURES_SETUP gp_eval_report)
+  if(GPCOMP_MPI)
+    # mpirun -np 1, 2, 3 on this machine (--oversubscribe): the same model bytes as a plain run.
+    add_test(NAME cli.gp_fit_mpi
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_fit_mpi.sh $<TARGET_FILE:gp-fit> ${PROJECT_SOURCE_DIR}/datasets
+              ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_fit_mpi)
+    set_tests_properties(cli.gp_fit_mpi PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+  endif()
   # The reports in headless Chromium; skipped (exit 77) where Chromium is not installed.
   add_test(NAME cli.gp_eval_chromium
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_chromium.sh ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval/rep

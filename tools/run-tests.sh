@@ -6,11 +6,11 @@
 # (build-tsan/, only the test programs that run threads).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash tools/install-deps.sh report   # report: Chromium, for the HTML report test
+bash tools/install-deps.sh report mpi   # report: Chromium, for the HTML report test; mpi: Open MPI
 jobs=$(nproc)
 
 echo "== Release build and tests"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DGPCOMP_MPI=ON
 cmake --build build -j"$jobs"
 ctest --test-dir build -j"$jobs" --output-on-failure
 

@@ -31,8 +31,8 @@ def test_same_model_file_as_gp_fit(pendulum, tmp_path, options, flags):
     assert without_provenance(model.to_dict()) == without_provenance(from_tool)
     assert model.report["outputs"][0]["log_marginal_likelihood"] == report["outputs"][0]["log_marginal_likelihood"]
     assert model.report["outputs"][0]["hyperparameters"] == report["outputs"][0]["hyperparameters"]
-    # The report has gp-fit's members but the tool's own (data path, model path).
-    assert set(report) - set(model.report) == {"data", "model"}
+    # The report has gp-fit's members but the tool's own (data and model paths, its processes).
+    assert set(report) - set(model.report) == {"data", "model", "processes", "peak_memory_mib"}
     assert model.report["tool"] == "gpcomp-python"
     # Predictions through the C++ runtime, from the tool's file and from Python's model.
     reloaded = gpcomp.load_model(out)

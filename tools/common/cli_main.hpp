@@ -5,6 +5,7 @@
 #include <exception>
 #include <functional>
 #include <iostream>
+#include <sstream>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -21,8 +22,13 @@ inline std::string command_line(int argc, char** argv) {
   return text;
 }
 
+// speaks = false (every MPI process but the first, which says the same): no help, version or
+// error text, only the exit code.
 inline int run_command_line(CLI::App& app, const std::string& tool, int argc, char** argv,
-                            const std::function<int()>& run) {
+                            const std::function<int()>& run, bool speaks = true) {
+  std::ostringstream silent;
+  std::ostream& out = speaks ? std::cout : silent;
+  std::ostream& err = speaks ? std::cerr : silent;
   app.set_version_flag("--version", gpcomp::version());
   app.failure_message([tool](const CLI::App*, const CLI::Error& e) {
     return std::string(tool).append(": error: ").append(e.what()).append("\nRun with --help for more information.\n");
@@ -30,16 +36,16 @@ inline int run_command_line(CLI::App& app, const std::string& tool, int argc, ch
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);  // prints help, version or the error
+    const int code = app.exit(e, out, err);  // prints help, version or the error
     return code == 0 ? 0 : static_cast<int>(ErrorCode::usage);
   }
   try {
     return run();
   } catch (const Error& e) {
-    std::cerr << tool << ": error: " << e.what() << '\n';
+    err << tool << ": error: " << e.what() << '\n';
     return e.exit_code();
   } catch (const std::exception& e) {
-    std::cerr << tool << ": error: " << e.what() << '\n';
+    err << tool << ": error: " << e.what() << '\n';
     return 1;
   }
 }

@@ -8,14 +8,22 @@
 //          [--restarts R] [--seed S] [--threads T] [--max-iters N] [--bounds name=lo:hi,...]
 //          [--prior name=lognormal:mu:sigma|gamma:k:rate,...] [--init FILE|name=value,...]
 //          [--out MODEL] [--no-variance] [--json] [--quiet]
+//   mpirun -np K gp-fit --method vfe|fitc ...   (built with GPCOMP_MPI: the rows split over K
+//          processes, the same model file as one process writes)
+#include <sys/resource.h>
 #include <unistd.h>
 
+#include <chrono>
+
 #include <cmath>
+#include <cstdlib>
+#include <ctime>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -35,6 +43,9 @@
 #include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
 #include "common/fit_flags.hpp"
+#ifdef GPCOMP_WITH_MPI
+#include "common/mpi_row_split.hpp"
+#endif
 
 namespace {
 
@@ -58,17 +69,62 @@ struct Arguments {
   bool quiet = false;
 };
 
-int run(const Arguments& args) {
-  const std::string data_path = args.data.empty() ? default_dataset() : args.data;
-  const gpcomp::train::Dataset data =
-      gpcomp::train::load_dataset(data_path, gpcomp::train::split_names(args.inputs), gpcomp::train::split_names(args.outputs));
+#ifdef GPCOMP_WITH_MPI
+using MpiRowSplit = gpcomp::tools::MpiRowSplit;
+#else
+struct MpiRowSplit {};  // never made: mpi is nullptr
+#endif
 
+double peak_memory_mib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // kilobytes on Linux
+}
+
+// Under mpirun with K > 1: what splitting the rows supports, checked before any file is read.
+void check_split_fit(const gpcomp::train::FitOptions& options, int processes) {
+  const std::string k = " (" + std::to_string(processes) + " processes)";
+  if (!options.method || !gpcomp::is_sparse(*options.method)) {
+    throw Error(ErrorCode::usage, "a fit split over processes" + k + " is sparse: give FitOptions::method vfe or fitc");
+  }
+  if (options.basis == gpcomp::BasisFamily::rbd) {
+    throw Error(ErrorCode::usage, "FitOptions::basis rbd is fitted in one process only, not split" + k);
+  }
+}
+
+// mpi: the job's processes under mpirun, else nullptr (one process, no MPI).
+int run(const Arguments& args, const MpiRowSplit* mpi) {
+  const gpcomp::train::RowSplit& split = [&]() -> const gpcomp::train::RowSplit& {
+#ifdef GPCOMP_WITH_MPI
+    if (mpi) return *mpi;
+#endif
+    return gpcomp::train::single_process();
+  }();
+  const int processes = split.processes();
+  const bool speaks = split.process() == 0;  // only the first process prints and writes
+  const std::string data_path = args.data.empty() ? default_dataset() : args.data;
   gpcomp::train::FitOptions options = gpcomp::tools::to_fit_options(args.fit);
   options.kernel = args.kernel;
   options.threads = args.threads;
   options.keep_variance = !args.no_variance;
+  const auto inputs = gpcomp::train::split_names(args.inputs), outputs = gpcomp::train::split_names(args.outputs);
+  gpcomp::train::Dataset data;
+#ifdef GPCOMP_WITH_MPI
+  if (processes > 1) {
+    check_split_fit(options, processes);
+    // Cores shared by this machine's processes (the result does not depend on it).
+    if (options.threads == 0) {
+      options.threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / mpi->processes_on_this_machine());
+    }
+    data = gpcomp::tools::read_split_dataset(data_path, inputs, outputs, options.block_rows, *mpi);
+  } else {
+    data = gpcomp::train::load_dataset(data_path, inputs, outputs);
+  }
+#else
+  data = gpcomp::train::load_dataset(data_path, inputs, outputs);
+#endif
 
-  const bool show_progress = !args.quiet && ::isatty(STDERR_FILENO) == 1;
+  const bool show_progress = speaks && !args.quiet && ::isatty(STDERR_FILENO) == 1;
   if (show_progress) {
     const bool loo = options.objective == gpcomp::train::FitOptions::Objective::loo;
     options.progress = [loo](const gpcomp::train::FitProgress& p) {
@@ -80,13 +136,66 @@ int run(const Arguments& args) {
     };
   }
 
-  const gpcomp::train::FitResult fit = gpcomp::train::fit_gp(data, options);
+  gpcomp::train::FitResult fit;
+#ifdef GPCOMP_WITH_MPI
+  if (processes > 1) {
+    // Every process fits in step; an error on one process leaves the others waiting in a
+    // collective call, so it ends the job. Errors every process meets alike are raised by the
+    // first process; another waits a moment so that the first one's message is the only one.
+    try {
+      fit = gpcomp::train::fit_gp(data, options, split);
+    } catch (const std::exception& e) {
+      if (!speaks) std::this_thread::sleep_for(std::chrono::seconds(2));
+      std::cerr << "gp-fit: error" << (speaks ? "" : " (process " + std::to_string(split.process()) + ")") << ": "
+                << gpcomp::tools::with_flag_names(std::string(e.what())) << '\n' << std::flush;
+      const auto* error = dynamic_cast<const Error*>(&e);
+      MPI_Abort(mpi->comm(), error ? error->exit_code() : 1);
+    }
+  } else {
+    fit = gpcomp::train::fit_gp(data, options);
+  }
+  const std::uint64_t bytes = mpi ? mpi->bytes_moved() : 0;
+  std::vector<double> memory(static_cast<std::size_t>(processes));
+  const double mine = peak_memory_mib();
+  if (mpi) {
+    MPI_Gather(&mine, 1, MPI_DOUBLE, memory.data(), 1, MPI_DOUBLE, 0, mpi->comm());
+  } else {
+    memory[0] = mine;
+  }
+#else
+  (void)mpi;
+  fit = gpcomp::train::fit_gp(data, options);
+  const std::uint64_t bytes = 0;
+  const std::vector<double> memory{peak_memory_mib()};
+#endif
+  if (!speaks) return 0;
+  long long evaluations = 0;
+  for (const gpcomp::train::OutputFitReport& r : fit.outputs) evaluations += r.evaluations;
+  const double bytes_per_evaluation = evaluations > 0 ? static_cast<double>(bytes) / static_cast<double>(evaluations) : 0.0;
   if (!fit.method_reason.empty() && !args.json_output) std::cerr << "gp-fit: method " << fit.method_reason << '\n';
+  if (processes > 1 && !args.json_output) {
+    std::cerr << "gp-fit: " << processes << " processes; peak memory per process";
+    for (const double m : memory) std::cerr << ' ' << std::fixed << std::setprecision(0) << m;
+    std::cerr << " MiB; process 0 moved " << std::setprecision(3) << bytes_per_evaluation / 1048576.0
+              << " MiB per objective evaluation\n";
+  }
   gpcomp::Model model = fit.model;
   // What only the tool knows; fit_gp wrote the rest.
   model.provenance.tool = std::string("gp-fit ") + gpcomp::version();
   model.provenance.command_line = args.command_line;
   model.provenance.dataset.sha256 = gpcomp::sha256_file_hex(data_path);
+  // Reproducible builds' convention: a fixed fitted_at makes reruns byte-identical.
+  if (const char* epoch = std::getenv("SOURCE_DATE_EPOCH"); epoch && *epoch) {
+    char* end = nullptr;
+    const long long seconds = std::strtoll(epoch, &end, 10);
+    if (*end != '\0' || seconds < 0) throw Error(ErrorCode::usage, std::string("SOURCE_DATE_EPOCH must be whole seconds since 1970, got '") + epoch + "'");
+    const std::time_t when = static_cast<std::time_t>(seconds);
+    std::tm parts{};
+    gmtime_r(&when, &parts);
+    char text[32];
+    std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &parts);
+    model.provenance.fitted_at = text;
+  }
   gpcomp::save_model(model, args.out);
 
   std::vector<std::string> warnings = gpcomp::train::fit_warnings(fit);
@@ -99,13 +208,16 @@ int run(const Arguments& args) {
     summary["version"] = gpcomp::version();
     summary["data"] = data_path;
     summary["threads"] = gpcomp::train::resolve_threads(options.threads);
+    summary["processes"] = processes;
+    summary["peak_memory_mib"] = memory;
+    if (processes > 1) summary["bytes_per_evaluation"] = bytes_per_evaluation;
     summary["model"] = args.out;
     summary["warnings"] = warnings;
     std::cout << summary.dump(2) << '\n';
   } else {
     const bool sparse = gpcomp::is_sparse(fit.method);
     const std::string method = gpcomp::method_name(fit.method);
-    std::cout << "gp-fit: " << data.rows() << " rows of " << data_path << ", kernel " << model.outputs[0].kernel.spec()
+    std::cout << "gp-fit: " << model.provenance.dataset.rows << " rows of " << data_path << ", kernel " << model.outputs[0].kernel.spec()
               << ", method " << method;
     if (fit.inducing > 0) std::cout << (sparse ? " (M = " : " (subset of ") << fit.inducing << (sparse ? ")" : " rows)");
     std::cout << ", objective " << (sparse ? method : std::string(gpcomp::train::objective_name(options.objective))) << ", "
@@ -172,6 +284,13 @@ int main(int argc, char** argv) {
   app.add_flag("--json", args.json_output, "Print one JSON object instead of the summary table");
   app.add_flag("--quiet", args.quiet, "No progress on stderr");
   args.command_line = gpcomp::tools::command_line(argc, argv);
-  return gpcomp::tools::run_command_line(app, "gp-fit", argc, argv,
-                                         [&] { return gpcomp::tools::with_flag_names([&] { return run(args); }); });
+  const MpiRowSplit* mpi = nullptr;
+#ifdef GPCOMP_WITH_MPI
+  const gpcomp::tools::MpiSession session(&argc, &argv);  // MPI only when mpirun started us
+  std::optional<MpiRowSplit> job;
+  if (session.active()) mpi = &job.emplace();
+#endif
+  return gpcomp::tools::run_command_line(
+      app, "gp-fit", argc, argv, [&] { return gpcomp::tools::with_flag_names([&] { return run(args, mpi); }); },
+      !mpi || mpi->process() == 0);
 }

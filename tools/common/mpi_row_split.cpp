@@ -1,0 +1,237 @@
+#include "common/mpi_row_split.hpp"
+
+#include <algorithm>
+#include <climits>
+#include <cstdlib>
+#include <sstream>
+
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/train/csv.hpp"
+
+namespace gpcomp::tools {
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+constexpr int kChainTag = 17;
+
+int as_count(std::size_t n, const char* what) {
+  if (n > static_cast<std::size_t>(INT_MAX)) {
+    throw Error(ErrorCode::usage, std::string("MPI: ") + what + " of " + std::to_string(n) +
+                                      " numbers is more than one message holds; use more processes");
+  }
+  return static_cast<int>(n);
+}
+
+void check(int status, const char* call) {
+  if (status != MPI_SUCCESS) throw Error(ErrorCode::numerical, std::string("MPI: ") + call + " failed");
+}
+
+}  // namespace
+
+MpiSession::MpiSession(int* argc, char*** argv) {
+  for (const char* launcher : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK"}) active_ = active_ || std::getenv(launcher);
+  if (active_) MPI_Init(argc, argv);
+}
+MpiSession::~MpiSession() {
+  if (active_) MPI_Finalize();
+}
+
+MpiRowSplit::MpiRowSplit(MPI_Comm comm) : comm_(comm) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+}
+
+int MpiRowSplit::processes_on_this_machine() const {
+  MPI_Comm local;
+  MPI_Comm_split_type(comm_, MPI_COMM_TYPE_SHARED, rank_, MPI_INFO_NULL, &local);
+  int count = 1;
+  MPI_Comm_size(local, &count);
+  MPI_Comm_free(&local);
+  return count;
+}
+
+Index MpiRowSplit::total(Index local) const {
+  long long mine = static_cast<long long>(local), sum = 0;
+  check(MPI_Allreduce(&mine, &sum, 1, MPI_LONG_LONG, MPI_SUM, comm_), "MPI_Allreduce");
+  return static_cast<Index>(sum);
+}
+
+VectorXd MpiRowSplit::sum_groups(const Eigen::Ref<const MatrixXd>& partials, int) const {
+  const int length = as_count(static_cast<std::size_t>(partials.rows()), "a group sum");
+  VectorXd sum = VectorXd::Zero(partials.rows());
+  Index first = 0;
+  if (rank_ == 0) {
+    if (partials.cols() > 0) {
+      sum = partials.col(0);
+      first = 1;
+    }
+  } else {
+    check(MPI_Recv(sum.data(), length, MPI_DOUBLE, rank_ - 1, kChainTag, comm_, MPI_STATUS_IGNORE), "MPI_Recv");
+    bytes_ += 8ull * static_cast<std::uint64_t>(length);
+  }
+  for (Index g = first; g < partials.cols(); ++g) sum += partials.col(g);
+  if (rank_ + 1 < size_) {
+    check(MPI_Send(sum.data(), length, MPI_DOUBLE, rank_ + 1, kChainTag, comm_), "MPI_Send");
+    bytes_ += 8ull * static_cast<std::uint64_t>(length);
+  }
+  check(MPI_Bcast(sum.data(), length, MPI_DOUBLE, size_ - 1, comm_), "MPI_Bcast");
+  bytes_ += 8ull * static_cast<std::uint64_t>(length);
+  ++sums_;
+  return sum;
+}
+
+void MpiRowSplit::min_max(VectorXd& low, VectorXd& high) const {
+  const int length = as_count(static_cast<std::size_t>(low.size()), "a range");
+  check(MPI_Allreduce(MPI_IN_PLACE, low.data(), length, MPI_DOUBLE, MPI_MIN, comm_), "MPI_Allreduce");
+  check(MPI_Allreduce(MPI_IN_PLACE, high.data(), length, MPI_DOUBLE, MPI_MAX, comm_), "MPI_Allreduce");
+}
+
+MatrixXd MpiRowSplit::gather_rows(const Eigen::Ref<const MatrixXd>& local) const {
+  const Index cols = local.cols();
+  const int mine = as_count(static_cast<std::size_t>(local.size()), "a gather");
+  std::vector<int> counts(static_cast<std::size_t>(size_)), offsets(static_cast<std::size_t>(size_), 0);
+  check(MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_), "MPI_Allgather");
+  std::size_t all = 0;
+  for (int r = 0; r < size_; ++r) {
+    offsets[static_cast<std::size_t>(r)] = as_count(all, "a gather");
+    all += static_cast<std::size_t>(counts[static_cast<std::size_t>(r)]);
+  }
+  as_count(all, "a gather");
+  const RowMajor send = local;
+  RowMajor received(cols > 0 ? static_cast<Index>(all) / cols : 0, cols);
+  check(MPI_Allgatherv(send.data(), mine, MPI_DOUBLE, received.data(), counts.data(), offsets.data(), MPI_DOUBLE, comm_),
+        "MPI_Allgatherv");
+  bytes_ += 8ull * all;
+  return received;
+}
+
+void MpiRowSplit::broadcast(Eigen::Ref<MatrixXd> values) const {
+  MatrixXd copy = values;  // contiguous whatever the Ref's strides
+  check(MPI_Bcast(copy.data(), as_count(static_cast<std::size_t>(copy.size()), "a broadcast"), MPI_DOUBLE, 0, comm_),
+        "MPI_Bcast");
+  bytes_ += 8ull * static_cast<std::uint64_t>(copy.size());
+  values = copy;
+}
+
+void MpiRowSplit::rethrow_first_failure(int failed, ErrorCode code, const std::string& message) const {
+  const int mine = failed ? rank_ : size_;
+  int first = size_;
+  MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm_);
+  if (first == size_) return;
+  int packed[2] = {static_cast<int>(code), static_cast<int>(message.size())};
+  MPI_Bcast(packed, 2, MPI_INT, first, comm_);
+  std::string text = rank_ == first ? message : std::string(static_cast<std::size_t>(packed[1]), '\0');
+  MPI_Bcast(text.data(), packed[1], MPI_CHAR, first, comm_);
+  throw Error(static_cast<ErrorCode>(packed[0]), text);
+}
+
+train::Dataset read_split_dataset(const std::string& path, const std::vector<std::string>& inputs,
+                                  const std::vector<std::string>& outputs, Index block_rows, const MpiRowSplit& split) {
+  const int rank = split.process(), size = split.processes();
+  std::vector<std::string> columns = inputs;
+  columns.insert(columns.end(), outputs.begin(), outputs.end());
+
+  // Process 0 reads the header; everyone gets its layout.
+  train::CsvLayout layout;
+  split.agree([&] {
+    if (rank == 0) {
+      if (inputs.empty()) throw Error(ErrorCode::usage, path + ":0: no input columns given");
+      if (outputs.empty()) throw Error(ErrorCode::usage, path + ":0: no output columns given");
+      // Parsing no lines checks the request: a name asked for twice, then a name not in the header.
+      train::parse_csv_lines({}, path, train::CsvLayout{columns, 0, 0, 0}, columns, 1);
+      layout = train::read_csv_layout(path);
+      train::parse_csv_lines({}, path, layout, columns, layout.header_line + 1);
+    }
+  });
+  {
+    std::string fields;
+    for (const std::string& f : layout.fields) fields.append(f).push_back('\n');
+    unsigned long long numbers[4] = {layout.header_line, layout.data_begin, layout.file_size, fields.size()};
+    MPI_Bcast(numbers, 4, MPI_UNSIGNED_LONG_LONG, 0, split.comm());
+    fields.resize(numbers[3]);
+    MPI_Bcast(fields.data(), static_cast<int>(numbers[3]), MPI_CHAR, 0, split.comm());
+    layout.header_line = numbers[0], layout.data_begin = numbers[1], layout.file_size = numbers[2];
+    layout.fields.clear();
+    std::istringstream names(fields);
+    for (std::string f; std::getline(names, f);) layout.fields.push_back(f);
+  }
+
+  // Each process its byte range; line numbers from the '\n's of the ranges before it.
+  std::string bytes;
+  split.agree([&] {
+    const auto [begin, end] = train::csv_part(path, layout, rank, size);
+    bytes = train::read_file_range(path, begin, end);
+  });
+  unsigned long long lines = static_cast<unsigned long long>(std::count(bytes.begin(), bytes.end(), '\n')), before = 0;
+  MPI_Exscan(&lines, &before, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, split.comm());
+  if (rank == 0) before = 0;  // MPI_Exscan leaves rank 0's result undefined
+  train::CsvColumns csv;
+  split.agree([&] { csv = train::parse_csv_lines(bytes, path, layout, columns, layout.header_line + 1 + before); });
+  bytes = std::string();
+
+  const Index n = split.total(csv.values.rows());
+  split.agree([&] {
+    if (n < 1) {
+      throw Error(ErrorCode::too_few_rows, path + ":" + std::to_string(layout.header_line) +
+                                               ": needs at least 1 row, found 0 (no data rows after the header on line " +
+                                               std::to_string(layout.header_line) + ")");
+    }
+  });
+  const train::RowGroups groups = train::row_groups(n, block_rows);
+  split.agree([&] {
+    if (groups.groups < size) {
+      throw Error(ErrorCode::usage, std::to_string(n) + " rows in blocks of " + std::to_string(block_rows) + " make " +
+                                        std::to_string(groups.groups) + " row groups, fewer than the " +
+                                        std::to_string(size) + " processes: run at most " +
+                                        std::to_string(groups.groups) + " (or a smaller FitOptions::block_rows)");
+    }
+  });
+
+  // Move rows so that each process holds its row groups: rows [first, first + count) read here
+  // go to whichever processes own them.
+  long long count = csv.values.rows(), first = 0;
+  MPI_Exscan(&count, &first, 1, MPI_LONG_LONG, MPI_SUM, split.comm());
+  if (rank == 0) first = 0;
+  const Index width = csv.values.cols();
+  std::vector<int> send_counts(static_cast<std::size_t>(size), 0), send_offsets(static_cast<std::size_t>(size), 0);
+  std::vector<int> receive_counts(static_cast<std::size_t>(size), 0), receive_offsets(static_cast<std::size_t>(size), 0);
+  for (int q = 0; q < size; ++q) {
+    const train::GroupRange own = train::owned_groups(groups, q, size);
+    const long long lo = std::max<long long>(first, own.first_row), hi = std::min<long long>(first + count, own.last_row);
+    const long long rows_to_q = std::max<long long>(0, hi - lo);
+    send_counts[static_cast<std::size_t>(q)] = as_count(static_cast<std::size_t>(rows_to_q * width), "a row exchange");
+    send_offsets[static_cast<std::size_t>(q)] = as_count(static_cast<std::size_t>(std::max<long long>(0, lo - first) * width),
+                                                         "a row exchange");
+  }
+  MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, split.comm());
+  std::size_t received = 0;
+  for (int q = 0; q < size; ++q) {
+    receive_offsets[static_cast<std::size_t>(q)] = as_count(received, "a row exchange");
+    received += static_cast<std::size_t>(receive_counts[static_cast<std::size_t>(q)]);
+  }
+  const RowMajor send = csv.values;
+  csv = train::CsvColumns();
+  const train::GroupRange own = train::owned_groups(groups, rank, size);
+  RowMajor mine(own.rows(), width);
+  if (static_cast<std::size_t>(mine.size()) != received) {
+    throw Error(ErrorCode::numerical, "MPI: row exchange gave " + std::to_string(received) + " numbers, expected " +
+                                          std::to_string(mine.size()));
+  }
+  MPI_Alltoallv(send.data(), send_counts.data(), send_offsets.data(), MPI_DOUBLE, mine.data(), receive_counts.data(),
+                receive_offsets.data(), MPI_DOUBLE, split.comm());
+
+  train::Dataset data;
+  data.input_names = inputs;
+  data.output_names = outputs;
+  data.inputs = mine.leftCols(static_cast<Index>(inputs.size()));
+  data.outputs = mine.rightCols(static_cast<Index>(outputs.size()));
+  data.source = path;
+  return data;
+}
+
+}  // namespace gpcomp::tools
