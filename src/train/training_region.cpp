@@ -1,7 +1,9 @@
 #include "gpcomp/train/training_region.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "gpcomp/runtime/error.hpp"
@@ -46,6 +48,29 @@ Eigen::VectorXd nearest_distances(const Eigen::Ref<const Eigen::MatrixXd>& z, co
   return out;
 }
 
+// The k-th smallest (0-based) of every process's values, all finite and >= 0, without gathering
+// them: non-negative doubles order as their bit patterns do, so bisection over the 64-bit
+// patterns finds it exactly, with one collective count per bit.
+double order_statistic(const Eigen::VectorXd& local, Eigen::Index k, const RowSplit& split) {
+  const auto bits = [](double v) { return v > 0.0 ? std::bit_cast<std::uint64_t>(v) : std::uint64_t{0}; };
+  Eigen::VectorXd low(1), high(1);
+  low[0] = local.size() > 0 ? local.minCoeff() : std::numeric_limits<double>::infinity();
+  high[0] = local.size() > 0 ? local.maxCoeff() : -std::numeric_limits<double>::infinity();
+  split.min_max(low, high);
+  std::uint64_t lo = bits(low[0]), hi = bits(high[0]);  // the answer lies in [lo, hi]
+  while (lo < hi) {
+    const std::uint64_t mid = lo + (hi - lo) / 2;
+    Eigen::Index at_most = 0;
+    for (const double v : local) at_most += bits(v) <= mid ? 1 : 0;
+    if (split.total(at_most) > k) {
+      hi = mid;
+    } else {
+      lo = mid + 1;
+    }
+  }
+  return std::bit_cast<double>(lo);
+}
+
 }  // namespace
 
 Eigen::Index training_region_rank(Eigen::Index rows) {
@@ -62,13 +87,11 @@ TrainingRegion make_training_region(const Model& model, const Eigen::Ref<const E
   const Eigen::MatrixXd s = stored_inputs(model);
   TrainingRegion region;
   region.recorded = true;
-  if (split.total(fitted_rows.rows()) < 2 && !model.sparse()) return region;  // one row: the region is that point
-  // The quantile is an order statistic of all N distances: every process's are gathered (8 bytes a row).
-  Eigen::MatrixXd gathered = split.gather_rows(nearest_distances(fitted_rows, s, !model.sparse()));
-  Eigen::Map<Eigen::VectorXd> d(gathered.data(), gathered.size());
-  std::sort(d.begin(), d.end());
-  region.max_distance = d[training_region_rank(d.size())];
-  if (!std::isfinite(region.max_distance)) throw Error(ErrorCode::numerical, "training region: distances are not finite");
+  const Eigen::Index rows = split.total(fitted_rows.rows());
+  if (rows < 2 && !model.sparse()) return region;  // one row: the region is that point
+  const Eigen::VectorXd d = nearest_distances(fitted_rows, s, !model.sparse());
+  if (!d.allFinite()) throw Error(ErrorCode::numerical, "training region: distances are not finite");
+  region.max_distance = order_statistic(d, training_region_rank(rows), split);
   return region;
 }
 

@@ -8,6 +8,8 @@
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/train/csv.hpp"
 
+#include "common/mpi_launch.hpp"
+
 namespace gpcomp::tools {
 namespace {
 
@@ -34,7 +36,7 @@ void check(int status, const char* call) {
 }  // namespace
 
 MpiSession::MpiSession(int* argc, char*** argv) {
-  for (const char* launcher : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK"}) active_ = active_ || std::getenv(launcher);
+  active_ = launched_processes() > 0;
   if (active_) MPI_Init(argc, argv);
 }
 MpiSession::~MpiSession() {

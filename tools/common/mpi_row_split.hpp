@@ -24,8 +24,8 @@
 
 namespace gpcomp::tools {
 
-// MPI_Init on construction and MPI_Finalize on destruction, when mpirun (Open MPI's or a PMI
-// launcher) started the process; otherwise nothing, and the tool runs as one plain process.
+// MPI_Init on construction and MPI_Finalize on destruction, when mpirun started the process
+// (mpi_launch.hpp); otherwise nothing, and the tool runs as one plain process.
 class MpiSession {
  public:
   MpiSession(int* argc, char*** argv);

@@ -50,6 +50,7 @@
 
 #include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
+#include "common/mpi_launch.hpp"
 #include "common/fit_flags.hpp"
 #include "common/html_report.hpp"
 
@@ -482,6 +483,11 @@ std::string make_html(const Arguments& args, const json& summary, const gpcomp::
 // ---------------------------------------------------------------- main
 
 int run(const Arguments& args) {
+  // K copies would each fit every fold and write the same report: refuse, and say what splits.
+  if (const int k = gpcomp::tools::launched_processes(); k > 1) {
+    throw Error(ErrorCode::usage, "gp-cv runs as one process, not under mpirun -np " + std::to_string(k) +
+                                      " (its folds fit with --threads); mpirun -np K gp-fit splits one sparse fit's rows");
+  }
   const bool write_report = !args.report_dir.empty();
   const bool write_html = write_report && !args.no_html;
   std::string gnuplot;
