@@ -17,8 +17,8 @@ TEST(RowGroups, DependOnlyOnTheRowCountAndTileTheBlocks) {
   EXPECT_EQ(row_groups(0, 256).groups, 0);
   EXPECT_EQ(row_groups(1, 256).groups, 1);
   EXPECT_EQ(row_groups(5 * 256, 256).groups, 5);               // fewer blocks than 8: a block each
-  EXPECT_EQ(row_groups(1000000, 256).groups, 15);              // 3907 blocks / 256
-  EXPECT_EQ(row_groups(100000000, 256).groups, 390625 / 256);  // 10^8 rows: 1525 groups
+  EXPECT_EQ(row_groups(1000000, 256).groups, 61);              // 3907 blocks / 64
+  EXPECT_EQ(row_groups(100000000, 256).groups, 390625 / 64);   // 10^8 rows: 6103 groups
   EXPECT_THROW(row_groups(10, 0), Error);
   for (const Eigen::Index n : {1, 7, 255, 256, 257, 5000, 1000000}) {
     const RowGroups rg = row_groups(n, 256);

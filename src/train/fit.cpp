@@ -600,6 +600,10 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
     if (options.basis == BasisFamily::rbd) {
       throw Error(ErrorCode::usage, "FitOptions::basis rbd is fitted in one process only, not split" + processes);
     }
+    if (const int groups = row_groups(n, options.block_rows).groups; groups < split.processes()) {
+      throw Error(ErrorCode::usage, std::to_string(n) + " rows make " + std::to_string(groups) + " row groups, fewer than the " +
+                                        std::to_string(split.processes()) + " processes");
+    }
   }
   if (setup.kernel.is_zero()) {
     if (options.basis == BasisFamily::none) {
@@ -817,7 +821,8 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
   for (const OutputFitReport& r : result.outputs) {
     prov.outputs.push_back({r.output, r.log_marginal_likelihood, r.loo_log_probability, r.best_start});
   }
-  model.training_region = make_training_region(model, z, split);
+  model.training_region = make_training_region(
+      model, z, split, owned_groups(row_groups(n, options.block_rows), split.process(), split.processes()).first_row);
   validate_model(model);
   result.seconds = std::chrono::duration<double>(Clock::now() - fit_begin).count();
   return result;

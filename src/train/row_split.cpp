@@ -13,10 +13,10 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-// At least 8 groups (the threads of a workstation), and about 256 blocks each beyond 2048 blocks,
+// At least 8 groups (the threads of a workstation), and about 64 blocks each beyond 512 blocks,
 // so that processes of a large job still get whole groups to share.
 constexpr Index kMinimumGroups = 8;
-constexpr Index kBlocksPerGroup = 256;
+constexpr Index kBlocksPerGroup = 64;
 
 class SingleProcess final : public RowSplit {
  public:
@@ -42,7 +42,10 @@ MatrixXd group_column_sums(const Eigen::Ref<const MatrixXd>& local, const RowGro
     auto sum = partials.col(g - own.first);
     for (Index b = rg.first_block(g); b < rg.first_block(g + 1); ++b) {
       const Index r0 = b * rg.block_rows, nb = std::min(rg.block_rows, rg.rows - r0);
-      sum += term(local.middleRows(r0 - own.first_row, nb)).colwise().sum().transpose();
+      // A copy: laid out alike whichever process holds the block, so Eigen's vectorised sums
+      // peel the same leading elements for alignment (a direct block would not be).
+      const MatrixXd block = local.middleRows(r0 - own.first_row, nb);
+      sum += term(block).colwise().sum().transpose();
     }
   }
   return partials;

@@ -39,6 +39,10 @@ struct BlockScratch {
   MatrixXd product;  // B^-1 A_b
   MatrixXd inner;    // the bracket of dF/dKuf, then dF/dKuf itself
   VectorXd kff, qff, g;
+  // The block's rows, copied: a block laid out the same way whichever process holds it gives
+  // Eigen's vectorised loops the same alignment, hence the same last bits.
+  MatrixXd x, h;
+  VectorXd y;
 };
 
 // One group's partial sums. Pass 1: the lower triangle of sum A_b G_b^-1 A_b^T, sum A_b G_b^-1 y_b,
@@ -51,6 +55,17 @@ struct GroupSums {
   VectorXd agy, hgy, gradient;
   double log_g = 0.0, y2_g = 0.0, kff = 0.0, qff = 0.0, noise = 0.0;
 };
+
+// Process 0's verdict on a step, so that every process takes the same branch around the
+// collective calls that follow.
+bool agreed(bool ok, const RowSplit& split, std::string& failure) {
+  if (split.processes() == 1) return ok;
+  MatrixXd flag = MatrixXd::Constant(1, 1, ok ? 1.0 : 0.0);
+  split.broadcast(flag);
+  const bool first_ok = flag(0, 0) != 0.0;
+  if (ok && !first_ok) failure = "the evaluation failed on process 0";
+  return first_ok;
+}
 
 Index lower_size(Index m) { return m * (m + 1) / 2; }
 
@@ -137,7 +152,7 @@ SparseGp::SparseGp(Kernel kernel, MatrixXd inputs, VectorXd targets, MatrixXd in
   if (!is_sparse(options_.method)) {
     throw Error(ErrorCode::usage, std::string("SparseGpOptions::method must be fitc or vfe, got ") + method_name(options_.method));
   }
-  if (basis_.size() == 0) basis_.resize(inputs_.rows(), 0);
+  if (basis_.cols() == 0) basis_.resize(inputs_.rows(), 0);
   if (basis_.rows() != inputs_.rows()) {
     throw Error(ErrorCode::bad_parameter, "sparse GP: " + std::to_string(basis_.rows()) + " basis rows but " +
                                               std::to_string(inputs_.rows()) + " input rows");
@@ -169,23 +184,51 @@ void SparseGp::set_inducing(const MatrixXd& inducing) {
 SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& requested, bool with_gradient,
                                      bool with_inducing_gradient) {
   evidence_ready_ = false;
-  SparseEvaluation result;
   if (requested.size() != parameter_count()) {
     throw Error(ErrorCode::bad_parameter, "sparse GP: expected " + std::to_string(parameter_count()) +
                                               " hyperparameters, got " + std::to_string(requested.size()));
   }
-  // Every process evaluates at process 0's point, so they take the same steps together.
+  with_gradient = with_gradient || with_inducing_gradient;
   const RowSplit& split = options_.split ? *options_.split : single_process();
   VectorXd theta = requested;
-  if (split.processes() > 1) {
-    split.broadcast(theta);
-    split.broadcast(inducing_);
+  if (split.processes() == 1) return evaluate(theta, with_gradient, with_inducing_gradient, split);
+  // Every process evaluates at process 0's point and returns process 0's result, so that the
+  // optimisers take the same steps even where two machines' arithmetic differs in a last bit.
+  split.broadcast(theta);
+  split.broadcast(inducing_);
+  SparseEvaluation result = evaluate(theta, with_gradient, with_inducing_gradient, split);
+  const Index gradients = with_gradient ? parameter_count() : 0;
+  const Index inducing = with_inducing_gradient ? inducing_.size() : 0;
+  MatrixXd shared = MatrixXd::Zero(3 + gradients + inducing, 1);
+  shared(0, 0) = result.ok ? 1.0 : 0.0;
+  shared(1, 0) = result.value;
+  shared(2, 0) = result.jitter;
+  if (result.ok && gradients > 0) shared.col(0).segment(3, gradients) = result.gradient;
+  if (result.ok && inducing > 0) {
+    shared.col(0).tail(inducing) = Eigen::Map<const VectorXd>(result.inducing_gradient.data(), inducing);
   }
+  split.broadcast(shared);
+  const bool was_ok = result.ok;
+  result.ok = shared(0, 0) != 0.0;
+  result.value = shared(1, 0);
+  result.jitter = shared(2, 0);
+  if (result.ok) {
+    result.gradient = shared.col(0).segment(3, gradients);
+    result.inducing_gradient = Eigen::Map<const MatrixXd>(shared.data() + 3 + gradients, with_inducing_gradient ? inducing_.rows() : 0,
+                                                          inducing_.cols());
+  } else if (was_ok) {
+    result.failure = "the evaluation failed on process 0";
+  }
+  return result;
+}
+
+SparseEvaluation SparseGp::evaluate(const VectorXd& theta, bool with_gradient, bool with_inducing_gradient,
+                                    const RowSplit& split) {
+  SparseEvaluation result;
   if (!theta.allFinite() || !inducing_.allFinite()) {
     result.failure = "hyperparameters or inducing inputs are not finite";
     return result;
   }
-  with_gradient = with_gradient || with_inducing_gradient;
   const bool vfe = options_.method == ModelMethod::vfe;
   const Index m = inducing_.rows(), d = inputs_.cols(), p = basis_.cols();
   const Index pk = kernel_.parameter_count();
@@ -195,19 +238,20 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& requested
   // Kuu + jitter I = Lu Lu^T.
   CrossKernelWorkspace uu;
   const MatrixXd kuu = compute_cross_kernel(kernel_, kernel_theta, inducing_, inducing_, uu);
+  MatrixXd lu;
+  CholeskyReport report;
   if (!kuu.allFinite()) {
     result.failure = "K(U, U) is not finite";
-    return result;
+  } else {
+    report = factorize_with_jitter(kuu, 0.0, lu, options_.jitter);
+    if (!report.ok) {
+      std::ostringstream msg;
+      msg << "Cholesky factorisation of K(U, U) failed even with jitter " << report.jitter
+          << ": inducing inputs too close together for these length scales";
+      result.failure = msg.str();
+    }
   }
-  MatrixXd lu;
-  const CholeskyReport report = factorize_with_jitter(kuu, 0.0, lu, options_.jitter);
-  if (!report.ok) {
-    std::ostringstream msg;
-    msg << "Cholesky factorisation of K(U, U) failed even with jitter " << report.jitter
-        << ": inducing inputs too close together for these length scales";
-    result.failure = msg.str();
-    return result;
-  }
+  if (!agreed(kuu.allFinite() && report.ok, split, result.failure)) return result;
   lu.triangularView<Eigen::StrictlyUpper>().setZero();
   result.jitter = report.jitter;
 
@@ -219,19 +263,20 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& requested
 
   // Kuf_b (kept in the scratch's kernel workspace), A_b, kff, qff and g for one block; returns
   // the block's first row in this process's arrays.
-  const auto prepare_block = [&](Index b, BlockScratch& s) -> Index {
+  const auto prepare_block = [&](Index b, BlockScratch& s) {
     const Index r0 = b * lay.block_rows - own.first_row, nb = std::min(lay.block_rows, lay.rows - b * lay.block_rows);
-    const auto xb = inputs_.middleRows(r0, nb);
-    s.a = compute_cross_kernel(kernel_, kernel_theta, inducing_, xb, s.kernel);
+    s.x = inputs_.middleRows(r0, nb);
+    s.y = targets_.segment(r0, nb);
+    s.h = basis_.middleRows(r0, nb);
+    s.a = compute_cross_kernel(kernel_, kernel_theta, inducing_, s.x, s.kernel);
     triangular_solve_lower(lu, false, s.a);
     s.qff = s.a.colwise().squaredNorm().transpose();
-    kernel_diagonal(kernel_, kernel_theta, xb, s.kff);
+    kernel_diagonal(kernel_, kernel_theta, s.x, s.kff);
     if (vfe) {
       s.g.setConstant(nb, s2);
     } else {
       s.g = (s.kff - s.qff).cwiseMax(0.0).array() + s2;
     }
-    return r0;
   };
 
   // Pass 1: the sufficient statistics.
@@ -247,12 +292,12 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& requested
     sums.hgy = VectorXd::Zero(p);
     sums.log_g = sums.y2_g = sums.kff = sums.qff = 0.0;
     for (Index b = lay.first_block(gi); b < lay.first_block(gi + 1); ++b) {
-      const Index r0 = prepare_block(b, s);
-      const auto yb = targets_.segment(r0, s.g.size());
+      prepare_block(b, s);
+      const VectorXd& yb = s.y;
       const VectorXd inverse_g = s.g.cwiseInverse();
       sums.agy.noalias() += s.a * yb.cwiseProduct(inverse_g);
       if (p > 0) {
-        const auto hb = basis_.middleRows(r0, s.g.size());
+        const MatrixXd& hb = s.h;
         const MatrixXd hg = inverse_g.asDiagonal() * hb;
         sums.agh.noalias() += s.a * hg;
         sums.hgh.noalias() += hb.transpose() * hg;
@@ -281,64 +326,75 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& requested
     pass1(in, total, false);
   }
 
-  MatrixXd lb = total.aga;
-  lb.diagonal().array() += 1.0;
-  if (!lb.allFinite() || !cholesky_in_place(lb)) {
-    result.failure = "I + A G^-1 A^T is not positive definite (not finite)";
-    return result;
-  }
-  lb.triangularView<Eigen::StrictlyUpper>().setZero();
-  VectorXd c = total.agy;
-  triangular_solve_lower(lb, false, c);
-  const double n = static_cast<double>(rows());
-  result.value = -0.5 * (total.y2_g - c.squaredNorm()) - 0.5 * total.log_g - lb.diagonal().array().log().sum() -
-                 0.5 * n * std::log(2.0 * std::numbers::pi);
-  if (vfe) result.value -= (total.kff - total.qff) / (2.0 * s2);
-  if (!std::isfinite(result.value)) {
-    result.failure = "sparse objective is not finite";
-    return result;
-  }
-  MatrixXd ch;
+  // Between the passes: B, c, the value, beta's integral and, for the gradient, B^-1. Each
+  // failure is agreed with process 0 before the next collective (or the end).
+  MatrixXd lb, ch, basis_weights, c_prime, b_inverse;
+  VectorXd c;
   BasisIntegral integral;
-  if (p > 0) {
-    ch = total.agh;
-    triangular_solve_lower(lb, false, ch);
-    last_evidence_ = {total.hgh - ch.transpose() * ch, total.hgy - ch.transpose() * c, result.value};
-    evidence_ready_ = true;
-    if (!integrate_basis(options_.basis_prior, last_evidence_.gram, last_evidence_.projection, integral, result.failure)) {
-      return result;
+  const auto between_passes = [&]() -> bool {
+    lb = total.aga;
+    lb.diagonal().array() += 1.0;
+    if (!lb.allFinite() || !cholesky_in_place(lb)) {
+      result.failure = "I + A G^-1 A^T is not positive definite (not finite)";
+      return false;
     }
-    result.value += integral.log_likelihood_change;
-    c.noalias() -= ch * integral.mean;  // Lb^-1 A G^-1 (y - H beta)
-  } else {
-    last_evidence_ = {MatrixXd(0, 0), VectorXd(0), result.value};
-    evidence_ready_ = true;
-  }
-  last_lu_ = lu;
-  last_lb_ = lb;
-  last_c_ = c;
-  last_ch_ = ch;
-  last_integral_ = integral;
-  if (!with_gradient) {
-    result.ok = true;
-    return result;
-  }
+    lb.triangularView<Eigen::StrictlyUpper>().setZero();
+    c = total.agy;
+    triangular_solve_lower(lb, false, c);
+    const double n = static_cast<double>(rows());
+    result.value = -0.5 * (total.y2_g - c.squaredNorm()) - 0.5 * total.log_g - lb.diagonal().array().log().sum() -
+                   0.5 * n * std::log(2.0 * std::numbers::pi);
+    if (vfe) result.value -= (total.kff - total.qff) / (2.0 * s2);
+    if (!std::isfinite(result.value)) {
+      result.failure = "sparse objective is not finite";
+      return false;
+    }
+    if (p > 0) {
+      ch = total.agh;
+      triangular_solve_lower(lb, false, ch);
+      last_evidence_ = {total.hgh - ch.transpose() * ch, total.hgy - ch.transpose() * c, result.value};
+      evidence_ready_ = true;
+      if (!integrate_basis(options_.basis_prior, last_evidence_.gram, last_evidence_.projection, integral, result.failure)) {
+        return false;
+      }
+      result.value += integral.log_likelihood_change;
+      c.noalias() -= ch * integral.mean;  // Lb^-1 A G^-1 (y - H beta)
+    } else {
+      last_evidence_ = {MatrixXd(0, 0), VectorXd(0), result.value};
+      evidence_ready_ = true;
+    }
+    last_lu_ = lu;
+    last_lb_ = lb;
+    last_c_ = c;
+    last_ch_ = ch;
+    last_integral_ = integral;
+    if (!with_gradient) {
+      result.ok = true;
+      return true;
+    }
 
-  // The data term's vectors, 1 + p of them: y - H beta, then the columns of H R_A^-T.
-  MatrixXd basis_weights;  // R_A^-T (p x p)
-  MatrixXd c_prime(m, 1 + p);
-  c_prime.col(0) = c;
-  if (p > 0) {
-    basis_weights = integral.factor.transpose().triangularView<Eigen::Upper>().solve(MatrixXd::Identity(p, p));
-    c_prime.rightCols(p) = ch * basis_weights;
-  }
-  triangular_solve_lower(lb, true, c_prime);
-  MatrixXd b_inverse = lb;
-  if (!invert_from_cholesky(b_inverse)) {
-    result.failure = "inverse of I + A G^-1 A^T failed";
+    // The data term's vectors, 1 + p of them: y - H beta, then the columns of H R_A^-T.
+    c_prime.resize(m, 1 + p);  // basis_weights: R_A^-T (p x p)
+    c_prime.col(0) = c;
+    if (p > 0) {
+      basis_weights = integral.factor.transpose().triangularView<Eigen::Upper>().solve(MatrixXd::Identity(p, p));
+      c_prime.rightCols(p) = ch * basis_weights;
+    }
+    triangular_solve_lower(lb, true, c_prime);
+    b_inverse = lb;
+    if (!invert_from_cholesky(b_inverse)) {
+      result.failure = "inverse of I + A G^-1 A^T failed";
+      return false;
+    }
+    b_inverse = b_inverse.selfadjointView<Eigen::Lower>();
+    return true;
+  };
+  const bool between_ok = between_passes();
+  if (!agreed(between_ok, split, result.failure)) {
+    result.ok = false;
     return result;
   }
-  b_inverse = b_inverse.selfadjointView<Eigen::Lower>();
+  if (!with_gradient) return result;
 
   // Pass 2: the weights on Kuf, contracted block by block.
   const Index inducing_rows = with_inducing_gradient ? m : 0;
@@ -352,14 +408,14 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& requested
     if (!vfe) sums.aga = MatrixXd::Zero(m, m);
     sums.noise = 0.0;
     for (Index b = lay.first_block(gi); b < lay.first_block(gi + 1); ++b) {
-      const Index r0 = prepare_block(b, s);
+      prepare_block(b, s);
       const Index nb = s.g.size();
-      const auto xb = inputs_.middleRows(r0, nb);
+      const MatrixXd& xb = s.x;
       const VectorXd inverse_g = s.g.cwiseInverse();
       MatrixXd data(nb, 1 + p);  // the vectors u, then Sigma^-1 u = (u - A^T c') / g
-      data.col(0) = targets_.segment(r0, nb);
+      data.col(0) = s.y;
       if (p > 0) {
-        const auto hb = basis_.middleRows(r0, nb);
+        const MatrixXd& hb = s.h;
         data.col(0).noalias() -= hb * integral.mean;
         data.rightCols(p).noalias() = hb * basis_weights;
       }

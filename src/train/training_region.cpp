@@ -26,13 +26,16 @@ Eigen::MatrixXd stored_inputs(const Model& model) {
 }
 
 // Nearest distance from each row of z to the rows of s; with skip_same, row i of z skips row i
-// of s (z is s).
-Eigen::VectorXd nearest_distances(const Eigen::Ref<const Eigen::MatrixXd>& z, const Eigen::MatrixXd& s, bool skip_same) {
+// of s (z is s). z's rows are rows first_row, first_row + 1, ... of all: the products run over
+// blocks of all rows (a row's place in its block picks the matrix product's code path, and with
+// it the last bits), whichever process holds them.
+Eigen::VectorXd nearest_distances(const Eigen::Ref<const Eigen::MatrixXd>& z, const Eigen::MatrixXd& s, bool skip_same,
+                                  Eigen::Index first_row = 0) {
   const Eigen::VectorXd s_norms = s.rowwise().squaredNorm();
   Eigen::VectorXd out(z.rows());
   constexpr Eigen::Index kBlock = 256;  // rows of z per product, to bound the scratch matrix
-  for (Eigen::Index r0 = 0; r0 < z.rows(); r0 += kBlock) {
-    const Eigen::Index len = std::min(kBlock, z.rows() - r0);
+  for (Eigen::Index r0 = 0; r0 < z.rows();) {
+    const Eigen::Index len = std::min(kBlock - (first_row + r0) % kBlock, z.rows() - r0);
     // |z - s|^2 = |z|^2 - 2 z.s + |s|^2, one matrix product per block.
     const Eigen::MatrixXd cross = z.middleRows(r0, len) * s.transpose();
     for (Eigen::Index i = 0; i < len; ++i) {
@@ -44,6 +47,7 @@ Eigen::VectorXd nearest_distances(const Eigen::Ref<const Eigen::MatrixXd>& z, co
       }
       out[r0 + i] = std::sqrt(std::max(0.0, best));
     }
+    r0 += len;
   }
   return out;
 }
@@ -79,17 +83,17 @@ Eigen::Index training_region_rank(Eigen::Index rows) {
 }
 
 TrainingRegion make_training_region(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows) {
-  return make_training_region(model, fitted_rows, single_process());
+  return make_training_region(model, fitted_rows, single_process(), 0);
 }
 
 TrainingRegion make_training_region(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows,
-                                    const RowSplit& split) {
+                                    const RowSplit& split, Eigen::Index first_row) {
   const Eigen::MatrixXd s = stored_inputs(model);
   TrainingRegion region;
   region.recorded = true;
   const Eigen::Index rows = split.total(fitted_rows.rows());
   if (rows < 2 && !model.sparse()) return region;  // one row: the region is that point
-  const Eigen::VectorXd d = nearest_distances(fitted_rows, s, !model.sparse());
+  const Eigen::VectorXd d = nearest_distances(fitted_rows, s, !model.sparse(), first_row);
   if (!d.allFinite()) throw Error(ErrorCode::numerical, "training region: distances are not finite");
   region.max_distance = order_statistic(d, training_region_rank(rows), split);
   return region;

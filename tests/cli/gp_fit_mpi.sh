@@ -17,16 +17,28 @@ export SOURCE_DATE_EPOCH=1800000000  # one fitted_at, so that files compare byte
 fit=(--data "$datasets/planar2.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2 --method vfe
      --inducing 24 --block-rows 32 --restarts 1 --quiet --out model.json)
 
-mkdir plain && (cd plain && "$gp_fit" "${fit[@]}" >log 2>&1) || fail "plain fit failed: $(cat plain/log)"
-for k in 1 2 3; do
-  mkdir "np$k"
-  (cd "np$k" && "${mpirun_[@]}" -np "$k" "$gp_fit" "${fit[@]}" >log 2>&1) || fail "mpirun -np $k failed: $(head -5 np$k/log)"
-  if cmp -s plain/model.json "np$k/model.json"; then
-    echo "ok: mpirun -np $k writes the plain run's model bytes"
-  else
-    fail "mpirun -np $k: model.json differs from the plain run's"
-  fi
+# Also FITC with a linear basis on 1997 rows (not a multiple of 4) in blocks of 29: the processes'
+# arrays then start at other offsets than one process's, which must not move a bit.
+head -n 1999 "$datasets/planar2.csv" >odd.csv
+odd=(--data "$work/odd.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2 --method fitc
+     --basis linear --inducing 16 --block-rows 29 --restarts 0 --max-iters 40 --quiet --out model.json)
+for case in fit odd; do
+  declare -n flags=$case
+  mkdir "$case" && (cd "$case" && "$gp_fit" "${flags[@]}" >log 2>&1) || fail "$case: plain fit failed: $(cat $case/log)"
+  for k in 1 2 3; do
+    mkdir "$case/np$k"
+    (cd "$case/np$k" && "${mpirun_[@]}" -np "$k" "$gp_fit" "${flags[@]}" >log 2>&1) ||
+      fail "$case: mpirun -np $k failed: $(head -5 $case/np$k/log)"
+    if cmp -s "$case/model.json" "$case/np$k/model.json"; then
+      echo "ok: $case: mpirun -np $k writes the plain run's model bytes"
+    else
+      fail "$case: mpirun -np $k: model.json differs from the plain run's"
+    fi
+  done
+  unset -n flags
 done
+mkdir np2 np3
+cp fit/np3/log np3/log
 grep -q "3 processes; peak memory per process" np3/log || fail "np 3 does not report its processes' memory"
 grep -q "gp-fit: 2000 rows" np3/log || fail "np 3 does not count all 2000 rows: $(head -1 np3/log)"
 (cd np2 && "${mpirun_[@]}" -np 2 "$gp_fit" "${fit[@]}" --json >summary.json 2>/dev/null) || fail "np 2 --json failed"

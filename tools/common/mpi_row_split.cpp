@@ -36,7 +36,7 @@ void check(int status, const char* call) {
 }  // namespace
 
 MpiSession::MpiSession(int* argc, char*** argv) {
-  active_ = launched_processes() > 0;
+  active_ = launched_processes() > 0 || std::getenv("PMIX_RANK") != nullptr;
   if (active_) MPI_Init(argc, argv);
 }
 MpiSession::~MpiSession() {
@@ -74,16 +74,16 @@ VectorXd MpiRowSplit::sum_groups(const Eigen::Ref<const MatrixXd>& partials, int
     }
   } else {
     check(MPI_Recv(sum.data(), length, MPI_DOUBLE, rank_ - 1, kChainTag, comm_, MPI_STATUS_IGNORE), "MPI_Recv");
-    bytes_ += 8ull * static_cast<std::uint64_t>(length);
   }
   for (Index g = first; g < partials.cols(); ++g) sum += partials.col(g);
   if (rank_ + 1 < size_) {
     check(MPI_Send(sum.data(), length, MPI_DOUBLE, rank_ + 1, kChainTag, comm_), "MPI_Send");
-    bytes_ += 8ull * static_cast<std::uint64_t>(length);
   }
   check(MPI_Bcast(sum.data(), length, MPI_DOUBLE, size_ - 1, comm_), "MPI_Bcast");
-  bytes_ += 8ull * static_cast<std::uint64_t>(length);
-  ++sums_;
+  const std::uint64_t moved = 8ull * static_cast<std::uint64_t>(length) *
+                              ((rank_ > 0 ? 1 : 0) + (rank_ + 1 < size_ ? 1 : 0) + 1);  // chain in, chain out, broadcast
+  sum_bytes_ += moved;
+  bytes_ += moved;
   return sum;
 }
 
@@ -129,7 +129,7 @@ void MpiRowSplit::rethrow_first_failure(int failed, ErrorCode code, const std::s
   MPI_Bcast(packed, 2, MPI_INT, first, comm_);
   std::string text = rank_ == first ? message : std::string(static_cast<std::size_t>(packed[1]), '\0');
   MPI_Bcast(text.data(), packed[1], MPI_CHAR, first, comm_);
-  throw Error(static_cast<ErrorCode>(packed[0]), text);
+  throw AgreedError(static_cast<ErrorCode>(packed[0]), text);
 }
 
 train::Dataset read_split_dataset(const std::string& path, const std::vector<std::string>& inputs,
@@ -202,28 +202,33 @@ train::Dataset read_split_dataset(const std::string& path, const std::vector<std
   const Index width = csv.values.cols();
   std::vector<int> send_counts(static_cast<std::size_t>(size), 0), send_offsets(static_cast<std::size_t>(size), 0);
   std::vector<int> receive_counts(static_cast<std::size_t>(size), 0), receive_offsets(static_cast<std::size_t>(size), 0);
-  for (int q = 0; q < size; ++q) {
-    const train::GroupRange own = train::owned_groups(groups, q, size);
-    const long long lo = std::max<long long>(first, own.first_row), hi = std::min<long long>(first + count, own.last_row);
-    const long long rows_to_q = std::max<long long>(0, hi - lo);
-    send_counts[static_cast<std::size_t>(q)] = as_count(static_cast<std::size_t>(rows_to_q * width), "a row exchange");
-    send_offsets[static_cast<std::size_t>(q)] = as_count(static_cast<std::size_t>(std::max<long long>(0, lo - first) * width),
-                                                         "a row exchange");
-  }
+  split.agree([&] {
+    for (int q = 0; q < size; ++q) {
+      const train::GroupRange own = train::owned_groups(groups, q, size);
+      const long long lo = std::max<long long>(first, own.first_row), hi = std::min<long long>(first + count, own.last_row);
+      const long long rows_to_q = std::max<long long>(0, hi - lo);
+      send_counts[static_cast<std::size_t>(q)] = as_count(static_cast<std::size_t>(rows_to_q * width), "a row exchange");
+      send_offsets[static_cast<std::size_t>(q)] = as_count(static_cast<std::size_t>(std::max<long long>(0, lo - first) * width),
+                                                           "a row exchange");
+    }
+  });
   MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, split.comm());
-  std::size_t received = 0;
-  for (int q = 0; q < size; ++q) {
-    receive_offsets[static_cast<std::size_t>(q)] = as_count(received, "a row exchange");
-    received += static_cast<std::size_t>(receive_counts[static_cast<std::size_t>(q)]);
-  }
-  const RowMajor send = csv.values;
-  csv = train::CsvColumns();
   const train::GroupRange own = train::owned_groups(groups, rank, size);
-  RowMajor mine(own.rows(), width);
-  if (static_cast<std::size_t>(mine.size()) != received) {
-    throw Error(ErrorCode::numerical, "MPI: row exchange gave " + std::to_string(received) + " numbers, expected " +
-                                          std::to_string(mine.size()));
-  }
+  RowMajor send, mine;
+  split.agree([&] {
+    std::size_t received = 0;
+    for (int q = 0; q < size; ++q) {
+      receive_offsets[static_cast<std::size_t>(q)] = as_count(received, "a row exchange");
+      received += static_cast<std::size_t>(receive_counts[static_cast<std::size_t>(q)]);
+    }
+    send = csv.values;
+    csv = train::CsvColumns();
+    mine.resize(own.rows(), width);
+    if (static_cast<std::size_t>(mine.size()) != received) {
+      throw Error(ErrorCode::numerical, "MPI: row exchange gave " + std::to_string(received) + " numbers, expected " +
+                                            std::to_string(mine.size()));
+    }
+  });
   MPI_Alltoallv(send.data(), send_counts.data(), send_offsets.data(), MPI_DOUBLE, mine.data(), receive_counts.data(),
                 receive_offsets.data(), MPI_DOUBLE, split.comm());
 

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstdint>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,13 @@ class MpiSession {
   bool active_ = false;
 };
 
+// An error every process of the job throws together (MpiRowSplit::agree): the tool reports it
+// once and exits; any other error on one process ends the job (MPI_Abort).
+class AgreedError : public Error {
+ public:
+  using Error::Error;
+};
+
 class MpiRowSplit final : public train::RowSplit {
  public:
   explicit MpiRowSplit(MPI_Comm comm = MPI_COMM_WORLD);
@@ -54,24 +62,27 @@ class MpiRowSplit final : public train::RowSplit {
   // Processes of this job on this machine (for the default thread count).
   int processes_on_this_machine() const;
 
-  // Bytes this process sent and received (payloads of sends, receives and broadcasts), and the
-  // number of sum_groups calls: the cost of the objective's communication.
+  // Payload bytes this process sent and received (sends, receives, broadcasts, gathers), in all
+  // and in sum_groups calls alone (what each objective evaluation costs).
   std::uint64_t bytes_moved() const { return bytes_; }
-  std::uint64_t group_sums() const { return sums_; }
+  std::uint64_t group_sum_bytes() const { return sum_bytes_; }
 
-  // Runs `step` on every process; if it throws gpcomp::Error on any, every process throws the
-  // error of the lowest such rank (the earliest file position when reading), so one message
-  // is printed and every process exits with its code.
+  // Runs `step` on every process; if it throws on any, every process throws the error of the
+  // lowest such rank (the earliest file position when reading) as an AgreedError, so that one
+  // message is printed and every process exits with its code.
   template <class Step>
   void agree(Step&& step) const {
     int failed = 0;
     std::string message;
-    ErrorCode code = ErrorCode::usage;
+    ErrorCode code = ErrorCode::numerical;
     try {
       step();
     } catch (const Error& e) {
       failed = 1;
       code = e.code();
+      message = e.what();
+    } catch (const std::exception& e) {
+      failed = 1;
       message = e.what();
     }
     rethrow_first_failure(failed, code, message);
@@ -82,7 +93,7 @@ class MpiRowSplit final : public train::RowSplit {
 
   MPI_Comm comm_;
   int rank_ = 0, size_ = 1;
-  mutable std::uint64_t bytes_ = 0, sums_ = 0;
+  mutable std::uint64_t bytes_ = 0, sum_bytes_ = 0;
 };
 
 // This process's rows of a CSV file read by every process of `split`: each reads and parses only

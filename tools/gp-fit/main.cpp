@@ -15,6 +15,7 @@
 
 #include <chrono>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <ctime>
@@ -43,6 +44,7 @@
 #include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
 #include "common/fit_flags.hpp"
+#include "common/mpi_launch.hpp"
 #ifdef GPCOMP_WITH_MPI
 #include "common/mpi_row_split.hpp"
 #endif
@@ -92,8 +94,33 @@ void check_split_fit(const gpcomp::train::FitOptions& options, int processes) {
   }
 }
 
+// SOURCE_DATE_EPOCH (reproducible builds' convention) as the model's fitted_at, so that reruns
+// write identical files; "" when unset.
+std::string fixed_fitted_at() {
+  const char* epoch = std::getenv("SOURCE_DATE_EPOCH");
+  if (!epoch || !*epoch) return "";
+  char* end = nullptr;
+  errno = 0;
+  const long long seconds = std::strtoll(epoch, &end, 10);
+  if (*end != '\0' || seconds < 0 || errno != 0) {
+    throw Error(ErrorCode::usage, std::string("SOURCE_DATE_EPOCH must be whole seconds since 1970, got '") + epoch + "'");
+  }
+  const std::time_t when = static_cast<std::time_t>(seconds);
+  std::tm parts{};
+  gmtime_r(&when, &parts);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &parts);
+  return text;
+}
+
 // mpi: the job's processes under mpirun, else nullptr (one process, no MPI).
 int run(const Arguments& args, const MpiRowSplit* mpi) {
+#ifndef GPCOMP_WITH_MPI
+  if (const int k = gpcomp::tools::launched_processes(); k > 1) {
+    throw Error(ErrorCode::usage, "this gp-fit was built without MPI (cmake -DGPCOMP_MPI=ON) and would run " +
+                                      std::to_string(k) + " whole fits under mpirun; run it as one process");
+  }
+#endif
   const gpcomp::train::RowSplit& split = [&]() -> const gpcomp::train::RowSplit& {
 #ifdef GPCOMP_WITH_MPI
     if (mpi) return *mpi;
@@ -103,15 +130,25 @@ int run(const Arguments& args, const MpiRowSplit* mpi) {
   const int processes = split.processes();
   const bool speaks = split.process() == 0;  // only the first process prints and writes
   const std::string data_path = args.data.empty() ? default_dataset() : args.data;
-  gpcomp::train::FitOptions options = gpcomp::tools::to_fit_options(args.fit);
-  options.kernel = args.kernel;
-  options.threads = args.threads;
-  options.keep_variance = !args.no_variance;
+  std::string fitted_at;
+  gpcomp::train::FitOptions options;
+  const auto setup = [&] {
+    fitted_at = fixed_fitted_at();
+    options = gpcomp::tools::to_fit_options(args.fit);
+    options.kernel = args.kernel;
+    options.threads = args.threads;
+    options.keep_variance = !args.no_variance;
+    if (processes > 1) check_split_fit(options, processes);
+  };
   const auto inputs = gpcomp::train::split_names(args.inputs), outputs = gpcomp::train::split_names(args.outputs);
   gpcomp::train::Dataset data;
 #ifdef GPCOMP_WITH_MPI
+  if (mpi) {
+    mpi->agree(setup);  // the same on every process; agreed, so it is reported once
+  } else {
+    setup();
+  }
   if (processes > 1) {
-    check_split_fit(options, processes);
     // Cores shared by this machine's processes (the result does not depend on it).
     if (options.threads == 0) {
       options.threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / mpi->processes_on_this_machine());
@@ -121,6 +158,7 @@ int run(const Arguments& args, const MpiRowSplit* mpi) {
     data = gpcomp::train::load_dataset(data_path, inputs, outputs);
   }
 #else
+  setup();
   data = gpcomp::train::load_dataset(data_path, inputs, outputs);
 #endif
 
@@ -139,22 +177,11 @@ int run(const Arguments& args, const MpiRowSplit* mpi) {
   gpcomp::train::FitResult fit;
 #ifdef GPCOMP_WITH_MPI
   if (processes > 1) {
-    // Every process fits in step; an error on one process leaves the others waiting in a
-    // collective call, so it ends the job. Errors every process meets alike are raised by the
-    // first process; another waits a moment so that the first one's message is the only one.
-    try {
-      fit = gpcomp::train::fit_gp(data, options, split);
-    } catch (const std::exception& e) {
-      if (!speaks) std::this_thread::sleep_for(std::chrono::seconds(2));
-      std::cerr << "gp-fit: error" << (speaks ? "" : " (process " + std::to_string(split.process()) + ")") << ": "
-                << gpcomp::tools::with_flag_names(std::string(e.what())) << '\n' << std::flush;
-      const auto* error = dynamic_cast<const Error*>(&e);
-      MPI_Abort(mpi->comm(), error ? error->exit_code() : 1);
-    }
+    fit = gpcomp::train::fit_gp(data, options, split);
   } else {
     fit = gpcomp::train::fit_gp(data, options);
   }
-  const std::uint64_t bytes = mpi ? mpi->bytes_moved() : 0;
+  const std::uint64_t bytes = mpi ? mpi->group_sum_bytes() : 0, all_bytes = mpi ? mpi->bytes_moved() : 0;
   std::vector<double> memory(static_cast<std::size_t>(processes));
   const double mine = peak_memory_mib();
   if (mpi) {
@@ -165,7 +192,7 @@ int run(const Arguments& args, const MpiRowSplit* mpi) {
 #else
   (void)mpi;
   fit = gpcomp::train::fit_gp(data, options);
-  const std::uint64_t bytes = 0;
+  const std::uint64_t bytes = 0, all_bytes = 0;
   const std::vector<double> memory{peak_memory_mib()};
 #endif
   if (!speaks) return 0;
@@ -177,25 +204,15 @@ int run(const Arguments& args, const MpiRowSplit* mpi) {
     std::cerr << "gp-fit: " << processes << " processes; peak memory per process";
     for (const double m : memory) std::cerr << ' ' << std::fixed << std::setprecision(0) << m;
     std::cerr << " MiB; process 0 moved " << std::setprecision(3) << bytes_per_evaluation / 1048576.0
-              << " MiB per objective evaluation\n";
+              << " MiB per objective evaluation in group sums, " << static_cast<double>(all_bytes) / 1048576.0
+              << " MiB in all\n";
   }
   gpcomp::Model model = fit.model;
   // What only the tool knows; fit_gp wrote the rest.
   model.provenance.tool = std::string("gp-fit ") + gpcomp::version();
   model.provenance.command_line = args.command_line;
   model.provenance.dataset.sha256 = gpcomp::sha256_file_hex(data_path);
-  // Reproducible builds' convention: a fixed fitted_at makes reruns byte-identical.
-  if (const char* epoch = std::getenv("SOURCE_DATE_EPOCH"); epoch && *epoch) {
-    char* end = nullptr;
-    const long long seconds = std::strtoll(epoch, &end, 10);
-    if (*end != '\0' || seconds < 0) throw Error(ErrorCode::usage, std::string("SOURCE_DATE_EPOCH must be whole seconds since 1970, got '") + epoch + "'");
-    const std::time_t when = static_cast<std::time_t>(seconds);
-    std::tm parts{};
-    gmtime_r(&when, &parts);
-    char text[32];
-    std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &parts);
-    model.provenance.fitted_at = text;
-  }
+  if (!fitted_at.empty()) model.provenance.fitted_at = fitted_at;
   gpcomp::save_model(model, args.out);
 
   std::vector<std::string> warnings = gpcomp::train::fit_warnings(fit);
@@ -210,7 +227,10 @@ int run(const Arguments& args, const MpiRowSplit* mpi) {
     summary["threads"] = gpcomp::train::resolve_threads(options.threads);
     summary["processes"] = processes;
     summary["peak_memory_mib"] = memory;
-    if (processes > 1) summary["bytes_per_evaluation"] = bytes_per_evaluation;
+    if (processes > 1) {
+      summary["bytes_per_evaluation"] = bytes_per_evaluation;  // process 0's, in group sums
+      summary["bytes_moved"] = all_bytes;                      // process 0's, everything
+    }
     summary["model"] = args.out;
     summary["warnings"] = warnings;
     std::cout << summary.dump(2) << '\n';
@@ -264,6 +284,30 @@ int run(const Arguments& args, const MpiRowSplit* mpi) {
   return 0;
 }
 
+// run() in an MPI job: the processes work in step, so an error on one process (other than one
+// every process agreed on, MpiRowSplit::agree) leaves the others waiting in a collective call,
+// and it ends the job. When every process meets it alike, process 0 says it; another waits a
+// moment first, so that the first one's message is the only one.
+int run_job(const Arguments& args, const MpiRowSplit* mpi) {
+#ifdef GPCOMP_WITH_MPI
+  if (mpi && mpi->processes() > 1) {
+    try {
+      return run(args, mpi);
+    } catch (const gpcomp::tools::AgreedError&) {
+      throw;
+    } catch (const std::exception& e) {
+      const bool first = mpi->process() == 0;
+      if (!first) std::this_thread::sleep_for(std::chrono::seconds(2));
+      std::cerr << "gp-fit: error" << (first ? "" : " (process " + std::to_string(mpi->process()) + ")") << ": "
+                << gpcomp::tools::with_flag_names(std::string(e.what())) << '\n' << std::flush;
+      const auto* error = dynamic_cast<const Error*>(&e);
+      MPI_Abort(mpi->comm(), error ? error->exit_code() : 1);
+    }
+  }
+#endif
+  return run(args, mpi);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -291,6 +335,6 @@ int main(int argc, char** argv) {
   if (session.active()) mpi = &job.emplace();
 #endif
   return gpcomp::tools::run_command_line(
-      app, "gp-fit", argc, argv, [&] { return gpcomp::tools::with_flag_names([&] { return run(args, mpi); }); },
+      app, "gp-fit", argc, argv, [&] { return gpcomp::tools::with_flag_names([&] { return run_job(args, mpi); }); },
       !mpi || mpi->process() == 0);
 }

@@ -1,7 +1,7 @@
 // Where a fit's training rows live, and how sums over them are formed.
 //
 // Rows are cut into blocks of `block_rows` and the blocks into G row groups that depend only on
-// the row count N (row_groups): G = min(blocks, max(8, blocks / 256)). Every sum over rows that a
+// the row count N (row_groups): G = min(blocks, max(8, blocks / 64)). Every sum over rows that a
 // fit forms (standardisation, the sparse objective and its gradient) is computed per group, from
 // zero, block by block in row order, and the groups' partial sums are then added in group order:
 //   total = ((p_0 + p_1) + p_2) + ... + p_{G-1}.

@@ -107,6 +107,10 @@ class SparseGp {
   const SparseGpOptions& options() const { return options_; }
 
  private:
+  // objective() at process 0's theta and U (already broadcast), on this process's rows.
+  SparseEvaluation evaluate(const Eigen::VectorXd& theta, bool with_gradient, bool with_inducing_gradient,
+                            const RowSplit& split);
+
   Kernel kernel_;
   Eigen::MatrixXd inputs_;
   Eigen::VectorXd targets_;

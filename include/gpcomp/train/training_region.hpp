@@ -24,9 +24,10 @@ Eigen::Index training_region_rank(Eigen::Index rows);
 
 // From a model whose stored inputs are set, and the rows it was fitted on.
 TrainingRegion make_training_region(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows);
-// The same when the fitted rows are split over processes (row_split.hpp; collective).
+// The same when the fitted rows are split over processes (row_split.hpp; collective): this
+// process holds rows first_row, first_row + 1, ... of them.
 TrainingRegion make_training_region(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows,
-                                    const RowSplit& split);
+                                    const RowSplit& split, Eigen::Index first_row);
 
 // d(z_i) for every row of z (standardised like the model's inputs). Cost: rows x |S| x d.
 Eigen::VectorXd training_region_distances(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& z);
