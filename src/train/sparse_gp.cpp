@@ -110,6 +110,34 @@ class Packer {
   double* at_;
 };
 
+// Runs fill(group, thread, column) for each group this process holds, on up to `threads`
+// threads, and returns the columns' sum in group order. One process folds each wave of
+// `threads` groups into the running sum as it goes (memory: `threads` columns); split over
+// processes, every held group's column is kept for RowSplit::sum_groups' chain.
+template <class Fill>
+VectorXd sum_over_groups(Index length, const GroupRange& own, int threads, const RowSplit& split, Fill&& fill) {
+  if (split.processes() > 1) {
+    MatrixXd partials(length, own.count());
+    detail::parallel_chunks_with_thread(own.count(), threads,
+                                        [&](int local, int ti) { fill(own.first + local, ti, partials.col(local).data()); });
+    return split.sum_groups(partials, own.first);
+  }
+  VectorXd sum = VectorXd::Zero(length);
+  MatrixXd wave(length, threads);
+  for (int first = own.first; first < own.last; first += threads) {
+    const int count = std::min(threads, own.last - first);
+    detail::parallel_chunks_with_thread(count, threads, [&](int i, int ti) { fill(first + i, ti, wave.col(i).data()); });
+    for (int i = 0; i < count; ++i) {
+      if (first == own.first && i == 0) {
+        sum = wave.col(0);  // as RowSplit::sum_groups: the first group's sum, then the others added
+      } else {
+        sum += wave.col(i);
+      }
+    }
+  }
+  return sum;
+}
+
 Index pass1_size(Index m, Index p) { return lower_size(m) + m + m * p + p * p + p + 4; }
 void pass1(Packer& k, GroupSums& s, bool write) {
   if (write) {
@@ -280,9 +308,7 @@ SparseEvaluation SparseGp::evaluate(const VectorXd& theta, bool with_gradient, b
   };
 
   // Pass 1: the sufficient statistics.
-  MatrixXd partials(pass1_size(m, p), own.count());
-  detail::parallel_chunks_with_thread(own.count(), threads, [&](int local, int ti) {
-    const int gi = own.first + local;
+  VectorXd summed = sum_over_groups(pass1_size(m, p), own, threads, split, [&](int gi, int ti, double* out_column) {
     GroupSums& sums = groups[static_cast<std::size_t>(ti)];
     BlockScratch& s = scratch[static_cast<std::size_t>(ti)];
     sums.aga = MatrixXd::Zero(m, m);
@@ -310,13 +336,11 @@ SparseEvaluation SparseGp::evaluate(const VectorXd& theta, bool with_gradient, b
       s.a *= inverse_g.cwiseSqrt().asDiagonal();
       symmetric_rank_k_update_lower(s.a, 1.0, 1.0, sums.aga);
     }
-    Packer out(partials.col(local).data());
+    Packer out(out_column);
     pass1(out, sums, true);
   });
   GroupSums total;
   {
-    VectorXd summed = split.sum_groups(partials, own.first);
-    partials.resize(0, 0);
     total.aga = MatrixXd::Zero(m, m);
     total.agy.resize(m);
     total.agh.resize(m, p);
@@ -398,9 +422,8 @@ SparseEvaluation SparseGp::evaluate(const VectorXd& theta, bool with_gradient, b
 
   // Pass 2: the weights on Kuf, contracted block by block.
   const Index inducing_rows = with_inducing_gradient ? m : 0;
-  partials.resize(pass2_size(pk, m, d, with_inducing_gradient, !vfe), own.count());
-  detail::parallel_chunks_with_thread(own.count(), threads, [&](int local, int ti) {
-    const int gi = own.first + local;
+  summed = sum_over_groups(pass2_size(pk, m, d, with_inducing_gradient, !vfe), own, threads, split,
+                           [&](int gi, int ti, double* out_column) {
     GroupSums& sums = groups[static_cast<std::size_t>(ti)];
     BlockScratch& s = scratch[static_cast<std::size_t>(ti)];
     sums.gradient = VectorXd::Zero(pk);
@@ -443,7 +466,7 @@ SparseEvaluation SparseGp::evaluate(const VectorXd& theta, bool with_gradient, b
                             with_inducing_gradient ? &sums.inducing_gradient : nullptr);
       kernel_diagonal_gradient(kernel_, kernel_theta, xb, wk, sums.gradient);
     }
-    Packer out(partials.col(local).data());
+    Packer out(out_column);
     pass2(out, sums, !vfe, true);
   });
   VectorXd gradient = VectorXd::Zero(parameter_count());
@@ -451,7 +474,6 @@ SparseEvaluation SparseGp::evaluate(const VectorXd& theta, bool with_gradient, b
   MatrixXd aha = MatrixXd::Zero(m, m);
   double noise = 0.0;
   {
-    VectorXd summed = split.sum_groups(partials, own.first);
     GroupSums sums;
     sums.gradient.resize(pk);
     sums.inducing_gradient.resize(inducing_rows, d);

@@ -11,7 +11,8 @@
 // Everything is a sum over blocks of data rows (A_b G_b^-1 A_b^T, A_b G_b^-1 y_b and scalars),
 // computed in parallel over the row groups of row_split.hpp and added in group order, so the
 // result does not depend on the thread count or on how many processes hold the rows, and no
-// N x N matrix is formed: O(N M^2) time, O(M^2 (groups held + 1) + threads M block) memory.
+// N x N matrix is formed: O(N M^2) time, O(M^2 threads + threads M block) memory in one process
+// (O(M^2) per group held when split, until the groups' sums are chained in order).
 // Split over K processes (SparseGpOptions::split), each process holds its groups' rows and every
 // evaluation is collective; theta and U are process 0's (broadcast).
 //
