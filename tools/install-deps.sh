@@ -23,11 +23,12 @@ packages=(
 # clang and libfuzzer-14-dev build the fuzz targets (fuzz/, libFuzzer needs clang); GCC builds
 # everything else, the ThreadSanitizer build included.
 # Extra groups: "report" adds a headless browser used to check the HTML reports; "mpi" adds Open MPI
-# and ScaLAPACK (tools/bench/scalapack_potrf.sh; the MPI fits of issue 17).
+# and ScaLAPACK (tools/bench/scalapack_potrf.sh; the MPI fits of issue 17), and procps (pgrep, for
+# the MPI test that stops one process).
 for group in "$@"; do
   case "$group" in
     report) packages+=(chromium) ;;
-    mpi) packages+=(libopenmpi-dev openmpi-bin libscalapack-openmpi-dev) ;;
+    mpi) packages+=(libopenmpi-dev openmpi-bin libscalapack-openmpi-dev procps) ;;
     *) echo "install-deps.sh: unknown group '$group' (known: report, mpi)" >&2; exit 2 ;;
   esac
 done

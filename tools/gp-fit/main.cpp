@@ -74,7 +74,9 @@ struct Arguments {
 #ifdef GPCOMP_WITH_MPI
 using MpiRowSplit = gpcomp::tools::MpiRowSplit;
 #else
-struct MpiRowSplit {};  // never made: mpi is nullptr
+struct MpiRowSplit {  // never made: mpi is nullptr
+  int process() const { return 0; }
+};
 #endif
 
 double peak_memory_mib() {
