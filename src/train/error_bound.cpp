@@ -82,7 +82,8 @@ ErrorBound calibrated_error_bound(const Model& model, const Eigen::MatrixXd& tar
       ratios[static_cast<std::size_t>(i)] = s > 0.0 ? error / s : (error > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
     }
     std::nth_element(ratios.begin(), ratios.begin() + static_cast<std::ptrdiff_t>(k - 1), ratios.end());
-    const double beta = ratios[k - 1];
+    // Four ulps up: beta * s, recomputed where coverage is counted, can round below the k-th error.
+    const double beta = ratios[k - 1] * (1.0 + 4.0 * std::numeric_limits<double>::epsilon());
     if (!std::isfinite(beta)) {
       throw Error(ErrorCode::numerical, "output '" + model.outputs[static_cast<std::size_t>(o)].name +
                                             "': a predictive standard deviation of 0 with a nonzero error leaves no finite bound");
