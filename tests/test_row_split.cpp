@@ -6,8 +6,10 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/train/fit.hpp"
 #include "gpcomp/train/standardization.hpp"
 
 namespace gpcomp::train {
@@ -38,6 +40,37 @@ TEST(RowGroups, DependOnlyOnTheRowCountAndTileTheBlocks) {
       EXPECT_EQ(next, rg.groups);
     }
   }
+}
+
+TEST(RowGroups, AProcessWithoutGroupsIsAUsageError) {
+  EXPECT_NO_THROW(check_process_count(row_groups(2000, 1000), 2));
+  try {
+    check_process_count(row_groups(2000, 1000), 3);
+    ADD_FAILURE() << "3 processes on 2 row groups were accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::usage);
+    EXPECT_NE(std::string(e.what()).find("make 2 row groups, fewer than the 3 processes"), std::string::npos) << e.what();
+  }
+  const GroupRange own = held_groups(2000, 1000, single_process());
+  EXPECT_EQ(own.first, 0);
+  EXPECT_EQ(own.rows(), 2000);
+}
+
+TEST(SplitOptions, OnlySparseLmlFitsWithoutRbdSplit) {
+  FitOptions options;
+  EXPECT_NO_THROW(check_split_options(options, 1));  // one process: anything
+  EXPECT_THROW(check_split_options(options, 2), Error);  // auto: the method must be given
+  options.method = ModelMethod::exact;
+  EXPECT_THROW(check_split_options(options, 2), Error);
+  options.method = ModelMethod::fitc;
+  EXPECT_NO_THROW(check_split_options(options, 2));
+  options.objective = FitOptions::Objective::loo;
+  EXPECT_THROW(check_split_options(options, 2), Error);
+  options.objective = FitOptions::Objective::lml;
+  options.basis = BasisFamily::rbd;
+  EXPECT_THROW(check_split_options(options, 2), Error);
+  options.basis = BasisFamily::linear;
+  EXPECT_NO_THROW(check_split_options(options, 2));
 }
 
 TEST(RowSplit, OneProcessSumsGroupsInOrder) {

@@ -61,12 +61,17 @@ void check_finite(const Eigen::Ref<const Eigen::MatrixXd>& values,
 
 }  // namespace
 
-Dataset load_dataset(const std::string& csv_path, const std::vector<std::string>& inputs,
-                     const std::vector<std::string>& outputs, std::size_t min_rows) {
+void check_dataset_request(const std::string& csv_path, const std::vector<std::string>& inputs,
+                           const std::vector<std::string>& outputs) {
   const std::string context = csv_path + ":0";  // the file's error format; line 0: no line at fault
   if (inputs.empty()) throw Error(ErrorCode::usage, context + ": no input columns given");
   if (outputs.empty()) throw Error(ErrorCode::usage, context + ": no output columns given");
   check_names(inputs, outputs, ErrorCode::usage, context);
+}
+
+Dataset load_dataset(const std::string& csv_path, const std::vector<std::string>& inputs,
+                     const std::vector<std::string>& outputs, std::size_t min_rows) {
+  check_dataset_request(csv_path, inputs, outputs);
 
   std::vector<std::string> columns = inputs;
   columns.insert(columns.end(), outputs.begin(), outputs.end());

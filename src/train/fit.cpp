@@ -63,14 +63,7 @@ std::vector<std::string> keys_of(const Map& map) {
 // std::uniform_real_distribution.
 double unit_uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
-std::string utc_now() {
-  const std::time_t now = std::time(nullptr);
-  std::tm parts{};
-  gmtime_r(&now, &parts);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &parts);
-  return text;
-}
+std::string utc_now() { return utc_timestamp(std::time(nullptr)); }
 
 
 void check_common_options(Eigen::Index rows, const FitOptions& options) {
@@ -228,7 +221,7 @@ Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& z
                                   const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
   Eigen::VectorXd low, high;
   column_range(z, single_process(), low, high);
-  const double variance = y.size() > 0 ? column_moments(y, 256).variance[0] : 1.0;
+  const double variance = y.size() > 0 ? column_moments(y, kDefaultBlockRows).variance[0] : 1.0;
   return data_driven_start(kernel, low, high, variance, lower, upper);
 }
 
@@ -541,7 +534,7 @@ Eigen::MatrixXd gather_selected_rows(const Eigen::MatrixXd& z, Eigen::Index firs
 // else that many drawn at random), run by process 0 and broadcast.
 Eigen::MatrixXd initial_inducing(const Eigen::MatrixXd& z, Eigen::Index n, Eigen::Index m, const FitOptions& options,
                                  const RowSplit& split) {
-  const Eigen::Index first_row = owned_groups(row_groups(n, options.block_rows), split.process(), split.processes()).first_row;
+  const Eigen::Index first_row = held_groups(n, options.block_rows, split).first_row;
   if (options.inducing_init == FitOptions::InducingInit::random) {
     return gather_selected_rows(z, first_row, random_subset(n, m, options.seed), split);
   }
@@ -569,11 +562,34 @@ double exact_fit_bytes(Eigen::Index n, const Kernel& kernel) {
 
 FitResult fit_gp(const Dataset& data, const FitOptions& options) { return fit_gp(data, options, single_process()); }
 
+std::string utc_timestamp(std::time_t when) {
+  std::tm parts{};
+  gmtime_r(&when, &parts);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &parts);
+  return text;
+}
+
+void check_split_options(const FitOptions& options, int processes) {
+  if (processes <= 1) return;
+  const std::string k = " (" + std::to_string(processes) + " processes)";
+  if (!options.method || !is_sparse(*options.method)) {
+    throw Error(ErrorCode::usage, "a fit split over processes" + k + " is sparse: give FitOptions::method vfe or fitc");
+  }
+  if (options.objective != FitOptions::Objective::lml) {
+    throw Error(ErrorCode::usage, "a fit split over processes" + k + " maximises FitOptions::objective lml");
+  }
+  if (options.basis == BasisFamily::rbd) {
+    throw Error(ErrorCode::usage, "FitOptions::basis rbd is fitted in one process only, not split" + k);
+  }
+}
+
 FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit& split) {
   const auto fit_begin = Clock::now();
-  const bool distributed = split.processes() > 1;
   const Eigen::Index n = split.total(data.rows());
   check_common_options(n, options);
+  check_split_options(options, split.processes());
+  if (split.processes() > 1) check_process_count(row_groups(n, options.block_rows), split.processes());
   const ParameterSetup setup = make_parameter_setup(data, options);
   constexpr Eigen::Index kDefaultInducing = 512, kDefaultSubset = 2000;
   std::string reason;
@@ -591,20 +607,6 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
     reason = text.str();
   }
   if (options.objective == FitOptions::Objective::loo) require_exact_gp(method, "FitOptions::objective loo");
-  if (distributed) {
-    const std::string processes = " (" + std::to_string(split.processes()) + " processes)";
-    if (!is_sparse(method)) {
-      throw Error(ErrorCode::usage, std::string("a fit split over processes") + processes + " is sparse: FitOptions::method fitc or vfe, not " +
-                                        method_name(method));
-    }
-    if (options.basis == BasisFamily::rbd) {
-      throw Error(ErrorCode::usage, "FitOptions::basis rbd is fitted in one process only, not split" + processes);
-    }
-    if (const int groups = row_groups(n, options.block_rows).groups; groups < split.processes()) {
-      throw Error(ErrorCode::usage, std::to_string(n) + " rows make " + std::to_string(groups) + " row groups, fewer than the " +
-                                        std::to_string(split.processes()) + " processes");
-    }
-  }
   if (setup.kernel.is_zero()) {
     if (options.basis == BasisFamily::none) {
       throw Error(ErrorCode::usage, "FitOptions::kernel none needs explicit basis functions (FitOptions::basis): "
@@ -822,7 +824,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
     prov.outputs.push_back({r.output, r.log_marginal_likelihood, r.loo_log_probability, r.best_start});
   }
   model.training_region = make_training_region(
-      model, z, split, owned_groups(row_groups(n, options.block_rows), split.process(), split.processes()).first_row);
+      model, z, split, held_groups(n, options.block_rows, split).first_row);
   validate_model(model);
   result.seconds = std::chrono::duration<double>(Clock::now() - fit_begin).count();
   return result;

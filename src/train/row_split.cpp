@@ -73,6 +73,19 @@ GroupRange owned_groups(const RowGroups& rg, int process, int processes) {
   return own;
 }
 
+void check_process_count(const RowGroups& rg, int processes) {
+  if (rg.groups < processes) {
+    throw Error(ErrorCode::usage, std::to_string(rg.rows) + " rows in blocks of " + std::to_string(rg.block_rows) + " make " +
+                                      std::to_string(rg.groups) + " row groups, fewer than the " + std::to_string(processes) +
+                                      " processes: run at most " + std::to_string(rg.groups) +
+                                      " (or a smaller FitOptions::block_rows)");
+  }
+}
+
+GroupRange held_groups(Index rows, Index block_rows, const RowSplit& split) {
+  return owned_groups(row_groups(rows, block_rows), split.process(), split.processes());
+}
+
 const RowSplit& single_process() {
   static const SingleProcess instance;  // stateless
   return instance;
@@ -82,7 +95,7 @@ ColumnMoments column_moments(const Eigen::Ref<const MatrixXd>& local, Index bloc
   ColumnMoments moments;
   moments.rows = split.total(local.rows());
   const RowGroups rg = row_groups(moments.rows, block_rows);
-  const GroupRange own = owned_groups(rg, split.process(), split.processes());
+  const GroupRange own = held_groups(moments.rows, block_rows, split);
   if (own.rows() != local.rows()) {
     throw Error(ErrorCode::bad_parameter, "column moments: this process holds " + std::to_string(local.rows()) +
                                               " rows, its row groups have " + std::to_string(own.rows()));

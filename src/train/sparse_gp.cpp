@@ -188,8 +188,7 @@ SparseGp::SparseGp(Kernel kernel, MatrixXd inputs, VectorXd targets, MatrixXd in
   if (!basis_.allFinite()) throw Error(ErrorCode::bad_parameter, "sparse GP: the basis columns are not finite");
   const RowSplit& split = options_.split ? *options_.split : single_process();
   total_rows_ = split.total(inputs_.rows());
-  const GroupRange own = owned_groups(row_groups(total_rows_, std::max<Index>(1, options_.block_rows)), split.process(),
-                                      split.processes());
+  const GroupRange own = held_groups(total_rows_, std::max<Index>(1, options_.block_rows), split);
   if (own.rows() != inputs_.rows()) {
     throw Error(ErrorCode::bad_parameter, "sparse GP: this process holds " + std::to_string(inputs_.rows()) +
                                               " rows, its row groups have " + std::to_string(own.rows()));
@@ -284,13 +283,13 @@ SparseEvaluation SparseGp::evaluate(const VectorXd& theta, bool with_gradient, b
   result.jitter = report.jitter;
 
   const RowGroups lay = row_groups(total_rows_, std::max<Index>(1, options_.block_rows));
-  const GroupRange own = owned_groups(lay, split.process(), split.processes());
+  const GroupRange own = held_groups(total_rows_, lay.block_rows, split);
   const int threads = std::max(1, std::min(detail::resolve_threads(options_.threads), std::max(1, own.count())));
   std::vector<BlockScratch> scratch(static_cast<std::size_t>(threads));
   std::vector<GroupSums> groups(static_cast<std::size_t>(threads));  // one group's sums per thread at a time
 
-  // Kuf_b (kept in the scratch's kernel workspace), A_b, kff, qff and g for one block; returns
-  // the block's first row in this process's arrays.
+  // The block's rows (copied), Kuf_b (kept in the scratch's kernel workspace), A_b, kff, qff and
+  // g for one block.
   const auto prepare_block = [&](Index b, BlockScratch& s) {
     const Index r0 = b * lay.block_rows - own.first_row, nb = std::min(lay.block_rows, lay.rows - b * lay.block_rows);
     s.x = inputs_.middleRows(r0, nb);

@@ -4,13 +4,9 @@
 
 namespace gpcomp::train {
 
-namespace {
-constexpr Eigen::Index kBlockRows = 256;  // FitOptions::block_rows' default
-}  // namespace
-
 Standardization fit_standardization(const Eigen::Ref<const Eigen::MatrixXd>& data,
                                     std::vector<Eigen::Index>* constant_columns) {
-  return fit_standardization(column_moments(data, kBlockRows), constant_columns);
+  return fit_standardization(column_moments(data, kDefaultBlockRows), constant_columns);
 }
 
 Standardization fit_standardization(const ColumnMoments& moments, std::vector<Eigen::Index>* constant_columns) {

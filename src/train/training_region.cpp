@@ -57,10 +57,8 @@ Eigen::VectorXd nearest_distances(const Eigen::Ref<const Eigen::MatrixXd>& z, co
 // patterns finds it exactly, with one collective count per bit.
 double order_statistic(const Eigen::VectorXd& local, Eigen::Index k, const RowSplit& split) {
   const auto bits = [](double v) { return v > 0.0 ? std::bit_cast<std::uint64_t>(v) : std::uint64_t{0}; };
-  Eigen::VectorXd low(1), high(1);
-  low[0] = local.size() > 0 ? local.minCoeff() : std::numeric_limits<double>::infinity();
-  high[0] = local.size() > 0 ? local.maxCoeff() : -std::numeric_limits<double>::infinity();
-  split.min_max(low, high);
+  Eigen::VectorXd low, high;
+  column_range(local, split, low, high);
   std::uint64_t lo = bits(low[0]), hi = bits(high[0]);  // the answer lies in [lo, hi]
   while (lo < hi) {
     const std::uint64_t mid = lo + (hi - lo) / 2;

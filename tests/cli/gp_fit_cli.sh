@@ -20,6 +20,12 @@ expect 12 "unknown hyperparameter 'foo' in --bounds" -- "$gp_fit" --data "$data"
 expect 12 "bad prior 'gamma:1'" -- "$gp_fit" --data "$data" --prior noise_variance=gamma:1 --out "$work/a.json"
 expect 2 "unknown optimizer 'nlopt:magic'" -- "$gp_fit" --data "$data" --optimizer nlopt:magic --out "$work/a.json"
 expect 2 'restarts' -- "$gp_fit" --restarts -1
+# SOURCE_DATE_EPOCH fixes fitted_at; anything but whole non-negative seconds is refused before the fit.
+expect 2 "SOURCE_DATE_EPOCH must be whole seconds since 1970, got '12x'" -- env SOURCE_DATE_EPOCH=12x "$gp_fit" --data "$data" --out "$work/epoch.json"
+[ -e "$work/epoch.json" ] && fail "a bad SOURCE_DATE_EPOCH left a model file"
+SOURCE_DATE_EPOCH=1800000000 "$gp_fit" --data "$data" --restarts 0 --quiet --out "$work/epoch.json" >/dev/null 2>&1 ||
+  fail "gp-fit with SOURCE_DATE_EPOCH"
+json_check "$work/epoch.json" 'd["provenance"]["fitted_at"] == "2027-01-15T08:00:00Z"'
 expect 3 'cannot open' -- "$gp_fit" --data "$work/missing.csv" --out "$work/a.json"
 [ -e "$work/a.json" ] && { echo "FAIL: a failed run left $work/a.json"; failures=$((failures + 1)); }
 

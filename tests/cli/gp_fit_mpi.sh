@@ -75,6 +75,20 @@ many[9]=3000 many[16]=none.json  # --inducing 3000 --out none.json
 expect 2 'more than the 2000 rows' -- "${mpirun_[@]}" -np 2 "$gp_fit" "${many[@]}"
 [ -e none.json ] && fail "a failed fit left none.json"
 
+# What a split fit does not take is refused once, before any file is read (agreed, exit 2).
+exact=("${fit[@]}")
+exact[7]=exact exact[16]=exact.json
+expect 2 'is sparse: give --method vfe or fitc' -- "${mpirun_[@]}" -np 2 "$gp_fit" "${exact[@]}"
+[ -e exact.json ] && fail "a refused split fit left exact.json"
+few=("${fit[@]}")
+few[11]=1000 few[16]=few.json  # 2000 rows in blocks of 1000: 2 row groups for 3 processes
+message=$("${mpirun_[@]}" -np 3 "$gp_fit" "${few[@]}" 2>&1)
+status=$?
+[ "$status" -eq 2 ] || fail "3 processes on 2 row groups exited $status, expected 2"
+[ "$(grep -c 'make 2 row groups, fewer than the 3 processes' <<<"$message")" -eq 1 ] ||
+  fail "3 processes on 2 row groups: $(head -3 <<<"$message")"
+[ -e few.json ] && fail "a refused split fit left few.json"
+
 # A process killed mid-fit ends the job: mpirun exits non-zero, in bounded time, with no file.
 long=("${fit[@]}")
 long[9]=96 long[13]=5 long[16]=killed.json  # --inducing 96 --restarts 5: long enough to be caught running

@@ -7,12 +7,13 @@
 
 namespace gpcomp::tools {
 
-// The job's process count, or 0 when no MPI launcher started this process.
+// The job's process count, or 0 when no MPI launcher started this process; 1 under a PMIx
+// launcher that gives only the rank (PMIX_RANK), whose size MPI_Comm_size then tells.
 inline int launched_processes() {
   for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE"}) {
     if (const char* value = std::getenv(name); value && *value) return std::max(1, std::atoi(value));
   }
-  return 0;
+  return std::getenv("PMIX_RANK") ? 1 : 0;
 }
 
 }  // namespace gpcomp::tools

@@ -36,7 +36,7 @@ void check(int status, const char* call) {
 }  // namespace
 
 MpiSession::MpiSession(int* argc, char*** argv) {
-  active_ = launched_processes() > 0 || std::getenv("PMIX_RANK") != nullptr;
+  active_ = launched_processes() > 0;
   if (active_) MPI_Init(argc, argv);
 }
 MpiSession::~MpiSession() {
@@ -142,12 +142,9 @@ train::Dataset read_split_dataset(const std::string& path, const std::vector<std
   train::CsvLayout layout;
   split.agree([&] {
     if (rank == 0) {
-      if (inputs.empty()) throw Error(ErrorCode::usage, path + ":0: no input columns given");
-      if (outputs.empty()) throw Error(ErrorCode::usage, path + ":0: no output columns given");
-      // Parsing no lines checks the request: a name asked for twice, then a name not in the header.
-      train::parse_csv_lines({}, path, train::CsvLayout{columns, 0, 0, 0}, columns, 1);
+      train::check_dataset_request(path, inputs, outputs);
       layout = train::read_csv_layout(path);
-      train::parse_csv_lines({}, path, layout, columns, layout.header_line + 1);
+      train::parse_csv_lines({}, path, layout, columns, layout.header_line + 1);  // no lines: checks the names are there
     }
   });
   {
@@ -185,14 +182,7 @@ train::Dataset read_split_dataset(const std::string& path, const std::vector<std
     }
   });
   const train::RowGroups groups = train::row_groups(n, block_rows);
-  split.agree([&] {
-    if (groups.groups < size) {
-      throw Error(ErrorCode::usage, std::to_string(n) + " rows in blocks of " + std::to_string(block_rows) + " make " +
-                                        std::to_string(groups.groups) + " row groups, fewer than the " +
-                                        std::to_string(size) + " processes: run at most " +
-                                        std::to_string(groups.groups) + " (or a smaller FitOptions::block_rows)");
-    }
-  });
+  split.agree([&] { train::check_process_count(groups, size); });
 
   // Move rows so that each process holds its row groups: rows [first, first + count) read here
   // go to whichever processes own them.
@@ -213,7 +203,7 @@ train::Dataset read_split_dataset(const std::string& path, const std::vector<std
     }
   });
   MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, split.comm());
-  const train::GroupRange own = train::owned_groups(groups, rank, size);
+  const train::GroupRange own = train::held_groups(n, block_rows, split);
   RowMajor send, mine;
   split.agree([&] {
     std::size_t received = 0;

@@ -85,17 +85,6 @@ double peak_memory_mib() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // kilobytes on Linux
 }
 
-// Under mpirun with K > 1: what splitting the rows supports, checked before any file is read.
-void check_split_fit(const gpcomp::train::FitOptions& options, int processes) {
-  const std::string k = " (" + std::to_string(processes) + " processes)";
-  if (!options.method || !gpcomp::is_sparse(*options.method)) {
-    throw Error(ErrorCode::usage, "a fit split over processes" + k + " is sparse: give FitOptions::method vfe or fitc");
-  }
-  if (options.basis == gpcomp::BasisFamily::rbd) {
-    throw Error(ErrorCode::usage, "FitOptions::basis rbd is fitted in one process only, not split" + k);
-  }
-}
-
 // SOURCE_DATE_EPOCH (reproducible builds' convention) as the model's fitted_at, so that reruns
 // write identical files; "" when unset.
 std::string fixed_fitted_at() {
@@ -107,12 +96,7 @@ std::string fixed_fitted_at() {
   if (*end != '\0' || seconds < 0 || errno != 0) {
     throw Error(ErrorCode::usage, std::string("SOURCE_DATE_EPOCH must be whole seconds since 1970, got '") + epoch + "'");
   }
-  const std::time_t when = static_cast<std::time_t>(seconds);
-  std::tm parts{};
-  gmtime_r(&when, &parts);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &parts);
-  return text;
+  return gpcomp::train::utc_timestamp(static_cast<std::time_t>(seconds));
 }
 
 // mpi: the job's processes under mpirun, else nullptr (one process, no MPI).
@@ -140,7 +124,7 @@ int run(const Arguments& args, const MpiRowSplit* mpi) {
     options.kernel = args.kernel;
     options.threads = args.threads;
     options.keep_variance = !args.no_variance;
-    if (processes > 1) check_split_fit(options, processes);
+    gpcomp::train::check_split_options(options, processes);  // before any file is read
   };
   const auto inputs = gpcomp::train::split_names(args.inputs), outputs = gpcomp::train::split_names(args.outputs);
   gpcomp::train::Dataset data;

@@ -37,6 +37,11 @@ struct Dataset {
 Dataset load_dataset(const std::string& csv_path, const std::vector<std::string>& inputs,
                      const std::vector<std::string>& outputs, std::size_t min_rows = 1);
 
+// load_dataset's checks of the request before the file is read (usage errors: no inputs or
+// outputs, an empty name, a name given twice or both an input and an output).
+void check_dataset_request(const std::string& csv_path, const std::vector<std::string>& inputs,
+                           const std::vector<std::string>& outputs);
+
 // Copies the matrices (any storage order) into a Dataset. Empty name lists give x1..xd and
 // y1..ym.
 Dataset make_dataset(const Eigen::Ref<const Eigen::MatrixXd>& inputs,

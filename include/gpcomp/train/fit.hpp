@@ -35,6 +35,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <ctime>
 #include <functional>
 #include <map>
 #include <optional>
@@ -80,7 +81,7 @@ struct FitOptions {
   InducingInit inducing_init = InducingInit::kmeans;
   Subset subset = Subset::random;
   bool optimize_inducing = false;  // fitc / vfe: also move the inducing inputs
-  Eigen::Index block_rows = 256;   // fitc / vfe: rows per block of the sufficient statistics
+  Eigen::Index block_rows = kDefaultBlockRows;  // fitc / vfe: rows per block of the sufficient statistics
   Eigen::Index automatic_exact_rows = 5000;
   // lml: maximise the log marginal likelihood; loo: the leave-one-out log predictive
   // probability (R&W sec. 5.4.2), more robust to a misspecified kernel, about twice as costly.
@@ -196,10 +197,17 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options);
 // The same fit with the rows split over processes (row_split.hpp): `data` holds this process's
 // rows, aligned to the row groups of (N, options.block_rows), and every process calls fit_gp
 // together. The result, identical on every process, is bit for bit the one-process fit of all
-// rows. With more than one process: method fitc or vfe, objective lml, basis none or linear
-// (usage errors otherwise); inducing inputs start from k-means++ on at most 65536 rows
+// rows. With more than one process the options must pass check_split_options; inducing inputs start from k-means++ on at most 65536 rows
 // (kmeans_sample_rows), gathered to every process.
 FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit& split);
+
+// What a fit split over `processes` > 1 supports (usage errors otherwise): FitOptions::method
+// given as fitc or vfe, objective lml, basis not rbd. fit_gp checks it; a tool can check it
+// before it reads any data.
+void check_split_options(const FitOptions& options, int processes);
+
+// Provenance::fitted_at's format (ISO 8601, UTC, whole seconds) of a time.
+std::string utc_timestamp(std::time_t when);
 
 // The pieces, exposed for tests. Bounds in log space, from the kernel's defaults and overrides.
 void resolve_log_bounds(const Kernel& kernel, const std::map<std::string, ParameterBounds>& overrides,

@@ -31,6 +31,9 @@ struct RowGroups {
   Eigen::Index first_row(int group) const { return std::min(rows, first_block(group) * block_rows); }
 };
 
+// FitOptions::block_rows' and SparseGpOptions::block_rows' default.
+inline constexpr Eigen::Index kDefaultBlockRows = 256;
+
 // block_rows < 1 is a usage error.
 RowGroups row_groups(Eigen::Index rows, Eigen::Index block_rows);
 
@@ -42,6 +45,9 @@ struct GroupRange {
   Eigen::Index rows() const { return last_row - first_row; }
 };
 GroupRange owned_groups(const RowGroups& groups, int process, int processes);
+
+// Usage error when the groups are fewer than the processes (a process would hold no rows).
+void check_process_count(const RowGroups& groups, int processes);
 
 class RowSplit {
  public:
@@ -68,6 +74,9 @@ class RowSplit {
 
 // All rows in this process. Thread-safe (it holds nothing).
 const RowSplit& single_process();
+
+// The groups (and rows) of N = `rows` that this process of `split` holds.
+GroupRange held_groups(Eigen::Index rows, Eigen::Index block_rows, const RowSplit& split);
 
 // Column means and population variances (ddof = 0) of the rows split by `split`, each sum formed
 // by row groups as above: a first pass for the means, a second for the centred squares.

@@ -52,7 +52,7 @@ struct SparseGpOptions {
   JitterPolicy jitter;          // for Kuu only; B = I + ... needs none
   BasisPrior basis_prior;       // used when the GP has basis columns
   int threads = 1;              // row groups evaluated concurrently (0: all hardware threads)
-  Eigen::Index block_rows = 256;
+  Eigen::Index block_rows = kDefaultBlockRows;
   const RowSplit* split = nullptr;  // not owned; nullptr: this process holds every row
 };
 
