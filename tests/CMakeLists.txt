@@ -87,6 +87,11 @@ if(GPCOMP_BUILD_TOOLS)
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_fit_mpi.sh $<TARGET_FILE:gp-fit> ${PROJECT_SOURCE_DIR}/datasets
               ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_fit_mpi)
     set_tests_properties(cli.gp_fit_mpi PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+    # gp-cv's fits spread over mpirun -np 1, 2, 3: the same report and model bytes as a plain run.
+    add_test(NAME cli.gp_cv_mpi
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_cv_mpi.sh $<TARGET_FILE:gp-cv> ${PROJECT_SOURCE_DIR}/datasets
+              ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_cv_mpi)
+    set_tests_properties(cli.gp_cv_mpi PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
   endif()
   # The reports in headless Chromium; skipped (exit 77) where Chromium is not installed.
   add_test(NAME cli.gp_eval_chromium

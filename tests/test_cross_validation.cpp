@@ -1,7 +1,9 @@
 // Cross-validation (include/gpcomp/train/cross_validation.hpp): folds, thread-count independence, a
-// clear kernel ranking, progress from the worker threads, and closed-form leave-one-out against brute-force refits.
+// clear kernel ranking, progress from the worker threads, closed-form leave-one-out against brute-force refits,
+// and the tasks spread over processes (threads standing in for them) with the one-process result.
 #include <algorithm>
 #include <atomic>
+#include <barrier>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -20,6 +22,7 @@
 #include "gpcomp/train/evaluation.hpp"
 #include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 
 namespace {
@@ -159,6 +162,129 @@ TEST(CrossValidate, IdenticalForOneAndTwoThreads) {
     for (std::size_t f = 0; f < x.folds.size(); ++f) {
       EXPECT_EQ(x.folds[f][0].rmse, y.folds[f][0].rmse);
       EXPECT_EQ(x.folds[f][0].nlpd, y.folds[f][0].nlpd);
+    }
+  }
+}
+
+// K "processes" as K threads: share() posts each one's bytes and waits until all have posted.
+class ThreadTaskSplit final : public gpcomp::train::TaskSplit {
+ public:
+  struct Board {
+    explicit Board(int k) : posted(static_cast<std::size_t>(k)), sync(k) {}
+    std::vector<std::string> posted;
+    std::barrier<> sync;
+  };
+  ThreadTaskSplit(Board& board, int process) : board_(board), process_(process) {}
+  int process() const override { return process_; }
+  int processes() const override { return static_cast<int>(board_.posted.size()); }
+  std::vector<std::string> share(const std::string& mine) const override {
+    board_.posted[static_cast<std::size_t>(process_)] = mine;
+    board_.sync.arrive_and_wait();
+    std::vector<std::string> all = board_.posted;
+    board_.sync.arrive_and_wait();  // nobody posts again before everyone has read
+    return all;
+  }
+
+ private:
+  Board& board_;
+  int process_;
+};
+
+// Runs cross_validate as process p of k for every p, each on its own thread; what each returned
+// (or the error each threw).
+struct ProcessRun {
+  gpcomp::train::CrossValidationResult result;
+  std::exception_ptr error;
+};
+std::vector<ProcessRun> cross_validate_as_processes(int k, const gpcomp::train::Dataset& data,
+                                                    const std::vector<std::string>& kernels,
+                                                    const gpcomp::train::FitOptions& base,
+                                                    const std::vector<gpcomp::train::Fold>& folds,
+                                                    gpcomp::train::CrossValidationOptions options) {
+  ThreadTaskSplit::Board board(k);
+  std::vector<ProcessRun> runs(static_cast<std::size_t>(k));
+  std::vector<std::thread> processes;
+  for (int p = 0; p < k; ++p) {
+    processes.emplace_back([&, p, options]() mutable {
+      const ThreadTaskSplit split(board, p);
+      options.split = &split;
+      try {
+        runs[static_cast<std::size_t>(p)].result = gpcomp::train::cross_validate(data, kernels, base, folds, options);
+      } catch (...) {
+        runs[static_cast<std::size_t>(p)].error = std::current_exception();
+      }
+    });
+  }
+  for (std::thread& t : processes) t.join();
+  return runs;
+}
+
+TEST(CrossValidate, TasksSpreadOverProcessesGiveTheOneProcessResultBitForBit) {
+  const auto data = synthetic(60, 4, [](double a, double b) { return std::cos(a) - 0.3 * b * b; }, 0.05);
+  gpcomp::train::FitOptions base = quick_options();
+  base.restarts = 1;
+  const std::vector<std::string> kernels = {"se_ard", "matern52_ard + linear"};
+  const auto folds = gpcomp::train::make_folds(60, 3);
+  gpcomp::train::CrossValidationOptions options;
+  options.with_loo = true;  // from the all-data models, which reach most processes as bytes
+  const auto one = gpcomp::train::cross_validate(data, kernels, base, folds, options);
+  const std::string one_json = gpcomp::train::cross_validation_to_json(one).dump();
+  for (const int k : {2, 3, 9}) {  // 8 tasks: 9 leaves a process without any
+    const auto runs = cross_validate_as_processes(k, data, kernels, base, folds, options);
+    for (int p = 0; p < k; ++p) {
+      SCOPED_TRACE("process " + std::to_string(p) + " of " + std::to_string(k));
+      const ProcessRun& run = runs[static_cast<std::size_t>(p)];
+      ASSERT_FALSE(run.error);
+      EXPECT_EQ(gpcomp::train::cross_validation_to_json(run.result).dump(), one_json);
+      ASSERT_EQ(run.result.kernels.size(), one.kernels.size());
+      for (std::size_t i = 0; i < one.kernels.size(); ++i) {
+        const auto& x = one.kernels[i];
+        const auto& y = run.result.kernels[i];
+        EXPECT_EQ(gpcomp::model_to_bytes(y.model, gpcomp::ModelEncoding::cbor),
+                  gpcomp::model_to_bytes(x.model, gpcomp::ModelEncoding::cbor));
+        EXPECT_EQ(y.log_marginal_likelihood, x.log_marginal_likelihood);
+        EXPECT_EQ(y.loo_msll, x.loo_msll);
+        ASSERT_EQ(y.loo_means.size(), x.loo_means.size());
+        for (std::size_t o = 0; o < x.loo_means.size(); ++o) EXPECT_EQ(y.loo_means[o], x.loo_means[o]);
+        for (std::size_t f = 0; f < x.folds.size(); ++f) {
+          EXPECT_EQ(y.folds[f][0].nlpd, x.folds[f][0].nlpd);
+          EXPECT_EQ(y.folds[f][0].name, x.folds[f][0].name);
+          EXPECT_EQ(y.folds[f][0].count, x.folds[f][0].count);
+          ASSERT_EQ(y.folds[f][0].calibration.size(), x.folds[f][0].calibration.size());
+          for (std::size_t c = 0; c < x.folds[f][0].calibration.size(); ++c) {
+            EXPECT_EQ(y.folds[f][0].calibration[c].empirical, x.folds[f][0].calibration[c].empirical);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(CrossValidate, TaskSpreadOverProcessesFailsEveryProcessWithTheFirstTasksError) {
+  // 50 inducing points: the folds' 40 training rows are too few, the all-data fit's 60 are not.
+  // Task 0 (the first fold) fails on process 0; process 1 learns it from the shared results.
+  const auto data = synthetic(60, 5, [](double a, double) { return a; }, 0.05);
+  gpcomp::train::FitOptions base = quick_options();
+  base.method = gpcomp::ModelMethod::vfe;
+  base.inducing = 50;
+  const auto folds = gpcomp::train::make_folds(60, 3);
+  std::string message;
+  gpcomp::ErrorCode code{};
+  try {
+    gpcomp::train::cross_validate(data, {"se_ard"}, base, folds);
+    FAIL() << "the folds' fits did not fail";
+  } catch (const gpcomp::Error& e) {
+    message = e.what();
+    code = e.code();
+  }
+  const auto runs = cross_validate_as_processes(2, data, {"se_ard"}, base, folds, {});
+  for (const ProcessRun& run : runs) {
+    ASSERT_TRUE(run.error);
+    try {
+      std::rethrow_exception(run.error);
+    } catch (const gpcomp::Error& e) {
+      EXPECT_EQ(e.code(), code);
+      EXPECT_EQ(std::string(e.what()), message);
     }
   }
 }

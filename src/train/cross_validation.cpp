@@ -2,17 +2,23 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <exception>
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <random>
+#include <span>
+#include <stdexcept>
 
 #include "gpcomp/train/cholesky.hpp"
 #include "gpcomp/train/evaluation.hpp"
 #include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/kernel.hpp"
+#include "gpcomp/runtime/model_io.hpp"
 #include "detail/parallel.hpp"
 
 namespace gpcomp::train {
@@ -170,6 +176,116 @@ void add_loo(const Dataset& data, const FitOptions& options, KernelCvResult& res
   result.loo_smse = smse / static_cast<double>(data.output_dim());
 }
 
+// ---------------------------------------------------------------- task results as bytes
+
+// What one task left: its fold's metrics, the all-data fit, or the error it threw (code -1: not a
+// gpcomp::Error).
+struct TaskError {
+  int code = -1;
+  std::string message;
+};
+
+// Native byte order and widths: the processes of one job run the same build.
+class ByteWriter {
+ public:
+  void put(std::uint64_t v) { raw(&v, sizeof v); }
+  void put(double v) { raw(&v, sizeof v); }
+  void put(const std::string& s) {
+    put(static_cast<std::uint64_t>(s.size()));
+    bytes_.append(s);
+  }
+  std::string take() { return std::move(bytes_); }
+
+ private:
+  void raw(const void* p, std::size_t n) { bytes_.append(static_cast<const char*>(p), n); }
+  std::string bytes_;
+};
+
+class ByteReader {
+ public:
+  explicit ByteReader(const std::string& bytes) : bytes_(bytes) {}
+  bool done() const { return at_ == bytes_.size(); }
+  std::uint64_t u64() { return raw<std::uint64_t>(); }
+  double f64() { return raw<double>(); }
+  std::string text() {
+    const std::size_t n = static_cast<std::size_t>(u64());
+    need(n);
+    std::string s = bytes_.substr(at_, n);
+    at_ += n;
+    return s;
+  }
+
+ private:
+  void need(std::size_t n) const {
+    if (bytes_.size() - at_ < n) throw std::runtime_error("cross_validate: a process sent a truncated task result");
+  }
+  template <class T>
+  T raw() {
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, bytes_.data() + at_, sizeof(T));
+    at_ += sizeof(T);
+    return v;
+  }
+  const std::string& bytes_;
+  std::size_t at_ = 0;
+};
+
+// The doubles of OutputMetrics, in one list for writing and reading.
+template <class Visit>
+void metric_fields(OutputMetrics& m, Visit&& visit) {
+  for (auto* v : {&m.target_mean, &m.target_variance, &m.mse, &m.rmse, &m.mae, &m.max_abs_error, &m.smse,
+                  &m.r_squared, &m.explained_vs_zero, &m.mean_std, &m.nlpd, &m.msll, &m.coverage_1sigma,
+                  &m.coverage_2sigma}) {
+    visit(*v);
+  }
+}
+
+enum TaskKind : std::uint64_t { fold_metrics = 0, all_data_fit = 1, task_error = 2 };
+
+void write_metrics(ByteWriter& w, const std::vector<OutputMetrics>& outputs) {
+  w.put(static_cast<std::uint64_t>(outputs.size()));
+  for (OutputMetrics m : outputs) {  // a copy: metric_fields hands out pointers to change
+    w.put(m.name);
+    w.put(static_cast<std::uint64_t>(m.count));
+    w.put(static_cast<std::uint64_t>(m.has_std));
+    metric_fields(m, [&](double& v) { w.put(v); });
+    w.put(static_cast<std::uint64_t>(m.calibration.size()));
+    for (const CalibrationPoint& c : m.calibration) {
+      w.put(c.nominal);
+      w.put(c.empirical);
+    }
+  }
+}
+
+std::vector<OutputMetrics> read_metrics(ByteReader& r) {
+  std::vector<OutputMetrics> outputs(static_cast<std::size_t>(r.u64()));
+  for (OutputMetrics& m : outputs) {
+    m.name = r.text();
+    m.count = static_cast<std::size_t>(r.u64());
+    m.has_std = r.u64() != 0;
+    metric_fields(m, [&](double& v) { v = r.f64(); });
+    m.calibration.resize(static_cast<std::size_t>(r.u64()));
+    for (CalibrationPoint& c : m.calibration) {
+      c.nominal = r.f64();
+      c.empirical = r.f64();
+    }
+  }
+  return outputs;
+}
+
+TaskError error_of(const std::exception_ptr& e) {
+  try {
+    std::rethrow_exception(e);
+  } catch (const Error& error) {
+    return {static_cast<int>(error.code()), error.what()};
+  } catch (const std::exception& error) {
+    return {-1, error.what()};
+  } catch (...) {
+    return {-1, "unknown error"};
+  }
+}
+
 void summarise(KernelCvResult& r, const std::vector<std::string>& output_names) {
   const std::size_t outputs = output_names.size();
   std::vector<double> fold_msll, fold_smse;
@@ -242,10 +358,16 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
   // Task t: kernel t / (fold_count + 1), fold t % (fold_count + 1); the last of each kernel is the all-data fit.
   const int per_kernel = fold_count + 1;
   const int tasks = per_kernel * static_cast<int>(kernels.size());
+  const TaskSplit* split = options.split && options.split->processes() > 1 ? options.split : nullptr;
+  std::vector<int> own;  // the tasks this process runs
+  for (int t = 0; t < tasks; ++t) {
+    if (!split || split->runs(t)) own.push_back(t);
+  }
   std::vector<std::exception_ptr> errors(static_cast<std::size_t>(tasks));
   std::mutex progress_mutex;
   int finished = 0;
-  detail::parallel_chunks(tasks, options.threads, [&](int t) {
+  detail::parallel_chunks(static_cast<int>(own.size()), options.threads, [&](int i) {
+    const int t = own[static_cast<std::size_t>(i)];
     const std::size_t k = static_cast<std::size_t>(t / per_kernel);
     const int f = t % per_kernel;
     KernelCvResult& r = result.kernels[k];
@@ -293,8 +415,65 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
       options.progress(progress_event(CvProgress::Event::fit_finished));
     }
   });
-  for (const std::exception_ptr& e : errors) {
-    if (e) std::rethrow_exception(e);
+  if (!split) {
+    for (const std::exception_ptr& e : errors) {
+      if (e) std::rethrow_exception(e);
+    }
+  } else {
+    // Every process's results to every process; then the first failing task, in task order,
+    // fails every process alike.
+    ByteWriter mine;
+    for (const int t : own) {
+      const std::size_t k = static_cast<std::size_t>(t / per_kernel);
+      const int f = t % per_kernel;
+      mine.put(static_cast<std::uint64_t>(t));
+      if (const std::exception_ptr& e = errors[static_cast<std::size_t>(t)]) {
+        const TaskError error = error_of(e);
+        mine.put(std::uint64_t{task_error});
+        mine.put(static_cast<std::uint64_t>(static_cast<std::int64_t>(error.code)));
+        mine.put(error.message);
+      } else if (f < fold_count) {
+        mine.put(std::uint64_t{fold_metrics});
+        write_metrics(mine, result.kernels[k].folds[static_cast<std::size_t>(f)]);
+      } else {
+        mine.put(std::uint64_t{all_data_fit});
+        mine.put(result.kernels[k].log_marginal_likelihood);
+        mine.put(model_to_bytes(result.kernels[k].model, ModelEncoding::cbor));
+      }
+    }
+    std::vector<std::optional<TaskError>> failed(static_cast<std::size_t>(tasks));
+    const std::vector<std::string> shared = split->share(mine.take());
+    for (std::size_t p = 0; p < shared.size(); ++p) {
+      ByteReader in(shared[p]);
+      while (!in.done()) {
+        const std::uint64_t t = in.u64();
+        const std::uint64_t kind = in.u64();
+        if (t >= static_cast<std::uint64_t>(tasks) || kind > task_error) {
+          throw std::runtime_error("cross_validate: process " + std::to_string(p) + " sent a task result that is not one");
+        }
+        KernelCvResult& r = result.kernels[static_cast<std::size_t>(t) / static_cast<std::size_t>(per_kernel)];
+        const int f = static_cast<int>(t % static_cast<std::uint64_t>(per_kernel));
+        if (kind == task_error) {
+          TaskError error;
+          error.code = static_cast<int>(static_cast<std::int64_t>(in.u64()));
+          error.message = in.text();
+          failed[static_cast<std::size_t>(t)] = std::move(error);
+        } else if (kind == fold_metrics) {
+          r.folds[static_cast<std::size_t>(f)] = read_metrics(in);
+        } else {
+          r.log_marginal_likelihood = in.f64();
+          const std::string bytes = in.text();
+          r.model = model_from_bytes(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()),
+                                                                     bytes.size()),
+                                      ModelEncoding::cbor, "a task result");
+        }
+      }
+    }
+    for (const std::optional<TaskError>& error : failed) {
+      if (!error) continue;
+      if (error->code < 0) throw std::runtime_error(error->message);
+      throw Error(static_cast<ErrorCode>(error->code), error->message);
+    }
   }
   // Leave-one-out, after the pool (one N x N factorisation per kernel and output).
   if (options.with_loo) {

@@ -18,8 +18,12 @@ expect 11 "unknown kernel 'bogus'" -- "$gp_cv" --data "$data" --kernels "se_ard;
 expect 2 'folds must be between 2' -- "$gp_cv" --data "$data" --kernels "se_ard" --folds 1
 expect 2 'folds must be between 2' -- "$gp_cv" --data "$data" --kernels "se_ard" --folds 100000
 expect 2 'scheme' -- "$gp_cv" --data "$data" --scheme shuffled
-# Started as one of K > 1 MPI processes (the launcher's environment), gp-cv refuses to run K copies.
-expect 2 'gp-cv runs as one process, not under mpirun -np 2' -- env OMPI_COMM_WORLD_SIZE=2 "$gp_cv" --data "$data" --kernels se_ard
+# Built without MPI and started as one of K > 1 MPI processes (the launcher's environment), gp-cv
+# refuses to run K copies (an MPI build spreads its fits: gp_cv_mpi.sh).
+if ! ldd "$gp_cv" | grep -q libmpi; then
+  expect 2 'this gp-cv was built without MPI .* would cross-validate 2 times over under mpirun' -- \
+    env OMPI_COMM_WORLD_SIZE=2 "$gp_cv" --data "$data" --kernels se_ard
+fi
 expect 2 'empty kernel' -- "$gp_cv" --data "$data" --kernels "se_ard;;linear"
 expect 6 "no column 'nope'" -- "$gp_cv" --data "$data" --inputs q,nope
 expect 3 'cannot open' -- "$gp_cv" --data "$work/missing.csv"

@@ -10,8 +10,6 @@ failures=0
 source "$(dirname "$0")/lib.sh"
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 
-mpirun_=(mpirun --oversubscribe)
-[ "$(id -u)" -eq 0 ] && mpirun_+=(--allow-run-as-root)  # CI runs as root
 export SOURCE_DATE_EPOCH=1800000000  # one fitted_at, so that files compare byte for byte
 # 2000 rows in blocks of 32: 63 blocks, 8 row groups; three outputs' worth of evaluations.
 fit=(--data "$datasets/planar2.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2 --method vfe

@@ -3,6 +3,11 @@
 #   expect CODE PATTERN -- CMD...  CMD exits with CODE and prints PATTERN (grep -E) on stdout+stderr
 #   json_check FILE EXPR...        each Python expression, with `d` the parsed JSON file, is true
 #   check_self_contained_html F    F loads nothing from outside and has no duplicate element ids
+#   "${mpirun_[@]}" -np K CMD...   mpirun for the MPI tests: more processes than cores, and as root
+#                                  (CI) --allow-run-as-root
+mpirun_=(mpirun --oversubscribe)
+if [ "$(id -u)" -eq 0 ]; then mpirun_+=(--allow-run-as-root); fi
+
 fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 
 expect() {

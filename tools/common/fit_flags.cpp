@@ -1,5 +1,9 @@
 #include "common/fit_flags.hpp"
 
+#include <cerrno>
+#include <cstdlib>
+#include <ctime>
+
 #include "common/fit_values.hpp"
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/runtime/error.hpp"
@@ -132,6 +136,18 @@ train::RigidBodyBasisOptions::Inputs parse_basis_inputs(const std::string& text)
   }
   if (inputs.q.empty() || inputs.dq.empty() || inputs.ddq.empty()) fail("q, dq and ddq must all be given");
   return inputs;
+}
+
+std::string fixed_fitted_at() {
+  const char* epoch = std::getenv("SOURCE_DATE_EPOCH");
+  if (!epoch || !*epoch) return "";
+  char* end = nullptr;
+  errno = 0;
+  const long long seconds = std::strtoll(epoch, &end, 10);
+  if (*end != '\0' || seconds < 0 || errno != 0) {
+    throw Error(ErrorCode::usage, std::string("SOURCE_DATE_EPOCH must be whole seconds since 1970, got '") + epoch + "'");
+  }
+  return train::utc_timestamp(static_cast<std::time_t>(seconds));
 }
 
 std::string with_flag_names(std::string message) {

@@ -63,6 +63,10 @@ train::FitOptions to_fit_options(const FitFlags& flags);
 // "q=a,b;dq=c,d;ddq=e,f" -> the inputs of each joint; throws gpcomp::Error(usage).
 train::RigidBodyBasisOptions::Inputs parse_basis_inputs(const std::string& text);
 
+// SOURCE_DATE_EPOCH (reproducible builds' convention) as a model's fitted_at, so that reruns
+// write identical files; "" when unset; a usage error when it is not whole seconds since 1970.
+std::string fixed_fitted_at();
+
 // "FitOptions::restarts" -> "--restarts", and the other fields the flags stand for.
 std::string with_flag_names(std::string message);
 

@@ -1,13 +1,17 @@
 #include "common/mpi_row_split.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cstdlib>
+#include <iostream>
 #include <sstream>
+#include <thread>
 
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/train/csv.hpp"
 
+#include "common/fit_flags.hpp"
 #include "common/mpi_launch.hpp"
 
 namespace gpcomp::tools {
@@ -31,6 +35,26 @@ int as_count(std::size_t n, const char* what) {
 
 void check(int status, const char* call) {
   if (status != MPI_SUCCESS) throw Error(ErrorCode::numerical, std::string("MPI: ") + call + " failed");
+}
+
+// Every process's count (MPI_Allgather) and where each one's part starts when the parts are
+// stacked in process order: what MPI_Allgatherv takes.
+struct GatherLayout {
+  std::vector<int> counts, offsets;
+  std::size_t total = 0;
+};
+GatherLayout gather_layout(std::size_t count, MPI_Comm comm, int processes, const char* what) {
+  const int mine = as_count(count, what);
+  GatherLayout layout;
+  layout.counts.resize(static_cast<std::size_t>(processes));
+  layout.offsets.resize(static_cast<std::size_t>(processes));
+  check(MPI_Allgather(&mine, 1, MPI_INT, layout.counts.data(), 1, MPI_INT, comm), "MPI_Allgather");
+  for (int r = 0; r < processes; ++r) {
+    layout.offsets[static_cast<std::size_t>(r)] = as_count(layout.total, what);
+    layout.total += static_cast<std::size_t>(layout.counts[static_cast<std::size_t>(r)]);
+  }
+  as_count(layout.total, what);
+  return layout;
 }
 
 }  // namespace
@@ -93,22 +117,46 @@ void MpiRowSplit::min_max(VectorXd& low, VectorXd& high) const {
   check(MPI_Allreduce(MPI_IN_PLACE, high.data(), length, MPI_DOUBLE, MPI_MAX, comm_), "MPI_Allreduce");
 }
 
+std::vector<std::string> MpiRowSplit::share(const std::string& mine) const {
+  const GatherLayout layout = gather_layout(mine.size(), comm_, size_, "the task results");
+  std::string received(layout.total, '\0');
+  check(MPI_Allgatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, received.data(), layout.counts.data(),
+                       layout.offsets.data(), MPI_BYTE, comm_),
+        "MPI_Allgatherv");
+  bytes_ += mine.size() + layout.total;
+  std::vector<std::string> each;
+  for (int r = 0; r < size_; ++r) {
+    each.push_back(received.substr(static_cast<std::size_t>(layout.offsets[static_cast<std::size_t>(r)]),
+                                   static_cast<std::size_t>(layout.counts[static_cast<std::size_t>(r)])));
+  }
+  return each;
+}
+
+int run_in_job(const std::string& tool, const MpiRowSplit& job, const std::function<int()>& run) {
+  try {
+    return run();
+  } catch (const AgreedError&) {
+    throw;
+  } catch (const std::exception& e) {
+    const bool first = job.process() == 0;
+    if (!first) std::this_thread::sleep_for(std::chrono::seconds(2));
+    std::cerr << tool << ": error" << (first ? "" : " (process " + std::to_string(job.process()) + ")") << ": "
+              << with_flag_names(std::string(e.what())) << '\n' << std::flush;
+    const auto* error = dynamic_cast<const Error*>(&e);
+    MPI_Abort(job.comm(), error ? error->exit_code() : 1);
+  }
+  return 1;  // not reached: MPI_Abort does not return
+}
+
 MatrixXd MpiRowSplit::gather_rows(const Eigen::Ref<const MatrixXd>& local) const {
   const Index cols = local.cols();
-  const int mine = as_count(static_cast<std::size_t>(local.size()), "a gather");
-  std::vector<int> counts(static_cast<std::size_t>(size_)), offsets(static_cast<std::size_t>(size_), 0);
-  check(MPI_Allgather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_), "MPI_Allgather");
-  std::size_t all = 0;
-  for (int r = 0; r < size_; ++r) {
-    offsets[static_cast<std::size_t>(r)] = as_count(all, "a gather");
-    all += static_cast<std::size_t>(counts[static_cast<std::size_t>(r)]);
-  }
-  as_count(all, "a gather");
+  const GatherLayout layout = gather_layout(static_cast<std::size_t>(local.size()), comm_, size_, "a gather");
   const RowMajor send = local;
-  RowMajor received(cols > 0 ? static_cast<Index>(all) / cols : 0, cols);
-  check(MPI_Allgatherv(send.data(), mine, MPI_DOUBLE, received.data(), counts.data(), offsets.data(), MPI_DOUBLE, comm_),
+  RowMajor received(cols > 0 ? static_cast<Index>(layout.total) / cols : 0, cols);
+  check(MPI_Allgatherv(send.data(), static_cast<int>(send.size()), MPI_DOUBLE, received.data(), layout.counts.data(),
+                       layout.offsets.data(), MPI_DOUBLE, comm_),
         "MPI_Allgatherv");
-  bytes_ += 8ull * all;
+  bytes_ += 8ull * layout.total;
   return received;
 }
 

@@ -1,5 +1,6 @@
-// gp-fit under mpirun (built with GPCOMP_MPI): the RowSplit of an MPI job, and reading one CSV
-// file between its processes.
+// The tools under mpirun (built with GPCOMP_MPI): an MPI job as gp-fit's RowSplit (rows split
+// over the processes) and gp-cv's TaskSplit (fits spread over them), reading one CSV file between
+// its processes, and how a job ends on an error.
 //
 // sum_groups forms the group-order sum as a chain: process 0 adds its groups' partials in order
 // and sends the running sum to process 1, which adds its own and passes it on; the last process
@@ -14,6 +15,7 @@
 
 #include <cstdint>
 #include <exception>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -22,6 +24,7 @@
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/row_split.hpp"
+#include "gpcomp/train/task_split.hpp"
 
 namespace gpcomp::tools {
 
@@ -46,7 +49,7 @@ class AgreedError : public Error {
   using Error::Error;
 };
 
-class MpiRowSplit final : public train::RowSplit {
+class MpiRowSplit final : public train::RowSplit, public train::TaskSplit {
  public:
   explicit MpiRowSplit(MPI_Comm comm = MPI_COMM_WORLD);
 
@@ -58,6 +61,7 @@ class MpiRowSplit final : public train::RowSplit {
   void min_max(Eigen::VectorXd& low, Eigen::VectorXd& high) const override;
   Eigen::MatrixXd gather_rows(const Eigen::Ref<const Eigen::MatrixXd>& local) const override;
   void broadcast(Eigen::Ref<Eigen::MatrixXd> values) const override;
+  std::vector<std::string> share(const std::string& mine) const override;  // MPI_Allgatherv
 
   // Processes of this job on this machine (for the default thread count).
   int processes_on_this_machine() const;
@@ -95,6 +99,14 @@ class MpiRowSplit final : public train::RowSplit {
   int rank_ = 0, size_ = 1;
   mutable std::uint64_t bytes_ = 0, sum_bytes_ = 0;
 };
+
+// Runs `run` as one process of the job `job` (K > 1). The processes work in step, so an error on
+// one process (other than one every process agreed on, MpiRowSplit::agree) leaves the others
+// waiting in a collective call, and it ends the job: process 0 prints "<tool>: error: ..."
+// (another waits a moment first, so that the first one's message is the only one) and
+// MPI_Abort ends every process with the error's exit code. Agreed errors are rethrown, for the
+// tool's normal reporting.
+int run_in_job(const std::string& tool, const MpiRowSplit& job, const std::function<int()>& run);
 
 // This process's rows of a CSV file read by every process of `split`: each reads and parses only
 // its own byte range of the file (csv_part; process 0 reads the header and broadcasts it); then

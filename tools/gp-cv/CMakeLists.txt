@@ -5,4 +5,5 @@ target_compile_options(gp-cv PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_PROGRAM_FLAGS_L
 target_compile_definitions(gp-cv PRIVATE
   GPCOMP_SOURCE_DATASET_DIR="${PROJECT_SOURCE_DIR}/datasets"
   GPCOMP_INSTALLED_DATASET_DIR="${CMAKE_INSTALL_FULL_DATADIR}/gpcomp/datasets")
+gpcomp_tool_with_mpi(gp-cv)
 install(TARGETS gp-cv RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -17,6 +17,10 @@
 //
 // On a terminal, stderr shows the progress of the running fits (evaluations, LML), refreshed as the
 // optimisers evaluate; nothing with --quiet or when stderr is not a terminal (a log).
+//
+//   mpirun -np K gp-cv ...   (built with GPCOMP_MPI: the (kernel, fold) fits spread over the K
+//                             processes, each of which reads the whole file; process 0 prints and
+//                             writes the same report and model as one process does)
 #include <sys/ioctl.h>
 #include <unistd.h>
 
@@ -58,6 +62,7 @@ namespace {
 
 using gpcomp::Error;
 using gpcomp::ErrorCode;
+using gpcomp::tools::MpiJob;
 using nlohmann::json;
 
 using gpcomp::tools::default_dataset;
@@ -150,7 +155,8 @@ class ProgressLine {
 // ---------------------------------------------------------------- summary
 
 json summary_json(const Arguments& args, const std::string& data_path, const gpcomp::train::Dataset& data,
-                  const gpcomp::train::CrossValidationResult& cv, int threads, const json& report_files) {
+                  const gpcomp::train::CrossValidationResult& cv, int processes, int threads,
+                  const json& report_files) {
   json ranked = gpcomp::train::cross_validation_to_json(cv);
   return {{"tool", "gp-cv"}, {"version", gpcomp::version()}, {"data", data_path},
           {"data_sha256", gpcomp::sha256_file_hex(data_path)},
@@ -158,7 +164,7 @@ json summary_json(const Arguments& args, const std::string& data_path, const gpc
           {"folds", args.folds}, {"fold_sizes", std::move(ranked["fold_sizes"])}, {"scheme", args.scheme},
           {"groups", args.groups.empty() ? json(nullptr) : json(args.groups)}, {"method", args.fit.method}, {"objective", args.fit.objective},
           {"seed", args.fit.seed}, {"restarts", args.fit.restarts}, {"optimizer", args.fit.optimizer},
-          {"max_iters", args.fit.max_iters}, {"threads", threads},
+          {"max_iters", args.fit.max_iters}, {"processes", processes}, {"threads", threads},
           {"best", ranked["best"]},
           {"exported", args.export_best.empty() ? json(nullptr) : json(args.export_best)},
           {"kernels", std::move(ranked["kernels"])}, {"report", report_files}};
@@ -482,43 +488,73 @@ std::string make_html(const Arguments& args, const json& summary, const gpcomp::
 
 // ---------------------------------------------------------------- main
 
-int run(const Arguments& args) {
-  // K copies would each fit every fold and write the same report: refuse, and say what splits.
+// mpi: the job's processes under mpirun, else nullptr (one process, no MPI).
+int run(const Arguments& args, const MpiJob* mpi) {
+#ifndef GPCOMP_WITH_MPI
+  // K copies would each fit every fold and write the same report: refuse.
   if (const int k = gpcomp::tools::launched_processes(); k > 1) {
-    throw Error(ErrorCode::usage, "gp-cv runs as one process, not under mpirun -np " + std::to_string(k) +
-                                      " (its folds fit with --threads); mpirun -np K gp-fit splits one sparse fit's rows");
+    throw Error(ErrorCode::usage, "this gp-cv was built without MPI (cmake -DGPCOMP_MPI=ON) and would cross-validate " +
+                                      std::to_string(k) + " times over under mpirun; run it as one process");
   }
+#endif
+  const int processes = mpi ? mpi->processes() : 1;
+  const bool speaks = !mpi || mpi->process() == 0;  // only the first process prints and writes
   const bool write_report = !args.report_dir.empty();
   const bool write_html = write_report && !args.no_html;
-  std::string gnuplot;
-  if (write_html) gnuplot = report::require_gnuplot(args.gnuplot, "pass --no-html (report.json only)");
-
   const std::string data_path = args.data.empty() ? default_dataset() : args.data;
-  const std::vector<std::string> kernels = gpcomp::train::split_kernel_list(args.kernels);
-  const gpcomp::train::FoldScheme scheme = gpcomp::train::fold_scheme_from_name(args.scheme);
-  const gpcomp::train::Dataset data =
-      gpcomp::train::load_dataset(data_path, gpcomp::train::split_names(args.inputs), gpcomp::train::split_names(args.outputs));
+  std::string gnuplot, fitted_at;
+  std::vector<std::string> kernels;
+  gpcomp::train::Dataset data;
   std::vector<gpcomp::train::Fold> folds;
-  if (args.groups.empty()) {
-    folds = gpcomp::train::make_folds(data.rows(), args.folds, scheme, args.fit.seed);
-  } else {
-    if (scheme != gpcomp::train::FoldScheme::blocked) throw Error(ErrorCode::usage, "--groups makes folds of whole runs; it takes no --scheme random");
-    const gpcomp::train::Dataset runs = gpcomp::train::load_dataset(data_path, {args.groups}, gpcomp::train::split_names(args.outputs));
-    folds = gpcomp::train::make_run_folds(runs.inputs.col(0), args.folds);
-  }
-
-  const gpcomp::train::FitOptions base = gpcomp::tools::to_fit_options(args.fit);
+  gpcomp::train::FitOptions base;
+  // The same on every process (each reads the whole file); agreed under mpirun, so that an error
+  // is reported once.
+  const auto setup = [&] {
+    if (write_html && speaks) gnuplot = report::require_gnuplot(args.gnuplot, "pass --no-html (report.json only)");
+    fitted_at = gpcomp::tools::fixed_fitted_at();
+    kernels = gpcomp::train::split_kernel_list(args.kernels);
+    const gpcomp::train::FoldScheme scheme = gpcomp::train::fold_scheme_from_name(args.scheme);
+    data = gpcomp::train::load_dataset(data_path, gpcomp::train::split_names(args.inputs),
+                                       gpcomp::train::split_names(args.outputs));
+    if (args.groups.empty()) {
+      folds = gpcomp::train::make_folds(data.rows(), args.folds, scheme, args.fit.seed);
+    } else {
+      if (scheme != gpcomp::train::FoldScheme::blocked) throw Error(ErrorCode::usage, "--groups makes folds of whole runs; it takes no --scheme random");
+      const gpcomp::train::Dataset runs = gpcomp::train::load_dataset(data_path, {args.groups}, gpcomp::train::split_names(args.outputs));
+      folds = gpcomp::train::make_run_folds(runs.inputs.col(0), args.folds);
+    }
+    base = gpcomp::tools::to_fit_options(args.fit);
+  };
 
   gpcomp::train::CrossValidationOptions options;
   options.threads = args.threads;
   options.with_loo = args.loo;
   // Like gp-fit: progress only for a person watching, never into a log.
-  if (!args.quiet && ::isatty(STDERR_FILENO) == 1) {
+  if (speaks && !args.quiet && ::isatty(STDERR_FILENO) == 1) {
     auto line = std::make_shared<ProgressLine>();
     options.progress = [line](const gpcomp::train::CvProgress& p) { (*line)(p); };
   }
-
-  const gpcomp::train::CrossValidationResult cv = gpcomp::train::cross_validate(data, kernels, base, folds, options);
+  gpcomp::train::CrossValidationResult cv;
+  const auto cross_validate = [&] { cv = gpcomp::train::cross_validate(data, kernels, base, folds, options); };
+#ifdef GPCOMP_WITH_MPI
+  if (processes > 1) {
+    mpi->agree(setup);
+    // Cores shared by this machine's processes (the result does not depend on it).
+    if (options.threads == 0) {
+      options.threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / mpi->processes_on_this_machine());
+    }
+    options.split = mpi;
+    // A failed task fails every process alike (cross_validate shares the errors too).
+    mpi->agree(cross_validate);
+  } else {
+    setup();
+    cross_validate();
+  }
+#else
+  setup();
+  cross_validate();
+#endif
+  if (!speaks) return 0;
   const gpcomp::train::KernelCvResult& best = cv.kernels[static_cast<std::size_t>(cv.best)];
   const std::vector<std::size_t> order(cv.ranking.begin(), cv.ranking.end());
 
@@ -529,7 +565,8 @@ int run(const Arguments& args) {
     if (write_html) files.push_back((dir / "report.html").string());
     report_files = {{"dir", dir.string()}, {"files", files}};
   }
-  const json summary = summary_json(args, data_path, data, cv, gpcomp::train::resolve_threads(options.threads), report_files);
+  const json summary =
+      summary_json(args, data_path, data, cv, processes, gpcomp::train::resolve_threads(options.threads), report_files);
 
   // Everything that can fail slowly (gnuplot) happens before the first file is written.
   std::string html;
@@ -546,6 +583,7 @@ int run(const Arguments& args) {
     model.provenance.command_line = args.command_line;
     model.provenance.dataset.sha256 = gpcomp::sha256_file_hex(data_path);
     model.provenance.cross_validation = {args.folds, args.scheme, best.msll.mean, best.smse.mean};
+    if (!fitted_at.empty()) model.provenance.fitted_at = fitted_at;
     gpcomp::save_model(model, args.export_best);
   }
 
@@ -602,6 +640,9 @@ int main(int argc, char** argv) {
   app.add_flag("--json", args.json_output, "Print one JSON object instead of the table");
   app.add_flag("--quiet", args.quiet, "No progress on stderr (there is none either when stderr is not a terminal)");
   args.command_line = gpcomp::tools::command_line(argc, argv);
-  return gpcomp::tools::run_command_line(app, "gp-cv", argc, argv,
-                                         [&] { return gpcomp::tools::with_flag_names([&] { return run(args); }); });
+  const gpcomp::tools::LaunchedJob launched(&argc, &argv);  // MPI only when mpirun started us
+  const MpiJob* mpi = launched.get();
+  const auto run_job = [&] { return gpcomp::tools::run_in_this_job("gp-cv", mpi, [&] { return run(args, mpi); }); };
+  return gpcomp::tools::run_command_line(
+      app, "gp-cv", argc, argv, [&] { return gpcomp::tools::with_flag_names(run_job); }, !mpi || mpi->process() == 0);
 }

@@ -45,14 +45,12 @@
 #include "common/cli_main.hpp"
 #include "common/fit_flags.hpp"
 #include "common/mpi_launch.hpp"
-#ifdef GPCOMP_WITH_MPI
-#include "common/mpi_row_split.hpp"
-#endif
 
 namespace {
 
 using gpcomp::Error;
 using gpcomp::ErrorCode;
+using gpcomp::tools::MpiJob;
 using nlohmann::json;
 
 using gpcomp::tools::default_dataset;
@@ -71,13 +69,6 @@ struct Arguments {
   bool quiet = false;
 };
 
-#ifdef GPCOMP_WITH_MPI
-using MpiRowSplit = gpcomp::tools::MpiRowSplit;
-#else
-struct MpiRowSplit {  // never made: mpi is nullptr
-  int process() const { return 0; }
-};
-#endif
 
 double peak_memory_mib() {
   rusage usage{};
@@ -85,22 +76,8 @@ double peak_memory_mib() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // kilobytes on Linux
 }
 
-// SOURCE_DATE_EPOCH (reproducible builds' convention) as the model's fitted_at, so that reruns
-// write identical files; "" when unset.
-std::string fixed_fitted_at() {
-  const char* epoch = std::getenv("SOURCE_DATE_EPOCH");
-  if (!epoch || !*epoch) return "";
-  char* end = nullptr;
-  errno = 0;
-  const long long seconds = std::strtoll(epoch, &end, 10);
-  if (*end != '\0' || seconds < 0 || errno != 0) {
-    throw Error(ErrorCode::usage, std::string("SOURCE_DATE_EPOCH must be whole seconds since 1970, got '") + epoch + "'");
-  }
-  return gpcomp::train::utc_timestamp(static_cast<std::time_t>(seconds));
-}
-
 // mpi: the job's processes under mpirun, else nullptr (one process, no MPI).
-int run(const Arguments& args, const MpiRowSplit* mpi) {
+int run(const Arguments& args, const MpiJob* mpi) {
 #ifndef GPCOMP_WITH_MPI
   if (const int k = gpcomp::tools::launched_processes(); k > 1) {
     throw Error(ErrorCode::usage, "this gp-fit was built without MPI (cmake -DGPCOMP_MPI=ON) and would run " +
@@ -119,7 +96,7 @@ int run(const Arguments& args, const MpiRowSplit* mpi) {
   std::string fitted_at;
   gpcomp::train::FitOptions options;
   const auto setup = [&] {
-    fitted_at = fixed_fitted_at();
+    fitted_at = gpcomp::tools::fixed_fitted_at();
     options = gpcomp::tools::to_fit_options(args.fit);
     options.kernel = args.kernel;
     options.threads = args.threads;
@@ -270,30 +247,6 @@ int run(const Arguments& args, const MpiRowSplit* mpi) {
   return 0;
 }
 
-// run() in an MPI job: the processes work in step, so an error on one process (other than one
-// every process agreed on, MpiRowSplit::agree) leaves the others waiting in a collective call,
-// and it ends the job. When every process meets it alike, process 0 says it; another waits a
-// moment first, so that the first one's message is the only one.
-int run_job(const Arguments& args, const MpiRowSplit* mpi) {
-#ifdef GPCOMP_WITH_MPI
-  if (mpi && mpi->processes() > 1) {
-    try {
-      return run(args, mpi);
-    } catch (const gpcomp::tools::AgreedError&) {
-      throw;
-    } catch (const std::exception& e) {
-      const bool first = mpi->process() == 0;
-      if (!first) std::this_thread::sleep_for(std::chrono::seconds(2));
-      std::cerr << "gp-fit: error" << (first ? "" : " (process " + std::to_string(mpi->process()) + ")") << ": "
-                << gpcomp::tools::with_flag_names(std::string(e.what())) << '\n' << std::flush;
-      const auto* error = dynamic_cast<const Error*>(&e);
-      MPI_Abort(mpi->comm(), error ? error->exit_code() : 1);
-    }
-  }
-#endif
-  return run(args, mpi);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -314,13 +267,9 @@ int main(int argc, char** argv) {
   app.add_flag("--json", args.json_output, "Print one JSON object instead of the summary table");
   app.add_flag("--quiet", args.quiet, "No progress on stderr");
   args.command_line = gpcomp::tools::command_line(argc, argv);
-  const MpiRowSplit* mpi = nullptr;
-#ifdef GPCOMP_WITH_MPI
-  const gpcomp::tools::MpiSession session(&argc, &argv);  // MPI only when mpirun started us
-  std::optional<MpiRowSplit> job;
-  if (session.active()) mpi = &job.emplace();
-#endif
+  const gpcomp::tools::LaunchedJob launched(&argc, &argv);  // MPI only when mpirun started us
+  const MpiJob* mpi = launched.get();
+  const auto run_job = [&] { return gpcomp::tools::run_in_this_job("gp-fit", mpi, [&] { return run(args, mpi); }); };
   return gpcomp::tools::run_command_line(
-      app, "gp-fit", argc, argv, [&] { return gpcomp::tools::with_flag_names([&] { return run_job(args, mpi); }); },
-      !mpi || mpi->process() == 0);
+      app, "gp-fit", argc, argv, [&] { return gpcomp::tools::with_flag_names(run_job); }, !mpi || mpi->process() == 0);
 }

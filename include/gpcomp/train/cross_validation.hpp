@@ -14,6 +14,9 @@
 // VarianceKind::observation, metrics.hpp), with the training fold's mean and population variance
 // as MSLL's trivial model. The (kernel, fold) fits and the all-data fits run as independent tasks on a pool of
 // `threads` threads; each writes its own slot, so the result does not depend on the thread count.
+// With a TaskSplit (task_split.hpp, gp-cv under mpirun), this process runs only its share of the
+// tasks; the results travel as bytes (the model in its CBOR file encoding, which keeps every
+// double) and every process ends with the same result, bit for bit, as one process would.
 //
 // Leave-one-out (with_loo): ExactGp::leave_one_out at each output's all-data hyperparameters,
 // converted to user units (mean * scale + offset, variance * scale^2), scored against the
@@ -31,6 +34,7 @@
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/fit.hpp"
 #include "gpcomp/train/metrics.hpp"
+#include "gpcomp/train/task_split.hpp"
 #include "gpcomp/runtime/model.hpp"
 
 namespace gpcomp::train {
@@ -107,8 +111,12 @@ struct CrossValidationOptions {
   int threads = 1;        // pool over (kernel, fold) tasks; 0 = all hardware threads (threads.hpp)
   bool with_kfold = true;
   bool with_loo = false;
-  // Called one call at a time (under a lock), from the worker threads; keep it short.
+  // Called one call at a time (under a lock), from the worker threads; keep it short. With a
+  // split, for this process's fits only (`total` still counts every process's).
   std::function<void(const CvProgress&)> progress;
+  // The processes the tasks are spread over; nullptr: all of them here. Leave-one-out runs on
+  // every process (it needs every all-data model, and is one factorisation per output).
+  const TaskSplit* split = nullptr;
 };
 
 struct CrossValidationResult {
@@ -122,7 +130,9 @@ struct CrossValidationResult {
 
 // Throws gpcomp::Error: bad_kernel_spec (before any fit), usage (no kernels, no folds, a bad
 // option field, with_loo and a method other than exact: require_exact_gp), and
-// whatever fit_gp or the metrics throw (the first failing task in (kernel, fold) order).
+// whatever fit_gp or the metrics throw (the first failing task in (kernel, fold) order; with a
+// split, on every process, as a gpcomp::Error of the same code and message, or a
+// std::runtime_error for an error of another type).
 CrossValidationResult cross_validate(const Dataset& data, const std::vector<std::string>& kernels,
                                      const FitOptions& base, const std::vector<Fold>& folds,
                                      const CrossValidationOptions& options = {});
