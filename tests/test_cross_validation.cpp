@@ -240,8 +240,11 @@ TEST(CrossValidate, TasksSpreadOverProcessesGiveTheOneProcessResultBitForBit) {
       for (std::size_t i = 0; i < one.kernels.size(); ++i) {
         const auto& x = one.kernels[i];
         const auto& y = run.result.kernels[i];
-        EXPECT_EQ(gpcomp::model_to_bytes(y.model, gpcomp::ModelEncoding::cbor),
-                  gpcomp::model_to_bytes(x.model, gpcomp::ModelEncoding::cbor));
+        // Every member but fitted_at, the clock's second when the fit ended.
+        gpcomp::Model mx = x.model, my = y.model;
+        mx.provenance.fitted_at = my.provenance.fitted_at = "";
+        EXPECT_EQ(gpcomp::model_to_bytes(my, gpcomp::ModelEncoding::cbor),
+                  gpcomp::model_to_bytes(mx, gpcomp::ModelEncoding::cbor));
         EXPECT_EQ(y.log_marginal_likelihood, x.log_marginal_likelihood);
         EXPECT_EQ(y.loo_msll, x.loo_msll);
         ASSERT_EQ(y.loo_means.size(), x.loo_means.size());
@@ -261,13 +264,20 @@ TEST(CrossValidate, TasksSpreadOverProcessesGiveTheOneProcessResultBitForBit) {
 }
 
 TEST(CrossValidate, TaskSpreadOverProcessesFailsEveryProcessWithTheFirstTasksError) {
-  // 50 inducing points: the folds' 40 training rows are too few, the all-data fit's 60 are not.
-  // Task 0 (the first fold) fails on process 0; process 1 learns it from the shared results.
-  const auto data = synthetic(60, 5, [](double a, double) { return a; }, 0.05);
+  // 50 inducing points on folds with 60, 40 and 45 training rows: tasks 1 and 2 fail, with
+  // different messages. With 2 processes, task 1 is process 1's and task 2 process 0's: every
+  // process must throw task 1's error (task order), not the lowest process's.
+  const auto data = synthetic(70, 5, [](double a, double) { return a; }, 0.05);
   gpcomp::train::FitOptions base = quick_options();
   base.method = gpcomp::ModelMethod::vfe;
   base.inducing = 50;
-  const auto folds = gpcomp::train::make_folds(60, 3);
+  const auto rows = [](Eigen::Index begin, Eigen::Index end) {
+    std::vector<Eigen::Index> r;
+    for (Eigen::Index i = begin; i < end; ++i) r.push_back(i);
+    return r;
+  };
+  const std::vector<gpcomp::train::Fold> folds = {
+      {rows(0, 60), rows(60, 70)}, {rows(0, 40), rows(40, 70)}, {rows(0, 45), rows(45, 70)}};
   std::string message;
   gpcomp::ErrorCode code{};
   try {
@@ -277,6 +287,7 @@ TEST(CrossValidate, TaskSpreadOverProcessesFailsEveryProcessWithTheFirstTasksErr
     message = e.what();
     code = e.code();
   }
+  EXPECT_NE(message.find("40 rows"), std::string::npos) << message;
   const auto runs = cross_validate_as_processes(2, data, {"se_ard"}, base, folds, {});
   for (const ProcessRun& run : runs) {
     ASSERT_TRUE(run.error);

@@ -206,6 +206,12 @@ class ByteReader {
   explicit ByteReader(const std::string& bytes) : bytes_(bytes) {}
   bool done() const { return at_ == bytes_.size(); }
   std::uint64_t u64() { return raw<std::uint64_t>(); }
+  // A count of items of at least `item_bytes` each that must still follow.
+  std::size_t count(std::size_t item_bytes) {
+    const std::uint64_t n = u64();
+    if (n > (bytes_.size() - at_) / item_bytes) throw std::runtime_error("cross_validate: a process sent a truncated task result");
+    return static_cast<std::size_t>(n);
+  }
   double f64() { return raw<double>(); }
   std::string text() {
     const std::size_t n = static_cast<std::size_t>(u64());
@@ -259,13 +265,13 @@ void write_metrics(ByteWriter& w, const std::vector<OutputMetrics>& outputs) {
 }
 
 std::vector<OutputMetrics> read_metrics(ByteReader& r) {
-  std::vector<OutputMetrics> outputs(static_cast<std::size_t>(r.u64()));
+  std::vector<OutputMetrics> outputs(r.count(8));
   for (OutputMetrics& m : outputs) {
     m.name = r.text();
     m.count = static_cast<std::size_t>(r.u64());
     m.has_std = r.u64() != 0;
     metric_fields(m, [&](double& v) { v = r.f64(); });
-    m.calibration.resize(static_cast<std::size_t>(r.u64()));
+    m.calibration.resize(r.count(16));
     for (CalibrationPoint& c : m.calibration) {
       c.nominal = r.f64();
       c.empirical = r.f64();
@@ -379,7 +385,7 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
       event.kernel_index = static_cast<int>(k);
       event.fold = f < fold_count ? f : -1;
       event.finished = finished;
-      event.total = tasks;
+      event.total = static_cast<int>(own.size());
       return event;
     };
     try {
@@ -422,37 +428,54 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
   } else {
     // Every process's results to every process; then the first failing task, in task order,
     // fails every process alike.
-    ByteWriter mine;
+    // Each result is encoded on its own, so that a failure to encode it (memory) is that task's
+    // error and this process still reaches share() with the others.
+    std::string mine;
     for (const int t : own) {
       const std::size_t k = static_cast<std::size_t>(t / per_kernel);
       const int f = t % per_kernel;
-      mine.put(static_cast<std::uint64_t>(t));
-      if (const std::exception_ptr& e = errors[static_cast<std::size_t>(t)]) {
-        const TaskError error = error_of(e);
-        mine.put(std::uint64_t{task_error});
-        mine.put(static_cast<std::uint64_t>(static_cast<std::int64_t>(error.code)));
-        mine.put(error.message);
-      } else if (f < fold_count) {
-        mine.put(std::uint64_t{fold_metrics});
-        write_metrics(mine, result.kernels[k].folds[static_cast<std::size_t>(f)]);
-      } else {
-        mine.put(std::uint64_t{all_data_fit});
-        mine.put(result.kernels[k].log_marginal_likelihood);
-        mine.put(model_to_bytes(result.kernels[k].model, ModelEncoding::cbor));
+      ByteWriter record;
+      record.put(static_cast<std::uint64_t>(t));
+      std::exception_ptr failure = errors[static_cast<std::size_t>(t)];
+      if (!failure) {
+        try {
+          ByteWriter result_bytes = record;
+          if (f < fold_count) {
+            result_bytes.put(std::uint64_t{fold_metrics});
+            write_metrics(result_bytes, result.kernels[k].folds[static_cast<std::size_t>(f)]);
+          } else {
+            result_bytes.put(std::uint64_t{all_data_fit});
+            result_bytes.put(result.kernels[k].log_marginal_likelihood);
+            result_bytes.put(model_to_bytes(result.kernels[k].model, ModelEncoding::cbor));
+          }
+          mine.append(result_bytes.take());
+          continue;
+        } catch (...) {
+          failure = std::current_exception();
+        }
       }
+      const TaskError error = error_of(failure);
+      record.put(std::uint64_t{task_error});
+      record.put(static_cast<std::uint64_t>(static_cast<std::int64_t>(error.code)));
+      record.put(error.message);
+      mine.append(record.take());
     }
     std::vector<std::optional<TaskError>> failed(static_cast<std::size_t>(tasks));
-    const std::vector<std::string> shared = split->share(mine.take());
+    const std::vector<std::string> shared = split->share(mine);
+    std::vector<bool> received(static_cast<std::size_t>(tasks), false);
     for (std::size_t p = 0; p < shared.size(); ++p) {
       ByteReader in(shared[p]);
       while (!in.done()) {
         const std::uint64_t t = in.u64();
         const std::uint64_t kind = in.u64();
-        if (t >= static_cast<std::uint64_t>(tasks) || kind > task_error) {
+        const int f = static_cast<int>(t % static_cast<std::uint64_t>(per_kernel));
+        // Each task once, from the process that runs it, of the kind its slot holds.
+        if (t >= static_cast<std::uint64_t>(tasks) || t % shared.size() != p || received[static_cast<std::size_t>(t)] ||
+            kind > task_error || (kind != task_error && (kind == fold_metrics) != (f < fold_count))) {
           throw std::runtime_error("cross_validate: process " + std::to_string(p) + " sent a task result that is not one");
         }
+        received[static_cast<std::size_t>(t)] = true;
         KernelCvResult& r = result.kernels[static_cast<std::size_t>(t) / static_cast<std::size_t>(per_kernel)];
-        const int f = static_cast<int>(t % static_cast<std::uint64_t>(per_kernel));
         if (kind == task_error) {
           TaskError error;
           error.code = static_cast<int>(static_cast<std::int64_t>(in.u64()));
@@ -468,6 +491,9 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
                                       ModelEncoding::cbor, "a task result");
         }
       }
+    }
+    if (std::find(received.begin(), received.end(), false) != received.end()) {
+      throw std::runtime_error("cross_validate: a task's result did not arrive");
     }
     for (const std::optional<TaskError>& error : failed) {
       if (!error) continue;

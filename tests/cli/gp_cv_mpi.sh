@@ -2,7 +2,7 @@
 # gp-cv's fits spread over MPI processes (GPCOMP_MPI): for K = 1, 2, 3 the plain run's report.json
 # (but for the "processes" it records) and exported model bytes, exact fits with leave-one-out
 # and sparse ones; fits that fail on some folds fail the job once, with the plain run's message
-# and exit code, and write nothing.
+# and exit code, and write nothing; processes that read different files are refused.
 #   gp_cv_mpi.sh GP_CV DATASETS WORKDIR
 set -uo pipefail
 gp_cv=$1 datasets=$2 work=$3
@@ -62,6 +62,17 @@ for k in 2 3; do
     fail "np $k printed the error other than once: $message"
 done
 [ -e failed ] || [ -e failed.json ] && fail "a failed run left its report or model"
+
+# Processes that read different files (one path, machines without a shared file system) are
+# refused once, before any fit.
+head -n 301 "$datasets/pendulum.csv" >d0.csv
+cp "$datasets/pendulum.csv" d1.csv
+message=$("${mpirun_[@]}" -np 2 bash -c 'exec "$0" --data "d$OMPI_COMM_WORLD_RANK.csv" --kernels se_ard --folds 2 --quiet' \
+  "$gp_cv" 2>&1)
+status=$?
+[ "$status" -eq 2 ] || fail "processes reading different files exited $status, expected 2"
+[ "$(grep -c 'process 1 read other data than process 0' <<<"$message")" -eq 1 ] &&
+  echo "ok: processes reading different files are refused once" || fail "different files: $(head -3 <<<"$message")"
 
 echo "$failures failures"
 [ "$failures" -eq 0 ]

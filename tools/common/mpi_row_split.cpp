@@ -28,7 +28,7 @@ constexpr int kChainTag = 17;
 int as_count(std::size_t n, const char* what) {
   if (n > static_cast<std::size_t>(INT_MAX)) {
     throw Error(ErrorCode::usage, std::string("MPI: ") + what + " of " + std::to_string(n) +
-                                      " numbers is more than one message holds; use more processes");
+                                      " items is more than one message holds; use more processes");
   }
   return static_cast<int>(n);
 }
@@ -37,23 +37,38 @@ void check(int status, const char* call) {
   if (status != MPI_SUCCESS) throw Error(ErrorCode::numerical, std::string("MPI: ") + call + " failed");
 }
 
-// Every process's count (MPI_Allgather) and where each one's part starts when the parts are
-// stacked in process order: what MPI_Allgatherv takes.
+// Every process's item count, exchanged as 64-bit numbers so that every process checks the same
+// sizes against MPI's int counts (and fails alike), and where each part starts when the parts are
+// stacked in process order, in units of `unit` items: what MPI_Allgatherv takes. With `grow_unit`,
+// the unit doubles until the counts fit (each part is then padded to whole units).
 struct GatherLayout {
-  std::vector<int> counts, offsets;
-  std::size_t total = 0;
+  std::vector<unsigned long long> sizes;  // items per process
+  std::vector<int> counts, offsets;       // in units
+  std::size_t unit = 1, total_units = 0;
 };
-GatherLayout gather_layout(std::size_t count, MPI_Comm comm, int processes, const char* what) {
-  const int mine = as_count(count, what);
+GatherLayout gather_layout(std::size_t items, MPI_Comm comm, int processes, std::size_t unit, bool grow_unit,
+                           const char* what) {
   GatherLayout layout;
+  const unsigned long long mine = items;
+  layout.sizes.resize(static_cast<std::size_t>(processes));
+  check(MPI_Allgather(&mine, 1, MPI_UNSIGNED_LONG_LONG, layout.sizes.data(), 1, MPI_UNSIGNED_LONG_LONG, comm),
+        "MPI_Allgather");
+  const auto units_of = [&](unsigned long long n) { return static_cast<std::size_t>((n + unit - 1) / unit); };
+  const auto total_units = [&] {
+    std::size_t total = 0;
+    for (const unsigned long long n : layout.sizes) total += units_of(n);
+    return total;
+  };
+  while (grow_unit && total_units() > static_cast<std::size_t>(INT_MAX)) unit *= 2;
+  layout.unit = unit;
   layout.counts.resize(static_cast<std::size_t>(processes));
   layout.offsets.resize(static_cast<std::size_t>(processes));
-  check(MPI_Allgather(&mine, 1, MPI_INT, layout.counts.data(), 1, MPI_INT, comm), "MPI_Allgather");
-  for (int r = 0; r < processes; ++r) {
-    layout.offsets[static_cast<std::size_t>(r)] = as_count(layout.total, what);
-    layout.total += static_cast<std::size_t>(layout.counts[static_cast<std::size_t>(r)]);
+  for (std::size_t r = 0; r < layout.sizes.size(); ++r) {
+    layout.counts[r] = as_count(units_of(layout.sizes[r]), what);
+    layout.offsets[r] = as_count(layout.total_units, what);
+    layout.total_units += units_of(layout.sizes[r]);
   }
-  as_count(layout.total, what);
+  as_count(layout.total_units, what);
   return layout;
 }
 
@@ -61,7 +76,9 @@ GatherLayout gather_layout(std::size_t count, MPI_Comm comm, int processes, cons
 
 MpiSession::MpiSession(int* argc, char*** argv) {
   active_ = launched_processes() > 0;
-  if (active_) MPI_Init(argc, argv);
+  // Funneled: the tools' worker threads never call MPI, only the main thread does.
+  int provided = 0;
+  if (active_) MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
 }
 MpiSession::~MpiSession() {
   if (active_) MPI_Finalize();
@@ -118,16 +135,24 @@ void MpiRowSplit::min_max(VectorXd& low, VectorXd& high) const {
 }
 
 std::vector<std::string> MpiRowSplit::share(const std::string& mine) const {
-  const GatherLayout layout = gather_layout(mine.size(), comm_, size_, "the task results");
-  std::string received(layout.total, '\0');
-  check(MPI_Allgatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, received.data(), layout.counts.data(),
-                       layout.offsets.data(), MPI_BYTE, comm_),
-        "MPI_Allgatherv");
-  bytes_ += mine.size() + layout.total;
+  // In units of at least 8 bytes, more when the whole exceeds MPI's int count of units (a large
+  // exact model per task), so that any size goes in one call.
+  const GatherLayout layout = gather_layout(mine.size(), comm_, size_, 8, true, "the task results");
+  MPI_Datatype unit;
+  check(MPI_Type_contiguous(static_cast<int>(layout.unit), MPI_BYTE, &unit), "MPI_Type_contiguous");
+  check(MPI_Type_commit(&unit), "MPI_Type_commit");
+  std::string padded = mine;
+  padded.resize(static_cast<std::size_t>(layout.counts[static_cast<std::size_t>(rank_)]) * layout.unit, '\0');
+  std::string received(layout.total_units * layout.unit, '\0');
+  const int status = MPI_Allgatherv(padded.data(), layout.counts[static_cast<std::size_t>(rank_)], unit,
+                                    received.data(), layout.counts.data(), layout.offsets.data(), unit, comm_);
+  MPI_Type_free(&unit);
+  check(status, "MPI_Allgatherv");
+  bytes_ += padded.size() + received.size();
   std::vector<std::string> each;
-  for (int r = 0; r < size_; ++r) {
-    each.push_back(received.substr(static_cast<std::size_t>(layout.offsets[static_cast<std::size_t>(r)]),
-                                   static_cast<std::size_t>(layout.counts[static_cast<std::size_t>(r)])));
+  for (std::size_t r = 0; r < layout.sizes.size(); ++r) {
+    each.push_back(received.substr(static_cast<std::size_t>(layout.offsets[r]) * layout.unit,
+                                   static_cast<std::size_t>(layout.sizes[r])));
   }
   return each;
 }
@@ -150,13 +175,13 @@ int run_in_job(const std::string& tool, const MpiRowSplit& job, const std::funct
 
 MatrixXd MpiRowSplit::gather_rows(const Eigen::Ref<const MatrixXd>& local) const {
   const Index cols = local.cols();
-  const GatherLayout layout = gather_layout(static_cast<std::size_t>(local.size()), comm_, size_, "a gather");
+  const GatherLayout layout = gather_layout(static_cast<std::size_t>(local.size()), comm_, size_, 1, false, "a gather");
   const RowMajor send = local;
-  RowMajor received(cols > 0 ? static_cast<Index>(layout.total) / cols : 0, cols);
+  RowMajor received(cols > 0 ? static_cast<Index>(layout.total_units) / cols : 0, cols);
   check(MPI_Allgatherv(send.data(), static_cast<int>(send.size()), MPI_DOUBLE, received.data(), layout.counts.data(),
                        layout.offsets.data(), MPI_DOUBLE, comm_),
         "MPI_Allgatherv");
-  bytes_ += 8ull * layout.total;
+  bytes_ += 8ull * layout.total_units;
   return received;
 }
 

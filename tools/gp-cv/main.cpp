@@ -154,12 +154,12 @@ class ProgressLine {
 
 // ---------------------------------------------------------------- summary
 
-json summary_json(const Arguments& args, const std::string& data_path, const gpcomp::train::Dataset& data,
-                  const gpcomp::train::CrossValidationResult& cv, int processes, int threads,
-                  const json& report_files) {
+json summary_json(const Arguments& args, const std::string& data_path, const std::string& data_sha256,
+                  const gpcomp::train::Dataset& data, const gpcomp::train::CrossValidationResult& cv, int processes,
+                  int threads, const json& report_files) {
   json ranked = gpcomp::train::cross_validation_to_json(cv);
   return {{"tool", "gp-cv"}, {"version", gpcomp::version()}, {"data", data_path},
-          {"data_sha256", gpcomp::sha256_file_hex(data_path)},
+          {"data_sha256", data_sha256},
           {"rows", data.rows()}, {"inputs", data.input_names}, {"outputs", data.output_names},
           {"folds", args.folds}, {"fold_sizes", std::move(ranked["fold_sizes"])}, {"scheme", args.scheme},
           {"groups", args.groups.empty() ? json(nullptr) : json(args.groups)}, {"method", args.fit.method}, {"objective", args.fit.objective},
@@ -502,7 +502,7 @@ int run(const Arguments& args, const MpiJob* mpi) {
   const bool write_report = !args.report_dir.empty();
   const bool write_html = write_report && !args.no_html;
   const std::string data_path = args.data.empty() ? default_dataset() : args.data;
-  std::string gnuplot, fitted_at;
+  std::string gnuplot, fitted_at, data_sha256;
   std::vector<std::string> kernels;
   gpcomp::train::Dataset data;
   std::vector<gpcomp::train::Fold> folds;
@@ -524,6 +524,7 @@ int run(const Arguments& args, const MpiJob* mpi) {
       folds = gpcomp::train::make_run_folds(runs.inputs.col(0), args.folds);
     }
     base = gpcomp::tools::to_fit_options(args.fit);
+    data_sha256 = gpcomp::sha256_file_hex(data_path);
   };
 
   gpcomp::train::CrossValidationOptions options;
@@ -539,6 +540,18 @@ int run(const Arguments& args, const MpiJob* mpi) {
 #ifdef GPCOMP_WITH_MPI
   if (processes > 1) {
     mpi->agree(setup);
+    // Every process must have read the same file (one path may name different files on machines
+    // without a shared file system).
+    mpi->agree([&] {
+      const std::vector<std::string> read = mpi->share(data_sha256);
+      for (std::size_t r = 1; r < read.size(); ++r) {
+        if (read[r] != read[0]) {
+          throw Error(ErrorCode::usage, "process " + std::to_string(r) + " read other data than process 0 (sha256 " +
+                                            read[r].substr(0, 12) + " against " + read[0].substr(0, 12) +
+                                            "); give every process the same file");
+        }
+      }
+    });
     // Cores shared by this machine's processes (the result does not depend on it).
     if (options.threads == 0) {
       options.threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / mpi->processes_on_this_machine());
@@ -566,7 +579,8 @@ int run(const Arguments& args, const MpiJob* mpi) {
     report_files = {{"dir", dir.string()}, {"files", files}};
   }
   const json summary =
-      summary_json(args, data_path, data, cv, processes, gpcomp::train::resolve_threads(options.threads), report_files);
+      summary_json(args, data_path, data_sha256, data, cv, processes, gpcomp::train::resolve_threads(options.threads),
+                   report_files);
 
   // Everything that can fail slowly (gnuplot) happens before the first file is written.
   std::string html;
@@ -581,7 +595,7 @@ int run(const Arguments& args, const MpiJob* mpi) {
     // What only the tool knows; fit_gp wrote the rest.
     model.provenance.tool = std::string("gp-cv ").append(gpcomp::version());
     model.provenance.command_line = args.command_line;
-    model.provenance.dataset.sha256 = gpcomp::sha256_file_hex(data_path);
+    model.provenance.dataset.sha256 = data_sha256;
     model.provenance.cross_validation = {args.folds, args.scheme, best.msll.mean, best.smse.mean};
     if (!fitted_at.empty()) model.provenance.fitted_at = fitted_at;
     gpcomp::save_model(model, args.export_best);

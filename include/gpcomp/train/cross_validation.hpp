@@ -103,7 +103,7 @@ struct CvProgress {
   int kernel_index = 0;  // into the kernels given
   int fold = -1;         // -1: the all-data fit
   int finished = 0;      // fits done so far
-  int total = 0;         // fits in all: kernels x (folds + 1)
+  int total = 0;         // fits in all: kernels x (folds + 1); with a split, this process's
   FitProgress fit;       // fit_progress only
 };
 
@@ -112,7 +112,7 @@ struct CrossValidationOptions {
   bool with_kfold = true;
   bool with_loo = false;
   // Called one call at a time (under a lock), from the worker threads; keep it short. With a
-  // split, for this process's fits only (`total` still counts every process's).
+  // split, for this process's fits only (`total` counts them).
   std::function<void(const CvProgress&)> progress;
   // The processes the tasks are spread over; nullptr: all of them here. Leave-one-out runs on
   // every process (it needs every all-data model, and is one factorisation per output).
