@@ -370,7 +370,13 @@ RetrainingOptions retraining(double period, double drift_threshold) {
 TEST(Retraining, PeriodicRefitsAreSwappedIn) {
   Scenario s;
   const Problem p = make_problem(s, 60);
-  Retrainer retrainer(p.model, retraining(0.5, 0.0));
+  RetrainingOptions options = retraining(0.5, 0.0);
+  // The worker drains the queue between fits only, and a fit under the sanitizers on a loaded
+  // 2-core machine has taken longer than the default 4096 records last at 1 kHz (one fresh-clone
+  // run dropped 193). This test is about the swap: the queue holds the whole run (3000 steps and
+  // at most 120000 more), so a drop here is miscounting.
+  options.queue_capacity = 124000;
+  Retrainer retrainer(p.model, options);
   const LoopResult r = run_loop(retrainer, 3000, 1.0, 0.8, -1, 2);
   EXPECT_GE(retrainer.published(), 2u) << retrainer.last_failure();
   EXPECT_GE(r.accepted, 2);
