@@ -300,6 +300,40 @@ TEST(CrossValidate, TaskSpreadOverProcessesFailsEveryProcessWithTheFirstTasksErr
   }
 }
 
+// Process 0 of 2 whose partner sends `other` (nothing, garbage, a task that is not its own).
+class FakePartner final : public gpcomp::train::TaskSplit {
+ public:
+  explicit FakePartner(std::string other) : other_(std::move(other)) {}
+  int process() const override { return 0; }
+  int processes() const override { return 2; }
+  std::vector<std::string> share(const std::string& mine) const override { return {mine, other_}; }
+
+ private:
+  std::string other_;
+};
+
+TEST(CrossValidate, ResultsThatAreNotTheTasksAreRefused) {
+  const auto data = synthetic(30, 6, [](double a, double) { return a; }, 0.05);
+  const auto folds = gpcomp::train::make_folds(30, 2);  // 3 tasks: process 1 owes task 1
+  const auto message_for = [&](const std::string& other) {
+    const FakePartner partner(other);
+    gpcomp::train::CrossValidationOptions options;
+    options.split = &partner;
+    try {
+      gpcomp::train::cross_validate(data, {"se_ard"}, quick_options(), folds, options);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const auto u64 = [](std::uint64_t v) { return std::string(reinterpret_cast<const char*>(&v), sizeof v); };
+  EXPECT_NE(message_for("").find("did not arrive"), std::string::npos);
+  EXPECT_NE(message_for("abc").find("truncated"), std::string::npos);
+  EXPECT_NE(message_for(u64(2) + u64(1)).find("not one"), std::string::npos);  // task 2 is process 0's
+  EXPECT_NE(message_for(u64(1) + u64(1)).find("not one"), std::string::npos);  // a fold sent as an all-data fit
+  EXPECT_NE(message_for(u64(1) + u64(0) + u64(1000)).find("truncated"), std::string::npos);  // 1000 outputs, no bytes
+}
+
 // evaluate() is what gp-eval used to compute itself: Predictor (observation variance) and
 // compute_output_metrics against the model's training moments.
 TEST(Evaluate, MatchesPredictorAndMetricsComputedByHand) {

@@ -470,7 +470,7 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
         const std::uint64_t kind = in.u64();
         const int f = static_cast<int>(t % static_cast<std::uint64_t>(per_kernel));
         // Each task once, from the process that runs it, of the kind its slot holds.
-        if (t >= static_cast<std::uint64_t>(tasks) || t % shared.size() != p || received[static_cast<std::size_t>(t)] ||
+        if (t >= static_cast<std::uint64_t>(tasks) || static_cast<std::size_t>(split->runner(static_cast<long long>(t))) != p || received[static_cast<std::size_t>(t)] ||
             kind > task_error || (kind != task_error && (kind == fold_metrics) != (f < fold_count))) {
           throw std::runtime_error("cross_validate: process " + std::to_string(p) + " sent a task result that is not one");
         }

@@ -25,6 +25,7 @@ if ! ldd "$gp_cv" | grep -q libmpi; then
     env OMPI_COMM_WORLD_SIZE=2 "$gp_cv" --data "$data" --kernels se_ard
 fi
 expect 2 'empty kernel' -- "$gp_cv" --data "$data" --kernels "se_ard;;linear"
+expect 2 'SOURCE_DATE_EPOCH must be whole seconds' -- env SOURCE_DATE_EPOCH=soon "$gp_cv" --data "$data" --kernels se_ard
 expect 6 "no column 'nope'" -- "$gp_cv" --data "$data" --inputs q,nope
 expect 3 'cannot open' -- "$gp_cv" --data "$work/missing.csv"
 

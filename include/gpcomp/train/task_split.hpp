@@ -22,7 +22,9 @@ class TaskSplit {
   // Every process's `mine`, indexed by process, on every process.
   virtual std::vector<std::string> share(const std::string& mine) const = 0;
 
-  bool runs(int task) const { return task % processes() == process(); }
+  // The process that runs `task`, and whether this one does.
+  int runner(long long task) const { return static_cast<int>(task % processes()); }
+  bool runs(long long task) const { return runner(task) == process(); }
 };
 
 }  // namespace gpcomp::train
