@@ -1,18 +1,24 @@
 #!/usr/bin/env bash
-# Runs every fuzz target of a GPCOMP_BUILD_FUZZERS build for a bounded time, as many at once as
-# there are cores, each on a fresh copy of its seeds (new inputs go to the copy, never into the
-# source tree). Usage: bash fuzz/run.sh BUILD_DIR SECONDS [TARGET...]  (all targets by default).
-# A crash, sanitizer report, leak, hang (-timeout) or memory blow-up (-rss_limit_mb) fails it;
-# the input that caused it is left in BUILD_DIR/fuzz-run/TARGET/ (crash-*, leak-*, timeout-*,
-# oom-*), to be turned into a regression test (tests/test_fuzz_regressions.cpp).
+# Runs fuzz targets of a GPCOMP_BUILD_FUZZERS build (fuzz/build.sh) for a bounded time, as many at
+# once as there are cores, each on a fresh copy of its corpus and past findings (new inputs go to
+# the copy, BUILD_DIR/fuzz-run/TARGET/corpus, never into the source tree; tools/fuzz-campaign.sh
+# merges them back). Usage: bash fuzz/run.sh BUILD_DIR SECONDS [TARGET...] (all built targets by
+# default). A crash, sanitizer report, leak, hang (-timeout) or memory blow-up (-rss_limit_mb)
+# fails it; the input that caused it is left in BUILD_DIR/fuzz-run/TARGET/ (crash-*, leak-*,
+# timeout-*, oom-*). Prints one line per target: inputs run, coverage (edges, features), corpus.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source fuzz/target_flags.sh
 build=$1
 seconds=$2
 shift 2
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(fuzz_csv fuzz_kernel_spec fuzz_model_json fuzz_model_cbor fuzz_fit_flags)
+  for program in "$build"/fuzz/fuzz_*; do [ -x "$program" ] && targets+=("$(basename "$program")"); done
+fi
+if [ ${#targets[@]} -eq 0 ]; then
+  echo "fuzz/run.sh: no fuzz targets in $build/fuzz (build them with fuzz/build.sh $build)" >&2
+  exit 2
 fi
 jobs=$(nproc)
 
@@ -22,15 +28,11 @@ run_one() {
   rm -rf "$dir"
   mkdir -p "$dir/corpus"
   cp fuzz/corpus/"$target"/* "$dir/corpus/"
-  local extra=()
-  case "$target" in
-    fuzz_model_json) extra=(-max_len=65536 -dict=fuzz/dict/model.dict) ;;
-    fuzz_model_cbor) extra=(-max_len=65536) ;;
-    fuzz_kernel_spec) extra=(-dict=fuzz/dict/kernel_spec.dict) ;;
-  esac
+  if [ -d fuzz/regressions/"$target" ]; then cp fuzz/regressions/"$target"/* "$dir/corpus/"; fi
   # -timeout: one input may take 10 s at most; -rss_limit_mb: the process 2 GiB.
+  # shellcheck disable=SC2046 # the flags are words
   "$build/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
-    -artifact_prefix="$dir/" "${extra[@]}" "$dir/corpus" > "$dir/log" 2>&1
+    -artifact_prefix="$dir/" $(fuzz_flags "$target") "$dir/corpus" > "$dir/log" 2>&1
 }
 
 mkdir -p "$build/fuzz-run"
@@ -45,7 +47,11 @@ for target in "${targets[@]}"; do
   log=$build/fuzz-run/$target/log
   if [ "$(cat "$build/fuzz-run/$target.status")" = 0 ]; then
     runs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
-    echo "fuzz/run.sh: $target: $seconds s, $runs inputs, no finding"
+    done_line=$(grep 'DONE' "$log" | tail -n 1 || true)
+    cov=$(echo "$done_line" | grep -o 'cov: [0-9]*' | grep -o '[0-9]*' || echo '?')
+    ft=$(echo "$done_line" | grep -o 'ft: [0-9]*' | grep -o '[0-9]*' || echo '?')
+    corp=$(echo "$done_line" | grep -o 'corp: [0-9]*/[0-9]*[a-zA-Z]*' | sed 's/corp: //' || echo '?')
+    echo "fuzz/run.sh: $target: $seconds s, $runs inputs, cov $cov, ft $ft, corpus $corp, no finding"
   else
     failed+=("$target")
     echo "fuzz/run.sh: $target: FINDING (log: $log)"

@@ -34,6 +34,8 @@ endforeach()
 # The fuzz regressions call the tools' --bounds / --prior / --init parsers (header-only,
 # tools/common/fit_values.hpp).
 target_include_directories(test_fuzz_regressions PRIVATE ${PROJECT_SOURCE_DIR}/tools)
+# test_csv runs the differential check of the CSV number rule (fuzz/csv_number_oracle.hpp).
+target_include_directories(test_csv PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 
 # find_package(gpcomp) from an installed tree: install this build into a prefix inside the build
 # directory, configure and build tests/consumer against it, then run its programs. Skipped
@@ -126,3 +128,15 @@ if(GPCOMP_PYTHON3 AND NOT GPCOMP_SANITIZE)
   add_test(NAME ctypes_example COMMAND ${GPCOMP_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/examples/ctypes_predict.py
     --library $<TARGET_FILE:gpcomp_runtime_shared> ${CMAKE_CURRENT_SOURCE_DIR}/data/c_api_model.json)
 endif()
+
+# Every fuzz target's committed corpus and past findings, replayed through the target's own code
+# and checks (fuzz/replay_main.cpp instead of libFuzzer), so that the Release and sanitizer builds
+# run them too: a finding turned into a file under fuzz/regressions/<target>/ stays a test.
+include(${PROJECT_SOURCE_DIR}/fuzz/targets.cmake)
+foreach(name ${GPCOMP_FUZZ_TARGETS})
+  add_executable(replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/${name}.cpp ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cpp)
+  gpcomp_link_fuzz_target(replay_${name} ${name} gpcomp)
+  target_compile_options(replay_${name} PRIVATE ${GPCOMP_PROGRAM_FLAGS_LIST})
+  add_test(NAME fuzz_replay.${name}
+    COMMAND replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${name} ${PROJECT_SOURCE_DIR}/fuzz/regressions/${name})
+endforeach()

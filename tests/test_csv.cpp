@@ -8,7 +8,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -17,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include "csv_number_oracle.hpp"
+#include "gpcomp/runtime/base64.hpp"
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::train {
@@ -376,6 +380,95 @@ TEST_F(CsvTest, TextInMemoryParsesAsTheFileDoes) {
   EXPECT_EQ(error_message([] { parse_csv_columns("a,b\n1\n", "log.csv", {"a"}); }, ErrorCode::ragged_row),
             "log.csv:2: expected 2 fields as in the header (line 1), found 1");
   error_message([] { parse_csv_columns("", "log.csv", {"a"}); }, ErrorCode::empty_file);
+}
+
+// The decimal exponent of a cell may be any size: "47e9223372036854775807" once overflowed the
+// reader's exponent sum (1 + INT64_MAX) and came out as 0.0; its neighbour ...806 was refused.
+TEST_F(CsvTest, ExponentsBeyondAnyIntegerAreOutOfRange) {
+  for (const std::string cell : {"47e9223372036854775807", "47e9223372036854775806", "-1e9223372036854775807",
+                                 "1e99999999999999999999999999", "0.0001e9223372036854775807"}) {
+    const std::string message = error_message([&] { parse_csv_columns("x\n" + cell + "\n", "log", {"x"}); },
+                                              ErrorCode::non_finite);
+    EXPECT_EQ(message, "log:2: column 'x' (field 1): value is not finite (or out of the range of a double): \"" + cell + "\"");
+  }
+  const CsvColumns tiny = parse_csv_columns(
+      "x\n0.47e-9223372036854775808\n-470e-9223372036854775807\n1e-99999999999999999999999999\n", "log", {"x"});
+  ASSERT_EQ(tiny.values.rows(), 3);
+  EXPECT_EQ(tiny.values(0, 0), 0.0);
+  EXPECT_FALSE(std::signbit(tiny.values(0, 0)));
+  EXPECT_EQ(tiny.values(1, 0), 0.0);
+  EXPECT_TRUE(std::signbit(tiny.values(1, 0)));
+  EXPECT_EQ(tiny.values(2, 0), 0.0);
+}
+
+// The input libFuzzer wrote for that overflow (fuzz_csv, 150 s into a campaign); it is also
+// replayed from fuzz/regressions/fuzz_csv/.
+TEST_F(CsvTest, FuzzReproducerOfTheExponentOverflowIsRefused) {
+  const auto bytes = gpcomp::base64_decode(
+      "IyBnZQpwdCx0YQo0N2UwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDA5MjIzMzcyMDM2ODU0Nzc1ODA3LCEBACI=");
+  ASSERT_TRUE(bytes.has_value());
+  const std::string text(bytes->begin(), bytes->end());
+  const std::vector<std::string> header = parse_csv_header(text, "log");
+  ASSERT_EQ(header, (std::vector<std::string>{"pt", "ta"}));
+  const std::string message = error_message([&] { parse_csv_columns(text, "log", header); }, ErrorCode::non_finite);
+  EXPECT_TRUE(message.starts_with("log:3: column 'pt' (field 1): value is not finite")) << message;
+}
+
+// A random cell for the differential test: mostly number-shaped text with the features that
+// decide the verdict (signs, leading zeros, long mantissas, exponents near the double's range and
+// near the 64-bit integer limits, padding, trailing junk), the rest bytes from the numbers'
+// alphabet and a few others.
+std::string random_cell(std::mt19937_64& random) {
+  auto pick = [&](std::uint64_t n) { return static_cast<std::size_t>(random() % n); };
+  auto digits = [&](std::size_t count) {
+    std::string text;
+    for (std::size_t i = 0; i < count; ++i) text += static_cast<char>('0' + pick(10));
+    return text;
+  };
+  if (pick(10) < 3) {
+    static const char* const kAlphabet = "0123456789+-.eExXpPinfatyINFATY \t\v\n\r,#\"";
+    std::string text;
+    for (std::size_t i = 0, n = pick(24); i < n; ++i) text += kAlphabet[pick(std::strlen(kAlphabet))];
+    if (pick(20) == 0) text += '\0';
+    return text;
+  }
+  std::string text(pick(4) == 0 ? pick(3) : 0, pick(2) ? ' ' : '\t');
+  static const char* const kSigns[] = {"", "", "", "-", "+", "+-", "--", "-+"};
+  text += kSigns[pick(8)];
+  if (pick(4) == 0) text += std::string(pick(30), '0');
+  text += digits(pick(6) == 0 ? pick(400) : pick(20));
+  if (pick(2)) text += "." + digits(pick(3) == 0 ? pick(60) : pick(5));
+  if (pick(3) != 0) {
+    text += pick(2) ? 'e' : 'E';
+    static const char* const kExponentSigns[] = {"", "+", "-", "-", "+-"};
+    text += kExponentSigns[pick(5)];
+    static const char* const kExponents[] = {"", "0", "308", "309", "307", "323", "324", "325", "9223372036854775807",
+                                             "9223372036854775808", "18446744073709551616", "99999999999999999999999"};
+    const std::size_t choice = pick(16);
+    text += choice < 12 ? std::string(kExponents[choice]) : digits(1 + pick(choice == 15 ? 30 : 3));
+  }
+  if (pick(10) == 0) text += static_cast<char>(" \txe.+-0"[pick(8)]);
+  return text;
+}
+
+// 10^6 cells through the reader's number rule and std::strtod (fuzz/csv_number_oracle.hpp has
+// the rule of agreement; fuzz_csv_number checks the same on fuzzer-made bytes).
+TEST_F(CsvTest, CellNumbersAgreeWithStrtodOnAMillionRandomCells) {
+  std::mt19937_64 random(20261223);
+  std::size_t accepted = 0, non_finite = 0;
+  for (int i = 0; i < 1000000; ++i) {
+    const std::string cell = random_cell(random);
+    const std::string disagreement = gpcomp::fuzz::csv_number_disagreement(cell);
+    ASSERT_TRUE(disagreement.empty()) << disagreement << ": \"" << cell << "\"";
+    double value = 0.0;
+    const CsvNumber verdict = parse_csv_number(cell, value);
+    accepted += verdict == CsvNumber::ok;
+    non_finite += verdict == CsvNumber::non_finite;
+  }
+  // The generator must reach every verdict often, or the agreement above says little.
+  EXPECT_GT(accepted, 100000u);
+  EXPECT_GT(non_finite, 10000u);
+  EXPECT_GT(1000000u - accepted - non_finite, 100000u);
 }
 
 }  // namespace

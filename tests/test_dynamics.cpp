@@ -297,6 +297,48 @@ TEST(UrdfChainErrors, TreeNeedsATipAndFloatingJointsAreRejected) {
   EXPECT_EQ(UrdfChainModel::from_string(tree, options)->dof(), 1);
 }
 
+// A one-link chain whose numbers the test replaces, one at a time.
+std::string one_link(const std::string& axis, const std::string& mass, const std::string& ixx, const std::string& ixy,
+                     const std::string& origin = "0 0 0.1", const std::string& limit = "") {
+  return "<robot name='one'><link name='base'/><joint name='j' type='revolute'><parent link='base'/><child link='arm'/>"
+         "<origin xyz='" + origin + "'/><axis xyz='" + axis + "'/>" +
+         (limit.empty() ? std::string("<limit lower='-1' upper='1' effort='10' velocity='2'/>") : limit) +
+         "</joint><link name='arm'><inertial><origin xyz='0.2 0 0'/><mass value='" + mass + "'/>"
+         "<inertia ixx='" + ixx + "' ixy='" + ixy + "' ixz='0' iyy='0.01' iyz='0' izz='0.01'/></inertial></link></robot>";
+}
+
+// Numbers that would turn the dynamics into NaN or infinities, or that no body has, are refused
+// by name before KDL sees them (fuzz_urdf_chain checks the same on fuzzer-made files).
+TEST(UrdfChainErrors, BrokenNumbersAreRefusedByName) {
+  EXPECT_EQ(UrdfChainModel::from_string(one_link("0 0 2", "1.5", "0.01", "0"))->dof(), 1);
+  EXPECT_EQ(UrdfChainModel::from_string(one_link("0 0 1", "0", "0", "0"))->dof(), 1);  // massless is fine
+  const struct {
+    std::string xml, expected;
+  } cases[] = {
+      {one_link("0 0 0", "1", "0.01", "0"), "joint 'j': axis (0 0 0) must be a finite, non-zero direction"},
+      {one_link("0 nan 1", "1", "0.01", "0"), "not a valid URDF (Malformed axis element for joint [j]"},
+      // urdfdom logs these as errors, yet returns the link with mass 0 and inertia 0.
+      {one_link("0 0 1", "nan", "0.01", "0"), "not a valid URDF (Inertial: mass [nan] is not a float"},
+      {one_link("0 0 1", "1", "inf", "0"), "not a valid URDF (Inertial: inertia element ixx is not a valid double"},
+      {one_link("0 0 1", "-2", "0.01", "0"), "link 'arm' <inertial>: mass -2 must be in [0, 1e+06] kg"},
+      {one_link("0 0 1", "1e300", "0.01", "0"), "link 'arm' <inertial>: mass 1e+300 must be in [0, 1e+06] kg"},
+      {one_link("0 0 1", "1", "1e12", "0"), "link 'arm' <inertial>: inertia entry 1e+12 must be finite and within 1e+09"},
+      {one_link("0 0 1", "1", "-0.01", "0"), "is not positive semi-definite: no body has it"},
+      {one_link("0 0 1", "1", "0.01", "0.05"), "is not positive semi-definite: no body has it"},
+      {one_link("0 0 1", "1", "0.01", "0", "0 1e300 0"), "joint 'j': origin xyz (0 1e+300 0) must be finite and within"},
+      {one_link("0 0 1", "1", "0.01", "0", "0 0 0", "<limit lower='1' upper='-1' effort='1' velocity='1'/>"),
+       "joint 'j': limit lower 1 and upper -1 must be numbers with lower <= upper"},
+      {one_link("0 0 1", "1", "0.01", "0", "0 0 0", "<limit lower='-1' upper='1' effort='-1' velocity='1'/>"),
+       "joint 'j': limit effort -1 and velocity 1 must not be negative or NaN"},
+  };
+  for (const auto& c : cases) {
+    std::string message;
+    EXPECT_EQ(code_of([&] { UrdfChainModel::from_string(c.xml, {}, "arm.urdf"); }, message), ErrorCode::bad_model) << c.expected;
+    EXPECT_TRUE(message.starts_with("arm.urdf: ")) << message;
+    EXPECT_NE(message.find(c.expected), std::string::npos) << message;
+  }
+}
+
 TEST(UrdfChainErrors, WrongStateSize) {
   const auto urdf = UrdfChainModel::from_file(data_dir + "/planar2_nominal.urdf");
   std::string message;

@@ -2,7 +2,7 @@
 # The test command (README, .ci/run): installs what is missing, then builds and runs the whole
 # suite twice: a Release build (build/) and an AddressSanitizer + UndefinedBehaviorSanitizer
 # build (build-asan/, -O1 so it stays quick, Eigen's assertions on); then runs the libFuzzer
-# targets for 20 s each (build-fuzz/, clang) and the threaded tests under ThreadSanitizer
+# targets for 90 s each (build-fuzz/, clang) and the threaded tests under ThreadSanitizer
 # (build-tsan/, only the test programs that run threads).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,13 +30,11 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:ha
   ctest --test-dir build-asan -j"$jobs" --output-on-failure -E "$long_in_release"
 
 echo "== libFuzzer targets"
-# The parsers of untrusted text (fuzz/), with ASan + UBSan, each for 20 s on a copy of its seeds;
-# any finding fails the test command (fuzz/run.sh says where its input is).
-CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
-  -DCMAKE_C_FLAGS_DEBUG="-O1 -g1" -DGPCOMP_BUILD_FUZZERS=ON -DGPCOMP_BUILD_TESTS=OFF -DGPCOMP_BUILD_TOOLS=OFF \
-  -DGPCOMP_BUILD_BENCHMARKS=OFF -DGPCOMP_PYTHON=OFF
-cmake --build build-fuzz -j"$jobs" --target fuzzers
-bash fuzz/run.sh build-fuzz 20
+# The parsers of untrusted input (fuzz/), with ASan + UBSan, each for 90 s on a copy of its
+# committed corpus and past findings, two at a time; any finding fails the test command (fuzz/run.sh
+# says where its input is). Longer campaigns: tools/fuzz-campaign.sh (docs/testing.md).
+bash fuzz/build.sh build-fuzz
+bash fuzz/run.sh build-fuzz 90
 
 echo "== ThreadSanitizer"
 # The threaded paths: parallel starts in fit_gp (test_fit), the kernel gradient contraction

@@ -1,6 +1,10 @@
 #include "kdl_chain.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
 
 #include <console_bridge/console.h>
 #include <kdl/chain.hpp>
@@ -30,8 +34,10 @@ class CollectingHandler final : public console_bridge::OutputHandler {
       if (!messages.empty()) messages += "; ";
       messages += text;
     }
+    errors = errors || level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR;
   }
   std::string messages;
+  bool errors = false;
 };
 
 KDL::Vector to_kdl(const urdf::Vector3& v) { return KDL::Vector(v.x, v.y, v.z); }
@@ -44,7 +50,92 @@ KDL::Frame to_kdl(const urdf::Pose& p) {
   throw Error(ErrorCode::bad_model, std::string(source).append(": ").append(what));
 }
 
+// Bounds far beyond any robot, which keep the dynamics of any state a controller meets (|q|, |dq|,
+// |ddq| up to 10^3) within the range of a double. A value outside them is a broken file, not a
+// robot: refused rather than turned into infinite or NaN torques later.
+constexpr double kMaxLength = 1e4;    // [m], every origin offset
+constexpr double kMaxMass = 1e6;      // [kg]
+constexpr double kMaxInertia = 1e9;   // [kg m^2], each entry of the rotational inertia
+
+std::string text_of(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
+std::string text_of(const urdf::Vector3& v) {
+  std::ostringstream text;
+  text << '(' << v.x << ' ' << v.y << ' ' << v.z << ')';
+  return text.str();
+}
+
+void check_origin(const urdf::Pose& pose, const std::string& where, const std::string& source) {
+  const urdf::Vector3& p = pose.position;
+  if (!(std::abs(p.x) <= kMaxLength && std::abs(p.y) <= kMaxLength && std::abs(p.z) <= kMaxLength)) {
+    bad(source, where + ": origin xyz " + text_of(p) + " must be finite and within " + text_of(kMaxLength) + " m");
+  }
+  const urdf::Rotation& r = pose.rotation;
+  if (!(std::isfinite(r.x) && std::isfinite(r.y) && std::isfinite(r.z) && std::isfinite(r.w))) {
+    bad(source, where + ": origin rpy is not finite");
+  }
+}
+
+// The joint's numbers, before KDL sees them: KDL normalises the axis, so a zero axis would
+// become NaN without a word.
+void check_joint(const urdf::Joint& joint, const std::string& source) {
+  const std::string where = "joint '" + joint.name + "'";
+  check_origin(joint.parent_to_joint_origin_transform, where, source);
+  const bool moves = joint.type == urdf::Joint::REVOLUTE || joint.type == urdf::Joint::CONTINUOUS ||
+                     joint.type == urdf::Joint::PRISMATIC;
+  if (!moves) return;  // fixed; the other types are refused by to_kdl_joint
+  const urdf::Vector3& a = joint.axis;
+  const double norm = std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z);
+  if (!(std::isfinite(norm) && norm > 1e-9)) {
+    bad(source, where + ": axis " + text_of(a) + " must be a finite, non-zero direction");
+  }
+  if (const auto& limits = joint.limits) {
+    if (std::isnan(limits->lower) || std::isnan(limits->upper) || limits->lower > limits->upper) {
+      bad(source, where + ": limit lower " + text_of(limits->lower) + " and upper " + text_of(limits->upper) +
+                      " must be numbers with lower <= upper");
+    }
+    if (!(limits->effort >= 0.0) || !(limits->velocity >= 0.0)) {
+      bad(source, where + ": limit effort " + text_of(limits->effort) + " and velocity " + text_of(limits->velocity) +
+                      " must not be negative or NaN");
+    }
+  }
+}
+
+// A link's <inertial>: a mass in [0, kMaxMass] and a rotational inertia that some body can have
+// (symmetric positive semi-definite, which implies the triangle inequalities only up to rounding:
+// checked through the eigenvalues of the 3 x 3 matrix, with a tolerance relative to its size).
+void check_inertial(const urdf::Link& link, const std::string& source) {
+  if (!link.inertial) return;
+  const urdf::Inertial& i = *link.inertial;
+  const std::string where = "link '" + link.name + "' <inertial>";
+  if (!(i.mass >= 0.0 && i.mass <= kMaxMass)) {
+    bad(source, where + ": mass " + text_of(i.mass) + " must be in [0, " + text_of(kMaxMass) + "] kg");
+  }
+  check_origin(i.origin, where, source);
+  const double entries[6] = {i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz};
+  for (double entry : entries) {
+    if (!(std::abs(entry) <= kMaxInertia)) {
+      bad(source, where + ": inertia entry " + text_of(entry) + " must be finite and within " + text_of(kMaxInertia) +
+                      " kg m^2");
+    }
+  }
+  Eigen::Matrix3d inertia;
+  inertia << i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz;
+  const Eigen::Vector3d eigenvalues = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(inertia, Eigen::EigenvaluesOnly).eigenvalues();
+  const double scale = std::max(1.0, inertia.cwiseAbs().maxCoeff());
+  if (eigenvalues.minCoeff() < -1e-9 * scale) {
+    bad(source, where + ": the inertia (ixx " + text_of(i.ixx) + ", iyy " + text_of(i.iyy) + ", izz " + text_of(i.izz) +
+                    ", ixy " + text_of(i.ixy) + ", ixz " + text_of(i.ixz) + ", iyz " + text_of(i.iyz) +
+                    ") is not positive semi-definite: no body has it");
+  }
+}
+
 KDL::Joint to_kdl_joint(const urdf::Joint& joint, const std::string& source) {
+  check_joint(joint, source);
   if (joint.mimic) bad(source, "joint '" + joint.name + "' has <mimic>, which a serial chain model does not support");
   const KDL::Frame origin = to_kdl(joint.parent_to_joint_origin_transform);
   switch (joint.type) {
@@ -103,6 +194,9 @@ std::unique_ptr<KdlChain> KdlChain::from_urdf(const std::string& xml, const std:
     model = urdf::parseURDF(xml);
     console_bridge::restorePreviousOutputHandler();
     if (!model) bad(source, "not a valid URDF" + (handler.messages.empty() ? std::string() : " (" + handler.messages + ")"));
+    // urdfdom reports some errors and still returns a model: a <mass value="nan"/> is logged as
+    // "not a float" and the link comes back with mass 0. An error is an error.
+    if (handler.errors) bad(source, "not a valid URDF (" + handler.messages + ")");
   }
   const urdf::LinkConstSharedPtr root = model->getRoot();
   if (!root) bad(source, "the URDF has no root link");
@@ -153,6 +247,7 @@ std::unique_ptr<KdlChain> KdlChain::from_urdf(const std::string& xml, const std:
   for (const auto& link : links) {
     const urdf::Joint& joint = *link->parent_joint;
     const KDL::Joint kdl_joint = to_kdl_joint(joint, source);
+    check_inertial(*link, source);
     impl->chain.addSegment(KDL::Segment(link->name, kdl_joint, to_kdl(joint.parent_to_joint_origin_transform),
                                         to_kdl_inertia(*link)));
     if (kdl_joint.getType() != KDL::Joint::None) impl->joint_names.push_back(joint.name);

@@ -274,6 +274,15 @@ ResidualTable build_residuals(const LogColumns& log, const ResidualLogOptions& o
       table.values.block(out, c, 1, n) = tau.row(r) - nominal.transpose();
       c += n;
       if (runs.size() > 1) table.values(out, c) = static_cast<double>(k);
+      // Finite logged values can still overflow in the filter, the derivatives or the model.
+      for (Eigen::Index j = 0; j < c; ++j) {
+        if (!std::isfinite(table.values(out, j))) {
+          throw Error(ErrorCode::non_finite, line(r) + ": " + table.column_names[static_cast<std::size_t>(j)] +
+                                                 " is not finite (" + number(table.values(out, j)) +
+                                                 "): the log's values overflow the low-pass, the differentiation or the "
+                                                 "nominal model");
+        }
+      }
     }
   }
   return table;

@@ -207,52 +207,59 @@ Header read_header(LineReader& lines, const std::string& path) {
 }
 
 // from_chars reports result_out_of_range both for 1e400 and for 1e-400. Tells them apart by the
-// decimal exponent of the leading significant digit. `number` is known to be well-formed.
+// sign of the decimal exponent of the leading significant digit. `number` is known to be
+// well-formed and to hold a non-zero digit. Both terms saturate at kExponentCap, far beyond any
+// double's range (10^308), so that their sum cannot overflow whatever digits a cell holds.
+constexpr long long kExponentCap = 1LL << 40;
+
 bool overflows(std::string_view number) {
+  auto saturated = [](long long value) { return std::clamp(value, -kExponentCap, kExponentCap); };
   std::size_t i = (number.starts_with('-') || number.starts_with('+')) ? 1 : 0;
   auto is_digit = [&](std::size_t k) { return k < number.size() && number[k] >= '0' && number[k] <= '9'; };
   while (is_digit(i) && number[i] == '0') ++i;
   long long leading_exponent = -1;
-  while (is_digit(i)) ++leading_exponent, ++i;
+  while (is_digit(i)) leading_exponent = saturated(leading_exponent + 1), ++i;
   if (i < number.size() && number[i] == '.') {
     ++i;
     if (leading_exponent < 0) {
-      while (is_digit(i) && number[i] == '0') --leading_exponent, ++i;
+      while (is_digit(i) && number[i] == '0') leading_exponent = saturated(leading_exponent - 1), ++i;
     }
     while (is_digit(i)) ++i;
   }
   long long exponent = 0;
   if (i < number.size() && (number[i] == 'e' || number[i] == 'E')) {
     ++i;
-    if (i < number.size() && number[i] == '+') ++i;
-    const char* first = number.data() + i;
-    const auto [ptr, ec] = std::from_chars(first, number.data() + number.size(), exponent);
-    if (ec == std::errc::result_out_of_range) exponent = *first == '-' ? -(1LL << 60) : (1LL << 60);
+    const bool negative = i < number.size() && number[i] == '-';
+    if (i < number.size() && (number[i] == '+' || number[i] == '-')) ++i;
+    for (; is_digit(i); ++i) exponent = std::min(exponent * 10 + (number[i] - '0'), kExponentCap);
+    if (negative) exponent = -exponent;
   }
   return leading_exponent + exponent > 0;
 }
 
-enum class CellStatus { ok, not_a_number, non_finite };
+}  // namespace
 
-CellStatus parse_number(std::string_view cell, double& value) {
+CsvNumber parse_csv_number(std::string_view cell, double& value) {
   cell = trim(cell);
   const char* first = cell.data();
   const char* last = first + cell.size();
   // from_chars takes no '+', but "+2.5" is a fine number; "+-2" is not.
   if (first != last && *first == '+') {
     ++first;
-    if (first == last || *first == '+' || *first == '-') return CellStatus::not_a_number;
+    if (first == last || *first == '+' || *first == '-') return CsvNumber::not_a_number;
   }
   const auto [ptr, ec] = std::from_chars(first, last, value);
-  if (ptr != last || first == last) return CellStatus::not_a_number;
+  if (ptr != last || first == last) return CsvNumber::not_a_number;
   if (ec == std::errc::result_out_of_range) {
-    if (overflows(cell)) return CellStatus::non_finite;
+    if (overflows(cell)) return CsvNumber::non_finite;
     value = cell.starts_with('-') ? -0.0 : 0.0;  // underflow rounds to zero, as strtod does
-    return CellStatus::ok;
+    return CsvNumber::ok;
   }
-  if (ec != std::errc()) return CellStatus::not_a_number;
-  return std::isfinite(value) ? CellStatus::ok : CellStatus::non_finite;
+  if (ec != std::errc()) return CsvNumber::not_a_number;
+  return std::isfinite(value) ? CsvNumber::ok : CsvNumber::non_finite;
 }
+
+namespace {
 
 std::size_t count_fields(std::string_view line) {
   return static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
@@ -319,14 +326,14 @@ CsvColumns parse_rows(LineReader& lines, const Header& header, const std::string
       if (slot >= 0) {
         double& value = storage[static_cast<std::size_t>(slot) * max_rows + row];
         const std::string_view cell(cursor, field_end - cursor);
-        const CellStatus status = parse_number(cell, value);
-        if (status != CellStatus::ok) {
+        const CsvNumber status = parse_csv_number(cell, value);
+        if (status != CsvNumber::ok) {
           // A missing or extra field shifts the columns: report that rather than its symptom.
           const std::size_t found_fields = count_fields(line);
           if (found_fields != field_count) fail_ragged(source, lines.line_number(), found_fields, header);
           const std::string where = "column '" + header.names[field] + "' (field " +
                                     std::to_string(field + 1) + "): ";
-          if (status == CellStatus::non_finite) {
+          if (status == CsvNumber::non_finite) {
             fail(ErrorCode::non_finite, source, lines.line_number(),
                  where + "value is not finite (or out of the range of a double): " + quoted(trim(cell)));
           }

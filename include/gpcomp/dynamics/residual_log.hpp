@@ -75,7 +75,9 @@ struct ResidualTable {
 
 // Throws gpcomp::Error: usage (column counts that do not match the model's joints, bad options),
 // bad_time (a repeated or decreasing time, a gap), too_few_rows (a run too short for the
-// differentiation), with "path:line: " where a row is at fault.
+// differentiation), non_finite (finite logged values that overflow in the filter, the derivatives
+// or the model: no row of the table is ever NaN or infinite), with "path:line: " where a row is
+// at fault.
 ResidualTable build_residuals(const LogColumns& log, const ResidualLogOptions& options, const NominalModel& model);
 
 }  // namespace gpcomp::dynamics

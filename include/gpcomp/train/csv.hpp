@@ -46,6 +46,16 @@ std::vector<std::string> parse_csv_header(std::string_view text, const std::stri
 CsvColumns parse_csv_columns(std::string_view text, const std::string& source,
                              const std::vector<std::string>& names, std::size_t min_rows = 1);
 
+// One cell as a number, the rule every requested column follows. Spaces and tabs around it are
+// trimmed; then it must be a whole decimal number as std::from_chars reads one (digits with an
+// optional '.', an optional exponent e/E with a sign), an optional leading '+' or '-' allowed.
+// A value too small for a double rounds to (signed) zero, as std::strtod does; one too large, an
+// infinity or a NaN is non_finite. Anything else (empty, other text, hexadecimal floats, which
+// strtod would take) is not_a_number. On ok, value holds the correctly rounded double, the same
+// as strtod's: fuzz/fuzz_csv_number and tests/test_csv.cpp compare the two on arbitrary bytes.
+enum class CsvNumber { ok, not_a_number, non_finite };
+CsvNumber parse_csv_number(std::string_view cell, double& value);
+
 // Splitting one file between readers (gp-fit under mpirun): each reads the header's layout, its
 // own byte range of whole data lines, and parses those lines numbered from the line they start
 // on (counted from the '\n's before them), so messages name the file's line as a whole-file read

@@ -1,0 +1,12 @@
+# Sourced by fuzz/run.sh and tools/fuzz-campaign.sh: fuzz_flags TARGET prints the libFuzzer flags
+# of one target (input size limit, token dictionary), the one place they are written.
+fuzz_flags() {
+  case "$1" in
+    fuzz_model_json) echo "-max_len=65536 -dict=fuzz/dict/model.dict" ;;
+    fuzz_model_cbor) echo "-max_len=65536" ;;
+    fuzz_kernel_spec) echo "-dict=fuzz/dict/kernel_spec.dict" ;;
+    fuzz_urdf_chain) echo "-max_len=16384 -dict=fuzz/dict/urdf.dict" ;;
+    fuzz_residual_log) echo "-max_len=8192" ;;
+    *) echo "" ;;
+  esac
+}

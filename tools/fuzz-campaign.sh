@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# A long fuzzing campaign: bash tools/fuzz-campaign.sh MINUTES [TARGET...] (all targets by default).
+#   1. builds the fuzz targets (fuzz/build.sh build-fuzz);
+#   2. runs each for MINUTES on a copy of its corpus and past findings (fuzz/run.sh), as many at
+#      once as there are cores;
+#   3. merges what each found back into its committed corpus, minimised (libFuzzer -merge=1: the
+#      smallest set of inputs with the same coverage; inputs keep their names where their bytes
+#      are unchanged, new ones are named by their SHA-1, as libFuzzer names them);
+#   4. copies every finding (crash-*, leak-*, timeout-*, oom-*) into fuzz/regressions/TARGET/,
+#      where the test suite replays it (fuzz_replay.TARGET) until the bug is fixed, and exits 1.
+# Prints a Markdown table (target, minutes, inputs, coverage, corpus before and after) that
+# docs/testing.md keeps for the last campaign; commit the corpus changes with it.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source fuzz/target_flags.sh
+if [ $# -lt 1 ] || ! [[ $1 =~ ^[0-9]+([.][0-9]+)?$ ]]; then
+  echo "usage: bash tools/fuzz-campaign.sh MINUTES [TARGET...]" >&2
+  exit 2
+fi
+minutes=$1
+shift
+build=build-fuzz
+bash fuzz/build.sh "$build" > "$build.log" 2>&1 || { tail -n 40 "$build.log"; exit 1; }
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then
+  for program in "$build"/fuzz/fuzz_*; do [ -x "$program" ] && targets+=("$(basename "$program")"); done
+fi
+seconds=$(awk -v m="$minutes" 'BEGIN { printf "%d", m * 60 }')
+declare -A before
+for target in "${targets[@]}"; do before[$target]=$(find fuzz/corpus/"$target" -type f | wc -l); done
+
+status=0
+bash fuzz/run.sh "$build" "$seconds" "${targets[@]}" | tee "$build/campaign.log" || status=$?
+
+echo "| target | minutes | inputs run | edges (cov) | features (ft) | corpus files before | after |"
+echo "|---|---|---|---|---|---|---|"
+for target in "${targets[@]}"; do
+  run_dir=$build/fuzz-run/$target
+  findings=("$run_dir"/crash-* "$run_dir"/leak-* "$run_dir"/timeout-* "$run_dir"/oom-*)
+  for finding in "${findings[@]}"; do
+    [ -f "$finding" ] || continue
+    mkdir -p fuzz/regressions/"$target"
+    cp "$finding" fuzz/regressions/"$target"/
+    echo "tools/fuzz-campaign.sh: $target: finding kept as fuzz/regressions/$target/$(basename "$finding")" >&2
+  done
+  # Minimise the union of the committed corpus and what this run found.
+  merged=$build/merged/$target
+  rm -rf "$merged"
+  mkdir -p "$merged"
+  # shellcheck disable=SC2046 # the flags are words
+  "$build/fuzz/$target" -merge=1 $(fuzz_flags "$target") "$merged" fuzz/corpus/"$target" "$run_dir/corpus" \
+    > "$build/merged/$target.log" 2>&1
+  declare -A name_of=()
+  for seed in fuzz/corpus/"$target"/*; do name_of[$(sha1sum "$seed" | cut -d' ' -f1)]=$(basename "$seed"); done
+  rm -rf fuzz/corpus/"$target"
+  mkdir -p fuzz/corpus/"$target"
+  for input in "$merged"/*; do
+    hash=$(sha1sum "$input" | cut -d' ' -f1)
+    cp "$input" fuzz/corpus/"$target"/"${name_of[$hash]:-$hash}"
+  done
+  unset name_of
+  line=$(grep "fuzz/run.sh: $target:" "$build/campaign.log" || true)
+  inputs=$(echo "$line" | grep -o '[0-9]* inputs' | grep -o '[0-9]*' || echo '?')
+  cov=$(echo "$line" | grep -o 'cov [0-9]*' | grep -o '[0-9]*' || echo '?')
+  ft=$(echo "$line" | grep -o 'ft [0-9]*' | grep -o '[0-9]*' || echo '?')
+  after=$(find fuzz/corpus/"$target" -type f | wc -l)
+  echo "| \`$target\` | $minutes | ${inputs:-finding} | ${cov:-?} | ${ft:-?} | ${before[$target]} | $after |"
+done
+exit "$status"
