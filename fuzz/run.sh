@@ -31,7 +31,8 @@ run_one() {
   if [ -d fuzz/regressions/"$target" ]; then cp fuzz/regressions/"$target"/* "$dir/corpus/"; fi
   # -timeout: one input may take 10 s at most; -rss_limit_mb: the process 2 GiB.
   # shellcheck disable=SC2046 # the flags are words
-  "$build/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  # fuzz/lsan.supp: a leak inside urdfdom on URDFs with loops of links (the file says more).
+  LSAN_OPTIONS=suppressions=$PWD/fuzz/lsan.supp "$build/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
     -artifact_prefix="$dir/" $(fuzz_flags "$target") "$dir/corpus" > "$dir/log" 2>&1
 }
 

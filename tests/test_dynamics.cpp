@@ -339,6 +339,21 @@ TEST(UrdfChainErrors, BrokenNumbersAreRefusedByName) {
   }
 }
 
+// urdfdom takes a loop of links beside a proper root (each has a parent, so there is one root):
+// the walk from a tip in the loop up to the base must end with an error, not go round.
+TEST(UrdfChainErrors, LoopsAreRefused) {
+  const std::string loop = R"(<robot name="loop"><link name="base"/><link name="a"/><link name="b"/><link name="c"/>
+    <joint name="ja" type="continuous"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/></joint>
+    <joint name="jb" type="continuous"><parent link="c"/><child link="b"/><axis xyz="0 0 1"/></joint>
+    <joint name="jc" type="continuous"><parent link="b"/><child link="c"/><axis xyz="0 0 1"/></joint></robot>)";
+  UrdfChainOptions options;
+  options.tip = "b";
+  std::string message;
+  EXPECT_EQ(code_of([&] { UrdfChainModel::from_string(loop, options); }, message), ErrorCode::bad_model);
+  EXPECT_NE(message.find("the links above 'b' form a loop"), std::string::npos) << message;
+  EXPECT_EQ(UrdfChainModel::from_string(loop)->dof(), 1);  // the only leaf, a, is below the base
+}
+
 TEST(UrdfChainErrors, WrongStateSize) {
   const auto urdf = UrdfChainModel::from_file(data_dir + "/planar2_nominal.urdf");
   std::string message;

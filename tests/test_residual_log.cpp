@@ -203,4 +203,16 @@ TEST(ResidualLogErrors, ARunTooShortForTheFilter) {
   EXPECT_NE(message_of(log, o, ErrorCode::too_few_rows).find("log.csv:92-101: run 1 has 10 rows"), std::string::npos);
 }
 
+// A finite position of 1e300 between ordinary ones differentiates to dq = 5e302 beside it, whose
+// square overflows in the model's Coriolis term: refused at the first such row with the column,
+// never written out as NaN.
+TEST(ResidualLogErrors, ValuesThatOverflowAreRefusedByLineAndColumn) {
+  const ResidualLogOptions o = options_q_tau();
+  LogColumns log = select(pendulum_log(100, 1), required_columns(o));
+  log.values(60, 1) = 1e300;  // row 60 is line 62; the central difference reaches rows 59 to 61
+  const std::string message = message_of(log, o, ErrorCode::non_finite);
+  EXPECT_TRUE(message.starts_with("log.csv:61: residual_hinge is not finite (")) << message;
+  EXPECT_NE(message.find("overflow"), std::string::npos) << message;
+}
+
 }  // namespace

@@ -26,8 +26,9 @@ cmake --build build-asan -j"$jobs"
 # schedule) is what the pendulum's closed-loop tests and the OnlineGp, Certificate and
 # GainSchedule suites run here too, on smaller cases.
 long_in_release='ClosedLoop\.Planar2|TrackingCertificate\.HoldsOnPlanar2|GainSchedule\.RaisesTheGains'
+# fuzz/lsan.supp: a leak inside urdfdom on URDFs with loops of links (the file says more).
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan -j"$jobs" --output-on-failure -E "$long_in_release"
+  LSAN_OPTIONS=suppressions=$PWD/fuzz/lsan.supp ctest --test-dir build-asan -j"$jobs" --output-on-failure -E "$long_in_release"
 
 echo "== libFuzzer targets"
 # The parsers of untrusted input (fuzz/), with ASan + UBSan, each for 90 s on a copy of its

@@ -235,6 +235,8 @@ std::unique_ptr<KdlChain> KdlChain::from_urdf(const std::string& xml, const std:
   std::vector<urdf::LinkConstSharedPtr> links;  // tip first, base excluded
   for (urdf::LinkConstSharedPtr link = tip; link != base; link = link->getParent()) {
     if (!link->getParent()) bad(source, "link '" + base->name + "' is not above link '" + tip->name + "' in the tree");
+    // urdfdom accepts a loop of links beside a proper root (each has a parent, so no second root).
+    if (links.size() > model->links_.size()) bad(source, "the links above '" + tip->name + "' form a loop");
     links.push_back(link);
   }
   std::reverse(links.begin(), links.end());
