@@ -1,6 +1,7 @@
 // The CSV cell-number rule (gpcomp::train::parse_csv_number) against an independent reader,
-// std::strtod in the "C" locale, on any bytes. Shared by the differential fuzz target
-// (fuzz_csv_number.cpp) and the unit test that runs 10^6 random cases (tests/test_csv.cpp).
+// std::strtod in the "C" locale (the default: nothing in gpcomp calls setlocale), on any bytes.
+// Shared by the differential fuzz target (fuzz_csv_number.cpp) and the unit test that runs 10^6
+// random cases (tests/test_csv.cpp).
 //
 // The two must agree: a cell the CSV reader accepts is one strtod reads whole, to a finite
 // double with the same bits; a cell it calls non_finite is one strtod reads whole to an infinity

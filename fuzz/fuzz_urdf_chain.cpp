@@ -26,9 +26,17 @@ void check_finite_dynamics(const dyn::UrdfChainModel& chain) {
     if (!chain.mass_matrix(q).allFinite()) gpcomp::fuzz::finding("mass matrix not finite");
     if (!std::isfinite(chain.potential_energy(q))) gpcomp::fuzz::finding("potential energy not finite");
   }
-  if (!chain.inertial_parameters().allFinite()) gpcomp::fuzz::finding("inertial parameters not finite");
   if (!std::isfinite(chain.total_mass()) || chain.total_mass() < 0.0) gpcomp::fuzz::finding("total mass not valid");
-  const gpcomp::RigidBodyChain bodies = chain.rigid_body_chain();
+  // The regressor's view of the chain refuses (bad_model) an axis that does not pass through its
+  // frame's origin; the KDL model above has no such limit.
+  gpcomp::RigidBodyChain bodies;
+  try {
+    bodies = chain.rigid_body_chain();
+  } catch (const gpcomp::Error& e) {
+    if (e.code() != gpcomp::ErrorCode::bad_model) throw;
+    return;
+  }
+  if (!chain.inertial_parameters().allFinite()) gpcomp::fuzz::finding("inertial parameters not finite");
   if (bodies.joints.size() != static_cast<std::size_t>(n)) gpcomp::fuzz::finding("regressor chain of the wrong size");
   for (const gpcomp::RigidBodyJoint& joint : bodies.joints) {
     if (!joint.rotation.allFinite() || !joint.translation.allFinite() || !joint.axis.allFinite()) {
@@ -47,10 +55,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const gpcomp::Error&) {
     return 0;
   }
-  try {
-    check_finite_dynamics(*chain);
-  } catch (const gpcomp::Error&) {
-    // rigid_body_chain() refuses an axis that does not pass through its frame's origin.
-  }
+  // A KDL failure (gpcomp::Error, numerical) on a chain that loaded is a finding too: it leaves.
+  check_finite_dynamics(*chain);
   return 0;
 }

@@ -12,6 +12,10 @@ source fuzz/target_flags.sh
 build=$1
 seconds=$2
 shift 2
+if ! [[ $seconds =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
+  echo "fuzz/run.sh: SECONDS must be a whole number of at least 1 (libFuzzer reads 0 as no limit)" >&2
+  exit 2
+fi
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
   for program in "$build"/fuzz/fuzz_*; do [ -x "$program" ] && targets+=("$(basename "$program")"); done
@@ -31,8 +35,7 @@ run_one() {
   if [ -d fuzz/regressions/"$target" ]; then cp fuzz/regressions/"$target"/* "$dir/corpus/"; fi
   # -timeout: one input may take 10 s at most; -rss_limit_mb: the process 2 GiB.
   # shellcheck disable=SC2046 # the flags are words
-  # fuzz/lsan.supp: a leak inside urdfdom on URDFs with loops of links (the file says more).
-  LSAN_OPTIONS=suppressions=$PWD/fuzz/lsan.supp "$build/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  "$build/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
     -artifact_prefix="$dir/" $(fuzz_flags "$target") "$dir/corpus" > "$dir/log" 2>&1
 }
 

@@ -10,3 +10,7 @@ fuzz_flags() {
     *) echo "" ;;
   esac
 }
+
+# fuzz/lsan.supp: a leak inside urdfdom on URDFs with loops of links (the file says more), for
+# every fuzz run and merge of the scripts that source this file.
+export LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"

@@ -139,4 +139,6 @@ foreach(name ${GPCOMP_FUZZ_TARGETS})
   target_compile_options(replay_${name} PRIVATE ${GPCOMP_PROGRAM_FLAGS_LIST})
   add_test(NAME fuzz_replay.${name}
     COMMAND replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${name} ${PROJECT_SOURCE_DIR}/fuzz/regressions/${name})
+  # fuzz/lsan.supp: urdfdom's own leak on URDFs with loops of links, one of the regressions.
+  set_tests_properties(fuzz_replay.${name} PROPERTIES ENVIRONMENT LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/fuzz/lsan.supp)
 endforeach()

@@ -425,6 +425,11 @@ std::string random_cell(std::mt19937_64& random) {
     for (std::size_t i = 0; i < count; ++i) text += static_cast<char>('0' + pick(10));
     return text;
   };
+  if (pick(50) == 0) {
+    static const char* const kWords[] = {"inf", "-inf", "+Infinity", "infin", "nan", "-NaN", "nan(123)", "nan(",
+                                         "nan(-)", "+nan(abc_1)", " INF ", "infinityx"};
+    return kWords[pick(12)];
+  }
   if (pick(10) < 3) {
     static const char* const kAlphabet = "0123456789+-.eExXpPinfatyINFATY \t\v\n\r,#\"";
     std::string text;
@@ -445,6 +450,7 @@ std::string random_cell(std::mt19937_64& random) {
     static const char* const kExponents[] = {"", "0", "308", "309", "307", "323", "324", "325", "9223372036854775807",
                                              "9223372036854775808", "18446744073709551616", "99999999999999999999999"};
     const std::size_t choice = pick(16);
+    if (pick(8) == 0) text += std::string(pick(25), '0');  // zero-padded exponents: e000308
     text += choice < 12 ? std::string(kExponents[choice]) : digits(1 + pick(choice == 15 ? 30 : 3));
   }
   if (pick(10) == 0) text += static_cast<char>(" \txe.+-0"[pick(8)]);

@@ -354,6 +354,30 @@ TEST(UrdfChainErrors, LoopsAreRefused) {
   EXPECT_EQ(UrdfChainModel::from_string(loop)->dof(), 1);  // the only leaf, a, is below the base
 }
 
+// TinyXML, under urdfdom, skips a multi-byte character by its lead byte: one cut short at the end
+// of the text made it read past the buffer (a fuzz finding, fuzz/regressions/fuzz_urdf_chain/).
+// Text that is not UTF-8, or holds a NUL (TinyXML would stop there), is refused by line and column.
+TEST(UrdfChainErrors, TextMustBeUtf8WithoutNul) {
+  const std::string good = "<robot name='r\xC3\xA9'><link name='a'/><link name='b'/><joint name='j' type='continuous'>"
+                           "<parent link='a'/><child link='b'/><axis xyz='0 0 1'/></joint></robot>";
+  EXPECT_EQ(UrdfChainModel::from_string(good)->dof(), 1);  // two-byte UTF-8 in a name is fine
+  const struct {
+    std::string text, expected;
+  } cases[] = {
+      {good + "\n<!-- \xF4", "arm.urdf:2:6: not a valid URDF: a byte that is not UTF-8"},
+      {"<robot name='r\xC3'/>", "arm.urdf:1:15: not a valid URDF: a byte that is not UTF-8"},
+      {"<robot name='\xC0\xAF'/>", "arm.urdf:1:14: not a valid URDF: a byte that is not UTF-8"},       // overlong '/'
+      {"<robot name='\xED\xA0\x80'/>", "arm.urdf:1:14: not a valid URDF: a byte that is not UTF-8"},   // a surrogate
+      {"<robot name='\xF4\x90\x80\x80'/>", "arm.urdf:1:14: not a valid URDF: a byte that is not UTF-8"},  // > U+10FFFF
+      {good + std::string(1, '\0') + "<junk", "arm.urdf:1:" + std::to_string(good.size() + 1) + ": not a valid URDF: a NUL byte"},
+  };
+  for (const auto& c : cases) {
+    std::string message;
+    EXPECT_EQ(code_of([&] { UrdfChainModel::from_string(c.text, {}, "arm.urdf"); }, message), ErrorCode::bad_model);
+    EXPECT_EQ(message, c.expected);
+  }
+}
+
 TEST(UrdfChainErrors, WrongStateSize) {
   const auto urdf = UrdfChainModel::from_file(data_dir + "/planar2_nominal.urdf");
   std::string message;

@@ -19,13 +19,18 @@ if [ $# -lt 1 ] || ! [[ $1 =~ ^[0-9]+([.][0-9]+)?$ ]]; then
 fi
 minutes=$1
 shift
+seconds=$(awk -v m="$minutes" 'BEGIN { printf "%d", m * 60 }')
+if [ "$seconds" -lt 1 ]; then
+  echo "tools/fuzz-campaign.sh: MINUTES must give at least one second (libFuzzer reads 0 as no limit)" >&2
+  exit 2
+fi
 build=build-fuzz
-bash fuzz/build.sh "$build" > "$build.log" 2>&1 || { tail -n 40 "$build.log"; exit 1; }
+mkdir -p "$build"
+bash fuzz/build.sh "$build" > "$build/build.log" 2>&1 || { tail -n 40 "$build/build.log"; exit 1; }
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
   for program in "$build"/fuzz/fuzz_*; do [ -x "$program" ] && targets+=("$(basename "$program")"); done
 fi
-seconds=$(awk -v m="$minutes" 'BEGIN { printf "%d", m * 60 }')
 declare -A before
 for target in "${targets[@]}"; do before[$target]=$(find fuzz/corpus/"$target" -type f | wc -l); done
 
@@ -48,8 +53,12 @@ for target in "${targets[@]}"; do
   rm -rf "$merged"
   mkdir -p "$merged"
   # shellcheck disable=SC2046 # the flags are words
-  "$build/fuzz/$target" -merge=1 $(fuzz_flags "$target") "$merged" fuzz/corpus/"$target" "$run_dir/corpus" \
-    > "$build/merged/$target.log" 2>&1
+  if ! "$build/fuzz/$target" -merge=1 $(fuzz_flags "$target") "$merged" fuzz/corpus/"$target" "$run_dir/corpus" \
+    > "$build/merged/$target.log" 2>&1; then
+    echo "tools/fuzz-campaign.sh: $target: the merge failed ($build/merged/$target.log); its corpus is unchanged" >&2
+    status=1
+    continue
+  fi
   declare -A name_of=()
   for seed in fuzz/corpus/"$target"/*; do name_of[$(sha1sum "$seed" | cut -d' ' -f1)]=$(basename "$seed"); done
   rm -rf fuzz/corpus/"$target"
@@ -60,10 +69,14 @@ for target in "${targets[@]}"; do
   done
   unset name_of
   line=$(grep "fuzz/run.sh: $target:" "$build/campaign.log" || true)
+  after=$(find fuzz/corpus/"$target" -type f | wc -l)
+  if [[ $line == *FINDING* ]]; then
+    echo "| \`$target\` | $minutes | finding | | | ${before[$target]} | $after |"
+    continue
+  fi
   inputs=$(echo "$line" | grep -o '[0-9]* inputs' | grep -o '[0-9]*' || echo '?')
   cov=$(echo "$line" | grep -o 'cov [0-9]*' | grep -o '[0-9]*' || echo '?')
   ft=$(echo "$line" | grep -o 'ft [0-9]*' | grep -o '[0-9]*' || echo '?')
-  after=$(find fuzz/corpus/"$target" -type f | wc -l)
-  echo "| \`$target\` | $minutes | ${inputs:-finding} | ${cov:-?} | ${ft:-?} | ${before[$target]} | $after |"
+  echo "| \`$target\` | $minutes | $inputs | $cov | $ft | ${before[$target]} | $after |"
 done
 exit "$status"

@@ -94,7 +94,9 @@ void check_joint(const urdf::Joint& joint, const std::string& source) {
     bad(source, where + ": axis " + text_of(a) + " must be a finite, non-zero direction");
   }
   if (const auto& limits = joint.limits) {
-    if (std::isnan(limits->lower) || std::isnan(limits->upper) || limits->lower > limits->upper) {
+    // A continuous joint's lower and upper are not used (the URDF specification), so not checked.
+    const bool bounded = joint.type != urdf::Joint::CONTINUOUS;
+    if (bounded && (std::isnan(limits->lower) || std::isnan(limits->upper) || limits->lower > limits->upper)) {
       bad(source, where + ": limit lower " + text_of(limits->lower) + " and upper " + text_of(limits->upper) +
                       " must be numbers with lower <= upper");
     }
@@ -132,6 +134,45 @@ void check_inertial(const urdf::Link& link, const std::string& source) {
                     ", ixy " + text_of(i.ixy) + ", ixz " + text_of(i.ixz) + ", iyz " + text_of(i.iyz) +
                     ") is not positive semi-definite: no body has it");
   }
+}
+
+// The byte offset of the first byte that breaks UTF-8 (RFC 3629: no overlong forms, no
+// surrogates, nothing above U+10FFFF), or of the first NUL; text.size() when there is none.
+// TinyXML 2.6 (urdfdom's XML parser) skips a multi-byte character by its lead byte alone, so a
+// truncated one at the end of the text makes it read past the end of the buffer; and it stops
+// at a NUL, silently parsing half a file.
+std::size_t first_bad_byte(const std::string& text) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  const auto continuation = [&](std::size_t k) { return k < text.size() && (byte(k) & 0xC0) == 0x80; };
+  for (std::size_t i = 0; i < text.size();) {
+    const unsigned char lead = byte(i);
+    if (lead == 0) return i;
+    if (lead < 0x80) {
+      ++i;
+      continue;
+    }
+    std::size_t length = 0;
+    unsigned char low = 0x80, high = 0xBF;  // the range of the second byte
+    if (lead >= 0xC2 && lead <= 0xDF) {
+      length = 2;
+    } else if (lead >= 0xE0 && lead <= 0xEF) {
+      length = 3;
+      if (lead == 0xE0) low = 0xA0;   // overlong
+      if (lead == 0xED) high = 0x9F;  // surrogates
+    } else if (lead >= 0xF0 && lead <= 0xF4) {
+      length = 4;
+      if (lead == 0xF0) low = 0x90;   // overlong
+      if (lead == 0xF4) high = 0x8F;  // above U+10FFFF
+    } else {
+      return i;
+    }
+    if (i + 1 >= text.size() || byte(i + 1) < low || byte(i + 1) > high) return i;
+    for (std::size_t k = 2; k < length; ++k) {
+      if (!continuation(i + k)) return i;
+    }
+    i += length;
+  }
+  return text.size();
 }
 
 KDL::Joint to_kdl_joint(const urdf::Joint& joint, const std::string& source) {
@@ -187,6 +228,12 @@ KdlChain::~KdlChain() = default;
 std::unique_ptr<KdlChain> KdlChain::from_urdf(const std::string& xml, const std::string& base_name,
                                               const std::string& tip_name, const double gravity[3],
                                               const std::string& source) {
+  if (const std::size_t at = first_bad_byte(xml); at != xml.size()) {
+    const std::size_t line_start = at == 0 ? 0 : xml.rfind('\n', at - 1) + 1;  // npos + 1 == 0
+    const auto line = 1 + std::count(xml.begin(), xml.begin() + static_cast<std::ptrdiff_t>(at), '\n');
+    bad(source + ":" + std::to_string(line) + ":" + std::to_string(at - line_start + 1),
+        std::string("not a valid URDF: ") + (xml[at] == '\0' ? "a NUL byte" : "a byte that is not UTF-8"));
+  }
   urdf::ModelInterfaceSharedPtr model;
   {
     CollectingHandler handler;

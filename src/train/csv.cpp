@@ -208,21 +208,22 @@ Header read_header(LineReader& lines, const std::string& path) {
 
 // from_chars reports result_out_of_range both for 1e400 and for 1e-400. Tells them apart by the
 // sign of the decimal exponent of the leading significant digit. `number` is known to be
-// well-formed and to hold a non-zero digit. Both terms saturate at kExponentCap, far beyond any
-// double's range (10^308), so that their sum cannot overflow whatever digits a cell holds.
-constexpr long long kExponentCap = 1LL << 40;
+// well-formed and to hold a non-zero digit. The written exponent saturates at kExponentCap, far
+// beyond any double's range (10^308) and small enough that 10 kExponentCap + 9 fits a long long;
+// the digits' part is at most the cell's length (less than 2^59 bytes on any machine), so their
+// sum cannot overflow whatever digits a cell holds.
+constexpr long long kExponentCap = 1LL << 59;
 
 bool overflows(std::string_view number) {
-  auto saturated = [](long long value) { return std::clamp(value, -kExponentCap, kExponentCap); };
   std::size_t i = (number.starts_with('-') || number.starts_with('+')) ? 1 : 0;
   auto is_digit = [&](std::size_t k) { return k < number.size() && number[k] >= '0' && number[k] <= '9'; };
   while (is_digit(i) && number[i] == '0') ++i;
   long long leading_exponent = -1;
-  while (is_digit(i)) leading_exponent = saturated(leading_exponent + 1), ++i;
+  while (is_digit(i)) ++leading_exponent, ++i;
   if (i < number.size() && number[i] == '.') {
     ++i;
     if (leading_exponent < 0) {
-      while (is_digit(i) && number[i] == '0') leading_exponent = saturated(leading_exponent - 1), ++i;
+      while (is_digit(i) && number[i] == '0') --leading_exponent, ++i;
     }
     while (is_digit(i)) ++i;
   }

@@ -52,7 +52,8 @@ CsvColumns parse_csv_columns(std::string_view text, const std::string& source,
 // A value too small for a double rounds to (signed) zero, as std::strtod does; one too large, an
 // infinity or a NaN is non_finite. Anything else (empty, other text, hexadecimal floats, which
 // strtod would take) is not_a_number. On ok, value holds the correctly rounded double, the same
-// as strtod's: fuzz/fuzz_csv_number and tests/test_csv.cpp compare the two on arbitrary bytes.
+// as strtod's (the project's differential fuzz target and tests compare the two on any bytes).
+// Exponents of any length are handled: "47e9223372036854775807" is non_finite.
 enum class CsvNumber { ok, not_a_number, non_finite };
 CsvNumber parse_csv_number(std::string_view cell, double& value);
 
