@@ -1,7 +1,8 @@
 # libFuzzer targets, one per parser of untrusted input (GPCOMP_BUILD_FUZZERS, clang, ASan + UBSan).
 # Each takes one input and throws nothing but gpcomp::Error: any other exception, a crash, a
-# sanitizer report, a hang or a leak is a finding. Corpora: corpus/<target>/ (minimised; grown by
-# tools/fuzz-campaign.sh), past findings: regressions/<target>/. fuzz/run.sh runs them for a
+# sanitizer report, a hang or a leak is a finding. Inputs: seeds/<target>/ (written by hand or by
+# make_corpus, kept), corpus/<target>/ (what campaigns found, minimised by tools/fuzz-campaign.sh),
+# regressions/<target>/ (past findings). fuzz/run.sh runs them for a
 # bounded time; docs/testing.md says how to run a campaign.
 include(targets.cmake)
 # The training library's two parsers, from its own sources: the fuzz targets need nothing else of
@@ -17,7 +18,7 @@ endforeach()
 add_custom_target(fuzzers DEPENDS ${GPCOMP_FUZZ_TARGETS})
 
 # Writes the model seeds (exact, sod, fitc, vfe; versions 1 to 4; JSON and CBOR) into a folder:
-# make_corpus fuzz/corpus. Not a fuzz target; run by hand when the model file format changes.
+# make_corpus fuzz/seeds. Not a fuzz target; run by hand when the model file format changes.
 add_executable(make_corpus make_corpus.cpp)
 target_link_libraries(make_corpus PRIVATE gpcomp_runtime)
 target_compile_options(make_corpus PRIVATE ${GPCOMP_WARNINGS})

@@ -2,7 +2,7 @@
 // or inducing inputs) of each method, with and without variance, in versions 3 (JSON and CBOR),
 // 2 and 1 (arrays of numbers, as they wrote), and models with explicit basis functions
 // (version 4: constant, linear, and rbd with a one-joint chain), and one with an error bound.
-// Usage: make_corpus <corpus folder>.
+// Usage: make_corpus <seeds folder> (fuzz/seeds).
 // The models are made up, not fitted: a seed needs to be valid, not meaningful.
 #include <cstdio>
 #include <cstring>
@@ -126,7 +126,7 @@ gpcomp::Model with_rigid_body_basis(gpcomp::Model m) {
 
 int main(int argc, char** argv) {
   if (argc != 2) {
-    std::fprintf(stderr, "usage: make_corpus <corpus folder>\n");
+    std::fprintf(stderr, "usage: make_corpus <seeds folder> (fuzz/seeds)\n");
     return 2;
   }
   const std::filesystem::path json_dir = std::filesystem::path(argv[1]) / "fuzz_model_json";

@@ -1,8 +1,8 @@
 // A main() for a fuzz target in the ordinary builds (no libFuzzer): runs the target's entry point
 // once on every file under the given paths (files, or folders walked recursively) and prints how
-// many it ran. The test suite replays each target's committed corpus and its past findings
-// (fuzz/corpus/<target>/, fuzz/regressions/<target>/) this way, in the Release and sanitizer
-// builds alike; a finding aborts, as it does under libFuzzer.
+// many it ran. The test suite replays each target's seeds, committed corpus and past findings
+// (fuzz/seeds/<target>/, fuzz/corpus/<target>/, fuzz/regressions/<target>/) this way, in the
+// Release and ASan builds alike; a finding aborts, as it does under libFuzzer.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>

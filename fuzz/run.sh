@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Runs fuzz targets of a GPCOMP_BUILD_FUZZERS build (fuzz/build.sh) for a bounded time, as many at
-# once as there are cores, each on a fresh copy of its corpus and past findings (new inputs go to
-# the copy, BUILD_DIR/fuzz-run/TARGET/corpus, never into the source tree; tools/fuzz-campaign.sh
-# merges them back). Usage: bash fuzz/run.sh BUILD_DIR SECONDS [TARGET...] (all built targets by
+# once as there are cores, each on a fresh copy of its seeds, corpus and past findings (fuzz/seeds,
+# fuzz/corpus, fuzz/regressions; new inputs go to the copy, BUILD_DIR/fuzz-run/TARGET/corpus, never
+# into the source tree; tools/fuzz-campaign.sh merges them back). Usage: bash fuzz/run.sh BUILD_DIR SECONDS [TARGET...] (all built targets by
 # default). A crash, sanitizer report, leak, hang (-timeout) or memory blow-up (-rss_limit_mb)
 # fails it; the input that caused it is left in BUILD_DIR/fuzz-run/TARGET/ (crash-*, leak-*,
 # timeout-*, oom-*). Prints one line per target: inputs run, coverage (edges, features), corpus.
@@ -31,8 +31,10 @@ run_one() {
   local dir=$build/fuzz-run/$target
   rm -rf "$dir"
   mkdir -p "$dir/corpus"
-  cp fuzz/corpus/"$target"/* "$dir/corpus/"
-  if [ -d fuzz/regressions/"$target" ]; then cp fuzz/regressions/"$target"/* "$dir/corpus/"; fi
+  local folder
+  for folder in seeds corpus regressions; do
+    if [ -d fuzz/$folder/"$target" ]; then find fuzz/$folder/"$target" -maxdepth 1 -type f -exec cp -t "$dir/corpus/" {} +; fi
+  done
   # -timeout: one input may take 10 s at most; -rss_limit_mb: the process 2 GiB.
   # shellcheck disable=SC2046 # the flags are words
   "$build/fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \

@@ -129,7 +129,7 @@ if(GPCOMP_PYTHON3 AND NOT GPCOMP_SANITIZE)
     --library $<TARGET_FILE:gpcomp_runtime_shared> ${CMAKE_CURRENT_SOURCE_DIR}/data/c_api_model.json)
 endif()
 
-# Every fuzz target's committed corpus and past findings, replayed through the target's own code
+# Every fuzz target's seeds, committed corpus and past findings, replayed through the target's own code
 # and checks (fuzz/replay_main.cpp instead of libFuzzer), so that the Release and sanitizer builds
 # run them too: a finding turned into a file under fuzz/regressions/<target>/ stays a test.
 include(${PROJECT_SOURCE_DIR}/fuzz/targets.cmake)
@@ -138,7 +138,8 @@ foreach(name ${GPCOMP_FUZZ_TARGETS})
   gpcomp_link_fuzz_target(replay_${name} ${name} gpcomp)
   target_compile_options(replay_${name} PRIVATE ${GPCOMP_PROGRAM_FLAGS_LIST})
   add_test(NAME fuzz_replay.${name}
-    COMMAND replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${name} ${PROJECT_SOURCE_DIR}/fuzz/regressions/${name})
+    COMMAND replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/seeds/${name} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${name}
+            ${PROJECT_SOURCE_DIR}/fuzz/regressions/${name})
   # fuzz/lsan.supp: urdfdom's own leak on URDFs with loops of links, one of the regressions.
   set_tests_properties(fuzz_replay.${name} PROPERTIES ENVIRONMENT LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/fuzz/lsan.supp)
 endforeach()

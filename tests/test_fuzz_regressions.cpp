@@ -1,7 +1,7 @@
 // Inputs that crashed a parser, found by the fuzz targets (fuzz/) or while writing them, each
 // now refused with a gpcomp::Error; and model files that pass their checksum but are
 // inconsistent, refused with a message naming the member. The base models are the committed
-// fuzz seeds (fuzz/corpus/fuzz_model_cbor/), so these tests also check that the seeds load.
+// fuzz seeds (fuzz/seeds/fuzz_model_cbor/), so these tests also check that the seeds load.
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -30,7 +30,7 @@ using gpcomp::test_support::error_message;
 using nlohmann::json;
 
 std::vector<std::uint8_t> seed_bytes(const std::string& name) {
-  const std::string path = std::string(GPCOMP_SOURCE_DIR) + "/fuzz/corpus/fuzz_model_cbor/" + name;
+  const std::string path = std::string(GPCOMP_SOURCE_DIR) + "/fuzz/seeds/fuzz_model_cbor/" + name;
   std::ifstream in(path, std::ios::binary);
   EXPECT_TRUE(in) << path;
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};

@@ -3,14 +3,15 @@
 #   1. builds the fuzz targets (fuzz/build.sh build-fuzz);
 #   2. runs each for MINUTES on a copy of its corpus and past findings (fuzz/run.sh), as many at
 #      once as there are cores;
-#   3. merges what each found back into its committed corpus, minimised (libFuzzer -merge=1: the
-#      smallest set of inputs with the same coverage; inputs keep their names where their bytes
-#      are unchanged, new ones are named by their SHA-1, as libFuzzer names them);
+#   3. merges what each found into its committed corpus, fuzz/corpus/TARGET/, minimised (libFuzzer
+#      -merge=1 over the seeds, the corpus and the new inputs: the smallest set with the same
+#      coverage, less the seeds, which fuzz/seeds/TARGET/ keeps; files named by their SHA-1);
 #   4. copies every finding (crash-*, leak-*, timeout-*, oom-*) into fuzz/regressions/TARGET/,
 #      where the test suite replays it (fuzz_replay.TARGET) until the bug is fixed, and exits 1.
 # Prints a Markdown table (target, minutes, inputs, coverage, corpus before and after) that
 # docs/testing.md keeps for the last campaign; commit the corpus changes with it.
 set -euo pipefail
+shopt -s nullglob  # an empty folder gives no names, not the pattern
 cd "$(dirname "$0")/.."
 source fuzz/target_flags.sh
 if [ $# -lt 1 ] || ! [[ $1 =~ ^[0-9]+([.][0-9]+)?$ ]]; then
@@ -32,7 +33,7 @@ if [ ${#targets[@]} -eq 0 ]; then
   for program in "$build"/fuzz/fuzz_*; do [ -x "$program" ] && targets+=("$(basename "$program")"); done
 fi
 declare -A before
-for target in "${targets[@]}"; do before[$target]=$(find fuzz/corpus/"$target" -type f | wc -l); done
+for target in "${targets[@]}"; do before[$target]=$(find fuzz/corpus/"$target" -type f 2> /dev/null | wc -l); done
 
 status=0
 bash fuzz/run.sh "$build" "$seconds" "${targets[@]}" | tee "$build/campaign.log" || status=$?
@@ -48,26 +49,26 @@ for target in "${targets[@]}"; do
     cp "$finding" fuzz/regressions/"$target"/
     echo "tools/fuzz-campaign.sh: $target: finding kept as fuzz/regressions/$target/$(basename "$finding")" >&2
   done
-  # Minimise the union of the committed corpus and what this run found.
+  # Minimise the union of the seeds, the committed corpus and what this run found.
   merged=$build/merged/$target
   rm -rf "$merged"
-  mkdir -p "$merged"
+  mkdir -p "$merged" fuzz/corpus/"$target"
   # shellcheck disable=SC2046 # the flags are words
-  if ! "$build/fuzz/$target" -merge=1 $(fuzz_flags "$target") "$merged" fuzz/corpus/"$target" "$run_dir/corpus" \
-    > "$build/merged/$target.log" 2>&1; then
+  if ! "$build/fuzz/$target" -merge=1 $(fuzz_flags "$target") "$merged" fuzz/seeds/"$target" fuzz/corpus/"$target" \
+    "$run_dir/corpus" > "$build/merged/$target.log" 2>&1; then
     echo "tools/fuzz-campaign.sh: $target: the merge failed ($build/merged/$target.log); its corpus is unchanged" >&2
     status=1
     continue
   fi
-  declare -A name_of=()
-  for seed in fuzz/corpus/"$target"/*; do name_of[$(sha1sum "$seed" | cut -d' ' -f1)]=$(basename "$seed"); done
+  declare -A is_seed=()
+  for seed in fuzz/seeds/"$target"/*; do is_seed[$(sha1sum "$seed" | cut -d' ' -f1)]=1; done
   rm -rf fuzz/corpus/"$target"
   mkdir -p fuzz/corpus/"$target"
   for input in "$merged"/*; do
     hash=$(sha1sum "$input" | cut -d' ' -f1)
-    cp "$input" fuzz/corpus/"$target"/"${name_of[$hash]:-$hash}"
+    [ -n "${is_seed[$hash]:-}" ] || cp "$input" fuzz/corpus/"$target"/"$hash"
   done
-  unset name_of
+  unset is_seed
   line=$(grep "fuzz/run.sh: $target:" "$build/campaign.log" || true)
   after=$(find fuzz/corpus/"$target" -type f | wc -l)
   if [[ $line == *FINDING* ]]; then
