@@ -30,6 +30,7 @@
 #include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/train/sparse_gp.hpp"
 #include "gpcomp/train/standardization.hpp"
+#include "random_matrix.hpp"
 
 namespace {
 
@@ -37,13 +38,7 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-MatrixXd random_normal(Index rows, Index cols, std::mt19937_64& rng) {
-  std::normal_distribution<double> normal;
-  MatrixXd m(rows, cols);
-  for (Index i = 0; i < rows; ++i)
-    for (Index k = 0; k < cols; ++k) m(i, k) = normal(rng);
-  return m;
-}
+using gpcomp::bench::random_normal;
 
 VectorXd target(const MatrixXd& x, std::mt19937_64& rng) {
   std::normal_distribution<double> normal;

@@ -51,6 +51,7 @@
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/train/standardization.hpp"
+#include "random_matrix.hpp"
 
 namespace {
 
@@ -60,13 +61,7 @@ using Eigen::VectorXd;
 
 constexpr int kTestPoints = 16;  // the timed loop cycles through these inputs
 
-MatrixXd random_normal(Index rows, Index cols, std::mt19937_64& rng) {
-  std::normal_distribution<double> normal;
-  MatrixXd m(rows, cols);
-  for (Index i = 0; i < rows; ++i)
-    for (Index k = 0; k < cols; ++k) m(i, k) = normal(rng);
-  return m;
-}
+using gpcomp::bench::random_normal;
 
 struct BenchProblem {
   std::shared_ptr<const gpcomp::Model> model;

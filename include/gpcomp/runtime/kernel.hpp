@@ -25,9 +25,9 @@
 // term's name ("se_ard.signal_variance"; a name used twice becomes "se_ard#1.", "se_ard#2."). The
 // noise variance belongs to the GP, not the kernel (see gp_parameter_names).
 //
-// Each family's formulas (value and derivatives) are written once, in
-// src/runtime/detail/kernel_families.hpp, and serve every driver: the runtime predictor (one
-// row), the trainer's square and rectangular kernel matrices, and the diagonal.
+// Each family's formulas (value and derivatives) are written once, in the runtime's private
+// kernel engine, and serve every driver: the runtime predictor (one row), the trainer's square
+// and rectangular kernel matrices, and the diagonal.
 #pragma once
 
 #include <string>

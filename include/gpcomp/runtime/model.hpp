@@ -22,7 +22,7 @@
 // A Model is plain data; once built or loaded it is not modified, so threads may share one
 // (through std::shared_ptr<const Model>). Predictor (predictor.hpp) holds the scratch memory.
 // Provenance is plain data too: fit_gp fills it, the tools add what only they know (the file's
-// hash, their name, the command line), and model_io.cpp reads and writes it.
+// hash, their name, the command line), and the model file (model_io.hpp) reads and writes it.
 #pragma once
 
 #include <cstdint>

@@ -131,7 +131,7 @@ class OnlineGp {
   const Eigen::MatrixXd& basis_prior_precision(Eigen::Index output) const noexcept;
   const Eigen::VectorXd& basis_prior_information(Eigen::Index output) const noexcept;
 
-  struct Output;  // per-output state (online_gp.cpp)
+  struct Output;  // per-output state, private
   ~OnlineGp();
   OnlineGp(OnlineGp&&) noexcept;
   OnlineGp& operator=(OnlineGp&&) noexcept;

@@ -6,7 +6,7 @@
 //   var_o  = target_scale_o^2 * max(0, k_o(z, z) - |L_o^-1 k_o(z, Z)|^2) [+ noise]   O(N^2)
 // and for sparse outputs (inducing inputs U, M rows) the same with Z = U and the variance
 //   k(z, z) - |T k(z, U)|^2,  T^T T = Lu^-T (I - (Lb Lb^T)^-1) Lu^-1, T upper triangular, built
-//   by the constructor from stable factorisations (predictor.cpp)                            O(M^2)
+//   by the constructor from the model's stable factorisations                               O(M^2)
 // and with explicit basis functions the terms of model.hpp added                           O(N p + p^2)
 // (the rbd basis evaluates the chain's regressor once per call, for all outputs           O(n^2))
 // with no heap allocation, no locks and no exceptions; its time depends only on the model size.
@@ -71,7 +71,7 @@ class Predictor {
     std::vector<PreparedTerm> terms;
     std::vector<bool> used_nodes;
     Eigen::Index rows = 0;             // N (exact) or M (sparse): the length of k(z, .)
-    Eigen::VectorXd variance_weights;  // sparse: T in row panels (predictor.cpp)
+    Eigen::VectorXd variance_weights;  // sparse: T, stored in row panels
   };
 
   void cross_covariance(std::size_t output) noexcept;  // z_ -> node buffers, root = k(z, Z)

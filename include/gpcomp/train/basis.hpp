@@ -26,7 +26,7 @@ namespace gpcomp::train {
 struct BasisPrior {
   // information: beta ~ N(precision^-1 information, precision^-1), a general Gaussian in
   // information form (precision positive definite, p x p). The shared rbd fit passes the other
-  // outputs' evidence about beta to each output's fit this way (fit.cpp).
+  // outputs' evidence about beta to each output's fit this way (fit_gp, fit.hpp).
   enum class Kind { normal, vague, information };
   Kind kind = Kind::normal;
   double sd = 10.0;  // normal: B = sd^2 I, standardised units
@@ -72,7 +72,7 @@ void check_basis_prior(const BasisPrior& prior, Eigen::Index p, Eigen::Index n, 
 
 // What one output's data say about beta at fixed hyperparameters, without beta's prior: the
 // inputs of integrate_basis, and the log likelihood (or sparse objective) without the basis.
-// The basis shared across outputs adds these up (fit.cpp).
+// The basis shared across outputs adds these up (fit_gp, fit.hpp).
 struct BasisEvidence {
   Eigen::MatrixXd gram;
   Eigen::VectorXd projection;

@@ -2,14 +2,14 @@
 //
 // compute_cross_kernel fills every expression node's value (rows(A) x rows(B)), root = K(A, B),
 // with squared distances r2 = |a/l|^2 + |b/l|^2 - 2 (a/l).(b/l) from one matrix product per
-// term, near pairs recomputed from direct differences (cross_kernel.cpp says why).
+// term, near pairs recomputed from direct differences (the expanded form cancels for them).
 // cross_kernel_gradient then returns, for a weight matrix W of the same
 // shape, the contractions
 //     G_p = sum_ij W_ij dK_ij / dtheta_p        (theta: the kernel's log-hyperparameters)
 //     H_ik = sum_j W_ij dK_ij / dA_ik           (only when asked: the gradient in A's rows)
 // in O(rows(A) rows(B) d) through matrix products; no derivative tensor is formed. The diagonal
 // k(x_i, x_i) of a set of rows and its contraction have their own O(N) functions. The families'
-// formulas are the runtime's (src/runtime/detail/kernel_families.hpp).
+// formulas are the runtime's (kernel.hpp): one definition of each family.
 #pragma once
 
 #include <vector>

@@ -28,7 +28,7 @@
 //   L_LOO = sum_i log N(y_i; mu_i, var_i) = sum_i 1/2 log c_i - alpha_i^2 / (2 c_i) - 1/2 log(2 pi).
 // Its gradient (R&W eq. 5.13) is written as one contraction, dL_LOO/dtheta_p = sum_ij W'_ij
 // dKy_ij/dtheta_p with W' = -A diag(a) A + 1/2 (alpha g^T + g alpha^T), a_i = (1 + alpha_i^2 /
-// c_i) / (2 c_i), g = A (alpha / c) (derivation in exact_gp.cpp). Cost: Cholesky, dpotri and one
+// c_i) / (2 c_i), g = A (alpha / c) (derived in the implementation). Cost: Cholesky, dpotri and one
 // symmetric rank-N product (dsyrk), about 2 N^3 flops in all, plus the O(p N^2) contraction
 // shared with the LML: never p N^3, and about 1.7x an LML gradient (N = 500, one thread: 8.4 vs
 // 4.9 ms). Without the gradient it is ~3x the LML value, which needs no dpotri. Values and

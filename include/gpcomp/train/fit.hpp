@@ -19,11 +19,11 @@
 // With FitOptions::basis (every method, objective lml), the LML (sparse: the method's objective) is that of the semi-parametric
 // model with beta integrated out (basis.hpp, exact_gp.hpp), and the Model carries beta's posterior.
 // Basis rbd (rigid_body_basis.hpp) shares one beta across the outputs by default: the joint LML
-// of all outputs is then maximised by block coordinate ascent (fit.cpp).
+// of all outputs is then maximised by block coordinate ascent over the outputs.
 // Every Model records its training region (training_region.hpp), for the evaluation's split.
 //
 // Every objective (exact LML, exact LOO, FITC, VFE) runs through one multi-start driver
-// (src/train/detail/fit_objective.hpp). Exact starts run concurrently on `threads` threads, each with
+// (one objective interface for all four). Exact starts run concurrently on `threads` threads, each with
 // single-threaded arithmetic; sparse starts run one after the other, each evaluation on
 // `threads` threads over a fixed number of row groups. Either way the result does not depend on
 // the thread count.
@@ -77,7 +77,8 @@ struct FitOptions {
   enum class InducingInit { kmeans, random };  // k-means++ and Lloyd steps, or random rows
   enum class Subset { random, greedy };        // sod rows (inducing.hpp)
   std::optional<ModelMethod> method;  // none: automatic (see above)
-  Eigen::Index inducing = 0;  // M for sod, fitc and vfe; 0: automatic (see fit.cpp)
+  // M for sod, fitc and vfe; 0: automatic, min(N, 2000) rows for sod, min(N, 512) inducing inputs otherwise.
+  Eigen::Index inducing = 0;
   InducingInit inducing_init = InducingInit::kmeans;
   Subset subset = Subset::random;
   bool optimize_inducing = false;  // fitc / vfe: also move the inducing inputs

@@ -16,7 +16,7 @@
 // Split over K processes (SparseGpOptions::split), each process holds its groups' rows and every
 // evaluation is collective; theta and U are process 0's (broadcast).
 //
-// The gradient (derived in sparse_gp.cpp) is contracted in a second pass over the blocks against
+// The gradient (its derivation is in the implementation) is contracted in a second pass over the blocks against
 // dK(U, X)/dtheta, dk(x, x)/dtheta and, once, dK(U, U)/dtheta; with inducing gradients also
 // against the derivatives in U. Prediction at x* (see runtime/model.hpp), with v = Lu^-1 k*u:
 //   mean = k*u^T alpha,  alpha = Lu^-T Lb^-T c
@@ -30,7 +30,7 @@
 // (the blocks add up H^T G^-1 H, A G^-1 H and H^T G^-1 y in the same pass), and c becomes
 // Lb^-1 A G^-1 (y - H beta_mean). The gradient keeps its form with R = Sigma^-1 (y - H beta)(...)^T
 // + V V^T - Sigma^-1, V = Sigma^-1 H R_A^-T (A = R_A R_A^T): every vector the data term carried is
-// now a matrix of 1 + p columns (sparse_gp.cpp). Prediction adds h*^T beta_mean to the mean and
+// now a matrix of 1 + p columns. Prediction adds h*^T beta_mean to the mean and
 // r^T A^-1 r to the variance, r = h* - S^T k(U, x*), S = Kuu^-1 Kuf Sigma^-1 H = Lu^-T Lb^-T Ch.
 #pragma once
 
