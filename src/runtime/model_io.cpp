@@ -754,7 +754,12 @@ Model model_from_json(const json& document, const std::string& source, const Mod
 
 Model model_from_bytes(std::span<const std::uint8_t> bytes, ModelEncoding encoding, const std::string& source,
                        const ModelLoadOptions& options) {
-  return model_from_document(parse_document(bytes, encoding, source), source, options);
+  try {
+    return model_from_document(parse_document(bytes, encoding, source), source, options);
+  } catch (const json::exception& e) {
+    // A CBOR text string that is not UTF-8 parses, and fails only when the checks print it.
+    throw Error(ErrorCode::bad_model, source + ": not a valid model file (" + e.what() + ")");
+  }
 }
 
 std::string model_to_bytes(const Model& model, ModelEncoding encoding) {
