@@ -84,6 +84,20 @@ TEST(ModelLoadOptions, WithoutChecksumVerificationEditedFilesLoadAndBadOnesStill
 
 // rows x cols = 2^62 doubles, whose byte count 8 * 2^62 wraps to 0: an empty blob passed the size
 // check, and allocating the matrix threw std::bad_alloc out of the loader.
+// A CBOR text string that is not UTF-8 passes the parser; a check that printed it threw
+// nlohmann's type_error out of the loader (fuzz_model_cbor at 90 s; the fuzzer's input).
+TEST(FuzzRegression, TextThatIsNotUtf8IsABadModel) {
+  const std::string path = std::string(GPCOMP_SOURCE_DIR) + "/fuzz/regressions/fuzz_model_cbor/string_not_utf8_type_error";
+  std::ifstream in(path, std::ios::binary);
+  ASSERT_TRUE(in) << path;
+  const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  gpcomp::ModelLoadOptions unchecked;
+  unchecked.verify_checksum = false;
+  const std::string message = error_message(
+      [&] { gpcomp::model_from_bytes(bytes, gpcomp::ModelEncoding::cbor, "bad.cbor", unchecked); }, ErrorCode::bad_model);
+  EXPECT_NE(message.find("bad.cbor"), std::string::npos) << message;
+}
+
 TEST(FuzzRegression, RowCountWhoseByteCountWrapsAroundIsRefused) {
   json document = seed_document("exact_v3.cbor");
   document["training_inputs"] = {{"rows", std::uint64_t{1} << 61}, {"cols", 2}, {"data", json::binary({})}};

@@ -746,20 +746,25 @@ json parse_document(std::span<const std::uint8_t> bytes, ModelEncoding encoding,
   return document;
 }
 
+// model_from_document, with any JSON library error as bad_model: a CBOR text string that is not
+// UTF-8 parses, and fails only when a check prints it (nlohmann's type_error 316).
+Model checked_model_from_document(json document, const std::string& source, const ModelLoadOptions& options) {
+  try {
+    return model_from_document(std::move(document), source, options);
+  } catch (const json::exception& e) {
+    throw Error(ErrorCode::bad_model, source + ": not a valid model file (" + e.what() + ")");
+  }
+}
+
 }  // namespace
 
 Model model_from_json(const json& document, const std::string& source, const ModelLoadOptions& options) {
-  return model_from_document(document, source, options);
+  return checked_model_from_document(document, source, options);
 }
 
 Model model_from_bytes(std::span<const std::uint8_t> bytes, ModelEncoding encoding, const std::string& source,
                        const ModelLoadOptions& options) {
-  try {
-    return model_from_document(parse_document(bytes, encoding, source), source, options);
-  } catch (const json::exception& e) {
-    // A CBOR text string that is not UTF-8 parses, and fails only when the checks print it.
-    throw Error(ErrorCode::bad_model, source + ": not a valid model file (" + e.what() + ")");
-  }
+  return checked_model_from_document(parse_document(bytes, encoding, source), source, options);
 }
 
 std::string model_to_bytes(const Model& model, ModelEncoding encoding) {
