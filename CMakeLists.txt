@@ -208,11 +208,24 @@ target_link_libraries(gpcomp_dynamics
   PRIVATE ${GPCOMP_KDL_LIBRARY} urdfdom::urdfdom_model)
 target_compile_options(gpcomp_dynamics PRIVATE ${GPCOMP_WARNINGS})
 
+# ---------------------------------------------------------------- options library
+# The fit and cross-validation settings as a user writes them (text, numbers, defaults) and their
+# parsing into the typed options, for the front ends: the tools bind their flags to them, the
+# Python package its keywords. No CLI11. An object library, so that its objects sit on each
+# front end's link line where fit_flags.cpp did (tools/common/CMakeLists.txt says why that order
+# matters); not installed.
+add_library(gpcomp_options OBJECT
+  src/options/fit_settings.cpp
+  src/options/parameter_values.cpp
+  src/options/setting_names.cpp
+)
+add_library(gpcomp::options ALIAS gpcomp_options)
+target_link_libraries(gpcomp_options PUBLIC gpcomp gpcomp_dynamics)
+target_compile_options(gpcomp_options PRIVATE ${GPCOMP_WARNINGS})
+
 # ---------------------------------------------------------------- tools, tests, benchmarks
-if(GPCOMP_BUILD_TOOLS OR GPCOMP_PYTHON)
-  # The command-line parser of the tools, and of the fit options' one definition
-  # (tools/common/fit_flags.cpp), which the Python package compiles too.
-  find_package(CLI11 REQUIRED)
+if(GPCOMP_BUILD_TOOLS)
+  find_package(CLI11 REQUIRED)  # the tools' command-line parser
 endif()
 if(GPCOMP_BUILD_TOOLS)
   add_subdirectory(tools)

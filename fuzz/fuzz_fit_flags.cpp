@@ -1,12 +1,13 @@
-// The text of --bounds, --prior and --init (tools/common/fit_values.hpp) and the prior grammar
+// The text of the bounds, prior and initial-value settings (gpcomp/options/parameter_values.hpp),
+// as gp-fit's --bounds, --prior and --init and the Python keywords pass it, and the prior grammar
 // (gpcomp/train/prior.hpp). The first byte picks the parser, the rest is its text. A prior that
 // parses must read back the same from its describe() form.
 #include <cstddef>
 #include <cstdint>
 #include <string>
 
-#include "common/fit_values.hpp"
 #include "fuzz_support.hpp"
+#include "gpcomp/options/parameter_values.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/train/prior.hpp"
 
@@ -16,17 +17,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     switch (data[0] % 5) {
       case 0:
-        gpcomp::tools::parse_bounds(text);
+        gpcomp::options::parse_bounds(text);
         break;
       case 1:
-        gpcomp::tools::parse_priors(text);
+        gpcomp::options::parse_priors(text);
         break;
       case 2:
-        // Without '=' parse_init opens a file of that name: not what a fuzzer should do.
-        if (text.find('=') != std::string::npos) gpcomp::tools::parse_init(text);
+        // Without '=' parse_initial_values opens a file of that name: not what a fuzzer should do.
+        if (text.find('=') != std::string::npos) gpcomp::options::parse_initial_values(text);
         break;
       case 3:
-        gpcomp::tools::parse_init_json(text, "fuzz.json");
+        gpcomp::options::parse_initial_values_json(text, "fuzz.json");
         break;
       default: {
         const gpcomp::train::Prior prior = gpcomp::train::parse_prior(text);

@@ -1,8 +1,9 @@
 # The fuzz targets and what each links: one list for the libFuzzer build (fuzz/CMakeLists.txt)
 # and for the test suite's replays of the committed corpora (tests/CMakeLists.txt).
 # gpcomp_link_fuzz_target(TARGET NAME TRAIN): TARGET is the program built from fuzz/NAME.cpp;
-# TRAIN, the library that provides the CSV reader and the prior parser (the whole training library
-# in the test builds, only those two files in the fuzz build).
+# TRAIN, the library that provides the CSV reader, the prior parser and the options library's
+# parameter values (the whole training and options libraries in the test builds, only those
+# three files in the fuzz build).
 set(GPCOMP_FUZZ_TARGETS fuzz_csv fuzz_csv_number fuzz_kernel_spec fuzz_model_json fuzz_model_cbor fuzz_fit_flags
     fuzz_residual_log fuzz_urdf_chain)
 
@@ -15,10 +16,6 @@ function(gpcomp_link_fuzz_target target name train)
     target_link_libraries(${target} PRIVATE gpcomp_dynamics)
   else()
     target_link_libraries(${target} PRIVATE gpcomp_runtime)
-  endif()
-  # The --bounds, --prior and --init parsers live with the tools (only tools know flag names).
-  if(name STREQUAL "fuzz_fit_flags")
-    target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tools)
   endif()
   target_compile_options(${target} PRIVATE ${GPCOMP_WARNINGS})
 endfunction()

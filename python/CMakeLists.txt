@@ -25,13 +25,12 @@ pybind11_add_module(gpcomp_python NO_EXTRAS
   src/model_binding.cpp
   src/fit_binding.cpp
   src/metrics_binding.cpp
-  src/residuals_binding.cpp
-  ${PROJECT_SOURCE_DIR}/tools/common/fit_flags.cpp)
+  src/residuals_binding.cpp)
 set_target_properties(gpcomp_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${package_dir})
-target_include_directories(gpcomp_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tools)
+target_include_directories(gpcomp_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # The order of gp-fit's link line (tools/common/CMakeLists.txt says why it matters): the same
 # copies of Eigen's inline kernels, so that a fit from Python is bit for bit gp-fit's.
-target_link_libraries(gpcomp_python PRIVATE gpcomp gpcomp_dynamics CLI11::CLI11)
+target_link_libraries(gpcomp_python PRIVATE gpcomp_options gpcomp gpcomp_dynamics)
 target_compile_options(gpcomp_python PRIVATE ${GPCOMP_WARNINGS})
 
 # The pure-Python files, copied beside the module whenever they change.

@@ -31,9 +31,9 @@ foreach(source ${GPCOMP_TEST_SOURCES})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
 endforeach()
 
-# The fuzz regressions call the tools' --bounds / --prior / --init parsers (header-only,
-# tools/common/fit_values.hpp).
-target_include_directories(test_fuzz_regressions PRIVATE ${PROJECT_SOURCE_DIR}/tools)
+# The fuzz regressions call the options library's bounds / prior / initial-value parsers.
+target_link_libraries(test_fuzz_regressions PRIVATE gpcomp_options)
+target_link_libraries(test_options PRIVATE gpcomp_options)
 # test_csv runs the differential check of the CSV number rule (fuzz/csv_number_oracle.hpp).
 target_include_directories(test_csv PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 
@@ -143,3 +143,4 @@ foreach(name ${GPCOMP_FUZZ_TARGETS})
   # fuzz/lsan.supp: urdfdom's own leak on URDFs with loops of links, one of the regressions.
   set_tests_properties(fuzz_replay.${name} PROPERTIES ENVIRONMENT LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/fuzz/lsan.supp)
 endforeach()
+target_link_libraries(replay_fuzz_fit_flags PRIVATE gpcomp_options)  # the parameter values (TRAIN above)

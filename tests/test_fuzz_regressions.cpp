@@ -14,7 +14,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "common/fit_values.hpp"
+#include "gpcomp/options/parameter_values.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 #include "gpcomp/runtime/model_io.hpp"
@@ -162,12 +162,12 @@ TEST(FuzzRegression, InitJsonNumberOutOfRangeIsABadParameter) {
                                  0x76, 0x61, 0x72, 0x66, 0x66, 0xf0, 0x66, 0x69, 0x61, 0x6e, 0x10, 0x65, 0x37,
                                  0x32, 0x37, 0x37, 0x31, 0x31, 0x39, 0xcd, 0x63, 0x4e, 0x63, 0x4e};
   const std::string text(reinterpret_cast<const char*>(found), sizeof found);  // "11e7277119..."
-  EXPECT_TRUE(contains(error_message([&] { gpcomp::tools::parse_init_json(text, "found.json"); }, ErrorCode::bad_parameter),
-                       "--init found.json: not valid JSON"));
-  EXPECT_TRUE(contains(error_message([&] { gpcomp::tools::parse_init_json(R"({"noise_variance": 1e999})", "init.json"); },
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::options::parse_initial_values_json(text, "found.json"); }, ErrorCode::bad_parameter),
+                       "FitSettings::init found.json: not valid JSON"));
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::options::parse_initial_values_json(R"({"noise_variance": 1e999})", "init.json"); },
                                      ErrorCode::bad_parameter),
                        "number overflow"));
-  EXPECT_EQ(gpcomp::tools::parse_init_json(R"({"noise_variance": 0.5})", "init.json").at("noise_variance"), 0.5);
+  EXPECT_EQ(gpcomp::options::parse_initial_values_json(R"({"noise_variance": 0.5})", "init.json").at("noise_variance"), 0.5);
 }
 
 // Consistent in itself, checksum and all, but not a model: each refused naming the member.

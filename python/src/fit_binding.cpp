@@ -1,6 +1,7 @@
 // gpcomp.fit and gpcomp.cross_validate: gp-fit's and gp-cv's work on arrays. The options arrive
-// as a dict keyed like gp-fit's flags (max_iters for --max-iters) and fill the same FitFlags the
-// tools fill, so that defaults, parsing and checks have one definition (tools/common/fit_flags).
+// as a dict keyed by the settings' names (gpcomp/options/fit_settings.hpp; priors for prior) and
+// fill the same FitSettings the tools' flags fill, so that defaults, parsing and checks have one
+// definition.
 #include <functional>
 #include <map>
 #include <string>
@@ -9,7 +10,8 @@
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
-#include "common/fit_flags.hpp"
+#include "gpcomp/options/fit_settings.hpp"
+#include "gpcomp/options/setting_names.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/version.hpp"
 #include "gpcomp/train/cross_validation.hpp"
@@ -21,65 +23,60 @@
 namespace gpcomp::python {
 namespace {
 
-using tools::FitFlags;
+using Settings = gpcomp::options::FitSettings;
 
-// One entry per gp-fit flag: its keyword, how to read it into FitFlags, and how to show the default.
-struct FlagField {
+// One entry per fit setting: its keyword, how to read it into Settings, and how to show the default.
+struct SettingField {
   const char* keyword;
-  std::function<void(FitFlags&, const py::handle&)> set;
-  std::function<py::object(const FitFlags&)> get;
+  std::function<void(Settings&, const py::handle&)> set;
+  std::function<py::object(const Settings&)> get;
 };
 
 template <typename T>
-FlagField field(const char* keyword, T FitFlags::*member) {
-  return {keyword, [member](FitFlags& f, const py::handle& value) { f.*member = value.cast<T>(); },
-          [member](const FitFlags& f) { return py::cast(f.*member); }};
+SettingField field(const char* keyword, T Settings::*member) {
+  return {keyword, [member](Settings& f, const py::handle& value) { f.*member = value.cast<T>(); },
+          [member](const Settings& f) { return py::cast(f.*member); }};
 }
 
-const std::vector<FlagField>& flag_fields() {
-  static const std::vector<FlagField> fields = {
-      field("objective", &FitFlags::objective),     field("method", &FitFlags::method),
-      field("inducing", &FitFlags::inducing),       field("inducing_init", &FitFlags::inducing_init),
-      field("subset", &FitFlags::subset),           field("optimize_inducing", &FitFlags::optimize_inducing),
-      field("block_rows", &FitFlags::block_rows),   field("optimizer", &FitFlags::optimizer),
-      field("restarts", &FitFlags::restarts),       field("seed", &FitFlags::seed),
-      field("max_iters", &FitFlags::max_iters),     field("bounds", &FitFlags::bounds),
-      field("priors", &FitFlags::prior),            field("init", &FitFlags::init),
-      field("basis", &FitFlags::basis),             field("basis_prior", &FitFlags::basis_prior),
-      field("urdf", &FitFlags::urdf),               field("base", &FitFlags::base),
-      field("tip", &FitFlags::tip),                 field("gravity", &FitFlags::gravity),
-      field("coulomb_velocity", &FitFlags::coulomb_velocity), field("basis_inputs", &FitFlags::basis_inputs),
-      field("basis_share", &FitFlags::basis_share),
+const std::vector<SettingField>& setting_fields() {
+  static const std::vector<SettingField> fields = {
+      field("objective", &Settings::objective),     field("method", &Settings::method),
+      field("inducing", &Settings::inducing),       field("inducing_init", &Settings::inducing_init),
+      field("subset", &Settings::subset),           field("optimize_inducing", &Settings::optimize_inducing),
+      field("block_rows", &Settings::block_rows),   field("optimizer", &Settings::optimizer),
+      field("restarts", &Settings::restarts),       field("seed", &Settings::seed),
+      field("max_iters", &Settings::max_iters),     field("bounds", &Settings::bounds),
+      field("priors", &Settings::prior),            field("init", &Settings::init),
+      field("basis", &Settings::basis),             field("basis_prior", &Settings::basis_prior),
+      field("urdf", &Settings::urdf),               field("base", &Settings::base),
+      field("tip", &Settings::tip),                 field("gravity", &Settings::gravity),
+      field("coulomb_velocity", &Settings::coulomb_velocity), field("basis_inputs", &Settings::basis_inputs),
+      field("basis_share", &Settings::basis_share),
   };
   return fields;
 }
 
-// The keywords whose flags may appear in messages: the fit options and the tools' own.
-const std::vector<std::string>& keywords() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> k = {"kernel", "threads", "folds", "scheme", "groups", "loo"};
-    for (const FlagField& f : flag_fields()) k.emplace_back(f.keyword);
-    return k;
-  }();
-  return names;
+// A message with the library's field names in the keywords' spelling.
+std::string keyword_names(const std::string& message) {
+  return gpcomp::options::with_setting_names(message, [](const std::string& setting) { return setting == "prior" ? std::string("priors") : setting; });
 }
 
-FitFlags flags_from(const py::dict& options, FitFlags flags) {
+Settings settings_from(const py::dict& options, Settings settings) {
   for (const auto& [key, value] : options) {
     const std::string name = key.cast<std::string>();
-    const FlagField* found = nullptr;
-    for (const FlagField& f : flag_fields()) found = name == f.keyword ? &f : found;
+    const SettingField* found = nullptr;
+    for (const SettingField& f : setting_fields()) found = name == f.keyword ? &f : found;
     if (found == nullptr) throw Error(ErrorCode::usage, "unknown fit option '" + name + "'");
     try {
-      found->set(flags, value);
+      found->set(settings, value);
     } catch (const py::cast_error&) {
       throw Error(ErrorCode::usage, name + ": " + py::str(py::repr(value)).cast<std::string>() +
                                         " is not of the default's type, or out of its range (default: " +
-                                        py::str(py::repr(found->get(FitFlags{}))).cast<std::string>() + ")");
+                                        py::str(py::repr(found->get(Settings{}))).cast<std::string>() + ")");
     }
   }
   // fit_gp checks the counts, to_fit_options the rest.
-  return flags;
+  return settings;
 }
 
 // Runs `work`, naming options as the Python keywords do in any error leaving it.
@@ -88,7 +85,7 @@ auto with_keywords(Work&& work) {
   try {
     return work();
   } catch (const Error& e) {
-    throw Error(e.code(), with_keyword_names(tools::with_flag_names(e.what()), keywords()));
+    throw Error(e.code(), keyword_names(e.what()));
   }
 }
 
@@ -102,9 +99,9 @@ train::Dataset dataset_from(const DoubleArray& x, const DoubleArray& y, std::vec
   return train::make_dataset(inputs, outputs, std::move(input_names), std::move(output_names));
 }
 
-py::dict defaults(const FitFlags& flags) {
+py::dict defaults(const Settings& settings) {
   py::dict d;
-  for (const FlagField& f : flag_fields()) d[f.keyword] = f.get(flags);
+  for (const SettingField& f : setting_fields()) d[f.keyword] = f.get(settings);
   return d;
 }
 
@@ -112,8 +109,8 @@ PyModel fit(const DoubleArray& x, const DoubleArray& y, std::vector<std::string>
             std::vector<std::string> output_names, const std::string& kernel, int threads, bool keep_variance,
             const py::dict& options, const std::string& call) {
   return with_keywords([&] {
-    const FitFlags flags = flags_from(options, FitFlags{});
-    train::FitOptions fit_options = tools::to_fit_options(flags);
+    const Settings settings = settings_from(options, Settings{});
+    train::FitOptions fit_options = gpcomp::options::to_fit_options(settings);
     fit_options.kernel = kernel;
     fit_options.threads = threads;
     fit_options.keep_variance = keep_variance;
@@ -130,7 +127,7 @@ PyModel fit(const DoubleArray& x, const DoubleArray& y, std::vector<std::string>
     report["tool"] = "gpcomp-python";
     report["version"] = version();
     report["threads"] = train::resolve_threads(threads);
-    for (auto& w : report["warnings"]) w = with_keyword_names(tools::with_flag_names(w.get<std::string>()), keywords());
+    for (auto& w : report["warnings"]) w = keyword_names(w.get<std::string>());
     PyModel out;
     out.model = std::make_shared<const Model>(std::move(model));
     out.report = to_python(report);
@@ -143,7 +140,7 @@ py::dict cross_validate(const DoubleArray& x, const DoubleArray& y, std::vector<
                         const std::string& scheme, const std::optional<DoubleArray>& groups, bool loo, int threads,
                         const py::dict& options) {
   return with_keywords([&] {
-    const train::FitOptions base = tools::to_fit_options(flags_from(options, tools::CvFlags{}.fit));
+    const train::FitOptions base = gpcomp::options::to_fit_options(settings_from(options, gpcomp::options::CvSettings{}.fit));
     const train::Dataset data = dataset_from(x, y, std::move(input_names), std::move(output_names));
     const train::FoldScheme fold_scheme = train::fold_scheme_from_name(scheme);
     std::vector<train::Fold> fold_list;
@@ -181,9 +178,9 @@ py::dict cross_validate(const DoubleArray& x, const DoubleArray& y, std::vector<
 }  // namespace
 
 void bind_fit(py::module_& m) {
-  m.def("fit_defaults", [] { return defaults(FitFlags{}); }, "gp-fit's defaults, by keyword");
+  m.def("fit_defaults", [] { return defaults(Settings{}); }, "gp-fit's defaults, by keyword");
   m.def("cv_defaults", [] {
-    const tools::CvFlags cv;
+    const gpcomp::options::CvSettings cv;
     py::dict d = defaults(cv.fit);
     d["kernels"] = train::split_kernel_list(cv.kernels);
     d["folds"] = cv.folds;

@@ -69,7 +69,7 @@ using gpcomp::tools::default_dataset;
 namespace fs = std::filesystem;
 namespace report = gpcomp::tools::report;
 
-struct Arguments : gpcomp::tools::CvFlags {  // kernels, folds, scheme, fit
+struct Arguments : gpcomp::options::CvSettings {  // kernels, folds, scheme, fit
   std::string data;
   std::string inputs = "q,dq,ddq";
   std::string outputs = "residual";
@@ -523,7 +523,7 @@ int run(const Arguments& args, const MpiJob* mpi) {
       const gpcomp::train::Dataset runs = gpcomp::train::load_dataset(data_path, {args.groups}, gpcomp::train::split_names(args.outputs));
       folds = gpcomp::train::make_run_folds(runs.inputs.col(0), args.folds);
     }
-    base = gpcomp::tools::to_fit_options(args.fit);
+    base = gpcomp::options::to_fit_options(args.fit);
     data_sha256 = gpcomp::sha256_file_hex(data_path);
   };
 

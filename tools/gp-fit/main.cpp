@@ -60,7 +60,7 @@ struct Arguments {
   std::string inputs = "q,dq,ddq";
   std::string outputs = "residual";
   std::string kernel = "se_ard";
-  gpcomp::tools::FitFlags fit;  // restarts 3
+  gpcomp::options::FitSettings fit;  // restarts 3
   int threads = 0;
   std::string out = "model.json";
   std::string command_line;
@@ -97,7 +97,7 @@ int run(const Arguments& args, const MpiJob* mpi) {
   gpcomp::train::FitOptions options;
   const auto setup = [&] {
     fitted_at = gpcomp::tools::fixed_fitted_at();
-    options = gpcomp::tools::to_fit_options(args.fit);
+    options = gpcomp::options::to_fit_options(args.fit);
     options.kernel = args.kernel;
     options.threads = args.threads;
     options.keep_variance = !args.no_variance;
