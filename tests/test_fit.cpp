@@ -13,6 +13,7 @@
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/train/fit.hpp"
+#include "gpcomp/train/detail/fit_starts.hpp"
 #include "gpcomp/train/prior.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/train/standardization.hpp"
@@ -158,9 +159,9 @@ TEST(Fit, EachOutputHasItsOwnHyperparametersInOrder) {
 
 TEST(Fit, RandomStartsAreInsideTheBoundsAndReproducible) {
   const Eigen::VectorXd lower = Eigen::VectorXd::Constant(4, -3.0), upper = Eigen::VectorXd::Constant(4, 2.0);
-  const auto a = gpcomp::train::random_starts(lower, upper, 50, 42, 0);
-  const auto b = gpcomp::train::random_starts(lower, upper, 50, 42, 0);
-  const auto c = gpcomp::train::random_starts(lower, upper, 50, 42, 1);
+  const auto a = gpcomp::train::detail::random_starts(lower, upper, 50, 42, 0);
+  const auto b = gpcomp::train::detail::random_starts(lower, upper, 50, 42, 0);
+  const auto c = gpcomp::train::detail::random_starts(lower, upper, 50, 42, 1);
   ASSERT_EQ(a.size(), 50u);
   double mean = 0.0;
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -193,8 +194,8 @@ TEST(Fit, DataDrivenStartUsesTheSpreadAndVariance) {
   z << -1, 0, 0, 2, 1, 4;
   const Eigen::VectorXd y = Eigen::Vector3d(-1.0, 0.0, 1.0);
   Eigen::VectorXd lower, upper;
-  gpcomp::train::resolve_log_bounds(kernel, {}, lower, upper);
-  const Eigen::VectorXd start = gpcomp::train::data_driven_start(kernel, z, y, lower, upper);
+  gpcomp::train::detail::resolve_log_bounds(kernel, {}, lower, upper);
+  const Eigen::VectorXd start = gpcomp::train::detail::data_driven_start(kernel, z, y, lower, upper);
   const double variance = 2.0 / 3.0;
   EXPECT_NEAR(start[0], std::log(variance / 2.0), 1e-12);  // two terms share the variance
   EXPECT_NEAR(start[1], std::log(1.0), 1e-12);              // half of the range 2

@@ -415,5 +415,57 @@ TEST(RigidBodyBasis, FitOptionsOutOfRangeAreRefused) {
   EXPECT_TRUE(contains(error_message([&] { fit_gp(data, options); }, ErrorCode::usage), "does not move inducing inputs"));
 }
 
+// One process, counting the collective calls through which a fit works on its rows (moments,
+// ranges, gathers for k-means, broadcasts).
+class CountingSplit : public RowSplit {
+ public:
+  int process() const override { return 0; }
+  int processes() const override { return 1; }
+  Index total(Index local) const override { return local; }
+  VectorXd sum_groups(const Eigen::Ref<const MatrixXd>& partials, int first_group) const override {
+    ++calls;
+    return single_process().sum_groups(partials, first_group);
+  }
+  void min_max(VectorXd& low, VectorXd& high) const override {
+    ++calls;
+    single_process().min_max(low, high);
+  }
+  MatrixXd gather_rows(const Eigen::Ref<const MatrixXd>& local) const override {
+    ++calls;
+    return single_process().gather_rows(local);
+  }
+  void broadcast(Eigen::Ref<MatrixXd> values) const override {
+    ++calls;
+    single_process().broadcast(values);
+  }
+  mutable int calls = 0;
+};
+
+// fit.hpp's promise: options are checked before any work. The shared basis's refusals come before
+// the inputs' moments and the inducing inputs' k-means, which once ran first.
+TEST(RigidBodyBasis, SharedBasisRefusalsComeBeforeAnyWorkOnTheRows) {
+  const Dataset data = physical_dataset(30, 1.0, 51, 0.01);
+  FitOptions options = rbd_options(RigidBodyBasisOptions::Share::outputs);
+  options.method = ModelMethod::vfe;
+  options.inducing = 10;
+  options.optimize_inducing = true;
+  CountingSplit split;
+  EXPECT_TRUE(contains(error_message([&] { fit_gp(data, options, split); }, ErrorCode::usage), "does not move inducing inputs"));
+  EXPECT_EQ(split.calls, 0);
+  options = rbd_options(RigidBodyBasisOptions::Share::outputs);
+  options.basis_prior = parse_basis_prior("vague");
+  EXPECT_TRUE(contains(error_message([&] { fit_gp(data, options, split); }, ErrorCode::usage), "share none"));
+  EXPECT_EQ(split.calls, 0);
+  options.rigid_body.inputs.q = {"q1"};  // one name for a chain of two joints
+  options.basis_prior = parse_basis_prior("normal:10");
+  EXPECT_TRUE(contains(error_message([&] { fit_gp(data, options, split); }, ErrorCode::usage), "1 q inputs given for a chain of 2"));
+  EXPECT_EQ(split.calls, 0);
+  // The counter counts: a fit the checks let through works through the split.
+  options = rbd_options(RigidBodyBasisOptions::Share::outputs);
+  options.optimizer.name = "none";
+  fit_gp(data, options, split);
+  EXPECT_GT(split.calls, 0);
+}
+
 }  // namespace
 }  // namespace gpcomp::train

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "detail/kernel_families.hpp"
-#include "detail/kernel_tree.hpp"
+#include "gpcomp/runtime/detail/kernel_families.hpp"
+#include "gpcomp/runtime/detail/kernel_tree.hpp"
 
 namespace gpcomp {
 

@@ -8,7 +8,7 @@
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 
-#include "detail/kernel_families.hpp"
+#include "gpcomp/runtime/detail/kernel_families.hpp"
 
 namespace gpcomp {
 

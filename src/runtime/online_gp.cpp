@@ -9,8 +9,8 @@
 #include <Eigen/Eigenvalues>
 
 #include "gpcomp/runtime/error.hpp"
-#include "detail/kernel_families.hpp"
-#include "detail/kernel_tree.hpp"
+#include "gpcomp/runtime/detail/kernel_families.hpp"
+#include "gpcomp/runtime/detail/kernel_tree.hpp"
 
 namespace gpcomp {
 

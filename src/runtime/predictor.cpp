@@ -6,9 +6,9 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
-#include "detail/kernel_families.hpp"
-#include "detail/kernel_tree.hpp"
-#include "detail/panel_distances.hpp"
+#include "gpcomp/runtime/detail/kernel_families.hpp"
+#include "gpcomp/runtime/detail/kernel_tree.hpp"
+#include "gpcomp/runtime/detail/panel_distances.hpp"
 
 namespace gpcomp {
 

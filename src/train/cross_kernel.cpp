@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "../runtime/detail/kernel_families.hpp"
-#include "../runtime/detail/kernel_tree.hpp"
+#include "gpcomp/runtime/detail/kernel_families.hpp"
+#include "gpcomp/runtime/detail/kernel_tree.hpp"
 
 namespace gpcomp::train {
 namespace {

@@ -12,12 +12,15 @@
 #include <numeric>
 #include <random>
 #include <thread>
+#include <tuple>
+#include <utility>
 
 #include <unistd.h>
 
 #include <Eigen/Cholesky>
 
 #include "detail/fit_objective.hpp"
+#include "gpcomp/train/detail/fit_starts.hpp"
 #include "gpcomp/train/cholesky.hpp"
 #include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/train/kernel_matrix.hpp"
@@ -32,7 +35,11 @@ namespace gpcomp::train {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using detail::data_driven_start;
 using detail::FitMeasures;
+using detail::kmeans_sample_rows;
+using detail::random_starts;
+using detail::resolve_log_bounds;
 using detail::FitObjective;
 using ParameterSetup = detail::FitParameters;
 
@@ -196,6 +203,8 @@ FitOptions::Objective objective_from_name(const std::string& name) {
   throw Error(ErrorCode::usage, std::string("unknown objective '").append(name).append("' (expected lml or loo)"));
 }
 
+namespace detail {
+
 void resolve_log_bounds(const Kernel& kernel, const std::map<std::string, ParameterBounds>& overrides,
                         Eigen::VectorXd& lower, Eigen::VectorXd& upper) {
   const std::vector<std::string> names = gp_parameter_names(kernel);
@@ -266,6 +275,8 @@ std::vector<Eigen::VectorXd> random_starts(const Eigen::VectorXd& lower, const E
   }
   return starts;
 }
+
+}  // namespace detail
 
 namespace {
 
@@ -584,247 +595,323 @@ void check_split_options(const FitOptions& options, int processes) {
   }
 }
 
-FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit& split) {
-  const auto fit_begin = Clock::now();
-  const Eigen::Index n = split.total(data.rows());
-  check_common_options(n, options);
-  check_split_options(options, split.processes());
-  if (split.processes() > 1) check_process_count(row_groups(n, options.block_rows), split.processes());
-  const ParameterSetup setup = make_parameter_setup(data, options);
-  constexpr Eigen::Index kDefaultInducing = 512, kDefaultSubset = 2000;
-  std::string reason;
+namespace {
+
+constexpr Eigen::Index kDefaultInducing = 512, kDefaultSubset = 2000;
+
+// The fit as the options and the data's size decide it (stage 1 of fit_gp).
+struct FitPlan {
+  ParameterSetup setup;  // kernel, parameter names, bounds, priors
   ModelMethod method = ModelMethod::exact;
-  if (options.method) {
-    method = *options.method;
-  } else if (n <= options.automatic_exact_rows) {
-    reason = "exact: " + std::to_string(n) + " rows (exact up to " + std::to_string(options.automatic_exact_rows) + ")";
-  } else {
-    method = ModelMethod::vfe;
-    std::ostringstream text;
-    text << "vfe: " << n << " rows is above " << options.automatic_exact_rows << ", where an exact GP costs O(N^3) time"
-         << " and " << std::setprecision(3) << exact_fit_bytes(n, setup.kernel) / 1073741824.0
-         << " GiB; VFE with M inducing inputs costs O(N M^2) and keeps the exact GP's noise model";
-    reason = text.str();
+  std::string method_reason;  // when chosen automatically
+  Eigen::Index rows = 0;      // N, over every process
+  Eigen::Index inducing = 0;  // M: inducing inputs (fitc, vfe) or subset rows (sod)
+  bool rbd = false;
+  bool shared_basis = false;  // rbd with one beta for every output
+};
+
+// The given method, or exact up to automatic_exact_rows rows and vfe beyond, and why.
+std::pair<ModelMethod, std::string> choose_method(Eigen::Index n, const FitOptions& options, const Kernel& kernel) {
+  if (options.method) return {*options.method, ""};
+  if (n <= options.automatic_exact_rows) {
+    return {ModelMethod::exact, "exact: " + std::to_string(n) + " rows (exact up to " + std::to_string(options.automatic_exact_rows) + ")"};
   }
-  if (options.objective == FitOptions::Objective::loo) require_exact_gp(method, "FitOptions::objective loo");
-  if (setup.kernel.is_zero()) {
+  std::ostringstream text;
+  text << "vfe: " << n << " rows is above " << options.automatic_exact_rows << ", where an exact GP costs O(N^3) time"
+       << " and " << std::setprecision(3) << exact_fit_bytes(n, kernel) / 1073741824.0
+       << " GiB; VFE with M inducing inputs costs O(N M^2) and keeps the exact GP's noise model";
+  return {ModelMethod::vfe, text.str()};
+}
+
+// The kernel none and explicit-basis options against the method and the data's names.
+void check_basis_options(const Dataset& data, const FitOptions& options, const FitPlan& plan) {
+  if (plan.setup.kernel.is_zero()) {
     if (options.basis == BasisFamily::none) {
       throw Error(ErrorCode::usage, "FitOptions::kernel none needs explicit basis functions (FitOptions::basis): "
                                     "without them the model is noise alone");
     }
-    if (is_sparse(method)) {
+    if (is_sparse(plan.method)) {
       throw Error(ErrorCode::usage, std::string("FitOptions::kernel none leaves a sparse GP nothing to approximate: use method "
-                                                "exact or sod (method ") + method_name(method) + ")");
+                                                "exact or sod (method ") + method_name(plan.method) + ")");
     }
   }
-  if (options.basis != BasisFamily::none) {
-    if (options.objective == FitOptions::Objective::loo) {
-      throw Error(ErrorCode::usage, "FitOptions::basis with objective loo is not supported yet (use objective lml)");
-    }
-    if (options.basis_prior.kind == BasisPrior::Kind::normal && !(options.basis_prior.sd > 0.0 && std::isfinite(options.basis_prior.sd))) {
-      throw Error(ErrorCode::usage, "FitOptions::basis_prior.sd must be positive and finite");
-    }
-    if (options.basis == BasisFamily::rbd && options.rigid_body.chain.joints.empty()) {
-      throw Error(ErrorCode::usage, "FitOptions::basis rbd needs the nominal chain (FitOptions::rigid_body.chain, from the URDF)");
-    }
+  if (options.basis == BasisFamily::none) return;
+  if (options.objective == FitOptions::Objective::loo) {
+    throw Error(ErrorCode::usage, "FitOptions::basis with objective loo is not supported yet (use objective lml)");
   }
+  if (options.basis_prior.kind == BasisPrior::Kind::normal && !(options.basis_prior.sd > 0.0 && std::isfinite(options.basis_prior.sd))) {
+    throw Error(ErrorCode::usage, "FitOptions::basis_prior.sd must be positive and finite");
+  }
+  if (!plan.rbd) return;
+  if (options.rigid_body.chain.joints.empty()) {
+    throw Error(ErrorCode::usage, "FitOptions::basis rbd needs the nominal chain (FitOptions::rigid_body.chain, from the URDF)");
+  }
+  check_rigid_body_basis_options(options.rigid_body, data.input_names, data.output_names);
+  if (plan.shared_basis && is_sparse(plan.method) && options.optimize_inducing) {
+    throw Error(ErrorCode::usage, "FitOptions::basis rbd shared across outputs does not move inducing inputs "
+                                  "(FitOptions::optimize_inducing); share none, or keep them fixed");
+  }
+  if (plan.shared_basis && options.basis_prior.kind != BasisPrior::Kind::normal) {
+    throw Error(ErrorCode::usage, "FitOptions::basis rbd shared across outputs needs a normal basis prior (FitOptions::basis_prior.sd); "
+                                  "with a vague prior, share none");
+  }
+}
+
+// An exact fit whose matrices would not fit in 80 % of the machine's memory fails before it starts.
+void check_exact_fit_memory(Eigen::Index n, const FitOptions& options, const Kernel& kernel) {
+  const double concurrent = std::min(resolve_threads(options.threads), options.restarts + 1);
+  const double needed = exact_fit_bytes(n, kernel) * concurrent;
+  const double available = physical_memory_bytes();
+  if (available > 0.0 && needed > 0.8 * available) {
+    std::ostringstream text;
+    text << "an exact GP on " << n << " rows needs about " << std::setprecision(3) << needed / 1073741824.0
+         << " GiB for its " << n << " x " << n << " matrices, and this machine has " << available / 1073741824.0
+         << " GiB: use a sparse method (FitOptions::method vfe, FitOptions::inducing 512) or fewer rows "
+            "(FitOptions::method sod)";
+    throw Error(ErrorCode::usage, text.str());
+  }
+}
+
+// Stage 1: every option checked against the data's size and names, before any work.
+FitPlan plan_fit(const Dataset& data, const FitOptions& options, const RowSplit& split) {
+  FitPlan plan;
+  const Eigen::Index n = plan.rows = split.total(data.rows());
+  check_common_options(n, options);
+  check_split_options(options, split.processes());
+  if (split.processes() > 1) check_process_count(row_groups(n, options.block_rows), split.processes());
+  plan.setup = make_parameter_setup(data, options);
+  std::tie(plan.method, plan.method_reason) = choose_method(n, options, plan.setup.kernel);
+  if (options.objective == FitOptions::Objective::loo) require_exact_gp(plan.method, "FitOptions::objective loo");
+  plan.rbd = options.basis == BasisFamily::rbd;
+  plan.shared_basis = plan.rbd && options.rigid_body.share == RigidBodyBasisOptions::Share::outputs && data.output_dim() > 1;
+  check_basis_options(data, options, plan);
   Eigen::Index m = options.inducing;
-  if (m == 0) m = std::min(n, method == ModelMethod::sod ? kDefaultSubset : kDefaultInducing);
-  if (method != ModelMethod::exact && m > n) {
+  if (m == 0) m = std::min(n, plan.method == ModelMethod::sod ? kDefaultSubset : kDefaultInducing);
+  if (plan.method != ModelMethod::exact && m > n) {
     throw Error(ErrorCode::usage, "FitOptions::inducing " + std::to_string(m) + " is more than the " + std::to_string(n) + " rows");
   }
-  if (method == ModelMethod::exact) {
-    const double concurrent = std::min(resolve_threads(options.threads), options.restarts + 1);
-    const double needed = exact_fit_bytes(n, setup.kernel) * concurrent;
-    const double available = physical_memory_bytes();
-    if (available > 0.0 && needed > 0.8 * available) {
-      std::ostringstream text;
-      text << "an exact GP on " << n << " rows needs about " << std::setprecision(3) << needed / 1073741824.0
-           << " GiB for its " << n << " x " << n << " matrices, and this machine has " << available / 1073741824.0
-           << " GiB: use a sparse method (FitOptions::method vfe, FitOptions::inducing 512) or fewer rows "
-              "(FitOptions::method sod)";
-      throw Error(ErrorCode::usage, text.str());
-    }
-  }
+  plan.inducing = m;
+  if (plan.method == ModelMethod::exact) check_exact_fit_memory(n, options, plan.setup.kernel);
+  return plan;
+}
 
-  // sod: the exact GP on the subset, standardised by the subset.
+// Stage 2, sod only: the subset of M rows (random, or greedy on the standardised inputs).
+Dataset select_subset(const Dataset& data, const FitPlan& plan, const FitOptions& options) {
+  const Eigen::MatrixXd z = standardize(data.inputs, fit_standardization(data.inputs));
+  const Eigen::Index m = plan.inducing;
+  const std::vector<Eigen::Index> rows = options.subset == FitOptions::Subset::greedy ? greedy_subset(z, m, options.seed)
+                                                                                       : random_subset(plan.rows, m, options.seed);
   Dataset subset;
-  if (method == ModelMethod::sod) {
-    const Eigen::MatrixXd z = standardize(data.inputs, fit_standardization(data.inputs));
-    const std::vector<Eigen::Index> rows = options.subset == FitOptions::Subset::greedy ? greedy_subset(z, m, options.seed)
-                                                                                         : random_subset(n, m, options.seed);
-    subset.input_names = data.input_names;
-    subset.output_names = data.output_names;
-    subset.inputs = select_rows(data.inputs, rows);
-    subset.outputs = select_rows(data.outputs, rows);
-    subset.source = data.source;
-  }
-  const Dataset& fitted = method == ModelMethod::sod ? subset : data;
+  subset.input_names = data.input_names;
+  subset.output_names = data.output_names;
+  subset.inputs = select_rows(data.inputs, rows);
+  subset.outputs = select_rows(data.outputs, rows);
+  subset.source = data.source;
+  return subset;
+}
 
-  FitResult result;
-  result.method = method;
-  result.method_reason = reason;
-  result.inducing = method == ModelMethod::exact ? 0 : m;
-  Model& model = result.model;
-  model.method = method;
+// What the outputs' fits share: the standardised inputs and their box, the basis and the sparse
+// objective's setup (stage 3), then each output's standardised targets and basis matrix.
+struct FitInputs {
+  Eigen::MatrixXd z;
+  Eigen::VectorXd z_low, z_high;
+  RigidBodyBasisPlan rigid_body;
+  detail::SparseObjectiveSetup sparse;
+  std::vector<Standardization> target_standardization;
+  std::vector<Eigen::VectorXd> targets;
+  std::vector<Eigen::MatrixXd> bases;
+  std::vector<std::vector<Eigen::Index>> columns;  // rbd: each output's columns of the model's basis
+};
+
+// Stage 3a: input standardisation, the basis plan and the inducing inputs; fills the model's
+// inputs, standardisation and basis.
+FitInputs set_up_inputs(const Dataset& fitted, const FitPlan& plan, const FitOptions& options, const RowSplit& split,
+                        Model& model) {
+  FitInputs in;
+  model.method = plan.method;
   model.input_names = fitted.input_names;
   model.input_standardization = fit_standardization(column_moments(fitted.inputs, options.block_rows, split));
-  const Eigen::MatrixXd z = standardize(fitted.inputs, model.input_standardization);
-  Eigen::VectorXd z_low, z_high;
-  column_range(z, split, z_low, z_high);
+  in.z = standardize(fitted.inputs, model.input_standardization);
+  column_range(in.z, split, in.z_low, in.z_high);
   model.basis = options.basis;
   model.basis_names = basis_column_names(options.basis, fitted.input_names);
-  RigidBodyBasisPlan rigid_body;
-  if (options.basis == BasisFamily::rbd) {
-    rigid_body = plan_rigid_body_basis(options.rigid_body, fitted.input_names, fitted.output_names, fitted.inputs, options.seed);
-    model.rigid_body = rigid_body.basis;
-    model.basis_names = rigid_body.column_names;
+  if (plan.rbd) {
+    in.rigid_body = plan_rigid_body_basis(options.rigid_body, fitted.input_names, fitted.output_names, fitted.inputs, options.seed);
+    model.rigid_body = in.rigid_body.basis;
+    model.basis_names = in.rigid_body.column_names;
   }
-  BasisEvaluator basis_evaluator(model.basis, &model.rigid_body, z.cols());
-  detail::SparseObjectiveSetup sparse;
-  if (is_sparse(method)) {
-    sparse.method = method;
-    sparse.inducing = initial_inducing(z, n, m, options, split);
+  if (is_sparse(plan.method)) {
+    detail::SparseObjectiveSetup& sparse = in.sparse;
+    sparse.method = plan.method;
+    sparse.inducing = initial_inducing(in.z, plan.rows, plan.inducing, options, split);
     sparse.split = &split;
-    sparse.input_low = z_low;
-    sparse.input_high = z_high;
+    sparse.input_low = in.z_low;
+    sparse.input_high = in.z_high;
     sparse.optimize_inducing = options.optimize_inducing;
     sparse.threads = options.threads;
     sparse.block_rows = options.block_rows;
     sparse.jitter = options.jitter;
-    model.training_inputs.resize(0, z.cols());
+    model.training_inputs.resize(0, in.z.cols());
   } else {
-    model.training_inputs = z;
+    model.training_inputs = in.z;
   }
-  // Exact starts run concurrently with single-threaded arithmetic each; sparse evaluations thread
-  // over row groups. Either way BLAS stays single-threaded, and is set back when the last fit ends.
-  const SingleThreadedLinearAlgebra single_threaded_blas;
+  return in;
+}
 
-  const bool rbd = options.basis == BasisFamily::rbd;
-  const bool shared = rbd && options.rigid_body.share == RigidBodyBasisOptions::Share::outputs && fitted.output_dim() > 1;
-  if (shared && is_sparse(method) && options.optimize_inducing) {
-    throw Error(ErrorCode::usage, "FitOptions::basis rbd shared across outputs does not move inducing inputs "
-                                  "(FitOptions::optimize_inducing); share none, or keep them fixed");
-  }
-  if (shared && options.basis_prior.kind != BasisPrior::Kind::normal) {
-    throw Error(ErrorCode::usage, "FitOptions::basis rbd shared across outputs needs a normal basis prior (FitOptions::basis_prior.sd); "
-                                  "with a vague prior, share none");
-  }
+// Stage 3b: each output's standardised targets and basis matrix H. With the rbd basis the targets
+// are only scaled (by their RMS), not centred: the regressor has no constant column, the physics
+// explains the residual's mean too, and the GP keeps a zero mean. Shared: every output's H spans
+// all of the model's columns, to fit; its own columns are kept after.
+void set_up_targets(const Dataset& fitted, const FitPlan& plan, const FitOptions& options, const RowSplit& split,
+                    const Model& model, FitInputs& in) {
+  BasisEvaluator basis_evaluator(model.basis, &model.rigid_body, in.z.cols());
   const auto output_count = static_cast<std::size_t>(fitted.output_dim());
-  std::vector<Standardization> target_standardization;
-  std::vector<Eigen::VectorXd> targets;
-  std::vector<Eigen::MatrixXd> bases;
-  std::vector<std::vector<Eigen::Index>> columns(output_count);
+  in.columns.resize(output_count);
   for (std::size_t o = 0; o < output_count; ++o) {
     const auto col = static_cast<Eigen::Index>(o);
-    target_standardization.push_back(fit_standardization(column_moments(fitted.outputs.col(col), options.block_rows, split)));
-    if (rbd) {
-      // The regressor has no constant column: the physics explains the residual's mean too, so
-      // the targets are only scaled (by their RMS), not centred, and the GP keeps a zero mean.
-      Standardization& ts = target_standardization.back();
+    in.target_standardization.push_back(fit_standardization(column_moments(fitted.outputs.col(col), options.block_rows, split)));
+    Standardization& ts = in.target_standardization.back();
+    if (plan.rbd) {
       ts.scale[0] = std::sqrt(fitted.outputs.col(col).squaredNorm() / static_cast<double>(fitted.rows()));
       if (!(ts.scale[0] > 0.0)) ts.scale[0] = 1.0;
       ts.mean[0] = 0.0;
     }
-    targets.push_back(standardize(fitted.outputs.col(col), target_standardization.back()).col(0));
-    // shared: every output's H on all of the model's columns, to fit; its own columns are kept after.
-    const Eigen::Index joint = rbd ? rigid_body.output_joint[o] : 0;
+    in.targets.push_back(standardize(fitted.outputs.col(col), ts).col(0));
+    const Eigen::Index joint = plan.rbd ? in.rigid_body.output_joint[o] : 0;
     std::vector<Eigen::Index> fitted_columns;
-    if (rbd) {
-      columns[o] = rigid_body.output_columns[o];
-      fitted_columns = columns[o];
-      if (shared) {
+    if (plan.rbd) {
+      in.columns[o] = in.rigid_body.output_columns[o];
+      fitted_columns = in.columns[o];
+      if (plan.shared_basis) {
         fitted_columns.resize(model.basis_names.size());
-        for (std::size_t k = 0; k < fitted_columns.size(); ++k) fitted_columns[k] = static_cast<Eigen::Index>(k);
+        std::iota(fitted_columns.begin(), fitted_columns.end(), Eigen::Index{0});
       }
     }
-    const Eigen::Index p = rbd ? static_cast<Eigen::Index>(fitted_columns.size()) : basis_size(options.basis, z.cols());
-    bases.push_back(basis_matrix(basis_evaluator, p, joint, fitted_columns, target_standardization.back().scale[0],
-                                 fitted.inputs, z));
+    const Eigen::Index p = plan.rbd ? static_cast<Eigen::Index>(fitted_columns.size()) : basis_size(options.basis, in.z.cols());
+    in.bases.push_back(basis_matrix(basis_evaluator, p, joint, fitted_columns, ts.scale[0], fitted.inputs, in.z));
   }
-  const ObjectiveFactory objective_for = [&](std::size_t o, const BasisPrior& prior) {
-    if (!is_sparse(method)) {
-      return detail::make_exact_objective(setup, z, targets[o], options.objective, options.jitter, bases[o], prior);
-    }
-    detail::SparseObjectiveSetup own = sparse;
-    own.basis = bases[o];
-    own.basis_prior = prior;
-    return detail::make_sparse_objective(setup, z, targets[o], own);
-  };
-  std::vector<OutputFit> fits;
-  if (shared) {
-    fits = fit_shared_basis(setup, z, targets, objective_for, fitted.output_names, options, fit_begin);
-  } else {
-    for (std::size_t o = 0; o < output_count; ++o) {
-      const std::unique_ptr<FitObjective> objective = objective_for(o, options.basis_prior);
-      const double variance = column_moments(targets[o], options.block_rows, split).variance[0];
-      const std::vector<Eigen::VectorXd> starts = make_starts(setup, z_low, z_high, variance, options, static_cast<int>(o));
-      fits.push_back(fit_output(*objective, starts, setup, options, static_cast<int>(o), fitted.output_names[o], fit_begin));
-    }
-  }
-  for (std::size_t o = 0; o < output_count; ++o) {
-    OutputFit& fit = fits[o];
-    report_bounds(setup, fit.report.log_parameters, z_low, z_high, fitted.input_names, fit.report);
-    fit.model.target_mean = target_standardization[o].mean[0];
-    fit.model.target_scale = target_standardization[o].scale[0];
-    if (shared) {  // keep the columns this output's row depends on: h is zero on the others
-      const auto& keep = columns[o];
-      const auto count = static_cast<Eigen::Index>(keep.size());
-      Eigen::VectorXd mean(count);
-      Eigen::MatrixXd covariance(count, count), solve(fit.model.basis_solve.rows(), fit.model.basis_solve.size() ? count : 0);
-      for (Eigen::Index i = 0; i < count; ++i) {
-        mean[i] = fit.model.basis_mean[keep[static_cast<std::size_t>(i)]];
-        for (Eigen::Index j = 0; j < count; ++j) {
-          covariance(i, j) = fit.model.basis_covariance(keep[static_cast<std::size_t>(i)], keep[static_cast<std::size_t>(j)]);
-        }
-        if (solve.cols() > 0) solve.col(i) = fit.model.basis_solve.col(keep[static_cast<std::size_t>(i)]);
-      }
-      fit.model.basis_mean = std::move(mean);
-      fit.model.basis_covariance = std::move(covariance);
-      fit.model.basis_solve = std::move(solve);
-    }
-    fit.model.basis_joint = rbd ? rigid_body.output_joint[o] : 0;
-    fit.model.basis_columns = columns[o];
-    const Eigen::Index p = fit.model.basis_mean.size();
-    fit.report.basis_mean = fit.model.basis_mean;
-    fit.report.basis_sd = fit.model.basis_covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
-    if (p > 0) fit.report.basis_units = rbd ? "physical" : "standardised";
-    if (rbd) {  // physical units: beta_k / s_k (explicit_basis.hpp)
-      for (Eigen::Index k = 0; k < p; ++k) {
-        const Eigen::Index c = columns[o][static_cast<std::size_t>(k)];
-        fit.report.basis_names.push_back(model.basis_names[static_cast<std::size_t>(c)]);
-        fit.report.basis_mean[k] /= model.rigid_body.column_scale[c];
-        fit.report.basis_sd[k] /= model.rigid_body.column_scale[c];
-      }
-    } else {
-      fit.report.basis_names = model.basis_names;
-    }
-    model.outputs.push_back(std::move(fit.model));
-    result.outputs.push_back(std::move(fit.report));
-  }
+}
 
-  Provenance& prov = model.provenance;
+// Stage 4: every output's hyperparameters, one output after another, or jointly with the shared
+// rbd basis.
+std::vector<OutputFit> fit_outputs(const Dataset& fitted, const FitPlan& plan, const FitInputs& in, const FitOptions& options,
+                                   const RowSplit& split, Clock::time_point fit_begin) {
+  const ObjectiveFactory objective_for = [&](std::size_t o, const BasisPrior& prior) {
+    if (!is_sparse(plan.method)) {
+      return detail::make_exact_objective(plan.setup, in.z, in.targets[o], options.objective, options.jitter, in.bases[o], prior);
+    }
+    detail::SparseObjectiveSetup own = in.sparse;
+    own.basis = in.bases[o];
+    own.basis_prior = prior;
+    return detail::make_sparse_objective(plan.setup, in.z, in.targets[o], own);
+  };
+  if (plan.shared_basis) return fit_shared_basis(plan.setup, in.z, in.targets, objective_for, fitted.output_names, options, fit_begin);
+  std::vector<OutputFit> fits;
+  for (std::size_t o = 0; o < in.targets.size(); ++o) {
+    const std::unique_ptr<FitObjective> objective = objective_for(o, options.basis_prior);
+    const double variance = column_moments(in.targets[o], options.block_rows, split).variance[0];
+    const std::vector<Eigen::VectorXd> starts = make_starts(plan.setup, in.z_low, in.z_high, variance, options, static_cast<int>(o));
+    fits.push_back(fit_output(*objective, starts, plan.setup, options, static_cast<int>(o), fitted.output_names[o], fit_begin));
+  }
+  return fits;
+}
+
+// Beta's posterior restricted to `keep`, the columns an output's row depends on (h is zero on the
+// others), after a fit over all of the shared basis's columns.
+void keep_basis_columns(const std::vector<Eigen::Index>& keep, OutputModel& model) {
+  const auto count = static_cast<Eigen::Index>(keep.size());
+  const auto at = [&](Eigen::Index i) { return keep[static_cast<std::size_t>(i)]; };
+  Eigen::VectorXd mean(count);
+  Eigen::MatrixXd covariance(count, count), solve(model.basis_solve.rows(), model.basis_solve.size() ? count : 0);
+  for (Eigen::Index i = 0; i < count; ++i) {
+    mean[i] = model.basis_mean[at(i)];
+    for (Eigen::Index j = 0; j < count; ++j) covariance(i, j) = model.basis_covariance(at(i), at(j));
+    if (solve.cols() > 0) solve.col(i) = model.basis_solve.col(at(i));
+  }
+  model.basis_mean = std::move(mean);
+  model.basis_covariance = std::move(covariance);
+  model.basis_solve = std::move(solve);
+}
+
+// Stage 5, per output: the bound report, the target standardisation, the basis columns and
+// beta's report (rbd: in physical units, beta_k / s_k, explicit_basis.hpp).
+void finish_output(std::size_t o, const Dataset& fitted, const FitPlan& plan, const FitInputs& in, const Model& model,
+                   OutputFit& fit) {
+  report_bounds(plan.setup, fit.report.log_parameters, in.z_low, in.z_high, fitted.input_names, fit.report);
+  fit.model.target_mean = in.target_standardization[o].mean[0];
+  fit.model.target_scale = in.target_standardization[o].scale[0];
+  if (plan.shared_basis) keep_basis_columns(in.columns[o], fit.model);
+  fit.model.basis_joint = plan.rbd ? in.rigid_body.output_joint[o] : 0;
+  fit.model.basis_columns = in.columns[o];
+  const Eigen::Index p = fit.model.basis_mean.size();
+  OutputFitReport& report = fit.report;
+  report.basis_mean = fit.model.basis_mean;
+  report.basis_sd = fit.model.basis_covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+  if (p > 0) report.basis_units = plan.rbd ? "physical" : "standardised";
+  if (!plan.rbd) {
+    report.basis_names = model.basis_names;
+    return;
+  }
+  for (Eigen::Index k = 0; k < p; ++k) {
+    const Eigen::Index c = in.columns[o][static_cast<std::size_t>(k)];
+    report.basis_names.push_back(model.basis_names[static_cast<std::size_t>(c)]);
+    report.basis_mean[k] /= model.rigid_body.column_scale[c];
+    report.basis_sd[k] /= model.rigid_body.column_scale[c];
+  }
+}
+
+// Stage 6: what the model records of how it was made.
+void write_provenance(const Dataset& data, const FitPlan& plan, const FitOptions& options, const FitResult& result,
+                      Provenance& prov) {
   prov.tool = std::string("gpcomp ") + version();
   prov.fitted_at = utc_now();
-  prov.kernel = setup.kernel.spec();
+  prov.kernel = plan.setup.kernel.spec();
   prov.objective = objective_name(options.objective);
   prov.optimizer = options.optimizer.name;
   prov.restarts = options.restarts;
   prov.seed = options.seed;
   prov.dataset.source = data.source;
-  prov.dataset.rows = n;
+  prov.dataset.rows = plan.rows;
   prov.dataset.inputs = data.input_names;
   prov.dataset.outputs = data.output_names;
-  if (is_sparse(method)) {
-    prov.inducing = {m, options.inducing_init == FitOptions::InducingInit::kmeans ? "kmeans++" : "random",
+  if (is_sparse(plan.method)) {
+    prov.inducing = {plan.inducing, options.inducing_init == FitOptions::InducingInit::kmeans ? "kmeans++" : "random",
                      options.optimize_inducing};
   }
-  if (method == ModelMethod::sod) prov.subset = {m, options.subset == FitOptions::Subset::greedy ? "greedy" : "random"};
+  if (plan.method == ModelMethod::sod) {
+    prov.subset = {plan.inducing, options.subset == FitOptions::Subset::greedy ? "greedy" : "random"};
+  }
   for (const OutputFitReport& r : result.outputs) {
     prov.outputs.push_back({r.output, r.log_marginal_likelihood, r.loo_log_probability, r.best_start});
   }
-  model.training_region = make_training_region(
-      model, z, split, held_groups(n, options.block_rows, split).first_row);
+}
+
+}  // namespace
+
+FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit& split) {
+  const auto fit_begin = Clock::now();
+  const FitPlan plan = plan_fit(data, options, split);
+  const Dataset subset = plan.method == ModelMethod::sod ? select_subset(data, plan, options) : Dataset{};
+  const Dataset& fitted = plan.method == ModelMethod::sod ? subset : data;
+
+  FitResult result;
+  result.method = plan.method;
+  result.method_reason = plan.method_reason;
+  result.inducing = plan.method == ModelMethod::exact ? 0 : plan.inducing;
+  Model& model = result.model;
+  FitInputs in = set_up_inputs(fitted, plan, options, split, model);
+  // Exact starts run concurrently with single-threaded arithmetic each; sparse evaluations thread
+  // over row groups. Either way BLAS stays single-threaded, and is set back when the last fit ends.
+  const SingleThreadedLinearAlgebra single_threaded_blas;
+  set_up_targets(fitted, plan, options, split, model, in);
+  std::vector<OutputFit> fits = fit_outputs(fitted, plan, in, options, split, fit_begin);
+  for (std::size_t o = 0; o < fits.size(); ++o) {
+    finish_output(o, fitted, plan, in, model, fits[o]);
+    model.outputs.push_back(std::move(fits[o].model));
+    result.outputs.push_back(std::move(fits[o].report));
+  }
+  write_provenance(data, plan, options, result, model.provenance);
+  model.training_region = make_training_region(model, in.z, split, held_groups(plan.rows, options.block_rows, split).first_row);
   validate_model(model);
   result.seconds = std::chrono::duration<double>(Clock::now() - fit_begin).count();
   return result;

@@ -3,9 +3,9 @@
 #include <cmath>
 
 #include "detail/parallel.hpp"
-#include "../runtime/detail/kernel_families.hpp"
-#include "../runtime/detail/kernel_tree.hpp"
-#include "../runtime/detail/panel_distances.hpp"
+#include "gpcomp/runtime/detail/kernel_families.hpp"
+#include "gpcomp/runtime/detail/kernel_tree.hpp"
+#include "gpcomp/runtime/detail/panel_distances.hpp"
 
 namespace gpcomp::train {
 

@@ -110,18 +110,27 @@ std::vector<Index> identifiable_columns(const Eigen::MatrixXd& stacked, double t
 
 }  // namespace
 
-RigidBodyBasisPlan plan_rigid_body_basis(const RigidBodyBasisOptions& options, const std::vector<std::string>& input_names,
-                                         const std::vector<std::string>& output_names,
-                                         const Eigen::Ref<const Eigen::MatrixXd>& inputs, std::uint64_t seed) {
-  const RigidBodyChain& chain = options.chain;
+void check_rigid_body_basis_options(const RigidBodyBasisOptions& options, const std::vector<std::string>& input_names,
+                                    const std::vector<std::string>& output_names) {
   if (!(options.coulomb_velocity > 0.0) || !std::isfinite(options.coulomb_velocity)) {
     throw Error(ErrorCode::usage, "rbd basis: the Coulomb velocity must be positive and finite");
   }
   if (options.states < 1) throw Error(ErrorCode::usage, "rbd basis: at least one identification state is needed");
   // What validate_model would refuse after the fit, refused before it.
-  if (const std::string problem = rigid_body_chain_problem(chain); !problem.empty()) {
+  if (const std::string problem = rigid_body_chain_problem(options.chain); !problem.empty()) {
     throw Error(ErrorCode::usage, "rbd basis: " + problem);
   }
+  map_inputs("q", options.inputs.q, options.chain, input_names);
+  map_inputs("dq", options.inputs.dq, options.chain, input_names);
+  map_inputs("ddq", options.inputs.ddq, options.chain, input_names);
+  map_outputs(options.chain, output_names);
+}
+
+RigidBodyBasisPlan plan_rigid_body_basis(const RigidBodyBasisOptions& options, const std::vector<std::string>& input_names,
+                                         const std::vector<std::string>& output_names,
+                                         const Eigen::Ref<const Eigen::MatrixXd>& inputs, std::uint64_t seed) {
+  const RigidBodyChain& chain = options.chain;
+  check_rigid_body_basis_options(options, input_names, output_names);
   if (inputs.rows() < 1) throw Error(ErrorCode::too_few_rows, "rbd basis: no rows");
   RigidBodyBasisPlan plan;
   RigidBodyBasis& basis = plan.basis;

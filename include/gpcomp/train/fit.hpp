@@ -28,8 +28,11 @@
 // `threads` threads over a fixed number of row groups. Either way the result does not depend on
 // the thread count.
 //
-// Options are checked before any work; errors name the field ("FitOptions::restarts must be at
-// least 0"), which the command-line tools translate into their flags. fit_gp is thread-safe
+// Options are checked before any work on the rows (the kernel, names, bounds and priors, the method
+// and its counts, the basis and how the rbd chain maps onto the data's names); errors name the
+// field ("FitOptions::restarts must be at least 0"), which the command-line tools translate into
+// their flags. The stages then are: select rows (sod), set up (standardisation, basis plan,
+// inducing inputs), fit each output, post-process, record provenance. fit_gp is thread-safe
 // (concurrent calls share nothing); `progress` is called from worker threads, one call at a time.
 #pragma once
 
@@ -198,8 +201,8 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options);
 // The same fit with the rows split over processes (row_split.hpp): `data` holds this process's
 // rows, aligned to the row groups of (N, options.block_rows), and every process calls fit_gp
 // together. The result, identical on every process, is bit for bit the one-process fit of all
-// rows. With more than one process the options must pass check_split_options; inducing inputs start from k-means++ on at most 65536 rows
-// (kmeans_sample_rows), gathered to every process.
+// rows. With more than one process the options must pass check_split_options; inducing inputs
+// start from k-means++ on at most 65536 rows (detail::kmeans_sample_rows), gathered to every process.
 FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit& split);
 
 // What a fit split over `processes` > 1 supports (usage errors otherwise): FitOptions::method
@@ -209,23 +212,5 @@ void check_split_options(const FitOptions& options, int processes);
 
 // Provenance::fitted_at's format (ISO 8601, UTC, whole seconds) of a time.
 std::string utc_timestamp(std::time_t when);
-
-// The pieces, exposed for tests. Bounds in log space, from the kernel's defaults and overrides.
-void resolve_log_bounds(const Kernel& kernel, const std::map<std::string, ParameterBounds>& overrides,
-                        Eigen::VectorXd& lower, Eigen::VectorXd& upper);
-// Length scales from the spread of each standardised input (half its range), signal variance
-// from the output variance, noise a hundredth of it; clamped into the bounds.
-Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& standardized_inputs,
-                                  const Eigen::VectorXd& standardized_targets, const Eigen::VectorXd& lower,
-                                  const Eigen::VectorXd& upper);
-// The same from the inputs' ranges and the targets' variance.
-Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::VectorXd& input_low, const Eigen::VectorXd& input_high,
-                                  double target_variance, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper);
-// k-means++ initialises the inducing inputs on every row up to this many rows, and beyond on this
-// many rows drawn at random (seeded by FitOptions::seed).
-inline constexpr Eigen::Index kmeans_sample_rows = 65536;
-// `count` points drawn log-uniformly inside the bounds from (seed, output).
-std::vector<Eigen::VectorXd> random_starts(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, int count,
-                                           std::uint64_t seed, int output);
 
 }  // namespace gpcomp::train

@@ -46,8 +46,13 @@ struct RigidBodyBasisPlan {
   std::vector<std::vector<Eigen::Index>> output_columns;  // per output, into column_names
 };
 
-// Throws gpcomp::Error(usage) for inputs or outputs that do not map onto the chain, naming the
-// chain's joints and the model's columns, and for options out of range.
+// The checks of plan_rigid_body_basis that need no data: throws gpcomp::Error(usage) for options
+// out of range and for inputs or outputs that do not map onto the chain, naming the chain's joints
+// and the model's columns. fit_gp calls it before any work.
+void check_rigid_body_basis_options(const RigidBodyBasisOptions& options, const std::vector<std::string>& input_names,
+                                    const std::vector<std::string>& output_names);
+
+// Throws as check_rigid_body_basis_options does, and too_few_rows without rows.
 RigidBodyBasisPlan plan_rigid_body_basis(const RigidBodyBasisOptions& options,
                                          const std::vector<std::string>& input_names,
                                          const std::vector<std::string>& output_names,

@@ -1,3 +1,4 @@
+// Internal to the gpcomp libraries (a detail/ header: installed for them, not part of the API).
 // The one walk of a kernel's sum/product expression tree, for every driver.
 //
 // evaluate_tree visits the nodes the root reaches, children before parents (the parser creates

@@ -1,3 +1,4 @@
+// Internal to the gpcomp libraries (a detail/ header: installed for them, not part of the API).
 // The kernel families: the one definition of each, and the one switch over them.
 //
 // Every base term is k = s2 f(u; c), with s2 its signal variance, u its input and c its own

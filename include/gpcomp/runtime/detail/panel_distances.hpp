@@ -1,3 +1,4 @@
+// Internal to the gpcomp libraries (a detail/ header: installed for them, not part of the API).
 // Squared distances from one scaled point to many, over rows packed in panels: the distance
 // kernel of the one-row driver (predictor) and of the square driver (training K, column by column).
 //
