@@ -8,6 +8,8 @@
 #include "gpcomp/options/setting_names.hpp"
 #include "gpcomp/runtime/error.hpp"
 
+#include "common/conventions.hpp"
+
 namespace gpcomp::tools {
 
 void add_fit_flags(CLI::App& app, options::FitSettings& f) {
@@ -31,8 +33,7 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
       ->capture_default_str();
   app.add_option("--restarts", f.restarts, "Random restarts after the data-driven start, per fit")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
-  app.add_option("--seed", f.seed, "Seed of the restart draws and of the inducing inputs or subset (gp-cv: also of random folds)")
-      ->capture_default_str();
+  add_seed_option(app, f.seed, "restart draws, inducing inputs or subset rows; gp-cv: also random folds");
   app.add_option("--max-iters", f.max_iters, "Iteration limit per start (NLopt: evaluations)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--bounds", f.bounds, "Bounds in natural units: name=lo:hi,... (e.g. noise_variance=1e-6:1)");

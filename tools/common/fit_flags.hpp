@@ -3,7 +3,8 @@
 // `settings` holds when it is called), and with_flag_names runs a tool's work, rewriting the
 // library's field names in its errors ("FitOptions::restarts must be ...",
 // "FitSettings::bounds ...") into the flags a user typed ("--restarts must be ...").
-// The kernel, thread count and output flags stay with each tool: their meanings differ.
+// --seed is the shared one of conventions.hpp; the kernel, thread and output flags stay with each
+// tool (what they apply to differs), spelled by conventions.hpp too.
 #pragma once
 
 #include <cstdint>
