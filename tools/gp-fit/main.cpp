@@ -7,7 +7,7 @@
 //          [--subset random|greedy] [--optimize-inducing] [--block-rows B] [--optimizer NAME]
 //          [--restarts R] [--seed S] [--threads T] [--max-iters N] [--bounds name=lo:hi,...]
 //          [--prior name=lognormal:mu:sigma|gamma:k:rate,...] [--init FILE|name=value,...]
-//          [--out MODEL] [--no-variance] [--json] [--quiet]
+//          [--out MODEL] [--no-variance] [--json] [--quiet] [--version]   (docs/cli.md)
 //   mpirun -np K gp-fit --method vfe|fitc ...   (built with GPCOMP_MPI: the rows split over K
 //          processes, the same model file as one process writes)
 #include <sys/resource.h>
@@ -43,6 +43,7 @@
 
 #include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
+#include "common/conventions.hpp"
 #include "common/fit_flags.hpp"
 #include "common/mpi_launch.hpp"
 
@@ -76,173 +77,231 @@ double peak_memory_mib() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // kilobytes on Linux
 }
 
-// mpi: the job's processes under mpirun, else nullptr (one process, no MPI).
-int run(const Arguments& args, const MpiJob* mpi) {
+// ---------------------------------------------------------------- stages of a fit
+// run: prepare (options, data) -> fit (and what the processes used) -> save the model -> the JSON
+// summary or the text one.
+
+// What the fit starts from: the same on every process.
+struct FitJob {
+  const gpcomp::train::RowSplit* split = nullptr;
+  int processes = 1;
+  bool speaks = true;  // only the first process prints and writes
+  std::string data_path;
+  std::string fitted_at;
+  gpcomp::train::FitOptions options;
+  gpcomp::train::Dataset data;
+};
+
+// What the fit gives beside the model: the cost of the processes' exchange and their memory.
+struct FitOutcome {
+  gpcomp::train::FitResult fit;
+  std::uint64_t group_sum_bytes = 0;  // process 0's, in group sums
+  std::uint64_t all_bytes = 0;        // process 0's, everything
+  std::vector<double> peak_memory_mib;  // per process
+  double bytes_per_evaluation = 0.0;
+};
+
+const gpcomp::train::RowSplit& row_split(const MpiJob* mpi) {
+#ifdef GPCOMP_WITH_MPI
+  if (mpi) return *mpi;
+#else
+  (void)mpi;
+#endif
+  return gpcomp::train::single_process();
+}
+
+// Options and data; under mpirun, agreed (an error is reported once) and the rows split.
+FitJob prepare(const Arguments& args, const MpiJob* mpi) {
 #ifndef GPCOMP_WITH_MPI
   if (const int k = gpcomp::tools::launched_processes(); k > 1) {
     throw Error(ErrorCode::usage, "this gp-fit was built without MPI (cmake -DGPCOMP_MPI=ON) and would run " +
                                       std::to_string(k) + " whole fits under mpirun; run it as one process");
   }
 #endif
-  const gpcomp::train::RowSplit& split = [&]() -> const gpcomp::train::RowSplit& {
-#ifdef GPCOMP_WITH_MPI
-    if (mpi) return *mpi;
-#endif
-    return gpcomp::train::single_process();
-  }();
-  const int processes = split.processes();
-  const bool speaks = split.process() == 0;  // only the first process prints and writes
-  const std::string data_path = args.data.empty() ? default_dataset() : args.data;
-  std::string fitted_at;
-  gpcomp::train::FitOptions options;
+  FitJob job;
+  job.split = &row_split(mpi);
+  job.processes = job.split->processes();
+  job.speaks = job.split->process() == 0;
+  job.data_path = args.data.empty() ? default_dataset() : args.data;
   const auto setup = [&] {
-    fitted_at = gpcomp::tools::fixed_fitted_at();
-    options = gpcomp::options::to_fit_options(args.fit);
-    options.kernel = args.kernel;
-    options.threads = args.threads;
-    options.keep_variance = !args.no_variance;
-    gpcomp::train::check_split_options(options, processes);  // before any file is read
+    job.fitted_at = gpcomp::tools::fixed_fitted_at();
+    job.options = gpcomp::options::to_fit_options(args.fit);
+    job.options.kernel = args.kernel;
+    job.options.threads = args.threads;
+    job.options.keep_variance = !args.no_variance;
+    gpcomp::train::check_split_options(job.options, job.processes);  // before any file is read
   };
   const auto inputs = gpcomp::train::split_names(args.inputs), outputs = gpcomp::train::split_names(args.outputs);
-  gpcomp::train::Dataset data;
 #ifdef GPCOMP_WITH_MPI
   if (mpi) {
-    mpi->agree(setup);  // the same on every process; agreed, so it is reported once
+    mpi->agree(setup);
   } else {
     setup();
   }
-  if (processes > 1) {
+  if (job.processes > 1) {
     // Cores shared by this machine's processes (the result does not depend on it).
-    if (options.threads == 0) {
-      options.threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / mpi->processes_on_this_machine());
+    if (job.options.threads == 0) {
+      job.options.threads =
+          std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / mpi->processes_on_this_machine());
     }
-    data = gpcomp::tools::read_split_dataset(data_path, inputs, outputs, options.block_rows, *mpi);
-  } else {
-    data = gpcomp::train::load_dataset(data_path, inputs, outputs);
+    job.data = gpcomp::tools::read_split_dataset(job.data_path, inputs, outputs, job.options.block_rows, *mpi);
+    return job;
   }
-#else
-  setup();
-  data = gpcomp::train::load_dataset(data_path, inputs, outputs);
 #endif
+  setup();
+  job.data = gpcomp::train::load_dataset(job.data_path, inputs, outputs);
+  return job;
+}
 
-  const bool show_progress = speaks && !args.quiet && ::isatty(STDERR_FILENO) == 1;
-  if (show_progress) {
-    const bool loo = options.objective == gpcomp::train::FitOptions::Objective::loo;
-    options.progress = [loo](const gpcomp::train::FitProgress& p) {
-      std::fprintf(stderr, "\r\033[K%s: start %d/%d, %d evaluations, %s %.6g, best %.6g, %.1f s", p.output_name.c_str(),
-                   p.start + 1, p.starts, p.evaluations, loo ? "LOO" : "LML",
-                   loo ? p.loo_log_probability : p.log_marginal_likelihood, p.best_objective, p.elapsed_seconds);
-      if (p.event == gpcomp::train::FitProgress::Event::start_finished && p.start + 1 == p.starts) std::fputc('\n', stderr);
-      std::fflush(stderr);
-    };
-  }
+// On a terminal only, and not with --quiet: never into a log.
+void show_progress(gpcomp::train::FitOptions& options) {
+  const bool loo = options.objective == gpcomp::train::FitOptions::Objective::loo;
+  options.progress = [loo](const gpcomp::train::FitProgress& p) {
+    std::fprintf(stderr, "\r\033[K%s: start %d/%d, %d evaluations, %s %.6g, best %.6g, %.1f s", p.output_name.c_str(),
+                 p.start + 1, p.starts, p.evaluations, loo ? "LOO" : "LML",
+                 loo ? p.loo_log_probability : p.log_marginal_likelihood, p.best_objective, p.elapsed_seconds);
+    if (p.event == gpcomp::train::FitProgress::Event::start_finished && p.start + 1 == p.starts) std::fputc('\n', stderr);
+    std::fflush(stderr);
+  };
+}
 
-  gpcomp::train::FitResult fit;
+FitOutcome fit(const FitJob& job, const MpiJob* mpi) {
+  FitOutcome outcome;
 #ifdef GPCOMP_WITH_MPI
-  if (processes > 1) {
-    fit = gpcomp::train::fit_gp(data, options, split);
-  } else {
-    fit = gpcomp::train::fit_gp(data, options);
+  outcome.fit = job.processes > 1 ? gpcomp::train::fit_gp(job.data, job.options, *job.split)
+                                  : gpcomp::train::fit_gp(job.data, job.options);
+  if (mpi) {
+    outcome.group_sum_bytes = mpi->group_sum_bytes();
+    outcome.all_bytes = mpi->bytes_moved();
   }
-  const std::uint64_t bytes = mpi ? mpi->group_sum_bytes() : 0, all_bytes = mpi ? mpi->bytes_moved() : 0;
-  std::vector<double> memory(static_cast<std::size_t>(processes));
+  outcome.peak_memory_mib.resize(static_cast<std::size_t>(job.processes));
   const double mine = peak_memory_mib();
   if (mpi) {
-    MPI_Gather(&mine, 1, MPI_DOUBLE, memory.data(), 1, MPI_DOUBLE, 0, mpi->comm());
+    MPI_Gather(&mine, 1, MPI_DOUBLE, outcome.peak_memory_mib.data(), 1, MPI_DOUBLE, 0, mpi->comm());
   } else {
-    memory[0] = mine;
+    outcome.peak_memory_mib[0] = mine;
   }
 #else
   (void)mpi;
-  fit = gpcomp::train::fit_gp(data, options);
-  const std::uint64_t bytes = 0, all_bytes = 0;
-  const std::vector<double> memory{peak_memory_mib()};
+  outcome.fit = gpcomp::train::fit_gp(job.data, job.options);
+  outcome.peak_memory_mib = {peak_memory_mib()};
 #endif
-  if (!speaks) return 0;
   long long evaluations = 0;
-  for (const gpcomp::train::OutputFitReport& r : fit.outputs) evaluations += r.evaluations;
-  const double bytes_per_evaluation = evaluations > 0 ? static_cast<double>(bytes) / static_cast<double>(evaluations) : 0.0;
-  if (!fit.method_reason.empty() && !args.json_output) std::cerr << "gp-fit: method " << fit.method_reason << '\n';
-  if (processes > 1 && !args.json_output) {
-    std::cerr << "gp-fit: " << processes << " processes; peak memory per process";
-    for (const double m : memory) std::cerr << ' ' << std::fixed << std::setprecision(0) << m;
-    std::cerr << " MiB; process 0 moved " << std::setprecision(3) << bytes_per_evaluation / 1048576.0
-              << " MiB per objective evaluation in group sums, " << static_cast<double>(all_bytes) / 1048576.0
-              << " MiB in all\n";
+  for (const gpcomp::train::OutputFitReport& r : outcome.fit.outputs) evaluations += r.evaluations;
+  if (evaluations > 0) {
+    outcome.bytes_per_evaluation = static_cast<double>(outcome.group_sum_bytes) / static_cast<double>(evaluations);
   }
-  gpcomp::Model model = fit.model;
-  // What only the tool knows; fit_gp wrote the rest.
+  return outcome;
+}
+
+// The fitted model with what only the tool knows (fit_gp wrote the rest), saved to --out.
+gpcomp::Model save_fitted_model(const Arguments& args, const FitJob& job, const FitOutcome& outcome) {
+  gpcomp::Model model = outcome.fit.model;
   model.provenance.tool = std::string("gp-fit ") + gpcomp::version();
   model.provenance.command_line = args.command_line;
-  model.provenance.dataset.sha256 = gpcomp::sha256_file_hex(data_path);
-  if (!fitted_at.empty()) model.provenance.fitted_at = fitted_at;
+  model.provenance.dataset.sha256 = gpcomp::sha256_file_hex(job.data_path);
+  if (!job.fitted_at.empty()) model.provenance.fitted_at = job.fitted_at;
   gpcomp::save_model(model, args.out);
+  return model;
+}
 
-  std::vector<std::string> warnings = gpcomp::train::fit_warnings(fit);
+// The method note and, under mpirun, the processes' memory and exchange (stderr).
+void print_notes(const FitJob& job, const FitOutcome& outcome) {
+  if (!outcome.fit.method_reason.empty()) std::cerr << "gp-fit: method " << outcome.fit.method_reason << '\n';
+  if (job.processes <= 1) return;
+  std::cerr << "gp-fit: " << job.processes << " processes; peak memory per process";
+  for (const double m : outcome.peak_memory_mib) std::cerr << ' ' << std::fixed << std::setprecision(0) << m;
+  std::cerr << " MiB; process 0 moved " << std::setprecision(3) << outcome.bytes_per_evaluation / 1048576.0
+            << " MiB per objective evaluation in group sums, " << static_cast<double>(outcome.all_bytes) / 1048576.0
+            << " MiB in all\n";
+}
+
+json summary_json(const Arguments& args, const FitJob& job, const FitOutcome& outcome,
+                  const std::vector<std::string>& warnings) {
+  json summary = gpcomp::train::fit_report_to_json(outcome.fit, job.options);
+  summary["tool"] = "gp-fit";
+  summary["version"] = gpcomp::version();
+  summary["data"] = job.data_path;
+  summary["threads"] = gpcomp::train::resolve_threads(job.options.threads);
+  summary["processes"] = job.processes;
+  summary["peak_memory_mib"] = outcome.peak_memory_mib;
+  if (job.processes > 1) {
+    summary["bytes_per_evaluation"] = outcome.bytes_per_evaluation;
+    summary["bytes_moved"] = outcome.all_bytes;
+  }
+  summary["model"] = args.out;
+  summary["warnings"] = warnings;
+  return summary;
+}
+
+std::string comma_list(const std::vector<std::string>& names) {
+  std::string text;
+  for (const std::string& n : names) text.append(text.empty() ? "" : ", ").append(n);
+  return text;
+}
+
+// One output's block of the text summary: objective, starts, hyperparameters, basis.
+void print_output(const gpcomp::train::FitResult& fit, const gpcomp::train::OutputFitReport& r) {
+  const bool sparse = gpcomp::is_sparse(fit.method);
+  std::cout << "\noutput " << r.output << ": " << (sparse ? (fit.method == gpcomp::ModelMethod::vfe ? "VFE bound " : "FITC LML ") : "LML ")
+            << std::setprecision(6) << r.log_marginal_likelihood;
+  if (!sparse && std::isfinite(r.loo_log_probability)) std::cout << ", LOO " << r.loo_log_probability;
+  std::cout << " (best of " << r.starts.size() << " starts: #" << r.best_start << "), " << r.iterations << " iterations, "
+            << r.evaluations << " evaluations, " << std::setprecision(3) << r.seconds << " s\n"
+            << "  stop: " << r.stop_reason << "\n";
+  if (!r.inputs_without_effect.empty()) {
+    std::cout << "  inputs with no effect on " << r.output << " (ARD switched them off): " << comma_list(r.inputs_without_effect) << '\n';
+  }
+  if (!r.inputs_nearly_linear.empty()) {
+    std::cout << "  inputs acting nearly linearly on " << r.output << " (length scale on or near its upper bound, large signal variance): "
+              << comma_list(r.inputs_nearly_linear) << "; a '+ linear' kernel term models that directly\n";
+  }
+  std::cout << "  " << std::left << std::setw(28) << "hyperparameter" << "value (standardised units)\n";
+  for (std::size_t i = 0; i < r.parameter_names.size(); ++i) {
+    std::cout << "  " << std::setw(28) << r.parameter_names[i] << std::scientific << std::setprecision(6)
+              << std::exp(r.log_parameters[static_cast<Eigen::Index>(i)]) << std::fixed << '\n';
+  }
+  if (!r.basis_names.empty()) {
+    std::cout << "  " << std::setw(28) << "basis column" << "beta mean +- sd (" << r.basis_units << " units"
+              << (r.basis_units == "physical" ? ": correction to the base parameter)\n" : ")\n");
+    for (std::size_t i = 0; i < r.basis_names.size(); ++i) {
+      const auto k = static_cast<Eigen::Index>(i);
+      std::cout << "  " << std::setw(28) << r.basis_names[i] << std::scientific << std::setprecision(4) << r.basis_mean[k]
+                << " +- " << r.basis_sd[k] << std::fixed << '\n';
+    }
+  }
+  std::cout << std::right;
+}
+
+void print_summary(const Arguments& args, const FitJob& job, const gpcomp::train::FitResult& fit, const gpcomp::Model& model) {
+  const bool sparse = gpcomp::is_sparse(fit.method);
+  const std::string method = gpcomp::method_name(fit.method);
+  std::cout << "gp-fit: " << model.provenance.dataset.rows << " rows of " << job.data_path << ", kernel "
+            << model.outputs[0].kernel.spec() << ", method " << method;
+  if (fit.inducing > 0) std::cout << (sparse ? " (M = " : " (subset of ") << fit.inducing << (sparse ? ")" : " rows)");
+  std::cout << ", objective " << (sparse ? method : std::string(gpcomp::train::objective_name(job.options.objective))) << ", "
+            << job.options.optimizer.name << ", " << job.options.restarts << " restarts, " << std::fixed
+            << std::setprecision(3) << fit.seconds << " s -> " << args.out << "\n";
+  for (const gpcomp::train::OutputFitReport& r : fit.outputs) print_output(fit, r);
+}
+
+// mpi: the job's processes under mpirun, else nullptr (one process, no MPI).
+int run(const Arguments& args, const MpiJob* mpi) {
+  FitJob job = prepare(args, mpi);
+  if (job.speaks && !args.quiet && ::isatty(STDERR_FILENO) == 1) show_progress(job.options);
+  const FitOutcome outcome = fit(job, mpi);
+  if (!job.speaks) return 0;
+  if (!args.json_output) print_notes(job, outcome);
+  const gpcomp::Model model = save_fitted_model(args, job, outcome);
+
+  std::vector<std::string> warnings = gpcomp::train::fit_warnings(outcome.fit);
   for (std::string& w : warnings) w = gpcomp::tools::with_flag_names(w);
   for (const std::string& w : warnings) std::cerr << "gp-fit: warning: " << w << '\n';
 
   if (args.json_output) {
-    json summary = gpcomp::train::fit_report_to_json(fit, options);
-    summary["tool"] = "gp-fit";
-    summary["version"] = gpcomp::version();
-    summary["data"] = data_path;
-    summary["threads"] = gpcomp::train::resolve_threads(options.threads);
-    summary["processes"] = processes;
-    summary["peak_memory_mib"] = memory;
-    if (processes > 1) {
-      summary["bytes_per_evaluation"] = bytes_per_evaluation;  // process 0's, in group sums
-      summary["bytes_moved"] = all_bytes;                      // process 0's, everything
-    }
-    summary["model"] = args.out;
-    summary["warnings"] = warnings;
-    std::cout << summary.dump(2) << '\n';
+    std::cout << summary_json(args, job, outcome, warnings).dump(2) << '\n';
   } else {
-    const bool sparse = gpcomp::is_sparse(fit.method);
-    const std::string method = gpcomp::method_name(fit.method);
-    std::cout << "gp-fit: " << model.provenance.dataset.rows << " rows of " << data_path << ", kernel " << model.outputs[0].kernel.spec()
-              << ", method " << method;
-    if (fit.inducing > 0) std::cout << (sparse ? " (M = " : " (subset of ") << fit.inducing << (sparse ? ")" : " rows)");
-    std::cout << ", objective " << (sparse ? method : std::string(gpcomp::train::objective_name(options.objective))) << ", "
-              << options.optimizer.name << ", "
-              << options.restarts << " restarts, " << std::fixed
-              << std::setprecision(3) << fit.seconds << " s -> " << args.out << "\n";
-    for (const gpcomp::train::OutputFitReport& r : fit.outputs) {
-      std::cout << "\noutput " << r.output << ": " << (sparse ? (fit.method == gpcomp::ModelMethod::vfe ? "VFE bound " : "FITC LML ") : "LML ")
-                << std::setprecision(6) << r.log_marginal_likelihood;
-      if (!sparse && std::isfinite(r.loo_log_probability)) std::cout << ", LOO " << r.loo_log_probability;
-      std::cout << " (best of " << r.starts.size() << " starts: #" << r.best_start
-                << "), " << r.iterations
-                << " iterations, " << r.evaluations << " evaluations, " << std::setprecision(3) << r.seconds << " s\n"
-                << "  stop: " << r.stop_reason << "\n";
-      const auto list = [](const std::vector<std::string>& names) {
-        std::string text;
-        for (const std::string& n : names) text.append(text.empty() ? "" : ", ").append(n);
-        return text;
-      };
-      if (!r.inputs_without_effect.empty()) {
-        std::cout << "  inputs with no effect on " << r.output << " (ARD switched them off): " << list(r.inputs_without_effect) << '\n';
-      }
-      if (!r.inputs_nearly_linear.empty()) {
-        std::cout << "  inputs acting nearly linearly on " << r.output << " (length scale on or near its upper bound, large signal variance): "
-                  << list(r.inputs_nearly_linear) << "; a '+ linear' kernel term models that directly\n";
-      }
-      std::cout << "  " << std::left << std::setw(28) << "hyperparameter" << "value (standardised units)\n";
-      for (std::size_t i = 0; i < r.parameter_names.size(); ++i) {
-        std::cout << "  " << std::setw(28) << r.parameter_names[i] << std::scientific << std::setprecision(6)
-                  << std::exp(r.log_parameters[static_cast<Eigen::Index>(i)]) << std::fixed << '\n';
-      }
-      if (!r.basis_names.empty()) {
-        std::cout << "  " << std::setw(28) << "basis column" << "beta mean +- sd (" << r.basis_units << " units"
-                  << (r.basis_units == "physical" ? ": correction to the base parameter)\n" : ")\n");
-        for (std::size_t i = 0; i < r.basis_names.size(); ++i) {
-          const auto k = static_cast<Eigen::Index>(i);
-          std::cout << "  " << std::setw(28) << r.basis_names[i] << std::scientific << std::setprecision(4)
-                    << r.basis_mean[k] << " +- " << r.basis_sd[k] << std::fixed << '\n';
-        }
-      }
-      std::cout << std::right;
-    }
+    print_summary(args, job, outcome.fit, model);
   }
   return 0;
 }
@@ -251,6 +310,10 @@ int run(const Arguments& args, const MpiJob* mpi) {
 
 int main(int argc, char** argv) {
   Arguments args;
+  args.command_line = gpcomp::tools::command_line(argc, argv);
+  const gpcomp::tools::LaunchedJob launched(&argc, &argv);  // MPI only when mpirun started us
+  const MpiJob* mpi = launched.get();
+  const bool speaks = !mpi || mpi->process() == 0;
   CLI::App app{"gp-fit: fit Gaussian-process residual models by maximising the log marginal likelihood\n"
                "(or the leave-one-out log predictive probability, --objective loo).\n"
                "With no arguments, fits the bundled pendulum dataset (inputs q,dq,ddq, output residual)."};
@@ -260,16 +323,13 @@ int main(int argc, char** argv) {
   app.add_option("--kernel", args.kernel, "Kernel spec, e.g. se_ard, 'matern52_ard + linear', 'se_ard * linear'")
       ->capture_default_str();
   gpcomp::tools::add_fit_flags(app, args.fit);
-  app.add_option("--threads", args.threads, "Threads for concurrent restarts (0: all cores)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
-  app.add_option("--out", args.out, "Model file to write (.json, or .cbor for CBOR)")->capture_default_str();
+  gpcomp::tools::add_threads_option(app, args.threads,
+                                    "exact fits: restarts run concurrently; sparse fits: each evaluation's row blocks");
+  gpcomp::tools::add_out_option(app, args.out, "Model file to write (.json, or .cbor for CBOR)")->capture_default_str();
   app.add_flag("--no-variance", args.no_variance, "Omit the Cholesky factors (the model then predicts means only)");
-  app.add_flag("--json", args.json_output, "Print one JSON object instead of the summary table");
-  app.add_flag("--quiet", args.quiet, "No progress on stderr");
-  args.command_line = gpcomp::tools::command_line(argc, argv);
-  const gpcomp::tools::LaunchedJob launched(&argc, &argv);  // MPI only when mpirun started us
-  const MpiJob* mpi = launched.get();
+  gpcomp::tools::add_json_flag(app, args.json_output, "the fit report");
+  gpcomp::tools::add_quiet_flag(app, args.quiet, "the progress of the optimisers on a terminal");
   const auto run_job = [&] { return gpcomp::tools::run_in_this_job("gp-fit", mpi, [&] { return run(args, mpi); }); };
   return gpcomp::tools::run_command_line(
-      app, "gp-fit", argc, argv, [&] { return gpcomp::tools::with_flag_names(run_job); }, !mpi || mpi->process() == 0);
+      app, "gp-fit", argc, argv, [&] { return gpcomp::tools::with_flag_names(run_job); }, speaks);
 }
