@@ -45,7 +45,7 @@ def test_metrics_formulas():
 def test_cross_validate_is_gp_cvs_ranking(pendulum):
     X, y, path = pendulum
     kernels = "se_ard;matern52_ard"
-    tool = json.loads(run_tool("gp-cv", "--data", path, "--kernels", kernels, "--folds", "3", "--restarts", "0",
+    tool = json.loads(run_tool("gp-cv", "--data", path, "--kernel", kernels, "--folds", "3", "--restarts", "0",
                                "--loo", "--json", "--quiet"))
     result = gpcomp.cross_validate(X, y, kernels=kernels, folds=3, restarts=0, loo=True,
                                    input_names=["q", "dq", "ddq"], output_names=["residual"])

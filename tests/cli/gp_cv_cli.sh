@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Command-line behaviour of gp-cv: the ranking table, --json, --export-best, exit codes, the
+# Command-line behaviour of gp-cv: the ranking table, --json, --out, exit codes, the
 # report folder (--report-dir, --no-html) and the progress on a terminal.
 # Usage: gp_cv_cli.sh GP_CV DATASET_DIR WORK_DIR
 # Leaves WORK_DIR/rep/report.html for the headless-browser test (report_chromium.sh).
@@ -14,23 +14,23 @@ source "$(dirname "$0")/lib.sh"  # fail, expect, json_check
 data="$datasets/pendulum.csv"
 expect 0 'time series' -- "$gp_cv" --help
 expect 0 'scheme TEXT:\{blocked,random\}=blocked' -- "$gp_cv" --help
-expect 11 "unknown kernel 'bogus'" -- "$gp_cv" --data "$data" --kernels "se_ard;bogus" --folds 3 --restarts 0
-expect 2 'folds must be between 2' -- "$gp_cv" --data "$data" --kernels "se_ard" --folds 1
-expect 2 'folds must be between 2' -- "$gp_cv" --data "$data" --kernels "se_ard" --folds 100000
+expect 11 "unknown kernel 'bogus'" -- "$gp_cv" --data "$data" --kernel "se_ard;bogus" --folds 3 --restarts 0
+expect 2 'folds must be between 2' -- "$gp_cv" --data "$data" --kernel "se_ard" --folds 1
+expect 2 'folds must be between 2' -- "$gp_cv" --data "$data" --kernel "se_ard" --folds 100000
 expect 2 'scheme' -- "$gp_cv" --data "$data" --scheme shuffled
 # Built without MPI and started as one of K > 1 MPI processes (the launcher's environment), gp-cv
 # refuses to run K copies (an MPI build spreads its fits: gp_cv_mpi.sh).
 if ! ldd "$gp_cv" | grep -q libmpi; then
   expect 2 'this gp-cv was built without MPI .* would cross-validate 2 times over under mpirun' -- \
-    env OMPI_COMM_WORLD_SIZE=2 "$gp_cv" --data "$data" --kernels se_ard
+    env OMPI_COMM_WORLD_SIZE=2 "$gp_cv" --data "$data" --kernel se_ard
 fi
-expect 2 'empty kernel' -- "$gp_cv" --data "$data" --kernels "se_ard;;linear"
-expect 2 'SOURCE_DATE_EPOCH must be whole seconds' -- env SOURCE_DATE_EPOCH=soon "$gp_cv" --data "$data" --kernels se_ard
+expect 2 'empty kernel' -- "$gp_cv" --data "$data" --kernel "se_ard;;linear"
+expect 2 'SOURCE_DATE_EPOCH must be whole seconds' -- env SOURCE_DATE_EPOCH=soon "$gp_cv" --data "$data" --kernel se_ard
 expect 6 "no column 'nope'" -- "$gp_cv" --data "$data" --inputs q,nope
 expect 3 'cannot open' -- "$gp_cv" --data "$work/missing.csv"
 
 # The table: both kernels, one marked best.
-out=$("$gp_cv" --data "$data" --kernels "se_ard;linear" --folds 3 --restarts 0 --quiet 2>&1)
+out=$("$gp_cv" --data "$data" --kernel "se_ard;linear" --folds 3 --restarts 0 --quiet 2>&1)
 status=$?
 [ "$status" -eq 0 ] || fail "table run exited $status"
 grep -Eq '^\* ' <<<"$out" || fail "no best '*' row"
@@ -40,31 +40,31 @@ grep -q 'CV MSLL' <<<"$out" && grep -q 'CV SMSE' <<<"$out" && grep -q 'LML' <<<"
 echo "$out"
 
 # --json, with --loo and the export of the winner.
-"$gp_cv" --data "$data" --kernels "se_ard;linear" --folds 3 --scheme random --seed 2 --restarts 0 --loo --json \
-  --quiet --export-best "$work/best.json" > "$work/cv.json" || fail "--json run failed"
+"$gp_cv" --data "$data" --kernel "se_ard;linear" --folds 3 --scheme random --seed 2 --restarts 0 --loo --json \
+  --quiet --out "$work/best.json" > "$work/cv.json" || fail "--json run failed"
 for field in '"tool": "gp-cv"' '"kernels"' '"msll"' '"smse"' '"sd"' '"log_marginal_likelihood"' '"best": true' \
              '"loo"' '"folds"' '"scheme": "random"' '"rmse"' '"nlpd"'; do
   grep -q "$field" "$work/cv.json" || fail "--json lacks $field"
 done
-[ -s "$work/best.json" ] || fail "--export-best wrote nothing"
+[ -s "$work/best.json" ] || fail "--out wrote nothing"
 if ! head -c 300 "$work/best.json" | grep -Eq '^\{"checksum"|gpcomp-model'; then fail "exported model header"; fi
 ls "$work" | grep -q tmp && fail "temporary file left behind"
 
 # A failed run must not write (or clobber) the export.
 cp "$work/best.json" "$work/before.json"
-expect 11 'unknown kernel' -- "$gp_cv" --data "$data" --kernels nope --folds 3 --export-best "$work/best.json"
+expect 11 'unknown kernel' -- "$gp_cv" --data "$data" --kernel nope --folds 3 --out "$work/best.json"
 cmp -s "$work/best.json" "$work/before.json" || fail "failed run changed the exported model"
 
 # The report folder. A small slice of planar2 (two outputs, 200 rows) keeps it fast.
 awk 'NR <= 2 || (NR - 3) % 10 == 0' "$datasets/planar2.csv" > "$work/planar2_200.csv"
 slice_data=(--data "$work/planar2_200.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2 --folds 3
             --restarts 0 --quiet)
-slice=("${slice_data[@]}" --kernels "se_ard;linear;se_ard + linear")
+slice=("${slice_data[@]}" --kernel "se_ard;linear;se_ard + linear")
 expect 0 'report-dir' -- "$gp_cv" --help
 expect 2 'no-html requires --report-dir' -- "$gp_cv" --data "$data" --no-html
 expect 3 "gnuplot .* not found.*--no-html" -- "$gp_cv" "${slice[@]}" --gnuplot /nonexistent/gnuplot --report-dir "$work/none"
 [ -e "$work/none" ] && fail "a run without gnuplot created its report folder"
-expect 11 "unknown kernel" -- "$gp_cv" --data "$data" --kernels "se_ard;bogus" --report-dir "$work/none"
+expect 11 "unknown kernel" -- "$gp_cv" --data "$data" --kernel "se_ard;bogus" --report-dir "$work/none"
 [ -e "$work/none" ] && fail "a run with a bad kernel created its report folder"
 expect 15 "gnuplot .*failed" -- "$gp_cv" "${slice[@]}" --gnuplot /bin/false --report-dir "$work/none/deeper"
 [ -e "$work/none" ] && fail "a run whose gnuplot failed created its report folder"
@@ -110,11 +110,11 @@ print("plots: %d per fold, %d per kernel" % (len(folds), len(bars)))
 sys.exit(0 if ok else 1)
 EOF
 check_self_contained_html "$html"
-out=$("$gp_cv" "${slice_data[@]}" --kernels "se_ard;linear" --report-dir "$work/rep_table")
+out=$("$gp_cv" "${slice_data[@]}" --kernel "se_ard;linear" --report-dir "$work/rep_table")
 grep -qF "report: $work/rep_table/report.html" <<<"$out" || fail "the table does not name the report"
 
 # --no-html: report.json only, no gnuplot needed.
-expect 0 'best:' -- "$gp_cv" "${slice_data[@]}" --kernels linear --no-html --gnuplot /nonexistent/gnuplot \
+expect 0 'best:' -- "$gp_cv" "${slice_data[@]}" --kernel linear --no-html --gnuplot /nonexistent/gnuplot \
   --report-dir "$work/nohtml"
 [ "$(ls -A "$work/nohtml" 2>/dev/null)" = "report.json" ] || fail "--no-html: expected report.json only"
 
@@ -127,7 +127,7 @@ cmp -s "$work/rep/report.json" "$work/rep_before.json" && cmp -s "$html" "$work/
 
 # Progress: on a terminal, refreshed per optimiser evaluation; none with --quiet or into a file.
 head -152 "$data" > "$work/pendulum_150.csv"
-quick=(--data "$work/pendulum_150.csv" --kernels "se_ard;linear" --folds 3 --restarts 0 --threads 2)
+quick=(--data "$work/pendulum_150.csv" --kernel "se_ard;linear" --folds 3 --restarts 0 --threads 2)
 if script -qefc true /dev/null >/dev/null 2>&1; then
   script -qefc "$(printf '%q ' "$gp_cv" "${quick[@]}")" /dev/null > "$work/tty.out" 2>&1 || fail "run on a terminal exited $?"
   grep -q '8/8 fits done' "$work/tty.out" || fail "no progress on a terminal: $(head -c 300 "$work/tty.out")"
@@ -143,26 +143,26 @@ fi
 [ -s "$work/notty.err" ] && fail "progress written to a file: $(head -c 300 "$work/notty.err")"
 
 # Sparse methods through every fold; closed-form LOO is refused for them.
-expect 0 'ranked by CV MSLL' -- "$gp_cv" "${slice_data[@]}" --kernels "se_ard" --method vfe --inducing 20
-expect 2 'loo needs an exact GP' -- "$gp_cv" "${slice_data[@]}" --kernels "se_ard" --method vfe --loo
+expect 0 'ranked by CV MSLL' -- "$gp_cv" "${slice_data[@]}" --kernel "se_ard" --method vfe --inducing 20
+expect 2 'loo needs an exact GP' -- "$gp_cv" "${slice_data[@]}" --kernel "se_ard" --method vfe --loo
 
 # gp-fit's fit flags (tools/common/fit_flags.hpp), errors in terms of the flags.
-"$gp_cv" "${slice_data[@]}" --kernels se_ard --objective loo --bounds noise_variance=1e-6:1 \
+"$gp_cv" "${slice_data[@]}" --kernel se_ard --objective loo --bounds noise_variance=1e-6:1 \
   --prior signal_variance=lognormal:0:2 --init noise_variance=0.01 --json > "$work/flags.json" || fail "fit flags run exited $?"
 json_check "$work/flags.json" 'd["objective"] == "loo"' 'len(d["kernels"]) == 1'
 expect 0 'bounds TEXT' -- "$gp_cv" --help
 expect 0 'subset TEXT' -- "$gp_cv" --help
-expect 12 "unknown hyperparameter 'foo' in --bounds" -- "$gp_cv" --data "$data" --kernels se_ard --folds 3 --restarts 0 --bounds foo=1:2
-expect 12 'noise_variance: need 0 < lo < hi' -- "$gp_cv" --data "$data" --kernels se_ard --folds 3 --bounds noise_variance=1:0.1
-expect 12 "bad prior 'gamma:1'" -- "$gp_cv" --data "$data" --kernels se_ard --folds 3 --prior noise_variance=gamma:1
-expect 12 "unknown hyperparameter 'nope' in --init" -- "$gp_cv" --data "$data" --kernels se_ard --folds 3 --init nope=1
-expect 2 'block-rows must be at least 1' -- "$gp_cv" "${slice_data[@]}" --kernels se_ard --method vfe --block-rows 0
-expect 2 'objective loo needs an exact GP' -- "$gp_cv" "${slice_data[@]}" --kernels se_ard --method vfe --objective loo
+expect 12 "unknown hyperparameter 'foo' in --bounds" -- "$gp_cv" --data "$data" --kernel se_ard --folds 3 --restarts 0 --bounds foo=1:2
+expect 12 'noise_variance: need 0 < lo < hi' -- "$gp_cv" --data "$data" --kernel se_ard --folds 3 --bounds noise_variance=1:0.1
+expect 12 "bad prior 'gamma:1'" -- "$gp_cv" --data "$data" --kernel se_ard --folds 3 --prior noise_variance=gamma:1
+expect 12 "unknown hyperparameter 'nope' in --init" -- "$gp_cv" --data "$data" --kernel se_ard --folds 3 --init nope=1
+expect 2 'block-rows must be at least 1' -- "$gp_cv" "${slice_data[@]}" --kernel se_ard --method vfe --block-rows 0
+expect 2 'objective loo needs an exact GP' -- "$gp_cv" "${slice_data[@]}" --kernel se_ard --method vfe --objective loo
 
 # --groups: folds of whole runs (a run label every 50 rows gives 4 runs).
 awk -F, 'NR == 1 { print; next } NR == 2 { print $0 ",trajectory"; next } { print $0 "," int((NR - 3) / 50) }' \
   "$work/planar2_200.csv" > "$work/runs.csv"
-runs=(--data "$work/runs.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1 --restarts 0 --quiet --kernels se_ard)
+runs=(--data "$work/runs.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1 --restarts 0 --quiet --kernel se_ard)
 expect 0 '"folds": 4' -- "$gp_cv" "${runs[@]}" --groups trajectory --folds 4 --json
 expect 2 'number of runs \(4\)' -- "$gp_cv" "${runs[@]}" --groups trajectory --folds 5
 expect 6 "no column 'run'" -- "$gp_cv" "${runs[@]}" --groups run --folds 2

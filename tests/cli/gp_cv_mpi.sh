@@ -14,12 +14,12 @@ export SOURCE_DATE_EPOCH=1800000000  # one fitted_at, so that files compare byte
 
 # Exact: 2 kernels x (3 folds + the all-data fit) = 8 tasks; the leave-one-out pass runs on the
 # all-data models, which reach process 0 as bytes from the others.
-exact=(--data "$datasets/pendulum.csv" --kernels "se_ard;matern52_ard + linear" --folds 3 --loo --max-iters 30 --threads 1
-       --quiet --report-dir rep --no-html --export-best best.json)
+exact=(--data "$datasets/pendulum.csv" --kernel "se_ard;matern52_ard + linear" --folds 3 --loo --max-iters 30 --threads 1
+       --quiet --report-dir rep --no-html --out best.json)
 # Sparse, with random folds and two outputs: 1 kernel x (4 folds + 1) = 5 tasks.
 sparse=(--data "$datasets/planar2.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2
-        --kernels se_ard --folds 4 --scheme random --seed 3 --method vfe --inducing 16 --max-iters 40 --threads 1
-        --quiet --report-dir rep --no-html --export-best best.json)
+        --kernel se_ard --folds 4 --scheme random --seed 3 --method vfe --inducing 16 --max-iters 40 --threads 1
+        --quiet --report-dir rep --no-html --out best.json)
 for case in exact sparse; do
   declare -n flags=$case
   mkdir "$case" && (cd "$case" && "$gp_cv" "${flags[@]}" >log 2>&1) || fail "$case: plain run failed: $(cat $case/log)"
@@ -47,8 +47,8 @@ json_check exact/rep/report.json "d['processes'] == 1" "len(d['kernels']) == 2" 
 
 # 400 inducing inputs: too many for the folds' 333 or 334 training rows, not for the all-data
 # fit's 500. The first fold's fit fails on process 0; the others learn it from the shared results.
-failing=(--data "$datasets/pendulum.csv" --kernels se_ard --folds 3 --method vfe --inducing 400 --max-iters 3 --threads 1 --quiet
-         --report-dir failed --no-html --export-best failed.json)
+failing=(--data "$datasets/pendulum.csv" --kernel se_ard --folds 3 --method vfe --inducing 400 --max-iters 3 --threads 1 --quiet
+         --report-dir failed --no-html --out failed.json)
 plain_message=$("$gp_cv" "${failing[@]}" 2>&1)
 plain_status=$?
 [ "$plain_status" -ne 0 ] || fail "the plain run of the failing folds exited 0"
@@ -67,7 +67,7 @@ done
 # refused once, before any fit.
 head -n 301 "$datasets/pendulum.csv" >d0.csv
 cp "$datasets/pendulum.csv" d1.csv
-message=$("${mpirun_[@]}" -np 2 bash -c 'exec "$0" --data "d$OMPI_COMM_WORLD_RANK.csv" --kernels se_ard --folds 2 --quiet' \
+message=$("${mpirun_[@]}" -np 2 bash -c 'exec "$0" --data "d$OMPI_COMM_WORLD_RANK.csv" --kernel se_ard --folds 2 --quiet' \
   "$gp_cv" 2>&1)
 status=$?
 [ "$status" -eq 2 ] || fail "processes reading different files exited $status, expected 2"

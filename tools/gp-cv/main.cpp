@@ -1,13 +1,13 @@
 // gp-cv: ranks kernels by cross-validation. For each kernel, K-fold CV refits the hyperparameters
 // on every training fold and scores the held-out fold (MSLL, SMSE, RMSE, NLPD per output); the
 // kernel is also fitted on all the data (its LML, and with --loo the closed-form leave-one-out
-// metrics at those hyperparameters). --export-best writes the winner's all-data model.
+// metrics at those hyperparameters). --out writes the winner's all-data model.
 //
-//   gp-cv --data FILE --inputs a,b --outputs r1,r2 --kernels "se_ard;matern52_ard;se_ard + linear"
+//   gp-cv --data FILE --inputs a,b --outputs r1,r2 --kernel se_ard --kernel matern52_ard --kernel "se_ard + linear"
 //         [--folds K] [--scheme blocked|random] [--seed S] [--restarts R] [--threads T]
 //         [--optimizer NAME] [--max-iters N] [--method auto|exact|sod|fitc|vfe] [--inducing M]
-//         [--groups COLUMN] [--loo] [--export-best MODEL] [--report-dir DIR [--no-html]]
-//         [--gnuplot PROGRAM] [--json] [--quiet]
+//         [--groups COLUMN] [--loo] [--out MODEL] [--report-dir DIR [--no-html]]
+//         [--gnuplot PROGRAM] [--json] [--quiet] [--version]   (docs/cli.md)
 //
 // --report-dir DIR writes report.json (what --json prints) and report.html: one self-contained
 // page with the ranking table and, per output, the kernels side by side in gnuplot plots inlined
@@ -54,6 +54,7 @@
 
 #include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
+#include "common/conventions.hpp"
 #include "common/mpi_launch.hpp"
 #include "common/fit_flags.hpp"
 #include "common/html_report.hpp"
@@ -75,10 +76,11 @@ struct Arguments : gpcomp::options::CvSettings {  // kernels, folds, scheme, fit
   std::string outputs = "residual";
   int threads = 0;
   bool loo = false;
-  std::string groups;
-  std::string command_line;  // run-label column: folds of whole runs
-  std::string export_best;
-  std::string report_dir;  // empty: no report
+  std::string groups;  // run-label column: folds of whole runs
+  std::string command_line;
+  std::vector<std::string> kernel;  // --kernel, each a spec or a ';' list; none: CvSettings::kernels
+  std::string out;                  // the best kernel's all-data model; empty: none
+  std::string report_dir;           // empty: no report
   bool no_html = false;
   std::string gnuplot = "gnuplot";
   bool json_output = false;
@@ -166,7 +168,7 @@ json summary_json(const Arguments& args, const std::string& data_path, const std
           {"seed", args.fit.seed}, {"restarts", args.fit.restarts}, {"optimizer", args.fit.optimizer},
           {"max_iters", args.fit.max_iters}, {"processes", processes}, {"threads", threads},
           {"best", ranked["best"]},
-          {"exported", args.export_best.empty() ? json(nullptr) : json(args.export_best)},
+          {"exported", args.out.empty() ? json(nullptr) : json(args.out)},
           {"kernels", std::move(ranked["kernels"])}, {"report", report_files}};
 }
 
@@ -208,7 +210,7 @@ void print_table(const Arguments& args, const std::string& data_path, const gpco
     }
   }
   std::cout << "\nbest: " << best.kernel;
-  if (!args.export_best.empty()) std::cout << " (fitted on all data -> " << args.export_best << ")";
+  if (!args.out.empty()) std::cout << " (fitted on all data -> " << args.out << ")";
   std::cout << '\n';
   if (!report_html.empty()) std::cout << "report: " << report_html << '\n';
 }
@@ -240,22 +242,27 @@ std::string colour_hex(std::size_t rank) {
 // A number for a gnuplot data file; '?' (set datafile missing) for NaN and infinities.
 std::string datum(double value) { return std::isfinite(value) ? report::shortest(value) : std::string("?"); }
 
-// Writes the data files and one script that draws every plot, runs gnuplot, and returns the plots
-// per output (their SVG files are in `directory`).
-std::vector<OutputPlots> draw_plots(const gpcomp::train::CrossValidationResult& cv, const std::vector<std::size_t>& order,
-                                    const std::vector<std::string>& output_names, const std::string& gnuplot,
-                                    const fs::path& directory) {
-  const std::size_t kernels = order.size();
-  const std::size_t folds = cv.folds.size();
-  std::ostringstream script;
-  script << "set encoding utf8\n"
-         << "cd " << report::gp_quote(directory.string()) << "\n";
+// The plots of one output: what draw_plots' stages share. `script` collects the gnuplot commands
+// of every plot, run once at the end.
+struct OutputPlotting {
+  const gpcomp::train::CrossValidationResult& cv;
+  const std::vector<std::size_t>& order;  // kernels in ranking order
+  std::size_t output = 0;
+  std::string name;   // the output's
+  std::string stem;   // of its files: o<output>
+  std::string xtics;  // gnuplot's kernel labels
+  std::ostringstream& script;
+  std::size_t kernels() const { return order.size(); }
+  std::size_t folds() const { return cv.folds.size(); }
+  const gpcomp::train::KernelCvResult& kernel(std::size_t rank) const { return cv.kernels[order[rank]]; }
+};
 
-  // Kernel names on the x axis, best marked as in the table; slanted when they would not fit.
+// Kernel names on the x axis, best marked as in the table; slanted when they would not fit.
+std::string kernel_xtics(const gpcomp::train::CrossValidationResult& cv, const std::vector<std::size_t>& order) {
   std::ostringstream xtics;
   std::size_t label_chars = 0;
   xtics << "set xtics (";
-  for (std::size_t rank = 0; rank < kernels; ++rank) {
+  for (std::size_t rank = 0; rank < order.size(); ++rank) {
     const std::size_t k = order[rank];
     std::string label = cv.kernels[k].kernel;
     if (k == static_cast<std::size_t>(cv.best)) label = std::string("* ").append(label);
@@ -263,113 +270,131 @@ std::vector<OutputPlots> draw_plots(const gpcomp::train::CrossValidationResult& 
     xtics << (rank > 0 ? ", " : "") << report::gp_quote(label) << " " << rank;
   }
   xtics << ")" << (label_chars > 48 ? " rotate by 25 right" : "") << "\nset xtics nomirror\n";
+  return xtics.str();
+}
 
+// <stem>_summary.dat: per kernel (ranking order) position, MSLL mean, sd, SMSE mean, sd, colour;
+// <stem>_folds.dat: per fold its number, then per kernel its MSLL and SMSE on that fold.
+void write_plot_data(const OutputPlotting& p, const fs::path& directory) {
+  std::string summary;
+  for (std::size_t rank = 0; rank < p.kernels(); ++rank) {
+    const gpcomp::train::OutputCvSummary& s = p.kernel(rank).outputs[p.output];
+    summary.append(std::to_string(rank)).append(" ").append(datum(s.msll.mean)).append(" ").append(datum(s.msll.sd));
+    summary.append(" ").append(datum(s.smse.mean)).append(" ").append(datum(s.smse.sd)).append(" ");
+    summary.append(std::to_string(kernel_colours[rank % std::size(kernel_colours)])).append("\n");
+  }
+  report::write_plain_file(directory / (p.stem + "_summary.dat"), summary);
+  std::string per_fold;
+  for (std::size_t f = 0; f < p.folds(); ++f) {
+    per_fold.append(std::to_string(f + 1));
+    for (std::size_t rank = 0; rank < p.kernels(); ++rank) {
+      const gpcomp::train::OutputMetrics& m = p.kernel(rank).folds[f][p.output];
+      per_fold.append(" ").append(datum(m.msll)).append(" ").append(datum(m.smse));
+    }
+    per_fold.append("\n");
+  }
+  report::write_plain_file(directory / (p.stem + "_folds.dat"), per_fold);
+}
+
+// Mean +- sd over folds per kernel, as bars with error bars; column 2: MSLL, 4: SMSE (of the
+// summary file).
+void add_bar_plot(const OutputPlotting& p, const char* metric, const char* what, int column, const std::string& caption,
+                  OutputPlots& plots) {
+  double lo = 0.0, hi = 0.0;
+  bool any = false;
+  for (std::size_t rank = 0; rank < p.kernels(); ++rank) {
+    const gpcomp::train::OutputCvSummary& s = p.kernel(rank).outputs[p.output];
+    const gpcomp::train::Spread& v = column == 2 ? s.msll : s.smse;
+    if (!std::isfinite(v.mean)) continue;
+    const double sd = std::isfinite(v.sd) ? v.sd : 0.0;
+    lo = std::min(lo, v.mean - sd);
+    hi = std::max(hi, v.mean + sd);
+    any = true;
+  }
+  const std::string title = std::string(p.name).append(": CV ").append(metric).append(" per kernel (mean ± sd over ")
+                                .append(std::to_string(p.folds())).append(" folds)");
+  if (!any) {
+    plots.notes.push_back(std::string("No plot '").append(title).append("': no kernel has a finite value."));
+    return;
+  }
+  if (!(hi > lo)) hi = lo + 1.0;
+  const double pad = 0.08 * (hi - lo);
+  Plot plot{std::string(p.stem).append("_").append(metric).append(".svg"), title, caption};
+  p.script << report::svg_terminal(540, 360) << "set output " << report::gp_quote(plot.file) << "\n"
+           << "set title " << report::gp_quote(plot.title) << "\n"
+           << "set datafile missing '?'\nset key off\nset xzeroaxis lt -1 lc rgb '#555555'\n"
+           << "set ylabel " << report::gp_quote(std::string("CV ").append(metric).append(" ").append(what)) << "\n"
+           << "set xrange [-0.6:" << p.kernels() - 1 << ".6]\n" << p.xtics
+           << "set yrange [" << report::shortest(lo < 0.0 ? lo - pad : 0.0) << ":"
+           << report::shortest(hi > 0.0 ? hi + pad : 0.0) << "]\n"
+           << "set style fill solid 0.75 border lc rgb '#333333'\n"
+           << "plot " << report::gp_quote(p.stem + "_summary.dat") << " using 1:" << column
+           << ":(0.6):6 with boxes lc rgb variable notitle, '' using 1:" << column << ":" << column + 1
+           << " with yerrorbars lc rgb '#222222' pt 7 ps 0.5 lw 1.2 notitle\n";
+  plots.plots.push_back(plot);
+}
+
+// Every fold's value, one line per kernel; offset 0: MSLL, 1: SMSE (of the folds file).
+void add_fold_plot(const OutputPlotting& p, const char* metric, int offset, const std::string& caption, OutputPlots& plots) {
+  bool any = false;
+  for (std::size_t rank = 0; rank < p.kernels(); ++rank) {
+    for (std::size_t f = 0; f < p.folds(); ++f) {
+      const gpcomp::train::OutputMetrics& m = p.kernel(rank).folds[f][p.output];
+      any = any || std::isfinite(offset == 0 ? m.msll : m.smse);
+    }
+  }
+  const std::string title = std::string(p.name).append(": ").append(metric).append(" per fold");
+  if (!any) {
+    plots.notes.push_back(std::string("No plot '").append(title).append("': no finite values."));
+    return;
+  }
+  Plot plot{std::string(p.stem).append("_").append(metric).append("_folds.svg"), title, caption};
+  p.script << report::svg_terminal(540, 360) << "set output " << report::gp_quote(plot.file) << "\n"
+           << "set title " << report::gp_quote(plot.title) << "\n"
+           << "set datafile missing '?'\nset key below horizontal\n"
+           << "set ylabel " << report::gp_quote(std::string(metric).append(" of the held-out fold"))
+           << "\nset xrange [0.7:" << p.folds() << ".3]\nset xtics 1 format 'fold %g'\n"
+           << (offset == 0 ? "" : "set yrange [0:*]\n") << "plot ";
+  for (std::size_t rank = 0; rank < p.kernels(); ++rank) {
+    p.script << (rank > 0 ? ", " : "") << (rank == 0 ? report::gp_quote(p.stem + "_folds.dat") : std::string("''"))
+             << " using 1:" << 2 + 2 * rank + static_cast<std::size_t>(offset) << " with linespoints pt "
+             << 5 + 2 * (rank % 4) << " ps 0.8 lw 1.5 lc rgb '" << colour_hex(rank) << "' title "
+             << report::gp_quote(p.kernel(rank).kernel);
+  }
+  p.script << "\n";
+  plots.plots.push_back(plot);
+}
+
+// Writes the data files and one script that draws every plot, runs gnuplot, and returns the plots
+// per output (their SVG files are in `directory`).
+std::vector<OutputPlots> draw_plots(const gpcomp::train::CrossValidationResult& cv, const std::vector<std::size_t>& order,
+                                    const std::vector<std::string>& output_names, const std::string& gnuplot,
+                                    const fs::path& directory) {
+  std::ostringstream script;
+  script << "set encoding utf8\n"
+         << "cd " << report::gp_quote(directory.string()) << "\n";
+  const std::string xtics = kernel_xtics(cv, order);
   std::vector<OutputPlots> all;
   for (std::size_t o = 0; o < output_names.size(); ++o) {
+    const OutputPlotting p{cv, order, o, output_names[o], std::string("o").append(std::to_string(o)), xtics, script};
     OutputPlots plots;
     plots.name = output_names[o];
-    const std::string& name = output_names[o];
-    const std::string stem = std::string("o").append(std::to_string(o));
-
-    // Per kernel (ranking order): position, MSLL mean, sd, SMSE mean, sd, colour.
-    std::string summary;
-    for (std::size_t rank = 0; rank < kernels; ++rank) {
-      const gpcomp::train::OutputCvSummary& s = cv.kernels[order[rank]].outputs[o];
-      summary.append(std::to_string(rank)).append(" ").append(datum(s.msll.mean)).append(" ").append(datum(s.msll.sd));
-      summary.append(" ").append(datum(s.smse.mean)).append(" ").append(datum(s.smse.sd)).append(" ");
-      summary.append(std::to_string(kernel_colours[rank % std::size(kernel_colours)])).append("\n");
-    }
-    report::write_plain_file(directory / (stem + "_summary.dat"), summary);
-    // Per fold: fold number, then per kernel (ranking order) its MSLL and SMSE on that fold.
-    std::string per_fold;
-    for (std::size_t f = 0; f < folds; ++f) {
-      per_fold.append(std::to_string(f + 1));
-      for (std::size_t rank = 0; rank < kernels; ++rank) {
-        const gpcomp::train::OutputMetrics& m = cv.kernels[order[rank]].folds[f][o];
-        per_fold.append(" ").append(datum(m.msll)).append(" ").append(datum(m.smse));
-      }
-      per_fold.append("\n");
-    }
-    report::write_plain_file(directory / (stem + "_folds.dat"), per_fold);
-
-    // (a), (b) mean +- sd over folds per kernel, as bars with error bars.
-    const auto bars = [&](const char* metric, const char* what, int column, const std::string& caption) {
-      double lo = 0.0, hi = 0.0;
-      bool any = false;
-      for (std::size_t rank = 0; rank < kernels; ++rank) {
-        const gpcomp::train::OutputCvSummary& s = cv.kernels[order[rank]].outputs[o];
-        const gpcomp::train::Spread& v = column == 2 ? s.msll : s.smse;
-        if (!std::isfinite(v.mean)) continue;
-        const double sd = std::isfinite(v.sd) ? v.sd : 0.0;
-        lo = std::min(lo, v.mean - sd);
-        hi = std::max(hi, v.mean + sd);
-        any = true;
-      }
-      const std::string title = std::string(name).append(": CV ").append(metric).append(" per kernel (mean ± sd over ")
-                                    .append(std::to_string(folds)).append(" folds)");
-      if (!any) {
-        plots.notes.push_back(std::string("No plot '").append(title).append("': no kernel has a finite value."));
-        return;
-      }
-      if (!(hi > lo)) hi = lo + 1.0;
-      const double pad = 0.08 * (hi - lo);
-      Plot plot{std::string(stem).append("_").append(metric).append(".svg"), title, caption};
-      script << report::svg_terminal(540, 360) << "set output " << report::gp_quote(plot.file) << "\n"
-             << "set title " << report::gp_quote(plot.title) << "\n"
-             << "set datafile missing '?'\nset key off\nset xzeroaxis lt -1 lc rgb '#555555'\n"
-             << "set ylabel " << report::gp_quote(std::string("CV ").append(metric).append(" ").append(what)) << "\n"
-             << "set xrange [-0.6:" << kernels - 1 << ".6]\n" << xtics.str()
-             << "set yrange [" << report::shortest(lo < 0.0 ? lo - pad : 0.0) << ":"
-             << report::shortest(hi > 0.0 ? hi + pad : 0.0) << "]\n"
-             << "set style fill solid 0.75 border lc rgb '#333333'\n"
-             << "plot " << report::gp_quote(stem + "_summary.dat") << " using 1:" << column
-             << ":(0.6):6 with boxes lc rgb variable notitle, '' using 1:" << column << ":" << column + 1
-             << " with yerrorbars lc rgb '#222222' pt 7 ps 0.5 lw 1.2 notitle\n";
-      plots.plots.push_back(plot);
-    };
-    bars("MSLL", "(lower is better)", 2,
-         "Mean standardised log loss of the held-out folds per kernel: the bar is the mean over the folds, the "
-         "whisker one sample standard deviation. Below zero the kernel beats a normal with the training fold's "
-         "mean and variance; lower is better.");
-    bars("SMSE", "(lower is better)", 4,
-         "Standardised mean squared error of the held-out folds per kernel (0 perfect, 1 predicting the "
-         "training mean): bar the mean over the folds, whisker one sample standard deviation.");
-
-    // (c), (d) every fold's value, one line per kernel.
-    const auto lines = [&](const char* metric, int offset, const std::string& caption) {
-      bool any = false;
-      for (std::size_t rank = 0; rank < kernels; ++rank) {
-        for (std::size_t f = 0; f < folds; ++f) {
-          const gpcomp::train::OutputMetrics& m = cv.kernels[order[rank]].folds[f][o];
-          any = any || std::isfinite(offset == 0 ? m.msll : m.smse);
-        }
-      }
-      const std::string title = std::string(name).append(": ").append(metric).append(" per fold");
-      if (!any) {
-        plots.notes.push_back(std::string("No plot '").append(title).append("': no finite values."));
-        return;
-      }
-      Plot plot{std::string(stem).append("_").append(metric).append("_folds.svg"), title, caption};
-      script << report::svg_terminal(540, 360) << "set output " << report::gp_quote(plot.file) << "\n"
-             << "set title " << report::gp_quote(plot.title) << "\n"
-             << "set datafile missing '?'\nset key below horizontal\n"
-             << "set ylabel " << report::gp_quote(std::string(metric).append(" of the held-out fold"))
-             << "\nset xrange [0.7:" << folds << ".3]\nset xtics 1 format 'fold %g'\n"
-             << (offset == 0 ? "" : "set yrange [0:*]\n") << "plot ";
-      for (std::size_t rank = 0; rank < kernels; ++rank) {
-        script << (rank > 0 ? ", " : "") << (rank == 0 ? report::gp_quote(stem + "_folds.dat") : std::string("''"))
-               << " using 1:" << 2 + 2 * rank + static_cast<std::size_t>(offset) << " with linespoints pt "
-               << 5 + 2 * (rank % 4) << " ps 0.8 lw 1.5 lc rgb '" << colour_hex(rank) << "' title "
-               << report::gp_quote(cv.kernels[order[rank]].kernel);
-      }
-      script << "\n";
-      plots.plots.push_back(plot);
-    };
-    lines("MSLL", 0,
-          "MSLL of every held-out fold, one line per kernel (colours as in the bars). Blocked folds are "
-          "contiguous stretches of the log, so a fold that is hard for every kernel is a part of the motion "
-          "unlike the rest.");
-    lines("SMSE", 1, "SMSE of every held-out fold, one line per kernel.");
+    write_plot_data(p, directory);
+    add_bar_plot(p, "MSLL", "(lower is better)", 2,
+                 "Mean standardised log loss of the held-out folds per kernel: the bar is the mean over the folds, the "
+                 "whisker one sample standard deviation. Below zero the kernel beats a normal with the training fold's "
+                 "mean and variance; lower is better.",
+                 plots);
+    add_bar_plot(p, "SMSE", "(lower is better)", 4,
+                 "Standardised mean squared error of the held-out folds per kernel (0 perfect, 1 predicting the "
+                 "training mean): bar the mean over the folds, whisker one sample standard deviation.",
+                 plots);
+    add_fold_plot(p, "MSLL", 0,
+                  "MSLL of every held-out fold, one line per kernel (colours as in the bars). Blocked folds are "
+                  "contiguous stretches of the log, so a fold that is hard for every kernel is a part of the motion "
+                  "unlike the rest.",
+                  plots);
+    add_fold_plot(p, "SMSE", 1, "SMSE of every held-out fold, one line per kernel.", plots);
     all.push_back(std::move(plots));
   }
   script << "unset output\n";
@@ -488,6 +513,114 @@ std::string make_html(const Arguments& args, const json& summary, const gpcomp::
 
 // ---------------------------------------------------------------- main
 
+// ---------------------------------------------------------------- stages of a run
+// run: prepare (data, folds, options) -> cross-validate (under mpirun, spread over the processes)
+// -> summary -> plots and HTML -> the best model -> the report folder -> JSON or the table.
+
+// The kernels of every --kernel (each a spec or a ';' list), or the default list.
+std::string kernel_list(const Arguments& args) {
+  if (args.kernel.empty()) return args.kernels;
+  std::string list;
+  for (const std::string& k : args.kernel) list.append(list.empty() ? "" : ";").append(k);
+  return list;
+}
+
+// What the cross-validation starts from: the same on every process (each reads the whole file).
+struct CvJob {
+  int processes = 1;
+  bool speaks = true;  // only the first process prints and writes
+  bool write_report = false, write_html = false;
+  std::string data_path, gnuplot, fitted_at, data_sha256;
+  std::vector<std::string> kernels;
+  gpcomp::train::Dataset data;
+  std::vector<gpcomp::train::Fold> folds;
+  gpcomp::train::FitOptions base;
+};
+
+void load_job(const Arguments& args, CvJob& job) {
+  if (job.write_html && job.speaks) job.gnuplot = report::require_gnuplot(args.gnuplot, "pass --no-html (report.json only)");
+  job.fitted_at = gpcomp::tools::fixed_fitted_at();
+  job.kernels = gpcomp::train::split_kernel_list(kernel_list(args));
+  const gpcomp::train::FoldScheme scheme = gpcomp::train::fold_scheme_from_name(args.scheme);
+  job.data = gpcomp::train::load_dataset(job.data_path, gpcomp::train::split_names(args.inputs),
+                                         gpcomp::train::split_names(args.outputs));
+  if (args.groups.empty()) {
+    job.folds = gpcomp::train::make_folds(job.data.rows(), args.folds, scheme, args.fit.seed);
+  } else {
+    if (scheme != gpcomp::train::FoldScheme::blocked) throw Error(ErrorCode::usage, "--groups makes folds of whole runs; it takes no --scheme random");
+    const gpcomp::train::Dataset runs = gpcomp::train::load_dataset(job.data_path, {args.groups}, gpcomp::train::split_names(args.outputs));
+    job.folds = gpcomp::train::make_run_folds(runs.inputs.col(0), args.folds);
+  }
+  job.base = gpcomp::options::to_fit_options(args.fit);
+  job.data_sha256 = gpcomp::sha256_file_hex(job.data_path);
+}
+
+gpcomp::train::CrossValidationOptions cv_options(const Arguments& args, bool speaks) {
+  gpcomp::train::CrossValidationOptions options;
+  options.threads = args.threads;
+  options.with_loo = args.loo;
+  // Like gp-fit: progress only for a person watching, never into a log.
+  if (speaks && !args.quiet && ::isatty(STDERR_FILENO) == 1) {
+    auto line = std::make_shared<ProgressLine>();
+    options.progress = [line](const gpcomp::train::CvProgress& p) { (*line)(p); };
+  }
+  return options;
+}
+
+#ifdef GPCOMP_WITH_MPI
+// Every process must have read the same file (one path may name different files on machines
+// without a shared file system).
+void check_same_data(const MpiJob& mpi, const std::string& data_sha256) {
+  mpi.agree([&] {
+    const std::vector<std::string> read = mpi.share(data_sha256);
+    for (std::size_t r = 1; r < read.size(); ++r) {
+      if (read[r] != read[0]) {
+        throw Error(ErrorCode::usage, "process " + std::to_string(r) + " read other data than process 0 (sha256 " +
+                                          read[r].substr(0, 12) + " against " + read[0].substr(0, 12) +
+                                          "); give every process the same file");
+      }
+    }
+  });
+}
+#endif
+
+// Loads the job and cross-validates; under mpirun every step is agreed, so that an error is
+// reported once and a failed task fails every process alike.
+gpcomp::train::CrossValidationResult cross_validate(const Arguments& args, CvJob& job,
+                                                    gpcomp::train::CrossValidationOptions& options, const MpiJob* mpi) {
+  gpcomp::train::CrossValidationResult cv;
+  const auto run_folds = [&] { cv = gpcomp::train::cross_validate(job.data, job.kernels, job.base, job.folds, options); };
+#ifdef GPCOMP_WITH_MPI
+  if (job.processes > 1) {
+    mpi->agree([&] { load_job(args, job); });
+    check_same_data(*mpi, job.data_sha256);
+    // Cores shared by this machine's processes (the result does not depend on it).
+    if (options.threads == 0) {
+      options.threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / mpi->processes_on_this_machine());
+    }
+    options.split = mpi;
+    mpi->agree(run_folds);
+    return cv;
+  }
+#else
+  (void)mpi;
+#endif
+  load_job(args, job);
+  run_folds();
+  return cv;
+}
+
+// The best kernel's all-data model with what only the tool knows (fit_gp wrote the rest).
+void save_best_model(const Arguments& args, const CvJob& job, const gpcomp::train::KernelCvResult& best) {
+  gpcomp::Model model = best.model;
+  model.provenance.tool = std::string("gp-cv ").append(gpcomp::version());
+  model.provenance.command_line = args.command_line;
+  model.provenance.dataset.sha256 = job.data_sha256;
+  model.provenance.cross_validation = {args.folds, args.scheme, best.msll.mean, best.smse.mean};
+  if (!job.fitted_at.empty()) model.provenance.fitted_at = job.fitted_at;
+  gpcomp::save_model(model, args.out);
+}
+
 // mpi: the job's processes under mpirun, else nullptr (one process, no MPI).
 int run(const Arguments& args, const MpiJob* mpi) {
 #ifndef GPCOMP_WITH_MPI
@@ -497,120 +630,45 @@ int run(const Arguments& args, const MpiJob* mpi) {
                                       std::to_string(k) + " times over under mpirun; run it as one process");
   }
 #endif
-  const int processes = mpi ? mpi->processes() : 1;
-  const bool speaks = !mpi || mpi->process() == 0;  // only the first process prints and writes
-  const bool write_report = !args.report_dir.empty();
-  const bool write_html = write_report && !args.no_html;
-  const std::string data_path = args.data.empty() ? default_dataset() : args.data;
-  std::string gnuplot, fitted_at, data_sha256;
-  std::vector<std::string> kernels;
-  gpcomp::train::Dataset data;
-  std::vector<gpcomp::train::Fold> folds;
-  gpcomp::train::FitOptions base;
-  // The same on every process (each reads the whole file); agreed under mpirun, so that an error
-  // is reported once.
-  const auto setup = [&] {
-    if (write_html && speaks) gnuplot = report::require_gnuplot(args.gnuplot, "pass --no-html (report.json only)");
-    fitted_at = gpcomp::tools::fixed_fitted_at();
-    kernels = gpcomp::train::split_kernel_list(args.kernels);
-    const gpcomp::train::FoldScheme scheme = gpcomp::train::fold_scheme_from_name(args.scheme);
-    data = gpcomp::train::load_dataset(data_path, gpcomp::train::split_names(args.inputs),
-                                       gpcomp::train::split_names(args.outputs));
-    if (args.groups.empty()) {
-      folds = gpcomp::train::make_folds(data.rows(), args.folds, scheme, args.fit.seed);
-    } else {
-      if (scheme != gpcomp::train::FoldScheme::blocked) throw Error(ErrorCode::usage, "--groups makes folds of whole runs; it takes no --scheme random");
-      const gpcomp::train::Dataset runs = gpcomp::train::load_dataset(data_path, {args.groups}, gpcomp::train::split_names(args.outputs));
-      folds = gpcomp::train::make_run_folds(runs.inputs.col(0), args.folds);
-    }
-    base = gpcomp::options::to_fit_options(args.fit);
-    data_sha256 = gpcomp::sha256_file_hex(data_path);
-  };
-
-  gpcomp::train::CrossValidationOptions options;
-  options.threads = args.threads;
-  options.with_loo = args.loo;
-  // Like gp-fit: progress only for a person watching, never into a log.
-  if (speaks && !args.quiet && ::isatty(STDERR_FILENO) == 1) {
-    auto line = std::make_shared<ProgressLine>();
-    options.progress = [line](const gpcomp::train::CvProgress& p) { (*line)(p); };
-  }
-  gpcomp::train::CrossValidationResult cv;
-  const auto cross_validate = [&] { cv = gpcomp::train::cross_validate(data, kernels, base, folds, options); };
-#ifdef GPCOMP_WITH_MPI
-  if (processes > 1) {
-    mpi->agree(setup);
-    // Every process must have read the same file (one path may name different files on machines
-    // without a shared file system).
-    mpi->agree([&] {
-      const std::vector<std::string> read = mpi->share(data_sha256);
-      for (std::size_t r = 1; r < read.size(); ++r) {
-        if (read[r] != read[0]) {
-          throw Error(ErrorCode::usage, "process " + std::to_string(r) + " read other data than process 0 (sha256 " +
-                                            read[r].substr(0, 12) + " against " + read[0].substr(0, 12) +
-                                            "); give every process the same file");
-        }
-      }
-    });
-    // Cores shared by this machine's processes (the result does not depend on it).
-    if (options.threads == 0) {
-      options.threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / mpi->processes_on_this_machine());
-    }
-    options.split = mpi;
-    // A failed task fails every process alike (cross_validate shares the errors too).
-    mpi->agree(cross_validate);
-  } else {
-    setup();
-    cross_validate();
-  }
-#else
-  setup();
-  cross_validate();
-#endif
-  if (!speaks) return 0;
-  const gpcomp::train::KernelCvResult& best = cv.kernels[static_cast<std::size_t>(cv.best)];
+  CvJob job;
+  job.processes = mpi ? mpi->processes() : 1;
+  job.speaks = !mpi || mpi->process() == 0;
+  job.write_report = !args.report_dir.empty();
+  job.write_html = job.write_report && !args.no_html;
+  job.data_path = args.data.empty() ? default_dataset() : args.data;
+  gpcomp::train::CrossValidationOptions options = cv_options(args, job.speaks);
+  const gpcomp::train::CrossValidationResult cv = cross_validate(args, job, options, mpi);
+  if (!job.speaks) return 0;
   const std::vector<std::size_t> order(cv.ranking.begin(), cv.ranking.end());
 
   const fs::path dir(args.report_dir);
   json report_files = nullptr;
-  if (write_report) {
+  if (job.write_report) {
     std::vector<std::string> files = {(dir / "report.json").string()};
-    if (write_html) files.push_back((dir / "report.html").string());
+    if (job.write_html) files.push_back((dir / "report.html").string());
     report_files = {{"dir", dir.string()}, {"files", files}};
   }
-  const json summary =
-      summary_json(args, data_path, data_sha256, data, cv, processes, gpcomp::train::resolve_threads(options.threads),
-                   report_files);
+  const json summary = summary_json(args, job.data_path, job.data_sha256, job.data, cv, job.processes,
+                                    gpcomp::train::resolve_threads(options.threads), report_files);
 
   // Everything that can fail slowly (gnuplot) happens before the first file is written.
   std::string html;
-  if (write_html) {
+  if (job.write_html) {
     const report::TemporaryDirectory temporary("gp-cv");
-    const std::vector<OutputPlots> plots = draw_plots(cv, order, data.output_names, gnuplot, temporary.path());
+    const std::vector<OutputPlots> plots = draw_plots(cv, order, job.data.output_names, job.gnuplot, temporary.path());
     html = make_html(args, summary, cv, order, plots, temporary.path());
   }
-
-  if (!args.export_best.empty()) {
-    gpcomp::Model model = best.model;
-    // What only the tool knows; fit_gp wrote the rest.
-    model.provenance.tool = std::string("gp-cv ").append(gpcomp::version());
-    model.provenance.command_line = args.command_line;
-    model.provenance.dataset.sha256 = data_sha256;
-    model.provenance.cross_validation = {args.folds, args.scheme, best.msll.mean, best.smse.mean};
-    if (!fitted_at.empty()) model.provenance.fitted_at = fitted_at;
-    gpcomp::save_model(model, args.export_best);
-  }
-
-  if (write_report) {
+  if (!args.out.empty()) save_best_model(args, job, cv.kernels[static_cast<std::size_t>(cv.best)]);
+  if (job.write_report) {
     std::vector<std::pair<std::string, std::string>> files = {{"report.json", summary.dump(2) + "\n"}};
-    if (write_html) files.emplace_back("report.html", html);
+    if (job.write_html) files.emplace_back("report.html", html);
     report::write_report_folder(dir, files);
   }
 
   if (args.json_output) {
     std::cout << summary.dump(2) << '\n';
   } else {
-    print_table(args, data_path, data, cv, order, write_html ? (dir / "report.html").string() : std::string());
+    print_table(args, job.data_path, job.data, cv, order, job.write_html ? (dir / "report.html").string() : std::string());
   }
   return 0;
 }
@@ -619,6 +677,10 @@ int run(const Arguments& args, const MpiJob* mpi) {
 
 int main(int argc, char** argv) {
   Arguments args;
+  args.command_line = gpcomp::tools::command_line(argc, argv);
+  const gpcomp::tools::LaunchedJob launched(&argc, &argv);  // MPI only when mpirun started us
+  const MpiJob* mpi = launched.get();
+  const bool speaks = !mpi || mpi->process() == 0;
   CLI::App app{"gp-cv: choose a GP kernel by cross-validation.\n"
                "For each kernel, K-fold CV refits the hyperparameters on each training fold and scores the\n"
                "held-out fold (MSLL, SMSE, RMSE, NLPD); the kernels are ranked by mean CV MSLL, with the\n"
@@ -629,34 +691,35 @@ int main(int argc, char** argv) {
   app.add_option("--data", args.data, "CSV file with a header row (default: the bundled datasets/pendulum.csv)");
   app.add_option("--inputs", args.inputs, "Input columns, comma-separated")->capture_default_str();
   app.add_option("--outputs", args.outputs, "Output columns, comma-separated; one GP each")->capture_default_str();
-  app.add_option("--kernels", args.kernels, "Kernel specs to compare, separated by ';'")->capture_default_str();
+  app.add_option("--kernel", args.kernel,
+                 "A kernel spec to compare; give it once per kernel, or once with specs separated by ';' "
+                 "(default: " + args.kernels + ")")
+      ->allow_extra_args(false);
+  gpcomp::tools::add_deprecated_alias(app, "gp-cv", "--kernels", "--kernel", args.kernel, speaks);
   app.add_option("--folds", args.folds, "Number of folds K (2 .. rows)")->capture_default_str();
   app.add_option("--scheme", args.scheme,
                  "blocked (contiguous rows; the default, because time-series neighbours leak across random "
                  "folds) or random (a seeded permutation)")
       ->capture_default_str()->check(CLI::IsMember({"blocked", "random"}));
   gpcomp::tools::add_fit_flags(app, args.fit);  // every fold is fitted with them, as gp-fit would
-  app.add_option("--threads", args.threads, "Threads over the (kernel, fold) fits (0: all cores)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  gpcomp::tools::add_threads_option(app, args.threads, "the fits of every kernel and fold, concurrently");
   app.add_option("--groups", args.groups,
                  "Column of run labels (e.g. gp-residual's trajectory): folds of whole runs, no run split "
                  "between training and test");
   app.add_flag("--loo", args.loo,
                "Also report closed-form leave-one-out metrics at the all-data hyperparameters (R&W 5.4.2)");
-  app.add_option("--export-best", args.export_best, "Write the best kernel's all-data model to this file");
-  CLI::Option* report_dir = app.add_option(
-      "--report-dir", args.report_dir,
+  gpcomp::tools::add_out_option(app, args.out, "Write the best kernel's all-data model to this file (.json or .cbor)");
+  gpcomp::tools::add_deprecated_alias(app, "gp-cv", "--export-best", "--out", args.out, speaks);
+  CLI::Option* report_dir = gpcomp::tools::add_report_dir_option(
+      app, args.report_dir,
       "Write report.json (what --json prints) and report.html (ranking table, the kernels side by side in plots) "
-      "into this folder");
+      "into this folder (default: no report)");
   app.add_flag("--no-html", args.no_html, "With --report-dir: write report.json but no report.html (no gnuplot needed)")
       ->needs(report_dir);
   report::add_gnuplot_option(app, args.gnuplot);
-  app.add_flag("--json", args.json_output, "Print one JSON object instead of the table");
-  app.add_flag("--quiet", args.quiet, "No progress on stderr (there is none either when stderr is not a terminal)");
-  args.command_line = gpcomp::tools::command_line(argc, argv);
-  const gpcomp::tools::LaunchedJob launched(&argc, &argv);  // MPI only when mpirun started us
-  const MpiJob* mpi = launched.get();
+  gpcomp::tools::add_json_flag(app, args.json_output, "the ranking, as report.json");
+  gpcomp::tools::add_quiet_flag(app, args.quiet, "the progress of the running fits on a terminal");
   const auto run_job = [&] { return gpcomp::tools::run_in_this_job("gp-cv", mpi, [&] { return run(args, mpi); }); };
   return gpcomp::tools::run_command_line(
-      app, "gp-cv", argc, argv, [&] { return gpcomp::tools::with_flag_names(run_job); }, !mpi || mpi->process() == 0);
+      app, "gp-cv", argc, argv, [&] { return gpcomp::tools::with_flag_names(run_job); }, speaks);
 }
