@@ -104,7 +104,7 @@ expect 0 '"inducing_inputs": 30' -- "$gp_eval" --model "$work/vfe.json" --data "
 
 # Error bounds: a calibrated bound written into a copy of the model, then scored as the stored one.
 "$gp_eval" --model "$work/pend.json" --data "$datasets/pendulum_clean.csv" --no-report --json --error-bound calibrated:0.9 \
-  --model-out "$work/bounded.json" > "$work/bound.out" || fail "gp-eval --error-bound calibrated:0.9 exited $?"
+  --out "$work/bounded.json" > "$work/bound.out" || fail "gp-eval --error-bound calibrated:0.9 exited $?"
 json_check "$work/bound.out" 'd["error_bounds"][-1]["label"] == "requested" and d["error_bounds"][-1]["method"] == "calibrated"' \
   'd["error_bounds"][-1]["coverage"][0] >= 0.9 and d["error_bounds"][-1]["beta"][0] > 0' \
   'any(b["label"] == "uniform" and b["variance"] == "latent" for b in d["error_bounds"])'
@@ -113,7 +113,7 @@ json_check "$work/stored.out" 'd["error_bounds"][0]["label"] == "stored" and d["
   'd["error_bounds"][0]["source"].endswith("pendulum_clean.csv")'
 expect 0 'stored +calibrated 90.00 % \(sigma observation\)' -- "$gp_eval" --model "$work/bounded.json" --data "$data" --no-report
 # Out of sample: calibrated on one noisy run, scored on another (other noise): near its level.
-"$gp_eval" --model "$work/pend.json" --data "$data" --no-report --error-bound calibrated:0.9 --model-out "$work/bounded_noisy.json" \
+"$gp_eval" --model "$work/pend.json" --data "$data" --no-report --error-bound calibrated:0.9 --out "$work/bounded_noisy.json" \
   > /dev/null || fail "gp-eval --error-bound on $data"
 python3 - "$datasets/pendulum_clean.csv" "$work/other_noise.csv" <<'EOF'
 import random, sys
@@ -132,11 +132,11 @@ EOF
 json_check "$work/other.out" '0.8 <= d["error_bounds"][0]["coverage"][0] <= 0.97'
 expect 2 'expected calibrated:P or uniform:P' -- "$gp_eval" --model "$work/pend.json" --data "$data" --no-report --error-bound guess:0.9
 expect 2 'expected calibrated:P or uniform:P' -- "$gp_eval" --model "$work/pend.json" --data "$data" --no-report --error-bound calibrated:1.5
-expect 2 'give --error-bound' -- "$gp_eval" --model "$work/pend.json" --data "$data" --no-report --model-out "$work/never.json"
+expect 2 'give --error-bound' -- "$gp_eval" --model "$work/pend.json" --data "$data" --no-report --out "$work/never.json"
 expect 2 'is for exact GPs' -- "$gp_eval" --model "$work/vfe.json" --data "$data" --no-report --error-bound uniform:0.99 \
-  --model-out "$work/never.json"
+  --out "$work/never.json"
 expect 2 'needs a model with variances' -- "$gp_eval" --model "$work/mean_only.json" --data "$data" --no-report \
-  --error-bound calibrated:0.9 --model-out "$work/never.json"
+  --error-bound calibrated:0.9 --out "$work/never.json"
 [ -e "$work/never.json" ] && fail "a refused --error-bound wrote its model"
 
 echo "$failures failure(s)"

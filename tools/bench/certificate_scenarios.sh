@@ -24,7 +24,7 @@ awk -F, 'NR<=2 || $1>=5' "$work/pendulum_10.csv" > "$work/pendulum_heldout.csv"
 for m in planar2 pendulum; do
   for b in calibrated uniform; do
     "$eval" --model "$work/$m.json" --data "$work/${m}_heldout.csv" --no-report --json --error-bound "$b:0.99" \
-      --model-out "$work/${m}_$b.json" > "$work/${m}_$b.eval.json"
+      --out "$work/${m}_$b.json" > "$work/${m}_$b.eval.json"
   done
 done
 

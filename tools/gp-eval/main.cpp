@@ -1,7 +1,8 @@
 // gp-eval: scores a frozen GP residual model on a test CSV file and writes a report.
 //
 //   gp-eval --model MODEL --data TEST.csv [--report-dir DIR] [--json] [--no-report] [--no-html]
-//           [--gnuplot PROGRAM] [--error-bound calibrated:P|uniform:P [--model-out FILE]]
+//           [--gnuplot PROGRAM] [--error-bound calibrated:P|uniform:P [--out FILE]] [--quiet] [--version]
+//           (docs/cli.md)
 //
 // The model is loaded through the runtime library and scored by gpcomp::train::evaluate
 // (include/gpcomp/train/evaluation.hpp, shared with cross-validation): every row predicted with a
@@ -20,10 +21,11 @@
 //
 // Error bounds (gpcomp/runtime/error_bound.hpp, gpcomp/train/error_bound.hpp): the coverage on
 // the test rows of the bound the model stores, of the uniform bound of Lederer et al. at 99 %
-// where it applies, and of --error-bound's. --model-out writes the model with that bound
+// where it applies, and of --error-bound's. --out writes the model with that bound
 // attached (a calibrated bound calibrates on these rows: its coverage here is in-sample).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <optional>
 #include <cstdio>
 #include <filesystem>
@@ -51,6 +53,7 @@
 #include "gpcomp/runtime/version.hpp"
 
 #include "common/cli_main.hpp"
+#include "common/conventions.hpp"
 #include "common/html_report.hpp"
 
 namespace {
@@ -81,7 +84,10 @@ struct Arguments {
   bool no_report = false;
   bool no_html = false;
   std::string error_bound;  // method:confidence
-  std::string model_out;
+  std::string out;          // the model with that bound; empty: none
+  bool quiet = false;
+  int threads = 0;
+  std::uint64_t seed = 0;
 };
 
 // ---------------------------------------------------------------- evaluation
@@ -633,8 +639,8 @@ int run(const Arguments& args) {
     gnuplot = require_gnuplot(args.gnuplot, "pass --no-html (report.json and predictions.csv only) or --no-report");
   }
 
-  if (!args.model_out.empty() && args.error_bound.empty()) {
-    throw Error(ErrorCode::usage, "--model-out writes the model with the bound of --error-bound; give --error-bound");
+  if (!args.out.empty() && args.error_bound.empty()) {
+    throw Error(ErrorCode::usage, "--out writes the model with the bound of --error-bound; give --error-bound");
   }
   std::optional<std::pair<gpcomp::ErrorBoundMethod, double>> requested;
   if (!args.error_bound.empty()) requested = parse_error_bound(args.error_bound);
@@ -662,10 +668,10 @@ int run(const Arguments& args) {
     const std::vector<OutputPlots> plots = draw_plots(ev, gnuplot, temporary.path());
     html = make_html(ev, summary, plots, temporary.path());
   }
-  if (!args.model_out.empty()) {
+  if (!args.out.empty()) {
     gpcomp::Model bounded = *ev.model;
     bounded.error_bound = ev.bounds.back().bound;
-    gpcomp::save_model(bounded, args.model_out);
+    gpcomp::save_model(bounded, args.out);
   }
   if (write_report) {
     std::vector<std::pair<std::string, std::string>> files = {{"predictions.csv", predictions_csv(ev)},
@@ -691,15 +697,19 @@ int main(int argc, char** argv) {
                "Predictive standard deviations are those of a new observation (latent + noise variance)."};
   app.add_option("--model", args.model, "Model file written by gp-fit (.json or .cbor)")->required();
   app.add_option("--data", args.data, "Test CSV file with the model's input and output columns")->required();
-  app.add_option("--report-dir", args.report_dir,
-                 "Folder for report.json, predictions.csv and report.html (default: reports/<model file stem>)");
-  app.add_flag("--json", args.json_output, "Print one JSON object (the contents of report.json) instead of the table");
+  gpcomp::tools::add_report_dir_option(
+      app, args.report_dir, "Folder for report.json, predictions.csv and report.html (default: reports/<model file stem>)");
+  gpcomp::tools::add_json_flag(app, args.json_output, "the contents of report.json");
   app.add_flag("--no-report", args.no_report, "Write no report folder, only print the metrics");
   app.add_flag("--no-html", args.no_html, "Write report.json and predictions.csv but no report.html (no gnuplot needed)");
   gpcomp::tools::report::add_gnuplot_option(app, args.gnuplot);
   app.add_option("--error-bound", args.error_bound,
                  "Compute an error bound |y - mean| <= beta sigma + offset and report its coverage: calibrated:P (beta the "
                  "P-quantile of |error| / sigma on these rows) or uniform:P (Lederer et al. 2019, exact se / matern52 models)");
-  app.add_option("--model-out", args.model_out, "Write the model with the --error-bound bound stored in it (.json or .cbor)");
+  gpcomp::tools::add_out_option(app, args.out, "Write the model with the --error-bound bound stored in it (.json or .cbor)");
+  gpcomp::tools::add_deprecated_alias(app, "gp-eval", "--model-out", "--out", args.out);
+  gpcomp::tools::add_quiet_flag(app, args.quiet, "gp-eval prints its table on stdout, nothing else on stderr");
+  gpcomp::tools::add_threads_option(app, args.threads, "gp-eval predicts on one thread; taken for a uniform command line");
+  gpcomp::tools::add_seed_option(app, args.seed, "gp-eval draws nothing at random; taken for a uniform command line");
   return gpcomp::tools::run_command_line(app, "gp-eval", argc, argv, [&] { return run(args); });
 }

@@ -3,26 +3,30 @@
 //   gp-residual --log LOG.csv --urdf ROBOT.urdf [--base L --tip L] [--gravity X,Y,Z]
 //               --q q1,... [--dq dq1,...] [--ddq ddq1,...] --tau tau1,... (--time t | --dt S)
 //               [--run COLUMN] [--differentiate central|savgol:W:P] [--lowpass HZ] [--max-gap F]
-//               [--trim N] [--features q,dq,ddq] [--out RESIDUALS.csv] [--quiet]
+//               [--trim N] [--features q,dq,ddq] [--out RESIDUALS.csv] [--quiet] [--json] [--version]
+//               (docs/cli.md)
 //
 // residual = tau - tau_nom(q, dq, ddq), with tau_nom from the URDF chain (KDL recursive
 // Newton-Euler) and missing velocities and accelerations differentiated from the log (see
 // gpcomp/dynamics/residual_log.hpp). The output's first line is "# gp-residual <the arguments>";
 // it is written atomically, so a failed run leaves nothing behind.
+#include <cstdint>
 #include <iostream>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "gpcomp/train/csv.hpp"
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/dynamics/residual_log.hpp"
-#include "gpcomp/runtime/atomic_file.hpp"
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/version.hpp"
 #include "gpcomp/sim/dataset_generation.hpp"
 
 #include "common/cli_main.hpp"
+#include "common/conventions.hpp"
 
 namespace {
 
@@ -47,6 +51,9 @@ struct Arguments {
   std::string features = "q,dq,ddq";
   std::string out;
   bool quiet = false;
+  bool json = false;
+  int threads = 0;
+  std::uint64_t seed = 0;
 };
 
 void add_options(CLI::App& app, Arguments& a) {
@@ -77,12 +84,51 @@ void add_options(CLI::App& app, Arguments& a) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--features", a.features, "Input columns of the output: any of q,dq,ddq")->capture_default_str();
-  app.add_option("--out", a.out, "Output CSV (default: standard output)");
-  app.add_flag("--quiet", a.quiet, "No summary on stderr");
+  gpcomp::tools::add_out_option(app, a.out, "Residual data set to write (default: standard output)");
+  gpcomp::tools::add_quiet_flag(app, a.quiet, "the summary line");
+  gpcomp::tools::add_json_flag(app, a.json, "the summary; needs --out, as the data would share stdout");
+  gpcomp::tools::add_threads_option(app, a.threads, "gp-residual works on one thread; taken for a uniform command line");
+  gpcomp::tools::add_seed_option(app, a.seed, "gp-residual draws nothing at random; taken for a uniform command line");
+}
+
+// What gp-residual did, for --json (stdout) or the summary line (stderr).
+nlohmann::json summary_json(const Arguments& a, const dyn::ResidualTable& table, const dyn::UrdfChainModel& model,
+                            const dyn::ResidualLogOptions& options) {
+  nlohmann::json derived = nlohmann::json::array();
+  if (table.derived_dq) derived.push_back("dq");
+  if (table.derived_ddq) derived.push_back("ddq");
+  return {{"tool", "gp-residual"},
+          {"version", gpcomp::version()},
+          {"log", a.log},
+          {"urdf", a.urdf},
+          {"rows", table.values.rows()},
+          {"runs", table.runs},
+          {"joints", model.dof()},
+          {"base", model.base_link()},
+          {"tip", model.tip_link()},
+          {"derived", derived},
+          {"differentiation", derived.empty() ? nlohmann::json(nullptr) : nlohmann::json(options.differentiation.to_string())},
+          {"lowpass_hz", options.lowpass_hz > 0.0 ? nlohmann::json(options.lowpass_hz) : nlohmann::json(nullptr)},
+          {"columns", table.column_names},
+          {"out", a.out}};
+}
+
+void print_summary(const Arguments& a, const dyn::ResidualTable& table, const dyn::UrdfChainModel& model,
+                   const dyn::ResidualLogOptions& options) {
+  std::cerr << "gp-residual: " << table.values.rows() << " rows" << (a.trim > 0 ? " (trimmed)" : "") << ", " << table.runs
+            << " run" << (table.runs == 1 ? "" : "s") << ", " << model.dof() << (model.dof() == 1 ? " joint (" : " joints (")
+            << model.base_link() << " -> " << model.tip_link() << ")";
+  if (table.derived_dq || table.derived_ddq) {
+    std::cerr << "; " << (table.derived_dq ? (table.derived_ddq ? "dq and ddq" : "dq") : "ddq") << " by "
+              << options.differentiation.to_string();
+  }
+  if (options.lowpass_hz > 0.0) std::cerr << ", low-pass " << options.lowpass_hz << " Hz";
+  std::cerr << (a.out.empty() ? "" : " -> " + a.out) << '\n';
 }
 
 int run(const Arguments& a, const std::string& command) {
   if (a.time.empty() && !(a.dt > 0.0)) throw Error(ErrorCode::usage, "give the time column (--time COLUMN) or the sample period (--dt S)");
+  if (a.json && a.out.empty()) throw Error(ErrorCode::usage, "--json prints the summary on stdout; give --out for the data set");
   dyn::UrdfChainOptions chain;
   chain.base = a.base;
   chain.tip = a.tip;
@@ -116,22 +162,11 @@ int run(const Arguments& a, const std::string& command) {
   const dyn::ResidualTable table = dyn::build_residuals(log, options, *model);
 
   gpcomp::sim::DataTable out{table.column_names, table.values};
-  const std::string csv = gpcomp::sim::format_csv(out, command);
-  if (a.out.empty()) {
-    std::cout << csv << std::flush;
-    if (!std::cout) throw Error(ErrorCode::io, "cannot write to standard output");
-  } else {
-    gpcomp::write_file_atomically(a.out, csv);
-  }
-  if (!a.quiet) {
-    std::cerr << "gp-residual: " << table.values.rows() << " rows" << (a.trim > 0 ? " (trimmed)" : "") << ", " << table.runs << " run" << (table.runs == 1 ? "" : "s")
-              << ", " << model->dof() << (model->dof() == 1 ? " joint (" : " joints (") << model->base_link() << " -> " << model->tip_link() << ")";
-    if (table.derived_dq || table.derived_ddq) {
-      std::cerr << "; " << (table.derived_dq ? (table.derived_ddq ? "dq and ddq" : "dq") : "ddq") << " by "
-                << options.differentiation.to_string();
-    }
-    if (options.lowpass_hz > 0.0) std::cerr << ", low-pass " << options.lowpass_hz << " Hz";
-    std::cerr << (a.out.empty() ? "" : " -> " + a.out) << '\n';
+  gpcomp::tools::write_out(a.out, gpcomp::sim::format_csv(out, command));
+  if (a.json) {
+    std::cout << summary_json(a, table, *model, options).dump(2) << '\n';
+  } else if (!a.quiet) {
+    print_summary(a, table, *model, options);
   }
   return 0;
 }
