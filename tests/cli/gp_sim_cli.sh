@@ -13,9 +13,9 @@ rm -rf "$work" && mkdir -p "$work"
 failures=0
 source "$(dirname "$0")/lib.sh"  # fail, expect
 
-"$gp_sim" generate pendulum --out "$work/pendulum.csv" || fail "generate pendulum"
+"$gp_sim" generate pendulum --seed 1 --out "$work/pendulum.csv" || fail "generate pendulum"
 cmp -s "$work/pendulum.csv" "$datasets/pendulum_clean.csv" || fail "generate pendulum differs from the bundled pendulum_clean.csv"
-"$gp_sim" generate pendulum --noise 0.02 --out "$work/pendulum_noisy.csv" || fail "generate pendulum --noise 0.02"
+"$gp_sim" generate pendulum --noise 0.02 --seed 1 --out "$work/pendulum_noisy.csv" || fail "generate pendulum --noise 0.02"
 cmp -s "$work/pendulum_noisy.csv" "$datasets/pendulum.csv" || fail "generate pendulum --noise 0.02 differs from the bundled pendulum.csv"
 
 out=$("$gp_sim" track pendulum 2>&1) || fail "track without a model exited $?"
@@ -65,7 +65,7 @@ sed -n 2p "$work/chain.csv" | grep -q '^q1,q2,q3,q4,q5,q6,q7,dq1,.*,ddq7,residua
 "$gp_sim" chain --rows 300 --seed 2 | cmp -s - "$work/chain.csv" && fail "chain ignores --seed"
 expect 2 'links' -- "$gp_sim" chain --links 0
 # chain --urdf: the UR5e's 6 joints; the "true" arm differs, so the residuals are not zero.
-"$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --rows 200 --noise 0 --out "$work/ur5e.csv" || fail "chain --urdf"
+"$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --rows 200 --noise 0 --seed 1 --out "$work/ur5e.csv" || fail "chain --urdf"
 sed -n 2p "$work/ur5e.csv" | grep -q '^q1,.*,q6,dq1,.*,ddq6,residual1,.*,residual6$' || fail "chain --urdf header"
 awk -F, 'NR > 2 && ($20 > 0.1 || $20 < -0.1) { big = 1 } END { exit !big }' "$work/ur5e.csv" ||
   fail "chain --urdf: the shoulder-lift residual (joint 2) should exceed 0.1 N m somewhere (8 % mass, 2 deg tilt)"
@@ -83,7 +83,7 @@ sed -n 2p "$work/chain3_again.csv" | grep -q '^q1,q2,q3,dq1,dq2,dq3,ddq1,ddq2,dd
 expect 15 'cannot create a file beside' -- "$gp_sim" chain --links 2 --rows 10 --urdf-out "$work/no/such/dir/c.urdf" --out "$work/c2.csv"
 [ -e "$work/c2.csv" ] && fail "a failed --urdf-out left the CSV"
 # An exact fit far beyond the machine's memory (200,000 rows: about 1.3 TB) fails at once.
-"$gp_sim" chain --links 1 --rows 200000 --out "$work/big.csv" || fail "chain --links 1"
+"$gp_sim" chain --links 1 --rows 200000 --seed 1 --out "$work/big.csv" || fail "chain --links 1"
 expect 2 'needs about .* GiB.*use a sparse method \(--method vfe' -- "$gp_fit" --data "$work/big.csv" --inputs q1,dq1,ddq1 \
   --outputs residual1 --method exact --out "$work/big.json"
 [ -e "$work/big.json" ] && fail "the refused exact fit wrote a model"
@@ -133,7 +133,7 @@ expect 2 '--certificate needs --model' -- "$gp_sim" track pendulum --certificate
 expect 2 'needs the residual queried at the commanded acceleration' -- "$gp_sim" track pendulum --model "$work/notes.json" --certificate
 if [ -n "$gp_eval" ]; then
   "$gp_eval" --model "$work/model.json" --data "$datasets/pendulum_clean.csv" --no-report --error-bound calibrated:0.99 \
-    --model-out "$work/bounded.json" > /dev/null || fail "gp-eval --error-bound"
+    --out "$work/bounded.json" > /dev/null || fail "gp-eval --error-bound"
   "$gp_sim" track pendulum --model "$work/bounded.json" --certificate --json > "$work/certificate.json" ||
     fail "track --certificate exited $?"
   json_check "$work/certificate.json" 'd["controllers"]["nominal+gp"]["certificate"]["holds"] is True' \

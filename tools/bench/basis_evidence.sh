@@ -35,7 +35,7 @@ for name in none linear rbd_alone rbd_none_share rbd; do
 done
 
 echo "== chain, 7 links, residual1, sod 2000 rows, se_ard, restarts 0: SMSE and 2-sigma coverage"
-"$sim" chain --out "$work/chain.csv" --urdf-out "$work/chain.urdf"
+"$sim" chain --seed 1 --out "$work/chain.csv" --urdf-out "$work/chain.urdf"
 "$sim" chain --seed 2 --rows 5000 --out "$work/chain_test.csv"
 # Rows of the training run: every 8th, from the second on (the subset is drawn at random).
 awk 'NR<=2 || (NR-4)%8==0' "$work/chain.csv" > "$work/chain_inside.csv"

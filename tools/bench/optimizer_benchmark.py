@@ -73,13 +73,13 @@ def datasets(work, build):
     vfe = ["--method", "vfe", "--inducing", "256"]
     table = {
         "pendulum": (bundled("pendulum.csv"), "q,dq,ddq", "residual", []),
-        "pendulum_clean": (gp_sim("generate", "pendulum", "--noise", "0"), "q,dq,ddq", "residual", []),
+        "pendulum_clean": (gp_sim("generate", "pendulum", "--noise", "0", "--seed", "1"), "q,dq,ddq", "residual", []),
         "planar2": (bundled("planar2.csv"), joints(["q", "dq", "ddq"], 2), "residual1", []),
-        "planar2_urdf": (gp_sim("generate", "planar2", "--urdf", urdf, "--duration", "10", "--noise", "0.01"),
+        "planar2_urdf": (gp_sim("generate", "planar2", "--urdf", urdf, "--duration", "10", "--noise", "0.01", "--seed", "1"),
                          joints(["q", "dq", "ddq"], 2), "residual2", []),
-        "chain3": (gp_sim("chain", "--links", "3", "--rows", "1000"), joints(["q", "dq", "ddq"], 3), "residual2", []),
-        "ur5e": (gp_sim("chain", "--urdf", ur5e, "--rows", "1500"), joints(["q", "dq", "ddq"], 6), "residual2", []),
-        "chain7": (gp_sim("chain", "--rows", "2000"), joints(["q", "dq", "ddq"], 7), "residual1", []),
+        "chain3": (gp_sim("chain", "--links", "3", "--rows", "1000", "--seed", "1"), joints(["q", "dq", "ddq"], 3), "residual2", []),
+        "ur5e": (gp_sim("chain", "--urdf", ur5e, "--rows", "1500", "--seed", "1"), joints(["q", "dq", "ddq"], 6), "residual2", []),
+        "chain7": (gp_sim("chain", "--rows", "2000", "--seed", "1"), joints(["q", "dq", "ddq"], 7), "residual1", []),
         "chain7_vfe": (gp_sim("chain", "--rows", "5000", "--seed", "3"), joints(["q", "dq", "ddq"], 7), "residual3", vfe),
     }
     if os.path.exists(BAXTER):

@@ -2,14 +2,15 @@
 //
 //   gp-sim generate pendulum|planar2 [--recipe consistent|notes] [--duration S] [--dt S]
 //                   [--noise SD] [--seed N] [--record-every N] [--raw-log [--position-noise SD]]
-//                   [--urdf NOMINAL.urdf] [--out FILE]
-//   gp-sim chain [--links 7 | --urdf ROBOT.urdf] [--rows 44484] [--rate 100] [--noise 0.01] [--seed 1] [--out FILE]
+//                   [--urdf NOMINAL.urdf] [--out FILE] [--json] [--quiet] [--threads N]
+//   gp-sim chain [--links 7 | --urdf ROBOT.urdf] [--rows 44484] [--rate 100] [--noise 0.01] [--seed 0] [--out FILE]
 //                [--urdf-out NOMINAL.urdf]
 //   gp-sim track pendulum|planar2 [--model FILE] [--urdf NOMINAL.urdf] [--query auto|commanded|desired]
 //                [--policy full|confidence|schedule] [--gain-ceiling KP] [--gain-rate R] [--certificate]
 //                [--amplitude A] [--duration S] [--dt S] [--json] [--trace FILE]
 //                [--payload-change T:KG] [--online window:C|sparse|off] [--online-trigger ...]
-//                [--online-forgetting L] [--retrain-every S]
+//                [--online-forgetting L] [--retrain-every S] [--threads N] [--seed S] [--quiet]
+//   gp-sim --version   (the flags every tool shares: docs/cli.md)
 //
 // --urdf replaces the controller's analytic nominal model with a URDF chain (gpcomp_dynamics: KDL,
 // root link to the only leaf, gravity (0, 0, -9.81)); the simulated plant stays analytic.
@@ -50,9 +51,12 @@
 #include "gpcomp/sim/dataset_generation.hpp"
 #include "gpcomp/sim/tracking_certificate.hpp"
 #include "gpcomp/runtime/error_bound.hpp"
+#include "gpcomp/runtime/version.hpp"
+#include "gpcomp/train/dataset.hpp"
 
 #include "chain_dataset.hpp"
 #include "common/cli_main.hpp"
+#include "common/conventions.hpp"
 
 namespace {
 
@@ -98,14 +102,32 @@ CLI::Validator non_negative_integer() {
       "");
 }
 
+// The flags of the subcommands that write a data set (generate, chain): --out and the shared ones.
+// Both simulate on one thread and print nothing on stderr but errors.
+void add_data_set_flags(CLI::App& command, std::string& out, bool& quiet, bool& json, int& threads) {
+  gpcomp::tools::add_out_option(command, out, "Data set to write, atomically (default: standard output)");
+  gpcomp::tools::add_quiet_flag(command, quiet, "this subcommand prints nothing else on stderr");
+  gpcomp::tools::add_json_flag(command, json, "what was written: rows, columns, file; needs --out");
+  gpcomp::tools::add_threads_option(command, threads, "the simulation runs on one thread; taken for a uniform command line");
+}
+
+nlohmann::json data_set_json(const char* subcommand, const std::string& command, Eigen::Index rows,
+                             const std::vector<std::string>& columns, const std::string& out) {
+  return {{"tool", "gp-sim"}, {"subcommand", subcommand}, {"version", gpcomp::version()}, {"command", command},
+          {"rows", rows},     {"columns", columns},       {"out", out}};
+}
+
 struct GenerateArguments {
   std::string plant;
   std::string recipe = "consistent";
   double duration = 0.0;
   double dt = 0.0;
   double noise = 0.0;
-  std::uint64_t seed = 1;
+  std::uint64_t seed = 0;
   std::string out;
+  bool quiet = false;
+  bool json = false;
+  int threads = 0;
   // Set when given, so that the plant's defaults fill in the rest.
   CLI::Option* duration_option = nullptr;
   CLI::Option* dt_option = nullptr;
@@ -130,7 +152,8 @@ CLI::App* add_generate_command(CLI::App& app, GenerateArguments& args) {
                        ->check(number_at_least_zero(false));
   command->add_option("--noise", args.noise, "Standard deviation of Gaussian noise on the residuals [N m] (0)")
       ->check(number_at_least_zero(true));
-  command->add_option("--seed", args.seed, "Seed of the noise generator (1)")->check(non_negative_integer());
+  gpcomp::tools::add_seed_option(*command, args.seed, "the noise on the residuals, torques and positions")
+      ->check(non_negative_integer());
   args.record_every_option =
       command->add_option("--record-every", args.record_every, "planar2: keep one control step in N as a row (4)")
           ->check(CLI::PositiveNumber);
@@ -139,7 +162,7 @@ CLI::App* add_generate_command(CLI::App& app, GenerateArguments& args) {
   command->add_option("--position-noise", args.position_noise, "With --raw-log: encoder noise on q* [rad] (0)")
       ->check(number_at_least_zero(true));
   command->add_option("--urdf", args.urdf, "Nominal model of the controller from this URDF (default: the analytic one)");
-  command->add_option("--out", args.out, "Output CSV file (default: standard output)");
+  add_data_set_flags(*command, args.out, args.quiet, args.json, args.threads);
   return command;
 }
 
@@ -161,12 +184,11 @@ int run_generate(const GenerateArguments& args) {
     command.append(" --urdf ").append(args.urdf);
   }
 
-  const std::string csv = sim::format_csv(sim::generate_dataset(options), command);
-  if (args.out.empty()) {
-    std::cout << csv << std::flush;
-    if (!std::cout) throw Error(ErrorCode::io, "cannot write to standard output");
-  } else {
-    gpcomp::write_file_atomically(args.out, csv);
+  if (args.json && args.out.empty()) throw Error(ErrorCode::usage, "--json prints a summary on stdout; give --out for the data set");
+  const sim::DataTable table = sim::generate_dataset(options);
+  gpcomp::tools::write_out(args.out, sim::format_csv(table, command));
+  if (args.json) {
+    std::cout << data_set_json("generate", command, table.values.rows(), table.column_names, args.out).dump(2) << '\n';
   }
   return 0;
 }
@@ -192,6 +214,9 @@ struct TrackArguments {
   bool certificate = false;
   double gain_ceiling = 0.0;  // 0: 4 x the scenario's kp
   double gain_rate = 600.0;
+  bool quiet = false;
+  int threads = 0;
+  std::uint64_t seed = 0;
   CLI::Option* amplitude_option = nullptr;
   CLI::Option* duration_option = nullptr;
   CLI::Option* dt_option = nullptr;
@@ -220,7 +245,7 @@ CLI::App* add_track_command(CLI::App& app, TrackArguments& args) {
       ->check(number_at_least_zero(false));
   command->add_flag("--certificate", args.certificate,
                     "Certify each GP controller's tracking error from the error bound stored in the model (gp-eval "
-                    "--error-bound ... --model-out): the predicted bounds on |e| and |de|, the entry time, and whether "
+                    "--error-bound ... --out): the predicted bounds on |e| and |de|, the entry time, and whether "
                     "the measured error stayed inside");
   args.amplitude_option = command->add_option("--amplitude", args.amplitude,
                                               "Reference amplitude (pendulum: rad, 0.3; planar2: scale of the sines, 1)")
@@ -228,7 +253,10 @@ CLI::App* add_track_command(CLI::App& app, TrackArguments& args) {
   args.duration_option = command->add_option("--duration", args.duration, "Simulated time [s] (pendulum 3, planar2 10)")
                              ->check(number_at_least_zero(false));
   args.dt_option = command->add_option("--dt", args.dt, "Control period [s] (0.002)")->check(number_at_least_zero(false));
-  command->add_flag("--json", args.json, "Print one JSON object instead of the table");
+  gpcomp::tools::add_json_flag(*command, args.json, "the report: per controller its errors, feedback and certificate");
+  gpcomp::tools::add_quiet_flag(*command, args.quiet, "track prints its table on stdout, nothing else on stderr");
+  gpcomp::tools::add_threads_option(*command, args.threads, "the refits of --retrain-every");
+  gpcomp::tools::add_seed_option(*command, args.seed, "the refits of --retrain-every; the simulation itself draws nothing");
   command->add_option("--trace", args.trace, "Write a CSV trace of every run (one block of columns per controller)");
   command->add_option("--payload-change", args.payload_change,
                       "T:KG: from time T [s] on, the true plant carries KG kg more at the tool");
@@ -385,7 +413,7 @@ struct RetrainingController {
 
 RetrainingController retraining_controller(std::shared_ptr<const gpcomp::Model> model,
                                            const gpcomp::OnlineOptions& options, double every, double dt,
-                                           Eigen::Index rows, bool want_prior) {
+                                           Eigen::Index rows, bool want_prior, int threads, std::uint64_t seed) {
   for (const gpcomp::OutputModel& o : model->outputs) {
     if (o.kernel.spec() != model->outputs.front().kernel.spec()) {
       throw Error(ErrorCode::usage, "--retrain-every refits every output with one kernel; this model's outputs have '" +
@@ -399,6 +427,8 @@ RetrainingController retraining_controller(std::shared_ptr<const gpcomp::Model> 
   if (model->sparse()) fit.inducing = model->outputs.front().inducing_inputs.rows();
   fit.kernel = model->outputs.front().kernel.spec();
   fit.restarts = 0;
+  fit.threads = threads;
+  fit.seed = seed;
   struct Held {
     Eigen::MatrixXd x, y;
     Eigen::Index count = 0, next = 0;
@@ -577,6 +607,14 @@ nlohmann::json reference_certificate_json(const sim::TrackingOptions& options, c
           {"outside_bound_domain", r.outside_bound_domain}};
 }
 
+// A controller's run and the name it is reported under; runs are looked up by name.
+struct NamedRun {
+  std::string name;
+  sim::TrackingRun run;
+  bool frozen_model = false;  // the frozen model's own run: its predictor time is reported
+  bool learns = false;        // an online controller: its model changes as it runs
+};
+
 constexpr const char* kScheduleName = "nominal+gp+schedule";
 constexpr const char* kPeakName = "nominal+gp fixed at peak";
 
@@ -593,8 +631,7 @@ struct ScheduleComparison {
 // schedule's (a log scan of kp in [floor / 4, 2 ceiling], then bisection on the bracketing pair).
 // Fixed gains keep the floor's damping ratio: kd = kd_floor sqrt(kp / kp_floor).
 ScheduleComparison compare_schedule(const sim::TrackingOptions& options, const sim::TrackingOptions::GainSchedule& gains,
-                                    const sim::ResidualModel& model, std::vector<sim::TrackingRun>& runs,
-                                    std::vector<std::string>& names) {
+                                    const sim::ResidualModel& model, std::vector<NamedRun>& runs) {
   ScheduleComparison c;
   c.ceiling = gains.kp_ceiling;
   sim::TrackingOptions scheduled = options;
@@ -605,8 +642,7 @@ ScheduleComparison compare_schedule(const sim::TrackingOptions& options, const s
   for (double k : run.kp) sum += k;
   c.mean_kp = sum / static_cast<double>(run.kp.size());
   const double target = run.feedback_rms;
-  runs.push_back(std::move(run));
-  names.push_back(kScheduleName);
+  runs.push_back({kScheduleName, std::move(run)});
   const auto fixed = [&](double kp) {
     sim::TrackingOptions o = options;
     o.gains = sim::scheduled_gains(gains, kp);
@@ -617,8 +653,7 @@ ScheduleComparison compare_schedule(const sim::TrackingOptions& options, const s
     for (const sim::JointErrors& e : r.joints) total += e.rms * e.rms;
     return std::sqrt(total);
   };
-  runs.push_back(fixed(c.peak_kp));
-  names.push_back(kPeakName);
+  runs.push_back({kPeakName, fixed(c.peak_kp)});
   constexpr int kScan = 12;
   std::vector<std::pair<double, double>> efforts;  // kp, feedback RMS - target
   const double low = gains.floor.kp / 4.0, high = 2.0 * gains.kp_ceiling;
@@ -650,8 +685,7 @@ ScheduleComparison compare_schedule(const sim::TrackingOptions& options, const s
     c.effort_matched = true;
     break;
   }
-  runs.push_back(fixed(c.effort_kp));
-  names.push_back(c.effort_name);
+  runs.push_back({c.effort_name, fixed(c.effort_kp)});
   return c;
 }
 
@@ -687,296 +721,383 @@ void print_schedule(const nlohmann::json& report, const std::string& schedule_na
   }
 }
 
-int run_track(const TrackArguments& args) {
-  const bool pendulum = args.plant == "pendulum";
-  const double amplitude = args.amplitude_option->count() > 0 ? args.amplitude : (pendulum ? 0.3 : 1.0);
-  sim::TrackingOptions options = pendulum ? sim::pendulum_tracking(amplitude) : sim::planar2_tracking(amplitude);
-  if (args.duration_option->count() > 0) options.duration = args.duration;
-  if (args.dt_option->count() > 0) options.dt = args.dt;
-  options.policy = args.policy == "confidence" ? sim::CompensationPolicy::confidence : sim::CompensationPolicy::full;
-  const bool schedule = args.policy == "schedule";
-  if ((schedule || args.certificate) && args.model.empty()) {
-    throw Error(ErrorCode::usage, std::string(schedule ? "--policy schedule" : "--certificate") + " needs --model");
-  }
-  const int joints = pendulum ? 1 : 2;
-  if (!args.urdf.empty()) options.nominal = urdf_nominal(args.urdf, joints, args.plant);
-  options.payload_change = parse_payload_change(args.payload_change);
-  const bool changes = options.payload_change.time >= 0.0;
-  gpcomp::OnlineOptions online_options;
-  const Eigen::Index online_spec = parse_online(args.online);
-  online_options.capacity = online_spec > 0 ? online_spec : 1;
-  online_options.forgetting = args.forgetting;
-  online_options.trigger = parse_trigger(args.trigger);
-  if (!(args.forgetting > 0.0)) throw Error(ErrorCode::usage, "--online-forgetting must be in (0, 1]");
-  if (online_spec != 0 && args.model.empty()) throw Error(ErrorCode::usage, "--online needs --model (the model it starts from)");
-  if (args.retrain_every > 0.0 && online_spec == 0) throw Error(ErrorCode::usage, "--retrain-every needs --online");
+// ---------------------------------------------------------------- track: the stages
+// run_track: parse the arguments -> run the named controllers -> trace -> JSON report -> the text
+// printed from the JSON.
 
-  std::vector<sim::TrackingRun> runs;
-  std::vector<std::string> names;
+constexpr const char* kOnlineName = "nominal+online_gp";
+constexpr const char* kRetrainName = "nominal+online_gp+retrain";
+
+// The scenario the arguments describe, checked before anything runs.
+struct TrackSetup {
+  int joints = 1;
+  double amplitude = 0.0;
+  sim::TrackingOptions options;
+  bool schedule = false;  // --policy schedule
+  bool changes = false;   // a payload change
+  gpcomp::OnlineOptions online_options;
+  Eigen::Index online_spec = 0;  // parse_online's
+};
+
+TrackSetup parse_track(const TrackArguments& args) {
+  TrackSetup t;
+  const bool pendulum = args.plant == "pendulum";
+  t.joints = pendulum ? 1 : 2;
+  t.amplitude = args.amplitude_option->count() > 0 ? args.amplitude : (pendulum ? 0.3 : 1.0);
+  t.options = pendulum ? sim::pendulum_tracking(t.amplitude) : sim::planar2_tracking(t.amplitude);
+  if (args.duration_option->count() > 0) t.options.duration = args.duration;
+  if (args.dt_option->count() > 0) t.options.dt = args.dt;
+  t.options.policy = args.policy == "confidence" ? sim::CompensationPolicy::confidence : sim::CompensationPolicy::full;
+  t.schedule = args.policy == "schedule";
+  if ((t.schedule || args.certificate) && args.model.empty()) {
+    throw Error(ErrorCode::usage, std::string(t.schedule ? "--policy schedule" : "--certificate") + " needs --model");
+  }
+  if (!args.urdf.empty()) t.options.nominal = urdf_nominal(args.urdf, t.joints, args.plant);
+  t.options.payload_change = parse_payload_change(args.payload_change);
+  t.changes = t.options.payload_change.time >= 0.0;
+  t.online_spec = parse_online(args.online);
+  t.online_options.capacity = t.online_spec > 0 ? t.online_spec : 1;
+  t.online_options.forgetting = args.forgetting;
+  t.online_options.trigger = parse_trigger(args.trigger);
+  if (!(args.forgetting > 0.0)) throw Error(ErrorCode::usage, "--online-forgetting must be in (0, 1]");
+  if (t.online_spec != 0 && args.model.empty()) throw Error(ErrorCode::usage, "--online needs --model (the model it starts from)");
+  if (args.retrain_every > 0.0 && t.online_spec == 0) throw Error(ErrorCode::usage, "--retrain-every needs --online");
+  return t;
+}
+
+// The controllers' runs, in report order, and what the report says about the model ones.
+struct TrackRuns {
+  std::vector<NamedRun> runs;
+  std::shared_ptr<const gpcomp::Model> model;  // --model, or null
+  std::string query = "none";
   nlohmann::json a_priori = nullptr;  // --certificate: before the robot moves
-  std::shared_ptr<const gpcomp::Model> loaded;
-  runs.push_back(sim::simulate_tracking(options, sim::Controller::nominal));
-  names.push_back(sim::controller_name(sim::Controller::nominal));
   std::shared_ptr<gpcomp::OnlineGp> online;
   std::unique_ptr<RetrainingController> retraining;
-  std::string query = "none";
-  if (!args.model.empty()) {
-    const std::shared_ptr<const gpcomp::Model> model = gpcomp::load_model(args.model);
-    loaded = model;
-    if (model->input_dim() != 3 * joints || model->output_dim() != joints) {
-      throw Error(ErrorCode::bad_model, args.model + ": a " + args.plant + " residual model needs " +
-                                            std::to_string(3 * joints) + " inputs and " + std::to_string(joints) +
-                                            " outputs, this one has " + std::to_string(model->input_dim()) + " and " +
-                                            std::to_string(model->output_dim()));
-    }
-    if (options.policy == sim::CompensationPolicy::confidence && !model->has_variance()) {
-      throw Error(ErrorCode::bad_model, args.model + ": --policy confidence needs variances (fitted without --no-variance)");
-    }
-    const std::string& acceleration_name = model->input_names[static_cast<std::size_t>(2 * joints)];
-    const bool desired = args.query == "desired" || (args.query == "auto" && acceleration_name.rfind("ddq_des", 0) == 0);
-    options.query = desired ? sim::ResidualQuery::desired : sim::ResidualQuery::commanded;
-    query = desired ? "desired" : "commanded";
-    if (schedule && !model->has_variance()) {
-      throw Error(ErrorCode::bad_model, args.model + ": --policy schedule needs variances (fitted without --no-variance)");
-    }
-    if (args.certificate) {
-      if (desired) {
-        throw Error(ErrorCode::usage, args.model + ": --certificate needs the residual queried at the commanded acceleration "
-                                                   "(the error equation it rests on); this model is queried at the desired one");
-      }
-      if (!model->error_bound.recorded) {
-        throw Error(ErrorCode::bad_model, args.model + ": --certificate needs a model with an error bound (gp-eval --model " +
-                                              args.model + " --data HELD_OUT.csv --error-bound calibrated:0.99 --model-out FILE)");
-      }
-      options.error_bound = bound_evaluator(model);
-      a_priori = reference_certificate_json(options, residual_model(model, false));
-    }
-    const bool want_prior = options.policy == sim::CompensationPolicy::confidence || schedule;
-    runs.push_back(sim::simulate_tracking(options, sim::Controller::gp, residual_model(model, want_prior)));
-    names.push_back(sim::controller_name(sim::Controller::gp));
-    if (online_spec != 0) {
-      if (desired) {
-        throw Error(ErrorCode::usage, args.model + ": --online learns consistent labels (the realised acceleration), "
-                                                   "but this model is queried at the desired acceleration");
-      }
-      if (online_spec > 0 && model->sparse()) {
-        throw Error(ErrorCode::usage, args.model + ": --online window:C needs an exact or sod model; for a " +
-                                          gpcomp::method_name(model->method) + " model use --online sparse");
-      }
-      if (online_spec < 0 && !model->sparse()) {
-        throw Error(ErrorCode::usage, args.model + ": --online sparse needs a vfe or fitc model; for a " +
-                                          gpcomp::method_name(model->method) + " model use --online window:C");
-      }
-      const OnlineController c = online_controller(model, online_options, want_prior);
-      online = c.online;
-      runs.push_back(sim::simulate_tracking(options, sim::Controller::gp, c.model, c.learner));
-      names.push_back("nominal+online_gp");
-      if (args.retrain_every > 0.0) {
-        if (model->basis != gpcomp::BasisFamily::none) {
-          throw Error(ErrorCode::usage, args.model + ": --retrain-every refits without a basis; this model has the " +
-                                            gpcomp::basis_family_name(model->basis) + " basis");
-        }
-        const Eigen::Index rows = online_spec > 0 ? online_spec : 2000;
-        retraining = std::make_unique<RetrainingController>(
-            retraining_controller(model, online_options, args.retrain_every, options.dt, rows, want_prior));
-        runs.push_back(sim::simulate_tracking(options, sim::Controller::gp, retraining->model, retraining->learner));
-        names.push_back("nominal+online_gp+retrain");
-      }
-    }
-  }
   std::optional<ScheduleComparison> comparison;
-  if (schedule) {
-    sim::TrackingOptions::GainSchedule gains;
-    gains.enabled = true;
-    gains.floor = options.gains;
-    gains.kp_ceiling = args.gain_ceiling > 0.0 ? args.gain_ceiling : 4.0 * options.gains.kp;
-    gains.rate = args.gain_rate;
-    if (gains.kp_ceiling < gains.floor.kp) {
-      throw Error(ErrorCode::usage, "--gain-ceiling " + std::to_string(gains.kp_ceiling) + " is below the scenario's kp " +
-                                        std::to_string(gains.floor.kp));
+
+  const NamedRun* find(std::string_view name) const {
+    for (const NamedRun& r : runs) {
+      if (r.name == name) return &r;
     }
-    comparison = compare_schedule(options, gains, residual_model(loaded, true), runs, names);
+    return nullptr;
   }
-  runs.push_back(sim::simulate_tracking(options, sim::Controller::true_model));
-  names.push_back(sim::controller_name(sim::Controller::true_model));
+};
 
-  const sim::TrackingRun& nominal = runs.front();
-  const sim::TrackingRun& floor = runs.back();
-  const sim::TrackingRun* gp = runs.size() >= 3 ? &runs[1] : nullptr;
-  const sim::TrackingRun* online_run = online ? &runs[2] : nullptr;
-  const sim::TrackingRun* retrain_run = retraining ? &runs[3] : nullptr;
+// Loads --model and checks it against the plant and the options; sets the query it is asked at.
+std::shared_ptr<const gpcomp::Model> load_track_model(const TrackArguments& args, TrackSetup& t, TrackRuns& r) {
+  std::shared_ptr<const gpcomp::Model> model = gpcomp::load_model(args.model);
+  const auto fail = [&](ErrorCode code, const std::string& why) { throw Error(code, args.model + ": " + why); };
+  if (model->input_dim() != 3 * t.joints || model->output_dim() != t.joints) {
+    fail(ErrorCode::bad_model, "a " + args.plant + " residual model needs " + std::to_string(3 * t.joints) + " inputs and " +
+                                   std::to_string(t.joints) + " outputs, this one has " + std::to_string(model->input_dim()) +
+                                   " and " + std::to_string(model->output_dim()));
+  }
+  if (t.options.policy == sim::CompensationPolicy::confidence && !model->has_variance()) {
+    fail(ErrorCode::bad_model, "--policy confidence needs variances (fitted without --no-variance)");
+  }
+  const std::string& acceleration_name = model->input_names[static_cast<std::size_t>(2 * t.joints)];
+  const bool desired = args.query == "desired" || (args.query == "auto" && acceleration_name.rfind("ddq_des", 0) == 0);
+  t.options.query = desired ? sim::ResidualQuery::desired : sim::ResidualQuery::commanded;
+  r.query = desired ? "desired" : "commanded";
+  if (t.schedule && !model->has_variance()) fail(ErrorCode::bad_model, "--policy schedule needs variances (fitted without --no-variance)");
+  if (args.certificate && desired) {
+    fail(ErrorCode::usage, "--certificate needs the residual queried at the commanded acceleration "
+                           "(the error equation it rests on); this model is queried at the desired one");
+  }
+  if (args.certificate && !model->error_bound.recorded) {
+    fail(ErrorCode::bad_model, "--certificate needs a model with an error bound (gp-eval --model " + args.model +
+                                   " --data HELD_OUT.csv --error-bound calibrated:0.99 --out FILE)");
+  }
+  if (t.online_spec != 0 && desired) {
+    fail(ErrorCode::usage, "--online learns consistent labels (the realised acceleration), "
+                           "but this model is queried at the desired acceleration");
+  }
+  if (t.online_spec > 0 && model->sparse()) {
+    fail(ErrorCode::usage, std::string("--online window:C needs an exact or sod model; for a ") +
+                               gpcomp::method_name(model->method) + " model use --online sparse");
+  }
+  if (t.online_spec < 0 && !model->sparse()) {
+    fail(ErrorCode::usage, std::string("--online sparse needs a vfe or fitc model; for a ") +
+                               gpcomp::method_name(model->method) + " model use --online window:C");
+  }
+  if (args.retrain_every > 0.0 && t.online_spec != 0 && model->basis != gpcomp::BasisFamily::none) {
+    fail(ErrorCode::usage, std::string("--retrain-every refits without a basis; this model has the ") +
+                               gpcomp::basis_family_name(model->basis) + " basis");
+  }
+  return model;
+}
 
-  if (!args.trace.empty()) {
-    std::ostringstream csv;
-    csv << std::setprecision(10);
+// The frozen model's controller, and the online and retraining ones it starts.
+void run_model_controllers(const TrackArguments& args, TrackSetup& t, TrackRuns& r) {
+  r.model = load_track_model(args, t, r);
+  if (args.certificate) {
+    t.options.error_bound = bound_evaluator(r.model);
+    r.a_priori = reference_certificate_json(t.options, residual_model(r.model, false));
+  }
+  const bool want_prior = t.options.policy == sim::CompensationPolicy::confidence || t.schedule;
+  NamedRun frozen{sim::controller_name(sim::Controller::gp),
+                  sim::simulate_tracking(t.options, sim::Controller::gp, residual_model(r.model, want_prior))};
+  frozen.frozen_model = true;
+  r.runs.push_back(std::move(frozen));
+  if (t.online_spec == 0) return;
+  const OnlineController c = online_controller(r.model, t.online_options, want_prior);
+  r.online = c.online;
+  r.runs.push_back({kOnlineName, sim::simulate_tracking(t.options, sim::Controller::gp, c.model, c.learner), false, true});
+  if (!(args.retrain_every > 0.0)) return;
+  const Eigen::Index rows = t.online_spec > 0 ? t.online_spec : 2000;
+  r.retraining = std::make_unique<RetrainingController>(retraining_controller(
+      r.model, t.online_options, args.retrain_every, t.options.dt, rows, want_prior, args.threads, args.seed));
+  r.runs.push_back({kRetrainName,
+                    sim::simulate_tracking(t.options, sim::Controller::gp, r.retraining->model, r.retraining->learner),
+                    false, true});
+}
+
+// --policy schedule: the scheduled controller and the fixed-gain ones it is compared with.
+void run_schedule(const TrackArguments& args, const TrackSetup& t, TrackRuns& r) {
+  sim::TrackingOptions::GainSchedule gains;
+  gains.enabled = true;
+  gains.floor = t.options.gains;
+  gains.kp_ceiling = args.gain_ceiling > 0.0 ? args.gain_ceiling : 4.0 * t.options.gains.kp;
+  gains.rate = args.gain_rate;
+  if (gains.kp_ceiling < gains.floor.kp) {
+    throw Error(ErrorCode::usage, "--gain-ceiling " + std::to_string(gains.kp_ceiling) + " is below the scenario's kp " +
+                                      std::to_string(gains.floor.kp));
+  }
+  r.comparison = compare_schedule(t.options, gains, residual_model(r.model, true), r.runs);
+}
+
+// Nominal first, the true model (the floor) last, the model's controllers between.
+TrackRuns run_controllers(const TrackArguments& args, TrackSetup& t) {
+  TrackRuns r;
+  r.runs.push_back({sim::controller_name(sim::Controller::nominal), sim::simulate_tracking(t.options, sim::Controller::nominal)});
+  if (!args.model.empty()) run_model_controllers(args, t, r);
+  if (t.schedule) run_schedule(args, t, r);
+  r.runs.push_back({sim::controller_name(sim::Controller::true_model), sim::simulate_tracking(t.options, sim::Controller::true_model)});
+  return r;
+}
+
+// One time column, then each run's columns prefixed with its name.
+void write_trace(const std::string& path, const std::vector<NamedRun>& runs) {
+  std::ostringstream csv;
+  csv << std::setprecision(10);
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    for (std::size_t c = 0; c < runs[r].run.trace_columns.size(); ++c) {
+      if (r > 0 && c == 0) continue;
+      csv << (r == 0 && c == 0 ? "" : ",") << (c == 0 ? "" : runs[r].name + ".") << runs[r].run.trace_columns[c];
+    }
+  }
+  csv << '\n';
+  for (Eigen::Index k = 0; k < runs.front().run.trace.rows(); ++k) {
     for (std::size_t r = 0; r < runs.size(); ++r) {
-      for (std::size_t c = 0; c < runs[r].trace_columns.size(); ++c) {
-        if (r > 0 && c == 0) continue;  // one time column
-        csv << (r == 0 && c == 0 ? "" : ",") << (c == 0 ? "" : names[r] + ".")
-            << runs[r].trace_columns[c];
-      }
+      const Eigen::MatrixXd& trace = runs[r].run.trace;
+      for (Eigen::Index c = (r == 0 ? 0 : 1); c < trace.cols(); ++c) csv << (r == 0 && c == 0 ? "" : ",") << trace(k, c);
     }
     csv << '\n';
-    for (Eigen::Index k = 0; k < nominal.trace.rows(); ++k) {
-      for (std::size_t r = 0; r < runs.size(); ++r) {
-        for (Eigen::Index c = (r == 0 ? 0 : 1); c < runs[r].trace.cols(); ++c) csv << (r == 0 && c == 0 ? "" : ",") << runs[r].trace(k, c);
-      }
-      csv << '\n';
-    }
-    gpcomp::write_file_atomically(args.trace, csv.str());
   }
+  gpcomp::write_file_atomically(path, csv.str());
+}
 
+nlohmann::json step_seconds_json(const std::vector<double>& seconds) {
+  return {{"median", percentile(seconds, 0.5)}, {"p99", percentile(seconds, 0.99)}, {"max", percentile(seconds, 1.0)}};
+}
+
+// --certificate: the run's certificate, or why none applies.
+nlohmann::json run_certificate_json(const TrackSetup& t, const TrackRuns& r, const NamedRun& named, const sim::TrackingRun& floor) {
+  const sim::TrackingRun& run = named.run;
+  if (run.controller != sim::Controller::gp) {
+    return {{"applies", false},
+            {"reason", run.controller == sim::Controller::nominal ? "no residual model: nothing bounds the residual"
+                                                                  : "the true model: no residual error (its run is the floor)"}};
+  }
+  if (run.kp.front() != t.options.gains.kp || run.kd.front() != t.options.gains.kd) {
+    return {{"applies", false}, {"reason", "a comparison run at other gains than the scenario's (whose floor run it would need)"}};
+  }
+  std::vector<std::string> caveats;
+  if (r.model->error_bound.method == gpcomp::ErrorBoundMethod::calibrated) caveats.push_back("a calibrated bound is per point, not a guarantee");
+  if (named.learns) caveats.push_back("the bound is the frozen model's; this controller's model changes online");
+  return certificate_json(t.options, run, floor, r.a_priori, caveats);
+}
+
+// One controller's entry of the report: errors per joint, feedback and torque, and what applies.
+nlohmann::json controller_json(const TrackArguments& args, const TrackSetup& t, const TrackRuns& r, const NamedRun& named) {
+  const sim::TrackingRun& run = named.run;
+  const sim::TrackingRun& nominal = r.runs.front().run;
+  const sim::TrackingRun& floor = r.runs.back().run;
+  nlohmann::json per_joint = nlohmann::json::array();
+  nlohmann::json closed = nlohmann::json::array();
+  for (std::size_t j = 0; j < run.joints.size(); ++j) {
+    const sim::JointErrors& e = run.joints[j];
+    nlohmann::json joint = {{"rms", e.rms}, {"max", e.max}, {"final", e.final}, {"steady_rms", e.steady_rms}};
+    if (t.changes) {
+      joint["after_change_rms"] = e.after_change_rms;
+      joint["settled_rms"] = e.settled_rms;
+      closed.push_back(sim::gap_closed_after_change(nominal.joints[j], e, floor.joints[j]));
+    }
+    per_joint.push_back(joint);
+  }
+  nlohmann::json c = {{"joints", per_joint}};
+  c["feedback_rms"] = run.feedback_rms;
+  c["feedback_peak"] = run.feedback_peak;
+  c["torque_peak"] = run.torque_peak;
+  if (args.certificate) c["certificate"] = run_certificate_json(t, r, named, floor);
+  if (t.schedule && named.name == kScheduleName) {
+    const sim::GainScheduleCheck check = sim::check_gain_schedule(run, t.options.dt);
+    c["gain_schedule"] = {
+        {"kp_floor", t.options.gains.kp}, {"kd_floor", t.options.gains.kd}, {"kp_ceiling", r.comparison->ceiling},
+        {"kp_peak", r.comparison->peak_kp}, {"kp_mean", r.comparison->mean_kp}, {"rate", args.gain_rate},
+        {"stability_condition_holds", check.holds}, {"epsilon", check.epsilon},
+        {"min_eigenvalue", check.min_eigenvalue}, {"max_rise", check.max_rise}, {"violations", check.violations}};
+  }
+  if (t.changes) c["gap_closed_after_change"] = closed;
+  if (named.frozen_model || named.learns) c["step_seconds"] = step_seconds_json(run.model_seconds);
+  return c;
+}
+
+// Every controller by name, with the online and retraining controllers' own entries.
+nlohmann::json controllers_json(const TrackArguments& args, const TrackSetup& t, const TrackRuns& r) {
+  nlohmann::json controllers = nlohmann::json::object();
+  for (const NamedRun& named : r.runs) controllers[named.name] = controller_json(args, t, r, named);
+  if (r.online) {
+    const bool window = t.online_spec > 0;
+    controllers[kOnlineName]["online"] = {
+        {"mode", window ? "window" : "sparse"}, {"capacity", window ? t.online_options.capacity : 0},
+        {"forgetting", t.online_options.forgetting}, {"trigger", args.trigger}, {"added", r.online->added()},
+        {"skipped", r.online->skipped()}, {"rejected", r.online->rejected()},
+        {"basis_failures", r.online->basis_failures()}, {"window", r.online->size()}};
+  }
+  if (r.retraining) {
+    controllers[kRetrainName]["retraining"] = {{"every", args.retrain_every}, {"refits", *r.retraining->refits},
+                                               {"refit_seconds", *r.retraining->refit_seconds},
+                                               {"failure", *r.retraining->failure}};
+  }
+  return controllers;
+}
+
+nlohmann::json track_report(const TrackArguments& args, const TrackSetup& t, const TrackRuns& r) {
+  const sim::TrackingOptions& o = t.options;
   nlohmann::json report;
   report["plant"] = args.plant;
-  report["reference_amplitude"] = amplitude;
-  report["duration"] = options.duration;
-  report["dt"] = options.dt;
-  report["kp"] = options.gains.kp;
-  report["kd"] = options.gains.kd;
-  report["steady_after"] = options.steady_after;
+  report["reference_amplitude"] = t.amplitude;
+  report["duration"] = o.duration;
+  report["dt"] = o.dt;
+  report["kp"] = o.gains.kp;
+  report["kd"] = o.gains.kd;
+  report["steady_after"] = o.steady_after;
   report["model"] = args.model;
   report["nominal_model"] = args.urdf.empty() ? std::string("analytic") : args.urdf;
-  report["query"] = query;
-  report["policy"] = schedule ? std::string("schedule") : std::string(sim::policy_name(options.policy));
-  if (changes) {
-    report["payload_change"] = {{"time", options.payload_change.time}, {"mass", options.payload_change.mass},
-                                {"settle_time", options.settle_time}};
+  report["query"] = r.query;
+  report["policy"] = t.schedule ? std::string("schedule") : std::string(sim::policy_name(o.policy));
+  if (t.changes) {
+    report["payload_change"] = {{"time", o.payload_change.time}, {"mass", o.payload_change.mass}, {"settle_time", o.settle_time}};
   }
-  nlohmann::json controllers = nlohmann::json::object();
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    const sim::TrackingRun& run = runs[r];
-    nlohmann::json per_joint = nlohmann::json::array();
-    nlohmann::json closed = nlohmann::json::array();
-    for (std::size_t j = 0; j < run.joints.size(); ++j) {
-      const sim::JointErrors& e = run.joints[j];
-      nlohmann::json joint = {{"rms", e.rms}, {"max", e.max}, {"final", e.final}, {"steady_rms", e.steady_rms}};
-      if (changes) {
-        joint["after_change_rms"] = e.after_change_rms;
-        joint["settled_rms"] = e.settled_rms;
-        closed.push_back(sim::gap_closed_after_change(nominal.joints[j], e, floor.joints[j]));
-      }
-      per_joint.push_back(joint);
-    }
-    controllers[names[r]] = {{"joints", per_joint}};
-    controllers[names[r]]["feedback_rms"] = run.feedback_rms;
-    controllers[names[r]]["feedback_peak"] = run.feedback_peak;
-    controllers[names[r]]["torque_peak"] = run.torque_peak;
-    if (args.certificate && run.controller != sim::Controller::gp) {
-      controllers[names[r]]["certificate"] = {
-          {"applies", false},
-          {"reason", run.controller == sim::Controller::nominal ? "no residual model: nothing bounds the residual"
-                                                                : "the true model: no residual error (its run is the floor)"}};
-    }
-    if (args.certificate && run.controller == sim::Controller::gp) {
-      if (run.kp.front() != options.gains.kp || run.kd.front() != options.gains.kd) {
-        controllers[names[r]]["certificate"] = {
-            {"applies", false}, {"reason", "a comparison run at other gains than the scenario's (whose floor run it would need)"}};
-      } else {
-        std::vector<std::string> caveats;
-        if (loaded->error_bound.method == gpcomp::ErrorBoundMethod::calibrated) {
-          caveats.push_back("a calibrated bound is per point, not a guarantee");
-        }
-        if (&run == online_run || &run == retrain_run) {
-          caveats.push_back("the bound is the frozen model's; this controller's model changes online");
-        }
-        controllers[names[r]]["certificate"] = certificate_json(options, run, floor, a_priori, caveats);
-      }
-    }
-    if (schedule && names[r] == kScheduleName) {
-      const sim::GainScheduleCheck check = sim::check_gain_schedule(run, options.dt);
-      controllers[names[r]]["gain_schedule"] = {
-          {"kp_floor", options.gains.kp}, {"kd_floor", options.gains.kd}, {"kp_ceiling", comparison->ceiling},
-          {"kp_peak", comparison->peak_kp}, {"kp_mean", comparison->mean_kp}, {"rate", args.gain_rate},
-          {"stability_condition_holds", check.holds}, {"epsilon", check.epsilon},
-          {"min_eigenvalue", check.min_eigenvalue}, {"max_rise", check.max_rise}, {"violations", check.violations}};
-    }
-    if (changes) controllers[names[r]]["gap_closed_after_change"] = closed;
-    if (&run == gp || &run == online_run || &run == retrain_run) {
-      controllers[names[r]]["step_seconds"] = {{"median", percentile(run.model_seconds, 0.5)},
-                                               {"p99", percentile(run.model_seconds, 0.99)},
-                                               {"max", percentile(run.model_seconds, 1.0)}};
-    }
+  report["controllers"] = controllers_json(args, t, r);
+  if (r.comparison) {
+    const ScheduleComparison& c = *r.comparison;
+    report["schedule_comparison"] = {
+        {"same_peak_gain", {{"controller", kPeakName}, {"kp", c.peak_kp}}},
+        {"same_feedback_effort", {{"controller", c.effort_name}, {"kp", c.effort_kp}, {"matched", c.effort_matched}}},
+        {"effort_scan", c.scan}};
   }
-  if (online) {
-    controllers["nominal+online_gp"]["online"] = {
-        {"mode", online_spec > 0 ? "window" : "sparse"}, {"capacity", online_spec > 0 ? online_options.capacity : 0}, {"forgetting", online_options.forgetting}, {"trigger", args.trigger},
-        {"added", online->added()}, {"skipped", online->skipped()}, {"rejected", online->rejected()}, {"basis_failures", online->basis_failures()},
-        {"window", online->size()}};
-  }
-  if (retraining) {
-    controllers["nominal+online_gp+retrain"]["retraining"] = {
-        {"every", args.retrain_every}, {"refits", *retraining->refits}, {"refit_seconds", *retraining->refit_seconds},
-        {"failure", *retraining->failure}};
-  }
-  report["controllers"] = controllers;
-  if (comparison) {
-    report["schedule_comparison"] = {{"same_peak_gain", {{"controller", kPeakName}, {"kp", comparison->peak_kp}}},
-                                     {"same_feedback_effort", {{"controller", comparison->effort_name}, {"kp", comparison->effort_kp},
-                                                               {"matched", comparison->effort_matched}}},
-                                     {"effort_scan", comparison->scan}};
-  }
-  if (gp != nullptr) {
+  if (const NamedRun* gp = r.find(sim::controller_name(sim::Controller::gp))) {
+    const sim::TrackingRun& nominal = r.runs.front().run;
+    const sim::TrackingRun& floor = r.runs.back().run;
     nlohmann::json gap = nlohmann::json::array();
-    for (int j = 0; j < joints; ++j) {
-      gap.push_back(sim::steady_gap_closed(nominal.joints[static_cast<std::size_t>(j)], gp->joints[static_cast<std::size_t>(j)],
-                                           floor.joints[static_cast<std::size_t>(j)]));
+    for (std::size_t j = 0; j < gp->run.joints.size(); ++j) {
+      gap.push_back(sim::steady_gap_closed(nominal.joints[j], gp->run.joints[j], floor.joints[j]));
     }
     report["steady_gap_closed"] = gap;
-    report["predictor_seconds"] = {{"median", percentile(gp->model_seconds, 0.5)},
-                                   {"max", percentile(gp->model_seconds, 1.0)}};
-    report["model_failures"] = gp->model_failures;
+    report["predictor_seconds"] = {{"median", percentile(gp->run.model_seconds, 0.5)},
+                                   {"max", percentile(gp->run.model_seconds, 1.0)}};
+    report["model_failures"] = gp->run.model_failures;
   }
-  if (args.json) {
-    std::cout << report.dump(2) << '\n';
-    return 0;
+  return report;
+}
+
+// ---------------------------------------------------------------- track: text from the report
+
+// The scenario line and the error table, one row per controller (in the order they ran) and joint.
+void print_error_table(const nlohmann::json& report, const std::vector<NamedRun>& runs) {
+  const bool changes = report.contains("payload_change");
+  const bool gp = report.contains("steady_gap_closed");
+  std::cout << "gp-sim track " << report["plant"].get<std::string>() << ": " << report["duration"].get<double>()
+            << " s at dt = " << report["dt"].get<double>() << ", kp = " << report["kp"].get<double>()
+            << ", kd = " << report["kd"].get<double>() << ", reference amplitude "
+            << report["reference_amplitude"].get<double>() << ", nominal model " << report["nominal_model"].get<std::string>();
+  if (gp) {
+    std::cout << ", model " << report["model"].get<std::string>() << " (query " << report["query"].get<std::string>()
+              << ", policy " << report["policy"].get<std::string>() << ")";
   }
-  std::cout << "gp-sim track " << args.plant << ": " << options.duration << " s at dt = " << options.dt << ", kp = "
-            << options.gains.kp << ", kd = " << options.gains.kd << ", reference amplitude " << amplitude
-            << ", nominal model " << (args.urdf.empty() ? std::string("analytic") : args.urdf);
-  if (gp != nullptr) std::cout << ", model " << args.model << " (query " << query << ", policy " << report["policy"].get<std::string>() << ")";
-  if (changes) std::cout << ", payload +" << options.payload_change.mass << " kg at t = " << options.payload_change.time << " s";
+  if (changes) {
+    std::cout << ", payload +" << report["payload_change"]["mass"].get<double>() << " kg at t = "
+              << report["payload_change"]["time"].get<double>() << " s";
+  }
   std::cout << "\n\n" << std::left << std::setw(19) << "controller" << std::setw(7) << "joint" << std::right
             << std::setw(12) << "rms [rad]" << std::setw(12) << "max" << std::setw(12) << "final" << std::setw(14)
             << "rms t>=1 s";
   if (changes) std::cout << std::setw(16) << "rms [T, T+2)" << std::setw(14) << "rms >= T+2" << std::setw(10) << "closed";
   std::cout << '\n';
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    for (int j = 0; j < joints; ++j) {
-      const sim::JointErrors& e = runs[r].joints[static_cast<std::size_t>(j)];
-      std::cout << std::left << std::setw(19) << names[r] << std::setw(7) << (j + 1) << std::right << std::scientific
-                << std::setprecision(3) << std::setw(12) << e.rms << std::setw(12) << e.max << std::setw(12) << e.final
-                << std::setw(14) << e.steady_rms;
+  for (const NamedRun& run : runs) {
+    const std::string& name = run.name;
+    const nlohmann::json& c = report["controllers"][name];
+    const nlohmann::json& joints = c["joints"];
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      const nlohmann::json& e = joints[j];
+      std::cout << std::left << std::setw(19) << name << std::setw(7) << (j + 1) << std::right << std::scientific
+                << std::setprecision(3) << std::setw(12) << e["rms"].get<double>() << std::setw(12) << e["max"].get<double>()
+                << std::setw(12) << e["final"].get<double>() << std::setw(14) << e["steady_rms"].get<double>();
       if (changes) {
-        std::cout << std::setw(16) << e.after_change_rms << std::setw(14) << e.settled_rms << std::fixed
-                  << std::setprecision(1) << std::setw(8)
-                  << 100.0 * sim::gap_closed_after_change(nominal.joints[static_cast<std::size_t>(j)], e,
-                                                          floor.joints[static_cast<std::size_t>(j)])
-                  << " %";
+        std::cout << std::setw(16) << e["after_change_rms"].get<double>() << std::setw(14) << e["settled_rms"].get<double>()
+                  << std::fixed << std::setprecision(1) << std::setw(8)
+                  << 100.0 * c["gap_closed_after_change"][j].get<double>() << " %";
       }
       std::cout << std::defaultfloat << '\n';
     }
   }
-  if (args.certificate) print_certificates(report);
-  if (comparison) print_schedule(report, kScheduleName);
-  if (online) {
-    std::cout << std::setprecision(6) << "\nonline GP: " << (online_spec > 0 ? "window " + std::to_string(online_options.capacity) : std::string("sparse")) << ", trigger " << args.trigger << ", forgetting "
-              << online_options.forgetting << ": " << online->added() << " points added, " << online->skipped()
-              << " skipped, " << online->rejected() << " rejected; predict + add per step: median " << std::setprecision(3)
-              << 1e6 * percentile(online_run->model_seconds, 0.5) << " us, p99 "
-              << 1e6 * percentile(online_run->model_seconds, 0.99) << " us\n";
+}
+
+// The online and retraining controllers' lines, and the frozen model's gap closed and step time.
+void print_model_lines(const nlohmann::json& report) {
+  const nlohmann::json& controllers = report["controllers"];
+  if (controllers.contains(kOnlineName)) {
+    const nlohmann::json& c = controllers[kOnlineName];
+    const nlohmann::json& o = c["online"];
+    const std::string mode = o["mode"] == "window" ? "window " + std::to_string(o["capacity"].get<long long>()) : std::string("sparse");
+    std::cout << std::setprecision(6) << "\nonline GP: " << mode << ", trigger " << o["trigger"].get<std::string>()
+              << ", forgetting " << o["forgetting"].get<double>() << ": " << o["added"].get<long long>() << " points added, "
+              << o["skipped"].get<long long>() << " skipped, " << o["rejected"].get<long long>()
+              << " rejected; predict + add per step: median " << std::setprecision(3)
+              << 1e6 * c["step_seconds"]["median"].get<double>() << " us, p99 " << 1e6 * c["step_seconds"]["p99"].get<double>()
+              << " us\n";
   }
-  if (retraining) {
-    std::cout << "retraining every " << args.retrain_every << " s: " << *retraining->refits << " refits, "
-              << *retraining->refit_seconds << " s in all"
-              << (retraining->failure->empty() ? std::string() : "; last failure: " + *retraining->failure) << '\n';
+  if (controllers.contains(kRetrainName)) {
+    const nlohmann::json& t = controllers[kRetrainName]["retraining"];
+    const std::string failure = t["failure"].get<std::string>();
+    std::cout << "retraining every " << t["every"].get<double>() << " s: " << t["refits"].get<int>() << " refits, "
+              << t["refit_seconds"].get<double>() << " s in all" << (failure.empty() ? std::string() : "; last failure: " + failure)
+              << '\n';
   }
-  if (gp != nullptr) {
+  if (report.contains("steady_gap_closed")) {
     std::cout << "\nsteady-state gap closed:";
     for (const auto& g : report["steady_gap_closed"]) std::cout << ' ' << std::fixed << std::setprecision(2) << 100.0 * g.get<double>() << " %";
     std::cout << std::defaultfloat << "\npredictor time per step: median " << std::setprecision(3)
               << 1e6 * report["predictor_seconds"]["median"].get<double>() << " us, max "
               << 1e6 * report["predictor_seconds"]["max"].get<double>() << " us\n";
   }
+}
+
+int run_track(const TrackArguments& args) {
+  TrackSetup setup = parse_track(args);
+  const TrackRuns runs = run_controllers(args, setup);
+  if (!args.trace.empty()) write_trace(args.trace, runs.runs);
+  const nlohmann::json report = track_report(args, setup, runs);
+  if (args.json) {
+    std::cout << report.dump(2) << '\n';
+    return 0;
+  }
+  print_error_table(report, runs.runs);
+  if (args.certificate) print_certificates(report);
+  if (runs.comparison) print_schedule(report, kScheduleName);
+  print_model_lines(report);
   return 0;
 }
 
@@ -986,6 +1107,9 @@ struct ChainArguments {
   gpcomp::tools::ChainDatasetOptions options;
   std::string out;
   std::string urdf_out;
+  bool quiet = false;
+  bool json = false;
+  int threads = 0;
 };
 
 CLI::App* add_chain_command(CLI::App& app, ChainArguments& args) {
@@ -995,11 +1119,11 @@ CLI::App* add_chain_command(CLI::App& app, ChainArguments& args) {
   command->add_option("--rows", args.options.rows, "Rows (samples of the trajectory)")->capture_default_str()->check(CLI::PositiveNumber);
   command->add_option("--rate", args.options.rate, "Sampling rate [Hz]")->capture_default_str()->check(number_at_least_zero(false));
   command->add_option("--noise", args.options.noise, "Residual noise standard deviation [N m]")->capture_default_str()->check(number_at_least_zero(true));
-  command->add_option("--seed", args.options.seed, "Seed of the trajectory and the noise")->capture_default_str()->check(non_negative_integer());
+  gpcomp::tools::add_seed_option(*command, args.options.seed, "the trajectory and the noise")->check(non_negative_integer());
   command->add_option("--urdf", args.options.urdf,
                       "This robot instead of the planar chain: its URDF (root to the only leaf), 8 % heavier and tilted 2 deg in truth")
       ->excludes(command->get_option("--links"));
-  command->add_option("--out", args.out, "Output CSV file (default: standard output)");
+  add_data_set_flags(*command, args.out, args.quiet, args.json, args.threads);
   command->add_option("--urdf-out", args.urdf_out,
                       "Also write the nominal model's URDF here (the planar chain's: gravity is (0, -9.81, 0), "
                       "which a URDF cannot say; with --urdf, a copy of that file)");
@@ -1027,14 +1151,17 @@ int run_chain(const ChainArguments& args) {
   std::ostringstream command;
   command << "gp-sim chain " << (o.urdf.empty() ? "--links " + std::to_string(o.links) : "--urdf " + o.urdf) << " --rows " << o.rows << " --rate " << o.rate << " --noise " << o.noise
           << " --seed " << o.seed;
+  if (args.json && args.out.empty()) throw Error(ErrorCode::usage, "--json prints a summary on stdout; give --out for the data set");
   const std::string csv = gpcomp::tools::chain_dataset_csv(o, command.str());
   // Both texts are made before either file is written; each file is written atomically.
   const std::string urdf = args.urdf_out.empty() ? std::string() : nominal_chain_urdf(o);
   if (!args.urdf_out.empty()) gpcomp::write_file_atomically(args.urdf_out, urdf);
-  if (args.out.empty()) {
-    std::cout << csv;
-  } else {
-    gpcomp::write_file_atomically(args.out, csv);
+  gpcomp::tools::write_out(args.out, csv);
+  if (args.json) {
+    const std::size_t header = csv.find('\n') + 1;  // after the command line
+    const std::string names = csv.substr(header, csv.find('\n', header) - header);
+    std::cout << data_set_json("chain", command.str(), static_cast<Eigen::Index>(o.rows), gpcomp::train::split_names(names),
+                               args.out).dump(2) << '\n';
   }
   return 0;
 }
