@@ -79,6 +79,10 @@ if(GPCOMP_BUILD_TOOLS)
   add_test(NAME cli.quickstart
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/quickstart_cli.sh ${PROJECT_SOURCE_DIR}/tools/quickstart.sh $<TARGET_FILE:gp-fit>
             $<TARGET_FILE:gp-eval> $<TARGET_FILE:gp-sim> ${CMAKE_CURRENT_BINARY_DIR}/cli_quickstart)
+  add_test(NAME cli.conventions
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/conventions_cli.sh $<TARGET_FILE:gp-fit> $<TARGET_FILE:gp-cv>
+            $<TARGET_FILE:gp-eval> $<TARGET_FILE:gp-sim> $<TARGET_FILE:gp-residual> ${PROJECT_SOURCE_DIR}/datasets
+            ${CMAKE_CURRENT_BINARY_DIR}/cli_conventions)
   add_test(NAME cli.gp_eval
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_eval_cli.sh $<TARGET_FILE:gp-eval> $<TARGET_FILE:gp-fit>
             ${PROJECT_SOURCE_DIR}/datasets ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_eval)
