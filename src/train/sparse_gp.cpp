@@ -163,6 +163,322 @@ void pass2(Packer& k, GroupSums& s, bool fitc, bool write) {
   }
 }
 
+// The SparseGp members one evaluation reads.
+struct SparseProblem {
+  const Kernel& kernel;
+  const MatrixXd& inputs;
+  const VectorXd& targets;
+  const MatrixXd& basis;     // H
+  const MatrixXd& inducing;  // U
+  const SparseGpOptions& options;
+  Index total_rows;
+};
+
+// What one evaluation carries from stage to stage: the point, the row layout, then each stage's
+// results in the order the stages fill them, and the evaluation being built.
+struct EvaluationState {
+  EvaluationState(const SparseProblem& problem, const VectorXd& theta, bool with_gradient, bool with_inducing_gradient,
+                  const RowSplit& split)
+      : problem(problem), split(split), with_gradient(with_gradient), with_inducing_gradient(with_inducing_gradient),
+        vfe(problem.options.method == ModelMethod::vfe), m(problem.inducing.rows()), d(problem.inputs.cols()),
+        p(problem.basis.cols()), pk(problem.kernel.parameter_count()), kernel_theta(theta.head(pk)),
+        s2(std::exp(theta[theta.size() - 1])),
+        lay(row_groups(problem.total_rows, std::max<Index>(1, problem.options.block_rows))),
+        own(held_groups(problem.total_rows, lay.block_rows, split)),
+        threads(std::max(1, std::min(detail::resolve_threads(problem.options.threads), std::max(1, own.count())))),
+        scratch(static_cast<std::size_t>(threads)), groups(static_cast<std::size_t>(threads)) {}
+
+  const SparseProblem& problem;
+  const RowSplit& split;
+  const bool with_gradient, with_inducing_gradient;
+  const bool vfe;
+  const Index m, d, p, pk;  // inducing inputs, input dimension, basis columns, kernel parameters
+  const Eigen::Ref<const VectorXd> kernel_theta;
+  const double s2;  // noise variance
+  const RowGroups lay;
+  const GroupRange own;
+  const int threads;
+  std::vector<BlockScratch> scratch;  // one per thread
+  std::vector<GroupSums> groups;      // one group's sums per thread at a time
+
+  CrossKernelWorkspace uu;  // K(U, U)'s, kept for its gradient
+  MatrixXd lu;              // Kuu + jitter I = Lu Lu^T
+  GroupSums total;          // pass 1 over every row
+  MatrixXd lb;              // B = Lb Lb^T
+  VectorXd c;               // Lb^-1 A G^-1 y, with a basis Lb^-1 A G^-1 (y - H beta)
+  MatrixXd ch;              // Lb^-1 A G^-1 H
+  BasisIntegral integral;
+  MatrixXd basis_weights, c_prime, b_inverse;  // for the gradient pass
+  SparseEvaluation result;
+};
+
+// Kuu + jitter I = Lu Lu^T, agreed with process 0.
+bool factor_inducing_kernel(EvaluationState& e) {
+  const SparseProblem& problem = e.problem;
+  const MatrixXd kuu = compute_cross_kernel(problem.kernel, e.kernel_theta, problem.inducing, problem.inducing, e.uu);
+  CholeskyReport report;
+  if (!kuu.allFinite()) {
+    e.result.failure = "K(U, U) is not finite";
+  } else {
+    report = factorize_with_jitter(kuu, 0.0, e.lu, problem.options.jitter);
+    if (!report.ok) {
+      std::ostringstream msg;
+      msg << "Cholesky factorisation of K(U, U) failed even with jitter " << report.jitter
+          << ": inducing inputs too close together for these length scales";
+      e.result.failure = msg.str();
+    }
+  }
+  if (!agreed(kuu.allFinite() && report.ok, e.split, e.result.failure)) return false;
+  e.lu.triangularView<Eigen::StrictlyUpper>().setZero();
+  e.result.jitter = report.jitter;
+  return true;
+}
+
+// The block's rows (copied), Kuf_b (kept in the scratch's kernel workspace), A_b, kff, qff and
+// g for block b.
+void prepare_block(const EvaluationState& e, Index b, BlockScratch& s) {
+  const SparseProblem& problem = e.problem;
+  const Index r0 = b * e.lay.block_rows - e.own.first_row, nb = std::min(e.lay.block_rows, e.lay.rows - b * e.lay.block_rows);
+  s.x = problem.inputs.middleRows(r0, nb);
+  s.y = problem.targets.segment(r0, nb);
+  s.h = problem.basis.middleRows(r0, nb);
+  s.a = compute_cross_kernel(problem.kernel, e.kernel_theta, problem.inducing, s.x, s.kernel);
+  triangular_solve_lower(e.lu, false, s.a);
+  s.qff = s.a.colwise().squaredNorm().transpose();
+  kernel_diagonal(problem.kernel, e.kernel_theta, s.x, s.kff);
+  if (e.vfe) {
+    s.g.setConstant(nb, e.s2);
+  } else {
+    s.g = (s.kff - s.qff).cwiseMax(0.0).array() + e.s2;
+  }
+}
+
+// Adds one prepared block's pass-1 terms into sums; s.a ends up scaled to A_b G_b^-1/2.
+void add_block_statistics(const EvaluationState& e, BlockScratch& s, GroupSums& sums) {
+  const VectorXd& yb = s.y;
+  const VectorXd inverse_g = s.g.cwiseInverse();
+  sums.agy.noalias() += s.a * yb.cwiseProduct(inverse_g);
+  if (e.p > 0) {
+    const MatrixXd& hb = s.h;
+    const MatrixXd hg = inverse_g.asDiagonal() * hb;
+    sums.agh.noalias() += s.a * hg;
+    sums.hgh.noalias() += hb.transpose() * hg;
+    sums.hgy.noalias() += hg.transpose() * yb;
+  }
+  sums.log_g += s.g.array().log().sum();
+  sums.y2_g += yb.cwiseAbs2().dot(inverse_g);
+  sums.kff += s.kff.sum();
+  sums.qff += s.qff.sum();
+  s.a *= inverse_g.cwiseSqrt().asDiagonal();
+  symmetric_rank_k_update_lower(s.a, 1.0, 1.0, sums.aga);
+}
+
+// Pass 1: the sufficient statistics over every row, into e.total.
+void sum_statistics(EvaluationState& e) {
+  const Index m = e.m, p = e.p;
+  VectorXd summed = sum_over_groups(pass1_size(m, p), e.own, e.threads, e.split, [&](int gi, int ti, double* out_column) {
+    GroupSums& sums = e.groups[static_cast<std::size_t>(ti)];
+    BlockScratch& s = e.scratch[static_cast<std::size_t>(ti)];
+    sums.aga = MatrixXd::Zero(m, m);
+    sums.agy = VectorXd::Zero(m);
+    sums.agh = MatrixXd::Zero(m, p);
+    sums.hgh = MatrixXd::Zero(p, p);
+    sums.hgy = VectorXd::Zero(p);
+    sums.log_g = sums.y2_g = sums.kff = sums.qff = 0.0;
+    for (Index b = e.lay.first_block(gi); b < e.lay.first_block(gi + 1); ++b) {
+      prepare_block(e, b, s);
+      add_block_statistics(e, s, sums);
+    }
+    Packer out(out_column);
+    pass1(out, sums, true);
+  });
+  GroupSums& total = e.total;
+  total.aga = MatrixXd::Zero(m, m);
+  total.agy.resize(m);
+  total.agh.resize(m, p);
+  total.hgh.resize(p, p);
+  total.hgy.resize(p);
+  Packer in(summed.data());
+  pass1(in, total, false);
+}
+
+// B = I + A G^-1 A^T = Lb Lb^T, c and the objective without the basis.
+bool factor_whitened_system(EvaluationState& e, Index rows) {
+  const GroupSums& total = e.total;
+  SparseEvaluation& result = e.result;
+  e.lb = total.aga;
+  e.lb.diagonal().array() += 1.0;
+  if (!e.lb.allFinite() || !cholesky_in_place(e.lb)) {
+    result.failure = "I + A G^-1 A^T is not positive definite (not finite)";
+    return false;
+  }
+  e.lb.triangularView<Eigen::StrictlyUpper>().setZero();
+  e.c = total.agy;
+  triangular_solve_lower(e.lb, false, e.c);
+  const double n = static_cast<double>(rows);
+  result.value = -0.5 * (total.y2_g - e.c.squaredNorm()) - 0.5 * total.log_g - e.lb.diagonal().array().log().sum() -
+                 0.5 * n * std::log(2.0 * std::numbers::pi);
+  if (e.vfe) result.value -= (total.kff - total.qff) / (2.0 * e.s2);
+  if (!std::isfinite(result.value)) {
+    result.failure = "sparse objective is not finite";
+    return false;
+  }
+  return true;
+}
+
+// What the data say about beta (Ch, then H^T Sigma^-1 H and H^T Sigma^-1 y), or an empty
+// evidence without a basis.
+BasisEvidence evidence_without_prior(EvaluationState& e) {
+  if (e.p == 0) return {MatrixXd(0, 0), VectorXd(0), e.result.value};
+  e.ch = e.total.agh;
+  triangular_solve_lower(e.lb, false, e.ch);
+  return {e.total.hgh - e.ch.transpose() * e.ch, e.total.hgy - e.ch.transpose() * e.c, e.result.value};
+}
+
+// Integrates beta out under the prior: the objective's change, and c for y - H beta.
+bool integrate_out_basis(EvaluationState& e, const BasisEvidence& evidence) {
+  if (e.p == 0) return true;
+  if (!integrate_basis(e.problem.options.basis_prior, evidence.gram, evidence.projection, e.integral, e.result.failure)) {
+    return false;
+  }
+  e.result.value += e.integral.log_likelihood_change;
+  e.c.noalias() -= e.ch * e.integral.mean;  // Lb^-1 A G^-1 (y - H beta)
+  return true;
+}
+
+// The pieces the gradient pass reuses: c' for the data term's 1 + p vectors (y - H beta, then
+// the columns of H R_A^-T) and B^-1.
+bool prepare_gradient_pass(EvaluationState& e) {
+  const Index m = e.m, p = e.p;
+  e.c_prime.resize(m, 1 + p);  // basis_weights: R_A^-T (p x p)
+  e.c_prime.col(0) = e.c;
+  if (p > 0) {
+    e.basis_weights = e.integral.factor.transpose().triangularView<Eigen::Upper>().solve(MatrixXd::Identity(p, p));
+    e.c_prime.rightCols(p) = e.ch * e.basis_weights;
+  }
+  triangular_solve_lower(e.lb, true, e.c_prime);
+  e.b_inverse = e.lb;
+  if (!invert_from_cholesky(e.b_inverse)) {
+    e.result.failure = "inverse of I + A G^-1 A^T failed";
+    return false;
+  }
+  e.b_inverse = e.b_inverse.selfadjointView<Eigen::Lower>();
+  return true;
+}
+
+// Adds one prepared block's contractions with the weights on Kuf and kff into sums (gradient,
+// inducing gradient, noise term and, for FITC, A diag(h) A^T).
+void add_block_gradient(const EvaluationState& e, BlockScratch& s, GroupSums& sums) {
+  const SparseProblem& problem = e.problem;
+  const Index m = e.m, p = e.p, nb = s.g.size();
+  const MatrixXd& xb = s.x;
+  const VectorXd inverse_g = s.g.cwiseInverse();
+  MatrixXd data(nb, 1 + p);  // the vectors u, then Sigma^-1 u = (u - A^T c') / g
+  data.col(0) = s.y;
+  if (p > 0) {
+    const MatrixXd& hb = s.h;
+    data.col(0).noalias() -= hb * e.integral.mean;
+    data.rightCols(p).noalias() = hb * e.basis_weights;
+  }
+  data.noalias() -= s.a.transpose() * e.c_prime;
+  const MatrixXd beta = inverse_g.asDiagonal() * data;
+  s.product.resize(m, nb);
+  matrix_product(e.b_inverse, s.a, 1.0, 0.0, s.product);
+  const VectorXd quad = s.a.cwiseProduct(s.product).colwise().sum().transpose();
+  const VectorXd dg = 0.5 * (beta.rowwise().squaredNorm() - inverse_g + quad.cwiseProduct(inverse_g.cwiseAbs2()));
+  sums.noise += dg.sum();
+  VectorXd h, wk;
+  if (e.vfe) {
+    h.setConstant(nb, 0.5 / e.s2);
+    wk.setConstant(nb, -0.5 / e.s2);
+  } else {
+    h = -dg;
+    wk = dg;
+  }
+  s.inner = s.a * (2.0 * h).asDiagonal();
+  if (!e.vfe) sums.aga.noalias() += s.inner * s.a.transpose() * 0.5;  // A diag(h) A^T
+  s.inner -= s.product * inverse_g.asDiagonal();
+  s.inner.noalias() += e.c_prime * beta.transpose();  // sum over the 1 + p vectors
+  triangular_solve_lower(e.lu, true, s.inner);
+  cross_kernel_gradient(problem.kernel, e.kernel_theta, problem.inducing, xb, s.inner, s.kernel, sums.gradient,
+                        e.with_inducing_gradient ? &sums.inducing_gradient : nullptr);
+  kernel_diagonal_gradient(problem.kernel, e.kernel_theta, xb, wk, sums.gradient);
+}
+
+// Pass 2's totals over every row.
+struct RowGradient {
+  VectorXd gradient;           // kernel parameters, then (still 0) log noise
+  MatrixXd inducing_gradient;  // the rows' part of dF/dU; M x d or empty
+  MatrixXd aha;                // A diag(h) A^T (FITC only; full)
+  double noise = 0.0;          // sum_i dF/dg_i
+};
+
+// Pass 2: the weights on Kuf, contracted block by block.
+RowGradient sum_row_gradient(EvaluationState& e) {
+  const Index m = e.m, d = e.d, pk = e.pk;
+  const bool fitc = !e.vfe;
+  const Index inducing_rows = e.with_inducing_gradient ? m : 0;
+  VectorXd summed = sum_over_groups(pass2_size(pk, m, d, e.with_inducing_gradient, fitc), e.own, e.threads, e.split,
+                                    [&](int gi, int ti, double* out_column) {
+    GroupSums& sums = e.groups[static_cast<std::size_t>(ti)];
+    BlockScratch& s = e.scratch[static_cast<std::size_t>(ti)];
+    sums.gradient = VectorXd::Zero(pk);
+    sums.inducing_gradient = MatrixXd::Zero(inducing_rows, d);
+    if (fitc) sums.aga = MatrixXd::Zero(m, m);
+    sums.noise = 0.0;
+    for (Index b = e.lay.first_block(gi); b < e.lay.first_block(gi + 1); ++b) {
+      prepare_block(e, b, s);
+      add_block_gradient(e, s, sums);
+    }
+    Packer out(out_column);
+    pass2(out, sums, fitc, true);
+  });
+  RowGradient row;
+  row.gradient = VectorXd::Zero(pk + 1);
+  row.aha = MatrixXd::Zero(m, m);
+  GroupSums sums;
+  sums.gradient.resize(pk);
+  sums.inducing_gradient.resize(inducing_rows, d);
+  if (fitc) sums.aga = MatrixXd::Zero(m, m);
+  Packer in(summed.data());
+  pass2(in, sums, fitc, false);
+  row.gradient.head(pk) = sums.gradient;
+  row.inducing_gradient = sums.inducing_gradient;
+  if (fitc) row.aha = sums.aga.selfadjointView<Eigen::Lower>();
+  row.noise = sums.noise;
+  return row;
+}
+
+// Adds the weights on Kuu (contracted once against dK(U, U)) and the noise term to the rows'
+// gradient, into e.result.
+void finish_gradient(EvaluationState& e, RowGradient row) {
+  const SparseProblem& problem = e.problem;
+  const Index m = e.m, d = e.d, pk = e.pk;
+  const double s2 = e.s2;
+  if (e.vfe) {
+    row.aha = 0.5 * e.total.aga;  // A diag(1/(2 s2)) A^T = (A A^T / s2) / 2
+    row.aha = row.aha.selfadjointView<Eigen::Lower>();
+    row.noise += (e.total.kff - e.total.qff) / (2.0 * s2 * s2);
+  }
+  MatrixXd wuu = 0.5 * (MatrixXd::Identity(m, m) - e.b_inverse) - 0.5 * e.c_prime * e.c_prime.transpose() - row.aha;  // c' c'^T: all 1 + p
+  triangular_solve_lower(e.lu, true, wuu);  // Lu^-T W
+  wuu.transposeInPlace();                   // W Lu^-1 (the bracket is symmetric)
+  triangular_solve_lower(e.lu, true, wuu);  // Lu^-T W Lu^-1
+  wuu = 0.5 * (wuu + wuu.transpose()).eval();
+  MatrixXd uu_inducing = MatrixXd::Zero(e.with_inducing_gradient ? m : 0, d);
+  cross_kernel_gradient(problem.kernel, e.kernel_theta, problem.inducing, problem.inducing, wuu, e.uu, row.gradient.head(pk),
+                        e.with_inducing_gradient ? &uu_inducing : nullptr);
+  if (e.with_inducing_gradient) row.inducing_gradient += 2.0 * uu_inducing;
+  row.gradient[pk] = s2 * row.noise;
+  if (!row.gradient.allFinite() || !row.inducing_gradient.allFinite()) {
+    e.result.failure = "sparse objective gradient is not finite";
+    return;
+  }
+  e.result.gradient = std::move(row.gradient);
+  e.result.inducing_gradient = std::move(row.inducing_gradient);
+  e.result.ok = true;
+}
+
 }  // namespace
 
 SparseGp::SparseGp(Kernel kernel, MatrixXd inputs, VectorXd targets, MatrixXd inducing, SparseGpOptions options,
@@ -251,262 +567,44 @@ SparseEvaluation SparseGp::objective(const Eigen::Ref<const VectorXd>& requested
 
 SparseEvaluation SparseGp::evaluate(const VectorXd& theta, bool with_gradient, bool with_inducing_gradient,
                                     const RowSplit& split) {
-  SparseEvaluation result;
   if (!theta.allFinite() || !inducing_.allFinite()) {
+    SparseEvaluation result;
     result.failure = "hyperparameters or inducing inputs are not finite";
     return result;
   }
-  const bool vfe = options_.method == ModelMethod::vfe;
-  const Index m = inducing_.rows(), d = inputs_.cols(), p = basis_.cols();
-  const Index pk = kernel_.parameter_count();
-  const auto kernel_theta = theta.head(pk);
-  const double s2 = std::exp(theta[theta.size() - 1]);
+  const SparseProblem problem{kernel_, inputs_, targets_, basis_, inducing_, options_, total_rows_};
+  EvaluationState e(problem, theta, with_gradient, with_inducing_gradient, split);
+  if (!factor_inducing_kernel(e)) return std::move(e.result);
+  sum_statistics(e);
 
-  // Kuu + jitter I = Lu Lu^T.
-  CrossKernelWorkspace uu;
-  const MatrixXd kuu = compute_cross_kernel(kernel_, kernel_theta, inducing_, inducing_, uu);
-  MatrixXd lu;
-  CholeskyReport report;
-  if (!kuu.allFinite()) {
-    result.failure = "K(U, U) is not finite";
-  } else {
-    report = factorize_with_jitter(kuu, 0.0, lu, options_.jitter);
-    if (!report.ok) {
-      std::ostringstream msg;
-      msg << "Cholesky factorisation of K(U, U) failed even with jitter " << report.jitter
-          << ": inducing inputs too close together for these length scales";
-      result.failure = msg.str();
-    }
+  // Between the passes; each failure is agreed with process 0 before the next collective (or
+  // the end). The evidence is kept even when the basis' integral then fails.
+  bool ok = factor_whitened_system(e, rows());
+  if (ok) {
+    last_evidence_ = evidence_without_prior(e);
+    evidence_ready_ = true;
+    ok = integrate_out_basis(e, last_evidence_);
   }
-  if (!agreed(kuu.allFinite() && report.ok, split, result.failure)) return result;
-  lu.triangularView<Eigen::StrictlyUpper>().setZero();
-  result.jitter = report.jitter;
-
-  const RowGroups lay = row_groups(total_rows_, std::max<Index>(1, options_.block_rows));
-  const GroupRange own = held_groups(total_rows_, lay.block_rows, split);
-  const int threads = std::max(1, std::min(detail::resolve_threads(options_.threads), std::max(1, own.count())));
-  std::vector<BlockScratch> scratch(static_cast<std::size_t>(threads));
-  std::vector<GroupSums> groups(static_cast<std::size_t>(threads));  // one group's sums per thread at a time
-
-  // The block's rows (copied), Kuf_b (kept in the scratch's kernel workspace), A_b, kff, qff and
-  // g for one block.
-  const auto prepare_block = [&](Index b, BlockScratch& s) {
-    const Index r0 = b * lay.block_rows - own.first_row, nb = std::min(lay.block_rows, lay.rows - b * lay.block_rows);
-    s.x = inputs_.middleRows(r0, nb);
-    s.y = targets_.segment(r0, nb);
-    s.h = basis_.middleRows(r0, nb);
-    s.a = compute_cross_kernel(kernel_, kernel_theta, inducing_, s.x, s.kernel);
-    triangular_solve_lower(lu, false, s.a);
-    s.qff = s.a.colwise().squaredNorm().transpose();
-    kernel_diagonal(kernel_, kernel_theta, s.x, s.kff);
-    if (vfe) {
-      s.g.setConstant(nb, s2);
+  if (ok) {
+    last_lu_ = e.lu;
+    last_lb_ = e.lb;
+    last_c_ = e.c;
+    last_ch_ = e.ch;
+    last_integral_ = e.integral;
+    if (with_gradient) {
+      ok = prepare_gradient_pass(e);
     } else {
-      s.g = (s.kff - s.qff).cwiseMax(0.0).array() + s2;
+      e.result.ok = true;
     }
-  };
+  }
+  if (!agreed(ok, split, e.result.failure)) {
+    e.result.ok = false;
+    return std::move(e.result);
+  }
+  if (!with_gradient) return std::move(e.result);
 
-  // Pass 1: the sufficient statistics.
-  VectorXd summed = sum_over_groups(pass1_size(m, p), own, threads, split, [&](int gi, int ti, double* out_column) {
-    GroupSums& sums = groups[static_cast<std::size_t>(ti)];
-    BlockScratch& s = scratch[static_cast<std::size_t>(ti)];
-    sums.aga = MatrixXd::Zero(m, m);
-    sums.agy = VectorXd::Zero(m);
-    sums.agh = MatrixXd::Zero(m, p);
-    sums.hgh = MatrixXd::Zero(p, p);
-    sums.hgy = VectorXd::Zero(p);
-    sums.log_g = sums.y2_g = sums.kff = sums.qff = 0.0;
-    for (Index b = lay.first_block(gi); b < lay.first_block(gi + 1); ++b) {
-      prepare_block(b, s);
-      const VectorXd& yb = s.y;
-      const VectorXd inverse_g = s.g.cwiseInverse();
-      sums.agy.noalias() += s.a * yb.cwiseProduct(inverse_g);
-      if (p > 0) {
-        const MatrixXd& hb = s.h;
-        const MatrixXd hg = inverse_g.asDiagonal() * hb;
-        sums.agh.noalias() += s.a * hg;
-        sums.hgh.noalias() += hb.transpose() * hg;
-        sums.hgy.noalias() += hg.transpose() * yb;
-      }
-      sums.log_g += s.g.array().log().sum();
-      sums.y2_g += yb.cwiseAbs2().dot(inverse_g);
-      sums.kff += s.kff.sum();
-      sums.qff += s.qff.sum();
-      s.a *= inverse_g.cwiseSqrt().asDiagonal();
-      symmetric_rank_k_update_lower(s.a, 1.0, 1.0, sums.aga);
-    }
-    Packer out(out_column);
-    pass1(out, sums, true);
-  });
-  GroupSums total;
-  {
-    total.aga = MatrixXd::Zero(m, m);
-    total.agy.resize(m);
-    total.agh.resize(m, p);
-    total.hgh.resize(p, p);
-    total.hgy.resize(p);
-    Packer in(summed.data());
-    pass1(in, total, false);
-  }
-
-  // Between the passes: B, c, the value, beta's integral and, for the gradient, B^-1. Each
-  // failure is agreed with process 0 before the next collective (or the end).
-  MatrixXd lb, ch, basis_weights, c_prime, b_inverse;
-  VectorXd c;
-  BasisIntegral integral;
-  const auto between_passes = [&]() -> bool {
-    lb = total.aga;
-    lb.diagonal().array() += 1.0;
-    if (!lb.allFinite() || !cholesky_in_place(lb)) {
-      result.failure = "I + A G^-1 A^T is not positive definite (not finite)";
-      return false;
-    }
-    lb.triangularView<Eigen::StrictlyUpper>().setZero();
-    c = total.agy;
-    triangular_solve_lower(lb, false, c);
-    const double n = static_cast<double>(rows());
-    result.value = -0.5 * (total.y2_g - c.squaredNorm()) - 0.5 * total.log_g - lb.diagonal().array().log().sum() -
-                   0.5 * n * std::log(2.0 * std::numbers::pi);
-    if (vfe) result.value -= (total.kff - total.qff) / (2.0 * s2);
-    if (!std::isfinite(result.value)) {
-      result.failure = "sparse objective is not finite";
-      return false;
-    }
-    if (p > 0) {
-      ch = total.agh;
-      triangular_solve_lower(lb, false, ch);
-      last_evidence_ = {total.hgh - ch.transpose() * ch, total.hgy - ch.transpose() * c, result.value};
-      evidence_ready_ = true;
-      if (!integrate_basis(options_.basis_prior, last_evidence_.gram, last_evidence_.projection, integral, result.failure)) {
-        return false;
-      }
-      result.value += integral.log_likelihood_change;
-      c.noalias() -= ch * integral.mean;  // Lb^-1 A G^-1 (y - H beta)
-    } else {
-      last_evidence_ = {MatrixXd(0, 0), VectorXd(0), result.value};
-      evidence_ready_ = true;
-    }
-    last_lu_ = lu;
-    last_lb_ = lb;
-    last_c_ = c;
-    last_ch_ = ch;
-    last_integral_ = integral;
-    if (!with_gradient) {
-      result.ok = true;
-      return true;
-    }
-
-    // The data term's vectors, 1 + p of them: y - H beta, then the columns of H R_A^-T.
-    c_prime.resize(m, 1 + p);  // basis_weights: R_A^-T (p x p)
-    c_prime.col(0) = c;
-    if (p > 0) {
-      basis_weights = integral.factor.transpose().triangularView<Eigen::Upper>().solve(MatrixXd::Identity(p, p));
-      c_prime.rightCols(p) = ch * basis_weights;
-    }
-    triangular_solve_lower(lb, true, c_prime);
-    b_inverse = lb;
-    if (!invert_from_cholesky(b_inverse)) {
-      result.failure = "inverse of I + A G^-1 A^T failed";
-      return false;
-    }
-    b_inverse = b_inverse.selfadjointView<Eigen::Lower>();
-    return true;
-  };
-  const bool between_ok = between_passes();
-  if (!agreed(between_ok, split, result.failure)) {
-    result.ok = false;
-    return result;
-  }
-  if (!with_gradient) return result;
-
-  // Pass 2: the weights on Kuf, contracted block by block.
-  const Index inducing_rows = with_inducing_gradient ? m : 0;
-  summed = sum_over_groups(pass2_size(pk, m, d, with_inducing_gradient, !vfe), own, threads, split,
-                           [&](int gi, int ti, double* out_column) {
-    GroupSums& sums = groups[static_cast<std::size_t>(ti)];
-    BlockScratch& s = scratch[static_cast<std::size_t>(ti)];
-    sums.gradient = VectorXd::Zero(pk);
-    sums.inducing_gradient = MatrixXd::Zero(inducing_rows, d);
-    if (!vfe) sums.aga = MatrixXd::Zero(m, m);
-    sums.noise = 0.0;
-    for (Index b = lay.first_block(gi); b < lay.first_block(gi + 1); ++b) {
-      prepare_block(b, s);
-      const Index nb = s.g.size();
-      const MatrixXd& xb = s.x;
-      const VectorXd inverse_g = s.g.cwiseInverse();
-      MatrixXd data(nb, 1 + p);  // the vectors u, then Sigma^-1 u = (u - A^T c') / g
-      data.col(0) = s.y;
-      if (p > 0) {
-        const MatrixXd& hb = s.h;
-        data.col(0).noalias() -= hb * integral.mean;
-        data.rightCols(p).noalias() = hb * basis_weights;
-      }
-      data.noalias() -= s.a.transpose() * c_prime;
-      const MatrixXd beta = inverse_g.asDiagonal() * data;
-      s.product.resize(m, nb);
-      matrix_product(b_inverse, s.a, 1.0, 0.0, s.product);
-      const VectorXd quad = s.a.cwiseProduct(s.product).colwise().sum().transpose();
-      const VectorXd dg = 0.5 * (beta.rowwise().squaredNorm() - inverse_g + quad.cwiseProduct(inverse_g.cwiseAbs2()));
-      sums.noise += dg.sum();
-      VectorXd h, wk;
-      if (vfe) {
-        h.setConstant(nb, 0.5 / s2);
-        wk.setConstant(nb, -0.5 / s2);
-      } else {
-        h = -dg;
-        wk = dg;
-      }
-      s.inner = s.a * (2.0 * h).asDiagonal();
-      if (!vfe) sums.aga.noalias() += s.inner * s.a.transpose() * 0.5;  // A diag(h) A^T
-      s.inner -= s.product * inverse_g.asDiagonal();
-      s.inner.noalias() += c_prime * beta.transpose();  // sum over the 1 + p vectors
-      triangular_solve_lower(lu, true, s.inner);
-      cross_kernel_gradient(kernel_, kernel_theta, inducing_, xb, s.inner, s.kernel, sums.gradient,
-                            with_inducing_gradient ? &sums.inducing_gradient : nullptr);
-      kernel_diagonal_gradient(kernel_, kernel_theta, xb, wk, sums.gradient);
-    }
-    Packer out(out_column);
-    pass2(out, sums, !vfe, true);
-  });
-  VectorXd gradient = VectorXd::Zero(parameter_count());
-  MatrixXd inducing_gradient = MatrixXd::Zero(inducing_rows, d);
-  MatrixXd aha = MatrixXd::Zero(m, m);
-  double noise = 0.0;
-  {
-    GroupSums sums;
-    sums.gradient.resize(pk);
-    sums.inducing_gradient.resize(inducing_rows, d);
-    if (!vfe) sums.aga = MatrixXd::Zero(m, m);
-    Packer in(summed.data());
-    pass2(in, sums, !vfe, false);
-    gradient.head(pk) = sums.gradient;
-    inducing_gradient = sums.inducing_gradient;
-    if (!vfe) aha = sums.aga.selfadjointView<Eigen::Lower>();
-    noise = sums.noise;
-  }
-  if (vfe) {
-    aha = 0.5 * total.aga;  // A diag(1/(2 s2)) A^T = (A A^T / s2) / 2
-    aha = aha.selfadjointView<Eigen::Lower>();
-    noise += (total.kff - total.qff) / (2.0 * s2 * s2);
-  }
-  MatrixXd wuu = 0.5 * (MatrixXd::Identity(m, m) - b_inverse) - 0.5 * c_prime * c_prime.transpose() - aha;  // c' c'^T: all 1 + p
-  triangular_solve_lower(lu, true, wuu);  // Lu^-T W
-  wuu.transposeInPlace();                 // W Lu^-1 (the bracket is symmetric)
-  triangular_solve_lower(lu, true, wuu);  // Lu^-T W Lu^-1
-  wuu = 0.5 * (wuu + wuu.transpose()).eval();
-  MatrixXd uu_inducing = MatrixXd::Zero(with_inducing_gradient ? m : 0, d);
-  cross_kernel_gradient(kernel_, kernel_theta, inducing_, inducing_, wuu, uu, gradient.head(pk),
-                        with_inducing_gradient ? &uu_inducing : nullptr);
-  if (with_inducing_gradient) inducing_gradient += 2.0 * uu_inducing;
-  gradient[parameter_count() - 1] = s2 * noise;
-  if (!gradient.allFinite() || !inducing_gradient.allFinite()) {
-    result.failure = "sparse objective gradient is not finite";
-    return result;
-  }
-  result.gradient = std::move(gradient);
-  result.inducing_gradient = std::move(inducing_gradient);
-  result.ok = true;
-  return result;
+  finish_gradient(e, sum_row_gradient(e));
+  return std::move(e.result);
 }
 
 SparsePosterior SparseGp::posterior(const Eigen::Ref<const VectorXd>& theta) {
