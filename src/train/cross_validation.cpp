@@ -324,11 +324,9 @@ void summarise(KernelCvResult& r, const std::vector<std::string>& output_names) 
   }
 }
 
-}  // namespace
-
-CrossValidationResult cross_validate(const Dataset& data, const std::vector<std::string>& kernels,
-                                     const FitOptions& base, const std::vector<Fold>& folds,
-                                     const CrossValidationOptions& options) {
+// The usage errors cross_validate reports before any fit.
+void check_request(const Dataset& data, const std::vector<std::string>& kernels, const FitOptions& base,
+                   const std::vector<Fold>& folds, const CrossValidationOptions& options) {
   if (kernels.empty()) throw Error(ErrorCode::usage, "no kernels to cross-validate");
   if (options.with_kfold && folds.empty()) throw Error(ErrorCode::usage, "no folds to cross-validate");
   if (!options.with_kfold && !options.with_loo) throw Error(ErrorCode::usage, "neither K-fold nor leave-one-out asked for");
@@ -348,34 +346,59 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
       if (i < 0 || i >= data.rows()) throw Error(ErrorCode::usage, "fold row index out of range");
     }
   }
+}
+
+// The (kernel, fold) tasks: task t is kernel t / per_kernel, fold t % per_kernel; the last of
+// each kernel (fold == fold_count) is the all-data fit.
+struct TaskPlan {
+  int fold_count = 0;
+  int per_kernel = 1;
+  int tasks = 0;
+  const TaskSplit* split = nullptr;  // nullptr: one process runs every task
+  std::vector<int> own;              // the tasks this process runs
+
+  std::size_t kernel_of(int t) const { return static_cast<std::size_t>(t / per_kernel); }
+  int fold_of(int t) const { return t % per_kernel; }
+};
+
+TaskPlan plan_tasks(std::size_t kernels, std::size_t folds, const CrossValidationOptions& options) {
+  TaskPlan plan;
+  plan.fold_count = options.with_kfold ? static_cast<int>(folds) : 0;
+  plan.per_kernel = plan.fold_count + 1;
+  plan.tasks = plan.per_kernel * static_cast<int>(kernels);
+  plan.split = options.split && options.split->processes() > 1 ? options.split : nullptr;
+  for (int t = 0; t < plan.tasks; ++t) {
+    if (!plan.split || plan.split->runs(t)) plan.own.push_back(t);
+  }
+  return plan;
+}
+
+// The result with each kernel's canonical spec and room for its folds, before any fit.
+CrossValidationResult empty_result(const Dataset& data, const std::vector<std::string>& kernels,
+                                   const std::vector<Fold>& folds, int fold_count) {
   CrossValidationResult result;
   result.folds = folds;
   result.kernels.resize(kernels.size());
   for (std::size_t k = 0; k < kernels.size(); ++k) {
     result.kernels[k].kernel = Kernel::parse(kernels[k], static_cast<int>(data.input_dim())).spec();
   }
-  const int fold_count = options.with_kfold ? static_cast<int>(folds.size()) : 0;
   for (auto& r : result.kernels) r.folds.resize(static_cast<std::size_t>(fold_count));
+  return result;
+}
 
-  // BLAS single-threaded for the whole run, the LOO pass included, so the results do not depend
-  // on the thread count.
-  const SingleThreadedLinearAlgebra single_threaded_blas;
-
-  // Task t: kernel t / (fold_count + 1), fold t % (fold_count + 1); the last of each kernel is the all-data fit.
-  const int per_kernel = fold_count + 1;
-  const int tasks = per_kernel * static_cast<int>(kernels.size());
-  const TaskSplit* split = options.split && options.split->processes() > 1 ? options.split : nullptr;
-  std::vector<int> own;  // the tasks this process runs
-  for (int t = 0; t < tasks; ++t) {
-    if (!split || split->runs(t)) own.push_back(t);
-  }
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(tasks));
+// Runs this process's tasks on the pool, each into its slot of result; returns each task's
+// exception (null where it succeeded), indexed by task.
+std::vector<std::exception_ptr> run_tasks(const Dataset& data, const std::vector<std::string>& kernels,
+                                          const FitOptions& base, const std::vector<Fold>& folds,
+                                          const CrossValidationOptions& options, const TaskPlan& plan,
+                                          CrossValidationResult& result) {
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(plan.tasks));
   std::mutex progress_mutex;
   int finished = 0;
-  detail::parallel_chunks(static_cast<int>(own.size()), options.threads, [&](int i) {
-    const int t = own[static_cast<std::size_t>(i)];
-    const std::size_t k = static_cast<std::size_t>(t / per_kernel);
-    const int f = t % per_kernel;
+  detail::parallel_chunks(static_cast<int>(plan.own.size()), options.threads, [&](int i) {
+    const int t = plan.own[static_cast<std::size_t>(i)];
+    const std::size_t k = plan.kernel_of(t);
+    const int f = plan.fold_of(t);
     KernelCvResult& r = result.kernels[k];
     // Called with progress_mutex held.
     const auto progress_event = [&](CvProgress::Event kind) {
@@ -383,9 +406,9 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
       event.event = kind;
       event.kernel = r.kernel;
       event.kernel_index = static_cast<int>(k);
-      event.fold = f < fold_count ? f : -1;
+      event.fold = f < plan.fold_count ? f : -1;
       event.finished = finished;
-      event.total = static_cast<int>(own.size());
+      event.total = static_cast<int>(plan.own.size());
       return event;
     };
     try {
@@ -403,7 +426,7 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
           options.progress(event);
         };
       }
-      if (f < fold_count) {
+      if (f < plan.fold_count) {
         r.folds[static_cast<std::size_t>(f)] = score_fold(data, folds[static_cast<std::size_t>(f)], fit_options);
       } else {
         FitResult fit = fit_gp(data, fit_options);
@@ -421,94 +444,102 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
       options.progress(progress_event(CvProgress::Event::fit_finished));
     }
   });
-  if (!split) {
-    for (const std::exception_ptr& e : errors) {
-      if (e) std::rethrow_exception(e);
-    }
-  } else {
-    // Every process's results to every process; then the first failing task, in task order,
-    // fails every process alike.
-    // Each result is encoded on its own, so that a failure to encode it (memory) is that task's
-    // error and this process still reaches share() with the others.
-    std::string mine;
-    for (const int t : own) {
-      const std::size_t k = static_cast<std::size_t>(t / per_kernel);
-      const int f = t % per_kernel;
-      ByteWriter record;
-      record.put(static_cast<std::uint64_t>(t));
-      std::exception_ptr failure = errors[static_cast<std::size_t>(t)];
-      if (!failure) {
-        try {
-          ByteWriter result_bytes = record;
-          if (f < fold_count) {
-            result_bytes.put(std::uint64_t{fold_metrics});
-            write_metrics(result_bytes, result.kernels[k].folds[static_cast<std::size_t>(f)]);
-          } else {
-            result_bytes.put(std::uint64_t{all_data_fit});
-            result_bytes.put(result.kernels[k].log_marginal_likelihood);
-            result_bytes.put(model_to_bytes(result.kernels[k].model, ModelEncoding::cbor));
-          }
-          mine.append(result_bytes.take());
-          continue;
-        } catch (...) {
-          failure = std::current_exception();
-        }
-      }
-      const TaskError error = error_of(failure);
-      record.put(std::uint64_t{task_error});
-      record.put(static_cast<std::uint64_t>(static_cast<std::int64_t>(error.code)));
-      record.put(error.message);
-      mine.append(record.take());
-    }
-    std::vector<std::optional<TaskError>> failed(static_cast<std::size_t>(tasks));
-    const std::vector<std::string> shared = split->share(mine);
-    std::vector<bool> received(static_cast<std::size_t>(tasks), false);
-    for (std::size_t p = 0; p < shared.size(); ++p) {
-      ByteReader in(shared[p]);
-      while (!in.done()) {
-        const std::uint64_t t = in.u64();
-        const std::uint64_t kind = in.u64();
-        const int f = static_cast<int>(t % static_cast<std::uint64_t>(per_kernel));
-        // Each task once, from the process that runs it, of the kind its slot holds.
-        if (t >= static_cast<std::uint64_t>(tasks) || static_cast<std::size_t>(split->runner(static_cast<long long>(t))) != p || received[static_cast<std::size_t>(t)] ||
-            kind > task_error || (kind != task_error && (kind == fold_metrics) != (f < fold_count))) {
-          throw std::runtime_error("cross_validate: process " + std::to_string(p) + " sent a task result that is not one");
-        }
-        received[static_cast<std::size_t>(t)] = true;
-        KernelCvResult& r = result.kernels[static_cast<std::size_t>(t) / static_cast<std::size_t>(per_kernel)];
-        if (kind == task_error) {
-          TaskError error;
-          error.code = static_cast<int>(static_cast<std::int64_t>(in.u64()));
-          error.message = in.text();
-          failed[static_cast<std::size_t>(t)] = std::move(error);
-        } else if (kind == fold_metrics) {
-          r.folds[static_cast<std::size_t>(f)] = read_metrics(in);
-        } else {
-          r.log_marginal_likelihood = in.f64();
-          const std::string bytes = in.text();
-          r.model = model_from_bytes(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()),
-                                                                     bytes.size()),
-                                      ModelEncoding::cbor, "a task result");
-        }
-      }
-    }
-    if (std::find(received.begin(), received.end(), false) != received.end()) {
-      throw std::runtime_error("cross_validate: a task's result did not arrive");
-    }
-    for (const std::optional<TaskError>& error : failed) {
-      if (!error) continue;
-      if (error->code < 0) throw std::runtime_error(error->message);
-      throw Error(static_cast<ErrorCode>(error->code), error->message);
-    }
-  }
-  // Leave-one-out, after the pool (one N x N factorisation per kernel and output).
-  if (options.with_loo) {
-    FitOptions loo_options = base;
-    for (auto& r : result.kernels) add_loo(data, loo_options, r);
-  }
-  for (auto& r : result.kernels) summarise(r, data.output_names);
+  return errors;
+}
 
-  // Ranking: finite scores ascending (ties keep the given order), then the others as given.
+// This process's task results as one record each: the task, its kind, then its metrics, its
+// all-data fit or its error. Each result is encoded on its own, so that a failure to encode it
+// (memory) is that task's error and this process still reaches share() with the others.
+std::string encode_own_results(const TaskPlan& plan, const std::vector<std::exception_ptr>& errors,
+                               const CrossValidationResult& result) {
+  std::string mine;
+  for (const int t : plan.own) {
+    const std::size_t k = plan.kernel_of(t);
+    const int f = plan.fold_of(t);
+    ByteWriter record;
+    record.put(static_cast<std::uint64_t>(t));
+    std::exception_ptr failure = errors[static_cast<std::size_t>(t)];
+    if (!failure) {
+      try {
+        ByteWriter result_bytes = record;
+        if (f < plan.fold_count) {
+          result_bytes.put(std::uint64_t{fold_metrics});
+          write_metrics(result_bytes, result.kernels[k].folds[static_cast<std::size_t>(f)]);
+        } else {
+          result_bytes.put(std::uint64_t{all_data_fit});
+          result_bytes.put(result.kernels[k].log_marginal_likelihood);
+          result_bytes.put(model_to_bytes(result.kernels[k].model, ModelEncoding::cbor));
+        }
+        mine.append(result_bytes.take());
+        continue;
+      } catch (...) {
+        failure = std::current_exception();
+      }
+    }
+    const TaskError error = error_of(failure);
+    record.put(std::uint64_t{task_error});
+    record.put(static_cast<std::uint64_t>(static_cast<std::int64_t>(error.code)));
+    record.put(error.message);
+    mine.append(record.take());
+  }
+  return mine;
+}
+
+// Every process's records (indexed by process) into result; returns each task's error, indexed
+// by task. Throws std::runtime_error where a record is not one or a task's result is missing.
+std::vector<std::optional<TaskError>> decode_shared_results(const std::vector<std::string>& shared, const TaskPlan& plan,
+                                                            CrossValidationResult& result) {
+  const int tasks = plan.tasks, per_kernel = plan.per_kernel, fold_count = plan.fold_count;
+  std::vector<std::optional<TaskError>> failed(static_cast<std::size_t>(tasks));
+  std::vector<bool> received(static_cast<std::size_t>(tasks), false);
+  for (std::size_t p = 0; p < shared.size(); ++p) {
+    ByteReader in(shared[p]);
+    while (!in.done()) {
+      const std::uint64_t t = in.u64();
+      const std::uint64_t kind = in.u64();
+      const int f = static_cast<int>(t % static_cast<std::uint64_t>(per_kernel));
+      // Each task once, from the process that runs it, of the kind its slot holds.
+      if (t >= static_cast<std::uint64_t>(tasks) || static_cast<std::size_t>(plan.split->runner(static_cast<long long>(t))) != p || received[static_cast<std::size_t>(t)] ||
+          kind > task_error || (kind != task_error && (kind == fold_metrics) != (f < fold_count))) {
+        throw std::runtime_error("cross_validate: process " + std::to_string(p) + " sent a task result that is not one");
+      }
+      received[static_cast<std::size_t>(t)] = true;
+      KernelCvResult& r = result.kernels[static_cast<std::size_t>(t) / static_cast<std::size_t>(per_kernel)];
+      if (kind == task_error) {
+        TaskError error;
+        error.code = static_cast<int>(static_cast<std::int64_t>(in.u64()));
+        error.message = in.text();
+        failed[static_cast<std::size_t>(t)] = std::move(error);
+      } else if (kind == fold_metrics) {
+        r.folds[static_cast<std::size_t>(f)] = read_metrics(in);
+      } else {
+        r.log_marginal_likelihood = in.f64();
+        const std::string bytes = in.text();
+        r.model = model_from_bytes(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bytes.data()),
+                                                                   bytes.size()),
+                                    ModelEncoding::cbor, "a task result");
+      }
+    }
+  }
+  if (std::find(received.begin(), received.end(), false) != received.end()) {
+    throw std::runtime_error("cross_validate: a task's result did not arrive");
+  }
+  return failed;
+}
+
+// Every process's results to every process; then the first failing task, in task order, fails
+// every process alike.
+void share_results(const TaskPlan& plan, const std::vector<std::exception_ptr>& errors, CrossValidationResult& result) {
+  const std::vector<std::string> shared = plan.split->share(encode_own_results(plan, errors, result));
+  for (const std::optional<TaskError>& error : decode_shared_results(shared, plan, result)) {
+    if (!error) continue;
+    if (error->code < 0) throw std::runtime_error(error->message);
+    throw Error(static_cast<ErrorCode>(error->code), error->message);
+  }
+}
+
+// Ranking: finite scores ascending (ties keep the given order), then the others as given.
+void rank_kernels(const CrossValidationOptions& options, CrossValidationResult& result) {
   const auto score = [&](int k) {
     const KernelCvResult& r = result.kernels[static_cast<std::size_t>(k)];
     return options.with_kfold ? r.msll.mean : r.loo_msll;
@@ -520,6 +551,36 @@ CrossValidationResult cross_validate(const Dataset& data, const std::vector<std:
     return std::isfinite(x) && x < y;
   });
   result.best = result.ranking.front();
+}
+
+}  // namespace
+
+CrossValidationResult cross_validate(const Dataset& data, const std::vector<std::string>& kernels,
+                                     const FitOptions& base, const std::vector<Fold>& folds,
+                                     const CrossValidationOptions& options) {
+  check_request(data, kernels, base, folds, options);
+  const TaskPlan plan = plan_tasks(kernels.size(), folds.size(), options);
+  CrossValidationResult result = empty_result(data, kernels, folds, plan.fold_count);
+
+  // BLAS single-threaded for the whole run, the LOO pass included, so the results do not depend
+  // on the thread count.
+  const SingleThreadedLinearAlgebra single_threaded_blas;
+
+  const std::vector<std::exception_ptr> errors = run_tasks(data, kernels, base, folds, options, plan, result);
+  if (!plan.split) {
+    for (const std::exception_ptr& e : errors) {
+      if (e) std::rethrow_exception(e);
+    }
+  } else {
+    share_results(plan, errors, result);
+  }
+  // Leave-one-out, after the pool (one N x N factorisation per kernel and output).
+  if (options.with_loo) {
+    FitOptions loo_options = base;
+    for (auto& r : result.kernels) add_loo(data, loo_options, r);
+  }
+  for (auto& r : result.kernels) summarise(r, data.output_names);
+  rank_kernels(options, result);
   return result;
 }
 
