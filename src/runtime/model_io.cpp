@@ -576,9 +576,14 @@ json model_to_json(const Model& model) {
 
 namespace {
 
-// model_from_json's work, on a document it may consume (load_model's: no copy of the arrays).
-Model model_from_document(json document, const std::string& source, const ModelLoadOptions& options) {
-  const Reader r(source);
+// A document's payload (the document without its checksum entry, blobs decoded) and its format
+// version, once the format, the version and, when asked for, the checksum are checked.
+struct Payload {
+  json members;
+  long long version = 0;
+};
+
+Payload verified_payload(json document, const Reader& r, const ModelLoadOptions& options) {
   if (!document.is_object()) r.fail("not a gpcomp model (top level is not an object)");
   const auto format = document.find("format");
   if (format == document.end() || !format->is_string() || format->get<std::string>() != model_format_name) {
@@ -606,20 +611,23 @@ Model model_from_document(json document, const std::string& source, const ModelL
     const std::string actual = payload_checksum(payload);
     if (actual != expected) r.fail("checksum mismatch: the file is corrupt or was edited (stored " + expected + ", computed " + actual + ")");
   }
+  return {std::move(payload), format_version};
+}
 
-  Model model;
-  if (format_version >= 2) {
-    const std::string method = r.string(r.member(payload, "method", "the model"), "method");
+// The method, the input names and their standardization.
+void read_inputs(const Reader& r, const Payload& payload, Model& model) {
+  if (payload.version >= 2) {
+    const std::string method = r.string(r.member(payload.members, "method", "the model"), "method");
     const std::optional<ModelMethod> known = model_method_from_name(method);
     if (!known) r.fail("unknown method '" + method + "' (expected exact, sod, fitc or vfe)");
     model.method = *known;
   }
-  model.input_names = r.strings(r.member(payload, "inputs", "the model"), "inputs");
+  model.input_names = r.strings(r.member(payload.members, "inputs", "the model"), "inputs");
   const std::size_t d = model.input_names.size();
   if (d == 0) r.fail("inputs is empty (a model needs at least one input)");
   // The shapes and values validate_model requires are checked here first, by member name, so
   // that a file which is consistent in itself but wrong says where; validate_model stays the net.
-  const json& standardization = r.member(payload, "input_standardization", "the model");
+  const json& standardization = r.member(payload.members, "input_standardization", "the model");
   model.input_standardization.mean = r.numbers(r.member(standardization, "mean", "input_standardization"), "input_standardization.mean", d);
   model.input_standardization.scale = r.numbers(r.member(standardization, "scale", "input_standardization"), "input_standardization.scale", d);
   for (std::size_t k = 0; k < d; ++k) {
@@ -627,28 +635,38 @@ Model model_from_document(json document, const std::string& source, const ModelL
       r.fail("input_standardization.scale[" + std::to_string(k) + "] is not positive");
     }
   }
-  if (format_version >= 4 && payload.contains("basis")) {
-    const std::string basis = r.string(r.member(payload, "basis", "the model"), "basis");
+}
+
+// The basis family and its column names (version 4 on); returns the number of basis columns
+// an output has without the rigid-body basis, whose outputs each name their own.
+std::size_t read_basis(const Reader& r, const Payload& payload, Model& model) {
+  if (payload.version >= 4 && payload.members.contains("basis")) {
+    const std::string basis = r.string(r.member(payload.members, "basis", "the model"), "basis");
     const std::optional<BasisFamily> family = basis_family_from_name(basis);
     if (!family) r.fail("unknown basis '" + basis + "' (expected none, constant, linear or rbd)");
     model.basis = *family;
-    model.basis_names = r.strings(r.member(payload, "basis_columns", "the model"), "basis_columns");
-    if (model.basis == BasisFamily::rbd) model.rigid_body = rigid_body_from_json(r, r.member(payload, "rigid_body", "the model"));
+    model.basis_names = r.strings(r.member(payload.members, "basis_columns", "the model"), "basis_columns");
+    if (model.basis == BasisFamily::rbd) model.rigid_body = rigid_body_from_json(r, r.member(payload.members, "rigid_body", "the model"));
   }
-  const bool rbd = model.basis == BasisFamily::rbd;
-  const auto input_basis = static_cast<std::size_t>(basis_size(model.basis, static_cast<Eigen::Index>(d)));
-  if (!rbd && model.basis_names.size() != input_basis) {
+  const auto input_basis = static_cast<std::size_t>(basis_size(model.basis, static_cast<Eigen::Index>(model.input_names.size())));
+  if (model.basis != BasisFamily::rbd && model.basis_names.size() != input_basis) {
     r.fail("basis_columns has " + std::to_string(model.basis_names.size()) + " names, basis '" +
            basis_family_name(model.basis) + "' has " + std::to_string(input_basis) + " columns");
   }
-  model.training_inputs = matrix_from_json(r, r.member(payload, "training_inputs", "the model"), "training_inputs", d);
+  return input_basis;
+}
+
+// The training inputs (none for a sparse model) and the recorded training region.
+void read_training_inputs(const Reader& r, const Payload& payload, Model& model) {
+  const std::size_t d = model.input_names.size();
+  model.training_inputs = matrix_from_json(r, r.member(payload.members, "training_inputs", "the model"), "training_inputs", d);
   const auto n_training = static_cast<std::size_t>(model.training_inputs.rows());
   if (!model.sparse() && n_training == 0) r.fail("training_inputs.rows is 0 (an exact model needs its training inputs)");
   if (model.sparse() && n_training != 0) {
     r.fail("training_inputs.rows is " + std::to_string(n_training) + ", but a " + method_name(model.method) +
            " model stores inducing inputs instead (rows must be 0)");
   }
-  if (const auto region = payload.find("training_region"); region != payload.end()) {
+  if (const auto region = payload.members.find("training_region"); region != payload.members.end()) {
     const std::string definition = r.string(r.member(*region, "definition", "training_region"), "training_region.definition");
     if (definition != "nearest_input") r.fail("training_region.definition '" + definition + "' is unknown (expected nearest_input)");
     model.training_region.recorded = true;
@@ -656,69 +674,89 @@ Model model_from_document(json document, const std::string& source, const ModelL
         r.number(r.member(*region, "max_distance", "training_region"), "training_region.max_distance");
     if (!(model.training_region.max_distance >= 0.0)) r.fail("training_region.max_distance is negative");
   }
-  const json& outputs = r.member(payload, "outputs", "the model");
+}
+
+// One output's basis posterior: for the rigid-body basis its joint and columns, then, with any
+// basis column, beta's mean and covariance and (with the factors) S.
+void read_output_basis(const Reader& r, const json& out, const std::string& where, bool rbd, std::size_t input_basis,
+                       std::size_t n, OutputModel& m) {
+  m.basis_mean.resize(0);
+  std::size_t p_basis = input_basis;
+  if (rbd) {
+    const json& basis = r.member(out, "basis", where);
+    m.basis_joint = static_cast<Eigen::Index>(r.count(r.member(basis, "joint", where + ".basis"), where + ".basis.joint"));
+    m.basis_columns = indices_from_json(r, r.member(basis, "columns", where + ".basis"), where + ".basis.columns");
+    p_basis = m.basis_columns.size();
+  }
+  if (p_basis == 0) return;
+  const json& basis = r.member(out, "basis", where);
+  m.basis_mean = r.numbers(r.member(basis, "mean", where + ".basis"), where + ".basis.mean", p_basis);
+  m.basis_covariance = matrix_from_json(r, r.member(basis, "covariance", where + ".basis"), where + ".basis.covariance",
+                                        p_basis, "basis columns");
+  if (static_cast<std::size_t>(m.basis_covariance.rows()) != p_basis) r.fail(where + ".basis.covariance.rows is not the basis size");
+  const json& solve = r.member(basis, "solve", where + ".basis");
+  if (solve.is_null() != (m.cholesky.size() == 0)) r.fail(where + ".basis.solve must be present exactly when cholesky is");
+  if (!solve.is_null()) {
+    m.basis_solve = matrix_from_json(r, solve, where + ".basis.solve", p_basis, "basis columns");
+    if (static_cast<std::size_t>(m.basis_solve.rows()) != n) r.fail(where + ".basis.solve.rows is not the training rows");
+  }
+}
+
+// Output o: its kernel and hyperparameters, target scaling, alpha and factors (over the
+// training rows, or a sparse model's own inducing inputs), and its basis posterior.
+OutputModel read_output(const Reader& r, const json& out, std::size_t o, const Model& model, std::size_t input_basis) {
+  const std::size_t d = model.input_names.size();
+  const std::string where = "outputs[" + std::to_string(o) + "]";
+  OutputModel m;
+  m.name = r.string(r.member(out, "name", where), where + ".name");
+  const std::string spec = r.string(r.member(out, "kernel", where), where + ".kernel");
+  try {
+    m.kernel = Kernel::parse(spec, static_cast<int>(d));
+  } catch (const Error& e) {
+    r.fail(where + ".kernel: " + e.what());
+  }
+  const std::size_t p = static_cast<std::size_t>(m.kernel.parameter_count()) + 1;
+  m.log_parameters = r.numbers(r.member(out, "log_parameters", where), where + ".log_parameters", p);
+  m.target_mean = r.number(r.member(out, "target_mean", where), where + ".target_mean");
+  m.target_scale = r.number(r.member(out, "target_scale", where), where + ".target_scale");
+  if (!(m.target_scale > 0.0)) r.fail(where + ".target_scale is not positive");
+  auto n = static_cast<std::size_t>(model.training_inputs.rows());
+  if (model.sparse()) {
+    m.inducing_inputs = matrix_from_json(r, r.member(out, "inducing_inputs", where), where + ".inducing_inputs", d);
+    n = static_cast<std::size_t>(m.inducing_inputs.rows());
+    if (n == 0) {
+      r.fail(where + ".inducing_inputs.rows is 0 (a " + method_name(model.method) + " model needs inducing inputs)");
+    }
+    m.posterior_cholesky = factor_from_json(r, r.member(out, "posterior_cholesky", where), where + ".posterior_cholesky", n);
+  }
+  m.alpha = r.numbers(r.member(out, "alpha", where), where + ".alpha", n);
+  m.jitter = r.number(r.member(out, "jitter", where), where + ".jitter");
+  if (m.jitter < 0.0) r.fail(where + ".jitter is negative");
+  m.log_marginal_likelihood = r.number(r.member(out, "log_marginal_likelihood", where), where + ".log_marginal_likelihood");
+  m.cholesky = factor_from_json(r, r.member(out, "cholesky", where), where + ".cholesky", n);
+  if (model.sparse() && (m.cholesky.size() == 0) != (m.posterior_cholesky.size() == 0)) {
+    r.fail(where + ": cholesky and posterior_cholesky must both be null or both be present");
+  }
+  read_output_basis(r, out, where, model.basis == BasisFamily::rbd, input_basis, n, m);
+  return m;
+}
+
+// model_from_json's work, on a document it may consume (load_model's: no copy of the arrays).
+Model model_from_document(json document, const std::string& source, const ModelLoadOptions& options) {
+  const Reader r(source);
+  const Payload payload = verified_payload(std::move(document), r, options);
+  Model model;
+  read_inputs(r, payload, model);
+  const std::size_t input_basis = read_basis(r, payload, model);
+  read_training_inputs(r, payload, model);
+  const json& outputs = r.member(payload.members, "outputs", "the model");
   if (!outputs.is_array() || outputs.empty()) r.fail("outputs is not a non-empty array");
-  for (std::size_t o = 0; o < outputs.size(); ++o) {
-    const json& out = outputs[o];
-    const std::string where = "outputs[" + std::to_string(o) + "]";
-    OutputModel m;
-    m.name = r.string(r.member(out, "name", where), where + ".name");
-    const std::string spec = r.string(r.member(out, "kernel", where), where + ".kernel");
-    try {
-      m.kernel = Kernel::parse(spec, static_cast<int>(d));
-    } catch (const Error& e) {
-      r.fail(where + ".kernel: " + e.what());
-    }
-    const std::size_t p = static_cast<std::size_t>(m.kernel.parameter_count()) + 1;
-    m.log_parameters = r.numbers(r.member(out, "log_parameters", where), where + ".log_parameters", p);
-    m.target_mean = r.number(r.member(out, "target_mean", where), where + ".target_mean");
-    m.target_scale = r.number(r.member(out, "target_scale", where), where + ".target_scale");
-    if (!(m.target_scale > 0.0)) r.fail(where + ".target_scale is not positive");
-    std::size_t n = n_training;
-    if (model.sparse()) {
-      m.inducing_inputs = matrix_from_json(r, r.member(out, "inducing_inputs", where), where + ".inducing_inputs", d);
-      n = static_cast<std::size_t>(m.inducing_inputs.rows());
-      if (n == 0) {
-        r.fail(where + ".inducing_inputs.rows is 0 (a " + method_name(model.method) + " model needs inducing inputs)");
-      }
-      m.posterior_cholesky = factor_from_json(r, r.member(out, "posterior_cholesky", where), where + ".posterior_cholesky", n);
-    }
-    m.alpha = r.numbers(r.member(out, "alpha", where), where + ".alpha", n);
-    m.jitter = r.number(r.member(out, "jitter", where), where + ".jitter");
-    if (m.jitter < 0.0) r.fail(where + ".jitter is negative");
-    m.log_marginal_likelihood = r.number(r.member(out, "log_marginal_likelihood", where), where + ".log_marginal_likelihood");
-    m.cholesky = factor_from_json(r, r.member(out, "cholesky", where), where + ".cholesky", n);
-    if (model.sparse() && (m.cholesky.size() == 0) != (m.posterior_cholesky.size() == 0)) {
-      r.fail(where + ": cholesky and posterior_cholesky must both be null or both be present");
-    }
-    m.basis_mean.resize(0);
-    std::size_t p_basis = input_basis;
-    if (rbd) {
-      const json& basis = r.member(out, "basis", where);
-      m.basis_joint = static_cast<Eigen::Index>(r.count(r.member(basis, "joint", where + ".basis"), where + ".basis.joint"));
-      m.basis_columns = indices_from_json(r, r.member(basis, "columns", where + ".basis"), where + ".basis.columns");
-      p_basis = m.basis_columns.size();
-    }
-    if (p_basis > 0) {
-      const json& basis = r.member(out, "basis", where);
-      m.basis_mean = r.numbers(r.member(basis, "mean", where + ".basis"), where + ".basis.mean", p_basis);
-      m.basis_covariance = matrix_from_json(r, r.member(basis, "covariance", where + ".basis"), where + ".basis.covariance",
-                                            p_basis, "basis columns");
-      if (static_cast<std::size_t>(m.basis_covariance.rows()) != p_basis) r.fail(where + ".basis.covariance.rows is not the basis size");
-      const json& solve = r.member(basis, "solve", where + ".basis");
-      if (solve.is_null() != (m.cholesky.size() == 0)) r.fail(where + ".basis.solve must be present exactly when cholesky is");
-      if (!solve.is_null()) {
-        m.basis_solve = matrix_from_json(r, solve, where + ".basis.solve", p_basis, "basis columns");
-        if (static_cast<std::size_t>(m.basis_solve.rows()) != n) r.fail(where + ".basis.solve.rows is not the training rows");
-      }
-    }
-    model.outputs.push_back(std::move(m));
+  for (std::size_t o = 0; o < outputs.size(); ++o) model.outputs.push_back(read_output(r, outputs[o], o, model, input_basis));
+  if (const auto bound = payload.members.find("error_bound"); bound != payload.members.end()) {
+    model.error_bound = error_bound_from_json(r, *bound, outputs.size(), model.input_names.size());
   }
-  if (const auto bound = payload.find("error_bound"); bound != payload.end()) {
-    model.error_bound = error_bound_from_json(r, *bound, outputs.size(), d);
-  }
-  const auto provenance = payload.find("provenance");
-  if (provenance != payload.end() && provenance->is_object()) model.provenance = provenance_from_json(*provenance);
+  const auto provenance = payload.members.find("provenance");
+  if (provenance != payload.members.end() && provenance->is_object()) model.provenance = provenance_from_json(*provenance);
   try {
     validate_model(model);
   } catch (const Error& e) {
