@@ -99,6 +99,246 @@ void check_options(const ResidualLogOptions& o, const NominalModel& model) {
   if (o.lowpass_hz < 0.0 || !std::isfinite(o.lowpass_hz)) throw Error(ErrorCode::usage, "the low-pass cutoff must be positive");
 }
 
+namespace {
+
+// Where each signal starts among the log's columns (required_columns' order); -1: not logged.
+struct ColumnLayout {
+  Eigen::Index time = -1, run = -1, q = 0, dq = -1, ddq = -1, tau = 0;
+};
+
+ColumnLayout column_layout(const ResidualLogOptions& o, int n) {
+  ColumnLayout at;
+  Eigen::Index column = 0;
+  at.time = o.time.empty() ? -1 : column++;
+  at.run = o.run.empty() ? -1 : column++;
+  at.q = column;
+  column += n;
+  at.dq = o.dq.empty() ? -1 : column;
+  column += o.dq.empty() ? 0 : n;
+  at.ddq = o.ddq.empty() ? -1 : column;
+  column += o.ddq.empty() ? 0 : n;
+  at.tau = column;
+  return at;
+}
+
+// "path:line" of a row, for the errors.
+std::string line_of(const LogColumns& log, Eigen::Index row) {
+  return log.path + ":" + std::to_string(log.line_numbers[static_cast<std::size_t>(row)]);
+}
+
+// "path:first-last" of a run, for the errors.
+std::string lines_of(const LogColumns& log, const Run& run) {
+  return log.path + ":" + std::to_string(log.line_numbers[static_cast<std::size_t>(run.begin)]) + "-" +
+         std::to_string(log.line_numbers[static_cast<std::size_t>(run.end - 1)]);
+}
+
+// The log's runs: a new run where the run column changes (each run one block of rows) or,
+// without one, where time drops to or below the run's first time.
+std::vector<Run> split_runs(const LogColumns& log, const ColumnLayout& at, const ResidualLogOptions& o) {
+  const Eigen::Index rows = log.values.rows();
+  std::vector<Run> runs;
+  Run current{0, 0};
+  std::set<double> finished_ids;
+  for (Eigen::Index r = 1; r <= rows; ++r) {
+    bool split = r == rows;
+    if (!split && at.run >= 0) {
+      const double id = log.values(r, at.run), previous = log.values(r - 1, at.run);
+      if (id != previous) {
+        finished_ids.insert(previous);
+        if (finished_ids.count(id) > 0) {
+          throw Error(ErrorCode::bad_time, line_of(log, r) + ": run " + number(id) + " in column '" + o.run +
+                                               "' comes back after other runs; each run must be one block of rows");
+        }
+        split = true;
+      }
+    } else if (!split && at.time >= 0) {
+      const double t = log.values(r, at.time);
+      split = t < log.values(r - 1, at.time) && t <= log.values(current.begin, at.time);
+    }
+    if (split) {
+      current.end = r;
+      runs.push_back(current);
+      current = Run{r, r};
+    }
+  }
+  return runs;
+}
+
+// The time of every row, and each run's median step (dt without a time column).
+struct RunTimes {
+  Eigen::VectorXd time;
+  std::vector<double> step;
+};
+
+// Copies one run's logged times into `time`, checks that they increase without gaps, and
+// returns the run's median step (dt for a run of one row).
+double check_run_times(const LogColumns& log, Eigen::Index time_column, const ResidualLogOptions& o, const Run& run,
+                       Eigen::VectorXd& time) {
+  std::vector<double> steps;
+  for (Eigen::Index r = run.begin; r < run.end; ++r) {
+    time[r] = log.values(r, time_column);
+    if (r == run.begin) continue;
+    const double step = time[r] - time[r - 1];
+    if (step == 0.0) {
+      throw Error(ErrorCode::bad_time, line_of(log, r) + ": time " + number(time[r]) + " repeats the time of line " +
+                                           std::to_string(log.line_numbers[static_cast<std::size_t>(r - 1)]) +
+                                           " (time must be strictly increasing)");
+    }
+    if (step < 0.0) {
+      throw Error(ErrorCode::bad_time, line_of(log, r) + ": time goes backwards, " + number(time[r]) + " after " +
+                                           number(time[r - 1]) + " on line " +
+                                           std::to_string(log.line_numbers[static_cast<std::size_t>(r - 1)]) +
+                                           " (time must be strictly increasing; a new run starts only where it drops "
+                                           "to or below the run's first time " + number(time[run.begin]) + ")");
+    }
+    steps.push_back(step);
+  }
+  if (steps.empty()) return o.dt;
+  const double typical = median(steps);
+  for (Eigen::Index r = run.begin + 1; r < run.end; ++r) {
+    const double step = time[r] - time[r - 1];
+    if (step > o.max_gap * typical) {
+      throw Error(ErrorCode::bad_time, line_of(log, r) + ": gap in the log: " + number(step) + " s since line " +
+                                           std::to_string(log.line_numbers[static_cast<std::size_t>(r - 1)]) + ", more than " +
+                                           number(o.max_gap) + " x the run's median step " + number(typical) + " s");
+    }
+  }
+  return typical;
+}
+
+RunTimes run_times(const LogColumns& log, const ColumnLayout& at, const ResidualLogOptions& o, const std::vector<Run>& runs) {
+  RunTimes times{Eigen::VectorXd(log.values.rows()), std::vector<double>(runs.size(), o.dt)};
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const Run& run = runs[k];
+    if (at.time < 0) {
+      for (Eigen::Index r = run.begin; r < run.end; ++r) times.time[r] = static_cast<double>(r - run.begin) * o.dt;
+      continue;
+    }
+    times.step[k] = check_run_times(log, at.time, o, run, times.time);
+  }
+  return times;
+}
+
+// q, dq, ddq and tau for every row: logged (low-passed when asked) or differentiated run by run.
+struct Signals {
+  Eigen::MatrixXd q, dq, ddq, tau;
+};
+
+// Usage error where run k is too short for the trimming, the differentiation or the low-pass.
+void check_run_length(const LogColumns& log, const ResidualLogOptions& o, const Run& run, std::size_t k,
+                      bool differentiate_any) {
+  const Eigen::Index length = run.end - run.begin;
+  const int needed = std::max(differentiate_any ? o.differentiation.min_samples() : 1, o.lowpass_hz > 0.0 ? 2 : 1);
+  if (length <= 2 * static_cast<Eigen::Index>(o.trim)) {
+    throw Error(ErrorCode::too_few_rows, lines_of(log, run) + ": run " + std::to_string(k) + " has " + std::to_string(length) +
+                                             " rows, nothing is left after trimming " + std::to_string(o.trim) +
+                                             " at each end");
+  }
+  if (length < needed) {
+    throw Error(ErrorCode::too_few_rows, lines_of(log, run) + ": run " + std::to_string(k) + " has " + std::to_string(length) +
+                                             " row" + (length == 1 ? "" : "s") + ", " +
+                                             (differentiate_any ? "differentiation " + o.differentiation.to_string()
+                                                                : std::string("the low-pass")) +
+                                             " needs at least " + std::to_string(needed));
+  }
+}
+
+// One run's n logged columns from `first`, low-passed when asked (at the run's sample rate).
+Eigen::MatrixXd logged_signal(const LogColumns& log, const ResidualLogOptions& o, const Run& run, double step,
+                              Eigen::Index first, int n) {
+  Eigen::MatrixXd b = log.values.block(run.begin, first, run.end - run.begin, n);
+  if (o.lowpass_hz > 0.0) {
+    const double rate = 1.0 / step;
+    if (!(o.lowpass_hz < 0.5 * rate)) {
+      throw Error(ErrorCode::usage, lines_of(log, run) + ": low-pass cutoff " + number(o.lowpass_hz) +
+                                        " Hz is not below half the sample rate, " + number(0.5 * rate) + " Hz");
+    }
+    b = lowpass_zero_phase(b, rate, o.lowpass_hz);
+  }
+  return b;
+}
+
+Signals run_signals(const LogColumns& log, const ColumnLayout& at, const ResidualLogOptions& o, int n,
+                    const std::vector<Run>& runs, const RunTimes& times) {
+  const Eigen::Index rows = log.values.rows();
+  const bool differentiate_any = o.dq.empty() || o.ddq.empty();
+  Signals s{Eigen::MatrixXd(rows, n), Eigen::MatrixXd(rows, n), Eigen::MatrixXd(rows, n), Eigen::MatrixXd(rows, n)};
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const Run& run = runs[k];
+    const Eigen::Index length = run.end - run.begin;
+    check_run_length(log, o, run, k, differentiate_any);
+    const auto logged = [&](Eigen::Index first) { return logged_signal(log, o, run, times.step[k], first, n); };
+    const Eigen::VectorXd t = times.time.segment(run.begin, length);
+    s.q.middleRows(run.begin, length) = logged(at.q);
+    s.tau.middleRows(run.begin, length) = logged(at.tau);
+    const Eigen::MatrixXd q_run = s.q.middleRows(run.begin, length);
+    if (at.dq >= 0) {
+      s.dq.middleRows(run.begin, length) = logged(at.dq);
+    } else {
+      s.dq.middleRows(run.begin, length) = differentiate(t, q_run, 1, o.differentiation);
+    }
+    if (at.ddq >= 0) {
+      s.ddq.middleRows(run.begin, length) = logged(at.ddq);
+    } else if (at.dq >= 0) {
+      const Eigen::MatrixXd dq_run = s.dq.middleRows(run.begin, length);
+      s.ddq.middleRows(run.begin, length) = differentiate(t, dq_run, 1, o.differentiation);
+    } else {
+      s.ddq.middleRows(run.begin, length) = differentiate(t, q_run, 2, o.differentiation);
+    }
+  }
+  return s;
+}
+
+// The table's columns: "t", the features joint by joint, the residuals, and "trajectory" with
+// several runs.
+std::vector<std::string> table_columns(const ResidualLogOptions& o, const std::vector<std::string>& joints, bool several_runs) {
+  std::vector<std::string> names{"t"};
+  for (Feature f : o.features) {
+    for (const auto& joint : joints) names.push_back(std::string(feature_name(f)).append("_").append(joint));
+  }
+  for (const auto& joint : joints) names.push_back(std::string("residual_").append(joint));
+  if (several_runs) names.push_back("trajectory");
+  return names;
+}
+
+// The rows left after trimming: time, features, tau minus the nominal model's torque, and the
+// run; none of them may be NaN or infinite.
+void fill_table(const LogColumns& log, const ResidualLogOptions& o, const NominalModel& model, const std::vector<Run>& runs,
+                const RunTimes& times, const Signals& s, ResidualTable& table) {
+  const int n = model.dof();
+  const Eigen::Index trim = o.trim;
+  table.values.resize(log.values.rows() - 2 * trim * static_cast<Eigen::Index>(runs.size()),
+                      static_cast<Eigen::Index>(table.column_names.size()));
+  Eigen::VectorXd nominal(n);
+  Eigen::Index out = 0;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    for (Eigen::Index r = runs[k].begin + trim; r < runs[k].end - trim; ++r, ++out) {
+      model.inverse_dynamics(s.q.row(r).transpose(), s.dq.row(r).transpose(), s.ddq.row(r).transpose(), nominal);
+      Eigen::Index c = 0;
+      table.values(out, c++) = times.time[r];
+      for (Feature f : o.features) {
+        const Eigen::MatrixXd& source = f == Feature::q ? s.q : (f == Feature::dq ? s.dq : s.ddq);
+        table.values.block(out, c, 1, n) = source.row(r);
+        c += n;
+      }
+      table.values.block(out, c, 1, n) = s.tau.row(r) - nominal.transpose();
+      c += n;
+      if (runs.size() > 1) table.values(out, c) = static_cast<double>(k);
+      // Finite logged values can still overflow in the filter, the derivatives or the model.
+      for (Eigen::Index j = 0; j < c; ++j) {
+        if (!std::isfinite(table.values(out, j))) {
+          throw Error(ErrorCode::non_finite, line_of(log, r) + ": " + table.column_names[static_cast<std::size_t>(j)] +
+                                                 " is not finite (" + number(table.values(out, j)) +
+                                                 "): the log's values overflow the low-pass, the differentiation or the "
+                                                 "nominal model");
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
 ResidualTable build_residuals(const LogColumns& log, const ResidualLogOptions& o, const NominalModel& model) {
   check_options(o, model);
   const int n = model.dof();
@@ -110,181 +350,16 @@ ResidualTable build_residuals(const LogColumns& log, const ResidualLogOptions& o
   if (static_cast<std::size_t>(rows) != log.line_numbers.size()) throw Error(ErrorCode::usage, "build_residuals: line numbers missing");
   if (rows == 0) throw Error(ErrorCode::too_few_rows, log.path + ": the log has no rows");
 
-  const auto line = [&](Eigen::Index row) { return log.path + ":" + std::to_string(log.line_numbers[static_cast<std::size_t>(row)]); };
-  Eigen::Index column = 0;
-  const Eigen::Index time_column = o.time.empty() ? -1 : column++;
-  const Eigen::Index run_column = o.run.empty() ? -1 : column++;
-  const Eigen::Index q_column = column;
-  column += n;
-  const Eigen::Index dq_column = o.dq.empty() ? -1 : column;
-  column += o.dq.empty() ? 0 : n;
-  const Eigen::Index ddq_column = o.ddq.empty() ? -1 : column;
-  column += o.ddq.empty() ? 0 : n;
-  const Eigen::Index tau_column = column;
-
-  // ---- runs
-  std::vector<Run> runs;
-  Run current{0, 0};
-  std::set<double> finished_ids;
-  for (Eigen::Index r = 1; r <= rows; ++r) {
-    bool split = r == rows;
-    if (!split && run_column >= 0) {
-      const double id = log.values(r, run_column), previous = log.values(r - 1, run_column);
-      if (id != previous) {
-        finished_ids.insert(previous);
-        if (finished_ids.count(id) > 0) {
-          throw Error(ErrorCode::bad_time, line(r) + ": run " + number(id) + " in column '" + o.run +
-                                               "' comes back after other runs; each run must be one block of rows");
-        }
-        split = true;
-      }
-    } else if (!split && time_column >= 0) {
-      const double t = log.values(r, time_column);
-      split = t < log.values(r - 1, time_column) && t <= log.values(current.begin, time_column);
-    }
-    if (split) {
-      current.end = r;
-      runs.push_back(current);
-      current = Run{r, r};
-    }
-  }
-
-  // ---- time, checked per run
-  Eigen::VectorXd time(rows);
-  std::vector<double> run_step(runs.size(), o.dt);
-  for (std::size_t k = 0; k < runs.size(); ++k) {
-    const Run& run = runs[k];
-    if (time_column < 0) {
-      for (Eigen::Index r = run.begin; r < run.end; ++r) time[r] = static_cast<double>(r - run.begin) * o.dt;
-      continue;
-    }
-    std::vector<double> steps;
-    for (Eigen::Index r = run.begin; r < run.end; ++r) {
-      time[r] = log.values(r, time_column);
-      if (r == run.begin) continue;
-      const double step = time[r] - time[r - 1];
-      if (step == 0.0) {
-        throw Error(ErrorCode::bad_time, line(r) + ": time " + number(time[r]) + " repeats the time of line " +
-                                             std::to_string(log.line_numbers[static_cast<std::size_t>(r - 1)]) +
-                                             " (time must be strictly increasing)");
-      }
-      if (step < 0.0) {
-        throw Error(ErrorCode::bad_time, line(r) + ": time goes backwards, " + number(time[r]) + " after " +
-                                             number(time[r - 1]) + " on line " +
-                                             std::to_string(log.line_numbers[static_cast<std::size_t>(r - 1)]) +
-                                             " (time must be strictly increasing; a new run starts only where it drops "
-                                             "to or below the run's first time " + number(time[run.begin]) + ")");
-      }
-      steps.push_back(step);
-    }
-    if (steps.empty()) continue;
-    const double typical = median(steps);
-    run_step[k] = typical;
-    for (Eigen::Index r = run.begin + 1; r < run.end; ++r) {
-      const double step = time[r] - time[r - 1];
-      if (step > o.max_gap * typical) {
-        throw Error(ErrorCode::bad_time, line(r) + ": gap in the log: " + number(step) + " s since line " +
-                                             std::to_string(log.line_numbers[static_cast<std::size_t>(r - 1)]) + ", more than " +
-                                             number(o.max_gap) + " x the run's median step " + number(typical) + " s");
-      }
-    }
-  }
-
-  // ---- signals and derivatives, run by run
+  const ColumnLayout at = column_layout(o, n);
+  const std::vector<Run> runs = split_runs(log, at, o);
+  const RunTimes times = run_times(log, at, o, runs);
+  const Signals signals = run_signals(log, at, o, n, runs, times);
   ResidualTable table;
   table.runs = static_cast<int>(runs.size());
   table.derived_dq = o.dq.empty();
   table.derived_ddq = o.ddq.empty();
-  const bool differentiate_any = table.derived_dq || table.derived_ddq;
-  Eigen::MatrixXd q(rows, n), dq(rows, n), ddq(rows, n), tau(rows, n);
-  for (std::size_t k = 0; k < runs.size(); ++k) {
-    const Run& run = runs[k];
-    const Eigen::Index length = run.end - run.begin;
-    const auto rows_text = [&] {
-      return log.path + ":" + std::to_string(log.line_numbers[static_cast<std::size_t>(run.begin)]) + "-" +
-             std::to_string(log.line_numbers[static_cast<std::size_t>(run.end - 1)]);
-    };
-    const int needed = std::max(differentiate_any ? o.differentiation.min_samples() : 1, o.lowpass_hz > 0.0 ? 2 : 1);
-    if (length <= 2 * static_cast<Eigen::Index>(o.trim)) {
-      throw Error(ErrorCode::too_few_rows, rows_text() + ": run " + std::to_string(k) + " has " + std::to_string(length) +
-                                               " rows, nothing is left after trimming " + std::to_string(o.trim) +
-                                               " at each end");
-    }
-    if (length < needed) {
-      throw Error(ErrorCode::too_few_rows, rows_text() + ": run " + std::to_string(k) + " has " + std::to_string(length) +
-                                               " row" + (length == 1 ? "" : "s") + ", " +
-                                               (differentiate_any ? "differentiation " + o.differentiation.to_string()
-                                                                  : std::string("the low-pass")) +
-                                               " needs at least " + std::to_string(needed));
-    }
-    const auto block = [&](Eigen::Index first) -> Eigen::MatrixXd {
-      Eigen::MatrixXd b = log.values.block(run.begin, first, length, n);
-      if (o.lowpass_hz > 0.0) {
-        const double rate = 1.0 / run_step[k];
-        if (!(o.lowpass_hz < 0.5 * rate)) {
-          throw Error(ErrorCode::usage, rows_text() + ": low-pass cutoff " + number(o.lowpass_hz) +
-                                            " Hz is not below half the sample rate, " + number(0.5 * rate) + " Hz");
-        }
-        b = lowpass_zero_phase(b, rate, o.lowpass_hz);
-      }
-      return b;
-    };
-    const Eigen::VectorXd t = time.segment(run.begin, length);
-    q.middleRows(run.begin, length) = block(q_column);
-    tau.middleRows(run.begin, length) = block(tau_column);
-    const Eigen::MatrixXd q_run = q.middleRows(run.begin, length);
-    if (dq_column >= 0) {
-      dq.middleRows(run.begin, length) = block(dq_column);
-    } else {
-      dq.middleRows(run.begin, length) = differentiate(t, q_run, 1, o.differentiation);
-    }
-    if (ddq_column >= 0) {
-      ddq.middleRows(run.begin, length) = block(ddq_column);
-    } else if (dq_column >= 0) {
-      const Eigen::MatrixXd dq_run = dq.middleRows(run.begin, length);
-      ddq.middleRows(run.begin, length) = differentiate(t, dq_run, 1, o.differentiation);
-    } else {
-      ddq.middleRows(run.begin, length) = differentiate(t, q_run, 2, o.differentiation);
-    }
-  }
-
-  // ---- residuals and the table
-  const std::vector<std::string>& names = model.joint_names();
-  table.column_names.push_back("t");
-  for (Feature f : o.features) {
-    for (const auto& joint : names) table.column_names.push_back(std::string(feature_name(f)).append("_").append(joint));
-  }
-  for (const auto& joint : names) table.column_names.push_back(std::string("residual_").append(joint));
-  if (runs.size() > 1) table.column_names.push_back("trajectory");
-  const Eigen::Index trim = o.trim;
-  table.values.resize(rows - 2 * trim * static_cast<Eigen::Index>(runs.size()),
-                      static_cast<Eigen::Index>(table.column_names.size()));
-  Eigen::VectorXd nominal(n);
-  Eigen::Index out = 0;
-  for (std::size_t k = 0; k < runs.size(); ++k) {
-    for (Eigen::Index r = runs[k].begin + trim; r < runs[k].end - trim; ++r, ++out) {
-      model.inverse_dynamics(q.row(r).transpose(), dq.row(r).transpose(), ddq.row(r).transpose(), nominal);
-      Eigen::Index c = 0;
-      table.values(out, c++) = time[r];
-      for (Feature f : o.features) {
-        const Eigen::MatrixXd& source = f == Feature::q ? q : (f == Feature::dq ? dq : ddq);
-        table.values.block(out, c, 1, n) = source.row(r);
-        c += n;
-      }
-      table.values.block(out, c, 1, n) = tau.row(r) - nominal.transpose();
-      c += n;
-      if (runs.size() > 1) table.values(out, c) = static_cast<double>(k);
-      // Finite logged values can still overflow in the filter, the derivatives or the model.
-      for (Eigen::Index j = 0; j < c; ++j) {
-        if (!std::isfinite(table.values(out, j))) {
-          throw Error(ErrorCode::non_finite, line(r) + ": " + table.column_names[static_cast<std::size_t>(j)] +
-                                                 " is not finite (" + number(table.values(out, j)) +
-                                                 "): the log's values overflow the low-pass, the differentiation or the "
-                                                 "nominal model");
-        }
-      }
-    }
-  }
+  table.column_names = table_columns(o, model.joint_names(), runs.size() > 1);
+  fill_table(log, o, model, runs, times, signals, table);
   return table;
 }
 
