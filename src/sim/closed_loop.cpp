@@ -159,6 +159,195 @@ InverseDynamics true_inverse_dynamics(const TrackingOptions& options, bool chang
   return make_plant(options.plant, changed ? options.payload_change.mass : 0.0).true_id;
 }
 
+namespace {
+
+// What every control step reads: the options, the controller with its model and learner, and
+// the plants.
+struct TrackingLoop {
+  const TrackingOptions& options;
+  Controller controller;
+  const ResidualModel& model;
+  const ResidualLearner& learner;
+  const Plant& plant;    // its nominal_id is the controller's model; the truth before the change
+  const Plant& changed;  // the truth from the payload change on
+  bool changes;          // a payload change happens
+  bool scheduled;        // gains follow the uncertainty (TrackingOptions::GainSchedule)
+  int n;                 // joints
+};
+
+// What the loop carries from one step to the next besides the run it fills: the plant's state,
+// the buffers the model and the learner are called with, the gains and the error sums.
+struct TrackingState {
+  explicit TrackingState(int n)
+      : x(3 * n), mean(n), variance(n), prior(n), d_hat(n), weight(n), label_x(3 * n), label(n),
+        squared_error(static_cast<std::size_t>(n), 0.0), steady_squared(static_cast<std::size_t>(n), 0.0),
+        after_squared(static_cast<std::size_t>(n), 0.0), settled_squared(static_cast<std::size_t>(n), 0.0) {}
+
+  Eigen::VectorXd q, dq;
+  Eigen::VectorXd x, mean, variance, prior;  // the residual model's query and answer
+  Eigen::VectorXd d_hat, weight;             // the compensation applied at this step
+  Eigen::VectorXd label_x, label;            // the learner's
+  PdGains gains;
+  double unsure = 0.0;  // rho of the previous step
+  // Squared joint errors over the run, its steady part, before and after the settle time that
+  // follows the payload change, and the steps each window holds.
+  std::vector<double> squared_error, steady_squared, after_squared, settled_squared;
+  std::size_t steady_count = 0, after_count = 0, settled_count = 0;
+  double feedback_squared = 0.0;
+};
+
+// The run's trace columns and its per-step and per-joint storage, sized for `steps` steps.
+TrackingRun empty_run(Controller controller, int n, std::size_t steps) {
+  TrackingRun run;
+  run.controller = controller;
+  run.trace_columns = {"t"};
+  for (int j = 0; j < n; ++j) {
+    const std::string s = n == 1 ? "" : std::to_string(j + 1);
+    for (const char* c : {"q_des", "q", "tau", "d_hat", "weight"}) run.trace_columns.push_back(c + s);
+  }
+  run.trace.resize(static_cast<Eigen::Index>(steps), static_cast<Eigen::Index>(run.trace_columns.size()));
+  run.joints.assign(static_cast<std::size_t>(n), JointErrors{});
+  return run;
+}
+
+void check_gain_schedule(const TrackingOptions::GainSchedule& schedule) {
+  if (!(schedule.floor.kp > 0.0 && schedule.floor.kd > 0.0 && schedule.kp_ceiling >= schedule.floor.kp &&
+        std::isfinite(schedule.kp_ceiling) && schedule.rate > 0.0)) {
+    throw Error(ErrorCode::usage, "the gain schedule needs kp_floor > 0, kd_floor > 0, a finite kp_ceiling >= kp_floor and a rate > 0");
+  }
+}
+
+// Adds the step's tracking errors into the sums of the windows the step lies in, and into each
+// joint's peak and final error.
+void add_errors(const Eigen::VectorXd& error, bool steady, bool after_change, bool settled, TrackingState& s,
+                TrackingRun& run) {
+  for (int j = 0; j < static_cast<int>(run.joints.size()); ++j) {
+    auto& e = run.joints[static_cast<std::size_t>(j)];
+    const double abs_error = std::abs(error[j]);
+    s.squared_error[static_cast<std::size_t>(j)] += abs_error * abs_error;
+    if (steady) s.steady_squared[static_cast<std::size_t>(j)] += abs_error * abs_error;
+    if (settled) s.settled_squared[static_cast<std::size_t>(j)] += abs_error * abs_error;
+    else if (after_change) s.after_squared[static_cast<std::size_t>(j)] += abs_error * abs_error;
+    e.max = std::max(e.max, abs_error);
+    e.final = abs_error;
+  }
+  if (steady) ++s.steady_count;
+  if (settled) ++s.settled_count;
+  else if (after_change) ++s.after_count;
+}
+
+// The residual model's compensation at the query s.x, added to tau: the weights, d_hat, the
+// uncertainty the gains follow at the next step, and the error bound's delta.
+void compensate(const TrackingLoop& loop, TrackingState& s, TrackingRun& run, Eigen::VectorXd& tau) {
+  const TrackingOptions& options = loop.options;
+  const auto begin = std::chrono::steady_clock::now();
+  const bool ok = loop.model(s.x, s.mean, s.variance, s.prior);
+  run.model_seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
+  if (!ok) {
+    ++run.model_failures;
+    s.unsure = 1.0;
+    if (options.error_bound) run.delta.push_back(std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
+  s.unsure = 0.0;
+  for (int j = 0; j < loop.n; ++j) {
+    s.weight[j] = compensation_weight(options.policy, s.variance[j], s.prior[j]);
+    s.unsure = std::max(s.unsure, unexplained_share(s.variance[j], s.prior[j]));
+  }
+  s.d_hat = s.weight.cwiseProduct(s.mean);
+  tau += s.d_hat;
+  if (options.error_bound) {
+    const TrackingOptions::BoundAtStep b = options.error_bound(s.x, s.mean, s.variance, s.weight);
+    run.delta.push_back(b.delta);
+    run.outside_bound_domain += b.in_domain ? 0 : 1;
+  }
+}
+
+// The controller's torque for the commanded acceleration v (ddq_d: the reference's).
+Eigen::VectorXd control_torque(const TrackingLoop& loop, const Plant& truth, const Eigen::VectorXd& v,
+                               const Eigen::VectorXd& ddq_d, TrackingState& s, TrackingRun& run) {
+  s.d_hat.setZero();
+  s.weight.setZero();
+  if (loop.controller == Controller::true_model) return truth.true_id(s.q, s.dq, v);
+  Eigen::VectorXd tau = loop.plant.nominal_id(s.q, s.dq, v);
+  if (loop.controller == Controller::gp) {
+    s.x << s.q, s.dq, (loop.options.query == ResidualQuery::commanded ? v : ddq_d);
+    compensate(loop, s, run, tau);
+  }
+  return tau;
+}
+
+// Adds the feedback torque's square into the sum and both torques into the per-joint peaks.
+void add_torque_peaks(const TrackingLoop& loop, const Eigen::VectorXd& v, const Eigen::VectorXd& ddq_d,
+                      const Eigen::VectorXd& tau, TrackingState& s, TrackingRun& run) {
+  const Eigen::VectorXd feedback = loop.plant.nominal_id(s.q, s.dq, v) - loop.plant.nominal_id(s.q, s.dq, ddq_d);
+  s.feedback_squared += feedback.squaredNorm();
+  for (int j = 0; j < loop.n; ++j) {
+    auto jj = static_cast<std::size_t>(j);
+    run.feedback_peak[jj] = std::max(run.feedback_peak[jj], std::abs(feedback[j]));
+    run.torque_peak[jj] = std::max(run.torque_peak[jj], std::abs(tau[j]));
+  }
+}
+
+// Hands the learner the step's consistent label, at the acceleration the plant realises under tau.
+void teach(const TrackingLoop& loop, const Plant& truth, const Eigen::VectorXd& tau, TrackingState& s, TrackingRun& run) {
+  const Eigen::VectorXd ddq = truth.acceleration(s.q, s.dq, tau);
+  s.label_x << s.q, s.dq, ddq;
+  s.label = tau - loop.plant.nominal_id(s.q, s.dq, ddq);
+  const auto begin = std::chrono::steady_clock::now();
+  loop.learner(s.label_x, s.label);
+  run.model_seconds.back() += std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+}
+
+// Control step k: errors and gains at t, the torque, the trace row, the learner's label, and
+// one control period of the true plant.
+void control_step(const TrackingLoop& loop, std::size_t k, TrackingState& s, TrackingRun& run) {
+  const TrackingOptions& options = loop.options;
+  const double t = static_cast<double>(k) * options.dt;
+  const Eigen::VectorXd q_d = options.reference.position(t);
+  const Eigen::VectorXd dq_d = options.reference.velocity(t);
+  const Eigen::VectorXd ddq_d = options.reference.acceleration(t);
+  // Errors are of the state the controller sees at t.
+  const Eigen::VectorXd error = q_d - s.q;
+  const bool after_change = loop.changes && t >= options.payload_change.time;
+  const bool settled = after_change && t >= options.payload_change.time + options.settle_time;
+  const Plant& truth = after_change ? loop.changed : loop.plant;
+  add_errors(error, t >= options.steady_after, after_change, settled, s, run);
+  if (loop.scheduled) {
+    const auto& schedule = options.schedule;
+    const double target = schedule.floor.kp + (schedule.kp_ceiling - schedule.floor.kp) * s.unsure;
+    s.gains = scheduled_gains(schedule, std::min(target, s.gains.kp + schedule.rate * options.dt));
+  }
+  run.states.row(static_cast<Eigen::Index>(k)) << s.q.transpose(), s.dq.transpose();
+  run.error_norm.push_back(error.norm());
+  run.velocity_error_norm.push_back((dq_d - s.dq).norm());
+  run.kp.push_back(s.gains.kp);
+  run.kd.push_back(s.gains.kd);
+  const Eigen::VectorXd v = ddq_d + s.gains.kd * (dq_d - s.dq) + s.gains.kp * (q_d - s.q);
+  const Eigen::VectorXd tau = control_torque(loop, truth, v, ddq_d, s, run);
+  add_torque_peaks(loop, v, ddq_d, tau, s, run);
+  Eigen::RowVectorXd row(run.trace.cols());
+  row[0] = t;
+  for (int j = 0; j < loop.n; ++j) row.segment<5>(1 + 5 * j) << q_d[j], s.q[j], tau[j], s.d_hat[j], s.weight[j];
+  run.trace.row(static_cast<Eigen::Index>(k)) = row;
+  if (loop.controller == Controller::gp && loop.learner) teach(loop, truth, tau, s, run);
+  truth.step(tau, options.dt, s.q, s.dq);
+}
+
+// The RMS values of the run and of each joint's windows.
+void finish_run(const TrackingState& s, std::size_t steps, TrackingRun& run) {
+  run.feedback_rms = std::sqrt(s.feedback_squared / static_cast<double>(std::max<std::size_t>(steps, 1)));
+  for (std::size_t j = 0; j < run.joints.size(); ++j) {
+    auto& e = run.joints[j];
+    e.rms = std::sqrt(s.squared_error[j] / static_cast<double>(steps));
+    e.steady_rms = s.steady_count > 0 ? std::sqrt(s.steady_squared[j] / static_cast<double>(s.steady_count)) : 0.0;
+    e.after_change_rms = s.after_count > 0 ? std::sqrt(s.after_squared[j] / static_cast<double>(s.after_count)) : 0.0;
+    e.settled_rms = s.settled_count > 0 ? std::sqrt(s.settled_squared[j] / static_cast<double>(s.settled_count)) : 0.0;
+  }
+}
+
+}  // namespace
+
 TrackingRun simulate_tracking(const TrackingOptions& options, Controller controller, const ResidualModel& model,
                               const ResidualLearner& learner) {
   if (controller == Controller::gp && !model) throw Error(ErrorCode::usage, "the gp controller needs a residual model");
@@ -178,134 +367,18 @@ TrackingRun simulate_tracking(const TrackingOptions& options, Controller control
                                       " joints, the plant " + std::to_string(n));
   }
   const std::size_t steps = sample_count(options.duration, options.dt);
-  TrackingRun run;
-  run.controller = controller;
-  run.trace_columns = {"t"};
-  for (int j = 0; j < n; ++j) {
-    const std::string s = n == 1 ? "" : std::to_string(j + 1);
-    for (const char* c : {"q_des", "q", "tau", "d_hat", "weight"}) run.trace_columns.push_back(c + s);
-  }
-  run.trace.resize(static_cast<Eigen::Index>(steps), static_cast<Eigen::Index>(run.trace_columns.size()));
-
-  Eigen::VectorXd q, dq;
-  tracking_start(options, q, dq);
-  Eigen::VectorXd x(3 * n), mean(n), variance(n), prior(n), d_hat(n), weight(n);
-  std::vector<double> squared_error(static_cast<std::size_t>(n), 0.0), steady_squared(static_cast<std::size_t>(n), 0.0);
-  std::vector<double> after_squared(static_cast<std::size_t>(n), 0.0), settled_squared(static_cast<std::size_t>(n), 0.0);
-  std::size_t steady_count = 0, after_count = 0, settled_count = 0;
-  Eigen::VectorXd label_x(3 * n), label(n);
-  run.joints.assign(static_cast<std::size_t>(n), JointErrors{});
-  const auto& schedule = options.schedule;
-  const bool scheduled = schedule.enabled && controller == Controller::gp;
-  if (scheduled && !(schedule.floor.kp > 0.0 && schedule.floor.kd > 0.0 && schedule.kp_ceiling >= schedule.floor.kp &&
-                     std::isfinite(schedule.kp_ceiling) && schedule.rate > 0.0)) {
-    throw Error(ErrorCode::usage, "the gain schedule needs kp_floor > 0, kd_floor > 0, a finite kp_ceiling >= kp_floor and a rate > 0");
-  }
-  PdGains gains = scheduled ? schedule.floor : options.gains;
-  double unsure = 0.0;  // rho of the previous step
+  TrackingRun run = empty_run(controller, n, steps);
+  TrackingState state(n);
+  tracking_start(options, state.q, state.dq);
+  const bool scheduled = options.schedule.enabled && controller == Controller::gp;
+  if (scheduled) check_gain_schedule(options.schedule);
+  state.gains = scheduled ? options.schedule.floor : options.gains;
   run.states.resize(static_cast<Eigen::Index>(steps), 2 * n);
   run.feedback_peak.assign(static_cast<std::size_t>(n), 0.0);
   run.torque_peak.assign(static_cast<std::size_t>(n), 0.0);
-  double feedback_squared = 0.0;
-  for (std::size_t k = 0; k < steps; ++k) {
-    const double t = static_cast<double>(k) * options.dt;
-    const Eigen::VectorXd q_d = options.reference.position(t);
-    const Eigen::VectorXd dq_d = options.reference.velocity(t);
-    const Eigen::VectorXd ddq_d = options.reference.acceleration(t);
-    // Errors are of the state the controller sees at t.
-    const Eigen::VectorXd error = q_d - q;
-    const bool steady = t >= options.steady_after;
-    const bool after_change = changes && t >= options.payload_change.time;
-    const bool settled = after_change && t >= options.payload_change.time + options.settle_time;
-    const Plant& truth = after_change ? changed : plant;
-    for (int j = 0; j < n; ++j) {
-      auto& e = run.joints[static_cast<std::size_t>(j)];
-      const double abs_error = std::abs(error[j]);
-      squared_error[static_cast<std::size_t>(j)] += abs_error * abs_error;
-      if (steady) steady_squared[static_cast<std::size_t>(j)] += abs_error * abs_error;
-      if (settled) settled_squared[static_cast<std::size_t>(j)] += abs_error * abs_error;
-      else if (after_change) after_squared[static_cast<std::size_t>(j)] += abs_error * abs_error;
-      e.max = std::max(e.max, abs_error);
-      e.final = abs_error;
-    }
-    if (steady) ++steady_count;
-    if (settled) ++settled_count;
-    else if (after_change) ++after_count;
-
-    if (scheduled) {
-      const double target = schedule.floor.kp + (schedule.kp_ceiling - schedule.floor.kp) * unsure;
-      gains = scheduled_gains(schedule, std::min(target, gains.kp + schedule.rate * options.dt));
-    }
-    run.states.row(static_cast<Eigen::Index>(k)) << q.transpose(), dq.transpose();
-    run.error_norm.push_back(error.norm());
-    run.velocity_error_norm.push_back((dq_d - dq).norm());
-    run.kp.push_back(gains.kp);
-    run.kd.push_back(gains.kd);
-    const Eigen::VectorXd v = ddq_d + gains.kd * (dq_d - dq) + gains.kp * (q_d - q);
-    Eigen::VectorXd tau;
-    d_hat.setZero();
-    weight.setZero();
-    if (controller == Controller::true_model) {
-      tau = truth.true_id(q, dq, v);
-    } else {
-      tau = plant.nominal_id(q, dq, v);
-      if (controller == Controller::gp) {
-        x << q, dq, (options.query == ResidualQuery::commanded ? v : ddq_d);
-        const auto begin = std::chrono::steady_clock::now();
-        const bool ok = model(x, mean, variance, prior);
-        run.model_seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
-        if (ok) {
-          unsure = 0.0;
-          for (int j = 0; j < n; ++j) {
-            weight[j] = compensation_weight(options.policy, variance[j], prior[j]);
-            unsure = std::max(unsure, unexplained_share(variance[j], prior[j]));
-          }
-          d_hat = weight.cwiseProduct(mean);
-          tau += d_hat;
-          if (options.error_bound) {
-            const TrackingOptions::BoundAtStep b = options.error_bound(x, mean, variance, weight);
-            run.delta.push_back(b.delta);
-            run.outside_bound_domain += b.in_domain ? 0 : 1;
-          }
-        } else {
-          ++run.model_failures;
-          unsure = 1.0;
-          if (options.error_bound) run.delta.push_back(std::numeric_limits<double>::quiet_NaN());
-        }
-      }
-    }
-    {
-      const Eigen::VectorXd feedback = plant.nominal_id(q, dq, v) - plant.nominal_id(q, dq, ddq_d);
-      feedback_squared += feedback.squaredNorm();
-      for (int j = 0; j < n; ++j) {
-        auto jj = static_cast<std::size_t>(j);
-        run.feedback_peak[jj] = std::max(run.feedback_peak[jj], std::abs(feedback[j]));
-        run.torque_peak[jj] = std::max(run.torque_peak[jj], std::abs(tau[j]));
-      }
-    }
-    Eigen::RowVectorXd row(run.trace.cols());
-    row[0] = t;
-    for (int j = 0; j < n; ++j) row.segment<5>(1 + 5 * j) << q_d[j], q[j], tau[j], d_hat[j], weight[j];
-    run.trace.row(static_cast<Eigen::Index>(k)) = row;
-    if (controller == Controller::gp && learner) {
-      // The step's consistent label, at the acceleration the plant realises under tau.
-      const Eigen::VectorXd ddq = truth.acceleration(q, dq, tau);
-      label_x << q, dq, ddq;
-      label = tau - plant.nominal_id(q, dq, ddq);
-      const auto begin = std::chrono::steady_clock::now();
-      learner(label_x, label);
-      run.model_seconds.back() += std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-    }
-    truth.step(tau, options.dt, q, dq);
-  }
-  run.feedback_rms = std::sqrt(feedback_squared / static_cast<double>(std::max<std::size_t>(steps, 1)));
-  for (int j = 0; j < n; ++j) {
-    auto& e = run.joints[static_cast<std::size_t>(j)];
-    e.rms = std::sqrt(squared_error[static_cast<std::size_t>(j)] / static_cast<double>(steps));
-    e.steady_rms = steady_count > 0 ? std::sqrt(steady_squared[static_cast<std::size_t>(j)] / static_cast<double>(steady_count)) : 0.0;
-    e.after_change_rms = after_count > 0 ? std::sqrt(after_squared[static_cast<std::size_t>(j)] / static_cast<double>(after_count)) : 0.0;
-    e.settled_rms = settled_count > 0 ? std::sqrt(settled_squared[static_cast<std::size_t>(j)] / static_cast<double>(settled_count)) : 0.0;
-  }
+  const TrackingLoop loop{options, controller, model, learner, plant, changed, changes, scheduled, n};
+  for (std::size_t k = 0; k < steps; ++k) control_step(loop, k, state, run);
+  finish_run(state, steps, run);
   return run;
 }
 
