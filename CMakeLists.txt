@@ -3,7 +3,8 @@ project(gpcomp VERSION 0.1.0 LANGUAGES C CXX)
 
 # gpcomp: Gaussian-process residual dynamics for robot control.
 #   gpcomp::runtime  - model loading and prediction (Eigen + nlohmann-json only)
-#   gpcomp::gpcomp   - training: kernels' derivatives, marginal likelihood, optimisers
+#   gpcomp::train    - training: kernels' derivatives, marginal likelihood, optimisers (alias:
+#                      gpcomp::gpcomp, its earlier name)
 #   gpcomp::dynamics - nominal inverse dynamics from a URDF (KDL + urdfdom), log differentiation,
 #                      residual data sets from robot logs (gp-residual, gp-sim --urdf)
 
@@ -12,6 +13,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)  # for clang-tidy (lint.function_size) and editors
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -125,7 +127,7 @@ target_include_directories(gpcomp_runtime_shared PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 
 # ---------------------------------------------------------------- training library
-add_library(gpcomp
+add_library(gpcomp_train
   src/train/csv.cpp
   src/train/dataset.cpp
   src/train/cholesky.cpp
@@ -150,16 +152,17 @@ add_library(gpcomp
   src/train/cross_validation.cpp
   src/train/error_bound.cpp
 )
-add_library(gpcomp::gpcomp ALIAS gpcomp)
-set_target_properties(gpcomp PROPERTIES EXPORT_NAME gpcomp)
-target_include_directories(gpcomp PUBLIC
+add_library(gpcomp::train ALIAS gpcomp_train)
+add_library(gpcomp::gpcomp ALIAS gpcomp_train)  # its earlier name, kept so that consumers do not break
+set_target_properties(gpcomp_train PROPERTIES EXPORT_NAME train)
+target_include_directories(gpcomp_train PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_include_directories(gpcomp PRIVATE ${GPCOMP_LAPACKE_INCLUDE_DIR})
-target_link_libraries(gpcomp
+target_include_directories(gpcomp_train PRIVATE ${GPCOMP_LAPACKE_INCLUDE_DIR})
+target_link_libraries(gpcomp_train
   PUBLIC gpcomp_runtime Ceres::ceres NLopt::nlopt Threads::Threads
   PRIVATE ${GPCOMP_LAPACKE_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
-target_compile_options(gpcomp PRIVATE ${GPCOMP_WARNINGS})
+target_compile_options(gpcomp_train PRIVATE ${GPCOMP_WARNINGS})
 
 # ---------------------------------------------------------------- simulation library
 # Plants, nominal models and trajectories used by gp-sim and the closed-loop tests. Eigen only;
@@ -174,8 +177,10 @@ add_library(gpcomp_sim
   src/sim/certificate.cpp
 )
 add_library(gpcomp::sim ALIAS gpcomp_sim)
+set_target_properties(gpcomp_sim PROPERTIES EXPORT_NAME sim)
 target_include_directories(gpcomp_sim PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(gpcomp_sim PUBLIC Eigen3::Eigen)
 target_compile_definitions(gpcomp_sim PUBLIC ${GPCOMP_EIGEN_ABI})
 # The bundled datasets must come out bit for bit the same in every build type (the sanitizer build
@@ -220,7 +225,7 @@ add_library(gpcomp_options OBJECT
   src/options/setting_names.cpp
 )
 add_library(gpcomp::options ALIAS gpcomp_options)
-target_link_libraries(gpcomp_options PUBLIC gpcomp gpcomp_dynamics)
+target_link_libraries(gpcomp_options PUBLIC gpcomp_train gpcomp_dynamics)
 target_compile_options(gpcomp_options PRIVATE ${GPCOMP_WARNINGS})
 
 # ---------------------------------------------------------------- tools, tests, benchmarks
@@ -245,21 +250,25 @@ if(GPCOMP_PYTHON)
 endif()
 
 # ---------------------------------------------------------------- install + package config
-# Two export sets, so that a controller can find_package(gpcomp COMPONENTS runtime) on a machine
-# without Ceres or NLopt.
+# One export set per library, so that a controller can find_package(gpcomp COMPONENTS runtime) on
+# a machine without Ceres or NLopt.
 install(TARGETS gpcomp_runtime gpcomp_runtime_shared EXPORT gpcompRuntimeTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(TARGETS gpcomp EXPORT gpcompTrainingTargets
+install(TARGETS gpcomp_train EXPORT gpcompTrainingTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS gpcomp_dynamics EXPORT gpcompDynamicsTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS gpcomp_sim EXPORT gpcompSimTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/gpcomp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT gpcompRuntimeTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
 install(EXPORT gpcompTrainingTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
 install(EXPORT gpcompDynamicsTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
+install(EXPORT gpcompSimTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
 configure_package_config_file(cmake/gpcompConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/gpcompConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)

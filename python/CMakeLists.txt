@@ -30,7 +30,7 @@ set_target_properties(gpcomp_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_
 target_include_directories(gpcomp_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # The order of gp-fit's link line (tools/common/CMakeLists.txt says why it matters): the same
 # copies of Eigen's inline kernels, so that a fit from Python is bit for bit gp-fit's.
-target_link_libraries(gpcomp_python PRIVATE gpcomp_options gpcomp gpcomp_dynamics)
+target_link_libraries(gpcomp_python PRIVATE gpcomp_options gpcomp_train gpcomp_dynamics)
 target_compile_options(gpcomp_python PRIVATE ${GPCOMP_WARNINGS})
 
 # The pure-Python files, copied beside the module whenever they change.

@@ -5,7 +5,7 @@ include(GoogleTest)
 # (cmake --build build --target test_csv && ./build/tests/test_csv).
 file(GLOB GPCOMP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 function(gpcomp_test_settings target)
-  target_link_libraries(${target} PRIVATE gpcomp gpcomp_sim gpcomp_dynamics GTest::gtest GTest::gtest_main)
+  target_link_libraries(${target} PRIVATE gpcomp_train gpcomp_sim gpcomp_dynamics GTest::gtest GTest::gtest_main)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${target} PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_PROGRAM_FLAGS_LIST})
   target_compile_definitions(${target} PRIVATE
@@ -52,12 +52,22 @@ if(NOT GPCOMP_SANITIZE)
   add_test(NAME consumer.fit COMMAND ${consumer_build}/training_consumer ${consumer_build}/model.json)
   add_test(NAME consumer.predict COMMAND ${consumer_build}/runtime_consumer ${consumer_build}/model.json)
   add_test(NAME consumer.dynamics COMMAND ${consumer_build}/dynamics_consumer ${CMAKE_CURRENT_SOURCE_DIR}/data/pendulum_nominal.urdf)
+  add_test(NAME consumer.sim COMMAND ${consumer_build}/sim_consumer)
+  add_test(NAME consumer.fit_old_name COMMAND ${consumer_build}/training_consumer_old_name ${consumer_build}/model_old_name.json)
   set_tests_properties(consumer.install PROPERTIES FIXTURES_SETUP consumer_installed)
   set_tests_properties(consumer.configure PROPERTIES FIXTURES_REQUIRED consumer_installed FIXTURES_SETUP consumer_configured)
   set_tests_properties(consumer.build PROPERTIES FIXTURES_REQUIRED consumer_configured FIXTURES_SETUP consumer_built)
   set_tests_properties(consumer.fit PROPERTIES FIXTURES_REQUIRED consumer_built FIXTURES_SETUP consumer_model)
   set_tests_properties(consumer.predict PROPERTIES FIXTURES_REQUIRED consumer_model)
-  set_tests_properties(consumer.dynamics PROPERTIES FIXTURES_REQUIRED consumer_built)
+  set_tests_properties(consumer.dynamics consumer.sim consumer.fit_old_name PROPERTIES FIXTURES_REQUIRED consumer_built)
+endif()
+
+# No function in src/, tools/ or python/ over 120 lines (clang-tidy over compile_commands.json,
+# about five minutes of two cores): in the Release build only, where every file is compiled.
+find_program(GPCOMP_RUN_CLANG_TIDY run-clang-tidy)
+if(GPCOMP_RUN_CLANG_TIDY AND NOT GPCOMP_SANITIZE AND NOT GPCOMP_TSAN AND NOT GPCOMP_BUILD_FUZZERS)
+  add_test(NAME lint.function_size COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check-function-size.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties(lint.function_size PROPERTIES LABELS lint PROCESSORS 2 TIMEOUT 1200)
 endif()
 
 # Command-line behaviour of the tools.
@@ -139,7 +149,7 @@ endif()
 include(${PROJECT_SOURCE_DIR}/fuzz/targets.cmake)
 foreach(name ${GPCOMP_FUZZ_TARGETS})
   add_executable(replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/${name}.cpp ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cpp)
-  gpcomp_link_fuzz_target(replay_${name} ${name} gpcomp)
+  gpcomp_link_fuzz_target(replay_${name} ${name} gpcomp_train)
   target_compile_options(replay_${name} PRIVATE ${GPCOMP_PROGRAM_FLAGS_LIST})
   add_test(NAME fuzz_replay.${name}
     COMMAND replay_${name} ${PROJECT_SOURCE_DIR}/fuzz/seeds/${name} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${name}

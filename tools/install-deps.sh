@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config clang libfuzzer-14-dev
+  build-essential cmake pkg-config clang libfuzzer-14-dev clang-tidy
   libeigen3-dev libceres-dev libnlopt-cxx-dev nlohmann-json3-dev libcli11-dev
   libopenblas-dev liblapacke-dev
   liborocos-kdl-dev liburdfdom-dev
@@ -21,7 +21,8 @@ packages=(
 # python3-pandas (DataFrame column names) and python3-venv (the install check) test it.
 # gnuplot-nox draws the plots of gp-eval's HTML report (SVG, no X11).
 # clang and libfuzzer-14-dev build the fuzz targets (fuzz/, libFuzzer needs clang); GCC builds
-# everything else, the ThreadSanitizer build included.
+# everything else, the ThreadSanitizer build included. clang-tidy checks the length of every
+# function (the lint.function_size test, tools/check-function-size.sh).
 # Extra groups: "report" adds a headless browser used to check the HTML reports; "mpi" adds Open MPI
 # and ScaLAPACK (tools/bench/scalapack_potrf.sh; the MPI fits of issue 17), and procps (pgrep, for
 # the MPI test that stops one process).

@@ -9,12 +9,19 @@ find_package(gpcomp 0.1 REQUIRED COMPONENTS runtime)
 add_executable(runtime_consumer runtime_consumer.cpp)
 target_link_libraries(runtime_consumer PRIVATE gpcomp::runtime)
 
-# The training side too.
+# The training side too, under its name and under its earlier one (gpcomp::gpcomp).
 find_package(gpcomp 0.1 REQUIRED)
 add_executable(training_consumer training_consumer.cpp)
-target_link_libraries(training_consumer PRIVATE gpcomp::gpcomp)
+target_link_libraries(training_consumer PRIVATE gpcomp::train)
+add_executable(training_consumer_old_name training_consumer.cpp)
+target_link_libraries(training_consumer_old_name PRIVATE gpcomp::gpcomp)
 
 # The URDF nominal model (needs orocos KDL and urdfdom where the consumer builds).
 find_package(gpcomp 0.1 REQUIRED COMPONENTS dynamics)
 add_executable(dynamics_consumer dynamics_consumer.cpp)
 target_link_libraries(dynamics_consumer PRIVATE gpcomp::dynamics)
+
+# The simulated plants and closed loops (Eigen only).
+find_package(gpcomp 0.1 REQUIRED COMPONENTS sim)
+add_executable(sim_consumer sim_consumer.cpp)
+target_link_libraries(sim_consumer PRIVATE gpcomp::sim)

@@ -325,9 +325,16 @@ gpcomp::AddTrigger parse_trigger(const std::string& text) {
 }
 
 // "window:C" -> C; "sparse" -> -1; "off" -> 0.
-Eigen::Index parse_online(const std::string& text) {
-  if (text == "off") return 0;
-  if (text == "sparse") return -1;
+// --online: what the online GP keeps beside the frozen model.
+enum class OnlineMode { off, window, sparse };
+struct OnlineChoice {
+  OnlineMode mode = OnlineMode::off;
+  Eigen::Index window_rows = 0;  // window: C, the newest points it keeps
+};
+
+OnlineChoice parse_online(const std::string& text) {
+  if (text == "off") return {};
+  if (text == "sparse") return {OnlineMode::sparse, 0};
   if (text.rfind("window:", 0) == 0) {
     std::size_t used = 0;
     long long value = 0;
@@ -336,7 +343,7 @@ Eigen::Index parse_online(const std::string& text) {
     } catch (const std::exception&) {
       used = 0;
     }
-    if (used == text.size() - 7 && value >= 1) return static_cast<Eigen::Index>(value);
+    if (used == text.size() - 7 && value >= 1) return {OnlineMode::window, static_cast<Eigen::Index>(value)};
   }
   throw Error(ErrorCode::usage, "--online " + text + ": expected window:C (C >= 1), sparse or off");
 }
@@ -736,7 +743,7 @@ struct TrackSetup {
   bool schedule = false;  // --policy schedule
   bool changes = false;   // a payload change
   gpcomp::OnlineOptions online_options;
-  Eigen::Index online_spec = 0;  // parse_online's
+  OnlineChoice online;
 };
 
 TrackSetup parse_track(const TrackArguments& args) {
@@ -755,13 +762,13 @@ TrackSetup parse_track(const TrackArguments& args) {
   if (!args.urdf.empty()) t.options.nominal = urdf_nominal(args.urdf, t.joints, args.plant);
   t.options.payload_change = parse_payload_change(args.payload_change);
   t.changes = t.options.payload_change.time >= 0.0;
-  t.online_spec = parse_online(args.online);
-  t.online_options.capacity = t.online_spec > 0 ? t.online_spec : 1;
+  t.online = parse_online(args.online);
+  t.online_options.capacity = t.online.mode == OnlineMode::window ? t.online.window_rows : 1;
   t.online_options.forgetting = args.forgetting;
   t.online_options.trigger = parse_trigger(args.trigger);
   if (!(args.forgetting > 0.0)) throw Error(ErrorCode::usage, "--online-forgetting must be in (0, 1]");
-  if (t.online_spec != 0 && args.model.empty()) throw Error(ErrorCode::usage, "--online needs --model (the model it starts from)");
-  if (args.retrain_every > 0.0 && t.online_spec == 0) throw Error(ErrorCode::usage, "--retrain-every needs --online");
+  if (t.online.mode != OnlineMode::off && args.model.empty()) throw Error(ErrorCode::usage, "--online needs --model (the model it starts from)");
+  if (args.retrain_every > 0.0 && t.online.mode == OnlineMode::off) throw Error(ErrorCode::usage, "--retrain-every needs --online");
   return t;
 }
 
@@ -808,19 +815,19 @@ std::shared_ptr<const gpcomp::Model> load_track_model(const TrackArguments& args
     fail(ErrorCode::bad_model, "--certificate needs a model with an error bound (gp-eval --model " + args.model +
                                    " --data HELD_OUT.csv --error-bound calibrated:0.99 --out FILE)");
   }
-  if (t.online_spec != 0 && desired) {
+  if (t.online.mode != OnlineMode::off && desired) {
     fail(ErrorCode::usage, "--online learns consistent labels (the realised acceleration), "
                            "but this model is queried at the desired acceleration");
   }
-  if (t.online_spec > 0 && model->sparse()) {
+  if (t.online.mode == OnlineMode::window && model->sparse()) {
     fail(ErrorCode::usage, std::string("--online window:C needs an exact or sod model; for a ") +
                                gpcomp::method_name(model->method) + " model use --online sparse");
   }
-  if (t.online_spec < 0 && !model->sparse()) {
+  if (t.online.mode == OnlineMode::sparse && !model->sparse()) {
     fail(ErrorCode::usage, std::string("--online sparse needs a vfe or fitc model; for a ") +
                                gpcomp::method_name(model->method) + " model use --online window:C");
   }
-  if (args.retrain_every > 0.0 && t.online_spec != 0 && model->basis != gpcomp::BasisFamily::none) {
+  if (args.retrain_every > 0.0 && t.online.mode != OnlineMode::off && model->basis != gpcomp::BasisFamily::none) {
     fail(ErrorCode::usage, std::string("--retrain-every refits without a basis; this model has the ") +
                                gpcomp::basis_family_name(model->basis) + " basis");
   }
@@ -839,12 +846,12 @@ void run_model_controllers(const TrackArguments& args, TrackSetup& t, TrackRuns&
                   sim::simulate_tracking(t.options, sim::Controller::gp, residual_model(r.model, want_prior))};
   frozen.frozen_model = true;
   r.runs.push_back(std::move(frozen));
-  if (t.online_spec == 0) return;
+  if (t.online.mode == OnlineMode::off) return;
   const OnlineController c = online_controller(r.model, t.online_options, want_prior);
   r.online = c.online;
   r.runs.push_back({kOnlineName, sim::simulate_tracking(t.options, sim::Controller::gp, c.model, c.learner), false, true});
   if (!(args.retrain_every > 0.0)) return;
-  const Eigen::Index rows = t.online_spec > 0 ? t.online_spec : 2000;
+  const Eigen::Index rows = t.online.mode == OnlineMode::window ? t.online.window_rows : 2000;
   r.retraining = std::make_unique<RetrainingController>(retraining_controller(
       r.model, t.online_options, args.retrain_every, t.options.dt, rows, want_prior, args.threads, args.seed));
   r.runs.push_back({kRetrainName,
@@ -958,7 +965,7 @@ nlohmann::json controllers_json(const TrackArguments& args, const TrackSetup& t,
   nlohmann::json controllers = nlohmann::json::object();
   for (const NamedRun& named : r.runs) controllers[named.name] = controller_json(args, t, r, named);
   if (r.online) {
-    const bool window = t.online_spec > 0;
+    const bool window = t.online.mode == OnlineMode::window;
     controllers[kOnlineName]["online"] = {
         {"mode", window ? "window" : "sparse"}, {"capacity", window ? t.online_options.capacity : 0},
         {"forgetting", t.online_options.forgetting}, {"trigger", args.trigger}, {"added", r.online->added()},
