@@ -141,12 +141,17 @@ void time_adds(benchmark::State& state, gpcomp::OnlineGp& online, Index d, Index
   }
 }
 
-void BM_OnlineAdd(benchmark::State& state) {
-  const Index c = state.range(0), d = state.range(1), outputs = state.range(2);
+// The windowed online GP of range (C, d, outputs): a window of C points, starting full.
+gpcomp::OnlineGp window_online(const benchmark::State& state) {
+  const Index c = state.range(0);
   gpcomp::OnlineOptions options;
   options.capacity = c;
-  gpcomp::OnlineGp online(make_model(c, d, outputs), options);
-  time_adds(state, online, d, outputs);
+  return gpcomp::OnlineGp(make_model(c, state.range(1), state.range(2)), options);
+}
+
+void BM_OnlineAdd(benchmark::State& state) {
+  gpcomp::OnlineGp online = window_online(state);
+  time_adds(state, online, state.range(1), state.range(2));
 }
 
 void BM_OnlineSparseAdd(benchmark::State& state) {
@@ -179,11 +184,8 @@ void BM_FrozenSparsePredict(benchmark::State& state) {
 }
 
 void BM_OnlinePredict(benchmark::State& state) {
-  const Index c = state.range(0), d = state.range(1), outputs = state.range(2);
-  gpcomp::OnlineOptions options;
-  options.capacity = c;
-  gpcomp::OnlineGp online(make_model(c, d, outputs), options);
-  predict_loop(state, online, d, outputs);
+  gpcomp::OnlineGp online = window_online(state);
+  predict_loop(state, online, state.range(1), state.range(2));
 }
 
 void BM_FrozenPredict(benchmark::State& state) {

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <ctime>
 
+#include "common/chain_flags.hpp"
 #include "gpcomp/options/setting_names.hpp"
 #include "gpcomp/runtime/error.hpp"
 
@@ -47,12 +48,7 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
                  "Prior of beta, standardised units: normal:SD (beta ~ N(0, SD^2 I)) or vague (the flat limit)")
       ->capture_default_str();
   app.add_option("--urdf", f.urdf, "--basis rbd: the nominal URDF (the one gp-residual labelled the data with)");
-  app.add_option("--base", f.base, "--basis rbd: base link of the chain (default: the URDF's root link)");
-  app.add_option("--tip", f.tip, "--basis rbd: tip link of the chain (default: the only leaf link)");
-  app.add_option("--gravity", f.gravity, "--basis rbd: gravity in the base frame [m/s^2]")
-      ->delimiter(',')
-      ->expected(3)
-      ->capture_default_str();
+  add_chain_flags(app, f.base, f.tip, f.gravity, "--basis rbd: ");
   app.add_option("--coulomb-velocity", f.coulomb_velocity,
                  "--basis rbd: v_c of the Coulomb friction columns tanh(dq / v_c) [rad/s or m/s]")
       ->capture_default_str()

@@ -25,6 +25,7 @@
 #include "gpcomp/runtime/version.hpp"
 #include "gpcomp/sim/dataset_generation.hpp"
 
+#include "common/chain_flags.hpp"
 #include "common/cli_main.hpp"
 #include "common/conventions.hpp"
 
@@ -59,12 +60,7 @@ struct Arguments {
 void add_options(CLI::App& app, Arguments& a) {
   app.add_option("--log", a.log, "Robot log (CSV with a header row)")->required();
   app.add_option("--urdf", a.urdf, "URDF of the robot: the nominal model")->required();
-  app.add_option("--base", a.base, "Base link of the chain (default: the URDF's root link)");
-  app.add_option("--tip", a.tip, "Tip link of the chain (default: the only leaf link)");
-  app.add_option("--gravity", a.gravity, "Gravity vector in the base frame [m/s^2]")
-      ->delimiter(',')
-      ->expected(3)
-      ->capture_default_str();
+  gpcomp::tools::add_chain_flags(app, a.base, a.tip, a.gravity);
   app.add_option("--q", a.q, "Joint position columns, base to tip")->delimiter(',')->required();
   app.add_option("--dq", a.dq, "Joint velocity columns (default: differentiate q)")->delimiter(',');
   app.add_option("--ddq", a.ddq, "Joint acceleration columns (default: differentiate dq, or q twice)")->delimiter(',');
