@@ -109,6 +109,8 @@ TEST(SettingNames, LibraryFieldsReachEachFrontEndInItsSpelling) {
   EXPECT_EQ(as_flags("FitOptions::basis_prior.sd must be positive"), "--basis-prior must be positive");
   EXPECT_EQ(as_flags("CrossValidationOptions::with_loo and FitSettings::basis_share"), "--loo and --basis-share");
   EXPECT_EQ(as_keywords("FitOptions::initial_values, FitOptions::restarts."), "<init>, <restarts>.");
+  EXPECT_EQ(as_flags("ResidualLogOptions::lowpass_hz and ResidualLogOptions::q; UrdfChainOptions::tip"),
+            "--lowpass and --q; --tip");
   // A field without a setting, or a name that only starts like one, stays as written.
   EXPECT_EQ(as_flags("FitOptions::rigid_body.chain is empty"), "FitOptions::rigid_body.chain is empty");
   EXPECT_EQ(as_flags("FitOptions::basis_names"), "FitOptions::basis_names");

@@ -190,7 +190,7 @@ TEST(ResidualLogErrors, ColumnCountsMustMatchTheJoints) {
     ADD_FAILURE() << "no error";
   } catch (const gpcomp::Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::usage);
-    EXPECT_NE(std::string(e.what()).find("--q names 2 columns (q, dq), but the chain has 1 joint (hinge)"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("ResidualLogOptions::q names 2 columns (q, dq), but the chain has 1 joint (hinge)"), std::string::npos)
         << e.what();
   }
 }

@@ -36,10 +36,6 @@ Eigen::Map<const RowMatrix> as_columns(const DoubleArray& array, const char* wha
 // nlohmann::json -> dict / list / str / float / int / bool / None (NaN was already null).
 py::object to_python(const nlohmann::json& value);
 
-// A message's tool flags ("--max-iters", "--prior", as tools::with_flag_names and the libraries
-// write them) -> the keyword arguments they stand for ("max_iters", "priors"): each keyword k is
-// the flag "--k" with '_' as '-' (priors: "--prior"). Only whole flags of `keywords` change.
-std::string with_keyword_names(std::string message, const std::vector<std::string>& keywords);
 
 void bind_models(py::module_& m);     // Model, Predictor, load_model
 void bind_fit(py::module_& m);        // fit, fit_defaults, cross_validate

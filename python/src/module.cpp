@@ -29,31 +29,6 @@ py::object to_python(const nlohmann::json& value) {
   return py::module_::import("json").attr("loads")(value.dump());
 }
 
-std::string with_keyword_names(std::string message, const std::vector<std::string>& keywords) {
-  // Longest flags first, so that "--basis" never matches inside "--basis-prior".
-  std::vector<std::pair<std::string, std::string>> flags;
-  for (const std::string& keyword : keywords) {
-    std::string flag = "--" + (keyword == "priors" ? std::string("prior") : keyword);
-    for (char& c : flag) c = c == '_' ? '-' : c;
-    flags.emplace_back(std::move(flag), keyword);
-  }
-  std::sort(flags.begin(), flags.end(), [](const auto& a, const auto& b) { return a.first.size() > b.first.size(); });
-  const auto is_name = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '-' || c == '_'; };
-  for (const auto& [flag, keyword] : flags) {
-    for (std::size_t at = message.find(flag); at != std::string::npos; at = message.find(flag, at)) {
-      const std::size_t end = at + flag.size();
-      const bool whole = (at == 0 || !is_name(message[at - 1])) && (end == message.size() || !is_name(message[end]));
-      if (whole) {
-        message.replace(at, flag.size(), keyword);
-        at += keyword.size();
-      } else {
-        at = end;
-      }
-    }
-  }
-  return message;
-}
-
 }  // namespace gpcomp::python
 
 PYBIND11_MODULE(_core, m) {

@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
+#include "gpcomp/options/setting_names.hpp"
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/dynamics/residual_log.hpp"
 #include "gpcomp/runtime/error.hpp"
@@ -74,13 +75,10 @@ void bind_residuals(py::module_& m) {
       [](const DoubleArray& values, const std::vector<std::string>& names, const std::string& urdf,
          const dynamics::ResidualLogOptions& options, const std::string& differentiate, const std::string& features,
          const std::string& base, const std::string& tip, const std::vector<double>& gravity) {
-        static const std::vector<std::string> keywords = {"q", "dq", "ddq", "tau", "time", "dt", "run", "differentiate",
-                                                          "lowpass", "max_gap", "trim", "features", "urdf", "base",
-                                                          "tip", "gravity"};
         try {
           return residuals(values, names, urdf, options, differentiate, features, base, tip, gravity);
         } catch (const Error& e) {
-          throw Error(e.code(), with_keyword_names(e.what(), keywords));
+          throw Error(e.code(), gpcomp::options::with_setting_names(e.what(), [](const std::string& setting) { return setting; }));
         }
       },
       py::arg("values"), py::arg("names"), py::arg("urdf"), py::arg("options"), py::arg("differentiate"),

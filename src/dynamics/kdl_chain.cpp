@@ -271,7 +271,7 @@ std::unique_ptr<KdlChain> KdlChain::from_urdf(const std::string& xml, const std:
     if (leaves.size() != 1) {
       std::string list;
       for (const auto& n : leaves) list += (list.empty() ? "" : ", ") + n;
-      bad(source, "the URDF is a tree with several leaf links (" + list + "): choose one with --tip");
+      bad(source, "the URDF is a tree with several leaf links (" + list + "): choose one with UrdfChainOptions::tip");
     }
     tip = model->getLink(leaves.front());
   } else {

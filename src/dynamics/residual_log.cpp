@@ -87,15 +87,15 @@ void check_options(const ResidualLogOptions& o, const NominalModel& model) {
                                         std::to_string(n) + " joint" + (n == 1 ? "" : "s") + " (" + joints + ")");
     }
   };
-  check_count(o.q, "--q", false);
-  check_count(o.dq, "--dq", true);
-  check_count(o.ddq, "--ddq", true);
-  check_count(o.tau, "--tau", false);
+  check_count(o.q, "ResidualLogOptions::q", false);
+  check_count(o.dq, "ResidualLogOptions::dq", true);
+  check_count(o.ddq, "ResidualLogOptions::ddq", true);
+  check_count(o.tau, "ResidualLogOptions::tau", false);
   if (o.time.empty() == !(o.dt > 0.0)) throw Error(ErrorCode::usage, "give either a time column or a positive dt");
   if (!std::isfinite(o.dt)) throw Error(ErrorCode::usage, "dt must be finite");
   if (!(o.max_gap > 1.0)) throw Error(ErrorCode::usage, "the gap factor must be above 1");
   if (o.features.empty()) throw Error(ErrorCode::usage, "no features chosen");
-  if (o.trim < 0) throw Error(ErrorCode::usage, "--trim must not be negative");
+  if (o.trim < 0) throw Error(ErrorCode::usage, "ResidualLogOptions::trim must not be negative");
   if (o.lowpass_hz < 0.0 || !std::isfinite(o.lowpass_hz)) throw Error(ErrorCode::usage, "the low-pass cutoff must be positive");
 }
 

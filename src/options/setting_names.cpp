@@ -48,6 +48,12 @@ constexpr Setting kFitOptions[] = {
     {"basis_prior", "basis_prior"}, {"basis_prior.sd", "basis_prior"}, {"kernel", "kernel"}, {"threads", "threads"},
 };
 constexpr Setting kCrossValidationOptions[] = {{"with_loo", "loo"}, {"threads", "threads"}};
+// gp-residual's and gpcomp.residuals' settings (dynamics::ResidualLogOptions, UrdfChainOptions).
+constexpr Setting kResidualLogOptions[] = {
+    {"q", "q"}, {"dq", "dq"}, {"ddq", "ddq"}, {"tau", "tau"}, {"time", "time"}, {"dt", "dt"}, {"run", "run"},
+    {"lowpass_hz", "lowpass"}, {"max_gap", "max_gap"}, {"trim", "trim"}, {"features", "features"},
+};
+constexpr Setting kUrdfChainOptions[] = {{"base", "base"}, {"tip", "tip"}, {"gravity", "gravity"}};
 constexpr Setting kFitSettings[] = {
     {"objective", "objective"}, {"method", "method"}, {"inducing", "inducing"}, {"inducing_init", "inducing_init"},
     {"subset", "subset"}, {"optimize_inducing", "optimize_inducing"}, {"block_rows", "block_rows"},
@@ -62,6 +68,8 @@ constexpr Setting kFitSettings[] = {
 std::string with_setting_names(std::string message, const std::function<std::string(const std::string& setting)>& spell) {
   message = rename(std::move(message), "FitOptions::", kFitOptions, spell);
   message = rename(std::move(message), "CrossValidationOptions::", kCrossValidationOptions, spell);
+  message = rename(std::move(message), "ResidualLogOptions::", kResidualLogOptions, spell);
+  message = rename(std::move(message), "UrdfChainOptions::", kUrdfChainOptions, spell);
   return rename(std::move(message), "FitSettings::", kFitSettings, spell);
 }
 

@@ -281,14 +281,14 @@ std::vector<Eigen::VectorXd> random_starts(const Eigen::VectorXd& lower, const E
 namespace {
 
 // Everything one output's fit produced.
-struct OutputFit {
+struct FittedOutput {
   OutputModel model;
   OutputFitReport report;
 };
 
 // The multi-start driver: minimises -(F(x) + log prior(theta)) from every start, picks the best
 // (ties go to the earlier start, so the choice does not depend on timing), reports and freezes.
-OutputFit fit_output(FitObjective& objective, const std::vector<Eigen::VectorXd>& starts, const ParameterSetup& setup,
+FittedOutput fit_from_starts(FitObjective& objective, const std::vector<Eigen::VectorXd>& starts, const ParameterSetup& setup,
                      const FitOptions& options, int output, const std::string& output_name, Clock::time_point fit_begin) {
   const auto output_begin = Clock::now();
   const Eigen::Index p = objective.parameter_count();
@@ -349,7 +349,7 @@ OutputFit fit_output(FitObjective& objective, const std::vector<Eigen::VectorXd>
     for (int s = 0; s < start_count; ++s) run_start(objective, s);
   }
 
-  OutputFit fit;
+  FittedOutput fit;
   OutputFitReport& report = fit.report;
   report.output = output_name;
   report.parameter_names = objective.names;
@@ -436,14 +436,14 @@ BasisPrior prior_from_others(const std::vector<BasisEvidence>& evidence, std::si
 // where its joint's row does not depend on one).
 using ObjectiveFactory = std::function<std::unique_ptr<FitObjective>(std::size_t output, const BasisPrior& prior)>;
 
-std::vector<OutputFit> fit_shared_basis(const ParameterSetup& setup, const Eigen::MatrixXd& z,
+std::vector<FittedOutput> fit_shared_basis(const ParameterSetup& setup, const Eigen::MatrixXd& z,
                                         const std::vector<Eigen::VectorXd>& y, const ObjectiveFactory& objective_for,
                                         const std::vector<std::string>& names, const FitOptions& options,
                                         Clock::time_point fit_begin) {
   constexpr int kSweeps = 4;
   const std::size_t outputs = y.size();
   const double sd = options.basis_prior.sd;
-  std::vector<OutputFit> fits;
+  std::vector<FittedOutput> fits;
   std::vector<Eigen::VectorXd> theta;
   std::vector<BasisEvidence> evidence;
   for (std::size_t o = 0; o < outputs; ++o) {
@@ -452,7 +452,7 @@ std::vector<OutputFit> fit_shared_basis(const ParameterSetup& setup, const Eigen
     column_range(z, single_process(), low, high);
     const double variance = column_moments(y[o], options.block_rows).variance[0];
     const std::vector<Eigen::VectorXd> starts = make_starts(setup, low, high, variance, options, static_cast<int>(o));
-    fits.push_back(fit_output(*objective, starts, setup, options, static_cast<int>(o), names[o], fit_begin));
+    fits.push_back(fit_from_starts(*objective, starts, setup, options, static_cast<int>(o), names[o], fit_begin));
     theta.push_back(fits.back().report.log_parameters);
     evidence.push_back(objective->basis_evidence(theta.back()));
   }
@@ -468,7 +468,7 @@ std::vector<OutputFit> fit_shared_basis(const ParameterSetup& setup, const Eigen
   for (; sweeps < kSweeps; ++sweeps) {
     for (std::size_t o = 0; o < outputs; ++o) {
       const std::unique_ptr<FitObjective> objective = objective_for(o, prior_from_others(evidence, o, sd));
-      const OutputFit refit = fit_output(*objective, {theta[o]}, setup, step, static_cast<int>(o), names[o], fit_begin);
+      const FittedOutput refit = fit_from_starts(*objective, {theta[o]}, setup, step, static_cast<int>(o), names[o], fit_begin);
       fits[o].report.evaluations += refit.report.evaluations;
       theta[o] = refit.report.log_parameters;
       evidence[o] = objective->basis_evidence(theta[o]);
@@ -486,7 +486,7 @@ std::vector<OutputFit> fit_shared_basis(const ParameterSetup& setup, const Eigen
   frozen.optimizer.name = "none";
   for (std::size_t o = 0; o < outputs; ++o) {
     const std::unique_ptr<FitObjective> objective = objective_for(o, prior_from_others(evidence, o, sd));
-    OutputFit final_fit = fit_output(*objective, {theta[o]}, setup, frozen, static_cast<int>(o), names[o], fit_begin);
+    FittedOutput final_fit = fit_from_starts(*objective, {theta[o]}, setup, frozen, static_cast<int>(o), names[o], fit_begin);
     OutputFitReport& report = final_fit.report;
     report.starts = std::move(fits[o].report.starts);
     report.best_start = fits[o].report.best_start;
@@ -794,7 +794,7 @@ void set_up_targets(const Dataset& fitted, const FitPlan& plan, const FitOptions
 
 // Stage 4: every output's hyperparameters, one output after another, or jointly with the shared
 // rbd basis.
-std::vector<OutputFit> fit_outputs(const Dataset& fitted, const FitPlan& plan, const FitInputs& in, const FitOptions& options,
+std::vector<FittedOutput> fit_outputs(const Dataset& fitted, const FitPlan& plan, const FitInputs& in, const FitOptions& options,
                                    const RowSplit& split, Clock::time_point fit_begin) {
   const ObjectiveFactory objective_for = [&](std::size_t o, const BasisPrior& prior) {
     if (!is_sparse(plan.method)) {
@@ -806,12 +806,12 @@ std::vector<OutputFit> fit_outputs(const Dataset& fitted, const FitPlan& plan, c
     return detail::make_sparse_objective(plan.setup, in.z, in.targets[o], own);
   };
   if (plan.shared_basis) return fit_shared_basis(plan.setup, in.z, in.targets, objective_for, fitted.output_names, options, fit_begin);
-  std::vector<OutputFit> fits;
+  std::vector<FittedOutput> fits;
   for (std::size_t o = 0; o < in.targets.size(); ++o) {
     const std::unique_ptr<FitObjective> objective = objective_for(o, options.basis_prior);
     const double variance = column_moments(in.targets[o], options.block_rows, split).variance[0];
     const std::vector<Eigen::VectorXd> starts = make_starts(plan.setup, in.z_low, in.z_high, variance, options, static_cast<int>(o));
-    fits.push_back(fit_output(*objective, starts, plan.setup, options, static_cast<int>(o), fitted.output_names[o], fit_begin));
+    fits.push_back(fit_from_starts(*objective, starts, plan.setup, options, static_cast<int>(o), fitted.output_names[o], fit_begin));
   }
   return fits;
 }
@@ -836,7 +836,7 @@ void keep_basis_columns(const std::vector<Eigen::Index>& keep, OutputModel& mode
 // Stage 5, per output: the bound report, the target standardisation, the basis columns and
 // beta's report (rbd: in physical units, beta_k / s_k, explicit_basis.hpp).
 void finish_output(std::size_t o, const Dataset& fitted, const FitPlan& plan, const FitInputs& in, const Model& model,
-                   OutputFit& fit) {
+                   FittedOutput& fit) {
   report_bounds(plan.setup, fit.report.log_parameters, in.z_low, in.z_high, fitted.input_names, fit.report);
   fit.model.target_mean = in.target_standardization[o].mean[0];
   fit.model.target_scale = in.target_standardization[o].scale[0];
@@ -904,7 +904,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
   // over row groups. Either way BLAS stays single-threaded, and is set back when the last fit ends.
   const SingleThreadedLinearAlgebra single_threaded_blas;
   set_up_targets(fitted, plan, options, split, model, in);
-  std::vector<OutputFit> fits = fit_outputs(fitted, plan, in, options, split, fit_begin);
+  std::vector<FittedOutput> fits = fit_outputs(fitted, plan, in, options, split, fit_begin);
   for (std::size_t o = 0; o < fits.size(); ++o) {
     finish_output(o, fitted, plan, in, model, fits[o]);
     model.outputs.push_back(std::move(fits[o].model));

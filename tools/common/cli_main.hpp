@@ -1,5 +1,6 @@
 // The part every gpcomp command-line tool shares: parse with CLI11, then run, turning errors into
-// "<tool>: error: ..." on stderr and the exit codes of gpcomp::ErrorCode (2 for a bad command line).
+// "<tool>: error: ..." on stderr (library field names shown as flags: flag_names.hpp) and the exit
+// codes of gpcomp::ErrorCode (2 for a bad command line).
 #pragma once
 
 #include <exception>
@@ -10,6 +11,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/flag_names.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/version.hpp"
 
@@ -42,7 +44,7 @@ inline int run_command_line(CLI::App& app, const std::string& tool, int argc, ch
   try {
     return run();
   } catch (const Error& e) {
-    err << tool << ": error: " << e.what() << '\n';
+    err << tool << ": error: " << with_flag_names(e.what()) << '\n';
     return e.exit_code();
   } catch (const std::exception& e) {
     err << tool << ": error: " << e.what() << '\n';

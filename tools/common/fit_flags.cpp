@@ -6,7 +6,6 @@
 #include <ctime>
 
 #include "common/chain_flags.hpp"
-#include "gpcomp/options/setting_names.hpp"
 #include "gpcomp/runtime/error.hpp"
 
 #include "common/conventions.hpp"
@@ -74,22 +73,6 @@ std::string fixed_fitted_at() {
     throw Error(ErrorCode::usage, std::string("SOURCE_DATE_EPOCH must be whole seconds since 1970, got '") + epoch + "'");
   }
   return train::utc_timestamp(static_cast<std::time_t>(seconds));
-}
-
-std::string with_flag_names(std::string message) {
-  return options::with_setting_names(std::move(message), [](const std::string& setting) {
-    std::string flag = "--" + setting;
-    std::replace(flag.begin(), flag.end(), '_', '-');
-    return flag;
-  });
-}
-
-int with_flag_names(const std::function<int()>& work) {
-  try {
-    return work();
-  } catch (const Error& e) {
-    throw Error(e.code(), with_flag_names(e.what()));
-  }
 }
 
 }  // namespace gpcomp::tools

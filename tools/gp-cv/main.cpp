@@ -721,5 +721,5 @@ int main(int argc, char** argv) {
   gpcomp::tools::add_quiet_flag(app, args.quiet, "the progress of the running fits on a terminal");
   const auto run_job = [&] { return gpcomp::tools::run_in_this_job("gp-cv", mpi, [&] { return run(args, mpi); }); };
   return gpcomp::tools::run_command_line(
-      app, "gp-cv", argc, argv, [&] { return gpcomp::tools::with_flag_names(run_job); }, speaks);
+      app, "gp-cv", argc, argv, run_job, speaks);
 }

@@ -1,5 +1,5 @@
 add_executable(gp-eval main.cpp)
 target_include_directories(gp-eval PRIVATE ${PROJECT_SOURCE_DIR}/tools)
-target_link_libraries(gp-eval PRIVATE gpcomp_train gpcomp_tool_report CLI11::CLI11)
+target_link_libraries(gp-eval PRIVATE gpcomp_options gpcomp_train gpcomp_tool_report CLI11::CLI11)
 target_compile_options(gp-eval PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_PROGRAM_FLAGS_LIST})
 install(TARGETS gp-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,5 +1,5 @@
 add_executable(gp-sim main.cpp chain_dataset.cpp)
 target_include_directories(gp-sim PRIVATE ${PROJECT_SOURCE_DIR}/tools)
-target_link_libraries(gp-sim PRIVATE gpcomp_sim gpcomp_dynamics gpcomp_train gpcomp_runtime CLI11::CLI11)
+target_link_libraries(gp-sim PRIVATE gpcomp_options gpcomp_sim gpcomp_dynamics gpcomp_train gpcomp_runtime CLI11::CLI11)
 target_compile_options(gp-sim PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_PROGRAM_FLAGS_LIST})
 install(TARGETS gp-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
