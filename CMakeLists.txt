@@ -169,6 +169,7 @@ add_library(gpcomp_sim
   src/sim/dataset_generation.cpp
   src/sim/pendulum.cpp
   src/sim/planar2.cpp
+  src/sim/plant_loop.cpp
   src/sim/trajectory.cpp
   src/sim/tracking_certificate.cpp
   src/sim/certificate.cpp

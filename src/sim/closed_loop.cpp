@@ -4,10 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "gpcomp/runtime/error.hpp"
-#include "gpcomp/sim/pendulum.hpp"
-#include "gpcomp/sim/planar2.hpp"
+#include "plant_loop.hpp"
 
 namespace gpcomp::sim {
 namespace {
@@ -20,71 +20,6 @@ MultiSine sine(double offset, std::initializer_list<double> a, std::initializer_
   s.frequencies = Eigen::Map<const Eigen::VectorXd>(w.begin(), static_cast<Eigen::Index>(w.size()));
   s.phases = Eigen::Map<const Eigen::VectorXd>(phi.begin(), static_cast<Eigen::Index>(phi.size()));
   return s;
-}
-
-// The plant-specific parts of the loop: inverse dynamics of the nominal and true models, and one
-// control period of the true plant under a held torque.
-struct Plant {
-  int joints;
-  std::function<Eigen::VectorXd(const Eigen::VectorXd&, const Eigen::VectorXd&, const Eigen::VectorXd&)> nominal_id;
-  std::function<Eigen::VectorXd(const Eigen::VectorXd&, const Eigen::VectorXd&, const Eigen::VectorXd&)> true_id;
-  std::function<void(const Eigen::VectorXd&, double, Eigen::VectorXd&, Eigen::VectorXd&)> step;
-  // The realised acceleration under a torque (the true plant's forward dynamics).
-  std::function<Eigen::VectorXd(const Eigen::VectorXd&, const Eigen::VectorXd&, const Eigen::VectorXd&)> acceleration;
-};
-
-// The true plant with `payload` kg more at the tool (the pendulum's bob is a point mass at l, so
-// the payload adds to it).
-Plant make_plant(SimulatedPlant which, double payload = 0.0) {
-  if (which == SimulatedPlant::pendulum) {
-    PendulumModel plant = true_pendulum();
-    const PendulumModel nominal = nominal_pendulum();
-    plant.mass += payload;
-    const auto id = [](const PendulumModel& m) {
-      return [m](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& a) {
-        return Eigen::VectorXd::Constant(1, m.inverse_dynamics(q[0], dq[0], a[0]));
-      };
-    };
-    return {1, id(nominal), id(plant),
-            [plant](const Eigen::VectorXd& tau, double dt, Eigen::VectorXd& q, Eigen::VectorXd& dq) {
-              dq[0] += plant.forward_dynamics(q[0], dq[0], tau[0]) * dt;  // semi-implicit Euler
-              q[0] += dq[0] * dt;
-            },
-            [plant](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& tau) {
-              return Eigen::VectorXd::Constant(1, plant.forward_dynamics(q[0], dq[0], tau[0]));
-            }};
-  }
-  Planar2Model plant = true_planar2();
-  const Planar2Model nominal = nominal_planar2();
-  plant.payload_mass += payload;
-  const auto id = [](const Planar2Model& m) {
-    return [m](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& a) {
-      // Element by element: GCC 12 warns falsely (-Warray-bounds) on Vector2d -> VectorXd copies.
-      const Eigen::Vector2d tau = m.inverse_dynamics(Eigen::Vector2d(q[0], q[1]), Eigen::Vector2d(dq[0], dq[1]),
-                                                     Eigen::Vector2d(a[0], a[1]));
-      Eigen::VectorXd out(2);
-      out[0] = tau[0];
-      out[1] = tau[1];
-      return out;
-    };
-  };
-  return {2, id(nominal), id(plant),
-          [plant](const Eigen::VectorXd& tau, double dt, Eigen::VectorXd& q, Eigen::VectorXd& dq) {
-            Eigen::Vector2d q2(q[0], q[1]), dq2(dq[0], dq[1]);
-            integrate_planar2(plant, Eigen::Vector2d(tau[0], tau[1]), dt, q2, dq2);
-            for (int j = 0; j < 2; ++j) {
-              q[j] = q2[j];
-              dq[j] = dq2[j];
-            }
-          },
-          [plant](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& tau) {
-            const Eigen::Vector2d a = plant.forward_dynamics(Eigen::Vector2d(q[0], q[1]), Eigen::Vector2d(dq[0], dq[1]),
-                                                             Eigen::Vector2d(tau[0], tau[1]));
-            Eigen::VectorXd out(2);
-            out[0] = a[0];
-            out[1] = a[1];
-            return out;
-          }};
 }
 
 }  // namespace
@@ -142,21 +77,17 @@ PdGains scheduled_gains(const TrackingOptions::GainSchedule& schedule, double kp
 }
 
 void tracking_start(const TrackingOptions& options, Eigen::VectorXd& q, Eigen::VectorXd& dq) {
-  const auto n = static_cast<Eigen::Index>(options.reference.joints.size());
-  q = Eigen::VectorXd::Zero(n);
-  dq = Eigen::VectorXd::Zero(n);
-  if (options.plant == SimulatedPlant::planar2) {
-    q = options.reference.position(0.0);
-    dq = options.reference.velocity(0.0);
-  }
+  detail::PlantState start = detail::starting_state(options.plant, detail::analytic_reference(options.reference)(0, 0.0));
+  q = std::move(start.q);
+  dq = std::move(start.dq);
 }
 
 InverseDynamics nominal_inverse_dynamics(const TrackingOptions& options) {
-  return options.nominal ? options.nominal : make_plant(options.plant).nominal_id;
+  return detail::make_plant(options.plant, options.nominal).nominal_id;
 }
 
 InverseDynamics true_inverse_dynamics(const TrackingOptions& options, bool changed) {
-  return make_plant(options.plant, changed ? options.payload_change.mass : 0.0).true_id;
+  return detail::make_plant(options.plant, options.nominal, changed ? options.payload_change.mass : 0.0).true_id;
 }
 
 namespace {
@@ -168,14 +99,14 @@ struct TrackingLoop {
   Controller controller;
   const ResidualModel& model;
   const ResidualLearner& learner;
-  const Plant& plant;    // its nominal_id is the controller's model; the truth before the change
-  const Plant& changed;  // the truth from the payload change on
-  bool changes;          // a payload change happens
-  bool scheduled;        // gains follow the uncertainty (TrackingOptions::GainSchedule)
-  int n;                 // joints
+  const detail::Plant& plant;    // its nominal_id is the controller's model; the truth before the change
+  const detail::Plant& changed;  // the truth from the payload change on
+  bool changes;                  // a payload change happens
+  bool scheduled;                // gains follow the uncertainty (TrackingOptions::GainSchedule)
+  int n;                         // joints
 };
 
-// What the loop carries from one step to the next besides the run it fills: the plant's state,
+// What the loop carries from one step to the next besides the plant's state and the run it fills:
 // the buffers the model and the learner are called with, the gains and the error sums.
 struct TrackingState {
   explicit TrackingState(int n)
@@ -183,7 +114,6 @@ struct TrackingState {
         squared_error(static_cast<std::size_t>(n), 0.0), steady_squared(static_cast<std::size_t>(n), 0.0),
         after_squared(static_cast<std::size_t>(n), 0.0), settled_squared(static_cast<std::size_t>(n), 0.0) {}
 
-  Eigen::VectorXd q, dq;
   Eigen::VectorXd x, mean, variance, prior;  // the residual model's query and answer
   Eigen::VectorXd d_hat, weight;             // the compensation applied at this step
   Eigen::VectorXd label_x, label;            // the learner's
@@ -202,8 +132,7 @@ TrackingRun empty_run(Controller controller, int n, std::size_t steps) {
   run.controller = controller;
   run.trace_columns = {"t"};
   for (int j = 0; j < n; ++j) {
-    const std::string s = n == 1 ? "" : std::to_string(j + 1);
-    for (const char* c : {"q_des", "q", "tau", "d_hat", "weight"}) run.trace_columns.push_back(c + s);
+    for (const char* c : {"q_des", "q", "tau", "d_hat", "weight"}) run.trace_columns.push_back(detail::joint_column(c, j, n));
   }
   run.trace.resize(static_cast<Eigen::Index>(steps), static_cast<Eigen::Index>(run.trace_columns.size()));
   run.joints.assign(static_cast<std::size_t>(n), JointErrors{});
@@ -263,24 +192,26 @@ void compensate(const TrackingLoop& loop, TrackingState& s, TrackingRun& run, Ei
   }
 }
 
-// The controller's torque for the commanded acceleration v (ddq_d: the reference's).
-Eigen::VectorXd control_torque(const TrackingLoop& loop, const Plant& truth, const Eigen::VectorXd& v,
-                               const Eigen::VectorXd& ddq_d, TrackingState& s, TrackingRun& run) {
+// The controller's torque for the commanded acceleration v at the step's state and reference.
+Eigen::VectorXd control_torque(const TrackingLoop& loop, const detail::Plant& truth, const Eigen::VectorXd& v,
+                               const detail::LoopStep& step, TrackingState& s, TrackingRun& run) {
+  const detail::PlantState& x = step.state;
   s.d_hat.setZero();
   s.weight.setZero();
-  if (loop.controller == Controller::true_model) return truth.true_id(s.q, s.dq, v);
-  Eigen::VectorXd tau = loop.plant.nominal_id(s.q, s.dq, v);
+  if (loop.controller == Controller::true_model) return truth.true_id(x.q, x.dq, v);
+  Eigen::VectorXd tau = loop.plant.nominal_id(x.q, x.dq, v);
   if (loop.controller == Controller::gp) {
-    s.x << s.q, s.dq, (loop.options.query == ResidualQuery::commanded ? v : ddq_d);
+    s.x << x.q, x.dq, (loop.options.query == ResidualQuery::commanded ? v : step.reference.ddq);
     compensate(loop, s, run, tau);
   }
   return tau;
 }
 
 // Adds the feedback torque's square into the sum and both torques into the per-joint peaks.
-void add_torque_peaks(const TrackingLoop& loop, const Eigen::VectorXd& v, const Eigen::VectorXd& ddq_d,
+void add_torque_peaks(const TrackingLoop& loop, const Eigen::VectorXd& v, const detail::LoopStep& step,
                       const Eigen::VectorXd& tau, TrackingState& s, TrackingRun& run) {
-  const Eigen::VectorXd feedback = loop.plant.nominal_id(s.q, s.dq, v) - loop.plant.nominal_id(s.q, s.dq, ddq_d);
+  const detail::PlantState& x = step.state;
+  const Eigen::VectorXd feedback = loop.plant.nominal_id(x.q, x.dq, v) - loop.plant.nominal_id(x.q, x.dq, step.reference.ddq);
   s.feedback_squared += feedback.squaredNorm();
   for (int j = 0; j < loop.n; ++j) {
     auto jj = static_cast<std::size_t>(j);
@@ -290,49 +221,67 @@ void add_torque_peaks(const TrackingLoop& loop, const Eigen::VectorXd& v, const 
 }
 
 // Hands the learner the step's consistent label, at the acceleration the plant realises under tau.
-void teach(const TrackingLoop& loop, const Plant& truth, const Eigen::VectorXd& tau, TrackingState& s, TrackingRun& run) {
-  const Eigen::VectorXd ddq = truth.acceleration(s.q, s.dq, tau);
-  s.label_x << s.q, s.dq, ddq;
-  s.label = tau - loop.plant.nominal_id(s.q, s.dq, ddq);
+void teach(const TrackingLoop& loop, const detail::LoopStep& step, const detail::AppliedTorque& applied, TrackingState& s,
+           TrackingRun& run) {
+  const detail::PlantState& x = step.state;
+  const Eigen::VectorXd ddq = applied.plant.acceleration(x.q, x.dq, applied.tau);
+  s.label_x << x.q, x.dq, ddq;
+  s.label = applied.tau - loop.plant.nominal_id(x.q, x.dq, ddq);
   const auto begin = std::chrono::steady_clock::now();
   loop.learner(s.label_x, s.label);
   run.model_seconds.back() += std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
 }
 
-// Control step k: errors and gains at t, the torque, the trace row, the learner's label, and
-// one control period of the true plant.
-void control_step(const TrackingLoop& loop, std::size_t k, TrackingState& s, TrackingRun& run) {
+// Control step k up to the torque: errors and gains at t, the torque and the trace row.
+detail::AppliedTorque control_step(const TrackingLoop& loop, const detail::LoopStep& step, TrackingState& s, TrackingRun& run) {
   const TrackingOptions& options = loop.options;
-  const double t = static_cast<double>(k) * options.dt;
-  const Eigen::VectorXd q_d = options.reference.position(t);
-  const Eigen::VectorXd dq_d = options.reference.velocity(t);
-  const Eigen::VectorXd ddq_d = options.reference.acceleration(t);
+  const double t = step.t;
+  const detail::ReferencePoint& ref = step.reference;
+  const detail::PlantState& x = step.state;
   // Errors are of the state the controller sees at t.
-  const Eigen::VectorXd error = q_d - s.q;
+  const Eigen::VectorXd error = ref.q - x.q;
   const bool after_change = loop.changes && t >= options.payload_change.time;
   const bool settled = after_change && t >= options.payload_change.time + options.settle_time;
-  const Plant& truth = after_change ? loop.changed : loop.plant;
+  const detail::Plant& truth = after_change ? loop.changed : loop.plant;
   add_errors(error, t >= options.steady_after, after_change, settled, s, run);
   if (loop.scheduled) {
     const auto& schedule = options.schedule;
     const double target = schedule.floor.kp + (schedule.kp_ceiling - schedule.floor.kp) * s.unsure;
     s.gains = scheduled_gains(schedule, std::min(target, s.gains.kp + schedule.rate * options.dt));
   }
-  run.states.row(static_cast<Eigen::Index>(k)) << s.q.transpose(), s.dq.transpose();
+  const auto k = static_cast<Eigen::Index>(step.k);
+  run.states.row(k) << x.q.transpose(), x.dq.transpose();
   run.error_norm.push_back(error.norm());
-  run.velocity_error_norm.push_back((dq_d - s.dq).norm());
+  run.velocity_error_norm.push_back((ref.dq - x.dq).norm());
   run.kp.push_back(s.gains.kp);
   run.kd.push_back(s.gains.kd);
-  const Eigen::VectorXd v = ddq_d + s.gains.kd * (dq_d - s.dq) + s.gains.kp * (q_d - s.q);
-  const Eigen::VectorXd tau = control_torque(loop, truth, v, ddq_d, s, run);
-  add_torque_peaks(loop, v, ddq_d, tau, s, run);
+  const Eigen::VectorXd v = detail::commanded_acceleration(s.gains, step);
+  Eigen::VectorXd tau = control_torque(loop, truth, v, step, s, run);
+  add_torque_peaks(loop, v, step, tau, s, run);
   Eigen::RowVectorXd row(run.trace.cols());
   row[0] = t;
-  for (int j = 0; j < loop.n; ++j) row.segment<5>(1 + 5 * j) << q_d[j], s.q[j], tau[j], s.d_hat[j], s.weight[j];
-  run.trace.row(static_cast<Eigen::Index>(k)) = row;
-  if (loop.controller == Controller::gp && loop.learner) teach(loop, truth, tau, s, run);
-  truth.step(tau, options.dt, s.q, s.dq);
+  for (int j = 0; j < loop.n; ++j) row.segment<5>(1 + 5 * j) << ref.q[j], x.q[j], tau[j], s.d_hat[j], s.weight[j];
+  run.trace.row(k) = row;
+  return {truth, std::move(tau)};
 }
+
+// The closed loop as the plant loop runs it: control_step chooses the torque; after the plant
+// step, an online model learns the step's label.
+class TrackingPlantRun final : public detail::PlantRun {
+ public:
+  TrackingPlantRun(const TrackingLoop& loop, TrackingState& state, TrackingRun& run) : loop_(loop), state_(state), run_(run) {}
+
+  detail::AppliedTorque control(const detail::LoopStep& step) override { return control_step(loop_, step, state_, run_); }
+
+  void record(const detail::LoopStep& step, const detail::AppliedTorque& applied, const detail::PlantState&) override {
+    if (loop_.controller == Controller::gp && loop_.learner) teach(loop_, step, applied, state_, run_);
+  }
+
+ private:
+  const TrackingLoop& loop_;
+  TrackingState& state_;
+  TrackingRun& run_;
+};
 
 // The RMS values of the run and of each joint's windows.
 void finish_run(const TrackingState& s, std::size_t steps, TrackingRun& run) {
@@ -351,8 +300,7 @@ void finish_run(const TrackingState& s, std::size_t steps, TrackingRun& run) {
 TrackingRun simulate_tracking(const TrackingOptions& options, Controller controller, const ResidualModel& model,
                               const ResidualLearner& learner) {
   if (controller == Controller::gp && !model) throw Error(ErrorCode::usage, "the gp controller needs a residual model");
-  Plant plant = make_plant(options.plant);
-  if (options.nominal) plant.nominal_id = options.nominal;
+  const detail::Plant plant = detail::make_plant(options.plant, options.nominal);
   const bool changes = options.payload_change.time >= 0.0;
   if (changes && !(options.payload_change.mass >= 0.0 && std::isfinite(options.payload_change.mass))) {
     throw Error(ErrorCode::usage, "the payload change needs a mass >= 0 kg");
@@ -360,7 +308,7 @@ TrackingRun simulate_tracking(const TrackingOptions& options, Controller control
   if (!(options.settle_time >= 0.0) || !std::isfinite(options.settle_time)) {
     throw Error(ErrorCode::usage, "the settle time after a payload change must be >= 0 s");
   }
-  const Plant changed = make_plant(options.plant, changes ? options.payload_change.mass : 0.0);
+  const detail::Plant changed = detail::make_plant(options.plant, options.nominal, changes ? options.payload_change.mass : 0.0);
   const int n = plant.joints;
   if (static_cast<int>(options.reference.joints.size()) != n) {
     throw Error(ErrorCode::usage, "reference has " + std::to_string(options.reference.joints.size()) +
@@ -369,7 +317,6 @@ TrackingRun simulate_tracking(const TrackingOptions& options, Controller control
   const std::size_t steps = sample_count(options.duration, options.dt);
   TrackingRun run = empty_run(controller, n, steps);
   TrackingState state(n);
-  tracking_start(options, state.q, state.dq);
   const bool scheduled = options.schedule.enabled && controller == Controller::gp;
   if (scheduled) check_gain_schedule(options.schedule);
   state.gains = scheduled ? options.schedule.floor : options.gains;
@@ -377,7 +324,10 @@ TrackingRun simulate_tracking(const TrackingOptions& options, Controller control
   run.feedback_peak.assign(static_cast<std::size_t>(n), 0.0);
   run.torque_peak.assign(static_cast<std::size_t>(n), 0.0);
   const TrackingLoop loop{options, controller, model, learner, plant, changed, changes, scheduled, n};
-  for (std::size_t k = 0; k < steps; ++k) control_step(loop, k, state, run);
+  TrackingPlantRun plant_run(loop, state, run);
+  detail::PlantState start;
+  tracking_start(options, start.q, start.dq);
+  detail::run_plant_loop(detail::analytic_reference(options.reference), steps, options.dt, std::move(start), plant_run);
   finish_run(state, steps, run);
   return run;
 }
