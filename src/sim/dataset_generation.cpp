@@ -4,10 +4,10 @@
 #include <cmath>
 #include <cstddef>
 #include <system_error>
+#include <utility>
 
 #include "gpcomp/runtime/error.hpp"
-#include "gpcomp/sim/pendulum.hpp"
-#include "gpcomp/sim/planar2.hpp"
+#include "plant_loop.hpp"
 
 namespace gpcomp::sim {
 namespace {
@@ -28,140 +28,94 @@ void check_noise(double noise) {
   }
 }
 
-// The nominal inverse dynamics: the override when there is one, else the analytic model.
-double pendulum_nominal_id(const GenerationOptions& options, const PendulumModel& nominal, double q, double dq, double a) {
-  if (!options.nominal) return nominal.inverse_dynamics(q, dq, a);
-  return options.nominal(Eigen::VectorXd::Constant(1, q), Eigen::VectorXd::Constant(1, dq), Eigen::VectorXd::Constant(1, a))[0];
-}
-
-Eigen::Vector2d planar2_nominal_id(const GenerationOptions& options, const Planar2Model& nominal, const Eigen::Vector2d& q,
-                                   const Eigen::Vector2d& dq, const Eigen::Vector2d& a) {
-  if (!options.nominal) return nominal.inverse_dynamics(q, dq, a);
-  // Element by element: GCC 12 warns falsely (-Warray-bounds) on Vector2d -> VectorXd copies.
-  Eigen::VectorXd q_(2), dq_(2), a_(2);
-  q_ << q[0], q[1];
-  dq_ << dq[0], dq[1];
-  a_ << a[0], a[1];
-  const Eigen::VectorXd tau = options.nominal(q_, dq_, a_);
-  return Eigen::Vector2d(tau[0], tau[1]);
-}
-
-DataTable generate_pendulum(const GenerationOptions& options) {
-  const std::size_t n = sample_count(options.duration, options.dt);
-  const double dt = options.dt;
-  const PendulumModel plant = true_pendulum();
-  const PendulumModel nominal = nominal_pendulum();
-  const PdGains gains = pendulum_gains;
+// The pendulum's reference as the design notes compute it: sampled positions, differentiated
+// numerically twice (np.gradient); planar2's derivatives are analytic.
+detail::Reference pendulum_reference(std::size_t n, double dt) {
   const MultiSine excitation = pendulum_excitation();
-
   Eigen::VectorXd q_des(static_cast<Eigen::Index>(n));
   for (std::size_t k = 0; k < n; ++k) q_des[static_cast<Eigen::Index>(k)] = excitation.position(static_cast<double>(k) * dt);
-  const Eigen::VectorXd dq_des = gradient(q_des, dt);
-  const Eigen::VectorXd ddq_des = gradient(dq_des, dt);
-
-  const bool notes = options.recipe == LabelRecipe::notes;
-  const bool raw = options.raw_log;
-  DataTable table;
-  if (raw) {
-    table.column_names = {"t", "q", "tau"};
-  } else {
-    table.column_names = {"t", "q", "dq", notes ? "ddq_des" : "ddq", "residual"};
-  }
-  table.values.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(table.column_names.size()));
-  GaussianNoise noise(options.seed);
-
-  double q = 0.0;
-  double dq = 0.0;
-  for (Eigen::Index k = 0; k < static_cast<Eigen::Index>(n); ++k) {
-    const double v = ddq_des[k] + gains.kd * (dq_des[k] - dq) + gains.kp * (q_des[k] - q);
-    const double tau = pendulum_nominal_id(options, nominal, q, dq, v);
-    const double ddq = plant.forward_dynamics(q, dq, tau);
-    if (raw) {
-      table.values.row(k) << static_cast<double>(k) * dt, q, tau;
-      if (options.noise > 0.0) table.values(k, 2) += options.noise * noise();
-      if (options.position_noise > 0.0) table.values(k, 1) += options.position_noise * noise();
-      dq += ddq * dt;
-      q += dq * dt;
-      continue;
-    }
-    if (notes) {
-      dq += ddq * dt;
-      q += dq * dt;
-      table.values.row(k) << static_cast<double>(k) * dt, q, dq, ddq_des[k], tau - pendulum_nominal_id(options, nominal, q, dq, ddq);
-    } else {
-      table.values.row(k) << static_cast<double>(k) * dt, q, dq, ddq, tau - pendulum_nominal_id(options, nominal, q, dq, ddq);
-      dq += ddq * dt;
-      q += dq * dt;
-    }
-    if (options.noise > 0.0) table.values(k, 4) += options.noise * noise();
-  }
-  return table;
+  Eigen::VectorXd dq_des = gradient(q_des, dt);
+  Eigen::VectorXd ddq_des = gradient(dq_des, dt);
+  return [q_des = std::move(q_des), dq_des = std::move(dq_des), ddq_des = std::move(ddq_des)](std::size_t k, double) {
+    const auto i = static_cast<Eigen::Index>(k);
+    return detail::ReferencePoint{Eigen::VectorXd::Constant(1, q_des[i]), Eigen::VectorXd::Constant(1, dq_des[i]),
+                                  Eigen::VectorXd::Constant(1, ddq_des[i])};
+  };
 }
 
-DataTable generate_planar2(const GenerationOptions& options) {
+// The table's columns: t, then per joint q and tau (raw log) or q, dq, the acceleration input and
+// the residual.
+std::vector<std::string> dataset_columns(const GenerationOptions& options, int joints) {
+  std::vector<std::string> names = {"t"};
+  std::vector<const char*> quantities = {"q", "tau"};
+  if (!options.raw_log) quantities = {"q", "dq", options.recipe == LabelRecipe::notes ? "ddq_des" : "ddq", "residual"};
+  for (const char* quantity : quantities) {
+    for (int j = 0; j < joints; ++j) names.push_back(detail::joint_column(quantity, j, joints));
+  }
+  return names;
+}
+
+// The computed-torque controller on the nominal model, and a row of the table every
+// `record_every` steps (see the header comment for the recipes).
+class DatasetRun final : public detail::PlantRun {
+ public:
+  DatasetRun(const GenerationOptions& options, const detail::Plant& plant, PdGains gains, DataTable& table)
+      : options_(options), plant_(plant), gains_(gains), table_(table), noise_(options.seed) {}
+
+  detail::AppliedTorque control(const detail::LoopStep& step) override {
+    const Eigen::VectorXd v = detail::commanded_acceleration(gains_, step);
+    return {plant_, plant_.nominal_id(step.state.q, step.state.dq, v)};
+  }
+
+  void record(const detail::LoopStep& step, const detail::AppliedTorque& applied, const detail::PlantState& next) override {
+    const auto every = static_cast<std::size_t>(options_.record_every);
+    if (step.k % every != 0) return;
+    const auto row = static_cast<Eigen::Index>(step.k / every);
+    const Eigen::VectorXd& tau = applied.tau;
+    const int n = plant_.joints;
+    if (options_.raw_log) {
+      table_.values.row(row) << step.t, step.state.q.transpose(), tau.transpose();
+      add_noise(row, 1 + n, options_.noise);  // torque sensor, then encoders
+      add_noise(row, 1, options_.position_noise);
+      return;
+    }
+    const Eigen::VectorXd ddq = plant_.acceleration(step.state.q, step.state.dq, tau);
+    const bool notes = options_.recipe == LabelRecipe::notes;
+    // notes: the state after the step with the desired acceleration (the textbook's mix of times).
+    const detail::PlantState& inputs = notes ? next : step.state;
+    const Eigen::VectorXd& acceleration = notes ? step.reference.ddq : ddq;
+    const Eigen::VectorXd residual = tau - plant_.nominal_id(inputs.q, inputs.dq, ddq);
+    table_.values.row(row) << step.t, inputs.q.transpose(), inputs.dq.transpose(), acceleration.transpose(),
+        residual.transpose();
+    add_noise(row, 1 + 3 * n, options_.noise);
+  }
+
+ private:
+  // Noise of standard deviation sd on the joints' columns from `first` on, joint by joint.
+  void add_noise(Eigen::Index row, Eigen::Index first, double sd) {
+    if (sd <= 0.0) return;
+    for (Eigen::Index j = 0; j < plant_.joints; ++j) table_.values(row, first + j) += sd * noise_();
+  }
+
+  const GenerationOptions& options_;
+  const detail::Plant& plant_;
+  PdGains gains_;
+  DataTable& table_;
+  GaussianNoise noise_;
+};
+
+DataTable simulate_dataset(const GenerationOptions& options) {
   const std::size_t n = sample_count(options.duration, options.dt);
-  const double dt = options.dt;
-  const Planar2Model plant = true_planar2();
-  const Planar2Model nominal = nominal_planar2();
-  const PdGains gains = planar2_gains;
-  const MultiSineTrajectory excitation = planar2_excitation();
-
-  const bool notes = options.recipe == LabelRecipe::notes;
-  const bool raw = options.raw_log;
+  const bool planar2 = options.plant == SimulatedPlant::planar2;
+  const detail::Plant plant = detail::make_plant(options.plant, options.nominal);
+  const detail::Reference reference =
+      planar2 ? detail::analytic_reference(planar2_excitation()) : pendulum_reference(n, options.dt);
   DataTable table;
-  if (raw) {
-    table.column_names = {"t", "q1", "q2", "tau1", "tau2"};
-  } else if (notes) {
-    table.column_names = {"t", "q1", "q2", "dq1", "dq2", "ddq_des1", "ddq_des2", "residual1", "residual2"};
-  } else {
-    table.column_names = {"t", "q1", "q2", "dq1", "dq2", "ddq1", "ddq2", "residual1", "residual2"};
-  }
-  const std::size_t every = static_cast<std::size_t>(options.record_every);
+  table.column_names = dataset_columns(options, plant.joints);
+  const auto every = static_cast<std::size_t>(options.record_every);
   table.values.resize(static_cast<Eigen::Index>((n + every - 1) / every), static_cast<Eigen::Index>(table.column_names.size()));
-  GaussianNoise noise(options.seed);
-
-  // Starting on the reference avoids an initial transient that the excitation does not need.
-  Eigen::Vector2d q = excitation.position(0.0);
-  Eigen::Vector2d dq = excitation.velocity(0.0);
-  for (std::size_t k = 0; k < n; ++k) {
-    const double t = static_cast<double>(k) * dt;
-    const bool record = k % every == 0;
-    const auto row = static_cast<Eigen::Index>(k / every);
-    const Eigen::Vector2d q_des = excitation.position(t);
-    const Eigen::Vector2d dq_des = excitation.velocity(t);
-    const Eigen::Vector2d ddq_des = excitation.acceleration(t);
-    const Eigen::Vector2d v = ddq_des + gains.kd * (dq_des - dq) + gains.kp * (q_des - q);
-    const Eigen::Vector2d tau = planar2_nominal_id(options, nominal, q, dq, v);
-    const Eigen::Vector2d ddq = plant.forward_dynamics(q, dq, tau);
-    if (raw) {
-      if (record) {
-        table.values.row(row) << t, q.transpose(), tau.transpose();
-        if (options.noise > 0.0) {
-          table.values(row, 3) += options.noise * noise();
-          table.values(row, 4) += options.noise * noise();
-        }
-        if (options.position_noise > 0.0) {
-          table.values(row, 1) += options.position_noise * noise();
-          table.values(row, 2) += options.position_noise * noise();
-        }
-      }
-      integrate_planar2(plant, tau, dt, q, dq);
-      continue;
-    }
-    if (notes) {
-      integrate_planar2(plant, tau, dt, q, dq);
-      const Eigen::Vector2d residual = tau - planar2_nominal_id(options, nominal, q, dq, ddq);
-      if (record) table.values.row(row) << t, q.transpose(), dq.transpose(), ddq_des.transpose(), residual.transpose();
-    } else {
-      const Eigen::Vector2d residual = tau - planar2_nominal_id(options, nominal, q, dq, ddq);
-      if (record) table.values.row(row) << t, q.transpose(), dq.transpose(), ddq.transpose(), residual.transpose();
-      integrate_planar2(plant, tau, dt, q, dq);
-    }
-    if (record && options.noise > 0.0) {
-      table.values(row, 7) += options.noise * noise();
-      table.values(row, 8) += options.noise * noise();
-    }
-  }
+  DatasetRun run(options, plant, planar2 ? planar2_gains : pendulum_gains, table);
+  detail::run_plant_loop(reference, n, options.dt, detail::starting_state(options.plant, reference(0, 0.0)), run);
   return table;
 }
 
@@ -231,8 +185,8 @@ DataTable generate_dataset(const GenerationOptions& options) {
     throw Error(ErrorCode::usage, "--record-every applies to planar2 only");
   }
   switch (options.plant) {
-    case SimulatedPlant::pendulum: return generate_pendulum(options);
-    case SimulatedPlant::planar2: return generate_planar2(options);
+    case SimulatedPlant::pendulum:
+    case SimulatedPlant::planar2: return simulate_dataset(options);
   }
   throw Error(ErrorCode::usage, "unknown plant");
 }
