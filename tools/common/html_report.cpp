@@ -15,6 +15,7 @@
 
 #include "gpcomp/runtime/atomic_file.hpp"
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/version.hpp"
 
 extern char** environ;
 
@@ -131,6 +132,10 @@ CLI::Option* add_gnuplot_option(CLI::App& app, std::string& program) {
   return app.add_option("--gnuplot", program, "gnuplot program that draws the report's plots")->capture_default_str();
 }
 
+namespace {
+
+// Runs `program script` in `directory`, stdout and stderr into directory/gnuplot.log; a failure
+// throws gpcomp::Error(io) with the end of that log.
 void run_gnuplot(const std::string& program, const fs::path& directory, const std::string& script) {
   const fs::path log = directory / "gnuplot.log";
   posix_spawn_file_actions_t actions;
@@ -163,17 +168,7 @@ void run_gnuplot(const std::string& program, const fs::path& directory, const st
   }
 }
 
-std::string gp_quote(std::string_view text) {
-  std::string quoted = "'";
-  for (char c : text) {
-    if (c == '\'') quoted.append("''");
-    else if (c == '\n' || c == '\r') quoted.push_back(' ');
-    else quoted.push_back(c);
-  }
-  quoted.push_back('\'');
-  return quoted;
-}
-
+// The reports' common plot style, after an SVG terminal of that size.
 std::string svg_terminal(int width, int height) {
   std::ostringstream script;
   script << "reset\n"
@@ -185,10 +180,39 @@ std::string svg_terminal(int width, int height) {
   return script.str();
 }
 
+}  // namespace
+
+std::string gp_quote(std::string_view text) {
+  std::string quoted = "'";
+  for (char c : text) {
+    if (c == '\'') quoted.append("''");
+    else if (c == '\n' || c == '\r') quoted.push_back(' ');
+    else quoted.push_back(c);
+  }
+  quoted.push_back('\'');
+  return quoted;
+}
+
 std::string shortest(double value) {
   char buffer[32];
   const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
   return std::string(buffer, result.ptr);
+}
+
+std::string plot_script_start(const fs::path& directory) {
+  return std::string("set encoding utf8\ncd ").append(gp_quote(directory.string())).append("\n");
+}
+
+std::string plot_start(const Plot& plot, int width, int height) {
+  return svg_terminal(width, height)
+      .append("set output ").append(gp_quote(plot.file)).append("\n")
+      .append("set title ").append(gp_quote(plot.title)).append("\n");
+}
+
+void run_plot_script(const std::string& program, const fs::path& directory, std::string script) {
+  script.append("unset output\n");  // gnuplot completes the last SVG file when its output closes
+  write_plain_file(directory / "plots.gp", script);
+  run_gnuplot(program, directory, "plots.gp");
 }
 
 // ------------------------------------------------------------ HTML
@@ -208,12 +232,17 @@ std::string html_escape(std::string_view text) {
   return escaped;
 }
 
+namespace {
+
 void replace_all(std::string& text, std::string_view from, std::string_view to) {
   for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
     text.replace(at, from.size(), to);
   }
 }
 
+// gnuplot's SVG file as an element to inline: without the XML prolog, with its element ids
+// prefixed (every gnuplot SVG defines the same ids, which must be unique in one page) and the
+// plot title as its <title>.
 std::string inline_svg(const fs::path& file, const std::string& prefix, const std::string& title) {
   std::string svg = read_text_file(file);
   const std::size_t start = svg.find("<svg");
@@ -238,6 +267,8 @@ std::string inline_svg(const fs::path& file, const std::string& prefix, const st
   return svg;
 }
 
+// The page's only script, placed last in <body>: it records how many `figure svg` elements the
+// browser laid out, for the headless-browser test.
 const char* plot_count_script() {
   return "<script>\n"
          "(function () {\n"
@@ -249,6 +280,68 @@ const char* plot_count_script() {
          "  document.body.setAttribute('data-rendered-plots', String(n));\n"
          "})();\n"
          "</script>\n";
+}
+
+// The page's stylesheet: the frame's rules, then the tool's.
+std::string stylesheet(const PageFrame& frame) {
+  std::ostringstream css;
+  css << "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:24px auto;max-width:1140px;"
+         "color:#222;padding:0 12px}\n"
+         "h1{font-size:1.5em;margin-bottom:4px}h2{font-size:1.2em;margin-top:28px;border-bottom:1px solid #ddd}\n"
+         "table{border-collapse:collapse;margin:8px 0;font-size:0.92em}\n"
+         "td,th{border:1px solid #ddd;padding:3px 9px}th{background:#f4f4f4;text-align:left}\n"
+         "td.num{text-align:right;font-variant-numeric:tabular-nums}\n"
+         "code{font-size:0.95em}.note{color:#8a5a00}\n"
+         ".plots{display:flex;flex-wrap:wrap;gap:12px}\n"
+      << "figure{margin:0;flex:1 1 " << frame.figure_basis << "px;max-width:" << frame.figure_max
+      << "px}figure.wide{flex-basis:100%;max-width:100%}\n"
+         "figure svg{width:100%;height:auto;display:block}\n"
+         "figcaption{font-size:0.85em;color:#555;margin-top:2px}\n"
+      << frame.tool_css;
+  return css.str();
+}
+
+// One output's section: its plots side by side, then the notes on those left out.
+std::string output_section(std::size_t output, const OutputPlots& plots, const fs::path& plot_dir) {
+  std::ostringstream h;
+  h << "<section class=\"output\" id=\"output-" << output << "\">\n<h2>Output " << html_escape(plots.name)
+    << "</h2>\n<div class=\"plots\">\n";
+  for (std::size_t k = 0; k < plots.plots.size(); ++k) {
+    const Plot& p = plots.plots[k];
+    // Element ids unique in the page: p<output>-<plot>-.
+    const std::string prefix = std::string("p").append(std::to_string(output)).append("-").append(std::to_string(k)).append("-");
+    h << "<figure" << (p.wide ? " class=\"wide\"" : "") << ">\n"
+      << inline_svg(plot_dir / p.file, prefix, p.title) << "\n<figcaption>" << html_escape(p.caption)
+      << "</figcaption>\n</figure>\n";
+  }
+  h << "</div>\n";
+  for (const std::string& note : plots.notes) h << "<p class=\"note\">" << html_escape(note) << "</p>\n";
+  h << "</section>\n";
+  return h.str();
+}
+
+}  // namespace
+
+std::string html_page(const PageFrame& frame, std::string_view content, const std::vector<OutputPlots>& plots,
+                      const fs::path& plot_dir) {
+  std::size_t plot_count = 0;
+  for (const OutputPlots& p : plots) plot_count += p.plots.size();
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+    << "<meta name=\"generator\" content=\"" << html_escape(frame.tool) << " " << html_escape(gpcomp::version())
+    << "\">\n<title>" << html_escape(frame.tool) << ": " << html_escape(frame.title) << "</title>\n"
+    << "<style>\n" << stylesheet(frame) << "</style>\n</head>\n"
+    << "<body data-expected-plots=\"" << plot_count << "\">\n"
+    << "<h1>" << html_escape(frame.heading) << "</h1>\n"
+    << content;
+  for (std::size_t o = 0; o < plots.size(); ++o) h << output_section(o, plots[o], plot_dir);
+  h << plot_count_script() << "</body>\n</html>\n";
+  return h.str();
+}
+
+std::string tool_row(std::string_view tool) {
+  return std::string("<tr><th>tool</th><td>")
+      .append(html_escape(tool)).append(" ").append(html_escape(gpcomp::version())).append("</td></tr>\n");
 }
 
 }  // namespace gpcomp::tools::report

@@ -217,17 +217,8 @@ void print_table(const Arguments& args, const std::string& data_path, const gpco
 
 // ---------------------------------------------------------------- plots
 
-struct Plot {
-  std::string file;     // SVG file written by gnuplot
-  std::string title;    // also the figure's accessible name
-  std::string caption;  // how to read it
-};
-
-struct OutputPlots {
-  std::string name;
-  std::vector<Plot> plots;
-  std::vector<std::string> notes;  // plots left out, and why
-};
+using report::OutputPlots;
+using report::Plot;
 
 // One colour per kernel, in ranking order, the same in every plot.
 constexpr unsigned kernel_colours[] = {0x1f77b4, 0xd62728, 0x2ca02c, 0xff7f0e, 0x9467bd,
@@ -320,8 +311,7 @@ void add_bar_plot(const OutputPlotting& p, const char* metric, const char* what,
   if (!(hi > lo)) hi = lo + 1.0;
   const double pad = 0.08 * (hi - lo);
   Plot plot{std::string(p.stem).append("_").append(metric).append(".svg"), title, caption};
-  p.script << report::svg_terminal(540, 360) << "set output " << report::gp_quote(plot.file) << "\n"
-           << "set title " << report::gp_quote(plot.title) << "\n"
+  p.script << report::plot_start(plot, 540, 360)
            << "set datafile missing '?'\nset key off\nset xzeroaxis lt -1 lc rgb '#555555'\n"
            << "set ylabel " << report::gp_quote(std::string("CV ").append(metric).append(" ").append(what)) << "\n"
            << "set xrange [-0.6:" << p.kernels() - 1 << ".6]\n" << p.xtics
@@ -349,8 +339,7 @@ void add_fold_plot(const OutputPlotting& p, const char* metric, int offset, cons
     return;
   }
   Plot plot{std::string(p.stem).append("_").append(metric).append("_folds.svg"), title, caption};
-  p.script << report::svg_terminal(540, 360) << "set output " << report::gp_quote(plot.file) << "\n"
-           << "set title " << report::gp_quote(plot.title) << "\n"
+  p.script << report::plot_start(plot, 540, 360)
            << "set datafile missing '?'\nset key below horizontal\n"
            << "set ylabel " << report::gp_quote(std::string(metric).append(" of the held-out fold"))
            << "\nset xrange [0.7:" << p.folds() << ".3]\nset xtics 1 format 'fold %g'\n"
@@ -371,8 +360,7 @@ std::vector<OutputPlots> draw_plots(const gpcomp::train::CrossValidationResult& 
                                     const std::vector<std::string>& output_names, const std::string& gnuplot,
                                     const fs::path& directory) {
   std::ostringstream script;
-  script << "set encoding utf8\n"
-         << "cd " << report::gp_quote(directory.string()) << "\n";
+  script << report::plot_script_start(directory);
   const std::string xtics = kernel_xtics(cv, order);
   std::vector<OutputPlots> all;
   for (std::size_t o = 0; o < output_names.size(); ++o) {
@@ -397,9 +385,7 @@ std::vector<OutputPlots> draw_plots(const gpcomp::train::CrossValidationResult& 
     add_fold_plot(p, "SMSE", 1, "SMSE of every held-out fold, one line per kernel.", plots);
     all.push_back(std::move(plots));
   }
-  script << "unset output\n";
-  report::write_plain_file(directory / "plots.gp", script.str());
-  report::run_gnuplot(gnuplot, directory, "plots.gp");
+  report::run_plot_script(gnuplot, directory, script.str());
   return all;
 }
 
@@ -410,8 +396,15 @@ std::string make_html(const Arguments& args, const json& summary, const gpcomp::
                       const fs::path& plot_dir) {
   using report::html_escape;
   const std::string data_path = summary.at("data").get<std::string>();
-  std::size_t plot_count = 0;
-  for (const OutputPlots& p : plots) plot_count += p.plots.size();
+  const report::PageFrame frame{
+      .tool = "gp-cv",
+      .title = "kernels on " + fs::path(data_path).filename().string(),
+      .heading = "GP kernels compared by cross-validation",
+      .figure_basis = 520,  // the 540 px wide plots, two to a row
+      .figure_max = 560,
+      .tool_css = "tr.best td{font-weight:600;background:#f3f8ee}\n"
+                  ".swatch{display:inline-block;width:0.8em;height:0.8em;margin-right:6px;border:1px solid #555;"
+                  "vertical-align:-1px}\n"};
   const auto join = [](const json& names) {
     std::string text;
     for (const json& n : names) text.append(text.empty() ? "" : ", ").append(n.get<std::string>());
@@ -421,27 +414,6 @@ std::string make_html(const Arguments& args, const json& summary, const gpcomp::
   for (const json& n : summary.at("fold_sizes")) fold_sizes.append(fold_sizes.empty() ? "" : ", ").append(n.dump());
 
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-    << "<meta name=\"generator\" content=\"gp-cv " << html_escape(gpcomp::version()) << "\">\n"
-    << "<title>gp-cv: kernels on " << html_escape(fs::path(data_path).filename().string()) << "</title>\n"
-    << "<style>\n"
-       "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:24px auto;max-width:1140px;"
-       "color:#222;padding:0 12px}\n"
-       "h1{font-size:1.5em;margin-bottom:4px}h2{font-size:1.2em;margin-top:28px;border-bottom:1px solid #ddd}\n"
-       "table{border-collapse:collapse;margin:8px 0;font-size:0.92em}\n"
-       "td,th{border:1px solid #ddd;padding:3px 9px}th{background:#f4f4f4;text-align:left}\n"
-       "td.num{text-align:right;font-variant-numeric:tabular-nums}\n"
-       "tr.best td{font-weight:600;background:#f3f8ee}\n"
-       "code{font-size:0.95em}.note{color:#8a5a00}.swatch{display:inline-block;width:0.8em;height:0.8em;"
-       "margin-right:6px;border:1px solid #555;vertical-align:-1px}\n"
-       ".plots{display:flex;flex-wrap:wrap;gap:12px}\n"
-       "figure{margin:0;flex:1 1 520px;max-width:560px}\n"
-       "figure svg{width:100%;height:auto;display:block}\n"
-       "figcaption{font-size:0.85em;color:#555;margin-top:2px}\n"
-       "</style>\n</head>\n"
-    << "<body data-expected-plots=\"" << plot_count << "\">\n"
-    << "<h1>GP kernels compared by cross-validation</h1>\n";
-
   h << "<h2>Data and folds</h2>\n<table class=\"info\">\n"
     << "<tr><th>data</th><td><code>" << html_escape(data_path) << "</code> (" << summary.at("rows").dump()
     << " rows, sha256 <code>" << html_escape(summary.at("data_sha256").get<std::string>().substr(0, 12))
@@ -453,7 +425,7 @@ std::string make_html(const Arguments& args, const json& summary, const gpcomp::
     << ", held-out rows per fold: " << html_escape(fold_sizes) << "</td></tr>\n"
     << "<tr><th>fits</th><td>hyperparameters refitted on every training fold: " << html_escape(args.fit.optimizer) << ", "
     << args.fit.restarts << " restarts, at most " << args.fit.max_iters << " iterations per start</td></tr>\n"
-    << "<tr><th>tool</th><td>gp-cv " << html_escape(gpcomp::version()) << "</td></tr>\n</table>\n";
+    << report::tool_row("gp-cv") << "</table>\n";
 
   h << "<h2>Ranking</h2>\n<table class=\"ranking\">\n<tr><th>rank</th><th>kernel</th><th>CV MSLL (mean ± sd)</th>"
     << "<th>CV SMSE (mean ± sd)</th><th>LML (all data)</th>";
@@ -494,21 +466,7 @@ std::string make_html(const Arguments& args, const json& summary, const gpcomp::
        "variance of the held-out targets. sd: sample standard deviation over the folds. LML (all data): log "
        "marginal likelihood of the fit on all rows, summed over outputs.</p>\n";
 
-  for (std::size_t o = 0; o < plots.size(); ++o) {
-    h << "<section class=\"output\" id=\"output-" << o << "\">\n<h2>Output " << html_escape(plots[o].name)
-      << "</h2>\n<div class=\"plots\">\n";
-    for (std::size_t k = 0; k < plots[o].plots.size(); ++k) {
-      const Plot& p = plots[o].plots[k];
-      const std::string prefix = std::string("p").append(std::to_string(o)).append("-").append(std::to_string(k)).append("-");
-      h << "<figure>\n" << report::inline_svg(plot_dir / p.file, prefix, p.title) << "\n<figcaption>"
-        << html_escape(p.caption) << "</figcaption>\n</figure>\n";
-    }
-    h << "</div>\n";
-    for (const std::string& note : plots[o].notes) h << "<p class=\"note\">" << html_escape(note) << "</p>\n";
-    h << "</section>\n";
-  }
-  h << report::plot_count_script() << "</body>\n</html>\n";
-  return h.str();
+  return report::html_page(frame, h.str(), plots, plot_dir);
 }
 
 // ---------------------------------------------------------------- main

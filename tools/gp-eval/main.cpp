@@ -62,15 +62,14 @@ namespace fs = std::filesystem;
 using gpcomp::Error;
 using gpcomp::ErrorCode;
 using nlohmann::json;
-// The report machinery shared with gp-cv: gnuplot, SVG inlining, HTML escaping, the report folder.
+// The report machinery shared with gp-cv: gnuplot, the page frame, HTML escaping, the report folder.
 using gpcomp::tools::report::gp_quote;
 using gpcomp::tools::report::html_escape;
-using gpcomp::tools::report::inline_svg;
-using gpcomp::tools::report::plot_count_script;
+using gpcomp::tools::report::OutputPlots;
+using gpcomp::tools::report::Plot;
+using gpcomp::tools::report::plot_start;
 using gpcomp::tools::report::require_gnuplot;
-using gpcomp::tools::report::run_gnuplot;
 using gpcomp::tools::report::shortest;
-using gpcomp::tools::report::svg_terminal;
 using gpcomp::tools::report::TemporaryDirectory;
 using gpcomp::tools::report::write_plain_file;
 using gpcomp::tools::report::write_report_folder;
@@ -400,25 +399,12 @@ std::string predictions_csv(const Evaluation& ev) {
 
 // ---------------------------------------------------------------- plots
 
-struct Plot {
-  std::string file;     // SVG file written by gnuplot
-  std::string title;    // also the figure's accessible name
-  std::string caption;  // how to read it
-  bool wide = false;
-};
-
-struct OutputPlots {
-  std::vector<Plot> plots;
-};
-
 // Writes the data files and one script that draws every plot, runs gnuplot, and returns the plots
 // per output (their SVG files are in `directory`).
 std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnuplot, const fs::path& directory) {
   const bool with_std = ev.stds.size() > 0;
   std::ostringstream script;
-  script << "set encoding utf8\n"
-         << "cd " << gp_quote(directory.string()) << "\n";
-  const auto terminal = [&](int width, int height) { script << svg_terminal(width, height); };
+  script << gpcomp::tools::report::plot_script_start(directory);
   std::vector<OutputPlots> all;
   for (std::size_t o = 0; o < ev.metrics.size(); ++o) {
     const gpcomp::train::OutputMetrics& m = ev.metrics[o];
@@ -438,6 +424,7 @@ std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnu
     }
     write_plain_file(directory / (stem + ".dat"), data);
     OutputPlots plots;
+    plots.name = name;
 
     // (a) prediction with 2-sigma band against the measurement, over the sample index.
     Plot series{stem + "_series.svg",
@@ -447,9 +434,7 @@ std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnu
                          : "GP mean (red) and measured residual (black), per test row in file order; the model has "
                            "no variances, so there is no band.",
                 true};
-    terminal(1100, 380);
-    script << "set output " << gp_quote(series.file) << "\n"
-           << "set title " << gp_quote(series.title) << "\n"
+    script << plot_start(series, 1100, 380)
            << "set xlabel 'test sample index'\nset ylabel " << gp_quote(name) << "\n"
            << "set key outside right top vertical\nset xrange [0:" << std::max<Eigen::Index>(rows - 1, 1) << "]\n"
            << "plot ";
@@ -470,9 +455,7 @@ std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnu
     const double pad = 0.04 * (hi - lo);
     Plot parity{stem + "_parity.svg", name + ": parity, predicted vs measured",
                 "Each test row at (measured, predicted); on the dashed line y = x the prediction is exact.", false};
-    terminal(380, 380);
-    script << "set output " << gp_quote(parity.file) << "\n"
-           << "set title " << gp_quote(parity.title) << "\n"
+    script << plot_start(parity, 380, 380)
            << "set size square\nset xlabel 'measured'\nset ylabel 'predicted'\nset key top left\n"
            << "set xrange [" << shortest(lo - pad) << ":" << shortest(hi + pad) << "]\n"
            << "set yrange [" << shortest(lo - pad) << ":" << shortest(hi + pad) << "]\n"
@@ -486,9 +469,7 @@ std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnu
     const double width = e_hi > e_lo ? (e_hi - e_lo) / bins : 1.0;
     Plot histogram{stem + "_histogram.svg", name + ": error histogram (measured - predicted)",
                    "Counts of the error in bins; the red curve is a normal with the same RMS (the RMSE).", false};
-    terminal(380, 380);
-    script << "set output " << gp_quote(histogram.file) << "\n"
-           << "set title " << gp_quote(histogram.title) << "\n"
+    script << plot_start(histogram, 380, 380)
            << "set xlabel 'error'\nset ylabel 'count'\nset key top right\nset samples 300\n"
            << "set style fill solid 0.6 border lc rgb '#1f4e79'\n"
            << "w = " << shortest(width) << "\nn = " << rows << "\nr = " << shortest(m.rmse) << "\n"
@@ -513,20 +494,18 @@ std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnu
                        "Share of test rows inside the central predictive interval of each nominal level; below the "
                        "diagonal the intervals are too narrow (overconfident), above it too wide.",
                        false};
-      terminal(380, 380);
-      script << "set output " << gp_quote(calibration.file) << "\n"
-             << "set title " << gp_quote(calibration.title) << "\n"
+      script << plot_start(calibration, 380, 380)
              << "set size square\nset xlabel 'nominal level'\nset ylabel 'empirical coverage'\nset key top left\n"
              << "set xrange [0:1]\nset yrange [0:1]\n"
              << "plot x with lines lc rgb '#888888' dt 2 title 'calibrated', " << gp_quote(stem + "_calibration.dat")
              << " using 1:2 with linespoints pt 7 ps 0.7 lc rgb '#d62728' title 'model'\n";
       plots.plots.push_back(calibration);
+    } else {
+      plots.notes.push_back("No calibration curve: the model has no variances.");
     }
     all.push_back(std::move(plots));
   }
-  script << "unset output\n";
-  write_plain_file(directory / "plots.gp", script.str());
-  run_gnuplot(gnuplot, directory, "plots.gp");
+  gpcomp::tools::report::run_plot_script(gnuplot, directory, script.str());
   return all;
 }
 
@@ -537,30 +516,15 @@ std::string make_html(const Evaluation& ev, const json& summary, const std::vect
   const gpcomp::Model& model = *ev.model;
   const std::string model_path = summary.at("model").get<std::string>();
   const std::string data_path = summary.at("data").get<std::string>();
-  std::size_t plot_count = 0;
-  for (const OutputPlots& p : plots) plot_count += p.plots.size();
+  const gpcomp::tools::report::PageFrame frame{
+      .tool = "gp-eval",
+      .title = fs::path(model_path).filename().string() + " on " + fs::path(data_path).filename().string(),
+      .heading = "GP residual model evaluation",
+      .figure_basis = 360,  // the 380 px square plots, three to a row
+      .figure_max = 380,
+      .tool_css = ".summary{display:flex;flex-wrap:wrap;column-gap:32px}.summary h2{margin-top:12px}\n"};
 
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-    << "<meta name=\"generator\" content=\"gp-eval " << html_escape(gpcomp::version()) << "\">\n"
-    << "<title>gp-eval: " << html_escape(fs::path(model_path).filename().string()) << " on "
-    << html_escape(fs::path(data_path).filename().string()) << "</title>\n"
-    << "<style>\n"
-       "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:24px auto;max-width:1140px;"
-       "color:#222;padding:0 12px}\n"
-       "h1{font-size:1.5em;margin-bottom:4px}h2{font-size:1.2em;margin-top:28px;border-bottom:1px solid #ddd}\n"
-       "table{border-collapse:collapse;margin:8px 0;font-size:0.92em}\n"
-       "td,th{border:1px solid #ddd;padding:3px 9px}th{background:#f4f4f4;text-align:left}\n"
-       "td.num{text-align:right;font-variant-numeric:tabular-nums}\n"
-       "code{font-size:0.95em}.note{color:#8a5a00}\n"
-       ".summary{display:flex;flex-wrap:wrap;column-gap:32px}.summary h2{margin-top:12px}\n"
-       ".plots{display:flex;flex-wrap:wrap;gap:12px}\n"
-       "figure{margin:0;flex:1 1 360px;max-width:380px}figure.wide{flex-basis:100%;max-width:100%}\n"
-       "figure svg{width:100%;height:auto;display:block}\n"
-       "figcaption{font-size:0.85em;color:#555;margin-top:2px}\n"
-       "</style>\n</head>\n"
-    << "<body data-expected-plots=\"" << plot_count << "\">\n"
-    << "<h1>GP residual model evaluation</h1>\n";
   for (const std::string& note : ev.notes) h << "<p class=\"note\">Note: " << html_escape(note) << "</p>\n";
   h << "<div class=\"summary\">\n<div>\n<h2>Model and test data</h2>\n"
     << "<table class=\"info\">\n"
@@ -579,7 +543,7 @@ std::string make_html(const Evaluation& ev, const json& summary, const std::vect
   h << "<tr><th>predictive std</th><td>"
     << (model.has_variance() ? "of a new observation (latent + noise variance)" : "none (mean-only model)")
     << "</td></tr>\n"
-    << "<tr><th>tool</th><td>gp-eval " << html_escape(gpcomp::version()) << "</td></tr>\n</table>\n</div>\n";
+    << gpcomp::tools::report::tool_row("gp-eval") << "</table>\n</div>\n";
 
   h << "<div>\n<h2>Metrics</h2>\n<table class=\"metrics\">\n<tr><th>metric</th>";
   for (const gpcomp::train::OutputMetrics& m : ev.metrics) h << "<th>" << html_escape(m.name) << "</th>";
@@ -610,23 +574,7 @@ std::string make_html(const Evaluation& ev, const json& summary, const std::vect
        "minus that of a normal with the training mean and variance (negative is better). Coverage and calibration: "
        "share of rows inside central predictive intervals, against the nominal level.</p>\n";
 
-  for (std::size_t o = 0; o < plots.size(); ++o) {
-    const std::string& name = ev.metrics[o].name;
-    h << "<section class=\"output\" id=\"output-" << o << "\">\n<h2>Output " << html_escape(name) << "</h2>\n"
-      << "<div class=\"plots\">\n";
-    for (std::size_t k = 0; k < plots[o].plots.size(); ++k) {
-      const Plot& p = plots[o].plots[k];
-      const std::string prefix = std::string("p").append(std::to_string(o)).append("-").append(std::to_string(k)).append("-");
-      h << "<figure" << (p.wide ? " class=\"wide\"" : "") << ">\n"
-        << inline_svg(plot_dir / p.file, prefix, p.title) << "\n<figcaption>" << html_escape(p.caption)
-        << "</figcaption>\n</figure>\n";
-    }
-    if (!ev.metrics[o].has_std) h << "<p class=\"note\">No calibration curve: the model has no variances.</p>\n";
-    h << "</div>\n</section>\n";
-  }
-  // Records how many plots the browser laid out, for the headless-browser test; the page needs no script.
-  h << plot_count_script() << "</body>\n</html>\n";
-  return h.str();
+  return gpcomp::tools::report::html_page(frame, h.str(), plots, plot_dir);
 }
 
 // ---------------------------------------------------------------- main
