@@ -1,7 +1,8 @@
 // Predictor: means and variances against the direct formulas computed here (k*^T alpha and
 // k** - v^T v), for one and two outputs and composite kernels; status codes for bad input with
 // the caller's buffers left untouched; batch against single-point prediction; non-negative
-// variances; models without Cholesky factors; and validate_model's checks.
+// variances; models without Cholesky factors; validate_model's checks; and prior_variance against
+// target_scale^2 k(z, z) from Kernel::evaluate (no noise, no basis term).
 #include "gpcomp/runtime/predictor.hpp"
 
 #include <gtest/gtest.h>
@@ -18,7 +19,10 @@
 #include <string>
 #include <vector>
 
+#include "gpcomp/train/basis.hpp"
+#include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/fit.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 #include "gpcomp/runtime/model.hpp"
@@ -524,6 +528,118 @@ TEST(Predictor, RevertsToThePriorFarFromTheData) {
   const OutputModel& o = model->outputs[0];
   EXPECT_NEAR(mean, o.target_mean, 1e-12 * std::abs(o.target_mean));
   EXPECT_NEAR(var, o.target_scale * o.target_scale * std::exp(o.log_parameters[0]), 1e-12);
+}
+
+// ---------------------------------------------------------------- prior variance
+
+// target_scale^2 k(z, z) with z the standardised x, from Kernel::evaluate: nothing of the Predictor.
+VectorXd independent_prior(const Model& model, const VectorXd& x) {
+  const VectorXd z = (x - model.input_standardization.mean).cwiseQuotient(model.input_standardization.scale);
+  VectorXd prior(model.output_dim());
+  for (Index o = 0; o < prior.size(); ++o) {
+    const OutputModel& out = model.outputs[static_cast<std::size_t>(o)];
+    prior[o] = out.target_scale * out.target_scale * out.kernel.evaluate(out.log_parameters.data(), z.data(), z.data());
+  }
+  return prior;
+}
+
+void expect_prior_matches(const std::shared_ptr<const Model>& model, const MatrixXd& inputs) {
+  // The noise is never in it: the same whatever variance predict() returns.
+  Predictor latent(model, VarianceKind::latent), observed(model, VarianceKind::observation);
+  std::vector<double> prior(model->outputs.size()), prior_observed(model->outputs.size());
+  for (Index i = 0; i < inputs.rows(); ++i) {
+    SCOPED_TRACE("point " + std::to_string(i));
+    const VectorXd x = inputs.row(i).transpose();
+    const VectorXd expected = independent_prior(*model, x);
+    ASSERT_EQ(latent.prior_variance(x.data(), prior.data()), PredictStatus::ok);
+    ASSERT_EQ(observed.prior_variance(std::span<const double>(x.data(), static_cast<std::size_t>(x.size())),
+                                      prior_observed), PredictStatus::ok);
+    for (std::size_t o = 0; o < prior.size(); ++o) {
+      SCOPED_TRACE("output " + std::to_string(o) + " (" + model->outputs[o].kernel.spec() + ")");
+      EXPECT_DOUBLE_EQ(prior[o], expected[static_cast<Index>(o)]);
+      EXPECT_EQ(prior_observed[o], prior[o]);
+      EXPECT_GT(prior[o], 0.0);
+    }
+  }
+}
+
+TEST(PredictorPrior, IsTheScaledKernelDiagonalAtTheStandardisedInput) {
+  const Problem p = make_problem();
+  for (const char* spec : {"se_ard", "rq_ard", "matern52_ard + linear", "(se_ard + linear) * rq"}) {
+    SCOPED_TRACE(spec);
+    expect_prior_matches(build_model(p.raw_inputs, p.raw_outputs.leftCols(1), {{spec, std::log(0.05)}}, 70),
+                         p.test_inputs);
+  }
+  // Two outputs with their own target scales; a linear term makes the prior depend on x.
+  const auto two = build_model(p.raw_inputs, p.raw_outputs,
+                               {{"se_ard + linear", std::log(0.02)}, {"matern32_ard * linear + rq", std::log(0.1)}}, 80);
+  expect_prior_matches(two, p.test_inputs);
+  Predictor predictor(two);
+  double a[2], b[2];
+  ASSERT_EQ(predictor.prior_variance(p.test_inputs.row(0).transpose().eval().data(), a), PredictStatus::ok);
+  ASSERT_EQ(predictor.prior_variance(p.test_inputs.row(1).transpose().eval().data(), b), PredictStatus::ok);
+  EXPECT_NE(a[0], b[0]);
+}
+
+// Far from the data a stationary kernel's latent variance is its prior; a mean-only model has it too.
+TEST(PredictorPrior, IsTheLatentVarianceFarFromTheDataAndNeedsNoCholesky) {
+  const Problem p = make_problem();
+  const auto model = build_model(p.raw_inputs, p.raw_outputs, {{"se_ard", std::log(0.05)}, {"rq", std::log(0.1)}}, 90);
+  auto stripped = std::make_shared<Model>(*model);
+  for (OutputModel& o : stripped->outputs) o.cholesky.resize(0, 0);
+  Predictor full(model), means_only(stripped);
+  const double x[3] = {1e4, -1e4, 1e5};
+  double mean[2], var[2], prior[2], prior_means_only[2];
+  ASSERT_EQ(full.predict(x, mean, var), PredictStatus::ok);
+  ASSERT_EQ(full.prior_variance(x, prior), PredictStatus::ok);
+  ASSERT_EQ(means_only.prior_variance(x, prior_means_only), PredictStatus::ok);
+  for (int o = 0; o < 2; ++o) {
+    EXPECT_NEAR(var[o], prior[o], 1e-12 * prior[o]);
+    EXPECT_EQ(prior_means_only[o], prior[o]);
+  }
+}
+
+// An explicit basis's term (beta's uncertainty) is not in it: far from the data the latent
+// variance exceeds it by that term.
+TEST(PredictorPrior, LeavesOutTheExplicitBasisTerm) {
+  const MatrixXd x = random_normal(60, 2, 5);
+  MatrixXd y(60, 1);
+  y.col(0) = 2.0 * x.col(0) + x.array().sin().rowwise().sum().matrix();
+  FitOptions options;
+  options.kernel = "se_ard";
+  options.basis = parse_basis_family("linear");
+  options.optimizer.name = "none";
+  const auto model = std::make_shared<const Model>(fit_gp(make_dataset(x, y, {"x0", "x1"}, {"y"}), options).model);
+  ASSERT_GT(model->basis_size(0), 0);
+  Predictor predictor(model);
+  const MatrixXd points = 1.5 * random_normal(6, 2, 6);
+  expect_prior_matches(model, points);
+  VectorXd far(2);
+  far << 30.0, -30.0;
+  double mean = 0.0, var = 0.0, prior = 0.0;
+  ASSERT_EQ(predictor.predict(far.data(), &mean, &var), PredictStatus::ok);
+  ASSERT_EQ(predictor.prior_variance(far.data(), &prior), PredictStatus::ok);
+  EXPECT_DOUBLE_EQ(prior, independent_prior(*model, far)[0]);
+  EXPECT_GT(var, 1.5 * prior);
+}
+
+TEST_F(PredictorInput, PriorVarianceBadInputReturnsAStatusAndTouchesNothing) {
+  Predictor predictor(model_);
+  const std::vector<double> x3 = {1.0, -1.0, 4.0}, x2 = {1.0, -1.0};
+  std::vector<double> prior(2, kSentinel), prior3(3, kSentinel);
+  EXPECT_EQ(predictor.prior_variance(std::span<const double>(x2), prior), PredictStatus::wrong_input_dimension);
+  EXPECT_EQ(predictor.prior_variance(std::span<const double>(x3), prior3), PredictStatus::wrong_output_dimension);
+  EXPECT_EQ(predictor.prior_variance(nullptr, prior.data()), PredictStatus::wrong_input_dimension);
+  EXPECT_EQ(predictor.prior_variance(x3.data(), nullptr), PredictStatus::wrong_input_dimension);
+  for (const double bad : {kNaN, kInf, -kInf}) {
+    std::vector<double> x = x3;
+    x[1] = bad;
+    EXPECT_EQ(predictor.prior_variance(x.data(), prior.data()), PredictStatus::non_finite_input);
+    EXPECT_EQ(predictor.prior_variance(std::span<const double>(x), prior), PredictStatus::non_finite_input);
+  }
+  for (double e : prior) EXPECT_EQ(e, kSentinel);
+  for (double e : prior3) EXPECT_EQ(e, kSentinel);
+  EXPECT_EQ(predictor.prior_variance(std::span<const double>(x3), prior), PredictStatus::ok);
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
-// Predictor::predict allocates nothing: many predictions (mean, mean + variance; pointer, span and
-// batch forms; the error paths too) are made with every heap entry point counted, and the count
+// Predictor::predict and prior_variance allocate nothing: many predictions (mean, mean + variance,
+// prior variance; pointer, span and batch forms; the error paths too) are made with every heap entry point counted, and the count
 // must stay zero. The C API's gpcomp_predict is counted the same way. noexcept is checked at
 // compile time.
 //
@@ -231,6 +231,9 @@ static_assert(noexcept(std::declval<Predictor&>().predict(std::declval<std::span
 using BatchMeans = PredictStatus (Predictor::*)(const Eigen::Ref<const MatrixXd>&, Eigen::Ref<MatrixXd>) noexcept;
 using BatchMeansVariances = PredictStatus (Predictor::*)(const Eigen::Ref<const MatrixXd>&, Eigen::Ref<MatrixXd>,
                                                          Eigen::Ref<MatrixXd>) noexcept;
+static_assert(noexcept(std::declval<Predictor&>().prior_variance(std::declval<const double*>(), std::declval<double*>())));
+static_assert(noexcept(std::declval<Predictor&>().prior_variance(std::declval<std::span<const double>>(),
+                                                                 std::declval<std::span<double>>())));
 [[maybe_unused]] constexpr BatchMeans batch_means_is_noexcept = &Predictor::predict_batch;
 [[maybe_unused]] constexpr BatchMeansVariances batch_variances_is_noexcept = &Predictor::predict_batch;
 static_assert(noexcept(predict_status_message(PredictStatus::ok)));
@@ -354,6 +357,12 @@ long exercise(Predictor& predictor, Buffers& b, int rounds) {
       tally(predictor.predict(xs, mean, too_long));
       tally(predictor.predict(nullptr, b.mean.data()));
       tally(predictor.predict(b.x.data(), nullptr));
+      // The prior variance, which needs no Cholesky factors: ok with every model.
+      tally(predictor.prior_variance(b.x.data(), b.variance.data()));
+      tally(predictor.prior_variance(xs, variance));
+      tally(predictor.prior_variance(b.bad_x.data(), b.variance.data()));
+      tally(predictor.prior_variance(xs, too_long));
+      tally(predictor.prior_variance(nullptr, b.variance.data()));
     }
     tally(predictor.predict_batch(b.test_points, b.batch_means));
     tally(predictor.predict_batch(b.test_points, b.batch_means, b.batch_variances));
@@ -371,9 +380,10 @@ void expect_no_allocation(const std::shared_ptr<const Model>& model, VarianceKin
   const Counts c = count_allocations([&] { ok = exercise(predictor, buffers, rounds); });
   EXPECT_EQ(c.news, 0) << "operator new calls during " << rounds << " rounds of predictions";
   EXPECT_EQ(c.mallocs, 0) << "malloc-family calls during " << rounds << " rounds of predictions";
-  // Per round and test point: 4 successful calls with variances, 2 without; plus 2 or 1 batches.
+  // Per round and test point: 4 successful predictions with variances, 2 without, and 2 prior
+  // variances; plus 2 or 1 batches.
   const bool v = model->has_variance();
-  EXPECT_EQ(ok, rounds * (buffers.test_points.rows() * (v ? 4 : 2) + (v ? 2 : 1)));
+  EXPECT_EQ(ok, rounds * (buffers.test_points.rows() * ((v ? 4 : 2) + 2) + (v ? 2 : 1)));
 }
 
 // ------------------------------------------------------------------ tests

@@ -146,7 +146,7 @@ void Predictor::cross_covariance(std::size_t output) noexcept {
   detail::evaluate_tree(model_->outputs[output].kernel, prepared.used_nodes, node, term);
 }
 
-double Predictor::prior_variance(std::size_t output) noexcept {
+double Predictor::self_covariance(std::size_t output) noexcept {
   const PreparedOutput& prepared = prepared_[output];
   const auto term = [&](int index, double& out) {
     const PreparedTerm& t = prepared.terms[static_cast<std::size_t>(index)];
@@ -170,9 +170,13 @@ PredictStatus Predictor::check(const double* x) const noexcept {
   return PredictStatus::ok;
 }
 
-void Predictor::predict_unchecked(const double* x, double* mean, double* variance) noexcept {
+void Predictor::standardize(const double* x) noexcept {
   const Standardization& s = model_->input_standardization;
   z_ = (Eigen::Map<const Eigen::VectorXd>(x, model_->input_dim()) - s.mean).cwiseQuotient(s.scale);
+}
+
+void Predictor::predict_unchecked(const double* x, double* mean, double* variance) noexcept {
+  standardize(x);
   const bool any_basis = basis_h_.size() > 0;
   if (any_basis) basis_evaluator_->set_input(x, z_.data());
   for (std::size_t o = 0; o < prepared_.size(); ++o) {
@@ -194,7 +198,7 @@ void Predictor::predict_unchecked(const double* x, double* mean, double* varianc
         out.cholesky.triangularView<Eigen::Lower>().solveInPlace(solve);
         explained = solve.squaredNorm();
       }
-      double v = std::max(0.0, prior_variance(o) - explained);
+      double v = std::max(0.0, self_covariance(o) - explained);
       if (p > 0) {  // beta's uncertainty: r^T cov r, r = h - (Ky^-1 H)^T k
         auto r = basis_r_.head(p);
         auto product = basis_product_.head(p);
@@ -227,6 +231,24 @@ PredictStatus Predictor::predict(std::span<const double> x, std::span<double> me
   if (mean.size() != output_dim()) return PredictStatus::wrong_output_dimension;
   if (!variance.empty() && variance.size() != output_dim()) return PredictStatus::wrong_output_dimension;
   return predict(x.data(), mean.data(), variance.empty() ? nullptr : variance.data());
+}
+
+PredictStatus Predictor::prior_variance(const double* x, double* prior) noexcept {
+  if (x == nullptr || prior == nullptr) return PredictStatus::wrong_input_dimension;
+  const PredictStatus status = check(x);
+  if (status != PredictStatus::ok) return status;
+  standardize(x);
+  for (std::size_t o = 0; o < prepared_.size(); ++o) {
+    const OutputModel& out = model_->outputs[o];
+    prior[o] = out.target_scale * out.target_scale * self_covariance(o);
+  }
+  return PredictStatus::ok;
+}
+
+PredictStatus Predictor::prior_variance(std::span<const double> x, std::span<double> prior) noexcept {
+  if (x.size() != input_dim()) return PredictStatus::wrong_input_dimension;
+  if (prior.size() != output_dim()) return PredictStatus::wrong_output_dimension;
+  return prior_variance(x.data(), prior.data());
 }
 
 PredictStatus Predictor::predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs,

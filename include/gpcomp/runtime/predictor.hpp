@@ -10,6 +10,8 @@
 // and with explicit basis functions the terms of model.hpp added                           O(N p + p^2)
 // (the rbd basis evaluates the chain's regressor once per call, for all outputs           O(n^2))
 // with no heap allocation, no locks and no exceptions; its time depends only on the model size.
+// prior_variance() gives each output's variance before any data, target_scale_o^2 * k_o(z, z),
+// under the same guarantees, in O(d) per kernel term.
 // Bad input (wrong dimension, non-finite values) returns a status and leaves the outputs
 // untouched. One Predictor per thread; any number of Predictors may share one Model.
 #pragma once
@@ -58,6 +60,16 @@ class Predictor {
                               Eigen::Ref<Eigen::MatrixXd> means,
                               Eigen::Ref<Eigen::MatrixXd> variances) noexcept;
 
+  // Each output's prior variance at x, in output units: prior_o = target_scale_o^2 * k_o(z, z),
+  // z = (x - input mean) / input scale: the variance of the latent function before any data. It
+  // holds neither the noise (whatever the VarianceKind) nor an explicit basis's term (beta's
+  // uncertainty), so a latent predict() approaches it far from the data only without a basis; a
+  // confidence weight 1 - var / prior compares the two. Needs no Cholesky factors (a mean-only
+  // model has it). x: input_dim() values; prior: output_dim() values. Bad input returns a
+  // status, as predict() does, and leaves prior untouched.
+  PredictStatus prior_variance(const double* x, double* prior) noexcept;
+  PredictStatus prior_variance(std::span<const double> x, std::span<double> prior) noexcept;
+
  private:
   struct PreparedTerm {
     KernelFamily family = KernelFamily::squared_exponential;
@@ -74,8 +86,9 @@ class Predictor {
     Eigen::VectorXd variance_weights;  // sparse: T, stored in row panels
   };
 
-  void cross_covariance(std::size_t output) noexcept;  // z_ -> node buffers, root = k(z, Z)
-  double prior_variance(std::size_t output) noexcept;  // k(z, z)
+  void standardize(const double* x) noexcept;           // x -> z_
+  void cross_covariance(std::size_t output) noexcept;   // z_ -> node buffers, root = k(z, Z)
+  double self_covariance(std::size_t output) noexcept;  // k(z, z) at z_
   PredictStatus check(const double* x) const noexcept;
   void predict_unchecked(const double* x, double* mean, double* variance) noexcept;
 
