@@ -347,29 +347,27 @@ double percentile(std::vector<double> values, double p) {
   return values[static_cast<std::size_t>(p * static_cast<double>(values.size() - 1) + 0.5)];
 }
 
-// k(z, z) in user units per output, for the confidence weight (want = false: ones, unused).
-void prior_variances(const gpcomp::Model& model, bool want, const Eigen::VectorXd& x, Eigen::VectorXd& prior) {
-  prior.setOnes();
-  if (!want) return;
-  const Eigen::VectorXd z = (x - model.input_standardization.mean).cwiseQuotient(model.input_standardization.scale);
-  for (Eigen::Index o = 0; o < prior.size(); ++o) {
-    const gpcomp::OutputModel& out = model.outputs[static_cast<std::size_t>(o)];
-    prior[o] = out.target_scale * out.target_scale * out.kernel.evaluate(out.log_parameters.data(), z.data(), z.data());
+// The prior variance per output at x, for the confidence weight (Predictor::prior_variance); ones,
+// unused, where the policy needs none (no predictor).
+bool prior_variance_or_ones(gpcomp::Predictor* predictor, const Eigen::VectorXd& x, Eigen::VectorXd& prior) {
+  if (predictor == nullptr) {
+    prior.setOnes();
+    return true;
   }
+  return predictor->prior_variance(x.data(), prior.data()) == gpcomp::PredictStatus::ok;
 }
 
 // The runtime predictor as the closed loop's residual model.
 sim::ResidualModel residual_model(std::shared_ptr<const gpcomp::Model> model, bool want_prior) {
   auto predictor = std::make_shared<gpcomp::Predictor>(model, gpcomp::VarianceKind::latent);
   const bool variance = model->has_variance();
-  return [predictor, model, want_prior, variance](const Eigen::VectorXd& x, Eigen::VectorXd& mean,
-                                                   Eigen::VectorXd& var, Eigen::VectorXd& prior) {
+  return [predictor, want_prior, variance](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
+                                            Eigen::VectorXd& prior) {
     if (predictor->predict(x.data(), mean.data(), variance ? var.data() : nullptr) != gpcomp::PredictStatus::ok) {
       return false;
     }
     if (!variance) var.setZero();
-    prior_variances(*model, want_prior, x, prior);
-    return true;
+    return prior_variance_or_ones(want_prior ? predictor.get() : nullptr, x, prior);
   };
 }
 
@@ -385,11 +383,13 @@ OnlineController online_controller(std::shared_ptr<const gpcomp::Model> model, c
   OnlineController c;
   c.online = std::make_shared<gpcomp::OnlineGp>(model, options);
   auto online = c.online;
-  c.model = [online, model, want_prior](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
-                                        Eigen::VectorXd& prior) {
+  // The online GP keeps the model's hyperparameters, so its prior is the model's.
+  std::shared_ptr<gpcomp::Predictor> priors;
+  if (want_prior) priors = std::make_shared<gpcomp::Predictor>(model);
+  c.model = [online, priors](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
+                             Eigen::VectorXd& prior) {
     if (online->predict(x.data(), mean.data(), var.data()) != gpcomp::PredictStatus::ok) return false;
-    prior_variances(*model, want_prior, x, prior);
-    return true;
+    return prior_variance_or_ones(priors.get(), x, prior);
   };
   c.learner = [online](const Eigen::VectorXd& x, const Eigen::VectorXd& residual) { online->add(x.data(), residual.data()); };
   return c;
@@ -440,12 +440,17 @@ RetrainingController retraining_controller(std::shared_ptr<const gpcomp::Model> 
   held->y.resize(rows, model->output_dim());
   held->next_refit = every;
   auto exchange = c.exchange;
-  c.model = [exchange, want_prior](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
-                                   Eigen::VectorXd& prior) {
-    exchange->accept();
+  // The prior follows the model in use: a refit's Predictor waits with it and is taken with it.
+  struct PriorPredictors {
+    std::shared_ptr<gpcomp::Predictor> current, waiting;
+  };
+  auto priors = std::make_shared<PriorPredictors>();
+  if (want_prior) priors->current = std::make_shared<gpcomp::Predictor>(model);
+  c.model = [exchange, priors](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
+                               Eigen::VectorXd& prior) {
+    if (exchange->accept() && priors->current) priors->current = std::move(priors->waiting);
     if (exchange->online().predict(x.data(), mean.data(), var.data()) != gpcomp::PredictStatus::ok) return false;
-    prior_variances(exchange->online().model(), want_prior, x, prior);
-    return true;
+    return prior_variance_or_ones(priors->current.get(), x, prior);
   };
   auto refits = c.refits;
   auto refit_seconds = c.refit_seconds;
@@ -471,7 +476,11 @@ RetrainingController retraining_controller(std::shared_ptr<const gpcomp::Model> 
     try {
       const auto refitted = gpcomp::train::refit_model(exchange->online().model(), x_rows, y_rows, fit);
       auto fresh = std::make_unique<gpcomp::OnlineGp>(refitted, exchange->online().options());
-      if (exchange->publish(fresh)) ++*refits;
+      auto fresh_priors = priors->current ? std::make_shared<gpcomp::Predictor>(refitted) : nullptr;
+      if (exchange->publish(fresh)) {
+        ++*refits;
+        priors->waiting = std::move(fresh_priors);
+      }
     } catch (const std::exception& e) {
       *failure = e.what();
     }
