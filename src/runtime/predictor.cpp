@@ -170,7 +170,9 @@ PredictStatus Predictor::check(const double* x) const noexcept {
   return PredictStatus::ok;
 }
 
-void Predictor::standardize(const double* x) noexcept {
+// inline: so that predict_unchecked keeps it inlined, its machine code what it was before
+// prior_variance shared it.
+inline void Predictor::standardize(const double* x) noexcept {
   const Standardization& s = model_->input_standardization;
   z_ = (Eigen::Map<const Eigen::VectorXd>(x, model_->input_dim()) - s.mean).cwiseQuotient(s.scale);
 }
