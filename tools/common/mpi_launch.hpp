@@ -11,6 +11,7 @@
 #include <string>
 
 #ifdef GPCOMP_WITH_MPI
+#include "common/cli_main.hpp"
 #include "common/mpi_row_split.hpp"
 #endif
 
@@ -54,6 +55,16 @@ inline int run_in_this_job(const std::string& tool, const MpiJob* job, const std
   (void)job;
 #endif
   return run();
+}
+
+// The first process of a job (or the only one) prints and writes; the others only compute.
+inline bool speaks(const MpiJob* job) { return !job || job->process() == 0; }
+
+// run_command_line for a tool that may run under mpirun: run() in this job (run_in_this_job),
+// help, version and errors from the first process only.
+inline int run_job_command_line(CLI::App& app, const std::string& tool, int argc, char** argv, const MpiJob* job,
+                                const std::function<int()>& run) {
+  return run_command_line(app, tool, argc, argv, [&] { return run_in_this_job(tool, job, run); }, speaks(job));
 }
 
 // The job's process count, or 0 when no MPI launcher started this process; 1 under a PMIx

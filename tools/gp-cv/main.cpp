@@ -590,7 +590,7 @@ int run(const Arguments& args, const MpiJob* mpi) {
 #endif
   CvJob job;
   job.processes = mpi ? mpi->processes() : 1;
-  job.speaks = !mpi || mpi->process() == 0;
+  job.speaks = gpcomp::tools::speaks(mpi);
   job.write_report = !args.report_dir.empty();
   job.write_html = job.write_report && !args.no_html;
   job.data_path = args.data.empty() ? default_dataset() : args.data;
@@ -638,7 +638,7 @@ int main(int argc, char** argv) {
   args.command_line = gpcomp::tools::command_line(argc, argv);
   const gpcomp::tools::LaunchedJob launched(&argc, &argv);  // MPI only when mpirun started us
   const MpiJob* mpi = launched.get();
-  const bool speaks = !mpi || mpi->process() == 0;
+  const bool speaks = gpcomp::tools::speaks(mpi);
   CLI::App app{"gp-cv: choose a GP kernel by cross-validation.\n"
                "For each kernel, K-fold CV refits the hyperparameters on each training fold and scores the\n"
                "held-out fold (MSLL, SMSE, RMSE, NLPD); the kernels are ranked by mean CV MSLL, with the\n"
@@ -677,7 +677,5 @@ int main(int argc, char** argv) {
   report::add_gnuplot_option(app, args.gnuplot);
   gpcomp::tools::add_json_flag(app, args.json_output, "the ranking, as report.json");
   gpcomp::tools::add_quiet_flag(app, args.quiet, "the progress of the running fits on a terminal");
-  const auto run_job = [&] { return gpcomp::tools::run_in_this_job("gp-cv", mpi, [&] { return run(args, mpi); }); };
-  return gpcomp::tools::run_command_line(
-      app, "gp-cv", argc, argv, run_job, speaks);
+  return gpcomp::tools::run_job_command_line(app, "gp-cv", argc, argv, mpi, [&] { return run(args, mpi); });
 }

@@ -313,7 +313,6 @@ int main(int argc, char** argv) {
   args.command_line = gpcomp::tools::command_line(argc, argv);
   const gpcomp::tools::LaunchedJob launched(&argc, &argv);  // MPI only when mpirun started us
   const MpiJob* mpi = launched.get();
-  const bool speaks = !mpi || mpi->process() == 0;
   CLI::App app{"gp-fit: fit Gaussian-process residual models by maximising the log marginal likelihood\n"
                "(or the leave-one-out log predictive probability, --objective loo).\n"
                "With no arguments, fits the bundled pendulum dataset (inputs q,dq,ddq, output residual)."};
@@ -329,7 +328,5 @@ int main(int argc, char** argv) {
   app.add_flag("--no-variance", args.no_variance, "Omit the Cholesky factors (the model then predicts means only)");
   gpcomp::tools::add_json_flag(app, args.json_output, "the fit report");
   gpcomp::tools::add_quiet_flag(app, args.quiet, "the progress of the optimisers on a terminal");
-  const auto run_job = [&] { return gpcomp::tools::run_in_this_job("gp-fit", mpi, [&] { return run(args, mpi); }); };
-  return gpcomp::tools::run_command_line(
-      app, "gp-fit", argc, argv, run_job, speaks);
+  return gpcomp::tools::run_job_command_line(app, "gp-fit", argc, argv, mpi, [&] { return run(args, mpi); });
 }
