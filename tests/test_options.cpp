@@ -86,6 +86,9 @@ TEST(FitSettings, RefusalsNameTheSetting) {
   s.gravity = {0.0, -9.81};
   EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::gravity needs 3 values, got 2"));
   s = {};
+  s.coulomb_velocity = 0.0;
+  EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::coulomb_velocity must be positive"));
+  s = {};
   s.urdf = "robot.urdf";
   EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::urdf belongs to FitSettings::basis rbd"));
   EXPECT_TRUE(contains(error_message([] { gpcomp::options::parse_initial_values("/nonexistent/init.json"); },

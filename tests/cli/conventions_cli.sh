@@ -93,6 +93,7 @@ expect 2 'give --out' -- "$gp_sim" generate pendulum --json
 expect 0 '"rows": 500' -- "$gp_sim" generate pendulum --seed 1 --json --out "$work/p.csv"
 cmp -s "$work/p.csv" "$datasets/pendulum_clean.csv" || fail "gp-sim generate pendulum --seed 1 is not the bundled file"
 expect 0 '"subcommand": "chain"' -- "$gp_sim" chain --rows 20 --json --out "$work/c.csv"
+expect 2 'give --out' -- "$gp_sim" chain --rows 20 --json
 
 if [ "$failures" -ne 0 ]; then echo "$failures failure(s)"; exit 1; fi
 echo "all command-line convention checks passed"

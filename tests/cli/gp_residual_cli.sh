@@ -65,6 +65,9 @@ awk -F, 'NR == 1 { print; next } NR == 2 { print $0 ",run"; next } { print $0 ",
   fail "run column splits 250 + 250"
 
 # ---- errors: exit code, the line at fault, nothing written
+"$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau --time t --json > "$work/json.out" 2> "$work/json.err"
+[ $? -eq 2 ] && grep -q -- 'give --out' "$work/json.err" && [ ! -s "$work/json.out" ] ||
+  fail "--json without --out: expected exit 2, 'give --out' and nothing on stdout ($(cat "$work/json.err"))"
 expect_error 2 "\-\-q names 2 columns (q, tau), but the chain has 1 joint (hinge)" \
   "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q,tau --tau tau --time t
 awk 'NR == 10 { $0 = "0.05" substr($0, index($0, ",")) } { print }' "$work/log.csv" > "$work/backwards.csv"

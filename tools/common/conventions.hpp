@@ -61,6 +61,11 @@ inline CLI::Option* add_seed_option(CLI::App& app, std::uint64_t& seed, const st
       ->capture_default_str();
 }
 
+// --json where the main file would go to standard output too: a usage error unless --out is given.
+inline void require_out_for_json(bool json, const std::string& out) {
+  if (json && out.empty()) throw Error(ErrorCode::usage, "--json prints a summary on stdout; give --out for the data set");
+}
+
 // The main file to --out, atomically (a failed run leaves no partial file), or to standard output
 // when --out is not given.
 inline void write_out(const std::string& out, const std::string& text) {

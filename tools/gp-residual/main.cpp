@@ -124,7 +124,7 @@ void print_summary(const Arguments& a, const dyn::ResidualTable& table, const dy
 
 int run(const Arguments& a, const std::string& command) {
   if (a.time.empty() && !(a.dt > 0.0)) throw Error(ErrorCode::usage, "give the time column (--time COLUMN) or the sample period (--dt S)");
-  if (a.json && a.out.empty()) throw Error(ErrorCode::usage, "--json prints the summary on stdout; give --out for the data set");
+  gpcomp::tools::require_out_for_json(a.json, a.out);
   dyn::UrdfChainOptions chain;
   chain.base = a.base;
   chain.tip = a.tip;

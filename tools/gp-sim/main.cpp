@@ -184,7 +184,7 @@ int run_generate(const GenerateArguments& args) {
     command.append(" --urdf ").append(args.urdf);
   }
 
-  if (args.json && args.out.empty()) throw Error(ErrorCode::usage, "--json prints a summary on stdout; give --out for the data set");
+  gpcomp::tools::require_out_for_json(args.json, args.out);
   const sim::DataTable table = sim::generate_dataset(options);
   gpcomp::tools::write_out(args.out, sim::format_csv(table, command));
   if (args.json) {
@@ -1167,7 +1167,7 @@ int run_chain(const ChainArguments& args) {
   std::ostringstream command;
   command << "gp-sim chain " << (o.urdf.empty() ? "--links " + std::to_string(o.links) : "--urdf " + o.urdf) << " --rows " << o.rows << " --rate " << o.rate << " --noise " << o.noise
           << " --seed " << o.seed;
-  if (args.json && args.out.empty()) throw Error(ErrorCode::usage, "--json prints a summary on stdout; give --out for the data set");
+  gpcomp::tools::require_out_for_json(args.json, args.out);
   const std::string csv = gpcomp::tools::chain_dataset_csv(o, command.str());
   // Both texts are made before either file is written; each file is written atomically.
   const std::string urdf = args.urdf_out.empty() ? std::string() : nominal_chain_urdf(o);
