@@ -215,18 +215,20 @@ target_link_libraries(gpcomp_dynamics
 target_compile_options(gpcomp_dynamics PRIVATE ${GPCOMP_WARNINGS})
 
 # ---------------------------------------------------------------- options library
-# The fit and cross-validation settings as a user writes them (text, numbers, defaults) and their
+# The fit, cross-validation, log -> residual and tracking settings as a user writes them (text, numbers, defaults) and their
 # parsing into the typed options, for the front ends: the tools bind their flags to them, the
 # Python package its keywords. No CLI11. An object library, so that its objects sit on each
 # front end's link line where fit_flags.cpp did (tools/common/CMakeLists.txt says why that order
 # matters); not installed.
 add_library(gpcomp_options OBJECT
   src/options/fit_settings.cpp
+  src/options/residual_settings.cpp
   src/options/parameter_values.cpp
   src/options/setting_names.cpp
+  src/options/tracking_settings.cpp
 )
 add_library(gpcomp::options ALIAS gpcomp_options)
-target_link_libraries(gpcomp_options PUBLIC gpcomp_train gpcomp_dynamics)
+target_link_libraries(gpcomp_options PUBLIC gpcomp_train gpcomp_dynamics gpcomp_sim)
 target_compile_options(gpcomp_options PRIVATE ${GPCOMP_WARNINGS})
 
 # ---------------------------------------------------------------- tools, tests, benchmarks

@@ -1,13 +1,17 @@
 // The options library: the settings' defaults agree with the typed options they fill, the text
 // forms parse or are refused naming the setting, and library field names reach each front end in
 // its own spelling.
+#include <cmath>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "gpcomp/options/fit_settings.hpp"
 #include "gpcomp/options/parameter_values.hpp"
+#include "gpcomp/options/residual_settings.hpp"
 #include "gpcomp/options/setting_names.hpp"
+#include "gpcomp/options/tracking_settings.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "test_support.hpp"
 
@@ -83,8 +87,8 @@ TEST(FitSettings, RefusalsNameTheSetting) {
   s.basis_share = "joints";
   EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::basis_share must be outputs or none, got 'joints'"));
   s = {};
-  s.gravity = {0.0, -9.81};
-  EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::gravity needs 3 values, got 2"));
+  s.chain.gravity = {0.0, -9.81};
+  EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "ChainSettings::gravity needs 3 values, got 2"));
   s = {};
   s.coulomb_velocity = 0.0;
   EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::coulomb_velocity must be positive"));
@@ -118,6 +122,153 @@ TEST(SettingNames, LibraryFieldsReachEachFrontEndInItsSpelling) {
   EXPECT_EQ(as_flags("FitOptions::rigid_body.chain is empty"), "FitOptions::rigid_body.chain is empty");
   EXPECT_EQ(as_flags("FitOptions::basis_names"), "FitOptions::basis_names");
   EXPECT_EQ(as_flags("no field here"), "no field here");
+  // A settings struct's fields are settings: any field, up to the first character not in a name.
+  EXPECT_EQ(as_flags("ResidualSettings::max_gap, ChainSettings::gravity. CvSettings::folds"),
+            "--max-gap, --gravity. --folds");
+}
+
+TEST(ResidualSettings, DefaultsAndTextFormsFillTheTypedOptions) {
+  gpcomp::options::ResidualSettings s;
+  s.q = {"a", "b"};
+  s.tau = {"ta", "tb"};
+  s.dt = 0.001;
+  const gpcomp::dynamics::ResidualLogOptions defaults = gpcomp::options::to_residual_log_options(s);
+  const gpcomp::dynamics::ResidualLogOptions library;
+  EXPECT_EQ(defaults.differentiation.to_string(), library.differentiation.to_string());
+  EXPECT_EQ(defaults.features, library.features);
+  EXPECT_EQ(defaults.max_gap, library.max_gap);
+  EXPECT_EQ(defaults.trim, library.trim);
+  EXPECT_EQ(defaults.lowpass_hz, library.lowpass_hz);
+  EXPECT_EQ(defaults.q, s.q);
+  EXPECT_EQ(defaults.tau, s.tau);
+  EXPECT_EQ(defaults.dt, 0.001);
+
+  s.differentiate = "savgol:31:3";
+  s.features = "ddq,q";
+  s.lowpass = 20.0;
+  const gpcomp::dynamics::ResidualLogOptions parsed = gpcomp::options::to_residual_log_options(s);
+  EXPECT_EQ(parsed.differentiation.to_string(), "savgol:31:3");
+  using gpcomp::dynamics::Feature;
+  EXPECT_EQ(parsed.features, (std::vector<Feature>{Feature::ddq, Feature::q}));
+  EXPECT_EQ(parsed.lowpass_hz, 20.0);
+
+  const gpcomp::dynamics::UrdfChainOptions chain = gpcomp::options::to_urdf_chain_options({"base", "tool", {0.0, -9.81, 0.0}});
+  EXPECT_EQ(chain.base, "base");
+  EXPECT_EQ(chain.tip, "tool");
+  EXPECT_EQ(chain.gravity, Eigen::Vector3d(0.0, -9.81, 0.0));
+  EXPECT_EQ(gpcomp::options::to_urdf_chain_options({}).gravity, gpcomp::dynamics::UrdfChainOptions{}.gravity);
+}
+
+TEST(ResidualSettings, RefusalsNameTheSettingBeforeAnyFileIsRead) {
+  const auto refusal = [](const gpcomp::options::ResidualSettings& s) {
+    return as_flags(error_message([&] { gpcomp::options::to_residual_log_options(s); }, ErrorCode::usage));
+  };
+  gpcomp::options::ResidualSettings s;
+  EXPECT_TRUE(contains(refusal(s), "give the time column (--time) or the sample period (--dt)"));
+  s.time = "t";
+  s.dt = 0.01;
+  EXPECT_TRUE(contains(refusal(s), "give the time column (--time) or the sample period (--dt)"));
+  s.dt = 0.0;
+  s.max_gap = 1.0;
+  EXPECT_TRUE(contains(refusal(s), "--max-gap must be above 1"));
+  s.max_gap = 2.0;
+  s.lowpass = -5.0;
+  EXPECT_TRUE(contains(refusal(s), "--lowpass must be positive"));
+  s.lowpass = 0.0;
+  s.trim = -1;
+  EXPECT_TRUE(contains(refusal(s), "--trim must not be negative"));
+  s.trim = 0;
+  s.features = "q,q";
+  EXPECT_TRUE(contains(refusal(s), "feature 'q' is listed twice"));
+  s.features = "q";
+  s.differentiate = "spline";
+  EXPECT_FALSE(refusal(s).empty());
+  EXPECT_TRUE(contains(as_flags(error_message([] { gpcomp::options::to_urdf_chain_options({"", "", {0.0, 1.0}}); },
+                                              ErrorCode::usage)),
+                       "--gravity needs 3 values, got 2"));
+  EXPECT_TRUE(contains(as_flags(error_message([] { gpcomp::options::to_urdf_chain_options({"", "", {0.0, 1.0, NAN}}); },
+                                              ErrorCode::usage)),
+                       "--gravity must be finite"));
+}
+
+TEST(TrackingSettings, PlanFillsTheScenarioAndTheOnlineOptions) {
+  gpcomp::options::TrackingSettings s;
+  const gpcomp::options::TrackingPlan pendulum = gpcomp::options::plan_tracking(s);
+  const gpcomp::sim::TrackingOptions scenario = gpcomp::sim::pendulum_tracking();
+  EXPECT_EQ(pendulum.joints, 1);
+  EXPECT_EQ(pendulum.amplitude, 0.3);
+  EXPECT_EQ(pendulum.options.duration, scenario.duration);
+  EXPECT_EQ(pendulum.options.dt, scenario.dt);
+  EXPECT_EQ(pendulum.online, gpcomp::options::OnlineMode::off);
+  EXPECT_FALSE(pendulum.changes);
+  EXPECT_FALSE(pendulum.schedule);
+
+  s.plant = "planar2";
+  s.model = "model.json";  // not read by plan_tracking
+  s.policy = "schedule";
+  s.duration = 2.5;
+  s.payload_change = "1.5:0.25";
+  s.online = "window:300";
+  s.online_forgetting = 0.99;
+  s.online_trigger = "variance:0.25";
+  const gpcomp::options::TrackingPlan p = gpcomp::options::plan_tracking(s);
+  EXPECT_EQ(p.joints, 2);
+  EXPECT_EQ(p.options.duration, 2.5);
+  EXPECT_EQ(p.options.dt, gpcomp::sim::planar2_tracking().dt);
+  EXPECT_TRUE(p.changes);
+  EXPECT_EQ(p.options.payload_change.time, 1.5);
+  EXPECT_EQ(p.options.payload_change.mass, 0.25);
+  EXPECT_EQ(p.online, gpcomp::options::OnlineMode::window);
+  EXPECT_EQ(p.online_options.capacity, 300);
+  EXPECT_EQ(p.online_options.forgetting, 0.99);
+  EXPECT_EQ(p.online_options.trigger.kind, gpcomp::AddTrigger::Kind::variance);
+  EXPECT_EQ(p.online_options.trigger.variance_ratio, 0.25);
+  EXPECT_TRUE(p.schedule);
+  EXPECT_TRUE(p.gains.enabled);
+  EXPECT_EQ(p.gains.kp_ceiling, 4.0 * p.options.gains.kp);
+  EXPECT_FALSE(p.options.schedule.enabled);  // the schedule runs beside the fixed gains, not instead of them
+}
+
+TEST(TrackingSettings, RefusalsNameTheSettingBeforeAnythingRuns) {
+  const auto refusal = [](const gpcomp::options::TrackingSettings& s) {
+    return as_flags(error_message([&] { gpcomp::options::plan_tracking(s); }, ErrorCode::usage));
+  };
+  gpcomp::options::TrackingSettings s;
+  s.policy = "schedule";
+  EXPECT_TRUE(contains(refusal(s), "--policy schedule needs --model"));
+  s.model = "model.json";
+  s.gain_ceiling = 10.0;  // below the pendulum's kp = 80: refused before any simulation
+  EXPECT_TRUE(contains(refusal(s), "--gain-ceiling 10.000000 is below the scenario's kp 80"));
+  s = {};
+  s.online = "window:0";
+  EXPECT_TRUE(contains(refusal(s), "--online window:0: expected window:C (C >= 1), sparse or off"));
+  s.online = "window:2.5";
+  EXPECT_TRUE(contains(refusal(s), "expected window:C"));
+  s.online = "window:10";
+  EXPECT_TRUE(contains(refusal(s), "--online needs --model"));
+  s = {};
+  s.retrain_every = 1.0;
+  EXPECT_TRUE(contains(refusal(s), "--retrain-every needs --online"));
+  s = {};
+  s.online_forgetting = 0.0;
+  EXPECT_TRUE(contains(refusal(s), "--online-forgetting must be in (0, 1]"));
+  s = {};
+  s.policy = "adaptive";
+  EXPECT_TRUE(contains(refusal(s), "--policy 'adaptive': expected full, confidence, schedule"));
+  s = {};
+  s.payload_change = "5";
+  EXPECT_TRUE(contains(refusal(s), "--payload-change 5: expected T:KG"));
+  s.payload_change = "5:-1";
+  EXPECT_TRUE(contains(refusal(s), "KG must be a number >= 0"));
+  s.payload_change = "x:1";
+  EXPECT_TRUE(contains(refusal(s), "T must be a number >= 0"));
+  s = {};
+  s.online_trigger = "error:x";
+  EXPECT_TRUE(contains(refusal(s), "--online-trigger error:x: expected always, error:KAPPA or variance:RATIO"));
+  s.online_trigger = "error";
+  EXPECT_TRUE(contains(refusal(s), "--online-trigger error: expected"));
+  EXPECT_EQ(gpcomp::options::parse_add_trigger("error:3").kappa, 3.0);
+  EXPECT_EQ(gpcomp::options::parse_add_trigger("always").kind, gpcomp::AddTrigger{}.kind);
 }
 
 }  // namespace

@@ -343,11 +343,14 @@ def residuals(log, *, urdf, q, tau, dq=None, ddq=None, time=None, dt=0.0, run=No
     else:
         names = list(log.keys())
         values = np.column_stack([_array(log[n]) for n in names]) if names else np.zeros((0, 0))
-    options = _core._ResidualLogOptions()
-    options.q, options.tau = list(q), list(tau)
-    options.dq, options.ddq = list(dq or []), list(ddq or [])
-    options.time, options.dt, options.run = time or "", float(dt), run or ""
-    options.lowpass_hz, options.max_gap, options.trim = float(lowpass), float(max_gap), int(trim)
-    columns, table = _core._residuals(values, names, str(urdf), options, differentiate, features, base, tip,
-                                      [float(g) for g in gravity])
+    settings = _core._ResidualSettings()
+    settings.q, settings.tau = list(q), list(tau)
+    settings.dq, settings.ddq = list(dq or []), list(ddq or [])
+    settings.time, settings.dt, settings.run = time or "", float(dt), run or ""
+    settings.differentiate, settings.features = differentiate, features
+    settings.lowpass, settings.max_gap, settings.trim = float(lowpass), float(max_gap), int(trim)
+    chain = _core._ChainSettings()
+    chain.base, chain.tip, chain.gravity = base, tip, [float(g) for g in gravity]
+    settings.chain = chain
+    columns, table = _core._residuals(values, names, str(urdf), settings)
     return {name: table[:, j].copy() for j, name in enumerate(columns)}

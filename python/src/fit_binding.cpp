@@ -38,6 +38,13 @@ SettingField field(const char* keyword, T Settings::*member) {
           [member](const Settings& f) { return py::cast(f.*member); }};
 }
 
+// A field of the chain (FitSettings::chain).
+template <typename T>
+SettingField chain_field(const char* keyword, T gpcomp::options::ChainSettings::*member) {
+  return {keyword, [member](Settings& f, const py::handle& value) { f.chain.*member = value.cast<T>(); },
+          [member](const Settings& f) { return py::cast(f.chain.*member); }};
+}
+
 const std::vector<SettingField>& setting_fields() {
   static const std::vector<SettingField> fields = {
       field("objective", &Settings::objective),     field("method", &Settings::method),
@@ -48,8 +55,8 @@ const std::vector<SettingField>& setting_fields() {
       field("max_iters", &Settings::max_iters),     field("bounds", &Settings::bounds),
       field("priors", &Settings::prior),            field("init", &Settings::init),
       field("basis", &Settings::basis),             field("basis_prior", &Settings::basis_prior),
-      field("urdf", &Settings::urdf),               field("base", &Settings::base),
-      field("tip", &Settings::tip),                 field("gravity", &Settings::gravity),
+      field("urdf", &Settings::urdf),               chain_field("base", &gpcomp::options::ChainSettings::base),
+      chain_field("tip", &gpcomp::options::ChainSettings::tip), chain_field("gravity", &gpcomp::options::ChainSettings::gravity),
       field("coulomb_velocity", &Settings::coulomb_velocity), field("basis_inputs", &Settings::basis_inputs),
       field("basis_share", &Settings::basis_share),
   };

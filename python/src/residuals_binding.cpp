@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
+#include "gpcomp/options/residual_settings.hpp"
 #include "gpcomp/options/setting_names.hpp"
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/dynamics/residual_log.hpp"
@@ -17,8 +18,7 @@ namespace gpcomp::python {
 namespace {
 
 py::tuple residuals(const DoubleArray& values, const std::vector<std::string>& names, const std::string& urdf,
-                    dynamics::ResidualLogOptions options, const std::string& differentiate, const std::string& features,
-                    const std::string& base, const std::string& tip, const std::vector<double>& gravity) {
+                    const options::ResidualSettings& settings) {
   const Eigen::Map<const RowMatrix> table = as_matrix(values, "log");
   if (static_cast<Eigen::Index>(names.size()) != table.cols()) {
     throw Error(ErrorCode::usage, "the log has " + std::to_string(table.cols()) + " columns and " +
@@ -29,14 +29,8 @@ py::tuple residuals(const DoubleArray& values, const std::vector<std::string>& n
       if (names[j] == names[k]) throw Error(ErrorCode::bad_header, "log: column name '" + names[j] + "' is used twice");
     }
   }
-  if (gravity.size() != 3) throw Error(ErrorCode::usage, "gravity must have 3 entries");
-  dynamics::UrdfChainOptions chain;
-  chain.base = base;
-  chain.tip = tip;
-  chain.gravity = Eigen::Vector3d(gravity[0], gravity[1], gravity[2]);
-  const auto model = dynamics::UrdfChainModel::from_file(urdf, chain);
-  options.differentiation = dynamics::DifferentiationMethod::parse(differentiate);
-  options.features = dynamics::parse_features(features);
+  const dynamics::ResidualLogOptions options = options::to_residual_log_options(settings);
+  const auto model = dynamics::UrdfChainModel::from_file(urdf, options::to_urdf_chain_options(settings.chain));
   dynamics::check_options(options, *model);
 
   // The columns build_residuals expects, in its order.
@@ -73,29 +67,37 @@ void bind_residuals(py::module_& m) {
   m.def(
       "_residuals",
       [](const DoubleArray& values, const std::vector<std::string>& names, const std::string& urdf,
-         const dynamics::ResidualLogOptions& options, const std::string& differentiate, const std::string& features,
-         const std::string& base, const std::string& tip, const std::vector<double>& gravity) {
+         const options::ResidualSettings& settings) {
         try {
-          return residuals(values, names, urdf, options, differentiate, features, base, tip, gravity);
+          return residuals(values, names, urdf, settings);
         } catch (const Error& e) {
           throw Error(e.code(), gpcomp::options::with_setting_names(e.what(), [](const std::string& setting) { return setting; }));
         }
       },
-      py::arg("values"), py::arg("names"), py::arg("urdf"), py::arg("options"), py::arg("differentiate"),
-      py::arg("features"), py::arg("base"), py::arg("tip"), py::arg("gravity"));
+      py::arg("values"), py::arg("names"), py::arg("urdf"), py::arg("settings"));
 
-  py::class_<dynamics::ResidualLogOptions>(m, "_ResidualLogOptions")
+  // gp-residual's settings (gpcomp/options/residual_settings.hpp), field by field.
+  using Settings = options::ResidualSettings;
+  py::class_<options::ChainSettings>(m, "_ChainSettings")
       .def(py::init<>())
-      .def_readwrite("q", &dynamics::ResidualLogOptions::q)
-      .def_readwrite("dq", &dynamics::ResidualLogOptions::dq)
-      .def_readwrite("ddq", &dynamics::ResidualLogOptions::ddq)
-      .def_readwrite("tau", &dynamics::ResidualLogOptions::tau)
-      .def_readwrite("time", &dynamics::ResidualLogOptions::time)
-      .def_readwrite("dt", &dynamics::ResidualLogOptions::dt)
-      .def_readwrite("run", &dynamics::ResidualLogOptions::run)
-      .def_readwrite("lowpass_hz", &dynamics::ResidualLogOptions::lowpass_hz)
-      .def_readwrite("max_gap", &dynamics::ResidualLogOptions::max_gap)
-      .def_readwrite("trim", &dynamics::ResidualLogOptions::trim);
+      .def_readwrite("base", &options::ChainSettings::base)
+      .def_readwrite("tip", &options::ChainSettings::tip)
+      .def_readwrite("gravity", &options::ChainSettings::gravity);
+  py::class_<Settings>(m, "_ResidualSettings")
+      .def(py::init<>())
+      .def_readwrite("q", &Settings::q)
+      .def_readwrite("dq", &Settings::dq)
+      .def_readwrite("ddq", &Settings::ddq)
+      .def_readwrite("tau", &Settings::tau)
+      .def_readwrite("time", &Settings::time)
+      .def_readwrite("dt", &Settings::dt)
+      .def_readwrite("run", &Settings::run)
+      .def_readwrite("differentiate", &Settings::differentiate)
+      .def_readwrite("lowpass", &Settings::lowpass)
+      .def_readwrite("max_gap", &Settings::max_gap)
+      .def_readwrite("trim", &Settings::trim)
+      .def_readwrite("features", &Settings::features)
+      .def_readwrite("chain", &Settings::chain);
 }
 
 }  // namespace gpcomp::python

@@ -94,3 +94,10 @@ def test_residuals_are_gp_residuals(tmp_path):
         gpcomp.residuals((names, backwards), urdf=urdf, q=["q"], tau=["tau"], time="t")
     with pytest.raises(gpcomp.errors.MissingFileError):
         gpcomp.residuals((names, values), urdf=tmp_path / "none.urdf", q=["q"], tau=["tau"], time="t")
+    # The settings are checked before the URDF is read, in the keywords' spelling.
+    with pytest.raises(gpcomp.errors.UsageError, match="^gravity needs 3 values, got 2"):
+        gpcomp.residuals((names, values), urdf=tmp_path / "none.urdf", q=["q"], tau=["tau"], time="t", gravity=(0, -9.81))
+    with pytest.raises(gpcomp.errors.UsageError, match="^lowpass must be positive"):
+        gpcomp.residuals((names, values), urdf=tmp_path / "none.urdf", q=["q"], tau=["tau"], time="t", lowpass=-1)
+    with pytest.raises(gpcomp.errors.UsageError, match="feature 'tau'"):
+        gpcomp.residuals((names, values), urdf=tmp_path / "none.urdf", q=["q"], tau=["tau"], time="t", features="q,tau")

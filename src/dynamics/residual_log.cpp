@@ -76,7 +76,22 @@ std::vector<std::string> required_columns(const ResidualLogOptions& o) {
   return names;
 }
 
+void check_log_options(const ResidualLogOptions& o) {
+  if (o.time.empty() == !(o.dt > 0.0)) {
+    throw Error(ErrorCode::usage, "give the time column (ResidualLogOptions::time) or the sample period "
+                                  "(ResidualLogOptions::dt), one of the two");
+  }
+  if (!std::isfinite(o.dt)) throw Error(ErrorCode::usage, "ResidualLogOptions::dt must be finite");
+  if (!(o.max_gap > 1.0)) throw Error(ErrorCode::usage, "ResidualLogOptions::max_gap must be above 1");
+  if (o.features.empty()) throw Error(ErrorCode::usage, "no ResidualLogOptions::features chosen");
+  if (o.trim < 0) throw Error(ErrorCode::usage, "ResidualLogOptions::trim must not be negative");
+  if (o.lowpass_hz < 0.0 || !std::isfinite(o.lowpass_hz)) {
+    throw Error(ErrorCode::usage, "ResidualLogOptions::lowpass_hz must be positive (or 0: no low-pass)");
+  }
+}
+
 void check_options(const ResidualLogOptions& o, const NominalModel& model) {
+  check_log_options(o);
   const int n = model.dof();
   const std::string joints = joined(model.joint_names());
   const auto check_count = [&](const std::vector<std::string>& columns, const char* option, bool optional) {
@@ -91,12 +106,6 @@ void check_options(const ResidualLogOptions& o, const NominalModel& model) {
   check_count(o.dq, "ResidualLogOptions::dq", true);
   check_count(o.ddq, "ResidualLogOptions::ddq", true);
   check_count(o.tau, "ResidualLogOptions::tau", false);
-  if (o.time.empty() == !(o.dt > 0.0)) throw Error(ErrorCode::usage, "give either a time column or a positive dt");
-  if (!std::isfinite(o.dt)) throw Error(ErrorCode::usage, "dt must be finite");
-  if (!(o.max_gap > 1.0)) throw Error(ErrorCode::usage, "the gap factor must be above 1");
-  if (o.features.empty()) throw Error(ErrorCode::usage, "no features chosen");
-  if (o.trim < 0) throw Error(ErrorCode::usage, "ResidualLogOptions::trim must not be negative");
-  if (o.lowpass_hz < 0.0 || !std::isfinite(o.lowpass_hz)) throw Error(ErrorCode::usage, "the low-pass cutoff must be positive");
 }
 
 namespace {

@@ -14,9 +14,7 @@ void check_rigid_body_fields(const FitSettings& f, bool rbd) {
   if (f.basis_share != "none" && f.basis_share != "outputs") {
     throw Error(ErrorCode::usage, "FitSettings::basis_share must be outputs or none, got '" + f.basis_share + "'");
   }
-  if (f.gravity.size() != 3) {
-    throw Error(ErrorCode::usage, "FitSettings::gravity needs 3 values, got " + std::to_string(f.gravity.size()));
-  }
+  to_urdf_chain_options(f.chain);
   if (!(f.coulomb_velocity > 0.0)) throw Error(ErrorCode::usage, "FitSettings::coulomb_velocity must be positive");
   if (rbd && f.urdf.empty()) throw Error(ErrorCode::usage, "FitSettings::basis rbd needs FitSettings::urdf (the nominal model's URDF)");
   if (!rbd && (!f.urdf.empty() || !f.basis_inputs.empty())) {
@@ -26,12 +24,8 @@ void check_rigid_body_fields(const FitSettings& f, bool rbd) {
 }
 
 train::RigidBodyBasisOptions rigid_body_options(const FitSettings& f) {
-  dynamics::UrdfChainOptions chain;
-  chain.base = f.base;
-  chain.tip = f.tip;
-  chain.gravity = Eigen::Vector3d(f.gravity[0], f.gravity[1], f.gravity[2]);
   train::RigidBodyBasisOptions o;
-  o.chain = dynamics::UrdfChainModel::from_file(f.urdf, chain)->rigid_body_chain();
+  o.chain = dynamics::UrdfChainModel::from_file(f.urdf, to_urdf_chain_options(f.chain))->rigid_body_chain();
   o.coulomb_velocity = f.coulomb_velocity;
   o.share = f.basis_share == "none" ? train::RigidBodyBasisOptions::Share::none : train::RigidBodyBasisOptions::Share::outputs;
   if (!f.basis_inputs.empty()) o.inputs = parse_basis_inputs(f.basis_inputs);

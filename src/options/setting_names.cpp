@@ -38,6 +38,19 @@ std::string rename(std::string message, const std::string& prefix, Table setting
   return message;
 }
 
+// Replaces "<prefix><field>" by spell(field): the fields of a settings struct are its settings.
+std::string rename_settings(std::string message, const std::string& prefix,
+                            const std::function<std::string(const std::string&)>& spell) {
+  for (std::size_t at = message.find(prefix); at != std::string::npos; at = message.find(prefix, at)) {
+    std::size_t end = at + prefix.size();
+    while (end < message.size() && is_name_char(message[end])) ++end;
+    const std::string shown = spell(message.substr(at + prefix.size(), end - at - prefix.size()));
+    message.replace(at, end - at, shown);
+    at += shown.size();
+  }
+  return message;
+}
+
 // Each library field with a setting, and that setting's name (FitSettings, or a front end's own:
 // kernel, threads, loo).
 constexpr Setting kFitOptions[] = {
@@ -54,14 +67,6 @@ constexpr Setting kResidualLogOptions[] = {
     {"lowpass_hz", "lowpass"}, {"max_gap", "max_gap"}, {"trim", "trim"}, {"features", "features"},
 };
 constexpr Setting kUrdfChainOptions[] = {{"base", "base"}, {"tip", "tip"}, {"gravity", "gravity"}};
-constexpr Setting kFitSettings[] = {
-    {"objective", "objective"}, {"method", "method"}, {"inducing", "inducing"}, {"inducing_init", "inducing_init"},
-    {"subset", "subset"}, {"optimize_inducing", "optimize_inducing"}, {"block_rows", "block_rows"},
-    {"optimizer", "optimizer"}, {"restarts", "restarts"}, {"seed", "seed"}, {"max_iters", "max_iters"},
-    {"bounds", "bounds"}, {"prior", "prior"}, {"init", "init"}, {"basis", "basis"}, {"basis_prior", "basis_prior"},
-    {"urdf", "urdf"}, {"base", "base"}, {"tip", "tip"}, {"gravity", "gravity"}, {"coulomb_velocity", "coulomb_velocity"},
-    {"basis_inputs", "basis_inputs"}, {"basis_share", "basis_share"},
-};
 
 }  // namespace
 
@@ -70,7 +75,11 @@ std::string with_setting_names(std::string message, const std::function<std::str
   message = rename(std::move(message), "CrossValidationOptions::", kCrossValidationOptions, spell);
   message = rename(std::move(message), "ResidualLogOptions::", kResidualLogOptions, spell);
   message = rename(std::move(message), "UrdfChainOptions::", kUrdfChainOptions, spell);
-  return rename(std::move(message), "FitSettings::", kFitSettings, spell);
+  // The settings structs' fields are settings already: "FitSettings::max_iters" -> spell("max_iters").
+  for (const std::string prefix : {"FitSettings::", "CvSettings::", "ChainSettings::", "ResidualSettings::", "TrackingSettings::"}) {
+    message = rename_settings(std::move(message), prefix, spell);
+  }
+  return message;
 }
 
 }  // namespace gpcomp::options

@@ -86,7 +86,7 @@ expect_error 3 "cannot open the URDF" "$gp_residual" --log "$work/log.csv" --urd
 expect_error 14 "no tip link 'hand'" "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --tip hand --q q --tau tau --time t
 expect_error 2 "the window W must be odd" \
   "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau --time t --differentiate savgol:8:2
-expect_error 2 "time column (--time COLUMN) or the sample period" "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau
+expect_error 2 "time column (--time) or the sample period (--dt)" "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau
 expect_error 10 "run 1 has 5 rows, differentiation savgol:21:3 needs at least 21" \
   bash -c 'f=$1; shift; { cat "$f"; tail -n +3 "$f" | head -5; } > "${f%.csv}_short.csv"; exec "$@" --log "${f%.csv}_short.csv"' _ \
   "$work/log.csv" "$gp_residual" --urdf "$urdf" --q q --tau tau --time t --differentiate savgol:21:3

@@ -9,17 +9,18 @@
 
 #include <CLI/CLI.hpp>
 
+#include "gpcomp/options/residual_settings.hpp"
+
 namespace gpcomp::tools {
 
-inline void add_chain_flags(CLI::App& app, std::string& base, std::string& tip, std::vector<double>& gravity,
-                            const std::string& context = "") {
+inline void add_chain_flags(CLI::App& app, options::ChainSettings& chain, const std::string& context = "") {
   const auto help = [&](std::string text) {
     if (context.empty()) text[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(text[0])));
     return context + text;
   };
-  app.add_option("--base", base, help("base link of the chain (default: the URDF's root link)"));
-  app.add_option("--tip", tip, help("tip link of the chain (default: the only leaf link)"));
-  app.add_option("--gravity", gravity, help("gravity in the base frame [m/s^2]"))->delimiter(',')->expected(3)->capture_default_str();
+  app.add_option("--base", chain.base, help("base link of the chain (default: the URDF's root link)"));
+  app.add_option("--tip", chain.tip, help("tip link of the chain (default: the only leaf link)"));
+  app.add_option("--gravity", chain.gravity, help("gravity in the base frame [m/s^2]"))->delimiter(',')->expected(3)->capture_default_str();
 }
 
 }  // namespace gpcomp::tools

@@ -47,7 +47,7 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
                  "Prior of beta, standardised units: normal:SD (beta ~ N(0, SD^2 I)) or vague (the flat limit)")
       ->capture_default_str();
   app.add_option("--urdf", f.urdf, "--basis rbd: the nominal URDF (the one gp-residual labelled the data with)");
-  add_chain_flags(app, f.base, f.tip, f.gravity, "--basis rbd: ");
+  add_chain_flags(app, f.chain, "--basis rbd: ");
   app.add_option("--coulomb-velocity", f.coulomb_velocity,
                  "--basis rbd: v_c of the Coulomb friction columns tanh(dq / v_c) [rad/s or m/s]")
       ->capture_default_str()

@@ -21,6 +21,7 @@
 #include "gpcomp/train/csv.hpp"
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/dynamics/residual_log.hpp"
+#include "gpcomp/options/residual_settings.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/version.hpp"
 #include "gpcomp/sim/dataset_generation.hpp"
@@ -31,25 +32,12 @@
 
 namespace {
 
-using gpcomp::Error;
-using gpcomp::ErrorCode;
 namespace dyn = gpcomp::dynamics;
 
 struct Arguments {
   std::string log;
   std::string urdf;
-  std::string base;
-  std::string tip;
-  std::vector<double> gravity = {0.0, 0.0, -9.81};
-  std::vector<std::string> q, dq, ddq, tau;
-  std::string time;
-  double dt = 0.0;
-  std::string run;
-  std::string differentiate = "central";
-  double lowpass = 0.0;
-  double max_gap = 2.0;
-  int trim = 0;
-  std::string features = "q,dq,ddq";
+  gpcomp::options::ResidualSettings settings;
   std::string out;
   bool quiet = false;
   bool json = false;
@@ -58,28 +46,29 @@ struct Arguments {
 };
 
 void add_options(CLI::App& app, Arguments& a) {
+  gpcomp::options::ResidualSettings& s = a.settings;
   app.add_option("--log", a.log, "Robot log (CSV with a header row)")->required();
   app.add_option("--urdf", a.urdf, "URDF of the robot: the nominal model")->required();
-  gpcomp::tools::add_chain_flags(app, a.base, a.tip, a.gravity);
-  app.add_option("--q", a.q, "Joint position columns, base to tip")->delimiter(',')->required();
-  app.add_option("--dq", a.dq, "Joint velocity columns (default: differentiate q)")->delimiter(',');
-  app.add_option("--ddq", a.ddq, "Joint acceleration columns (default: differentiate dq, or q twice)")->delimiter(',');
-  app.add_option("--tau", a.tau, "Joint torque columns (measured or commanded) [N m]")->delimiter(',')->required();
-  auto* time = app.add_option("--time", a.time, "Time column [s], strictly increasing inside a run");
-  auto* dt = app.add_option("--dt", a.dt, "Fixed sample period [s] instead of a time column")->check(CLI::PositiveNumber);
+  gpcomp::tools::add_chain_flags(app, s.chain);
+  app.add_option("--q", s.q, "Joint position columns, base to tip")->delimiter(',')->required();
+  app.add_option("--dq", s.dq, "Joint velocity columns (default: differentiate q)")->delimiter(',');
+  app.add_option("--ddq", s.ddq, "Joint acceleration columns (default: differentiate dq, or q twice)")->delimiter(',');
+  app.add_option("--tau", s.tau, "Joint torque columns (measured or commanded) [N m]")->delimiter(',')->required();
+  auto* time = app.add_option("--time", s.time, "Time column [s], strictly increasing inside a run");
+  auto* dt = app.add_option("--dt", s.dt, "Fixed sample period [s] instead of a time column")->check(CLI::PositiveNumber);
   time->excludes(dt);
   dt->excludes(time);
-  app.add_option("--run", a.run, "Column numbering the runs (trajectories) of the log; one block of rows each");
-  app.add_option("--differentiate", a.differentiate,
+  app.add_option("--run", s.run, "Column numbering the runs (trajectories) of the log; one block of rows each");
+  app.add_option("--differentiate", s.differentiate,
                  "Derivatives of missing dq/ddq: central (3-point) or savgol:W:P (Savitzky-Golay, window W, order P)")
       ->capture_default_str();
-  app.add_option("--lowpass", a.lowpass, "Zero-phase 2nd-order Butterworth low-pass of every logged signal [Hz]")
+  app.add_option("--lowpass", s.lowpass, "Zero-phase 2nd-order Butterworth low-pass of every logged signal [Hz]")
       ->check(CLI::PositiveNumber);
-  app.add_option("--max-gap", a.max_gap, "A time step above F x the run's median step is an error")->capture_default_str();
-  app.add_option("--trim", a.trim, "Leave out N rows at each end of every run (one-sided stencils, filter edges)")
+  app.add_option("--max-gap", s.max_gap, "A time step above F x the run's median step is an error")->capture_default_str();
+  app.add_option("--trim", s.trim, "Leave out N rows at each end of every run (one-sided stencils, filter edges)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  app.add_option("--features", a.features, "Input columns of the output: any of q,dq,ddq")->capture_default_str();
+  app.add_option("--features", s.features, "Input columns of the output: any of q,dq,ddq")->capture_default_str();
   gpcomp::tools::add_out_option(app, a.out, "Residual data set to write (default: standard output)");
   gpcomp::tools::add_quiet_flag(app, a.quiet, "the summary line");
   gpcomp::tools::add_json_flag(app, a.json, "the summary; needs --out, as the data would share stdout");
@@ -111,7 +100,7 @@ nlohmann::json summary_json(const Arguments& a, const dyn::ResidualTable& table,
 
 void print_summary(const Arguments& a, const dyn::ResidualTable& table, const dyn::UrdfChainModel& model,
                    const dyn::ResidualLogOptions& options) {
-  std::cerr << "gp-residual: " << table.values.rows() << " rows" << (a.trim > 0 ? " (trimmed)" : "") << ", " << table.runs
+  std::cerr << "gp-residual: " << table.values.rows() << " rows" << (options.trim > 0 ? " (trimmed)" : "") << ", " << table.runs
             << " run" << (table.runs == 1 ? "" : "s") << ", " << model.dof() << (model.dof() == 1 ? " joint (" : " joints (")
             << model.base_link() << " -> " << model.tip_link() << ")";
   if (table.derived_dq || table.derived_ddq) {
@@ -123,27 +112,9 @@ void print_summary(const Arguments& a, const dyn::ResidualTable& table, const dy
 }
 
 int run(const Arguments& a, const std::string& command) {
-  if (a.time.empty() && !(a.dt > 0.0)) throw Error(ErrorCode::usage, "give the time column (--time COLUMN) or the sample period (--dt S)");
   gpcomp::tools::require_out_for_json(a.json, a.out);
-  dyn::UrdfChainOptions chain;
-  chain.base = a.base;
-  chain.tip = a.tip;
-  chain.gravity = Eigen::Vector3d(a.gravity[0], a.gravity[1], a.gravity[2]);
-  const auto model = dyn::UrdfChainModel::from_file(a.urdf, chain);
-
-  dyn::ResidualLogOptions options;
-  options.q = a.q;
-  options.dq = a.dq;
-  options.ddq = a.ddq;
-  options.tau = a.tau;
-  options.time = a.time;
-  options.dt = a.dt;
-  options.run = a.run;
-  options.differentiation = dyn::DifferentiationMethod::parse(a.differentiate);
-  options.lowpass_hz = a.lowpass;
-  options.max_gap = a.max_gap;
-  options.trim = a.trim;
-  options.features = dyn::parse_features(a.features);
+  const dyn::ResidualLogOptions options = gpcomp::options::to_residual_log_options(a.settings);
+  const auto model = dyn::UrdfChainModel::from_file(a.urdf, gpcomp::options::to_urdf_chain_options(a.settings.chain));
 
   // Column counts against the chain before the (possibly large) log is read.
   dyn::check_options(options, *model);

@@ -40,6 +40,7 @@
 #include <CLI/CLI.hpp>
 
 #include "gpcomp/dynamics/nominal_model.hpp"
+#include "gpcomp/options/tracking_settings.hpp"
 #include "gpcomp/runtime/atomic_file.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
@@ -65,17 +66,6 @@ using gpcomp::ErrorCode;
 namespace sim = gpcomp::sim;
 
 // The URDF chain as the simulator's nominal inverse dynamics; checks the joint count.
-sim::InverseDynamics urdf_nominal(const std::string& path, int joints, const std::string& plant) {
-  std::shared_ptr<const gpcomp::dynamics::UrdfChainModel> model = gpcomp::dynamics::UrdfChainModel::from_file(path);
-  if (model->dof() != joints) {
-    throw Error(ErrorCode::bad_model, path + ": the " + plant + " needs a chain of " + std::to_string(joints) +
-                                          " joints, this one has " + std::to_string(model->dof()));
-  }
-  return [model](const Eigen::VectorXd& q, const Eigen::VectorXd& dq, const Eigen::VectorXd& ddq) {
-    return model->inverse_dynamics(q, dq, ddq);
-  };
-}
-
 // ---------------------------------------------------------------- generate
 
 // A finite number > 0 (or >= 0), with a plain message; CLI11's own range checks print DBL_MAX.
@@ -180,7 +170,7 @@ int run_generate(const GenerateArguments& args) {
   options.position_noise = args.position_noise;
   std::string command = sim::generation_command(options);
   if (!args.urdf.empty()) {
-    options.nominal = urdf_nominal(args.urdf, plant == sim::SimulatedPlant::planar2 ? 2 : 1, args.plant);
+    options.nominal = gpcomp::options::urdf_inverse_dynamics(args.urdf, plant == sim::SimulatedPlant::planar2 ? 2 : 1, args.plant);
     command.append(" --urdf ").append(args.urdf);
   }
 
@@ -196,156 +186,66 @@ int run_generate(const GenerateArguments& args) {
 // ---------------------------------------------------------------- track
 
 struct TrackArguments {
-  std::string plant;
-  std::string model;
-  std::string query = "auto";
-  std::string policy = "full";
-  double amplitude = 0.0;
-  double duration = 0.0;
-  double dt = 0.0;
+  gpcomp::options::TrackingSettings settings;
   bool json = false;
   std::string trace;
-  std::string urdf;
-  std::string payload_change;  // T:KG
-  std::string online = "off";  // window:C | sparse | off
-  double retrain_every = 0.0;  // [s] of simulated time; 0: no retraining controller
-  double forgetting = 1.0;
-  std::string trigger = "always";
-  bool certificate = false;
-  double gain_ceiling = 0.0;  // 0: 4 x the scenario's kp
-  double gain_rate = 600.0;
   bool quiet = false;
   int threads = 0;
   std::uint64_t seed = 0;
-  CLI::Option* amplitude_option = nullptr;
-  CLI::Option* duration_option = nullptr;
-  CLI::Option* dt_option = nullptr;
 };
 
 CLI::App* add_track_command(CLI::App& app, TrackArguments& args) {
   CLI::App* command = app.add_subcommand(
       "track", "Simulate computed-torque tracking: nominal model, nominal + GP residual, and the true model");
-  command->add_option("plant", args.plant, "pendulum (1 DOF) or planar2 (2-link arm)")
+  command->add_option("plant", args.settings.plant, "pendulum (1 DOF) or planar2 (2-link arm)")
       ->required()
       ->check(CLI::IsMember({"pendulum", "planar2"}));
-  command->add_option("--model", args.model, "gpcomp model file of the residual (without it: nominal and true only)");
-  command->add_option("--urdf", args.urdf, "Nominal model of the controller from this URDF (default: the analytic one)");
-  command->add_option("--query", args.query,
+  command->add_option("--model", args.settings.model, "gpcomp model file of the residual (without it: nominal and true only)");
+  command->add_option("--urdf", args.settings.urdf, "Nominal model of the controller from this URDF (default: the analytic one)");
+  command->add_option("--query", args.settings.query,
                       "Acceleration the GP is asked at: commanded (v, for consistent labels), desired (ddq_d, for "
                       "notes labels), or auto (desired if the model's input is named ddq_des*) (auto)")
       ->check(CLI::IsMember({"auto", "commanded", "desired"}));
-  command->add_option("--policy", args.policy,
+  command->add_option("--policy", args.settings.policy,
                       "Compensation: full (add the mean), confidence (weight it by 1 - var/prior), or schedule (full, with "
                       "kp, kd raised by the GP's variance between the scenario's gains and --gain-ceiling, compared with "
                       "fixed gains at the same peak gain and at the same RMS feedback torque) (full)")
       ->check(CLI::IsMember({"full", "confidence", "schedule"}));
-  command->add_option("--gain-ceiling", args.gain_ceiling, "--policy schedule: the largest kp (default 4 x the scenario's kp)")
+  command->add_option("--gain-ceiling", args.settings.gain_ceiling, "--policy schedule: the largest kp (default 4 x the scenario's kp)")
       ->check(number_at_least_zero(false));
-  command->add_option("--gain-rate", args.gain_rate, "--policy schedule: the most kp may rise per second (600; the stability condition at kp = 100, kd = 20 allows 686)")
+  command->add_option("--gain-rate", args.settings.gain_rate, "--policy schedule: the most kp may rise per second (600; the stability condition at kp = 100, kd = 20 allows 686)")
       ->check(number_at_least_zero(false));
-  command->add_flag("--certificate", args.certificate,
+  command->add_flag("--certificate", args.settings.certificate,
                     "Certify each GP controller's tracking error from the error bound stored in the model (gp-eval "
                     "--error-bound ... --out): the predicted bounds on |e| and |de|, the entry time, and whether "
                     "the measured error stayed inside");
-  args.amplitude_option = command->add_option("--amplitude", args.amplitude,
-                                              "Reference amplitude (pendulum: rad, 0.3; planar2: scale of the sines, 1)")
-                              ->check(number_at_least_zero(false));
-  args.duration_option = command->add_option("--duration", args.duration, "Simulated time [s] (pendulum 3, planar2 10)")
-                             ->check(number_at_least_zero(false));
-  args.dt_option = command->add_option("--dt", args.dt, "Control period [s] (0.002)")->check(number_at_least_zero(false));
+  command->add_option("--amplitude", args.settings.amplitude,
+                      "Reference amplitude (pendulum: rad, 0.3; planar2: scale of the sines, 1)")
+      ->check(number_at_least_zero(false));
+  command->add_option("--duration", args.settings.duration, "Simulated time [s] (pendulum 3, planar2 10)")
+      ->check(number_at_least_zero(false));
+  command->add_option("--dt", args.settings.dt, "Control period [s] (0.002)")->check(number_at_least_zero(false));
   gpcomp::tools::add_json_flag(*command, args.json, "the report: per controller its errors, feedback and certificate");
   gpcomp::tools::add_quiet_flag(*command, args.quiet, "track prints its table on stdout, nothing else on stderr");
   gpcomp::tools::add_threads_option(*command, args.threads, "the refits of --retrain-every");
   gpcomp::tools::add_seed_option(*command, args.seed, "the refits of --retrain-every; the simulation itself draws nothing");
   command->add_option("--trace", args.trace, "Write a CSV trace of every run (one block of columns per controller)");
-  command->add_option("--payload-change", args.payload_change,
+  command->add_option("--payload-change", args.settings.payload_change,
                       "T:KG: from time T [s] on, the true plant carries KG kg more at the tool");
-  command->add_option("--online", args.online,
+  command->add_option("--online", args.settings.online,
                       "window:C adds an online GP controller (an exact or sod model's window of C points, updated every "
                       "step), sparse: the same for a vfe or fitc model (its statistics, fixed inducing inputs), off: none (off)");
-  command->add_option("--retrain-every", args.retrain_every,
+  command->add_option("--retrain-every", args.settings.retrain_every,
                       "With --online: also run the online GP with its hyperparameters refitted every S seconds of "
                       "simulated time on the points it has seen (the newest C), swapped in at the next step")
       ->check(number_at_least_zero(false));
-  command->add_option("--online-forgetting", args.forgetting,
+  command->add_option("--online-forgetting", args.settings.online_forgetting,
                       "Forgetting factor per add on the prior of the basis coefficients, in (0, 1] (1)")
       ->check(CLI::Range(0.0, 1.0));
-  command->add_option("--online-trigger", args.trigger,
+  command->add_option("--online-trigger", args.settings.online_trigger,
                       "When the online GP adds a point: always, error:KAPPA (|y - mu| > KAPPA sigma), variance:RATIO "
                       "(var > RATIO prior var) (always)");
   return command;
-}
-
-// "T:KG" -> the payload change; "" -> none.
-sim::TrackingOptions::PayloadChange parse_payload_change(const std::string& text) {
-  sim::TrackingOptions::PayloadChange change;
-  if (text.empty()) return change;
-  const std::size_t colon = text.find(':');
-  const auto number = [&](const std::string& part, const char* what) {
-    std::size_t used = 0;
-    double value = 0.0;
-    try {
-      value = std::stod(part, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != part.size() || !std::isfinite(value) || value < 0.0) {
-      throw Error(ErrorCode::usage, "--payload-change " + text + ": " + what + " must be a number >= 0 (expected T:KG, e.g. 5:1.0)");
-    }
-    return value;
-  };
-  if (colon == std::string::npos) throw Error(ErrorCode::usage, "--payload-change " + text + ": expected T:KG, e.g. 5:1.0");
-  change.time = number(text.substr(0, colon), "T");
-  change.mass = number(text.substr(colon + 1), "KG");
-  return change;
-}
-
-// "always", "error:KAPPA", "variance:RATIO".
-gpcomp::AddTrigger parse_trigger(const std::string& text) {
-  gpcomp::AddTrigger trigger;
-  if (text == "always") return trigger;
-  const std::size_t colon = text.find(':');
-  const std::string kind = text.substr(0, colon);
-  double value = -1.0;
-  if (colon != std::string::npos) {
-    std::size_t used = 0;
-    try {
-      value = std::stod(text.substr(colon + 1), &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != text.size() - colon - 1) value = -1.0;
-  }
-  if ((kind != "error" && kind != "variance") || !(value >= 0.0) || !std::isfinite(value)) {
-    throw Error(ErrorCode::usage, "--online-trigger " + text + ": expected always, error:KAPPA or variance:RATIO (numbers >= 0)");
-  }
-  trigger.kind = kind == "error" ? gpcomp::AddTrigger::Kind::error : gpcomp::AddTrigger::Kind::variance;
-  if (kind == "error") trigger.kappa = value; else trigger.variance_ratio = value;
-  return trigger;
-}
-
-// "window:C" -> C; "sparse" -> -1; "off" -> 0.
-// --online: what the online GP keeps beside the frozen model.
-enum class OnlineMode { off, window, sparse };
-struct OnlineChoice {
-  OnlineMode mode = OnlineMode::off;
-  Eigen::Index window_rows = 0;  // window: C, the newest points it keeps
-};
-
-OnlineChoice parse_online(const std::string& text) {
-  if (text == "off") return {};
-  if (text == "sparse") return {OnlineMode::sparse, 0};
-  if (text.rfind("window:", 0) == 0) {
-    std::size_t used = 0;
-    long long value = 0;
-    try {
-      value = std::stoll(text.substr(7), &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == text.size() - 7 && value >= 1) return {OnlineMode::window, static_cast<Eigen::Index>(value)};
-  }
-  throw Error(ErrorCode::usage, "--online " + text + ": expected window:C (C >= 1), sparse or off");
 }
 
 double percentile(std::vector<double> values, double p) {
@@ -744,42 +644,9 @@ void print_schedule(const nlohmann::json& report, const std::string& schedule_na
 constexpr const char* kOnlineName = "nominal+online_gp";
 constexpr const char* kRetrainName = "nominal+online_gp+retrain";
 
-// The scenario the arguments describe, checked before anything runs.
-struct TrackSetup {
-  int joints = 1;
-  double amplitude = 0.0;
-  sim::TrackingOptions options;
-  bool schedule = false;  // --policy schedule
-  bool changes = false;   // a payload change
-  gpcomp::OnlineOptions online_options;
-  OnlineChoice online;
-};
-
-TrackSetup parse_track(const TrackArguments& args) {
-  TrackSetup t;
-  const bool pendulum = args.plant == "pendulum";
-  t.joints = pendulum ? 1 : 2;
-  t.amplitude = args.amplitude_option->count() > 0 ? args.amplitude : (pendulum ? 0.3 : 1.0);
-  t.options = pendulum ? sim::pendulum_tracking(t.amplitude) : sim::planar2_tracking(t.amplitude);
-  if (args.duration_option->count() > 0) t.options.duration = args.duration;
-  if (args.dt_option->count() > 0) t.options.dt = args.dt;
-  t.options.policy = args.policy == "confidence" ? sim::CompensationPolicy::confidence : sim::CompensationPolicy::full;
-  t.schedule = args.policy == "schedule";
-  if ((t.schedule || args.certificate) && args.model.empty()) {
-    throw Error(ErrorCode::usage, std::string(t.schedule ? "--policy schedule" : "--certificate") + " needs --model");
-  }
-  if (!args.urdf.empty()) t.options.nominal = urdf_nominal(args.urdf, t.joints, args.plant);
-  t.options.payload_change = parse_payload_change(args.payload_change);
-  t.changes = t.options.payload_change.time >= 0.0;
-  t.online = parse_online(args.online);
-  t.online_options.capacity = t.online.mode == OnlineMode::window ? t.online.window_rows : 1;
-  t.online_options.forgetting = args.forgetting;
-  t.online_options.trigger = parse_trigger(args.trigger);
-  if (!(args.forgetting > 0.0)) throw Error(ErrorCode::usage, "--online-forgetting must be in (0, 1]");
-  if (t.online.mode != OnlineMode::off && args.model.empty()) throw Error(ErrorCode::usage, "--online needs --model (the model it starts from)");
-  if (args.retrain_every > 0.0 && t.online.mode == OnlineMode::off) throw Error(ErrorCode::usage, "--retrain-every needs --online");
-  return t;
-}
+// The scenario the arguments describe, checked before anything runs (gpcomp/options/tracking_settings.hpp).
+using TrackSetup = gpcomp::options::TrackingPlan;
+using gpcomp::options::OnlineMode;
 
 // The controllers' runs, in report order, and what the report says about the model ones.
 struct TrackRuns {
@@ -799,54 +666,18 @@ struct TrackRuns {
   }
 };
 
-// Loads --model and checks it against the plant and the options; sets the query it is asked at.
+// Loads the model and checks it against the plant and the options; sets the query it is asked at.
 std::shared_ptr<const gpcomp::Model> load_track_model(const TrackArguments& args, TrackSetup& t, TrackRuns& r) {
-  std::shared_ptr<const gpcomp::Model> model = gpcomp::load_model(args.model);
-  const auto fail = [&](ErrorCode code, const std::string& why) { throw Error(code, args.model + ": " + why); };
-  if (model->input_dim() != 3 * t.joints || model->output_dim() != t.joints) {
-    fail(ErrorCode::bad_model, "a " + args.plant + " residual model needs " + std::to_string(3 * t.joints) + " inputs and " +
-                                   std::to_string(t.joints) + " outputs, this one has " + std::to_string(model->input_dim()) +
-                                   " and " + std::to_string(model->output_dim()));
-  }
-  if (t.options.policy == sim::CompensationPolicy::confidence && !model->has_variance()) {
-    fail(ErrorCode::bad_model, "--policy confidence needs variances (fitted without --no-variance)");
-  }
-  const std::string& acceleration_name = model->input_names[static_cast<std::size_t>(2 * t.joints)];
-  const bool desired = args.query == "desired" || (args.query == "auto" && acceleration_name.rfind("ddq_des", 0) == 0);
-  t.options.query = desired ? sim::ResidualQuery::desired : sim::ResidualQuery::commanded;
-  r.query = desired ? "desired" : "commanded";
-  if (t.schedule && !model->has_variance()) fail(ErrorCode::bad_model, "--policy schedule needs variances (fitted without --no-variance)");
-  if (args.certificate && desired) {
-    fail(ErrorCode::usage, "--certificate needs the residual queried at the commanded acceleration "
-                           "(the error equation it rests on); this model is queried at the desired one");
-  }
-  if (args.certificate && !model->error_bound.recorded) {
-    fail(ErrorCode::bad_model, "--certificate needs a model with an error bound (gp-eval --model " + args.model +
-                                   " --data HELD_OUT.csv --error-bound calibrated:0.99 --out FILE)");
-  }
-  if (t.online.mode != OnlineMode::off && desired) {
-    fail(ErrorCode::usage, "--online learns consistent labels (the realised acceleration), "
-                           "but this model is queried at the desired acceleration");
-  }
-  if (t.online.mode == OnlineMode::window && model->sparse()) {
-    fail(ErrorCode::usage, std::string("--online window:C needs an exact or sod model; for a ") +
-                               gpcomp::method_name(model->method) + " model use --online sparse");
-  }
-  if (t.online.mode == OnlineMode::sparse && !model->sparse()) {
-    fail(ErrorCode::usage, std::string("--online sparse needs a vfe or fitc model; for a ") +
-                               gpcomp::method_name(model->method) + " model use --online window:C");
-  }
-  if (args.retrain_every > 0.0 && t.online.mode != OnlineMode::off && model->basis != gpcomp::BasisFamily::none) {
-    fail(ErrorCode::usage, std::string("--retrain-every refits without a basis; this model has the ") +
-                               gpcomp::basis_family_name(model->basis) + " basis");
-  }
+  std::shared_ptr<const gpcomp::Model> model = gpcomp::load_model(args.settings.model);
+  gpcomp::options::check_tracking_model(args.settings, *model, t);
+  r.query = t.options.query == sim::ResidualQuery::desired ? "desired" : "commanded";
   return model;
 }
 
 // The frozen model's controller, and the online and retraining ones it starts.
 void run_model_controllers(const TrackArguments& args, TrackSetup& t, TrackRuns& r) {
   r.model = load_track_model(args, t, r);
-  if (args.certificate) {
+  if (args.settings.certificate) {
     t.options.error_bound = bound_evaluator(r.model);
     r.a_priori = reference_certificate_json(t.options, residual_model(r.model, false));
   }
@@ -855,39 +686,30 @@ void run_model_controllers(const TrackArguments& args, TrackSetup& t, TrackRuns&
                   sim::simulate_tracking(t.options, sim::Controller::gp, residual_model(r.model, want_prior))};
   frozen.frozen_model = true;
   r.runs.push_back(std::move(frozen));
-  if (t.online.mode == OnlineMode::off) return;
+  if (t.online == OnlineMode::off) return;
   const OnlineController c = online_controller(r.model, t.online_options, want_prior);
   r.online = c.online;
   r.runs.push_back({kOnlineName, sim::simulate_tracking(t.options, sim::Controller::gp, c.model, c.learner), false, true});
-  if (!(args.retrain_every > 0.0)) return;
-  const Eigen::Index rows = t.online.mode == OnlineMode::window ? t.online.window_rows : 2000;
+  if (!(args.settings.retrain_every > 0.0)) return;
+  const Eigen::Index rows = t.online == OnlineMode::window ? t.online_options.capacity : 2000;
   r.retraining = std::make_unique<RetrainingController>(retraining_controller(
-      r.model, t.online_options, args.retrain_every, t.options.dt, rows, want_prior, args.threads, args.seed));
+      r.model, t.online_options, args.settings.retrain_every, t.options.dt, rows, want_prior, args.threads, args.seed));
   r.runs.push_back({kRetrainName,
                     sim::simulate_tracking(t.options, sim::Controller::gp, r.retraining->model, r.retraining->learner),
                     false, true});
 }
 
 // --policy schedule: the scheduled controller and the fixed-gain ones it is compared with.
-void run_schedule(const TrackArguments& args, const TrackSetup& t, TrackRuns& r) {
-  sim::TrackingOptions::GainSchedule gains;
-  gains.enabled = true;
-  gains.floor = t.options.gains;
-  gains.kp_ceiling = args.gain_ceiling > 0.0 ? args.gain_ceiling : 4.0 * t.options.gains.kp;
-  gains.rate = args.gain_rate;
-  if (gains.kp_ceiling < gains.floor.kp) {
-    throw Error(ErrorCode::usage, "--gain-ceiling " + std::to_string(gains.kp_ceiling) + " is below the scenario's kp " +
-                                      std::to_string(gains.floor.kp));
-  }
-  r.comparison = compare_schedule(t.options, gains, residual_model(r.model, true), r.runs);
+void run_schedule(const TrackSetup& t, TrackRuns& r) {
+  r.comparison = compare_schedule(t.options, t.gains, residual_model(r.model, true), r.runs);
 }
 
 // Nominal first, the true model (the floor) last, the model's controllers between.
 TrackRuns run_controllers(const TrackArguments& args, TrackSetup& t) {
   TrackRuns r;
   r.runs.push_back({sim::controller_name(sim::Controller::nominal), sim::simulate_tracking(t.options, sim::Controller::nominal)});
-  if (!args.model.empty()) run_model_controllers(args, t, r);
-  if (t.schedule) run_schedule(args, t, r);
+  if (!args.settings.model.empty()) run_model_controllers(args, t, r);
+  if (t.schedule) run_schedule(t, r);
   r.runs.push_back({sim::controller_name(sim::Controller::true_model), sim::simulate_tracking(t.options, sim::Controller::true_model)});
   return r;
 }
@@ -955,12 +777,12 @@ nlohmann::json controller_json(const TrackArguments& args, const TrackSetup& t, 
   c["feedback_rms"] = run.feedback_rms;
   c["feedback_peak"] = run.feedback_peak;
   c["torque_peak"] = run.torque_peak;
-  if (args.certificate) c["certificate"] = run_certificate_json(t, r, named, floor);
+  if (args.settings.certificate) c["certificate"] = run_certificate_json(t, r, named, floor);
   if (t.schedule && named.name == kScheduleName) {
     const sim::GainScheduleCheck check = sim::check_gain_schedule(run, t.options.dt);
     c["gain_schedule"] = {
         {"kp_floor", t.options.gains.kp}, {"kd_floor", t.options.gains.kd}, {"kp_ceiling", r.comparison->ceiling},
-        {"kp_peak", r.comparison->peak_kp}, {"kp_mean", r.comparison->mean_kp}, {"rate", args.gain_rate},
+        {"kp_peak", r.comparison->peak_kp}, {"kp_mean", r.comparison->mean_kp}, {"rate", args.settings.gain_rate},
         {"stability_condition_holds", check.holds}, {"epsilon", check.epsilon},
         {"min_eigenvalue", check.min_eigenvalue}, {"max_rise", check.max_rise}, {"violations", check.violations}};
   }
@@ -974,15 +796,15 @@ nlohmann::json controllers_json(const TrackArguments& args, const TrackSetup& t,
   nlohmann::json controllers = nlohmann::json::object();
   for (const NamedRun& named : r.runs) controllers[named.name] = controller_json(args, t, r, named);
   if (r.online) {
-    const bool window = t.online.mode == OnlineMode::window;
+    const bool window = t.online == OnlineMode::window;
     controllers[kOnlineName]["online"] = {
         {"mode", window ? "window" : "sparse"}, {"capacity", window ? t.online_options.capacity : 0},
-        {"forgetting", t.online_options.forgetting}, {"trigger", args.trigger}, {"added", r.online->added()},
+        {"forgetting", t.online_options.forgetting}, {"trigger", args.settings.online_trigger}, {"added", r.online->added()},
         {"skipped", r.online->skipped()}, {"rejected", r.online->rejected()},
         {"basis_failures", r.online->basis_failures()}, {"window", r.online->size()}};
   }
   if (r.retraining) {
-    controllers[kRetrainName]["retraining"] = {{"every", args.retrain_every}, {"refits", *r.retraining->refits},
+    controllers[kRetrainName]["retraining"] = {{"every", args.settings.retrain_every}, {"refits", *r.retraining->refits},
                                                {"refit_seconds", *r.retraining->refit_seconds},
                                                {"failure", *r.retraining->failure}};
   }
@@ -992,15 +814,15 @@ nlohmann::json controllers_json(const TrackArguments& args, const TrackSetup& t,
 nlohmann::json track_report(const TrackArguments& args, const TrackSetup& t, const TrackRuns& r) {
   const sim::TrackingOptions& o = t.options;
   nlohmann::json report;
-  report["plant"] = args.plant;
+  report["plant"] = args.settings.plant;
   report["reference_amplitude"] = t.amplitude;
   report["duration"] = o.duration;
   report["dt"] = o.dt;
   report["kp"] = o.gains.kp;
   report["kd"] = o.gains.kd;
   report["steady_after"] = o.steady_after;
-  report["model"] = args.model;
-  report["nominal_model"] = args.urdf.empty() ? std::string("analytic") : args.urdf;
+  report["model"] = args.settings.model;
+  report["nominal_model"] = args.settings.urdf.empty() ? std::string("analytic") : args.settings.urdf;
   report["query"] = r.query;
   report["policy"] = t.schedule ? std::string("schedule") : std::string(sim::policy_name(o.policy));
   if (t.changes) {
@@ -1102,7 +924,7 @@ void print_model_lines(const nlohmann::json& report) {
 }
 
 int run_track(const TrackArguments& args) {
-  TrackSetup setup = parse_track(args);
+  TrackSetup setup = gpcomp::options::plan_tracking(args.settings);
   const TrackRuns runs = run_controllers(args, setup);
   if (!args.trace.empty()) write_trace(args.trace, runs.runs);
   const nlohmann::json report = track_report(args, setup, runs);
@@ -1111,7 +933,7 @@ int run_track(const TrackArguments& args) {
     return 0;
   }
   print_error_table(report, runs.runs);
-  if (args.certificate) print_certificates(report);
+  if (args.settings.certificate) print_certificates(report);
   if (runs.comparison) print_schedule(report, kScheduleName);
   print_model_lines(report);
   return 0;

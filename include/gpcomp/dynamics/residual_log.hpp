@@ -59,8 +59,12 @@ std::vector<Feature> parse_features(const std::string& text);
 // build_residuals expects: time (if any), run (if any), q, dq, ddq, tau.
 std::vector<std::string> required_columns(const ResidualLogOptions& options);
 
-// Throws gpcomp::Error (usage) when the column counts do not match the model's joints or an option
-// is out of range. build_residuals calls it first.
+// Throws gpcomp::Error (usage) when an option is out of range: neither or both of time and dt, a
+// non-finite dt, max_gap <= 1, no features, a negative trim or low-pass cutoff.
+void check_log_options(const ResidualLogOptions& options);
+
+// check_log_options, then the column counts against the model's joints. build_residuals calls it
+// first.
 void check_options(const ResidualLogOptions& options, const NominalModel& model);
 
 struct ResidualTable {

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "gpcomp/options/residual_settings.hpp"
 #include "gpcomp/train/fit.hpp"
 
 namespace gpcomp::options {
@@ -31,9 +32,9 @@ struct FitSettings {
   std::string bounds, prior, init;
   std::string basis = "none";          // none, constant, linear, rbd
   std::string basis_prior = "normal:10";
-  // basis rbd: the nominal chain (URDF file, base and tip links, gravity) and how the data maps onto it.
-  std::string urdf, base, tip;
-  std::vector<double> gravity{0.0, 0.0, -9.81};
+  // basis rbd: the nominal chain (URDF file; base and tip links, gravity) and how the data maps onto it.
+  std::string urdf;
+  ChainSettings chain;
   double coulomb_velocity = 0.01;
   std::string basis_inputs;            // q=a,b;dq=c,d;ddq=e,f (parse_basis_inputs)
   std::string basis_share = "outputs"; // outputs or none
