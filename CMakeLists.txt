@@ -151,6 +151,7 @@ add_library(gpcomp_train
   src/train/metrics.cpp
   src/train/cross_validation.cpp
   src/train/error_bound.cpp
+  src/train/time_series.cpp
 )
 add_library(gpcomp::train ALIAS gpcomp_train)
 add_library(gpcomp::gpcomp ALIAS gpcomp_train)  # its earlier name, kept so that consumers do not break
