@@ -123,6 +123,30 @@ TEST(Folds, BadCountsAreUsageErrors) {
   EXPECT_EQ(error_code_of([] { gpcomp::train::fold_scheme_from_name("shuffled"); }), gpcomp::ErrorCode::usage);
 }
 
+// Two runs of 10 rows, 0.1 s apart, in 4 blocked folds of 5 rows: a guard of 0.25 s drops the two
+// training rows beside a test block inside its run (0.1 and 0.2 s away), none across the runs.
+TEST(Folds, GuardGapDropsTrainingRowsNearTheTestBlockInItsRun) {
+  Eigen::VectorXd time(20);
+  for (Eigen::Index i = 0; i < 20; ++i) time[i] = 0.1 * static_cast<double>(i % 10);
+  const gpcomp::train::TimeRuns runs = gpcomp::train::time_runs(time, Eigen::VectorXd());
+  ASSERT_EQ(runs.runs.size(), 2u);
+  const std::vector<gpcomp::train::Fold> folds = gpcomp::train::make_folds(20, 4);
+  const std::vector<gpcomp::train::Fold> guarded = gpcomp::train::guard_folds(folds, time, runs, 0.25);
+  ASSERT_EQ(guarded.size(), 4u);
+  // Fold 1 tests rows 5-9 (the end of run 0): rows 3 and 4 go; run 1 (rows 10-19) stays whole.
+  std::vector<Eigen::Index> expected = {0, 1, 2};
+  for (Eigen::Index i = 10; i < 20; ++i) expected.push_back(i);
+  EXPECT_EQ(guarded[1].train, expected);
+  EXPECT_EQ(guarded[1].test, folds[1].test);
+  // Fold 2 tests rows 10-14 (the start of run 1): rows 15 and 16 go, run 0 stays whole.
+  expected.clear();
+  for (Eigen::Index i = 0; i < 10; ++i) expected.push_back(i);
+  for (Eigen::Index i = 17; i < 20; ++i) expected.push_back(i);
+  EXPECT_EQ(guarded[2].train, expected);
+  // No guard: the folds as they were.
+  EXPECT_EQ(gpcomp::train::guard_folds(folds, time, runs, 0.0)[1].train, folds[1].train);
+}
+
 TEST(KernelList, SplitsAndTrims) {
   EXPECT_EQ(gpcomp::train::split_kernel_list("se_ard; matern52_ard ;se_ard + linear"),
             (std::vector<std::string>{"se_ard", "matern52_ard", "se_ard + linear"}));

@@ -83,6 +83,37 @@ std::vector<Fold> make_run_folds(const Eigen::VectorXd& labels, int k) {
   return folds;
 }
 
+std::vector<Fold> guard_folds(std::vector<Fold> folds, const Eigen::Ref<const Eigen::VectorXd>& time, const TimeRuns& runs,
+                              double guard) {
+  if (!(guard > 0.0)) return folds;
+  std::vector<int> run_of(static_cast<std::size_t>(time.size()), -1);
+  for (std::size_t r = 0; r < runs.runs.size(); ++r) {
+    for (Eigen::Index i = runs.runs[r].begin; i < std::min(runs.runs[r].end, time.size()); ++i) {
+      run_of[static_cast<std::size_t>(i)] = static_cast<int>(r);
+    }
+  }
+  const auto run = [&](Eigen::Index i) {
+    if (i < 0 || i >= time.size() || run_of[static_cast<std::size_t>(i)] < 0) {
+      throw Error(ErrorCode::usage, "guard_folds: row " + std::to_string(i) + " is in no run of the time column");
+    }
+    return run_of[static_cast<std::size_t>(i)];
+  };
+  for (Fold& fold : folds) {
+    // The test times of each run, increasing (a run's times increase with its rows).
+    std::vector<std::vector<double>> test_times(runs.runs.size());
+    for (const Eigen::Index i : fold.test) test_times[static_cast<std::size_t>(run(i))].push_back(time[i]);
+    std::vector<Eigen::Index> kept;
+    for (const Eigen::Index i : fold.train) {
+      const std::vector<double>& t = test_times[static_cast<std::size_t>(run(i))];
+      const auto after = std::lower_bound(t.begin(), t.end(), time[i]);
+      const bool near = (after != t.end() && *after - time[i] < guard) || (after != t.begin() && time[i] - *(after - 1) < guard);
+      if (!near) kept.push_back(i);
+    }
+    fold.train = std::move(kept);
+  }
+  return folds;
+}
+
 std::vector<std::string> split_kernel_list(std::string_view text) {
   std::vector<std::string> kernels;
   std::size_t start = 0;

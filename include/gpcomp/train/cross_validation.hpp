@@ -35,6 +35,7 @@
 #include "gpcomp/train/fit.hpp"
 #include "gpcomp/train/metrics.hpp"
 #include "gpcomp/train/task_split.hpp"
+#include "gpcomp/train/time_series.hpp"
 #include "gpcomp/runtime/model.hpp"
 
 namespace gpcomp::train {
@@ -58,6 +59,13 @@ std::vector<Fold> make_folds(Eigen::Index rows, int k, FoldScheme scheme = FoldS
 // Folds of whole runs from one label per row (see above). Throws gpcomp::Error(usage) unless
 // 2 <= k <= number of runs.
 std::vector<Fold> make_run_folds(const Eigen::VectorXd& run_labels, int k);
+
+// The folds with a guard gap (time_series.hpp): each fold's training rows lose those closer than
+// `guard` seconds to one of its test rows in the same run, so that noise correlated over `guard`
+// does not tie the held-out rows to the training rows. guard <= 0 keeps the folds. Throws
+// gpcomp::Error(usage) when the runs do not cover the folds' rows.
+std::vector<Fold> guard_folds(std::vector<Fold> folds, const Eigen::Ref<const Eigen::VectorXd>& time, const TimeRuns& runs,
+                              double guard);
 
 // "se_ard; matern52_ard ;se_ard + linear" -> {"se_ard", "matern52_ard", "se_ard + linear"};
 // an empty item throws gpcomp::Error(usage).
