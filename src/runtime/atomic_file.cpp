@@ -9,7 +9,7 @@
 
 #include "gpcomp/runtime/error.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 void write_file_atomically(const std::string& path_text, std::string_view contents) {
   const std::filesystem::path path(path_text);
@@ -44,4 +44,4 @@ void write_file_atomically(const std::string& path_text, std::string_view conten
   if (::rename(temporary.c_str(), path.c_str()) != 0) fail("cannot replace");
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

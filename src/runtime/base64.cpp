@@ -2,7 +2,7 @@
 
 #include <array>
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 namespace {
 
 constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
@@ -61,4 +61,4 @@ std::optional<std::vector<std::uint8_t>> base64_decode(std::string_view text) {
   return out;
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

@@ -17,29 +17,29 @@
 #include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 
-static_assert(GPCOMP_OK == static_cast<int>(gpcomp::PredictStatus::ok));
-static_assert(GPCOMP_WRONG_INPUT_DIMENSION == static_cast<int>(gpcomp::PredictStatus::wrong_input_dimension));
-static_assert(GPCOMP_WRONG_OUTPUT_DIMENSION == static_cast<int>(gpcomp::PredictStatus::wrong_output_dimension));
-static_assert(GPCOMP_NON_FINITE_INPUT == static_cast<int>(gpcomp::PredictStatus::non_finite_input));
-static_assert(GPCOMP_NO_VARIANCE == static_cast<int>(gpcomp::PredictStatus::no_variance));
+static_assert(GPCOMP_OK == static_cast<int>(gpcomp::runtime::PredictStatus::ok));
+static_assert(GPCOMP_WRONG_INPUT_DIMENSION == static_cast<int>(gpcomp::runtime::PredictStatus::wrong_input_dimension));
+static_assert(GPCOMP_WRONG_OUTPUT_DIMENSION == static_cast<int>(gpcomp::runtime::PredictStatus::wrong_output_dimension));
+static_assert(GPCOMP_NON_FINITE_INPUT == static_cast<int>(gpcomp::runtime::PredictStatus::non_finite_input));
+static_assert(GPCOMP_NO_VARIANCE == static_cast<int>(gpcomp::runtime::PredictStatus::no_variance));
 
 struct gpcomp_model {
-  explicit gpcomp_model(std::shared_ptr<const gpcomp::Model> m) : model(m), predictor(std::move(m)) {}
-  std::shared_ptr<const gpcomp::Model> model;
-  gpcomp::Predictor predictor;
+  explicit gpcomp_model(std::shared_ptr<const gpcomp::runtime::Model> m) : model(m), predictor(std::move(m)) {}
+  std::shared_ptr<const gpcomp::runtime::Model> model;
+  gpcomp::runtime::Predictor predictor;
 };
 
-static_assert(GPCOMP_ADDED == static_cast<int>(gpcomp::AddResult::added));
-static_assert(GPCOMP_SKIPPED == static_cast<int>(gpcomp::AddResult::skipped));
-static_assert(GPCOMP_REJECTED == static_cast<int>(gpcomp::AddResult::rejected));
-static_assert(GPCOMP_BAD_INPUT == static_cast<int>(gpcomp::AddResult::bad_input));
+static_assert(GPCOMP_ADDED == static_cast<int>(gpcomp::runtime::AddResult::added));
+static_assert(GPCOMP_SKIPPED == static_cast<int>(gpcomp::runtime::AddResult::skipped));
+static_assert(GPCOMP_REJECTED == static_cast<int>(gpcomp::runtime::AddResult::rejected));
+static_assert(GPCOMP_BAD_INPUT == static_cast<int>(gpcomp::runtime::AddResult::bad_input));
 
 struct gpcomp_online {
-  gpcomp_online(gpcomp::OnlineOptions o, std::shared_ptr<const gpcomp::Model> m)
-      : options(o), first_model(m), exchange(std::make_unique<gpcomp::OnlineGp>(std::move(m), o)) {}
-  gpcomp::OnlineOptions options;
-  std::shared_ptr<const gpcomp::Model> first_model;  // what a retrained model must match
-  gpcomp::OnlineExchange exchange;
+  gpcomp_online(gpcomp::runtime::OnlineOptions o, std::shared_ptr<const gpcomp::runtime::Model> m)
+      : options(o), first_model(m), exchange(std::make_unique<gpcomp::runtime::OnlineGp>(std::move(m), o)) {}
+  gpcomp::runtime::OnlineOptions options;
+  std::shared_ptr<const gpcomp::runtime::Model> first_model;  // what a retrained model must match
+  gpcomp::runtime::OnlineExchange exchange;
   std::atomic<bool> retrain_requested{false};
 };
 
@@ -70,7 +70,7 @@ gpcomp_model* gpcomp_model_load(const char* path) noexcept {
     return nullptr;
   }
   try {
-    auto* handle = new gpcomp_model(gpcomp::load_model(path));
+    auto* handle = new gpcomp_model(gpcomp::runtime::load_model(path));
     set_last_error("");
     return handle;
   } catch (const std::bad_alloc&) {
@@ -91,14 +91,14 @@ const char* gpcomp_status_message(int status) noexcept {
   if (status == GPCOMP_INVALID_HANDLE) return "model handle is NULL";
   if (status == GPCOMP_NO_ERROR_BOUND) return "the model stores no error bound, or the values are not finite";
   if (status < GPCOMP_OK || status > GPCOMP_NO_VARIANCE) return "unknown status";
-  return gpcomp::predict_status_message(static_cast<gpcomp::PredictStatus>(status));
+  return gpcomp::runtime::predict_status_message(static_cast<gpcomp::runtime::PredictStatus>(status));
 }
 
 int gpcomp_error_bound(const gpcomp_model* model, const double* mean, const double* variance, const double* weight,
                        double* delta) noexcept {
   if (model == nullptr || mean == nullptr || variance == nullptr || delta == nullptr) return GPCOMP_INVALID_HANDLE;
   const std::size_t m = model->predictor.output_dim();
-  const double value = gpcomp::compensation_error_bound(*model->model, std::span<const double>(mean, m),
+  const double value = gpcomp::runtime::compensation_error_bound(*model->model, std::span<const double>(mean, m),
                                                         std::span<const double>(variance, m),
                                                         weight ? std::span<const double>(weight, m) : std::span<const double>());
   if (!std::isfinite(value)) return GPCOMP_NO_ERROR_BOUND;
@@ -132,13 +132,13 @@ int gpcomp_predict(gpcomp_model* model, const double* x, double* mean, double* v
 
 void gpcomp_online_default_options(gpcomp_online_options* options) noexcept {
   if (options == nullptr) return;
-  const gpcomp::OnlineOptions defaults;
+  const gpcomp::runtime::OnlineOptions defaults;
   options->capacity = static_cast<int>(defaults.capacity);
   options->forgetting = defaults.forgetting;
   options->trigger = static_cast<int>(defaults.trigger.kind);
   options->kappa = defaults.trigger.kappa;
   options->variance_ratio = defaults.trigger.variance_ratio;
-  options->observation = defaults.variance == gpcomp::VarianceKind::observation ? 1 : 0;
+  options->observation = defaults.variance == gpcomp::runtime::VarianceKind::observation ? 1 : 0;
 }
 
 gpcomp_online* gpcomp_online_create(const gpcomp_model* model, const gpcomp_online_options* options) noexcept {
@@ -151,13 +151,13 @@ gpcomp_online* gpcomp_online_create(const gpcomp_model* model, const gpcomp_onli
     return nullptr;
   }
   try {
-    gpcomp::OnlineOptions o;
+    gpcomp::runtime::OnlineOptions o;
     o.capacity = options->capacity;
     o.forgetting = options->forgetting;
-    o.trigger.kind = static_cast<gpcomp::AddTrigger::Kind>(options->trigger);
+    o.trigger.kind = static_cast<gpcomp::runtime::AddTrigger::Kind>(options->trigger);
     o.trigger.kappa = options->kappa;
     o.trigger.variance_ratio = options->variance_ratio;
-    o.variance = options->observation ? gpcomp::VarianceKind::observation : gpcomp::VarianceKind::latent;
+    o.variance = options->observation ? gpcomp::runtime::VarianceKind::observation : gpcomp::runtime::VarianceKind::latent;
     auto* handle = new gpcomp_online(o, model->model);
     set_last_error("");
     return handle;
@@ -189,7 +189,7 @@ long long gpcomp_online_size(const gpcomp_online* online) noexcept {
 
 long long gpcomp_online_count(const gpcomp_online* online, int result) noexcept {
   if (online == nullptr) return -1;
-  const gpcomp::OnlineGp& o = online->exchange.online();
+  const gpcomp::runtime::OnlineGp& o = online->exchange.online();
   switch (result) {
     case GPCOMP_ADDED: return static_cast<long long>(o.added());
     case GPCOMP_SKIPPED: return static_cast<long long>(o.skipped());
@@ -206,12 +206,12 @@ int gpcomp_online_publish(gpcomp_online* online, const gpcomp_model* retrained) 
   }
   try {
     if (online->exchange.waiting()) return 0;
-    const gpcomp::Model& current = *online->first_model;  // not the loop's model: that one is the loop's
+    const gpcomp::runtime::Model& current = *online->first_model;  // not the loop's model: that one is the loop's
     if (retrained->model->input_names != current.input_names || retrained->model->output_dim() != current.output_dim()) {
       set_last_error("gpcomp_online_publish: the retrained model's inputs or outputs differ from the online model's");
       return -1;
     }
-    auto fresh = std::make_unique<gpcomp::OnlineGp>(retrained->model, online->options);
+    auto fresh = std::make_unique<gpcomp::runtime::OnlineGp>(retrained->model, online->options);
     return online->exchange.publish(fresh) ? 1 : 0;
   } catch (const std::bad_alloc&) {
     set_last_error("gpcomp_online_publish: out of memory");

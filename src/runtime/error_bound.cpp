@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 const char* error_bound_method_name(ErrorBoundMethod method) noexcept {
   return method == ErrorBoundMethod::calibrated ? "calibrated" : "uniform";
@@ -68,4 +68,4 @@ double compensation_error_bound(const Model& model, std::span<const double> mean
   });
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

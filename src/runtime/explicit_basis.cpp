@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 const char* basis_family_name(BasisFamily family) noexcept {
   switch (family) {
@@ -74,4 +74,4 @@ void BasisEvaluator::output_basis(Eigen::Index joint, std::span<const Eigen::Ind
   }
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

@@ -5,7 +5,7 @@
 #include "gpcomp/runtime/detail/kernel_families.hpp"
 #include "gpcomp/runtime/detail/kernel_tree.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 bool KernelTerm::stationary() const {
   bool result = false;
@@ -70,4 +70,4 @@ std::vector<ParameterBounds> gp_default_bounds(const Kernel& kernel) {
   return bounds;
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

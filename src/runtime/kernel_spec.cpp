@@ -10,7 +10,7 @@
 
 #include "gpcomp/runtime/detail/kernel_families.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 namespace {
 
@@ -273,4 +273,4 @@ const char* kernel_family_name(KernelFamily family, bool ard) {
   return "unknown";
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

@@ -4,7 +4,7 @@
 
 #include "gpcomp/runtime/error.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 double OutputModel::noise_variance() const {
   return log_parameters.size() > 0 ? std::exp(log_parameters[log_parameters.size() - 1]) : 0.0;
@@ -27,7 +27,7 @@ Eigen::Index Model::basis_rows(std::size_t output) const {
 
 Eigen::Index Model::basis_size(std::size_t output) const {
   if (basis == BasisFamily::rbd) return static_cast<Eigen::Index>(outputs[output].basis_columns.size());
-  return gpcomp::basis_size(basis, input_dim());
+  return gpcomp::runtime::basis_size(basis, input_dim());
 }
 
 const char* method_name(ModelMethod method) {
@@ -197,4 +197,4 @@ void validate_model(const Model& m) {
   }
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

@@ -21,7 +21,7 @@
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/sha256.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 namespace {
 
 using nlohmann::json;
@@ -838,4 +838,4 @@ std::shared_ptr<const Model> load_model(const std::string& path, const ModelLoad
   return std::make_shared<const Model>(model_from_document(std::move(document), path, options));
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

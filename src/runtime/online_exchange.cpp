@@ -4,7 +4,7 @@
 
 #include "gpcomp/runtime/error.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 OnlineExchange::OnlineExchange(std::unique_ptr<OnlineGp> first) {
   if (!first) throw Error(ErrorCode::usage, "online exchange: no first model");
@@ -42,4 +42,4 @@ bool OnlineExchange::publish(std::unique_ptr<OnlineGp>& fresh) {
   return true;
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

@@ -12,7 +12,7 @@
 #include "gpcomp/runtime/detail/kernel_families.hpp"
 #include "gpcomp/runtime/detail/kernel_tree.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 struct OnlineGp::Output {
   struct Term {
@@ -620,4 +620,4 @@ const Eigen::VectorXd& OnlineGp::basis_prior_information(Eigen::Index output) co
   return outputs_[static_cast<std::size_t>(output)].prior_information;
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

@@ -10,7 +10,7 @@
 #include "gpcomp/runtime/detail/kernel_tree.hpp"
 #include "gpcomp/runtime/detail/panel_distances.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 const char* predict_status_message(PredictStatus status) noexcept {
   switch (status) {
@@ -281,4 +281,4 @@ PredictStatus Predictor::predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& 
   return PredictStatus::ok;
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

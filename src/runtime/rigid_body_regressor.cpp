@@ -6,7 +6,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 namespace {
 
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
@@ -136,4 +136,4 @@ void RigidBodyRegressor::evaluate(const double* q, const double* dq, const doubl
   }
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

@@ -12,7 +12,7 @@
 
 #include "gpcomp/runtime/error.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 namespace {
 
 // First 32 bits of the fractional parts of the cube roots of the first 64 primes (FIPS 180-4, 4.2.2).
@@ -193,4 +193,4 @@ std::string sha256_file_hex(const std::string& path) {
   return hasher.hex_digest();
 }
 
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

@@ -6,6 +6,9 @@
 #include "gpcomp/runtime/detail/kernel_tree.hpp"
 
 namespace gpcomp::train {
+using runtime::Kernel;
+using runtime::KernelTerm;
+
 namespace {
 
 using Eigen::Index;
@@ -50,14 +53,14 @@ const MatrixXd& compute_cross_kernel(const Kernel& kernel, const Eigen::Ref<cons
   const auto node = [&](int i) -> MatrixXd& { return ws.node_values[static_cast<std::size_t>(i)]; };
   const auto term = [&](int ti, MatrixXd& value) {
     const KernelTerm& t = kernel.terms()[static_cast<std::size_t>(ti)];
-    const gpcomp::detail::TermScalars s = gpcomp::detail::decode_scalars(t, theta);
+    const gpcomp::runtime::detail::TermScalars s = gpcomp::runtime::detail::decode_scalars(t, theta);
     MatrixXd& u = ws.term_inputs[static_cast<std::size_t>(ti)];
-    gpcomp::detail::visit_family(t.family, [&](auto f) {
-      if constexpr (gpcomp::detail::is_stationary<decltype(f)>) {
+    gpcomp::runtime::detail::visit_family(t.family, [&](auto f) {
+      if constexpr (gpcomp::runtime::detail::is_stationary<decltype(f)>) {
         MatrixXd& as = ws.scaled_a[static_cast<std::size_t>(ti)];
         MatrixXd& bs = ws.scaled_b[static_cast<std::size_t>(ti)];
-        gpcomp::detail::scale_by_length_scales(t, theta, a, as);
-        gpcomp::detail::scale_by_length_scales(t, theta, b, bs);
+        gpcomp::runtime::detail::scale_by_length_scales(t, theta, a, as);
+        gpcomp::runtime::detail::scale_by_length_scales(t, theta, b, bs);
         squared_distances(as, bs, u);
       } else {
         u.noalias() = a * b.transpose();
@@ -67,7 +70,7 @@ const MatrixXd& compute_cross_kernel(const Kernel& kernel, const Eigen::Ref<cons
     });
   };
   if (kernel.is_zero()) ws.node_values[0].resize(a.rows(), b.rows());
-  gpcomp::detail::evaluate_tree(kernel, gpcomp::detail::reachable_nodes(kernel), node, term);
+  gpcomp::runtime::detail::evaluate_tree(kernel, gpcomp::runtime::detail::reachable_nodes(kernel), node, term);
   return ws.node_values[static_cast<std::size_t>(kernel.root())];
 }
 
@@ -80,18 +83,18 @@ void cross_kernel_gradient(const Kernel& kernel, const Eigen::Ref<const VectorXd
   for (std::size_t ti = 0; ti < kernel.terms().size(); ++ti) {
     const KernelTerm& t = kernel.terms()[ti];
     const int term = static_cast<int>(ti);
-    const MatrixXd& q = gpcomp::detail::product_rule_weights(kernel, term, w, ws.node_values, ws.weights);
-    const MatrixXd& value = ws.node_values[static_cast<std::size_t>(gpcomp::detail::term_node(kernel, term))];
-    const gpcomp::detail::TermScalars s = gpcomp::detail::decode_scalars(t, theta);
+    const MatrixXd& q = gpcomp::runtime::detail::product_rule_weights(kernel, term, w, ws.node_values, ws.weights);
+    const MatrixXd& value = ws.node_values[static_cast<std::size_t>(gpcomp::runtime::detail::term_node(kernel, term))];
+    const gpcomp::runtime::detail::TermScalars s = gpcomp::runtime::detail::decode_scalars(t, theta);
     const auto u = ws.term_inputs[ti].array();
     gradient[t.first_parameter] += (q.array() * value.array()).sum();  // d(s2 f)/dlog s2 = value
-    gpcomp::detail::visit_family(t.family, [&](auto f) {
+    gpcomp::runtime::detail::visit_family(t.family, [&](auto f) {
       using F = decltype(f);
-      if constexpr (gpcomp::detail::has_own_parameter<F>) {
-        gradient[t.own_parameter()] += gpcomp::detail::weighted_sum(q.array(), F::s2_df_dlog_c(u, value.array(), s.signal_variance, s.own));
+      if constexpr (gpcomp::runtime::detail::has_own_parameter<F>) {
+        gradient[t.own_parameter()] += gpcomp::runtime::detail::weighted_sum(q.array(), F::s2_df_dlog_c(u, value.array(), s.signal_variance, s.own));
       }
       const auto du = F::s2_df_du(u, value.array(), s.signal_variance, s.own);  // s2 df/du
-      if constexpr (!gpcomp::detail::is_stationary<F>) {
+      if constexpr (!gpcomp::runtime::detail::is_stationary<F>) {
         // du/da_i = b_j.
         if (input_gradient != nullptr) {
           if constexpr (std::is_arithmetic_v<std::decay_t<decltype(du)>>) {
@@ -118,7 +121,7 @@ void cross_kernel_gradient(const Kernel& kernel, const Eigen::Ref<const VectorXd
         if (input_gradient != nullptr) {
           // dr2/da_ik = 2 (as_ik - bs_jk) / l_k.
           for (Index k = 0; k < d; ++k) {
-            input_gradient->col(k) += (2.0 / gpcomp::detail::length_scale(t, theta, k)) *
+            input_gradient->col(k) += (2.0 / gpcomp::runtime::detail::length_scale(t, theta, k)) *
                                       (row_sums.cwiseProduct(as.col(k)) - ws.product.col(k));
           }
         }
@@ -138,14 +141,14 @@ void diagonal_nodes(const Kernel& kernel, const double* theta, const Eigen::Ref<
   const auto node = [&](int i) -> MatrixXd& { return values[static_cast<std::size_t>(i)]; };
   const auto term = [&](int ti, MatrixXd& value) {
     const KernelTerm& t = kernel.terms()[static_cast<std::size_t>(ti)];
-    const gpcomp::detail::TermScalars s = gpcomp::detail::decode_scalars(t, theta);
-    gpcomp::detail::visit_family(t.family, [&](auto f) {
+    const gpcomp::runtime::detail::TermScalars s = gpcomp::runtime::detail::decode_scalars(t, theta);
+    gpcomp::runtime::detail::visit_family(t.family, [&](auto f) {
       MatrixXd& u = inputs[static_cast<std::size_t>(ti)];
-      u = gpcomp::detail::diagonal_input<decltype(f)>(x).matrix();
+      u = gpcomp::runtime::detail::diagonal_input<decltype(f)>(x).matrix();
       value = (s.signal_variance * f.f(u.array(), s.own)).matrix();
     });
   };
-  gpcomp::detail::evaluate_tree(kernel, gpcomp::detail::reachable_nodes(kernel), node, term);
+  gpcomp::runtime::detail::evaluate_tree(kernel, gpcomp::runtime::detail::reachable_nodes(kernel), node, term);
 }
 
 }  // namespace
@@ -168,16 +171,16 @@ void kernel_diagonal_gradient(const Kernel& kernel, const Eigen::Ref<const Vecto
   for (std::size_t ti = 0; ti < kernel.terms().size(); ++ti) {
     const KernelTerm& t = kernel.terms()[ti];
     const int term = static_cast<int>(ti);
-    const MatrixXd& q = gpcomp::detail::product_rule_weights(kernel, term, w, values, scratch);
-    const MatrixXd& value = values[static_cast<std::size_t>(gpcomp::detail::term_node(kernel, term))];
+    const MatrixXd& q = gpcomp::runtime::detail::product_rule_weights(kernel, term, w, values, scratch);
+    const MatrixXd& value = values[static_cast<std::size_t>(gpcomp::runtime::detail::term_node(kernel, term))];
     gradient[t.first_parameter] += (q.array() * value.array()).sum();
     // At x = x' the length scales have no effect (r2 = 0 whatever they are); own parameters may.
-    gpcomp::detail::visit_family(t.family, [&](auto f) {
+    gpcomp::runtime::detail::visit_family(t.family, [&](auto f) {
       using F = decltype(f);
-      if constexpr (gpcomp::detail::has_own_parameter<F>) {
-        const gpcomp::detail::TermScalars s = gpcomp::detail::decode_scalars(t, theta);
+      if constexpr (gpcomp::runtime::detail::has_own_parameter<F>) {
+        const gpcomp::runtime::detail::TermScalars s = gpcomp::runtime::detail::decode_scalars(t, theta);
         gradient[t.own_parameter()] +=
-            gpcomp::detail::weighted_sum(q.array(), F::s2_df_dlog_c(inputs[ti].array(), value.array(), s.signal_variance, s.own));
+            gpcomp::runtime::detail::weighted_sum(q.array(), F::s2_df_dlog_c(inputs[ti].array(), value.array(), s.signal_variance, s.own));
       }
     });
   }

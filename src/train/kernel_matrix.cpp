@@ -8,6 +8,10 @@
 #include "gpcomp/runtime/detail/panel_distances.hpp"
 
 namespace gpcomp::train {
+using runtime::Kernel;
+using runtime::KernelNode;
+using runtime::KernelTerm;
+
 
 namespace {
 
@@ -41,10 +45,10 @@ double symmetric_column_sum(const Column& column) {
 // Z Z^T (lower triangle) in the term's node for inner-product terms.
 void prepare_term(const KernelTerm& t, const double* theta, const Eigen::Ref<const MatrixXd>& z,
                   KernelMatrixWorkspace& ws, int term_index, MatrixXd& value) {
-  gpcomp::detail::visit_family(t.family, [&](auto f) {
-    if constexpr (gpcomp::detail::is_stationary<decltype(f)>) {
-      gpcomp::detail::scale_by_length_scales(t, theta, z, ws.scaled_inputs);
-      ws.term_panels[static_cast<std::size_t>(term_index)] = gpcomp::detail::pack_panels(ws.scaled_inputs);
+  gpcomp::runtime::detail::visit_family(t.family, [&](auto f) {
+    if constexpr (gpcomp::runtime::detail::is_stationary<decltype(f)>) {
+      gpcomp::runtime::detail::scale_by_length_scales(t, theta, z, ws.scaled_inputs);
+      ws.term_panels[static_cast<std::size_t>(term_index)] = gpcomp::runtime::detail::pack_panels(ws.scaled_inputs);
     } else {
       value.triangularView<Eigen::Lower>().setZero();
       value.selfadjointView<Eigen::Lower>().rankUpdate(z);
@@ -56,17 +60,17 @@ void prepare_term(const KernelTerm& t, const double* theta, const Eigen::Ref<con
 // Column j (rows j..n-1) of one term: s2 f(u) into out, u kept when the derivative needs it.
 // s: the term's decoded scalars (once per term, not per column); r2: scratch of padded length.
 template <class Out>
-void term_column(const KernelTerm& t, const gpcomp::detail::TermScalars& s, KernelMatrixWorkspace& ws,
+void term_column(const KernelTerm& t, const gpcomp::runtime::detail::TermScalars& s, KernelMatrixWorkspace& ws,
                  int term_index, Index j, Index d, Eigen::ArrayXd& r2, Eigen::ArrayXd& point, Out&& out) {
   const Index len = out.size();
   MatrixXd& stored = ws.term_inputs[static_cast<std::size_t>(term_index)];
-  gpcomp::detail::visit_family(t.family, [&](auto f) {
-    if constexpr (gpcomp::detail::is_stationary<decltype(f)>) {
+  gpcomp::runtime::detail::visit_family(t.family, [&](auto f) {
+    if constexpr (gpcomp::runtime::detail::is_stationary<decltype(f)>) {
       const MatrixXd& panels = ws.term_panels[static_cast<std::size_t>(term_index)];
-      const Index first = j / gpcomp::detail::kPanelRows;
-      for (Index k = 0; k < d; ++k) point[k] = panels(k * gpcomp::detail::kPanelRows + j % gpcomp::detail::kPanelRows, first);
-      gpcomp::detail::panel_squared_distances(panels, first, point.data(), d, r2.data());
-      const auto u = r2.segment(j - first * gpcomp::detail::kPanelRows, len);
+      const Index first = j / gpcomp::runtime::detail::kPanelRows;
+      for (Index k = 0; k < d; ++k) point[k] = panels(k * gpcomp::runtime::detail::kPanelRows + j % gpcomp::runtime::detail::kPanelRows, first);
+      gpcomp::runtime::detail::panel_squared_distances(panels, first, point.data(), d, r2.data());
+      const auto u = r2.segment(j - first * gpcomp::runtime::detail::kPanelRows, len);
       if constexpr (f.derivative_needs_input) stored.col(j).segment(j, len) = u.matrix();
       out.array() = s.signal_variance * f.f(u, s.own);
     } else {
@@ -81,11 +85,11 @@ void term_gradient(const KernelTerm& t, const double* theta, const Eigen::Ref<co
                    const MatrixXd& value, KernelMatrixWorkspace& ws, int term_index, Eigen::VectorXd& g) {
   const Index n = z.rows();
   const int count = t.parameter_count();
-  const gpcomp::detail::TermScalars s = gpcomp::detail::decode_scalars(t, theta);
-  if (t.stationary()) gpcomp::detail::scale_by_length_scales(t, theta, z, ws.scaled_inputs);
+  const gpcomp::runtime::detail::TermScalars s = gpcomp::runtime::detail::decode_scalars(t, theta);
+  if (t.stationary()) gpcomp::runtime::detail::scale_by_length_scales(t, theta, z, ws.scaled_inputs);
   const MatrixXd& zs = ws.scaled_inputs;
   std::vector<Eigen::VectorXd> partial(kColumnChunks, Eigen::VectorXd::Zero(count));
-  gpcomp::detail::visit_family(t.family, [&](auto f) {
+  gpcomp::runtime::detail::visit_family(t.family, [&](auto f) {
     using F = decltype(f);
     // The stored inputs u when the derivatives read them; else the values stand in (unread).
     const MatrixXd& u = F::derivative_needs_input ? ws.term_inputs[static_cast<std::size_t>(term_index)] : value;
@@ -98,7 +102,7 @@ void term_gradient(const KernelTerm& t, const double* theta, const Eigen::Ref<co
         const auto vj = value.col(j).segment(j, len).array();
         const auto uj = u.col(j).segment(j, len).array();
         acc[0] += symmetric_column_sum((qj * vj).eval());  // d(s2 f)/dlog s2 is the value itself
-        if constexpr (gpcomp::detail::has_own_parameter<F>) {
+        if constexpr (gpcomp::runtime::detail::has_own_parameter<F>) {
           const auto d = F::s2_df_dlog_c(uj, vj, s.signal_variance, s.own);
           if constexpr (std::is_arithmetic_v<std::decay_t<decltype(d)>>) {
             acc[count - 1] += d * symmetric_column_sum(qj.eval());  // summed in aligned storage
@@ -106,7 +110,7 @@ void term_gradient(const KernelTerm& t, const double* theta, const Eigen::Ref<co
             acc[count - 1] += symmetric_column_sum((qj * d).eval());
           }
         }
-        if constexpr (gpcomp::detail::is_stationary<F>) {
+        if constexpr (gpcomp::runtime::detail::is_stationary<F>) {
           auto pj = p.head(len);
           pj = qj * F::s2_df_du(uj, vj, s.signal_variance, s.own);
           // dr2/dlog l_k = -2 (zs_ik - zs_jk)^2; the diagonal difference is zero.
@@ -131,9 +135,9 @@ void compute_kernel_matrix(const Kernel& kernel, const Eigen::Ref<const Eigen::V
   ws.node_values.resize(nodes.size());
   ws.term_inputs.resize(kernel.terms().size());
   ws.term_panels.resize(kernel.terms().size());
-  const std::vector<bool> used = gpcomp::detail::reachable_nodes(kernel);
-  std::vector<gpcomp::detail::TermScalars> scalars;
-  for (const KernelTerm& t : kernel.terms()) scalars.push_back(gpcomp::detail::decode_scalars(t, theta));
+  const std::vector<bool> used = gpcomp::runtime::detail::reachable_nodes(kernel);
+  std::vector<gpcomp::runtime::detail::TermScalars> scalars;
+  for (const KernelTerm& t : kernel.terms()) scalars.push_back(gpcomp::runtime::detail::decode_scalars(t, theta));
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     if (!used[i]) continue;
     ensure_square(ws.node_values[i], n);
@@ -144,14 +148,14 @@ void compute_kernel_matrix(const Kernel& kernel, const Eigen::Ref<const Eigen::V
   }
   // One column at a time through the whole tree: the column's numbers stay in cache.
   for_lower_columns(n, ws.threads, [&](Index begin, Index end, int) {
-    ArrayXd r2(gpcomp::detail::padded_rows(n)), point(d);
+    ArrayXd r2(gpcomp::runtime::detail::padded_rows(n)), point(d);
     for (Index j = begin; j < end; ++j) {
       const auto node = [&](int i) { return ws.node_values[static_cast<std::size_t>(i)].col(j).segment(j, n - j); };
       const auto term = [&](int t, auto&& out) {
         const auto index = static_cast<std::size_t>(t);
         term_column(kernel.terms()[index], scalars[index], ws, t, j, d, r2, point, out);
       };
-      gpcomp::detail::evaluate_tree(kernel, used, node, term);
+      gpcomp::runtime::detail::evaluate_tree(kernel, used, node, term);
     }
   });
 }
@@ -168,9 +172,9 @@ Eigen::VectorXd kernel_gradient_contraction(const Kernel& kernel,
   Eigen::VectorXd g = Eigen::VectorXd::Zero(kernel.parameter_count());
   for (std::size_t t = 0; t < kernel.terms().size(); ++t) {
     const int term = static_cast<int>(t);
-    const MatrixXd& q = gpcomp::detail::product_rule_weights(kernel, term, weights_lower, ws.node_values, ws.weights);
+    const MatrixXd& q = gpcomp::runtime::detail::product_rule_weights(kernel, term, weights_lower, ws.node_values, ws.weights);
     term_gradient(kernel.terms()[t], log_parameters.data(), inputs, q,
-                  ws.node_values[static_cast<std::size_t>(gpcomp::detail::term_node(kernel, term))], ws, term, g);
+                  ws.node_values[static_cast<std::size_t>(gpcomp::runtime::detail::term_node(kernel, term))], ws, term, g);
   }
   return g;
 }
@@ -178,7 +182,7 @@ Eigen::VectorXd kernel_gradient_contraction(const Kernel& kernel,
 int kernel_matrix_count(const Kernel& kernel) {
   int count = static_cast<int>(kernel.nodes().size());
   for (const KernelTerm& t : kernel.terms()) {
-    gpcomp::detail::visit_family(t.family, [&](auto f) { count += f.derivative_needs_input ? 1 : 0; });
+    gpcomp::runtime::detail::visit_family(t.family, [&](auto f) { count += f.derivative_needs_input ? 1 : 0; });
   }
   return count;
 }

@@ -1,7 +1,7 @@
 /* gpcomp runtime C API: load a frozen GP model file and predict from plain C (C99), Simulink
  * S-functions, MATLAB (loadlibrary/calllib) or Python (ctypes).
  *
- * A gpcomp_model handle is opaque. It owns the loaded model and one gpcomp::Predictor, i.e. all
+ * A gpcomp_model handle is opaque. It owns the loaded model and one gpcomp::runtime::Predictor, i.e. all
  * scratch memory prediction needs; gpcomp_predict then allocates nothing, takes no lock, never
  * throws and runs in a time bounded by the model size. A handle must not be used by two threads
  * at once: load one handle per thread (or guard it). No C++ exception ever crosses this boundary.
@@ -27,7 +27,7 @@ extern "C" {
 /* Opaque model handle. */
 typedef struct gpcomp_model gpcomp_model;
 
-/* Status codes of gpcomp_predict; 0..4 are the values of gpcomp::PredictStatus. */
+/* Status codes of gpcomp_predict; 0..4 are the values of gpcomp::runtime::PredictStatus. */
 enum {
   GPCOMP_OK = 0,
   GPCOMP_WRONG_INPUT_DIMENSION = 1, /* x (or mean) is NULL */
@@ -104,7 +104,7 @@ enum {
   GPCOMP_TRIGGER_ERROR_OR_VARIANCE = 3
 };
 
-/* Results of gpcomp_online_add (the values of gpcomp::AddResult); GPCOMP_BASIS_FAILURES selects
+/* Results of gpcomp_online_add (the values of gpcomp::runtime::AddResult); GPCOMP_BASIS_FAILURES selects
  * a count of gpcomp_online_count only. */
 enum { GPCOMP_ADDED = 0, GPCOMP_SKIPPED = 1, GPCOMP_REJECTED = 2, GPCOMP_BAD_INPUT = 3, GPCOMP_BASIS_FAILURES = 4 };
 

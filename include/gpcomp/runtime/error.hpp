@@ -3,12 +3,13 @@
 // Everything that reads user input (CSV files, kernel specs, model files, command lines) reports
 // failure by throwing gpcomp::Error. Its code() is also the exit status of the command-line tools,
 // so a script can tell the failures apart. The real-time prediction path never throws: it returns
-// a gpcomp::PredictStatus instead (see predictor.hpp).
+// a gpcomp::runtime::PredictStatus instead (see predictor.hpp).
 #pragma once
 
 #include <stdexcept>
 #include <string>
 
+// In gpcomp::, not gpcomp::runtime::, because every gpcomp library uses it.
 namespace gpcomp {
 
 enum class ErrorCode : int {

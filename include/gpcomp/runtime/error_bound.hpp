@@ -34,7 +34,7 @@
 
 #include "gpcomp/runtime/variance_kind.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 enum class ErrorBoundMethod { calibrated, uniform };
 
@@ -76,4 +76,16 @@ struct Model;
 double compensation_error_bound(const Model& model, std::span<const double> mean, std::span<const double> latent_variance,
                                 std::span<const double> weight = {}) noexcept;
 
+}  // namespace gpcomp::runtime
+
+#ifndef GPCOMP_NO_DEPRECATED_NAMES
+// The names before the move to gpcomp::runtime, kept so that consumers do not break.
+namespace gpcomp {
+using runtime::ErrorBoundMethod;
+using runtime::error_bound_method_name;
+using runtime::error_bound_method_from_name;
+using runtime::ErrorBound;
+using runtime::compensation_error_bound;
+using runtime::error_bound_covers;
 }  // namespace gpcomp
+#endif

@@ -26,7 +26,7 @@
 
 #include "gpcomp/runtime/rigid_body_regressor.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 enum class BasisFamily { none, constant, linear, rbd };
 
@@ -76,4 +76,17 @@ class BasisEvaluator {
   Eigen::VectorXd q_, dq_, ddq_;
 };
 
+}  // namespace gpcomp::runtime
+
+#ifndef GPCOMP_NO_DEPRECATED_NAMES
+// The names before the move to gpcomp::runtime, kept so that consumers do not break.
+namespace gpcomp {
+using runtime::BasisFamily;
+using runtime::basis_family_name;
+using runtime::basis_family_from_name;
+using runtime::basis_size;
+using runtime::evaluate_basis;
+using runtime::RigidBodyBasis;
+using runtime::BasisEvaluator;
 }  // namespace gpcomp
+#endif

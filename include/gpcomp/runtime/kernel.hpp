@@ -34,7 +34,7 @@
 #include <string_view>
 #include <vector>
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 enum class KernelFamily { squared_exponential, matern12, matern32, matern52, rational_quadratic, linear };
 
@@ -109,4 +109,18 @@ std::vector<ParameterBounds> gp_default_bounds(const Kernel& kernel);
 
 const char* kernel_family_name(KernelFamily family, bool ard);
 
+}  // namespace gpcomp::runtime
+
+#ifndef GPCOMP_NO_DEPRECATED_NAMES
+// The names before the move to gpcomp::runtime, kept so that consumers do not break.
+namespace gpcomp {
+using runtime::KernelFamily;
+using runtime::KernelTerm;
+using runtime::KernelNode;
+using runtime::ParameterBounds;
+using runtime::Kernel;
+using runtime::gp_parameter_names;
+using runtime::gp_default_bounds;
+using runtime::kernel_family_name;
 }  // namespace gpcomp
+#endif

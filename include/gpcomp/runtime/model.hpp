@@ -37,7 +37,7 @@
 #include "gpcomp/runtime/explicit_basis.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 // How a model was fitted. sod is an exact GP on a subset of the rows; fitc and vfe are sparse.
 enum class ModelMethod { exact, sod, fitc, vfe };
@@ -162,4 +162,21 @@ struct Model {
 // gpcomp::Error(bad_model) naming the first problem.
 void validate_model(const Model& model);
 
+}  // namespace gpcomp::runtime
+
+#ifndef GPCOMP_NO_DEPRECATED_NAMES
+// The names before the move to gpcomp::runtime, kept so that consumers do not break.
+namespace gpcomp {
+using runtime::ModelMethod;
+using runtime::method_name;
+using runtime::model_method_from_name;
+using runtime::is_sparse;
+using runtime::OutputProvenance;
+using runtime::Provenance;
+using runtime::Standardization;
+using runtime::OutputModel;
+using runtime::TrainingRegion;
+using runtime::Model;
+using runtime::validate_model;
 }  // namespace gpcomp
+#endif

@@ -45,7 +45,7 @@
 
 #include "gpcomp/runtime/model.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 inline constexpr const char* model_format_name = "gpcomp-model";
 // Version 3 stores the large arrays as binary; versions 1 (exact models, no "method") and 2
@@ -89,4 +89,22 @@ void save_model(const Model& model, const std::string& path);
 // Reads a model file (JSON, or CBOR for ".cbor"); throws gpcomp::Error (file_not_found, bad_model).
 std::shared_ptr<const Model> load_model(const std::string& path, const ModelLoadOptions& options = {});
 
+}  // namespace gpcomp::runtime
+
+#ifndef GPCOMP_NO_DEPRECATED_NAMES
+// The names before the move to gpcomp::runtime, kept so that consumers do not break.
+namespace gpcomp {
+using runtime::model_format_name;
+using runtime::model_format_version;
+using runtime::model_format_version_without_basis;
+using runtime::ModelLoadOptions;
+using runtime::ModelEncoding;
+using runtime::model_to_json;
+using runtime::error_bound_to_json;
+using runtime::model_from_json;
+using runtime::model_from_bytes;
+using runtime::model_to_bytes;
+using runtime::save_model;
+using runtime::load_model;
 }  // namespace gpcomp
+#endif

@@ -17,7 +17,7 @@
 
 #include "gpcomp/runtime/online_gp.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 class OnlineExchange {
  public:
@@ -47,4 +47,11 @@ class OnlineExchange {
   std::atomic<std::uint64_t> accepted_{0};
 };
 
+}  // namespace gpcomp::runtime
+
+#ifndef GPCOMP_NO_DEPRECATED_NAMES
+// The names before the move to gpcomp::runtime, kept so that consumers do not break.
+namespace gpcomp {
+using runtime::OnlineExchange;
 }  // namespace gpcomp
+#endif

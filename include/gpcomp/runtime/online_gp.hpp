@@ -60,7 +60,7 @@
 #include "gpcomp/runtime/model.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 // When add() takes a point. The tests use each output's prediction at x before the point enters:
 //   error     |y - mean| > kappa * sqrt(var_observation)     (Umlauft & Hirche, IEEE TAC 2020)
@@ -159,4 +159,14 @@ class OnlineGp {
   std::uint64_t adds_since_refresh_ = 0;  // exact with a basis: V^T V and V^T u recomputed every C adds
 };
 
+}  // namespace gpcomp::runtime
+
+#ifndef GPCOMP_NO_DEPRECATED_NAMES
+// The names before the move to gpcomp::runtime, kept so that consumers do not break.
+namespace gpcomp {
+using runtime::AddTrigger;
+using runtime::OnlineOptions;
+using runtime::AddResult;
+using runtime::OnlineGp;
 }  // namespace gpcomp
+#endif

@@ -27,7 +27,7 @@
 #include "gpcomp/runtime/model.hpp"
 #include "gpcomp/runtime/variance_kind.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 enum class PredictStatus : int {
   ok = 0,
@@ -109,4 +109,13 @@ class Predictor {
   Eigen::VectorXd row_variance_;
 };
 
+}  // namespace gpcomp::runtime
+
+#ifndef GPCOMP_NO_DEPRECATED_NAMES
+// The names before the move to gpcomp::runtime, kept so that consumers do not break.
+namespace gpcomp {
+using runtime::PredictStatus;
+using runtime::predict_status_message;
+using runtime::Predictor;
 }  // namespace gpcomp
+#endif

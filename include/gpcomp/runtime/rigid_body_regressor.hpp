@@ -21,7 +21,7 @@
 
 #include <Eigen/Core>
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 struct RigidBodyJoint {
   enum class Type { revolute, prismatic };
@@ -72,4 +72,19 @@ class RigidBodyRegressor {
   Eigen::MatrixXd y_;
 };
 
+}  // namespace gpcomp::runtime
+
+#ifndef GPCOMP_NO_DEPRECATED_NAMES
+// The names before the move to gpcomp::runtime, kept so that consumers do not break.
+namespace gpcomp {
+using runtime::RigidBodyJoint;
+using runtime::RigidBodyChain;
+using runtime::kInertialParametersPerBody;
+using runtime::kMaxRigidBodyJoints;
+using runtime::kFrictionColumnsPerJoint;
+using runtime::rigid_body_chain_problem;
+using runtime::rigid_body_regressor_columns;
+using runtime::rigid_body_regressor_column_names;
+using runtime::RigidBodyRegressor;
 }  // namespace gpcomp
+#endif

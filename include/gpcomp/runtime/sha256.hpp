@@ -9,7 +9,7 @@
 #include <string>
 #include <string_view>
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 // Incremental hasher: update() any number of times, then hex_digest() once. On x86-64 CPUs with
 // the SHA extensions (SHA-NI) the compression runs on them, about ten times faster (a model
@@ -37,4 +37,13 @@ std::string sha256_hex(std::string_view text);
 // Hash of a file's bytes; throws gpcomp::Error(file_not_found / io).
 std::string sha256_file_hex(const std::string& path);
 
+}  // namespace gpcomp::runtime
+
+#ifndef GPCOMP_NO_DEPRECATED_NAMES
+// The names before the move to gpcomp::runtime, kept so that consumers do not break.
+namespace gpcomp {
+using runtime::Sha256;
+using runtime::sha256_hex;
+using runtime::sha256_file_hex;
 }  // namespace gpcomp
+#endif

@@ -5,7 +5,7 @@
 #include <optional>
 #include <string_view>
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 
 enum class VarianceKind { latent, observation };
 
@@ -19,4 +19,13 @@ inline std::optional<VarianceKind> variance_kind_from_name(std::string_view name
   return std::nullopt;
 }
 
+}  // namespace gpcomp::runtime
+
+#ifndef GPCOMP_NO_DEPRECATED_NAMES
+// The names before the move to gpcomp::runtime, kept so that consumers do not break.
+namespace gpcomp {
+using runtime::VarianceKind;
+using runtime::variance_kind_name;
+using runtime::variance_kind_from_name;
 }  // namespace gpcomp
+#endif

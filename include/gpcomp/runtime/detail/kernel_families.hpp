@@ -25,7 +25,7 @@
 
 #include "gpcomp/runtime/kernel.hpp"
 
-namespace gpcomp::detail {
+namespace gpcomp::runtime::detail {
 
 enum class KernelInput { squared_distance, inner_product };
 
@@ -212,4 +212,4 @@ void scale_by_length_scales(const KernelTerm& t, const double* log_parameters, c
   for (Eigen::Index k = 0; k < x.cols(); ++k) out.col(k) = x.col(k) / length_scale(t, log_parameters, k);
 }
 
-}  // namespace gpcomp::detail
+}  // namespace gpcomp::runtime::detail

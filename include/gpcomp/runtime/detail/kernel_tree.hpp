@@ -16,7 +16,7 @@
 
 #include "gpcomp/runtime/kernel.hpp"
 
-namespace gpcomp::detail {
+namespace gpcomp::runtime::detail {
 
 // Nodes reachable from the root (flattening can leave unused nodes behind).
 inline std::vector<bool> reachable_nodes(const Kernel& kernel) {
@@ -112,4 +112,4 @@ const Eigen::MatrixXd& product_rule_weights(const Kernel& kernel, int term, cons
   return scratch;
 }
 
-}  // namespace gpcomp::detail
+}  // namespace gpcomp::runtime::detail

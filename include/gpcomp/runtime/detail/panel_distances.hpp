@@ -13,7 +13,7 @@
 
 #include <Eigen/Core>
 
-namespace gpcomp::detail {
+namespace gpcomp::runtime::detail {
 
 constexpr Eigen::Index kPanelRows = 16;
 
@@ -41,4 +41,4 @@ inline void panel_squared_distances(const Eigen::MatrixXd& panels, Eigen::Index 
   }
 }
 
-}  // namespace gpcomp::detail
+}  // namespace gpcomp::runtime::detail
