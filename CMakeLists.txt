@@ -65,6 +65,11 @@ endif()
 # that tests and consumers (whatever their -march) match the libraries.
 set(GPCOMP_EIGEN_ABI EIGEN_MAX_ALIGN_BYTES=32)
 add_compile_options(${GPCOMP_ARCH_FLAGS})
+# The runtime's names from before it moved to gpcomp::runtime (gpcomp::Predictor, ...) stay for
+# installed consumers; nothing in this project may use them. A directory property, so that it
+# reaches every target here and none of the installed targets' interfaces (tests/consumer uses
+# the old names).
+add_compile_definitions(GPCOMP_NO_DEPRECATED_NAMES)
 if((GPCOMP_SANITIZE OR GPCOMP_BUILD_FUZZERS) AND GPCOMP_TSAN)
   message(FATAL_ERROR "GPCOMP_TSAN cannot be combined with AddressSanitizer (GPCOMP_SANITIZE, GPCOMP_BUILD_FUZZERS)")
 endif()

@@ -13,15 +13,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   const int input_dim = 1 + data[0] % 8;
   const std::string_view spec(reinterpret_cast<const char*>(data) + 1, size - 1);
-  gpcomp::Kernel kernel;
+  gpcomp::runtime::Kernel kernel;
   try {
-    kernel = gpcomp::Kernel::parse(spec, input_dim);
+    kernel = gpcomp::runtime::Kernel::parse(spec, input_dim);
   } catch (const gpcomp::Error&) {
     return 0;
   }
-  gpcomp::Kernel again;
+  gpcomp::runtime::Kernel again;
   try {
-    again = gpcomp::Kernel::parse(kernel.spec(), input_dim);
+    again = gpcomp::runtime::Kernel::parse(kernel.spec(), input_dim);
   } catch (const gpcomp::Error& e) {
     gpcomp::fuzz::finding(std::string("canonical spec does not parse: ") + e.what());
   }

@@ -2,5 +2,5 @@
 #include "fuzz_model.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  return gpcomp::fuzz::fuzz_model_file(data, size, gpcomp::ModelEncoding::cbor);
+  return gpcomp::fuzz::fuzz_model_file(data, size, gpcomp::runtime::ModelEncoding::cbor);
 }

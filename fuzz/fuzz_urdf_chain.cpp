@@ -29,7 +29,7 @@ void check_finite_dynamics(const dyn::UrdfChainModel& chain) {
   if (!std::isfinite(chain.total_mass()) || chain.total_mass() < 0.0) gpcomp::fuzz::finding("total mass not valid");
   // The regressor's view of the chain refuses (bad_model) an axis that does not pass through its
   // frame's origin; the KDL model above has no such limit.
-  gpcomp::RigidBodyChain bodies;
+  gpcomp::runtime::RigidBodyChain bodies;
   try {
     bodies = chain.rigid_body_chain();
   } catch (const gpcomp::Error& e) {
@@ -38,7 +38,7 @@ void check_finite_dynamics(const dyn::UrdfChainModel& chain) {
   }
   if (!chain.inertial_parameters().allFinite()) gpcomp::fuzz::finding("inertial parameters not finite");
   if (bodies.joints.size() != static_cast<std::size_t>(n)) gpcomp::fuzz::finding("regressor chain of the wrong size");
-  for (const gpcomp::RigidBodyJoint& joint : bodies.joints) {
+  for (const gpcomp::runtime::RigidBodyJoint& joint : bodies.joints) {
     if (!joint.rotation.allFinite() || !joint.translation.allFinite() || !joint.axis.allFinite()) {
       gpcomp::fuzz::finding("regressor chain not finite");
     }

@@ -24,6 +24,21 @@
 #include "test_support.hpp"
 
 namespace gpcomp::train {
+using runtime::BasisFamily;
+using runtime::Kernel;
+using runtime::Model;
+using runtime::ModelLoadOptions;
+using runtime::ModelMethod;
+using runtime::OutputModel;
+using runtime::PredictStatus;
+using runtime::Predictor;
+using runtime::basis_family_name;
+using runtime::gp_parameter_names;
+using runtime::load_model;
+using runtime::model_from_json;
+using runtime::model_to_json;
+using runtime::save_model;
+
 namespace {
 
 using Eigen::Index;

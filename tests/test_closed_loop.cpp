@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 
 // Fits the bundled dataset, saves the model and loads it back through the runtime library, as
 // gp-fit and gp-sim track do.
-std::shared_ptr<const gpcomp::Model> fit_and_reload(const std::string& csv, const std::vector<std::string>& inputs,
+std::shared_ptr<const gpcomp::runtime::Model> fit_and_reload(const std::string& csv, const std::vector<std::string>& inputs,
                                                     const std::vector<std::string>& outputs, int keep_every = 1,
                                                     const std::string& kernel = "se_ard") {
   gpcomp::train::Dataset data = gpcomp::train::load_dataset(std::string(GPCOMP_SOURCE_DIR) + "/datasets/" + csv, inputs, outputs);
@@ -49,18 +49,18 @@ std::shared_ptr<const gpcomp::Model> fit_and_reload(const std::string& csv, cons
   options.threads = 2;
   const gpcomp::train::FitResult fit = gpcomp::train::fit_gp(data, options);
   const fs::path path = fs::temp_directory_path() / ("gpcomp_closed_loop_" + csv + ".json");
-  gpcomp::save_model(fit.model, path.string());
-  auto model = gpcomp::load_model(path.string());
+  gpcomp::runtime::save_model(fit.model, path.string());
+  auto model = gpcomp::runtime::load_model(path.string());
   fs::remove(path);
   return model;
 }
 
-sim::ResidualModel residual_model(std::shared_ptr<const gpcomp::Model> model) {
-  auto predictor = std::make_shared<gpcomp::Predictor>(model);
+sim::ResidualModel residual_model(std::shared_ptr<const gpcomp::runtime::Model> model) {
+  auto predictor = std::make_shared<gpcomp::runtime::Predictor>(model);
   return [predictor](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& variance,
                      Eigen::VectorXd& prior) {
     prior.setOnes();
-    return predictor->predict(x.data(), mean.data(), variance.data()) == gpcomp::PredictStatus::ok;
+    return predictor->predict(x.data(), mean.data(), variance.data()) == gpcomp::runtime::PredictStatus::ok;
   };
 }
 
@@ -170,20 +170,20 @@ TEST(ClosedLoop, RefusesABadPayloadChange) {
 }
 
 struct OnlineLoop {
-  std::shared_ptr<gpcomp::OnlineGp> online;
+  std::shared_ptr<gpcomp::runtime::OnlineGp> online;
   sim::ResidualModel model;
   sim::ResidualLearner learner;
 };
 
-OnlineLoop online_loop(std::shared_ptr<const gpcomp::Model> model, Eigen::Index capacity) {
-  gpcomp::OnlineOptions options;
+OnlineLoop online_loop(std::shared_ptr<const gpcomp::runtime::Model> model, Eigen::Index capacity) {
+  gpcomp::runtime::OnlineOptions options;
   options.capacity = capacity;
   OnlineLoop loop;
-  loop.online = std::make_shared<gpcomp::OnlineGp>(std::move(model), options);
+  loop.online = std::make_shared<gpcomp::runtime::OnlineGp>(std::move(model), options);
   auto online = loop.online;
   loop.model = [online](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& variance, Eigen::VectorXd& prior) {
     prior.setOnes();
-    return online->predict(x.data(), mean.data(), variance.data()) == gpcomp::PredictStatus::ok;
+    return online->predict(x.data(), mean.data(), variance.data()) == gpcomp::runtime::PredictStatus::ok;
   };
   loop.learner = [online](const Eigen::VectorXd& x, const Eigen::VectorXd& y) { online->add(x.data(), y.data()); };
   return loop;
@@ -227,28 +227,28 @@ namespace {
 
 // The runtime predictor with the model's prior variance k(x, x) (user units), which the gain
 // schedule's variance ratio needs.
-sim::ResidualModel residual_model_with_prior(std::shared_ptr<const gpcomp::Model> model) {
-  auto predictor = std::make_shared<gpcomp::Predictor>(model);
+sim::ResidualModel residual_model_with_prior(std::shared_ptr<const gpcomp::runtime::Model> model) {
+  auto predictor = std::make_shared<gpcomp::runtime::Predictor>(model);
   return [predictor, model](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& variance,
                             Eigen::VectorXd& prior) {
     const Eigen::VectorXd z = (x - model->input_standardization.mean).cwiseQuotient(model->input_standardization.scale);
     for (Eigen::Index o = 0; o < prior.size(); ++o) {
-      const gpcomp::OutputModel& out = model->outputs[static_cast<std::size_t>(o)];
+      const gpcomp::runtime::OutputModel& out = model->outputs[static_cast<std::size_t>(o)];
       prior[o] = out.target_scale * out.target_scale * out.kernel.evaluate(out.log_parameters.data(), z.data(), z.data());
     }
-    return predictor->predict(x.data(), mean.data(), variance.data()) == gpcomp::PredictStatus::ok;
+    return predictor->predict(x.data(), mean.data(), variance.data()) == gpcomp::runtime::PredictStatus::ok;
   };
 }
 
 // delta(t) of `bound` as the model's own (the runtime's conversion of the latent variance).
-void use_bound(sim::TrackingOptions& options, const std::shared_ptr<const gpcomp::Model>& model, const gpcomp::ErrorBound& bound) {
-  auto bounded = std::make_shared<gpcomp::Model>(*model);
+void use_bound(sim::TrackingOptions& options, const std::shared_ptr<const gpcomp::runtime::Model>& model, const gpcomp::runtime::ErrorBound& bound) {
+  auto bounded = std::make_shared<gpcomp::runtime::Model>(*model);
   bounded->error_bound = bound;
   options.error_bound = [bounded](const Eigen::VectorXd& x, const Eigen::VectorXd& mean, const Eigen::VectorXd& variance,
                                   const Eigen::VectorXd& weight) {
     const auto span = [](const Eigen::VectorXd& v) { return std::span<const double>(v.data(), static_cast<std::size_t>(v.size())); };
-    return sim::TrackingOptions::BoundAtStep{gpcomp::compensation_error_bound(*bounded, span(mean), span(variance), span(weight)),
-                                             gpcomp::error_bound_covers(bounded->error_bound, span(x))};
+    return sim::TrackingOptions::BoundAtStep{gpcomp::runtime::compensation_error_bound(*bounded, span(mean), span(variance), span(weight)),
+                                             gpcomp::runtime::error_bound_covers(bounded->error_bound, span(x))};
   };
 }
 
@@ -257,7 +257,7 @@ void use_bound(sim::TrackingOptions& options, const std::shared_ptr<const gpcomp
 // by 10^4 is broken by the measured error.
 TEST(TrackingCertificate, HoldsOnThePendulumAndFailsWithATooSmallBound) {
   const auto model = fit_and_reload("pendulum_clean.csv", {"q", "dq", "ddq"}, {"residual"});
-  const gpcomp::ErrorBound bound = gpcomp::train::uniform_error_bound(*model, 0.99);
+  const gpcomp::runtime::ErrorBound bound = gpcomp::train::uniform_error_bound(*model, 0.99);
   sim::TrackingOptions options = sim::pendulum_tracking();
   use_bound(options, model, bound);
   const sim::TrackingRun run = sim::simulate_tracking(options, sim::Controller::gp, residual_model(model));
@@ -277,7 +277,7 @@ TEST(TrackingCertificate, HoldsOnThePendulumAndFailsWithATooSmallBound) {
   EXPECT_GT(report.check.checked_steps, 0);
   RecordProperty("tightness", std::to_string(report.check.tightness));
 
-  gpcomp::ErrorBound tiny = bound;
+  gpcomp::runtime::ErrorBound tiny = bound;
   for (std::size_t o = 0; o < tiny.beta.size(); ++o) {
     tiny.beta[o] *= 1e-4;
     tiny.offset[o] *= 1e-4;
@@ -312,7 +312,7 @@ TEST(TrackingCertificate, HoldsOnThePendulumAndFailsWithATooSmallBound) {
 TEST(TrackingCertificate, HoldsOnPlanar2InAndOutOfTheTrainingRegion) {
   const auto model = fit_and_reload("planar2.csv", {"q1", "q2", "dq1", "dq2", "ddq1", "ddq2"}, {"residual1", "residual2"}, 4,
                                     "matern52_ard");
-  const gpcomp::ErrorBound bound = gpcomp::train::uniform_error_bound(*model, 0.99);
+  const gpcomp::runtime::ErrorBound bound = gpcomp::train::uniform_error_bound(*model, 0.99);
   for (const double scale : {1.0, 1.5}) {
     sim::TrackingOptions options = sim::planar2_tracking(scale);
     use_bound(options, model, bound);

@@ -241,10 +241,10 @@ TEST(CrossValidate, TasksSpreadOverProcessesGiveTheOneProcessResultBitForBit) {
         const auto& x = one.kernels[i];
         const auto& y = run.result.kernels[i];
         // Every member but fitted_at, the clock's second when the fit ended.
-        gpcomp::Model mx = x.model, my = y.model;
+        gpcomp::runtime::Model mx = x.model, my = y.model;
         mx.provenance.fitted_at = my.provenance.fitted_at = "";
-        EXPECT_EQ(gpcomp::model_to_bytes(my, gpcomp::ModelEncoding::cbor),
-                  gpcomp::model_to_bytes(mx, gpcomp::ModelEncoding::cbor));
+        EXPECT_EQ(gpcomp::runtime::model_to_bytes(my, gpcomp::runtime::ModelEncoding::cbor),
+                  gpcomp::runtime::model_to_bytes(mx, gpcomp::runtime::ModelEncoding::cbor));
         EXPECT_EQ(y.log_marginal_likelihood, x.log_marginal_likelihood);
         EXPECT_EQ(y.loo_msll, x.loo_msll);
         ASSERT_EQ(y.loo_means.size(), x.loo_means.size());
@@ -269,7 +269,7 @@ TEST(CrossValidate, TaskSpreadOverProcessesFailsEveryProcessWithTheFirstTasksErr
   // process must throw task 1's error (task order), not the lowest process's.
   const auto data = synthetic(70, 5, [](double a, double) { return a; }, 0.05);
   gpcomp::train::FitOptions base = quick_options();
-  base.method = gpcomp::ModelMethod::vfe;
+  base.method = gpcomp::runtime::ModelMethod::vfe;
   base.inducing = 50;
   const auto rows = [](Eigen::Index begin, Eigen::Index end) {
     std::vector<Eigen::Index> r;
@@ -338,13 +338,13 @@ TEST(CrossValidate, ResultsThatAreNotTheTasksAreRefused) {
 // compute_output_metrics against the model's training moments.
 TEST(Evaluate, MatchesPredictorAndMetricsComputedByHand) {
   const auto data = synthetic(60, 8, [](double a, double b) { return std::sin(a) + 0.5 * b; }, 0.05);
-  const auto model = std::make_shared<const gpcomp::Model>(gpcomp::train::fit_gp(data, quick_options()).model);
+  const auto model = std::make_shared<const gpcomp::runtime::Model>(gpcomp::train::fit_gp(data, quick_options()).model);
   const auto test = synthetic(25, 9, [](double a, double b) { return std::sin(a) + 0.5 * b; }, 0.05);
   const gpcomp::train::ModelEvaluation ev = gpcomp::train::evaluate(model, test);
 
-  gpcomp::Predictor predictor(model, gpcomp::VarianceKind::observation);
+  gpcomp::runtime::Predictor predictor(model, gpcomp::runtime::VarianceKind::observation);
   Eigen::MatrixXd means(25, 1), variances(25, 1);
-  ASSERT_EQ(predictor.predict_batch(test.inputs, means, variances), gpcomp::PredictStatus::ok);
+  ASSERT_EQ(predictor.predict_batch(test.inputs, means, variances), gpcomp::runtime::PredictStatus::ok);
   const Eigen::VectorXd y = test.outputs.col(0), m = means.col(0), s = variances.col(0).cwiseSqrt();
   const auto& o = model->outputs[0];
   const gpcomp::train::OutputMetrics expected = gpcomp::train::compute_output_metrics(
@@ -370,7 +370,7 @@ TEST(Evaluate, MatchesPredictorAndMetricsComputedByHand) {
   // Without variances: means only, and a note.
   gpcomp::train::FitOptions no_variance = quick_options();
   no_variance.keep_variance = false;
-  const auto means_only = std::make_shared<const gpcomp::Model>(gpcomp::train::fit_gp(data, no_variance).model);
+  const auto means_only = std::make_shared<const gpcomp::runtime::Model>(gpcomp::train::fit_gp(data, no_variance).model);
   const gpcomp::train::ModelEvaluation mean_ev = gpcomp::train::evaluate(means_only, test);
   EXPECT_EQ(mean_ev.stds.size(), 0);
   EXPECT_EQ(mean_ev.notes.size(), 1u);
@@ -390,7 +390,7 @@ TEST(CrossValidate, ReturnsItsRanking) {
   }
   // LOO needs an exact GP; asked with a sparse method it is refused before any fit, by field.
   gpcomp::train::FitOptions vfe = quick_options();
-  vfe.method = gpcomp::ModelMethod::vfe;
+  vfe.method = gpcomp::runtime::ModelMethod::vfe;
   vfe.inducing = 10;
   gpcomp::train::CrossValidationOptions loo;
   loo.with_loo = true;
@@ -482,8 +482,8 @@ TEST(CrossValidate, LooMatchesBruteForceAtFixedHyperparameters) {
   options.with_loo = true;
   const auto cv = gpcomp::train::cross_validate(data, {"matern52_ard"}, base, {}, options);
   const gpcomp::train::KernelCvResult& r = cv.kernels[0];
-  const gpcomp::Model& full = r.model;
-  const gpcomp::OutputModel& om = full.outputs[0];
+  const gpcomp::runtime::Model& full = r.model;
+  const gpcomp::runtime::OutputModel& om = full.outputs[0];
   ASSERT_EQ(r.loo_means.size(), 1u);
   const Eigen::Index n = data.rows();
   // K = N folds, each refitted (factorised) on the other N - 1 rows at the all-data
@@ -491,7 +491,7 @@ TEST(CrossValidate, LooMatchesBruteForceAtFixedHyperparameters) {
   for (const gpcomp::train::Fold& fold : gpcomp::train::make_folds(n, static_cast<int>(n))) {
     ASSERT_EQ(fold.test.size(), 1u);
     const Eigen::Index i = fold.test[0];
-    gpcomp::Model model = full;
+    gpcomp::runtime::Model model = full;
     model.training_inputs.resize(n - 1, data.input_dim());
     Eigen::VectorXd z(n - 1);
     for (std::size_t p = 0; p < fold.train.size(); ++p) {
@@ -507,10 +507,10 @@ TEST(CrossValidate, LooMatchesBruteForceAtFixedHyperparameters) {
     model.outputs[0].alpha = post.alpha;
     model.outputs[0].cholesky = post.cholesky;
     model.outputs[0].jitter = post.jitter;
-    gpcomp::Predictor predictor(std::make_shared<const gpcomp::Model>(model), gpcomp::VarianceKind::observation);
+    gpcomp::runtime::Predictor predictor(std::make_shared<const gpcomp::runtime::Model>(model), gpcomp::runtime::VarianceKind::observation);
     const Eigen::VectorXd x = data.inputs.row(i).transpose();
     double mean = 0.0, var = 0.0;
-    ASSERT_EQ(predictor.predict(x.data(), &mean, &var), gpcomp::PredictStatus::ok);
+    ASSERT_EQ(predictor.predict(x.data(), &mean, &var), gpcomp::runtime::PredictStatus::ok);
     EXPECT_NEAR(r.loo_means[0][i], mean, 1e-8 * std::max(1.0, std::abs(mean))) << "row " << i;
     EXPECT_NEAR(r.loo_variances[0][i], var, 1e-8 * std::max(1.0, var)) << "row " << i;
   }

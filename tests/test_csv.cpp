@@ -404,7 +404,7 @@ TEST_F(CsvTest, ExponentsBeyondAnyIntegerAreOutOfRange) {
 // The input libFuzzer wrote for that overflow (fuzz_csv, 150 s into a campaign); it is also
 // replayed from fuzz/regressions/fuzz_csv/.
 TEST_F(CsvTest, FuzzReproducerOfTheExponentOverflowIsRefused) {
-  const auto bytes = gpcomp::base64_decode(
+  const auto bytes = gpcomp::runtime::base64_decode(
       "IyBnZQpwdCx0YQo0N2UwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDAwMDA5MjIzMzcyMDM2ODU0Nzc1ODA3LCEBACI=");
   ASSERT_TRUE(bytes.has_value());
   const std::string text(bytes->begin(), bytes->end());

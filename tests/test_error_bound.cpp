@@ -20,7 +20,7 @@
 #include "gpcomp/train/exact_gp.hpp"
 #include "test_support.hpp"
 
-namespace gpcomp {
+namespace gpcomp::runtime {
 namespace {
 
 using Eigen::Index;
@@ -275,4 +275,4 @@ TEST(ErrorBoundFile, RoundTripsAndRejectsBadValues) {
 }
 
 }  // namespace
-}  // namespace gpcomp
+}  // namespace gpcomp::runtime

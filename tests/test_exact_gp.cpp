@@ -28,6 +28,14 @@
 #include "gpcomp/train/standardization.hpp"
 
 namespace gpcomp::train {
+using runtime::Kernel;
+using runtime::Model;
+using runtime::PredictStatus;
+using runtime::Predictor;
+using runtime::Standardization;
+using runtime::VarianceKind;
+using runtime::gp_parameter_names;
+
 namespace {
 
 using Eigen::Index;

@@ -189,7 +189,7 @@ TEST(Fit, NoneEvaluatesAtTheInitialValues) {
 }
 
 TEST(Fit, DataDrivenStartUsesTheSpreadAndVariance) {
-  const gpcomp::Kernel kernel = gpcomp::Kernel::parse("se_ard + linear", 2);
+  const gpcomp::runtime::Kernel kernel = gpcomp::runtime::Kernel::parse("se_ard + linear", 2);
   Eigen::MatrixXd z(3, 2);
   z << -1, 0, 0, 2, 1, 4;
   const Eigen::VectorXd y = Eigen::Vector3d(-1.0, 0.0, 1.0);
@@ -357,15 +357,15 @@ TEST(Fit, BadOptionFieldsAreNamedByField) {
   o.block_rows = 0;
   EXPECT_NE(message(o).find("FitOptions::block_rows must be at least 1"), std::string::npos);
   o = {};
-  o.method = gpcomp::ModelMethod::vfe;
+  o.method = gpcomp::runtime::ModelMethod::vfe;
   o.inducing = 21;
   EXPECT_NE(message(o).find("FitOptions::inducing 21 is more than the 20 rows"), std::string::npos);
-  for (const gpcomp::ModelMethod m : {gpcomp::ModelMethod::sod, gpcomp::ModelMethod::fitc, gpcomp::ModelMethod::vfe}) {
+  for (const gpcomp::runtime::ModelMethod m : {gpcomp::runtime::ModelMethod::sod, gpcomp::runtime::ModelMethod::fitc, gpcomp::runtime::ModelMethod::vfe}) {
     o = {};
     o.method = m;
     o.inducing = 5;
     o.objective = FitOptions::Objective::loo;
-    EXPECT_NE(message(o).find("FitOptions::objective loo needs an exact GP"), std::string::npos) << gpcomp::method_name(m);
+    EXPECT_NE(message(o).find("FitOptions::objective loo needs an exact GP"), std::string::npos) << gpcomp::runtime::method_name(m);
   }
   // Unknown names in the maps name the map.
   o = {};

@@ -44,9 +44,9 @@ struct Measures {
 };
 
 Measures measure(const gpcomp::train::Dataset& data, const FitResult& fit, Eigen::Index output, const std::string& kernel) {
-  const gpcomp::Standardization xs = gpcomp::train::fit_standardization(data.inputs);
-  const gpcomp::Standardization ys = gpcomp::train::fit_standardization(data.outputs.col(output));
-  gpcomp::train::ExactGp gp(gpcomp::Kernel::parse(kernel, static_cast<int>(data.input_dim())),
+  const gpcomp::runtime::Standardization xs = gpcomp::train::fit_standardization(data.inputs);
+  const gpcomp::runtime::Standardization ys = gpcomp::train::fit_standardization(data.outputs.col(output));
+  gpcomp::train::ExactGp gp(gpcomp::runtime::Kernel::parse(kernel, static_cast<int>(data.input_dim())),
                      gpcomp::train::standardize(data.inputs, xs), gpcomp::train::standardize(data.outputs.col(output), ys).col(0));
   const Eigen::VectorXd& theta = fit.outputs[static_cast<std::size_t>(output)].log_parameters;
   Measures m;

@@ -41,13 +41,13 @@ json seed_document(const std::string& name) { return json::from_cbor(seed_bytes(
 void with_fresh_checksum(json& document) {
   document.erase("checksum");
   const std::vector<std::uint8_t> cbor = json::to_cbor(document);
-  document["checksum"] = {{"algorithm", "sha256"}, {"value", gpcomp::sha256_hex(std::span<const std::uint8_t>(cbor))}};
+  document["checksum"] = {{"algorithm", "sha256"}, {"value", gpcomp::runtime::sha256_hex(std::span<const std::uint8_t>(cbor))}};
 }
 
 // The message of loading `document` once its checksum is made to match: what a crafted file gets.
 std::string crafted_error(json document) {
   with_fresh_checksum(document);
-  return error_message([&] { gpcomp::model_from_json(document, "crafted"); }, ErrorCode::bad_model);
+  return error_message([&] { gpcomp::runtime::model_from_json(document, "crafted"); }, ErrorCode::bad_model);
 }
 
 json doubles(const std::vector<double>& values) {
@@ -59,7 +59,7 @@ json doubles(const std::vector<double>& values) {
 TEST(FuzzSeeds, LoadWithTheirChecksums) {
   for (const char* name : {"exact_v3.cbor", "sod_v3.cbor", "fitc_v3.cbor", "vfe_v3.cbor", "sod_v2.cbor"}) {
     const std::vector<std::uint8_t> bytes = seed_bytes(name);
-    EXPECT_NO_THROW(gpcomp::model_from_bytes(bytes, gpcomp::ModelEncoding::cbor, name)) << name;
+    EXPECT_NO_THROW(gpcomp::runtime::model_from_bytes(bytes, gpcomp::runtime::ModelEncoding::cbor, name)) << name;
   }
 }
 
@@ -68,17 +68,17 @@ TEST(FuzzSeeds, LoadWithTheirChecksums) {
 TEST(ModelLoadOptions, WithoutChecksumVerificationEditedFilesLoadAndBadOnesStillFail) {
   json edited = seed_document("exact_v3.cbor");
   edited["outputs"][0]["target_mean"] = 7.5;
-  gpcomp::ModelLoadOptions unchecked;
+  gpcomp::runtime::ModelLoadOptions unchecked;
   unchecked.verify_checksum = false;
-  EXPECT_TRUE(contains(error_message([&] { gpcomp::model_from_json(edited, "edited"); }, ErrorCode::bad_model),
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::runtime::model_from_json(edited, "edited"); }, ErrorCode::bad_model),
                        "checksum mismatch"));
-  EXPECT_EQ(gpcomp::model_from_json(edited, "edited", unchecked).outputs[0].target_mean, 7.5);
+  EXPECT_EQ(gpcomp::runtime::model_from_json(edited, "edited", unchecked).outputs[0].target_mean, 7.5);
   edited.erase("checksum");
-  EXPECT_TRUE(contains(error_message([&] { gpcomp::model_from_json(edited, "edited"); }, ErrorCode::bad_model),
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::runtime::model_from_json(edited, "edited"); }, ErrorCode::bad_model),
                        "has no 'checksum'"));
-  EXPECT_NO_THROW(gpcomp::model_from_json(edited, "edited", unchecked));
+  EXPECT_NO_THROW(gpcomp::runtime::model_from_json(edited, "edited", unchecked));
   edited["outputs"][0]["jitter"] = -1.0;
-  EXPECT_EQ(error_message([&] { gpcomp::model_from_json(edited, "edited", unchecked); }, ErrorCode::bad_model),
+  EXPECT_EQ(error_message([&] { gpcomp::runtime::model_from_json(edited, "edited", unchecked); }, ErrorCode::bad_model),
             "edited: outputs[0].jitter is negative");
 }
 
@@ -91,10 +91,10 @@ TEST(FuzzRegression, TextThatIsNotUtf8IsABadModel) {
   std::ifstream in(path, std::ios::binary);
   ASSERT_TRUE(in) << path;
   const std::vector<std::uint8_t> bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  gpcomp::ModelLoadOptions unchecked;
+  gpcomp::runtime::ModelLoadOptions unchecked;
   unchecked.verify_checksum = false;
   const std::string message = error_message(
-      [&] { gpcomp::model_from_bytes(bytes, gpcomp::ModelEncoding::cbor, "bad.cbor", unchecked); }, ErrorCode::bad_model);
+      [&] { gpcomp::runtime::model_from_bytes(bytes, gpcomp::runtime::ModelEncoding::cbor, "bad.cbor", unchecked); }, ErrorCode::bad_model);
   EXPECT_NE(message.find("bad.cbor"), std::string::npos) << message;
 }
 
@@ -116,18 +116,18 @@ TEST(FuzzRegression, DeeplyNestedModelFilesAreRefused) {
   const std::string text = R"({"format": "gpcomp-model", "version": 3, "x": )" + std::string(depth, '[') +
                            std::string(depth, ']') + "}";
   const std::vector<std::uint8_t> json_bytes(text.begin(), text.end());
-  EXPECT_TRUE(contains(error_message([&] { gpcomp::model_from_bytes(json_bytes, gpcomp::ModelEncoding::json, "deep.json"); },
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::runtime::model_from_bytes(json_bytes, gpcomp::runtime::ModelEncoding::json, "deep.json"); },
                                      ErrorCode::bad_model),
                        "deep.json: nested deeper than 64 levels"));
   std::vector<std::uint8_t> cbor_bytes(depth, 0x81);  // an array of one element, a million times
   cbor_bytes.push_back(0x01);
-  EXPECT_TRUE(contains(error_message([&] { gpcomp::model_from_bytes(cbor_bytes, gpcomp::ModelEncoding::cbor, "deep.cbor"); },
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::runtime::model_from_bytes(cbor_bytes, gpcomp::runtime::ModelEncoding::cbor, "deep.cbor"); },
                                      ErrorCode::bad_model),
                        "deep.cbor: nested deeper than 64 levels"));
   // 64 levels are still read (and then refused as not a model).
   const std::string shallow = std::string(64, '[') + std::string(64, ']');
-  EXPECT_TRUE(contains(error_message([&] { gpcomp::model_from_bytes(std::vector<std::uint8_t>(shallow.begin(), shallow.end()),
-                                                                    gpcomp::ModelEncoding::json, "shallow.json"); },
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::runtime::model_from_bytes(std::vector<std::uint8_t>(shallow.begin(), shallow.end()),
+                                                                    gpcomp::runtime::ModelEncoding::json, "shallow.json"); },
                                      ErrorCode::bad_model),
                        "top level is not an object"));
 }
@@ -135,9 +135,9 @@ TEST(FuzzRegression, DeeplyNestedModelFilesAreRefused) {
 // A million '(': the recursive-descent parser overflowed the stack.
 TEST(FuzzRegression, DeeplyNestedKernelSpecIsRefused) {
   const std::string deep = std::string(1000000, '(') + "se" + std::string(1000000, ')');
-  EXPECT_TRUE(contains(error_message([&] { gpcomp::Kernel::parse(deep, 1); }, ErrorCode::bad_kernel_spec),
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::runtime::Kernel::parse(deep, 1); }, ErrorCode::bad_kernel_spec),
                        "parentheses nested too deep at position 65"));
-  EXPECT_EQ(gpcomp::Kernel::parse(std::string(64, '(') + "se + linear" + std::string(64, ')'), 1).spec(), "se + linear");
+  EXPECT_EQ(gpcomp::runtime::Kernel::parse(std::string(64, '(') + "se + linear" + std::string(64, ')'), 1).spec(), "se + linear");
   // The same spec inside a model file.
   json document = seed_document("exact_v3.cbor");
   document["outputs"][0]["kernel"] = deep.substr(999900, 200);  // 100 '(', "se", 98 ')'
@@ -149,9 +149,9 @@ TEST(FuzzRegression, DeeplyNestedKernelSpecIsRefused) {
 TEST(FuzzRegression, KernelSpecsWithTooManyHyperparametersAreRefused) {
   std::string many = "se_ard";
   for (int t = 1; t < 200; ++t) many += " + se_ard";
-  EXPECT_TRUE(contains(error_message([&] { gpcomp::Kernel::parse(many, 1000); }, ErrorCode::bad_kernel_spec),
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::runtime::Kernel::parse(many, 1000); }, ErrorCode::bad_kernel_spec),
                        "too many hyperparameters"));
-  EXPECT_EQ(gpcomp::Kernel::parse(many, 10).parameter_count(), 200 * 11);  // small enough: parsed
+  EXPECT_EQ(gpcomp::runtime::Kernel::parse(many, 10).parameter_count(), 200 * 11);  // small enough: parsed
 }
 
 // fuzz_fit_flags: a number beyond the range of a double in an --init JSON file made

@@ -11,6 +11,10 @@
 #include "test_support.hpp"
 
 namespace gpcomp::train {
+using runtime::Kernel;
+using runtime::gp_default_bounds;
+using runtime::gp_parameter_names;
+
 namespace {
 
 using test_support::kKernelSpecs;

@@ -18,6 +18,14 @@
 #include "test_support.hpp"
 
 namespace gpcomp::train {
+using runtime::Kernel;
+using runtime::Model;
+using runtime::ModelMethod;
+using runtime::OutputModel;
+using runtime::PredictStatus;
+using runtime::Predictor;
+using runtime::is_sparse;
+
 namespace {
 
 using Eigen::Index;

@@ -19,6 +19,9 @@
 #include "test_support.hpp"
 
 namespace gpcomp::train {
+using runtime::Kernel;
+using runtime::gp_parameter_names;
+
 namespace {
 
 using Eigen::Index;

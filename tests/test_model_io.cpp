@@ -27,8 +27,8 @@ using gpcomp::Error;
 using gpcomp::ErrorCode;
 namespace fs = std::filesystem;
 
-gpcomp::Model fitted_model(bool keep_variance = true,
-                           gpcomp::ModelMethod method = gpcomp::ModelMethod::exact) {
+gpcomp::runtime::Model fitted_model(bool keep_variance = true,
+                           gpcomp::runtime::ModelMethod method = gpcomp::runtime::ModelMethod::exact) {
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Eigen::MatrixXd x(30, 3), y(30, 2);
@@ -66,7 +66,7 @@ class ModelFile : public ::testing::Test {
   }
   static std::string load_error(const std::string& p, ErrorCode expected) {
     try {
-      gpcomp::load_model(p);
+      gpcomp::runtime::load_model(p);
     } catch (const Error& e) {
       EXPECT_EQ(e.code(), expected) << e.what();
       return e.what();
@@ -78,15 +78,15 @@ class ModelFile : public ::testing::Test {
   fs::path directory_;
 };
 
-void expect_identical_predictions(const gpcomp::Model& a, const gpcomp::Model& b) {
-  gpcomp::Predictor pa(std::make_shared<const gpcomp::Model>(a)), pb(std::make_shared<const gpcomp::Model>(b));
+void expect_identical_predictions(const gpcomp::runtime::Model& a, const gpcomp::runtime::Model& b) {
+  gpcomp::runtime::Predictor pa(std::make_shared<const gpcomp::runtime::Model>(a)), pb(std::make_shared<const gpcomp::runtime::Model>(b));
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-3.0, 3.0);
   for (int t = 0; t < 50; ++t) {
     const double x[3] = {u(rng), u(rng), u(rng)};
     double ma[2], mb[2], va[2], vb[2];
-    ASSERT_EQ(pa.predict(x, ma, va), gpcomp::PredictStatus::ok);
-    ASSERT_EQ(pb.predict(x, mb, vb), gpcomp::PredictStatus::ok);
+    ASSERT_EQ(pa.predict(x, ma, va), gpcomp::runtime::PredictStatus::ok);
+    ASSERT_EQ(pb.predict(x, mb, vb), gpcomp::runtime::PredictStatus::ok);
     for (int o = 0; o < 2; ++o) {
       EXPECT_EQ(ma[o], mb[o]);  // bit for bit
       EXPECT_EQ(va[o], vb[o]);
@@ -95,10 +95,10 @@ void expect_identical_predictions(const gpcomp::Model& a, const gpcomp::Model& b
 }
 
 TEST_F(ModelFile, JsonAndCborRoundTripsPredictExactlyTheSame) {
-  const gpcomp::Model model = fitted_model();
+  const gpcomp::runtime::Model model = fitted_model();
   for (const char* name : {"model.json", "model.cbor"}) {
-    gpcomp::save_model(model, path(name));
-    const auto loaded = gpcomp::load_model(path(name));
+    gpcomp::runtime::save_model(model, path(name));
+    const auto loaded = gpcomp::runtime::load_model(path(name));
     EXPECT_EQ(loaded->input_names, model.input_names);
     ASSERT_EQ(loaded->outputs.size(), 2u);
     EXPECT_EQ(loaded->outputs[1].name, "r2");
@@ -119,7 +119,7 @@ void with_fresh_checksum(nlohmann::json& document) {
   document.erase("checksum");
   const std::vector<std::uint8_t> cbor = nlohmann::json::to_cbor(document);
   document["checksum"] = {{"algorithm", "sha256"},
-                          {"value", gpcomp::sha256_hex(std::span<const std::uint8_t>(cbor.data(), cbor.size()))}};
+                          {"value", gpcomp::runtime::sha256_hex(std::span<const std::uint8_t>(cbor.data(), cbor.size()))}};
 }
 
 // Every blob of little-endian doubles as an array of numbers: the form of versions 1 and 2.
@@ -136,14 +136,14 @@ void blobs_to_numbers(nlohmann::json& value) {
 
 // Version 2 files (arrays as numbers) still load and predict what the model did.
 TEST_F(ModelFile, VersionTwoFilesStillLoad) {
-  const gpcomp::Model model = fitted_model(true, gpcomp::ModelMethod::vfe);
-  nlohmann::json document = gpcomp::model_to_json(model);
+  const gpcomp::runtime::Model model = fitted_model(true, gpcomp::runtime::ModelMethod::vfe);
+  nlohmann::json document = gpcomp::runtime::model_to_json(model);
   blobs_to_numbers(document);
   document["version"] = 2;
   with_fresh_checksum(document);
   write(path("v2.json"), document.dump(1));
-  const auto loaded = gpcomp::load_model(path("v2.json"));
-  EXPECT_EQ(loaded->method, gpcomp::ModelMethod::vfe);
+  const auto loaded = gpcomp::runtime::load_model(path("v2.json"));
+  EXPECT_EQ(loaded->method, gpcomp::runtime::ModelMethod::vfe);
   expect_identical_predictions(model, *loaded);
 }
 
@@ -153,15 +153,15 @@ TEST_F(ModelFile, LargeArraysAreStoredAsBinary) {
   const Eigen::Index n = 400, d = 3;
   std::mt19937_64 rng(5);
   std::normal_distribution<double> normal;
-  gpcomp::Model model;
+  gpcomp::runtime::Model model;
   for (Eigen::Index k = 0; k < d; ++k) model.input_names.push_back("x" + std::to_string(k));
   model.input_standardization.mean = Eigen::VectorXd::Zero(d);
   model.input_standardization.scale = Eigen::VectorXd::Ones(d);
   model.training_inputs = Eigen::MatrixXd::NullaryExpr(n, d, [&] { return normal(rng); });
   for (const char* name : {"r1", "r2"}) {
-    gpcomp::OutputModel out;
+    gpcomp::runtime::OutputModel out;
     out.name = name;
-    out.kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(d));
+    out.kernel = gpcomp::runtime::Kernel::parse("se_ard", static_cast<int>(d));
     out.log_parameters = Eigen::VectorXd::Zero(d + 2);
     out.alpha = Eigen::VectorXd::NullaryExpr(n, [&] { return normal(rng); });
     out.cholesky = Eigen::MatrixXd::NullaryExpr(n, n, [&] { return normal(rng); }).triangularView<Eigen::Lower>();
@@ -169,12 +169,12 @@ TEST_F(ModelFile, LargeArraysAreStoredAsBinary) {
     model.outputs.push_back(out);
   }
   const double raw = 8.0 * static_cast<double>(n * d + 2 * (n + n * (n + 1) / 2));
-  gpcomp::save_model(model, path("big.cbor"));
-  gpcomp::save_model(model, path("big.json"));
+  gpcomp::runtime::save_model(model, path("big.cbor"));
+  gpcomp::runtime::save_model(model, path("big.json"));
   EXPECT_LE(static_cast<double>(fs::file_size(path("big.cbor"))), 1.1 * raw);
   EXPECT_LE(static_cast<double>(fs::file_size(path("big.json"))), 4.0 / 3.0 * raw + 8192.0);
-  const auto from_json = gpcomp::load_model(path("big.json"));
-  const auto from_cbor = gpcomp::load_model(path("big.cbor"));
+  const auto from_json = gpcomp::runtime::load_model(path("big.json"));
+  const auto from_cbor = gpcomp::runtime::load_model(path("big.cbor"));
   EXPECT_TRUE((from_json->outputs[1].cholesky.array() == model.outputs[1].cholesky.array()).all());
   EXPECT_TRUE((from_cbor->outputs[1].cholesky.array() == model.outputs[1].cholesky.array()).all());
   EXPECT_TRUE((from_cbor->training_inputs.array() == model.training_inputs.array()).all());
@@ -183,7 +183,7 @@ TEST_F(ModelFile, LargeArraysAreStoredAsBinary) {
 }
 
 TEST_F(ModelFile, BadBase64NamesTheMember) {
-  gpcomp::save_model(fitted_model(), path("good.json"));
+  gpcomp::runtime::save_model(fitted_model(), path("good.json"));
   std::string text = read(path("good.json"));
   const std::size_t at = text.find("\"f64le_base64\": \"", text.find("\"alpha\"")) + 20;
   text[at] = '*';
@@ -198,49 +198,49 @@ TEST(Base64, MatchesTheRfcVectorsAndRejectsNonCanonicalText) {
       {"", ""}, {"f", "Zg=="}, {"fo", "Zm8="}, {"foo", "Zm9v"}, {"foob", "Zm9vYg=="}, {"fooba", "Zm9vYmE="},
       {"foobar", "Zm9vYmFy"}};
   for (const auto& [plain, encoded] : vectors) {
-    EXPECT_EQ(gpcomp::base64_encode(bytes(plain)), encoded);
-    const auto decoded = gpcomp::base64_decode(encoded);
+    EXPECT_EQ(gpcomp::runtime::base64_encode(bytes(plain)), encoded);
+    const auto decoded = gpcomp::runtime::base64_decode(encoded);
     ASSERT_TRUE(decoded.has_value()) << encoded;
     EXPECT_EQ(*decoded, bytes(plain));
   }
   std::vector<std::uint8_t> all(256);
   for (int i = 0; i < 256; ++i) all[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i);
-  EXPECT_EQ(gpcomp::base64_decode(gpcomp::base64_encode(all)), all);
+  EXPECT_EQ(gpcomp::runtime::base64_decode(gpcomp::runtime::base64_encode(all)), all);
   for (const char* bad : {"Zg=", "Zh==", "Zm9=v", "Z===", "Zm 9", "Zm9v=", "====", "Zm9*"}) {
-    EXPECT_FALSE(gpcomp::base64_decode(bad).has_value()) << bad;
+    EXPECT_FALSE(gpcomp::runtime::base64_decode(bad).has_value()) << bad;
   }
 }
 
 // A version 1 file (before sparse models: no "method") still loads, as an exact model.
 TEST_F(ModelFile, VersionOneFilesStillLoad) {
-  const gpcomp::Model model = fitted_model();
-  nlohmann::json document = gpcomp::model_to_json(model);
+  const gpcomp::runtime::Model model = fitted_model();
+  nlohmann::json document = gpcomp::runtime::model_to_json(model);
   blobs_to_numbers(document);
   document.erase("checksum");
   document.erase("method");
   document["version"] = 1;
   const std::vector<std::uint8_t> cbor = nlohmann::json::to_cbor(document);
   document["checksum"] = {{"algorithm", "sha256"},
-                          {"value", gpcomp::sha256_hex(std::span<const std::uint8_t>(cbor.data(), cbor.size()))}};
+                          {"value", gpcomp::runtime::sha256_hex(std::span<const std::uint8_t>(cbor.data(), cbor.size()))}};
   write(path("v1.json"), document.dump(1));
-  const auto loaded = gpcomp::load_model(path("v1.json"));
-  EXPECT_EQ(loaded->method, gpcomp::ModelMethod::exact);
+  const auto loaded = gpcomp::runtime::load_model(path("v1.json"));
+  EXPECT_EQ(loaded->method, gpcomp::runtime::ModelMethod::exact);
   expect_identical_predictions(model, *loaded);
 }
 
 // Sparse models carry their method, inducing inputs and both factors, and no training inputs.
 TEST_F(ModelFile, SparseModelsRoundTrip) {
-  for (const auto method : {gpcomp::ModelMethod::vfe, gpcomp::ModelMethod::fitc,
-                            gpcomp::ModelMethod::sod}) {
-    const gpcomp::Model model = fitted_model(true, method);
-    const std::string name = gpcomp::method_name(method);
+  for (const auto method : {gpcomp::runtime::ModelMethod::vfe, gpcomp::runtime::ModelMethod::fitc,
+                            gpcomp::runtime::ModelMethod::sod}) {
+    const gpcomp::runtime::Model model = fitted_model(true, method);
+    const std::string name = gpcomp::runtime::method_name(method);
     SCOPED_TRACE(name);
     for (const std::string& file : {name + ".json", name + ".cbor"}) {
-      gpcomp::save_model(model, path(file));
-      const auto loaded = gpcomp::load_model(path(file));
+      gpcomp::runtime::save_model(model, path(file));
+      const auto loaded = gpcomp::runtime::load_model(path(file));
       EXPECT_EQ(loaded->method, method);
       ASSERT_TRUE(loaded->has_variance());
-      if (method == gpcomp::ModelMethod::sod) {
+      if (method == gpcomp::runtime::ModelMethod::sod) {
         EXPECT_EQ(loaded->training_rows(), 12);
       } else {
         EXPECT_EQ(loaded->training_rows(), 0);
@@ -251,10 +251,10 @@ TEST_F(ModelFile, SparseModelsRoundTrip) {
     }
   }
   // The shape checks know the method: a vfe model whose output lost its inducing inputs.
-  gpcomp::Model broken = fitted_model(true, gpcomp::ModelMethod::vfe);
+  gpcomp::runtime::Model broken = fitted_model(true, gpcomp::runtime::ModelMethod::vfe);
   broken.outputs[0].inducing_inputs.resize(0, 3);
   try {
-    gpcomp::validate_model(broken);
+    gpcomp::runtime::validate_model(broken);
     ADD_FAILURE() << "validate_model accepted a vfe output without inducing inputs";
   } catch (const gpcomp::Error& e) {
     EXPECT_NE(std::string(e.what()).find("needs inducing inputs"), std::string::npos) << e.what();
@@ -262,21 +262,21 @@ TEST_F(ModelFile, SparseModelsRoundTrip) {
 }
 
 TEST_F(ModelFile, WithoutVarianceTheFactorIsOmitted) {
-  const gpcomp::Model model = fitted_model(false);
-  gpcomp::save_model(model, path("mean_only.json"));
-  const auto loaded = gpcomp::load_model(path("mean_only.json"));
+  const gpcomp::runtime::Model model = fitted_model(false);
+  gpcomp::runtime::save_model(model, path("mean_only.json"));
+  const auto loaded = gpcomp::runtime::load_model(path("mean_only.json"));
   EXPECT_FALSE(loaded->has_variance());
-  gpcomp::Predictor predictor(loaded);
+  gpcomp::runtime::Predictor predictor(loaded);
   const double x[3] = {0.1, 0.2, 0.3};
   double mean[2], variance[2];
-  EXPECT_EQ(predictor.predict(x, mean, nullptr), gpcomp::PredictStatus::ok);
-  EXPECT_EQ(predictor.predict(x, mean, variance), gpcomp::PredictStatus::no_variance);
+  EXPECT_EQ(predictor.predict(x, mean, nullptr), gpcomp::runtime::PredictStatus::ok);
+  EXPECT_EQ(predictor.predict(x, mean, variance), gpcomp::runtime::PredictStatus::no_variance);
   EXPECT_LT(fs::file_size(path("mean_only.json")), 20000u);
 }
 
 TEST_F(ModelFile, DamagedFilesAreRejected) {
-  gpcomp::save_model(fitted_model(), path("good.json"));
-  gpcomp::save_model(fitted_model(), path("good.cbor"));
+  gpcomp::runtime::save_model(fitted_model(), path("good.json"));
+  gpcomp::runtime::save_model(fitted_model(), path("good.cbor"));
   const std::string json_text = read(path("good.json"));
   const std::string cbor = read(path("good.cbor"));
 
@@ -322,11 +322,11 @@ TEST_F(ModelFile, ShapeErrorsAreCaughtEvenWithAValidChecksum) {
   std::memcpy(nan_bytes.data(), with_nan.data(), nan_bytes.size());  // little-endian test machines
   short_alphas.push_back({nlohmann::json::binary(nan_bytes), "crafted: outputs[0].alpha[3] is not finite"});
   for (const auto& [alpha, message] : short_alphas) {
-    nlohmann::json document = gpcomp::model_to_json(fitted_model());
+    nlohmann::json document = gpcomp::runtime::model_to_json(fitted_model());
     document["outputs"][0]["alpha"] = alpha;
     with_fresh_checksum(document);
     try {
-      gpcomp::model_from_json(document, "crafted");
+      gpcomp::runtime::model_from_json(document, "crafted");
       ADD_FAILURE() << "accepted";
     } catch (const Error& e) {
       EXPECT_EQ(std::string(e.what()), message);
@@ -335,15 +335,15 @@ TEST_F(ModelFile, ShapeErrorsAreCaughtEvenWithAValidChecksum) {
 }
 
 TEST_F(ModelFile, AFailedSaveLeavesNoFileAndKeepsTheOldOne) {
-  const gpcomp::Model model = fitted_model();
-  EXPECT_THROW(gpcomp::save_model(model, path("no/such/dir/model.json")), Error);
+  const gpcomp::runtime::Model model = fitted_model();
+  EXPECT_THROW(gpcomp::runtime::save_model(model, path("no/such/dir/model.json")), Error);
   EXPECT_FALSE(fs::exists(path("no")));
 
-  gpcomp::save_model(model, path("keep.json"));
+  gpcomp::runtime::save_model(model, path("keep.json"));
   const std::string before = read(path("keep.json"));
-  gpcomp::Model broken = model;
+  gpcomp::runtime::Model broken = model;
   broken.outputs[0].alpha[3] = std::nan("");
-  EXPECT_THROW(gpcomp::save_model(broken, path("keep.json")), Error);
+  EXPECT_THROW(gpcomp::runtime::save_model(broken, path("keep.json")), Error);
   EXPECT_EQ(read(path("keep.json")), before);
   for (const auto& entry : fs::directory_iterator(directory_)) {
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
@@ -352,8 +352,8 @@ TEST_F(ModelFile, AFailedSaveLeavesNoFileAndKeepsTheOldOne) {
 
 // Provenance is a plain struct that fit_gp fills once and the model file carries whole.
 TEST_F(ModelFile, ProvenanceRoundTrips) {
-  gpcomp::Model model = fitted_model(true, gpcomp::ModelMethod::vfe);
-  gpcomp::Provenance& p = model.provenance;
+  gpcomp::runtime::Model model = fitted_model(true, gpcomp::runtime::ModelMethod::vfe);
+  gpcomp::runtime::Provenance& p = model.provenance;
   EXPECT_EQ(p.kernel, "matern52_ard + linear");
   EXPECT_EQ(p.objective, "lml");
   EXPECT_EQ(p.dataset.rows, 30);
@@ -370,8 +370,8 @@ TEST_F(ModelFile, ProvenanceRoundTrips) {
   p.dataset.sha256 = "abc";
   p.cross_validation = {5, "blocked", -1.5, 0.25};
   for (const std::string file : {"p.json", "p.cbor"}) {
-    gpcomp::save_model(model, path(file));
-    const gpcomp::Provenance q = gpcomp::load_model(path(file))->provenance;
+    gpcomp::runtime::save_model(model, path(file));
+    const gpcomp::runtime::Provenance q = gpcomp::runtime::load_model(path(file))->provenance;
     EXPECT_EQ(q.tool, p.tool);
     EXPECT_EQ(q.command_line, p.command_line);
     EXPECT_EQ(q.fitted_at, p.fitted_at);
@@ -398,20 +398,20 @@ TEST_F(ModelFile, ProvenanceRoundTrips) {
 // A version 1 file with free-form provenance (tests/data) loads: method exact (the enum), the
 // provenance members it knows, the others skipped.
 TEST(ModelFileV1, FreeFormProvenanceLoads) {
-  const auto model = gpcomp::load_model(std::string(GPCOMP_TEST_DATA_DIR) + "/c_api_model.json");
-  EXPECT_EQ(model->method, gpcomp::ModelMethod::exact);
+  const auto model = gpcomp::runtime::load_model(std::string(GPCOMP_TEST_DATA_DIR) + "/c_api_model.json");
+  EXPECT_EQ(model->method, gpcomp::runtime::ModelMethod::exact);
   EXPECT_FALSE(model->sparse());
   EXPECT_EQ(model->provenance.tool, "bench_predict --write-fixture");
   EXPECT_EQ(model->provenance.dataset.rows, 0);  // its "rows" is not under "dataset"
 }
 
-std::string sha256_of(std::string_view text, gpcomp::Sha256::Implementation implementation) {
-  gpcomp::Sha256 hasher(implementation);
+std::string sha256_of(std::string_view text, gpcomp::runtime::Sha256::Implementation implementation) {
+  gpcomp::runtime::Sha256 hasher(implementation);
   hasher.update(text);
   return hasher.hex_digest();
 }
 
-class Sha256Known : public ::testing::TestWithParam<gpcomp::Sha256::Implementation> {};
+class Sha256Known : public ::testing::TestWithParam<gpcomp::runtime::Sha256::Implementation> {};
 
 TEST_P(Sha256Known, KnownAnswers) {
   // FIPS 180-4 examples, through the SHA extensions where the CPU has them and the plain rounds.
@@ -421,7 +421,7 @@ TEST_P(Sha256Known, KnownAnswers) {
   EXPECT_EQ(sha256_of("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq", implementation),
             "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
   // Fed in uneven pieces, a million 'a's.
-  gpcomp::Sha256 hasher(implementation);
+  gpcomp::runtime::Sha256 hasher(implementation);
   const std::string piece(977, 'a');
   std::size_t fed = 0;
   while (fed + piece.size() <= 1000000) {
@@ -433,7 +433,7 @@ TEST_P(Sha256Known, KnownAnswers) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Sha256, Sha256Known,
-                         ::testing::Values(gpcomp::Sha256::Implementation::fastest, gpcomp::Sha256::Implementation::portable));
+                         ::testing::Values(gpcomp::runtime::Sha256::Implementation::fastest, gpcomp::runtime::Sha256::Implementation::portable));
 
 TEST(Sha256, FastestAndPortableAgreeOnRandomBytesOfEveryLengthMod64) {
   std::mt19937_64 rng(11);
@@ -441,7 +441,7 @@ TEST(Sha256, FastestAndPortableAgreeOnRandomBytesOfEveryLengthMod64) {
   for (char& c : bytes) c = static_cast<char>(rng() & 0xff);
   for (std::size_t length : {0, 1, 55, 56, 63, 64, 65, 119, 127, 128, 129, 4096, 65537, 70000}) {
     const std::string_view part(bytes.data(), length);
-    EXPECT_EQ(sha256_of(part, gpcomp::Sha256::Implementation::fastest), sha256_of(part, gpcomp::Sha256::Implementation::portable))
+    EXPECT_EQ(sha256_of(part, gpcomp::runtime::Sha256::Implementation::fastest), sha256_of(part, gpcomp::runtime::Sha256::Implementation::portable))
         << length << " bytes";
   }
 }

@@ -23,6 +23,21 @@
 #include "gpcomp/train/standardization.hpp"
 
 namespace gpcomp::train {
+using runtime::AddResult;
+using runtime::AddTrigger;
+using runtime::BasisFamily;
+using runtime::Kernel;
+using runtime::Model;
+using runtime::ModelMethod;
+using runtime::OnlineGp;
+using runtime::OnlineOptions;
+using runtime::OutputModel;
+using runtime::PredictStatus;
+using runtime::Predictor;
+using runtime::Standardization;
+using runtime::VarianceKind;
+using runtime::method_name;
+
 namespace {
 
 using Eigen::Index;

@@ -54,12 +54,12 @@ TEST(FitSettings, TextFormsParseIntoTheirFields) {
   s.basis = "linear";
   s.basis_prior = "vague";
   const gpcomp::train::FitOptions o = gpcomp::options::to_fit_options(s);
-  EXPECT_EQ(o.method, gpcomp::ModelMethod::vfe);
+  EXPECT_EQ(o.method, gpcomp::runtime::ModelMethod::vfe);
   EXPECT_EQ(o.bounds.at("signal_variance").upper, 10.0);
   EXPECT_EQ(o.bounds.at("noise_variance").lower, 1e-6);
   EXPECT_EQ(o.priors.at("noise_variance").describe(), gpcomp::train::parse_prior("gamma:2:1").describe());
   EXPECT_EQ(o.initial_values.at("length_scale[0]"), 0.5);
-  EXPECT_EQ(o.basis, gpcomp::BasisFamily::linear);
+  EXPECT_EQ(o.basis, gpcomp::runtime::BasisFamily::linear);
   EXPECT_EQ(o.basis_prior.kind, gpcomp::train::BasisPrior::Kind::vague);
 }
 

@@ -29,6 +29,16 @@
 #include "gpcomp/train/standardization.hpp"
 
 namespace gpcomp::train {
+using runtime::Kernel;
+using runtime::Model;
+using runtime::OutputModel;
+using runtime::PredictStatus;
+using runtime::Predictor;
+using runtime::Standardization;
+using runtime::VarianceKind;
+using runtime::predict_status_message;
+using runtime::validate_model;
+
 namespace {
 
 using Eigen::Index;

@@ -210,6 +210,21 @@ void free(void* p) noexcept {
 #endif
 
 namespace gpcomp::train {
+using runtime::AddTrigger;
+using runtime::BasisFamily;
+using runtime::Kernel;
+using runtime::Model;
+using runtime::OnlineGp;
+using runtime::OnlineOptions;
+using runtime::PredictStatus;
+using runtime::Predictor;
+using runtime::Standardization;
+using runtime::VarianceKind;
+using runtime::compensation_error_bound;
+using runtime::error_bound_covers;
+using runtime::predict_status_message;
+using runtime::save_model;
+
 namespace {
 
 using Eigen::Index;

@@ -28,6 +28,23 @@
 #include "test_support.hpp"
 
 namespace gpcomp::train {
+using runtime::BasisFamily;
+using runtime::Kernel;
+using runtime::Model;
+using runtime::ModelLoadOptions;
+using runtime::ModelMethod;
+using runtime::OutputModel;
+using runtime::PredictStatus;
+using runtime::Predictor;
+using runtime::RigidBodyBasis;
+using runtime::RigidBodyChain;
+using runtime::RigidBodyRegressor;
+using runtime::load_model;
+using runtime::method_name;
+using runtime::model_from_json;
+using runtime::model_to_json;
+using runtime::save_model;
+
 namespace {
 
 using Eigen::Index;

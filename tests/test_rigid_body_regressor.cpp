@@ -10,7 +10,7 @@
 
 namespace {
 
-using gpcomp::RigidBodyRegressor;
+using gpcomp::runtime::RigidBodyRegressor;
 using gpcomp::dynamics::UrdfChainModel;
 
 // A 3-joint chain with a prismatic joint, tilted axes, off-axis centres of mass, products of
@@ -113,7 +113,7 @@ TEST(RigidBodyRegressor, FrictionColumnsAreViscousAndSmoothedCoulombOnTheirOwnRo
   // Row i does not depend on the bodies below joint i.
   EXPECT_EQ(y.block(1, 0, 2, 10).norm(), 0.0);
   EXPECT_EQ(y.block(2, 10, 1, 10).norm(), 0.0);
-  const std::vector<std::string> names = gpcomp::rigid_body_regressor_column_names(model->rigid_body_chain());
+  const std::vector<std::string> names = gpcomp::runtime::rigid_body_regressor_column_names(model->rigid_body_chain());
   ASSERT_EQ(names.size(), 36u);
   EXPECT_EQ(names[0], "m_j1");
   EXPECT_EQ(names[19], "Izz_j2");

@@ -13,6 +13,10 @@
 #include "gpcomp/train/standardization.hpp"
 
 namespace gpcomp::train {
+using runtime::BasisFamily;
+using runtime::ModelMethod;
+using runtime::Standardization;
+
 namespace {
 
 TEST(RowGroups, DependOnlyOnTheRowCountAndTileTheBlocks) {

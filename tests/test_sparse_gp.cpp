@@ -19,6 +19,15 @@
 #include "test_support.hpp"
 
 namespace gpcomp::train {
+using runtime::BasisFamily;
+using runtime::Kernel;
+using runtime::Model;
+using runtime::ModelMethod;
+using runtime::OutputModel;
+using runtime::PredictStatus;
+using runtime::Predictor;
+using runtime::method_name;
+
 namespace {
 
 using Eigen::Index;

@@ -63,7 +63,7 @@ inline Eigen::MatrixXd random_normal(Eigen::Index rows, Eigen::Index cols, unsig
 }
 
 // The kernel's log-parameters drawn uniformly from [-half_width, half_width], std::mt19937(seed).
-inline Eigen::VectorXd uniform_log_parameters(const Kernel& kernel, double half_width, unsigned seed) {
+inline Eigen::VectorXd uniform_log_parameters(const runtime::Kernel& kernel, double half_width, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-half_width, half_width);
   Eigen::VectorXd theta(kernel.parameter_count());
@@ -85,10 +85,10 @@ inline double richardson_derivative(const std::function<double(const Eigen::Vect
 }
 
 // The OutputModel of a posterior computed at theta on targets y = target_mean + target_scale * f.
-inline OutputModel output_model(std::string name, const Kernel& kernel, const Eigen::VectorXd& theta,
-                                double target_mean, double target_scale, const train::ExactPosterior& post,
-                                bool with_variance = true) {
-  OutputModel out;
+inline runtime::OutputModel output_model(std::string name, const runtime::Kernel& kernel, const Eigen::VectorXd& theta,
+                                         double target_mean, double target_scale, const train::ExactPosterior& post,
+                                         bool with_variance = true) {
+  runtime::OutputModel out;
   out.name = std::move(name);
   out.kernel = kernel;
   out.log_parameters = theta;

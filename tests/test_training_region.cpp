@@ -22,6 +22,14 @@
 #include "test_support.hpp"
 
 namespace gpcomp::train {
+using runtime::Model;
+using runtime::ModelLoadOptions;
+using runtime::TrainingRegion;
+using runtime::load_model;
+using runtime::model_from_json;
+using runtime::model_to_json;
+using runtime::save_model;
+
 namespace {
 
 using Eigen::Index;

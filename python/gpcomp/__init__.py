@@ -47,7 +47,7 @@ def _array(values):
 
 
 class Predictor:
-    """Batch prediction from a frozen model: gpcomp::Predictor in C++, one per thread.
+    """Batch prediction from a frozen model: gpcomp::runtime::Predictor in C++, one per thread.
 
     predict(X) runs every row of X (n x d, float64; read in place when C-contiguous) through
     the runtime predictor with the GIL released, on ``threads`` threads (0: every core), and

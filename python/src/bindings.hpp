@@ -24,7 +24,7 @@ using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecas
 
 // What gpcomp.Model holds: the frozen model, and the fit report when fitted in this process.
 struct PyModel {
-  std::shared_ptr<const Model> model;
+  std::shared_ptr<const runtime::Model> model;
   py::object report = py::none();
 };
 

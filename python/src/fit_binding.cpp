@@ -21,6 +21,8 @@
 #include "gpcomp/train/threads.hpp"
 
 namespace gpcomp::python {
+using runtime::Model;
+
 namespace {
 
 using Settings = gpcomp::options::FitSettings;

@@ -1,6 +1,6 @@
 // gpcomp.Model (a frozen model: load, save, pickle) and gpcomp.Predictor (batch prediction).
 //
-// Predictor.predict runs the rows through gpcomp::Predictor, one per worker thread (a Predictor
+// Predictor.predict runs the rows through gpcomp::runtime::Predictor, one per worker thread (a Predictor
 // is single-threaded by contract), with the GIL released; each row is read in place from the
 // caller's C-contiguous float64 array and written in place into the result. A mutex makes one
 // Python Predictor safe to share between Python threads (calls then take turns).
@@ -24,6 +24,21 @@
 #include "gpcomp/train/threads.hpp"
 
 namespace gpcomp::python {
+using runtime::Model;
+using runtime::ModelEncoding;
+using runtime::OutputModel;
+using runtime::PredictStatus;
+using runtime::Predictor;
+using runtime::VarianceKind;
+using runtime::load_model;
+using runtime::method_name;
+using runtime::model_from_bytes;
+using runtime::model_to_bytes;
+using runtime::predict_status_message;
+using runtime::save_model;
+using runtime::variance_kind_from_name;
+using runtime::variance_kind_name;
+
 namespace {
 
 py::bytes model_bytes(const Model& model, ModelEncoding encoding) { return py::bytes(model_to_bytes(model, encoding)); }

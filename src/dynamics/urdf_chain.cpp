@@ -8,6 +8,10 @@
 #include "kdl_chain.hpp"
 
 namespace gpcomp::dynamics {
+using runtime::RigidBodyChain;
+using runtime::RigidBodyJoint;
+using runtime::kInertialParametersPerBody;
+
 
 Eigen::VectorXd NominalModel::inverse_dynamics(const Eigen::VectorXd& q, const Eigen::VectorXd& dq,
                                                const Eigen::VectorXd& ddq) const {

@@ -7,6 +7,8 @@
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::options {
+using runtime::BasisFamily;
+
 namespace {
 
 // The checks a command line's parser would make, for callers without one (Python).

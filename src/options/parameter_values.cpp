@@ -13,6 +13,8 @@
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::options {
+using runtime::ParameterBounds;
+
 namespace {
 
 // "name=value,name=value" -> pairs.

@@ -9,6 +9,12 @@
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::train {
+using runtime::BasisEvaluator;
+using runtime::BasisFamily;
+using runtime::basis_family_from_name;
+using runtime::basis_size;
+using runtime::evaluate_basis;
+
 
 BasisFamily parse_basis_family(const std::string& name) {
   const std::optional<BasisFamily> family = basis_family_from_name(name);

@@ -22,6 +22,14 @@
 #include "detail/parallel.hpp"
 
 namespace gpcomp::train {
+using runtime::BasisFamily;
+using runtime::Kernel;
+using runtime::Model;
+using runtime::ModelEncoding;
+using runtime::OutputModel;
+using runtime::model_from_bytes;
+using runtime::model_to_bytes;
+
 
 const char* fold_scheme_name(FoldScheme scheme) { return scheme == FoldScheme::blocked ? "blocked" : "random"; }
 

@@ -8,6 +8,18 @@
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::train {
+using runtime::BasisFamily;
+using runtime::ErrorBound;
+using runtime::ErrorBoundMethod;
+using runtime::Kernel;
+using runtime::KernelFamily;
+using runtime::KernelTerm;
+using runtime::Model;
+using runtime::OutputModel;
+using runtime::Standardization;
+using runtime::VarianceKind;
+using runtime::method_name;
+
 namespace {
 
 void require_shapes(const Model& model, const Eigen::MatrixXd& targets, const Eigen::MatrixXd& means,

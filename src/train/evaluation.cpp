@@ -11,6 +11,13 @@
 #include "gpcomp/train/training_region.hpp"
 
 namespace gpcomp::train {
+using runtime::Model;
+using runtime::OutputModel;
+using runtime::PredictStatus;
+using runtime::Predictor;
+using runtime::VarianceKind;
+using runtime::predict_status_message;
+
 namespace {
 
 std::string joined(const std::vector<std::string>& names) {

@@ -9,6 +9,8 @@
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::train {
+using runtime::Kernel;
+
 
 ExactGp::ExactGp(Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets, ExactGpOptions options,
                  Eigen::MatrixXd basis)

@@ -32,6 +32,24 @@
 #include "gpcomp/train/training_region.hpp"
 
 namespace gpcomp::train {
+using runtime::BasisEvaluator;
+using runtime::BasisFamily;
+using runtime::Kernel;
+using runtime::KernelTerm;
+using runtime::Model;
+using runtime::ModelMethod;
+using runtime::OutputModel;
+using runtime::ParameterBounds;
+using runtime::Provenance;
+using runtime::Standardization;
+using runtime::basis_size;
+using runtime::gp_default_bounds;
+using runtime::gp_parameter_names;
+using runtime::is_sparse;
+using runtime::method_name;
+using runtime::model_method_from_name;
+using runtime::validate_model;
+
 namespace {
 
 using Clock = std::chrono::steady_clock;

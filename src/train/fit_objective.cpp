@@ -7,6 +7,10 @@
 #include "gpcomp/train/sparse_gp.hpp"
 
 namespace gpcomp::train::detail {
+using runtime::ModelMethod;
+using runtime::OutputModel;
+using runtime::method_name;
+
 namespace {
 
 constexpr double nan = std::numeric_limits<double>::quiet_NaN();

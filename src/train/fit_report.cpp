@@ -4,6 +4,8 @@
 #include <sstream>
 
 namespace gpcomp::train {
+using runtime::method_name;
+
 
 using nlohmann::json;
 

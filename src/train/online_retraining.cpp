@@ -10,6 +10,14 @@
 #include "gpcomp/train/dataset.hpp"
 
 namespace gpcomp::train {
+using runtime::Model;
+using runtime::OnlineGp;
+using runtime::OnlineOptions;
+using runtime::OutputModel;
+using runtime::PredictStatus;
+using runtime::Predictor;
+using runtime::VarianceKind;
+
 
 namespace {
 

@@ -10,6 +10,13 @@
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::train {
+using runtime::RigidBodyBasis;
+using runtime::RigidBodyChain;
+using runtime::RigidBodyJoint;
+using runtime::RigidBodyRegressor;
+using runtime::rigid_body_chain_problem;
+using runtime::rigid_body_regressor_column_names;
+
 namespace {
 
 using Eigen::Index;

@@ -27,6 +27,11 @@
 #include "detail/parallel.hpp"
 
 namespace gpcomp::train {
+using runtime::Kernel;
+using runtime::ModelMethod;
+using runtime::is_sparse;
+using runtime::method_name;
+
 namespace {
 
 using Eigen::Index;

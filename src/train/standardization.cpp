@@ -3,6 +3,8 @@
 #include <cmath>
 
 namespace gpcomp::train {
+using runtime::Standardization;
+
 
 Standardization fit_standardization(const Eigen::Ref<const Eigen::MatrixXd>& data,
                                     std::vector<Eigen::Index>* constant_columns) {

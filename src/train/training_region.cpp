@@ -9,6 +9,10 @@
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::train {
+using runtime::Model;
+using runtime::OutputModel;
+using runtime::TrainingRegion;
+
 namespace {
 
 // S: the training rows, or every output's inducing inputs stacked.

@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
   }
   gpcomp::train::FitOptions options;
   const gpcomp::train::FitResult fit = gpcomp::train::fit_gp(gpcomp::train::make_dataset(x, y, {"x"}, {"y"}), options);
-  gpcomp::save_model(fit.model, argv[1]);
+  gpcomp::runtime::save_model(fit.model, argv[1]);
   std::cout << "fitted, LML " << fit.outputs[0].log_marginal_likelihood << '\n';
   return 0;
 }

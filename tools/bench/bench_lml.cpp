@@ -47,7 +47,7 @@ using Eigen::VectorXd;
 constexpr unsigned kSeed = 20240611;
 
 struct Problem {
-  gpcomp::Kernel kernel;
+  gpcomp::runtime::Kernel kernel;
   MatrixXd inputs;
   VectorXd targets;
   VectorXd theta;  // kernel's log parameters, then log noise variance
@@ -55,7 +55,7 @@ struct Problem {
 
 Problem make_problem(Index n, int d) {
   Problem p;
-  p.kernel = gpcomp::Kernel::parse("se_ard", d);
+  p.kernel = gpcomp::runtime::Kernel::parse("se_ard", d);
   std::mt19937 rng(kSeed + static_cast<unsigned>(n) * 31u + static_cast<unsigned>(d));
   std::normal_distribution<double> normal;
   p.inputs.resize(n, d);
@@ -134,7 +134,7 @@ MatrixXd rigid_body_basis(const Problem& p) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   gpcomp::train::RigidBodyBasisOptions options;
   for (int j = 0; j < joints; ++j) {
-    gpcomp::RigidBodyJoint joint;
+    gpcomp::runtime::RigidBodyJoint joint;
     joint.name = std::string("j").append(std::to_string(j + 1));
     joint.rotation = Eigen::AngleAxisd(1.5 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
     joint.translation = Eigen::Vector3d(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng));
@@ -147,7 +147,7 @@ MatrixXd rigid_body_basis(const Problem& p) {
   }
   options.share = gpcomp::train::RigidBodyBasisOptions::Share::none;
   const gpcomp::train::RigidBodyBasisPlan plan = gpcomp::train::plan_rigid_body_basis(options, names, {"residual1"}, p.inputs, 1);
-  gpcomp::BasisEvaluator evaluator(gpcomp::BasisFamily::rbd, &plan.basis, p.inputs.cols());
+  gpcomp::runtime::BasisEvaluator evaluator(gpcomp::runtime::BasisFamily::rbd, &plan.basis, p.inputs.cols());
   const auto& columns = plan.output_columns.front();
   return gpcomp::train::basis_matrix(evaluator, static_cast<Index>(columns.size()), 0, columns, 1.0, p.inputs, p.inputs);
 }

@@ -1,6 +1,6 @@
 // Loading a model file: an exact model of 2000 rows, 6 inputs and 2 outputs with their Cholesky
 // factors (about 4 million doubles, 32 MB raw), written once as JSON and as CBOR, then read back
-// by gpcomp::load_model (parse, checksum, validation). Counters: the file's size and its ratio to
+// by gpcomp::runtime::load_model (parse, checksum, validation). Counters: the file's size and its ratio to
 // the raw doubles.
 #include <benchmark/benchmark.h>
 
@@ -14,19 +14,19 @@ namespace {
 
 constexpr Eigen::Index kRows = 2000, kInputs = 6;
 
-gpcomp::Model make_model() {
+gpcomp::runtime::Model make_model() {
   std::mt19937_64 rng(3);
   std::normal_distribution<double> normal;
   const auto random = [&] { return normal(rng); };
-  gpcomp::Model model;
+  gpcomp::runtime::Model model;
   for (Eigen::Index k = 0; k < kInputs; ++k) model.input_names.push_back(std::string("x").append(std::to_string(k)));
   model.input_standardization.mean = Eigen::VectorXd::Zero(kInputs);
   model.input_standardization.scale = Eigen::VectorXd::Ones(kInputs);
   model.training_inputs = Eigen::MatrixXd::NullaryExpr(kRows, kInputs, random);
   for (const char* name : {"residual1", "residual2"}) {
-    gpcomp::OutputModel out;
+    gpcomp::runtime::OutputModel out;
     out.name = name;
-    out.kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(kInputs));
+    out.kernel = gpcomp::runtime::Kernel::parse("se_ard", static_cast<int>(kInputs));
     out.log_parameters = Eigen::VectorXd::Zero(kInputs + 2);
     out.alpha = Eigen::VectorXd::NullaryExpr(kRows, random);
     out.cholesky = Eigen::MatrixXd::NullaryExpr(kRows, kRows, random).triangularView<Eigen::Lower>();
@@ -37,21 +37,21 @@ gpcomp::Model make_model() {
 }
 
 const std::string& model_file(const std::string& extension) {
-  static const gpcomp::Model model = make_model();
+  static const gpcomp::runtime::Model model = make_model();
   static std::string json_path, cbor_path;
   std::string& path = extension == ".cbor" ? cbor_path : json_path;
   if (path.empty()) {
     std::string name = "gpcomp_bench_model";  // append(): GCC 12 warns falsely (-Wrestrict) on operator+
     name.append(extension);
     path = (std::filesystem::temp_directory_path() / name).string();
-    gpcomp::save_model(model, path);
+    gpcomp::runtime::save_model(model, path);
   }
   return path;
 }
 
 void load(benchmark::State& state, const std::string& extension) {
   const std::string& path = model_file(extension);
-  for (auto _ : state) benchmark::DoNotOptimize(gpcomp::load_model(path));
+  for (auto _ : state) benchmark::DoNotOptimize(gpcomp::runtime::load_model(path));
   const double raw = 8.0 * static_cast<double>(kRows * kInputs + 2 * (kRows + kRows * (kRows + 1) / 2));
   const double size = static_cast<double>(std::filesystem::file_size(path));
   state.counters["file_MB"] = size / 1e6;

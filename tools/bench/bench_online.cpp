@@ -1,10 +1,10 @@
-// Time of the online GP's steps (gpcomp::OnlineGp), SE-ARD kernel:
+// Time of the online GP's steps (gpcomp::runtime::OnlineGp), SE-ARD kernel:
 //   BM_OnlineAdd/C/d/outputs      add() on a full window: the trigger test's solve, the append,
 //                                 and the removal of the oldest point (target: C = 500, d = 6,
 //                                 median <= 50 us); counters median_us and p99_us from per-call
 //                                 clocks (steady_clock around each add)
 //   BM_OnlinePredict/C/d/outputs  predict() with the latent variance on the same window
-//   BM_FrozenPredict/C/d/outputs  gpcomp::Predictor on the frozen model the online one starts
+//   BM_FrozenPredict/C/d/outputs  gpcomp::runtime::Predictor on the frozen model the online one starts
 //                                 from (the same C rows): predict's target is "as fast as frozen"
 //   BM_OnlineSparseAdd/M/d/outputs, BM_OnlineSparsePredict/M/d/outputs, BM_FrozenSparsePredict:
 //                                 the same for a VFE model with M inducing inputs (the first M of
@@ -51,24 +51,24 @@ VectorXd target(const MatrixXd& x, std::mt19937_64& rng) {
 // fixed hyperparameters; each output's posterior from `posterior(kernel, theta, z, y_standardised)`
 // written into an OutputModel by `store`.
 template <class Fit>
-std::shared_ptr<const gpcomp::Model> build_model(Index rows, Index d, Index outputs, unsigned long long seed,
-                                                 gpcomp::ModelMethod method, Fit&& fit) {
+std::shared_ptr<const gpcomp::runtime::Model> build_model(Index rows, Index d, Index outputs, unsigned long long seed,
+                                                 gpcomp::runtime::ModelMethod method, Fit&& fit) {
   std::mt19937_64 rng(seed + static_cast<unsigned long long>(rows) * 31 + static_cast<unsigned long long>(d));
-  auto model = std::make_shared<gpcomp::Model>();
+  auto model = std::make_shared<gpcomp::runtime::Model>();
   model->method = method;
   const MatrixXd raw = random_normal(rows, d, rng);
   for (Index k = 0; k < d; ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));
   model->input_standardization = gpcomp::train::fit_standardization(raw);
   const MatrixXd z = gpcomp::train::standardize(raw, model->input_standardization);
-  model->training_inputs = gpcomp::is_sparse(method) ? MatrixXd(0, d) : z;
-  const gpcomp::Kernel kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(d));
+  model->training_inputs = gpcomp::runtime::is_sparse(method) ? MatrixXd(0, d) : z;
+  const gpcomp::runtime::Kernel kernel = gpcomp::runtime::Kernel::parse("se_ard", static_cast<int>(d));
   VectorXd theta = VectorXd::Constant(kernel.parameter_count() + 1, 0.5 * std::log(static_cast<double>(d)));
   theta[0] = 0.0;
   theta[theta.size() - 1] = std::log(0.01);
   for (Index o = 0; o < outputs; ++o) {
     const VectorXd y = target(raw, rng);
-    const gpcomp::Standardization t = gpcomp::train::fit_standardization(y);
-    gpcomp::OutputModel out;
+    const gpcomp::runtime::Standardization t = gpcomp::train::fit_standardization(y);
+    gpcomp::runtime::OutputModel out;
     out.name = std::string("y").append(std::to_string(o));
     out.kernel = kernel;
     out.log_parameters = theta;
@@ -80,10 +80,10 @@ std::shared_ptr<const gpcomp::Model> build_model(Index rows, Index d, Index outp
   return model;
 }
 
-std::shared_ptr<const gpcomp::Model> make_model(Index rows, Index d, Index outputs) {
-  return build_model(rows, d, outputs, 7, gpcomp::ModelMethod::exact,
-                     [](const gpcomp::Kernel& kernel, const VectorXd& theta, const MatrixXd& z, const VectorXd& y,
-                        gpcomp::OutputModel& out) {
+std::shared_ptr<const gpcomp::runtime::Model> make_model(Index rows, Index d, Index outputs) {
+  return build_model(rows, d, outputs, 7, gpcomp::runtime::ModelMethod::exact,
+                     [](const gpcomp::runtime::Kernel& kernel, const VectorXd& theta, const MatrixXd& z, const VectorXd& y,
+                        gpcomp::runtime::OutputModel& out) {
                        gpcomp::train::ExactGp gp(kernel, z, y);
                        const gpcomp::train::ExactPosterior post = gp.posterior(theta);
                        out.alpha = post.alpha;
@@ -93,10 +93,10 @@ std::shared_ptr<const gpcomp::Model> make_model(Index rows, Index d, Index outpu
 }
 
 // VFE with the first M of 4 M rows as inducing inputs.
-std::shared_ptr<const gpcomp::Model> make_sparse_model(Index m, Index d, Index outputs) {
-  return build_model(4 * m, d, outputs, 11, gpcomp::ModelMethod::vfe,
-                     [m](const gpcomp::Kernel& kernel, const VectorXd& theta, const MatrixXd& z, const VectorXd& y,
-                         gpcomp::OutputModel& out) {
+std::shared_ptr<const gpcomp::runtime::Model> make_sparse_model(Index m, Index d, Index outputs) {
+  return build_model(4 * m, d, outputs, 11, gpcomp::runtime::ModelMethod::vfe,
+                     [m](const gpcomp::runtime::Kernel& kernel, const VectorXd& theta, const MatrixXd& z, const VectorXd& y,
+                         gpcomp::runtime::OutputModel& out) {
                        gpcomp::train::SparseGp gp(kernel, z, y, z.topRows(m));
                        const gpcomp::train::SparsePosterior post = gp.posterior(theta);
                        out.alpha = post.alpha;
@@ -119,14 +119,14 @@ struct Stream {
   }
 };
 
-void time_adds(benchmark::State& state, gpcomp::OnlineGp& online, Index d, Index outputs) {
+void time_adds(benchmark::State& state, gpcomp::runtime::OnlineGp& online, Index d, Index outputs) {
   const Stream stream(d, outputs);
   std::vector<double> seconds;
   seconds.reserve(1 << 16);
   Index i = 0;
   for (auto _ : state) {
     const auto begin = std::chrono::steady_clock::now();
-    const gpcomp::AddResult r = online.add(stream.x.col(i).data(), stream.y.col(i).data());
+    const gpcomp::runtime::AddResult r = online.add(stream.x.col(i).data(), stream.y.col(i).data());
     const auto end = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(r);
     if (seconds.size() < seconds.capacity()) seconds.push_back(std::chrono::duration<double>(end - begin).count());
@@ -142,21 +142,21 @@ void time_adds(benchmark::State& state, gpcomp::OnlineGp& online, Index d, Index
 }
 
 // The windowed online GP of range (C, d, outputs): a window of C points, starting full.
-gpcomp::OnlineGp window_online(const benchmark::State& state) {
+gpcomp::runtime::OnlineGp window_online(const benchmark::State& state) {
   const Index c = state.range(0);
-  gpcomp::OnlineOptions options;
+  gpcomp::runtime::OnlineOptions options;
   options.capacity = c;
-  return gpcomp::OnlineGp(make_model(c, state.range(1), state.range(2)), options);
+  return gpcomp::runtime::OnlineGp(make_model(c, state.range(1), state.range(2)), options);
 }
 
 void BM_OnlineAdd(benchmark::State& state) {
-  gpcomp::OnlineGp online = window_online(state);
+  gpcomp::runtime::OnlineGp online = window_online(state);
   time_adds(state, online, state.range(1), state.range(2));
 }
 
 void BM_OnlineSparseAdd(benchmark::State& state) {
   const Index m = state.range(0), d = state.range(1), outputs = state.range(2);
-  gpcomp::OnlineGp online(make_sparse_model(m, d, outputs), gpcomp::OnlineOptions{});
+  gpcomp::runtime::OnlineGp online(make_sparse_model(m, d, outputs), gpcomp::runtime::OnlineOptions{});
   time_adds(state, online, d, outputs);
 }
 
@@ -173,24 +173,24 @@ void predict_loop(benchmark::State& state, auto& predictor, Index d, Index outpu
 
 void BM_OnlineSparsePredict(benchmark::State& state) {
   const Index m = state.range(0), d = state.range(1), outputs = state.range(2);
-  gpcomp::OnlineGp online(make_sparse_model(m, d, outputs), gpcomp::OnlineOptions{});
+  gpcomp::runtime::OnlineGp online(make_sparse_model(m, d, outputs), gpcomp::runtime::OnlineOptions{});
   predict_loop(state, online, d, outputs);
 }
 
 void BM_FrozenSparsePredict(benchmark::State& state) {
   const Index m = state.range(0), d = state.range(1), outputs = state.range(2);
-  gpcomp::Predictor predictor(make_sparse_model(m, d, outputs));
+  gpcomp::runtime::Predictor predictor(make_sparse_model(m, d, outputs));
   predict_loop(state, predictor, d, outputs);
 }
 
 void BM_OnlinePredict(benchmark::State& state) {
-  gpcomp::OnlineGp online = window_online(state);
+  gpcomp::runtime::OnlineGp online = window_online(state);
   predict_loop(state, online, state.range(1), state.range(2));
 }
 
 void BM_FrozenPredict(benchmark::State& state) {
   const Index c = state.range(0), d = state.range(1), outputs = state.range(2);
-  gpcomp::Predictor predictor(make_model(c, d, outputs));
+  gpcomp::runtime::Predictor predictor(make_model(c, d, outputs));
   predict_loop(state, predictor, d, outputs);
 }
 

@@ -1,4 +1,4 @@
-// Single-point prediction time of gpcomp::Predictor, SE-ARD kernel, one output:
+// Single-point prediction time of gpcomp::runtime::Predictor, SE-ARD kernel, one output:
 //   BM_PredictMean/N/d          mean only                 (target: N = 1000, d = 21 <= 5 us)
 //   BM_PredictMeanVariance/N/d  mean + latent variance    (target: N = 1000 <= 150 us)
 //   BM_SparsePredictMean/M/d, BM_SparsePredictMeanVariance/M/d: the same for a VFE model with M
@@ -64,7 +64,7 @@ constexpr int kTestPoints = 16;  // the timed loop cycles through these inputs
 using gpcomp::bench::random_normal;
 
 struct BenchProblem {
-  std::shared_ptr<const gpcomp::Model> model;
+  std::shared_ptr<const gpcomp::runtime::Model> model;
   MatrixXd test_inputs;  // kTestPoints x d, raw units
 };
 
@@ -84,14 +84,14 @@ BenchProblem make_problem(Index n, Index d) {
   VectorXd y = z.array().sin().rowwise().sum() / std::sqrt(static_cast<double>(d));
   y += 0.1 * random_normal(n, 1, rng).col(0);
 
-  auto model = std::make_shared<gpcomp::Model>();
+  auto model = std::make_shared<gpcomp::runtime::Model>();
   for (Index k = 0; k < d; ++k) model->input_names.push_back(std::string("x").append(std::to_string(k)));
   model->input_standardization = gpcomp::train::fit_standardization(raw);
   model->training_inputs = gpcomp::train::standardize(raw, model->input_standardization);
-  const gpcomp::Standardization ts = gpcomp::train::fit_standardization(y);
+  const gpcomp::runtime::Standardization ts = gpcomp::train::fit_standardization(y);
   const VectorXd ys = gpcomp::train::standardize(y, ts).col(0);
 
-  const gpcomp::Kernel kernel = gpcomp::Kernel::parse("se_ard", static_cast<int>(d));
+  const gpcomp::runtime::Kernel kernel = gpcomp::runtime::Kernel::parse("se_ard", static_cast<int>(d));
   VectorXd theta(kernel.parameter_count() + 1);
   theta[0] = 0.0;
   theta.segment(1, d).setConstant(0.5 * std::log(static_cast<double>(d)));
@@ -99,7 +99,7 @@ BenchProblem make_problem(Index n, Index d) {
   gpcomp::train::ExactGp gp(kernel, model->training_inputs, ys);
   const gpcomp::train::ExactPosterior post = gp.posterior(theta);
 
-  gpcomp::OutputModel out;
+  gpcomp::runtime::OutputModel out;
   out.name = "y";
   out.kernel = kernel;
   out.log_parameters = theta;
@@ -127,7 +127,7 @@ BenchProblem make_problem(Index n, Index d) {
 // by fit_gp with `options` at its data-driven start (optimizer "none").
 BenchProblem refit_problem(Index n, Index d, gpcomp::train::FitOptions options) {
   BenchProblem exact = make_problem(n, d);
-  const gpcomp::Model& full = *exact.model;
+  const gpcomp::runtime::Model& full = *exact.model;
   const MatrixXd raw = (full.training_inputs.array().rowwise() * full.input_standardization.scale.transpose().array())
                            .rowwise() + full.input_standardization.mean.transpose().array();
   std::mt19937_64 rng(7);
@@ -136,7 +136,7 @@ BenchProblem refit_problem(Index n, Index d, gpcomp::train::FitOptions options) 
   y.col(0) += 0.1 * random_normal(raw.rows(), 1, rng).col(0);
   options.optimizer.name = "none";
   BenchProblem p;
-  p.model = std::make_shared<gpcomp::Model>(
+  p.model = std::make_shared<gpcomp::runtime::Model>(
       gpcomp::train::fit_gp(gpcomp::train::make_dataset(raw, y, full.input_names, {"y"}), options).model);
   p.test_inputs = exact.test_inputs;
   return p;
@@ -145,15 +145,15 @@ BenchProblem refit_problem(Index n, Index d, gpcomp::train::FitOptions options) 
 // A VFE model with m inducing inputs on 4 m rows.
 BenchProblem make_sparse_problem(Index m, Index d) {
   gpcomp::train::FitOptions options;
-  options.method = gpcomp::ModelMethod::vfe;
+  options.method = gpcomp::runtime::ModelMethod::vfe;
   options.inducing = m;
   return refit_problem(4 * m, d, options);
 }
 
 // An exact model with an explicit basis.
-BenchProblem make_basis_problem(Index n, Index d, gpcomp::BasisFamily basis) {
+BenchProblem make_basis_problem(Index n, Index d, gpcomp::runtime::BasisFamily basis) {
   gpcomp::train::FitOptions options;
-  options.method = gpcomp::ModelMethod::exact;
+  options.method = gpcomp::runtime::ModelMethod::exact;
   options.basis = basis;
   return refit_problem(n, d, options);
 }
@@ -172,14 +172,14 @@ BenchProblem make_rigid_body_problem(Index outputs, bool with_basis) {
   MatrixXd y(n, outputs);
   for (Index o = 0; o < outputs; ++o) y.col(o) = x.topRows(n).col(o).array().sin();
   gpcomp::train::FitOptions options;
-  options.method = gpcomp::ModelMethod::exact;
+  options.method = gpcomp::runtime::ModelMethod::exact;
   options.optimizer.name = "none";
   if (with_basis) {
-    options.basis = gpcomp::BasisFamily::rbd;
+    options.basis = gpcomp::runtime::BasisFamily::rbd;
     options.rigid_body.chain = arm->rigid_body_chain();
   }
   BenchProblem p;
-  p.model = std::make_shared<gpcomp::Model>(
+  p.model = std::make_shared<gpcomp::runtime::Model>(
       gpcomp::train::fit_gp(gpcomp::train::make_dataset(x.topRows(n), y, inputs, names), options).model);
   p.test_inputs = x.bottomRows(kTestPoints);
   return p;
@@ -196,7 +196,7 @@ const BenchProblem& problem(Index n, Index d, bool sparse = false) {
 
 void run_predict(benchmark::State& state, bool with_variance, bool sparse = false) {
   const BenchProblem& p = problem(state.range(0), state.range(1), sparse);
-  gpcomp::Predictor predictor(p.model);
+  gpcomp::runtime::Predictor predictor(p.model);
   // Row-major copies, so that each test input is contiguous.
   std::vector<double> inputs(p.test_inputs.size());
   for (Index i = 0; i < p.test_inputs.rows(); ++i)
@@ -205,7 +205,7 @@ void run_predict(benchmark::State& state, bool with_variance, bool sparse = fals
   int point = 0;
   for (auto _ : state) {
     const double* x = inputs.data() + point * p.test_inputs.cols();
-    const gpcomp::PredictStatus s = predictor.predict(x, &mean, with_variance ? &variance : nullptr);
+    const gpcomp::runtime::PredictStatus s = predictor.predict(x, &mean, with_variance ? &variance : nullptr);
     benchmark::DoNotOptimize(s);
     benchmark::DoNotOptimize(mean);
     benchmark::DoNotOptimize(variance);
@@ -218,7 +218,7 @@ void run_predict(benchmark::State& state, bool with_variance, bool sparse = fals
 
 // Time per call of predict() (all outputs) on the problem's test points.
 void time_predict(benchmark::State& state, const BenchProblem& p, bool with_variance) {
-  gpcomp::Predictor predictor(p.model);
+  gpcomp::runtime::Predictor predictor(p.model);
   const Index d = p.test_inputs.cols(), outputs = p.model->output_dim();
   std::vector<double> inputs(p.test_inputs.size());
   for (Index i = 0; i < p.test_inputs.rows(); ++i)
@@ -226,7 +226,7 @@ void time_predict(benchmark::State& state, const BenchProblem& p, bool with_vari
   std::vector<double> mean(static_cast<std::size_t>(outputs)), variance(static_cast<std::size_t>(outputs));
   int point = 0;
   for (auto _ : state) {
-    const gpcomp::PredictStatus s =
+    const gpcomp::runtime::PredictStatus s =
         predictor.predict(inputs.data() + point * d, mean.data(), with_variance ? variance.data() : nullptr);
     benchmark::DoNotOptimize(s);
     benchmark::DoNotOptimize(mean.data());
@@ -241,7 +241,7 @@ void run_basis_predict(benchmark::State& state, bool with_variance) {
   const auto key = std::make_tuple(state.range(0), state.range(1), state.range(2));
   auto it = cache.find(key);
   if (it == cache.end()) {
-    const gpcomp::BasisFamily basis = state.range(2) == 0 ? gpcomp::BasisFamily::none : gpcomp::BasisFamily::linear;
+    const gpcomp::runtime::BasisFamily basis = state.range(2) == 0 ? gpcomp::runtime::BasisFamily::none : gpcomp::runtime::BasisFamily::linear;
     it = cache.emplace(key, make_basis_problem(state.range(0), state.range(1), basis)).first;
   }
   time_predict(state, it->second, with_variance);
@@ -284,13 +284,13 @@ const char* flag_value(int argc, char** argv, const char* name) {
 
 int export_model(const std::string& path, Index n, Index d) {
   const BenchProblem& p = problem(n, d);
-  gpcomp::save_model(*p.model, path);
+  gpcomp::runtime::save_model(*p.model, path);
   const VectorXd x = p.test_inputs.row(0).transpose();
   double mean = 0.0, latent = 0.0, observation = 0.0;
-  gpcomp::Predictor latent_predictor(p.model, gpcomp::VarianceKind::latent);
-  gpcomp::Predictor observation_predictor(p.model, gpcomp::VarianceKind::observation);
-  if (latent_predictor.predict(x.data(), &mean, &latent) != gpcomp::PredictStatus::ok ||
-      observation_predictor.predict(x.data(), &mean, &observation) != gpcomp::PredictStatus::ok) {
+  gpcomp::runtime::Predictor latent_predictor(p.model, gpcomp::runtime::VarianceKind::latent);
+  gpcomp::runtime::Predictor observation_predictor(p.model, gpcomp::runtime::VarianceKind::observation);
+  if (latent_predictor.predict(x.data(), &mean, &latent) != gpcomp::runtime::PredictStatus::ok ||
+      observation_predictor.predict(x.data(), &mean, &observation) != gpcomp::runtime::PredictStatus::ok) {
     std::fprintf(stderr, "bench_predict: prediction failed\n");
     return 1;
   }
@@ -328,7 +328,7 @@ int write_fixture(const std::string& path) {
   gpcomp::train::FitResult fit = gpcomp::train::fit_gp(data, options);
   fit.model.provenance.tool = "bench_predict --write-fixture";
   fit.model.provenance.dataset.source = "synthetic: tau_a = sin(q) + 0.3 dq, tau_b = 0.5 q dq - 0.2 u, noise 0.01";
-  gpcomp::save_model(fit.model, path);
+  gpcomp::runtime::save_model(fit.model, path);
   std::printf("wrote %s\n", path.c_str());
   return 0;
 }

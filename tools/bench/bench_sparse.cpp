@@ -45,7 +45,7 @@ Problem& problem(Index n, Index m, int method) {
   static std::map<std::tuple<Index, Index, int>, Problem> cache;
   Problem& p = cache[{n, m, method}];
   if (p.gp) return p;
-  const gpcomp::Kernel kernel = gpcomp::Kernel::parse("se_ard", kDim);
+  const gpcomp::runtime::Kernel kernel = gpcomp::runtime::Kernel::parse("se_ard", kDim);
   std::mt19937 rng(20261215u + static_cast<unsigned>(n));
   std::normal_distribution<double> normal;
   MatrixXd x(n, kDim);
@@ -59,7 +59,7 @@ Problem& problem(Index n, Index m, int method) {
   for (int k = 0; k < kDim; ++k) p.theta[1 + k] = std::log(std::sqrt(static_cast<double>(kDim)) * spread(rng));
   p.theta[p.theta.size() - 1] = std::log(0.1);
   gpcomp::train::SparseGpOptions options;
-  options.method = method == 0 ? gpcomp::ModelMethod::vfe : gpcomp::ModelMethod::fitc;
+  options.method = method == 0 ? gpcomp::runtime::ModelMethod::vfe : gpcomp::runtime::ModelMethod::fitc;
   options.threads = bench_threads();
   const MatrixXd u = x.topRows(m);
   p.gp = std::make_unique<gpcomp::train::SparseGp>(kernel, std::move(x), std::move(y), u, options);

@@ -17,9 +17,9 @@ int main(int argc, char** argv) {
   }
   try {
     using namespace gpcomp::train;
-    const auto model = gpcomp::load_model(argv[1]);
+    const auto model = gpcomp::runtime::load_model(argv[1]);
     if (model->sparse()) throw std::runtime_error("an exact model is needed");
-    const gpcomp::OutputModel& out = model->outputs[0];
+    const gpcomp::runtime::OutputModel& out = model->outputs[0];
     const Dataset data = load_dataset(argv[2], model->input_names, {out.name});
     const Eigen::MatrixXd z = standardize(data.inputs, fit_standardization(data.inputs));
     const Eigen::VectorXd y = standardize(data.outputs.col(0), fit_standardization(data.outputs.col(0))).col(0);
@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
     const LmlEvaluation at = gp.log_marginal_likelihood(theta, true);
     std::printf("%s: LML %.10f (stored %.10f), jitter %g\n", out.name.c_str(), at.value, out.log_marginal_likelihood, at.jitter);
     std::printf("%-24s %10s %14s %14s %14s\n", "parameter", "log value", "analytic", "fd h=1e-4", "fd h=1e-6");
-    const auto names = gpcomp::gp_parameter_names(out.kernel);
+    const auto names = gpcomp::runtime::gp_parameter_names(out.kernel);
     for (Eigen::Index i = 0; i < theta.size(); ++i) {
       double fd[2];
       for (int k = 0; k < 2; ++k) {

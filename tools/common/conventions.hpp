@@ -70,7 +70,7 @@ inline void require_out_for_json(bool json, const std::string& out) {
 // when --out is not given.
 inline void write_out(const std::string& out, const std::string& text) {
   if (!out.empty()) {
-    write_file_atomically(out, text);
+    runtime::write_file_atomically(out, text);
     return;
   }
   std::cout << text << std::flush;

@@ -59,7 +59,7 @@ TemporaryDirectory::~TemporaryDirectory() {
 void write_report_folder(const fs::path& dir_given, const std::vector<std::pair<std::string, std::string>>& files) {
   const fs::path dir = dir_given.has_filename() ? dir_given : dir_given.parent_path();  // "out/" -> "out"
   const auto write_into = [&](const fs::path& folder) {
-    for (const auto& [name, contents] : files) gpcomp::write_file_atomically((folder / name).string(), contents);
+    for (const auto& [name, contents] : files) gpcomp::runtime::write_file_atomically((folder / name).string(), contents);
   };
   std::error_code ec;
   if (fs::exists(dir, ec)) {

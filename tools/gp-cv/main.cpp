@@ -510,7 +510,7 @@ void load_job(const Arguments& args, CvJob& job) {
     job.folds = gpcomp::train::make_run_folds(runs.inputs.col(0), args.folds);
   }
   job.base = gpcomp::options::to_fit_options(args.fit);
-  job.data_sha256 = gpcomp::sha256_file_hex(job.data_path);
+  job.data_sha256 = gpcomp::runtime::sha256_file_hex(job.data_path);
 }
 
 gpcomp::train::CrossValidationOptions cv_options(const Arguments& args, bool speaks) {
@@ -570,13 +570,13 @@ gpcomp::train::CrossValidationResult cross_validate(const Arguments& args, CvJob
 
 // The best kernel's all-data model with what only the tool knows (fit_gp wrote the rest).
 void save_best_model(const Arguments& args, const CvJob& job, const gpcomp::train::KernelCvResult& best) {
-  gpcomp::Model model = best.model;
+  gpcomp::runtime::Model model = best.model;
   model.provenance.tool = std::string("gp-cv ").append(gpcomp::version());
   model.provenance.command_line = args.command_line;
   model.provenance.dataset.sha256 = job.data_sha256;
   model.provenance.cross_validation = {args.folds, args.scheme, best.msll.mean, best.smse.mean};
   if (!job.fitted_at.empty()) model.provenance.fitted_at = job.fitted_at;
-  gpcomp::save_model(model, args.out);
+  gpcomp::runtime::save_model(model, args.out);
 }
 
 // mpi: the job's processes under mpirun, else nullptr (one process, no MPI).

@@ -92,7 +92,7 @@ struct Arguments {
 // ---------------------------------------------------------------- evaluation
 
 struct Evaluation {
-  std::shared_ptr<const gpcomp::Model> model;
+  std::shared_ptr<const gpcomp::runtime::Model> model;
   std::vector<std::size_t> lines;  // file line of each test row
   Eigen::MatrixXd inputs;          // M x d, raw units
   Eigen::MatrixXd targets;         // M x m
@@ -103,7 +103,7 @@ struct Evaluation {
   std::optional<gpcomp::train::RegionSplit> region;  // inside / outside the training region
   struct Bound {
     std::string label;  // stored | uniform | requested
-    gpcomp::ErrorBound bound;
+    gpcomp::runtime::ErrorBound bound;
     std::vector<double> coverage;
   };
   std::vector<Bound> bounds;
@@ -121,10 +121,10 @@ std::string join(const std::vector<std::string>& items, const char* separator) {
 // Reads the model's columns from the test file (by name), then gpcomp::train::evaluate.
 Evaluation evaluate(const std::string& model_path, const std::string& data_path) {
   Evaluation ev;
-  ev.model = gpcomp::load_model(model_path);
-  const gpcomp::Model& model = *ev.model;
+  ev.model = gpcomp::runtime::load_model(model_path);
+  const gpcomp::runtime::Model& model = *ev.model;
   std::vector<std::string> output_names;
-  for (const gpcomp::OutputModel& o : model.outputs) output_names.push_back(o.name);
+  for (const gpcomp::runtime::OutputModel& o : model.outputs) output_names.push_back(o.name);
   std::vector<std::string> wanted = model.input_names;
   wanted.insert(wanted.end(), output_names.begin(), output_names.end());
 
@@ -154,9 +154,9 @@ Evaluation evaluate(const std::string& model_path, const std::string& data_path)
 }
 
 // "calibrated:0.99" -> (method, confidence); a usage error names what was expected.
-std::pair<gpcomp::ErrorBoundMethod, double> parse_error_bound(const std::string& text) {
+std::pair<gpcomp::runtime::ErrorBoundMethod, double> parse_error_bound(const std::string& text) {
   const std::size_t colon = text.find(':');
-  const auto method = gpcomp::error_bound_method_from_name(text.substr(0, colon));
+  const auto method = gpcomp::runtime::error_bound_method_from_name(text.substr(0, colon));
   double confidence = 0.0;
   std::size_t used = 0;
   bool number = false;
@@ -176,15 +176,15 @@ std::pair<gpcomp::ErrorBoundMethod, double> parse_error_bound(const std::string&
 // The bounds gp-eval scores: the stored one, the uniform one at 99 % (when it applies and was not
 // asked for) and the requested one.
 void score_bounds(Evaluation& ev, const Arguments& args,
-                  const std::optional<std::pair<gpcomp::ErrorBoundMethod, double>>& requested) {
-  const gpcomp::Model& model = *ev.model;
+                  const std::optional<std::pair<gpcomp::runtime::ErrorBoundMethod, double>>& requested) {
+  const gpcomp::runtime::Model& model = *ev.model;
   if (!model.has_variance()) return;
-  const auto add = [&](const std::string& label, gpcomp::ErrorBound bound) {
+  const auto add = [&](const std::string& label, gpcomp::runtime::ErrorBound bound) {
     std::vector<double> coverage = gpcomp::train::error_bound_coverage(model, bound, ev.targets, ev.means, ev.stds);
     ev.bounds.push_back({label, std::move(bound), std::move(coverage)});
   };
   if (model.error_bound.recorded) add("stored", model.error_bound);
-  if (!requested || requested->first != gpcomp::ErrorBoundMethod::uniform) {
+  if (!requested || requested->first != gpcomp::runtime::ErrorBoundMethod::uniform) {
     try {
       add("uniform", gpcomp::train::uniform_error_bound(model, 0.99));
     } catch (const Error& e) {
@@ -193,7 +193,7 @@ void score_bounds(Evaluation& ev, const Arguments& args,
     }
   }
   if (requested) {
-    add("requested", requested->first == gpcomp::ErrorBoundMethod::calibrated
+    add("requested", requested->first == gpcomp::runtime::ErrorBoundMethod::calibrated
                          ? gpcomp::train::calibrated_error_bound(model, ev.targets, ev.means, ev.stds, requested->second,
                                                                  args.data)
                          : gpcomp::train::uniform_error_bound(model, requested->second));
@@ -202,26 +202,26 @@ void score_bounds(Evaluation& ev, const Arguments& args,
 
 // The model file's form of the bound, with its label and its coverage of the test rows.
 json bound_json(const Evaluation::Bound& b) {
-  json entry = gpcomp::error_bound_to_json(b.bound);
+  json entry = gpcomp::runtime::error_bound_to_json(b.bound);
   entry["label"] = b.label;
   entry["coverage"] = b.coverage;
   return entry;
 }
 
 // "exact GP, 500 training rows" / "vfe, 512 inducing inputs": what the model's predictions cost.
-std::string model_size_text(const gpcomp::Model& model) {
-  if (model.sparse()) return std::string(gpcomp::method_name(model.method)) + ", " + std::to_string(model.basis_rows(0)) + " inducing inputs";
-  return (model.method == gpcomp::ModelMethod::sod ? std::string("exact GP on a subset, ") : std::string("exact GP, ")) +
+std::string model_size_text(const gpcomp::runtime::Model& model) {
+  if (model.sparse()) return std::string(gpcomp::runtime::method_name(model.method)) + ", " + std::to_string(model.basis_rows(0)) + " inducing inputs";
+  return (model.method == gpcomp::runtime::ModelMethod::sod ? std::string("exact GP on a subset, ") : std::string("exact GP, ")) +
          std::to_string(model.training_rows()) + " training rows";
 }
 
 json summary_json(const Evaluation& ev, const std::string& model_path, const std::string& data_path,
                   const json& report) {
-  const gpcomp::Model& model = *ev.model;
+  const gpcomp::runtime::Model& model = *ev.model;
   json outputs = json::array();
   for (std::size_t o = 0; o < ev.metrics.size(); ++o) {
     json entry = gpcomp::train::metrics_to_json(ev.metrics[o]);
-    const gpcomp::OutputModel& out = model.outputs[o];
+    const gpcomp::runtime::OutputModel& out = model.outputs[o];
     if (ev.region) {
       entry["inside_training_region"] = gpcomp::train::metrics_to_json(ev.region->inside[o]);
       entry["outside_training_region"] = gpcomp::train::metrics_to_json(ev.region->outside[o]);
@@ -232,7 +232,7 @@ json summary_json(const Evaluation& ev, const std::string& model_path, const std
     outputs.push_back(std::move(entry));
   }
   std::vector<std::string> output_names;
-  for (const gpcomp::OutputModel& o : model.outputs) output_names.push_back(o.name);
+  for (const gpcomp::runtime::OutputModel& o : model.outputs) output_names.push_back(o.name);
   json region = nullptr;
   if (ev.region) {
     region["definition"] =
@@ -246,12 +246,12 @@ json summary_json(const Evaluation& ev, const std::string& model_path, const std
   return {{"tool", "gp-eval"},
           {"version", gpcomp::version()},
           {"model", model_path},
-          {"model_sha256", gpcomp::sha256_file_hex(model_path)},
-          {"method", gpcomp::method_name(model.method)},
+          {"model_sha256", gpcomp::runtime::sha256_file_hex(model_path)},
+          {"method", gpcomp::runtime::method_name(model.method)},
           {"training_rows", model.training_rows()},
           {"inducing_inputs", model.sparse() ? json(model.basis_rows(0)) : json(nullptr)},
           {"data", data_path},
-          {"data_sha256", gpcomp::sha256_file_hex(data_path)},
+          {"data_sha256", gpcomp::runtime::sha256_file_hex(data_path)},
           {"rows", ev.targets.rows()},
           {"inputs", model.input_names},
           {"outputs", output_names},
@@ -332,7 +332,7 @@ std::vector<std::pair<std::string, std::vector<std::string>>> metric_rows(const 
 
 void print_table(const Evaluation& ev, const std::string& model_path, const std::string& data_path,
                  const std::string& report_html) {
-  const gpcomp::Model& model = *ev.model;
+  const gpcomp::runtime::Model& model = *ev.model;
   std::cout << "gp-eval: model " << model_path << " (" << model.outputs[0].kernel.spec() << ", "
             << model_size_text(model) << ") on " << data_path << ": " << ev.targets.rows() << " rows\n";
   if (model.has_variance()) std::cout << "predictive std: of a new observation (latent + noise variance)\n";
@@ -360,9 +360,9 @@ void print_table(const Evaluation& ev, const std::string& model_path, const std:
   if (!ev.bounds.empty()) {
     std::cout << "\nerror bounds |y - mean| <= beta sigma + offset: beta, offset and the share of test rows inside, per output\n";
     for (const Evaluation::Bound& b : ev.bounds) {
-      std::cout << "  " << std::left << std::setw(10) << b.label << std::right << gpcomp::error_bound_method_name(b.bound.method)
+      std::cout << "  " << std::left << std::setw(10) << b.label << std::right << gpcomp::runtime::error_bound_method_name(b.bound.method)
                 << ' ' << percent_text(b.bound.confidence) << " (sigma "
-                << gpcomp::variance_kind_name(b.bound.variance) << "):";
+                << gpcomp::runtime::variance_kind_name(b.bound.variance) << "):";
       for (std::size_t o = 0; o < b.coverage.size(); ++o) {
         std::cout << "  " << ev.metrics[o].name << " beta " << number_text(b.bound.beta[o], 4) << ", offset "
                   << number_text(b.bound.offset[o], 3) << ", " << percent_text(b.coverage[o]);
@@ -377,10 +377,10 @@ void print_table(const Evaluation& ev, const std::string& model_path, const std:
 // ---------------------------------------------------------------- files
 
 std::string predictions_csv(const Evaluation& ev) {
-  const gpcomp::Model& model = *ev.model;
+  const gpcomp::runtime::Model& model = *ev.model;
   std::string text = "row,line";
   for (const std::string& name : model.input_names) text.append(",").append(name);
-  for (const gpcomp::OutputModel& o : model.outputs) {
+  for (const gpcomp::runtime::OutputModel& o : model.outputs) {
     text.append(",").append(o.name).append(",").append(o.name).append("_mean");
     if (ev.stds.size() > 0) text.append(",").append(o.name).append("_std");
   }
@@ -513,7 +513,7 @@ std::vector<OutputPlots> draw_plots(const Evaluation& ev, const std::string& gnu
 
 std::string make_html(const Evaluation& ev, const json& summary, const std::vector<OutputPlots>& plots,
                       const fs::path& plot_dir) {
-  const gpcomp::Model& model = *ev.model;
+  const gpcomp::runtime::Model& model = *ev.model;
   const std::string model_path = summary.at("model").get<std::string>();
   const std::string data_path = summary.at("data").get<std::string>();
   const gpcomp::tools::report::PageFrame frame{
@@ -535,7 +535,7 @@ std::string make_html(const Evaluation& ev, const json& summary, const std::vect
     << " rows, sha256 <code>" << html_escape(summary.at("data_sha256").get<std::string>().substr(0, 12))
     << "</code>)</td></tr>\n"
     << "<tr><th>inputs</th><td>" << html_escape(join(model.input_names, ", ")) << "</td></tr>\n";
-  for (const gpcomp::OutputModel& o : model.outputs) {
+  for (const gpcomp::runtime::OutputModel& o : model.outputs) {
     h << "<tr><th>output " << html_escape(o.name) << "</th><td>kernel <code>" << html_escape(o.kernel.spec())
       << "</code>, training mean " << html_escape(number_text(o.target_mean)) << ", std "
       << html_escape(number_text(o.target_scale)) << "</td></tr>\n";
@@ -590,7 +590,7 @@ int run(const Arguments& args) {
   if (!args.out.empty() && args.error_bound.empty()) {
     throw Error(ErrorCode::usage, "--out writes the model with the bound of --error-bound; give --error-bound");
   }
-  std::optional<std::pair<gpcomp::ErrorBoundMethod, double>> requested;
+  std::optional<std::pair<gpcomp::runtime::ErrorBoundMethod, double>> requested;
   if (!args.error_bound.empty()) requested = parse_error_bound(args.error_bound);
   Evaluation ev = evaluate(args.model, args.data);
   score_bounds(ev, args, requested);
@@ -617,9 +617,9 @@ int run(const Arguments& args) {
     html = make_html(ev, summary, plots, temporary.path());
   }
   if (!args.out.empty()) {
-    gpcomp::Model bounded = *ev.model;
+    gpcomp::runtime::Model bounded = *ev.model;
     bounded.error_bound = ev.bounds.back().bound;
-    gpcomp::save_model(bounded, args.out);
+    gpcomp::runtime::save_model(bounded, args.out);
   }
   if (write_report) {
     std::vector<std::pair<std::string, std::string>> files = {{"predictions.csv", predictions_csv(ev)},

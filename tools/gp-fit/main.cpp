@@ -195,13 +195,13 @@ FitOutcome fit(const FitJob& job, const MpiJob* mpi) {
 }
 
 // The fitted model with what only the tool knows (fit_gp wrote the rest), saved to --out.
-gpcomp::Model save_fitted_model(const Arguments& args, const FitJob& job, const FitOutcome& outcome) {
-  gpcomp::Model model = outcome.fit.model;
+gpcomp::runtime::Model save_fitted_model(const Arguments& args, const FitJob& job, const FitOutcome& outcome) {
+  gpcomp::runtime::Model model = outcome.fit.model;
   model.provenance.tool = std::string("gp-fit ") + gpcomp::version();
   model.provenance.command_line = args.command_line;
-  model.provenance.dataset.sha256 = gpcomp::sha256_file_hex(job.data_path);
+  model.provenance.dataset.sha256 = gpcomp::runtime::sha256_file_hex(job.data_path);
   if (!job.fitted_at.empty()) model.provenance.fitted_at = job.fitted_at;
-  gpcomp::save_model(model, args.out);
+  gpcomp::runtime::save_model(model, args.out);
   return model;
 }
 
@@ -242,8 +242,8 @@ std::string comma_list(const std::vector<std::string>& names) {
 
 // One output's block of the text summary: objective, starts, hyperparameters, basis.
 void print_output(const gpcomp::train::FitResult& fit, const gpcomp::train::OutputFitReport& r) {
-  const bool sparse = gpcomp::is_sparse(fit.method);
-  std::cout << "\noutput " << r.output << ": " << (sparse ? (fit.method == gpcomp::ModelMethod::vfe ? "VFE bound " : "FITC LML ") : "LML ")
+  const bool sparse = gpcomp::runtime::is_sparse(fit.method);
+  std::cout << "\noutput " << r.output << ": " << (sparse ? (fit.method == gpcomp::runtime::ModelMethod::vfe ? "VFE bound " : "FITC LML ") : "LML ")
             << std::setprecision(6) << r.log_marginal_likelihood;
   if (!sparse && std::isfinite(r.loo_log_probability)) std::cout << ", LOO " << r.loo_log_probability;
   std::cout << " (best of " << r.starts.size() << " starts: #" << r.best_start << "), " << r.iterations << " iterations, "
@@ -273,9 +273,9 @@ void print_output(const gpcomp::train::FitResult& fit, const gpcomp::train::Outp
   std::cout << std::right;
 }
 
-void print_summary(const Arguments& args, const FitJob& job, const gpcomp::train::FitResult& fit, const gpcomp::Model& model) {
-  const bool sparse = gpcomp::is_sparse(fit.method);
-  const std::string method = gpcomp::method_name(fit.method);
+void print_summary(const Arguments& args, const FitJob& job, const gpcomp::train::FitResult& fit, const gpcomp::runtime::Model& model) {
+  const bool sparse = gpcomp::runtime::is_sparse(fit.method);
+  const std::string method = gpcomp::runtime::method_name(fit.method);
   std::cout << "gp-fit: " << model.provenance.dataset.rows << " rows of " << job.data_path << ", kernel "
             << model.outputs[0].kernel.spec() << ", method " << method;
   if (fit.inducing > 0) std::cout << (sparse ? " (M = " : " (subset of ") << fit.inducing << (sparse ? ")" : " rows)");
@@ -292,7 +292,7 @@ int run(const Arguments& args, const MpiJob* mpi) {
   const FitOutcome outcome = fit(job, mpi);
   if (!job.speaks) return 0;
   if (!args.json_output) print_notes(job, outcome);
-  const gpcomp::Model model = save_fitted_model(args, job, outcome);
+  const gpcomp::runtime::Model model = save_fitted_model(args, job, outcome);
 
   std::vector<std::string> warnings = gpcomp::train::fit_warnings(outcome.fit);
   for (std::string& w : warnings) w = gpcomp::tools::with_flag_names(w);

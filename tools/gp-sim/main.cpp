@@ -301,8 +301,8 @@ sim::TrackingOptions::PayloadChange parse_payload_change(const std::string& text
 }
 
 // "always", "error:KAPPA", "variance:RATIO".
-gpcomp::AddTrigger parse_trigger(const std::string& text) {
-  gpcomp::AddTrigger trigger;
+gpcomp::runtime::AddTrigger parse_trigger(const std::string& text) {
+  gpcomp::runtime::AddTrigger trigger;
   if (text == "always") return trigger;
   const std::size_t colon = text.find(':');
   const std::string kind = text.substr(0, colon);
@@ -319,7 +319,7 @@ gpcomp::AddTrigger parse_trigger(const std::string& text) {
   if ((kind != "error" && kind != "variance") || !(value >= 0.0) || !std::isfinite(value)) {
     throw Error(ErrorCode::usage, "--online-trigger " + text + ": expected always, error:KAPPA or variance:RATIO (numbers >= 0)");
   }
-  trigger.kind = kind == "error" ? gpcomp::AddTrigger::Kind::error : gpcomp::AddTrigger::Kind::variance;
+  trigger.kind = kind == "error" ? gpcomp::runtime::AddTrigger::Kind::error : gpcomp::runtime::AddTrigger::Kind::variance;
   if (kind == "error") trigger.kappa = value; else trigger.variance_ratio = value;
   return trigger;
 }
@@ -356,21 +356,21 @@ double percentile(std::vector<double> values, double p) {
 
 // The prior variance per output at x, for the confidence weight (Predictor::prior_variance); ones,
 // unused, where the policy needs none (no predictor).
-bool prior_variance_or_ones(gpcomp::Predictor* predictor, const Eigen::VectorXd& x, Eigen::VectorXd& prior) {
+bool prior_variance_or_ones(gpcomp::runtime::Predictor* predictor, const Eigen::VectorXd& x, Eigen::VectorXd& prior) {
   if (predictor == nullptr) {
     prior.setOnes();
     return true;
   }
-  return predictor->prior_variance(x.data(), prior.data()) == gpcomp::PredictStatus::ok;
+  return predictor->prior_variance(x.data(), prior.data()) == gpcomp::runtime::PredictStatus::ok;
 }
 
 // The runtime predictor as the closed loop's residual model.
-sim::ResidualModel residual_model(std::shared_ptr<const gpcomp::Model> model, bool want_prior) {
-  auto predictor = std::make_shared<gpcomp::Predictor>(model, gpcomp::VarianceKind::latent);
+sim::ResidualModel residual_model(std::shared_ptr<const gpcomp::runtime::Model> model, bool want_prior) {
+  auto predictor = std::make_shared<gpcomp::runtime::Predictor>(model, gpcomp::runtime::VarianceKind::latent);
   const bool variance = model->has_variance();
   return [predictor, want_prior, variance](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
                                             Eigen::VectorXd& prior) {
-    if (predictor->predict(x.data(), mean.data(), variance ? var.data() : nullptr) != gpcomp::PredictStatus::ok) {
+    if (predictor->predict(x.data(), mean.data(), variance ? var.data() : nullptr) != gpcomp::runtime::PredictStatus::ok) {
       return false;
     }
     if (!variance) var.setZero();
@@ -380,22 +380,22 @@ sim::ResidualModel residual_model(std::shared_ptr<const gpcomp::Model> model, bo
 
 // The online GP as the closed loop's residual model and learner (one object, shared).
 struct OnlineController {
-  std::shared_ptr<gpcomp::OnlineGp> online;
+  std::shared_ptr<gpcomp::runtime::OnlineGp> online;
   sim::ResidualModel model;
   sim::ResidualLearner learner;
 };
 
-OnlineController online_controller(std::shared_ptr<const gpcomp::Model> model, const gpcomp::OnlineOptions& options,
+OnlineController online_controller(std::shared_ptr<const gpcomp::runtime::Model> model, const gpcomp::runtime::OnlineOptions& options,
                                    bool want_prior) {
   OnlineController c;
-  c.online = std::make_shared<gpcomp::OnlineGp>(model, options);
+  c.online = std::make_shared<gpcomp::runtime::OnlineGp>(model, options);
   auto online = c.online;
   // The online GP keeps the model's hyperparameters, so its prior is the model's.
-  std::shared_ptr<gpcomp::Predictor> priors;
-  if (want_prior) priors = std::make_shared<gpcomp::Predictor>(model);
+  std::shared_ptr<gpcomp::runtime::Predictor> priors;
+  if (want_prior) priors = std::make_shared<gpcomp::runtime::Predictor>(model);
   c.model = [online, priors](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
                              Eigen::VectorXd& prior) {
-    if (online->predict(x.data(), mean.data(), var.data()) != gpcomp::PredictStatus::ok) return false;
+    if (online->predict(x.data(), mean.data(), var.data()) != gpcomp::runtime::PredictStatus::ok) return false;
     return prior_variance_or_ones(priors.get(), x, prior);
   };
   c.learner = [online](const Eigen::VectorXd& x, const Eigen::VectorXd& residual) { online->add(x.data(), residual.data()); };
@@ -410,7 +410,7 @@ OnlineController online_controller(std::shared_ptr<const gpcomp::Model> model, c
 constexpr std::size_t kRetrainEvery = 4;  // the refit keeps every 4th step's point (as planar2.csv's rows)
 
 struct RetrainingController {
-  std::shared_ptr<gpcomp::OnlineExchange> exchange;
+  std::shared_ptr<gpcomp::runtime::OnlineExchange> exchange;
   sim::ResidualModel model;
   sim::ResidualLearner learner;
   std::shared_ptr<int> refits = std::make_shared<int>(0);
@@ -418,17 +418,17 @@ struct RetrainingController {
   std::shared_ptr<std::string> failure = std::make_shared<std::string>();
 };
 
-RetrainingController retraining_controller(std::shared_ptr<const gpcomp::Model> model,
-                                           const gpcomp::OnlineOptions& options, double every, double dt,
+RetrainingController retraining_controller(std::shared_ptr<const gpcomp::runtime::Model> model,
+                                           const gpcomp::runtime::OnlineOptions& options, double every, double dt,
                                            Eigen::Index rows, bool want_prior, int threads, std::uint64_t seed) {
-  for (const gpcomp::OutputModel& o : model->outputs) {
+  for (const gpcomp::runtime::OutputModel& o : model->outputs) {
     if (o.kernel.spec() != model->outputs.front().kernel.spec()) {
       throw Error(ErrorCode::usage, "--retrain-every refits every output with one kernel; this model's outputs have '" +
                                         model->outputs.front().kernel.spec() + "' and '" + o.kernel.spec() + "'");
     }
   }
   RetrainingController c;
-  c.exchange = std::make_shared<gpcomp::OnlineExchange>(std::make_unique<gpcomp::OnlineGp>(model, options));
+  c.exchange = std::make_shared<gpcomp::runtime::OnlineExchange>(std::make_unique<gpcomp::runtime::OnlineGp>(model, options));
   gpcomp::train::FitOptions fit;
   fit.method = model->method;
   if (model->sparse()) fit.inducing = model->outputs.front().inducing_inputs.rows();
@@ -449,14 +449,14 @@ RetrainingController retraining_controller(std::shared_ptr<const gpcomp::Model> 
   auto exchange = c.exchange;
   // The prior follows the model in use: a refit's Predictor waits with it and is taken with it.
   struct PriorPredictors {
-    std::shared_ptr<gpcomp::Predictor> current, waiting;
+    std::shared_ptr<gpcomp::runtime::Predictor> current, waiting;
   };
   auto priors = std::make_shared<PriorPredictors>();
-  if (want_prior) priors->current = std::make_shared<gpcomp::Predictor>(model);
+  if (want_prior) priors->current = std::make_shared<gpcomp::runtime::Predictor>(model);
   c.model = [exchange, priors](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
                                Eigen::VectorXd& prior) {
     if (exchange->accept() && priors->current) priors->current = std::move(priors->waiting);
-    if (exchange->online().predict(x.data(), mean.data(), var.data()) != gpcomp::PredictStatus::ok) return false;
+    if (exchange->online().predict(x.data(), mean.data(), var.data()) != gpcomp::runtime::PredictStatus::ok) return false;
     return prior_variance_or_ones(priors->current.get(), x, prior);
   };
   auto refits = c.refits;
@@ -482,8 +482,8 @@ RetrainingController retraining_controller(std::shared_ptr<const gpcomp::Model> 
     }
     try {
       const auto refitted = gpcomp::train::refit_model(exchange->online().model(), x_rows, y_rows, fit);
-      auto fresh = std::make_unique<gpcomp::OnlineGp>(refitted, exchange->online().options());
-      auto fresh_priors = priors->current ? std::make_shared<gpcomp::Predictor>(refitted) : nullptr;
+      auto fresh = std::make_unique<gpcomp::runtime::OnlineGp>(refitted, exchange->online().options());
+      auto fresh_priors = priors->current ? std::make_shared<gpcomp::runtime::Predictor>(refitted) : nullptr;
       if (exchange->publish(fresh)) {
         ++*refits;
         priors->waiting = std::move(fresh_priors);
@@ -500,12 +500,12 @@ RetrainingController retraining_controller(std::shared_ptr<const gpcomp::Model> 
 
 // delta(t) of the model's stored bound (runtime/error_bound.hpp) from the loop's query, mean,
 // latent variance and weight.
-decltype(sim::TrackingOptions::error_bound) bound_evaluator(const std::shared_ptr<const gpcomp::Model>& model) {
+decltype(sim::TrackingOptions::error_bound) bound_evaluator(const std::shared_ptr<const gpcomp::runtime::Model>& model) {
   return [model](const Eigen::VectorXd& x, const Eigen::VectorXd& mean, const Eigen::VectorXd& variance,
                  const Eigen::VectorXd& weight) {
     const auto span = [](const Eigen::VectorXd& v) { return std::span<const double>(v.data(), static_cast<std::size_t>(v.size())); };
-    return sim::TrackingOptions::BoundAtStep{gpcomp::compensation_error_bound(*model, span(mean), span(variance), span(weight)),
-                                             gpcomp::error_bound_covers(model->error_bound, span(x))};
+    return sim::TrackingOptions::BoundAtStep{gpcomp::runtime::compensation_error_bound(*model, span(mean), span(variance), span(weight)),
+                                             gpcomp::runtime::error_bound_covers(model->error_bound, span(x))};
   };
 }
 
@@ -751,7 +751,7 @@ struct TrackSetup {
   sim::TrackingOptions options;
   bool schedule = false;  // --policy schedule
   bool changes = false;   // a payload change
-  gpcomp::OnlineOptions online_options;
+  gpcomp::runtime::OnlineOptions online_options;
   OnlineChoice online;
 };
 
@@ -784,10 +784,10 @@ TrackSetup parse_track(const TrackArguments& args) {
 // The controllers' runs, in report order, and what the report says about the model ones.
 struct TrackRuns {
   std::vector<NamedRun> runs;
-  std::shared_ptr<const gpcomp::Model> model;  // --model, or null
+  std::shared_ptr<const gpcomp::runtime::Model> model;  // --model, or null
   std::string query = "none";
   nlohmann::json a_priori = nullptr;  // --certificate: before the robot moves
-  std::shared_ptr<gpcomp::OnlineGp> online;
+  std::shared_ptr<gpcomp::runtime::OnlineGp> online;
   std::unique_ptr<RetrainingController> retraining;
   std::optional<ScheduleComparison> comparison;
 
@@ -800,8 +800,8 @@ struct TrackRuns {
 };
 
 // Loads --model and checks it against the plant and the options; sets the query it is asked at.
-std::shared_ptr<const gpcomp::Model> load_track_model(const TrackArguments& args, TrackSetup& t, TrackRuns& r) {
-  std::shared_ptr<const gpcomp::Model> model = gpcomp::load_model(args.model);
+std::shared_ptr<const gpcomp::runtime::Model> load_track_model(const TrackArguments& args, TrackSetup& t, TrackRuns& r) {
+  std::shared_ptr<const gpcomp::runtime::Model> model = gpcomp::runtime::load_model(args.model);
   const auto fail = [&](ErrorCode code, const std::string& why) { throw Error(code, args.model + ": " + why); };
   if (model->input_dim() != 3 * t.joints || model->output_dim() != t.joints) {
     fail(ErrorCode::bad_model, "a " + args.plant + " residual model needs " + std::to_string(3 * t.joints) + " inputs and " +
@@ -830,15 +830,15 @@ std::shared_ptr<const gpcomp::Model> load_track_model(const TrackArguments& args
   }
   if (t.online.mode == OnlineMode::window && model->sparse()) {
     fail(ErrorCode::usage, std::string("--online window:C needs an exact or sod model; for a ") +
-                               gpcomp::method_name(model->method) + " model use --online sparse");
+                               gpcomp::runtime::method_name(model->method) + " model use --online sparse");
   }
   if (t.online.mode == OnlineMode::sparse && !model->sparse()) {
     fail(ErrorCode::usage, std::string("--online sparse needs a vfe or fitc model; for a ") +
-                               gpcomp::method_name(model->method) + " model use --online window:C");
+                               gpcomp::runtime::method_name(model->method) + " model use --online window:C");
   }
-  if (args.retrain_every > 0.0 && t.online.mode != OnlineMode::off && model->basis != gpcomp::BasisFamily::none) {
+  if (args.retrain_every > 0.0 && t.online.mode != OnlineMode::off && model->basis != gpcomp::runtime::BasisFamily::none) {
     fail(ErrorCode::usage, std::string("--retrain-every refits without a basis; this model has the ") +
-                               gpcomp::basis_family_name(model->basis) + " basis");
+                               gpcomp::runtime::basis_family_name(model->basis) + " basis");
   }
   return model;
 }
@@ -910,7 +910,7 @@ void write_trace(const std::string& path, const std::vector<NamedRun>& runs) {
     }
     csv << '\n';
   }
-  gpcomp::write_file_atomically(path, csv.str());
+  gpcomp::runtime::write_file_atomically(path, csv.str());
 }
 
 nlohmann::json step_seconds_json(const std::vector<double>& seconds) {
@@ -929,7 +929,7 @@ nlohmann::json run_certificate_json(const TrackSetup& t, const TrackRuns& r, con
     return {{"applies", false}, {"reason", "a comparison run at other gains than the scenario's (whose floor run it would need)"}};
   }
   std::vector<std::string> caveats;
-  if (r.model->error_bound.method == gpcomp::ErrorBoundMethod::calibrated) caveats.push_back("a calibrated bound is per point, not a guarantee");
+  if (r.model->error_bound.method == gpcomp::runtime::ErrorBoundMethod::calibrated) caveats.push_back("a calibrated bound is per point, not a guarantee");
   if (named.learns) caveats.push_back("the bound is the frozen model's; this controller's model changes online");
   return certificate_json(t.options, run, floor, r.a_priori, caveats);
 }
@@ -1171,7 +1171,7 @@ int run_chain(const ChainArguments& args) {
   const std::string csv = gpcomp::tools::chain_dataset_csv(o, command.str());
   // Both texts are made before either file is written; each file is written atomically.
   const std::string urdf = args.urdf_out.empty() ? std::string() : nominal_chain_urdf(o);
-  if (!args.urdf_out.empty()) gpcomp::write_file_atomically(args.urdf_out, urdf);
+  if (!args.urdf_out.empty()) gpcomp::runtime::write_file_atomically(args.urdf_out, urdf);
   gpcomp::tools::write_out(args.out, csv);
   if (args.json) {
     const std::size_t header = csv.find('\n') + 1;  // after the command line

@@ -78,7 +78,7 @@ class UrdfChainModel final : public NominalModel {
   // The chain as the regressor sees it (moving joints only; fixed links folded into the body
   // above them), with this model's gravity, and the nominal inertial parameters pi (10 n, in
   // the regressor's order): Y(q, dq, ddq) pi with zero friction equals inverse_dynamics.
-  RigidBodyChain rigid_body_chain() const;
+  runtime::RigidBodyChain rigid_body_chain() const;
   Eigen::VectorXd inertial_parameters() const;
 
  private:

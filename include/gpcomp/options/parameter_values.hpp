@@ -17,7 +17,7 @@
 
 namespace gpcomp::options {
 
-std::map<std::string, ParameterBounds> parse_bounds(const std::string& text);
+std::map<std::string, runtime::ParameterBounds> parse_bounds(const std::string& text);
 std::map<std::string, train::Prior> parse_priors(const std::string& text);
 
 // "name=value,..." when the text holds '=', otherwise a JSON file's path (file_not_found when it

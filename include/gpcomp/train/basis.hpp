@@ -35,19 +35,19 @@ struct BasisPrior {
 };
 
 // "none", "constant", "linear", "rbd"; throws gpcomp::Error(usage) naming the valid ones.
-BasisFamily parse_basis_family(const std::string& name);
+runtime::BasisFamily parse_basis_family(const std::string& name);
 
 // "vague" or "normal:SD" (SD > 0); throws gpcomp::Error(usage) with what was expected.
 BasisPrior parse_basis_prior(const std::string& text);
 
 // H: one row h(z_i)^T per row of z (N x p; p = 0 for none) for the input-only families.
-Eigen::MatrixXd basis_matrix(BasisFamily family, const Eigen::Ref<const Eigen::MatrixXd>& z);
+Eigen::MatrixXd basis_matrix(runtime::BasisFamily family, const Eigen::Ref<const Eigen::MatrixXd>& z);
 // H of one output (p columns) from any family: row i is BasisEvaluator::output_basis at raw row
 // x_i and standardised row z_i.
-Eigen::MatrixXd basis_matrix(BasisEvaluator& evaluator, Eigen::Index p, Eigen::Index joint,
+Eigen::MatrixXd basis_matrix(runtime::BasisEvaluator& evaluator, Eigen::Index p, Eigen::Index joint,
                              std::span<const Eigen::Index> columns, double target_scale,
                              const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::Ref<const Eigen::MatrixXd>& z);
-std::vector<std::string> basis_column_names(BasisFamily family, const std::vector<std::string>& input_names);
+std::vector<std::string> basis_column_names(runtime::BasisFamily family, const std::vector<std::string>& input_names);
 
 // What integrating beta out adds to a Gaussian log likelihood log N(y | 0, Sigma), the one
 // definition of that algebra for every GP (exact_gp.hpp, sparse_gp.hpp), from

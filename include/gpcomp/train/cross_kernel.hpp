@@ -32,7 +32,7 @@ struct CrossKernelWorkspace {
 };
 
 // Returns K(A, B), stored in workspace.node_values[kernel.root()].
-const Eigen::MatrixXd& compute_cross_kernel(const Kernel& kernel,
+const Eigen::MatrixXd& compute_cross_kernel(const runtime::Kernel& kernel,
                                             const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                                             const Eigen::Ref<const Eigen::MatrixXd>& a,
                                             const Eigen::Ref<const Eigen::MatrixXd>& b,
@@ -41,17 +41,17 @@ const Eigen::MatrixXd& compute_cross_kernel(const Kernel& kernel,
 // Adds G_p into gradient (kernel parameters only) and, when input_gradient is not null, H into
 // *input_gradient (rows(A) x d). Needs the workspace of a compute_cross_kernel call at the same
 // parameters and inputs.
-void cross_kernel_gradient(const Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
+void cross_kernel_gradient(const runtime::Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                            const Eigen::Ref<const Eigen::MatrixXd>& a, const Eigen::Ref<const Eigen::MatrixXd>& b,
                            const Eigen::MatrixXd& weights, CrossKernelWorkspace& workspace,
                            Eigen::Ref<Eigen::VectorXd> gradient, Eigen::MatrixXd* input_gradient);
 
 // diagonal_i = k(x_i, x_i) for the rows of x.
-void kernel_diagonal(const Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
+void kernel_diagonal(const runtime::Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                      const Eigen::Ref<const Eigen::MatrixXd>& x, Eigen::VectorXd& diagonal);
 
 // Adds sum_i w_i dk(x_i, x_i)/dtheta_p into gradient.
-void kernel_diagonal_gradient(const Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
+void kernel_diagonal_gradient(const runtime::Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                               const Eigen::Ref<const Eigen::MatrixXd>& x, const Eigen::VectorXd& weights,
                               Eigen::Ref<Eigen::VectorXd> gradient);
 

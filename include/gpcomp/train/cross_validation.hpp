@@ -10,7 +10,7 @@
 // runs [f R / K, (f+1) R / K), so no run is split between training and test.
 //
 // For every kernel and fold, fit_gp runs on the training rows (FitOptions as given, threads = 1),
-// and the held-out rows are scored by evaluate (evaluation.hpp: gpcomp::Predictor with
+// and the held-out rows are scored by evaluate (evaluation.hpp: gpcomp::runtime::Predictor with
 // VarianceKind::observation, metrics.hpp), with the training fold's mean and population variance
 // as MSLL's trivial model. The (kernel, fold) fits and the all-data fits run as independent tasks on a pool of
 // `threads` threads; each writes its own slot, so the result does not depend on the thread count.
@@ -86,7 +86,7 @@ struct KernelCvResult {
   Spread msll, smse;  // of the per-fold averages over outputs
   // All-data fit: sum over outputs of the LML of the standardised data at the best start.
   double log_marginal_likelihood = 0.0;
-  Model model;  // the all-data fit
+  runtime::Model model;  // the all-data fit
   // Leave-one-out (with_loo only): per output, metrics and the predictions in user units.
   std::vector<OutputMetrics> loo;
   std::vector<Eigen::VectorXd> loo_means, loo_variances;

@@ -47,18 +47,18 @@ namespace gpcomp::train {
 // targets, means, observation_stds: rows x outputs (user units), as evaluate() gives them.
 // Throws gpcomp::Error(usage) for a confidence outside (0, 1), no rows, mismatched shapes, or a
 // model without variances.
-ErrorBound calibrated_error_bound(const Model& model, const Eigen::MatrixXd& targets, const Eigen::MatrixXd& means,
-                                  const Eigen::MatrixXd& observation_stds, double confidence, std::string source);
+runtime::ErrorBound calibrated_error_bound(const runtime::Model& model, const Eigen::MatrixXd& targets, const Eigen::MatrixXd& means,
+                                           const Eigen::MatrixXd& observation_stds, double confidence, std::string source);
 
 // Throws gpcomp::Error(usage) naming why the theorem does not apply to this model.
-ErrorBound uniform_error_bound(const Model& model, double confidence);
+runtime::ErrorBound uniform_error_bound(const runtime::Model& model, double confidence);
 
 // The standard deviation the bound scales, from the observation one evaluate() gives
 // (latent: sqrt(s^2 - target_scale^2 noise), floored at 0).
-Eigen::MatrixXd bound_stddevs(const Model& model, const ErrorBound& bound, const Eigen::MatrixXd& observation_stds);
+Eigen::MatrixXd bound_stddevs(const runtime::Model& model, const runtime::ErrorBound& bound, const Eigen::MatrixXd& observation_stds);
 
 // Per output, the share of rows with |y - mean| <= beta sigma + offset.
-std::vector<double> error_bound_coverage(const Model& model, const ErrorBound& bound, const Eigen::MatrixXd& targets,
+std::vector<double> error_bound_coverage(const runtime::Model& model, const runtime::ErrorBound& bound, const Eigen::MatrixXd& targets,
                                          const Eigen::MatrixXd& means, const Eigen::MatrixXd& observation_stds);
 
 }  // namespace gpcomp::train

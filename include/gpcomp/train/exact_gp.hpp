@@ -85,10 +85,10 @@ struct ExactPosterior {
 class ExactGp {
  public:
   // basis: H (N x p), one row h(z_i)^T per input row; none when empty (p = 0).
-  ExactGp(Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets, ExactGpOptions options = {},
+  ExactGp(runtime::Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets, ExactGpOptions options = {},
           Eigen::MatrixXd basis = {});
 
-  const Kernel& kernel() const { return kernel_; }
+  const runtime::Kernel& kernel() const { return kernel_; }
   Eigen::Index parameter_count() const { return kernel_.parameter_count() + 1; }
   Eigen::Index rows() const { return inputs_.rows(); }
   const Eigen::MatrixXd& inputs() const { return inputs_; }
@@ -131,7 +131,7 @@ class ExactGp {
   bool invert(const Eigen::Ref<const Eigen::VectorXd>& log_parameters, CholeskyReport& report,
               std::string& failure);
 
-  Kernel kernel_;
+  runtime::Kernel kernel_;
   Eigen::MatrixXd inputs_;
   Eigen::VectorXd targets_;
   ExactGpOptions options_;

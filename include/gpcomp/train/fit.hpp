@@ -79,7 +79,7 @@ struct FitProgress {
 struct FitOptions {
   enum class InducingInit { kmeans, random };  // k-means++ and Lloyd steps, or random rows
   enum class Subset { random, greedy };        // sod rows (inducing.hpp)
-  std::optional<ModelMethod> method;  // none: automatic (see above)
+  std::optional<runtime::ModelMethod> method;  // none: automatic (see above)
   // M for sod, fitc and vfe; 0: automatic, min(N, 2000) rows for sod, min(N, 512) inducing inputs otherwise.
   Eigen::Index inducing = 0;
   InducingInit inducing_init = InducingInit::kmeans;
@@ -93,7 +93,7 @@ struct FitOptions {
   std::string kernel = "se_ard";
   // Explicit basis functions (basis.hpp; R&W sec. 2.7), beta integrated out: every method, LML
   // objective only.
-  BasisFamily basis = BasisFamily::none;
+  runtime::BasisFamily basis = runtime::BasisFamily::none;
   BasisPrior basis_prior;
   RigidBodyBasisOptions rigid_body;  // basis rbd: the nominal chain and how the data maps onto it
   Objective objective = Objective::lml;
@@ -103,7 +103,7 @@ struct FitOptions {
   // Threads, as everywhere in gpcomp: this many, 0 = all hardware threads (resolve_threads).
   int threads = 1;
   // By GP parameter name (gp_parameter_names), natural units; unnamed ones keep the defaults.
-  std::map<std::string, ParameterBounds> bounds;
+  std::map<std::string, runtime::ParameterBounds> bounds;
   std::map<std::string, Prior> priors;
   std::map<std::string, double> initial_values;  // replace the data-driven first start's values
   bool keep_variance = true;                     // store Cholesky factors in the model
@@ -167,23 +167,23 @@ struct OutputFitReport {
 };
 
 struct FitResult {
-  ModelMethod method = ModelMethod::exact;  // what was run
+  runtime::ModelMethod method = runtime::ModelMethod::exact;  // what was run
   std::string method_reason;  // why, when the method was chosen automatically (else empty)
   Eigen::Index inducing = 0;  // M (sod: subset rows), 0 for exact
-  Model model;
+  runtime::Model model;
   std::vector<OutputFitReport> outputs;
   double seconds = 0.0;
 };
 
 // Names of the enums, and back; the *_from_name functions throw gpcomp::Error(usage) listing
 // the valid names. A method choice is "auto" (nullopt) or a model method's name (model.hpp).
-const char* method_choice_name(std::optional<ModelMethod> method);
-std::optional<ModelMethod> method_from_name(const std::string& name);
+const char* method_choice_name(std::optional<runtime::ModelMethod> method);
+std::optional<runtime::ModelMethod> method_from_name(const std::string& name);
 FitOptions::InducingInit inducing_init_from_name(const std::string& name);
 FitOptions::Subset subset_from_name(const std::string& name);
 
 // Bytes an exact fit of n rows needs for its n x n matrices, per concurrent start.
-double exact_fit_bytes(Eigen::Index n, const Kernel& kernel);
+double exact_fit_bytes(Eigen::Index n, const runtime::Kernel& kernel);
 
 // "lml" / "loo", and back; objective_from_name throws gpcomp::Error(usage) on other names.
 const char* objective_name(FitOptions::Objective objective);
@@ -191,7 +191,7 @@ FitOptions::Objective objective_from_name(const std::string& name);
 
 // Closed-form leave-one-out (objective loo, cross-validation's LOO) needs an exact GP: throws
 // gpcomp::Error(usage) "<what> needs an exact GP ..." for any other method. The one such check.
-void require_exact_gp(ModelMethod method, const std::string& what);
+void require_exact_gp(runtime::ModelMethod method, const std::string& what);
 
 // Throws gpcomp::Error: bad_kernel_spec, bad_parameter (unknown names, bad bounds or initial
 // values), usage (a field out of range, named: "FitOptions::restarts ..."), too_few_rows,

@@ -31,16 +31,16 @@ struct KernelMatrixWorkspace {
 };
 
 // Fills workspace.node_values; the kernel matrix is workspace.node_values[kernel.root()].
-void compute_kernel_matrix(const Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
+void compute_kernel_matrix(const runtime::Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                            const Eigen::Ref<const Eigen::MatrixXd>& inputs,
                            KernelMatrixWorkspace& workspace);
 
 // The kernel matrix from the last compute_kernel_matrix call.
-const Eigen::MatrixXd& kernel_matrix(const Kernel& kernel, const KernelMatrixWorkspace& workspace);
+const Eigen::MatrixXd& kernel_matrix(const runtime::Kernel& kernel, const KernelMatrixWorkspace& workspace);
 
 // G_p = sum_ij W_ij dK_ij/dtheta_p for the kernel's parameters (not the noise). Needs the
 // workspace of a compute_kernel_matrix call at the same parameters and inputs.
-Eigen::VectorXd kernel_gradient_contraction(const Kernel& kernel,
+Eigen::VectorXd kernel_gradient_contraction(const runtime::Kernel& kernel,
                                             const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                                             const Eigen::Ref<const Eigen::MatrixXd>& inputs,
                                             const Eigen::MatrixXd& weights_lower,
@@ -48,7 +48,7 @@ Eigen::VectorXd kernel_gradient_contraction(const Kernel& kernel,
 
 // How many N x N matrices a KernelMatrixWorkspace holds for this kernel (node values and stored
 // inputs), for memory estimates.
-int kernel_matrix_count(const Kernel& kernel);
+int kernel_matrix_count(const runtime::Kernel& kernel);
 
 // Sum over all i, j of a symmetric matrix given by its lower triangle.
 double symmetric_sum(const Eigen::MatrixXd& lower);

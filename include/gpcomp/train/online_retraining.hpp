@@ -50,27 +50,27 @@ struct RetrainingOptions {
   double drift_threshold = 0.0;        // > 0: refit early when mean z^2 exceeds it
   Eigen::Index drift_window = 200;
   FitOptions fit;                      // how to refit
-  OnlineOptions online;                // of every published model
+  runtime::OnlineOptions online;       // of every published model
 };
 
 // The refit itself, for the Retrainer and for callers that retrain in their own time (gp-sim
 // retrains in simulated time): fit_gp on rows x (raw inputs) and y (raw outputs), named as in
 // `like` (the model being replaced). Throws what fit_gp throws.
-std::shared_ptr<const Model> refit_model(const Model& like, const Eigen::Ref<const Eigen::MatrixXd>& x,
-                                         const Eigen::Ref<const Eigen::MatrixXd>& y, const FitOptions& options);
+std::shared_ptr<const runtime::Model> refit_model(const runtime::Model& like, const Eigen::Ref<const Eigen::MatrixXd>& x,
+                                                  const Eigen::Ref<const Eigen::MatrixXd>& y, const FitOptions& options);
 
 class Retrainer {
  public:
   // Builds the first OnlineGp from `initial` and starts the background thread. Throws
   // gpcomp::Error(usage) for bad options (period <= 0, capacities < 1, max_rows > capacity).
-  Retrainer(std::shared_ptr<const Model> initial, RetrainingOptions options);
+  Retrainer(std::shared_ptr<const runtime::Model> initial, RetrainingOptions options);
   ~Retrainer();
   Retrainer(const Retrainer&) = delete;
   Retrainer& operator=(const Retrainer&) = delete;
 
   // Loop thread.
   bool accept() noexcept { return exchange_.accept(); }
-  OnlineGp& online() noexcept { return exchange_.online(); }
+  runtime::OnlineGp& online() noexcept { return exchange_.online(); }
   bool offer(const double* x, const double* y) noexcept;
 
   // Any thread.
@@ -85,14 +85,14 @@ class Retrainer {
 
  private:
   void run();
-  void drain(OnlineGp* also_add_to);
+  void drain(runtime::OnlineGp* also_add_to);
   bool refit();
   void fail(const std::string& why);
 
   RetrainingOptions options_;
-  std::shared_ptr<const Model> latest_;  // background thread: the last published model
+  std::shared_ptr<const runtime::Model> latest_;  // background thread: the last published model
   Eigen::Index input_dim_ = 0, output_dim_ = 0;
-  OnlineExchange exchange_;
+  runtime::OnlineExchange exchange_;
   // The queue: record r at records_[r % capacity * stride], written by the loop.
   std::vector<double> records_;
   Eigen::Index stride_ = 0;
@@ -103,7 +103,7 @@ class Retrainer {
   Eigen::Index held_ = 0, held_next_ = 0;
   std::vector<double> drift_z2_;
   std::size_t drift_next_ = 0, drift_count_ = 0;
-  std::unique_ptr<Predictor> drift_predictor_;
+  std::unique_ptr<runtime::Predictor> drift_predictor_;
   std::atomic<bool> stop_{false}, requested_{false};
   std::atomic<std::uint64_t> published_{0}, dropped_{0}, failed_{0}, drift_refits_{0};
   mutable std::mutex failure_mutex_;

@@ -27,7 +27,7 @@
 namespace gpcomp::train {
 
 struct RigidBodyBasisOptions {
-  RigidBodyChain chain;            // the nominal chain, e.g. dynamics::UrdfChainModel::rigid_body_chain()
+  runtime::RigidBodyChain chain;   // the nominal chain, e.g. dynamics::UrdfChainModel::rigid_body_chain()
   double coulomb_velocity = 0.01;  // v_c of the Coulomb columns tanh(dq / v_c)
   struct Inputs {                  // the model inputs of each joint, base to tip; empty: by name
     std::vector<std::string> q, dq, ddq;
@@ -40,7 +40,7 @@ struct RigidBodyBasisOptions {
 };
 
 struct RigidBodyBasisPlan {
-  RigidBodyBasis basis;                 // for Model::rigid_body
+  runtime::RigidBodyBasis basis;        // for Model::rigid_body
   std::vector<std::string> column_names;  // for Model::basis_names
   std::vector<Eigen::Index> output_joint;                 // per output
   std::vector<std::vector<Eigen::Index>> output_columns;  // per output, into column_names

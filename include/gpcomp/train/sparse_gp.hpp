@@ -48,7 +48,7 @@ namespace gpcomp::train {
 
 
 struct SparseGpOptions {
-  ModelMethod method = ModelMethod::vfe;  // fitc or vfe (others: gpcomp::Error(usage))
+  runtime::ModelMethod method = runtime::ModelMethod::vfe;  // fitc or vfe (others: gpcomp::Error(usage))
   JitterPolicy jitter;          // for Kuu only; B = I + ... needs none
   BasisPrior basis_prior;       // used when the GP has basis columns
   int threads = 1;              // row groups evaluated concurrently (0: all hardware threads)
@@ -81,15 +81,15 @@ class SparseGp {
  public:
   // basis: H (N x p), one row per input row; none when empty. Split over processes, the inputs,
   // targets and basis are this process's rows (owned_groups), and construction is collective.
-  SparseGp(Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets, Eigen::MatrixXd inducing,
+  SparseGp(runtime::Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets, Eigen::MatrixXd inducing,
            SparseGpOptions options = {}, Eigen::MatrixXd basis = {});
 
-  const Kernel& kernel() const { return kernel_; }
+  const runtime::Kernel& kernel() const { return kernel_; }
   Eigen::Index parameter_count() const { return kernel_.parameter_count() + 1; }
   Eigen::Index rows() const { return total_rows_; }  // N, over every process
   const Eigen::MatrixXd& inducing() const { return inducing_; }
   void set_inducing(const Eigen::MatrixXd& inducing);
-  ModelMethod method() const { return options_.method; }
+  runtime::ModelMethod method() const { return options_.method; }
 
   // Never throws for numerical trouble: ok = false with the failure text.
   SparseEvaluation objective(const Eigen::Ref<const Eigen::VectorXd>& log_parameters, bool with_gradient,
@@ -112,7 +112,7 @@ class SparseGp {
   SparseEvaluation evaluate(const Eigen::VectorXd& theta, bool with_gradient, bool with_inducing_gradient,
                             const RowSplit& split);
 
-  Kernel kernel_;
+  runtime::Kernel kernel_;
   Eigen::MatrixXd inputs_;
   Eigen::VectorXd targets_;
   Eigen::MatrixXd inducing_;
@@ -131,7 +131,7 @@ class SparseGp {
 
 // Latent mean and variance at the rows of x from a sparse posterior (standardised units): the
 // reference the runtime predictor is tested against.
-void sparse_predict(const Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
+void sparse_predict(const runtime::Kernel& kernel, const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                     const Eigen::MatrixXd& inducing, const SparsePosterior& posterior, const Eigen::MatrixXd& x,
                     Eigen::VectorXd& mean, Eigen::VectorXd& variance);
 

@@ -16,12 +16,12 @@
 namespace gpcomp::train {
 
 // constant_columns, if given, receives the indices of columns with zero spread.
-Standardization fit_standardization(const Eigen::Ref<const Eigen::MatrixXd>& data,
-                                    std::vector<Eigen::Index>* constant_columns = nullptr);
+runtime::Standardization fit_standardization(const Eigen::Ref<const Eigen::MatrixXd>& data,
+                                             std::vector<Eigen::Index>* constant_columns = nullptr);
 // The same from moments already formed (column_moments, with a fit's block_rows and RowSplit).
-Standardization fit_standardization(const ColumnMoments& moments, std::vector<Eigen::Index>* constant_columns = nullptr);
+runtime::Standardization fit_standardization(const ColumnMoments& moments, std::vector<Eigen::Index>* constant_columns = nullptr);
 
 // (data - mean) / scale, row by row.
-Eigen::MatrixXd standardize(const Eigen::Ref<const Eigen::MatrixXd>& data, const Standardization& s);
+Eigen::MatrixXd standardize(const Eigen::Ref<const Eigen::MatrixXd>& data, const runtime::Standardization& s);
 
 }  // namespace gpcomp::train

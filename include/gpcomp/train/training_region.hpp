@@ -1,4 +1,4 @@
-// The training region of a model's inputs (gpcomp::TrainingRegion in model.hpp). With S the
+// The training region of a model's inputs (gpcomp::runtime::TrainingRegion in model.hpp). With S the
 // inputs the model stores (standardised: the training rows, or for fitc / vfe every output's
 // inducing inputs) and Z the standardised rows it was fitted on,
 //   d(z)         = min over s in S of |z - s|          (Euclidean, standardised units)
@@ -23,13 +23,13 @@ inline constexpr double kTrainingRegionQuantile = 0.95;
 Eigen::Index training_region_rank(Eigen::Index rows);
 
 // From a model whose stored inputs are set, and the rows it was fitted on.
-TrainingRegion make_training_region(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows);
+runtime::TrainingRegion make_training_region(const runtime::Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows);
 // The same when the fitted rows are split over processes (row_split.hpp; collective): this
 // process holds rows first_row, first_row + 1, ... of them.
-TrainingRegion make_training_region(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows,
-                                    const RowSplit& split, Eigen::Index first_row);
+runtime::TrainingRegion make_training_region(const runtime::Model& model, const Eigen::Ref<const Eigen::MatrixXd>& fitted_rows,
+                                             const RowSplit& split, Eigen::Index first_row);
 
 // d(z_i) for every row of z (standardised like the model's inputs). Cost: rows x |S| x d.
-Eigen::VectorXd training_region_distances(const Model& model, const Eigen::Ref<const Eigen::MatrixXd>& z);
+Eigen::VectorXd training_region_distances(const runtime::Model& model, const Eigen::Ref<const Eigen::MatrixXd>& z);
 
 }  // namespace gpcomp::train

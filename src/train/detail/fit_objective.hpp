@@ -26,7 +26,7 @@ namespace gpcomp::train::detail {
 
 // What every method shares: the kernel, its parameter names, log bounds and priors.
 struct FitParameters {
-  Kernel kernel;
+  runtime::Kernel kernel;
   std::vector<std::string> names;
   Eigen::VectorXd lower, upper;
   std::vector<Prior> priors;
@@ -64,7 +64,7 @@ class FitObjective {
   // The frozen output at x (name and target standardisation are the caller's). `reported`
   // holds the winner's at_optimum() measures; an objective may replace them with the
   // posterior's own value. Throws gpcomp::Error(numerical) if x cannot be factorised.
-  virtual OutputModel freeze(const Eigen::VectorXd& x, bool keep_variance, FitMeasures& reported) = 0;
+  virtual runtime::OutputModel freeze(const Eigen::VectorXd& x, bool keep_variance, FitMeasures& reported) = 0;
   // Why no start could be evaluated, for the error message.
   virtual std::string failure_text() const = 0;
   // What this output's data say about the basis coefficients at theta (basis.hpp), for the basis
@@ -82,7 +82,7 @@ std::unique_ptr<FitObjective> make_exact_objective(const FitParameters& paramete
 // FITC or VFE of one output; with optimize_inducing the inducing inputs are variables too, each
 // boxed within half the data's range beyond it.
 struct SparseObjectiveSetup {
-  ModelMethod method = ModelMethod::vfe;
+  runtime::ModelMethod method = runtime::ModelMethod::vfe;
   Eigen::MatrixXd inducing;  // initial U, standardised, M x d
   bool optimize_inducing = false;
   int threads = 1;

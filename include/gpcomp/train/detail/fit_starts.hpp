@@ -16,15 +16,15 @@
 namespace gpcomp::train::detail {
 
 // Bounds in log space, from the kernel's defaults and overrides.
-void resolve_log_bounds(const Kernel& kernel, const std::map<std::string, ParameterBounds>& overrides,
+void resolve_log_bounds(const runtime::Kernel& kernel, const std::map<std::string, runtime::ParameterBounds>& overrides,
                         Eigen::VectorXd& lower, Eigen::VectorXd& upper);
 // Length scales from the spread of each standardised input (half its range), signal variance
 // from the output variance, noise a hundredth of it; clamped into the bounds.
-Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& standardized_inputs,
+Eigen::VectorXd data_driven_start(const runtime::Kernel& kernel, const Eigen::MatrixXd& standardized_inputs,
                                   const Eigen::VectorXd& standardized_targets, const Eigen::VectorXd& lower,
                                   const Eigen::VectorXd& upper);
 // The same from the inputs' ranges and the targets' variance.
-Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::VectorXd& input_low, const Eigen::VectorXd& input_high,
+Eigen::VectorXd data_driven_start(const runtime::Kernel& kernel, const Eigen::VectorXd& input_low, const Eigen::VectorXd& input_high,
                                   double target_variance, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper);
 // k-means++ initialises the inducing inputs on every row up to this many rows, and beyond on this
 // many rows drawn at random (seeded by FitOptions::seed).
