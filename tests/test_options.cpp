@@ -58,12 +58,12 @@ TEST(FitSettings, TextFormsParseIntoTheirFields) {
   s.basis = "linear";
   s.basis_prior = "vague";
   const gpcomp::train::FitOptions o = gpcomp::options::to_fit_options(s);
-  EXPECT_EQ(o.method, gpcomp::ModelMethod::vfe);
+  EXPECT_EQ(o.method, gpcomp::runtime::ModelMethod::vfe);
   EXPECT_EQ(o.bounds.at("signal_variance").upper, 10.0);
   EXPECT_EQ(o.bounds.at("noise_variance").lower, 1e-6);
   EXPECT_EQ(o.priors.at("noise_variance").describe(), gpcomp::train::parse_prior("gamma:2:1").describe());
   EXPECT_EQ(o.initial_values.at("length_scale[0]"), 0.5);
-  EXPECT_EQ(o.basis, gpcomp::BasisFamily::linear);
+  EXPECT_EQ(o.basis, gpcomp::runtime::BasisFamily::linear);
   EXPECT_EQ(o.basis_prior.kind, gpcomp::train::BasisPrior::Kind::vague);
 }
 
@@ -221,7 +221,7 @@ TEST(TrackingSettings, PlanFillsTheScenarioAndTheOnlineOptions) {
   EXPECT_EQ(p.online, gpcomp::options::OnlineMode::window);
   EXPECT_EQ(p.online_options.capacity, 300);
   EXPECT_EQ(p.online_options.forgetting, 0.99);
-  EXPECT_EQ(p.online_options.trigger.kind, gpcomp::AddTrigger::Kind::variance);
+  EXPECT_EQ(p.online_options.trigger.kind, gpcomp::runtime::AddTrigger::Kind::variance);
   EXPECT_EQ(p.online_options.trigger.variance_ratio, 0.25);
   EXPECT_TRUE(p.schedule);
   EXPECT_TRUE(p.gains.enabled);
@@ -268,7 +268,7 @@ TEST(TrackingSettings, RefusalsNameTheSettingBeforeAnythingRuns) {
   s.online_trigger = "error";
   EXPECT_TRUE(contains(refusal(s), "--online-trigger error: expected"));
   EXPECT_EQ(gpcomp::options::parse_add_trigger("error:3").kappa, 3.0);
-  EXPECT_EQ(gpcomp::options::parse_add_trigger("always").kind, gpcomp::AddTrigger{}.kind);
+  EXPECT_EQ(gpcomp::options::parse_add_trigger("always").kind, gpcomp::runtime::AddTrigger{}.kind);
 }
 
 }  // namespace

@@ -8,6 +8,11 @@
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::options {
+
+using runtime::AddTrigger;
+using runtime::BasisFamily;
+using runtime::Model;
+
 namespace {
 
 // The whole of `text` as a number, or nullopt.
@@ -174,15 +179,15 @@ void check_tracking_model(const TrackingSettings& s, const Model& model, Trackin
   }
   if (t.online == OnlineMode::window && model.sparse()) {
     fail(ErrorCode::usage, std::string("TrackingSettings::online window:C needs an exact or sod model; for a ") +
-                               method_name(model.method) + " model use TrackingSettings::online sparse");
+                               runtime::method_name(model.method) + " model use TrackingSettings::online sparse");
   }
   if (t.online == OnlineMode::sparse && !model.sparse()) {
     fail(ErrorCode::usage, std::string("TrackingSettings::online sparse needs a vfe or fitc model; for a ") +
-                               method_name(model.method) + " model use TrackingSettings::online window:C");
+                               runtime::method_name(model.method) + " model use TrackingSettings::online window:C");
   }
   if (s.retrain_every > 0.0 && t.online != OnlineMode::off && model.basis != BasisFamily::none) {
     fail(ErrorCode::usage, std::string("TrackingSettings::retrain_every refits without a basis; this model has the ") +
-                               basis_family_name(model.basis) + " basis");
+                               runtime::basis_family_name(model.basis) + " basis");
   }
 }
 

@@ -49,13 +49,13 @@ struct TrackingPlan {
   sim::TrackingOptions::GainSchedule gains;
   bool changes = false;             // a payload change
   OnlineMode online = OnlineMode::off;
-  OnlineOptions online_options;    // capacity: the window's C
+  runtime::OnlineOptions online_options;  // capacity: the window's C
 };
 
 // "T:KG" -> the change; "" -> none (time -1).
 sim::TrackingOptions::PayloadChange parse_payload_change(const std::string& text);
 // "always", "error:KAPPA", "variance:RATIO" (numbers >= 0).
-AddTrigger parse_add_trigger(const std::string& text);
+runtime::AddTrigger parse_add_trigger(const std::string& text);
 
 // Every check of the settings alone; reads settings.urdf (its chain must have the plant's joints).
 TrackingPlan plan_tracking(const TrackingSettings& settings);
@@ -63,7 +63,7 @@ TrackingPlan plan_tracking(const TrackingSettings& settings);
 // The checks against the model (shape, variances, error bound, method, basis); sets
 // plan.options.query (auto: desired when the model's acceleration input is named ddq_des*).
 // Errors name the model file settings.model.
-void check_tracking_model(const TrackingSettings& settings, const Model& model, TrackingPlan& plan);
+void check_tracking_model(const TrackingSettings& settings, const runtime::Model& model, TrackingPlan& plan);
 
 // A URDF chain as the controller's nominal inverse dynamics; throws bad_model unless it has
 // `joints` joints (`plant` names the plant in the message).
