@@ -3,6 +3,7 @@ project(gpcomp VERSION 0.1.0 LANGUAGES C CXX)
 
 # gpcomp: Gaussian-process residual dynamics for robot control.
 #   gpcomp::runtime  - model loading and prediction (Eigen + nlohmann-json only)
+#   gpcomp::table    - the one table type (named columns) and its CSV reading and writing
 #   gpcomp::train    - training: kernels' derivatives, marginal likelihood, optimisers (alias:
 #                      gpcomp::gpcomp, its earlier name)
 #   gpcomp::dynamics - nominal inverse dynamics from a URDF (KDL + urdfdom), log differentiation,
@@ -126,9 +127,23 @@ target_include_directories(gpcomp_runtime_shared PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 
+# ---------------------------------------------------------------- table library
+# The one table type (named numeric columns) and CSV reading and writing, below train, sim and
+# dynamics. Eigen and the runtime (for gpcomp::Error) only.
+add_library(gpcomp_table
+  src/table/csv.cpp
+  src/table/table.cpp
+)
+add_library(gpcomp::table ALIAS gpcomp_table)
+set_target_properties(gpcomp_table PROPERTIES EXPORT_NAME table)
+target_include_directories(gpcomp_table PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(gpcomp_table PUBLIC gpcomp_runtime Eigen3::Eigen)
+target_compile_options(gpcomp_table PRIVATE ${GPCOMP_WARNINGS})
+
 # ---------------------------------------------------------------- training library
 add_library(gpcomp_train
-  src/train/csv.cpp
   src/train/dataset.cpp
   src/train/cholesky.cpp
   src/train/kernel_matrix.cpp
@@ -160,13 +175,13 @@ target_include_directories(gpcomp_train PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(gpcomp_train PRIVATE ${GPCOMP_LAPACKE_INCLUDE_DIR})
 target_link_libraries(gpcomp_train
-  PUBLIC gpcomp_runtime Ceres::ceres NLopt::nlopt Threads::Threads
+  PUBLIC gpcomp_runtime gpcomp_table Ceres::ceres NLopt::nlopt Threads::Threads
   PRIVATE ${GPCOMP_LAPACKE_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
 target_compile_options(gpcomp_train PRIVATE ${GPCOMP_WARNINGS})
 
 # ---------------------------------------------------------------- simulation library
-# Plants, nominal models and trajectories used by gp-sim and the closed-loop tests. Eigen only;
-# it knows nothing of the GP code.
+# Plants, nominal models and trajectories used by gp-sim and the closed-loop tests. Eigen and
+# gpcomp_table (its data sets are Tables); it knows nothing of the GP code.
 add_library(gpcomp_sim
   src/sim/closed_loop.cpp
   src/sim/dataset_generation.cpp
@@ -182,7 +197,7 @@ set_target_properties(gpcomp_sim PROPERTIES EXPORT_NAME sim)
 target_include_directories(gpcomp_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(gpcomp_sim PUBLIC Eigen3::Eigen)
+target_link_libraries(gpcomp_sim PUBLIC gpcomp_table Eigen3::Eigen)
 target_compile_definitions(gpcomp_sim PUBLIC ${GPCOMP_EIGEN_ABI})
 # The bundled datasets must come out bit for bit the same in every build type (the sanitizer build
 # runs at -O1): no fused multiply-adds chosen by the optimiser, whose choice depends on -O level.
@@ -210,7 +225,7 @@ target_include_directories(gpcomp_dynamics PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(gpcomp_dynamics SYSTEM PRIVATE ${GPCOMP_KDL_INCLUDE_DIR})
 target_link_libraries(gpcomp_dynamics
-  PUBLIC gpcomp_runtime
+  PUBLIC gpcomp_runtime gpcomp_table
   PRIVATE ${GPCOMP_KDL_LIBRARY} urdfdom::urdfdom_model)
 target_compile_options(gpcomp_dynamics PRIVATE ${GPCOMP_WARNINGS})
 
@@ -256,6 +271,9 @@ endif()
 install(TARGETS gpcomp_runtime gpcomp_runtime_shared EXPORT gpcompRuntimeTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS gpcomp_table EXPORT gpcompTableTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS gpcomp_train EXPORT gpcompTrainingTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
@@ -267,6 +285,7 @@ install(TARGETS gpcomp_sim EXPORT gpcompSimTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/gpcomp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT gpcompRuntimeTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
+install(EXPORT gpcompTableTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
 install(EXPORT gpcompTrainingTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
 install(EXPORT gpcompDynamicsTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)
 install(EXPORT gpcompSimTargets NAMESPACE gpcomp:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gpcomp)

@@ -5,10 +5,10 @@
 # regressions/<target>/ (past findings). fuzz/run.sh runs them for a
 # bounded time; docs/testing.md says how to run a campaign.
 include(targets.cmake)
-# The training library's two parsers and the options library's parameter values, from their own
+# The training library's prior parser and the options library's parameter values, from their own
 # sources: the fuzz targets need nothing else of them, and building all of them (Eigen-heavy)
-# would more than double the time of this build.
-add_library(gpcomp_fuzz_train_parsers STATIC ${PROJECT_SOURCE_DIR}/src/train/csv.cpp ${PROJECT_SOURCE_DIR}/src/train/prior.cpp
+# would more than double the time of this build. (The CSV reader is gpcomp_table's.)
+add_library(gpcomp_fuzz_train_parsers STATIC ${PROJECT_SOURCE_DIR}/src/train/prior.cpp
             ${PROJECT_SOURCE_DIR}/src/options/parameter_values.cpp)
 target_link_libraries(gpcomp_fuzz_train_parsers PUBLIC gpcomp_runtime)
 target_compile_options(gpcomp_fuzz_train_parsers PRIVATE ${GPCOMP_WARNINGS})

@@ -1,4 +1,4 @@
-// The CSV cell-number rule (gpcomp::train::parse_csv_number) against an independent reader,
+// The CSV cell-number rule (gpcomp::table::parse_csv_number) against an independent reader,
 // std::strtod in the "C" locale (the default: nothing in gpcomp calls setlocale), on any bytes.
 // Shared by the differential fuzz target (fuzz_csv_number.cpp) and the unit test that runs 10^6
 // random cases (tests/test_csv.cpp).
@@ -17,7 +17,7 @@
 #include <string>
 #include <string_view>
 
-#include "gpcomp/train/csv.hpp"
+#include "gpcomp/table/csv.hpp"
 
 namespace gpcomp::fuzz {
 
@@ -48,20 +48,20 @@ inline StrtodReading read_with_strtod(std::string_view cell) {
 // Empty when the CSV reader and strtod agree on `cell`; otherwise what differs.
 inline std::string csv_number_disagreement(std::string_view cell) {
   double value = 0.0;
-  const train::CsvNumber verdict = train::parse_csv_number(cell, value);
+  const table::CsvNumber verdict = table::parse_csv_number(cell, value);
   const StrtodReading strtod = read_with_strtod(cell);
   const bool strtod_finite = strtod.whole && std::isfinite(strtod.value);
   switch (verdict) {
-    case train::CsvNumber::ok:
+    case table::CsvNumber::ok:
       if (!strtod.whole) return "accepted a cell strtod does not read whole";
       if (!std::isfinite(strtod.value)) return "accepted a cell strtod reads as not finite";
       if (std::memcmp(&value, &strtod.value, sizeof value) != 0) return "a different double from strtod's";
       return {};
-    case train::CsvNumber::non_finite:
+    case table::CsvNumber::non_finite:
       if (!strtod.whole) return "called non-finite a cell strtod does not read whole";
       if (strtod_finite) return "called non-finite a cell strtod reads as a finite double";
       return {};
-    case train::CsvNumber::not_a_number:
+    case table::CsvNumber::not_a_number:
       if (strtod.whole && !strtod.excluded) return "refused as no number a cell strtod reads whole";
       return {};
   }

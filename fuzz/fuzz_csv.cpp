@@ -1,4 +1,4 @@
-// The CSV reader (gpcomp/train/csv.hpp) on arbitrary text: the header, then all the header's
+// The CSV reader (gpcomp/table/csv.hpp) on arbitrary text: the header, then all the header's
 // columns, then every other one, then a column that is not there. Rows must come out with one
 // increasing line number each.
 #include <cstddef>
@@ -9,13 +9,13 @@
 
 #include "fuzz_support.hpp"
 #include "gpcomp/runtime/error.hpp"
-#include "gpcomp/train/csv.hpp"
+#include "gpcomp/table/csv.hpp"
 
 namespace {
 
 void columns(std::string_view text, const std::vector<std::string>& names, std::size_t min_rows) {
   try {
-    const gpcomp::train::CsvColumns c = gpcomp::train::parse_csv_columns(text, "fuzz.csv", names, min_rows);
+    const gpcomp::table::CsvColumns c = gpcomp::table::parse_csv_columns(text, "fuzz.csv", names, min_rows);
     if (c.values.cols() != static_cast<Eigen::Index>(names.size()) ||
         c.values.rows() != static_cast<Eigen::Index>(c.line_numbers.size()) || c.line_numbers.size() < min_rows) {
       gpcomp::fuzz::finding("CSV columns of the wrong shape");
@@ -34,7 +34,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   std::vector<std::string> header;
   try {
-    header = gpcomp::train::parse_csv_header(text, "fuzz.csv");
+    header = gpcomp::table::parse_csv_header(text, "fuzz.csv");
   } catch (const gpcomp::Error&) {
     return 0;
   }

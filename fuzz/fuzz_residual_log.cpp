@@ -15,7 +15,7 @@
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/dynamics/residual_log.hpp"
 #include "gpcomp/runtime/error.hpp"
-#include "gpcomp/train/csv.hpp"
+#include "gpcomp/table/csv.hpp"
 
 namespace {
 
@@ -66,19 +66,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const dyn::ResidualLogOptions options = options_from(data[0], data[1]);
   const std::string_view text(reinterpret_cast<const char*>(data) + 2, size - 2);
   try {
-    gpcomp::train::CsvColumns csv = gpcomp::train::parse_csv_columns(text, "log.csv", dyn::required_columns(options));
-    const dyn::LogColumns log{csv.path, csv.names, std::move(csv.values), std::move(csv.line_numbers)};
-    const dyn::ResidualTable table = dyn::build_residuals(log, options, model());
+    gpcomp::table::CsvColumns csv = gpcomp::table::parse_csv_columns(text, "log.csv", dyn::required_columns(options));
+    const dyn::LogColumns log = std::move(csv);
+    const dyn::ResidualTable result = dyn::build_residuals(log, options, model());
+    const gpcomp::table::Table& table = result.table;
     const Eigen::Index features = static_cast<Eigen::Index>(options.features.size());
-    const Eigen::Index columns = 1 + 2 * features + 2 + (table.runs > 1 ? 1 : 0);
+    const Eigen::Index columns = 1 + 2 * features + 2 + (result.runs > 1 ? 1 : 0);
     if (table.values.cols() != columns || static_cast<std::size_t>(table.values.cols()) != table.column_names.size()) {
       gpcomp::fuzz::finding("residual table of the wrong width");
     }
-    if (table.values.rows() != log.values.rows() - 2 * options.trim * table.runs) {
+    if (table.values.rows() != log.values.rows() - 2 * options.trim * result.runs) {
       gpcomp::fuzz::finding("residual table of the wrong length");
     }
     if (!table.values.allFinite()) gpcomp::fuzz::finding("residual table not finite");
-    const Eigen::Index run_column = table.runs > 1 ? columns - 1 : -1;
+    const Eigen::Index run_column = result.runs > 1 ? columns - 1 : -1;
     for (Eigen::Index r = 1; r < table.values.rows(); ++r) {
       const bool same_run = run_column < 0 || table.values(r, run_column) == table.values(r - 1, run_column);
       if (same_run && !(table.values(r, 0) > table.values(r - 1, 0))) gpcomp::fuzz::finding("time not increasing in a run");

@@ -29,8 +29,8 @@ LogColumns pendulum_log(int rows_per_run, int runs, bool with_time = true) {
   const gpcomp::sim::PendulumModel plant = gpcomp::sim::true_pendulum();
   LogColumns log;
   log.path = "log.csv";
-  if (with_time) log.names.push_back("t");
-  for (const char* n : {"q", "dq", "ddq", "tau"}) log.names.emplace_back(n);
+  if (with_time) log.column_names.push_back("t");
+  for (const char* n : {"q", "dq", "ddq", "tau"}) log.column_names.emplace_back(n);
   const Eigen::Index c0 = with_time ? 1 : 0;
   log.values.resize(rows_per_run * runs, c0 + 4);
   for (int r = 0; r < runs; ++r) {
@@ -52,11 +52,11 @@ LogColumns pendulum_log(int rows_per_run, int runs, bool with_time = true) {
 LogColumns select(const LogColumns& log, const std::vector<std::string>& names) {
   LogColumns out;
   out.path = log.path;
-  out.names = names;
+  out.column_names = names;
   out.line_numbers = log.line_numbers;
   out.values.resize(log.values.rows(), static_cast<Eigen::Index>(names.size()));
   for (std::size_t j = 0; j < names.size(); ++j) {
-    const auto at = std::find(log.names.begin(), log.names.end(), names[j]) - log.names.begin();
+    const auto at = std::find(log.column_names.begin(), log.column_names.end(), names[j]) - log.column_names.begin();
     out.values.col(static_cast<Eigen::Index>(j)) = log.values.col(at);
   }
   return out;
@@ -82,10 +82,10 @@ TEST(ResidualLog, WithEverythingLoggedTheResidualIsExact) {
   o.ddq = {"ddq"};
   const LogColumns log = select(pendulum_log(200, 1), required_columns(o));
   const ResidualTable table = build_residuals(log, o, *model);
-  EXPECT_EQ(table.column_names, (std::vector<std::string>{"t", "q_hinge", "dq_hinge", "ddq_hinge", "residual_hinge"}));
+  EXPECT_EQ(table.table.column_names, (std::vector<std::string>{"t", "q_hinge", "dq_hinge", "ddq_hinge", "residual_hinge"}));
   EXPECT_FALSE(table.derived_dq);
   EXPECT_FALSE(table.derived_ddq);
-  for (Eigen::Index k = 0; k < table.values.rows(); ++k) EXPECT_NEAR(table.values(k, 4), true_residual(0.001 * k), 1e-9);
+  for (Eigen::Index k = 0; k < table.table.values.rows(); ++k) EXPECT_NEAR(table.table.values(k, 4), true_residual(0.001 * k), 1e-9);
 }
 
 TEST(ResidualLog, FromPositionsAndTorquesOnlyTheDerivedResidualIsClose) {
@@ -97,9 +97,9 @@ TEST(ResidualLog, FromPositionsAndTorquesOnlyTheDerivedResidualIsClose) {
     const ResidualTable table = build_residuals(log, o, *model);
     EXPECT_TRUE(table.derived_dq && table.derived_ddq);
     double worst = 0.0, worst_ddq = 0.0;
-    for (Eigen::Index k = 0; k < table.values.rows(); ++k) {
-      worst = std::max(worst, std::abs(table.values(k, 4) - true_residual(0.001 * k)));
-      worst_ddq = std::max(worst_ddq, std::abs(table.values(k, 3) - ddq_of(0.001 * k)));
+    for (Eigen::Index k = 0; k < table.table.values.rows(); ++k) {
+      worst = std::max(worst, std::abs(table.table.values(k, 4) - true_residual(0.001 * k)));
+      worst_ddq = std::max(worst_ddq, std::abs(table.table.values(k, 3) - ddq_of(0.001 * k)));
     }
     // Truncation error of the stencils (no noise): O(h) at the one-sided ends, O(h^2) inside.
     EXPECT_LT(worst_ddq, 0.1) << spec;
@@ -112,10 +112,10 @@ TEST(ResidualLog, ATimeRestartStartsANewRunAndAddsTheTrajectoryColumn) {
   const ResidualLogOptions o = options_q_tau();
   const ResidualTable table = build_residuals(select(pendulum_log(100, 3), required_columns(o)), o, *model);
   EXPECT_EQ(table.runs, 3);
-  ASSERT_EQ(table.column_names.back(), "trajectory");
-  for (Eigen::Index k = 0; k < 300; ++k) EXPECT_EQ(table.values(k, table.values.cols() - 1), static_cast<double>(k / 100));
+  ASSERT_EQ(table.table.column_names.back(), "trajectory");
+  for (Eigen::Index k = 0; k < 300; ++k) EXPECT_EQ(table.table.values(k, table.table.values.cols() - 1), static_cast<double>(k / 100));
   // Differentiated per run: no stencil spans two runs, so the first rows of run 2 stay accurate.
-  EXPECT_NEAR(table.values(200, 4), true_residual(0.6), 0.05);
+  EXPECT_NEAR(table.table.values(200, 4), true_residual(0.6), 0.05);
 }
 
 TEST(ResidualLog, TrimLeavesOutTheEndsOfEveryRun) {
@@ -123,11 +123,11 @@ TEST(ResidualLog, TrimLeavesOutTheEndsOfEveryRun) {
   ResidualLogOptions o = options_q_tau();
   o.trim = 10;
   const ResidualTable table = build_residuals(select(pendulum_log(100, 3), required_columns(o)), o, *model);
-  ASSERT_EQ(table.values.rows(), 3 * 80);
-  EXPECT_DOUBLE_EQ(table.values(0, 0), 0.010);
-  EXPECT_DOUBLE_EQ(table.values(79, 0), 0.089);
-  EXPECT_DOUBLE_EQ(table.values(80, 0), 0.010);
-  EXPECT_EQ(table.values(80, table.values.cols() - 1), 1.0);
+  ASSERT_EQ(table.table.values.rows(), 3 * 80);
+  EXPECT_DOUBLE_EQ(table.table.values(0, 0), 0.010);
+  EXPECT_DOUBLE_EQ(table.table.values(79, 0), 0.089);
+  EXPECT_DOUBLE_EQ(table.table.values(80, 0), 0.010);
+  EXPECT_EQ(table.table.values(80, table.table.values.cols() - 1), 1.0);
   o.trim = 50;
   EXPECT_THROW(build_residuals(select(pendulum_log(100, 3), required_columns(o)), o, *model), gpcomp::Error);
 }
@@ -135,7 +135,7 @@ TEST(ResidualLog, TrimLeavesOutTheEndsOfEveryRun) {
 TEST(ResidualLog, ARunColumnSplitsWithAFixedStep) {
   const auto model = UrdfChainModel::from_file(pendulum_urdf);
   LogColumns log = pendulum_log(50, 2, /*with_time=*/false);
-  log.names.insert(log.names.begin(), "run");
+  log.column_names.insert(log.column_names.begin(), "run");
   Eigen::MatrixXd values(log.values.rows(), log.values.cols() + 1);
   values.col(0).head(50).setConstant(7.0);
   values.col(0).tail(50).setConstant(3.0);
@@ -148,10 +148,10 @@ TEST(ResidualLog, ARunColumnSplitsWithAFixedStep) {
   o.features = parse_features("q,ddq");
   const ResidualTable table = build_residuals(select(log, required_columns(o)), o, *model);
   EXPECT_EQ(table.runs, 2);
-  EXPECT_EQ(table.column_names, (std::vector<std::string>{"t", "q_hinge", "ddq_hinge", "residual_hinge", "trajectory"}));
-  EXPECT_DOUBLE_EQ(table.values(50, 0), 0.0);  // time restarts with each run
-  EXPECT_EQ(table.values(49, 4), 0.0);
-  EXPECT_EQ(table.values(50, 4), 1.0);
+  EXPECT_EQ(table.table.column_names, (std::vector<std::string>{"t", "q_hinge", "ddq_hinge", "residual_hinge", "trajectory"}));
+  EXPECT_DOUBLE_EQ(table.table.values(50, 0), 0.0);  // time restarts with each run
+  EXPECT_EQ(table.table.values(49, 4), 0.0);
+  EXPECT_EQ(table.table.values(50, 4), 1.0);
 }
 
 std::string message_of(const LogColumns& log, const ResidualLogOptions& o, ErrorCode expected) {

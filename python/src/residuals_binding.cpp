@@ -2,6 +2,7 @@
 // whose columns are named. Errors that name a row give "log:<row>" with the 0-based row index,
 // and gp-residual's flags in the library's messages are written as the keywords.
 #include <cmath>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,7 @@
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/dynamics/residual_log.hpp"
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/table/table.hpp"
 
 namespace gpcomp::python {
 namespace {
@@ -42,16 +44,17 @@ py::tuple residuals(const DoubleArray& values, const std::vector<std::string>& n
   // The columns build_residuals expects, in its order.
   dynamics::LogColumns log;
   log.path = "log";
-  log.names = dynamics::required_columns(options);
-  log.values.resize(table.rows(), static_cast<Eigen::Index>(log.names.size()));
-  for (std::size_t j = 0; j < log.names.size(); ++j) {
-    Eigen::Index found = -1;
-    for (std::size_t k = 0; k < names.size(); ++k) found = names[k] == log.names[j] ? static_cast<Eigen::Index>(k) : found;
-    if (found < 0) throw Error(ErrorCode::missing_column, "log: no column '" + log.names[j] + "'");
+  log.column_names = dynamics::required_columns(options);
+  log.values.resize(table.rows(), static_cast<Eigen::Index>(log.column_names.size()));
+  for (std::size_t j = 0; j < log.column_names.size(); ++j) {
+    // The tools' rule: a column is found under its other spellings too (q_1, q1, a single joint's q).
+    const std::optional<std::size_t> at = table::find_column(names, log.column_names[j]);
+    const Eigen::Index found = at ? static_cast<Eigen::Index>(*at) : -1;
+    if (found < 0) throw Error(ErrorCode::missing_column, "log: no column '" + log.column_names[j] + "'");
     log.values.col(static_cast<Eigen::Index>(j)) = table.col(found);
     for (Eigen::Index i = 0; i < table.rows(); ++i) {
       if (!std::isfinite(table(i, found))) {
-        throw Error(ErrorCode::non_finite, "log:" + std::to_string(i) + ": column '" + log.names[j] + "' is not finite");
+        throw Error(ErrorCode::non_finite, "log:" + std::to_string(i) + ": column '" + log.column_names[j] + "' is not finite");
       }
     }
   }
@@ -62,9 +65,9 @@ py::tuple residuals(const DoubleArray& values, const std::vector<std::string>& n
     py::gil_scoped_release release;
     result = dynamics::build_residuals(log, options, *model);
   }
-  py::array_t<double> out({result.values.rows(), result.values.cols()});
-  Eigen::Map<RowMatrix>(out.mutable_data(), result.values.rows(), result.values.cols()) = result.values;
-  return py::make_tuple(result.column_names, std::move(out));
+  py::array_t<double> out({result.table.values.rows(), result.table.values.cols()});
+  Eigen::Map<RowMatrix>(out.mutable_data(), result.table.values.rows(), result.table.values.cols()) = result.table.values;
+  return py::make_tuple(result.table.column_names, std::move(out));
 }
 
 }  // namespace

@@ -294,9 +294,9 @@ Signals run_signals(const LogColumns& log, const ColumnLayout& at, const Residua
 std::vector<std::string> table_columns(const ResidualLogOptions& o, const std::vector<std::string>& joints, bool several_runs) {
   std::vector<std::string> names{"t"};
   for (Feature f : o.features) {
-    for (const auto& joint : joints) names.push_back(std::string(feature_name(f)).append("_").append(joint));
+    for (const auto& joint : joints) names.push_back(table::joint_column(feature_name(f), joint));
   }
-  for (const auto& joint : joints) names.push_back(std::string("residual_").append(joint));
+  for (const auto& joint : joints) names.push_back(table::joint_column("residual", joint));
   if (several_runs) names.push_back("trajectory");
   return names;
 }
@@ -304,7 +304,7 @@ std::vector<std::string> table_columns(const ResidualLogOptions& o, const std::v
 // The rows left after trimming: time, features, tau minus the nominal model's torque, and the
 // run; none of them may be NaN or infinite.
 void fill_table(const LogColumns& log, const ResidualLogOptions& o, const NominalModel& model, const std::vector<Run>& runs,
-                const RunTimes& times, const Signals& s, ResidualTable& table) {
+                const RunTimes& times, const Signals& s, table::Table& table) {
   const int n = model.dof();
   const Eigen::Index trim = o.trim;
   table.values.resize(log.values.rows() - 2 * trim * static_cast<Eigen::Index>(runs.size()),
@@ -343,7 +343,7 @@ ResidualTable build_residuals(const LogColumns& log, const ResidualLogOptions& o
   check_options(o, model);
   const int n = model.dof();
   const std::vector<std::string> expected = required_columns(o);
-  if (log.names != expected) {
+  if (log.column_names != expected) {
     throw Error(ErrorCode::usage, "build_residuals: the log's columns must be " + joined(expected));
   }
   const Eigen::Index rows = log.values.rows();
@@ -354,13 +354,13 @@ ResidualTable build_residuals(const LogColumns& log, const ResidualLogOptions& o
   const std::vector<Run> runs = split_runs(log, at, o);
   const RunTimes times = run_times(log, at, o, runs);
   const Signals signals = run_signals(log, at, o, n, runs, times);
-  ResidualTable table;
-  table.runs = static_cast<int>(runs.size());
-  table.derived_dq = o.dq.empty();
-  table.derived_ddq = o.ddq.empty();
-  table.column_names = table_columns(o, model.joint_names(), runs.size() > 1);
-  fill_table(log, o, model, runs, times, signals, table);
-  return table;
+  ResidualTable result;
+  result.runs = static_cast<int>(runs.size());
+  result.derived_dq = o.dq.empty();
+  result.derived_ddq = o.ddq.empty();
+  result.table.column_names = table_columns(o, model.joint_names(), runs.size() > 1);
+  fill_table(log, o, model, runs, times, signals, result.table);
+  return result;
 }
 
 }  // namespace gpcomp::dynamics

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/table/csv.hpp"
 #include "plant_loop.hpp"
 
 namespace gpcomp::sim {
@@ -50,7 +51,7 @@ std::vector<std::string> dataset_columns(const GenerationOptions& options, int j
   std::vector<const char*> quantities = {"q", "tau"};
   if (!options.raw_log) quantities = {"q", "dq", options.recipe == LabelRecipe::notes ? "ddq_des" : "ddq", "residual"};
   for (const char* quantity : quantities) {
-    for (int j = 0; j < joints; ++j) names.push_back(detail::joint_column(quantity, j, joints));
+    for (int j = 0; j < joints; ++j) names.push_back(detail::joint_column(quantity, j));
   }
   return names;
 }
@@ -59,7 +60,7 @@ std::vector<std::string> dataset_columns(const GenerationOptions& options, int j
 // `record_every` steps (see the header comment for the recipes).
 class DatasetRun final : public detail::PlantRun {
  public:
-  DatasetRun(const GenerationOptions& options, const detail::Plant& plant, PdGains gains, DataTable& table)
+  DatasetRun(const GenerationOptions& options, const detail::Plant& plant, PdGains gains, table::Table& table)
       : options_(options), plant_(plant), gains_(gains), table_(table), noise_(options.seed) {}
 
   detail::AppliedTorque control(const detail::LoopStep& step) override {
@@ -100,17 +101,17 @@ class DatasetRun final : public detail::PlantRun {
   const GenerationOptions& options_;
   const detail::Plant& plant_;
   PdGains gains_;
-  DataTable& table_;
+  table::Table& table_;
   GaussianNoise noise_;
 };
 
-DataTable simulate_dataset(const GenerationOptions& options) {
+table::Table simulate_dataset(const GenerationOptions& options) {
   const std::size_t n = sample_count(options.duration, options.dt);
   const bool planar2 = options.plant == SimulatedPlant::planar2;
   const detail::Plant plant = detail::make_plant(options.plant, options.nominal);
   const detail::Reference reference =
       planar2 ? detail::analytic_reference(planar2_excitation()) : pendulum_reference(n, options.dt);
-  DataTable table;
+  table::Table table;
   table.column_names = dataset_columns(options, plant.joints);
   const auto every = static_cast<std::size_t>(options.record_every);
   table.values.resize(static_cast<Eigen::Index>((n + every - 1) / every), static_cast<Eigen::Index>(table.column_names.size()));
@@ -173,7 +174,7 @@ GenerationOptions default_generation_options(SimulatedPlant plant) {
   return options;
 }
 
-DataTable generate_dataset(const GenerationOptions& options) {
+table::Table generate_dataset(const GenerationOptions& options) {
   check_noise(options.noise);
   check_noise(options.position_noise);
   if (options.position_noise > 0.0 && !options.raw_log) throw Error(ErrorCode::usage, "--position-noise applies to raw logs only");
@@ -215,32 +216,8 @@ std::string generation_command(const GenerationOptions& options) {
   return command;
 }
 
-std::string format_csv(const DataTable& table, std::string_view comment) {
-  std::string out;
-  // About 20 characters a number.
-  out.reserve(static_cast<std::size_t>(table.values.size()) * 21 + 256);
-  if (!comment.empty()) {
-    out += "# ";
-    out += comment;
-    out += '\n';
-  }
-  for (std::size_t j = 0; j < table.column_names.size(); ++j) {
-    if (j > 0) out += ',';
-    out += table.column_names[j];
-  }
-  out += '\n';
-  for (Eigen::Index i = 0; i < table.values.rows(); ++i) {
-    for (Eigen::Index j = 0; j < table.values.cols(); ++j) {
-      if (j > 0) out += ',';
-      append_number(out, table.values(i, j));
-    }
-    out += '\n';
-  }
-  return out;
-}
-
 std::string generate_csv(const GenerationOptions& options) {
-  return format_csv(generate_dataset(options), generation_command(options));
+  return table::format_csv(generate_dataset(options), generation_command(options));
 }
 
 }  // namespace gpcomp::sim

@@ -2,9 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <utility>
 
-#include "gpcomp/train/csv.hpp"
+#include "gpcomp/table/csv.hpp"
 #include "gpcomp/runtime/error.hpp"
 
 namespace gpcomp::train {
@@ -75,14 +76,49 @@ Dataset load_dataset(const std::string& csv_path, const std::vector<std::string>
 
   std::vector<std::string> columns = inputs;
   columns.insert(columns.end(), outputs.begin(), outputs.end());
-  CsvColumns csv = read_csv_columns(csv_path, columns, min_rows);
+  // Only the requested columns are parsed; the reader has matched their spellings already, so
+  // the table's names are the requested ones.
+  table::CsvColumns csv = table::read_csv_columns(csv_path, columns, min_rows);
+  Dataset dataset = dataset_from_table(csv, inputs, outputs, csv_path);
+  dataset.respelled = std::move(csv.respelled);
+  return dataset;
+}
 
+Dataset dataset_from_table(const table::Table& table, const std::vector<std::string>& inputs,
+                           const std::vector<std::string>& outputs, const std::string& source) {
+  check_dataset_request(source, inputs, outputs);
+  if (static_cast<Eigen::Index>(table.column_names.size()) != table.values.cols()) {
+    throw Error(ErrorCode::usage, source + ": " + std::to_string(table.column_names.size()) + " column names for " +
+                                      std::to_string(table.values.cols()) + " columns");
+  }
+  std::vector<table::ColumnSpelling> respelled;
+  auto select = [&](const std::vector<std::string>& names, const char* kind) {
+    Eigen::MatrixXd selected(table.values.rows(), static_cast<Eigen::Index>(names.size()));
+    std::string missing;
+    for (std::size_t j = 0; j < names.size(); ++j) {
+      const std::optional<std::size_t> at = table::find_column(table.column_names, names[j], &respelled);
+      if (!at) {
+        missing += (missing.empty() ? "'" : ", '") + names[j] + "'";
+        continue;
+      }
+      selected.col(static_cast<Eigen::Index>(j)) = table.values.col(static_cast<Eigen::Index>(*at));
+    }
+    if (!missing.empty()) {
+      std::string existing;
+      for (const auto& name : table.column_names) existing += (existing.empty() ? "" : ", ") + name;
+      throw Error(ErrorCode::missing_column, source + ": no " + kind + " column " + missing + "; the columns are: " + existing);
+    }
+    return selected;
+  };
   Dataset dataset;
+  dataset.inputs = select(inputs, "input");
+  dataset.outputs = select(outputs, "output");
+  check_finite(dataset.inputs, inputs, "input", source);
+  check_finite(dataset.outputs, outputs, "output", source);
   dataset.input_names = inputs;
   dataset.output_names = outputs;
-  dataset.inputs = csv.values.leftCols(static_cast<Eigen::Index>(inputs.size()));
-  dataset.outputs = csv.values.rightCols(static_cast<Eigen::Index>(outputs.size()));
-  dataset.source = csv_path;
+  dataset.source = source;
+  dataset.respelled = std::move(respelled);
   return dataset;
 }
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "gpcomp/train/csv.hpp"
+#include "gpcomp/table/csv.hpp"
 
 namespace {
 
@@ -53,7 +53,7 @@ void BM_ReadCsvColumns_1Mx10(benchmark::State& state) {
   const LogFile& file = log_file();
   const auto bytes = static_cast<std::int64_t>(std::filesystem::file_size(file.path()));
   for (auto _ : state) {
-    gpcomp::train::CsvColumns columns = gpcomp::train::read_csv_columns(file.path(), file.names());
+    gpcomp::table::CsvColumns columns = gpcomp::table::read_csv_columns(file.path(), file.names());
     benchmark::DoNotOptimize(columns.values.data());
     if (columns.values.rows() != kRows) state.SkipWithError("wrong row count");
   }

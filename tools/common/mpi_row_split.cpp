@@ -9,7 +9,7 @@
 #include <thread>
 
 #include "gpcomp/runtime/error.hpp"
-#include "gpcomp/train/csv.hpp"
+#include "gpcomp/table/csv.hpp"
 
 #include "common/fit_flags.hpp"
 #include "common/mpi_launch.hpp"
@@ -212,12 +212,14 @@ train::Dataset read_split_dataset(const std::string& path, const std::vector<std
   columns.insert(columns.end(), outputs.begin(), outputs.end());
 
   // Process 0 reads the header; everyone gets its layout.
-  train::CsvLayout layout;
+  table::CsvLayout layout;
+  std::vector<table::ColumnSpelling> respelled;  // process 0's, for the note it prints
   split.agree([&] {
     if (rank == 0) {
       train::check_dataset_request(path, inputs, outputs);
-      layout = train::read_csv_layout(path);
-      train::parse_csv_lines({}, path, layout, columns, layout.header_line + 1);  // no lines: checks the names are there
+      layout = table::read_csv_layout(path);
+      // No lines: checks the names are there.
+      respelled = table::parse_csv_lines({}, path, layout, columns, layout.header_line + 1).respelled;
     }
   });
   {
@@ -236,14 +238,14 @@ train::Dataset read_split_dataset(const std::string& path, const std::vector<std
   // Each process its byte range; line numbers from the '\n's of the ranges before it.
   std::string bytes;
   split.agree([&] {
-    const auto [begin, end] = train::csv_part(path, layout, rank, size);
-    bytes = train::read_file_range(path, begin, end);
+    const auto [begin, end] = table::csv_part(path, layout, rank, size);
+    bytes = table::read_file_range(path, begin, end);
   });
   unsigned long long lines = static_cast<unsigned long long>(std::count(bytes.begin(), bytes.end(), '\n')), before = 0;
   MPI_Exscan(&lines, &before, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, split.comm());
   if (rank == 0) before = 0;  // MPI_Exscan leaves rank 0's result undefined
-  train::CsvColumns csv;
-  split.agree([&] { csv = train::parse_csv_lines(bytes, path, layout, columns, layout.header_line + 1 + before); });
+  table::CsvColumns csv;
+  split.agree([&] { csv = table::parse_csv_lines(bytes, path, layout, columns, layout.header_line + 1 + before); });
   bytes = std::string();
 
   const Index n = split.total(csv.values.rows());
@@ -285,7 +287,7 @@ train::Dataset read_split_dataset(const std::string& path, const std::vector<std
       received += static_cast<std::size_t>(receive_counts[static_cast<std::size_t>(q)]);
     }
     send = csv.values;
-    csv = train::CsvColumns();
+    csv = table::CsvColumns();
     mine.resize(own.rows(), width);
     if (static_cast<std::size_t>(mine.size()) != received) {
       throw Error(ErrorCode::numerical, "MPI: row exchange gave " + std::to_string(received) + " numbers, expected " +
@@ -301,6 +303,7 @@ train::Dataset read_split_dataset(const std::string& path, const std::vector<std
   data.inputs = mine.leftCols(static_cast<Index>(inputs.size()));
   data.outputs = mine.rightCols(static_cast<Index>(outputs.size()));
   data.source = path;
+  data.respelled = std::move(respelled);
   return data;
 }
 

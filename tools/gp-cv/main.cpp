@@ -47,6 +47,7 @@
 #include "gpcomp/train/fit.hpp"
 #include "gpcomp/train/metrics.hpp"
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/table/table.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/sha256.hpp"
 #include "gpcomp/runtime/version.hpp"
@@ -72,8 +73,8 @@ namespace report = gpcomp::tools::report;
 
 struct Arguments : gpcomp::options::CvSettings {  // kernels, folds, scheme, fit
   std::string data;
-  std::string inputs = "q,dq,ddq";
-  std::string outputs = "residual";
+  std::string inputs = "q_1,dq_1,ddq_1";
+  std::string outputs = "residual_1";
   int threads = 0;
   bool loo = false;
   std::string groups;  // run-label column: folds of whole runs
@@ -502,6 +503,9 @@ void load_job(const Arguments& args, CvJob& job) {
   const gpcomp::train::FoldScheme scheme = gpcomp::train::fold_scheme_from_name(args.scheme);
   job.data = gpcomp::train::load_dataset(job.data_path, gpcomp::train::split_names(args.inputs),
                                          gpcomp::train::split_names(args.outputs));
+  if (job.speaks && !job.data.respelled.empty()) {
+    std::cerr << gpcomp::table::spelling_note(job.data_path, job.data.respelled) << '\n';
+  }
   if (args.groups.empty()) {
     job.folds = gpcomp::train::make_folds(job.data.rows(), args.folds, scheme, args.fit.seed);
   } else {

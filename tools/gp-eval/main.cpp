@@ -42,7 +42,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "gpcomp/train/csv.hpp"
+#include "gpcomp/table/csv.hpp"
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/error_bound.hpp"
 #include "gpcomp/train/evaluation.hpp"
@@ -128,9 +128,9 @@ Evaluation evaluate(const std::string& model_path, const std::string& data_path)
   std::vector<std::string> wanted = model.input_names;
   wanted.insert(wanted.end(), output_names.begin(), output_names.end());
 
-  gpcomp::train::CsvColumns columns;
+  gpcomp::table::CsvColumns columns;
   try {
-    columns = gpcomp::train::read_csv_columns(data_path, wanted, 1);
+    columns = gpcomp::table::read_csv_columns(data_path, wanted, 1);
   } catch (const Error& e) {
     if (e.code() != ErrorCode::missing_column) throw;
     std::string message(e.what());
@@ -138,6 +138,7 @@ Evaluation evaluate(const std::string& model_path, const std::string& data_path)
     message.append(" and outputs ").append(join(output_names, ", ")).append(")");
     throw Error(e.code(), message);
   }
+  if (!columns.respelled.empty()) std::cerr << gpcomp::table::spelling_note(data_path, columns.respelled) << '\n';
   const Eigen::Index d = model.input_dim(), m = model.output_dim();
   ev.lines = columns.line_numbers;
   ev.inputs = columns.values.leftCols(d);

@@ -36,6 +36,7 @@
 #include "gpcomp/train/fit.hpp"
 #include "gpcomp/train/fit_report.hpp"
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/table/table.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/sha256.hpp"
 #include "gpcomp/runtime/version.hpp"
@@ -58,8 +59,8 @@ using gpcomp::tools::default_dataset;
 
 struct Arguments {
   std::string data;
-  std::string inputs = "q,dq,ddq";
-  std::string outputs = "residual";
+  std::string inputs = "q_1,dq_1,ddq_1";
+  std::string outputs = "residual_1";
   std::string kernel = "se_ard";
   gpcomp::options::FitSettings fit;  // restarts 3
   int threads = 0;
@@ -288,6 +289,9 @@ void print_summary(const Arguments& args, const FitJob& job, const gpcomp::train
 // mpi: the job's processes under mpirun, else nullptr (one process, no MPI).
 int run(const Arguments& args, const MpiJob* mpi) {
   FitJob job = prepare(args, mpi);
+  if (job.speaks && !job.data.respelled.empty()) {
+    std::cerr << gpcomp::table::spelling_note(job.data_path, job.data.respelled) << '\n';
+  }
   if (job.speaks && !args.quiet && ::isatty(STDERR_FILENO) == 1) show_progress(job.options);
   const FitOutcome outcome = fit(job, mpi);
   if (!job.speaks) return 0;
@@ -315,7 +319,7 @@ int main(int argc, char** argv) {
   const MpiJob* mpi = launched.get();
   CLI::App app{"gp-fit: fit Gaussian-process residual models by maximising the log marginal likelihood\n"
                "(or the leave-one-out log predictive probability, --objective loo).\n"
-               "With no arguments, fits the bundled pendulum dataset (inputs q,dq,ddq, output residual)."};
+               "With no arguments, fits the bundled pendulum dataset (inputs q_1,dq_1,ddq_1, output residual_1)."};
   app.add_option("--data", args.data, "CSV file with a header row (default: the bundled datasets/pendulum.csv)");
   app.add_option("--inputs", args.inputs, "Input columns, comma-separated")->capture_default_str();
   app.add_option("--outputs", args.outputs, "Output columns, comma-separated; one GP each")->capture_default_str();

@@ -18,12 +18,11 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "gpcomp/train/csv.hpp"
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/dynamics/residual_log.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/version.hpp"
-#include "gpcomp/sim/dataset_generation.hpp"
+#include "gpcomp/table/csv.hpp"
 
 #include "common/chain_flags.hpp"
 #include "common/cli_main.hpp"
@@ -97,7 +96,7 @@ nlohmann::json summary_json(const Arguments& a, const dyn::ResidualTable& table,
           {"version", gpcomp::version()},
           {"log", a.log},
           {"urdf", a.urdf},
-          {"rows", table.values.rows()},
+          {"rows", table.table.rows()},
           {"runs", table.runs},
           {"joints", model.dof()},
           {"base", model.base_link()},
@@ -105,13 +104,13 @@ nlohmann::json summary_json(const Arguments& a, const dyn::ResidualTable& table,
           {"derived", derived},
           {"differentiation", derived.empty() ? nlohmann::json(nullptr) : nlohmann::json(options.differentiation.to_string())},
           {"lowpass_hz", options.lowpass_hz > 0.0 ? nlohmann::json(options.lowpass_hz) : nlohmann::json(nullptr)},
-          {"columns", table.column_names},
+          {"columns", table.table.column_names},
           {"out", a.out}};
 }
 
 void print_summary(const Arguments& a, const dyn::ResidualTable& table, const dyn::UrdfChainModel& model,
                    const dyn::ResidualLogOptions& options) {
-  std::cerr << "gp-residual: " << table.values.rows() << " rows" << (a.trim > 0 ? " (trimmed)" : "") << ", " << table.runs
+  std::cerr << "gp-residual: " << table.table.rows() << " rows" << (a.trim > 0 ? " (trimmed)" : "") << ", " << table.runs
             << " run" << (table.runs == 1 ? "" : "s") << ", " << model.dof() << (model.dof() == 1 ? " joint (" : " joints (")
             << model.base_link() << " -> " << model.tip_link() << ")";
   if (table.derived_dq || table.derived_ddq) {
@@ -147,18 +146,11 @@ int run(const Arguments& a, const std::string& command) {
 
   // Column counts against the chain before the (possibly large) log is read.
   dyn::check_options(options, *model);
-  dyn::LogColumns log;
-  {
-    gpcomp::train::CsvColumns csv = gpcomp::train::read_csv_columns(a.log, dyn::required_columns(options));
-    log.path = std::move(csv.path);
-    log.names = std::move(csv.names);
-    log.values = std::move(csv.values);
-    log.line_numbers = std::move(csv.line_numbers);
-  }
+  const dyn::LogColumns log = gpcomp::table::read_csv_columns(a.log, dyn::required_columns(options));
+  if (!a.quiet && !log.respelled.empty()) std::cerr << gpcomp::table::spelling_note(log.path, log.respelled) << '\n';
   const dyn::ResidualTable table = dyn::build_residuals(log, options, *model);
 
-  gpcomp::sim::DataTable out{table.column_names, table.values};
-  gpcomp::tools::write_out(a.out, gpcomp::sim::format_csv(out, command));
+  gpcomp::tools::write_out(a.out, gpcomp::table::format_csv(table.table, command));
   if (a.json) {
     std::cout << summary_json(a, table, *model, options).dump(2) << '\n';
   } else if (!a.quiet) {

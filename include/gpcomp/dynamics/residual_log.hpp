@@ -26,17 +26,14 @@
 
 #include "gpcomp/dynamics/differentiation.hpp"
 #include "gpcomp/dynamics/nominal_model.hpp"
+#include "gpcomp/table/csv.hpp"
+#include "gpcomp/table/table.hpp"
 
 namespace gpcomp::dynamics {
 
-// The log's columns as read (e.g. by gpcomp::train::read_csv_columns): values(i, j) is column names[j]
-// of data row i, which is line line_numbers[i] of the file `path`.
-struct LogColumns {
-  std::string path;
-  std::vector<std::string> names;
-  Eigen::MatrixXd values;
-  std::vector<std::size_t> line_numbers;
-};
+// The log's columns as read (by gpcomp::table::read_csv_columns): values(i, j) is column
+// column_names[j] of data row i, which is line line_numbers[i] of the file `path`.
+using LogColumns = table::CsvColumns;
 
 enum class Feature { q, dq, ddq };
 
@@ -55,7 +52,7 @@ struct ResidualLogOptions {
 // Parses "q,dq,ddq" (any non-empty subset, no repeats). Throws gpcomp::Error (usage).
 std::vector<Feature> parse_features(const std::string& text);
 
-// Every column a log must have for these options, in the order of LogColumns::names that
+// Every column a log must have for these options, in the order of LogColumns::column_names that
 // build_residuals expects: time (if any), run (if any), q, dq, ddq, tau.
 std::vector<std::string> required_columns(const ResidualLogOptions& options);
 
@@ -63,11 +60,12 @@ std::vector<std::string> required_columns(const ResidualLogOptions& options);
 // is out of range. build_residuals calls it first.
 void check_options(const ResidualLogOptions& options, const NominalModel& model);
 
+// The residual data set (table) and what build_residuals found out making it.
 struct ResidualTable {
-  // "t", the features ("q_<joint>", "dq_<joint>", "ddq_<joint>", joint by joint within a
-  // feature), "residual_<joint>", and "trajectory" (0, 1, ... by run) when there are several runs.
-  std::vector<std::string> column_names;
-  Eigen::MatrixXd values;
+  // Columns "t", the features ("q_<joint>", "dq_<joint>", "ddq_<joint>", joint by joint within
+  // a feature, <joint> the URDF joint's name), "residual_<joint>", and "trajectory" (0, 1, ... by
+  // run) when there are several runs.
+  table::Table table;
   int runs = 0;
   bool derived_dq = false;
   bool derived_ddq = false;

@@ -22,12 +22,16 @@
 // the labels only.
 //
 //   pendulum  q_des = 0.5 sin(2 t); dq_des, ddq_des by np.gradient (twice); kp = 50, kd = 10;
-//             starts at q_0 = dq_0 = 0; columns t,q,dq,ddq,residual (notes: ddq_des instead of ddq)
+//             starts at q_0 = dq_0 = 0; columns t,q_1,dq_1,ddq_1,residual_1 (notes: ddq_des_1
+//             instead of ddq_1)
 //   planar2   q_des = planar2_excitation(), derivatives analytic; kp = 100, kd = 20 per joint;
 //             one row every `record_every` control steps (4 by default: 40 s of excitation in 2000
 //             rows covers far more of the 6-D input space than 10 s at every step would);
 //             starts on the reference, q_0 = q_des(0), dq_0 = dq_des(0);
-//             columns t,q1,q2,dq1,dq2,ddq1,ddq2,residual1,residual2 (notes: ddq_des1,ddq_des2)
+//             columns t,q_1,q_2,dq_1,dq_2,ddq_1,ddq_2,residual_1,residual_2 (notes: ddq_des_1,
+//             ddq_des_2)
+// Column names follow table.hpp's convention, joints numbered from 1 (the plants have no joint
+// names).
 #pragma once
 
 #include <cstdint>
@@ -39,6 +43,7 @@
 #include <Eigen/Core>
 
 #include "gpcomp/sim/trajectory.hpp"
+#include "gpcomp/table/table.hpp"
 
 namespace gpcomp::sim {
 
@@ -78,7 +83,7 @@ struct GenerationOptions {
   double noise = 0.0;     // standard deviation of the noise added to the labels [N m]
   int record_every = 1;   // keep one sample in this many (the controller still runs every dt)
   std::uint64_t seed = 1;
-  // Raw robot log instead of a residual data set: columns t, q*, tau* (the torque applied, plus
+  // Raw robot log instead of a residual data set: columns t, q_*, tau_* (the torque applied, plus
   // `noise` as torque-sensor noise), nothing else; `position_noise` adds encoder noise to q*.
   // The recipe must be consistent. Each row draws the torque noise joint by joint, then the
   // position noise, from the one generator.
@@ -93,27 +98,17 @@ struct GenerationOptions {
 // 4th sample (2000 rows; see datasets/README.md for why); no noise; seed 1.
 GenerationOptions default_generation_options(SimulatedPlant plant);
 
-// A table of named columns, one row per sample.
-struct DataTable {
-  std::vector<std::string> column_names;
-  Eigen::MatrixXd values;  // rows x column_names.size()
-};
-
-// Simulates and labels (see the header comment). Throws gpcomp::Error (usage) for a non-positive or
-// non-finite duration or dt, too few or too many samples, or a negative or non-finite noise.
-DataTable generate_dataset(const GenerationOptions& options);
+// Simulates and labels (see the header comment): one row per recorded sample. Throws
+// gpcomp::Error (usage) for a non-positive or non-finite duration or dt, too few or too many
+// samples, or a negative or non-finite noise.
+table::Table generate_dataset(const GenerationOptions& options);
 
 // The gp-sim command that reproduces `options`, every option spelled out and no output
 // destination: "gp-sim generate pendulum --recipe consistent --duration 5 --dt 0.01 --noise 0 --seed 1"
 // (and " --record-every N" when N > 1, " --raw-log --position-noise SD" for a raw log).
 std::string generation_command(const GenerationOptions& options);
 
-// CSV text: "# <comment>" (omitted when the comment is empty), the header, then one line per row.
-// Numbers are written in the shortest form that reads back to the same double (std::to_chars),
-// so a file is reproduced bit for bit.
-std::string format_csv(const DataTable& table, std::string_view comment);
-
-// format_csv(generate_dataset(options), generation_command(options)): the exact text of a file
+// table::format_csv(generate_dataset(options), generation_command(options)): the exact text of a file
 // that gp-sim generate writes.
 std::string generate_csv(const GenerationOptions& options);
 

@@ -8,7 +8,7 @@
 //
 // Error codes: shapes and name counts that do not fit -> usage; an empty, duplicate or shared
 // input/output name -> bad_header (usage in load_dataset, where the names are a request);
-// NaN/Inf -> non_finite. CSV errors come from read_csv_columns.
+// NaN/Inf -> non_finite. CSV errors come from table::read_csv_columns.
 #pragma once
 
 #include <cstddef>
@@ -19,6 +19,8 @@
 
 #include <Eigen/Core>
 
+#include "gpcomp/table/table.hpp"
+
 namespace gpcomp::train {
 
 struct Dataset {
@@ -27,13 +29,17 @@ struct Dataset {
   Eigen::MatrixXd inputs;                 // N x d, row i = sample i
   Eigen::MatrixXd outputs;                // N x m
   std::string source;                     // CSV path, or "" when built in memory
+  // Requested columns found under another spelling (table::find_column): the caller may print
+  // table::spelling_note(source, respelled) once.
+  std::vector<table::ColumnSpelling> respelled;
 
   Eigen::Index rows() const { return inputs.rows(); }
   Eigen::Index input_dim() const { return inputs.cols(); }
   Eigen::Index output_dim() const { return outputs.cols(); }
 };
 
-// Reads the named input and output columns of a CSV file (see csv.hpp for the format).
+// Reads the named input and output columns of a CSV file (see table/csv.hpp for the format and
+// for the other spellings of a column that are found too), then dataset_from_table.
 Dataset load_dataset(const std::string& csv_path, const std::vector<std::string>& inputs,
                      const std::vector<std::string>& outputs, std::size_t min_rows = 1);
 
@@ -41,6 +47,13 @@ Dataset load_dataset(const std::string& csv_path, const std::vector<std::string>
 // outputs, an empty name, a name given twice or both an input and an output).
 void check_dataset_request(const std::string& csv_path, const std::vector<std::string>& inputs,
                            const std::vector<std::string>& outputs);
+
+// The training view of a table: the named inputs and outputs, each found as table::find_column
+// finds it (under another spelling too; those are listed in Dataset::respelled), checked as
+// load_dataset checks them (`source` names the table in messages, e.g. its file). A name that
+// the table lacks throws missing_column with the table's columns.
+Dataset dataset_from_table(const table::Table& table, const std::vector<std::string>& inputs,
+                           const std::vector<std::string>& outputs, const std::string& source = "table");
 
 // Copies the matrices (any storage order) into a Dataset. Empty name lists give x1..xd and
 // y1..ym.

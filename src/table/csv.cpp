@@ -1,4 +1,4 @@
-#include "gpcomp/train/csv.hpp"
+#include "gpcomp/table/csv.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -9,13 +9,14 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string_view>
 #include <system_error>
 #include <unordered_map>
 
 #include "gpcomp/runtime/error.hpp"
 
-namespace gpcomp::train {
+namespace gpcomp::table {
 namespace {
 
 // Longest cell text quoted in an error message; a runaway cell would drown the message.
@@ -286,13 +287,18 @@ CsvColumns parse_rows(LineReader& lines, const Header& header, const std::string
                       const std::vector<std::string>& names, std::size_t min_rows) {
   // slot_of_field[f]: column of `values` that field f fills, or -1 for a field not requested.
   std::vector<int> slot_of_field(header.names.size(), -1);
+  std::vector<ColumnSpelling> respelled;
   std::string missing;
   for (std::size_t j = 0; j < names.size(); ++j) {
-    const auto found = std::find(header.names.begin(), header.names.end(), names[j]);
-    if (found == header.names.end()) {
+    const std::optional<std::size_t> found = find_column(header.names, names[j], &respelled);
+    if (found && slot_of_field[*found] >= 0) {  // two spellings of one column were requested
+      fail(ErrorCode::usage, source, 0, "column '" + names[j] + "' is requested twice (also as '" +
+                                            names[static_cast<std::size_t>(slot_of_field[*found])] + "')");
+    }
+    if (!found) {
       missing += (missing.empty() ? "'" : ", '") + names[j] + "'";
     } else {
-      slot_of_field[found - header.names.begin()] = static_cast<int>(j);
+      slot_of_field[*found] = static_cast<int>(j);
     }
   }
   if (!missing.empty()) {
@@ -357,7 +363,8 @@ CsvColumns parse_rows(LineReader& lines, const Header& header, const std::string
 
   CsvColumns columns;
   columns.path = source;
-  columns.names = names;
+  columns.column_names = names;
+  columns.respelled = std::move(respelled);
   if (row == max_rows) {
     columns.values = std::move(values);
   } else {
@@ -460,4 +467,44 @@ CsvColumns parse_csv_lines(std::string_view text, const std::string& source, con
   return parse_rows(lines, Header{layout.fields, layout.header_line}, source, names, 0);
 }
 
-}  // namespace gpcomp::train
+namespace {
+
+void append_number(std::string& out, double value) {
+  // 32 characters hold any double's shortest form ("-2.2250738585072014e-308" is 24).
+  char buffer[32];
+  const auto [end, error] = std::to_chars(buffer, buffer + sizeof buffer, value);
+  if (error != std::errc()) throw Error(ErrorCode::io, "cannot format a number");
+  out.append(buffer, end);
+}
+
+}  // namespace
+
+std::string format_csv(const Table& table, std::string_view comment) {
+  if (static_cast<Eigen::Index>(table.column_names.size()) != table.values.cols()) {
+    throw Error(ErrorCode::usage, "format_csv: " + std::to_string(table.column_names.size()) + " column names for " +
+                                      std::to_string(table.values.cols()) + " columns");
+  }
+  std::string out;
+  // About 20 characters a number.
+  out.reserve(static_cast<std::size_t>(table.values.size()) * 21 + 256);
+  if (!comment.empty()) {
+    out += "# ";
+    out += comment;
+    out += '\n';
+  }
+  for (std::size_t j = 0; j < table.column_names.size(); ++j) {
+    if (j > 0) out += ',';
+    out += table.column_names[j];
+  }
+  out += '\n';
+  for (Eigen::Index i = 0; i < table.values.rows(); ++i) {
+    for (Eigen::Index j = 0; j < table.values.cols(); ++j) {
+      if (j > 0) out += ',';
+      append_number(out, table.values(i, j));
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+}  // namespace gpcomp::table
