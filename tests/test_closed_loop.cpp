@@ -85,7 +85,7 @@ TEST(ClosedLoop, PendulumUncompensatedMatchesTheDesignNotes) {
 
 TEST(ClosedLoop, ConsistentPendulumModelClosesTheSteadyStateGap) {
   // The noise-free labels, like the notes recipe's below: the two recipes differ only in labelling.
-  const auto model = fit_and_reload("pendulum_clean.csv", {"q", "dq", "ddq"}, {"residual"});
+  const auto model = fit_and_reload("pendulum_clean.csv", {"q_1", "dq_1", "ddq_1"}, {"residual_1"});
   sim::TrackingOptions options = sim::pendulum_tracking();
   options.query = sim::ResidualQuery::commanded;
   const Outcome o = track(options, residual_model(model));
@@ -96,7 +96,7 @@ TEST(ClosedLoop, ConsistentPendulumModelClosesTheSteadyStateGap) {
 }
 
 TEST(ClosedLoop, NotesPendulumModelMakesTrackingWorse) {
-  const auto model = fit_and_reload("pendulum_notes.csv", {"q", "dq", "ddq_des"}, {"residual"});
+  const auto model = fit_and_reload("pendulum_notes.csv", {"q_1", "dq_1", "ddq_des_1"}, {"residual_1"});
   sim::TrackingOptions options = sim::pendulum_tracking();
   options.query = sim::ResidualQuery::desired;
   const Outcome o = track(options, residual_model(model));
@@ -109,7 +109,7 @@ TEST(ClosedLoop, Planar2ModelClosesMostOfTheGapOnAnUnseenTrajectory) {
   // 500 of planar2.csv's 2000 rows (one every 80 ms of the 40 s excitation, noise 0.01 N m on the
   // labels), Matern 5/2 ARD, along the test trajectory, which differs from the training
   // excitation. (SE-ARD on the same rows closes 88.8 % / 79.6 %: README, "Closed loop".)
-  const auto model = fit_and_reload("planar2.csv", {"q1", "q2", "dq1", "dq2", "ddq1", "ddq2"}, {"residual1", "residual2"}, 4,
+  const auto model = fit_and_reload("planar2.csv", {"q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"}, {"residual_1", "residual_2"}, 4,
                                     "matern52_ard");
   const Outcome o = track(sim::planar2_tracking(), residual_model(model));
   // Measured: 96.1 % (joint 1) and 92.0 % (joint 2); the target is 80 % on each.
@@ -194,7 +194,7 @@ OnlineLoop online_loop(std::shared_ptr<const gpcomp::Model> model, Eigen::Index 
 // most of the settled gap over [7, 20] s on both joints (the target, 90 %, is met in Release),
 // the frozen one does not.
 TEST(ClosedLoop, Planar2OnlineGpFollowsAPayloadChange) {
-  const auto model = fit_and_reload("planar2.csv", {"q1", "q2", "dq1", "dq2", "ddq1", "ddq2"}, {"residual1", "residual2"}, 4,
+  const auto model = fit_and_reload("planar2.csv", {"q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"}, {"residual_1", "residual_2"}, 4,
                                     "matern52_ard");
   sim::TrackingOptions options = sim::planar2_tracking();
   options.duration = 20.0;
@@ -256,7 +256,7 @@ void use_bound(sim::TrackingOptions& options, const std::shared_ptr<const gpcomp
 // inside the predicted bound after the entry time. The check has power: the same bound divided
 // by 10^4 is broken by the measured error.
 TEST(TrackingCertificate, HoldsOnThePendulumAndFailsWithATooSmallBound) {
-  const auto model = fit_and_reload("pendulum_clean.csv", {"q", "dq", "ddq"}, {"residual"});
+  const auto model = fit_and_reload("pendulum_clean.csv", {"q_1", "dq_1", "ddq_1"}, {"residual_1"});
   const gpcomp::ErrorBound bound = gpcomp::train::uniform_error_bound(*model, 0.99);
   sim::TrackingOptions options = sim::pendulum_tracking();
   use_bound(options, model, bound);
@@ -310,7 +310,7 @@ TEST(TrackingCertificate, HoldsOnThePendulumAndFailsWithATooSmallBound) {
 // planar2 in the training region (x1) and beyond it (x1.5), from the README's model: the
 // certificate of the uniform bound holds on both.
 TEST(TrackingCertificate, HoldsOnPlanar2InAndOutOfTheTrainingRegion) {
-  const auto model = fit_and_reload("planar2.csv", {"q1", "q2", "dq1", "dq2", "ddq1", "ddq2"}, {"residual1", "residual2"}, 4,
+  const auto model = fit_and_reload("planar2.csv", {"q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"}, {"residual_1", "residual_2"}, 4,
                                     "matern52_ard");
   const gpcomp::ErrorBound bound = gpcomp::train::uniform_error_bound(*model, 0.99);
   for (const double scale : {1.0, 1.5}) {
@@ -335,7 +335,7 @@ TEST(TrackingCertificate, HoldsOnPlanar2InAndOutOfTheTrainingRegion) {
 // damping ratio, and rises somewhere on a reference beyond the training region; the stability
 // condition holds along the run, and the loop tracks better than with the floor's fixed gains.
 TEST(GainSchedule, RaisesTheGainsWhereTheModelIsUnsureWithinItsLimits) {
-  const auto model = fit_and_reload("planar2.csv", {"q1", "q2", "dq1", "dq2", "ddq1", "ddq2"}, {"residual1", "residual2"}, 4,
+  const auto model = fit_and_reload("planar2.csv", {"q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"}, {"residual_1", "residual_2"}, 4,
                                     "matern52_ard");
   sim::TrackingOptions options = sim::planar2_tracking(2.0);  // twice the training amplitude: the rise does not hang on a flat LML's last digits
   const sim::TrackingRun fixed = sim::simulate_tracking(options, sim::Controller::gp, residual_model(model));

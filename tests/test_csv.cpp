@@ -1,6 +1,7 @@
 // Tests of read_csv_header / read_csv_columns: the accepted format, exact values, and every
-// error case with its code and the parts of the message a user needs (line, column, text).
-#include "gpcomp/train/csv.hpp"
+// error case with its code and the parts of the message a user needs (line, column, text); the
+// column-name convention's other spellings (table.hpp) and format_csv.
+#include "gpcomp/table/csv.hpp"
 
 #include <gtest/gtest.h>
 
@@ -23,7 +24,7 @@
 #include "gpcomp/runtime/base64.hpp"
 #include "gpcomp/runtime/error.hpp"
 
-namespace gpcomp::train {
+namespace gpcomp::table {
 namespace {
 
 namespace fs = std::filesystem;
@@ -72,7 +73,7 @@ TEST_F(CsvTest, ReadsCommentsBlankLinesCrlfQuotedHeaderAndIgnoresTextColumn) {
   // Requested in another order than the file's, to check that columns follow the request.
   const CsvColumns csv = read_csv_columns(path, {"tau", "q", "t", "dq"});
   EXPECT_EQ(csv.path, path);
-  EXPECT_EQ(csv.names, (std::vector<std::string>{"tau", "q", "t", "dq"}));
+  EXPECT_EQ(csv.column_names, (std::vector<std::string>{"tau", "q", "t", "dq"}));
   ASSERT_EQ(csv.values.rows(), 3);
   ASSERT_EQ(csv.values.cols(), 4);
   const double expected[3][4] = {{3, 1.5, 0.0, -2}, {4, -0.0, 1e-3, 2.5}, {-1.25, 3, 2, 4}};
@@ -477,5 +478,112 @@ TEST_F(CsvTest, CellNumbersAgreeWithStrtodOnAMillionRandomCells) {
   EXPECT_GT(1000000u - accepted - non_finite, 100000u);
 }
 
+// ---------------------------------------------------------------- column names (table.hpp)
+
+TEST(ColumnNames, JointColumnsAndTheirOtherSpellings) {
+  EXPECT_EQ(joint_column("q", 1), "q_1");
+  EXPECT_EQ(joint_column("residual", "elbow"), "residual_elbow");
+  EXPECT_EQ(other_spellings("q_1"), (std::vector<std::string>{"q1", "q"}));
+  EXPECT_EQ(other_spellings("q1"), (std::vector<std::string>{"q_1", "q"}));
+  EXPECT_EQ(other_spellings("q"), (std::vector<std::string>{"q_1", "q1"}));
+  EXPECT_EQ(other_spellings("ddq_des2"), (std::vector<std::string>{"ddq_des_2"}));  // a bare name is joint 1's only
+  EXPECT_EQ(other_spellings("residual_12"), (std::vector<std::string>{"residual12"}));
+  EXPECT_TRUE(other_spellings("x_01").empty());
+  EXPECT_TRUE(other_spellings("3").empty());
+}
+
+TEST(ColumnNames, FindColumnTriesTheOtherSpellingOnlyWhenTheNameIsAbsent) {
+  const std::vector<std::string> old_planar2 = {"t", "q1", "q2", "residual1"};
+  std::vector<ColumnSpelling> respelled;
+  EXPECT_EQ(find_column(old_planar2, "q_2", &respelled), 2u);
+  EXPECT_EQ(find_column(old_planar2, "t", &respelled), 0u);
+  ASSERT_EQ(respelled.size(), 1u);
+  EXPECT_EQ(respelled[0].requested, "q_2");
+  EXPECT_EQ(respelled[0].found, "q2");
+  // Two joints: a bare q is no joint's column, and q_1 is not a bare q.
+  EXPECT_FALSE(find_column(old_planar2, "q").has_value());
+  EXPECT_FALSE(find_column({"q", "q_2"}, "q_1").has_value());
+  // One joint (the old pendulum): bare names are joint 1's, both ways.
+  EXPECT_EQ(find_column({"t", "q", "residual"}, "q_1"), 1u);
+  EXPECT_EQ(find_column({"t", "q_1", "residual_1"}, "residual"), 2u);
+  EXPECT_EQ(find_column({"t", "q_1"}, "q1"), 1u);
+  // The exact name wins over another spelling.
+  EXPECT_EQ(find_column({"q1", "q_1"}, "q_1"), 1u);
+  EXPECT_FALSE(find_column({"t"}, "tau").has_value());
+}
+
+TEST(ColumnNames, TableColumnByNameOrMissingColumn) {
+  Table table{{"t", "q_1"}, Eigen::MatrixXd(2, 2)};
+  table.values << 0.0, 1.0, 0.1, 2.0;
+  EXPECT_EQ(table.index_of("q_1"), 1u);
+  EXPECT_FALSE(table.index_of("q").has_value());
+  EXPECT_EQ(table.column("q")(1), 2.0);
+  const std::string message = error_message([&] { table.column("tau"); }, ErrorCode::missing_column);
+  EXPECT_TRUE(contains(message, "'tau'") && contains(message, "t, q_1")) << message;
+}
+
+TEST_F(CsvTest, OldFileIsReadWithNewNames) {
+  const std::string path = write("# gp-sim generate planar2 (before the column convention)\n"
+                                 "t,q1,q2,residual1,residual2\n0,1,2,3,4\n");
+  const CsvColumns csv = read_csv_columns(path, {"q_1", "q_2", "residual_2"});
+  EXPECT_EQ(csv.column_names, (std::vector<std::string>{"q_1", "q_2", "residual_2"}));
+  EXPECT_EQ(csv.values, (Eigen::MatrixXd(1, 3) << 1, 2, 4).finished());
+  ASSERT_EQ(csv.respelled.size(), 3u);
+  EXPECT_EQ(csv.respelled[2].found, "residual2");
+  const std::string note = spelling_note(csv.path, csv.respelled);
+  EXPECT_TRUE(note.starts_with("note: " + path + ": column q_1 read as q1, q_2 as q2")) << note;
+  EXPECT_EQ(note.find('\n'), std::string::npos);
+  // The old pendulum's bare names.
+  const CsvColumns pendulum = read_csv_columns(write("t,q,dq,residual\n0,1,2,3\n", "pendulum.csv"), {"q_1", "residual_1"});
+  EXPECT_EQ(pendulum.values, (Eigen::MatrixXd(1, 2) << 1, 3).finished());
+}
+
+TEST_F(CsvTest, NewFileIsReadWithOldNames) {
+  const std::string path = write("t,q_1,q_2,residual_1\n0,1,2,3\n5,6,7,8\n");
+  const CsvColumns csv = read_csv_columns(path, {"q2", "residual1"});
+  EXPECT_EQ(csv.column_names, (std::vector<std::string>{"q2", "residual1"}));
+  EXPECT_EQ(csv.values, (Eigen::MatrixXd(2, 2) << 2, 3, 7, 8).finished());
+  EXPECT_EQ(csv.respelled.size(), 2u);
+  const CsvColumns exact = read_csv_columns(path, {"q_1", "t"});
+  EXPECT_TRUE(exact.respelled.empty());
+  EXPECT_EQ(spelling_note(path, exact.respelled), "");
+  // A single joint's bare name (the old pendulum commands) on a new file.
+  const CsvColumns bare = read_csv_columns(write("t,q_1,residual_1\n0,1,2\n", "pendulum.csv"), {"q", "residual"});
+  EXPECT_EQ(bare.values, (Eigen::MatrixXd(1, 2) << 1, 2).finished());
+  // Two spellings of one column are one column requested twice.
+  error_message([&] { read_csv_columns(path, {"q_1", "q1"}); }, ErrorCode::usage);
+}
+
+TEST_F(CsvTest, GenuinelyMissingColumnStillNamesFileAndColumn) {
+  const std::string path = write("t,q_1,q_2\n0,1,2\n");
+  const std::string message = error_message([&] { read_csv_columns(path, {"q_1", "q_3", "dq1"}); },
+                                            ErrorCode::missing_column);
+  EXPECT_TRUE(message.starts_with(path + ":1: ")) << message;
+  EXPECT_TRUE(contains(message, "no column 'q_3', 'dq1'")) << message;
+  EXPECT_TRUE(contains(message, "the columns are: t, q_1, q_2")) << message;
+  // Two joints: bare q is no column of theirs.
+  error_message([&] { read_csv_columns(path, {"q"}); }, ErrorCode::missing_column);
+}
+
+TEST_F(CsvTest, PartsOfAFileFindTheOtherSpellingToo) {
+  const std::string path = write("t,q1\n0,1\n2,3\n");
+  const CsvLayout layout = read_csv_layout(path);
+  const CsvColumns lines = parse_csv_lines("2,3\n", path, layout, {"q_1"}, layout.header_line + 2);
+  EXPECT_EQ(lines.values(0, 0), 3.0);
+  EXPECT_EQ(lines.respelled.size(), 1u);
+}
+
+TEST(FormatCsv, WritesShortestRoundTripNumbersAndReadsBack) {
+  Table table{{"t", "q_1"}, Eigen::MatrixXd(2, 2)};
+  table.values << 0.1, -2.5e-300, 1.0 / 3.0, 7.0;
+  const std::string text = format_csv(table, "made by a test");
+  EXPECT_EQ(text, "# made by a test\nt,q_1\n0.1,-2.5e-300\n0.3333333333333333,7\n");
+  EXPECT_EQ(format_csv(table, "").substr(0, 6), "t,q_1\n");
+  const CsvColumns back = parse_csv_columns(text, "text", {"t", "q_1"});
+  EXPECT_EQ(back.values, table.values);
+  table.column_names.pop_back();
+  error_message([&] { format_csv(table, ""); }, ErrorCode::usage);
+}
+
 }  // namespace
-}  // namespace gpcomp::train
+}  // namespace gpcomp::table

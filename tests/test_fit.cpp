@@ -255,12 +255,12 @@ TEST(Fit, ALongLengthScaleWithALargeSignalVarianceIsANearlyLinearInput) {
   // The noise-free pendulum residual is linear in dq and ddq; SE-ARD imitates that with length
   // scales on the upper bound and a large signal variance. The noise floor is a real warning.
   const gpcomp::train::Dataset data =
-      gpcomp::train::load_dataset(GPCOMP_SOURCE_DIR "/datasets/pendulum_clean.csv", {"q", "dq", "ddq"}, {"residual"});
+      gpcomp::train::load_dataset(GPCOMP_SOURCE_DIR "/datasets/pendulum_clean.csv", {"q_1", "dq_1", "ddq_1"}, {"residual_1"});
   FitOptions options;
   options.restarts = 0;
   const FitResult fit = gpcomp::train::fit_gp(data, options);
   const auto& r = fit.outputs[0];
-  EXPECT_EQ(r.inputs_nearly_linear, (std::vector<std::string>{"dq", "ddq"}));
+  EXPECT_EQ(r.inputs_nearly_linear, (std::vector<std::string>{"dq_1", "ddq_1"}));
   EXPECT_TRUE(r.inputs_without_effect.empty());
   EXPECT_EQ(r.suspicious_bound_hits, (std::vector<std::string>{"noise_variance (lower)"}));
 }

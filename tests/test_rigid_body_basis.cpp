@@ -40,6 +40,8 @@ RigidBodyChain planar2_chain() {
   return dynamics::UrdfChainModel::from_file(std::string(GPCOMP_TEST_DATA_DIR) + "/planar2_nominal.urdf")->rigid_body_chain();
 }
 
+// The deprecated spelling on purpose (q1 for q_1): the rbd plan finds inputs as table::find_column
+// does, under either.
 const std::vector<std::string> kInputs = {"q1", "q2", "dq1", "dq2", "ddq1", "ddq2"};
 
 // Random states of the planar arm in a box, as a model's raw inputs.
@@ -149,7 +151,7 @@ TEST(RigidBodyBasis, InputsAndOutputsMapByNameByPositionOrExplicitly) {
   options.inputs = {};
   const std::string missing = error_message(
       [&] { plan_rigid_body_basis(options, {"q1", "q2", "dq1", "dq2", "acc1", "acc2"}, {"residual1"}, x, 1); }, ErrorCode::usage);
-  EXPECT_TRUE(contains(missing, "no input ddq_joint1 or ddq1 for joint 'joint1'"));
+  EXPECT_TRUE(contains(missing, "no input ddq_joint1 or ddq_1 for joint 'joint1'"));
   EXPECT_TRUE(contains(missing, "joint1, joint2"));
   EXPECT_TRUE(contains(missing, "acc1, acc2"));
   EXPECT_TRUE(contains(error_message([&] { plan_rigid_body_basis(options, kInputs, {"y1", "y2", "y3"}, x, 1); }, ErrorCode::usage),

@@ -19,6 +19,7 @@
 #include "gpcomp/sim/pendulum.hpp"
 #include "gpcomp/sim/planar2.hpp"
 #include "gpcomp/sim/trajectory.hpp"
+#include "gpcomp/table/csv.hpp"
 
 namespace {
 
@@ -179,12 +180,12 @@ TEST(GaussianNoise, IsReproducibleForASeedAndDiffersBetweenSeeds) {
   GenerationOptions options = default_generation_options(SimulatedPlant::planar2);
   options.duration = 1.0;
   options.noise = 0.01;
-  const DataTable first = generate_dataset(options);
-  const DataTable again = generate_dataset(options);
+  const gpcomp::table::Table first = generate_dataset(options);
+  const gpcomp::table::Table again = generate_dataset(options);
   options.seed = 2;
-  const DataTable other_seed = generate_dataset(options);
+  const gpcomp::table::Table other_seed = generate_dataset(options);
   options.noise = 0.0;
-  const DataTable clean = generate_dataset(options);
+  const gpcomp::table::Table clean = generate_dataset(options);
   EXPECT_EQ(first.values, again.values);
   EXPECT_NE(first.values.rightCols(2), other_seed.values.rightCols(2));
   EXPECT_EQ(first.values.leftCols(7), clean.values.leftCols(7));
@@ -223,9 +224,9 @@ TEST(Pendulum, ForwardAndInverseDynamicsAreInverses) {
 }
 
 TEST(Pendulum, ConsistentResidualIsTheUnmodelledTorque) {
-  const DataTable table = generate_dataset(default_generation_options(SimulatedPlant::pendulum));
+  const gpcomp::table::Table table = generate_dataset(default_generation_options(SimulatedPlant::pendulum));
   ASSERT_EQ(table.values.rows(), 500);
-  ASSERT_EQ(table.column_names, (std::vector<std::string>{"t", "q", "dq", "ddq", "residual"}));
+  ASSERT_EQ(table.column_names, (std::vector<std::string>{"t", "q_1", "dq_1", "ddq_1", "residual_1"}));
   const PendulumModel plant = true_pendulum(), nominal = nominal_pendulum();
   const double inertia_gap = plant.inertia() - nominal.inertia();
   const double gravity_gap = (1.0 * 0.5 - 0.9 * 0.45) * 9.81;
@@ -240,10 +241,10 @@ TEST(Pendulum, ConsistentResidualIsTheUnmodelledTorque) {
 
 TEST(Pendulum, NotesRecipeRecordsThePostStepStateAndTheDesiredAcceleration) {
   GenerationOptions options = default_generation_options(SimulatedPlant::pendulum);
-  const DataTable consistent = generate_dataset(options);
+  const gpcomp::table::Table consistent = generate_dataset(options);
   options.recipe = LabelRecipe::notes;
-  const DataTable notes = generate_dataset(options);
-  ASSERT_EQ(notes.column_names, (std::vector<std::string>{"t", "q", "dq", "ddq_des", "residual"}));
+  const gpcomp::table::Table notes = generate_dataset(options);
+  ASSERT_EQ(notes.column_names, (std::vector<std::string>{"t", "q_1", "dq_1", "ddq_des_1", "residual_1"}));
   const Eigen::Index n = consistent.values.rows();
   // Row k of the notes recipe holds the state that row k + 1 of the consistent recipe starts from.
   EXPECT_EQ(notes.values.block(0, 1, n - 1, 2), consistent.values.block(1, 1, n - 1, 2));
@@ -427,10 +428,10 @@ TEST(Planar2, SubstepsKeepTheIntegrationStepAtMostHalfAMillisecond) {
 }
 
 TEST(Planar2, ConsistentResidualIsTheUnmodelledTorque) {
-  const DataTable table = generate_dataset(default_generation_options(SimulatedPlant::planar2));
+  const gpcomp::table::Table table = generate_dataset(default_generation_options(SimulatedPlant::planar2));
   ASSERT_EQ(table.values.rows(), 2000);
-  ASSERT_EQ(table.column_names, (std::vector<std::string>{"t", "q1", "q2", "dq1", "dq2", "ddq1", "ddq2", "residual1",
-                                                          "residual2"}));
+  ASSERT_EQ(table.column_names, (std::vector<std::string>{"t", "q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2",
+                                                          "residual_1", "residual_2"}));
   const Planar2Model plant = true_planar2(), nominal = nominal_planar2();
   double tracking_error = 0.0;
   const MultiSineTrajectory excitation = planar2_excitation();
@@ -475,15 +476,15 @@ TEST(DatasetGeneration, CsvNumbersReadBackExactly) {
   GenerationOptions options = default_generation_options(SimulatedPlant::planar2);
   options.duration = 0.05;
   options.noise = 0.01;
-  const DataTable table = generate_dataset(options);
-  const std::string csv = format_csv(table, generation_command(options));
+  const gpcomp::table::Table table = generate_dataset(options);
+  const std::string csv = gpcomp::table::format_csv(table, generation_command(options));
   std::istringstream lines(csv);
   std::string line;
   std::getline(lines, line);
   EXPECT_EQ(line,
             "# gp-sim generate planar2 --recipe consistent --duration 0.05 --dt 0.005 --noise 0.01 --seed 1 --record-every 4");
   std::getline(lines, line);
-  EXPECT_EQ(line, "t,q1,q2,dq1,dq2,ddq1,ddq2,residual1,residual2");
+  EXPECT_EQ(line, "t,q_1,q_2,dq_1,dq_2,ddq_1,ddq_2,residual_1,residual_2");
   for (Eigen::Index k = 0; std::getline(lines, line); ++k) {
     ASSERT_LT(k, table.values.rows());
     std::istringstream cells(line);
@@ -492,7 +493,7 @@ TEST(DatasetGeneration, CsvNumbersReadBackExactly) {
       EXPECT_EQ(parse_double(cell), table.values(k, j)) << cell;
     }
   }
-  EXPECT_EQ(format_csv(table, "").substr(0, 2), "t,");
+  EXPECT_EQ(gpcomp::table::format_csv(table, "").substr(0, 2), "t,");
 }
 
 }  // namespace
@@ -503,9 +504,9 @@ TEST(DatasetGeneration, RecordEveryKeepsEveryNthControlStep) {
   GenerationOptions options = default_generation_options(SimulatedPlant::planar2);
   options.duration = 0.5;  // 100 control steps
   options.record_every = 1;
-  const DataTable all = generate_dataset(options);
+  const gpcomp::table::Table all = generate_dataset(options);
   options.record_every = 4;
-  const DataTable some = generate_dataset(options);
+  const gpcomp::table::Table some = generate_dataset(options);
   ASSERT_EQ(all.values.rows(), 100);
   ASSERT_EQ(some.values.rows(), 25);
   for (Eigen::Index r = 0; r < some.values.rows(); ++r) EXPECT_EQ(some.values.row(r), all.values.row(4 * r));

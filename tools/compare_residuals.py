@@ -5,8 +5,8 @@
 
 DERIVED is gp-residual's output, TRUTH the `gp-sim generate` data set of the same run (same
 duration, dt and record-every, so row k of both is the same sample). Rows are matched by position
-and their times must agree. Default pairs: the planar2 names, residual_joint{1,2}=residual{1,2},
-dq_joint{1,2}=dq{1,2}, ddq_joint{1,2}=ddq{1,2} (those present in DERIVED). --skip N leaves out N
+and their times must agree. Default pairs: the planar2 names, residual_joint{1,2}=residual_{1,2},
+dq_joint{1,2}=dq_{1,2}, ddq_joint{1,2}=ddq_{1,2} (those present in DERIVED). --skip N leaves out N
 rows at each end (the one-sided stencils). Prints, per pair, the RMS and largest error and the
 RMS of the true signal. Standard library only.
 """
@@ -37,7 +37,7 @@ def main():
     if a.pairs:
         pairs = [x.split("=") for x in a.pairs.split(",")]
     else:
-        pairs = [(f"{f}_joint{j}", f"{g}{j}") for f, g in (("residual", "residual"), ("dq", "dq"), ("ddq", "ddq"))
+        pairs = [(f"{f}_joint{j}", f"{g}_{j}") for f, g in (("residual", "residual"), ("dq", "dq"), ("ddq", "ddq"))
                  for j in (1, 2)]
         pairs = [x for x in pairs if x[0] in dh and x[1] in th]
     rows = range(a.skip, len(d) - a.skip)

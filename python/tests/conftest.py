@@ -38,8 +38,8 @@ def pendulum():
     """The bundled pendulum dataset: X = (q, dq, ddq), y = residual, and the CSV's path."""
     path = SOURCE_DIR / "datasets" / "pendulum.csv"
     names, values = read_csv(path)
-    X = values[:, [names.index(n) for n in ("q", "dq", "ddq")]]
-    y = values[:, names.index("residual")]
+    X = values[:, [names.index(n) for n in ("q_1", "dq_1", "ddq_1")]]
+    y = values[:, names.index("residual_1")]
     return X, y, path
 
 
@@ -48,7 +48,7 @@ def planar2():
     """The bundled two-link dataset: X = its six inputs, Y = the two joints' residuals."""
     path = SOURCE_DIR / "datasets" / "planar2.csv"
     names, values = read_csv(path)
-    inputs = ["q1", "q2", "dq1", "dq2", "ddq1", "ddq2"]
+    inputs = ["q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"]
     X = values[:, [names.index(n) for n in inputs]]
-    Y = values[:, [names.index("residual1"), names.index("residual2")]]
+    Y = values[:, [names.index("residual_1"), names.index("residual_2")]]
     return X, Y, path, inputs

@@ -66,31 +66,31 @@ def test_cross_validate_is_gp_cvs_ranking(pendulum):
 def test_residuals_are_gp_residuals(tmp_path):
     urdf = SOURCE_DIR / "tests" / "data" / "pendulum_nominal.urdf"
     run_tool("gp-sim", "generate", "pendulum", "--raw-log", "--out", tmp_path / "log.csv")
-    run_tool("gp-residual", "--log", tmp_path / "log.csv", "--urdf", urdf, "--q", "q", "--tau", "tau", "--time", "t",
+    run_tool("gp-residual", "--log", tmp_path / "log.csv", "--urdf", urdf, "--q", "q_1", "--tau", "tau_1", "--time", "t",
              "--trim", "2", "--out", tmp_path / "res.csv", "--quiet")
     names, values = read_csv(tmp_path / "log.csv")
-    table = gpcomp.residuals((names, values), urdf=urdf, q=["q"], tau=["tau"], time="t", trim=2)
+    table = gpcomp.residuals((names, values), urdf=urdf, q=["q_1"], tau=["tau_1"], time="t", trim=2)
     tool_names, tool_values = read_csv(tmp_path / "res.csv")
     assert list(table) == tool_names
     # gp-residual prints 17 significant digits: the same doubles.
     assert np.array_equal(np.column_stack(list(table.values())), tool_values)
     with pytest.raises(gpcomp.errors.MissingColumnError, match="no column 'torque'"):
-        gpcomp.residuals((names, values), urdf=urdf, q=["q"], tau=["torque"], time="t")
+        gpcomp.residuals((names, values), urdf=urdf, q=["q_1"], tau=["torque"], time="t")
     with pytest.raises(gpcomp.errors.UsageError, match="time"):
-        gpcomp.residuals((names, values), urdf=urdf, q=["q"], tau=["tau"])
+        gpcomp.residuals((names, values), urdf=urdf, q=["q_1"], tau=["tau_1"])
     with pytest.raises(gpcomp.errors.UsageError, match="^q names 2 columns") as caught:
-        gpcomp.residuals((names, values), urdf=urdf, q=["q", "q"], tau=["tau"], time="t")
+        gpcomp.residuals((names, values), urdf=urdf, q=["q_1", "q_1"], tau=["tau_1"], time="t")
     assert "--" not in str(caught.value)
-    with pytest.raises(gpcomp.errors.BadHeaderError, match="'q' is used twice"):
-        gpcomp.residuals((names + ["q"], np.column_stack([values, values[:, 1]])), urdf=urdf, q=["q"], tau=["tau"],
+    with pytest.raises(gpcomp.errors.BadHeaderError, match="'q_1' is used twice"):
+        gpcomp.residuals((names + ["q_1"], np.column_stack([values, values[:, 1]])), urdf=urdf, q=["q_1"], tau=["tau_1"],
                          time="t")
     holed = values.copy()
-    holed[42, names.index("tau")] = np.nan
-    with pytest.raises(gpcomp.errors.NonFiniteError, match="log:42: column 'tau'"):
-        gpcomp.residuals((names, holed), urdf=urdf, q=["q"], tau=["tau"], time="t")
+    holed[42, names.index("tau_1")] = np.nan
+    with pytest.raises(gpcomp.errors.NonFiniteError, match="log:42: column 'tau_1'"):
+        gpcomp.residuals((names, holed), urdf=urdf, q=["q_1"], tau=["tau_1"], time="t")
     backwards = values.copy()
     backwards[10, names.index("t")] = backwards[8, names.index("t")]
     with pytest.raises(gpcomp.errors.BadTimeError, match="log:10"):
-        gpcomp.residuals((names, backwards), urdf=urdf, q=["q"], tau=["tau"], time="t")
+        gpcomp.residuals((names, backwards), urdf=urdf, q=["q_1"], tau=["tau_1"], time="t")
     with pytest.raises(gpcomp.errors.MissingFileError):
-        gpcomp.residuals((names, values), urdf=tmp_path / "none.urdf", q=["q"], tau=["tau"], time="t")
+        gpcomp.residuals((names, values), urdf=tmp_path / "none.urdf", q=["q_1"], tau=["tau_1"], time="t")

@@ -132,7 +132,7 @@ TrackingRun empty_run(Controller controller, int n, std::size_t steps) {
   run.controller = controller;
   run.trace_columns = {"t"};
   for (int j = 0; j < n; ++j) {
-    for (const char* c : {"q_des", "q", "tau", "d_hat", "weight"}) run.trace_columns.push_back(detail::joint_column(c, j, n));
+    for (const char* c : {"q_des", "q", "tau", "d_hat", "weight"}) run.trace_columns.push_back(detail::joint_column(c, j));
   }
   run.trace.resize(static_cast<Eigen::Index>(steps), static_cast<Eigen::Index>(run.trace_columns.size()));
   run.joints.assign(static_cast<std::size_t>(n), JointErrors{});

@@ -4,6 +4,7 @@
 
 #include "gpcomp/sim/pendulum.hpp"
 #include "gpcomp/sim/planar2.hpp"
+#include "gpcomp/table/table.hpp"
 
 namespace gpcomp::sim::detail {
 namespace {
@@ -92,8 +93,6 @@ void run_plant_loop(const Reference& reference, std::size_t steps, double dt, Pl
   }
 }
 
-std::string joint_column(const char* quantity, int j, int joints) {
-  return joints == 1 ? std::string(quantity) : quantity + std::to_string(j + 1);
-}
+std::string joint_column(const char* quantity, int j) { return table::joint_column(quantity, j + 1); }
 
 }  // namespace gpcomp::sim::detail

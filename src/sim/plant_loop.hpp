@@ -82,8 +82,8 @@ class PlantRun {
 // Steps k = 0 .. steps - 1 from `start`, as the header comment says.
 void run_plant_loop(const Reference& reference, std::size_t steps, double dt, PlantState start, PlantRun& run);
 
-// A column's name for joint j of `joints`: the quantity alone for one joint, else numbered from 1
-// ("q" for the pendulum, "q1", "q2" for planar2).
-std::string joint_column(const char* quantity, int j, int joints);
+// A column's name for joint j (0-based), numbered from 1 as table.hpp's convention has it: "q_1",
+// "q_2" (the plants have no joint names).
+std::string joint_column(const char* quantity, int j);
 
 }  // namespace gpcomp::sim::detail

@@ -8,6 +8,7 @@
 #include <Eigen/QR>
 
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/table/table.hpp"
 
 namespace gpcomp::train {
 namespace {
@@ -54,10 +55,15 @@ std::vector<Index> map_inputs(const std::string& kind, const std::vector<std::st
     return indices;
   }
   for (std::size_t k = 0; k < joints.size(); ++k) {
-    const std::string by_name = kind + "_" + joints[k], by_position = kind + std::to_string(k + 1);
+    // The column convention (table.hpp): q_<URDF joint name>, else q_<k>, k from 1 (under its
+    // other spellings too: q<k>, a single joint's bare q).
+    const std::string by_name = table::joint_column(kind, joints[k]);
+    const std::string by_number = table::joint_column(kind, static_cast<int>(k) + 1);
     std::optional<Index> at = find(input_names, by_name);
-    if (!at) at = find(input_names, by_position);
-    if (!at) complain("no input " + by_name + " or " + by_position + " for joint '" + joints[k] + "'");
+    if (!at) {
+      if (const std::optional<std::size_t> found = table::find_column(input_names, by_number)) at = static_cast<Index>(*found);
+    }
+    if (!at) complain("no input " + by_name + " or " + by_number + " for joint '" + joints[k] + "'");
     indices.push_back(*at);
   }
   return indices;
@@ -70,11 +76,12 @@ std::vector<Index> map_outputs(const RigidBodyChain& chain, const std::vector<st
     const std::string& name = output_names[o];
     std::optional<Index> joint;
     for (std::size_t k = 0; k < joints.size() && !joint; ++k) {
-      if (name == "residual_" + joints[k] || name == "residual" + std::to_string(k + 1)) joint = static_cast<Index>(k);
+      const bool by_number = table::find_column({name}, table::joint_column("residual", static_cast<int>(k) + 1)).has_value();
+      if (name == table::joint_column("residual", joints[k]) || by_number) joint = static_cast<Index>(k);
     }
     if (!joint && o < joints.size()) joint = static_cast<Index>(o);
     if (!joint) {
-      throw Error(ErrorCode::usage, "rbd basis: output '" + name + "' is neither residual_<joint> nor residual<k>, and its position " +
+      throw Error(ErrorCode::usage, "rbd basis: output '" + name + "' is neither residual_<joint> nor residual_<k>, and its position " +
                                         std::to_string(o + 1) + " is past the chain's " + std::to_string(joints.size()) +
                                         " joints (" + joined(joints) + "); the model's outputs are " + joined(output_names));
     }

@@ -26,7 +26,7 @@ if ! ldd "$gp_cv" | grep -q libmpi; then
 fi
 expect 2 'empty kernel' -- "$gp_cv" --data "$data" --kernel "se_ard;;linear"
 expect 2 'SOURCE_DATE_EPOCH must be whole seconds' -- env SOURCE_DATE_EPOCH=soon "$gp_cv" --data "$data" --kernel se_ard
-expect 6 "no column 'nope'" -- "$gp_cv" --data "$data" --inputs q,nope
+expect 6 "no column 'nope'" -- "$gp_cv" --data "$data" --inputs q_1,nope
 expect 3 'cannot open' -- "$gp_cv" --data "$work/missing.csv"
 
 # The table: both kernels, one marked best.
@@ -57,7 +57,7 @@ cmp -s "$work/best.json" "$work/before.json" || fail "failed run changed the exp
 
 # The report folder. A small slice of planar2 (two outputs, 200 rows) keeps it fast.
 awk 'NR <= 2 || (NR - 3) % 10 == 0' "$datasets/planar2.csv" > "$work/planar2_200.csv"
-slice_data=(--data "$work/planar2_200.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2 --folds 3
+slice_data=(--data "$work/planar2_200.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1,residual_2 --folds 3
             --restarts 0 --quiet)
 slice=("${slice_data[@]}" --kernel "se_ard;linear;se_ard + linear")
 expect 0 'report-dir' -- "$gp_cv" --help
@@ -75,12 +75,12 @@ ls -A "$work" | grep -q 'tmp' && fail "a temporary folder was left behind: $(ls 
   fail "report folder: expected report.html and report.json, found '$(ls -A "$work/rep" 2>&1)'"
 cmp -s "$work/rep.out" "$work/rep/report.json" || fail "report.json differs from the --json output"
 json_check "$work/rep/report.json" \
-  'd["tool"] == "gp-cv" and d["rows"] == 200 and d["outputs"] == ["residual1", "residual2"]' \
+  'd["tool"] == "gp-cv" and d["rows"] == 200 and d["outputs"] == ["residual_1", "residual_2"]' \
   'sorted(k["kernel"] for k in d["kernels"]) == ["linear", "se_ard", "se_ard + linear"]' \
   '[k["rank"] for k in d["kernels"]] == [1, 2, 3] and sum(k["best"] for k in d["kernels"]) == 1' \
   'd["kernels"][0]["best"] and d["best"] == d["kernels"][0]["kernel"]' \
   'all(len(k["folds"]) == 3 and all(len(f) == 2 for f in k["folds"]) for k in d["kernels"])' \
-  'all([o["name"] for o in k["outputs"]] == ["residual1", "residual2"] for k in d["kernels"])' \
+  'all([o["name"] for o in k["outputs"]] == ["residual_1", "residual_2"] for k in d["kernels"])' \
   'all(math.isfinite(k["msll"]["mean"]) and math.isfinite(k["smse"]["sd"]) for k in d["kernels"])' \
   'd["report"]["dir"].endswith("rep") and [f.split("/")[-1] for f in d["report"]["files"]] == ["report.json", "report.html"]' \
   'len(d["data_sha256"]) == 64 and d["fold_sizes"] == [66, 67, 67]'
@@ -89,8 +89,8 @@ html="$work/rep/report.html"
 [ "$(grep -o '<svg' "$html" | wc -l)" -eq 8 ] ||
   fail "report.html: expected 8 inline <svg> plots, found $(grep -o '<svg' "$html" | wc -l)"
 grep -q 'data-expected-plots="8"' "$html" || fail "report.html: data-expected-plots"
-for title in 'residual1: CV MSLL per kernel (mean ± sd over 3 folds)' 'residual1: CV SMSE per kernel (mean ± sd over 3 folds)' \
-  'residual1: MSLL per fold' 'residual1: SMSE per fold' 'residual2: CV MSLL per kernel' 'residual2: SMSE per fold'; do
+for title in 'residual_1: CV MSLL per kernel (mean ± sd over 3 folds)' 'residual_1: CV SMSE per kernel (mean ± sd over 3 folds)' \
+  'residual_1: MSLL per fold' 'residual_1: SMSE per fold' 'residual_2: CV MSLL per kernel' 'residual_2: SMSE per fold'; do
   [ "$(grep -cF "<title>$title" "$html")" -eq 1 ] || fail "report.html: no plot titled '$title'"
 done
 for kernel in '<code>se_ard</code>' '<code>linear</code>' '<code>se_ard + linear</code>'; do
@@ -131,7 +131,7 @@ quick=(--data "$work/pendulum_150.csv" --kernel "se_ard;linear" --folds 3 --rest
 if script -qefc true /dev/null >/dev/null 2>&1; then
   script -qefc "$(printf '%q ' "$gp_cv" "${quick[@]}")" /dev/null > "$work/tty.out" 2>&1 || fail "run on a terminal exited $?"
   grep -q '8/8 fits done' "$work/tty.out" || fail "no progress on a terminal: $(head -c 300 "$work/tty.out")"
-  grep -Eq 'fold [1-3]: residual start 1/1, [0-9]+ evals, LML' "$work/tty.out" ||
+  grep -Eq 'fold [1-3]: residual_1 start 1/1, [0-9]+ evals, LML' "$work/tty.out" ||
     fail "the terminal progress shows no evaluations: $(head -c 300 "$work/tty.out")"
   script -qefc "$(printf '%q ' "$gp_cv" "${quick[@]}" --quiet)" /dev/null > "$work/tty_quiet.out" 2>&1 ||
     fail "--quiet run on a terminal exited $?"
@@ -162,7 +162,7 @@ expect 2 'objective loo needs an exact GP' -- "$gp_cv" "${slice_data[@]}" --kern
 # --groups: folds of whole runs (a run label every 50 rows gives 4 runs).
 awk -F, 'NR == 1 { print; next } NR == 2 { print $0 ",trajectory"; next } { print $0 "," int((NR - 3) / 50) }' \
   "$work/planar2_200.csv" > "$work/runs.csv"
-runs=(--data "$work/runs.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1 --restarts 0 --quiet --kernel se_ard)
+runs=(--data "$work/runs.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1 --restarts 0 --quiet --kernel se_ard)
 expect 0 '"folds": 4' -- "$gp_cv" "${runs[@]}" --groups trajectory --folds 4 --json
 expect 2 'number of runs \(4\)' -- "$gp_cv" "${runs[@]}" --groups trajectory --folds 5
 expect 6 "no column 'run'" -- "$gp_cv" "${runs[@]}" --groups run --folds 2

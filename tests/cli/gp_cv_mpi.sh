@@ -17,7 +17,7 @@ export SOURCE_DATE_EPOCH=1800000000  # one fitted_at, so that files compare byte
 exact=(--data "$datasets/pendulum.csv" --kernel "se_ard;matern52_ard + linear" --folds 3 --loo --max-iters 30 --threads 1
        --quiet --report-dir rep --no-html --out best.json)
 # Sparse, with random folds and two outputs: 1 kernel x (4 folds + 1) = 5 tasks.
-sparse=(--data "$datasets/planar2.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2
+sparse=(--data "$datasets/planar2.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1,residual_2
         --kernel se_ard --folds 4 --scheme random --seed 3 --method vfe --inducing 16 --max-iters 40 --threads 1
         --quiet --report-dir rep --no-html --out best.json)
 for case in exact sparse; do

@@ -22,8 +22,8 @@ expect 3 'cannot open model file' -- "$gp_eval" --model "$work/missing.json" --d
 expect 3 'cannot open file' -- "$gp_eval" --model "$work/pend.json" --data "$work/missing.csv" --no-report
 echo '{"format": "something else"}' > "$work/bad.json"
 expect 14 'bad.json' -- "$gp_eval" --model "$work/bad.json" --data "$data" --no-report
-# The model's columns are matched by name: pendulum_notes.csv has ddq_des, not ddq.
-expect 6 "no column 'ddq'.*the columns are: t, q, dq, ddq_des, residual" -- \
+# The model's columns are matched by name: pendulum_notes.csv has ddq_des_1, not ddq_1.
+expect 6 "no column 'ddq_1'.*the columns are: t, q_1, dq_1, ddq_des_1, residual_1" -- \
   "$gp_eval" --model "$work/pend.json" --data "$datasets/pendulum_notes.csv" --report-dir "$work/none"
 [ -e "$work/none" ] && fail "a failed run created its report folder"
 expect 3 "gnuplot .* not found" -- "$gp_eval" --model "$work/pend.json" --data "$data" --gnuplot /nonexistent/gnuplot \
@@ -40,8 +40,8 @@ expect 0 'coverage 2 sigma' -- "$gp_eval" --model "$work/pend.json" --data "$dat
   fail "gp-eval --json exited $?"
 json_check "$work/eval.json" \
   'd["tool"] == "gp-eval" and d["rows"] == 500 and d["has_variance"]' \
-  'd["inputs"] == ["q", "dq", "ddq"] and d["outputs"] == ["residual"]' \
-  'len(d["metrics"]) == 1 and d["metrics"][0]["name"] == "residual"' \
+  'd["inputs"] == ["q_1", "dq_1", "ddq_1"] and d["outputs"] == ["residual_1"]' \
+  'len(d["metrics"]) == 1 and d["metrics"][0]["name"] == "residual_1"' \
   'all(isinstance(d["metrics"][0][k], float) for k in ["rmse", "mae", "max_abs_error", "smse", "r_squared", "explained_vs_zero", "nlpd", "msll", "coverage_1sigma", "coverage_2sigma", "mean_std"])' \
   'len(d["metrics"][0]["calibration"]) == 11 and d["metrics"][0]["calibration"][-1]["nominal"] == 0.99' \
   'd["metrics"][0]["smse"] < 0.05 and d["metrics"][0]["r_squared"] > 0.95 and d["metrics"][0]["msll"] < 0' \
@@ -52,7 +52,7 @@ json_check "$work/eval.json" \
 for f in report.json predictions.csv report.html; do [ -s "$work/rep/$f" ] || fail "report file $f missing"; done
 cmp -s "$work/eval.json" "$work/rep/report.json" || fail "report.json differs from the --json output"
 [ "$(ls -A "$work/rep" | wc -l)" -eq 3 ] || fail "extra files in the report folder: $(ls -A "$work/rep")"
-head -1 "$work/rep/predictions.csv" | grep -qx 'row,line,q,dq,ddq,residual,residual_mean,residual_std' ||
+head -1 "$work/rep/predictions.csv" | grep -qx 'row,line,q_1,dq_1,ddq_1,residual_1,residual_1_mean,residual_1_std' ||
   fail "predictions.csv header: $(head -1 "$work/rep/predictions.csv")"
 [ "$(wc -l < "$work/rep/predictions.csv")" -eq 501 ] || fail "predictions.csv: expected 501 lines"
 sed -n 2p "$work/rep/predictions.csv" | grep -q '^0,3,' || fail "predictions.csv: first row is not row 0, file line 3"
@@ -60,21 +60,29 @@ sed -n 2p "$work/rep/predictions.csv" | grep -q '^0,3,' || fail "predictions.csv
 html="$work/rep/report.html"
 [ "$(grep -o '<svg' "$html" | wc -l)" -eq 4 ] || fail "report.html: expected 4 inline <svg> plots"
 grep -q 'data-expected-plots="4"' "$html" || fail "report.html: data-expected-plots"
-for title in 'residual: prediction and 2-sigma band vs measured' 'residual: parity, predicted vs measured' \
-  'residual: error histogram' 'residual: calibration, empirical vs nominal coverage'; do
+for title in 'residual_1: prediction and 2-sigma band vs measured' 'residual_1: parity, predicted vs measured' \
+  'residual_1: error histogram' 'residual_1: calibration, empirical vs nominal coverage'; do
   grep -qF "$title" "$html" || fail "report.html lacks the plot title '$title'"
 done
 check_self_contained_html "$html"
 
 # The table; a test file in another column order, with extra and text columns, like a robot log.
 expect 0 'coverage 2 sigma \(95.45 %\)' -- "$gp_eval" --model "$work/pend.json" --data "$data" --no-report
-awk -F, 'BEGIN { OFS = "," } /^#/ { next } NR == 2 { print "residual,note,ddq,t,q,dq,extra"; next }
+awk -F, 'BEGIN { OFS = "," } /^#/ { next } NR == 2 { print "residual_1,note,ddq_1,t,q_1,dq_1,extra"; next }
          { print $5, "log", $4, $1, $2, $3, 7 }' "$data" > "$work/log.csv"
 "$gp_eval" --model "$work/pend.json" --data "$work/log.csv" --no-report --json > "$work/log.json" ||
   fail "gp-eval on a reordered log exited $?"
 json_check "$work/log.json" 'd["rows"] == 500' 'd["report"] is None'
 python3 -c 'import json, sys; a, b = (json.load(open(f))["metrics"] for f in sys.argv[1:]); sys.exit(a != b)' \
   "$work/eval.json" "$work/log.json" || fail "reordered columns changed the metrics"
+
+# A file in the old spelling (the pendulum's bare q, dq, ...) still reads, with one note that it is deprecated.
+sed '2s/_1//g' "$data" > "$work/old_names.csv"
+"$gp_eval" --model "$work/pend.json" --data "$work/old_names.csv" --no-report --json > "$work/old.json" 2> "$work/old.err" ||
+  fail "gp-eval on a file with the old column names exited $?"
+[ "$(grep -c 'column q_1 read as q, .* are deprecated' "$work/old.err")" -eq 1 ] || fail "no one-line note: $(cat "$work/old.err")"
+python3 -c 'import json, sys; a, b = (json.load(open(f))["metrics"] for f in sys.argv[1:]); sys.exit(a != b)' \
+  "$work/eval.json" "$work/old.json" || fail "the old column names changed the metrics"
 
 # A model without variances: point metrics only, three plots, and a note saying so.
 "$gp_eval" --model "$work/mean_only.json" --data "$data" --report-dir "$work/mean_only" --json > "$work/mean_only.out" ||
@@ -83,7 +91,7 @@ json_check "$work/mean_only.out" 'not d["has_variance"] and d["variance"] is Non
   'd["metrics"][0]["nlpd"] is None and d["metrics"][0]["msll"] is None and d["metrics"][0]["calibration"] == []' \
   'isinstance(d["metrics"][0]["rmse"], float) and any("no variances" in n for n in d["notes"])'
 [ "$(grep -o '<svg' "$work/mean_only/report.html" | wc -l)" -eq 3 ] || fail "mean-only report: expected 3 plots"
-head -1 "$work/mean_only/predictions.csv" | grep -qx 'row,line,q,dq,ddq,residual,residual_mean' ||
+head -1 "$work/mean_only/predictions.csv" | grep -qx 'row,line,q_1,dq_1,ddq_1,residual_1,residual_1_mean' ||
   fail "mean-only predictions.csv header"
 
 # The default report folder is reports/<model stem>, relative to the working directory.

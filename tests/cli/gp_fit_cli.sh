@@ -13,7 +13,7 @@ source "$(dirname "$0")/lib.sh"  # fail, expect
 data="$datasets/pendulum.csv"
 expect 0 'restarts INT:NONNEGATIVE=3' -- "$gp_fit" --help
 expect 0 'optimizer TEXT=ceres:bfgs' -- "$gp_fit" --help
-expect 6 "no column 'nope'" -- "$gp_fit" --data "$data" --inputs q,nope --out "$work/a.json"
+expect 6 "no column 'nope'" -- "$gp_fit" --data "$data" --inputs q_1,nope --out "$work/a.json"
 expect 11 "unknown kernel 'bogus' at position 10" -- "$gp_fit" --data "$data" --kernel "se_ard + bogus" --out "$work/a.json"
 expect 12 'noise_variance: need 0 < lo < hi' -- "$gp_fit" --data "$data" --bounds noise_variance=1:0.1 --out "$work/a.json"
 expect 12 "unknown hyperparameter 'foo' in --bounds" -- "$gp_fit" --data "$data" --bounds foo=1:2 --out "$work/a.json"
@@ -35,7 +35,7 @@ for field in hyperparameters iterations evaluations optimizer stop_reason bound_
   grep -q "\"$field\"" < <("$gp_fit" --data "$data" --restarts 0 --json --quiet --out "$work/m2.json") ||
     { echo "FAIL: --json lacks $field"; failures=$((failures + 1)); }
 done
-expect 0 'output residual: LML' -- "$gp_fit" --data "$data" --restarts 0 --quiet --out "$work/m.cbor"
+expect 0 'output residual_1: LML' -- "$gp_fit" --data "$data" --restarts 0 --quiet --out "$work/m.cbor"
 expect 0 '"objective": "loo"' -- "$gp_fit" --data "$data" --objective loo --restarts 0 --json --quiet --out "$work/loo.json"
 head -c 200 "$work/m.json" | grep -q '"format": "gpcomp-model"' || { echo "FAIL: model file header"; failures=$((failures + 1)); }
 expect 0 'length_scale\[0\]' -- "$gp_fit" --data "$data" --optimizer none --init signal_variance=1,noise_variance=0.01 --quiet --out "$work/none.json"
@@ -49,7 +49,7 @@ grep -q '  stop: converged: ' <<<"$out" || fail "the default fit does not say it
 out=$("$gp_fit" --data "$datasets/pendulum_clean.csv" --restarts 0 --out "$work/clean.json" 2>&1) || fail "clean fit"
 [ "$(grep -c 'warning' <<<"$out")" -eq 1 ] || fail "the noise-free fit should warn once (noise floor): $(grep warning <<<"$out")"
 grep -q 'noise_variance (lower) bound reached' <<<"$out" || fail "no noise-floor warning on noise-free data"
-grep -q 'inputs acting nearly linearly on residual .*: dq, ddq' <<<"$out" || fail "dq, ddq not reported as nearly linear"
+grep -q 'inputs acting nearly linearly on residual_1 .*: dq_1, ddq_1' <<<"$out" || fail "dq_1, ddq_1 not reported as nearly linear"
 json=$("$gp_fit" --data "$datasets/pendulum_clean.csv" --restarts 0 --json --quiet --out "$work/clean.json" 2>/dev/null)
 for field in inputs_without_effect inputs_nearly_linear suspicious_bound_hits; do
   grep -q "\"$field\"" <<<"$json" || fail "--json lacks $field"
@@ -65,7 +65,7 @@ ls "$work" | grep -q tmp && { echo "FAIL: temporary file left behind"; failures=
 # carries the method, bad combinations exit 2.
 expect 0 'method exact: 500 rows \(exact up to 5000\)' -- "$gp_fit" --data "$data" --restarts 0 --quiet --out "$work/auto.json"
 expect 0 'method vfe \(M = 20\)' -- "$gp_fit" --data "$data" --method vfe --inducing 20 --restarts 0 --quiet --out "$work/vfe.json"
-expect 0 'output residual: VFE bound' -- "$gp_fit" --data "$data" --method vfe --inducing 20 --restarts 0 --quiet --out "$work/vfe.json"
+expect 0 'output residual_1: VFE bound' -- "$gp_fit" --data "$data" --method vfe --inducing 20 --restarts 0 --quiet --out "$work/vfe.json"
 grep -q '"method": "vfe"' "$work/vfe.json" || fail "the vfe model file lacks its method"
 expect 0 'method fitc \(M = 15\)' -- "$gp_fit" --data "$data" --method fitc --inducing 15 --optimize-inducing \
   --inducing-init random --max-iters 40 --restarts 0 --quiet --out "$work/fitc.cbor"
@@ -92,7 +92,7 @@ expect 2 '--basis with objective loo is not supported yet' -- "$gp_fit" --data "
 # --basis rbd: the nominal URDF's regressor beside the GP.
 urdf="$(dirname "$0")/../data/planar2_nominal.urdf"
 awk 'NR<=2 || (NR-3)%16==0' "$datasets/planar2.csv" > "$work/planar2_125.csv"
-rbd=(--data "$work/planar2_125.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2 --restarts 0)
+rbd=(--data "$work/planar2_125.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1,residual_2 --restarts 0)
 expect 0 'beta mean \+- sd \(physical units' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --out "$work/rbd.json"
 expect 0 '"basis_units": "physical"' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --basis-share none --json --quiet --out "$work/rbd_none.json"
 json_check "$work/rbd.json" 'd["basis"] == "rbd"' 'd["version"] == 4' '"fc_joint1" in d["basis_columns"]' \
@@ -100,8 +100,8 @@ json_check "$work/rbd.json" 'd["basis"] == "rbd"' 'd["version"] == 4' '"fc_joint
 expect 2 '--basis rbd needs --urdf' -- "$gp_fit" "${rbd[@]}" --basis rbd --out "$work/a.json"
 expect 2 '--urdf belongs to --basis rbd' -- "$gp_fit" "${rbd[@]}" --urdf "$urdf" --out "$work/a.json"
 expect 3 'cannot open the URDF file' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$work/none.urdf" --out "$work/a.json"
-expect 2 "--basis-inputs 'q=q1,q2;dq=dq1': q, dq and ddq must all be given" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --basis-inputs 'q=q1,q2;dq=dq1' --out "$work/a.json"
-expect 2 "no input q_joint1 or q1 for joint 'joint1'; the chain's joints are joint1, joint2; the model's inputs are q, dq, ddq" -- \
+expect 2 "--basis-inputs 'q=q_1,q_2;dq=dq_1': q, dq and ddq must all be given" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --basis-inputs 'q=q_1,q_2;dq=dq_1' --out "$work/a.json"
+expect 2 "no input q_joint1 or q_1 for joint 'joint1'; the chain's joints are joint1, joint2; the model's inputs are q_1, dq_1, ddq_1" -- \
   "$gp_fit" --data "$data" --basis rbd --urdf "$urdf" --out "$work/a.json"
 expect 2 'with a vague prior, share none' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --basis-prior vague --out "$work/a.json"
 expect 0 'basis column' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --basis-prior vague --basis-share none --out "$work/rbd_vague.json"

@@ -12,13 +12,13 @@ rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 
 export SOURCE_DATE_EPOCH=1800000000  # one fitted_at, so that files compare byte for byte
 # 2000 rows in blocks of 32: 63 blocks, 8 row groups; three outputs' worth of evaluations.
-fit=(--data "$datasets/planar2.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2 --method vfe
+fit=(--data "$datasets/planar2.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1,residual_2 --method vfe
      --inducing 24 --block-rows 32 --restarts 1 --quiet --out model.json)
 
 # Also FITC with a linear basis on 1997 rows (not a multiple of 4) in blocks of 29: the processes'
 # arrays then start at other offsets than one process's, which must not move a bit.
 head -n 1999 "$datasets/planar2.csv" >odd.csv
-odd=(--data "$work/odd.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2 --method fitc
+odd=(--data "$work/odd.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1,residual_2 --method fitc
      --basis linear --inducing 16 --block-rows 29 --restarts 0 --max-iters 40 --quiet --out model.json)
 for case in fit odd; do
   declare -n flags=$case
@@ -49,7 +49,7 @@ import sys
 lines = open(sys.argv[1]).read().split("\n")
 header = lines[1].split(",")
 fields = lines[1800].split(",")
-fields[header.index("q1")] = "oops"
+fields[header.index("q_1")] = "oops"
 lines[1800] = ",".join(fields)
 open(sys.argv[2], "w").write("\n".join(lines))
 EOF

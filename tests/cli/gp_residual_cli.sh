@@ -27,9 +27,9 @@ expect_error() {
 
 # ---- a good run: positions and torques only, the pendulum's nominal model from its URDF
 "$gp_sim" generate pendulum --raw-log --out "$work/log.csv" || fail "gp-sim generate --raw-log"
-head -2 "$work/log.csv" | tail -1 | grep -qx 't,q,tau' || fail "raw log header"
+head -2 "$work/log.csv" | tail -1 | grep -qx 't,q_1,tau_1' || fail "raw log header"
 "$gp_sim" generate pendulum --out "$work/truth.csv" || fail "gp-sim generate"
-"$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau --time t --out "$work/res.csv" 2> "$work/err.txt" ||
+"$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t --out "$work/res.csv" 2> "$work/err.txt" ||
   fail "good run exited $?: $(cat "$work/err.txt")"
 grep -q "500 rows, 1 run, 1 joint (world -> bob); dq and ddq by central" "$work/err.txt" || fail "summary: $(cat "$work/err.txt")"
 head -1 "$work/res.csv" | grep -q '^# gp-residual --log ' || fail "first line is not the command"
@@ -43,56 +43,67 @@ worst=$(paste -d, <(tail -n +3 "$work/res.csv") <(tail -n +3 "$work/truth.csv") 
 awk -v w="$worst" 'BEGIN { exit !(w < 1e-9) }' || fail "residual differs from the simulator's by $worst N m"
 
 # dt instead of time, Savitzky-Golay, low-pass, a subset of features; stdout when no --out.
-"$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau --dt 0.01 --differentiate savgol:9:3 \
+"$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q_1 --tau tau_1 --dt 0.01 --differentiate savgol:9:3 \
   --lowpass 10 --features q,ddq --quiet > "$work/res2.csv" || fail "savgol run"
 sed -n 2p "$work/res2.csv" | grep -qx 't,q_hinge,ddq_hinge,residual_hinge' || fail "features header"
-"$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau --time t --trim 10 --quiet --out "$work/trim.csv" ||
+"$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t --trim 10 --quiet --out "$work/trim.csv" ||
   fail "--trim"
 [ "$(wc -l < "$work/trim.csv")" -eq 482 ] || fail "--trim 10 should leave 480 rows"
 sed -n 3p "$work/trim.csv" | grep -q '^0\.1,' || fail "--trim 10 should start at t = 0.1"
 
+# ---- the old column names: a log written before the convention (t,q,tau), and the old flags on a new log
+sed '2s/_1//g' "$work/log.csv" > "$work/old_log.csv"
+"$gp_residual" --log "$work/old_log.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t --out "$work/old_res.csv" 2> "$work/old.err" ||
+  fail "old log exited $?: $(cat "$work/old.err")"
+[ "$(grep -c '^note: .*old_log.csv: column q_1 read as q, tau_1 as tau .*deprecated' "$work/old.err")" -eq 1 ] ||
+  fail "old log: no one-line note: $(cat "$work/old.err")"
+"$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau --time t --quiet --out "$work/old_flags.csv" ||
+  fail "old flags exited $?"
+cmp -s <(tail -n +2 "$work/old_res.csv") <(tail -n +2 "$work/res.csv") || fail "old log: other residuals"
+cmp -s <(tail -n +2 "$work/old_flags.csv") <(tail -n +2 "$work/res.csv") || fail "old flags: other residuals"
+
 # ---- runs: a time restart, or a run column, adds the trajectory column
 { cat "$work/log.csv"; tail -n +3 "$work/log.csv" | head -100; } > "$work/two_runs.csv"
-"$gp_residual" --log "$work/two_runs.csv" --urdf "$urdf" --q q --tau tau --time t --quiet --out "$work/runs.csv" ||
+"$gp_residual" --log "$work/two_runs.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t --quiet --out "$work/runs.csv" ||
   fail "two runs"
 sed -n 2p "$work/runs.csv" | grep -q ',residual_hinge,trajectory$' || fail "no trajectory column"
 [ "$(tail -n +3 "$work/runs.csv" | cut -d, -f6 | sort -u | tr '\n' ' ')" = "0 1 " ] || fail "trajectory values"
 awk -F, 'NR == 1 { print; next } NR == 2 { print $0 ",run"; next } { print $0 "," (NR <= 252 ? 4 : 9) }' \
   "$work/log.csv" > "$work/run_column.csv"
-"$gp_residual" --log "$work/run_column.csv" --urdf "$urdf" --q q --tau tau --dt 0.01 --run run --quiet --out "$work/runs2.csv" ||
+"$gp_residual" --log "$work/run_column.csv" --urdf "$urdf" --q q_1 --tau tau_1 --dt 0.01 --run run --quiet --out "$work/runs2.csv" ||
   fail "run column"
 [ "$(tail -n +3 "$work/runs2.csv" | cut -d, -f6 | uniq -c | awk '{ print $1 }' | tr '\n' ' ')" = "250 250 " ] ||
   fail "run column splits 250 + 250"
 
 # ---- errors: exit code, the line at fault, nothing written
-"$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau --time t --json > "$work/json.out" 2> "$work/json.err"
+"$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t --json > "$work/json.out" 2> "$work/json.err"
 [ $? -eq 2 ] && grep -q -- 'give --out' "$work/json.err" && [ ! -s "$work/json.out" ] ||
   fail "--json without --out: expected exit 2, 'give --out' and nothing on stdout ($(cat "$work/json.err"))"
-expect_error 2 "\-\-q names 2 columns (q, tau), but the chain has 1 joint (hinge)" \
-  "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q,tau --tau tau --time t
+expect_error 2 "\-\-q names 2 columns (q_1, tau_1), but the chain has 1 joint (hinge)" \
+  "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q_1,tau_1 --tau tau_1 --time t
 awk 'NR == 10 { $0 = "0.05" substr($0, index($0, ",")) } { print }' "$work/log.csv" > "$work/backwards.csv"
 expect_error 16 "backwards.csv:10: time goes backwards" \
-  "$gp_residual" --log "$work/backwards.csv" --urdf "$urdf" --q q --tau tau --time t
+  "$gp_residual" --log "$work/backwards.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t
 awk -F, -v OFS=, 'NR == 10 { $1 = prev } NR > 2 { prev = $1 } { print }' "$work/log.csv" > "$work/repeat.csv"
 expect_error 16 "repeat.csv:10: time .* repeats the time of line 9" \
-  "$gp_residual" --log "$work/repeat.csv" --urdf "$urdf" --q q --tau tau --time t
+  "$gp_residual" --log "$work/repeat.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t
 awk 'NR < 20 || NR > 30' "$work/log.csv" > "$work/gap.csv"
-expect_error 16 "gap.csv:20: gap in the log" "$gp_residual" --log "$work/gap.csv" --urdf "$urdf" --q q --tau tau --time t
+expect_error 16 "gap.csv:20: gap in the log" "$gp_residual" --log "$work/gap.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t
 awk -F, -v OFS=, 'NR == 12 { $2 = "nan" } { print }' "$work/log.csv" > "$work/nan.csv"
-expect_error 9 "nan.csv:12: column 'q' (field 2): value is not finite" \
-  "$gp_residual" --log "$work/nan.csv" --urdf "$urdf" --q q --tau tau --time t
-expect_error 6 "no column 'torque'" "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau torque --time t
-expect_error 3 "cannot open the URDF" "$gp_residual" --log "$work/log.csv" --urdf "$work/none.urdf" --q q --tau tau --time t
-expect_error 14 "no tip link 'hand'" "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --tip hand --q q --tau tau --time t
+expect_error 9 "nan.csv:12: column 'q_1' (field 2): value is not finite" \
+  "$gp_residual" --log "$work/nan.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t
+expect_error 6 "no column 'torque'" "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q_1 --tau torque --time t
+expect_error 3 "cannot open the URDF" "$gp_residual" --log "$work/log.csv" --urdf "$work/none.urdf" --q q_1 --tau tau_1 --time t
+expect_error 14 "no tip link 'hand'" "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --tip hand --q q_1 --tau tau_1 --time t
 expect_error 2 "the window W must be odd" \
-  "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau --time t --differentiate savgol:8:2
-expect_error 2 "time column (--time COLUMN) or the sample period" "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q --tau tau
+  "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t --differentiate savgol:8:2
+expect_error 2 "time column (--time COLUMN) or the sample period" "$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q_1 --tau tau_1
 expect_error 10 "run 1 has 5 rows, differentiation savgol:21:3 needs at least 21" \
   bash -c 'f=$1; shift; { cat "$f"; tail -n +3 "$f" | head -5; } > "${f%.csv}_short.csv"; exec "$@" --log "${f%.csv}_short.csv"' _ \
-  "$work/log.csv" "$gp_residual" --urdf "$urdf" --q q --tau tau --time t --differentiate savgol:21:3
+  "$work/log.csv" "$gp_residual" --urdf "$urdf" --q q_1 --tau tau_1 --time t --differentiate savgol:21:3
 # An existing output file survives a failed run untouched.
 cp "$work/res.csv" "$work/keep.csv"
-"$gp_residual" --log "$work/nan.csv" --urdf "$urdf" --q q --tau tau --time t --out "$work/keep.csv" 2> /dev/null
+"$gp_residual" --log "$work/nan.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t --out "$work/keep.csv" 2> /dev/null
 cmp -s "$work/res.csv" "$work/keep.csv" || fail "a failed run changed an existing output file"
 
 echo "$failures failure(s)"

@@ -26,7 +26,7 @@ json=$("$gp_sim" track pendulum --model "$work/model.json" --json --trace "$work
 for field in steady_gap_closed predictor_seconds '"nominal+gp"' '"query": "commanded"'; do
   grep -q -- "$field" <<<"$json" || fail "track --json lacks $field"
 done
-head -1 "$work/trace.csv" | grep -q '^t,nominal.q_des,nominal.q,nominal.tau,.*,nominal+gp.d_hat,.*true_model.weight$' || fail "trace header"
+head -1 "$work/trace.csv" | grep -q '^t,nominal.q_des_1,nominal.q_1,nominal.tau_1,.*,nominal+gp.d_hat_1,.*true_model.weight_1$' || fail "trace header"
 
 "$gp_sim" track planar2 --model "$work/model.json" > /dev/null 2>&1
 [ $? -eq 14 ] || fail "a pendulum model on planar2 should exit 14 (bad model)"
@@ -39,7 +39,7 @@ head -1 "$work/trace.csv" | grep -q '^t,nominal.q_des,nominal.q,nominal.tau,.*,n
 # torques to 1e-9, so the data set barely moves).
 "$gp_sim" generate planar2 --duration 2 --raw-log --noise 0.01 --position-noise 1e-5 --out "$work/raw.csv" || fail "generate --raw-log"
 sed -n 1p "$work/raw.csv" | grep -q -- '--raw-log --position-noise 1e-05$' || fail "raw log comment: $(sed -n 1p "$work/raw.csv")"
-sed -n 2p "$work/raw.csv" | grep -qx 't,q1,q2,tau1,tau2' || fail "raw log header"
+sed -n 2p "$work/raw.csv" | grep -qx 't,q_1,q_2,tau_1,tau_2' || fail "raw log header"
 "$gp_sim" generate planar2 --recipe notes --raw-log > /dev/null 2>&1
 [ $? -eq 2 ] || fail "--raw-log with --recipe notes should exit 2"
 "$gp_sim" generate planar2 --position-noise 0.1 > /dev/null 2>&1
@@ -59,14 +59,14 @@ fi
 
 # chain: the SARCOS-sized generator, small here; reproducible, and the seed matters.
 "$gp_sim" chain --rows 300 --out "$work/chain.csv" || fail "chain"
-sed -n 2p "$work/chain.csv" | grep -q '^q1,q2,q3,q4,q5,q6,q7,dq1,.*,ddq7,residual1,.*,residual7$' || fail "chain header"
+sed -n 2p "$work/chain.csv" | grep -q '^q_1,q_2,q_3,q_4,q_5,q_6,q_7,dq_1,.*,ddq_7,residual_1,.*,residual_7$' || fail "chain header"
 [ "$(wc -l < "$work/chain.csv")" -eq 302 ] || fail "chain should have a comment, a header and 300 rows"
 "$gp_sim" chain --rows 300 | cmp -s - "$work/chain.csv" || fail "chain is not reproducible"
 "$gp_sim" chain --rows 300 --seed 2 | cmp -s - "$work/chain.csv" && fail "chain ignores --seed"
 expect 2 'links' -- "$gp_sim" chain --links 0
 # chain --urdf: the UR5e's 6 joints; the "true" arm differs, so the residuals are not zero.
 "$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --rows 200 --noise 0 --seed 1 --out "$work/ur5e.csv" || fail "chain --urdf"
-sed -n 2p "$work/ur5e.csv" | grep -q '^q1,.*,q6,dq1,.*,ddq6,residual1,.*,residual6$' || fail "chain --urdf header"
+sed -n 2p "$work/ur5e.csv" | grep -q '^q_1,.*,q_6,dq_1,.*,ddq_6,residual_1,.*,residual_6$' || fail "chain --urdf header"
 awk -F, 'NR > 2 && ($20 > 0.1 || $20 < -0.1) { big = 1 } END { exit !big }' "$work/ur5e.csv" ||
   fail "chain --urdf: the shoulder-lift residual (joint 2) should exceed 0.1 N m somewhere (8 % mass, 2 deg tilt)"
 expect 2 'excludes' -- "$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --links 3
@@ -76,7 +76,7 @@ expect 3 'cannot open' -- "$gp_sim" chain --urdf "$work/none.urdf"
 "$gp_sim" chain --links 3 --rows 50 --urdf-out "$work/chain3.urdf" --out "$work/chain3.csv" || fail "chain --urdf-out"
 grep -q 'pass --gravity 0,-9.81,0' "$work/chain3.urdf" || fail "chain --urdf-out: no gravity comment"
 "$gp_sim" chain --urdf "$work/chain3.urdf" --rows 20 --out "$work/chain3_again.csv" || fail "the written URDF does not load"
-sed -n 2p "$work/chain3_again.csv" | grep -q '^q1,q2,q3,dq1,dq2,dq3,ddq1,ddq2,ddq3,residual1,residual2,residual3$' ||
+sed -n 2p "$work/chain3_again.csv" | grep -q '^q_1,q_2,q_3,dq_1,dq_2,dq_3,ddq_1,ddq_2,ddq_3,residual_1,residual_2,residual_3$' ||
   fail "the written URDF is not a 3-joint chain"
 "$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --rows 20 --urdf-out "$work/ur5e_copy.urdf" --out "$work/ur5e20.csv" &&
   cmp -s "$datasets/urdf/ur5e.urdf" "$work/ur5e_copy.urdf" || fail "chain --urdf --urdf-out is not a copy of the URDF"
@@ -84,8 +84,8 @@ expect 15 'cannot create a file beside' -- "$gp_sim" chain --links 2 --rows 10 -
 [ -e "$work/c2.csv" ] && fail "a failed --urdf-out left the CSV"
 # An exact fit far beyond the machine's memory (200,000 rows: about 1.3 TB) fails at once.
 "$gp_sim" chain --links 1 --rows 200000 --seed 1 --out "$work/big.csv" || fail "chain --links 1"
-expect 2 'needs about .* GiB.*use a sparse method \(--method vfe' -- "$gp_fit" --data "$work/big.csv" --inputs q1,dq1,ddq1 \
-  --outputs residual1 --method exact --out "$work/big.json"
+expect 2 'needs about .* GiB.*use a sparse method \(--method vfe' -- "$gp_fit" --data "$work/big.csv" --inputs q_1,dq_1,ddq_1 \
+  --outputs residual_1 --method exact --out "$work/big.json"
 [ -e "$work/big.json" ] && fail "the refused exact fit wrote a model"
 # track takes a sparse model like an exact one.
 "$gp_fit" --data "$datasets/pendulum.csv" --method vfe --inducing 40 --restarts 0 --quiet --out "$work/vfe.json" >/dev/null 2>&1 ||
@@ -107,7 +107,7 @@ expect 2 'expected window:C' -- "$gp_sim" track pendulum --model "$work/model.js
 expect 2 '--online sparse needs a vfe or fitc model' -- "$gp_sim" track pendulum --model "$work/model.json" --online sparse
 expect 2 'expected always, error:KAPPA or variance:RATIO' -- "$gp_sim" track pendulum --model "$work/model.json" \
   --online window:10 --online-trigger error:x
-"$gp_fit" --data "$datasets/pendulum_notes.csv" --inputs q,dq,ddq_des --restarts 0 --quiet --out "$work/notes.json" \
+"$gp_fit" --data "$datasets/pendulum_notes.csv" --inputs q_1,dq_1,ddq_des_1 --restarts 0 --quiet --out "$work/notes.json" \
   > /dev/null 2>&1 || fail "gp-fit notes"
 expect 2 'queried at the desired acceleration' -- "$gp_sim" track pendulum --model "$work/notes.json" --online window:10
 "$gp_fit" --data "$datasets/pendulum.csv" --basis linear --restarts 0 --quiet --out "$work/linear.json" \

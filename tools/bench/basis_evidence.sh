@@ -15,7 +15,7 @@ evaluate=$build/tools/gp-eval/gp-eval
 
 echo "== planar2, 500 rows, matern52_ard, restarts 1: gap closed (joint 1 / joint 2) at amplitude 1 and 1.5"
 awk 'NR<=2 || (NR-3)%4==0' "$src/datasets/planar2.csv" > "$work/planar2_500.csv"
-p2=(--data "$work/planar2_500.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2
+p2=(--data "$work/planar2_500.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1,residual_2
     --restarts 1 --quiet)
 rbd=(--basis rbd --urdf "$src/tests/data/planar2_nominal.urdf")
 declare -A variants=(
@@ -34,13 +34,13 @@ for name in none linear rbd_alone rbd_none_share rbd; do
   done
 done
 
-echo "== chain, 7 links, residual1, sod 2000 rows, se_ard, restarts 0: SMSE and 2-sigma coverage"
+echo "== chain, 7 links, residual_1, sod 2000 rows, se_ard, restarts 0: SMSE and 2-sigma coverage"
 "$sim" chain --seed 1 --out "$work/chain.csv" --urdf-out "$work/chain.urdf"
 "$sim" chain --seed 2 --rows 5000 --out "$work/chain_test.csv"
 # Rows of the training run: every 8th, from the second on (the subset is drawn at random).
 awk 'NR<=2 || (NR-4)%8==0' "$work/chain.csv" > "$work/chain_inside.csv"
-inputs=q1,q2,q3,q4,q5,q6,q7,dq1,dq2,dq3,dq4,dq5,dq6,dq7,ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7
-ch=(--data "$work/chain.csv" --inputs "$inputs" --outputs residual1 --method sod --inducing 2000 --restarts 0
+inputs=q_1,q_2,q_3,q_4,q_5,q_6,q_7,dq_1,dq_2,dq_3,dq_4,dq_5,dq_6,dq_7,ddq_1,ddq_2,ddq_3,ddq_4,ddq_5,ddq_6,ddq_7
+ch=(--data "$work/chain.csv" --inputs "$inputs" --outputs residual_1 --method sod --inducing 2000 --restarts 0
     --threads 2 --quiet)  # kernel: se_ard, gp-fit's default
 crbd=(--basis rbd --urdf "$work/chain.urdf" --gravity 0,-9.81,0 --coulomb-velocity 0.02)
 # score LABEL MODEL: SMSE and 2-sigma coverage inside the training run and on the held-out run.
@@ -67,7 +67,7 @@ echo "== chain, VFE M = 512 on all 44,484 rows (about 5 and 7 minutes on 2 cores
 for name in none rbd; do
   extra=()
   [ "$name" = rbd ] && extra=("${crbd[@]}")
-  "$fit" --data "$work/chain.csv" --inputs "$inputs" --outputs residual1 --method vfe --inducing 512 --restarts 0 \
+  "$fit" --data "$work/chain.csv" --inputs "$inputs" --outputs residual_1 --method vfe --inducing 512 --restarts 0 \
     --threads 2 --quiet "${extra[@]}" --out "$work/chain_vfe_$name.json"
   score "vfe $name" "$work/chain_vfe_$name.json"
 done

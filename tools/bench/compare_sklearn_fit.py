@@ -27,7 +27,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 CASES = {
     "pendulum": ("datasets/pendulum.csv", ["q", "dq", "ddq"], "residual"),
     "pendulum_clean": ("datasets/pendulum_clean.csv", ["q", "dq", "ddq"], "residual"),
-    "planar2": ("datasets/planar2.csv", ["q1", "q2", "dq1", "dq2", "ddq1", "ddq2"], "residual1"),
+    "planar2": ("datasets/planar2.csv", ["q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"], "residual_1"),
 }
 # gp-fit's default bounds (natural units, standardised data).
 SIGNAL_BOUNDS = (1e-5, 1e5)

@@ -15,7 +15,7 @@ likewise the mean alone. Target: gpcomp >= 20x faster with the std.
 
 fit: GPCompRegressor(restarts=3) against GaussianProcessRegressor(same kernel, gp-fit's bounds,
 n_restarts_optimizer=3, normalize_y=True) on the bundled pendulum (500 x 3) and planar2
-(2000 x 6, residual1) data, inputs z-scored for scikit-learn (gpcomp does it itself); both LMLs
+(2000 x 6, residual_1) data, inputs z-scored for scikit-learn (gpcomp does it itself); both LMLs
 are of the standardised targets. Target: >= 5x faster at an LML no worse.
 Exit status 1 if a cross-check fails (timings never fail it).
 """
@@ -35,7 +35,7 @@ from gpcomp.sklearn import GPCompRegressor
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CASES = {
     "pendulum": ("datasets/pendulum.csv", ["q", "dq", "ddq"], "residual"),
-    "planar2": ("datasets/planar2.csv", ["q1", "q2", "dq1", "dq2", "ddq1", "ddq2"], "residual1"),
+    "planar2": ("datasets/planar2.csv", ["q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"], "residual_1"),
 }
 # gp-fit's default bounds (natural units, standardised data), given to scikit-learn too.
 SIGNAL_BOUNDS, LENGTH_BOUNDS, NOISE_BOUNDS = (1e-5, 1e5), (1e-3, 1e3), (1e-8, 10.0)

@@ -9,14 +9,14 @@ LML any run reached on that dataset, in percent of |best|.
 Datasets (made in --work on first use; the Baxter ones only when ../shared/data/baxter/ is there):
   pendulum       bundled datasets/pendulum.csv           500 rows,  3 inputs, exact
   pendulum_clean gp-sim generate pendulum --noise 0       500 rows,  3 inputs, exact (no noise)
-  planar2        bundled datasets/planar2.csv            2000 rows,  6 inputs, exact, residual1
-  planar2_urdf   gp-sim generate planar2 --urdf ...       500 rows,  6 inputs, exact, residual2
-  chain3         gp-sim chain --links 3                  1000 rows,  9 inputs, exact, residual2
-  ur5e           gp-sim chain --urdf datasets/urdf/ur5e  1500 rows, 18 inputs, exact, residual2
-  chain7         gp-sim chain                            2000 rows, 21 inputs, exact, residual1
-  chain7_vfe     gp-sim chain --seed 3                   5000 rows, 21 inputs, VFE M=256, residual3
-  baxter         Baxter trajectories 1-8, every 8th row  2000 rows, 21 inputs, exact, tau1
-  baxter_vfe     Baxter trajectories 1-8, every 3rd row  5000 rows, 21 inputs, VFE M=256, tau4
+  planar2        bundled datasets/planar2.csv            2000 rows,  6 inputs, exact, residual_1
+  planar2_urdf   gp-sim generate planar2 --urdf ...       500 rows,  6 inputs, exact, residual_2
+  chain3         gp-sim chain --links 3                  1000 rows,  9 inputs, exact, residual_2
+  ur5e           gp-sim chain --urdf datasets/urdf/ur5e  1500 rows, 18 inputs, exact, residual_2
+  chain7         gp-sim chain                            2000 rows, 21 inputs, exact, residual_1
+  chain7_vfe     gp-sim chain --seed 3                   5000 rows, 21 inputs, VFE M=256, residual_3
+  baxter         Baxter trajectories 1-8, every 8th row  2000 rows, 21 inputs, exact, tau_1
+  baxter_vfe     Baxter trajectories 1-8, every 3rd row  5000 rows, 21 inputs, VFE M=256, tau_4
 Baxter accelerations are (dq_next - dq) / 0.01 s (the log has none; see its README).
 
 Usage:
@@ -40,7 +40,7 @@ OPTIMIZERS = ["nlopt:lbfgs", "nlopt:slsqp", "nlopt:mma", "nlopt:tnewton", "ceres
 
 
 def joints(prefixes, n):
-    return ",".join(f"{p}{i}" for p in prefixes for i in range(1, n + 1))
+    return ",".join(f"{p}_{i}" for p in prefixes for i in range(1, n + 1))
 
 
 # name: (file maker, inputs, output, extra gp-fit flags)
@@ -74,17 +74,17 @@ def datasets(work, build):
     table = {
         "pendulum": (bundled("pendulum.csv"), "q,dq,ddq", "residual", []),
         "pendulum_clean": (gp_sim("generate", "pendulum", "--noise", "0", "--seed", "1"), "q,dq,ddq", "residual", []),
-        "planar2": (bundled("planar2.csv"), joints(["q", "dq", "ddq"], 2), "residual1", []),
+        "planar2": (bundled("planar2.csv"), joints(["q", "dq", "ddq"], 2), "residual_1", []),
         "planar2_urdf": (gp_sim("generate", "planar2", "--urdf", urdf, "--duration", "10", "--noise", "0.01", "--seed", "1"),
-                         joints(["q", "dq", "ddq"], 2), "residual2", []),
-        "chain3": (gp_sim("chain", "--links", "3", "--rows", "1000", "--seed", "1"), joints(["q", "dq", "ddq"], 3), "residual2", []),
-        "ur5e": (gp_sim("chain", "--urdf", ur5e, "--rows", "1500", "--seed", "1"), joints(["q", "dq", "ddq"], 6), "residual2", []),
-        "chain7": (gp_sim("chain", "--rows", "2000", "--seed", "1"), joints(["q", "dq", "ddq"], 7), "residual1", []),
-        "chain7_vfe": (gp_sim("chain", "--rows", "5000", "--seed", "3"), joints(["q", "dq", "ddq"], 7), "residual3", vfe),
+                         joints(["q", "dq", "ddq"], 2), "residual_2", []),
+        "chain3": (gp_sim("chain", "--links", "3", "--rows", "1000", "--seed", "1"), joints(["q", "dq", "ddq"], 3), "residual_2", []),
+        "ur5e": (gp_sim("chain", "--urdf", ur5e, "--rows", "1500", "--seed", "1"), joints(["q", "dq", "ddq"], 6), "residual_2", []),
+        "chain7": (gp_sim("chain", "--rows", "2000", "--seed", "1"), joints(["q", "dq", "ddq"], 7), "residual_1", []),
+        "chain7_vfe": (gp_sim("chain", "--rows", "5000", "--seed", "3"), joints(["q", "dq", "ddq"], 7), "residual_3", vfe),
     }
     if os.path.exists(BAXTER):
-        table["baxter"] = (baxter(8, 2000), joints(["q", "dq", "ddq"], 7), "tau1", [])
-        table["baxter_vfe"] = (baxter(3, 5000), joints(["q", "dq", "ddq"], 7), "tau4", vfe)
+        table["baxter"] = (baxter(8, 2000), joints(["q", "dq", "ddq"], 7), "tau_1", [])
+        table["baxter_vfe"] = (baxter(3, 5000), joints(["q", "dq", "ddq"], 7), "tau_4", vfe)
     else:
         print(f"optimizer_benchmark: {BAXTER} is not there; the Baxter datasets are skipped", file=sys.stderr)
     return table

@@ -4,6 +4,6 @@
 #                                   to gp-fit's flags for it (add --out and any others)
 readme_planar2_rows() {
   awk 'NR<=2 || (NR-3)%4==0' "$1/datasets/planar2.csv" > "$2/planar2_500.csv"
-  readme_planar2=(--data "$2/planar2_500.csv" --inputs q1,q2,dq1,dq2,ddq1,ddq2 --outputs residual1,residual2
+  readme_planar2=(--data "$2/planar2_500.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1,residual_2
                   --kernel matern52_ard --restarts 1 --quiet)
 }

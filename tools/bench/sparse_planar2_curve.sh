@@ -18,10 +18,10 @@ sim="$build/tools/gp-sim/gp-sim" fit="$build/tools/gp-fit/gp-fit" eval="$build/t
 # Line 1 is the reproducing command, line 2 the header; 25,000 rows follow.
 head -n 20002 "$work/all.csv" > "$work/train.csv"
 { sed -n 2p "$work/all.csv"; tail -n 5000 "$work/all.csv"; } > "$work/test.csv"
-inputs=q1,q2,dq1,dq2,ddq1,ddq2
+inputs=q_1,q_2,dq_1,dq_2,ddq_1,ddq_2
 run() {  # NAME, then gp-fit options
   local name=$1; shift
-  "$fit" --data "$work/train.csv" --inputs $inputs --outputs residual1,residual2 --restarts 0 --threads 2 \
+  "$fit" --data "$work/train.csv" --inputs $inputs --outputs residual_1,residual_2 --restarts 0 --threads 2 \
     --json --quiet --out "$work/$name.cbor" "$@" > "$work/$name.fit.json"
   "$eval" --model "$work/$name.cbor" --data "$work/test.csv" --json --no-html --report-dir "$work/$name.report" > "$work/$name.eval.json"
   python3 - "$work/$name.fit.json" "$work/$name.eval.json" "$name" <<'PY'

@@ -54,7 +54,7 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
       ->check(CLI::PositiveNumber);
   app.add_option("--basis-inputs", f.basis_inputs,
                  "--basis rbd: the inputs of each joint, base to tip, as q=a,b;dq=c,d;ddq=e,f (default: by name, "
-                 "q_<joint> or q1..qn, and likewise dq, ddq)");
+                 "q_<joint> or q_1..q_n, and likewise dq, ddq)");
   app.add_option("--basis-share", f.basis_share,
                  "--basis rbd: outputs (one set of inertial parameters for every output, integrated out jointly) "
                  "or none (one per output)")

@@ -38,20 +38,20 @@ def main():
     args = parser.parse_args()
 
     names, values = read_csv(args.data)
-    X = values[:, [names.index(n) for n in ("q", "dq", "ddq")]]
-    y = values[:, names.index("residual")]
+    X = values[:, [names.index(n) for n in ("q_1", "dq_1", "ddq_1")]]
+    y = values[:, names.index("residual_1")]
     train = slice(0, int(0.8 * len(y)))
     test = slice(train.stop, len(y))
 
-    model = gpcomp.fit(X[train], y[train], kernel="se_ard", restarts=3, input_names=["q", "dq", "ddq"],
-                       output_names=["residual"])
+    model = gpcomp.fit(X[train], y[train], kernel="se_ard", restarts=3, input_names=["q_1", "dq_1", "ddq_1"],
+                       output_names=["residual_1"])
     out = model.report["outputs"][0]
     print(f"fit: {model.report['rows']} rows, LML {out['log_marginal_likelihood']:.4f}, "
           f"{model.report['seconds']:.2f} s, noise sd {np.sqrt(out['hyperparameters']['noise_variance']):.4f} (standardised)")
 
     mean, std = model.predict(X[test], return_std=True, kind="observation")
     [m] = gpcomp.metrics(y[test], mean, std, training_mean=[y[train].mean()], training_variance=[y[train].var()],
-                         names=["residual"])
+                         names=["residual_1"])
     print(f"test ({len(y[test])} rows): RMSE {m['rmse']:.4f}, SMSE {m['smse']:.4f}, MSLL {m['msll']:.3f}, "
           f"2-sigma coverage {100 * m['coverage_2sigma']:.1f} %")
 

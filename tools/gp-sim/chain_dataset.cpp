@@ -11,6 +11,7 @@
 
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/table/table.hpp"
 
 namespace gpcomp::tools {
 namespace {
@@ -94,7 +95,7 @@ std::string chain_dataset_csv(const ChainDatasetOptions& o, const std::string& c
   bool first = true;
   for (const char* g : groups) {
     for (int i = 0; i < n; ++i) {
-      out << (first ? "" : ",") << g << i + 1;
+      out << (first ? "" : ",") << table::joint_column(g, i + 1);
       first = false;
     }
   }

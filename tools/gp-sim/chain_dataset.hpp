@@ -32,7 +32,7 @@ struct ChainDatasetOptions {
 // The URDF text of the chain: nominal (true_model = false) or true.
 std::string chain_urdf(int links, bool true_model);
 
-// The CSV text: columns q1.., dq1.., ddq1.., residual1.. (after a "# " comment line `command`).
+// The CSV text: columns q_1.., dq_1.., ddq_1.., residual_1.. (after a "# " comment line `command`).
 std::string chain_dataset_csv(const ChainDatasetOptions& options, const std::string& command);
 
 }  // namespace gpcomp::tools

@@ -50,6 +50,7 @@
 #include "gpcomp/sim/closed_loop.hpp"
 #include "gpcomp/sim/dataset_generation.hpp"
 #include "gpcomp/sim/tracking_certificate.hpp"
+#include "gpcomp/table/csv.hpp"
 #include "gpcomp/runtime/error_bound.hpp"
 #include "gpcomp/runtime/version.hpp"
 #include "gpcomp/train/dataset.hpp"
@@ -185,8 +186,8 @@ int run_generate(const GenerateArguments& args) {
   }
 
   gpcomp::tools::require_out_for_json(args.json, args.out);
-  const sim::DataTable table = sim::generate_dataset(options);
-  gpcomp::tools::write_out(args.out, sim::format_csv(table, command));
+  const gpcomp::table::Table table = sim::generate_dataset(options);
+  gpcomp::tools::write_out(args.out, gpcomp::table::format_csv(table, command));
   if (args.json) {
     std::cout << data_set_json("generate", command, table.values.rows(), table.column_names, args.out).dump(2) << '\n';
   }

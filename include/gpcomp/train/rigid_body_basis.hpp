@@ -3,9 +3,11 @@
 //   residual_j(x) = Y_j(q, dq, ddq) (pi_true - pi_nominal) + friction_j + f_j(x) + noise.
 // plan_rigid_body_basis decides, before any hyperparameter is fitted:
 //  - which model inputs are each joint's q, dq and ddq: RigidBodyBasisOptions::inputs, or by name,
-//    q_<joint> / dq_<joint> / ddq_<joint> (gp-residual's), else q<k> / dq<k> / ddq<k> (joint k,
-//    from 1);
-//  - which joint each output models: residual_<joint>, else residual<k>, else its position;
+//    q_<joint> / dq_<joint> / ddq_<joint> (gp-residual's, <joint> the URDF name), else
+//    q_<k> / dq_<k> / ddq_<k> (joint k, from 1; gp-sim's), found as table::find_column finds a
+//    column (so also under the deprecated q<k>, and a single joint's bare q);
+//  - which joint each output models: residual_<joint>, else residual_<k> (or its other
+//    spellings), else its position;
 //  - the identifiable (base) columns: Y's columns, each scaled to unit RMS, over `states` random
 //    states drawn uniformly in the data's range of every q, dq and ddq, then QR with column
 //    pivoting; a column is kept while its pivot exceeds `rank_tolerance` times the largest.
