@@ -81,7 +81,7 @@ expect 2 "unknown subset selection 'best'" -- "$gp_fit" --data "$data" --method 
 expect 2 "unknown inducing initialisation 'grid'" -- "$gp_fit" --data "$data" --method vfe --inducing-init grid --out "$work/a.json"
 # Explicit basis functions: beta's posterior by column in --json and the summary; bad names,
 # priors and combinations refused with the flag named.
-expect 0 '"column": "dq"' -- "$gp_fit" --data "$data" --basis linear --restarts 0 --json --quiet --out "$work/basis.json"
+expect 0 '"column": "dq_1"' -- "$gp_fit" --data "$data" --basis linear --restarts 0 --json --quiet --out "$work/basis.json"
 grep -q '"version": 4' "$work/basis.json" || fail "a model with a basis is not written as version 4"
 expect 0 'basis column .*beta mean' -- "$gp_fit" --data "$data" --basis constant --basis-prior vague --restarts 0 --quiet --out "$work/basis2.json"
 expect 2 "unknown basis 'quadratic' \(choose one of: none, constant, linear, rbd\)" -- "$gp_fit" --data "$data" --basis quadratic --out "$work/a.json"
@@ -101,7 +101,7 @@ expect 2 '--basis rbd needs --urdf' -- "$gp_fit" "${rbd[@]}" --basis rbd --out "
 expect 2 '--urdf belongs to --basis rbd' -- "$gp_fit" "${rbd[@]}" --urdf "$urdf" --out "$work/a.json"
 expect 3 'cannot open the URDF file' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$work/none.urdf" --out "$work/a.json"
 expect 2 "--basis-inputs 'q=q_1,q_2;dq=dq_1': q, dq and ddq must all be given" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --basis-inputs 'q=q_1,q_2;dq=dq_1' --out "$work/a.json"
-expect 2 "no input q_joint1 or q_1 for joint 'joint1'; the chain's joints are joint1, joint2; the model's inputs are q_1, dq_1, ddq_1" -- \
+expect 2 "no input q_joint2 or q_2 for joint 'joint2'; the chain's joints are joint1, joint2; the model's inputs are q_1, dq_1, ddq_1" -- \
   "$gp_fit" --data "$data" --basis rbd --urdf "$urdf" --out "$work/a.json"
 expect 2 'with a vague prior, share none' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --basis-prior vague --out "$work/a.json"
 expect 0 'basis column' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --basis-prior vague --basis-share none --out "$work/rbd_vague.json"
