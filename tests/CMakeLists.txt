@@ -120,8 +120,8 @@ if(GPCOMP_BUILD_TOOLS)
   add_test(NAME cli.gp_cv_chromium
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_chromium.sh ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_cv/rep
             ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_cv_chromium
-            "residual1: CV MSLL per kernel" "residual1: CV SMSE per kernel" "residual1: MSLL per fold"
-            "residual1: SMSE per fold" "residual2: CV MSLL per kernel" "residual2: SMSE per fold"
+            "residual_1: CV MSLL per kernel" "residual_1: CV SMSE per kernel" "residual_1: MSLL per fold"
+            "residual_1: SMSE per fold" "residual_2: CV MSLL per kernel" "residual_2: SMSE per fold"
             "se_ard + linear" "Ranking")
   set_tests_properties(cli.gp_cv_chromium PROPERTIES FIXTURES_REQUIRED gp_cv_report SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()

@@ -26,7 +26,7 @@ def test_same_model_file_as_gp_fit(pendulum, tmp_path, options, flags):
     out = tmp_path / "gp_fit.json"
     report = json.loads(run_tool("gp-fit", "--data", path, "--out", out, "--json", "--quiet", *flags))
     from_tool = json.loads(out.read_text())
-    model = gpcomp.fit(X, y, input_names=["q", "dq", "ddq"], output_names=["residual"], **options)
+    model = gpcomp.fit(X, y, input_names=["q_1", "dq_1", "ddq_1"], output_names=["residual_1"], **options)
     # Bit for bit: json compares the doubles exactly (they are base64 of the IEEE bytes).
     assert without_provenance(model.to_dict()) == without_provenance(from_tool)
     assert model.report["outputs"][0]["log_marginal_likelihood"] == report["outputs"][0]["log_marginal_likelihood"]

@@ -48,7 +48,7 @@ def test_cross_validate_is_gp_cvs_ranking(pendulum):
     tool = json.loads(run_tool("gp-cv", "--data", path, "--kernel", kernels, "--folds", "3", "--restarts", "0",
                                "--loo", "--json", "--quiet"))
     result = gpcomp.cross_validate(X, y, kernels=kernels, folds=3, restarts=0, loo=True,
-                                   input_names=["q", "dq", "ddq"], output_names=["residual"])
+                                   input_names=["q_1", "dq_1", "ddq_1"], output_names=["residual_1"])
     assert result["kernels"] == tool["kernels"]
     assert result["best"] == tool["best"] and result["fold_sizes"] == tool["fold_sizes"]
     assert result["best_model"].kernels == [tool["best"]]
