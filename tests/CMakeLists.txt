@@ -53,13 +53,14 @@ if(NOT GPCOMP_SANITIZE)
   add_test(NAME consumer.predict COMMAND ${consumer_build}/runtime_consumer ${consumer_build}/model.json)
   add_test(NAME consumer.dynamics COMMAND ${consumer_build}/dynamics_consumer ${CMAKE_CURRENT_SOURCE_DIR}/data/pendulum_nominal.urdf)
   add_test(NAME consumer.sim COMMAND ${consumer_build}/sim_consumer)
+  add_test(NAME consumer.table COMMAND ${consumer_build}/table_consumer)
   add_test(NAME consumer.fit_old_name COMMAND ${consumer_build}/training_consumer_old_name ${consumer_build}/model_old_name.json)
   set_tests_properties(consumer.install PROPERTIES FIXTURES_SETUP consumer_installed)
   set_tests_properties(consumer.configure PROPERTIES FIXTURES_REQUIRED consumer_installed FIXTURES_SETUP consumer_configured)
   set_tests_properties(consumer.build PROPERTIES FIXTURES_REQUIRED consumer_configured FIXTURES_SETUP consumer_built)
   set_tests_properties(consumer.fit PROPERTIES FIXTURES_REQUIRED consumer_built FIXTURES_SETUP consumer_model)
   set_tests_properties(consumer.predict PROPERTIES FIXTURES_REQUIRED consumer_model)
-  set_tests_properties(consumer.dynamics consumer.sim consumer.fit_old_name PROPERTIES FIXTURES_REQUIRED consumer_built)
+  set_tests_properties(consumer.dynamics consumer.sim consumer.table consumer.fit_old_name PROPERTIES FIXTURES_REQUIRED consumer_built)
 endif()
 
 # No function in src/, tools/ or python/ over 120 lines (clang-tidy over compile_commands.json,
@@ -119,8 +120,8 @@ if(GPCOMP_BUILD_TOOLS)
   add_test(NAME cli.gp_cv_chromium
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_chromium.sh ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_cv/rep
             ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_cv_chromium
-            "residual1: CV MSLL per kernel" "residual1: CV SMSE per kernel" "residual1: MSLL per fold"
-            "residual1: SMSE per fold" "residual2: CV MSLL per kernel" "residual2: SMSE per fold"
+            "residual_1: CV MSLL per kernel" "residual_1: CV SMSE per kernel" "residual_1: MSLL per fold"
+            "residual_1: SMSE per fold" "residual_2: CV MSLL per kernel" "residual_2: SMSE per fold"
             "se_ard + linear" "Ranking")
   set_tests_properties(cli.gp_cv_chromium PROPERTIES FIXTURES_REQUIRED gp_cv_report SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
