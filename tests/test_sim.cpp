@@ -77,14 +77,18 @@ GenerationOptions parse_generation_comment(const std::string& line) {
 
 class BundledDataset : public testing::TestWithParam<const char*> {};
 
+// The data below the first line, from the options that line spells; that gp-sim writes that very
+// line is cli.gp_sim's to check (it runs each file's first line and compares the bytes).
 TEST_P(BundledDataset, IsReproducedByteForByteByTheCommandInItsFirstLine) {
   const std::string contents = read_file(std::string(GPCOMP_SOURCE_DIR "/datasets/") + GetParam());
   ASSERT_FALSE(contents.empty());
-  const GenerationOptions options = parse_generation_comment(contents.substr(0, contents.find('\n')));
-  const std::string regenerated = generate_csv(options);
+  const std::string first_line = contents.substr(0, contents.find('\n'));
+  ASSERT_EQ(first_line.rfind("# ", 0), 0u);
+  const GenerationOptions options = parse_generation_comment(first_line);
+  const std::string regenerated = gpcomp::table::format_csv(generate_dataset(options), first_line.substr(2));
   EXPECT_EQ(regenerated.size(), contents.size());
   EXPECT_TRUE(regenerated == contents) << "datasets/" << GetParam() << " differs from the output of '"
-                                       << generation_command(options) << "'; regenerate it with that command";
+                                       << first_line.substr(2) << "'; regenerate it with that command";
 }
 
 INSTANTIATE_TEST_SUITE_P(Sim, BundledDataset, testing::Values("pendulum.csv", "pendulum_clean.csv", "pendulum_notes.csv", "planar2.csv"));
@@ -477,12 +481,11 @@ TEST(DatasetGeneration, CsvNumbersReadBackExactly) {
   options.duration = 0.05;
   options.noise = 0.01;
   const gpcomp::table::Table table = generate_dataset(options);
-  const std::string csv = gpcomp::table::format_csv(table, generation_command(options));
+  const std::string csv = gpcomp::table::format_csv(table, "a comment");
   std::istringstream lines(csv);
   std::string line;
   std::getline(lines, line);
-  EXPECT_EQ(line,
-            "# gp-sim generate planar2 --recipe consistent --duration 0.05 --dt 0.005 --noise 0.01 --seed 1 --record-every 4");
+  EXPECT_EQ(line, "# a comment");
   std::getline(lines, line);
   EXPECT_EQ(line, "t,q_1,q_2,dq_1,dq_2,ddq_1,ddq_2,residual_1,residual_2");
   for (Eigen::Index k = 0; std::getline(lines, line); ++k) {

@@ -192,32 +192,4 @@ table::Table generate_dataset(const GenerationOptions& options) {
   throw Error(ErrorCode::usage, "unknown plant");
 }
 
-std::string generation_command(const GenerationOptions& options) {
-  std::string command = "gp-sim generate ";
-  command += plant_name(options.plant);
-  command += " --recipe ";
-  command += recipe_name(options.recipe);
-  command += " --duration ";
-  append_number(command, options.duration);
-  command += " --dt ";
-  append_number(command, options.dt);
-  command += " --noise ";
-  append_number(command, options.noise);
-  command += " --seed ";
-  command += std::to_string(options.seed);
-  if (options.record_every != 1) {
-    command += " --record-every ";
-    command += std::to_string(options.record_every);
-  }
-  if (options.raw_log) {
-    command += " --raw-log --position-noise ";
-    append_number(command, options.position_noise);
-  }
-  return command;
-}
-
-std::string generate_csv(const GenerationOptions& options) {
-  return table::format_csv(generate_dataset(options), generation_command(options));
-}
-
 }  // namespace gpcomp::sim

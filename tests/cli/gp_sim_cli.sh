@@ -17,6 +17,18 @@ source "$(dirname "$0")/lib.sh"  # fail, expect
 cmp -s "$work/pendulum.csv" "$datasets/pendulum_clean.csv" || fail "generate pendulum differs from the bundled pendulum_clean.csv"
 "$gp_sim" generate pendulum --noise 0.02 --seed 1 --out "$work/pendulum_noisy.csv" || fail "generate pendulum --noise 0.02"
 cmp -s "$work/pendulum_noisy.csv" "$datasets/pendulum.csv" || fail "generate pendulum --noise 0.02 differs from the bundled pendulum.csv"
+# Each bundled data set is the output of the command its first line spells, byte for byte.
+for name in pendulum pendulum_clean pendulum_notes planar2; do
+  read -r hash tool words < "$datasets/$name.csv"
+  [ "$hash $tool" = "# gp-sim" ] || fail "datasets/$name.csv: first line is not a gp-sim command"
+  # shellcheck disable=SC2086  # the line's words are the arguments
+  "$gp_sim" $words --out "$work/regenerated_$name.csv" || fail "datasets/$name.csv: its first line's command failed"
+  cmp -s "$work/regenerated_$name.csv" "$datasets/$name.csv" || fail "datasets/$name.csv differs from its first line's output"
+done
+# A raw log spells its recipe out too.
+"$gp_sim" generate pendulum --raw-log --position-noise 0.001 --duration 0.1 --out "$work/raw.csv" || fail "generate --raw-log"
+[ "$(head -n 1 "$work/raw.csv")" = "# gp-sim generate pendulum --recipe consistent --duration 0.1 --dt 0.01 --noise 0 --seed 0 --raw-log --position-noise 0.001" ] ||
+  fail "generate --raw-log: first line '$(head -n 1 "$work/raw.csv")'"
 
 out=$("$gp_sim" track pendulum 2>&1) || fail "track without a model exited $?"
 for word in nominal true_model "rms t>=1 s"; do grep -q -- "$word" <<<"$out" || fail "track table lacks '$word'"; done

@@ -57,6 +57,7 @@
 #include "gpcomp/train/dataset.hpp"
 
 #include "chain_dataset.hpp"
+#include "generation_command.hpp"
 #include "common/cli_main.hpp"
 #include "common/conventions.hpp"
 
@@ -168,7 +169,7 @@ int run_generate(const GenerateArguments& args) {
   options.seed = args.seed;
   options.raw_log = args.raw_log;
   options.position_noise = args.position_noise;
-  std::string command = sim::generation_command(options);
+  std::string command = gpcomp::tools::generation_command(options);
   if (!args.urdf.empty()) {
     options.nominal = gpcomp::options::urdf_inverse_dynamics(args.urdf, plant == sim::SimulatedPlant::planar2 ? 2 : 1, args.plant);
     command.append(" --urdf ").append(args.urdf);

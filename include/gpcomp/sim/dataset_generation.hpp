@@ -89,8 +89,7 @@ struct GenerationOptions {
   // position noise, from the one generator.
   bool raw_log = false;
   double position_noise = 0.0;  // [rad], raw_log only
-  // The controller's nominal model (empty: the analytic one). generation_command() cannot spell
-  // it out: the caller adds its --urdf option.
+  // The controller's nominal model (empty: the analytic one).
   InverseDynamics nominal;
 };
 
@@ -102,14 +101,5 @@ GenerationOptions default_generation_options(SimulatedPlant plant);
 // gpcomp::Error (usage) for a non-positive or non-finite duration or dt, too few or too many
 // samples, or a negative or non-finite noise.
 table::Table generate_dataset(const GenerationOptions& options);
-
-// The gp-sim command that reproduces `options`, every option spelled out and no output
-// destination: "gp-sim generate pendulum --recipe consistent --duration 5 --dt 0.01 --noise 0 --seed 1"
-// (and " --record-every N" when N > 1, " --raw-log --position-noise SD" for a raw log).
-std::string generation_command(const GenerationOptions& options);
-
-// table::format_csv(generate_dataset(options), generation_command(options)): the exact text of a file
-// that gp-sim generate writes.
-std::string generate_csv(const GenerationOptions& options);
 
 }  // namespace gpcomp::sim
