@@ -1,19 +1,16 @@
 #include "gpcomp/dynamics/residual_log.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <set>
 
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/table/csv.hpp"
 
 namespace gpcomp::dynamics {
 namespace {
 
-std::string number(double value) {
-  char buffer[32];
-  return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, value).ptr);
-}
+std::string number(double value) { return table::shortest_number(value); }
 
 const char* feature_name(Feature f) {
   switch (f) {

@@ -1,6 +1,5 @@
 #include "gpcomp/sim/dataset_generation.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <cstddef>
 #include <system_error>
@@ -13,18 +12,10 @@
 namespace gpcomp::sim {
 namespace {
 
-void append_number(std::string& out, double value) {
-  // 32 characters hold any double's shortest form ("-2.2250738585072014e-308" is 24).
-  char buffer[32];
-  const auto [end, error] = std::to_chars(buffer, buffer + sizeof buffer, value);
-  if (error != std::errc()) throw Error(ErrorCode::io, "cannot format a number");
-  out.append(buffer, end);
-}
-
 void check_noise(double noise) {
   if (!std::isfinite(noise) || noise < 0.0) {
     std::string message = "noise must be a non-negative standard deviation, got ";
-    append_number(message, noise);
+    table::append_number(message, noise);
     throw Error(ErrorCode::usage, message);
   }
 }

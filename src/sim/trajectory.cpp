@@ -1,20 +1,17 @@
 #include "gpcomp/sim/trajectory.hpp"
 
 #include <cassert>
-#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <string>
 
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/table/csv.hpp"
 
 namespace gpcomp::sim {
 namespace {
 
-std::string shortest(double value) {
-  char buffer[32];
-  return std::string(buffer, std::to_chars(buffer, buffer + sizeof buffer, value).ptr);
-}
+std::string shortest(double value) { return table::shortest_number(value); }
 
 }  // namespace
 

@@ -467,8 +467,6 @@ CsvColumns parse_csv_lines(std::string_view text, const std::string& source, con
   return parse_rows(lines, Header{layout.fields, layout.header_line}, source, names, 0);
 }
 
-namespace {
-
 void append_number(std::string& out, double value) {
   // 32 characters hold any double's shortest form ("-2.2250738585072014e-308" is 24).
   char buffer[32];
@@ -477,7 +475,11 @@ void append_number(std::string& out, double value) {
   out.append(buffer, end);
 }
 
-}  // namespace
+std::string shortest_number(double value) {
+  std::string text;
+  append_number(text, value);
+  return text;
+}
 
 std::string format_csv(const Table& table, std::string_view comment) {
   if (static_cast<Eigen::Index>(table.column_names.size()) != table.values.cols()) {

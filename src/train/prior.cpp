@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/table/csv.hpp"
 
 namespace gpcomp::train {
 
@@ -36,11 +37,7 @@ double Prior::log_density_derivative(double u) const {
 }
 
 std::string Prior::describe() const {
-  const auto text = [](double x) {
-    char buffer[32];
-    const auto result = std::to_chars(buffer, buffer + sizeof buffer, x);
-    return std::string(buffer, result.ptr);
-  };
+  const auto text = [](double x) { return table::shortest_number(x); };
   switch (kind) {
     case Kind::none:
       return "none";

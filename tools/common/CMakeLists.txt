@@ -6,5 +6,5 @@
 # instruction set, or ours), which moves predictions in the last bits. GCC keeps the first copy of an inline function it meets on the link line.
 add_library(gpcomp_tool_report STATIC html_report.cpp)
 target_include_directories(gpcomp_tool_report PUBLIC ${PROJECT_SOURCE_DIR}/tools)
-target_link_libraries(gpcomp_tool_report PUBLIC gpcomp_runtime CLI11::CLI11)
+target_link_libraries(gpcomp_tool_report PUBLIC gpcomp_runtime gpcomp_table CLI11::CLI11)
 target_compile_options(gpcomp_tool_report PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_PROGRAM_FLAGS_LIST})

@@ -6,7 +6,6 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -15,6 +14,7 @@
 
 #include "gpcomp/runtime/atomic_file.hpp"
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/table/csv.hpp"
 #include "gpcomp/runtime/version.hpp"
 
 extern char** environ;
@@ -193,11 +193,7 @@ std::string gp_quote(std::string_view text) {
   return quoted;
 }
 
-std::string shortest(double value) {
-  char buffer[32];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-  return std::string(buffer, result.ptr);
-}
+std::string shortest(double value) { return table::shortest_number(value); }
 
 std::string plot_script_start(const fs::path& directory) {
   return std::string("set encoding utf8\ncd ").append(gp_quote(directory.string())).append("\n");

@@ -5,22 +5,16 @@
 // caller's to add. Numbers in their shortest form that reads back the same double.
 #pragma once
 
-#include <charconv>
 #include <string>
 
-#include "gpcomp/runtime/error.hpp"
 #include "gpcomp/sim/dataset_generation.hpp"
+#include "gpcomp/table/csv.hpp"
 
 namespace gpcomp::tools {
 
 inline std::string generation_command(const sim::GenerationOptions& options) {
   std::string command = "gp-sim generate ";
-  const auto number = [&](double value) {
-    char buffer[32];  // any double's shortest form fits ("-2.2250738585072014e-308" is 24)
-    const auto [end, error] = std::to_chars(buffer, buffer + sizeof buffer, value);
-    if (error != std::errc()) throw Error(ErrorCode::io, "cannot format a number");
-    command.append(buffer, end);
-  };
+  const auto number = [&](double value) { table::append_number(command, value); };
   command.append(sim::plant_name(options.plant)).append(" --recipe ").append(sim::recipe_name(options.recipe));
   command.append(" --duration ");
   number(options.duration);

@@ -94,4 +94,9 @@ CsvColumns parse_csv_lines(std::string_view text, const std::string& source, con
 // table's names do not match its columns.
 std::string format_csv(const Table& table, std::string_view comment);
 
+// `value` in that shortest form (format_csv's cells; messages and command lines that must read
+// back), appended to `out` or returned.
+void append_number(std::string& out, double value);
+std::string shortest_number(double value);
+
 }  // namespace gpcomp::table
