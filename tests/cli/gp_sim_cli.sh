@@ -71,15 +71,36 @@ fi
 
 # chain: the SARCOS-sized generator, small here; reproducible, and the seed matters.
 "$gp_sim" chain --rows 300 --out "$work/chain.csv" || fail "chain"
-sed -n 2p "$work/chain.csv" | grep -q '^q_1,q_2,q_3,q_4,q_5,q_6,q_7,dq_1,.*,ddq_7,residual_1,.*,residual_7$' || fail "chain header"
+sed -n 2p "$work/chain.csv" | grep -q '^t,q_1,q_2,q_3,q_4,q_5,q_6,q_7,dq_1,.*,ddq_7,residual_1,.*,residual_7$' || fail "chain header"
 [ "$(wc -l < "$work/chain.csv")" -eq 302 ] || fail "chain should have a comment, a header and 300 rows"
 "$gp_sim" chain --rows 300 | cmp -s - "$work/chain.csv" || fail "chain is not reproducible"
 "$gp_sim" chain --rows 300 --seed 2 | cmp -s - "$work/chain.csv" && fail "chain ignores --seed"
 expect 2 'links' -- "$gp_sim" chain --links 0
+# --noise-correlation: the same seed with and without noise differ by the noise alone, whose
+# correlation at lag k rows is exp(-k / (rate TAU)): 1 kHz, TAU = 5 ms, lags 1, 5, 10 and 20.
+"$gp_sim" chain --links 1 --rows 40000 --rate 1000 --noise 0 --out "$work/clean.csv" || fail "chain --noise 0"
+"$gp_sim" chain --links 1 --rows 40000 --rate 1000 --noise 1 --noise-correlation 0.005 --out "$work/coloured.csv" ||
+  fail "chain --noise-correlation"
+grep -q -- '--noise-correlation 0.005 --seed' "$work/coloured.csv" || fail "chain: the command line lacks --noise-correlation"
+paste -d, "$work/clean.csv" "$work/coloured.csv" | awk -F, 'NR > 2 { e[n++] = $10 - $5 }
+  END {
+    for (i = 0; i < n; ++i) { m += e[i] } m /= n
+    for (i = 0; i < n; ++i) { c0 += (e[i] - m)^2 } c0 /= n
+    split("1 5 10 20", lags, " ")
+    for (l in lags) {
+      k = lags[l]; c = 0
+      for (i = 0; i + k < n; ++i) { c += (e[i] - m) * (e[i + k] - m) }
+      rho = c / (n - k) / c0; want = exp(-k / 5)
+      if (rho - want > 0.03 || want - rho > 0.03) { print "lag " k ": " rho ", expected " want; bad = 1 }
+    }
+    if (c0 < 0.9 || c0 > 1.1) { print "variance " c0 ", expected 1"; bad = 1 }
+    exit bad
+  }' || fail "chain --noise-correlation: the noise is not exp(-|dt| / TAU) correlated"
+expect 2 'noise-correlation' -- "$gp_sim" chain --noise-correlation -1
 # chain --urdf: the UR5e's 6 joints; the "true" arm differs, so the residuals are not zero.
 "$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --rows 200 --noise 0 --seed 1 --out "$work/ur5e.csv" || fail "chain --urdf"
-sed -n 2p "$work/ur5e.csv" | grep -q '^q_1,.*,q_6,dq_1,.*,ddq_6,residual_1,.*,residual_6$' || fail "chain --urdf header"
-awk -F, 'NR > 2 && ($20 > 0.1 || $20 < -0.1) { big = 1 } END { exit !big }' "$work/ur5e.csv" ||
+sed -n 2p "$work/ur5e.csv" | grep -q '^t,q_1,.*,q_6,dq_1,.*,ddq_6,residual_1,.*,residual_6$' || fail "chain --urdf header"
+awk -F, 'NR > 2 && ($21 > 0.1 || $21 < -0.1) { big = 1 } END { exit !big }' "$work/ur5e.csv" ||
   fail "chain --urdf: the shoulder-lift residual (joint 2) should exceed 0.1 N m somewhere (8 % mass, 2 deg tilt)"
 expect 2 'excludes' -- "$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --links 3
 expect 3 'cannot open' -- "$gp_sim" chain --urdf "$work/none.urdf"
@@ -88,7 +109,7 @@ expect 3 'cannot open' -- "$gp_sim" chain --urdf "$work/none.urdf"
 "$gp_sim" chain --links 3 --rows 50 --urdf-out "$work/chain3.urdf" --out "$work/chain3.csv" || fail "chain --urdf-out"
 grep -q 'pass --gravity 0,-9.81,0' "$work/chain3.urdf" || fail "chain --urdf-out: no gravity comment"
 "$gp_sim" chain --urdf "$work/chain3.urdf" --rows 20 --out "$work/chain3_again.csv" || fail "the written URDF does not load"
-sed -n 2p "$work/chain3_again.csv" | grep -q '^q_1,q_2,q_3,dq_1,dq_2,dq_3,ddq_1,ddq_2,ddq_3,residual_1,residual_2,residual_3$' ||
+sed -n 2p "$work/chain3_again.csv" | grep -q '^t,q_1,q_2,q_3,dq_1,dq_2,dq_3,ddq_1,ddq_2,ddq_3,residual_1,residual_2,residual_3$' ||
   fail "the written URDF is not a 3-joint chain"
 "$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --rows 20 --urdf-out "$work/ur5e_copy.urdf" --out "$work/ur5e20.csv" &&
   cmp -s "$datasets/urdf/ur5e.urdf" "$work/ur5e_copy.urdf" || fail "chain --urdf --urdf-out is not a copy of the URDF"

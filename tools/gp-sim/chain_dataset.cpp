@@ -60,6 +60,9 @@ std::string chain_dataset_csv(const ChainDatasetOptions& o, const std::string& c
   if (o.links < 1 || o.links > 20) throw Error(ErrorCode::usage, "--links must be between 1 and 20");
   if (o.rows < 1) throw Error(ErrorCode::usage, "--rows must be at least 1");
   if (!(o.rate > 0.0) || !std::isfinite(o.rate)) throw Error(ErrorCode::usage, "--rate must be a positive number");
+  if (!(o.noise_correlation >= 0.0) || !std::isfinite(o.noise_correlation)) {
+    throw Error(ErrorCode::usage, "--noise-correlation must be a number >= 0");
+  }
   // The true torque is true_scale * truth(q, dq, ddq) + friction (see the header).
   std::unique_ptr<dynamics::UrdfChainModel> nominal, truth;
   double true_scale = 1.0;
@@ -91,15 +94,15 @@ std::string chain_dataset_csv(const ChainDatasetOptions& o, const std::string& c
   std::ostringstream out;
   out.precision(17);
   out << "# " << command << '\n';
-  const char* groups[] = {"q", "dq", "ddq", "residual"};
-  bool first = true;
-  for (const char* g : groups) {
-    for (int i = 0; i < n; ++i) {
-      out << (first ? "" : ",") << table::joint_column(g, i + 1);
-      first = false;
-    }
+  out << 't';
+  for (const char* g : {"q", "dq", "ddq", "residual"}) {
+    for (int i = 0; i < n; ++i) out << ',' << table::joint_column(g, i + 1);
   }
   out << '\n';
+  // The noise's step-to-step correlation (0: white) and each joint's current value.
+  const double a = o.noise_correlation > 0.0 ? std::exp(-1.0 / (o.rate * o.noise_correlation)) : 0.0;
+  const double innovation = std::sqrt(1.0 - a * a);
+  Eigen::VectorXd noise(n);
   Eigen::VectorXd q(n), dq(n), ddq(n), tau_true(n), tau_nominal(n);
   for (long r = 0; r < o.rows; ++r) {
     const double t = static_cast<double>(r) / o.rate;
@@ -114,12 +117,15 @@ std::string chain_dataset_csv(const ChainDatasetOptions& o, const std::string& c
     }
     truth->inverse_dynamics(q, dq, ddq, tau_true);
     nominal->inverse_dynamics(q, dq, ddq, tau_nominal);
+    out << t;
     for (const Eigen::VectorXd* v : {&q, &dq, &ddq}) {
-      for (int i = 0; i < n; ++i) out << ((v == &q && i == 0) ? "" : ",") << (*v)[i];
+      for (int i = 0; i < n; ++i) out << ',' << (*v)[i];
     }
     for (int i = 0; i < n; ++i) {
       const double friction = (0.3 / (i + 1)) * dq[i] + 0.2 * std::tanh(dq[i] / 0.02);
-      out << ',' << true_scale * tau_true[i] + friction - tau_nominal[i] + o.noise * normal(rng);
+      const double w = normal(rng);
+      noise[i] = r == 0 ? w : a * noise[i] + innovation * w;  // white (a = 0): noise[i] = w exactly
+      out << ',' << true_scale * tau_true[i] + friction - tau_nominal[i] + o.noise * noise[i];
     }
     out << '\n';
   }

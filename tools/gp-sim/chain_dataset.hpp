@@ -7,7 +7,11 @@
 // tip. The true torque adds joint friction, b_i dq_i + c_i tanh(dq_i / 0.02). Each joint follows
 // q_i(t) = sum_k a_ik sin(2 pi f_ik t + phi_ik) (three sines, f in 0.05 .. 0.5 Hz, seeded), sampled
 // at `rate` Hz, so rows are a time series like a robot log; dq and ddq are the exact derivatives.
-//   residual_i = tau_true_i + friction_i - tau_nominal_i + N(0, noise^2)
+//   residual_i = tau_true_i + friction_i - tau_nominal_i + e_i
+// with e_i noise of standard deviation `noise`: white, or, with noise_correlation = TAU > 0, a
+// Gauss-Markov (Ornstein-Uhlenbeck) process sampled at the rows, e_i(k) = a e_i(k-1) +
+// sqrt(1 - a^2) noise w_i(k), a = exp(-1 / (rate TAU)), started stationary: correlation
+// exp(-|t - t'| / TAU) in time, as the residual of a densely logged robot has.
 //
 // With `urdf` set, the robot is that URDF's chain (root to only leaf, e.g. datasets/urdf/ur5e.urdf)
 // instead: the nominal model is the URDF with gravity (0, 0, -9.81); the "true" one is the same
@@ -25,6 +29,7 @@ struct ChainDatasetOptions {
   long rows = 44484;
   double rate = 100.0;    // [Hz]
   double noise = 0.01;    // [N m]
+  double noise_correlation = 0.0;  // [s], TAU; 0: white noise
   std::uint64_t seed = 1;
   std::string urdf;       // empty: the planar chain of `links` links; else this robot (links unused)
 };
@@ -32,7 +37,7 @@ struct ChainDatasetOptions {
 // The URDF text of the chain: nominal (true_model = false) or true.
 std::string chain_urdf(int links, bool true_model);
 
-// The CSV text: columns q_1.., dq_1.., ddq_1.., residual_1.. (after a "# " comment line `command`).
+// The CSV text: columns t, q_1.., dq_1.., ddq_1.., residual_1.. (after a "# " comment line `command`).
 std::string chain_dataset_csv(const ChainDatasetOptions& options, const std::string& command);
 
 }  // namespace gpcomp::tools
