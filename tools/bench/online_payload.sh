@@ -18,7 +18,7 @@ common=("${readme_planar2[@]}")
 "$fit" "${common[@]}" --out "$work/planar2.json" > /dev/null
 "$fit" "${common[@]}" --basis rbd --urdf "$root/tests/data/planar2_nominal.urdf" --out "$work/planar2_rbd.json" > /dev/null
 "$fit" "${common[@]}" --method vfe --inducing 256 --out "$work/planar2_vfe.json" > /dev/null
-"$fit" --data "$root/datasets/pendulum.csv" --inputs q,dq,ddq --outputs residual --kernel se_ard --quiet \
+"$fit" --data "$root/datasets/pendulum.csv" --inputs q_1,dq_1,ddq_1 --outputs residual_1 --kernel se_ard --quiet \
   --out "$work/pendulum.json" > /dev/null
 
 run() {  # label plant model args...
