@@ -401,5 +401,50 @@ TEST(KernelNone, WithAVaguePriorIsOrdinaryLeastSquares) {
       "nothing to approximate"));
 }
 
+// With the rows' times, fit_gp reports the autocorrelation time of the residual the basis alone
+// leaves: the same as autocorrelation_time of the least-squares residual on [1, x] computed here,
+// over the runs the time and run columns give; without a basis, of y less its mean. Times change
+// nothing of the model.
+TEST(FitTime, ReportsTheResidualAutocorrelationTimeOfTheBasisAlone) {
+  const Index n = 240;
+  const MatrixXd x = test_support::random_normal(n, 1, 51);
+  const VectorXd w = test_support::random_normal(n, 1, 52).col(0);
+  VectorXd noise(n), time(n), runs(n);
+  for (Index i = 0; i < n; ++i) {
+    runs[i] = i < 120 ? 1.0 : 2.0;
+    time[i] = 0.01 * static_cast<double>(i % 120);
+    noise[i] = i % 120 == 0 ? w[i] : 0.8 * noise[i - 1] + 0.6 * w[i];  // AR(1), rho(k) = 0.8^k
+  }
+  MatrixXd y(n, 1);
+  y.col(0) = (3.0 + 2.0 * x.col(0).array()).matrix() + 0.2 * noise;
+  Dataset data = make_dataset(x, y, {"a"}, {"y"});
+  FitOptions options;
+  options.basis = BasisFamily::linear;
+  options.restarts = 0;
+  const FitResult without_time = fit_gp(data, options);
+  EXPECT_FALSE(without_time.outputs[0].residual_autocorrelation.has_value());
+  data.time = time;
+  data.run_labels = runs;
+  const FitResult fit = fit_gp(data, options);
+  ASSERT_TRUE(fit.outputs[0].residual_autocorrelation.has_value());
+  const AutocorrelationTime& reported = *fit.outputs[0].residual_autocorrelation;
+  MatrixXd h(n, 2);
+  h << MatrixXd::Ones(n, 1), x;
+  const VectorXd residual = y.col(0) - h * (h.transpose() * h).ldlt().solve(h.transpose() * y.col(0));
+  const TimeRuns time_runs_of_data = time_runs(time, runs);
+  ASSERT_EQ(time_runs_of_data.runs.size(), 2u);
+  const AutocorrelationTime expected = autocorrelation_time(residual, time_runs_of_data);
+  EXPECT_TRUE(expected.reached);
+  EXPECT_GT(expected.steps, 3);  // correlated: 0.8^k falls below 0.1 near k = 10
+  EXPECT_EQ(reported.steps, expected.steps);
+  EXPECT_NEAR(reported.seconds, expected.seconds, 1e-12);
+  EXPECT_EQ(fit.model.outputs[0].alpha, without_time.model.outputs[0].alpha);
+  // No basis: y less its mean, where the line in x dominates and x is white: uncorrelated.
+  options.basis = BasisFamily::none;
+  const FitResult plain = fit_gp(data, options);
+  const VectorXd centred = y.col(0).array() - y.mean();
+  EXPECT_EQ(plain.outputs[0].residual_autocorrelation->steps, autocorrelation_time(centred, time_runs_of_data).steps);
+}
+
 }  // namespace
 }  // namespace gpcomp::train

@@ -149,6 +149,14 @@ Dataset subset_rows(const Dataset& data, const std::vector<Eigen::Index>& rows) 
     out.inputs.row(static_cast<Eigen::Index>(r)) = data.inputs.row(rows[r]);
     out.outputs.row(static_cast<Eigen::Index>(r)) = data.outputs.row(rows[r]);
   }
+  // Times and run labels go with their rows (empty stays empty).
+  const auto pick = [&](const Eigen::VectorXd& v) {
+    Eigen::VectorXd picked(v.size() == 0 ? 0 : static_cast<Eigen::Index>(rows.size()));
+    for (Eigen::Index r = 0; r < picked.size(); ++r) picked[r] = v[rows[static_cast<std::size_t>(r)]];
+    return picked;
+  };
+  out.time = pick(data.time);
+  out.run_labels = pick(data.run_labels);
   return out;
 }
 

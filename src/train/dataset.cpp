@@ -72,15 +72,26 @@ void check_dataset_request(const std::string& csv_path, const std::vector<std::s
 
 Dataset load_dataset(const std::string& csv_path, const std::vector<std::string>& inputs,
                      const std::vector<std::string>& outputs, std::size_t min_rows) {
+  return load_dataset(csv_path, inputs, outputs, TimeColumns{}, min_rows);
+}
+
+Dataset load_dataset(const std::string& csv_path, const std::vector<std::string>& inputs,
+                     const std::vector<std::string>& outputs, const TimeColumns& time, std::size_t min_rows) {
   check_dataset_request(csv_path, inputs, outputs);
 
   std::vector<std::string> columns = inputs;
   columns.insert(columns.end(), outputs.begin(), outputs.end());
+  for (const std::string* extra : {&time.time, &time.run}) {
+    if (!extra->empty() && std::find(columns.begin(), columns.end(), *extra) == columns.end()) columns.push_back(*extra);
+  }
   // Only the requested columns are parsed; the reader has matched their spellings already, so
   // the table's names are the requested ones.
   table::CsvColumns csv = table::read_csv_columns(csv_path, columns, min_rows);
   Dataset dataset = dataset_from_table(csv, inputs, outputs, csv_path);
   dataset.respelled = std::move(csv.respelled);
+  // The reader refuses a value that is not finite, so the times are.
+  if (!time.time.empty()) dataset.time = csv.column(time.time);
+  if (!time.run.empty()) dataset.run_labels = csv.column(time.run);
   return dataset;
 }
 

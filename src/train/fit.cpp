@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/QR>
 
 #include "detail/fit_objective.hpp"
 #include "gpcomp/train/detail/fit_starts.hpp"
@@ -878,6 +879,30 @@ void finish_output(std::size_t o, const Dataset& fitted, const FitPlan& plan, co
   }
 }
 
+// Stage 5b: with the rows' times, each output's residual autocorrelation time (fit.hpp,
+// OutputFitReport::residual_autocorrelation) over every row of `data`, in time order: the basis's
+// least-squares residual (the basis and its plan as the model has them), or the targets less
+// their mean. Skipped over several processes, which each hold only their own rows.
+void measure_residual_autocorrelation(const Dataset& data, const FitPlan& plan, const FitInputs& in, const Model& model,
+                                      const RowSplit& split, std::vector<OutputFitReport>& reports) {
+  if (data.time.size() == 0 || split.processes() > 1) return;
+  const TimeRuns runs = time_runs(data.time, data.run_labels);
+  const Eigen::MatrixXd z = standardize(data.inputs, model.input_standardization);
+  BasisEvaluator evaluator(model.basis, &model.rigid_body, z.cols());
+  for (std::size_t o = 0; o < reports.size(); ++o) {
+    const Eigen::VectorXd y = data.outputs.col(static_cast<Eigen::Index>(o));
+    Eigen::VectorXd residual = y.array() - y.mean();
+    if (model.basis != BasisFamily::none) {
+      const Eigen::Index joint = plan.rbd ? in.rigid_body.output_joint[o] : 0;
+      const std::vector<Eigen::Index> columns = plan.rbd ? in.rigid_body.output_columns[o] : std::vector<Eigen::Index>{};
+      const Eigen::Index p = plan.rbd ? static_cast<Eigen::Index>(columns.size()) : basis_size(model.basis, z.cols());
+      const Eigen::MatrixXd h = basis_matrix(evaluator, p, joint, columns, 1.0, data.inputs, z);
+      residual = y - h * h.colPivHouseholderQr().solve(y);  // rank-revealing: dependent columns get zero
+    }
+    reports[o].residual_autocorrelation = autocorrelation_time(residual, runs);
+  }
+}
+
 // Stage 6: what the model records of how it was made.
 void write_provenance(const Dataset& data, const FitPlan& plan, const FitOptions& options, const FitResult& result,
                       Provenance& prov) {
@@ -928,6 +953,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
     model.outputs.push_back(std::move(fits[o].model));
     result.outputs.push_back(std::move(fits[o].report));
   }
+  measure_residual_autocorrelation(data, plan, in, model, split, result.outputs);
   write_provenance(data, plan, options, result, model.provenance);
   model.training_region = make_training_region(model, in.z, split, held_groups(plan.rows, options.block_rows, split).first_row);
   validate_model(model);

@@ -31,6 +31,13 @@ std::vector<std::string> fit_warnings(const FitResult& fit) {
 
 namespace {
 
+// null without times; else the lag in seconds and in rows, and whether rho fell below 0.1 within
+// the lags searched (if not, `seconds` is a lower bound).
+json autocorrelation_json(const std::optional<AutocorrelationTime>& a) {
+  if (!a) return nullptr;
+  return {{"seconds", a->seconds}, {"steps", a->steps}, {"reached", a->reached}};
+}
+
 json output_fit_report_to_json(const OutputFitReport& r, const std::string& optimizer) {
   json hyper = json::object();
   for (std::size_t i = 0; i < r.parameter_names.size(); ++i) {
@@ -66,6 +73,7 @@ json output_fit_report_to_json(const OutputFitReport& r, const std::string& opti
           {"jitter", r.jitter},
           {"fit_seconds", r.seconds},
           {"best_start", r.best_start},
+          {"residual_autocorrelation", autocorrelation_json(r.residual_autocorrelation)},
           {"starts", std::move(starts)}};
 }
 

@@ -20,6 +20,17 @@ expect 12 "unknown hyperparameter 'foo' in --bounds" -- "$gp_fit" --data "$data"
 expect 12 "bad prior 'gamma:1'" -- "$gp_fit" --data "$data" --prior noise_variance=gamma:1 --out "$work/a.json"
 expect 2 "unknown optimizer 'nlopt:magic'" -- "$gp_fit" --data "$data" --optimizer nlopt:magic --out "$work/a.json"
 expect 2 'restarts' -- "$gp_fit" --restarts -1
+# The time column: t by default when the file has one, and the fit reports each output's residual
+# autocorrelation time over it; --time none reads none, and the model is the same either way.
+json=$("$gp_fit" --data "$data" --restarts 0 --json --out "$work/time.json") || fail "gp-fit with the time column exited $?"
+grep -q '"residual_autocorrelation": {' <<<"$json" || fail "gp-fit --json: no residual autocorrelation with a t column"
+json=$("$gp_fit" --data "$data" --restarts 0 --time none --json --out "$work/no_time.json") || fail "gp-fit --time none exited $?"
+grep -q '"residual_autocorrelation": null' <<<"$json" || fail "gp-fit --time none --json: a residual autocorrelation"
+cmp -s <(grep -v '"command_line"\|"value"\|"fitted_at"' "$work/time.json") \
+  <(grep -v '"command_line"\|"value"\|"fitted_at"' "$work/no_time.json") ||
+  fail "the time column changed the model"
+expect 0 'residual autocorrelation time: ' -- "$gp_fit" --data "$data" --restarts 0 --out "$work/time.json"
+expect 6 "no column 'clock'" -- "$gp_fit" --data "$data" --time clock --out "$work/a.json"
 # SOURCE_DATE_EPOCH fixes fitted_at; anything but whole non-negative seconds is refused before the fit.
 expect 2 "SOURCE_DATE_EPOCH must be whole seconds since 1970, got '12x'" -- env SOURCE_DATE_EPOCH=12x "$gp_fit" --data "$data" --out "$work/epoch.json"
 [ -e "$work/epoch.json" ] && fail "a bad SOURCE_DATE_EPOCH left a model file"

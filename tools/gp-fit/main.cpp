@@ -2,7 +2,8 @@
 // log predictive probability, --objective loo) and writes a frozen model file. With no arguments
 // it fits the bundled pendulum dataset.
 //
-//   gp-fit [--data FILE] [--inputs a,b,c] [--outputs r1,r2] [--kernel SPEC] [--objective lml|loo]
+//   gp-fit [--data FILE] [--inputs a,b,c] [--outputs r1,r2] [--time auto|none|COL] [--run COL]
+//          [--kernel SPEC] [--objective lml|loo]
 //          [--method auto|exact|sod|fitc|vfe] [--inducing M] [--inducing-init kmeans|random]
 //          [--subset random|greedy] [--optimize-inducing] [--block-rows B] [--optimizer NAME]
 //          [--restarts R] [--seed S] [--threads T] [--max-iters N] [--bounds name=lo:hi,...]
@@ -13,6 +14,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include <cerrno>
@@ -36,6 +38,7 @@
 #include "gpcomp/train/fit.hpp"
 #include "gpcomp/train/fit_report.hpp"
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/table/csv.hpp"
 #include "gpcomp/table/table.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/sha256.hpp"
@@ -61,6 +64,8 @@ struct Arguments {
   std::string data;
   std::string inputs = "q_1,dq_1,ddq_1";
   std::string outputs = "residual_1";
+  std::string time = "auto";  // the time column; auto: t when the file has one; none: no time
+  std::string run;            // the run column, or none
   std::string kernel = "se_ard";
   gpcomp::options::FitSettings fit;  // restarts 3
   int threads = 0;
@@ -150,7 +155,13 @@ FitJob prepare(const Arguments& args, const MpiJob* mpi) {
   }
 #endif
   setup();
-  job.data = gpcomp::train::load_dataset(job.data_path, inputs, outputs);
+  gpcomp::train::TimeColumns time{args.time, args.run};
+  if (time.time == "auto") {
+    const std::vector<std::string> header = gpcomp::table::read_csv_header(job.data_path);
+    time.time = std::find(header.begin(), header.end(), "t") != header.end() ? "t" : "";
+  }
+  if (time.time == "none") time.time.clear();
+  job.data = gpcomp::train::load_dataset(job.data_path, inputs, outputs, time);
   return job;
 }
 
@@ -250,6 +261,11 @@ void print_output(const gpcomp::train::FitResult& fit, const gpcomp::train::Outp
   std::cout << " (best of " << r.starts.size() << " starts: #" << r.best_start << "), " << r.iterations << " iterations, "
             << r.evaluations << " evaluations, " << std::setprecision(3) << r.seconds << " s\n"
             << "  stop: " << r.stop_reason << "\n";
+  if (const auto& a = r.residual_autocorrelation) {
+    // The lag where the residual the basis alone leaves stops being correlated with itself.
+    std::cout << "  residual autocorrelation time: " << (a->reached ? "" : "over ") << std::setprecision(3) << a->seconds
+              << " s (" << a->steps << " rows)\n";
+  }
   if (!r.inputs_without_effect.empty()) {
     std::cout << "  inputs with no effect on " << r.output << " (ARD switched them off): " << comma_list(r.inputs_without_effect) << '\n';
   }
@@ -323,6 +339,11 @@ int main(int argc, char** argv) {
   app.add_option("--data", args.data, "CSV file with a header row (default: the bundled datasets/pendulum.csv)");
   app.add_option("--inputs", args.inputs, "Input columns, comma-separated")->capture_default_str();
   app.add_option("--outputs", args.outputs, "Output columns, comma-separated; one GP each")->capture_default_str();
+  app.add_option("--time", args.time,
+                 "Time column [s]: the fit reports each output's residual autocorrelation time over it (auto: t when "
+                 "the file has one; none: no time; one process only)")
+      ->capture_default_str();
+  app.add_option("--run", args.run, "Column numbering the runs of the rows (a time that goes back or jumps starts one too)");
   app.add_option("--kernel", args.kernel, "Kernel spec, e.g. se_ard, 'matern52_ard + linear', 'se_ard * linear'")
       ->capture_default_str();
   gpcomp::tools::add_fit_flags(app, args.fit);

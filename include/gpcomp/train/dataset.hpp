@@ -32,6 +32,10 @@ struct Dataset {
   // Requested columns found under another spelling (table::find_column): the caller may print
   // table::spelling_note(source, respelled) once.
   std::vector<table::ColumnSpelling> respelled;
+  // Optional, one value per row, empty when the data have none: each sample's time [s] and run
+  // label. fit_gp then reports the residual's autocorrelation time (train/time_series.hpp).
+  Eigen::VectorXd time;
+  Eigen::VectorXd run_labels;
 
   Eigen::Index rows() const { return inputs.rows(); }
   Eigen::Index input_dim() const { return inputs.cols(); }
@@ -42,6 +46,16 @@ struct Dataset {
 // for the other spellings of a column that are found too), then dataset_from_table.
 Dataset load_dataset(const std::string& csv_path, const std::vector<std::string>& inputs,
                      const std::vector<std::string>& outputs, std::size_t min_rows = 1);
+
+// The columns that hold each row's time and run label (empty: none).
+struct TimeColumns {
+  std::string time;
+  std::string run;
+};
+// load_dataset, and the time and run columns into Dataset::time and run_labels (a column may be an
+// input or an output too); a column the file lacks is missing_column, as for the others.
+Dataset load_dataset(const std::string& csv_path, const std::vector<std::string>& inputs,
+                     const std::vector<std::string>& outputs, const TimeColumns& time, std::size_t min_rows = 1);
 
 // load_dataset's checks of the request before the file is read (usage errors: no inputs or
 // outputs, an empty name, a name given twice or both an input and an output).

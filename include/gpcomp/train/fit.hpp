@@ -52,6 +52,7 @@
 #include "gpcomp/train/cholesky.hpp"
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/row_split.hpp"
+#include "gpcomp/train/time_series.hpp"
 #include "gpcomp/train/optimizer.hpp"
 #include "gpcomp/train/prior.hpp"
 #include "gpcomp/runtime/kernel.hpp"
@@ -164,6 +165,11 @@ struct OutputFitReport {
   double jitter = 0.0;
   double seconds = 0.0;
   std::vector<StartReport> starts;
+  // With the rows' times (Dataset::time, one process): the autocorrelation time of the residual
+  // the basis alone leaves (least squares over every row; without a basis, the targets less their
+  // mean), over the time column's runs (time_series.hpp, threshold 0.1). Noise correlated over
+  // more than the rows' spacing is what an i.i.d. noise term reads as signal.
+  std::optional<AutocorrelationTime> residual_autocorrelation;
 };
 
 struct FitResult {
