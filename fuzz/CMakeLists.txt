@@ -10,7 +10,7 @@ include(targets.cmake)
 # would more than double the time of this build. (The CSV reader is gpcomp_table's.)
 add_library(gpcomp_fuzz_train_parsers STATIC ${PROJECT_SOURCE_DIR}/src/train/prior.cpp
             ${PROJECT_SOURCE_DIR}/src/options/parameter_values.cpp)
-target_link_libraries(gpcomp_fuzz_train_parsers PUBLIC gpcomp_runtime)
+target_link_libraries(gpcomp_fuzz_train_parsers PUBLIC gpcomp_runtime gpcomp_table)  # prior.cpp formats with the table library
 target_compile_options(gpcomp_fuzz_train_parsers PRIVATE ${GPCOMP_WARNINGS})
 foreach(name ${GPCOMP_FUZZ_TARGETS})
   add_executable(${name} ${name}.cpp)
