@@ -145,6 +145,25 @@ TEST(Folds, GuardGapDropsTrainingRowsNearTheTestBlockInItsRun) {
   EXPECT_EQ(guarded[2].train, expected);
   // No guard: the folds as they were.
   EXPECT_EQ(gpcomp::train::guard_folds(folds, time, runs, 0.0)[1].train, folds[1].train);
+  // subset_rows keeps each row's time and run label with it.
+  gpcomp::train::Dataset data = gpcomp::train::make_dataset(Eigen::MatrixXd::Zero(20, 1), Eigen::MatrixXd::Zero(20, 1));
+  data.time = time;
+  data.run_labels = Eigen::VectorXd::LinSpaced(20, 0.0, 19.0);
+  const gpcomp::train::Dataset picked = gpcomp::train::subset_rows(data, {3, 12});
+  EXPECT_EQ(picked.time, Eigen::Vector2d(time[3], time[12]));
+  EXPECT_EQ(picked.run_labels, Eigen::Vector2d(3.0, 12.0));
+  EXPECT_EQ(gpcomp::train::subset_rows(gpcomp::train::make_dataset(Eigen::MatrixXd::Zero(20, 1), Eigen::MatrixXd::Zero(20, 1)), {3})
+                .time.size(),
+            0);
+  // Runs that leave rows out of every run cannot guard them.
+  const gpcomp::train::TimeRuns first_run_only{{runs.runs[0]}, runs.step};
+  try {
+    gpcomp::train::guard_folds(folds, time, first_run_only, 0.25);
+    ADD_FAILURE() << "guard_folds took rows that are in no run";
+  } catch (const gpcomp::Error& e) {
+    EXPECT_EQ(e.code(), gpcomp::ErrorCode::usage);
+    EXPECT_NE(std::string(e.what()).find("is in no run of the time column"), std::string::npos) << e.what();
+  }
 }
 
 TEST(KernelList, SplitsAndTrims) {

@@ -99,6 +99,26 @@ TEST(AutocorrelationTime, PoolsPairsInsideRunsOnly) {
   EXPECT_EQ(gpcomp::train::autocorrelation_time(Eigen::VectorXd::Constant(200, 2.0), runs).steps, 1);
 }
 
+TEST(AutocorrelationTime, RefusesRunsPastTheResidualAndThresholdsOutsideMinusOneToOne) {
+  const TimeRuns runs = gpcomp::train::time_runs(vector({0.0, 1.0, 2.0, 3.0}), Eigen::VectorXd());
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::train::autocorrelation_time(vector({1.0, 2.0}), runs); }, ErrorCode::usage),
+                       "the runs cover 4 rows, the residual has 2"));
+  for (const double threshold : {1.0, -1.0, std::nan("")}) {
+    EXPECT_TRUE(contains(error_message([&] { gpcomp::train::autocorrelation_time(vector({1.0, 2.0, 0.0, 1.0}), runs, threshold); },
+                                       ErrorCode::usage),
+                         "the threshold must be in (-1, 1)"))
+        << threshold;
+  }
+}
+
+TEST(ThinRows, RefusesANanSpacingAndRunsPastTheTimeColumn) {
+  const TimeRuns runs = gpcomp::train::time_runs(vector({0.0, 1.0, 2.0}), Eigen::VectorXd());
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::train::thin_rows(vector({0.0, 1.0, 2.0}), runs, NAN); }, ErrorCode::usage),
+                       "the spacing is not a number"));
+  EXPECT_TRUE(contains(error_message([&] { gpcomp::train::thin_rows(vector({0.0, 1.0}), runs, 1.0); }, ErrorCode::usage),
+                       "a run ends past the time column"));
+}
+
 TEST(ThinRows, KeepsRowsASpacingApartInsideEachRun) {
   // 1 kHz times written as decimals (k * 0.001 rounds): every 4th row at 4 ms, from each run's start.
   Eigen::VectorXd time(30);

@@ -15,7 +15,7 @@ using runtime::Model;
 
 namespace {
 
-// The whole of `text` as a number, or nullopt.
+// Whether the whole of `text` is one finite number (then in `value`).
 bool whole_number(const std::string& text, double& value) {
   std::size_t used = 0;
   try {

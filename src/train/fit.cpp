@@ -883,11 +883,13 @@ void finish_output(std::size_t o, const Dataset& fitted, const FitPlan& plan, co
 // OutputFitReport::residual_autocorrelation) over every row of `data`, in time order: the basis's
 // least-squares residual (the basis and its plan as the model has them), or the targets less
 // their mean. Skipped over several processes, which each hold only their own rows.
-void measure_residual_autocorrelation(const Dataset& data, const FitPlan& plan, const FitInputs& in, const Model& model,
-                                      const RowSplit& split, std::vector<OutputFitReport>& reports) {
+void measure_residual_autocorrelation(const Dataset& data, const Dataset& fitted, const FitPlan& plan, const FitInputs& in,
+                                      const Model& model, const RowSplit& split, std::vector<OutputFitReport>& reports) {
   if (data.time.size() == 0 || split.processes() > 1) return;
   const TimeRuns runs = time_runs(data.time, data.run_labels);
-  const Eigen::MatrixXd z = standardize(data.inputs, model.input_standardization);
+  // The fit's standardised inputs are these rows' unless it fitted a subset (sod).
+  const Eigen::MatrixXd z_of_data = &fitted == &data ? Eigen::MatrixXd() : standardize(data.inputs, model.input_standardization);
+  const Eigen::MatrixXd& z = &fitted == &data ? in.z : z_of_data;
   BasisEvaluator evaluator(model.basis, &model.rigid_body, z.cols());
   for (std::size_t o = 0; o < reports.size(); ++o) {
     const Eigen::VectorXd y = data.outputs.col(static_cast<Eigen::Index>(o));
@@ -953,7 +955,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
     model.outputs.push_back(std::move(fits[o].model));
     result.outputs.push_back(std::move(fits[o].report));
   }
-  measure_residual_autocorrelation(data, plan, in, model, split, result.outputs);
+  measure_residual_autocorrelation(data, fitted, plan, in, model, split, result.outputs);
   write_provenance(data, plan, options, result, model.provenance);
   model.training_region = make_training_region(model, in.z, split, held_groups(plan.rows, options.block_rows, split).first_row);
   validate_model(model);

@@ -8,7 +8,7 @@
 # written by gp-sim chain --urdf-out), the basis + SE-ARD (--basis rbd), and SE-ARD alone, one
 # restart each; per joint the test SMSE and 2-sigma coverage (gp-eval), and the residual
 # autocorrelation time gp-fit reports for joint 1.
-# Usage: tools/bench/correlated_noise.sh [BUILD_DIR] [WORK_DIR]     (about 20 minutes on 2 cores)
+# Usage: tools/bench/correlated_noise.sh [BUILD_DIR] [WORK_DIR]     (about 8 minutes on 2 cores)
 set -euo pipefail
 build=${1:-build}
 work=${2:-$(mktemp -d)}
