@@ -172,6 +172,9 @@ add_library(gpcomp_train
   src/train/cross_validation.cpp
   src/train/error_bound.cpp
   src/train/time_series.cpp
+  src/train/thinning.cpp
+  src/train/model_selection.cpp
+  src/train/series_fit.cpp
 )
 add_library(gpcomp::train ALIAS gpcomp_train)
 add_library(gpcomp::gpcomp ALIAS gpcomp_train)  # its earlier name, kept so that consumers do not break
@@ -247,6 +250,7 @@ add_library(gpcomp_options OBJECT
   src/options/parameter_values.cpp
   src/options/setting_names.cpp
   src/options/tracking_settings.cpp
+  src/options/series_settings.cpp
 )
 add_library(gpcomp::options ALIAS gpcomp_options)
 target_link_libraries(gpcomp_options PUBLIC gpcomp_train gpcomp_dynamics gpcomp_sim)

@@ -66,6 +66,8 @@ constexpr Setting kResidualLogOptions[] = {
     {"q", "q"}, {"dq", "dq"}, {"ddq", "ddq"}, {"tau", "tau"}, {"time", "time"}, {"dt", "dt"}, {"run", "run"},
     {"lowpass_hz", "lowpass"}, {"max_gap", "max_gap"}, {"trim", "trim"}, {"features", "features"},
 };
+// The time-series fit's (train/series_fit.hpp), filled from SeriesSettings.
+constexpr Setting kSeriesOptions[] = {{"spacing", "thin"}, {"select_blocks", "select"}, {"blocks", "select"}};
 constexpr Setting kUrdfChainOptions[] = {{"base", "base"}, {"tip", "tip"}, {"gravity", "gravity"}};
 
 }  // namespace
@@ -75,8 +77,12 @@ std::string with_setting_names(std::string message, const std::function<std::str
   message = rename(std::move(message), "CrossValidationOptions::", kCrossValidationOptions, spell);
   message = rename(std::move(message), "ResidualLogOptions::", kResidualLogOptions, spell);
   message = rename(std::move(message), "UrdfChainOptions::", kUrdfChainOptions, spell);
+  message = rename(std::move(message), "ThinningOptions::", kSeriesOptions, spell);
+  message = rename(std::move(message), "SeriesFitOptions::", kSeriesOptions, spell);
+  message = rename(std::move(message), "SelectionOptions::", kSeriesOptions, spell);
   // The settings structs' fields are settings already: "FitSettings::max_iters" -> spell("max_iters").
-  for (const std::string prefix : {"FitSettings::", "CvSettings::", "ChainSettings::", "ResidualSettings::", "TrackingSettings::"}) {
+  for (const std::string prefix : {"FitSettings::", "CvSettings::", "ChainSettings::", "ResidualSettings::", "TrackingSettings::",
+                                   "SeriesSettings::"}) {
     message = rename_settings(std::move(message), prefix, spell);
   }
   return message;

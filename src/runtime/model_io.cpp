@@ -309,10 +309,18 @@ json without_non_finite(const json& value) {
 json provenance_to_json(const Provenance& p, ModelMethod method) {
   json outputs = json::array();
   for (const OutputProvenance& o : p.outputs) {
-    outputs.push_back({{"name", o.name},
-                       {"log_marginal_likelihood", o.log_marginal_likelihood},
-                       {"loo_log_probability", o.loo_log_probability},
-                       {"best_start", o.best_start}});
+    json item = {{"name", o.name},
+                 {"log_marginal_likelihood", o.log_marginal_likelihood},
+                 {"loo_log_probability", o.loo_log_probability},
+                 {"best_start", o.best_start}};
+    if (!o.candidates.empty()) {
+      json candidates = json::array();
+      for (const OutputProvenance::Candidate& c : o.candidates) {
+        candidates.push_back({{"name", c.name}, {"kernel", c.kernel}, {"nlpd", c.nlpd}});
+      }
+      item["selection"] = {{"candidates", std::move(candidates)}, {"chosen", o.chosen}};
+    }
+    outputs.push_back(std::move(item));
   }
   json dataset = {{"source", p.dataset.source}, {"rows", p.dataset.rows}};
   if (!p.dataset.sha256.empty()) dataset["sha256"] = p.dataset.sha256;
@@ -328,6 +336,8 @@ json provenance_to_json(const Provenance& p, ModelMethod method) {
                        {"optimized", p.inducing.optimized}};
   }
   if (p.subset.rows > 0) out["subset"] = {{"rows", p.subset.rows}, {"selection", p.subset.selection}};
+  if (p.thinning.spacing > 0.0) out["thinning"] = {{"spacing", p.thinning.spacing}, {"rows", p.thinning.rows}};
+  if (p.selection.blocks > 0) out["selection"] = {{"blocks", p.selection.blocks}, {"guard", p.selection.guard}};
   if (p.cross_validation.folds > 0) {
     out["cross_validation"] = {{"folds", p.cross_validation.folds}, {"scheme", p.cross_validation.scheme},
                                {"cv_msll", p.cross_validation.cv_msll}, {"cv_smse", p.cross_validation.cv_smse}};
@@ -391,6 +401,14 @@ Provenance provenance_from_json(const json& j) {
     read_if(*s, "rows", p.subset.rows);
     read_if(*s, "selection", p.subset.selection);
   }
+  if (const auto t = j.find("thinning"); t != j.end()) {
+    read_if(*t, "spacing", p.thinning.spacing);
+    read_if(*t, "rows", p.thinning.rows);
+  }
+  if (const auto s = j.find("selection"); s != j.end()) {
+    read_if(*s, "blocks", p.selection.blocks);
+    read_if(*s, "guard", p.selection.guard);
+  }
   if (const auto c = j.find("cross_validation"); c != j.end()) {
     read_if(*c, "folds", p.cross_validation.folds);
     read_if(*c, "scheme", p.cross_validation.scheme);
@@ -404,6 +422,18 @@ Provenance provenance_from_json(const json& j) {
       read_if(item, "log_marginal_likelihood", op.log_marginal_likelihood);
       read_if(item, "loo_log_probability", op.loo_log_probability);
       read_if(item, "best_start", op.best_start);
+      if (const auto sel = item.find("selection"); sel != item.end() && sel->is_object()) {
+        read_if(*sel, "chosen", op.chosen);
+        if (const auto cs = sel->find("candidates"); cs != sel->end() && cs->is_array()) {
+          for (const json& c : *cs) {
+            OutputProvenance::Candidate candidate;
+            read_if(c, "name", candidate.name);
+            read_if(c, "kernel", candidate.kernel);
+            read_if(c, "nlpd", candidate.nlpd);
+            op.candidates.push_back(std::move(candidate));
+          }
+        }
+      }
       p.outputs.push_back(std::move(op));
     }
   }

@@ -377,6 +377,9 @@ void check_request(const Dataset& data, const std::vector<std::string>& kernels,
   if (kernels.empty()) throw Error(ErrorCode::usage, "no kernels to cross-validate");
   if (options.with_kfold && folds.empty()) throw Error(ErrorCode::usage, "no folds to cross-validate");
   if (!options.with_kfold && !options.with_loo) throw Error(ErrorCode::usage, "neither K-fold nor leave-one-out asked for");
+  if (options.with_loo && !options.with_all_data_fit) {
+    throw Error(ErrorCode::usage, "CrossValidationOptions::with_loo needs the all-data fit (with_all_data_fit)");
+  }
   if (options.threads < 0) {
     throw Error(ErrorCode::usage, "CrossValidationOptions::threads must be at least 0 (0: all hardware threads)");
   }
@@ -411,7 +414,7 @@ struct TaskPlan {
 TaskPlan plan_tasks(std::size_t kernels, std::size_t folds, const CrossValidationOptions& options) {
   TaskPlan plan;
   plan.fold_count = options.with_kfold ? static_cast<int>(folds) : 0;
-  plan.per_kernel = plan.fold_count + 1;
+  plan.per_kernel = plan.fold_count + (options.with_all_data_fit ? 1 : 0);
   plan.tasks = plan.per_kernel * static_cast<int>(kernels);
   plan.split = options.split && options.split->processes() > 1 ? options.split : nullptr;
   for (int t = 0; t < plan.tasks; ++t) {

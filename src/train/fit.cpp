@@ -18,7 +18,6 @@
 #include <unistd.h>
 
 #include <Eigen/Cholesky>
-#include <Eigen/QR>
 
 #include "detail/fit_objective.hpp"
 #include "gpcomp/train/detail/fit_starts.hpp"
@@ -29,6 +28,7 @@
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/version.hpp"
 #include "gpcomp/train/standardization.hpp"
+#include "gpcomp/train/thinning.hpp"
 #include "gpcomp/train/threads.hpp"
 #include "gpcomp/train/training_region.hpp"
 
@@ -879,32 +879,6 @@ void finish_output(std::size_t o, const Dataset& fitted, const FitPlan& plan, co
   }
 }
 
-// Stage 5b: with the rows' times, each output's residual autocorrelation time (fit.hpp,
-// OutputFitReport::residual_autocorrelation) over every row of `data`, in time order: the basis's
-// least-squares residual (the basis and its plan as the model has them), or the targets less
-// their mean. Skipped over several processes, which each hold only their own rows.
-void measure_residual_autocorrelation(const Dataset& data, const Dataset& fitted, const FitPlan& plan, const FitInputs& in,
-                                      const Model& model, const RowSplit& split, std::vector<OutputFitReport>& reports) {
-  if (data.time.size() == 0 || split.processes() > 1) return;
-  const TimeRuns runs = time_runs(data.time, data.run_labels);
-  // The fit's standardised inputs are these rows' unless it fitted a subset (sod).
-  const Eigen::MatrixXd z_of_data = &fitted == &data ? Eigen::MatrixXd() : standardize(data.inputs, model.input_standardization);
-  const Eigen::MatrixXd& z = &fitted == &data ? in.z : z_of_data;
-  BasisEvaluator evaluator(model.basis, &model.rigid_body, z.cols());
-  for (std::size_t o = 0; o < reports.size(); ++o) {
-    const Eigen::VectorXd y = data.outputs.col(static_cast<Eigen::Index>(o));
-    Eigen::VectorXd residual = y.array() - y.mean();
-    if (model.basis != BasisFamily::none) {
-      const Eigen::Index joint = plan.rbd ? in.rigid_body.output_joint[o] : 0;
-      const std::vector<Eigen::Index> columns = plan.rbd ? in.rigid_body.output_columns[o] : std::vector<Eigen::Index>{};
-      const Eigen::Index p = plan.rbd ? static_cast<Eigen::Index>(columns.size()) : basis_size(model.basis, z.cols());
-      const Eigen::MatrixXd h = basis_matrix(evaluator, p, joint, columns, 1.0, data.inputs, z);
-      residual = y - h * h.colPivHouseholderQr().solve(y);  // rank-revealing: dependent columns get zero
-    }
-    reports[o].residual_autocorrelation = autocorrelation_time(residual, runs);
-  }
-}
-
 // Stage 6: what the model records of how it was made.
 void write_provenance(const Dataset& data, const FitPlan& plan, const FitOptions& options, const FitResult& result,
                       Provenance& prov) {
@@ -927,7 +901,11 @@ void write_provenance(const Dataset& data, const FitPlan& plan, const FitOptions
     prov.subset = {plan.inducing, options.subset == FitOptions::Subset::greedy ? "greedy" : "random"};
   }
   for (const OutputFitReport& r : result.outputs) {
-    prov.outputs.push_back({r.output, r.log_marginal_likelihood, r.loo_log_probability, r.best_start});
+    runtime::OutputProvenance& o = prov.outputs.emplace_back();
+    o.name = r.output;
+    o.log_marginal_likelihood = r.log_marginal_likelihood;
+    o.loo_log_probability = r.loo_log_probability;
+    o.best_start = r.best_start;
   }
 }
 
@@ -955,7 +933,12 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
     model.outputs.push_back(std::move(fits[o].model));
     result.outputs.push_back(std::move(fits[o].report));
   }
-  measure_residual_autocorrelation(data, fitted, plan, in, model, split, result.outputs);
+  // Stage 5b: each output's residual autocorrelation time over every row of `data` (thinning.hpp),
+  // skipped over several processes, which each hold only their own rows.
+  if (split.processes() == 1) {
+    const std::vector<std::optional<AutocorrelationTime>> measured = residual_autocorrelation(data, options);
+    for (std::size_t o = 0; o < measured.size(); ++o) result.outputs[o].residual_autocorrelation = measured[o];
+  }
   write_provenance(data, plan, options, result, model.provenance);
   model.training_region = make_training_region(model, in.z, split, held_groups(plan.rows, options.block_rows, split).first_row);
   validate_model(model);

@@ -97,4 +97,22 @@ json fit_report_to_json(const FitResult& fit, const FitOptions& options) {
           {"warnings", fit_warnings(fit)}};
 }
 
+json series_report_to_json(const SeriesFitResult& fit, const FitOptions& options) {
+  json report = fit_report_to_json(fit.fit, options);
+  const Thinning& t = fit.thinning;
+  report["thinning"] = {{"spacing", t.spacing}, {"rows", t.rows}, {"rows_kept", t.kept.size()}, {"reason", t.reason}};
+  json outputs = json::array();
+  for (const OutputSelection& o : fit.selection.outputs) {
+    json candidates = json::array();
+    for (const CandidateScore& c : o.candidates) {
+      candidates.push_back({{"name", c.name}, {"kernel", c.kernel}, {"nlpd", c.nlpd}, {"smse", c.smse},
+                            {"coverage_2sigma", c.coverage_2sigma}});
+    }
+    outputs.push_back({{"output", o.output}, {"chosen", o.candidates[o.chosen].name}, {"candidates", std::move(candidates)}});
+  }
+  report["selection"] = {{"blocks", fit.selection.blocks}, {"guard", fit.selection.guard}, {"note", fit.selection_note},
+                         {"outputs", std::move(outputs)}};
+  return report;
+}
+
 }  // namespace gpcomp::train

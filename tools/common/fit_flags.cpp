@@ -12,6 +12,24 @@
 
 namespace gpcomp::tools {
 
+void add_series_flags(CLI::App& app, options::SeriesSettings& s, bool with_select) {
+  app.add_option("--time", s.time,
+                 "Time column [s] (auto: t when the file has one; none: no time). With a time the fit measures each "
+                 "output's residual autocorrelation time, thins the rows by it and holds out time blocks (one process only)")
+      ->capture_default_str();
+  app.add_option("--run", s.run, "Column numbering the runs of the rows (a time that goes back or jumps starts one too)");
+  app.add_option("--thin", s.thin,
+                 "Keep rows at least this far apart in time within each run: auto (the longest autocorrelation time of "
+                 "the residual the basis alone leaves; without a basis, every row), none, or SECONDS")
+      ->capture_default_str();
+  if (!with_select) return;
+  app.add_option("--select", s.select,
+                 "Choose each output's model by its NLPD on K held-out time blocks, each with a guard gap of the "
+                 "autocorrelation time, then refit the choice on every row kept: blocked:K or none. Candidates: the basis "
+                 "alone and the basis + the kernel (without a basis, or with --kernel none, there is one)")
+      ->capture_default_str();
+}
+
 void add_fit_flags(CLI::App& app, options::FitSettings& f) {
   app.add_option("--objective", f.objective,
                  "What to maximise: lml (log marginal likelihood) or loo (leave-one-out log predictive "

@@ -16,10 +16,14 @@
 
 #include "common/flag_names.hpp"
 #include "gpcomp/options/fit_settings.hpp"
+#include "gpcomp/options/series_settings.hpp"
 
 namespace gpcomp::tools {
 
 void add_fit_flags(CLI::App& app, options::FitSettings& settings);
+
+// --time, --run and --thin; with with_select, --select too (gp-fit; gp-cv is the selection itself).
+void add_series_flags(CLI::App& app, options::SeriesSettings& settings, bool with_select);
 
 // SOURCE_DATE_EPOCH (reproducible builds' convention) as a model's fitted_at, so that reruns
 // write identical files; "" when unset; a usage error when it is not whole seconds since 1970.

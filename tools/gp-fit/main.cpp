@@ -3,6 +3,7 @@
 // it fits the bundled pendulum dataset.
 //
 //   gp-fit [--data FILE] [--inputs a,b,c] [--outputs r1,r2] [--time auto|none|COL] [--run COL]
+//          [--thin auto|none|SECONDS] [--select blocked:K|none]
 //          [--kernel SPEC] [--objective lml|loo]
 //          [--method auto|exact|sod|fitc|vfe] [--inducing M] [--inducing-init kmeans|random]
 //          [--subset random|greedy] [--optimize-inducing] [--block-rows B] [--optimizer NAME]
@@ -37,6 +38,8 @@
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/fit.hpp"
 #include "gpcomp/train/fit_report.hpp"
+#include "gpcomp/train/series_fit.hpp"
+#include "gpcomp/options/series_settings.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/table/csv.hpp"
 #include "gpcomp/table/table.hpp"
@@ -64,8 +67,7 @@ struct Arguments {
   std::string data;
   std::string inputs = "q_1,dq_1,ddq_1";
   std::string outputs = "residual_1";
-  std::string time = "auto";  // the time column; auto: t when the file has one; none: no time
-  std::string run;            // the run column, or none
+  gpcomp::options::SeriesSettings series;  // time, run, thin, select
   std::string kernel = "se_ard";
   gpcomp::options::FitSettings fit;  // restarts 3
   int threads = 0;
@@ -95,12 +97,14 @@ struct FitJob {
   std::string data_path;
   std::string fitted_at;
   gpcomp::train::FitOptions options;
+  gpcomp::train::SeriesFitOptions series;
   gpcomp::train::Dataset data;
 };
 
 // What the fit gives beside the model: the cost of the processes' exchange and their memory.
 struct FitOutcome {
   gpcomp::train::FitResult fit;
+  gpcomp::train::SeriesFitResult series;  // one process: the thinning and selection (series.fit is moved to fit)
   std::uint64_t group_sum_bytes = 0;  // process 0's, in group sums
   std::uint64_t all_bytes = 0;        // process 0's, everything
   std::vector<double> peak_memory_mib;  // per process
@@ -135,7 +139,11 @@ FitJob prepare(const Arguments& args, const MpiJob* mpi) {
     job.options.kernel = args.kernel;
     job.options.threads = args.threads;
     job.options.keep_variance = !args.no_variance;
+    job.series = gpcomp::options::to_series_fit_options(args.series);
     gpcomp::train::check_split_options(job.options, job.processes);  // before any file is read
+    if (job.processes > 1 && job.series.thinning.mode == gpcomp::train::ThinningOptions::Mode::spacing) {
+      throw Error(ErrorCode::usage, "--thin SECONDS needs the rows' times, which one process holds only: run it as one process");
+    }
   };
   const auto inputs = gpcomp::train::split_names(args.inputs), outputs = gpcomp::train::split_names(args.outputs);
 #ifdef GPCOMP_WITH_MPI
@@ -155,12 +163,8 @@ FitJob prepare(const Arguments& args, const MpiJob* mpi) {
   }
 #endif
   setup();
-  gpcomp::train::TimeColumns time{args.time, args.run};
-  if (time.time == "auto") {
-    const std::vector<std::string> header = gpcomp::table::read_csv_header(job.data_path);
-    time.time = std::find(header.begin(), header.end(), "t") != header.end() ? "t" : "";
-  }
-  if (time.time == "none") time.time.clear();
+  const gpcomp::train::TimeColumns time =
+      gpcomp::options::time_columns(args.series, gpcomp::table::read_csv_header(job.data_path));
   job.data = gpcomp::train::load_dataset(job.data_path, inputs, outputs, time);
   return job;
 }
@@ -180,8 +184,12 @@ void show_progress(gpcomp::train::FitOptions& options) {
 FitOutcome fit(const FitJob& job, const MpiJob* mpi) {
   FitOutcome outcome;
 #ifdef GPCOMP_WITH_MPI
-  outcome.fit = job.processes > 1 ? gpcomp::train::fit_gp(job.data, job.options, *job.split)
-                                  : gpcomp::train::fit_gp(job.data, job.options);
+  if (job.processes > 1) {
+    outcome.fit = gpcomp::train::fit_gp(job.data, job.options, *job.split);
+  } else {
+    outcome.series = gpcomp::train::fit_series(job.data, job.options, job.series);
+    outcome.fit = std::move(outcome.series.fit);
+  }
   if (mpi) {
     outcome.group_sum_bytes = mpi->group_sum_bytes();
     outcome.all_bytes = mpi->bytes_moved();
@@ -195,7 +203,8 @@ FitOutcome fit(const FitJob& job, const MpiJob* mpi) {
   }
 #else
   (void)mpi;
-  outcome.fit = gpcomp::train::fit_gp(job.data, job.options);
+  outcome.series = gpcomp::train::fit_series(job.data, job.options, job.series);
+  outcome.fit = std::move(outcome.series.fit);
   outcome.peak_memory_mib = {peak_memory_mib()};
 #endif
   long long evaluations = 0;
@@ -230,7 +239,9 @@ void print_notes(const FitJob& job, const FitOutcome& outcome) {
 
 json summary_json(const Arguments& args, const FitJob& job, const FitOutcome& outcome,
                   const std::vector<std::string>& warnings) {
-  json summary = gpcomp::train::fit_report_to_json(outcome.fit, job.options);
+  gpcomp::train::SeriesFitResult series = outcome.series;
+  series.fit = outcome.fit;
+  json summary = gpcomp::train::series_report_to_json(series, job.options);
   summary["tool"] = "gp-fit";
   summary["version"] = gpcomp::version();
   summary["data"] = job.data_path;
@@ -253,7 +264,8 @@ std::string comma_list(const std::vector<std::string>& names) {
 }
 
 // One output's block of the text summary: objective, starts, hyperparameters, basis.
-void print_output(const gpcomp::train::FitResult& fit, const gpcomp::train::OutputFitReport& r) {
+void print_output(const gpcomp::train::FitResult& fit, const gpcomp::train::OutputFitReport& r,
+                  const gpcomp::train::OutputSelection* selection) {
   const bool sparse = gpcomp::runtime::is_sparse(fit.method);
   std::cout << "\noutput " << r.output << ": " << (sparse ? (fit.method == gpcomp::runtime::ModelMethod::vfe ? "VFE bound " : "FITC LML ") : "LML ")
             << std::setprecision(6) << r.log_marginal_likelihood;
@@ -265,6 +277,14 @@ void print_output(const gpcomp::train::FitResult& fit, const gpcomp::train::Outp
     // The lag where the residual the basis alone leaves stops being correlated with itself.
     std::cout << "  residual autocorrelation time: " << (a->reached ? "" : "over ") << std::setprecision(3) << a->seconds
               << " s (" << a->steps << " rows)\n";
+  }
+  if (selection) {
+    std::cout << "  held-out NLPD:";
+    for (std::size_t c = 0; c < selection->candidates.size(); ++c) {
+      const gpcomp::train::CandidateScore& score = selection->candidates[c];
+      std::cout << (c ? ", " : " ") << score.name << " " << std::setprecision(4) << score.nlpd << " (SMSE " << score.smse << ")";
+    }
+    std::cout << " -> " << selection->candidates[selection->chosen].name << '\n';
   }
   if (!r.inputs_without_effect.empty()) {
     std::cout << "  inputs with no effect on " << r.output << " (ARD switched them off): " << comma_list(r.inputs_without_effect) << '\n';
@@ -290,16 +310,30 @@ void print_output(const gpcomp::train::FitResult& fit, const gpcomp::train::Outp
   std::cout << std::right;
 }
 
-void print_summary(const Arguments& args, const FitJob& job, const gpcomp::train::FitResult& fit, const gpcomp::runtime::Model& model) {
+void print_summary(const Arguments& args, const FitJob& job, const FitOutcome& outcome, const gpcomp::runtime::Model& model) {
+  const gpcomp::train::FitResult& fit = outcome.fit;
   const bool sparse = gpcomp::runtime::is_sparse(fit.method);
   const std::string method = gpcomp::runtime::method_name(fit.method);
   std::cout << "gp-fit: " << model.provenance.dataset.rows << " rows of " << job.data_path << ", kernel "
-            << model.outputs[0].kernel.spec() << ", method " << method;
+            << gpcomp::runtime::Kernel::parse(job.options.kernel, static_cast<int>(model.input_dim())).spec() << ", method " << method;
   if (fit.inducing > 0) std::cout << (sparse ? " (M = " : " (subset of ") << fit.inducing << (sparse ? ")" : " rows)");
   std::cout << ", objective " << (sparse ? method : std::string(gpcomp::train::objective_name(job.options.objective))) << ", "
             << job.options.optimizer.name << ", " << job.options.restarts << " restarts, " << std::fixed
             << std::setprecision(3) << fit.seconds << " s -> " << args.out << "\n";
-  for (const gpcomp::train::OutputFitReport& r : fit.outputs) print_output(fit, r);
+  const gpcomp::train::SeriesFitResult& series = outcome.series;
+  if (job.processes == 1 && job.data.time.size() > 0) {
+    std::cout << "rows kept: " << series.thinning.kept.size() << " of " << series.thinning.rows << " (thinning: "
+              << series.thinning.reason << ")\n";
+    if (series.selection.blocks > 0) {
+      std::cout << "selection: per output, by held-out NLPD on " << series.selection.blocks << " time blocks, guard gap "
+                << std::setprecision(3) << series.selection.guard << " s\n";
+    } else {
+      std::cout << series.selection_note << '\n';
+    }
+  }
+  for (std::size_t o = 0; o < fit.outputs.size(); ++o) {
+    print_output(fit, fit.outputs[o], series.selection.blocks > 0 ? &series.selection.outputs[o] : nullptr);
+  }
 }
 
 // mpi: the job's processes under mpirun, else nullptr (one process, no MPI).
@@ -321,7 +355,7 @@ int run(const Arguments& args, const MpiJob* mpi) {
   if (args.json_output) {
     std::cout << summary_json(args, job, outcome, warnings).dump(2) << '\n';
   } else {
-    print_summary(args, job, outcome.fit, model);
+    print_summary(args, job, outcome, model);
   }
   return 0;
 }
@@ -339,11 +373,7 @@ int main(int argc, char** argv) {
   app.add_option("--data", args.data, "CSV file with a header row (default: the bundled datasets/pendulum.csv)");
   app.add_option("--inputs", args.inputs, "Input columns, comma-separated")->capture_default_str();
   app.add_option("--outputs", args.outputs, "Output columns, comma-separated; one GP each")->capture_default_str();
-  app.add_option("--time", args.time,
-                 "Time column [s]: the fit reports each output's residual autocorrelation time over it (auto: t when "
-                 "the file has one; none: no time; one process only)")
-      ->capture_default_str();
-  app.add_option("--run", args.run, "Column numbering the runs of the rows (a time that goes back or jumps starts one too)");
+  gpcomp::tools::add_series_flags(app, args.series, true);
   app.add_option("--kernel", args.kernel, "Kernel spec, e.g. se_ard, 'matern52_ard + linear', 'se_ard * linear'")
       ->capture_default_str();
   gpcomp::tools::add_fit_flags(app, args.fit);

@@ -5,7 +5,8 @@
 // (FitOptions::optimizer.max_iterations -> max_iters, FitOptions::priors -> prior,
 // CrossValidationOptions::with_loo -> loo, ResidualLogOptions::lowpass_hz -> lowpass), and a
 // settings struct's field (FitSettings, CvSettings, ChainSettings, ResidualSettings,
-// TrackingSettings) by itself;
+// TrackingSettings, SeriesSettings) by itself, and the time-series options' fields
+// (ThinningOptions, SelectionOptions, SeriesFitOptions) by the SeriesSettings that fill them;
 // then writes each setting as `spell` returns it: "--max-iters" for a command line, "max_iters"
 // for a Python keyword. Stateless and thread-safe.
 #pragma once

@@ -55,6 +55,15 @@ struct OutputProvenance {
   double log_marginal_likelihood = 0.0;  // standardised data, at the best start (sparse: its objective)
   double loo_log_probability = 0.0;
   int best_start = 0;
+  // A selection by held-out time blocks (train/model_selection.hpp): every candidate's score and
+  // which one this output is. Empty: no selection.
+  struct Candidate {
+    std::string name;    // "basis alone", "basis + kernel", ...
+    std::string kernel;  // canonical spec
+    double nlpd = 0.0;   // mean held-out NLPD over the blocks
+  };
+  std::vector<Candidate> candidates;
+  std::string chosen;  // the chosen candidate's name
 };
 
 struct Provenance {
@@ -81,6 +90,14 @@ struct Provenance {
     Eigen::Index rows = 0;  // 0: none
     std::string selection;  // random | greedy
   } subset;
+  struct Thinning {  // rows kept at least `spacing` apart in time (train/thinning.hpp)
+    double spacing = 0.0;   // seconds; 0: every row kept
+    Eigen::Index rows = 0;  // rows kept (dataset.rows: before)
+  } thinning;
+  struct Selection {  // the held-out blocks of a selection (train/model_selection.hpp)
+    int blocks = 0;      // 0: none
+    double guard = 0.0;  // seconds
+  } selection;
   struct CrossValidation {  // gp-cv --export-best
     int folds = 0;  // 0: none
     std::string scheme;

@@ -119,6 +119,9 @@ struct CrossValidationOptions {
   int threads = 1;        // pool over (kernel, fold) tasks; 0 = all hardware threads (threads.hpp)
   bool with_kfold = true;
   bool with_loo = false;
+  // The all-data fit of every kernel (KernelCvResult::model and log_marginal_likelihood); needed
+  // by with_loo. Without it only the folds are fitted.
+  bool with_all_data_fit = true;
   // Called one call at a time (under a lock), from the worker threads; keep it short. With a
   // split, for this process's fits only (`total` counts them).
   std::function<void(const CvProgress&)> progress;

@@ -5,6 +5,9 @@
 // "optimizer", "restarts", "seed", "seconds", "outputs": [per output: hyperparameters (natural
 // values), basis posterior, LML, LOO, iterations, stop reason, bound hits, starts...],
 // "warnings"}; the caller adds what only it knows (tool, data path, model path, threads).
+// series_report_to_json adds a time-series fit's (series_fit.hpp) "thinning" {"spacing", "rows",
+// "rows_kept", "reason"} and "selection" {"blocks", "guard", "note", "outputs": [{"output",
+// "chosen", "candidates": [{"name", "kernel", "nlpd", "smse", "coverage_2sigma"}]}]}.
 // fit_warnings names the fit's options by their FitOptions fields ("FitOptions::bounds"), which
 // each front end rewrites into its own spelling (a flag, a keyword argument).
 #pragma once
@@ -15,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "gpcomp/train/fit.hpp"
+#include "gpcomp/train/series_fit.hpp"
 
 namespace gpcomp::train {
 
@@ -22,5 +26,6 @@ namespace gpcomp::train {
 std::vector<std::string> fit_warnings(const FitResult& fit);
 
 nlohmann::json fit_report_to_json(const FitResult& fit, const FitOptions& options);
+nlohmann::json series_report_to_json(const SeriesFitResult& fit, const FitOptions& options);
 
 }  // namespace gpcomp::train

@@ -1,0 +1,98 @@
+#include "gpcomp/train/thinning.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <Eigen/QR>
+
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/train/basis.hpp"
+#include "gpcomp/train/rigid_body_basis.hpp"
+#include "gpcomp/train/standardization.hpp"
+
+namespace gpcomp::train {
+using runtime::BasisEvaluator;
+using runtime::BasisFamily;
+
+std::vector<std::optional<AutocorrelationTime>> residual_autocorrelation(const Dataset& data, const FitOptions& options) {
+  std::vector<std::optional<AutocorrelationTime>> measured(static_cast<std::size_t>(data.output_dim()));
+  if (data.time.size() == 0 || data.rows() == 0) return measured;
+  const TimeRuns runs = time_runs(data.time, data.run_labels);
+  const Eigen::MatrixXd z = standardize(data.inputs, fit_standardization(data.inputs));
+  const bool rbd = options.basis == BasisFamily::rbd;
+  RigidBodyBasisPlan plan;
+  if (rbd) plan = plan_rigid_body_basis(options.rigid_body, data.input_names, data.output_names, data.inputs, options.seed);
+  BasisEvaluator evaluator(options.basis, &plan.basis, z.cols());
+  for (std::size_t o = 0; o < measured.size(); ++o) {
+    const Eigen::VectorXd y = data.outputs.col(static_cast<Eigen::Index>(o));
+    Eigen::VectorXd residual = y.array() - y.mean();
+    if (options.basis != BasisFamily::none) {
+      const Eigen::Index joint = rbd ? plan.output_joint[o] : 0;
+      const std::vector<Eigen::Index> columns = rbd ? plan.output_columns[o] : std::vector<Eigen::Index>{};
+      const Eigen::Index p = rbd ? static_cast<Eigen::Index>(columns.size()) : basis_size(options.basis, z.cols());
+      const Eigen::MatrixXd h = basis_matrix(evaluator, p, joint, columns, 1.0, data.inputs, z);
+      residual = y - h * h.colPivHouseholderQr().solve(y);  // rank-revealing: dependent columns get zero
+    }
+    measured[o] = autocorrelation_time(residual, runs);
+  }
+  return measured;
+}
+
+namespace {
+
+std::vector<Eigen::Index> every_row(Eigen::Index rows) {
+  std::vector<Eigen::Index> all(static_cast<std::size_t>(rows));
+  for (Eigen::Index i = 0; i < rows; ++i) all[static_cast<std::size_t>(i)] = i;
+  return all;
+}
+
+std::string seconds_text(double seconds) {
+  std::ostringstream text;
+  text.precision(3);
+  text << seconds << " s";
+  return text.str();
+}
+
+}  // namespace
+
+Thinning choose_thinning(const Dataset& data, const FitOptions& options, const ThinningOptions& thinning,
+                         const std::vector<std::optional<AutocorrelationTime>>& measured) {
+  using Mode = ThinningOptions::Mode;
+  Thinning out;
+  out.rows = data.rows();
+  if (thinning.mode == Mode::spacing) {
+    if (!(thinning.spacing > 0.0 && std::isfinite(thinning.spacing))) {
+      throw Error(ErrorCode::usage, "ThinningOptions::spacing must be positive and finite (seconds)");
+    }
+    if (data.time.size() == 0) throw Error(ErrorCode::usage, "ThinningOptions::spacing needs the rows' times (a time column)");
+    out.spacing = thinning.spacing;
+    out.reason = "as given";
+  } else if (thinning.mode == Mode::none) {
+    out.reason = "not thinned (as asked)";
+  } else if (data.time.size() == 0) {
+    out.reason = "not thinned: no time column";
+  } else if (options.basis == runtime::BasisFamily::none) {
+    out.reason = "not thinned: without a basis the residual is the signal itself, whose autocorrelation is not the noise's "
+                 "(give a spacing to thin)";
+  } else {
+    std::string longest;
+    for (std::size_t o = 0; o < measured.size(); ++o) {
+      if (!measured[o] || !measured[o]->reached || measured[o]->seconds <= out.spacing) continue;
+      out.spacing = measured[o]->seconds;
+      longest = data.output_names[o];
+    }
+    out.reason = out.spacing > 0.0 ? "the longest residual autocorrelation time (" + longest + ")"
+                                   : "not thinned: no output's residual autocorrelation fell below the threshold";
+  }
+  if (out.spacing > 0.0) {
+    const TimeRuns runs = time_runs(data.time, data.run_labels);
+    out.kept = thin_rows(data.time, runs, out.spacing);
+    out.reason = seconds_text(out.spacing) + ", " + out.reason;
+  } else {
+    out.kept = every_row(data.rows());
+  }
+  return out;
+}
+
+}  // namespace gpcomp::train
