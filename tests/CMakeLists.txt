@@ -34,6 +34,7 @@ endforeach()
 # The fuzz regressions call the options library's bounds / prior / initial-value parsers.
 target_link_libraries(test_fuzz_regressions PRIVATE gpcomp_options)
 target_link_libraries(test_options PRIVATE gpcomp_options)
+target_link_libraries(test_series_fit PRIVATE gpcomp_options)
 # test_csv runs the differential check of the CSV number rule (fuzz/csv_number_oracle.hpp).
 target_include_directories(test_csv PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 

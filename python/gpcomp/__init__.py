@@ -207,7 +207,8 @@ def fit(X, y, *, kernel="se_ard", objective="lml", method="auto", inducing=0, in
         subset="random", optimize_inducing=False, block_rows=256, optimizer="ceres:bfgs", restarts=3, seed=0,
         max_iters=1000, bounds=None, priors=None, init=None, basis="none", basis_prior="normal:10", urdf="",
         base="", tip="", gravity=(0.0, 0.0, -9.81), coulomb_velocity=0.01, basis_inputs="", basis_share="outputs",
-        threads=0, keep_variance=True, input_names=None, output_names=None):
+        threads=0, keep_variance=True, input_names=None, output_names=None, time=None, run=None, thin="auto",
+        select="blocked:5"):
     """Fits one GP per output by maximising the log marginal likelihood (or the LOO objective,
     or the sparse methods' objective): gp-fit on arrays.
 
@@ -247,6 +248,18 @@ def fit(X, y, *, kernel="se_ard", objective="lml", method="auto", inducing=0, in
       threads           Threads for concurrent restarts (0: all cores); the result does not
                         depend on it
       keep_variance     False omits the Cholesky factors (the model then predicts means only)
+      time              The rows' times [s], one per row (gp-fit --time); None: no time
+      run               One run label per row (numbers or strings); a time that goes back or
+                        jumps starts a run too
+      thin              With a time: keep rows at least this far apart within each run: auto
+                        (the longest autocorrelation time of the residual the basis alone
+                        leaves; without a basis, every row), none, or seconds
+      select            With a time, a basis and a kernel: choose each output's model (the basis
+                        alone, or the basis + the kernel) by its NLPD on K held-out time blocks
+                        with a guard gap of the autocorrelation time: "blocked:K" or "none"
+
+    The report holds the thinning ("thinning": spacing, rows kept, why) and the selection
+    ("selection": every candidate's held-out NLPD, SMSE and coverage, and the choice).
 
     Raises a gpcomp.errors class per failure kind (UsageError, BadKernelSpecError,
     NonFiniteError, TooFewRowsError, NumericalError, ...), with the engine's message.
@@ -258,11 +271,20 @@ def fit(X, y, *, kernel="se_ard", objective="lml", method="auto", inducing=0, in
     shown = [f"kernel={kernel!r}"] + [f"{k}={v!r}" for k, v in given.items()]
     if not keep_variance:
         shown.append("keep_variance=False")
+    for name, value in (("thin", thin), ("select", select)):
+        if value != _DEFAULTS[name]:
+            shown.append(f"{name}={value!r}")
     call = "gpcomp.fit(" + ", ".join(shown) + ")"
     inputs = _name_list(input_names, "input_names") if input_names is not None else _names(X, [])
     outputs = _name_list(output_names, "output_names") if output_names is not None else _names(y, [])
+    times = None if time is None else _array(time)
+    labels = None
+    if run is not None:
+        import numpy as np
+
+        labels = np.unique(np.asarray(run), return_inverse=True)[1].astype(np.float64)
     core = _core._fit(_array(X), _array(y), inputs, outputs, str(kernel), int(threads), bool(keep_variance),
-                      options, call)
+                      options, times, labels, str(thin), str(select), call)
     return Model(core)
 
 

@@ -53,7 +53,9 @@ def fit(X: ArrayLike, y: ArrayLike, *, kernel: str = "se_ard", objective: str = 
         basis: str = "none", basis_prior: str = "normal:10", urdf: Path = "", base: str = "", tip: str = "",
         gravity: Sequence[float] = (0.0, 0.0, -9.81), coulomb_velocity: float = 0.01, basis_inputs: str = "",
         basis_share: str = "outputs", threads: int = 0, keep_variance: bool = True,
-        input_names: Sequence[str] | None = None, output_names: Sequence[str] | None = None) -> Model: ...
+        input_names: Sequence[str] | None = None, output_names: Sequence[str] | None = None,
+        time: ArrayLike | None = None, run: ArrayLike | None = None, thin: str = "auto",
+        select: str = "blocked:5") -> Model: ...
 def cross_validate(X: ArrayLike, y: ArrayLike, *, kernels: Sequence[str] | str = ("se_ard", "matern52_ard", "se_ard + linear"),
                    folds: int = 5, scheme: str = "blocked", groups: ArrayLike | None = None, loo: bool = False,
                    threads: int = 0, objective: str = "lml", method: str = "auto", inducing: int = 0,

@@ -11,6 +11,7 @@
 
 #include "bindings.hpp"
 #include "gpcomp/options/fit_settings.hpp"
+#include "gpcomp/options/series_settings.hpp"
 #include "gpcomp/options/setting_names.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/version.hpp"
@@ -18,6 +19,7 @@
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/fit.hpp"
 #include "gpcomp/train/fit_report.hpp"
+#include "gpcomp/train/series_fit.hpp"
 #include "gpcomp/train/threads.hpp"
 
 namespace gpcomp::python {
@@ -114,25 +116,44 @@ py::dict defaults(const Settings& settings) {
   return d;
 }
 
+// One value per row of `data` from an optional 1-D array (`what` names it in errors).
+Eigen::VectorXd per_row(const std::optional<DoubleArray>& values, const train::Dataset& data, const char* what) {
+  if (!values) return {};
+  const Eigen::Map<const RowMatrix> column = as_columns(*values, what);
+  if (column.cols() != 1 || column.rows() != data.rows()) {
+    throw Error(ErrorCode::usage, std::string(what) + " must hold one value per row of X");
+  }
+  return column.col(0);
+}
+
 PyModel fit(const DoubleArray& x, const DoubleArray& y, std::vector<std::string> input_names,
             std::vector<std::string> output_names, const std::string& kernel, int threads, bool keep_variance,
-            const py::dict& options, const std::string& call) {
+            const py::dict& options, const std::optional<DoubleArray>& time, const std::optional<DoubleArray>& run,
+            const std::string& thin, const std::string& select, const std::string& call) {
   return with_keywords([&] {
     const Settings settings = settings_from(options, Settings{});
     train::FitOptions fit_options = gpcomp::options::to_fit_options(settings);
     fit_options.kernel = kernel;
     fit_options.threads = threads;
     fit_options.keep_variance = keep_variance;
-    const train::Dataset data = dataset_from(x, y, std::move(input_names), std::move(output_names));
-    train::FitResult result;
+    gpcomp::options::SeriesSettings series_settings;
+    series_settings.thin = thin;
+    series_settings.select = select;
+    const train::SeriesFitOptions series = gpcomp::options::to_series_fit_options(series_settings);
+    train::Dataset data = dataset_from(x, y, std::move(input_names), std::move(output_names));
+    data.time = per_row(time, data, "time");
+    data.run_labels = per_row(run, data, "run");
+    if (data.run_labels.size() > 0 && data.time.size() == 0) throw Error(ErrorCode::usage, "run labels need the rows' time");
+    train::SeriesFitResult fitted;
     {
       py::gil_scoped_release release;
-      result = train::fit_gp(data, fit_options);
+      fitted = train::fit_series(data, fit_options, series);
     }
+    train::FitResult& result = fitted.fit;
+    nlohmann::json report = train::series_report_to_json(fitted, fit_options);
     Model model = std::move(result.model);
     model.provenance.tool = std::string("gpcomp-python ") + version();
     model.provenance.command_line = call;
-    nlohmann::json report = train::fit_report_to_json(result, fit_options);
     report["tool"] = "gpcomp-python";
     report["version"] = version();
     report["threads"] = train::resolve_threads(threads);
@@ -187,7 +208,13 @@ py::dict cross_validate(const DoubleArray& x, const DoubleArray& y, std::vector<
 }  // namespace
 
 void bind_fit(py::module_& m) {
-  m.def("fit_defaults", [] { return defaults(Settings{}); }, "gp-fit's defaults, by keyword");
+  m.def("fit_defaults", [] {
+    py::dict d = defaults(Settings{});
+    const gpcomp::options::SeriesSettings series;
+    d["thin"] = series.thin;
+    d["select"] = series.select;
+    return d;
+  }, "gp-fit's defaults, by keyword");
   m.def("cv_defaults", [] {
     const gpcomp::options::CvSettings cv;
     py::dict d = defaults(cv.fit);
@@ -197,7 +224,8 @@ void bind_fit(py::module_& m) {
     return d;
   }, "gp-cv's defaults, by keyword");
   m.def("_fit", &fit, py::arg("X"), py::arg("y"), py::arg("input_names"), py::arg("output_names"), py::arg("kernel"),
-        py::arg("threads"), py::arg("keep_variance"), py::arg("options"), py::arg("call"));
+        py::arg("threads"), py::arg("keep_variance"), py::arg("options"), py::arg("time"), py::arg("run"), py::arg("thin"),
+        py::arg("select"), py::arg("call"));
   m.def("_cross_validate", &cross_validate, py::arg("X"), py::arg("y"), py::arg("input_names"), py::arg("output_names"),
         py::arg("kernels"), py::arg("folds"), py::arg("scheme"), py::arg("groups"), py::arg("loo"), py::arg("threads"),
         py::arg("options"));

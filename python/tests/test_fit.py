@@ -24,7 +24,8 @@ def without_provenance(document):
 def test_same_model_file_as_gp_fit(pendulum, tmp_path, options, flags):
     X, y, path = pendulum
     out = tmp_path / "gp_fit.json"
-    report = json.loads(run_tool("gp-fit", "--data", path, "--out", out, "--json", "--quiet", *flags))
+    # Python is given no time here, so neither is gp-fit (with one it would thin and select).
+    report = json.loads(run_tool("gp-fit", "--data", path, "--out", out, "--json", "--quiet", "--time", "none", *flags))
     from_tool = json.loads(out.read_text())
     model = gpcomp.fit(X, y, input_names=["q_1", "dq_1", "ddq_1"], output_names=["residual_1"], **options)
     # Bit for bit: json compares the doubles exactly (they are base64 of the IEEE bytes).
@@ -176,3 +177,31 @@ def test_missing_and_corrupt_model_files(tmp_path):
     (tmp_path / "bad.json").write_text('{"format": "gpcomp-model"}')
     with pytest.raises(gpcomp.errors.BadModelError, match="bad.json"):
         gpcomp.load_model(tmp_path / "bad.json")
+
+
+def test_time_thins_the_rows_and_selects_each_output_on_held_out_blocks():
+    # y1: a line plus AR(1) noise (phi 0.8), which the linear basis alone explains; y2: the line plus
+    # sin(3 x), which needs the kernel. The times are two runs of 10 ms steps.
+    rng = np.random.default_rng(5)
+    n = 400
+    t = 0.01 * (np.arange(n) % 200)
+    run = np.where(np.arange(n) < 200, "a", "b")
+    x = rng.standard_normal((n, 1))
+    e = np.zeros(n)
+    for i in range(n):
+        e[i] = rng.standard_normal() if i % 200 == 0 else 0.8 * e[i - 1] + 0.6 * rng.standard_normal()
+    y = np.column_stack([1 + 2 * x[:, 0] + 0.2 * e, 1 + 2 * x[:, 0] + np.sin(3 * x[:, 0]) + 0.01 * rng.standard_normal(n)])
+    model = gpcomp.fit(x, y, basis="linear", restarts=0, time=t, run=run, select="blocked:4")
+    thinning, selection = model.report["thinning"], model.report["selection"]
+    assert 0 < thinning["rows_kept"] < n and thinning["spacing"] > 0.01
+    assert selection["blocks"] == 4
+    assert [o["chosen"] for o in selection["outputs"]] == ["basis alone", "basis + kernel"]
+    assert "select='blocked:4'" in model.to_dict()["provenance"]["command_line"]
+    plain = gpcomp.fit(x, y, basis="linear", restarts=0)
+    assert plain.report["thinning"]["rows_kept"] == n and plain.report["selection"]["blocks"] == 0
+    with pytest.raises(gpcomp.errors.UsageError, match="thin must be auto, none or a spacing"):
+        gpcomp.fit(x, y, time=t, thin="0")
+    with pytest.raises(gpcomp.errors.UsageError, match="select must be blocked:K"):
+        gpcomp.fit(x, y, time=t, select="blocked:1")
+    with pytest.raises(gpcomp.errors.UsageError, match="time must hold one value per row"):
+        gpcomp.fit(x, y, time=t[:10])

@@ -28,6 +28,20 @@ expect 2 'empty kernel' -- "$gp_cv" --data "$data" --kernel "se_ard;;linear"
 expect 2 'SOURCE_DATE_EPOCH must be whole seconds' -- env SOURCE_DATE_EPOCH=soon "$gp_cv" --data "$data" --kernel se_ard
 expect 6 "no column 'nope'" -- "$gp_cv" --data "$data" --inputs q_1,nope
 expect 3 'cannot open' -- "$gp_cv" --data "$work/missing.csv"
+# With the time column (t, by default): the rows thinned as gp-fit thins them, the folds guarded by
+# the residual's autocorrelation time; both in the summary and in --json.
+expect 2 "--thin must be auto, none or a spacing" -- "$gp_cv" --data "$data" --kernel se_ard --thin -1
+expect 2 "--thin SECONDS needs the rows' times" -- "$gp_cv" --data "$data" --kernel se_ard --time none --thin 0.1
+expect 0 'rows kept 100 of 500 \(thinning: 0.05 s, as given\); folds guarded by' -- \
+  "$gp_cv" --data "$data" --kernel se_ard --folds 3 --restarts 0 --thin 0.05 --basis linear
+json=$("$gp_cv" --data "$data" --kernel se_ard --folds 3 --restarts 0 --thin 0.05 --json) || fail "gp-cv --thin --json exited $?"
+python3 - "$json" <<'PY' || fail "gp-cv --json: no thinning"
+import json, sys
+r = json.loads(sys.argv[1])
+assert r["time"]["thinning"]["rows_kept"] == 100 and r["rows"] == 100, r["time"]
+PY
+json=$("$gp_cv" --data "$data" --kernel se_ard --folds 3 --restarts 0 --time none --json) || fail "gp-cv --time none exited $?"
+grep -q '"time": null' <<<"$json" || fail "gp-cv --time none --json: a time record"
 
 # The table: both kernels, one marked best.
 out=$("$gp_cv" --data "$data" --kernel "se_ard;linear" --folds 3 --restarts 0 --quiet 2>&1)

@@ -31,6 +31,30 @@ cmp -s <(grep -v '"command_line"\|"value"\|"fitted_at"' "$work/time.json") \
   fail "the time column changed the model"
 expect 0 'residual autocorrelation time: ' -- "$gp_fit" --data "$data" --restarts 0 --out "$work/time.json"
 expect 6 "no column 'clock'" -- "$gp_fit" --data "$data" --time clock --out "$work/a.json"
+# Thinning and the selection by held-out time blocks: bad text is refused before the fit; without a
+# basis there is one candidate and every row is kept (the summary says why); with one, the JSON
+# report and the model file give every candidate's score, the choice and the rows kept.
+expect 2 "--thin must be auto, none or a spacing in seconds above 0, got '0'" -- "$gp_fit" --data "$data" --thin 0 --out "$work/a.json"
+expect 2 "--select must be blocked:K with K at least 2, or none, got 'blocked:1'" -- "$gp_fit" --data "$data" --select blocked:1 --out "$work/a.json"
+[ -e "$work/a.json" ] && fail "a refused --thin or --select left a model file"
+expect 0 'no selection: one candidate, the kernel alone' -- "$gp_fit" --data "$data" --restarts 0 --out "$work/plain.json"
+expect 0 'rows kept: 500 of 500 \(thinning: not thinned: without a basis' -- "$gp_fit" --data "$data" --restarts 0 --out "$work/plain.json"
+json=$("$gp_fit" --data "$data" --basis linear --thin 0.1 --select blocked:4 --restarts 0 --json --quiet --out "$work/sel.json") ||
+  fail "gp-fit --select blocked:4 exited $?"
+python3 - "$json" <<'PY' || fail "gp-fit --select --json: the thinning or the selection is missing"
+import json, sys
+r = json.loads(sys.argv[1])
+t, s = r["thinning"], r["selection"]
+assert t["spacing"] == 0.1 and t["rows"] == 500 and 0 < t["rows_kept"] < 500, t
+assert s["blocks"] == 4 and s["guard"] > 0, s
+c = s["outputs"][0]["candidates"]
+assert [x["name"] for x in c] == ["basis alone", "basis + kernel"], c
+assert s["outputs"][0]["chosen"] in ("basis alone", "basis + kernel")
+PY
+json_check "$work/sel.json" 'd["provenance"]["selection"]["blocks"] == 4 and d["provenance"]["thinning"]["spacing"] == 0.1'
+json_check "$work/sel.json" 'len(d["provenance"]["outputs"][0]["selection"]["candidates"]) == 2'
+json_check "$work/sel.json" 'd["provenance"]["dataset"]["rows"] == 500 and d["provenance"]["thinning"]["rows"] < 500'
+expect 0 'held-out NLPD: basis alone' -- "$gp_fit" --data "$data" --basis linear --restarts 0 --out "$work/sel.json"
 # SOURCE_DATE_EPOCH fixes fitted_at; anything but whole non-negative seconds is refused before the fit.
 expect 2 "SOURCE_DATE_EPOCH must be whole seconds since 1970, got '12x'" -- env SOURCE_DATE_EPOCH=12x "$gp_fit" --data "$data" --out "$work/epoch.json"
 [ -e "$work/epoch.json" ] && fail "a bad SOURCE_DATE_EPOCH left a model file"

@@ -11,15 +11,17 @@ source "$(dirname "$0")/lib.sh"
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 
 export SOURCE_DATE_EPOCH=1800000000  # one fitted_at, so that files compare byte for byte
-# 2000 rows in blocks of 32: 63 blocks, 8 row groups; three outputs' worth of evaluations.
+# 2000 rows in blocks of 32: 63 blocks, 8 row groups; three outputs' worth of evaluations. A split
+# fit has no time (each process holds only its rows), so the plain fit is given none either: with
+# one it would thin the rows. (--time none stays last: the cases below replace items by index.)
 fit=(--data "$datasets/planar2.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1,residual_2 --method vfe
-     --inducing 24 --block-rows 32 --restarts 1 --quiet --out model.json)
+     --inducing 24 --block-rows 32 --restarts 1 --quiet --out model.json --time none)
 
 # Also FITC with a linear basis on 1997 rows (not a multiple of 4) in blocks of 29: the processes'
 # arrays then start at other offsets than one process's, which must not move a bit.
 head -n 1999 "$datasets/planar2.csv" >odd.csv
 odd=(--data "$work/odd.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1,residual_2 --method fitc
-     --basis linear --inducing 16 --block-rows 29 --restarts 0 --max-iters 40 --quiet --out model.json)
+     --basis linear --inducing 16 --block-rows 29 --restarts 0 --max-iters 40 --quiet --out model.json --time none)
 for case in fit odd; do
   declare -n flags=$case
   mkdir "$case" && (cd "$case" && "$gp_fit" "${flags[@]}" >log 2>&1) || fail "$case: plain fit failed: $(cat $case/log)"

@@ -52,6 +52,8 @@
 #include "gpcomp/runtime/sha256.hpp"
 #include "gpcomp/runtime/version.hpp"
 #include "gpcomp/train/threads.hpp"
+#include "gpcomp/train/thinning.hpp"
+#include "gpcomp/table/csv.hpp"
 
 #include "common/bundled_data.hpp"
 #include "common/cli_main.hpp"
@@ -78,6 +80,7 @@ struct Arguments : gpcomp::options::CvSettings {  // kernels, folds, scheme, fit
   int threads = 0;
   bool loo = false;
   std::string groups;  // run-label column: folds of whole runs
+  gpcomp::options::SeriesSettings series;  // time, run, thin (select: gp-cv is the selection)
   std::string command_line;
   std::vector<std::string> kernel;  // --kernel, each a spec or a ';' list; none: CvSettings::kernels
   std::string out;                  // the best kernel's all-data model; empty: none
@@ -159,9 +162,9 @@ class ProgressLine {
 
 json summary_json(const Arguments& args, const std::string& data_path, const std::string& data_sha256,
                   const gpcomp::train::Dataset& data, const gpcomp::train::CrossValidationResult& cv, int processes,
-                  int threads, const json& report_files) {
+                  int threads, const json& report_files, const json& time) {
   json ranked = gpcomp::train::cross_validation_to_json(cv);
-  return {{"tool", "gp-cv"}, {"version", gpcomp::version()}, {"data", data_path},
+  return {{"time", time}, {"tool", "gp-cv"}, {"version", gpcomp::version()}, {"data", data_path},
           {"data_sha256", data_sha256},
           {"rows", data.rows()}, {"inputs", data.input_names}, {"outputs", data.output_names},
           {"folds", args.folds}, {"fold_sizes", std::move(ranked["fold_sizes"])}, {"scheme", args.scheme},
@@ -494,26 +497,64 @@ struct CvJob {
   gpcomp::train::Dataset data;
   std::vector<gpcomp::train::Fold> folds;
   gpcomp::train::FitOptions base;
+  bool timed = false;  // the file had a time column
+  gpcomp::train::Thinning thinning;
+  double guard = 0.0;  // seconds: the folds' guard gap
 };
+
+// With the rows' times: thinned (train/thinning.hpp), and the longest residual autocorrelation
+// time that reached the threshold, the guard gap of the folds (with a basis). The time is then dropped, so that
+// the folds' fits do not measure it again.
+double thin_by_time(const Arguments& args, CvJob& job, gpcomp::train::Dataset& runs) {
+  job.timed = job.data.time.size() > 0;
+  const auto measured = gpcomp::train::residual_autocorrelation(job.data, job.base);
+  job.thinning = gpcomp::train::choose_thinning(job.data, job.base, gpcomp::options::thinning_options(args.series), measured);
+  // Without a basis the residual measured is the signal itself (thinning.hpp): no guard from it.
+  double guard = 0.0;
+  for (const auto& m : measured) {
+    if (m && m->reached && job.base.basis != gpcomp::runtime::BasisFamily::none) guard = std::max(guard, m->seconds);
+  }
+  if (static_cast<Eigen::Index>(job.thinning.kept.size()) < job.data.rows()) {
+    job.data = gpcomp::train::subset_rows(job.data, job.thinning.kept);
+    if (runs.rows() > 0) runs = gpcomp::train::subset_rows(runs, job.thinning.kept);
+  }
+  return guard;
+}
 
 void load_job(const Arguments& args, CvJob& job) {
   if (job.write_html && job.speaks) job.gnuplot = report::require_gnuplot(args.gnuplot, "pass --no-html (report.json only)");
   job.fitted_at = gpcomp::tools::fixed_fitted_at();
   job.kernels = gpcomp::train::split_kernel_list(kernel_list(args));
   const gpcomp::train::FoldScheme scheme = gpcomp::train::fold_scheme_from_name(args.scheme);
+  gpcomp::options::thinning_options(args.series);  // its usage errors before the file is read
+  job.base = gpcomp::options::to_fit_options(args.fit);
+  const gpcomp::train::TimeColumns time =
+      gpcomp::options::time_columns(args.series, gpcomp::table::read_csv_header(job.data_path));
   job.data = gpcomp::train::load_dataset(job.data_path, gpcomp::train::split_names(args.inputs),
-                                         gpcomp::train::split_names(args.outputs));
+                                         gpcomp::train::split_names(args.outputs), time);
   if (job.speaks && !job.data.respelled.empty()) {
     std::cerr << gpcomp::table::spelling_note(job.data_path, job.data.respelled) << '\n';
   }
+  if (!args.groups.empty() && scheme != gpcomp::train::FoldScheme::blocked) {
+    throw Error(ErrorCode::usage, "--groups makes folds of whole runs; it takes no --scheme random");
+  }
+  gpcomp::train::Dataset runs;
+  if (!args.groups.empty()) runs = gpcomp::train::load_dataset(job.data_path, {args.groups}, gpcomp::train::split_names(args.outputs));
+  if (time.time.empty() && gpcomp::options::thinning_options(args.series).mode == gpcomp::train::ThinningOptions::Mode::spacing) {
+    throw Error(ErrorCode::usage, "--thin SECONDS needs the rows' times: --time COLUMN (" + job.data_path + " has no column t)");
+  }
+  job.guard = thin_by_time(args, job, runs);
   if (args.groups.empty()) {
     job.folds = gpcomp::train::make_folds(job.data.rows(), args.folds, scheme, args.fit.seed);
   } else {
-    if (scheme != gpcomp::train::FoldScheme::blocked) throw Error(ErrorCode::usage, "--groups makes folds of whole runs; it takes no --scheme random");
-    const gpcomp::train::Dataset runs = gpcomp::train::load_dataset(job.data_path, {args.groups}, gpcomp::train::split_names(args.outputs));
     job.folds = gpcomp::train::make_run_folds(runs.inputs.col(0), args.folds);
   }
-  job.base = gpcomp::options::to_fit_options(args.fit);
+  if (job.timed) {
+    job.folds = gpcomp::train::guard_folds(std::move(job.folds), job.data.time,
+                                           gpcomp::train::time_runs(job.data.time, job.data.run_labels), job.guard);
+    job.data.time.resize(0);
+    job.data.run_labels.resize(0);
+  }
   job.data_sha256 = gpcomp::runtime::sha256_file_hex(job.data_path);
 }
 
@@ -610,8 +651,14 @@ int run(const Arguments& args, const MpiJob* mpi) {
     if (job.write_html) files.push_back((dir / "report.html").string());
     report_files = {{"dir", dir.string()}, {"files", files}};
   }
+  json time = nullptr;  // without a time column
+  if (job.timed) {
+    time = {{"thinning", {{"spacing", job.thinning.spacing}, {"rows", job.thinning.rows},
+                          {"rows_kept", job.thinning.kept.size()}, {"reason", job.thinning.reason}}},
+            {"guard", job.guard}};
+  }
   const json summary = summary_json(args, job.data_path, job.data_sha256, job.data, cv, job.processes,
-                                    gpcomp::train::resolve_threads(options.threads), report_files);
+                                    gpcomp::train::resolve_threads(options.threads), report_files, time);
 
   // Everything that can fail slowly (gnuplot) happens before the first file is written.
   std::string html;
@@ -630,6 +677,10 @@ int run(const Arguments& args, const MpiJob* mpi) {
   if (args.json_output) {
     std::cout << summary.dump(2) << '\n';
   } else {
+    if (job.timed) {
+      std::cout << "gp-cv: rows kept " << job.thinning.kept.size() << " of " << job.thinning.rows << " (thinning: "
+                << job.thinning.reason << "); folds guarded by " << std::setprecision(3) << job.guard << " s\n";
+    }
     print_table(args, job.data_path, job.data, cv, order, job.write_html ? (dir / "report.html").string() : std::string());
   }
   return 0;
@@ -668,6 +719,7 @@ int main(int argc, char** argv) {
   app.add_option("--groups", args.groups,
                  "Column of run labels (e.g. gp-residual's trajectory): folds of whole runs, no run split "
                  "between training and test");
+  gpcomp::tools::add_series_flags(app, args.series, false);
   app.add_flag("--loo", args.loo,
                "Also report closed-form leave-one-out metrics at the all-data hyperparameters (R&W 5.4.2)");
   gpcomp::tools::add_out_option(app, args.out, "Write the best kernel's all-data model to this file (.json or .cbor)");
