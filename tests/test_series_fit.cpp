@@ -63,10 +63,10 @@ Dataset without_time(Dataset data) {
   return data;
 }
 
-// Automatic thinning keeps rows the longest residual autocorrelation time apart: the noisier
-// output's (phi 0.8: rho(k) = 0.8^k falls below 0.1 near k = 11, against 4 for phi 0.5), over the
-// runs; the kept rows are thin_rows' at that spacing.
-TEST(Thinning, AutomaticSpacingIsTheLongestAutocorrelationTimeOverTheOutputs) {
+// Automatic thinning keeps rows the shortest crossing time apart over the outputs: the less
+// correlated output's (phi 0.5: rho(k) = 0.5^k crosses 0.1 near k = 3.3, against 10.3 for phi
+// 0.8), over the runs; the kept rows are thin_rows' at that spacing.
+TEST(Thinning, AutomaticSpacingIsTheShortestCrossingTimeOverTheOutputs) {
   const Dataset data = correlated_log(300, 0.5, 0.8, 0.0, 11);
   const FitOptions options = linear_basis_options();
   const auto measured = residual_autocorrelation(data, options);
@@ -74,10 +74,12 @@ TEST(Thinning, AutomaticSpacingIsTheLongestAutocorrelationTimeOverTheOutputs) {
   ASSERT_TRUE(measured[0] && measured[1]);
   EXPECT_LT(measured[0]->steps, measured[1]->steps);
   const Thinning thinning = choose_thinning(data, options, {}, measured);
-  EXPECT_DOUBLE_EQ(thinning.spacing, measured[1]->seconds);
-  EXPECT_TRUE(test_support::contains(thinning.reason, "y2"));
+  EXPECT_DOUBLE_EQ(thinning.spacing, crossing_time(*measured[0]));
+  EXPECT_GT(thinning.spacing, 0.01 * static_cast<double>(measured[0]->steps - 1));
+  EXPECT_LE(thinning.spacing, measured[0]->seconds);
+  EXPECT_TRUE(test_support::contains(thinning.reason, "y1"));
   EXPECT_EQ(thinning.kept, thin_rows(data.time, time_runs(data.time, data.run_labels), thinning.spacing));
-  EXPECT_LT(thinning.kept.size(), 600u / static_cast<std::size_t>(measured[1]->steps) + 3);
+  EXPECT_LT(thinning.kept.size(), 600u / static_cast<std::size_t>(measured[0]->steps - 1) + 3);
   EXPECT_EQ(thinning.rows, 600);
 
   // A spacing as given; none; and without a basis the residual is the signal: every row kept.

@@ -132,3 +132,24 @@ TEST(ThinRows, KeepsRowsASpacingApartInsideEachRun) {
 }
 
 }  // namespace
+
+namespace {
+
+// The crossing is linear between the last lag above the threshold and the first below it:
+// rho = 1, 0.5, 0.05 at 10 ms steps crosses 0.1 at 10 ms x (1 + 0.4 / 0.45).
+TEST(TimeSeries, TheCrossingTimeInterpolatesBetweenTheLagsEitherSide) {
+  gpcomp::train::AutocorrelationTime a;
+  a.steps = 2;
+  a.seconds = 0.02;
+  a.reached = true;
+  a.rho = {1.0, 0.5, 0.05};
+  EXPECT_NEAR(gpcomp::train::crossing_time(a), 0.01 * (1.0 + 0.4 / 0.45), 1e-15);
+  EXPECT_NEAR(gpcomp::train::crossing_time(a, 0.5), 0.01, 1e-15);  // on the lag above
+  a.reached = false;
+  EXPECT_EQ(gpcomp::train::crossing_time(a), 0.02);
+  // White noise crosses within the first step: thinning by it keeps every row.
+  a = {1, 0.01, true, {1.0, 0.0}};
+  EXPECT_NEAR(gpcomp::train::crossing_time(a), 0.009, 1e-15);
+}
+
+}  // namespace

@@ -76,13 +76,16 @@ Thinning choose_thinning(const Dataset& data, const FitOptions& options, const T
     out.reason = "not thinned: without a basis the residual is the signal itself, whose autocorrelation is not the noise's "
                  "(give a spacing to thin)";
   } else {
-    std::string longest;
+    std::string shortest;
     for (std::size_t o = 0; o < measured.size(); ++o) {
-      if (!measured[o] || !measured[o]->reached || measured[o]->seconds <= out.spacing) continue;
-      out.spacing = measured[o]->seconds;
-      longest = data.output_names[o];
+      if (!measured[o] || !measured[o]->reached) continue;
+      const double crossing = crossing_time(*measured[o]);
+      if (shortest.empty() || crossing < out.spacing) {
+        out.spacing = crossing;
+        shortest = data.output_names[o];
+      }
     }
-    out.reason = out.spacing > 0.0 ? "the longest residual autocorrelation time (" + longest + ")"
+    out.reason = !shortest.empty() ? "the shortest residual autocorrelation time (" + shortest + ")"
                                    : "not thinned: no output's residual autocorrelation fell below the threshold";
   }
   if (out.spacing > 0.0) {

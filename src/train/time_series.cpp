@@ -119,4 +119,13 @@ std::vector<Eigen::Index> thin_rows(const Eigen::Ref<const Eigen::VectorXd>& tim
   return kept;
 }
 
+double crossing_time(const AutocorrelationTime& a, double threshold) {
+  const Eigen::Index k = a.steps;
+  if (!a.reached || k < 1 || static_cast<Eigen::Index>(a.rho.size()) <= k) return a.seconds;
+  const double above = a.rho[static_cast<std::size_t>(k - 1)], below = a.rho[static_cast<std::size_t>(k)];
+  if (!(above > below)) return a.seconds;
+  const double step = a.seconds / static_cast<double>(k);
+  return step * (static_cast<double>(k - 1) + (above - threshold) / (above - below));
+}
+
 }  // namespace gpcomp::train

@@ -60,6 +60,7 @@ std::string chain_dataset_csv(const ChainDatasetOptions& o, const std::string& c
   if (o.links < 1 || o.links > 20) throw Error(ErrorCode::usage, "--links must be between 1 and 20");
   if (o.rows < 1) throw Error(ErrorCode::usage, "--rows must be at least 1");
   if (!(o.rate > 0.0) || !std::isfinite(o.rate)) throw Error(ErrorCode::usage, "--rate must be a positive number");
+  if (!(o.ripple >= 0.0) || !std::isfinite(o.ripple)) throw Error(ErrorCode::usage, "--ripple must be a number >= 0");
   if (!(o.noise_correlation >= 0.0) || !std::isfinite(o.noise_correlation)) {
     throw Error(ErrorCode::usage, "--noise-correlation must be a number >= 0");
   }
@@ -122,7 +123,7 @@ std::string chain_dataset_csv(const ChainDatasetOptions& o, const std::string& c
       for (int i = 0; i < n; ++i) out << ',' << (*v)[i];
     }
     for (int i = 0; i < n; ++i) {
-      const double friction = (0.3 / (i + 1)) * dq[i] + 0.2 * std::tanh(dq[i] / 0.02);
+      const double friction = (0.3 / (i + 1)) * dq[i] + 0.2 * std::tanh(dq[i] / 0.02) + o.ripple * std::sin(3.0 * q[i]);
       const double w = normal(rng);
       noise[i] = r == 0 ? w : a * noise[i] + innovation * w;  // white (a = 0): noise[i] = w exactly
       out << ',' << true_scale * tau_true[i] + friction - tau_nominal[i] + o.noise * noise[i];

@@ -7,7 +7,9 @@
 // tip. The true torque adds joint friction, b_i dq_i + c_i tanh(dq_i / 0.02). Each joint follows
 // q_i(t) = sum_k a_ik sin(2 pi f_ik t + phi_ik) (three sines, f in 0.05 .. 0.5 Hz, seeded), sampled
 // at `rate` Hz, so rows are a time series like a robot log; dq and ddq are the exact derivatives.
-//   residual_i = tau_true_i + friction_i - tau_nominal_i + e_i
+//   residual_i = tau_true_i + friction_i + ripple sin(3 q_i) - tau_nominal_i + e_i
+// where the ripple (0 unless asked for) stands for what a real arm has and no rigid-body or
+// friction term holds (a gear's torque ripple, a cable's pull): the rbd basis cannot fit it.
 // with e_i noise of standard deviation `noise`: white, or, with noise_correlation = TAU > 0, a
 // Gauss-Markov (Ornstein-Uhlenbeck) process sampled at the rows, e_i(k) = a e_i(k-1) +
 // sqrt(1 - a^2) noise w_i(k), a = exp(-1 / (rate TAU)), started stationary: correlation
@@ -30,6 +32,7 @@ struct ChainDatasetOptions {
   double rate = 100.0;    // [Hz]
   double noise = 0.01;    // [N m]
   double noise_correlation = 0.0;  // [s], TAU; 0: white noise
+  double ripple = 0.0;    // [N m], amplitude of ripple sin(3 q_i) on every joint
   std::uint64_t seed = 1;
   std::string urdf;       // empty: the planar chain of `links` links; else this robot (links unused)
 };

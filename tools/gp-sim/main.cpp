@@ -3,7 +3,7 @@
 //   gp-sim generate pendulum|planar2 [--recipe consistent|notes] [--duration S] [--dt S]
 //                   [--noise SD] [--seed N] [--record-every N] [--raw-log [--position-noise SD]]
 //                   [--urdf NOMINAL.urdf] [--out FILE] [--json] [--quiet] [--threads N]
-//   gp-sim chain [--links 7 | --urdf ROBOT.urdf] [--rows 44484] [--rate 100] [--noise 0.01] [--noise-correlation TAU] [--seed 0] [--out FILE]
+//   gp-sim chain [--links 7 | --urdf ROBOT.urdf] [--rows 44484] [--rate 100] [--noise 0.01] [--noise-correlation TAU] [--ripple A] [--seed 0] [--out FILE]
 //                [--urdf-out NOMINAL.urdf]
 //   gp-sim track pendulum|planar2 [--model FILE] [--urdf NOMINAL.urdf] [--query auto|commanded|desired]
 //                [--policy full|confidence|schedule] [--gain-ceiling KP] [--gain-rate R] [--certificate]
@@ -963,6 +963,11 @@ CLI::App* add_chain_command(CLI::App& app, ChainArguments& args) {
                       "robot's residual; 0: white")
       ->capture_default_str()
       ->check(number_at_least_zero(true));
+  command->add_option("--ripple", args.options.ripple,
+                      "Amplitude A of a torque A sin(3 q_i) on every joint [N m], which the nominal model's rigid-body "
+                      "and friction terms cannot hold (a gear's ripple); 0: none")
+      ->capture_default_str()
+      ->check(number_at_least_zero(true));
   gpcomp::tools::add_seed_option(*command, args.options.seed, "the trajectory and the noise")->check(non_negative_integer());
   command->add_option("--urdf", args.options.urdf,
                       "This robot instead of the planar chain: its URDF (root to the only leaf), 8 % heavier and tilted 2 deg in truth")
@@ -995,6 +1000,7 @@ int run_chain(const ChainArguments& args) {
   std::ostringstream command;
   command << "gp-sim chain " << (o.urdf.empty() ? "--links " + std::to_string(o.links) : "--urdf " + o.urdf) << " --rows " << o.rows << " --rate " << o.rate << " --noise " << o.noise
           << (o.noise_correlation > 0.0 ? " --noise-correlation " + gpcomp::table::shortest_number(o.noise_correlation) : std::string())
+          << (o.ripple > 0.0 ? " --ripple " + gpcomp::table::shortest_number(o.ripple) : std::string())
           << " --seed " << o.seed;
   gpcomp::tools::require_out_for_json(args.json, args.out);
   const std::string csv = gpcomp::tools::chain_dataset_csv(o, command.str());

@@ -12,9 +12,14 @@
 // whose autocorrelation says how smooth the signal is along the trajectory, not how correlated
 // the noise is: automatic thinning then keeps every row and says so.
 //
-// Automatic spacing: the longest autocorrelation time over the outputs that reached the threshold
-// (one model shares its training rows across outputs, so the rows must suit the most correlated
-// one). Functions are stateless and thread-safe.
+// Automatic spacing: the shortest over the outputs of the time where the residual's
+// autocorrelation crosses the threshold (crossing_time, time_series.hpp: interpolated between
+// lags, so that denser rows give the same spacing). One model shares its training rows across
+// outputs. The shortest, not the longest: on a real arm's log (the Baxter log) the residual the
+// basis leaves on some joints is mostly slow unmodelled signal, correlated over seconds, and
+// rows that far apart would leave the basis too few rows to fit; an output whose kernel still
+// overfits its correlated noise is caught by the selection on guarded blocks
+// (model_selection.hpp), which keeps the basis alone there. Stateless and thread-safe.
 #pragma once
 
 #include <optional>

@@ -35,6 +35,9 @@ struct TimeRuns {
 TimeRuns time_runs(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& labels,
                    double gap_factor = 2.0);
 
+// The threshold every gpcomp report uses.
+inline constexpr double kAutocorrelationThreshold = 0.1;
+
 struct AutocorrelationTime {
   Eigen::Index steps = 0;      // the first lag with rho < threshold (max_lag + 1 if none up to max_lag)
   double seconds = 0.0;        // steps x TimeRuns::step
@@ -45,7 +48,12 @@ struct AutocorrelationTime {
 // The autocorrelation time of `residual` (one value per row, rows as `runs` cut them). max_lag
 // bounds the search (0: half the longest run). A constant residual has none: steps 1, reached.
 AutocorrelationTime autocorrelation_time(const Eigen::Ref<const Eigen::VectorXd>& residual, const TimeRuns& runs,
-                                         double threshold = 0.1, Eigen::Index max_lag = 0);
+                                         double threshold = kAutocorrelationThreshold, Eigen::Index max_lag = 0);
+
+// Where rho crosses `threshold`, in seconds: linear between the last lag above it and the first
+// below it (`a` as autocorrelation_time found it with that threshold). Unlike the first lag below
+// it, this hardly depends on how far apart the rows are. a.seconds when it did not fall below.
+double crossing_time(const AutocorrelationTime& a, double threshold = kAutocorrelationThreshold);
 
 // The rows kept when rows must be at least `spacing` seconds apart inside a run: each run's
 // first row, then each next row at least `spacing` after the last one kept. spacing <= 0 keeps
