@@ -22,9 +22,10 @@
 //   (log_marginal_likelihood of a sparse output is its objective: the VFE bound or FITC LML.)
 //   provenance {tool, command_line?, fitted_at, kernel, objective, optimizer, restarts, seed, method,
 //               dataset {source, rows, sha256?, inputs?, outputs?}, outputs [{name,
-//               log_marginal_likelihood, loo_log_probability, best_start}], inducing? {count,
-//               initialisation, optimized}, subset? {rows, selection}, cross_validation? {folds,
-//               scheme, cv_msll, cv_smse}}: Provenance (model.hpp). Reading takes the members it
+//               log_marginal_likelihood, loo_log_probability, best_start, selection? {candidates
+//               [{name, kernel, nlpd}], chosen}}], inducing? {count, initialisation, optimized},
+//               subset? {rows, selection}, thinning? {spacing, rows}, selection? {blocks, guard},
+//               cross_validation? {folds, scheme, cv_msll, cv_smse}}: Provenance (model.hpp). Reading takes the members it
 //               knows and skips others (older files wrote it free-form).
 //   checksum {algorithm: "sha256", value: hex}
 // Arrays marked <f64> are little-endian IEEE doubles: a CBOR byte string, and in JSON text an

@@ -26,7 +26,7 @@ struct SeriesFitOptions {
 };
 
 struct SeriesFitResult {
-  FitResult fit;
+  FitResult fit;  // seconds: the whole of it, measuring, scoring and refitting
   Thinning thinning;
   ModelSelection selection;   // blocks = 0: none ran
   std::string selection_note;  // why none ran, when none did
