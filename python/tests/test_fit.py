@@ -192,11 +192,15 @@ def test_time_thins_the_rows_and_selects_each_output_on_held_out_blocks():
         e[i] = rng.standard_normal() if i % 200 == 0 else 0.8 * e[i - 1] + 0.6 * rng.standard_normal()
     y = np.column_stack([1 + 2 * x[:, 0] + 0.2 * e, 1 + 2 * x[:, 0] + np.sin(3 * x[:, 0]) + 0.01 * rng.standard_normal(n)])
     model = gpcomp.fit(x, y, basis="linear", restarts=0, time=t, run=run, select="blocked:4")
-    thinning, selection = model.report["thinning"], model.report["selection"]
-    assert 0 < thinning["rows_kept"] < n and thinning["spacing"] > 0.01
+    selection = model.report["selection"]
     assert selection["blocks"] == 4
     assert [o["chosen"] for o in selection["outputs"]] == ["basis alone", "basis + kernel"]
     assert "select='blocked:4'" in model.to_dict()["provenance"]["command_line"]
+    # y2's residual beyond the line is sin(3 x) of white x, uncorrelated in time: the shortest
+    # crossing over the outputs is under one step and every row is kept. y1 alone is thinned.
+    assert model.report["thinning"]["rows_kept"] == n
+    thinning = gpcomp.fit(x, y[:, 0], basis="linear", restarts=0, time=t, run=run, select="none").report["thinning"]
+    assert 0 < thinning["rows_kept"] < n and thinning["spacing"] > 0.01
     plain = gpcomp.fit(x, y, basis="linear", restarts=0)
     assert plain.report["thinning"]["rows_kept"] == n and plain.report["selection"]["blocks"] == 0
     with pytest.raises(gpcomp.errors.UsageError, match="thin must be auto, none or a spacing"):

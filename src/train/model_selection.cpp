@@ -14,7 +14,6 @@ using runtime::Kernel;
 
 namespace {
 
-
 // NaN scores (a block the candidate could not predict) lose to any number.
 double comparable(double score) { return std::isnan(score) ? std::numeric_limits<double>::infinity() : score; }
 
