@@ -97,6 +97,13 @@ paste -d, "$work/clean.csv" "$work/coloured.csv" | awk -F, 'NR > 2 { e[n++] = $1
     exit bad
   }' || fail "chain --noise-correlation: the noise is not exp(-|dt| / TAU) correlated"
 expect 2 'noise-correlation' -- "$gp_sim" chain --noise-correlation -1
+# --ripple A adds A sin(3 q_i) to the residual and nothing else (the same seed, noise 0).
+"$gp_sim" chain --links 1 --rows 2000 --rate 1000 --noise 0 --ripple 0.3 --out "$work/ripple.csv" || fail "chain --ripple"
+grep -q -- '--ripple 0.3 --seed' "$work/ripple.csv" || fail "chain: the command line lacks --ripple"
+paste -d, <(head -n 2002 "$work/clean.csv") "$work/ripple.csv" |
+  awk -F, 'NR > 2 { d = $10 - $5 - 0.3 * sin(3 * $2); if (d > 1e-9 || d < -1e-9) { print NR ": " d; bad = 1 } } END { exit bad }' ||
+  fail "chain --ripple: the residual does not differ by 0.3 sin(3 q)"
+expect 2 'ripple' -- "$gp_sim" chain --ripple -1
 # chain --urdf: the UR5e's 6 joints; the "true" arm differs, so the residuals are not zero.
 "$gp_sim" chain --urdf "$datasets/urdf/ur5e.urdf" --rows 200 --noise 0 --seed 1 --out "$work/ur5e.csv" || fail "chain --urdf"
 sed -n 2p "$work/ur5e.csv" | grep -q '^t,q_1,.*,q_6,dq_1,.*,ddq_6,residual_1,.*,residual_6$' || fail "chain --urdf header"
