@@ -252,8 +252,9 @@ def fit(X, y, *, kernel="se_ard", objective="lml", method="auto", inducing=0, in
       run               One run label per row (numbers or strings); a time that goes back or
                         jumps starts a run too
       thin              With a time: keep rows at least this far apart within each run: auto
-                        (the longest autocorrelation time of the residual the basis alone
-                        leaves; without a basis, every row), none, or seconds
+                        (the shortest time over the outputs at which the autocorrelation of
+                        the residual the basis alone leaves crosses 0.1; without a basis,
+                        every row), none, or seconds
       select            With a time, a basis and a kernel: choose each output's model (the basis
                         alone, or the basis + the kernel) by its NLPD on K held-out time blocks
                         with a guard gap of the autocorrelation time: "blocked:K" or "none"

@@ -19,8 +19,8 @@ void add_series_flags(CLI::App& app, options::SeriesSettings& s, bool with_selec
       ->capture_default_str();
   app.add_option("--run", s.run, "Column numbering the runs of the rows (a time that goes back or jumps starts one too)");
   app.add_option("--thin", s.thin,
-                 "Keep rows at least this far apart in time within each run: auto (the longest autocorrelation time of "
-                 "the residual the basis alone leaves; without a basis, every row), none, or SECONDS")
+                 "Keep rows at least this far apart in time within each run: auto (the shortest time over the outputs at "
+                 "which the autocorrelation of the residual the basis alone leaves crosses 0.1; without a basis, every row), none, or SECONDS")
       ->capture_default_str();
   if (!with_select) return;
   app.add_option("--select", s.select,
