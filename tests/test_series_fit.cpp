@@ -57,11 +57,6 @@ FitOptions linear_basis_options() {
   return options;
 }
 
-Dataset without_time(Dataset data) {
-  data.time.resize(0);
-  data.run_labels.resize(0);
-  return data;
-}
 
 // Automatic thinning keeps rows the shortest crossing time apart over the outputs: the less
 // correlated output's (phi 0.5: rho(k) = 0.5^k crosses 0.1 near k = 3.3, against 10.3 for phi
@@ -238,6 +233,17 @@ TEST(Selection, RefusalsNameTheField) {
   series.select_blocks = 1;
   EXPECT_TRUE(test_support::contains(
       test_support::error_message([&] { fit_series(data, options, series); }, ErrorCode::usage), "select_blocks"));
+}
+
+// The guard gap is the longest time that reached the threshold; none without a basis.
+TEST(Thinning, TheGuardGapIsTheLongestReachedTimeWithABasis) {
+  AutocorrelationTime short_one{2, 0.02, true, {1.0, 0.5, 0.05}}, long_one{8, 0.08, true, {}},
+      unreached{9, 0.5, false, {}};
+  const std::vector<std::optional<AutocorrelationTime>> measured = {short_one, long_one, unreached, std::nullopt};
+  FitOptions options = linear_basis_options();
+  EXPECT_DOUBLE_EQ(guard_gap(measured, options), 0.08);
+  options.basis = BasisFamily::none;
+  EXPECT_EQ(guard_gap(measured, options), 0.0);
 }
 
 TEST(SeriesSettings, ParseTheTextAndNameTheSettingInErrors) {

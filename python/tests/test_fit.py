@@ -209,3 +209,7 @@ def test_time_thins_the_rows_and_selects_each_output_on_held_out_blocks():
         gpcomp.fit(x, y, time=t, select="blocked:1")
     with pytest.raises(gpcomp.errors.UsageError, match="time must hold one value per row"):
         gpcomp.fit(x, y, time=t[:10])
+    with pytest.raises(gpcomp.errors.UsageError, match="run must hold one value per row"):
+        gpcomp.fit(x, y, time=t, run=run[:10])
+    with pytest.raises(gpcomp.errors.UsageError, match="run labels need the rows' time"):
+        gpcomp.fit(x, y, run=run)

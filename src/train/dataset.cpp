@@ -220,4 +220,10 @@ std::vector<std::string> split_names(std::string_view comma_separated) {
   }
 }
 
+Dataset without_time(Dataset data) {
+  data.time.resize(0);
+  data.run_labels.resize(0);
+  return data;
+}
+
 }  // namespace gpcomp::train

@@ -65,9 +65,7 @@ SelectedFit select_by_blocks(const Dataset& data, const FitOptions& options, con
   base.progress = nullptr;
   const std::vector<Fold> folds = guarded_blocks(data, selection);
   // The fits need no times (they would measure the residual's autocorrelation on every fold).
-  Dataset untimed = data;
-  untimed.time.resize(0);
-  untimed.run_labels.resize(0);
+  const Dataset untimed = without_time(data);
   const CrossValidationResult cv = cross_validate(untimed, kernels, base, folds, cv_options);
 
   SelectedFit out;

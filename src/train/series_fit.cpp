@@ -1,6 +1,5 @@
 #include "gpcomp/train/series_fit.hpp"
 
-#include <algorithm>
 #include <chrono>
 
 #include "gpcomp/runtime/error.hpp"
@@ -8,15 +7,6 @@
 
 namespace gpcomp::train {
 namespace {
-
-// The longest autocorrelation time that reached the threshold, 0 if none did.
-double longest_reached(const std::vector<std::optional<AutocorrelationTime>>& measured) {
-  double longest = 0.0;
-  for (const auto& m : measured) {
-    if (m && m->reached) longest = std::max(longest, m->seconds);
-  }
-  return longest;
-}
 
 // Why no selection runs on these rows, or "" when one does.
 std::string no_selection_because(const Dataset& rows, const FitOptions& options, const SeriesFitOptions& series) {
@@ -46,17 +36,14 @@ SeriesFitResult fit_series(const Dataset& data, const FitOptions& options, const
   if (out.selection_note.empty()) {
     SelectionOptions selection;
     selection.blocks = series.select_blocks;
-    selection.guard = longest_reached(measured);
+    selection.guard = guard_gap(measured, options);
     selection.threads = options.threads;
     SelectedFit selected = select_by_blocks(rows, options, selection);
     out.fit = std::move(selected.fit);
     out.selection = std::move(selected.selection);
   } else {
     // Without its times: the fit would measure the autocorrelation again, on the rows kept.
-    Dataset untimed = rows;
-    untimed.time.resize(0);
-    untimed.run_labels.resize(0);
-    out.fit = fit_gp(untimed, options);
+    out.fit = fit_gp(without_time(rows), options);
   }
 
   runtime::Provenance& prov = out.fit.model.provenance;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <sstream>
 
 #include <Eigen/QR>
@@ -39,11 +40,20 @@ std::vector<std::optional<AutocorrelationTime>> residual_autocorrelation(const D
   return measured;
 }
 
+double guard_gap(const std::vector<std::optional<AutocorrelationTime>>& measured, const FitOptions& options) {
+  double guard = 0.0;
+  if (options.basis == BasisFamily::none) return guard;
+  for (const auto& m : measured) {
+    if (m && m->reached) guard = std::max(guard, m->seconds);
+  }
+  return guard;
+}
+
 namespace {
 
 std::vector<Eigen::Index> every_row(Eigen::Index rows) {
   std::vector<Eigen::Index> all(static_cast<std::size_t>(rows));
-  for (Eigen::Index i = 0; i < rows; ++i) all[static_cast<std::size_t>(i)] = i;
+  std::iota(all.begin(), all.end(), Eigen::Index{0});
   return all;
 }
 

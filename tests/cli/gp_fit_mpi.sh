@@ -80,6 +80,9 @@ exact=("${fit[@]}")
 exact[7]=exact exact[16]=exact.json
 expect 2 'is sparse: give --method vfe or fitc' -- "${mpirun_[@]}" -np 2 "$gp_fit" "${exact[@]}"
 [ -e exact.json ] && fail "a refused split fit left exact.json"
+expect 2 "--thin SECONDS needs the rows' times, which one process holds only" -- \
+  "${mpirun_[@]}" -np 2 "$gp_fit" "${fit[@]:0:16}" thin.json --thin 0.1
+[ -e thin.json ] && fail "a refused --thin left thin.json"
 few=("${fit[@]}")
 few[11]=1000 few[16]=few.json  # 2000 rows in blocks of 1000: 2 row groups for 3 processes
 message=$("${mpirun_[@]}" -np 3 "$gp_fit" "${few[@]}" 2>&1)

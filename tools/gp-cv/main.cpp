@@ -509,11 +509,7 @@ double thin_by_time(const Arguments& args, CvJob& job, gpcomp::train::Dataset& r
   job.timed = job.data.time.size() > 0;
   const auto measured = gpcomp::train::residual_autocorrelation(job.data, job.base);
   job.thinning = gpcomp::train::choose_thinning(job.data, job.base, gpcomp::options::thinning_options(args.series), measured);
-  // Without a basis the residual measured is the signal itself (thinning.hpp): no guard from it.
-  double guard = 0.0;
-  for (const auto& m : measured) {
-    if (m && m->reached && job.base.basis != gpcomp::runtime::BasisFamily::none) guard = std::max(guard, m->seconds);
-  }
+  const double guard = gpcomp::train::guard_gap(measured, job.base);
   if (static_cast<Eigen::Index>(job.thinning.kept.size()) < job.data.rows()) {
     job.data = gpcomp::train::subset_rows(job.data, job.thinning.kept);
     if (runs.rows() > 0) runs = gpcomp::train::subset_rows(runs, job.thinning.kept);
@@ -552,8 +548,7 @@ void load_job(const Arguments& args, CvJob& job) {
   if (job.timed) {
     job.folds = gpcomp::train::guard_folds(std::move(job.folds), job.data.time,
                                            gpcomp::train::time_runs(job.data.time, job.data.run_labels), job.guard);
-    job.data.time.resize(0);
-    job.data.run_labels.resize(0);
+    job.data = gpcomp::train::without_time(std::move(job.data));
   }
   job.data_sha256 = gpcomp::runtime::sha256_file_hex(job.data_path);
 }

@@ -47,6 +47,9 @@ struct Dataset {
 Dataset load_dataset(const std::string& csv_path, const std::vector<std::string>& inputs,
                      const std::vector<std::string>& outputs, std::size_t min_rows = 1);
 
+// The same rows without their times and run labels.
+Dataset without_time(Dataset data);
+
 // The columns that hold each row's time and run label (empty: none).
 struct TimeColumns {
   std::string time;

@@ -50,6 +50,10 @@ struct Thinning {
 // One entry per output; nullopt for all of them when the data have no time.
 std::vector<std::optional<AutocorrelationTime>> residual_autocorrelation(const Dataset& data, const FitOptions& options);
 
+// The guard gap between held-out and training rows: the longest autocorrelation time that reached
+// the threshold; 0 without a basis (the measure is then the signal's own) or without times.
+double guard_gap(const std::vector<std::optional<AutocorrelationTime>>& measured, const FitOptions& options);
+
 // The rows to keep. `measured` is residual_autocorrelation's answer (used by Mode::automatic).
 // Throws gpcomp::Error(usage): Mode::spacing without a time column or with a spacing that is not
 // positive and finite ("ThinningOptions::spacing must be ...").
