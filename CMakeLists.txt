@@ -173,6 +173,7 @@ add_library(gpcomp_train
   src/train/error_bound.cpp
   src/train/time_series.cpp
   src/train/thinning.cpp
+  src/train/correlated_noise.cpp
   src/train/model_selection.cpp
   src/train/series_fit.cpp
 )

@@ -191,9 +191,9 @@ def _init_text(init):
 
 def _fit_options(objective, method, inducing, inducing_init, subset, optimize_inducing, block_rows, optimizer,
                  restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, urdf, base, tip, gravity,
-                 coulomb_velocity, basis_inputs, basis_share):
+                 coulomb_velocity, basis_inputs, basis_share, noise):
     return {
-        "objective": objective, "method": method, "inducing": int(inducing), "inducing_init": inducing_init,
+        "objective": objective, "noise": noise, "method": method, "inducing": int(inducing), "inducing_init": inducing_init,
         "subset": subset, "optimize_inducing": bool(optimize_inducing), "block_rows": int(block_rows),
         "optimizer": optimizer, "restarts": int(restarts), "seed": int(seed), "max_iters": int(max_iters),
         "bounds": _bounds_text(bounds), "priors": _assignments(priors, str, "priors"), "init": _init_text(init),
@@ -203,7 +203,7 @@ def _fit_options(objective, method, inducing, inducing_init, subset, optimize_in
     }
 
 
-def fit(X, y, *, kernel="se_ard", objective="lml", method="auto", inducing=0, inducing_init="kmeans",
+def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto", inducing=0, inducing_init="kmeans",
         subset="random", optimize_inducing=False, block_rows=256, optimizer="ceres:bfgs", restarts=3, seed=0,
         max_iters=1000, bounds=None, priors=None, init=None, basis="none", basis_prior="normal:10", urdf="",
         base="", tip="", gravity=(0.0, 0.0, -9.81), coulomb_velocity=0.01, basis_inputs="", basis_share="outputs",
@@ -221,6 +221,10 @@ def fit(X, y, *, kernel="se_ard", objective="lml", method="auto", inducing=0, in
       kernel            Kernel spec, e.g. se_ard, 'matern52_ard + linear', 'se_ard * linear'
       objective         What to maximise: lml (log marginal likelihood) or loo (leave-one-out log
                         predictive probability, R&W 5.4.2; about twice the cost per evaluation)
+      noise             white (i.i.d.), or ou: also noise correlated in time over `time` within
+                        each run, s_c^2 exp(-|t - t'| / l_c), fitted with the hyperparameters
+                        (correlated_noise_variance, correlated_noise_time_scale) and left out at
+                        prediction, where the model's noise variance is s_n^2 + s_c^2; exact only
       method            exact GP, sod (exact GP on `inducing` rows), fitc or vfe (sparse,
                         `inducing` inducing inputs); auto: exact up to 5000 rows, vfe beyond
       inducing          M: inducing inputs (fitc, vfe; default 512) or subset rows (sod; 2000)
@@ -267,7 +271,7 @@ def fit(X, y, *, kernel="se_ard", objective="lml", method="auto", inducing=0, in
     """
     options = _fit_options(objective, method, inducing, inducing_init, subset, optimize_inducing, block_rows,
                            optimizer, restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, urdf,
-                           base, tip, gravity, coulomb_velocity, basis_inputs, basis_share)
+                           base, tip, gravity, coulomb_velocity, basis_inputs, basis_share, noise)
     given = {k: v for k, v in options.items() if v != _DEFAULTS.get(k)}
     shown = [f"kernel={kernel!r}"] + [f"{k}={v!r}" for k, v in given.items()]
     if not keep_variance:
@@ -293,7 +297,7 @@ _DEFAULTS = _core.fit_defaults()
 
 
 def cross_validate(X, y, *, kernels=("se_ard", "matern52_ard", "se_ard + linear"), folds=5, scheme="blocked",
-                   groups=None, loo=False, threads=0, objective="lml", method="auto", inducing=0,
+                   groups=None, loo=False, threads=0, objective="lml", noise="white", method="auto", inducing=0,
                    inducing_init="kmeans", subset="random", optimize_inducing=False, block_rows=256,
                    optimizer="ceres:bfgs", restarts=1, seed=0, max_iters=1000, bounds=None, priors=None, init=None,
                    basis="none", basis_prior="normal:10", urdf="", base="", tip="", gravity=(0.0, 0.0, -9.81),
@@ -313,7 +317,7 @@ def cross_validate(X, y, *, kernels=("se_ard", "matern52_ard", "se_ard + linear"
 
     options = _fit_options(objective, method, inducing, inducing_init, subset, optimize_inducing, block_rows,
                            optimizer, restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, urdf, base,
-                           tip, gravity, coulomb_velocity, basis_inputs, basis_share)
+                           tip, gravity, coulomb_velocity, basis_inputs, basis_share, noise)
     kernel_list = kernels.split(";") if isinstance(kernels, str) else _name_list(kernels, "kernels")
     inputs = _name_list(input_names, "input_names") if input_names is not None else _names(X, [])
     outputs = _name_list(output_names, "output_names") if output_names is not None else _names(y, [])

@@ -45,7 +45,8 @@ def load_model(path: Path) -> Model: ...
 def model_from_bytes(data: bytes, encoding: str = "cbor") -> Model: ...
 def fit_defaults() -> dict[str, Any]: ...
 def cv_defaults() -> dict[str, Any]: ...
-def fit(X: ArrayLike, y: ArrayLike, *, kernel: str = "se_ard", objective: str = "lml", method: str = "auto",
+def fit(X: ArrayLike, y: ArrayLike, *, kernel: str = "se_ard", objective: str = "lml", noise: str = "white",
+        method: str = "auto",
         inducing: int = 0, inducing_init: str = "kmeans", subset: str = "random", optimize_inducing: bool = False,
         block_rows: int = 256, optimizer: str = "ceres:bfgs", restarts: int = 3, seed: int = 0,
         max_iters: int = 1000, bounds: Mapping[str, tuple[float, float]] | str | None = None,
@@ -58,7 +59,7 @@ def fit(X: ArrayLike, y: ArrayLike, *, kernel: str = "se_ard", objective: str = 
         select: str = "blocked:5") -> Model: ...
 def cross_validate(X: ArrayLike, y: ArrayLike, *, kernels: Sequence[str] | str = ("se_ard", "matern52_ard", "se_ard + linear"),
                    folds: int = 5, scheme: str = "blocked", groups: ArrayLike | None = None, loo: bool = False,
-                   threads: int = 0, objective: str = "lml", method: str = "auto", inducing: int = 0,
+                   threads: int = 0, objective: str = "lml", noise: str = "white", method: str = "auto", inducing: int = 0,
                    inducing_init: str = "kmeans", subset: str = "random", optimize_inducing: bool = False,
                    block_rows: int = 256, optimizer: str = "ceres:bfgs", restarts: int = 1, seed: int = 0,
                    max_iters: int = 1000, bounds: Mapping[str, tuple[float, float]] | str | None = None,

@@ -51,7 +51,8 @@ SettingField chain_field(const char* keyword, T gpcomp::options::ChainSettings::
 
 const std::vector<SettingField>& setting_fields() {
   static const std::vector<SettingField> fields = {
-      field("objective", &Settings::objective),     field("method", &Settings::method),
+      field("objective", &Settings::objective),     field("noise", &Settings::noise),
+      field("method", &Settings::method),
       field("inducing", &Settings::inducing),       field("inducing_init", &Settings::inducing_init),
       field("subset", &Settings::subset),           field("optimize_inducing", &Settings::optimize_inducing),
       field("block_rows", &Settings::block_rows),   field("optimizer", &Settings::optimizer),

@@ -39,6 +39,7 @@ train::RigidBodyBasisOptions rigid_body_options(const FitSettings& f) {
 train::FitOptions to_fit_options(const FitSettings& f) {
   train::FitOptions o;
   o.objective = train::objective_from_name(f.objective);
+  o.noise = train::noise_from_name(f.noise);
   o.method = train::method_from_name(f.method);
   o.inducing = f.inducing;
   o.inducing_init = train::inducing_init_from_name(f.inducing_init);

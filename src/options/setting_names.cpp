@@ -54,7 +54,7 @@ std::string rename_settings(std::string message, const std::string& prefix,
 // Each library field with a setting, and that setting's name (FitSettings, or a front end's own:
 // kernel, threads, loo).
 constexpr Setting kFitOptions[] = {
-    {"objective", "objective"}, {"method", "method"}, {"inducing", "inducing"}, {"inducing_init", "inducing_init"},
+    {"objective", "objective"}, {"noise", "noise"}, {"method", "method"}, {"inducing", "inducing"}, {"inducing_init", "inducing_init"},
     {"subset", "subset"}, {"optimize_inducing", "optimize_inducing"}, {"block_rows", "block_rows"},
     {"optimizer.name", "optimizer"}, {"optimizer.max_iterations", "max_iters"}, {"restarts", "restarts"},
     {"seed", "seed"}, {"bounds", "bounds"}, {"priors", "prior"}, {"initial_values", "init"}, {"basis", "basis"},

@@ -320,6 +320,9 @@ json provenance_to_json(const Provenance& p, ModelMethod method) {
       }
       item["selection"] = {{"candidates", std::move(candidates)}, {"chosen", o.chosen}};
     }
+    if (o.correlated_noise_time_scale > 0.0) {
+      item["correlated_noise"] = {{"variance", o.correlated_noise_variance}, {"time_scale", o.correlated_noise_time_scale}};
+    }
     outputs.push_back(std::move(item));
   }
   json dataset = {{"source", p.dataset.source}, {"rows", p.dataset.rows}};
@@ -433,6 +436,10 @@ Provenance provenance_from_json(const json& j) {
             op.candidates.push_back(std::move(candidate));
           }
         }
+      }
+      if (const auto cn = item.find("correlated_noise"); cn != item.end() && cn->is_object()) {
+        read_if(*cn, "variance", op.correlated_noise_variance);
+        read_if(*cn, "time_scale", op.correlated_noise_time_scale);
       }
       p.outputs.push_back(std::move(op));
     }

@@ -31,6 +31,10 @@ ExactGp::ExactGp(Kernel kernel, Eigen::MatrixXd inputs, Eigen::VectorXd targets,
                                               std::to_string(inputs_.rows()) + " input rows");
   }
   if (!basis_.allFinite()) throw Error(ErrorCode::bad_parameter, "exact GP: the basis columns are not finite");
+  if (options_.correlated_noise && options_.correlated_noise->time.size() != inputs_.rows()) {
+    throw Error(ErrorCode::bad_parameter, "exact GP: " + std::to_string(options_.correlated_noise->time.size()) +
+                                              " correlated-noise times but " + std::to_string(inputs_.rows()) + " input rows");
+  }
   check_basis_prior(options_.basis_prior, basis_.cols(), inputs_.rows(), "exact GP");
   workspace_.threads = options_.threads;
 }
@@ -75,8 +79,13 @@ bool ExactGp::factorize(const Eigen::Ref<const Eigen::VectorXd>& theta, Cholesky
     failure = "kernel matrix is not finite";
     return false;
   }
-  const double noise = std::exp(theta[theta.size() - 1]);
-  report = factorize_with_jitter(k, noise, factor_, options_.jitter);
+  const Eigen::Index noise_index = kernel_.parameter_count();
+  const double noise = std::exp(theta[noise_index]);
+  if (options_.correlated_noise) {
+    covariance_ = k;
+    add_correlated_noise(*options_.correlated_noise, theta[noise_index + 1], theta[noise_index + 2], covariance_);
+  }
+  report = factorize_with_jitter(options_.correlated_noise ? covariance_ : k, noise, factor_, options_.jitter);
   if (!report.ok) {
     std::ostringstream msg;
     msg << "Cholesky factorisation of K + noise I failed even with jitter " << report.jitter
@@ -123,10 +132,15 @@ LmlEvaluation ExactGp::log_marginal_likelihood(const Eigen::Ref<const Eigen::Vec
       factor_.col(j).segment(j, rows_n - j) -= alpha_.segment(j, rows_n - j) * alpha_[j];
     }
     const Eigen::Index p = kernel_.parameter_count();
-    result.gradient.resize(p + 1);
+    result.gradient.resize(parameter_count());
     result.gradient.head(p) =
         -0.5 * kernel_gradient_contraction(kernel_, theta.head(p), inputs_, factor_, workspace_);
     result.gradient[p] = -0.5 * std::exp(theta[p]) * factor_.diagonal().sum();
+    if (options_.correlated_noise) {
+      const CorrelatedNoiseContraction c = correlated_noise_contraction(*options_.correlated_noise, theta[p + 1], theta[p + 2], factor_);
+      result.gradient[p + 1] = -0.5 * c.variance;
+      result.gradient[p + 2] = -0.5 * c.time_scale;
+    }
     if (!result.gradient.allFinite()) {
       result.failure = "gradient is not finite";
       return result;
@@ -261,9 +275,14 @@ LmlEvaluation ExactGp::loo_log_probability(const Eigen::Ref<const Eigen::VectorX
       factor_.col(j).segment(j, len) += 0.5 * (alpha_.segment(j, len) * g[j] + g.segment(j, len) * alpha_[j]);
     }
     const Eigen::Index p = kernel_.parameter_count();
-    result.gradient.resize(p + 1);
+    result.gradient.resize(parameter_count());
     result.gradient.head(p) = kernel_gradient_contraction(kernel_, theta.head(p), inputs_, factor_, workspace_);
     result.gradient[p] = std::exp(theta[p]) * factor_.diagonal().sum();
+    if (options_.correlated_noise) {
+      const CorrelatedNoiseContraction c = correlated_noise_contraction(*options_.correlated_noise, theta[p + 1], theta[p + 2], factor_);
+      result.gradient[p + 1] = c.variance;
+      result.gradient[p + 2] = c.time_scale;
+    }
     if (!result.gradient.allFinite()) {
       result.failure = "gradient is not finite";
       return result;

@@ -22,6 +22,7 @@
 #include "detail/fit_objective.hpp"
 #include "gpcomp/train/detail/fit_starts.hpp"
 #include "gpcomp/train/cholesky.hpp"
+#include "gpcomp/train/correlated_noise.hpp"
 #include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/train/kernel_matrix.hpp"
 #include "gpcomp/train/inducing.hpp"
@@ -175,13 +176,53 @@ double physical_memory_bytes() {
   return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
 }
 
+// Correlated noise's default bounds: its variance like the white noise's; its time scale from
+// half the rows' usual step (below it C is white) to ten times the longest run.
+std::vector<ParameterBounds> correlated_noise_bounds(const CorrelatedNoise& noise) {
+  double longest = 0.0;
+  for (const TimeRun& run : noise.runs.runs) longest = std::max(longest, noise.time[run.end - 1] - noise.time[run.begin]);
+  if (!(noise.runs.step > 0.0)) {
+    throw Error(ErrorCode::usage, "FitOptions::noise ou needs runs of two or more rows (every run has one row)");
+  }
+  return {{1e-6, 10.0}, {0.5 * noise.runs.step, std::max(10.0 * longest, noise.runs.step)}};
+}
+
 ParameterSetup make_parameter_setup(const Dataset& data, const FitOptions& options) {
   ParameterSetup setup;
   setup.kernel = Kernel::parse(options.kernel, static_cast<int>(data.input_dim()));
   setup.names = gp_parameter_names(setup.kernel);
+  std::map<std::string, ParameterBounds> kernel_bounds = options.bounds;
+  std::vector<ParameterBounds> noise_bounds;
+  if (options.noise == FitOptions::Noise::ornstein_uhlenbeck) {
+    if (data.time.size() == 0) {
+      throw Error(ErrorCode::usage, "FitOptions::noise ou needs the rows' times (Dataset::time: a time column)");
+    }
+    setup.correlated_noise = std::make_shared<const CorrelatedNoise>(correlated_noise_of(data.time, data.run_labels));
+    const std::vector<ParameterBounds> defaults = correlated_noise_bounds(*setup.correlated_noise);
+    const char* names[] = {kCorrelatedNoiseVarianceName, kCorrelatedNoiseTimeScaleName};
+    for (std::size_t i = 0; i < 2; ++i) {
+      const auto given = kernel_bounds.find(names[i]);
+      noise_bounds.push_back(given != kernel_bounds.end() ? given->second : defaults[i]);
+      if (given != kernel_bounds.end()) kernel_bounds.erase(given);
+      setup.names.emplace_back(names[i]);
+    }
+  }
   check_known_names(keys_of(options.priors), setup.names, "FitOptions::priors");
   check_known_names(keys_of(options.initial_values), setup.names, "FitOptions::initial_values");
-  resolve_log_bounds(setup.kernel, options.bounds, setup.lower, setup.upper);
+  resolve_log_bounds(setup.kernel, kernel_bounds, setup.lower, setup.upper);
+  const Eigen::Index own = setup.lower.size();
+  setup.lower.conservativeResize(own + static_cast<Eigen::Index>(noise_bounds.size()));
+  setup.upper.conservativeResize(setup.lower.size());
+  for (std::size_t i = 0; i < noise_bounds.size(); ++i) {
+    const ParameterBounds& b = noise_bounds[i];
+    const std::string& name = setup.names[static_cast<std::size_t>(own) + i];
+    if (!(std::isfinite(b.lower) && std::isfinite(b.upper) && b.lower > 0.0 && b.upper > b.lower)) {
+      throw Error(ErrorCode::bad_parameter, "bounds of '" + name + "' must satisfy 0 < lower < upper < inf, got " +
+                                                std::to_string(b.lower) + ":" + std::to_string(b.upper));
+    }
+    setup.lower[own + static_cast<Eigen::Index>(i)] = std::log(b.lower);
+    setup.upper[own + static_cast<Eigen::Index>(i)] = std::log(b.upper);
+  }
   setup.priors.resize(setup.names.size());
   for (std::size_t i = 0; i < setup.names.size(); ++i) {
     if (const auto it = options.priors.find(setup.names[i]); it != options.priors.end()) setup.priors[i] = it->second;
@@ -195,6 +236,14 @@ std::vector<Eigen::VectorXd> make_starts(const ParameterSetup& setup, const Eige
                                          int output) {
   std::vector<Eigen::VectorXd> starts;
   starts.push_back(data_driven_start(setup.kernel, z_low, z_high, y_variance, setup.lower, setup.upper));
+  if (setup.correlated_noise) {
+    // A tenth of the targets' variance, correlated over ten steps.
+    const Eigen::Index p = starts[0].size();
+    starts[0].conservativeResize(p + 2);
+    starts[0][p] = std::log(0.1 * (y_variance > 0.0 ? y_variance : 1.0));
+    starts[0][p + 1] = std::log(10.0 * setup.correlated_noise->runs.step);
+    starts[0] = starts[0].cwiseMax(setup.lower).cwiseMin(setup.upper);
+  }
   for (std::size_t i = 0; i < setup.names.size(); ++i) {
     if (const auto it = options.initial_values.find(setup.names[i]); it != options.initial_values.end()) {
       if (!(std::isfinite(it->second) && it->second > 0.0)) {
@@ -214,6 +263,18 @@ std::vector<Eigen::VectorXd> make_starts(const ParameterSetup& setup, const Eige
 
 const char* objective_name(FitOptions::Objective objective) {
   return objective == FitOptions::Objective::loo ? "loo" : "lml";
+}
+
+const char* noise_name(FitOptions::Noise noise) { return noise == FitOptions::Noise::ornstein_uhlenbeck ? "ou" : "white"; }
+
+FitOptions::Noise noise_from_name(const std::string& name) {
+  if (name == "white") return FitOptions::Noise::white;
+  if (name == "ou") return FitOptions::Noise::ornstein_uhlenbeck;
+  throw Error(ErrorCode::usage, "unknown noise '" + name + "' (expected white or ou)");
+}
+
+Dataset rows_for_fit(Dataset data, FitOptions::Noise noise) {
+  return noise == FitOptions::Noise::ornstein_uhlenbeck ? data : without_time(std::move(data));
 }
 
 FitOptions::Objective objective_from_name(const std::string& name) {
@@ -701,6 +762,10 @@ FitPlan plan_fit(const Dataset& data, const FitOptions& options, const RowSplit&
   plan.setup = make_parameter_setup(data, options);
   std::tie(plan.method, plan.method_reason) = choose_method(n, options, plan.setup.kernel);
   if (options.objective == FitOptions::Objective::loo) require_exact_gp(plan.method, "FitOptions::objective loo");
+  if (options.noise == FitOptions::Noise::ornstein_uhlenbeck && plan.method != ModelMethod::exact) {
+    throw Error(ErrorCode::usage, std::string("FitOptions::noise ou needs the exact method, which keeps every row's time (method ") +
+                                      method_name(plan.method) + ")");
+  }
   plan.rbd = options.basis == BasisFamily::rbd;
   plan.shared_basis = plan.rbd && options.rigid_body.share == RigidBodyBasisOptions::Share::outputs && data.output_dim() > 1;
   check_basis_options(data, options, plan);
@@ -906,6 +971,11 @@ void write_provenance(const Dataset& data, const FitPlan& plan, const FitOptions
     o.log_marginal_likelihood = r.log_marginal_likelihood;
     o.loo_log_probability = r.loo_log_probability;
     o.best_start = r.best_start;
+    if (plan.setup.correlated_noise) {
+      const Eigen::Index n = r.log_parameters.size();
+      o.correlated_noise_variance = std::exp(r.log_parameters[n - 2]);
+      o.correlated_noise_time_scale = std::exp(r.log_parameters[n - 1]);
+    }
   }
 }
 

@@ -1,6 +1,7 @@
 #include "detail/fit_objective.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "gpcomp/train/exact_gp.hpp"
@@ -20,7 +21,8 @@ class ExactObjective final : public FitObjective {
   ExactObjective(const FitParameters& parameters, const Eigen::MatrixXd& z, const Eigen::VectorXd& y,
                  FitOptions::Objective objective, const JitterPolicy& jitter, const Eigen::MatrixXd& h,
                  const BasisPrior& basis_prior)
-      : loo_(objective == FitOptions::Objective::loo), gp_(parameters.kernel, z, y, options(jitter, basis_prior), h) {
+      : loo_(objective == FitOptions::Objective::loo),
+        gp_(parameters.kernel, z, y, options(jitter, basis_prior, parameters.correlated_noise), h) {
     names = parameters.names;
     lower = parameters.lower;
     upper = parameters.upper;
@@ -66,7 +68,11 @@ class ExactObjective final : public FitObjective {
     ExactPosterior posterior = gp_.posterior(x);
     OutputModel out;
     out.kernel = gp_.kernel();
-    out.log_parameters = x;
+    // The predictor's parameters: the kernel's, then the noise of a new observation, which with
+    // correlated noise is s_n^2 + s_c^2 (correlated_noise.hpp).
+    const Eigen::Index noise = gp_.kernel().parameter_count();
+    out.log_parameters = x.head(noise + 1);
+    if (gp_.options().correlated_noise) out.log_parameters[noise] = std::log(std::exp(x[noise]) + std::exp(x[noise + 1]));
     out.alpha = std::move(posterior.alpha);
     if (keep_variance) out.cholesky = std::move(posterior.cholesky);
     out.jitter = posterior.jitter;
@@ -85,10 +91,12 @@ class ExactObjective final : public FitObjective {
   }
 
  private:
-  static ExactGpOptions options(const JitterPolicy& jitter, const BasisPrior& basis_prior) {
+  static ExactGpOptions options(const JitterPolicy& jitter, const BasisPrior& basis_prior,
+                                std::shared_ptr<const CorrelatedNoise> correlated_noise) {
     ExactGpOptions o;
     o.jitter = jitter;
     o.basis_prior = basis_prior;
+    o.correlated_noise = std::move(correlated_noise);
     o.threads = 1;  // starts run concurrently instead
     return o;
   }

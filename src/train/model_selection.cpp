@@ -64,9 +64,8 @@ SelectedFit select_by_blocks(const Dataset& data, const FitOptions& options, con
   FitOptions base = options;
   base.progress = nullptr;
   const std::vector<Fold> folds = guarded_blocks(data, selection);
-  // The fits need no times (they would measure the residual's autocorrelation on every fold).
-  const Dataset untimed = without_time(data);
-  const CrossValidationResult cv = cross_validate(untimed, kernels, base, folds, cv_options);
+  const Dataset fitted = rows_for_fit(data, options.noise);
+  const CrossValidationResult cv = cross_validate(fitted, kernels, base, folds, cv_options);
 
   SelectedFit out;
   out.selection.blocks = selection.blocks;
@@ -97,7 +96,7 @@ SelectedFit select_by_blocks(const Dataset& data, const FitOptions& options, con
     if (!used[c]) continue;
     FitOptions candidate = options;
     candidate.kernel = candidates[c].kernel;
-    fits[c] = fit_gp(untimed, candidate);
+    fits[c] = fit_gp(fitted, candidate);
     seconds += fits[c].seconds;
   }
   const std::size_t first = out.selection.outputs.front().chosen;

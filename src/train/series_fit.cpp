@@ -42,8 +42,7 @@ SeriesFitResult fit_series(const Dataset& data, const FitOptions& options, const
     out.fit = std::move(selected.fit);
     out.selection = std::move(selected.selection);
   } else {
-    // Without its times: the fit would measure the autocorrelation again, on the rows kept.
-    out.fit = fit_gp(without_time(rows), options);
+    out.fit = fit_gp(rows_for_fit(rows, options.noise), options);
   }
 
   runtime::Provenance& prov = out.fit.model.provenance;

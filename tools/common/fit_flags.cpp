@@ -35,6 +35,11 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
                  "What to maximise: lml (log marginal likelihood) or loo (leave-one-out log predictive "
                  "probability, R&W 5.4.2; about twice the cost per evaluation). Reports give both")
       ->capture_default_str()->check(CLI::IsMember({"lml", "loo"}));
+  app.add_option("--noise", f.noise,
+                 "The noise model: white (i.i.d.), or ou, which adds noise correlated in time over the rows' times "
+                 "(--time; within each run): s_c^2 exp(-|t - t'| / l_c), fitted with the hyperparameters and left out at "
+                 "prediction. Exact method only")
+      ->capture_default_str()->check(CLI::IsMember({"white", "ou"}));
   app.add_option("--method", f.method,
                  "exact GP, sod (exact GP on --inducing rows), fitc or vfe (sparse, --inducing inducing inputs); "
                  "auto: exact up to 5000 rows, vfe beyond")

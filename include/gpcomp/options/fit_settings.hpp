@@ -18,6 +18,7 @@ namespace gpcomp::options {
 
 struct FitSettings {
   std::string objective = "lml";       // lml or loo (train::objective_from_name)
+  std::string noise = "white";         // white or ou (train::noise_from_name)
   std::string method = "auto";         // auto, exact, sod, fitc, vfe
   long inducing = 0;                   // 0: the method's default (FitOptions::inducing)
   std::string inducing_init = "kmeans";

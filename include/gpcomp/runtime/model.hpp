@@ -64,6 +64,11 @@ struct OutputProvenance {
   };
   std::vector<Candidate> candidates;
   std::string chosen;  // the chosen candidate's name
+  // Noise correlated in time, in the training covariance only (train/correlated_noise.hpp): its
+  // variance s_c^2 (standardised units; part of the stored noise variance) and time scale l_c [s].
+  // 0: white noise.
+  double correlated_noise_variance = 0.0;
+  double correlated_noise_time_scale = 0.0;
 };
 
 struct Provenance {

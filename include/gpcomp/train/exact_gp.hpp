@@ -8,6 +8,8 @@
 // W is formed once (LAPACK dpotri) and all gradients are contracted against it in one pass per
 // kernel term (kernel_matrix.hpp); for the noise, dKy/dlog s_n^2 = s_n^2 I gives -1/2 s_n^2 tr W.
 // The jitter starts at zero and grows only if the factorisation fails (cholesky.hpp).
+// With correlated noise C (ExactGpOptions::correlated_noise), Ky = K + C + (s_n^2 + jitter) I and
+// its two log-parameters follow the noise's, their gradients contracted against the same W.
 //
 // With explicit basis columns H (N x p, basis.hpp), beta ~ N(0, B) integrated out (R&W sec. 2.7):
 //   A     = B^-1 + H^T Ky^-1 H = R R^T,   c = H^T alpha,   beta_mean = A^-1 c
@@ -35,12 +37,14 @@
 // variances are in the standardised units the GP is built on.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include <Eigen/Core>
 
 #include "gpcomp/train/basis.hpp"
 #include "gpcomp/train/cholesky.hpp"
+#include "gpcomp/train/correlated_noise.hpp"
 #include "gpcomp/train/kernel_matrix.hpp"
 #include "gpcomp/runtime/kernel.hpp"
 
@@ -50,6 +54,9 @@ struct ExactGpOptions {
   JitterPolicy jitter;
   BasisPrior basis_prior;  // used when the GP has basis columns
   int threads = 0;  // for the O(N^2) kernel passes; 0 = all hardware threads
+  // Noise correlated in time (correlated_noise.hpp), shared and immutable; none when null. Its
+  // two log-parameters follow the noise's: theta = (kernel, log s_n^2, log s_c^2, log l_c).
+  std::shared_ptr<const CorrelatedNoise> correlated_noise;
 };
 
 struct LmlEvaluation {
@@ -89,7 +96,8 @@ class ExactGp {
           Eigen::MatrixXd basis = {});
 
   const runtime::Kernel& kernel() const { return kernel_; }
-  Eigen::Index parameter_count() const { return kernel_.parameter_count() + 1; }
+  // The kernel's, the noise's and, with correlated noise, its two.
+  Eigen::Index parameter_count() const { return kernel_.parameter_count() + 1 + (options_.correlated_noise ? 2 : 0); }
   Eigen::Index rows() const { return inputs_.rows(); }
   const Eigen::MatrixXd& inputs() const { return inputs_; }
   const Eigen::VectorXd& targets() const { return targets_; }
@@ -138,6 +146,7 @@ class ExactGp {
   Eigen::MatrixXd basis_;        // H
   Eigen::MatrixXd basis_solve_;  // Ky^-1 H
   Eigen::MatrixXd basis_factor_; // R, lower Cholesky factor of A
+  Eigen::MatrixXd covariance_;   // K + C with correlated noise (lower triangle)
   Eigen::VectorXd beta_;
   KernelMatrixWorkspace workspace_;
   Eigen::MatrixXd factor_;

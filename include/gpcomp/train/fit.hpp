@@ -98,6 +98,13 @@ struct FitOptions {
   BasisPrior basis_prior;
   RigidBodyBasisOptions rigid_body;  // basis rbd: the nominal chain and how the data maps onto it
   Objective objective = Objective::lml;
+  // white: i.i.d. noise s_n^2 I. ornstein_uhlenbeck: also noise correlated in time over the rows'
+  // times (Dataset::time, runs by Dataset::run_labels), s_c^2 exp(-|t - t'| / l_c) inside a run
+  // (correlated_noise.hpp), with the parameters correlated_noise_variance and
+  // correlated_noise_time_scale [s]. Exact method only; left out at prediction, where the model's
+  // noise variance is s_n^2 + s_c^2.
+  enum class Noise { white, ornstein_uhlenbeck };
+  Noise noise = Noise::white;
   OptimizerSettings optimizer;
   int restarts = 0;
   std::uint64_t seed = 0;
@@ -194,6 +201,14 @@ double exact_fit_bytes(Eigen::Index n, const runtime::Kernel& kernel);
 // "lml" / "loo", and back; objective_from_name throws gpcomp::Error(usage) on other names.
 const char* objective_name(FitOptions::Objective objective);
 FitOptions::Objective objective_from_name(const std::string& name);
+// "white" / "ou", and back; noise_from_name throws gpcomp::Error(usage) on other names.
+const char* noise_name(FitOptions::Noise noise);
+FitOptions::Noise noise_from_name(const std::string& name);
+
+// The rows as a fit with `noise` needs them: with their times and run labels for
+// ornstein_uhlenbeck, without them for white noise (given times, fit_gp measures the residual's
+// autocorrelation for its report, which a caller that already measured it does not need).
+Dataset rows_for_fit(Dataset data, FitOptions::Noise noise);
 
 // Closed-form leave-one-out (objective loo, cross-validation's LOO) needs an exact GP: throws
 // gpcomp::Error(usage) "<what> needs an exact GP ..." for any other method. The one such check.

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include "gpcomp/train/correlated_noise.hpp"
 #include "gpcomp/train/fit.hpp"
 #include "gpcomp/runtime/model.hpp"
 
@@ -27,6 +28,9 @@ namespace gpcomp::train::detail {
 // What every method shares: the kernel, its parameter names, log bounds and priors.
 struct FitParameters {
   runtime::Kernel kernel;
+  // FitOptions::Noise::ornstein_uhlenbeck: the training rows' times; its two parameters follow
+  // the noise's in `names` (exact_gp.hpp). Null: white noise.
+  std::shared_ptr<const CorrelatedNoise> correlated_noise;
   std::vector<std::string> names;
   Eigen::VectorXd lower, upper;
   std::vector<Prior> priors;

@@ -1,0 +1,272 @@
+// Noise correlated in time (train/correlated_noise.hpp): the covariance against its definition,
+// the exact GP's LML and LOO with it against an independent dense computation and finite
+// differences, and fit_gp with FitOptions::Noise::ornstein_uhlenbeck: what the model stores, its
+// provenance round trip, and the errors for what it cannot do.
+#include "gpcomp/train/correlated_noise.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <random>
+#include <span>
+#include <string>
+
+#include <Eigen/Cholesky>
+
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/fit.hpp"
+#include "test_support.hpp"
+
+namespace gpcomp::train {
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using runtime::Kernel;
+
+// Through the model file's JSON bytes and back.
+runtime::Model round_trip(const runtime::Model& model) {
+  const std::string bytes = runtime::model_to_bytes(model, runtime::ModelEncoding::json);
+  return runtime::model_from_bytes(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()),
+                                   runtime::ModelEncoding::json);
+}
+
+// Two runs (labels 1 and 2) of `per_run` rows, `step` seconds apart, with a jittered clock.
+CorrelatedNoise two_runs(Index per_run, double step) {
+  VectorXd time(2 * per_run), labels(2 * per_run);
+  for (Index i = 0; i < 2 * per_run; ++i) {
+    labels[i] = i < per_run ? 1.0 : 2.0;
+    time[i] = step * (static_cast<double>(i % per_run) + 0.1 * std::sin(static_cast<double>(i)));
+  }
+  return correlated_noise_of(time, labels);
+}
+
+// C by its definition, pair by pair.
+MatrixXd reference_c(const CorrelatedNoise& noise, double variance, double scale) {
+  const Index n = noise.time.size();
+  MatrixXd c = MatrixXd::Zero(n, n);
+  for (const TimeRun& a : noise.runs.runs) {
+    for (Index i = a.begin; i < a.end; ++i) {
+      for (Index j = a.begin; j < a.end; ++j) c(i, j) = variance * std::exp(-std::abs(noise.time[i] - noise.time[j]) / scale);
+    }
+  }
+  return c;
+}
+
+TEST(CorrelatedNoise, CovarianceMatchesItsDefinitionAndIsZeroAcrossRuns) {
+  const CorrelatedNoise noise = two_runs(6, 0.01);
+  ASSERT_EQ(noise.runs.runs.size(), 2u);
+  MatrixXd lower = MatrixXd::Constant(12, 12, 0.5);
+  add_correlated_noise(noise, std::log(0.3), std::log(0.02), lower);
+  const MatrixXd expected = reference_c(noise, 0.3, 0.02);
+  for (Index j = 0; j < 12; ++j) {
+    for (Index i = j; i < 12; ++i) EXPECT_NEAR(lower(i, j), 0.5 + expected(i, j), 1e-15) << i << "," << j;
+  }
+  EXPECT_EQ(lower(7, 2), 0.5);  // rows of different runs
+  EXPECT_DOUBLE_EQ(lower(3, 3), 0.8);
+  EXPECT_EQ(lower(0, 5), 0.5);  // the strict upper triangle is left alone
+}
+
+TEST(CorrelatedNoise, RowsOfASubsetKeepTheirTimesAndRuns) {
+  const CorrelatedNoise noise = two_runs(5, 0.01);
+  VectorXd labels(10);
+  for (Index i = 0; i < 10; ++i) labels[i] = i < 5 ? 1.0 : 2.0;
+  const CorrelatedNoise kept = correlated_noise_rows(noise, {0, 2, 4, 5, 9}, labels);
+  ASSERT_EQ(kept.time.size(), 5);
+  EXPECT_EQ(kept.time[3], noise.time[5]);
+  ASSERT_EQ(kept.runs.runs.size(), 2u);
+  EXPECT_EQ(kept.runs.runs[1].begin, 3);
+}
+
+// LML of y under K + C + s_n^2 I, dense and independent of the engine's kernel matrices.
+double reference_lml(const Kernel& kernel, const VectorXd& theta, const MatrixXd& z, const VectorXd& y,
+                     const CorrelatedNoise& noise) {
+  const Index n = z.rows(), p = kernel.parameter_count();
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rz = z;
+  MatrixXd ky = reference_c(noise, std::exp(theta[p + 1]), std::exp(theta[p + 2]));
+  for (Index i = 0; i < n; ++i) {
+    for (Index j = 0; j < n; ++j) ky(i, j) += kernel.evaluate(theta.data(), rz.row(i).data(), rz.row(j).data());
+  }
+  ky.diagonal().array() += std::exp(theta[p]);
+  const Eigen::LLT<MatrixXd> llt(ky);
+  const double half_log_det = MatrixXd(llt.matrixL()).diagonal().array().log().sum();
+  return -0.5 * y.dot(llt.solve(y)) - half_log_det - 0.5 * static_cast<double>(n) * std::log(2.0 * std::numbers::pi);
+}
+
+struct Problem {
+  Kernel kernel;
+  MatrixXd z;
+  VectorXd y;
+  VectorXd theta;
+  std::shared_ptr<const CorrelatedNoise> noise;
+};
+
+Problem small_problem() {
+  Problem p{Kernel::parse("se_ard", 2), test_support::random_normal(30, 2, 5), test_support::random_normal(30, 1, 6).col(0),
+            VectorXd(6), std::make_shared<const CorrelatedNoise>(two_runs(15, 0.01))};
+  p.theta << std::log(0.8), std::log(0.9), std::log(1.3), std::log(0.05), std::log(0.4), std::log(0.03);
+  return p;
+}
+
+double central_difference(const std::function<double(const VectorXd&)>& f, const VectorXd& x, Index k) {
+  const double h = 1e-5;
+  VectorXd a = x, b = x;
+  a[k] += h;
+  b[k] -= h;
+  return (f(a) - f(b)) / (2.0 * h);
+}
+
+TEST(CorrelatedNoise, ExactLmlMatchesDenseComputationAndItsGradientFiniteDifferences) {
+  const Problem p = small_problem();
+  ExactGpOptions options;
+  options.correlated_noise = p.noise;
+  for (const bool with_basis : {false, true}) {
+    MatrixXd h;
+    if (with_basis) {
+      h.resize(30, 2);
+      h.col(0).setOnes();
+      h.col(1) = p.z.col(0);
+    }
+    ExactGp gp(p.kernel, p.z, p.y, options, h);
+    ASSERT_EQ(gp.parameter_count(), 6);
+    const LmlEvaluation e = gp.log_marginal_likelihood(p.theta, true);
+    ASSERT_TRUE(e.ok) << e.failure;
+    if (!with_basis) {
+      EXPECT_NEAR(e.value, reference_lml(p.kernel, p.theta, p.z, p.y, *p.noise), 1e-10 * std::abs(e.value));
+    }
+    const auto lml = [&](const VectorXd& t) { return gp.log_marginal_likelihood(t, false).value; };
+    for (Index k = 0; k < 6; ++k) {
+      EXPECT_NEAR(e.gradient[k], central_difference(lml, p.theta, k), 1e-6 * std::max(1.0, std::abs(e.gradient[k])))
+          << "parameter " << k << (with_basis ? " with a basis" : "");
+    }
+  }
+  // The correlated part changes the value: it is not ignored.
+  ExactGp white(p.kernel, p.z, p.y);
+  EXPECT_GT(std::abs(white.log_marginal_likelihood(p.theta.head(4), false).value -
+                     ExactGp(p.kernel, p.z, p.y, options).log_marginal_likelihood(p.theta, false).value),
+            1e-3);
+}
+
+TEST(CorrelatedNoise, LooGradientMatchesFiniteDifferences) {
+  const Problem p = small_problem();
+  ExactGpOptions options;
+  options.correlated_noise = p.noise;
+  ExactGp gp(p.kernel, p.z, p.y, options);
+  const LmlEvaluation e = gp.loo_log_probability(p.theta, true);
+  ASSERT_TRUE(e.ok) << e.failure;
+  const auto loo = [&](const VectorXd& t) { return gp.loo_log_probability(t, false).value; };
+  for (Index k = 0; k < 6; ++k) {
+    EXPECT_NEAR(e.gradient[k], central_difference(loo, p.theta, k), 1e-6 * std::max(1.0, std::abs(e.gradient[k]))) << k;
+  }
+}
+
+TEST(CorrelatedNoise, ExactGpRefusesTimesOfAnotherRowCount) {
+  const Problem p = small_problem();
+  ExactGpOptions options;
+  options.correlated_noise = std::make_shared<const CorrelatedNoise>(two_runs(4, 0.01));
+  EXPECT_THROW(ExactGp(p.kernel, p.z, p.y, options), Error);
+}
+
+// Two runs of a smooth function of x plus white noise and AR(1) noise (a correlated disturbance
+// of standard deviation 0.3, correlation time 0.1 s at 10 ms rows).
+Dataset disturbed_log(Index per_run, unsigned seed) {
+  const Index n = 2 * per_run;
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  MatrixXd x(n, 1), y(n, 1);
+  VectorXd time(n), runs(n);
+  const double phi = std::exp(-0.01 / 0.1);
+  double ar = 0.0;
+  for (Index i = 0; i < n; ++i) {
+    if (i % per_run == 0) ar = 0.3 * normal(rng);
+    ar = phi * ar + 0.3 * std::sqrt(1.0 - phi * phi) * normal(rng);
+    time[i] = 0.01 * static_cast<double>(i % per_run);
+    runs[i] = i < per_run ? 1.0 : 2.0;
+    x(i, 0) = std::sin(0.7 * time[i] + static_cast<double>(i / per_run)) * 2.0;
+    y(i, 0) = std::sin(2.0 * x(i, 0)) + ar + 0.05 * normal(rng);
+  }
+  Dataset data = make_dataset(x, y, {"x"}, {"y"});
+  data.time = time;
+  data.run_labels = runs;
+  return data;
+}
+
+TEST(CorrelatedNoiseFit, FindsTheDisturbanceAndStoresTheNoiseOfANewObservation) {
+  const Dataset data = disturbed_log(200, 11);
+  FitOptions options;
+  options.kernel = "se";
+  options.noise = FitOptions::Noise::ornstein_uhlenbeck;
+  options.restarts = 1;
+  const FitResult fit = fit_gp(data, options);
+  const OutputFitReport& r = fit.outputs[0];
+  ASSERT_EQ(r.parameter_names.size(), 5u);
+  EXPECT_EQ(r.parameter_names[3], kCorrelatedNoiseVarianceName);
+  EXPECT_EQ(r.parameter_names[4], kCorrelatedNoiseTimeScaleName);
+  // The disturbance's time scale (0.1 s) and its share of the standardised variance.
+  const double scale = std::exp(r.log_parameters[4]);
+  EXPECT_GT(scale, 0.03);
+  EXPECT_LT(scale, 0.4);
+  const double sn2 = std::exp(r.log_parameters[2]), sc2 = std::exp(r.log_parameters[3]);
+  EXPECT_GT(sc2, 5.0 * sn2);
+  // The model predicts without C: its parameters are the kernel's and s_n^2 + s_c^2.
+  const runtime::OutputModel& m = fit.model.outputs[0];
+  ASSERT_EQ(m.log_parameters.size(), 3);
+  EXPECT_NEAR(m.noise_variance(), sn2 + sc2, 1e-12 * (sn2 + sc2));
+  EXPECT_EQ(m.alpha.size(), data.rows());
+  const runtime::OutputProvenance& prov = fit.model.provenance.outputs[0];
+  EXPECT_DOUBLE_EQ(prov.correlated_noise_variance, sc2);
+  EXPECT_DOUBLE_EQ(prov.correlated_noise_time_scale, scale);
+  const runtime::Model back = round_trip(fit.model);
+  EXPECT_DOUBLE_EQ(back.provenance.outputs[0].correlated_noise_time_scale, scale);
+  EXPECT_DOUBLE_EQ(back.provenance.outputs[0].correlated_noise_variance, sc2);
+
+  // A white-noise fit of the same rows reads the disturbance as signal or noise, never as C.
+  FitOptions white = options;
+  white.noise = FitOptions::Noise::white;
+  const FitResult plain = fit_gp(data, white);
+  EXPECT_EQ(plain.outputs[0].parameter_names.size(), 3u);
+  EXPECT_EQ(plain.model.provenance.outputs[0].correlated_noise_time_scale, 0.0);
+  const runtime::Model plain_back = round_trip(plain.model);
+  EXPECT_EQ(plain_back.provenance.outputs[0].correlated_noise_time_scale, 0.0);
+}
+
+TEST(CorrelatedNoiseFit, BoundsAndInitialValuesByName) {
+  const Dataset data = disturbed_log(60, 12);
+  FitOptions options;
+  options.kernel = "se";
+  options.noise = FitOptions::Noise::ornstein_uhlenbeck;
+  options.optimizer.name = "none";
+  options.initial_values = {{kCorrelatedNoiseTimeScaleName, 0.05}, {kCorrelatedNoiseVarianceName, 0.2}};
+  const FitResult fit = fit_gp(data, options);
+  EXPECT_NEAR(std::exp(fit.outputs[0].log_parameters[4]), 0.05, 1e-12);
+  EXPECT_NEAR(std::exp(fit.outputs[0].log_parameters[3]), 0.2, 1e-12);
+  options.optimizer.name = "ceres:bfgs";
+  options.initial_values.clear();
+  options.bounds = {{kCorrelatedNoiseTimeScaleName, {0.2, 0.3}}};
+  const FitResult bounded = fit_gp(data, options);
+  const double scale = std::exp(bounded.outputs[0].log_parameters[4]);
+  EXPECT_GE(scale, 0.2 * (1 - 1e-9));
+  EXPECT_LE(scale, 0.3 * (1 + 1e-9));
+}
+
+TEST(CorrelatedNoiseFit, ClearErrorsForWhatItCannotDo) {
+  Dataset data = disturbed_log(60, 13);
+  FitOptions options;
+  options.noise = FitOptions::Noise::ornstein_uhlenbeck;
+  options.method = runtime::ModelMethod::vfe;
+  options.inducing = 10;
+  EXPECT_TRUE(test_support::contains(test_support::error_message([&] { fit_gp(data, options); }, ErrorCode::usage), "needs the exact method"));
+  options.method = runtime::ModelMethod::exact;
+  EXPECT_TRUE(test_support::contains(test_support::error_message([&] { fit_gp(without_time(data), options); }, ErrorCode::usage), "needs the rows' times"));
+  EXPECT_EQ(noise_from_name("ou"), FitOptions::Noise::ornstein_uhlenbeck);
+  EXPECT_STREQ(noise_name(FitOptions::Noise::white), "white");
+  EXPECT_TRUE(test_support::contains(test_support::error_message([] { noise_from_name("pink"); }, ErrorCode::usage), "expected white or ou"));
+}
+
+}  // namespace
+}  // namespace gpcomp::train
