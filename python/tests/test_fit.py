@@ -213,3 +213,32 @@ def test_time_thins_the_rows_and_selects_each_output_on_held_out_blocks():
         gpcomp.fit(x, y, time=t, run=run[:10])
     with pytest.raises(gpcomp.errors.UsageError, match="run labels need the rows' time"):
         gpcomp.fit(x, y, run=run)
+
+
+def test_noise_ou_models_the_correlated_noise_over_the_times_and_leaves_it_out_at_prediction():
+    # A line plus AR(1) noise of correlation time 0.1 s (10 ms rows) and a little white noise.
+    rng = np.random.default_rng(7)
+    n = 300
+    t = 0.01 * (np.arange(n) % 150)
+    run = np.where(np.arange(n) < 150, 1, 2)
+    x = rng.standard_normal((n, 1))
+    phi = np.exp(-0.1)
+    e = np.zeros(n)
+    for i in range(n):
+        e[i] = rng.standard_normal() if i % 150 == 0 else phi * e[i - 1] + np.sqrt(1 - phi**2) * rng.standard_normal()
+    y = np.sin(2 * x[:, 0]) + 0.3 * e + 0.02 * rng.standard_normal(n)
+    model = gpcomp.fit(x, y, kernel="se", noise="ou", restarts=0, time=t, run=run, thin="none")
+    hyper = model.report["outputs"][0]["hyperparameters"]
+    assert 0.02 < hyper["correlated_noise_time_scale"] < 0.5, hyper
+    assert hyper["correlated_noise_variance"] > 5 * hyper["noise_variance"], hyper
+    recorded = model.to_dict()["provenance"]["outputs"][0]["correlated_noise"]
+    assert recorded["time_scale"] == pytest.approx(hyper["correlated_noise_time_scale"], rel=1e-12)
+    assert "noise='ou'" in model.to_dict()["provenance"]["command_line"]
+    # A new observation's noise includes the correlated part (standardised units x scale^2).
+    _, latent = model.predict(x[:5], return_std=True)
+    _, observed = model.predict(x[:5], return_std=True, kind="observation")
+    assert np.all(observed**2 - latent**2 > 0.5 * 0.09)
+    with pytest.raises(gpcomp.errors.UsageError, match="noise ou needs the rows' times"):
+        gpcomp.fit(x, y, noise="ou")
+    with pytest.raises(gpcomp.errors.UsageError, match="unknown noise 'pink'"):
+        gpcomp.fit(x, y, noise="pink")

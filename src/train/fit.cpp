@@ -195,7 +195,7 @@ ParameterSetup make_parameter_setup(const Dataset& data, const FitOptions& optio
   std::vector<ParameterBounds> noise_bounds;
   if (options.noise == FitOptions::Noise::ornstein_uhlenbeck) {
     if (data.time.size() == 0) {
-      throw Error(ErrorCode::usage, "FitOptions::noise ou needs the rows' times (Dataset::time: a time column)");
+      throw Error(ErrorCode::usage, "FitOptions::noise ou needs the rows' times (a time column)");
     }
     setup.correlated_noise = std::make_shared<const CorrelatedNoise>(correlated_noise_of(data.time, data.run_labels));
     const std::vector<ParameterBounds> defaults = correlated_noise_bounds(*setup.correlated_noise);

@@ -55,6 +55,23 @@ json_check "$work/sel.json" 'd["provenance"]["selection"]["blocks"] == 4 and d["
 json_check "$work/sel.json" 'len(d["provenance"]["outputs"][0]["selection"]["candidates"]) == 2'
 json_check "$work/sel.json" 'd["provenance"]["dataset"]["rows"] == 500 and d["provenance"]["thinning"]["rows"] < 500'
 expect 0 'held-out NLPD: basis alone' -- "$gp_fit" --data "$data" --basis linear --restarts 0 --out "$work/sel.json"
+# --noise ou: noise correlated in time over the t column. Refused without a time column and with a
+# sparse method, before any file is written; fitted, the model keeps the kernel's parameters and
+# s_n^2 + s_c^2, and records s_c^2 and l_c.
+expect 2 'pink not in {white,ou}' -- "$gp_fit" --data "$data" --noise pink --out "$work/ou.json"
+expect 2 "--noise ou needs the rows' times \(a time column\)" -- "$gp_fit" --data "$data" --noise ou --time none --out "$work/ou.json"
+expect 2 '--noise ou needs the exact method' -- "$gp_fit" --data "$data" --noise ou --method vfe --inducing 20 --out "$work/ou.json"
+[ -e "$work/ou.json" ] && fail "a refused --noise left a model file"
+json=$("$gp_fit" --data "$data" --noise ou --restarts 0 --json --quiet --out "$work/ou.json") || fail "gp-fit --noise ou exited $?"
+python3 - "$json" "$work/ou.json" <<'PY' || fail "gp-fit --noise ou: the correlated noise is not reported and recorded"
+import json, math, sys
+r, m = json.loads(sys.argv[1]), json.load(open(sys.argv[2]))
+value = r["outputs"][0]["hyperparameters"]
+assert {"correlated_noise_variance", "correlated_noise_time_scale", "noise_variance"} <= set(value), value
+c = m["provenance"]["outputs"][0]["correlated_noise"]
+assert math.isclose(c["time_scale"], value["correlated_noise_time_scale"], rel_tol=1e-9), (c, value)
+assert c["variance"] > 0
+PY
 # SOURCE_DATE_EPOCH fixes fitted_at; anything but whole non-negative seconds is refused before the fit.
 expect 2 "SOURCE_DATE_EPOCH must be whole seconds since 1970, got '12x'" -- env SOURCE_DATE_EPOCH=12x "$gp_fit" --data "$data" --out "$work/epoch.json"
 [ -e "$work/epoch.json" ] && fail "a bad SOURCE_DATE_EPOCH left a model file"

@@ -7,15 +7,17 @@ URDF and acceleration recipe this script shares. The training rows are every 16t
 row of trajectories 1-8 (160, 80 and 40 ms apart: 1x, 2x and 4x the rows), written with the time
 t = t_index x 0.01 s and the run column traj. For each: the rbd basis alone (--kernel none), the
 defaults with the rbd basis (--basis rbd: --thin auto --select blocked:5) and, where --old lists
-the spacing, the fit before thinning and selection (--thin none --select none). gp-fit --restarts
-1 --threads 2, then gp-eval on the test rows. Prints per model and joint the test SMSE and 2-sigma
+the spacing, the fit before thinning and selection (--thin none --select none), and where --ou lists
+it, the rbd basis + SE-ARD with noise correlated in time on every row (--noise ou --thin none
+--select none). --models picks which of the first two run. gp-fit --restarts 1 --threads 2, then
+gp-eval on the test rows. Prints per model and joint the test SMSE and 2-sigma
 coverage, the rows kept and each joint's choice, and the fit's seconds.
 
 Reads ../shared/data/baxter/baxter_trajectories.csv (beside the repository, not part of it) and
 says so and exits 0 when it is absent.
 
 Usage: /usr/bin/python3 tools/bench/baxter_time.py [--build build] [--work /tmp/gpcomp-baxter-time]
-       [--every 16,8,4] [--old 16]
+       [--every 16,8,4] [--old 16] [--ou 16] [--models "basis alone,defaults"]
 """
 import argparse
 import csv
@@ -47,6 +49,8 @@ def main():
     parser.add_argument("--work", default="/tmp/gpcomp-baxter-time")
     parser.add_argument("--every", default="16,8,4")
     parser.add_argument("--old", default="16", help="spacings (every) at which to fit --thin none --select none too")
+    parser.add_argument("--ou", default="", help="spacings (every) at which to fit --noise ou --thin none --select none")
+    parser.add_argument("--models", default="basis alone,defaults", help="which of 'basis alone' and 'defaults' to fit")
     args = parser.parse_args()
     if not os.path.exists(bx.BAXTER):
         print(f"baxter_time: {bx.BAXTER} is not here; nothing to measure", file=sys.stderr)
@@ -62,8 +66,11 @@ def main():
     rbd = ["--basis", "rbd", "--urdf", bx.URDF, "--run", "traj"]
     models = {"basis alone": ["--kernel", "none", "--thin", "none", "--select", "none"],
               "defaults": [],
-              "no thinning, no selection": ["--thin", "none", "--select", "none"]}
+              "no thinning, no selection": ["--thin", "none", "--select", "none"],
+              "noise ou, every row": ["--noise", "ou", "--thin", "none", "--select", "none"]}
     old = [int(e) for e in args.old.split(",") if e]
+    ou = [int(e) for e in args.ou.split(",") if e]
+    chosen_models = [m.strip() for m in args.models.split(",") if m.strip()]
     print(f"test: {len(test)} rows of trajectories 9-10 (every 4th); gp-fit --basis rbd --restarts 1 --threads 2")
     print("| training rows (spacing) | model | rows kept | SMSE " + " | ".join(bx.JOINTS) + " | 2-sigma coverage | "
           "chosen | fit s |")
@@ -74,6 +81,10 @@ def main():
         write_split(train_csv, train)
         for name, flags in models.items():
             if name.startswith("no thinning") and every not in old:
+                continue
+            if name.startswith("noise ou") and every not in ou:
+                continue
+            if name in ("basis alone", "defaults") and name not in chosen_models:
                 continue
             model = os.path.join(args.work, f"model_{every}_{name.replace(' ', '_').replace(',', '')}.json")
             begin = time.time()
@@ -92,6 +103,11 @@ def main():
                                            f"{sum(c != 'basis alone' for c in chosen)} basis + kernel"
             print(f"| {len(train)} ({10 * every} ms) | {name} | {fit['thinning']['rows_kept']} | {smse} | "
                   f"{min(cover):.0f}-{max(cover):.0f} % | {picks} | {seconds:.0f} |", flush=True)
+            if name.startswith("noise ou"):
+                with open(model) as f:
+                    outs = json.load(f)["provenance"]["outputs"]
+                print("  correlated noise time scale [s]: " + ", ".join(
+                    f"{o['correlated_noise']['time_scale']:.3g}" for o in outs), flush=True)
     return 0
 
 

@@ -7,11 +7,12 @@
 # 1200, 2400 rows); test rows from t >= 26 s (a guard of 2 s), every 40 ms. For each: the basis
 # alone (--kernel none --basis rbd, the nominal URDF written by gp-sim chain --urdf-out), the
 # defaults with that basis (--basis rbd: --thin auto --select blocked:5), the same without
-# thinning or selection (--thin none --select none: gp-fit before them), and SE-ARD alone (the
+# thinning or selection (--thin none --select none: gp-fit before them), that with noise
+# correlated in time (--noise ou --thin none --select none: every row), and SE-ARD alone (the
 # defaults without a basis: nothing to thin by, one candidate), one restart each; per joint the
 # test SMSE and 2-sigma coverage (gp-eval), the rows the fit kept, each joint's choice, and the
 # residual autocorrelation time gp-fit reports for joint 1.
-# Usage: tools/bench/correlated_noise.sh [BUILD_DIR] [WORK_DIR]     (about 10 minutes on 2 cores)
+# Usage: tools/bench/correlated_noise.sh [BUILD_DIR] [WORK_DIR]     (about 25 minutes on 2 cores)
 set -euo pipefail
 build=${1:-build}
 work=${2:-$(mktemp -d)}
@@ -37,8 +38,9 @@ for tau in 0 0.02; do
   for every in 40 20 10; do
     rows "$work/chain.csv" "$work/train.csv" 0 24 "$every"
     n=$(($(wc -l < "$work/train.csv") - 1))
-    for model in "basis alone" "defaults, rbd" "rbd, no thinning or selection" "SE-ARD alone"; do
+    for model in "basis alone" "defaults, rbd" "rbd, no thinning or selection" "rbd, noise ou, every row" "SE-ARD alone"; do
       case $model in
+        "rbd, noise ou, every row") args=(--basis rbd --noise ou --thin none --select none) ;;
         "basis alone") args=(--kernel none --basis rbd --thin none --select none) ;;
         "defaults, rbd") args=(--basis rbd) ;;
         "rbd, no thinning or selection") args=(--basis rbd --thin none --select none) ;;
