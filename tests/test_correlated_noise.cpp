@@ -235,6 +235,28 @@ TEST(CorrelatedNoiseFit, FindsTheDisturbanceAndStoresTheNoiseOfANewObservation) 
   EXPECT_EQ(plain_back.provenance.outputs[0].correlated_noise_time_scale, 0.0);
 }
 
+// The same data give the same model, fit after fit and whatever the thread count (the start of
+// the correlated noise's parameters once read past the end of the kernel's).
+TEST(CorrelatedNoiseFit, TheFitIsRepeatable) {
+  const Dataset data = disturbed_log(80, 14);
+  FitOptions options;
+  options.kernel = "se";
+  options.noise = FitOptions::Noise::ornstein_uhlenbeck;
+  options.restarts = 1;
+  // The first start, as documented: a tenth of the (standardised) targets' variance, ten steps.
+  FitOptions start = options;
+  start.optimizer.name = "none";
+  const VectorXd theta = fit_gp(data, start).outputs[0].log_parameters;
+  ASSERT_EQ(theta.size(), 5);
+  EXPECT_NEAR(std::exp(theta[3]), 0.1, 1e-3);
+  EXPECT_NEAR(std::exp(theta[4]), 0.1, 1e-12);
+  const VectorXd first = fit_gp(data, options).outputs[0].log_parameters;
+  for (const int threads : {1, 2, 1}) {
+    options.threads = threads;
+    EXPECT_EQ(fit_gp(data, options).outputs[0].log_parameters, first) << threads << " threads";
+  }
+}
+
 TEST(CorrelatedNoiseFit, BoundsAndInitialValuesByName) {
   const Dataset data = disturbed_log(60, 12);
   FitOptions options;

@@ -235,10 +235,12 @@ std::vector<Eigen::VectorXd> make_starts(const ParameterSetup& setup, const Eige
                                          const Eigen::VectorXd& z_high, double y_variance, const FitOptions& options,
                                          int output) {
   std::vector<Eigen::VectorXd> starts;
-  starts.push_back(data_driven_start(setup.kernel, z_low, z_high, y_variance, setup.lower, setup.upper));
+  // The kernel's and the noise's; then correlated noise's, if any.
+  const Eigen::Index own = setup.kernel.parameter_count() + 1;
+  starts.push_back(data_driven_start(setup.kernel, z_low, z_high, y_variance, setup.lower.head(own), setup.upper.head(own)));
   if (setup.correlated_noise) {
     // A tenth of the targets' variance, correlated over ten steps.
-    const Eigen::Index p = starts[0].size();
+    const Eigen::Index p = own;
     starts[0].conservativeResize(p + 2);
     starts[0][p] = std::log(0.1 * (y_variance > 0.0 ? y_variance : 1.0));
     starts[0][p + 1] = std::log(10.0 * setup.correlated_noise->runs.step);
@@ -316,6 +318,11 @@ Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& z
 
 Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::VectorXd& low, const Eigen::VectorXd& high,
                                   double variance, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
+  if (lower.size() != kernel.parameter_count() + 1 || upper.size() != lower.size()) {
+    throw Error(ErrorCode::bad_parameter, "data_driven_start: bounds for " + std::to_string(lower.size()) +
+                                              " parameters, the kernel and the noise have " +
+                                              std::to_string(kernel.parameter_count() + 1));
+  }
   const Eigen::Index d = low.size();
   // Half the range of each input: a length scale over which the function can turn once.
   Eigen::VectorXd spread(d);
