@@ -288,5 +288,33 @@ TEST(SeriesSettings, ParseTheTextAndNameTheSettingInErrors) {
   EXPECT_EQ(options::with_setting_names("SelectionOptions::blocks must be", flag), "--select must be");
 }
 
+// With FitOptions::noise ou the selection scores a third candidate, the basis + the kernel with
+// noise correlated in time; each output's model is its choice's, with or without that noise.
+// On rows 10 ms apart y1's noise (phi 0.9) is correlated over a tenth of a second and the
+// correlated-noise candidate scores best there.
+TEST(Selection, CorrelatedNoiseIsACandidateKeptWhereItsBlocksScoreBest) {
+  const Dataset data = correlated_log(150, 0.9, 0.0, 1.0, 41);
+  FitOptions options = linear_basis_options();
+  options.noise = FitOptions::Noise::ornstein_uhlenbeck;
+  const std::vector<Candidate> candidates = selection_candidates(options);
+  ASSERT_EQ(candidates.size(), 3u);
+  EXPECT_EQ(candidates[2].name, "basis + kernel + correlated noise");
+  EXPECT_EQ(candidates[2].noise, FitOptions::Noise::ornstein_uhlenbeck);
+  EXPECT_EQ(candidates[1].noise, FitOptions::Noise::white);
+  SelectionOptions selection;
+  selection.blocks = 4;
+  selection.guard = 0.05;
+  const SelectedFit selected = select_by_blocks(data, options, selection);
+  for (std::size_t o = 0; o < 2; ++o) {
+    const OutputSelection& s = selected.selection.outputs[o];
+    ASSERT_EQ(s.candidates.size(), 3u);
+    const bool correlated = s.chosen == 2;
+    const runtime::OutputProvenance& prov = selected.fit.model.provenance.outputs[o];
+    EXPECT_EQ(prov.correlated_noise_time_scale > 0.0, correlated) << o;
+    EXPECT_EQ(selected.fit.outputs[o].parameter_names.size(), correlated ? 5u : 3u) << o;
+  }
+  EXPECT_EQ(selected.selection.outputs[0].chosen, 2u);
+}
+
 }  // namespace
 }  // namespace gpcomp::train

@@ -224,7 +224,8 @@ def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto",
       noise             white (i.i.d.), or ou: also noise correlated in time over `time` within
                         each run, s_c^2 exp(-|t - t'| / l_c), fitted with the hyperparameters
                         (correlated_noise_variance, correlated_noise_time_scale) and left out at
-                        prediction, where the model's noise variance is s_n^2 + s_c^2; exact only
+                        prediction, where the model's noise variance is s_n^2 + s_c^2; exact only.
+                        With `select`, the basis + kernel with it is a third candidate
       method            exact GP, sod (exact GP on `inducing` rows), fitc or vfe (sparse,
                         `inducing` inducing inputs); auto: exact up to 5000 rows, vfe beyond
       inducing          M: inducing inputs (fitc, vfe; default 512) or subset rows (sod; 2000)

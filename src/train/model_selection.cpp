@@ -35,10 +35,15 @@ std::vector<Fold> guarded_blocks(const Dataset& data, const SelectionOptions& se
 }  // namespace
 
 std::vector<Candidate> selection_candidates(const FitOptions& options) {
-  if (options.basis == BasisFamily::none) return {{"kernel alone", options.kernel}};
+  using Noise = FitOptions::Noise;
+  if (options.basis == BasisFamily::none) return {{"kernel alone", options.kernel, options.noise}};
   // The kernel spec's own parser decides whether it is "none" (any input count will do for that).
-  if (Kernel::parse(options.kernel, 1).is_zero()) return {{"basis alone", "none"}};
-  return {{"basis alone", "none"}, {"basis + kernel", options.kernel}};
+  if (Kernel::parse(options.kernel, 1).is_zero()) return {{"basis alone", "none", options.noise}};
+  std::vector<Candidate> candidates = {{"basis alone", "none", Noise::white}, {"basis + kernel", options.kernel, Noise::white}};
+  if (options.noise == Noise::ornstein_uhlenbeck) {
+    candidates.push_back({"basis + kernel + correlated noise", options.kernel, Noise::ornstein_uhlenbeck});
+  }
+  return candidates;
 }
 
 SelectedFit select_by_blocks(const Dataset& data, const FitOptions& options, const SelectionOptions& selection) {
@@ -55,17 +60,27 @@ SelectedFit select_by_blocks(const Dataset& data, const FitOptions& options, con
                                   "use FitOptions::method exact or sod");
   }
   const std::vector<Candidate> candidates = selection_candidates(options);
-  std::vector<std::string> kernels;
-  for (const Candidate& c : candidates) kernels.push_back(c.kernel);
-
   CrossValidationOptions cv_options;
   cv_options.threads = selection.threads;
   cv_options.with_all_data_fit = false;
-  FitOptions base = options;
-  base.progress = nullptr;
   const std::vector<Fold> folds = guarded_blocks(data, selection);
-  const Dataset fitted = rows_for_fit(data, options.noise);
-  const CrossValidationResult cv = cross_validate(fitted, kernels, base, folds, cv_options);
+  // One cross-validation per noise model, over its candidates' kernels; results in candidate order.
+  std::vector<KernelCvResult> scored(candidates.size());
+  for (const FitOptions::Noise noise : {FitOptions::Noise::white, FitOptions::Noise::ornstein_uhlenbeck}) {
+    std::vector<std::string> kernels;
+    std::vector<std::size_t> which;
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      if (candidates[c].noise != noise) continue;
+      kernels.push_back(candidates[c].kernel);
+      which.push_back(c);
+    }
+    if (kernels.empty()) continue;
+    FitOptions base = options;
+    base.noise = noise;
+    base.progress = nullptr;
+    CrossValidationResult cv = cross_validate(rows_for_fit(data, noise), kernels, base, folds, cv_options);
+    for (std::size_t k = 0; k < which.size(); ++k) scored[which[k]] = std::move(cv.kernels[k]);
+  }
 
   SelectedFit out;
   out.selection.blocks = selection.blocks;
@@ -75,7 +90,7 @@ SelectedFit select_by_blocks(const Dataset& data, const FitOptions& options, con
     OutputSelection s;
     s.output = data.output_names[static_cast<std::size_t>(o)];
     for (std::size_t c = 0; c < candidates.size(); ++c) {
-      const KernelCvResult& k = cv.kernels[c];
+      const KernelCvResult& k = scored[c];
       CandidateScore score{candidates[c].name, k.kernel, k.outputs[static_cast<std::size_t>(o)].nlpd.mean,
                            k.outputs[static_cast<std::size_t>(o)].smse.mean, 0.0};
       for (const auto& fold : k.folds) score.coverage_2sigma += fold[static_cast<std::size_t>(o)].coverage_2sigma;
@@ -96,7 +111,8 @@ SelectedFit select_by_blocks(const Dataset& data, const FitOptions& options, con
     if (!used[c]) continue;
     FitOptions candidate = options;
     candidate.kernel = candidates[c].kernel;
-    fits[c] = fit_gp(fitted, candidate);
+    candidate.noise = candidates[c].noise;
+    fits[c] = fit_gp(rows_for_fit(data, candidate.noise), candidate);
     seconds += fits[c].seconds;
   }
   const std::size_t first = out.selection.outputs.front().chosen;

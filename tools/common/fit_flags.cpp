@@ -38,7 +38,8 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
   app.add_option("--noise", f.noise,
                  "The noise model: white (i.i.d.), or ou, which adds noise correlated in time over the rows' times "
                  "(--time; within each run): s_c^2 exp(-|t - t'| / l_c), fitted with the hyperparameters and left out at "
-                 "prediction. Exact method only")
+                 "prediction. Exact method only. With --select, the basis + the kernel with it is one more candidate, "
+                 "kept where its held-out blocks score best")
       ->capture_default_str()->check(CLI::IsMember({"white", "ou"}));
   app.add_option("--method", f.method,
                  "exact GP, sod (exact GP on --inducing rows), fitc or vfe (sparse, --inducing inducing inputs); "

@@ -1,7 +1,10 @@
 // Choosing each output's model by its held-out log predictive density on contiguous time blocks.
 //
 // Candidates (selection_candidates): with an explicit basis, the basis alone (kernel "none") and
-// the basis + the kernel; without one, the kernel alone (one candidate: nothing to choose). Each
+// the basis + the kernel, both with white noise, and with FitOptions::noise ornstein_uhlenbeck
+// also the basis + the kernel with noise correlated in time (correlated_noise.hpp), which is
+// then kept only where its blocks score best; without a basis, the kernel alone (one candidate,
+// with the options' noise: nothing to choose). Each
 // candidate is cross-validated (cross_validation.hpp) on K contiguous blocks of rows, each block
 // held out in turn, its training rows losing those within `guard` seconds of it in the same run
 // (guard_folds), so that noise correlated over the guard does not tie the held-out rows to the
@@ -29,7 +32,7 @@ struct SelectionOptions {
 };
 
 struct CandidateScore {
-  std::string name;    // "basis alone", "basis + kernel", "kernel alone"
+  std::string name;    // "basis alone", "basis + kernel", "basis + kernel + correlated noise", "kernel alone"
   std::string kernel;  // canonical spec
   double nlpd = 0.0;   // mean over blocks of the held-out NLPD (user units)
   double smse = 0.0;   // mean over blocks of the held-out SMSE
@@ -48,10 +51,11 @@ struct ModelSelection {
   std::vector<OutputSelection> outputs;
 };
 
-// The candidates' names and kernel specs, simplest first.
+// The candidates' names, kernel specs and noise models, simplest first.
 struct Candidate {
   std::string name;
   std::string kernel;
+  FitOptions::Noise noise = FitOptions::Noise::white;
 };
 std::vector<Candidate> selection_candidates(const FitOptions& options);
 
