@@ -214,14 +214,8 @@ ParameterSetup make_parameter_setup(const Dataset& data, const FitOptions& optio
   setup.lower.conservativeResize(own + static_cast<Eigen::Index>(noise_bounds.size()));
   setup.upper.conservativeResize(setup.lower.size());
   for (std::size_t i = 0; i < noise_bounds.size(); ++i) {
-    const ParameterBounds& b = noise_bounds[i];
-    const std::string& name = setup.names[static_cast<std::size_t>(own) + i];
-    if (!(std::isfinite(b.lower) && std::isfinite(b.upper) && b.lower > 0.0 && b.upper > b.lower)) {
-      throw Error(ErrorCode::bad_parameter, "bounds of '" + name + "' must satisfy 0 < lower < upper < inf, got " +
-                                                std::to_string(b.lower) + ":" + std::to_string(b.upper));
-    }
-    setup.lower[own + static_cast<Eigen::Index>(i)] = std::log(b.lower);
-    setup.upper[own + static_cast<Eigen::Index>(i)] = std::log(b.upper);
+    detail::set_log_bounds(setup.names[static_cast<std::size_t>(own) + i], noise_bounds[i], own + static_cast<Eigen::Index>(i),
+                           setup.lower, setup.upper);
   }
   setup.priors.resize(setup.names.size());
   for (std::size_t i = 0; i < setup.names.size(); ++i) {
@@ -298,14 +292,18 @@ void resolve_log_bounds(const Kernel& kernel, const std::map<std::string, Parame
   for (Eigen::Index i = 0; i < p; ++i) {
     ParameterBounds b = defaults[static_cast<std::size_t>(i)];
     if (const auto it = overrides.find(names[static_cast<std::size_t>(i)]); it != overrides.end()) b = it->second;
-    if (!(std::isfinite(b.lower) && std::isfinite(b.upper) && b.lower > 0.0 && b.upper > b.lower)) {
-      throw Error(ErrorCode::bad_parameter, "bounds of '" + names[static_cast<std::size_t>(i)] +
-                                                "' must satisfy 0 < lower < upper < inf, got " +
-                                                std::to_string(b.lower) + ":" + std::to_string(b.upper));
-    }
-    lower[i] = std::log(b.lower);
-    upper[i] = std::log(b.upper);
+    set_log_bounds(names[static_cast<std::size_t>(i)], b, i, lower, upper);
   }
+}
+
+void set_log_bounds(const std::string& name, const ParameterBounds& b, Eigen::Index i, Eigen::VectorXd& lower,
+                    Eigen::VectorXd& upper) {
+  if (!(std::isfinite(b.lower) && std::isfinite(b.upper) && b.lower > 0.0 && b.upper > b.lower)) {
+    throw Error(ErrorCode::bad_parameter, "bounds of '" + name + "' must satisfy 0 < lower < upper < inf, got " +
+                                              std::to_string(b.lower) + ":" + std::to_string(b.upper));
+  }
+  lower[i] = std::log(b.lower);
+  upper[i] = std::log(b.upper);
 }
 
 Eigen::VectorXd data_driven_start(const Kernel& kernel, const Eigen::MatrixXd& z, const Eigen::VectorXd& y,

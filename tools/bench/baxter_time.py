@@ -9,7 +9,8 @@ t = t_index x 0.01 s and the run column traj. For each: the rbd basis alone (--k
 defaults with the rbd basis (--basis rbd: --thin auto --select blocked:5) and, where --old lists
 the spacing, the fit before thinning and selection (--thin none --select none), and where --ou lists
 it, the rbd basis + SE-ARD with noise correlated in time on every row (--noise ou --thin none
---select none). --models picks which of the first two run. gp-fit --restarts 1 --threads 2, then
+--select none), and the defaults with --noise ou (the correlated-noise candidate in the selection).
+--models picks which of the basis alone and the two defaults run. gp-fit --restarts 1 --threads 2, then
 gp-eval on the test rows. Prints per model and joint the test SMSE and 2-sigma
 coverage, the rows kept and each joint's choice, and the fit's seconds.
 
@@ -50,7 +51,8 @@ def main():
     parser.add_argument("--every", default="16,8,4")
     parser.add_argument("--old", default="16", help="spacings (every) at which to fit --thin none --select none too")
     parser.add_argument("--ou", default="", help="spacings (every) at which to fit --noise ou --thin none --select none")
-    parser.add_argument("--models", default="basis alone,defaults", help="which of 'basis alone' and 'defaults' to fit")
+    parser.add_argument("--models", default="basis alone,defaults",
+                        help="which of 'basis alone', 'defaults' and 'defaults with --noise ou' to fit")
     args = parser.parse_args()
     if not os.path.exists(bx.BAXTER):
         print(f"baxter_time: {bx.BAXTER} is not here; nothing to measure", file=sys.stderr)
@@ -67,7 +69,8 @@ def main():
     models = {"basis alone": ["--kernel", "none", "--thin", "none", "--select", "none"],
               "defaults": [],
               "no thinning, no selection": ["--thin", "none", "--select", "none"],
-              "noise ou, every row": ["--noise", "ou", "--thin", "none", "--select", "none"]}
+              "noise ou, every row": ["--noise", "ou", "--thin", "none", "--select", "none"],
+              "defaults with --noise ou": ["--noise", "ou"]}
     old = [int(e) for e in args.old.split(",") if e]
     ou = [int(e) for e in args.ou.split(",") if e]
     chosen_models = [m.strip() for m in args.models.split(",") if m.strip()]
@@ -84,7 +87,7 @@ def main():
                 continue
             if name.startswith("noise ou") and every not in ou:
                 continue
-            if name in ("basis alone", "defaults") and name not in chosen_models:
+            if name in ("basis alone", "defaults", "defaults with --noise ou") and name not in chosen_models:
                 continue
             model = os.path.join(args.work, f"model_{every}_{name.replace(' ', '_').replace(',', '')}.json")
             begin = time.time()
@@ -99,8 +102,9 @@ def main():
             smse = " | ".join(f"{m['smse']:.3g}" for m in report["metrics"])
             cover = [100 * m["coverage_2sigma"] for m in report["metrics"]]
             chosen = [o["chosen"] for o in fit["selection"]["outputs"]]
-            picks = "-" if not chosen else f"{sum(c == 'basis alone' for c in chosen)} basis alone, " \
-                                           f"{sum(c != 'basis alone' for c in chosen)} basis + kernel"
+            picks = "-" if not chosen else ", ".join(
+                f"{sum(c == n for c in chosen)} {n}" for n in ("basis alone", "basis + kernel", "basis + kernel + correlated noise")
+                if any(c == n for c in chosen))
             print(f"| {len(train)} ({10 * every} ms) | {name} | {fit['thinning']['rows_kept']} | {smse} | "
                   f"{min(cover):.0f}-{max(cover):.0f} % | {picks} | {seconds:.0f} |", flush=True)
             if name.startswith("noise ou"):

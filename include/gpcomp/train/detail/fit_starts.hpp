@@ -18,6 +18,10 @@ namespace gpcomp::train::detail {
 // Bounds in log space, from the kernel's defaults and overrides.
 void resolve_log_bounds(const runtime::Kernel& kernel, const std::map<std::string, runtime::ParameterBounds>& overrides,
                         Eigen::VectorXd& lower, Eigen::VectorXd& upper);
+// lower[i], upper[i] <- log of `bounds` (natural units) for the parameter `name`; throws
+// gpcomp::Error(bad_parameter) unless 0 < lower < upper < inf.
+void set_log_bounds(const std::string& name, const runtime::ParameterBounds& bounds, Eigen::Index i,
+                    Eigen::VectorXd& lower, Eigen::VectorXd& upper);
 // Length scales from the spread of each standardised input (half its range), signal variance
 // from the output variance, noise a hundredth of it; clamped into the bounds.
 Eigen::VectorXd data_driven_start(const runtime::Kernel& kernel, const Eigen::MatrixXd& standardized_inputs,
