@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -274,6 +275,11 @@ TEST(CorrelatedNoiseFit, BoundsAndInitialValuesByName) {
   const double scale = std::exp(bounded.outputs[0].log_parameters[4]);
   EXPECT_GE(scale, 0.2 * (1 - 1e-9));
   EXPECT_LE(scale, 0.3 * (1 + 1e-9));
+  // The true 0.1 s is below the box: a bound hit, reported as information, not as a warning.
+  const OutputFitReport& r = bounded.outputs[0];
+  EXPECT_NE(std::find(r.bound_hits.begin(), r.bound_hits.end(), std::string(kCorrelatedNoiseTimeScaleName) + " (lower)"),
+            r.bound_hits.end());
+  for (const std::string& hit : r.suspicious_bound_hits) EXPECT_EQ(hit.find("correlated_noise"), std::string::npos) << hit;
 }
 
 TEST(CorrelatedNoiseFit, ClearErrorsForWhatItCannotDo) {

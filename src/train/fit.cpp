@@ -153,16 +153,19 @@ void report_bounds(const ParameterSetup& setup, const Eigen::VectorXd& x, const 
       if (on_upper && !small) capped[static_cast<std::size_t>(k)] = true;
     }
   }
+  // Correlated noise at a bound is that term switched off (no variance, or a time scale at which
+  // it is white or constant): information, not a fault.
+  const Eigen::Index own = kernel.parameter_count() + 1;
   for (Eigen::Index i = 0; i < setup.lower.size(); ++i) {
     const std::string& name = setup.names[static_cast<std::size_t>(i)];
     const int k = input_of[static_cast<std::size_t>(i)];
     if (at_lower(setup, x, i)) {
       report.bound_hits.push_back(name + " (lower)");
-      report.suspicious_bound_hits.push_back(name + " (lower)");
+      if (i < own) report.suspicious_bound_hits.push_back(name + " (lower)");
     }
     if (at_upper(setup, x, i)) {
       report.bound_hits.push_back(name + " (upper)");
-      if (k < 0) report.suspicious_bound_hits.push_back(name + " (upper)");
+      if (k < 0 && i < own) report.suspicious_bound_hits.push_back(name + " (upper)");
     }
   }
   for (int k = 0; k < kernel.input_dim(); ++k) {
