@@ -197,12 +197,18 @@ Dataset disturbed_log(Index per_run, unsigned seed) {
   return data;
 }
 
-TEST(CorrelatedNoiseFit, FindsTheDisturbanceAndStoresTheNoiseOfANewObservation) {
-  const Dataset data = disturbed_log(200, 11);
+// An SE kernel with correlated noise, `restarts` random restarts.
+FitOptions correlated_noise_options(int restarts) {
   FitOptions options;
   options.kernel = "se";
   options.noise = FitOptions::Noise::ornstein_uhlenbeck;
-  options.restarts = 1;
+  options.restarts = restarts;
+  return options;
+}
+
+TEST(CorrelatedNoiseFit, FindsTheDisturbanceAndStoresTheNoiseOfANewObservation) {
+  const Dataset data = disturbed_log(200, 11);
+  FitOptions options = correlated_noise_options(1);
   const FitResult fit = fit_gp(data, options);
   const OutputFitReport& r = fit.outputs[0];
   ASSERT_EQ(r.parameter_names.size(), 5u);
@@ -240,10 +246,7 @@ TEST(CorrelatedNoiseFit, FindsTheDisturbanceAndStoresTheNoiseOfANewObservation) 
 // the correlated noise's parameters once read past the end of the kernel's).
 TEST(CorrelatedNoiseFit, TheFitIsRepeatable) {
   const Dataset data = disturbed_log(80, 14);
-  FitOptions options;
-  options.kernel = "se";
-  options.noise = FitOptions::Noise::ornstein_uhlenbeck;
-  options.restarts = 1;
+  FitOptions options = correlated_noise_options(1);
   // The first start, as documented: a tenth of the (standardised) targets' variance, ten steps.
   FitOptions start = options;
   start.optimizer.name = "none";
@@ -260,9 +263,7 @@ TEST(CorrelatedNoiseFit, TheFitIsRepeatable) {
 
 TEST(CorrelatedNoiseFit, BoundsAndInitialValuesByName) {
   const Dataset data = disturbed_log(60, 12);
-  FitOptions options;
-  options.kernel = "se";
-  options.noise = FitOptions::Noise::ornstein_uhlenbeck;
+  FitOptions options = correlated_noise_options(0);
   options.optimizer.name = "none";
   options.initial_values = {{kCorrelatedNoiseTimeScaleName, 0.05}, {kCorrelatedNoiseVarianceName, 0.2}};
   const FitResult fit = fit_gp(data, options);
