@@ -18,7 +18,11 @@
 
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/online_gp.hpp"
+#include "gpcomp/train/cross_validation.hpp"
+#include "gpcomp/train/error_bound.hpp"
 #include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/online_retraining.hpp"
 #include "gpcomp/train/fit.hpp"
 #include "test_support.hpp"
 
@@ -240,6 +244,14 @@ TEST(CorrelatedNoiseFit, FindsTheDisturbanceAndStoresTheNoiseOfANewObservation) 
   EXPECT_EQ(plain.model.provenance.outputs[0].correlated_noise_time_scale, 0.0);
   const runtime::Model plain_back = round_trip(plain.model);
   EXPECT_EQ(plain_back.provenance.outputs[0].correlated_noise_time_scale, 0.0);
+
+  // What assumes white noise refuses the model; the white one is taken.
+  const auto model = std::make_shared<const runtime::Model>(fit.model);
+  EXPECT_TRUE(test_support::contains(
+      test_support::error_message([&] { runtime::OnlineGp online(model, {}); }, ErrorCode::usage), "correlated in time"));
+  EXPECT_NO_THROW(runtime::OnlineGp(std::make_shared<const runtime::Model>(plain.model), {}));
+  EXPECT_TRUE(test_support::contains(
+      test_support::error_message([&] { uniform_error_bound(fit.model, 0.95); }, ErrorCode::usage), "independent noise"));
 }
 
 // The same data give the same model, fit after fit and whatever the thread count (the start of
@@ -292,6 +304,24 @@ TEST(CorrelatedNoiseFit, ClearErrorsForWhatItCannotDo) {
   EXPECT_TRUE(test_support::contains(test_support::error_message([&] { fit_gp(data, options); }, ErrorCode::usage), "needs the exact method"));
   options.method = runtime::ModelMethod::exact;
   EXPECT_TRUE(test_support::contains(test_support::error_message([&] { fit_gp(without_time(data), options); }, ErrorCode::usage), "needs the rows' times"));
+  options.objective = FitOptions::Objective::loo;
+  EXPECT_TRUE(test_support::contains(test_support::error_message([&] { fit_gp(data, options); }, ErrorCode::usage),
+                                     "is fitted by objective lml"));
+  options.objective = FitOptions::Objective::lml;
+  CrossValidationOptions cv;
+  cv.with_loo = true;
+  EXPECT_TRUE(test_support::contains(
+      test_support::error_message([&] { cross_validate(data, {"se"}, options, make_folds(data.rows(), 3, FoldScheme::blocked), cv); }, ErrorCode::usage), "takes white noise"));
+  RetrainingOptions retraining;
+  retraining.fit = options;
+  EXPECT_TRUE(test_support::contains(
+      test_support::error_message([&] { Retrainer r(std::make_shared<const runtime::Model>(), retraining); }, ErrorCode::usage),
+      "take white noise"));
+  // A white-noise fit ignores the correlated noise's settings (the selection's white candidates).
+  options.bounds = {{kCorrelatedNoiseTimeScaleName, {0.2, 0.3}}};
+  options.initial_values = {{kCorrelatedNoiseVarianceName, 0.2}};
+  EXPECT_NO_THROW(fit_gp(data, with_noise(options, FitOptions::Noise::white)));
+  EXPECT_EQ(with_noise(options, FitOptions::Noise::ornstein_uhlenbeck).bounds.size(), 1u);
   EXPECT_EQ(noise_from_name("ou"), FitOptions::Noise::ornstein_uhlenbeck);
   EXPECT_STREQ(noise_name(FitOptions::Noise::white), "white");
   EXPECT_TRUE(test_support::contains(test_support::error_message([] { noise_from_name("pink"); }, ErrorCode::usage), "expected white or ou"));

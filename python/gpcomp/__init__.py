@@ -225,7 +225,8 @@ def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto",
                         each run, s_c^2 exp(-|t - t'| / l_c), fitted with the hyperparameters
                         (correlated_noise_variance, correlated_noise_time_scale) and left out at
                         prediction, where the model's noise variance is s_n^2 + s_c^2; exact only.
-                        With `select`, the basis + kernel with it is a third candidate
+                        With `select`, the basis + kernel with it is a third candidate.
+                        cross_validate takes no times yet, so it takes white noise only
       method            exact GP, sod (exact GP on `inducing` rows), fitc or vfe (sparse,
                         `inducing` inducing inputs); auto: exact up to 5000 rows, vfe beyond
       inducing          M: inducing inputs (fitc, vfe; default 512) or subset rows (sod; 2000)
@@ -261,8 +262,9 @@ def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto",
                         the residual the basis alone leaves crosses 0.1; without a basis,
                         every row), none, or seconds
       select            With a time, a basis and a kernel: choose each output's model (the basis
-                        alone, or the basis + the kernel) by its NLPD on K held-out time blocks
-                        with a guard gap of the autocorrelation time: "blocked:K" or "none"
+                        alone, the basis + the kernel, and with noise="ou" the basis + the kernel
+                        with correlated noise) by its NLPD on K held-out time blocks with a guard
+                        gap of the autocorrelation time: "blocked:K" or "none"
 
     The report holds the thinning ("thinning": spacing, rows kept, why) and the selection
     ("selection": every candidate's held-out NLPD, SMSE and coverage, and the choice).

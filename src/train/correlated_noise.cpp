@@ -16,6 +16,13 @@ CorrelatedNoise correlated_noise_of(const Eigen::Ref<const Eigen::VectorXd>& tim
 
 CorrelatedNoise correlated_noise_rows(const CorrelatedNoise& noise, const std::vector<Eigen::Index>& rows,
                                       const Eigen::Ref<const Eigen::VectorXd>& run_labels) {
+  if (run_labels.size() != 0 && run_labels.size() != noise.time.size()) {
+    throw Error(ErrorCode::bad_parameter, "correlated noise: " + std::to_string(run_labels.size()) + " run labels for " +
+                                              std::to_string(noise.time.size()) + " rows");
+  }
+  for (const Eigen::Index r : rows) {
+    if (r < 0 || r >= noise.time.size()) throw Error(ErrorCode::bad_parameter, "correlated noise: row " + std::to_string(r) + " out of range");
+  }
   Eigen::VectorXd time(static_cast<Eigen::Index>(rows.size()));
   Eigen::VectorXd labels(run_labels.size() > 0 ? time.size() : 0);
   for (std::size_t i = 0; i < rows.size(); ++i) {
@@ -56,6 +63,10 @@ void add_correlated_noise(const CorrelatedNoise& noise, double log_variance, dou
 
 CorrelatedNoiseContraction correlated_noise_contraction(const CorrelatedNoise& noise, double log_variance, double log_time_scale,
                                              const Eigen::MatrixXd& weights_lower) {
+  if (weights_lower.rows() != noise.time.size() || weights_lower.cols() != noise.time.size()) {
+    throw Error(ErrorCode::bad_parameter, "correlated noise: " + std::to_string(noise.time.size()) + " rows, weights " +
+                                              std::to_string(weights_lower.rows()) + " x " + std::to_string(weights_lower.cols()));
+  }
   double variance_sum = 0.0, scale_sum = 0.0;
   for_each_pair(noise, log_variance, log_time_scale, [&](Eigen::Index i, Eigen::Index j, double c, double scaled_gap) {
     const double w = (i == j ? 1.0 : 2.0) * weights_lower(i, j) * c;

@@ -385,6 +385,10 @@ void check_request(const Dataset& data, const std::vector<std::string>& kernels,
   }
   // Before any fit; an automatic method is checked on the all-data fit (add_loo).
   if (options.with_loo && base.method) require_exact_gp(*base.method, "CrossValidationOptions::with_loo");
+  if (options.with_loo && base.noise != FitOptions::Noise::white) {
+    throw Error(ErrorCode::usage, "CrossValidationOptions::with_loo takes white noise: leave-one-out would predict each row from "
+                                  "its neighbours' correlated noise (FitOptions::noise)");
+  }
   if (options.with_loo && base.basis != BasisFamily::none) {
     throw Error(ErrorCode::usage, "CrossValidationOptions::with_loo with explicit basis functions is not supported yet");
   }

@@ -114,6 +114,9 @@ ErrorBound uniform_error_bound(const Model& model, double confidence) {
   if (model.sparse()) refuse("is for exact GPs; this model is " + std::string(method_name(model.method)));
   if (model.basis != BasisFamily::none) refuse("assumes a zero-mean GP prior; this model has an explicit basis");
   if (!model.has_variance()) refuse("needs the model's variances (fitted without --no-variance)");
+  for (const auto& o : model.provenance.outputs) {
+    if (o.correlated_noise_time_scale > 0.0) refuse("assumes independent noise; output '" + o.name + "' was fitted with noise correlated in time");
+  }
   const Eigen::Index D = model.input_dim(), N = model.training_rows();
   const auto m = static_cast<double>(model.output_dim());
   const double delta = (1.0 - confidence) / m;  // per output

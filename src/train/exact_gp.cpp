@@ -88,7 +88,7 @@ bool ExactGp::factorize(const Eigen::Ref<const Eigen::VectorXd>& theta, Cholesky
   report = factorize_with_jitter(options_.correlated_noise ? covariance_ : k, noise, factor_, options_.jitter);
   if (!report.ok) {
     std::ostringstream msg;
-    msg << "Cholesky factorisation of K + noise I failed even with jitter " << report.jitter
+    msg << "Cholesky factorisation of Ky (the kernel matrix and the noise) failed even with jitter " << report.jitter
         << " (" << report.attempts << " attempts); the kernel matrix is too ill-conditioned at"
         << " these hyperparameters";
     failure = msg.str();
@@ -137,9 +137,10 @@ LmlEvaluation ExactGp::log_marginal_likelihood(const Eigen::Ref<const Eigen::Vec
         -0.5 * kernel_gradient_contraction(kernel_, theta.head(p), inputs_, factor_, workspace_);
     result.gradient[p] = -0.5 * std::exp(theta[p]) * factor_.diagonal().sum();
     if (options_.correlated_noise) {
-      const CorrelatedNoiseContraction c = correlated_noise_contraction(*options_.correlated_noise, theta[p + 1], theta[p + 2], factor_);
-      result.gradient[p + 1] = -0.5 * c.variance;
-      result.gradient[p + 2] = -0.5 * c.time_scale;
+      const CorrelatedNoiseContraction contraction =
+          correlated_noise_contraction(*options_.correlated_noise, theta[p + 1], theta[p + 2], factor_);
+      result.gradient[p + 1] = -0.5 * contraction.variance;
+      result.gradient[p + 2] = -0.5 * contraction.time_scale;
     }
     if (!result.gradient.allFinite()) {
       result.failure = "gradient is not finite";
@@ -279,9 +280,10 @@ LmlEvaluation ExactGp::loo_log_probability(const Eigen::Ref<const Eigen::VectorX
     result.gradient.head(p) = kernel_gradient_contraction(kernel_, theta.head(p), inputs_, factor_, workspace_);
     result.gradient[p] = std::exp(theta[p]) * factor_.diagonal().sum();
     if (options_.correlated_noise) {
-      const CorrelatedNoiseContraction c = correlated_noise_contraction(*options_.correlated_noise, theta[p + 1], theta[p + 2], factor_);
-      result.gradient[p + 1] = c.variance;
-      result.gradient[p + 2] = c.time_scale;
+      const CorrelatedNoiseContraction contraction =
+          correlated_noise_contraction(*options_.correlated_noise, theta[p + 1], theta[p + 2], factor_);
+      result.gradient[p + 1] = contraction.variance;
+      result.gradient[p + 2] = contraction.time_scale;
     }
     if (!result.gradient.allFinite()) {
       result.failure = "gradient is not finite";

@@ -179,7 +179,7 @@ double physical_memory_bytes() {
   return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
 }
 
-// Correlated noise's default bounds: its variance like the white noise's; its time scale from
+// Correlated noise's default bounds: its variance up to the white noise's limit; its time scale from
 // half the rows' usual step (below it C is white) to ten times the longest run.
 std::vector<ParameterBounds> correlated_noise_bounds(const CorrelatedNoise& noise) {
   double longest = 0.0;
@@ -274,6 +274,18 @@ FitOptions::Noise noise_from_name(const std::string& name) {
 
 Dataset rows_for_fit(Dataset data, FitOptions::Noise noise) {
   return noise == FitOptions::Noise::ornstein_uhlenbeck ? data : without_time(std::move(data));
+}
+
+FitOptions with_noise(FitOptions options, FitOptions::Noise noise) {
+  options.noise = noise;
+  if (noise == FitOptions::Noise::white) {
+    for (const char* name : {kCorrelatedNoiseVarianceName, kCorrelatedNoiseTimeScaleName}) {
+      options.bounds.erase(name);
+      options.priors.erase(name);
+      options.initial_values.erase(name);
+    }
+  }
+  return options;
 }
 
 FitOptions::Objective objective_from_name(const std::string& name) {
@@ -770,9 +782,17 @@ FitPlan plan_fit(const Dataset& data, const FitOptions& options, const RowSplit&
   plan.setup = make_parameter_setup(data, options);
   std::tie(plan.method, plan.method_reason) = choose_method(n, options, plan.setup.kernel);
   if (options.objective == FitOptions::Objective::loo) require_exact_gp(plan.method, "FitOptions::objective loo");
-  if (options.noise == FitOptions::Noise::ornstein_uhlenbeck && plan.method != ModelMethod::exact) {
-    throw Error(ErrorCode::usage, std::string("FitOptions::noise ou needs the exact method, which keeps every row's time (method ") +
-                                      method_name(plan.method) + ")");
+  if (options.noise == FitOptions::Noise::ornstein_uhlenbeck) {
+    if (plan.method != ModelMethod::exact) {
+      throw Error(ErrorCode::usage, std::string("FitOptions::noise ou needs the exact method, which keeps every row's time (method ") +
+                                        method_name(plan.method) + (options.method ? "" : ", chosen for the row count") +
+                                        "): use FitOptions::method exact, or fewer rows");
+    }
+    // A row's neighbours in time would predict its correlated noise, which prediction leaves out.
+    if (options.objective == FitOptions::Objective::loo) {
+      throw Error(ErrorCode::usage, "FitOptions::noise ou is fitted by objective lml: leave-one-out would predict each row from its "
+                                    "neighbours' correlated noise");
+    }
   }
   plan.rbd = options.basis == BasisFamily::rbd;
   plan.shared_basis = plan.rbd && options.rigid_body.share == RigidBodyBasisOptions::Share::outputs && data.output_dim() > 1;

@@ -75,8 +75,7 @@ SelectedFit select_by_blocks(const Dataset& data, const FitOptions& options, con
       which.push_back(c);
     }
     if (kernels.empty()) continue;
-    FitOptions base = options;
-    base.noise = noise;
+    FitOptions base = with_noise(options, noise);
     base.progress = nullptr;
     CrossValidationResult cv = cross_validate(rows_for_fit(data, noise), kernels, base, folds, cv_options);
     for (std::size_t k = 0; k < which.size(); ++k) scored[which[k]] = std::move(cv.kernels[k]);
@@ -109,9 +108,8 @@ SelectedFit select_by_blocks(const Dataset& data, const FitOptions& options, con
   double seconds = 0.0;
   for (std::size_t c = 0; c < candidates.size(); ++c) {
     if (!used[c]) continue;
-    FitOptions candidate = options;
+    FitOptions candidate = with_noise(options, candidates[c].noise);
     candidate.kernel = candidates[c].kernel;
-    candidate.noise = candidates[c].noise;
     fits[c] = fit_gp(rows_for_fit(data, candidate.noise), candidate);
     seconds += fits[c].seconds;
   }

@@ -28,6 +28,9 @@ const RetrainingOptions& checked(const RetrainingOptions& options) {
   if (options.queue_capacity < 1 || options.max_rows < 1 || options.min_rows < 1 || options.drift_window < 1) {
     throw Error(ErrorCode::usage, "retraining: queue capacity, max rows, min rows and drift window must be at least 1");
   }
+  if (options.fit.noise != FitOptions::Noise::white) {
+    throw Error(ErrorCode::usage, "retraining: the refits have no times, so they take white noise (RetrainingOptions::fit.noise)");
+  }
   if (options.max_rows > options.online.capacity) {
     throw Error(ErrorCode::usage, "retraining: max rows (" + std::to_string(options.max_rows) +
                                       ") exceeds the online window's capacity (" +

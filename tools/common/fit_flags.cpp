@@ -26,7 +26,8 @@ void add_series_flags(CLI::App& app, options::SeriesSettings& s, bool with_selec
   app.add_option("--select", s.select,
                  "Choose each output's model by its NLPD on K held-out time blocks, each with a guard gap of the "
                  "autocorrelation time, then refit the choice on every row kept: blocked:K or none. Candidates: the basis "
-                 "alone and the basis + the kernel (without a basis, or with --kernel none, there is one)")
+                 "alone and the basis + the kernel, and with --noise ou the basis + the kernel with correlated noise "
+                 "(without a basis, or with --kernel none, there is one)")
       ->capture_default_str();
 }
 

@@ -210,6 +210,10 @@ FitOptions::Noise noise_from_name(const std::string& name);
 // autocorrelation for its report, which a caller that already measured it does not need).
 Dataset rows_for_fit(Dataset data, FitOptions::Noise noise);
 
+// `options` with `noise`; for white noise without the bounds, priors and initial values of the
+// correlated noise's parameters (correlated_noise.hpp), which a white-noise fit does not have.
+FitOptions with_noise(FitOptions options, FitOptions::Noise noise);
+
 // Closed-form leave-one-out (objective loo, cross-validation's LOO) needs an exact GP: throws
 // gpcomp::Error(usage) "<what> needs an exact GP ..." for any other method. The one such check.
 void require_exact_gp(runtime::ModelMethod method, const std::string& what);
