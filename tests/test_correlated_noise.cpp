@@ -77,11 +77,17 @@ TEST(CorrelatedNoise, CovarianceMatchesItsDefinitionAndIsZeroAcrossRuns) {
   EXPECT_EQ(lower(0, 5), 0.5);  // the strict upper triangle is left alone
 }
 
+// A fold's rows (subset_rows) carry their times and run labels, so the noise of a fold's fit has
+// the fold's runs.
 TEST(CorrelatedNoise, RowsOfASubsetKeepTheirTimesAndRuns) {
   const CorrelatedNoise noise = two_runs(5, 0.01);
   VectorXd labels(10);
   for (Index i = 0; i < 10; ++i) labels[i] = i < 5 ? 1.0 : 2.0;
-  const CorrelatedNoise kept = correlated_noise_rows(noise, {0, 2, 4, 5, 9}, labels);
+  Dataset data = make_dataset(MatrixXd::Zero(10, 1), MatrixXd::Zero(10, 1), {"x"}, {"y"});
+  data.time = noise.time;
+  data.run_labels = labels;
+  const Dataset rows = subset_rows(data, {0, 2, 4, 5, 9});
+  const CorrelatedNoise kept = correlated_noise_of(rows.time, rows.run_labels);
   ASSERT_EQ(kept.time.size(), 5);
   EXPECT_EQ(kept.time[3], noise.time[5]);
   ASSERT_EQ(kept.runs.runs.size(), 2u);
@@ -168,6 +174,13 @@ TEST(CorrelatedNoise, LooGradientMatchesFiniteDifferences) {
   for (Index k = 0; k < 6; ++k) {
     EXPECT_NEAR(e.gradient[k], central_difference(loo, p.theta, k), 1e-6 * std::max(1.0, std::abs(e.gradient[k]))) << k;
   }
+}
+
+TEST(CorrelatedNoise, MatricesOfAnotherSizeAreRefused) {
+  const CorrelatedNoise noise = two_runs(3, 0.01);
+  MatrixXd wrong = MatrixXd::Zero(5, 5);
+  EXPECT_THROW(add_correlated_noise(noise, 0.0, 0.0, wrong), Error);
+  EXPECT_THROW(correlated_noise_contraction(noise, 0.0, 0.0, wrong), Error);
 }
 
 TEST(CorrelatedNoise, ExactGpRefusesTimesOfAnotherRowCount) {
@@ -304,6 +317,11 @@ TEST(CorrelatedNoiseFit, ClearErrorsForWhatItCannotDo) {
   EXPECT_TRUE(test_support::contains(test_support::error_message([&] { fit_gp(data, options); }, ErrorCode::usage), "needs the exact method"));
   options.method = runtime::ModelMethod::exact;
   EXPECT_TRUE(test_support::contains(test_support::error_message([&] { fit_gp(without_time(data), options); }, ErrorCode::usage), "needs the rows' times"));
+  // Every run one row long: no time scale to fit.
+  Dataset single = data;
+  for (Index i = 0; i < single.rows(); ++i) single.run_labels[i] = static_cast<double>(i);
+  EXPECT_TRUE(test_support::contains(test_support::error_message([&] { fit_gp(single, options); }, ErrorCode::usage),
+                                     "runs of two or more rows"));
   options.objective = FitOptions::Objective::loo;
   EXPECT_TRUE(test_support::contains(test_support::error_message([&] { fit_gp(data, options); }, ErrorCode::usage),
                                      "is fitted by objective lml"));

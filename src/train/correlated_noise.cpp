@@ -14,25 +14,6 @@ CorrelatedNoise correlated_noise_of(const Eigen::Ref<const Eigen::VectorXd>& tim
   return noise;
 }
 
-CorrelatedNoise correlated_noise_rows(const CorrelatedNoise& noise, const std::vector<Eigen::Index>& rows,
-                                      const Eigen::Ref<const Eigen::VectorXd>& run_labels) {
-  if (run_labels.size() != 0 && run_labels.size() != noise.time.size()) {
-    throw Error(ErrorCode::bad_parameter, "correlated noise: " + std::to_string(run_labels.size()) + " run labels for " +
-                                              std::to_string(noise.time.size()) + " rows");
-  }
-  for (const Eigen::Index r : rows) {
-    if (r < 0 || r >= noise.time.size()) throw Error(ErrorCode::bad_parameter, "correlated noise: row " + std::to_string(r) + " out of range");
-  }
-  Eigen::VectorXd time(static_cast<Eigen::Index>(rows.size()));
-  Eigen::VectorXd labels(run_labels.size() > 0 ? time.size() : 0);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const auto r = static_cast<Eigen::Index>(i);
-    time[r] = noise.time[rows[i]];
-    if (labels.size() > 0) labels[r] = run_labels[rows[i]];
-  }
-  return correlated_noise_of(time, labels);
-}
-
 namespace {
 
 // f(i, j, c_ij, |t_i - t_j|) for every pair i >= j inside one run.

@@ -12,7 +12,7 @@
 # defaults without a basis: nothing to thin by, one candidate), one restart each; per joint the
 # test SMSE and 2-sigma coverage (gp-eval), the rows the fit kept, each joint's choice, and the
 # residual autocorrelation time gp-fit reports for joint 1.
-# Usage: tools/bench/correlated_noise.sh [BUILD_DIR] [WORK_DIR]     (about 25 minutes on 2 cores)
+# Usage: tools/bench/correlated_noise.sh [BUILD_DIR] [WORK_DIR]     (about 17 minutes on 2 cores)
 set -euo pipefail
 build=${1:-build}
 work=${2:-$(mktemp -d)}

@@ -37,11 +37,6 @@ struct CorrelatedNoise {
 CorrelatedNoise correlated_noise_of(const Eigen::Ref<const Eigen::VectorXd>& time,
                                     const Eigen::Ref<const Eigen::VectorXd>& run_labels);
 
-// The same rows, restricted to `rows` (increasing indices into the original rows): the runs are
-// recomputed from the kept rows' times.
-CorrelatedNoise correlated_noise_rows(const CorrelatedNoise& noise, const std::vector<Eigen::Index>& rows,
-                                      const Eigen::Ref<const Eigen::VectorXd>& run_labels);
-
 // lower += C (lower triangle, diagonal included) at (log s_c^2, log l_c).
 void add_correlated_noise(const CorrelatedNoise& noise, double log_variance, double log_time_scale,
                           Eigen::MatrixXd& lower);
