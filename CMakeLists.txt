@@ -219,6 +219,7 @@ target_compile_options(gpcomp_sim PRIVATE ${GPCOMP_WARNINGS})
 # the log -> residual data set step. KDL and urdfdom stay private: the public headers use Eigen
 # only. Never linked into gpcomp_runtime.
 add_library(gpcomp_dynamics
+  src/dynamics/convention_check.cpp
   src/dynamics/differentiation.cpp
   src/dynamics/kdl_chain.cpp
   src/dynamics/residual_log.cpp
@@ -239,6 +240,30 @@ target_link_libraries(gpcomp_dynamics
   PRIVATE ${GPCOMP_KDL_LIBRARY} urdfdom::urdfdom_model)
 target_compile_options(gpcomp_dynamics PRIVATE ${GPCOMP_WARNINGS})
 
+# ---------------------------------------------------------------- bag library
+# ROS 2 bags as robot logs: rosbag2's sqlite3 and MCAP storages and sensor_msgs/msg/JointState
+# in CDR, turned into the table gp-residual reads. Its dependencies stay private (Debian:
+# libsqlite3-dev, liblz4-dev, libzstd-dev, libyaml-cpp-dev); the public headers use Eigen only.
+# Used by gp-residual; not installed yet.
+find_package(SQLite3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GPCOMP_LZ4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(GPCOMP_ZSTD REQUIRED IMPORTED_TARGET libzstd)
+add_library(gpcomp_bag
+  src/bag/bag.cpp
+  src/bag/joint_state_cdr.cpp
+  src/bag/joint_state_log.cpp
+  src/bag/mcap_storage.cpp
+  src/bag/sqlite_storage.cpp
+)
+add_library(gpcomp::bag ALIAS gpcomp_bag)
+target_include_directories(gpcomp_bag PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(gpcomp_bag
+  PUBLIC gpcomp_runtime gpcomp_table
+  PRIVATE SQLite::SQLite3 yaml-cpp PkgConfig::GPCOMP_LZ4 PkgConfig::GPCOMP_ZSTD)
+target_compile_options(gpcomp_bag PRIVATE ${GPCOMP_WARNINGS})
+
 # ---------------------------------------------------------------- options library
 # The fit, cross-validation, log -> residual and tracking settings as a user writes them (text, numbers, defaults) and their
 # parsing into the typed options, for the front ends: the tools bind their flags to them, the
@@ -254,7 +279,7 @@ add_library(gpcomp_options OBJECT
   src/options/series_settings.cpp
 )
 add_library(gpcomp::options ALIAS gpcomp_options)
-target_link_libraries(gpcomp_options PUBLIC gpcomp_train gpcomp_dynamics gpcomp_sim)
+target_link_libraries(gpcomp_options PUBLIC gpcomp_train gpcomp_dynamics gpcomp_sim gpcomp_bag)
 target_compile_options(gpcomp_options PRIVATE ${GPCOMP_WARNINGS})
 
 # ---------------------------------------------------------------- tools, tests, benchmarks

@@ -7,6 +7,8 @@ fuzz_flags() {
     fuzz_kernel_spec) echo "-dict=fuzz/dict/kernel_spec.dict" ;;
     fuzz_urdf_chain) echo "-max_len=16384 -dict=fuzz/dict/urdf.dict" ;;
     fuzz_residual_log) echo "-max_len=8192" ;;
+    fuzz_mcap) echo "-max_len=16384" ;;
+    fuzz_joint_state_cdr) echo "-max_len=1024" ;;
     *) echo "" ;;
   esac
 }

@@ -5,7 +5,7 @@
 # (the whole training and options libraries in the test builds, only those two files in the fuzz
 # build). The CSV reader is the table library's, gpcomp_table, small enough to link whole.
 set(GPCOMP_FUZZ_TARGETS fuzz_csv fuzz_csv_number fuzz_kernel_spec fuzz_model_json fuzz_model_cbor fuzz_fit_flags
-    fuzz_residual_log fuzz_urdf_chain)
+    fuzz_residual_log fuzz_urdf_chain fuzz_mcap fuzz_joint_state_cdr)
 
 function(gpcomp_link_fuzz_target target name train)
   if(name MATCHES "^fuzz_(csv|csv_number)$")
@@ -14,6 +14,8 @@ function(gpcomp_link_fuzz_target target name train)
     target_link_libraries(${target} PRIVATE ${train})
   elseif(name STREQUAL "fuzz_residual_log")
     target_link_libraries(${target} PRIVATE gpcomp_dynamics)  # and through it gpcomp_table
+  elseif(name MATCHES "^fuzz_(mcap|joint_state_cdr)$")
+    target_link_libraries(${target} PRIVATE gpcomp_bag)
   elseif(name STREQUAL "fuzz_urdf_chain")
     target_link_libraries(${target} PRIVATE gpcomp_dynamics)
   else()

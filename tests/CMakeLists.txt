@@ -35,6 +35,8 @@ endforeach()
 target_link_libraries(test_fuzz_regressions PRIVATE gpcomp_options)
 target_link_libraries(test_options PRIVATE gpcomp_options)
 target_link_libraries(test_series_fit PRIVATE gpcomp_options)
+# test_bag reads ROS 2 bags and the bag settings of the options library.
+target_link_libraries(test_bag PRIVATE gpcomp_bag gpcomp_options)
 # test_csv runs the differential check of the CSV number rule (fuzz/csv_number_oracle.hpp).
 target_include_directories(test_csv PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 
@@ -88,6 +90,9 @@ if(GPCOMP_BUILD_TOOLS)
   add_test(NAME cli.gp_residual
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_residual_cli.sh $<TARGET_FILE:gp-residual> $<TARGET_FILE:gp-sim>
             ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_residual)
+  add_test(NAME cli.gp_residual_bag
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_residual_bag_cli.sh $<TARGET_FILE:gp-residual>
+            ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_residual_bag)
   add_test(NAME cli.quickstart
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/quickstart_cli.sh ${PROJECT_SOURCE_DIR}/tools/quickstart.sh $<TARGET_FILE:gp-fit>
             $<TARGET_FILE:gp-eval> $<TARGET_FILE:gp-sim> ${CMAKE_CURRENT_BINARY_DIR}/cli_quickstart)

@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libceres-dev libnlopt-cxx-dev nlohmann-json3-dev libcli11-dev
   libopenblas-dev liblapacke-dev
   liborocos-kdl-dev liburdfdom-dev
+  libsqlite3-dev liblz4-dev libzstd-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox
   python3 python3-numpy python3-sklearn
@@ -17,6 +18,8 @@ packages=(
 # the nominal model of gp-residual and gp-sim --urdf (library gpcomp_dynamics). Not
 # libkdl-parser-dev: Debian builds it against ROS (rosconsole, roscpp, log4cxx); the URDF -> KDL
 # mapping it would provide is src/dynamics/urdf_chain.cpp.
+# libsqlite3-dev, liblz4-dev, libzstd-dev and libyaml-cpp-dev read ROS 2 bags (library gpcomp_bag):
+# the sqlite3 storage, MCAP's lz4 and zstd chunks, and the bag folder's metadata.yaml.
 # python3-dev, pybind11-dev and python3-pybind11 build the Python package (python/); python3-pytest,
 # python3-pandas (DataFrame column names) and python3-venv (the install check) test it.
 # gnuplot-nox draws the plots of gp-eval's HTML report (SVG, no X11).

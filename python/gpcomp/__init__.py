@@ -20,7 +20,7 @@ from .errors import Error
 
 __version__ = _core.__version__
 
-__all__ = ["Model", "Predictor", "load_model", "model_from_bytes", "cv_defaults", "fit", "cross_validate", "metrics", "residuals", "fit_defaults",
+__all__ = ["Model", "Predictor", "load_model", "model_from_bytes", "cv_defaults", "fit", "cross_validate", "metrics", "read_bag", "residuals", "fit_defaults",
            "errors", "Error", "__version__"]
 
 def _names(values, default=None):
@@ -349,6 +349,24 @@ def metrics(y, mean, std=None, *, training_mean=None, training_variance=None, na
 
     return _core._metrics(_array(y), _array(mean), optional(std), optional(training_mean),
                           optional(training_variance), list(names) if names is not None else _names(y, []))
+
+
+def read_bag(path, *, topic="/joint_states", time_source="header", joints=None):
+    """A ROS 2 bag's sensor_msgs/msg/JointState messages as a table (gp-residual --bag without --urdf).
+
+    path: a bag folder (metadata.yaml), a .db3 or an .mcap file. topic: a topic or a list of them
+    (merged: each quantity of a joint from the first topic that carries it). time_source:
+    "header" (the message stamp) or "receive" (the recorder's time). joints: the joints to read,
+    in order (default: every joint with positions, in the order first met). Returns a dict
+    {column: array}: t [s from the first row], q_<joint>, dq_<joint> (when every joint has
+    velocities), tau_<joint>, ready for residuals(log, q=["q_<joint>", ...], time="t", ...).
+    """
+    columns, table, _, _ = _core._read_bag(str(path), _topics(topic), time_source, list(joints or []))
+    return {name: table[:, j].copy() for j, name in enumerate(columns)}
+
+
+def _topics(topic):
+    return [topic] if isinstance(topic, str) else list(topic)
 
 
 def residuals(log, *, urdf, q, tau, dq=None, ddq=None, time=None, dt=0.0, run=None, differentiate="central",

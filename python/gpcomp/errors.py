@@ -79,6 +79,14 @@ class BadTimeError(Error, ValueError):
     code, kind = 16, "bad_time"
 
 
+class BadLogError(Error, ValueError):
+    code, kind = 17, "bad_log"
+
+
+class UnexplainedTorqueError(Error, ValueError):
+    code, kind = 18, "unexplained"
+
+
 _BY_CODE = {cls.code: cls for cls in Error.__subclasses__()}  # tests check it against gpcomp::ErrorCode
 
 

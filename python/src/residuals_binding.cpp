@@ -9,6 +9,7 @@
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
+#include "gpcomp/bag/joint_state_log.hpp"
 #include "gpcomp/options/residual_settings.hpp"
 #include "gpcomp/options/setting_names.hpp"
 #include "gpcomp/dynamics/nominal_model.hpp"
@@ -64,9 +65,36 @@ py::tuple residuals(const DoubleArray& values, const std::vector<std::string>& n
   return py::make_tuple(result.table.column_names, std::move(out));
 }
 
+// gp-residual --bag without --urdf: the bag's JointState table.
+py::tuple read_bag(const std::string& path, const options::BagSettings& settings, const std::vector<std::string>& joints) {
+  const bag::JointStateLogOptions options = options::to_joint_state_log_options(settings, joints);
+  bag::JointStateLog log;
+  {
+    py::gil_scoped_release release;
+    log = bag::read_joint_state_log(path, options);
+  }
+  py::array_t<double> out({log.table.values.rows(), log.table.values.cols()});
+  Eigen::Map<RowMatrix>(out.mutable_data(), log.table.values.rows(), log.table.values.cols()) = log.table.values;
+  return py::make_tuple(log.table.column_names, std::move(out), log.start_ns, log.other_joints);
+}
+
 }  // namespace
 
 void bind_residuals(py::module_& m) {
+  m.def(
+      "_read_bag",
+      [](const std::string& path, const std::vector<std::string>& topic, const std::string& time_source,
+         const std::vector<std::string>& joints) {
+        options::BagSettings settings;
+        settings.topic = topic;
+        settings.time_source = time_source;
+        try {
+          return read_bag(path, settings, joints);
+        } catch (const Error& e) {
+          throw Error(e.code(), gpcomp::options::with_setting_names(e.what(), [](const std::string& setting) { return setting; }));
+        }
+      },
+      py::arg("path"), py::arg("topic"), py::arg("time_source"), py::arg("joints"));
   m.def(
       "_residuals",
       [](const DoubleArray& values, const std::vector<std::string>& names, const std::string& urdf,

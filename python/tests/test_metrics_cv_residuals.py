@@ -101,3 +101,29 @@ def test_residuals_are_gp_residuals(tmp_path):
         gpcomp.residuals((names, values), urdf=tmp_path / "none.urdf", q=["q_1"], tau=["tau_1"], time="t", lowpass=-1)
     with pytest.raises(gpcomp.errors.UsageError, match="feature 'tau'"):
         gpcomp.residuals((names, values), urdf=tmp_path / "none.urdf", q=["q_1"], tau=["tau_1"], time="t", features="q,tau")
+
+
+def test_read_bag_is_gp_residuals_export(tmp_path):
+    bags = SOURCE_DIR / "tests" / "data" / "bags"
+    urdf = SOURCE_DIR / "tests" / "data" / "planar2_nominal.urdf"
+    run_tool("gp-residual", "--bag", bags / "planar2_lz4.mcap", "--out", tmp_path / "log.csv", "--quiet")
+    table = gpcomp.read_bag(bags / "planar2_lz4.mcap")
+    names, values = read_csv(tmp_path / "log.csv")
+    assert list(table) == names
+    assert np.array_equal(np.column_stack(list(table.values())), values)
+    # Joints by name, topics merged, and then gp-residual's residuals.
+    chain = gpcomp.read_bag(bags / "planar2_split.mcap", topic=["/arm/positions", "/arm/efforts"], joints=["joint1", "joint2"])
+    assert list(chain) == ["t", "q_joint1", "q_joint2", "dq_joint1", "dq_joint2", "tau_joint1", "tau_joint2"]
+    run_tool("gp-residual", "--bag", bags / "planar2_split.mcap", "--topic", "/arm/positions,/arm/efforts", "--urdf", urdf,
+             "--out", tmp_path / "res.csv", "--quiet")
+    res = gpcomp.residuals(chain, urdf=urdf, q=["q_joint1", "q_joint2"], dq=["dq_joint1", "dq_joint2"],
+                           tau=["tau_joint1", "tau_joint2"], time="t")
+    assert np.array_equal(np.column_stack(list(res.values())), read_csv(tmp_path / "res.csv")[1])
+    receive = gpcomp.read_bag(bags / "planar2_db3", time_source="receive")
+    assert receive["t"][2] == 0.00202
+    with pytest.raises(gpcomp.errors.MissingColumnError, match="no topic /nope"):
+        gpcomp.read_bag(bags / "planar2_zstd.mcap", topic="/nope")
+    with pytest.raises(gpcomp.errors.BadLogError, match="carries std_msgs/msg/String"):
+        gpcomp.read_bag(bags / "planar2_zstd.mcap", topic="/chatter")
+    with pytest.raises(gpcomp.errors.UsageError, match="^time source 'x'"):
+        gpcomp.read_bag(bags / "planar2_zstd.mcap", time_source="x")

@@ -85,6 +85,9 @@ void check_log_options(const ResidualLogOptions& o) {
   if (o.lowpass_hz < 0.0 || !std::isfinite(o.lowpass_hz)) {
     throw Error(ErrorCode::usage, "ResidualLogOptions::lowpass_hz must be positive (or 0: no low-pass)");
   }
+  for (const double scale : o.tau_scale) {
+    if (!(scale != 0.0) || !std::isfinite(scale)) throw Error(ErrorCode::usage, "ResidualLogOptions::tau_scale must be finite and not 0");
+  }
 }
 
 void check_options(const ResidualLogOptions& o, const NominalModel& model) {
@@ -103,6 +106,10 @@ void check_options(const ResidualLogOptions& o, const NominalModel& model) {
   check_count(o.dq, "ResidualLogOptions::dq", true);
   check_count(o.ddq, "ResidualLogOptions::ddq", true);
   check_count(o.tau, "ResidualLogOptions::tau", false);
+  if (!o.tau_scale.empty() && static_cast<int>(o.tau_scale.size()) != n) {
+    throw Error(ErrorCode::usage, "ResidualLogOptions::tau_scale has " + std::to_string(o.tau_scale.size()) + " values, but the chain has " +
+                                      std::to_string(n) + " joint" + (n == 1 ? "" : "s") + " (" + joints + ")");
+  }
 }
 
 namespace {
@@ -277,6 +284,7 @@ Signals run_signals(const LogColumns& log, const ColumnLayout& at, const Residua
     const Eigen::VectorXd t = times.time.segment(run.begin, length);
     s.q.middleRows(run.begin, length) = logged(at.q);
     s.tau.middleRows(run.begin, length) = logged(at.tau);
+    for (std::size_t j = 0; j < o.tau_scale.size(); ++j) s.tau.col(static_cast<Eigen::Index>(j)).segment(run.begin, length) *= o.tau_scale[j];
     const Eigen::MatrixXd q_run = s.q.middleRows(run.begin, length);
     if (at.dq >= 0) {
       s.dq.middleRows(run.begin, length) = logged(at.dq);
@@ -310,16 +318,24 @@ std::vector<std::string> table_columns(const ResidualLogOptions& o, const std::v
 // The rows left after trimming: time, features, tau minus the nominal model's torque, and the
 // run; none of them may be NaN or infinite.
 void fill_table(const LogColumns& log, const ResidualLogOptions& o, const NominalModel& model, const std::vector<Run>& runs,
-                const RunTimes& times, const Signals& s, table::Table& table) {
+                const RunTimes& times, const Signals& s, ResidualTable& result) {
+  table::Table& table = result.table;
   const int n = model.dof();
   const Eigen::Index trim = o.trim;
-  table.values.resize(log.values.rows() - 2 * trim * static_cast<Eigen::Index>(runs.size()),
-                      static_cast<Eigen::Index>(table.column_names.size()));
+  const Eigen::Index rows = log.values.rows() - 2 * trim * static_cast<Eigen::Index>(runs.size());
+  table.values.resize(rows, static_cast<Eigen::Index>(table.column_names.size()));
+  for (Eigen::MatrixXd* m : {&result.q, &result.dq, &result.ddq, &result.torque, &result.nominal_torque}) m->resize(rows, n);
   Eigen::VectorXd nominal(n);
   Eigen::Index out = 0;
   for (std::size_t k = 0; k < runs.size(); ++k) {
+    result.run_begin.push_back(out);
     for (Eigen::Index r = runs[k].begin + trim; r < runs[k].end - trim; ++r, ++out) {
       model.inverse_dynamics(s.q.row(r).transpose(), s.dq.row(r).transpose(), s.ddq.row(r).transpose(), nominal);
+      result.q.row(out) = s.q.row(r);
+      result.dq.row(out) = s.dq.row(r);
+      result.ddq.row(out) = s.ddq.row(r);
+      result.torque.row(out) = s.tau.row(r);
+      result.nominal_torque.row(out) = nominal.transpose();
       Eigen::Index c = 0;
       table.values(out, c++) = times.time[r];
       for (Feature f : o.features) {
@@ -365,7 +381,7 @@ ResidualTable build_residuals(const LogColumns& log, const ResidualLogOptions& o
   result.derived_dq = o.dq.empty();
   result.derived_ddq = o.ddq.empty();
   result.table.column_names = table_columns(o, model.joint_names(), runs.size() > 1);
-  fill_table(log, o, model, runs, times, signals, result.table);
+  fill_table(log, o, model, runs, times, signals, result);
   return result;
 }
 

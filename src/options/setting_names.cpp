@@ -63,7 +63,7 @@ constexpr Setting kFitOptions[] = {
 constexpr Setting kCrossValidationOptions[] = {{"with_loo", "loo"}, {"threads", "threads"}};
 // gp-residual's and gpcomp.residuals' settings (dynamics::ResidualLogOptions, UrdfChainOptions).
 constexpr Setting kResidualLogOptions[] = {
-    {"q", "q"}, {"dq", "dq"}, {"ddq", "ddq"}, {"tau", "tau"}, {"time", "time"}, {"dt", "dt"}, {"run", "run"},
+    {"q", "q"}, {"dq", "dq"}, {"ddq", "ddq"}, {"tau", "tau"}, {"tau_scale", "tau_scale"}, {"time", "time"}, {"dt", "dt"}, {"run", "run"},
     {"lowpass_hz", "lowpass"}, {"max_gap", "max_gap"}, {"trim", "trim"}, {"features", "features"},
 };
 // The time-series fit's (train/series_fit.hpp), filled from SeriesSettings.
@@ -82,7 +82,7 @@ std::string with_setting_names(std::string message, const std::function<std::str
   message = rename(std::move(message), "SelectionOptions::", kSeriesOptions, spell);
   // The settings structs' fields are settings already: "FitSettings::max_iters" -> spell("max_iters").
   for (const std::string prefix : {"FitSettings::", "CvSettings::", "ChainSettings::", "ResidualSettings::", "TrackingSettings::",
-                                   "SeriesSettings::"}) {
+                                   "SeriesSettings::", "BagSettings::"}) {
     message = rename_settings(std::move(message), prefix, spell);
   }
   return message;

@@ -19,6 +19,8 @@ const char* error_code_name(ErrorCode code) noexcept {
     case ErrorCode::bad_model: return "bad_model";
     case ErrorCode::io: return "io";
     case ErrorCode::bad_time: return "bad_time";
+    case ErrorCode::bad_log: return "bad_log";
+    case ErrorCode::unexplained: return "unexplained";
   }
   return "unknown";
 }

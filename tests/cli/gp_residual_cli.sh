@@ -10,7 +10,7 @@ data=$3
 work=$4
 rm -rf "$work" && mkdir -p "$work"
 failures=0
-source "$(dirname "$0")/lib.sh"  # fail, expect
+source "$(dirname "$0")/lib.sh"  # fail, expect, json_check
 urdf=$data/pendulum_nominal.urdf
 
 # Expects exit code $1 and stderr matching $2 from the rest of the line; nothing at $work/out.csv.
@@ -105,6 +105,35 @@ expect_error 10 "run 1 has 5 rows, differentiation savgol:21:3 needs at least 21
 cp "$work/res.csv" "$work/keep.csv"
 "$gp_residual" --log "$work/nan.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t --out "$work/keep.csv" 2> /dev/null
 cmp -s "$work/res.csv" "$work/keep.csv" || fail "a failed run changed an existing output file"
+
+# ---- the convention check: one quiet line on a log that matches the URDF; a swapped pair of
+# torque columns and a flipped sign, made so on purpose, are named, with what to try
+p2urdf=$data/planar2_nominal.urdf
+"$gp_sim" generate planar2 --raw-log --out "$work/p2.csv" 2> /dev/null || fail "gp-sim generate planar2 --raw-log"
+p2=(--log "$work/p2.csv" --urdf "$p2urdf" --q q_1,q_2 --time t)
+"$gp_residual" "${p2[@]}" --tau tau_1,tau_2 --out "$work/p2res.csv" 2> "$work/err.txt" || fail "planar2 run"
+grep -q "^gp-residual: check: the nominal model explains every joint's torque (R^2 0\.9[0-9]* to 0\.9[0-9]*, gain 1\.[0-9]* to 1\.[0-9]*)$" "$work/err.txt" ||
+  fail "planar2 check: $(cat "$work/err.txt")"
+[ "$(grep -c check: "$work/err.txt")" -eq 1 ] || fail "planar2 check says more than one line: $(cat "$work/err.txt")"
+"$gp_residual" --log "$work/log.csv" --urdf "$urdf" --q q_1 --tau tau_1 --time t --out "$work/pres.csv" 2> "$work/err.txt"
+grep -q "check: the nominal model explains every joint's torque (R^2 0\.9" "$work/err.txt" || fail "pendulum check: $(cat "$work/err.txt")"
+"$gp_residual" "${p2[@]}" --tau tau_2,tau_1 --check --json > "$work/swap.json" || fail "--check --json exited $?"
+json_check "$work/swap.json" 'not d["explained"]' 'd["joints"][0]["best_column"] == "tau_1"' 'd["joints"][1]["best_column"] == "tau_2"' \
+  'd["joints"][0]["best_sign"] == 1' 'd["joints"][0]["best_r2"] > 0.9' 'not d["joints"][0]["explained"]' \
+  'd["suggested_tau"] == ["tau_1", "tau_2"]' 'd["advice"] == ["try --tau tau_1,tau_2"]' \
+  'sorted(d["joints"][0]) == sorted(["name", "torque_column", "r2", "gain", "offset", "fit_r2", "best_column", "best_sign", "best_gain", "best_r2", "shift_s", "shift_r2", "run_offsets", "explained", "findings"])'
+# tau_2 negated as text, so that every other digit stays
+awk -F, 'BEGIN { OFS = "," } NR > 2 { $5 = ($5 ~ /^-/) ? substr($5, 2) : "-" $5 } { print }' "$work/p2.csv" > "$work/p2flip.csv"
+"$gp_residual" --log "$work/p2flip.csv" --urdf "$p2urdf" --q q_1,q_2 --time t --tau tau_1,tau_2 --check > "$work/flip.txt" ||
+  fail "--check exited $?"
+grep -q "^check: joint2: .*tau_2 follows the nominal torque with the sign flipped" "$work/flip.txt" || fail "flip: $(cat "$work/flip.txt")"
+grep -q "^check: try --tau tau_1,tau_2 --tau-scale 1,-1$" "$work/flip.txt" || fail "flip advice: $(cat "$work/flip.txt")"
+"$gp_residual" --log "$work/p2flip.csv" --urdf "$p2urdf" --q q_1,q_2 --time t --tau tau_1,tau_2 --tau-scale 1,-1 --out "$work/fixed.csv" \
+  2> "$work/err.txt" || fail "--tau-scale run"
+cmp -s <(tail -n +2 "$work/p2res.csv") <(tail -n +2 "$work/fixed.csv") || fail "--tau-scale 1,-1 does not undo the flip"
+expect_error 18 "(--strict): no data set written" "$gp_residual" "${p2[@]}" --tau tau_2,tau_1 --strict
+expect_error 2 "--tau-scale has 1 values, but the chain has 2 joints" "$gp_residual" "${p2[@]}" --tau tau_1,tau_2 --tau-scale -1
+expect_error 2 "--tau-scale must be finite and not 0" "$gp_residual" "${p2[@]}" --tau tau_1,tau_2 --tau-scale 1,0
 
 echo "$failures failure(s)"
 [ "$failures" -eq 0 ]

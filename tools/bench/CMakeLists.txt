@@ -4,7 +4,7 @@ file(GLOB GPCOMP_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ben
 foreach(source ${GPCOMP_BENCH_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE gpcomp_train gpcomp_dynamics benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE gpcomp_train gpcomp_dynamics gpcomp_bag benchmark::benchmark)
   target_compile_definitions(${name} PRIVATE GPCOMP_UR5E_URDF="${PROJECT_SOURCE_DIR}/datasets/urdf/ur5e.urdf")
   target_include_directories(${name} PRIVATE ${GPCOMP_LAPACKE_INCLUDE_DIR})
   target_compile_options(${name} PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_ARCH_FLAGS})

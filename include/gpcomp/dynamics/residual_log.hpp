@@ -39,6 +39,7 @@ enum class Feature { q, dq, ddq };
 
 struct ResidualLogOptions {
   std::vector<std::string> q, dq, ddq, tau;  // column names, one per joint; dq and ddq may be empty
+  std::vector<double> tau_scale;             // per joint, multiplies the logged tau (a sign, units); empty: 1
   std::string time;                          // time column, or empty with dt > 0
   double dt = 0.0;                           // [s], used when time is empty
   std::string run;                           // optional run (trajectory) column
@@ -57,7 +58,8 @@ std::vector<Feature> parse_features(const std::string& text);
 std::vector<std::string> required_columns(const ResidualLogOptions& options);
 
 // Throws gpcomp::Error (usage) when an option is out of range: neither or both of time and dt, a
-// non-finite dt, max_gap <= 1, no features, a negative trim or low-pass cutoff.
+// non-finite dt, max_gap <= 1, no features, a negative trim or low-pass cutoff, a tau_scale that
+// is zero or not finite.
 void check_log_options(const ResidualLogOptions& options);
 
 // check_log_options, then the column counts against the model's joints. build_residuals calls it
@@ -73,6 +75,11 @@ struct ResidualTable {
   int runs = 0;
   bool derived_dq = false;
   bool derived_ddq = false;
+  // Per row of the table and joint: the motion and the measured torque as used (logged or
+  // derived, low-passed, tau times tau_scale) and the nominal model's torque, so residual =
+  // torque - nominal_torque. run_begin: each run's first row. For the convention check.
+  Eigen::MatrixXd q, dq, ddq, torque, nominal_torque;
+  std::vector<Eigen::Index> run_begin;
 };
 
 // Throws gpcomp::Error: usage (column counts that do not match the model's joints, bad options),

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "gpcomp/bag/joint_state_log.hpp"
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/dynamics/residual_log.hpp"
 
@@ -24,6 +25,7 @@ struct ChainSettings {
 
 struct ResidualSettings {
   std::vector<std::string> q, dq, ddq, tau;  // column names, one per joint, base to tip
+  std::vector<double> tau_scale;             // per joint, multiplies tau (a sign, units); empty: 1
   std::string time;                          // time column, or empty with dt > 0
   double dt = 0.0;                           // [s]
   std::string run;                           // optional run column
@@ -34,6 +36,22 @@ struct ResidualSettings {
   std::string features = "q,dq,ddq";         // dynamics::parse_features
   ChainSettings chain;
 };
+
+// A ROS 2 bag as the log: its JointState topics and which time to use.
+struct BagSettings {
+  std::vector<std::string> topic{"/joint_states"};  // JointState topics, in order of precedence
+  std::string time_source = "header";  // header or receive (bag::time_source_from_name)
+};
+
+// Throws gpcomp::Error (usage) for no topic, an empty or repeated one, or another time source.
+// `joints`: those to read (a chain's), or empty for all.
+bag::JointStateLogOptions to_joint_state_log_options(const BagSettings& settings, const std::vector<std::string>& joints);
+
+// The column settings of a log read from a bag (bag::JointStateLog's columns): time "t", q_,
+// dq_ (when the bag has velocities) and tau_ of each joint; the others are left as they are.
+// Throws usage when `settings` already names columns, a time step or a run column: a bag's
+// columns come from its joint names.
+void use_bag_columns(ResidualSettings& settings, const bag::JointStateLog& log);
 
 // Throws gpcomp::Error (usage) unless gravity has three finite values.
 dynamics::UrdfChainOptions to_urdf_chain_options(const ChainSettings& settings);

@@ -28,6 +28,8 @@ enum class ErrorCode : int {
   bad_model = 14,       // model file corrupt, wrong version or inconsistent
   io = 15,              // could not write an output file
   bad_time = 16,        // a log's time stamps repeat, go backwards or leave a gap
+  bad_log = 17,         // a robot log (ROS 2 bag) truncated, corrupt or of an unknown format
+  unexplained = 18,     // a log whose torques the nominal model does not explain (gp-residual --strict)
 };
 
 class Error : public std::runtime_error {
