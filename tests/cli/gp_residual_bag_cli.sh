@@ -11,18 +11,7 @@ bags=$data/bags
 urdf=$data/planar2_nominal.urdf
 rm -rf "$work" && mkdir -p "$work"
 failures=0
-source "$(dirname "$0")/lib.sh"  # fail, expect
-
-expect_error() {
-  local code=$1 pattern=$2
-  shift 2
-  rm -f "$work/out.csv"
-  "$@" --out "$work/out.csv" > /dev/null 2> "$work/err.txt"
-  local rc=$?
-  [ "$rc" -eq "$code" ] || fail "expected exit $code, got $rc: $* ($(cat "$work/err.txt"))"
-  grep -q -- "$pattern" "$work/err.txt" || fail "stderr lacks '$pattern': $(cat "$work/err.txt")"
-  [ ! -e "$work/out.csv" ] || fail "a failed run wrote $work/out.csv: $*"
-}
+source "$(dirname "$0")/lib.sh"  # fail, expect_error, json_check
 body() { tail -n +2 "$1"; }  # a data set without its first line (the command that made it)
 
 # ---- the CSV path: the writer's own table of the same values

@@ -10,20 +10,9 @@ data=$3
 work=$4
 rm -rf "$work" && mkdir -p "$work"
 failures=0
-source "$(dirname "$0")/lib.sh"  # fail, expect, json_check
+source "$(dirname "$0")/lib.sh"  # fail, expect, expect_error, json_check
 urdf=$data/pendulum_nominal.urdf
 
-# Expects exit code $1 and stderr matching $2 from the rest of the line; nothing at $work/out.csv.
-expect_error() {
-  local code=$1 pattern=$2
-  shift 2
-  rm -f "$work/out.csv"
-  "$@" --out "$work/out.csv" > /dev/null 2> "$work/err.txt"
-  local rc=$?
-  [ "$rc" -eq "$code" ] || fail "expected exit $code, got $rc: $* ($(cat "$work/err.txt"))"
-  grep -q -- "$pattern" "$work/err.txt" || fail "stderr lacks '$pattern': $(cat "$work/err.txt")"
-  [ ! -e "$work/out.csv" ] || fail "a failed run wrote $work/out.csv: $*"
-}
 
 # ---- a good run: positions and torques only, the pendulum's nominal model from its URDF
 "$gp_sim" generate pendulum --raw-log --out "$work/log.csv" || fail "gp-sim generate --raw-log"

@@ -1,6 +1,8 @@
 # Shared by the CLI test scripts (sourced after they set failures=0).
 #   fail MESSAGE                   count a failure
 #   expect CODE PATTERN -- CMD...  CMD exits with CODE and prints PATTERN (grep -E) on stdout+stderr
+#   expect_error CODE PATTERN CMD...  CMD --out $work/out.csv exits with CODE, prints PATTERN (grep, a basic
+#                                  regex) on stderr, and leaves no $work/out.csv (a failed run writes nothing)
 #   json_check FILE EXPR...        each Python expression, with `d` the parsed JSON file, is true
 #   check_self_contained_html F    F loads nothing from outside and has no duplicate element ids
 #   "${mpirun_[@]}" -np K CMD...   mpirun for the MPI tests: more processes than cores, and as root
@@ -23,6 +25,17 @@ expect() {
   else
     echo "ok: $* -> $code"
   fi
+}
+
+expect_error() {
+  local code=$1 pattern=$2
+  shift 2
+  rm -f "$work/out.csv"
+  "$@" --out "$work/out.csv" > /dev/null 2> "$work/err.txt"
+  local rc=$?
+  [ "$rc" -eq "$code" ] || fail "expected exit $code, got $rc: $* ($(cat "$work/err.txt"))"
+  grep -q -- "$pattern" "$work/err.txt" || fail "stderr lacks '$pattern': $(cat "$work/err.txt")"
+  [ ! -e "$work/out.csv" ] || fail "a failed run wrote $work/out.csv: $*"
 }
 
 json_check() {
