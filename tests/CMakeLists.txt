@@ -90,6 +90,7 @@ if(GPCOMP_BUILD_TOOLS)
   add_test(NAME cli.gp_residual
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_residual_cli.sh $<TARGET_FILE:gp-residual> $<TARGET_FILE:gp-sim>
             ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_residual)
+  set_tests_properties(cli.gp_residual PROPERTIES FIXTURES_SETUP gp_residual_report)
   add_test(NAME cli.gp_residual_bag
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gp_residual_bag_cli.sh $<TARGET_FILE:gp-residual>
             ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_residual_bag)
@@ -130,6 +131,11 @@ if(GPCOMP_BUILD_TOOLS)
             "residual_1: SMSE per fold" "residual_2: CV MSLL per kernel" "residual_2: SMSE per fold"
             "se_ard + linear" "Ranking")
   set_tests_properties(cli.gp_cv_chromium PROPERTIES FIXTURES_REQUIRED gp_cv_report SKIP_RETURN_CODE 77 TIMEOUT 300)
+  add_test(NAME cli.gp_residual_chromium
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/report_chromium.sh ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_residual/rep
+            ${CMAKE_CURRENT_BINARY_DIR}/cli_gp_residual_chromium
+            "joint1: tau_1 against the nominal torque" "joint2: tau_2 under the suggested mapping" "Convention check")
+  set_tests_properties(cli.gp_residual_chromium PROPERTIES FIXTURES_REQUIRED gp_residual_report SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 
 # The C API from C: test_c_api.c is compiled as C99 against the runtime only, on the committed

@@ -124,6 +124,8 @@ TEST(ConventionCheck, NamesAFlippedSign) {
   EXPECT_LT(r.joints[1].r2, -1.0);
   EXPECT_NEAR(r.joints[1].gain, -1.0, 1e-12);
   EXPECT_TRUE(said(r.joints[1].findings, "with the sign flipped"));
+  EXPECT_EQ(r.suggested_torque, table().torque);
+  EXPECT_EQ(r.suggested_nominal_torque, t.nominal_torque);
   EXPECT_EQ(r.advice.at(0), "try ResidualLogOptions::tau tau_a,tau_b ResidualLogOptions::tau_scale 1,-1");
   // A log already scaled by -1 on that joint (the table's torques carry it): the suggestion is the total.
   const dyn::ConventionReport again = check(t, {2.0, -1.0});
@@ -170,7 +172,8 @@ TEST(ConventionCheck, ReportsOffsetsByRun) {
 TEST(ConventionCheck, NamesWholeJointsInAnotherOrder) {
   // The log's joint a is the URDF's elbow and b its shoulder: motion and torque swapped together,
   // so the nominal model (at the swapped motion) explains neither torque column.
-  dyn::ResidualTable t = table();
+  const dyn::ResidualTable right = table();
+  dyn::ResidualTable t = right;
   for (Eigen::MatrixXd* m : {&t.q, &t.dq, &t.ddq, &t.torque}) m->col(0).swap(m->col(1));
   renominal(t);
   const dyn::ConventionReport r = check(t);
@@ -180,6 +183,9 @@ TEST(ConventionCheck, NamesWholeJointsInAnotherOrder) {
   EXPECT_EQ(r.suggested_q, (std::vector<std::string>{"q_b", "q_a"}));
   EXPECT_TRUE(r.suggested_dq.empty());  // not logged
   EXPECT_EQ(r.suggested_tau, (std::vector<std::string>{"tau_b", "tau_a"}));
+  // Under the suggestion, the torques (for the plots) are those of the log in the right order.
+  EXPECT_EQ(r.suggested_torque, right.torque);
+  EXPECT_EQ(r.suggested_nominal_torque, right.nominal_torque);
 }
 
 TEST(ConventionCheck, RefusesSizesThatDoNotMatch) {

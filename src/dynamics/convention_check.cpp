@@ -213,21 +213,37 @@ Suggestion torque_suggestion(const ResidualTable& t, const ConventionReport& rep
   return out;
 }
 
+// The nominal model's torques at row r with URDF joint j moved as the log's joint order[j].
+class ReorderedNominal {
+ public:
+  ReorderedNominal(const ResidualTable& t, const NominalModel& model)
+      : t_(t), model_(model), q_(t.q.cols()), dq_(t.q.cols()), ddq_(t.q.cols()), u_(t.q.cols()) {}
+  const Eigen::VectorXd& at(Eigen::Index r, const std::vector<Eigen::Index>& order) {
+    for (Eigen::Index j = 0; j < q_.size(); ++j) {
+      const Eigen::Index from = order[static_cast<std::size_t>(j)];
+      q_[j] = t_.q(r, from);
+      dq_[j] = t_.dq(r, from);
+      ddq_[j] = t_.ddq(r, from);
+    }
+    model_.inverse_dynamics(q_, dq_, ddq_, u_);
+    return u_;
+  }
+
+ private:
+  const ResidualTable& t_;
+  const NominalModel& model_;
+  Eigen::VectorXd q_, dq_, ddq_, u_;
+};
+
 // Whole joints in another order: the nominal model at the permuted motion against the permuted
 // torques, on `rows`; each joint's line into `lines`.
 double joint_order_score(const ResidualTable& t, const NominalModel& model, const std::vector<Eigen::Index>& rows,
                          const std::vector<Eigen::Index>& order, std::vector<Line>& lines) {
   const Eigen::Index n = t.torque.cols();
-  Eigen::VectorXd q(n), dq(n), ddq(n), u(n);
+  ReorderedNominal nominal(t, model);
   std::vector<LineSums> sums(static_cast<std::size_t>(n));
   for (const Eigen::Index r : rows) {
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const Eigen::Index from = order[static_cast<std::size_t>(j)];
-      q[j] = t.q(r, from);
-      dq[j] = t.dq(r, from);
-      ddq[j] = t.ddq(r, from);
-    }
-    model.inverse_dynamics(q, dq, ddq, u);
+    const Eigen::VectorXd& u = nominal.at(r, order);
     for (Eigen::Index j = 0; j < n; ++j) sums[static_cast<std::size_t>(j)].add(u[j], t.torque(r, order[static_cast<std::size_t>(j)]));
   }
   double score = 0.0;
@@ -306,6 +322,23 @@ std::string column_list(const std::vector<std::string>& columns, const std::vect
   return text;
 }
 
+// The measured and the nominal torques of every row under the chosen suggestion.
+void suggested_torques(const ResidualTable& t, const NominalModel& model, const Suggestion& chosen, bool whole_joints,
+                       ConventionReport& report) {
+  const Eigen::Index rows = t.torque.rows(), n = t.torque.cols();
+  report.suggested_torque.resize(rows, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    report.suggested_torque.col(j) = chosen.scale[static_cast<std::size_t>(j)] * t.torque.col(chosen.order[static_cast<std::size_t>(j)]);
+  }
+  if (!whole_joints) {
+    report.suggested_nominal_torque = t.nominal_torque;
+    return;
+  }
+  report.suggested_nominal_torque.resize(rows, n);
+  ReorderedNominal nominal(t, model);
+  for (Eigen::Index r = 0; r < rows; ++r) report.suggested_nominal_torque.row(r) = nominal.at(r, chosen.order).transpose();
+}
+
 // The better of the two suggestions, as columns, factors and one line of advice, when some joint
 // is not explained.
 void advise(ConventionReport& report, const ResidualTable& t, const NominalModel& model, const ResidualLogOptions& log,
@@ -352,6 +385,7 @@ void advise(ConventionReport& report, const ResidualTable& t, const NominalModel
   const bool any_factor = std::any_of(report.suggested_tau_scale.begin(), report.suggested_tau_scale.end(), [](double s) { return s != 1.0; });
   if (any_factor) advice += " ResidualLogOptions::tau_scale " + factors;
   report.advice.push_back(advice);
+  suggested_torques(t, model, chosen, whole_joints, report);
 }
 
 }  // namespace

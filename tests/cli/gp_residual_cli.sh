@@ -117,6 +117,13 @@ awk -F, 'BEGIN { OFS = "," } NR > 2 { $5 = ($5 ~ /^-/) ? substr($5, 2) : "-" $5 
   fail "--check exited $?"
 grep -q "^check: joint2: .*tau_2 follows the nominal torque with the sign flipped" "$work/flip.txt" || fail "flip: $(cat "$work/flip.txt")"
 grep -q "^check: try --tau tau_1,tau_2 --tau-scale 1,-1$" "$work/flip.txt" || fail "flip advice: $(cat "$work/flip.txt")"
+# The report: check.json as --check --json prints it, and report.html with a plot before and after
+# the suggested mapping per joint (cli.gp_residual_chromium opens it in a browser).
+"$gp_residual" --log "$work/p2flip.csv" --urdf "$p2urdf" --q q_1,q_2 --time t --tau tau_1,tau_2 --check --json --report-dir "$work/rep" \
+  > "$work/flip.json" || fail "--report-dir exited $?"
+cmp -s "$work/flip.json" "$work/rep/check.json" || fail "check.json differs from --check --json"
+[ "$(grep -c '<svg' "$work/rep/report.html")" -eq 4 ] || fail "report.html lacks its 4 plots"
+check_self_contained_html "$work/rep/report.html"
 "$gp_residual" --log "$work/p2flip.csv" --urdf "$p2urdf" --q q_1,q_2 --time t --tau tau_1,tau_2 --tau-scale 1,-1 --out "$work/fixed.csv" \
   2> "$work/err.txt" || fail "--tau-scale run"
 cmp -s <(tail -n +2 "$work/p2res.csv") <(tail -n +2 "$work/fixed.csv") || fail "--tau-scale 1,-1 does not undo the flip"

@@ -1,5 +1,5 @@
-add_executable(gp-residual main.cpp)
+add_executable(gp-residual main.cpp check_report.cpp)
 target_include_directories(gp-residual PRIVATE ${PROJECT_SOURCE_DIR}/tools)
-target_link_libraries(gp-residual PRIVATE gpcomp_options gpcomp_bag gpcomp_dynamics gpcomp_train gpcomp_table CLI11::CLI11)
+target_link_libraries(gp-residual PRIVATE gpcomp_options gpcomp_bag gpcomp_dynamics gpcomp_train gpcomp_table gpcomp_tool_report CLI11::CLI11)
 target_compile_options(gp-residual PRIVATE ${GPCOMP_WARNINGS} ${GPCOMP_PROGRAM_FLAGS_LIST})
 install(TARGETS gp-residual RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -37,6 +37,8 @@
 #include "common/cli_main.hpp"
 #include "common/conventions.hpp"
 #include "common/flag_names.hpp"
+#include "common/html_report.hpp"
+#include "check_report.hpp"
 
 namespace {
 
@@ -51,6 +53,8 @@ struct Arguments {
   gpcomp::dynamics::ConventionCheckOptions check;
   bool check_only = false;
   bool strict = false;
+  std::string report_dir;
+  std::string gnuplot = "gnuplot";
   std::string out;
   bool quiet = false;
   bool json = false;
@@ -90,7 +94,12 @@ void add_options(CLI::App& app, Arguments& a) {
                              "Only check the log's conventions against the URDF (R^2 per joint, other orders, signs, scales, shifts); "
                              "write no data set");
   app.add_flag("--strict", a.strict, "Exit 18, writing nothing, when the nominal model explains a joint's torque less than --min-r2");
-  app.add_option("--min-r2", a.check.min_r2, "The R^2 below which a joint's torque counts as unexplained")->capture_default_str();
+  app.add_option("--min-r2", a.check.min_r2, "The R^2 a joint's fitted line must reach for its torque to count as explained")
+      ->capture_default_str();
+  gpcomp::tools::add_report_dir_option(app, a.report_dir,
+                                       "Folder for the check's report: check.json and report.html (measured against nominal torque per "
+                                       "joint, before and after the suggested mapping)");
+  gpcomp::tools::report::add_gnuplot_option(app, a.gnuplot);
   app.add_option("--differentiate", s.differentiate,
                  "Derivatives of missing dq/ddq: central (3-point) or savgol:W:P (Savitzky-Golay, window W, order P)")
       ->capture_default_str();
@@ -287,6 +296,10 @@ int run(const Arguments& a, const std::string& command) {
   }
   const dyn::ResidualTable table = dyn::build_residuals(log, options, *model);
   const dyn::ConventionReport check = dyn::check_conventions(table, *model, options, a.check);
+  if (!a.report_dir.empty()) {
+    const std::string gnuplot = gpcomp::tools::report::require_gnuplot(a.gnuplot, "leave out --report-dir");
+    gpcomp::tools::write_check_report(a.report_dir, check_json(check, a.check), check, table, bag ? a.bag : a.log, gnuplot);
+  }
   if (a.check_only) {
     if (a.json) {
       std::cout << check_json(check, a.check).dump(2) << '\n';

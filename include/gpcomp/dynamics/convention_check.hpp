@@ -70,6 +70,9 @@ struct ConventionReport {
   // logged) only when whole joints are suggested in another order.
   std::vector<std::string> suggested_q, suggested_dq, suggested_ddq, suggested_tau;
   std::vector<double> suggested_tau_scale;
+  // With a suggestion, per row and joint: the measured torque and the nominal one under it (rows
+  // x joints, as ResidualTable::torque), for plots of before and after; empty otherwise.
+  Eigen::MatrixXd suggested_torque, suggested_nominal_torque;
   std::vector<std::string> advice;  // what to try, in words
 };
 
