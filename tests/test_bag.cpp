@@ -202,6 +202,52 @@ TEST(Bag, BadFilesAreAClearError) {
   EXPECT_TRUE(contains(error_message([&] { bag::read_bag(folder.string(), {}); }, ErrorCode::bad_log), "metadata.yaml:2:3: expected relative_file_paths"));
 }
 
+// The offset of the first Chunk record's content in an MCAP file.
+std::size_t first_chunk(const std::string& bytes) {
+  std::size_t at = 8;  // after the magic
+  while (at + 9 <= bytes.size()) {
+    std::uint64_t length = 0;
+    std::memcpy(&length, bytes.data() + at + 1, 8);  // little-endian, as this machine
+    if (bytes[at] == 0x06) return at + 9;
+    at += 9 + static_cast<std::size_t>(length);
+  }
+  ADD_FAILURE() << "no chunk";
+  return 0;
+}
+
+TEST(Bag, ChunkSizesThatDoNotMatchTheirDataAreRefused) {
+  for (const std::string file : {"planar2_zstd.mcap", "planar2_lz4.mcap"}) {
+    const std::string codec = file == "planar2_zstd.mcap" ? "zstd" : "lz4";
+    std::string bytes = read_bytes(kBags + file);
+    const std::size_t chunk = first_chunk(bytes);
+    std::uint64_t claimed = 0;
+    std::memcpy(&claimed, bytes.data() + chunk + 16, 8);
+    // A claim of 60 GB: refused by what the data give, with nothing of that size allocated.
+    const std::uint64_t huge = 60'000'000'000;
+    std::memcpy(bytes.data() + chunk + 16, &huge, 8);
+    EXPECT_TRUE(contains(error_message([&] { bag::parse_mcap(bytes, file, {}); }, ErrorCode::bad_log),
+                         "a " + codec + " chunk gave " + std::to_string(claimed) + " bytes, not the 60000000000 it claims"));
+    // A claim smaller than the data.
+    const std::uint64_t small = claimed - 1;
+    std::memcpy(bytes.data() + chunk + 16, &small, 8);
+    EXPECT_TRUE(contains(error_message([&] { bag::parse_mcap(bytes, file, {}); }, ErrorCode::bad_log), "chunk holds more than the size it claims"));
+  }
+}
+
+TEST(Bag, GapsAreNotInterpolatedAcross) {
+  // Efforts 20 us after the positions (receive time); five efforts lost in a row.
+  bag::BagMessages messages = bag::read_bag(kBags + "planar2_split.mcap", {"/arm/positions", "/arm/efforts"});
+  std::erase_if(messages.messages, [&](const bag::Message& m) {
+    return messages.topics[m.topic].name == "/arm/efforts" && m.number >= 100 && m.number < 105;
+  });
+  bag::JointStateLogOptions o = chain_options({"/arm/positions", "/arm/efforts"});
+  o.time = bag::TimeSource::receive;
+  EXPECT_TRUE(contains(error_message([&] { bag::joint_state_log(messages, o); }, ErrorCode::bad_time),
+                       ":/arm/efforts:105: joint joint1's effort has a gap of 6."));
+  o.topics = {"/arm/positions", "/arm/positions"};
+  EXPECT_TRUE(contains(error_message([&] { bag::joint_state_log(messages, o); }, ErrorCode::usage), "topic /arm/positions twice"));
+}
+
 TEST(Bag, EveryTruncationOfAnMcapFileIsRefused) {
   // Prefixes cut inside every kind of record (header, schema, chunks, summary), chunked and not.
   for (const std::string file : {"planar2_zstd.mcap", "planar2_plain.mcap"}) {

@@ -126,10 +126,26 @@ TEST(ConventionCheck, NamesAFlippedSign) {
   EXPECT_TRUE(said(r.joints[1].findings, "with the sign flipped"));
   EXPECT_EQ(r.suggested_torque, table().torque);
   EXPECT_EQ(r.suggested_nominal_torque, t.nominal_torque);
-  EXPECT_EQ(r.advice.at(0), "try ResidualLogOptions::tau tau_a,tau_b ResidualLogOptions::tau_scale 1,-1");
+  EXPECT_EQ(r.advice.at(0), "try ResidualLogOptions::tau_scale 1,-1");
   // A log already scaled by -1 on that joint (the table's torques carry it): the suggestion is the total.
   const dyn::ConventionReport again = check(t, {2.0, -1.0});
   EXPECT_EQ(again.suggested_tau_scale, (std::vector<double>{2.0, 1.0}));
+  EXPECT_EQ(again.advice.at(0), "try ResidualLogOptions::tau_scale 2,1");
+}
+
+TEST(ConventionCheck, AColumnTwoJointsWouldTakeStaysWithItsOwnJoint) {
+  // Joint 2's nominal torque follows joint 1's, joint 1's torque is flipped, joint 2's is noise:
+  // both fit tau_a best. Joint 1 keeps it, and its sign is still suggested.
+  dyn::ResidualTable t = table();
+  t.nominal_torque.col(1) = 0.5 * t.nominal_torque.col(0);
+  t.torque.col(0) = -t.nominal_torque.col(0);
+  for (Eigen::Index i = 0; i < t.torque.rows(); ++i) t.torque(i, 1) = std::sin(1.7e3 * static_cast<double>(i));
+  const dyn::ConventionReport r = check(t);
+  EXPECT_EQ(r.joints[1].best_column, "tau_a");
+  EXPECT_EQ(r.suggested_tau, (std::vector<std::string>{"tau_a", "tau_b"}));
+  ASSERT_EQ(r.suggested_tau_scale.size(), 2u);
+  EXPECT_EQ(r.suggested_tau_scale[0], -1.0);
+  EXPECT_EQ(r.advice.at(0), "try ResidualLogOptions::tau_scale -1,1");
 }
 
 TEST(ConventionCheck, HintsAtUnits) {
@@ -138,7 +154,7 @@ TEST(ConventionCheck, HintsAtUnits) {
   const dyn::ConventionReport r = check(t);
   EXPECT_FALSE(r.joints[0].explained);
   EXPECT_TRUE(said(r.joints[0].findings, "mN m rather than N m"));
-  EXPECT_EQ(r.advice.at(0), "try ResidualLogOptions::tau tau_a,tau_b ResidualLogOptions::tau_scale 0.001,1");
+  EXPECT_EQ(r.advice.at(0), "try ResidualLogOptions::tau_scale 0.001,1");
   t = table();
   t.torque.col(1) *= 50.0;  // a gear ratio
   EXPECT_TRUE(said(check(t).joints[1].findings, "a gear ratio or a motor constant"));

@@ -3,10 +3,15 @@
 #include "gpcomp/bag/bag.hpp"
 
 #include <filesystem>
+#include <new>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
 #include "bag_builder.hpp"
@@ -17,15 +22,39 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string read_whole_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw Error(ErrorCode::file_not_found, path + ": cannot open the bag file");
-  std::string bytes(static_cast<std::size_t>(in.tellg()), '\0');
-  in.seekg(0);
-  in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  if (!in) throw Error(ErrorCode::file_not_found, path + ": cannot read the bag file");
-  return bytes;
-}
+// An MCAP file mapped read-only: bags can be many gigabytes of camera topics, of which only
+// the joint messages are copied out.
+class MappedFile {
+ public:
+  explicit MappedFile(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw Error(ErrorCode::file_not_found, path + ": cannot open the bag file");
+    struct stat info {};
+    if (::fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+      ::close(fd);
+      throw Error(ErrorCode::bad_log, path + ": not a regular file");
+    }
+    size_ = static_cast<std::size_t>(info.st_size);
+    if (size_ > 0) {
+      data_ = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+      if (data_ == MAP_FAILED) {
+        ::close(fd);
+        throw Error(ErrorCode::file_not_found, path + ": cannot map the bag file into memory");
+      }
+    }
+    ::close(fd);
+  }
+  ~MappedFile() {
+    if (size_ > 0) ::munmap(data_, size_);
+  }
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  std::string_view bytes() const { return size_ > 0 ? std::string_view(static_cast<const char*>(data_), size_) : std::string_view(); }
+
+ private:
+  void* data_ = nullptr;
+  std::size_t size_ = 0;
+};
 
 void read_storage_file(const std::string& path, detail::BagBuilder& out) {
   std::ifstream in(path, std::ios::binary);
@@ -35,8 +64,8 @@ void read_storage_file(const std::string& path, detail::BagBuilder& out) {
   const std::string_view first(head, static_cast<std::size_t>(in.gcount()));
   in.close();
   if (first.substr(0, 5) == "\x89MCAP") {
-    const std::string bytes = read_whole_file(path);
-    detail::read_mcap(bytes, path, out);
+    const MappedFile file(path);
+    detail::read_mcap(file.bytes(), path, out);
   } else if (first == std::string_view("SQLite format 3\0", 16)) {
     detail::read_sqlite(path, out);
   } else {
@@ -67,8 +96,11 @@ std::vector<std::string> storage_files(const fs::path& folder) {
     if (!files || !files.IsSequence() || files.size() == 0) {
       throw Error(ErrorCode::bad_log, yaml_place(metadata, info.Mark()) + ": expected relative_file_paths, a list of the bag's files");
     }
+    // Before version 4 (Dashing, Eloquent) the paths begin with the bag folder's own name.
+    const YAML::Node version = info["version"];
+    const fs::path base = version && version.as<int>() < 4 ? folder.parent_path() : folder;
     std::vector<std::string> out;
-    for (const YAML::Node& file : files) out.push_back((folder / file.as<std::string>()).string());
+    for (const YAML::Node& file : files) out.push_back((base / file.as<std::string>()).string());
     return out;
   } catch (const YAML::Exception& e) {
     throw Error(ErrorCode::bad_log, yaml_place(metadata, e.mark) + ": " + e.msg);
@@ -79,11 +111,15 @@ std::vector<std::string> storage_files(const fs::path& folder) {
 
 BagMessages read_bag(const std::string& path, const std::vector<std::string>& topics) {
   detail::BagBuilder builder(path, topics);
-  std::error_code error;
-  if (fs::is_directory(path, error)) {
-    for (const std::string& file : storage_files(path)) read_storage_file(file, builder);
-  } else {
-    read_storage_file(path, builder);
+  try {
+    std::error_code error;
+    if (fs::is_directory(path, error)) {
+      for (const std::string& file : storage_files(path)) read_storage_file(file, builder);
+    } else {
+      read_storage_file(path, builder);
+    }
+  } catch (const std::bad_alloc&) {
+    throw Error(ErrorCode::bad_log, path + ": out of memory reading the bag's messages");
   }
   return builder.finish();
 }

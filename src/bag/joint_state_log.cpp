@@ -99,12 +99,17 @@ class SeriesBuilder {
     index_.clear();
     for (const std::string& name : names_) {
       auto [it, added] = by_name_.try_emplace(name, joints_.size());
-      if (added) joints_.push_back(Joint{name, {}});
-      if (std::find(index_.begin(), index_.end(), it->second) != index_.end()) {
+      if (added) {
+        joints_.push_back(Joint{name, {}});
+        seen_.push_back(false);
+      }
+      if (seen_[it->second]) {
         throw Error(ErrorCode::bad_log, place(bag_, topic, number) + ": joint " + name + " appears twice in one message");
       }
+      seen_[it->second] = true;
       index_.push_back(it->second);
     }
+    for (const std::size_t j : index_) seen_[j] = false;
   }
 
   [[noreturn]] void time_error(std::size_t topic, std::size_t number, const Series& s, std::int64_t time) const {
@@ -123,6 +128,7 @@ class SeriesBuilder {
   std::vector<std::size_t> index_;   // joints_ index of each of names_
   std::unordered_map<std::string, std::size_t> by_name_;
   std::vector<Joint> joints_;        // in the order first met
+  std::vector<bool> seen_;           // per joint, while one message's names are mapped
 };
 
 std::string joint_list(const std::vector<Joint>& joints) {
@@ -147,19 +153,39 @@ void check_finite(const BagMessages& bag, const Joint& joint, std::size_t q) {
   }
 }
 
-// `s` at the times `rows`: exact where a time matches, else linear between neighbours; NaN
-// outside its range (those rows are then left out).
-std::vector<double> resample(const Series& s, const std::vector<std::int64_t>& rows) {
-  std::vector<double> out(rows.size(), std::nan(""));
+// A step between two samples of a series longer than this many times its median step is a gap
+// that interpolation must not bridge (as build_residuals' default max_gap).
+constexpr double kMaxGap = 2.0;
+
+double median_step(const std::vector<std::int64_t>& time) {
+  if (time.size() < 2) return 0.0;
+  std::vector<std::int64_t> steps;
+  for (std::size_t i = 1; i < time.size(); ++i) steps.push_back(time[i] - time[i - 1]);
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+  return static_cast<double>(steps[steps.size() / 2]);
+}
+
+// Quantity q of `joint` at the times `rows`: exact where a time matches, else linear between
+// neighbours (a gap refused); NaN outside the series' range (those rows are then left out).
+std::vector<double> resample(const BagMessages& bag, const Joint& joint, std::size_t q, const Series& rows) {
+  const Series& s = joint.series[q];
+  std::vector<double> out(rows.time.size(), std::nan(""));
+  const double gap = kMaxGap * median_step(s.time);
   std::size_t k = 0;
-  for (std::size_t r = 0; r < rows.size(); ++r) {
-    const std::int64_t t = rows[r];
+  for (std::size_t r = 0; r < rows.time.size(); ++r) {
+    const std::int64_t t = rows.time[r];
     while (k + 1 < s.time.size() && s.time[k + 1] <= t) ++k;
     if (s.time[k] == t) {
       out[r] = s.value[k];
     } else if (s.time[k] < t && k + 1 < s.time.size()) {
-      const double w = static_cast<double>(t - s.time[k]) / static_cast<double>(s.time[k + 1] - s.time[k]);
-      out[r] = s.value[k] + w * (s.value[k + 1] - s.value[k]);
+      const double step = static_cast<double>(s.time[k + 1] - s.time[k]);
+      if (step > gap) {
+        throw Error(ErrorCode::bad_time, place(bag, s.topic, s.message[k + 1]) + ": joint " + joint.name + "'s " + kQuantityNames[q] +
+                                             " has a gap of " + std::to_string(step / 1e6) + " ms since message " + std::to_string(s.message[k]) +
+                                             ", more than twice its median step: no value at the time of " +
+                                             place(bag, rows.topic, rows.message[r]));
+      }
+      out[r] = s.value[k] + (static_cast<double>(t - s.time[k]) / step) * (s.value[k + 1] - s.value[k]);
     }
   }
   return out;
@@ -181,6 +207,12 @@ TimeSource time_source_from_name(const std::string& name) {
 
 JointStateLog joint_state_log(const BagMessages& bag, const JointStateLogOptions& options) {
   if (options.topics.empty()) throw Error(ErrorCode::usage, "joint_state_log: no topic");
+  for (std::size_t i = 0; i < options.topics.size(); ++i) {
+    if (std::find(options.topics.begin(), options.topics.begin() + static_cast<std::ptrdiff_t>(i), options.topics[i]) !=
+        options.topics.begin() + static_cast<std::ptrdiff_t>(i)) {
+      throw Error(ErrorCode::usage, "joint_state_log: topic " + options.topics[i] + " twice");
+    }
+  }
   SeriesBuilder builder(bag, options.time);
   for (const std::string& topic : options.topics) builder.add_topic(checked_topic(bag, topic));
   std::vector<Joint>& found = builder.joints();
@@ -240,7 +272,7 @@ void fill_table(const BagMessages& bag, const std::vector<const Joint*>& used, J
     if (q == kVelocity && !log.velocity) continue;
     for (const Joint* j : used) {
       names.push_back(table::joint_column(kColumnPrefix[q], j->name));
-      columns.push_back(resample(j->series[q], rows.time));
+      columns.push_back(resample(bag, *j, q, rows));
     }
   }
   for (const Joint* j : used) log.joints.push_back(j->name);

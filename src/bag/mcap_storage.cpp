@@ -6,7 +6,10 @@
 // lists every schema and channel before its first message.
 #include <cstddef>
 #include <cstdint>
+#include <algorithm>
 #include <map>
+#include <memory>
+#include <new>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -38,6 +41,77 @@ struct Channel {
   std::uint16_t schema = 0;
   std::size_t topic = 0;  // index in the builder's topics
 };
+
+// The output of a chunk's decompression: it grows with what the codec really produces, up to the
+// size the chunk claims, so that a corrupt claim costs nothing until the data bear it out.
+class GrowingOutput {
+ public:
+  GrowingOutput(std::uint64_t claimed, std::size_t input) : claimed_(claimed) {
+    buffer_.resize(static_cast<std::size_t>(std::min<std::uint64_t>(claimed, std::max<std::uint64_t>(4 * std::uint64_t{input}, 1 << 16))));
+  }
+  char* free_space() { return buffer_.data() + used_; }
+  std::size_t room() const { return buffer_.size() - used_; }
+  void produced(std::size_t n) { used_ += n; }
+  // More room, unless the buffer holds the claimed size already.
+  bool grow() {
+    if (buffer_.size() >= claimed_) return false;
+    buffer_.resize(static_cast<std::size_t>(std::min<std::uint64_t>(claimed_, 2 * std::uint64_t{buffer_.size()})));
+    return true;
+  }
+  // The bytes, which must be exactly the claimed size.
+  std::string finish(const detail::ByteCursor& at, const char* codec) {
+    if (used_ != claimed_) {
+      at.fail(std::string("a ") + codec + " chunk gave " + std::to_string(used_) + " bytes, not the " + std::to_string(claimed_) + " it claims");
+    }
+    buffer_.resize(used_);
+    return std::move(buffer_);
+  }
+
+ private:
+  std::uint64_t claimed_;
+  std::string buffer_;
+  std::size_t used_ = 0;
+};
+
+std::string inflate_zstd(std::string_view in, GrowingOutput& out, const detail::ByteCursor& at) {
+  const std::unique_ptr<ZSTD_DCtx, std::size_t (*)(ZSTD_DCtx*)> context(ZSTD_createDCtx(), ZSTD_freeDCtx);
+  if (!context) at.fail("zstd: out of memory");
+  ZSTD_inBuffer input{in.data(), in.size(), 0};
+  while (true) {
+    // Full at the claimed size: one more call with no room may still read a frame's end.
+    const bool full = out.room() == 0 && !out.grow();
+    ZSTD_outBuffer output{out.free_space(), out.room(), 0};
+    const std::size_t before = input.pos;
+    const std::size_t result = ZSTD_decompressStream(context.get(), &output, &input);
+    if (ZSTD_isError(result)) at.fail(std::string("zstd chunk: ") + ZSTD_getErrorName(result));
+    out.produced(output.pos);
+    if (result == 0 && input.pos == input.size) break;  // every frame complete
+    if (output.pos == 0 && input.pos == before) {
+      at.fail(full ? "a zstd chunk holds more than the size it claims" : "a zstd chunk ends inside a frame (truncated or corrupt)");
+    }
+  }
+  return out.finish(at, "zstd");
+}
+
+std::string inflate_lz4(std::string_view in, GrowingOutput& out, const detail::ByteCursor& at) {
+  LZ4F_dctx* raw = nullptr;
+  if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) at.fail("lz4: out of memory");
+  const std::unique_ptr<LZ4F_dctx, LZ4F_errorCode_t (*)(LZ4F_dctx*)> context(raw, LZ4F_freeDecompressionContext);
+  std::size_t consumed = 0;
+  while (true) {
+    const bool full = out.room() == 0 && !out.grow();  // as for zstd
+    std::size_t room = out.room(), left = in.size() - consumed;
+    const std::size_t result = LZ4F_decompress(context.get(), out.free_space(), &room, in.data() + consumed, &left, nullptr);
+    if (LZ4F_isError(result)) at.fail(std::string("lz4 chunk: ") + LZ4F_getErrorName(result));
+    out.produced(room);
+    consumed += left;
+    if (result == 0 && consumed == in.size()) break;  // every frame complete
+    if (room == 0 && left == 0) {
+      at.fail(full ? "an lz4 chunk holds more than the size it claims" : "an lz4 chunk ends inside a frame (truncated or corrupt)");
+    }
+  }
+  return out.finish(at, "lz4");
+}
 
 class McapReader {
  public:
@@ -160,37 +234,9 @@ class McapReader {
 
   // The chunk's records: lz4 (the LZ4 frame format) or zstd, to exactly `size` bytes.
   std::string decompress(const std::string& compression, std::string_view in, std::uint64_t size, const detail::ByteCursor& at) const {
-    // A chunk can only expand so far; a larger claim is corruption, not a reason to allocate.
-    constexpr std::uint64_t kMaxRatio = 1u << 16;
-    if (size > (in.size() + 64) * kMaxRatio) at.fail("a Chunk claims " + std::to_string(size) + " bytes uncompressed from " + std::to_string(in.size()));
-    std::string out(static_cast<std::size_t>(size), '\0');
-    if (compression == "zstd") {
-      const std::size_t n = ZSTD_decompress(out.data(), out.size(), in.data(), in.size());
-      if (ZSTD_isError(n)) at.fail(std::string("zstd chunk: ") + ZSTD_getErrorName(n));
-      if (n != out.size()) at.fail("a zstd chunk gave " + std::to_string(n) + " bytes, not the " + std::to_string(size) + " it claims");
-      return out;
-    }
-    if (compression == "lz4") {
-      LZ4F_dctx* context = nullptr;
-      if (LZ4F_isError(LZ4F_createDecompressionContext(&context, LZ4F_VERSION))) at.fail("lz4: out of memory");
-      std::size_t written = 0, consumed = 0;
-      std::size_t result = 1;
-      while (result != 0 && consumed < in.size() && written < out.size()) {
-        std::size_t out_room = out.size() - written, in_left = in.size() - consumed;
-        result = LZ4F_decompress(context, out.data() + written, &out_room, in.data() + consumed, &in_left, nullptr);
-        if (LZ4F_isError(result)) {
-          const std::string reason = LZ4F_getErrorName(result);
-          LZ4F_freeDecompressionContext(context);
-          at.fail("lz4 chunk: " + reason);
-        }
-        written += out_room;
-        consumed += in_left;
-        if (out_room == 0 && in_left == 0) break;
-      }
-      LZ4F_freeDecompressionContext(context);
-      if (written != out.size()) at.fail("an lz4 chunk gave " + std::to_string(written) + " bytes, not the " + std::to_string(size) + " it claims");
-      return out;
-    }
+    GrowingOutput out(size, in.size());
+    if (compression == "zstd") return inflate_zstd(in, out, at);
+    if (compression == "lz4") return inflate_lz4(in, out, at);
     at.fail("Chunk compression '" + compression + "' (MCAP readers know '', lz4 and zstd)");
   }
 
@@ -210,7 +256,11 @@ void read_mcap(std::string_view bytes, const std::string& source, BagBuilder& ou
 
 BagMessages parse_mcap(std::string_view bytes, const std::string& source, const std::vector<std::string>& topics) {
   detail::BagBuilder builder(source, topics);
-  detail::read_mcap(bytes, source, builder);
+  try {
+    detail::read_mcap(bytes, source, builder);
+  } catch (const std::bad_alloc&) {
+    throw Error(ErrorCode::bad_log, source + ": out of memory reading the bag's messages");
+  }
   return builder.finish();
 }
 

@@ -199,13 +199,22 @@ double suggested_factor(const Line& line, const ConventionCheckOptions& o) {
 }
 
 // Torque columns in another order: each joint's best column.
+// Torque columns in another order: each joint's best column, where it fits clearly better than
+// the joint's own; where two joints would take one column, those that could keep their own do.
 Suggestion torque_suggestion(const ResidualTable& t, const ConventionReport& report, const ConventionCheckOptions& o) {
   Suggestion out;
-  for (std::size_t j = 0; j < report.joints.size(); ++j) {
-    const JointConvention& jc = report.joints[j];
-    const bool other = jc.best_column_index != static_cast<Eigen::Index>(j) && clearly_better(jc.best_r2, jc.fit_r2, o.unexplained_ratio);
-    out.order.push_back(other ? jc.best_column_index : static_cast<Eigen::Index>(j));
-    const Line line = fit(t.nominal_torque.col(static_cast<Eigen::Index>(j)), t.torque.col(out.order.back()));
+  const Eigen::Index n = static_cast<Eigen::Index>(report.joints.size());
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const JointConvention& jc = report.joints[static_cast<std::size_t>(j)];
+    const bool other = jc.best_column_index != j && clearly_better(jc.best_r2, jc.fit_r2, o.unexplained_ratio);
+    out.order.push_back(other ? jc.best_column_index : j);
+  }
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::Index column = out.order[static_cast<std::size_t>(j)];
+    if (column != j && std::count(out.order.begin(), out.order.end(), column) > 1) out.order[static_cast<std::size_t>(j)] = j;
+  }
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Line line = fit(t.nominal_torque.col(j), t.torque.col(out.order[static_cast<std::size_t>(j)]));
     out.scale.push_back(suggested_factor(line, o));
     out.score += line.r2;
     out.explained += line.r2 >= o.min_r2;
@@ -373,17 +382,19 @@ void advise(ConventionReport& report, const ResidualTable& t, const NominalModel
     if (!log.dq.empty()) advice += " ResidualLogOptions::dq " + column_list(log.dq, chosen.order, report.suggested_dq);
     if (!log.ddq.empty()) advice += " ResidualLogOptions::ddq " + column_list(log.ddq, chosen.order, report.suggested_ddq);
   }
-  advice += " ResidualLogOptions::tau " + column_list(log.tau, chosen.order, report.suggested_tau);
+  // The torque columns only where their order changes; the factors whenever any is not 1 or the
+  // log has factors already (they are the whole of them, on top of what the table carries).
+  const std::string tau = column_list(log.tau, chosen.order, report.suggested_tau);
+  if (chosen.order != current.order) advice += " ResidualLogOptions::tau " + tau;
   std::string factors;
   for (std::size_t j = 0; j < chosen.order.size(); ++j) {
-    // The table's torques carry the log's factors already: the suggestion is on top of them.
-    const double current = log.tau_scale.empty() ? 1.0 : log.tau_scale[static_cast<std::size_t>(chosen.order[j])];
-    report.suggested_tau_scale.push_back(chosen.scale[j] * current);
+    const double existing = log.tau_scale.empty() ? 1.0 : log.tau_scale[static_cast<std::size_t>(chosen.order[j])];
+    report.suggested_tau_scale.push_back(chosen.scale[j] * existing);
     if (j > 0) factors += ',';
-    factors += format("%.3g", report.suggested_tau_scale.back());
+    factors += format("%.6g", report.suggested_tau_scale.back());
   }
   const bool any_factor = std::any_of(report.suggested_tau_scale.begin(), report.suggested_tau_scale.end(), [](double s) { return s != 1.0; });
-  if (any_factor) advice += " ResidualLogOptions::tau_scale " + factors;
+  if (any_factor || !log.tau_scale.empty()) advice += " ResidualLogOptions::tau_scale " + factors;
   report.advice.push_back(advice);
   suggested_torques(t, model, chosen, whole_joints, report);
 }

@@ -74,6 +74,8 @@ expect_error 3 "absent.mcap: cannot open the bag file" "$gp_residual" --bag "$wo
 expect_error 2 "time source 'arrival'" "$gp_residual" --bag "$bags/planar2_zstd.mcap" --time-source arrival
 expect_error 2 "--bag excludes --q" "$gp_residual" --bag "$bags/planar2_zstd.mcap" --urdf "$urdf" --q q_joint1
 expect_error 2 "excludes" "$gp_residual" --bag "$bags/planar2_zstd.mcap" --log "$bags/planar2.csv" --urdf "$urdf"
+expect_error 2 "--strict, --report-dir and --tau-scale need the nominal model: give --urdf" \
+  "$gp_residual" --bag "$bags/planar2_zstd.mcap" --tau-scale 1,1,1
 expect_error 2 "give the log: --log LOG.csv or --bag BAG" "$gp_residual" --urdf "$urdf"
 expect_error 2 "--urdf is required" "$gp_residual" --log "$bags/planar2.csv" --q q_joint1 --tau tau_joint1 --time t
 expect_error 2 "--q and --tau are required with --log" "$gp_residual" --log "$bags/planar2.csv" --urdf "$urdf" --time t

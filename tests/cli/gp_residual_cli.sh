@@ -116,7 +116,7 @@ awk -F, 'BEGIN { OFS = "," } NR > 2 { $5 = ($5 ~ /^-/) ? substr($5, 2) : "-" $5 
 "$gp_residual" --log "$work/p2flip.csv" --urdf "$p2urdf" --q q_1,q_2 --time t --tau tau_1,tau_2 --check > "$work/flip.txt" ||
   fail "--check exited $?"
 grep -q "^check: joint2: .*tau_2 follows the nominal torque with the sign flipped" "$work/flip.txt" || fail "flip: $(cat "$work/flip.txt")"
-grep -q "^check: try --tau tau_1,tau_2 --tau-scale 1,-1$" "$work/flip.txt" || fail "flip advice: $(cat "$work/flip.txt")"
+grep -q "^check: try --tau-scale 1,-1$" "$work/flip.txt" || fail "flip advice: $(cat "$work/flip.txt")"
 # The report: check.json as --check --json prints it, and report.html with a plot before and after
 # the suggested mapping per joint (cli.gp_residual_chromium opens it in a browser).
 "$gp_residual" --log "$work/p2flip.csv" --urdf "$p2urdf" --q q_1,q_2 --time t --tau tau_1,tau_2 --check --json --report-dir "$work/rep" \
@@ -127,7 +127,7 @@ check_self_contained_html "$work/rep/report.html"
 "$gp_residual" --log "$work/p2flip.csv" --urdf "$p2urdf" --q q_1,q_2 --time t --tau tau_1,tau_2 --tau-scale 1,-1 --out "$work/fixed.csv" \
   2> "$work/err.txt" || fail "--tau-scale run"
 cmp -s <(tail -n +2 "$work/p2res.csv") <(tail -n +2 "$work/fixed.csv") || fail "--tau-scale 1,-1 does not undo the flip"
-expect_error 18 "(--strict): no data set written" "$gp_residual" "${p2[@]}" --tau tau_2,tau_1 --strict
+expect_error 18 "not explained (see its lines above; --strict): no data set written" "$gp_residual" "${p2[@]}" --tau tau_2,tau_1 --strict
 expect_error 2 "--tau-scale has 1 values, but the chain has 2 joints" "$gp_residual" "${p2[@]}" --tau tau_1,tau_2 --tau-scale -1
 expect_error 2 "--tau-scale must be finite and not 0" "$gp_residual" "${p2[@]}" --tau tau_1,tau_2 --tau-scale 1,0
 

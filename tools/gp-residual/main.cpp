@@ -93,8 +93,9 @@ void add_options(CLI::App& app, Arguments& a) {
   auto* check = app.add_flag("--check", a.check_only,
                              "Only check the log's conventions against the URDF (R^2 per joint, other orders, signs, scales, shifts); "
                              "write no data set");
-  app.add_flag("--strict", a.strict, "Exit 18, writing nothing, when the nominal model explains a joint's torque less than --min-r2");
+  app.add_flag("--strict", a.strict, "Exit 18, writing no data set, when the check finds a joint's torque not explained");
   app.add_option("--min-r2", a.check.min_r2, "The R^2 a joint's fitted line must reach for its torque to count as explained")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   gpcomp::tools::add_report_dir_option(app, a.report_dir,
                                        "Folder for the check's report: check.json and report.html (measured against nominal torque per "
@@ -164,9 +165,19 @@ nlohmann::json check_json(const dyn::ConventionReport& report, const dyn::Conven
           {"advice", advice}};
 }
 
+// A bag's columns come from its joint names, so an order of columns is tried on its exported table.
+void add_bag_note(const dyn::ConventionReport& report, std::vector<std::string>& lines) {
+  if (report.suggested_tau.empty()) return;
+  bool reordered = false;
+  for (std::size_t j = 0; j < report.suggested_tau.size(); ++j) reordered = reordered || report.suggested_tau[j] != report.joints[j].torque_column;
+  if (reordered) {
+    lines.push_back("check: with --bag, export the table first (--bag BAG --out log.csv, no --urdf), then try the columns on --log log.csv");
+  }
+}
+
 // The check in words: one line when nothing looks wrong, else a line per joint with findings
 // and the advice.
-std::vector<std::string> check_lines(const dyn::ConventionReport& report) {
+std::vector<std::string> check_lines(const dyn::ConventionReport& report, bool from_bag) {
   std::vector<std::string> lines;
   double r2_low = 1.0, r2_high = 0.0, gain_low = 1e300, gain_high = -1e300;
   for (const dyn::JointConvention& j : report.joints) {
@@ -192,18 +203,19 @@ std::vector<std::string> check_lines(const dyn::ConventionReport& report) {
     lines.push_back(std::string("check: the nominal model explains every joint's torque (") + range + ")");
   }
   for (const std::string& advice : report.advice) lines.push_back("check: " + gpcomp::tools::with_flag_names(advice));
+  if (from_bag) add_bag_note(report, lines);
   return lines;
 }
 
 // gp-residual --check: the table of figures and the words, on stdout.
-void print_check(const dyn::ConventionReport& report) {
+void print_check(const dyn::ConventionReport& report, bool from_bag) {
   std::printf("%-16s %-16s %8s %8s %9s %8s  %-16s %4s %8s %8s %9s\n", "joint", "torque_column", "r2", "gain", "offset", "fit_r2", "best_column",
               "sign", "best_r2", "best_gain", "shift_ms");
   for (const dyn::JointConvention& j : report.joints) {
     std::printf("%-16s %-16s %8.3f %8.3g %9.3g %8.3f  %-16s %4d %8.3f %8.3g %9.3g\n", j.name.c_str(), j.torque_column.c_str(), j.r2, j.gain, j.offset,
                 j.fit_r2, j.best_column.c_str(), j.best_sign, j.best_r2, j.best_gain, j.shift_seconds * 1000.0);
   }
-  for (const std::string& line : check_lines(report)) std::printf("%s\n", line.c_str());
+  for (const std::string& line : check_lines(report, from_bag)) std::printf("%s\n", line.c_str());
 }
 
 // What gp-residual did, for --json (stdout) or the summary line (stderr).
@@ -249,12 +261,15 @@ void print_summary(const Arguments& a, const LogSource& source, const dyn::Resid
   if (options.lowpass_hz > 0.0) std::cerr << ", low-pass " << options.lowpass_hz << " Hz";
   if (source.bag) std::cerr << "; time: " << a.bag_settings.time_source << bag_note(*source.bag);
   std::cerr << (a.out.empty() ? "" : " -> " + a.out) << '\n';
-  for (const std::string& line : check_lines(check)) std::cerr << "gp-residual: " << line << '\n';
+  for (const std::string& line : check_lines(check, source.bag != nullptr)) std::cerr << "gp-residual: " << line << '\n';
 }
 
 // gp-residual --bag BAG without --urdf: the bag's table, every joint, as CSV.
 int export_bag(const Arguments& a, const std::string& command) {
   if (a.json) throw gpcomp::Error(gpcomp::ErrorCode::usage, "--json summarises residuals: give --urdf, or leave out --json to export the bag");
+  if (a.strict || !a.report_dir.empty() || !a.settings.tau_scale.empty()) {
+    throw gpcomp::Error(gpcomp::ErrorCode::usage, "--strict, --report-dir and --tau-scale need the nominal model: give --urdf");
+  }
   const gpcomp::bag::JointStateLog log =
       gpcomp::bag::read_joint_state_log(a.bag, gpcomp::options::to_joint_state_log_options(a.bag_settings, {}));
   gpcomp::tools::write_out(a.out, gpcomp::table::format_csv(log.table, command));
@@ -304,14 +319,13 @@ int run(const Arguments& a, const std::string& command) {
     if (a.json) {
       std::cout << check_json(check, a.check).dump(2) << '\n';
     } else {
-      print_check(check);
+      print_check(check, bag.has_value());
     }
   } else if (a.strict && !check.explained) {
-    for (const std::string& line : check_lines(check)) std::cerr << "gp-residual: " << line << '\n';
+    for (const std::string& line : check_lines(check, bag.has_value())) std::cerr << "gp-residual: " << line << '\n';
   }
   if (a.strict && !check.explained) {
-    throw gpcomp::Error(gpcomp::ErrorCode::unexplained, "the nominal model explains a joint's torque less than R^2 " + gpcomp::table::shortest_number(a.check.min_r2) +
-                                                            " (--strict): no data set written");
+    throw gpcomp::Error(gpcomp::ErrorCode::unexplained, "the check finds a joint's torque not explained (see its lines above; --strict): no data set written");
   }
   if (a.check_only) return 0;
 

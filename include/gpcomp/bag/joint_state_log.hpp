@@ -13,13 +13,16 @@
 // first topic, in the order given, whose messages carry it. The rows are the times of the first
 // joint's positions; every other column is taken at those times, exactly where its own times
 // match (the usual case: one controller stamps both), else linearly interpolated between its
-// neighbours; rows outside a column's time range are left out.
+// neighbours, unless they are more than twice its median step apart (a gap, refused); rows
+// outside a column's time range are left out.
 //
 // Errors (gpcomp::Error), each naming "<bag>:<topic>:<message number>" where a message is at
-// fault: missing_column (a topic the bag lacks, listing those it has; a joint without positions
-// or efforts, listing the joints there), bad_log (a topic of another type or serialisation, a
-// message that does not decode), bad_time (a repeated or backwards time), non_finite (a NaN or
-// infinite value of a joint in use), too_few_rows (no rows). Stateless, thread-safe.
+// fault: usage (no topic, or one twice), missing_column (a topic the bag lacks, listing those it
+// has; a joint without positions, listing the joints there; one without efforts, naming the
+// topics read), bad_log (a topic of another type or serialisation, a message that does not
+// decode, a joint twice in one message), bad_time (a repeated or backwards time, a gap that
+// interpolation would bridge), non_finite (a NaN or infinite value of a joint in use),
+// too_few_rows (no rows). Stateless, thread-safe.
 #pragma once
 
 #include <cstddef>

@@ -20,15 +20,19 @@
 // words what looks wrong, also where a shift fits clearly better, or (for an explained joint) the
 // mean of y - u changes between runs by more than 0.2 standard deviations of y.
 // When a joint is not explained, two kinds of mistake are looked for (ConventionReport::advice):
-//   - torque columns in another order, sign or scale: each joint's best column and its line;
+//   - torque columns in another order, sign or scale: each joint's best column where it fits
+//     clearly better than its own (a joint whose best column another joint takes too keeps its
+//     own), and the sign and scale of its line;
 //   - whole joints in another order (the log's q, dq, ddq and tau of one joint belong to another
 //     URDF joint): the nominal model evaluated with the joints permuted, found by a local search
-//     from the given order (swaps of two joints and pairs of such swaps, on 500 rows spread over
-//     the log) while more joints are explained, then more of the torque.
+//     from the given order (swaps of two joints and, up to 10 joints, pairs of such swaps, on 500
+//     rows spread over the log) while more joints are explained, then more of the torque; the
+//     order found is scored again on 2000 rows.
 // The one that explains more joints (then more torque) is suggested, if it explains more joints
 // than the log as it is.
-// The advice names ResidualLogOptions::q, dq, ddq, tau and tau_scale, so that a front end can
-// spell them as its flags. Stateless, thread-safe.
+// The advice names ResidualLogOptions::q, dq, ddq and tau (where the order changes) and
+// tau_scale (the whole factors, the log's own included), so that a front end can spell them as
+// its flags. Stateless, thread-safe.
 #pragma once
 
 #include <string>
