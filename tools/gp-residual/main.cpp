@@ -1,12 +1,14 @@
 // gp-residual: a raw robot log and a URDF to the residual data set gp-fit consumes.
 //
 //   gp-residual --log LOG.csv --urdf ROBOT.urdf [--base L --tip L] [--gravity X,Y,Z]
-//               --q q1,... [--dq dq1,...] [--ddq ddq1,...] --tau tau1,... (--time t | --dt S)
+//               --q q1,... [--dq dq1,...] [--ddq ddq1,...] --tau tau1,... [--tau-scale S,...] (--time t | --dt S)
 //               [--run COLUMN] [--differentiate central|savgol:W:P] [--lowpass HZ] [--max-gap F]
 //               [--trim N] [--features q,dq,ddq] [--out RESIDUALS.csv] [--quiet] [--json] [--version]
 //   gp-residual --bag BAG --urdf ROBOT.urdf [--topic T ...] [--time-source header|receive] [the same
 //               filter, trim and feature flags]: joints found by the URDF's names
 //   gp-residual --bag BAG [--topic T ...] [--time-source ...] --out LOG.csv: the bag's table
+//   gp-residual (--log ... | --bag ...) --urdf ROBOT.urdf --check [--json] [--strict] [--min-r2 R]
+//               [--report-dir DIR]: the convention check alone (it is in every summary too)
 //               (docs/cli.md)
 //
 // residual = tau - tau_nom(q, dq, ddq), with tau_nom from the URDF chain (KDL recursive
