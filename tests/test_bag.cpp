@@ -200,6 +200,15 @@ TEST(Bag, BadFilesAreAClearError) {
   EXPECT_TRUE(contains(error_message([&] { bag::read_bag(folder.string(), {}); }, ErrorCode::bad_log), "metadata.yaml:"));
   std::ofstream(folder / "metadata.yaml") << "rosbag2_bagfile_information:\n  version: 5\n";
   EXPECT_TRUE(contains(error_message([&] { bag::read_bag(folder.string(), {}); }, ErrorCode::bad_log), "metadata.yaml:2:3: expected relative_file_paths"));
+  std::ofstream(folder / "metadata.yaml") << "rosbag2_bagfile_information:\n  version: 5\n  compression_mode: FILE\n"
+                                              "  relative_file_paths: [a.db3.zstd]\n";
+  EXPECT_TRUE(contains(error_message([&] { bag::read_bag(folder.string(), {}); }, ErrorCode::bad_log),
+                       "metadata.yaml:3:21: compression_mode FILE is not read"));
+  // Before version 4 the paths begin with the bag folder's own name.
+  std::filesystem::copy_file(kBags + "planar2_db3/planar2_db3_0.db3", folder / "old_0.db3", std::filesystem::copy_options::overwrite_existing);
+  std::ofstream(folder / "metadata.yaml") << "rosbag2_bagfile_information:\n  version: 3\n  relative_file_paths: [" +
+                                                 folder.filename().string() + "/old_0.db3]\n";
+  EXPECT_EQ(bag::read_bag(folder.string(), {"/joint_states"}).messages.size(), 400u);
 }
 
 // The offset of the first Chunk record's content in an MCAP file.
@@ -346,6 +355,18 @@ TEST(JointStateCdr, DecodesBothByteOrders) {
   EXPECT_TRUE(decoded.position.empty());
   EXPECT_TRUE(decoded.velocity.empty());
   EXPECT_EQ(decoded.effort, expected.effort);
+}
+
+TEST(Bag, AJointTwiceInOneMessageIsRefused) {
+  bag::JointState twice = message0();
+  twice.name = {"joint1", "joint2", "joint1"};
+  bag::BagMessages messages;
+  messages.source = "made.mcap";
+  messages.topics = {bag::Topic{"/joint_states", bag::kJointStateType, "cdr", 1}};
+  messages.data = encode(twice, false);
+  messages.messages = {bag::Message{0, 1, 0, 0, messages.data.size()}};
+  EXPECT_TRUE(contains(error_message([&] { bag::joint_state_log(messages, bag::JointStateLogOptions{}); }, ErrorCode::bad_log),
+                       "made.mcap:/joint_states:1: joint joint1 appears twice in one message"));
 }
 
 TEST(JointStateCdr, RefusesEveryTruncationAndBadCounts) {

@@ -4,7 +4,6 @@
 
 #include <filesystem>
 #include <new>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -56,17 +55,13 @@ class MappedFile {
   std::size_t size_ = 0;
 };
 
+// The file is mapped once; its first bytes tell the storage (sqlite3 reads it by path).
 void read_storage_file(const std::string& path, detail::BagBuilder& out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(ErrorCode::file_not_found, path + ": cannot open the bag file");
-  char head[16] = {};
-  in.read(head, sizeof head);
-  const std::string_view first(head, static_cast<std::size_t>(in.gcount()));
-  in.close();
-  if (first.substr(0, 5) == "\x89MCAP") {
-    const MappedFile file(path);
-    detail::read_mcap(file.bytes(), path, out);
-  } else if (first == std::string_view("SQLite format 3\0", 16)) {
+  const MappedFile file(path);
+  const std::string_view bytes = file.bytes();
+  if (bytes.substr(0, 5) == "\x89MCAP") {
+    detail::read_mcap(bytes, path, out);
+  } else if (bytes.substr(0, 16) == std::string_view("SQLite format 3\0", 16)) {
     detail::read_sqlite(path, out);
   } else {
     throw Error(ErrorCode::bad_log, path + ": neither an MCAP nor a sqlite3 file (rosbag2's two storages); its first bytes are "

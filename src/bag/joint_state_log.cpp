@@ -131,16 +131,16 @@ class SeriesBuilder {
   std::vector<bool> seen_;           // per joint, while one message's names are mapped
 };
 
-std::string joint_list(const std::vector<Joint>& joints) {
-  std::string out;
-  for (const Joint& j : joints) out += (out.empty() ? "" : ", ") + j.name;
-  return out.empty() ? "none" : out;
-}
-
 std::string comma_list(const std::vector<std::string>& items) {
   std::string out;
   for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
   return out;
+}
+
+std::string joint_list(const std::vector<Joint>& joints) {
+  std::vector<std::string> names;
+  for (const Joint& j : joints) names.push_back(j.name);
+  return names.empty() ? "none" : comma_list(names);
 }
 
 void check_finite(const BagMessages& bag, const Joint& joint, std::size_t q) {

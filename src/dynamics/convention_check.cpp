@@ -75,13 +75,22 @@ double round3(double x) {
   return std::round(x * p) / p;
 }
 
+// A gain within 15 % of 1000 (mN m logged) or of 1/1000 (kN m): the unit factor, else 0. The one
+// rule of the hint and of the suggested factor.
+double unit_gain(double magnitude) {
+  if (std::abs(magnitude / 1000.0 - 1.0) < 0.15) return 1000.0;
+  if (std::abs(magnitude * 1000.0 - 1.0) < 0.15) return 0.001;
+  return 0.0;
+}
+
 // What a gain far from 1 suggests, or "".
 std::string scale_hint(double gain) {
   const double g = std::abs(gain);
   if (g >= 0.5 && g <= 2.0) return "";
   const std::string times = "the measured torque is about " + format("%.3g", g) + " times the nominal one: ";
-  if (std::abs(g / 1000.0 - 1.0) < 0.15) return times + "mN m rather than N m?";
-  if (std::abs(g * 1000.0 - 1.0) < 0.15) return times + "kN m, or the nominal model's masses 1000 times too large?";
+  const double unit = unit_gain(g);
+  if (unit == 1000.0) return times + "mN m rather than N m?";
+  if (unit == 0.001) return times + "kN m, or the nominal model's masses 1000 times too large?";
   return times + "a gear ratio or a motor constant (motor currents, or torques on the motor side)?";
 }
 
@@ -193,8 +202,7 @@ double suggested_factor(const Line& line, const ConventionCheckOptions& o) {
   const double sign = line.a < 0.0 ? -1.0 : 1.0;
   if (magnitude >= 0.5 && magnitude <= 2.0) return sign;
   // Near 1000 or 1/1000 it is a unit: the exact factor.
-  if (std::abs(magnitude / 1000.0 - 1.0) < 0.15) return sign / 1000.0;
-  if (std::abs(magnitude * 1000.0 - 1.0) < 0.15) return sign * 1000.0;
+  if (const double unit = unit_gain(magnitude); unit != 0.0) return sign / unit;
   return sign / round3(magnitude);
 }
 

@@ -129,6 +129,7 @@ check_self_contained_html "$work/rep/report.html"
 cmp -s <(tail -n +2 "$work/p2res.csv") <(tail -n +2 "$work/fixed.csv") || fail "--tau-scale 1,-1 does not undo the flip"
 expect_error 18 "not explained (see its lines above; --strict): no data set written" "$gp_residual" "${p2[@]}" --tau tau_2,tau_1 --strict
 expect_error 2 "--tau-scale has 1 values, but the chain has 2 joints" "$gp_residual" "${p2[@]}" --tau tau_1,tau_2 --tau-scale -1
+expect_error 2 "--min-r2: Value 1.5 not in range" "$gp_residual" "${p2[@]}" --tau tau_1,tau_2 --min-r2 1.5
 expect_error 2 "--tau-scale must be finite and not 0" "$gp_residual" "${p2[@]}" --tau tau_1,tau_2 --tau-scale 1,0
 
 echo "$failures failure(s)"

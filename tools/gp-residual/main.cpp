@@ -120,10 +120,6 @@ void add_options(CLI::App& app, Arguments& a) {
   gpcomp::tools::add_seed_option(app, a.seed, "gp-residual draws nothing at random; taken for a uniform command line");
 }
 
-// Where the log came from, for the summary.
-struct LogSource {
-  const gpcomp::bag::JointStateLog* bag = nullptr;  // null for a CSV log
-};
 
 nlohmann::json bag_json(const Arguments& a, const gpcomp::bag::JointStateLog& log) {
   return {{"path", a.bag},
@@ -221,15 +217,15 @@ void print_check(const dyn::ConventionReport& report, bool from_bag) {
 }
 
 // What gp-residual did, for --json (stdout) or the summary line (stderr).
-nlohmann::json summary_json(const Arguments& a, const LogSource& source, const dyn::ResidualTable& table,
+nlohmann::json summary_json(const Arguments& a, const gpcomp::bag::JointStateLog* bag_log, const dyn::ResidualTable& table,
                             const dyn::UrdfChainModel& model, const dyn::ResidualLogOptions& options, const dyn::ConventionReport& check) {
   nlohmann::json derived = nlohmann::json::array();
   if (table.derived_dq) derived.push_back("dq");
   if (table.derived_ddq) derived.push_back("ddq");
   return {{"tool", "gp-residual"},
           {"version", gpcomp::version()},
-          {"log", source.bag ? nlohmann::json(nullptr) : nlohmann::json(a.log)},
-          {"bag", source.bag ? bag_json(a, *source.bag) : nlohmann::json(nullptr)},
+          {"log", bag_log ? nlohmann::json(nullptr) : nlohmann::json(a.log)},
+          {"bag", bag_log ? bag_json(a, *bag_log) : nlohmann::json(nullptr)},
           {"urdf", a.urdf},
           {"rows", table.table.rows()},
           {"runs", table.runs},
@@ -251,7 +247,7 @@ std::string bag_note(const gpcomp::bag::JointStateLog& log) {
   return "; not in the chain: " + joints;
 }
 
-void print_summary(const Arguments& a, const LogSource& source, const dyn::ResidualTable& table, const dyn::UrdfChainModel& model,
+void print_summary(const Arguments& a, const gpcomp::bag::JointStateLog* bag_log, const dyn::ResidualTable& table, const dyn::UrdfChainModel& model,
                    const dyn::ResidualLogOptions& options, const dyn::ConventionReport& check) {
   std::cerr << "gp-residual: " << table.table.rows() << " rows" << (options.trim > 0 ? " (trimmed)" : "") << ", " << table.runs
             << " run" << (table.runs == 1 ? "" : "s") << ", " << model.dof() << (model.dof() == 1 ? " joint (" : " joints (")
@@ -261,9 +257,9 @@ void print_summary(const Arguments& a, const LogSource& source, const dyn::Resid
               << options.differentiation.to_string();
   }
   if (options.lowpass_hz > 0.0) std::cerr << ", low-pass " << options.lowpass_hz << " Hz";
-  if (source.bag) std::cerr << "; time: " << a.bag_settings.time_source << bag_note(*source.bag);
+  if (bag_log) std::cerr << "; time: " << a.bag_settings.time_source << bag_note(*bag_log);
   std::cerr << (a.out.empty() ? "" : " -> " + a.out) << '\n';
-  for (const std::string& line : check_lines(check, source.bag != nullptr)) std::cerr << "gp-residual: " << line << '\n';
+  for (const std::string& line : check_lines(check, bag_log != nullptr)) std::cerr << "gp-residual: " << line << '\n';
 }
 
 // gp-residual --bag BAG without --urdf: the bag's table, every joint, as CSV.
@@ -332,11 +328,11 @@ int run(const Arguments& a, const std::string& command) {
   if (a.check_only) return 0;
 
   gpcomp::tools::write_out(a.out, gpcomp::table::format_csv(table.table, command));
-  const LogSource source{bag ? &*bag : nullptr};
+  const gpcomp::bag::JointStateLog* bag_log = bag ? &*bag : nullptr;  // null for a CSV log
   if (a.json) {
-    std::cout << summary_json(a, source, table, *model, options, check).dump(2) << '\n';
+    std::cout << summary_json(a, bag_log, table, *model, options, check).dump(2) << '\n';
   } else if (!a.quiet) {
-    print_summary(a, source, table, *model, options, check);
+    print_summary(a, bag_log, table, *model, options, check);
   }
   return 0;
 }
