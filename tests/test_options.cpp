@@ -90,8 +90,17 @@ TEST(FitSettings, RefusalsNameTheSetting) {
   s.chain.gravity = {0.0, -9.81};
   EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "ChainSettings::gravity needs 3 values, got 2"));
   s = {};
-  s.coulomb_velocity = 0.0;
-  EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::coulomb_velocity must be positive"));
+  for (const char* bad : {"0", "-0.01", "learn:0", "learn:", "0.01x", "shared", "inf"}) {
+    s.coulomb_velocity = bad;
+    EXPECT_TRUE(contains(refusal(s, ErrorCode::usage),
+                         "FitSettings::coulomb_velocity '" + std::string(bad) + "' is not learn, learn:V0 or a velocity V > 0"))
+        << bad;
+  }
+  s = {};
+  s.torque_offset = "run";
+  EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::torque_offset run (an offset per run) is not built yet"));
+  s.torque_offset = "joints";
+  EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::torque_offset must be joint or none, got 'joints'"));
   s = {};
   s.urdf = "robot.urdf";
   EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::urdf belongs to FitSettings::basis rbd"));

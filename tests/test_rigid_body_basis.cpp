@@ -60,6 +60,8 @@ RigidBodyChain planar2_chain() {
 // The deprecated spelling on purpose (q1 for q_1): the rbd plan finds inputs as table::find_column
 // does, under either.
 const std::vector<std::string> kInputs = {"q1", "q2", "dq1", "dq2", "ddq1", "ddq2"};
+// The Coulomb velocity of the physical residual's friction, per joint.
+const double kCoulombVelocity[2] = {0.01, 0.01};
 
 // Random states of the planar arm in a box, as a model's raw inputs.
 MatrixXd random_states(Index rows, double scale, unsigned seed) {
@@ -73,7 +75,8 @@ MatrixXd random_states(Index rows, double scale, unsigned seed) {
 }
 
 // A physical residual: what a heavier, offset second link and friction add, Y(x) dpi + friction.
-VectorXd physical_residual(const RigidBodyChain& chain, const MatrixXd& x, Index joint) {
+VectorXd physical_residual(const RigidBodyChain& chain, const MatrixXd& x, Index joint,
+                           const double* coulomb_velocity = kCoulombVelocity) {
   RigidBodyRegressor regressor(chain);
   VectorXd dpi = VectorXd::Zero(regressor.matrix().cols());
   dpi[10] = 0.4;                  // m of link 2
@@ -86,7 +89,7 @@ VectorXd physical_residual(const RigidBodyChain& chain, const MatrixXd& x, Index
   VectorXd tau(x.rows());
   for (Index i = 0; i < x.rows(); ++i) {
     const Eigen::Vector2d q = x.row(i).segment<2>(0), dq = x.row(i).segment<2>(2), ddq = x.row(i).segment<2>(4);
-    regressor.evaluate(q.data(), dq.data(), ddq.data(), 0.01);
+    regressor.evaluate(q.data(), dq.data(), ddq.data(), coulomb_velocity);
     tau[i] = regressor.matrix().row(joint).dot(dpi);
   }
   return tau;
@@ -104,9 +107,9 @@ TEST(RigidBodyBasis, ThePlanarArmKeepsItsSixBaseInertialParametersAndTheFriction
   // Which of link 1's combinations stands for a group (m c_x of link 1, or the mass of link 2,
   // which acts through link 1's length) is the pivoting's choice; the count and link 2's are not.
   const std::set<std::string> kept(plan.column_names.begin(), plan.column_names.end());
-  ASSERT_EQ(kept.size(), 10u);
+  ASSERT_EQ(kept.size(), 12u);
   for (const char* name : {"mcx_joint2", "mcz_joint2", "Iyy_joint2", "Iyy_joint1", "mcz_joint1", "fv_joint1", "fc_joint1",
-                           "fv_joint2", "fc_joint2"}) {
+                           "fv_joint2", "fc_joint2", "tau0_joint1", "tau0_joint2"}) {
     EXPECT_EQ(kept.count(name), 1u) << name;
   }
   EXPECT_TRUE(kept.count("mcx_joint1") + kept.count("m_joint2") == 1);
@@ -116,8 +119,9 @@ TEST(RigidBodyBasis, ThePlanarArmKeepsItsSixBaseInertialParametersAndTheFriction
   EXPECT_EQ(plan.output_joint, (std::vector<Index>{0, 1}));
   // Joint 2's row does not see link 1 or joint 1's friction.
   for (Index c : plan.output_columns[1]) EXPECT_TRUE(contains(plan.column_names[static_cast<std::size_t>(c)], "joint2"));
-  EXPECT_EQ(plan.output_columns[0].size(), 8u);
-  EXPECT_EQ(plan.output_columns[1].size(), 5u);
+  EXPECT_EQ(plan.output_columns[0].size(), 9u);
+  EXPECT_EQ(plan.output_columns[1].size(), 6u);
+  EXPECT_EQ(plan.basis.coulomb_velocity, VectorXd::Constant(2, options.coulomb_velocity));
 
   // Every dropped column is a combination of the kept ones, on states the reduction never saw.
   RigidBodyRegressor regressor(options.chain);
@@ -125,7 +129,7 @@ TEST(RigidBodyBasis, ThePlanarArmKeepsItsSixBaseInertialParametersAndTheFriction
   MatrixXd stacked(2 * fresh.rows(), regressor.matrix().cols());
   for (Index i = 0; i < fresh.rows(); ++i) {
     const Eigen::Vector2d q = fresh.row(i).segment<2>(0), dq = fresh.row(i).segment<2>(2), ddq = fresh.row(i).segment<2>(4);
-    regressor.evaluate(q.data(), dq.data(), ddq.data(), 0.01);
+    regressor.evaluate(q.data(), dq.data(), ddq.data(), kCoulombVelocity);
     stacked.row(2 * i) = regressor.matrix().row(0);
     stacked.row(2 * i + 1) = regressor.matrix().row(1);
   }
@@ -141,8 +145,17 @@ TEST(RigidBodyBasis, ThePlanarArmKeepsItsSixBaseInertialParametersAndTheFriction
   // One beta per output: each output's own row decides its columns.
   options.share = RigidBodyBasisOptions::Share::none;
   const RigidBodyBasisPlan own = plan_rigid_body_basis(options, kInputs, {"residual1", "residual2"}, x, 1);
-  EXPECT_EQ(own.output_columns[1].size(), 5u);
-  EXPECT_GE(own.output_columns[0].size(), 8u);
+  EXPECT_EQ(own.output_columns[1].size(), 6u);
+  EXPECT_GE(own.output_columns[0].size(), 9u);
+
+  // Without the offsets, the same columns but those.
+  options.share = RigidBodyBasisOptions::Share::outputs;
+  options.torque_offset = RigidBodyBasisOptions::TorqueOffset::none;
+  const RigidBodyBasisPlan plain = plan_rigid_body_basis(options, kInputs, {"residual1", "residual2"}, x, 1);
+  std::set<std::string> without(kept);
+  without.erase("tau0_joint1");
+  without.erase("tau0_joint2");
+  EXPECT_EQ(std::set<std::string>(plain.column_names.begin(), plain.column_names.end()), without);
 }
 
 TEST(RigidBodyBasis, InputsAndOutputsMapByNameByPositionOrExplicitly) {
@@ -236,14 +249,15 @@ TEST(RigidBodyBasis, AGeneralGaussianPriorOfBetaMatchesTheDenseGaussian) {
   EXPECT_LT((post.basis.covariance - a.inverse()).norm(), 1e-9 * a.inverse().norm());
 }
 
-Dataset physical_dataset(Index rows, double scale, unsigned seed, double noise) {
+Dataset physical_dataset(Index rows, double scale, unsigned seed, double noise,
+                         const double* coulomb_velocity = kCoulombVelocity, const Eigen::Vector2d& offset = Eigen::Vector2d::Zero()) {
   const RigidBodyChain chain = planar2_chain();
   const MatrixXd x = random_states(rows, scale, seed);
   const MatrixXd e = test_support::random_normal(rows, 2, seed + 1);
   MatrixXd y(rows, 2);
   for (Index j = 0; j < 2; ++j) {
     // Besides the physics, a smooth effect no rigid body has, for the GP.
-    y.col(j) = physical_residual(chain, x, j) + 0.05 * (x.col(0).array() * (1.0 + Eigen::ArrayXd::Constant(rows, j))).sin().matrix() +
+    y.col(j) = physical_residual(chain, x, j, coulomb_velocity) + Eigen::VectorXd::Constant(rows, offset[j]) + 0.05 * (x.col(0).array() * (1.0 + Eigen::ArrayXd::Constant(rows, j))).sin().matrix() +
                noise * e.col(j);
   }
   return make_dataset(x, y, kInputs, {"residual1", "residual2"});
@@ -281,7 +295,7 @@ TEST(RigidBodyBasis, TheSharedFitHoldsTheJointPosteriorOfAllOutputsStacked) {
     for (Index i = 0; i < n; ++i) {
       const Eigen::Vector2d q = data.inputs.row(i).segment<2>(0), dq = data.inputs.row(i).segment<2>(2),
                             ddq = data.inputs.row(i).segment<2>(4);
-      regressor.evaluate(q.data(), dq.data(), ddq.data(), model.rigid_body.coulomb_velocity);
+      regressor.evaluate(q.data(), dq.data(), ddq.data(), model.rigid_body.coulomb_velocity.data());
       for (Index c = 0; c < p; ++c) {
         h(o * n + i, c) = regressor.matrix()(o, model.rigid_body.columns[static_cast<std::size_t>(c)]) /
                           (model.rigid_body.column_scale[c] * out.target_scale);
@@ -352,6 +366,95 @@ TEST(RigidBodyBasis, APhysicalResidualIsRecoveredFarOutsideTheTrainingStates) {
   }
 }
 
+TEST(RigidBodyBasis, TheLmlGradientInTheBasisColumnsIsTheFiniteDifference) {
+  const MatrixXd z = test_support::random_normal(30, 2, 15);
+  const MatrixXd h = test_support::random_normal(30, 3, 16);
+  const VectorXd y = test_support::random_normal(30, 1, 17).col(0);
+  const Kernel kernel = Kernel::parse("se_ard", 2);
+  VectorXd theta(4);
+  theta << 0.1, -0.2, 0.3, std::log(0.1);
+  for (const BasisPrior::Kind kind : {BasisPrior::Kind::normal, BasisPrior::Kind::vague}) {
+    ExactGpOptions options;
+    options.threads = 1;
+    options.basis_prior.kind = kind;
+    options.basis_prior.sd = 2.0;
+    ExactGp gp(kernel, z, y, options, h);
+    ASSERT_TRUE(gp.log_marginal_likelihood(theta, true).ok);
+    const MatrixXd gradient = gp.basis_gradient();
+    ASSERT_EQ(gradient.rows(), 30);
+    ASSERT_EQ(gradient.cols(), 3);
+    const auto value_with = [&](Index i, Index k, double step) {
+      ExactGp moved(kernel, z, y, options, h);
+      VectorXd column = h.col(k);
+      column[i] += step;
+      moved.set_basis_column(k, column);
+      return moved.log_marginal_likelihood(theta, false).value;
+    };
+    for (const auto& [i, k] : {std::pair<Index, Index>{0, 0}, {7, 1}, {29, 2}, {12, 0}, {3, 2}}) {
+      const double numeric = (value_with(i, k, 1e-6) - value_with(i, k, -1e-6)) / 2e-6;
+      EXPECT_NEAR(gradient(i, k), numeric, 1e-6 * std::max(1.0, std::abs(numeric))) << i << ", " << k;
+    }
+  }
+}
+
+TEST(RigidBodyBasis, TheCoulombVelocityIsLearnedByTheEvidenceAndTheOffsetIsFound) {
+  // Joint 1's friction smooths over 0.05 rad/s, joint 2's over 0.02; the fit starts at 0.01.
+  // Its torque sensor reads 0.2 N m too high, joint 2's 0.1 N m too low.
+  const double truth[2] = {0.05, 0.02};
+  const Dataset data = physical_dataset(200, 1.0, 51, 0.005, truth, Eigen::Vector2d(0.2, -0.1));
+  for (const auto share : {RigidBodyBasisOptions::Share::outputs, RigidBodyBasisOptions::Share::none}) {
+    SCOPED_TRACE(share == RigidBodyBasisOptions::Share::none ? "share none" : "shared");
+    const FitResult learned = fit_gp(data, rbd_options(share));
+    FitOptions fixed_options = rbd_options(share);
+    fixed_options.rigid_body.coulomb = RigidBodyBasisOptions::CoulombVelocity::fixed;
+    const FitResult fixed = fit_gp(data, fixed_options);
+    for (Index o = 0; o < 2; ++o) {
+      const auto& report = learned.outputs[static_cast<std::size_t>(o)];
+      EXPECT_TRUE(report.coulomb_velocity_learned);
+      EXPECT_NEAR(report.coulomb_velocity, truth[o], 0.1 * truth[o]) << "output " << o;
+      EXPECT_EQ(learned.model.rigid_body.coulomb_velocity[o], report.coulomb_velocity);
+      EXPECT_FALSE(fixed.outputs[static_cast<std::size_t>(o)].coulomb_velocity_learned);
+      EXPECT_EQ(fixed.outputs[static_cast<std::size_t>(o)].coulomb_velocity, 0.01);
+      // The evidence prefers the learned v_c (with the shared basis each output's LML is given
+      // the others' data, so compare the sums).
+      const auto it = std::find(report.basis_names.begin(), report.basis_names.end(), o == 0 ? "tau0_joint1" : "tau0_joint2");
+      ASSERT_NE(it, report.basis_names.end());
+      const Index k = it - report.basis_names.begin();
+      EXPECT_NEAR(report.basis_mean[k], o == 0 ? 0.2 : -0.1, 0.05) << "offset of output " << o;
+    }
+    EXPECT_GT(learned.outputs[0].log_marginal_likelihood + learned.outputs[1].log_marginal_likelihood,
+              fixed.outputs[0].log_marginal_likelihood + fixed.outputs[1].log_marginal_likelihood);
+    // A model file keeps each joint's v_c.
+    const Model read = model_from_json(model_to_json(learned.model));
+    EXPECT_EQ(read.rigid_body.coulomb_velocity, learned.model.rigid_body.coulomb_velocity);
+  }
+  // Sparse methods learn it on an exact subset of the rows, then hold it.
+  FitOptions sparse = rbd_options(RigidBodyBasisOptions::Share::none);
+  sparse.method = ModelMethod::vfe;
+  sparse.inducing = 40;
+  const FitResult vfe = fit_gp(data, sparse);
+  for (Index o = 0; o < 2; ++o) {
+    EXPECT_NEAR(vfe.outputs[static_cast<std::size_t>(o)].coulomb_velocity, truth[o], 0.1 * truth[o]) << "output " << o;
+  }
+}
+
+TEST(RigidBodyBasis, OlderModelFilesWithOneCoulombVelocityAreRead) {
+  const Dataset data = physical_dataset(40, 1.0, 61, 0.01);
+  FitOptions options = rbd_options(RigidBodyBasisOptions::Share::outputs);
+  options.rigid_body.coulomb = RigidBodyBasisOptions::CoulombVelocity::fixed;
+  options.rigid_body.coulomb_velocity = 0.03;
+  const Model model = fit_gp(data, options).model;
+  auto json = model_to_json(model);
+  ASSERT_TRUE(json["rigid_body"]["coulomb_velocity"].is_array());
+  json["rigid_body"]["coulomb_velocity"] = 0.03;
+  json.erase("checksum");
+  ModelLoadOptions unchecked;
+  unchecked.verify_checksum = false;
+  EXPECT_EQ(model_from_json(json, "old", unchecked).rigid_body.coulomb_velocity, VectorXd::Constant(2, 0.03));
+  json["rigid_body"]["coulomb_velocity"] = std::vector<double>{0.03};
+  EXPECT_TRUE(contains(error_message([&] { model_from_json(json, "old", unchecked); }, ErrorCode::bad_model), "coulomb_velocity"));
+}
+
 TEST(RigidBodyBasis, ModelFilesRoundTripAndThePredictorReadsTheRegressor) {
   const Dataset data = physical_dataset(60, 1.0, 31, 0.01);
   const Model model = fit_gp(data, rbd_options(RigidBodyBasisOptions::Share::outputs)).model;
@@ -364,7 +467,7 @@ TEST(RigidBodyBasis, ModelFilesRoundTripAndThePredictorReadsTheRegressor) {
   const Kernel kernel = Kernel::parse("se_ard", 6);
   for (Index i = 0; i < test.rows(); ++i) {
     const Eigen::Vector2d q = test.row(i).segment<2>(0), dq = test.row(i).segment<2>(2), ddq = test.row(i).segment<2>(4);
-    regressor.evaluate(q.data(), dq.data(), ddq.data(), model.rigid_body.coulomb_velocity);
+    regressor.evaluate(q.data(), dq.data(), ddq.data(), model.rigid_body.coulomb_velocity.data());
     const MatrixXd zi = ((test.row(i).transpose() - model.input_standardization.mean).cwiseQuotient(model.input_standardization.scale)).transpose();
     for (Index o = 0; o < 2; ++o) {
       const OutputModel& out = model.outputs[static_cast<std::size_t>(o)];

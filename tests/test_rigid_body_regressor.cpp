@@ -59,7 +59,8 @@ void expect_matches_kdl(const UrdfChainModel& model, unsigned seed) {
   const Eigen::VectorXd pi = model.inertial_parameters();
   const Eigen::Index n = model.dof();
   ASSERT_EQ(regressor.dof(), n);
-  ASSERT_EQ(regressor.matrix().cols(), 12 * n);
+  ASSERT_EQ(regressor.matrix().cols(), 13 * n);
+  const Eigen::VectorXd coulomb_velocity = Eigen::VectorXd::Constant(n, 0.01);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int trial = 0; trial < 200; ++trial) {
@@ -70,7 +71,7 @@ void expect_matches_kdl(const UrdfChainModel& model, unsigned seed) {
       ddq[i] = 5.0 * u(rng);
     }
     const Eigen::VectorXd tau = model.inverse_dynamics(q, dq, ddq);
-    regressor.evaluate(q.data(), dq.data(), ddq.data(), 0.01);
+    regressor.evaluate(q.data(), dq.data(), ddq.data(), coulomb_velocity.data());
     const Eigen::VectorXd from_regressor = regressor.matrix().leftCols(10 * n) * pi;
     for (Eigen::Index i = 0; i < n; ++i) {
       EXPECT_NEAR(from_regressor[i], tau[i], 1e-9 * (1.0 + std::abs(tau[i]))) << "joint " << i << ", trial " << trial;
@@ -98,26 +99,41 @@ INSTANTIATE_TEST_SUITE_P(Files, BundledUrdf,
                                            "datasets/urdf/baxter_left_arm.urdf", "tests/data/planar2_nominal.urdf",
                                            "tests/data/pendulum_nominal.urdf"));
 
-TEST(RigidBodyRegressor, FrictionColumnsAreViscousAndSmoothedCoulombOnTheirOwnRow) {
+TEST(RigidBodyRegressor, FrictionAndOffsetColumnsSitOnTheirOwnRowWithEachJointsCoulombVelocity) {
   const auto model = UrdfChainModel::from_string(kMixedChain);
   RigidBodyRegressor regressor(model->rigid_body_chain());
-  const Eigen::Vector3d q(0.1, 0.2, 0.3), dq(0.5, -0.02, 0.0), ddq(1.0, 2.0, 3.0);
-  regressor.evaluate(q.data(), dq.data(), ddq.data(), 0.04);
+  const Eigen::Vector3d q(0.1, 0.2, 0.3), dq(0.5, -0.02, 0.003), ddq(1.0, 2.0, 3.0), v_c(0.04, 0.01, 0.002);
+  regressor.evaluate(q.data(), dq.data(), ddq.data(), v_c.data());
   const Eigen::MatrixXd& y = regressor.matrix();
+  ASSERT_EQ(y.cols(), 39);
   for (Eigen::Index i = 0; i < 3; ++i) {
     for (Eigen::Index r = 0; r < 3; ++r) {
       EXPECT_EQ(y(r, 30 + 2 * i), r == i ? dq[i] : 0.0);
-      EXPECT_EQ(y(r, 31 + 2 * i), r == i ? std::tanh(dq[i] / 0.04) : 0.0);
+      EXPECT_EQ(y(r, 31 + 2 * i), r == i ? std::tanh(dq[i] / v_c[i]) : 0.0);
+      EXPECT_EQ(y(r, 36 + i), r == i ? 1.0 : 0.0);
     }
   }
   // Row i does not depend on the bodies below joint i.
   EXPECT_EQ(y.block(1, 0, 2, 10).norm(), 0.0);
   EXPECT_EQ(y.block(2, 10, 1, 10).norm(), 0.0);
   const std::vector<std::string> names = gpcomp::runtime::rigid_body_regressor_column_names(model->rigid_body_chain());
-  ASSERT_EQ(names.size(), 36u);
+  ASSERT_EQ(names.size(), 39u);
   EXPECT_EQ(names[0], "m_j1");
   EXPECT_EQ(names[19], "Izz_j2");
   EXPECT_EQ(names[35], "fc_j3");
+  EXPECT_EQ(names[36], "tau0_j1");
+  EXPECT_EQ(names[38], "tau0_j3");
+}
+
+TEST(RigidBodyRegressor, CoulombColumnsLogDerivativeIsTheFiniteDifference) {
+  for (const double v : {-0.3, -0.01, 0.0, 0.004, 0.02, 1.5}) {
+    for (const double v_c : {0.002, 0.01, 0.05}) {
+      const double h = 1e-6;
+      const double numeric = (gpcomp::runtime::coulomb_friction_column(v, v_c * std::exp(h)) -
+                              gpcomp::runtime::coulomb_friction_column(v, v_c * std::exp(-h))) / (2.0 * h);
+      EXPECT_NEAR(gpcomp::runtime::coulomb_friction_column_log_derivative(v, v_c), numeric, 1e-7) << v << " " << v_c;
+    }
+  }
 }
 
 }  // namespace

@@ -189,25 +189,30 @@ def _init_text(init):
     return _assignments(init, lambda v: repr(float(v)), "init")
 
 
+def _coulomb_text(value):
+    # "learn", "learn:V0", or a number (fixed v_c), as gp-fit's --coulomb-velocity reads it.
+    return value if isinstance(value, str) else repr(float(value))
+
+
 def _fit_options(objective, method, inducing, inducing_init, subset, optimize_inducing, block_rows, optimizer,
                  restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, urdf, base, tip, gravity,
-                 coulomb_velocity, basis_inputs, basis_share, noise):
+                 coulomb_velocity, torque_offset, basis_inputs, basis_share, noise):
     return {
         "objective": objective, "noise": noise, "method": method, "inducing": int(inducing), "inducing_init": inducing_init,
         "subset": subset, "optimize_inducing": bool(optimize_inducing), "block_rows": int(block_rows),
         "optimizer": optimizer, "restarts": int(restarts), "seed": int(seed), "max_iters": int(max_iters),
         "bounds": _bounds_text(bounds), "priors": _assignments(priors, str, "priors"), "init": _init_text(init),
         "basis": basis, "basis_prior": basis_prior, "urdf": str(urdf), "base": base, "tip": tip,
-        "gravity": [float(g) for g in gravity], "coulomb_velocity": float(coulomb_velocity),
-        "basis_inputs": basis_inputs, "basis_share": basis_share,
+        "gravity": [float(g) for g in gravity], "coulomb_velocity": _coulomb_text(coulomb_velocity),
+        "torque_offset": str(torque_offset), "basis_inputs": basis_inputs, "basis_share": basis_share,
     }
 
 
 def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto", inducing=0, inducing_init="kmeans",
         subset="random", optimize_inducing=False, block_rows=256, optimizer="ceres:bfgs", restarts=3, seed=0,
         max_iters=1000, bounds=None, priors=None, init=None, basis="none", basis_prior="normal:10", urdf="",
-        base="", tip="", gravity=(0.0, 0.0, -9.81), coulomb_velocity=0.01, basis_inputs="", basis_share="outputs",
-        threads=0, keep_variance=True, input_names=None, output_names=None, time=None, run=None, thin="auto",
+        base="", tip="", gravity=(0.0, 0.0, -9.81), coulomb_velocity="learn", torque_offset="joint", basis_inputs="",
+        basis_share="outputs", threads=0, keep_variance=True, input_names=None, output_names=None, time=None, run=None, thin="auto",
         select="blocked:5"):
     """Fits one GP per output by maximising the log marginal likelihood (or the LOO objective,
     or the sparse methods' objective): gp-fit on arrays.
@@ -248,7 +253,9 @@ def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto",
       basis_prior       Prior of beta, standardised units: normal:SD or vague
       urdf, base, tip   basis rbd: the nominal URDF and the chain's base and tip links
       gravity           basis rbd: gravity in the base frame [m/s^2]
-      coulomb_velocity  basis rbd: v_c of the Coulomb friction columns tanh(dq / v_c)
+      coulomb_velocity  basis rbd: v_c of the Coulomb friction columns tanh(dq / v_c): "learn"
+                        (each joint's, by the marginal likelihood), "learn:V0", or a fixed number
+      torque_offset     basis rbd: "joint" (a constant torque column per joint) or "none"
       basis_inputs      basis rbd: the inputs of each joint, "q=a,b;dq=c,d;ddq=e,f"
       basis_share       basis rbd: outputs (one set of inertial parameters for all) or none
       threads           Threads for concurrent restarts (0: all cores); the result does not
@@ -274,7 +281,7 @@ def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto",
     """
     options = _fit_options(objective, method, inducing, inducing_init, subset, optimize_inducing, block_rows,
                            optimizer, restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, urdf,
-                           base, tip, gravity, coulomb_velocity, basis_inputs, basis_share, noise)
+                           base, tip, gravity, coulomb_velocity, torque_offset, basis_inputs, basis_share, noise)
     given = {k: v for k, v in options.items() if v != _DEFAULTS.get(k)}
     shown = [f"kernel={kernel!r}"] + [f"{k}={v!r}" for k, v in given.items()]
     if not keep_variance:
@@ -304,7 +311,7 @@ def cross_validate(X, y, *, kernels=("se_ard", "matern52_ard", "se_ard + linear"
                    inducing_init="kmeans", subset="random", optimize_inducing=False, block_rows=256,
                    optimizer="ceres:bfgs", restarts=1, seed=0, max_iters=1000, bounds=None, priors=None, init=None,
                    basis="none", basis_prior="normal:10", urdf="", base="", tip="", gravity=(0.0, 0.0, -9.81),
-                   coulomb_velocity=0.01, basis_inputs="", basis_share="outputs", input_names=None,
+                   coulomb_velocity="learn", torque_offset="joint", basis_inputs="", basis_share="outputs", input_names=None,
                    output_names=None):
     """Ranks kernels by K-fold cross-validation (and closed-form LOO): gp-cv on arrays.
 
@@ -320,7 +327,7 @@ def cross_validate(X, y, *, kernels=("se_ard", "matern52_ard", "se_ard + linear"
 
     options = _fit_options(objective, method, inducing, inducing_init, subset, optimize_inducing, block_rows,
                            optimizer, restarts, seed, max_iters, bounds, priors, init, basis, basis_prior, urdf, base,
-                           tip, gravity, coulomb_velocity, basis_inputs, basis_share, noise)
+                           tip, gravity, coulomb_velocity, torque_offset, basis_inputs, basis_share, noise)
     kernel_list = kernels.split(";") if isinstance(kernels, str) else _name_list(kernels, "kernels")
     inputs = _name_list(input_names, "input_names") if input_names is not None else _names(X, [])
     outputs = _name_list(output_names, "output_names") if output_names is not None else _names(y, [])

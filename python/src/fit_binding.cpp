@@ -62,7 +62,8 @@ const std::vector<SettingField>& setting_fields() {
       field("basis", &Settings::basis),             field("basis_prior", &Settings::basis_prior),
       field("urdf", &Settings::urdf),               chain_field("base", &gpcomp::options::ChainSettings::base),
       chain_field("tip", &gpcomp::options::ChainSettings::tip), chain_field("gravity", &gpcomp::options::ChainSettings::gravity),
-      field("coulomb_velocity", &Settings::coulomb_velocity), field("basis_inputs", &Settings::basis_inputs),
+      field("coulomb_velocity", &Settings::coulomb_velocity), field("torque_offset", &Settings::torque_offset),
+      field("basis_inputs", &Settings::basis_inputs),
       field("basis_share", &Settings::basis_share),
   };
   return fields;

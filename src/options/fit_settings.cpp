@@ -1,6 +1,8 @@
 #include "gpcomp/options/fit_settings.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <stdexcept>
 
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/options/parameter_values.hpp"
@@ -11,13 +13,46 @@ using runtime::BasisFamily;
 
 namespace {
 
+struct CoulombVelocitySetting {
+  bool learn = true;
+  double value = 0.01;  // the fixed value, or where learning starts
+};
+
+// "learn", "learn:V0" or "V", V and V0 positive and finite.
+CoulombVelocitySetting parse_coulomb_velocity(const std::string& text) {
+  const auto fail = [&] {
+    throw Error(ErrorCode::usage, "FitSettings::coulomb_velocity '" + text +
+                                      "' is not learn, learn:V0 or a velocity V > 0 (rad/s or m/s)");
+  };
+  CoulombVelocitySetting setting;
+  if (text == "learn") return setting;
+  const bool learn = text.rfind("learn:", 0) == 0;
+  const std::string number = learn ? text.substr(6) : text;
+  std::size_t used = 0;
+  try {
+    setting.value = std::stod(number, &used);
+  } catch (const std::exception&) {
+    fail();
+  }
+  if (used != number.size() || !(setting.value > 0.0) || !std::isfinite(setting.value)) fail();
+  setting.learn = learn;
+  return setting;
+}
+
 // The checks a command line's parser would make, for callers without one (Python).
 void check_rigid_body_fields(const FitSettings& f, bool rbd) {
   if (f.basis_share != "none" && f.basis_share != "outputs") {
     throw Error(ErrorCode::usage, "FitSettings::basis_share must be outputs or none, got '" + f.basis_share + "'");
   }
   to_urdf_chain_options(f.chain);
-  if (!(f.coulomb_velocity > 0.0)) throw Error(ErrorCode::usage, "FitSettings::coulomb_velocity must be positive");
+  parse_coulomb_velocity(f.coulomb_velocity);
+  if (f.torque_offset == "run") {
+    throw Error(ErrorCode::usage, "FitSettings::torque_offset run (an offset per run) is not built yet: the model has no run "
+                                  "input to predict with; use joint, and see the convention check's offsets per run");
+  }
+  if (f.torque_offset != "joint" && f.torque_offset != "none") {
+    throw Error(ErrorCode::usage, "FitSettings::torque_offset must be joint or none, got '" + f.torque_offset + "'");
+  }
   if (rbd && f.urdf.empty()) throw Error(ErrorCode::usage, "FitSettings::basis rbd needs FitSettings::urdf (the nominal model's URDF)");
   if (!rbd && (!f.urdf.empty() || !f.basis_inputs.empty())) {
     throw Error(ErrorCode::usage, std::string(f.urdf.empty() ? "FitSettings::basis_inputs" : "FitSettings::urdf") +
@@ -28,7 +63,11 @@ void check_rigid_body_fields(const FitSettings& f, bool rbd) {
 train::RigidBodyBasisOptions rigid_body_options(const FitSettings& f) {
   train::RigidBodyBasisOptions o;
   o.chain = dynamics::UrdfChainModel::from_file(f.urdf, to_urdf_chain_options(f.chain))->rigid_body_chain();
-  o.coulomb_velocity = f.coulomb_velocity;
+  const CoulombVelocitySetting coulomb = parse_coulomb_velocity(f.coulomb_velocity);
+  o.coulomb_velocity = coulomb.value;
+  o.coulomb = coulomb.learn ? train::RigidBodyBasisOptions::CoulombVelocity::learn : train::RigidBodyBasisOptions::CoulombVelocity::fixed;
+  o.torque_offset = f.torque_offset == "none" ? train::RigidBodyBasisOptions::TorqueOffset::none
+                                              : train::RigidBodyBasisOptions::TorqueOffset::joint;
   o.share = f.basis_share == "none" ? train::RigidBodyBasisOptions::Share::none : train::RigidBodyBasisOptions::Share::outputs;
   if (!f.basis_inputs.empty()) o.inputs = parse_basis_inputs(f.basis_inputs);
   return o;

@@ -58,7 +58,7 @@ void BasisEvaluator::set_input(const double* x, const double* z) noexcept {
     dq_[i] = x[b.dq_inputs[at]];
     ddq_[i] = x[b.ddq_inputs[at]];
   }
-  regressor_->evaluate(q_.data(), dq_.data(), ddq_.data(), b.coulomb_velocity);
+  regressor_->evaluate(q_.data(), dq_.data(), ddq_.data(), b.coulomb_velocity.data());
 }
 
 void BasisEvaluator::output_basis(Eigen::Index joint, std::span<const Eigen::Index> columns, double target_scale,

@@ -64,7 +64,10 @@ void validate_rigid_body_basis(const Model& m) {
   const RigidBodyBasis& b = m.rigid_body;
   const auto n = b.chain.joints.size();
   if (const std::string problem = rigid_body_chain_problem(b.chain); !problem.empty()) bad("rbd basis: " + problem);
-  if (!(b.coulomb_velocity > 0.0) || !std::isfinite(b.coulomb_velocity)) bad("the rbd basis' coulomb_velocity is not positive");
+  if (b.coulomb_velocity.size() != static_cast<Eigen::Index>(n)) bad("the rbd basis needs one coulomb_velocity per joint");
+  if (!b.coulomb_velocity.allFinite() || !(b.coulomb_velocity.array() > 0.0).all()) {
+    bad("the rbd basis' coulomb_velocity is not finite and positive");
+  }
   const auto in_range = [&](const std::vector<Eigen::Index>& inputs, const char* what) {
     if (inputs.size() != n) bad(std::string("the rbd basis needs one ") + what + " input per joint");
     for (Eigen::Index i : inputs) {

@@ -459,7 +459,7 @@ json rigid_body_to_json(const RigidBodyBasis& b) {
   }
   return {{"joints", std::move(joints)},
           {"gravity", vector_to_json(b.chain.gravity)},
-          {"coulomb_velocity", b.coulomb_velocity},
+          {"coulomb_velocity", vector_to_json(b.coulomb_velocity)},
           {"q_inputs", b.q_inputs},
           {"dq_inputs", b.dq_inputs},
           {"ddq_inputs", b.ddq_inputs},
@@ -499,7 +499,12 @@ RigidBodyBasis rigid_body_from_json(const Reader& r, const json& value) {
     b.chain.joints.push_back(std::move(j));
   }
   b.chain.gravity = r.numbers(r.member(value, "gravity", where), where + ".gravity", 3);
-  b.coulomb_velocity = r.number(r.member(value, "coulomb_velocity", where), where + ".coulomb_velocity");
+  // One number for every joint in files written before v_c was learned per joint.
+  const json& coulomb = r.member(value, "coulomb_velocity", where);
+  b.coulomb_velocity = coulomb.is_array()
+                           ? r.numbers(coulomb, where + ".coulomb_velocity", b.chain.joints.size())
+                           : Eigen::VectorXd::Constant(static_cast<Eigen::Index>(b.chain.joints.size()),
+                                                       r.number(coulomb, where + ".coulomb_velocity"));
   b.q_inputs = indices_from_json(r, r.member(value, "q_inputs", where), where + ".q_inputs");
   b.dq_inputs = indices_from_json(r, r.member(value, "dq_inputs", where), where + ".dq_inputs");
   b.ddq_inputs = indices_from_json(r, r.member(value, "ddq_inputs", where), where + ".ddq_inputs");

@@ -47,7 +47,8 @@ std::string rigid_body_chain_problem(const RigidBodyChain& chain) {
 }
 
 Eigen::Index rigid_body_regressor_columns(const RigidBodyChain& chain) noexcept {
-  return static_cast<Eigen::Index>(chain.joints.size()) * (kInertialParametersPerBody + kFrictionColumnsPerJoint);
+  return static_cast<Eigen::Index>(chain.joints.size()) * (kInertialParametersPerBody + kFrictionColumnsPerJoint +
+                                                                    kOffsetColumnsPerJoint);
 }
 
 std::vector<std::string> rigid_body_regressor_column_names(const RigidBodyChain& chain) {
@@ -61,6 +62,7 @@ std::vector<std::string> rigid_body_regressor_column_names(const RigidBodyChain&
     names.push_back("fv_" + joint.name);
     names.push_back("fc_" + joint.name);
   }
+  for (const RigidBodyJoint& joint : chain.joints) names.push_back("tau0_" + joint.name);
   return names;
 }
 
@@ -69,10 +71,13 @@ RigidBodyRegressor::RigidBodyRegressor(RigidBodyChain chain)
       rotation_(chain_.joints.size()),
       position_(chain_.joints.size()),
       wrench_(chain_.joints.size()),
-      y_(Eigen::MatrixXd::Zero(dof(), rigid_body_regressor_columns(chain_))) {}
+      y_(Eigen::MatrixXd::Zero(dof(), rigid_body_regressor_columns(chain_))) {
+  const Eigen::Index offsets = dof() * (kInertialParametersPerBody + kFrictionColumnsPerJoint);
+  for (Eigen::Index i = 0; i < dof(); ++i) y_(i, offsets + i) = 1.0;
+}
 
 void RigidBodyRegressor::evaluate(const double* q, const double* dq, const double* ddq,
-                                  double coulomb_velocity) noexcept {
+                                  const double* coulomb_velocity) noexcept {
   const Eigen::Index n = dof();
   // Forward: motion of each frame, in that frame. The base accelerates upwards against gravity.
   Eigen::Vector3d omega = Eigen::Vector3d::Zero(), domega = Eigen::Vector3d::Zero();
@@ -132,8 +137,9 @@ void RigidBodyRegressor::evaluate(const double* q, const double* dq, const doubl
   const Eigen::Index friction = n * kInertialParametersPerBody;
   for (Eigen::Index i = 0; i < n; ++i) {
     y_(i, friction + 2 * i) = dq[i];
-    y_(i, friction + 2 * i + 1) = std::tanh(dq[i] / coulomb_velocity);
+    y_(i, friction + 2 * i + 1) = coulomb_friction_column(dq[i], coulomb_velocity[i]);
   }
+  // The offset columns are constant: set once, by the constructor.
 }
 
 }  // namespace gpcomp::runtime

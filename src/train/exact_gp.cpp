@@ -151,6 +151,26 @@ LmlEvaluation ExactGp::log_marginal_likelihood(const Eigen::Ref<const Eigen::Vec
   return result;
 }
 
+void ExactGp::set_basis_column(Eigen::Index k, const Eigen::Ref<const Eigen::VectorXd>& values) {
+  if (k < 0 || k >= basis_.cols() || values.size() != basis_.rows()) {
+    throw Error(ErrorCode::bad_parameter, "exact GP: basis column " + std::to_string(k) + " of " +
+                                              std::to_string(basis_.cols()) + " with " + std::to_string(values.size()) +
+                                              " values for " + std::to_string(basis_.rows()) + " rows");
+  }
+  if (!values.allFinite()) throw Error(ErrorCode::bad_parameter, "exact GP: the basis columns are not finite");
+  basis_.col(k) = values;
+}
+
+Eigen::MatrixXd ExactGp::basis_gradient() const {
+  const Eigen::Index p = basis_.cols();
+  if (p == 0 || basis_factor_.rows() != p) return Eigen::MatrixXd(rows(), 0);
+  // A^-1 = R^-T R^-1.
+  const Eigen::MatrixXd r_inverse = basis_factor_.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(p, p));
+  Eigen::MatrixXd gradient = alpha_ * beta_.transpose();
+  gradient.noalias() -= basis_solve_ * (r_inverse.transpose() * r_inverse);
+  return gradient;
+}
+
 BasisEvidence ExactGp::basis_evidence(const Eigen::Ref<const Eigen::VectorXd>& theta) {
   CholeskyReport report;
   std::string failure;

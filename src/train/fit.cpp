@@ -384,6 +384,7 @@ namespace {
 struct FittedOutput {
   OutputModel model;
   OutputFitReport report;
+  Eigen::VectorXd point;  // the winner's variables: theta, then any extra ones (log v_c)
 };
 
 // The multi-start driver: minimises -(F(x) + log prior(theta)) from every start, picks the best
@@ -477,6 +478,7 @@ FittedOutput fit_from_starts(FitObjective& objective, const std::vector<Eigen::V
   fit.model = objective.freeze(winner.x, options.keep_variance, reported);
   fit.model.name = output_name;
   const Eigen::VectorXd theta = winner.x.head(p);
+  fit.point = winner.x;
   report.best_start = best;
   report.log_parameters = theta;
   report.log_marginal_likelihood = reported.log_marginal_likelihood;
@@ -544,7 +546,7 @@ std::vector<FittedOutput> fit_shared_basis(const ParameterSetup& setup, const Ei
   const std::size_t outputs = y.size();
   const double sd = options.basis_prior.sd;
   std::vector<FittedOutput> fits;
-  std::vector<Eigen::VectorXd> theta;
+  std::vector<Eigen::VectorXd> theta;  // each output's variables (theta, then any log v_c)
   std::vector<BasisEvidence> evidence;
   for (std::size_t o = 0; o < outputs; ++o) {
     const std::unique_ptr<FitObjective> objective = objective_for(o, options.basis_prior);
@@ -553,14 +555,14 @@ std::vector<FittedOutput> fit_shared_basis(const ParameterSetup& setup, const Ei
     const double variance = column_moments(y[o], options.block_rows).variance[0];
     const std::vector<Eigen::VectorXd> starts = make_starts(setup, low, high, variance, options, static_cast<int>(o));
     fits.push_back(fit_from_starts(*objective, starts, setup, options, static_cast<int>(o), names[o], fit_begin));
-    theta.push_back(fits.back().report.log_parameters);
+    theta.push_back(fits.back().point);
     evidence.push_back(objective->basis_evidence(theta.back()));
   }
   FitOptions step = options;
   step.restarts = 0;
   const auto objective_with_priors = [&] {
     double total = shared_log_marginal_likelihood(evidence, sd);
-    for (const Eigen::VectorXd& t : theta) total += log_prior_of(setup.priors, t);
+    for (const Eigen::VectorXd& t : theta) total += log_prior_of(setup.priors, t.head(static_cast<Eigen::Index>(setup.names.size())));
     return total;
   };
   double joint = objective_with_priors();
@@ -570,7 +572,7 @@ std::vector<FittedOutput> fit_shared_basis(const ParameterSetup& setup, const Ei
       const std::unique_ptr<FitObjective> objective = objective_for(o, prior_from_others(evidence, o, sd));
       const FittedOutput refit = fit_from_starts(*objective, {theta[o]}, setup, step, static_cast<int>(o), names[o], fit_begin);
       fits[o].report.evaluations += refit.report.evaluations;
-      theta[o] = refit.report.log_parameters;
+      theta[o] = refit.point;
       evidence[o] = objective->basis_evidence(theta[o]);
     }
     const double previous = joint;
@@ -833,6 +835,7 @@ struct FitInputs {
   std::vector<Eigen::VectorXd> targets;
   std::vector<Eigen::MatrixXd> bases;
   std::vector<std::vector<Eigen::Index>> columns;  // rbd: each output's columns of the model's basis
+  std::vector<detail::CoulombColumn> coulomb;      // rbd: each output's Coulomb column, when v_c is learned
 };
 
 // Stage 3a: input standardisation, the basis plan and the inducing inputs; fills the model's
@@ -870,9 +873,36 @@ FitInputs set_up_inputs(const Dataset& fitted, const FitPlan& plan, const FitOpt
   return in;
 }
 
+// The Coulomb column of output o's H (fitted_columns: H's columns, into the model's) with log v_c
+// as a variable, when RigidBodyBasisOptions::coulomb learns it: v_c is boxed in
+// [min(1e-4, v0 / 2), max(max |dq|, 2 v0)] around its start v0 (beyond the fastest motion the
+// column is the viscous one). None when the column was not kept, or when another output models
+// the same joint (the model holds one v_c per joint).
+detail::CoulombColumn coulomb_column(const Dataset& fitted, const RigidBodyBasisOptions& options, const RigidBodyBasisPlan& plan,
+                                     std::size_t o, const std::vector<Eigen::Index>& fitted_columns, double target_scale) {
+  detail::CoulombColumn coulomb;
+  if (options.coulomb != RigidBodyBasisOptions::CoulombVelocity::learn) return coulomb;
+  const Eigen::Index joint = plan.output_joint[o];
+  if (std::count(plan.output_joint.begin(), plan.output_joint.end(), joint) > 1) return coulomb;
+  const auto n = static_cast<Eigen::Index>(plan.basis.chain.joints.size());
+  const Eigen::Index regressor_column = n * runtime::kInertialParametersPerBody + runtime::kFrictionColumnsPerJoint * joint + 1;
+  for (std::size_t k = 0; k < fitted_columns.size(); ++k) {
+    const Eigen::Index c = fitted_columns[k];
+    if (plan.basis.columns[static_cast<std::size_t>(c)] != regressor_column) continue;
+    coulomb.column = static_cast<Eigen::Index>(k);
+    coulomb.velocity = fitted.inputs.col(plan.basis.dq_inputs[static_cast<std::size_t>(joint)]);
+    coulomb.scale = 1.0 / (plan.basis.column_scale[c] * target_scale);
+    const double v0 = options.coulomb_velocity;
+    coulomb.initial = std::log(v0);
+    coulomb.lower = std::log(std::min(1e-4, 0.5 * v0));
+    coulomb.upper = std::log(std::max(coulomb.velocity.cwiseAbs().maxCoeff(), 2.0 * v0));
+  }
+  return coulomb;
+}
+
 // Stage 3b: each output's standardised targets and basis matrix H. With the rbd basis the targets
-// are only scaled (by their RMS), not centred: the regressor has no constant column, the physics
-// explains the residual's mean too, and the GP keeps a zero mean. Shared: every output's H spans
+// are only scaled (by their RMS), not centred: the physics (and the torque offset column, when
+// there is one) explains the residual's mean too, and the GP keeps a zero mean. Shared: every output's H spans
 // all of the model's columns, to fit; its own columns are kept after.
 void set_up_targets(const Dataset& fitted, const FitPlan& plan, const FitOptions& options, const RowSplit& split,
                     const Model& model, FitInputs& in) {
@@ -901,6 +931,41 @@ void set_up_targets(const Dataset& fitted, const FitPlan& plan, const FitOptions
     }
     const Eigen::Index p = plan.rbd ? static_cast<Eigen::Index>(fitted_columns.size()) : basis_size(options.basis, in.z.cols());
     in.bases.push_back(basis_matrix(basis_evaluator, p, joint, fitted_columns, ts.scale[0], fitted.inputs, in.z));
+    in.coulomb.push_back(plan.rbd ? coulomb_column(fitted, options.rigid_body, in.rigid_body, o, fitted_columns, ts.scale[0])
+                                  : detail::CoulombColumn{});
+  }
+}
+
+// Stage 4a, sparse methods with a learned v_c: the sparse objectives have no gradient in H yet, so
+// each v_c maximises the exact LML of an evenly spaced subset of at most kCoulombSubsetRows rows,
+// with that subset's own hyperparameters; the sparse fit then holds it there (its H is rebuilt).
+constexpr Eigen::Index kCoulombSubsetRows = 1000;
+
+void learn_coulomb_on_subsets(const Dataset& fitted, const FitPlan& plan, const FitOptions& options, FitInputs& in,
+                              Clock::time_point fit_begin) {
+  const Eigen::Index rows = in.z.rows();
+  const Eigen::Index step = std::max<Eigen::Index>(1, (rows + kCoulombSubsetRows - 1) / kCoulombSubsetRows);
+  std::vector<Eigen::Index> picked;
+  for (Eigen::Index i = 0; i < rows; i += step) picked.push_back(i);
+  const Eigen::MatrixXd z = in.z(picked, Eigen::all);
+  Eigen::VectorXd low, high;
+  column_range(z, single_process(), low, high);
+  FitOptions quiet = options;
+  quiet.progress = nullptr;
+  for (std::size_t o = 0; o < in.coulomb.size(); ++o) {
+    detail::CoulombColumn& coulomb = in.coulomb[o];
+    if (!coulomb.learned()) continue;
+    detail::CoulombColumn subset = coulomb;
+    subset.velocity = coulomb.velocity(picked);
+    const Eigen::VectorXd y = in.targets[o](picked);
+    const Eigen::MatrixXd h = in.bases[o](picked, Eigen::all);
+    const std::unique_ptr<FitObjective> objective =
+        detail::make_exact_objective(plan.setup, z, y, FitOptions::Objective::lml, options.jitter, h, options.basis_prior, subset);
+    const double variance = column_moments(y, options.block_rows).variance[0];
+    const std::vector<Eigen::VectorXd> starts = make_starts(plan.setup, low, high, variance, quiet, static_cast<int>(o));
+    const FittedOutput fit = fit_from_starts(*objective, starts, plan.setup, quiet, static_cast<int>(o), fitted.output_names[o], fit_begin);
+    coulomb.initial = fit.point[fit.point.size() - 1];
+    in.bases[o].col(coulomb.column) = coulomb.values(coulomb.initial);
   }
 }
 
@@ -910,7 +975,8 @@ std::vector<FittedOutput> fit_outputs(const Dataset& fitted, const FitPlan& plan
                                    const RowSplit& split, Clock::time_point fit_begin) {
   const ObjectiveFactory objective_for = [&](std::size_t o, const BasisPrior& prior) {
     if (!is_sparse(plan.method)) {
-      return detail::make_exact_objective(plan.setup, in.z, in.targets[o], options.objective, options.jitter, in.bases[o], prior);
+      return detail::make_exact_objective(plan.setup, in.z, in.targets[o], options.objective, options.jitter, in.bases[o], prior,
+                                          in.coulomb[o]);
     }
     detail::SparseObjectiveSetup own = in.sparse;
     own.basis = in.bases[o];
@@ -943,6 +1009,20 @@ void keep_basis_columns(const std::vector<Eigen::Index>& keep, OutputModel& mode
   model.basis_mean = std::move(mean);
   model.basis_covariance = std::move(covariance);
   model.basis_solve = std::move(solve);
+}
+
+// Stage 5a, rbd: output o's joint's v_c, learned (the last variable of an exact fit, or the
+// subset's with a sparse method) or fixed, into the model and the report.
+void record_coulomb_velocity(std::size_t o, const FitPlan& plan, const FitInputs& in, FittedOutput& fit, Model& model) {
+  if (!plan.rbd) return;
+  const Eigen::Index joint = in.rigid_body.output_joint[o];
+  const detail::CoulombColumn& coulomb = in.coulomb[o];
+  if (coulomb.learned()) {
+    const double log_velocity = is_sparse(plan.method) ? coulomb.initial : fit.point[fit.point.size() - 1];
+    model.rigid_body.coulomb_velocity[joint] = std::exp(log_velocity);
+  }
+  fit.report.coulomb_velocity = model.rigid_body.coulomb_velocity[joint];
+  fit.report.coulomb_velocity_learned = coulomb.learned();
 }
 
 // Stage 5, per output: the bound report, the target standardisation, the basis columns and
@@ -1025,8 +1105,10 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
   // over row groups. Either way BLAS stays single-threaded, and is set back when the last fit ends.
   const SingleThreadedLinearAlgebra single_threaded_blas;
   set_up_targets(fitted, plan, options, split, model, in);
+  if (is_sparse(plan.method)) learn_coulomb_on_subsets(fitted, plan, options, in, fit_begin);
   std::vector<FittedOutput> fits = fit_outputs(fitted, plan, in, options, split, fit_begin);
   for (std::size_t o = 0; o < fits.size(); ++o) {
+    record_coulomb_velocity(o, plan, in, fits[o], model);
     finish_output(o, fitted, plan, in, model, fits[o]);
     model.outputs.push_back(std::move(fits[o].model));
     result.outputs.push_back(std::move(fits[o].report));

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/rigid_body_regressor.hpp"
 #include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/train/sparse_gp.hpp"
 
@@ -20,23 +22,53 @@ class ExactObjective final : public FitObjective {
  public:
   ExactObjective(const FitParameters& parameters, const Eigen::MatrixXd& z, const Eigen::VectorXd& y,
                  FitOptions::Objective objective, const JitterPolicy& jitter, const Eigen::MatrixXd& h,
-                 const BasisPrior& basis_prior)
-      : loo_(objective == FitOptions::Objective::loo),
+                 const BasisPrior& basis_prior, const CoulombColumn& coulomb)
+      : loo_(objective == FitOptions::Objective::loo), coulomb_(coulomb),
         gp_(parameters.kernel, z, y, options(jitter, basis_prior, parameters.correlated_noise), h) {
     names = parameters.names;
     lower = parameters.lower;
     upper = parameters.upper;
+    if (coulomb_.learned()) {
+      if (loo_) throw Error(ErrorCode::usage, "the Coulomb velocity is learned with objective lml only");
+      if (coulomb_.column >= gp_.basis_columns() || coulomb_.velocity.size() != gp_.rows()) {
+        throw Error(ErrorCode::bad_parameter, "exact objective: the Coulomb column does not fit the basis");
+      }
+      lower.conservativeResize(lower.size() + 1);
+      upper.conservativeResize(upper.size() + 1);
+      lower[lower.size() - 1] = coulomb_.lower;
+      upper[upper.size() - 1] = coulomb_.upper;
+    }
+  }
+
+  Eigen::VectorXd initial_point(const Eigen::VectorXd& theta0) const override {
+    if (!coulomb_.learned() || theta0.size() == lower.size()) return theta0;
+    Eigen::VectorXd x0(lower.size());
+    x0 << theta0, coulomb_.initial;
+    return x0;
   }
 
   std::unique_ptr<FitObjective> clone() const override { return std::unique_ptr<FitObjective>(new ExactObjective(*this)); }
   bool concurrent_starts() const override { return true; }
 
   bool evaluate(const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) override {
-    LmlEvaluation e = loo_ ? gp_.loo_log_probability(x, gradient != nullptr)
-                           : gp_.log_marginal_likelihood(x, gradient != nullptr);
+    const auto theta = at(x);
+    LmlEvaluation e = loo_ ? gp_.loo_log_probability(theta, gradient != nullptr)
+                           : gp_.log_marginal_likelihood(theta, gradient != nullptr);
     if (!e.ok) return false;
     value = e.value;
-    if (gradient != nullptr) *gradient = std::move(e.gradient);
+    if (gradient == nullptr) return true;
+    *gradient = std::move(e.gradient);
+    if (coulomb_.learned()) {
+      const double log_velocity = x[x.size() - 1], velocity = std::exp(log_velocity);
+      const Eigen::VectorXd along = gp_.basis_gradient().col(coulomb_.column);
+      double d = 0.0;
+      for (Eigen::Index i = 0; i < along.size(); ++i) {
+        d += along[i] * coulomb_.scale * runtime::coulomb_friction_column_log_derivative(coulomb_.velocity[i], velocity);
+      }
+      if (!std::isfinite(d)) return false;
+      gradient->conservativeResize(x.size());
+      (*gradient)[x.size() - 1] = d;
+    }
     return true;
   }
 
@@ -55,24 +87,26 @@ class ExactObjective final : public FitObjective {
   FitMeasures at_optimum(const OptimizationResult& opt, double) override {
     if (!opt.ok) return {};
     FitMeasures m;
-    m.log_marginal_likelihood = gp_.log_marginal_likelihood(opt.x, false).value;
+    const auto theta = at(opt.x);
+    m.log_marginal_likelihood = gp_.log_marginal_likelihood(theta, false).value;
     m.loo_log_probability = nan;  // NaN (null in JSON) if only the LML can be evaluated
     if (gp_.basis_columns() == 0) {  // no closed-form LOO with a basis yet
-      const LmlEvaluation loo = gp_.loo_log_probability(opt.x, false);
+      const LmlEvaluation loo = gp_.loo_log_probability(theta, false);
       if (loo.ok) m.loo_log_probability = loo.value;
     }
     return m;
   }
 
   OutputModel freeze(const Eigen::VectorXd& x, bool keep_variance, FitMeasures&) override {
-    ExactPosterior posterior = gp_.posterior(x);
+    const auto theta = at(x);
+    ExactPosterior posterior = gp_.posterior(theta);
     OutputModel out;
     out.kernel = gp_.kernel();
     // The predictor's parameters: the kernel's, then the noise of a new observation, which with
     // correlated noise is s_n^2 + s_c^2 (correlated_noise.hpp).
     const Eigen::Index noise = gp_.kernel().parameter_count();
-    out.log_parameters = x.head(noise + 1);
-    if (gp_.options().correlated_noise) out.log_parameters[noise] = std::log(std::exp(x[noise]) + std::exp(x[noise + 1]));
+    out.log_parameters = theta.head(noise + 1);
+    if (gp_.options().correlated_noise) out.log_parameters[noise] = std::log(std::exp(theta[noise]) + std::exp(theta[noise + 1]));
     out.alpha = std::move(posterior.alpha);
     if (keep_variance) out.cholesky = std::move(posterior.cholesky);
     out.jitter = posterior.jitter;
@@ -83,7 +117,7 @@ class ExactObjective final : public FitObjective {
     return out;
   }
 
-  BasisEvidence basis_evidence(const Eigen::VectorXd& theta) override { return gp_.basis_evidence(theta); }
+  BasisEvidence basis_evidence(const Eigen::VectorXd& x) override { return gp_.basis_evidence(at(x)); }
 
   std::string failure_text() const override {
     return std::string("the ") + (loo_ ? "leave-one-out log probability" : "marginal likelihood") +
@@ -100,12 +134,19 @@ class ExactObjective final : public FitObjective {
     o.threads = 1;  // starts run concurrently instead
     return o;
   }
+  // theta from x, after setting the Coulomb column to x's v_c when it is learned.
+  Eigen::Ref<const Eigen::VectorXd> at(const Eigen::VectorXd& x) {
+    if (!coulomb_.learned()) return x;
+    gp_.set_basis_column(coulomb_.column, coulomb_.values(x[x.size() - 1]));
+    return x.head(parameter_count());
+  }
   // A clone starts with fresh workspaces: ExactGp's are scratch, never part of a result.
   ExactObjective(const ExactObjective& other)
-      : FitObjective(other), loo_(other.loo_),
+      : FitObjective(other), loo_(other.loo_), coulomb_(other.coulomb_),
         gp_(other.gp_.kernel(), other.gp_.inputs(), other.gp_.targets(), other.gp_.options(), other.gp_.basis()) {}
 
   bool loo_;
+  CoulombColumn coulomb_;
   ExactGp gp_;
 };
 
@@ -221,11 +262,18 @@ class SparseObjective final : public FitObjective {
 
 }  // namespace
 
+Eigen::VectorXd CoulombColumn::values(double log_velocity) const {
+  const double v_c = std::exp(log_velocity);
+  Eigen::VectorXd h(velocity.size());
+  for (Eigen::Index i = 0; i < h.size(); ++i) h[i] = scale * runtime::coulomb_friction_column(velocity[i], v_c);
+  return h;
+}
+
 std::unique_ptr<FitObjective> make_exact_objective(const FitParameters& parameters, const Eigen::MatrixXd& z,
                                                    const Eigen::VectorXd& y, FitOptions::Objective objective,
                                                    const JitterPolicy& jitter, const Eigen::MatrixXd& h,
-                                                   const BasisPrior& basis_prior) {
-  return std::make_unique<ExactObjective>(parameters, z, y, objective, jitter, h, basis_prior);
+                                                   const BasisPrior& basis_prior, const CoulombColumn& coulomb) {
+  return std::make_unique<ExactObjective>(parameters, z, y, objective, jitter, h, basis_prior, coulomb);
 }
 
 std::unique_ptr<FitObjective> make_sparse_objective(const FitParameters& parameters, const Eigen::MatrixXd& z,

@@ -58,6 +58,8 @@ json output_fit_report_to_json(const OutputFitReport& r, const std::string& opti
           {"hyperparameters", std::move(hyper)},
           {"basis", std::move(basis)},
           {"basis_units", r.basis_units},
+          {"coulomb_velocity", std::isfinite(r.coulomb_velocity) ? json(r.coulomb_velocity) : json(nullptr)},
+          {"coulomb_velocity_learned", r.coulomb_velocity_learned},
           {"log_marginal_likelihood", r.log_marginal_likelihood},
           {"loo_log_probability", r.loo_log_probability},
           {"log_prior", r.log_prior},

@@ -15,6 +15,7 @@ using runtime::RigidBodyBasis;
 using runtime::RigidBodyChain;
 using runtime::RigidBodyJoint;
 using runtime::RigidBodyRegressor;
+using runtime::kOffsetColumnsPerJoint;
 using runtime::rigid_body_chain_problem;
 using runtime::rigid_body_regressor_column_names;
 
@@ -149,14 +150,14 @@ RigidBodyBasisPlan plan_rigid_body_basis(const RigidBodyBasisOptions& options, c
   RigidBodyBasisPlan plan;
   RigidBodyBasis& basis = plan.basis;
   basis.chain = chain;
-  basis.coulomb_velocity = options.coulomb_velocity;
+  const auto n = static_cast<Index>(chain.joints.size());
+  basis.coulomb_velocity = Eigen::VectorXd::Constant(n, options.coulomb_velocity);
   basis.q_inputs = map_inputs("q", options.inputs.q, chain, input_names);
   basis.dq_inputs = map_inputs("dq", options.inputs.dq, chain, input_names);
   basis.ddq_inputs = map_inputs("ddq", options.inputs.ddq, chain, input_names);
   plan.output_joint = map_outputs(chain, output_names);
 
   // The regressor's rows of the outputs' joints over random states in the data's box.
-  const auto n = static_cast<Index>(chain.joints.size());
   RigidBodyRegressor regressor(chain);
   const Index total = regressor.matrix().cols();
   const Eigen::RowVectorXd low = inputs.colwise().minCoeff(), high = inputs.colwise().maxCoeff();
@@ -175,8 +176,11 @@ RigidBodyBasisPlan plan_rigid_body_basis(const RigidBodyBasisOptions& options, c
     draw(basis.q_inputs, q);
     draw(basis.dq_inputs, dq);
     draw(basis.ddq_inputs, ddq);
-    regressor.evaluate(q.data(), dq.data(), ddq.data(), options.coulomb_velocity);
+    regressor.evaluate(q.data(), dq.data(), ddq.data(), basis.coulomb_velocity.data());
     for (std::size_t o = 0; o < outputs; ++o) rows[o].row(s) = regressor.matrix().row(plan.output_joint[o]);
+  }
+  if (options.torque_offset == RigidBodyBasisOptions::TorqueOffset::none) {  // zero columns are never kept
+    for (Eigen::MatrixXd& r : rows) r.rightCols(n * kOffsetColumnsPerJoint).setZero();
   }
   Eigen::MatrixXd stacked(options.states * static_cast<Index>(outputs), total);
   for (std::size_t o = 0; o < outputs; ++o) stacked.middleRows(static_cast<Index>(o) * options.states, options.states) = rows[o];

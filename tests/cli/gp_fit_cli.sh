@@ -148,7 +148,20 @@ rbd=(--data "$work/planar2_125.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --out
 expect 0 'beta mean \+- sd \(physical units' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --out "$work/rbd.json"
 expect 0 '"basis_units": "physical"' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --basis-share none --json --quiet --out "$work/rbd_none.json"
 json_check "$work/rbd.json" 'd["basis"] == "rbd"' 'd["version"] == 4' '"fc_joint1" in d["basis_columns"]' \
-  'len(d["rigid_body"]["joints"]) == 2' 'd["outputs"][1]["basis"]["joint"] == 1' 'd["rigid_body"]["coulomb_velocity"] == 0.01'
+  'len(d["rigid_body"]["joints"]) == 2' 'd["outputs"][1]["basis"]["joint"] == 1' 'len(d["rigid_body"]["coulomb_velocity"]) == 2' \
+  'all(1e-4 <= v <= 10 for v in d["rigid_body"]["coulomb_velocity"])' '"tau0_joint1" in d["basis_columns"]'
+# Each joint's v_c is learned (and reported) by default; a number fixes it; the offsets can go.
+expect 0 'Coulomb velocity v_c .* \(learned\)' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --out "$work/rbd_learned.json"
+expect 0 'Coulomb velocity v_c .* \(fixed\)' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --coulomb-velocity 0.02 \
+  --torque-offset none --out "$work/rbd_fixed.json"
+json_check "$work/rbd_fixed.json" 'd["rigid_body"]["coulomb_velocity"] == [0.02, 0.02]' \
+  'not any(c.startswith("tau0_") for c in d["basis_columns"])'
+expect 0 '"coulomb_velocity_learned": true' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --coulomb-velocity learn:0.05 \
+  --json --quiet --out "$work/rbd_from.json"
+expect 2 "coulomb-velocity 'shared' is not learn, learn:V0 or a velocity V > 0" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" \
+  --coulomb-velocity shared --out "$work/a.json"
+expect 2 "coulomb-velocity 'learn:-1'" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --coulomb-velocity learn:-1 --out "$work/a.json"
+expect 2 '--torque-offset: run not in' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --torque-offset run --out "$work/a.json"
 expect 2 '--basis rbd needs --urdf' -- "$gp_fit" "${rbd[@]}" --basis rbd --out "$work/a.json"
 expect 2 '--urdf belongs to --basis rbd' -- "$gp_fit" "${rbd[@]}" --urdf "$urdf" --out "$work/a.json"
 expect 3 'cannot open the URDF file' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$work/none.urdf" --out "$work/a.json"

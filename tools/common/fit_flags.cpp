@@ -74,9 +74,13 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
   app.add_option("--urdf", f.urdf, "--basis rbd: the nominal URDF (the one gp-residual labelled the data with)");
   add_chain_flags(app, f.chain, "--basis rbd: ");
   app.add_option("--coulomb-velocity", f.coulomb_velocity,
-                 "--basis rbd: v_c of the Coulomb friction columns tanh(dq / v_c) [rad/s or m/s]")
+                 "--basis rbd: v_c of the Coulomb friction columns tanh(dq / v_c) [rad/s or m/s]: learn (each "
+                 "joint's by the marginal likelihood, from 0.01), learn:V0 (from V0), or a fixed V")
+      ->capture_default_str();
+  app.add_option("--torque-offset", f.torque_offset,
+                 "--basis rbd: joint (a constant torque column per joint, the sensor's offset, in N m) or none")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::IsMember({"joint", "none"}));
   app.add_option("--basis-inputs", f.basis_inputs,
                  "--basis rbd: the inputs of each joint, base to tip, as q=a,b;dq=c,d;ddq=e,f (default: by name, "
                  "q_<joint> or q_1..q_n, and likewise dq, ddq)");

@@ -307,6 +307,10 @@ void print_output(const gpcomp::train::FitResult& fit, const gpcomp::train::Outp
                 << " +- " << r.basis_sd[k] << std::fixed << '\n';
     }
   }
+  if (std::isfinite(r.coulomb_velocity)) {
+    std::cout << "  " << std::setw(28) << "Coulomb velocity v_c" << std::scientific << std::setprecision(4)
+              << r.coulomb_velocity << std::fixed << (r.coulomb_velocity_learned ? " (learned)\n" : " (fixed)\n");
+  }
   std::cout << std::right;
 }
 

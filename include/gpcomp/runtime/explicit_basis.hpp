@@ -44,10 +44,10 @@ void evaluate_basis(BasisFamily family, const double* z, Eigen::Index input_dim,
 // What the rbd family needs at run time.
 struct RigidBodyBasis {
   RigidBodyChain chain;           // the nominal chain's kinematics and gravity (n joints)
-  double coulomb_velocity = 0.01; // v_c of the friction columns [rad/s or m/s]
+  Eigen::VectorXd coulomb_velocity; // v_c of each joint's Coulomb column, n entries [rad/s or m/s]
   // The model inputs that hold each joint's q, dq and ddq (n indices each).
   std::vector<Eigen::Index> q_inputs, dq_inputs, ddq_inputs;
-  std::vector<Eigen::Index> columns;  // the model's basis columns, as regressor columns (0 .. 12 n)
+  std::vector<Eigen::Index> columns;  // the model's basis columns, as regressor columns (0 .. 13 n)
   Eigen::VectorXd column_scale;       // s_k > 0 per basis column
 };
 

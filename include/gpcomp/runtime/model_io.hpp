@@ -6,7 +6,8 @@
 //   training_inputs {rows: N, cols: d, data: <f64>[N*d, row-major, standardised]}   (N = 0 if sparse)
 //   version 4 only: basis "constant" | "linear" | "rbd", basis_columns [p names]
 //     rbd only: rigid_body {joints [{name, type "revolute" | "prismatic", rotation [9, row-major],
-//               translation [3], axis [3]}], gravity [3], coulomb_velocity, q_inputs [n],
+//               translation [3], axis [3]}], gravity [3], coulomb_velocity [n] (one
+//               number for every joint in older files), q_inputs [n],
 //               dq_inputs [n], ddq_inputs [n] (input indices), columns [P] (regressor columns),
 //               column_scale [P]}   (RigidBodyBasis, explicit_basis.hpp)
 //   training_region? {definition: "nearest_input", max_distance}   (TrainingRegion, model.hpp)

@@ -11,11 +11,14 @@
 // of its origin (gravity as an upward acceleration of the base); each body's wrench is linear in
 // its parameters; the backward pass carries the wrenches to every joint below.
 // After the 10 n inertial columns come 2 friction columns per joint i, non-zero in row i only:
-//   dq_i (viscous) and tanh(dq_i / v_c) (Coulomb, smoothed over v_c).
+//   dq_i (viscous) and tanh(dq_i / v_ci) (Coulomb, smoothed over joint i's v_ci),
+// then 1 offset column per joint, 1 in row i (a constant torque: a sensor's bias). The offsets
+// come last so that the column indices of models written before them keep their meaning.
 // RigidBodyRegressor owns its scratch: evaluate() allocates nothing and cannot fail. One per
 // thread.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -42,15 +45,27 @@ constexpr Eigen::Index kInertialParametersPerBody = 10;
 // make the predictor allocate n x 12 n doubles for any n).
 constexpr Eigen::Index kMaxRigidBodyJoints = 64;
 constexpr Eigen::Index kFrictionColumnsPerJoint = 2;
+constexpr Eigen::Index kOffsetColumnsPerJoint = 1;
+
+// The Coulomb column's value tanh(v / v_c) at velocity v, and its derivative in log v_c,
+// -(v / v_c) sech^2(v / v_c): the one definition the regressor and the fit of v_c share.
+inline double coulomb_friction_column(double velocity, double coulomb_velocity) noexcept {
+  return std::tanh(velocity / coulomb_velocity);
+}
+inline double coulomb_friction_column_log_derivative(double velocity, double coulomb_velocity) noexcept {
+  const double u = velocity / coulomb_velocity, t = std::tanh(u);
+  return -u * (1.0 - t * t);
+}
 
 // What is wrong with a chain, or "" if nothing: joints (1 .. kMaxRigidBodyJoints), finite
 // values, unit axes, proper rotation matrices, finite gravity. The one check the model file's
 // reader and the trainer's plan both apply.
 std::string rigid_body_chain_problem(const RigidBodyChain& chain);
 
-// 12 n: the inertial columns of every body, then the friction columns of every joint.
+// 13 n: the inertial columns of every body, the friction columns of every joint, then the offsets.
 Eigen::Index rigid_body_regressor_columns(const RigidBodyChain& chain) noexcept;
-// "m_<joint>", "mcx_<joint>", ..., "Izz_<joint>" per body, then "fv_<joint>", "fc_<joint>".
+// "m_<joint>", "mcx_<joint>", ..., "Izz_<joint>" per body, then "fv_<joint>", "fc_<joint>", then
+// "tau0_<joint>".
 std::vector<std::string> rigid_body_regressor_column_names(const RigidBodyChain& chain);
 
 class RigidBodyRegressor {
@@ -59,8 +74,9 @@ class RigidBodyRegressor {
 
   Eigen::Index dof() const noexcept { return static_cast<Eigen::Index>(chain_.joints.size()); }
   const RigidBodyChain& chain() const noexcept { return chain_; }
-  // Y at (q, dq, ddq), n entries each, into matrix(): n x 12 n. No allocation.
-  void evaluate(const double* q, const double* dq, const double* ddq, double coulomb_velocity) noexcept;
+  // Y at (q, dq, ddq) with joint i's Coulomb velocity coulomb_velocity[i], n entries each, into
+  // matrix(): n x 13 n. No allocation.
+  void evaluate(const double* q, const double* dq, const double* ddq, const double* coulomb_velocity) noexcept;
   const Eigen::MatrixXd& matrix() const noexcept { return y_; }
 
  private:
@@ -82,6 +98,7 @@ using runtime::RigidBodyChain;
 using runtime::kInertialParametersPerBody;
 using runtime::kMaxRigidBodyJoints;
 using runtime::kFrictionColumnsPerJoint;
+using runtime::kOffsetColumnsPerJoint;
 using runtime::rigid_body_chain_problem;
 using runtime::rigid_body_regressor_columns;
 using runtime::rigid_body_regressor_column_names;

@@ -22,6 +22,11 @@
 // i.e. the gradient keeps its form with the precision of y's total covariance Ky + H B H^T (or
 // its vague limit). Extra cost: p triangular solves and a rank-p update, O(p N^2).
 //
+// The LML's gradient in H itself, for basis columns that depend on parameters of their own:
+//   dLML/dH = alpha beta_mean^T - Ky^-1 H A^-1       (N x p, any of the three priors)
+// from d(1/2 c^T A^-1 c) = alpha^T dH beta_mean and d(-1/2 log |A|) = -tr(A^-1 H^T Ky^-1 dH),
+// with alpha = Ky^-1 (y - H beta_mean). O(N p^2) after an evaluation.
+//
 // Leave-one-out (Rasmussen & Williams sec. 5.4.2), from the same factorisation: with
 // A = Ky^-1 and c_i = A_ii, the predictive distribution of the noisy observation y_i given all
 // other rows, at the same hyperparameters, is N(mu_i, var_i) with
@@ -107,6 +112,12 @@ class ExactGp {
 
   LmlEvaluation log_marginal_likelihood(const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                                         bool with_gradient);
+
+  // Replaces column k of H (N values); the next evaluation uses it.
+  void set_basis_column(Eigen::Index k, const Eigen::Ref<const Eigen::VectorXd>& values);
+  // dLML/dH right after a successful log_marginal_likelihood, at its theta (N x p; empty
+  // without a basis).
+  Eigen::MatrixXd basis_gradient() const;
 
   // alpha and L at theta. Throws gpcomp::Error(numerical) if Ky cannot be factorised even with
   // the largest jitter, or if the result is not finite.

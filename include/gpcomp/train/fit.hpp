@@ -40,6 +40,7 @@
 #include <cstdint>
 #include <ctime>
 #include <functional>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -142,6 +143,10 @@ struct OutputFitReport {
   std::vector<std::string> basis_names;
   Eigen::VectorXd basis_mean, basis_sd;
   std::string basis_units;  // "standardised" or "physical"; empty without a basis
+  // rbd: the v_c of this output's joint's Coulomb column [rad/s or m/s], and whether the fit
+  // learned it (RigidBodyBasisOptions::coulomb); NaN without the rbd basis.
+  double coulomb_velocity = std::numeric_limits<double>::quiet_NaN();
+  bool coulomb_velocity_learned = false;
   Eigen::VectorXd log_parameters;            // best, standardised units
   // Of the standardised data at the best start. With the rbd basis shared across outputs it is
   // log p(y_o | the other outputs): these do not add up to the joint LML, which the stop reason

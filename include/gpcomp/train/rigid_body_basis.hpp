@@ -8,7 +8,8 @@
 //    column (so also under the deprecated q<k>, and a single joint's bare q);
 //  - which joint each output models: residual_<joint>, else residual_<k> (or its other
 //    spellings), else its position;
-//  - the identifiable (base) columns: Y's columns, each scaled to unit RMS, over `states` random
+//  - the identifiable (base) columns: Y's columns (without the offsets if torque_offset is
+//    none), each scaled to unit RMS, over `states` random
 //    states drawn uniformly in the data's range of every q, dq and ddq, then QR with column
 //    pivoting; a column is kept while its pivot exceeds `rank_tolerance` times the largest.
 //    share none: per output, on its joint's row; share outputs: on the stacked rows of every
@@ -30,7 +31,11 @@ namespace gpcomp::train {
 
 struct RigidBodyBasisOptions {
   runtime::RigidBodyChain chain;   // the nominal chain, e.g. dynamics::UrdfChainModel::rigid_body_chain()
-  double coulomb_velocity = 0.01;  // v_c of the Coulomb columns tanh(dq / v_c)
+  double coulomb_velocity = 0.01;  // v_c of the Coulomb columns tanh(dq / v_c), or where its fit starts
+  // learn: each joint's v_c maximises the LML with the hyperparameters (fit.hpp); fixed: as given.
+  enum class CoulombVelocity { learn, fixed } coulomb = CoulombVelocity::learn;
+  // joint: a constant column per joint, the torque sensor's offset (tau0_<joint>); none: no offset.
+  enum class TorqueOffset { joint, none } torque_offset = TorqueOffset::joint;
   struct Inputs {                  // the model inputs of each joint, base to tip; empty: by name
     std::vector<std::string> q, dq, ddq;
   } inputs;

@@ -2,7 +2,8 @@
 // predictive probability, and the FITC and VFE objectives (fit_objective.cpp).
 //
 // The variables x are the GP's log-parameters theta (kernel, then log noise: `names`, p of them),
-// then any extra ones (the inducing inputs, when they are optimised), boxed by `lower`/`upper`.
+// then any extra ones (the inducing inputs when they are optimised, or an rbd output's log v_c),
+// boxed by `lower`/`upper`.
 // evaluate() gives F(x) without priors; fit.cpp adds the priors on theta, negates for the
 // minimiser, runs the starts (one multi-start driver) and builds the report. freeze() turns the
 // winner into the OutputModel the runtime predicts with.
@@ -54,7 +55,8 @@ class FitObjective {
   // A copy for another thread.
   virtual std::unique_ptr<FitObjective> clone() const = 0;
   virtual bool concurrent_starts() const = 0;
-  // x0 from a start theta0 (appends the initial inducing inputs when those are variables).
+  // x0 from a start theta0 (appends the extra variables' initial values; a theta0 that already
+  // has them is taken as it is).
   virtual Eigen::VectorXd initial_point(const Eigen::VectorXd& theta0) const { return theta0; }
   // F(x) and, with gradient != nullptr, dF/dx (resized to x's size). False if F cannot be
   // evaluated there (factorisation failed); never throws for numerical trouble.
@@ -71,17 +73,30 @@ class FitObjective {
   virtual runtime::OutputModel freeze(const Eigen::VectorXd& x, bool keep_variance, FitMeasures& reported) = 0;
   // Why no start could be evaluated, for the error message.
   virtual std::string failure_text() const = 0;
-  // What this output's data say about the basis coefficients at theta (basis.hpp), for the basis
-  // shared across outputs. Throws gpcomp::Error(numerical) if theta cannot be factorised.
-  virtual BasisEvidence basis_evidence(const Eigen::VectorXd& theta) = 0;
+  // What this output's data say about the basis coefficients at x (basis.hpp), for the basis
+  // shared across outputs. Throws gpcomp::Error(numerical) if x cannot be factorised.
+  virtual BasisEvidence basis_evidence(const Eigen::VectorXd& x) = 0;
+};
+
+// An rbd output's Coulomb column, h_k = scale tanh(v / v_c) over its joint's velocities v
+// (rigid_body_regressor.hpp), with log v_c one more variable after theta, boxed by lower/upper.
+struct CoulombColumn {
+  Eigen::Index column = -1;  // in H; -1: v_c is fixed
+  Eigen::VectorXd velocity;  // v per row [rad/s or m/s]
+  double scale = 1.0;        // 1 / (column scale * target scale)
+  double initial = 0.0, lower = 0.0, upper = 0.0;  // log v_c
+
+  bool learned() const { return column >= 0; }
+  Eigen::VectorXd values(double log_velocity) const;  // the column at v_c = exp(log_velocity)
 };
 
 // Exact GP (objective lml or loo) of one output on the standardised inputs z and targets y,
-// with the explicit basis columns h (N x p, none when p = 0) under basis_prior.
+// with the explicit basis columns h (N x p, none when p = 0) under basis_prior; with a learned
+// Coulomb column, dF/dlog v_c = sum_i (dLML/dH)_ik dh_ik/dlog v_c (exact_gp.hpp).
 std::unique_ptr<FitObjective> make_exact_objective(const FitParameters& parameters, const Eigen::MatrixXd& z,
                                                    const Eigen::VectorXd& y, FitOptions::Objective objective,
                                                    const JitterPolicy& jitter, const Eigen::MatrixXd& h,
-                                                   const BasisPrior& basis_prior);
+                                                   const BasisPrior& basis_prior, const CoulombColumn& coulomb = {});
 
 // FITC or VFE of one output; with optimize_inducing the inducing inputs are variables too, each
 // boxed within half the data's range beyond it.
