@@ -107,7 +107,7 @@ gpcomp::runtime::Model with_rigid_body_basis(gpcomp::runtime::Model m) {
   joint.translation = Eigen::Vector3d(0.0, 0.0, 0.1);
   joint.axis = Eigen::Vector3d(0.0, -1.0, 0.0);
   m.rigid_body.chain.joints = {joint};
-  m.rigid_body.coulomb_velocity = 0.02;
+  m.rigid_body.coulomb_velocity = Eigen::VectorXd::Constant(1, 0.02);
   m.rigid_body.q_inputs = {0};
   m.rigid_body.dq_inputs = {1};
   m.rigid_body.ddq_inputs = {1};

@@ -90,10 +90,10 @@ TEST(FitSettings, RefusalsNameTheSetting) {
   s.chain.gravity = {0.0, -9.81};
   EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "ChainSettings::gravity needs 3 values, got 2"));
   s = {};
-  for (const char* bad : {"0", "-0.01", "learn:0", "learn:", "0.01x", "shared", "inf"}) {
+  for (const char* bad : {"0", "-0.01", "learn:0", "learn:", "0.01x", "shared:", "share", "inf", "learn:shared:1"}) {
     s.coulomb_velocity = bad;
-    EXPECT_TRUE(contains(refusal(s, ErrorCode::usage),
-                         "FitSettings::coulomb_velocity '" + std::string(bad) + "' is not learn, learn:V0 or a velocity V > 0"))
+    EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::coulomb_velocity '" + std::string(bad) +
+                                                           "' is not learn, learn:V0, shared, shared:V0 or a velocity V > 0"))
         << bad;
   }
   s = {};

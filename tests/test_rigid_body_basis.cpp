@@ -25,6 +25,7 @@
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/train/fit.hpp"
+#include "gpcomp/train/thinning.hpp"
 #include "test_support.hpp"
 
 namespace gpcomp::train {
@@ -435,6 +436,56 @@ TEST(RigidBodyBasis, TheCoulombVelocityIsLearnedByTheEvidenceAndTheOffsetIsFound
   const FitResult vfe = fit_gp(data, sparse);
   for (Index o = 0; o < 2; ++o) {
     EXPECT_NEAR(vfe.outputs[static_cast<std::size_t>(o)].coulomb_velocity, truth[o], 0.1 * truth[o]) << "output " << o;
+  }
+}
+
+TEST(RigidBodyBasis, ASharedCoulombVelocityIsOneForEveryJointByTheEvidenceOfAll) {
+  const double same[2] = {0.03, 0.03};
+  const Dataset data = physical_dataset(200, 1.0, 81, 0.005, same);
+  for (const auto share : {RigidBodyBasisOptions::Share::outputs, RigidBodyBasisOptions::Share::none}) {
+    FitOptions options = rbd_options(share);
+    options.rigid_body.coulomb = RigidBodyBasisOptions::CoulombVelocity::shared;
+    const FitResult fit = fit_gp(data, options);
+    EXPECT_EQ(fit.model.rigid_body.coulomb_velocity[0], fit.model.rigid_body.coulomb_velocity[1]);
+    EXPECT_NEAR(fit.model.rigid_body.coulomb_velocity[0], 0.03, 0.003);
+    EXPECT_TRUE(fit.outputs[0].coulomb_velocity_learned && fit.outputs[1].coulomb_velocity_learned);
+  }
+  // Where the joints differ, the shared value lies between theirs.
+  const double apart[2] = {0.05, 0.02};
+  FitOptions options = rbd_options(RigidBodyBasisOptions::Share::none);
+  options.rigid_body.coulomb = RigidBodyBasisOptions::CoulombVelocity::shared;
+  const double v_c = fit_gp(physical_dataset(200, 1.0, 51, 0.005, apart), options).model.rigid_body.coulomb_velocity[0];
+  EXPECT_GT(v_c, 0.02);
+  EXPECT_LT(v_c, 0.05);
+}
+
+TEST(RigidBodyBasis, ThinningMeasuresWhatTheBasisLeavesWithItsOwnCoulombVelocity) {
+  // A trajectory in time, 10 ms apart, whose friction smooths over 0.05 rad/s: with v_c fixed at
+  // 0.01 the basis alone leaves a misfit at every reversal, correlated over the rows it takes;
+  // with v_c fitted, the white noise.
+  const Index n = 1500;
+  MatrixXd x(n, 6);
+  VectorXd time(n);
+  for (Index i = 0; i < n; ++i) {
+    const double t = 0.01 * static_cast<double>(i);
+    time[i] = t;
+    x.row(i) << std::sin(t), 0.8 * std::sin(1.3 * t), std::cos(t), 1.04 * std::cos(1.3 * t), -std::sin(t),
+        -1.352 * std::sin(1.3 * t);
+  }
+  const double truth[2] = {0.05, 0.05};
+  const MatrixXd e = test_support::random_normal(n, 2, 71);
+  MatrixXd y(n, 2);
+  for (Index j = 0; j < 2; ++j) y.col(j) = physical_residual(planar2_chain(), x, j, truth) + 0.005 * e.col(j);
+  Dataset data = make_dataset(x, y, kInputs, {"residual1", "residual2"});
+  data.time = time;
+  FitOptions options = rbd_options(RigidBodyBasisOptions::Share::outputs);
+  const auto learned = residual_autocorrelation(data, options);
+  options.rigid_body.coulomb = RigidBodyBasisOptions::CoulombVelocity::fixed;
+  const auto fixed = residual_autocorrelation(data, options);
+  for (std::size_t o = 0; o < 2; ++o) {
+    ASSERT_TRUE(learned[o].has_value() && fixed[o].has_value());
+    EXPECT_LE(learned[o]->steps, 2) << "output " << o;
+    EXPECT_GE(fixed[o]->steps, learned[o]->steps + 2) << "output " << o;
   }
 }
 

@@ -190,7 +190,7 @@ def _init_text(init):
 
 
 def _coulomb_text(value):
-    # "learn", "learn:V0", or a number (fixed v_c), as gp-fit's --coulomb-velocity reads it.
+    # "learn", "shared" (with ":V0" or not), or a number (fixed v_c), as gp-fit's --coulomb-velocity reads it.
     return value if isinstance(value, str) else repr(float(value))
 
 
@@ -254,7 +254,8 @@ def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto",
       urdf, base, tip   basis rbd: the nominal URDF and the chain's base and tip links
       gravity           basis rbd: gravity in the base frame [m/s^2]
       coulomb_velocity  basis rbd: v_c of the Coulomb friction columns tanh(dq / v_c): "learn"
-                        (each joint's, by the marginal likelihood), "learn:V0", or a fixed number
+                        (each joint's, by the marginal likelihood), "learn:V0", "shared" (one for
+                        every joint), "shared:V0", or a fixed number
       torque_offset     basis rbd: "joint" (a constant torque column per joint) or "none"
       basis_inputs      basis rbd: the inputs of each joint, "q=a,b;dq=c,d;ddq=e,f"
       basis_share       basis rbd: outputs (one set of inertial parameters for all) or none

@@ -7,7 +7,10 @@ import numpy as np
 import pytest
 
 import gpcomp
-from conftest import run_tool
+from conftest import SOURCE_DIR, run_tool
+
+
+PENDULUM_URDF = SOURCE_DIR / "tests" / "data" / "pendulum_nominal.urdf"
 
 
 def without_provenance(document):
@@ -20,6 +23,11 @@ def without_provenance(document):
      ["--kernel", "matern52_ard + linear", "--restarts", "0", "--optimizer", "nlopt:lbfgs"]),
     ({"restarts": 0, "bounds": {"noise_variance": (1e-4, 1.0)}, "basis": "linear"},
      ["--restarts", "0", "--bounds", "noise_variance=0.0001:1.0", "--basis", "linear"]),
+    ({"restarts": 0, "basis": "rbd", "urdf": str(PENDULUM_URDF), "coulomb_velocity": "learn:0.02"},
+     ["--restarts", "0", "--basis", "rbd", "--urdf", str(PENDULUM_URDF), "--coulomb-velocity", "learn:0.02"]),
+    ({"restarts": 0, "basis": "rbd", "urdf": str(PENDULUM_URDF), "coulomb_velocity": 0.05, "torque_offset": "none"},
+     ["--restarts", "0", "--basis", "rbd", "--urdf", str(PENDULUM_URDF), "--coulomb-velocity", "0.05",
+      "--torque-offset", "none"]),
 ])
 def test_same_model_file_as_gp_fit(pendulum, tmp_path, options, flags):
     X, y, path = pendulum
@@ -151,6 +159,10 @@ def test_sparse_methods(planar2):
     (lambda X, y: gpcomp.fit(X, y, priors=["lognormal:0:1"]), gpcomp.errors.UsageError, "priors must be a dict"),
     (lambda X, y: gpcomp.fit(X, y, bounds={"noise_variance": (1.0,)}), gpcomp.errors.UsageError, "expected \\(lo, hi\\)"),
     (lambda X, y: gpcomp.fit(X, y, basis_share="all"), gpcomp.errors.UsageError, "basis_share must be outputs or none"),
+    (lambda X, y: gpcomp.fit(X, y, coulomb_velocity="joint"), gpcomp.errors.UsageError,
+     "coulomb_velocity 'joint' is not learn, learn:V0, shared, shared:V0 or a velocity"),
+    (lambda X, y: gpcomp.fit(X, y, coulomb_velocity=-0.1), gpcomp.errors.UsageError, "coulomb_velocity '-0.1'"),
+    (lambda X, y: gpcomp.fit(X, y, torque_offset="run"), gpcomp.errors.UsageError, "torque_offset run .* is not built yet"),
     (lambda X, y: gpcomp.fit(X, y, input_names=["a", "a", "b"]), gpcomp.errors.BadHeaderError, "a"),
 ])
 def test_errors_are_typed(pendulum, call, error, message):

@@ -14,20 +14,30 @@ using runtime::BasisFamily;
 namespace {
 
 struct CoulombVelocitySetting {
-  bool learn = true;
+  train::RigidBodyBasisOptions::CoulombVelocity mode = train::RigidBodyBasisOptions::CoulombVelocity::learn;
   double value = 0.01;  // the fixed value, or where learning starts
 };
 
-// "learn", "learn:V0" or "V", V and V0 positive and finite.
+// "learn", "learn:V0", "shared", "shared:V0" or "V", V and V0 positive and finite.
 CoulombVelocitySetting parse_coulomb_velocity(const std::string& text) {
+  using Mode = train::RigidBodyBasisOptions::CoulombVelocity;
   const auto fail = [&] {
     throw Error(ErrorCode::usage, "FitSettings::coulomb_velocity '" + text +
-                                      "' is not learn, learn:V0 or a velocity V > 0 (rad/s or m/s)");
+                                      "' is not learn, learn:V0, shared, shared:V0 or a velocity V > 0 (rad/s or m/s)");
   };
   CoulombVelocitySetting setting;
-  if (text == "learn") return setting;
-  const bool learn = text.rfind("learn:", 0) == 0;
-  const std::string number = learn ? text.substr(6) : text;
+  std::string number = text;
+  for (const auto& [word, mode] : {std::pair{std::string("learn"), Mode::learn}, std::pair{std::string("shared"), Mode::shared}}) {
+    if (text == word) {
+      setting.mode = mode;
+      return setting;
+    }
+    if (text.rfind(word + ":", 0) == 0) {
+      setting.mode = mode;
+      number = text.substr(word.size() + 1);
+    }
+  }
+  if (number == text) setting.mode = Mode::fixed;
   std::size_t used = 0;
   try {
     setting.value = std::stod(number, &used);
@@ -35,7 +45,6 @@ CoulombVelocitySetting parse_coulomb_velocity(const std::string& text) {
     fail();
   }
   if (used != number.size() || !(setting.value > 0.0) || !std::isfinite(setting.value)) fail();
-  setting.learn = learn;
   return setting;
 }
 
@@ -65,7 +74,7 @@ train::RigidBodyBasisOptions rigid_body_options(const FitSettings& f) {
   o.chain = dynamics::UrdfChainModel::from_file(f.urdf, to_urdf_chain_options(f.chain))->rigid_body_chain();
   const CoulombVelocitySetting coulomb = parse_coulomb_velocity(f.coulomb_velocity);
   o.coulomb_velocity = coulomb.value;
-  o.coulomb = coulomb.learn ? train::RigidBodyBasisOptions::CoulombVelocity::learn : train::RigidBodyBasisOptions::CoulombVelocity::fixed;
+  o.coulomb = coulomb.mode;
   o.torque_offset = f.torque_offset == "none" ? train::RigidBodyBasisOptions::TorqueOffset::none
                                               : train::RigidBodyBasisOptions::TorqueOffset::joint;
   o.share = f.basis_share == "none" ? train::RigidBodyBasisOptions::Share::none : train::RigidBodyBasisOptions::Share::outputs;

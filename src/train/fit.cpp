@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <functional>
 #include <iomanip>
 #include <sstream>
 #include <limits>
@@ -836,6 +837,7 @@ struct FitInputs {
   std::vector<Eigen::MatrixXd> bases;
   std::vector<std::vector<Eigen::Index>> columns;  // rbd: each output's columns of the model's basis
   std::vector<detail::CoulombColumn> coulomb;      // rbd: each output's Coulomb column, when v_c is learned
+  bool coulomb_held = false;  // v_c was learned on a subset (learn_coulomb_on_subsets); the fit holds it
 };
 
 // Stage 3a: input standardisation, the basis plan and the inducing inputs; fills the model's
@@ -874,29 +876,22 @@ FitInputs set_up_inputs(const Dataset& fitted, const FitPlan& plan, const FitOpt
 }
 
 // The Coulomb column of output o's H (fitted_columns: H's columns, into the model's) with log v_c
-// as a variable, when RigidBodyBasisOptions::coulomb learns it: v_c is boxed in
-// [min(1e-4, v0 / 2), max(max |dq|, 2 v0)] around its start v0 (beyond the fastest motion the
-// column is the viscous one). None when the column was not kept, or when another output models
-// the same joint (the model holds one v_c per joint).
+// as a variable, when RigidBodyBasisOptions::coulomb learns it, boxed by coulomb_velocity_bounds.
+// None when the plan did not keep it (each joint has one output at most: plan_rigid_body_basis).
 detail::CoulombColumn coulomb_column(const Dataset& fitted, const RigidBodyBasisOptions& options, const RigidBodyBasisPlan& plan,
                                      std::size_t o, const std::vector<Eigen::Index>& fitted_columns, double target_scale) {
   detail::CoulombColumn coulomb;
-  if (options.coulomb != RigidBodyBasisOptions::CoulombVelocity::learn) return coulomb;
+  if (options.coulomb == RigidBodyBasisOptions::CoulombVelocity::fixed) return coulomb;
   const Eigen::Index joint = plan.output_joint[o];
-  if (std::count(plan.output_joint.begin(), plan.output_joint.end(), joint) > 1) return coulomb;
-  const auto n = static_cast<Eigen::Index>(plan.basis.chain.joints.size());
-  const Eigen::Index regressor_column = n * runtime::kInertialParametersPerBody + runtime::kFrictionColumnsPerJoint * joint + 1;
-  for (std::size_t k = 0; k < fitted_columns.size(); ++k) {
-    const Eigen::Index c = fitted_columns[k];
-    if (plan.basis.columns[static_cast<std::size_t>(c)] != regressor_column) continue;
-    coulomb.column = static_cast<Eigen::Index>(k);
-    coulomb.velocity = fitted.inputs.col(plan.basis.dq_inputs[static_cast<std::size_t>(joint)]);
-    coulomb.scale = 1.0 / (plan.basis.column_scale[c] * target_scale);
-    const double v0 = options.coulomb_velocity;
-    coulomb.initial = std::log(v0);
-    coulomb.lower = std::log(std::min(1e-4, 0.5 * v0));
-    coulomb.upper = std::log(std::max(coulomb.velocity.cwiseAbs().maxCoeff(), 2.0 * v0));
-  }
+  const Eigen::Index k = coulomb_column_position(plan, o, fitted_columns);
+  if (k < 0) return coulomb;
+  coulomb.column = k;
+  coulomb.velocity = fitted.inputs.col(plan.basis.dq_inputs[static_cast<std::size_t>(joint)]);
+  coulomb.scale = 1.0 / (plan.basis.column_scale[fitted_columns[static_cast<std::size_t>(k)]] * target_scale);
+  const CoulombVelocityBounds bounds = coulomb_velocity_bounds(options.coulomb_velocity, coulomb.velocity);
+  coulomb.initial = std::log(options.coulomb_velocity);
+  coulomb.lower = std::log(bounds.lower);
+  coulomb.upper = std::log(bounds.upper);
   return coulomb;
 }
 
@@ -936,10 +931,30 @@ void set_up_targets(const Dataset& fitted, const FitPlan& plan, const FitOptions
   }
 }
 
-// Stage 4a, sparse methods with a learned v_c: the sparse objectives have no gradient in H yet, so
-// each v_c maximises the exact LML of an evenly spaced subset of at most kCoulombSubsetRows rows,
-// with that subset's own hyperparameters; the sparse fit then holds it there (its H is rebuilt).
+// Stage 4a, for sparse methods and a v_c shared by every joint: the sparse objectives have no
+// gradient in H yet, and one v_c couples outputs that are otherwise fitted one by one. So each
+// output's v_c first maximises the exact LML of an evenly spaced subset of at most
+// kCoulombSubsetRows rows, with that subset's own hyperparameters; shared: then the one v_c that
+// maximises the sum of those LMLs at those hyperparameters (golden sections in log v_c between
+// the smallest and the largest of them). The fit then holds v_c there (H is rebuilt).
 constexpr Eigen::Index kCoulombSubsetRows = 1000;
+
+// argmax of f over [a, b] for a unimodal f: golden sections to 1e-3 in log v_c.
+double golden_section_maximum(const std::function<double(double)>& f, double a, double b) {
+  const double ratio = 0.5 * (std::sqrt(5.0) - 1.0);
+  double c = b - ratio * (b - a), d = a + ratio * (b - a);
+  double fc = f(c), fd = f(d);
+  while (b - a > 1e-3) {
+    if (fc > fd) {
+      b = d, d = c, fd = fc;
+      c = b - ratio * (b - a), fc = f(c);
+    } else {
+      a = c, c = d, fc = fd;
+      d = a + ratio * (b - a), fd = f(d);
+    }
+  }
+  return 0.5 * (a + b);
+}
 
 void learn_coulomb_on_subsets(const Dataset& fitted, const FitPlan& plan, const FitOptions& options, FitInputs& in,
                               Clock::time_point fit_begin) {
@@ -952,6 +967,8 @@ void learn_coulomb_on_subsets(const Dataset& fitted, const FitPlan& plan, const 
   column_range(z, single_process(), low, high);
   FitOptions quiet = options;
   quiet.progress = nullptr;
+  std::vector<std::unique_ptr<FitObjective>> objectives;
+  std::vector<Eigen::VectorXd> points;
   for (std::size_t o = 0; o < in.coulomb.size(); ++o) {
     detail::CoulombColumn& coulomb = in.coulomb[o];
     if (!coulomb.learned()) continue;
@@ -959,14 +976,35 @@ void learn_coulomb_on_subsets(const Dataset& fitted, const FitPlan& plan, const 
     subset.velocity = coulomb.velocity(picked);
     const Eigen::VectorXd y = in.targets[o](picked);
     const Eigen::MatrixXd h = in.bases[o](picked, Eigen::all);
-    const std::unique_ptr<FitObjective> objective =
-        detail::make_exact_objective(plan.setup, z, y, FitOptions::Objective::lml, options.jitter, h, options.basis_prior, subset);
+    objectives.push_back(
+        detail::make_exact_objective(plan.setup, z, y, FitOptions::Objective::lml, options.jitter, h, options.basis_prior, subset));
     const double variance = column_moments(y, options.block_rows).variance[0];
     const std::vector<Eigen::VectorXd> starts = make_starts(plan.setup, low, high, variance, quiet, static_cast<int>(o));
-    const FittedOutput fit = fit_from_starts(*objective, starts, plan.setup, quiet, static_cast<int>(o), fitted.output_names[o], fit_begin);
-    coulomb.initial = fit.point[fit.point.size() - 1];
-    in.bases[o].col(coulomb.column) = coulomb.values(coulomb.initial);
+    points.push_back(fit_from_starts(*objectives.back(), starts, plan.setup, quiet, static_cast<int>(o), fitted.output_names[o], fit_begin).point);
+    coulomb.initial = points.back()[points.back().size() - 1];
   }
+  if (options.rigid_body.coulomb == RigidBodyBasisOptions::CoulombVelocity::shared && !points.empty()) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const Eigen::VectorXd& x : points) lo = std::min(lo, x[x.size() - 1]), hi = std::max(hi, x[x.size() - 1]);
+    const auto total = [&](double log_velocity) {
+      double sum = 0.0;
+      for (std::size_t k = 0; k < points.size(); ++k) {
+        Eigen::VectorXd x = points[k];
+        x[x.size() - 1] = log_velocity;
+        double value = 0.0;
+        sum += objectives[k]->evaluate(x, value, nullptr) ? value : -std::numeric_limits<double>::infinity();
+      }
+      return sum;
+    };
+    const double shared = hi - lo < 1e-3 ? lo : golden_section_maximum(total, lo, hi);
+    for (detail::CoulombColumn& coulomb : in.coulomb) {
+      if (coulomb.learned()) coulomb.initial = shared;
+    }
+  }
+  for (std::size_t o = 0; o < in.coulomb.size(); ++o) {
+    if (in.coulomb[o].learned()) in.bases[o].col(in.coulomb[o].column) = in.coulomb[o].values(in.coulomb[o].initial);
+  }
+  in.coulomb_held = true;
 }
 
 // Stage 4: every output's hyperparameters, one output after another, or jointly with the shared
@@ -976,7 +1014,7 @@ std::vector<FittedOutput> fit_outputs(const Dataset& fitted, const FitPlan& plan
   const ObjectiveFactory objective_for = [&](std::size_t o, const BasisPrior& prior) {
     if (!is_sparse(plan.method)) {
       return detail::make_exact_objective(plan.setup, in.z, in.targets[o], options.objective, options.jitter, in.bases[o], prior,
-                                          in.coulomb[o]);
+                                          in.coulomb_held ? detail::CoulombColumn{} : in.coulomb[o]);
     }
     detail::SparseObjectiveSetup own = in.sparse;
     own.basis = in.bases[o];
@@ -1012,13 +1050,13 @@ void keep_basis_columns(const std::vector<Eigen::Index>& keep, OutputModel& mode
 }
 
 // Stage 5a, rbd: output o's joint's v_c, learned (the last variable of an exact fit, or the
-// subset's with a sparse method) or fixed, into the model and the report.
+// subset's: learn_coulomb_on_subsets) or fixed, into the model and the report.
 void record_coulomb_velocity(std::size_t o, const FitPlan& plan, const FitInputs& in, FittedOutput& fit, Model& model) {
   if (!plan.rbd) return;
   const Eigen::Index joint = in.rigid_body.output_joint[o];
   const detail::CoulombColumn& coulomb = in.coulomb[o];
   if (coulomb.learned()) {
-    const double log_velocity = is_sparse(plan.method) ? coulomb.initial : fit.point[fit.point.size() - 1];
+    const double log_velocity = in.coulomb_held ? coulomb.initial : fit.point[fit.point.size() - 1];
     model.rigid_body.coulomb_velocity[joint] = std::exp(log_velocity);
   }
   fit.report.coulomb_velocity = model.rigid_body.coulomb_velocity[joint];
@@ -1105,7 +1143,9 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
   // over row groups. Either way BLAS stays single-threaded, and is set back when the last fit ends.
   const SingleThreadedLinearAlgebra single_threaded_blas;
   set_up_targets(fitted, plan, options, split, model, in);
-  if (is_sparse(plan.method)) learn_coulomb_on_subsets(fitted, plan, options, in, fit_begin);
+  if (is_sparse(plan.method) || options.rigid_body.coulomb == RigidBodyBasisOptions::CoulombVelocity::shared) {
+    learn_coulomb_on_subsets(fitted, plan, options, in, fit_begin);
+  }
   std::vector<FittedOutput> fits = fit_outputs(fitted, plan, in, options, split, fit_begin);
   for (std::size_t o = 0; o < fits.size(); ++o) {
     record_coulomb_velocity(o, plan, in, fits[o], model);

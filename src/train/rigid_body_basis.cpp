@@ -16,6 +16,8 @@ using runtime::RigidBodyChain;
 using runtime::RigidBodyJoint;
 using runtime::RigidBodyRegressor;
 using runtime::kOffsetColumnsPerJoint;
+using runtime::kFrictionColumnsPerJoint;
+using runtime::kInertialParametersPerBody;
 using runtime::rigid_body_chain_problem;
 using runtime::rigid_body_regressor_column_names;
 
@@ -220,6 +222,20 @@ RigidBodyBasisPlan plan_rigid_body_basis(const RigidBodyBasisOptions& options, c
     plan.output_columns.push_back(std::move(positions));
   }
   return plan;
+}
+
+Index coulomb_column_position(const RigidBodyBasisPlan& plan, std::size_t output, const std::vector<Index>& columns) {
+  const auto n = static_cast<Index>(plan.basis.chain.joints.size());
+  const Index wanted = n * kInertialParametersPerBody + kFrictionColumnsPerJoint * plan.output_joint[output] + 1;
+  for (std::size_t k = 0; k < columns.size(); ++k) {
+    if (plan.basis.columns[static_cast<std::size_t>(columns[k])] == wanted) return static_cast<Index>(k);
+  }
+  return -1;
+}
+
+CoulombVelocityBounds coulomb_velocity_bounds(double start, const Eigen::Ref<const Eigen::VectorXd>& velocity) {
+  const double fastest = velocity.size() > 0 ? velocity.cwiseAbs().maxCoeff() : 0.0;
+  return {std::min(1e-4, 0.5 * start), std::max(fastest, 2.0 * start)};
 }
 
 }  // namespace gpcomp::train

@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <sstream>
 
 #include <Eigen/QR>
 
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/rigid_body_regressor.hpp"
 #include "gpcomp/train/basis.hpp"
 #include "gpcomp/train/rigid_body_basis.hpp"
 #include "gpcomp/train/standardization.hpp"
@@ -15,6 +17,50 @@
 namespace gpcomp::train {
 using runtime::BasisEvaluator;
 using runtime::BasisFamily;
+
+namespace {
+
+// What the basis alone leaves of y: least squares, rank-revealing (dependent columns get zero).
+Eigen::VectorXd least_squares_residual(const Eigen::MatrixXd& h, const Eigen::VectorXd& y) {
+  return y - h * h.colPivHouseholderQr().solve(y);
+}
+
+// With a learned v_c (shared or not), the basis alone of each output is fitted with its own: column k of h is tanh(v / v_c), and
+// log v_c minimises the residual's sum of squares (a grid of 24 over its box, then golden
+// sections around the best).
+Eigen::VectorXd residual_with_learned_coulomb(Eigen::MatrixXd h, Eigen::Index k, const Eigen::VectorXd& velocity,
+                                              const CoulombVelocityBounds& bounds, const Eigen::VectorXd& y) {
+  const auto squares = [&](double log_velocity) {
+    const double v_c = std::exp(log_velocity);
+    for (Eigen::Index i = 0; i < h.rows(); ++i) h(i, k) = runtime::coulomb_friction_column(velocity[i], v_c);
+    return least_squares_residual(h, y).squaredNorm();
+  };
+  constexpr int kGrid = 24;
+  const double lo = std::log(bounds.lower), hi = std::log(bounds.upper), step = (hi - lo) / (kGrid - 1);
+  int best = 0;
+  double best_value = std::numeric_limits<double>::infinity();
+  for (int g = 0; g < kGrid; ++g) {
+    const double value = squares(lo + step * g);
+    if (value < best_value) best = g, best_value = value;
+  }
+  double a = lo + step * std::max(best - 1, 0), b = lo + step * std::min(best + 1, kGrid - 1);
+  const double ratio = 0.5 * (std::sqrt(5.0) - 1.0);
+  double c = b - ratio * (b - a), d = a + ratio * (b - a);
+  double fc = squares(c), fd = squares(d);
+  for (int iteration = 0; iteration < 20; ++iteration) {  // the bracket shrinks to 0.0066 of its width
+    if (fc < fd) {
+      b = d, d = c, fd = fc;
+      c = b - ratio * (b - a), fc = squares(c);
+    } else {
+      a = c, c = d, fc = fd;
+      d = a + ratio * (b - a), fd = squares(d);
+    }
+  }
+  squares(0.5 * (a + b));  // h holds the column at the minimum
+  return least_squares_residual(h, y);
+}
+
+}  // namespace
 
 std::vector<std::optional<AutocorrelationTime>> residual_autocorrelation(const Dataset& data, const FitOptions& options) {
   std::vector<std::optional<AutocorrelationTime>> measured(static_cast<std::size_t>(data.output_dim()));
@@ -33,7 +79,13 @@ std::vector<std::optional<AutocorrelationTime>> residual_autocorrelation(const D
       const std::vector<Eigen::Index> columns = rbd ? plan.output_columns[o] : std::vector<Eigen::Index>{};
       const Eigen::Index p = rbd ? static_cast<Eigen::Index>(columns.size()) : basis_size(options.basis, z.cols());
       const Eigen::MatrixXd h = basis_matrix(evaluator, p, joint, columns, 1.0, data.inputs, z);
-      residual = y - h * h.colPivHouseholderQr().solve(y);  // rank-revealing: dependent columns get zero
+      const Eigen::Index k = rbd ? coulomb_column_position(plan, o, columns) : -1;
+      if (k >= 0 && options.rigid_body.coulomb != RigidBodyBasisOptions::CoulombVelocity::fixed) {
+        const Eigen::VectorXd velocity = data.inputs.col(plan.basis.dq_inputs[static_cast<std::size_t>(joint)]);
+        residual = residual_with_learned_coulomb(h, k, velocity, coulomb_velocity_bounds(options.rigid_body.coulomb_velocity, velocity), y);
+      } else {
+        residual = least_squares_residual(h, y);
+      }
     }
     measured[o] = autocorrelation_time(residual, runs);
   }

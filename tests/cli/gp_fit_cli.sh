@@ -158,8 +158,11 @@ json_check "$work/rbd_fixed.json" 'd["rigid_body"]["coulomb_velocity"] == [0.02,
   'not any(c.startswith("tau0_") for c in d["basis_columns"])'
 expect 0 '"coulomb_velocity_learned": true' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --coulomb-velocity learn:0.05 \
   --json --quiet --out "$work/rbd_from.json"
-expect 2 "coulomb-velocity 'shared' is not learn, learn:V0 or a velocity V > 0" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" \
-  --coulomb-velocity shared --out "$work/a.json"
+expect 0 'Coulomb velocity v_c .* \(learned\)' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --coulomb-velocity shared \
+  --out "$work/rbd_shared.json"
+json_check "$work/rbd_shared.json" 'd["rigid_body"]["coulomb_velocity"][0] == d["rigid_body"]["coulomb_velocity"][1]'
+expect 2 "coulomb-velocity 'joint' is not learn, learn:V0, shared, shared:V0 or a velocity V > 0" -- "$gp_fit" "${rbd[@]}" \
+  --basis rbd --urdf "$urdf" --coulomb-velocity joint --out "$work/a.json"
 expect 2 "coulomb-velocity 'learn:-1'" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --coulomb-velocity learn:-1 --out "$work/a.json"
 expect 2 '--torque-offset: run not in' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --torque-offset run --out "$work/a.json"
 expect 2 '--basis rbd needs --urdf' -- "$gp_fit" "${rbd[@]}" --basis rbd --out "$work/a.json"

@@ -13,8 +13,8 @@ fit=$build/tools/gp-fit/gp-fit
 sim=$build/tools/gp-sim/gp-sim
 evaluate=$build/tools/gp-eval/gp-eval
 
-"$sim" chain --seed 1 --out "$work/chain.csv" --urdf-out "$work/chain.urdf"
-"$sim" chain --seed 2 --rows 5000 --out "$work/chain_test.csv"
+[ -f "$work/chain.csv" ] || "$sim" chain --seed 1 --out "$work/chain.csv" --urdf-out "$work/chain.urdf"
+[ -f "$work/chain_test.csv" ] || "$sim" chain --seed 2 --rows 5000 --out "$work/chain_test.csv"
 awk 'NR<=2 || (NR-4)%8==0' "$work/chain.csv" > "$work/chain_inside.csv"
 inputs=q_1,q_2,q_3,q_4,q_5,q_6,q_7,dq_1,dq_2,dq_3,dq_4,dq_5,dq_6,dq_7,ddq_1,ddq_2,ddq_3,ddq_4,ddq_5,ddq_6,ddq_7
 rbd=(--basis rbd --urdf "$work/chain.urdf" --gravity 0,-9.81,0)
@@ -26,7 +26,7 @@ score() {
   done
   python3 -c 'import json,sys; print("  v_c per joint:", json.load(open(sys.argv[1]))["rigid_body"]["coulomb_velocity"])' "$2"
 }
-sod=(--data "$work/chain.csv" --inputs "$inputs" --outputs residual_1 --method sod --inducing 2000 --restarts 0
+sod=(--data "$work/chain.csv" --inputs "$inputs" --outputs residual_1 --method sod --inducing 2000 --restarts 0 --thin none --select none
      --threads 2 --quiet "${rbd[@]}")
 for v in learn 0.01 0.02; do
   start=$(date +%s.%N)

@@ -75,7 +75,8 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
   add_chain_flags(app, f.chain, "--basis rbd: ");
   app.add_option("--coulomb-velocity", f.coulomb_velocity,
                  "--basis rbd: v_c of the Coulomb friction columns tanh(dq / v_c) [rad/s or m/s]: learn (each "
-                 "joint's by the marginal likelihood, from 0.01), learn:V0 (from V0), or a fixed V")
+                 "joint's by the marginal likelihood, from 0.01), learn:V0 (from V0), shared or shared:V0 (one for "
+                 "every joint), or a fixed V")
       ->capture_default_str();
   app.add_option("--torque-offset", f.torque_offset,
                  "--basis rbd: joint (a constant torque column per joint, the sensor's offset, in N m) or none")

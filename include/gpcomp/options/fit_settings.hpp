@@ -36,8 +36,8 @@ struct FitSettings {
   // basis rbd: the nominal chain (URDF file; base and tip links, gravity) and how the data maps onto it.
   std::string urdf;
   ChainSettings chain;
-  // v_c of the Coulomb columns: "learn" (by the LML, per joint, from 0.01), "learn:V0" (from V0)
-  // or a fixed "V" (> 0) [rad/s or m/s].
+  // v_c of the Coulomb columns: "learn" (by the LML, per joint, from 0.01), "learn:V0" (from V0),
+  // "shared" or "shared:V0" (one for every joint), or a fixed "V" (> 0) [rad/s or m/s].
   std::string coulomb_velocity = "learn";
   std::string torque_offset = "joint";  // joint (a constant column per joint) or none
   std::string basis_inputs;            // q=a,b;dq=c,d;ddq=e,f (parse_basis_inputs)

@@ -32,8 +32,9 @@ namespace gpcomp::train {
 struct RigidBodyBasisOptions {
   runtime::RigidBodyChain chain;   // the nominal chain, e.g. dynamics::UrdfChainModel::rigid_body_chain()
   double coulomb_velocity = 0.01;  // v_c of the Coulomb columns tanh(dq / v_c), or where its fit starts
-  // learn: each joint's v_c maximises the LML with the hyperparameters (fit.hpp); fixed: as given.
-  enum class CoulombVelocity { learn, fixed } coulomb = CoulombVelocity::learn;
+  // learn: each joint's v_c maximises the LML with the hyperparameters (fit.hpp); shared: one v_c
+  // for every joint, by the evidence of all outputs (fit.hpp); fixed: as given.
+  enum class CoulombVelocity { learn, shared, fixed } coulomb = CoulombVelocity::learn;
   // joint: a constant column per joint, the torque sensor's offset (tau0_<joint>); none: no offset.
   enum class TorqueOffset { joint, none } torque_offset = TorqueOffset::joint;
   struct Inputs {                  // the model inputs of each joint, base to tip; empty: by name
@@ -64,5 +65,17 @@ RigidBodyBasisPlan plan_rigid_body_basis(const RigidBodyBasisOptions& options,
                                          const std::vector<std::string>& input_names,
                                          const std::vector<std::string>& output_names,
                                          const Eigen::Ref<const Eigen::MatrixXd>& inputs, std::uint64_t seed);
+
+// Where output o's Coulomb column sits in `columns` (indices into plan.column_names: the output's
+// own, or all of them), or -1 when the plan did not keep it.
+Eigen::Index coulomb_column_position(const RigidBodyBasisPlan& plan, std::size_t output,
+                                     const std::vector<Eigen::Index>& columns);
+
+// The box of a learned v_c, from its start v0 and the joint's velocities v: [min(1e-4, v0 / 2),
+// max(max |v|, 2 v0)] (beyond the fastest motion the column is the viscous one).
+struct CoulombVelocityBounds {
+  double lower = 0.0, upper = 0.0;
+};
+CoulombVelocityBounds coulomb_velocity_bounds(double start, const Eigen::Ref<const Eigen::VectorXd>& velocity);
 
 }  // namespace gpcomp::train

@@ -7,7 +7,8 @@
 //
 // The measure (residual_autocorrelation): for each output, the autocorrelation time
 // (time_series.hpp, threshold 0.1) of the residual the explicit basis alone leaves, fitted by
-// rank-revealing least squares over every row, y - H (H^T H)^+ H^T y; without a basis, of
+// rank-revealing least squares over every row, y - H (H^T H)^+ H^T y (with an rbd basis whose
+// v_c is learned, at the v_c that minimises its sum of squares); without a basis, of
 // y - mean(y). With a basis that residual is mostly noise. Without one it is the signal itself,
 // whose autocorrelation says how smooth the signal is along the trajectory, not how correlated
 // the noise is: automatic thinning then keeps every row and says so.
