@@ -207,13 +207,22 @@ MatrixXd kernel_matrix_of(const Kernel& kernel, const VectorXd& theta, const Mat
   return compute_cross_kernel(kernel, theta.head(kernel.parameter_count()), a, b, workspace);
 }
 
+// Random inputs z (2 columns), basis columns h (3) and targets y, an SE-ARD kernel and its theta.
+struct SmallProblem {
+  MatrixXd z, h;
+  VectorXd y, theta;
+  Kernel kernel = Kernel::parse("se_ard", 2);
+};
+SmallProblem small_problem(Index rows, unsigned seed, const VectorXd& theta) {
+  return {test_support::random_normal(rows, 2, seed), test_support::random_normal(rows, 3, seed + 1),
+          test_support::random_normal(rows, 1, seed + 2).col(0), theta};
+}
+
 TEST(RigidBodyBasis, AGeneralGaussianPriorOfBetaMatchesTheDenseGaussian) {
-  const MatrixXd z = test_support::random_normal(40, 2, 5);
-  const MatrixXd h = test_support::random_normal(40, 3, 6);
-  const VectorXd y = test_support::random_normal(40, 1, 7).col(0);
-  const Kernel kernel = Kernel::parse("se_ard", 2);
-  VectorXd theta(4);
-  theta << 0.2, -0.3, 0.1, std::log(0.05);
+  const SmallProblem p = small_problem(40, 5, (VectorXd(4) << 0.2, -0.3, 0.1, std::log(0.05)).finished());
+  const MatrixXd &z = p.z, &h = p.h;
+  const VectorXd &y = p.y, &theta = p.theta;
+  const Kernel& kernel = p.kernel;
   // A prior with a mean and correlations, in information form.
   MatrixXd s0(3, 3);
   s0 << 2.0, 0.3, -0.2, 0.3, 1.0, 0.1, -0.2, 0.1, 0.5;
@@ -368,12 +377,10 @@ TEST(RigidBodyBasis, APhysicalResidualIsRecoveredFarOutsideTheTrainingStates) {
 }
 
 TEST(RigidBodyBasis, TheLmlGradientInTheBasisColumnsIsTheFiniteDifference) {
-  const MatrixXd z = test_support::random_normal(30, 2, 15);
-  const MatrixXd h = test_support::random_normal(30, 3, 16);
-  const VectorXd y = test_support::random_normal(30, 1, 17).col(0);
-  const Kernel kernel = Kernel::parse("se_ard", 2);
-  VectorXd theta(4);
-  theta << 0.1, -0.2, 0.3, std::log(0.1);
+  const SmallProblem p = small_problem(30, 15, (VectorXd(4) << 0.1, -0.2, 0.3, std::log(0.1)).finished());
+  const MatrixXd &z = p.z, &h = p.h;
+  const VectorXd &y = p.y, &theta = p.theta;
+  const Kernel& kernel = p.kernel;
   for (const BasisPrior::Kind kind : {BasisPrior::Kind::normal, BasisPrior::Kind::vague}) {
     ExactGpOptions options;
     options.threads = 1;

@@ -35,22 +35,12 @@ for name in none linear rbd_alone rbd_none_share rbd; do
 done
 
 echo "== chain, 7 links, residual_1, sod 2000 rows, se_ard, restarts 0: SMSE and 2-sigma coverage"
-"$sim" chain --seed 1 --out "$work/chain.csv" --urdf-out "$work/chain.urdf"
-"$sim" chain --seed 2 --rows 5000 --out "$work/chain_test.csv"
-# Rows of the training run: every 8th, from the second on (the subset is drawn at random).
-awk 'NR<=2 || (NR-4)%8==0' "$work/chain.csv" > "$work/chain_inside.csv"
-inputs=q_1,q_2,q_3,q_4,q_5,q_6,q_7,dq_1,dq_2,dq_3,dq_4,dq_5,dq_6,dq_7,ddq_1,ddq_2,ddq_3,ddq_4,ddq_5,ddq_6,ddq_7
+# shellcheck source=chain_scoring.sh
+source "$src/tools/bench/chain_scoring.sh"
+inputs=$chain_inputs
 ch=(--data "$work/chain.csv" --inputs "$inputs" --outputs residual_1 --method sod --inducing 2000 --restarts 0
     --threads 2 --quiet)  # kernel: se_ard, gp-fit's default
 crbd=(--basis rbd --urdf "$work/chain.urdf" --gravity 0,-9.81,0 --coulomb-velocity 0.02)
-# score LABEL MODEL: SMSE and 2-sigma coverage inside the training run and on the held-out run.
-score() {
-  for test in inside test; do
-    printf '%-20s %-7s ' "$1" "$test"
-    "$evaluate" --model "$2" --data "$work/chain_$test.csv" --no-html |
-      awk '/^SMSE/ {s=$2} /^coverage 2 sigma \(/ {c=$6} END {print "SMSE " s "  coverage 2 sigma " c " %"}'
-  done
-}
 declare -A chain_variants=(
   [none]=""
   [linear]="--basis linear"

@@ -20,18 +20,14 @@ coverage there.
 Usage: /usr/bin/python3 tools/bench/baxter_basis.py [--build build] [--work /tmp/gpcomp-baxter]
        [--every 16] [--kernel se_ard] [--bases none,linear,rbd_alone,rbd,rbd_none]
 """
-import argparse
 import csv
 import json
 import os
 import subprocess
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-BAXTER = os.path.join(os.path.dirname(ROOT), "shared", "data", "baxter", "baxter_trajectories.csv")
+from baxter_log import BAXTER, URDF, arguments, log_is_here
 
-
-URDF = os.path.join(ROOT, "datasets", "urdf", "baxter_left_arm.urdf")
 # The chain's joints, base to tip, and the log column (1-based) that holds each.
 JOINTS = ["left_s0", "left_s1", "left_e0", "left_e1", "left_w0", "left_w1", "left_w2"]
 LOG_COLUMN = {"left_e0": 1, "left_e1": 2, "left_s0": 3, "left_s1": 4, "left_w0": 5, "left_w1": 6, "left_w2": 7}
@@ -60,15 +56,11 @@ def basis_flags(basis):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--build", default=os.path.join(ROOT, "build"))
-    parser.add_argument("--work", default="/tmp/gpcomp-baxter")
-    parser.add_argument("--every", type=int, default=16)
+    parser = arguments(__doc__, "/tmp/gpcomp-baxter")
     parser.add_argument("--kernel", default="se_ard")
     parser.add_argument("--bases", default="none,linear,rbd_alone,rbd,rbd_none")
     args = parser.parse_args()
-    if not os.path.exists(BAXTER):
-        print(f"baxter_basis: {BAXTER} is not here; nothing to measure", file=sys.stderr)
+    if not log_is_here("baxter_basis"):
         return 0
     os.makedirs(args.work, exist_ok=True)
     with open(BAXTER) as f:

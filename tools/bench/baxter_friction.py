@@ -15,16 +15,14 @@ starts again at 0 in each.
 Usage: /usr/bin/python3 tools/bench/baxter_friction.py [--build build] [--work /tmp/gpcomp-baxter-friction]
        [--every 16] [--differentiate savgol:11:3]
 """
-import argparse
 import csv
 import json
 import os
 import subprocess
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-BAXTER = os.path.join(os.path.dirname(ROOT), "shared", "data", "baxter", "baxter_trajectories.csv")
-URDF = os.path.join(ROOT, "datasets", "urdf", "baxter_left_arm.urdf")
+from baxter_log import BAXTER, URDF, arguments, log_is_here
+
 ORDER = [3, 4, 1, 2, 5, 6, 7]  # the log's column of each chain joint, s0 .. w2
 VARIANTS = {
     "fixed 0.01, no offset": ["--coulomb-velocity", "0.01", "--torque-offset", "none"],
@@ -60,14 +58,10 @@ def write(path, header, rows):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--build", default=os.path.join(ROOT, "build"))
-    parser.add_argument("--work", default="/tmp/gpcomp-baxter-friction")
-    parser.add_argument("--every", type=int, default=16)
+    parser = arguments(__doc__, "/tmp/gpcomp-baxter-friction")
     parser.add_argument("--differentiate", default="savgol:11:3")
     args = parser.parse_args()
-    if not os.path.exists(BAXTER):
-        print(f"baxter_friction: {BAXTER} is not here; nothing to measure", file=sys.stderr)
+    if not log_is_here("baxter_friction"):
         return 0
     os.makedirs(args.work, exist_ok=True)
     residuals = os.path.join(args.work, "residuals.csv")
