@@ -1,7 +1,7 @@
 // Writes the model seeds of fuzz_model_json and fuzz_model_cbor: small models (2 inputs, 3 rows
 // or inducing inputs) of each method, with and without variance, in versions 3 (JSON and CBOR),
 // 2 and 1 (arrays of numbers, as they wrote), and models with explicit basis functions
-// (version 4: constant, linear, and rbd with a one-joint chain), and one with an error bound.
+// (version 4: constant and linear; version 5: rbd with a one-joint chain), and one with an error bound.
 // Usage: make_corpus <seeds folder> (fuzz/seeds).
 // The models are made up, not fitted: a seed needs to be valid, not meaningful.
 #include <cstdio>

@@ -286,9 +286,9 @@ TEST_F(ModelFile, DamagedFilesAreRejected) {
   load_error(path("truncated.cbor"), ErrorCode::bad_model);
 
   std::string wrong_version = json_text;
-  wrong_version.replace(wrong_version.find("\"version\": 3"), 12, "\"version\": 5");
-  write(path("v5.json"), wrong_version);
-  EXPECT_NE(load_error(path("v5.json"), ErrorCode::bad_model).find("unsupported model version 5 (this build reads versions 1 to 4)"),
+  wrong_version.replace(wrong_version.find("\"version\": 3"), 12, "\"version\": 6");
+  write(path("v6.json"), wrong_version);
+  EXPECT_NE(load_error(path("v6.json"), ErrorCode::bad_model).find("unsupported model version 6 (this build reads versions 1 to 5)"),
             std::string::npos);
 
   // One changed character of alpha's bytes, and one flipped bit in the CBOR payload.

@@ -503,7 +503,9 @@ TEST(RigidBodyBasis, OlderModelFilesWithOneCoulombVelocityAreRead) {
   options.rigid_body.coulomb_velocity = 0.03;
   const Model model = fit_gp(data, options).model;
   auto json = model_to_json(model);
+  EXPECT_EQ(json["version"], 5);
   ASSERT_TRUE(json["rigid_body"]["coulomb_velocity"].is_array());
+  json["version"] = 4;
   json["rigid_body"]["coulomb_velocity"] = 0.03;
   json.erase("checksum");
   ModelLoadOptions unchecked;

@@ -563,7 +563,9 @@ json model_to_json(const Model& model) {
   json document;
   document["format"] = model_format_name;
   const bool with_basis = model.basis != BasisFamily::none;
-  document["version"] = with_basis ? model_format_version : model_format_version_without_basis;
+  document["version"] = model.basis == BasisFamily::rbd ? model_format_version
+                        : with_basis                     ? model_format_version_with_basis
+                                                         : model_format_version_without_basis;
   document["method"] = method_name(model.method);
   if (with_basis) {
     document["basis"] = basis_family_name(model.basis);

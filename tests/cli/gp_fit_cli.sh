@@ -147,7 +147,7 @@ awk 'NR<=2 || (NR-3)%16==0' "$datasets/planar2.csv" > "$work/planar2_125.csv"
 rbd=(--data "$work/planar2_125.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1,residual_2 --restarts 0)
 expect 0 'beta mean \+- sd \(physical units' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --out "$work/rbd.json"
 expect 0 '"basis_units": "physical"' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --basis-share none --json --quiet --out "$work/rbd_none.json"
-json_check "$work/rbd.json" 'd["basis"] == "rbd"' 'd["version"] == 4' '"fc_joint1" in d["basis_columns"]' \
+json_check "$work/rbd.json" 'd["basis"] == "rbd"' 'd["version"] == 5' '"fc_joint1" in d["basis_columns"]' \
   'len(d["rigid_body"]["joints"]) == 2' 'd["outputs"][1]["basis"]["joint"] == 1' 'len(d["rigid_body"]["coulomb_velocity"]) == 2' \
   'all(1e-4 <= v <= 10 for v in d["rigid_body"]["coulomb_velocity"])' '"tau0_joint1" in d["basis_columns"]'
 # Each joint's v_c is learned (and reported) by default; a number fixes it; the offsets can go.

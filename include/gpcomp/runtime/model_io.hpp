@@ -1,7 +1,7 @@
 // The frozen model file: a Model (model.hpp) as JSON, or as CBOR when the path ends in ".cbor".
 //
-// Schema, versions 3 and 4 (one JSON object; CBOR holds the same object):
-//   format "gpcomp-model", version 3 (4 with a basis), method "exact" | "sod" | "fitc" | "vfe"
+// Schema, versions 3 to 5 (one JSON object; CBOR holds the same object):
+//   format "gpcomp-model", version 3 (4 with a basis, 5 with the rbd basis), method "exact" | "sod" | "fitc" | "vfe"
 //   inputs [names]; input_standardization {mean: [d], scale: [d]}
 //   training_inputs {rows: N, cols: d, data: <f64>[N*d, row-major, standardised]}   (N = 0 if sparse)
 //   version 4 only: basis "constant" | "linear" | "rbd", basis_columns [p names]
@@ -52,10 +52,12 @@ namespace gpcomp::runtime {
 inline constexpr const char* model_format_name = "gpcomp-model";
 // Version 3 stores the large arrays as binary; versions 1 (exact models, no "method") and 2
 // (arrays of numbers) still load. Version 4 adds explicit basis functions ("basis" and each
-// output's "basis" posterior). A model without a basis is still written as version 3, so that
-// older builds read it; one with a basis is written as version 4, which they refuse instead of
-// predicting without the basis.
-inline constexpr int model_format_version = 4;
+// output's "basis" posterior); version 5 gives the rbd basis one Coulomb velocity per joint and
+// its torque offset columns. Each model is written with the oldest version that holds it, so
+// that older builds read it: 3 without a basis, 4 with the constant or linear one, 5 with rbd,
+// which builds before it refuse instead of misreading.
+inline constexpr int model_format_version = 5;
+inline constexpr int model_format_version_with_basis = 4;
 inline constexpr int model_format_version_without_basis = 3;
 
 // How a model file is read. The defaults are what every real loader wants.
@@ -98,6 +100,7 @@ std::shared_ptr<const Model> load_model(const std::string& path, const ModelLoad
 namespace gpcomp {
 using runtime::model_format_name;
 using runtime::model_format_version;
+using runtime::model_format_version_with_basis;
 using runtime::model_format_version_without_basis;
 using runtime::ModelLoadOptions;
 using runtime::ModelEncoding;
