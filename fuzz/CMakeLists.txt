@@ -19,7 +19,7 @@ foreach(name ${GPCOMP_FUZZ_TARGETS})
 endforeach()
 add_custom_target(fuzzers DEPENDS ${GPCOMP_FUZZ_TARGETS})
 
-# Writes the model seeds (exact, sod, fitc, vfe; versions 1 to 4; JSON and CBOR) into a folder:
+# Writes the model seeds (exact, sod, fitc, vfe; versions 1 to 5; JSON and CBOR) into a folder:
 # make_corpus fuzz/seeds. Not a fuzz target; run by hand when the model file format changes.
 add_executable(make_corpus make_corpus.cpp)
 target_link_libraries(make_corpus PRIVATE gpcomp_runtime)

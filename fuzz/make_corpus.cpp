@@ -152,8 +152,8 @@ int main(int argc, char** argv) {
   gpcomp::runtime::save_model(with_basis(exact, gpcomp::runtime::BasisFamily::linear), (json_dir / "exact_linear_basis_v4.json").string());
   gpcomp::runtime::save_model(with_basis(mean_only, gpcomp::runtime::BasisFamily::constant), (json_dir / "mean_only_constant_basis_v4.json").string());
   gpcomp::runtime::save_model(with_basis(sod, gpcomp::runtime::BasisFamily::linear), (cbor_dir / "sod_linear_basis_v4.cbor").string());
-  gpcomp::runtime::save_model(with_rigid_body_basis(exact), (json_dir / "exact_rbd_basis_v4.json").string());
-  gpcomp::runtime::save_model(with_rigid_body_basis(fitc), (cbor_dir / "fitc_rbd_basis_v4.cbor").string());
+  gpcomp::runtime::save_model(with_rigid_body_basis(exact), (json_dir / "exact_rbd_basis_v5.json").string());
+  gpcomp::runtime::save_model(with_rigid_body_basis(fitc), (cbor_dir / "fitc_rbd_basis_v5.cbor").string());
   gpcomp::runtime::Model bounded = exact;  // an error bound (error_bound.hpp)
   bounded.error_bound.recorded = true;
   bounded.error_bound.confidence = 0.99;
