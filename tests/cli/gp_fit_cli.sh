@@ -164,7 +164,10 @@ json_check "$work/rbd_shared.json" 'd["rigid_body"]["coulomb_velocity"][0] == d[
 expect 2 "coulomb-velocity 'joint' is not learn, learn:V0, shared, shared:V0 or a velocity V > 0" -- "$gp_fit" "${rbd[@]}" \
   --basis rbd --urdf "$urdf" --coulomb-velocity joint --out "$work/a.json"
 expect 2 "coulomb-velocity 'learn:-1'" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --coulomb-velocity learn:-1 --out "$work/a.json"
-expect 2 '--torque-offset: run not in' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --torque-offset run --out "$work/a.json"
+expect 2 'torque-offset run \(an offset per run\) is not built yet' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" \
+  --torque-offset run --out "$work/a.json"
+expect 2 "torque-offset must be joint or none, got 'joints'" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" \
+  --torque-offset joints --out "$work/a.json"
 expect 2 '--basis rbd needs --urdf' -- "$gp_fit" "${rbd[@]}" --basis rbd --out "$work/a.json"
 expect 2 '--urdf belongs to --basis rbd' -- "$gp_fit" "${rbd[@]}" --urdf "$urdf" --out "$work/a.json"
 expect 3 'cannot open the URDF file' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$work/none.urdf" --out "$work/a.json"

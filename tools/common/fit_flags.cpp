@@ -80,8 +80,7 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
       ->capture_default_str();
   app.add_option("--torque-offset", f.torque_offset,
                  "--basis rbd: joint (a constant torque column per joint, the sensor's offset, in N m) or none")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"joint", "none"}));
+      ->capture_default_str();
   app.add_option("--basis-inputs", f.basis_inputs,
                  "--basis rbd: the inputs of each joint, base to tip, as q=a,b;dq=c,d;ddq=e,f (default: by name, "
                  "q_<joint> or q_1..q_n, and likewise dq, ddq)");
