@@ -55,7 +55,9 @@ using test_support::contains;
 using test_support::error_message;
 
 RigidBodyChain planar2_chain() {
-  return dynamics::UrdfChainModel::from_file(std::string(GPCOMP_TEST_DATA_DIR) + "/planar2_nominal.urdf")->rigid_body_chain();
+  std::string path = GPCOMP_TEST_DATA_DIR;
+  path.append("/planar2_nominal.urdf");
+  return dynamics::UrdfChainModel::from_file(path)->rigid_body_chain();
 }
 
 // The deprecated spelling on purpose (q1 for q_1): the rbd plan finds inputs as table::find_column
@@ -381,11 +383,15 @@ TEST(RigidBodyBasis, TheLmlGradientInTheBasisColumnsIsTheFiniteDifference) {
   const MatrixXd &z = p.z, &h = p.h;
   const VectorXd &y = p.y, &theta = p.theta;
   const Kernel& kernel = p.kernel;
-  for (const BasisPrior::Kind kind : {BasisPrior::Kind::normal, BasisPrior::Kind::vague}) {
+  for (const BasisPrior::Kind kind : {BasisPrior::Kind::normal, BasisPrior::Kind::vague, BasisPrior::Kind::information}) {
     ExactGpOptions options;
     options.threads = 1;
     options.basis_prior.kind = kind;
     options.basis_prior.sd = 2.0;
+    if (kind == BasisPrior::Kind::information) {  // what the shared fit passes: precision and information
+      options.basis_prior.precision = (MatrixXd(3, 3) << 2.0, 0.3, -0.2, 0.3, 1.0, 0.1, -0.2, 0.1, 0.5).finished();
+      options.basis_prior.information = (VectorXd(3) << 0.5, -1.0, 0.25).finished();
+    }
     ExactGp gp(kernel, z, y, options, h);
     ASSERT_TRUE(gp.log_marginal_likelihood(theta, true).ok);
     const MatrixXd gradient = gp.basis_gradient();
@@ -402,6 +408,19 @@ TEST(RigidBodyBasis, TheLmlGradientInTheBasisColumnsIsTheFiniteDifference) {
       const double numeric = (value_with(i, k, 1e-6) - value_with(i, k, -1e-6)) / 2e-6;
       EXPECT_NEAR(gradient(i, k), numeric, 1e-6 * std::max(1.0, std::abs(numeric))) << i << ", " << k;
     }
+  }
+}
+
+TEST(RigidBodyBasis, TheLearnedCoulombColumnHasUnitRmsAndItsLogDerivativeIsTheFiniteDifference) {
+  const VectorXd velocity = test_support::random_normal(50, 1, 91).col(0) * 0.2;
+  for (const double v_c : {0.002, 0.02, 0.3}) {
+    VectorXd h, derivative, up, down;
+    const double r = coulomb_basis_column(velocity, std::log(v_c), 2.0, h, &derivative);
+    EXPECT_NEAR(std::sqrt((2.0 * h).squaredNorm() / 50.0), 1.0, 1e-12);
+    EXPECT_NEAR(r * 2.0 * h[7], std::tanh(velocity[7] / v_c), 1e-12);
+    coulomb_basis_column(velocity, std::log(v_c) + 1e-6, 2.0, up);
+    coulomb_basis_column(velocity, std::log(v_c) - 1e-6, 2.0, down);
+    EXPECT_LT((derivative - (up - down) / 2e-6).cwiseAbs().maxCoeff(), 1e-6) << v_c;
   }
 }
 

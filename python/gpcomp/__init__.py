@@ -191,6 +191,8 @@ def _init_text(init):
 
 def _coulomb_text(value):
     # "learn", "shared" (with ":V0" or not), or a number (fixed v_c), as gp-fit's --coulomb-velocity reads it.
+    if isinstance(value, bool):  # not a number here: let the library refuse it by name
+        return str(value)
     return value if isinstance(value, str) else repr(float(value))
 
 

@@ -52,8 +52,8 @@ def fit(X: ArrayLike, y: ArrayLike, *, kernel: str = "se_ard", objective: str = 
         max_iters: int = 1000, bounds: Mapping[str, tuple[float, float]] | str | None = None,
         priors: Mapping[str, str] | str | None = None, init: Mapping[str, float] | str | None = None,
         basis: str = "none", basis_prior: str = "normal:10", urdf: Path = "", base: str = "", tip: str = "",
-        gravity: Sequence[float] = (0.0, 0.0, -9.81), coulomb_velocity: float = 0.01, basis_inputs: str = "",
-        basis_share: str = "outputs", threads: int = 0, keep_variance: bool = True,
+        gravity: Sequence[float] = (0.0, 0.0, -9.81), coulomb_velocity: float | str = "learn",
+        torque_offset: str = "joint", basis_inputs: str = "", basis_share: str = "outputs", threads: int = 0, keep_variance: bool = True,
         input_names: Sequence[str] | None = None, output_names: Sequence[str] | None = None,
         time: ArrayLike | None = None, run: ArrayLike | None = None, thin: str = "auto",
         select: str = "blocked:5") -> Model: ...
@@ -65,8 +65,8 @@ def cross_validate(X: ArrayLike, y: ArrayLike, *, kernels: Sequence[str] | str =
                    max_iters: int = 1000, bounds: Mapping[str, tuple[float, float]] | str | None = None,
                    priors: Mapping[str, str] | str | None = None, init: Mapping[str, float] | str | None = None,
                    basis: str = "none", basis_prior: str = "normal:10", urdf: Path = "", base: str = "",
-                   tip: str = "", gravity: Sequence[float] = (0.0, 0.0, -9.81), coulomb_velocity: float = 0.01,
-                   basis_inputs: str = "", basis_share: str = "outputs", input_names: Sequence[str] | None = None,
+                   tip: str = "", gravity: Sequence[float] = (0.0, 0.0, -9.81), coulomb_velocity: float | str = "learn",
+                   torque_offset: str = "joint", basis_inputs: str = "", basis_share: str = "outputs", input_names: Sequence[str] | None = None,
                    output_names: Sequence[str] | None = None) -> dict[str, Any]: ...
 def metrics(y: ArrayLike, mean: ArrayLike, std: ArrayLike | None = None, *, training_mean: ArrayLike | None = None,
             training_variance: ArrayLike | None = None, names: Sequence[str] | None = None) -> list[dict[str, Any]]: ...

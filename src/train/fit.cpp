@@ -876,7 +876,8 @@ FitInputs set_up_inputs(const Dataset& fitted, const FitPlan& plan, const FitOpt
 }
 
 // The Coulomb column of output o's H (fitted_columns: H's columns, into the model's) with log v_c
-// as a variable, when RigidBodyBasisOptions::coulomb learns it, boxed by coulomb_velocity_bounds.
+// as a variable, when RigidBodyBasisOptions::coulomb learns it, boxed by coulomb_velocity_bounds
+// and kept at unit RMS over the data (coulomb_basis_column; the model's column scale follows it).
 // None when the plan did not keep it (each joint has one output at most: plan_rigid_body_basis).
 detail::CoulombColumn coulomb_column(const Dataset& fitted, const RigidBodyBasisOptions& options, const RigidBodyBasisPlan& plan,
                                      std::size_t o, const std::vector<Eigen::Index>& fitted_columns, double target_scale) {
@@ -887,7 +888,8 @@ detail::CoulombColumn coulomb_column(const Dataset& fitted, const RigidBodyBasis
   if (k < 0) return coulomb;
   coulomb.column = k;
   coulomb.velocity = fitted.inputs.col(plan.basis.dq_inputs[static_cast<std::size_t>(joint)]);
-  coulomb.scale = 1.0 / (plan.basis.column_scale[fitted_columns[static_cast<std::size_t>(k)]] * target_scale);
+  coulomb.model_column = fitted_columns[static_cast<std::size_t>(k)];
+  coulomb.target_scale = target_scale;
   const CoulombVelocityBounds bounds = coulomb_velocity_bounds(options.coulomb_velocity, coulomb.velocity);
   coulomb.initial = std::log(options.coulomb_velocity);
   coulomb.lower = std::log(bounds.lower);
@@ -928,6 +930,7 @@ void set_up_targets(const Dataset& fitted, const FitPlan& plan, const FitOptions
     in.bases.push_back(basis_matrix(basis_evaluator, p, joint, fitted_columns, ts.scale[0], fitted.inputs, in.z));
     in.coulomb.push_back(plan.rbd ? coulomb_column(fitted, options.rigid_body, in.rigid_body, o, fitted_columns, ts.scale[0])
                                   : detail::CoulombColumn{});
+    if (in.coulomb.back().learned()) in.bases.back().col(in.coulomb.back().column) = in.coulomb.back().values(in.coulomb.back().initial);
   }
 }
 
@@ -967,6 +970,11 @@ void learn_coulomb_on_subsets(const Dataset& fitted, const FitPlan& plan, const 
   column_range(z, single_process(), low, high);
   FitOptions quiet = options;
   quiet.progress = nullptr;
+  detail::FitParameters setup = plan.setup;  // with correlated noise, over the subset's times
+  if (setup.correlated_noise) {
+    setup.correlated_noise = std::make_shared<const CorrelatedNoise>(correlated_noise_of(
+        fitted.time(picked), fitted.run_labels.size() > 0 ? Eigen::VectorXd(fitted.run_labels(picked)) : Eigen::VectorXd()));
+  }
   std::vector<std::unique_ptr<FitObjective>> objectives;
   std::vector<Eigen::VectorXd> points;
   for (std::size_t o = 0; o < in.coulomb.size(); ++o) {
@@ -977,10 +985,10 @@ void learn_coulomb_on_subsets(const Dataset& fitted, const FitPlan& plan, const 
     const Eigen::VectorXd y = in.targets[o](picked);
     const Eigen::MatrixXd h = in.bases[o](picked, Eigen::all);
     objectives.push_back(
-        detail::make_exact_objective(plan.setup, z, y, FitOptions::Objective::lml, options.jitter, h, options.basis_prior, subset));
+        detail::make_exact_objective(setup, z, y, FitOptions::Objective::lml, options.jitter, h, options.basis_prior, subset));
     const double variance = column_moments(y, options.block_rows).variance[0];
-    const std::vector<Eigen::VectorXd> starts = make_starts(plan.setup, low, high, variance, quiet, static_cast<int>(o));
-    points.push_back(fit_from_starts(*objectives.back(), starts, plan.setup, quiet, static_cast<int>(o), fitted.output_names[o], fit_begin).point);
+    const std::vector<Eigen::VectorXd> starts = make_starts(setup, low, high, variance, quiet, static_cast<int>(o));
+    points.push_back(fit_from_starts(*objectives.back(), starts, setup, quiet, static_cast<int>(o), fitted.output_names[o], fit_begin).point);
     coulomb.initial = points.back()[points.back().size() - 1];
   }
   if (options.rigid_body.coulomb == RigidBodyBasisOptions::CoulombVelocity::shared && !points.empty()) {
@@ -1058,6 +1066,11 @@ void record_coulomb_velocity(std::size_t o, const FitPlan& plan, const FitInputs
   if (coulomb.learned()) {
     const double log_velocity = in.coulomb_held ? coulomb.initial : fit.point[fit.point.size() - 1];
     model.rigid_body.coulomb_velocity[joint] = std::exp(log_velocity);
+    Eigen::VectorXd column;
+    model.rigid_body.column_scale[coulomb.model_column] = coulomb_basis_column(coulomb.velocity, log_velocity, 1.0, column);
+    // At a bound: information (at the upper one the column is nearly the viscous one).
+    if (log_velocity - coulomb.lower < 1e-4) fit.report.bound_hits.emplace_back("coulomb_velocity (lower)");
+    if (coulomb.upper - log_velocity < 1e-4) fit.report.bound_hits.emplace_back("coulomb_velocity (upper)");
   }
   fit.report.coulomb_velocity = model.rigid_body.coulomb_velocity[joint];
   fit.report.coulomb_velocity_learned = coulomb.learned();
@@ -1143,7 +1156,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
   // over row groups. Either way BLAS stays single-threaded, and is set back when the last fit ends.
   const SingleThreadedLinearAlgebra single_threaded_blas;
   set_up_targets(fitted, plan, options, split, model, in);
-  if (is_sparse(plan.method) || options.rigid_body.coulomb == RigidBodyBasisOptions::CoulombVelocity::shared) {
+  if (plan.rbd && (is_sparse(plan.method) || options.rigid_body.coulomb == RigidBodyBasisOptions::CoulombVelocity::shared)) {
     learn_coulomb_on_subsets(fitted, plan, options, in, fit_begin);
   }
   std::vector<FittedOutput> fits = fit_outputs(fitted, plan, in, options, split, fit_begin);

@@ -5,8 +5,8 @@
 #include <limits>
 
 #include "gpcomp/runtime/error.hpp"
-#include "gpcomp/runtime/rigid_body_regressor.hpp"
 #include "gpcomp/train/exact_gp.hpp"
+#include "gpcomp/train/rigid_body_basis.hpp"
 #include "gpcomp/train/sparse_gp.hpp"
 
 namespace gpcomp::train::detail {
@@ -59,12 +59,9 @@ class ExactObjective final : public FitObjective {
     if (gradient == nullptr) return true;
     *gradient = std::move(e.gradient);
     if (coulomb_.learned()) {
-      const double log_velocity = x[x.size() - 1], velocity = std::exp(log_velocity);
-      const Eigen::VectorXd along = gp_.basis_gradient().col(coulomb_.column);
-      double d = 0.0;
-      for (Eigen::Index i = 0; i < along.size(); ++i) {
-        d += along[i] * coulomb_.scale * runtime::coulomb_friction_column_log_derivative(coulomb_.velocity[i], velocity);
-      }
+      Eigen::VectorXd column, derivative;
+      coulomb_basis_column(coulomb_.velocity, x[x.size() - 1], coulomb_.target_scale, column, &derivative);
+      const double d = gp_.basis_gradient().col(coulomb_.column).dot(derivative);
       if (!std::isfinite(d)) return false;
       gradient->conservativeResize(x.size());
       (*gradient)[x.size() - 1] = d;
@@ -177,6 +174,7 @@ class SparseObjective final : public FitObjective {
   bool concurrent_starts() const override { return false; }
 
   Eigen::VectorXd initial_point(const Eigen::VectorXd& theta0) const override {
+    if (theta0.size() == lower.size()) return theta0;
     Eigen::VectorXd x0(lower.size());
     x0.head(parameter_count()) = theta0;
     if (optimize_inducing_) {
@@ -263,9 +261,8 @@ class SparseObjective final : public FitObjective {
 }  // namespace
 
 Eigen::VectorXd CoulombColumn::values(double log_velocity) const {
-  const double v_c = std::exp(log_velocity);
-  Eigen::VectorXd h(velocity.size());
-  for (Eigen::Index i = 0; i < h.size(); ++i) h[i] = scale * runtime::coulomb_friction_column(velocity[i], v_c);
+  Eigen::VectorXd h;
+  coulomb_basis_column(velocity, log_velocity, target_scale, h);
   return h;
 }
 

@@ -233,6 +233,25 @@ Index coulomb_column_position(const RigidBodyBasisPlan& plan, std::size_t output
   return -1;
 }
 
+double coulomb_basis_column(const Eigen::Ref<const Eigen::VectorXd>& velocity, double log_velocity, double target_scale,
+                            Eigen::VectorXd& values, Eigen::VectorXd* log_derivative) {
+  const double v_c = std::exp(log_velocity);
+  const Index n = velocity.size();
+  values.resize(n);
+  for (Index i = 0; i < n; ++i) values[i] = runtime::coulomb_friction_column(velocity[i], v_c);
+  const double mean_square = n > 0 ? values.squaredNorm() / static_cast<double>(n) : 0.0;
+  const double r = mean_square > 0.0 ? std::sqrt(mean_square) : 1.0;
+  if (log_derivative != nullptr) {
+    Eigen::VectorXd& d = *log_derivative;
+    d.resize(n);
+    for (Index i = 0; i < n; ++i) d[i] = runtime::coulomb_friction_column_log_derivative(velocity[i], v_c);
+    if (mean_square > 0.0) d -= values * (values.dot(d) / (static_cast<double>(n) * mean_square));
+    d /= r * target_scale;
+  }
+  values /= r * target_scale;
+  return r;
+}
+
 CoulombVelocityBounds coulomb_velocity_bounds(double start, const Eigen::Ref<const Eigen::VectorXd>& velocity) {
   const double fastest = velocity.size() > 0 ? velocity.cwiseAbs().maxCoeff() : 0.0;
   return {std::min(1e-4, 0.5 * start), std::max(fastest, 2.0 * start)};

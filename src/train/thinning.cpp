@@ -47,7 +47,7 @@ Eigen::VectorXd residual_with_learned_coulomb(Eigen::MatrixXd h, Eigen::Index k,
   const double ratio = 0.5 * (std::sqrt(5.0) - 1.0);
   double c = b - ratio * (b - a), d = a + ratio * (b - a);
   double fc = squares(c), fd = squares(d);
-  for (int iteration = 0; iteration < 20; ++iteration) {  // the bracket shrinks to 0.0066 of its width
+  for (int iteration = 0; iteration < 20; ++iteration) {  // the bracket shrinks to 7e-5 of its width
     if (fc < fd) {
       b = d, d = c, fd = fc;
       c = b - ratio * (b - a), fc = squares(c);

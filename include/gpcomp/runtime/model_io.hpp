@@ -4,7 +4,7 @@
 //   format "gpcomp-model", version 3 (4 with a basis, 5 with the rbd basis), method "exact" | "sod" | "fitc" | "vfe"
 //   inputs [names]; input_standardization {mean: [d], scale: [d]}
 //   training_inputs {rows: N, cols: d, data: <f64>[N*d, row-major, standardised]}   (N = 0 if sparse)
-//   version 4 only: basis "constant" | "linear" | "rbd", basis_columns [p names]
+//   versions 4 and 5: basis "constant" | "linear" | "rbd", basis_columns [p names]
 //     rbd only: rigid_body {joints [{name, type "revolute" | "prismatic", rotation [9, row-major],
 //               translation [3], axis [3]}], gravity [3], coulomb_velocity [n] (one
 //               number for every joint in older files), q_inputs [n],
@@ -17,7 +17,7 @@
 //             cholesky: null | {n, packed_lower: <f64>[n(n+1)/2, row by row: L00, L10 L11, ...]},
 //             sparse models only: inducing_inputs {rows: M, cols: d, data: <f64>[M*d]},
 //                                 posterior_cholesky: null | {n: M, packed_lower}},
-//             version 4 only: basis {mean [p], covariance {rows: p, cols: p, data},
+//             versions 4 and 5: basis {mean [p], covariance {rows: p, cols: p, data},
 //                                    solve: null | {rows: N (sparse: M), cols: p, data},
 //                                    rbd only: joint (0 .. n-1), columns [p] (into basis_columns)}]
 //   (log_marginal_likelihood of a sparse output is its objective: the VFE bound or FITC LML.)

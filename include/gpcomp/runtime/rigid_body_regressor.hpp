@@ -42,7 +42,7 @@ struct RigidBodyChain {
 
 constexpr Eigen::Index kInertialParametersPerBody = 10;
 // The most joints a chain may have: model files are refused beyond it (a crafted file must not
-// make the predictor allocate n x 12 n doubles for any n).
+// make the predictor allocate n x 13 n doubles for any n).
 constexpr Eigen::Index kMaxRigidBodyJoints = 64;
 constexpr Eigen::Index kFrictionColumnsPerJoint = 2;
 constexpr Eigen::Index kOffsetColumnsPerJoint = 1;

@@ -32,8 +32,8 @@ namespace gpcomp::train {
 struct RigidBodyBasisOptions {
   runtime::RigidBodyChain chain;   // the nominal chain, e.g. dynamics::UrdfChainModel::rigid_body_chain()
   double coulomb_velocity = 0.01;  // v_c of the Coulomb columns tanh(dq / v_c), or where its fit starts
-  // learn: each joint's v_c maximises the LML with the hyperparameters (fit.hpp); shared: one v_c
-  // for every joint, by the evidence of all outputs (fit.hpp); fixed: as given.
+  // learn: each joint's v_c maximises the LML with the hyperparameters; shared: one v_c for every
+  // joint, by the evidence of all outputs (fit.hpp says how); fixed: as given.
   enum class CoulombVelocity { learn, shared, fixed } coulomb = CoulombVelocity::learn;
   // joint: a constant column per joint, the torque sensor's offset (tau0_<joint>); none: no offset.
   enum class TorqueOffset { joint, none } torque_offset = TorqueOffset::joint;
@@ -70,6 +70,15 @@ RigidBodyBasisPlan plan_rigid_body_basis(const RigidBodyBasisOptions& options,
 // own, or all of them), or -1 when the plan did not keep it.
 Eigen::Index coulomb_column_position(const RigidBodyBasisPlan& plan, std::size_t output,
                                      const std::vector<Eigen::Index>& columns);
+
+// The Coulomb column of a fit that learns v_c, over one joint's velocities v (N rows):
+//   g_i = tanh(v_i / v_c),   r = sqrt(mean g^2),   h_i = g_i / (r * target_scale)
+// i.e. kept at unit RMS over the data whatever v_c (r is its column scale), so that the evidence
+// for v_c weighs the column's shape, not its size under beta's prior. values = h; with
+// log_derivative, dh/dlog v_c = (g' - g mean(g g') / r^2) / (r * target_scale), g' = dg/dlog v_c.
+// Returns r (1 where every g is 0).
+double coulomb_basis_column(const Eigen::Ref<const Eigen::VectorXd>& velocity, double log_velocity, double target_scale,
+                            Eigen::VectorXd& values, Eigen::VectorXd* log_derivative = nullptr);
 
 // The box of a learned v_c, from its start v0 and the joint's velocities v: [min(1e-4, v0 / 2),
 // max(max |v|, 2 v0)] (beyond the fastest motion the column is the viscous one).

@@ -78,12 +78,14 @@ class FitObjective {
   virtual BasisEvidence basis_evidence(const Eigen::VectorXd& x) = 0;
 };
 
-// An rbd output's Coulomb column, h_k = scale tanh(v / v_c) over its joint's velocities v
-// (rigid_body_regressor.hpp), with log v_c one more variable after theta, boxed by lower/upper.
+// An rbd output's Coulomb column at unit RMS over its joint's velocities v
+// (coulomb_basis_column, rigid_body_basis.hpp), with log v_c one more variable after theta,
+// boxed by lower/upper.
 struct CoulombColumn {
-  Eigen::Index column = -1;  // in H; -1: v_c is fixed
-  Eigen::VectorXd velocity;  // v per row [rad/s or m/s]
-  double scale = 1.0;        // 1 / (column scale * target scale)
+  Eigen::Index column = -1;        // in H; -1: v_c is fixed
+  Eigen::Index model_column = -1;  // in the model's basis columns (whose scale it sets)
+  Eigen::VectorXd velocity;        // v per row [rad/s or m/s]
+  double target_scale = 1.0;
   double initial = 0.0, lower = 0.0, upper = 0.0;  // log v_c
 
   bool learned() const { return column >= 0; }
