@@ -532,6 +532,9 @@ TEST(RigidBodyBasis, OlderModelFilesWithOneCoulombVelocityAreRead) {
   EXPECT_EQ(model_from_json(json, "old", unchecked).rigid_body.coulomb_velocity, VectorXd::Constant(2, 0.03));
   json["rigid_body"]["coulomb_velocity"] = std::vector<double>{0.03};
   EXPECT_TRUE(contains(error_message([&] { model_from_json(json, "old", unchecked); }, ErrorCode::bad_model), "coulomb_velocity"));
+  json["rigid_body"]["coulomb_velocity"] = std::vector<double>{0.03, -0.01};
+  EXPECT_TRUE(contains(error_message([&] { model_from_json(json, "old", unchecked); }, ErrorCode::bad_model),
+                       "coulomb_velocity is not finite and positive"));
 }
 
 TEST(RigidBodyBasis, ModelFilesRoundTripAndThePredictorReadsTheRegressor) {

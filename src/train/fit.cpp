@@ -21,6 +21,7 @@
 #include <Eigen/Cholesky>
 
 #include "detail/fit_objective.hpp"
+#include "detail/golden_section.hpp"
 #include "gpcomp/train/detail/fit_starts.hpp"
 #include "gpcomp/train/cholesky.hpp"
 #include "gpcomp/train/correlated_noise.hpp"
@@ -837,7 +838,6 @@ struct FitInputs {
   std::vector<Eigen::MatrixXd> bases;
   std::vector<std::vector<Eigen::Index>> columns;  // rbd: each output's columns of the model's basis
   std::vector<detail::CoulombColumn> coulomb;      // rbd: each output's Coulomb column, when v_c is learned
-  bool coulomb_held = false;  // v_c was learned on a subset (learn_coulomb_on_subsets); the fit holds it
 };
 
 // Stage 3a: input standardisation, the basis plan and the inducing inputs; fills the model's
@@ -942,21 +942,9 @@ void set_up_targets(const Dataset& fitted, const FitPlan& plan, const FitOptions
 // the smallest and the largest of them). The fit then holds v_c there (H is rebuilt).
 constexpr Eigen::Index kCoulombSubsetRows = 1000;
 
-// argmax of f over [a, b] for a unimodal f: golden sections to 1e-3 in log v_c.
-double golden_section_maximum(const std::function<double(double)>& f, double a, double b) {
-  const double ratio = 0.5 * (std::sqrt(5.0) - 1.0);
-  double c = b - ratio * (b - a), d = a + ratio * (b - a);
-  double fc = f(c), fd = f(d);
-  while (b - a > 1e-3) {
-    if (fc > fd) {
-      b = d, d = c, fd = fc;
-      c = b - ratio * (b - a), fc = f(c);
-    } else {
-      a = c, c = d, fc = fd;
-      d = a + ratio * (b - a), fd = f(d);
-    }
-  }
-  return 0.5 * (a + b);
+// Whether v_c is learned by learn_coulomb_on_subsets and then held, rather than with the fit.
+bool holds_coulomb_velocity(const FitPlan& plan, const FitOptions& options) {
+  return plan.rbd && (is_sparse(plan.method) || options.rigid_body.coulomb == RigidBodyBasisOptions::CoulombVelocity::shared);
 }
 
 void learn_coulomb_on_subsets(const Dataset& fitted, const FitPlan& plan, const FitOptions& options, FitInputs& in,
@@ -1004,7 +992,7 @@ void learn_coulomb_on_subsets(const Dataset& fitted, const FitPlan& plan, const 
       }
       return sum;
     };
-    const double shared = hi - lo < 1e-3 ? lo : golden_section_maximum(total, lo, hi);
+    const double shared = hi - lo < 1e-3 ? lo : detail::golden_section_minimum([&](double v) { return -total(v); }, lo, hi, 1e-3);
     for (detail::CoulombColumn& coulomb : in.coulomb) {
       if (coulomb.learned()) coulomb.initial = shared;
     }
@@ -1012,7 +1000,6 @@ void learn_coulomb_on_subsets(const Dataset& fitted, const FitPlan& plan, const 
   for (std::size_t o = 0; o < in.coulomb.size(); ++o) {
     if (in.coulomb[o].learned()) in.bases[o].col(in.coulomb[o].column) = in.coulomb[o].values(in.coulomb[o].initial);
   }
-  in.coulomb_held = true;
 }
 
 // Stage 4: every output's hyperparameters, one output after another, or jointly with the shared
@@ -1022,7 +1009,7 @@ std::vector<FittedOutput> fit_outputs(const Dataset& fitted, const FitPlan& plan
   const ObjectiveFactory objective_for = [&](std::size_t o, const BasisPrior& prior) {
     if (!is_sparse(plan.method)) {
       return detail::make_exact_objective(plan.setup, in.z, in.targets[o], options.objective, options.jitter, in.bases[o], prior,
-                                          in.coulomb_held ? detail::CoulombColumn{} : in.coulomb[o]);
+                                          holds_coulomb_velocity(plan, options) ? detail::CoulombColumn{} : in.coulomb[o]);
     }
     detail::SparseObjectiveSetup own = in.sparse;
     own.basis = in.bases[o];
@@ -1059,12 +1046,13 @@ void keep_basis_columns(const std::vector<Eigen::Index>& keep, OutputModel& mode
 
 // Stage 5a, rbd: output o's joint's v_c, learned (the last variable of an exact fit, or the
 // subset's: learn_coulomb_on_subsets) or fixed, into the model and the report.
-void record_coulomb_velocity(std::size_t o, const FitPlan& plan, const FitInputs& in, FittedOutput& fit, Model& model) {
+void record_coulomb_velocity(std::size_t o, const FitPlan& plan, const FitOptions& options, const FitInputs& in, FittedOutput& fit,
+                             Model& model) {
   if (!plan.rbd) return;
   const Eigen::Index joint = in.rigid_body.output_joint[o];
   const detail::CoulombColumn& coulomb = in.coulomb[o];
   if (coulomb.learned()) {
-    const double log_velocity = in.coulomb_held ? coulomb.initial : fit.point[fit.point.size() - 1];
+    const double log_velocity = holds_coulomb_velocity(plan, options) ? coulomb.initial : fit.point[fit.point.size() - 1];
     model.rigid_body.coulomb_velocity[joint] = std::exp(log_velocity);
     Eigen::VectorXd column;
     model.rigid_body.column_scale[coulomb.model_column] = coulomb_basis_column(coulomb.velocity, log_velocity, 1.0, column);
@@ -1156,12 +1144,10 @@ FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit&
   // over row groups. Either way BLAS stays single-threaded, and is set back when the last fit ends.
   const SingleThreadedLinearAlgebra single_threaded_blas;
   set_up_targets(fitted, plan, options, split, model, in);
-  if (plan.rbd && (is_sparse(plan.method) || options.rigid_body.coulomb == RigidBodyBasisOptions::CoulombVelocity::shared)) {
-    learn_coulomb_on_subsets(fitted, plan, options, in, fit_begin);
-  }
+  if (holds_coulomb_velocity(plan, options)) learn_coulomb_on_subsets(fitted, plan, options, in, fit_begin);
   std::vector<FittedOutput> fits = fit_outputs(fitted, plan, in, options, split, fit_begin);
   for (std::size_t o = 0; o < fits.size(); ++o) {
-    record_coulomb_velocity(o, plan, in, fits[o], model);
+    record_coulomb_velocity(o, plan, options, in, fits[o], model);
     finish_output(o, fitted, plan, in, model, fits[o]);
     model.outputs.push_back(std::move(fits[o].model));
     result.outputs.push_back(std::move(fits[o].report));

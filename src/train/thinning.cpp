@@ -8,8 +8,8 @@
 
 #include <Eigen/QR>
 
+#include "detail/golden_section.hpp"
 #include "gpcomp/runtime/error.hpp"
-#include "gpcomp/runtime/rigid_body_regressor.hpp"
 #include "gpcomp/train/basis.hpp"
 #include "gpcomp/train/rigid_body_basis.hpp"
 #include "gpcomp/train/standardization.hpp"
@@ -25,14 +25,15 @@ Eigen::VectorXd least_squares_residual(const Eigen::MatrixXd& h, const Eigen::Ve
   return y - h * h.colPivHouseholderQr().solve(y);
 }
 
-// With a learned v_c (shared or not), the basis alone of each output is fitted with its own: column k of h is tanh(v / v_c), and
-// log v_c minimises the residual's sum of squares (a grid of 24 over its box, then golden
-// sections around the best).
+// With a learned v_c (shared or not), the basis alone of each output is fitted with its own:
+// column k of h is the Coulomb column (coulomb_basis_column), and log v_c minimises the
+// residual's sum of squares (a grid of 24 over its box, then golden sections around the best).
 Eigen::VectorXd residual_with_learned_coulomb(Eigen::MatrixXd h, Eigen::Index k, const Eigen::VectorXd& velocity,
                                               const CoulombVelocityBounds& bounds, const Eigen::VectorXd& y) {
+  Eigen::VectorXd column;
   const auto squares = [&](double log_velocity) {
-    const double v_c = std::exp(log_velocity);
-    for (Eigen::Index i = 0; i < h.rows(); ++i) h(i, k) = runtime::coulomb_friction_column(velocity[i], v_c);
+    coulomb_basis_column(velocity, log_velocity, 1.0, column);
+    h.col(k) = column;
     return least_squares_residual(h, y).squaredNorm();
   };
   constexpr int kGrid = 24;
@@ -43,20 +44,8 @@ Eigen::VectorXd residual_with_learned_coulomb(Eigen::MatrixXd h, Eigen::Index k,
     const double value = squares(lo + step * g);
     if (value < best_value) best = g, best_value = value;
   }
-  double a = lo + step * std::max(best - 1, 0), b = lo + step * std::min(best + 1, kGrid - 1);
-  const double ratio = 0.5 * (std::sqrt(5.0) - 1.0);
-  double c = b - ratio * (b - a), d = a + ratio * (b - a);
-  double fc = squares(c), fd = squares(d);
-  for (int iteration = 0; iteration < 20; ++iteration) {  // the bracket shrinks to 7e-5 of its width
-    if (fc < fd) {
-      b = d, d = c, fd = fc;
-      c = b - ratio * (b - a), fc = squares(c);
-    } else {
-      a = c, c = d, fc = fd;
-      d = a + ratio * (b - a), fd = squares(d);
-    }
-  }
-  squares(0.5 * (a + b));  // h holds the column at the minimum
+  const double a = lo + step * std::max(best - 1, 0), b = lo + step * std::min(best + 1, kGrid - 1);
+  squares(detail::golden_section_minimum(squares, a, b, 1e-3));  // h holds the column at the minimum
   return least_squares_residual(h, y);
 }
 
