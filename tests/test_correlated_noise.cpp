@@ -1,7 +1,8 @@
-// Noise correlated in time (train/correlated_noise.hpp): the covariance against its definition,
-// the exact GP's LML and LOO with it against an independent dense computation and finite
-// differences, and fit_gp with FitOptions::Noise::ornstein_uhlenbeck: what the model stores, its
-// provenance round trip, and the errors for what it cannot do.
+// Noise correlated within a run (train/correlated_noise.hpp): the covariance against its
+// definition, the exact GP's LML and LOO with it against an independent dense computation and
+// finite differences, the per-run offset against indicator basis columns with the same prior, and
+// fit_gp with FitOptions::Noise::ornstein_uhlenbeck: what the model stores, its provenance round
+// trip, and the errors for what it cannot do.
 #include "gpcomp/train/correlated_noise.hpp"
 
 #include <gtest/gtest.h>
@@ -67,7 +68,7 @@ TEST(CorrelatedNoise, CovarianceMatchesItsDefinitionAndIsZeroAcrossRuns) {
   const CorrelatedNoise noise = two_runs(6, 0.01);
   ASSERT_EQ(noise.runs.runs.size(), 2u);
   MatrixXd lower = MatrixXd::Constant(12, 12, 0.5);
-  add_correlated_noise(noise, std::log(0.3), std::log(0.02), lower);
+  add_correlated_noise(noise, Eigen::Vector2d(std::log(0.3), std::log(0.02)), lower);
   const MatrixXd expected = reference_c(noise, 0.3, 0.02);
   for (Index j = 0; j < 12; ++j) {
     for (Index i = j; i < 12; ++i) EXPECT_NEAR(lower(i, j), 0.5 + expected(i, j), 1e-15) << i << "," << j;
@@ -179,8 +180,107 @@ TEST(CorrelatedNoise, LooGradientMatchesFiniteDifferences) {
 TEST(CorrelatedNoise, MatricesOfAnotherSizeAreRefused) {
   const CorrelatedNoise noise = two_runs(3, 0.01);
   MatrixXd wrong = MatrixXd::Zero(5, 5);
-  EXPECT_THROW(add_correlated_noise(noise, 0.0, 0.0, wrong), Error);
-  EXPECT_THROW(correlated_noise_contraction(noise, 0.0, 0.0, wrong), Error);
+  EXPECT_THROW(add_correlated_noise(noise, Eigen::Vector2d::Zero(), wrong), Error);
+  EXPECT_THROW(correlated_noise_contraction(noise, Eigen::Vector2d::Zero(), wrong), Error);
+  // As many log-parameters as its terms have.
+  MatrixXd right = MatrixXd::Zero(6, 6);
+  EXPECT_THROW(add_correlated_noise(noise, Eigen::Vector3d::Zero(), right), Error);
+  EXPECT_THROW(correlated_noise_variance(noise, VectorXd::Zero(1)), Error);
+  EXPECT_THROW(correlated_noise_of(noise.time, VectorXd(), false, false), Error);
+}
+
+// Three recordings; the first has a gap, which cuts C_t's runs but not C_b's recordings.
+CorrelatedNoise three_recordings(bool in_time) {
+  VectorXd time(12), labels(12);
+  for (Index i = 0; i < 12; ++i) {
+    labels[i] = static_cast<double>(i / 4);
+    time[i] = 0.01 * static_cast<double>(i % 4) + (i == 3 ? 0.5 : 0.0);
+  }
+  return correlated_noise_of(time, labels, in_time, true);
+}
+
+TEST(CorrelatedNoise, TheRunOffsetIsConstantInsideARecordingGapsIncluded) {
+  const CorrelatedNoise noise = three_recordings(true);
+  ASSERT_EQ(noise.parameter_count(), 3);
+  EXPECT_EQ(noise.runs.runs.size(), 4u);
+  ASSERT_EQ(noise.recordings.runs.size(), 3u);
+  MatrixXd lower = MatrixXd::Zero(12, 12);
+  const Eigen::Vector3d theta(std::log(0.3), std::log(0.02), std::log(0.7));
+  add_correlated_noise(noise, theta, lower);
+  const MatrixXd in_time = reference_c(noise, 0.3, 0.02);
+  for (Index j = 0; j < 12; ++j) {
+    for (Index i = j; i < 12; ++i) {
+      const double offset = i / 4 == j / 4 ? 0.7 : 0.0;
+      EXPECT_NEAR(lower(i, j), in_time(i, j) + offset, 1e-15) << i << "," << j;
+    }
+  }
+  EXPECT_NEAR(lower(3, 0), 0.7, 1e-15);  // across the gap: the offset, no C_t
+  EXPECT_DOUBLE_EQ(correlated_noise_variance(noise, theta), 0.3 + 0.7);
+  // Without labels a recording ends where the time goes back.
+  const CorrelatedNoise unlabelled = correlated_noise_of(noise.time, VectorXd(), false, true);
+  EXPECT_EQ(unlabelled.recordings.runs.size(), 3u);
+  EXPECT_EQ(unlabelled.parameter_count(), 1);
+}
+
+// A per-run offset b_r ~ N(0, s_b^2) integrated out is one indicator column per recording with
+// prior N(0, s_b^2 I) (R&W sec. 2.7): the two give one LML, to rounding.
+TEST(CorrelatedNoise, TheRunOffsetIsIndicatorColumnsWithTheirPriorIntegratedOut) {
+  const CorrelatedNoise noise = three_recordings(false);
+  const Kernel kernel = Kernel::parse("se", 1);
+  const MatrixXd z = test_support::random_normal(12, 1, 21);
+  const VectorXd y = test_support::random_normal(12, 1, 22).col(0);
+  const double sb2 = 0.6;
+  VectorXd theta(4);
+  theta << std::log(0.8), std::log(1.1), std::log(0.05), std::log(sb2);
+  ExactGpOptions random_effect;
+  random_effect.correlated_noise = std::make_shared<const CorrelatedNoise>(noise);
+  ExactGp a(kernel, z, y, random_effect);
+  ExactGpOptions indicator;
+  indicator.basis_prior.kind = BasisPrior::Kind::normal;
+  indicator.basis_prior.sd = std::sqrt(sb2);
+  MatrixXd h = MatrixXd::Zero(12, 3);
+  for (Index i = 0; i < 12; ++i) h(i, i / 4) = 1.0;
+  ExactGp b(kernel, z, y, indicator, h);
+  const LmlEvaluation ea = a.log_marginal_likelihood(theta, false), eb = b.log_marginal_likelihood(theta.head(3), false);
+  ASSERT_TRUE(ea.ok && eb.ok);
+  EXPECT_NEAR(ea.value, eb.value, 1e-10 * std::abs(eb.value));
+}
+
+// Both terms at once, with and without a basis: the LML's and LOO's gradients are the finite
+// differences of their values.
+TEST(CorrelatedNoise, GradientsWithTheRunOffsetMatchFiniteDifferences) {
+  const Kernel kernel = Kernel::parse("se", 1);
+  const MatrixXd z = test_support::random_normal(12, 1, 23);
+  const VectorXd y = test_support::random_normal(12, 1, 24).col(0);
+  for (const bool in_time : {true, false}) {
+    ExactGpOptions options;
+    options.correlated_noise = std::make_shared<const CorrelatedNoise>(three_recordings(in_time));
+    VectorXd theta(in_time ? 6 : 4);
+    if (in_time) {
+      theta << std::log(0.8), std::log(1.1), std::log(0.05), std::log(0.3), std::log(0.02), std::log(0.4);
+    } else {
+      theta << std::log(0.8), std::log(1.1), std::log(0.05), std::log(0.4);
+    }
+    for (const bool with_basis : {false, true}) {
+      const MatrixXd h = with_basis ? MatrixXd(z) : MatrixXd();
+      ExactGp gp(kernel, z, y, options, h);
+      ASSERT_EQ(gp.parameter_count(), theta.size());
+      const LmlEvaluation e = gp.log_marginal_likelihood(theta, true);
+      ASSERT_TRUE(e.ok) << e.failure;
+      const auto lml = [&](const VectorXd& t) { return gp.log_marginal_likelihood(t, false).value; };
+      for (Index k = 0; k < theta.size(); ++k) {
+        EXPECT_NEAR(e.gradient[k], central_difference(lml, theta, k), 1e-6 * std::max(1.0, std::abs(e.gradient[k])))
+            << "parameter " << k << (in_time ? " in time" : "") << (with_basis ? " with a basis" : "");
+      }
+    }
+    ExactGp gp(kernel, z, y, options);
+    const LmlEvaluation loo = gp.loo_log_probability(theta, true);
+    ASSERT_TRUE(loo.ok) << loo.failure;
+    const auto value = [&](const VectorXd& t) { return gp.loo_log_probability(t, false).value; };
+    for (Index k = 0; k < theta.size(); ++k) {
+      EXPECT_NEAR(loo.gradient[k], central_difference(value, theta, k), 1e-6 * std::max(1.0, std::abs(loo.gradient[k]))) << k;
+    }
+  }
 }
 
 TEST(CorrelatedNoise, ExactGpRefusesTimesOfAnotherRowCount) {
@@ -261,7 +361,7 @@ TEST(CorrelatedNoiseFit, FindsTheDisturbanceAndStoresTheNoiseOfANewObservation) 
   // What assumes white noise refuses the model; the white one is taken.
   const auto model = std::make_shared<const runtime::Model>(fit.model);
   EXPECT_TRUE(test_support::contains(
-      test_support::error_message([&] { runtime::OnlineGp online(model, {}); }, ErrorCode::usage), "correlated in time"));
+      test_support::error_message([&] { runtime::OnlineGp online(model, {}); }, ErrorCode::usage), "correlated noise"));
   EXPECT_NO_THROW(runtime::OnlineGp(std::make_shared<const runtime::Model>(plain.model), {}));
   EXPECT_TRUE(test_support::contains(
       test_support::error_message([&] { uniform_error_bound(fit.model, 0.95); }, ErrorCode::usage), "independent noise"));

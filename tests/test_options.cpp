@@ -97,10 +97,8 @@ TEST(FitSettings, RefusalsNameTheSetting) {
         << bad;
   }
   s = {};
-  s.torque_offset = "run";
-  EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::torque_offset run (an offset per run) is not built yet"));
   s.torque_offset = "joints";
-  EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::torque_offset must be joint or none, got 'joints'"));
+  EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::torque_offset must be joint, run or none, got 'joints'"));
   s = {};
   s.urdf = "robot.urdf";
   EXPECT_TRUE(contains(refusal(s, ErrorCode::usage), "FitSettings::urdf belongs to FitSettings::basis rbd"));
@@ -123,6 +121,7 @@ TEST(SettingNames, LibraryFieldsReachEachFrontEndInItsSpelling) {
   EXPECT_EQ(as_flags("FitOptions::optimizer.max_iterations must be at least 1."), "--max-iters must be at least 1.");
   EXPECT_EQ(as_flags("unknown hyperparameter 'foo' in FitOptions::priors"), "unknown hyperparameter 'foo' in --prior");
   EXPECT_EQ(as_flags("FitOptions::basis_prior.sd must be positive"), "--basis-prior must be positive");
+  EXPECT_EQ(as_flags("FitOptions::rigid_body.torque_offset run needs the exact method"), "--torque-offset run needs the exact method");
   EXPECT_EQ(as_flags("CrossValidationOptions::with_loo and FitSettings::basis_share"), "--loo and --basis-share");
   EXPECT_EQ(as_keywords("FitOptions::initial_values, FitOptions::restarts."), "<init>, <restarts>.");
   EXPECT_EQ(as_flags("ResidualLogOptions::lowpass_hz and ResidualLogOptions::q; UrdfChainOptions::tip"),

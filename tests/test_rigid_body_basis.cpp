@@ -20,6 +20,7 @@
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/train/cross_kernel.hpp"
 #include "gpcomp/train/dataset.hpp"
@@ -463,6 +464,58 @@ TEST(RigidBodyBasis, TheCoulombVelocityIsLearnedByTheEvidenceAndTheOffsetIsFound
   for (Index o = 0; o < 2; ++o) {
     EXPECT_NEAR(vfe.outputs[static_cast<std::size_t>(o)].coulomb_velocity, truth[o], 0.1 * truth[o]) << "output " << o;
   }
+}
+
+// Joint 1's torque sensor reads a different offset in each of four runs; joint 2's has none.
+// TorqueOffset::run fits their spread s_b with the hyperparameters: the joint's column is their
+// mean, the model's noise holds s_b^2, and the evidence prefers it to one offset for every run.
+TEST(RigidBodyBasis, AnOffsetPerRunIsARandomEffectAroundTheJointsOffset) {
+  const double run_offset[4] = {0.3, -0.2, 0.5, -0.1};
+  Dataset data = physical_dataset(240, 1.0, 61, 0.005);
+  data.run_labels.resize(data.rows());
+  for (Index i = 0; i < data.rows(); ++i) {
+    data.run_labels[i] = static_cast<double>(i / 60);
+    data.outputs(i, 0) += run_offset[i / 60];
+  }
+  FitOptions options = rbd_options(RigidBodyBasisOptions::Share::none);
+  options.rigid_body.coulomb = RigidBodyBasisOptions::CoulombVelocity::fixed;
+  const FitResult joint = fit_gp(data, options);
+  options.rigid_body.torque_offset = RigidBodyBasisOptions::TorqueOffset::run;
+  const FitResult run = fit_gp(data, options);
+  for (std::size_t o = 0; o < 2; ++o) {
+    const OutputFitReport& r = run.outputs[o];
+    ASSERT_EQ(r.parameter_names.back(), kRunOffsetVarianceName);
+    EXPECT_TRUE(std::isnan(joint.outputs[o].run_offset_sd));
+    const double sb2 = std::exp(r.log_parameters[r.log_parameters.size() - 1]);
+    const double sn2 = std::exp(r.log_parameters[r.log_parameters.size() - 2]);
+    const OutputModel& m = run.model.outputs[o];
+    EXPECT_NEAR(m.noise_variance(), sn2 + sb2, 1e-12 * (sn2 + sb2)) << o;
+    EXPECT_DOUBLE_EQ(run.model.provenance.outputs[o].run_offset_variance, sb2);
+    EXPECT_NEAR(r.run_offset_sd, std::sqrt(sb2) * m.target_scale, 1e-12);
+  }
+  // The four offsets' sample sd is 0.33 N m; joint 2's is nothing.
+  EXPECT_GT(run.outputs[0].run_offset_sd, 0.2);
+  EXPECT_LT(run.outputs[0].run_offset_sd, 0.5);
+  EXPECT_LT(run.outputs[1].run_offset_sd, 0.01);
+  const auto& names = run.outputs[0].basis_names;
+  const auto k = std::find(names.begin(), names.end(), "tau0_joint1") - names.begin();
+  ASSERT_LT(static_cast<std::size_t>(k), names.size());
+  EXPECT_NEAR(run.outputs[0].basis_mean[k], 0.125, 0.2);
+  EXPECT_GT(run.outputs[0].log_marginal_likelihood, joint.outputs[0].log_marginal_likelihood + 10.0);
+  // The model file keeps s_b^2; a window of new rows cannot extend such a model.
+  EXPECT_DOUBLE_EQ(model_from_json(model_to_json(run.model)).provenance.outputs[0].run_offset_variance,
+                   run.model.provenance.outputs[0].run_offset_variance);
+  EXPECT_TRUE(contains(error_message([&] { runtime::OnlineGp online(std::make_shared<const Model>(run.model), {}); },
+                                     ErrorCode::usage), "correlated noise"));
+  // It needs the runs, two or more, and the exact method.
+  EXPECT_TRUE(contains(error_message([&] { fit_gp(without_time(data), options); }, ErrorCode::usage), "needs the rows' runs"));
+  Dataset one_run = data;
+  one_run.run_labels.setZero();
+  EXPECT_TRUE(contains(error_message([&] { fit_gp(one_run, options); }, ErrorCode::usage), "two or more runs"));
+  options.method = ModelMethod::vfe;
+  options.inducing = 20;
+  EXPECT_TRUE(contains(error_message([&] { fit_gp(data, options); }, ErrorCode::usage),
+                       "torque_offset run needs the exact method"));
 }
 
 TEST(RigidBodyBasis, ASharedCoulombVelocityIsOneForEveryJointByTheEvidenceOfAll) {

@@ -162,7 +162,9 @@ def test_sparse_methods(planar2):
     (lambda X, y: gpcomp.fit(X, y, coulomb_velocity="joint"), gpcomp.errors.UsageError,
      "coulomb_velocity 'joint' is not learn, learn:V0, shared, shared:V0 or a velocity"),
     (lambda X, y: gpcomp.fit(X, y, coulomb_velocity=-0.1), gpcomp.errors.UsageError, "coulomb_velocity '-0.1'"),
-    (lambda X, y: gpcomp.fit(X, y, torque_offset="run"), gpcomp.errors.UsageError, "torque_offset run .* is not built yet"),
+    (lambda X, y: gpcomp.fit(X, y, basis="rbd", urdf=str(PENDULUM_URDF), input_names=["q_1", "dq_1", "ddq_1"],
+                             torque_offset="run"), gpcomp.errors.UsageError, "torque_offset run needs the rows' runs"),
+    (lambda X, y: gpcomp.fit(X, y, torque_offset="runs"), gpcomp.errors.UsageError, "torque_offset must be joint, run or none"),
     (lambda X, y: gpcomp.fit(X, y, input_names=["a", "a", "b"]), gpcomp.errors.BadHeaderError, "a"),
 ])
 def test_errors_are_typed(pendulum, call, error, message):
@@ -225,6 +227,27 @@ def test_time_thins_the_rows_and_selects_each_output_on_held_out_blocks():
         gpcomp.fit(x, y, time=t, run=run[:10])
     with pytest.raises(gpcomp.errors.UsageError, match="run labels need the rows' time"):
         gpcomp.fit(x, y, run=run)
+
+
+def test_torque_offset_run_fits_the_offsets_spread_between_runs(pendulum):
+    # Four runs of the pendulum log, each with its own sensor offset (sample sd 0.17 N m).
+    X, y, _ = pendulum
+    n = len(y) - len(y) % 4
+    X, y = X[:n], y[:n].copy()
+    run = np.repeat(np.arange(1, 5), n // 4)
+    t = 0.01 * (np.arange(n) % (n // 4))
+    y += np.array([0.2, -0.1, 0.25, 0.0])[run - 1]
+    options = dict(basis="rbd", urdf=str(PENDULUM_URDF), input_names=["q_1", "dq_1", "ddq_1"], restarts=0, time=t,
+                   run=run, thin="none")
+    model = gpcomp.fit(X, y, torque_offset="run", **options)
+    out = model.report["outputs"][0]
+    assert 0.08 < out["run_offset_sd"] < 0.4, out["run_offset_sd"]
+    recorded = model.to_dict()["provenance"]["outputs"][0]["run_offset"]
+    assert recorded["variance"] == pytest.approx(out["hyperparameters"]["run_offset_variance"], rel=1e-12)
+    # One offset for every run reads the spread as something else: its evidence is lower.
+    joint = gpcomp.fit(X, y, torque_offset="joint", **options)
+    assert joint.report["outputs"][0]["run_offset_sd"] is None
+    assert out["log_marginal_likelihood"] > joint.report["outputs"][0]["log_marginal_likelihood"]
 
 
 def test_noise_ou_models_the_correlated_noise_over_the_times_and_leaves_it_out_at_prediction():

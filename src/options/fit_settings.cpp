@@ -55,12 +55,8 @@ void check_rigid_body_fields(const FitSettings& f, bool rbd) {
   }
   to_urdf_chain_options(f.chain);
   parse_coulomb_velocity(f.coulomb_velocity);
-  if (f.torque_offset == "run") {
-    throw Error(ErrorCode::usage, "FitSettings::torque_offset run (an offset per run) is not built yet: the model has no run "
-                                  "input to predict with; use joint, and see the convention check's offsets per run");
-  }
-  if (f.torque_offset != "joint" && f.torque_offset != "none") {
-    throw Error(ErrorCode::usage, "FitSettings::torque_offset must be joint or none, got '" + f.torque_offset + "'");
+  if (f.torque_offset != "joint" && f.torque_offset != "none" && f.torque_offset != "run") {
+    throw Error(ErrorCode::usage, "FitSettings::torque_offset must be joint, run or none, got '" + f.torque_offset + "'");
   }
   if (rbd && f.urdf.empty()) throw Error(ErrorCode::usage, "FitSettings::basis rbd needs FitSettings::urdf (the nominal model's URDF)");
   if (!rbd && (!f.urdf.empty() || !f.basis_inputs.empty())) {
@@ -75,8 +71,8 @@ train::RigidBodyBasisOptions rigid_body_options(const FitSettings& f) {
   const CoulombVelocitySetting coulomb = parse_coulomb_velocity(f.coulomb_velocity);
   o.coulomb_velocity = coulomb.value;
   o.coulomb = coulomb.mode;
-  o.torque_offset = f.torque_offset == "none" ? train::RigidBodyBasisOptions::TorqueOffset::none
-                                              : train::RigidBodyBasisOptions::TorqueOffset::joint;
+  using TorqueOffset = train::RigidBodyBasisOptions::TorqueOffset;
+  o.torque_offset = f.torque_offset == "none" ? TorqueOffset::none : f.torque_offset == "run" ? TorqueOffset::run : TorqueOffset::joint;
   o.share = f.basis_share == "none" ? train::RigidBodyBasisOptions::Share::none : train::RigidBodyBasisOptions::Share::outputs;
   if (!f.basis_inputs.empty()) o.inputs = parse_basis_inputs(f.basis_inputs);
   return o;

@@ -59,6 +59,7 @@ constexpr Setting kFitOptions[] = {
     {"optimizer.name", "optimizer"}, {"optimizer.max_iterations", "max_iters"}, {"restarts", "restarts"},
     {"seed", "seed"}, {"bounds", "bounds"}, {"priors", "prior"}, {"initial_values", "init"}, {"basis", "basis"},
     {"basis_prior", "basis_prior"}, {"basis_prior.sd", "basis_prior"}, {"kernel", "kernel"}, {"threads", "threads"},
+    {"rigid_body.torque_offset", "torque_offset"},
 };
 constexpr Setting kCrossValidationOptions[] = {{"with_loo", "loo"}, {"threads", "threads"}};
 // gp-residual's and gpcomp.residuals' settings (dynamics::ResidualLogOptions, UrdfChainOptions).

@@ -323,6 +323,7 @@ json provenance_to_json(const Provenance& p, ModelMethod method) {
     if (o.correlated_noise_time_scale > 0.0) {
       item["correlated_noise"] = {{"variance", o.correlated_noise_variance}, {"time_scale", o.correlated_noise_time_scale}};
     }
+    if (o.run_offset_variance > 0.0) item["run_offset"] = {{"variance", o.run_offset_variance}};
     outputs.push_back(std::move(item));
   }
   json dataset = {{"source", p.dataset.source}, {"rows", p.dataset.rows}};
@@ -441,6 +442,7 @@ Provenance provenance_from_json(const json& j) {
         read_if(*cn, "variance", op.correlated_noise_variance);
         read_if(*cn, "time_scale", op.correlated_noise_time_scale);
       }
+      if (const auto ro = item.find("run_offset"); ro != item.end() && ro->is_object()) read_if(*ro, "variance", op.run_offset_variance);
       p.outputs.push_back(std::move(op));
     }
   }

@@ -166,9 +166,9 @@ OnlineGp::OnlineGp(std::shared_ptr<const Model> model, const OnlineOptions& opti
   if (!model_->has_variance()) throw Error(ErrorCode::usage, "online GP: the model was saved without Cholesky factors");
   // Its factor holds the training rows' correlated noise, which a window of new rows cannot extend.
   for (const OutputProvenance& o : model_->provenance.outputs) {
-    if (o.correlated_noise_time_scale > 0.0) {
-      throw Error(ErrorCode::usage, "online GP: output '" + o.name + "' was fitted with noise correlated in time "
-                                    "(FitOptions::noise ou), which the window cannot extend: fit it with white noise");
+    if (o.correlated_noise()) {
+      throw Error(ErrorCode::usage, "online GP: output '" + o.name + "' was fitted with correlated noise (FitOptions::noise ou "
+                                    "or a per-run offset), which the window cannot extend: fit it with white noise");
     }
   }
   if (options_.capacity < 1) throw Error(ErrorCode::usage, "online GP: the capacity must be at least 1");

@@ -115,7 +115,7 @@ ErrorBound uniform_error_bound(const Model& model, double confidence) {
   if (model.basis != BasisFamily::none) refuse("assumes a zero-mean GP prior; this model has an explicit basis");
   if (!model.has_variance()) refuse("needs the model's variances (fitted without --no-variance)");
   for (const auto& o : model.provenance.outputs) {
-    if (o.correlated_noise_time_scale > 0.0) refuse("assumes independent noise; output '" + o.name + "' was fitted with noise correlated in time");
+    if (o.correlated_noise()) refuse("assumes independent noise; output '" + o.name + "' was fitted with correlated noise");
   }
   const Eigen::Index D = model.input_dim(), N = model.training_rows();
   const auto m = static_cast<double>(model.output_dim());

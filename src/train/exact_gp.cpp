@@ -83,7 +83,8 @@ bool ExactGp::factorize(const Eigen::Ref<const Eigen::VectorXd>& theta, Cholesky
   const double noise = std::exp(theta[noise_index]);
   if (options_.correlated_noise) {
     covariance_ = k;
-    add_correlated_noise(*options_.correlated_noise, theta[noise_index + 1], theta[noise_index + 2], covariance_);
+    add_correlated_noise(*options_.correlated_noise, theta.segment(noise_index + 1, options_.correlated_noise->parameter_count()),
+                         covariance_);
   }
   report = factorize_with_jitter(options_.correlated_noise ? covariance_ : k, noise, factor_, options_.jitter);
   if (!report.ok) {
@@ -137,10 +138,9 @@ LmlEvaluation ExactGp::log_marginal_likelihood(const Eigen::Ref<const Eigen::Vec
         -0.5 * kernel_gradient_contraction(kernel_, theta.head(p), inputs_, factor_, workspace_);
     result.gradient[p] = -0.5 * std::exp(theta[p]) * factor_.diagonal().sum();
     if (options_.correlated_noise) {
-      const CorrelatedNoiseContraction contraction =
-          correlated_noise_contraction(*options_.correlated_noise, theta[p + 1], theta[p + 2], factor_);
-      result.gradient[p + 1] = -0.5 * contraction.variance;
-      result.gradient[p + 2] = -0.5 * contraction.time_scale;
+      const Eigen::Index c = options_.correlated_noise->parameter_count();
+      result.gradient.segment(p + 1, c) =
+          -0.5 * correlated_noise_contraction(*options_.correlated_noise, theta.segment(p + 1, c), factor_);
     }
     if (!result.gradient.allFinite()) {
       result.failure = "gradient is not finite";
@@ -300,10 +300,8 @@ LmlEvaluation ExactGp::loo_log_probability(const Eigen::Ref<const Eigen::VectorX
     result.gradient.head(p) = kernel_gradient_contraction(kernel_, theta.head(p), inputs_, factor_, workspace_);
     result.gradient[p] = std::exp(theta[p]) * factor_.diagonal().sum();
     if (options_.correlated_noise) {
-      const CorrelatedNoiseContraction contraction =
-          correlated_noise_contraction(*options_.correlated_noise, theta[p + 1], theta[p + 2], factor_);
-      result.gradient[p + 1] = contraction.variance;
-      result.gradient[p + 2] = contraction.time_scale;
+      const Eigen::Index c = options_.correlated_noise->parameter_count();
+      result.gradient.segment(p + 1, c) = correlated_noise_contraction(*options_.correlated_noise, theta.segment(p + 1, c), factor_);
     }
     if (!result.gradient.allFinite()) {
       result.failure = "gradient is not finite";

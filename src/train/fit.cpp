@@ -181,6 +181,16 @@ double physical_memory_bytes() {
   return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0.0;
 }
 
+// Correlated noise over rows with these times and run labels (either may be empty): without times,
+// the row numbers stand for them, so that only the labels cut recordings.
+std::shared_ptr<const CorrelatedNoise> correlated_noise_over(const Eigen::VectorXd& time, const Eigen::VectorXd& labels, bool in_time,
+                                                             bool run_offset) {
+  const Eigen::Index rows = std::max(time.size(), labels.size());
+  const Eigen::VectorXd t =
+      time.size() > 0 ? time : Eigen::VectorXd::LinSpaced(rows, 0.0, static_cast<double>(std::max<Eigen::Index>(rows - 1, 0)));
+  return std::make_shared<const CorrelatedNoise>(correlated_noise_of(t, labels, in_time, run_offset));
+}
+
 // Correlated noise's default bounds: its variance up to the white noise's limit; its time scale from
 // half the rows' usual step (below it C is white) to ten times the longest run.
 std::vector<ParameterBounds> correlated_noise_bounds(const CorrelatedNoise& noise) {
@@ -192,24 +202,43 @@ std::vector<ParameterBounds> correlated_noise_bounds(const CorrelatedNoise& nois
   return {{1e-6, 10.0}, {0.5 * noise.runs.step, std::max(10.0 * longest, noise.runs.step)}};
 }
 
+// The default bounds of the correlated noise's parameters, by name, in its order (correlated_noise.hpp).
+std::vector<std::pair<const char*, ParameterBounds>> correlated_noise_defaults(const CorrelatedNoise& noise) {
+  std::vector<std::pair<const char*, ParameterBounds>> defaults;
+  if (noise.in_time) {
+    const std::vector<ParameterBounds> b = correlated_noise_bounds(noise);
+    defaults = {{kCorrelatedNoiseVarianceName, b[0]}, {kCorrelatedNoiseTimeScaleName, b[1]}};
+  }
+  // An offset's variance up to the white noise's limit, like C_t's.
+  if (noise.run_offset) defaults.emplace_back(kRunOffsetVarianceName, ParameterBounds{1e-6, 10.0});
+  return defaults;
+}
+
 ParameterSetup make_parameter_setup(const Dataset& data, const FitOptions& options) {
   ParameterSetup setup;
   setup.kernel = Kernel::parse(options.kernel, static_cast<int>(data.input_dim()));
   setup.names = gp_parameter_names(setup.kernel);
   std::map<std::string, ParameterBounds> kernel_bounds = options.bounds;
   std::vector<ParameterBounds> noise_bounds;
-  if (options.noise == FitOptions::Noise::ornstein_uhlenbeck) {
-    if (data.time.size() == 0) {
-      throw Error(ErrorCode::usage, "FitOptions::noise ou needs the rows' times (a time column)");
+  const bool in_time = options.noise == FitOptions::Noise::ornstein_uhlenbeck, run_offset = fits_run_offset(options);
+  if (in_time && data.time.size() == 0) {
+    throw Error(ErrorCode::usage, "FitOptions::noise ou needs the rows' times (a time column)");
+  }
+  if (run_offset && data.time.size() == 0 && data.run_labels.size() == 0) {
+    throw Error(ErrorCode::usage, "FitOptions::rigid_body.torque_offset run needs the rows' runs (a run or a time column)");
+  }
+  if (in_time || run_offset) {
+    setup.correlated_noise = correlated_noise_over(data.time, data.run_labels, in_time, run_offset);
+    // With one run the offset's spread and the joint's offset column are one and the same.
+    if (run_offset && setup.correlated_noise->recordings.runs.size() < 2) {
+      throw Error(ErrorCode::usage, "FitOptions::rigid_body.torque_offset run needs rows of two or more runs (these are one run): "
+                                    "use joint");
     }
-    setup.correlated_noise = std::make_shared<const CorrelatedNoise>(correlated_noise_of(data.time, data.run_labels));
-    const std::vector<ParameterBounds> defaults = correlated_noise_bounds(*setup.correlated_noise);
-    const char* names[] = {kCorrelatedNoiseVarianceName, kCorrelatedNoiseTimeScaleName};
-    for (std::size_t i = 0; i < 2; ++i) {
-      const auto given = kernel_bounds.find(names[i]);
-      noise_bounds.push_back(given != kernel_bounds.end() ? given->second : defaults[i]);
+    for (const auto& [name, bounds] : correlated_noise_defaults(*setup.correlated_noise)) {
+      const auto given = kernel_bounds.find(name);
+      noise_bounds.push_back(given != kernel_bounds.end() ? given->second : bounds);
       if (given != kernel_bounds.end()) kernel_bounds.erase(given);
-      setup.names.emplace_back(names[i]);
+      setup.names.emplace_back(name);
     }
   }
   check_known_names(keys_of(options.priors), setup.names, "FitOptions::priors");
@@ -237,12 +266,16 @@ std::vector<Eigen::VectorXd> make_starts(const ParameterSetup& setup, const Eige
   // The kernel's and the noise's; then correlated noise's, if any.
   const Eigen::Index own = setup.kernel.parameter_count() + 1;
   starts.push_back(data_driven_start(setup.kernel, z_low, z_high, y_variance, setup.lower.head(own), setup.upper.head(own)));
-  if (setup.correlated_noise) {
-    // A tenth of the targets' variance, correlated over ten steps.
-    const Eigen::Index p = own;
-    starts[0].conservativeResize(p + 2);
-    starts[0][p] = std::log(0.1 * (y_variance > 0.0 ? y_variance : 1.0));
-    starts[0][p + 1] = std::log(10.0 * setup.correlated_noise->runs.step);
+  if (const auto& c = setup.correlated_noise) {
+    // A tenth of the targets' variance, correlated over ten steps; an offset of a tenth too.
+    Eigen::Index p = own;
+    const double tenth = std::log(0.1 * (y_variance > 0.0 ? y_variance : 1.0));
+    starts[0].conservativeResize(p + c->parameter_count());
+    if (c->in_time) {
+      starts[0][p++] = tenth;
+      starts[0][p++] = std::log(10.0 * c->runs.step);
+    }
+    if (c->run_offset) starts[0][p] = tenth;
     starts[0] = starts[0].cwiseMax(setup.lower).cwiseMin(setup.upper);
   }
   for (std::size_t i = 0; i < setup.names.size(); ++i) {
@@ -274,8 +307,13 @@ FitOptions::Noise noise_from_name(const std::string& name) {
   throw Error(ErrorCode::usage, "unknown noise '" + name + "' (expected white or ou)");
 }
 
-Dataset rows_for_fit(Dataset data, FitOptions::Noise noise) {
-  return noise == FitOptions::Noise::ornstein_uhlenbeck ? data : without_time(std::move(data));
+bool fits_run_offset(const FitOptions& options) {
+  return options.basis == BasisFamily::rbd && options.rigid_body.torque_offset == RigidBodyBasisOptions::TorqueOffset::run;
+}
+
+Dataset rows_for_fit(Dataset data, const FitOptions& options) {
+  const bool timed = options.noise == FitOptions::Noise::ornstein_uhlenbeck || fits_run_offset(options);
+  return timed ? data : without_time(std::move(data));
 }
 
 FitOptions with_noise(FitOptions options, FitOptions::Noise noise) {
@@ -786,16 +824,18 @@ FitPlan plan_fit(const Dataset& data, const FitOptions& options, const RowSplit&
   plan.setup = make_parameter_setup(data, options);
   std::tie(plan.method, plan.method_reason) = choose_method(n, options, plan.setup.kernel);
   if (options.objective == FitOptions::Objective::loo) require_exact_gp(plan.method, "FitOptions::objective loo");
-  if (options.noise == FitOptions::Noise::ornstein_uhlenbeck) {
+  if (plan.setup.correlated_noise) {
+    const std::string what = options.noise == FitOptions::Noise::ornstein_uhlenbeck ? "FitOptions::noise ou"
+                                                                                     : "FitOptions::rigid_body.torque_offset run";
     if (plan.method != ModelMethod::exact) {
-      throw Error(ErrorCode::usage, std::string("FitOptions::noise ou needs the exact method, which keeps every row's time (method ") +
+      throw Error(ErrorCode::usage, what + " needs the exact method, which keeps every row's time and run (method " +
                                         method_name(plan.method) + (options.method ? "" : ", chosen for the row count") +
                                         "): use FitOptions::method exact, or fewer rows");
     }
     // A row's neighbours in time would predict its correlated noise, which prediction leaves out.
     if (options.objective == FitOptions::Objective::loo) {
-      throw Error(ErrorCode::usage, "FitOptions::noise ou is fitted by objective lml: leave-one-out would predict each row from its "
-                                    "neighbours' correlated noise");
+      throw Error(ErrorCode::usage, what + " is fitted by objective lml: leave-one-out would predict each row from its "
+                                           "neighbours' correlated noise");
     }
   }
   plan.rbd = options.basis == BasisFamily::rbd;
@@ -959,9 +999,10 @@ void learn_coulomb_on_subsets(const Dataset& fitted, const FitPlan& plan, const 
   FitOptions quiet = options;
   quiet.progress = nullptr;
   detail::FitParameters setup = plan.setup;  // with correlated noise, over the subset's times
-  if (setup.correlated_noise) {
-    setup.correlated_noise = std::make_shared<const CorrelatedNoise>(correlated_noise_of(
-        fitted.time(picked), fitted.run_labels.size() > 0 ? Eigen::VectorXd(fitted.run_labels(picked)) : Eigen::VectorXd()));
+  if (const auto& c = setup.correlated_noise) {
+    setup.correlated_noise = correlated_noise_over(
+        fitted.time.size() > 0 ? Eigen::VectorXd(fitted.time(picked)) : Eigen::VectorXd(),
+        fitted.run_labels.size() > 0 ? Eigen::VectorXd(fitted.run_labels(picked)) : Eigen::VectorXd(), c->in_time, c->run_offset);
   }
   std::vector<std::unique_ptr<FitObjective>> objectives;
   std::vector<Eigen::VectorXd> points;
@@ -1071,6 +1112,10 @@ void finish_output(std::size_t o, const Dataset& fitted, const FitPlan& plan, co
   report_bounds(plan.setup, fit.report.log_parameters, in.z_low, in.z_high, fitted.input_names, fit.report);
   fit.model.target_mean = in.target_standardization[o].mean[0];
   fit.model.target_scale = in.target_standardization[o].scale[0];
+  if (plan.setup.correlated_noise && plan.setup.correlated_noise->run_offset) {
+    const Eigen::VectorXd& theta = fit.report.log_parameters;
+    fit.report.run_offset_sd = std::exp(0.5 * theta[theta.size() - 1]) * fit.model.target_scale;
+  }
   if (plan.shared_basis) keep_basis_columns(in.columns[o], fit.model);
   fit.model.basis_joint = plan.rbd ? in.rigid_body.output_joint[o] : 0;
   fit.model.basis_columns = in.columns[o];
@@ -1118,10 +1163,13 @@ void write_provenance(const Dataset& data, const FitPlan& plan, const FitOptions
     o.log_marginal_likelihood = r.log_marginal_likelihood;
     o.loo_log_probability = r.loo_log_probability;
     o.best_start = r.best_start;
-    if (plan.setup.correlated_noise) {
-      const Eigen::Index n = r.log_parameters.size();
-      o.correlated_noise_variance = std::exp(r.log_parameters[n - 2]);
-      o.correlated_noise_time_scale = std::exp(r.log_parameters[n - 1]);
+    if (const auto& c = plan.setup.correlated_noise) {
+      const Eigen::Index n = r.log_parameters.size(), first = n - c->parameter_count();
+      if (c->in_time) {
+        o.correlated_noise_variance = std::exp(r.log_parameters[first]);
+        o.correlated_noise_time_scale = std::exp(r.log_parameters[first + 1]);
+      }
+      if (c->run_offset) o.run_offset_variance = std::exp(r.log_parameters[n - 1]);
     }
   }
 }

@@ -100,10 +100,13 @@ class ExactObjective final : public FitObjective {
     OutputModel out;
     out.kernel = gp_.kernel();
     // The predictor's parameters: the kernel's, then the noise of a new observation, which with
-    // correlated noise is s_n^2 + s_c^2 (correlated_noise.hpp).
+    // correlated noise is s_n^2 + s_c^2 + s_b^2 (correlated_noise.hpp).
     const Eigen::Index noise = gp_.kernel().parameter_count();
     out.log_parameters = theta.head(noise + 1);
-    if (gp_.options().correlated_noise) out.log_parameters[noise] = std::log(std::exp(theta[noise]) + std::exp(theta[noise + 1]));
+    if (const auto& c = gp_.options().correlated_noise) {
+      out.log_parameters[noise] =
+          std::log(std::exp(theta[noise]) + correlated_noise_variance(*c, theta.segment(noise + 1, c->parameter_count())));
+    }
     out.alpha = std::move(posterior.alpha);
     if (keep_variance) out.cholesky = std::move(posterior.cholesky);
     out.jitter = posterior.jitter;

@@ -60,6 +60,7 @@ json output_fit_report_to_json(const OutputFitReport& r, const std::string& opti
           {"basis_units", r.basis_units},
           {"coulomb_velocity", std::isfinite(r.coulomb_velocity) ? json(r.coulomb_velocity) : json(nullptr)},
           {"coulomb_velocity_learned", r.coulomb_velocity_learned},
+          {"run_offset_sd", std::isfinite(r.run_offset_sd) ? json(r.run_offset_sd) : json(nullptr)},
           {"log_marginal_likelihood", r.log_marginal_likelihood},
           {"loo_log_probability", r.loo_log_probability},
           {"log_prior", r.log_prior},

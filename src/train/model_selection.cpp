@@ -77,7 +77,7 @@ SelectedFit select_by_blocks(const Dataset& data, const FitOptions& options, con
     if (kernels.empty()) continue;
     FitOptions base = with_noise(options, noise);
     base.progress = nullptr;
-    CrossValidationResult cv = cross_validate(rows_for_fit(data, noise), kernels, base, folds, cv_options);
+    CrossValidationResult cv = cross_validate(rows_for_fit(data, base), kernels, base, folds, cv_options);
     for (std::size_t k = 0; k < which.size(); ++k) scored[which[k]] = std::move(cv.kernels[k]);
   }
 
@@ -110,7 +110,7 @@ SelectedFit select_by_blocks(const Dataset& data, const FitOptions& options, con
     if (!used[c]) continue;
     FitOptions candidate = with_noise(options, candidates[c].noise);
     candidate.kernel = candidates[c].kernel;
-    fits[c] = fit_gp(rows_for_fit(data, candidate.noise), candidate);
+    fits[c] = fit_gp(rows_for_fit(data, candidate), candidate);
     seconds += fits[c].seconds;
   }
   const std::size_t first = out.selection.outputs.front().chosen;

@@ -42,7 +42,7 @@ SeriesFitResult fit_series(const Dataset& data, const FitOptions& options, const
     out.fit = std::move(selected.fit);
     out.selection = std::move(selected.selection);
   } else {
-    out.fit = fit_gp(rows_for_fit(rows, options.noise), options);
+    out.fit = fit_gp(rows_for_fit(rows, options), options);
   }
 
   runtime::Provenance& prov = out.fit.model.provenance;

@@ -23,7 +23,7 @@ void cut_block(const Eigen::Ref<const Eigen::VectorXd>& time, Eigen::Index begin
   for (Eigen::Index i = begin + 1; i < end; ++i) {
     if (time[i] > time[i - 1]) steps.push_back(time[i] - time[i - 1]);
   }
-  const double limit = gap_factor * median(std::move(steps));
+  const double limit = std::isinf(gap_factor) ? gap_factor : gap_factor * median(std::move(steps));
   Eigen::Index start = begin;
   for (Eigen::Index i = begin + 1; i < end; ++i) {
     const double step = time[i] - time[i - 1];
@@ -43,7 +43,7 @@ TimeRuns time_runs(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::R
   if (labels.size() != 0 && labels.size() != n) {
     throw Error(ErrorCode::usage, "time_runs: " + std::to_string(labels.size()) + " run labels for " + std::to_string(n) + " rows");
   }
-  if (!(gap_factor > 1.0) || !std::isfinite(gap_factor)) throw Error(ErrorCode::usage, "time_runs: the gap factor must be above 1");
+  if (!(gap_factor > 1.0)) throw Error(ErrorCode::usage, "time_runs: the gap factor must be above 1");
   if (!time.allFinite()) throw Error(ErrorCode::usage, "time_runs: the time column is not finite everywhere");
   TimeRuns result;
   Eigen::Index begin = 0;

@@ -164,9 +164,31 @@ json_check "$work/rbd_shared.json" 'd["rigid_body"]["coulomb_velocity"][0] == d[
 expect 2 "coulomb-velocity 'joint' is not learn, learn:V0, shared, shared:V0 or a velocity V > 0" -- "$gp_fit" "${rbd[@]}" \
   --basis rbd --urdf "$urdf" --coulomb-velocity joint --out "$work/a.json"
 expect 2 "coulomb-velocity 'learn:-1'" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" --coulomb-velocity learn:-1 --out "$work/a.json"
-expect 2 'torque-offset run \(an offset per run\) is not built yet' -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" \
-  --torque-offset run --out "$work/a.json"
-expect 2 "torque-offset must be joint or none, got 'joints'" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" \
+# --torque-offset run: an offset per run around the joint's, its spread fitted and recorded. It
+# needs two or more runs (a --run column or a time that goes back) and the exact method.
+awk -F, 'NR==1 {print; next} NR==2 {print $0 ",run"; next} {print $0 "," (NR < 66 ? 1 : 2)}' "$work/planar2_125.csv" \
+  > "$work/planar2_runs.csv"
+runs=(--data "$work/planar2_runs.csv" --inputs q_1,q_2,dq_1,dq_2,ddq_1,ddq_2 --outputs residual_1,residual_2 --restarts 0
+      --basis rbd --urdf "$urdf" --torque-offset run)
+expect 0 'offset sd between runs' -- "$gp_fit" "${runs[@]}" --run run --out "$work/rbd_runs.json"
+json=$("$gp_fit" "${runs[@]}" --run run --json --quiet --out "$work/rbd_runs.json") || fail "gp-fit --torque-offset run exited $?"
+python3 - "$json" "$work/rbd_runs.json" <<'PY' || fail "gp-fit --torque-offset run: the offset's spread is not reported and recorded"
+import json, math, sys
+r, m = json.loads(sys.argv[1]), json.load(open(sys.argv[2]))
+for o, p in zip(r["outputs"], m["provenance"]["outputs"]):
+    v = o["hyperparameters"]["run_offset_variance"]
+    assert math.isclose(p["run_offset"]["variance"], v, rel_tol=1e-12), (p, v)
+    assert o["run_offset_sd"] > 0, o
+    assert "tau0_" + o["name"].replace("residual_", "joint") in [b["column"] for b in o["basis"]], o["basis"]
+PY
+expect 2 "torque-offset run needs rows of two or more runs \(these are one run\)" -- "$gp_fit" "${rbd[@]}" --basis rbd \
+  --urdf "$urdf" --torque-offset run --out "$work/a.json"
+expect 2 "torque-offset run needs the rows' runs \(a run or a time column\)" -- "$gp_fit" "${runs[@]}" --time none \
+  --out "$work/a.json"
+expect 2 "torque-offset run needs the exact method" -- "$gp_fit" "${runs[@]}" --run run --method vfe --inducing 20 \
+  --out "$work/a.json"
+[ -e "$work/a.json" ] && fail "a refused --torque-offset run left a model file"
+expect 2 "torque-offset must be joint, run or none, got 'joints'" -- "$gp_fit" "${rbd[@]}" --basis rbd --urdf "$urdf" \
   --torque-offset joints --out "$work/a.json"
 expect 2 '--basis rbd needs --urdf' -- "$gp_fit" "${rbd[@]}" --basis rbd --out "$work/a.json"
 expect 2 '--urdf belongs to --basis rbd' -- "$gp_fit" "${rbd[@]}" --urdf "$urdf" --out "$work/a.json"

@@ -3,8 +3,9 @@
 Savitzky-Golay accelerations) then gp-fit with the rbd basis of
 datasets/urdf/baxter_left_arm.urdf, trained on trajectories 1-8 and tested on 9-10. Compares the
 basis as it was (a fixed Coulomb velocity of 0.01 rad/s, no torque offset), with the offset
-column, and with the defaults (each joint's v_c learned, the offset column), and prints each
-joint's learned v_c and offset.
+column, with the defaults (each joint's v_c learned, the offset column) and with an offset per
+run (--torque-offset run over the eight training runs), and prints each joint's learned v_c, its
+offset and the offset's sd between runs.
 
 Reads ../shared/data/baxter/baxter_trajectories.csv (beside the repository; not part of it) and
 says so and exits 0 when it is absent. The log's columns are in the joint order e0, e1, s0, s1,
@@ -28,6 +29,7 @@ VARIANTS = {
     "fixed 0.01, no offset": ["--coulomb-velocity", "0.01", "--torque-offset", "none"],
     "fixed 0.01, offset": ["--coulomb-velocity", "0.01"],
     "learned, offset (default)": [],
+    "learned, offset per run": ["--torque-offset", "run", "--run", "run"],
 }
 
 
@@ -77,6 +79,8 @@ def main():
     header, runs = split_runs(residuals)
     if len(runs) != 10:
         raise SystemExit(f"baxter_friction: expected 10 runs in {residuals}, found {len(runs)}")
+    header = header + ["run"]  # numbered from 1, for --torque-offset run
+    runs = [[row + [str(k + 1)] for row in run] for k, run in enumerate(runs)]
     train = [r for run in runs[:8] for r in run][::args.every]
     test = [r for run in runs[8:] for r in run][::4]
     train_csv, test_csv = os.path.join(args.work, "train.csv"), os.path.join(args.work, "test.csv")
@@ -96,8 +100,9 @@ def main():
         report = json.loads(subprocess.run([tool(args.build, "gp-eval"), "--model", model, "--data", test_csv, "--no-report",
                                             "--json"], check=True, capture_output=True, text=True).stdout)
         results[name] = (fit, report)
-    print("| joint | " + " | ".join(f"{n}: SMSE (MSLL), coverage 2 sigma" for n in VARIANTS) + " | learned v_c [rad/s] | offset [N m] |")
-    print("|---" * (len(VARIANTS) + 3) + "|")
+    print("| joint | " + " | ".join(f"{n}: SMSE (MSLL), coverage 2 sigma" for n in VARIANTS) +
+          " | learned v_c [rad/s] | offset [N m] | sd between runs [N m] |")
+    print("|---" * (len(VARIANTS) + 4) + "|")
     for j, output in enumerate(outputs.split(",")):
         cells = []
         for name in VARIANTS:
@@ -106,8 +111,9 @@ def main():
         learned = results["learned, offset (default)"][0]["outputs"][j]
         offset = [b for b in learned["basis"] if b["column"].startswith("tau0_")]
         offset_text = f"{offset[0]['mean']:+.3f} +- {offset[0]['sd']:.3f}" if offset else "(not identifiable)"
+        spread = results["learned, offset per run"][0]["outputs"][j]["run_offset_sd"]
         print(f"| {output.removeprefix('residual_')} | " + " | ".join(cells) +
-              f" | {learned['coulomb_velocity']:.4f} | {offset_text} |", flush=True)
+              f" | {learned['coulomb_velocity']:.4f} | {offset_text} | {spread:.3f} |", flush=True)
     return 0
 
 

@@ -79,7 +79,9 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
                  "every joint), or a fixed V")
       ->capture_default_str();
   app.add_option("--torque-offset", f.torque_offset,
-                 "--basis rbd: joint (a constant torque column per joint, the sensor's offset, in N m) or none")
+                 "--basis rbd: joint (a constant torque column per joint, the sensor's offset, in N m), run (that "
+                 "column, the mean over runs, and an offset per run around it, fitted as a random effect with the "
+                 "exact method: needs --run or --time) or none")
       ->capture_default_str();
   app.add_option("--basis-inputs", f.basis_inputs,
                  "--basis rbd: the inputs of each joint, base to tip, as q=a,b;dq=c,d;ddq=e,f (default: by name, "

@@ -548,7 +548,7 @@ void load_job(const Arguments& args, CvJob& job) {
   if (job.timed) {
     job.folds = gpcomp::train::guard_folds(std::move(job.folds), job.data.time,
                                            gpcomp::train::time_runs(job.data.time, job.data.run_labels), job.guard);
-    job.data = gpcomp::train::rows_for_fit(std::move(job.data), job.base.noise);
+    job.data = gpcomp::train::rows_for_fit(std::move(job.data), job.base);
   }
   job.data_sha256 = gpcomp::runtime::sha256_file_hex(job.data_path);
 }

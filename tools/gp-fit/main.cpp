@@ -311,6 +311,10 @@ void print_output(const gpcomp::train::FitResult& fit, const gpcomp::train::Outp
     std::cout << "  " << std::setw(28) << "Coulomb velocity v_c" << std::scientific << std::setprecision(4)
               << r.coulomb_velocity << std::fixed << (r.coulomb_velocity_learned ? " (learned)\n" : " (fixed)\n");
   }
+  if (std::isfinite(r.run_offset_sd)) {
+    std::cout << "  " << std::setw(28) << "offset sd between runs" << std::scientific << std::setprecision(4) << r.run_offset_sd
+              << std::fixed << " (output units, around the tau0 column)\n";
+  }
   std::cout << std::right;
 }
 

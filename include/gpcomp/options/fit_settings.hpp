@@ -39,7 +39,9 @@ struct FitSettings {
   // v_c of the Coulomb columns: "learn" (by the LML, per joint, from 0.01), "learn:V0" (from V0),
   // "shared" or "shared:V0" (one for every joint), or a fixed "V" (> 0) [rad/s or m/s].
   std::string coulomb_velocity = "learn";
-  std::string torque_offset = "joint";  // joint (a constant column per joint) or none
+  // joint (a constant column per joint), run (that column and an offset per run, the exact GP's
+  // random effect: needs a run or time column) or none
+  std::string torque_offset = "joint";
   std::string basis_inputs;            // q=a,b;dq=c,d;ddq=e,f (parse_basis_inputs)
   std::string basis_share = "outputs"; // outputs or none
 };

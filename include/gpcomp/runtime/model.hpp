@@ -69,6 +69,12 @@ struct OutputProvenance {
   // 0: white noise.
   double correlated_noise_variance = 0.0;
   double correlated_noise_time_scale = 0.0;
+  // A per-run offset, in the training covariance only: its variance s_b^2 (standardised units;
+  // part of the stored noise variance). 0: none.
+  double run_offset_variance = 0.0;
+  // Whether the training covariance held noise correlated between rows (either term above),
+  // which the stored factor keeps and a window of new rows cannot extend.
+  bool correlated_noise() const { return correlated_noise_time_scale > 0.0 || run_offset_variance > 0.0; }
 };
 
 struct Provenance {

@@ -24,7 +24,8 @@
 //   provenance {tool, command_line?, fitted_at, kernel, objective, optimizer, restarts, seed, method,
 //               dataset {source, rows, sha256?, inputs?, outputs?}, outputs [{name,
 //               log_marginal_likelihood, loo_log_probability, best_start, selection? {candidates
-//               [{name, kernel, nlpd}], chosen}, correlated_noise? {variance, time_scale}}], inducing? {count, initialisation, optimized},
+//               [{name, kernel, nlpd}], chosen}, correlated_noise? {variance, time_scale},
+//               run_offset? {variance}}], inducing? {count, initialisation, optimized},
 //               subset? {rows, selection}, thinning? {spacing, rows}, selection? {blocks, guard},
 //               cross_validation? {folds, scheme, cv_msll, cv_smse}}: Provenance (model.hpp). Reading takes the members it
 //               knows and skips others (older files wrote it free-form).

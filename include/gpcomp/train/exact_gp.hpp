@@ -9,7 +9,7 @@
 // kernel term (kernel_matrix.hpp); for the noise, dKy/dlog s_n^2 = s_n^2 I gives -1/2 s_n^2 tr W.
 // The jitter starts at zero and grows only if the factorisation fails (cholesky.hpp).
 // With correlated noise C (ExactGpOptions::correlated_noise), Ky = K + C + (s_n^2 + jitter) I and
-// its two log-parameters follow the noise's, their gradients contracted against the same W.
+// its log-parameters follow the noise's, their gradients contracted against the same W.
 //
 // With explicit basis columns H (N x p, basis.hpp), beta ~ N(0, B) integrated out (R&W sec. 2.7):
 //   A     = B^-1 + H^T Ky^-1 H = R R^T,   c = H^T alpha,   beta_mean = A^-1 c
@@ -59,8 +59,8 @@ struct ExactGpOptions {
   JitterPolicy jitter;
   BasisPrior basis_prior;  // used when the GP has basis columns
   int threads = 0;  // for the O(N^2) kernel passes; 0 = all hardware threads
-  // Noise correlated in time (correlated_noise.hpp), shared and immutable; none when null. Its
-  // two log-parameters follow the noise's: theta = (kernel, log s_n^2, log s_c^2, log l_c).
+  // Noise correlated within a run (correlated_noise.hpp), shared and immutable; none when null.
+  // Its log-parameters follow the noise's: theta = (kernel, log s_n^2, CorrelatedNoise's).
   std::shared_ptr<const CorrelatedNoise> correlated_noise;
 };
 
@@ -101,8 +101,10 @@ class ExactGp {
           Eigen::MatrixXd basis = {});
 
   const runtime::Kernel& kernel() const { return kernel_; }
-  // The kernel's, the noise's and, with correlated noise, its two.
-  Eigen::Index parameter_count() const { return kernel_.parameter_count() + 1 + (options_.correlated_noise ? 2 : 0); }
+  // The kernel's, the noise's and, with correlated noise, its own.
+  Eigen::Index parameter_count() const {
+    return kernel_.parameter_count() + 1 + (options_.correlated_noise ? options_.correlated_noise->parameter_count() : 0);
+  }
   Eigen::Index rows() const { return inputs_.rows(); }
   const Eigen::MatrixXd& inputs() const { return inputs_; }
   const Eigen::VectorXd& targets() const { return targets_; }

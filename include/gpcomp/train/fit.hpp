@@ -104,6 +104,11 @@ struct FitOptions {
   // (correlated_noise.hpp), with the parameters correlated_noise_variance and
   // correlated_noise_time_scale [s]. Exact method only; left out at prediction, where the model's
   // noise variance is s_n^2 + s_c^2.
+  // With basis rbd and RigidBodyBasisOptions::TorqueOffset::run, the training covariance also
+  // holds a per-run offset, s_b^2 inside one recording (Dataset::run_labels, or where the time
+  // goes back), with the parameter run_offset_variance: the joint's offset column is the mean over
+  // runs and s_b the spread between them. Exact method only; left out at prediction, where it is
+  // part of the model's noise variance.
   enum class Noise { white, ornstein_uhlenbeck };
   Noise noise = Noise::white;
   OptimizerSettings optimizer;
@@ -147,6 +152,9 @@ struct OutputFitReport {
   // learned it (RigidBodyBasisOptions::coulomb); NaN without the rbd basis.
   double coulomb_velocity = std::numeric_limits<double>::quiet_NaN();
   bool coulomb_velocity_learned = false;
+  // TorqueOffset::run: s_b, the sd of the offset between runs, in the output's units (N m);
+  // NaN otherwise.
+  double run_offset_sd = std::numeric_limits<double>::quiet_NaN();
   Eigen::VectorXd log_parameters;            // best, standardised units
   // Of the standardised data at the best start. With the rbd basis shared across outputs it is
   // log p(y_o | the other outputs): these do not add up to the joint LML, which the stop reason
@@ -210,10 +218,14 @@ FitOptions::Objective objective_from_name(const std::string& name);
 const char* noise_name(FitOptions::Noise noise);
 FitOptions::Noise noise_from_name(const std::string& name);
 
-// The rows as a fit with `noise` needs them: with their times and run labels for
-// ornstein_uhlenbeck, without them for white noise (given times, fit_gp measures the residual's
-// autocorrelation for its report, which a caller that already measured it does not need).
-Dataset rows_for_fit(Dataset data, FitOptions::Noise noise);
+// Whether the fit has a per-run offset: basis rbd with RigidBodyBasisOptions::TorqueOffset::run.
+bool fits_run_offset(const FitOptions& options);
+
+// The rows as a fit with `options` needs them: with their times and run labels for noise
+// ornstein_uhlenbeck or a per-run offset, without them otherwise (given times, fit_gp measures the
+// residual's autocorrelation for its report, which a caller that already measured it does not
+// need).
+Dataset rows_for_fit(Dataset data, const FitOptions& options);
 
 // `options` with `noise`; for white noise without the bounds, priors and initial values of the
 // correlated noise's parameters (correlated_noise.hpp), which a white-noise fit does not have.

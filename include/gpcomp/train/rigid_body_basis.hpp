@@ -35,8 +35,10 @@ struct RigidBodyBasisOptions {
   // learn: each joint's v_c maximises the LML with the hyperparameters; shared: one v_c for every
   // joint, by the evidence of all outputs (fit.hpp says how); fixed: as given.
   enum class CoulombVelocity { learn, shared, fixed } coulomb = CoulombVelocity::learn;
-  // joint: a constant column per joint, the torque sensor's offset (tau0_<joint>); none: no offset.
-  enum class TorqueOffset { joint, none } torque_offset = TorqueOffset::joint;
+  // joint: a constant column per joint, the torque sensor's offset (tau0_<joint>); none: no
+  // offset; run: that column, the offset's mean over runs, and an offset per run around it, a
+  // random effect in the exact GP's training covariance (fit.hpp, correlated_noise.hpp).
+  enum class TorqueOffset { joint, none, run } torque_offset = TorqueOffset::joint;
   struct Inputs {                  // the model inputs of each joint, base to tip; empty: by name
     std::vector<std::string> q, dq, ddq;
   } inputs;

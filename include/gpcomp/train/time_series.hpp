@@ -31,7 +31,8 @@ struct TimeRuns {
   double step = 0.0;          // the median step inside runs [s]; 0 when every run has one row
 };
 
-// `labels` may be empty (no run column); otherwise one value per row. gap_factor > 1.
+// `labels` may be empty (no run column); otherwise one value per row. gap_factor > 1; infinity
+// cuts no gaps.
 TimeRuns time_runs(const Eigen::Ref<const Eigen::VectorXd>& time, const Eigen::Ref<const Eigen::VectorXd>& labels,
                    double gap_factor = 2.0);
 
