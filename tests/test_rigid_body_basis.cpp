@@ -26,6 +26,7 @@
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/exact_gp.hpp"
 #include "gpcomp/train/fit.hpp"
+#include "gpcomp/train/online_retraining.hpp"
 #include "gpcomp/train/thinning.hpp"
 #include "test_support.hpp"
 
@@ -507,6 +508,11 @@ TEST(RigidBodyBasis, AnOffsetPerRunIsARandomEffectAroundTheJointsOffset) {
                    run.model.provenance.outputs[0].run_offset_variance);
   EXPECT_TRUE(contains(error_message([&] { runtime::OnlineGp online(std::make_shared<const Model>(run.model), {}); },
                                      ErrorCode::usage), "correlated noise"));
+  // Retraining's refits have no runs.
+  RetrainingOptions retraining;
+  retraining.fit = options;
+  EXPECT_TRUE(contains(error_message([&] { Retrainer r(std::make_shared<const Model>(run.model), retraining); }, ErrorCode::usage),
+                       "no offset per run"));
   // It needs the runs, two or more, and the exact method.
   EXPECT_TRUE(contains(error_message([&] { fit_gp(without_time(data), options); }, ErrorCode::usage), "needs the rows' runs"));
   Dataset one_run = data;

@@ -31,6 +31,10 @@ const RetrainingOptions& checked(const RetrainingOptions& options) {
   if (options.fit.noise != FitOptions::Noise::white) {
     throw Error(ErrorCode::usage, "retraining: the refits have no times, so they take white noise (RetrainingOptions::fit.noise)");
   }
+  if (fits_run_offset(options.fit)) {
+    throw Error(ErrorCode::usage, "retraining: the refits have no runs, so they take no offset per run "
+                                  "(RetrainingOptions::fit.rigid_body.torque_offset)");
+  }
   if (options.max_rows > options.online.capacity) {
     throw Error(ErrorCode::usage, "retraining: max rows (" + std::to_string(options.max_rows) +
                                       ") exceeds the online window's capacity (" +
