@@ -3,7 +3,7 @@
 # sanitizer report, a hang or a leak is a finding. Inputs: seeds/<target>/ (written by hand or by
 # make_corpus, kept), corpus/<target>/ (what campaigns found, minimised by tools/fuzz-campaign.sh),
 # regressions/<target>/ (past findings). fuzz/run.sh runs them for a
-# bounded time; docs/testing.md says how to run a campaign.
+# bounded time; docs/development/testing.md says how to run a campaign.
 include(targets.cmake)
 # The training library's prior parser and the options library's parameter values, from their own
 # sources: the fuzz targets need nothing else of them, and building all of them (Eigen-heavy)

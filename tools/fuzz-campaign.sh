@@ -9,7 +9,7 @@
 #   4. copies every finding (crash-*, leak-*, timeout-*, oom-*) into fuzz/regressions/TARGET/,
 #      where the test suite replays it (fuzz_replay.TARGET) until the bug is fixed, and exits 1.
 # Prints a Markdown table (target, minutes, inputs, coverage, corpus before and after) that
-# docs/testing.md keeps for the last campaign; commit the corpus changes with it.
+# docs/development/testing.md keeps for the last campaign; commit the corpus changes with it.
 set -euo pipefail
 shopt -s nullglob  # an empty folder gives no names, not the pattern
 cd "$(dirname "$0")/.."

@@ -33,7 +33,7 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:ha
 echo "== libFuzzer targets"
 # The parsers of untrusted input (fuzz/), with ASan + UBSan, each for 90 s on a copy of its
 # committed corpus and past findings, two at a time; any finding fails the test command (fuzz/run.sh
-# says where its input is). Longer campaigns: tools/fuzz-campaign.sh (docs/testing.md).
+# says where its input is). Longer campaigns: tools/fuzz-campaign.sh (docs/development/testing.md).
 bash fuzz/build.sh build-fuzz
 bash fuzz/run.sh build-fuzz 90
 

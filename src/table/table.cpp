@@ -99,7 +99,7 @@ std::string spelling_note(const std::string& source, const std::vector<ColumnSpe
     note += (k == 0 ? "" : ", ") + respelled[k].requested + (k == 0 ? " read as " : " as ") + respelled[k].found;
   }
   note += " (the spellings q1 and, for one joint, q are deprecated: data sets name per-joint columns "
-          "<quantity>_<joint>, e.g. q_1, residual_1; see docs/cli.md)";
+          "<quantity>_<joint>, e.g. q_1, residual_1; see docs/reference/conventions.md)";
   return note;
 }
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The command-line convention of docs/cli.md, read from every tool's --help: the shared flags with
+# The command-line convention of docs/reference/conventions.md, read from every tool's --help: the shared flags with
 # their one meaning, --out and --report-dir where a tool writes a main file or a report, one
 # version, and the older spellings still working with a one-line note.
 # Usage: conventions_cli.sh GP_FIT GP_CV GP_EVAL GP_SIM GP_RESIDUAL DATASET_DIR WORK_DIR

@@ -1,4 +1,4 @@
-// The flags every gpcomp tool spells and means the same way (docs/cli.md): --out FILE (the main
+// The flags every gpcomp tool spells and means the same way (docs/reference/conventions.md): --out FILE (the main
 // file a tool writes), --report-dir DIR (its report), --quiet, --json, --threads N, --seed S and
 // --version (run_command_line). Each add_* below names the flag and states its meaning once; the
 // caller adds what the flag does in that tool. Older spellings stay accepted through

@@ -7,7 +7,7 @@
 //         [--folds K] [--scheme blocked|random] [--seed S] [--restarts R] [--threads T]
 //         [--optimizer NAME] [--max-iters N] [--method auto|exact|sod|fitc|vfe] [--inducing M]
 //         [--groups COLUMN] [--loo] [--out MODEL] [--report-dir DIR [--no-html]]
-//         [--gnuplot PROGRAM] [--json] [--quiet] [--version]   (docs/cli.md)
+//         [--gnuplot PROGRAM] [--json] [--quiet] [--version]   (docs/reference/conventions.md)
 //
 // --report-dir DIR writes report.json (what --json prints) and report.html: one self-contained
 // page with the ranking table and, per output, the kernels side by side in gnuplot plots inlined

@@ -2,7 +2,7 @@
 //
 //   gp-eval --model MODEL --data TEST.csv [--report-dir DIR] [--json] [--no-report] [--no-html]
 //           [--gnuplot PROGRAM] [--error-bound calibrated:P|uniform:P [--out FILE]] [--quiet] [--version]
-//           (docs/cli.md)
+//           (docs/reference/conventions.md)
 //
 // The model is loaded through the runtime library and scored by gpcomp::train::evaluate
 // (include/gpcomp/train/evaluation.hpp, shared with cross-validation): every row predicted with a

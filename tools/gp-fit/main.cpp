@@ -9,7 +9,7 @@
 //          [--subset random|greedy] [--optimize-inducing] [--block-rows B] [--optimizer NAME]
 //          [--restarts R] [--seed S] [--threads T] [--max-iters N] [--bounds name=lo:hi,...]
 //          [--prior name=lognormal:mu:sigma|gamma:k:rate,...] [--init FILE|name=value,...]
-//          [--out MODEL] [--no-variance] [--json] [--quiet] [--version]   (docs/cli.md)
+//          [--out MODEL] [--no-variance] [--json] [--quiet] [--version]   (docs/reference/conventions.md)
 //   mpirun -np K gp-fit --method vfe|fitc ...   (built with GPCOMP_MPI: the rows split over K
 //          processes, the same model file as one process writes)
 #include <sys/resource.h>

@@ -9,7 +9,7 @@
 //   gp-residual --bag BAG [--topic T ...] [--time-source ...] --out LOG.csv: the bag's table
 //   gp-residual (--log ... | --bag ...) --urdf ROBOT.urdf --check [--json] [--strict] [--min-r2 R]
 //               [--report-dir DIR]: the convention check alone (it is in every summary too)
-//               (docs/cli.md)
+//               (docs/reference/conventions.md)
 //
 // residual = tau - tau_nom(q, dq, ddq), with tau_nom from the URDF chain (KDL recursive
 // Newton-Euler) and missing velocities and accelerations differentiated from the log (see

@@ -10,7 +10,7 @@
 //                [--amplitude A] [--duration S] [--dt S] [--json] [--trace FILE]
 //                [--payload-change T:KG] [--online window:C|sparse|off] [--online-trigger ...]
 //                [--online-forgetting L] [--retrain-every S] [--threads N] [--seed S] [--quiet]
-//   gp-sim --version   (the flags every tool shares: docs/cli.md)
+//   gp-sim --version   (the flags every tool shares: docs/reference/conventions.md)
 //
 // --urdf replaces the controller's analytic nominal model with a URDF chain (gpcomp_dynamics: KDL,
 // root link to the only leaf, gravity (0, 0, -9.81)); the simulated plant stays analytic.

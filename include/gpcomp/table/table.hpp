@@ -2,7 +2,7 @@
 // that gp-sim and gp-residual write, the columns read from a CSV file (csv.hpp), and the tables
 // that train turns into its inputs/outputs view (train::Dataset) are all Tables.
 //
-// Column names follow one convention (docs/cli.md, "Column names of data sets"): a per-joint
+// Column names follow one convention (docs/reference/conventions.md, "Column names of data sets"): a per-joint
 // column is <quantity>_<joint>, where <joint> is the joint's URDF name when the data come from a
 // robot with named joints (gp-residual), else its 1-based number from base to tip (gp-sim):
 // q_1, dq_1, ddq_1, residual_1, tau_1, ... Other columns have plain names (t, trajectory).
@@ -61,7 +61,7 @@ std::optional<std::size_t> find_column(const std::vector<std::string>& names, st
 
 // One line that tells a user the spellings they used or read are deprecated, e.g.
 // "note: data.csv: column q1 read as q_1, residual1 as residual_1 (q1, q and the like are the
-// deprecated spellings of q_1: the tools write <quantity>_<joint>, docs/cli.md)"; empty when
+// deprecated spellings of q_1: the tools write <quantity>_<joint>, docs/reference/conventions.md)"; empty when
 // `respelled` is.
 std::string spelling_note(const std::string& source, const std::vector<ColumnSpelling>& respelled);
 
