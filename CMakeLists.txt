@@ -302,6 +302,9 @@ endif()
 if(GPCOMP_PYTHON)
   add_subdirectory(python)
 endif()
+# The documentation site into build/docs/html (tools/build-docs.sh; the docs group of packages).
+add_custom_target(docs COMMAND bash ${PROJECT_SOURCE_DIR}/tools/build-docs.sh ${PROJECT_BINARY_DIR}
+                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} USES_TERMINAL)
 
 # ---------------------------------------------------------------- install + package config
 # One export set per library, so that a controller can find_package(gpcomp COMPONENTS runtime) on

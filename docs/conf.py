@@ -20,11 +20,13 @@ extensions = ["myst_parser", "sphinx.ext.autodoc", "breathe"]
 myst_heading_anchors = 3
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 exclude_patterns = ["_build"]
-html_theme = "furo"
+html_theme = "sphinx_rtd_theme"
 html_title = f"gpcomp {release}"
 html_static_path = []
 # Offline: no remote fonts, no MathJax (the pages write their formulas as code).
-html_theme_options = {"navigation_with_keys": True}
+html_theme_options = {"navigation_depth": 3}
+# file:// pages cannot fetch the pages' sources for the search summaries.
+html_show_search_summary = False
 
 # The Python API, from the built package (BUILD/python).
 if build:

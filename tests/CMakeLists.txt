@@ -74,6 +74,26 @@ if(GPCOMP_RUN_CLANG_TIDY AND NOT GPCOMP_SANITIZE AND NOT GPCOMP_TSAN AND NOT GPC
   set_tests_properties(lint.function_size PROPERTIES LABELS lint PROCESSORS 2 TIMEOUT 1200)
 endif()
 
+# The documentation site, in the Release build with the tools and the Python package: its build
+# (tools/build-docs.sh: sphinx-build -W), its flags against the tools' --help, the runnable blocks
+# of the getting-started and how-to pages, and the site in headless Chromium. Skipped (77) where
+# the docs packages (tools/install-deps.sh docs) or Chromium are not installed.
+if(GPCOMP_BUILD_TOOLS AND GPCOMP_PYTHON AND NOT GPCOMP_SANITIZE AND NOT GPCOMP_TSAN AND NOT GPCOMP_BUILD_FUZZERS)
+  set(docs_site ${CMAKE_CURRENT_BINARY_DIR}/docs_site)
+  add_test(NAME docs.build COMMAND ${CMAKE_COMMAND} -E env GPCOMP_DOCS_DIR=${docs_site}
+           bash ${PROJECT_SOURCE_DIR}/tools/build-docs.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties(docs.build PROPERTIES FIXTURES_SETUP docs_site SKIP_RETURN_CODE 77 TIMEOUT 600)
+  add_test(NAME docs.flags COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/docs/check_flags.py --build ${PROJECT_BINARY_DIR})
+  add_test(NAME docs.runnable_blocks
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/docs/run_blocks.py --build ${PROJECT_BINARY_DIR}
+                   --work ${CMAKE_CURRENT_BINARY_DIR}/docs_blocks ${PROJECT_SOURCE_DIR}/docs/getting-started
+                   ${PROJECT_SOURCE_DIR}/docs/how-to)
+  set_tests_properties(docs.runnable_blocks PROPERTIES TIMEOUT 900)
+  add_test(NAME docs.chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/docs_chromium.sh ${docs_site}/html
+                                      ${CMAKE_CURRENT_BINARY_DIR}/docs_chromium)
+  set_tests_properties(docs.chromium PROPERTIES FIXTURES_REQUIRED docs_site SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
+
 # Command-line behaviour of the tools.
 if(GPCOMP_BUILD_TOOLS)
   add_test(NAME cli.gp_fit

@@ -16,7 +16,8 @@ for tool in gp-fit gp-eval gp-cv gp-sim gp-residual; do
   [ -x "$build/tools/$tool/$tool" ] || { echo "build-docs.sh: $build/tools/$tool/$tool not built (cmake --build $build)" >&2; exit 2; }
 done
 for command in sphinx-build doxygen gnuplot; do
-  command -v "$command" > /dev/null || { echo "build-docs.sh: $command not found (bash tools/install-deps.sh docs)" >&2; exit 2; }
+  # 77: what ctest's docs tests take as "skipped"
+  command -v "$command" > /dev/null || { echo "build-docs.sh: $command not found (bash tools/install-deps.sh docs)" >&2; exit 77; }
 done
 out=${GPCOMP_DOCS_DIR:-$build/docs}  # another folder keeps builds of the same tree apart
 src=$out/src

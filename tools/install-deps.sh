@@ -28,12 +28,14 @@ packages=(
 # function (the lint.function_size test, tools/check-function-size.sh).
 # Extra groups: "report" adds a headless browser used to check the HTML reports; "mpi" adds Open MPI
 # and ScaLAPACK (tools/bench/scalapack_potrf.sh; the MPI fits of issue 17), and procps (pgrep, for
-# the MPI test that stops one process).
+# the MPI test that stops one process). "docs" adds Sphinx with MyST (Markdown pages), the Read the
+# Docs theme, Breathe and Doxygen (the C++ API): tools/build-docs.sh builds the site with them.
 for group in "$@"; do
   case "$group" in
     report) packages+=(chromium) ;;
     mpi) packages+=(libopenmpi-dev openmpi-bin libscalapack-openmpi-dev procps) ;;
-    *) echo "install-deps.sh: unknown group '$group' (known: report, mpi)" >&2; exit 2 ;;
+    docs) packages+=(python3-sphinx python3-myst-parser python3-sphinx-rtd-theme python3-breathe doxygen) ;;
+    *) echo "install-deps.sh: unknown group '$group' (known: report, mpi, docs)" >&2; exit 2 ;;
   esac
 done
 

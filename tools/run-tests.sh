@@ -3,10 +3,11 @@
 # suite twice: a Release build (build/) and an AddressSanitizer + UndefinedBehaviorSanitizer
 # build (build-asan/, -O1 so it stays quick, Eigen's assertions on); then runs the libFuzzer
 # targets for 90 s each (build-fuzz/, clang) and the threaded tests under ThreadSanitizer
-# (build-tsan/, only the test programs that run threads).
+# (build-tsan/, only the test programs that run threads). The Release stage also builds and checks
+# the documentation site (the docs.* tests: tools/build-docs.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash tools/install-deps.sh report mpi   # report: Chromium, for the HTML report test; mpi: Open MPI
+bash tools/install-deps.sh report mpi docs  # report: Chromium, for the HTML tests; mpi: Open MPI; docs: Sphinx
 jobs=$(nproc)
 
 echo "== Release build and tests"

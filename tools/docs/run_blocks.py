@@ -10,7 +10,7 @@ read as a user types them from the repository root. A shell block runs under `ba
 a Python block under /usr/bin/python3. A block that fails stops the page: the page, the block's
 line and its output are printed, and the exit code is 1.
 
-Usage: tools/docs/run_blocks.py --build BUILD --work DIR PAGE.md [PAGE.md ...]
+Usage: tools/docs/run_blocks.py --build BUILD --work DIR PAGE.md|FOLDER [...]  (a folder: its .md files)
        (--list: print each page's runnable blocks instead of running them)
 """
 import argparse
@@ -81,6 +81,17 @@ def run_page(page, build, work):
     return True
 
 
+def pages_of(paths):
+    """The pages named, a folder standing for its .md files."""
+    pages = []
+    for path in paths:
+        if os.path.isdir(path):
+            pages += sorted(os.path.join(path, n) for n in os.listdir(path) if n.endswith(".md"))
+        else:
+            pages.append(path)
+    return pages
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--build", default=os.path.join(ROOT, "build"))
@@ -89,14 +100,14 @@ def main():
     parser.add_argument("pages", nargs="+")
     args = parser.parse_args()
     if args.list:
-        for page in args.pages:
+        for page in pages_of(args.pages):
             for line, language, _ in runnable_blocks(page):
                 print(f"{page}:{line} {language}")
         return 0
     if not args.work:
         parser.error("--work is needed to run the blocks")
     failed = 0
-    for page in args.pages:
+    for page in pages_of(args.pages):
         stem = os.path.splitext(os.path.relpath(os.path.abspath(page), ROOT))[0].replace(os.sep, "_")
         if not run_page(os.path.abspath(page), os.path.abspath(args.build), os.path.join(os.path.abspath(args.work), stem)):
             failed += 1
