@@ -38,3 +38,14 @@ autodoc_typehints = "description"
 breathe_projects = {"gpcomp": os.environ.get("GPCOMP_DOXYGEN_XML", os.path.join(build, "docs", "doxygen", "xml"))}
 breathe_default_project = "gpcomp"
 breathe_domain_by_extension = {"hpp": "cpp", "h": "c"}
+
+
+# The package's docstrings are plain text (aligned option tables, formulas like |t - t'|), not
+# reStructuredText: show each one as it is written.
+def _docstring_as_written(app, what, name, obj, options, lines):
+    if lines:
+        lines[:] = ["::", ""] + ["   " + line for line in lines] + [""]
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _docstring_as_written)

@@ -1,5 +1,5 @@
 // Closed-loop tracking with the GP-compensated computed-torque controller: the figures of merit
-// the README reports, measured end to end (bundled CSV -> fit -> model file -> runtime predictor
+// the benchmarks page (docs/benchmarks.md) reports, measured end to end (bundled CSV -> fit -> model file -> runtime predictor
 // -> simulated loop).
 #include <algorithm>
 #include <cmath>
@@ -108,7 +108,7 @@ TEST(ClosedLoop, NotesPendulumModelMakesTrackingWorse) {
 TEST(ClosedLoop, Planar2ModelClosesMostOfTheGapOnAnUnseenTrajectory) {
   // 500 of planar2.csv's 2000 rows (one every 80 ms of the 40 s excitation, noise 0.01 N m on the
   // labels), Matern 5/2 ARD, along the test trajectory, which differs from the training
-  // excitation. (SE-ARD on the same rows closes 88.8 % / 79.6 %: README, "Closed loop".)
+  // excitation. (SE-ARD on the same rows closes 88.8 % / 79.6 %: docs/benchmarks.md, "Closed loop".)
   const auto model = fit_and_reload("planar2.csv", {"q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"}, {"residual_1", "residual_2"}, 4,
                                     "matern52_ard");
   const Outcome o = track(sim::planar2_tracking(), residual_model(model));
@@ -190,7 +190,7 @@ OnlineLoop online_loop(std::shared_ptr<const gpcomp::runtime::Model> model, Eige
 }
 
 // The target scenario: planar2, 20 s on the test reference, 1 kg more at t = 5 s, from
-// the README's model (500 rows, Matern 5/2 ARD); the online GP (window 500, every step) closes
+// the benchmarks page's model (500 rows, Matern 5/2 ARD); the online GP (window 500, every step) closes
 // most of the settled gap over [7, 20] s on both joints (the target, 90 %, is met in Release),
 // the frozen one does not.
 TEST(ClosedLoop, Planar2OnlineGpFollowsAPayloadChange) {
@@ -212,7 +212,7 @@ TEST(ClosedLoop, Planar2OnlineGpFollowsAPayloadChange) {
     const double closed_frozen = sim::gap_closed_after_change(nominal.joints[j], frozen.joints[j], floor.joints[j]);
     // Measured (Release, -march=native): 91.9 % / 97.3 % online, -47 % / 3.5 % frozen. The loop
     // after the change is sensitive to rounding: the sanitizer build (-O1, its own floating-point
-    // contractions) gives 83.9 % on joint 1. So the test asserts 80 %; the README reports both.
+    // contractions) gives 83.9 % on joint 1. So the test asserts 80 %; docs/benchmarks.md reports both.
     EXPECT_GE(closed, 0.80) << "joint " << j + 1;
     EXPECT_LT(closed_frozen, 0.5) << "joint " << j + 1;
     RecordProperty("online_gap_closed_joint" + std::to_string(j + 1), std::to_string(closed));
@@ -307,7 +307,7 @@ TEST(TrackingCertificate, HoldsOnThePendulumAndFailsWithATooSmallBound) {
   EXPECT_NE(gpcomp::test_support::error_message([&] { sim::certify_tracking(options, scheduled); }, gpcomp::ErrorCode::usage), "");
 }
 
-// planar2 in the training region (x1) and beyond it (x1.5), from the README's model: the
+// planar2 in the training region (x1) and beyond it (x1.5), from the benchmarks page's model: the
 // certificate of the uniform bound holds on both.
 TEST(TrackingCertificate, HoldsOnPlanar2InAndOutOfTheTrainingRegion) {
   const auto model = fit_and_reload("planar2.csv", {"q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"}, {"residual_1", "residual_2"}, 4,

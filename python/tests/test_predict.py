@@ -137,3 +137,14 @@ def test_bad_input_raises(model_and_document):
         gpcomp.Predictor(model, threads=100_000)
     with pytest.raises(gpcomp.errors.UsageError, match="gpcomp.Model"):
         gpcomp.Predictor(object())
+
+
+def test_one_version_everywhere():
+    # The package's version is the CMake project's (gpcomp::version(), what --version and a model's
+    # provenance say); pip installs it under the pyproject's, which must be the same.
+    import re
+    cmake = re.search(r"project\(gpcomp VERSION ([0-9.]+)", (SOURCE_DIR / "CMakeLists.txt").read_text()).group(1)
+    pyproject = re.search(r'^version = "([0-9.]+)"', (SOURCE_DIR / "python" / "pyproject.toml").read_text(), re.M).group(1)
+    assert gpcomp.__version__ == cmake == pyproject
+    X = np.random.default_rng(0).standard_normal((20, 1))
+    assert gpcomp.fit(X, X[:, 0], restarts=0).to_dict()["provenance"]["tool"] == f"gpcomp-python {cmake}"

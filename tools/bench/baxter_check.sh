@@ -6,7 +6,7 @@
 # columns 1..7 in the order its README states (s0, s1, e0, e1, w0, w1, w2), as a new user would
 # map them, and in the order a hand-made gravity regression found (e0, e1, s0, s1, w0, w1, w2:
 # chain joint s0 is log column 3). dq is logged; ddq is differentiated (central, 100 Hz).
-# Usage: bash tools/bench/baxter_check.sh [BUILD_DIR]   (README, "The convention check on the Baxter log")
+# Usage: bash tools/bench/baxter_check.sh [BUILD_DIR]   (docs/how-to/robot-log.md, the Baxter log)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build=${1:-build}

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Tracking certificates and scheduled gains (README "Certified tracking", issue 15): the README's
+# Tracking certificates and scheduled gains (docs/benchmarks.md, "Error bounds and certificates"): the benchmarks page's
 # models with an error bound each, calibrated at 99 % on held-out rows (a later part of the
 # excitation, t in [40, 80) s for planar2, [5, 10) s for the pendulum, other noise) and the uniform
 # bound of Lederer et al. at 99 %; gp-sim track --certificate on every bundled scenario, one row per

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The online GP after a payload change (README "Closed loop", issue 14): gp-sim track with
+# The online GP after a payload change (docs/benchmarks.md, "Payload scenario"): gp-sim track with
 # --payload-change on planar2 (20 s on the test reference, 1 kg more at t = 5 s) and on the
-# pendulum (10 s, 0.5 kg more at t = 3 s), from the README's models, one row per controller
+# pendulum (10 s, 0.5 kg more at t = 3 s), from the benchmarks page's models, one row per controller
 # variant: the share of the settled gap closed over [T + 2 s, end] per joint, the RMS error in the
 # 2 s after the change, the points added and the per-step time of predict + add.
 # Usage: tools/bench/online_payload.sh [BUILD_DIR] [WORK_DIR]     (about 3 minutes on 2 cores)

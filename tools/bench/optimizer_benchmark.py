@@ -24,7 +24,7 @@ Usage:
       [--datasets a,b] [--optimizers a,b] [--restarts 0,3] [--threads 2] [--results FILE]
       [--summary-only] [--matrix]
 --matrix prints one row per dataset with "gap to the best LML / evaluations" per optimiser and
-restart count (the README's table); the default prints one row per run with its stop reason.
+restart count (the table in docs/benchmarks.md); the default prints one row per run with its stop reason.
 Runs already in --results (JSON lines) are not repeated, so an interrupted run resumes.
 """
 import argparse

@@ -1,5 +1,5 @@
-# The README's planar2 model, for the bench scripts (sourced): 500 of planar2.csv's 2000 rows
-# (one every 80 ms of the excitation), Matern 5/2 ARD, one restart (README "Closed loop").
+# The benchmarks page's planar2 model, for the bench scripts (sourced): 500 of planar2.csv's 2000 rows
+# (one every 80 ms of the excitation), Matern 5/2 ARD, one restart (docs/benchmarks.md, "Closed loop").
 #   readme_planar2_rows ROOT WORK   writes WORK/planar2_500.csv and sets the array readme_planar2
 #                                   to gp-fit's flags for it (add --out and any others)
 readme_planar2_rows() {

@@ -16,7 +16,7 @@
 //
 // Inside the log both are symmetric FIR filters on a uniform grid: zero phase, so no lag. What
 // they trade is noise against bias: a wider window (or a lower cutoff) averages the noise down and
-// also flattens the true motion's fast content (see the README for measured figures). At the ends
+// also flattens the true motion's fast content (docs/how-to/robot-log.md has measured figures). At the ends
 // the stencils are one-sided: there they are noisier and not zero-phase.
 //
 //   lowpass          2nd-order Butterworth (bilinear transform with prewarping) run forwards and

@@ -32,7 +32,7 @@ using ObjectiveFunction = std::function<bool(const Eigen::VectorXd& x, double& v
 
 struct OptimizerSettings {
   // ceres:bfgs: with 3 restarts it came within 0.1 % of the best LML on all ten datasets of
-  // tools/bench/optimizer_benchmark.py, the only setting that did (README, "Optimisers").
+  // tools/bench/optimizer_benchmark.py, the only setting that did (docs/benchmarks.md, "Optimisers").
   std::string name = "ceres:bfgs";
   int max_iterations = 1000;               // per start, resumes included; NLopt: evaluations
   double relative_function_tolerance = 1e-10;

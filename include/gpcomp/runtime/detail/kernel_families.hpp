@@ -11,7 +11,7 @@
 // drivers: kernel_matrix.cpp, cross_kernel.cpp, predictor.cpp), so one text serves all of them.
 //
 // Adding a family: a struct here, its name in Families, an enumerator in KernelFamily
-// (kernel.hpp, with its formula and names in the header comment), a row in the README's kernel
+// (kernel.hpp, with its formula and names in the header comment), a row in docs/reference/kernels.md's kernel
 // table and its specs in the conformance test's list. The parser makes terms from Families
 // only, so visit_family always finds a term's family.
 #pragma once
