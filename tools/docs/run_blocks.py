@@ -8,7 +8,9 @@ their own, with each tool of the build on PATH (gp-fit, gp-eval, ...), the built
 on PYTHONPATH, and `datasets` in the work folder pointing at the bundled data: a page's commands
 read as a user types them from the repository root. A shell block runs under `bash -euo pipefail`;
 a Python block under /usr/bin/python3. A block that fails stops the page: the page, the block's
-line and its output are printed, and the exit code is 1.
+line and its output are printed, and the exit code is 1. With --python-checked DOCS, every Python
+block of every page under DOCS must be runnable or say why not, on the line before its fence:
+`<!-- not runnable: REASON -->`.
 
 Usage: tools/docs/run_blocks.py --build BUILD --work DIR PAGE.md|FOLDER [...]  (a folder: its .md files)
        (--list: print each page's runnable blocks instead of running them)
@@ -21,12 +23,14 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 MARKER = "<!-- runnable -->"
+NOT_RUNNABLE = re.compile(r"^<!-- not runnable: .+ -->$")  # with the reason, for --python-checked
 FENCE = re.compile(r"^(```+|~~~+)\s*\{?([A-Za-z0-9_-]*)\}?\s*(.*)$")
 TOOLS = ["gp-fit", "gp-eval", "gp-cv", "gp-sim", "gp-residual"]
 
 
-def runnable_blocks(path):
-    """[(line of the fence, language, code)] of the page's runnable blocks."""
+def runnable_blocks(path, unmarked_python=None):
+    """[(line of the fence, language, code)] of the page's runnable blocks; the lines of Python
+    blocks marked neither runnable nor not runnable go to `unmarked_python` when given."""
     with open(path) as f:
         lines = f.read().splitlines()
     blocks, i = [], 0
@@ -44,10 +48,13 @@ def runnable_blocks(path):
         if i == len(lines):
             raise SystemExit(f"{path}:{start + 1}: a code block that is never closed")
         i += 1
-        if start > 0 and lines[start - 1].strip() == MARKER:
+        marker = lines[start - 1].strip() if start > 0 else ""
+        if marker == MARKER:
             if language not in ("sh", "bash", "python"):
                 raise SystemExit(f"{path}:{start + 1}: a runnable block must be sh, bash or python, not '{language}'")
             blocks.append((start + 1, language, "\n".join(body) + "\n"))
+        elif language == "python" and unmarked_python is not None and not NOT_RUNNABLE.match(marker):
+            unmarked_python.append(start + 1)
     return blocks
 
 
@@ -57,6 +64,8 @@ def environment(build):
     env["PATH"] = os.pathsep.join(tool_dirs + [env.get("PATH", "")])
     env["PYTHONPATH"] = os.pathsep.join([os.path.join(build, "python")] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
     env["GPCOMP_SOURCE"] = ROOT
+    # The runtime's shared library, for the C API through ctypes.
+    env["LD_LIBRARY_PATH"] = os.pathsep.join([build] + ([env["LD_LIBRARY_PATH"]] if env.get("LD_LIBRARY_PATH") else []))
     return env
 
 
@@ -97,6 +106,9 @@ def main():
     parser.add_argument("--build", default=os.path.join(ROOT, "build"))
     parser.add_argument("--work", required=False)
     parser.add_argument("--list", action="store_true")
+    parser.add_argument("--python-checked", metavar="DOCS",
+                        help="also fail on any Python block of DOCS' pages that is neither runnable nor marked "
+                             "'<!-- not runnable: REASON -->'")
     parser.add_argument("pages", nargs="+")
     args = parser.parse_args()
     if args.list:
@@ -107,6 +119,13 @@ def main():
     if not args.work:
         parser.error("--work is needed to run the blocks")
     failed = 0
+    if args.python_checked:
+        for page in sorted(p for p in pages_of([os.path.join(folder, "") for folder, _, _ in os.walk(args.python_checked)])):
+            unmarked = []
+            runnable_blocks(page, unmarked)
+            for line in unmarked:
+                print(f"FAIL {page}:{line}: a Python block neither runnable nor marked '<!-- not runnable: REASON -->'")
+                failed += 1
     for page in pages_of(args.pages):
         stem = os.path.splitext(os.path.relpath(os.path.abspath(page), ROOT))[0].replace(os.sep, "_")
         if not run_page(os.path.abspath(page), os.path.abspath(args.build), os.path.join(os.path.abspath(args.work), stem)):
