@@ -4,7 +4,8 @@
 #   1. copies docs/ to BUILD/docs/src and adds _generated/ there: every tool's --help (the CLI
 #      reference includes them), the tutorial's pictures from a real run of its runnable blocks
 #      (tools/docs/run_blocks.py, tools/docs/tutorial_figures.py);
-#   2. runs Doxygen over include/gpcomp for the C++ API (XML for Breathe);
+#   2. runs Doxygen over include/gpcomp for the C++ API (XML for Breathe), and writes the page of
+#      every public header's declarations (tools/docs/cpp_reference.py);
 #   3. runs sphinx-build -W: a warning, a broken cross-reference or a missing file fails it.
 # Needs the tools and the Python package built in BUILD (cmake --build BUILD) and the docs group
 # of packages (bash tools/install-deps.sh docs).
@@ -54,9 +55,12 @@ QUIET = YES
 WARNINGS = NO
 WARN_IF_UNDOCUMENTED = NO
 MACRO_EXPANSION = YES
+MAX_INITIALIZER_LINES = 0
 PREDEFINED = GPCOMP_NO_DEPRECATED_NAMES
 DOXY
 doxygen "$out/Doxyfile"
+/usr/bin/python3 "$root/tools/docs/cpp_reference.py" --xml "$out/doxygen/xml" --page "$src/reference/cpp-api.md" \
+  --out "$gen/cpp-headers.md"
 
 # The tutorial, run for its pictures.
 /usr/bin/python3 "$root/tools/docs/run_blocks.py" --build "$build" --work "$out/tutorial-run" "$root/docs/getting-started/tutorial.md"
