@@ -185,7 +185,7 @@ TEST(CorrelatedNoise, MatricesOfAnotherSizeAreRefused) {
   // As many log-parameters as its terms have.
   MatrixXd right = MatrixXd::Zero(6, 6);
   EXPECT_THROW(add_correlated_noise(noise, Eigen::Vector3d::Zero(), right), Error);
-  EXPECT_THROW(correlated_noise_variance(noise, VectorXd::Zero(1)), Error);
+  EXPECT_THROW(correlated_noise_values(noise, VectorXd::Zero(1)), Error);
   EXPECT_THROW(correlated_noise_of(noise.time, VectorXd(), false, false), Error);
 }
 
@@ -215,7 +215,10 @@ TEST(CorrelatedNoise, TheRunOffsetIsConstantInsideARecordingGapsIncluded) {
     }
   }
   EXPECT_NEAR(lower(3, 0), 0.7, 1e-15);  // across the gap: the offset, no C_t
-  EXPECT_DOUBLE_EQ(correlated_noise_variance(noise, theta), 0.3 + 0.7);
+  const CorrelatedNoiseValues values = correlated_noise_values(noise, theta);
+  EXPECT_DOUBLE_EQ(values.new_observation_variance(), 0.3 + 0.7);
+  EXPECT_DOUBLE_EQ(values.time_scale, 0.02);
+  EXPECT_DOUBLE_EQ(values.run_offset_variance, 0.7);
   // Without labels a recording ends where the time goes back.
   const CorrelatedNoise unlabelled = correlated_noise_of(noise.time, VectorXd(), false, true);
   EXPECT_EQ(unlabelled.recordings.runs.size(), 3u);

@@ -518,6 +518,9 @@ TEST(RigidBodyBasis, AnOffsetPerRunIsARandomEffectAroundTheJointsOffset) {
   Dataset one_run = data;
   one_run.run_labels.setZero();
   EXPECT_TRUE(contains(error_message([&] { fit_gp(one_run, options); }, ErrorCode::usage), "two or more runs"));
+  FitOptions loo = options;
+  loo.objective = FitOptions::Objective::loo;
+  EXPECT_TRUE(contains(error_message([&] { fit_gp(data, loo); }, ErrorCode::usage), "torque_offset run is fitted by objective lml"));
   options.method = ModelMethod::vfe;
   options.inducing = 20;
   EXPECT_TRUE(contains(error_message([&] { fit_gp(data, options); }, ErrorCode::usage),

@@ -261,8 +261,8 @@ def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto",
       torque_offset     basis rbd: "joint" (a constant torque column per joint), "run" (that
                         column, the mean over runs, and an offset per run around it: a random
                         effect, run_offset_variance, fitted with the hyperparameters; exact only,
-                        needs `run` or `time`; the report's run_offset_sd is its sd in the
-                        output's units) or "none"
+                        needs `time`, and `run` where a new run does not restart the time; the
+                        report's run_offset_sd is its sd in the output's units) or "none"
       basis_inputs      basis rbd: the inputs of each joint, "q=a,b;dq=c,d;ddq=e,f"
       basis_share       basis rbd: outputs (one set of inertial parameters for all) or none
       threads           Threads for concurrent restarts (0: all cores); the result does not

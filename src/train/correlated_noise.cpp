@@ -97,12 +97,15 @@ Eigen::VectorXd correlated_noise_contraction(const CorrelatedNoise& noise,
   return sums;
 }
 
-double correlated_noise_variance(const CorrelatedNoise& noise, const Eigen::Ref<const Eigen::VectorXd>& log_parameters) {
+CorrelatedNoiseValues correlated_noise_values(const CorrelatedNoise& noise, const Eigen::Ref<const Eigen::VectorXd>& log_parameters) {
   check_count(noise, log_parameters);
-  double variance = 0.0;
-  if (noise.in_time) variance += std::exp(log_parameters[0]);
-  if (noise.run_offset) variance += std::exp(log_parameters[log_parameters.size() - 1]);
-  return variance;
+  CorrelatedNoiseValues values;
+  if (noise.in_time) {
+    values.variance = std::exp(log_parameters[0]);
+    values.time_scale = std::exp(log_parameters[1]);
+  }
+  if (noise.run_offset) values.run_offset_variance = std::exp(log_parameters[log_parameters.size() - 1]);
+  return values;
 }
 
 }  // namespace gpcomp::train

@@ -1112,9 +1112,9 @@ void finish_output(std::size_t o, const Dataset& fitted, const FitPlan& plan, co
   report_bounds(plan.setup, fit.report.log_parameters, in.z_low, in.z_high, fitted.input_names, fit.report);
   fit.model.target_mean = in.target_standardization[o].mean[0];
   fit.model.target_scale = in.target_standardization[o].scale[0];
-  if (plan.setup.correlated_noise && plan.setup.correlated_noise->run_offset) {
-    const Eigen::VectorXd& theta = fit.report.log_parameters;
-    fit.report.run_offset_sd = std::exp(0.5 * theta[theta.size() - 1]) * fit.model.target_scale;
+  if (const auto& c = plan.setup.correlated_noise; c && c->run_offset) {
+    const CorrelatedNoiseValues values = correlated_noise_values(*c, fit.report.log_parameters.tail(c->parameter_count()));
+    fit.report.run_offset_sd = std::sqrt(values.run_offset_variance) * fit.model.target_scale;
   }
   if (plan.shared_basis) keep_basis_columns(in.columns[o], fit.model);
   fit.model.basis_joint = plan.rbd ? in.rigid_body.output_joint[o] : 0;
@@ -1164,12 +1164,10 @@ void write_provenance(const Dataset& data, const FitPlan& plan, const FitOptions
     o.loo_log_probability = r.loo_log_probability;
     o.best_start = r.best_start;
     if (const auto& c = plan.setup.correlated_noise) {
-      const Eigen::Index n = r.log_parameters.size(), first = n - c->parameter_count();
-      if (c->in_time) {
-        o.correlated_noise_variance = std::exp(r.log_parameters[first]);
-        o.correlated_noise_time_scale = std::exp(r.log_parameters[first + 1]);
-      }
-      if (c->run_offset) o.run_offset_variance = std::exp(r.log_parameters[n - 1]);
+      const CorrelatedNoiseValues values = correlated_noise_values(*c, r.log_parameters.tail(c->parameter_count()));
+      o.correlated_noise_variance = values.variance;
+      o.correlated_noise_time_scale = values.time_scale;
+      o.run_offset_variance = values.run_offset_variance;
     }
   }
 }

@@ -105,7 +105,8 @@ class ExactObjective final : public FitObjective {
     out.log_parameters = theta.head(noise + 1);
     if (const auto& c = gp_.options().correlated_noise) {
       out.log_parameters[noise] =
-          std::log(std::exp(theta[noise]) + correlated_noise_variance(*c, theta.segment(noise + 1, c->parameter_count())));
+          std::log(std::exp(theta[noise]) +
+                   correlated_noise_values(*c, theta.segment(noise + 1, c->parameter_count())).new_observation_variance());
     }
     out.alpha = std::move(posterior.alpha);
     if (keep_variance) out.cholesky = std::move(posterior.cholesky);

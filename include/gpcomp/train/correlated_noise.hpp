@@ -13,7 +13,7 @@
 // out, the same as one indicator basis column per recording with that prior (R&W sec. 2.7). C is
 // noise: it enters the likelihood and the posterior (alpha = Ky^-1 y, L L^T = Ky), and is left
 // out of k(z*, Z) at prediction, since a new state comes at no known time and from no known run.
-// A new observation's noise there has variance s_n^2 + s_c^2 + s_b^2 (correlated_noise_variance),
+// A new observation's noise there has variance s_n^2 + s_c^2 + s_b^2 (correlated_noise_values),
 // the noise variance the frozen model keeps. The derivatives, dC_t/dlog s_c^2 = C_t,
 // dC_t/dlog l_c = C_t o |t_i - t_j| / l_c and dC_b/dlog s_b^2 = C_b, are contracted with a weight
 // matrix like the kernel's (kernel_matrix.hpp); only pairs inside one run cost anything.
@@ -64,7 +64,15 @@ Eigen::VectorXd correlated_noise_contraction(const CorrelatedNoise& noise,
                                              const Eigen::Ref<const Eigen::VectorXd>& log_parameters,
                                              const Eigen::MatrixXd& weights_lower);
 
-// The variance C adds to a new observation (C_ii): s_c^2 + s_b^2.
-double correlated_noise_variance(const CorrelatedNoise& noise, const Eigen::Ref<const Eigen::VectorXd>& log_parameters);
+// Its parameters in natural units, from its log-parameters (parameter_count()); a term it does
+// not have reads 0. The one place that knows their order.
+struct CorrelatedNoiseValues {
+  double variance = 0.0;             // s_c^2
+  double time_scale = 0.0;           // l_c [s]
+  double run_offset_variance = 0.0;  // s_b^2
+  // What C adds to a new observation's noise (C_ii): s_c^2 + s_b^2.
+  double new_observation_variance() const { return variance + run_offset_variance; }
+};
+CorrelatedNoiseValues correlated_noise_values(const CorrelatedNoise& noise, const Eigen::Ref<const Eigen::VectorXd>& log_parameters);
 
 }  // namespace gpcomp::train
