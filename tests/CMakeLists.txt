@@ -77,7 +77,8 @@ endif()
 # The documentation site, in the Release build with the tools and the Python package: its build
 # (tools/build-docs.sh: sphinx-build -W), its flags against the tools' --help, the runnable blocks
 # of the getting-started, how-to and reference pages (and every Python block of the site runnable
-# or saying why not), and the site in headless Chromium. Skipped (77) where
+# or saying why not), the checkers themselves on pages made to fail, and the site in headless
+# Chromium. Skipped (77) where
 # the docs packages (tools/install-deps.sh docs) or Chromium are not installed.
 if(GPCOMP_BUILD_TOOLS AND GPCOMP_PYTHON AND NOT GPCOMP_SANITIZE AND NOT GPCOMP_TSAN AND NOT GPCOMP_BUILD_FUZZERS)
   set(docs_site ${CMAKE_CURRENT_BINARY_DIR}/docs_site)
@@ -91,6 +92,8 @@ if(GPCOMP_BUILD_TOOLS AND GPCOMP_PYTHON AND NOT GPCOMP_SANITIZE AND NOT GPCOMP_T
                    ${PROJECT_SOURCE_DIR}/docs/getting-started ${PROJECT_SOURCE_DIR}/docs/how-to
                    ${PROJECT_SOURCE_DIR}/docs/reference)
   set_tests_properties(docs.runnable_blocks PROPERTIES TIMEOUT 900)
+  add_test(NAME docs.checkers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/docs_checkers.sh ${PROJECT_SOURCE_DIR}
+                                      ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/docs_checkers)
   add_test(NAME docs.chromium COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/docs_chromium.sh ${docs_site}/html
                                       ${CMAKE_CURRENT_BINARY_DIR}/docs_chromium)
   set_tests_properties(docs.chromium PROPERTIES FIXTURES_REQUIRED docs_site SKIP_RETURN_CODE 77 TIMEOUT 300)
