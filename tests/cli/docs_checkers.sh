@@ -10,17 +10,7 @@ build=$2
 work=$3
 rm -rf "$work" && mkdir -p "$work/pages"
 failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-# expect CODE PATTERN -- COMMAND...: the exit status and a line of the output.
-expect() {
-  local code=$1 pattern=$2
-  shift 3
-  local out status
-  out=$("$@" 2>&1)
-  status=$?
-  [ "$status" -eq "$code" ] || fail "exit $status, expected $code: $*"$'\n'"$out"
-  grep -qE -- "$pattern" <<< "$out" || fail "no '$pattern' in the output of: $*"$'\n'"$out"
-}
+source "$(dirname "$0")/lib.sh"  # fail, expect
 blocks=(/usr/bin/python3 "$source_dir/tools/docs/run_blocks.py" --build "$build" --work "$work/run")
 
 printf '# ok\n\n<!-- runnable -->\n```sh\ntest -d datasets && echo fine\n```\n\n<!-- runnable -->\n```python\nprint(1 + 1)\n```\n' \

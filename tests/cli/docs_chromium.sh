@@ -16,7 +16,7 @@ fi
 html_dir=$(cd "$html_dir" && pwd)
 rm -rf "$work" && mkdir -p "$work"
 failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+source "$(dirname "$0")/lib.sh"  # fail
 flags=(--headless --no-sandbox --disable-gpu --disable-dev-shm-usage --no-first-run --disable-extensions
        --user-data-dir="$work/profile" --enable-logging=stderr --v=0 --virtual-time-budget=10000)
 
