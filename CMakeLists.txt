@@ -117,7 +117,7 @@ set_target_properties(gpcomp_runtime PROPERTIES EXPORT_NAME runtime OUTPUT_NAME 
 target_include_directories(gpcomp_runtime PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(gpcomp_runtime PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(gpcomp_runtime PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_options(gpcomp_runtime PRIVATE ${GPCOMP_WARNINGS})
 target_compile_definitions(gpcomp_runtime PUBLIC ${GPCOMP_EIGEN_ABI})
 set_source_files_properties(src/runtime/version.cpp PROPERTIES COMPILE_DEFINITIONS GPCOMP_VERSION="${PROJECT_VERSION}")
@@ -131,6 +131,7 @@ set_target_properties(gpcomp_runtime_shared PROPERTIES EXPORT_NAME runtime_share
 target_include_directories(gpcomp_runtime_shared PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(gpcomp_runtime_shared PRIVATE Threads::Threads)
 
 # ---------------------------------------------------------------- table library
 # The one table type (named numeric columns) and CSV reading and writing, below train, sim and

@@ -68,6 +68,22 @@ static void check_model(gpcomp_model* model) {
   CHECK(gpcomp_predict(model, far_away, far_mean, far_variance) == GPCOMP_OK);
   for (i = 0; i < 2; ++i) CHECK(far_variance[i] > 10.0 * variance[i] && isfinite(far_mean[i]));
 
+  /* Both points in one batch call (C order): gpcomp_predict's means bit for bit, its variances
+   * within 1e-12 of the prior variance (here bounded by the far point's). */
+  {
+    double xs[6], batch_mean[4], batch_variance[4];
+    for (i = 0; i < 3; ++i) {
+      xs[i] = inside[i];
+      xs[3 + i] = far_away[i];
+    }
+    CHECK(gpcomp_predict_batch(model, xs, 2, batch_mean, batch_variance, 0) == GPCOMP_OK);
+    for (i = 0; i < 2; ++i) {
+      CHECK(same_bits(batch_mean[i], mean[i]) && same_bits(batch_mean[2 + i], far_mean[i]));
+      CHECK(fabs(batch_variance[i] - variance[i]) <= 1e-12 * far_variance[i]);
+      CHECK(fabs(batch_variance[2 + i] - far_variance[i]) <= 1e-12 * far_variance[i]);
+    }
+  }
+
   /* Bad calls: a status, and the outputs untouched. */
   mean[0] = mean[1] = variance[0] = variance[1] = sentinel;
   x_bad[1] = NAN;

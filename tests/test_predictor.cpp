@@ -314,7 +314,9 @@ TEST_F(PredictorInput, BatchChecksEveryRowBeforeWriting) {
 
 // ---------------------------------------------------------------- batch vs single
 
-TEST_F(PredictorInput, BatchEqualsLoopingSingleBitForBit) {
+// The means are the same bits; the variances come from one triangular solve for many rows, so
+// their rounding differs (test_batch_prediction.cpp holds the bound for every kernel).
+TEST_F(PredictorInput, BatchMatchesLoopingSingle) {
   Predictor batch_predictor(model_), single_predictor(model_);
   const MatrixXd& inputs = problem_.test_inputs;
   const Index m = inputs.rows();
@@ -332,11 +334,11 @@ TEST_F(PredictorInput, BatchEqualsLoopingSingleBitForBit) {
     ASSERT_EQ(single_predictor.predict(x.data(), mean_only), PredictStatus::ok);
     for (int o = 0; o < 2; ++o) {
       EXPECT_EQ(means(i, o), mean[o]) << i << "," << o;
-      EXPECT_EQ(vars(i, o), var[o]) << i << "," << o;
+      EXPECT_NEAR(vars(i, o), var[o], 1e-12 * std::abs(var[o])) << i << "," << o;
       EXPECT_EQ(means_only(i, o), mean[o]) << i << "," << o;
       EXPECT_EQ(mean_only[o], mean[o]) << i << "," << o;
       EXPECT_EQ(means_from_rm(i, o), mean[o]) << i << "," << o;
-      EXPECT_EQ(vars_from_rm(i, o), var[o]) << i << "," << o;
+      EXPECT_EQ(vars_from_rm(i, o), vars(i, o)) << i << "," << o;
     }
   }
   // An empty batch is fine.

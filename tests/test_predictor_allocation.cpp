@@ -1,5 +1,6 @@
 // Predictor::predict and prior_variance allocate nothing: many predictions (mean, mean + variance,
-// prior variance; pointer, span and batch forms; the error paths too) are made with every heap entry point counted, and the count
+// prior variance; pointer and span forms; the error paths too, the batch form's included: it
+// allocates its work buffers only once the input has been checked) are made with every heap entry point counted, and the count
 // must stay zero. The C API's gpcomp_predict is counted the same way. noexcept is checked at
 // compile time.
 //
@@ -243,9 +244,9 @@ static_assert(noexcept(std::declval<Predictor&>().predict(std::declval<std::span
                                                           std::declval<std::span<double>>())));
 // The batch forms take Eigen::Ref by value, whose (potentially throwing) copy would make a
 // noexcept(call) expression false; binding them to noexcept member pointers checks the functions.
-using BatchMeans = PredictStatus (Predictor::*)(const Eigen::Ref<const MatrixXd>&, Eigen::Ref<MatrixXd>) noexcept;
+using BatchMeans = PredictStatus (Predictor::*)(const Eigen::Ref<const MatrixXd>&, Eigen::Ref<MatrixXd>, int) noexcept;
 using BatchMeansVariances = PredictStatus (Predictor::*)(const Eigen::Ref<const MatrixXd>&, Eigen::Ref<MatrixXd>,
-                                                         Eigen::Ref<MatrixXd>) noexcept;
+                                                         Eigen::Ref<MatrixXd>, int) noexcept;
 static_assert(noexcept(std::declval<Predictor&>().prior_variance(std::declval<const double*>(), std::declval<double*>())));
 static_assert(noexcept(std::declval<Predictor&>().prior_variance(std::declval<std::span<const double>>(),
                                                                  std::declval<std::span<double>>())));
@@ -379,9 +380,9 @@ long exercise(Predictor& predictor, Buffers& b, int rounds) {
       tally(predictor.prior_variance(xs, too_long));
       tally(predictor.prior_variance(nullptr, b.variance.data()));
     }
-    tally(predictor.predict_batch(b.test_points, b.batch_means));
-    tally(predictor.predict_batch(b.test_points, b.batch_means, b.batch_variances));
+    // The batch form's error paths (its successful calls allocate work buffers).
     tally(predictor.predict_batch(b.bad_batch, b.batch_means));
+    tally(predictor.predict_batch(b.bad_batch, b.batch_means, b.batch_variances));
     tally(predictor.predict_batch(b.test_points.leftCols(static_cast<Index>(d) - 1), b.batch_means));
   }
   return ok;
@@ -396,9 +397,9 @@ void expect_no_allocation(const std::shared_ptr<const Model>& model, VarianceKin
   EXPECT_EQ(c.news, 0) << "operator new calls during " << rounds << " rounds of predictions";
   EXPECT_EQ(c.mallocs, 0) << "malloc-family calls during " << rounds << " rounds of predictions";
   // Per round and test point: 4 successful predictions with variances, 2 without, and 2 prior
-  // variances; plus 2 or 1 batches.
+  // variances.
   const bool v = model->has_variance();
-  EXPECT_EQ(ok, rounds * (buffers.test_points.rows() * ((v ? 4 : 2) + 2) + (v ? 2 : 1)));
+  EXPECT_EQ(ok, rounds * buffers.test_points.rows() * ((v ? 4 : 2) + 2));
 }
 
 // ------------------------------------------------------------------ tests

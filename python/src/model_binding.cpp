@@ -1,8 +1,8 @@
 // gpcomp.Model (a frozen model: load, save, pickle) and gpcomp.Predictor (batch prediction).
 //
-// Predictor.predict runs the rows through gpcomp::runtime::Predictor, one per worker thread (a Predictor
-// is single-threaded by contract), with the GIL released; each row is read in place from the
-// caller's C-contiguous float64 array and written in place into the result. A mutex makes one
+// Predictor.predict runs the rows through gpcomp::runtime::Predictor::predict_batch (blocks of rows,
+// one triangular solve each, on the predictor's threads), with the GIL released; the caller's
+// C-contiguous float64 rows are copied into column order and the results back. A mutex makes one
 // Python Predictor safe to share between Python threads (calls then take turns).
 #include <algorithm>
 #include <cmath>
@@ -45,20 +45,18 @@ py::bytes model_bytes(const Model& model, ModelEncoding encoding) { return py::b
 
 class BatchPredictor {
  public:
-  BatchPredictor(std::shared_ptr<const Model> model, VarianceKind kind, int threads) : model_(std::move(model)), kind_(kind) {
-    // A Predictor per thread holds its own scratch (and scaled copies of the training inputs), so
-    // the count is capped: more threads than cores only add memory.
+  BatchPredictor(std::shared_ptr<const Model> model, VarianceKind kind, int threads)
+      : model_(std::move(model)), kind_(kind), predictor_(model_, kind_) {
     const int cores = train::resolve_threads(0);
     if (threads < 0 || threads > 4 * cores) {
       throw Error(ErrorCode::usage, "threads must be 0 (all cores) to " + std::to_string(4 * cores) + ", got " + std::to_string(threads));
     }
-    const int count = train::resolve_threads(threads);
-    for (int i = 0; i < count; ++i) predictors_.emplace_back(model_, kind_);
+    threads_ = train::resolve_threads(threads);
   }
 
   const Model& model() const { return *model_; }
   VarianceKind kind() const { return kind_; }
-  int threads() const { return static_cast<int>(predictors_.size()); }
+  int threads() const { return threads_; }
 
   py::object predict(const DoubleArray& inputs, bool return_std) {
     const Eigen::Map<const RowMatrix> x = as_matrix(inputs, "X");
@@ -73,61 +71,30 @@ class BatchPredictor {
                                     "gp-fit --no-variance), so it predicts means only");
     }
     const Eigen::Index rows = x.rows();
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      if (!x.row(i).allFinite()) throw Error(ErrorCode::non_finite, "X row " + std::to_string(i) + ": " +
+                                                                         predict_status_message(PredictStatus::non_finite_input));
+    }
     py::array_t<double> mean({rows, m});
-    py::array_t<double> variance = return_std ? py::array_t<double>({rows, m}) : py::array_t<double>();
-    double* mean_out = mean.mutable_data();
-    double* var_out = return_std ? variance.mutable_data() : nullptr;
-    Eigen::Index bad_row = -1;
-    PredictStatus bad_status = PredictStatus::ok;
+    py::array_t<double> std_dev = return_std ? py::array_t<double>({rows, m}) : py::array_t<double>();
+    PredictStatus status = PredictStatus::ok;
     {
       py::gil_scoped_release release;
       std::lock_guard<std::mutex> lock(mutex_);
-      // Below a few hundred rows a thread costs more than it saves.
-      const Eigen::Index workers = std::min<Eigen::Index>(static_cast<Eigen::Index>(predictors_.size()), std::max<Eigen::Index>(1, rows / 256));
-      std::vector<Eigen::Index> first_bad(static_cast<std::size_t>(workers), -1);
-      std::vector<PredictStatus> statuses(static_cast<std::size_t>(workers), PredictStatus::ok);
-      const auto work = [&](Eigen::Index w) {
-        Predictor& p = predictors_[static_cast<std::size_t>(w)];
-        for (Eigen::Index i = w * rows / workers; i < (w + 1) * rows / workers; ++i) {
-          const PredictStatus s = p.predict(x.data() + i * d, mean_out + i * m, var_out ? var_out + i * m : nullptr);
-          if (s != PredictStatus::ok) {
-            first_bad[static_cast<std::size_t>(w)] = i;
-            statuses[static_cast<std::size_t>(w)] = s;
-            return;
-          }
-        }
-      };
-      // Rows of a worker whose thread cannot start run here, after the caller's own share, so a
-      // failed start neither aborts the interpreter nor skips rows.
-      std::vector<std::thread> pool;
-      std::vector<Eigen::Index> here{0};
-      for (Eigen::Index w = 1; w < workers; ++w) {
-        try {
-          pool.emplace_back(work, w);
-        } catch (const std::system_error&) {
-          here.push_back(w);
-        }
-      }
-      for (Eigen::Index w : here) work(w);
-      for (std::thread& t : pool) t.join();
-      for (std::size_t w = 0; w < first_bad.size(); ++w) {
-        if (first_bad[w] >= 0) {
-          bad_row = first_bad[w];
-          bad_status = statuses[w];
-          break;
-        }
+      // The batch path reads and writes column-major matrices; numpy's are row-major.
+      const Eigen::MatrixXd in = x;
+      Eigen::MatrixXd means(rows, m), variances(return_std ? rows : 0, return_std ? m : 0);
+      status = return_std ? predictor_.predict_batch(in, means, variances, threads_)
+                          : predictor_.predict_batch(in, means, threads_);
+      if (status == PredictStatus::ok) {
+        Eigen::Map<RowMatrix>(mean.mutable_data(), rows, m) = means;
+        if (return_std) Eigen::Map<RowMatrix>(std_dev.mutable_data(), rows, m) = variances.cwiseSqrt();
       }
     }
-    if (bad_row >= 0) {
-      const ErrorCode code = bad_status == PredictStatus::non_finite_input ? ErrorCode::non_finite : ErrorCode::usage;
-      throw Error(code, "X row " + std::to_string(bad_row) + ": " + predict_status_message(bad_status));
-    }
+    if (status == PredictStatus::out_of_memory) throw std::bad_alloc();
+    if (status != PredictStatus::ok) throw Error(ErrorCode::usage, std::string("X: ") + predict_status_message(status));
     if (!return_std) return mean;
-    {
-      py::gil_scoped_release release;
-      for (Eigen::Index i = 0; i < rows * m; ++i) var_out[i] = std::sqrt(var_out[i]);
-    }
-    return py::make_tuple(std::move(mean), std::move(variance));
+    return py::make_tuple(std::move(mean), std::move(std_dev));
   }
 
  private:
@@ -139,7 +106,8 @@ class BatchPredictor {
 
   std::shared_ptr<const Model> model_;
   VarianceKind kind_;
-  std::vector<Predictor> predictors_;
+  Predictor predictor_;
+  int threads_ = 1;
   std::mutex mutex_;
 };
 

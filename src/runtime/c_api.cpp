@@ -22,6 +22,7 @@ static_assert(GPCOMP_WRONG_INPUT_DIMENSION == static_cast<int>(gpcomp::runtime::
 static_assert(GPCOMP_WRONG_OUTPUT_DIMENSION == static_cast<int>(gpcomp::runtime::PredictStatus::wrong_output_dimension));
 static_assert(GPCOMP_NON_FINITE_INPUT == static_cast<int>(gpcomp::runtime::PredictStatus::non_finite_input));
 static_assert(GPCOMP_NO_VARIANCE == static_cast<int>(gpcomp::runtime::PredictStatus::no_variance));
+static_assert(GPCOMP_OUT_OF_MEMORY == static_cast<int>(gpcomp::runtime::PredictStatus::out_of_memory));
 
 struct gpcomp_model {
   explicit gpcomp_model(std::shared_ptr<const gpcomp::runtime::Model> m) : model(m), predictor(std::move(m)) {}
@@ -90,7 +91,7 @@ const char* gpcomp_last_error(void) noexcept { return last_error.c_str(); }
 const char* gpcomp_status_message(int status) noexcept {
   if (status == GPCOMP_INVALID_HANDLE) return "model handle is NULL";
   if (status == GPCOMP_NO_ERROR_BOUND) return "the model stores no error bound, or the values are not finite";
-  if (status < GPCOMP_OK || status > GPCOMP_NO_VARIANCE) return "unknown status";
+  if (status != GPCOMP_OUT_OF_MEMORY && (status < GPCOMP_OK || status > GPCOMP_NO_VARIANCE)) return "unknown status";
   return gpcomp::runtime::predict_status_message(static_cast<gpcomp::runtime::PredictStatus>(status));
 }
 
@@ -128,6 +129,30 @@ int gpcomp_has_variance(const gpcomp_model* model) noexcept { return model && mo
 int gpcomp_predict(gpcomp_model* model, const double* x, double* mean, double* variance) noexcept {
   if (model == nullptr) return GPCOMP_INVALID_HANDLE;
   return static_cast<int>(model->predictor.predict(x, mean, variance));
+}
+
+int gpcomp_predict_batch(gpcomp_model* model, const double* x, size_t rows, double* mean, double* variance,
+                         int threads) noexcept {
+  if (model == nullptr) return GPCOMP_INVALID_HANDLE;
+  if (x == nullptr || mean == nullptr) return GPCOMP_WRONG_INPUT_DIMENSION;
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const auto n = static_cast<Eigen::Index>(rows);
+  const auto d = static_cast<Eigen::Index>(model->predictor.input_dim());
+  const auto m = static_cast<Eigen::Index>(model->predictor.output_dim());
+  try {
+    // Column-major copies in and out: the batch path reads and writes Eigen's default order.
+    const Eigen::MatrixXd inputs = Eigen::Map<const RowMajor>(x, n, d);
+    Eigen::MatrixXd means(n, m), variances(variance ? n : 0, variance ? m : 0);
+    const gpcomp::runtime::PredictStatus status =
+        variance ? model->predictor.predict_batch(inputs, means, variances, threads)
+                 : model->predictor.predict_batch(inputs, means, threads);
+    if (status != gpcomp::runtime::PredictStatus::ok) return static_cast<int>(status);
+    Eigen::Map<RowMajor>(mean, n, m) = means;
+    if (variance) Eigen::Map<RowMajor>(variance, n, m) = variances;
+  } catch (const std::bad_alloc&) {
+    return GPCOMP_OUT_OF_MEMORY;
+  }
+  return GPCOMP_OK;
 }
 
 void gpcomp_online_default_options(gpcomp_online_options* options) noexcept {

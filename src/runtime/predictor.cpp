@@ -1,7 +1,11 @@
 #include "gpcomp/runtime/predictor.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <new>
+#include <system_error>
+#include <thread>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
@@ -19,6 +23,7 @@ const char* predict_status_message(PredictStatus status) noexcept {
     case PredictStatus::wrong_output_dimension: return "output buffer has the wrong size";
     case PredictStatus::non_finite_input: return "input contains NaN or Inf";
     case PredictStatus::no_variance: return "model was exported without variances";
+    case PredictStatus::out_of_memory: return "out of memory for the batch's work buffers";
   }
   return "unknown status";
 }
@@ -76,16 +81,52 @@ double panel_norm_squared(const Eigen::VectorXd& panels, const double* k, Eigen:
 
 }  // namespace
 
+namespace {
+
+// The largest N (or M), node count and basis size over the outputs: what RowScratch is sized for.
+struct Sizes {
+  Eigen::Index rows = 1, nodes = 1, basis = 0;
+};
+
+Sizes sizes_of(const Model& model) {
+  Sizes s;
+  for (std::size_t o = 0; o < model.outputs.size(); ++o) {
+    const OutputModel& out = model.outputs[o];
+    s.rows = std::max(s.rows, model.sparse() ? out.inducing_inputs.rows() : model.training_inputs.rows());
+    s.nodes = std::max(s.nodes, static_cast<Eigen::Index>(out.kernel.nodes().size()));
+    s.basis = std::max(s.basis, model.basis_size(o));
+  }
+  return s;
+}
+
+}  // namespace
+
+Predictor::RowScratch::RowScratch(const Predictor& predictor) {
+  const Model& model = *predictor.model_;
+  const Eigen::Index d = model.input_dim();
+  z.resize(d);
+  scaled_z.resize(d);
+  r2.resize(detail::padded_rows(predictor.max_rows_));
+  node_buffers.resize(predictor.max_rows_, predictor.max_nodes_);
+  node_scalars.resize(predictor.max_nodes_);
+  solve.resize(predictor.max_rows_);
+  basis.emplace(model.basis, &model.rigid_body, d);
+  h.resize(predictor.max_basis_);
+  r.resize(predictor.max_basis_);
+  product.resize(predictor.max_basis_);
+}
+
 Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
-    : model_(std::move(model)), variance_kind_(kind) {
-  validate_model(*model_);
+    : model_((validate_model(*model), std::move(model))),
+      variance_kind_(kind),
+      max_rows_(sizes_of(*model_).rows),
+      max_nodes_(sizes_of(*model_).nodes),
+      max_basis_(sizes_of(*model_).basis),
+      scratch_(*this) {
   const Eigen::Index d = model_->input_dim();
-  Eigen::Index n = 1;
-  std::size_t max_nodes = 1;
   for (std::size_t index = 0; index < model_->outputs.size(); ++index) {
     const OutputModel& o = model_->outputs[index];
     const Eigen::MatrixXd& basis = model_->sparse() ? o.inducing_inputs : model_->training_inputs;
-    n = std::max(n, basis.rows());
     PreparedOutput prepared;
     prepared.rows = basis.rows();
     if (model_->sparse() && o.cholesky.size() != 0) prepared.variance_weights = sparse_variance_panels(o);
@@ -105,40 +146,26 @@ Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
       prepared.terms.push_back(std::move(p));
     }
     prepared.used_nodes = detail::reachable_nodes(o.kernel);
-    max_nodes = std::max(max_nodes, o.kernel.nodes().size());
     prepared_.push_back(std::move(prepared));
   }
-  z_.resize(d);
-  scaled_z_.resize(d);
-  row_input_.resize(d);
-  r2_.resize(detail::padded_rows(n));
-  node_buffers_.resize(n, static_cast<Eigen::Index>(max_nodes));
-  node_scalars_.resize(static_cast<Eigen::Index>(max_nodes));
-  solve_.resize(n);
-  Eigen::Index p = 0;
-  for (std::size_t o = 0; o < model_->outputs.size(); ++o) p = std::max(p, model_->basis_size(o));
-  basis_evaluator_.emplace(model_->basis, &model_->rigid_body, d);
-  basis_h_.resize(p);
-  basis_r_.resize(p);
-  basis_product_.resize(p);
   row_mean_.resize(model_->output_dim());
   row_variance_.resize(model_->output_dim());
 }
 
-void Predictor::cross_covariance(std::size_t output) noexcept {
+void Predictor::cross_covariance(std::size_t output, RowScratch& s) const noexcept {
   const PreparedOutput& prepared = prepared_[output];
   const Eigen::Index d = model_->input_dim();
-  const auto node = [&](int i) { return node_buffers_.col(i).head(prepared.rows); };
+  const auto node = [&](int i) { return s.node_buffers.col(i).head(prepared.rows); };
   const auto term = [&](int index, auto&& out) {
     const PreparedTerm& t = prepared.terms[static_cast<std::size_t>(index)];
     detail::visit_family(t.family, [&](auto f) {
       if constexpr (detail::is_stationary<decltype(f)>) {
-        scaled_z_ = z_.cwiseProduct(t.inverse_length_scales);
-        detail::panel_squared_distances(t.inputs, 0, scaled_z_.data(), d, r2_.data());
-        const Eigen::Map<const Eigen::ArrayXd> r2(r2_.data(), out.size());  // the padding rows are dropped
+        s.scaled_z = s.z.cwiseProduct(t.inverse_length_scales);
+        detail::panel_squared_distances(t.inputs, 0, s.scaled_z.data(), d, s.r2.data());
+        const Eigen::Map<const Eigen::ArrayXd> r2(s.r2.data(), out.size());  // the padding rows are dropped
         out.array() = t.signal_variance * f.f(r2, t.own);
       } else {
-        out.noalias() = t.inputs * z_;
+        out.noalias() = t.inputs * s.z;
         out.array() = t.signal_variance * f.f(out.array(), t.own);
       }
     });
@@ -146,21 +173,21 @@ void Predictor::cross_covariance(std::size_t output) noexcept {
   detail::evaluate_tree(model_->outputs[output].kernel, prepared.used_nodes, node, term);
 }
 
-double Predictor::self_covariance(std::size_t output) noexcept {
+double Predictor::self_covariance(std::size_t output, RowScratch& s) const noexcept {
   const PreparedOutput& prepared = prepared_[output];
   const auto term = [&](int index, double& out) {
     const PreparedTerm& t = prepared.terms[static_cast<std::size_t>(index)];
     detail::visit_family(t.family, [&](auto f) {
       double u = 0.0;  // the input at x = x': 0 for distances, z . z (in input order) for inner products
       if constexpr (!detail::is_stationary<decltype(f)>) {
-        for (Eigen::Index k = 0; k < z_.size(); ++k) u += z_[k] * z_[k];
+        for (Eigen::Index k = 0; k < s.z.size(); ++k) u += s.z[k] * s.z[k];
       }
       out = t.signal_variance * f.f(u, t.own);
     });
   };
   const Kernel& kernel = model_->outputs[output].kernel;
-  detail::evaluate_tree(kernel, prepared.used_nodes, [&](int i) -> double& { return node_scalars_[i]; }, term);
-  return node_scalars_[kernel.root()];
+  detail::evaluate_tree(kernel, prepared.used_nodes, [&](int i) -> double& { return s.node_scalars[i]; }, term);
+  return s.node_scalars[kernel.root()];
 }
 
 PredictStatus Predictor::check(const double* x) const noexcept {
@@ -172,45 +199,60 @@ PredictStatus Predictor::check(const double* x) const noexcept {
 
 // inline: so that predict_unchecked keeps it inlined, its machine code what it was before
 // prior_variance shared it.
-inline void Predictor::standardize(const double* x) noexcept {
-  const Standardization& s = model_->input_standardization;
-  z_ = (Eigen::Map<const Eigen::VectorXd>(x, model_->input_dim()) - s.mean).cwiseQuotient(s.scale);
+inline void Predictor::standardize(const double* x, RowScratch& s) const noexcept {
+  const Standardization& st = model_->input_standardization;
+  s.z = (Eigen::Map<const Eigen::VectorXd>(x, model_->input_dim()) - st.mean).cwiseQuotient(st.scale);
 }
 
-void Predictor::predict_unchecked(const double* x, double* mean, double* variance) noexcept {
-  standardize(x);
-  const bool any_basis = basis_h_.size() > 0;
-  if (any_basis) basis_evaluator_->set_input(x, z_.data());
+inline double Predictor::output_mean(std::size_t o, const double* k_data, const double* h_data) const noexcept {
+  const OutputModel& out = model_->outputs[o];
+  const Eigen::Map<const Eigen::VectorXd> k(k_data, prepared_[o].rows);
+  const Eigen::Index p = out.basis_mean.size();
+  const Eigen::Map<const Eigen::VectorXd> h(h_data, p);
+  return out.target_mean + out.target_scale * (k.dot(out.alpha) + (p > 0 ? h.dot(out.basis_mean) : 0.0));
+}
+
+inline double Predictor::output_variance(std::size_t o, double latent, const double* k_data, const double* h_data,
+                                         RowScratch& s) const noexcept {
+  const OutputModel& out = model_->outputs[o];
+  const Eigen::Map<const Eigen::VectorXd> k(k_data, prepared_[o].rows);
+  const Eigen::Index p = out.basis_mean.size();
+  const Eigen::Map<const Eigen::VectorXd> h(h_data, p);
+  double v = std::max(0.0, latent);
+  if (p > 0) {  // beta's uncertainty: r^T cov r, r = h - (Ky^-1 H)^T k
+    auto r = s.r.head(p);
+    auto product = s.product.head(p);
+    r.noalias() = out.basis_solve.transpose() * k;
+    r = h - r;
+    product.noalias() = out.basis_covariance * r;
+    v += std::max(0.0, r.dot(product));
+  }
+  if (variance_kind_ == VarianceKind::observation) v += out.noise_variance();
+  return out.target_scale * out.target_scale * v;
+}
+
+void Predictor::predict_unchecked(const double* x, double* mean, double* variance, RowScratch& s) const noexcept {
+  standardize(x, s);
+  if (max_basis_ > 0) s.basis->set_input(x, s.z.data());
   for (std::size_t o = 0; o < prepared_.size(); ++o) {
     const OutputModel& out = model_->outputs[o];
-    cross_covariance(o);
+    cross_covariance(o, s);
     const Eigen::Index rows = prepared_[o].rows;
-    const auto k = node_buffers_.col(out.kernel.root()).head(rows);
+    const auto k = s.node_buffers.col(out.kernel.root()).head(rows);
     const Eigen::Index p = out.basis_mean.size();
-    auto h = basis_h_.head(p);
-    if (p > 0) basis_evaluator_->output_basis(out.basis_joint, out.basis_columns, out.target_scale, h.data());
-    mean[o] = out.target_mean + out.target_scale * (k.dot(out.alpha) + (p > 0 ? h.dot(out.basis_mean) : 0.0));
+    if (p > 0) s.basis->output_basis(out.basis_joint, out.basis_columns, out.target_scale, s.h.data());
+    mean[o] = output_mean(o, k.data(), s.h.data());
     if (variance != nullptr) {
       double explained = 0.0;
       if (model_->sparse()) {
         explained = panel_norm_squared(prepared_[o].variance_weights, k.data(), rows);
       } else {
-        auto solve = solve_.head(rows);
+        auto solve = s.solve.head(rows);
         solve = k;
         out.cholesky.triangularView<Eigen::Lower>().solveInPlace(solve);
         explained = solve.squaredNorm();
       }
-      double v = std::max(0.0, self_covariance(o) - explained);
-      if (p > 0) {  // beta's uncertainty: r^T cov r, r = h - (Ky^-1 H)^T k
-        auto r = basis_r_.head(p);
-        auto product = basis_product_.head(p);
-        r.noalias() = out.basis_solve.transpose() * k;
-        r = h - r;
-        product.noalias() = out.basis_covariance * r;
-        v += std::max(0.0, r.dot(product));
-      }
-      if (variance_kind_ == VarianceKind::observation) v += out.noise_variance();
-      variance[o] = out.target_scale * out.target_scale * v;
+      variance[o] = output_variance(o, self_covariance(o, s) - explained, k.data(), s.h.data(), s);
     }
   }
 }
@@ -221,7 +263,7 @@ PredictStatus Predictor::predict(const double* x, double* mean, double* variance
   const PredictStatus status = check(x);
   if (status != PredictStatus::ok) return status;
   // Compute into scratch first so that the caller's buffers are written only on success.
-  predict_unchecked(x, row_mean_.data(), variance ? row_variance_.data() : nullptr);
+  predict_unchecked(x, row_mean_.data(), variance ? row_variance_.data() : nullptr, scratch_);
   std::copy(row_mean_.data(), row_mean_.data() + row_mean_.size(), mean);
   if (variance) std::copy(row_variance_.data(), row_variance_.data() + row_variance_.size(), variance);
   return PredictStatus::ok;
@@ -239,10 +281,10 @@ PredictStatus Predictor::prior_variance(const double* x, double* prior) noexcept
   if (x == nullptr || prior == nullptr) return PredictStatus::wrong_input_dimension;
   const PredictStatus status = check(x);
   if (status != PredictStatus::ok) return status;
-  standardize(x);
+  standardize(x, scratch_);
   for (std::size_t o = 0; o < prepared_.size(); ++o) {
     const OutputModel& out = model_->outputs[o];
-    prior[o] = out.target_scale * out.target_scale * self_covariance(o);
+    prior[o] = out.target_scale * out.target_scale * self_covariance(o, scratch_);
   }
   return PredictStatus::ok;
 }
@@ -253,15 +295,118 @@ PredictStatus Predictor::prior_variance(std::span<const double> x, std::span<dou
   return prior_variance(x.data(), prior.data());
 }
 
+// ---------------------------------------------------------------- the batch path
+
+struct Predictor::BatchBuffers {
+  explicit BatchBuffers(const Predictor& predictor) : row(predictor) {}
+  RowScratch row;
+  Eigen::MatrixXd z;                    // the block's standardised inputs, d x count
+  std::vector<Eigen::MatrixXd> h;       // per output, its basis rows, p x count
+  Eigen::MatrixXd k;                    // k(Z, z) per row of the block (N x count), then L^-1 of it
+  Eigen::MatrixXd part;                 // one variance panel's product (sparse)
+  Eigen::VectorXd explained;
+};
+
+// Each row's k(z, Z) and mean as predict() computes them (the same code, so the same bits); the
+// variances' |L^-1 k|^2 for the whole block at once, by one triangular solve with count
+// right-hand sides, then each row finished as predict() finishes it.
+void Predictor::predict_block(const Eigen::Ref<const Eigen::MatrixXd>& inputs, Eigen::Index first, Eigen::Index count,
+                              Eigen::MatrixXd& means, Eigen::MatrixXd* variances, BatchBuffers& b) const {
+  const Eigen::Index d = model_->input_dim();
+  RowScratch& s = b.row;
+  b.z.resize(d, count);
+  b.h.resize(prepared_.size());
+  Eigen::VectorXd& x = s.scaled_z;  // free between cross covariances
+  for (Eigen::Index i = 0; i < count; ++i) {
+    x = inputs.row(first + i).transpose();
+    standardize(x.data(), s);
+    b.z.col(i) = s.z;
+    if (max_basis_ == 0) continue;
+    s.basis->set_input(x.data(), s.z.data());
+    for (std::size_t o = 0; o < prepared_.size(); ++o) {
+      const OutputModel& out = model_->outputs[o];
+      const Eigen::Index p = out.basis_mean.size();
+      b.h[o].resize(p, count);
+      if (p > 0) s.basis->output_basis(out.basis_joint, out.basis_columns, out.target_scale, b.h[o].col(i).data());
+    }
+  }
+  for (std::size_t o = 0; o < prepared_.size(); ++o) {
+    const OutputModel& out = model_->outputs[o];
+    const Eigen::Index rows = prepared_[o].rows, p = out.basis_mean.size();
+    const auto column = static_cast<Eigen::Index>(o);
+    b.k.resize(rows, count);
+    for (Eigen::Index i = 0; i < count; ++i) {
+      s.z = b.z.col(i);
+      cross_covariance(o, s);
+      b.k.col(i) = s.node_buffers.col(out.kernel.root()).head(rows);
+      means(first + i, column) = output_mean(o, b.k.col(i).data(), p > 0 ? b.h[o].col(i).data() : nullptr);
+    }
+    if (variances == nullptr) continue;
+    if (model_->sparse()) {  // |T k|^2: T's panels times the block
+      b.explained.setZero(count);
+      const double* at = prepared_[o].variance_weights.data();
+      for (Eigen::Index r0 = 0; r0 < rows; r0 += kVariancePanel) {
+        const Eigen::Map<const VariancePanel> panel(at, kVariancePanel, rows - r0);
+        b.part.noalias() = panel * b.k.middleRows(r0, rows - r0);
+        b.explained += b.part.colwise().squaredNorm().transpose();
+        at += kVariancePanel * (rows - r0);
+      }
+    } else {  // |L^-1 k|^2, into a copy: the basis term reads k itself
+      b.part = b.k;
+      out.cholesky.triangularView<Eigen::Lower>().solveInPlace(b.part);
+      b.explained = b.part.colwise().squaredNorm().transpose();
+    }
+    for (Eigen::Index i = 0; i < count; ++i) {
+      s.z = b.z.col(i);
+      (*variances)(first + i, column) = output_variance(o, self_covariance(o, s) - b.explained[i], b.k.col(i).data(),
+                                                        p > 0 ? b.h[o].col(i).data() : nullptr, s);
+    }
+  }
+}
+
+void Predictor::predict_blocks(const Eigen::Ref<const Eigen::MatrixXd>& inputs, Eigen::MatrixXd& means,
+                               Eigen::MatrixXd* variances, int threads) const {
+  const Eigen::Index rows = inputs.rows();
+  const Eigen::Index blocks = (rows + kBatchRows - 1) / kBatchRows;
+  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = static_cast<int>(std::min<Eigen::Index>(threads, blocks));
+  std::atomic<Eigen::Index> next{0};
+  std::atomic<bool> failed{false};
+  const auto worker = [&] {
+    try {
+      BatchBuffers b(*this);
+      for (Eigen::Index block = next.fetch_add(1); block < blocks && !failed; block = next.fetch_add(1)) {
+        const Eigen::Index first = block * kBatchRows;
+        predict_block(inputs, first, std::min(kBatchRows, rows - first), means, variances, b);
+      }
+    } catch (const std::bad_alloc&) {
+      failed = true;
+    }
+  };
+  // A thread that cannot start leaves its blocks to the others (the caller's included).
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(std::max(0, threads - 1)));
+  for (int t = 1; t < threads; ++t) {
+    try {
+      pool.emplace_back(worker);
+    } catch (const std::system_error&) {
+      break;
+    }
+  }
+  worker();
+  for (std::thread& t : pool) t.join();
+  if (failed) throw std::bad_alloc();
+}
+
 PredictStatus Predictor::predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs,
-                                       Eigen::Ref<Eigen::MatrixXd> means) noexcept {
+                                       Eigen::Ref<Eigen::MatrixXd> means, int threads) noexcept {
   Eigen::Ref<Eigen::MatrixXd> none(means.leftCols(0));
-  return predict_batch(inputs, means, none);
+  return predict_batch(inputs, means, none, threads);
 }
 
 PredictStatus Predictor::predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs,
                                        Eigen::Ref<Eigen::MatrixXd> means,
-                                       Eigen::Ref<Eigen::MatrixXd> variances) noexcept {
+                                       Eigen::Ref<Eigen::MatrixXd> variances, int threads) noexcept {
   const Eigen::Index d = model_->input_dim();
   const Eigen::Index m = model_->output_dim();
   const bool want_variance = variances.size() != 0;
@@ -272,11 +417,15 @@ PredictStatus Predictor::predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& 
   }
   if (want_variance && !model_->has_variance()) return PredictStatus::no_variance;
   if (!inputs.allFinite()) return PredictStatus::non_finite_input;
-  for (Eigen::Index i = 0; i < inputs.rows(); ++i) {
-    row_input_ = inputs.row(i).transpose();  // contiguous whatever the caller's storage order
-    predict_unchecked(row_input_.data(), row_mean_.data(), want_variance ? row_variance_.data() : nullptr);
-    means.row(i) = row_mean_.transpose();
-    if (want_variance) variances.row(i) = row_variance_.transpose();
+  if (inputs.rows() == 0) return PredictStatus::ok;
+  try {
+    Eigen::MatrixXd mean_out(inputs.rows(), m), variance_out;
+    if (want_variance) variance_out.resize(inputs.rows(), m);
+    predict_blocks(inputs, mean_out, want_variance ? &variance_out : nullptr, threads);
+    means = mean_out;
+    if (want_variance) variances = variance_out;
+  } catch (const std::bad_alloc&) {
+    return PredictStatus::out_of_memory;
   }
   return PredictStatus::ok;
 }

@@ -50,7 +50,7 @@ OutputMetrics empty_metrics(const std::string& name) {
 }  // namespace
 
 ModelEvaluation evaluate(const std::shared_ptr<const Model>& model_ptr, const Dataset& data,
-                         const std::vector<TrainingMoments>& training) {
+                         const std::vector<TrainingMoments>& training, int threads) {
   const Model& model = *model_ptr;
   std::vector<std::string> output_names;
   for (const OutputModel& o : model.outputs) output_names.push_back(o.name);
@@ -70,10 +70,10 @@ ModelEvaluation evaluate(const std::shared_ptr<const Model>& model_ptr, const Da
   PredictStatus status;
   if (model.has_variance()) {
     Eigen::MatrixXd variances(rows, m);
-    status = predictor.predict_batch(data.inputs, ev.means, variances);
+    status = predictor.predict_batch(data.inputs, ev.means, variances, threads);
     ev.stds = variances.cwiseSqrt();
   } else {
-    status = predictor.predict_batch(data.inputs, ev.means);
+    status = predictor.predict_batch(data.inputs, ev.means, threads);
     ev.notes.push_back(
         "the model has no variances (fitted with --no-variance): NLPD, MSLL, coverage and calibration are omitted");
   }

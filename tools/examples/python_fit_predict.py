@@ -6,8 +6,9 @@
 Fits a GP to the first 80 % of the pendulum residual log (a time series: the last 20 % is the
 test set), scores it with gpcomp.metrics, saves the model file (JSON and CBOR), reloads it through
 the C++ runtime twice (gpcomp.load_model, and the C API of libgpcomp_runtime.so through ctypes, as
-a controller would: --runtime, else $GPCOMP_RUNTIME_LIB) and checks that every prediction is the
-same double. Exits 1 if anything differs.
+a controller would: --runtime, else $GPCOMP_RUNTIME_LIB) and checks that the predictions agree:
+the model files' the same doubles; the controller's single-point calls the same means as Python's
+batch path, and variances within 1e-12 of the prior variance. Exits 1 if anything differs.
 """
 import argparse
 import os
@@ -71,9 +72,14 @@ def main():
     with ctypes_predict.Model(lib, folder / "pendulum.json") as c_model:
         c_rows = [c_model.predict(list(x)) for x in X[test]]
     c_mean = np.array([r[0] for r in c_rows])
-    c_std = np.sqrt(np.array([r[1] for r in c_rows]))
-    same = np.array_equal(c_mean, latent_mean) and np.array_equal(c_std, latent_std)
-    print(f"C API (ctypes, {len(c_rows)} calls to gpcomp_predict): {'the same doubles' if same else 'DIFFERENT values'}")
+    c_variance = np.array([r[1] for r in c_rows])
+    # Python predicts through the batch path: the same means, bit for bit, and variances within
+    # 1e-12 of the prior variance (the latent variance far from the data, where k(x, Z) = 0).
+    prior = model.predict(np.full((1, X.shape[1]), 1e6), return_std=True)[1][0, 0] ** 2
+    apart = np.max(np.abs(c_variance - latent_std ** 2)) / prior
+    same = np.array_equal(c_mean, latent_mean) and apart <= 1e-12
+    print(f"C API (ctypes, {len(c_rows)} calls to gpcomp_predict): "
+          f"{'the same means, variances' if same else 'DIFFERENT values:'} {apart:.1e} of the prior apart")
     failures += not same
     return 1 if failures else 0
 

@@ -119,7 +119,7 @@ std::string join(const std::vector<std::string>& items, const char* separator) {
 }
 
 // Reads the model's columns from the test file (by name), then gpcomp::train::evaluate.
-Evaluation evaluate(const std::string& model_path, const std::string& data_path) {
+Evaluation evaluate(const std::string& model_path, const std::string& data_path, int threads) {
   Evaluation ev;
   ev.model = gpcomp::runtime::load_model(model_path);
   const gpcomp::runtime::Model& model = *ev.model;
@@ -144,7 +144,8 @@ Evaluation evaluate(const std::string& model_path, const std::string& data_path)
   ev.inputs = columns.values.leftCols(d);
   ev.targets = columns.values.rightCols(m);
   gpcomp::train::ModelEvaluation scored =
-      gpcomp::train::evaluate(ev.model, gpcomp::train::make_dataset(ev.inputs, ev.targets, model.input_names, output_names));
+      gpcomp::train::evaluate(ev.model, gpcomp::train::make_dataset(ev.inputs, ev.targets, model.input_names, output_names),
+                              {}, threads);
   ev.means = std::move(scored.means);
   ev.stds = std::move(scored.stds);
   ev.metrics = std::move(scored.metrics);
@@ -593,7 +594,7 @@ int run(const Arguments& args) {
   }
   std::optional<std::pair<gpcomp::runtime::ErrorBoundMethod, double>> requested;
   if (!args.error_bound.empty()) requested = parse_error_bound(args.error_bound);
-  Evaluation ev = evaluate(args.model, args.data);
+  Evaluation ev = evaluate(args.model, args.data, args.threads);
   score_bounds(ev, args, requested);
   if (!args.error_bound.empty() && ev.bounds.empty()) {
     throw Error(ErrorCode::usage, args.model + ": --error-bound needs a model with variances");
@@ -658,7 +659,7 @@ int main(int argc, char** argv) {
   gpcomp::tools::add_out_option(app, args.out, "Write the model with the --error-bound bound stored in it (.json or .cbor)");
   gpcomp::tools::add_deprecated_alias(app, "gp-eval", "--model-out", "--out", args.out);
   gpcomp::tools::add_quiet_flag(app, args.quiet, "gp-eval prints its table on stdout, nothing else on stderr");
-  gpcomp::tools::add_threads_option(app, args.threads, "gp-eval predicts on one thread; taken for a uniform command line");
+  gpcomp::tools::add_threads_option(app, args.threads, "the batch prediction's; the results do not depend on them");
   gpcomp::tools::add_seed_option(app, args.seed, "gp-eval draws nothing at random; taken for a uniform command line");
   return gpcomp::tools::run_command_line(app, "gp-eval", argc, argv, [&] { return run(args); });
 }

@@ -17,6 +17,8 @@
 #ifndef GPCOMP_RUNTIME_C_API_H
 #define GPCOMP_RUNTIME_C_API_H
 
+#include <stddef.h>
+
 #ifdef __cplusplus
 #define GPCOMP_C_NOEXCEPT noexcept
 extern "C" {
@@ -27,7 +29,7 @@ extern "C" {
 /* Opaque model handle. */
 typedef struct gpcomp_model gpcomp_model;
 
-/* Status codes of gpcomp_predict; 0..4 are the values of gpcomp::runtime::PredictStatus. */
+/* Status codes of gpcomp_predict; 0..4 and 6 are the values of gpcomp::runtime::PredictStatus. */
 enum {
   GPCOMP_OK = 0,
   GPCOMP_WRONG_INPUT_DIMENSION = 1, /* x (or mean) is NULL */
@@ -35,6 +37,7 @@ enum {
   GPCOMP_NON_FINITE_INPUT = 3,      /* x holds NaN or Inf */
   GPCOMP_NO_VARIANCE = 4,           /* variance asked of a model saved without Cholesky factors */
   GPCOMP_NO_ERROR_BOUND = 5,        /* gpcomp_error_bound: no bound stored, or non-finite values */
+  GPCOMP_OUT_OF_MEMORY = 6,         /* gpcomp_predict_batch: its work buffers could not be allocated */
   GPCOMP_INVALID_HANDLE = -1        /* model handle is NULL (C API only) */
 };
 
@@ -73,6 +76,17 @@ int gpcomp_has_variance(const gpcomp_model* model) GPCOMP_C_NOEXCEPT;
  * instead of O(N^2)). Returns GPCOMP_OK and writes mean (and variance); on any other status the
  * output buffers are left untouched. No allocation, no lock, no exception. */
 int gpcomp_predict(gpcomp_model* model, const double* x, double* mean, double* variance) GPCOMP_C_NOEXCEPT;
+
+/* Predicts at many inputs at once, for evaluation and offline use (not for a control loop: it
+ * allocates). x: rows x d doubles, row after row (C order); mean: rows x m; variance: rows x m or
+ * NULL. The rows go in blocks through one matrix product and one blocked triangular solve each,
+ * on `threads` threads (0: all hardware threads); the results agree with gpcomp_predict's to
+ * 1e-12 relative to each output's scale (Predictor::predict_batch) and do not depend on the
+ * thread count. Every row is checked first: a non-finite one returns GPCOMP_NON_FINITE_INPUT.
+ * The outputs are written only on GPCOMP_OK; GPCOMP_OUT_OF_MEMORY if the work buffers could not
+ * be allocated. Thread-safe as gpcomp_predict is: one call on a handle at a time. */
+int gpcomp_predict_batch(gpcomp_model* model, const double* x, size_t rows, double* mean, double* variance,
+                         int threads) GPCOMP_C_NOEXCEPT;
 
 /* The torque error a controller is left with under the model's stored error bound
  * (gpcomp/runtime/error_bound.hpp; gp-eval --error-bound ... --model-out writes one):

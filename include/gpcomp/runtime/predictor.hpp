@@ -12,8 +12,11 @@
 // with no heap allocation, no locks and no exceptions; its time depends only on the model size.
 // prior_variance() gives each output's variance before any data, target_scale_o^2 * k_o(z, z),
 // under the same guarantees, in O(d) per kernel term.
+// predict_batch() is the path for many rows (evaluation, offline use): the same numbers, through
+// blocked matrix operations on several threads, with work buffers allocated per call.
 // Bad input (wrong dimension, non-finite values) returns a status and leaves the outputs
-// untouched. One Predictor per thread; any number of Predictors may share one Model.
+// untouched. One Predictor per thread (predict_batch starts its own threads and joins them
+// before it returns); any number of Predictors may share one Model.
 #pragma once
 
 #include <cstddef>
@@ -35,6 +38,7 @@ enum class PredictStatus : int {
   wrong_output_dimension = 2,
   non_finite_input = 3,
   no_variance = 4,  // variance asked of a model exported without Cholesky factors
+  out_of_memory = 6,  // predict_batch only: its work buffers could not be allocated
 };
 
 const char* predict_status_message(PredictStatus status) noexcept;
@@ -52,13 +56,22 @@ class Predictor {
   // Checked form: sizes must match the model exactly (variance may be empty).
   PredictStatus predict(std::span<const double> x, std::span<double> mean,
                         std::span<double> variance = {}) noexcept;
-  // Rows of inputs (M x d) -> rows of means (M x m) and, when given, variances (M x m). Every row
-  // is checked before any output is written.
-  PredictStatus predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs,
-                              Eigen::Ref<Eigen::MatrixXd> means) noexcept;
-  PredictStatus predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs,
-                              Eigen::Ref<Eigen::MatrixXd> means,
-                              Eigen::Ref<Eigen::MatrixXd> variances) noexcept;
+  // Rows of inputs (B x d) -> rows of means (B x m) and, when given, variances (B x m): the batch
+  // path, for evaluation and offline use. Blocks of kBatchRows rows are predicted at once:
+  //   K*^T = k(Z, Z*) (N x B), column by column as predict() forms k(z, Z), means K* alpha,
+  //   V = L^-1 K*^T by one blocked triangular solve (BLAS-3), var = k(z, z) - |V's column|^2
+  // (sparse: T K*^T, panel by panel), on `threads` threads (0: all hardware threads), each
+  // block on one thread, so the results do not depend on the thread count. The means are
+  // predict()'s, bit for bit; the variances agree with predict()'s to 1e-12 relative to
+  // target_scale^2 times the prior variance (the solve's rounding differs). Unlike predict(),
+  // it allocates (O(threads kBatchRows N) scratch per call), so it is no real-time path; a
+  // failed allocation returns out_of_memory. Every row is checked before any output is
+  // written, and the outputs are written only on success.
+  static constexpr Eigen::Index kBatchRows = 256;
+  PredictStatus predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs, Eigen::Ref<Eigen::MatrixXd> means,
+                              int threads = 1) noexcept;
+  PredictStatus predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs, Eigen::Ref<Eigen::MatrixXd> means,
+                              Eigen::Ref<Eigen::MatrixXd> variances, int threads = 1) noexcept;
 
   // Each output's prior variance at x, in output units: prior_o = target_scale_o^2 * k_o(z, z),
   // z = (x - input mean) / input scale: the variance of the latent function before any data. It
@@ -86,25 +99,41 @@ class Predictor {
     Eigen::VectorXd variance_weights;  // sparse: T, stored in row panels
   };
 
-  void standardize(const double* x) noexcept;           // x -> z_
-  void cross_covariance(std::size_t output) noexcept;   // z_ -> node buffers, root = k(z, Z)
-  double self_covariance(std::size_t output) noexcept;  // k(z, z) at z_
+  // What predicting one row needs: the single-point path's (scratch_) and each batch thread's.
+  struct RowScratch {
+    explicit RowScratch(const Predictor& predictor);  // sized for the model
+    Eigen::VectorXd z;             // the standardised input
+    Eigen::VectorXd scaled_z;
+    Eigen::VectorXd r2;
+    Eigen::MatrixXd node_buffers;  // N x (largest node count)
+    Eigen::VectorXd node_scalars;  // k(z, z) per node
+    Eigen::VectorXd solve;
+    std::optional<BasisEvaluator> basis;  // explicit basis of every output
+    Eigen::VectorXd h, r, product;        // h, r, cov r (largest p)
+  };
+  struct BatchBuffers;
+
   PredictStatus check(const double* x) const noexcept;
-  void predict_unchecked(const double* x, double* mean, double* variance) noexcept;
+  void standardize(const double* x, RowScratch& s) const noexcept;                     // x -> s.z
+  void cross_covariance(std::size_t output, RowScratch& s) const noexcept;             // root = k(z, Z)
+  double self_covariance(std::size_t output, RowScratch& s) const noexcept;            // k(z, z)
+  // Output o's mean from k = k(z, Z) and its basis row h (p values; unread when p = 0).
+  double output_mean(std::size_t output, const double* k, const double* h) const noexcept;
+  // Output o's variance from latent = k(z, z) - |L^-1 k|^2 (or the sparse form), k and h.
+  double output_variance(std::size_t output, double latent, const double* k, const double* h,
+                         RowScratch& s) const noexcept;
+  void predict_unchecked(const double* x, double* mean, double* variance, RowScratch& s) const noexcept;
+  // Rows [first, first + count) of inputs into the same rows of means (and variances).
+  void predict_block(const Eigen::Ref<const Eigen::MatrixXd>& inputs, Eigen::Index first, Eigen::Index count,
+                     Eigen::MatrixXd& means, Eigen::MatrixXd* variances, BatchBuffers& buffers) const;
+  void predict_blocks(const Eigen::Ref<const Eigen::MatrixXd>& inputs, Eigen::MatrixXd& means,
+                      Eigen::MatrixXd* variances, int threads) const;
 
   std::shared_ptr<const Model> model_;
   VarianceKind variance_kind_;
   std::vector<PreparedOutput> prepared_;
-  // Scratch, sized in the constructor.
-  Eigen::VectorXd z_;
-  Eigen::VectorXd scaled_z_;
-  Eigen::VectorXd r2_;
-  Eigen::MatrixXd node_buffers_;  // N x (largest node count)
-  Eigen::VectorXd node_scalars_;  // k(z, z) per node
-  Eigen::VectorXd solve_;
-  std::optional<BasisEvaluator> basis_evaluator_;       // explicit basis of every output
-  Eigen::VectorXd basis_h_, basis_r_, basis_product_;  // h, r, cov r (largest p)
-  Eigen::VectorXd row_input_;
+  Eigen::Index max_rows_ = 1, max_nodes_ = 1, max_basis_ = 0;
+  RowScratch scratch_;  // sized in the constructor
   Eigen::VectorXd row_mean_;
   Eigen::VectorXd row_variance_;
 };

@@ -1,7 +1,7 @@
 // Scoring a frozen model on a dataset: the one implementation behind gp-eval and the held-out
 // folds of cross-validation.
 //
-// Every row of data.inputs is predicted through gpcomp::runtime::Predictor with VarianceKind::observation
+// Every row of data.inputs is predicted through gpcomp::runtime::Predictor::predict_batch with VarianceKind::observation
 // (the variance of a noisy measurement, which is what measured targets scatter with), and each
 // output is scored against data.outputs with compute_output_metrics (metrics.hpp). MSLL's trivial
 // model is, per output, `training[o]` when given, else the model's own training moments
@@ -46,8 +46,9 @@ struct ModelEvaluation {
 
 // data's input and output names must be the model's, in its order (gpcomp::Error(usage)
 // otherwise); `training` is empty or has one entry per output. Throws gpcomp::Error(numerical)
-// if a prediction fails, and what compute_output_metrics throws.
+// if a prediction fails, and what compute_output_metrics throws. threads: the batch prediction's
+// (Predictor::predict_batch; 0: all hardware threads); the results do not depend on it.
 ModelEvaluation evaluate(const std::shared_ptr<const runtime::Model>& model, const Dataset& data,
-                         const std::vector<TrainingMoments>& training = {});
+                         const std::vector<TrainingMoments>& training = {}, int threads = 1);
 
 }  // namespace gpcomp::train
