@@ -42,9 +42,10 @@ echo "== ThreadSanitizer"
 # The threaded paths: parallel starts in fit_gp (test_fit), the kernel gradient contraction
 # (test_kernel), the exact GP's LML + gradient (test_exact_gp), cross-validation folds
 # (test_cross_validation), sparse row groups (test_sparse_gp), the retrainer's queue and model swap
-# (test_online_gp); only these programs are built.
+# (test_online_gp), the blocks of batch prediction (test_batch_prediction); only these programs
+# are built.
 # OpenBLAS's own threads are not instrumented and would only add noise: one thread.
-tsan_tests=(test_fit test_kernel test_exact_gp test_cross_validation test_sparse_gp test_online_gp)
+tsan_tests=(test_fit test_kernel test_exact_gp test_cross_validation test_sparse_gp test_online_gp test_batch_prediction)
 cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" -DCMAKE_C_FLAGS_DEBUG="-O1 -g1" \
   -DGPCOMP_PROGRAM_FLAGS=-O0 -DGPCOMP_TSAN=ON -DGPCOMP_BUILD_TOOLS=OFF -DGPCOMP_BUILD_BENCHMARKS=OFF -DGPCOMP_PYTHON=OFF
 cmake --build build-tsan -j"$jobs" --target "${tsan_tests[@]}"

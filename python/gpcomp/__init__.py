@@ -47,12 +47,14 @@ def _array(values):
 
 
 class Predictor:
-    """Batch prediction from a frozen model: gpcomp::runtime::Predictor in C++, one per thread.
+    """Batch prediction from a frozen model: gpcomp::runtime::Predictor::predict_batch in C++.
 
-    predict(X) runs every row of X (n x d, float64; read in place when C-contiguous) through
-    the runtime predictor with the GIL released, on ``threads`` threads (0: every core), and
-    returns the mean (n x m) and, with return_std=True, the standard deviation (n x m) of the
-    latent function (kind="latent") or of a new noisy observation (kind="observation").
+    predict(X) runs the rows of X (n x d, float64) through the runtime's batch path (blocks of
+    rows, one triangular solve per block) with the GIL released, on ``threads`` threads (0:
+    every core); its means are the single-point C++ predict's bit for bit, its variances within
+    1e-12 of the prior variance. It returns the mean (n x m) and, with return_std=True, the
+    standard deviation (n x m) of the latent function (kind="latent") or of a new noisy
+    observation (kind="observation").
     Thread-safe: concurrent calls on one Predictor take turns.
     """
 

@@ -1,8 +1,8 @@
 // gpcomp.Model (a frozen model: load, save, pickle) and gpcomp.Predictor (batch prediction).
 //
 // Predictor.predict runs the rows through gpcomp::runtime::Predictor::predict_batch (blocks of rows,
-// one triangular solve each, on the predictor's threads), with the GIL released; the caller's
-// C-contiguous float64 rows are copied into column order and the results back. A mutex makes one
+// one triangular solve each, on the predictor's threads), with the GIL released; the rows are read from the
+// caller's C-contiguous float64 array and the results written into the returned arrays. A mutex makes one
 // Python Predictor safe to share between Python threads (calls then take turns).
 #include <algorithm>
 #include <cmath>
@@ -81,14 +81,10 @@ class BatchPredictor {
     {
       py::gil_scoped_release release;
       std::lock_guard<std::mutex> lock(mutex_);
-      // The batch path reads and writes column-major matrices; numpy's are row-major.
-      const Eigen::MatrixXd in = x;
-      Eigen::MatrixXd means(rows, m), variances(return_std ? rows : 0, return_std ? m : 0);
-      status = return_std ? predictor_.predict_batch(in, means, variances, threads_)
-                          : predictor_.predict_batch(in, means, threads_);
-      if (status == PredictStatus::ok) {
-        Eigen::Map<RowMatrix>(mean.mutable_data(), rows, m) = means;
-        if (return_std) Eigen::Map<RowMatrix>(std_dev.mutable_data(), rows, m) = variances.cwiseSqrt();
+      double* variances = return_std ? std_dev.mutable_data() : nullptr;
+      status = predictor_.predict_batch(x.data(), rows, mean.mutable_data(), variances, threads_);
+      if (status == PredictStatus::ok && return_std) {
+        for (Eigen::Index i = 0; i < rows * m; ++i) variances[i] = std::sqrt(variances[i]);
       }
     }
     if (status == PredictStatus::out_of_memory) throw std::bad_alloc();

@@ -134,25 +134,7 @@ int gpcomp_predict(gpcomp_model* model, const double* x, double* mean, double* v
 int gpcomp_predict_batch(gpcomp_model* model, const double* x, size_t rows, double* mean, double* variance,
                          int threads) noexcept {
   if (model == nullptr) return GPCOMP_INVALID_HANDLE;
-  if (x == nullptr || mean == nullptr) return GPCOMP_WRONG_INPUT_DIMENSION;
-  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  const auto n = static_cast<Eigen::Index>(rows);
-  const auto d = static_cast<Eigen::Index>(model->predictor.input_dim());
-  const auto m = static_cast<Eigen::Index>(model->predictor.output_dim());
-  try {
-    // Column-major copies in and out: the batch path reads and writes Eigen's default order.
-    const Eigen::MatrixXd inputs = Eigen::Map<const RowMajor>(x, n, d);
-    Eigen::MatrixXd means(n, m), variances(variance ? n : 0, variance ? m : 0);
-    const gpcomp::runtime::PredictStatus status =
-        variance ? model->predictor.predict_batch(inputs, means, variances, threads)
-                 : model->predictor.predict_batch(inputs, means, threads);
-    if (status != gpcomp::runtime::PredictStatus::ok) return static_cast<int>(status);
-    Eigen::Map<RowMajor>(mean, n, m) = means;
-    if (variance) Eigen::Map<RowMajor>(variance, n, m) = variances;
-  } catch (const std::bad_alloc&) {
-    return GPCOMP_OUT_OF_MEMORY;
-  }
-  return GPCOMP_OK;
+  return static_cast<int>(model->predictor.predict_batch(x, static_cast<Eigen::Index>(rows), mean, variance, threads));
 }
 
 void gpcomp_online_default_options(gpcomp_online_options* options) noexcept {

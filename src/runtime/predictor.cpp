@@ -310,7 +310,7 @@ struct Predictor::BatchBuffers {
 // Each row's k(z, Z) and mean as predict() computes them (the same code, so the same bits); the
 // variances' |L^-1 k|^2 for the whole block at once, by one triangular solve with count
 // right-hand sides, then each row finished as predict() finishes it.
-void Predictor::predict_block(const Eigen::Ref<const Eigen::MatrixXd>& inputs, Eigen::Index first, Eigen::Index count,
+void Predictor::predict_block(const BatchInputs& inputs, Eigen::Index first, Eigen::Index count,
                               Eigen::MatrixXd& means, Eigen::MatrixXd* variances, BatchBuffers& b) const {
   const Eigen::Index d = model_->input_dim();
   RowScratch& s = b.row;
@@ -364,7 +364,7 @@ void Predictor::predict_block(const Eigen::Ref<const Eigen::MatrixXd>& inputs, E
   }
 }
 
-void Predictor::predict_blocks(const Eigen::Ref<const Eigen::MatrixXd>& inputs, Eigen::MatrixXd& means,
+void Predictor::predict_blocks(const BatchInputs& inputs, Eigen::MatrixXd& means,
                                Eigen::MatrixXd* variances, int threads) const {
   const Eigen::Index rows = inputs.rows();
   const Eigen::Index blocks = (rows + kBatchRows - 1) / kBatchRows;
@@ -407,23 +407,43 @@ PredictStatus Predictor::predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& 
 PredictStatus Predictor::predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs,
                                        Eigen::Ref<Eigen::MatrixXd> means,
                                        Eigen::Ref<Eigen::MatrixXd> variances, int threads) noexcept {
-  const Eigen::Index d = model_->input_dim();
   const Eigen::Index m = model_->output_dim();
   const bool want_variance = variances.size() != 0;
-  if (inputs.cols() != d) return PredictStatus::wrong_input_dimension;
+  if (inputs.cols() != model_->input_dim()) return PredictStatus::wrong_input_dimension;
   if (means.rows() != inputs.rows() || means.cols() != m) return PredictStatus::wrong_output_dimension;
   if (want_variance && (variances.rows() != inputs.rows() || variances.cols() != m)) {
     return PredictStatus::wrong_output_dimension;
   }
+  const BatchInputs view(inputs.data(), inputs.rows(), inputs.cols(), Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>(inputs.outerStride(), 1));
+  return predict_batch_checked(view, [&](const Eigen::MatrixXd& mean_out, const Eigen::MatrixXd* variance_out) {
+    means = mean_out;
+    if (variance_out != nullptr) variances = *variance_out;
+  }, want_variance, threads);
+}
+
+PredictStatus Predictor::predict_batch(const double* inputs, Eigen::Index rows, double* means, double* variances,
+                                       int threads) noexcept {
+  if (inputs == nullptr || means == nullptr || rows < 0) return PredictStatus::wrong_input_dimension;
+  const Eigen::Index d = model_->input_dim(), m = model_->output_dim();
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const BatchInputs view(inputs, rows, d, Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>(1, d));
+  return predict_batch_checked(view, [&](const Eigen::MatrixXd& mean_out, const Eigen::MatrixXd* variance_out) {
+    Eigen::Map<RowMajor>(means, rows, m) = mean_out;
+    if (variance_out != nullptr) Eigen::Map<RowMajor>(variances, rows, m) = *variance_out;
+  }, variances != nullptr, threads);
+}
+
+template <class Write>
+PredictStatus Predictor::predict_batch_checked(const BatchInputs& inputs, Write&& write, bool want_variance,
+                                               int threads) noexcept {
   if (want_variance && !model_->has_variance()) return PredictStatus::no_variance;
   if (!inputs.allFinite()) return PredictStatus::non_finite_input;
   if (inputs.rows() == 0) return PredictStatus::ok;
   try {
-    Eigen::MatrixXd mean_out(inputs.rows(), m), variance_out;
-    if (want_variance) variance_out.resize(inputs.rows(), m);
+    Eigen::MatrixXd mean_out(inputs.rows(), model_->output_dim()), variance_out;
+    if (want_variance) variance_out.resize(inputs.rows(), model_->output_dim());
     predict_blocks(inputs, mean_out, want_variance ? &variance_out : nullptr, threads);
-    means = mean_out;
-    if (want_variance) variances = variance_out;
+    write(mean_out, want_variance ? &variance_out : nullptr);
   } catch (const std::bad_alloc&) {
     return PredictStatus::out_of_memory;
   }

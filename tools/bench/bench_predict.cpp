@@ -9,6 +9,10 @@
 // deterministic random data, through ExactGp::posterior, exactly as fit_gp stores them.
 //   BM_BasisPredictMean/N/d/basis, BM_BasisPredictMeanVariance/N/d/basis: the exact problem with
 //       an explicit basis (0 none, 1 linear), fitted by fit_gp at its data-driven start
+//   BM_PredictBatch/N/d/variance/threads, BM_SparsePredictBatch/M/d/variance/threads: one
+//       predict_batch call on 10,000 rows (the same N = 1000 or M = 512 models), mean only (0) or
+//       mean + latent variance (1), on 1 or 2 threads (targets, N = 1000, d = 21, 2 threads:
+//       mean + variance <= 150 ms and <= 2x the floor of its L^-1 K*^T solve)
 //   BM_RigidBodyBasisPredictMean/outputs/basis: an SE-ARD model of N = 1000 rows on the 18
 //       inputs (q, dq, ddq) of the UR5e (datasets/urdf/ur5e.urdf), with (basis 1) or without
 //       (0) the rbd basis shared by its outputs (1: joint 1 alone, or 6: every joint); mean only
@@ -264,6 +268,38 @@ void BM_PredictMeanVariance(benchmark::State& state) { run_predict(state, true);
 void BM_SparsePredictMean(benchmark::State& state) { run_predict(state, false, true); }
 void BM_SparsePredictMeanVariance(benchmark::State& state) { run_predict(state, true, true); }
 
+// One predict_batch call on kBatchRows rows: the whole batch per iteration.
+constexpr Index kBatchRows = 10000;
+
+void run_predict_batch(benchmark::State& state, bool sparse) {
+  const BenchProblem& p = problem(state.range(0), state.range(1), sparse);
+  gpcomp::runtime::Predictor predictor(p.model);
+  const Index d = p.test_inputs.cols();
+  std::mt19937_64 rng(17);
+  const MatrixXd inputs = p.model->input_standardization.scale.replicate(1, kBatchRows).transpose().cwiseProduct(
+                              random_normal(kBatchRows, d, rng)) +
+                          p.model->input_standardization.mean.transpose().replicate(kBatchRows, 1);
+  MatrixXd means(kBatchRows, 1), variances(kBatchRows, 1);
+  const bool with_variance = state.range(2) != 0;
+  const int threads = static_cast<int>(state.range(3));
+  for (auto _ : state) {
+    const gpcomp::runtime::PredictStatus s = with_variance ? predictor.predict_batch(inputs, means, variances, threads)
+                                                           : predictor.predict_batch(inputs, means, threads);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(means.data());
+    benchmark::DoNotOptimize(variances.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["rows"] = static_cast<double>(kBatchRows);
+}
+
+void BM_PredictBatch(benchmark::State& state) { run_predict_batch(state, false); }
+void BM_SparsePredictBatch(benchmark::State& state) { run_predict_batch(state, true); }
+
+BENCHMARK(BM_PredictBatch)->ArgsProduct({{1000}, {21}, {0, 1}, {1, 2}})->ArgNames({"N", "d", "variance", "threads"})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SparsePredictBatch)->ArgsProduct({{512}, {21}, {0, 1}, {1, 2}})->ArgNames({"M", "d", "variance", "threads"})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SparsePredictMean)->ArgsProduct({{128, 256, 512, 1024}, {21}})->ArgNames({"M", "d"})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SparsePredictMeanVariance)->ArgsProduct({{128, 256, 512, 1024}, {21}})->ArgNames({"M", "d"})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PredictMean)->ArgsProduct({{250, 500, 1000, 2000}, {3, 6, 21}})->ArgNames({"N", "d"})->Unit(benchmark::kMicrosecond);

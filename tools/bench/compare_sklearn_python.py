@@ -11,7 +11,10 @@ normalize_y=True, alpha=0) on the same z-scored inputs. Their means and observat
 deviations are checked against each other (relative 1e-8), then gpcomp's
 Predictor.predict(X, return_std=True) (threads: all cores) and scikit-learn's
 predict(X, return_std=True) (BLAS: all cores) are timed on --predict-rows rows (median of 5);
-likewise the mean alone. Target: gpcomp >= 20x faster with the std.
+likewise the mean alone. The floor of the std's cost is timed too: scipy's solve_triangular
+(LAPACK dtrsm, OpenBLAS on all cores) of L^-1 K*^T for the same N x rows shape, the N^2 rows
+flops any exact-GP variance needs. Targets: mean + std <= 150 ms for 10,000 rows and <= 2x that
+floor; mean only >= 25x scikit-learn.
 
 fit: GPCompRegressor(restarts=3) against GaussianProcessRegressor(same kernel, gp-fit's bounds,
 n_restarts_optimizer=3, normalize_y=True) on the bundled pendulum (500 x 3) and planar2
@@ -26,6 +29,7 @@ import sys
 import time
 
 import numpy as np
+import scipy.linalg
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
@@ -34,7 +38,7 @@ from gpcomp.sklearn import GPCompRegressor
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CASES = {
-    "pendulum": ("datasets/pendulum.csv", ["q", "dq", "ddq"], "residual"),
+    "pendulum": ("datasets/pendulum.csv", ["q_1", "dq_1", "ddq_1"], "residual_1"),
     "planar2": ("datasets/planar2.csv", ["q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"], "residual_1"),
 }
 # gp-fit's default bounds (natural units, standardised data), given to scikit-learn too.
@@ -79,6 +83,11 @@ def compare_predict(rows):
         "gpcomp_mean_s": median_seconds(lambda: predictor.predict(x)),
         "sklearn_mean_s": median_seconds(lambda: gpr.predict(x)),
     }
+    lower = np.linalg.cholesky(gpr.L_ @ gpr.L_.T)
+    right = np.asfortranarray(rng.normal(size=(n, rows)))
+    result["dtrsm_floor_s"] = median_seconds(lambda: scipy.linalg.solve_triangular(
+        lower, right, lower=True, check_finite=False))
+    result["floor_ratio"] = result["gpcomp_mean_std_s"] / result["dtrsm_floor_s"]
     result["speedup_mean_std"] = result["sklearn_mean_std_s"] / result["gpcomp_mean_std_s"]
     result["speedup_mean"] = result["sklearn_mean_s"] / result["gpcomp_mean_s"]
     return result
@@ -123,9 +132,11 @@ def main():
     print(f"predict, N = {predict['N']}, d = {predict['d']}, {predict['rows']} rows "
           f"(agree to {predict['worst_relative_difference']:.1e}; gpcomp on {predict['threads']} threads):")
     print(f"  mean + std: gpcomp {1e3 * predict['gpcomp_mean_std_s']:.1f} ms, scikit-learn "
-          f"{1e3 * predict['sklearn_mean_std_s']:.1f} ms: {predict['speedup_mean_std']:.1f}x (target >= 20)")
+          f"{1e3 * predict['sklearn_mean_std_s']:.1f} ms: {predict['speedup_mean_std']:.1f}x; "
+          f"{predict['floor_ratio']:.2f}x the dtrsm floor of {1e3 * predict['dtrsm_floor_s']:.1f} ms "
+          f"(targets <= 150 ms, <= 2x the floor)")
     print(f"  mean:       gpcomp {1e3 * predict['gpcomp_mean_s']:.1f} ms, scikit-learn "
-          f"{1e3 * predict['sklearn_mean_s']:.1f} ms: {predict['speedup_mean']:.1f}x")
+          f"{1e3 * predict['sklearn_mean_s']:.1f} ms: {predict['speedup_mean']:.1f}x (target >= 25)")
     fits = []
     if not args.skip_fit:
         for case in args.cases.split(","):

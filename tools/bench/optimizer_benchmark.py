@@ -17,14 +17,19 @@ Datasets (made in --work on first use; the Baxter ones only when ../shared/data/
   chain7_vfe     gp-sim chain --seed 3                   5000 rows, 21 inputs, VFE M=256, residual_3
   baxter         Baxter trajectories 1-8, every 8th row  2000 rows, 21 inputs, exact, tau_1
   baxter_vfe     Baxter trajectories 1-8, every 3rd row  5000 rows, 21 inputs, VFE M=256, tau_4
+  chain7_1e5     gp-sim chain --seed 5                 100000 rows, 21 inputs, VFE M=512, residual_1
+                 (only when --datasets names it: one fit takes minutes)
 Baxter accelerations are (dq_next - dq) / 0.01 s (the log has none; see its README).
 
 Usage:
   tools/bench/optimizer_benchmark.py [--build build] [--work /tmp/gpcomp-optbench]
       [--datasets a,b] [--optimizers a,b] [--restarts 0,3] [--threads 2] [--results FILE]
       [--summary-only] [--matrix]
---matrix prints one row per dataset with "gap to the best LML / evaluations" per optimiser and
-restart count (the table in docs/benchmarks.md); the default prints one row per run with its stop reason.
+--matrix prints one row per dataset with "gap to the best LML / evaluations / evaluations to
+within 0.1 %" per optimiser and restart count (the table in docs/benchmarks.md); the default
+prints one row per run with its stop reason. Evaluations to within 0.1 %: the evaluations of the
+starts in the order they ran, up to and including the first whose LML is within 0.1 % of the
+best any run reached on that dataset ("-" if none is), so whole starts, not single evaluations.
 Runs already in --results (JSON lines) are not repeated, so an interrupted run resumes.
 """
 import argparse
@@ -72,8 +77,8 @@ def datasets(work, build):
     ur5e = os.path.join(ROOT, "datasets", "urdf", "ur5e.urdf")
     vfe = ["--method", "vfe", "--inducing", "256"]
     table = {
-        "pendulum": (bundled("pendulum.csv"), "q,dq,ddq", "residual", []),
-        "pendulum_clean": (gp_sim("generate", "pendulum", "--noise", "0", "--seed", "1"), "q,dq,ddq", "residual", []),
+        "pendulum": (bundled("pendulum.csv"), "q_1,dq_1,ddq_1", "residual_1", []),
+        "pendulum_clean": (gp_sim("generate", "pendulum", "--noise", "0", "--seed", "1"), "q_1,dq_1,ddq_1", "residual_1", []),
         "planar2": (bundled("planar2.csv"), joints(["q", "dq", "ddq"], 2), "residual_1", []),
         "planar2_urdf": (gp_sim("generate", "planar2", "--urdf", urdf, "--duration", "10", "--noise", "0.01", "--seed", "1"),
                          joints(["q", "dq", "ddq"], 2), "residual_2", []),
@@ -81,6 +86,8 @@ def datasets(work, build):
         "ur5e": (gp_sim("chain", "--urdf", ur5e, "--rows", "1500", "--seed", "1"), joints(["q", "dq", "ddq"], 6), "residual_2", []),
         "chain7": (gp_sim("chain", "--rows", "2000", "--seed", "1"), joints(["q", "dq", "ddq"], 7), "residual_1", []),
         "chain7_vfe": (gp_sim("chain", "--rows", "5000", "--seed", "3"), joints(["q", "dq", "ddq"], 7), "residual_3", vfe),
+        "chain7_1e5": (gp_sim("chain", "--rows", "100000", "--seed", "5"), joints(["q", "dq", "ddq"], 7), "residual_1",
+                       ["--method", "vfe", "--inducing", "512"]),
     }
     if os.path.exists(BAXTER):
         table["baxter"] = (baxter(8, 2000), joints(["q", "dq", "ddq"], 7), "tau_1", [])
@@ -113,6 +120,7 @@ def run_fit(build, data, inputs, output, extra, optimizer, restarts, threads, wo
     return {
         "lml": out["log_marginal_likelihood"],
         "evaluations": sum(s["evaluations"] for s in out["starts"]),
+        "starts": [[s["log_marginal_likelihood"], s["evaluations"]] for s in out["starts"]],
         "seconds": out["fit_seconds"],
         "stop_reason": best["stop_reason"],
         "command": " ".join(command[1:]),
@@ -138,8 +146,19 @@ def summary(results, order):
     return "\n".join(lines)
 
 
+def evaluations_to_within(run, best, gap_percent=0.1):
+    """Evaluations of the starts up to the first within gap_percent of best; None if none is."""
+    spent = 0
+    for lml, evaluations in run.get("starts", []):
+        spent += evaluations
+        if lml is not None and 100.0 * (best - lml) / max(abs(best), 1e-300) <= gap_percent:
+            return spent
+    return None
+
+
 def matrix(results, order):
-    """One row per dataset: the best LML, then per (optimiser, restarts) "gap % / evaluations"."""
+    """One row per dataset: the best LML, then per (optimiser, restarts) "gap % / evaluations /
+    evaluations to within 0.1 %"."""
     runs = [r for r in results if "lml" in r]
     columns = sorted({(r["restarts"], r["optimizer"]) for r in runs},
                      key=lambda c: (c[0], OPTIMIZERS.index(c[1]) if c[1] in OPTIMIZERS else 99))
@@ -157,14 +176,16 @@ def matrix(results, order):
                 cells.append("")
                 continue
             gap = 100.0 * (best - r["lml"]) / max(abs(best), 1e-300)
-            cells.append(f"{gap:.3f} % / {r['evaluations']}")
+            reached = evaluations_to_within(r, best) if "starts" in r else "?"
+            cells.append(f"{gap:.3f} % / {r['evaluations']} / {'-' if reached is None else reached}")
         lines.append(f"| {name} | {SHAPES.get(name, '')} | {best:.2f} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
 SHAPES = {"pendulum": "500 x 3", "pendulum_clean": "500 x 3", "planar2": "2000 x 6", "planar2_urdf": "500 x 6",
           "chain3": "1000 x 9", "ur5e": "1500 x 18", "chain7": "2000 x 21", "chain7_vfe": "5000 x 21 (VFE)",
-          "baxter": "2000 x 21", "baxter_vfe": "5000 x 21 (VFE)"}
+          "baxter": "2000 x 21", "baxter_vfe": "5000 x 21 (VFE)", "chain7_1e5": "100000 x 21 (VFE, M = 512)"}
+OPT_IN = {"chain7_1e5"}  # run only when --datasets names them
 
 
 def main():
@@ -182,7 +203,7 @@ def main():
     os.makedirs(args.work, exist_ok=True)
     results_path = args.results or os.path.join(args.work, "results.jsonl")
     table = datasets(args.work, args.build)
-    names = [n for n in args.datasets.split(",") if n] or list(table)
+    names = [n for n in args.datasets.split(",") if n] or [n for n in table if n not in OPT_IN]
     for n in names:
         if n not in table:
             parser.error(f"unknown dataset '{n}' (known: {', '.join(table)})")

@@ -72,6 +72,10 @@ class Predictor {
                               int threads = 1) noexcept;
   PredictStatus predict_batch(const Eigen::Ref<const Eigen::MatrixXd>& inputs, Eigen::Ref<Eigen::MatrixXd> means,
                               Eigen::Ref<Eigen::MatrixXd> variances, int threads = 1) noexcept;
+  // The same in C order (row after row, as numpy and C hold them), read in place: inputs rows x
+  // d, means rows x m, variances rows x m or nullptr for the means only.
+  PredictStatus predict_batch(const double* inputs, Eigen::Index rows, double* means, double* variances,
+                              int threads = 1) noexcept;
 
   // Each output's prior variance at x, in output units: prior_o = target_scale_o^2 * k_o(z, z),
   // z = (x - input mean) / input scale: the variance of the latent function before any data. It
@@ -124,9 +128,14 @@ class Predictor {
                          RowScratch& s) const noexcept;
   void predict_unchecked(const double* x, double* mean, double* variance, RowScratch& s) const noexcept;
   // Rows [first, first + count) of inputs into the same rows of means (and variances).
-  void predict_block(const Eigen::Ref<const Eigen::MatrixXd>& inputs, Eigen::Index first, Eigen::Index count,
+  // The caller's rows in either storage order.
+  using BatchInputs = Eigen::Map<const Eigen::MatrixXd, 0, Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>>;
+  template <class Write>
+  PredictStatus predict_batch_checked(const BatchInputs& inputs, Write&& write, bool want_variance,
+                                      int threads) noexcept;
+  void predict_block(const BatchInputs& inputs, Eigen::Index first, Eigen::Index count,
                      Eigen::MatrixXd& means, Eigen::MatrixXd* variances, BatchBuffers& buffers) const;
-  void predict_blocks(const Eigen::Ref<const Eigen::MatrixXd>& inputs, Eigen::MatrixXd& means,
+  void predict_blocks(const BatchInputs& inputs, Eigen::MatrixXd& means,
                       Eigen::MatrixXd* variances, int threads) const;
 
   std::shared_ptr<const Model> model_;
