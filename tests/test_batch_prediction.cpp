@@ -146,6 +146,35 @@ TEST(BatchPrediction, RowMajorInputsAndAnEmptyBatch) {
   EXPECT_EQ(predictor.predict_batch(none, none_means, none_variances), PredictStatus::ok);
 }
 
+// The C-order form: the same numbers as the Eigen form; bad arguments give a status and leave the
+// outputs untouched.
+TEST(BatchPrediction, COrderFormMatchesAndRefusesBadArguments) {
+  const auto model = fitted("se_ard", ModelMethod::exact, BasisFamily::none);
+  const MatrixXd x = queries(*model);
+  const Index rows = x.rows();
+  Predictor predictor(model);
+  MatrixXd means(rows, 2), variances(rows, 2);
+  ASSERT_EQ(predictor.predict_batch(x, means, variances, 2), PredictStatus::ok);
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm = x;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> mean(rows, 2), variance(rows, 2);
+  ASSERT_EQ(predictor.predict_batch(rm.data(), rows, mean.data(), variance.data(), -1), PredictStatus::ok);
+  EXPECT_TRUE(MatrixXd(mean) == means);
+  EXPECT_TRUE(MatrixXd(variance) == variances);
+  mean.setConstant(-7.0);
+  EXPECT_EQ(predictor.predict_batch(rm.data(), -1, mean.data(), nullptr), PredictStatus::wrong_input_dimension);
+  EXPECT_EQ(predictor.predict_batch(nullptr, rows, mean.data(), nullptr), PredictStatus::wrong_input_dimension);
+  EXPECT_EQ(predictor.predict_batch(rm.data(), rows, nullptr, variance.data()), PredictStatus::wrong_input_dimension);
+  EXPECT_TRUE((mean.array() == -7.0).all());
+  // A model saved without its Cholesky factors gives means but refuses variances.
+  auto means_only = std::make_shared<Model>(*model);
+  for (auto& o : means_only->outputs) o.cholesky.resize(0, 0);
+  Predictor mean_predictor(means_only);
+  EXPECT_EQ(mean_predictor.predict_batch(rm.data(), rows, mean.data(), variance.data()), PredictStatus::no_variance);
+  EXPECT_TRUE((mean.array() == -7.0).all());
+  ASSERT_EQ(mean_predictor.predict_batch(rm.data(), rows, mean.data(), nullptr), PredictStatus::ok);
+  EXPECT_TRUE(MatrixXd(mean) == means);
+}
+
 // gpcomp_predict_batch: C order in and out, the same numbers as the C++ batch, statuses as
 // gpcomp_predict's, and nothing written on failure.
 TEST(BatchPrediction, CApiMatchesTheCppBatch) {

@@ -99,6 +99,8 @@ static void check_model(gpcomp_model* model) {
   CHECK(strstr(gpcomp_status_message(GPCOMP_NON_FINITE_INPUT), "NaN") != NULL);
   CHECK(strlen(gpcomp_status_message(GPCOMP_INVALID_HANDLE)) > 0);
   CHECK(strcmp(gpcomp_status_message(12345), "unknown status") == 0);
+  CHECK(strcmp(gpcomp_status_message(7), "unknown status") == 0);
+  CHECK(strcmp(gpcomp_status_message(-2), "unknown status") == 0);
 }
 
 /* The online GP from C: it starts as the loaded model, learns a shifted function (its mean moves

@@ -71,10 +71,6 @@ class BatchPredictor {
                                     "gp-fit --no-variance), so it predicts means only");
     }
     const Eigen::Index rows = x.rows();
-    for (Eigen::Index i = 0; i < rows; ++i) {
-      if (!x.row(i).allFinite()) throw Error(ErrorCode::non_finite, "X row " + std::to_string(i) + ": " +
-                                                                         predict_status_message(PredictStatus::non_finite_input));
-    }
     py::array_t<double> mean({rows, m});
     py::array_t<double> std_dev = return_std ? py::array_t<double>({rows, m}) : py::array_t<double>();
     PredictStatus status = PredictStatus::ok;
@@ -88,6 +84,11 @@ class BatchPredictor {
       }
     }
     if (status == PredictStatus::out_of_memory) throw std::bad_alloc();
+    if (status == PredictStatus::non_finite_input) {  // which row: looked for only when one is bad
+      Eigen::Index row = 0;
+      while (row < rows && x.row(row).allFinite()) ++row;
+      throw Error(ErrorCode::non_finite, "X row " + std::to_string(row) + ": " + predict_status_message(status));
+    }
     if (status != PredictStatus::ok) throw Error(ErrorCode::usage, std::string("X: ") + predict_status_message(status));
     if (!return_std) return mean;
     return py::make_tuple(std::move(mean), std::move(std_dev));

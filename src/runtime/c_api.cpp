@@ -91,7 +91,8 @@ const char* gpcomp_last_error(void) noexcept { return last_error.c_str(); }
 const char* gpcomp_status_message(int status) noexcept {
   if (status == GPCOMP_INVALID_HANDLE) return "model handle is NULL";
   if (status == GPCOMP_NO_ERROR_BOUND) return "the model stores no error bound, or the values are not finite";
-  if (status != GPCOMP_OUT_OF_MEMORY && (status < GPCOMP_OK || status > GPCOMP_NO_VARIANCE)) return "unknown status";
+  // PredictStatus has int as its underlying type, so any int converts; the message function
+  // gives "unknown status" for a value that is none of its enumerators.
   return gpcomp::runtime::predict_status_message(static_cast<gpcomp::runtime::PredictStatus>(status));
 }
 

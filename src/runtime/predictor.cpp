@@ -81,14 +81,8 @@ double panel_norm_squared(const Eigen::VectorXd& panels, const double* k, Eigen:
 
 }  // namespace
 
-namespace {
-
-// The largest N (or M), node count and basis size over the outputs: what RowScratch is sized for.
-struct Sizes {
-  Eigen::Index rows = 1, nodes = 1, basis = 0;
-};
-
-Sizes sizes_of(const Model& model) {
+Predictor::Sizes Predictor::sizes_of(const Model& model) {
+  validate_model(model);  // before anything reads the model's shapes
   Sizes s;
   for (std::size_t o = 0; o < model.outputs.size(); ++o) {
     const OutputModel& out = model.outputs[o];
@@ -99,30 +93,22 @@ Sizes sizes_of(const Model& model) {
   return s;
 }
 
-}  // namespace
-
-Predictor::RowScratch::RowScratch(const Predictor& predictor) {
-  const Model& model = *predictor.model_;
+Predictor::RowScratch::RowScratch(const Model& model, const Sizes& sizes) {
   const Eigen::Index d = model.input_dim();
   z.resize(d);
   scaled_z.resize(d);
-  r2.resize(detail::padded_rows(predictor.max_rows_));
-  node_buffers.resize(predictor.max_rows_, predictor.max_nodes_);
-  node_scalars.resize(predictor.max_nodes_);
-  solve.resize(predictor.max_rows_);
+  r2.resize(detail::padded_rows(sizes.rows));
+  node_buffers.resize(sizes.rows, sizes.nodes);
+  node_scalars.resize(sizes.nodes);
+  solve.resize(sizes.rows);
   basis.emplace(model.basis, &model.rigid_body, d);
-  h.resize(predictor.max_basis_);
-  r.resize(predictor.max_basis_);
-  product.resize(predictor.max_basis_);
+  h.resize(sizes.basis);
+  r.resize(sizes.basis);
+  product.resize(sizes.basis);
 }
 
 Predictor::Predictor(std::shared_ptr<const Model> model, VarianceKind kind)
-    : model_((validate_model(*model), std::move(model))),
-      variance_kind_(kind),
-      max_rows_(sizes_of(*model_).rows),
-      max_nodes_(sizes_of(*model_).nodes),
-      max_basis_(sizes_of(*model_).basis),
-      scratch_(*this) {
+    : model_(std::move(model)), variance_kind_(kind), sizes_(sizes_of(*model_)), scratch_(*model_, sizes_) {
   const Eigen::Index d = model_->input_dim();
   for (std::size_t index = 0; index < model_->outputs.size(); ++index) {
     const OutputModel& o = model_->outputs[index];
@@ -233,7 +219,7 @@ inline double Predictor::output_variance(std::size_t o, double latent, const dou
 
 void Predictor::predict_unchecked(const double* x, double* mean, double* variance, RowScratch& s) const noexcept {
   standardize(x, s);
-  if (max_basis_ > 0) s.basis->set_input(x, s.z.data());
+  if (sizes_.basis > 0) s.basis->set_input(x, s.z.data());
   for (std::size_t o = 0; o < prepared_.size(); ++o) {
     const OutputModel& out = model_->outputs[o];
     cross_covariance(o, s);
@@ -298,13 +284,14 @@ PredictStatus Predictor::prior_variance(std::span<const double> x, std::span<dou
 // ---------------------------------------------------------------- the batch path
 
 struct Predictor::BatchBuffers {
-  explicit BatchBuffers(const Predictor& predictor) : row(predictor) {}
+  BatchBuffers(const Model& model, const Sizes& sizes) : row(model, sizes), x(model.input_dim()) {}
   RowScratch row;
+  Eigen::VectorXd x;                    // one raw input row, contiguous (for the explicit basis)
   Eigen::MatrixXd z;                    // the block's standardised inputs, d x count
   std::vector<Eigen::MatrixXd> h;       // per output, its basis rows, p x count
-  Eigen::MatrixXd k;                    // k(Z, z) per row of the block (N x count), then L^-1 of it
-  Eigen::MatrixXd part;                 // one variance panel's product (sparse)
-  Eigen::VectorXd explained;
+  Eigen::MatrixXd k;                    // k(Z, z) per row of the block, N x count
+  Eigen::MatrixXd part;                 // L^-1 k (exact), or one panel's T k (sparse)
+  Eigen::VectorXd explained;            // |L^-1 k|^2 or |T k|^2 per row
 };
 
 // Each row's k(z, Z) and mean as predict() computes them (the same code, so the same bits); the
@@ -312,34 +299,31 @@ struct Predictor::BatchBuffers {
 // right-hand sides, then each row finished as predict() finishes it.
 void Predictor::predict_block(const BatchInputs& inputs, Eigen::Index first, Eigen::Index count,
                               Eigen::MatrixXd& means, Eigen::MatrixXd* variances, BatchBuffers& b) const {
-  const Eigen::Index d = model_->input_dim();
+  const Standardization& st = model_->input_standardization;
   RowScratch& s = b.row;
-  b.z.resize(d, count);
+  // Elementwise, as standardize() computes it: the same bits.
+  b.z = ((inputs.middleRows(first, count).rowwise() - st.mean.transpose()).array().rowwise() /
+         st.scale.transpose().array()).matrix().transpose();
   b.h.resize(prepared_.size());
-  Eigen::VectorXd& x = s.scaled_z;  // free between cross covariances
-  for (Eigen::Index i = 0; i < count; ++i) {
-    x = inputs.row(first + i).transpose();
-    standardize(x.data(), s);
-    b.z.col(i) = s.z;
-    if (max_basis_ == 0) continue;
-    s.basis->set_input(x.data(), s.z.data());
+  for (std::size_t o = 0; o < prepared_.size(); ++o) b.h[o].resize(model_->outputs[o].basis_mean.size(), count);
+  for (Eigen::Index i = 0; i < count && sizes_.basis > 0; ++i) {
+    b.x = inputs.row(first + i).transpose();
+    s.basis->set_input(b.x.data(), b.z.col(i).data());
     for (std::size_t o = 0; o < prepared_.size(); ++o) {
       const OutputModel& out = model_->outputs[o];
-      const Eigen::Index p = out.basis_mean.size();
-      b.h[o].resize(p, count);
-      if (p > 0) s.basis->output_basis(out.basis_joint, out.basis_columns, out.target_scale, b.h[o].col(i).data());
+      if (b.h[o].rows() > 0) s.basis->output_basis(out.basis_joint, out.basis_columns, out.target_scale, b.h[o].col(i).data());
     }
   }
   for (std::size_t o = 0; o < prepared_.size(); ++o) {
     const OutputModel& out = model_->outputs[o];
-    const Eigen::Index rows = prepared_[o].rows, p = out.basis_mean.size();
+    const Eigen::Index rows = prepared_[o].rows;
     const auto column = static_cast<Eigen::Index>(o);
     b.k.resize(rows, count);
     for (Eigen::Index i = 0; i < count; ++i) {
       s.z = b.z.col(i);
       cross_covariance(o, s);
       b.k.col(i) = s.node_buffers.col(out.kernel.root()).head(rows);
-      means(first + i, column) = output_mean(o, b.k.col(i).data(), p > 0 ? b.h[o].col(i).data() : nullptr);
+      means(first + i, column) = output_mean(o, b.k.col(i).data(), b.h[o].col(i).data());
     }
     if (variances == nullptr) continue;
     if (model_->sparse()) {  // |T k|^2: T's panels times the block
@@ -351,7 +335,7 @@ void Predictor::predict_block(const BatchInputs& inputs, Eigen::Index first, Eig
         b.explained += b.part.colwise().squaredNorm().transpose();
         at += kVariancePanel * (rows - r0);
       }
-    } else {  // |L^-1 k|^2, into a copy: the basis term reads k itself
+    } else {  // |L^-1 k|^2, solved in a copy: the basis term reads k itself
       b.part = b.k;
       out.cholesky.triangularView<Eigen::Lower>().solveInPlace(b.part);
       b.explained = b.part.colwise().squaredNorm().transpose();
@@ -359,7 +343,7 @@ void Predictor::predict_block(const BatchInputs& inputs, Eigen::Index first, Eig
     for (Eigen::Index i = 0; i < count; ++i) {
       s.z = b.z.col(i);
       (*variances)(first + i, column) = output_variance(o, self_covariance(o, s) - b.explained[i], b.k.col(i).data(),
-                                                        p > 0 ? b.h[o].col(i).data() : nullptr, s);
+                                                        b.h[o].col(i).data(), s);
     }
   }
 }
@@ -374,7 +358,7 @@ void Predictor::predict_blocks(const BatchInputs& inputs, Eigen::MatrixXd& means
   std::atomic<bool> failed{false};
   const auto worker = [&] {
     try {
-      BatchBuffers b(*this);
+      BatchBuffers b(*model_, sizes_);
       for (Eigen::Index block = next.fetch_add(1); block < blocks && !failed; block = next.fetch_add(1)) {
         const Eigen::Index first = block * kBatchRows;
         predict_block(inputs, first, std::min(kBatchRows, rows - first), means, variances, b);

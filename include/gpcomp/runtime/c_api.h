@@ -80,7 +80,7 @@ int gpcomp_predict(gpcomp_model* model, const double* x, double* mean, double* v
 /* Predicts at many inputs at once, for evaluation and offline use (not for a control loop: it
  * allocates). x: rows x d doubles, row after row (C order); mean: rows x m; variance: rows x m or
  * NULL. The rows go in blocks through one matrix product and one blocked triangular solve each,
- * on `threads` threads (0: all hardware threads); the results agree with gpcomp_predict's to
+ * on `threads` threads (0 or less: all hardware threads); the results agree with gpcomp_predict's to
  * 1e-12 relative to each output's scale (Predictor::predict_batch) and do not depend on the
  * thread count. Every row is checked first: a non-finite one returns GPCOMP_NON_FINITE_INPUT.
  * The outputs are written only on GPCOMP_OK; GPCOMP_OUT_OF_MEMORY if the work buffers could not

@@ -60,7 +60,7 @@ class Predictor {
   // path, for evaluation and offline use. Blocks of kBatchRows rows are predicted at once:
   //   K*^T = k(Z, Z*) (N x B), column by column as predict() forms k(z, Z), means K* alpha,
   //   V = L^-1 K*^T by one blocked triangular solve (BLAS-3), var = k(z, z) - |V's column|^2
-  // (sparse: T K*^T, panel by panel), on `threads` threads (0: all hardware threads), each
+  // (sparse: T K*^T, panel by panel), on `threads` threads (0 or less: all hardware threads), each
   // block on one thread, so the results do not depend on the thread count. The means are
   // predict()'s, bit for bit; the variances agree with predict()'s to 1e-12 relative to
   // target_scale^2 times the prior variance (the solve's rounding differs). Unlike predict(),
@@ -103,9 +103,14 @@ class Predictor {
     Eigen::VectorXd variance_weights;  // sparse: T, stored in row panels
   };
 
+  // The largest N (or M), node count and basis size over the outputs: what scratch is sized for.
+  struct Sizes {
+    Eigen::Index rows = 1, nodes = 1, basis = 0;
+  };
+  static Sizes sizes_of(const Model& model);  // validates the model first
   // What predicting one row needs: the single-point path's (scratch_) and each batch thread's.
   struct RowScratch {
-    explicit RowScratch(const Predictor& predictor);  // sized for the model
+    RowScratch(const Model& model, const Sizes& sizes);
     Eigen::VectorXd z;             // the standardised input
     Eigen::VectorXd scaled_z;
     Eigen::VectorXd r2;
@@ -141,7 +146,7 @@ class Predictor {
   std::shared_ptr<const Model> model_;
   VarianceKind variance_kind_;
   std::vector<PreparedOutput> prepared_;
-  Eigen::Index max_rows_ = 1, max_nodes_ = 1, max_basis_ = 0;
+  Sizes sizes_;
   RowScratch scratch_;  // sized in the constructor
   Eigen::VectorXd row_mean_;
   Eigen::VectorXd row_variance_;
