@@ -88,8 +88,8 @@ TEST_P(GoldenOptimum, ReachesScikitLearnsLogMarginalLikelihood) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, GoldenOptimum,
-                         ::testing::Values("nlopt:lbfgs", "nlopt:slsqp", "nlopt:mma", "nlopt:tnewton", "ceres:lbfgs",
-                                           "ceres:bfgs"),
+                         ::testing::Values("auto", "nlopt:lbfgs", "nlopt:slsqp", "nlopt:mma", "nlopt:tnewton",
+                                           "ceres:lbfgs", "ceres:bfgs"),
                          [](const auto& info) {
                            std::string name = info.param;
                            for (char& c : name) {
@@ -119,6 +119,50 @@ TEST(Fit, NloptAndCeresAgree) {
                 1e-6 * std::abs(a.outputs[o].log_marginal_likelihood));
     EXPECT_LT((a.outputs[o].log_parameters - b.outputs[o].log_parameters).cwiseAbs().maxCoeff(), 1e-2);
   }
+}
+
+// auto is its two backends from the same starts: each start keeps the better leg's end, with
+// the legs' evaluations summed; above auto_optimizer_pair_rows rows it is nlopt:lbfgs alone.
+TEST(Fit, AutoKeepsTheBetterOfItsTwoBackendsFromEachStart) {
+  const gpcomp::train::Dataset data = synthetic(70, 9);
+  FitOptions options;
+  options.kernel = "se_ard";
+  options.restarts = 2;
+  options.seed = 3;
+  options.threads = 2;
+  EXPECT_EQ(options.optimizer.name, "auto");
+  const FitResult both = gpcomp::train::fit_gp(data, options);
+  options.optimizer.name = "nlopt:lbfgs";
+  const FitResult lbfgs = gpcomp::train::fit_gp(data, options);
+  options.optimizer.name = "ceres:bfgs";
+  const FitResult bfgs = gpcomp::train::fit_gp(data, options);
+  for (std::size_t o = 0; o < 2; ++o) {
+    ASSERT_EQ(both.outputs[o].starts.size(), 3u);
+    int total = 0;
+    for (std::size_t s = 0; s < 3; ++s) {
+      const auto& a = lbfgs.outputs[o].starts[s];
+      const auto& b = bfgs.outputs[o].starts[s];
+      const auto& kept = both.outputs[o].starts[s];
+      EXPECT_EQ(kept.evaluations, a.evaluations + b.evaluations) << o << " " << s;
+      EXPECT_EQ(kept.objective, std::max(a.objective, b.objective)) << o << " " << s;
+      const std::string winner = b.objective > a.objective ? "kept ceres:bfgs's end" : "kept nlopt:lbfgs's end";
+      EXPECT_NE(kept.stop_reason.find(winner), std::string::npos) << kept.stop_reason;
+      total += kept.evaluations;
+    }
+    EXPECT_EQ(both.outputs[o].evaluations, total);
+    EXPECT_GE(both.outputs[o].log_marginal_likelihood,
+              std::max(lbfgs.outputs[o].log_marginal_likelihood, bfgs.outputs[o].log_marginal_likelihood) - 1e-9);
+  }
+  // Above the row limit: exactly nlopt:lbfgs.
+  options.optimizer.name = "auto";
+  options.auto_optimizer_pair_rows = 69;
+  const FitResult single = gpcomp::train::fit_gp(data, options);
+  for (std::size_t o = 0; o < 2; ++o) {
+    EXPECT_EQ(single.outputs[o].evaluations, lbfgs.outputs[o].evaluations);
+    EXPECT_TRUE((single.outputs[o].log_parameters.array() == lbfgs.outputs[o].log_parameters.array()).all());
+  }
+  options.auto_optimizer_pair_rows = -1;
+  EXPECT_THROW(gpcomp::train::fit_gp(data, options), Error);
 }
 
 TEST(Fit, RestartsGiveTheSameModelWhateverTheThreadCount) {

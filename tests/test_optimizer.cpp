@@ -6,7 +6,9 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
+#include "gpcomp/runtime/error.hpp"
 #include "gpcomp/train/optimizer.hpp"
 
 namespace {
@@ -167,6 +169,65 @@ TEST_P(EveryStopIsChecked, TheBudgetHoldsAcrossResumes) {
       minimize(rosenbrock, x0, Eigen::VectorXd::Constant(6, -5.0), Eigen::VectorXd::Constant(6, 5.0), settings);
   EXPECT_LE(settings.name.rfind("nlopt:", 0) == 0 ? r.evaluations : r.iterations, 30);
   EXPECT_TRUE(r.hit_iteration_limit || r.stop_reason.rfind("converged", 0) == 0) << r.stop_reason;
+}
+
+// auto runs nlopt:lbfgs and ceres:bfgs from x0 and keeps the lower end: the same as running the
+// two and applying better_of, evaluation for evaluation.
+TEST(Optimizer, AutoIsItsTwoLegsAndTheBetterEnd) {
+  const ObjectiveFunction lifted = [](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
+    rosenbrock(x, value, gradient);
+    value += 1.0;
+    return true;
+  };
+  const Eigen::VectorXd x0 = Eigen::VectorXd::Constant(4, -1.2), lower = Eigen::VectorXd::Constant(4, -5.0),
+                        upper = Eigen::VectorXd::Constant(4, 5.0);
+  OptimizerSettings settings;
+  EXPECT_EQ(settings.name, "auto");
+  const OptimizationResult both = minimize(lifted, x0, lower, upper, settings);
+  ASSERT_EQ(gpcomp::train::optimizer_legs("auto").size(), 2u);
+  std::vector<OptimizationResult> legs;
+  for (const std::string& name : gpcomp::train::optimizer_legs("auto")) {
+    settings.name = name;
+    legs.push_back(minimize(lifted, x0, lower, upper, settings));
+  }
+  EXPECT_EQ(both.evaluations, legs[0].evaluations + legs[1].evaluations);
+  EXPECT_EQ(both.value, std::min(legs[0].value, legs[1].value));
+  EXPECT_NEAR(both.value, 1.0, 1e-8);
+  EXPECT_TRUE(both.ok);
+  EXPECT_TRUE(contains(both.stop_reason, "kept nlopt:lbfgs's end") || contains(both.stop_reason, "kept ceres:bfgs's end"))
+      << both.stop_reason;
+  EXPECT_EQ(gpcomp::train::optimizer_legs("nlopt:slsqp"), std::vector<std::string>{"nlopt:slsqp"});
+}
+
+TEST(Optimizer, BetterOfKeepsTheLowestEvaluableEndAndTheEarlierOnATie) {
+  const auto leg = [](double value, bool ok, int evaluations) {
+    OptimizationResult r;
+    r.value = value;
+    r.ok = ok;
+    r.evaluations = evaluations;
+    r.iterations = evaluations / 2;
+    r.x = vector2(value, 0.0);
+    r.stop_reason = "converged: leg " + std::to_string(evaluations);
+    return r;
+  };
+  using gpcomp::train::better_of;
+  const std::vector<std::string> names = {"first", "second", "third"};
+  OptimizationResult r = better_of({leg(3.0, true, 10), leg(2.0, true, 20), leg(-9.0, false, 30)}, names);
+  EXPECT_EQ(r.value, 2.0);
+  EXPECT_EQ(r.x[0], 2.0);
+  EXPECT_EQ(r.evaluations, 60);
+  EXPECT_EQ(r.iterations, 30);
+  EXPECT_TRUE(contains(r.stop_reason, "converged: leg 20; kept second's end")) << r.stop_reason;
+  EXPECT_TRUE(contains(r.stop_reason, "first ended 1.0e+00 higher: converged: leg 10")) << r.stop_reason;
+  EXPECT_TRUE(contains(r.stop_reason, "third found no evaluable point")) << r.stop_reason;
+  r = better_of({leg(2.0, true, 10), leg(2.0, true, 20)}, {"first", "second"});
+  EXPECT_TRUE(contains(r.stop_reason, "kept first's end")) << r.stop_reason;
+  r = better_of({leg(0.0, false, 10), leg(5.0, true, 20)}, {"first", "second"});
+  EXPECT_EQ(r.value, 5.0);
+  EXPECT_TRUE(r.ok);
+  r = better_of({leg(1.0, true, 7)}, {"only"});
+  EXPECT_EQ(r.stop_reason, "converged: leg 7");
+  EXPECT_THROW(better_of({}, {}), gpcomp::Error);
 }
 
 INSTANTIATE_TEST_SUITE_P(GradientBackends, EveryStopIsChecked, ::testing::Values("nlopt:lbfgs", "ceres:bfgs", "ceres:lbfgs"));

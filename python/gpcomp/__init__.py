@@ -5,7 +5,7 @@ runtime predictor a controller links; a model fitted here is the model file gp-f
 for the same data and options, and a controller loads it unchanged.
 
     import gpcomp
-    model = gpcomp.fit(X, y, kernel="se_ard", restarts=3)   # one GP per column of y
+    model = gpcomp.fit(X, y, kernel="se_ard")   # one GP per column of y
     mean, std = model.predict(X_test, return_std=True)
     model.save("model.json")                                # or .cbor
     model = gpcomp.load_model("model.json")
@@ -213,7 +213,7 @@ def _fit_options(objective, method, inducing, inducing_init, subset, optimize_in
 
 
 def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto", inducing=0, inducing_init="kmeans",
-        subset="random", optimize_inducing=False, block_rows=256, optimizer="ceres:bfgs", restarts=3, seed=0,
+        subset="random", optimize_inducing=False, block_rows=256, optimizer="auto", restarts=0, seed=0,
         max_iters=1000, bounds=None, priors=None, init=None, basis="none", basis_prior="normal:10", urdf="",
         base="", tip="", gravity=(0.0, 0.0, -9.81), coulomb_velocity="learn", torque_offset="joint", basis_inputs="",
         basis_share="outputs", threads=0, keep_variance=True, input_names=None, output_names=None, time=None, run=None, thin="auto",
@@ -243,8 +243,10 @@ def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto",
       subset            sod rows: random, or greedy (farthest-point)
       optimize_inducing fitc / vfe: optimise the inducing inputs with the hyperparameters
       block_rows        fitc / vfe: rows per block of the sufficient statistics
-      optimizer         ceres:bfgs, ceres:lbfgs, nlopt:lbfgs, nlopt:slsqp, nlopt:mma,
-                        nlopt:tnewton, nlopt:bobyqa, none
+      optimizer         auto (nlopt:lbfgs and ceres:bfgs from each start, the better
+                        end kept; nlopt:lbfgs alone above 50,000 rows), ceres:bfgs,
+                        ceres:lbfgs, nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton,
+                        nlopt:bobyqa, none
       restarts          Random restarts after the data-driven start, per output
       seed              Seed of the restart draws and of the inducing inputs or subset
       max_iters         Iteration limit per start (NLopt: evaluations)
@@ -318,7 +320,7 @@ _DEFAULTS = _core.fit_defaults()
 def cross_validate(X, y, *, kernels=("se_ard", "matern52_ard", "se_ard + linear"), folds=5, scheme="blocked",
                    groups=None, loo=False, threads=0, objective="lml", noise="white", method="auto", inducing=0,
                    inducing_init="kmeans", subset="random", optimize_inducing=False, block_rows=256,
-                   optimizer="ceres:bfgs", restarts=1, seed=0, max_iters=1000, bounds=None, priors=None, init=None,
+                   optimizer="auto", restarts=0, seed=0, max_iters=1000, bounds=None, priors=None, init=None,
                    basis="none", basis_prior="normal:10", urdf="", base="", tip="", gravity=(0.0, 0.0, -9.81),
                    coulomb_velocity="learn", torque_offset="joint", basis_inputs="", basis_share="outputs", input_names=None,
                    output_names=None):

@@ -31,8 +31,8 @@ class GPCompRegressor(RegressorMixin, BaseEstimator):
     (when X has string column names, e.g. a pandas DataFrame), ``report_`` (the fit report).
     """
 
-    def __init__(self, kernel="se_ard", *, method="auto", inducing=0, objective="lml", optimizer="ceres:bfgs",
-                 restarts=3, seed=0, max_iters=1000, bounds=None, priors=None, basis="none", kind="latent",
+    def __init__(self, kernel="se_ard", *, method="auto", inducing=0, objective="lml", optimizer="auto",
+                 restarts=0, seed=0, max_iters=1000, bounds=None, priors=None, basis="none", kind="latent",
                  threads=0):
         self.kernel = kernel
         self.method = method

@@ -104,7 +104,14 @@ void check_common_options(Eigen::Index rows, const FitOptions& options) {
   }
   if (options.inducing < 0) throw Error(ErrorCode::usage, "FitOptions::inducing must be at least 1 (or 0 for the default)");
   if (options.block_rows < 1) throw Error(ErrorCode::usage, "FitOptions::block_rows must be at least 1");
+  if (options.auto_optimizer_pair_rows < 0) throw Error(ErrorCode::usage, "FitOptions::auto_optimizer_pair_rows must be at least 0");
   check_optimizer_name(options.optimizer.name);
+}
+
+// The options the stages run with: optimizer auto becomes nlopt:lbfgs above auto_optimizer_pair_rows rows.
+FitOptions with_optimizer_for(FitOptions options, Eigen::Index rows) {
+  if (options.optimizer.name == "auto" && rows > options.auto_optimizer_pair_rows) options.optimizer.name = "nlopt:lbfgs";
+  return options;
 }
 
 double log_prior_of(const std::vector<Prior>& priors, const Eigen::Ref<const Eigen::VectorXd>& x) {
@@ -434,13 +441,22 @@ FittedOutput fit_from_starts(FitObjective& objective, const std::vector<Eigen::V
   const auto output_begin = Clock::now();
   const Eigen::Index p = objective.parameter_count();
   const int start_count = static_cast<int>(starts.size());
+  // Each start runs every backend of the optimizer (auto: two), as tasks of their own so that
+  // exact fits run them concurrently; a start ends when its last leg does (better_of).
+  const std::vector<std::string> leg_names = optimizer_legs(options.optimizer.name);
+  const int leg_count = static_cast<int>(leg_names.size());
+  const int task_count = start_count * leg_count;
+  std::vector<OptimizationResult> leg_optima(static_cast<std::size_t>(task_count));
+  std::vector<int> legs_left(starts.size(), leg_count);
   std::vector<OptimizationResult> optima(starts.size());
   std::vector<FitMeasures> measures(starts.size());
   std::mutex progress_mutex;
   double best_so_far = -std::numeric_limits<double>::infinity();
   const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - fit_begin).count(); };
 
-  const auto run_start = [&](FitObjective& f, int s) {
+  const auto run_task = [&](FitObjective& f, int task) {
+    const int s = task / leg_count;
+    const std::size_t leg = static_cast<std::size_t>(task % leg_count);
     int evaluations = 0;
     const ObjectiveFunction minimised = [&](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
       double F = 0.0;
@@ -462,7 +478,15 @@ FittedOutput fit_from_starts(FitObjective& objective, const std::vector<Eigen::V
       return true;
     };
     const std::size_t k = static_cast<std::size_t>(s);
-    optima[k] = minimize(minimised, f.initial_point(starts[k]), f.lower, f.upper, options.optimizer);
+    OptimizerSettings settings = options.optimizer;
+    settings.name = leg_names[leg];
+    leg_optima[static_cast<std::size_t>(task)] = minimize(minimised, f.initial_point(starts[k]), f.lower, f.upper, settings);
+    {
+      const std::lock_guard lock(progress_mutex);
+      if (--legs_left[k] > 0) return;
+    }
+    const auto first = leg_optima.begin() + s * leg_count;
+    optima[k] = better_of(std::vector<OptimizationResult>(first, first + leg_count), leg_names);
     const OptimizationResult& opt = optima[k];
     measures[k] = f.at_optimum(opt, opt.ok ? log_prior_of(setup.priors, opt.x.head(p)) : 0.0);
     const std::lock_guard lock(progress_mutex);
@@ -476,18 +500,18 @@ FittedOutput fit_from_starts(FitObjective& objective, const std::vector<Eigen::V
   };
 
   if (objective.concurrent_starts()) {
-    std::atomic<int> next_start{0};
+    std::atomic<int> next_task{0};
     const auto worker = [&] {
       const std::unique_ptr<FitObjective> local = objective.clone();
-      for (int s = next_start++; s < start_count; s = next_start++) run_start(*local, s);
+      for (int t = next_task++; t < task_count; t = next_task++) run_task(*local, t);
     };
-    const int thread_count = std::min(resolve_threads(options.threads), start_count);
+    const int thread_count = std::min(resolve_threads(options.threads), task_count);
     std::vector<std::thread> pool;
     for (int t = 1; t < thread_count; ++t) pool.emplace_back(worker);
     worker();
     for (std::thread& t : pool) t.join();
   } else {
-    for (int s = 0; s < start_count; ++s) run_start(objective, s);
+    for (int t = 0; t < task_count; ++t) run_task(objective, t);
   }
 
   FittedOutput fit;
@@ -801,7 +825,8 @@ void check_basis_options(const Dataset& data, const FitOptions& options, const F
 
 // An exact fit whose matrices would not fit in 80 % of the machine's memory fails before it starts.
 void check_exact_fit_memory(Eigen::Index n, const FitOptions& options, const Kernel& kernel) {
-  const double concurrent = std::min(resolve_threads(options.threads), options.restarts + 1);
+  const auto tasks = static_cast<int>(optimizer_legs(options.optimizer.name).size()) * (options.restarts + 1);
+  const double concurrent = std::min(resolve_threads(options.threads), tasks);
   const double needed = exact_fit_bytes(n, kernel) * concurrent;
   const double available = physical_memory_bytes();
   if (available > 0.0 && needed > 0.8 * available) {
@@ -1174,9 +1199,10 @@ void write_provenance(const Dataset& data, const FitPlan& plan, const FitOptions
 
 }  // namespace
 
-FitResult fit_gp(const Dataset& data, const FitOptions& options, const RowSplit& split) {
+FitResult fit_gp(const Dataset& data, const FitOptions& given, const RowSplit& split) {
   const auto fit_begin = Clock::now();
-  const FitPlan plan = plan_fit(data, options, split);
+  const FitPlan plan = plan_fit(data, given, split);
+  const FitOptions options = with_optimizer_for(given, plan.method == ModelMethod::sod ? plan.inducing : plan.rows);
   const Dataset subset = plan.method == ModelMethod::sod ? select_subset(data, plan, options) : Dataset{};
   const Dataset& fitted = plan.method == ModelMethod::sod ? subset : data;
 

@@ -259,7 +259,7 @@ OptimizationResult minimize_checked(Tracker& tracker, const Eigen::VectorXd& x0,
 }  // namespace
 
 const std::vector<std::string>& optimizer_names() {
-  static const std::vector<std::string> names = {"nlopt:lbfgs", "nlopt:slsqp", "nlopt:mma", "nlopt:tnewton",
+  static const std::vector<std::string> names = {"auto", "nlopt:lbfgs", "nlopt:slsqp", "nlopt:mma", "nlopt:tnewton",
                                                  "nlopt:bobyqa", "ceres:lbfgs", "ceres:bfgs", "none"};
   return names;
 }
@@ -272,9 +272,52 @@ void check_optimizer_name(const std::string& name) {
   throw Error(ErrorCode::usage, "unknown optimizer '" + name + "' (choose one of: " + list + ")");
 }
 
+std::vector<std::string> optimizer_legs(const std::string& name) {
+  if (name == "auto") return {"nlopt:lbfgs", "ceres:bfgs"};
+  return {name};
+}
+
+OptimizationResult better_of(const std::vector<OptimizationResult>& legs, const std::vector<std::string>& names) {
+  if (legs.empty() || legs.size() != names.size()) {
+    throw Error(ErrorCode::bad_parameter, "better_of: one name per leg, and at least one leg");
+  }
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < legs.size(); ++k) {
+    if (legs[k].ok && (!legs[best].ok || legs[k].value < legs[best].value)) best = k;
+  }
+  OptimizationResult result = legs[best];
+  if (legs.size() == 1) return result;
+  result.iterations = 0;
+  result.evaluations = 0;
+  result.stop_reason = legs[best].stop_reason;
+  result.stop_reason.append("; kept ").append(names[best]).append("'s end");
+  for (std::size_t k = 0; k < legs.size(); ++k) {
+    result.iterations += legs[k].iterations;
+    result.evaluations += legs[k].evaluations;
+    if (k == best) continue;
+    result.stop_reason.append("; ").append(names[k]);
+    if (legs[k].ok) {
+      result.stop_reason.append(" ended ").append(scientific(legs[k].value - legs[best].value)).append(" higher");
+    } else {
+      result.stop_reason.append(" found no evaluable point");
+    }
+    result.stop_reason.append(": ").append(legs[k].stop_reason);
+  }
+  return result;
+}
+
 OptimizationResult minimize(const ObjectiveFunction& f, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
                             const Eigen::VectorXd& upper, const OptimizerSettings& settings) {
   check_optimizer_name(settings.name);
+  if (const std::vector<std::string> names = optimizer_legs(settings.name); names.size() > 1) {
+    std::vector<OptimizationResult> legs;
+    for (const std::string& name : names) {
+      OptimizerSettings leg = settings;
+      leg.name = name;
+      legs.push_back(minimize(f, x0, lower, upper, leg));
+    }
+    return better_of(legs, names);
+  }
   Tracker tracker{f, x0, Eigen::VectorXd(), std::numeric_limits<double>::infinity(), 0, 0};
   OptimizationResult result;
   if (settings.name == "none") {

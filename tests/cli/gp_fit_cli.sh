@@ -11,8 +11,8 @@ source "$(dirname "$0")/lib.sh"  # fail, expect
 
 
 data="$datasets/pendulum.csv"
-expect 0 'restarts INT:NONNEGATIVE=3' -- "$gp_fit" --help
-expect 0 'optimizer TEXT=ceres:bfgs' -- "$gp_fit" --help
+expect 0 'restarts INT:NONNEGATIVE=0' -- "$gp_fit" --help
+expect 0 'optimizer TEXT=auto' -- "$gp_fit" --help
 expect 6 "no column 'nope'" -- "$gp_fit" --data "$data" --inputs q_1,nope --out "$work/a.json"
 expect 11 "unknown kernel 'bogus' at position 10" -- "$gp_fit" --data "$data" --kernel "se_ard + bogus" --out "$work/a.json"
 expect 12 'noise_variance: need 0 < lo < hi' -- "$gp_fit" --data "$data" --bounds noise_variance=1:0.1 --out "$work/a.json"

@@ -25,8 +25,8 @@ from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CASES = {
-    "pendulum": ("datasets/pendulum.csv", ["q", "dq", "ddq"], "residual"),
-    "pendulum_clean": ("datasets/pendulum_clean.csv", ["q", "dq", "ddq"], "residual"),
+    "pendulum": ("datasets/pendulum.csv", ["q_1", "dq_1", "ddq_1"], "residual_1"),
+    "pendulum_clean": ("datasets/pendulum_clean.csv", ["q_1", "dq_1", "ddq_1"], "residual_1"),
     "planar2": ("datasets/planar2.csv", ["q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"], "residual_1"),
 }
 # gp-fit's default bounds (natural units, standardised data).

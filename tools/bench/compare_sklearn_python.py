@@ -16,8 +16,9 @@ likewise the mean alone. The floor of the std's cost is timed too: scipy's solve
 flops any exact-GP variance needs. Targets: mean + std <= 150 ms for 10,000 rows and <= 2x that
 floor; mean only >= 25x scikit-learn.
 
-fit: GPCompRegressor(restarts=3) against GaussianProcessRegressor(same kernel, gp-fit's bounds,
-n_restarts_optimizer=3, normalize_y=True) on the bundled pendulum (500 x 3) and planar2
+fit: GPCompRegressor(restarts=R) against GaussianProcessRegressor(same kernel, gp-fit's bounds,
+n_restarts_optimizer=R, normalize_y=True), R = --restarts (default 0: both libraries' default;
+gpcomp's optimiser is its default, auto), on the bundled pendulum (500 x 3) and planar2
 (2000 x 6, residual_1) data, inputs z-scored for scikit-learn (gpcomp does it itself); both LMLs
 are of the standardised targets. Target: >= 5x faster at an LML no worse.
 Exit status 1 if a cross-check fails (timings never fail it).
@@ -101,7 +102,7 @@ def load(path, inputs, output):
     return data[:, [header.index(c) for c in inputs]], data[:, header.index(output)]
 
 
-def compare_fit(case, restarts=3):
+def compare_fit(case, restarts):
     path, inputs, output = CASES[case]
     x, y = load(os.path.join(ROOT, path), inputs, output)
     start = time.perf_counter()
@@ -124,6 +125,7 @@ def main():
     p.add_argument("--predict-rows", type=int, default=10000)
     p.add_argument("--cases", default="pendulum,planar2")
     p.add_argument("--skip-fit", action="store_true")
+    p.add_argument("--restarts", type=int, default=0, help="random restarts of both fits (default 0, both defaults)")
     p.add_argument("--json", help="also write the results as JSON here")
     args = p.parse_args()
     ok = True
@@ -140,7 +142,7 @@ def main():
     fits = []
     if not args.skip_fit:
         for case in args.cases.split(","):
-            r = compare_fit(case)
+            r = compare_fit(case, args.restarts)
             fits.append(r)
             print(f"fit {case} ({r['rows']} x {r['d']}, {r['restarts']} restarts): gpcomp {r['gpcomp_s']:.2f} s, "
                   f"scikit-learn {r['sklearn_s']:.2f} s: {r['speedup']:.1f}x (target >= 5); "

@@ -41,7 +41,7 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BAXTER = os.path.join(os.path.dirname(ROOT), "shared", "data", "baxter", "baxter_trajectories.csv")
-OPTIMIZERS = ["nlopt:lbfgs", "nlopt:slsqp", "nlopt:mma", "nlopt:tnewton", "ceres:lbfgs", "ceres:bfgs"]
+OPTIMIZERS = ["auto", "nlopt:lbfgs", "nlopt:slsqp", "nlopt:mma", "nlopt:tnewton", "ceres:lbfgs", "ceres:bfgs"]
 
 
 def joints(prefixes, n):

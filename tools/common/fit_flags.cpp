@@ -54,7 +54,8 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
   app.add_flag("--optimize-inducing", f.optimize_inducing, "fitc / vfe: optimise the inducing inputs with the hyperparameters");
   app.add_option("--block-rows", f.block_rows, "fitc / vfe: rows per block of the sufficient statistics")->capture_default_str();
   app.add_option("--optimizer", f.optimizer,
-                 "ceres:bfgs, ceres:lbfgs, nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton, nlopt:bobyqa, none")
+                 "auto (nlopt:lbfgs and ceres:bfgs from each start, the better end kept; nlopt:lbfgs alone above 50000 "
+                 "rows), ceres:bfgs, ceres:lbfgs, nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton, nlopt:bobyqa, none")
       ->capture_default_str();
   app.add_option("--restarts", f.restarts, "Random restarts after the data-driven start, per fit")
       ->capture_default_str()->check(CLI::NonNegativeNumber);

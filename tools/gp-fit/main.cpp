@@ -69,7 +69,7 @@ struct Arguments {
   std::string outputs = "residual_1";
   gpcomp::options::SeriesSettings series;  // time, run, thin, select
   std::string kernel = "se_ard";
-  gpcomp::options::FitSettings fit;  // restarts 3
+  gpcomp::options::FitSettings fit;
   int threads = 0;
   std::string out = "model.json";
   std::string command_line;

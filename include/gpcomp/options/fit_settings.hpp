@@ -1,4 +1,4 @@
-// The fit and cross-validation settings the way a user writes them: names and text ("ceres:bfgs",
+// The fit and cross-validation settings the way a user writes them: names and text ("auto",
 // "normal:10", "noise_variance=1e-6:1") and numbers, each with its default. The command-line
 // tools bind their flags to these fields, the Python package its keywords, so that defaults,
 // parsing and checks have one definition. to_fit_options turns FitSettings into the typed
@@ -25,8 +25,8 @@ struct FitSettings {
   std::string subset = "random";
   bool optimize_inducing = false;
   long block_rows = 256;
-  std::string optimizer = "ceres:bfgs";
-  int restarts = 3;
+  std::string optimizer = "auto";
+  int restarts = 0;
   std::uint64_t seed = 0;
   int max_iters = 1000;
   // parameter_values.hpp: name=lo:hi,... / name=spec,... / name=value,... or a JSON file's path.
@@ -46,16 +46,12 @@ struct FitSettings {
   std::string basis_share = "outputs"; // outputs or none
 };
 
-// Cross-validation's settings: K + 1 fits per kernel, so one restart per fit by default.
+// Cross-validation's settings: K + 1 fits per kernel, each with the fit's defaults.
 struct CvSettings {
   std::string kernels = "se_ard;matern52_ard;se_ard + linear";  // train::split_kernel_list
   int folds = 5;
   std::string scheme = "blocked";
-  FitSettings fit = [] {
-    FitSettings f;
-    f.restarts = 1;
-    return f;
-  }();
+  FitSettings fit;
 };
 
 // Every field but kernel, threads, keep_variance and progress, which the caller sets. With basis

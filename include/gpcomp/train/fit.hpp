@@ -23,8 +23,10 @@
 // Every Model records its training region (training_region.hpp), for the evaluation's split.
 //
 // Every objective (exact LML, exact LOO, FITC, VFE) runs through one multi-start driver
-// (one objective interface for all four). Exact starts run concurrently on `threads` threads, each with
-// single-threaded arithmetic; sparse starts run one after the other, each evaluation on
+// (one objective interface for all four). Each start runs every backend of the optimizer (auto:
+// nlopt:lbfgs and ceres:bfgs, the better end kept; optimizer.hpp), each as a task. Exact tasks
+// run concurrently on `threads` threads, each with single-threaded arithmetic; sparse tasks run
+// one after the other, each evaluation on
 // `threads` threads over a fixed number of row groups. Either way the result does not depend on
 // the thread count.
 //
@@ -112,6 +114,10 @@ struct FitOptions {
   enum class Noise { white, ornstein_uhlenbeck };
   Noise noise = Noise::white;
   OptimizerSettings optimizer;
+  // Optimizer auto runs both its backends from each start up to this many rows (N, over every
+  // process), nlopt:lbfgs alone beyond: there an evaluation costs seconds, and on the 10^5-row
+  // benchmark nlopt:lbfgs reached the best LML in 57 evaluations where ceres:bfgs stopped 12 % short.
+  Eigen::Index auto_optimizer_pair_rows = 50000;
   int restarts = 0;
   std::uint64_t seed = 0;
   // Threads, as everywhere in gpcomp: this many, 0 = all hardware threads (resolve_threads).

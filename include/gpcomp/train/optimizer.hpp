@@ -3,7 +3,11 @@
 //   minimise f(x) subject to lower <= x <= upper          (x: log-hyperparameters)
 //
 // Backends, by name:
-//   ceres:bfgs (default), ceres:lbfgs   Ceres GradientProblemSolver (unconstrained); the bounds
+//   auto (default)            nlopt:lbfgs, then ceres:bfgs, each from x0; the lower end is kept
+//                             (ties: nlopt:lbfgs's), evaluations and iterations are the sums. The
+//                             two take different paths on ARD surfaces with many optima, and each
+//                             finds optima the other misses (docs/benchmarks.md, "Optimisers").
+//   ceres:bfgs, ceres:lbfgs   Ceres GradientProblemSolver (unconstrained); the bounds
 //                             are honoured through x = lower + (upper - lower) / (1 + exp(-u))
 //   nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton   gradient-based, box bounds
 //   nlopt:bobyqa              derivative-free, for comparison
@@ -31,9 +35,9 @@ namespace gpcomp::train {
 using ObjectiveFunction = std::function<bool(const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient)>;
 
 struct OptimizerSettings {
-  // ceres:bfgs: with 3 restarts it came within 0.1 % of the best LML on all ten datasets of
-  // tools/bench/optimizer_benchmark.py, the only setting that did (docs/benchmarks.md, "Optimisers").
-  std::string name = "ceres:bfgs";
+  // auto: from one start, within 0.1 % of the best LML any setting reached on every dataset of
+  // tools/bench/optimizer_benchmark.py but one (docs/benchmarks.md, "Optimisers").
+  std::string name = "auto";
   int max_iterations = 1000;               // per start, resumes included; NLopt: evaluations
   double relative_function_tolerance = 1e-10;
   double gradient_tolerance = 1e-5;        // gradient backends, relative to max(1, |f|)
@@ -52,6 +56,14 @@ struct OptimizationResult {
 const std::vector<std::string>& optimizer_names();
 // Throws gpcomp::Error(usage) listing the valid names.
 void check_optimizer_name(const std::string& name);
+
+// The backends a name runs, in order: auto's two, else the name itself.
+std::vector<std::string> optimizer_legs(const std::string& name);
+
+// auto's rule over runs from one start (legs[k] ran backend names[k]): the lowest value that is
+// ok wins, the earlier on a tie; evaluations and iterations are summed, and stop_reason names the
+// winner and what the others reached. legs must not be empty.
+OptimizationResult better_of(const std::vector<OptimizationResult>& legs, const std::vector<std::string>& names);
 
 OptimizationResult minimize(const ObjectiveFunction& f, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
                             const Eigen::VectorXd& upper, const OptimizerSettings& settings);
