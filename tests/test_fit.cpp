@@ -149,20 +149,50 @@ TEST(Fit, AutoKeepsTheBetterOfItsTwoBackendsFromEachStart) {
       EXPECT_NE(kept.stop_reason.find(winner), std::string::npos) << kept.stop_reason;
       total += kept.evaluations;
     }
-    EXPECT_EQ(both.outputs[o].evaluations, total);
     EXPECT_GE(both.outputs[o].log_marginal_likelihood,
               std::max(lbfgs.outputs[o].log_marginal_likelihood, bfgs.outputs[o].log_marginal_likelihood) - 1e-9);
   }
-  // Above the row limit: exactly nlopt:lbfgs.
+  EXPECT_EQ(both.optimizer, "auto");
+  EXPECT_EQ(both.model.provenance.optimizer, "auto");
+  // At the row limit still the pair; above it exactly nlopt:lbfgs, and the fit says so.
   options.optimizer.name = "auto";
+  options.auto_optimizer_pair_rows = 70;
+  EXPECT_EQ(gpcomp::train::fit_gp(data, options).outputs[0].evaluations, both.outputs[0].evaluations);
   options.auto_optimizer_pair_rows = 69;
   const FitResult single = gpcomp::train::fit_gp(data, options);
   for (std::size_t o = 0; o < 2; ++o) {
     EXPECT_EQ(single.outputs[o].evaluations, lbfgs.outputs[o].evaluations);
     EXPECT_TRUE((single.outputs[o].log_parameters.array() == lbfgs.outputs[o].log_parameters.array()).all());
   }
+  EXPECT_EQ(single.optimizer, "nlopt:lbfgs");
+  EXPECT_EQ(single.model.provenance.optimizer, "nlopt:lbfgs");
   options.auto_optimizer_pair_rows = -1;
   EXPECT_THROW(gpcomp::train::fit_gp(data, options), Error);
+}
+
+// A sparse fit runs the two legs one after the other, to the same result; sod counts its
+// subset's rows against the limit, VFE all rows.
+TEST(Fit, AutoInSparseFitsAndTheSubsetsRows) {
+  const gpcomp::train::Dataset data = synthetic(70, 4);
+  FitOptions options;
+  options.method = gpcomp::runtime::ModelMethod::vfe;
+  options.inducing = 12;
+  const FitResult both = gpcomp::train::fit_gp(data, options);
+  options.optimizer.name = "nlopt:lbfgs";
+  const FitResult lbfgs = gpcomp::train::fit_gp(data, options);
+  options.optimizer.name = "ceres:bfgs";
+  const FitResult bfgs = gpcomp::train::fit_gp(data, options);
+  for (std::size_t o = 0; o < 2; ++o) {
+    EXPECT_EQ(both.outputs[o].evaluations, lbfgs.outputs[o].evaluations + bfgs.outputs[o].evaluations);
+    EXPECT_EQ(both.outputs[o].starts[0].objective,
+              std::max(lbfgs.outputs[o].starts[0].objective, bfgs.outputs[o].starts[0].objective));
+  }
+  options.optimizer.name = "auto";
+  options.auto_optimizer_pair_rows = 40;
+  EXPECT_EQ(gpcomp::train::fit_gp(data, options).optimizer, "nlopt:lbfgs");  // 70 rows
+  options.method = gpcomp::runtime::ModelMethod::sod;
+  options.inducing = 30;
+  EXPECT_EQ(gpcomp::train::fit_gp(data, options).optimizer, "auto");  // a subset of 30 rows
 }
 
 TEST(Fit, RestartsGiveTheSameModelWhateverTheThreadCount) {

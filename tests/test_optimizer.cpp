@@ -171,31 +171,48 @@ TEST_P(EveryStopIsChecked, TheBudgetHoldsAcrossResumes) {
   EXPECT_TRUE(r.hit_iteration_limit || r.stop_reason.rfind("converged", 0) == 0) << r.stop_reason;
 }
 
-// auto runs nlopt:lbfgs and ceres:bfgs from x0 and keeps the lower end: the same as running the
-// two and applying better_of, evaluation for evaluation.
-TEST(Optimizer, AutoIsItsTwoLegsAndTheBetterEnd) {
-  const ObjectiveFunction lifted = [](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
-    rosenbrock(x, value, gradient);
-    value += 1.0;
-    return true;
-  };
-  const Eigen::VectorXd x0 = Eigen::VectorXd::Constant(4, -1.2), lower = Eigen::VectorXd::Constant(4, -5.0),
-                        upper = Eigen::VectorXd::Constant(4, 5.0);
-  OptimizerSettings settings;
-  EXPECT_EQ(settings.name, "auto");
-  const OptimizationResult both = minimize(lifted, x0, lower, upper, settings);
-  ASSERT_EQ(gpcomp::train::optimizer_legs("auto").size(), 2u);
-  std::vector<OptimizationResult> legs;
-  for (const std::string& name : gpcomp::train::optimizer_legs("auto")) {
-    settings.name = name;
-    legs.push_back(minimize(lifted, x0, lower, upper, settings));
+// Many minima: sum_i 2 - cos(3 x_i) + 0.05 (x_i - 2)^2, so that backends taking different
+// paths from one start end in different ones.
+bool wells(const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
+  value = 0.0;
+  if (gradient != nullptr) gradient->resize(x.size());
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    value += 2.0 - std::cos(3.0 * x[i]) + 0.05 * (x[i] - 2.0) * (x[i] - 2.0);
+    if (gradient != nullptr) (*gradient)[i] = 3.0 * std::sin(3.0 * x[i]) + 0.1 * (x[i] - 2.0);
   }
-  EXPECT_EQ(both.evaluations, legs[0].evaluations + legs[1].evaluations);
-  EXPECT_EQ(both.value, std::min(legs[0].value, legs[1].value));
-  EXPECT_NEAR(both.value, 1.0, 1e-8);
-  EXPECT_TRUE(both.ok);
-  EXPECT_TRUE(contains(both.stop_reason, "kept nlopt:lbfgs's end") || contains(both.stop_reason, "kept ceres:bfgs's end"))
-      << both.stop_reason;
+  return true;
+}
+
+// auto runs nlopt:lbfgs and ceres:bfgs from x0 and keeps the lower end: the same as running the
+// two and applying better_of, evaluation for evaluation. From these two starts the legs end in
+// different minima, ceres:bfgs lower from the first and nlopt:lbfgs from the second.
+TEST(Optimizer, AutoIsItsTwoLegsAndTheBetterEnd) {
+  std::vector<std::size_t> winners;
+  for (const double b : {-2.2, 4.4}) {
+    const ObjectiveFunction lifted = wells;
+    Eigen::VectorXd x0(3);
+    x0 << -4.1, b, 3.3;
+    const Eigen::VectorXd lower = Eigen::VectorXd::Constant(3, -5.0), upper = Eigen::VectorXd::Constant(3, 5.0);
+    OptimizerSettings settings;
+    EXPECT_EQ(settings.name, "auto");
+    const OptimizationResult both = minimize(lifted, x0, lower, upper, settings);
+    ASSERT_EQ(gpcomp::train::optimizer_legs("auto").size(), 2u);
+    std::vector<OptimizationResult> legs;
+    for (const std::string& name : gpcomp::train::optimizer_legs("auto")) {
+      settings.name = name;
+      legs.push_back(minimize(lifted, x0, lower, upper, settings));
+    }
+    ASSERT_GT(std::abs(legs[0].value - legs[1].value), 1e-3) << "the legs should end in different minima here";
+    const std::size_t winner = legs[1].value < legs[0].value ? 1 : 0;
+    EXPECT_EQ(both.evaluations, legs[0].evaluations + legs[1].evaluations);
+    EXPECT_EQ(both.value, legs[winner].value);
+    EXPECT_TRUE((both.x.array() == legs[winner].x.array()).all());
+    EXPECT_TRUE(both.ok);
+    const std::string kept = winner == 0 ? "kept nlopt:lbfgs's end" : "kept ceres:bfgs's end";
+    EXPECT_TRUE(contains(both.stop_reason, kept)) << both.stop_reason;
+    winners.push_back(winner);
+  }
+  EXPECT_EQ(winners, (std::vector<std::size_t>{1, 0}));
   EXPECT_EQ(gpcomp::train::optimizer_legs("nlopt:slsqp"), std::vector<std::string>{"nlopt:slsqp"});
 }
 
@@ -218,13 +235,17 @@ TEST(Optimizer, BetterOfKeepsTheLowestEvaluableEndAndTheEarlierOnATie) {
   EXPECT_EQ(r.evaluations, 60);
   EXPECT_EQ(r.iterations, 30);
   EXPECT_TRUE(contains(r.stop_reason, "converged: leg 20; kept second's end")) << r.stop_reason;
-  EXPECT_TRUE(contains(r.stop_reason, "first ended 1.0e+00 higher: converged: leg 10")) << r.stop_reason;
+  EXPECT_TRUE(contains(r.stop_reason, "first ended 1.0e+00 worse: converged: leg 10")) << r.stop_reason;
   EXPECT_TRUE(contains(r.stop_reason, "third found no evaluable point")) << r.stop_reason;
   r = better_of({leg(2.0, true, 10), leg(2.0, true, 20)}, {"first", "second"});
   EXPECT_TRUE(contains(r.stop_reason, "kept first's end")) << r.stop_reason;
   r = better_of({leg(0.0, false, 10), leg(5.0, true, 20)}, {"first", "second"});
   EXPECT_EQ(r.value, 5.0);
   EXPECT_TRUE(r.ok);
+  r = better_of({leg(0.0, false, 10), leg(0.0, false, 20)}, {"first", "second"});
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.evaluations, 30);
+  EXPECT_TRUE(contains(r.stop_reason, "no backend found an evaluable point; first: converged: leg 10")) << r.stop_reason;
   r = better_of({leg(1.0, true, 7)}, {"only"});
   EXPECT_EQ(r.stop_reason, "converged: leg 7");
   EXPECT_THROW(better_of({}, {}), gpcomp::Error);

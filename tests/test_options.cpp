@@ -45,10 +45,10 @@ TEST(FitSettings, DefaultsFillTheTypedOptionsLikeTheLibrarysOwn) {
   EXPECT_EQ(typed.optimizer.max_iterations, library.optimizer.max_iterations);
   EXPECT_EQ(typed.basis, library.basis);
   EXPECT_EQ(typed.basis_prior.sd, 10.0);
-  EXPECT_EQ(typed.restarts, library.restarts);  // the data-driven start alone
-  EXPECT_EQ(typed.auto_optimizer_pair_rows, library.auto_optimizer_pair_rows);
+  EXPECT_EQ(typed.restarts, 0);  // the data-driven start alone
+  EXPECT_EQ(library.restarts, 0);
   EXPECT_EQ(typed.optimizer.name, "auto");
-  EXPECT_EQ(gpcomp::options::CvSettings{}.fit.restarts, library.restarts);
+  EXPECT_EQ(gpcomp::options::CvSettings{}.fit.restarts, 0);
   EXPECT_EQ(gpcomp::options::CvSettings{}.fit.optimizer, "auto");
 }
 

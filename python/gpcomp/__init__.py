@@ -249,7 +249,8 @@ def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto",
                         nlopt:bobyqa, none
       restarts          Random restarts after the data-driven start, per output
       seed              Seed of the restart draws and of the inducing inputs or subset
-      max_iters         Iteration limit per start (NLopt: evaluations)
+      max_iters         Iteration limit per start and optimiser (auto: each of its two;
+                        NLopt: evaluations)
       bounds            Bounds in natural units: {name: (lo, hi)} or "name=lo:hi,..."
                         (e.g. {"noise_variance": (1e-6, 1.0)})
       priors            Priors (MAP): {name: "lognormal:MU:SIGMA" or "gamma:SHAPE:RATE"}
@@ -269,7 +270,8 @@ def fit(X, y, *, kernel="se_ard", objective="lml", noise="white", method="auto",
                         report's run_offset_sd is its sd in the output's units) or "none"
       basis_inputs      basis rbd: the inputs of each joint, "q=a,b;dq=c,d;ddq=e,f"
       basis_share       basis rbd: outputs (one set of inertial parameters for all) or none
-      threads           Threads for concurrent restarts (0: all cores); the result does not
+      threads           Threads (0: all cores): exact fits run the starts' optimiser runs
+                        concurrently, sparse fits each evaluation's row blocks; the result does not
                         depend on it
       keep_variance     False omits the Cholesky factors (the model then predicts means only)
       time              The rows' times [s], one per row (gp-fit --time); None: no time

@@ -448,6 +448,8 @@ FittedOutput fit_from_starts(FitObjective& objective, const std::vector<Eigen::V
   const int task_count = start_count * leg_count;
   std::vector<OptimizationResult> leg_optima(static_cast<std::size_t>(task_count));
   std::vector<int> legs_left(starts.size(), leg_count);
+  // Evaluations per start, both legs together, for the progress events.
+  const std::unique_ptr<std::atomic<int>[]> start_evaluations(new std::atomic<int>[starts.size()]());
   std::vector<OptimizationResult> optima(starts.size());
   std::vector<FitMeasures> measures(starts.size());
   std::mutex progress_mutex;
@@ -457,7 +459,7 @@ FittedOutput fit_from_starts(FitObjective& objective, const std::vector<Eigen::V
   const auto run_task = [&](FitObjective& f, int task) {
     const int s = task / leg_count;
     const std::size_t leg = static_cast<std::size_t>(task % leg_count);
-    int evaluations = 0;
+    std::atomic<int>& evaluations = start_evaluations[static_cast<std::size_t>(s)];
     const ObjectiveFunction minimised = [&](const Eigen::VectorXd& x, double& value, Eigen::VectorXd* gradient) {
       double F = 0.0;
       if (!f.evaluate(x, F, gradient)) return false;
@@ -468,9 +470,10 @@ FittedOutput fit_from_starts(FitObjective& objective, const std::vector<Eigen::V
         subtract_prior_gradient(setup.priors, x.head(p), head);
         gradient->head(p) = head;
       }
-      if (options.progress && (++evaluations % f.progress_every() == 0)) {
+      const int done = ++evaluations;
+      if (options.progress && done % f.progress_every() == 0) {
         const std::lock_guard lock(progress_mutex);
-        FitProgress event{FitProgress::Event::evaluation, output, output_name, s, start_count, evaluations, 0.0,
+        FitProgress event{FitProgress::Event::evaluation, output, output_name, s, start_count, done, 0.0,
                           best_so_far, elapsed()};
         f.describe(F, event);
         options.progress(event);
@@ -872,7 +875,7 @@ FitPlan plan_fit(const Dataset& data, const FitOptions& options, const RowSplit&
     throw Error(ErrorCode::usage, "FitOptions::inducing " + std::to_string(m) + " is more than the " + std::to_string(n) + " rows");
   }
   plan.inducing = m;
-  if (plan.method == ModelMethod::exact) check_exact_fit_memory(n, options, plan.setup.kernel);
+  if (plan.method == ModelMethod::exact) check_exact_fit_memory(n, with_optimizer_for(options, n), plan.setup.kernel);
   return plan;
 }
 
@@ -1210,6 +1213,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& given, const RowSplit& s
   result.method = plan.method;
   result.method_reason = plan.method_reason;
   result.inducing = plan.method == ModelMethod::exact ? 0 : plan.inducing;
+  result.optimizer = options.optimizer.name;
   Model& model = result.model;
   FitInputs in = set_up_inputs(fitted, plan, options, split, model);
   // Exact starts run concurrently with single-threaded arithmetic each; sparse evaluations thread

@@ -289,15 +289,19 @@ OptimizationResult better_of(const std::vector<OptimizationResult>& legs, const 
   if (legs.size() == 1) return result;
   result.iterations = 0;
   result.evaluations = 0;
-  result.stop_reason = legs[best].stop_reason;
-  result.stop_reason.append("; kept ").append(names[best]).append("'s end");
+  if (legs[best].ok) {
+    result.stop_reason = legs[best].stop_reason;
+    result.stop_reason.append("; kept ").append(names[best]).append("'s end");
+  } else {
+    result.stop_reason = "no backend found an evaluable point; " + names[best] + ": " + legs[best].stop_reason;
+  }
   for (std::size_t k = 0; k < legs.size(); ++k) {
     result.iterations += legs[k].iterations;
     result.evaluations += legs[k].evaluations;
     if (k == best) continue;
     result.stop_reason.append("; ").append(names[k]);
-    if (legs[k].ok) {
-      result.stop_reason.append(" ended ").append(scientific(legs[k].value - legs[best].value)).append(" higher");
+    if (legs[k].ok) {  // the values are minimised: a higher one is a worse end
+      result.stop_reason.append(" ended ").append(scientific(legs[k].value - legs[best].value)).append(" worse");
     } else {
       result.stop_reason.append(" found no evaluable point");
     }

@@ -80,7 +80,8 @@ def main():
         model = os.path.join(args.work, f"model_{basis}.json")
         subprocess.run([os.path.join(args.build, "tools", "gp-fit", "gp-fit"), "--data", train_csv, "--inputs", inputs,
                         "--outputs", outputs, "--kernel", "none" if basis == "rbd_alone" else args.kernel,
-                        "--restarts", "1", "--threads", "2", "--quiet", "--out", model] + basis_flags(basis),
+                        "--optimizer", "ceres:bfgs", "--restarts", "1", "--threads", "2", "--quiet", "--out", model]
+                       + basis_flags(basis),
                        check=True, capture_output=True)
         report = json.loads(subprocess.run([os.path.join(args.build, "tools", "gp-eval", "gp-eval"), "--model", model,
                                             "--data", test_csv, "--no-report", "--json"],

@@ -94,7 +94,8 @@ def main():
     for k, (name, flags) in enumerate(VARIANTS.items()):
         model = os.path.join(args.work, f"model_{k}.json")
         fit = json.loads(subprocess.run([tool(args.build, "gp-fit"), "--data", train_csv, "--inputs", inputs, "--outputs", outputs,
-                                         "--time", "none", "--restarts", "1", "--threads", "2", "--quiet", "--json",
+                                         "--time", "none", "--optimizer", "ceres:bfgs", "--restarts", "1", "--threads", "2",
+                                         "--quiet", "--json",
                                          "--basis", "rbd", "--urdf", URDF, "--out", model] + flags,
                                         check=True, capture_output=True, text=True).stdout)
         report = json.loads(subprocess.run([tool(args.build, "gp-eval"), "--model", model, "--data", test_csv, "--no-report",

@@ -93,7 +93,8 @@ def main():
             begin = time.time()
             fit = json.loads(subprocess.run(
                 [os.path.join(args.build, "tools", "gp-fit", "gp-fit"), "--data", train_csv, "--inputs", inputs,
-                 "--outputs", outputs, "--restarts", "1", "--threads", "2", "--quiet", "--json", "--out", model]
+                 "--outputs", outputs, "--optimizer", "ceres:bfgs", "--restarts", "1", "--threads", "2", "--quiet", "--json",
+                 "--out", model]
                 + rbd + flags, check=True, capture_output=True, text=True).stdout)
             seconds = time.time() - begin
             report = json.loads(subprocess.run(

@@ -54,13 +54,14 @@ void add_fit_flags(CLI::App& app, options::FitSettings& f) {
   app.add_flag("--optimize-inducing", f.optimize_inducing, "fitc / vfe: optimise the inducing inputs with the hyperparameters");
   app.add_option("--block-rows", f.block_rows, "fitc / vfe: rows per block of the sufficient statistics")->capture_default_str();
   app.add_option("--optimizer", f.optimizer,
-                 "auto (nlopt:lbfgs and ceres:bfgs from each start, the better end kept; nlopt:lbfgs alone above 50000 "
-                 "rows), ceres:bfgs, ceres:lbfgs, nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton, nlopt:bobyqa, none")
+                 std::string("auto (nlopt:lbfgs and ceres:bfgs from each start, the better end kept; nlopt:lbfgs alone above ")
+                     .append(std::to_string(train::FitOptions{}.auto_optimizer_pair_rows))
+                     .append(" rows), ceres:bfgs, ceres:lbfgs, nlopt:lbfgs, nlopt:slsqp, nlopt:mma, nlopt:tnewton, nlopt:bobyqa, none"))
       ->capture_default_str();
   app.add_option("--restarts", f.restarts, "Random restarts after the data-driven start, per fit")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   add_seed_option(app, f.seed, "restart draws, inducing inputs or subset rows; gp-cv: also random folds");
-  app.add_option("--max-iters", f.max_iters, "Iteration limit per start (NLopt: evaluations)")
+  app.add_option("--max-iters", f.max_iters, "Iteration limit per start and optimiser (auto: each of its two; NLopt: evaluations)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--bounds", f.bounds, "Bounds in natural units: name=lo:hi,... (e.g. noise_variance=1e-6:1)");
   app.add_option("--prior", f.prior, "Priors (MAP): name=lognormal:MU:SIGMA or name=gamma:SHAPE:RATE,...");

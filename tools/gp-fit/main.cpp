@@ -386,7 +386,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   gpcomp::tools::add_fit_flags(app, args.fit);
   gpcomp::tools::add_threads_option(app, args.threads,
-                                    "exact fits: restarts run concurrently; sparse fits: each evaluation's row blocks");
+                                    "exact fits: the starts' optimiser runs concurrently; sparse fits: each evaluation's row blocks");
   gpcomp::tools::add_out_option(app, args.out, "Model file to write (.json, or .cbor for CBOR)")->capture_default_str();
   app.add_flag("--no-variance", args.no_variance, "Omit the Cholesky factors (the model then predicts means only)");
   gpcomp::tools::add_json_flag(app, args.json_output, "the fit report");

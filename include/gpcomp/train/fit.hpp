@@ -202,6 +202,9 @@ struct FitResult {
   runtime::ModelMethod method = runtime::ModelMethod::exact;  // what was run
   std::string method_reason;  // why, when the method was chosen automatically (else empty)
   Eigen::Index inducing = 0;  // M (sod: subset rows), 0 for exact
+  // The optimizer that ran: FitOptions::optimizer.name, or nlopt:lbfgs where auto was asked above
+  // auto_optimizer_pair_rows rows. The model's provenance records the same.
+  std::string optimizer;
   runtime::Model model;
   std::vector<OutputFitReport> outputs;
   double seconds = 0.0;

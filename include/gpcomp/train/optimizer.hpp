@@ -38,7 +38,7 @@ struct OptimizerSettings {
   // auto: from one start, within 0.1 % of the best LML any setting reached on every dataset of
   // tools/bench/optimizer_benchmark.py but one (docs/benchmarks.md, "Optimisers").
   std::string name = "auto";
-  int max_iterations = 1000;               // per start, resumes included; NLopt: evaluations
+  int max_iterations = 1000;               // per backend run, resumes included (auto: each of its two); NLopt: evaluations
   double relative_function_tolerance = 1e-10;
   double gradient_tolerance = 1e-5;        // gradient backends, relative to max(1, |f|)
 };
@@ -62,7 +62,8 @@ std::vector<std::string> optimizer_legs(const std::string& name);
 
 // auto's rule over runs from one start (legs[k] ran backend names[k]): the lowest value that is
 // ok wins, the earlier on a tie; evaluations and iterations are summed, and stop_reason names the
-// winner and what the others reached. legs must not be empty.
+// winner and by how much each other leg's value was worse (or "no backend found an evaluable
+// point"); hit_iteration_limit is the winner's. legs must not be empty.
 OptimizationResult better_of(const std::vector<OptimizationResult>& legs, const std::vector<std::string>& names);
 
 OptimizationResult minimize(const ObjectiveFunction& f, const Eigen::VectorXd& x0, const Eigen::VectorXd& lower,
