@@ -121,6 +121,22 @@ TEST(Fit, NloptAndCeresAgree) {
   }
 }
 
+// One fit with optimizer auto (the default) and one with each of its two backends alone.
+struct AutoAndItsLegs {
+  FitResult both, lbfgs, bfgs;
+};
+
+AutoAndItsLegs fit_auto_and_its_legs(const gpcomp::train::Dataset& data, FitOptions options) {
+  EXPECT_EQ(options.optimizer.name, "auto");
+  AutoAndItsLegs fits;
+  fits.both = gpcomp::train::fit_gp(data, options);
+  options.optimizer.name = "nlopt:lbfgs";
+  fits.lbfgs = gpcomp::train::fit_gp(data, options);
+  options.optimizer.name = "ceres:bfgs";
+  fits.bfgs = gpcomp::train::fit_gp(data, options);
+  return fits;
+}
+
 // auto is its two backends from the same starts: each start keeps the better leg's end, with
 // the legs' evaluations summed; above auto_optimizer_pair_rows rows it is nlopt:lbfgs alone.
 TEST(Fit, AutoKeepsTheBetterOfItsTwoBackendsFromEachStart) {
@@ -130,15 +146,9 @@ TEST(Fit, AutoKeepsTheBetterOfItsTwoBackendsFromEachStart) {
   options.restarts = 2;
   options.seed = 3;
   options.threads = 2;
-  EXPECT_EQ(options.optimizer.name, "auto");
-  const FitResult both = gpcomp::train::fit_gp(data, options);
-  options.optimizer.name = "nlopt:lbfgs";
-  const FitResult lbfgs = gpcomp::train::fit_gp(data, options);
-  options.optimizer.name = "ceres:bfgs";
-  const FitResult bfgs = gpcomp::train::fit_gp(data, options);
+  const auto [both, lbfgs, bfgs] = fit_auto_and_its_legs(data, options);
   for (std::size_t o = 0; o < 2; ++o) {
     ASSERT_EQ(both.outputs[o].starts.size(), 3u);
-    int total = 0;
     for (std::size_t s = 0; s < 3; ++s) {
       const auto& a = lbfgs.outputs[o].starts[s];
       const auto& b = bfgs.outputs[o].starts[s];
@@ -147,7 +157,6 @@ TEST(Fit, AutoKeepsTheBetterOfItsTwoBackendsFromEachStart) {
       EXPECT_EQ(kept.objective, std::max(a.objective, b.objective)) << o << " " << s;
       const std::string winner = b.objective > a.objective ? "kept ceres:bfgs's end" : "kept nlopt:lbfgs's end";
       EXPECT_NE(kept.stop_reason.find(winner), std::string::npos) << kept.stop_reason;
-      total += kept.evaluations;
     }
     EXPECT_GE(both.outputs[o].log_marginal_likelihood,
               std::max(lbfgs.outputs[o].log_marginal_likelihood, bfgs.outputs[o].log_marginal_likelihood) - 1e-9);
@@ -155,7 +164,6 @@ TEST(Fit, AutoKeepsTheBetterOfItsTwoBackendsFromEachStart) {
   EXPECT_EQ(both.optimizer, "auto");
   EXPECT_EQ(both.model.provenance.optimizer, "auto");
   // At the row limit still the pair; above it exactly nlopt:lbfgs, and the fit says so.
-  options.optimizer.name = "auto";
   options.auto_optimizer_pair_rows = 70;
   EXPECT_EQ(gpcomp::train::fit_gp(data, options).outputs[0].evaluations, both.outputs[0].evaluations);
   options.auto_optimizer_pair_rows = 69;
@@ -177,17 +185,12 @@ TEST(Fit, AutoInSparseFitsAndTheSubsetsRows) {
   FitOptions options;
   options.method = gpcomp::runtime::ModelMethod::vfe;
   options.inducing = 12;
-  const FitResult both = gpcomp::train::fit_gp(data, options);
-  options.optimizer.name = "nlopt:lbfgs";
-  const FitResult lbfgs = gpcomp::train::fit_gp(data, options);
-  options.optimizer.name = "ceres:bfgs";
-  const FitResult bfgs = gpcomp::train::fit_gp(data, options);
+  const auto [both, lbfgs, bfgs] = fit_auto_and_its_legs(data, options);
   for (std::size_t o = 0; o < 2; ++o) {
     EXPECT_EQ(both.outputs[o].evaluations, lbfgs.outputs[o].evaluations + bfgs.outputs[o].evaluations);
     EXPECT_EQ(both.outputs[o].starts[0].objective,
               std::max(lbfgs.outputs[o].starts[0].objective, bfgs.outputs[o].starts[0].objective));
   }
-  options.optimizer.name = "auto";
   options.auto_optimizer_pair_rows = 40;
   EXPECT_EQ(gpcomp::train::fit_gp(data, options).optimizer, "nlopt:lbfgs");  // 70 rows
   options.method = gpcomp::runtime::ModelMethod::sod;

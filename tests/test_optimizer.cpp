@@ -249,6 +249,7 @@ TEST(Optimizer, BetterOfKeepsTheLowestEvaluableEndAndTheEarlierOnATie) {
   r = better_of({leg(1.0, true, 7)}, {"only"});
   EXPECT_EQ(r.stop_reason, "converged: leg 7");
   EXPECT_THROW(better_of({}, {}), gpcomp::Error);
+  EXPECT_THROW(better_of({leg(1.0, true, 7), leg(2.0, true, 8)}, {"only"}), gpcomp::Error);
 }
 
 INSTANTIATE_TEST_SUITE_P(GradientBackends, EveryStopIsChecked, ::testing::Values("nlopt:lbfgs", "ceres:bfgs", "ceres:lbfgs"));

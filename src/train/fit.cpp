@@ -108,10 +108,10 @@ void check_common_options(Eigen::Index rows, const FitOptions& options) {
   check_optimizer_name(options.optimizer.name);
 }
 
-// The options the stages run with: optimizer auto becomes nlopt:lbfgs above auto_optimizer_pair_rows rows.
-FitOptions with_optimizer_for(FitOptions options, Eigen::Index rows) {
-  if (options.optimizer.name == "auto" && rows > options.auto_optimizer_pair_rows) options.optimizer.name = "nlopt:lbfgs";
-  return options;
+// The optimizer that runs on `rows` rows: auto is nlopt:lbfgs alone above auto_optimizer_pair_rows.
+std::string optimizer_for(const FitOptions& options, Eigen::Index rows) {
+  if (options.optimizer.name == "auto" && rows > options.auto_optimizer_pair_rows) return "nlopt:lbfgs";
+  return options.optimizer.name;
 }
 
 double log_prior_of(const std::vector<Prior>& priors, const Eigen::Ref<const Eigen::VectorXd>& x) {
@@ -775,6 +775,7 @@ struct FitPlan {
   std::string method_reason;  // when chosen automatically
   Eigen::Index rows = 0;      // N, over every process
   Eigen::Index inducing = 0;  // M: inducing inputs (fitc, vfe) or subset rows (sod)
+  std::string optimizer;      // what runs (optimizer_for the rows fitted: sod's subset, else N)
   bool rbd = false;
   bool shared_basis = false;  // rbd with one beta for every output
 };
@@ -827,8 +828,8 @@ void check_basis_options(const Dataset& data, const FitOptions& options, const F
 }
 
 // An exact fit whose matrices would not fit in 80 % of the machine's memory fails before it starts.
-void check_exact_fit_memory(Eigen::Index n, const FitOptions& options, const Kernel& kernel) {
-  const auto tasks = static_cast<int>(optimizer_legs(options.optimizer.name).size()) * (options.restarts + 1);
+void check_exact_fit_memory(Eigen::Index n, const FitOptions& options, const std::string& optimizer, const Kernel& kernel) {
+  const auto tasks = static_cast<int>(optimizer_legs(optimizer).size()) * (options.restarts + 1);
   const double concurrent = std::min(resolve_threads(options.threads), tasks);
   const double needed = exact_fit_bytes(n, kernel) * concurrent;
   const double available = physical_memory_bytes();
@@ -875,7 +876,8 @@ FitPlan plan_fit(const Dataset& data, const FitOptions& options, const RowSplit&
     throw Error(ErrorCode::usage, "FitOptions::inducing " + std::to_string(m) + " is more than the " + std::to_string(n) + " rows");
   }
   plan.inducing = m;
-  if (plan.method == ModelMethod::exact) check_exact_fit_memory(n, with_optimizer_for(options, n), plan.setup.kernel);
+  plan.optimizer = optimizer_for(options, plan.method == ModelMethod::sod ? m : n);
+  if (plan.method == ModelMethod::exact) check_exact_fit_memory(n, options, plan.optimizer, plan.setup.kernel);
   return plan;
 }
 
@@ -1205,7 +1207,8 @@ void write_provenance(const Dataset& data, const FitPlan& plan, const FitOptions
 FitResult fit_gp(const Dataset& data, const FitOptions& given, const RowSplit& split) {
   const auto fit_begin = Clock::now();
   const FitPlan plan = plan_fit(data, given, split);
-  const FitOptions options = with_optimizer_for(given, plan.method == ModelMethod::sod ? plan.inducing : plan.rows);
+  FitOptions options = given;  // the stages run the plan's optimizer
+  options.optimizer.name = plan.optimizer;
   const Dataset subset = plan.method == ModelMethod::sod ? select_subset(data, plan, options) : Dataset{};
   const Dataset& fitted = plan.method == ModelMethod::sod ? subset : data;
 
@@ -1213,7 +1216,7 @@ FitResult fit_gp(const Dataset& data, const FitOptions& given, const RowSplit& s
   result.method = plan.method;
   result.method_reason = plan.method_reason;
   result.inducing = plan.method == ModelMethod::exact ? 0 : plan.inducing;
-  result.optimizer = options.optimizer.name;
+  result.optimizer = plan.optimizer;
   Model& model = result.model;
   FitInputs in = set_up_inputs(fitted, plan, options, split, model);
   // Exact starts run concurrently with single-threaded arithmetic each; sparse evaluations thread

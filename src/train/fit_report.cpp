@@ -84,8 +84,7 @@ json output_fit_report_to_json(const OutputFitReport& r, const std::string& opti
 
 json fit_report_to_json(const FitResult& fit, const FitOptions& options) {
   json outputs = json::array();
-  const std::string& optimizer = fit.optimizer.empty() ? options.optimizer.name : fit.optimizer;
-  for (const OutputFitReport& r : fit.outputs) outputs.push_back(output_fit_report_to_json(r, optimizer));
+  for (const OutputFitReport& r : fit.outputs) outputs.push_back(output_fit_report_to_json(r, fit.optimizer));
   return {{"rows", fit.model.provenance.dataset.rows},
           {"inputs", fit.model.input_names},
           {"kernel", fit.model.outputs.empty() ? options.kernel : fit.model.outputs[0].kernel.spec()},
@@ -93,7 +92,7 @@ json fit_report_to_json(const FitResult& fit, const FitOptions& options) {
           {"method", method_name(fit.method)},
           {"method_reason", fit.method_reason},
           {"inducing", fit.inducing},
-          {"optimizer", optimizer},
+          {"optimizer", fit.optimizer},
           {"restarts", options.restarts},
           {"seed", options.seed},
           {"seconds", fit.seconds},
