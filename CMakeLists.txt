@@ -102,6 +102,8 @@ add_library(gpcomp_runtime
   src/runtime/error_bound.cpp
   src/runtime/explicit_basis.cpp
   src/runtime/kernel.cpp
+  src/runtime/kernel_row.cpp
+  src/runtime/local_gp.cpp
   src/runtime/kernel_spec.cpp
   src/runtime/model.cpp
   src/runtime/model_io.cpp

@@ -13,6 +13,7 @@
 #include "gpcomp/train/dataset.hpp"
 #include "gpcomp/train/fit.hpp"
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/local_gp.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/runtime/predictor.hpp"
@@ -216,6 +217,59 @@ TEST(ClosedLoop, Planar2OnlineGpFollowsAPayloadChange) {
     EXPECT_GE(closed, 0.80) << "joint " << j + 1;
     EXPECT_LT(closed_frozen, 0.5) << "joint " << j + 1;
     RecordProperty("online_gap_closed_joint" + std::to_string(j + 1), std::to_string(closed));
+  }
+}
+
+// The local experts' scenario: planar2, 60 s, 1 kg more at t = 5 s, the reference's sines scaled
+// x1 until 20 s, x1.5 until 40 s, then x1 again (the revisit). The local experts (100 points each,
+// 2000 in all) close most of the gap in the second and third segments on both joints and, in the
+// third, more of it than the window of 500, which has forgotten the states of the first segment.
+TEST(ClosedLoop, Planar2LocalExpertsKeepWhatTheReferenceRevisits) {
+  const auto model = fit_and_reload("planar2.csv", {"q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"}, {"residual_1", "residual_2"}, 4,
+                                    "matern52_ard + linear");
+  sim::TrackingOptions options = sim::planar2_tracking();
+  options.duration = 60.0;
+  options.payload_change.time = 5.0;
+  options.payload_change.mass = 1.0;
+  options.reference.schedule.starts = {0.0, 20.0, 40.0};
+  options.reference.schedule.scales = {1.0, 1.5, 1.0};
+  const OnlineLoop window = online_loop(model, 500);
+  gpcomp::runtime::LocalOptions local_options;
+  local_options.expert_size = 100;
+  local_options.max_points = 2000;
+  auto local = std::make_shared<gpcomp::runtime::LocalGp>(model, local_options);
+  const sim::ResidualModel local_model = [local](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& variance,
+                                                 Eigen::VectorXd& prior) {
+    prior.setOnes();
+    return local->predict(x.data(), mean.data(), variance.data()) == gpcomp::runtime::PredictStatus::ok;
+  };
+  const sim::ResidualLearner local_learner = [local](const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
+    local->add(x.data(), y.data());
+  };
+  const sim::TrackingRun nominal = sim::simulate_tracking(options, sim::Controller::nominal);
+  const sim::TrackingRun windowed = sim::simulate_tracking(options, sim::Controller::gp, window.model, window.learner);
+  const sim::TrackingRun experts = sim::simulate_tracking(options, sim::Controller::gp, local_model, local_learner);
+  const sim::TrackingRun floor = sim::simulate_tracking(options, sim::Controller::true_model);
+  const std::vector<double>& starts = options.reference.schedule.starts;
+  const Eigen::MatrixXd by_window = sim::gap_closed_by_segment(nominal, windowed, floor, starts);
+  const Eigen::MatrixXd by_experts = sim::gap_closed_by_segment(nominal, experts, floor, starts);
+  EXPECT_EQ(local->rejected(), 0u);
+  EXPECT_EQ(local->size(), 2000);
+  EXPECT_EQ(local->experts(), 20);
+  std::cout << "[ segments ] gap closed (rows: segments, columns: joints)\nwindow 500:\n" << by_window
+            << "\nlocal experts 100 / 2000:\n" << by_experts << "\n";
+  for (Eigen::Index j = 0; j < 2; ++j) {
+    // Measured (Release, this fit): 96.1 % / 98.9 % and 96.7 % / 99.0 % against the window's
+    // 80.3 % / 95.0 % and 93.7 % / 98.1 %. The closed loop is sensitive to rounding, so the test
+    // asserts 85 % for the target of 90 %, and the lead over the window on joint 1 (3 points;
+    // on joint 2 it is 1 point).
+    EXPECT_GE(by_experts(1, j), 0.85) << "segment 2, joint " << j + 1;
+    EXPECT_GE(by_experts(2, j), 0.85) << "segment 3, joint " << j + 1;
+    if (j == 0) {
+      EXPECT_GT(by_experts(2, j), by_window(2, j)) << "the revisit, joint 1";
+    }
+    RecordProperty("local_segment3_joint" + std::to_string(j + 1), std::to_string(by_experts(2, j)));
+    RecordProperty("window_segment3_joint" + std::to_string(j + 1), std::to_string(by_window(2, j)));
   }
 }
 

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/local_gp.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/runtime/predictor.hpp"
 #include "gpcomp/train/basis.hpp"
@@ -27,6 +28,8 @@ using runtime::AddResult;
 using runtime::AddTrigger;
 using runtime::BasisFamily;
 using runtime::Kernel;
+using runtime::LocalGp;
+using runtime::LocalOptions;
 using runtime::Model;
 using runtime::ModelMethod;
 using runtime::OnlineGp;
@@ -643,6 +646,303 @@ TEST(OnlineSparseGp, RefusesAHugeTarget) {
   online.predict(x.data(), after.data());
   EXPECT_EQ(before, after);
   EXPECT_EQ(online.added(), 0u);
+}
+
+// ---------------------------------------------------------------- LocalGp
+
+LocalOptions local_options(Index expert_size, Index max_points, double overlap = 0.1, Index max_experts = 0) {
+  LocalOptions o;
+  o.expert_size = expert_size;
+  o.max_points = max_points;
+  o.overlap = overlap;
+  o.max_experts = max_experts;
+  return o;
+}
+
+// The frozen GP (at the model's hyperparameters) of one expert's points.
+std::shared_ptr<Model> expert_batch_model(const Problem& p, const LocalGp& local, Index expert) {
+  const Index m = local.output_dim();
+  MatrixXd targets(local.expert_inputs(expert).rows(), m);
+  for (Index o = 0; o < m; ++o) targets.col(o) = local.expert_targets(expert, o);
+  return batch_model(p.setup, p.inputs, p.targets, local.expert_inputs(expert), targets, p.setup.prior_sd);
+}
+
+// Largest difference (relative as in worst_difference) between the local GP and the batch GP of
+// the expert each test point routes to; overlap 0, so that one expert predicts.
+double worst_expert_difference(const Problem& p, LocalGp& local, const MatrixXd& test) {
+  const Index m = local.output_dim();
+  double worst = 0.0;
+  VectorXd mean_local(m), var_local(m), mean_batch(m), var_batch(m);
+  for (Index i = 0; i < test.rows(); ++i) {
+    const VectorXd x = test.row(i).transpose();
+    Predictor frozen(expert_batch_model(p, local, local.expert_for(x.data())));
+    EXPECT_EQ(local.predict(x.data(), mean_local.data(), var_local.data()), PredictStatus::ok);
+    EXPECT_EQ(frozen.predict(x.data(), mean_batch.data(), var_batch.data()), PredictStatus::ok);
+    for (Index o = 0; o < m; ++o) {
+      worst = std::max(worst, std::abs(mean_local[o] - mean_batch[o]) / std::max(1.0, std::abs(mean_batch[o])));
+      worst = std::max(worst, std::abs(var_local[o] - var_batch[o]) / std::max(1e-3, var_batch[o]));
+    }
+  }
+  return worst;
+}
+
+TEST(LocalGp, StartsAsTheFrozenModelInOneExpert) {
+  const Problem p = make_problem(Scenario{}, 60);
+  LocalGp local(p.model, local_options(100, 100));
+  EXPECT_EQ(local.size(), 60);
+  EXPECT_EQ(local.experts(), 1);
+  EXPECT_EQ(local.added(), 60u);
+  Predictor frozen(p.model);
+  const MatrixXd test = test_points(3, 9);
+  VectorXd m1(2), v1(2), m2(2), v2(2);
+  for (Index i = 0; i < test.rows(); ++i) {
+    const VectorXd x = test.row(i).transpose();
+    ASSERT_EQ(local.predict(x.data(), m1.data(), v1.data()), PredictStatus::ok);
+    ASSERT_EQ(frozen.predict(x.data(), m2.data(), v2.data()), PredictStatus::ok);
+    for (Index o = 0; o < 2; ++o) {
+      EXPECT_NEAR(m1[o], m2[o], 1e-9 * std::max(1.0, std::abs(m2[o])));
+      EXPECT_NEAR(v1[o], v2[o], 1e-9 * std::max(1e-3, v2[o]));
+    }
+  }
+}
+
+// The equivalence test: 10,000 adds through one expert of 200 points (9,860 removals of
+// the oldest by Givens rotations), against the batch GP of the points it keeps.
+TEST(LocalGp, TenThousandAddsThroughOneExpertMatchTheBatchGp) {
+  const Problem p = make_problem(Scenario{}, 60);
+  LocalGp local(p.model, local_options(200, 200, 0.1, 1));
+  Stream stream(3, 2);
+  const MatrixXd test = test_points(3, 21);
+  double worst = 0.0;
+  for (Index step = 0; step < 10000; ++step) {
+    stream.next(step);
+    ASSERT_EQ(local.add(stream.x.data(), stream.y.data()), AddResult::added) << "step " << step;
+    if ((step + 1) % 2500 == 0) worst = std::max(worst, worst_expert_difference(p, local, test));
+  }
+  EXPECT_EQ(local.size(), 200);
+  EXPECT_EQ(local.experts(), 1);
+  EXPECT_EQ(local.splits(), 0u);
+  EXPECT_EQ(local.dropped(), 60u + 10000u - 200u);
+  EXPECT_EQ(local.rejected(), 0u);
+  EXPECT_LT(worst, 1e-9);
+  std::cout << "[ drift ] one expert of 200: worst relative difference to the batch GP after 10,000 adds: " << worst << "\n";
+  ::testing::Test::RecordProperty("worst_relative_difference", std::to_string(worst));
+}
+
+TEST(LocalGp, EachExpertIsTheBatchGpOfItsPoints) {
+  const Problem p = make_problem(Scenario{}, 40);
+  LocalGp local(p.model, local_options(30, 5000, 0.0));
+  Stream stream(3, 2);
+  for (Index step = 0; step < 1500; ++step) {
+    stream.next(step);
+    ASSERT_EQ(local.add(stream.x.data(), stream.y.data()), AddResult::added);
+  }
+  EXPECT_EQ(local.size(), 1540);
+  EXPECT_GT(local.experts(), 40);
+  EXPECT_EQ(local.splits(), static_cast<std::uint64_t>(local.experts() - 1));
+  EXPECT_EQ(local.dropped(), 0u);
+  Index kept = 0;
+  for (Index e = 0; e < local.experts(); ++e) {
+    EXPECT_LE(local.expert_inputs(e).rows(), 30);
+    kept += local.expert_inputs(e).rows();
+  }
+  EXPECT_EQ(kept, local.size());
+  EXPECT_LT(worst_expert_difference(p, local, test_points(3, 23)), 1e-9);
+}
+
+// One split of the training rows' expert: across the band the prediction is the two experts'
+// mixture, with the route's weight linear in the split coordinate, times each expert's precision
+// (or alone).
+void expect_blend_across_the_band(bool precision_weights) {
+  const Problem p = make_problem(Scenario{}, 60);
+  const double overlap = 0.5;
+  LocalOptions options = local_options(60, 1000, overlap);
+  options.precision_weights = precision_weights;
+  LocalGp local(p.model, options);
+  const MatrixXd& z = p.model->training_inputs;
+  Index dim = 0;
+  double extent = 0.0;
+  for (Index k = 0; k < z.cols(); ++k) {
+    // The widest in length scales: both outputs' kernels have one length scale for every input.
+    const double e = z.col(k).maxCoeff() - z.col(k).minCoeff();
+    if (e > extent) {
+      extent = e;
+      dim = k;
+    }
+  }
+  const double at = z.col(dim).mean(), band = overlap * extent / 2.0;
+  // A point far on the left adds to the left expert after the split.
+  VectorXd x = p.inputs.mean + p.inputs.scale.cwiseProduct(z.row(0).transpose());
+  x[dim] = p.inputs.mean[dim] + p.inputs.scale[dim] * (at - 3.0 * band);
+  const VectorXd y = VectorXd::Constant(2, 0.1);
+  ASSERT_EQ(local.add(x.data(), y.data()), AddResult::added);
+  ASSERT_EQ(local.splits(), 1u);
+  ASSERT_EQ(local.experts(), 2);
+  EXPECT_EQ(local.expert_inputs(0).rows() + local.expert_inputs(1).rows(), 61);
+  EXPECT_TRUE((local.expert_inputs(0).col(dim).array() < at).all());
+  EXPECT_TRUE((local.expert_inputs(1).col(dim).array() >= at).all());
+  Predictor left(expert_batch_model(p, local, 0)), right(expert_batch_model(p, local, 1));
+  VectorXd ml(2), vl(2), mr(2), vr(2), mean(2), var(2);
+  int inside = 0;
+  for (int i = 0; i <= 20; ++i) {
+    const double zj = at - 2.0 * band + 4.0 * band * i / 20.0;
+    x[dim] = p.inputs.mean[dim] + p.inputs.scale[dim] * zj;
+    const double route = std::clamp((at + band - zj) / (2.0 * band), 0.0, 1.0);
+    inside += route > 0.0 && route < 1.0;
+    ASSERT_EQ(local.predict(x.data(), mean.data(), var.data()), PredictStatus::ok);
+    left.predict(x.data(), ml.data(), vl.data());
+    right.predict(x.data(), mr.data(), vr.data());
+    for (Index o = 0; o < 2; ++o) {
+      double wl = route, wr = 1.0 - route;
+      if (precision_weights) {  // in standardised units, as the experts hold them
+        const OutputModel& om = p.model->outputs[static_cast<std::size_t>(o)];
+        const double scale2 = om.target_scale * om.target_scale, diagonal = om.noise_variance() + om.jitter;
+        wl /= vl[o] / scale2 + diagonal;
+        wr /= vr[o] / scale2 + diagonal;
+      }
+      const double total = wl + wr;
+      wl /= total;
+      wr /= total;
+      const double expected = wl * ml[o] + wr * mr[o];
+      const double expected_var = wl * (vl[o] + ml[o] * ml[o]) + wr * (vr[o] + mr[o] * mr[o]) - expected * expected;
+      EXPECT_NEAR(mean[o], expected, 1e-9) << "z_j " << zj;
+      EXPECT_NEAR(var[o], expected_var, 1e-9) << "z_j " << zj;
+    }
+  }
+  EXPECT_GE(inside, 9);
+}
+
+TEST(LocalGp, BlendsTwoExpertsAcrossTheBand) { expect_blend_across_the_band(true); }
+TEST(LocalGp, BlendsTwoExpertsByTheRouteAlone) { expect_blend_across_the_band(false); }
+
+// A region the stream leaves keeps its experts while the pool is full and another region is
+// learned: the receiving leaves make room, the others are untouched.
+TEST(LocalGp, KeepsARegionItDoesNotRevisit) {
+  const Problem p = make_problem(Scenario{}, 1);
+  LocalGp local(p.model, local_options(20, 100, 0.0));
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  std::normal_distribution<double> normal;
+  VectorXd x(3), y(2);
+  const auto point = [&](double low, double high) {
+    x << low + (high - low) * uniform(rng), 0.3 * normal(rng), 0.3 * normal(rng);
+    for (Index o = 0; o < 2; ++o) y[o] = truth(x, o) + 0.05 * normal(rng);
+  };
+  for (int i = 0; i < 300; ++i) {
+    point(-3.0, -1.0);
+    local.add(x.data(), y.data());
+  }
+  EXPECT_EQ(local.experts(), 5);
+  EXPECT_EQ(local.size(), 100);
+  point(1.0, 3.0);
+  const Index receiving = local.expert_for(x.data());
+  MatrixXd test(0, 3);
+  std::vector<VectorXd> before;
+  for (int i = 0; i < 40; ++i) {
+    point(-3.0, -1.0);
+    if (local.expert_for(x.data()) == receiving) continue;
+    test.conservativeResize(test.rows() + 1, 3);
+    test.row(test.rows() - 1) = x.transpose();
+    VectorXd mean(4);
+    local.predict(x.data(), mean.data(), mean.data() + 2);
+    before.push_back(mean);
+  }
+  ASSERT_GE(test.rows(), 20);
+  const std::uint64_t dropped = local.dropped();
+  for (int i = 0; i < 3000; ++i) {
+    point(1.0, 3.0);
+    local.add(x.data(), y.data());
+  }
+  EXPECT_GE(local.dropped(), dropped + 3000u);
+  EXPECT_EQ(local.size(), 100);
+  for (Index i = 0; i < test.rows(); ++i) {
+    x = test.row(i).transpose();
+    VectorXd mean(4);
+    local.predict(x.data(), mean.data(), mean.data() + 2);
+    EXPECT_EQ(mean, before[static_cast<std::size_t>(i)]) << "test point " << i;
+  }
+  // The new region is learned where its points went.
+  point(1.0, 3.0);
+  VectorXd mean(2);
+  local.predict(x.data(), mean.data());
+  for (Index o = 0; o < 2; ++o) EXPECT_NEAR(mean[o], truth(x, o), 0.2);
+}
+
+TEST(LocalGp, MakesRoomWhenThePoolIsFull) {
+  const Problem p = make_problem(Scenario{}, 40);
+  LocalGp local(p.model, local_options(20, 60, 0.0, 3));
+  Stream stream(3, 2);
+  std::uint64_t rejected = 0;
+  for (Index step = 0; step < 1000; ++step) {
+    stream.next(step);
+    rejected += local.add(stream.x.data(), stream.y.data()) == AddResult::rejected;
+  }
+  EXPECT_EQ(local.experts(), 3);
+  EXPECT_EQ(local.splits(), 2u);
+  EXPECT_EQ(local.size(), 60);
+  EXPECT_EQ(local.rejected(), rejected);
+  EXPECT_EQ(local.added(), 1040u - rejected);
+  EXPECT_EQ(local.dropped() + 60u, local.added());
+  EXPECT_LE(local.kept_bytes(), local.pool_bytes());
+  EXPECT_LT(worst_expert_difference(p, local, test_points(3, 25)), 1e-9);
+}
+
+TEST(LocalGp, ErrorTriggerSkipsWhatItPredicts) {
+  const Problem p = make_problem(Scenario{}, 40);
+  LocalOptions options = local_options(50, 2000);
+  options.trigger = trigger_of(AddTrigger::Kind::error, 3.0, 0.5);
+  LocalGp local(p.model, options);
+  Stream stream(3, 2);
+  std::vector<VectorXd> xs, ys;
+  for (Index step = 0; step < 600; ++step) {
+    stream.next(step);
+    xs.push_back(stream.x);
+    ys.push_back(stream.y);
+    local.add(stream.x.data(), stream.y.data());
+  }
+  const std::uint64_t first = local.added();
+  for (std::size_t i = 0; i < xs.size(); ++i) local.add(xs[i].data(), ys[i].data());
+  EXPECT_LT(local.added() - first, 30u) << "the second pass over the same points";
+  EXPECT_EQ(local.added() + local.skipped(), 40u + 1200u);
+  options.trigger = trigger_of(AddTrigger::Kind::variance, 2.0, 0.5);
+  LocalGp variance(p.model, options);
+  const VectorXd far = VectorXd::Constant(3, 40.0), near = p.inputs.mean, y = VectorXd::Zero(2);
+  EXPECT_EQ(variance.add(near.data(), y.data()), AddResult::skipped);
+  EXPECT_EQ(variance.add(far.data(), y.data()), AddResult::added);
+}
+
+TEST(LocalGp, BadInputChangesNothing) {
+  const Problem p = make_problem(Scenario{}, 40);
+  LocalGp local(p.model, local_options(30, 100));
+  VectorXd x = p.inputs.mean, y = VectorXd::Zero(2), before(2), after(2);
+  local.predict(x.data(), before.data());
+  VectorXd bad = x;
+  bad[1] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(local.add(bad.data(), y.data()), AddResult::bad_input);
+  EXPECT_EQ(local.predict(bad.data(), after.data()), PredictStatus::non_finite_input);
+  y[0] = 1e300;
+  EXPECT_EQ(local.add(x.data(), y.data()), AddResult::bad_input);
+  EXPECT_EQ(local.add(nullptr, y.data()), AddResult::bad_input);
+  local.predict(x.data(), after.data());
+  EXPECT_EQ(before, after);
+  EXPECT_EQ(local.size(), 40);
+  EXPECT_EQ(local.added(), 40u);
+}
+
+TEST(LocalGp, RefusesOptionsOutOfRange) {
+  const Problem p = make_problem(Scenario{}, 10);
+  const auto refused = [&](const LocalOptions& o, const char* what) {
+    EXPECT_TRUE(test_support::contains(
+        test_support::error_message([&] { LocalGp local(p.model, o); }, ErrorCode::usage), what)) << what;
+  };
+  refused(local_options(0, 100), "expert_size");
+  refused(local_options(10, 0), "max_points");
+  refused(local_options(10, 100, 1.5), "overlap");
+  refused(local_options(10, 100, -0.1), "overlap");
+  LocalOptions blend = local_options(10, 100);
+  blend.blend = 0;
+  refused(blend, "blend");
+  refused(local_options(100000, 100000000), "GiB");
 }
 
 }  // namespace

@@ -240,6 +240,39 @@ TEST(TrackingSettings, PlanFillsTheScenarioAndTheOnlineOptions) {
   EXPECT_FALSE(p.options.schedule.enabled);  // the schedule runs beside the fixed gains, not instead of them
 }
 
+TEST(TrackingSettings, LocalExpertsAndTheAmplitudeSchedule) {
+  gpcomp::options::TrackingSettings s;
+  s.plant = "planar2";
+  s.model = "model.json";
+  s.online = "window:500,local:100";
+  s.online_trigger = "error:2";
+  s.amplitude_schedule = "0:1,20:1.5,40:1";
+  gpcomp::options::TrackingPlan p = gpcomp::options::plan_tracking(s);
+  EXPECT_EQ(p.online, gpcomp::options::OnlineMode::window);
+  EXPECT_EQ(p.online_options.capacity, 500);
+  EXPECT_TRUE(p.local);
+  EXPECT_EQ(p.local_options.expert_size, 100);
+  EXPECT_EQ(p.local_options.max_points, 2000);  // 20 NBAR
+  EXPECT_EQ(p.local_options.trigger.kind, gpcomp::runtime::AddTrigger::Kind::error);
+  EXPECT_EQ(p.segment_starts, (std::vector<double>{0.0, 20.0, 40.0}));
+  EXPECT_EQ(p.options.reference.schedule.scales, (std::vector<double>{1.0, 1.5, 1.0}));
+  s.online = "local:50:700";
+  s.amplitude_schedule.clear();
+  p = gpcomp::options::plan_tracking(s);
+  EXPECT_EQ(p.online, gpcomp::options::OnlineMode::off);
+  EXPECT_EQ(p.local_options.expert_size, 50);
+  EXPECT_EQ(p.local_options.max_points, 700);
+  EXPECT_TRUE(p.segment_starts.empty());
+  const auto refusal = [](const std::string& text) {
+    return as_flags(error_message([&] { gpcomp::options::parse_amplitude_schedule(text); }, ErrorCode::usage));
+  };
+  EXPECT_TRUE(contains(refusal("1:1"), "--amplitude-schedule 1:1: the first start time must be 0"));
+  EXPECT_TRUE(contains(refusal("0:1,5:2,5:3"), "the start times must increase"));
+  EXPECT_TRUE(contains(refusal("0:1,5:0"), "the scales must be > 0"));
+  EXPECT_TRUE(contains(refusal("0:1,x"), "'x' is not T:S"));
+  EXPECT_TRUE(contains(refusal("0:1,"), "'' is not T:S"));
+}
+
 TEST(TrackingSettings, RefusalsNameTheSettingBeforeAnythingRuns) {
   const auto refusal = [](const gpcomp::options::TrackingSettings& s) {
     return as_flags(error_message([&] { gpcomp::options::plan_tracking(s); }, ErrorCode::usage));
@@ -252,7 +285,12 @@ TEST(TrackingSettings, RefusalsNameTheSettingBeforeAnythingRuns) {
   EXPECT_TRUE(contains(refusal(s), "--gain-ceiling 10.000000 is below the scenario's kp 80"));
   s = {};
   s.online = "window:0";
-  EXPECT_TRUE(contains(refusal(s), "--online window:0: expected window:C (C >= 1), sparse or off"));
+  EXPECT_TRUE(contains(refusal(s), "--online window:0: expected window:C (C >= 1), sparse, local:NBAR[:MAXPOINTS]"));
+  for (const char* bad : {"local:0", "local:100:", "local:100:0", "local:1.5", "window:5,sparse", "local:10,local:20",
+                          "window:5,", "sparse,window:5"}) {
+    s.online = bad;
+    EXPECT_TRUE(contains(refusal(s), std::string("--online ") + bad + ": expected window:C")) << bad;
+  }
   s.online = "window:2.5";
   EXPECT_TRUE(contains(refusal(s), "expected window:C"));
   s.online = "window:10";

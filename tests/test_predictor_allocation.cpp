@@ -48,6 +48,7 @@
 #include "gpcomp/runtime/kernel.hpp"
 #include "gpcomp/runtime/model.hpp"
 #include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/local_gp.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/train/online_retraining.hpp"
 #include "gpcomp/runtime/predictor.hpp"
@@ -216,6 +217,8 @@ using runtime::BasisFamily;
 using runtime::Kernel;
 using runtime::Model;
 using runtime::OnlineGp;
+using runtime::LocalGp;
+using runtime::LocalOptions;
 using runtime::OnlineOptions;
 using runtime::PredictStatus;
 using runtime::Predictor;
@@ -257,6 +260,9 @@ static_assert(noexcept(std::declval<OnlineGp&>().add(std::declval<const double*>
 static_assert(noexcept(std::declval<OnlineGp&>().predict(std::declval<const double*>(), std::declval<double*>(),
                                                          std::declval<double*>())));
 static_assert(noexcept(std::declval<OnlineGp&>().refactor()));
+static_assert(noexcept(std::declval<LocalGp&>().add(std::declval<const double*>(), std::declval<const double*>())));
+static_assert(noexcept(std::declval<LocalGp&>().predict(std::declval<const double*>(), std::declval<double*>(),
+                                                        std::declval<double*>())));
 static_assert(noexcept(gpcomp_predict(nullptr, nullptr, nullptr, nullptr)));
 static_assert(noexcept(gpcomp_model_load(nullptr)));
 static_assert(noexcept(gpcomp_model_free(nullptr)));
@@ -691,6 +697,53 @@ TEST(OnlineGpAllocation, AddPredictRefactor) {
     expect_online_no_allocation(sparse, 1, AddTrigger::Kind::always);
     expect_online_no_allocation(sparse, 1, AddTrigger::Kind::error_or_variance);
   }
+}
+
+
+// LocalGp: adds (appends, splits, and drops of the oldest once the pool is full) and predictions
+// (blended across bands), refused input included, allocate nothing, with and without explicit
+// basis functions (rbd included), for exact and sparse models.
+void expect_local_no_allocation(const std::shared_ptr<const Model>& model, AddTrigger::Kind trigger) {
+  LocalOptions options;
+  options.expert_size = 20;
+  options.max_points = 400;  // 20 experts: the training rows leave some to split during the counted adds
+  options.overlap = 0.3;
+  options.trigger.kind = trigger;
+  LocalGp local(model, options);
+  const Index d = model->input_dim(), m = model->output_dim();
+  const MatrixXd xs = random_normal(600, d, 47), ys = random_normal(600, m, 49);
+  VectorXd x(d), y(m), mean(m), variance(m);
+  VectorXd bad = VectorXd::Zero(d);
+  bad[0] = std::numeric_limits<double>::quiet_NaN();
+  int results = 0;
+  const std::uint64_t splits = local.splits(), dropped = local.dropped();
+  const Counts c = count_allocations([&] {
+    for (Index i = 0; i < xs.rows(); ++i) {
+      x = xs.row(i).transpose();
+      y = ys.row(i).transpose();
+      results += static_cast<int>(local.add(x.data(), y.data()));
+      results += static_cast<int>(local.predict(x.data(), mean.data(), variance.data()));
+      results += static_cast<int>(local.predict(x.data(), mean.data(), nullptr));
+    }
+    results += static_cast<int>(local.add(bad.data(), y.data()));
+    results += static_cast<int>(local.predict(bad.data(), mean.data(), variance.data()));
+  });
+  escape(&results);
+  EXPECT_EQ(c.news, 0);
+  EXPECT_EQ(c.mallocs, 0);
+  if (trigger == AddTrigger::Kind::always) {
+    EXPECT_GT(local.splits(), splits) << "the counted adds split experts";
+    EXPECT_GT(local.dropped(), dropped) << "the counted adds dropped points";
+  }
+}
+
+TEST(LocalGpAllocation, AddPredictSplitDrop) {
+  const auto plain = make_model(60, 3, {"se_ard", "matern52_ard + linear"}, true);
+  expect_local_no_allocation(plain, AddTrigger::Kind::always);
+  expect_local_no_allocation(plain, AddTrigger::Kind::error_or_variance);
+  expect_local_no_allocation(make_basis_model(80, 4, "linear", true), AddTrigger::Kind::always);
+  expect_local_no_allocation(make_rbd_model(120, "outputs", true), AddTrigger::Kind::always);
+  expect_local_no_allocation(make_sparse_model(300, 4, "matern52_ard + linear", "vfe"), AddTrigger::Kind::always);
 }
 
 

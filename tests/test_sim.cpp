@@ -157,6 +157,35 @@ TEST(MultiSine, DerivativesMatchCentralDifferences) {
   EXPECT_DOUBLE_EQ(pendulum.acceleration(0.3), -2.0 * std::sin(0.6));
 }
 
+// The schedule scales the sines around the offsets, with continuous derivatives across each ramp:
+// central differences match inside and outside the ramps, and the scale holds between them.
+TEST(MultiSine, AmplitudeScheduleKeepsTheDerivativesAnalytic) {
+  MultiSineTrajectory scheduled = planar2_excitation();
+  const MultiSineTrajectory plain = planar2_excitation();
+  scheduled.schedule.starts = {0.0, 2.0, 4.0};
+  scheduled.schedule.scales = {1.0, 1.5, 0.5};
+  scheduled.schedule.ramp = 1.0;
+  const double h = 1e-5;
+  for (double t : {0.3, 1.99, 2.01, 2.25, 2.5, 2.99, 3.01, 3.5, 4.2, 4.99, 5.01, 6.3}) {
+    const Eigen::VectorXd velocity_fd = (scheduled.position(t + h) - scheduled.position(t - h)) / (2 * h);
+    const Eigen::VectorXd acceleration_fd = (scheduled.velocity(t + h) - scheduled.velocity(t - h)) / (2 * h);
+    EXPECT_LT((scheduled.velocity(t) - velocity_fd).cwiseAbs().maxCoeff(), 1e-7) << "t = " << t;
+    EXPECT_LT((scheduled.acceleration(t) - acceleration_fd).cwiseAbs().maxCoeff(), 1e-6) << "t = " << t;
+  }
+  // At a ramp's ends the jerk jumps (the difference is first order there), the acceleration does not.
+  for (double t : {2.0, 3.0, 4.0, 5.0}) {
+    EXPECT_LT((scheduled.acceleration(t + 1e-9) - scheduled.acceleration(t - 1e-9)).cwiseAbs().maxCoeff(), 1e-6) << "t = " << t;
+    EXPECT_LT((scheduled.velocity(t + 1e-9) - scheduled.velocity(t - 1e-9)).cwiseAbs().maxCoeff(), 1e-7) << "t = " << t;
+  }
+  const Eigen::VectorXd offsets = (Eigen::VectorXd(2) << plain.joints[0].offset, plain.joints[1].offset).finished();
+  for (double t : {0.5, 1.9}) EXPECT_EQ(scheduled.position(t), plain.position(t));
+  for (double t : {3.2, 3.9}) {
+    EXPECT_LT((scheduled.position(t) - offsets - 1.5 * (plain.position(t) - offsets)).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((scheduled.acceleration(t) - 1.5 * plain.acceleration(t)).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  EXPECT_LT((scheduled.position(7.0) - offsets - 0.5 * (plain.position(7.0) - offsets)).cwiseAbs().maxCoeff(), 1e-12);
+}
+
 TEST(MultiSine, Planar2ExcitationStaysWithinOneRadianOfItsOffsets) {
   const MultiSineTrajectory excitation = planar2_excitation();
   ASSERT_EQ(excitation.joints.size(), 2u);

@@ -26,13 +26,41 @@ bool whole_number(const std::string& text, double& value) {
   return used == text.size() && std::isfinite(value);
 }
 
-Eigen::Index parse_window(const std::string& text) {
-  double value = 0.0;
-  if (text.rfind("window:", 0) == 0 && whole_number(text.substr(7), value) && value >= 1.0 && value == std::floor(value) &&
-      value < 1e12) {
-    return static_cast<Eigen::Index>(value);
+// The online controllers of `text` (see TrackingSettings::online) into the plan.
+void parse_online(const std::string& text, TrackingPlan& t) {
+  const std::string expected = ": expected window:C (C >= 1), sparse, local:NBAR[:MAXPOINTS] (NBAR, MAXPOINTS >= 1), "
+                               "one of window and sparse with local (comma-separated), or off";
+  const auto count = [&](const std::string& part, std::size_t from, double& value) {
+    return whole_number(part.substr(from), value) && value >= 1.0 && value == std::floor(value) && value < 1e12;
+  };
+  t.online = OnlineMode::off;
+  t.local = false;
+  t.online_options.capacity = 1;
+  if (text == "off") return;
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    const std::size_t end = std::min(text.find(',', begin), text.size());
+    const std::string part = text.substr(begin, end - begin);
+    begin = end + 1;
+    double value = 0.0;
+    if (part == "sparse" && t.online == OnlineMode::off) {
+      t.online = OnlineMode::sparse;
+    } else if (part.rfind("window:", 0) == 0 && t.online == OnlineMode::off && count(part, 7, value)) {
+      t.online = OnlineMode::window;
+      t.online_options.capacity = static_cast<Eigen::Index>(value);
+    } else if (part.rfind("local:", 0) == 0 && !t.local) {
+      const std::size_t colon = part.find(':', 6);
+      double points = 0.0;
+      if (!count(part.substr(0, colon), 6, value) || (colon != std::string::npos && !count(part, colon + 1, points))) {
+        throw Error(ErrorCode::usage, "TrackingSettings::online " + text + expected);
+      }
+      t.local = true;
+      t.local_options.expert_size = static_cast<Eigen::Index>(value);
+      t.local_options.max_points = colon != std::string::npos ? static_cast<Eigen::Index>(points) : 20 * t.local_options.expert_size;
+    } else {
+      throw Error(ErrorCode::usage, "TrackingSettings::online " + text + expected);
+    }
   }
-  throw Error(ErrorCode::usage, "TrackingSettings::online " + text + ": expected window:C (C >= 1), sparse or off");
 }
 
 void check_names(const TrackingSettings& s) {
@@ -101,6 +129,34 @@ sim::TrackingOptions::PayloadChange parse_payload_change(const std::string& text
   return change;
 }
 
+sim::AmplitudeSchedule parse_amplitude_schedule(const std::string& text) {
+  sim::AmplitudeSchedule schedule;
+  if (text.empty()) return schedule;
+  const auto fail = [&](const std::string& why) {
+    throw Error(ErrorCode::usage, "TrackingSettings::amplitude_schedule " + text + ": " + why +
+                                      " (expected T:S,T:S,..., e.g. 0:1,20:1.5,40:1)");
+  };
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    const std::size_t end = std::min(text.find(',', begin), text.size());
+    const std::string part = text.substr(begin, end - begin);
+    begin = end + 1;
+    const std::size_t colon = part.find(':');
+    double start = 0.0, scale = 0.0;
+    if (colon == std::string::npos || !whole_number(part.substr(0, colon), start) ||
+        !whole_number(part.substr(colon + 1), scale)) {
+      fail("'" + part + "' is not T:S");
+    }
+    if (schedule.starts.empty() ? start != 0.0 : !(start > schedule.starts.back())) {
+      fail(schedule.starts.empty() ? "the first start time must be 0" : "the start times must increase");
+    }
+    if (!(scale > 0.0)) fail("the scales must be > 0");
+    schedule.starts.push_back(start);
+    schedule.scales.push_back(scale);
+  }
+  return schedule;
+}
+
 AddTrigger parse_add_trigger(const std::string& text) {
   AddTrigger trigger;
   if (text == "always") return trigger;
@@ -139,11 +195,13 @@ TrackingPlan plan_tracking(const TrackingSettings& s) {
   if (t.schedule) t.gains = schedule_gains(s, t.options.gains);
   t.options.payload_change = parse_payload_change(s.payload_change);
   t.changes = t.options.payload_change.time >= 0.0;
-  t.online = s.online == "off" ? OnlineMode::off : s.online == "sparse" ? OnlineMode::sparse : OnlineMode::window;
-  t.online_options.capacity = t.online == OnlineMode::window ? parse_window(s.online) : 1;
+  t.options.reference.schedule = parse_amplitude_schedule(s.amplitude_schedule);
+  t.segment_starts = t.options.reference.schedule.starts;
+  parse_online(s.online, t);
   t.online_options.forgetting = s.online_forgetting;
   t.online_options.trigger = parse_add_trigger(s.online_trigger);
-  if (t.online != OnlineMode::off && s.model.empty()) {
+  t.local_options.trigger = t.online_options.trigger;
+  if ((t.online != OnlineMode::off || t.local) && s.model.empty()) {
     throw Error(ErrorCode::usage, "TrackingSettings::online needs TrackingSettings::model (the model it starts from)");
   }
   if (s.retrain_every > 0.0 && t.online == OnlineMode::off) {
@@ -173,7 +231,7 @@ void check_tracking_model(const TrackingSettings& s, const Model& model, Trackin
   if (s.certificate && !model.error_bound.recorded) {
     fail(ErrorCode::bad_model, "TrackingSettings::certificate needs a model with an error bound (gp-eval records one)");
   }
-  if (t.online != OnlineMode::off && desired) {
+  if ((t.online != OnlineMode::off || t.local) && desired) {
     fail(ErrorCode::usage, "TrackingSettings::online learns consistent labels (the realised acceleration), "
                            "but this model is queried at the desired acceleration");
   }

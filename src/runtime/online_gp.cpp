@@ -9,21 +9,13 @@
 #include <Eigen/Eigenvalues>
 
 #include "gpcomp/runtime/error.hpp"
-#include "gpcomp/runtime/detail/kernel_families.hpp"
-#include "gpcomp/runtime/detail/kernel_tree.hpp"
+#include "kernel_row.hpp"
 
 namespace gpcomp::runtime {
 
 struct OnlineGp::Output {
-  struct Term {
-    KernelFamily family = KernelFamily::squared_exponential;
-    double signal_variance = 1.0;
-    double own = 0.0;
-    Eigen::VectorXd inverse_length_scales;  // stationary terms
-  };
   const OutputModel* model = nullptr;
-  std::vector<Term> terms;
-  std::vector<bool> used_nodes;
+  detail::KernelRow kernel;  // k(z, W) or k(z, U)
   double diagonal = 0.0;  // noise + jitter, on Ky's diagonal
   Eigen::Index p = 0;
   // The window's factorisation, capacity + 1 rows so that a point can enter before one leaves.
@@ -37,8 +29,7 @@ struct OnlineGp::Output {
   Eigen::MatrixXd basis_factor, basis_scratch;  // R, R R^T = w P0 + V^T V
   Eigen::VectorXd beta, residual;               // beta, u - V beta
   // Scratch.
-  Eigen::MatrixXd nodes;  // (C + 1) x node count
-  Eigen::VectorXd node_scalars, r2, v, carried, h, basis_r, carried_basis, column;
+  Eigen::VectorXd v, carried, h, basis_r, carried_basis, column;
   double prior_variance = 0.0;  // k(z, z) of the prepared point
   double pivot = 0.0;           // exact: k(z, z) + diagonal - |v|^2
   // Sparse models: factor is Lb, u is c = Lb^-1 A G^-1 y, v is Lu^-1 k(U, z) and s = Lb^-1 v.
@@ -52,64 +43,18 @@ namespace {
 
 constexpr double kLargestTarget = 1e100;  // standardised units
 
-OnlineGp::Output::Term prepare_term(const KernelTerm& t, const double* theta, Eigen::Index d) {
-  OnlineGp::Output::Term term;
-  term.family = t.family;
-  const detail::TermScalars scalars = detail::decode_scalars(t, theta);
-  term.signal_variance = scalars.signal_variance;
-  term.own = scalars.own;
-  if (t.stationary()) term.inverse_length_scales = detail::inverse_length_scales(t, theta, d);
-  return term;
-}
-
-// The output's model, its kernel's decoded terms and the scratch of k(z, .) over `rows` points
-// (both modes: the window's capacity + 1, or M inducing inputs).
+// The output's model, its kernel over `rows` points (both modes: the window's capacity + 1, or M
+// inducing inputs) and the scratch of v.
 void prepare_kernel(OnlineGp::Output& out, const OutputModel& o, Eigen::Index d, Eigen::Index rows) {
   out.model = &o;
-  for (const KernelTerm& t : o.kernel.terms()) out.terms.push_back(prepare_term(t, o.log_parameters.data(), d));
-  out.used_nodes = detail::reachable_nodes(o.kernel);
-  const auto nodes = static_cast<Eigen::Index>(o.kernel.nodes().size());
-  out.nodes = Eigen::MatrixXd::Zero(rows, nodes);
-  out.node_scalars = Eigen::VectorXd::Zero(nodes);
-  out.r2 = Eigen::VectorXd::Zero(rows);
+  out.kernel = detail::KernelRow(o, d, rows);
   out.v = Eigen::VectorXd::Zero(rows);
   out.carried = Eigen::VectorXd::Zero(rows);
 }
 
-// k(z, W) over the first n window rows into out.nodes' root column, and k(z, z).
+// k(z, W) over the first n window rows into the kernel's column, and k(z, z).
 void kernel_row(OnlineGp::Output& out, const Eigen::MatrixXd& window, Eigen::Index n, const double* z) noexcept {
-  const Eigen::Index d = window.cols();
-  const Kernel& kernel = out.model->kernel;
-  const auto node = [&](int i) { return out.nodes.col(i).head(n); };
-  const auto term = [&](int index, auto&& column) {
-    const OnlineGp::Output::Term& t = out.terms[static_cast<std::size_t>(index)];
-    detail::visit_family(t.family, [&](auto f) {
-      if constexpr (detail::is_stationary<decltype(f)>) {
-        auto r2 = out.r2.head(n).array();
-        r2.setZero();
-        for (Eigen::Index k = 0; k < d; ++k) {
-          r2 += ((window.col(k).head(n).array() - z[k]) * t.inverse_length_scales[k]).square();
-        }
-        column.array() = t.signal_variance * f.f(r2, t.own);
-      } else {
-        column.noalias() = window.topRows(n) * Eigen::Map<const Eigen::VectorXd>(z, d);
-        column.array() = t.signal_variance * f.f(column.array(), t.own);
-      }
-    });
-  };
-  detail::evaluate_tree(kernel, out.used_nodes, node, term);
-  const auto scalar_term = [&](int index, double& value) {
-    const OnlineGp::Output::Term& t = out.terms[static_cast<std::size_t>(index)];
-    detail::visit_family(t.family, [&](auto f) {
-      double u = 0.0;
-      if constexpr (!detail::is_stationary<decltype(f)>) {
-        for (Eigen::Index k = 0; k < d; ++k) u += z[k] * z[k];
-      }
-      value = t.signal_variance * f.f(u, t.own);
-    });
-  };
-  detail::evaluate_tree(kernel, out.used_nodes, [&](int i) -> double& { return out.node_scalars[i]; }, scalar_term);
-  out.prior_variance = out.node_scalars[kernel.root()];
+  out.prior_variance = out.kernel.evaluate(window, n, z);
 }
 
 // One Givens rotation of a factor column and the carried column, the result written to `target`
@@ -123,7 +68,7 @@ void rotate_column(const double* source, double* target, double* __restrict carr
   }
 }
 
-auto root_column(OnlineGp::Output& out, Eigen::Index n) { return out.nodes.col(out.model->kernel.root()).head(n); }
+auto root_column(OnlineGp::Output& out, Eigen::Index n) { return out.kernel.column(n); }
 
 // Factor of Ky over the first n window rows into `into` (top-left n x n); false if not positive
 // definite. No allocation (the factorisation runs in place).

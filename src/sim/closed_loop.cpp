@@ -342,4 +342,38 @@ double gap_closed_after_change(const JointErrors& nominal, const JointErrors& gp
   return gap != 0.0 ? (nominal.settled_rms - gp.settled_rms) / gap : 0.0;
 }
 
+Eigen::MatrixXd segment_rms(const TrackingRun& run, const std::vector<double>& starts) {
+  const Eigen::Index joints = static_cast<Eigen::Index>(run.joints.size()), segments = static_cast<Eigen::Index>(starts.size());
+  Eigen::MatrixXd squared = Eigen::MatrixXd::Zero(segments, joints);
+  Eigen::VectorXd count = Eigen::VectorXd::Zero(segments);
+  Eigen::Index segment = 0;
+  for (Eigen::Index k = 0; k < run.trace.rows(); ++k) {
+    const double t = run.trace(k, 0);
+    while (segment + 1 < segments && t >= starts[static_cast<std::size_t>(segment + 1)]) ++segment;
+    if (segments == 0 || t < starts.front()) continue;
+    for (Eigen::Index j = 0; j < joints; ++j) {
+      const double e = run.trace(k, 1 + 5 * j) - run.trace(k, 2 + 5 * j);  // q_des - q
+      squared(segment, j) += e * e;
+    }
+    count[segment] += 1.0;
+  }
+  for (Eigen::Index i = 0; i < segments; ++i) {
+    squared.row(i) = count[i] > 0.0 ? (squared.row(i) / count[i]).cwiseSqrt().eval() : Eigen::RowVectorXd::Zero(joints).eval();
+  }
+  return squared;
+}
+
+Eigen::MatrixXd gap_closed_by_segment(const TrackingRun& nominal, const TrackingRun& gp, const TrackingRun& true_model,
+                                      const std::vector<double>& starts) {
+  const Eigen::MatrixXd a = segment_rms(nominal, starts), b = segment_rms(gp, starts), floor = segment_rms(true_model, starts);
+  Eigen::MatrixXd closed(a.rows(), a.cols());
+  for (Eigen::Index i = 0; i < a.rows(); ++i) {
+    for (Eigen::Index j = 0; j < a.cols(); ++j) {
+      const double gap = a(i, j) - floor(i, j);
+      closed(i, j) = gap != 0.0 ? (a(i, j) - b(i, j)) / gap : 0.0;
+    }
+  }
+  return closed;
+}
+
 }  // namespace gpcomp::sim

@@ -151,7 +151,9 @@ MultiSineTrajectory planar2_excitation() {
   q2.amplitudes = (Eigen::VectorXd(4) << 0.35, 0.30, 0.15, 0.10).finished();
   q2.frequencies = (Eigen::VectorXd(4) << 1.1, 2.3, 4.1, 6.1).finished();
   q2.phases = (Eigen::VectorXd(4) << 0.5, 1.7, 0.9, 2.9).finished();
-  return MultiSineTrajectory{.joints = {q1, q2}};
+  MultiSineTrajectory t;
+  t.joints = {q1, q2};
+  return t;
 }
 
 GenerationOptions default_generation_options(SimulatedPlant plant) {

@@ -1,5 +1,6 @@
 #include "gpcomp/sim/trajectory.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <numbers>
@@ -44,23 +45,54 @@ double MultiSine::acceleration(double t) const {
   return ddq;
 }
 
-Eigen::VectorXd MultiSineTrajectory::position(double t) const {
-  Eigen::VectorXd q(static_cast<Eigen::Index>(joints.size()));
-  for (std::size_t j = 0; j < joints.size(); ++j) q[static_cast<Eigen::Index>(j)] = joints[j].position(t);
-  return q;
+void AmplitudeSchedule::at(double t, double& scale, double& rate, double& curvature) const {
+  scale = 1.0;
+  rate = curvature = 0.0;
+  if (scales.empty()) return;
+  scale = scales.front();
+  for (std::size_t i = 1; i < starts.size(); ++i) {
+    if (t < starts[i]) break;
+    const double from = scales[i - 1], to = scales[i];
+    const double u = ramp > 0.0 ? std::min(1.0, (t - starts[i]) / ramp) : 1.0;
+    const double step = to - from;
+    scale = from + step * u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+    if (u < 1.0) {
+      rate = step * 30.0 * u * u * (1.0 - u) * (1.0 - u) / ramp;
+      curvature = step * 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (ramp * ramp);
+    } else {
+      rate = curvature = 0.0;
+    }
+  }
 }
 
-Eigen::VectorXd MultiSineTrajectory::velocity(double t) const {
-  Eigen::VectorXd dq(static_cast<Eigen::Index>(joints.size()));
-  for (std::size_t j = 0; j < joints.size(); ++j) dq[static_cast<Eigen::Index>(j)] = joints[j].velocity(t);
-  return dq;
+namespace {
+
+// q, dq or ddq (derivative 0, 1, 2) of every joint at t.
+Eigen::VectorXd scaled(const MultiSineTrajectory& trajectory, double t, int derivative) {
+  double s = 1.0, ds = 0.0, dds = 0.0;
+  trajectory.schedule.at(t, s, ds, dds);
+  Eigen::VectorXd out(static_cast<Eigen::Index>(trajectory.joints.size()));
+  for (std::size_t j = 0; j < trajectory.joints.size(); ++j) {
+    const MultiSine& joint = trajectory.joints[j];
+    if (trajectory.schedule.scales.empty()) {  // exactly the sines' own values
+      out[static_cast<Eigen::Index>(j)] = derivative == 0 ? joint.position(t) : derivative == 1 ? joint.velocity(t) : joint.acceleration(t);
+      continue;
+    }
+    const double r = joint.position(t) - joint.offset, dr = joint.velocity(t);
+    double value = 0.0;
+    if (derivative == 0) value = joint.offset + s * r;
+    if (derivative == 1) value = s * dr + ds * r;
+    if (derivative == 2) value = s * joint.acceleration(t) + 2.0 * ds * dr + dds * r;
+    out[static_cast<Eigen::Index>(j)] = value;
+  }
+  return out;
 }
 
-Eigen::VectorXd MultiSineTrajectory::acceleration(double t) const {
-  Eigen::VectorXd ddq(static_cast<Eigen::Index>(joints.size()));
-  for (std::size_t j = 0; j < joints.size(); ++j) ddq[static_cast<Eigen::Index>(j)] = joints[j].acceleration(t);
-  return ddq;
-}
+}  // namespace
+
+Eigen::VectorXd MultiSineTrajectory::position(double t) const { return scaled(*this, t, 0); }
+Eigen::VectorXd MultiSineTrajectory::velocity(double t) const { return scaled(*this, t, 1); }
+Eigen::VectorXd MultiSineTrajectory::acceleration(double t) const { return scaled(*this, t, 2); }
 
 std::size_t sample_count(double duration, double dt) {
   if (!std::isfinite(duration) || duration <= 0.0) {

@@ -158,6 +158,23 @@ expect 2 '--online needs --model' -- "$gp_sim" track pendulum --online window:10
 expect 2 'window:C needs an exact or sod model; for a vfe model use --online sparse' -- "$gp_sim" track pendulum \
   --model "$work/vfe.json" --online window:10
 expect 0 'online GP: sparse, trigger always' -- "$gp_sim" track pendulum --model "$work/vfe.json" --online sparse --duration 2
+# The local experts beside the window on the same run, with a reference that revisits: each
+# controller's gap closed per segment of the schedule, the experts' counts; bad specs exit 2.
+"$gp_sim" track pendulum --model "$work/model.json" --duration 4 --payload-change 1:0.5 --amplitude-schedule 0:1,2:1.5 \
+  --online window:200,local:50:400 --json > "$work/local.json" || fail "track --online local exited $?"
+json_check "$work/local.json" 'len(d["controllers"]["nominal+local_gp"]["gap_closed_by_segment"]) == 2' \
+  'len(d["controllers"]["nominal+online_gp"]["gap_closed_by_segment"][1]) == 1' \
+  'd["controllers"]["nominal+local_gp"]["local"]["added"] >= 2000' \
+  'd["controllers"]["nominal+local_gp"]["local"]["points"] == 400' \
+  'd["controllers"]["nominal+local_gp"]["local"]["experts"] <= 8' \
+  'd["controllers"]["nominal+local_gp"]["local"]["kept_bytes"] <= d["controllers"]["nominal+local_gp"]["local"]["pool_bytes"]' \
+  'd["amplitude_schedule"]["scales"] == [1, 1.5]'
+expect 0 'local GP: experts of 50 points, 1000 in all' -- "$gp_sim" track pendulum --model "$work/model.json" --duration 2 \
+  --online local:50
+expect 0 'gap closed by segment of the amplitude schedule' -- "$gp_sim" track pendulum --model "$work/model.json" --duration 2 \
+  --amplitude-schedule 0:1,1:1.2
+expect 2 'expected window:C .C >= 1., sparse, local:NBAR' -- "$gp_sim" track pendulum --model "$work/model.json" --online local:0
+expect 2 '--amplitude-schedule 1:1: the first start time must be 0' -- "$gp_sim" track pendulum --amplitude-schedule 1:1
 expect 2 '--retrain-every needs --online' -- "$gp_sim" track pendulum --model "$work/model.json" --retrain-every 1
 json=$("$gp_sim" track pendulum --model "$work/model.json" --duration 3 --payload-change 1:0.5 --online window:200 \
   --retrain-every 1 --json) || fail "track --retrain-every exited $?"

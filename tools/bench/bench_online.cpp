@@ -9,6 +9,14 @@
 //   BM_OnlineSparseAdd/M/d/outputs, BM_OnlineSparsePredict/M/d/outputs, BM_FrozenSparsePredict:
 //                                 the same for a VFE model with M inducing inputs (the first M of
 //                                 4 M rows), add every point (target: M = 256, median <= 20 us)
+//   BM_LocalAddPredict/NBAR/d/outputs/points
+//                                 gpcomp::runtime::LocalGp: add() then predict() with the variance, per
+//                                 iteration, of fresh random points (x ~ N(0, I)), starting from a
+//                                 model of 200 rows; experts of NBAR points, `points` kept at most.
+//                                 One run of 10^6 iterations (targets at d = 21: p99 <= 100 us, worst
+//                                 <= 300 us, pool / kept memory <= 1.2); counters median_us, p99_us,
+//                                 max_us, memory_ratio (pool_bytes / kept_bytes at the end), experts,
+//                                 splits, dropped
 // The model: C rows of raw inputs x ~ N(0, I), y = sum_k sin(x_k) / sqrt(d) + noise, fixed
 // hyperparameters (signal variance 1, length scales sqrt(d), noise 0.01), posterior through
 // ExactGp as fit_gp stores it. The stream of added points comes from the same distribution.
@@ -24,6 +32,7 @@
 
 #include <Eigen/Core>
 
+#include "gpcomp/runtime/local_gp.hpp"
 #include "gpcomp/runtime/model.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/runtime/predictor.hpp"
@@ -196,6 +205,47 @@ void BM_FrozenPredict(benchmark::State& state) {
 
 }  // namespace
 
+void BM_LocalAddPredict(benchmark::State& state) {
+  const Index nbar = state.range(0), d = state.range(1), outputs = state.range(2);
+  gpcomp::runtime::LocalOptions options;
+  options.expert_size = nbar;
+  options.max_points = state.range(3);
+  gpcomp::runtime::LocalGp local(make_model(200, d, outputs), options);
+  std::mt19937_64 rng(123);
+  std::normal_distribution<double> normal;
+  VectorXd x(d), y(outputs), mean(outputs), variance(outputs);
+  std::vector<double> seconds;
+  seconds.reserve(static_cast<std::size_t>(state.max_iterations));
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (Index k = 0; k < d; ++k) x[k] = normal(rng);
+    for (Index o = 0; o < outputs; ++o) y[o] = x.array().sin().sum() / std::sqrt(static_cast<double>(d)) + 0.1 * normal(rng);
+    state.ResumeTiming();
+    const auto begin = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(local.add(x.data(), y.data()));
+    benchmark::DoNotOptimize(local.predict(x.data(), mean.data(), variance.data()));
+    benchmark::ClobberMemory();
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
+  }
+  std::sort(seconds.begin(), seconds.end());
+  state.counters["median_us"] = 1e6 * seconds[seconds.size() / 2];
+  state.counters["p99_us"] = 1e6 * seconds[std::min(seconds.size() - 1, seconds.size() * 99 / 100)];
+  state.counters["max_us"] = 1e6 * seconds.back();
+  state.counters["memory_ratio"] = static_cast<double>(local.pool_bytes()) / static_cast<double>(local.kept_bytes());
+  state.counters["pool_MiB"] = static_cast<double>(local.pool_bytes()) / (1024.0 * 1024.0);
+  state.counters["experts"] = static_cast<double>(local.experts());
+  state.counters["splits"] = static_cast<double>(local.splits());
+  state.counters["dropped"] = static_cast<double>(local.dropped());
+  if (local.rejected() != 0) state.SkipWithError("an add was rejected");
+}
+
+BENCHMARK(BM_LocalAddPredict)
+    ->Args({100, 21, 1, 1000000})
+    ->Args({100, 21, 7, 100000})
+    ->Args({100, 21, 1, 100000})
+    ->ArgNames({"NBAR", "d", "outputs", "points"})
+    ->Iterations(1000000)
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OnlineAdd)->ArgsProduct({{100, 250, 500, 1000}, {6}, {1, 2}})->ArgNames({"C", "d", "outputs"})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OnlinePredict)->ArgsProduct({{500}, {6}, {1, 2}})->ArgNames({"C", "d", "outputs"})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_FrozenPredict)->ArgsProduct({{500}, {6}, {1, 2}})->ArgNames({"C", "d", "outputs"})->Unit(benchmark::kMicrosecond);

@@ -8,7 +8,8 @@
 //   gp-sim track pendulum|planar2 [--model FILE] [--urdf NOMINAL.urdf] [--query auto|commanded|desired]
 //                [--policy full|confidence|schedule] [--gain-ceiling KP] [--gain-rate R] [--certificate]
 //                [--amplitude A] [--duration S] [--dt S] [--json] [--trace FILE]
-//                [--payload-change T:KG] [--online window:C|sparse|off] [--online-trigger ...]
+//                [--payload-change T:KG] [--amplitude-schedule T:S,...]
+//                [--online window:C|sparse|local:NBAR[:MAXPOINTS]|off[,local:...]] [--online-trigger ...]
 //                [--online-forgetting L] [--retrain-every S] [--threads N] [--seed S] [--quiet]
 //   gp-sim --version   (the flags every tool shares: docs/reference/conventions.md)
 //
@@ -44,6 +45,7 @@
 #include "gpcomp/runtime/atomic_file.hpp"
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/model_io.hpp"
+#include "gpcomp/runtime/local_gp.hpp"
 #include "gpcomp/runtime/online_exchange.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/train/online_retraining.hpp"
@@ -233,9 +235,15 @@ CLI::App* add_track_command(CLI::App& app, TrackArguments& args) {
   command->add_option("--trace", args.trace, "Write a CSV trace of every run (one block of columns per controller)");
   command->add_option("--payload-change", args.settings.payload_change,
                       "T:KG: from time T [s] on, the true plant carries KG kg more at the tool");
+  command->add_option("--amplitude-schedule", args.settings.amplitude_schedule,
+                      "T:S,T:S,...: scale the reference's sines by S from time T [s] on (the first T 0), each change "
+                      "blended over 1 s; the report gives each controller's gap closed per segment");
   command->add_option("--online", args.settings.online,
                       "window:C adds an online GP controller (an exact or sod model's window of C points, updated every "
-                      "step), sparse: the same for a vfe or fitc model (its statistics, fixed inducing inputs), off: none (off)");
+                      "step), sparse: the same for a vfe or fitc model (its statistics, fixed inducing inputs), "
+                      "local:NBAR[:MAXPOINTS]: local GP experts of at most NBAR points each, MAXPOINTS in all (20 NBAR), "
+                      "which keep the regions the robot left; window:C or sparse and local:... together, comma-separated, "
+                      "run both; off: none (off)");
   command->add_option("--retrain-every", args.settings.retrain_every,
                       "With --online: also run the online GP with its hyperparameters refitted every S seconds of "
                       "simulated time on the points it has seen (the newest C), swapped in at the next step")
@@ -244,7 +252,7 @@ CLI::App* add_track_command(CLI::App& app, TrackArguments& args) {
                       "Forgetting factor per add on the prior of the basis coefficients, in (0, 1] (1)")
       ->check(CLI::Range(0.0, 1.0));
   command->add_option("--online-trigger", args.settings.online_trigger,
-                      "When the online GP adds a point: always, error:KAPPA (|y - mu| > KAPPA sigma), variance:RATIO "
+                      "When the online GP (and the local experts) add a point: always, error:KAPPA (|y - mu| > KAPPA sigma), variance:RATIO "
                       "(var > RATIO prior var) (always)");
   return command;
 }
@@ -300,6 +308,28 @@ OnlineController online_controller(std::shared_ptr<const gpcomp::runtime::Model>
     return prior_variance_or_ones(priors.get(), x, prior);
   };
   c.learner = [online](const Eigen::VectorXd& x, const Eigen::VectorXd& residual) { online->add(x.data(), residual.data()); };
+  return c;
+}
+
+// The local experts as the closed loop's residual model and learner.
+struct LocalController {
+  std::shared_ptr<gpcomp::runtime::LocalGp> local;
+  sim::ResidualModel model;
+  sim::ResidualLearner learner;
+};
+
+LocalController local_controller(std::shared_ptr<const gpcomp::runtime::Model> model, const gpcomp::runtime::LocalOptions& options,
+                                 bool want_prior) {
+  LocalController c;
+  c.local = std::make_shared<gpcomp::runtime::LocalGp>(model, options);
+  auto local = c.local;
+  std::shared_ptr<gpcomp::runtime::Predictor> priors;  // the experts keep the model's hyperparameters
+  if (want_prior) priors = std::make_shared<gpcomp::runtime::Predictor>(model);
+  c.model = [local, priors](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var, Eigen::VectorXd& prior) {
+    if (local->predict(x.data(), mean.data(), var.data()) != gpcomp::runtime::PredictStatus::ok) return false;
+    return prior_variance_or_ones(priors.get(), x, prior);
+  };
+  c.learner = [local](const Eigen::VectorXd& x, const Eigen::VectorXd& residual) { local->add(x.data(), residual.data()); };
   return c;
 }
 
@@ -644,6 +674,7 @@ void print_schedule(const nlohmann::json& report, const std::string& schedule_na
 
 constexpr const char* kOnlineName = "nominal+online_gp";
 constexpr const char* kRetrainName = "nominal+online_gp+retrain";
+constexpr const char* kLocalName = "nominal+local_gp";
 
 // The scenario the arguments describe, checked before anything runs (gpcomp/options/tracking_settings.hpp).
 using TrackSetup = gpcomp::options::TrackingPlan;
@@ -656,6 +687,7 @@ struct TrackRuns {
   std::string query = "none";
   nlohmann::json a_priori = nullptr;  // --certificate: before the robot moves
   std::shared_ptr<gpcomp::runtime::OnlineGp> online;
+  std::shared_ptr<gpcomp::runtime::LocalGp> local;
   std::unique_ptr<RetrainingController> retraining;
   std::optional<ScheduleComparison> comparison;
 
@@ -687,6 +719,11 @@ void run_model_controllers(const TrackArguments& args, TrackSetup& t, TrackRuns&
                   sim::simulate_tracking(t.options, sim::Controller::gp, residual_model(r.model, want_prior))};
   frozen.frozen_model = true;
   r.runs.push_back(std::move(frozen));
+  if (t.local) {
+    const LocalController c = local_controller(r.model, t.local_options, want_prior);
+    r.local = c.local;
+    r.runs.push_back({kLocalName, sim::simulate_tracking(t.options, sim::Controller::gp, c.model, c.learner), false, true});
+  }
   if (t.online == OnlineMode::off) return;
   const OnlineController c = online_controller(r.model, t.online_options, want_prior);
   r.online = c.online;
@@ -788,6 +825,18 @@ nlohmann::json controller_json(const TrackArguments& args, const TrackSetup& t, 
         {"min_eigenvalue", check.min_eigenvalue}, {"max_rise", check.max_rise}, {"violations", check.violations}};
   }
   if (t.changes) c["gap_closed_after_change"] = closed;
+  if (!t.segment_starts.empty()) {
+    const Eigen::MatrixXd by_segment = sim::gap_closed_by_segment(nominal, run, floor, t.segment_starts);
+    const Eigen::MatrixXd rms = sim::segment_rms(run, t.segment_starts);
+    nlohmann::json segments = nlohmann::json::array(), rms_segments = nlohmann::json::array();
+    for (Eigen::Index i = 0; i < by_segment.rows(); ++i) {
+      const Eigen::RowVectorXd closed_row = by_segment.row(i), row = rms.row(i);
+      segments.push_back(std::vector<double>(closed_row.data(), closed_row.data() + closed_row.size()));
+      rms_segments.push_back(std::vector<double>(row.data(), row.data() + row.size()));
+    }
+    c["gap_closed_by_segment"] = segments;
+    c["rms_by_segment"] = rms_segments;
+  }
   if (named.frozen_model || named.learns) c["step_seconds"] = step_seconds_json(run.model_seconds);
   return c;
 }
@@ -803,6 +852,14 @@ nlohmann::json controllers_json(const TrackArguments& args, const TrackSetup& t,
         {"forgetting", t.online_options.forgetting}, {"trigger", args.settings.online_trigger}, {"added", r.online->added()},
         {"skipped", r.online->skipped()}, {"rejected", r.online->rejected()},
         {"basis_failures", r.online->basis_failures()}, {"window", r.online->size()}};
+  }
+  if (r.local) {
+    const gpcomp::runtime::LocalGp& l = *r.local;
+    controllers[kLocalName]["local"] = {
+        {"expert_size", t.local_options.expert_size}, {"max_points", t.local_options.max_points},
+        {"overlap", t.local_options.overlap}, {"trigger", args.settings.online_trigger}, {"experts", l.experts()},
+        {"points", l.size()}, {"added", l.added()}, {"skipped", l.skipped()}, {"rejected", l.rejected()},
+        {"dropped", l.dropped()}, {"splits", l.splits()}, {"pool_bytes", l.pool_bytes()}, {"kept_bytes", l.kept_bytes()}};
   }
   if (r.retraining) {
     controllers[kRetrainName]["retraining"] = {{"every", args.settings.retrain_every}, {"refits", *r.retraining->refits},
@@ -828,6 +885,10 @@ nlohmann::json track_report(const TrackArguments& args, const TrackSetup& t, con
   report["policy"] = t.schedule ? std::string("schedule") : std::string(sim::policy_name(o.policy));
   if (t.changes) {
     report["payload_change"] = {{"time", o.payload_change.time}, {"mass", o.payload_change.mass}, {"settle_time", o.settle_time}};
+  }
+  if (!t.segment_starts.empty()) {
+    report["amplitude_schedule"] = {{"starts", o.reference.schedule.starts}, {"scales", o.reference.schedule.scales},
+                                    {"ramp", o.reference.schedule.ramp}};
   }
   report["controllers"] = controllers_json(args, t, r);
   if (r.comparison) {
@@ -894,6 +955,32 @@ void print_error_table(const nlohmann::json& report, const std::vector<NamedRun>
   }
 }
 
+// --amplitude-schedule: each model controller's gap closed per segment of the schedule, per joint.
+void print_segments(const nlohmann::json& report, const std::vector<NamedRun>& runs) {
+  if (!report.contains("amplitude_schedule")) return;
+  const std::vector<double> starts = report["amplitude_schedule"]["starts"].get<std::vector<double>>();
+  const std::vector<double> scales = report["amplitude_schedule"]["scales"].get<std::vector<double>>();
+  std::cout << "\ngap closed by segment of the amplitude schedule (joint 1 / 2 / ...):\n" << std::left << std::setw(28) << "controller";
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    std::ostringstream head;
+    head << "t >= " << starts[i] << " s, x" << scales[i];
+    std::cout << std::setw(24) << head.str();
+  }
+  std::cout << '\n';
+  for (const NamedRun& run : runs) {
+    if (run.run.controller != sim::Controller::gp) continue;
+    std::cout << std::left << std::setw(28) << run.name;
+    for (const auto& segment : report["controllers"][run.name]["gap_closed_by_segment"]) {
+      std::ostringstream cell;
+      cell << std::fixed << std::setprecision(1);
+      for (std::size_t j = 0; j < segment.size(); ++j) cell << (j > 0 ? " / " : "") << 100.0 * segment[j].get<double>() << " %";
+      std::cout << std::setw(24) << cell.str();
+    }
+    std::cout << '\n';
+  }
+  std::cout << std::right;
+}
+
 // The online and retraining controllers' lines, and the frozen model's gap closed and step time.
 void print_model_lines(const nlohmann::json& report) {
   const nlohmann::json& controllers = report["controllers"];
@@ -905,6 +992,18 @@ void print_model_lines(const nlohmann::json& report) {
               << ", forgetting " << o["forgetting"].get<double>() << ": " << o["added"].get<long long>() << " points added, "
               << o["skipped"].get<long long>() << " skipped, " << o["rejected"].get<long long>()
               << " rejected; predict + add per step: median " << std::setprecision(3)
+              << 1e6 * c["step_seconds"]["median"].get<double>() << " us, p99 " << 1e6 * c["step_seconds"]["p99"].get<double>()
+              << " us\n";
+  }
+  if (controllers.contains(kLocalName)) {
+    const nlohmann::json& c = controllers[kLocalName];
+    const nlohmann::json& l = c["local"];
+    std::cout << std::setprecision(6) << (controllers.contains(kOnlineName) ? "" : "\n") << "local GP: experts of "
+              << l["expert_size"].get<long long>() << " points, " << l["max_points"].get<long long>() << " in all, trigger "
+              << l["trigger"].get<std::string>() << ": " << l["experts"].get<long long>() << " experts hold "
+              << l["points"].get<long long>() << " points; " << l["added"].get<long long>() << " added, "
+              << l["skipped"].get<long long>() << " skipped, " << l["rejected"].get<long long>() << " rejected, "
+              << l["dropped"].get<long long>() << " dropped; predict + add per step: median " << std::setprecision(3)
               << 1e6 * c["step_seconds"]["median"].get<double>() << " us, p99 " << 1e6 * c["step_seconds"]["p99"].get<double>()
               << " us\n";
   }
@@ -934,6 +1033,7 @@ int run_track(const TrackArguments& args) {
     return 0;
   }
   print_error_table(report, runs.runs);
+  print_segments(report, runs.runs);
   if (args.settings.certificate) print_certificates(report);
   if (runs.comparison) print_schedule(report, kScheduleName);
   print_model_lines(report);

@@ -9,9 +9,11 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
+#include "gpcomp/runtime/local_gp.hpp"
 #include "gpcomp/runtime/model.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/sim/closed_loop.hpp"
@@ -31,7 +33,10 @@ struct TrackingSettings {
   double duration = 0.0;               // [s]; 0: the scenario's
   double dt = 0.0;                     // [s]; 0: the scenario's
   std::string payload_change;          // T:KG; empty: none
-  std::string online = "off";          // window:C, sparse or off
+  std::string amplitude_schedule;       // T:S,T:S,... (the first T 0); empty: the reference's own scale
+  // window:C, sparse, local:NBAR[:MAXPOINTS], or off; window:C or sparse and local:... may be
+  // given together, comma-separated (two online controllers on the same run)
+  std::string online = "off";
   double retrain_every = 0.0;          // [s]; 0: no retraining controller
   double online_forgetting = 1.0;      // in (0, 1]
   std::string online_trigger = "always";  // always, error:KAPPA or variance:RATIO
@@ -50,7 +55,13 @@ struct TrackingPlan {
   bool changes = false;             // a payload change
   OnlineMode online = OnlineMode::off;
   runtime::OnlineOptions online_options;  // capacity: the window's C
+  bool local = false;                     // local:NBAR[:MAXPOINTS]: the local experts' controller
+  runtime::LocalOptions local_options;
+  std::vector<double> segment_starts;     // the amplitude schedule's start times; empty without one
 };
+
+// "T:S,T:S,...": start times [s] from 0, increasing, and scales > 0; "" -> none (empty).
+sim::AmplitudeSchedule parse_amplitude_schedule(const std::string& text);
 
 // "T:KG" -> the change; "" -> none (time -1).
 sim::TrackingOptions::PayloadChange parse_payload_change(const std::string& text);

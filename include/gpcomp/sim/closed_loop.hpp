@@ -166,4 +166,12 @@ double steady_gap_closed(const JointErrors& nominal, const JointErrors& gp, cons
 // The same share of the settled RMS after a payload change, over [T + settle_time, end].
 double gap_closed_after_change(const JointErrors& nominal, const JointErrors& gp, const JointErrors& true_model);
 
+// RMS of q_d - q per joint over each segment [starts[i], starts[i + 1]) of the run (the last to
+// its end), from its trace: segments x joints. starts: increasing, the first 0 (an
+// AmplitudeSchedule's).
+Eigen::MatrixXd segment_rms(const TrackingRun& run, const std::vector<double>& starts);
+// (rms_nominal - rms_gp) / (rms_nominal - rms_true) of each segment's RMS: segments x joints.
+Eigen::MatrixXd gap_closed_by_segment(const TrackingRun& nominal, const TrackingRun& gp, const TrackingRun& true_model,
+                                      const std::vector<double>& starts);
+
 }  // namespace gpcomp::sim

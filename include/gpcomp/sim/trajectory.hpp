@@ -36,9 +36,24 @@ struct MultiSine {
   double acceleration(double t) const;
 };
 
-// A multi-joint excitation, one MultiSine per joint; the derivatives are analytic.
+// A piecewise scale of a trajectory's sines around their offsets: scale s_i from start time T_i
+// on (T_0 = 0, increasing), blended from the previous scale over `ramp` seconds after T_i by the
+// quintic 6u^5 - 15u^4 + 10u^3, so that position, velocity and acceleration stay continuous.
+// Empty: scale 1.
+struct AmplitudeSchedule {
+  std::vector<double> starts, scales;
+  double ramp = 1.0;  // [s]
+
+  // s(t), ds/dt and d2s/dt2.
+  void at(double t, double& scale, double& rate, double& curvature) const;
+};
+
+// A multi-joint excitation, one MultiSine per joint, its sines scaled by the schedule:
+//   q(t) = offset + s(t) r(t),  dq = s r' + s' r,  ddq = s r'' + 2 s' r' + s'' r   (r = q_sines - offset)
+// The derivatives are analytic.
 struct MultiSineTrajectory {
   std::vector<MultiSine> joints;
+  AmplitudeSchedule schedule;
 
   Eigen::VectorXd position(double t) const;
   Eigen::VectorXd velocity(double t) const;
