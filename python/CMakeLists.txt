@@ -25,7 +25,8 @@ pybind11_add_module(gpcomp_python NO_EXTRAS
   src/model_binding.cpp
   src/fit_binding.cpp
   src/metrics_binding.cpp
-  src/residuals_binding.cpp)
+  src/residuals_binding.cpp
+  src/local_binding.cpp)
 set_target_properties(gpcomp_python PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${package_dir})
 target_include_directories(gpcomp_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # The order of gp-fit's link line (tools/common/CMakeLists.txt says why it matters): the same

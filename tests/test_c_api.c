@@ -180,6 +180,80 @@ static void check_online(gpcomp_model* model) {
   CHECK(gpcomp_online_create(NULL, &options) == NULL);
 }
 
+/* The local experts from C: they start as the loaded model in one expert, split as points
+ * arrive, learn a shifted function where it was added, refuse bad calls, and swap in a
+ * published model on accept. */
+static void check_local(gpcomp_model* model) {
+  gpcomp_local_options options;
+  gpcomp_local* local;
+  const double x[3] = {0.3, -0.5, 1.0};
+  double point[3], y[2], mean[2], variance[2], frozen_mean[2], frozen_variance[2];
+  int i, k;
+
+  gpcomp_local_default_options(&options);
+  CHECK(options.expert_size == 100 && options.max_points == 10000 && options.max_experts == 0);
+  CHECK(options.overlap == 0.1 && options.blend == 4 && options.precision_weights == 1);
+  CHECK(options.trigger == GPCOMP_TRIGGER_ALWAYS && options.observation == 0);
+  options.expert_size = 40;
+  options.max_points = 120;
+  local = gpcomp_local_create(model, &options);
+  CHECK(local != NULL);
+  if (local == NULL) {
+    fprintf(stderr, "gpcomp_local_create: %s\n", gpcomp_last_error());
+    return;
+  }
+  CHECK(gpcomp_local_size(local) == 40); /* the fixture's 40 training rows, one full expert */
+  CHECK(gpcomp_local_count(local, GPCOMP_EXPERTS) == 1);
+  CHECK(gpcomp_local_predict(local, x, mean, variance) == GPCOMP_OK);
+  CHECK(gpcomp_predict(model, x, frozen_mean, frozen_variance) == GPCOMP_OK);
+  for (k = 0; k < 2; ++k) {
+    CHECK(fabs(mean[k] - frozen_mean[k]) < 1e-9 * (1.0 + fabs(frozen_mean[k])));
+    CHECK(fabs(variance[k] - frozen_variance[k]) < 1e-9 * (1e-3 + frozen_variance[k]));
+  }
+  for (i = 0; i < 200; ++i) {
+    point[0] = x[0] + 0.01 * (i % 7);
+    point[1] = x[1] - 0.01 * (i % 5);
+    point[2] = x[2] + 0.002 * (i % 3);
+    y[0] = tau_a(point) + 1.0;
+    y[1] = tau_b(point) + 1.0;
+    CHECK(gpcomp_local_add(local, point, y) == GPCOMP_ADDED);
+  }
+  CHECK(gpcomp_local_size(local) <= 120 && gpcomp_local_size(local) > 40);
+  CHECK(gpcomp_local_count(local, GPCOMP_ADDED) == 240);
+  CHECK(gpcomp_local_count(local, GPCOMP_DROPPED) == 240 - gpcomp_local_size(local));
+  CHECK(gpcomp_local_count(local, GPCOMP_SPLITS) == 2);
+  CHECK(gpcomp_local_count(local, GPCOMP_EXPERTS) == 3);
+  CHECK(gpcomp_local_count(local, 9) == -1);
+  CHECK(gpcomp_local_predict(local, x, mean, variance) == GPCOMP_OK);
+  CHECK(fabs(mean[0] - (tau_a(x) + 1.0)) < 0.05);
+  CHECK(fabs(mean[1] - (tau_b(x) + 1.0)) < 0.05);
+  point[1] = NAN;
+  CHECK(gpcomp_local_add(local, point, y) == GPCOMP_BAD_INPUT);
+  CHECK(gpcomp_local_predict(local, point, mean, variance) == GPCOMP_NON_FINITE_INPUT);
+  CHECK(gpcomp_local_add(NULL, x, y) == GPCOMP_INVALID_HANDLE);
+  CHECK(gpcomp_local_size(NULL) == -1);
+
+  CHECK(gpcomp_local_accept(local) == 0);
+  CHECK(gpcomp_local_publish(local, model) == 1);
+  CHECK(gpcomp_local_publish(local, model) == 0);
+  CHECK(gpcomp_local_accept(local) == 1);
+  CHECK(gpcomp_local_size(local) == 40);
+  CHECK(gpcomp_local_count(local, GPCOMP_ADDED) == 40);
+  CHECK(gpcomp_local_publish(local, NULL) == -1);
+  gpcomp_local_free(local);
+  gpcomp_local_free(NULL);
+
+  options.expert_size = 0;
+  CHECK(gpcomp_local_create(model, &options) == NULL);
+  printf("local, expert_size 0: %s\n", gpcomp_last_error());
+  CHECK(strstr(gpcomp_last_error(), "expert_size") != NULL);
+  options.expert_size = 10;
+  options.trigger = 7;
+  CHECK(gpcomp_local_create(model, &options) == NULL);
+  CHECK(strstr(gpcomp_last_error(), "trigger") != NULL);
+  CHECK(gpcomp_local_create(NULL, &options) == NULL);
+}
+
 int main(int argc, char** argv) {
   const char* scratch = argc > 2 ? argv[2] : "c_api_corrupt_model.json";
   const char* missing = "/nonexistent-directory/no-such-model.json";
@@ -198,6 +272,7 @@ int main(int argc, char** argv) {
   CHECK(strcmp(gpcomp_last_error(), "") == 0);
   check_model(model);
   check_online(model);
+  check_local(model);
   {
     /* This model stores no error bound. */
     double mean[8] = {0}, variance[8] = {0}, delta = -1.0;

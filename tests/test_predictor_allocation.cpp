@@ -861,5 +861,51 @@ TEST(OnlineGpAllocation, CApi) {
   std::remove(path.c_str());
 }
 
+// The local experts' C API: add, predict, size, counts and accept allocate and free nothing.
+TEST(LocalGpAllocation, CApi) {
+  const auto model = make_model(80, 3, {"se_ard", "matern52_ard"}, true);
+  const std::string path = testing::TempDir().append("gpcomp_allocation_local_model.json");
+  save_model(*model, path);
+  gpcomp_model* handle = gpcomp_model_load(path.c_str());
+  ASSERT_NE(handle, nullptr) << gpcomp_last_error();
+  gpcomp_local_options options;
+  gpcomp_local_default_options(&options);
+  options.expert_size = 30;
+  options.max_points = 150;
+  options.trigger = GPCOMP_TRIGGER_ERROR_OR_VARIANCE;
+  gpcomp_local* local = gpcomp_local_create(handle, &options);
+  ASSERT_NE(local, nullptr) << gpcomp_last_error();
+  const MatrixXd xs = random_normal(300, 3, 51), ys = random_normal(300, 2, 53);
+  double mean[2], variance[2];
+  long long total = 0;
+  std::vector<VectorXd> points, targets;  // built before counting
+  for (Index i = 0; i < xs.rows(); ++i) {
+    points.push_back(xs.row(i).transpose());
+    targets.push_back(ys.row(i).transpose());
+  }
+  const Counts first = count_allocations([&] {
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      total += gpcomp_local_accept(local);
+      total += gpcomp_local_add(local, points[i].data(), targets[i].data());
+      total += gpcomp_local_predict(local, points[i].data(), mean, variance);
+      total += gpcomp_local_size(local) + gpcomp_local_count(local, GPCOMP_DROPPED);
+    }
+  });
+  ASSERT_EQ(gpcomp_local_publish(local, handle), 1) << gpcomp_last_error();
+  int accepted = 0;
+  const Counts second = count_allocations([&] {
+    accepted = gpcomp_local_accept(local);
+    for (std::size_t i = 0; i < points.size(); ++i) total += gpcomp_local_add(local, points[i].data(), targets[i].data());
+  });
+  escape(&total);
+  EXPECT_EQ(accepted, 1);
+  EXPECT_GT(gpcomp_local_count(local, GPCOMP_SPLITS), 0);
+  EXPECT_EQ(first.news + first.mallocs + first.frees, 0);
+  EXPECT_EQ(second.news + second.mallocs + second.frees, 0);
+  gpcomp_local_free(local);
+  gpcomp_model_free(handle);
+  std::remove(path.c_str());
+}
+
 }  // namespace
 }  // namespace gpcomp::train

@@ -20,7 +20,7 @@ from .errors import Error
 
 __version__ = _core.__version__
 
-__all__ = ["Model", "Predictor", "load_model", "model_from_bytes", "cv_defaults", "fit", "cross_validate", "metrics", "read_bag", "residuals", "fit_defaults",
+__all__ = ["Model", "Predictor", "LocalGp", "load_model", "model_from_bytes", "cv_defaults", "fit", "cross_validate", "metrics", "read_bag", "residuals", "fit_defaults",
            "errors", "Error", "__version__"]
 
 def _names(values, default=None):
@@ -74,6 +74,56 @@ class Predictor:
     def predict(self, X, return_std=False):
         """Mean (n x m), or (mean, std) with return_std=True."""
         return self._predictor.predict(_array(X), bool(return_std))
+
+
+class LocalGp:
+    """Local GP experts that keep learning: gpcomp::runtime::LocalGp in C++.
+
+    A tree of exact GPs at the model's hyperparameters, each of at most ``expert_size`` points,
+    ``max_points`` in all, starting from the model's training rows. add(X, y) adds the rows of a
+    log in order (an expert that is full splits; when the pool is full the receiving expert drops
+    its oldest point) and returns how many were added, skipped by the trigger, rejected or bad.
+    predict(X) blends the experts that cover each row. The keyword options are
+    gpcomp::runtime::LocalOptions' (expert_size, max_points, max_experts, overlap, blend,
+    precision_weights, trigger "always" | "error" | "variance" | "error_or_variance", kappa,
+    variance_ratio, kind "latent" | "observation"), with its defaults.
+    Thread-safe: concurrent calls on one LocalGp take turns.
+    """
+
+    def __init__(self, model, **options):
+        if not isinstance(model, Model):
+            raise errors.UsageError(f"model must be a gpcomp.Model (gpcomp.fit, gpcomp.load_model), got {type(model).__name__}")
+        self._local = _core.LocalGp(model._model, **options)
+
+    def add(self, X, y):
+        """Adds the rows of X (n x d) with targets y (n x m, or n for one output), in order."""
+        return self._local.add(_array(X), _array(y))
+
+    def predict(self, X, return_std=False):
+        """Mean (n x m), or (mean, std) with return_std=True."""
+        return self._local.predict(_array(X), bool(return_std))
+
+    @property
+    def size(self):
+        """Points kept."""
+        return self._local.size
+
+    @property
+    def experts(self):
+        return self._local.experts
+
+    @property
+    def counts(self):
+        """Points added, skipped, rejected, dropped (to make room) and splits since construction."""
+        return self._local.counts
+
+    @property
+    def pool_bytes(self):
+        return self._local.pool_bytes
+
+    @property
+    def kept_bytes(self):
+        return self._local.kept_bytes
 
 
 class Model:

@@ -41,5 +41,6 @@ void bind_models(py::module_& m);     // Model, Predictor, load_model
 void bind_fit(py::module_& m);        // fit, fit_defaults, cross_validate
 void bind_metrics(py::module_& m);    // metrics
 void bind_residuals(py::module_& m);  // residuals
+void bind_local(py::module_& m);      // LocalGp
 
 }  // namespace gpcomp::python

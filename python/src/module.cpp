@@ -56,4 +56,5 @@ PYBIND11_MODULE(_core, m) {
   gpcomp::python::bind_fit(m);
   gpcomp::python::bind_metrics(m);
   gpcomp::python::bind_residuals(m);
+  gpcomp::python::bind_local(m);
 }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "gpcomp/runtime/error_bound.hpp"
+#include "gpcomp/runtime/local_gp.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/online_exchange.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
@@ -44,6 +45,14 @@ struct gpcomp_online {
   std::atomic<bool> retrain_requested{false};
 };
 
+struct gpcomp_local {
+  gpcomp_local(gpcomp::runtime::LocalOptions o, std::shared_ptr<const gpcomp::runtime::Model> m)
+      : options(o), first_model(m), exchange(std::make_unique<gpcomp::runtime::LocalGp>(std::move(m), o)) {}
+  gpcomp::runtime::LocalOptions options;
+  std::shared_ptr<const gpcomp::runtime::Model> first_model;
+  gpcomp::runtime::LocalExchange exchange;
+};
+
 namespace {
 
 thread_local std::string last_error;
@@ -56,9 +65,78 @@ void set_last_error(const char* text) noexcept {
   }
 }
 
+// "function: text".
+void set_last_error(const char* function, const char* text) noexcept {
+  try {
+    last_error = function;
+    last_error += text;
+  } catch (...) {
+    last_error.clear();
+  }
+}
+
 const char* name_at(const std::vector<std::string>& names, int i) noexcept {
   if (i < 0 || static_cast<std::size_t>(i) >= names.size()) return nullptr;
   return names[static_cast<std::size_t>(i)].c_str();
+}
+
+// The handle of an online model (gpcomp_online, gpcomp_local) from options already checked, or
+// NULL with the reason in the last-error text.
+template <class Handle, class Options>
+Handle* create_handle(const Options& options, const gpcomp_model* model, const char* function) noexcept {
+  try {
+    auto* handle = new Handle(options, model->model);
+    set_last_error("");
+    return handle;
+  } catch (const std::bad_alloc&) {
+    set_last_error(function, ": out of memory");
+  } catch (const std::exception& e) {
+    set_last_error(e.what());
+  } catch (...) {
+    set_last_error(function, ": unknown error");
+  }
+  return nullptr;
+}
+
+// Builds a Learner from `retrained` with the handle's options and publishes it: 1, 0 while the
+// last one waits, -1 on failure.
+template <class Learner, class Handle>
+int publish_to(Handle* handle, const gpcomp_model* retrained, const char* function) noexcept {
+  if (handle == nullptr || retrained == nullptr) {
+    set_last_error(function, ": handle or model is NULL");
+    return -1;
+  }
+  try {
+    if (handle->exchange.waiting()) return 0;
+    const gpcomp::runtime::Model& current = *handle->first_model;  // not the loop's model: that one is the loop's
+    if (retrained->model->input_names != current.input_names || retrained->model->output_dim() != current.output_dim()) {
+      set_last_error(function, ": the retrained model's inputs or outputs differ from the online model's");
+      return -1;
+    }
+    auto fresh = std::make_unique<Learner>(retrained->model, handle->options);
+    return handle->exchange.publish(fresh) ? 1 : 0;
+  } catch (const std::bad_alloc&) {
+    set_last_error(function, ": out of memory");
+  } catch (const std::exception& e) {
+    set_last_error(e.what());
+  } catch (...) {
+    set_last_error(function, ": unknown error");
+  }
+  return -1;
+}
+
+bool valid_trigger(int trigger, const char* function) noexcept {
+  if (trigger >= GPCOMP_TRIGGER_ALWAYS && trigger <= GPCOMP_TRIGGER_ERROR_OR_VARIANCE) return true;
+  set_last_error(function, ": trigger must be one of GPCOMP_TRIGGER_*");
+  return false;
+}
+
+gpcomp::runtime::AddTrigger trigger_of(int trigger, double kappa, double variance_ratio) noexcept {
+  gpcomp::runtime::AddTrigger t;
+  t.kind = static_cast<gpcomp::runtime::AddTrigger::Kind>(trigger);
+  t.kappa = kappa;
+  t.variance_ratio = variance_ratio;
+  return t;
 }
 
 }  // namespace
@@ -154,29 +232,13 @@ gpcomp_online* gpcomp_online_create(const gpcomp_model* model, const gpcomp_onli
     set_last_error("gpcomp_online_create: model or options is NULL");
     return nullptr;
   }
-  if (options->trigger < GPCOMP_TRIGGER_ALWAYS || options->trigger > GPCOMP_TRIGGER_ERROR_OR_VARIANCE) {
-    set_last_error("gpcomp_online_create: trigger must be one of GPCOMP_TRIGGER_*");
-    return nullptr;
-  }
-  try {
-    gpcomp::runtime::OnlineOptions o;
-    o.capacity = options->capacity;
-    o.forgetting = options->forgetting;
-    o.trigger.kind = static_cast<gpcomp::runtime::AddTrigger::Kind>(options->trigger);
-    o.trigger.kappa = options->kappa;
-    o.trigger.variance_ratio = options->variance_ratio;
-    o.variance = options->observation ? gpcomp::runtime::VarianceKind::observation : gpcomp::runtime::VarianceKind::latent;
-    auto* handle = new gpcomp_online(o, model->model);
-    set_last_error("");
-    return handle;
-  } catch (const std::bad_alloc&) {
-    set_last_error("gpcomp_online_create: out of memory");
-  } catch (const std::exception& e) {
-    set_last_error(e.what());
-  } catch (...) {
-    set_last_error("gpcomp_online_create: unknown error");
-  }
-  return nullptr;
+  if (!valid_trigger(options->trigger, "gpcomp_online_create")) return nullptr;
+  gpcomp::runtime::OnlineOptions o;
+  o.capacity = options->capacity;
+  o.forgetting = options->forgetting;
+  o.trigger = trigger_of(options->trigger, options->kappa, options->variance_ratio);
+  o.variance = options->observation ? gpcomp::runtime::VarianceKind::observation : gpcomp::runtime::VarianceKind::latent;
+  return create_handle<gpcomp_online>(o, model, "gpcomp_online_create");
 }
 
 void gpcomp_online_free(gpcomp_online* online) noexcept { delete online; }
@@ -208,27 +270,7 @@ long long gpcomp_online_count(const gpcomp_online* online, int result) noexcept 
 }
 
 int gpcomp_online_publish(gpcomp_online* online, const gpcomp_model* retrained) noexcept {
-  if (online == nullptr || retrained == nullptr) {
-    set_last_error("gpcomp_online_publish: handle or model is NULL");
-    return -1;
-  }
-  try {
-    if (online->exchange.waiting()) return 0;
-    const gpcomp::runtime::Model& current = *online->first_model;  // not the loop's model: that one is the loop's
-    if (retrained->model->input_names != current.input_names || retrained->model->output_dim() != current.output_dim()) {
-      set_last_error("gpcomp_online_publish: the retrained model's inputs or outputs differ from the online model's");
-      return -1;
-    }
-    auto fresh = std::make_unique<gpcomp::runtime::OnlineGp>(retrained->model, online->options);
-    return online->exchange.publish(fresh) ? 1 : 0;
-  } catch (const std::bad_alloc&) {
-    set_last_error("gpcomp_online_publish: out of memory");
-  } catch (const std::exception& e) {
-    set_last_error(e.what());
-  } catch (...) {
-    set_last_error("gpcomp_online_publish: unknown error");
-  }
-  return -1;
+  return publish_to<gpcomp::runtime::OnlineGp>(online, retrained, "gpcomp_online_publish");
 }
 
 int gpcomp_online_accept(gpcomp_online* online) noexcept {
@@ -242,6 +284,78 @@ void gpcomp_online_request_retrain(gpcomp_online* online) noexcept {
 
 int gpcomp_online_retrain_requested(gpcomp_online* online) noexcept {
   return online != nullptr && online->retrain_requested.exchange(false, std::memory_order_relaxed) ? 1 : 0;
+}
+
+void gpcomp_local_default_options(gpcomp_local_options* options) noexcept {
+  if (options == nullptr) return;
+  const gpcomp::runtime::LocalOptions defaults;
+  options->expert_size = static_cast<long long>(defaults.expert_size);
+  options->max_points = static_cast<long long>(defaults.max_points);
+  options->max_experts = static_cast<long long>(defaults.max_experts);
+  options->overlap = defaults.overlap;
+  options->blend = static_cast<int>(defaults.blend);
+  options->precision_weights = defaults.precision_weights ? 1 : 0;
+  options->trigger = static_cast<int>(defaults.trigger.kind);
+  options->kappa = defaults.trigger.kappa;
+  options->variance_ratio = defaults.trigger.variance_ratio;
+  options->observation = defaults.variance == gpcomp::runtime::VarianceKind::observation ? 1 : 0;
+}
+
+gpcomp_local* gpcomp_local_create(const gpcomp_model* model, const gpcomp_local_options* options) noexcept {
+  if (model == nullptr || options == nullptr) {
+    set_last_error("gpcomp_local_create: model or options is NULL");
+    return nullptr;
+  }
+  if (!valid_trigger(options->trigger, "gpcomp_local_create")) return nullptr;
+  gpcomp::runtime::LocalOptions o;
+  o.expert_size = static_cast<Eigen::Index>(options->expert_size);
+  o.max_points = static_cast<Eigen::Index>(options->max_points);
+  o.max_experts = static_cast<Eigen::Index>(options->max_experts);
+  o.overlap = options->overlap;
+  o.blend = options->blend;
+  o.precision_weights = options->precision_weights != 0;
+  o.trigger = trigger_of(options->trigger, options->kappa, options->variance_ratio);
+  o.variance = options->observation ? gpcomp::runtime::VarianceKind::observation : gpcomp::runtime::VarianceKind::latent;
+  return create_handle<gpcomp_local>(o, model, "gpcomp_local_create");
+}
+
+void gpcomp_local_free(gpcomp_local* local) noexcept { delete local; }
+
+int gpcomp_local_add(gpcomp_local* local, const double* x, const double* y) noexcept {
+  if (local == nullptr) return GPCOMP_INVALID_HANDLE;
+  return static_cast<int>(local->exchange.online().add(x, y));
+}
+
+int gpcomp_local_predict(gpcomp_local* local, const double* x, double* mean, double* variance) noexcept {
+  if (local == nullptr) return GPCOMP_INVALID_HANDLE;
+  return static_cast<int>(local->exchange.online().predict(x, mean, variance));
+}
+
+long long gpcomp_local_size(const gpcomp_local* local) noexcept {
+  return local ? static_cast<long long>(local->exchange.online().size()) : -1;
+}
+
+long long gpcomp_local_count(const gpcomp_local* local, int which) noexcept {
+  if (local == nullptr) return -1;
+  const gpcomp::runtime::LocalGp& l = local->exchange.online();
+  switch (which) {
+    case GPCOMP_ADDED: return static_cast<long long>(l.added());
+    case GPCOMP_SKIPPED: return static_cast<long long>(l.skipped());
+    case GPCOMP_REJECTED: return static_cast<long long>(l.rejected());
+    case GPCOMP_DROPPED: return static_cast<long long>(l.dropped());
+    case GPCOMP_SPLITS: return static_cast<long long>(l.splits());
+    case GPCOMP_EXPERTS: return static_cast<long long>(l.experts());
+    default: return -1;
+  }
+}
+
+int gpcomp_local_publish(gpcomp_local* local, const gpcomp_model* retrained) noexcept {
+  return publish_to<gpcomp::runtime::LocalGp>(local, retrained, "gpcomp_local_publish");
+}
+
+int gpcomp_local_accept(gpcomp_local* local) noexcept {
+  if (local == nullptr) return GPCOMP_INVALID_HANDLE;
+  return local->exchange.accept() ? 1 : 0;
 }
 
 }  // extern "C"

@@ -6,19 +6,22 @@
 
 namespace gpcomp::runtime {
 
-OnlineExchange::OnlineExchange(std::unique_ptr<OnlineGp> first) {
+template <class Learner>
+Exchange<Learner>::Exchange(std::unique_ptr<Learner> first) {
   if (!first) throw Error(ErrorCode::usage, "online exchange: no first model");
   current_ = first.release();
 }
 
-OnlineExchange::~OnlineExchange() {
+template <class Learner>
+Exchange<Learner>::~Exchange() {
   delete current_;
   delete ready_.exchange(nullptr);
   delete retired_.exchange(nullptr);
 }
 
-bool OnlineExchange::accept() noexcept {
-  OnlineGp* fresh = ready_.load(std::memory_order_acquire);
+template <class Learner>
+bool Exchange<Learner>::accept() noexcept {
+  Learner* fresh = ready_.load(std::memory_order_acquire);
   if (fresh == nullptr) return false;
   // Retire first, clear the ready slot last: the background thread publishes again only once it
   // sees the ready slot empty, and by then the retired model is visible to its collect().
@@ -29,9 +32,11 @@ bool OnlineExchange::accept() noexcept {
   return true;
 }
 
-void OnlineExchange::collect() noexcept { delete retired_.exchange(nullptr, std::memory_order_acq_rel); }
+template <class Learner>
+void Exchange<Learner>::collect() noexcept { delete retired_.exchange(nullptr, std::memory_order_acq_rel); }
 
-bool OnlineExchange::publish(std::unique_ptr<OnlineGp>& fresh) {
+template <class Learner>
+bool Exchange<Learner>::publish(std::unique_ptr<Learner>& fresh) {
   if (!fresh) return false;
   // Check first: with no model waiting the loop has finished its last accept (it clears the
   // ready slot after retiring), and cannot retire another until it takes `fresh`, so the retired
@@ -41,5 +46,8 @@ bool OnlineExchange::publish(std::unique_ptr<OnlineGp>& fresh) {
   ready_.store(fresh.release(), std::memory_order_release);
   return true;
 }
+
+template class Exchange<OnlineGp>;
+template class Exchange<LocalGp>;
 
 }  // namespace gpcomp::runtime

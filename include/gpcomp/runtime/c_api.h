@@ -164,6 +164,56 @@ int gpcomp_online_accept(gpcomp_online* online) GPCOMP_C_NOEXCEPT;
 void gpcomp_online_request_retrain(gpcomp_online* online) GPCOMP_C_NOEXCEPT;
 int gpcomp_online_retrain_requested(gpcomp_online* online) GPCOMP_C_NOEXCEPT;
 
+/* ---------------------------------------------------------------- local experts
+ *
+ * Local GP experts (gpcomp/runtime/local_gp.hpp): a tree of exact GPs of at most `expert_size`
+ * points each, at a loaded model's hyperparameters, `max_points` in all, which keep what the robot
+ * learned in the regions it left. The same loop rules as gpcomp_online: add, predict and accept
+ * allocate nothing, take no lock and never throw; add, predict and accept: the loop thread only;
+ * publish: one background thread at a time. */
+typedef struct gpcomp_local gpcomp_local;
+
+/* Counts of gpcomp_local_count beside GPCOMP_ADDED, GPCOMP_SKIPPED and GPCOMP_REJECTED. */
+enum { GPCOMP_DROPPED = 5, GPCOMP_SPLITS = 6, GPCOMP_EXPERTS = 7 };
+
+typedef struct gpcomp_local_options {
+  long long expert_size;  /* N-bar >= 1 */
+  long long max_points;   /* >= 1 */
+  long long max_experts;  /* slots in the pool; 0: ceil(max_points / expert_size) */
+  double overlap;         /* in [0, 1]: the overlap band's width as a share of a split's extent */
+  int blend;              /* >= 1: the most experts one prediction blends */
+  int precision_weights;  /* 1: weigh the route's weights by each expert's precision; 0: the route's alone */
+  int trigger;            /* GPCOMP_TRIGGER_* */
+  double kappa;           /* error trigger */
+  double variance_ratio;  /* variance trigger */
+  int observation;        /* 1: gpcomp_local_predict returns the variance of a new observation, 0: latent */
+} gpcomp_local_options;
+
+/* expert_size 100, max_points 10000, max_experts 0, overlap 0.1, blend 4, precision weights,
+ * trigger always, kappa 2, variance_ratio 0.5, latent variance. */
+void gpcomp_local_default_options(gpcomp_local_options* options) GPCOMP_C_NOEXCEPT;
+
+/* New local experts from a loaded model (which the caller may free afterwards), starting from its
+ * training rows, or NULL with gpcomp_last_error() telling why (bad options, a pool over 64 GiB, a
+ * model fitted with correlated noise). Allocates the whole pool. */
+gpcomp_local* gpcomp_local_create(const gpcomp_model* model, const gpcomp_local_options* options) GPCOMP_C_NOEXCEPT;
+void gpcomp_local_free(gpcomp_local* local) GPCOMP_C_NOEXCEPT;
+
+/* As gpcomp_online_add (GPCOMP_REJECTED: the new point's pivot lost definiteness to rounding). */
+int gpcomp_local_add(gpcomp_local* local, const double* x, const double* y) GPCOMP_C_NOEXCEPT;
+/* As gpcomp_predict, from the experts covering x. */
+int gpcomp_local_predict(gpcomp_local* local, const double* x, double* mean, double* variance) GPCOMP_C_NOEXCEPT;
+/* Loop thread: points kept now; counts of GPCOMP_ADDED, GPCOMP_SKIPPED, GPCOMP_REJECTED,
+ * GPCOMP_DROPPED (points removed to make room) or GPCOMP_SPLITS, or the number of experts
+ * (GPCOMP_EXPERTS), of the current model; -1 for NULL or another selector. */
+long long gpcomp_local_size(const gpcomp_local* local) GPCOMP_C_NOEXCEPT;
+long long gpcomp_local_count(const gpcomp_local* local, int which) GPCOMP_C_NOEXCEPT;
+
+/* As gpcomp_online_publish and gpcomp_online_accept: new local experts from `retrained` (the
+ * options of gpcomp_local_create), handed to the loop. */
+int gpcomp_local_publish(gpcomp_local* local, const gpcomp_model* retrained) GPCOMP_C_NOEXCEPT;
+int gpcomp_local_accept(gpcomp_local* local) GPCOMP_C_NOEXCEPT;
+
 #ifdef __cplusplus
 }
 #endif

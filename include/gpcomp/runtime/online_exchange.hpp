@@ -1,4 +1,5 @@
-// The lock-free hand-over of a new OnlineGp from a background thread to the real-time loop.
+// The lock-free hand-over of a new online model (an OnlineGp or a LocalGp) from a background
+// thread to the real-time loop.
 //
 // The loop owns the model it uses (online()). A background thread builds a replacement (from a
 // refit, or a model file another process wrote) and publishes it; the loop takes it at the start
@@ -15,25 +16,28 @@
 #include <cstdint>
 #include <memory>
 
+#include "gpcomp/runtime/local_gp.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
 
 namespace gpcomp::runtime {
 
-class OnlineExchange {
+// Learner: OnlineGp or LocalGp (the two instantiations the library provides).
+template <class Learner>
+class Exchange {
  public:
-  explicit OnlineExchange(std::unique_ptr<OnlineGp> first);
-  ~OnlineExchange();
-  OnlineExchange(const OnlineExchange&) = delete;
-  OnlineExchange& operator=(const OnlineExchange&) = delete;
+  explicit Exchange(std::unique_ptr<Learner> first);
+  ~Exchange();
+  Exchange(const Exchange&) = delete;
+  Exchange& operator=(const Exchange&) = delete;
 
   // Loop thread: swaps in a published model if there is one; true when it did.
   bool accept() noexcept;
-  OnlineGp& online() noexcept { return *current_; }
-  const OnlineGp& online() const noexcept { return *current_; }
+  Learner& online() noexcept { return *current_; }
+  const Learner& online() const noexcept { return *current_; }
 
   // Background thread: frees a model the loop gave back, then publishes `fresh` (taking it, and
   // returning true) unless a published model still waits (then `fresh` stays with the caller).
-  bool publish(std::unique_ptr<OnlineGp>& fresh);
+  bool publish(std::unique_ptr<Learner>& fresh);
   // Background thread: frees a model the loop gave back, if any.
   void collect() noexcept;
 
@@ -41,11 +45,16 @@ class OnlineExchange {
   std::uint64_t accepted() const noexcept { return accepted_.load(std::memory_order_relaxed); }
 
  private:
-  OnlineGp* current_ = nullptr;
-  std::atomic<OnlineGp*> ready_{nullptr};
-  std::atomic<OnlineGp*> retired_{nullptr};
+  Learner* current_ = nullptr;
+  std::atomic<Learner*> ready_{nullptr};
+  std::atomic<Learner*> retired_{nullptr};
   std::atomic<std::uint64_t> accepted_{0};
 };
+
+extern template class Exchange<OnlineGp>;
+extern template class Exchange<LocalGp>;
+using OnlineExchange = Exchange<OnlineGp>;
+using LocalExchange = Exchange<LocalGp>;
 
 }  // namespace gpcomp::runtime
 
@@ -53,5 +62,6 @@ class OnlineExchange {
 // The names before the move to gpcomp::runtime, kept so that consumers do not break.
 namespace gpcomp {
 using runtime::OnlineExchange;
+using runtime::LocalExchange;
 }  // namespace gpcomp
 #endif
