@@ -199,6 +199,11 @@ if [ -n "$gp_eval" ]; then
     'd["controllers"]["nominal+gp"]["certificate"]["a_priori"]["delta_max"] > 0' \
     'not d["controllers"]["nominal"]["certificate"]["applies"]' 'not d["controllers"]["true_model"]["certificate"]["applies"]'
   expect 0 'empirical only: a calibrated bound is per point' -- "$gp_sim" track pendulum --model "$work/bounded.json" --certificate
+  # The local experts' certificate: the model's beta on their mixture sigma, with its caveat.
+  "$gp_sim" track pendulum --model "$work/bounded.json" --certificate --online local:50 --duration 2 --json \
+    > "$work/local_certificate.json" || fail "track --certificate --online local exited $?"
+  json_check "$work/local_certificate.json" 'd["controllers"]["nominal+local_gp"]["certificate"]["checked_steps"] > 0' \
+    'any("mixture sigma" in c for c in d["controllers"]["nominal+local_gp"]["certificate"]["caveats"])'
 fi
 # (1 s of tracking: the comparison runs 26 loops, slow under the sanitizers.)
 expect 0 'gain schedule: kp in \[80, 320\].*stability condition \(Q > 0 at every step\) holds' -- \

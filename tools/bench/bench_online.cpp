@@ -15,8 +15,8 @@
 //                                 model of 200 rows; experts of NBAR points, `points` kept at most.
 //                                 One run of 10^6 iterations (targets at d = 21: p99 <= 100 us, worst
 //                                 <= 300 us, pool / kept memory <= 1.2); counters median_us, p99_us,
-//                                 max_us, memory_ratio (pool_bytes / kept_bytes at the end), experts,
-//                                 splits, dropped
+//                                 max_us, over_300us (calls over 300 us), memory_ratio (pool_bytes /
+//                                 kept_bytes at the end), experts, splits, dropped
 // The model: C rows of raw inputs x ~ N(0, I), y = sum_k sin(x_k) / sqrt(d) + noise, fixed
 // hyperparameters (signal variance 1, length scales sqrt(d), noise 0.01), posterior through
 // ExactGp as fit_gp stores it. The stream of added points comes from the same distribution.
@@ -231,6 +231,9 @@ void BM_LocalAddPredict(benchmark::State& state) {
   state.counters["median_us"] = 1e6 * seconds[seconds.size() / 2];
   state.counters["p99_us"] = 1e6 * seconds[std::min(seconds.size() - 1, seconds.size() * 99 / 100)];
   state.counters["max_us"] = 1e6 * seconds.back();
+  // How many calls the worst-case target (300 us) would miss: a handful is the shared machine's
+  // preemption, a share of the splits would be the method.
+  state.counters["over_300us"] = static_cast<double>(seconds.end() - std::upper_bound(seconds.begin(), seconds.end(), 300e-6));
   state.counters["memory_ratio"] = static_cast<double>(local.pool_bytes()) / static_cast<double>(local.kept_bytes());
   state.counters["pool_MiB"] = static_cast<double>(local.pool_bytes()) / (1024.0 * 1024.0);
   state.counters["experts"] = static_cast<double>(local.experts());

@@ -790,7 +790,13 @@ nlohmann::json run_certificate_json(const TrackSetup& t, const TrackRuns& r, con
   }
   std::vector<std::string> caveats;
   if (r.model->error_bound.method == gpcomp::runtime::ErrorBoundMethod::calibrated) caveats.push_back("a calibrated bound is per point, not a guarantee");
-  if (named.learns) caveats.push_back("the bound is the frozen model's; this controller's model changes online");
+  if (named.name == kLocalName) {
+    caveats.push_back("the frozen model's beta times the local experts' mixture sigma: it holds where each expert's bound "
+                      "holds at that beta (the mixture's error is at most beta times its sigma), but beta was derived for "
+                      "the model's training rows, and the experts hold the points of the run");
+  } else if (named.learns) {
+    caveats.push_back("the bound is the frozen model's; this controller's model changes online");
+  }
   return certificate_json(t.options, run, floor, r.a_priori, caveats);
 }
 

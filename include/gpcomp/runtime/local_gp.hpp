@@ -37,6 +37,13 @@
 // own. A new point whose pivot rounding brought under half of noise + jitter is refused
 // (rejected()); a point a split cannot re-add for that reason is dropped (dropped()).
 //
+// An error bound |d - mean_e| <= beta sigma_e that holds for every expert (each is a GP posterior
+// at the model's hyperparameters) holds for the blend too: |d - mean| <= sum_e w_e |d - mean_e|
+// <= beta sum_e w_e sigma_e <= beta sqrt(sum_e w_e sigma_e^2) <= beta sigma (Jensen; the mixture's
+// variance adds the spread of the means). So compensation_error_bound (error_bound.hpp) applies
+// to predict()'s mean and variance, with the caveat that the model's beta was derived for its
+// own training rows, not for the points the experts hold.
+//
 // It starts from the model's training rows (exact and sod models; a sparse model's experts start
 // empty, at the prior), added as the loop would add them.
 //
