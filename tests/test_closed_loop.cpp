@@ -170,17 +170,18 @@ TEST(ClosedLoop, RefusesABadPayloadChange) {
   EXPECT_THROW(sim::simulate_tracking(options, sim::Controller::nominal), gpcomp::Error);
 }
 
+// An online learner (OnlineGp or LocalGp) as the loop's residual model and learner.
+template <class Learner>
 struct OnlineLoop {
-  std::shared_ptr<gpcomp::runtime::OnlineGp> online;
+  std::shared_ptr<Learner> online;
   sim::ResidualModel model;
   sim::ResidualLearner learner;
 };
 
-OnlineLoop online_loop(std::shared_ptr<const gpcomp::runtime::Model> model, Eigen::Index capacity) {
-  gpcomp::runtime::OnlineOptions options;
-  options.capacity = capacity;
-  OnlineLoop loop;
-  loop.online = std::make_shared<gpcomp::runtime::OnlineGp>(std::move(model), options);
+template <class Learner, class Options>
+OnlineLoop<Learner> learning_loop(std::shared_ptr<const gpcomp::runtime::Model> model, const Options& options) {
+  OnlineLoop<Learner> loop;
+  loop.online = std::make_shared<Learner>(std::move(model), options);
   auto online = loop.online;
   loop.model = [online](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& variance, Eigen::VectorXd& prior) {
     prior.setOnes();
@@ -188,6 +189,12 @@ OnlineLoop online_loop(std::shared_ptr<const gpcomp::runtime::Model> model, Eige
   };
   loop.learner = [online](const Eigen::VectorXd& x, const Eigen::VectorXd& y) { online->add(x.data(), y.data()); };
   return loop;
+}
+
+OnlineLoop<gpcomp::runtime::OnlineGp> online_loop(std::shared_ptr<const gpcomp::runtime::Model> model, Eigen::Index capacity) {
+  gpcomp::runtime::OnlineOptions options;
+  options.capacity = capacity;
+  return learning_loop<gpcomp::runtime::OnlineGp>(std::move(model), options);
 }
 
 // The target scenario: planar2, 20 s on the test reference, 1 kg more at t = 5 s, from
@@ -201,7 +208,7 @@ TEST(ClosedLoop, Planar2OnlineGpFollowsAPayloadChange) {
   options.duration = 20.0;
   options.payload_change.time = 5.0;
   options.payload_change.mass = 1.0;
-  const OnlineLoop loop = online_loop(model, 500);
+  const auto loop = online_loop(model, 500);
   const sim::TrackingRun nominal = sim::simulate_tracking(options, sim::Controller::nominal);
   const sim::TrackingRun frozen = sim::simulate_tracking(options, sim::Controller::gp, residual_model(model));
   const sim::TrackingRun online = sim::simulate_tracking(options, sim::Controller::gp, loop.model, loop.learner);
@@ -233,22 +240,15 @@ TEST(ClosedLoop, Planar2LocalExpertsKeepWhatTheReferenceRevisits) {
   options.payload_change.mass = 1.0;
   options.reference.schedule.starts = {0.0, 20.0, 40.0};
   options.reference.schedule.scales = {1.0, 1.5, 1.0};
-  const OnlineLoop window = online_loop(model, 500);
+  const auto window = online_loop(model, 500);
   gpcomp::runtime::LocalOptions local_options;
   local_options.expert_size = 100;
   local_options.max_points = 2000;
-  auto local = std::make_shared<gpcomp::runtime::LocalGp>(model, local_options);
-  const sim::ResidualModel local_model = [local](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& variance,
-                                                 Eigen::VectorXd& prior) {
-    prior.setOnes();
-    return local->predict(x.data(), mean.data(), variance.data()) == gpcomp::runtime::PredictStatus::ok;
-  };
-  const sim::ResidualLearner local_learner = [local](const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
-    local->add(x.data(), y.data());
-  };
+  const auto experts_loop = learning_loop<gpcomp::runtime::LocalGp>(model, local_options);
+  const gpcomp::runtime::LocalGp* local = experts_loop.online.get();
   const sim::TrackingRun nominal = sim::simulate_tracking(options, sim::Controller::nominal);
   const sim::TrackingRun windowed = sim::simulate_tracking(options, sim::Controller::gp, window.model, window.learner);
-  const sim::TrackingRun experts = sim::simulate_tracking(options, sim::Controller::gp, local_model, local_learner);
+  const sim::TrackingRun experts = sim::simulate_tracking(options, sim::Controller::gp, experts_loop.model, experts_loop.learner);
   const sim::TrackingRun floor = sim::simulate_tracking(options, sim::Controller::true_model);
   const std::vector<double>& starts = options.reference.schedule.starts;
   const Eigen::MatrixXd by_window = sim::gap_closed_by_segment(nominal, windowed, floor, starts);

@@ -250,7 +250,7 @@ TEST(TrackingSettings, LocalExpertsAndTheAmplitudeSchedule) {
   gpcomp::options::TrackingPlan p = gpcomp::options::plan_tracking(s);
   EXPECT_EQ(p.online, gpcomp::options::OnlineMode::window);
   EXPECT_EQ(p.online_options.capacity, 500);
-  EXPECT_TRUE(p.local);
+  EXPECT_TRUE(p.local_experts);
   EXPECT_EQ(p.local_options.expert_size, 100);
   EXPECT_EQ(p.local_options.max_points, 2000);  // 20 NBAR
   EXPECT_EQ(p.local_options.trigger.kind, gpcomp::runtime::AddTrigger::Kind::error);
@@ -267,7 +267,8 @@ TEST(TrackingSettings, LocalExpertsAndTheAmplitudeSchedule) {
     return as_flags(error_message([&] { gpcomp::options::parse_amplitude_schedule(text); }, ErrorCode::usage));
   };
   EXPECT_TRUE(contains(refusal("1:1"), "--amplitude-schedule 1:1: the first start time must be 0"));
-  EXPECT_TRUE(contains(refusal("0:1,5:2,5:3"), "the start times must increase"));
+  EXPECT_TRUE(contains(refusal("0:1,5:2,5:3"), "at least the blend's 1 s after the one before"));
+  EXPECT_TRUE(contains(refusal("0:1,5:2,5.5:3"), "at least the blend's 1 s after the one before"));
   EXPECT_TRUE(contains(refusal("0:1,5:0"), "the scales must be > 0"));
   EXPECT_TRUE(contains(refusal("0:1,x"), "'x' is not T:S"));
   EXPECT_TRUE(contains(refusal("0:1,"), "'' is not T:S"));

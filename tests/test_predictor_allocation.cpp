@@ -816,20 +816,21 @@ TEST(OnlineGpAllocation, RetrainerRefusesBadOptions) {
 }
 
 
-// The online C API: add, predict, size, counts and accept (of a model published outside the
-// counted window) allocate nothing and free nothing.
-TEST(OnlineGpAllocation, CApi) {
-  const auto model = make_model(80, 3, {"se_ard", "matern52_ard"}, true);
-  const std::string path = testing::TempDir().append("gpcomp_allocation_online_model.json");
-  save_model(*model, path);
-  gpcomp_model* handle = gpcomp_model_load(path.c_str());
-  ASSERT_NE(handle, nullptr) << gpcomp_last_error();
-  gpcomp_online_options options;
-  gpcomp_online_default_options(&options);
-  options.capacity = 100;
-  options.trigger = GPCOMP_TRIGGER_ERROR_OR_VARIANCE;
-  gpcomp_online* online = gpcomp_online_create(handle, &options);
-  ASSERT_NE(online, nullptr) << gpcomp_last_error();
+// The loop's C calls on an online handle (gpcomp_online, gpcomp_local).
+template <class Handle>
+struct LoopCalls {
+  int (*accept)(Handle*);
+  int (*add)(Handle*, const double*, const double*);
+  int (*predict)(Handle*, const double*, double*, double*);
+  long long (*size)(const Handle*);
+  long long (*count)(const Handle*, int);
+  int (*publish)(Handle*, const gpcomp_model*);
+};
+
+// add, predict, size, a count and accept (of a model published outside the counted window)
+// allocate nothing and free nothing, over 300 random points of a two-output model.
+template <class Handle>
+void expect_c_loop_allocates_nothing(Handle* online, gpcomp_model* handle, const LoopCalls<Handle>& c, int count) {
   const MatrixXd xs = random_normal(300, 3, 51), ys = random_normal(300, 2, 53);
   double mean[2], variance[2];
   long long total = 0;
@@ -840,33 +841,53 @@ TEST(OnlineGpAllocation, CApi) {
   }
   const Counts first = count_allocations([&] {
     for (std::size_t i = 0; i < points.size(); ++i) {
-      total += gpcomp_online_accept(online);
-      total += gpcomp_online_add(online, points[i].data(), targets[i].data());
-      total += gpcomp_online_predict(online, points[i].data(), mean, variance);
-      total += gpcomp_online_size(online) + gpcomp_online_count(online, GPCOMP_ADDED);
+      total += c.accept(online);
+      total += c.add(online, points[i].data(), targets[i].data());
+      total += c.predict(online, points[i].data(), mean, variance);
+      total += c.size(online) + c.count(online, count);
     }
   });
-  ASSERT_EQ(gpcomp_online_publish(online, handle), 1) << gpcomp_last_error();
+  ASSERT_EQ(c.publish(online, handle), 1) << gpcomp_last_error();
   int accepted = 0;
   const Counts second = count_allocations([&] {
-    accepted = gpcomp_online_accept(online);
-    for (std::size_t i = 0; i < points.size(); ++i) total += gpcomp_online_add(online, points[i].data(), targets[i].data());
+    accepted = c.accept(online);
+    for (std::size_t i = 0; i < points.size(); ++i) total += c.add(online, points[i].data(), targets[i].data());
   });
   escape(&total);
   EXPECT_EQ(accepted, 1);
   EXPECT_EQ(first.news + first.mallocs + first.frees, 0);
   EXPECT_EQ(second.news + second.mallocs + second.frees, 0);
-  gpcomp_online_free(online);
-  gpcomp_model_free(handle);
-  std::remove(path.c_str());
 }
 
-// The local experts' C API: add, predict, size, counts and accept allocate and free nothing.
-TEST(LocalGpAllocation, CApi) {
+// A two-output model's file, loaded through the C API.
+gpcomp_model* load_c_model(const std::string& name) {
   const auto model = make_model(80, 3, {"se_ard", "matern52_ard"}, true);
-  const std::string path = testing::TempDir().append("gpcomp_allocation_local_model.json");
+  const std::string path = testing::TempDir().append(name);
   save_model(*model, path);
   gpcomp_model* handle = gpcomp_model_load(path.c_str());
+  std::remove(path.c_str());
+  return handle;
+}
+
+TEST(OnlineGpAllocation, CApi) {
+  gpcomp_model* handle = load_c_model("gpcomp_allocation_online_model.json");
+  ASSERT_NE(handle, nullptr) << gpcomp_last_error();
+  gpcomp_online_options options;
+  gpcomp_online_default_options(&options);
+  options.capacity = 100;
+  options.trigger = GPCOMP_TRIGGER_ERROR_OR_VARIANCE;
+  gpcomp_online* online = gpcomp_online_create(handle, &options);
+  ASSERT_NE(online, nullptr) << gpcomp_last_error();
+  expect_c_loop_allocates_nothing(online, handle,
+                                  {gpcomp_online_accept, gpcomp_online_add, gpcomp_online_predict, gpcomp_online_size,
+                                   gpcomp_online_count, gpcomp_online_publish},
+                                  GPCOMP_ADDED);
+  gpcomp_online_free(online);
+  gpcomp_model_free(handle);
+}
+
+TEST(LocalGpAllocation, CApi) {
+  gpcomp_model* handle = load_c_model("gpcomp_allocation_local_model.json");
   ASSERT_NE(handle, nullptr) << gpcomp_last_error();
   gpcomp_local_options options;
   gpcomp_local_default_options(&options);
@@ -875,36 +896,13 @@ TEST(LocalGpAllocation, CApi) {
   options.trigger = GPCOMP_TRIGGER_ERROR_OR_VARIANCE;
   gpcomp_local* local = gpcomp_local_create(handle, &options);
   ASSERT_NE(local, nullptr) << gpcomp_last_error();
-  const MatrixXd xs = random_normal(300, 3, 51), ys = random_normal(300, 2, 53);
-  double mean[2], variance[2];
-  long long total = 0;
-  std::vector<VectorXd> points, targets;  // built before counting
-  for (Index i = 0; i < xs.rows(); ++i) {
-    points.push_back(xs.row(i).transpose());
-    targets.push_back(ys.row(i).transpose());
-  }
-  const Counts first = count_allocations([&] {
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      total += gpcomp_local_accept(local);
-      total += gpcomp_local_add(local, points[i].data(), targets[i].data());
-      total += gpcomp_local_predict(local, points[i].data(), mean, variance);
-      total += gpcomp_local_size(local) + gpcomp_local_count(local, GPCOMP_DROPPED);
-    }
-  });
-  ASSERT_EQ(gpcomp_local_publish(local, handle), 1) << gpcomp_last_error();
-  int accepted = 0;
-  const Counts second = count_allocations([&] {
-    accepted = gpcomp_local_accept(local);
-    for (std::size_t i = 0; i < points.size(); ++i) total += gpcomp_local_add(local, points[i].data(), targets[i].data());
-  });
-  escape(&total);
-  EXPECT_EQ(accepted, 1);
+  expect_c_loop_allocates_nothing(local, handle,
+                                  {gpcomp_local_accept, gpcomp_local_add, gpcomp_local_predict, gpcomp_local_size,
+                                   gpcomp_local_count, gpcomp_local_publish},
+                                  GPCOMP_DROPPED);
   EXPECT_GT(gpcomp_local_count(local, GPCOMP_SPLITS), 0);
-  EXPECT_EQ(first.news + first.mallocs + first.frees, 0);
-  EXPECT_EQ(second.news + second.mallocs + second.frees, 0);
   gpcomp_local_free(local);
   gpcomp_model_free(handle);
-  std::remove(path.c_str());
 }
 
 }  // namespace

@@ -75,7 +75,8 @@ class PyLocalGp {
     return py::make_tuple(std::move(mean), std::move(std_dev));
   }
 
-  py::dict counts() const {
+  py::dict counts() {
+    std::lock_guard<std::mutex> lock(mutex_);
     py::dict c;
     c["added"] = local_.added();
     c["skipped"] = local_.skipped();
@@ -85,7 +86,12 @@ class PyLocalGp {
     return c;
   }
 
-  const LocalGp& local() const { return local_; }
+  // A value read under the lock, so that it does not race with an add or predict of another thread.
+  template <class Read>
+  auto read(Read&& value) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return value(local_);
+  }
 
  private:
   void check_columns(const Eigen::Map<const RowMatrix>& x, const Eigen::Map<const RowMatrix>& y) const {
@@ -134,10 +140,10 @@ void bind_local(py::module_& m) {
       .def("add", &PyLocalGp::add, py::arg("X"), py::arg("y"))
       .def("predict", &PyLocalGp::predict, py::arg("X"), py::arg("return_std") = false)
       .def_property_readonly("counts", &PyLocalGp::counts)
-      .def_property_readonly("size", [](const PyLocalGp& self) { return self.local().size(); })
-      .def_property_readonly("experts", [](const PyLocalGp& self) { return self.local().experts(); })
-      .def_property_readonly("pool_bytes", [](const PyLocalGp& self) { return self.local().pool_bytes(); })
-      .def_property_readonly("kept_bytes", [](const PyLocalGp& self) { return self.local().kept_bytes(); });
+      .def_property_readonly("size", [](PyLocalGp& self) { return self.read([](const LocalGp& l) { return l.size(); }); })
+      .def_property_readonly("experts", [](PyLocalGp& self) { return self.read([](const LocalGp& l) { return l.experts(); }); })
+      .def_property_readonly("pool_bytes", [](PyLocalGp& self) { return self.read([](const LocalGp& l) { return l.pool_bytes(); }); })
+      .def_property_readonly("kept_bytes", [](PyLocalGp& self) { return self.read([](const LocalGp& l) { return l.kept_bytes(); }); });
 }
 
 }  // namespace gpcomp::python

@@ -34,7 +34,7 @@ void parse_online(const std::string& text, TrackingPlan& t) {
     return whole_number(part.substr(from), value) && value >= 1.0 && value == std::floor(value) && value < 1e12;
   };
   t.online = OnlineMode::off;
-  t.local = false;
+  t.local_experts = false;
   t.online_options.capacity = 1;
   if (text == "off") return;
   std::size_t begin = 0;
@@ -48,13 +48,13 @@ void parse_online(const std::string& text, TrackingPlan& t) {
     } else if (part.rfind("window:", 0) == 0 && t.online == OnlineMode::off && count(part, 7, value)) {
       t.online = OnlineMode::window;
       t.online_options.capacity = static_cast<Eigen::Index>(value);
-    } else if (part.rfind("local:", 0) == 0 && !t.local) {
+    } else if (part.rfind("local:", 0) == 0 && !t.local_experts) {
       const std::size_t colon = part.find(':', 6);
       double points = 0.0;
       if (!count(part.substr(0, colon), 6, value) || (colon != std::string::npos && !count(part, colon + 1, points))) {
         throw Error(ErrorCode::usage, "TrackingSettings::online " + text + expected);
       }
-      t.local = true;
+      t.local_experts = true;
       t.local_options.expert_size = static_cast<Eigen::Index>(value);
       t.local_options.max_points = colon != std::string::npos ? static_cast<Eigen::Index>(points) : 20 * t.local_options.expert_size;
     } else {
@@ -147,8 +147,9 @@ sim::AmplitudeSchedule parse_amplitude_schedule(const std::string& text) {
         !whole_number(part.substr(colon + 1), scale)) {
       fail("'" + part + "' is not T:S");
     }
-    if (schedule.starts.empty() ? start != 0.0 : !(start > schedule.starts.back())) {
-      fail(schedule.starts.empty() ? "the first start time must be 0" : "the start times must increase");
+    if (schedule.starts.empty() ? start != 0.0 : !(start >= schedule.starts.back() + schedule.ramp)) {
+      fail(schedule.starts.empty() ? "the first start time must be 0"
+                                   : "each start time must come at least the blend's 1 s after the one before");
     }
     if (!(scale > 0.0)) fail("the scales must be > 0");
     schedule.starts.push_back(start);
@@ -201,7 +202,7 @@ TrackingPlan plan_tracking(const TrackingSettings& s) {
   t.online_options.forgetting = s.online_forgetting;
   t.online_options.trigger = parse_add_trigger(s.online_trigger);
   t.local_options.trigger = t.online_options.trigger;
-  if ((t.online != OnlineMode::off || t.local) && s.model.empty()) {
+  if ((t.online != OnlineMode::off || t.local_experts) && s.model.empty()) {
     throw Error(ErrorCode::usage, "TrackingSettings::online needs TrackingSettings::model (the model it starts from)");
   }
   if (s.retrain_every > 0.0 && t.online == OnlineMode::off) {
@@ -231,7 +232,7 @@ void check_tracking_model(const TrackingSettings& s, const Model& model, Trackin
   if (s.certificate && !model.error_bound.recorded) {
     fail(ErrorCode::bad_model, "TrackingSettings::certificate needs a model with an error bound (gp-eval records one)");
   }
-  if ((t.online != OnlineMode::off || t.local) && desired) {
+  if ((t.online != OnlineMode::off || t.local_experts) && desired) {
     fail(ErrorCode::usage, "TrackingSettings::online learns consistent labels (the realised acceleration), "
                            "but this model is queried at the desired acceleration");
   }

@@ -125,6 +125,30 @@ int publish_to(Handle* handle, const gpcomp_model* retrained, const char* functi
   return -1;
 }
 
+// The loop's calls on either online handle (gpcomp_online, gpcomp_local).
+template <class Handle>
+int add_through(Handle* handle, const double* x, const double* y) noexcept {
+  if (handle == nullptr) return GPCOMP_INVALID_HANDLE;
+  return static_cast<int>(handle->exchange.online().add(x, y));
+}
+
+template <class Handle>
+int predict_through(Handle* handle, const double* x, double* mean, double* variance) noexcept {
+  if (handle == nullptr) return GPCOMP_INVALID_HANDLE;
+  return static_cast<int>(handle->exchange.online().predict(x, mean, variance));
+}
+
+template <class Handle>
+long long size_of(const Handle* handle) noexcept {
+  return handle ? static_cast<long long>(handle->exchange.online().size()) : -1;
+}
+
+template <class Handle>
+int accept_on(Handle* handle) noexcept {
+  if (handle == nullptr) return GPCOMP_INVALID_HANDLE;
+  return handle->exchange.accept() ? 1 : 0;
+}
+
 bool valid_trigger(int trigger, const char* function) noexcept {
   if (trigger >= GPCOMP_TRIGGER_ALWAYS && trigger <= GPCOMP_TRIGGER_ERROR_OR_VARIANCE) return true;
   set_last_error(function, ": trigger must be one of GPCOMP_TRIGGER_*");
@@ -243,19 +267,13 @@ gpcomp_online* gpcomp_online_create(const gpcomp_model* model, const gpcomp_onli
 
 void gpcomp_online_free(gpcomp_online* online) noexcept { delete online; }
 
-int gpcomp_online_add(gpcomp_online* online, const double* x, const double* y) noexcept {
-  if (online == nullptr) return GPCOMP_INVALID_HANDLE;
-  return static_cast<int>(online->exchange.online().add(x, y));
-}
+int gpcomp_online_add(gpcomp_online* online, const double* x, const double* y) noexcept { return add_through(online, x, y); }
 
 int gpcomp_online_predict(gpcomp_online* online, const double* x, double* mean, double* variance) noexcept {
-  if (online == nullptr) return GPCOMP_INVALID_HANDLE;
-  return static_cast<int>(online->exchange.online().predict(x, mean, variance));
+  return predict_through(online, x, mean, variance);
 }
 
-long long gpcomp_online_size(const gpcomp_online* online) noexcept {
-  return online ? static_cast<long long>(online->exchange.online().size()) : -1;
-}
+long long gpcomp_online_size(const gpcomp_online* online) noexcept { return size_of(online); }
 
 long long gpcomp_online_count(const gpcomp_online* online, int result) noexcept {
   if (online == nullptr) return -1;
@@ -273,10 +291,7 @@ int gpcomp_online_publish(gpcomp_online* online, const gpcomp_model* retrained) 
   return publish_to<gpcomp::runtime::OnlineGp>(online, retrained, "gpcomp_online_publish");
 }
 
-int gpcomp_online_accept(gpcomp_online* online) noexcept {
-  if (online == nullptr) return GPCOMP_INVALID_HANDLE;
-  return online->exchange.accept() ? 1 : 0;
-}
+int gpcomp_online_accept(gpcomp_online* online) noexcept { return accept_on(online); }
 
 void gpcomp_online_request_retrain(gpcomp_online* online) noexcept {
   if (online != nullptr) online->retrain_requested.store(true, std::memory_order_relaxed);
@@ -321,19 +336,13 @@ gpcomp_local* gpcomp_local_create(const gpcomp_model* model, const gpcomp_local_
 
 void gpcomp_local_free(gpcomp_local* local) noexcept { delete local; }
 
-int gpcomp_local_add(gpcomp_local* local, const double* x, const double* y) noexcept {
-  if (local == nullptr) return GPCOMP_INVALID_HANDLE;
-  return static_cast<int>(local->exchange.online().add(x, y));
-}
+int gpcomp_local_add(gpcomp_local* local, const double* x, const double* y) noexcept { return add_through(local, x, y); }
 
 int gpcomp_local_predict(gpcomp_local* local, const double* x, double* mean, double* variance) noexcept {
-  if (local == nullptr) return GPCOMP_INVALID_HANDLE;
-  return static_cast<int>(local->exchange.online().predict(x, mean, variance));
+  return predict_through(local, x, mean, variance);
 }
 
-long long gpcomp_local_size(const gpcomp_local* local) noexcept {
-  return local ? static_cast<long long>(local->exchange.online().size()) : -1;
-}
+long long gpcomp_local_size(const gpcomp_local* local) noexcept { return size_of(local); }
 
 long long gpcomp_local_count(const gpcomp_local* local, int which) noexcept {
   if (local == nullptr) return -1;
@@ -353,9 +362,6 @@ int gpcomp_local_publish(gpcomp_local* local, const gpcomp_model* retrained) noe
   return publish_to<gpcomp::runtime::LocalGp>(local, retrained, "gpcomp_local_publish");
 }
 
-int gpcomp_local_accept(gpcomp_local* local) noexcept {
-  if (local == nullptr) return GPCOMP_INVALID_HANDLE;
-  return local->exchange.accept() ? 1 : 0;
-}
+int gpcomp_local_accept(gpcomp_local* local) noexcept { return accept_on(local); }
 
 }  // extern "C"

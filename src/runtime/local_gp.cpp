@@ -8,6 +8,7 @@
 #include "gpcomp/runtime/error.hpp"
 #include "gpcomp/runtime/detail/kernel_families.hpp"
 #include "kernel_row.hpp"
+#include "online_units.hpp"
 
 namespace gpcomp::runtime {
 
@@ -34,13 +35,12 @@ struct LocalGp::Output {
   // u and the targets y - H beta0 (at e N-bar).
   Eigen::VectorXd factors, u, targets;
   // Scratch.
-  Eigen::VectorXd v, carried, h, sigma_h;
+  Eigen::VectorXd v, h, sigma_h;
   double prior_variance = 0.0;  // k(z, z) of the point last evaluated
 };
 
 namespace {
 
-constexpr double kLargestTarget = 1e100;  // standardised units
 constexpr double kLargestPool = 64.0 * 1024 * 1024 * 1024;  // bytes
 
 Eigen::Index triangle(Eigen::Index n) { return n * (n + 1) / 2; }
@@ -108,11 +108,13 @@ LocalGp::LocalGp(std::shared_ptr<const Model> model, const LocalOptions& options
   rotation_cosines_.resize(nbar);
   rotation_sines_.resize(nbar);
   split_target_.resize(m);
-  blend_nodes_.resize(static_cast<std::size_t>(o.blend + 1));
-  blend_weights_.resize(static_cast<std::size_t>(o.blend + 1));
-  expert_mean_.resize(static_cast<std::size_t>(o.blend + 1));
-  expert_variance_.resize(static_cast<std::size_t>(o.blend + 1));
-  mixture_weight_.resize(static_cast<std::size_t>(o.blend + 1));
+  // Never more leaves to blend than slots.
+  const auto blend_slots = static_cast<std::size_t>(std::min(o.blend, slots_) + 1);
+  blend_nodes_.resize(blend_slots);
+  blend_weights_.resize(blend_slots);
+  expert_mean_.resize(blend_slots);
+  expert_variance_.resize(blend_slots);
+  mixture_weight_.resize(blend_slots);
   outputs_.resize(static_cast<std::size_t>(m));
   relevance_ = Eigen::VectorXd::Zero(d);
   for (std::size_t index = 0; index < outputs_.size(); ++index) {
@@ -129,7 +131,6 @@ LocalGp::LocalGp(std::shared_ptr<const Model> model, const LocalOptions& options
     out.u = Eigen::VectorXd::Zero(slots_ * nbar);
     out.targets = Eigen::VectorXd::Zero(slots_ * nbar);
     out.v = Eigen::VectorXd::Zero(nbar);
-    out.carried = Eigen::VectorXd::Zero(nbar);
     out.h = Eigen::VectorXd::Zero(out.p);
     out.sigma_h = Eigen::VectorXd::Zero(out.p);
   }
@@ -168,7 +169,7 @@ int LocalGp::route(const double* z) const noexcept {
 Eigen::Index LocalGp::blend_weights(const double* z) noexcept {
   // Expand internal nodes into their children until only leaves are left, keeping the `blend`
   // heaviest entries (the lightest is dropped when one more would not fit).
-  const auto limit = static_cast<std::size_t>(options_.blend);
+  const std::size_t limit = blend_nodes_.size() - 1;
   std::size_t count = 1;
   blend_nodes_[0] = 0;
   blend_weights_[0] = 1.0;
@@ -201,7 +202,8 @@ Eigen::Index LocalGp::blend_weights(const double* z) noexcept {
   }
   double total = 0.0;
   for (std::size_t i = 0; i < count; ++i) total += blend_weights_[i];
-  for (std::size_t i = 0; i < count; ++i) blend_weights_[i] /= total;
+  // Products over a very deep path can underflow: then the leaves count alike.
+  for (std::size_t i = 0; i < count; ++i) blend_weights_[i] = total > 0.0 ? blend_weights_[i] / total : 1.0 / static_cast<double>(count);
   return static_cast<Eigen::Index>(count);
 }
 
@@ -252,9 +254,7 @@ PredictStatus LocalGp::predict(const double* x, double* mean, double* variance) 
     const OutputModel& om = model_->outputs[static_cast<std::size_t>(o)];
     double m = 0.0, latent = 0.0;
     blended(leaves, o, m, latent);
-    row_mean_[o] = om.target_mean + om.target_scale * m;
-    const double noise = options_.variance == VarianceKind::observation ? om.noise_variance() : 0.0;
-    row_variance_[o] = om.target_scale * om.target_scale * (latent + noise);
+    detail::to_user_units(om, options_.variance, m, latent, row_mean_[o], row_variance_[o]);
   }
   std::copy(row_mean_.data(), row_mean_.data() + row_mean_.size(), mean);
   if (variance != nullptr) std::copy(row_variance_.data(), row_variance_.data() + row_variance_.size(), variance);
@@ -262,17 +262,8 @@ PredictStatus LocalGp::predict(const double* x, double* mean, double* variance) 
 }
 
 AddResult LocalGp::add(const double* x, const double* y) noexcept {
-  if (x == nullptr || y == nullptr) return AddResult::bad_input;
-  const Eigen::Index d = input_dim(), m = output_dim();
-  for (Eigen::Index k = 0; k < d; ++k) {
-    if (!std::isfinite(x[k])) return AddResult::bad_input;
-  }
-  for (Eigen::Index o = 0; o < m; ++o) {
-    const OutputModel& om = model_->outputs[static_cast<std::size_t>(o)];
-    if (!std::isfinite(y[o]) || !(std::abs((y[o] - om.target_mean) / om.target_scale) <= kLargestTarget)) {
-      return AddResult::bad_input;
-    }
-  }
+  if (!detail::valid_observation(*model_, x, y)) return AddResult::bad_input;
+  const Eigen::Index m = output_dim();
   standardise(x);
   const AddTrigger& trigger = options_.trigger;
   const bool test = trigger.kind != AddTrigger::Kind::always;
@@ -291,14 +282,7 @@ AddResult LocalGp::add(const double* x, const double* y) noexcept {
     if (fire) continue;
     double mean = 0.0, latent = 0.0;
     blended(leaves, o, mean, latent);
-    const bool error_fires = std::abs(target - mean) > trigger.kappa * std::sqrt(latent + om.noise_variance());
-    const bool variance_fires = latent > trigger.variance_ratio * out.prior_variance;
-    switch (trigger.kind) {
-      case AddTrigger::Kind::error: fire = error_fires; break;
-      case AddTrigger::Kind::variance: fire = variance_fires; break;
-      case AddTrigger::Kind::error_or_variance: fire = error_fires || variance_fires; break;
-      case AddTrigger::Kind::always: fire = true; break;
-    }
+    fire = detail::trigger_fires(trigger, std::abs(target - mean), latent, om.noise_variance(), out.prior_variance);
   }
   if (!fire) {
     ++skipped_;
@@ -420,7 +404,11 @@ bool LocalGp::split(int node) noexcept {
   }
   // Points that do not spread (or spread by rounding only) cannot be divided by a mean.
   if (!(extent > 1e-12 * (1.0 + points.col(dim).cwiseAbs().maxCoeff()))) return false;
-  const double at = points.col(dim).mean();
+  // Both sides must get points: a mean rounded onto the smallest value would leave one child full.
+  const auto left_count = [&](double at) { return (points.col(dim).array() < at).count(); };
+  double at = points.col(dim).mean();
+  if (left_count(at) == 0 || left_count(at) == n) at = 0.5 * (points.col(dim).minCoeff() + points.col(dim).maxCoeff());
+  if (left_count(at) == 0 || left_count(at) == n) return false;
   split_points_.topRows(n) = points;
   for (std::size_t o = 0; o < outputs_.size(); ++o) {
     split_targets_.col(static_cast<Eigen::Index>(o)).head(n) = outputs_[o].targets.segment(expert * nbar, n);

@@ -10,6 +10,7 @@
 
 #include "gpcomp/runtime/error.hpp"
 #include "kernel_row.hpp"
+#include "online_units.hpp"
 
 namespace gpcomp::runtime {
 
@@ -41,7 +42,6 @@ struct OnlineGp::Output {
 
 namespace {
 
-constexpr double kLargestTarget = 1e100;  // standardised units
 
 // The output's model, its kernel over `rows` points (both modes: the window's capacity + 1, or M
 // inducing inputs) and the scratch of v.
@@ -335,9 +335,7 @@ PredictStatus OnlineGp::predict(const double* x, double* mean, double* variance)
     const OutputModel& om = model_->outputs[static_cast<std::size_t>(o)];
     double m = 0.0, latent = 0.0;
     output_prediction(o, m, latent);
-    row_mean_[o] = om.target_mean + om.target_scale * m;
-    const double noise = options_.variance == VarianceKind::observation ? om.noise_variance() : 0.0;
-    row_variance_[o] = om.target_scale * om.target_scale * (latent + noise);
+    detail::to_user_units(om, options_.variance, m, latent, row_mean_[o], row_variance_[o]);
   }
   std::copy(row_mean_.data(), row_mean_.data() + row_mean_.size(), mean);
   if (variance != nullptr) std::copy(row_variance_.data(), row_variance_.data() + row_variance_.size(), variance);
@@ -345,18 +343,8 @@ PredictStatus OnlineGp::predict(const double* x, double* mean, double* variance)
 }
 
 AddResult OnlineGp::add(const double* x, const double* y) noexcept {
-  if (x == nullptr || y == nullptr) return AddResult::bad_input;
+  if (!detail::valid_observation(*model_, x, y)) return AddResult::bad_input;
   const Eigen::Index d = model_->input_dim(), m = output_dim();
-  for (Eigen::Index k = 0; k < d; ++k) {
-    if (!std::isfinite(x[k])) return AddResult::bad_input;
-  }
-  for (Eigen::Index o = 0; o < m; ++o) {
-    // Finite, and not so large in standardised units that sums of its products could overflow.
-    const OutputModel& om = model_->outputs[static_cast<std::size_t>(o)];
-    if (!std::isfinite(y[o]) || !(std::abs((y[o] - om.target_mean) / om.target_scale) <= kLargestTarget)) {
-      return AddResult::bad_input;
-    }
-  }
   const Standardization& s = model_->input_standardization;
   z_ = (Eigen::Map<const Eigen::VectorXd>(x, d) - s.mean).cwiseQuotient(s.scale);
   if (model_->basis != BasisFamily::none) basis_evaluator_->set_input(x, z_.data());
@@ -370,14 +358,8 @@ AddResult OnlineGp::add(const double* x, const double* y) noexcept {
       double mean = 0.0, latent = 0.0;
       output_prediction(o, mean, latent);
       const double error = std::abs((y[o] - om.target_mean) / om.target_scale - mean);
-      const bool error_fires = error > trigger.kappa * std::sqrt(latent + om.noise_variance());
-      const bool variance_fires = latent > trigger.variance_ratio * outputs_[static_cast<std::size_t>(o)].prior_variance;
-      switch (trigger.kind) {
-        case AddTrigger::Kind::error: fire = error_fires; break;
-        case AddTrigger::Kind::variance: fire = variance_fires; break;
-        case AddTrigger::Kind::error_or_variance: fire = error_fires || variance_fires; break;
-        case AddTrigger::Kind::always: fire = true; break;
-      }
+      fire = detail::trigger_fires(trigger, error, latent, om.noise_variance(),
+                                   outputs_[static_cast<std::size_t>(o)].prior_variance);
     }
     if (!fire) {
       ++skipped_;

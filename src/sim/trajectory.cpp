@@ -50,7 +50,7 @@ void AmplitudeSchedule::at(double t, double& scale, double& rate, double& curvat
   rate = curvature = 0.0;
   if (scales.empty()) return;
   scale = scales.front();
-  for (std::size_t i = 1; i < starts.size(); ++i) {
+  for (std::size_t i = 1; i < std::min(starts.size(), scales.size()); ++i) {
     if (t < starts[i]) break;
     const double from = scales[i - 1], to = scales[i];
     const double u = ramp > 0.0 ? std::min(1.0, (t - starts[i]) / ramp) : 1.0;

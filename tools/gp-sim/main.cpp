@@ -9,7 +9,7 @@
 //                [--policy full|confidence|schedule] [--gain-ceiling KP] [--gain-rate R] [--certificate]
 //                [--amplitude A] [--duration S] [--dt S] [--json] [--trace FILE]
 //                [--payload-change T:KG] [--amplitude-schedule T:S,...]
-//                [--online window:C|sparse|local:NBAR[:MAXPOINTS]|off[,local:...]] [--online-trigger ...]
+//                [--online [window:C|sparse][,local:NBAR[:MAXPOINTS]]|off] [--online-trigger ...]
 //                [--online-forgetting L] [--retrain-every S] [--threads N] [--seed S] [--quiet]
 //   gp-sim --version   (the flags every tool shares: docs/reference/conventions.md)
 //
@@ -287,19 +287,21 @@ sim::ResidualModel residual_model(std::shared_ptr<const gpcomp::runtime::Model> 
   };
 }
 
-// The online GP as the closed loop's residual model and learner (one object, shared).
-struct OnlineController {
-  std::shared_ptr<gpcomp::runtime::OnlineGp> online;
+// An online learner (OnlineGp or LocalGp) as the closed loop's residual model and learner (one
+// object, shared). It keeps the model's hyperparameters, so its prior is the model's.
+template <class Learner>
+struct LearningController {
+  std::shared_ptr<Learner> learner_model;
   sim::ResidualModel model;
   sim::ResidualLearner learner;
 };
 
-OnlineController online_controller(std::shared_ptr<const gpcomp::runtime::Model> model, const gpcomp::runtime::OnlineOptions& options,
-                                   bool want_prior) {
-  OnlineController c;
-  c.online = std::make_shared<gpcomp::runtime::OnlineGp>(model, options);
-  auto online = c.online;
-  // The online GP keeps the model's hyperparameters, so its prior is the model's.
+template <class Learner, class Options>
+LearningController<Learner> learning_controller(std::shared_ptr<const gpcomp::runtime::Model> model, const Options& options,
+                                                bool want_prior) {
+  LearningController<Learner> c;
+  c.learner_model = std::make_shared<Learner>(model, options);
+  auto online = c.learner_model;
   std::shared_ptr<gpcomp::runtime::Predictor> priors;
   if (want_prior) priors = std::make_shared<gpcomp::runtime::Predictor>(model);
   c.model = [online, priors](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var,
@@ -308,28 +310,6 @@ OnlineController online_controller(std::shared_ptr<const gpcomp::runtime::Model>
     return prior_variance_or_ones(priors.get(), x, prior);
   };
   c.learner = [online](const Eigen::VectorXd& x, const Eigen::VectorXd& residual) { online->add(x.data(), residual.data()); };
-  return c;
-}
-
-// The local experts as the closed loop's residual model and learner.
-struct LocalController {
-  std::shared_ptr<gpcomp::runtime::LocalGp> local;
-  sim::ResidualModel model;
-  sim::ResidualLearner learner;
-};
-
-LocalController local_controller(std::shared_ptr<const gpcomp::runtime::Model> model, const gpcomp::runtime::LocalOptions& options,
-                                 bool want_prior) {
-  LocalController c;
-  c.local = std::make_shared<gpcomp::runtime::LocalGp>(model, options);
-  auto local = c.local;
-  std::shared_ptr<gpcomp::runtime::Predictor> priors;  // the experts keep the model's hyperparameters
-  if (want_prior) priors = std::make_shared<gpcomp::runtime::Predictor>(model);
-  c.model = [local, priors](const Eigen::VectorXd& x, Eigen::VectorXd& mean, Eigen::VectorXd& var, Eigen::VectorXd& prior) {
-    if (local->predict(x.data(), mean.data(), var.data()) != gpcomp::runtime::PredictStatus::ok) return false;
-    return prior_variance_or_ones(priors.get(), x, prior);
-  };
-  c.learner = [local](const Eigen::VectorXd& x, const Eigen::VectorXd& residual) { local->add(x.data(), residual.data()); };
   return c;
 }
 
@@ -719,14 +699,14 @@ void run_model_controllers(const TrackArguments& args, TrackSetup& t, TrackRuns&
                   sim::simulate_tracking(t.options, sim::Controller::gp, residual_model(r.model, want_prior))};
   frozen.frozen_model = true;
   r.runs.push_back(std::move(frozen));
-  if (t.local) {
-    const LocalController c = local_controller(r.model, t.local_options, want_prior);
-    r.local = c.local;
+  if (t.local_experts) {
+    const auto c = learning_controller<gpcomp::runtime::LocalGp>(r.model, t.local_options, want_prior);
+    r.local = c.learner_model;
     r.runs.push_back({kLocalName, sim::simulate_tracking(t.options, sim::Controller::gp, c.model, c.learner), false, true});
   }
   if (t.online == OnlineMode::off) return;
-  const OnlineController c = online_controller(r.model, t.online_options, want_prior);
-  r.online = c.online;
+  const auto c = learning_controller<gpcomp::runtime::OnlineGp>(r.model, t.online_options, want_prior);
+  r.online = c.learner_model;
   r.runs.push_back({kOnlineName, sim::simulate_tracking(t.options, sim::Controller::gp, c.model, c.learner), false, true});
   if (!(args.settings.retrain_every > 0.0)) return;
   const Eigen::Index rows = t.online == OnlineMode::window ? t.online_options.capacity : 2000;
@@ -863,6 +843,7 @@ nlohmann::json controllers_json(const TrackArguments& args, const TrackSetup& t,
     const gpcomp::runtime::LocalGp& l = *r.local;
     controllers[kLocalName]["local"] = {
         {"expert_size", t.local_options.expert_size}, {"max_points", t.local_options.max_points},
+        {"blend", t.local_options.blend}, {"precision_weights", t.local_options.precision_weights},
         {"overlap", t.local_options.overlap}, {"trigger", args.settings.online_trigger}, {"experts", l.experts()},
         {"points", l.size()}, {"added", l.added()}, {"skipped", l.skipped()}, {"rejected", l.rejected()},
         {"dropped", l.dropped()}, {"splits", l.splits()}, {"pool_bytes", l.pool_bytes()}, {"kept_bytes", l.kept_bytes()}};

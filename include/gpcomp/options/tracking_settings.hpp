@@ -55,7 +55,7 @@ struct TrackingPlan {
   bool changes = false;             // a payload change
   OnlineMode online = OnlineMode::off;
   runtime::OnlineOptions online_options;  // capacity: the window's C
-  bool local = false;                     // local:NBAR[:MAXPOINTS]: the local experts' controller
+  bool local_experts = false;             // local:NBAR[:MAXPOINTS]: the local experts' controller
   runtime::LocalOptions local_options;
   std::vector<double> segment_starts;     // the amplitude schedule's start times; empty without one
 };

@@ -15,9 +15,10 @@
 //   p(z) = clamp((s + o - z_j) / (2 o), 0, 1)
 // linear across the overlap band [s - o, s + o], o = overlap * (extent of the split points along
 // j) / 2. The route's weight r_e of an expert is the product of the probabilities on its path
-// (LoG-GP's weight). predict blends the experts of positive r_e (at most `blend`, the heaviest),
-// each weighted also by its precision at z, so that an expert asked far from its own points
-// counts less than one asked among them:
+// (LoG-GP's weight). predict blends the experts of positive r_e (at most `blend`: walking down
+// the tree, the lightest entry is dropped whenever one more would not fit), each weighted also
+// by its precision at z, so that an expert asked far from its own points counts less than one
+// asked among them (var_e here without the basis term, which all experts share):
 //   w_e = r_e / (var_e + noise + jitter) / sum_f (...)     (precision_weights = false: w_e = r_e / sum_f r_f)
 //   mean = sum_e w_e mean_e,   var = sum_e w_e (var_e + mean_e^2) - mean^2
 // the variance of the mixture, so that two experts that disagree between their regions make the
@@ -44,8 +45,10 @@
 // to predict()'s mean and variance, with the caveat that the model's beta was derived for its
 // own training rows, not for the points the experts hold.
 //
-// It starts from the model's training rows (exact and sod models; a sparse model's experts start
-// empty, at the prior), added as the loop would add them.
+// It starts from the model's training rows (exact and sod models with their Cholesky factors; the
+// experts of a sparse model, or of one saved without factors, start empty, at the prior), added
+// as the loop would add them, without the trigger. A point refused for its pivot may already
+// have made room (the oldest dropped first).
 //
 // Not thread-safe: one thread calls add and predict (the control loop). The Model is shared
 // read-only; a LocalGp copies what it updates.
@@ -78,8 +81,9 @@ struct LocalOptions {
 class LocalGp {
  public:
   // Throws gpcomp::Error(usage) for a model fitted with correlated noise, or options out of range
-  // (expert_size, max_points, max_experts and blend at least 1; a pool over 64 GiB). Allocates
-  // everything add and predict will use, then adds the model's training rows.
+  // (expert_size, max_points and blend at least 1, max_experts at least 0, overlap in [0, 1]; a
+  // pool over 64 GiB). Allocates everything add and predict will use, then adds the model's
+  // training rows.
   LocalGp(std::shared_ptr<const Model> model, const LocalOptions& options);
 
   const Model& model() const noexcept { return *model_; }
@@ -101,7 +105,8 @@ class LocalGp {
   std::uint64_t added() const noexcept { return added_; }
   std::uint64_t skipped() const noexcept { return skipped_; }
   std::uint64_t rejected() const noexcept { return rejected_; }
-  std::uint64_t dropped() const noexcept { return dropped_; }  // points removed to make room
+  // Points removed to make room, and points a split could not re-add (their pivot).
+  std::uint64_t dropped() const noexcept { return dropped_; }
   std::uint64_t splits() const noexcept { return splits_; }
 
   // Bytes of the pool and the tree, fixed at construction; and of what is kept now: the points

@@ -37,9 +37,9 @@ struct MultiSine {
 };
 
 // A piecewise scale of a trajectory's sines around their offsets: scale s_i from start time T_i
-// on (T_0 = 0, increasing), blended from the previous scale over `ramp` seconds after T_i by the
-// quintic 6u^5 - 15u^4 + 10u^3, so that position, velocity and acceleration stay continuous.
-// Empty: scale 1.
+// on (T_0 = 0, each T_i at least `ramp` after the one before), blended from the previous scale over
+// `ramp` seconds after T_i by the quintic 6u^5 - 15u^4 + 10u^3, so that position, velocity and
+// acceleration stay continuous. Empty: scale 1.
 struct AmplitudeSchedule {
   std::vector<double> starts, scales;
   double ramp = 1.0;  // [s]
