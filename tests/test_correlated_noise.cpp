@@ -18,6 +18,7 @@
 #include <Eigen/Cholesky>
 
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/runtime/local_gp.hpp"
 #include "gpcomp/runtime/model_io.hpp"
 #include "gpcomp/runtime/online_gp.hpp"
 #include "gpcomp/train/cross_validation.hpp"
@@ -366,6 +367,9 @@ TEST(CorrelatedNoiseFit, FindsTheDisturbanceAndStoresTheNoiseOfANewObservation) 
   EXPECT_TRUE(test_support::contains(
       test_support::error_message([&] { runtime::OnlineGp online(model, {}); }, ErrorCode::usage), "correlated noise"));
   EXPECT_NO_THROW(runtime::OnlineGp(std::make_shared<const runtime::Model>(plain.model), {}));
+  EXPECT_TRUE(test_support::contains(
+      test_support::error_message([&] { runtime::LocalGp local(model, {}); }, ErrorCode::usage), "correlated noise"));
+  EXPECT_NO_THROW(runtime::LocalGp(std::make_shared<const runtime::Model>(plain.model), {}));
   EXPECT_TRUE(test_support::contains(
       test_support::error_message([&] { uniform_error_bound(fit.model, 0.95); }, ErrorCode::usage), "independent noise"));
 }

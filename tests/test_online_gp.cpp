@@ -943,6 +943,10 @@ TEST(LocalGp, RefusesOptionsOutOfRange) {
   blend.blend = 0;
   refused(blend, "blend");
   refused(local_options(100000, 100000000), "GiB");
+  refused(local_options(10, 100, 0.1, -1), "max_experts at least 0");
+  LocalOptions trigger = local_options(10, 100);
+  trigger.trigger.kappa = -1.0;
+  refused(trigger, "kappa");
 }
 
 }  // namespace

@@ -83,6 +83,8 @@ def test_bad_input_raises(model):
         gpcomp.LocalGp(model, expert_size=0)
     with pytest.raises(gpcomp.errors.UsageError, match="trigger must be"):
         gpcomp.LocalGp(model, trigger="sometimes")
+    with pytest.raises(gpcomp.errors.UsageError, match="kind must be"):
+        gpcomp.LocalGp(model, kind="both")
     with pytest.raises(gpcomp.errors.UsageError, match="same rows"):
         local.add(np.zeros((3, 3)), np.zeros((2, 2)))
     X = np.zeros((3, 3))

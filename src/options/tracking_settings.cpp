@@ -6,6 +6,7 @@
 
 #include "gpcomp/dynamics/nominal_model.hpp"
 #include "gpcomp/runtime/error.hpp"
+#include "gpcomp/train/dataset.hpp"
 
 namespace gpcomp::options {
 
@@ -26,6 +27,16 @@ bool whole_number(const std::string& text, double& value) {
   return used == text.size() && std::isfinite(value);
 }
 
+// The items of a comma-separated list (train::split_names), or a usage error `refusal` for an
+// empty item.
+std::vector<std::string> comma_items(const std::string& text, const std::string& refusal) {
+  try {
+    return train::split_names(text);
+  } catch (const Error&) {
+    throw Error(ErrorCode::usage, refusal);
+  }
+}
+
 // The online controllers of `text` (see TrackingSettings::online) into the plan.
 void parse_online(const std::string& text, TrackingPlan& t) {
   const std::string expected = ": expected window:C (C >= 1), sparse, local:NBAR[:MAXPOINTS] (NBAR, MAXPOINTS >= 1), "
@@ -37,11 +48,7 @@ void parse_online(const std::string& text, TrackingPlan& t) {
   t.local_experts = false;
   t.online_options.capacity = 1;
   if (text == "off") return;
-  std::size_t begin = 0;
-  while (begin <= text.size()) {
-    const std::size_t end = std::min(text.find(',', begin), text.size());
-    const std::string part = text.substr(begin, end - begin);
-    begin = end + 1;
+  for (const std::string& part : comma_items(text, "TrackingSettings::online " + text + expected)) {
     double value = 0.0;
     if (part == "sparse" && t.online == OnlineMode::off) {
       t.online = OnlineMode::sparse;
@@ -136,11 +143,8 @@ sim::AmplitudeSchedule parse_amplitude_schedule(const std::string& text) {
     throw Error(ErrorCode::usage, "TrackingSettings::amplitude_schedule " + text + ": " + why +
                                       " (expected T:S,T:S,..., e.g. 0:1,20:1.5,40:1)");
   };
-  std::size_t begin = 0;
-  while (begin <= text.size()) {
-    const std::size_t end = std::min(text.find(',', begin), text.size());
-    const std::string part = text.substr(begin, end - begin);
-    begin = end + 1;
+  for (const std::string& part : comma_items(text, "TrackingSettings::amplitude_schedule " + text +
+                                                      ": '' is not T:S (expected T:S,T:S,..., e.g. 0:1,20:1.5,40:1)")) {
     const std::size_t colon = part.find(':');
     double start = 0.0, scale = 0.0;
     if (colon == std::string::npos || !whole_number(part.substr(0, colon), start) ||

@@ -37,6 +37,7 @@ struct LocalGp::Output {
   // Scratch.
   Eigen::VectorXd v, h, sigma_h;
   double prior_variance = 0.0;  // k(z, z) of the point last evaluated
+  double pivot = 0.0;           // append: the new row's pivot, held until every output has passed
 };
 
 namespace {
@@ -67,21 +68,12 @@ LocalGp::LocalGp(std::shared_ptr<const Model> model, const LocalOptions& options
     : model_(std::move(model)), options_(options) {
   if (!model_) throw Error(ErrorCode::usage, "local GP: no model");
   validate_model(*model_);
-  for (const OutputProvenance& o : model_->provenance.outputs) {
-    if (o.correlated_noise()) {
-      throw Error(ErrorCode::usage, "local GP: output '" + o.name + "' was fitted with correlated noise (FitOptions::noise ou "
-                                    "or a per-run offset), which local experts of independent points cannot hold: fit it "
-                                    "with white noise");
-    }
-  }
+  detail::check_learner_model(*model_, options_.trigger, "local GP", "which local experts of independent points cannot hold");
   const LocalOptions& o = options_;
   if (o.expert_size < 1 || o.max_points < 1 || o.max_experts < 0 || o.blend < 1) {
     throw Error(ErrorCode::usage, "local GP: expert_size, max_points and blend must be at least 1, max_experts at least 0");
   }
   if (!(o.overlap >= 0.0 && o.overlap <= 1.0)) throw Error(ErrorCode::usage, "local GP: the overlap must be in [0, 1]");
-  if (!(o.trigger.kappa >= 0.0) || !(o.trigger.variance_ratio >= 0.0)) {
-    throw Error(ErrorCode::usage, "local GP: the trigger's kappa and variance ratio must be >= 0");
-  }
   const Eigen::Index nbar = o.expert_size, d = model_->input_dim(), m = model_->output_dim();
   slots_ = o.max_experts > 0 ? o.max_experts : (o.max_points + nbar - 1) / nbar;
   const double bytes = 8.0 * static_cast<double>(slots_) *
@@ -144,17 +136,9 @@ LocalGp::LocalGp(std::shared_ptr<const Model> model, const LocalOptions& options
     targets.col(static_cast<Eigen::Index>(index)) = l * (l.transpose() * om.alpha);
   }
   for (Eigen::Index i = 0; i < model_->training_rows(); ++i) {
-    z_ = model_->training_inputs.row(i).transpose();
-    row_targets_ = targets.row(i).transpose();
-    const Eigen::VectorXd z = z_, y = row_targets_;
+    const Eigen::VectorXd z = model_->training_inputs.row(i).transpose(), y = targets.row(i).transpose();
     insert(z.data(), y.data());
   }
-}
-
-void LocalGp::standardise(const double* x) noexcept {
-  const Standardization& s = model_->input_standardization;
-  z_ = (Eigen::Map<const Eigen::VectorXd>(x, model_->input_dim()) - s.mean).cwiseQuotient(s.scale);
-  if (model_->basis != BasisFamily::none) basis_evaluator_->set_input(x, z_.data());
 }
 
 int LocalGp::route(const double* z) const noexcept {
@@ -235,26 +219,29 @@ void LocalGp::blended(Eigen::Index leaves, Eigen::Index index, double& mean, dou
   }
   mean = first;
   latent = std::max(0.0, second - first * first);
+}
+
+void LocalGp::basis_share(Eigen::Index index, double& mean, double& variance) noexcept {
+  Output& out = outputs_[static_cast<std::size_t>(index)];
+  mean = variance = 0.0;
   if (out.p == 0) return;
   const OutputModel& om = *out.model;
   basis_evaluator_->output_basis(om.basis_joint, om.basis_columns, om.target_scale, out.h.data());
-  mean += out.h.dot(om.basis_mean);
+  mean = out.h.dot(om.basis_mean);
   out.sigma_h.noalias() = om.basis_covariance * out.h;
-  latent += std::max(0.0, out.h.dot(out.sigma_h));
+  variance = std::max(0.0, out.h.dot(out.sigma_h));
 }
 
 PredictStatus LocalGp::predict(const double* x, double* mean, double* variance) noexcept {
-  if (x == nullptr || mean == nullptr) return PredictStatus::wrong_input_dimension;
-  for (Eigen::Index k = 0; k < input_dim(); ++k) {
-    if (!std::isfinite(x[k])) return PredictStatus::non_finite_input;
-  }
-  standardise(x);
+  if (const PredictStatus status = detail::query_status(*model_, x, mean); status != PredictStatus::ok) return status;
+  detail::standardise_input(*model_, x, z_, *basis_evaluator_);
   const Eigen::Index leaves = blend_weights(z_.data());
   for (Eigen::Index o = 0; o < output_dim(); ++o) {
     const OutputModel& om = model_->outputs[static_cast<std::size_t>(o)];
-    double m = 0.0, latent = 0.0;
+    double m = 0.0, latent = 0.0, basis_mean = 0.0, basis_variance = 0.0;
     blended(leaves, o, m, latent);
-    detail::to_user_units(om, options_.variance, m, latent, row_mean_[o], row_variance_[o]);
+    basis_share(o, basis_mean, basis_variance);
+    detail::to_user_units(om, options_.variance, m + basis_mean, latent + basis_variance, row_mean_[o], row_variance_[o]);
   }
   std::copy(row_mean_.data(), row_mean_.data() + row_mean_.size(), mean);
   if (variance != nullptr) std::copy(row_variance_.data(), row_variance_.data() + row_variance_.size(), variance);
@@ -264,7 +251,7 @@ PredictStatus LocalGp::predict(const double* x, double* mean, double* variance) 
 AddResult LocalGp::add(const double* x, const double* y) noexcept {
   if (!detail::valid_observation(*model_, x, y)) return AddResult::bad_input;
   const Eigen::Index m = output_dim();
-  standardise(x);
+  detail::standardise_input(*model_, x, z_, *basis_evaluator_);
   const AddTrigger& trigger = options_.trigger;
   const bool test = trigger.kind != AddTrigger::Kind::always;
   const Eigen::Index leaves = test ? blend_weights(z_.data()) : 0;
@@ -273,16 +260,14 @@ AddResult LocalGp::add(const double* x, const double* y) noexcept {
     Output& out = outputs_[static_cast<std::size_t>(o)];
     const OutputModel& om = *out.model;
     const double target = (y[o] - om.target_mean) / om.target_scale;
-    double basis = 0.0;
-    if (out.p > 0) {
-      basis_evaluator_->output_basis(om.basis_joint, om.basis_columns, om.target_scale, out.h.data());
-      basis = out.h.dot(om.basis_mean);
-    }
-    row_targets_[o] = target - basis;
+    double basis_mean = 0.0, basis_variance = 0.0;
+    basis_share(o, basis_mean, basis_variance);
+    row_targets_[o] = target - basis_mean;
     if (fire) continue;
-    double mean = 0.0, latent = 0.0;
+    double mean = 0.0, latent = 0.0;  // of the experts: y - h^T beta0 is what they predict
     blended(leaves, o, mean, latent);
-    fire = detail::trigger_fires(trigger, std::abs(target - mean), latent, om.noise_variance(), out.prior_variance);
+    fire = detail::trigger_fires(trigger, std::abs(row_targets_[o] - mean), latent + basis_variance, om.noise_variance(),
+                                 out.prior_variance);
   }
   if (!fire) {
     ++skipped_;
@@ -315,7 +300,7 @@ bool LocalGp::append(Eigen::Index expert, const double* z, const double* targets
   const Eigen::Index nbar = options_.expert_size, d = input_dim();
   const Eigen::Index n = count_[static_cast<std::size_t>(expert)];
   auto points = points_.middleCols(expert * d, d);
-  // Every output's row first, written past the expert's points, so that a refusal changes nothing.
+  // Every output's v and pivot first, so that a refusal changes nothing; then the new rows.
   for (Output& out : outputs_) {
     const double prior = out.kernel.evaluate(points, n, z);
     auto v = out.v.head(n);
@@ -324,12 +309,12 @@ bool LocalGp::append(Eigen::Index expert, const double* z, const double* targets
     const double explained = forward_substitute(factor, n, v.data());
     const double pivot = prior + out.diagonal - explained;
     if (!(pivot >= 0.5 * out.diagonal) || !std::isfinite(pivot)) return false;
-    out.prior_variance = pivot;  // held until every output has passed
+    out.pivot = pivot;
   }
   for (std::size_t index = 0; index < outputs_.size(); ++index) {
     Output& out = outputs_[index];
     double* row = out.factors.data() + expert * triangle(nbar) + triangle(n);
-    const double pivot = std::sqrt(out.prior_variance);
+    const double pivot = std::sqrt(out.pivot);
     std::copy(out.v.data(), out.v.data() + n, row);
     row[n] = pivot;
     double* u = out.u.data() + expert * nbar;
@@ -432,7 +417,7 @@ bool LocalGp::split(int node) noexcept {
 }
 
 Eigen::Index LocalGp::expert_for(const double* x) noexcept {
-  standardise(x);
+  detail::standardise_input(*model_, x, z_, *basis_evaluator_);
   return nodes_[static_cast<std::size_t>(route(z_.data()))].expert;
 }
 

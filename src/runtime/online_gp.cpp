@@ -52,11 +52,6 @@ void prepare_kernel(OnlineGp::Output& out, const OutputModel& o, Eigen::Index d,
   out.carried = Eigen::VectorXd::Zero(rows);
 }
 
-// k(z, W) over the first n window rows into the kernel's column, and k(z, z).
-void kernel_row(OnlineGp::Output& out, const Eigen::MatrixXd& window, Eigen::Index n, const double* z) noexcept {
-  out.prior_variance = out.kernel.evaluate(window, n, z);
-}
-
 // One Givens rotation of a factor column and the carried column, the result written to `target`
 // (another column, shifted, or the source itself): one pass that reads and writes each number once.
 void rotate_column(const double* source, double* target, double* __restrict carried, Eigen::Index count, double c,
@@ -68,16 +63,14 @@ void rotate_column(const double* source, double* target, double* __restrict carr
   }
 }
 
-auto root_column(OnlineGp::Output& out, Eigen::Index n) { return out.kernel.column(n); }
-
 // Factor of Ky over the first n window rows into `into` (top-left n x n); false if not positive
 // definite. No allocation (the factorisation runs in place).
 bool factor_window(OnlineGp::Output& out, const Eigen::MatrixXd& window, Eigen::Index n, Eigen::VectorXd& z,
                    Eigen::MatrixXd& into) noexcept {
   for (Eigen::Index i = 0; i < n; ++i) {
     z = window.row(i).transpose();
-    kernel_row(out, window, n, z.data());
-    into.col(i).head(n) = root_column(out, n);
+    out.prior_variance = out.kernel.evaluate(window, n, z.data());
+    into.col(i).head(n) = out.kernel.column(n);
     into(i, i) += out.diagonal;
   }
   Eigen::Ref<Eigen::MatrixXd> block(into.topLeftCorner(n, n));
@@ -110,18 +103,10 @@ OnlineGp::OnlineGp(std::shared_ptr<const Model> model, const OnlineOptions& opti
   validate_model(*model_);
   if (!model_->has_variance()) throw Error(ErrorCode::usage, "online GP: the model was saved without Cholesky factors");
   // Its factor holds the training rows' correlated noise, which a window of new rows cannot extend.
-  for (const OutputProvenance& o : model_->provenance.outputs) {
-    if (o.correlated_noise()) {
-      throw Error(ErrorCode::usage, "online GP: output '" + o.name + "' was fitted with correlated noise (FitOptions::noise ou "
-                                    "or a per-run offset), which the window cannot extend: fit it with white noise");
-    }
-  }
+  detail::check_learner_model(*model_, options_.trigger, "online GP", "which the window cannot extend");
   if (options_.capacity < 1) throw Error(ErrorCode::usage, "online GP: the capacity must be at least 1");
   if (!(options_.forgetting > 0.0 && options_.forgetting <= 1.0)) {
     throw Error(ErrorCode::usage, "online GP: the forgetting factor must be in (0, 1]");
-  }
-  if (!(options_.trigger.kappa >= 0.0) || !(options_.trigger.variance_ratio >= 0.0)) {
-    throw Error(ErrorCode::usage, "online GP: the trigger's kappa and variance ratio must be >= 0");
   }
   if (model_->sparse()) {
     init_sparse();
@@ -222,6 +207,7 @@ void OnlineGp::init_sparse() {
     throw Error(ErrorCode::usage, "online GP: a sparse model with explicit basis functions cannot be updated online "
                                   "(fit it without a basis, or use an exact or sod model)");
   }
+  basis_evaluator_.emplace(model_->basis, &model_->rigid_body, d);  // none: standardise_input's
   z_.resize(d);
   row_mean_.resize(model_->output_dim());
   row_variance_.resize(model_->output_dim());
@@ -273,8 +259,8 @@ void OnlineGp::prepare_point(bool for_prediction) noexcept {
   if (model_->sparse()) {
     for (Output& out : outputs_) {
       const Eigen::Index m = out.inducing.rows();
-      kernel_row(out, out.inducing, m, z_.data());
-      out.v = root_column(out, m);
+      out.prior_variance = out.kernel.evaluate(out.inducing, m, z_.data());
+      out.v = out.kernel.column(m);
       out.model->cholesky.triangularView<Eigen::Lower>().solveInPlace(out.v);
       if (for_prediction) {  // an add that takes every point needs v only
         out.s = out.v;
@@ -285,9 +271,9 @@ void OnlineGp::prepare_point(bool for_prediction) noexcept {
   }
   const Eigen::Index n = size_;
   for (Output& out : outputs_) {
-    kernel_row(out, inputs_, n, z_.data());
+    out.prior_variance = out.kernel.evaluate(inputs_, n, z_.data());
     auto v = out.v.head(n);
-    v = root_column(out, n);
+    v = out.kernel.column(n);
     out.factor.topLeftCorner(n, n).triangularView<Eigen::Lower>().solveInPlace(v);
     out.pivot = out.prior_variance + out.diagonal - v.squaredNorm();
     if (out.p > 0) {
@@ -322,14 +308,8 @@ void OnlineGp::output_prediction(Eigen::Index index, double& mean, double& laten
 }
 
 PredictStatus OnlineGp::predict(const double* x, double* mean, double* variance) noexcept {
-  if (x == nullptr || mean == nullptr) return PredictStatus::wrong_input_dimension;
-  const Eigen::Index d = model_->input_dim();
-  for (Eigen::Index k = 0; k < d; ++k) {
-    if (!std::isfinite(x[k])) return PredictStatus::non_finite_input;
-  }
-  const Standardization& s = model_->input_standardization;
-  z_ = (Eigen::Map<const Eigen::VectorXd>(x, d) - s.mean).cwiseQuotient(s.scale);
-  if (model_->basis != BasisFamily::none) basis_evaluator_->set_input(x, z_.data());
+  if (const PredictStatus status = detail::query_status(*model_, x, mean); status != PredictStatus::ok) return status;
+  detail::standardise_input(*model_, x, z_, *basis_evaluator_);
   prepare_point(true);
   for (Eigen::Index o = 0; o < output_dim(); ++o) {
     const OutputModel& om = model_->outputs[static_cast<std::size_t>(o)];
@@ -344,10 +324,8 @@ PredictStatus OnlineGp::predict(const double* x, double* mean, double* variance)
 
 AddResult OnlineGp::add(const double* x, const double* y) noexcept {
   if (!detail::valid_observation(*model_, x, y)) return AddResult::bad_input;
-  const Eigen::Index d = model_->input_dim(), m = output_dim();
-  const Standardization& s = model_->input_standardization;
-  z_ = (Eigen::Map<const Eigen::VectorXd>(x, d) - s.mean).cwiseQuotient(s.scale);
-  if (model_->basis != BasisFamily::none) basis_evaluator_->set_input(x, z_.data());
+  const Eigen::Index m = output_dim();
+  detail::standardise_input(*model_, x, z_, *basis_evaluator_);
   const AddTrigger& trigger = options_.trigger;
   prepare_point(trigger.kind != AddTrigger::Kind::always);
 

@@ -127,10 +127,11 @@ class LocalGp {
   LocalGp& operator=(LocalGp&&) noexcept;
 
  private:
-  void standardise(const double* x) noexcept;
   int route(const double* z) const noexcept;  // the leaf node of the most probable path
   Eigen::Index blend_weights(const double* z) noexcept;  // fills blend_nodes_, blend_weights_
+  // The experts' blend for one output (standardised, y - h^T beta0), and the frozen basis's share.
   void blended(Eigen::Index leaves, Eigen::Index output, double& mean, double& latent) noexcept;
+  void basis_share(Eigen::Index output, double& mean, double& variance) noexcept;
   bool append(Eigen::Index expert, const double* z, const double* targets) noexcept;
   void drop_oldest(Eigen::Index expert) noexcept;
   bool split(int node) noexcept;
